@@ -1,0 +1,131 @@
+# hilrig build. Everything generated or built goes under build/.
+#   make            build the processes and tools      make test    unit + integration tests
+#   make demo       default rig end to end (lockstep)  make bench   timing against baselines
+#   make spy        lcm-spy with the rig types         make SAN=1   ASan+UBSan build
+#   make install PREFIX=/usr/local DESTDIR=            make clean
+
+PREFIX  ?= /usr/local
+BUILD   := build
+BIN     := $(BUILD)/bin
+GEN     := $(BUILD)/gen
+OBJ     := $(BUILD)/obj
+SAN     ?= 0
+
+# A fresh machine has none of the libraries: install them before anything needs pkg-config.
+ifeq ($(filter clean help,$(MAKECMDGOALS)),)
+  DEPS_OK := $(shell pkg-config --exists lcm yaml-0.1 cmocka 2>/dev/null && test -f /usr/include/cvode/cvode.h \
+                     && command -v lcm-gen >/dev/null && echo yes)
+  ifneq ($(DEPS_OK),yes)
+    $(info make: required packages missing, running scripts/install-deps.sh)
+    DEPS_RC := $(shell bash scripts/install-deps.sh >&2; echo $$?)
+    ifneq ($(DEPS_RC),0)
+      $(error scripts/install-deps.sh failed (exit $(DEPS_RC)))
+    endif
+  endif
+endif
+
+CC      ?= cc
+CFLAGS  ?= -O2 -g
+CFLAGS  += -std=c11 -D_GNU_SOURCE -Wall -Wextra -Wno-unused-parameter -MMD -MP
+CFLAGS  += -Ilib -I$(GEN)/c $(shell pkg-config --cflags lcm yaml-0.1 2>/dev/null)
+LDLIBS  += $(shell pkg-config --libs lcm yaml-0.1 2>/dev/null) -lsundials_cvode -lsundials_nvecserial -lm -lpthread
+ifeq ($(SAN),1)
+  CFLAGS  += -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined
+  LDFLAGS += -fsanitize=address,undefined
+endif
+
+# Rebuild everything when the flags change (SAN=1 and back).
+FLAGS_STAMP := $(BUILD)/flags.$(shell echo '$(CC) $(CFLAGS) $(LDFLAGS)' | md5sum | cut -c1-8)
+
+LCMTYPES := $(wildcard lcmtypes/*.lcm)
+GEN_C    := $(patsubst lcmtypes/%.lcm,$(GEN)/c/rig_%.c,$(LCMTYPES))
+LIB_SRC  := $(wildcard lib/*.c)
+LIB_OBJ  := $(patsubst %.c,$(OBJ)/%.o,$(LIB_SRC)) $(patsubst $(GEN)/c/%.c,$(OBJ)/gen/%.o,$(GEN_C))
+LIBA     := $(BUILD)/lib/libhilrig.a
+
+PROGRAMS := $(BIN)/rig-plant $(BIN)/rig-controller $(BIN)/rig-teleop
+TOOLS    := $(patsubst tools/%.c,$(BIN)/rig-%,$(wildcard tools/*.c))
+TESTS    := $(patsubst tests/unit/%.c,$(BUILD)/tests/%,$(wildcard tests/unit/test_*.c))
+
+.PHONY: all test demo bench spy install clean
+.SECONDARY:
+all: $(PROGRAMS) $(TOOLS) $(GEN)/python/.stamp $(GEN)/java/.stamp
+
+$(FLAGS_STAMP):
+	@mkdir -p $(BUILD) && rm -f $(BUILD)/flags.* && touch $@
+
+# --- the LCM contract -------------------------------------------------------------------------
+$(GEN)/c/.stamp: $(LCMTYPES)
+	@mkdir -p $(GEN)/c
+	lcm-gen -c --c-cpath $(GEN)/c --c-hpath $(GEN)/c $(LCMTYPES)
+	@touch $@
+$(GEN_C): $(GEN)/c/.stamp
+$(GEN)/python/.stamp: $(LCMTYPES)
+	@mkdir -p $(GEN)/python
+	lcm-gen -p --ppath $(GEN)/python $(LCMTYPES)
+	@touch $@
+$(GEN)/java/.stamp: $(LCMTYPES)
+	@mkdir -p $(GEN)/java
+	lcm-gen -j --jpath $(GEN)/java $(LCMTYPES)
+	@touch $@
+LCM_JAR := $(firstword $(wildcard /usr/share/java/lcm.jar /usr/local/share/java/lcm.jar))
+$(BUILD)/rig_types.jar: $(GEN)/java/.stamp
+	@command -v javac >/dev/null || { echo "make spy: javac not found; run scripts/install-deps.sh" >&2; exit 1; }
+	@mkdir -p $(BUILD)/java-classes
+	javac -nowarn -cp $(LCM_JAR) -d $(BUILD)/java-classes $$(find $(GEN)/java -name '*.java')
+	jar cf $@ -C $(BUILD)/java-classes .
+
+# --- library, processes, tools ----------------------------------------------------------------
+$(OBJ)/gen/%.o: $(GEN)/c/%.c $(FLAGS_STAMP)
+	@mkdir -p $(@D)
+	$(CC) $(CFLAGS) -Wno-extra -c $< -o $@
+$(OBJ)/%.o: %.c $(GEN)/c/.stamp $(FLAGS_STAMP)
+	@mkdir -p $(@D)
+	$(CC) $(CFLAGS) -c $< -o $@
+$(LIBA): $(LIB_OBJ)
+	@mkdir -p $(@D)
+	$(AR) rcs $@ $^
+
+define program
+$(BIN)/$(1): $(patsubst %.c,$(OBJ)/%.o,$(wildcard $(2)/*.c)) $(LIBA)
+	@mkdir -p $$(@D)
+	$$(CC) $$(LDFLAGS) $$^ $$(LDLIBS) -o $$@
+endef
+$(eval $(call program,rig-plant,plant))
+$(eval $(call program,rig-controller,controller))
+$(eval $(call program,rig-teleop,teleop))
+$(BIN)/rig-%: $(OBJ)/tools/%.o $(LIBA)
+	@mkdir -p $(@D)
+	$(CC) $(LDFLAGS) $^ $(LDLIBS) -o $@
+
+# Unit tests link the process modules they test (everything but main.c) as well as lib/.
+APP_OBJ := $(patsubst %.c,$(OBJ)/%.o,$(filter-out %/main.c,$(wildcard plant/*.c controller/*.c teleop/*.c)))
+$(BUILD)/tests/%: $(OBJ)/tests/unit/%.o $(APP_OBJ) $(LIBA)
+	@mkdir -p $(@D)
+	$(CC) $(LDFLAGS) $^ $(shell pkg-config --libs cmocka) $(LDLIBS) -o $@
+
+# --- what users run ---------------------------------------------------------------------------
+test: all $(TESTS)
+	@bash tests/run.sh
+
+demo: all
+	@bash scripts/demo.sh
+
+bench: all
+	@bash scripts/bench.sh
+
+spy: all $(BUILD)/rig_types.jar
+	@command -v lcm-spy >/dev/null || { echo "make spy: lcm-spy not found (package liblcm-bin)" >&2; exit 1; }
+	CLASSPATH=$(BUILD)/rig_types.jar lcm-spy $(if $(LCM_URL),--lcm-url=$(LCM_URL))
+
+install: all
+	install -d $(DESTDIR)$(PREFIX)/bin $(DESTDIR)$(PREFIX)/share/hilrig/config $(DESTDIR)$(PREFIX)/share/hilrig/lcmtypes
+	install -m 755 $(PROGRAMS) $(TOOLS) $(DESTDIR)$(PREFIX)/bin/
+	install -m 755 scripts/launch.sh $(DESTDIR)$(PREFIX)/bin/rig-launch
+	install -m 644 config/*.yaml config/*.csv $(DESTDIR)$(PREFIX)/share/hilrig/config/
+	install -m 644 $(LCMTYPES) $(DESTDIR)$(PREFIX)/share/hilrig/lcmtypes/
+
+clean:
+	rm -rf $(BUILD)
+
+-include $(shell find $(OBJ) -name '*.d' 2>/dev/null)

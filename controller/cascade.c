@@ -1,0 +1,27 @@
+#include "cascade.h"
+#include <math.h>
+
+void cascade_init(cascade_t *c, const pid_gains_t *position, const pid_gains_t *speed, double ratio)
+{
+    pid_init(&c->position, position);
+    pid_init(&c->speed, speed);
+    c->ratio = ratio;
+    c->speed_reference = 0;
+}
+
+void cascade_enable(cascade_t *c, double q, double qdot)
+{
+    pid_reset(&c->position, q, 0);
+    pid_reset(&c->speed, qdot / c->ratio, 0);
+    c->speed_reference = 0;
+}
+
+double cascade_step(cascade_t *c, int64_t dt_us, double q_ref, double qdot_ff, double q, double qdot)
+{
+    double w_ref = pid_step(&c->position, dt_us, q_ref, q);
+    if (isfinite(qdot_ff)) w_ref += qdot_ff;
+    double limit = c->position.g.limit;
+    w_ref = w_ref > limit ? limit : w_ref < -limit ? -limit : w_ref;
+    c->speed_reference = w_ref;
+    return pid_step(&c->speed, dt_us, w_ref / c->ratio, qdot / c->ratio);
+}

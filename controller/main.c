@@ -1,0 +1,244 @@
+/* rig-controller: runs the rig's loops once per RIG_STATE and answers it with one RIG_COMMAND
+ * (sense -> compute -> actuate on one path, like libfranka). A wait timeout serves only as the
+ * stale-state watchdog and keeps RIG_STATUS going when the plant is silent. */
+#include <math.h>
+#include <stdio.h>
+#include <string.h>
+#include "bus.h"
+#include "cascade.h"
+#include "cli.h"
+#include "modes.h"
+#include "msg.h"
+#include "rig_operator_t.h"
+#include "rig_status_t.h"
+#include "targets.h"
+#include "tick.h"
+#include "timing.h"
+
+typedef struct {
+    rig_config_t cfg;
+    cli_t cli;
+    lcm_t *lcm;
+    char ch_state[BUS_CHANNEL_LEN], ch_command[BUS_CHANNEL_LEN], ch_target[BUS_CHANNEL_LEN],
+         ch_operator[BUS_CHANNEL_LEN], ch_status[BUS_CHANNEL_LEN];
+
+    modes_t modes;
+    cascade_t cascade;
+    targets_t targets;
+    double hold_position;         /* reference while no target is in effect */
+
+    bool state_pending;
+    msg_state_t state;
+    int64_t wake_mono_us, wake_wall_us, last_state_mono_us;
+    int64_t last_seq, last_utime;
+    bool have_state;
+
+    msg_command_t command;
+    uint8_t buf[MSG_MAX_BYTES];
+    int buf_len;
+    int64_t next_status_utime, status_seq;
+    uint8_t status_buf[512];
+
+    int64_t rejected_state, rejected_target, rejected_operator, missed_states, missed_deadlines;
+    timing_hist_t lateness, compute;
+    char err[256];
+} controller_t;
+
+static void on_state(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
+{
+    controller_t *c = user;
+    c->wake_mono_us = tick_monotonic_us();
+    c->wake_wall_us = tick_wall_us();
+    if (msg_state_decode(&c->state, rbuf->data, (int)rbuf->data_size)) {
+        c->rejected_state++;
+        return;
+    }
+    c->state_pending = true;
+}
+
+static void on_target(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
+{
+    controller_t *c = user;
+    msg_joint_target_t t;
+    if (msg_joint_target_decode(&t, rbuf->data, (int)rbuf->data_size) || !targets_offer(&c->targets, &t))
+        c->rejected_target++;
+}
+
+static void enable(controller_t *c)
+{
+    if (!c->have_state || !modes_handle(&c->modes, MODES_ENABLE, 0)) {
+        c->rejected_operator++;
+        return;
+    }
+    /* bumpless: hold where the axis is, loops start from zero output */
+    c->hold_position = c->state.position[0];
+    targets_forget_due(&c->targets, c->state.utime);
+    cascade_enable(&c->cascade, c->state.position[0], c->state.velocity[0]);
+}
+
+static void on_operator(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
+{
+    controller_t *c = user;
+    rig_operator_t op;
+    if (rig_operator_t_decode(rbuf->data, 0, (int)rbuf->data_size, &op) < 0) {
+        c->rejected_operator++;
+        return;
+    }
+    switch (op.action) {
+    case RIG_OPERATOR_T_ACTION_ENABLE: enable(c); break;
+    case RIG_OPERATOR_T_ACTION_DISABLE: modes_handle(&c->modes, MODES_DISABLE, 0); break;
+    case RIG_OPERATOR_T_ACTION_ESTOP: modes_handle(&c->modes, MODES_ESTOP, 0); break;
+    case RIG_OPERATOR_T_ACTION_RESET: modes_handle(&c->modes, MODES_RESET, 0); break;
+    default: c->rejected_operator++;   /* one law on this rig: nothing to select */
+    }
+    rig_operator_t_decode_cleanup(&op);
+}
+
+static void publish_status(controller_t *c)
+{
+    timing_summary_t l = timing_summary(&c->lateness), k = timing_summary(&c->compute);
+    rig_status_t s = {
+        .utime = c->last_utime, .seq = c->status_seq++, .mode = c->modes.mode, .law = "cascade",
+        .fault = c->modes.fault, .last_state_seq = c->last_seq,
+        .rejected_state = c->rejected_state, .rejected_target = c->rejected_target,
+        .rejected_operator = c->rejected_operator, .missed_states = c->missed_states,
+        .lateness = { l.count, (int32_t)l.p50, (int32_t)l.p99, (int32_t)l.p999, (int32_t)l.max },
+        .compute = { k.count, (int32_t)k.p50, (int32_t)k.p99, (int32_t)k.p999, (int32_t)k.max },
+        .missed_deadlines = c->missed_deadlines,
+    };
+    /* encode into our own buffer: the generated _publish allocates one per call */
+    int n = rig_status_t_encode(c->status_buf, 0, sizeof c->status_buf, &s);
+    if (n > 0) lcm_publish(c->lcm, c->ch_status, c->status_buf, n);
+}
+
+static bool state_valid(const msg_state_t *s)
+{
+    return s->num_joints == 1 && isfinite(s->position[0]) && isfinite(s->velocity[0]);
+}
+
+/* The plant faults the controller reacts to; a stale command (the plant waiting for us at
+ * start-up) is not one of them. */
+static void watch_plant(controller_t *c, int32_t plant_fault)
+{
+    if (plant_fault & RIG_STATE_T_FAULT_ESTOP) modes_handle(&c->modes, MODES_ESTOP, 0);
+    else if (modes_enabled(&c->modes) &&
+             plant_fault & (RIG_STATE_T_FAULT_COMMAND_INVALID | RIG_STATE_T_FAULT_STALE_CONTROLLER |
+                            RIG_STATE_T_FAULT_DRIVE | RIG_STATE_T_FAULT_BUS | RIG_STATE_T_FAULT_LIMIT))
+        modes_handle(&c->modes, MODES_FAULT, RIG_STATUS_T_FAULT_PLANT);
+}
+
+static void step(controller_t *c)
+{
+    msg_state_t *s = &c->state;
+    c->state_pending = false;
+    c->last_state_mono_us = c->wake_mono_us;
+    if (c->have_state && s->seq == c->last_seq) {   /* lockstep resend: answer again, same bytes */
+        lcm_publish(c->lcm, c->ch_command, c->buf, c->buf_len);
+        return;
+    }
+    if (!state_valid(s)) {
+        c->rejected_state++;
+        modes_handle(&c->modes, MODES_FAULT, RIG_STATUS_T_FAULT_STATE_INVALID);
+        return;
+    }
+    if (c->have_state && s->seq > c->last_seq + 1) c->missed_states += s->seq - c->last_seq - 1;
+    int64_t dt_us = c->have_state && s->utime > c->last_utime ? s->utime - c->last_utime : c->cfg.period_us;
+    bool first = !c->have_state;
+    c->have_state = true;
+    c->last_seq = s->seq;
+    c->last_utime = s->utime;
+    if (first && c->cfg.controller.start_enabled) enable(c);
+    watch_plant(c, s->fault);
+
+    const msg_joint_target_t *t = targets_at(&c->targets, s->utime);
+    c->command.mode = RIG_COMMAND_T_MODE_DISABLED;
+    c->command.value[0] = 0;
+    if (modes_enabled(&c->modes)) {
+        double q_ref = t ? t->position[0] : c->hold_position;
+        double qdot_ff = t ? t->velocity[0] : NAN;
+        c->command.mode = RIG_COMMAND_T_MODE_VOLTAGE;
+        c->command.value[0] = cascade_step(&c->cascade, dt_us, q_ref, qdot_ff, s->position[0], s->velocity[0]);
+    }
+    c->command.utime = s->utime;
+    c->command.state_seq = s->seq;
+    c->buf_len = msg_command_encode(&c->command, c->buf, sizeof c->buf);
+    lcm_publish(c->lcm, c->ch_command, c->buf, c->buf_len);
+    c->command.seq++;
+
+    int64_t compute_us = tick_monotonic_us() - c->wake_mono_us;
+    timing_add(&c->compute, compute_us);
+    if (!c->cli.lockstep) {   /* lockstep utime is sim time: lateness has no meaning there */
+        int64_t late = c->wake_wall_us - s->utime;
+        timing_add(&c->lateness, late);
+        if (late + compute_us > c->cfg.period_us) c->missed_deadlines++;
+    }
+    if (s->utime >= c->next_status_utime) {
+        publish_status(c);
+        c->next_status_utime = s->utime - s->utime % c->cfg.controller.status_period_us +
+                               c->cfg.controller.status_period_us;
+    }
+}
+
+static void write_stats(const controller_t *c, const char *path)
+{
+    FILE *f = fopen(path, "w");
+    if (!f) { fprintf(stderr, "rig-controller: cannot write --stats %s\n", path); return; }
+    fprintf(f, "{\"process\":\"controller\",");
+    timing_json(f, "lateness", &c->lateness);
+    fputc(',', f);
+    timing_json(f, "compute", &c->compute);
+    fprintf(f, ",\"missed\":%lld,\"missed_states\":%lld}\n", (long long)c->missed_deadlines,
+            (long long)c->missed_states);
+    fclose(f);
+}
+
+int main(int argc, char **argv)
+{
+    static controller_t c;
+    static const char *const extra[] = { "--stats=FILE", NULL };
+    const cli_spec_t spec = { "rig-controller", "Answers each RIG_STATE with a RIG_COMMAND from the rig's loops.",
+                              extra, "  --stats FILE      write timing statistics as JSON at exit\n" };
+    cli_parse(&c.cli, &spec, argc, argv, &c.cfg);
+    cli_catch_signals();
+    if (c.cli.realtime && tick_request_realtime(80, c.err, sizeof c.err))
+        fprintf(stderr, "rig-controller: --rt: %s\n", c.err);
+
+    c.lcm = bus_open(bus_url(c.cli.lcm_url), c.err, sizeof c.err);
+    if (!c.lcm) { fprintf(stderr, "rig-controller: %s\n", c.err); return 1; }
+    const char *prefix = c.cfg.channel_prefix;
+    bus_channel(c.ch_state, prefix, "RIG_STATE");
+    bus_channel(c.ch_command, prefix, "RIG_COMMAND");
+    bus_channel(c.ch_target, prefix, "RIG_JOINT_TARGET");
+    bus_channel(c.ch_operator, prefix, "RIG_OPERATOR");
+    bus_channel(c.ch_status, prefix, "RIG_STATUS");
+    lcm_subscription_set_queue_capacity(lcm_subscribe(c.lcm, c.ch_state, on_state, &c), 1);
+    lcm_subscribe(c.lcm, c.ch_target, on_target, &c);
+    lcm_subscribe(c.lcm, c.ch_operator, on_operator, &c);
+
+    fprintf(stderr, "rig-controller: ready on %s (%s)\n", bus_url(c.cli.lcm_url), c.cli.lockstep ? "lockstep" : "real time");
+    modes_init(&c.modes);
+    cascade_init(&c.cascade, &c.cfg.controller.position, &c.cfg.controller.speed, dcaxis_ratio(&c.cfg.axis));
+    targets_init(&c.targets, 1);
+    timing_init(&c.lateness);
+    timing_init(&c.compute);
+    c.command.num_joints = 1;
+    c.last_seq = -1;
+
+    int rc = 0;
+    while (!cli_stopping()) {
+        int n = bus_handle(c.lcm, c.cfg.controller.status_period_us);
+        if (n < 0) { fprintf(stderr, "rig-controller: LCM receive failed\n"); rc = 1; break; }
+        if (c.state_pending) step(&c);
+        if (c.have_state && tick_monotonic_us() - c.last_state_mono_us > c.cfg.controller.state_timeout_us) {
+            if (c.modes.mode == RIG_STATUS_T_MODE_ENABLED || !(c.modes.fault & RIG_STATUS_T_FAULT_STATE_STALE))
+                modes_handle(&c.modes, MODES_FAULT, RIG_STATUS_T_FAULT_STATE_STALE);
+            if (n == 0) publish_status(&c);   /* the plant is silent: keep reporting */
+        }
+    }
+    const char *stats = cli_extra(&c.cli, "--stats");
+    if (stats) write_stats(&c, stats);
+    fprintf(stderr, "rig-controller: %lld commands, %lld states refused, %lld missed\n",
+            (long long)c.command.seq, (long long)c.rejected_state, (long long)c.missed_states);
+    lcm_destroy(c.lcm);
+    return rc;
+}

@@ -1,0 +1,43 @@
+#include "targets.h"
+#include <math.h>
+#include <string.h>
+
+void targets_init(targets_t *t, int num_joints)
+{
+    memset(t, 0, sizeof *t);
+    t->num_joints = num_joints;
+}
+
+bool targets_offer(targets_t *t, const msg_joint_target_t *target)
+{
+    if (target->num_joints != t->num_joints || t->count == TARGETS_CAPACITY) return false;
+    for (int j = 0; j < target->num_joints; j++)
+        if (!isfinite(target->position[j]) || isinf(target->velocity[j])) return false;
+    int i = t->count;
+    while (i > 0 && t->pending[i - 1].utime > target->utime) {   /* insertion keeps utime order */
+        t->pending[i] = t->pending[i - 1];
+        i--;
+    }
+    t->pending[i] = *target;
+    t->count++;
+    return true;
+}
+
+const msg_joint_target_t *targets_at(targets_t *t, int64_t now_us)
+{
+    int due = 0;
+    while (due < t->count && t->pending[due].utime <= now_us) due++;
+    if (due > 0) {
+        t->current = t->pending[due - 1];
+        t->have_current = true;
+        memmove(t->pending, t->pending + due, sizeof t->pending[0] * (size_t)(t->count - due));
+        t->count -= due;
+    }
+    return t->have_current ? &t->current : NULL;
+}
+
+void targets_forget_due(targets_t *t, int64_t now_us)
+{
+    targets_at(t, now_us);
+    t->have_current = false;
+}

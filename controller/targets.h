@@ -1,0 +1,31 @@
+/* targets.h - joint targets scheduled on the state time base. A target takes effect at its
+ * utime; the teleop sends it ahead (its lead), so in lockstep the controller already holds the
+ * target for a state when that state arrives: runs do not depend on message timing. */
+#ifndef HILRIG_TARGETS_H
+#define HILRIG_TARGETS_H
+
+#include <stdbool.h>
+#include <stdint.h>
+#include "msg.h"
+
+#define TARGETS_CAPACITY 32
+
+typedef struct {
+    msg_joint_target_t pending[TARGETS_CAPACITY];   /* sorted by utime */
+    int count;
+    msg_joint_target_t current;                     /* in effect */
+    bool have_current;
+    int num_joints;
+} targets_t;
+
+void targets_init(targets_t *t, int num_joints);
+/* Queues a target. Returns false (and keeps nothing) for a wrong joint count, a non-finite
+ * position, or a full queue. */
+bool targets_offer(targets_t *t, const msg_joint_target_t *target);
+/* Makes every pending target with utime <= NOW_US current; returns the current one or NULL. */
+const msg_joint_target_t *targets_at(targets_t *t, int64_t now_us);
+/* Forgets the current target and those already due at NOW_US (on enable: a target sent while
+ * disabled must not make the axis jump); later ones stay queued. */
+void targets_forget_due(targets_t *t, int64_t now_us);
+
+#endif

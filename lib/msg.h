@@ -1,0 +1,57 @@
+/* msg.h - the messages the 1 kHz loops handle (RIG_STATE, RIG_COMMAND, RIG_JOINT_TARGET) in fixed-capacity structs,
+ * encoded and decoded without allocation. lcm-gen's C decoders malloc every array, which the
+ * 1 kHz path must not do; these produce the same bytes (the wire format is lcm-gen's: the
+ * round-trip unit test holds them to it) and check the type fingerprint. */
+#ifndef HILRIG_MSG_H
+#define HILRIG_MSG_H
+
+#include <stdint.h>
+#include "rig_command_t.h"
+#include "rig_joint_target_t.h"
+#include "rig_state_t.h"
+
+#define MSG_MAX_JOINTS  8
+#define MSG_MAX_SENSORS 16
+#define MSG_NAME_LEN    16
+#define MSG_MAX_BYTES   2048
+
+typedef struct {
+    int64_t utime, seq;
+    int8_t  backend;
+    int32_t num_joints;
+    char    joint_name[MSG_MAX_JOINTS][MSG_NAME_LEN];
+    double  position[MSG_MAX_JOINTS], velocity[MSG_MAX_JOINTS], effort[MSG_MAX_JOINTS],
+            current[MSG_MAX_JOINTS];
+    int8_t  applied_mode;
+    double  applied[MSG_MAX_JOINTS];
+    int32_t num_strain;
+    double  strain[MSG_MAX_SENSORS];
+    int32_t num_force;
+    double  force[MSG_MAX_SENSORS];
+    int64_t command_seq;
+    int32_t fault;
+} msg_state_t;
+
+typedef struct {
+    int64_t utime, seq, state_seq;
+    int8_t  mode;
+    int32_t num_joints;
+    double  value[MSG_MAX_JOINTS];
+} msg_command_t;
+
+typedef struct {
+    int64_t utime, seq;
+    int32_t num_joints;
+    double  position[MSG_MAX_JOINTS], velocity[MSG_MAX_JOINTS];
+} msg_joint_target_t;
+
+/* Return the encoded length, or -1 if BUF is too small or a count exceeds the capacity. */
+int msg_state_encode(const msg_state_t *s, void *buf, int maxlen);
+int msg_command_encode(const msg_command_t *c, void *buf, int maxlen);
+int msg_joint_target_encode(const msg_joint_target_t *t, void *buf, int maxlen);
+/* Return 0, or -1 for a wrong fingerprint, a truncated buffer or a count over the capacity. */
+int msg_state_decode(msg_state_t *s, const void *buf, int len);
+int msg_command_decode(msg_command_t *c, const void *buf, int len);
+int msg_joint_target_decode(msg_joint_target_t *t, const void *buf, int len);
+
+#endif

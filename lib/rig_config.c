@@ -1,0 +1,76 @@
+#include "rig_config.h"
+#include <float.h>
+#include <libgen.h>
+#include <stddef.h>
+#include <stdio.h>
+#include <string.h>
+
+#define OFF(member) offsetof(rig_config_t, member)
+#define NUM(key, member, lo, hi, dflt) { key, CONFIG_DOUBLE, OFF(member), 0, lo, hi, dflt }
+#define INT(key, member, lo, hi, dflt) { key, CONFIG_INT, OFF(member), 0, lo, hi, dflt }
+#define BOOL(key, member, dflt)        { key, CONFIG_BOOL, OFF(member), 0, 0, 0, dflt }
+#define STR(key, member, dflt)         { key, CONFIG_STRING, OFF(member), sizeof(((rig_config_t *)0)->member), 0, 0, dflt }
+#define POS DBL_MIN       /* strictly positive */
+#define BIG 1e12
+
+#define PID(prefix, member) \
+    NUM(prefix ".kp", member.kp, -BIG, BIG, NULL), \
+    NUM(prefix ".ki", member.ki, -BIG, BIG, "0"), \
+    NUM(prefix ".kd", member.kd, -BIG, BIG, "0"), \
+    NUM(prefix ".derivative_hz", member.derivative_hz, 0, 1e6, "0"), \
+    NUM(prefix ".limit", member.limit, POS, BIG, NULL)
+
+static const config_field_t rig_fields[] = {
+    STR("rig.name", name, NULL),
+    STR("rig.joint", joint, NULL),
+    INT("rig.period_us", period_us, 100, 1000000, "1000"),
+    STR("rig.channel_prefix", channel_prefix, ""),
+
+    NUM("axis.motor.resistance", axis.resistance, POS, BIG, NULL),
+    NUM("axis.motor.inductance", axis.inductance, POS, BIG, NULL),
+    NUM("axis.motor.back_emf", axis.back_emf, POS, BIG, NULL),
+    NUM("axis.motor.torque_constant", axis.torque_constant, POS, BIG, NULL),
+    NUM("axis.motor.inertia", axis.inertia, POS, BIG, NULL),
+    NUM("axis.motor.viscous_friction", axis.viscous_friction, 0, BIG, NULL),
+    NUM("axis.motor.supply_voltage", axis.supply_voltage, POS, BIG, NULL),
+    NUM("axis.transmission.reducer", axis.reducer, POS, 1e3, NULL),
+    NUM("axis.transmission.pulley_in", axis.pulley_in, POS, 10, NULL),
+    NUM("axis.transmission.pulley_out", axis.pulley_out, POS, 10, NULL),
+    NUM("plant.initial_position", plant.initial_position, -1e3, 1e3, "0"),
+    INT("plant.watchdog_us", plant.watchdog_us, 1, 10000000, "5000"),
+    INT("plant.lockstep_resend_us", plant.lockstep_resend_us, 1000, 10000000, "100000"),
+    NUM("plant.duration_s", plant.duration_s, 0, 1e7, "0"),
+    NUM("plant.rtol", plant.rtol, 1e-14, 1e-2, "1e-8"),
+    NUM("plant.atol", plant.atol, 1e-16, 1, "1e-10"),
+
+    PID("controller.position", controller.position),
+    PID("controller.speed", controller.speed),
+    INT("controller.state_timeout_us", controller.state_timeout_us, 1000, 60000000, "50000"),
+    INT("controller.status_period_us", controller.status_period_us, 1000, 10000000, "20000"),
+    BOOL("controller.start_enabled", controller.start_enabled, "false"),
+
+    NUM("teleop.rate_hz", teleop.rate_hz, 0.1, 10000, "100"),
+    INT("teleop.lead_us", teleop.lead_us, 0, 10000000, "10000"),
+    STR("teleop.script", teleop.script, ""),
+};
+
+int rig_config_load(rig_config_t *cfg, const char *path, const char *const *overrides,
+                    size_t num_overrides, char err[CONFIG_ERROR_LEN])
+{
+    memset(cfg, 0, sizeof *cfg);
+    if (config_load(cfg, rig_fields, sizeof rig_fields / sizeof rig_fields[0], path, overrides,
+                    num_overrides, err))
+        return -1;
+    /* A relative script path is relative to the config file, so a rig folder can move whole. */
+    if (cfg->teleop.script[0] && cfg->teleop.script[0] != '/') {
+        char dir[256], joined[512];
+        snprintf(dir, sizeof dir, "%s", path);
+        snprintf(joined, sizeof joined, "%s/%s", dirname(dir), cfg->teleop.script);
+        if (strlen(joined) >= sizeof cfg->teleop.script) {
+            snprintf(err, CONFIG_ERROR_LEN, "%s: teleop.script = %s: path too long", path, cfg->teleop.script);
+            return -1;
+        }
+        snprintf(cfg->teleop.script, sizeof cfg->teleop.script, "%s", joined);
+    }
+    return 0;
+}

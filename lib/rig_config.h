@@ -1,0 +1,47 @@
+/* rig_config.h - one rig's YAML file (config/<rig>.yaml) as a struct. Every process loads the
+ * whole file, so a typo anywhere is caught by whichever process starts first. */
+#ifndef HILRIG_RIG_CONFIG_H
+#define HILRIG_RIG_CONFIG_H
+
+#include <stdbool.h>
+#include <stdint.h>
+#include "config.h"
+#include "dcaxis.h"
+#include "pid.h"
+
+typedef struct {
+    char    name[32];
+    char    joint[16];            /* joint name reported in RIG_STATE */
+    int64_t period_us;            /* the plant's tick */
+    char    channel_prefix[32];   /* prepended to every RIG_* channel */
+    dcaxis_params_t axis;         /* the physical axis: the sim integrates it, the controller
+                                     converts joint to motor speed with its ratio */
+
+    struct {
+        double  initial_position;     /* joint angle at t = 0, rad */
+        int64_t watchdog_us;          /* command older than this: zero actuation */
+        int64_t lockstep_resend_us;   /* lockstep: republish the state this often while waiting */
+        double  duration_s;           /* stop after this much sim time; 0 = run until signalled */
+        double  rtol, atol;           /* CVODE tolerances */
+    } plant;
+
+    struct {
+        pid_gains_t position;         /* joint rad -> joint speed reference rad/s */
+        pid_gains_t speed;            /* motor rad/s -> armature voltage V */
+        int64_t state_timeout_us;     /* no state for this long while enabled: FAULT */
+        int64_t status_period_us;     /* RIG_STATUS period, state time base */
+        bool    start_enabled;        /* enable at start-up, as if an operator had */
+    } controller;
+
+    struct {
+        double  rate_hz;              /* target stream rate */
+        int64_t lead_us;              /* targets are sent this long before they take effect */
+        char    script[256];          /* CSV script, relative to the config file's folder */
+    } teleop;
+} rig_config_t;
+
+/* Returns 0, or -1 with a one-line message naming file, key and value. */
+int rig_config_load(rig_config_t *cfg, const char *path, const char *const *overrides,
+                    size_t num_overrides, char err[CONFIG_ERROR_LEN]);
+
+#endif

@@ -1,0 +1,258 @@
+/* rig-plant: the clock of the rig. Ticks at the rig's period, publishes RIG_STATE every tick,
+ * and applies the RIG_COMMAND that answers it through the watchdog.
+ *   real time: ticks paced by clock_nanosleep; a command switches the held input at the moment
+ *              it arrives (the zero-order hold is piecewise within a tick);
+ *   lockstep:  state k is published, the plant waits for the command computed from it, then
+ *              integrates one tick: deterministic and faster than real time. */
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include "bus.h"
+#include "cli.h"
+#include "msg.h"
+#include "rig_operator_t.h"
+#include "sim.h"
+#include "tick.h"
+#include "timing.h"
+#include "watchdog.h"
+
+#define LATENCY_RING 64
+
+typedef struct {
+    rig_config_t cfg;
+    cli_t cli;
+    lcm_t *lcm;
+    char ch_state[BUS_CHANNEL_LEN], ch_command[BUS_CHANNEL_LEN], ch_operator[BUS_CHANNEL_LEN];
+
+    sim_t *sim;
+    watchdog_t wd;
+    double ratio;               /* joint / motor */
+    int64_t k;                  /* seq of the newest state */
+    int64_t wall0_us;           /* utime of tick 0 in real time; 0 in lockstep */
+    int64_t start_mono_us;
+    double u;                   /* input held now (V), after saturation */
+    int8_t mode;
+    int64_t command_seq;
+    bool estop;
+
+    bool pending;               /* a command arrived and waits to be applied */
+    msg_command_t incoming;
+    int64_t arrival_mono_us;
+
+    msg_state_t state;
+    uint8_t buf[MSG_MAX_BYTES];
+    int buf_len;
+
+    int64_t published_mono_us[LATENCY_RING];
+    timing_hist_t lateness, command_latency;
+    int64_t missed;
+    char err[256];
+} plant_t;
+
+static void on_command(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
+{
+    plant_t *p = user;
+    if (msg_command_decode(&p->incoming, rbuf->data, (int)rbuf->data_size)) {
+        p->wd.rejected++;
+        p->wd.fault |= RIG_STATE_T_FAULT_COMMAND_INVALID;
+        return;
+    }
+    p->pending = true;
+    p->arrival_mono_us = tick_monotonic_us();
+}
+
+static void on_operator(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
+{
+    plant_t *p = user;
+    rig_operator_t op;
+    if (rig_operator_t_decode(rbuf->data, 0, (int)rbuf->data_size, &op) < 0) return;
+    if (op.action == RIG_OPERATOR_T_ACTION_ESTOP) p->estop = true;
+    if (op.action == RIG_OPERATOR_T_ACTION_RESET) p->estop = false;
+    rig_operator_t_decode_cleanup(&op);
+}
+
+static void axis_derivative(const void *params, const double *x, const double *u, double *dx)
+{
+    dcaxis_derivative(params, x, u[0], dx);
+}
+
+static void axis_jacobian(const void *params, const double *x, const double *u, double *a)
+{
+    dcaxis_jacobian(params, (double (*)[DCAXIS_NX])a);
+}
+
+static int64_t sim_us(const plant_t *p, int64_t seq) { return seq * p->cfg.period_us; }
+
+/* Decides the input held from sim time NOW_US on, for the tick that starts at TICK_US. */
+static void decide_input(plant_t *p, int64_t tick_us)
+{
+    double value[MSG_MAX_JOINTS];
+    p->mode = watchdog_output(&p->wd, tick_us, value, &p->command_seq);
+    if (p->estop) {
+        p->mode = RIG_COMMAND_T_MODE_DISABLED;
+        value[0] = 0;
+    }
+    p->u = p->mode == RIG_COMMAND_T_MODE_VOLTAGE ? dcaxis_clamp_voltage(&p->cfg.axis, value[0]) : 0;
+}
+
+static int advance(plant_t *p, int64_t t_us)
+{
+    double t = (double)t_us * 1e-6;
+    if (t <= sim_time(p->sim)) return 0;
+    return sim_advance(p->sim, t, &p->u, p->err, sizeof p->err);
+}
+
+static void fill_state(plant_t *p)
+{
+    const double *x = sim_state(p->sim);
+    const dcaxis_params_t *a = &p->cfg.axis;
+    msg_state_t *s = &p->state;
+    s->utime = p->wall0_us + sim_us(p, p->k);
+    s->seq = p->k;
+    s->position[0] = p->cfg.plant.initial_position + p->ratio * x[DCAXIS_THETA];
+    s->velocity[0] = p->ratio * x[DCAXIS_W];
+    s->effort[0] = a->torque_constant * x[DCAXIS_I] / p->ratio;   /* ideal transmission */
+    s->current[0] = x[DCAXIS_I];
+    s->applied_mode = p->mode;
+    s->applied[0] = p->u;
+    s->command_seq = p->command_seq;
+    s->fault = p->wd.fault | (p->estop ? RIG_STATE_T_FAULT_ESTOP : 0);
+}
+
+static void publish(plant_t *p)
+{
+    fill_state(p);
+    watchdog_published(&p->wd, p->k);
+    p->buf_len = msg_state_encode(&p->state, p->buf, sizeof p->buf);
+    p->published_mono_us[p->k % LATENCY_RING] = tick_monotonic_us();
+    lcm_publish(p->lcm, p->ch_state, p->buf, p->buf_len);
+}
+
+/* Offers the pending command; returns true if accepted. In real time the input switches at the
+ * arrival time, so the tick is integrated piecewise. */
+static bool take_command(plant_t *p, int64_t tick_us, bool realtime)
+{
+    p->pending = false;
+    if (watchdog_offer(&p->wd, &p->incoming)) return false;
+    int64_t seq = p->incoming.state_seq;
+    if (p->k - seq < LATENCY_RING)
+        timing_add(&p->command_latency, p->arrival_mono_us - p->published_mono_us[seq % LATENCY_RING]);
+    if (realtime) {
+        int64_t at = p->arrival_mono_us - p->start_mono_us;
+        if (at > tick_us + p->cfg.period_us) at = tick_us + p->cfg.period_us;
+        if (advance(p, at)) return false;
+    }
+    decide_input(p, tick_us);
+    return true;
+}
+
+static bool done(const plant_t *p)
+{
+    return cli_stopping() ||
+           (p->cfg.plant.duration_s > 0 && (double)sim_us(p, p->k) * 1e-6 >= p->cfg.plant.duration_s - 1e-9);
+}
+
+static int run_realtime(plant_t *p)
+{
+    tick_t tick;
+    p->start_mono_us = tick_monotonic_us();
+    p->wall0_us = tick_wall_us();
+    tick_init(&tick, p->cfg.period_us, p->start_mono_us);
+    tick.count = 1;
+    publish(p);
+    while (!done(p)) {
+        int64_t tick_us = sim_us(p, p->k);
+        for (int64_t left; (left = tick_deadline_us(&tick) - tick_monotonic_us()) > 0 && !cli_stopping();) {
+            if (bus_handle(p->lcm, left) < 0) { snprintf(p->err, sizeof p->err, "LCM receive failed"); return -1; }
+            if (p->pending) take_command(p, tick_us, true);
+        }
+        timing_add(&p->lateness, tick_wait(&tick, &p->missed));
+        int64_t next = tick.count - 1;   /* skips ticks the process slept through */
+        if (advance(p, sim_us(p, next))) return -1;
+        p->k = next;
+        decide_input(p, sim_us(p, p->k));
+        publish(p);
+    }
+    return 0;
+}
+
+static int run_lockstep(plant_t *p)
+{
+    publish(p);
+    while (!done(p)) {
+        bool answered = false;
+        while (!answered && !cli_stopping()) {
+            int rc = bus_handle(p->lcm, p->cfg.plant.lockstep_resend_us);
+            if (rc < 0) { snprintf(p->err, sizeof p->err, "LCM receive failed"); return -1; }
+            if (rc == 0) {   /* lost or not yet listening: say state k again */
+                lcm_publish(p->lcm, p->ch_state, p->buf, p->buf_len);
+                continue;
+            }
+            if (p->pending && take_command(p, sim_us(p, p->k), false))
+                answered = p->wd.command.state_seq == p->k;
+        }
+        if (!answered) break;
+        if (advance(p, sim_us(p, p->k + 1))) return -1;
+        p->k++;
+        publish(p);
+    }
+    return 0;
+}
+
+static void write_stats(const plant_t *p, const char *path)
+{
+    FILE *f = fopen(path, "w");
+    if (!f) { fprintf(stderr, "rig-plant: cannot write --stats %s\n", path); return; }
+    fprintf(f, "{\"process\":\"plant\",");
+    timing_json(f, "lateness", &p->lateness);
+    fputc(',', f);
+    timing_json(f, "command_latency", &p->command_latency);
+    fprintf(f, ",\"missed\":%lld,\"states\":%lld,\"rejected\":%lld}\n", (long long)p->missed,
+            (long long)p->k + 1, (long long)p->wd.rejected);
+    fclose(f);
+}
+
+int main(int argc, char **argv)
+{
+    static plant_t p;   /* large histograms: static, not on the stack */
+    static const char *const extra[] = { "--stats=FILE", NULL };
+    const cli_spec_t spec = { "rig-plant", "Simulates the rig's axis and publishes RIG_STATE each tick.",
+                              extra, "  --stats FILE      write timing statistics as JSON at exit\n" };
+    cli_parse(&p.cli, &spec, argc, argv, &p.cfg);
+    cli_catch_signals();
+
+    if (p.cli.realtime && tick_request_realtime(80, p.err, sizeof p.err))
+        fprintf(stderr, "rig-plant: --rt: %s\n", p.err);
+    p.lcm = bus_open(bus_url(p.cli.lcm_url), p.err, sizeof p.err);
+    if (!p.lcm) { fprintf(stderr, "rig-plant: %s\n", p.err); return 1; }
+    bus_channel(p.ch_state, p.cfg.channel_prefix, "RIG_STATE");
+    bus_channel(p.ch_command, p.cfg.channel_prefix, "RIG_COMMAND");
+    bus_channel(p.ch_operator, p.cfg.channel_prefix, "RIG_OPERATOR");
+    lcm_subscription_set_queue_capacity(lcm_subscribe(p.lcm, p.ch_command, on_command, &p), 1);
+    lcm_subscribe(p.lcm, p.ch_operator, on_operator, &p);
+
+    fprintf(stderr, "rig-plant: ready on %s (%s)\n", bus_url(p.cli.lcm_url), p.cli.lockstep ? "lockstep" : "real time");
+    p.ratio = dcaxis_ratio(&p.cfg.axis);
+    double x0[DCAXIS_NX] = { 0, 0, 0 };
+    sim_model_t model = { DCAXIS_NX, 1, &p.cfg.axis, axis_derivative, axis_jacobian };
+    p.sim = sim_create(&model, x0, p.cfg.plant.rtol, p.cfg.plant.atol, p.err, sizeof p.err);
+    if (!p.sim) { fprintf(stderr, "rig-plant: %s\n", p.err); return 1; }
+    watchdog_init(&p.wd, p.cfg.plant.watchdog_us, p.cfg.period_us, 1, 1u << RIG_COMMAND_T_MODE_VOLTAGE);
+    timing_init(&p.lateness);
+    timing_init(&p.command_latency);
+    p.command_seq = -1;
+    p.state.backend = RIG_STATE_T_BACKEND_SIM;
+    p.state.num_joints = 1;
+    snprintf(p.state.joint_name[0], MSG_NAME_LEN, "%s", p.cfg.joint);
+
+    int rc = p.cli.lockstep ? run_lockstep(&p) : run_realtime(&p);
+    if (rc) fprintf(stderr, "rig-plant: %s\n", p.err);
+    const char *stats = cli_extra(&p.cli, "--stats");
+    if (stats) write_stats(&p, stats);
+    fprintf(stderr, "rig-plant: %lld states, %lld commands refused, %lld ticks missed\n",
+            (long long)p.k + 1, (long long)p.wd.rejected, (long long)p.missed);
+    sim_destroy(p.sim);
+    lcm_destroy(p.lcm);
+    return rc ? 1 : 0;
+}

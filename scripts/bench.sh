@@ -1,0 +1,311 @@
+#!/usr/bin/env bash
+# bench.sh - hilrig timing against two baselines measured in the same run. A benchmark, never a
+# pass/fail test: it prints numbers and ratios and exits 0 unless it could not run at all.
+#
+#   (a) cyclictest at 1 kHz, SCHED_FIFO 80, mlockall, 10 s: the wake-up floor of this kernel
+#   (b) rig-plant + rig-controller, config/probe.yaml, --rt, 10 s: tick / wake-up lateness,
+#       controller compute and the plant-measured state -> command latency (--stats files)
+#   (c) rig-pingpong: 20000 raw LCM round trips of 200 bytes: the floor of the bus
+#
+# Usage: make bench   (or scripts/bench.sh from the repo root, after make)
+# Environment:
+#   BENCH_PORT=7790    first of two udpm ports (rig, ping-pong), ttl=0
+#   BENCH_PM_QOS=1     hold /dev/cpu_dma_latency at 0 us during all three runs (what cyclictest
+#                      does on its own by default); unset, all three run on the untuned system,
+#                      which is what the rig processes get in normal use.
+# Output: a table on stdout; build/bench/bench.json plus the raw files beside it.
+set -u
+
+cd "$(dirname "$0")/.." || exit 1
+OUT=build/bench
+BIN=build/bin
+PORT=${BENCH_PORT:-7790}
+RIG_URL="udpm://239.255.76.67:$PORT?ttl=0"
+PP_URL="udpm://239.255.76.67:$((PORT + 1))?ttl=0"
+PRIO=80
+DURATION_S=10
+PP_COUNT=20000
+PP_SIZE=200
+
+say() { echo "bench: $*"; }
+
+# --- children: remember every one, kill them all on any exit ------------------------------------
+children=()
+cleanup() {
+    local pids=("${children[@]}") pid
+    for pid in "${pids[@]}"; do kill -TERM "$pid" 2>/dev/null; done
+    for pid in "${pids[@]}"; do wait_or_kill "$pid" 5; done   # > timeout -k 3
+}
+trap cleanup EXIT
+trap 'say "interrupted"; exit 130' INT TERM
+
+# Waits up to $2 seconds for child $1, SIGKILL after that; sets WAIT_RC and forgets the pid so
+# that cleanup never signals a number the system may have handed to someone else.
+wait_or_kill() {
+    local pid=$1 left=$(( $2 * 10 )) keep=() p
+    while kill -0 "$pid" 2>/dev/null && [ "$left" -gt 0 ]; do sleep 0.1; left=$((left - 1)); done
+    kill -0 "$pid" 2>/dev/null && { say "pid $pid did not exit, killing it"; kill -KILL "$pid" 2>/dev/null; }
+    wait "$pid" 2>/dev/null; WAIT_RC=$?
+    for p in "${children[@]}"; do [ "$p" != "$pid" ] && keep+=("$p"); done
+    children=("${keep[@]}")
+}
+
+mkdir -p "$OUT" || exit 1
+rm -f "$OUT"/cyclictest.hist "$OUT"/cyclictest.log "$OUT"/plant.json "$OUT"/controller.json \
+      "$OUT"/plant.log "$OUT"/controller.log "$OUT"/pingpong.json "$OUT"/pingpong.log \
+      "$OUT"/echo.log "$OUT"/bench.json
+notes=()
+
+# --- conditions -----------------------------------------------------------------------------
+# SCHED_FIFO: the same answer for every process, so ask once (chrt is util-linux, always there).
+if chrt -f "$PRIO" true 2>/dev/null; then
+    rt=1
+else
+    rt=0
+    notes+=("SCHED_FIFO $PRIO refused (not root / no CAP_SYS_NICE): every run is at normal priority")
+    say "warning: ${notes[-1]}"
+fi
+
+pm_qos=0
+ct_pm=(--default-system)          # cyclictest would otherwise hold cpu_dma_latency=0 for itself only
+if [ "${BENCH_PM_QOS:-0}" = 1 ]; then
+    # The request lasts while the file is open: fd 9 stays open, inherited, until this script ends.
+    if [ -w /dev/cpu_dma_latency ] && exec 9>/dev/cpu_dma_latency && printf '0' >&9; then
+        pm_qos=1
+        ct_pm=()
+        notes+=("/dev/cpu_dma_latency held at 0 us for all runs (BENCH_PM_QOS=1)")
+    else
+        notes+=("BENCH_PM_QOS=1 but /dev/cpu_dma_latency is not writable: untuned system")
+        say "warning: ${notes[-1]}"
+    fi
+fi
+
+# Multicast: LCM udpm needs a route for 239.0.0.0/8 (a host without a default route has none).
+mcast=1
+if ! ip route get 239.255.76.67 >/dev/null 2>&1; then
+    if [ "$(id -u)" -eq 0 ]; then
+        say "no multicast route: adding it (ip link set lo up; ip route add 239.0.0.0/8 dev lo)"
+        ip link set lo up && ip route add 239.0.0.0/8 dev lo || mcast=0
+        notes+=("added multicast route 239.0.0.0/8 dev lo")
+    else
+        mcast=0
+    fi
+    if [ "$mcast" = 0 ]; then
+        notes+=("no multicast route: run 'sudo ip link set lo up && sudo ip route add 239.0.0.0/8 dev lo'")
+        say "error: ${notes[-1]}; skipping the rig and ping-pong runs"
+    fi
+fi
+
+# --- (a) cyclictest -----------------------------------------------------------------------------
+ct_rt=0
+if ! command -v cyclictest >/dev/null; then
+    notes+=("cyclictest not found (package rt-tests; scripts/install-deps.sh)")
+    say "error: ${notes[-1]}"
+else
+    say "(a) cyclictest: 1 kHz for ${DURATION_S} s..."
+    ct=(cyclictest -m -i 1000 -D "$DURATION_S" -q -h 10000 --histfile="$OUT/cyclictest.hist" "${ct_pm[@]}")
+    [ "$rt" = 1 ] && { ct+=(-p "$PRIO"); ct_rt=1; }
+    echo "${ct[*]}" >"$OUT/cyclictest.log"
+    timeout -k 3 $((DURATION_S + 20)) "${ct[@]}" >>"$OUT/cyclictest.log" 2>&1 & children+=($!)
+    wait_or_kill "${children[-1]}" $((DURATION_S + 25))
+    if [ "$WAIT_RC" -ne 0 ]; then
+        if grep -q "Unable to change scheduling policy" "$OUT/cyclictest.log"; then
+            # It checks for SCHED_FIFO permission at start even without -p: no unprivileged run.
+            notes+=("cyclictest not measured: it refuses to start without SCHED_FIFO permission, even without -p; run as root or raise 'ulimit -r'")
+        else
+            notes+=("cyclictest exited with $WAIT_RC, see $OUT/cyclictest.log")
+        fi
+        say "error: ${notes[-1]}"
+    fi
+fi
+
+# --- (b) the rig --------------------------------------------------------------------------------
+rig_ok=1
+for f in "$BIN/rig-plant" "$BIN/rig-controller" config/probe.yaml; do
+    [ -e "$f" ] || { rig_ok=0; notes+=("rig not measured: $f is missing"); say "${notes[-1]}"; }
+done
+if [ "$rig_ok" = 1 ] && [ "$mcast" = 1 ]; then
+    say "(b) rig: plant + controller, --rt, ${DURATION_S} s on $RIG_URL..."
+    common=(--config config/probe.yaml --lcm-url "$RIG_URL" --set plant.duration_s="$DURATION_S")
+    [ "$rt" = 1 ] && common+=(--rt)
+    # Controller first so that it is listening when the first state goes out; timeout caps both.
+    timeout -k 3 60 "$BIN/rig-controller" "${common[@]}" --stats "$OUT/controller.json" \
+        >"$OUT/controller.log" 2>&1 & children+=($!); ctl=$!
+    sleep 0.5
+    timeout -k 3 $((DURATION_S + 30)) "$BIN/rig-plant" "${common[@]}" --stats "$OUT/plant.json" \
+        >"$OUT/plant.log" 2>&1 & children+=($!); plant=$!
+    wait_or_kill "$plant" $((DURATION_S + 35))
+    [ "$WAIT_RC" -ne 0 ] && { notes+=("rig-plant exited with $WAIT_RC, see $OUT/plant.log"); say "${notes[-1]}"; }
+    kill -TERM "$ctl" 2>/dev/null
+    wait_or_kill "$ctl" 5
+    # 143 = our SIGTERM through timeout(1): expected.
+    [ "$WAIT_RC" -ne 0 ] && [ "$WAIT_RC" -ne 143 ] && { notes+=("rig-controller exited with $WAIT_RC, see $OUT/controller.log"); say "${notes[-1]}"; }
+    for p in plant controller; do
+        [ -s "$OUT/$p.json" ] || { notes+=("no stats from rig-$p ($OUT/$p.json missing: does it support --stats?), see $OUT/$p.log"); say "${notes[-1]}"; }
+    done
+fi
+
+# --- (c) ping-pong ------------------------------------------------------------------------------
+if [ ! -x "$BIN/rig-pingpong" ]; then
+    notes+=("ping-pong not measured: $BIN/rig-pingpong is missing (run make all)")
+    say "${notes[-1]}"
+elif [ "$mcast" = 1 ]; then
+    say "(c) ping-pong: $PP_COUNT round trips of $PP_SIZE bytes on $PP_URL..."
+    pprt=(); [ "$rt" = 1 ] && pprt=(--rt)
+    "$BIN/rig-pingpong" --echo --lcm-url "$PP_URL" --idle-s 10 "${pprt[@]}" >"$OUT/echo.log" 2>&1 & children+=($!); echo_pid=$!
+    timeout -k 3 90 "$BIN/rig-pingpong" --count "$PP_COUNT" --size "$PP_SIZE" --lcm-url "$PP_URL" \
+        "${pprt[@]}" --json "$OUT/pingpong.json" >"$OUT/pingpong.log" 2>&1 & children+=($!)
+    wait_or_kill "${children[-1]}" 95
+    [ "$WAIT_RC" -ne 0 ] && { notes+=("rig-pingpong exited with $WAIT_RC: $(tail -n 1 "$OUT/pingpong.log")"); say "${notes[-1]}"; }
+    kill -TERM "$echo_pid" 2>/dev/null
+    wait_or_kill "$echo_pid" 3
+fi
+cleanup
+
+# --- table, ratios, bench.json ------------------------------------------------------------------
+notes_file="$OUT/notes.txt"
+printf '%s\n' "${notes[@]}" >"$notes_file"
+OUT="$OUT" RT="$rt" CT_RT="$ct_rt" PM_QOS="$pm_qos" PRIO="$PRIO" DURATION_S="$DURATION_S" \
+PP_COUNT="$PP_COUNT" PP_SIZE="$PP_SIZE" RIG_URL="$RIG_URL" PP_URL="$PP_URL" python3 - <<'EOF'
+import json, os, platform
+
+out = os.environ["OUT"]
+notes = [l for l in open(os.path.join(out, "notes.txt")).read().splitlines() if l]
+KEYS = ("count", "p50", "p99", "p999", "max")
+
+def load(name):
+    path = os.path.join(out, name)
+    try:
+        with open(path) as f:
+            return json.load(f)
+    except FileNotFoundError:
+        return None
+    except ValueError as e:
+        notes.append("%s is not valid JSON (%s)" % (path, e))
+        return None
+
+def cyclictest(path):
+    """Quantiles from cyclictest's 1 us histogram, with the rule of lib/timing.c: the bin
+    holding the ceil(q*n)-th sample, capped by the exact max. Overflows count as >= max."""
+    try:
+        lines = open(path).read().splitlines()
+    except FileNotFoundError:
+        return None
+    bins, overflow, mx = [], 0, None
+    for l in lines:
+        if l.startswith("# Max Latencies:"):
+            mx = int(l.split(":")[1].split()[0])
+        elif l.startswith("# Histogram Overflows:"):
+            overflow = int(l.split(":")[1].split()[0])
+        elif l and not l.startswith("#"):
+            f = l.split()
+            bins.append((int(f[0]), int(f[1])))
+    n = sum(c for _, c in bins) + overflow
+    if n == 0 or mx is None:
+        notes.append("cyclictest histogram %s is empty" % path)
+        return None
+    def q(p):
+        rank, seen = max(1, int(p * n + 0.999999)), 0
+        for b, c in bins:
+            seen += c
+            if seen >= rank:
+                return min(b, mx)
+        return mx
+    return {"count": n, "p50": q(0.5), "p99": q(0.99), "p999": q(0.999), "max": mx,
+            "overflows": overflow}
+
+ct = cyclictest(os.path.join(out, "cyclictest.hist"))
+plant, ctl, pp = load("plant.json"), load("controller.json"), load("pingpong.json")
+
+def part(obj, key):
+    d = obj.get(key) if isinstance(obj, dict) else None
+    if isinstance(d, dict) and all(isinstance(d.get(k), (int, float)) for k in KEYS):
+        return d
+    if obj is not None:
+        notes.append("%s stats have no complete '%s' (want %s)" % (obj.get("process", "?"), key, ", ".join(KEYS)))
+    return None
+
+rows = [
+    ("cyclictest wake-up lateness", ct),
+    ("plant tick lateness", part(plant, "lateness")),
+    ("controller wake-up lateness", part(ctl, "lateness")),
+    ("controller compute", part(ctl, "compute")),
+    ("plant state->command latency", part(plant, "command_latency")),
+    ("ping-pong RTT (%s B)" % os.environ["PP_SIZE"], pp),
+]
+
+def ratio(a, b, k):
+    if not a or not b or not b.get(k):
+        return None
+    return round(a[k] / b[k], 2)
+
+plant_lat, ctl_lat, cmd_lat = rows[1][1], rows[2][1], rows[4][1]
+ratios = {
+    "controller_lateness_over_cyclictest": {k: ratio(ctl_lat, ct, k) for k in ("p50", "p99", "max")},
+    "plant_lateness_over_cyclictest": {k: ratio(plant_lat, ct, k) for k in ("p50", "p99", "max")},
+    "command_latency_over_pingpong_rtt": {k: ratio(cmd_lat, pp, k) for k in ("p50", "p99")},
+}
+# What the rig processes measure (plant/main.c, controller/main.c): the controller's lateness is
+# its wake-up wall time minus the state's utime, i.e. the plant's tick time; the plant's
+# command latency runs from just before it publishes state k to the arrival of the command
+# answering k, both on CLOCK_MONOTONIC.
+wake_note = ("cyclictest and the plant's tick lateness are the same quantity (timer wake-up after "
+             "an absolute deadline). The controller's wake-up lateness is counted from the plant's "
+             "tick time, so it also holds the plant's own lateness, its integration step and one "
+             "LCM hop: expect it above cyclictest.")
+path_note = ("state->command is a round trip, not one-way: the plant times it from just before it "
+             "publishes a state to the arrival of the command computed from it (plant -> "
+             "controller -> plant); ping-pong is also a round trip, through a zero-work echo. The "
+             "ratio is like for like: the excess is the controller's wake-up and compute.")
+
+rt = os.environ["RT"] == "1"
+cond = "%s, 1 kHz, %s s runs, %s" % (
+    "SCHED_FIFO %s + mlockall" % os.environ["PRIO"] if rt else "normal priority (SCHED_FIFO refused)",
+    os.environ["DURATION_S"],
+    "cpu_dma_latency held at 0" if os.environ["PM_QOS"] == "1" else "untuned power management")
+print()
+print("bench: " + cond)
+print("%-32s %8s %7s %7s %7s %7s  (us)" % ("", "count", "p50", "p99", "p99.9", "max"))
+for name, d in rows:
+    if d:
+        print("%-32s %8d %7d %7d %7d %7d" % ((name,) + tuple(int(d[k]) for k in KEYS)))
+    else:
+        print("%-32s %8s" % (name, "not measured"))
+if plant or ctl:
+    print("missed ticks: plant %s, controller %s" % ((plant or {}).get("missed", "?"), (ctl or {}).get("missed", "?")))
+if pp:
+    print("ping-pong lost: %s of %s" % (pp.get("lost"), pp.get("sent", pp.get("count"))))
+
+def fmt(r):
+    return "  ".join("%s x%s" % (k, "n/a" if v is None else v) for k, v in r.items())
+print()
+print("controller wake-up lateness / cyclictest:    " + fmt(ratios["controller_lateness_over_cyclictest"]))
+print("  (plant tick lateness / cyclictest:          " + fmt(ratios["plant_lateness_over_cyclictest"]) + ")")
+print("  " + wake_note)
+print("plant state->command / ping-pong RTT:        " + fmt(ratios["command_latency_over_pingpong_rtt"]))
+print("  " + path_note)
+for n in notes:
+    print("note: " + n)
+
+bench = {
+    "conditions": {"realtime": rt, "priority": int(os.environ["PRIO"]) if rt else None,
+                   "cyclictest_realtime": os.environ["CT_RT"] == "1",
+                   "cpu_dma_latency_0": os.environ["PM_QOS"] == "1",
+                   "duration_s": int(os.environ["DURATION_S"]),
+                   "kernel": platform.release(), "cpus": os.cpu_count(),
+                   "rig_url": os.environ["RIG_URL"], "pingpong_url": os.environ["PP_URL"]},
+    "unit": "us",
+    "cyclictest": ct,
+    "plant": plant,
+    "controller": ctl,
+    "pingpong": pp,
+    "ratios": ratios,
+    "lateness_meaning": wake_note,
+    "command_latency_path": path_note,
+    "notes": notes,
+}
+with open(os.path.join(out, "bench.json"), "w") as f:
+    json.dump(bench, f, indent=2)
+    f.write("\n")
+print("bench: wrote %s (raw files beside it)" % os.path.join(out, "bench.json"))
+EOF

@@ -1,0 +1,110 @@
+#!/usr/bin/env bash
+# Runs one rig: lcm-logger, controller, teleop, then the plant (the clock) last, once the others
+# are listening. Stops everything on Ctrl-C / SIGTERM or when the plant ends, by PID; reports
+# every child that failed and exits non-zero if one did.
+#
+#   scripts/launch.sh RIG [--lockstep] [--rt] [--out DIR] [--lcm-url URL] [--duration S]
+#                         [--set KEY=VALUE]... [--no-teleop] [--no-logger]
+# RIG is a name in config/ (probe) or a path to a YAML file. Logs go to DIR (default
+# build/run/RIG): log.lcm and one NAME.log per process.
+set -u
+here=$(cd "$(dirname "$0")/.." && pwd)
+bin=${HILRIG_BIN:-$here/build/bin}
+
+usage() { sed -n '2,10s/^# \{0,1\}//p' "$0"; exit "${1:-2}"; }
+[ $# -ge 1 ] || usage 2
+case "$1" in -h|--help) usage 0 ;; esac
+rig=$1; shift
+config=$rig
+[ -f "$config" ] || config=$here/config/$rig.yaml
+[ -f "$config" ] || { echo "launch: no rig config '$rig' (looked for $config)" >&2; exit 2; }
+rig_name=$(basename "$config" .yaml)
+
+out=$here/build/run/$rig_name url=${LCM_DEFAULT_URL:-udpm://239.255.76.67:7667?ttl=0}
+common=() teleop=1 logger=1
+while [ $# -gt 0 ]; do
+  case "$1" in
+    --lockstep|--rt) common+=("$1") ;;
+    --out) out=$2; shift ;;
+    --lcm-url) url=$2; shift ;;
+    --duration) common+=(--set "plant.duration_s=$2"); shift ;;
+    --set) common+=(--set "$2"); shift ;;
+    --no-teleop) teleop=0 ;;
+    --no-logger) logger=0 ;;
+    -h|--help) usage 0 ;;
+    *) echo "launch: unknown option '$1'" >&2; usage 2 ;;
+  esac
+  shift
+done
+common+=(--config "$config" --lcm-url "$url")
+mkdir -p "$out"
+rm -f "$out"/*.log "$out/log.lcm"
+
+names=() pids=()
+start() {   # start NAME CMD...: in the background, output to $out/NAME.log
+  local name=$1; shift
+  "$@" >"$out/$name.log" 2>&1 &
+  names+=("$name"); pids+=($!)
+}
+stop_all() {
+  for pid in "${pids[@]}"; do kill -TERM "$pid" 2>/dev/null; done
+  for pid in "${pids[@]}"; do wait "$pid" 2>/dev/null; done
+}
+trap 'echo "launch: stopping" >&2; stopped=1' INT TERM
+stopped=0
+
+wait_ready() {   # wait_ready NAME: until its log says "ready", it dies, or 10 s pass
+  local name=$1 i
+  for ((i = 0; i < 200; i++)); do
+    grep -q ": ready on" "$out/$name.log" 2>/dev/null && return 0
+    kill -0 "${pids[-1]}" 2>/dev/null || return 1
+    sleep 0.05
+  done
+  return 1
+}
+
+failed=0
+if [ $logger = 1 ]; then
+  start logger lcm-logger --lcm-url="$url" --quiet --force "$out/log.lcm"
+  sleep 0.3   # lcm-logger prints nothing when it is ready
+fi
+start controller "$bin/rig-controller" "${common[@]}"
+wait_ready controller || failed=1
+if [ $teleop = 1 ] && [ $failed = 0 ]; then
+  start teleop "$bin/rig-teleop" "${common[@]}"
+  wait_ready teleop || failed=1
+fi
+[ $failed = 0 ] && start plant "$bin/rig-plant" "${common[@]}"
+
+# Wait for the plant to end (or a signal, or any child to fail).
+declare -A status
+while [ $failed = 0 ] && [ $stopped = 0 ]; do
+  wait -n 2>/dev/null
+  for i in "${!pids[@]}"; do
+    pid=${pids[$i]}
+    [ -n "${status[$pid]:-}" ] && continue
+    if ! kill -0 "$pid" 2>/dev/null; then
+      wait "$pid"; rc=$?
+      status[$pid]=$rc
+      [ $rc -ne 0 ] && failed=1
+      [ "${names[$i]}" = plant ] && stopped=1
+    fi
+  done
+done
+stop_all
+sleep 0.2   # let lcm-logger flush
+
+rc_all=0
+for i in "${!pids[@]}"; do
+  pid=${pids[$i]} name=${names[$i]}
+  if [ -z "${status[$pid]:-}" ]; then wait "$pid" 2>/dev/null; status[$pid]=$?; fi
+  rc=${status[$pid]}
+  # stopped by us with SIGTERM (143) is a clean end for everything but a child that failed first
+  if [ "$rc" -ne 0 ] && [ "$rc" -ne 143 ]; then
+    echo "launch: $name (pid $pid) failed with status $rc; last lines of $out/$name.log:" >&2
+    tail -n 5 "$out/$name.log" | sed 's/^/  /' >&2
+    rc_all=1
+  fi
+done
+[ $failed = 1 ] && [ $rc_all = 0 ] && { echo "launch: a process did not start; see $out/*.log" >&2; rc_all=1; }
+exit $rc_all

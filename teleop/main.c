@@ -1,0 +1,110 @@
+/* rig-teleop: streams joint targets from a CSV script at the configured rate. Each target is
+ * sent lead_us before it takes effect and carries that time as its utime, so the controller
+ * holds it when the state of that time arrives. The clock is the plant's state time in
+ * lockstep (the script starts at the first state seen) and the wall clock in real time. */
+#include <math.h>
+#include <stdio.h>
+#include <string.h>
+#include <time.h>
+#include "bus.h"
+#include "cli.h"
+#include "msg.h"
+#include "script.h"
+#include "tick.h"
+
+typedef struct {
+    rig_config_t cfg;
+    cli_t cli;
+    lcm_t *lcm;
+    char ch_state[BUS_CHANNEL_LEN], ch_target[BUS_CHANNEL_LEN];
+    script_t script;
+    int64_t start_us;          /* utime of script time 0; -1 until known */
+    int64_t clock_us;          /* latest state utime (lockstep) */
+    int64_t sample;            /* next sample index */
+    int64_t end_sample;
+    msg_joint_target_t target;
+    uint8_t buf[MSG_MAX_BYTES];
+} teleop_t;
+
+static int64_t sample_time_us(const teleop_t *t, int64_t n)
+{
+    return (int64_t)llround((double)n * 1e6 / t->cfg.teleop.rate_hz);
+}
+
+static void on_state(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
+{
+    teleop_t *t = user;
+    msg_state_t s;
+    if (msg_state_decode(&s, rbuf->data, (int)rbuf->data_size)) return;
+    if (t->start_us < 0) t->start_us = s.utime;
+    t->clock_us = s.utime;
+}
+
+/* Publishes every sample due by NOW_US (script time leads by lead_us). */
+static void send_due(teleop_t *t, int64_t now_us)
+{
+    for (; t->sample <= t->end_sample; t->sample++) {
+        int64_t ts = sample_time_us(t, t->sample);
+        if (t->sample == t->end_sample) ts = script_end_us(&t->script);   /* last row exactly */
+        if (t->start_us + ts - t->cfg.teleop.lead_us > now_us) break;
+        script_sample(&t->script, ts, t->target.position);
+        t->target.utime = t->start_us + ts;
+        t->target.seq = t->sample;
+        int n = msg_joint_target_encode(&t->target, t->buf, sizeof t->buf);
+        lcm_publish(t->lcm, t->ch_target, t->buf, n);
+    }
+}
+
+int main(int argc, char **argv)
+{
+    static teleop_t t;
+    static const char *const extra[] = { "--script=FILE", NULL };
+    const cli_spec_t spec = { "rig-teleop", "Streams joint targets from a CSV script on RIG_JOINT_TARGET.", extra,
+                              "  --script FILE     CSV script (default: teleop.script of the config)\n" };
+    cli_parse(&t.cli, &spec, argc, argv, &t.cfg);
+    cli_catch_signals();
+
+    const char *path = cli_extra(&t.cli, "--script");
+    if (!path) path = t.cfg.teleop.script;
+    if (!path[0]) { fprintf(stderr, "rig-teleop: no script: pass --script FILE or set teleop.script\n"); return 2; }
+    char err[512];
+    if (script_load(&t.script, path, err, sizeof err)) { fprintf(stderr, "rig-teleop: %s\n", err); return 2; }
+    if (t.script.num_columns != 1 || strcmp(t.script.names[0], t.cfg.joint) != 0) {
+        fprintf(stderr, "rig-teleop: %s: columns must be 'time,%s' for rig %s (found %d joint columns, first '%s')\n",
+                path, t.cfg.joint, t.cfg.name, t.script.num_columns, t.script.names[0]);
+        return 2;
+    }
+
+    t.lcm = bus_open(bus_url(t.cli.lcm_url), err, sizeof err);
+    if (!t.lcm) { fprintf(stderr, "rig-teleop: %s\n", err); return 1; }
+    bus_channel(t.ch_state, t.cfg.channel_prefix, "RIG_STATE");
+    bus_channel(t.ch_target, t.cfg.channel_prefix, "RIG_JOINT_TARGET");
+    lcm_subscription_set_queue_capacity(lcm_subscribe(t.lcm, t.ch_state, on_state, &t), 1);
+
+    fprintf(stderr, "rig-teleop: ready on %s (%s)\n", bus_url(t.cli.lcm_url), t.cli.lockstep ? "lockstep" : "real time");
+    t.target.num_joints = 1;
+    t.target.velocity[0] = NAN;
+    t.start_us = -1;
+    /* the last sample is the script's end itself, so a script ends exactly where it says */
+    t.end_sample = (int64_t)ceil((double)script_end_us(&t.script) * t.cfg.teleop.rate_hz / 1e6);
+
+    if (t.cli.lockstep) {
+        while (!cli_stopping() && t.sample <= t.end_sample) {
+            if (bus_handle(t.lcm, 100000) < 0) { fprintf(stderr, "rig-teleop: LCM receive failed\n"); return 1; }
+            if (t.start_us >= 0) send_due(&t, t.clock_us);
+        }
+    } else {
+        t.start_us = tick_wall_us() + t.cfg.teleop.lead_us;   /* first sample takes effect after one lead */
+        while (!cli_stopping() && t.sample <= t.end_sample) {
+            int64_t next = t.start_us + sample_time_us(&t, t.sample) - t.cfg.teleop.lead_us;
+            int64_t wait = next - tick_wall_us();
+            if (wait > 0) bus_handle(t.lcm, wait);   /* sleeps, and keeps the state queue drained */
+            send_due(&t, tick_wall_us());
+        }
+    }
+    int finished = t.sample > t.end_sample;
+    fprintf(stderr, "rig-teleop: %s after %lld targets\n", finished ? "script done" : "stopped", (long long)t.sample);
+    script_free(&t.script);
+    lcm_destroy(t.lcm);
+    return 0;
+}

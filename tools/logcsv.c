@@ -1,0 +1,396 @@
+/* logcsv.c - rig-logcsv: one channel of an LCM log as CSV on stdout, for plots and for the
+ * shell-based integration tests.
+ *
+ *   rig-logcsv LOG CHANNEL [--prefix P]
+ *
+ * CHANNEL is RIG_STATE, RIG_COMMAND, RIG_JOINT_TARGET or RIG_STATUS; the log channel read is
+ * P + CHANNEL. A header line comes first, then one row per message in log order (a state the
+ * plant republished in lockstep shows up once per copy). Doubles are printed with %.17g so they
+ * read back bit for bit. Joint columns are named after the joints of the first RIG_STATE in the
+ * log ("R1.position"), or j0, j1 ... when the log has none.
+ *
+ * Exit status: 0 ok, 1 log or data error (the message names the file and the cause), 2 usage. */
+#include <errno.h>
+#include <getopt.h>
+#include <inttypes.h>
+#include <stdbool.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+
+#include <lcm/lcm.h>
+
+#include "bus.h"
+#include "rig_command_t.h"
+#include "rig_joint_target_t.h"
+#include "rig_state_t.h"
+#include "rig_status_t.h"
+
+#define PROGRAM "rig-logcsv"
+#define NAME_LEN 64
+
+static const char *log_path;
+
+/* What every channel's printer shares: the joint column names and the joint count, which must
+ * stay the same over the channel or the columns would no longer line up with the header. */
+typedef struct {
+    char    (*names)[NAME_LEN];   /* joint names for headers */
+    int32_t num_names;
+    int32_t num_joints;           /* of this channel; -1 before its first message */
+    int64_t eventnum;             /* of the message being printed, for error messages */
+} dump_t;
+
+/* ---- CSV output ------------------------------------------------------------------------------ */
+
+/* RFC 4180 quoting, only where needed: joint names and control-law names are free text. */
+static void csv_string(const char *s)
+{
+    if (!strpbrk(s, ",\"\r\n")) {
+        fputs(s, stdout);
+        return;
+    }
+    putchar('"');
+    for (; *s; s++) {
+        if (*s == '"') putchar('"');
+        putchar(*s);
+    }
+    putchar('"');
+}
+
+static void csv_int(int64_t v)  { printf(",%" PRId64, v); }
+static void csv_dbl(double v)   { printf(",%.17g", v); }
+
+/* Per-joint header columns "NAME.FIELD" for each joint, the fields grouped by joint. */
+static void header_joints(const dump_t *d, int32_t n, const char *const *fields)
+{
+    for (int32_t j = 0; j < n; j++)
+        for (const char *const *f = fields; *f; f++) {
+            char col[NAME_LEN + 32];
+            if (j < d->num_names && d->names[j][0])
+                snprintf(col, sizeof col, "%s.%s", d->names[j], *f);
+            else
+                snprintf(col, sizeof col, "j%d.%s", (int)j, *f);
+            putchar(',');
+            csv_string(col);
+        }
+}
+
+/* First message: remember the joint count; later ones must match it. */
+static int check_joints(dump_t *d, int32_t n, const char *channel)
+{
+    if (d->num_joints < 0) {
+        d->num_joints = n;
+        return 0;
+    }
+    if (n == d->num_joints) return 0;
+    fprintf(stderr, "%s: %s: event %" PRId64 " on %s has %d joints, earlier ones %d "
+            "(one CSV needs a constant joint count)\n",
+            PROGRAM, log_path, d->eventnum, channel, (int)n, (int)d->num_joints);
+    return -1;
+}
+
+static int decode_error(const dump_t *d, const char *channel, const char *type)
+{
+    fprintf(stderr, "%s: %s: event %" PRId64 " on %s does not decode as %s "
+            "(another type or an older version of lcmtypes/)\n",
+            PROGRAM, log_path, d->eventnum, channel, type);
+    return -1;
+}
+
+/* ---- one printer per channel: decode, header before the first row, row ---------------------- */
+
+static int print_state(dump_t *d, const char *channel, const void *data, int len)
+{
+    rig_state_t m;
+    if (rig_state_t_decode(data, 0, len, &m) < 0) return decode_error(d, channel, "rig_state_t");
+
+    bool first = d->num_joints < 0;
+    int rc = check_joints(d, m.num_joints, channel);
+    if (rc == 0 && first) {
+        /* The state names its own joints: the header comes from its first message. */
+        d->names = calloc(m.num_joints ? m.num_joints : 1, NAME_LEN);
+        if (!d->names) {
+            fprintf(stderr, "%s: out of memory\n", PROGRAM);
+            rc = -1;
+        } else {
+            d->num_names = m.num_joints;
+            for (int32_t j = 0; j < m.num_joints; j++)
+                snprintf(d->names[j], NAME_LEN, "%s", m.joint_name[j]);
+            static const char *const fields[] =
+                {"position", "velocity", "effort", "current", "applied", NULL};
+            fputs("utime,seq,backend,command_seq,fault,applied_mode", stdout);
+            header_joints(d, m.num_joints, fields);
+            putchar('\n');
+        }
+    }
+    if (rc == 0) {
+        printf("%" PRId64, m.utime);
+        csv_int(m.seq);
+        csv_int(m.backend);
+        csv_int(m.command_seq);
+        csv_int(m.fault);
+        csv_int(m.applied_mode);
+        for (int32_t j = 0; j < m.num_joints; j++) {
+            csv_dbl(m.position[j]);
+            csv_dbl(m.velocity[j]);
+            csv_dbl(m.effort[j]);
+            csv_dbl(m.current[j]);
+            csv_dbl(m.applied[j]);
+        }
+        putchar('\n');
+    }
+    rig_state_t_decode_cleanup(&m);
+    return rc;
+}
+
+static int print_command(dump_t *d, const char *channel, const void *data, int len)
+{
+    rig_command_t m;
+    if (rig_command_t_decode(data, 0, len, &m) < 0)
+        return decode_error(d, channel, "rig_command_t");
+
+    bool first = d->num_joints < 0;
+    int rc = check_joints(d, m.num_joints, channel);
+    if (rc == 0) {
+        if (first) {
+            static const char *const fields[] = {"value", NULL};
+            fputs("utime,seq,state_seq,mode", stdout);
+            header_joints(d, m.num_joints, fields);
+            putchar('\n');
+        }
+        printf("%" PRId64, m.utime);
+        csv_int(m.seq);
+        csv_int(m.state_seq);
+        csv_int(m.mode);
+        for (int32_t j = 0; j < m.num_joints; j++) csv_dbl(m.value[j]);
+        putchar('\n');
+    }
+    rig_command_t_decode_cleanup(&m);
+    return rc;
+}
+
+static int print_joint_target(dump_t *d, const char *channel, const void *data, int len)
+{
+    rig_joint_target_t m;
+    if (rig_joint_target_t_decode(data, 0, len, &m) < 0)
+        return decode_error(d, channel, "rig_joint_target_t");
+
+    bool first = d->num_joints < 0;
+    int rc = check_joints(d, m.num_joints, channel);
+    if (rc == 0) {
+        if (first) {
+            static const char *const fields[] = {"position", "velocity", NULL};
+            fputs("utime,seq", stdout);
+            header_joints(d, m.num_joints, fields);
+            putchar('\n');
+        }
+        printf("%" PRId64, m.utime);
+        csv_int(m.seq);
+        for (int32_t j = 0; j < m.num_joints; j++) {
+            csv_dbl(m.position[j]);
+            csv_dbl(m.velocity[j]);
+        }
+        putchar('\n');
+    }
+    rig_joint_target_t_decode_cleanup(&m);
+    return rc;
+}
+
+static int print_status(dump_t *d, const char *channel, const void *data, int len)
+{
+    rig_status_t m;
+    if (rig_status_t_decode(data, 0, len, &m) < 0) return decode_error(d, channel, "rig_status_t");
+
+    if (d->num_joints < 0) {
+        d->num_joints = 0;      /* no joint columns; marks the header as printed */
+        fputs("utime,seq,mode,law,fault,last_state_seq,rejected_state,rejected_target,"
+              "rejected_operator,missed_states,lateness_p50,lateness_p99,lateness_p999,"
+              "lateness_max,compute_p50,compute_p99,compute_p999,compute_max,missed_deadlines\n",
+              stdout);
+    }
+    printf("%" PRId64, m.utime);
+    csv_int(m.seq);
+    csv_int(m.mode);
+    putchar(',');
+    csv_string(m.law ? m.law : "");
+    csv_int(m.fault);
+    csv_int(m.last_state_seq);
+    csv_int(m.rejected_state);
+    csv_int(m.rejected_target);
+    csv_int(m.rejected_operator);
+    csv_int(m.missed_states);
+    const rig_timing_t *t[2] = {&m.lateness, &m.compute};
+    for (int i = 0; i < 2; i++) {
+        csv_int(t[i]->p50);
+        csv_int(t[i]->p99);
+        csv_int(t[i]->p999);
+        csv_int(t[i]->max);
+    }
+    csv_int(m.missed_deadlines);
+    putchar('\n');
+    rig_status_t_decode_cleanup(&m);
+    return 0;
+}
+
+typedef int (*printer_t)(dump_t *d, const char *channel, const void *data, int len);
+
+static const struct {
+    const char *name;
+    printer_t   print;
+} kinds[] = {
+    {"RIG_STATE",        print_state},
+    {"RIG_COMMAND",      print_command},
+    {"RIG_JOINT_TARGET", print_joint_target},
+    {"RIG_STATUS",       print_status},
+};
+#define NUM_KINDS (sizeof kinds / sizeof kinds[0])
+
+/* ---- reading the log ------------------------------------------------------------------------- */
+
+/* lcm_eventlog_create() only fopen()s, and fopen() accepts a directory: check first so the
+ * message says what is wrong instead of "no messages". */
+static lcm_eventlog_t *open_log(const char *path)
+{
+    struct stat st;
+    if (stat(path, &st) != 0) {
+        fprintf(stderr, "%s: %s: %s\n", PROGRAM, path, strerror(errno));
+        return NULL;
+    }
+    if (!S_ISREG(st.st_mode)) {
+        fprintf(stderr, "%s: %s: not a regular file\n", PROGRAM, path);
+        return NULL;
+    }
+    lcm_eventlog_t *log = lcm_eventlog_create(path, "r");
+    if (!log) fprintf(stderr, "%s: %s: %s\n", PROGRAM, path, strerror(errno));
+    return log;
+}
+
+/* lcm_eventlog_read_next_event() returns NULL both at the end of the file and on a damaged
+ * event; tell them apart by what is left after the last good event. A log with no event at all
+ * is not an LCM log; a torn last event (logger killed mid-write) only earns a warning. */
+static int check_log_end(lcm_eventlog_t *log, const char *path, long good_end, int64_t events)
+{
+    struct stat st;
+    if (fstat(fileno(log->f), &st) != 0 || st.st_size <= good_end) return 0;
+    if (events == 0) {
+        fprintf(stderr, "%s: %s: no LCM events (not an LCM log?)\n", PROGRAM, path);
+        return -1;
+    }
+    fprintf(stderr, "%s: %s: warning: ignored %lld bytes after the last complete event "
+            "(log truncated?)\n", PROGRAM, path, (long long)(st.st_size - good_end));
+    return 0;
+}
+
+/* Joint names for the headers of channels that do not carry them: from the first RIG_STATE. */
+static void prescan_names(dump_t *d, const char *state_channel)
+{
+    lcm_eventlog_t *log = lcm_eventlog_create(log_path, "r");
+    if (!log) return;
+    lcm_eventlog_event_t *ev;
+    while ((ev = lcm_eventlog_read_next_event(log))) {
+        rig_state_t m;
+        bool found = strcmp(ev->channel, state_channel) == 0
+                     && rig_state_t_decode(ev->data, 0, ev->datalen, &m) >= 0;
+        lcm_eventlog_free_event(ev);
+        if (!found) continue;
+        d->names = calloc(m.num_joints ? m.num_joints : 1, NAME_LEN);
+        if (d->names) {
+            d->num_names = m.num_joints;
+            for (int32_t j = 0; j < m.num_joints; j++)
+                snprintf(d->names[j], NAME_LEN, "%s", m.joint_name[j]);
+        }
+        rig_state_t_decode_cleanup(&m);
+        break;
+    }
+    lcm_eventlog_destroy(log);
+}
+
+static void usage(FILE *f)
+{
+    fprintf(f, "usage: %s LOG CHANNEL [--prefix P]\n", PROGRAM);
+    if (f == stderr) {
+        fprintf(f, "Try '%s --help'.\n", PROGRAM);
+        return;
+    }
+    fprintf(f,
+            "Dumps one channel of an LCM log as CSV on stdout: a header line, then one row per\n"
+            "message. CHANNEL is RIG_STATE, RIG_COMMAND, RIG_JOINT_TARGET or RIG_STATUS; the\n"
+            "channel read is P + CHANNEL.\n"
+            "  --prefix P   channel prefix of the rig (channel_prefix in its config)\n"
+            "  --help       this text\n"
+            "Exit status: 0 ok, 1 log or data error, 2 bad usage.\n");
+}
+
+int main(int argc, char **argv)
+{
+    static const struct option options[] = {
+        {"prefix", required_argument, NULL, 'p'},
+        {"help",   no_argument,       NULL, 'h'},
+        {NULL, 0, NULL, 0},
+    };
+    const char *prefix = "";
+    int c;
+    while ((c = getopt_long(argc, argv, "h", options, NULL)) != -1) {
+        switch (c) {
+        case 'p': prefix = optarg; break;
+        case 'h': usage(stdout); return 0;
+        default:  usage(stderr); return 2;
+        }
+    }
+    if (argc - optind != 2) {
+        usage(stderr);
+        return 2;
+    }
+    log_path = argv[optind];
+    const char *kind = argv[optind + 1];
+
+    printer_t print = NULL;
+    for (size_t i = 0; i < NUM_KINDS; i++)
+        if (strcmp(kind, kinds[i].name) == 0) print = kinds[i].print;
+    if (!print) {
+        fprintf(stderr, "%s: unknown channel '%s' (supported: RIG_STATE, RIG_COMMAND, "
+                "RIG_JOINT_TARGET, RIG_STATUS; the prefix goes in --prefix)\n", PROGRAM, kind);
+        return 1;
+    }
+    char channel[BUS_CHANNEL_LEN], state_channel[BUS_CHANNEL_LEN];
+    bus_channel(channel, prefix, kind);
+    bus_channel(state_channel, prefix, "RIG_STATE");
+
+    lcm_eventlog_t *log = open_log(log_path);
+    if (!log) return 1;
+
+    dump_t d = { .names = NULL, .num_names = 0, .num_joints = -1 };
+    if (print != print_state) prescan_names(&d, state_channel);
+
+    int rc = 0;
+    int64_t events = 0, rows = 0;
+    long good_end = 0;
+    lcm_eventlog_event_t *ev;
+    while (rc == 0 && (ev = lcm_eventlog_read_next_event(log))) {
+        events++;
+        good_end = ftell(log->f);
+        if (strcmp(ev->channel, channel) == 0) {
+            d.eventnum = ev->eventnum;
+            rc = print(&d, channel, ev->data, ev->datalen);
+            rows += rc == 0;
+        }
+        lcm_eventlog_free_event(ev);
+    }
+    if (rc == 0) rc = check_log_end(log, log_path, good_end, events);
+    lcm_eventlog_destroy(log);
+    free(d.names);
+
+    /* An absent channel is an error, not an empty CSV: without a first message there is no
+     * joint count for the header, and in a test it almost always means a process did not run. */
+    if (rc == 0 && rows == 0) {
+        fprintf(stderr, "%s: %s: no messages on %s (%" PRId64 " events in the log)\n",
+                PROGRAM, log_path, channel, events);
+        rc = -1;
+    }
+    if (fflush(stdout) != 0 || ferror(stdout)) {
+        fprintf(stderr, "%s: writing stdout: %s\n", PROGRAM, strerror(errno));
+        rc = -1;
+    }
+    return rc == 0 ? 0 : 1;
+}

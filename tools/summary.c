@@ -1,0 +1,518 @@
+/* summary.c - rig-summary: the one-line demo summary of a one-axis run, from its LCM log.
+ *
+ *   rig-summary --log LOG [--prefix P] [--joint N] [--label TEXT] [--json FILE]
+ *
+ * The demo plays a joint-target script: hold, one position STEP a -> b at t0, hold, then a SCAN
+ * (a target that keeps moving). From RIG_STATE and RIG_JOINT_TARGET this reports the step's 5 %
+ * response time and overshoot, the scan's RMS and maximum tracking error, the peak |applied|
+ * (armature voltage on the DC axis) and the plant fault bits seen, e.g.
+ *
+ *   R1 step 10.0 deg: t5% 44.1 ms, overshoot 0.3 % | scan RMS error 0.52 deg (max 1.1 deg) | peak voltage 24.0 V
+ *
+ * The reference of a state is the target, among all logged, with the latest utime <= the
+ * state's utime: targets are sent ahead of time (teleop.lead_us) and take effect at their utime,
+ * so log order says nothing about when they apply.
+ *
+ * Exit status: 0 ok, 1 no states, no step, a step that did not settle or a log error, 2 usage. */
+#include <errno.h>
+#include <getopt.h>
+#include <inttypes.h>
+#include <math.h>
+#include <stdbool.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+
+#include <lcm/lcm.h>
+
+#include "bus.h"
+#include "rig_joint_target_t.h"
+#include "rig_state_t.h"
+
+#define PROGRAM   "rig-summary"
+#define NAME_LEN  64
+#define STEP_EPS  1e-9      /* a target change smaller than this is numerical noise, not a step */
+#define BAND      0.05      /* settling band, fraction of the step size */
+#define DEG       (180.0 / M_PI)
+
+/* One state of the selected joint, and the reference in force at its utime. */
+typedef struct {
+    int64_t utime, seq;
+    double  q, applied, ref;
+    int32_t fault;
+} sample_t;
+
+/* One target for the selected joint; ORDER (position in the log) breaks utime ties: the later
+ * message wins, as it would in the controller. */
+typedef struct {
+    int64_t utime, order;
+    double  pos;
+} target_t;
+
+typedef struct {
+    double t5_s;            /* NaN: did not settle */
+    double overshoot_pct;
+} step_metrics_t;
+
+typedef struct {
+    double rms, max;        /* NaN with no samples */
+    size_t samples;
+} track_error_t;
+
+/* ---- the computations: pure functions over sorted arrays ------------------------------------ */
+
+/* Index of the first target at or after FROM (>= 1) whose position differs from the one before
+ * it, or N when there is none. */
+static size_t next_change(const target_t *t, size_t n, size_t from)
+{
+    for (size_t i = from < 1 ? 1 : from; i < n; i++)
+        if (fabs(t[i].pos - t[i - 1].pos) > STEP_EPS) return i;
+    return n;
+}
+
+/* Sets each state's reference to the last target taking effect at or before it (NaN before the
+ * first target). Both arrays are sorted by utime, so one merge pass does it. */
+static void assign_reference(sample_t *s, size_t ns, const target_t *t, size_t nt)
+{
+    size_t k = 0;   /* targets [0, k) have taken effect */
+    for (size_t i = 0; i < ns; i++) {
+        while (k < nt && t[k].utime <= s[i].utime) k++;
+        s[i].ref = k ? t[k - 1].pos : NAN;
+    }
+}
+
+/* Step a -> b at T0_US over the states S[0..N) of the step window (utime >= t0).
+ * t5: the response stays inside b +- 5 % |b - a| from the first sample after the last one
+ * outside it; that sample's time minus t0. NaN when the last sample is still outside.
+ * Overshoot: the largest excursion past b in the step's direction, in % of |b - a|. */
+static step_metrics_t step_metrics(const sample_t *s, size_t n, double a, double b, int64_t t0_us)
+{
+    double size = fabs(b - a), dir = b > a ? 1.0 : -1.0, peak = 0.0;
+    size_t inside = 0;      /* first sample of the final run inside the band */
+    for (size_t i = 0; i < n; i++) {
+        if (!(fabs(s[i].q - b) <= BAND * size)) inside = i + 1;    /* NaN counts as outside */
+        double past = (s[i].q - b) * dir;
+        if (past > peak) peak = past;
+    }
+    step_metrics_t m;
+    m.t5_s = inside < n ? (double)(s[inside].utime - t0_us) * 1e-6 : NAN;
+    m.overshoot_pct = peak / size * 100.0;
+    return m;
+}
+
+/* RMS and maximum of |reference - q| over S[0..N). */
+static track_error_t tracking_error(const sample_t *s, size_t n)
+{
+    track_error_t e = { NAN, NAN, n };
+    if (n == 0) return e;
+    double sum2 = 0.0, max = 0.0;
+    for (size_t i = 0; i < n; i++) {
+        double err = s[i].ref - s[i].q;
+        sum2 += err * err;
+        if (!(fabs(err) <= max)) max = fabs(err);      /* a NaN error shows up as NaN */
+    }
+    e.rms = sqrt(sum2 / (double)n);
+    e.max = max;
+    return e;
+}
+
+/* First state with utime >= T (states sorted by utime). */
+static size_t first_at(const sample_t *s, size_t n, int64_t t)
+{
+    size_t lo = 0, hi = n;
+    while (lo < hi) {
+        size_t mid = lo + (hi - lo) / 2;
+        if (s[mid].utime < t) lo = mid + 1;
+        else hi = mid;
+    }
+    return lo;
+}
+
+static int cmp_sample(const void *pa, const void *pb)
+{
+    const sample_t *a = pa, *b = pb;
+    if (a->utime != b->utime) return a->utime < b->utime ? -1 : 1;
+    return (a->seq > b->seq) - (a->seq < b->seq);
+}
+
+static int cmp_target(const void *pa, const void *pb)
+{
+    const target_t *a = pa, *b = pb;
+    if (a->utime != b->utime) return a->utime < b->utime ? -1 : 1;
+    return (a->order > b->order) - (a->order < b->order);
+}
+
+/* Sorts by (utime, seq) and drops repeats: in lockstep the plant republishes a state until the
+ * controller answers, and each copy would otherwise count again in the RMS. Returns the count. */
+static size_t sort_unique_states(sample_t *s, size_t n)
+{
+    if (n == 0) return 0;
+    qsort(s, n, sizeof *s, cmp_sample);
+    size_t out = 1;
+    for (size_t i = 1; i < n; i++)
+        if (s[i].seq != s[out - 1].seq || s[i].utime != s[out - 1].utime) s[out++] = s[i];
+    return out;
+}
+
+/* ---- reading the log ------------------------------------------------------------------------- */
+
+typedef struct {
+    const char *path;
+    char        state_channel[BUS_CHANNEL_LEN], target_channel[BUS_CHANNEL_LEN];
+    int32_t     joint;                  /* index into the state's and the target's arrays */
+    char        joint_name[NAME_LEN];
+    sample_t   *states;
+    size_t      num_states, cap_states;
+    target_t   *targets;
+    size_t      num_targets, cap_targets;
+} run_t;
+
+static int grow(void **p, size_t *cap, size_t need, size_t size)
+{
+    if (need <= *cap) return 0;
+    size_t cap2 = *cap ? 2 * *cap : 4096;
+    void *q = realloc(*p, cap2 * size);
+    if (!q) {
+        fprintf(stderr, "%s: out of memory\n", PROGRAM);
+        return -1;
+    }
+    *p = q;
+    *cap = cap2;
+    return 0;
+}
+
+/* lcm_eventlog_create() only fopen()s, and fopen() accepts a directory: check first. */
+static lcm_eventlog_t *open_log(const char *path)
+{
+    struct stat st;
+    if (stat(path, &st) != 0) {
+        fprintf(stderr, "%s: %s: %s\n", PROGRAM, path, strerror(errno));
+        return NULL;
+    }
+    if (!S_ISREG(st.st_mode)) {
+        fprintf(stderr, "%s: %s: not a regular file\n", PROGRAM, path);
+        return NULL;
+    }
+    lcm_eventlog_t *log = lcm_eventlog_create(path, "r");
+    if (!log) fprintf(stderr, "%s: %s: %s\n", PROGRAM, path, strerror(errno));
+    return log;
+}
+
+/* Resolves --joint (an index or a joint name) against the first state, which names the joints.
+ * Returns 0, 1 when the log has no state at all, or -1 after a message. */
+static int resolve_joint(run_t *r, const char *spec)
+{
+    lcm_eventlog_t *log = open_log(r->path);
+    if (!log) return -1;
+    int rc = 1;
+    lcm_eventlog_event_t *ev;
+    while (rc == 1 && (ev = lcm_eventlog_read_next_event(log))) {
+        rig_state_t m;
+        if (strcmp(ev->channel, r->state_channel) != 0) {
+            lcm_eventlog_free_event(ev);
+            continue;
+        }
+        if (rig_state_t_decode(ev->data, 0, ev->datalen, &m) < 0) {
+            fprintf(stderr, "%s: %s: event %" PRId64 " on %s does not decode as rig_state_t\n",
+                    PROGRAM, r->path, ev->eventnum, r->state_channel);
+            lcm_eventlog_free_event(ev);
+            rc = -1;
+            break;
+        }
+        lcm_eventlog_free_event(ev);
+
+        char *end;
+        long idx = strtol(spec, &end, 10);
+        if (*spec == '\0' || *end != '\0') {
+            for (idx = 0; idx < m.num_joints && strcmp(m.joint_name[idx], spec) != 0; idx++) {}
+        }
+        if (idx < 0 || idx >= m.num_joints) {
+            fprintf(stderr, "%s: %s: no joint '%s'; the states have %d:", PROGRAM, r->path, spec,
+                    (int)m.num_joints);
+            for (int32_t j = 0; j < m.num_joints; j++)
+                fprintf(stderr, " %d=%s", (int)j, m.joint_name[j]);
+            fputc('\n', stderr);
+            rc = -1;
+        } else {
+            r->joint = (int32_t)idx;
+            snprintf(r->joint_name, NAME_LEN, "%s", m.joint_name[idx][0] ? m.joint_name[idx] : spec);
+            rc = 0;
+        }
+        rig_state_t_decode_cleanup(&m);
+    }
+    lcm_eventlog_destroy(log);
+    return rc;
+}
+
+static int add_state(run_t *r, const lcm_eventlog_event_t *ev)
+{
+    rig_state_t m;
+    if (rig_state_t_decode(ev->data, 0, ev->datalen, &m) < 0) {
+        fprintf(stderr, "%s: %s: event %" PRId64 " on %s does not decode as rig_state_t\n",
+                PROGRAM, r->path, ev->eventnum, ev->channel);
+        return -1;
+    }
+    int rc = 0;
+    if (m.num_joints <= r->joint) {
+        fprintf(stderr, "%s: %s: event %" PRId64 " on %s has %d joints, no joint %d\n",
+                PROGRAM, r->path, ev->eventnum, ev->channel, (int)m.num_joints, (int)r->joint);
+        rc = -1;
+    } else if ((rc = grow((void **)&r->states, &r->cap_states, r->num_states + 1,
+                          sizeof *r->states)) == 0) {
+        r->states[r->num_states++] = (sample_t){
+            .utime = m.utime, .seq = m.seq, .q = m.position[r->joint],
+            .applied = m.applied[r->joint], .ref = NAN, .fault = m.fault,
+        };
+    }
+    rig_state_t_decode_cleanup(&m);
+    return rc;
+}
+
+static int add_target(run_t *r, const lcm_eventlog_event_t *ev)
+{
+    rig_joint_target_t m;
+    if (rig_joint_target_t_decode(ev->data, 0, ev->datalen, &m) < 0) {
+        fprintf(stderr, "%s: %s: event %" PRId64 " on %s does not decode as rig_joint_target_t\n",
+                PROGRAM, r->path, ev->eventnum, ev->channel);
+        return -1;
+    }
+    int rc = 0;
+    if (m.num_joints <= r->joint) {
+        fprintf(stderr, "%s: %s: event %" PRId64 " on %s has %d joints, no joint %d\n",
+                PROGRAM, r->path, ev->eventnum, ev->channel, (int)m.num_joints, (int)r->joint);
+        rc = -1;
+    } else if ((rc = grow((void **)&r->targets, &r->cap_targets, r->num_targets + 1,
+                          sizeof *r->targets)) == 0) {
+        r->targets[r->num_targets] = (target_t){
+            .utime = m.utime, .order = (int64_t)r->num_targets, .pos = m.position[r->joint],
+        };
+        r->num_targets++;
+    }
+    rig_joint_target_t_decode_cleanup(&m);
+    return rc;
+}
+
+static int read_log(run_t *r)
+{
+    lcm_eventlog_t *log = open_log(r->path);
+    if (!log) return -1;
+    int rc = 0;
+    long good_end = 0;
+    lcm_eventlog_event_t *ev;
+    while (rc == 0 && (ev = lcm_eventlog_read_next_event(log))) {
+        good_end = ftell(log->f);
+        if (strcmp(ev->channel, r->state_channel) == 0) rc = add_state(r, ev);
+        else if (strcmp(ev->channel, r->target_channel) == 0) rc = add_target(r, ev);
+        lcm_eventlog_free_event(ev);
+    }
+    /* The reader returns NULL at the end and on a torn event alike: say when it was the latter
+     * (logger killed mid-write), as the run then ends earlier than it seems. */
+    struct stat st;
+    if (rc == 0 && fstat(fileno(log->f), &st) == 0 && st.st_size > good_end)
+        fprintf(stderr, "%s: %s: warning: ignored %lld bytes after the last complete event "
+                "(log truncated?)\n", PROGRAM, r->path, (long long)(st.st_size - good_end));
+    lcm_eventlog_destroy(log);
+    return rc;
+}
+
+/* ---- output ---------------------------------------------------------------------------------- */
+
+static void fault_names(char *out, size_t len, int32_t bits)
+{
+    static const char *const names[] =
+        {"COMMAND_STALE", "COMMAND_INVALID", "STALE_CONTROLLER", "LIMIT", "DRIVE", "BUS"};
+    size_t used = 0;
+    out[0] = '\0';
+    for (int i = 0; i < 6; i++)
+        if (bits & (1 << i))
+            used += snprintf(out + used, used < len ? len - used : 0, "%s%s", used ? "," : "",
+                             names[i]);
+}
+
+static void json_string(FILE *f, const char *s)
+{
+    fputc('"', f);
+    for (; *s; s++) {
+        unsigned char c = (unsigned char)*s;
+        if (c == '"' || c == '\\') fprintf(f, "\\%c", c);
+        else if (c < 0x20) fprintf(f, "\\u%04x", c);
+        else fputc(c, f);
+    }
+    fputc('"', f);
+}
+
+/* JSON has no NaN: a quantity that could not be measured is null. */
+static void json_number(FILE *f, double v)
+{
+    if (isfinite(v)) fprintf(f, "%.17g", v);
+    else fputs("null", f);
+}
+
+typedef struct {
+    const char    *label;
+    const char    *joint;
+    double         from, to;
+    int64_t        t0_us;
+    step_metrics_t step;
+    track_error_t  scan;
+    double         peak_applied;
+    int32_t        faults;
+    size_t         states;
+} summary_t;
+
+static void print_line(const summary_t *s)
+{
+    if (s->label) printf("%s: ", s->label);
+    printf("%s step %.1f deg: ", s->joint, (s->to - s->from) * DEG);
+    if (isnan(s->step.t5_s)) printf("t5%% did not settle");
+    else printf("t5%% %.1f ms", s->step.t5_s * 1e3);
+    printf(", overshoot %.1f %% | ", s->step.overshoot_pct);
+    if (s->scan.samples)
+        printf("scan RMS error %.3g deg (max %.3g deg)", s->scan.rms * DEG, s->scan.max * DEG);
+    else
+        printf("no scan");
+    printf(" | peak voltage %.1f V", s->peak_applied);
+    if (s->faults) {
+        char names[128];
+        fault_names(names, sizeof names, s->faults);
+        printf(" | faults %s", names);
+    }
+    putchar('\n');
+}
+
+static int write_json(const char *path, const summary_t *s)
+{
+    FILE *f = strcmp(path, "-") == 0 ? stdout : fopen(path, "w");
+    if (!f) {
+        fprintf(stderr, "%s: %s: %s\n", PROGRAM, path, strerror(errno));
+        return -1;
+    }
+    fputs("{\"label\":", f);
+    if (s->label) json_string(f, s->label);
+    else fputs("null", f);
+    fputs(",\"joint\":", f);
+    json_string(f, s->joint);
+    fputs(",\"step\":{\"from\":", f);
+    json_number(f, s->from);
+    fputs(",\"to\":", f);
+    json_number(f, s->to);
+    fprintf(f, ",\"t0_us\":%" PRId64 ",\"t5_s\":", s->t0_us);
+    json_number(f, s->step.t5_s);
+    fputs(",\"overshoot_pct\":", f);
+    json_number(f, s->step.overshoot_pct);
+    fputs("},\"scan\":{\"rms_rad\":", f);
+    json_number(f, s->scan.rms);
+    fputs(",\"max_rad\":", f);
+    json_number(f, s->scan.max);
+    fprintf(f, ",\"samples\":%zu},\"peak_voltage\":", s->scan.samples);
+    json_number(f, s->peak_applied);
+    fprintf(f, ",\"faults\":%d,\"states\":%zu}\n", (int)s->faults, s->states);
+
+    int rc = ferror(f) ? -1 : 0;
+    if (f == stdout ? fflush(f) != 0 : fclose(f) != 0) rc = -1;
+    if (rc) fprintf(stderr, "%s: writing %s: %s\n", PROGRAM, path, strerror(errno));
+    return rc;
+}
+
+/* ---- main ------------------------------------------------------------------------------------ */
+
+static void usage(FILE *f)
+{
+    fprintf(f, "usage: %s --log LOG [--prefix P] [--joint N] [--label TEXT] [--json FILE]\n",
+            PROGRAM);
+    if (f == stderr) {
+        fprintf(f, "Try '%s --help'.\n", PROGRAM);
+        return;
+    }
+    fprintf(f,
+            "One-line summary of a one-axis step + scan run from its LCM log: 5 %% response time\n"
+            "and overshoot of the first target step, RMS and max tracking error over the scan\n"
+            "(from the second target change to the end), peak |applied| and plant faults.\n"
+            "  --log LOG      the LCM log (lcm-logger) of the run\n"
+            "  --prefix P     channel prefix of the rig (channel_prefix in its config)\n"
+            "  --joint N      joint index or name (default 0)\n"
+            "  --label TEXT   printed before the summary and stored in the JSON\n"
+            "  --json FILE    also write the numbers as JSON (rad, s, V; '-' for stdout)\n"
+            "  --help         this text\n"
+            "Exit status: 0 ok; 1 no states, no step, a step that did not settle, or a log error;\n"
+            "2 bad usage.\n");
+}
+
+int main(int argc, char **argv)
+{
+    static const struct option options[] = {
+        {"log",    required_argument, NULL, 'l'},
+        {"prefix", required_argument, NULL, 'p'},
+        {"joint",  required_argument, NULL, 'j'},
+        {"label",  required_argument, NULL, 'L'},
+        {"json",   required_argument, NULL, 'J'},
+        {"help",   no_argument,       NULL, 'h'},
+        {NULL, 0, NULL, 0},
+    };
+    const char *prefix = "", *joint = "0", *label = NULL, *json = NULL;
+    run_t r = { .path = NULL };
+    int c;
+    while ((c = getopt_long(argc, argv, "h", options, NULL)) != -1) {
+        switch (c) {
+        case 'l': r.path = optarg; break;
+        case 'p': prefix = optarg; break;
+        case 'j': joint = optarg; break;
+        case 'L': label = optarg; break;
+        case 'J': json = optarg; break;
+        case 'h': usage(stdout); return 0;
+        default:  usage(stderr); return 2;
+        }
+    }
+    if (optind != argc || !r.path) {
+        fprintf(stderr, "%s: %s\n", PROGRAM, r.path ? "unexpected argument" : "--log is required");
+        usage(stderr);
+        return 2;
+    }
+    bus_channel(r.state_channel, prefix, "RIG_STATE");
+    bus_channel(r.target_channel, prefix, "RIG_JOINT_TARGET");
+
+    int rc = resolve_joint(&r, joint);
+    if (rc == 1) fprintf(stderr, "%s: %s: no states on %s\n", PROGRAM, r.path, r.state_channel);
+    if (rc != 0 || read_log(&r) != 0) return 1;
+
+    size_t ns = sort_unique_states(r.states, r.num_states);
+    size_t nt = r.num_targets;
+    if (nt) qsort(r.targets, nt, sizeof *r.targets, cmp_target);
+
+    size_t i_step = next_change(r.targets, nt, 1);
+    if (i_step >= nt) {
+        fprintf(stderr, "%s: no target change in %s (%zu targets on %s)\n", PROGRAM, r.path, nt,
+                r.target_channel);
+        return 1;
+    }
+    size_t i_scan = next_change(r.targets, nt, i_step + 1);
+    assign_reference(r.states, ns, r.targets, nt);
+
+    summary_t s = {
+        .label = label, .joint = r.joint_name,
+        .from = r.targets[i_step - 1].pos, .to = r.targets[i_step].pos,
+        .t0_us = r.targets[i_step].utime, .states = ns,
+    };
+    /* The step window runs to the start of the scan, the scan from there to the end. */
+    size_t w0 = first_at(r.states, ns, s.t0_us);
+    size_t w1 = i_scan < nt ? first_at(r.states, ns, r.targets[i_scan].utime) : ns;
+    s.step = step_metrics(r.states + w0, w1 - w0, s.from, s.to, s.t0_us);
+    s.scan = i_scan < nt ? tracking_error(r.states + w1, ns - w1) : (track_error_t){NAN, NAN, 0};
+    for (size_t i = 0; i < ns; i++) {
+        if (fabs(r.states[i].applied) > s.peak_applied) s.peak_applied = fabs(r.states[i].applied);
+        s.faults |= r.states[i].fault;
+    }
+
+    print_line(&s);
+    rc = json ? write_json(json, &s) : 0;
+    if (isnan(s.step.t5_s)) {
+        fprintf(stderr, "%s: %s: the step did not settle inside +-%.0f %% of %.17g rad before %s\n",
+                PROGRAM, r.path, BAND * 100, s.to, i_scan < nt ? "the scan" : "the end of the log");
+        rc = -1;
+    }
+    free(r.states);
+    free(r.targets);
+    if (fflush(stdout) != 0) rc = -1;
+    return rc == 0 ? 0 : 1;
+}

@@ -49,3 +49,4 @@ teleop:
   rate_hz: 100
   lead_us: 10000
   script: probe-demo.csv
+  feed_forward: true              # the script's slope as velocity feed-forward

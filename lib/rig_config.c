@@ -52,6 +52,7 @@ static const config_field_t rig_fields[] = {
     NUM("teleop.rate_hz", teleop.rate_hz, 0.1, 10000, "100"),
     INT("teleop.lead_us", teleop.lead_us, 0, 10000000, "10000"),
     STR("teleop.script", teleop.script, ""),
+    BOOL("teleop.feed_forward", teleop.feed_forward, "false"),
 };
 
 int rig_config_load(rig_config_t *cfg, const char *path, const char *const *overrides,

@@ -37,6 +37,7 @@ typedef struct {
         double  rate_hz;              /* target stream rate */
         int64_t lead_us;              /* targets are sent this long before they take effect */
         char    script[256];          /* CSV script, relative to the config file's folder */
+        bool    feed_forward;         /* send the script's slope as target velocity */
     } teleop;
 } rig_config_t;
 

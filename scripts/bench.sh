@@ -53,7 +53,7 @@ wait_or_kill() {
 mkdir -p "$OUT" || exit 1
 rm -f "$OUT"/cyclictest.hist "$OUT"/cyclictest.log "$OUT"/plant.json "$OUT"/controller.json \
       "$OUT"/plant.log "$OUT"/controller.log "$OUT"/pingpong.json "$OUT"/pingpong.log \
-      "$OUT"/echo.log "$OUT"/bench.json
+      "$OUT"/echo.log "$OUT"/bench.json "$OUT"/notes.txt
 notes=()
 
 # --- conditions -----------------------------------------------------------------------------
@@ -82,11 +82,14 @@ fi
 
 # Multicast: LCM udpm needs a route for 239.0.0.0/8 (a host without a default route has none).
 mcast=1
-if ! ip route get 239.255.76.67 >/dev/null 2>&1; then
+if command -v ip >/dev/null && ! ip route get 239.255.76.67 >/dev/null 2>&1; then
     if [ "$(id -u)" -eq 0 ]; then
         say "no multicast route: adding it (ip link set lo up; ip route add 239.0.0.0/8 dev lo)"
-        ip link set lo up && ip route add 239.0.0.0/8 dev lo || mcast=0
-        notes+=("added multicast route 239.0.0.0/8 dev lo")
+        if ip link set lo up && ip route add 239.0.0.0/8 dev lo; then
+            notes+=("added multicast route 239.0.0.0/8 dev lo")
+        else
+            mcast=0
+        fi
     else
         mcast=0
     fi
@@ -106,8 +109,8 @@ else
     ct=(cyclictest -m -i 1000 -D "$DURATION_S" -q -h 10000 --histfile="$OUT/cyclictest.hist" "${ct_pm[@]}")
     [ "$rt" = 1 ] && { ct+=(-p "$PRIO"); ct_rt=1; }
     echo "${ct[*]}" >"$OUT/cyclictest.log"
-    timeout -k 3 $((DURATION_S + 20)) "${ct[@]}" >>"$OUT/cyclictest.log" 2>&1 & children+=($!)
-    wait_or_kill "${children[-1]}" $((DURATION_S + 25))
+    timeout -k 3 $((DURATION_S + 10)) "${ct[@]}" >>"$OUT/cyclictest.log" 2>&1 & children+=($!)
+    wait_or_kill "${children[-1]}" $((DURATION_S + 15))
     if [ "$WAIT_RC" -ne 0 ]; then
         if grep -q "Unable to change scheduling policy" "$OUT/cyclictest.log"; then
             # It checks for SCHED_FIFO permission at start even without -p: no unprivileged run.
@@ -125,16 +128,16 @@ for f in "$BIN/rig-plant" "$BIN/rig-controller" config/probe.yaml; do
     [ -e "$f" ] || { rig_ok=0; notes+=("rig not measured: $f is missing"); say "${notes[-1]}"; }
 done
 if [ "$rig_ok" = 1 ] && [ "$mcast" = 1 ]; then
-    say "(b) rig: plant + controller, --rt, ${DURATION_S} s on $RIG_URL..."
+    say "(b) rig: plant + controller$([ "$rt" = 1 ] && echo ", --rt"), ${DURATION_S} s on $RIG_URL..."
     common=(--config config/probe.yaml --lcm-url "$RIG_URL" --set plant.duration_s="$DURATION_S")
     [ "$rt" = 1 ] && common+=(--rt)
     # Controller first so that it is listening when the first state goes out; timeout caps both.
-    timeout -k 3 60 "$BIN/rig-controller" "${common[@]}" --stats "$OUT/controller.json" \
+    timeout -k 3 $((DURATION_S + 25)) "$BIN/rig-controller" "${common[@]}" --stats "$OUT/controller.json" \
         >"$OUT/controller.log" 2>&1 & children+=($!); ctl=$!
     sleep 0.5
-    timeout -k 3 $((DURATION_S + 30)) "$BIN/rig-plant" "${common[@]}" --stats "$OUT/plant.json" \
+    timeout -k 3 $((DURATION_S + 15)) "$BIN/rig-plant" "${common[@]}" --stats "$OUT/plant.json" \
         >"$OUT/plant.log" 2>&1 & children+=($!); plant=$!
-    wait_or_kill "$plant" $((DURATION_S + 35))
+    wait_or_kill "$plant" $((DURATION_S + 20))
     [ "$WAIT_RC" -ne 0 ] && { notes+=("rig-plant exited with $WAIT_RC, see $OUT/plant.log"); say "${notes[-1]}"; }
     kill -TERM "$ctl" 2>/dev/null
     wait_or_kill "$ctl" 5
@@ -153,9 +156,10 @@ elif [ "$mcast" = 1 ]; then
     say "(c) ping-pong: $PP_COUNT round trips of $PP_SIZE bytes on $PP_URL..."
     pprt=(); [ "$rt" = 1 ] && pprt=(--rt)
     "$BIN/rig-pingpong" --echo --lcm-url "$PP_URL" --idle-s 10 "${pprt[@]}" >"$OUT/echo.log" 2>&1 & children+=($!); echo_pid=$!
-    timeout -k 3 90 "$BIN/rig-pingpong" --count "$PP_COUNT" --size "$PP_SIZE" --lcm-url "$PP_URL" \
+    # Normally 2-3 s; on SIGTERM from timeout it still writes what it measured.
+    timeout -k 3 40 "$BIN/rig-pingpong" --count "$PP_COUNT" --size "$PP_SIZE" --lcm-url "$PP_URL" \
         "${pprt[@]}" --json "$OUT/pingpong.json" >"$OUT/pingpong.log" 2>&1 & children+=($!)
-    wait_or_kill "${children[-1]}" 95
+    wait_or_kill "${children[-1]}" 45
     [ "$WAIT_RC" -ne 0 ] && { notes+=("rig-pingpong exited with $WAIT_RC: $(tail -n 1 "$OUT/pingpong.log")"); say "${notes[-1]}"; }
     kill -TERM "$echo_pid" 2>/dev/null
     wait_or_kill "$echo_pid" 3
@@ -163,14 +167,12 @@ fi
 cleanup
 
 # --- table, ratios, bench.json ------------------------------------------------------------------
-notes_file="$OUT/notes.txt"
-printf '%s\n' "${notes[@]}" >"$notes_file"
-OUT="$OUT" RT="$rt" CT_RT="$ct_rt" PM_QOS="$pm_qos" PRIO="$PRIO" DURATION_S="$DURATION_S" \
+BENCH_NOTES="$(printf '%s\n' "${notes[@]}")" OUT="$OUT" RT="$rt" CT_RT="$ct_rt" PM_QOS="$pm_qos" PRIO="$PRIO" DURATION_S="$DURATION_S" \
 PP_COUNT="$PP_COUNT" PP_SIZE="$PP_SIZE" RIG_URL="$RIG_URL" PP_URL="$PP_URL" python3 - <<'EOF'
 import json, os, platform
 
 out = os.environ["OUT"]
-notes = [l for l in open(os.path.join(out, "notes.txt")).read().splitlines() if l]
+notes = [l for l in os.environ["BENCH_NOTES"].splitlines() if l]
 KEYS = ("count", "p50", "p99", "p999", "max")
 
 def load(name):
@@ -272,7 +274,8 @@ for name, d in rows:
     else:
         print("%-32s %8s" % (name, "not measured"))
 if plant or ctl:
-    print("missed ticks: plant %s, controller %s" % ((plant or {}).get("missed", "?"), (ctl or {}).get("missed", "?")))
+    print("missed: plant %s ticks, controller %s deadlines (wake-up lateness + compute > period)"
+          % ((plant or {}).get("missed", "?"), (ctl or {}).get("missed", "?")))
 if pp:
     print("ping-pong lost: %s of %s" % (pp.get("lost"), pp.get("sent", pp.get("count"))))
 

@@ -1,4 +1,5 @@
-/* rig-teleop: streams joint targets from a CSV script at the configured rate. Each target is
+/* rig-teleop: streams joint targets from a CSV script at the configured rate, with the
+ * script's slope as velocity feed-forward when teleop.feed_forward is set. Each target is
  * sent lead_us before it takes effect and carries that time as its utime, so the controller
  * holds it when the state of that time arrives. The clock is the plant's state time in
  * lockstep (the script starts at the first state seen) and the wall clock in real time. */
@@ -47,7 +48,8 @@ static void send_due(teleop_t *t, int64_t now_us)
         int64_t ts = sample_time_us(t, t->sample);
         if (t->sample == t->end_sample) ts = script_end_us(&t->script);   /* last row exactly */
         if (t->start_us + ts - t->cfg.teleop.lead_us > now_us) break;
-        script_sample(&t->script, ts, t->target.position);
+        script_sample(&t->script, ts, t->target.position,
+                      t->cfg.teleop.feed_forward ? t->target.velocity : NULL);
         t->target.utime = t->start_us + ts;
         t->target.seq = t->sample;
         int n = msg_joint_target_encode(&t->target, t->buf, sizeof t->buf);

@@ -81,9 +81,10 @@ void script_free(script_t *s)
 
 int64_t script_end_us(const script_t *s) { return s->time_us[s->num_rows - 1]; }
 
-void script_sample(const script_t *s, int64_t t_us, double *out)
+void script_sample(const script_t *s, int64_t t_us, double *out, double *rate)
 {
     int n = s->num_columns;
+    if (rate) for (int j = 0; j < n; j++) rate[j] = 0;
     /* the last row at or before t (binary search; rows at equal times: the last of them) */
     int lo = 0, hi = s->num_rows - 1;
     if (t_us < s->time_us[0]) { memcpy(out, s->value, sizeof(double) * (size_t)n); return; }
@@ -94,6 +95,10 @@ void script_sample(const script_t *s, int64_t t_us, double *out)
     const double *a = &s->value[(size_t)lo * (size_t)n];
     if (lo == s->num_rows - 1) { memcpy(out, a, sizeof(double) * (size_t)n); return; }
     const double *b = a + n;
-    double f = (double)(t_us - s->time_us[lo]) / (double)(s->time_us[lo + 1] - s->time_us[lo]);
-    for (int j = 0; j < n; j++) out[j] = a[j] + f * (b[j] - a[j]);
+    double span_s = (double)(s->time_us[lo + 1] - s->time_us[lo]) * 1e-6;
+    double f = (double)(t_us - s->time_us[lo]) * 1e-6 / span_s;
+    for (int j = 0; j < n; j++) {
+        out[j] = a[j] + f * (b[j] - a[j]);
+        if (rate) rate[j] = (b[j] - a[j]) / span_s;
+    }
 }

@@ -21,7 +21,8 @@ typedef struct {
 int  script_load(script_t *s, const char *path, char *err, int errlen);
 void script_free(script_t *s);
 int64_t script_end_us(const script_t *s);
-/* Values at T_US (clamped to the first/last row) into OUT[num_columns]. */
-void script_sample(const script_t *s, int64_t t_us, double *out);
+/* Values at T_US (clamped to the first/last row) into OUT[num_columns], and the slope of the
+ * segment holding T_US (per second; 0 outside the script and on a step) into RATE if not NULL. */
+void script_sample(const script_t *s, int64_t t_us, double *out, double *rate);
 
 #endif

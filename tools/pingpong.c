@@ -33,6 +33,7 @@
 #define PONG_TIMEOUT_US 1000000       /* per round trip; longer counts as lost */
 #define WARMUP_US       5000000       /* the echo must answer within this */
 #define WARMUP_TRIPS    100           /* untimed round trips: page in caches, sockets, threads */
+#define MAX_LOST_IN_ROW 5             /* then the echo is gone: stop rather than wait 1 s per ping */
 #define MAX_SIZE        (1 << 20)
 #define SEQ_BYTES       8
 
@@ -271,14 +272,19 @@ static int run_ping(const char *url, const char *ping, const char *pong, long lo
         if (round_trip(lcm, ping, &p, buf, size, seq++, PONG_TIMEOUT_US) == -2) goto lcm_error;
 
     timing_init(&hist);
-    int64_t sent = 0, lost = 0;
-    for (long long i = 0; i < count && !stop; i++) {
+    int64_t sent = 0, lost = 0, in_row = 0;
+    for (long long i = 0; i < count && !stop && in_row < MAX_LOST_IN_ROW; i++) {
         r = round_trip(lcm, ping, &p, buf, size, seq++, PONG_TIMEOUT_US);
         if (r == -2) goto lcm_error;
         if (stop) break;                     /* an interrupted wait is not a loss */
         sent++;
-        if (r < 0) lost++;
-        else timing_add(&hist, r);
+        if (r < 0) {
+            lost++;
+            in_row++;
+        } else {
+            timing_add(&hist, r);
+            in_row = 0;
+        }
     }
 
     timing_summary_t s = timing_summary(&hist);
@@ -289,6 +295,10 @@ static int run_ping(const char *url, const char *ping, const char *pong, long lo
     if (json && write_json(json, &s, sent, lost, size) != 0) rc = 1;
     if (stop) {
         fprintf(stderr, PROG ": interrupted after %lld of %lld pings\n", (long long)sent, count);
+        rc = 1;
+    } else if (in_row >= MAX_LOST_IN_ROW) {
+        fprintf(stderr, PROG ": %d pongs in a row lost after %lld of %lld pings: the echo on %s "
+                "stopped answering\n", MAX_LOST_IN_ROW, (long long)sent, count, url);
         rc = 1;
     }
     goto out;

@@ -47,7 +47,7 @@ typedef struct {
  * message wins, as it would in the controller. */
 typedef struct {
     int64_t utime, order;
-    double  pos;
+    double  pos, vel;       /* vel: feed-forward, NaN when the target has none */
 } target_t;
 
 typedef struct {
@@ -66,8 +66,13 @@ typedef struct {
  * it, or N when there is none. */
 static size_t next_change(const target_t *t, size_t n, size_t from)
 {
-    for (size_t i = from < 1 ? 1 : from; i < n; i++)
-        if (fabs(t[i].pos - t[i - 1].pos) > STEP_EPS) return i;
+    /* a feed-forward that starts moving is a change too: the scan starts with its velocity */
+    for (size_t i = from < 1 ? 1 : from; i < n; i++) {
+        double dv = fabs(t[i].vel - t[i - 1].vel);
+        if (fabs(t[i].pos - t[i - 1].pos) > STEP_EPS || dv > STEP_EPS ||
+            isnan(t[i].vel) != isnan(t[i - 1].vel))
+            return i;
+    }
     return n;
 }
 
@@ -286,6 +291,7 @@ static int add_target(run_t *r, const lcm_eventlog_event_t *ev)
                           sizeof *r->targets)) == 0) {
         r->targets[r->num_targets] = (target_t){
             .utime = m.utime, .order = (int64_t)r->num_targets, .pos = m.position[r->joint],
+            .vel = m.velocity[r->joint],
         };
         r->num_targets++;
     }
@@ -358,6 +364,7 @@ typedef struct {
     track_error_t  scan;
     double         peak_applied;
     int32_t        faults;
+    size_t         faulted_states;   /* states with any fault bit */
     size_t         states;
 } summary_t;
 
@@ -376,7 +383,7 @@ static void print_line(const summary_t *s)
     if (s->faults) {
         char names[128];
         fault_names(names, sizeof names, s->faults);
-        printf(" | faults %s", names);
+        printf(" | faults %s in %zu state%s", names, s->faulted_states, s->faulted_states == 1 ? "" : "s");
     }
     putchar('\n');
 }
@@ -407,7 +414,8 @@ static int write_json(const char *path, const summary_t *s)
     json_number(f, s->scan.max);
     fprintf(f, ",\"samples\":%zu},\"peak_voltage\":", s->scan.samples);
     json_number(f, s->peak_applied);
-    fprintf(f, ",\"faults\":%d,\"states\":%zu}\n", (int)s->faults, s->states);
+    fprintf(f, ",\"faults\":%d,\"faulted_states\":%zu,\"states\":%zu}\n", (int)s->faults,
+            s->faulted_states, s->states);
 
     int rc = ferror(f) ? -1 : 0;
     if (f == stdout ? fflush(f) != 0 : fclose(f) != 0) rc = -1;
@@ -502,6 +510,7 @@ int main(int argc, char **argv)
     for (size_t i = 0; i < ns; i++) {
         if (fabs(r.states[i].applied) > s.peak_applied) s.peak_applied = fabs(r.states[i].applied);
         s.faults |= r.states[i].fault;
+        s.faulted_states += r.states[i].fault != 0;
     }
 
     print_line(&s);

@@ -99,6 +99,7 @@ $(BIN)/rig-%: $(OBJ)/tools/%.o $(LIBA)
 	$(CC) $(LDFLAGS) $^ $(LDLIBS) -o $@
 
 # Unit tests link the process modules they test (everything but main.c) as well as lib/.
+$(OBJ)/tests/%.o: CFLAGS += -Iplant -Icontroller -Iteleop
 APP_OBJ := $(patsubst %.c,$(OBJ)/%.o,$(filter-out %/main.c,$(wildcard plant/*.c controller/*.c teleop/*.c)))
 $(BUILD)/tests/%: $(OBJ)/tests/unit/%.o $(APP_OBJ) $(LIBA)
 	@mkdir -p $(@D)

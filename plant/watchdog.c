@@ -44,7 +44,10 @@ int watchdog_offer(watchdog_t *w, const msg_command_t *c)
 
 int8_t watchdog_output(watchdog_t *w, int64_t now_us, double *value, int64_t *command_seq)
 {
-    bool fresh = w->have_command && !(w->fault & RIG_STATE_T_FAULT_COMMAND_INVALID) && now_us - w->command.state_seq * w->period_us <= w->limit_us;
+    /* held over [now, now + period]: fresh if that whole tick ends within the limit */
+    int64_t age_at_end = now_us + w->period_us - w->command.state_seq * w->period_us;
+    bool fresh = w->have_command && !(w->fault & RIG_STATE_T_FAULT_COMMAND_INVALID) &&
+                 age_at_end <= w->limit_us;
     if (!fresh) {
         w->fault |= RIG_STATE_T_FAULT_COMMAND_STALE;
         for (int j = 0; j < w->num_joints; j++) value[j] = 0;

@@ -3,9 +3,9 @@
  * A command is accepted only if it answers a state this plant published in this run (a
  * controller left running from an earlier run answers states that were never sent: start-up
  * guard), has the rig's joint count, a mode the actuators accept and finite values; an invalid
- * one also withdraws the command before it (zero until a fresh valid command). What is applied at sim
- * time t is the last accepted command while it is younger than the limit, its age counted from
- * the state it answers; after that, or before any command, zero actuation (MODE_DISABLED), with
+ * one also withdraws the command before it (zero until a fresh valid command). What is held over
+ * the tick [t, t + period] is the last accepted command if it is still younger than the limit at
+ * the end of that tick, its age counted from the state it answers; after that, or before any command, zero actuation (MODE_DISABLED), with
  * FAULT_COMMAND_STALE set until a fresh valid command arrives. Time is injected (sim us). */
 #ifndef HILRIG_WATCHDOG_H
 #define HILRIG_WATCHDOG_H
@@ -31,7 +31,7 @@ void watchdog_init(watchdog_t *w, int64_t limit_us, int64_t period_us, int num_j
 void watchdog_published(watchdog_t *w, int64_t seq);
 /* Returns 0 if accepted; -1 if refused (counted, fault bit set). */
 int  watchdog_offer(watchdog_t *w, const msg_command_t *c);
-/* What to apply from NOW_US on: returns the mode and fills VALUE[num_joints]. */
+/* What to hold over the tick starting at NOW_US: returns the mode and fills VALUE[num_joints]. */
 int8_t watchdog_output(watchdog_t *w, int64_t now_us, double *value, int64_t *command_seq);
 
 #endif

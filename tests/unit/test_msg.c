@@ -1,0 +1,147 @@
+/* The allocation-free codecs of lib/msg against lcm-gen's own, over a real LCM instance on
+ * memq:// (LCM's in-process provider for unit tests). */
+#include <stdarg.h>
+#include <stddef.h>
+#include <setjmp.h>
+#include <stdint.h>
+#include <cmocka.h>
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+#include <lcm/lcm.h>
+#include "msg.h"
+
+static rig_state_t received;
+static int got;
+
+static void on_state(const lcm_recv_buf_t *rbuf, const char *ch, const rig_state_t *msg, void *user)
+{
+    rig_state_t *copy = rig_state_t_copy(msg);   /* decoded by lcm-gen's code: the reference */
+    received = *copy;
+    free(copy);
+    got++;
+}
+
+static msg_state_t sample_state(void)
+{
+    msg_state_t s = { .utime = 1700000000123456, .seq = 42, .backend = RIG_STATE_T_BACKEND_SIM,
+                      .num_joints = 2, .applied_mode = RIG_COMMAND_T_MODE_VOLTAGE,
+                      .num_strain = 3, .num_force = 1, .command_seq = 41,
+                      .fault = RIG_STATE_T_FAULT_COMMAND_STALE };
+    strcpy(s.joint_name[0], "R1");
+    strcpy(s.joint_name[1], "joint_two_name"); /* 14 chars + NUL: near the capacity */
+    for (int j = 0; j < 2; j++) {
+        s.position[j] = 0.1 * (j + 1); s.velocity[j] = -1.5 * j; s.effort[j] = 1e-3;
+        s.current[j] = j ? NAN : 2.5; s.applied[j] = 24.0 - j;
+    }
+    for (int i = 0; i < 3; i++) s.strain[i] = 1e-6 * i;
+    s.force[0] = -9.81;
+    return s;
+}
+
+/* Our encoder's bytes decode with lcm-gen's decoder to the same values, through memq. */
+static void state_round_trip_memq(void **unused)
+{
+    lcm_t *lcm = lcm_create("memq://");
+    assert_non_null(lcm);
+    rig_state_t_subscribe(lcm, "RIG_STATE", on_state, NULL);
+    msg_state_t s = sample_state();
+    uint8_t buf[MSG_MAX_BYTES];
+    int n = msg_state_encode(&s, buf, sizeof buf);
+    assert_true(n > 0);
+    assert_int_equal(lcm_publish(lcm, "RIG_STATE", buf, n), 0);
+    got = 0;
+    assert_int_equal(lcm_handle(lcm), 0);
+    assert_int_equal(got, 1);
+    assert_int_equal(received.utime, s.utime);
+    assert_int_equal(received.seq, 42);
+    assert_int_equal(received.num_joints, 2);
+    assert_string_equal(received.joint_name[1], "joint_two_name");
+    assert_true(received.position[1] == 0.2 && received.velocity[1] == -1.5);
+    assert_true(isnan(received.current[1]) && received.current[0] == 2.5);
+    assert_true(received.applied[1] == 23.0);
+    assert_int_equal(received.num_strain, 3);
+    assert_true(received.strain[2] == 2e-6 && received.force[0] == -9.81);
+    assert_int_equal(received.command_seq, 41);
+    assert_int_equal(received.fault, RIG_STATE_T_FAULT_COMMAND_STALE);
+    rig_state_t_decode_cleanup(&received);
+    memset(&received, 0, sizeof received);
+    lcm_destroy(lcm);
+}
+
+/* lcm-gen's encoder's bytes decode with ours to the same values, and back to the same bytes. */
+static void state_decode_matches_lcmgen(void **unused)
+{
+    msg_state_t s = sample_state(), d;
+    uint8_t ours[MSG_MAX_BYTES], theirs[MSG_MAX_BYTES], again[MSG_MAX_BYTES];
+    int n = msg_state_encode(&s, ours, sizeof ours);
+    rig_state_t ref;
+    assert_true(rig_state_t_decode(ours, 0, n, &ref) == n);
+    int m = rig_state_t_encode(theirs, 0, sizeof theirs, &ref);
+    rig_state_t_decode_cleanup(&ref);
+    assert_int_equal(m, n);
+    assert_memory_equal(ours, theirs, (size_t)n);
+    assert_int_equal(msg_state_decode(&d, theirs, m), 0);
+    assert_int_equal(msg_state_encode(&d, again, sizeof again), n);
+    assert_memory_equal(again, theirs, (size_t)n);
+    assert_string_equal(d.joint_name[0], "R1");
+}
+
+static void command_and_target_round_trip(void **unused)
+{
+    msg_command_t c = { .utime = 7, .seq = 8, .state_seq = 6, .mode = RIG_COMMAND_T_MODE_VOLTAGE,
+                        .num_joints = 1, .value = { -3.25 } }, dc;
+    uint8_t buf[MSG_MAX_BYTES];
+    int n = msg_command_encode(&c, buf, sizeof buf);
+    rig_command_t ref;
+    assert_true(rig_command_t_decode(buf, 0, n, &ref) == n);
+    assert_true(ref.state_seq == 6 && ref.mode == RIG_COMMAND_T_MODE_VOLTAGE && ref.value[0] == -3.25);
+    rig_command_t_decode_cleanup(&ref);
+    assert_int_equal(msg_command_decode(&dc, buf, n), 0);
+    assert_memory_equal(&dc, &c, offsetof(msg_command_t, value) + sizeof(double));
+
+    msg_joint_target_t t = { .utime = 100000, .seq = 3, .num_joints = 1, .position = { 0.17 },
+                             .velocity = { NAN } }, dt;
+    n = msg_joint_target_encode(&t, buf, sizeof buf);
+    rig_joint_target_t rt;
+    assert_true(rig_joint_target_t_decode(buf, 0, n, &rt) == n);
+    assert_true(rt.position[0] == 0.17 && isnan(rt.velocity[0]));
+    rig_joint_target_t_decode_cleanup(&rt);
+    assert_int_equal(msg_joint_target_decode(&dt, buf, n), 0);
+    assert_true(dt.utime == 100000 && dt.position[0] == 0.17 && isnan(dt.velocity[0]));
+}
+
+/* Every truncation, a foreign type and an oversize count are refused, never read past. */
+static void decode_refuses_bad_input(void **unused)
+{
+    msg_state_t s = sample_state(), d;
+    uint8_t buf[MSG_MAX_BYTES];
+    int n = msg_state_encode(&s, buf, sizeof buf);
+    for (int len = 0; len < n; len++) assert_int_equal(msg_state_decode(&d, buf, len), -1);
+    msg_command_t c;
+    assert_int_equal(msg_command_decode(&c, buf, n), -1);          /* a state is not a command */
+    uint8_t longer[MSG_MAX_BYTES + 8];
+    memcpy(longer, buf, (size_t)n);
+    assert_int_equal(msg_state_decode(&d, longer, n + 1), -1);     /* trailing bytes */
+
+    rig_command_t big = { .num_joints = MSG_MAX_JOINTS + 1 };
+    double values[MSG_MAX_JOINTS + 1] = { 0 };
+    big.value = values;
+    n = rig_command_t_encode(buf, 0, sizeof buf, &big);
+    assert_true(n > 0);
+    assert_int_equal(msg_command_decode(&c, buf, n), -1);
+    msg_command_t over = { .num_joints = MSG_MAX_JOINTS + 1 };
+    assert_int_equal(msg_command_encode(&over, buf, sizeof buf), -1);
+    assert_int_equal(msg_state_encode(&s, buf, 10), -1);           /* buffer too small */
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(state_round_trip_memq),
+        cmocka_unit_test(state_decode_matches_lcmgen),
+        cmocka_unit_test(command_and_target_round_trip),
+        cmocka_unit_test(decode_refuses_bad_input),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}

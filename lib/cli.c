@@ -15,6 +15,7 @@ static void usage(FILE *out, const cli_spec_t *spec)
             "  --lcm-url URL     LCM bus (default $LCM_DEFAULT_URL, else %s)\n"
             "  --lockstep        deterministic lockstep on the plant's sim time\n"
             "  --rt              ask for SCHED_FIFO priority 80 and mlockall\n"
+            "  --print-config    print the configuration in effect (after --set) and exit\n"
             "  --help            this text\n"
             "%s",
             spec->program, spec->summary, BUS_DEFAULT_URL, spec->extra_help ? spec->extra_help : "");
@@ -39,6 +40,7 @@ static int extra_kind(const cli_spec_t *spec, const char *name)
 void cli_parse(cli_t *cli, const cli_spec_t *spec, int argc, char **argv, rig_config_t *cfg)
 {
     memset(cli, 0, sizeof *cli);
+    bool print = false;
     for (int i = 1; i < argc; i++) {
         const char *a = argv[i];
         const char *inline_value = NULL;
@@ -57,6 +59,7 @@ void cli_parse(cli_t *cli, const cli_spec_t *spec, int argc, char **argv, rig_co
         else if (!strcmp(name, "--lcm-url")) cli->lcm_url = VALUE();
         else if (!strcmp(name, "--lockstep")) cli->lockstep = true;
         else if (!strcmp(name, "--rt")) cli->realtime = true;
+        else if (!strcmp(name, "--print-config")) print = true;
         else {
             int kind = extra_kind(spec, name);
             if (kind < 0) bad_usage(spec, "unknown option", a);
@@ -72,6 +75,10 @@ void cli_parse(cli_t *cli, const cli_spec_t *spec, int argc, char **argv, rig_co
     if (rig_config_load(cfg, cli->config_path, cli->sets, (size_t)cli->num_sets, err)) {
         fprintf(stderr, "%s: %s\n", spec->program, err);
         exit(2);
+    }
+    if (print) {
+        rig_config_print(stdout, cfg);
+        exit(0);
     }
 }
 

@@ -1,5 +1,6 @@
 #include "config.h"
 #include <errno.h>
+#include <float.h>
 #include <math.h>
 #include <stdarg.h>
 #include <stdbool.h>
@@ -168,7 +169,10 @@ static const char *store(void *target, const config_field_t *fl, const char *val
         double v = strtod(value, &end);
         if (end == value || *end || errno == ERANGE || !isfinite(v)) return "is not a finite number";
         if (v < fl->min || v > fl->max) {
-            snprintf(why, whylen, "is out of range [%g, %g]", fl->min, fl->max);
+            if (fl->min == DBL_MIN)   /* the tables' way of saying "strictly positive" */
+                snprintf(why, whylen, "is out of range (0, %g]", fl->max);
+            else
+                snprintf(why, whylen, "is out of range [%g, %g]", fl->min, fl->max);
             return why;
         }
         memcpy(slot, &v, sizeof v);
@@ -241,4 +245,18 @@ int config_load(void *target, const config_field_t *fields, size_t num_fields, c
             return fail(err, "%s: %s = %s: value %s", e ? e->origin : path, fl->key, value, reason);
     }
     return 0;
+}
+
+void config_print(FILE *out, const void *target, const config_field_t *fields, size_t num_fields)
+{
+    for (size_t i = 0; i < num_fields; i++) {
+        const char *slot = (const char *)target + fields[i].offset;
+        fprintf(out, "%s = ", fields[i].key);
+        switch (fields[i].type) {
+        case CONFIG_DOUBLE: { double v; memcpy(&v, slot, sizeof v); fprintf(out, "%.17g\n", v); break; }
+        case CONFIG_INT: { int64_t v; memcpy(&v, slot, sizeof v); fprintf(out, "%lld\n", (long long)v); break; }
+        case CONFIG_BOOL: { bool v; memcpy(&v, slot, sizeof v); fprintf(out, "%s\n", v ? "true" : "false"); break; }
+        case CONFIG_STRING: fprintf(out, "%s\n", slot); break;
+        }
+    }
 }

@@ -10,6 +10,7 @@
 
 #include <stddef.h>
 #include <stdint.h>
+#include <stdio.h>
 
 typedef enum { CONFIG_DOUBLE, CONFIG_INT, CONFIG_BOOL, CONFIG_STRING } config_type_t;
 
@@ -27,5 +28,8 @@ typedef struct {
 /* Loads PATH into TARGET. Returns 0, or -1 with a one-line message in ERR. */
 int config_load(void *target, const config_field_t *fields, size_t num_fields, const char *path,
                 const char *const *overrides, size_t num_overrides, char err[CONFIG_ERROR_LEN]);
+
+/* Prints every field of TARGET as "key = value", one a line, in table order. */
+void config_print(FILE *out, const void *target, const config_field_t *fields, size_t num_fields);
 
 #endif

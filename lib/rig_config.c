@@ -75,3 +75,8 @@ int rig_config_load(rig_config_t *cfg, const char *path, const char *const *over
     }
     return 0;
 }
+
+void rig_config_print(FILE *out, const rig_config_t *cfg)
+{
+    config_print(out, cfg, rig_fields, sizeof rig_fields / sizeof rig_fields[0]);
+}

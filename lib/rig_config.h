@@ -45,4 +45,6 @@ typedef struct {
 int rig_config_load(rig_config_t *cfg, const char *path, const char *const *overrides,
                     size_t num_overrides, char err[CONFIG_ERROR_LEN]);
 
+void rig_config_print(FILE *out, const rig_config_t *cfg);
+
 #endif

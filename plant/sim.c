@@ -21,7 +21,14 @@ struct sim {
     double t;
     double u[SIM_MAX_NU];
     double x[SIM_MAX_NX];       /* copy of y for callers */
+    char last_error[160];       /* CVODE's own words, kept for our messages instead of stderr */
 };
+
+static void keep_error(int code, const char *module, const char *function, char *msg, void *data)
+{
+    struct sim *s = data;
+    snprintf(s->last_error, sizeof s->last_error, "%s: %s", function, msg);
+}
 
 static int rhs(realtype t, N_Vector y, N_Vector ydot, void *data)
 {
@@ -43,7 +50,8 @@ static int jac(realtype t, N_Vector y, N_Vector fy, SUNMatrix j, void *data, N_V
 }
 
 #define CHECK(call) do { int rc_ = (call); if (rc_ < 0) { \
-    snprintf(err, errlen, "SUNDIALS: %s failed (%d)", #call, rc_); sim_destroy(s); return NULL; } } while (0)
+    snprintf(err, errlen, "SUNDIALS: %s failed (%d) %s", #call, rc_, s->last_error); \
+    sim_destroy(s); return NULL; } } while (0)
 
 sim_t *sim_create(const sim_model_t *model, const double *x0, double rtol, double atol,
                   char *err, int errlen)
@@ -61,6 +69,7 @@ sim_t *sim_create(const sim_model_t *model, const double *x0, double rtol, doubl
     memcpy(N_VGetArrayPointer(s->y), x0, sizeof(double) * (size_t)model->nx);
     s->cvode = CVodeCreate(CV_BDF, s->ctx);
     if (!s->cvode) CHECK(-1);
+    CHECK(CVodeSetErrHandlerFn(s->cvode, keep_error, s));
     CHECK(CVodeInit(s->cvode, rhs, 0.0, s->y));
     CHECK(CVodeSetUserData(s->cvode, s));
     CHECK(CVodeSStolerances(s->cvode, rtol, atol));
@@ -101,7 +110,8 @@ int sim_advance(sim_t *s, double t_end, const double *u, char *err, int errlen)
     realtype reached = s->t;
     int rc = CVode(s->cvode, t_end, s->y, &reached, CV_NORMAL);
     if (rc < 0) {
-        snprintf(err, errlen, "SUNDIALS: CVode from t = %.6f s to %.6f s failed (%d)", s->t, t_end, rc);
+        snprintf(err, errlen, "SUNDIALS: CVode from t = %.6f s to %.6f s failed (%d) %s", s->t, t_end,
+                 rc, s->last_error);
         return -1;
     }
     s->t = t_end;

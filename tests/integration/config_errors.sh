@@ -1,0 +1,63 @@
+#!/usr/bin/env bash
+# Bad rig files and bad usage, through the real binaries: each error is one line on stderr that
+# names the file, the key and the value, and the exit status is 2.
+source "$(dirname "$0")/lib.sh"
+w=$(workdir config_errors)
+good=$here/config/probe.yaml
+
+expect_error() {   # expect_error WHAT PROGRAM FILE PATTERN... : exit 2, one line, every pattern in it
+  local what=$1 prog=$2 file=$3; shift 3
+  "$bin/$prog" --config "$file" --print-config > /dev/null 2> "$w/err.txt"; local rc=$?
+  local lines; lines=$(wc -l < "$w/err.txt")
+  local missing=""
+  for p in "$@"; do grep -qF -- "$p" "$w/err.txt" || missing+=" '$p'"; done
+  echo "# $prog: $(cat "$w/err.txt")"
+  check "$what: $prog exits 2 ($rc), one line ($lines), names$*${missing:+ (missing$missing)}" \
+    test "$rc" = 2 -a "$lines" = 1 -a -z "$missing"
+}
+
+sed 's/^    resistance: 4.1 /    resistnce: 4.1 /' "$good" > "$w/typo.yaml"
+sed '/^    inductance:/d' "$good" > "$w/missing.yaml"
+sed 's/^  watchdog_us: 5000 /  watchdog_us: five /' "$good" > "$w/wrongtype.yaml"
+sed 's/^    supply_voltage: 24.0 /    supply_voltage: -24 /' "$good" > "$w/range.yaml"
+sed 's/^  start_enabled: false /  start_enabled: maybe /' "$good" > "$w/bool.yaml"
+printf 'rig:\n  name: "probe\n  joint: R1\n' > "$w/broken.yaml"
+
+for prog in rig-plant rig-controller rig-teleop; do
+  expect_error "typo'd key" $prog "$w/typo.yaml" "$w/typo.yaml:" "axis.motor.resistnce" "4.1" "did you mean 'axis.motor.resistance'"
+done
+expect_error "missing key" rig-plant "$w/missing.yaml" "$w/missing.yaml" "axis.motor.inductance" "(missing)"
+expect_error "wrong-typed value" rig-plant "$w/wrongtype.yaml" "$w/wrongtype.yaml:" "plant.watchdog_us" "five" "not an integer"
+expect_error "out of range" rig-controller "$w/range.yaml" "$w/range.yaml:" "axis.motor.supply_voltage" "-24" "out of range"
+expect_error "not a boolean" rig-controller "$w/bool.yaml" "$w/bool.yaml:" "controller.start_enabled" "maybe"
+expect_error "invalid YAML" rig-plant "$w/broken.yaml" "$w/broken.yaml:" "not valid YAML"
+expect_error "no such file" rig-plant "$w/nope.yaml" "$w/nope.yaml" "cannot open"
+
+"$bin/rig-plant" --config "$good" --set plant.watchdog_us=abc --print-config > /dev/null 2> "$w/err.txt"; rc=$?
+check "--set with a bad value: exit 2 and names --set, key, value" \
+  bash -c "test $rc = 2 && grep -q -- '--set: plant.watchdog_us = abc' '$w/err.txt'"
+"$bin/rig-plant" --config "$good" --set plant.nothing=1 > /dev/null 2> "$w/err.txt"; rc=$?
+check "--set of an unknown key: exit 2" bash -c "test $rc = 2 && grep -q 'plant.nothing = 1: unknown key' '$w/err.txt'"
+"$bin/rig-plant" --config "$good" --set axis.motor.supply_voltage=48 --print-config > "$w/out.txt"; rc=$?
+check "--set overrides a value" bash -c "test $rc = 0 && grep -qx 'axis.motor.supply_voltage = 48' '$w/out.txt'"
+
+"$bin/rig-controller" --bogus > /dev/null 2> "$w/err.txt"; rc=$?
+check "unknown option: exit 2, names it" bash -c "test $rc = 2 && grep -q -- '--bogus' '$w/err.txt'"
+"$bin/rig-plant" > /dev/null 2> "$w/err.txt"; rc=$?
+check "no --config: exit 2" bash -c "test $rc = 2 && grep -q -- '--config' '$w/err.txt'"
+for prog in rig-plant rig-controller rig-teleop; do
+  "$bin/$prog" --help > "$w/help.txt"; rc=$?
+  check "$prog --help: exit 0 with usage" bash -c "test $rc = 0 && grep -q '^usage: $prog' '$w/help.txt'"
+done
+
+printf '# a script with a bad row\ntime,R1\n0,0\n0.5,abc\n' > "$w/bad.csv"
+"$bin/rig-teleop" --config "$good" --script "$w/bad.csv" > /dev/null 2> "$w/err.txt"; rc=$?
+check "teleop: bad script row names file:line, exit 2" bash -c "test $rc = 2 && grep -q '$w/bad.csv:4:' '$w/err.txt'"
+printf 'time,R2\n0,0\n' > "$w/joint.csv"
+"$bin/rig-teleop" --config "$good" --script "$w/joint.csv" > /dev/null 2> "$w/err.txt"; rc=$?
+check "teleop: script for another joint, exit 2" bash -c "test $rc = 2 && grep -q \"'time,R1'\" '$w/err.txt'"
+
+"$bin/rig-plant" --config "$good" --lcm-url "bogus://nowhere" > /dev/null 2> "$w/err.txt"; rc=$?
+echo "# $(cat "$w/err.txt" | head -1)"
+check "unknown LCM provider: exit 1, names the URL" bash -c "test $rc = 1 && grep -q \"cannot open LCM bus 'bogus://nowhere'\" '$w/err.txt'"
+finish

@@ -1,0 +1,29 @@
+#!/usr/bin/env bash
+# scripts/launch.sh: a child that fails is reported by name and the launch exits non-zero;
+# SIGTERM to the launch stops every child it started, leaving none behind.
+source "$(dirname "$0")/lib.sh"
+w=$(workdir launch_behaviour)
+url=$(bus_url 7715)
+
+bash "$here/scripts/launch.sh" probe --out "$w/bad" --lcm-url "$url" --set plant.watchdog_us=-1 2> "$w/bad.txt"; rc=$?
+echo "# $(head -1 "$w/bad.txt")"
+check "a child with a bad config: launch exits non-zero ($rc) and names it" \
+  bash -c "test $rc -ne 0 && grep -q 'controller (pid [0-9]*) failed with status 2' '$w/bad.txt'"
+
+bash "$here/scripts/launch.sh" nosuchrig 2> "$w/norig.txt"; rc=$?
+check "an unknown rig: exit 2" test "$rc" = 2
+
+bash "$here/scripts/launch.sh" probe --out "$w/run" --lcm-url "$url" --set controller.start_enabled=true &
+launch=$!
+for _ in $(seq 50); do grep -q "ready" "$w/run/plant.log" 2>/dev/null && break; sleep 0.1; done
+children=$(pgrep -P $launch | tr '\n' ' ')
+sleep 0.5
+kill -TERM $launch; wait $launch; rc=$?
+sleep 0.3
+left=""
+for pid in $children; do kill -0 "$pid" 2>/dev/null && left+=" $pid"; done
+echo "# children were: $children"
+check "SIGTERM: launch exits 0 ($rc)" test "$rc" = 0
+check "SIGTERM: no child left running" test -z "$left" -a -n "$children"
+check "the run left a log with states" bash -c "'$bin/rig-logcsv' '$w/run/log.lcm' RIG_STATE | wc -l | awk '{exit !(\$1 > 100)}'"
+finish

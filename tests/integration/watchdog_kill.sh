@@ -1,0 +1,45 @@
+#!/usr/bin/env bash
+# Real processes in real time on udpm: while the probe axis moves, the controller is killed
+# with SIGKILL. The plant must apply zero voltage (with FAULT_COMMAND_STALE) within the watchdog
+# limit plus one tick of the kill, and keep it at zero.
+source "$(dirname "$0")/lib.sh"
+w=$(workdir watchdog_kill)
+url=$(bus_url 7712)
+cfg=(--config "$here/config/probe.yaml" --lcm-url "$url")
+pids=()
+trap 'kill -TERM "${pids[@]}" 2>/dev/null; wait 2>/dev/null' EXIT
+
+lcm-logger --lcm-url="$url" --quiet --force "$w/log.lcm" & pids+=($!)
+sleep 0.3
+"$bin/rig-controller" "${cfg[@]}" --set controller.start_enabled=true 2> "$w/controller.log" & ctl=$!; pids+=($ctl)
+"$bin/rig-teleop" "${cfg[@]}" 2> "$w/teleop.log" & pids+=($!)
+sleep 0.2
+"$bin/rig-plant" "${cfg[@]}" 2> "$w/plant.log" & plant=$!; pids+=($plant)
+sleep 1.5                      # into the scan: the axis is moving
+t_kill=${EPOCHREALTIME/./}     # wall-clock us, taken by bash itself right before the kill
+kill -KILL $ctl; wait $ctl 2>/dev/null
+sleep 0.3
+kill -TERM $plant; wait $plant; plant_rc=$?
+sleep 0.2
+kill -TERM "${pids[@]}" 2>/dev/null; wait 2>/dev/null
+check "plant ends cleanly on SIGTERM (status $plant_rc)" test "$plant_rc" = 0
+
+"$bin/rig-logcsv" "$w/log.lcm" RIG_STATE > "$w/states.csv" || notok "states in the log"
+check "watchdog zeroes the voltage within 5 ms + 1 tick of the kill" python3 - "$w/states.csv" "$t_kill" <<'PY'
+import csv, sys
+t_kill = int(sys.argv[2])
+rows = [r for r in csv.DictReader(open(sys.argv[1]))]
+before = [r for r in rows if int(r["utime"]) <= t_kill]
+after = [r for r in rows if int(r["utime"]) > t_kill]
+moving = before[-1]
+print(f"# last state before the kill: |velocity| {abs(float(moving['R1.velocity'])):.3f} rad/s, "
+      f"applied {float(moving['R1.applied']):.3f} V, {len(after)} states after")
+zero = next((r for r in after if float(r["R1.applied"]) == 0.0 and int(r["fault"]) & 1), None)
+if zero is None:
+    sys.exit("no zero-voltage state after the kill")
+delay = int(zero["utime"]) - t_kill
+held = all(float(r["R1.applied"]) == 0.0 for r in after if int(r["utime"]) >= int(zero["utime"]))
+print(f"# first zero-voltage state {delay} us after the kill (limit 5000 + 1000 us); zero from then on: {held}")
+sys.exit(not (abs(float(moving["R1.velocity"])) > 0.05 and delay <= 6000 and held))
+PY
+finish

@@ -1,0 +1,46 @@
+/* rig-operator: sends one RIG_OPERATOR action, as a lab operator would from a shell.
+ *   rig-operator [--lcm-url URL] [--prefix P] enable|disable|estop|reset|law NAME */
+#include <stdio.h>
+#include <string.h>
+#include "bus.h"
+#include "rig_operator_t.h"
+#include "tick.h"
+
+static int usage(FILE *out, int rc)
+{
+    fprintf(out, "usage: rig-operator [--lcm-url URL] [--prefix P] enable|disable|estop|reset|law NAME\n"
+                 "Sends one action on RIG_OPERATOR to the controller and the plant.\n");
+    return rc;
+}
+
+int main(int argc, char **argv)
+{
+    const char *url = NULL, *prefix = "", *action = NULL, *law = "";
+    for (int i = 1; i < argc; i++) {
+        if (!strcmp(argv[i], "--help") || !strcmp(argv[i], "-h")) return usage(stdout, 0);
+        else if (!strcmp(argv[i], "--lcm-url") && i + 1 < argc) url = argv[++i];
+        else if (!strcmp(argv[i], "--prefix") && i + 1 < argc) prefix = argv[++i];
+        else if (!action) action = argv[i];
+        else if (!strcmp(action, "law") && !law[0]) law = argv[i];
+        else return usage(stderr, 2);
+    }
+    static const struct { const char *name; int8_t action; } actions[] = {
+        { "enable", RIG_OPERATOR_T_ACTION_ENABLE }, { "disable", RIG_OPERATOR_T_ACTION_DISABLE },
+        { "estop", RIG_OPERATOR_T_ACTION_ESTOP },   { "reset", RIG_OPERATOR_T_ACTION_RESET },
+        { "law", RIG_OPERATOR_T_ACTION_SELECT_LAW },
+    };
+    rig_operator_t op = { .utime = tick_wall_us(), .seq = 0, .action = 0, .law = (char *)law };
+    for (size_t i = 0; action && i < sizeof actions / sizeof actions[0]; i++)
+        if (!strcmp(action, actions[i].name)) op.action = actions[i].action;
+    if (!op.action || (op.action == RIG_OPERATOR_T_ACTION_SELECT_LAW && !law[0])) {
+        fprintf(stderr, "rig-operator: unknown or incomplete action '%s'\n", action ? action : "");
+        return usage(stderr, 2);
+    }
+    char err[256], channel[BUS_CHANNEL_LEN];
+    lcm_t *lcm = bus_open(bus_url(url), err, sizeof err);
+    if (!lcm) { fprintf(stderr, "rig-operator: %s\n", err); return 1; }
+    int rc = rig_operator_t_publish(lcm, bus_channel(channel, prefix, "RIG_OPERATOR"), &op);
+    lcm_destroy(lcm);
+    if (rc) { fprintf(stderr, "rig-operator: publish on %s failed\n", channel); return 1; }
+    return 0;
+}

@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Bad rig files and bad usage, through the real binaries: each error is one line on stderr that
 # names the file, the key and the value, and the exit status is 2.
-source "$(dirname "$0")/lib.sh"
+source "$(dirname "$0")/common.bash"
 w=$(workdir config_errors)
 good=$here/config/probe.yaml
 

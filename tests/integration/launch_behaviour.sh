@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # scripts/launch.sh: a child that fails is reported by name and the launch exits non-zero;
 # SIGTERM to the launch stops every child it started, leaving none behind.
-source "$(dirname "$0")/lib.sh"
+source "$(dirname "$0")/common.bash"
 w=$(workdir launch_behaviour)
 url=$(bus_url 7715)
 

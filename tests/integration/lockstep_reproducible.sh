@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Lockstep is deterministic: two runs of the demo scenario on separate buses give the same
 # state stream, bit for bit (positions, velocities, currents, applied voltages, faults).
-source "$(dirname "$0")/lib.sh"
+source "$(dirname "$0")/common.bash"
 w=$(workdir lockstep_reproducible)
 for run in a b; do
   port=$([ $run = a ] && echo 7713 || echo 7714)

@@ -2,7 +2,7 @@
 # The mode machine through real processes in real time: the controller starts DISABLED; an
 # operator enables, e-stops (the plant latches it too), tries to enable (refused), resets,
 # enables; then the plant dies and the stale-state watchdog puts the controller in FAULT.
-source "$(dirname "$0")/lib.sh"
+source "$(dirname "$0")/common.bash"
 w=$(workdir operator_modes)
 url=$(bus_url 7716)
 cfg=(--config "$here/config/probe.yaml" --lcm-url "$url")

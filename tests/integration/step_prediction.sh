@@ -3,7 +3,7 @@
 # unsaturated, against the independent linear prediction (predict_step.py): 5 % response time
 # within 5 %, and the whole trajectory within 1 % of the step. Then the configured 24 V run:
 # saturated, so slower than the linear loop, and the voltage stays within the supply.
-source "$(dirname "$0")/lib.sh"
+source "$(dirname "$0")/common.bash"
 w=$(workdir step_prediction)
 url=$(bus_url 7711)
 unsat=(--set axis.motor.supply_voltage=1e6 --set controller.speed.limit=1e6 --set controller.position.limit=1e6)

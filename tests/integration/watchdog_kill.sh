@@ -2,7 +2,7 @@
 # Real processes in real time on udpm: while the probe axis moves, the controller is killed
 # with SIGKILL. The plant must apply zero voltage (with FAULT_COMMAND_STALE) within the watchdog
 # limit plus one tick of the kill, and keep it at zero.
-source "$(dirname "$0")/lib.sh"
+source "$(dirname "$0")/common.bash"
 w=$(workdir watchdog_kill)
 url=$(bus_url 7712)
 cfg=(--config "$here/config/probe.yaml" --lcm-url "$url")

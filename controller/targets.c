@@ -11,6 +11,7 @@ void targets_init(targets_t *t, int num_joints)
 bool targets_offer(targets_t *t, const msg_joint_target_t *target)
 {
     if (target->num_joints != t->num_joints || t->count == TARGETS_CAPACITY) return false;
+    if (t->have_current && target->utime < t->current.utime) return false;   /* late: would step back */
     for (int j = 0; j < target->num_joints; j++)
         if (!isfinite(target->position[j]) || isinf(target->velocity[j])) return false;
     int i = t->count;

@@ -20,7 +20,7 @@ typedef struct {
 
 void targets_init(targets_t *t, int num_joints);
 /* Queues a target. Returns false (and keeps nothing) for a wrong joint count, a non-finite
- * position, or a full queue. */
+ * position, a full queue, or a time before the target in effect (it arrived too late). */
 bool targets_offer(targets_t *t, const msg_joint_target_t *target);
 /* Makes every pending target with utime <= NOW_US current; returns the current one or NULL. */
 const msg_joint_target_t *targets_at(targets_t *t, int64_t now_us);

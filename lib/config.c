@@ -32,6 +32,8 @@ static int fail(char *err, const char *fmt, ...)
     va_start(ap, fmt);
     vsnprintf(err, CONFIG_ERROR_LEN, fmt, ap);
     va_end(ap);
+    for (char *c = err; *c; c++)   /* a value with a newline must not break the one-line error */
+        if ((unsigned char)*c < ' ') *c = ' ';
     return -1;
 }
 
@@ -44,6 +46,10 @@ static entry_t *find(flat_t *f, const char *key)
 
 static int add(flat_t *f, const char *key, const char *value, const char *origin, bool replace)
 {
+    if (strlen(key) >= KEY_LEN)
+        return fail(f->err, "%s: %.60s...: key longer than %d characters", origin, key, KEY_LEN - 1);
+    if (strlen(value) >= VALUE_LEN)
+        return fail(f->err, "%s: %s = %.60s...: value longer than %d characters", origin, key, value, VALUE_LEN - 1);
     entry_t *e = find(f, key);
     if (e && !replace) return fail(f->err, "%s: %s = %s: key given twice", origin, key, value);
     if (!e) {

@@ -1,6 +1,7 @@
 #include "rig_config.h"
 #include <float.h>
 #include <libgen.h>
+#include <limits.h>
 #include <stddef.h>
 #include <stdio.h>
 #include <string.h>
@@ -64,8 +65,11 @@ int rig_config_load(rig_config_t *cfg, const char *path, const char *const *over
         return -1;
     /* A relative script path is relative to the config file, so a rig folder can move whole. */
     if (cfg->teleop.script[0] && cfg->teleop.script[0] != '/') {
-        char dir[256], joined[512];
-        snprintf(dir, sizeof dir, "%s", path);
+        char dir[PATH_MAX], joined[PATH_MAX + sizeof cfg->teleop.script];
+        if ((size_t)snprintf(dir, sizeof dir, "%s", path) >= sizeof dir) {
+            snprintf(err, CONFIG_ERROR_LEN, "%.100s...: config path too long", path);
+            return -1;
+        }
         snprintf(joined, sizeof joined, "%s/%s", dirname(dir), cfg->teleop.script);
         if (strlen(joined) >= sizeof cfg->teleop.script) {
             snprintf(err, CONFIG_ERROR_LEN, "%s: teleop.script = %s: path too long", path, cfg->teleop.script);

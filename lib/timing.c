@@ -1,4 +1,5 @@
 #include "timing.h"
+#include <math.h>
 #include <string.h>
 
 static int bin_of(int64_t us)
@@ -30,7 +31,7 @@ int64_t timing_quantile(const timing_hist_t *h, double q)
 {
     if (h->count == 0) return 0;
     /* the smallest bin whose cumulative count reaches ceil(q * count) */
-    int64_t rank = (int64_t)(q * (double)h->count + 0.999999);
+    int64_t rank = (int64_t)ceil(q * (double)h->count - 1e-6);   /* 0.007 * 20000 is 140.00000000000003 */
     if (rank < 1) rank = 1;
     int64_t seen = 0;
     for (int b = 0; b < TIMING_BINS; b++) {

@@ -18,9 +18,10 @@ int script_load(script_t *s, const char *path, char *err, int errlen)
     memset(s, 0, sizeof *s);
     FILE *f = fopen(path, "r");
     if (!f) { snprintf(err, (size_t)errlen, "%s: cannot open: %s", path, strerror(errno)); return -1; }
-    char line[1024], copy[1024];
+    char *line = NULL, copy[1024];
+    size_t line_cap = 0;
     int lineno = 0, capacity = 0, rc = 0;
-    while (rc == 0 && fgets(line, sizeof line, f)) {
+    while (rc == 0 && getline(&line, &line_cap, f) >= 0) {   /* whole lines, however long */
         lineno++;
         chomp(line);
         if (line[0] == '#' || line[strspn(line, " \t")] == '\0') continue;
@@ -29,7 +30,9 @@ int script_load(script_t *s, const char *path, char *err, int errlen)
             char *tok = strtok(line, ",");
             if (!tok || strcmp(tok, "time") != 0) { rc = fail(err, errlen, path, lineno, "header must start with 'time'", copy); break; }
             while ((tok = strtok(NULL, ",")) && rc == 0) {
-                if (s->num_columns == SCRIPT_MAX_COLUMNS || strlen(tok) >= sizeof s->names[0])
+                tok += strspn(tok, " \t");                           /* "time, R1" names R1 */
+                tok[strcspn(tok, " \t")] = '\0';
+                if (s->num_columns == SCRIPT_MAX_COLUMNS || !*tok || strlen(tok) >= sizeof s->names[0])
                     rc = fail(err, errlen, path, lineno, "too many or too long column names", copy);
                 else snprintf(s->names[s->num_columns++], sizeof s->names[0], "%s", tok);
             }
@@ -64,6 +67,7 @@ int script_load(script_t *s, const char *path, char *err, int errlen)
         memcpy(&s->value[(size_t)s->num_rows * (size_t)s->num_columns], &fields[1], sizeof(double) * (size_t)s->num_columns);
         s->num_rows++;
     }
+    free(line);
     fclose(f);
     if (rc == 0 && s->num_rows == 0) rc = fail(err, errlen, path, lineno, "no rows", "(end of file)");
     if (rc) script_free(s);

@@ -21,8 +21,9 @@ typedef struct {
 int  script_load(script_t *s, const char *path, char *err, int errlen);
 void script_free(script_t *s);
 int64_t script_end_us(const script_t *s);
-/* Values at T_US (clamped to the first/last row) into OUT[num_columns], and the slope of the
- * segment holding T_US (per second; 0 outside the script and on a step) into RATE if not NULL. */
+/* Values at T_US (clamped to the first/last row) into OUT[num_columns], and into RATE (if not
+ * NULL) the slope per second of the segment that starts at or before T_US: 0 before the first
+ * and after the last row; at the time of a step, the slope of the segment after it. */
 void script_sample(const script_t *s, int64_t t_us, double *out, double *rate);
 
 #endif

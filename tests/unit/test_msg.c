@@ -44,7 +44,7 @@ static void state_round_trip_memq(void **unused)
 {
     lcm_t *lcm = lcm_create("memq://");
     assert_non_null(lcm);
-    rig_state_t_subscribe(lcm, "RIG_STATE", on_state, NULL);
+    rig_state_t_subscription_t *sub = rig_state_t_subscribe(lcm, "RIG_STATE", on_state, NULL);
     msg_state_t s = sample_state();
     uint8_t buf[MSG_MAX_BYTES];
     int n = msg_state_encode(&s, buf, sizeof buf);
@@ -66,6 +66,7 @@ static void state_round_trip_memq(void **unused)
     assert_int_equal(received.fault, RIG_STATE_T_FAULT_COMMAND_STALE);
     rig_state_t_decode_cleanup(&received);
     memset(&received, 0, sizeof received);
+    rig_state_t_unsubscribe(lcm, sub);
     lcm_destroy(lcm);
 }
 

@@ -116,8 +116,7 @@ bench: all
 	@bash scripts/bench.sh
 
 spy: all $(BUILD)/rig_types.jar
-	@command -v lcm-spy >/dev/null || { echo "make spy: lcm-spy not found (package liblcm-bin)" >&2; exit 1; }
-	CLASSPATH=$(BUILD)/rig_types.jar lcm-spy $(if $(LCM_URL),--lcm-url=$(LCM_URL))
+	@bash scripts/spy.sh
 
 install: all
 	install -d $(DESTDIR)$(PREFIX)/bin $(DESTDIR)$(PREFIX)/share/hilrig/config $(DESTDIR)$(PREFIX)/share/hilrig/lcmtypes

@@ -15,6 +15,8 @@
 #include "tick.h"
 #include "timing.h"
 
+#define LOCKSTEP_POLL_US 1000     /* how often a lockstep wait for a target checks its timeout */
+
 typedef struct {
     rig_config_t cfg;
     cli_t cli;
@@ -38,6 +40,7 @@ typedef struct {
     int buf_len;
     int64_t next_status_utime, status_seq;
     uint8_t status_buf[512];
+    int64_t waiting_since_us;     /* lockstep: waiting for a promised target since (monotonic) */
 
     int64_t rejected_state, rejected_target, rejected_operator, missed_states, missed_deadlines;
     timing_hist_t lateness, compute;
@@ -49,6 +52,7 @@ static void on_state(const lcm_recv_buf_t *rbuf, const char *channel, void *user
     controller_t *c = user;
     c->wake_mono_us = tick_monotonic_us();
     c->wake_wall_us = tick_wall_us();
+    c->last_state_mono_us = c->wake_mono_us;   /* the plant is alive, even if we wait to answer */
     if (msg_state_decode(&c->state, rbuf->data, (int)rbuf->data_size)) {
         c->rejected_state++;
         return;
@@ -131,7 +135,6 @@ static void step(controller_t *c)
 {
     msg_state_t *s = &c->state;
     c->state_pending = false;
-    c->last_state_mono_us = c->wake_mono_us;
     if (c->have_state && s->seq == c->last_seq) {   /* lockstep resend: answer again, same bytes */
         lcm_publish(c->lcm, c->ch_command, c->buf, c->buf_len);
         return;
@@ -179,6 +182,25 @@ static void step(controller_t *c)
     }
 }
 
+/* In lockstep a state is answered only once the target stream has delivered what it promised
+ * for that time (or after a wall-clock timeout: the teleop died or a datagram was lost). In
+ * real time nothing waits: a late target simply takes effect late. */
+static bool ready(controller_t *c)
+{
+    if (!c->cli.lockstep || targets_ready(&c->targets, c->state.utime) ||
+        (c->have_state && c->state.seq == c->last_seq)) {
+        c->waiting_since_us = 0;
+        return true;
+    }
+    int64_t now = tick_monotonic_us();
+    if (!c->waiting_since_us) c->waiting_since_us = now;
+    if (now - c->waiting_since_us < c->cfg.controller.lockstep_wait_us) return false;
+    targets_give_up(&c->targets);
+    c->rejected_target++;   /* counted as a target that never came */
+    c->waiting_since_us = 0;
+    return true;
+}
+
 static void write_stats(const controller_t *c, const char *path)
 {
     FILE *f = fopen(path, "w");
@@ -224,12 +246,17 @@ int main(int argc, char **argv)
     c.command.num_joints = 1;
     c.last_seq = -1;
 
+    /* In lockstep a slow plant (a loaded machine) is not a danger, a dead one is: allow it as
+     * long as a late target, so that a run does not fault on a scheduling hiccup. */
+    int64_t state_timeout_us = c.cfg.controller.state_timeout_us;
+    if (c.cli.lockstep && c.cfg.controller.lockstep_wait_us > state_timeout_us)
+        state_timeout_us = c.cfg.controller.lockstep_wait_us;
     int rc = 0;
     while (!cli_stopping()) {
-        int n = bus_handle(c.lcm, c.cfg.controller.status_period_us);
+        int n = bus_handle(c.lcm, c.waiting_since_us ? LOCKSTEP_POLL_US : c.cfg.controller.status_period_us);
         if (n < 0) { fprintf(stderr, "rig-controller: LCM receive failed\n"); rc = 1; break; }
-        if (c.state_pending) step(&c);
-        if (c.have_state && tick_monotonic_us() - c.last_state_mono_us > c.cfg.controller.state_timeout_us) {
+        if (c.state_pending && ready(&c)) step(&c);
+        if (c.have_state && tick_monotonic_us() - c.last_state_mono_us > state_timeout_us) {
             if (c.modes.mode == RIG_STATUS_T_MODE_ENABLED || !(c.modes.fault & RIG_STATUS_T_FAULT_STATE_STALE))
                 modes_handle(&c.modes, MODES_FAULT, RIG_STATUS_T_FAULT_STATE_STALE);
             if (n == 0) publish_status(&c);   /* the plant is silent: keep reporting */

@@ -6,6 +6,8 @@ void targets_init(targets_t *t, int num_joints)
 {
     memset(t, 0, sizeof *t);
     t->num_joints = num_joints;
+    t->latest_utime = INT64_MIN;
+    t->promised_us = -1;
 }
 
 bool targets_offer(targets_t *t, const msg_joint_target_t *target)
@@ -21,6 +23,10 @@ bool targets_offer(targets_t *t, const msg_joint_target_t *target)
     }
     t->pending[i] = *target;
     t->count++;
+    if (target->utime >= t->latest_utime) {
+        t->latest_utime = target->utime;
+        t->promised_us = target->next_utime > target->utime ? target->next_utime : -1;
+    }
     return true;
 }
 
@@ -36,6 +42,13 @@ const msg_joint_target_t *targets_at(targets_t *t, int64_t now_us)
     }
     return t->have_current ? &t->current : NULL;
 }
+
+bool targets_ready(const targets_t *t, int64_t now_us)
+{
+    return t->promised_us < 0 || t->promised_us > now_us;
+}
+
+void targets_give_up(targets_t *t) { t->promised_us = -1; }
 
 void targets_forget_due(targets_t *t, int64_t now_us)
 {

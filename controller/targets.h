@@ -16,6 +16,8 @@ typedef struct {
     msg_joint_target_t current;                     /* in effect */
     bool have_current;
     int num_joints;
+    int64_t latest_utime;                           /* newest target received */
+    int64_t promised_us;                            /* its next_utime; -1: no promise */
 } targets_t;
 
 void targets_init(targets_t *t, int num_joints);
@@ -24,6 +26,11 @@ void targets_init(targets_t *t, int num_joints);
 bool targets_offer(targets_t *t, const msg_joint_target_t *target);
 /* Makes every pending target with utime <= NOW_US current; returns the current one or NULL. */
 const msg_joint_target_t *targets_at(targets_t *t, int64_t now_us);
+/* False while the stream has promised a target due by NOW_US that has not arrived: in
+ * lockstep the controller waits for it, so that runs do not depend on message timing. */
+bool targets_ready(const targets_t *t, int64_t now_us);
+/* Stops waiting for the promised target (its sender died or the datagram was lost). */
+void targets_give_up(targets_t *t);
 /* Forgets the current target and those already due at NOW_US (on enable: a target sent while
  * disabled must not make the axis jump); later ones stay queued. */
 void targets_forget_due(targets_t *t, int64_t now_us);

@@ -99,7 +99,7 @@ int msg_joint_target_encode(const msg_joint_target_t *t, void *buf, int maxlen)
 {
     if (!fits(t->num_joints, MSG_MAX_JOINTS)) return -1;
     rig_joint_target_t m = {
-        .utime = t->utime, .seq = t->seq, .num_joints = t->num_joints,
+        .utime = t->utime, .seq = t->seq, .next_utime = t->next_utime, .num_joints = t->num_joints,
         .position = (double *)t->position, .velocity = (double *)t->velocity,
     };
     return rig_joint_target_t_encode(buf, 0, maxlen, &m);
@@ -111,6 +111,7 @@ int msg_joint_target_decode(msg_joint_target_t *t, const void *buf, int len)
     TAKE(check_hash(buf, len, __rig_joint_target_t_get_hash()));
     TAKE(__int64_t_decode_array(buf, pos, len - pos, &t->utime, 1));
     TAKE(__int64_t_decode_array(buf, pos, len - pos, &t->seq, 1));
+    TAKE(__int64_t_decode_array(buf, pos, len - pos, &t->next_utime, 1));
     TAKE(__int32_t_decode_array(buf, pos, len - pos, &t->num_joints, 1));
     if (!fits(t->num_joints, MSG_MAX_JOINTS)) return -1;
     TAKE(__double_decode_array(buf, pos, len - pos, t->position, t->num_joints));

@@ -40,7 +40,7 @@ typedef struct {
 } msg_command_t;
 
 typedef struct {
-    int64_t utime, seq;
+    int64_t utime, seq, next_utime;
     int32_t num_joints;
     double  position[MSG_MAX_JOINTS], velocity[MSG_MAX_JOINTS];
 } msg_joint_target_t;

@@ -6,7 +6,7 @@ set -euo pipefail
 packages=(
   build-essential pkg-config
   liblcm-dev liblcm-bin liblcm-java libglib2.0-dev   # pkg-config lcm needs glib's .pc
-  default-jre-headless                               # lcm-spy, lcm-gen --java jar
+  default-jdk-headless                               # javac for the types jar; lcm-spy runs on it
   libsundials-dev                                    # CVODE for the plant
   libyaml-dev                                        # rig configuration
   libcmocka-dev                                      # unit tests

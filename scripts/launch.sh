@@ -47,8 +47,22 @@ start() {   # start NAME CMD...: in the background, output to $out/NAME.log
   names+=("$name"); pids+=($!)
 }
 stop_all() {
-  for pid in "${pids[@]}"; do kill -TERM "$pid" 2>/dev/null; done
-  for pid in "${pids[@]}"; do wait "$pid" 2>/dev/null; done
+  local i
+  for i in "${!pids[@]}"; do [ "${names[$i]}" = logger ] || kill -TERM "${pids[$i]}" 2>/dev/null; done
+  for i in "${!pids[@]}"; do [ "${names[$i]}" = logger ] || wait "${pids[$i]}" 2>/dev/null; done
+  # The logger last, once its file has stopped growing: on SIGTERM it drops what it has not
+  # written yet (it flushes every 100 ms).
+  for i in "${!pids[@]}"; do
+    [ "${names[$i]}" = logger ] || continue
+    local size=-1 now n
+    for ((n = 0; n < 100; n++)); do
+      now=$(stat -c %s "$out/log.lcm" 2>/dev/null || echo 0)
+      [ "$now" = "$size" ] && break
+      size=$now
+      sleep 0.25
+    done
+    kill -TERM "${pids[$i]}" 2>/dev/null; wait "${pids[$i]}" 2>/dev/null
+  done
 }
 trap 'echo "launch: stopping" >&2; stopped=1' INT TERM
 stopped=0
@@ -63,10 +77,30 @@ wait_ready() {   # wait_ready NAME: until its log says "ready", it dies, or 10 s
   return 1
 }
 
+# lcm-logger says nothing when it is ready: wait until its udpm socket is bound to the port
+# (it subscribes right after), so that the log starts with the run's first message.
+logger_listening() {
+  local port i
+  port=$(sed -n 's|^udpm://[^:/]*:\([0-9]*\).*|\1|p' <<<"$url")
+  if [ -z "$port" ] || ! command -v ss >/dev/null; then sleep 0.5; return 0; fi
+  for ((i = 0; i < 200; i++)); do
+    ss -uanp "sport = :$port" 2>/dev/null | grep -q "pid=${pids[-1]}," && return 0
+    kill -0 "${pids[-1]}" 2>/dev/null || return 1
+    sleep 0.05
+  done
+  return 1
+}
+
 failed=0
 if [ $logger = 1 ]; then
-  start logger lcm-logger --lcm-url="$url" --quiet --force "$out/log.lcm"
-  sleep 0.3   # lcm-logger prints nothing when it is ready
+  # The logger must lose nothing: a lockstep run bursts states faster than a starved logger
+  # reads them, so give its socket a large receive buffer (capped by net.core.rmem_max).
+  log_url=$url
+  case "$url" in udpm://*\?*) log_url="$url&recv_buf_size=4194304" ;; udpm://*) log_url="$url?recv_buf_size=4194304" ;; esac
+  # ... and let it run before anything else on a loaded machine when the system allows it.
+  prio=(); chrt -f 20 true 2>/dev/null && prio=(chrt -f 20)
+  start logger "${prio[@]}" lcm-logger --lcm-url="$log_url" --quiet --force "$out/log.lcm"
+  logger_listening || failed=1
 fi
 start controller "$bin/rig-controller" "${common[@]}"
 wait_ready controller || failed=1
@@ -92,7 +126,6 @@ while [ $failed = 0 ] && [ $stopped = 0 ]; do
   done
 done
 stop_all
-sleep 0.2   # let lcm-logger flush
 
 rc_all=0
 for i in "${!pids[@]}"; do

@@ -1,5 +1,6 @@
 /* rig-teleop: streams joint targets from a CSV script at the configured rate, with the
- * script's slope as velocity feed-forward when teleop.feed_forward is set. Each target is
+ * script's slope as velocity feed-forward when teleop.feed_forward is set. Each target names
+ * the time of the next one, so a lockstep controller waits for a target that is late. Each target is
  * sent lead_us before it takes effect and carries that time as its utime, so the controller
  * holds it when the state of that time arrives. The clock is the plant's state time in
  * lockstep (the script starts at the first state seen) and the wall clock in real time. */
@@ -52,6 +53,9 @@ static void send_due(teleop_t *t, int64_t now_us)
                       t->cfg.teleop.feed_forward ? t->target.velocity : NULL);
         t->target.utime = t->start_us + ts;
         t->target.seq = t->sample;
+        t->target.next_utime = t->sample < t->end_sample
+            ? t->start_us + (t->sample + 1 == t->end_sample ? script_end_us(&t->script) : sample_time_us(t, t->sample + 1))
+            : -1;
         int n = msg_joint_target_encode(&t->target, t->buf, sizeof t->buf);
         lcm_publish(t->lcm, t->ch_target, t->buf, n);
     }

@@ -13,5 +13,7 @@ done
 rows=$(wc -l < "$w/a.csv")
 echo "# $rows state rows per run"
 check "2.0 s of sim time: 2001 states" test "$rows" = 2002
-check "the two runs' state streams are identical" cmp -s "$w/a.csv" "$w/b.csv"
+check "the two runs' state streams are identical" cmp -s "$w/a.csv" "$w/b.csv" \
+  || { diff "$w/a.csv" "$w/b.csv" | head -3 | sed 's/^/# /'
+       for run in a b; do echo "# $run: $("$bin/rig-logcsv" "$w/$run/log.lcm" RIG_STATUS | tail -1)"; done; }
 finish

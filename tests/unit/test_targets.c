@@ -237,6 +237,36 @@ static void one_joint_queue(void **state)
     assert_float_equal(c->position[0], 0.25, 0);
 }
 
+/* A stream's promise: not ready at the promised time until that target arrives; a target
+ * without a promise (next_utime <= utime) or the last of a stream ends the wait; give_up too. */
+static void promised_targets(void **state)
+{
+    targets_t t;
+    targets_init(&t, JOINTS);
+    assert_true(targets_ready(&t, 0));                 /* no stream: never wait */
+    msg_joint_target_t a = mk(0, 1);
+    a.next_utime = 10000;
+    assert_true(targets_offer(&t, &a));
+    assert_true(targets_ready(&t, 9999));
+    assert_false(targets_ready(&t, 10000));            /* due, not here */
+    msg_joint_target_t b = mk(10000, 2);
+    b.next_utime = 20000;
+    assert_true(targets_offer(&t, &b));
+    assert_true(targets_ready(&t, 19000));
+    assert_false(targets_ready(&t, 25000));
+    targets_give_up(&t);
+    assert_true(targets_ready(&t, 25000));
+    msg_joint_target_t c = mk(30000, 3);
+    c.next_utime = 40000;
+    assert_true(targets_offer(&t, &c));
+    assert_false(targets_ready(&t, 40000));            /* a new promise after giving up */
+    msg_joint_target_t last = mk(40000, 4);
+    last.next_utime = -1;                              /* the end of the stream */
+    assert_true(targets_offer(&t, &last));
+    assert_true(targets_ready(&t, 1000000));
+    assert_true(current_id(&t, 40000) == 4);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -250,6 +280,7 @@ int main(void)
         cmocka_unit_test(full_queue),
         cmocka_unit_test(forget_due_keeps_future),
         cmocka_unit_test(one_joint_queue),
+        cmocka_unit_test(promised_targets),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

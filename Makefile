@@ -48,7 +48,8 @@ TOOLS    := $(patsubst tools/%.c,$(BIN)/rig-%,$(wildcard tools/*.c))
 TESTS    := $(patsubst tests/unit/%.c,$(BUILD)/tests/%,$(wildcard tests/unit/test_*.c))
 
 .PHONY: all test demo bench spy install clean
-.PRECIOUS: $(OBJ)/tools/%.o $(OBJ)/tests/unit/%.o   # keep tool objects: no relink each time
+# keep objects made through the pattern rule (tools, tests): make would delete them as intermediate
+.PRECIOUS: $(OBJ)/%.o
 all: $(PROGRAMS) $(TOOLS) $(GEN)/python/.stamp $(GEN)/java/.stamp
 
 $(FLAGS_STAMP):

@@ -11,6 +11,7 @@ packages=(
   libyaml-dev                                        # rig configuration
   libcmocka-dev                                      # unit tests
   rt-tests                                           # cyclictest baseline for make bench
+  valgrind                                           # the no-allocation test
   iproute2 python3
 )
 

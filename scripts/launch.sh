@@ -6,21 +6,28 @@
 #   scripts/launch.sh RIG [--lockstep] [--rt] [--out DIR] [--lcm-url URL] [--duration S]
 #                         [--set KEY=VALUE]... [--no-teleop] [--no-logger]
 # RIG is a name in config/ (probe) or a path to a YAML file. Logs go to DIR (default
-# build/run/RIG): log.lcm and one NAME.log per process.
+# build/run/RIG, or ./hilrig-run/RIG when installed): log.lcm and one NAME.log per process.
 set -u
-here=$(cd "$(dirname "$0")/.." && pwd)
-bin=${HILRIG_BIN:-$here/build/bin}
+# From a source tree (scripts/launch.sh) or installed (PREFIX/bin/rig-launch beside the binaries,
+# rig files in PREFIX/share/hilrig/config).
+self=$(cd "$(dirname "$0")" && pwd)
+if [ -x "$self/../build/bin/rig-plant" ]; then
+  bin=$self/../build/bin configs=$self/../config runs=$self/../build/run
+else
+  bin=$self configs=$self/../share/hilrig/config runs=$PWD/hilrig-run
+fi
+bin=${HILRIG_BIN:-$bin}
 
 usage() { sed -n '2,10s/^# \{0,1\}//p' "$0"; exit "${1:-2}"; }
 [ $# -ge 1 ] || usage 2
 case "$1" in -h|--help) usage 0 ;; esac
 rig=$1; shift
 config=$rig
-[ -f "$config" ] || config=$here/config/$rig.yaml
+[ -f "$config" ] || config=$configs/$rig.yaml
 [ -f "$config" ] || { echo "launch: no rig config '$rig' (looked for $config)" >&2; exit 2; }
 rig_name=$(basename "$config" .yaml)
 
-out=$here/build/run/$rig_name url=${LCM_DEFAULT_URL:-udpm://239.255.76.67:7667?ttl=0}
+out=$runs/$rig_name url=${LCM_DEFAULT_URL:-udpm://239.255.76.67:7667?ttl=0}
 common=() teleop=1 logger=1
 while [ $# -gt 0 ]; do
   case "$1" in

@@ -250,8 +250,8 @@ int main(int argc, char **argv)
     if (rc) fprintf(stderr, "rig-plant: %s\n", p.err);
     const char *stats = cli_extra(&p.cli, "--stats");
     if (stats) write_stats(&p, stats);
-    fprintf(stderr, "rig-plant: %lld states, %lld commands refused, %lld ticks missed\n",
-            (long long)p.k + 1, (long long)p.wd.rejected, (long long)p.missed);
+    fprintf(stderr, "rig-plant: %lld ticks (%lld of them slept through, not published), %lld commands refused\n",
+            (long long)p.k + 1, (long long)p.missed, (long long)p.wd.rejected);
     sim_destroy(p.sim);
     lcm_destroy(p.lcm);
     return rc ? 1 : 0;

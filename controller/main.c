@@ -221,12 +221,7 @@ int main(int argc, char **argv)
     const cli_spec_t spec = { "rig-controller", "Answers each RIG_STATE with a RIG_COMMAND from the rig's loops.",
                               extra, "  --stats FILE      write timing statistics as JSON at exit\n" };
     cli_parse(&c.cli, &spec, argc, argv, &c.cfg);
-    cli_catch_signals();
-    if (c.cli.realtime && tick_request_realtime(80, c.err, sizeof c.err))
-        fprintf(stderr, "rig-controller: --rt: %s\n", c.err);
-
-    c.lcm = bus_open(bus_url(c.cli.lcm_url), c.err, sizeof c.err);
-    if (!c.lcm) { fprintf(stderr, "rig-controller: %s\n", c.err); return 1; }
+    if (!(c.lcm = cli_connect(&c.cli, &spec))) return 1;
     const char *prefix = c.cfg.channel_prefix;
     bus_channel(c.ch_state, prefix, "RIG_STATE");
     bus_channel(c.ch_command, prefix, "RIG_COMMAND");
@@ -237,7 +232,7 @@ int main(int argc, char **argv)
     lcm_subscribe(c.lcm, c.ch_target, on_target, &c);
     lcm_subscribe(c.lcm, c.ch_operator, on_operator, &c);
 
-    fprintf(stderr, "rig-controller: ready on %s (%s)\n", bus_url(c.cli.lcm_url), c.cli.lockstep ? "lockstep" : "real time");
+    cli_ready(&c.cli, &spec);
     modes_init(&c.modes);
     cascade_init(&c.cascade, &c.cfg.controller.position, &c.cfg.controller.speed, dcaxis_ratio(&c.cfg.axis));
     targets_init(&c.targets, 1);

@@ -1,5 +1,6 @@
 #include "cli.h"
 #include "bus.h"
+#include "tick.h"
 #include <signal.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -103,3 +104,21 @@ void cli_catch_signals(void)
 }
 
 bool cli_stopping(void) { return stopping; }
+
+lcm_t *cli_connect(const cli_t *cli, const cli_spec_t *spec)
+{
+    char err[512];
+    cli_catch_signals();
+    /* before the bus: LCM's receive thread inherits the scheduling of its creator */
+    if (cli->realtime && tick_request_realtime(80, err, sizeof err))
+        fprintf(stderr, "%s: --rt: %s\n", spec->program, err);
+    lcm_t *lcm = bus_open(bus_url(cli->lcm_url), err, sizeof err);
+    if (!lcm) fprintf(stderr, "%s: %s\n", spec->program, err);
+    return lcm;
+}
+
+void cli_ready(const cli_t *cli, const cli_spec_t *spec)
+{
+    fprintf(stderr, "%s: ready on %s (%s)\n", spec->program, bus_url(cli->lcm_url),
+            cli->lockstep ? "lockstep" : "real time");
+}

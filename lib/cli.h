@@ -5,6 +5,7 @@
 #define HILRIG_CLI_H
 
 #include <stdbool.h>
+#include <lcm/lcm.h>
 #include "rig_config.h"
 
 #define CLI_MAX_SETS 64
@@ -35,6 +36,12 @@ typedef struct {
 /* Parses ARGV and loads the config. On --help prints usage and exits 0; on bad usage or a bad
  * config prints one line to stderr and exits 2. */
 void cli_parse(cli_t *cli, const cli_spec_t *spec, int argc, char **argv, rig_config_t *cfg);
+/* The start every process shares: SIGINT/SIGTERM caught, real time asked for with --rt (a
+ * refusal is said and the process goes on), the bus opened. NULL after a message on stderr. */
+lcm_t *cli_connect(const cli_t *cli, const cli_spec_t *spec);
+/* Says on stderr that the process listens (scripts/launch.sh waits for this line). */
+void cli_ready(const cli_t *cli, const cli_spec_t *spec);
+
 /* SIGINT and SIGTERM set a flag instead of killing the process; blocking waits return early. */
 void cli_catch_signals(void);
 bool cli_stopping(void);

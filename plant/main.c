@@ -220,19 +220,14 @@ int main(int argc, char **argv)
     const cli_spec_t spec = { "rig-plant", "Simulates the rig's axis and publishes RIG_STATE each tick.",
                               extra, "  --stats FILE      write timing statistics as JSON at exit\n" };
     cli_parse(&p.cli, &spec, argc, argv, &p.cfg);
-    cli_catch_signals();
-
-    if (p.cli.realtime && tick_request_realtime(80, p.err, sizeof p.err))
-        fprintf(stderr, "rig-plant: --rt: %s\n", p.err);
-    p.lcm = bus_open(bus_url(p.cli.lcm_url), p.err, sizeof p.err);
-    if (!p.lcm) { fprintf(stderr, "rig-plant: %s\n", p.err); return 1; }
+    if (!(p.lcm = cli_connect(&p.cli, &spec))) return 1;
     bus_channel(p.ch_state, p.cfg.channel_prefix, "RIG_STATE");
     bus_channel(p.ch_command, p.cfg.channel_prefix, "RIG_COMMAND");
     bus_channel(p.ch_operator, p.cfg.channel_prefix, "RIG_OPERATOR");
     lcm_subscription_set_queue_capacity(lcm_subscribe(p.lcm, p.ch_command, on_command, &p), 1);
     lcm_subscribe(p.lcm, p.ch_operator, on_operator, &p);
 
-    fprintf(stderr, "rig-plant: ready on %s (%s)\n", bus_url(p.cli.lcm_url), p.cli.lockstep ? "lockstep" : "real time");
+    cli_ready(&p.cli, &spec);
     p.ratio = dcaxis_ratio(&p.cfg.axis);
     double x0[DCAXIS_NX] = { 0, 0, 0 };
     sim_model_t model = { DCAXIS_NX, 1, &p.cfg.axis, axis_derivative, axis_jacobian };

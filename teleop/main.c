@@ -68,7 +68,6 @@ int main(int argc, char **argv)
     const cli_spec_t spec = { "rig-teleop", "Streams joint targets from a CSV script on RIG_JOINT_TARGET.", extra,
                               "  --script FILE     CSV script (default: teleop.script of the config)\n" };
     cli_parse(&t.cli, &spec, argc, argv, &t.cfg);
-    cli_catch_signals();
 
     const char *path = cli_extra(&t.cli, "--script");
     if (!path) path = t.cfg.teleop.script;
@@ -81,13 +80,12 @@ int main(int argc, char **argv)
         return 2;
     }
 
-    t.lcm = bus_open(bus_url(t.cli.lcm_url), err, sizeof err);
-    if (!t.lcm) { fprintf(stderr, "rig-teleop: %s\n", err); return 1; }
+    if (!(t.lcm = cli_connect(&t.cli, &spec))) return 1;
     bus_channel(t.ch_state, t.cfg.channel_prefix, "RIG_STATE");
     bus_channel(t.ch_target, t.cfg.channel_prefix, "RIG_JOINT_TARGET");
     lcm_subscription_set_queue_capacity(lcm_subscribe(t.lcm, t.ch_state, on_state, &t), 1);
 
-    fprintf(stderr, "rig-teleop: ready on %s (%s)\n", bus_url(t.cli.lcm_url), t.cli.lockstep ? "lockstep" : "real time");
+    cli_ready(&t.cli, &spec);
     t.target.num_joints = 1;
     t.target.velocity[0] = NAN;
     t.start_us = -1;

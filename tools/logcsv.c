@@ -248,23 +248,6 @@ static const struct {
 
 /* ---- reading the log ------------------------------------------------------------------------- */
 
-/* lcm_eventlog_create() only fopen()s, and fopen() accepts a directory: check first so the
- * message says what is wrong instead of "no messages". */
-static lcm_eventlog_t *open_log(const char *path)
-{
-    struct stat st;
-    if (stat(path, &st) != 0) {
-        fprintf(stderr, "%s: %s: %s\n", PROGRAM, path, strerror(errno));
-        return NULL;
-    }
-    if (!S_ISREG(st.st_mode)) {
-        fprintf(stderr, "%s: %s: not a regular file\n", PROGRAM, path);
-        return NULL;
-    }
-    lcm_eventlog_t *log = lcm_eventlog_create(path, "r");
-    if (!log) fprintf(stderr, "%s: %s: %s\n", PROGRAM, path, strerror(errno));
-    return log;
-}
 
 /* lcm_eventlog_read_next_event() returns NULL both at the end of the file and on a damaged
  * event; tell them apart by what is left after the last good event. A log with no event at all
@@ -320,6 +303,15 @@ static void usage(FILE *f)
             "  --prefix P   channel prefix of the rig (channel_prefix in its config)\n"
             "  --help       this text\n"
             "Exit status: 0 ok, 1 log or data error, 2 bad usage.\n");
+}
+
+/* The log, or NULL after a message naming it and the cause. */
+static lcm_eventlog_t *open_log(const char *path)
+{
+    char err[512];
+    lcm_eventlog_t *log = bus_open_log(path, err, sizeof err);
+    if (!log) fprintf(stderr, "%s: %s\n", PROGRAM, err);
+    return log;
 }
 
 int main(int argc, char **argv)

@@ -187,20 +187,13 @@ static int grow(void **p, size_t *cap, size_t need, size_t size)
     return 0;
 }
 
-/* lcm_eventlog_create() only fopen()s, and fopen() accepts a directory: check first. */
+
+/* The log, or NULL after a message naming it and the cause. */
 static lcm_eventlog_t *open_log(const char *path)
 {
-    struct stat st;
-    if (stat(path, &st) != 0) {
-        fprintf(stderr, "%s: %s: %s\n", PROGRAM, path, strerror(errno));
-        return NULL;
-    }
-    if (!S_ISREG(st.st_mode)) {
-        fprintf(stderr, "%s: %s: not a regular file\n", PROGRAM, path);
-        return NULL;
-    }
-    lcm_eventlog_t *log = lcm_eventlog_create(path, "r");
-    if (!log) fprintf(stderr, "%s: %s: %s\n", PROGRAM, path, strerror(errno));
+    char err[512];
+    lcm_eventlog_t *log = bus_open_log(path, err, sizeof err);
+    if (!log) fprintf(stderr, "%s: %s\n", PROGRAM, err);
     return log;
 }
 

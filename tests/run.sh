@@ -1,17 +1,18 @@
 #!/usr/bin/env bash
 # make test: every unit test binary (cmocka, TAP output) and every integration script, each
-# counted; ends with the plain line "N passed, N failed". Integration scripts exit 0 on success
-# and print "ok - ..." / "not ok - ..." for each check they make.
+# counted; ends with the plain line "N passed, N failed[, N skipped]". Integration scripts exit
+# 0 on success and print "ok - ...", "not ok - ..." or "ok - ... # SKIP why" for each check.
 set -u
 here=$(cd "$(dirname "$0")/.." && pwd)
 cd "$here"
-passed=0 failed=0 failures=()
+passed=0 failed=0 skipped=0 failures=()
 
 count() {   # count NAME < TAP-ish output: tallies ok / not ok lines, echoes failures
   local name=$1 line
   while IFS= read -r line; do
     case "$line" in
       "not ok"*) failed=$((failed + 1)); failures+=("$name: ${line#not ok }"); echo "  $line" ;;
+      "ok"*"# SKIP"*) skipped=$((skipped + 1)); echo "  $line" ;;
       "ok"*) passed=$((passed + 1)) ;;
       "#"*) echo "  $line" ;;
     esac
@@ -56,5 +57,5 @@ done
 if [ ${#failures[@]} -gt 0 ]; then
   echo "failures:"; printf '  %s\n' "${failures[@]}"
 fi
-echo "$passed passed, $failed failed"
+echo "$passed passed, $failed failed$([ $skipped -gt 0 ] && echo ", $skipped skipped")"
 [ $failed = 0 ]

@@ -5,6 +5,7 @@ bin=$here/build/bin
 fails=0
 ok()    { echo "ok - $*"; }
 notok() { echo "not ok - $*"; fails=$((fails + 1)); }
+skip()  { echo "ok - $1 # SKIP $2"; }
 check() { local what=$1; shift; if "$@"; then ok "$what"; else notok "$what"; fi; }
 # A port per test (ttl=0: never leaves the host) so parallel runs do not hear each other.
 bus_url() { echo "udpm://239.255.76.67:$1?ttl=0"; }

@@ -5,6 +5,10 @@
 source "$(dirname "$0")/common.bash"
 w=$(workdir no_alloc)
 command -v valgrind >/dev/null || { notok "valgrind installed (scripts/install-deps.sh)"; finish; }
+if nm "$bin/rig-plant" 2>/dev/null | grep -q __asan_init; then
+  # ASan replaces malloc: valgrind would count nothing and the check could not fail
+  skip "plant and controller allocate nothing per tick" "sanitizer build (make SAN=1)"; finish
+fi
 allocs() { sed -n 's/.*total heap usage: \([0-9,]*\) allocs.*/\1/p' "$1" | tr -d ,; }
 
 for dur in 0.5 1.5; do
@@ -19,6 +23,6 @@ done
 for p in plant controller; do
   a=$(allocs "$w/$p-0.5.txt") b=$(allocs "$w/$p-1.5.txt")
   echo "# $p: $a allocations for 500 ticks, $b for 1500"
-  check "$p allocates nothing per tick" test -n "$a" -a "$a" = "$b"
+  check "$p allocates nothing per tick" test -n "$a" -a "${a:-0}" -gt 0 -a "$a" = "$b"
 done
 finish

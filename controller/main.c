@@ -33,6 +33,7 @@ typedef struct {
     msg_state_t state;
     int64_t wake_mono_us, wake_wall_us, last_state_mono_us;
     int64_t last_seq, last_utime;
+    int32_t last_plant_fault;
     bool have_state;
 
     msg_command_t command;
@@ -121,10 +122,13 @@ static bool state_valid(const msg_state_t *s)
 }
 
 /* The plant faults the controller reacts to; a stale command (the plant waiting for us at
- * start-up) is not one of them. */
+ * start-up) is not one of them. The plant's e-stop counts when it starts: states published
+ * before the plant saw a reset still carry it, and must not e-stop a controller just reset. */
 static void watch_plant(controller_t *c, int32_t plant_fault)
 {
-    if (plant_fault & RIG_STATE_T_FAULT_ESTOP) modes_handle(&c->modes, MODES_ESTOP, 0);
+    bool estop_began = plant_fault & ~c->last_plant_fault & RIG_STATE_T_FAULT_ESTOP;
+    c->last_plant_fault = plant_fault;
+    if (estop_began) modes_handle(&c->modes, MODES_ESTOP, 0);
     else if (modes_enabled(&c->modes) &&
              plant_fault & (RIG_STATE_T_FAULT_COMMAND_INVALID | RIG_STATE_T_FAULT_STALE_CONTROLLER |
                             RIG_STATE_T_FAULT_DRIVE | RIG_STATE_T_FAULT_BUS | RIG_STATE_T_FAULT_LIMIT))

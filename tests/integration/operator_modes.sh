@@ -10,7 +10,7 @@ op() { "$bin/rig-operator" --lcm-url "$url" "$@"; sleep 0.3; }
 pids=()
 trap 'kill -TERM "${pids[@]}" 2>/dev/null; wait 2>/dev/null' EXIT
 
-lcm-logger --lcm-url="$url" --quiet --force "$w/log.lcm" > /dev/null & pids+=($!)
+lcm-logger --lcm-url="$url" --quiet --force "$w/log.lcm" > /dev/null 2>&1 & pids+=($!)
 sleep 0.3
 "$bin/rig-controller" "${cfg[@]}" 2> "$w/controller.log" & pids+=($!)
 sleep 0.2

@@ -9,7 +9,7 @@ cfg=(--config "$here/config/probe.yaml" --lcm-url "$url")
 pids=()
 trap 'kill -TERM "${pids[@]}" 2>/dev/null; wait 2>/dev/null' EXIT
 
-lcm-logger --lcm-url="$url" --quiet --force "$w/log.lcm" > /dev/null & pids+=($!)
+lcm-logger --lcm-url="$url" --quiet --force "$w/log.lcm" > /dev/null 2>&1 & pids+=($!)
 sleep 0.3
 "$bin/rig-controller" "${cfg[@]}" --set controller.start_enabled=true 2> "$w/controller.log" & ctl=$!; pids+=($ctl)
 "$bin/rig-teleop" "${cfg[@]}" 2> "$w/teleop.log" & pids+=($!)

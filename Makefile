@@ -13,7 +13,7 @@ SAN     ?= 0
 
 # A fresh machine has none of the libraries: install them before anything needs pkg-config.
 ifeq ($(filter clean help,$(MAKECMDGOALS)),)
-  DEPS_OK := $(shell pkg-config --exists lcm yaml-0.1 cmocka 2>/dev/null && test -f /usr/include/cvode/cvode.h \
+  DEPS_OK := $(shell pkg-config --exists lcm yaml-0.1 cmocka eigen3 2>/dev/null && test -f /usr/include/cvode/cvode.h \
                      && command -v lcm-gen >/dev/null && echo yes)
   ifneq ($(DEPS_OK),yes)
     $(info make: required packages missing, running scripts/install-deps.sh)
@@ -25,22 +25,28 @@ ifeq ($(filter clean help,$(MAKECMDGOALS)),)
 endif
 
 CC      ?= cc
+CXX     ?= c++
 CFLAGS  ?= -O2 -g
+CXXFLAGS ?= -O2 -g
+CXXFLAGS += -std=c++17 -Wall -Wextra -Wno-unused-parameter -MMD -MP -Ilib -I$(GEN)/c -I/usr/include/eigen3
 CFLAGS  += -std=c11 -D_GNU_SOURCE -Wall -Wextra -Wno-unused-parameter -MMD -MP
 CFLAGS  += -Ilib -I$(GEN)/c $(shell pkg-config --cflags lcm yaml-0.1 2>/dev/null)
-LDLIBS  += $(shell pkg-config --libs lcm yaml-0.1 2>/dev/null) -lsundials_cvode -lsundials_nvecserial -lm -lpthread
+LDLIBS  += $(shell pkg-config --libs lcm yaml-0.1 2>/dev/null) -lsundials_cvode -lsundials_nvecserial -lstdc++ -lm -lpthread
 ifeq ($(SAN),1)
   CFLAGS  += -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined
+  CXXFLAGS += -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined
   LDFLAGS += -fsanitize=address,undefined
 endif
 
 # Rebuild everything when the flags change (SAN=1 and back).
-FLAGS_STAMP := $(BUILD)/flags.$(shell echo '$(CC) $(CFLAGS) $(LDFLAGS)' | md5sum | cut -c1-8)
+FLAGS_STAMP := $(BUILD)/flags.$(shell echo '$(CC) $(CFLAGS) $(CXXFLAGS) $(LDFLAGS)' | md5sum | cut -c1-8)
 
 LCMTYPES := $(wildcard lcmtypes/*.lcm)
 GEN_C    := $(patsubst lcmtypes/%.lcm,$(GEN)/c/rig_%.c,$(LCMTYPES))
-LIB_SRC  := $(wildcard lib/*.c)
-LIB_OBJ  := $(patsubst %.c,$(OBJ)/%.o,$(LIB_SRC)) $(patsubst $(GEN)/c/%.c,$(OBJ)/gen/%.o,$(GEN_C))
+LIB_SRC  := $(wildcard lib/*.c lib/models/*.c)
+LIB_CXX  := $(wildcard lib/*.cc lib/models/*.cc)     # C++ (Eigen) behind C headers
+LIB_OBJ  := $(patsubst %.c,$(OBJ)/%.o,$(LIB_SRC)) $(patsubst %.cc,$(OBJ)/%.o,$(LIB_CXX)) \
+            $(patsubst $(GEN)/c/%.c,$(OBJ)/gen/%.o,$(GEN_C))
 LIBA     := $(BUILD)/lib/libhilrig.a
 
 PROGRAMS := $(BIN)/rig-plant $(BIN)/rig-controller $(BIN)/rig-teleop
@@ -83,6 +89,9 @@ $(OBJ)/gen/%.o: $(GEN)/c/%.c $(FLAGS_STAMP)
 $(OBJ)/%.o: %.c $(GEN)/c/.stamp $(FLAGS_STAMP)
 	@mkdir -p $(@D)
 	$(CC) $(CFLAGS) -c $< -o $@
+$(OBJ)/%.o: %.cc $(GEN)/c/.stamp $(FLAGS_STAMP)
+	@mkdir -p $(@D)
+	$(CXX) $(CXXFLAGS) -c $< -o $@
 $(LIBA): $(LIB_OBJ)
 	@mkdir -p $(@D)
 	$(AR) rcs $@ $^

@@ -28,6 +28,11 @@ typedef struct {
 /* Loads PATH into TARGET. Returns 0, or -1 with a one-line message in ERR. */
 int config_load(void *target, const config_field_t *fields, size_t num_fields, const char *path,
                 const char *const *overrides, size_t num_overrides, char err[CONFIG_ERROR_LEN]);
+/* The same for the keys under SECTION only ("model": every "model.*" key, and overrides of
+ * such keys); the rest of the file is some other table's business and is not checked here. */
+int config_load_section(void *target, const config_field_t *fields, size_t num_fields,
+                        const char *path, const char *section, const char *const *overrides,
+                        size_t num_overrides, char err[CONFIG_ERROR_LEN]);
 
 /* Prints every field of TARGET as "key = value", one a line, in table order. */
 void config_print(FILE *out, const void *target, const config_field_t *fields, size_t num_fields);

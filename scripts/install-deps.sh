@@ -8,6 +8,7 @@ packages=(
   liblcm-dev liblcm-bin liblcm-java libglib2.0-dev   # pkg-config lcm needs glib's .pc
   default-jdk-headless                               # javac for the types jar; lcm-spy runs on it
   libsundials-dev                                    # CVODE for the plant
+  libeigen3-dev                                      # model algebra (modal analysis), C++ behind C headers
   libyaml-dev                                        # rig configuration
   libcmocka-dev                                      # unit tests
   rt-tests                                           # cyclictest baseline for make bench

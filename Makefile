@@ -28,9 +28,9 @@ CC      ?= cc
 CXX     ?= c++
 CFLAGS  ?= -O2 -g
 CXXFLAGS ?= -O2 -g
-CXXFLAGS += -std=c++17 -Wall -Wextra -Wno-unused-parameter -MMD -MP -Ilib -I$(GEN)/c -I/usr/include/eigen3
+CXXFLAGS += -std=c++17 -Wall -Wextra -Wno-unused-parameter -MMD -MP -Ilib -Ilib/models -I$(GEN)/c -I/usr/include/eigen3
 CFLAGS  += -std=c11 -D_GNU_SOURCE -Wall -Wextra -Wno-unused-parameter -MMD -MP
-CFLAGS  += -Ilib -I$(GEN)/c $(shell pkg-config --cflags lcm yaml-0.1 2>/dev/null)
+CFLAGS  += -Ilib -Ilib/models -I$(GEN)/c $(shell pkg-config --cflags lcm yaml-0.1 2>/dev/null)
 LDLIBS  += $(shell pkg-config --libs lcm yaml-0.1 2>/dev/null) -lsundials_cvode -lsundials_nvecserial -lstdc++ -lm -lpthread
 ifeq ($(SAN),1)
   CFLAGS  += -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined

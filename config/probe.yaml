@@ -3,11 +3,13 @@
 # docs/tuning.md from the seed's model.
 rig:
   name: probe
-  joint: R1
+  model: dcaxis                   # lib/models/dcaxis.h: one DC-motor axis, voltage in
   period_us: 1000                 # 1 kHz
   channel_prefix: ""
 
-axis:
+model:
+  joint: R1
+  initial_position: 0.0           # rad, stretched-arm reference
   motor:                          # seed Fig. 14
     resistance: 4.1               # R, ohm
     inductance: 0.18e-3           # L, H (tau_e = L/R = 43.9 us)
@@ -22,7 +24,6 @@ axis:
     pulley_out: 0.042             # D0 on axis 1, m: ratio -(D1/D0) r = -0.01008
 
 plant:
-  initial_position: 0.0           # rad, stretched-arm reference
   watchdog_us: 5000               # a command may be applied until 5 ms after its state
   lockstep_resend_us: 100000
   duration_s: 0                   # run until stopped

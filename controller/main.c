@@ -238,7 +238,13 @@ int main(int argc, char **argv)
 
     cli_ready(&c.cli, &spec);
     modes_init(&c.modes);
-    cascade_init(&c.cascade, &c.cfg.controller.position, &c.cfg.controller.speed, dcaxis_ratio(&c.cfg.axis));
+    if (strcmp(c.cfg.model.model.kind, "dcaxis") != 0) {   /* the other laws come with issue 4 */
+        fprintf(stderr, "rig-controller: %s: rig.model = %s: the cascade law drives a dcaxis model only\n",
+                c.cli.config_path, c.cfg.model.model.kind);
+        return 2;
+    }
+    cascade_init(&c.cascade, &c.cfg.controller.position, &c.cfg.controller.speed,
+                 dcaxis_ratio(&c.cfg.model.p.dcaxis));
     targets_init(&c.targets, 1);
     timing_init(&c.lateness);
     timing_init(&c.compute);

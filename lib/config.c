@@ -214,31 +214,43 @@ static const char *store(void *target, const config_field_t *fl, const char *val
     return "has an unsupported type";
 }
 
-static bool in_section(const char *key, const char *section)
+/* Which keys a load checks: all (no section), those under SECTION, or all but those. */
+typedef struct { const char *section; bool except; } scope_t;
+
+static bool in_scope(const char *key, scope_t scope)
 {
-    size_t n = section ? strlen(section) : 0;
-    return !section || (strncmp(key, section, n) == 0 && key[n] == '.');
+    if (!scope.section) return true;
+    size_t n = strlen(scope.section);
+    bool under = strncmp(key, scope.section, n) == 0 && key[n] == '.';
+    return under != scope.except;
 }
 
 static int load(void *target, const config_field_t *fields, size_t num_fields, const char *path,
-                const char *section, const char *const *overrides, size_t num_overrides,
+                scope_t scope, const char *const *overrides, size_t num_overrides,
                 char err[CONFIG_ERROR_LEN]);
 
 int config_load(void *target, const config_field_t *fields, size_t num_fields, const char *path,
                 const char *const *overrides, size_t num_overrides, char err[CONFIG_ERROR_LEN])
 {
-    return load(target, fields, num_fields, path, NULL, overrides, num_overrides, err);
+    return load(target, fields, num_fields, path, (scope_t){ NULL, false }, overrides, num_overrides, err);
 }
 
 int config_load_section(void *target, const config_field_t *fields, size_t num_fields,
                         const char *path, const char *section, const char *const *overrides,
                         size_t num_overrides, char err[CONFIG_ERROR_LEN])
 {
-    return load(target, fields, num_fields, path, section, overrides, num_overrides, err);
+    return load(target, fields, num_fields, path, (scope_t){ section, false }, overrides, num_overrides, err);
+}
+
+int config_load_except(void *target, const config_field_t *fields, size_t num_fields,
+                       const char *path, const char *section, const char *const *overrides,
+                       size_t num_overrides, char err[CONFIG_ERROR_LEN])
+{
+    return load(target, fields, num_fields, path, (scope_t){ section, true }, overrides, num_overrides, err);
 }
 
 static int load(void *target, const config_field_t *fields, size_t num_fields, const char *path,
-                const char *section, const char *const *overrides, size_t num_overrides,
+                scope_t scope, const char *const *overrides, size_t num_overrides,
                 char err[CONFIG_ERROR_LEN])
 {
     static flat_t flat;   /* large; configuration is loaded once, before any loop runs */
@@ -257,12 +269,12 @@ static int load(void *target, const config_field_t *fields, size_t num_fields, c
             return fail(err, "--set %s: expected KEY=VALUE", overrides[i]);
         char key[KEY_LEN];
         snprintf(key, sizeof key, "%.*s", (int)(eq - overrides[i]), overrides[i]);
-        if (!in_section(key, section)) continue;
+        if (!in_scope(key, scope)) continue;
         if (add(&flat, key, eq + 1, "--set", true)) return -1;
     }
 
     for (size_t i = 0; i < flat.count; i++)
-        if (in_section(flat.entries[i].key, section) && !field_of(fields, num_fields, flat.entries[i].key))
+        if (in_scope(flat.entries[i].key, scope) && !field_of(fields, num_fields, flat.entries[i].key))
             return unknown_key(err, &flat.entries[i], fields, num_fields);
 
     for (size_t i = 0; i < num_fields; i++) {

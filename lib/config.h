@@ -33,6 +33,10 @@ int config_load(void *target, const config_field_t *fields, size_t num_fields, c
 int config_load_section(void *target, const config_field_t *fields, size_t num_fields,
                         const char *path, const char *section, const char *const *overrides,
                         size_t num_overrides, char err[CONFIG_ERROR_LEN]);
+/* ... and for every key but those under SECTION. */
+int config_load_except(void *target, const config_field_t *fields, size_t num_fields,
+                       const char *path, const char *section, const char *const *overrides,
+                       size_t num_overrides, char err[CONFIG_ERROR_LEN]);
 
 /* Prints every field of TARGET as "key = value", one a line, in table order. */
 void config_print(FILE *out, const void *target, const config_field_t *fields, size_t num_fields);

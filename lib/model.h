@@ -41,6 +41,7 @@ struct model {
     const char *aux_name[MODEL_MAX_SENSORS];
     int8_t actuation;                      /* rig_command_t MODE_* the actuators take */
     void *params;                          /* the model's own parameter struct */
+    double x0[MODEL_MAX_X];                /* initial state, from the parameters (init fills it) */
 
     /* dx = f(x, u, f) */
     void (*derivative)(const model_t *m, const double *x, const double *u, const double *f, double *dx);

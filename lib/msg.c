@@ -8,7 +8,7 @@ static int fits(int32_t n, int cap) { return n >= 0 && n <= cap; }
 int msg_state_encode(const msg_state_t *s, void *buf, int maxlen)
 {
     if (!fits(s->num_joints, MSG_MAX_JOINTS) || !fits(s->num_strain, MSG_MAX_SENSORS) ||
-        !fits(s->num_force, MSG_MAX_SENSORS))
+        !fits(s->num_force, MSG_MAX_SENSORS) || !fits(s->num_aux, MSG_MAX_SENSORS))
         return -1;
     char *names[MSG_MAX_JOINTS];
     for (int j = 0; j < s->num_joints; j++) names[j] = (char *)s->joint_name[j];
@@ -20,6 +20,7 @@ int msg_state_encode(const msg_state_t *s, void *buf, int maxlen)
         .applied_mode = s->applied_mode, .applied = (double *)s->applied,
         .num_strain = s->num_strain, .strain = (double *)s->strain,
         .num_force = s->num_force, .force = (double *)s->force,
+        .num_aux = s->num_aux, .aux = (double *)s->aux,
         .command_seq = s->command_seq, .fault = s->fault,
     };
     return rig_state_t_encode(buf, 0, maxlen, &m);
@@ -76,6 +77,9 @@ int msg_state_decode(msg_state_t *s, const void *buf, int len)
     TAKE(__int32_t_decode_array(buf, pos, len - pos, &s->num_force, 1));
     if (!fits(s->num_force, MSG_MAX_SENSORS)) return -1;
     TAKE(__double_decode_array(buf, pos, len - pos, s->force, s->num_force));
+    TAKE(__int32_t_decode_array(buf, pos, len - pos, &s->num_aux, 1));
+    if (!fits(s->num_aux, MSG_MAX_SENSORS)) return -1;
+    TAKE(__double_decode_array(buf, pos, len - pos, s->aux, s->num_aux));
     TAKE(__int64_t_decode_array(buf, pos, len - pos, &s->command_seq, 1));
     TAKE(__int32_t_decode_array(buf, pos, len - pos, &s->fault, 1));
     return pos == len ? 0 : -1;

@@ -28,6 +28,8 @@ typedef struct {
     double  strain[MSG_MAX_SENSORS];
     int32_t num_force;
     double  force[MSG_MAX_SENSORS];
+    int32_t num_aux;
+    double  aux[MSG_MAX_SENSORS];
     int64_t command_seq;
     int32_t fault;
 } msg_state_t;

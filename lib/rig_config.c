@@ -23,24 +23,14 @@
 
 static const config_field_t rig_fields[] = {
     STR("rig.name", name, NULL),
-    STR("rig.joint", joint, NULL),
+    STR("rig.model", model_kind, NULL),
     INT("rig.period_us", period_us, 100, 1000000, "1000"),
     STR("rig.channel_prefix", channel_prefix, ""),
 
-    NUM("axis.motor.resistance", axis.resistance, POS, BIG, NULL),
-    NUM("axis.motor.inductance", axis.inductance, POS, BIG, NULL),
-    NUM("axis.motor.back_emf", axis.back_emf, POS, BIG, NULL),
-    NUM("axis.motor.torque_constant", axis.torque_constant, POS, BIG, NULL),
-    NUM("axis.motor.inertia", axis.inertia, POS, BIG, NULL),
-    NUM("axis.motor.viscous_friction", axis.viscous_friction, 0, BIG, NULL),
-    NUM("axis.motor.supply_voltage", axis.supply_voltage, POS, BIG, NULL),
-    NUM("axis.transmission.reducer", axis.reducer, POS, 1e3, NULL),
-    NUM("axis.transmission.pulley_in", axis.pulley_in, POS, 10, NULL),
-    NUM("axis.transmission.pulley_out", axis.pulley_out, POS, 10, NULL),
-    NUM("plant.initial_position", plant.initial_position, -1e3, 1e3, "0"),
     INT("plant.watchdog_us", plant.watchdog_us, 1, 10000000, "5000"),
     INT("plant.lockstep_resend_us", plant.lockstep_resend_us, 1000, 10000000, "100000"),
     NUM("plant.duration_s", plant.duration_s, 0, 1e7, "0"),
+    STR("plant.scenario", plant.scenario, ""),
     NUM("plant.rtol", plant.rtol, 1e-14, 1e-2, "1e-8"),
     NUM("plant.atol", plant.atol, 1e-16, 1, "1e-10"),
 
@@ -57,31 +47,41 @@ static const config_field_t rig_fields[] = {
     BOOL("teleop.feed_forward", teleop.feed_forward, "false"),
 };
 
+/* A relative file name in the rig file is relative to the rig file, so a rig folder can move whole. */
+static int relative_to_config(const char *path, const char *key, char *value, size_t size,
+                              char err[CONFIG_ERROR_LEN])
+{
+    if (!value[0] || value[0] == '/') return 0;
+    char dir[PATH_MAX], joined[PATH_MAX + 256];
+    if ((size_t)snprintf(dir, sizeof dir, "%s", path) >= sizeof dir) {
+        snprintf(err, CONFIG_ERROR_LEN, "%.100s...: config path too long", path);
+        return -1;
+    }
+    snprintf(joined, sizeof joined, "%s/%s", dirname(dir), value);
+    if (strlen(joined) >= size) {
+        snprintf(err, CONFIG_ERROR_LEN, "%s: %s = %s: path too long", path, key, value);
+        return -1;
+    }
+    snprintf(value, size, "%s", joined);
+    return 0;
+}
+
 int rig_config_load(rig_config_t *cfg, const char *path, const char *const *overrides,
                     size_t num_overrides, char err[CONFIG_ERROR_LEN])
 {
     memset(cfg, 0, sizeof *cfg);
-    if (config_load(cfg, rig_fields, sizeof rig_fields / sizeof rig_fields[0], path, overrides,
-                    num_overrides, err))
+    if (config_load_except(cfg, rig_fields, sizeof rig_fields / sizeof rig_fields[0], path, "model",
+                           overrides, num_overrides, err) ||
+        models_load(&cfg->model, cfg->model_kind, path, overrides, num_overrides, err))
         return -1;
-    /* A relative script path is relative to the config file, so a rig folder can move whole. */
-    if (cfg->teleop.script[0] && cfg->teleop.script[0] != '/') {
-        char dir[PATH_MAX], joined[PATH_MAX + sizeof cfg->teleop.script];
-        if ((size_t)snprintf(dir, sizeof dir, "%s", path) >= sizeof dir) {
-            snprintf(err, CONFIG_ERROR_LEN, "%.100s...: config path too long", path);
-            return -1;
-        }
-        snprintf(joined, sizeof joined, "%s/%s", dirname(dir), cfg->teleop.script);
-        if (strlen(joined) >= sizeof cfg->teleop.script) {
-            snprintf(err, CONFIG_ERROR_LEN, "%s: teleop.script = %s: path too long", path, cfg->teleop.script);
-            return -1;
-        }
-        snprintf(cfg->teleop.script, sizeof cfg->teleop.script, "%s", joined);
-    }
+    if (relative_to_config(path, "teleop.script", cfg->teleop.script, sizeof cfg->teleop.script, err) ||
+        relative_to_config(path, "plant.scenario", cfg->plant.scenario, sizeof cfg->plant.scenario, err))
+        return -1;
     return 0;
 }
 
 void rig_config_print(FILE *out, const rig_config_t *cfg)
 {
     config_print(out, cfg, rig_fields, sizeof rig_fields / sizeof rig_fields[0]);
+    models_print(out, &cfg->model);
 }

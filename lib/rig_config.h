@@ -6,22 +6,22 @@
 #include <stdbool.h>
 #include <stdint.h>
 #include "config.h"
-#include "dcaxis.h"
+#include "models.h"
 #include "pid.h"
 
 typedef struct {
     char    name[32];
-    char    joint[16];            /* joint name reported in RIG_STATE */
+    char    model_kind[16];       /* which plant model: lib/models/models.h */
     int64_t period_us;            /* the plant's tick */
     char    channel_prefix[32];   /* prepended to every RIG_* channel */
-    dcaxis_params_t axis;         /* the physical axis: the sim integrates it, the controller
-                                     converts joint to motor speed with its ratio */
+    rig_model_t model;            /* the `model:` section: the sim integrates it, the controller
+                                     takes the transmission (and later feed-forward) from it */
 
     struct {
-        double  initial_position;     /* joint angle at t = 0, rad */
         int64_t watchdog_us;          /* command older than this: zero actuation */
         int64_t lockstep_resend_us;   /* lockstep: republish the state this often while waiting */
         double  duration_s;           /* stop after this much sim time; 0 = run until signalled */
+        char    scenario[256];        /* force profile CSV (time, <force>...), relative to the config */
         double  rtol, atol;           /* CVODE tolerances */
     } plant;
 

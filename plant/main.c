@@ -1,38 +1,52 @@
 /* rig-plant: the clock of the rig. Ticks at the rig's period, publishes RIG_STATE every tick,
- * and applies the RIG_COMMAND that answers it through the watchdog.
+ * and applies the RIG_COMMAND that answers it through the watchdog to the rig's model
+ * (rig.model, lib/models/). External forces come from the scenario's profile (plant.scenario)
+ * plus RIG_FORCE, each taking effect at its utime.
  *   real time: ticks paced by clock_nanosleep; a command switches the held input at the moment
  *              it arrives (the zero-order hold is piecewise within a tick);
  *   lockstep:  state k is published, the plant waits for the command computed from it, then
  *              integrates one tick: deterministic and faster than real time. */
 #include <math.h>
+#include <stdbool.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 #include "bus.h"
 #include "cli.h"
 #include "msg.h"
+#include "rig_force_t.h"
 #include "rig_operator_t.h"
+#include "script.h"
 #include "sim.h"
 #include "tick.h"
 #include "timing.h"
 #include "watchdog.h"
 
 #define LATENCY_RING 64
+#define FORCE_QUEUE 16
 
 typedef struct {
     rig_config_t cfg;
     cli_t cli;
     lcm_t *lcm;
-    char ch_state[BUS_CHANNEL_LEN], ch_command[BUS_CHANNEL_LEN], ch_operator[BUS_CHANNEL_LEN];
+    char ch_state[BUS_CHANNEL_LEN], ch_command[BUS_CHANNEL_LEN], ch_operator[BUS_CHANNEL_LEN],
+         ch_force[BUS_CHANNEL_LEN];
 
+    model_t *model;
     sim_t *sim;
     watchdog_t wd;
-    double ratio;               /* joint / motor */
     int64_t k;                  /* seq of the newest state */
     int64_t wall0_us;           /* utime of tick 0 in real time; 0 in lockstep */
     int64_t start_mono_us;
-    double u;                   /* input held now (V), after saturation */
+    double u[MODEL_MAX_U];      /* actuator inputs held now, after saturation */
     int8_t mode;
+
+    script_t scenario;          /* force profile: columns named as the model's forces */
+    int scenario_column[MODEL_MAX_F];   /* model force index -> scenario column, -1 none */
+    double f_script[MODEL_MAX_F], f_bus[MODEL_MAX_F], f[MODEL_MAX_F];   /* f = script + bus */
+    rig_force_t forces[FORCE_QUEUE];    /* RIG_FORCE waiting for their utime, oldest first */
+    int num_forces;
+    int64_t rejected_forces;
     int64_t command_seq;
     bool estop;
 
@@ -62,6 +76,59 @@ static void on_command(const lcm_recv_buf_t *rbuf, const char *channel, void *us
     p->arrival_mono_us = tick_monotonic_us();
 }
 
+/* RIG_FORCE is rare (an operator, a scenario tool): typed decode, copied into a fixed queue. */
+static void on_force(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
+{
+    plant_t *p = user;
+    rig_force_t msg;
+    if (rig_force_t_decode(rbuf->data, 0, (int)rbuf->data_size, &msg) < 0) { p->rejected_forces++; return; }
+    bool ok = p->num_forces < FORCE_QUEUE && msg.num_values <= MODEL_MAX_F;
+    for (int i = 0; ok && i < msg.num_values; i++) {
+        int found = 0;
+        for (int j = 0; j < p->model->nf; j++) found |= !strcmp(msg.name[i], p->model->force_name[j]);
+        ok = found && isfinite(msg.value[i]);
+    }
+    if (ok) {
+        rig_force_t *slot = &p->forces[p->num_forces++];
+        *slot = (rig_force_t){ .utime = msg.utime, .seq = msg.seq, .num_values = msg.num_values };
+        static char names[FORCE_QUEUE][MODEL_MAX_F][32];
+        static char *name_ptr[FORCE_QUEUE][MODEL_MAX_F];
+        static double values[FORCE_QUEUE][MODEL_MAX_F];
+        int q = (int)(slot - p->forces);
+        for (int i = 0; i < msg.num_values; i++) {
+            snprintf(names[q][i], sizeof names[q][i], "%s", msg.name[i]);
+            name_ptr[q][i] = names[q][i];
+            values[q][i] = msg.value[i];
+        }
+        slot->name = name_ptr[q];
+        slot->value = values[q];
+    } else {
+        p->rejected_forces++;
+    }
+    rig_force_t_decode_cleanup(&msg);
+}
+
+/* The external forces from sim time T_US on: the scenario's profile plus the RIG_FORCE values
+ * that have taken effect (each holds until replaced). */
+static void update_forces(plant_t *p, int64_t t_us)
+{
+    const model_t *m = p->model;
+    if (p->scenario.num_rows) {
+        double row[SCRIPT_MAX_COLUMNS];
+        script_sample(&p->scenario, t_us, row, NULL);
+        for (int j = 0; j < m->nf; j++) p->f_script[j] = p->scenario_column[j] >= 0 ? row[p->scenario_column[j]] : 0;
+    }
+    int64_t now = p->wall0_us + t_us;
+    while (p->num_forces > 0 && p->forces[0].utime <= now) {
+        const rig_force_t *g = &p->forces[0];
+        for (int i = 0; i < g->num_values; i++)
+            for (int j = 0; j < m->nf; j++)
+                if (!strcmp(g->name[i], m->force_name[j])) p->f_bus[j] = g->value[i];
+        memmove(p->forces, p->forces + 1, sizeof p->forces[0] * (size_t)--p->num_forces);
+    }
+    for (int j = 0; j < m->nf; j++) p->f[j] = p->f_script[j] + p->f_bus[j];
+}
+
 static void on_operator(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
 {
     plant_t *p = user;
@@ -72,50 +139,51 @@ static void on_operator(const lcm_recv_buf_t *rbuf, const char *channel, void *u
     rig_operator_t_decode_cleanup(&op);
 }
 
-static void axis_derivative(const void *params, const double *x, const double *u, double *dx)
-{
-    dcaxis_derivative(params, x, u[0], dx);
-}
-
-static void axis_jacobian(const void *params, const double *x, const double *u, double *a)
-{
-    dcaxis_jacobian(params, (double (*)[DCAXIS_NX])a);
-}
-
 static int64_t sim_us(const plant_t *p, int64_t seq) { return seq * p->cfg.period_us; }
 
 /* Decides the input held from sim time NOW_US on, for the tick that starts at TICK_US. */
 static void decide_input(plant_t *p, int64_t tick_us)
 {
+    const model_t *m = p->model;
     double value[MSG_MAX_JOINTS];
     p->mode = watchdog_output(&p->wd, tick_us, value, &p->command_seq);
-    if (p->estop) {
+    if (p->estop || p->mode != m->actuation) {
         p->mode = RIG_COMMAND_T_MODE_DISABLED;
-        value[0] = 0;
+        for (int j = 0; j < m->nu; j++) value[j] = 0;
     }
-    p->u = p->mode == RIG_COMMAND_T_MODE_VOLTAGE ? dcaxis_clamp_voltage(&p->cfg.axis, value[0]) : 0;
+    if (m->saturate) m->saturate(m, value, p->u);
+    else memcpy(p->u, value, sizeof(double) * (size_t)m->nu);
 }
 
 static int advance(plant_t *p, int64_t t_us)
 {
     double t = (double)t_us * 1e-6;
     if (t <= sim_time(p->sim)) return 0;
-    return sim_advance(p->sim, t, &p->u, p->err, sizeof p->err);
+    return sim_advance(p->sim, t, p->u, p->f, p->err, sizeof p->err);
 }
 
 static void fill_state(plant_t *p)
 {
-    const double *x = sim_state(p->sim);
-    const dcaxis_params_t *a = &p->cfg.axis;
+    const model_t *m = p->model;
+    model_output_t out;
+    m->output(m, sim_state(p->sim), p->u, p->f, &out);
     msg_state_t *s = &p->state;
     s->utime = p->wall0_us + sim_us(p, p->k);
     s->seq = p->k;
-    s->position[0] = p->cfg.plant.initial_position + p->ratio * x[DCAXIS_THETA];
-    s->velocity[0] = p->ratio * x[DCAXIS_W];
-    s->effort[0] = a->torque_constant * x[DCAXIS_I] / p->ratio;   /* ideal transmission */
-    s->current[0] = x[DCAXIS_I];
+    for (int j = 0; j < m->nq; j++) {
+        s->position[j] = out.position[j];
+        s->velocity[j] = out.velocity[j];
+        s->effort[j] = out.effort[j];
+        s->current[j] = out.current[j];
+        s->applied[j] = j < m->nu ? p->u[j] : NAN;   /* actuated joints come first */
+    }
+    s->num_strain = out.num_strain;
+    memcpy(s->strain, out.strain, sizeof(double) * (size_t)out.num_strain);
+    s->num_force = out.num_force;
+    memcpy(s->force, out.force, sizeof(double) * (size_t)out.num_force);
+    s->num_aux = out.num_aux;
+    memcpy(s->aux, out.aux, sizeof(double) * (size_t)out.num_aux);
     s->applied_mode = p->mode;
-    s->applied[0] = p->u;
     s->command_seq = p->command_seq;
     s->fault = p->wd.fault | (p->estop ? RIG_STATE_T_FAULT_ESTOP : 0);
 }
@@ -172,6 +240,7 @@ static int run_realtime(plant_t *p)
         if (advance(p, sim_us(p, next))) return -1;
         p->k = next;
         decide_input(p, sim_us(p, p->k));
+        update_forces(p, sim_us(p, p->k));
         publish(p);
     }
     return 0;
@@ -195,7 +264,34 @@ static int run_lockstep(plant_t *p)
         if (!answered) break;
         if (advance(p, sim_us(p, p->k + 1))) return -1;
         p->k++;
+        update_forces(p, sim_us(p, p->k));
         publish(p);
+    }
+    return 0;
+}
+
+/* The force profile: a CSV script whose columns name model forces (the others are refused). */
+static int load_scenario(plant_t *p)
+{
+    const model_t *m = p->model;
+    for (int j = 0; j < m->nf; j++) p->scenario_column[j] = -1;
+    const char *path = p->cfg.plant.scenario;
+    if (!path[0]) return 0;
+    char err[512];
+    if (script_load(&p->scenario, path, err, sizeof err)) {
+        fprintf(stderr, "rig-plant: plant.scenario: %s\n", err);
+        return -1;
+    }
+    for (int c = 0; c < p->scenario.num_columns; c++) {
+        int found = -1;
+        for (int j = 0; j < m->nf; j++)
+            if (!strcmp(p->scenario.names[c], m->force_name[j])) found = j;
+        if (found < 0) {
+            fprintf(stderr, "rig-plant: %s: column '%s' is not a force of model %s\n", path,
+                    p->scenario.names[c], m->kind);
+            return -1;
+        }
+        p->scenario_column[found] = c;
     }
     return 0;
 }
@@ -208,8 +304,9 @@ static void write_stats(const plant_t *p, const char *path)
     timing_json(f, "lateness", &p->lateness);
     fputc(',', f);
     timing_json(f, "command_latency", &p->command_latency);
-    fprintf(f, ",\"missed\":%lld,\"states\":%lld,\"rejected\":%lld}\n", (long long)p->missed,
-            (long long)p->k + 1, (long long)p->wd.rejected);
+    fprintf(f, ",\"missed\":%lld,\"states\":%lld,\"rejected\":%lld,\"rhs_evals\":%ld,\"steps\":%ld}\n",
+            (long long)p->missed, (long long)p->k + 1, (long long)p->wd.rejected,
+            sim_rhs_evals(p->sim), sim_steps(p->sim));
     fclose(f);
 }
 
@@ -224,22 +321,25 @@ int main(int argc, char **argv)
     bus_channel(p.ch_state, p.cfg.channel_prefix, "RIG_STATE");
     bus_channel(p.ch_command, p.cfg.channel_prefix, "RIG_COMMAND");
     bus_channel(p.ch_operator, p.cfg.channel_prefix, "RIG_OPERATOR");
+    bus_channel(p.ch_force, p.cfg.channel_prefix, "RIG_FORCE");
     lcm_subscription_set_queue_capacity(lcm_subscribe(p.lcm, p.ch_command, on_command, &p), 1);
     lcm_subscribe(p.lcm, p.ch_operator, on_operator, &p);
+    lcm_subscribe(p.lcm, p.ch_force, on_force, &p);
 
     cli_ready(&p.cli, &spec);
-    p.ratio = dcaxis_ratio(&p.cfg.axis);
-    double x0[DCAXIS_NX] = { 0, 0, 0 };
-    sim_model_t model = { DCAXIS_NX, 1, &p.cfg.axis, axis_derivative, axis_jacobian };
-    p.sim = sim_create(&model, x0, p.cfg.plant.rtol, p.cfg.plant.atol, p.err, sizeof p.err);
+    p.model = &p.cfg.model.model;
+    const model_t *m = p.model;
+    if (load_scenario(&p)) return 2;
+    update_forces(&p, 0);
+    p.sim = sim_create(p.model, m->x0, p.cfg.plant.rtol, p.cfg.plant.atol, p.err, sizeof p.err);
     if (!p.sim) { fprintf(stderr, "rig-plant: %s\n", p.err); return 1; }
-    watchdog_init(&p.wd, p.cfg.plant.watchdog_us, p.cfg.period_us, 1, 1u << RIG_COMMAND_T_MODE_VOLTAGE);
+    watchdog_init(&p.wd, p.cfg.plant.watchdog_us, p.cfg.period_us, m->nu, 1u << m->actuation);
     timing_init(&p.lateness);
     timing_init(&p.command_latency);
     p.command_seq = -1;
     p.state.backend = RIG_STATE_T_BACKEND_SIM;
-    p.state.num_joints = 1;
-    snprintf(p.state.joint_name[0], MSG_NAME_LEN, "%s", p.cfg.joint);
+    p.state.num_joints = m->nq;
+    for (int j = 0; j < m->nq; j++) snprintf(p.state.joint_name[j], MSG_NAME_LEN, "%s", m->joint_name[j]);
 
     int rc = p.cli.lockstep ? run_lockstep(&p) : run_realtime(&p);
     if (rc) fprintf(stderr, "rig-plant: %s\n", p.err);

@@ -1,6 +1,7 @@
 #include "sim.h"
 #include <cvode/cvode.h>
 #include <nvector/nvector_serial.h>
+#include <stdbool.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -8,20 +9,21 @@
 #include <sunlinsol/sunlinsol_dense.h>
 #include <sunmatrix/sunmatrix_dense.h>
 
-#define SIM_MAX_NX 32
-#define SIM_MAX_NU 8
+#define MAX_ROOTS 16
 
 struct sim {
-    sim_model_t model;
+    model_t *model;
     SUNContext ctx;
     void *cvode;
     N_Vector y;
     SUNMatrix a;
     SUNLinearSolver ls;
     double t;
-    double u[SIM_MAX_NU];
-    double x[SIM_MAX_NX];       /* copy of y for callers */
-    char last_error[160];       /* CVODE's own words, kept for our messages instead of stderr */
+    double u[MODEL_MAX_U], f[MODEL_MAX_F];
+    double x[MODEL_MAX_X];       /* copy of y for callers */
+    long events;
+    long steps_before, rhs_before;   /* counters of the runs before the last restart */
+    char last_error[160];        /* CVODE's own words, kept for our messages instead of stderr */
 };
 
 static void keep_error(int code, const char *module, const char *function, char *msg, void *data)
@@ -33,7 +35,7 @@ static void keep_error(int code, const char *module, const char *function, char 
 static int rhs(realtype t, N_Vector y, N_Vector ydot, void *data)
 {
     struct sim *s = data;
-    s->model.derivative(s->model.params, N_VGetArrayPointer(y), s->u, N_VGetArrayPointer(ydot));
+    s->model->derivative(s->model, N_VGetArrayPointer(y), s->u, s->f, N_VGetArrayPointer(ydot));
     return 0;
 }
 
@@ -41,11 +43,18 @@ static int jac(realtype t, N_Vector y, N_Vector fy, SUNMatrix j, void *data, N_V
                N_Vector t2, N_Vector t3)
 {
     struct sim *s = data;
-    double a[SIM_MAX_NX * SIM_MAX_NX];
-    int n = s->model.nx;
-    s->model.jacobian(s->model.params, N_VGetArrayPointer(y), s->u, a);
+    static double a[MODEL_MAX_X * MODEL_MAX_X];   /* too big for the stack; one sim per process */
+    int n = s->model->nx;
+    s->model->jacobian(s->model, N_VGetArrayPointer(y), s->u, s->f, a);
     for (int r = 0; r < n; r++)
         for (int c = 0; c < n; c++) SM_ELEMENT_D(j, r, c) = a[r * n + c];
+    return 0;
+}
+
+static int roots(realtype t, N_Vector y, realtype *g, void *data)
+{
+    struct sim *s = data;
+    s->model->roots(s->model, N_VGetArrayPointer(y), g);
     return 0;
 }
 
@@ -53,16 +62,17 @@ static int jac(realtype t, N_Vector y, N_Vector fy, SUNMatrix j, void *data, N_V
     snprintf(err, errlen, "SUNDIALS: %s failed (%d) %s", #call, rc_, s->last_error); \
     sim_destroy(s); return NULL; } } while (0)
 
-sim_t *sim_create(const sim_model_t *model, const double *x0, double rtol, double atol,
-                  char *err, int errlen)
+sim_t *sim_create(model_t *model, const double *x0, double rtol, double atol, char *err, int errlen)
 {
-    if (model->nx > SIM_MAX_NX || model->nu > SIM_MAX_NU) {
-        snprintf(err, errlen, "model too large (%d states, %d inputs)", model->nx, model->nu);
+    if (model->nx > MODEL_MAX_X || model->nu > MODEL_MAX_U || model->nf > MODEL_MAX_F ||
+        model->nroots > MAX_ROOTS) {
+        snprintf(err, errlen, "model %s too large (%d states, %d inputs, %d forces, %d events)",
+                 model->kind, model->nx, model->nu, model->nf, model->nroots);
         return NULL;
     }
     struct sim *s = calloc(1, sizeof *s);
     if (!s) { snprintf(err, errlen, "out of memory"); return NULL; }
-    s->model = *model;
+    s->model = model;
     CHECK(SUNContext_Create(NULL, &s->ctx));
     s->y = N_VNew_Serial(model->nx, s->ctx);
     if (!s->y) CHECK(-1);
@@ -77,7 +87,8 @@ sim_t *sim_create(const sim_model_t *model, const double *x0, double rtol, doubl
     s->ls = SUNLinSol_Dense(s->y, s->a, s->ctx);
     if (!s->a || !s->ls) CHECK(-1);
     CHECK(CVodeSetLinearSolver(s->cvode, s->ls, s->a));
-    CHECK(CVodeSetJacFn(s->cvode, jac));
+    if (model->jacobian) CHECK(CVodeSetJacFn(s->cvode, jac));
+    if (model->nroots > 0) CHECK(CVodeRootInit(s->cvode, model->nroots, roots));
     CHECK(CVodeSetMaxNumSteps(s->cvode, 100000));
     memcpy(s->x, x0, sizeof(double) * (size_t)model->nx);
     return s;
@@ -94,36 +105,67 @@ void sim_destroy(sim_t *s)
     free(s);
 }
 
-int sim_advance(sim_t *s, double t_end, const double *u, char *err, int errlen)
+static long count_steps(void *cvode)
 {
-    if (memcmp(u, s->u, sizeof(double) * (size_t)s->model.nu) != 0) {
-        memcpy(s->u, u, sizeof(double) * (size_t)s->model.nu);
-        /* restart the multistep history at the input discontinuity */
-        if (CVodeReInit(s->cvode, s->t, s->y) < 0) {
-            snprintf(err, errlen, "SUNDIALS: CVodeReInit at t = %.6f s failed", s->t);
-            return -1;
-        }
-    }
-    if (t_end <= s->t) return 0;
-    /* never step past t_end: the input may change there */
-    CVodeSetStopTime(s->cvode, t_end);
-    realtype reached = s->t;
-    int rc = CVode(s->cvode, t_end, s->y, &reached, CV_NORMAL);
-    if (rc < 0) {
-        snprintf(err, errlen, "SUNDIALS: CVode from t = %.6f s to %.6f s failed (%d) %s", s->t, t_end,
-                 rc, s->last_error);
+    long n = 0;
+    CVodeGetNumSteps(cvode, &n);
+    return n;
+}
+
+static long count_rhs(void *cvode)
+{
+    long n = 0, lin = 0;
+    CVodeGetNumRhsEvals(cvode, &n);
+    CVodeGetNumLinRhsEvals(cvode, &lin);   /* difference-quotient Jacobians cost these */
+    return n + lin;
+}
+
+static int restart(struct sim *s, char *err, int errlen)
+{
+    s->steps_before += count_steps(s->cvode);   /* CVodeReInit zeroes CVODE's counters */
+    s->rhs_before += count_rhs(s->cvode);
+    if (CVodeReInit(s->cvode, s->t, s->y) < 0) {
+        snprintf(err, errlen, "SUNDIALS: CVodeReInit at t = %.6f s failed: %s", s->t, s->last_error);
         return -1;
     }
-    s->t = t_end;
-    memcpy(s->x, N_VGetArrayPointer(s->y), sizeof(double) * (size_t)s->model.nx);
+    return 0;
+}
+
+int sim_advance(sim_t *s, double t_end, const double *u, const double *f, char *err, int errlen)
+{
+    const model_t *m = s->model;
+    bool changed = memcmp(u, s->u, sizeof(double) * (size_t)m->nu) != 0 ||
+                   (f && memcmp(f, s->f, sizeof(double) * (size_t)m->nf) != 0);
+    if (changed) {
+        memcpy(s->u, u, sizeof(double) * (size_t)m->nu);
+        if (f) memcpy(s->f, f, sizeof(double) * (size_t)m->nf);
+        if (restart(s, err, errlen)) return -1;
+    }
+    while (t_end > s->t) {
+        CVodeSetStopTime(s->cvode, t_end);   /* never step past t_end: the input may change there */
+        realtype reached = s->t;
+        int rc = CVode(s->cvode, t_end, s->y, &reached, CV_NORMAL);
+        if (rc < 0) {
+            snprintf(err, errlen, "SUNDIALS: CVode from t = %.6f s to %.6f s failed (%d) %s", s->t,
+                     t_end, rc, s->last_error);
+            return -1;
+        }
+        s->t = rc == CV_ROOT_RETURN ? reached : t_end;
+        if (rc == CV_ROOT_RETURN) {   /* an event: let the model switch regime, then restart */
+            int crossed[MAX_ROOTS];
+            CVodeGetRootInfo(s->cvode, crossed);
+            s->model->on_root(s->model, N_VGetArrayPointer(s->y), crossed);
+            s->events++;
+            if (restart(s, err, errlen)) return -1;
+        }
+    }
+    memcpy(s->x, N_VGetArrayPointer(s->y), sizeof(double) * (size_t)m->nx);
     return 0;
 }
 
 double sim_time(const sim_t *s) { return s->t; }
 const double *sim_state(const sim_t *s) { return s->x; }
-long sim_steps(const sim_t *s)
-{
-    long n = 0;
-    CVodeGetNumSteps(s->cvode, &n);
-    return n;
-}
+long sim_events(const sim_t *s) { return s->events; }
+
+long sim_steps(const sim_t *s) { return s->steps_before + count_steps(s->cvode); }
+long sim_rhs_evals(const sim_t *s) { return s->rhs_before + count_rhs(s->cvode); }

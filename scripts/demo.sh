@@ -22,7 +22,7 @@ run() {   # run NAME EXTRA-ARGS...: one launch into $out/NAME
 rm -rf "$out"; mkdir -p "$out"
 line_cfg=$(run configured)
 mode=--lockstep   # the unsaturated reference is always the deterministic one
-line_lin=$(run unsaturated --set axis.motor.supply_voltage=1e6 --set controller.speed.limit=1e6 \
+line_lin=$(run unsaturated --set model.motor.supply_voltage=1e6 --set controller.speed.limit=1e6 \
                            --set controller.position.limit=1e6)
 cp "$out/configured/log.lcm" "$out/log.lcm"
 {

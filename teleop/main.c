@@ -74,9 +74,10 @@ int main(int argc, char **argv)
     if (!path[0]) { fprintf(stderr, "rig-teleop: no script: pass --script FILE or set teleop.script\n"); return 2; }
     char err[512];
     if (script_load(&t.script, path, err, sizeof err)) { fprintf(stderr, "rig-teleop: %s\n", err); return 2; }
-    if (t.script.num_columns != 1 || strcmp(t.script.names[0], t.cfg.joint) != 0) {
+    const char *joint = t.cfg.model.model.joint_name[0];
+    if (t.script.num_columns != 1 || strcmp(t.script.names[0], joint) != 0) {
         fprintf(stderr, "rig-teleop: %s: columns must be 'time,%s' for rig %s (found %d joint columns, first '%s')\n",
-                path, t.cfg.joint, t.cfg.name, t.script.num_columns, t.script.names[0]);
+                path, joint, t.cfg.name, t.script.num_columns, t.script.names[0]);
         return 2;
     }
 

@@ -24,11 +24,11 @@ sed 's/^  start_enabled: false /  start_enabled: maybe /' "$good" > "$w/bool.yam
 printf 'rig:\n  name: "probe\n  joint: R1\n' > "$w/broken.yaml"
 
 for prog in rig-plant rig-controller rig-teleop; do
-  expect_error "typo'd key" $prog "$w/typo.yaml" "$w/typo.yaml:" "axis.motor.resistnce" "4.1" "did you mean 'axis.motor.resistance'"
+  expect_error "typo'd key" $prog "$w/typo.yaml" "$w/typo.yaml:" "model.motor.resistnce" "4.1" "did you mean 'model.motor.resistance'"
 done
-expect_error "missing key" rig-plant "$w/missing.yaml" "$w/missing.yaml" "axis.motor.inductance" "(missing)"
+expect_error "missing key" rig-plant "$w/missing.yaml" "$w/missing.yaml" "model.motor.inductance" "(missing)"
 expect_error "wrong-typed value" rig-plant "$w/wrongtype.yaml" "$w/wrongtype.yaml:" "plant.watchdog_us" "five" "not an integer"
-expect_error "out of range" rig-controller "$w/range.yaml" "$w/range.yaml:" "axis.motor.supply_voltage" "-24" "out of range"
+expect_error "out of range" rig-controller "$w/range.yaml" "$w/range.yaml:" "model.motor.supply_voltage" "-24" "out of range"
 expect_error "not a boolean" rig-controller "$w/bool.yaml" "$w/bool.yaml:" "controller.start_enabled" "maybe"
 expect_error "invalid YAML" rig-plant "$w/broken.yaml" "$w/broken.yaml:" "not valid YAML"
 expect_error "no such file" rig-plant "$w/nope.yaml" "$w/nope.yaml" "cannot open"
@@ -38,8 +38,8 @@ check "--set with a bad value: exit 2 and names --set, key, value" \
   bash -c "test $rc = 2 && grep -q -- '--set: plant.watchdog_us = abc' '$w/err.txt'"
 "$bin/rig-plant" --config "$good" --set plant.nothing=1 > /dev/null 2> "$w/err.txt"; rc=$?
 check "--set of an unknown key: exit 2" bash -c "test $rc = 2 && grep -q 'plant.nothing = 1: unknown key' '$w/err.txt'"
-"$bin/rig-plant" --config "$good" --set axis.motor.supply_voltage=48 --print-config > "$w/out.txt"; rc=$?
-check "--set overrides a value" bash -c "test $rc = 0 && grep -qx 'axis.motor.supply_voltage = 48' '$w/out.txt'"
+"$bin/rig-plant" --config "$good" --set model.motor.supply_voltage=48 --print-config > "$w/out.txt"; rc=$?
+check "--set overrides a value" bash -c "test $rc = 0 && grep -qx 'model.motor.supply_voltage = 48' '$w/out.txt'"
 
 "$bin/rig-controller" --bogus > /dev/null 2> "$w/err.txt"; rc=$?
 check "unknown option: exit 2, names it" bash -c "test $rc = 2 && grep -q -- '--bogus' '$w/err.txt'"

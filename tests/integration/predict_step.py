@@ -36,9 +36,9 @@ def main():
         key, _, value = line.partition(" = ")
         cfg[key.strip()] = value.strip()
     f = lambda k: float(cfg[k])
-    R, L = f("axis.motor.resistance"), f("axis.motor.inductance")
-    ke, kc, J, b = f("axis.motor.back_emf"), f("axis.motor.torque_constant"), f("axis.motor.inertia"), f("axis.motor.viscous_friction")
-    ratio = -(f("axis.transmission.pulley_in") / f("axis.transmission.pulley_out")) * f("axis.transmission.reducer")
+    R, L = f("model.motor.resistance"), f("model.motor.inductance")
+    ke, kc, J, b = f("model.motor.back_emf"), f("model.motor.torque_constant"), f("model.motor.inertia"), f("model.motor.viscous_friction")
+    ratio = -(f("model.transmission.pulley_in") / f("model.transmission.pulley_out")) * f("model.transmission.reducer")
     T = int(cfg["rig.period_us"]) * 1e-6
     kpq, kiq = f("controller.position.kp"), f("controller.position.ki")
     kpw, kiw = f("controller.speed.kp"), f("controller.speed.ki")

@@ -6,7 +6,7 @@
 source "$(dirname "$0")/common.bash"
 w=$(workdir step_prediction)
 url=$(bus_url 7711)
-unsat=(--set axis.motor.supply_voltage=1e6 --set controller.speed.limit=1e6 --set controller.position.limit=1e6)
+unsat=(--set model.motor.supply_voltage=1e6 --set controller.speed.limit=1e6 --set controller.position.limit=1e6)
 
 "$bin/rig-plant" --config "$here/config/probe.yaml" "${unsat[@]}" --print-config > "$w/config.txt"
 python3 "$here/tests/integration/predict_step.py" < "$w/config.txt" > "$w/predicted.csv"

@@ -24,10 +24,10 @@ static rig_config_t cfg;
 /* A complete minimal rig file: every required key, no optional one. Line numbers matter to
  * the tests below (resistance is line 6, inductance 7, supply_voltage 12). */
 static const char BASE[] =
-    "rig:\n"                          /*  1 */
-    "  name: bench\n"                 /*  2 */
+    "rig: {name: bench, model: dcaxis}\n" /*  1 */
+    "model:\n"                        /*  2 */
     "  joint: J1\n"                   /*  3 */
-    "axis:\n"                         /*  4 */
+    "  # the DC motor axis\n"         /*  4 */
     "  motor:\n"                      /*  5 */
     "    resistance: 2.5\n"           /*  6 */
     "    inductance: 1.0e-3\n"        /*  7 */
@@ -116,19 +116,19 @@ static void shipped_probe_config(void **state)
     if (rc) print_error("%s\n", err);
     assert_int_equal(rc, 0);
     assert_string_equal(cfg.name, "probe");
-    assert_string_equal(cfg.joint, "R1");
+    assert_string_equal(cfg.model.p.dcaxis.joint, "R1");
     assert_int_equal(cfg.period_us, 1000);
     assert_string_equal(cfg.channel_prefix, "");
-    assert_float_equal(cfg.axis.resistance, 4.1, 0);
-    assert_float_equal(cfg.axis.inductance, 0.18e-3, 0);
-    assert_float_equal(cfg.axis.back_emf, 1.6e-2, 0);
-    assert_float_equal(cfg.axis.torque_constant, 1.6e-2, 0);
-    assert_float_equal(cfg.axis.inertia, 8.6e-6, 0);
-    assert_float_equal(cfg.axis.viscous_friction, 0.0, 0);
-    assert_float_equal(cfg.axis.supply_voltage, 24.0, 0);
-    assert_float_equal(cfg.axis.reducer, 0.0325732899, 0);
-    assert_float_equal(cfg.axis.pulley_in, 0.013, 0);
-    assert_float_equal(cfg.axis.pulley_out, 0.042, 0);
+    assert_float_equal(cfg.model.p.dcaxis.resistance, 4.1, 0);
+    assert_float_equal(cfg.model.p.dcaxis.inductance, 0.18e-3, 0);
+    assert_float_equal(cfg.model.p.dcaxis.back_emf, 1.6e-2, 0);
+    assert_float_equal(cfg.model.p.dcaxis.torque_constant, 1.6e-2, 0);
+    assert_float_equal(cfg.model.p.dcaxis.inertia, 8.6e-6, 0);
+    assert_float_equal(cfg.model.p.dcaxis.viscous_friction, 0.0, 0);
+    assert_float_equal(cfg.model.p.dcaxis.supply_voltage, 24.0, 0);
+    assert_float_equal(cfg.model.p.dcaxis.reducer, 0.0325732899, 0);
+    assert_float_equal(cfg.model.p.dcaxis.pulley_in, 0.013, 0);
+    assert_float_equal(cfg.model.p.dcaxis.pulley_out, 0.042, 0);
     assert_int_equal(cfg.plant.watchdog_us, 5000);
     assert_int_equal(cfg.plant.lockstep_resend_us, 100000);
     assert_float_equal(cfg.plant.rtol, 1.0e-8, 0);
@@ -158,14 +158,14 @@ static void defaults_fill_absent_keys(void **state)
     const char *path = write_file("minimal.yaml", BASE);
     assert_int_equal(rig_config_load(&cfg, path, NULL, 0, err), 0);
     assert_string_equal(cfg.name, "bench");
-    assert_string_equal(cfg.joint, "J1");
-    assert_float_equal(cfg.axis.resistance, 2.5, 0);
-    assert_float_equal(cfg.axis.torque_constant, 0.03, 0);
+    assert_string_equal(cfg.model.p.dcaxis.joint, "J1");
+    assert_float_equal(cfg.model.p.dcaxis.resistance, 2.5, 0);
+    assert_float_equal(cfg.model.p.dcaxis.torque_constant, 0.03, 0);
     assert_float_equal(cfg.controller.speed.kp, 0.5, 0);
     /* defaults */
     assert_int_equal(cfg.period_us, 1000);
     assert_string_equal(cfg.channel_prefix, "");
-    assert_float_equal(cfg.plant.initial_position, 0.0, 0);
+    assert_float_equal(cfg.model.p.dcaxis.initial_position, 0.0, 0);
     assert_int_equal(cfg.plant.watchdog_us, 5000);
     assert_int_equal(cfg.plant.lockstep_resend_us, 100000);
     assert_float_equal(cfg.plant.duration_s, 0.0, 0);
@@ -221,7 +221,7 @@ static void typo_key_named_with_suggestion(void **state)
     const char *path = load_fails("typo.yaml", base_with("resistance: 2.5", "resistnce: 2.5"), NULL, 0);
     char expect[CONFIG_ERROR_LEN];
     snprintf(expect, sizeof expect,
-             "%s:6: axis.motor.resistnce = 2.5: unknown key (did you mean 'axis.motor.resistance'?)", path);
+             "%s:6: model.motor.resistnce = 2.5: unknown key (did you mean 'model.motor.resistance'?)", path);
     assert_string_equal(err, expect);
 }
 
@@ -240,7 +240,7 @@ static void missing_required_key(void **state)
 {
     const char *path = load_fails("missing.yaml", base_with("    inductance: 1.0e-3\n", ""), NULL, 0);
     char expect[CONFIG_ERROR_LEN];
-    snprintf(expect, sizeof expect, "%s: axis.motor.inductance = (missing): required key not given", path);
+    snprintf(expect, sizeof expect, "%s: model.motor.inductance = (missing): required key not given", path);
     assert_string_equal(err, expect);
 }
 
@@ -258,7 +258,7 @@ static void wrong_types(void **state)
 {
     char expect[CONFIG_ERROR_LEN];
     const char *path = load_fails("type1.yaml", base_with("inductance: 1.0e-3", "inductance: abc"), NULL, 0);
-    snprintf(expect, sizeof expect, "%s:7: axis.motor.inductance = abc: value is not a finite number", path);
+    snprintf(expect, sizeof expect, "%s:7: model.motor.inductance = abc: value is not a finite number", path);
     assert_string_equal(err, expect);
 
     char text[4096];
@@ -275,12 +275,12 @@ static void wrong_types(void **state)
 
     /* non-finite spellings strtod would accept are refused too */
     path = load_fails("type4.yaml", base_with("inductance: 1.0e-3", "inductance: inf"), NULL, 0);
-    assert_non_null(strstr(err, "axis.motor.inductance = inf"));
+    assert_non_null(strstr(err, "model.motor.inductance = inf"));
     path = load_fails("type5.yaml", base_with("inductance: 1.0e-3", "inductance: 1e999"), NULL, 0);
-    assert_non_null(strstr(err, "axis.motor.inductance = 1e999"));
+    assert_non_null(strstr(err, "model.motor.inductance = 1e999"));
     /* an empty value is not zero */
     path = load_fails("type6.yaml", base_with("inductance: 1.0e-3", "inductance:"), NULL, 0);
-    assert_non_null(strstr(err, "axis.motor.inductance = :"));
+    assert_non_null(strstr(err, "model.motor.inductance = :"));
 }
 
 /* Out of range: key, value and the range; integer ranges print as integers. */
@@ -289,26 +289,26 @@ static void out_of_range(void **state)
     char expect[CONFIG_ERROR_LEN];
     const char *path = load_fails("range1.yaml", base_with("resistance: 2.5", "resistance: -4.1"), NULL, 0);
     assert_non_null(strstr(err, path));
-    assert_non_null(strstr(err, ":6: axis.motor.resistance = -4.1: value is out of range "));
+    assert_non_null(strstr(err, ":6: model.motor.resistance = -4.1: value is out of range "));
     assert_non_null(strstr(err, ", 1e+12]"));
     /* strictly positive: zero is out too */
     load_fails("range2.yaml", base_with("resistance: 2.5", "resistance: 0"), NULL, 0);
-    assert_non_null(strstr(err, "axis.motor.resistance = 0: value is out of range"));
+    assert_non_null(strstr(err, "model.motor.resistance = 0: value is out of range"));
 
     char text[4096];
-    snprintf(text, sizeof text, "%s", base_with("  joint: J1\n", "  joint: J1\n  period_us: 50\n"));
+    snprintf(text, sizeof text, "%s", base_with("model: dcaxis}", "model: dcaxis, period_us: 50}"));
     path = load_fails("range3.yaml", text, NULL, 0);
-    snprintf(expect, sizeof expect, "%s:4: rig.period_us = 50: value is out of range [100, 1000000]", path);
+    snprintf(expect, sizeof expect, "%s:1: rig.period_us = 50: value is out of range [100, 1000000]", path);
     assert_string_equal(err, expect);
 }
 
 /* The bounds are inclusive: both ends of an int range load. */
 static void range_bounds_inclusive(void **state)
 {
-    const char *path = write_file("bounds.yaml", base_with("  joint: J1\n", "  joint: J1\n  period_us: 100\n"));
+    const char *path = write_file("bounds.yaml", base_with("model: dcaxis}", "model: dcaxis, period_us: 100}"));
     assert_int_equal(rig_config_load(&cfg, path, NULL, 0, err), 0);
     assert_int_equal(cfg.period_us, 100);
-    path = write_file("bounds2.yaml", base_with("  joint: J1\n", "  joint: J1\n  period_us: 1000000\n"));
+    path = write_file("bounds2.yaml", base_with("model: dcaxis}", "model: dcaxis, period_us: 1000000}"));
     assert_int_equal(rig_config_load(&cfg, path, NULL, 0, err), 0);
     assert_int_equal(cfg.period_us, 1000000);
 }
@@ -317,19 +317,19 @@ static void range_bounds_inclusive(void **state)
 static void overrides_take_effect(void **state)
 {
     const char *path = write_file("ov.yaml", BASE);
-    const char *ov[] = { "axis.motor.supply_voltage=48", "plant.watchdog_us=7000",
+    const char *ov[] = { "model.motor.supply_voltage=48", "plant.watchdog_us=7000",
                          "rig.name=first", "rig.name=second", "controller.start_enabled=true" };
     assert_int_equal(rig_config_load(&cfg, path, ov, 5, err), 0);
-    assert_float_equal(cfg.axis.supply_voltage, 48.0, 0);
+    assert_float_equal(cfg.model.p.dcaxis.supply_voltage, 48.0, 0);
     assert_int_equal(cfg.plant.watchdog_us, 7000);
     assert_string_equal(cfg.name, "second");
     assert_true(cfg.controller.start_enabled);
-    assert_float_equal(cfg.axis.resistance, 2.5, 0);   /* untouched keys keep the file's value */
+    assert_float_equal(cfg.model.p.dcaxis.resistance, 2.5, 0);   /* untouched keys keep the file's value */
 
     path = write_file("ov2.yaml", base_with("    inductance: 1.0e-3\n", ""));
-    const char *add[] = { "axis.motor.inductance=2e-3" };
+    const char *add[] = { "model.motor.inductance=2e-3" };
     assert_int_equal(rig_config_load(&cfg, path, add, 1, err), 0);
-    assert_float_equal(cfg.axis.inductance, 2e-3, 0);
+    assert_float_equal(cfg.model.p.dcaxis.inductance, 2e-3, 0);
 
     /* a value containing '=' splits at the first one */
     const char *eq[] = { "rig.name=a=b" };
@@ -341,22 +341,22 @@ static void overrides_take_effect(void **state)
 /* --set failures: unknown key, no '=', empty key, bad value; each names --set. */
 static void override_errors(void **state)
 {
-    const char *unknown[] = { "axis.motor.supply_votage=48" };
+    const char *unknown[] = { "model.motor.supply_votage=48" };
     load_fails("ove1.yaml", BASE, unknown, 1);
-    assert_string_equal(err, "--set: axis.motor.supply_votage = 48: unknown key "
-                             "(did you mean 'axis.motor.supply_voltage'?)");
+    assert_string_equal(err, "--set: model.motor.supply_votage = 48: unknown key "
+                             "(did you mean 'model.motor.supply_voltage'?)");
 
-    const char *noeq[] = { "axis.motor.supply_voltage" };
+    const char *noeq[] = { "model.motor.supply_voltage" };
     load_fails("ove2.yaml", BASE, noeq, 1);
-    assert_string_equal(err, "--set axis.motor.supply_voltage: expected KEY=VALUE");
+    assert_string_equal(err, "--set model.motor.supply_voltage: expected KEY=VALUE");
 
     const char *nokey[] = { "=48" };
     load_fails("ove3.yaml", BASE, nokey, 1);
     assert_string_equal(err, "--set =48: expected KEY=VALUE");
 
-    const char *bad[] = { "axis.motor.resistance=-1" };
+    const char *bad[] = { "model.motor.resistance=-1" };
     load_fails("ove4.yaml", BASE, bad, 1);
-    assert_non_null(strstr(err, "--set: axis.motor.resistance = -1: value is out of range"));
+    assert_non_null(strstr(err, "--set: model.motor.resistance = -1: value is out of range"));
 }
 
 /* A key given twice (libyaml itself accepts that) is an error at the second occurrence. */
@@ -365,14 +365,14 @@ static void duplicate_key(void **state)
     const char *path = load_fails("dup.yaml", base_with("    inductance: 1.0e-3\n",
                                                         "    inductance: 1.0e-3\n    resistance: 3\n"), NULL, 0);
     char expect[CONFIG_ERROR_LEN];
-    snprintf(expect, sizeof expect, "%s:8: axis.motor.resistance = 3: key given twice", path);
+    snprintf(expect, sizeof expect, "%s:8: model.motor.resistance = 3: key given twice", path);
     assert_string_equal(err, expect);
 
-    /* the same key reached through a second 'axis:' block is a duplicate too */
+    /* the same key reached through a second 'model:' block is a duplicate too */
     char text[4096];
-    snprintf(text, sizeof text, "%saxis:\n  motor:\n    resistance: 9\n", BASE);
+    snprintf(text, sizeof text, "%smodel:\n  motor:\n    resistance: 9\n", BASE);
     path = load_fails("dup2.yaml", text, NULL, 0);
-    assert_non_null(strstr(err, "axis.motor.resistance = 9: key given twice"));
+    assert_non_null(strstr(err, "model.motor.resistance = 9: key given twice"));
 }
 
 /* Invalid YAML: file, the line the parser stopped at (hand-checked), "not valid YAML". */
@@ -393,13 +393,13 @@ static void invalid_yaml_has_line(void **state)
 /* Structures outside the schema's model: a list, an alias, a bare scalar document. */
 static void unsupported_yaml_shapes(void **state)
 {
-    const char *path = load_fails("list.yaml", base_with("  name: bench\n", "  name: [a, b]\n"), NULL, 0);
+    const char *path = load_fails("list.yaml", base_with("{name: bench,", "{name: [a, b],"), NULL, 0);
     char expect[CONFIG_ERROR_LEN];
-    snprintf(expect, sizeof expect, "%s:2: rig.name = [...]: lists are not supported here", path);
+    snprintf(expect, sizeof expect, "%s:1: rig.name = [...]: lists are not supported here", path);
     assert_string_equal(err, expect);
 
-    load_fails("alias.yaml", base_with("  joint: J1\n", "  joint: &j J1\n  period_us: *j\n"), NULL, 0);
-    assert_non_null(strstr(err, ":4: rig.period_us: aliases are not supported"));
+    load_fails("alias.yaml", base_with("  joint: J1\n", "  joint: &j J1\n  other: *j\n"), NULL, 0);
+    assert_non_null(strstr(err, ":4: model.other: aliases are not supported"));
 
     path = load_fails("scalar.yaml", "just a sentence\n", NULL, 0);
     snprintf(expect, sizeof expect, "%s:1: just a sentence: expected a mapping of keys", path);
@@ -424,7 +424,7 @@ static void missing_file(void **state)
 static void error_with_newline_in_value_is_one_line(void **state)
 {
     load_fails("nl.yaml", base_with("resistance: 2.5", "resistance: \"2.5\\nohm\""), NULL, 0);
-    assert_non_null(strstr(err, "axis.motor.resistance"));
+    assert_non_null(strstr(err, "model.motor.resistance"));
 }
 
 /* A string value longer than any buffer (300 characters for the 256-byte teleop.script) must

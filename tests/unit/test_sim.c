@@ -11,10 +11,10 @@
 #include "sim.h"
 
 /* seed DS03 Fig. 14 with J_eq at the top of its range, as config/probe.yaml */
-static const dcaxis_params_t probe = {
+static dcaxis_params_t probe = {
     .resistance = 4.1, .inductance = 0.18e-3, .back_emf = 1.6e-2, .torque_constant = 1.6e-2,
     .inertia = 8.6e-6, .viscous_friction = 0, .supply_voltage = 24,
-    .reducer = 1 / 30.7, .pulley_in = 0.013, .pulley_out = 0.042,
+    .reducer = 1 / 30.7, .pulley_in = 0.013, .pulley_out = 0.042, .joint = "R1",
 };
 
 static void seed_derived_numbers(void **unused)
@@ -76,29 +76,20 @@ static void closed_form(double u, double t, double x[DCAXIS_NX])
     x[DCAXIS_I] = p->inertia * u / kk * s1 * s2 * (e1 - e2) / (s1 - s2);
 }
 
-static void derivative(const void *params, const double *x, const double *u, double *dx)
-{
-    dcaxis_derivative(params, x, u[0], dx);
-}
-
-static void jacobian(const void *params, const double *x, const double *u, double *a)
-{
-    dcaxis_jacobian(params, (double (*)[DCAXIS_NX])a);
-}
-
 /* 1 ms zero-order-hold steps, as the plant does: 10 V from rest, then 0 V from t = 0.2 s
  * (superposition: x(t) = f(10, t) - f(10, t - 0.2)). Tolerance 1e-6 relative to the scale. */
 static void cvode_matches_closed_form(void **unused)
 {
     char err[256];
     double x0[DCAXIS_NX] = { 0, 0, 0 };
-    sim_model_t model = { DCAXIS_NX, 1, &probe, derivative, jacobian };
+    model_t model;
+    assert_int_equal(dcaxis_init(&model, &probe, err, sizeof err), 0);
     sim_t *sim = sim_create(&model, x0, 1e-10, 1e-12, err, sizeof err);
     assert_non_null(sim);
     double worst[DCAXIS_NX] = { 0 }, scale[DCAXIS_NX] = { 10 / probe.resistance, 10 / probe.back_emf, 10 / probe.back_emf };
     for (int k = 1; k <= 600; k++) {
         double t = k * 1e-3, u = t <= 0.2 + 1e-12 ? 10.0 : 0.0, ref[DCAXIS_NX], later[DCAXIS_NX] = { 0 };
-        assert_int_equal(sim_advance(sim, t, &u, err, sizeof err), 0);
+        assert_int_equal(sim_advance(sim, t, &u, NULL, err, sizeof err), 0);
         closed_form(10.0, t, ref);
         if (t > 0.2) closed_form(10.0, t - 0.2, later);
         for (int s = 0; s < DCAXIS_NX; s++) {
@@ -116,13 +107,20 @@ static void cvode_matches_closed_form(void **unused)
 static void sim_reports_bad_setup(void **unused)
 {
     char err[256];
-    double x0[40] = { 0 };
-    sim_model_t huge = { 40, 1, &probe, derivative, jacobian };
+    double x0[MODEL_MAX_X + 1] = { 0 };
+    model_t huge;
+    assert_int_equal(dcaxis_init(&huge, &probe, err, sizeof err), 0);
+    huge.nx = MODEL_MAX_X + 1;
     assert_null(sim_create(&huge, x0, 1e-8, 1e-10, err, sizeof err));
     assert_non_null(strstr(err, "too large"));
-    sim_model_t ok = { DCAXIS_NX, 1, &probe, derivative, jacobian };
+    model_t ok;
+    assert_int_equal(dcaxis_init(&ok, &probe, err, sizeof err), 0);
     assert_null(sim_create(&ok, x0, -1, 1e-10, err, sizeof err));       /* CVODE refuses rtol < 0 */
     assert_non_null(strstr(err, "CVodeSStolerances"));
+    probe.joint[0] = '\0';
+    assert_int_equal(dcaxis_init(&ok, &probe, err, sizeof err), -1);     /* a joint needs a name */
+    assert_non_null(strstr(err, "model.joint"));
+    snprintf(probe.joint, sizeof probe.joint, "R1");
 }
 
 int main(void)

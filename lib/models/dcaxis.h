@@ -6,6 +6,9 @@
 #ifndef HILRIG_DCAXIS_H
 #define HILRIG_DCAXIS_H
 
+#include "config.h"
+#include "model.h"
+
 typedef struct {
     double resistance;        /* R, ohm */
     double inductance;        /* L, H */
@@ -17,6 +20,8 @@ typedef struct {
     double reducer;           /* r = output/input speed of the gearbox */
     double pulley_in;         /* D_in, on the reducer output, m */
     double pulley_out;        /* D_out, on the joint, m */
+    double initial_position;  /* joint angle at t = 0, rad */
+    char   joint[16];         /* joint name */
 } dcaxis_params_t;
 
 enum { DCAXIS_I, DCAXIS_W, DCAXIS_THETA, DCAXIS_NX };
@@ -29,5 +34,10 @@ void   dcaxis_derivative(const dcaxis_params_t *p, const double x[DCAXIS_NX], do
 void   dcaxis_jacobian(const dcaxis_params_t *p, double a[DCAXIS_NX][DCAXIS_NX]);
 double dcaxis_electrical_time_constant(const dcaxis_params_t *p);     /* L/R */
 double dcaxis_mechanical_time_constant(const dcaxis_params_t *p);     /* R J/(k_e k_c) */
+
+/* The rig file's model.* keys for a DC-motor axis. */
+const config_field_t *dcaxis_config_fields(size_t *n);
+/* One joint driven in voltage; outputs joint angle, rate, torque and motor current. */
+int dcaxis_init(model_t *m, dcaxis_params_t *p, char *err, int errlen);
 
 #endif

@@ -1,0 +1,23 @@
+/* models.h - every plant model by name: the rig file says `rig.model: KIND`, and this loads the
+ * `model:` section into that model's parameters and initialises it. */
+#ifndef HILRIG_MODELS_H
+#define HILRIG_MODELS_H
+
+#include "config.h"
+#include "dcaxis.h"
+#include "model.h"
+
+typedef struct {
+    model_t model;
+    union {
+        dcaxis_params_t dcaxis;
+    } p;
+} rig_model_t;
+
+/* Returns 0, or -1 with a one-line message (unknown kind: the known ones are listed). */
+int models_load(rig_model_t *rm, const char *kind, const char *path, const char *const *overrides,
+                size_t num_overrides, char err[CONFIG_ERROR_LEN]);
+/* Prints the model's parameters as "key = value" lines (--print-config). */
+void models_print(FILE *out, const rig_model_t *rm);
+
+#endif

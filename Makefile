@@ -8,7 +8,6 @@ PREFIX  ?= /usr/local
 BUILD   := build
 BIN     := $(BUILD)/bin
 GEN     := $(BUILD)/gen
-OBJ     := $(BUILD)/obj
 SAN     ?= 0
 
 # A fresh machine has none of the libraries: install them before anything needs pkg-config.
@@ -38,8 +37,11 @@ ifeq ($(SAN),1)
   LDFLAGS += -fsanitize=address,undefined
 endif
 
-# Rebuild everything when the flags change (SAN=1 and back).
-FLAGS_STAMP := $(BUILD)/flags.$(shell echo '$(CC) $(CFLAGS) $(CXXFLAGS) $(LDFLAGS)' | md5sum | cut -c1-8)
+# Objects live in a folder per set of flags, so SAN=1 and back never mixes them (nor races
+# with another make using other flags); the stamp relinks the programs when the flags change.
+FLAGS_HASH  := $(shell echo '$(CC) $(CFLAGS) $(CXXFLAGS) $(LDFLAGS)' | md5sum | cut -c1-8)
+OBJ         := $(BUILD)/obj/$(FLAGS_HASH)
+FLAGS_STAMP := $(BUILD)/flags.$(FLAGS_HASH)
 
 LCMTYPES := $(wildcard lcmtypes/*.lcm)
 GEN_C    := $(patsubst lcmtypes/%.lcm,$(GEN)/c/rig_%.c,$(LCMTYPES))
@@ -47,7 +49,7 @@ LIB_SRC  := $(wildcard lib/*.c lib/models/*.c)
 LIB_CXX  := $(wildcard lib/*.cc lib/models/*.cc)     # C++ (Eigen) behind C headers
 LIB_OBJ  := $(patsubst %.c,$(OBJ)/%.o,$(LIB_SRC)) $(patsubst %.cc,$(OBJ)/%.o,$(LIB_CXX)) \
             $(patsubst $(GEN)/c/%.c,$(OBJ)/gen/%.o,$(GEN_C))
-LIBA     := $(BUILD)/lib/libhilrig.a
+LIBA     := $(BUILD)/lib/$(FLAGS_HASH)/libhilrig.a
 
 PROGRAMS := $(BIN)/rig-plant $(BIN)/rig-controller $(BIN)/rig-teleop
 TOOLS    := $(patsubst tools/%.c,$(BIN)/rig-%,$(wildcard tools/*.c))
@@ -83,13 +85,13 @@ $(BUILD)/rig_types.jar: $(GEN)/java/.stamp
 	jar cf $@ -C $(BUILD)/java-classes .
 
 # --- library, processes, tools ----------------------------------------------------------------
-$(OBJ)/gen/%.o: $(GEN)/c/%.c $(FLAGS_STAMP)
+$(OBJ)/gen/%.o: $(GEN)/c/%.c
 	@mkdir -p $(@D)
 	$(CC) $(CFLAGS) -Wno-extra -c $< -o $@
-$(OBJ)/%.o: %.c $(GEN)/c/.stamp $(FLAGS_STAMP)
+$(OBJ)/%.o: %.c $(GEN)/c/.stamp
 	@mkdir -p $(@D)
 	$(CC) $(CFLAGS) -c $< -o $@
-$(OBJ)/%.o: %.cc $(GEN)/c/.stamp $(FLAGS_STAMP)
+$(OBJ)/%.o: %.cc $(GEN)/c/.stamp
 	@mkdir -p $(@D)
 	$(CXX) $(CXXFLAGS) -c $< -o $@
 $(LIBA): $(LIB_OBJ)
@@ -97,23 +99,23 @@ $(LIBA): $(LIB_OBJ)
 	$(AR) rcs $@ $^
 
 define program
-$(BIN)/$(1): $(patsubst %.c,$(OBJ)/%.o,$(wildcard $(2)/*.c)) $(LIBA)
+$(BIN)/$(1): $(patsubst %.c,$(OBJ)/%.o,$(wildcard $(2)/*.c)) $(LIBA) $(FLAGS_STAMP)
 	@mkdir -p $$(@D)
-	$$(CC) $$(LDFLAGS) $$^ $$(LDLIBS) -o $$@
+	$$(CC) $$(LDFLAGS) $$(filter %.o %.a,$$^) $$(LDLIBS) -o $$@
 endef
 $(eval $(call program,rig-plant,plant))
 $(eval $(call program,rig-controller,controller))
 $(eval $(call program,rig-teleop,teleop))
-$(BIN)/rig-%: $(OBJ)/tools/%.o $(LIBA)
+$(BIN)/rig-%: $(OBJ)/tools/%.o $(LIBA) $(FLAGS_STAMP)
 	@mkdir -p $(@D)
-	$(CC) $(LDFLAGS) $^ $(LDLIBS) -o $@
+	$(CC) $(LDFLAGS) $(filter %.o %.a,$^) $(LDLIBS) -o $@
 
 # Unit tests link the process modules they test (everything but main.c) as well as lib/.
 $(OBJ)/tests/%.o: CFLAGS += -Iplant -Icontroller -Iteleop
 APP_OBJ := $(patsubst %.c,$(OBJ)/%.o,$(filter-out %/main.c,$(wildcard plant/*.c controller/*.c teleop/*.c)))
-$(BUILD)/tests/%: $(OBJ)/tests/unit/%.o $(APP_OBJ) $(LIBA)
+$(BUILD)/tests/%: $(OBJ)/tests/unit/%.o $(APP_OBJ) $(LIBA) $(FLAGS_STAMP)
 	@mkdir -p $(@D)
-	$(CC) $(LDFLAGS) $^ $(shell pkg-config --libs cmocka) $(LDLIBS) -o $@
+	$(CC) $(LDFLAGS) $(filter %.o %.a,$^) $(shell pkg-config --libs cmocka) $(LDLIBS) -o $@
 
 # --- what users run ---------------------------------------------------------------------------
 test: all $(TESTS)

@@ -2,6 +2,11 @@
 # digest ../shared/reference/exo2.md). SI units. Values marked [assumption] are not in the seed.
 # Sign conventions (lib/models/exo2.h): q = (gamma, delta); the seed's equations put gravity
 # along +z of R0 (the arm hangs at q = 0); F = (X_F, Z_F) is the patient force at the tip B.
+rig:
+  name: exo2
+  model: exo2                     # lib/models/exo2.h
+  period_us: 1000
+
 model:
   arm:                            # body 1, motors included
     length: 0.350                 # l1 = OA, m
@@ -26,3 +31,23 @@ model:
   initial:                        # [assumption] the seed's operating point q0, also the start
     gamma: 0.6                    # gamma_0, rad    of its force-step test case (a)
     delta: 0.7                    # delta_0, rad
+
+plant:
+  watchdog_us: 5000
+  lockstep_resend_us: 100000
+  duration_s: 0
+  rtol: 1.0e-8
+  atol: 1.0e-10
+  scenario: scenarios/exo2-force-step.csv   # the seed's case (a): Z_F step of -1 N at t0 = 1 s
+
+controller:                       # placeholder cascade until the computed-torque law (issue 4)
+  position:
+    kp: 10.0
+    limit: 5.0
+  speed:
+    kp: 10.0
+    limit: 200.0
+  start_enabled: false
+
+teleop:
+  rate_hz: 100

@@ -1,53 +1,66 @@
-# Tele-echography probe holder, axis 1 (seed DS03; digest ../shared/reference/probe.md).
-# SI units. Values marked [assumption] are not in the seed; [derived] ones are computed in
-# docs/tuning.md from the seed's model.
+# Tele-echography probe holder (seed DS03; digest ../shared/reference/probe.md): rotary axes
+# R1, R2, R3 of the spherical wrist and the translation T pressing the probe on the skin.
+# SI units, angles in rad. [assumption] marks what the seed does not give.
 rig:
   name: probe
-  model: dcaxis                   # lib/models/dcaxis.h: one DC-motor axis, voltage in
-  period_us: 1000                 # 1 kHz
-  channel_prefix: ""
+  model: probe                    # lib/models/probe.h
+  period_us: 1000
 
 model:
-  joint: R1
-  initial_position: 0.0           # rad, stretched-arm reference
-  motor:                          # seed Fig. 14
+  motor:                          # seed Fig. 14 (axis 1); axes 2, 3 and T use the same [assumption]
     resistance: 4.1               # R, ohm
-    inductance: 0.18e-3           # L, H (tau_e = L/R = 43.9 us)
+    inductance: 0.18e-3           # L, H
     back_emf: 1.6e-2              # k_e, V/(rad/s)
     torque_constant: 1.6e-2       # k_c, N m/A
-    inertia: 8.6e-6               # J_eq at the motor shaft, kg m^2 (max of 7.2e-6 .. 8.6e-6)
     viscous_friction: 0.0         # [assumption] the seed models none
-    supply_voltage: 24.0          # [assumption] amplifier saturation, V
-  transmission:
+    supply_voltage: 24.0          # [assumption]
+  transmission:                   # axis 1's reducer and pulleys, also on R2, R3 [assumption]
     reducer: 0.0325732899         # r = 1/30.7
-    pulley_in: 0.013              # D1 on the reducer output, m
-    pulley_out: 0.042             # D0 on axis 1, m: ratio -(D1/D0) r = -0.01008
+    pulley_in: 0.013              # D1, m
+    pulley_out: 0.042             # D0, m
+  inertia:                        # J_eq at each motor shaft, kg m^2
+    r1: 8.6e-6                    # seed: 7.2e-6 .. 8.6e-6 (the max, for design)
+    r2: 8.6e-6                    # [assumption] as R1
+    r3: 8.6e-6                    # [assumption] as R1
+    t: 2.0e-6                     # [assumption] motor rotor and screw
+  geometry:
+    alpha: 0.39269908169872414    # 22.5 deg between successive axes
+  stops:                          # seed: theta1 in [-165, 165] deg, theta2 in [20, 340] deg
+    r1_min: -2.8797932657906435
+    r1_max: 2.8797932657906435
+    r2_min: 0.3490658503988659
+    r2_max: 5.934119456780721
+    stiffness: 1.0e4              # [assumption] N m/rad at the joint
+    damping: 30.0                 # [assumption] N m s/rad (about 0.5 of critical on R1)
+  translation:
+    lead: 0.002                   # [assumption] ball screw, m per revolution
+    carriage_mass: 0.5            # [assumption] kg
+  skin:                           # [assumption] soft tissue, unilateral spring-damper
+    position: 0.01                # T travel at first contact, m
+    stiffness: 1000.0             # N/m (1 N/mm)
+    damping: 10.0                 # N s/m
+  initial:
+    r1: 0.0
+    r2: 1.5707963267948966        # [assumption] 90 deg: theta2 = 0 (arm stretched) is outside the stops
+    r3: 0.0
+    t: 0.0
 
 plant:
-  watchdog_us: 5000               # a command may be applied until 5 ms after its state
+  watchdog_us: 5000
   lockstep_resend_us: 100000
-  duration_s: 0                   # run until stopped
+  duration_s: 0
   rtol: 1.0e-8
   atol: 1.0e-10
 
-controller:
-  position:                       # joint rad -> joint speed reference rad/s [derived]
-    kp: 55.0                      # 1/s: linear 5 % response 45 ms (seed exigence 1.2.1.2)
-    ki: 0.0                       # the speed PI already removes static error (docs/tuning.md)
-    kd: 0.0
-    derivative_hz: 100.0
-    limit: 13.0                   # rad/s joint = 1290 rad/s motor, 86 % of no-load speed at 24 V
-  speed:                          # motor rad/s -> armature volts [derived]
-    kp: 0.551                     # V/(rad/s): crossover 250 rad/s = kp K_m / tau_em
-    ki: 4.0                       # V/rad: kp / tau_em, cancels the mechanical pole
-    kd: 0.0
-    limit: 24.0                   # V, = supply
-  state_timeout_us: 50000
-  status_period_us: 20000         # RIG_STATUS at 50 Hz
-  start_enabled: false            # an operator enables (rig-operator enable); demo sets true
+controller:                       # the cascade of config/probe-r1.yaml, per axis (issue 4)
+  position:
+    kp: 55.0
+    limit: 13.0
+  speed:
+    kp: 0.551
+    ki: 4.0
+    limit: 24.0
+  start_enabled: false
 
 teleop:
   rate_hz: 100
-  lead_us: 10000
-  script: probe-demo.csv
-  feed_forward: true              # the script's slope as velocity feed-forward

@@ -41,8 +41,10 @@ typedef struct {
     double u[MODEL_MAX_U];      /* actuator inputs held now, after saturation */
     int8_t mode;
 
-    script_t scenario;          /* force profile: columns named as the model's forces */
+    script_t scenario;          /* columns named as the model's forces or actuated joints */
     int scenario_column[MODEL_MAX_F];   /* model force index -> scenario column, -1 none */
+    int input_column[MODEL_MAX_U];      /* actuator index -> scenario column, -1 none */
+    bool open_loop;             /* --open-loop: actuators follow the scenario, no controller */
     double f_script[MODEL_MAX_F], f_bus[MODEL_MAX_F], f[MODEL_MAX_F];   /* f = script + bus */
     rig_force_t forces[FORCE_QUEUE];    /* RIG_FORCE waiting for their utime, oldest first */
     int num_forces;
@@ -59,6 +61,7 @@ typedef struct {
     int buf_len;
 
     int64_t published_mono_us[LATENCY_RING];
+    uint64_t digest;            /* FNV-1a of every state published: equal runs, equal digests */
     timing_hist_t lateness, command_latency;
     int64_t missed;
     char err[256];
@@ -146,7 +149,15 @@ static void decide_input(plant_t *p, int64_t tick_us)
 {
     const model_t *m = p->model;
     double value[MSG_MAX_JOINTS];
-    p->mode = watchdog_output(&p->wd, tick_us, value, &p->command_seq);
+    if (p->open_loop) {
+        double row[SCRIPT_MAX_COLUMNS] = { 0 };
+        if (p->scenario.num_rows) script_sample(&p->scenario, tick_us, row, NULL);
+        for (int j = 0; j < m->nu; j++) value[j] = p->input_column[j] >= 0 ? row[p->input_column[j]] : 0;
+        p->mode = m->actuation;
+        p->command_seq = -1;
+    } else {
+        p->mode = watchdog_output(&p->wd, tick_us, value, &p->command_seq);
+    }
     if (p->estop || p->mode != m->actuation) {
         p->mode = RIG_COMMAND_T_MODE_DISABLED;
         for (int j = 0; j < m->nu; j++) value[j] = 0;
@@ -193,6 +204,7 @@ static void publish(plant_t *p)
     fill_state(p);
     watchdog_published(&p->wd, p->k);
     p->buf_len = msg_state_encode(&p->state, p->buf, sizeof p->buf);
+    for (int i = 0; i < p->buf_len; i++) p->digest = (p->digest ^ p->buf[i]) * 0x100000001b3ull;   /* FNV-1a */
     p->published_mono_us[p->k % LATENCY_RING] = tick_monotonic_us();
     lcm_publish(p->lcm, p->ch_state, p->buf, p->buf_len);
 }
@@ -249,6 +261,13 @@ static int run_realtime(plant_t *p)
 static int run_lockstep(plant_t *p)
 {
     publish(p);
+    while (p->open_loop && !done(p)) {   /* nothing to wait for: as fast as the model goes */
+        decide_input(p, sim_us(p, p->k));
+        if (advance(p, sim_us(p, p->k + 1))) return -1;
+        p->k++;
+        update_forces(p, sim_us(p, p->k));
+        publish(p);
+    }
     while (!done(p)) {
         bool answered = false;
         while (!answered && !cli_stopping()) {
@@ -270,11 +289,13 @@ static int run_lockstep(plant_t *p)
     return 0;
 }
 
-/* The force profile: a CSV script whose columns name model forces (the others are refused). */
+/* The scenario profile: a CSV script whose columns name model forces or, with --open-loop,
+ * actuated joints (their input in the model's actuation unit); other names are refused. */
 static int load_scenario(plant_t *p)
 {
     const model_t *m = p->model;
     for (int j = 0; j < m->nf; j++) p->scenario_column[j] = -1;
+    for (int j = 0; j < m->nu; j++) p->input_column[j] = -1;
     const char *path = p->cfg.plant.scenario;
     if (!path[0]) return 0;
     char err[512];
@@ -283,15 +304,18 @@ static int load_scenario(plant_t *p)
         return -1;
     }
     for (int c = 0; c < p->scenario.num_columns; c++) {
-        int found = -1;
+        int force = -1, input = -1;
         for (int j = 0; j < m->nf; j++)
-            if (!strcmp(p->scenario.names[c], m->force_name[j])) found = j;
-        if (found < 0) {
-            fprintf(stderr, "rig-plant: %s: column '%s' is not a force of model %s\n", path,
-                    p->scenario.names[c], m->kind);
+            if (!strcmp(p->scenario.names[c], m->force_name[j])) force = j;
+        for (int j = 0; j < m->nu; j++)
+            if (!strcmp(p->scenario.names[c], m->joint_name[j])) input = j;
+        if (force < 0 && (input < 0 || !p->open_loop)) {
+            fprintf(stderr, "rig-plant: %s: column '%s' is not a force of model %s%s\n", path,
+                    p->scenario.names[c], m->kind, p->open_loop ? " nor an actuated joint" : " (joint inputs need --open-loop)");
             return -1;
         }
-        p->scenario_column[found] = c;
+        if (force >= 0) p->scenario_column[force] = c;
+        else p->input_column[input] = c;
     }
     return 0;
 }
@@ -304,19 +328,23 @@ static void write_stats(const plant_t *p, const char *path)
     timing_json(f, "lateness", &p->lateness);
     fputc(',', f);
     timing_json(f, "command_latency", &p->command_latency);
-    fprintf(f, ",\"missed\":%lld,\"states\":%lld,\"rejected\":%lld,\"rhs_evals\":%ld,\"steps\":%ld}\n",
-            (long long)p->missed, (long long)p->k + 1, (long long)p->wd.rejected,
-            sim_rhs_evals(p->sim), sim_steps(p->sim));
+    fprintf(f, ",\"missed\":%lld,\"states\":%lld,\"rejected\":%lld,\"rhs_evals\":%ld,\"steps\":%ld,"
+            "\"events\":%ld,\"state_digest\":\"%016llx\",\"sim_s\":%.6f}\n",
+            (long long)p->missed, (long long)p->k + 1, (long long)p->wd.rejected, sim_rhs_evals(p->sim),
+            sim_steps(p->sim), sim_events(p->sim), (unsigned long long)p->digest, sim_time(p->sim));
     fclose(f);
 }
 
 int main(int argc, char **argv)
 {
     static plant_t p;   /* large histograms: static, not on the stack */
-    static const char *const extra[] = { "--stats=FILE", NULL };
-    const cli_spec_t spec = { "rig-plant", "Simulates the rig's axis and publishes RIG_STATE each tick.",
-                              extra, "  --stats FILE      write timing statistics as JSON at exit\n" };
+    static const char *const extra[] = { "--stats=FILE", "--open-loop", NULL };
+    const cli_spec_t spec = { "rig-plant", "Simulates the rig's model and publishes RIG_STATE each tick.", extra,
+                              "  --stats FILE      write timing statistics as JSON at exit\n"
+                              "  --open-loop       actuators follow the scenario's joint columns; no controller\n"
+                              "                    (in lockstep the plant then runs as fast as it can)\n" };
     cli_parse(&p.cli, &spec, argc, argv, &p.cfg);
+    p.open_loop = cli_extra(&p.cli, "--open-loop") != NULL;
     if (!(p.lcm = cli_connect(&p.cli, &spec))) return 1;
     bus_channel(p.ch_state, p.cfg.channel_prefix, "RIG_STATE");
     bus_channel(p.ch_command, p.cfg.channel_prefix, "RIG_COMMAND");
@@ -337,6 +365,7 @@ int main(int argc, char **argv)
     timing_init(&p.lateness);
     timing_init(&p.command_latency);
     p.command_seq = -1;
+    p.digest = 0xcbf29ce484222325ull;
     p.state.backend = RIG_STATE_T_BACKEND_SIM;
     p.state.num_joints = m->nq;
     for (int j = 0; j < m->nq; j++) snprintf(p.state.joint_name[j], MSG_NAME_LEN, "%s", m->joint_name[j]);

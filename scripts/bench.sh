@@ -3,7 +3,7 @@
 # pass/fail test: it prints numbers and ratios and exits 0 unless it could not run at all.
 #
 #   (a) cyclictest at 1 kHz, SCHED_FIFO 80, mlockall, 10 s: the wake-up floor of this kernel
-#   (b) rig-plant + rig-controller, config/probe.yaml, --rt, 10 s: tick / wake-up lateness,
+#   (b) rig-plant + rig-controller, config/probe-r1.yaml, --rt, 10 s: tick / wake-up lateness,
 #       controller compute and the plant-measured state -> command latency (--stats files)
 #   (c) rig-pingpong: 20000 raw LCM round trips of 200 bytes: the floor of the bus
 #
@@ -124,12 +124,12 @@ fi
 
 # --- (b) the rig --------------------------------------------------------------------------------
 rig_ok=1
-for f in "$BIN/rig-plant" "$BIN/rig-controller" config/probe.yaml; do
+for f in "$BIN/rig-plant" "$BIN/rig-controller" config/probe-r1.yaml; do
     [ -e "$f" ] || { rig_ok=0; notes+=("rig not measured: $f is missing"); say "${notes[-1]}"; }
 done
 if [ "$rig_ok" = 1 ] && [ "$mcast" = 1 ]; then
     say "(b) rig: plant + controller$([ "$rt" = 1 ] && echo ", --rt"), ${DURATION_S} s on $RIG_URL..."
-    common=(--config config/probe.yaml --lcm-url "$RIG_URL" --set plant.duration_s="$DURATION_S")
+    common=(--config config/probe-r1.yaml --lcm-url "$RIG_URL" --set plant.duration_s="$DURATION_S")
     [ "$rt" = 1 ] && common+=(--rt)
     # Controller first so that it is listening when the first state goes out; timeout caps both.
     timeout -k 3 $((DURATION_S + 25)) "$BIN/rig-controller" "${common[@]}" --stats "$OUT/controller.json" \

@@ -13,7 +13,7 @@ duration=5.0
 
 run() {   # run NAME EXTRA-ARGS...: one launch into $out/NAME
   local name=$1; shift
-  bash "$here/scripts/launch.sh" probe $mode --out "$out/$name" --lcm-url "$url" --duration $duration \
+  bash "$here/scripts/launch.sh" probe-r1 $mode --out "$out/$name" --lcm-url "$url" --duration $duration \
        --set controller.start_enabled=true "$@" \
     || { echo "demo: the $name run failed; logs in $out/$name" >&2; exit 1; }
   "$here/build/bin/rig-summary" --log "$out/$name/log.lcm" --label "$name" --json "$out/$name/summary.json"
@@ -26,7 +26,7 @@ line_lin=$(run unsaturated --set model.motor.supply_voltage=1e6 --set controller
                            --set controller.position.limit=1e6)
 cp "$out/configured/log.lcm" "$out/log.lcm"
 {
-  printf '{"rig":"probe","mode":"%s","log":"build/demo/log.lcm",\n' "$kind"
+  printf '{"rig":"probe-r1","mode":"%s","log":"build/demo/log.lcm",\n' "$kind"
   printf ' "configured":%s,\n' "$(cat "$out/configured/summary.json")"
   printf ' "unsaturated":%s}\n' "$(cat "$out/unsaturated/summary.json")"
 } > "$out/summary.json"

@@ -6,8 +6,9 @@
 #include "rig_command_t.h"
 
 /* x = A^-1 b for a 2x2 A; A is positive definite here (exo2_init checks B1, B2 > 0), so the
- * determinant never vanishes and Cramer's rule is exact enough. */
-static void solve2(const double a[2][2], const double b[2], double x[2])
+ * determinant never vanishes and Cramer's rule is exact enough. (The 2-D array parameters are
+ * not const: C11 does not convert double (*)[2] to const double (*)[2] implicitly.) */
+static void solve2(double a[2][2], const double b[2], double x[2])
 {
     double det = a[0][0] * a[1][1] - a[0][1] * a[1][0];
     double x0 = (a[1][1] * b[0] - a[0][1] * b[1]) / det;
@@ -16,7 +17,7 @@ static void solve2(const double a[2][2], const double b[2], double x[2])
     x[1] = x1;
 }
 
-static void mul2(const double a[2][2], const double v[2], double out[2])
+static void mul2(double a[2][2], const double v[2], double out[2])
 {
     double o0 = a[0][0] * v[0] + a[0][1] * v[1];
     double o1 = a[1][0] * v[0] + a[1][1] * v[1];
@@ -282,7 +283,7 @@ static void output(const model_t *m, const double *x, const double *u, const dou
         out->effort[i] = torque;
         out->current[i] = NAN;                        /* motors not modelled: ideal torque source */
         out->force[i] = f[i];                         /* ideal force sensor at B, R0 components */
-        out->aux[EXO2_AUX_RATIO_C1 + i] = fabs(torque) / p->continuous_torque;
+        out->aux[EXO2_AUX_CONTINUOUS_C1 + i] = fabs(torque) / p->continuous_torque;
         out->aux[EXO2_AUX_HOLDING_C1 + i] = fabs(hold[i]) / p->continuous_torque;
     }
     out->num_strain = 0;

@@ -6,18 +6,19 @@
  *
  *   A(q) qdd + B(q, qd) qd + C(q) + Q(q) F = C_a,   q = (gamma, delta), C_a = (C1, C2)
  *
- *   A    = [[B1 + B2 + m1 lambda1^2 + m2 (l1^2 + lambda2^2 + 2 l1 lambda2 cos d),
- *            B2 + m2 (lambda2^2 + l1 lambda2 cos d)],
- *           [same,  B2 + m2 lambda2^2]]                       (g = gamma, d = delta below)
- *   B qd = m2 l1 lambda2 sin(delta) (-(2 gd dd + dd^2), gd^2)          Coriolis/centrifugal
- *   C    = g (m1 lambda1 sin g + m2 (l1 sin g + lambda2 sin(g + d)), m2 lambda2 sin(g + d))
- *   Q    = [[-(l1 cos g + l2 cos(g + d)), l1 sin g + l2 sin(g + d)],
- *           [-l2 cos(g + d),              l2 sin(g + d)]]
+ * with s1 = sin(gamma), c1 = cos(gamma), s2, c2 of delta, s12, c12 of gamma + delta:
+ *   A    = [[B1 + B2 + m1 lambda1^2 + m2 (l1^2 + lambda2^2 + 2 l1 lambda2 c2),
+ *            B2 + m2 (lambda2^2 + l1 lambda2 c2)],
+ *           [A12, B2 + m2 lambda2^2]]                                  symmetric
+ *   B qd = m2 l1 lambda2 s2 (-(2 gamma_dot delta_dot + delta_dot^2), gamma_dot^2)
+ *   C    = g ((m1 lambda1 + m2 l1) s1 + m2 lambda2 s12,  m2 lambda2 s12)   gravity
+ *   Q    = [[-(l1 c1 + l2 c12), l1 s1 + l2 s12],
+ *           [-l2 c12,           l2 s12]]                                  lever arms
  *
- * Sign conventions, read from the seed's printed equations (the figure is lost): G1 = lambda1 z1,
- * G2 = A + lambda2 z2, B = l1 z1 + l2 z2 with z1 = sin(gamma) x + cos(gamma) z, so Q = -J_B^T;
+ * Sign conventions, read from the seed's printed equations (the figure is lost): OG1 = lambda1 z1,
+ * OG2 = l1 z1 + lambda2 z2, OB = l1 z1 + l2 z2 with z1 = sin(gamma) x + cos(gamma) z, so Q = -J_B^T;
  * the gravity terms C are then those of gravity along +z (z pointing down, the arm hanging at
- * q = 0): potential V = -g (m1 lambda1 cos g + m2 (l1 cos g + lambda2 cos(g + d))). The digest's
+ * q = 0): potential V = -g (m1 lambda1 c1 + m2 (l1 c1 + lambda2 c12)). The digest's
  * "gravity along -z" would flip C; we keep the seed's equations as printed.
  *
  * State x = (gamma, delta, gamma_dot, delta_dot) rad, rad/s; u = (C1, C2) N m, saturated at the
@@ -53,10 +54,10 @@ enum { EXO2_NQ = 2 };
 
 /* Outputs in model_output_t.aux (see exo2_init). */
 enum {
-    EXO2_AUX_RATIO_C1,         /* |C1| / continuous_torque, applied (saturated) torque */
-    EXO2_AUX_RATIO_C2,         /* |C2| / continuous_torque */
-    EXO2_AUX_HOLDING_C1,       /* |C1 static| / continuous_torque: C(q) + Q(q) F, joint 1 */
-    EXO2_AUX_HOLDING_C2,       /* the same, joint 2 */
+    EXO2_AUX_CONTINUOUS_C1,    /* "continuous_ratio_C1": |C1| / continuous_torque, applied */
+    EXO2_AUX_CONTINUOUS_C2,    /* "continuous_ratio_C2" */
+    EXO2_AUX_HOLDING_C1,       /* "holding_ratio_C1": |C(q) + Q(q) F|_1 / continuous_torque */
+    EXO2_AUX_HOLDING_C2,       /* "holding_ratio_C2" */
     EXO2_NAUX
 };
 

@@ -13,6 +13,8 @@ typedef struct {
                       offsetof(rig_model_t, p.name) }
 static const entry_t entries[] = {
     ENTRY(dcaxis),
+    ENTRY(probe),
+    ENTRY(exo2),
 };
 #define NUM_ENTRIES (sizeof entries / sizeof entries[0])
 

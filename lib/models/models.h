@@ -5,12 +5,16 @@
 
 #include "config.h"
 #include "dcaxis.h"
+#include "exo2.h"
 #include "model.h"
+#include "probe.h"
 
 typedef struct {
     model_t model;
     union {
         dcaxis_params_t dcaxis;
+        probe_params_t probe;
+        exo2_params_t exo2;
     } p;
 } rig_model_t;
 

@@ -3,7 +3,7 @@
 # names the file, the key and the value, and the exit status is 2.
 source "$(dirname "$0")/common.bash"
 w=$(workdir config_errors)
-good=$here/config/probe.yaml
+good=$here/config/probe-r1.yaml
 
 expect_error() {   # expect_error WHAT PROGRAM FILE PATTERN... : exit 2, one line, every pattern in it
   local what=$1 prog=$2 file=$3; shift 3

@@ -5,7 +5,7 @@ source "$(dirname "$0")/common.bash"
 w=$(workdir launch_behaviour)
 url=$(bus_url 7715)
 
-bash "$here/scripts/launch.sh" probe --out "$w/bad" --lcm-url "$url" --set plant.watchdog_us=-1 2> "$w/bad.txt"; rc=$?
+bash "$here/scripts/launch.sh" probe-r1 --out "$w/bad" --lcm-url "$url" --set plant.watchdog_us=-1 2> "$w/bad.txt"; rc=$?
 echo "# $(head -1 "$w/bad.txt")"
 check "a child with a bad config: launch exits non-zero ($rc) and names it" \
   bash -c "test $rc -ne 0 && grep -q 'controller (pid [0-9]*) failed with status 2' '$w/bad.txt'"
@@ -13,7 +13,7 @@ check "a child with a bad config: launch exits non-zero ($rc) and names it" \
 bash "$here/scripts/launch.sh" nosuchrig 2> "$w/norig.txt"; rc=$?
 check "an unknown rig: exit 2" test "$rc" = 2
 
-bash "$here/scripts/launch.sh" probe --out "$w/run" --lcm-url "$url" --set controller.start_enabled=true &
+bash "$here/scripts/launch.sh" probe-r1 --out "$w/run" --lcm-url "$url" --set controller.start_enabled=true &
 launch=$!
 for _ in $(seq 50); do grep -q "ready" "$w/run/plant.log" 2>/dev/null && break; sleep 0.1; done
 children=$(pgrep -P $launch | tr '\n' ' ')

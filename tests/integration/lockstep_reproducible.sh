@@ -5,7 +5,7 @@ source "$(dirname "$0")/common.bash"
 w=$(workdir lockstep_reproducible)
 for run in a b; do
   port=$([ $run = a ] && echo 7713 || echo 7714)
-  bash "$here/scripts/launch.sh" probe --lockstep --out "$w/$run" --lcm-url "$(bus_url $port)" --duration 2.0 \
+  bash "$here/scripts/launch.sh" probe-r1 --lockstep --out "$w/$run" --lcm-url "$(bus_url $port)" --duration 2.0 \
        --set controller.start_enabled=true || notok "run $run completes"
   # the plant republishes a state it is still waiting on: keep the first copy of each seq
   "$bin/rig-logcsv" "$w/$run/log.lcm" RIG_STATE | awk -F, '!seen[$2]++' > "$w/$run.csv"

@@ -13,7 +13,7 @@ allocs() { sed -n 's/.*total heap usage: \([0-9,]*\) allocs.*/\1/p' "$1" | tr -d
 
 for dur in 0.5 1.5; do
   url=$(bus_url 7717)
-  cfg=(--config "$here/config/probe.yaml" --lockstep --lcm-url "$url")
+  cfg=(--config "$here/config/probe-r1.yaml" --lockstep --lcm-url "$url")
   valgrind --tool=memcheck "$bin/rig-controller" "${cfg[@]}" --set controller.start_enabled=true 2> "$w/controller-$dur.txt" &
   ctl=$!
   for _ in $(seq 100); do grep -q "ready on" "$w/controller-$dur.txt" && break; sleep 0.1; done

@@ -5,7 +5,7 @@
 source "$(dirname "$0")/common.bash"
 w=$(workdir operator_modes)
 url=$(bus_url 7716)
-cfg=(--config "$here/config/probe.yaml" --lcm-url "$url")
+cfg=(--config "$here/config/probe-r1.yaml" --lcm-url "$url")
 op() { "$bin/rig-operator" --lcm-url "$url" "$@"; sleep 0.3; }
 pids=()
 trap 'kill -TERM "${pids[@]}" 2>/dev/null; wait 2>/dev/null' EXIT

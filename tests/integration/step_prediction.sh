@@ -8,13 +8,13 @@ w=$(workdir step_prediction)
 url=$(bus_url 7711)
 unsat=(--set model.motor.supply_voltage=1e6 --set controller.speed.limit=1e6 --set controller.position.limit=1e6)
 
-"$bin/rig-plant" --config "$here/config/probe.yaml" "${unsat[@]}" --print-config > "$w/config.txt"
+"$bin/rig-plant" --config "$here/config/probe-r1.yaml" "${unsat[@]}" --print-config > "$w/config.txt"
 python3 "$here/tests/integration/predict_step.py" < "$w/config.txt" > "$w/predicted.csv"
 read -r pred_line < "$w/predicted.csv"
 pred_t5=$(sed -n 's/^t5_s=\([^ ]*\).*/\1/p' <<<"$pred_line")
 echo "# predicted: $pred_line"
 
-bash "$here/scripts/launch.sh" probe --lockstep --out "$w/unsat" --lcm-url "$url" --duration 1.0 \
+bash "$here/scripts/launch.sh" probe-r1 --lockstep --out "$w/unsat" --lcm-url "$url" --duration 1.0 \
      --set controller.start_enabled=true "${unsat[@]}" \
   && ok "unsaturated run completes" || notok "unsaturated run completes"
 "$bin/rig-summary" --log "$w/unsat/log.lcm" --json "$w/unsat.json" > "$w/unsat.txt"
@@ -42,7 +42,7 @@ print(f"# {len(common)} ticks compared, worst |q_rig - q_pred| = {math.degrees(w
 sys.exit(not (len(common) >= 1000 and worst < 0.01 * math.radians(10)))
 PY
 
-bash "$here/scripts/launch.sh" probe --lockstep --out "$w/sat" --lcm-url "$url" --duration 1.0 \
+bash "$here/scripts/launch.sh" probe-r1 --lockstep --out "$w/sat" --lcm-url "$url" --duration 1.0 \
      --set controller.start_enabled=true \
   && ok "configured (24 V) run completes" || notok "configured (24 V) run completes"
 "$bin/rig-summary" --log "$w/sat/log.lcm" --json "$w/sat.json" > "$w/sat.txt"

@@ -5,7 +5,7 @@
 source "$(dirname "$0")/common.bash"
 w=$(workdir watchdog_kill)
 url=$(bus_url 7712)
-cfg=(--config "$here/config/probe.yaml" --lcm-url "$url")
+cfg=(--config "$here/config/probe-r1.yaml" --lcm-url "$url")
 pids=()
 trap 'kill -TERM "${pids[@]}" 2>/dev/null; wait 2>/dev/null' EXIT
 

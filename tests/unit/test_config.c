@@ -1,6 +1,6 @@
 /* lib/config (generic table loader) and lib/rig_config (the rig schema) against YAML files
  * written to a temporary folder, with expected values and error lines checked by hand.
- * Run from the repository root (make test does): the shipped config/probe.yaml is read. */
+ * Run from the repository root (make test does): the shipped config/probe-r1.yaml is read. */
 #include <stdarg.h>
 #include <stddef.h>
 #include <setjmp.h>
@@ -112,7 +112,7 @@ static const char *load_fails(const char *name, const char *text, const char *co
 static void shipped_probe_config(void **state)
 {
     memset(err, 0, sizeof err);
-    int rc = rig_config_load(&cfg, "config/probe.yaml", NULL, 0, err);
+    int rc = rig_config_load(&cfg, "config/probe-r1.yaml", NULL, 0, err);
     if (rc) print_error("%s\n", err);
     assert_int_equal(rc, 0);
     assert_string_equal(cfg.name, "probe");

@@ -10,7 +10,7 @@
 #include "dcaxis.h"
 #include "sim.h"
 
-/* seed DS03 Fig. 14 with J_eq at the top of its range, as config/probe.yaml */
+/* seed DS03 Fig. 14 with J_eq at the top of its range, as config/probe-r1.yaml */
 static dcaxis_params_t probe = {
     .resistance = 4.1, .inductance = 0.18e-3, .back_emf = 1.6e-2, .torque_constant = 1.6e-2,
     .inertia = 8.6e-6, .viscous_friction = 0, .supply_voltage = 24,

@@ -6,7 +6,8 @@
 #   scripts/launch.sh RIG [--lockstep] [--rt] [--out DIR] [--lcm-url URL] [--duration S]
 #                         [--set KEY=VALUE]... [--no-teleop] [--no-logger]
 # RIG is a name in config/ (probe) or a path to a YAML file. Logs go to DIR (default
-# build/run/RIG, or ./hilrig-run/RIG when installed): log.lcm and one NAME.log per process.
+# build/run/RIG, or ./hilrig-run/RIG when installed): log.lcm, one NAME.log per process, and
+# plant.json / controller.json (timing, and the plant's digest of every state it published).
 set -u
 # From a source tree (scripts/launch.sh) or installed (PREFIX/bin/rig-launch beside the binaries,
 # rig files in PREFIX/share/hilrig/config).
@@ -109,13 +110,13 @@ if [ $logger = 1 ]; then
   start logger "${prio[@]}" lcm-logger --lcm-url="$log_url" --quiet --force "$out/log.lcm"
   logger_listening || failed=1
 fi
-start controller "$bin/rig-controller" "${common[@]}"
+start controller "$bin/rig-controller" "${common[@]}" --stats "$out/controller.json"
 wait_ready controller || failed=1
 if [ $teleop = 1 ] && [ $failed = 0 ]; then
   start teleop "$bin/rig-teleop" "${common[@]}"
   wait_ready teleop || failed=1
 fi
-[ $failed = 0 ] && start plant "$bin/rig-plant" "${common[@]}"
+[ $failed = 0 ] && start plant "$bin/rig-plant" "${common[@]}" --stats "$out/plant.json"
 
 # Wait for the plant to end (or a signal, or any child to fail).
 declare -A status

@@ -358,6 +358,7 @@ typedef struct {
     double         peak_applied;
     int32_t        faults;
     size_t         faulted_states;   /* states with any fault bit */
+    size_t         missing;          /* seq gaps: states the logger did not record */
     size_t         states;
 } summary_t;
 
@@ -378,6 +379,7 @@ static void print_line(const summary_t *s)
         fault_names(names, sizeof names, s->faults);
         printf(" | faults %s in %zu state%s", names, s->faulted_states, s->faulted_states == 1 ? "" : "s");
     }
+    if (s->missing) printf(" | the log misses %zu of %zu states", s->missing, s->states + s->missing);
     putchar('\n');
 }
 
@@ -407,8 +409,8 @@ static int write_json(const char *path, const summary_t *s)
     json_number(f, s->scan.max);
     fprintf(f, ",\"samples\":%zu},\"peak_voltage\":", s->scan.samples);
     json_number(f, s->peak_applied);
-    fprintf(f, ",\"faults\":%d,\"faulted_states\":%zu,\"states\":%zu}\n", (int)s->faults,
-            s->faulted_states, s->states);
+    fprintf(f, ",\"faults\":%d,\"faulted_states\":%zu,\"states\":%zu,\"missing_states\":%zu}\n",
+            (int)s->faults, s->faulted_states, s->states, s->missing);
 
     int rc = ferror(f) ? -1 : 0;
     if (f == stdout ? fflush(f) != 0 : fclose(f) != 0) rc = -1;
@@ -504,6 +506,8 @@ int main(int argc, char **argv)
         if (fabs(r.states[i].applied) > s.peak_applied) s.peak_applied = fabs(r.states[i].applied);
         s.faults |= r.states[i].fault;
         s.faulted_states += r.states[i].fault != 0;
+        if (i > 0 && r.states[i].seq > r.states[i - 1].seq + 1)
+            s.missing += (size_t)(r.states[i].seq - r.states[i - 1].seq - 1);
     }
 
     print_line(&s);

@@ -115,7 +115,7 @@ static void shipped_probe_config(void **state)
     int rc = rig_config_load(&cfg, "config/probe-r1.yaml", NULL, 0, err);
     if (rc) print_error("%s\n", err);
     assert_int_equal(rc, 0);
-    assert_string_equal(cfg.name, "probe");
+    assert_string_equal(cfg.name, "probe-r1");
     assert_string_equal(cfg.model.p.dcaxis.joint, "R1");
     assert_int_equal(cfg.period_us, 1000);
     assert_string_equal(cfg.channel_prefix, "");

@@ -12,6 +12,7 @@
 
 #include <stddef.h>
 #include <stdint.h>
+#include <stdio.h>
 #include "config.h"
 
 #define MODEL_MAX_X 64       /* states */
@@ -57,6 +58,10 @@ struct model {
     int  nroots;
     void (*roots)(const model_t *m, const double *x, double *g);
     void (*on_root)(model_t *m, const double *x, const int *crossed);
+
+    /* rig-modal: the model's own analysis as JSON members, each written as ,"name":value
+     * (NULL: the generic linearisation is all there is). */
+    void (*modal_json)(const model_t *m, FILE *out);
 };
 
 #endif

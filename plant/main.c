@@ -16,7 +16,7 @@
 #include "msg.h"
 #include "rig_force_t.h"
 #include "rig_operator_t.h"
-#include "script.h"
+#include "scenario.h"
 #include "sim.h"
 #include "tick.h"
 #include "timing.h"
@@ -41,9 +41,7 @@ typedef struct {
     double u[MODEL_MAX_U];      /* actuator inputs held now, after saturation */
     int8_t mode;
 
-    script_t scenario;          /* columns named as the model's forces or actuated joints */
-    int scenario_column[MODEL_MAX_F];   /* model force index -> scenario column, -1 none */
-    int input_column[MODEL_MAX_U];      /* actuator index -> scenario column, -1 none */
+    scenario_t scenario;        /* force profile, and the inputs of an open-loop run */
     bool open_loop;             /* --open-loop: actuators follow the scenario, no controller */
     double f_script[MODEL_MAX_F], f_bus[MODEL_MAX_F], f[MODEL_MAX_F];   /* f = script + bus */
     rig_force_t forces[FORCE_QUEUE];    /* RIG_FORCE waiting for their utime, oldest first */
@@ -116,11 +114,7 @@ static void on_force(const lcm_recv_buf_t *rbuf, const char *channel, void *user
 static void update_forces(plant_t *p, int64_t t_us)
 {
     const model_t *m = p->model;
-    if (p->scenario.num_rows) {
-        double row[SCRIPT_MAX_COLUMNS];
-        script_sample(&p->scenario, t_us, row, NULL);
-        for (int j = 0; j < m->nf; j++) p->f_script[j] = p->scenario_column[j] >= 0 ? row[p->scenario_column[j]] : 0;
-    }
+    scenario_at(&p->scenario, m, t_us, NULL, p->f_script);
     int64_t now = p->wall0_us + t_us;
     while (p->num_forces > 0 && p->forces[0].utime <= now) {
         const rig_force_t *g = &p->forces[0];
@@ -150,9 +144,7 @@ static void decide_input(plant_t *p, int64_t tick_us)
     const model_t *m = p->model;
     double value[MSG_MAX_JOINTS];
     if (p->open_loop) {
-        double row[SCRIPT_MAX_COLUMNS] = { 0 };
-        if (p->scenario.num_rows) script_sample(&p->scenario, tick_us, row, NULL);
-        for (int j = 0; j < m->nu; j++) value[j] = p->input_column[j] >= 0 ? row[p->input_column[j]] : 0;
+        scenario_at(&p->scenario, m, tick_us, value, NULL);
         p->mode = m->actuation;
         p->command_seq = -1;
     } else {
@@ -289,37 +281,6 @@ static int run_lockstep(plant_t *p)
     return 0;
 }
 
-/* The scenario profile: a CSV script whose columns name model forces or, with --open-loop,
- * actuated joints (their input in the model's actuation unit); other names are refused. */
-static int load_scenario(plant_t *p)
-{
-    const model_t *m = p->model;
-    for (int j = 0; j < m->nf; j++) p->scenario_column[j] = -1;
-    for (int j = 0; j < m->nu; j++) p->input_column[j] = -1;
-    const char *path = p->cfg.plant.scenario;
-    if (!path[0]) return 0;
-    char err[512];
-    if (script_load(&p->scenario, path, err, sizeof err)) {
-        fprintf(stderr, "rig-plant: plant.scenario: %s\n", err);
-        return -1;
-    }
-    for (int c = 0; c < p->scenario.num_columns; c++) {
-        int force = -1, input = -1;
-        for (int j = 0; j < m->nf; j++)
-            if (!strcmp(p->scenario.names[c], m->force_name[j])) force = j;
-        for (int j = 0; j < m->nu; j++)
-            if (!strcmp(p->scenario.names[c], m->joint_name[j])) input = j;
-        if (force < 0 && (input < 0 || !p->open_loop)) {
-            fprintf(stderr, "rig-plant: %s: column '%s' is not a force of model %s%s\n", path,
-                    p->scenario.names[c], m->kind, p->open_loop ? " nor an actuated joint" : " (joint inputs need --open-loop)");
-            return -1;
-        }
-        if (force >= 0) p->scenario_column[force] = c;
-        else p->input_column[input] = c;
-    }
-    return 0;
-}
-
 static void write_stats(const plant_t *p, const char *path)
 {
     FILE *f = fopen(path, "w");
@@ -357,7 +318,11 @@ int main(int argc, char **argv)
     cli_ready(&p.cli, &spec);
     p.model = &p.cfg.model.model;
     const model_t *m = p.model;
-    if (load_scenario(&p)) return 2;
+    char why[512];
+    if (scenario_load(&p.scenario, p.cfg.plant.scenario, m, p.open_loop, why, sizeof why)) {
+        fprintf(stderr, "rig-plant: plant.scenario: %s\n", why);
+        return 2;
+    }
     update_forces(&p, 0);
     p.sim = sim_create(p.model, m->x0, p.cfg.plant.rtol, p.cfg.plant.atol, p.err, sizeof p.err);
     if (!p.sim) { fprintf(stderr, "rig-plant: %s\n", p.err); return 1; }

@@ -312,3 +312,35 @@ with open(os.path.join(out, "bench.json"), "w") as f:
     f.write("\n")
 print("bench: wrote %s (raw files beside it)" % os.path.join(out, "bench.json"))
 EOF
+
+# --- (d) the integrators: CVODE beside a fixed-step RK4, per rig, open loop ---------------------
+# Simulated seconds per wall second without a controller in the loop, and the cost of the same
+# accuracy with RK4 (rig-simbench measures both against a tight-tolerance reference run).
+say "(d) integrators: CVODE vs RK4 on every rig's model, 2 s open loop..."
+sims=()
+for cfg in config/*.yaml; do
+    rig=$(basename "$cfg" .yaml)
+    sets=()
+    [ -f "config/scenarios/$rig-open-loop.csv" ] && sets=(--set "plant.scenario=scenarios/$rig-open-loop.csv")
+    if timeout 120 "$BIN/rig-simbench" --config "$cfg" "${sets[@]}" > "$OUT/simbench-$rig.json" 2> "$OUT/simbench-$rig.log"; then
+        sims+=("$OUT/simbench-$rig.json")
+    else
+        say "note: rig-simbench on $rig failed: $(tail -n 1 "$OUT/simbench-$rig.log")"
+    fi
+done
+python3 - "$OUT/bench.json" "${sims[@]}" <<'PY'
+import json, sys
+path, files = sys.argv[1], sys.argv[2:]
+rows = [json.load(open(f)) for f in files]
+print()
+print("integrators, 2 s open loop      CVODE x real time   RK4 step    RK4 x real time   RK4/CVODE wall   RK4/CVODE rhs evals   (error CVODE / RK4)")
+for r in rows:
+    c, k = r["cvode"], r["rk4"]
+    print(f"  {r['rig']:<12} {r['model']:<10} {c['realtime_factor']:>10.1f}   {k['step_s']*1e6:>8.3g} us  {k['realtime_factor']:>12.1f}   "
+          f"{r['wall_ratio_rk4_over_cvode']:>12.3g}   {r['rhs_ratio_rk4_over_cvode']:>14.3g}        ({c['error']:.2g} / {k['error']:.2g})")
+bench = json.load(open(path)) if files is not None else {}
+bench["integrators"] = rows
+with open(path, "w") as f:
+    json.dump(bench, f, indent=2)
+    f.write("\n")
+PY

@@ -15,6 +15,8 @@ static const entry_t entries[] = {
     ENTRY(dcaxis),
     ENTRY(probe),
     ENTRY(exo2),
+    ENTRY(twolink),
+    ENTRY(penducobot),
 };
 #define NUM_ENTRIES (sizeof entries / sizeof entries[0])
 

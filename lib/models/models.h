@@ -7,7 +7,9 @@
 #include "dcaxis.h"
 #include "exo2.h"
 #include "model.h"
+#include "penducobot.h"
 #include "probe.h"
+#include "twolink.h"
 
 typedef struct {
     model_t model;
@@ -15,6 +17,8 @@ typedef struct {
         dcaxis_params_t dcaxis;
         probe_params_t probe;
         exo2_params_t exo2;
+        twolink_params_t twolink;
+        penducobot_params_t penducobot;
     } p;
 } rig_model_t;
 

@@ -35,6 +35,8 @@ typedef struct {
     double arm_friction;         /* f_O, N m s/rad: viscous, frame - arm */
     double pendulum_friction;    /* f_A, N m s/rad: viscous, arm - pendulum */
     double gravity;              /* g, m/s^2 */
+    double initial_theta;        /* theta at t = 0, rad (at rest) */
+    double initial_alpha;        /* alpha at t = 0, rad */
 } penducobot_params_t;
 
 enum { PENDUCOBOT_THETA, PENDUCOBOT_ALPHA, PENDUCOBOT_THETA_D, PENDUCOBOT_ALPHA_D, PENDUCOBOT_NX };
@@ -47,7 +49,8 @@ typedef struct {
 /* The "model.*" keys of a rig file into a penducobot_params_t; N gets the number of fields. */
 const config_field_t *penducobot_config_fields(size_t *n);
 
-/* Checks P: every value finite, masses and lengths > 0, friction and gravity >= 0, l <= L.
+/* Checks P: every value finite, masses and lengths > 0, friction and gravity >= 0, l <= L,
+ * initial angles within +-1000 rad.
  * Returns 0, or -1 with a message naming the parameter by its config key. */
 int penducobot_check(const penducobot_params_t *p, char *err, int errlen);
 
@@ -104,7 +107,8 @@ double penducobot_energy(const penducobot_params_t *p, const double q[2], const 
 /* Fills M for P (kept by pointer: P must outlive M): kind "penducobot", nx 4, nq 2, nu 1,
  * nf 2, joints "theta" "alpha", forces "F_x" "F_y" (base frame, at P), torque actuation of
  * theta, analytic jacobian, no saturate; output: q, qd, effort = (C_m, NaN), current NaN,
- * force = (H_x, H_y) as the end-effector sensor measures it (penducobot_force_to_sensor).
+ * force = (H_x, H_y) as the end-effector sensor measures it (penducobot_force_to_sensor);
+ * x0 = (initial_theta, initial_alpha, 0, 0).
  * Returns 0, or -1 with the penducobot_check() message. */
 int penducobot_init(model_t *m, penducobot_params_t *p, char *err, int errlen);
 

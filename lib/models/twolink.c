@@ -18,6 +18,8 @@ static const config_field_t fields[] = {
     NUM("model.joint1.viscous_friction", joint1_friction, 0, 1e9),
     NUM("model.joint2.viscous_friction", joint2_friction, 0, 1e9),
     NUM("model.gravity", gravity, 0, 100),
+    NUM("model.initial.q1", initial_q1, -1e3, 1e3),
+    NUM("model.initial.q2", initial_q2, -1e3, 1e3),
 };
 
 const config_field_t *twolink_config_fields(size_t *n)
@@ -32,8 +34,8 @@ int twolink_check(const twolink_params_t *p, char *err, int errlen)
     for (size_t i = 0; i < sizeof fields / sizeof fields[0]; i++) {
         double v = *(const double *)((const char *)p + fields[i].offset);
         if (!isfinite(v) || v < fields[i].min || v > fields[i].max) {
-            snprintf(err, errlen, "%s = %g: must be %s and at most %g", fields[i].key, v,
-                     fields[i].min > 0 ? "> 0" : ">= 0", fields[i].max);
+            snprintf(err, (size_t)errlen, "%s = %g: must be in %s%g, %g]", fields[i].key, v,
+                     fields[i].min > 0 ? "(" : "[", fields[i].min > 0 ? 0 : fields[i].min, fields[i].max);
             return -1;
         }
     }
@@ -150,7 +152,7 @@ static void generalised_force(const twolink_params_t *p, const double q[2], cons
 }
 
 /* x = M^-1 b for a 2 x 2 positive-definite M (Cramer: det > 0 is guaranteed by twolink_check) */
-static void solve2(const double a[2][2], const double b[2], double x[2])
+static void solve2(double a[2][2], const double b[2], double x[2])
 {
     double det = a[0][0] * a[1][1] - a[0][1] * a[1][0];
     x[0] = (a[1][1] * b[0] - a[0][1] * b[1]) / det;
@@ -245,6 +247,7 @@ static void jacobian(const model_t *m, const double *x, const double *u, const d
 static void output(const model_t *m, const double *x, const double *u, const double *f,
                    model_output_t *out)
 {
+    (void)m;   /* everything comes from x, u and f */
     const double *q = &x[TWOLINK_Q1];
     for (int i = 0; i < 2; i++) {
         out->position[i] = x[TWOLINK_Q1 + i];
@@ -274,5 +277,7 @@ int twolink_init(model_t *m, twolink_params_t *p, char *err, int errlen)
         .saturate = NULL,   /* the thesis gives no torque limits */
         .output = output,
     };
+    m->x0[TWOLINK_Q1] = p->initial_q1;   /* at rest: the thesis' runs start still */
+    m->x0[TWOLINK_Q2] = p->initial_q2;
     return 0;
 }

@@ -39,6 +39,8 @@ typedef struct {
     double joint1_friction;   /* f1, N m s/rad: viscous, frame - link 1 */
     double joint2_friction;   /* f2, N m s/rad: viscous, link 1 - link 2 */
     double gravity;           /* g, m/s^2 */
+    double initial_q1;        /* q1 at t = 0, rad (at rest) */
+    double initial_q2;        /* q2 at t = 0, rad */
 } twolink_params_t;
 
 enum { TWOLINK_Q1, TWOLINK_Q2, TWOLINK_QD1, TWOLINK_QD2, TWOLINK_NX };
@@ -52,7 +54,7 @@ typedef struct {
 const config_field_t *twolink_config_fields(size_t *n);
 
 /* Checks P: every value finite, masses and lengths > 0 (payload >= 0), friction and gravity
- * >= 0. Returns 0, or -1 with a message naming the parameter by its config key. */
+ * >= 0, initial angles within +-1000 rad. Returns 0, or -1 with a message naming the parameter by its config key. */
 int twolink_check(const twolink_params_t *p, char *err, int errlen);
 
 void twolink_constants(const twolink_params_t *p, twolink_constants_t *c);
@@ -95,7 +97,8 @@ double twolink_energy(const twolink_params_t *p, const double q[2], const double
 /* Fills M for P (kept by pointer: P must outlive M): kind "twolink", nx 4, nq 2, nu 2, nf 2,
  * joints "q1" "q2" (absolute link angles), forces "F_x" "F_y" (base frame, at P), torque
  * actuation, analytic jacobian, no saturate; output: q, qd, effort = U, current NaN,
- * force = (H_x, H_y) as the end-effector sensor measures it (twolink_force_to_sensor).
+ * force = (H_x, H_y) as the end-effector sensor measures it (twolink_force_to_sensor);
+ * x0 = (initial_q1, initial_q2, 0, 0).
  * Returns 0, or -1 with the twolink_check() message. */
 int twolink_init(model_t *m, twolink_params_t *p, char *err, int errlen);
 

@@ -1,0 +1,44 @@
+# Penducobot: actuated arm carrying a passive pendulum, Jlassi (2013) Part II §3.1, Part III
+# §3.2-3.3 (seed 001; digest ../shared/reference/comanipulation.md §3.1). SI units.
+# Coordinates: theta (arm, from the horizontal), alpha = theta + phi + 3 pi/2 (rod, absolute).
+# Values marked [assumption] are not in the thesis.
+rig:
+  name: penducobot
+  model: penducobot                 # lib/models/penducobot.h
+  period_us: 1000
+
+model:
+  arm:
+    mass: 10.0                    # m, kg, homogeneous bar (III.3.3)
+    length: 5.0                   # L = |OP|, m, where the human pushes (III.3.3)
+    viscous_friction: 0.8         # f_O, N m s/rad at O (III.3.3, printed "NM(rad/s)")
+  pendulum:
+    pivot_distance: 4.0           # l = |OA|, m (III.3.3)
+    mass: 2.0                     # mu, kg, point mass at M (III.3.3)
+    length: 0.5                   # h = |AM|, m, massless rod (III.3.3)
+    viscous_friction: 0.8         # f_A, N m s/rad at A (III.3.3: f_O = f_A = 0.8)
+  gravity: 9.81                   # g, m/s^2 [assumption]: the penducobot chapter states none;
+                                  # 9.81 is the two-link chapter's (III.4.3.2)
+  initial:                        # at rest, the start of runs P2/P3 (III.3.3)
+    theta: -0.7853981633974483    # theta(0) = -45 deg, rad
+    alpha: 4.71238898038469       # alpha(0) = theta + phi + 3 pi/2 = 3 pi/2 with phi(0) = 45 deg:
+                                  # the pendulum hangs, an equilibrium (III.3.2.8)
+
+plant:
+  watchdog_us: 5000
+  lockstep_resend_us: 100000
+  duration_s: 0
+  rtol: 1.0e-8
+  atol: 1.0e-10
+
+controller:                       # placeholder cascade until the co-manipulation laws (issue 4)
+  position:
+    kp: 10.0
+    limit: 5.0
+  speed:
+    kp: 10.0
+    limit: 1000.0
+  start_enabled: false
+
+teleop:
+  rate_hz: 100

@@ -28,6 +28,9 @@ model:
   actuator:                       # seed requirements, joint torque
     transient_torque: 200.0       # 4 x 50 N m, transient maximum: the saturation
     continuous_torque: 50.0       # steady-state maximum: monitored (aux outputs), not clamped
+  operating_force:                # F0 of the seed's linearisation (Q6): what rig-modal reports
+    x_f: 0.0                      # X_F0, N
+    z_f: -5.0                     # Z_F0, N
   initial:                        # [assumption] the seed's operating point q0, also the start
     gamma: 0.6                    # gamma_0, rad    of its force-step test case (a)
     delta: 0.7                    # delta_0, rad

@@ -233,6 +233,8 @@ static const config_field_t fields[] = {
     NUM("model.actuator.continuous_torque", continuous_torque, POS, 1e6, NULL),
     NUM("model.initial.gamma", initial_gamma, -1e3, 1e3, "0"),
     NUM("model.initial.delta", initial_delta, -1e3, 1e3, "0"),
+    NUM("model.operating_force.x_f", operating_force[0], -1e4, 1e4, "0"),
+    NUM("model.operating_force.z_f", operating_force[1], -1e4, 1e4, "0"),
 };
 
 const config_field_t *exo2_config_fields(size_t *n)
@@ -295,6 +297,27 @@ static void output(const model_t *m, const double *x, const double *u, const dou
 #define REQUIRE(ok, key, value, why) \
     do { if (!(ok)) { snprintf(err, (size_t)errlen, "exo2: %s = %g: %s", key, value, why); return -1; } } while (0)
 
+/* rig-modal: the seed's Q6 linearisation at the initial posture and the operating force. */
+static void print2(FILE *out, const char *name, const double a[2][2])
+{
+    fprintf(out, ",\"%s\":[[%.10g,%.10g],[%.10g,%.10g]]", name, a[0][0], a[0][1], a[1][0], a[1][1]);
+}
+
+static void modal_json(const model_t *m, FILE *out)
+{
+    const exo2_params_t *p = m->params;
+    double q0[2] = { p->initial_gamma, p->initial_delta };
+    exo2_linear_t lin;
+    exo2_linearise(p, q0, p->operating_force, &lin);
+    fprintf(out, ",\"operating_point\":{\"q0\":[%.10g,%.10g],\"F0\":[%.10g,%.10g]}", q0[0], q0[1],
+            p->operating_force[0], p->operating_force[1]);
+    print2(out, "A_tilde", lin.at);
+    print2(out, "B_tilde", lin.bt);
+    print2(out, "G_tilde", lin.gt);
+    print2(out, "H_tilde", lin.ht);
+    fprintf(out, ",\"U0\":[%.10g,%.10g]", lin.u0[0], lin.u0[1]);
+}
+
 int exo2_init(model_t *m, exo2_params_t *p, char *err, int errlen)
 {
     REQUIRE(p->l1 > 0 && p->l1 <= 10, "model.arm.length", p->l1, "must be in (0, 10] m");
@@ -328,6 +351,7 @@ int exo2_init(model_t *m, exo2_params_t *p, char *err, int errlen)
         .aux_name = { "continuous_ratio_C1", "continuous_ratio_C2", "holding_ratio_C1", "holding_ratio_C2" },
         .actuation = RIG_COMMAND_T_MODE_TORQUE, .params = p,
         .derivative = derivative, .jacobian = jacobian, .saturate = saturate, .output = output,
+        .modal_json = modal_json,
     };
     m->x0[EXO2_GAMMA] = p->initial_gamma;
     m->x0[EXO2_DELTA] = p->initial_delta;

@@ -47,6 +47,7 @@ typedef struct {
     /* initial state (not a physical parameter) */
     double initial_gamma;      /* rad */
     double initial_delta;      /* rad */
+    double operating_force[2]; /* F0 = (X_F, Z_F) of the linearisation rig-modal reports, N */
 } exo2_params_t;
 
 enum { EXO2_GAMMA, EXO2_DELTA, EXO2_GAMMA_DOT, EXO2_DELTA_DOT, EXO2_NX };

@@ -13,6 +13,8 @@ static void usage(FILE *out, const cli_spec_t *spec)
             "%s\n\n"
             "  --config FILE     rig configuration (config/<rig>.yaml)\n"
             "  --set KEY=VALUE   override one configuration value (repeatable)\n"
+            "  --scenario FILE   a YAML overlay of configuration keys (initial state, duration,\n"
+            "                    plant.scenario profile ...); --set still overrides it\n"
             "  --lcm-url URL     LCM bus (default $LCM_DEFAULT_URL, else %s)\n"
             "  --lockstep        deterministic lockstep on the plant's sim time\n"
             "  --rt              ask for SCHED_FIFO priority 80 and mlockall\n"
@@ -42,6 +44,7 @@ void cli_parse(cli_t *cli, const cli_spec_t *spec, int argc, char **argv, rig_co
 {
     memset(cli, 0, sizeof *cli);
     bool print = false;
+    const char *scenario = NULL;
     for (int i = 1; i < argc; i++) {
         const char *a = argv[i];
         const char *inline_value = NULL;
@@ -58,6 +61,7 @@ void cli_parse(cli_t *cli, const cli_spec_t *spec, int argc, char **argv, rig_co
             cli->sets[cli->num_sets++] = VALUE();
         }
         else if (!strcmp(name, "--lcm-url")) cli->lcm_url = VALUE();
+        else if (!strcmp(name, "--scenario")) scenario = VALUE();
         else if (!strcmp(name, "--lockstep")) cli->lockstep = true;
         else if (!strcmp(name, "--rt")) cli->realtime = true;
         else if (!strcmp(name, "--print-config")) print = true;
@@ -73,6 +77,19 @@ void cli_parse(cli_t *cli, const cli_spec_t *spec, int argc, char **argv, rig_co
     }
     if (!cli->config_path) bad_usage(spec, "missing option", "--config FILE");
     char err[CONFIG_ERROR_LEN];
+    if (scenario) {   /* its keys go first, so that --set still has the last word */
+        static char storage[16384];
+        const char *sets[CLI_MAX_SETS];
+        size_t n = 0;
+        if (config_read_overlay(scenario, storage, sizeof storage, sets, CLI_MAX_SETS, &n, err) ||
+            n + (size_t)cli->num_sets > CLI_MAX_SETS) {
+            fprintf(stderr, "%s: --scenario: %s\n", spec->program, n ? "too many keys with --set" : err);
+            exit(2);
+        }
+        memmove(cli->sets + n, cli->sets, sizeof cli->sets[0] * (size_t)cli->num_sets);
+        memcpy(cli->sets, sets, sizeof sets[0] * n);
+        cli->num_sets += (int)n;
+    }
     if (rig_config_load(cfg, cli->config_path, cli->sets, (size_t)cli->num_sets, err)) {
         fprintf(stderr, "%s: %s\n", spec->program, err);
         exit(2);

@@ -303,3 +303,27 @@ void config_print(FILE *out, const void *target, const config_field_t *fields, s
         }
     }
 }
+
+int config_read_overlay(const char *path, char *storage, size_t storage_len, const char **sets,
+                        size_t max_sets, size_t *num_sets, char err[CONFIG_ERROR_LEN])
+{
+    static flat_t flat;
+    memset(&flat, 0, sizeof flat);
+    flat.err = err;
+    FILE *in = fopen(path, "r");
+    if (!in) return fail(err, "%s: cannot open: %s", path, strerror(errno));
+    int rc = flatten(&flat, path, in);
+    fclose(in);
+    if (rc) return rc;
+    size_t used = 0;
+    for (size_t i = 0; i < flat.count; i++) {
+        const entry_t *e = &flat.entries[i];
+        size_t need = strlen(e->key) + strlen(e->value) + 2;
+        if (*num_sets == max_sets || used + need > storage_len)
+            return fail(err, "%s: %s: too many keys for one overlay", e->origin, e->key);
+        snprintf(storage + used, need, "%s=%s", e->key, e->value);
+        sets[(*num_sets)++] = storage + used;
+        used += need;
+    }
+    return 0;
+}

@@ -38,6 +38,12 @@ int config_load_except(void *target, const config_field_t *fields, size_t num_fi
                        const char *path, const char *section, const char *const *overrides,
                        size_t num_overrides, char err[CONFIG_ERROR_LEN]);
 
+/* An overlay file (a scenario): a YAML file whose keys are any other file's dotted keys. Its
+ * entries become "KEY=VALUE" strings in STORAGE (one after the other), pointed to by
+ * SETS[*num_sets...], to pass as overrides. Returns 0, or -1 with the reason in ERR. */
+int config_read_overlay(const char *path, char *storage, size_t storage_len, const char **sets,
+                        size_t max_sets, size_t *num_sets, char err[CONFIG_ERROR_LEN]);
+
 /* Prints every field of TARGET as "key = value", one a line, in table order. */
 void config_print(FILE *out, const void *target, const config_field_t *fields, size_t num_fields);
 

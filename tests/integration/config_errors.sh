@@ -60,4 +60,12 @@ check "teleop: script for another joint, exit 2" bash -c "test $rc = 2 && grep -
 "$bin/rig-plant" --config "$good" --lcm-url "bogus://nowhere" > /dev/null 2> "$w/err.txt"; rc=$?
 echo "# $(cat "$w/err.txt" | head -1)"
 check "unknown LCM provider: exit 1, names the URL" bash -c "test $rc = 1 && grep -q \"cannot open LCM bus 'bogus://nowhere'\" '$w/err.txt'"
+"$bin/rig-plant" --config "$here/config/exo2.yaml" --scenario "$here/config/scenarios/exo2-force-step.yaml" \
+  --set plant.duration_s=1.5 --print-config > "$w/out.txt"; rc=$?
+check "--scenario overlays its keys; --set still wins" bash -c "test $rc = 0 && grep -qx 'plant.duration_s = 1.5' '$w/out.txt' && grep -q 'plant.scenario = .*exo2-force-step.csv' '$w/out.txt'"
+printf 'plant.duraton_s: 3\n' > "$w/bad-scenario.yaml"
+"$bin/rig-plant" --config "$here/config/exo2.yaml" --scenario "$w/bad-scenario.yaml" --print-config > /dev/null 2> "$w/err.txt"; rc=$?
+check "a scenario with a typo: exit 2, names the key" bash -c "test $rc = 2 && grep -q 'plant.duraton_s = 3: unknown key' '$w/err.txt'"
+"$bin/rig-plant" --config "$here/config/exo2.yaml" --scenario "$w/none.yaml" > /dev/null 2> "$w/err.txt"; rc=$?
+check "a missing scenario file: exit 2, names it" bash -c "test $rc = 2 && grep -q 'none.yaml: cannot open' '$w/err.txt'"
 finish

@@ -290,9 +290,10 @@ static void write_stats(const plant_t *p, const char *path)
     fputc(',', f);
     timing_json(f, "command_latency", &p->command_latency);
     fprintf(f, ",\"missed\":%lld,\"states\":%lld,\"rejected\":%lld,\"rhs_evals\":%ld,\"steps\":%ld,"
-            "\"events\":%ld,\"state_digest\":\"%016llx\",\"sim_s\":%.6f}\n",
+            "\"events\":%ld,\"rejected_forces\":%lld,\"state_digest\":\"%016llx\",\"sim_s\":%.6f}\n",
             (long long)p->missed, (long long)p->k + 1, (long long)p->wd.rejected, sim_rhs_evals(p->sim),
-            sim_steps(p->sim), sim_events(p->sim), (unsigned long long)p->digest, sim_time(p->sim));
+            sim_steps(p->sim), sim_events(p->sim), (long long)p->rejected_forces, (unsigned long long)p->digest,
+            sim_time(p->sim));
     fclose(f);
 }
 

@@ -39,6 +39,7 @@ typedef struct {
     int32_t num_names;
     int32_t num_joints;           /* of this channel; -1 before its first message */
     int64_t eventnum;             /* of the message being printed, for error messages */
+    int32_t num_sensors[3];       /* RIG_STATE strain, force, aux counts, from its first message */
 } dump_t;
 
 /* ---- CSV output ------------------------------------------------------------------------------ */
@@ -121,6 +122,13 @@ static int print_state(dump_t *d, const char *channel, const void *data, int len
                 {"position", "velocity", "effort", "current", "applied", NULL};
             fputs("utime,seq,backend,command_seq,fault,applied_mode", stdout);
             header_joints(d, m.num_joints, fields);
+            /* then the sensors, by index: strain0.., force0.., aux0.. */
+            int32_t counts[3] = { m.num_strain, m.num_force, m.num_aux };
+            static const char *const kinds[3] = { "strain", "force", "aux" };
+            for (int k = 0; k < 3; k++) {
+                d->num_sensors[k] = counts[k];
+                for (int32_t i = 0; i < counts[k]; i++) printf(",%s%d", kinds[k], (int)i);
+            }
             putchar('\n');
         }
     }
@@ -138,6 +146,13 @@ static int print_state(dump_t *d, const char *channel, const void *data, int len
             csv_dbl(m.current[j]);
             csv_dbl(m.applied[j]);
         }
+        if (m.num_strain != d->num_sensors[0] || m.num_force != d->num_sensors[1] || m.num_aux != d->num_sensors[2]) {
+            fprintf(stderr, "%s: event %" PRId64 " on %s: sensor counts changed\n", PROGRAM, d->eventnum, channel);
+            rc = -1;
+        }
+        for (int32_t i = 0; rc == 0 && i < m.num_strain; i++) csv_dbl(m.strain[i]);
+        for (int32_t i = 0; rc == 0 && i < m.num_force; i++) csv_dbl(m.force[i]);
+        for (int32_t i = 0; rc == 0 && i < m.num_aux; i++) csv_dbl(m.aux[i]);
         putchar('\n');
     }
     rig_state_t_decode_cleanup(&m);

@@ -233,8 +233,8 @@ static const config_field_t fields[] = {
     NUM("model.actuator.continuous_torque", continuous_torque, POS, 1e6, NULL),
     NUM("model.initial.gamma", initial_gamma, -1e3, 1e3, "0"),
     NUM("model.initial.delta", initial_delta, -1e3, 1e3, "0"),
-    NUM("model.operating_force.x_f", operating_force[0], -1e4, 1e4, "0"),
-    NUM("model.operating_force.z_f", operating_force[1], -1e4, 1e4, "0"),
+    NUM("model.operating_force.x_f", operating_force[0], -1e4, 1e4, NULL),
+    NUM("model.operating_force.z_f", operating_force[1], -1e4, 1e4, NULL),
 };
 
 const config_field_t *exo2_config_fields(size_t *n)

@@ -17,6 +17,7 @@ static const entry_t entries[] = {
     ENTRY(exo2),
     ENTRY(twolink),
     ENTRY(penducobot),
+    ENTRY(flexarm),
 };
 #define NUM_ENTRIES (sizeof entries / sizeof entries[0])
 

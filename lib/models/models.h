@@ -6,6 +6,7 @@
 #include "config.h"
 #include "dcaxis.h"
 #include "exo2.h"
+#include "flexarm.h"
 #include "model.h"
 #include "penducobot.h"
 #include "probe.h"
@@ -19,6 +20,7 @@ typedef struct {
         exo2_params_t exo2;
         twolink_params_t twolink;
         penducobot_params_t penducobot;
+        flexarm_params_t flexarm;
     } p;
 } rig_model_t;
 

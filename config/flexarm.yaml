@@ -1,0 +1,59 @@
+# Single flexible link: hub motor, Euler-Bernoulli beam, payload at the tip (Saad 2003, thesis
+# Polytechnique Montreal; digest ../shared/reference/flexarm.md; model lib/models/flexarm.h).
+# SI units. Values are TAB 7.1 ("Parametres pour le controle", chapters 7-8) unless marked
+# [assumption] (not in the thesis). Only the model: section; the rest of the rig file is
+# written elsewhere.
+rig:
+  name: flexarm
+  model: flexarm                  # lib/models/flexarm.h
+  period_us: 1000
+
+model:
+  hub:
+    inertia: 0.01                 # I_m, motor inertia at the hub, kg m^2 (TAB 7.1)
+    friction: 0.05                # b_m, viscous friction, N m s/rad (TAB 7.1)
+  beam:
+    length: 1.1                   # L, m (TAB 7.1)
+    mass_per_length: 0.624        # rho, kg/m (TAB 7.1)
+    bending_stiffness: 12.85      # EI_z, N m^2 (TAB 7.1)
+    damping: 0.001                # kappa_e, Kelvin-Voigt, s: B_ff = kappa_e K_ff (TAB 7.1, (3.18))
+    thickness: 3.1e-3             # t, m [assumption] a 3.1 mm strip fits rho and EI (digest §1.4);
+                                  #   scales the gauges' strain eps = (t/2) v''
+  payload:
+    mass: 0.31                    # M_c, kg (TAB 7.1)
+    inertia: 0.0037               # I_c about its centre of mass, kg m^2 (TAB 7.1)
+    offset: 0.0                   # r_c, centre of mass beyond the tip, m [assumption] not in
+                                  #   TAB 7.1; r_c = 0 reproduces the thesis's numbers
+  plane: horizontal               # g = 0 (chapter 7); vertical: g = 9.81, theta = 0 hangs down
+  dynamics: nonlinear             # (3.20)-(3.22) with the full M(q); reduced = (8.1); linear = (7.1)
+  shapes: cp                      # clamped-payload eigenfunctions, as in the chapter-7 control
+                                  #   model; cs-c (splines on curvatures) is the thesis's
+                                  #   modelling recommendation (then modes = elements + 1)
+  mesh: uniform                   # cs-c only: uniform L/n, or nested (TAB 5.2)
+  modes: 3                        # nu, flexible coordinates (§7.5: 3 clamped-payload modes);
+                                  #   alpha_c = 0.8804 for this model (flexarm_alpha_critical)
+  gauges: 2                       # strain gauges used [assumption] none in the thesis
+  gauge1:
+    position: 0.05                # x from the hub, m [assumption] near the root (max curvature)
+  gauge2:
+    position: 0.55                # x, m [assumption] mid-span
+  initial_angle: 0.0              # theta at t = 0, rad [assumption]
+
+plant:
+  watchdog_us: 5000
+  lockstep_resend_us: 100000
+  duration_s: 0
+  rtol: 1.0e-8
+  atol: 1.0e-10
+
+controller:                       # placeholder cascade until the alpha-output law (issue 4)
+  position:
+    kp: 10.0
+    limit: 5.0
+  speed:
+    kp: 1.0
+    limit: 10.0
+  start_enabled: false
+
+teleop:
+  rate_hz: 100

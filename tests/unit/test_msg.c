@@ -26,7 +26,7 @@ static msg_state_t sample_state(void)
 {
     msg_state_t s = { .utime = 1700000000123456, .seq = 42, .backend = RIG_STATE_T_BACKEND_SIM,
                       .num_joints = 2, .applied_mode = RIG_COMMAND_T_MODE_VOLTAGE,
-                      .num_strain = 3, .num_force = 1, .command_seq = 41,
+                      .num_strain = 3, .num_force = 1, .num_aux = 2, .command_seq = 41,
                       .fault = RIG_STATE_T_FAULT_COMMAND_STALE };
     strcpy(s.joint_name[0], "R1");
     strcpy(s.joint_name[1], "joint_two_name"); /* 14 chars + NUL: near the capacity */
@@ -36,6 +36,8 @@ static msg_state_t sample_state(void)
     }
     for (int i = 0; i < 3; i++) s.strain[i] = 1e-6 * i;
     s.force[0] = -9.81;
+    s.aux[0] = 0.25;
+    s.aux[1] = -1e-3;
     return s;
 }
 
@@ -62,6 +64,7 @@ static void state_round_trip_memq(void **unused)
     assert_true(received.applied[1] == 23.0);
     assert_int_equal(received.num_strain, 3);
     assert_true(received.strain[2] == 2e-6 && received.force[0] == -9.81);
+    assert_true(received.num_aux == 2 && received.aux[0] == 0.25 && received.aux[1] == -1e-3);
     assert_int_equal(received.command_seq, 41);
     assert_int_equal(received.fault, RIG_STATE_T_FAULT_COMMAND_STALE);
     rig_state_t_decode_cleanup(&received);

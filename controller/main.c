@@ -5,7 +5,7 @@
 #include <stdio.h>
 #include <string.h>
 #include "bus.h"
-#include "cascade.h"
+#include "law.h"
 #include "cli.h"
 #include "modes.h"
 #include "msg.h"
@@ -25,9 +25,9 @@ typedef struct {
          ch_operator[BUS_CHANNEL_LEN], ch_status[BUS_CHANNEL_LEN];
 
     modes_t modes;
-    cascade_t cascade;
+    law_t law;
     targets_t targets;
-    double hold_position;         /* reference while no target is in effect */
+    double hold_position[MSG_MAX_JOINTS];   /* reference while no target is in effect */
 
     bool state_pending;
     msg_state_t state;
@@ -40,7 +40,7 @@ typedef struct {
     uint8_t buf[MSG_MAX_BYTES];
     int buf_len;
     int64_t next_status_utime, status_seq;
-    uint8_t status_buf[512];
+    uint8_t status_buf[2048];
     int64_t waiting_since_us;     /* lockstep: waiting for a promised target since (monotonic) */
 
     int64_t rejected_state, rejected_target, rejected_operator, missed_states, missed_deadlines;
@@ -75,10 +75,10 @@ static void enable(controller_t *c)
         c->rejected_operator++;
         return;
     }
-    /* bumpless: hold where the axis is, loops start from zero output */
-    c->hold_position = c->state.position[0];
+    /* bumpless: hold where the axes are, loops start from zero output */
+    for (int j = 0; j < c->law.nq; j++) c->hold_position[j] = c->state.position[j];
     targets_forget_due(&c->targets, c->state.utime);
-    cascade_enable(&c->cascade, c->state.position[0], c->state.velocity[0]);
+    law_enable(&c->law, &c->state);
 }
 
 static void on_operator(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
@@ -94,7 +94,7 @@ static void on_operator(const lcm_recv_buf_t *rbuf, const char *channel, void *u
     case RIG_OPERATOR_T_ACTION_DISABLE: modes_handle(&c->modes, MODES_DISABLE, 0); break;
     case RIG_OPERATOR_T_ACTION_ESTOP: modes_handle(&c->modes, MODES_ESTOP, 0); break;
     case RIG_OPERATOR_T_ACTION_RESET: modes_handle(&c->modes, MODES_RESET, 0); break;
-    default: c->rejected_operator++;   /* one law on this rig: nothing to select */
+    default: c->rejected_operator++;   /* one law per rig for now: nothing to select */
     }
     rig_operator_t_decode_cleanup(&op);
 }
@@ -103,22 +103,26 @@ static void publish_status(controller_t *c)
 {
     timing_summary_t l = timing_summary(&c->lateness), k = timing_summary(&c->compute);
     rig_status_t s = {
-        .utime = c->last_utime, .seq = c->status_seq++, .mode = c->modes.mode, .law = "cascade",
+        .utime = c->last_utime, .seq = c->status_seq++, .mode = c->modes.mode, .law = (char *)c->law.name,
         .fault = c->modes.fault, .last_state_seq = c->last_seq,
         .rejected_state = c->rejected_state, .rejected_target = c->rejected_target,
         .rejected_operator = c->rejected_operator, .missed_states = c->missed_states,
         .lateness = { l.count, (int32_t)l.p50, (int32_t)l.p99, (int32_t)l.p999, (int32_t)l.max },
         .compute = { k.count, (int32_t)k.p50, (int32_t)k.p99, (int32_t)k.p999, (int32_t)k.max },
         .missed_deadlines = c->missed_deadlines,
+        .num_values = c->law.num_values, .value_name = (char **)c->law.value_name, .value = c->law.value,
     };
     /* encode into our own buffer: the generated _publish allocates one per call */
     int n = rig_status_t_encode(c->status_buf, 0, sizeof c->status_buf, &s);
     if (n > 0) lcm_publish(c->lcm, c->ch_status, c->status_buf, n);
 }
 
-static bool state_valid(const msg_state_t *s)
+static bool state_valid(const controller_t *c, const msg_state_t *s)
 {
-    return s->num_joints == 1 && isfinite(s->position[0]) && isfinite(s->velocity[0]);
+    if (s->num_joints != c->law.nq) return false;
+    for (int j = 0; j < s->num_joints; j++)
+        if (!isfinite(s->position[j]) || !isfinite(s->velocity[j])) return false;
+    return true;
 }
 
 /* The plant faults the controller reacts to; a stale command (the plant waiting for us at
@@ -143,7 +147,7 @@ static void step(controller_t *c)
         lcm_publish(c->lcm, c->ch_command, c->buf, c->buf_len);
         return;
     }
-    if (!state_valid(s)) {
+    if (!state_valid(c, s)) {
         c->rejected_state++;
         modes_handle(&c->modes, MODES_FAULT, RIG_STATUS_T_FAULT_STATE_INVALID);
         return;
@@ -159,12 +163,15 @@ static void step(controller_t *c)
 
     const msg_joint_target_t *t = targets_at(&c->targets, s->utime);
     c->command.mode = RIG_COMMAND_T_MODE_DISABLED;
-    c->command.value[0] = 0;
+    for (int j = 0; j < c->law.nu; j++) c->command.value[j] = 0;
     if (modes_enabled(&c->modes)) {
-        double q_ref = t ? t->position[0] : c->hold_position;
-        double qdot_ff = t ? t->velocity[0] : NAN;
-        c->command.mode = RIG_COMMAND_T_MODE_VOLTAGE;
-        c->command.value[0] = cascade_step(&c->cascade, dt_us, q_ref, qdot_ff, s->position[0], s->velocity[0]);
+        double q_ref[MSG_MAX_JOINTS], qd_ref[MSG_MAX_JOINTS];
+        for (int j = 0; j < c->law.nq; j++) {
+            q_ref[j] = t ? t->position[j] : c->hold_position[j];
+            qd_ref[j] = t ? t->velocity[j] : NAN;
+        }
+        c->command.mode = c->law.mode;
+        law_step(&c->law, dt_us, s, q_ref, qd_ref, c->command.value);
     }
     c->command.utime = s->utime;
     c->command.state_seq = s->seq;
@@ -238,17 +245,15 @@ int main(int argc, char **argv)
 
     cli_ready(&c.cli, &spec);
     modes_init(&c.modes);
-    if (strcmp(c.cfg.model.model.kind, "dcaxis") != 0) {   /* the other laws come with issue 4 */
-        fprintf(stderr, "rig-controller: %s: rig.model = %s: the cascade law drives a dcaxis model only\n",
-                c.cli.config_path, c.cfg.model.model.kind);
+    char err[CONFIG_ERROR_LEN];
+    if (law_init(&c.law, &c.cfg, c.cli.config_path, c.cli.sets, (size_t)c.cli.num_sets, err)) {
+        fprintf(stderr, "rig-controller: %s\n", err);
         return 2;
     }
-    cascade_init(&c.cascade, &c.cfg.controller.position, &c.cfg.controller.speed,
-                 dcaxis_ratio(&c.cfg.model.p.dcaxis));
-    targets_init(&c.targets, 1);
+    targets_init(&c.targets, c.law.nq);
     timing_init(&c.lateness);
     timing_init(&c.compute);
-    c.command.num_joints = 1;
+    c.command.num_joints = c.law.nu;
     c.last_seq = -1;
 
     /* In lockstep a slow plant (a loaded machine) is not a danger, a dead one is: allow it as

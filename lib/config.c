@@ -217,12 +217,22 @@ static const char *store(void *target, const config_field_t *fl, const char *val
 /* Which keys a load checks: all (no section), those under SECTION, or all but those. */
 typedef struct { const char *section; bool except; } scope_t;
 
+static bool under(const char *key, const char *section, size_t n)
+{
+    return strncmp(key, section, n) == 0 && key[n] == '.';
+}
+
+/* SECTION may list several, comma-separated ("model,law"). */
 static bool in_scope(const char *key, scope_t scope)
 {
     if (!scope.section) return true;
-    size_t n = strlen(scope.section);
-    bool under = strncmp(key, scope.section, n) == 0 && key[n] == '.';
-    return under != scope.except;
+    bool in_any = false;
+    for (const char *s = scope.section; *s;) {
+        size_t n = strcspn(s, ",");
+        in_any |= under(key, s, n);
+        s += n + (s[n] == ',');
+    }
+    return in_any != scope.except;
 }
 
 static int load(void *target, const config_field_t *fields, size_t num_fields, const char *path,

@@ -33,7 +33,7 @@ int config_load(void *target, const config_field_t *fields, size_t num_fields, c
 int config_load_section(void *target, const config_field_t *fields, size_t num_fields,
                         const char *path, const char *section, const char *const *overrides,
                         size_t num_overrides, char err[CONFIG_ERROR_LEN]);
-/* ... and for every key but those under SECTION. */
+/* ... and for every key but those under SECTION (which may list several: "model,law"). */
 int config_load_except(void *target, const config_field_t *fields, size_t num_fields,
                        const char *path, const char *section, const char *const *overrides,
                        size_t num_overrides, char err[CONFIG_ERROR_LEN]);

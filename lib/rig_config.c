@@ -39,6 +39,7 @@ static const config_field_t rig_fields[] = {
     INT("controller.state_timeout_us", controller.state_timeout_us, 1000, 60000000, "50000"),
     INT("controller.status_period_us", controller.status_period_us, 1000, 10000000, "20000"),
     BOOL("controller.start_enabled", controller.start_enabled, "false"),
+    STR("controller.law", controller.law, "cascade"),
     INT("controller.lockstep_wait_us", controller.lockstep_wait_us, 1000, 60000000, "1000000"),
 
     NUM("teleop.rate_hz", teleop.rate_hz, 0.1, 10000, "100"),
@@ -70,7 +71,7 @@ int rig_config_load(rig_config_t *cfg, const char *path, const char *const *over
                     size_t num_overrides, char err[CONFIG_ERROR_LEN])
 {
     memset(cfg, 0, sizeof *cfg);
-    if (config_load_except(cfg, rig_fields, sizeof rig_fields / sizeof rig_fields[0], path, "model",
+    if (config_load_except(cfg, rig_fields, sizeof rig_fields / sizeof rig_fields[0], path, "model,law",
                            overrides, num_overrides, err) ||
         models_load(&cfg->model, cfg->model_kind, path, overrides, num_overrides, err))
         return -1;

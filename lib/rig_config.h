@@ -31,6 +31,7 @@ typedef struct {
         int64_t state_timeout_us;     /* no state for this long while enabled: FAULT */
         int64_t status_period_us;     /* RIG_STATUS period, state time base */
         bool    start_enabled;        /* enable at start-up, as if an operator had */
+        char    law[24];              /* controller/law.h: cascade, stiffness, ... */
         int64_t lockstep_wait_us;     /* lockstep: longest wait for a promised target (wall) */
     } controller;
 

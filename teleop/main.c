@@ -5,6 +5,7 @@
  * holds it when the state of that time arrives. The clock is the plant's state time in
  * lockstep (the script starts at the first state seen) and the wall clock in real time. */
 #include <math.h>
+#include <stdbool.h>
 #include <stdio.h>
 #include <string.h>
 #include <time.h>
@@ -74,10 +75,15 @@ int main(int argc, char **argv)
     if (!path[0]) { fprintf(stderr, "rig-teleop: no script: pass --script FILE or set teleop.script\n"); return 2; }
     char err[512];
     if (script_load(&t.script, path, err, sizeof err)) { fprintf(stderr, "rig-teleop: %s\n", err); return 2; }
-    const char *joint = t.cfg.model.model.joint_name[0];
-    if (t.script.num_columns != 1 || strcmp(t.script.names[0], joint) != 0) {
-        fprintf(stderr, "rig-teleop: %s: columns must be 'time,%s' for rig %s (found %d joint columns, first '%s')\n",
-                path, joint, t.cfg.name, t.script.num_columns, t.script.names[0]);
+    /* the script's columns are the rig's joints, in order */
+    const model_t *m = &t.cfg.model.model;
+    bool match = t.script.num_columns == m->nq;
+    for (int j = 0; match && j < m->nq; j++) match = !strcmp(t.script.names[j], m->joint_name[j]);
+    if (!match) {
+        char want[128] = "time";
+        for (int j = 0; j < m->nq; j++) snprintf(want + strlen(want), sizeof want - strlen(want), ",%s", m->joint_name[j]);
+        fprintf(stderr, "rig-teleop: %s: columns must be '%s' for rig %s (found %d joint columns, first '%s')\n",
+                path, want, t.cfg.name, t.script.num_columns, t.script.names[0]);
         return 2;
     }
 
@@ -87,8 +93,8 @@ int main(int argc, char **argv)
     lcm_subscription_set_queue_capacity(lcm_subscribe(t.lcm, t.ch_state, on_state, &t), 1);
 
     cli_ready(&t.cli, &spec);
-    t.target.num_joints = 1;
-    t.target.velocity[0] = NAN;
+    t.target.num_joints = m->nq;
+    for (int j = 0; j < m->nq; j++) t.target.velocity[j] = NAN;
     t.start_us = -1;
     /* the last sample is the script's end itself, so a script ends exactly where it says */
     t.end_sample = (int64_t)ceil((double)script_end_us(&t.script) * t.cfg.teleop.rate_hz / 1e6);

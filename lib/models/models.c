@@ -61,3 +61,10 @@ void models_print(FILE *out, const rig_model_t *rm)
     const config_field_t *fields = e->fields(&n);
     config_print(out, (const char *)rm + e->offset, fields, n);
 }
+
+double models_motor_ratio(const rig_model_t *rm, int j)
+{
+    if (!strcmp(rm->model.kind, "dcaxis")) return dcaxis_ratio(&rm->p.dcaxis);
+    if (!strcmp(rm->model.kind, "probe")) return probe_ratio(&rm->p.probe, j);
+    return 1;
+}

@@ -1,0 +1,84 @@
+#include "law.h"
+#include <math.h>
+#include <stdio.h>
+#include <string.h>
+
+static int need_model(const rig_config_t *cfg, const char *path, const char *law, const char *kind,
+                      char err[CONFIG_ERROR_LEN])
+{
+    if (!strcmp(cfg->model.model.kind, kind)) return 0;
+    snprintf(err, CONFIG_ERROR_LEN, "%s: controller.law = %s: needs rig.model = %s (it is %s)", path, law,
+             kind, cfg->model.model.kind);
+    return -1;
+}
+
+int law_init(law_t *law, const rig_config_t *cfg, const char *path, const char *const *sets,
+             size_t num_sets, char err[CONFIG_ERROR_LEN])
+{
+    memset(law, 0, sizeof *law);
+    const model_t *m = &cfg->model.model;
+    law->nq = m->nq;
+    law->nu = m->nu;
+    law->mode = m->actuation;
+    const char *name = cfg->controller.law;
+    if (!strcmp(name, "cascade")) {
+        /* its gains live in controller.position/speed: a law: section would be a mistake */
+        if (config_load_section(NULL, NULL, 0, path, "law", sets, num_sets, err)) return -1;
+        law->kind = LAW_CASCADE;
+        law->name = "cascade";
+        for (int j = 0; j < m->nu; j++)
+            cascade_init(&law->u.axis[j], &cfg->controller.position, &cfg->controller.speed,
+                         models_motor_ratio(&cfg->model, j));
+        return 0;
+    }
+    if (!strcmp(name, "stiffness")) {
+        if (need_model(cfg, path, name, "exo2", err)) return -1;
+        size_t n;
+        const config_field_t *fields = stiffness_config_fields(&n);
+        stiffness_params_t p;
+        if (config_load_section(&p, fields, n, path, "law", sets, num_sets, err)) return -1;
+        char why[256];
+        if (stiffness_init(&law->u.stiffness, &p, &cfg->model.p.exo2, why, sizeof why)) {
+            snprintf(err, CONFIG_ERROR_LEN, "%s: %s", path, why);
+            return -1;
+        }
+        law->kind = LAW_STIFFNESS;
+        law->name = "stiffness";
+        law->num_values = 4;
+        law->value_name[0] = "time_above_continuous_s";
+        law->value_name[1] = "peak_torque";
+        law->value_name[2] = "omega_gamma";
+        law->value_name[3] = "omega_delta";
+        return 0;
+    }
+    snprintf(err, CONFIG_ERROR_LEN, "%s: controller.law = %s: unknown law (known: cascade stiffness)", path, name);
+    return -1;
+}
+
+void law_enable(law_t *law, const msg_state_t *s)
+{
+    if (law->kind == LAW_CASCADE)
+        for (int j = 0; j < law->nu; j++) cascade_enable(&law->u.axis[j], s->position[j], s->velocity[j]);
+    /* the stiffness law has no internal state: its first step is bumpless by construction */
+}
+
+void law_step(law_t *law, int64_t dt_us, const msg_state_t *s, const double *q_ref,
+              const double *qd_ref, double *u)
+{
+    switch (law->kind) {
+    case LAW_CASCADE:
+        for (int j = 0; j < law->nu; j++)
+            u[j] = cascade_step(&law->u.axis[j], dt_us, q_ref[j], qd_ref[j], s->position[j], s->velocity[j]);
+        break;
+    case LAW_STIFFNESS: {
+        stiffness_t *st = &law->u.stiffness;
+        double qd[2] = { isfinite(qd_ref[0]) ? qd_ref[0] : 0, isfinite(qd_ref[1]) ? qd_ref[1] : 0 };
+        stiffness_step(st, dt_us, s->position, s->velocity, q_ref, qd, u);
+        law->value[0] = st->time_above_s;
+        law->value[1] = st->peak_torque;
+        law->value[2] = st->omega[0];
+        law->value[3] = st->omega[1];
+        break;
+    }
+    }
+}

@@ -1,0 +1,41 @@
+/* law.h - the controller's laws behind one dispatcher: the rig file's controller.law picks
+ * one, its `law:` section holds its parameters (the cascade's gains stay in
+ * controller.position/speed). Every law: init from the config, enable (bumpless, from the
+ * measured state), step once per state with time injected; no allocation per step. */
+#ifndef HILRIG_LAW_H
+#define HILRIG_LAW_H
+
+#include <stdint.h>
+#include "cascade.h"
+#include "msg.h"
+#include "rig_config.h"
+#include "stiffness.h"
+
+#define LAW_MAX_VALUES 8
+
+typedef enum { LAW_CASCADE, LAW_STIFFNESS } law_kind_t;
+
+typedef struct {
+    law_kind_t kind;
+    const char *name;
+    int nq, nu;                       /* joints measured, actuators driven */
+    int8_t mode;                      /* rig_command_t MODE_* of its output */
+    union {
+        cascade_t axis[MSG_MAX_JOINTS];
+        stiffness_t stiffness;
+    } u;
+    /* what RIG_STATUS reports of the law */
+    int num_values;
+    const char *value_name[LAW_MAX_VALUES];
+    double value[LAW_MAX_VALUES];
+} law_t;
+
+/* Returns 0, or -1 with a one-line message naming the file, the key and the value. */
+int  law_init(law_t *law, const rig_config_t *cfg, const char *path, const char *const *sets,
+              size_t num_sets, char err[CONFIG_ERROR_LEN]);
+void law_enable(law_t *law, const msg_state_t *s);
+/* U[nu] from the state and the references (Q_REF, QD_REF[nq]; QD_REF NaN = none). */
+void law_step(law_t *law, int64_t dt_us, const msg_state_t *s, const double *q_ref,
+              const double *qd_ref, double *u);
+
+#endif

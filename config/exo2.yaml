@@ -43,14 +43,23 @@ plant:
   atol: 1.0e-10
   scenario: scenarios/exo2-force-step.csv   # the seed's case (a): Z_F step of -1 N at t0 = 1 s
 
-controller:                       # placeholder cascade until the computed-torque law (issue 4)
-  position:
+controller:
+  law: stiffness                  # controller/stiffness.h: computed torque + designed stiffness
+  position:                       # (the cascade's gains: unused by this law, required by the file)
     kp: 10.0
     limit: 5.0
   speed:
     kp: 10.0
     limit: 200.0
   start_enabled: false
+
+law:
+  stiffness:                      # seed requirement 1.2: |dZ_F/dgamma| = K1, |dZ_F/ddelta| = K2
+    k1: 500.0                     # N/rad
+    k2: 500.0                     # N/rad
+    damping: 0.7                  # xi of both responses (seed Q9)
+    gamma0: 0.6                   # the operating point q0 of the seed's Q6, rad: the reference
+    delta0: 0.7                   # while no target is in effect
 
 teleop:
   rate_hz: 100

@@ -9,6 +9,8 @@ static const config_field_t fields[] = {
     { "law.stiffness.k1", CONFIG_DOUBLE, offsetof(stiffness_params_t, stiffness[0]), 0, 1, 1e6, "500" },
     { "law.stiffness.k2", CONFIG_DOUBLE, offsetof(stiffness_params_t, stiffness[1]), 0, 1, 1e6, "500" },
     { "law.stiffness.damping", CONFIG_DOUBLE, offsetof(stiffness_params_t, damping), 0, 0.05, 5, "0.7" },
+    { "law.stiffness.gamma0", CONFIG_DOUBLE, offsetof(stiffness_params_t, posture[0]), 0, -10, 10, NULL },
+    { "law.stiffness.delta0", CONFIG_DOUBLE, offsetof(stiffness_params_t, posture[1]), 0, -10, 10, NULL },
 };
 
 const config_field_t *stiffness_config_fields(size_t *n)
@@ -23,8 +25,8 @@ int stiffness_init(stiffness_t *law, const stiffness_params_t *p, const exo2_par
     memset(law, 0, sizeof *law);
     law->model = model;
     law->p = *p;
-    law->q0[0] = model->initial_gamma;
-    law->q0[1] = model->initial_delta;
+    law->q0[0] = p->posture[0];
+    law->q0[1] = p->posture[1];
     law->f0[0] = model->operating_force[0];
     law->f0[1] = model->operating_force[1];
     exo2_linear_t lin;

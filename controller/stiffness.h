@@ -7,7 +7,8 @@
  *   Kp = A~ + diag(w1^2, w2^2), Kv = diag(2 xi w1, 2 xi w2), w_i^2 = K_i |H~_i,z|
  * makes gamma1/Z_F and delta1/Z_F decoupled second-order responses whose static gains are
  * 1/K1, 1/K2 (|dZ_F/dgamma| = K1): the bandwidth follows from the stiffness (seed Q9).
- * U0 = -N(q0, F0) holds the operating point under its nominal force. Torques saturate at the
+ * U0 = -N(q0, F0) holds the operating point q0 (law.stiffness.gamma0/delta0) under its nominal
+ * force F0 (model.operating_force), and q0 is the reference while no target is in effect. Torques saturate at the
  * transient limit; time above the continuous limit is counted. */
 #ifndef HILRIG_STIFFNESS_H
 #define HILRIG_STIFFNESS_H
@@ -19,6 +20,7 @@
 typedef struct {
     double stiffness[2];      /* K1, K2: |dZ_F/dgamma|, |dZ_F/ddelta|, N/rad */
     double damping;           /* xi of both responses */
+    double posture[2];        /* q0 = (gamma0, delta0): the operating point, rad */
 } stiffness_params_t;
 
 typedef struct {
@@ -30,7 +32,7 @@ typedef struct {
 } stiffness_t;
 
 const config_field_t *stiffness_config_fields(size_t *n);
-/* Designs Kp, Kv at the model's operating point (model.initial, model.operating_force). */
+/* Designs Kp, Kv at the operating point (P->posture, model.operating_force). */
 int  stiffness_init(stiffness_t *law, const stiffness_params_t *p, const exo2_params_t *model,
                     char *err, int errlen);
 /* One tick: torques C_a[2] (saturated) from the measured q, qd and the references. */

@@ -4,7 +4,7 @@
 # every child that failed and exits non-zero if one did.
 #
 #   scripts/launch.sh RIG [--lockstep] [--rt] [--out DIR] [--lcm-url URL] [--duration S]
-#                         [--set KEY=VALUE]... [--no-teleop] [--no-logger]
+#                         [--set KEY=VALUE]... [--scenario FILE.yaml] [--no-teleop] [--no-logger]
 # RIG is a name in config/ (probe) or a path to a YAML file. Logs go to DIR (default
 # build/run/RIG, or ./hilrig-run/RIG when installed): log.lcm, one NAME.log per process, and
 # plant.json / controller.json (timing, and the plant's digest of every state it published).
@@ -37,6 +37,7 @@ while [ $# -gt 0 ]; do
     --lcm-url) url=$2; shift ;;
     --duration) common+=(--set "plant.duration_s=$2"); shift ;;
     --set) common+=(--set "$2"); shift ;;
+    --scenario) common+=(--scenario "$2"); shift ;;
     --no-teleop) teleop=0 ;;
     --no-logger) logger=0 ;;
     -h|--help) usage 0 ;;

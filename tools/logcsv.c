@@ -221,8 +221,11 @@ static int print_status(dump_t *d, const char *channel, const void *data, int le
         d->num_joints = 0;      /* no joint columns; marks the header as printed */
         fputs("utime,seq,mode,law,fault,last_state_seq,rejected_state,rejected_target,"
               "rejected_operator,missed_states,lateness_p50,lateness_p99,lateness_p999,"
-              "lateness_max,compute_p50,compute_p99,compute_p999,compute_max,missed_deadlines\n",
+              "lateness_max,compute_p50,compute_p99,compute_p999,compute_max,missed_deadlines",
               stdout);
+        for (int32_t i = 0; i < m.num_values; i++) printf(",%s", m.value_name[i]);   /* the law's own */
+        putchar('\n');
+        d->num_sensors[0] = m.num_values;
     }
     printf("%" PRId64, m.utime);
     csv_int(m.seq);
@@ -243,6 +246,7 @@ static int print_status(dump_t *d, const char *channel, const void *data, int le
         csv_int(t[i]->max);
     }
     csv_int(m.missed_deadlines);
+    for (int32_t i = 0; i < m.num_values && i < d->num_sensors[0]; i++) csv_dbl(m.value[i]);
     putchar('\n');
     rig_status_t_decode_cleanup(&m);
     return 0;

@@ -11,3 +11,16 @@ check() { local what=$1; shift; if "$@"; then ok "$what"; else notok "$what"; fi
 bus_url() { echo "udpm://239.255.76.67:$1?ttl=0"; }
 workdir() { local d=$here/build/tests/work/$1; rm -rf "$d"; mkdir -p "$d"; echo "$d"; }
 finish() { exit $((fails > 0)); }
+# launch_complete OUT ARGS...: scripts/launch.sh ARGS --out OUT, again (up to 3 times) while
+# its log misses states. lcm-logger is one more UDP subscriber and can drop a burst on a loaded
+# machine; the tests that read trajectories need the whole of one. Says how many tries it took.
+launch_complete() {
+  local out=$1 try missing; shift
+  for try in 1 2 3; do
+    bash "$here/scripts/launch.sh" "$@" --out "$out" || return 1
+    missing=$("$bin/rig-logcsv" "$out/log.lcm" RIG_STATE | awk -F, 'NR > 2 && $2 != p && $2 != p + 1 { g += $2 - p - 1 } { p = $2 } END { print g + 0 }')
+    [ "$missing" = 0 ] && { [ $try -gt 1 ] && echo "# $out: complete log on try $try"; return 0; }
+    echo "# $out: the logger missed $missing states; running again"
+  done
+  return 1
+}

@@ -1,0 +1,77 @@
+/* The cascade's anti-windup on the probe axis model, with an integral action in the position
+ * loop (ki > 0) and a 3 rad/s speed limit: a 90 degree step keeps the position loop saturated
+ * for half a second. With conditional integration the axis arrives without an overshoot
+ * blow-up; the same loops written here with naive integrators (the reference) wind up and
+ * overshoot by tens of percent. Plant: CVODE on the DC-axis model (lib/sim.h). */
+#include <stdarg.h>
+#include <stddef.h>
+#include <setjmp.h>
+#include <stdint.h>
+#include <cmocka.h>
+#include <math.h>
+#include <stdbool.h>
+#include <string.h>
+#include "cascade.h"
+#include "models.h"
+#include "sim.h"
+
+static rig_model_t rm;
+static const pid_gains_t position = { 55.0, 300.0, 0, 100, 3.0 }, speed = { 0.551, 4.0, 0, 0, 24.0 };
+static const double step = 90 * M_PI / 180;
+
+/* A naive PI: the integral keeps growing while the output is clamped. */
+static double naive_pi(const pid_gains_t *g, double *integral, double e)
+{
+    *integral += g->ki * 1e-3 * e;
+    double u = g->kp * e + *integral;
+    return u > g->limit ? g->limit : u < -g->limit ? -g->limit : u;
+}
+
+/* Runs 1.5 s; returns the overshoot in % of the step, and the time at the limit in *SATURATED_S. */
+static double run(bool anti_windup, double *saturated_s)
+{
+    char err[CONFIG_ERROR_LEN];
+    assert_int_equal(models_load(&rm, "dcaxis", "config/probe-r1.yaml", NULL, 0, err), 0);
+    double ratio = dcaxis_ratio(&rm.p.dcaxis);
+    sim_t *sim = sim_create(&rm.model, rm.model.x0, 1e-8, 1e-10, err, sizeof err);
+    assert_non_null(sim);
+    cascade_t c;
+    cascade_init(&c, &position, &speed, ratio);
+    cascade_enable(&c, 0, 0);
+    double naive_position = 0, naive_speed = 0, peak = 0;
+    *saturated_s = 0;
+    model_output_t out = { 0 };
+    for (int k = 0; k < 1500; k++) {
+        rm.model.output(&rm.model, sim_state(sim), NULL, NULL, &out);
+        double q = out.position[0], qd = out.velocity[0], u;
+        if (anti_windup) {
+            u = cascade_step(&c, 1000, step, NAN, q, qd);
+        } else {
+            double w_ref = naive_pi(&position, &naive_position, step - q);
+            u = naive_pi(&speed, &naive_speed, w_ref / ratio - qd / ratio);
+        }
+        if (fabs(anti_windup ? c.speed_reference : fmin(fmax(position.kp * (step - q) + naive_position, -3), 3)) >= position.limit - 1e-12)
+            *saturated_s += 1e-3;
+        assert_int_equal(sim_advance(sim, (k + 1) * 1e-3, &u, NULL, err, sizeof err), 0);
+        if (q > peak) peak = q;
+    }
+    sim_destroy(sim);
+    return (peak - step) / step * 100;
+}
+
+static void anti_windup_prevents_overshoot_blow_up(void **unused)
+{
+    double sat_aw, sat_naive;
+    double os_aw = run(true, &sat_aw), os_naive = run(false, &sat_naive);
+    print_message("90 deg step: position loop saturated %.2f s; overshoot %.2f %% with anti-windup, %.1f %% naive\n",
+                  sat_aw, os_aw, os_naive);
+    assert_true(sat_aw > 0.2);              /* the case is a long saturation */
+    assert_true(os_aw < 2.0);               /* arrives without a blow-up ... */
+    assert_true(os_naive > 10 * (os_aw > 0.1 ? os_aw : 0.1));   /* ... where the naive loop overshoots */
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = { cmocka_unit_test(anti_windup_prevents_overshoot_blow_up) };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}

@@ -113,6 +113,8 @@ $(BIN)/rig-%: $(OBJ)/tools/%.o $(LIBA) $(FLAGS_STAMP)
 # Unit tests link the process modules they test (everything but main.c) as well as lib/.
 $(OBJ)/tests/%.o: CFLAGS += -Iplant -Icontroller -Iteleop
 APP_OBJ := $(patsubst %.c,$(OBJ)/%.o,$(filter-out %/main.c,$(wildcard plant/*.c controller/*.c teleop/*.c)))
+# the allocation counter wraps the allocator
+$(BUILD)/tests/test_noalloc: LDFLAGS += -Wl,--wrap=malloc,--wrap=calloc,--wrap=realloc
 $(BUILD)/tests/%: $(OBJ)/tests/unit/%.o $(APP_OBJ) $(LIBA) $(FLAGS_STAMP)
 	@mkdir -p $(@D)
 	$(CC) $(LDFLAGS) $(filter %.o %.a,$^) $(shell pkg-config --libs cmocka) $(LDLIBS) -o $@

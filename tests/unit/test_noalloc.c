@@ -1,0 +1,90 @@
+/* Nothing on the 1 kHz path allocates: this binary wraps malloc, calloc and realloc (linked with
+ * -Wl,--wrap, see the Makefile) and counts the calls made during 10 000 ticks of every law and
+ * of every model's integration, after their set-up (which may allocate). */
+#include <stdarg.h>
+#include <stddef.h>
+#include <setjmp.h>
+#include <stdint.h>
+#include <cmocka.h>
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+#include "law.h"
+#include "sim.h"
+
+static long allocations;
+static volatile int counting;   /* volatile: GCC knows malloc reads no globals and would move the stores */
+void *__real_malloc(size_t n);
+void *__real_calloc(size_t n, size_t m);
+void *__real_realloc(void *p, size_t n);
+void *__wrap_malloc(size_t n) { allocations += counting; return __real_malloc(n); }
+void *__wrap_calloc(size_t n, size_t m) { allocations += counting; return __real_calloc(n, m); }
+void *__wrap_realloc(void *p, size_t n) { allocations += counting; return __real_realloc(p, n); }
+
+#define TICKS 10000
+
+static rig_config_t cfg;
+
+static void load(const char *path)
+{
+    char err[CONFIG_ERROR_LEN];
+    if (rig_config_load(&cfg, path, NULL, 0, err)) fail_msg("%s", err);
+}
+
+/* LAW over TICKS states of its own rig, the plant integrating its model in between. */
+static long ticks_of(const char *path)
+{
+    char err[CONFIG_ERROR_LEN];
+    load(path);
+    static law_t law;
+    if (law_init(&law, &cfg, path, NULL, 0, err)) fail_msg("%s", err);
+    model_t *m = &cfg.model.model;
+    sim_t *sim = sim_create(m, m->x0, cfg.plant.rtol, cfg.plant.atol, err, sizeof err);
+    assert_non_null(sim);
+    msg_state_t s = { .num_joints = m->nq };
+    model_output_t out;
+    double q_ref[MSG_MAX_JOINTS], qd_ref[MSG_MAX_JOINTS], u[MODEL_MAX_U] = { 0 }, f[MODEL_MAX_F] = { 0 };
+    m->output(m, sim_state(sim), u, f, &out);
+    memcpy(s.position, out.position, sizeof s.position);
+    memcpy(s.velocity, out.velocity, sizeof s.velocity);
+    law_enable(&law, &s);
+    for (int j = 0; j < m->nq; j++) { q_ref[j] = s.position[j] + 0.01; qd_ref[j] = NAN; }
+
+    allocations = 0;
+    counting = 1;
+    for (int k = 0; k < TICKS; k++) {
+        law_step(&law, 1000, &s, q_ref, qd_ref, u);
+        if (m->saturate) m->saturate(m, u, u);
+        if (sim_advance(sim, (k + 1) * 1e-3, u, f, err, sizeof err)) break;
+        m->output(m, sim_state(sim), u, f, &out);
+        memcpy(s.position, out.position, sizeof s.position);
+        memcpy(s.velocity, out.velocity, sizeof s.velocity);
+    }
+    counting = 0;
+    sim_destroy(sim);
+    return allocations;
+}
+
+static void every_law_and_model(void **unused)
+{
+    static const char *const rigs[] = { "config/probe-r1.yaml", "config/probe.yaml", "config/exo2.yaml",
+                                        "config/flexarm.yaml", "config/twolink.yaml", "config/penducobot.yaml" };
+    for (size_t i = 0; i < sizeof rigs / sizeof rigs[0]; i++) {
+        long n = ticks_of(rigs[i]);
+        print_message("%s (%s, law %s): %ld allocations in %d ticks\n", rigs[i], cfg.model.model.kind,
+                      cfg.controller.law, n, TICKS);
+        assert_int_equal(n, 0);
+    }
+    /* the counter itself works */
+    counting = 1;
+    void *volatile probe = malloc(8);   /* volatile: the compiler may not elide the pair */
+    free(probe);
+    counting = 0;
+    assert_int_equal(allocations, 1);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = { cmocka_unit_test(every_law_and_model) };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}

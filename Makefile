@@ -112,6 +112,12 @@ $(BIN)/rig-%: $(OBJ)/tools/%.o $(LIBA) $(FLAGS_STAMP)
 
 # Unit tests link the process modules they test (everything but main.c) as well as lib/.
 $(OBJ)/tests/%.o: CFLAGS += -Iplant -Icontroller -Iteleop
+# rig-lawbench times the controller's laws off the bus: it links them
+CONTROLLER_OBJ := $(patsubst %.c,$(OBJ)/%.o,$(filter-out %/main.c,$(wildcard controller/*.c)))
+$(OBJ)/tools/lawbench.o: CFLAGS += -Icontroller
+$(BIN)/rig-lawbench: $(OBJ)/tools/lawbench.o $(CONTROLLER_OBJ) $(LIBA) $(FLAGS_STAMP)
+	@mkdir -p $(@D)
+	$(CC) $(LDFLAGS) $(filter %.o %.a,$^) $(LDLIBS) -o $@
 APP_OBJ := $(patsubst %.c,$(OBJ)/%.o,$(filter-out %/main.c,$(wildcard plant/*.c controller/*.c teleop/*.c)))
 # the allocation counter wraps the allocator
 $(BUILD)/tests/test_noalloc: LDFLAGS += -Wl,--wrap=malloc,--wrap=calloc,--wrap=realloc

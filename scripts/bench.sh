@@ -344,3 +344,40 @@ with open(path, "w") as f:
     json.dump(bench, f, indent=2)
     f.write("\n")
 PY
+
+# --- (e) the control laws: compute per tick, off the bus, and instructions per tick -------------
+say "(e) control laws: time per tick (10 000 ticks) and callgrind instructions per tick..."
+laws=()
+for cfg in config/*.yaml; do
+    rig=$(basename "$cfg" .yaml)
+    "$BIN/rig-lawbench" --config "$cfg" > "$OUT/lawbench-$rig.json" 2> "$OUT/lawbench-$rig.log" || { say "note: rig-lawbench on $rig failed"; continue; }
+    ir=""
+    if command -v valgrind >/dev/null && command -v callgrind_annotate >/dev/null; then
+        timeout 120 valgrind --tool=callgrind --callgrind-out-file="$OUT/callgrind-$rig.out" --toggle-collect=law_step \
+            "$BIN/rig-lawbench" --config "$cfg" --ticks 1000 > /dev/null 2>&1 \
+          && ir=$(callgrind_annotate "$OUT/callgrind-$rig.out" 2>/dev/null | sed -n 's/^ *\([0-9,]*\) .*PROGRAM TOTALS.*/\1/p' | tr -d ,)
+    fi
+    echo "{\"file\":\"$OUT/lawbench-$rig.json\",\"instructions_1000_ticks\":${ir:-null}}" > "$OUT/callgrind-$rig.json"
+    laws+=("$rig")
+done
+python3 - "$OUT" "${laws[@]}" <<'PY'
+import json, sys
+out, rigs = sys.argv[1], sys.argv[2:]
+print()
+print("control laws, per tick           p50 ns   p99 ns   max ns   p99 share of 1 ms   instructions/tick")
+rows = []
+for rig in rigs:
+    r = json.load(open(f"{out}/lawbench-{rig}.json"))
+    ir = json.load(open(f"{out}/callgrind-{rig}.json"))["instructions_1000_ticks"]
+    r["instructions_per_tick"] = ir / 1000 if ir else None
+    rows.append(r)
+    n = r["ns"]
+    print(f"  {rig:<12} {r['law']:<12} {n['p50']:>8} {n['p99']:>8} {n['max']:>8}   {r['share_of_period']['p99']:>16.2e}   "
+          f"{r['instructions_per_tick'] if r['instructions_per_tick'] is not None else 'n/a':>10}")
+path = f"{out}/bench.json"
+bench = json.load(open(path))
+bench["laws"] = rows
+with open(path, "w") as f:
+    json.dump(bench, f, indent=2)
+    f.write("\n")
+PY

@@ -1,0 +1,79 @@
+/* rig-lawbench: the compute time of one tick of the rig's control law, off the bus: the law
+ * steps on states of the rig's own model (integrated in between, untimed), and each law_step is
+ * timed with CLOCK_MONOTONIC in ns. Prints one JSON line: p50/p99/max in ns and as a share of
+ * the period. Run it under `valgrind --tool=callgrind --toggle-collect=law_step` for the
+ * instruction count per tick (make bench does). A benchmark, not a test.
+ *   rig-lawbench --config FILE [--set KEY=VALUE ...] [--ticks N] */
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+#include "cli.h"
+#include "law.h"
+#include "sim.h"
+
+static int64_t now_ns(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (int64_t)ts.tv_sec * 1000000000 + ts.tv_nsec;
+}
+
+static int by_value(const void *a, const void *b)
+{
+    int64_t d = *(const int64_t *)a - *(const int64_t *)b;
+    return (d > 0) - (d < 0);
+}
+
+int main(int argc, char **argv)
+{
+    static rig_config_t cfg;
+    static law_t law;
+    cli_t cli;
+    static const char *const extra[] = { "--ticks=N", NULL };
+    const cli_spec_t spec = { "rig-lawbench", "Times one tick of the rig's control law (JSON).", extra,
+                              "  --ticks N         ticks to time (default 10000)\n" };
+    cli_parse(&cli, &spec, argc, argv, &cfg);
+    const char *t = cli_extra(&cli, "--ticks");
+    int ticks = t ? atoi(t) : 10000;
+    if (ticks < 1 || ticks > 10000000) { fprintf(stderr, "rig-lawbench: --ticks %s: expected 1 .. 1e7\n", t); return 2; }
+    char err[CONFIG_ERROR_LEN];
+    if (law_init(&law, &cfg, cli.config_path, cli.sets, (size_t)cli.num_sets, err)) {
+        fprintf(stderr, "rig-lawbench: %s\n", err);
+        return 2;
+    }
+    model_t *m = &cfg.model.model;
+    sim_t *sim = sim_create(m, m->x0, cfg.plant.rtol, cfg.plant.atol, err, sizeof err);
+    if (!sim) { fprintf(stderr, "rig-lawbench: %s\n", err); return 1; }
+    int64_t *ns = malloc(sizeof *ns * (size_t)ticks);
+    if (!ns) return 1;
+    msg_state_t s = { .num_joints = m->nq };
+    model_output_t out;
+    double q_ref[MSG_MAX_JOINTS], qd_ref[MSG_MAX_JOINTS], u[MODEL_MAX_U] = { 0 }, f[MODEL_MAX_F] = { 0 };
+    m->output(m, sim_state(sim), u, f, &out);
+    memcpy(s.position, out.position, sizeof s.position);
+    memcpy(s.velocity, out.velocity, sizeof s.velocity);
+    law_enable(&law, &s);
+    for (int j = 0; j < m->nq; j++) { q_ref[j] = s.position[j] + 0.01; qd_ref[j] = NAN; }
+    for (int k = 0; k < ticks; k++) {
+        int64_t t0 = now_ns();
+        law_step(&law, cfg.period_us, &s, q_ref, qd_ref, u);
+        ns[k] = now_ns() - t0;
+        if (m->saturate) m->saturate(m, u, u);
+        if (sim_advance(sim, (k + 1) * cfg.period_us * 1e-6, u, f, err, sizeof err)) { fprintf(stderr, "rig-lawbench: %s\n", err); return 1; }
+        m->output(m, sim_state(sim), u, f, &out);
+        memcpy(s.position, out.position, sizeof s.position);
+        memcpy(s.velocity, out.velocity, sizeof s.velocity);
+    }
+    qsort(ns, (size_t)ticks, sizeof ns[0], by_value);
+    double period_ns = cfg.period_us * 1e3;
+    int64_t p50 = ns[ticks / 2], p99 = ns[(int)(0.99 * (ticks - 1))], max = ns[ticks - 1];
+    printf("{\"rig\":\"%s\",\"law\":\"%s\",\"ticks\":%d,\"ns\":{\"p50\":%lld,\"p99\":%lld,\"max\":%lld},"
+           "\"share_of_period\":{\"p50\":%.3g,\"p99\":%.3g,\"max\":%.3g}}\n",
+           cfg.name, law.name, ticks, (long long)p50, (long long)p99, (long long)max,
+           p50 / period_ns, p99 / period_ns, max / period_ns);
+    free(ns);
+    sim_destroy(sim);
+    return 0;
+}

@@ -32,11 +32,16 @@ model:
   mesh: uniform                   # cs-c only: uniform L/n, or nested (TAB 5.2)
   modes: 3                        # nu, flexible coordinates (§7.5: 3 clamped-payload modes);
                                   #   alpha_c = 0.8804 for this model (flexarm_alpha_critical)
-  gauges: 2                       # strain gauges used [assumption] none in the thesis
+  gauges: 4                       # strain gauges used [assumption] none in the thesis; the
+                                  #   alpha law fits the modes to them: at least one per mode
   gauge1:
     position: 0.05                # x from the hub, m [assumption] near the root (max curvature)
   gauge2:
-    position: 0.55                # x, m [assumption] mid-span
+    position: 0.40                # x, m [assumption]
+  gauge3:
+    position: 0.75                # x, m [assumption]
+  gauge4:
+    position: 1.05                # x, m [assumption] near the tip (fit condition number 1.45)
   initial_angle: 0.0              # theta at t = 0, rad [assumption]
 
 plant:
@@ -46,14 +51,23 @@ plant:
   rtol: 1.0e-8
   atol: 1.0e-10
 
-controller:                       # placeholder cascade until the alpha-output law (issue 4)
-  position:
+controller:
+  law: alpha                      # controller/alpha.h: the alpha-output passive law
+  position:                       # (the cascade's gains: unused by this law, required by the file)
     kp: 10.0
     limit: 5.0
   speed:
     kp: 1.0
     limit: 10.0
   start_enabled: false
+
+law:
+  alpha:                          # flexarm.md section 5.1, target 14b
+    alpha: 0.8                    # below alpha_c = 0.8804 (refused within margin of it)
+    form: passive                 # C(s) = K s / (1 + tau_f s) on r - q_alpha
+    K: 10.0
+    tau_f: 0.02                   # s
+    margin: 0.05
 
 teleop:
   rate_hz: 100

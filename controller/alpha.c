@@ -163,6 +163,7 @@ int alpha_init(alpha_t *a, const alpha_params_t *p, const flexarm_params_t *mode
                      nu, cond);
         return -1;
     }
+    a->gauge_condition = cond;
     for (int g = 0; g < ng; g++) {
         double e[FLEXARM_MAX_GAUGES] = { 0 }, col[FLEXARM_MAX_MODES];
         e[g] = 1;

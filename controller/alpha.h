@@ -78,6 +78,7 @@ typedef struct {
     double ddphi[FLEXARM_MAX_GAUGES][FLEXARM_MAX_MODES];  /* phi_i''(x_g) */
     double pinv[FLEXARM_MAX_MODES][FLEXARM_MAX_GAUGES];   /* strain -> q_f: P * 2/t */
     double curvature_per_strain;                   /* 2 / t, 1/m */
+    double gauge_condition;                        /* of [phi_i''(x_g)], columns scaled to 1 */
     /* state */
     bool   enabled;
     double u_prev, e_prev;                         /* passive filter (unclamped output, error) */

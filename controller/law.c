@@ -51,19 +51,44 @@ int law_init(law_t *law, const rig_config_t *cfg, const char *path, const char *
         law->value_name[3] = "omega_delta";
         return 0;
     }
-    snprintf(err, CONFIG_ERROR_LEN, "%s: controller.law = %s: unknown law (known: cascade stiffness)", path, name);
+    if (!strcmp(name, "alpha")) {
+        if (need_model(cfg, path, name, "flexarm", err)) return -1;
+        size_t n;
+        const config_field_t *fields = alpha_config_fields(&n);
+        alpha_params_t p;
+        if (config_load_section(&p, fields, n, path, "law", sets, num_sets, err)) return -1;
+        char why[CONFIG_ERROR_LEN - 128];
+        if (alpha_init(&law->u.alpha, &p, &cfg->model.p.flexarm, why, sizeof why)) {
+            snprintf(err, CONFIG_ERROR_LEN, "%s: %s", path, why);
+            return -1;
+        }
+        law->kind = LAW_ALPHA;
+        law->name = "alpha";
+        static const char *const names[] = { "alpha", "alpha_c", "q_alpha", "y_alpha", "tip_deflection",
+                                             "tip_position", "fit_residual", "saturated" };
+        law->num_values = 8;
+        for (int i = 0; i < 8; i++) law->value_name[i] = names[i];
+        return 0;
+    }
+    snprintf(err, CONFIG_ERROR_LEN, "%s: controller.law = %s: unknown law (known: cascade stiffness alpha)", path, name);
     return -1;
 }
 
-void law_enable(law_t *law, const msg_state_t *s)
+void law_enable(law_t *law, const msg_state_t *s, double *hold)
 {
+    for (int j = 0; j < law->nq; j++) hold[j] = s->position[j];
     if (law->kind == LAW_CASCADE)
         for (int j = 0; j < law->nu; j++) cascade_enable(&law->u.axis[j], s->position[j], s->velocity[j]);
+    if (law->kind == LAW_ALPHA) {
+        /* hold q_alpha, not theta: holding theta would step by alpha v(L)/L at enable */
+        alpha_enable(&law->u.alpha, s->position[0], s->velocity[0], s->strain, s->num_strain, NAN, 0);
+        hold[0] = law->u.alpha.status.q_alpha;
+    }
     /* the stiffness law has no internal state: its first step is bumpless by construction */
 }
 
-void law_step(law_t *law, int64_t dt_us, const msg_state_t *s, const double *q_ref,
-              const double *qd_ref, double *u)
+int law_step(law_t *law, int64_t dt_us, const msg_state_t *s, const double *q_ref,
+             const double *qd_ref, double *u)
 {
     switch (law->kind) {
     case LAW_CASCADE:
@@ -80,5 +105,16 @@ void law_step(law_t *law, int64_t dt_us, const msg_state_t *s, const double *q_r
         law->value[3] = st->omega[1];
         break;
     }
+    case LAW_ALPHA: {
+        alpha_t *a = &law->u.alpha;
+        if (alpha_step(a, dt_us, s->position[0], s->velocity[0], s->strain, s->num_strain, q_ref[0], &u[0]))
+            return -1;
+        const alpha_status_t *st = &a->status;
+        double v[8] = { st->alpha, st->alpha_c, st->q_alpha, st->y_alpha, st->tip_deflection,
+                        st->tip_position, st->fit_residual, (double)st->saturated };
+        memcpy(law->value, v, sizeof v);
+        break;
     }
+    }
+    return 0;
 }

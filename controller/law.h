@@ -6,6 +6,7 @@
 #define HILRIG_LAW_H
 
 #include <stdint.h>
+#include "alpha.h"
 #include "cascade.h"
 #include "msg.h"
 #include "rig_config.h"
@@ -13,7 +14,7 @@
 
 #define LAW_MAX_VALUES 8
 
-typedef enum { LAW_CASCADE, LAW_STIFFNESS } law_kind_t;
+typedef enum { LAW_CASCADE, LAW_STIFFNESS, LAW_ALPHA } law_kind_t;
 
 typedef struct {
     law_kind_t kind;
@@ -23,6 +24,7 @@ typedef struct {
     union {
         cascade_t axis[MSG_MAX_JOINTS];
         stiffness_t stiffness;
+        alpha_t alpha;
     } u;
     /* what RIG_STATUS reports of the law */
     int num_values;
@@ -33,9 +35,12 @@ typedef struct {
 /* Returns 0, or -1 with a one-line message naming the file, the key and the value. */
 int  law_init(law_t *law, const rig_config_t *cfg, const char *path, const char *const *sets,
               size_t num_sets, char err[CONFIG_ERROR_LEN]);
-void law_enable(law_t *law, const msg_state_t *s);
-/* U[nu] from the state and the references (Q_REF, QD_REF[nq]; QD_REF NaN = none). */
-void law_step(law_t *law, int64_t dt_us, const msg_state_t *s, const double *q_ref,
+/* Bumpless start; HOLD[nq] gets the reference that holds the rig where it is (the joint
+ * positions; the alpha law's q_alpha). */
+void law_enable(law_t *law, const msg_state_t *s, double *hold);
+/* U[nu] from the state and the references (Q_REF, QD_REF[nq]; QD_REF NaN = none). Returns 0,
+ * or -1 when the law cannot use the state (U is then zero: the caller faults). */
+int  law_step(law_t *law, int64_t dt_us, const msg_state_t *s, const double *q_ref,
               const double *qd_ref, double *u);
 
 #endif

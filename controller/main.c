@@ -76,9 +76,8 @@ static void enable(controller_t *c)
         return;
     }
     /* bumpless: hold where the axes are, loops start from zero output */
-    for (int j = 0; j < c->law.nq; j++) c->hold_position[j] = c->state.position[j];
     targets_forget_due(&c->targets, c->state.utime);
-    law_enable(&c->law, &c->state);
+    law_enable(&c->law, &c->state, c->hold_position);
 }
 
 static void on_operator(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
@@ -171,7 +170,11 @@ static void step(controller_t *c)
             qd_ref[j] = t ? t->velocity[j] : NAN;
         }
         c->command.mode = c->law.mode;
-        law_step(&c->law, dt_us, s, q_ref, qd_ref, c->command.value);
+        if (law_step(&c->law, dt_us, s, q_ref, qd_ref, c->command.value)) {
+            modes_handle(&c->modes, MODES_FAULT, RIG_STATUS_T_FAULT_STATE_INVALID);   /* zero below */
+            c->command.mode = RIG_COMMAND_T_MODE_DISABLED;
+            for (int j = 0; j < c->law.nu; j++) c->command.value[j] = 0;
+        }
     }
     c->command.utime = s->utime;
     c->command.state_seq = s->seq;

@@ -54,7 +54,10 @@ int main(int argc, char **argv)
     m->output(m, sim_state(sim), u, f, &out);
     memcpy(s.position, out.position, sizeof s.position);
     memcpy(s.velocity, out.velocity, sizeof s.velocity);
-    law_enable(&law, &s);
+    s.num_strain = out.num_strain;
+    memcpy(s.strain, out.strain, sizeof s.strain);
+    double hold[MSG_MAX_JOINTS];
+    law_enable(&law, &s, hold);
     for (int j = 0; j < m->nq; j++) { q_ref[j] = s.position[j] + 0.01; qd_ref[j] = NAN; }
     for (int k = 0; k < ticks; k++) {
         int64_t t0 = now_ns();
@@ -65,6 +68,7 @@ int main(int argc, char **argv)
         m->output(m, sim_state(sim), u, f, &out);
         memcpy(s.position, out.position, sizeof s.position);
         memcpy(s.velocity, out.velocity, sizeof s.velocity);
+        memcpy(s.strain, out.strain, sizeof s.strain);
     }
     qsort(ns, (size_t)ticks, sizeof ns[0], by_value);
     double period_ns = cfg.period_us * 1e3;

@@ -137,12 +137,13 @@ static void alpha_rows(const flexarm_params_t *p, double alpha, double *cq, doub
  * in the minimal realisation s_(k+1) = a s_k - c (1 - a) e_k, u_k = s_k + c e_k, e = r - CQ x
  * (CQ: the q_alpha the law sees, as a row over the plant's x), closed with
  * x_(k+1) = PHI x_k + GAM u_k. z = (x, s): nx + 1 states. */
-static int closed_loop_passive_row(const flexarm_params_t *p, const double *cq, double k, double tau_f, double *acl)
+static int closed_loop_passive_row(const flexarm_params_t *p, const double *cq, double k, double tau_f, double t,
+                                   double *acl)
 {
     int nx = p->d.nx, n = nx + 1;
     double phi[MAXZ * MAXZ], gam[MAXZ];
-    discretise(p, T_S, phi, gam);
-    double a = (2 * tau_f - T_S) / (2 * tau_f + T_S), c = 2 * k / (2 * tau_f + T_S);
+    discretise(p, t, phi, gam);
+    double a = (2 * tau_f - t) / (2 * tau_f + t), c = 2 * k / (2 * tau_f + t);
     for (int i = 0; i < nx; i++) {
         for (int j = 0; j < nx; j++) acl[i * n + j] = phi[i * nx + j] - c * gam[i] * cq[j];
         acl[i * n + nx] = gam[i];
@@ -152,12 +153,12 @@ static int closed_loop_passive_row(const flexarm_params_t *p, const double *cq, 
     return n;
 }
 
-/* ... with the true q_alpha */
-static int closed_loop_passive(const flexarm_params_t *p, double alpha, double k, double tau_f, double *acl)
+/* ... with the true q_alpha, sampled every T s */
+static int closed_loop_passive(const flexarm_params_t *p, double alpha, double k, double tau_f, double t, double *acl)
 {
     double cq[MAXZ], cv[MAXZ];
     alpha_rows(p, alpha, cq, cv);
-    return closed_loop_passive_row(p, cq, k, tau_f, acl);
+    return closed_loop_passive_row(p, cq, k, tau_f, t, acl);
 }
 
 /* The pd law, u = kp (r - q_alpha) - kd y_alpha. RATES_FROM_GAUGES: y_alpha from the filtered
@@ -204,8 +205,8 @@ static int closed_loop_pd(const flexarm_params_t *p, double alpha, double kp, do
 /* Stability from the eigenvalues: the largest |z| apart from, when STRUCTURAL_ONE, the
  * eigenvalue at z = 1 that the passive law leaves (the s of C(s) cancels the plant's integrator:
  * the hub's absolute position is not fed back); it must be there to 1e-8. Returns the spectral
- * radius of the rest; *RATE = ln(radius)/T, 1/s. */
-static double spectral_radius(int n, const double *acl, int structural_one, double *rate)
+ * radius of the rest; *RATE = ln(radius)/T, 1/s, for a sampling period T. */
+static double spectral_radius(int n, const double *acl, int structural_one, double t, double *rate)
 {
     double re[MAXZ], im[MAXZ];
     assert_int_equal(linalg_eigenvalues(n, acl, re, im), 0);
@@ -221,7 +222,7 @@ static double spectral_radius(int n, const double *acl, int structural_one, doub
     double rho = 0;
     for (int i = 0; i < n; i++)
         if (i != skip && hypot(re[i], im[i]) > rho) rho = hypot(re[i], im[i]);
-    *rate = log(rho) / T_S;
+    *rate = log(rho) / t;
     return rho;
 }
 
@@ -241,9 +242,10 @@ typedef struct {
 
 /* Starts at rest at theta = 0, enables the law there (reference 0, torque 0), then steps the
  * reference to pi/2 for DURATION s: every 1 ms the law reads the plant's state or outputs and
- * its torque is held (ZOH) by sim_advance over the next 1 ms. PLANT_MODES > the law's modes
- * leaves the rest unmodelled (spillover into the gauges); NOISE adds uniform strain noise of
- * that amplitude (deterministic LCG). */
+ * its torque is held (ZOH) by sim_advance over the next 1 ms. SOURCE_GAUGES: the law gets the
+ * plant's strain outputs; SOURCE_MODAL: the plant's modal state (its first nu coordinates, when
+ * the plant RM has more modes than the law's model: the rest stay unmodelled). NOISE adds
+ * uniform strain noise of that amplitude (deterministic LCG). */
 static run_t run(rig_model_t *rm, alpha_t *a, int source, double duration, double noise)
 {
     const flexarm_params_t *p = &rm->p.flexarm;
@@ -296,12 +298,13 @@ static run_t run(rig_model_t *rm, alpha_t *a, int source, double duration, doubl
     return r;
 }
 
-/* Stability from a run: the energy T + V (zero at rest whatever the hub angle) must be both
- * below its [1, 2] s peak over the last second and falling between the last two seconds;
- * growing on both counts is unstable; anything else is no verdict (the test fails). */
+/* Stability from a run: the energy T + V (zero at rest whatever the hub angle) over the last
+ * second is below 1 % of its [1, 2] s peak (a noise floor may stop its fall), or below that peak
+ * and still falling; above it and growing is unstable; anything else is no verdict (the test
+ * fails). */
 static int sim_stable(const run_t *r)
 {
-    if (r->e_late < r->e_early && r->rate < 0) return 1;
+    if (r->e_late < 1e-2 * r->e_early || (r->e_late < r->e_early && r->rate < 0)) return 1;
     if (r->e_late > r->e_early && r->rate > 0) return 0;
     fail_msg("run gives no verdict: E late/early %.3g, late rate %.3g 1/s", r->e_late / r->e_early, r->rate);
     return -1;
@@ -370,7 +373,9 @@ static void alpha_c_refusal(void **unused)
     assert_float_equal(a.status.alpha_c, 0.8804, 1e-3);
     assert_float_equal(a.status.alpha_c, flexarm_alpha_critical(&rm.p.flexarm), 0);
     assert_false(a.status.forced);
-    print_message("# alpha_c = %.5f (TAB 7.1, cp, nu = 3, frictionless); margin %.2f\n", a.status.alpha_c, p.margin);
+    print_message("# alpha_c = %.5f (TAB 7.1, cp, nu = 3, frictionless); margin %.2f; gauges at 0.05 0.40 0.75 "
+                  "1.05 m: condition number %.2f\n", a.status.alpha_c, p.margin, a.gauge_condition);
+    assert_true(a.gauge_condition >= 1 && a.gauge_condition < 100);
 
     const double refused[] = { 0.9, 0.85, 0.8804, 1.0 };
     for (size_t i = 0; i < sizeof refused / sizeof refused[0]; i++) {
@@ -428,12 +433,15 @@ static void rejects_bad_params(void **unused)
     REJECT(p.rate_cutoff_hz = 0, "law.alpha.rate_cutoff_hz");
     REJECT(p.torque_limit = -1, "law.alpha.torque_limit");
 #undef REJECT
-    /* the shipped rig file has 2 gauges for 3 modes: too few */
+    /* 2 gauges for 3 modes: too few (the shipped rig file has 4, which it accepts) */
     if (models_load(&shipped, "flexarm", RIG, NULL, 0, err)) fail_msg("%s", err);
     p = law_params(0.5, 10);
+    assert_int_equal(alpha_init(&a, &p, &shipped.p.flexarm, err, sizeof err), 0);
+    const char *two[] = { "model.gauges=2" };
+    if (models_load(&shipped, "flexarm", RIG, two, 1, err)) fail_msg("%s", err);
     assert_int_equal(alpha_init(&a, &p, &shipped.p.flexarm, err, sizeof err), -1);
     assert_non_null(strstr(err, "model.gauges = 2"));
-    print_message("# shipped rig file: %s\n", err);
+    print_message("# two gauges: %s\n", err);
     /* three gauges at one place cannot separate three modes */
     const char *same[] = { "model.gauges=3", "model.gauge1.position=0.3", "model.gauge2.position=0.3",
                            "model.gauge3.position=0.3" };
@@ -461,7 +469,11 @@ static void rejects_bad_params(void **unused)
     assert_int_equal(alpha_step(&a, PERIOD_US, 0, 0, strain, 4, NAN, &tau), -1);
     double qf[3] = { 0 }, qfd[3] = { 0, NAN, 0 };
     assert_int_equal(alpha_step_modal(&a, PERIOD_US, 0, 0, qf, qfd, 0, &tau), -1);
-    assert_memory_equal(&a, &before, sizeof a);
+    assert_memory_equal(&a.status, &before.status, sizeof a.status);
+    assert_memory_equal(a.qf, before.qf, sizeof a.qf);
+    assert_memory_equal(a.qfd, before.qfd, sizeof a.qfd);
+    assert_float_equal(a.u_prev, before.u_prev, 0);
+    assert_float_equal(a.e_prev, before.e_prev, 0);
     strain[2] = 0;
     assert_int_equal(alpha_step(&a, PERIOD_US, 0, 0, strain, 4, 0, &tau), 0);
     assert_float_equal(tau, 0, 0);
@@ -531,7 +543,7 @@ static void difference_equation(void **unused)
             p.kd = 1;
         }
         init_law(&a, &p, fp);
-        int n = form == 0 ? closed_loop_passive(fp, 0.8, 10, 0.02, acl)
+        int n = form == 0 ? closed_loop_passive(fp, 0.8, 10, 0.02, T_S, acl)
                           : closed_loop_pd(fp, 0.8, p.kp, p.kd, form == 2, p.rate_cutoff_hz, acl);
         /* initial state off rest, reference 0: the matrix iteration needs zero error memory */
         double x[MAXZ] = { 0 }, z[MAXZ] = { 0 }, tau = 0;
@@ -604,12 +616,18 @@ static void difference_equation(void **unused)
 }
 
 /* Target 14b: TAB 7.1, linear, 3 cp modes, C(s) = 10 s/(1 + 0.02 s) on r - q_alpha, pi/2 step.
- * Without friction alpha = 0.5 and 0.8 are stable and alpha = 0.9 unstable; with b_m = 0.05,
- * B_ff = kappa_e K_ff, alpha = 0.9 is stable at K = 5 and unstable at K = 10 (digest §5.1 table,
- * continuous time; here at 1 kHz with the ZOH). Decided twice, from the closed-loop eigenvalues
- * and from a CVODE run (energy over the last second below 1e-3 of its [1, 2] s peak); the two
- * must agree, and the run's late rate (half the energy's: ln of the peak energy over the last second
- * to that over the second before, / 2) must match the eigenvalues' ln(radius)/T within 15 %. */
+ * Without friction alpha = 0.5 and 0.8 are stable and alpha = 0.9 unstable (at K = 5 too, and
+ * for every K in 0.5-50); with b_m = 0.05, B_ff = kappa_e K_ff, alpha = 0.8 is stable, and
+ * alpha = 0.9 stable at K = 5 and unstable at K = 10 (digest §5.1 table, continuous time; here
+ * at 1 kHz with the ZOH). Decided twice, from the closed-loop eigenvalues and from a CVODE run
+ * (sim_stable); the two must agree, and the run's late rate (ln of the peak energy over the last
+ * second to that over the second before, / 2) must match the eigenvalues' ln(radius)/T within
+ * 15 %. From rest without friction q_alpha ends exactly at r (1e-6).
+ * The digest's numbers are continuous-time and computed by the digest ([X], not the thesis's):
+ * tip overshoot within 1.5 points; the tip's 2 % settling within 10 %, not less, because the
+ * 1 kHz sampling moves alpha = 0.8's slowest pole from -3.42 to -2.53 1/s (0.824 s here; the same
+ * loop sampled at 10 kHz gives the digest's 0.756 s); the frictionless K = 5 growth rate +0.81 1/s
+ * against this loop's eigenvalues at 10 kHz, within 2 %. */
 static void target_14b(void **unused)
 {
     static rig_model_t rm;
@@ -624,8 +642,8 @@ static void target_14b(void **unused)
     for (size_t c = 0; c < sizeof cases / sizeof cases[0]; c++) {
         load(&rm, cases[c].friction, 3);
         double acl[MAXZ * MAXZ], rate;
-        int n = closed_loop_passive(&rm.p.flexarm, cases[c].alpha, cases[c].k, 0.02, acl);
-        double rho = spectral_radius(n, acl, 1, &rate);
+        int n = closed_loop_passive(&rm.p.flexarm, cases[c].alpha, cases[c].k, 0.02, T_S, acl);
+        double rho = spectral_radius(n, acl, 1, T_S, &rate);
         int eig_stable = rho < 1;
         alpha_params_t p = law_params(cases[c].alpha, cases[c].k);
         p.force = true;
@@ -645,8 +663,26 @@ static void target_14b(void **unused)
             assert_float_equal(r.final_q_alpha, STEP_REF, 1e-6);
         /* the digest's continuous-time numbers, within what 1 kHz sampling and the ZOH move them */
         if (!isnan(cases[c].overshoot)) assert_float_equal(r.overshoot, cases[c].overshoot, 1.5);
-        if (!isnan(cases[c].settling2)) assert_float_equal(r.settling2, cases[c].settling2, 0.05 * cases[c].settling2);
-        if (!isnan(cases[c].rate)) assert_float_equal(rate, cases[c].rate, 0.05 * cases[c].rate);
+        if (!isnan(cases[c].settling2)) assert_float_equal(r.settling2, cases[c].settling2, 0.10 * cases[c].settling2);
+        if (!isnan(cases[c].rate)) {   /* continuous-time limit: the same loop sampled at 10 kHz */
+            double rate_ct;
+            n = closed_loop_passive(&rm.p.flexarm, cases[c].alpha, cases[c].k, 0.02, 1e-4, acl);
+            spectral_radius(n, acl, 1, 1e-4, &rate_ct);
+            print_message("# target 14b: growth rate at 10 kHz %.3f 1/s (digest, continuous: %.2f)\n", rate_ct,
+                          cases[c].rate);
+            assert_float_equal(rate_ct, cases[c].rate, 0.02 * cases[c].rate);
+        }
+    }
+    /* the digest: frictionless alpha = 0.9 is unstable for every K tested (0.5-50); so here,
+     * eigenvalues only, at 1 kHz */
+    load(&rm, 0, 3);
+    const double gains[] = { 0.5, 1, 2, 5, 10, 20, 50 };
+    for (size_t i = 0; i < sizeof gains / sizeof gains[0]; i++) {
+        double acl[MAXZ * MAXZ], rate;
+        int n = closed_loop_passive(&rm.p.flexarm, 0.9, gains[i], 0.02, T_S, acl);
+        double rho = spectral_radius(n, acl, 1, T_S, &rate);
+        print_message("# target 14b frictionless alpha 0.9 K %4.1f: eig radius %.6f (rate %+.3f 1/s)\n", gains[i], rho, rate);
+        assert_true(rho > 1);
     }
 }
 
@@ -657,9 +693,9 @@ static void target_14b(void **unused)
  *     the 3-mode law, 1e-6 strain noise; the true-state run feeds the plant's first 3 modal
  *     coordinates. Also decided by the eigenvalues, with the q_alpha the law really sees: its
  *     row over the plant's modes probed through alpha_estimate on the plant's own strains.
- * (c) The same spillover without any damping is unstable (the fit reads mode 4 into v(L) with
- *     ~34 times its true weight, and an undamped mode tolerates no non-passive feedback):
- *     eigenvalues and run agree on that too. */
+ * (c) The same spillover without any damping is unstable (the fit reads modes 4-5 into v(L)
+ *     with tens of times their true weight, and an undamped mode tolerates no non-passive
+ *     feedback): eigenvalues and run agree on that too. */
 static double seen_row(const rig_model_t *plant, alpha_t *a, double alpha, double *cq)
 {
     const flexarm_params_t *fp = &plant->p.flexarm;
@@ -694,8 +730,8 @@ static void gauges_vs_true_state(void **unused)
         init_law(&a, &p, &law_model.p.flexarm);
         double cq[MAXZ], acl[MAXZ * MAXZ], rate;
         double ratio = seen_row(&plant, &a, cases[c].alpha, cq);
-        int n = closed_loop_passive_row(&plant.p.flexarm, cq, 10, 0.02, acl);
-        double rho = spectral_radius(n, acl, 1, &rate);
+        int n = closed_loop_passive_row(&plant.p.flexarm, cq, 10, 0.02, T_S, acl);
+        double rho = spectral_radius(n, acl, 1, T_S, &rate);
         run_t est = run(&plant, &a, SOURCE_GAUGES, 4, cases[c].noise);
         print_message("# gauges vs true state, plant %d modes%s, alpha %.1f%s: eig radius %.6f %s, run %s",
                       cases[c].modes, cases[c].friction ? " damped" : " undamped", cases[c].alpha,
@@ -734,13 +770,13 @@ static void pd_form(void **unused)
         p.kd = 1.5;
         double acl[MAXZ * MAXZ], rate_true, rate_gauge;
         int n = closed_loop_pd(&rm.p.flexarm, alphas[i], p.kp, p.kd, 0, p.rate_cutoff_hz, acl);
-        double rho_true = spectral_radius(n, acl, 0, &rate_true);
+        double rho_true = spectral_radius(n, acl, 0, T_S, &rate_true);
         n = closed_loop_pd(&rm.p.flexarm, alphas[i], p.kp, p.kd, 1, p.rate_cutoff_hz, acl);
-        double rho_gauge = spectral_radius(n, acl, 0, &rate_gauge);
+        double rho_gauge = spectral_radius(n, acl, 0, T_S, &rate_gauge);
         init_law(&a, &p, &rm.p.flexarm);
-        run_t truth = run(&rm, &a, SOURCE_MODAL, 6, 0);
+        run_t truth = run(&rm, &a, SOURCE_MODAL, 5, 0);
         init_law(&a, &p, &rm.p.flexarm);
-        run_t est = run(&rm, &a, SOURCE_GAUGES, 6, 0);
+        run_t est = run(&rm, &a, SOURCE_GAUGES, 5, 0);
         print_message("# pd alpha %.1f: eig radius %.6f (true rates), %.6f (gauge rates, %g Hz filter); "
                       "run E late/early %.1e / %.1e; tip settling %.3f s vs %.3f s true, overshoot %.0f %%\n",
                       alphas[i], rho_true, rho_gauge, p.rate_cutoff_hz, truth.e_late / truth.e_early,

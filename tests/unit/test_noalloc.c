@@ -47,7 +47,10 @@ static long ticks_of(const char *path)
     m->output(m, sim_state(sim), u, f, &out);
     memcpy(s.position, out.position, sizeof s.position);
     memcpy(s.velocity, out.velocity, sizeof s.velocity);
-    law_enable(&law, &s);
+    s.num_strain = out.num_strain;
+    memcpy(s.strain, out.strain, sizeof s.strain);
+    double hold[MSG_MAX_JOINTS];
+    law_enable(&law, &s, hold);
     for (int j = 0; j < m->nq; j++) { q_ref[j] = s.position[j] + 0.01; qd_ref[j] = NAN; }
 
     allocations = 0;
@@ -59,6 +62,7 @@ static long ticks_of(const char *path)
         m->output(m, sim_state(sim), u, f, &out);
         memcpy(s.position, out.position, sizeof s.position);
         memcpy(s.velocity, out.velocity, sizeof s.velocity);
+        memcpy(s.strain, out.strain, sizeof s.strain);
     }
     counting = 0;
     sim_destroy(sim);

@@ -790,7 +790,7 @@ static void shipped_config(void **unused)
     assert_string_equal(p.plane, "horizontal");
     assert_string_equal(p.shapes, "cp");
     assert_int_equal(p.modes, 3);
-    assert_int_equal(p.gauges, 2);
+    assert_int_equal(p.gauges, 4);   /* one per mode at least, for the alpha law's gauge fit */
     rc = flexarm_init(&model, &p, err, sizeof err);
     if (rc) fail_msg("%s", err);
     assert_int_equal(model.nx, 8);

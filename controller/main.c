@@ -235,6 +235,12 @@ int main(int argc, char **argv)
     const cli_spec_t spec = { "rig-controller", "Answers each RIG_STATE with a RIG_COMMAND from the rig's loops.",
                               extra, "  --stats FILE      write timing statistics as JSON at exit\n" };
     cli_parse(&c.cli, &spec, argc, argv, &c.cfg);
+    /* the law's own checks (alpha_c, the model it needs) before anything listens */
+    char err[CONFIG_ERROR_LEN];
+    if (law_init(&c.law, &c.cfg, c.cli.config_path, c.cli.sets, (size_t)c.cli.num_sets, err)) {
+        fprintf(stderr, "rig-controller: %s\n", err);
+        return 2;
+    }
     if (!(c.lcm = cli_connect(&c.cli, &spec))) return 1;
     const char *prefix = c.cfg.channel_prefix;
     bus_channel(c.ch_state, prefix, "RIG_STATE");
@@ -248,11 +254,6 @@ int main(int argc, char **argv)
 
     cli_ready(&c.cli, &spec);
     modes_init(&c.modes);
-    char err[CONFIG_ERROR_LEN];
-    if (law_init(&c.law, &c.cfg, c.cli.config_path, c.cli.sets, (size_t)c.cli.num_sets, err)) {
-        fprintf(stderr, "rig-controller: %s\n", err);
-        return 2;
-    }
     targets_init(&c.targets, c.law.nq);
     timing_init(&c.lateness);
     timing_init(&c.compute);

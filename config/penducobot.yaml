@@ -31,14 +31,24 @@ plant:
   rtol: 1.0e-8
   atol: 1.0e-10
 
-controller:                       # placeholder cascade until the co-manipulation laws (issue 4)
-  position:
+controller:
+  law: comanip                    # controller/comanip.h: the RTTG feeding the co-manipulation law
+  position:                       # (the cascade's gains: unused by this law, required by the file)
     kp: 10.0
     limit: 5.0
   speed:
     kp: 10.0
     limit: 1000.0
   start_enabled: false
+
+law:
+  rttg:                           # the thesis' penducobot settings (III.3.2.2)
+    f_th: 4.475                   # N, signed thresholds +-4.475 N
+    f_th_minus: 4.475
+    eps_rise: 0.6                 # s
+    eps_fall: 0.3                 # s
+    V0: 0.25                      # m/s at P: omega0 = V0 / L = 0.05 rad/s (the thesis' 0.2 rad/s
+                                  #   would be 1 m/s, over the ISO 10218 bound the RTTG enforces)
 
 teleop:
   rate_hz: 100

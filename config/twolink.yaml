@@ -33,8 +33,9 @@ plant:
   rtol: 1.0e-8
   atol: 1.0e-10
 
-controller:                       # placeholder cascade until the co-manipulation laws (issue 4)
-  position:
+controller:
+  law: comanip                    # controller/comanip.h: the RTTG feeding the co-manipulation law
+  position:                       # (the cascade's gains: unused by this law, required by the file)
     kp: 10.0
     limit: 5.0
   speed:

@@ -35,7 +35,7 @@ int law_init(law_t *law, const rig_config_t *cfg, const char *path, const char *
         if (need_model(cfg, path, name, "exo2", err)) return -1;
         size_t n;
         const config_field_t *fields = stiffness_config_fields(&n);
-        stiffness_params_t p;
+        stiffness_params_t p = { 0 };
         if (config_load_section(&p, fields, n, path, "law", sets, num_sets, err)) return -1;
         char why[256];
         if (stiffness_init(&law->u.stiffness, &p, &cfg->model.p.exo2, why, sizeof why)) {
@@ -55,7 +55,7 @@ int law_init(law_t *law, const rig_config_t *cfg, const char *path, const char *
         if (need_model(cfg, path, name, "flexarm", err)) return -1;
         size_t n;
         const config_field_t *fields = alpha_config_fields(&n);
-        alpha_params_t p;
+        alpha_params_t p = { 0 };
         if (config_load_section(&p, fields, n, path, "law", sets, num_sets, err)) return -1;
         char why[CONFIG_ERROR_LEN - 128];
         if (alpha_init(&law->u.alpha, &p, &cfg->model.p.flexarm, why, sizeof why)) {
@@ -70,7 +70,38 @@ int law_init(law_t *law, const rig_config_t *cfg, const char *path, const char *
         for (int i = 0; i < 8; i++) law->value_name[i] = names[i];
         return 0;
     }
-    snprintf(err, CONFIG_ERROR_LEN, "%s: controller.law = %s: unknown law (known: cascade stiffness alpha)", path, name);
+    if (!strcmp(name, "comanip")) {   /* the RTTG feeding the rig's co-manipulation law */
+        char why[CONFIG_ERROR_LEN - 128];
+        size_t n;
+        int rc;
+        if (!strcmp(m->kind, "twolink")) {
+            comanip_twolink_params_t p = { 0 };   /* fields outside the table (speed_limit) stay 0 */
+            const config_field_t *fields = comanip_twolink_config_fields(&n);
+            if (config_load_section(&p, fields, n, path, "law", sets, num_sets, err)) return -1;
+            rc = comanip_twolink_init(&law->u.twolink, &p, &cfg->model.p.twolink, why, sizeof why);
+            law->kind = LAW_COMANIP_TWOLINK;
+        } else if (!strcmp(m->kind, "penducobot")) {
+            comanip_penducobot_params_t p = { 0 };
+            const config_field_t *fields = comanip_penducobot_config_fields(&n);
+            if (config_load_section(&p, fields, n, path, "law", sets, num_sets, err)) return -1;
+            rc = comanip_penducobot_init(&law->u.penducobot, &p, &cfg->model.p.penducobot, why, sizeof why);
+            law->kind = LAW_COMANIP_PENDUCOBOT;
+        } else {
+            snprintf(err, CONFIG_ERROR_LEN, "%s: controller.law = comanip: needs rig.model = twolink or penducobot (it is %s)",
+                     path, m->kind);
+            return -1;
+        }
+        if (rc) {
+            snprintf(err, CONFIG_ERROR_LEN, "%s: %s", path, why);
+            return -1;
+        }
+        law->name = "comanip";
+        static const char *const names[] = { "phase", "speed", "rises", "falls", "saturated", "speed_violations" };
+        law->num_values = 6;
+        for (int i = 0; i < 6; i++) law->value_name[i] = names[i];
+        return 0;
+    }
+    snprintf(err, CONFIG_ERROR_LEN, "%s: controller.law = %s: unknown law (known: cascade stiffness alpha comanip)", path, name);
     return -1;
 }
 
@@ -84,7 +115,21 @@ void law_enable(law_t *law, const msg_state_t *s, double *hold)
         alpha_enable(&law->u.alpha, s->position[0], s->velocity[0], s->strain, s->num_strain, NAN, 0);
         hold[0] = law->u.alpha.status.q_alpha;
     }
+    if (law->kind == LAW_COMANIP_TWOLINK) comanip_twolink_reset(&law->u.twolink, s->position);
+    if (law->kind == LAW_COMANIP_PENDUCOBOT) {   /* the pendulum's reference: hanging, on its nearest turn */
+        double a = s->position[1];
+        comanip_penducobot_reset(&law->u.penducobot, s->position[0],
+                                 3 * M_PI / 2 + 2 * M_PI * round((a - 3 * M_PI / 2) / (2 * M_PI)));
+    }
     /* the stiffness law has no internal state: its first step is bumpless by construction */
+}
+
+/* The RTTG's view, for RIG_STATUS. */
+static void rttg_values(law_t *law, const rttg_t *r, long saturated)
+{
+    double v[6] = { (double)r->out.phase, r->out.speed, (double)r->rises, (double)r->falls, (double)saturated,
+                    (double)r->violations };
+    memcpy(law->value, v, sizeof v);
 }
 
 int law_step(law_t *law, int64_t dt_us, const msg_state_t *s, const double *q_ref,
@@ -113,6 +158,24 @@ int law_step(law_t *law, int64_t dt_us, const msg_state_t *s, const double *q_re
         double v[8] = { st->alpha, st->alpha_c, st->q_alpha, st->y_alpha, st->tip_deflection,
                         st->tip_position, st->fit_residual, (double)st->saturated };
         memcpy(law->value, v, sizeof v);
+        break;
+    }
+    case LAW_COMANIP_TWOLINK: {
+        comanip_twolink_t *c = &law->u.twolink;
+        double f[2];   /* the sensor turns with the last link: the law wants the base frame */
+        twolink_force_from_sensor(s->position, s->force, f);
+        int rc = comanip_twolink_step(c, dt_us, s->position, s->velocity, f, u);
+        rttg_values(law, &c->rttg, c->saturated);
+        if (rc) return -1;
+        break;
+    }
+    case LAW_COMANIP_PENDUCOBOT: {
+        comanip_penducobot_t *c = &law->u.penducobot;
+        double f[2];
+        penducobot_force_from_sensor(s->position, s->force, f);
+        int rc = comanip_penducobot_step(c, dt_us, s->position, s->velocity, f, &u[0]);
+        rttg_values(law, &c->rttg, c->saturated);
+        if (rc) return -1;
         break;
     }
     }

@@ -8,13 +8,14 @@
 #include <stdint.h>
 #include "alpha.h"
 #include "cascade.h"
+#include "comanip.h"
 #include "msg.h"
 #include "rig_config.h"
 #include "stiffness.h"
 
 #define LAW_MAX_VALUES 8
 
-typedef enum { LAW_CASCADE, LAW_STIFFNESS, LAW_ALPHA } law_kind_t;
+typedef enum { LAW_CASCADE, LAW_STIFFNESS, LAW_ALPHA, LAW_COMANIP_TWOLINK, LAW_COMANIP_PENDUCOBOT } law_kind_t;
 
 typedef struct {
     law_kind_t kind;
@@ -25,6 +26,8 @@ typedef struct {
         cascade_t axis[MSG_MAX_JOINTS];
         stiffness_t stiffness;
         alpha_t alpha;
+        comanip_twolink_t twolink;
+        comanip_penducobot_t penducobot;
     } u;
     /* what RIG_STATUS reports of the law */
     int num_values;

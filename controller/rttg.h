@@ -58,9 +58,9 @@ typedef struct {
     /* Not config keys (zero from a config load): */
     double radius;        /* m; > 0: signed variant on an angle, omega0 = V0 / radius (set by the
                              law from its model: the penducobot's L); 0: planar variant */
-    double speed_limit;   /* m/s; 0: RTTG_ISO_SPEED_LIMIT. Only a caller that deliberately
-                             reproduces the thesis' runs (omega0 = 0.2 rad/s at L = 5 m is 1 m/s)
-                             sets more; no rig file can */
+    double speed_limit;   /* m/s; 0: RTTG_ISO_SPEED_LIMIT (law.rttg.speed_limit). Raising it is
+                             only for reproducing the thesis' runs (omega0 = 0.2 rad/s at L = 5 m
+                             is 1 m/s): no shipped rig file does */
 } rttg_params_t;
 
 typedef enum { RTTG_STOP, RTTG_RISE, RTTG_CRUISE, RTTG_FALL } rttg_phase_t;
@@ -110,10 +110,11 @@ typedef struct {
     { "law.rttg.V0", CONFIG_DOUBLE, (BASE) + offsetof(rttg_params_t, V0), 0, DBL_MIN, 1e3, "0.1" },  \
     { "law.rttg.eps_rise", CONFIG_DOUBLE, (BASE) + offsetof(rttg_params_t, eps_rise), 0, 1e-3, 100, "0.3" }, \
     { "law.rttg.eps_fall", CONFIG_DOUBLE, (BASE) + offsetof(rttg_params_t, eps_fall), 0, 1e-3, 100, "0.3" }, \
-    { "law.rttg.filter_hz", CONFIG_DOUBLE, (BASE) + offsetof(rttg_params_t, filter_hz), 0, 0, 1e4, "20" }
-#define RTTG_NUM_CONFIG_FIELDS 6
+    { "law.rttg.filter_hz", CONFIG_DOUBLE, (BASE) + offsetof(rttg_params_t, filter_hz), 0, 0, 1e4, "20" }, \
+    { "law.rttg.speed_limit", CONFIG_DOUBLE, (BASE) + offsetof(rttg_params_t, speed_limit), 0, 0, 10, "0" }
+#define RTTG_NUM_CONFIG_FIELDS 7
 
-/* The law.rttg.* keys into an rttg_params_t (radius and speed_limit are left alone). Defaults:
+/* The law.rttg.* keys into an rttg_params_t (radius is left alone). Defaults:
  * f_th 1 N, f_th_minus 0.75 N, eps 0.3 s (two-arm robot, III.4.3.1-2; the penducobot's rig file
  * sets 4.475 / 4.475 N, 0.6 / 0.3 s, III.3.3); V0 0.1 m/s [assumption: the thesis gives no value;
  * below the ISO 0.25 m/s]; filter 20 Hz [assumption: the thesis filters nothing; intentional

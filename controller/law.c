@@ -12,18 +12,16 @@ static int need_model(const rig_config_t *cfg, const char *path, const char *law
     return -1;
 }
 
-int law_init(law_t *law, const rig_config_t *cfg, const char *path, const char *const *sets,
-             size_t num_sets, char err[CONFIG_ERROR_LEN])
+int law_init(law_t *law, const rig_config_t *cfg, const char *name, const char *path,
+             const char *const *sets, size_t num_sets, char err[CONFIG_ERROR_LEN])
 {
     memset(law, 0, sizeof *law);
     const model_t *m = &cfg->model.model;
     law->nq = m->nq;
     law->nu = m->nu;
     law->mode = m->actuation;
-    const char *name = cfg->controller.law;
     if (!strcmp(name, "cascade")) {
-        /* its gains live in controller.position/speed: a law: section would be a mistake */
-        if (config_load_section(NULL, NULL, 0, path, "law", sets, num_sets, err)) return -1;
+        law->sections = "";   /* its gains live in controller.position/speed */
         law->kind = LAW_CASCADE;
         law->name = "cascade";
         for (int j = 0; j < m->nu; j++)
@@ -36,7 +34,8 @@ int law_init(law_t *law, const rig_config_t *cfg, const char *path, const char *
         size_t n;
         const config_field_t *fields = stiffness_config_fields(&n);
         stiffness_params_t p = { 0 };
-        if (config_load_section(&p, fields, n, path, "law", sets, num_sets, err)) return -1;
+        law->sections = "law.stiffness";
+        if (config_load_section(&p, fields, n, path, law->sections, sets, num_sets, err)) return -1;
         char why[256];
         if (stiffness_init(&law->u.stiffness, &p, &cfg->model.p.exo2, why, sizeof why)) {
             snprintf(err, CONFIG_ERROR_LEN, "%s: %s", path, why);
@@ -56,7 +55,8 @@ int law_init(law_t *law, const rig_config_t *cfg, const char *path, const char *
         size_t n;
         const config_field_t *fields = alpha_config_fields(&n);
         alpha_params_t p = { 0 };
-        if (config_load_section(&p, fields, n, path, "law", sets, num_sets, err)) return -1;
+        law->sections = "law.alpha";
+        if (config_load_section(&p, fields, n, path, law->sections, sets, num_sets, err)) return -1;
         char why[CONFIG_ERROR_LEN - 128];
         if (alpha_init(&law->u.alpha, &p, &cfg->model.p.flexarm, why, sizeof why)) {
             snprintf(err, CONFIG_ERROR_LEN, "%s: %s", path, why);
@@ -74,16 +74,17 @@ int law_init(law_t *law, const rig_config_t *cfg, const char *path, const char *
         char why[CONFIG_ERROR_LEN - 128];
         size_t n;
         int rc;
+        law->sections = "law.rttg,law.comanip";
         if (!strcmp(m->kind, "twolink")) {
             comanip_twolink_params_t p = { 0 };   /* fields outside the table (speed_limit) stay 0 */
             const config_field_t *fields = comanip_twolink_config_fields(&n);
-            if (config_load_section(&p, fields, n, path, "law", sets, num_sets, err)) return -1;
+            if (config_load_section(&p, fields, n, path, law->sections, sets, num_sets, err)) return -1;
             rc = comanip_twolink_init(&law->u.twolink, &p, &cfg->model.p.twolink, why, sizeof why);
             law->kind = LAW_COMANIP_TWOLINK;
         } else if (!strcmp(m->kind, "penducobot")) {
             comanip_penducobot_params_t p = { 0 };
             const config_field_t *fields = comanip_penducobot_config_fields(&n);
-            if (config_load_section(&p, fields, n, path, "law", sets, num_sets, err)) return -1;
+            if (config_load_section(&p, fields, n, path, law->sections, sets, num_sets, err)) return -1;
             rc = comanip_penducobot_init(&law->u.penducobot, &p, &cfg->model.p.penducobot, why, sizeof why);
             law->kind = LAW_COMANIP_PENDUCOBOT;
         } else {
@@ -180,4 +181,14 @@ int law_step(law_t *law, int64_t dt_us, const msg_state_t *s, const double *q_re
     }
     }
     return 0;
+}
+
+int law_check_sections(const law_t *laws, int num_laws, const char *path, const char *const *sets,
+                       size_t num_sets, char err[CONFIG_ERROR_LEN])
+{
+    /* every law.* key must belong to a law in use: a typo'd subsection would be ignored otherwise */
+    char scope[512] = "rig,model,plant,controller,teleop";
+    for (int i = 0; i < num_laws; i++)
+        if (laws[i].sections[0]) snprintf(scope + strlen(scope), sizeof scope - strlen(scope), ",%s", laws[i].sections);
+    return config_load_except(NULL, NULL, 0, path, scope, sets, num_sets, err);
 }

@@ -15,7 +15,9 @@
 #include "tick.h"
 #include "timing.h"
 
-#define LOCKSTEP_POLL_US 1000     /* how often a lockstep wait for a target checks its timeout */
+#define LOCKSTEP_POLL_US 1000
+#define CONTROLLER_MAX_LAWS 4
+#define AT_REST 1e-3              /* |joint rate| below which a law may be switched while enabled */     /* how often a lockstep wait for a target checks its timeout */
 
 typedef struct {
     rig_config_t cfg;
@@ -25,7 +27,9 @@ typedef struct {
          ch_operator[BUS_CHANNEL_LEN], ch_status[BUS_CHANNEL_LEN];
 
     modes_t modes;
-    law_t law;
+    law_t laws[CONTROLLER_MAX_LAWS];   /* controller.law first, then controller.laws */
+    int num_laws;
+    law_t *law;                   /* the one in effect */
     targets_t targets;
     double hold_position[MSG_MAX_JOINTS];   /* reference while no target is in effect */
 
@@ -77,7 +81,28 @@ static void enable(controller_t *c)
     }
     /* bumpless: hold where the axes are, loops start from zero output */
     targets_forget_due(&c->targets, c->state.utime);
-    law_enable(&c->law, &c->state, c->hold_position);
+    law_enable(c->law, &c->state, c->hold_position);
+}
+
+/* Switches to another of the rig's laws (controller.laws), only while disabled or at rest, and
+ * bumplessly: enabled, the new law starts from the state as an enable would. */
+static void select_law(controller_t *c, const char *name)
+{
+    law_t *next = NULL;
+    for (int i = 0; i < c->num_laws; i++)
+        if (!strcmp(c->laws[i].name, name)) next = &c->laws[i];
+    bool rest = c->have_state;
+    for (int j = 0; rest && j < c->state.num_joints; j++) rest = fabs(c->state.velocity[j]) < AT_REST;
+    bool enabled = modes_enabled(&c->modes);
+    if (!next || (enabled && !rest) || c->modes.mode == RIG_STATUS_T_MODE_FAULT || c->modes.mode == RIG_STATUS_T_MODE_ESTOP) {
+        c->rejected_operator++;
+        return;
+    }
+    c->law = next;
+    if (enabled) {
+        targets_forget_due(&c->targets, c->state.utime);
+        law_enable(c->law, &c->state, c->hold_position);
+    }
 }
 
 static void on_operator(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
@@ -93,7 +118,8 @@ static void on_operator(const lcm_recv_buf_t *rbuf, const char *channel, void *u
     case RIG_OPERATOR_T_ACTION_DISABLE: modes_handle(&c->modes, MODES_DISABLE, 0); break;
     case RIG_OPERATOR_T_ACTION_ESTOP: modes_handle(&c->modes, MODES_ESTOP, 0); break;
     case RIG_OPERATOR_T_ACTION_RESET: modes_handle(&c->modes, MODES_RESET, 0); break;
-    default: c->rejected_operator++;   /* one law per rig for now: nothing to select */
+    case RIG_OPERATOR_T_ACTION_SELECT_LAW: select_law(c, op.law); break;
+    default: c->rejected_operator++;
     }
     rig_operator_t_decode_cleanup(&op);
 }
@@ -102,14 +128,14 @@ static void publish_status(controller_t *c)
 {
     timing_summary_t l = timing_summary(&c->lateness), k = timing_summary(&c->compute);
     rig_status_t s = {
-        .utime = c->last_utime, .seq = c->status_seq++, .mode = c->modes.mode, .law = (char *)c->law.name,
+        .utime = c->last_utime, .seq = c->status_seq++, .mode = c->modes.mode, .law = (char *)c->law->name,
         .fault = c->modes.fault, .last_state_seq = c->last_seq,
         .rejected_state = c->rejected_state, .rejected_target = c->rejected_target,
         .rejected_operator = c->rejected_operator, .missed_states = c->missed_states,
         .lateness = { l.count, (int32_t)l.p50, (int32_t)l.p99, (int32_t)l.p999, (int32_t)l.max },
         .compute = { k.count, (int32_t)k.p50, (int32_t)k.p99, (int32_t)k.p999, (int32_t)k.max },
         .missed_deadlines = c->missed_deadlines,
-        .num_values = c->law.num_values, .value_name = (char **)c->law.value_name, .value = c->law.value,
+        .num_values = c->law->num_values, .value_name = (char **)c->law->value_name, .value = c->law->value,
     };
     /* encode into our own buffer: the generated _publish allocates one per call */
     int n = rig_status_t_encode(c->status_buf, 0, sizeof c->status_buf, &s);
@@ -118,7 +144,7 @@ static void publish_status(controller_t *c)
 
 static bool state_valid(const controller_t *c, const msg_state_t *s)
 {
-    if (s->num_joints != c->law.nq) return false;
+    if (s->num_joints != c->law->nq) return false;
     for (int j = 0; j < s->num_joints; j++)
         if (!isfinite(s->position[j]) || !isfinite(s->velocity[j])) return false;
     return true;
@@ -162,18 +188,18 @@ static void step(controller_t *c)
 
     const msg_joint_target_t *t = targets_at(&c->targets, s->utime);
     c->command.mode = RIG_COMMAND_T_MODE_DISABLED;
-    for (int j = 0; j < c->law.nu; j++) c->command.value[j] = 0;
+    for (int j = 0; j < c->law->nu; j++) c->command.value[j] = 0;
     if (modes_enabled(&c->modes)) {
         double q_ref[MSG_MAX_JOINTS], qd_ref[MSG_MAX_JOINTS];
-        for (int j = 0; j < c->law.nq; j++) {
+        for (int j = 0; j < c->law->nq; j++) {
             q_ref[j] = t ? t->position[j] : c->hold_position[j];
             qd_ref[j] = t ? t->velocity[j] : NAN;
         }
-        c->command.mode = c->law.mode;
-        if (law_step(&c->law, dt_us, s, q_ref, qd_ref, c->command.value)) {
+        c->command.mode = c->law->mode;
+        if (law_step(c->law, dt_us, s, q_ref, qd_ref, c->command.value)) {
             modes_handle(&c->modes, MODES_FAULT, RIG_STATUS_T_FAULT_STATE_INVALID);   /* zero below */
             c->command.mode = RIG_COMMAND_T_MODE_DISABLED;
-            for (int j = 0; j < c->law.nu; j++) c->command.value[j] = 0;
+            for (int j = 0; j < c->law->nu; j++) c->command.value[j] = 0;
         }
     }
     c->command.utime = s->utime;
@@ -235,12 +261,26 @@ int main(int argc, char **argv)
     const cli_spec_t spec = { "rig-controller", "Answers each RIG_STATE with a RIG_COMMAND from the rig's loops.",
                               extra, "  --stats FILE      write timing statistics as JSON at exit\n" };
     cli_parse(&c.cli, &spec, argc, argv, &c.cfg);
-    /* the law's own checks (alpha_c, the model it needs) before anything listens */
-    char err[CONFIG_ERROR_LEN];
-    if (law_init(&c.law, &c.cfg, c.cli.config_path, c.cli.sets, (size_t)c.cli.num_sets, err)) {
+    /* the laws' own checks (alpha_c, the model they need) before anything listens */
+    char err[CONFIG_ERROR_LEN], names[sizeof c.cfg.controller.laws + sizeof c.cfg.controller.law + 2];
+    snprintf(names, sizeof names, "%s%s%s", c.cfg.controller.law, c.cfg.controller.laws[0] ? "," : "", c.cfg.controller.laws);
+    for (char *name = strtok(names, ", "); name; name = strtok(NULL, ", ")) {
+        if (c.num_laws == CONTROLLER_MAX_LAWS) {
+            fprintf(stderr, "rig-controller: %s: controller.laws = %s: at most %d laws\n", c.cli.config_path,
+                    c.cfg.controller.laws, CONTROLLER_MAX_LAWS);
+            return 2;
+        }
+        if (law_init(&c.laws[c.num_laws], &c.cfg, name, c.cli.config_path, c.cli.sets, (size_t)c.cli.num_sets, err)) {
+            fprintf(stderr, "rig-controller: %s\n", err);
+            return 2;
+        }
+        c.num_laws++;
+    }
+    if (law_check_sections(c.laws, c.num_laws, c.cli.config_path, c.cli.sets, (size_t)c.cli.num_sets, err)) {
         fprintf(stderr, "rig-controller: %s\n", err);
         return 2;
     }
+    c.law = &c.laws[0];
     if (!(c.lcm = cli_connect(&c.cli, &spec))) return 1;
     const char *prefix = c.cfg.channel_prefix;
     bus_channel(c.ch_state, prefix, "RIG_STATE");
@@ -254,10 +294,10 @@ int main(int argc, char **argv)
 
     cli_ready(&c.cli, &spec);
     modes_init(&c.modes);
-    targets_init(&c.targets, c.law.nq);
+    targets_init(&c.targets, c.law->nq);
     timing_init(&c.lateness);
     timing_init(&c.compute);
-    c.command.num_joints = c.law.nu;
+    c.command.num_joints = c.law->nu;
     c.last_seq = -1;
 
     /* In lockstep a slow plant (a loaded machine) is not a danger, a dead one is: allow it as

@@ -40,6 +40,7 @@ static const config_field_t rig_fields[] = {
     INT("controller.status_period_us", controller.status_period_us, 1000, 10000000, "20000"),
     BOOL("controller.start_enabled", controller.start_enabled, "false"),
     STR("controller.law", controller.law, "cascade"),
+    STR("controller.laws", controller.laws, ""),
     INT("controller.lockstep_wait_us", controller.lockstep_wait_us, 1000, 60000000, "1000000"),
 
     NUM("teleop.rate_hz", teleop.rate_hz, 0.1, 10000, "100"),

@@ -32,6 +32,7 @@ typedef struct {
         int64_t status_period_us;     /* RIG_STATUS period, state time base */
         bool    start_enabled;        /* enable at start-up, as if an operator had */
         char    law[24];              /* controller/law.h: cascade, stiffness, ... */
+        char    laws[96];             /* others RIG_OPERATOR may select, comma-separated */
         int64_t lockstep_wait_us;     /* lockstep: longest wait for a promised target (wall) */
     } controller;
 

@@ -37,7 +37,7 @@ static long ticks_of(const char *path)
     char err[CONFIG_ERROR_LEN];
     load(path);
     static law_t law;
-    if (law_init(&law, &cfg, path, NULL, 0, err)) fail_msg("%s", err);
+    if (law_init(&law, &cfg, cfg.controller.law, path, NULL, 0, err)) fail_msg("%s", err);
     model_t *m = &cfg.model.model;
     sim_t *sim = sim_create(m, m->x0, cfg.plant.rtol, cfg.plant.atol, err, sizeof err);
     assert_non_null(sim);

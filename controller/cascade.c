@@ -16,12 +16,18 @@ void cascade_enable(cascade_t *c, double q, double qdot)
     c->speed_reference = 0;
 }
 
-double cascade_step(cascade_t *c, int64_t dt_us, double q_ref, double qdot_ff, double q, double qdot)
+double cascade_speed_reference(cascade_t *c, int64_t dt_us, double q_ref, double qdot_ff, double q)
 {
     double w_ref = pid_step(&c->position, dt_us, q_ref, q);
     if (isfinite(qdot_ff)) w_ref += qdot_ff;
     double limit = c->position.g.limit;
     w_ref = w_ref > limit ? limit : w_ref < -limit ? -limit : w_ref;
     c->speed_reference = w_ref;
+    return w_ref;
+}
+
+double cascade_step(cascade_t *c, int64_t dt_us, double q_ref, double qdot_ff, double q, double qdot)
+{
+    double w_ref = cascade_speed_reference(c, dt_us, q_ref, qdot_ff, q);
     return pid_step(&c->speed, dt_us, w_ref / c->ratio, qdot / c->ratio);
 }

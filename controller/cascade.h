@@ -18,6 +18,8 @@ typedef struct {
 void   cascade_init(cascade_t *c, const pid_gains_t *position, const pid_gains_t *speed, double ratio);
 /* Bumpless enable at rest or in motion: both loops start from zero output at the measurement. */
 void   cascade_enable(cascade_t *c, double q, double qdot);
+/* The position loop alone (the speed loop runs in the drive): the joint speed reference. */
+double cascade_speed_reference(cascade_t *c, int64_t dt_us, double q_ref, double qdot_ff, double q);
 /* One tick: returns the armature voltage. QDOT_FF is added to the speed reference unless NaN. */
 double cascade_step(cascade_t *c, int64_t dt_us, double q_ref, double qdot_ff, double q, double qdot);
 

@@ -22,6 +22,14 @@ int law_init(law_t *law, const rig_config_t *cfg, const char *name, const char *
     law->mode = m->actuation;
     if (!strcmp(name, "cascade")) {
         law->sections = "";   /* its gains live in controller.position/speed */
+        if (!strcmp(cfg->controller.speed_loop, "drive")) {
+            law->drive_speed_loop = true;
+            law->mode = RIG_COMMAND_T_MODE_VELOCITY;
+        } else if (strcmp(cfg->controller.speed_loop, "controller")) {
+            snprintf(err, CONFIG_ERROR_LEN, "%s: controller.speed_loop = %s: expected controller or drive", path,
+                     cfg->controller.speed_loop);
+            return -1;
+        }
         law->kind = LAW_CASCADE;
         law->name = "cascade";
         for (int j = 0; j < m->nu; j++)
@@ -139,7 +147,9 @@ int law_step(law_t *law, int64_t dt_us, const msg_state_t *s, const double *q_re
     switch (law->kind) {
     case LAW_CASCADE:
         for (int j = 0; j < law->nu; j++)
-            u[j] = cascade_step(&law->u.axis[j], dt_us, q_ref[j], qd_ref[j], s->position[j], s->velocity[j]);
+            u[j] = law->drive_speed_loop
+                 ? cascade_speed_reference(&law->u.axis[j], dt_us, q_ref[j], qd_ref[j], s->position[j])
+                 : cascade_step(&law->u.axis[j], dt_us, q_ref[j], qd_ref[j], s->position[j], s->velocity[j]);
         break;
     case LAW_STIFFNESS: {
         stiffness_t *st = &law->u.stiffness;

@@ -23,6 +23,7 @@ typedef struct {
     const char *sections;             /* its config sections ("law.stiffness"; "" for none) */
     int nq, nu;                       /* joints measured, actuators driven */
     int8_t mode;                      /* rig_command_t MODE_* of its output */
+    bool drive_speed_loop;            /* cascade: the drive closes speed, we send MODE_VELOCITY */
     union {
         cascade_t axis[MSG_MAX_JOINTS];
         stiffness_t stiffness;

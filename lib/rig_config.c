@@ -33,6 +33,9 @@ static const config_field_t rig_fields[] = {
     STR("plant.scenario", plant.scenario, ""),
     NUM("plant.rtol", plant.rtol, 1e-14, 1e-2, "1e-8"),
     NUM("plant.atol", plant.atol, 1e-16, 1, "1e-10"),
+    NUM("plant.drive.speed.kp", plant.drive_speed.kp, 0, BIG, "0"),
+    NUM("plant.drive.speed.ki", plant.drive_speed.ki, 0, BIG, "0"),
+    NUM("plant.drive.speed.limit", plant.drive_speed.limit, 0, BIG, "0"),
 
     PID("controller.position", controller.position),
     PID("controller.speed", controller.speed),
@@ -41,6 +44,7 @@ static const config_field_t rig_fields[] = {
     BOOL("controller.start_enabled", controller.start_enabled, "false"),
     STR("controller.law", controller.law, "cascade"),
     STR("controller.laws", controller.laws, ""),
+    STR("controller.speed_loop", controller.speed_loop, "controller"),
     INT("controller.lockstep_wait_us", controller.lockstep_wait_us, 1000, 60000000, "1000000"),
 
     NUM("teleop.rate_hz", teleop.rate_hz, 0.1, 10000, "100"),

@@ -23,6 +23,8 @@ typedef struct {
         double  duration_s;           /* stop after this much sim time; 0 = run until signalled */
         char    scenario[256];        /* force profile CSV (time, <force>...), relative to the config */
         double  rtol, atol;           /* CVODE tolerances */
+        pid_gains_t drive_speed;      /* the drive's own speed loop (MODE_VELOCITY commands);
+                                         kp = 0: the drive takes no speed commands */
     } plant;
 
     struct {
@@ -33,6 +35,7 @@ typedef struct {
         bool    start_enabled;        /* enable at start-up, as if an operator had */
         char    law[24];              /* controller/law.h: cascade, stiffness, ... */
         char    laws[96];             /* others RIG_OPERATOR may select, comma-separated */
+        char    speed_loop[16];       /* cascade: "controller", or "drive" (send MODE_VELOCITY) */
         int64_t lockstep_wait_us;     /* lockstep: longest wait for a promised target (wall) */
     } controller;
 

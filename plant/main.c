@@ -43,6 +43,9 @@ typedef struct {
 
     scenario_t scenario;        /* force profile, and the inputs of an open-loop run */
     bool open_loop;             /* --open-loop: actuators follow the scenario, no controller */
+    pid_state_t drive[MODEL_MAX_U];     /* the drive's speed loop, for MODE_VELOCITY commands */
+    bool drive_active;
+    int64_t drive_last_us;
     double f_script[MODEL_MAX_F], f_bus[MODEL_MAX_F], f[MODEL_MAX_F];   /* f = script + bus */
     rig_force_t forces[FORCE_QUEUE];    /* RIG_FORCE waiting for their utime, oldest first */
     int num_forces;
@@ -138,6 +141,30 @@ static void on_operator(const lcm_recv_buf_t *rbuf, const char *channel, void *u
 
 static int64_t sim_us(const plant_t *p, int64_t seq) { return seq * p->cfg.period_us; }
 
+/* The drive's own speed loop, as a real drive in velocity mode runs it: VALUE holds joint speed
+ * references on entry and actuator inputs on return. It runs on the simulated motor at each
+ * decision (each tick, and when a command arrives within one), its integral over the time since
+ * the last decision; it starts bumplessly from zero output. */
+static void drive_speed_loop(plant_t *p, double *value)
+{
+    const model_t *m = p->model;
+    model_output_t out;
+    m->output(m, sim_state(p->sim), p->u, p->f, &out);
+    int64_t now = (int64_t)llround(sim_time(p->sim) * 1e6);
+    for (int j = 0; j < m->nu; j++) {
+        double ratio = models_motor_ratio(&p->cfg.model, j);
+        if (!p->drive_active) {
+            pid_init(&p->drive[j], &p->cfg.plant.drive_speed);
+            pid_reset(&p->drive[j], out.velocity[j] / ratio, 0);
+        }
+        value[j] = pid_step(&p->drive[j], p->drive_active ? now - p->drive_last_us : p->cfg.period_us, value[j] / ratio,
+                            out.velocity[j] / ratio);
+    }
+    p->drive_active = true;
+    p->drive_last_us = now;
+    p->mode = m->actuation;
+}
+
 /* Decides the input held from sim time NOW_US on, for the tick that starts at TICK_US. */
 static void decide_input(plant_t *p, int64_t tick_us)
 {
@@ -150,6 +177,8 @@ static void decide_input(plant_t *p, int64_t tick_us)
     } else {
         p->mode = watchdog_output(&p->wd, tick_us, value, &p->command_seq);
     }
+    if (p->mode == RIG_COMMAND_T_MODE_VELOCITY) drive_speed_loop(p, value);
+    else p->drive_active = false;
     if (p->estop || p->mode != m->actuation) {
         p->mode = RIG_COMMAND_T_MODE_DISABLED;
         for (int j = 0; j < m->nu; j++) value[j] = 0;
@@ -327,7 +356,10 @@ int main(int argc, char **argv)
     update_forces(&p, 0);
     p.sim = sim_create(p.model, m->x0, p.cfg.plant.rtol, p.cfg.plant.atol, p.err, sizeof p.err);
     if (!p.sim) { fprintf(stderr, "rig-plant: %s\n", p.err); return 1; }
-    watchdog_init(&p.wd, p.cfg.plant.watchdog_us, p.cfg.period_us, m->nu, 1u << m->actuation);
+    /* a drive with its own speed loop (plant.drive.speed) also takes speed commands */
+    uint32_t modes = 1u << m->actuation;
+    if (p.cfg.plant.drive_speed.kp > 0 && p.cfg.plant.drive_speed.limit > 0) modes |= 1u << RIG_COMMAND_T_MODE_VELOCITY;
+    watchdog_init(&p.wd, p.cfg.plant.watchdog_us, p.cfg.period_us, m->nu, modes);
     timing_init(&p.lateness);
     timing_init(&p.command_latency);
     p.command_seq = -1;

@@ -42,6 +42,19 @@ print(f"# {len(common)} ticks compared, worst |q_rig - q_pred| = {math.degrees(w
 sys.exit(not (len(common) >= 900 and worst < 0.01 * math.radians(10)))   # the logger may miss a few
 PY
 
+# the same loop with the speed PI in the drive (controller.speed_loop = drive: the controller
+# sends speed references, the plant's drive closes the speed loop on the motor)
+drive=(--set controller.speed_loop=drive --set plant.drive.speed.kp=0.551 --set plant.drive.speed.ki=4.0
+       --set plant.drive.speed.limit=1e6)
+launch_complete "$w/drive" probe-r1 --lockstep --lcm-url "$url" --duration 1.0 \
+     --set controller.start_enabled=true "${unsat[@]}" "${drive[@]}" || notok "drive speed loop run completes"
+"$bin/rig-summary" --log "$w/drive/log.lcm" --json "$w/drive.json" > "$w/drive.txt"
+echo "# speed loop in the drive: $(cat "$w/drive.txt")"
+drive_t5=$(python3 -c 'import json,sys; print(json.load(open(sys.argv[1]))["step"]["t5_s"])' "$w/drive.json")
+check "speed loop in the drive: t5 $drive_t5 s within 5 % of the prediction, commands in MODE_VELOCITY" bash -c \
+  "python3 -c 'import sys; r,p=map(float,sys.argv[1:]); sys.exit(abs(r-p) > 0.05*p)' $drive_t5 $pred_t5 && \
+   '$bin/rig-logcsv' '$w/drive/log.lcm' RIG_COMMAND | awk -F, 'NR > 2 && \$4 != 4 { bad = 1 } END { exit bad }'"
+
 bash "$here/scripts/launch.sh" probe-r1 --lockstep --out "$w/sat" --lcm-url "$url" --duration 1.0 \
      --set controller.start_enabled=true \
   && ok "configured (24 V) run completes" || notok "configured (24 V) run completes"

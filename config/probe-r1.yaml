@@ -42,6 +42,8 @@ controller:
     ki: 4.0                       # V/rad: kp / tau_em, cancels the mechanical pole
     kd: 0.0
     limit: 24.0                   # V, = supply
+  acceleration_ff: 2.2038e-3       # V per motor rad/s^2 = R J_eq / k_c [derived]: the current a
+                                  #   target acceleration needs, ahead of the speed error
   state_timeout_us: 50000
   status_period_us: 20000         # RIG_STATUS at 50 Hz
   start_enabled: false            # an operator enables (rig-operator enable); demo sets true

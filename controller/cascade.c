@@ -28,6 +28,18 @@ double cascade_speed_reference(cascade_t *c, int64_t dt_us, double q_ref, double
 
 double cascade_step(cascade_t *c, int64_t dt_us, double q_ref, double qdot_ff, double q, double qdot)
 {
+    return cascade_step_ff(c, dt_us, q_ref, qdot_ff, NAN, q, qdot);
+}
+
+double cascade_step_ff(cascade_t *c, int64_t dt_us, double q_ref, double qdot_ff, double qddot_ff,
+                       double q, double qdot)
+{
     double w_ref = cascade_speed_reference(c, dt_us, q_ref, qdot_ff, q);
-    return pid_step(&c->speed, dt_us, w_ref / c->ratio, qdot / c->ratio);
+    double u = pid_step(&c->speed, dt_us, w_ref / c->ratio, qdot / c->ratio);
+    if (c->acceleration_ff != 0 && isfinite(qddot_ff)) {   /* the torque the motion needs, ahead */
+        double limit = c->speed.g.limit;
+        u += c->acceleration_ff * qddot_ff / c->ratio;
+        u = u > limit ? limit : u < -limit ? -limit : u;
+    }
+    return u;
 }

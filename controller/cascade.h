@@ -12,6 +12,7 @@
 typedef struct {
     pid_state_t position, speed;
     double ratio;               /* joint speed / motor speed */
+    double acceleration_ff;     /* output per motor rad/s^2 of reference acceleration (0: none) */
     double speed_reference;     /* last joint speed reference, rad/s (for status and tests) */
 } cascade_t;
 
@@ -22,5 +23,8 @@ void   cascade_enable(cascade_t *c, double q, double qdot);
 double cascade_speed_reference(cascade_t *c, int64_t dt_us, double q_ref, double qdot_ff, double q);
 /* One tick: returns the armature voltage. QDOT_FF is added to the speed reference unless NaN. */
 double cascade_step(cascade_t *c, int64_t dt_us, double q_ref, double qdot_ff, double q, double qdot);
+/* The same with an acceleration feed-forward QDDOT_FF (NaN: none), scaled by acceleration_ff. */
+double cascade_step_ff(cascade_t *c, int64_t dt_us, double q_ref, double qdot_ff, double qddot_ff,
+                       double q, double qdot);
 
 #endif

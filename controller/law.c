@@ -32,9 +32,11 @@ int law_init(law_t *law, const rig_config_t *cfg, const char *name, const char *
         }
         law->kind = LAW_CASCADE;
         law->name = "cascade";
-        for (int j = 0; j < m->nu; j++)
+        for (int j = 0; j < m->nu; j++) {
             cascade_init(&law->u.axis[j], &cfg->controller.position, &cfg->controller.speed,
                          models_motor_ratio(&cfg->model, j));
+            law->u.axis[j].acceleration_ff = cfg->controller.acceleration_ff;
+        }
         return 0;
     }
     if (!strcmp(name, "stiffness")) {
@@ -142,14 +144,15 @@ static void rttg_values(law_t *law, const rttg_t *r, long saturated)
 }
 
 int law_step(law_t *law, int64_t dt_us, const msg_state_t *s, const double *q_ref,
-             const double *qd_ref, double *u)
+             const double *qd_ref, const double *qdd_ref, double *u)
 {
     switch (law->kind) {
     case LAW_CASCADE:
         for (int j = 0; j < law->nu; j++)
             u[j] = law->drive_speed_loop
                  ? cascade_speed_reference(&law->u.axis[j], dt_us, q_ref[j], qd_ref[j], s->position[j])
-                 : cascade_step(&law->u.axis[j], dt_us, q_ref[j], qd_ref[j], s->position[j], s->velocity[j]);
+                 : cascade_step_ff(&law->u.axis[j], dt_us, q_ref[j], qd_ref[j], qdd_ref[j], s->position[j],
+                                   s->velocity[j]);
         break;
     case LAW_STIFFNESS: {
         stiffness_t *st = &law->u.stiffness;

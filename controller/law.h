@@ -48,9 +48,9 @@ int  law_init(law_t *law, const rig_config_t *cfg, const char *name, const char 
 int  law_check_sections(const law_t *laws, int num_laws, const char *path, const char *const *sets,
                         size_t num_sets, char err[CONFIG_ERROR_LEN]);
 void law_enable(law_t *law, const msg_state_t *s, double *hold);
-/* U[nu] from the state and the references (Q_REF, QD_REF[nq]; QD_REF NaN = none). Returns 0,
- * or -1 when the law cannot use the state (U is then zero: the caller faults). */
+/* U[nu] from the state and the references (Q_REF, QD_REF, QDD_REF[nq]; NaN = none). Returns
+ * 0, or -1 when the law cannot use the state (U is then zero: the caller faults). */
 int  law_step(law_t *law, int64_t dt_us, const msg_state_t *s, const double *q_ref,
-              const double *qd_ref, double *u);
+              const double *qd_ref, const double *qdd_ref, double *u);
 
 #endif

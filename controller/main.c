@@ -190,13 +190,14 @@ static void step(controller_t *c)
     c->command.mode = RIG_COMMAND_T_MODE_DISABLED;
     for (int j = 0; j < c->law->nu; j++) c->command.value[j] = 0;
     if (modes_enabled(&c->modes)) {
-        double q_ref[MSG_MAX_JOINTS], qd_ref[MSG_MAX_JOINTS];
+        double q_ref[MSG_MAX_JOINTS], qd_ref[MSG_MAX_JOINTS], qdd_ref[MSG_MAX_JOINTS];
         for (int j = 0; j < c->law->nq; j++) {
             q_ref[j] = t ? t->position[j] : c->hold_position[j];
             qd_ref[j] = t ? t->velocity[j] : NAN;
+            qdd_ref[j] = t ? t->acceleration[j] : NAN;
         }
         c->command.mode = c->law->mode;
-        if (law_step(c->law, dt_us, s, q_ref, qd_ref, c->command.value)) {
+        if (law_step(c->law, dt_us, s, q_ref, qd_ref, qdd_ref, c->command.value)) {
             modes_handle(&c->modes, MODES_FAULT, RIG_STATUS_T_FAULT_STATE_INVALID);   /* zero below */
             c->command.mode = RIG_COMMAND_T_MODE_DISABLED;
             for (int j = 0; j < c->law->nu; j++) c->command.value[j] = 0;

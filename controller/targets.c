@@ -15,7 +15,8 @@ bool targets_offer(targets_t *t, const msg_joint_target_t *target)
     if (target->num_joints != t->num_joints || t->count == TARGETS_CAPACITY) return false;
     if (t->have_current && target->utime < t->current.utime) return false;   /* late: would step back */
     for (int j = 0; j < target->num_joints; j++)
-        if (!isfinite(target->position[j]) || isinf(target->velocity[j])) return false;
+        if (!isfinite(target->position[j]) || isinf(target->velocity[j]) || isinf(target->acceleration[j]))
+            return false;
     int i = t->count;
     while (i > 0 && t->pending[i - 1].utime > target->utime) {   /* insertion keeps utime order */
         t->pending[i] = t->pending[i - 1];

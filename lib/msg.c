@@ -105,6 +105,7 @@ int msg_joint_target_encode(const msg_joint_target_t *t, void *buf, int maxlen)
     rig_joint_target_t m = {
         .utime = t->utime, .seq = t->seq, .next_utime = t->next_utime, .num_joints = t->num_joints,
         .position = (double *)t->position, .velocity = (double *)t->velocity,
+        .acceleration = (double *)t->acceleration,
     };
     return rig_joint_target_t_encode(buf, 0, maxlen, &m);
 }
@@ -120,5 +121,6 @@ int msg_joint_target_decode(msg_joint_target_t *t, const void *buf, int len)
     if (!fits(t->num_joints, MSG_MAX_JOINTS)) return -1;
     TAKE(__double_decode_array(buf, pos, len - pos, t->position, t->num_joints));
     TAKE(__double_decode_array(buf, pos, len - pos, t->velocity, t->num_joints));
+    TAKE(__double_decode_array(buf, pos, len - pos, t->acceleration, t->num_joints));
     return pos == len ? 0 : -1;
 }

@@ -44,7 +44,7 @@ typedef struct {
 typedef struct {
     int64_t utime, seq, next_utime;
     int32_t num_joints;
-    double  position[MSG_MAX_JOINTS], velocity[MSG_MAX_JOINTS];
+    double  position[MSG_MAX_JOINTS], velocity[MSG_MAX_JOINTS], acceleration[MSG_MAX_JOINTS];
 } msg_joint_target_t;
 
 /* Return the encoded length, or -1 if BUF is too small or a count exceeds the capacity. */

@@ -45,6 +45,7 @@ static const config_field_t rig_fields[] = {
     STR("controller.law", controller.law, "cascade"),
     STR("controller.laws", controller.laws, ""),
     STR("controller.speed_loop", controller.speed_loop, "controller"),
+    NUM("controller.acceleration_ff", controller.acceleration_ff, -BIG, BIG, "0"),
     INT("controller.lockstep_wait_us", controller.lockstep_wait_us, 1000, 60000000, "1000000"),
 
     NUM("teleop.rate_hz", teleop.rate_hz, 0.1, 10000, "100"),

@@ -35,6 +35,7 @@ typedef struct {
         bool    start_enabled;        /* enable at start-up, as if an operator had */
         char    law[24];              /* controller/law.h: cascade, stiffness, ... */
         char    laws[96];             /* others RIG_OPERATOR may select, comma-separated */
+        double  acceleration_ff;      /* cascade: output per motor rad/s^2 of target acceleration */
         char    speed_loop[16];       /* cascade: "controller", or "drive" (send MODE_VELOCITY) */
         int64_t lockstep_wait_us;     /* lockstep: longest wait for a promised target (wall) */
     } controller;

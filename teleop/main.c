@@ -52,6 +52,15 @@ static void send_due(teleop_t *t, int64_t now_us)
         if (t->start_us + ts - t->cfg.teleop.lead_us > now_us) break;
         script_sample(&t->script, ts, t->target.position,
                       t->cfg.teleop.feed_forward ? t->target.velocity : NULL);
+        if (t->cfg.teleop.feed_forward) {
+            /* acceleration: the change of the script's slope across half a sample either side */
+            int64_t h = sample_time_us(t, 1) / 2;
+            double pos[SCRIPT_MAX_COLUMNS], before[SCRIPT_MAX_COLUMNS], after[SCRIPT_MAX_COLUMNS];
+            script_sample(&t->script, ts - h, pos, before);
+            script_sample(&t->script, ts + h, pos, after);
+            for (int j = 0; j < t->target.num_joints; j++)
+                t->target.acceleration[j] = (after[j] - before[j]) / (2 * (double)h * 1e-6);
+        }
         t->target.utime = t->start_us + ts;
         t->target.seq = t->sample;
         t->target.next_utime = t->sample < t->end_sample
@@ -94,7 +103,7 @@ int main(int argc, char **argv)
 
     cli_ready(&t.cli, &spec);
     t.target.num_joints = m->nq;
-    for (int j = 0; j < m->nq; j++) t.target.velocity[j] = NAN;
+    for (int j = 0; j < m->nq; j++) t.target.velocity[j] = t.target.acceleration[j] = NAN;
     t.start_us = -1;
     /* the last sample is the script's end itself, so a script ends exactly where it says */
     t.end_sample = (int64_t)ceil((double)script_end_us(&t.script) * t.cfg.teleop.rate_hz / 1e6);

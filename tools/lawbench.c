@@ -61,7 +61,7 @@ int main(int argc, char **argv)
     for (int j = 0; j < m->nq; j++) { q_ref[j] = s.position[j] + 0.01; qd_ref[j] = NAN; }
     for (int k = 0; k < ticks; k++) {
         int64_t t0 = now_ns();
-        law_step(&law, cfg.period_us, &s, q_ref, qd_ref, u);
+        law_step(&law, cfg.period_us, &s, q_ref, qd_ref, qd_ref, u);
         ns[k] = now_ns() - t0;
         if (m->saturate) m->saturate(m, u, u);
         if (sim_advance(sim, (k + 1) * cfg.period_us * 1e-6, u, f, err, sizeof err)) { fprintf(stderr, "rig-lawbench: %s\n", err); return 1; }

@@ -70,8 +70,52 @@ static void anti_windup_prevents_overshoot_blow_up(void **unused)
     assert_true(os_naive > 10 * (os_aw > 0.1 ? os_aw : 0.1));   /* ... where the naive loop overshoots */
 }
 
+/* Feed-forward on a 0.5 Hz, 20 degree sine (references exact at each tick): the velocity
+ * feed-forward removes most of the P loop's lag (80x here); the acceleration feed-forward
+ * (R J / k_c per motor rad/s^2: the current the acceleration needs) takes off a little more:
+ * the 250 rad/s speed loop already follows the inertia closely. */
+static double track(bool velocity, bool acceleration)
+{
+    char err[CONFIG_ERROR_LEN];
+    assert_int_equal(models_load(&rm, "dcaxis", "config/probe-r1.yaml", NULL, 0, err), 0);
+    const dcaxis_params_t *p = &rm.p.dcaxis;
+    double ratio = dcaxis_ratio(p);
+    sim_t *sim = sim_create(&rm.model, rm.model.x0, 1e-8, 1e-10, err, sizeof err);
+    assert_non_null(sim);
+    pid_gains_t pos = position;
+    pos.ki = 0;
+    pos.limit = 13;
+    cascade_t c;
+    cascade_init(&c, &pos, &speed, ratio);
+    c.acceleration_ff = acceleration ? p->resistance * p->inertia / p->torque_constant : 0;
+    cascade_enable(&c, 0, 0);
+    double w = 2 * M_PI * 0.5, amp = 20 * M_PI / 180, sum = 0;
+    model_output_t out = { 0 };
+    for (int k = 0; k < 2000; k++) {
+        double t = k * 1e-3;
+        rm.model.output(&rm.model, sim_state(sim), NULL, NULL, &out);
+        double e = amp * sin(w * t) - out.position[0];
+        if (k >= 1000) sum += e * e;   /* the second period: past the start transient */
+        double u = cascade_step_ff(&c, 1000, amp * sin(w * t), velocity ? amp * w * cos(w * t) : NAN,
+                                   -amp * w * w * sin(w * t), out.position[0], out.velocity[0]);
+        assert_int_equal(sim_advance(sim, t + 1e-3, &u, NULL, err, sizeof err), 0);
+    }
+    sim_destroy(sim);
+    return sqrt(sum / 1000);
+}
+
+static void feed_forward_reduces_tracking_error(void **unused)
+{
+    double none = track(false, false), vel = track(true, false), both = track(true, true);
+    print_message("RMS tracking error: %.4f deg without feed-forward, %.4f with velocity, %.5f with velocity "
+                  "and acceleration\n", none * 180 / M_PI, vel * 180 / M_PI, both * 180 / M_PI);
+    assert_true(vel < none / 5);
+    assert_true(both < 0.95 * vel);
+}
+
 int main(void)
 {
-    const struct CMUnitTest tests[] = { cmocka_unit_test(anti_windup_prevents_overshoot_blow_up) };
+    const struct CMUnitTest tests[] = { cmocka_unit_test(anti_windup_prevents_overshoot_blow_up),
+                                        cmocka_unit_test(feed_forward_reduces_tracking_error) };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

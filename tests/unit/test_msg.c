@@ -105,14 +105,17 @@ static void command_and_target_round_trip(void **unused)
     assert_memory_equal(&dc, &c, offsetof(msg_command_t, value) + sizeof(double));
 
     msg_joint_target_t t = { .utime = 100000, .seq = 3, .next_utime = 110000, .num_joints = 1, .position = { 0.17 },
+                             .acceleration = { -2.5 },
                              .velocity = { NAN } }, dt;
     n = msg_joint_target_encode(&t, buf, sizeof buf);
     rig_joint_target_t rt;
     assert_true(rig_joint_target_t_decode(buf, 0, n, &rt) == n);
     assert_true(rt.position[0] == 0.17 && isnan(rt.velocity[0]) && rt.next_utime == 110000);
+    double rt_acceleration = rt.acceleration[0];
     rig_joint_target_t_decode_cleanup(&rt);
     assert_int_equal(msg_joint_target_decode(&dt, buf, n), 0);
     assert_true(dt.utime == 100000 && dt.next_utime == 110000 && dt.position[0] == 0.17 && isnan(dt.velocity[0]));
+    assert_true(dt.acceleration[0] == -2.5 && rt_acceleration == -2.5);
 }
 
 /* Every truncation, a foreign type and an oversize count are refused, never read past. */

@@ -56,7 +56,7 @@ static long ticks_of(const char *path)
     allocations = 0;
     counting = 1;
     for (int k = 0; k < TICKS; k++) {
-        law_step(&law, 1000, &s, q_ref, qd_ref, u);
+        law_step(&law, 1000, &s, q_ref, qd_ref, qd_ref, u);
         if (m->saturate) m->saturate(m, u, u);
         if (sim_advance(sim, (k + 1) * 1e-3, u, f, err, sizeof err)) break;
         m->output(m, sim_state(sim), u, f, &out);

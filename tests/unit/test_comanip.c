@@ -11,6 +11,8 @@
 #include <setjmp.h>
 #include <stdint.h>
 #include <cmocka.h>
+#define TESTING_SEED 0x10b6944f7f752888ull
+#include "testing.h"
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -27,15 +29,6 @@
 
 /* ---- helpers ------------------------------------------------------------------------------- */
 
-static uint64_t rng_state = 0x10b6944f7f752888ull;
-static double uniform(double lo, double hi)
-{
-    rng_state ^= rng_state >> 12;
-    rng_state ^= rng_state << 25;
-    rng_state ^= rng_state >> 27;
-    double u = (double)((rng_state * 2685821657736338717ull) >> 11) / 9007199254740992.0;
-    return lo + (hi - lo) * u;
-}
 
 static void assert_near(double a, double b, double tol, const char *what)
 {

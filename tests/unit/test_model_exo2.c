@@ -6,6 +6,8 @@
 #include <setjmp.h>
 #include <stdint.h>
 #include <cmocka.h>
+#define TESTING_SEED 0x5bad0bc21c36caa1ull
+#include "testing.h"
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -30,23 +32,7 @@ static exo2_params_t load(void)
     return p;
 }
 
-/* xorshift64*: the same draws on every platform (rand() is not) */
-static uint64_t rng_state = 0x5bad0bc21c36caa1ull;
-static double uniform(double lo, double hi)
-{
-    rng_state ^= rng_state >> 12;
-    rng_state ^= rng_state << 25;
-    rng_state ^= rng_state >> 27;
-    double u = (double)((rng_state * 2685821657736338717ull) >> 11) / 9007199254740992.0;
-    return lo + (hi - lo) * u;
-}
 
-/* |a - b| <= rel * max(|b|, scale): relative, with SCALE the size of the terms that cancel */
-static void assert_close(double a, double b, double rel, double scale, const char *what)
-{
-    double tol = rel * fmax(fabs(b), scale);
-    if (!(fabs(a - b) <= tol)) fail_msg("%s: %.17g != %.17g (|diff| %.3g > %.3g)", what, a, b, fabs(a - b), tol);
-}
 
 /* The seed's C1, C2 as printed (exo2.md "Equations"), term by term: the independent reference.
  * gd, dd = gamma_dot, delta_dot; gdd, ddd = the accelerations. */

@@ -13,6 +13,7 @@
 #include <string.h>
 #include "bus.h"
 #include "cli.h"
+#include "measure.h"
 #include "msg.h"
 #include "rig_force_t.h"
 #include "rig_operator_t.h"
@@ -196,25 +197,10 @@ static int advance(plant_t *p, int64_t t_us)
 
 static void fill_state(plant_t *p)
 {
-    const model_t *m = p->model;
-    model_output_t out;
-    m->output(m, sim_state(p->sim), p->u, p->f, &out);
     msg_state_t *s = &p->state;
+    measure_state(s, p->model, sim_state(p->sim), p->u, p->f);
     s->utime = p->wall0_us + sim_us(p, p->k);
     s->seq = p->k;
-    for (int j = 0; j < m->nq; j++) {
-        s->position[j] = out.position[j];
-        s->velocity[j] = out.velocity[j];
-        s->effort[j] = out.effort[j];
-        s->current[j] = out.current[j];
-        s->applied[j] = j < m->nu ? p->u[j] : NAN;   /* actuated joints come first */
-    }
-    s->num_strain = out.num_strain;
-    memcpy(s->strain, out.strain, sizeof(double) * (size_t)out.num_strain);
-    s->num_force = out.num_force;
-    memcpy(s->force, out.force, sizeof(double) * (size_t)out.num_force);
-    s->num_aux = out.num_aux;
-    memcpy(s->aux, out.aux, sizeof(double) * (size_t)out.num_aux);
     s->applied_mode = p->mode;
     s->command_seq = p->command_seq;
     s->fault = p->wd.fault | (p->estop ? RIG_STATE_T_FAULT_ESTOP : 0);

@@ -11,6 +11,7 @@
 #include <time.h>
 #include "cli.h"
 #include "law.h"
+#include "measure.h"
 #include "sim.h"
 
 static int64_t now_ns(void)
@@ -49,13 +50,8 @@ int main(int argc, char **argv)
     int64_t *ns = malloc(sizeof *ns * (size_t)ticks);
     if (!ns) return 1;
     msg_state_t s = { .num_joints = m->nq };
-    model_output_t out;
     double q_ref[MSG_MAX_JOINTS], qd_ref[MSG_MAX_JOINTS], u[MODEL_MAX_U] = { 0 }, f[MODEL_MAX_F] = { 0 };
-    m->output(m, sim_state(sim), u, f, &out);
-    memcpy(s.position, out.position, sizeof s.position);
-    memcpy(s.velocity, out.velocity, sizeof s.velocity);
-    s.num_strain = out.num_strain;
-    memcpy(s.strain, out.strain, sizeof s.strain);
+    measure_state(&s, m, sim_state(sim), u, f);
     double hold[MSG_MAX_JOINTS];
     law_enable(&law, &s, hold);
     for (int j = 0; j < m->nq; j++) { q_ref[j] = s.position[j] + 0.01; qd_ref[j] = NAN; }
@@ -65,10 +61,7 @@ int main(int argc, char **argv)
         ns[k] = now_ns() - t0;
         if (m->saturate) m->saturate(m, u, u);
         if (sim_advance(sim, (k + 1) * cfg.period_us * 1e-6, u, f, err, sizeof err)) { fprintf(stderr, "rig-lawbench: %s\n", err); return 1; }
-        m->output(m, sim_state(sim), u, f, &out);
-        memcpy(s.position, out.position, sizeof s.position);
-        memcpy(s.velocity, out.velocity, sizeof s.velocity);
-        memcpy(s.strain, out.strain, sizeof s.strain);
+        measure_state(&s, m, sim_state(sim), u, f);
     }
     qsort(ns, (size_t)ticks, sizeof ns[0], by_value);
     double period_ns = cfg.period_us * 1e3;

@@ -10,6 +10,7 @@
 #include <stdlib.h>
 #include <string.h>
 #include "law.h"
+#include "measure.h"
 #include "sim.h"
 
 static long allocations;
@@ -42,13 +43,8 @@ static long ticks_of(const char *path)
     sim_t *sim = sim_create(m, m->x0, cfg.plant.rtol, cfg.plant.atol, err, sizeof err);
     assert_non_null(sim);
     msg_state_t s = { .num_joints = m->nq };
-    model_output_t out;
     double q_ref[MSG_MAX_JOINTS], qd_ref[MSG_MAX_JOINTS], u[MODEL_MAX_U] = { 0 }, f[MODEL_MAX_F] = { 0 };
-    m->output(m, sim_state(sim), u, f, &out);
-    memcpy(s.position, out.position, sizeof s.position);
-    memcpy(s.velocity, out.velocity, sizeof s.velocity);
-    s.num_strain = out.num_strain;
-    memcpy(s.strain, out.strain, sizeof s.strain);
+    measure_state(&s, m, sim_state(sim), u, f);
     double hold[MSG_MAX_JOINTS];
     law_enable(&law, &s, hold);
     for (int j = 0; j < m->nq; j++) { q_ref[j] = s.position[j] + 0.01; qd_ref[j] = NAN; }
@@ -59,10 +55,7 @@ static long ticks_of(const char *path)
         law_step(&law, 1000, &s, q_ref, qd_ref, qd_ref, u);
         if (m->saturate) m->saturate(m, u, u);
         if (sim_advance(sim, (k + 1) * 1e-3, u, f, err, sizeof err)) break;
-        m->output(m, sim_state(sim), u, f, &out);
-        memcpy(s.position, out.position, sizeof s.position);
-        memcpy(s.velocity, out.velocity, sizeof s.velocity);
-        memcpy(s.strain, out.strain, sizeof s.strain);
+        measure_state(&s, m, sim_state(sim), u, f);
     }
     counting = 0;
     sim_destroy(sim);

@@ -6,6 +6,7 @@
  *              it arrives (the zero-order hold is piecewise within a tick);
  *   lockstep:  state k is published, the plant waits for the command computed from it, then
  *              integrates one tick: deterministic and faster than real time. */
+#include <errno.h>
 #include <math.h>
 #include <stdbool.h>
 #include <stdio.h>
@@ -63,7 +64,9 @@ typedef struct {
     int buf_len;
 
     int64_t published_mono_us[LATENCY_RING];
-    uint64_t digest;            /* FNV-1a of every state published: equal runs, equal digests */
+    uint64_t digest;
+    lcm_eventlog_t *record;     /* --record: every state published, lossless (lockstep) */
+    bool record_failed;            /* FNV-1a of every state published: equal runs, equal digests */
     timing_hist_t lateness, command_latency;
     int64_t missed;
     char err[256];
@@ -214,6 +217,12 @@ static void publish(plant_t *p)
     for (int i = 0; i < p->buf_len; i++) p->digest = (p->digest ^ p->buf[i]) * 0x100000001b3ull;   /* FNV-1a */
     p->published_mono_us[p->k % LATENCY_RING] = tick_monotonic_us();
     lcm_publish(p->lcm, p->ch_state, p->buf, p->buf_len);
+    if (p->record) {   /* lockstep only: a file write may block, the lockstep loop can wait */
+        lcm_eventlog_event_t ev = { .eventnum = p->k, .timestamp = p->state.utime,
+                                    .channellen = (int32_t)strlen(p->ch_state), .datalen = p->buf_len,
+                                    .channel = p->ch_state, .data = p->buf };
+        if (lcm_eventlog_write_event(p->record, &ev)) p->record_failed = true;
+    }
 }
 
 /* Offers the pending command; returns true if accepted. In real time the input switches at the
@@ -315,13 +324,24 @@ static void write_stats(const plant_t *p, const char *path)
 int main(int argc, char **argv)
 {
     static plant_t p;   /* large histograms: static, not on the stack */
-    static const char *const extra[] = { "--stats=FILE", "--open-loop", NULL };
+    static const char *const extra[] = { "--stats=FILE", "--open-loop", "--record=FILE", NULL };
     const cli_spec_t spec = { "rig-plant", "Simulates the rig's model and publishes RIG_STATE each tick.", extra,
                               "  --stats FILE      write timing statistics as JSON at exit\n"
                               "  --open-loop       actuators follow the scenario's joint columns; no controller\n"
+                              "  --record FILE     lockstep: write every state published to an LCM log (a\n"
+                              "                    subscriber such as lcm-logger may drop some on a busy host)\n"
                               "                    (in lockstep the plant then runs as fast as it can)\n" };
     cli_parse(&p.cli, &spec, argc, argv, &p.cfg);
     p.open_loop = cli_extra(&p.cli, "--open-loop") != NULL;
+    const char *record = cli_extra(&p.cli, "--record");
+    if (record && !p.cli.lockstep) {
+        fprintf(stderr, "rig-plant: --record %s: lockstep only (a file write would block the real-time loop)\n", record);
+        return 2;
+    }
+    if (record && !(p.record = lcm_eventlog_create(record, "w"))) {
+        fprintf(stderr, "rig-plant: --record %s: cannot create: %s\n", record, strerror(errno));
+        return 1;
+    }
     if (!(p.lcm = cli_connect(&p.cli, &spec))) return 1;
     bus_channel(p.ch_state, p.cfg.channel_prefix, "RIG_STATE");
     bus_channel(p.ch_command, p.cfg.channel_prefix, "RIG_COMMAND");
@@ -360,6 +380,10 @@ int main(int argc, char **argv)
     if (stats) write_stats(&p, stats);
     fprintf(stderr, "rig-plant: %lld ticks (%lld of them slept through, not published), %lld commands refused\n",
             (long long)p.k + 1, (long long)p.missed, (long long)p.wd.rejected);
+    if (p.record) {
+        lcm_eventlog_destroy(p.record);
+        if (p.record_failed) { fprintf(stderr, "rig-plant: --record: a write failed\n"); rc = -1; }
+    }
     sim_destroy(p.sim);
     lcm_destroy(p.lcm);
     return rc ? 1 : 0;

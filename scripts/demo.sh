@@ -16,7 +16,9 @@ run() {   # run NAME EXTRA-ARGS...: one launch into $out/NAME
   bash "$here/scripts/launch.sh" probe-r1 $mode --out "$out/$name" --lcm-url "$url" --duration $duration \
        --set controller.start_enabled=true "$@" \
     || { echo "demo: the $name run failed; logs in $out/$name" >&2; exit 1; }
-  "$here/build/bin/rig-summary" --log "$out/$name/log.lcm" --label "$name" --json "$out/$name/summary.json"
+  local states=()   # in lockstep the plant's own record of every state (lossless)
+  [ -f "$out/$name/states.lcm" ] && states=(--states "$out/$name/states.lcm")
+  "$here/build/bin/rig-summary" --log "$out/$name/log.lcm" "${states[@]}" --label "$name" --json "$out/$name/summary.json"
 }
 
 rm -rf "$out"; mkdir -p "$out"
@@ -25,6 +27,7 @@ mode=--lockstep   # the unsaturated reference is always the deterministic one
 line_lin=$(run unsaturated --set model.motor.supply_voltage=1e6 --set controller.speed.limit=1e6 \
                            --set controller.position.limit=1e6)
 cp "$out/configured/log.lcm" "$out/log.lcm"
+[ -f "$out/configured/states.lcm" ] && cp "$out/configured/states.lcm" "$out/states.lcm"
 {
   printf '{"rig":"probe-r1","mode":"%s","log":"build/demo/log.lcm",\n' "$kind"
   printf ' "configured":%s,\n' "$(cat "$out/configured/summary.json")"

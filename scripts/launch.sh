@@ -7,7 +7,8 @@
 #                         [--set KEY=VALUE]... [--scenario FILE.yaml] [--no-teleop] [--no-logger]
 # RIG is a name in config/ (probe) or a path to a YAML file. Logs go to DIR (default
 # build/run/RIG, or ./hilrig-run/RIG when installed): log.lcm, one NAME.log per process, and
-# plant.json / controller.json (timing, and the plant's digest of every state it published).
+# plant.json / controller.json (timing, and the plant's digest of every state it published),
+# and in lockstep states.lcm: every state, written by the plant itself.
 set -u
 # From a source tree (scripts/launch.sh) or installed (PREFIX/bin/rig-launch beside the binaries,
 # rig files in PREFIX/share/hilrig/config).
@@ -47,7 +48,7 @@ while [ $# -gt 0 ]; do
 done
 common+=(--config "$config" --lcm-url "$url")
 mkdir -p "$out"
-rm -f "$out"/*.log "$out/log.lcm"
+rm -f "$out"/*.log "$out/log.lcm" "$out/states.lcm"
 
 names=() pids=()
 start() {   # start NAME CMD...: in the background, output to $out/NAME.log
@@ -117,7 +118,9 @@ if [ $teleop = 1 ] && [ $failed = 0 ]; then
   start teleop "$bin/rig-teleop" "${common[@]}"
   wait_ready teleop || failed=1
 fi
-[ $failed = 0 ] && start plant "$bin/rig-plant" "${common[@]}" --stats "$out/plant.json"
+record=()   # lockstep: the plant also writes every state itself (states.lcm), lossless
+case " ${common[*]} " in *" --lockstep "*) record=(--record "$out/states.lcm") ;; esac
+[ $failed = 0 ] && start plant "$bin/rig-plant" "${common[@]}" --stats "$out/plant.json" "${record[@]}"
 
 # Wait for the plant to end (or a signal, or any child to fail).
 declare -A status

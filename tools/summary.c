@@ -164,6 +164,7 @@ static size_t sort_unique_states(sample_t *s, size_t n)
 
 typedef struct {
     const char *path;
+    const char *states_path;            /* --states: the states from this log instead */
     char        state_channel[BUS_CHANNEL_LEN], target_channel[BUS_CHANNEL_LEN];
     int32_t     joint;                  /* index into the state's and the target's arrays */
     char        joint_name[NAME_LEN];
@@ -201,7 +202,7 @@ static lcm_eventlog_t *open_log(const char *path)
  * Returns 0, 1 when the log has no state at all, or -1 after a message. */
 static int resolve_joint(run_t *r, const char *spec)
 {
-    lcm_eventlog_t *log = open_log(r->path);
+    lcm_eventlog_t *log = open_log(r->states_path ? r->states_path : r->path);
     if (!log) return -1;
     int rc = 1;
     lcm_eventlog_event_t *ev;
@@ -292,17 +293,26 @@ static int add_target(run_t *r, const lcm_eventlog_event_t *ev)
     return rc;
 }
 
+/* The states (from r->states_path when given: the plant's own record) and the targets. */
+static int read_events(run_t *r, const char *path, bool states, bool targets);
+
 static int read_log(run_t *r)
 {
-    lcm_eventlog_t *log = open_log(r->path);
+    int rc = r->states_path ? read_events(r, r->states_path, true, false) : 0;
+    return rc ? rc : read_events(r, r->path, !r->states_path, true);
+}
+
+static int read_events(run_t *r, const char *path, bool states, bool targets)
+{
+    lcm_eventlog_t *log = open_log(path);
     if (!log) return -1;
     int rc = 0;
     long good_end = 0;
     lcm_eventlog_event_t *ev;
     while (rc == 0 && (ev = lcm_eventlog_read_next_event(log))) {
         good_end = ftell(log->f);
-        if (strcmp(ev->channel, r->state_channel) == 0) rc = add_state(r, ev);
-        else if (strcmp(ev->channel, r->target_channel) == 0) rc = add_target(r, ev);
+        if (states && strcmp(ev->channel, r->state_channel) == 0) rc = add_state(r, ev);
+        else if (targets && strcmp(ev->channel, r->target_channel) == 0) rc = add_target(r, ev);
         lcm_eventlog_free_event(ev);
     }
     /* The reader returns NULL at the end and on a torn event alike: say when it was the latter
@@ -310,7 +320,7 @@ static int read_log(run_t *r)
     struct stat st;
     if (rc == 0 && fstat(fileno(log->f), &st) == 0 && st.st_size > good_end)
         fprintf(stderr, "%s: %s: warning: ignored %lld bytes after the last complete event "
-                "(log truncated?)\n", PROGRAM, r->path, (long long)(st.st_size - good_end));
+                "(log truncated?)\n", PROGRAM, path, (long long)(st.st_size - good_end));
     lcm_eventlog_destroy(log);
     return rc;
 }
@@ -422,7 +432,7 @@ static int write_json(const char *path, const summary_t *s)
 
 static void usage(FILE *f)
 {
-    fprintf(f, "usage: %s --log LOG [--prefix P] [--joint N] [--label TEXT] [--json FILE]\n",
+    fprintf(f, "usage: %s --log LOG [--states LOG] [--prefix P] [--joint N] [--label TEXT] [--json FILE]\n",
             PROGRAM);
     if (f == stderr) {
         fprintf(f, "Try '%s --help'.\n", PROGRAM);
@@ -433,6 +443,7 @@ static void usage(FILE *f)
             "and overshoot of the first target step, RMS and max tracking error over the scan\n"
             "(from the second target change to the end), peak |applied| and plant faults.\n"
             "  --log LOG      the LCM log (lcm-logger) of the run\n"
+            "  --states LOG   take the states from this log instead (the plant's own --record)\n"
             "  --prefix P     channel prefix of the rig (channel_prefix in its config)\n"
             "  --joint N      joint index or name (default 0)\n"
             "  --label TEXT   printed before the summary and stored in the JSON\n"
@@ -446,6 +457,7 @@ int main(int argc, char **argv)
 {
     static const struct option options[] = {
         {"log",    required_argument, NULL, 'l'},
+        {"states", required_argument, NULL, 's'},
         {"prefix", required_argument, NULL, 'p'},
         {"joint",  required_argument, NULL, 'j'},
         {"label",  required_argument, NULL, 'L'},
@@ -459,6 +471,7 @@ int main(int argc, char **argv)
     while ((c = getopt_long(argc, argv, "h", options, NULL)) != -1) {
         switch (c) {
         case 'l': r.path = optarg; break;
+        case 's': r.states_path = optarg; break;
         case 'p': prefix = optarg; break;
         case 'j': joint = optarg; break;
         case 'L': label = optarg; break;

@@ -10,7 +10,7 @@ w=$(workdir alpha_law)
 url=$(bus_url 7722)
 launch_complete "$w/run" flexarm --lockstep --lcm-url "$url" --duration 5 --set controller.start_enabled=true \
   --set teleop.script=scenarios/flexarm-step.csv --set model.dynamics=linear || notok "a complete run"
-"$bin/rig-logcsv" "$w/run/log.lcm" RIG_STATE > "$w/states.csv"
+"$bin/rig-logcsv" "$w/run/states.lcm" RIG_STATE > "$w/states.csv"
 "$bin/rig-logcsv" "$w/run/log.lcm" RIG_STATUS > "$w/status.csv"
 check "hub at 1.563 rad (1e-3) after 5 s; status: alpha 0.8 < alpha_c 0.8804; estimated tip = plant's (1e-4 m)" python3 - "$w" <<'PY'
 import csv, math, sys

@@ -10,7 +10,7 @@ w=$(workdir comanip)
 url=$(bus_url 7723)
 launch_complete "$w/run" twolink --lockstep --no-teleop --lcm-url "$url" --duration 5 \
   --set controller.start_enabled=true --set plant.scenario=scenarios/twolink-human.csv || notok "a complete run"
-"$bin/rig-logcsv" "$w/run/log.lcm" RIG_STATE > "$w/states.csv"
+"$bin/rig-logcsv" "$w/run/states.lcm" RIG_STATE > "$w/states.csv"
 "$bin/rig-logcsv" "$w/run/log.lcm" RIG_STATUS > "$w/status.csv"
 check "speed <= V0, colinear with F, one rise and one fall at the predicted times, path V0 (tf - tr)" python3 - "$w" <<'PY'
 import csv, math, sys

@@ -18,7 +18,9 @@ launch_complete() {
   local out=$1 try missing; shift
   for try in 1 2 3; do
     bash "$here/scripts/launch.sh" "$@" --out "$out" || return 1
-    missing=$("$bin/rig-logcsv" "$out/log.lcm" RIG_STATE | awk -F, 'NR > 2 && $2 != p && $2 != p + 1 { g += $2 - p - 1 } { p = $2 } END { print g + 0 }')
+    local states=$out/log.lcm
+    [ -f "$out/states.lcm" ] && states=$out/states.lcm   # lockstep: the plant's own, lossless
+    missing=$("$bin/rig-logcsv" "$states" RIG_STATE | awk -F, 'NR > 2 && $2 != p && $2 != p + 1 { g += $2 - p - 1 } { p = $2 } END { print g + 0 }')
     [ "$missing" = 0 ] && { [ $try -gt 1 ] && echo "# $out: complete log on try $try"; return 0; }
     echo "# $out: the logger missed $missing states; running again"
   done

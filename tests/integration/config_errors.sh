@@ -68,4 +68,6 @@ printf 'plant.duraton_s: 3\n' > "$w/bad-scenario.yaml"
 check "a scenario with a typo: exit 2, names the key" bash -c "test $rc = 2 && grep -q 'plant.duraton_s = 3: unknown key' '$w/err.txt'"
 "$bin/rig-plant" --config "$here/config/exo2.yaml" --scenario "$w/none.yaml" > /dev/null 2> "$w/err.txt"; rc=$?
 check "a missing scenario file: exit 2, names it" bash -c "test $rc = 2 && grep -q 'none.yaml: cannot open' '$w/err.txt'"
+"$bin/rig-plant" --config "$good" --record "$w/x.lcm" > /dev/null 2> "$w/err.txt"; rc=$?
+check "--record in real time is refused (it would block the loop): exit 2" bash -c "test $rc = 2 && grep -q 'lockstep only' '$w/err.txt'"
 finish

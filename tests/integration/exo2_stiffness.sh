@@ -15,7 +15,7 @@ run() {   # run NAME DURATION ARGS...
   local name=$1 duration=$2; shift 2
   bash "$here/scripts/launch.sh" exo2 --lockstep --out "$w/$name" --lcm-url "$url" --duration "$duration" \
        --set controller.start_enabled=true "$@" || notok "$name: the run completes"
-  "$bin/rig-logcsv" "$w/$name/log.lcm" RIG_STATE > "$w/$name.csv"
+  "$bin/rig-logcsv" "$w/$name/states.lcm" RIG_STATE > "$w/$name.csv"
   "$bin/rig-logcsv" "$w/$name/log.lcm" RIG_STATUS > "$w/$name-status.csv"
 }
 run step 4 --no-teleop --set plant.scenario=scenarios/exo2-force-step.csv

@@ -10,7 +10,7 @@ for run in a b; do
   bash "$here/scripts/launch.sh" probe-r1 --lockstep --out "$w/$run" --lcm-url "$(bus_url $port)" --duration 2.0 \
        --set controller.start_enabled=true || notok "run $run completes"
   # the plant republishes a state it is still waiting on: keep the first copy of each seq
-  "$bin/rig-logcsv" "$w/$run/log.lcm" RIG_STATE | awk -F, '!seen[$2]++' > "$w/$run.csv"
+  "$bin/rig-logcsv" "$w/$run/states.lcm" RIG_STATE | awk -F, '!seen[$2]++' > "$w/$run.csv"
 done
 digest() { sed -n 's/.*"state_digest":"\([0-9a-f]*\)".*/\1/p' "$1"; }
 states() { sed -n 's/.*"states":\([0-9]*\).*/\1/p' "$1"; }

@@ -11,7 +11,7 @@ url=$(bus_url 7724)
 launch_complete "$w/run" penducobot --lockstep --no-teleop --lcm-url "$url" --duration 9 \
   --set controller.start_enabled=true --set plant.scenario=scenarios/penducobot-ccw.csv \
   --set law.rttg.V0=1.0 --set law.rttg.speed_limit=1.0 --set law.rttg.filter_hz=0 || notok "a complete run"
-"$bin/rig-logcsv" "$w/run/log.lcm" RIG_STATE > "$w/states.csv"
+"$bin/rig-logcsv" "$w/run/states.lcm" RIG_STATE > "$w/states.csv"
 "$bin/rig-logcsv" "$w/run/log.lcm" RIG_STATUS > "$w/status.csv"
 check "final theta 10.577 deg (1e-3 deg), one rise and one fall, the arm at rest" python3 - "$w" <<'PY'
 import csv, math, sys

@@ -17,7 +17,7 @@ for run in unsat sat; do
   launch_complete "$w/$run" probe --lockstep --lcm-url "$url" --duration 1 --set controller.start_enabled=true \
     --set teleop.script=scenarios/probe-steps.csv "${extra[@]}" || notok "$run: a complete run"
   for j in 0 1 2; do
-    "$bin/rig-summary" --log "$w/$run/log.lcm" --joint $j --json "$w/$run-$j.json" | sed 's/^/# /'
+    "$bin/rig-summary" --log "$w/$run/log.lcm" --states "$w/$run/states.lcm" --joint $j --json "$w/$run-$j.json" | sed 's/^/# /'
   done
 done
 check "unsaturated: each axis' t5 within 5 % of the prediction" python3 - "$w" "$pred" <<'PY'

@@ -17,13 +17,13 @@ echo "# predicted: $pred_line"
 bash "$here/scripts/launch.sh" probe-r1 --lockstep --out "$w/unsat" --lcm-url "$url" --duration 1.0 \
      --set controller.start_enabled=true "${unsat[@]}" \
   && ok "unsaturated run completes" || notok "unsaturated run completes"
-"$bin/rig-summary" --log "$w/unsat/log.lcm" --json "$w/unsat.json" > "$w/unsat.txt"
+"$bin/rig-summary" --log "$w/unsat/log.lcm" --states "$w/unsat/states.lcm" --json "$w/unsat.json" > "$w/unsat.txt"
 echo "# rig: $(cat "$w/unsat.txt")"
 rig_t5=$(python3 -c 'import json,sys; print(json.load(open(sys.argv[1]))["step"]["t5_s"])' "$w/unsat.json")
 check "t5 rig $rig_t5 s vs linear prediction $pred_t5 s within 5 %" \
   python3 -c 'import sys; r,p=map(float,sys.argv[1:]); sys.exit(abs(r-p) > 0.05*p)' "$rig_t5" "$pred_t5"
 
-"$bin/rig-logcsv" "$w/unsat/log.lcm" RIG_STATE > "$w/unsat_states.csv"
+"$bin/rig-logcsv" "$w/unsat/states.lcm" RIG_STATE > "$w/unsat_states.csv"
 check "trajectory within 1 % of the step of the prediction, every tick to 1 s" python3 - "$w/unsat_states.csv" "$w/predicted.csv" <<'PY'
 import csv, math, sys
 rig = {}
@@ -48,7 +48,7 @@ drive=(--set controller.speed_loop=drive --set plant.drive.speed.kp=0.551 --set 
        --set plant.drive.speed.limit=1e6)
 launch_complete "$w/drive" probe-r1 --lockstep --lcm-url "$url" --duration 1.0 \
      --set controller.start_enabled=true "${unsat[@]}" "${drive[@]}" || notok "drive speed loop run completes"
-"$bin/rig-summary" --log "$w/drive/log.lcm" --json "$w/drive.json" > "$w/drive.txt"
+"$bin/rig-summary" --log "$w/drive/log.lcm" --states "$w/drive/states.lcm" --json "$w/drive.json" > "$w/drive.txt"
 echo "# speed loop in the drive: $(cat "$w/drive.txt")"
 drive_t5=$(python3 -c 'import json,sys; print(json.load(open(sys.argv[1]))["step"]["t5_s"])' "$w/drive.json")
 check "speed loop in the drive: t5 $drive_t5 s within 5 % of the prediction, commands in MODE_VELOCITY" bash -c \
@@ -58,7 +58,7 @@ check "speed loop in the drive: t5 $drive_t5 s within 5 % of the prediction, com
 bash "$here/scripts/launch.sh" probe-r1 --lockstep --out "$w/sat" --lcm-url "$url" --duration 1.0 \
      --set controller.start_enabled=true \
   && ok "configured (24 V) run completes" || notok "configured (24 V) run completes"
-"$bin/rig-summary" --log "$w/sat/log.lcm" --json "$w/sat.json" > "$w/sat.txt"
+"$bin/rig-summary" --log "$w/sat/log.lcm" --states "$w/sat/states.lcm" --json "$w/sat.json" > "$w/sat.txt"
 echo "# rig at 24 V: $(cat "$w/sat.txt")"
 check "24 V: saturated, slower than the linear loop, |u| <= 24 V" python3 - "$w/sat.json" "$pred_t5" <<'PY'
 import json, sys

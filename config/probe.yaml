@@ -52,7 +52,8 @@ plant:
   rtol: 1.0e-8
   atol: 1.0e-10
 
-controller:                       # the cascade of config/probe-r1.yaml, per axis (issue 4)
+controller:                       # the cascade of config/probe-r1.yaml, per axis
+  laws: probe                     # rig-operator law probe: follow the expert (controller/probe_law.h)
   position:
     kp: 55.0
     limit: 13.0

@@ -112,7 +112,27 @@ int law_init(law_t *law, const rig_config_t *cfg, const char *name, const char *
         for (int i = 0; i < 6; i++) law->value_name[i] = names[i];
         return 0;
     }
-    snprintf(err, CONFIG_ERROR_LEN, "%s: controller.law = %s: unknown law (known: cascade stiffness alpha comanip)", path, name);
+    if (!strcmp(name, "probe")) {
+        if (need_model(cfg, path, name, "probe", err)) return -1;
+        size_t n;
+        const config_field_t *fields = probe_law_config_fields(&n);
+        probe_law_params_t p = { 0 };
+        law->sections = "law.probe";
+        if (config_load_section(&p, fields, n, path, law->sections, sets, num_sets, err)) return -1;
+        char why[256];
+        if (probe_law_init(&law->u.probe, &p, &cfg->model.p.probe, &cfg->controller.position,
+                           &cfg->controller.speed, why, sizeof why)) {
+            snprintf(err, CONFIG_ERROR_LEN, "%s: %s", path, why);
+            return -1;
+        }
+        law->kind = LAW_PROBE;
+        law->name = "probe";
+        static const char *const names[] = { "engaged", "angle_deg", "stale", "projected" };
+        law->num_values = 4;
+        for (int i = 0; i < 4; i++) law->value_name[i] = names[i];
+        return 0;
+    }
+    snprintf(err, CONFIG_ERROR_LEN, "%s: controller.law = %s: unknown law (known: cascade stiffness alpha comanip probe)", path, name);
     return -1;
 }
 
@@ -126,6 +146,7 @@ void law_enable(law_t *law, const msg_state_t *s, double *hold)
         alpha_enable(&law->u.alpha, s->position[0], s->velocity[0], s->strain, s->num_strain, NAN, 0);
         hold[0] = law->u.alpha.status.q_alpha;
     }
+    if (law->kind == LAW_PROBE) probe_law_enable(&law->u.probe, s);
     if (law->kind == LAW_COMANIP_TWOLINK) comanip_twolink_reset(&law->u.twolink, s->position);
     if (law->kind == LAW_COMANIP_PENDUCOBOT) {   /* the pendulum's reference: hanging, on its nearest turn */
         double a = s->position[1];
@@ -171,6 +192,13 @@ int law_step(law_t *law, int64_t dt_us, const msg_state_t *s, const double *q_re
         const alpha_status_t *st = &a->status;
         double v[8] = { st->alpha, st->alpha_c, st->q_alpha, st->y_alpha, st->tip_deflection,
                         st->tip_position, st->fit_residual, (double)st->saturated };
+        memcpy(law->value, v, sizeof v);
+        break;
+    }
+    case LAW_PROBE: {
+        probe_law_t *p = &law->u.probe;
+        probe_law_step(p, dt_us, s, law->probe_target, u);
+        double v[4] = { p->engaged, p->angle * 180 / M_PI, p->stale, p->projected };
         memcpy(law->value, v, sizeof v);
         break;
     }

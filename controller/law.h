@@ -9,13 +9,14 @@
 #include "alpha.h"
 #include "cascade.h"
 #include "comanip.h"
+#include "probe_law.h"
 #include "msg.h"
 #include "rig_config.h"
 #include "stiffness.h"
 
 #define LAW_MAX_VALUES 8
 
-typedef enum { LAW_CASCADE, LAW_STIFFNESS, LAW_ALPHA, LAW_COMANIP_TWOLINK, LAW_COMANIP_PENDUCOBOT } law_kind_t;
+typedef enum { LAW_CASCADE, LAW_STIFFNESS, LAW_ALPHA, LAW_COMANIP_TWOLINK, LAW_COMANIP_PENDUCOBOT, LAW_PROBE } law_kind_t;
 
 typedef struct {
     law_kind_t kind;
@@ -30,7 +31,10 @@ typedef struct {
         alpha_t alpha;
         comanip_twolink_t twolink;
         comanip_penducobot_t penducobot;
+        probe_law_t probe;
     } u;
+    /* the expert's latest probe target (RIG_PROBE_TARGET), for the probe law */
+    const probe_target_in_t *probe_target;
     /* what RIG_STATUS reports of the law */
     int num_values;
     const char *value_name[LAW_MAX_VALUES];

@@ -10,6 +10,7 @@
 #include "modes.h"
 #include "msg.h"
 #include "rig_operator_t.h"
+#include "rig_probe_target_t.h"
 #include "rig_status_t.h"
 #include "targets.h"
 #include "tick.h"
@@ -24,6 +25,7 @@ typedef struct {
     cli_t cli;
     lcm_t *lcm;
     char ch_state[BUS_CHANNEL_LEN], ch_command[BUS_CHANNEL_LEN], ch_target[BUS_CHANNEL_LEN],
+         ch_probe[BUS_CHANNEL_LEN],
          ch_operator[BUS_CHANNEL_LEN], ch_status[BUS_CHANNEL_LEN];
 
     modes_t modes;
@@ -47,6 +49,7 @@ typedef struct {
     uint8_t status_buf[2048];
     int64_t waiting_since_us;     /* lockstep: waiting for a promised target since (monotonic) */
 
+    probe_target_in_t probe_target;   /* the newest RIG_PROBE_TARGET; seq -1: none yet */
     int64_t rejected_state, rejected_target, rejected_operator, missed_states, missed_deadlines;
     timing_hist_t lateness, compute;
     char err[256];
@@ -71,6 +74,21 @@ static void on_target(const lcm_recv_buf_t *rbuf, const char *channel, void *use
     msg_joint_target_t t;
     if (msg_joint_target_decode(&t, rbuf->data, (int)rbuf->data_size) || !targets_offer(&c->targets, &t))
         c->rejected_target++;
+}
+
+/* RIG_PROBE_TARGET: a fixed-size message (lcm-gen's decoder allocates nothing for it). A seq
+ * not newer than the last one (duplicate, reordered) or a non-finite field is dropped, counted. */
+static void on_probe_target(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
+{
+    controller_t *c = user;
+    rig_probe_target_t m;
+    if (rig_probe_target_t_decode(rbuf->data, 0, (int)rbuf->data_size, &m) < 0 || m.seq <= c->probe_target.seq ||
+        !isfinite(m.psi) || !isfinite(m.theta) || !isfinite(m.phi) || !isfinite(m.contact_force)) {
+        c->rejected_target++;
+        return;
+    }
+    c->probe_target = (probe_target_in_t){ .utime = m.utime, .seq = m.seq, .psi = m.psi, .theta = m.theta,
+                                           .phi = m.phi, .contact_force = m.contact_force, .engage = m.engage };
 }
 
 static void enable(controller_t *c)
@@ -197,6 +215,7 @@ static void step(controller_t *c)
             qdd_ref[j] = t ? t->acceleration[j] : NAN;
         }
         c->command.mode = c->law->mode;
+        c->law->probe_target = c->probe_target.seq >= 0 ? &c->probe_target : NULL;
         if (law_step(c->law, dt_us, s, q_ref, qd_ref, qdd_ref, c->command.value)) {
             modes_handle(&c->modes, MODES_FAULT, RIG_STATUS_T_FAULT_STATE_INVALID);   /* zero below */
             c->command.mode = RIG_COMMAND_T_MODE_DISABLED;
@@ -291,6 +310,8 @@ int main(int argc, char **argv)
     bus_channel(c.ch_status, prefix, "RIG_STATUS");
     lcm_subscription_set_queue_capacity(lcm_subscribe(c.lcm, c.ch_state, on_state, &c), 1);
     lcm_subscribe(c.lcm, c.ch_target, on_target, &c);
+    bus_channel(c.ch_probe, prefix, "RIG_PROBE_TARGET");
+    lcm_subscribe(c.lcm, c.ch_probe, on_probe_target, &c);
     lcm_subscribe(c.lcm, c.ch_operator, on_operator, &c);
 
     cli_ready(&c.cli, &spec);
@@ -300,6 +321,7 @@ int main(int argc, char **argv)
     timing_init(&c.compute);
     c.command.num_joints = c.law->nu;
     c.last_seq = -1;
+    c.probe_target.seq = -1;
 
     /* In lockstep a slow plant (a loaded machine) is not a danger, a dead one is: allow it as
      * long as a late target, so that a run does not fault on a scheduling hiccup. */

@@ -12,6 +12,7 @@
 #include "bus.h"
 #include "cli.h"
 #include "msg.h"
+#include "rig_probe_target_t.h"
 #include "script.h"
 #include "tick.h"
 
@@ -19,7 +20,8 @@ typedef struct {
     rig_config_t cfg;
     cli_t cli;
     lcm_t *lcm;
-    char ch_state[BUS_CHANNEL_LEN], ch_target[BUS_CHANNEL_LEN];
+    char ch_state[BUS_CHANNEL_LEN], ch_target[BUS_CHANNEL_LEN], ch_probe[BUS_CHANNEL_LEN];
+    bool probe;                /* the script is an expert's probe scan: time,psi,theta,phi,force,engage */
     script_t script;
     int64_t start_us;          /* utime of script time 0; -1 until known */
     int64_t clock_us;          /* latest state utime (lockstep) */
@@ -50,6 +52,15 @@ static void send_due(teleop_t *t, int64_t now_us)
         int64_t ts = sample_time_us(t, t->sample);
         if (t->sample == t->end_sample) ts = script_end_us(&t->script);   /* last row exactly */
         if (t->start_us + ts - t->cfg.teleop.lead_us > now_us) break;
+        if (t->probe) {   /* the expert's dummy probe: orientation, force, engage */
+            double v[SCRIPT_MAX_COLUMNS];
+            script_sample(&t->script, ts, v, NULL);
+            rig_probe_target_t m = { .utime = t->start_us + ts, .seq = t->sample, .psi = v[0], .theta = v[1],
+                                     .phi = v[2], .contact_force = v[3], .engage = v[4] > 0.5 };
+            int n = rig_probe_target_t_encode(t->buf, 0, sizeof t->buf, &m);
+            if (n > 0) lcm_publish(t->lcm, t->ch_probe, t->buf, n);
+            continue;
+        }
         script_sample(&t->script, ts, t->target.position,
                       t->cfg.teleop.feed_forward ? t->target.velocity : NULL);
         if (t->cfg.teleop.feed_forward) {
@@ -84,14 +95,17 @@ int main(int argc, char **argv)
     if (!path[0]) { fprintf(stderr, "rig-teleop: no script: pass --script FILE or set teleop.script\n"); return 2; }
     char err[512];
     if (script_load(&t.script, path, err, sizeof err)) { fprintf(stderr, "rig-teleop: %s\n", err); return 2; }
-    /* the script's columns are the rig's joints, in order */
+    /* the script's columns are the rig's joints, in order, or an expert's probe scan */
     const model_t *m = &t.cfg.model.model;
-    bool match = t.script.num_columns == m->nq;
-    for (int j = 0; match && j < m->nq; j++) match = !strcmp(t.script.names[j], m->joint_name[j]);
+    static const char *const probe_columns[] = { "psi", "theta", "phi", "force", "engage" };
+    t.probe = t.script.num_columns == 5;
+    for (int j = 0; t.probe && j < 5; j++) t.probe = !strcmp(t.script.names[j], probe_columns[j]);
+    bool match = t.probe || t.script.num_columns == m->nq;
+    for (int j = 0; match && !t.probe && j < m->nq; j++) match = !strcmp(t.script.names[j], m->joint_name[j]);
     if (!match) {
         char want[128] = "time";
         for (int j = 0; j < m->nq; j++) snprintf(want + strlen(want), sizeof want - strlen(want), ",%s", m->joint_name[j]);
-        fprintf(stderr, "rig-teleop: %s: columns must be '%s' for rig %s (found %d joint columns, first '%s')\n",
+        fprintf(stderr, "rig-teleop: %s: columns must be '%s' (or time,psi,theta,phi,force,engage) for rig %s (found %d columns, first '%s')\n",
                 path, want, t.cfg.name, t.script.num_columns, t.script.names[0]);
         return 2;
     }
@@ -99,6 +113,7 @@ int main(int argc, char **argv)
     if (!(t.lcm = cli_connect(&t.cli, &spec))) return 1;
     bus_channel(t.ch_state, t.cfg.channel_prefix, "RIG_STATE");
     bus_channel(t.ch_target, t.cfg.channel_prefix, "RIG_JOINT_TARGET");
+    bus_channel(t.ch_probe, t.cfg.channel_prefix, "RIG_PROBE_TARGET");
     lcm_subscription_set_queue_capacity(lcm_subscribe(t.lcm, t.ch_state, on_state, &t), 1);
 
     cli_ready(&t.cli, &spec);

@@ -76,14 +76,17 @@ void probe_law_step(probe_law_t *law, int64_t dt_us, const msg_state_t *s,
         probe_rotation_of_euler(e, wanted);
         law->angle = angle_between(wanted, actual);
     }
-    if (law->stale || !target->engage) law->engaged = false;
-    else if (!law->engaged && law->angle < law->p.engage_angle) law->engaged = true;
+    /* engaging needs agreement; a stale stream only holds, so that when it comes back the arm
+     * resumes (through the rate limiter: no jump) instead of waiting for the expert to meet it */
+    if (!target || !target->engage) law->engaged = false;
+    else if (!law->engaged && !law->stale && law->angle < law->p.engage_angle) law->engaged = true;
+    bool follow = law->engaged && !law->stale;
 
     double goal[3] = { law->set[0], law->set[1], law->set[2] };   /* hold */
-    if (law->engaged) law->projected = probe_inverse(&law->stops, alpha, wanted, law->set, goal) != 0;
+    if (follow) law->projected = probe_inverse(&law->stops, alpha, wanted, law->set, goal) != 0;
     for (int a = 0; a < 3; a++) limit_towards(law, a, goal[a], law->p.max_speed, law->p.max_acceleration, dt);
     /* T: admittance on the contact force while engaged, else hold */
-    double vt = law->engaged ? clampd(law->p.force_gain * (target->contact_force - s->force[0]),
+    double vt = follow ? clampd(law->p.force_gain * (target->contact_force - s->force[0]),
                                       -law->p.max_travel_speed, law->p.max_travel_speed) : 0;
     law->rate[3] = vt;
     law->set[3] += vt * dt;

@@ -3,7 +3,8 @@
  * cascade of each rotary axis; axis T by an admittance on the contact force. Engagement as dVRK
  * does it: the arm follows only while the stream says engage and after the target and the
  * actual orientation have agreed within engage_angle; a stream older than stream_timeout holds
- * the arm, which resumes from where it is (the rate limiter starts from the held set-point). */
+ * the arm (still engaged), which resumes from where it is when the stream returns (the rate
+ * limiter starts from the held set-point: no jump). */
 #ifndef HILRIG_PROBE_LAW_H
 #define HILRIG_PROBE_LAW_H
 

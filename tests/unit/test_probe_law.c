@@ -93,9 +93,9 @@ static void engage_follow_hold_resume(void **unused)
     probe_target_in_t last = toward(far, 0, true);
     double held[3] = { law.set[0], law.set[1], law.set[2] };
     for (int k = 0; k < 1000; k++) tick(&last);
-    assert_true(law.stale && !law.engaged);
+    assert_true(law.stale && law.engaged);   /* engaged still: it holds, and will resume */
     for (int j = 0; j < 3; j++) assert_float_equal(law.set[j], held[j], 1e-12);
-    double back[3] = { far[0] + 0.03, far[1], far[2] };   /* 1.7 deg away: it re-engages */
+    double back[3] = { far[0] + 0.15, far[1] - 0.1, far[2] };   /* the expert moved on meanwhile */
     worst_rate = 0;
     for (int k = 0; k < 1000; k++) { probe_target_in_t t = toward(back, 0, true); tick(&t); }
     print_message("resumed: engaged %d, largest set-point speed %.3f rad/s, error %.3f deg\n", law.engaged,

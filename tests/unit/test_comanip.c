@@ -13,6 +13,7 @@
 #include <cmocka.h>
 #define TESTING_SEED 0x10b6944f7f752888ull
 #include "testing.h"
+#include "rttg_testing.h"
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -56,19 +57,6 @@ static penducobot_params_t penducobot(void)
 static twolink_params_t twolink(void)
 {
     twolink_params_t p = { 10, 5, 8, 4, 2, 0, 0, 9.81, -M_PI / 3, M_PI / 18 };
-    return p;
-}
-
-static rttg_params_t rttg(double f_th, double f_th_minus, double v0, double er, double ef, double fc)
-{
-    rttg_params_t p;
-    memset(&p, 0, sizeof p);
-    p.f_th = f_th;
-    p.f_th_minus = f_th_minus;
-    p.V0 = v0;
-    p.eps_rise = er;
-    p.eps_fall = ef;
-    p.filter_hz = fc;
     return p;
 }
 
@@ -610,7 +598,7 @@ static pc_run_t penducobot_run(const char *design, double dtheta, double dalpha,
     memset(&p, 0, sizeof p);
     const config_field_t *fl_p = comanip_penducobot_config_fields(&n);
     load_defaults(&p, fl_p, n);
-    p.rttg = rttg(4.475, 4.475, 0.2 * 5, 0.6, 0.3, 0);
+    p.rttg = rttg_test_params(4.475, 4.475, 0.2 * 5, 0.6, 0.3, 0);
     /* the thesis' run exceeds ISO 10218: omega0 L = 1 m/s; a deliberate override, no rig file can */
     p.rttg.speed_limit = 1.0;
     snprintf(p.design, sizeof p.design, "%s", design);
@@ -740,7 +728,7 @@ static void penducobot_torque_threshold(void **unused)
     memset(&p, 0, sizeof p);
     const config_field_t *fl_p = comanip_penducobot_config_fields(&n);
     load_defaults(&p, fl_p, n);
-    p.rttg = rttg(4.475, 4.475, 0.25, 0.6, 0.3, 0);
+    p.rttg = rttg_test_params(4.475, 4.475, 0.25, 0.6, 0.3, 0);
     struct { double normal, along; int sense; } cases[] = {
         { 4.4, 0, 0 }, { 4.5, 0, 1 }, { -4.5, 0, -1 }, { -4.4, 0, 0 }, { 4.4, 30, 0 }, { 0, -50, 0 } };
     for (size_t i = 0; i < sizeof cases / sizeof cases[0]; i++) {

@@ -12,6 +12,7 @@
 #include <cmocka.h>
 #define TESTING_SEED 0x10b6944f7f752888ull
 #include "testing.h"
+#include "rttg_testing.h"
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -28,19 +29,6 @@
 static void assert_near(double a, double b, double tol, const char *what)
 {
     if (!(fabs(a - b) <= tol)) fail_msg("%s: %.17g != %.17g (|diff| %.3g > %.3g)", what, a, b, fabs(a - b), tol);
-}
-
-static rttg_params_t params(double f_th, double f_th_minus, double v0, double er, double ef, double fc)
-{
-    rttg_params_t p;
-    memset(&p, 0, sizeof p);
-    p.f_th = f_th;
-    p.f_th_minus = f_th_minus;
-    p.V0 = v0;
-    p.eps_rise = er;
-    p.eps_fall = ef;
-    p.filter_hz = fc;
-    return p;
 }
 
 static rttg_t make(const rttg_params_t *p)
@@ -124,20 +112,20 @@ static void refused_parameters(void **unused)
     char err[256];
     rttg_t r;
     struct { rttg_params_t p; const char *key; } bad[] = {
-        { params(1, 1.5, 0.2, 0.3, 0.3, 0), "law.rttg.f_th_minus" },     /* stop above start */
-        { params(0, 0, 0.2, 0.3, 0.3, 0), "law.rttg.f_th" },
-        { params(1, 0.75, 0, 0.3, 0.3, 0), "law.rttg.V0" },
-        { params(1, 0.75, 0.2500001, 0.3, 0.3, 0), "law.rttg.V0" },      /* ISO bound */
-        { params(1, 0.75, 0.2, 0, 0.3, 0), "law.rttg.eps_rise" },
-        { params(1, 0.75, 0.2, 0.3, NAN, 0), "law.rttg.eps_fall" },
-        { params(1, 0.75, 0.2, 0.3, 0.3, -1), "law.rttg.filter_hz" },
+        { rttg_test_params(1, 1.5, 0.2, 0.3, 0.3, 0), "law.rttg.f_th_minus" },     /* stop above start */
+        { rttg_test_params(0, 0, 0.2, 0.3, 0.3, 0), "law.rttg.f_th" },
+        { rttg_test_params(1, 0.75, 0, 0.3, 0.3, 0), "law.rttg.V0" },
+        { rttg_test_params(1, 0.75, 0.2500001, 0.3, 0.3, 0), "law.rttg.V0" },      /* ISO bound */
+        { rttg_test_params(1, 0.75, 0.2, 0, 0.3, 0), "law.rttg.eps_rise" },
+        { rttg_test_params(1, 0.75, 0.2, 0.3, NAN, 0), "law.rttg.eps_fall" },
+        { rttg_test_params(1, 0.75, 0.2, 0.3, 0.3, -1), "law.rttg.filter_hz" },
     };
     for (size_t i = 0; i < sizeof bad / sizeof bad[0]; i++) {
         err[0] = 0;
         assert_int_equal(rttg_init(&r, &bad[i].p, err, sizeof err), -1);
         if (!strstr(err, bad[i].key)) fail_msg("case %zu: '%s' does not name %s", i, err, bad[i].key);
     }
-    rttg_params_t p = params(1, 0.75, 0.25, 0.3, 0.3, 0);   /* the bound itself is allowed */
+    rttg_params_t p = rttg_test_params(1, 0.75, 0.25, 0.3, 0.3, 0);   /* the bound itself is allowed */
     assert_int_equal(rttg_init(&r, &p, err, sizeof err), 0);
     p.radius = -1;
     assert_int_equal(rttg_init(&r, &p, err, sizeof err), -1);
@@ -230,7 +218,7 @@ static void quintic_fall(void **unused)
     assert_near(tmin, 0.15, 1e-9, "at T / 2");
 
     /* the generator's fall from cruise: the same numbers at 1 kHz, V0 scaled to 0.25 m/s */
-    rttg_params_t p = params(1, 0.75, 0.25, 0.3, 0.3, 0);
+    rttg_params_t p = rttg_test_params(1, 0.75, 0.25, 0.3, 0.3, 0);
     rttg_t r = make(&p);
     double push[2] = { 2, 0 }, none[2] = { 0, 0 };
     rttg_out_t o;
@@ -256,7 +244,7 @@ static void quintic_fall(void **unused)
 
 static void generator_rise_exact(void **unused)
 {
-    rttg_params_t p = params(1, 0.75, 0.25, 0.6, 0.3, 0);
+    rttg_params_t p = rttg_test_params(1, 0.75, 0.25, 0.6, 0.3, 0);
     rttg_t r = make(&p);
     double f[2] = { 0, 3 };
     rttg_out_t o;
@@ -323,7 +311,7 @@ static run_t sinusoid_run(const rttg_params_t *p, double v0)
 
 static void hysteresis_events(void **unused)
 {
-    rttg_params_t p = params(1, 0.75, 0.25, 0.3, 0.3, 0);   /* the thesis' automaton: no filter */
+    rttg_params_t p = rttg_test_params(1, 0.75, 0.25, 0.3, 0.3, 0);   /* the thesis' automaton: no filter */
     run_t run = sinusoid_run(&p, 0.25);
     double t_rise = 10 / M_PI * asin(1.0 / 3), t_fall = 10 - 10 / M_PI * asin(0.25);
     assert_near(t_rise, 1.0817, 1e-4, "digest's rise time");
@@ -369,7 +357,7 @@ static double crossing(double amp, double w, double wc, double level, double lo,
 static void filter_delay(void **unused)
 {
     /* with the default 20 Hz filter the events come at the filtered force's crossings */
-    rttg_params_t p = params(1, 0.75, 0.25, 0.3, 0.3, 20);
+    rttg_params_t p = rttg_test_params(1, 0.75, 0.25, 0.3, 0.3, 20);
     run_t run = sinusoid_run(&p, 0.25);
     double w = M_PI / 10, wc = 2 * M_PI * 20;
     double tr = crossing(3, w, wc, 1.0, 0.5, 2.0), tf = crossing(3, w, wc, 0.75, 8.5, 9.9);
@@ -385,7 +373,7 @@ static void filter_delay(void **unused)
 
 static int noisy_transitions(double f_th_minus, double fc, int *falls)
 {
-    rttg_params_t p = params(1, f_th_minus, 0.25, 0.3, 0.3, fc);
+    rttg_params_t p = rttg_test_params(1, f_th_minus, 0.25, 0.3, 0.3, fc);
     rttg_t r = make(&p);
     rng_state = 0x1234567ull;
     rttg_out_t o;
@@ -423,7 +411,7 @@ static void no_chattering(void **unused)
 
 static void colinearity(void **unused)
 {
-    rttg_params_t p = params(1, 0.75, 0.25, 0.3, 0.3, 0);
+    rttg_params_t p = rttg_test_params(1, 0.75, 0.25, 0.3, 0.3, 0);
     rttg_t r = make(&p);
     double f[2] = { -2, 2 };
     rttg_out_t o;
@@ -458,7 +446,7 @@ static void colinearity(void **unused)
 static void analytic_acceleration_and_frozen_fall(void **unused)
 {
     /* a force turning at 0.5 rad/s: Xd'' = V' u + V theta' u_perp, against differences of Xd' */
-    rttg_params_t p = params(1, 0.75, 0.25, 0.3, 0.3, 20);
+    rttg_params_t p = rttg_test_params(1, 0.75, 0.25, 0.3, 0.3, 20);
     rttg_t r = make(&p);
     rttg_out_t o, prev;
     memset(&prev, 0, sizeof prev);
@@ -508,7 +496,7 @@ static void analytic_acceleration_and_frozen_fall(void **unused)
 static void signed_thresholds(void **unused)
 {
     const double L = 5;
-    rttg_params_t p = params(4.475, 4.475, 0.25, 0.6, 0.3, 0);
+    rttg_params_t p = rttg_test_params(4.475, 4.475, 0.25, 0.6, 0.3, 0);
     p.radius = L;
     assert_near(L * p.f_th, 22.375, 1e-12, "equivalent torque threshold L f_th");
     double omega0 = 0.25 / L;
@@ -544,7 +532,7 @@ static void signed_thresholds(void **unused)
     /* a planar step on a signed generator is refused */
     double f2[2] = { 1, 1 };
     assert_int_equal(rttg_step(&r, T_US, f2, &o), -1);
-    rttg_params_t q = params(1, 0.75, 0.25, 0.3, 0.3, 0);
+    rttg_params_t q = rttg_test_params(1, 0.75, 0.25, 0.3, 0.3, 0);
     rttg_t planar = make(&q);
     assert_int_equal(rttg_step_signed(&planar, T_US, 5, &o), -1);
     assert_int_equal(planar.t_us, 0);
@@ -554,7 +542,7 @@ static void signed_thresholds(void **unused)
 
 static void interrupted_transients(void **unused)
 {
-    rttg_params_t p = params(1, 0.75, 0.25, 0.6, 0.3, 0);
+    rttg_params_t p = rttg_test_params(1, 0.75, 0.25, 0.6, 0.3, 0);
     rttg_t r = make(&p);
     /* push; release at 0.12 s into the rise; push again 0.1 s into the fall; then hold */
     double prev = 0, amax_rise = 1.875 * 0.25 / 0.6, amax_fall = 1.875 * 0.25 / 0.3;
@@ -584,7 +572,7 @@ static void interrupted_transients(void **unused)
     assert_int_equal(r.falls, 1);
 
     /* the signed variant reversing: +6 N then -6 N at once; theta_d' continuous through zero */
-    rttg_params_t s = params(4.475, 4.475, 0.25, 0.6, 0.3, 0);
+    rttg_params_t s = rttg_test_params(4.475, 4.475, 0.25, 0.6, 0.3, 0);
     s.radius = 5;
     r = make(&s);
     double w0 = 0.05, pv = 0, vmin = 1;
@@ -605,7 +593,7 @@ static void speed_bound_invariant(void **unused)
 {
     rng_state = 0xfeedbeefull;
     for (int variant = 0; variant < 4; variant++) {
-        rttg_params_t p = params(uniform(0.5, 5), 0, 0.25, uniform(0.01, 1), uniform(0.01, 1),
+        rttg_params_t p = rttg_test_params(uniform(0.5, 5), 0, 0.25, uniform(0.01, 1), uniform(0.01, 1),
                                  variant % 2 ? 0 : uniform(1, 200));
         p.f_th_minus = p.f_th * uniform(0.3, 1);
         if (variant >= 2) p.radius = uniform(0.5, 6);
@@ -633,7 +621,7 @@ static void speed_bound_invariant(void **unused)
         assert_true(r.rises > 10);
     }
     /* a non-finite force counts as none: the robot stops */
-    rttg_params_t p = params(1, 0.75, 0.25, 0.3, 0.3, 0);
+    rttg_params_t p = rttg_test_params(1, 0.75, 0.25, 0.3, 0.3, 0);
     rttg_t r = make(&p);
     double push[2] = { 3, 0 }, bad[2] = { NAN, 1 };
     rttg_out_t o;
@@ -648,7 +636,7 @@ static void speed_bound_invariant(void **unused)
 
 static void time_injection_and_sampling(void **unused)
 {
-    rttg_params_t p = params(1, 0.75, 0.25, 0.6, 0.3, 0);
+    rttg_params_t p = rttg_test_params(1, 0.75, 0.25, 0.6, 0.3, 0);
     rttg_t r = make(&p);
     double f[2] = { 0, 2 };
     rttg_out_t o, ahead;

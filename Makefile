@@ -12,7 +12,8 @@ SAN     ?= 0
 
 # A fresh machine has none of the libraries: install them before anything needs pkg-config.
 ifeq ($(filter clean help,$(MAKECMDGOALS)),)
-  DEPS_OK := $(shell pkg-config --exists lcm yaml-0.1 cmocka eigen3 2>/dev/null && test -f /usr/include/cvode/cvode.h \
+  DEPS_OK := $(shell pkg-config --exists lcm yaml-0.1 cmocka eigen3 opencv4 libsodium 2>/dev/null \
+                     && test -f /usr/include/cvode/cvode.h && test -x $(CURDIR)/build/venv/bin/python \
                      && command -v lcm-gen >/dev/null && echo yes)
   ifneq ($(DEPS_OK),yes)
     $(info make: required packages missing, running scripts/install-deps.sh)
@@ -29,8 +30,8 @@ CFLAGS  ?= -O2 -g
 CXXFLAGS ?= -O2 -g
 CXXFLAGS += -std=c++17 -Wall -Wextra -Wno-unused-parameter -MMD -MP -Ilib -Ilib/models -I$(GEN)/c -I/usr/include/eigen3
 CFLAGS  += -std=c11 -D_GNU_SOURCE -Wall -Wextra -Wno-unused-parameter -MMD -MP
-CFLAGS  += -Ilib -Ilib/models -I$(GEN)/c $(shell pkg-config --cflags lcm yaml-0.1 2>/dev/null)
-LDLIBS  += $(shell pkg-config --libs lcm yaml-0.1 2>/dev/null) -lsundials_cvode -lsundials_nvecserial -lstdc++ -lm -lpthread
+CFLAGS  += -Ilib -Ilib/models -I$(GEN)/c $(shell pkg-config --cflags lcm yaml-0.1 libsodium 2>/dev/null)
+LDLIBS  += $(shell pkg-config --libs lcm yaml-0.1 libsodium 2>/dev/null) -lsundials_cvode -lsundials_nvecserial -lstdc++ -lm -lpthread
 ifeq ($(SAN),1)
   CFLAGS  += -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined
   CXXFLAGS += -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined
@@ -45,14 +46,15 @@ FLAGS_STAMP := $(BUILD)/flags.$(FLAGS_HASH)
 
 LCMTYPES := $(wildcard lcmtypes/*.lcm)
 GEN_C    := $(patsubst lcmtypes/%.lcm,$(GEN)/c/rig_%.c,$(LCMTYPES))
-LIB_SRC  := $(wildcard lib/*.c lib/models/*.c)
+LIB_SRC  := $(wildcard lib/*.c lib/models/*.c lib/canopen/*.c)
 LIB_CXX  := $(wildcard lib/*.cc lib/models/*.cc)     # C++ (Eigen) behind C headers
 LIB_OBJ  := $(patsubst %.c,$(OBJ)/%.o,$(LIB_SRC)) $(patsubst %.cc,$(OBJ)/%.o,$(LIB_CXX)) \
             $(patsubst $(GEN)/c/%.c,$(OBJ)/gen/%.o,$(GEN_C))
 LIBA     := $(BUILD)/lib/$(FLAGS_HASH)/libhilrig.a
 
 PROGRAMS := $(BIN)/rig-plant $(BIN)/rig-controller $(BIN)/rig-teleop
-TOOLS    := $(patsubst tools/%.c,$(BIN)/rig-%,$(wildcard tools/*.c))
+TOOL_DIRS := $(patsubst tools/%/,%,$(wildcard tools/*/))   # a tool of several files: tools/NAME/
+TOOLS    := $(patsubst tools/%.c,$(BIN)/rig-%,$(wildcard tools/*.c)) $(patsubst %,$(BIN)/rig-%,$(TOOL_DIRS))
 TESTS    := $(patsubst tests/unit/%.c,$(BUILD)/tests/%,$(wildcard tests/unit/test_*.c))
 
 .PHONY: all test demo bench spy install clean
@@ -110,6 +112,17 @@ $(BIN)/rig-%: $(OBJ)/tools/%.o $(LIBA) $(FLAGS_STAMP)
 	@mkdir -p $(@D)
 	$(CC) $(LDFLAGS) $(filter %.o %.a,$^) $(LDLIBS) -o $@
 
+# A tool in a folder links its C and C++ files as rig-NAME; C++ there means OpenCV (the video tools).
+OPENCV_CFLAGS := $(shell pkg-config --cflags opencv4 2>/dev/null)
+OPENCV_LIBS   := $(shell pkg-config --libs opencv4 2>/dev/null)
+$(OBJ)/tools/%.o: CXXFLAGS += $(OPENCV_CFLAGS)
+define tool_dir
+$(BIN)/rig-$(1): $(patsubst %.c,$(OBJ)/%.o,$(wildcard tools/$(1)/*.c)) $(patsubst %.cc,$(OBJ)/%.o,$(wildcard tools/$(1)/*.cc)) $(LIBA) $(FLAGS_STAMP)
+	@mkdir -p $$(@D)
+	$$(CXX) $$(LDFLAGS) $$(filter %.o %.a,$$^) $(if $(wildcard tools/$(1)/*.cc),$$(OPENCV_LIBS)) $$(LDLIBS) -o $$@
+endef
+$(foreach t,$(TOOL_DIRS),$(eval $(call tool_dir,$(t))))
+
 # Unit tests link the process modules they test (everything but main.c) as well as lib/.
 $(OBJ)/tests/%.o: CFLAGS += -Iplant -Icontroller -Iteleop
 # rig-lawbench times the controller's laws off the bus: it links them
@@ -118,6 +131,10 @@ $(OBJ)/tools/lawbench.o: CFLAGS += -Icontroller
 $(BIN)/rig-lawbench: $(OBJ)/tools/lawbench.o $(CONTROLLER_OBJ) $(LIBA) $(FLAGS_STAMP)
 	@mkdir -p $(@D)
 	$(CC) $(LDFLAGS) $(filter %.o %.a,$^) $(LDLIBS) -o $@
+# rig-overlay reconstructs the beam with the controller's own strain estimator (controller/alpha.h)
+$(OBJ)/tools/overlay/%.o: CFLAGS += -Icontroller
+$(OBJ)/tools/overlay/%.o: CXXFLAGS += -Icontroller
+$(BIN)/rig-overlay: $(CONTROLLER_OBJ)
 APP_OBJ := $(patsubst %.c,$(OBJ)/%.o,$(filter-out %/main.c,$(wildcard plant/*.c controller/*.c teleop/*.c)))
 # the allocation counter wraps the allocator
 $(BUILD)/tests/test_noalloc: LDFLAGS += -Wl,--wrap=malloc,--wrap=calloc,--wrap=realloc

@@ -11,6 +11,12 @@ packages=(
   libeigen3-dev                                      # model algebra (modal analysis), C++ behind C headers
   libyaml-dev                                        # rig configuration
   libcmocka-dev                                      # unit tests
+  libsodium-dev                                      # authenticated teleoperation (crypto_auth)
+  libopencv-dev                                      # the video tools (rig-render, rig-overlay)
+  python3-matplotlib python3-numpy python3-venv      # plots; the project's venv (build/venv)
+  can-utils                                          # candump/cansend, the CAN backend's tests
+  qemu-system-x86 busybox-static cpio                # the vcan test on kernels without CAN
+  tmux                                               # the interactive teleop test
   rt-tests                                           # cyclictest baseline for make bench
   valgrind                                           # the no-allocation test
   iproute2 python3
@@ -22,15 +28,24 @@ for p in "${packages[@]}"; do
 done
 if [ ${#missing[@]} -eq 0 ]; then
   echo "install-deps: all ${#packages[@]} packages present"
-  exit 0
+else
+  sudo=""
+  if [ "$(id -u)" -ne 0 ]; then
+    command -v sudo >/dev/null || { echo "install-deps: not root and no sudo; install: ${missing[*]}" >&2; exit 1; }
+    sudo="sudo"
+  fi
+  echo "install-deps: installing ${missing[*]}"
+  export DEBIAN_FRONTEND=noninteractive
+  $sudo apt-get update -q
+  $sudo apt-get install -y -q --no-install-recommends "${missing[@]}"
 fi
 
-sudo=""
-if [ "$(id -u)" -ne 0 ]; then
-  command -v sudo >/dev/null || { echo "install-deps: not root and no sudo; install: ${missing[*]}" >&2; exit 1; }
-  sudo="sudo"
+# The project's own Python (plots, the independent CANopen peer): Debian's python3 with its
+# matplotlib and numpy, plus the PyPI packages Debian does not have.
+venv="$(cd "$(dirname "$0")/.." && pwd)/build/venv"
+pip_packages=(canopen==2.4.1 python-can==4.6.1)
+if ! "$venv/bin/python" -c 'import canopen, can, matplotlib' 2>/dev/null; then
+  echo "install-deps: creating $venv (${pip_packages[*]})"
+  /usr/bin/python3 -m venv --system-site-packages "$venv"
+  "$venv/bin/pip" install -q --disable-pip-version-check "${pip_packages[@]}"
 fi
-echo "install-deps: installing ${missing[*]}"
-export DEBIAN_FRONTEND=noninteractive
-$sudo apt-get update -q
-$sudo apt-get install -y -q --no-install-recommends "${missing[@]}"

@@ -53,7 +53,8 @@ LIB_OBJ  := $(patsubst %.c,$(OBJ)/%.o,$(LIB_SRC)) $(patsubst %.cc,$(OBJ)/%.o,$(L
 LIBA     := $(BUILD)/lib/$(FLAGS_HASH)/libhilrig.a
 
 PROGRAMS := $(BIN)/rig-plant $(BIN)/rig-controller $(BIN)/rig-teleop
-TOOL_DIRS := $(patsubst tools/%/,%,$(wildcard tools/*/))   # a tool of several files: tools/NAME/
+# a tool of several files: tools/NAME/ with C or C++ sources (tools/plot/ is Python)
+TOOL_DIRS := $(sort $(patsubst tools/%/,%,$(dir $(wildcard tools/*/*.c tools/*/*.cc))))
 TOOLS    := $(patsubst tools/%.c,$(BIN)/rig-%,$(wildcard tools/*.c)) $(patsubst %,$(BIN)/rig-%,$(TOOL_DIRS))
 TESTS    := $(patsubst tests/unit/%.c,$(BUILD)/tests/%,$(wildcard tests/unit/test_*.c))
 
@@ -119,7 +120,7 @@ $(OBJ)/tools/%.o: CXXFLAGS += $(OPENCV_CFLAGS)
 define tool_dir
 $(BIN)/rig-$(1): $(patsubst %.c,$(OBJ)/%.o,$(wildcard tools/$(1)/*.c)) $(patsubst %.cc,$(OBJ)/%.o,$(wildcard tools/$(1)/*.cc)) $(LIBA) $(FLAGS_STAMP)
 	@mkdir -p $$(@D)
-	$$(CXX) $$(LDFLAGS) $$(filter %.o %.a,$$^) $(if $(wildcard tools/$(1)/*.cc),$$(OPENCV_LIBS)) $$(LDLIBS) -o $$@
+	$$(CXX) $$(LDFLAGS) $$(filter %.o,$$^) $$(filter %.a,$$^) $(if $(wildcard tools/$(1)/*.cc),$$(OPENCV_LIBS)) $$(LDLIBS) -o $$@
 endef
 $(foreach t,$(TOOL_DIRS),$(eval $(call tool_dir,$(t))))
 

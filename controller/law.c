@@ -228,7 +228,7 @@ int law_check_sections(const law_t *laws, int num_laws, const char *path, const 
                        size_t num_sets, char err[CONFIG_ERROR_LEN])
 {
     /* every law.* key must belong to a law in use: a typo'd subsection would be ignored otherwise */
-    char scope[512] = "rig,model,plant,controller,teleop";
+    char scope[512] = RIG_CONFIG_SECTIONS ",model";
     for (int i = 0; i < num_laws; i++)
         if (laws[i].sections[0]) snprintf(scope + strlen(scope), sizeof scope - strlen(scope), ",%s", laws[i].sections);
     return config_load_except(NULL, NULL, 0, path, scope, sets, num_sets, err);

@@ -10,6 +10,7 @@
 #include "modes.h"
 #include "msg.h"
 #include "rig_operator_t.h"
+#include "probe_intake.h"
 #include "rig_probe_target_t.h"
 #include "rig_status_t.h"
 #include "targets.h"
@@ -49,7 +50,8 @@ typedef struct {
     uint8_t status_buf[2048];
     int64_t waiting_since_us;     /* lockstep: waiting for a promised target since (monotonic) */
 
-    probe_target_in_t probe_target;   /* the newest RIG_PROBE_TARGET; seq -1: none yet */
+    probe_intake_t probe;         /* RIG_PROBE_TARGET: checked, the newest kept */
+    link_key_t link_key;          /* link.auth_key, in authenticated mode */
     int64_t rejected_state, rejected_target, rejected_operator, missed_states, missed_deadlines;
     timing_hist_t lateness, compute;
     char err[256];
@@ -76,19 +78,16 @@ static void on_target(const lcm_recv_buf_t *rbuf, const char *channel, void *use
         c->rejected_target++;
 }
 
-/* RIG_PROBE_TARGET: a fixed-size message (lcm-gen's decoder allocates nothing for it). A seq
- * not newer than the last one (duplicate, reordered) or a non-finite field is dropped, counted. */
+/* RIG_PROBE_TARGET: a fixed-size message (lcm-gen's decoder allocates nothing for it). */
 static void on_probe_target(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
 {
     controller_t *c = user;
     rig_probe_target_t m;
-    if (rig_probe_target_t_decode(rbuf->data, 0, (int)rbuf->data_size, &m) < 0 || m.seq <= c->probe_target.seq ||
-        !isfinite(m.psi) || !isfinite(m.theta) || !isfinite(m.phi) || !isfinite(m.contact_force)) {
-        c->rejected_target++;
+    if (rig_probe_target_t_decode(rbuf->data, 0, (int)rbuf->data_size, &m) < 0) {
+        c->probe.count[PROBE_INVALID]++;
         return;
     }
-    c->probe_target = (probe_target_in_t){ .utime = m.utime, .seq = m.seq, .psi = m.psi, .theta = m.theta,
-                                           .phi = m.phi, .contact_force = m.contact_force, .engage = m.engage };
+    probe_intake_offer(&c->probe, &m, c->have_state ? c->last_utime : -1);
 }
 
 static void enable(controller_t *c)
@@ -148,7 +147,11 @@ static void publish_status(controller_t *c)
     rig_status_t s = {
         .utime = c->last_utime, .seq = c->status_seq++, .mode = c->modes.mode, .law = (char *)c->law->name,
         .fault = c->modes.fault, .last_state_seq = c->last_seq,
-        .rejected_state = c->rejected_state, .rejected_target = c->rejected_target,
+        .rejected_state = c->rejected_state,
+        .rejected_target = c->rejected_target + c->probe.count[PROBE_INVALID] + c->probe.count[PROBE_OUT_OF_ORDER] +
+                           c->probe.count[PROBE_UNSIGNED] + c->probe.count[PROBE_FORGED] + c->probe.count[PROBE_REPLAYED],
+        .probe_accepted = c->probe.count[PROBE_ACCEPTED], .probe_unsigned = c->probe.count[PROBE_UNSIGNED],
+        .probe_forged = c->probe.count[PROBE_FORGED], .probe_replayed = c->probe.count[PROBE_REPLAYED],
         .rejected_operator = c->rejected_operator, .missed_states = c->missed_states,
         .lateness = { l.count, (int32_t)l.p50, (int32_t)l.p99, (int32_t)l.p999, (int32_t)l.max },
         .compute = { k.count, (int32_t)k.p50, (int32_t)k.p99, (int32_t)k.p999, (int32_t)k.max },
@@ -215,7 +218,7 @@ static void step(controller_t *c)
             qdd_ref[j] = t ? t->acceleration[j] : NAN;
         }
         c->command.mode = c->law->mode;
-        c->law->probe_target = c->probe_target.seq >= 0 ? &c->probe_target : NULL;
+        c->law->probe_target = probe_intake_newest(&c->probe);
         if (law_step(c->law, dt_us, s, q_ref, qd_ref, qdd_ref, c->command.value)) {
             modes_handle(&c->modes, MODES_FAULT, RIG_STATUS_T_FAULT_STATE_INVALID);   /* zero below */
             c->command.mode = RIG_COMMAND_T_MODE_DISABLED;
@@ -301,6 +304,15 @@ int main(int argc, char **argv)
         return 2;
     }
     c.law = &c.laws[0];
+    bool authenticated = c.cfg.link.auth_key[0];
+    if (authenticated && link_key_load(&c.link_key, c.cfg.link.auth_key, err, sizeof err)) {
+        fprintf(stderr, "rig-controller: link.auth_key: %s\n", err);
+        return 2;
+    }
+    int64_t stream_timeout_us = PROBE_STREAM_TIMEOUT_US;
+    for (int i = 0; i < c.num_laws; i++)
+        if (c.laws[i].kind == LAW_PROBE) stream_timeout_us = c.laws[i].u.probe.p.stream_timeout_us;
+    probe_intake_init(&c.probe, authenticated ? &c.link_key : NULL, stream_timeout_us);
     if (!(c.lcm = cli_connect(&c.cli, &spec))) return 1;
     const char *prefix = c.cfg.channel_prefix;
     bus_channel(c.ch_state, prefix, "RIG_STATE");
@@ -321,7 +333,6 @@ int main(int argc, char **argv)
     timing_init(&c.compute);
     c.command.num_joints = c.law->nu;
     c.last_seq = -1;
-    c.probe_target.seq = -1;
 
     /* In lockstep a slow plant (a loaded machine) is not a danger, a dead one is: allow it as
      * long as a late target, so that a run does not fault on a scheduling hiccup. */

@@ -16,6 +16,8 @@
 #include "probe.h"
 #include "probe_geometry.h"
 
+#define PROBE_STREAM_TIMEOUT_US 100000   /* law.probe.stream_timeout_us's default */
+
 typedef struct {
     double engage_angle;        /* rad */
     int64_t stream_timeout_us;

@@ -52,6 +52,8 @@ static const config_field_t rig_fields[] = {
     INT("teleop.lead_us", teleop.lead_us, 0, 10000000, "10000"),
     STR("teleop.script", teleop.script, ""),
     BOOL("teleop.feed_forward", teleop.feed_forward, "false"),
+    BOOL("teleop.loop", teleop.loop, "false"),
+    STR("link.auth_key", link.auth_key, ""),
 };
 
 /* A relative file name in the rig file is relative to the rig file, so a rig folder can move whole. */
@@ -82,7 +84,8 @@ int rig_config_load(rig_config_t *cfg, const char *path, const char *const *over
         models_load(&cfg->model, cfg->model_kind, path, overrides, num_overrides, err))
         return -1;
     if (relative_to_config(path, "teleop.script", cfg->teleop.script, sizeof cfg->teleop.script, err) ||
-        relative_to_config(path, "plant.scenario", cfg->plant.scenario, sizeof cfg->plant.scenario, err))
+        relative_to_config(path, "plant.scenario", cfg->plant.scenario, sizeof cfg->plant.scenario, err) ||
+        relative_to_config(path, "link.auth_key", cfg->link.auth_key, sizeof cfg->link.auth_key, err))
         return -1;
     return 0;
 }

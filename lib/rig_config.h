@@ -45,8 +45,17 @@ typedef struct {
         int64_t lead_us;              /* targets are sent this long before they take effect */
         char    script[256];          /* CSV script, relative to the config file's folder */
         bool    feed_forward;         /* send the script's slope as target velocity */
+        bool    loop;                 /* play the script again and again (time keeps running) */
     } teleop;
+
+    struct {
+        char    auth_key[256];        /* teleop <-> controller shared key file (lib/link_auth.h),
+                                         relative to the config; "" = unauthenticated */
+    } link;
 } rig_config_t;
+
+/* The sections rig_config_load reads (besides model: and law:, which their owners read). */
+#define RIG_CONFIG_SECTIONS "rig,plant,controller,teleop,link"
 
 /* Returns 0, or -1 with a one-line message naming file, key and value. */
 int rig_config_load(rig_config_t *cfg, const char *path, const char *const *overrides,

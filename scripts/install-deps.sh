@@ -12,7 +12,8 @@ packages=(
   libyaml-dev                                        # rig configuration
   libcmocka-dev                                      # unit tests
   libsodium-dev                                      # authenticated teleoperation (crypto_auth)
-  libopencv-dev                                      # the video tools (rig-render, rig-overlay)
+  libopencv-dev fonts-dejavu-core ffmpeg             # the video tools (rig-render, rig-overlay; µε glyphs);
+                                                     #   ffmpeg reads their videos back in the tests
   python3-matplotlib python3-numpy python3-venv      # plots; the project's venv (build/venv)
   can-utils                                          # candump/cansend, the CAN backend's tests
   qemu-system-x86 busybox-static cpio                # the vcan test on kernels without CAN

@@ -11,6 +11,7 @@
 #include <time.h>
 #include "bus.h"
 #include "cli.h"
+#include "link_auth.h"
 #include "msg.h"
 #include "rig_probe_target_t.h"
 #include "script.h"
@@ -28,6 +29,8 @@ typedef struct {
     int64_t sample;            /* next sample index */
     int64_t end_sample;
     msg_joint_target_t target;
+    link_key_t key;
+    bool sign;                 /* link.auth_key: sign every RIG_PROBE_TARGET */
     uint8_t buf[MSG_MAX_BYTES];
 } teleop_t;
 
@@ -57,6 +60,7 @@ static void send_due(teleop_t *t, int64_t now_us)
             script_sample(&t->script, ts, v, NULL);
             rig_probe_target_t m = { .utime = t->start_us + ts, .seq = t->sample, .psi = v[0], .theta = v[1],
                                      .phi = v[2], .contact_force = v[3], .engage = v[4] > 0.5 };
+            if (t->sign) link_sign(&t->key, &m);
             int n = rig_probe_target_t_encode(t->buf, 0, sizeof t->buf, &m);
             if (n > 0) lcm_publish(t->lcm, t->ch_probe, t->buf, n);
             continue;
@@ -90,10 +94,14 @@ int main(int argc, char **argv)
                               "  --script FILE     CSV script (default: teleop.script of the config)\n" };
     cli_parse(&t.cli, &spec, argc, argv, &t.cfg);
 
+    char err[512];
+    if ((t.sign = t.cfg.link.auth_key[0]) && link_key_load(&t.key, t.cfg.link.auth_key, err, sizeof err)) {
+        fprintf(stderr, "rig-teleop: link.auth_key: %s\n", err);
+        return 2;
+    }
     const char *path = cli_extra(&t.cli, "--script");
     if (!path) path = t.cfg.teleop.script;
     if (!path[0]) { fprintf(stderr, "rig-teleop: no script: pass --script FILE or set teleop.script\n"); return 2; }
-    char err[512];
     if (script_load(&t.script, path, err, sizeof err)) { fprintf(stderr, "rig-teleop: %s\n", err); return 2; }
     /* the script's columns are the rig's joints, in order, or an expert's probe scan */
     const model_t *m = &t.cfg.model.model;

@@ -3,7 +3,7 @@
  *
  *   rig-logcsv LOG CHANNEL [--prefix P]
  *
- * CHANNEL is RIG_STATE, RIG_COMMAND, RIG_JOINT_TARGET or RIG_STATUS; the log channel read is
+ * CHANNEL is RIG_STATE, RIG_COMMAND, RIG_JOINT_TARGET, RIG_PROBE_TARGET or RIG_STATUS; the log channel read is
  * P + CHANNEL. A header line comes first, then one row per message in log order (a state the
  * plant republished in lockstep shows up once per copy). Doubles are printed with %.17g so they
  * read back bit for bit. Joint columns are named after the joints of the first RIG_STATE in the
@@ -24,6 +24,7 @@
 #include "bus.h"
 #include "rig_command_t.h"
 #include "rig_joint_target_t.h"
+#include "rig_probe_target_t.h"
 #include "rig_state_t.h"
 #include "rig_status_t.h"
 
@@ -220,7 +221,8 @@ static int print_status(dump_t *d, const char *channel, const void *data, int le
     if (d->num_joints < 0) {
         d->num_joints = 0;      /* no joint columns; marks the header as printed */
         fputs("utime,seq,mode,law,fault,last_state_seq,rejected_state,rejected_target,"
-              "rejected_operator,missed_states,lateness_p50,lateness_p99,lateness_p999,"
+              "rejected_operator,probe_accepted,probe_unsigned,probe_forged,probe_replayed,"
+              "missed_states,lateness_p50,lateness_p99,lateness_p999,"
               "lateness_max,compute_p50,compute_p99,compute_p999,compute_max,missed_deadlines",
               stdout);
         for (int32_t i = 0; i < m.num_values; i++) printf(",%s", m.value_name[i]);   /* the law's own */
@@ -237,6 +239,10 @@ static int print_status(dump_t *d, const char *channel, const void *data, int le
     csv_int(m.rejected_state);
     csv_int(m.rejected_target);
     csv_int(m.rejected_operator);
+    csv_int(m.probe_accepted);
+    csv_int(m.probe_unsigned);
+    csv_int(m.probe_forged);
+    csv_int(m.probe_replayed);
     csv_int(m.missed_states);
     const rig_timing_t *t[2] = {&m.lateness, &m.compute};
     for (int i = 0; i < 2; i++) {
@@ -252,6 +258,28 @@ static int print_status(dump_t *d, const char *channel, const void *data, int le
     return 0;
 }
 
+static int print_probe_target(dump_t *d, const char *channel, const void *data, int len)
+{
+    rig_probe_target_t m;
+    if (rig_probe_target_t_decode(data, 0, len, &m) < 0) return decode_error(d, channel, "rig_probe_target_t");
+    if (d->num_joints < 0) {
+        d->num_joints = 0;
+        puts("utime,seq,psi,theta,phi,contact_force,engage,signed");
+    }
+    printf("%" PRId64, m.utime);
+    csv_int(m.seq);
+    csv_dbl(m.psi);
+    csv_dbl(m.theta);
+    csv_dbl(m.phi);
+    csv_dbl(m.contact_force);
+    csv_int(m.engage);
+    unsigned char any = 0;
+    for (size_t i = 0; i < sizeof m.mac; i++) any |= (unsigned char)m.mac[i];
+    csv_int(any != 0);
+    putchar('\n');
+    return 0;
+}
+
 typedef int (*printer_t)(dump_t *d, const char *channel, const void *data, int len);
 
 static const struct {
@@ -262,6 +290,7 @@ static const struct {
     {"RIG_COMMAND",      print_command},
     {"RIG_JOINT_TARGET", print_joint_target},
     {"RIG_STATUS",       print_status},
+    {"RIG_PROBE_TARGET", print_probe_target},
 };
 #define NUM_KINDS (sizeof kinds / sizeof kinds[0])
 
@@ -317,7 +346,7 @@ static void usage(FILE *f)
     }
     fprintf(f,
             "Dumps one channel of an LCM log as CSV on stdout: a header line, then one row per\n"
-            "message. CHANNEL is RIG_STATE, RIG_COMMAND, RIG_JOINT_TARGET or RIG_STATUS; the\n"
+            "message. CHANNEL is RIG_STATE, RIG_COMMAND, RIG_JOINT_TARGET, RIG_PROBE_TARGET or RIG_STATUS; the\n"
             "channel read is P + CHANNEL.\n"
             "  --prefix P   channel prefix of the rig (channel_prefix in its config)\n"
             "  --help       this text\n"
@@ -360,8 +389,9 @@ int main(int argc, char **argv)
     for (size_t i = 0; i < NUM_KINDS; i++)
         if (strcmp(kind, kinds[i].name) == 0) print = kinds[i].print;
     if (!print) {
-        fprintf(stderr, "%s: unknown channel '%s' (supported: RIG_STATE, RIG_COMMAND, "
-                "RIG_JOINT_TARGET, RIG_STATUS; the prefix goes in --prefix)\n", PROGRAM, kind);
+        fprintf(stderr, "%s: unknown channel '%s' (supported:", PROGRAM, kind);
+        for (size_t i = 0; i < NUM_KINDS; i++) fprintf(stderr, "%s %s", i ? "," : "", kinds[i].name);
+        fprintf(stderr, "; the prefix goes in --prefix)\n");
         return 1;
     }
     char channel[BUS_CHANNEL_LEN], state_channel[BUS_CHANNEL_LEN];

@@ -1,0 +1,47 @@
+#include "probe_intake.h"
+#include <math.h>
+
+void probe_intake_init(probe_intake_t *in, const link_key_t *key, int64_t stream_timeout_us)
+{
+    *in = (probe_intake_t){ .key = key, .stream_timeout_us = stream_timeout_us, .newest = { .seq = -1 } };
+}
+
+static probe_verdict_t judge(const probe_intake_t *in, const rig_probe_target_t *m, int64_t now_us)
+{
+    if (!isfinite(m->psi) || !isfinite(m->theta) || !isfinite(m->phi) || !isfinite(m->contact_force))
+        return PROBE_INVALID;
+    /* newer: a higher seq, or a stream begun again (a restarted teleop counts from 0) */
+    bool newer = in->newest.seq < 0 || m->seq > in->newest.seq ||
+                 m->utime > in->newest.utime + in->stream_timeout_us;
+    if (in->key) {
+        if (link_unsigned(m)) return PROBE_UNSIGNED;
+        if (!link_verify(in->key, m)) return PROBE_FORGED;
+        /* authentic: only what is new, and only while fresh, may move the arm */
+        if (!newer || (now_us >= 0 && now_us - m->utime > in->stream_timeout_us)) return PROBE_REPLAYED;
+    } else if (!newer) {
+        return PROBE_OUT_OF_ORDER;
+    }
+    return PROBE_ACCEPTED;
+}
+
+probe_verdict_t probe_intake_offer(probe_intake_t *in, const rig_probe_target_t *m, int64_t now_us)
+{
+    probe_verdict_t v = judge(in, m, now_us);
+    in->count[v]++;
+    if (v == PROBE_ACCEPTED)
+        in->newest = (probe_target_in_t){ .utime = m->utime, .seq = m->seq, .psi = m->psi, .theta = m->theta,
+                                          .phi = m->phi, .contact_force = m->contact_force, .engage = m->engage };
+    return v;
+}
+
+const probe_target_in_t *probe_intake_newest(const probe_intake_t *in)
+{
+    return in->newest.seq >= 0 ? &in->newest : NULL;
+}
+
+const char *probe_verdict_name(probe_verdict_t v)
+{
+    static const char *const names[PROBE_VERDICTS] = { "accepted", "invalid", "out of order", "unsigned",
+                                                       "forged", "replayed" };
+    return v < PROBE_VERDICTS ? names[v] : "?";
+}

@@ -1,0 +1,44 @@
+/* probe_intake.h - which RIG_PROBE_TARGET the probe law may see. Every message is checked
+ * before it replaces the newest target; a refused one is counted by reason and changes nothing.
+ *   - invalid: a non-finite field;
+ *   - authenticated mode (a key): unsigned (no code), forged (the code does not verify: wrong
+ *     key, altered field), replayed (authentic but not new, as below, or older than the stream
+ *     timeout against the plant's clock: a capture played back later);
+ *   - out of order (unauthenticated): not new, i.e. seq not above the newest (duplicate,
+ *     reordered), unless the stream restarted (a teleop begun again counts from 0: its utime
+ *     lies a stream timeout beyond the newest target's).
+ * Freshness by age needs the sender's utime on the plant's time base: in real time that is the
+ * wall clock of both sites (NTP keeps them well within the 100 ms default); in lockstep it is
+ * sim time, which starts at 0 each run, so age cannot tell an earlier run's capture. */
+#ifndef HILRIG_PROBE_INTAKE_H
+#define HILRIG_PROBE_INTAKE_H
+
+#include <stdbool.h>
+#include <stdint.h>
+#include "link_auth.h"
+#include "probe_law.h"
+#include "rig_probe_target_t.h"
+
+typedef enum {
+    PROBE_ACCEPTED, PROBE_INVALID, PROBE_OUT_OF_ORDER, PROBE_UNSIGNED, PROBE_FORGED, PROBE_REPLAYED,
+    PROBE_VERDICTS
+} probe_verdict_t;
+
+typedef struct {
+    const link_key_t *key;        /* NULL: unauthenticated */
+    int64_t stream_timeout_us;
+    probe_target_in_t newest;     /* seq -1: none yet */
+    int64_t count[PROBE_VERDICTS];
+} probe_intake_t;
+
+void probe_intake_init(probe_intake_t *in, const link_key_t *key, int64_t stream_timeout_us);
+
+/* Offers M at plant time NOW_US (the newest state's utime; < 0 before the first state). */
+probe_verdict_t probe_intake_offer(probe_intake_t *in, const rig_probe_target_t *m, int64_t now_us);
+
+/* The newest accepted target, or NULL. */
+const probe_target_in_t *probe_intake_newest(const probe_intake_t *in);
+
+const char *probe_verdict_name(probe_verdict_t v);
+
+#endif

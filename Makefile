@@ -160,6 +160,9 @@ install: all
 	install -d $(DESTDIR)$(PREFIX)/bin $(DESTDIR)$(PREFIX)/share/hilrig/config $(DESTDIR)$(PREFIX)/share/hilrig/lcmtypes
 	install -m 755 $(PROGRAMS) $(TOOLS) $(DESTDIR)$(PREFIX)/bin/
 	install -m 755 scripts/launch.sh $(DESTDIR)$(PREFIX)/bin/rig-launch
+	install -m 755 tools/plot/rig-plot.py $(DESTDIR)$(PREFIX)/bin/rig-plot
+	install -d $(DESTDIR)$(PREFIX)/share/hilrig/python/rig
+	install -m 644 $(GEN)/python/rig/*.py $(DESTDIR)$(PREFIX)/share/hilrig/python/rig/
 	install -m 644 config/*.yaml config/*.csv $(DESTDIR)$(PREFIX)/share/hilrig/config/
 	install -m 644 $(LCMTYPES) $(DESTDIR)$(PREFIX)/share/hilrig/lcmtypes/
 

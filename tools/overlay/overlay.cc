@@ -1,0 +1,699 @@
+/* overlay.cc - rig-overlay: the flexible arm's strain gauges drawn over a video of the arm.
+ *
+ *   rig-overlay --config config/flexarm.yaml [--set K=V]... --video arm.avi --log RUN/states.lcm
+ *               --mapping arm.avi.mapping.yaml [--offset-ms MS | --auto-offset] --out annotated.avi
+ *               [--snapshot T [--png FILE]] [--range-ue R[,R...]] [--strip-s S] [--tips FILE] [--progress]
+ *   rig-overlay --config ... --video 0 --lcm-url URL --hub U,V --direction DEG --scale PX_PER_M --show
+ *
+ * Per frame, at log time t = t_video + offset (t_video = frame / fps, log time = seconds since the
+ * log's first state; the state interpolated linearly between the two around t):
+ *   - each gauge's strain as a bar with its value in microstrain, green below half the gauge's range,
+ *     amber below 80 %, red above (--range-ue: one value for all gauges, or one per gauge);
+ *   - a strip chart of the last --strip-s seconds (default 3) of every gauge;
+ *   - the beam reconstructed from the gauges only, with the controller's own estimator
+ *     (controller/alpha.h alpha_estimate, initialised by law_init from the rig file exactly as the
+ *     controller does): q_f from the strains, v(x) = phi(x)^T q_f with the model's shapes,
+ *     foreshortened as the model's kinematics say, turned by the measured hub angle and drawn
+ *     through the image mapping (cyan line, magenta tip disk, gauge squares in their colour);
+ *   - hub angle, estimated tip deflection, video and log time, the offset.
+ * The picture is the video frame with a panel of 300 px on its right (taller frames keep their
+ * height; shorter ones are padded to 330 px): the arm's pixels keep the mapping's coordinates.
+ *
+ * The image mapping takes world metres on the table (X along the beam at theta = 0, Y 90 degrees
+ * counter-clockwise seen from above) to pixels: either hub pixel, beam direction and scale
+ * (--mapping FILE, the mapping: section rig-render writes, or --hub/--direction/--scale), or a
+ * homography from four reference points (--homography "X,Y,U,V;X,Y,U,V;X,Y,U,V;X,Y,U,V").
+ *
+ * --auto-offset finds the offset from the start of motion: in the video, the first frame whose
+ * beam region (the beam's initial pose, widened) differs from the first frame; in the log, the
+ * first state at which the beam seen through the gauges has moved half a pixel. Motion began
+ * between that frame and the one before it: the offset is taken at the middle, so it is within
+ * half a frame plus the two detectors' difference (a few ms on rendered video).
+ *
+ * Live (no --log): the states come from the bus (--lcm-url), and each frame shows the newest
+ * state plus --offset-ms (< 0: older states, for a camera that lags); a digit for --video is a
+ * V4L2 camera index. Ends at the end of the video, or on Ctrl-C.
+ *
+ * Every output (video, PNG, --tips CSV) is written under a temporary name and renamed only when
+ * the whole run succeeded. Exit 0 ok, 1 bad input or runtime failure (unreadable video, a log
+ * without gauge data, times that do not overlap), 2 usage or configuration. */
+#include <algorithm>
+#include <cerrno>
+#include <cmath>
+#include <csignal>
+#include <cstdarg>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <ctime>
+#include <string>
+#include <vector>
+#include <unistd.h>
+
+#include <opencv2/core.hpp>
+#include <opencv2/core/utils/logger.hpp>
+#include <opencv2/freetype.hpp>
+#include <opencv2/highgui.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+#include <opencv2/videoio.hpp>
+
+extern "C" {
+#include "bus.h"
+#include "cli.h"
+#include "config.h"
+#include "law.h"
+#include "msg.h"
+}
+
+#define PROGRAM "rig-overlay"
+#define PANEL_W 300
+#define PANEL_MIN_H 330
+#define BEAM_POINTS 64
+#define FONT_PATH "/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf"
+
+namespace {
+
+/* ---- errors: one line, and no partial output -------------------------------------------------- */
+
+std::vector<std::string> partial;   /* temporary outputs: removed when we fail */
+
+[[noreturn]] void fail(int code, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
+void fail(int code, const char *fmt, ...)
+{
+    for (const std::string &f : partial) remove(f.c_str());
+    va_list ap;
+    va_start(ap, fmt);
+    fprintf(stderr, "%s: ", PROGRAM);
+    vfprintf(stderr, fmt, ap);
+    fputc('\n', stderr);
+    va_end(ap);
+    exit(code);
+}
+
+double number(const char *opt, const char *s, double lo, double hi)
+{
+    char *end;
+    errno = 0;
+    double v = strtod(s, &end);
+    if (errno || end == s || *end || !(v >= lo && v <= hi)) fail(2, "%s %s: expected a number in [%g, %g]", opt, s, lo, hi);
+    return v;
+}
+
+/* "NAME.tmp.EXT" beside NAME.EXT: the extension stays, so the writer picks the same container. */
+std::string temp_name(const std::string &path)
+{
+    size_t dot = path.find_last_of('.'), slash = path.find_last_of('/');
+    if (dot == std::string::npos || (slash != std::string::npos && dot < slash)) return path + ".tmp";
+    return path.substr(0, dot) + ".tmp" + path.substr(dot);
+}
+
+/* ---- the image mapping -------------------------------------------------------------------------- */
+
+struct Mapping {
+    cv::Matx33d h;   /* world (X, Y, 1) m -> pixel (u w, v w, w) */
+    cv::Point2d pixel(cv::Point2d w) const
+    {
+        cv::Vec3d p = h * cv::Vec3d(w.x, w.y, 1);
+        return { p[0] / p[2], p[1] / p[2] };
+    }
+    /* pixels per metre near the hub (for sizes of drawn things) */
+    double scale() const { return cv::norm(pixel({0.01, 0}) - pixel({0, 0})) / 0.01; }
+};
+
+Mapping mapping_simple(double hub_u, double hub_v, double direction_deg, double scale)
+{
+    double d = direction_deg * M_PI / 180, c = std::cos(d), s = std::sin(d);
+    /* e_X = s (cos d, -sin d), e_Y = s (-sin d, -cos d): counter-clockwise on the table stays
+     * counter-clockwise in the picture (a camera above, looking down) */
+    return { cv::Matx33d(scale * c, -scale * s, hub_u, -scale * s, -scale * c, hub_v, 0, 0, 1) };
+}
+
+Mapping mapping_from_options(const cli_t *cli)
+{
+    const char *file = cli_extra(cli, "--mapping"), *hom = cli_extra(cli, "--homography");
+    const char *hub = cli_extra(cli, "--hub"), *dir = cli_extra(cli, "--direction"), *sc = cli_extra(cli, "--scale");
+    if (!!file + !!hom + !!(hub || dir || sc) != 1)
+        fail(2, "give one image mapping: --mapping FILE, --hub U,V --direction DEG --scale PX_PER_M, or --homography");
+    if (hom) {
+        std::vector<cv::Point2f> world, image;
+        const char *s = hom;
+        for (int i = 0; i < 4; i++) {
+            double x, y, u, v;
+            int n = 0;
+            if (sscanf(s, " %lf , %lf , %lf , %lf %n", &x, &y, &u, &v, &n) != 4 || (s[n] != (i < 3 ? ';' : '\0')))
+                fail(2, "--homography %s: expected four X,Y,U,V points (metres, pixels) separated by ';'", hom);
+            world.emplace_back((float)x, (float)y);
+            image.emplace_back((float)u, (float)v);
+            s += n + (i < 3);
+        }
+        cv::Mat h = cv::getPerspectiveTransform(world, image);
+        if (h.empty() || !std::isfinite(cv::determinant(h)) || std::fabs(cv::determinant(h)) < 1e-12)
+            fail(2, "--homography %s: the points do not define a mapping (three on a line?)", hom);
+        return { cv::Matx33d(h) };
+    }
+    if (file) {
+        struct { double hub_u, hub_v, direction_deg, scale; } m;
+        static const config_field_t fields[] = {
+            { "mapping.hub_u", CONFIG_DOUBLE, 0, 0, -1e6, 1e6, NULL },
+            { "mapping.hub_v", CONFIG_DOUBLE, sizeof(double), 0, -1e6, 1e6, NULL },
+            { "mapping.direction_deg", CONFIG_DOUBLE, 2 * sizeof(double), 0, -360, 360, "0" },
+            { "mapping.pixels_per_metre", CONFIG_DOUBLE, 3 * sizeof(double), 0, 1e-3, 1e6, NULL },
+        };
+        char err[CONFIG_ERROR_LEN];
+        if (config_load_section(&m, fields, 4, file, "mapping", NULL, 0, err)) fail(2, "--mapping: %s", err);
+        return mapping_simple(m.hub_u, m.hub_v, m.direction_deg, m.scale);
+    }
+    if (!hub || !sc) fail(2, "--hub U,V and --scale PX_PER_M go together (--direction defaults to 0)");
+    double u, v;
+    char tail;
+    if (sscanf(hub, "%lf,%lf%c", &u, &v, &tail) != 2) fail(2, "--hub %s: expected U,V", hub);
+    return mapping_simple(u, v, dir ? number("--direction", dir, -360, 360) : 0, number("--scale", sc, 1e-3, 1e6));
+}
+
+/* ---- the gauges: states from a log or the bus ---------------------------------------------------- */
+
+struct Sample {
+    double t;                              /* s since the first state */
+    double theta;
+    double strain[FLEXARM_MAX_GAUGES];
+};
+
+struct Gauges {
+    int ng = 0;
+    int64_t t0 = 0;
+    int64_t last_seq = -1;
+    std::vector<Sample> s;                 /* in time order */
+
+    void add(const msg_state_t &m)
+    {
+        if (s.empty()) t0 = m.utime;
+        if (m.seq <= last_seq) return;     /* a state republished in lockstep, or older */
+        last_seq = m.seq;
+        Sample x;
+        x.t = (double)(m.utime - t0) * 1e-6;
+        x.theta = m.position[0];
+        for (int g = 0; g < ng; g++) x.strain[g] = m.strain[g];
+        s.push_back(x);
+    }
+    double end() const { return s.empty() ? 0 : s.back().t; }
+    /* The state at T, linear between the two around it; false outside the log. */
+    bool at(double t, Sample *out) const
+    {
+        if (s.empty() || t < s.front().t || t > s.back().t) return false;
+        size_t hi = std::lower_bound(s.begin(), s.end(), t, [](const Sample &a, double v) { return a.t < v; }) - s.begin();
+        if (hi == 0) { *out = s[0]; return true; }
+        const Sample &a = s[hi - 1], &b = s[hi];
+        double w = (t - a.t) / (b.t - a.t);
+        out->t = t;
+        out->theta = a.theta + w * (b.theta - a.theta);
+        for (int g = 0; g < ng; g++) out->strain[g] = a.strain[g] + w * (b.strain[g] - a.strain[g]);
+        return true;
+    }
+};
+
+void check_gauges(const msg_state_t &m, const char *where, int ng)
+{
+    if (m.num_strain == 0)
+        fail(1, "%s: the states carry no strain-gauge data (num_strain = 0; is this a flexarm run?)", where);
+    if (m.num_strain != ng || m.num_joints < 1)
+        fail(1, "%s: the states have %d strains; the rig file's model has %d gauges", where, (int)m.num_strain, ng);
+}
+
+Gauges read_log(const char *path, const char *channel, int ng)
+{
+    char err[512];
+    lcm_eventlog_t *log = bus_open_log(path, err, sizeof err);
+    if (!log) fail(1, "%s", err);
+    Gauges g;
+    g.ng = ng;
+    long events = 0;
+    lcm_eventlog_event_t *ev;
+    while ((ev = lcm_eventlog_read_next_event(log))) {
+        events++;
+        msg_state_t m;
+        if (strcmp(ev->channel, channel) == 0) {
+            if (msg_state_decode(&m, ev->data, ev->datalen))
+                fail(1, "%s: event %lld on %s does not decode as rig_state_t", path, (long long)ev->eventnum, channel);
+            check_gauges(m, path, ng);
+            g.add(m);
+        }
+        lcm_eventlog_free_event(ev);
+    }
+    lcm_eventlog_destroy(log);
+    if (events == 0) fail(1, "%s: no LCM events (not an LCM log?)", path);
+    if (g.s.empty()) fail(1, "%s: no strain-gauge data: no %s message in its %ld events", path, channel, events);
+    if (g.s.size() < 2) fail(1, "%s: one state only: no time range to draw", path);
+    return g;
+}
+
+void on_state(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
+{
+    Gauges *g = static_cast<Gauges *>(user);
+    msg_state_t m;
+    if (msg_state_decode(&m, rbuf->data, (int)rbuf->data_size)) return;
+    check_gauges(m, channel, g->ng);
+    g->add(m);
+}
+
+/* ---- the beam as the gauges see it --------------------------------------------------------------- */
+
+struct Beam {
+    std::vector<cv::Point2d> px;           /* BEAM_POINTS + 1 pixels, hub to tip */
+    double tip_deflection;                 /* estimated v(L), m */
+};
+
+Beam estimate_beam(const alpha_t *a, const flexarm_params_t *p, const Mapping &map, const Sample &s)
+{
+    double qf[FLEXARM_MAX_MODES];
+    Beam b;
+    b.tip_deflection = alpha_estimate(a, s.strain, a->ng, qf);
+    double c = std::cos(s.theta), sn = std::sin(s.theta), L = p->beam_length, shortening = 0, prev = 0;
+    for (int j = 0; j <= BEAM_POINTS; j++) {
+        double x = L * j / BEAM_POINTS, v, dv;
+        flexarm_deflection(p, qf, x, &v, &dv, NULL);
+        /* inextensible beam to second order: x moves in by 1/2 int_0^x v'^2 (trapezoid) */
+        if (j > 0) shortening += 0.25 * (prev + dv * dv) * (L / BEAM_POINTS);
+        prev = dv * dv;
+        double ax = x - shortening;
+        b.px.push_back(map.pixel({ ax * c - v * sn, ax * sn + v * c }));
+    }
+    return b;
+}
+
+/* ---- drawing ----------------------------------------------------------------------------------- */
+
+const cv::Scalar GREEN(60, 180, 60), AMBER(0, 170, 255), RED(40, 40, 230), CYAN(255, 255, 0), MAGENTA(255, 0, 255),
+    WHITE(255, 255, 255), GREY(150, 150, 150), PANEL(40, 36, 32);
+const cv::Scalar TRACE[FLEXARM_MAX_GAUGES] = { {255, 200, 80}, {90, 220, 90}, {80, 160, 255}, {230, 120, 230},
+                                               {0, 220, 220}, {200, 200, 200}, {120, 120, 255}, {255, 120, 120} };
+
+cv::Scalar level_colour(double strain, double range)
+{
+    double r = std::fabs(strain) / range;
+    return r < 0.5 ? GREEN : r < 0.8 ? AMBER : RED;
+}
+
+/* Text in DejaVu Sans when the font is there (it has the mu and epsilon), else Hershey with "ue". */
+struct Text {
+    cv::Ptr<cv::freetype::FreeType2> ft;
+    Text()
+    {
+        if (access(FONT_PATH, R_OK) == 0) {
+            try {
+                ft = cv::freetype::createFreeType2();
+                ft->loadFontData(FONT_PATH, 0);
+            } catch (const cv::Exception &) { ft.release(); }
+        }
+    }
+    std::string micro() const { return ft ? "\xc2\xb5\xce\xb5" : "ue"; }   /* µε */
+    /* AT: the left end of the baseline, as cv::putText; FreeType2 places the top of the line there */
+    void put(cv::Mat &img, const std::string &s, cv::Point at, int height, cv::Scalar colour) const
+    {
+        if (ft) ft->putText(img, s, at - cv::Point(0, height), height, colour, -1, cv::LINE_AA, false);
+        else cv::putText(img, s, at, cv::FONT_HERSHEY_SIMPLEX, height / 30.0, colour, 1, cv::LINE_AA);
+    }
+};
+
+
+struct Look {
+    int ng;
+    double length;                         /* L, m */
+    double range[FLEXARM_MAX_GAUGES];      /* microstrain */
+    double position[FLEXARM_MAX_GAUGES];   /* m from the hub */
+    double strip_s;
+    double chart_ue;                       /* strip chart's scale: +- this, microstrain */
+    double offset_ms;
+    bool auto_offset;
+};
+
+cv::Point fixed(cv::Point2d p) { return { (int)std::lround(p.x * 16), (int)std::lround(p.y * 16) }; }
+
+/* The panel's layout (x from its left edge, y from the top); docs/tools.md repeats it for tests
+ * that look at pixels: text rows at TEXT_Y + i TEXT_DY (baselines), gauge g's bar in rows
+ * BARS_Y + g BAR_DY .. + BAR_H, zero at BAR_ZERO, full range at BAR_ZERO +- BAR_HALF. */
+constexpr int TEXT_Y = 20, TEXT_DY = 20, BARS_Y = 112, BAR_DY = 22, BAR_H = 12, BAR_ZERO = 140, BAR_HALF = 80;
+
+void draw_panel(cv::Mat &panel, const Look &k, const Text &text, const Gauges &gauges, bool have, const Sample &s,
+                const Beam &beam, double t_video)
+{
+    panel.setTo(PANEL);
+    char line[160];
+    auto row = [&](int i, cv::Scalar colour) { text.put(panel, line, { 8, TEXT_Y + i * TEXT_DY }, 15, colour); };
+    snprintf(line, sizeof line, "video %.3f s   log %.3f s", t_video, t_video + k.offset_ms / 1e3);
+    row(0, WHITE);
+    snprintf(line, sizeof line, "offset %+.0f ms%s", k.offset_ms, k.auto_offset ? " (found from the motion)" : "");
+    row(1, GREY);
+    if (!have) {
+        snprintf(line, sizeof line, "no gauge data at this time");
+        row(2, RED);
+        return;
+    }
+    snprintf(line, sizeof line, "hub %.3f rad   tip %+.1f mm", s.theta, beam.tip_deflection * 1e3);
+    row(2, WHITE);
+
+    /* the colour code, then one bar per gauge: zero in the middle, the box is the gauge's range */
+    int x = 8;
+    for (auto [word, colour] : { std::pair<const char *, cv::Scalar>{ "< 50 %", GREEN }, { "< 80 %", AMBER },
+                                 { ">= 80 % of range", RED } }) {
+        text.put(panel, word, { x, TEXT_Y + 3 * TEXT_DY }, 13, colour);
+        x += 58;
+    }
+    snprintf(line, sizeof line, "strain, %s; box = gauge range", text.micro().c_str());
+    text.put(panel, line, { 8, BARS_Y - 6 }, 13, GREY);
+    for (int g = 0; g < k.ng; g++) {
+        int y = BARS_Y + g * BAR_DY;
+        double ue = s.strain[g] * 1e6, r = std::max(-1.0, std::min(1.0, ue / k.range[g]));
+        cv::Scalar colour = level_colour(ue, k.range[g]);
+        snprintf(line, sizeof line, "g%d", g + 1);
+        text.put(panel, line, { 8, y + BAR_H }, 14, TRACE[g]);
+        cv::rectangle(panel, cv::Point(BAR_ZERO - BAR_HALF, y), cv::Point(BAR_ZERO + BAR_HALF, y + BAR_H), GREY, 1);
+        int end = BAR_ZERO + (int)std::lround(r * BAR_HALF);
+        if (end != BAR_ZERO) cv::rectangle(panel, cv::Point(std::min(BAR_ZERO, end), y + 1),
+                                           cv::Point(std::max(BAR_ZERO, end), y + BAR_H - 1), colour, cv::FILLED);
+        cv::line(panel, cv::Point(BAR_ZERO, y - 2), cv::Point(BAR_ZERO, y + BAR_H + 2), WHITE, 1);
+        snprintf(line, sizeof line, "%+.0f%s", ue, std::fabs(ue) > k.range[g] ? " over" : "");
+        text.put(panel, line, { BAR_ZERO + BAR_HALF + 6, y + BAR_H }, 14, colour);
+    }
+
+    /* strip chart: the last strip_s seconds of every gauge */
+    int top = BARS_Y + k.ng * BAR_DY + 14, bottom = panel.rows - 22, x0 = 30, x1 = PANEL_W - 10;
+    if (bottom - top < 40) return;
+    double ymax = k.chart_ue, mid = (top + bottom) / 2.0, half = (bottom - top) / 2.0;
+    cv::rectangle(panel, cv::Point(x0, top), cv::Point(x1, bottom), GREY, 1);
+    cv::line(panel, cv::Point(x0, (int)mid), cv::Point(x1, (int)mid), cv::Scalar(90, 90, 90), 1);
+    snprintf(line, sizeof line, "+%.0f", ymax);
+    text.put(panel, line, { 2, top + 10 }, 11, GREY);
+    snprintf(line, sizeof line, "-%.0f", ymax);
+    text.put(panel, line, { 2, bottom }, 11, GREY);
+    snprintf(line, sizeof line, "-%g s", k.strip_s);
+    text.put(panel, line, { x0, bottom + 16 }, 12, GREY);
+    snprintf(line, sizeof line, "now");
+    text.put(panel, line, { x1 - 24, bottom + 16 }, 12, GREY);
+    for (int g = 0; g < k.ng; g++) {
+        std::vector<cv::Point> trace;
+        for (int x = x0 + 1; x < x1; x++) {
+            Sample h;
+            if (!gauges.at(s.t - k.strip_s * (x1 - 1 - x) / (x1 - 2 - x0), &h)) continue;
+            double y = mid - std::max(-1.0, std::min(1.0, h.strain[g] * 1e6 / ymax)) * half;
+            trace.push_back(fixed({ (double)x, y }));
+        }
+        if (trace.size() > 1) cv::polylines(panel, trace, false, TRACE[g], 1, cv::LINE_AA, 4);
+    }
+}
+
+/* Over the arm: the beam the gauges see (cyan), the gauges in their level's colour, the tip. */
+void draw_arm(cv::Mat &image, const Look &k, const Mapping &map, const Sample &s, const Beam &beam)
+{
+    std::vector<cv::Point> px;
+    for (const cv::Point2d &p : beam.px) px.push_back(fixed(p));
+    cv::polylines(image, px, false, CYAN, 2, cv::LINE_AA, 4);
+    int half = std::max(2, (int)std::lround(0.008 * map.scale()));
+    for (int g = 0; g < k.ng; g++) {
+        cv::Point c = beam.px[(size_t)std::lround(k.position[g] / k.length * BEAM_POINTS)];
+        cv::rectangle(image, c - cv::Point(half, half), c + cv::Point(half, half),
+                      level_colour(s.strain[g] * 1e6, k.range[g]), cv::FILLED);
+    }
+    cv::circle(image, fixed(beam.px.back()), 4 * 16, MAGENTA, cv::FILLED, cv::LINE_AA, 4);
+}
+
+/* ---- the time offset from the start of motion ---------------------------------------------------- */
+
+double find_offset(const char *video, double fps, const alpha_t *a, const flexarm_params_t *p, const Mapping &map,
+                   const Gauges &gauges)
+{
+    /* the log: first state at which the beam seen through the gauges has moved half a pixel */
+    Beam rest = estimate_beam(a, p, map, gauges.s[0]);
+    double t_log = NAN;
+    for (const Sample &s : gauges.s) {
+        Beam b = estimate_beam(a, p, map, s);
+        double moved = 0;
+        for (size_t j = 0; j < b.px.size(); j++) moved = std::max(moved, cv::norm(b.px[j] - rest.px[j]));
+        if (moved > 0.5) { t_log = s.t; break; }
+    }
+    if (std::isnan(t_log)) fail(1, "--auto-offset: the arm does not move in the log: no motion to align on");
+
+    /* the video: first frame whose beam region (the resting beam, widened) differs from frame 0 */
+    cv::VideoCapture cap(video);
+    cv::Mat frame, grey, first, diff;
+    if (!cap.isOpened() || !cap.read(frame) || frame.empty()) fail(1, "%s: cannot read it as a video", video);
+    cv::Mat mask = cv::Mat::zeros(frame.size(), CV_8UC1);
+    std::vector<cv::Point> px;
+    for (const cv::Point2d &q : rest.px) px.push_back(fixed(q));
+    int width = std::max(9, (int)std::lround(0.05 * map.scale()));
+    cv::polylines(mask, px, false, cv::Scalar(255), width, cv::LINE_8, 4);
+    int area = cv::countNonZero(mask);
+    if (area == 0) fail(1, "--auto-offset: the resting beam is outside the picture: check the image mapping");
+    cv::cvtColor(frame, grey, cv::COLOR_BGR2GRAY);
+    cv::GaussianBlur(grey, first, cv::Size(5, 5), 0);
+    long moving = -1;
+    for (long i = 1; moving < 0 && cap.read(frame); i++) {
+        cv::cvtColor(frame, grey, cv::COLOR_BGR2GRAY);
+        cv::GaussianBlur(grey, grey, cv::Size(5, 5), 0);
+        cv::absdiff(grey, first, diff);
+        diff.setTo(0, mask == 0);
+        if (cv::countNonZero(diff > 25) > std::max(4, area / 1000)) moving = i;
+    }
+    if (moving < 0) fail(1, "--auto-offset: %s: nothing moves in the beam region (is the image mapping right?)", video);
+    double offset = t_log - (moving - 0.5) / fps;
+    fprintf(stderr, "%s: auto offset: motion from frame %ld (%.3f s) of the video, at %.3f s in the log: %+.1f ms%s\n",
+            PROGRAM, moving, moving / fps, t_log, offset * 1e3,
+            moving == 1 ? " (motion from the 2nd frame on: did the video start after the motion?)" : "");
+    return offset * 1e3;
+}
+
+bool all_digits(const char *s)
+{
+    if (!*s) return false;
+    for (; *s; s++) if (*s < '0' || *s > '9') return false;
+    return true;
+}
+
+double wall_s()
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return ts.tv_sec + ts.tv_nsec * 1e-9;
+}
+
+}  // namespace
+
+int main(int argc, char **argv)
+{
+    static const char *const extra[] = {
+        "--video=FILE", "--log=FILE", "--mapping=FILE", "--hub=U,V", "--direction=DEG", "--scale=PX_PER_M",
+        "--homography=POINTS", "--offset-ms=MS", "--auto-offset", "--out=FILE", "--snapshot=T", "--png=FILE",
+        "--range-ue=R", "--strip-s=S", "--tips=FILE", "--progress", "--show", NULL };
+    static const cli_spec_t spec = {
+        PROGRAM, "Draws the strain gauges, and the beam they see, over a video of the flexible arm.", extra,
+        "  --video FILE|N    the video (any format OpenCV reads), or V4L2 camera N (live)\n"
+        "  --log FILE        the run's log (states.lcm or log.lcm); without it, the live bus (--lcm-url)\n"
+        "  --mapping FILE    image mapping: the mapping: section rig-render writes (hub_u, hub_v,\n"
+        "                    direction_deg, pixels_per_metre), or\n"
+        "  --hub U,V --direction DEG --scale PX_PER_M   the same given here, or\n"
+        "  --homography 'X,Y,U,V;...'  four table points (m) and their pixels\n"
+        "  --offset-ms MS    log time = video time + MS (default 0; live: newest state + MS)\n"
+        "  --auto-offset     find the offset from the start of motion in the video and the log\n"
+        "  --out FILE        annotated video: .avi (MJPG) or .mp4 (mp4v)\n"
+        "  --snapshot T      also write the frame at video time T s as a PNG (--png FILE, default\n"
+        "                    --out's name with .png)\n"
+        "  --range-ue R      gauge range, microstrain: one value, or one per gauge (R1,R2,...; default 1000)\n"
+        "  --strip-s S       strip chart length, s (default 3)\n"
+        "  --tips FILE       CSV per frame: log time, hub angle, estimated tip deflection and tip pixel\n"
+        "  --progress        progress on stderr even when it is not a terminal\n"
+        "  --show            show the frames in a window (live use)\n" };
+    static rig_config_t cfg;
+    cli_t cli;
+    cli_parse(&cli, &spec, argc, argv, &cfg);
+    /* OpenCV's backends each log their own failure to open a bad file: one message is ours */
+    cv::utils::logging::setLogLevel(cv::utils::logging::LOG_LEVEL_SILENT);
+    if (strcmp(cfg.model.model.kind, "flexarm"))
+        fail(2, "%s: rig.model = %s: the strain-gauge overlay is for the flexarm", cli.config_path, cfg.model.model.kind);
+    static law_t law;
+    char err[CONFIG_ERROR_LEN];
+    if (law_init(&law, &cfg, "alpha", cli.config_path, cli.sets, (size_t)cli.num_sets, err)) fail(2, "%s", err);
+    const alpha_t *alpha = &law.u.alpha;
+    const flexarm_params_t *p = &cfg.model.p.flexarm;
+    if (alpha->ng < 1) fail(2, "%s: model.gauges = 0: no gauges to draw", cli.config_path);
+
+    const char *video = cli_extra(&cli, "--video"), *log_path = cli_extra(&cli, "--log");
+    const char *out = cli_extra(&cli, "--out"), *snap = cli_extra(&cli, "--snapshot"), *png = cli_extra(&cli, "--png");
+    const char *tips = cli_extra(&cli, "--tips");
+    bool show = cli_extra(&cli, "--show"), live = !log_path;
+    if (!video) fail(2, "--video FILE (or a camera index) is required (see --help)");
+    if (!out && !show && !snap && !tips) fail(2, "nothing to write: give --out FILE, --snapshot T, --tips FILE or --show");
+    if (snap && !png && !out) fail(2, "--snapshot needs --png FILE or --out FILE");
+    Mapping map = mapping_from_options(&cli);
+    Look look = {};
+    look.ng = alpha->ng;
+    look.length = p->beam_length;
+    look.strip_s = cli_extra(&cli, "--strip-s") ? number("--strip-s", cli_extra(&cli, "--strip-s"), 0.1, 600) : 3;
+    look.offset_ms = cli_extra(&cli, "--offset-ms") ? number("--offset-ms", cli_extra(&cli, "--offset-ms"), -1e9, 1e9) : 0;
+    look.auto_offset = cli_extra(&cli, "--auto-offset");
+    if (look.auto_offset && cli_extra(&cli, "--offset-ms")) fail(2, "--offset-ms and --auto-offset: give one");
+    if (look.auto_offset && live) fail(2, "--auto-offset needs a log (--log): live, give --offset-ms");
+    for (int g = 0; g < look.ng; g++) {
+        look.range[g] = 1000;
+        look.position[g] = p->gauge_position[g];
+    }
+    if (const char *r = cli_extra(&cli, "--range-ue")) {
+        std::vector<double> v;
+        for (const char *s = r;;) {
+            char *end;
+            double x = strtod(s, &end);
+            if (end == s || !(x > 0) || !std::isfinite(x)) fail(2, "--range-ue %s: expected positive microstrain values", r);
+            v.push_back(x);
+            if (*end == '\0') break;
+            if (*end != ',') fail(2, "--range-ue %s: expected R or R1,R2,...", r);
+            s = end + 1;
+        }
+        if (v.size() != 1 && (int)v.size() != look.ng)
+            fail(2, "--range-ue %s: %zu values for %d gauges (give one, or one per gauge)", r, v.size(), look.ng);
+        for (int g = 0; g < look.ng; g++) look.range[g] = v.size() == 1 ? v[0] : v[g];
+    }
+
+    /* the strip chart spans +- the largest range live; from a log, the largest strain in it
+     * (rounded up to 1, 2 or 5 x 10^n) if that is smaller, so small strains stay readable */
+    look.chart_ue = *std::max_element(look.range, look.range + look.ng);
+
+    /* the inputs, all checked before any output exists */
+    char channel[BUS_CHANNEL_LEN];
+    bus_channel(channel, cfg.channel_prefix, "RIG_STATE");
+    Gauges gauges;
+    gauges.ng = look.ng;
+    lcm_t *lcm = NULL;
+    if (!live) {
+        gauges = read_log(log_path, channel, look.ng);
+        double peak = 0;
+        for (const Sample &x : gauges.s)
+            for (int g = 0; g < look.ng; g++) peak = std::max(peak, std::fabs(x.strain[g]) * 1e6);
+        double step = std::pow(10, std::floor(std::log10(std::max(peak, 1.0))));
+        for (double m : { 1.0, 2.0, 5.0, 10.0 })
+            if (m * step >= peak) { look.chart_ue = std::min(look.chart_ue, m * step); break; }
+    }
+    cv::VideoCapture cap;
+    bool camera = all_digits(video);
+    if (camera) cap.open(atoi(video), cv::CAP_V4L2);
+    else if (access(video, R_OK) == 0) cap.open(video);
+    cv::Mat frame;
+    if (!cap.isOpened() || !cap.read(frame) || frame.empty())
+        fail(1, "%s: cannot read it as a video (%s)", video,
+             camera ? "no such V4L2 camera, or it is busy" : access(video, R_OK) ? strerror(errno)
+                                                                               : "not a format OpenCV decodes");
+    double fps = cap.get(cv::CAP_PROP_FPS);
+    if (!(fps > 0 && fps < 1000)) {
+        if (!camera) fail(1, "%s: the video gives no frame rate", video);
+        fps = 30;
+    }
+    long frames = camera ? -1 : (long)cap.get(cv::CAP_PROP_FRAME_COUNT);
+    if (!live) {
+        if (look.auto_offset) look.offset_ms = find_offset(video, fps, alpha, p, map, gauges);
+        double first = look.offset_ms / 1e3, last = first + (frames > 0 ? frames - 1 : 0) / fps;
+        if (last < 0 || first > gauges.end())
+            fail(1, "%s (%ld frames at %g fps: log time %.3f..%.3f s with offset %+.0f ms) and %s (0..%.3f s) do not "
+                 "overlap in time", video, frames, fps, first, last, look.offset_ms, log_path, gauges.end());
+    } else {
+        cli_catch_signals();
+        if (!(lcm = bus_open(bus_url(cli.lcm_url), err, sizeof err))) fail(1, "%s", err);
+        lcm_subscribe(lcm, channel, on_state, &gauges);
+    }
+    long snap_frame = snap ? std::lround(number("--snapshot", snap, 0, 1e7) * fps) : -1;
+    if (snap && frames > 0 && snap_frame >= frames)
+        fail(1, "--snapshot %s: after the video's last frame (%.3f s)", snap, (frames - 1) / fps);
+
+    /* outputs under temporary names */
+    int width = frame.cols, height = std::max(frame.rows, PANEL_MIN_H);
+    cv::Size size(width + PANEL_W, height);
+    std::string out_tmp, png_path, png_tmp, tips_tmp;
+    cv::VideoWriter writer;
+    if (out) {
+        std::string o = out, ext = o.size() > 4 ? o.substr(o.size() - 4) : "";
+        int fourcc = ext == ".avi" ? cv::VideoWriter::fourcc('M', 'J', 'P', 'G')
+                   : ext == ".mp4" ? cv::VideoWriter::fourcc('m', 'p', '4', 'v') : 0;
+        if (!fourcc) fail(2, "--out %s: the name must end in .avi (MJPG) or .mp4", out);
+        out_tmp = temp_name(o);
+        partial.push_back(out_tmp);
+        if (!writer.open(out_tmp, cv::CAP_ANY, fourcc, fps, size) || !writer.isOpened())
+            fail(1, "%s: OpenCV cannot write this video (%s encoder missing?)", out, ext.c_str());
+        writer.set(cv::VIDEOWRITER_PROP_QUALITY, 95);
+    }
+    if (snap) {
+        png_path = png ? png : std::string(out).substr(0, std::string(out).find_last_of('.')) + ".png";
+        png_tmp = temp_name(png_path);
+    }
+    FILE *tips_file = NULL;
+    if (tips) {
+        tips_tmp = temp_name(tips);
+        partial.push_back(tips_tmp);
+        if (!(tips_file = fopen(tips_tmp.c_str(), "w"))) fail(1, "%s: cannot create: %s", tips, strerror(errno));
+        fprintf(tips_file, "frame,t_video,t_log,theta,tip_deflection,tip_u,tip_v\n");
+    }
+
+    Text text;
+    bool progress = isatty(2) || cli_extra(&cli, "--progress");
+    double last_report = 0, started = wall_s();
+    long i = 0, drawn = 0;
+    cv::Mat canvas(size, CV_8UC3);
+    do {
+        double t_video = i / fps, t_log = t_video + look.offset_ms / 1e3;
+        if (live) {
+            while (bus_handle(lcm, 0) > 0) {}
+            if (!gauges.s.empty()) {   /* keep what the strip chart needs */
+                double keep = gauges.end() - look.strip_s - 1;
+                auto first = std::lower_bound(gauges.s.begin(), gauges.s.end(), keep,
+                                              [](const Sample &a, double v) { return a.t < v; });
+                if (first - gauges.s.begin() > 1000) gauges.s.erase(gauges.s.begin(), first);
+            }
+            t_log = std::min(gauges.end(), gauges.end() + look.offset_ms / 1e3);
+        }
+        Sample s = {};
+        bool have = gauges.at(t_log, &s);
+        Beam beam;
+        if (have) beam = estimate_beam(alpha, p, map, s);
+        canvas.setTo(PANEL);
+        frame.copyTo(canvas(cv::Rect(0, 0, frame.cols, frame.rows)));
+        cv::Mat image = canvas(cv::Rect(0, 0, width, height)), panel = canvas(cv::Rect(width, 0, PANEL_W, height));
+        if (have) draw_arm(image, look, map, s, beam);
+        draw_panel(panel, look, text, gauges, have, s, beam, t_video);
+        drawn += have;
+        if (out) writer.write(canvas);
+        if (i == snap_frame) {
+            partial.push_back(png_tmp);
+            if (!cv::imwrite(png_tmp, canvas)) fail(1, "%s: cannot write the PNG", png_path.c_str());
+        }
+        if (tips_file) {
+            if (have) fprintf(tips_file, "%ld,%.6f,%.6f,%.9g,%.9g,%.4f,%.4f\n", i, t_video, t_log, s.theta,
+                              beam.tip_deflection, beam.px.back().x, beam.px.back().y);
+            else fprintf(tips_file, "%ld,%.6f,%.6f,,,,\n", i, t_video, t_log);
+        }
+        if (show) {
+            cv::imshow(PROGRAM, canvas);
+            if (cv::waitKey(1) == 27) break;
+        }
+        if (live && !camera) {   /* a file played live: at its own pace */
+            double wait = started + (i + 1) / fps - wall_s();
+            if (wait > 0) usleep((useconds_t)(wait * 1e6));
+        }
+        i++;
+        double now = wall_s();
+        if (progress && frames > 0 && (now - last_report > 0.5 || i == frames)) {
+            last_report = now;
+            if (isatty(2)) fprintf(stderr, "\r%s: frame %ld/%ld (%ld %%)%s", PROGRAM, i, frames, 100 * i / frames,
+                                   i == frames ? "\n" : "");
+            else fprintf(stderr, "%s: frame %ld/%ld (%ld %%)\n", PROGRAM, i, frames, 100 * i / frames);
+        }
+    } while (!(live && cli_stopping()) && cap.read(frame) && !frame.empty());
+
+    if (snap && i <= snap_frame) fail(1, "--snapshot %s: after the video's last frame (%.3f s)", snap, (i - 1) / fps);
+    if (drawn == 0) fail(1, "%s: no frame had gauge data at its time", video);
+    writer.release();
+    if (tips_file && fclose(tips_file)) fail(1, "%s: write failed", tips);
+    if (out && rename(out_tmp.c_str(), out)) fail(1, "%s: cannot rename from %s: %s", out, out_tmp.c_str(), strerror(errno));
+    if (snap && rename(png_tmp.c_str(), png_path.c_str())) fail(1, "%s: cannot rename: %s", png_path.c_str(), strerror(errno));
+    if (tips && rename(tips_tmp.c_str(), tips)) fail(1, "%s: cannot rename: %s", tips, strerror(errno));
+    if (lcm) lcm_destroy(lcm);
+    fprintf(stderr, "%s: %ld frames (%d x %d), %ld with gauge data, offset %+.1f ms%s%s%s\n", PROGRAM, i, size.width,
+            size.height, drawn, look.offset_ms, out ? "; wrote " : "", out ? out : "",
+            snap ? (" and " + png_path).c_str() : "");
+    return 0;
+}

@@ -1,6 +1,7 @@
 # hilrig build. Everything generated or built goes under build/.
 #   make            build the processes and tools      make test    unit + integration tests
 #   make demo       default rig end to end (lockstep)  make bench   timing against baselines
+#   make demo RIG=probe|flexarm   tele-echography scan; the flexarm video with its gauges
 #   make spy        lcm-spy with the rig types         make SAN=1   ASan+UBSan build
 #   make install PREFIX=/usr/local DESTDIR=            make clean
 
@@ -148,7 +149,7 @@ test: all $(TESTS)
 	@bash tests/run.sh
 
 demo: all
-	@bash scripts/demo.sh
+	@RIG=$(RIG) bash scripts/demo.sh
 
 bench: all
 	@bash scripts/bench.sh

@@ -53,6 +53,9 @@ static const config_field_t rig_fields[] = {
     STR("teleop.script", teleop.script, ""),
     BOOL("teleop.feed_forward", teleop.feed_forward, "false"),
     BOOL("teleop.loop", teleop.loop, "false"),
+    NUM("teleop.joystick.deadzone", teleop.joystick.deadzone, 0, 0.9, "0.1"),
+    NUM("teleop.joystick.max_rate", teleop.joystick.max_rate, 1e-3, 10, "0.5"),
+    NUM("teleop.joystick.max_force_rate", teleop.joystick.max_force_rate, 1e-3, 100, "2.0"),
     STR("link.auth_key", link.auth_key, ""),
 };
 
@@ -79,7 +82,7 @@ int rig_config_load(rig_config_t *cfg, const char *path, const char *const *over
                     size_t num_overrides, char err[CONFIG_ERROR_LEN])
 {
     memset(cfg, 0, sizeof *cfg);
-    if (config_load_except(cfg, rig_fields, sizeof rig_fields / sizeof rig_fields[0], path, "model,law",
+    if (config_load_except(cfg, rig_fields, sizeof rig_fields / sizeof rig_fields[0], path, "model,law,can",
                            overrides, num_overrides, err) ||
         models_load(&cfg->model, cfg->model_kind, path, overrides, num_overrides, err))
         return -1;

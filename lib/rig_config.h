@@ -10,6 +10,12 @@
 #include "pid.h"
 
 typedef struct {
+    double deadzone;                  /* fraction of the half range read as 0 */
+    double max_rate;                  /* rad/s at full deflection (psi, theta, phi) */
+    double max_force_rate;            /* N/s at full deflection */
+} rig_joystick_t;
+
+typedef struct {
     char    name[32];
     char    model_kind[16];       /* which plant model: lib/models/models.h */
     int64_t period_us;            /* the plant's tick */
@@ -46,6 +52,7 @@ typedef struct {
         char    script[256];          /* CSV script, relative to the config file's folder */
         bool    feed_forward;         /* send the script's slope as target velocity */
         bool    loop;                 /* play the script again and again (time keeps running) */
+        rig_joystick_t joystick;      /* --joystick: the sticks' rates */
     } teleop;
 
     struct {
@@ -55,7 +62,7 @@ typedef struct {
 } rig_config_t;
 
 /* The sections rig_config_load reads (besides model: and law:, which their owners read). */
-#define RIG_CONFIG_SECTIONS "rig,plant,controller,teleop,link"
+#define RIG_CONFIG_SECTIONS "rig,plant,controller,teleop,link,can"
 
 /* Returns 0, or -1 with a one-line message naming file, key and value. */
 int rig_config_load(rig_config_t *cfg, const char *path, const char *const *overrides,

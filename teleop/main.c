@@ -1,5 +1,8 @@
 /* rig-teleop: streams joint targets from a CSV script at the configured rate, with the
- * script's slope as velocity feed-forward when teleop.feed_forward is set. Each target names
+ * script's slope as velocity feed-forward when teleop.feed_forward is set; or an expert's probe
+ * scan (a CSV of time,psi,theta,phi,force,engage); or, live, the expert at the keyboard
+ * (--interactive) or on a gamepad (--joystick DEV): teleop/live.h. --loop (teleop.loop) plays
+ * a script again and again, its time running on. Each target names
  * the time of the next one, so a lockstep controller waits for a target that is late. Each target is
  * sent lead_us before it takes effect and carries that time as its utime, so the controller
  * holds it when the state of that time arrives. The clock is the plant's state time in
@@ -12,6 +15,7 @@
 #include "bus.h"
 #include "cli.h"
 #include "link_auth.h"
+#include "live.h"
 #include "msg.h"
 #include "rig_probe_target_t.h"
 #include "script.h"
@@ -27,7 +31,8 @@ typedef struct {
     int64_t start_us;          /* utime of script time 0; -1 until known */
     int64_t clock_us;          /* latest state utime (lockstep) */
     int64_t sample;            /* next sample index */
-    int64_t end_sample;
+    int64_t end_sample;        /* INT64_MAX when looping */
+    bool loop;
     msg_joint_target_t target;
     link_key_t key;
     bool sign;                 /* link.auth_key: sign every RIG_PROBE_TARGET */
@@ -48,16 +53,23 @@ static void on_state(const lcm_recv_buf_t *rbuf, const char *channel, void *user
     t->clock_us = s.utime;
 }
 
+/* The script's time at stream time TS: the same, or wrapped when looping. */
+static int64_t script_time(const teleop_t *t, int64_t ts)
+{
+    int64_t end = script_end_us(&t->script);
+    return t->loop && end > 0 ? ts % end : ts;
+}
+
 /* Publishes every sample due by NOW_US (script time leads by lead_us). */
 static void send_due(teleop_t *t, int64_t now_us)
 {
     for (; t->sample <= t->end_sample; t->sample++) {
         int64_t ts = sample_time_us(t, t->sample);
-        if (t->sample == t->end_sample) ts = script_end_us(&t->script);   /* last row exactly */
+        if (t->sample == t->end_sample && !t->loop) ts = script_end_us(&t->script);   /* last row exactly */
         if (t->start_us + ts - t->cfg.teleop.lead_us > now_us) break;
         if (t->probe) {   /* the expert's dummy probe: orientation, force, engage */
             double v[SCRIPT_MAX_COLUMNS];
-            script_sample(&t->script, ts, v, NULL);
+            script_sample(&t->script, script_time(t, ts), v, NULL);
             rig_probe_target_t m = { .utime = t->start_us + ts, .seq = t->sample, .psi = v[0], .theta = v[1],
                                      .phi = v[2], .contact_force = v[3], .engage = v[4] > 0.5 };
             if (t->sign) link_sign(&t->key, &m);
@@ -65,20 +77,21 @@ static void send_due(teleop_t *t, int64_t now_us)
             if (n > 0) lcm_publish(t->lcm, t->ch_probe, t->buf, n);
             continue;
         }
-        script_sample(&t->script, ts, t->target.position,
+        script_sample(&t->script, script_time(t, ts), t->target.position,
                       t->cfg.teleop.feed_forward ? t->target.velocity : NULL);
         if (t->cfg.teleop.feed_forward) {
             /* acceleration: the change of the script's slope across half a sample either side */
             int64_t h = sample_time_us(t, 1) / 2;
             double pos[SCRIPT_MAX_COLUMNS], before[SCRIPT_MAX_COLUMNS], after[SCRIPT_MAX_COLUMNS];
-            script_sample(&t->script, ts - h, pos, before);
-            script_sample(&t->script, ts + h, pos, after);
+            script_sample(&t->script, script_time(t, ts - h), pos, before);
+            script_sample(&t->script, script_time(t, ts + h), pos, after);
             for (int j = 0; j < t->target.num_joints; j++)
                 t->target.acceleration[j] = (after[j] - before[j]) / (2 * (double)h * 1e-6);
         }
         t->target.utime = t->start_us + ts;
         t->target.seq = t->sample;
-        t->target.next_utime = t->sample < t->end_sample
+        t->target.next_utime = t->loop ? t->start_us + sample_time_us(t, t->sample + 1)
+            : t->sample < t->end_sample
             ? t->start_us + (t->sample + 1 == t->end_sample ? script_end_us(&t->script) : sample_time_us(t, t->sample + 1))
             : -1;
         int n = msg_joint_target_encode(&t->target, t->buf, sizeof t->buf);
@@ -89,15 +102,35 @@ static void send_due(teleop_t *t, int64_t now_us)
 int main(int argc, char **argv)
 {
     static teleop_t t;
-    static const char *const extra[] = { "--script=FILE", NULL };
-    const cli_spec_t spec = { "rig-teleop", "Streams joint targets from a CSV script on RIG_JOINT_TARGET.", extra,
-                              "  --script FILE     CSV script (default: teleop.script of the config)\n" };
+    static const char *const extra[] = { "--script=FILE", "--loop", "--interactive", "--joystick=DEV", NULL };
+    const cli_spec_t spec = { "rig-teleop", "Streams targets: a CSV script (joints, or an expert's probe scan), or an expert live.", extra,
+                              "  --script FILE     CSV script (default: teleop.script of the config)\n"
+                              "  --loop            play the script again and again (teleop.loop)\n"
+                              "  --interactive     the expert at this terminal: keys nudge the probe (real time)\n"
+                              "  --joystick DEV    the expert on an evdev gamepad, e.g. /dev/input/event3 (real time)\n" };
     cli_parse(&t.cli, &spec, argc, argv, &t.cfg);
+    t.loop = t.cfg.teleop.loop || cli_extra(&t.cli, "--loop");
 
     char err[512];
     if ((t.sign = t.cfg.link.auth_key[0]) && link_key_load(&t.key, t.cfg.link.auth_key, err, sizeof err)) {
         fprintf(stderr, "rig-teleop: link.auth_key: %s\n", err);
         return 2;
+    }
+    bool interactive = cli_extra(&t.cli, "--interactive") != NULL;
+    const char *joystick = cli_extra(&t.cli, "--joystick");
+    if (interactive || joystick) {
+        if (t.cli.lockstep) { fprintf(stderr, "rig-teleop: --interactive and --joystick run in real time, not --lockstep\n"); return 2; }
+        if (strcmp(t.cfg.model_kind, "probe")) {
+            fprintf(stderr, "rig-teleop: %s: rig.model = %s: --interactive and --joystick stream probe orientations (rig.model = probe)\n",
+                    t.cli.config_path, t.cfg.model_kind);
+            return 2;
+        }
+        if (!(t.lcm = cli_connect(&t.cli, &spec))) return 1;
+        cli_ready(&t.cli, &spec);
+        live_options_t o = { &t.cfg, t.lcm, bus_url(t.cli.lcm_url), t.sign ? &t.key : NULL, interactive, joystick };
+        int rc = live_run(&o);
+        lcm_destroy(t.lcm);
+        return rc;
     }
     const char *path = cli_extra(&t.cli, "--script");
     if (!path) path = t.cfg.teleop.script;
@@ -129,7 +162,7 @@ int main(int argc, char **argv)
     for (int j = 0; j < m->nq; j++) t.target.velocity[j] = t.target.acceleration[j] = NAN;
     t.start_us = -1;
     /* the last sample is the script's end itself, so a script ends exactly where it says */
-    t.end_sample = (int64_t)ceil((double)script_end_us(&t.script) * t.cfg.teleop.rate_hz / 1e6);
+    t.end_sample = t.loop ? INT64_MAX : (int64_t)ceil((double)script_end_us(&t.script) * t.cfg.teleop.rate_hz / 1e6);
 
     if (t.cli.lockstep) {
         while (!cli_stopping() && t.sample <= t.end_sample) {

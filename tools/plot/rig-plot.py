@@ -204,7 +204,9 @@ def main():
         ts = [(m.utime - t0) * 1e-6 for _, m in status]
         ax.plot(ts, [m.value[k] for _, m in status], ":", label="q_alpha = theta + alpha v(L)/L (what the law tracks)")
     ax.set_ylabel("rad (m)")
-    ax.set_title(f"{rig_name}: joint tracking" + ("" if targets else " (no targets in the log)"))
+    has_probe = any(chn == ch("RIG_PROBE_TARGET") for _, chn, _ in events)
+    ax.set_title(f"{rig_name}: joint tracking" + ("" if targets else " (the expert's orientation: orientation.png)"
+                                                    if has_probe else " (no targets in the log)"))
     ax.legend(fontsize=8)
     ax.grid(alpha=0.3)
     ex.set_xlabel("time (s)")
@@ -213,6 +215,39 @@ def main():
     if targets:
         ex.legend(fontsize=8)
     written.append(save(fig, os.path.join(out, "tracking.png")))
+
+    # --- orientation (tele-echography): the expert's probe frame vs the robot's -----------------
+    probe = decode_all(events, ch("RIG_PROBE_TARGET"), rig.probe_target_t)
+    if probe and states[0].num_aux >= 3:
+        tt = np.array([(m.utime - t0) * 1e-6 for _, m in probe])
+        order = np.argsort(tt, kind="stable")
+        tt = tt[order]
+        want = np.array([[m.psi, m.theta, m.phi] for _, m in probe])[order]
+        got = np.array([s.aux[:3] for s in states])
+        held = np.clip(np.searchsorted(tt, t, side="right") - 1, 0, len(tt) - 1)   # the target in force
+        def rot(e):   # ZXZ: R = Rz(psi) Rx(theta) Rz(phi), one per row of E
+            p, th, ph = e[:, 0], e[:, 1], e[:, 2]
+            cp, sp, ct, st, cf, sf = np.cos(p), np.sin(p), np.cos(th), np.sin(th), np.cos(ph), np.sin(ph)
+            return np.stack([np.stack([cp * cf - sp * ct * sf, -cp * sf - sp * ct * cf, sp * st], -1),
+                             np.stack([sp * cf + cp * ct * sf, -sp * sf + cp * ct * cf, -cp * st], -1),
+                             np.stack([st * sf, st * cf, ct], -1)], -2)
+        tr = np.einsum("nki,nki->n", rot(want[held]), rot(got))
+        err = np.degrees(np.arccos(np.clip((tr - 1) / 2, -1, 1)))
+        err[t < tt[0]] = np.nan
+        fig, (ax, ex) = plt.subplots(2, 1, figsize=(8, 5.5), sharex=True, gridspec_kw={"height_ratios": [2, 1]})
+        for i, name in enumerate(("psi", "theta", "phi")):
+            line, = ax.plot(t, np.degrees(got[:, i]), label=f"{name} achieved")
+            ax.step(tt, np.degrees(want[:, i]), where="post", ls="--", color=line.get_color(), label=f"{name} expert")
+        ax.set_ylabel("ZXZ angle (deg)")
+        ax.set_title(f"{rig_name}: probe orientation, expert vs robot")
+        ax.legend(fontsize=8, ncol=3)
+        ax.grid(alpha=0.3)
+        ex.plot(t, err, label="rotation angle between the two frames")
+        ex.set_xlabel("time (s)")
+        ex.set_ylabel("error (deg)")
+        ex.legend(fontsize=8)
+        ex.grid(alpha=0.3)
+        written.append(save(fig, os.path.join(out, "orientation.png")))
 
     # --- actuation with its limits --------------------------------------------------------------
     fig, ax = plt.subplots(figsize=(8, 4))

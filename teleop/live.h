@@ -1,0 +1,27 @@
+/* live.h - the expert at the keyboard (--interactive) or on a gamepad (--joystick DEV): streams
+ * RIG_PROBE_TARGET at teleop.rate_hz in real time from a pose the keys nudge or the sticks
+ * drive, starting from the robot's achieved orientation (RIG_STATE aux psi, theta, phi) with
+ * engage off. The interactive screen shows the streamed values, the link (age of the newest
+ * state, the controller's mode and engagement from RIG_STATUS) and the robot's orientation. */
+#ifndef HILRIG_LIVE_H
+#define HILRIG_LIVE_H
+
+#include <lcm/lcm.h>
+#include <stdbool.h>
+#include "link_auth.h"
+#include "rig_config.h"
+
+typedef struct {
+    const rig_config_t *cfg;
+    lcm_t *lcm;
+    const char *url;              /* shown on the screen */
+    const link_key_t *key;        /* sign with it; NULL: unsigned */
+    bool interactive;             /* keys and screen on the terminal */
+    const char *joystick;         /* evdev device, or NULL */
+} live_options_t;
+
+/* Runs until q, SIGINT/SIGTERM or the joystick goes away. Returns 0, or 1/2 after a message on
+ * stderr (2: the terminal or the device cannot be used). */
+int live_run(const live_options_t *o);
+
+#endif

@@ -3,8 +3,19 @@
  * wants to inject, and an optional cut (no message through) over a time window.
  *   rig-relay --from URL --from-channel CH --to URL --to-channel CH [--delay-ms D]
  *             [--jitter-ms J] [--loss P] [--cut-from S --cut-to S] [--seed N] [--duration S]
+ * Either end may be udp://HOST:PORT instead of an LCM URL: the bridge between two sites, whose
+ * multicast buses do not reach each other. A pair of relays carries a channel across: at one
+ * site --to udp://OTHER-SITE:PORT, at the other --from udp://:PORT (binds PORT; only datagrams
+ * naming --from-channel are taken). One datagram per message: channel length (1 byte), channel,
+ * the LCM payload as published. UDP, not TCP: a late target is worth less than the next one.
  * Times are from the relay's start. Counts forwarded, dropped and cut messages on exit. */
+#include <netdb.h>
+#include <poll.h>
 #include <signal.h>
+#include <sys/socket.h>
+#include <unistd.h>
+#include <errno.h>
+#include <stdbool.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -30,16 +41,82 @@ static double uniform01(void)
     return (double)((rng * 2685821657736338717ull) >> 11) / 9007199254740992.0;
 }
 
-static void on_message(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
+static void take(const void *data, size_t len)
 {
     int64_t now = tick_monotonic_us() - start_us;
     if (now >= cut_from_us && now < cut_to_us) { cut++; return; }
     if (uniform01() < loss) { lost++; return; }
-    if (count == RING || rbuf->data_size > MAX_MSG) { overflow++; return; }
+    if (count == RING || len > MAX_MSG) { overflow++; return; }
     held_t *h = &ring[(head + count++) % RING];
     h->release_us = now + delay_us + (int64_t)((2 * uniform01() - 1) * (double)jitter_us);
-    h->len = (int)rbuf->data_size;
-    memcpy(h->data, rbuf->data, rbuf->data_size);
+    h->len = (int)len;
+    memcpy(h->data, data, len);
+}
+
+static void on_message(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
+{
+    take(rbuf->data, rbuf->data_size);
+}
+
+/* One end of the link: an LCM bus, or a UDP socket (udp://HOST:PORT; HOST empty to bind). */
+typedef struct {
+    lcm_t *lcm;
+    int fd;
+    struct sockaddr_storage peer;
+    socklen_t peer_len;
+} end_t;
+
+static int open_end(end_t *e, const char *url, bool receive, char *err, int errlen)
+{
+    e->lcm = NULL, e->fd = -1;
+    if (strncmp(url, "udp://", 6)) {
+        e->lcm = bus_open(url, err, errlen);
+        return e->lcm ? 0 : -1;
+    }
+    char host[256];
+    snprintf(host, sizeof host, "%s", url + 6);
+    char *colon = strrchr(host, ':');
+    if (!colon || !colon[1]) { snprintf(err, errlen, "%s: a UDP end is udp://HOST:PORT", url); return -1; }
+    *colon = 0;
+    struct addrinfo hints = { .ai_family = AF_UNSPEC, .ai_socktype = SOCK_DGRAM, .ai_flags = receive ? AI_PASSIVE : 0 }, *ai;
+    int rc = getaddrinfo(host[0] ? host : NULL, colon + 1, &hints, &ai);
+    if (rc) { snprintf(err, errlen, "%s: %s", url, gai_strerror(rc)); return -1; }
+    e->fd = socket(ai->ai_family, SOCK_DGRAM | SOCK_CLOEXEC, 0);
+    if (e->fd < 0 || (receive && bind(e->fd, ai->ai_addr, ai->ai_addrlen))) {
+        snprintf(err, errlen, "%s: %s", url, strerror(errno));
+        freeaddrinfo(ai);
+        return -1;
+    }
+    memcpy(&e->peer, ai->ai_addr, ai->ai_addrlen);
+    e->peer_len = ai->ai_addrlen;
+    freeaddrinfo(ai);
+    return 0;
+}
+
+static long foreign;   /* datagrams naming another channel */
+
+/* Waits up to WAIT_US for a message at IN (taken if it is on CHANNEL). */
+static void receive(end_t *in, const char *channel, int64_t wait_us)
+{
+    if (in->lcm) { bus_handle(in->lcm, wait_us); return; }
+    struct pollfd p = { in->fd, POLLIN, 0 };
+    if (poll(&p, 1, (int)((wait_us + 999) / 1000)) <= 0) return;
+    uint8_t d[MAX_MSG + 256];
+    ssize_t n = recv(in->fd, d, sizeof d, 0);
+    size_t len = strlen(channel);
+    if (n < 1 || (size_t)n < 1 + (size_t)d[0] || d[0] != len || memcmp(d + 1, channel, len)) { foreign++; return; }
+    take(d + 1 + len, (size_t)n - 1 - len);
+}
+
+static void send_to(end_t *out, const char *channel, const void *data, int len)
+{
+    if (out->lcm) { lcm_publish(out->lcm, channel, data, (unsigned)len); return; }
+    uint8_t d[MAX_MSG + 256];
+    size_t cl = strlen(channel);
+    d[0] = (uint8_t)cl;
+    memcpy(d + 1, channel, cl);
+    memcpy(d + 1 + cl, data, (size_t)len);
+    sendto(out->fd, d, 1 + cl + (size_t)len, 0, (struct sockaddr *)&out->peer, out->peer_len);
 }
 
 static void on_signal(int sig) { stop = 1; }
@@ -50,7 +127,7 @@ int main(int argc, char **argv)
     double duration = 0;
     for (int i = 1; i < argc; i++) {
         const char *a = argv[i], *v = i + 1 < argc ? argv[i + 1] : NULL;
-        if (!strcmp(a, "--help")) { printf("usage: rig-relay --from URL --from-channel CH --to URL --to-channel CH "
+        if (!strcmp(a, "--help")) { printf("usage: rig-relay --from URL --from-channel CH --to URL --to-channel CH (URL: LCM, or udp://HOST:PORT) "
                                             "[--delay-ms D] [--jitter-ms J] [--loss P] [--cut-from S --cut-to S] [--seed N] [--duration S]\n"); return 0; }
         if (!v) { fprintf(stderr, "rig-relay: %s needs a value\n", a); return 2; }
         if (!strcmp(a, "--from")) from = v;
@@ -67,14 +144,17 @@ int main(int argc, char **argv)
         else { fprintf(stderr, "rig-relay: unknown option %s\n", a); return 2; }
         i++;
     }
-    if (!from || !to || !from_ch || !to_ch || loss < 0 || loss > 1 || delay_us < 0 || jitter_us < 0 || jitter_us > delay_us) {
-        fprintf(stderr, "rig-relay: need --from, --to, --from-channel, --to-channel; 0 <= loss <= 1; 0 <= jitter <= delay\n");
+    if (!from || !to || !from_ch || !to_ch || loss < 0 || loss > 1 || delay_us < 0 || jitter_us < 0 || jitter_us > delay_us ||
+        strlen(from_ch) > 255 || strlen(to_ch) > 255) {
+        fprintf(stderr, "rig-relay: need --from, --to, --from-channel, --to-channel (up to 255 characters); 0 <= loss <= 1; 0 <= jitter <= delay\n");
         return 2;
     }
     char err[512];
-    lcm_t *in = bus_open(from, err, sizeof err), *out = in && strcmp(from, to) ? bus_open(to, err, sizeof err) : in;
-    if (!in || !out) { fprintf(stderr, "rig-relay: %s\n", err); return 1; }
-    lcm_subscribe(in, from_ch, on_message, NULL);
+    end_t in, out;
+    if (open_end(&in, from, true, err, sizeof err)) { fprintf(stderr, "rig-relay: --from %s\n", err); return 1; }
+    if (!strcmp(from, to) && in.lcm) out = in;   /* two channels of one bus */
+    else if (open_end(&out, to, false, err, sizeof err)) { fprintf(stderr, "rig-relay: --to %s\n", err); return 1; }
+    if (in.lcm) lcm_subscribe(in.lcm, from_ch, on_message, NULL);
     signal(SIGINT, on_signal);
     signal(SIGTERM, on_signal);
     start_us = tick_monotonic_us();
@@ -85,7 +165,7 @@ int main(int argc, char **argv)
         for (int k = 0; k < count;) {
             held_t *h = &ring[(head + k) % RING];
             if (h->release_us <= now) {
-                lcm_publish(out, to_ch, h->data, (unsigned)h->len);
+                send_to(&out, to_ch, h->data, h->len);
                 forwarded++;
                 ring[(head + k) % RING] = ring[head];   /* remove: move the head entry into its slot */
                 head = (head + 1) % RING;
@@ -95,10 +175,13 @@ int main(int argc, char **argv)
                 k++;
             }
         }
-        bus_handle(in, wait);
+        receive(&in, from_ch, wait);
     }
-    fprintf(stderr, "rig-relay: %ld forwarded, %ld lost, %ld cut, %ld overflowed\n", forwarded, lost, cut, overflow);
-    if (out != in) lcm_destroy(out);
-    lcm_destroy(in);
+    fprintf(stderr, "rig-relay: %ld forwarded, %ld lost, %ld cut, %ld overflowed%s\n", forwarded, lost, cut, overflow,
+            foreign ? ", some datagrams for other channels ignored" : "");
+    if (out.lcm && out.lcm != in.lcm) lcm_destroy(out.lcm);
+    if (in.lcm) lcm_destroy(in.lcm);
+    if (in.fd >= 0) close(in.fd);
+    if (out.fd >= 0) close(out.fd);
     return 0;
 }

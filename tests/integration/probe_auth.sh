@@ -1,28 +1,39 @@
 #!/usr/bin/env bash
-# Authenticated tele-echography link (link.auth_key), real time, real processes: the genuine
-# teleop signs its stream and moves the arm; then rig-probeforge sends 10 000 unsigned, forged
+# Authenticated tele-echography link (link.auth_key), real time, real processes, two sites: the
+# genuine teleop on the expert's bus signs its stream, which two rig-relays carry over UDP
+# (udp://127.0.0.1:7733, as between sites) to the robot's bus, and moves the arm; then
+# rig-probeforge, on the robot's bus, sends 10 000 unsigned, forged
 # (random code, another key, a field altered after signing) and replayed messages aimed 3 deg
 # from the arm, engage set. None may move it: every joint stays within 1e-4 rad (T: 1e-6 m) of
 # where the genuine stream left it, and the controller counts each refusal by reason.
 source "$(dirname "$0")/common.bash"
 w=$(workdir probe_auth)
-url=$(bus_url 7728)
+url=$(bus_url 7728) expert=$(bus_url 7734)
 head -c 32 /dev/urandom > "$w/link.key"; chmod 600 "$w/link.key"
 sets=(--set controller.start_enabled=true --set controller.law=probe --set teleop.script=scenarios/probe-auth.csv
       --set "link.auth_key=$w/link.key")
 
 "$bin/rig-probeforge" --lcm-url "$url" --count 10000 --rate 2000 > "$w/forge.out" 2>&1 &
 forger=$!
-bash "$here/scripts/launch.sh" probe --lcm-url "$url" --duration 9 --out "$w/run" "${sets[@]}" || notok "the real-time run"
+"$bin/rig-relay" --from udp://127.0.0.1:7733 --from-channel RIG_PROBE_TARGET --to "$url" --to-channel RIG_PROBE_TARGET \
+  2> "$w/relay-robot.log" & relays=($!)
+"$bin/rig-relay" --from "$expert" --from-channel RIG_PROBE_TARGET --to udp://127.0.0.1:7733 --to-channel RIG_PROBE_TARGET \
+  2> "$w/relay-expert.log" & relays+=($!)
+bash "$here/scripts/launch.sh" probe --no-teleop --lcm-url "$url" --duration 11 --out "$w/run" "${sets[@]}" & rig=$!
+sleep 1.5   # the plant ticks: the expert starts
+"$bin/rig-teleop" --config "$here/config/probe.yaml" --lcm-url "$expert" "${sets[@]}" > "$w/teleop.log" 2>&1
+wait $rig || notok "the real-time run"
 wait $forger; forge_rc=$?
+kill "${relays[@]}"; wait "${relays[@]}"
+echo "# expert site: $(tail -n 1 "$w/relay-expert.log"); robot site: $(tail -n 1 "$w/relay-robot.log")"
 cat "$w/forge.out" | sed 's/^/# /'
 check "the forger heard the genuine stream and sent 10 000 attacks" \
   bash -c "[ $forge_rc = 0 ] && grep -q 'total 10000' '$w/forge.out'"
 "$bin/rig-logcsv" "$w/run/log.lcm" RIG_STATE > "$w/states.csv"
 "$bin/rig-logcsv" "$w/run/log.lcm" RIG_STATUS > "$w/status.csv"
 "$bin/rig-logcsv" "$w/run/log.lcm" RIG_PROBE_TARGET > "$w/targets.csv"
-genuine=$(grep -o 'after [0-9]* targets' "$w/run/teleop.log" | grep -o '[0-9]*')
-check "0 of the attacks moved the arm; the genuine stream did" python3 - "$w" "$genuine" <<'PY'
+genuine=$(grep -o 'after [0-9]* targets' "$w/teleop.log" | grep -o '[0-9]*')
+check "0 of the attacks moved the arm; the genuine stream, carried over UDP, did" python3 - "$w" "$genuine" <<'PY'
 import csv, math, sys
 w, genuine = sys.argv[1], int(sys.argv[2])
 targets = list(csv.DictReader(open(f"{w}/targets.csv")))

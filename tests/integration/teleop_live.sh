@@ -26,6 +26,7 @@ psi0=$(field streamed psi)
 check "the screen shows the robot's orientation, the stream and the link" bash -c \
   "screen() { tmux capture-pane -p -t $session; }; screen | grep -q '^robot *psi' && screen | grep -q 'engage OFF' && screen | grep -q 'link *state live'"
 tmux send-keys -t $session ' '
+sleep 0.5   # engaged where the robot is (the law engages within 5 deg), then turn
 tmux send-keys -t $session L L
 tmux send-keys -t $session + + + +
 sleep 2.5

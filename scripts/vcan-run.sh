@@ -10,8 +10,9 @@
 #           kernel hangs on this host's paravirtual /dev/kvm), with an initramfs of busybox and
 #           the CAN and 9p modules. The guest sees the host's root read-only over virtio-9p and
 #           chroots into it (the project's binaries, bash, can-utils, the venv run unchanged), with
-#           tmpfs on /tmp, /run, /dev/shm, and DIR (default: the repository's build/) writable.
-#           So SCRIPT must not live in /tmp, /run or /dev/shm. The kernel and modules are fetched
+#           tmpfs on /tmp, /run, /dev/shm, and DIR (default: the repository's build/, or the whole
+#           repository when it lies in one of those) writable.
+#           So a SCRIPT outside the repository must not live in /tmp, /run or /dev/shm. The kernel and modules are fetched
 #           once with apt-get download and cached under build/vm/ (rm -rf build/vm to refresh).
 #           The guest's console (kernel messages, SCRIPT's stderr) comes to stderr.
 #
@@ -271,7 +272,15 @@ run_qemu() {
   job=$(mktemp -d /tmp/vcan-run.XXXXXX) || { say "cannot make a job folder in /tmp"; return 125; }
   trap 'rm -rf "$job"' EXIT
   nonce=$(od -An -N8 -tx8 /dev/urandom | tr -d ' ')
-  [ ${#rw_dirs[@]} -gt 0 ] || { mkdir -p "$here/build"; rw_dirs=("$(cd "$here/build" && pwd -P)"); }
+  # default: the repository's build/ writable; a clone under /tmp (CI's, often) is hidden by the
+  # guest's tmpfs there, so the whole clone is shared instead
+  if [ ${#rw_dirs[@]} -eq 0 ]; then
+    mkdir -p "$here/build"
+    case $(cd "$here" && pwd -P) in
+      /tmp/*|/run/*|/dev/shm/*) rw_dirs=("$(cd "$here" && pwd -P)") ;;
+      *) rw_dirs=("$(cd "$here/build" && pwd -P)") ;;
+    esac
+  fi
   for n in "${rw_dirs[@]}"; do guest_visible "$n" || return 2; done
   guest_visible "$(pwd -P)" && guest_visible "$(realpath "$script")" || return 2
 

@@ -117,7 +117,7 @@ $(BIN)/rig-%: $(OBJ)/tools/%.o $(LIBA) $(FLAGS_STAMP)
 # A tool in a folder links its C and C++ files as rig-NAME; C++ there means OpenCV (the video tools).
 OPENCV_CFLAGS := $(shell pkg-config --cflags opencv4 2>/dev/null)
 OPENCV_LIBS   := $(shell pkg-config --libs opencv4 2>/dev/null)
-$(OBJ)/tools/%.o: CXXFLAGS += $(OPENCV_CFLAGS)
+$(OBJ)/tools/%.o: CXXFLAGS += $(OPENCV_CFLAGS) -Itools
 define tool_dir
 $(BIN)/rig-$(1): $(patsubst %.c,$(OBJ)/%.o,$(wildcard tools/$(1)/*.c)) $(patsubst %.cc,$(OBJ)/%.o,$(wildcard tools/$(1)/*.cc)) $(LIBA) $(FLAGS_STAMP)
 	@mkdir -p $$(@D)

@@ -20,6 +20,8 @@
 
 #include "rig_command_t.h"
 
+static_assert(FLEXARM_NAUX <= MODEL_MAX_SENSORS, "the flexarm's aux outputs (q_f included) must fit model_output_t");
+
 namespace {
 
 using Eigen::MatrixXd;
@@ -395,9 +397,10 @@ void model_output(const model_t *m, const double *x, const double *u, const doub
         v += d->phi_l[i] * qf[i];
         vd += d->phi_l[i] * qfd[i];
     }
-    out->num_aux = FLEXARM_NAUX;
+    out->num_aux = FLEXARM_AUX_QF + d->nu;
     out->aux[FLEXARM_AUX_TIP_DEFLECTION] = v;
     out->aux[FLEXARM_AUX_TIP_VELOCITY] = vd;
+    for (int i = 0; i < d->nu; i++) out->aux[FLEXARM_AUX_QF + i] = qf[i];
 }
 
 /* --- configuration ------------------------------------------------------------------------------ */
@@ -884,6 +887,8 @@ extern "C" int flexarm_init(model_t *m, flexarm_params_t *p, char *err, int errl
     m->force_name[0] = "tip_lateral";
     m->aux_name[FLEXARM_AUX_TIP_DEFLECTION] = "tip_deflection";
     m->aux_name[FLEXARM_AUX_TIP_VELOCITY] = "tip_velocity";
+    static const char *const qf_name[FLEXARM_MAX_MODES] = { "q_f1", "q_f2", "q_f3", "q_f4", "q_f5", "q_f6", "q_f7", "q_f8" };
+    for (int i = 0; i < d->nu; i++) m->aux_name[FLEXARM_AUX_QF + i] = qf_name[i];
     m->actuation = RIG_COMMAND_T_MODE_TORQUE;
     m->params = p;
     m->derivative = model_derivative;

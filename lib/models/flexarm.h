@@ -46,7 +46,7 @@
  * u = (tau) hub torque, N m (no saturation: the thesis models none). f = (F) N, optional.
  * Outputs: position/velocity = theta, theta_dot; effort = tau; current NaN; strain at the
  * gauges eps = (t/2) v''(x_g) (the face on the -j1 side, stretched when v'' > 0); force = F;
- * aux "tip_deflection" v(L) m and "tip_velocity" dv(L)/dt m/s.
+ * aux "tip_deflection" v(L) m, "tip_velocity" dv(L)/dt m/s, then "q_f1" .. q_f (coordinate units).
  *
  * Functions never print; those marked "per tick" never allocate. Everything else is set-up
  * or analysis work (Eigen inside). */
@@ -69,7 +69,11 @@ extern "C" {
 
 enum { FLEXARM_SHAPES_CP, FLEXARM_SHAPES_BP, FLEXARM_SHAPES_CF, FLEXARM_SHAPES_POL, FLEXARM_SHAPES_CSC };
 enum { FLEXARM_NONLINEAR, FLEXARM_REDUCED, FLEXARM_LINEAR };
-enum { FLEXARM_AUX_TIP_DEFLECTION, FLEXARM_AUX_TIP_VELOCITY, FLEXARM_NAUX };
+/* RIG_STATE.aux of a flexarm: v(L), dv(L)/dt, then the flexible coordinates q_f1 .. q_fnu
+ * ("q_f1" ...), so a log has the true beam shape (rig-render draws it): FLEXARM_AUX_QF + nu
+ * values, at most FLEXARM_NAUX. */
+enum { FLEXARM_AUX_TIP_DEFLECTION, FLEXARM_AUX_TIP_VELOCITY, FLEXARM_AUX_QF,
+       FLEXARM_NAUX = FLEXARM_AUX_QF + FLEXARM_MAX_MODES };
 
 /* What flexarm_init computes from the parameters; indices run over the nu flexible
  * coordinates, matrices are [row][column]. Read-only for users. */
@@ -143,7 +147,7 @@ const config_field_t *flexarm_config_fields(size_t *n);
 
 /* Validates P, builds the shape functions and matrices into P->d and fills M: kind "flexarm",
  * nx = 2 (nu + 1), joint "hub" driven in torque (RIG_COMMAND_T_MODE_TORQUE), nf = 1 force
- * "tip_lateral", strain at the gauges, aux "tip_deflection", "tip_velocity"; x0 = theta_0 with
+ * "tip_lateral", strain at the gauges, aux "tip_deflection", "tip_velocity", "q_f1".."q_fnu"; x0 = theta_0 with
  * the beam at rest in its static deflection. M->params = P, so P must outlive M.
  * Returns 0, or -1 with a message naming the parameter in ERR. */
 int flexarm_init(model_t *m, flexarm_params_t *p, char *err, int errlen);

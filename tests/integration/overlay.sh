@@ -1,13 +1,17 @@
 #!/usr/bin/env bash
 # The strain-gauge video overlay on a rendered flexarm run (scripts/flexarm-video.sh: lockstep, a
 # 1 rad hub step ramped over 1 s). The "true" arm has 4 modes; the overlay's estimator is the
-# shipped rig file's 3-mode fit to 4 gauges, so its tip is an estimate, not a copy.
+# shipped rig file's 3-mode fit to 4 gauges, so its tip is an estimate, not a copy. rig-render
+# draws the beam from the q_f the model publishes in RIG_STATE.aux.
 #  - the overlay's tip (gauges only) vs the rendered true tip (rig-render's sidecar): within 3 px
 #    in >= 95 % of frames; shifted by one frame (33 ms) the same check fails (it can fail);
+#  - the same from a real-time run (lcm-logger's log.lcm, ticks missed on a loaded machine), and
+#    there the rendered tip deflection is the plant's own logged v(L) at the frame's time;
 #  - a video starting 200 ms into the log: --auto-offset finds 200 ms within one frame;
 #  - the annotated video, read back with ffprobe/ffmpeg (not OpenCV): frame count, size, the
 #    magenta tip disk at the true tip pixel, gauge 1's bar in the colour its logged strain gives;
-#  - rig-render refuses a log that the model it is given does not reproduce;
+#  - rig-render refuses a log of another number of modes, of other mode shapes, and one from
+#    before the flexarm published q_f (each: its message, exit 1, no output file);
 #  - unreadable video, a log without gauge data, times that do not overlap: the message, exit 1,
 #    and no output file left;
 #  - tools/plot/rig-plot.py writes its five PNGs.
@@ -22,8 +26,8 @@ bash "$here/scripts/flexarm-video.sh" "$w/demo" --lcm-url "$url" --duration 3 --
   > "$w/demo.txt" || notok "scripts/flexarm-video.sh"
 echo "# $(cat "$w/demo.txt")"
 d=$w/demo
-tip_check() {   # tip_check TIPS LO HI: LO <= % of frames with the overlay tip within 3 px of the true one <= HI
-  python3 - "$d/arm.avi.csv" "$1" "$2" "$3" <<'PY'
+tip_check() {   # tip_check TIPS LO HI [DIR]: LO <= % of frames with the overlay tip within 3 px of DIR's true one <= HI
+  python3 - "${4:-$d}/arm.avi.csv" "$1" "$2" "$3" <<'PY'
 import csv, math, sys
 true = {r["frame"]: r for r in csv.DictReader(open(sys.argv[1]))}
 est = [r for r in csv.DictReader(open(sys.argv[2])) if r["tip_u"]]
@@ -97,11 +101,65 @@ for want, (n, ue) in sorted(picked.items()):
 sys.exit(not ok)
 PY
 
-# the renderer's replay check: a 3-mode model does not reproduce a 4-mode run
-"$bin/rig-render" --config "$cfg" --log "$d/run/states.lcm" --out "$w/wrong.avi" --size 320x320 2> "$w/wrong.txt"; rc=$?
-echo "# $(cut -c1-160 "$w/wrong.txt")"
-check "rig-render: a log the model does not reproduce is refused (exit 1, no video left)" \
-  bash -c "test $rc = 1 && grep -q 'replayed with the logged torques' '$w/wrong.txt' && ! ls '$w'/wrong*.avi 2>/dev/null"
+# a real-time run: rendered from lcm-logger's log, not the plant's own lockstep record
+rt=$w/rt
+bash "$here/scripts/flexarm-video.sh" "$rt" --real-time --lcm-url "$(bus_url 7741)" --duration 3 --size 320x320 \
+  "${truth[@]}" > "$w/rt.txt" || notok "scripts/flexarm-video.sh --real-time"
+echo "# $(cat "$w/rt.txt")"
+echo "# real time: $(python3 -c "import json; d = json.load(open('$rt/run/plant.json')); print(f\"the plant published {d['states'] - d['missed']} states, missed {d['missed']} ticks, lateness p99 {d['lateness']['p99']} us\")")"
+check "real time: overlay tip within 3 px of the rendered true tip in >= 95 % of frames" tip_check "$rt/tips.csv" 95 100 "$rt"
+"$bin/rig-logcsv" "$rt/run/log.lcm" RIG_STATE > "$w/rt-states.csv"
+check "real time: the rendered tip deflection is the logged v(L) (aux0) at each frame's time, to 1e-9 m" \
+  python3 - "$rt/arm.avi.csv" "$w/rt-states.csv" <<'PY'
+import bisect, csv, sys
+frames, states = list(csv.DictReader(open(sys.argv[1]))), list(csv.DictReader(open(sys.argv[2])))
+seen, t, v = set(), [], []
+for s in states:                         # each state once, as the tools read them
+    if s["seq"] in seen: continue
+    seen.add(s["seq"]); t.append(int(s["utime"])); v.append(float(s["aux0"]))
+t = [(x - t[0]) * 1e-6 for x in t]
+err = 0
+for f in frames:
+    tl = int(f["frame"]) / 30
+    b = min(max(bisect.bisect_left(t, tl), 1), len(t) - 1)
+    w = (tl - t[b - 1]) / (t[b] - t[b - 1])
+    err = max(err, abs(v[b - 1] + w * (v[b] - v[b - 1]) - float(f["tip_deflection"])))
+print(f"# {len(frames)} frames, {len(t)} states: largest difference {err:.2e} m")
+sys.exit(not err <= 1e-9)
+PY
+
+# rig-render refuses a log whose q_f it cannot draw with the model it is given
+python3 - "$d/run/states.lcm" "$w/old.lcm" "$here/build/gen/python" <<'PY'
+import struct, sys   # the run's states as a log from before q_f: aux = tip_deflection, tip_velocity
+sys.path.insert(0, sys.argv[3])
+from rig.state_t import state_t
+blob, out, at = open(sys.argv[1], "rb").read(), open(sys.argv[2], "wb"), 0
+while at + 28 <= len(blob):
+    sync, num, utime, clen, dlen = struct.unpack_from(">IqqII", blob, at)
+    channel, data = blob[at + 28:at + 28 + clen], blob[at + 28 + clen:at + 28 + clen + dlen]
+    if channel == b"RIG_STATE":
+        s = state_t.decode(data)
+        s.num_aux, s.aux = 2, s.aux[:2]
+        data = s.encode()
+    out.write(struct.pack(">IqqII", sync, num, utime, clen, len(data)) + channel + data)
+    at += 28 + clen + dlen
+PY
+render_refuses() {   # render_refuses WHAT MESSAGE LOG ARGS...: the message, exit 1, no output file
+  local what=$1 msg=$2 log=$3; shift 3
+  rm -rf "$w/refused"; mkdir -p "$w/refused"
+  "$bin/rig-render" --config "$cfg" "$@" --log "$log" --out "$w/refused/arm.avi" --size 320x320 2> "$w/refused.txt"
+  local rc=$?
+  echo "# $what: exit $rc: $(cut -c1-200 "$w/refused.txt")"
+  if [ $rc = 1 ] && [ "$(wc -l < "$w/refused.txt")" = 1 ] && grep -qF "$msg" "$w/refused.txt" && [ -z "$(ls -A "$w/refused")" ]
+  then ok "rig-render refuses $what: its error, exit 1, no output file"; else notok "rig-render refuses $what: its error, exit 1, no output file"; fi
+}
+render_refuses "the 4-mode log with the 3-mode model" "modal coordinates after tip_deflection" "$d/run/states.lcm"
+render_refuses "the 4-mode log with other mode shapes (model.shapes=cf)" "mode shapes give" "$d/run/states.lcm" \
+  "${truth[@]}" --set model.shapes=cf
+render_refuses "a log from before q_f was published" "no modal coordinates" "$w/old.lcm" "${truth[@]}"
+check "... while the log it was rewritten from, with its q_f, renders (exit 0)" \
+  "$bin/rig-render" --config "$cfg" "${truth[@]}" --log "$d/run/states.lcm" --out "$w/again.avi" --size 320x320 \
+  --duration 0.1 2>/dev/null
 
 # bad inputs: message, exit 1, nothing written
 echo "not a video" > "$w/bad.avi"

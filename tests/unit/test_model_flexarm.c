@@ -725,6 +725,9 @@ static void outputs_and_gauges(void **unused)
     assert_string_equal(model.force_name[0], "tip_lateral");
     assert_string_equal(model.aux_name[FLEXARM_AUX_TIP_DEFLECTION], "tip_deflection");
     assert_string_equal(model.aux_name[FLEXARM_AUX_TIP_VELOCITY], "tip_velocity");
+    assert_string_equal(model.aux_name[FLEXARM_AUX_QF], "q_f1");
+    assert_string_equal(model.aux_name[FLEXARM_AUX_QF + 3], "q_f4");
+    assert_null(model.aux_name[FLEXARM_AUX_QF + 4]);
     assert_ptr_equal(model.params, &p);
     double x[10] = { 0.3, 0.8, -0.2, 0.1, 0.05, 1.5, 2.0, 1.0, -3.0, 0.5 }, u = 0.25, f = 1.5;
     model_output_t out;
@@ -742,7 +745,8 @@ static void outputs_and_gauges(void **unused)
     assert_float_equal(out.strain[2], 0.5 * p.beam_thickness * v2, 1e-15);
     flexarm_deflection(&p, x + 1, p.beam_length, &v, NULL, NULL);
     flexarm_deflection(&p, x + 6, p.beam_length, &vd, NULL, NULL);
-    assert_int_equal(out.num_aux, FLEXARM_NAUX);
+    assert_int_equal(out.num_aux, FLEXARM_AUX_QF + 4);
+    for (int i = 0; i < 4; i++) assert_float_equal(out.aux[FLEXARM_AUX_QF + i], x[1 + i], 0);
     assert_float_equal(out.aux[FLEXARM_AUX_TIP_DEFLECTION], v, 1e-14);
     assert_float_equal(out.aux[FLEXARM_AUX_TIP_VELOCITY], vd, 1e-14);
     assert_int_equal(out.num_force, 1);

@@ -41,7 +41,6 @@
 #include <cerrno>
 #include <cmath>
 #include <csignal>
-#include <cstdarg>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
@@ -58,76 +57,27 @@
 #include <opencv2/imgproc.hpp>
 #include <opencv2/videoio.hpp>
 
+#include "video_common.hh"
+
 extern "C" {
-#include "bus.h"
 #include "cli.h"
 #include "config.h"
 #include "law.h"
-#include "msg.h"
 }
 
 #define PROGRAM "rig-overlay"
 #define PANEL_W 300
 #define PANEL_MIN_H 330
-#define BEAM_POINTS 64
 #define FONT_PATH "/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf"
+
+using video::fail;
+using video::fixed;
+using video::Mapping;
+using video::number;
 
 namespace {
 
-/* ---- errors: one line, and no partial output -------------------------------------------------- */
-
-std::vector<std::string> partial;   /* temporary outputs: removed when we fail */
-
-[[noreturn]] void fail(int code, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
-void fail(int code, const char *fmt, ...)
-{
-    for (const std::string &f : partial) remove(f.c_str());
-    va_list ap;
-    va_start(ap, fmt);
-    fprintf(stderr, "%s: ", PROGRAM);
-    vfprintf(stderr, fmt, ap);
-    fputc('\n', stderr);
-    va_end(ap);
-    exit(code);
-}
-
-double number(const char *opt, const char *s, double lo, double hi)
-{
-    char *end;
-    errno = 0;
-    double v = strtod(s, &end);
-    if (errno || end == s || *end || !(v >= lo && v <= hi)) fail(2, "%s %s: expected a number in [%g, %g]", opt, s, lo, hi);
-    return v;
-}
-
-/* "NAME.tmp.EXT" beside NAME.EXT: the extension stays, so the writer picks the same container. */
-std::string temp_name(const std::string &path)
-{
-    size_t dot = path.find_last_of('.'), slash = path.find_last_of('/');
-    if (dot == std::string::npos || (slash != std::string::npos && dot < slash)) return path + ".tmp";
-    return path.substr(0, dot) + ".tmp" + path.substr(dot);
-}
-
 /* ---- the image mapping -------------------------------------------------------------------------- */
-
-struct Mapping {
-    cv::Matx33d h;   /* world (X, Y, 1) m -> pixel (u w, v w, w) */
-    cv::Point2d pixel(cv::Point2d w) const
-    {
-        cv::Vec3d p = h * cv::Vec3d(w.x, w.y, 1);
-        return { p[0] / p[2], p[1] / p[2] };
-    }
-    /* pixels per metre near the hub (for sizes of drawn things) */
-    double scale() const { return cv::norm(pixel({0.01, 0}) - pixel({0, 0})) / 0.01; }
-};
-
-Mapping mapping_simple(double hub_u, double hub_v, double direction_deg, double scale)
-{
-    double d = direction_deg * M_PI / 180, c = std::cos(d), s = std::sin(d);
-    /* e_X = s (cos d, -sin d), e_Y = s (-sin d, -cos d): counter-clockwise on the table stays
-     * counter-clockwise in the picture (a camera above, looking down) */
-    return { cv::Matx33d(scale * c, -scale * s, hub_u, -scale * s, -scale * c, hub_v, 0, 0, 1) };
-}
 
 Mapping mapping_from_options(const cli_t *cli)
 {
@@ -162,13 +112,13 @@ Mapping mapping_from_options(const cli_t *cli)
         };
         char err[CONFIG_ERROR_LEN];
         if (config_load_section(&m, fields, 4, file, "mapping", NULL, 0, err)) fail(2, "--mapping: %s", err);
-        return mapping_simple(m.hub_u, m.hub_v, m.direction_deg, m.scale);
+        return Mapping::simple(m.hub_u, m.hub_v, m.direction_deg, m.scale);
     }
     if (!hub || !sc) fail(2, "--hub U,V and --scale PX_PER_M go together (--direction defaults to 0)");
     double u, v;
     char tail;
     if (sscanf(hub, "%lf,%lf%c", &u, &v, &tail) != 2) fail(2, "--hub %s: expected U,V", hub);
-    return mapping_simple(u, v, dir ? number("--direction", dir, -360, 360) : 0, number("--scale", sc, 1e-3, 1e6));
+    return Mapping::simple(u, v, dir ? number("--direction", dir, -360, 360) : 0, number("--scale", sc, 1e-3, 1e6));
 }
 
 /* ---- the gauges: states from a log or the bus ---------------------------------------------------- */
@@ -200,14 +150,12 @@ struct Gauges {
     /* The state at T, linear between the two around it; false outside the log. */
     bool at(double t, Sample *out) const
     {
-        if (s.empty() || t < s.front().t || t > s.back().t) return false;
-        size_t hi = std::lower_bound(s.begin(), s.end(), t, [](const Sample &a, double v) { return a.t < v; }) - s.begin();
-        if (hi == 0) { *out = s[0]; return true; }
-        const Sample &a = s[hi - 1], &b = s[hi];
-        double w = (t - a.t) / (b.t - a.t);
+        video::Between at;
+        if (!video::between(s, t, &at)) return false;
+        const Sample &a = s[at.a], &b = s[at.b];
         out->t = t;
-        out->theta = a.theta + w * (b.theta - a.theta);
-        for (int g = 0; g < ng; g++) out->strain[g] = a.strain[g] + w * (b.strain[g] - a.strain[g]);
+        out->theta = a.theta + at.w * (b.theta - a.theta);
+        for (int g = 0; g < ng; g++) out->strain[g] = a.strain[g] + at.w * (b.strain[g] - a.strain[g]);
         return true;
     }
 };
@@ -222,25 +170,12 @@ void check_gauges(const msg_state_t &m, const char *where, int ng)
 
 Gauges read_log(const char *path, const char *channel, int ng)
 {
-    char err[512];
-    lcm_eventlog_t *log = bus_open_log(path, err, sizeof err);
-    if (!log) fail(1, "%s", err);
     Gauges g;
     g.ng = ng;
-    long events = 0;
-    lcm_eventlog_event_t *ev;
-    while ((ev = lcm_eventlog_read_next_event(log))) {
-        events++;
-        msg_state_t m;
-        if (strcmp(ev->channel, channel) == 0) {
-            if (msg_state_decode(&m, ev->data, ev->datalen))
-                fail(1, "%s: event %lld on %s does not decode as rig_state_t", path, (long long)ev->eventnum, channel);
-            check_gauges(m, path, ng);
-            g.add(m);
-        }
-        lcm_eventlog_free_event(ev);
-    }
-    lcm_eventlog_destroy(log);
+    long events = video::read_states(path, channel, [&](const msg_state_t &m) {
+        check_gauges(m, path, ng);
+        g.add(m);
+    });
     if (events == 0) fail(1, "%s: no LCM events (not an LCM log?)", path);
     if (g.s.empty()) fail(1, "%s: no strain-gauge data: no %s message in its %ld events", path, channel, events);
     if (g.s.size() < 2) fail(1, "%s: one state only: no time range to draw", path);
@@ -259,7 +194,7 @@ void on_state(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
 /* ---- the beam as the gauges see it --------------------------------------------------------------- */
 
 struct Beam {
-    std::vector<cv::Point2d> px;           /* BEAM_POINTS + 1 pixels, hub to tip */
+    std::vector<cv::Point2d> px;           /* VIDEO_BEAM_POINTS + 1 pixels, hub to tip */
     double tip_deflection;                 /* estimated v(L), m */
 };
 
@@ -268,16 +203,7 @@ Beam estimate_beam(const alpha_t *a, const flexarm_params_t *p, const Mapping &m
     double qf[FLEXARM_MAX_MODES];
     Beam b;
     b.tip_deflection = alpha_estimate(a, s.strain, a->ng, qf);
-    double c = std::cos(s.theta), sn = std::sin(s.theta), L = p->beam_length, shortening = 0, prev = 0;
-    for (int j = 0; j <= BEAM_POINTS; j++) {
-        double x = L * j / BEAM_POINTS, v, dv;
-        flexarm_deflection(p, qf, x, &v, &dv, NULL);
-        /* inextensible beam to second order: x moves in by 1/2 int_0^x v'^2 (trapezoid) */
-        if (j > 0) shortening += 0.25 * (prev + dv * dv) * (L / BEAM_POINTS);
-        prev = dv * dv;
-        double ax = x - shortening;
-        b.px.push_back(map.pixel({ ax * c - v * sn, ax * sn + v * c }));
-    }
+    for (const cv::Point2d &w : video::beam_world(p, s.theta, qf)) b.px.push_back(map.pixel(w));
     return b;
 }
 
@@ -326,8 +252,6 @@ struct Look {
     double offset_ms;
     bool auto_offset;
 };
-
-cv::Point fixed(cv::Point2d p) { return { (int)std::lround(p.x * 16), (int)std::lround(p.y * 16) }; }
 
 /* The panel's layout (x from its left edge, y from the top); docs/tools.md repeats it for tests
  * that look at pixels: text rows at TEXT_Y + i TEXT_DY (baselines), gauge g's bar in rows
@@ -410,7 +334,7 @@ void draw_arm(cv::Mat &image, const Look &k, const Mapping &map, const Sample &s
     cv::polylines(image, px, false, CYAN, 2, cv::LINE_AA, 4);
     int half = std::max(2, (int)std::lround(0.008 * map.scale()));
     for (int g = 0; g < k.ng; g++) {
-        cv::Point c = beam.px[(size_t)std::lround(k.position[g] / k.length * BEAM_POINTS)];
+        cv::Point c = beam.px[(size_t)std::lround(k.position[g] / k.length * VIDEO_BEAM_POINTS)];
         cv::rectangle(image, c - cv::Point(half, half), c + cv::Point(half, half),
                       level_colour(s.strain[g] * 1e6, k.range[g]), cv::FILLED);
     }
@@ -480,6 +404,7 @@ double wall_s()
 
 int main(int argc, char **argv)
 {
+    video::program = PROGRAM;
     static const char *const extra[] = {
         "--video=FILE", "--log=FILE", "--mapping=FILE", "--hub=U,V", "--direction=DEG", "--scale=PX_PER_M",
         "--homography=POINTS", "--offset-ms=MS", "--auto-offset", "--out=FILE", "--snapshot=T", "--png=FILE",
@@ -604,28 +529,21 @@ int main(int argc, char **argv)
     /* outputs under temporary names */
     int width = frame.cols, height = std::max(frame.rows, PANEL_MIN_H);
     cv::Size size(width + PANEL_W, height);
-    std::string out_tmp, png_path, png_tmp, tips_tmp;
+    std::string png_path, png_tmp;
     cv::VideoWriter writer;
     if (out) {
-        std::string o = out, ext = o.size() > 4 ? o.substr(o.size() - 4) : "";
-        int fourcc = ext == ".avi" ? cv::VideoWriter::fourcc('M', 'J', 'P', 'G')
-                   : ext == ".mp4" ? cv::VideoWriter::fourcc('m', 'p', '4', 'v') : 0;
-        if (!fourcc) fail(2, "--out %s: the name must end in .avi (MJPG) or .mp4", out);
-        out_tmp = temp_name(o);
-        partial.push_back(out_tmp);
-        if (!writer.open(out_tmp, cv::CAP_ANY, fourcc, fps, size) || !writer.isOpened())
-            fail(1, "%s: OpenCV cannot write this video (%s encoder missing?)", out, ext.c_str());
+        int fourcc = video::video_fourcc(out);
+        if (!writer.open(video::begin_output(out), cv::CAP_ANY, fourcc, fps, size) || !writer.isOpened())
+            fail(1, "%s: OpenCV cannot write this video (no encoder for it?)", out);
         writer.set(cv::VIDEOWRITER_PROP_QUALITY, 95);
     }
     if (snap) {
         png_path = png ? png : std::string(out).substr(0, std::string(out).find_last_of('.')) + ".png";
-        png_tmp = temp_name(png_path);
+        png_tmp = video::begin_output(png_path);
     }
     FILE *tips_file = NULL;
     if (tips) {
-        tips_tmp = temp_name(tips);
-        partial.push_back(tips_tmp);
-        if (!(tips_file = fopen(tips_tmp.c_str(), "w"))) fail(1, "%s: cannot create: %s", tips, strerror(errno));
+        if (!(tips_file = fopen(video::begin_output(tips).c_str(), "w"))) fail(1, "%s: cannot create: %s", tips, strerror(errno));
         fprintf(tips_file, "frame,t_video,t_log,theta,tip_deflection,tip_u,tip_v\n");
     }
 
@@ -658,7 +576,6 @@ int main(int argc, char **argv)
         drawn += have;
         if (out) writer.write(canvas);
         if (i == snap_frame) {
-            partial.push_back(png_tmp);
             if (!cv::imwrite(png_tmp, canvas)) fail(1, "%s: cannot write the PNG", png_path.c_str());
         }
         if (tips_file) {
@@ -688,9 +605,9 @@ int main(int argc, char **argv)
     if (drawn == 0) fail(1, "%s: no frame had gauge data at its time", video);
     writer.release();
     if (tips_file && fclose(tips_file)) fail(1, "%s: write failed", tips);
-    if (out && rename(out_tmp.c_str(), out)) fail(1, "%s: cannot rename from %s: %s", out, out_tmp.c_str(), strerror(errno));
-    if (snap && rename(png_tmp.c_str(), png_path.c_str())) fail(1, "%s: cannot rename: %s", png_path.c_str(), strerror(errno));
-    if (tips && rename(tips_tmp.c_str(), tips)) fail(1, "%s: cannot rename: %s", tips, strerror(errno));
+    if (out) video::commit_output(out);
+    if (snap) video::commit_output(png_path);
+    if (tips) video::commit_output(tips);
     if (lcm) lcm_destroy(lcm);
     fprintf(stderr, "%s: %ld frames (%d x %d), %ld with gauge data, offset %+.1f ms%s%s%s\n", PROGRAM, i, size.width,
             size.height, drawn, look.offset_ms, out ? "; wrote " : "", out ? out : "",

@@ -1,6 +1,11 @@
 /* rig-controller: runs the rig's loops once per RIG_STATE and answers it with one RIG_COMMAND
  * (sense -> compute -> actuate on one path, like libfranka). A wait timeout serves only as the
- * stale-state watchdog and keeps RIG_STATUS going when the plant is silent. */
+ * stale-state watchdog and keeps RIG_STATUS going when the plant is silent.
+ *
+ * --shadow (scripts/replay.sh): the same loop on a replayed log, answering on shadow channels
+ * (PREFIX SHADOW_RIG_COMMAND, PREFIX SHADOW_RIG_STATUS) so that it can never drive a plant. The
+ * only other differences: a deep state queue (a log player does not wait for us), and the
+ * stale-state watchdog on the states' clock instead of the wall clock. docs/replay.md */
 #include <math.h>
 #include <stdio.h>
 #include <string.h>
@@ -17,9 +22,11 @@
 #include "tick.h"
 #include "timing.h"
 
-#define LOCKSTEP_POLL_US 1000
+#define LOCKSTEP_POLL_US 1000     /* how often a lockstep wait for a target checks its timeout */
 #define CONTROLLER_MAX_LAWS 4
-#define AT_REST 1e-3              /* |joint rate| below which a law may be switched while enabled */     /* how often a lockstep wait for a target checks its timeout */
+#define AT_REST 1e-3              /* |joint rate| below which a law may be switched while enabled */
+#define SHADOW_PREFIX "SHADOW_"   /* shadow mode: PREFIX SHADOW_RIG_COMMAND, PREFIX SHADOW_RIG_STATUS */
+#define SHADOW_STATE_QUEUE 1000   /* shadow mode: states LCM may queue for us (1 s at 1 kHz) */
 
 typedef struct {
     rig_config_t cfg;
@@ -264,6 +271,17 @@ static bool ready(controller_t *c)
     return true;
 }
 
+/* Shadow mode: the stale-state watchdog on the states' own clock. The live one counts wall time
+ * since the last state, which a replay does not reproduce (the player may stall, or play faster);
+ * what the live controller saw as silence is a gap between two states' ticks. */
+static void shadow_watchdog(controller_t *c, int64_t timeout_us)
+{
+    const msg_state_t *s = &c->state;
+    if (c->have_state && s->seq != c->last_seq && s->utime - c->last_utime > timeout_us &&
+        (c->modes.mode == RIG_STATUS_T_MODE_ENABLED || !(c->modes.fault & RIG_STATUS_T_FAULT_STATE_STALE)))
+        modes_handle(&c->modes, MODES_FAULT, RIG_STATUS_T_FAULT_STATE_STALE);
+}
+
 static void write_stats(const controller_t *c, const char *path)
 {
     FILE *f = fopen(path, "w");
@@ -280,10 +298,26 @@ static void write_stats(const controller_t *c, const char *path)
 int main(int argc, char **argv)
 {
     static controller_t c;
-    static const char *const extra[] = { "--stats=FILE", NULL };
+    static const char *const extra[] = { "--stats=FILE", "--shadow", "--shadow-channel=NAME", NULL };
     const cli_spec_t spec = { "rig-controller", "Answers each RIG_STATE with a RIG_COMMAND from the rig's loops.",
-                              extra, "  --stats FILE      write timing statistics as JSON at exit\n" };
+                              extra, "  --stats FILE      write timing statistics as JSON at exit\n"
+                                     "  --shadow          replay (scripts/replay.sh): answer on PREFIX" SHADOW_PREFIX "RIG_COMMAND\n"
+                                     "                    and report on PREFIX" SHADOW_PREFIX "RIG_STATUS, never on the live channels\n"
+                                     "  --shadow-channel NAME  with --shadow: the channel for the commands instead\n" };
     cli_parse(&c.cli, &spec, argc, argv, &c.cfg);
+    bool shadow = cli_extra(&c.cli, "--shadow") != NULL;
+    const char *shadow_channel = cli_extra(&c.cli, "--shadow-channel");
+    if (shadow_channel) {   /* never a channel the plant or the controller itself listens to */
+        char live_command[BUS_CHANNEL_LEN], live_state[BUS_CHANNEL_LEN];
+        bus_channel(live_command, c.cfg.channel_prefix, "RIG_COMMAND");
+        bus_channel(live_state, c.cfg.channel_prefix, "RIG_STATE");
+        bool live = !strcmp(shadow_channel, live_command) || !strcmp(shadow_channel, live_state);
+        if (!shadow || live || !shadow_channel[0] || strlen(shadow_channel) >= BUS_CHANNEL_LEN) {
+            fprintf(stderr, "rig-controller: --shadow-channel %s: %s\n", shadow_channel,
+                    !shadow ? "needs --shadow" : live ? "is a live channel" : "not a channel name (1 to 63 characters)");
+            return 2;
+        }
+    }
     /* the laws' own checks (alpha_c, the model they need) before anything listens */
     char err[CONFIG_ERROR_LEN], names[sizeof c.cfg.controller.laws + sizeof c.cfg.controller.law + 2];
     snprintf(names, sizeof names, "%s%s%s", c.cfg.controller.law, c.cfg.controller.laws[0] ? "," : "", c.cfg.controller.laws);
@@ -320,7 +354,17 @@ int main(int argc, char **argv)
     bus_channel(c.ch_target, prefix, "RIG_JOINT_TARGET");
     bus_channel(c.ch_operator, prefix, "RIG_OPERATOR");
     bus_channel(c.ch_status, prefix, "RIG_STATUS");
-    lcm_subscription_set_queue_capacity(lcm_subscribe(c.lcm, c.ch_state, on_state, &c), 1);
+    if (shadow) {
+        char shadow_prefix[BUS_CHANNEL_LEN];
+        snprintf(shadow_prefix, sizeof shadow_prefix, "%s" SHADOW_PREFIX, prefix);
+        bus_channel(c.ch_command, shadow_prefix, "RIG_COMMAND");
+        bus_channel(c.ch_status, shadow_prefix, "RIG_STATUS");
+        if (shadow_channel) snprintf(c.ch_command, sizeof c.ch_command, "%s", shadow_channel);
+        fprintf(stderr, "rig-controller: shadow mode: commands on %s, status on %s\n", c.ch_command, c.ch_status);
+    }
+    /* Live: the newest state only. Shadow: a log player does not wait for us, so a burst of
+     * states must queue, not be lost (the order of every message is the log's either way). */
+    lcm_subscription_set_queue_capacity(lcm_subscribe(c.lcm, c.ch_state, on_state, &c), shadow ? SHADOW_STATE_QUEUE : 1);
     lcm_subscribe(c.lcm, c.ch_target, on_target, &c);
     bus_channel(c.ch_probe, prefix, "RIG_PROBE_TARGET");
     lcm_subscribe(c.lcm, c.ch_probe, on_probe_target, &c);
@@ -343,8 +387,11 @@ int main(int argc, char **argv)
     while (!cli_stopping()) {
         int n = bus_handle(c.lcm, c.waiting_since_us ? LOCKSTEP_POLL_US : c.cfg.controller.status_period_us);
         if (n < 0) { fprintf(stderr, "rig-controller: LCM receive failed\n"); rc = 1; break; }
-        if (c.state_pending && ready(&c)) step(&c);
-        if (c.have_state && tick_monotonic_us() - c.last_state_mono_us > state_timeout_us) {
+        if (c.state_pending && ready(&c)) {
+            if (shadow) shadow_watchdog(&c, state_timeout_us);
+            step(&c);
+        }
+        if (!shadow && c.have_state && tick_monotonic_us() - c.last_state_mono_us > state_timeout_us) {
             if (c.modes.mode == RIG_STATUS_T_MODE_ENABLED || !(c.modes.fault & RIG_STATUS_T_FAULT_STATE_STALE))
                 modes_handle(&c.modes, MODES_FAULT, RIG_STATUS_T_FAULT_STATE_STALE);
             if (n == 0) publish_status(&c);   /* the plant is silent: keep reporting */
@@ -354,6 +401,10 @@ int main(int argc, char **argv)
     if (stats) write_stats(&c, stats);
     fprintf(stderr, "rig-controller: %lld commands, %lld states refused, %lld missed\n",
             (long long)c.command.seq, (long long)c.rejected_state, (long long)c.missed_states);
+    if (shadow)   /* scripts/replay.sh reads this line to say why a command has no shadow */
+        fprintf(stderr, "rig-controller: shadow: %lld commands on %s, %lld targets refused or never came, "
+                "%lld operator inputs refused\n", (long long)c.command.seq, c.ch_command,
+                (long long)c.rejected_target, (long long)c.rejected_operator);
     lcm_destroy(c.lcm);
     return rc;
 }

@@ -225,7 +225,7 @@ static void step(controller_t *c)
             qdd_ref[j] = t ? t->acceleration[j] : NAN;
         }
         c->command.mode = c->law->mode;
-        c->law->probe_target = probe_intake_newest(&c->probe);
+        c->law->probe_target = probe_intake_at(&c->probe, s->utime);
         if (law_step(c->law, dt_us, s, q_ref, qd_ref, qdd_ref, c->command.value)) {
             modes_handle(&c->modes, MODES_FAULT, RIG_STATUS_T_FAULT_STATE_INVALID);   /* zero below */
             c->command.mode = RIG_COMMAND_T_MODE_DISABLED;
@@ -257,7 +257,7 @@ static void step(controller_t *c)
  * real time nothing waits: a late target simply takes effect late. */
 static bool ready(controller_t *c)
 {
-    if (!c->cli.lockstep || targets_ready(&c->targets, c->state.utime) ||
+    if (!c->cli.lockstep || (targets_ready(&c->targets, c->state.utime) && probe_intake_ready(&c->probe, c->state.utime)) ||
         (c->have_state && c->state.seq == c->last_seq)) {
         c->waiting_since_us = 0;
         return true;
@@ -266,6 +266,7 @@ static bool ready(controller_t *c)
     if (!c->waiting_since_us) c->waiting_since_us = now;
     if (now - c->waiting_since_us < c->cfg.controller.lockstep_wait_us) return false;
     targets_give_up(&c->targets);
+    probe_intake_give_up(&c->probe);
     c->rejected_target++;   /* counted as a target that never came */
     c->waiting_since_us = 0;
     return true;

@@ -1,9 +1,11 @@
 #include "probe_intake.h"
 #include <math.h>
+#include <string.h>
 
 void probe_intake_init(probe_intake_t *in, const link_key_t *key, int64_t stream_timeout_us)
 {
-    *in = (probe_intake_t){ .key = key, .stream_timeout_us = stream_timeout_us, .newest = { .seq = -1 } };
+    *in = (probe_intake_t){ .key = key, .stream_timeout_us = stream_timeout_us, .newest = { .seq = -1 },
+                            .promised_us = -1, .current = { .seq = -1 } };
 }
 
 static probe_verdict_t judge(const probe_intake_t *in, const rig_probe_target_t *m, int64_t now_us)
@@ -28,10 +30,42 @@ probe_verdict_t probe_intake_offer(probe_intake_t *in, const rig_probe_target_t 
 {
     probe_verdict_t v = judge(in, m, now_us);
     in->count[v]++;
-    if (v == PROBE_ACCEPTED)
+    if (v == PROBE_ACCEPTED) {
         in->newest = (probe_target_in_t){ .utime = m->utime, .seq = m->seq, .psi = m->psi, .theta = m->theta,
                                           .phi = m->phi, .contact_force = m->contact_force, .engage = m->engage };
+        in->promised_us = m->next_utime;
+        if (in->num_pending == PROBE_INTAKE_QUEUE) {   /* drop the oldest: the newer ones matter */
+            memmove(in->pending, in->pending + 1, sizeof in->pending[0] * (PROBE_INTAKE_QUEUE - 1));
+            in->num_pending--;
+            in->overflowed++;
+        }
+        int i = in->num_pending++;
+        for (; i > 0 && in->pending[i - 1].utime > in->newest.utime; i--) in->pending[i] = in->pending[i - 1];
+        in->pending[i] = in->newest;
+    }
     return v;
+}
+
+const probe_target_in_t *probe_intake_at(probe_intake_t *in, int64_t now_us)
+{
+    int due = 0;
+    while (due < in->num_pending && in->pending[due].utime <= now_us) due++;
+    if (due) {
+        in->current = in->pending[due - 1];
+        memmove(in->pending, in->pending + due, sizeof in->pending[0] * (size_t)(in->num_pending - due));
+        in->num_pending -= due;
+    }
+    return in->current.seq >= 0 ? &in->current : NULL;
+}
+
+bool probe_intake_ready(const probe_intake_t *in, int64_t now_us)
+{
+    return in->promised_us < 0 || in->promised_us > now_us;
+}
+
+void probe_intake_give_up(probe_intake_t *in)
+{
+    in->promised_us = -1;
 }
 
 const probe_target_in_t *probe_intake_newest(const probe_intake_t *in)

@@ -24,10 +24,17 @@ typedef enum {
     PROBE_VERDICTS
 } probe_verdict_t;
 
+#define PROBE_INTAKE_QUEUE 16   /* targets sent ahead (teleop.lead_us) wait here for their utime */
+
 typedef struct {
     const link_key_t *key;        /* NULL: unauthenticated */
     int64_t stream_timeout_us;
-    probe_target_in_t newest;     /* seq -1: none yet */
+    probe_target_in_t newest;     /* the newest accepted; seq -1: none yet */
+    int64_t promised_us;          /* the newest's next_utime; -1: nothing promised */
+    probe_target_in_t pending[PROBE_INTAKE_QUEUE];   /* accepted, utime still ahead, in utime order */
+    int num_pending;
+    probe_target_in_t current;    /* the one in effect; seq -1: none yet */
+    int64_t overflowed;           /* pending targets dropped (a sender far ahead) */
     int64_t count[PROBE_VERDICTS];
 } probe_intake_t;
 
@@ -36,8 +43,18 @@ void probe_intake_init(probe_intake_t *in, const link_key_t *key, int64_t stream
 /* Offers M at plant time NOW_US (the newest state's utime; < 0 before the first state). */
 probe_verdict_t probe_intake_offer(probe_intake_t *in, const rig_probe_target_t *m, int64_t now_us);
 
+/* False while the stream has promised a target due by NOW_US that has not come: a lockstep
+ * controller waits for it, so that what it computes does not depend on scheduling. */
+bool probe_intake_ready(const probe_intake_t *in, int64_t now_us);
+/* Stops waiting for the promised target (its sender died, or the datagram was lost). */
+void probe_intake_give_up(probe_intake_t *in);
+
 /* The newest accepted target, or NULL. */
 const probe_target_in_t *probe_intake_newest(const probe_intake_t *in);
+
+/* The target in effect at NOW_US (the latest accepted with utime <= NOW_US), or NULL: targets
+ * are sent ahead of the time they take effect, as joint targets are (controller/targets.h). */
+const probe_target_in_t *probe_intake_at(probe_intake_t *in, int64_t now_us);
 
 const char *probe_verdict_name(probe_verdict_t v);
 

@@ -11,8 +11,8 @@
 _Static_assert(crypto_auth_KEYBYTES == LINK_KEY_BYTES, "link key size");
 _Static_assert(crypto_auth_BYTES == sizeof(((rig_probe_target_t *)0)->mac), "mac size");
 
-#define LAYOUT "hilrig.probe_target.1"   /* names the layout below: change it with the layout */
-#define LAYOUT_BYTES (sizeof LAYOUT + 2 * 8 + 4 * 8 + 1)
+#define LAYOUT "hilrig.probe_target.2"   /* names the layout below: change it with the layout */
+#define LAYOUT_BYTES (sizeof LAYOUT + 2 * 8 + 4 * 8 + 1 + 8)
 
 static unsigned char *put_u64(unsigned char *p, uint64_t v)
 {
@@ -37,7 +37,8 @@ static void layout(const rig_probe_target_t *m, unsigned char out[LAYOUT_BYTES])
     p = put_double(p, m->theta);
     p = put_double(p, m->phi);
     p = put_double(p, m->contact_force);
-    *p = m->engage ? 1 : 0;
+    *p++ = m->engage ? 1 : 0;
+    put_u64(p, (uint64_t)m->next_utime);
 }
 
 int link_key_load(link_key_t *k, const char *path, char *err, int errlen)

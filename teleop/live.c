@@ -62,7 +62,8 @@ static void on_status(const lcm_recv_buf_t *rbuf, const char *channel, void *use
 static void publish(live_t *l)
 {
     rig_probe_target_t m = { .utime = tick_wall_us(), .seq = l->seq++, .psi = l->pose.psi, .theta = l->pose.theta,
-                             .phi = l->pose.phi, .contact_force = l->pose.force, .engage = l->pose.engage };
+                             .phi = l->pose.phi, .contact_force = l->pose.force, .engage = l->pose.engage,
+                             .next_utime = -1 };   /* live: nothing promised */
     if (l->o->key) link_sign(l->o->key, &m);
     uint8_t buf[256];
     int n = rig_probe_target_t_encode(buf, 0, sizeof buf, &m);

@@ -60,6 +60,14 @@ static int64_t script_time(const teleop_t *t, int64_t ts)
     return t->loop && end > 0 ? ts % end : ts;
 }
 
+/* When the sample after the current one takes effect (the stream's promise); -1 after the last. */
+static int64_t next_utime(const teleop_t *t)
+{
+    if (t->loop) return t->start_us + sample_time_us(t, t->sample + 1);
+    if (t->sample >= t->end_sample) return -1;
+    return t->start_us + (t->sample + 1 == t->end_sample ? script_end_us(&t->script) : sample_time_us(t, t->sample + 1));
+}
+
 /* Publishes every sample due by NOW_US (script time leads by lead_us). */
 static void send_due(teleop_t *t, int64_t now_us)
 {
@@ -71,7 +79,8 @@ static void send_due(teleop_t *t, int64_t now_us)
             double v[SCRIPT_MAX_COLUMNS];
             script_sample(&t->script, script_time(t, ts), v, NULL);
             rig_probe_target_t m = { .utime = t->start_us + ts, .seq = t->sample, .psi = v[0], .theta = v[1],
-                                     .phi = v[2], .contact_force = v[3], .engage = v[4] > 0.5 };
+                                     .phi = v[2], .contact_force = v[3], .engage = v[4] > 0.5,
+                                     .next_utime = next_utime(t) };
             if (t->sign) link_sign(&t->key, &m);
             int n = rig_probe_target_t_encode(t->buf, 0, sizeof t->buf, &m);
             if (n > 0) lcm_publish(t->lcm, t->ch_probe, t->buf, n);
@@ -90,10 +99,7 @@ static void send_due(teleop_t *t, int64_t now_us)
         }
         t->target.utime = t->start_us + ts;
         t->target.seq = t->sample;
-        t->target.next_utime = t->loop ? t->start_us + sample_time_us(t, t->sample + 1)
-            : t->sample < t->end_sample
-            ? t->start_us + (t->sample + 1 == t->end_sample ? script_end_us(&t->script) : sample_time_us(t, t->sample + 1))
-            : -1;
+        t->target.next_utime = next_utime(t);
         int n = msg_joint_target_encode(&t->target, t->buf, sizeof t->buf);
         lcm_publish(t->lcm, t->ch_target, t->buf, n);
     }

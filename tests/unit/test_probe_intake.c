@@ -36,11 +36,12 @@ static rig_probe_target_t target(int64_t utime, int64_t seq)
 static void mac_matches_hmac_sha512_256(void **state)
 {
     keys();
-    /* python3: hmac.new(bytes(range(32)), b'hilrig.probe_target.1\0' + struct.pack('<qqdddd',
-     *   1700000000123456, 42, 0.5, -0.25, 1.0, 3.0) + b'\1', hashlib.sha512).digest()[:32] */
-    static const char *want = "f79384263baf42ab76964878941af710d4ba9c924c0c9dae94bd5769a6547b6d";
+    /* python3: hmac.new(bytes(range(32)), b'hilrig.probe_target.2\0' + struct.pack('<qqdddd',
+     *   1700000000123456, 42, 0.5, -0.25, 1.0, 3.0) + b'\1' + struct.pack('<q', 1700000000133456),
+     *   hashlib.sha512).digest()[:32] */
+    static const char *want = "7dac3d87143b9a7ebaf3e7dc72d501f2e815f525daf737df33d3bdd1c812d17f";
     rig_probe_target_t m = { .utime = 1700000000123456, .seq = 42, .psi = 0.5, .theta = -0.25, .phi = 1.0,
-                             .contact_force = 3.0, .engage = 1 };
+                             .contact_force = 3.0, .engage = 1, .next_utime = 1700000000133456 };
     assert_true(link_unsigned(&m));
     link_sign(&key_a, &m);
     char hex[65];
@@ -108,13 +109,14 @@ static void ten_thousand_forged_or_replayed_change_nothing(void **state)
             want = PROBE_FORGED;
         } else if (kind == 3) {     /* a genuine message with one field altered after signing */
             m = sent[(int)uniform(0, GENUINE)];
-            switch (k / 6 % 7) {
+            switch (k / 6 % 8) {
             case 0: m.utime = now; break;
             case 1: m.seq += GENUINE + k; break;
             case 2: m.psi += 1e-9; break;
             case 3: m.theta = -m.theta; break;
             case 4: m.phi += 0.1; break;
             case 5: m.contact_force += 1; break;
+            case 6: m.next_utime += 1; break;
             default: m.engage = !m.engage;
             }
             want = PROBE_FORGED;
@@ -143,6 +145,58 @@ static void ten_thousand_forged_or_replayed_change_nothing(void **state)
     rig_probe_target_t restarted = target(now + 5 * TIMEOUT_US, 0);
     link_sign(&key_a, &restarted);
     assert_int_equal(probe_intake_offer(&in, &restarted, now + 5 * TIMEOUT_US), PROBE_ACCEPTED);
+}
+
+/* The stream's promise: a lockstep controller waits for a target promised by the state's time. */
+static void promised_target_is_waited_for(void **state)
+{
+    probe_intake_t in;
+    probe_intake_init(&in, NULL, TIMEOUT_US);
+    assert_true(probe_intake_ready(&in, 0));   /* no stream: nothing to wait for */
+    rig_probe_target_t a = target(10000, 0);
+    a.next_utime = 20000;
+    assert_int_equal(probe_intake_offer(&in, &a, 0), PROBE_ACCEPTED);
+    assert_true(probe_intake_ready(&in, 19999));
+    assert_false(probe_intake_ready(&in, 20000));   /* due, not come */
+    rig_probe_target_t refused = target(20000, 0);   /* a duplicate seq keeps no promise */
+    refused.next_utime = -1;
+    assert_int_equal(probe_intake_offer(&in, &refused, 0), PROBE_OUT_OF_ORDER);
+    assert_false(probe_intake_ready(&in, 20000));
+    rig_probe_target_t b = target(20000, 1);
+    b.next_utime = -1;                               /* the last of a script */
+    assert_int_equal(probe_intake_offer(&in, &b, 0), PROBE_ACCEPTED);
+    assert_true(probe_intake_ready(&in, 1000000));
+    rig_probe_target_t c = target(30000, 2);
+    c.next_utime = 40000;
+    probe_intake_offer(&in, &c, 0);
+    assert_false(probe_intake_ready(&in, 50000));
+    probe_intake_give_up(&in);                       /* the sender died */
+    assert_true(probe_intake_ready(&in, 50000));
+}
+
+/* Targets are sent ahead: the law sees the one whose time has come, not the newest. */
+static void the_target_in_effect_is_the_one_due(void **state)
+{
+    probe_intake_t in;
+    probe_intake_init(&in, NULL, TIMEOUT_US);
+    assert_null(probe_intake_at(&in, 0));
+    for (int k = 0; k < 3; k++) {   /* 0, 10, 20 ms, all sent at once (a 20 ms lead) */
+        rig_probe_target_t m = target(10000 * k, k);
+        assert_int_equal(probe_intake_offer(&in, &m, 0), PROBE_ACCEPTED);
+    }
+    assert_int_equal(probe_intake_newest(&in)->seq, 2);
+    assert_int_equal(probe_intake_at(&in, 0)->seq, 0);
+    assert_int_equal(probe_intake_at(&in, 9999)->seq, 0);
+    assert_int_equal(probe_intake_at(&in, 10000)->seq, 1);
+    assert_int_equal(probe_intake_at(&in, 35000)->seq, 2);
+    assert_int_equal(probe_intake_at(&in, 99999)->seq, 2);   /* held: the law judges its age */
+    /* a sender far ahead: the oldest pending are dropped, counted */
+    for (int k = 3; k < 3 + PROBE_INTAKE_QUEUE + 2; k++) {
+        rig_probe_target_t m = target(10000 * k, k);
+        probe_intake_offer(&in, &m, 0);
+    }
+    assert_int_equal(in.overflowed, 2);
+    assert_int_equal(probe_intake_at(&in, 1000000)->seq, 3 + PROBE_INTAKE_QUEUE + 1);
 }
 
 static char dir[64];
@@ -187,6 +241,8 @@ int main(void)
         cmocka_unit_test(mac_matches_hmac_sha512_256),
         cmocka_unit_test(unauthenticated_drops_duplicates_and_reordered),
         cmocka_unit_test(ten_thousand_forged_or_replayed_change_nothing),
+        cmocka_unit_test(promised_target_is_waited_for),
+        cmocka_unit_test(the_target_in_effect_is_the_one_due),
         cmocka_unit_test(key_file_errors_name_the_file_and_the_fault),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);

@@ -6,7 +6,7 @@
  * the time of the next one, so a lockstep controller waits for a target that is late. Each target is
  * sent lead_us before it takes effect and carries that time as its utime, so the controller
  * holds it when the state of that time arrives. The clock is the plant's state time in
- * lockstep (the script starts at the first state seen) and the wall clock in real time. */
+ * lockstep (the script starts at sim time 0) and the wall clock in real time. */
 #include <math.h>
 #include <stdbool.h>
 #include <stdio.h>
@@ -171,6 +171,10 @@ int main(int argc, char **argv)
     t.end_sample = t.loop ? INT64_MAX : (int64_t)ceil((double)script_end_us(&t.script) * t.cfg.teleop.rate_hz / 1e6);
 
     if (t.cli.lockstep) {
+        /* lockstep time starts at 0: what is due then goes out before the plant's first state
+         * (the plant starts last), so that even state 0 is answered with the stream's target */
+        t.start_us = 0;
+        send_due(&t, 0);
         while (!cli_stopping() && t.sample <= t.end_sample) {
             if (bus_handle(t.lcm, 100000) < 0) { fprintf(stderr, "rig-teleop: LCM receive failed\n"); return 1; }
             if (t.start_us >= 0) send_due(&t, t.clock_us);

@@ -44,4 +44,11 @@ print(f"# orientation error after 1 s: RMS {rms:.3f} deg, max {max(errs):.3f} de
       f"(after 6.5 s); engaged {s['engaged']}")
 sys.exit(not (rms < 1 and max(errs) < 3 and max(ferr) < 0.1 and float(s["engaged"]) == 1))
 PY
+# lockstep is deterministic with a probe stream too: the stream promises its next target and the
+# law takes the one in effect at the state's time, whatever the scheduling
+bash "$here/scripts/launch.sh" probe --lockstep --lcm-url "$url" --duration 8 --out "$w/again" --no-logger \
+  --set controller.start_enabled=true --set controller.law=probe --set teleop.script=scenarios/probe-scan.csv >/dev/null 2>&1
+digest() { grep -o '"state_digest":"[^"]*"' "$1/plant.json"; }
+echo "# state digests: $(digest "$w/run") and $(digest "$w/again")"
+check "two lockstep runs of the scan: identical state digests" bash -c "[ -n \"$(digest "$w/run")\" ] && [ \"$(digest "$w/run")\" = \"$(digest "$w/again")\" ]"
 finish

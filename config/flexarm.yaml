@@ -71,3 +71,18 @@ law:
 
 teleop:
   rate_hz: 100
+
+can:                              # lib/can_rig.h: hub drive in torque, the gauges on one amplifier
+  interface: can0
+  bitrate: 1000000                # SYNC + RPDO(4) + 2 TPDO(6) + gauges TPDO(8) a ms: 52 % worst case
+  joint:
+    hub:
+      node: 1
+      mode: cst                   # the alpha law commands hub torque (MODE_TORQUE -> 0x6071)
+      counts_per_rev: 524288      # [assumption] 19-bit absolute encoder on the hub (direct drive)
+      rated_torque: 30.0          # N m [assumption]; 0x6071/0x6077 in per mille: 30 mN m a count, up to
+                                  #   32000 = 960 N m: the alpha law's pi/2 step asks K pi/2 / tau_f = 785 N m
+  gauges:
+    node: 10
+    counts_per_strain: 5.0e5      # [assumption] amplifier: 2 microstrain a count, +-0.065 (the linear
+                                  #   model's pi/2 step bends the root gauge to 0.041)

@@ -53,3 +53,18 @@ teleop:
   lead_us: 10000
   script: probe-demo.csv
   feed_forward: true              # the script's slope as velocity feed-forward
+
+can:                              # the CAN backend (plant --backend can) and rig-candrive: lib/can_rig.h
+  interface: can0
+  bitrate: 1000000                # bit/s
+  bus_load_limit: 0.8             # SYNC + 1 RPDO + 2 TPDOs of 6 bytes a ms: 40 % worst case
+  heartbeat_ms: 100
+  heartbeat_timeout_ms: 300
+  rpdo_timeout_ms: 20
+  joint:
+    R1:
+      node: 1
+      mode: csv                   # the amplifiers are voltage-driven DC motors: over CAN the drive
+                                  #   closes the speed loop (controller.speed_loop: drive, plant.drive.speed)
+      counts_per_rev: 4096        # [assumption] 1024-line quadrature encoder on the motor shaft
+      rated_torque: 3.0           # N m at the joint [assumption] ~2 A: 2 * k_c / 0.01008

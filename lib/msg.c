@@ -22,6 +22,7 @@ int msg_state_encode(const msg_state_t *s, void *buf, int maxlen)
         .num_force = s->num_force, .force = (double *)s->force,
         .num_aux = s->num_aux, .aux = (double *)s->aux,
         .command_seq = s->command_seq, .fault = s->fault,
+        .fault_node = s->fault_node, .fault_reason = (char *)s->fault_reason,
     };
     return rig_state_t_encode(buf, 0, maxlen, &m);
 }
@@ -43,12 +44,12 @@ static int check_hash(const void *buf, int len, int64_t expected)
     return hash == expected ? 8 : -1;
 }
 
-/* A string as lcm encodes it: int32 length including the NUL, then the bytes. */
-static int decode_name(const void *buf, int offset, int maxlen, char out[MSG_NAME_LEN])
+/* A string as lcm encodes it: int32 length including the NUL, then the bytes; CAP bytes at OUT. */
+static int decode_string(const void *buf, int offset, int maxlen, char *out, int cap)
 {
     int32_t length;
     if (__int32_t_decode_array(buf, offset, maxlen, &length, 1) < 0) return -1;
-    if (length < 1 || length > MSG_NAME_LEN || length > maxlen - 4) return -1;
+    if (length < 1 || length > cap || length > maxlen - 4) return -1;
     memcpy(out, (const char *)buf + offset + 4, (size_t)length);
     out[length - 1] = '\0';
     return 4 + length;
@@ -64,7 +65,7 @@ int msg_state_decode(msg_state_t *s, const void *buf, int len)
     TAKE(__int32_t_decode_array(buf, pos, len - pos, &s->num_joints, 1));
     if (!fits(s->num_joints, MSG_MAX_JOINTS)) return -1;
     int nj = s->num_joints;
-    for (int j = 0; j < nj; j++) TAKE(decode_name(buf, pos, len - pos, s->joint_name[j]));
+    for (int j = 0; j < nj; j++) TAKE(decode_string(buf, pos, len - pos, s->joint_name[j], MSG_NAME_LEN));
     TAKE(__double_decode_array(buf, pos, len - pos, s->position, nj));
     TAKE(__double_decode_array(buf, pos, len - pos, s->velocity, nj));
     TAKE(__double_decode_array(buf, pos, len - pos, s->effort, nj));
@@ -82,6 +83,8 @@ int msg_state_decode(msg_state_t *s, const void *buf, int len)
     TAKE(__double_decode_array(buf, pos, len - pos, s->aux, s->num_aux));
     TAKE(__int64_t_decode_array(buf, pos, len - pos, &s->command_seq, 1));
     TAKE(__int32_t_decode_array(buf, pos, len - pos, &s->fault, 1));
+    TAKE(__int32_t_decode_array(buf, pos, len - pos, &s->fault_node, 1));
+    TAKE(decode_string(buf, pos, len - pos, s->fault_reason, MSG_REASON_LEN));
     return pos == len ? 0 : -1;
 }
 

@@ -13,6 +13,7 @@
 #define MSG_MAX_JOINTS  8
 #define MSG_MAX_SENSORS 16
 #define MSG_NAME_LEN    16
+#define MSG_REASON_LEN  160     /* RIG_STATE.fault_reason, with its NUL */
 #define MSG_MAX_BYTES   2048
 
 typedef struct {
@@ -32,6 +33,8 @@ typedef struct {
     double  aux[MSG_MAX_SENSORS];
     int64_t command_seq;
     int32_t fault;
+    int32_t fault_node;
+    char    fault_reason[MSG_REASON_LEN];
 } msg_state_t;
 
 typedef struct {

@@ -27,7 +27,8 @@ static msg_state_t sample_state(void)
     msg_state_t s = { .utime = 1700000000123456, .seq = 42, .backend = RIG_STATE_T_BACKEND_SIM,
                       .num_joints = 2, .applied_mode = RIG_COMMAND_T_MODE_VOLTAGE,
                       .num_strain = 3, .num_force = 1, .num_aux = 2, .command_seq = 41,
-                      .fault = RIG_STATE_T_FAULT_COMMAND_STALE };
+                      .fault = RIG_STATE_T_FAULT_COMMAND_STALE | RIG_STATE_T_FAULT_DRIVE, .fault_node = 3 };
+    strcpy(s.fault_reason, "node 3: EMCY 0x5000 (device hardware)");
     strcpy(s.joint_name[0], "R1");
     strcpy(s.joint_name[1], "joint_two_name"); /* 14 chars + NUL: near the capacity */
     for (int j = 0; j < 2; j++) {
@@ -66,7 +67,9 @@ static void state_round_trip_memq(void **unused)
     assert_true(received.strain[2] == 2e-6 && received.force[0] == -9.81);
     assert_true(received.num_aux == 2 && received.aux[0] == 0.25 && received.aux[1] == -1e-3);
     assert_int_equal(received.command_seq, 41);
-    assert_int_equal(received.fault, RIG_STATE_T_FAULT_COMMAND_STALE);
+    assert_int_equal(received.fault, RIG_STATE_T_FAULT_COMMAND_STALE | RIG_STATE_T_FAULT_DRIVE);
+    assert_int_equal(received.fault_node, 3);
+    assert_string_equal(received.fault_reason, "node 3: EMCY 0x5000 (device hardware)");
     rig_state_t_decode_cleanup(&received);
     memset(&received, 0, sizeof received);
     rig_state_t_unsubscribe(lcm, sub);
@@ -89,6 +92,19 @@ static void state_decode_matches_lcmgen(void **unused)
     assert_int_equal(msg_state_encode(&d, again, sizeof again), n);
     assert_memory_equal(again, theirs, (size_t)n);
     assert_string_equal(d.joint_name[0], "R1");
+    assert_string_equal(d.fault_reason, s.fault_reason);
+    /* a reason longer than our capacity is refused, not cut */
+    char longer[MSG_REASON_LEN + 1];
+    memset(longer, 'x', MSG_REASON_LEN);
+    longer[MSG_REASON_LEN] = 0;
+    assert_true(rig_state_t_decode(ours, 0, n, &ref) == n);
+    char *kept = ref.fault_reason;
+    ref.fault_reason = longer;
+    m = rig_state_t_encode(theirs, 0, sizeof theirs, &ref);
+    ref.fault_reason = kept;
+    rig_state_t_decode_cleanup(&ref);
+    assert_true(m > n);
+    assert_int_equal(msg_state_decode(&d, theirs, m), -1);
 }
 
 static void command_and_target_round_trip(void **unused)

@@ -1,0 +1,77 @@
+#include "plant.h"
+#include <string.h>
+#include "rig_operator_t.h"
+#include "tick.h"
+
+static void on_command(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
+{
+    plant_t *p = user;
+    if (msg_command_decode(&p->incoming, rbuf->data, (int)rbuf->data_size)) {
+        p->wd.rejected++;
+        p->wd.fault |= RIG_STATE_T_FAULT_COMMAND_INVALID;
+        return;
+    }
+    p->pending = true;
+    p->arrival_mono_us = tick_monotonic_us();
+}
+
+static void on_operator(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
+{
+    plant_t *p = user;
+    rig_operator_t op;
+    if (rig_operator_t_decode(rbuf->data, 0, (int)rbuf->data_size, &op) < 0) return;
+    if (op.action == RIG_OPERATOR_T_ACTION_ESTOP) p->estop = true;
+    if (op.action == RIG_OPERATOR_T_ACTION_RESET) {
+        p->estop = false;
+        p->resets++;
+    }
+    rig_operator_t_decode_cleanup(&op);
+}
+
+void plant_subscribe(plant_t *p)
+{
+    bus_channel(p->ch_state, p->cfg.channel_prefix, "RIG_STATE");
+    bus_channel(p->ch_command, p->cfg.channel_prefix, "RIG_COMMAND");
+    bus_channel(p->ch_operator, p->cfg.channel_prefix, "RIG_OPERATOR");
+    bus_channel(p->ch_force, p->cfg.channel_prefix, "RIG_FORCE");
+    lcm_subscription_set_queue_capacity(lcm_subscribe(p->lcm, p->ch_command, on_command, p), 1);
+    lcm_subscribe(p->lcm, p->ch_operator, on_operator, p);
+}
+
+void plant_publish(plant_t *p)
+{
+    msg_state_t *s = &p->state;
+    s->utime = p->wall0_us + plant_tick_us(p, p->k);
+    s->seq = p->k;
+    s->applied_mode = p->mode;
+    s->command_seq = p->command_seq;
+    s->fault = p->wd.fault | p->backend_fault | (p->estop ? RIG_STATE_T_FAULT_ESTOP : 0);
+    watchdog_published(&p->wd, p->k);
+    p->buf_len = msg_state_encode(s, p->buf, sizeof p->buf);
+    for (int i = 0; i < p->buf_len; i++) p->digest = (p->digest ^ p->buf[i]) * 0x100000001b3ull;   /* FNV-1a */
+    p->published_mono_us[p->k % PLANT_LATENCY_RING] = tick_monotonic_us();
+    lcm_publish(p->lcm, p->ch_state, p->buf, p->buf_len);
+    if (p->record) {   /* lockstep only: a file write may block, the lockstep loop can wait */
+        lcm_eventlog_event_t ev = { .eventnum = p->k, .timestamp = s->utime,
+                                    .channellen = (int32_t)strlen(p->ch_state), .datalen = p->buf_len,
+                                    .channel = p->ch_state, .data = p->buf };
+        if (lcm_eventlog_write_event(p->record, &ev)) p->record_failed = true;
+    }
+}
+
+bool plant_offer_command(plant_t *p)
+{
+    p->pending = false;
+    if (watchdog_offer(&p->wd, &p->incoming)) return false;
+    int64_t seq = p->incoming.state_seq;
+    if (p->k - seq < PLANT_LATENCY_RING)
+        timing_add(&p->command_latency, p->arrival_mono_us - p->published_mono_us[seq % PLANT_LATENCY_RING]);
+    return true;
+}
+
+bool plant_done(const plant_t *p)
+{
+    return cli_stopping() ||
+           (p->cfg.plant.duration_s > 0 &&
+            (double)plant_tick_us(p, p->k) * 1e-6 >= p->cfg.plant.duration_s - 1e-9);
+}

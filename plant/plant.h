@@ -1,0 +1,86 @@
+/* plant.h - what rig-plant's two backends share: the bus (RIG_STATE out, RIG_COMMAND and
+ * RIG_OPERATOR in), the watchdog between commands and actuators, the operator's e-stop and
+ * reset, the state published each tick (with its digest and, in lockstep, its record), and the
+ * timing statistics. A backend owns the actuators and the measurement:
+ *   sim (backend_sim.c): the rig's model integrated with CVODE, real time or lockstep;
+ *   can (backend_can.c): CiA 402 drives on SocketCAN, the SYNC is the tick, real time only.
+ * The contract (RIG_STATE / RIG_COMMAND, the watchdog) is the same for both. */
+#ifndef HILRIG_PLANT_H
+#define HILRIG_PLANT_H
+
+#include <stdbool.h>
+#include <stdint.h>
+#include <stdio.h>
+#include <lcm/lcm.h>
+#include "bus.h"
+#include "cli.h"
+#include "msg.h"
+#include "timing.h"
+#include "watchdog.h"
+
+#define PLANT_LATENCY_RING 64
+
+typedef struct plant plant_t;
+
+typedef struct {
+    const char *name;
+    /* After the configuration and the bus; before the first tick. Returns 0, or the exit
+     * status (2 bad configuration, 1 failure) with the reason in p->err. */
+    int  (*open)(plant_t *p);
+    /* Ticks until done; 0, or -1 with the reason in p->err. */
+    int  (*run)(plant_t *p);
+    /* Its statistics as JSON members, each written as ,"name":value. */
+    void (*stats_json)(const plant_t *p, FILE *f);
+    void (*close)(plant_t *p);
+} plant_backend_t;
+
+extern const plant_backend_t plant_backend_sim, plant_backend_can;
+
+struct plant {
+    rig_config_t cfg;
+    cli_t cli;
+    lcm_t *lcm;
+    const plant_backend_t *backend;
+    char ch_state[BUS_CHANNEL_LEN], ch_command[BUS_CHANNEL_LEN], ch_operator[BUS_CHANNEL_LEN],
+         ch_force[BUS_CHANNEL_LEN];
+    model_t *model;             /* the rig's model: simulated (sim), or behind the drives (can) */
+
+    watchdog_t wd;
+    int64_t k;                  /* seq of the newest state */
+    int64_t wall0_us;           /* utime of tick 0 in real time; 0 in lockstep */
+    int64_t start_mono_us;
+    int8_t mode;                /* applied_mode of the next state */
+    int64_t command_seq;
+    bool estop;
+    uint32_t resets;            /* operator resets received (a backend acts on a change) */
+
+    bool pending;               /* a command arrived and waits to be offered to the watchdog */
+    msg_command_t incoming;
+    int64_t arrival_mono_us;
+
+    msg_state_t state;          /* the backend fills the measured part, plant_publish the rest */
+    int32_t backend_fault;      /* FAULT_* bits the backend holds (drive, bus) */
+    uint8_t buf[MSG_MAX_BYTES];
+    int buf_len;
+
+    int64_t published_mono_us[PLANT_LATENCY_RING];
+    uint64_t digest;            /* FNV-1a of every state published: equal runs, equal digests */
+    lcm_eventlog_t *record;     /* --record: every state published, lossless (lockstep) */
+    bool record_failed;
+    timing_hist_t lateness, command_latency;
+    int64_t missed;
+    char err[640];
+};
+
+/* Subscribes RIG_COMMAND and RIG_OPERATOR (the backend may subscribe more). */
+void plant_subscribe(plant_t *p);
+/* Sim time of tick SEQ, us. */
+static inline int64_t plant_tick_us(const plant_t *p, int64_t seq) { return seq * p->cfg.period_us; }
+/* Publishes state k: the backend has filled the measured part of p->state. */
+void plant_publish(plant_t *p);
+/* Offers the pending command to the watchdog (and times it); true if accepted. */
+bool plant_offer_command(plant_t *p);
+/* The run's end: a signal, or plant.duration_s of ticks. */
+bool plant_done(const plant_t *p);
+
+#endif

@@ -1,0 +1,133 @@
+"""An independent CANopen peer for rig-candrive: the Python `canopen` package (nobody here wrote it)
+reads and writes the virtual drive's object dictionary by SDO, follows its NMT states and walks
+its CiA 402 state machine by SDO. Prints one TAP line per check; exit 0 iff all pass.
+    canopen_peer.py IFACE NODE"""
+import sys
+import time
+
+import canopen
+
+iface, node_id = sys.argv[1], int(sys.argv[2])
+fails = 0
+
+
+def check(ok, what):
+    global fails
+    print(("ok - " if ok else "not ok - ") + what, flush=True)
+    fails += not ok
+
+
+def u(data):
+    return int.from_bytes(data, "little", signed=False)
+
+
+def aborted(fn, code):
+    """Runs FN; the SDO abort code it raised (None when it did not)."""
+    try:
+        fn()
+    except canopen.SdoAbortedError as e:
+        return e.code
+    return None
+
+
+net = canopen.Network()
+net.connect(interface="socketcan", channel=iface)
+node = canopen.RemoteNode(node_id, canopen.ObjectDictionary())
+node.sdo.RESPONSE_TIMEOUT = 2.0          # the qemu guest is slow
+net.add_node(node)
+try:
+    # NMT: reset communication -> boot-up -> pre-operational (heartbeat)
+    node.nmt.state = "RESET COMMUNICATION"
+    try:
+        node.nmt.wait_for_bootup(10)
+        booted = True
+    except Exception:
+        booted = False
+    check(booted, f"NMT reset communication: node {node_id} boots up")
+    state = node.nmt.wait_for_heartbeat(5)
+    check(state == "PRE-OPERATIONAL", f"heartbeat reports {state} after the boot-up")
+
+    # SDO: identity, mode, heartbeat period, PDO mapping
+    dev = u(node.sdo.upload(0x1000, 0))
+    check(dev == 0x00020192, f"0x1000 device type 0x{dev:08X} = 0x00020192 (CiA 402 servo)")
+    mode = node.sdo.upload(0x6060, 0)[0]
+    check(mode == 9, f"0x6060 mode of operation {mode} = 9 (CSV, the rig file's)")
+    node.sdo.download(0x6060, 0, bytes([10]))
+    back = node.sdo.upload(0x6060, 0)[0], node.sdo.upload(0x6061, 0)[0]
+    node.sdo.download(0x6060, 0, bytes([9]))
+    check(back == (10, 10), f"0x6060 := 10 (CST) reads back {back[0]}, 0x6061 display {back[1]}")
+    node.sdo.download(0x1017, 0, (50).to_bytes(2, "little"))
+    hb = u(node.sdo.upload(0x1017, 0))
+    t0 = time.monotonic()
+    seen = []
+    node.nmt.add_heartbeat_callback(lambda st: seen.append(time.monotonic()))
+    time.sleep(2.0)
+    rate = len(seen) / (time.monotonic() - t0)
+    check(hb == 50 and 10 <= rate <= 30, f"0x1017 := 50 ms reads back {hb}; {rate:.1f} heartbeats/s (20 expected, +-10: guest jitter)")
+    maps = {(i, s): u(node.sdo.upload(i, s)) for i, s in
+            [(0x1600, 0), (0x1600, 1), (0x1600, 2), (0x1A00, 0), (0x1A00, 1), (0x1A00, 2), (0x1A01, 1), (0x1A01, 2),
+             (0x1400, 1), (0x1800, 1), (0x1800, 2)]}
+    want = {(0x1600, 0): 2, (0x1600, 1): 0x60400010, (0x1600, 2): 0x60FF0020, (0x1A00, 0): 2,
+            (0x1A00, 1): 0x60410010, (0x1A00, 2): 0x60640020, (0x1A01, 1): 0x606C0020, (0x1A01, 2): 0x60770010,
+            (0x1400, 1): 0x200 + node_id, (0x1800, 1): 0x180 + node_id, (0x1800, 2): 1}
+    bad = {k: hex(v) for k, v in maps.items() if want[k] != v}
+    check(not bad, f"PDO mapping read by SDO: RPDO1 0x6040+0x60FF, TPDO1 0x6041+0x6064, TPDO2 0x606C+0x6077 "
+                   f"(differences: {bad or 'none'})")
+    # a mapping change by the CiA 301 procedure (disable, count 0, entries, count, enable), then back
+    off = aborted(lambda: node.sdo.download(0x1A01, 0, bytes([0])), None)       # still enabled: refused
+    node.sdo.download(0x1801, 1, (0x80000000 | (0x280 + node_id)).to_bytes(4, "little"))
+    node.sdo.download(0x1A01, 0, bytes([0]))
+    node.sdo.download(0x1A01, 1, (0x606C0020).to_bytes(4, "little"))
+    node.sdo.download(0x1A01, 0, bytes([1]))
+    one = u(node.sdo.upload(0x1A01, 0))
+    node.sdo.download(0x1A01, 0, bytes([0]))
+    node.sdo.download(0x1A01, 2, (0x60770010).to_bytes(4, "little"))
+    node.sdo.download(0x1A01, 0, bytes([2]))
+    node.sdo.download(0x1801, 1, (0x280 + node_id).to_bytes(4, "little"))
+    check(off == 0x08000022 and one == 1 and u(node.sdo.upload(0x1A01, 0)) == 2,
+          f"mapping of an enabled TPDO refused (abort 0x{off or 0:08X} = 0x08000022), changed once disabled, restored")
+
+    # refusals, with the CiA 301 abort codes
+    codes = (aborted(lambda: node.sdo.download(0x6060, 0, bytes([1])), None),
+             aborted(lambda: node.sdo.download(0x6041, 0, (0).to_bytes(2, "little")), None),
+             aborted(lambda: node.sdo.upload(0x2000, 0), None),
+             aborted(lambda: node.sdo.download(0x6060, 0, (9).to_bytes(2, "little")), None))
+    check(codes == (0x06090030, 0x06010002, 0x06020000, 0x06070010),
+          "refused: 0x6060 := 1 out of range (0x06090030), 0x6041 read-only (0x06010002), 0x2000 no object "
+          f"(0x06020000), 2 bytes into a 1-byte object (0x06070010): got {[hex(c or 0) for c in codes]}")
+
+    # NMT start: operational by heartbeat
+    node.nmt.state = "OPERATIONAL"
+    time.sleep(0.3)
+    state = node.nmt.wait_for_heartbeat(5)
+    check(state == "OPERATIONAL", f"NMT start: heartbeat reports {state}")
+
+    # CiA 402 by SDO on 0x6040, followed on 0x6041 (mask, value: CiA 402 table 30)
+    states = {"Switch on disabled": (0x4F, 0x40), "Ready to switch on": (0x6F, 0x21), "Switched on": (0x6F, 0x23),
+              "Operation enabled": (0x6F, 0x27)}
+
+    def walk(controlword, name):
+        node.sdo.download(0x6040, 0, controlword.to_bytes(2, "little"))
+        mask, value = states[name]
+        sw = 0
+        for _ in range(50):
+            sw = u(node.sdo.upload(0x6041, 0))
+            if sw & mask == value:
+                return True, sw
+            time.sleep(0.02)
+        return False, sw
+
+    path = [(0x0000, "Switch on disabled"), (0x0006, "Ready to switch on"), (0x0007, "Switched on"),
+            (0x000F, "Operation enabled"), (0x0007, "Switched on"), (0x0006, "Ready to switch on"),
+            (0x0000, "Switch on disabled")]
+    seen_sw = []
+    ok = True
+    for cw, name in path:
+        good, sw = walk(cw, name)
+        seen_sw.append(f"{cw:#06x}->{sw:#06x}")
+        ok &= good
+    check(ok, "CiA 402 by SDO: disabled -> ready -> switched on -> Operation enabled and back: " + ", ".join(seen_sw))
+    node.nmt.state = "PRE-OPERATIONAL"
+finally:
+    net.disconnect()
+sys.exit(1 if fails else 0)

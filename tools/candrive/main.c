@@ -1,0 +1,366 @@
+/* rig-candrive: the rig's virtual drive set on a CAN interface. One CiA 402 node per actuated
+ * joint and, for rigs with strain gauges, the amplifier node (the rig file's can: section,
+ * lib/can_rig.h), in front of the rig's plant model: the same model library, parameters and
+ * CVODE tolerances (lib/sim.h) as the plant's sim backend, and in CSV the same drive speed loop
+ * (lib/drive_loop.h, gains plant.drive.speed). The SYNCs it receives pace the model.
+ *
+ * Each SYNC: first integrate the cycle that just ended, [t, t + period], with the inputs
+ * decided at t from the targets the RPDOs brought during that cycle; then sample the TPDOs from
+ * the model at t + period and send them. This is the sim backend's lockstep tick exactly:
+ * state k (TPDOs of SYNC k) -> command k (RPDO in cycle k) -> integrate [t_k, t_k+1] with it ->
+ * state k+1 (SYNC k+1). Through CAN the model therefore runs one period behind the bus, and
+ * a command acts from t_k rather than from its arrival (~0.1-0.5 ms later) as in the sim's
+ * real time; up to the drives' integer units a CAN step equals a lockstep sim step.
+ *
+ * The drives answer SDO, follow NMT, send heartbeats, gate their output by the CiA 402 state
+ * machine (not Operation enabled: zero input), fault on an RPDO timeout (EMCY 0x8250), and
+ * inject faults on request (--fault, see --help). Nothing in the SYNC path allocates or prints. */
+#include <errno.h>
+#include <math.h>
+#include <poll.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <linux/can/error.h>
+#include "can_rig.h"
+#include "canopen/co_socket.h"
+#include "cli.h"
+#include "drive_loop.h"
+#include "node.h"
+#include "sim.h"
+#include "tick.h"
+
+#define MAX_NODES (CAN_RIG_MAX_JOINTS + 1)
+#define MAX_FAULTS 16
+#define DELAY_QUEUE 256
+
+typedef enum { F_HEARTBEAT_STOP, F_EMCY, F_FAULT, F_TPDO_DELAY, F_TPDO_DROP, F_BUS_OFF } fault_kind_t;
+static const char *const fault_names[] = { "heartbeat-stop", "emcy", "fault", "tpdo-delay", "tpdo-drop", "bus-off" };
+
+typedef struct {
+    fault_kind_t kind;
+    int64_t at_us, for_us;      /* since the first SYNC; for: 0 = for ever (heartbeat, delay) */
+    int node;                   /* index into nodes */
+    uint16_t code;
+    int64_t delay_us;
+    int count;
+    bool started, ended;
+} fault_t;
+
+typedef struct { int64_t release_us; struct can_frame frame; } delayed_t;
+
+static struct {
+    rig_config_t cfg;
+    cli_t cli;
+    can_rig_t can;
+    co_socket_t sock;
+    co_txq_t tx;
+    node_t node[MAX_NODES];
+    int num_nodes;              /* joints first, then the gauge node */
+    model_t *model;
+    sim_t *sim;
+    drive_loop_t loop[CAN_RIG_MAX_JOINTS];
+    double ratio[CAN_RIG_MAX_JOINTS];
+    double u[MODEL_MAX_U], f[MODEL_MAX_F];
+    bool synced;
+    int64_t first_sync_us, syncs;
+    fault_t fault[MAX_FAULTS];
+    int num_faults;
+    int64_t delay_us[MAX_NODES];
+    int drop_left[MAX_NODES];
+    delayed_t delayed[DELAY_QUEUE];
+    int num_delayed;
+    uint32_t unknown_frames, tpdo_dropped, tpdo_delayed, error_frames_sent;
+    bool bus_off_emulated;
+    char err[512];
+} cd;
+
+/* The index of node ID in cd.node (joints first, then the gauges), from the configuration. */
+static int node_index(int id)
+{
+    for (int j = 0; j < cd.can.num_joints; j++)
+        if (cd.can.joint[j].node == id) return j;
+    return cd.can.num_gauges && cd.can.gauge_node == id ? cd.can.num_joints : -1;
+}
+
+/* KIND@SECONDS[:key=value,...], keys node, code, ms, count, for. */
+static int parse_fault(const char *spec, fault_t *f)
+{
+    char kind[32];
+    const char *at = strchr(spec, '@');
+    if (!at || at - spec >= (int)sizeof kind) return -1;
+    snprintf(kind, sizeof kind, "%.*s", (int)(at - spec), spec);
+    int k = -1;
+    for (int i = 0; i < (int)(sizeof fault_names / sizeof fault_names[0]); i++)
+        if (!strcmp(kind, fault_names[i])) k = i;
+    if (k < 0) return -1;
+    *f = (fault_t){ .kind = (fault_kind_t)k, .node = cd.num_nodes ? 0 : -1, .count = 1,
+                    .code = k == F_FAULT ? 0x2310 : 0x5000 };   /* over-current; device hardware */
+    char *end;
+    double t = strtod(at + 1, &end);
+    if (end == at + 1 || t < 0) return -1;
+    f->at_us = (int64_t)llround(t * 1e6);
+    for (const char *p = *end == ':' ? end + 1 : end; *p;) {
+        char key[16];
+        const char *eq = strchr(p, '=');
+        if (!eq || eq - p >= (int)sizeof key) return -1;
+        snprintf(key, sizeof key, "%.*s", (int)(eq - p), p);
+        double v = strtod(eq + 1, &end);
+        if (end == eq + 1 || (*end && *end != ',')) return -1;
+        if (!strcmp(key, "node")) { if ((f->node = node_index((int)v)) < 0) return -1; }
+        else if (!strcmp(key, "code")) f->code = (uint16_t)v;
+        else if (!strcmp(key, "ms")) f->delay_us = (int64_t)llround(v * 1000);
+        else if (!strcmp(key, "count")) f->count = (int)v;
+        else if (!strcmp(key, "for")) f->for_us = (int64_t)llround(v * 1e6);
+        else return -1;
+        p = *end ? end + 1 : end;
+    }
+    if (*end && *end != ',' && *end != ':') return -1;
+    return 0;
+}
+
+/* The bus-off of a real controller arrives as an error frame; on vcan one can be sent by any
+ * raw socket, and every socket that asked for CAN_ERR_BUSOFF receives it. */
+static void send_bus_off(void)
+{
+    struct can_frame f = { .can_id = CAN_ERR_FLAG | CAN_ERR_BUSOFF, .len = CAN_ERR_DLC };
+    if (co_socket_write(&cd.sock, &f) == 1) cd.error_frames_sent++;
+}
+
+static void run_faults(int64_t now_us)
+{
+    if (!cd.synced) return;
+    int64_t t = now_us - cd.first_sync_us;
+    for (int i = 0; i < cd.num_faults; i++) {
+        fault_t *f = &cd.fault[i];
+        node_t *n = f->node >= 0 ? &cd.node[f->node] : NULL;
+        if (!f->started && t >= f->at_us) {
+            f->started = true;
+            switch (f->kind) {
+            case F_HEARTBEAT_STOP: if (n) n->hb.muted = true; break;
+            case F_EMCY:           if (n) co_emcy_producer_send(&n->emcy, f->code, NULL, &cd.tx); break;
+            case F_FAULT:          if (n) node_fault(n, f->code, &cd.tx); break;
+            case F_TPDO_DELAY:     cd.delay_us[f->node] = f->delay_us; break;
+            case F_TPDO_DROP:      cd.drop_left[f->node] += f->count; break;
+            case F_BUS_OFF:        send_bus_off(); break;
+            }
+        }
+        if (f->started && !f->ended && f->for_us > 0 && t >= f->at_us + f->for_us) {
+            f->ended = true;
+            if (f->kind == F_HEARTBEAT_STOP && n) n->hb.muted = false;
+            if (f->kind == F_TPDO_DELAY) cd.delay_us[f->node] = 0;
+        }
+    }
+}
+
+/* The inputs held over the cycle that starts now, from the model state and the targets. */
+static void decide_inputs(void)
+{
+    const model_t *m = cd.model;
+    model_output_t out;
+    m->output(m, sim_state(cd.sim), cd.u, cd.f, &out);
+    int64_t now = (int64_t)llround(sim_time(cd.sim) * 1e6);
+    double value[MODEL_MAX_U] = { 0 };
+    for (int j = 0; j < cd.can.num_joints; j++) {
+        node_t *n = &cd.node[j];
+        const can_rig_joint_t *jt = n->joint;
+        if (!co_402_drive_follows_targets(&n->drive)) {
+            drive_loop_stop(&cd.loop[j]);
+            continue;
+        }
+        double ref;
+        switch (n->mode) {
+        case CO_402_MODE_CST:
+            value[j] = can_rig_torque_nm(jt, n->target_torque);
+            continue;
+        case CO_402_MODE_CSP:
+            ref = jt->position_kp * (can_rig_position_rad(jt, n->target_position) - out.position[j]);
+            break;
+        default:
+            ref = can_rig_velocity_rad(jt, n->target_velocity);
+        }
+        drive_loop_step(&cd.loop[j], 1, now, cd.cfg.period_us, &cd.ratio[j], &out.velocity[j], &ref, &value[j]);
+    }
+    if (m->saturate) m->saturate(m, value, cd.u);
+    else memcpy(cd.u, value, sizeof(double) * (size_t)m->nu);
+}
+
+static void sample(void)
+{
+    const model_t *m = cd.model;
+    model_output_t out;
+    m->output(m, sim_state(cd.sim), cd.u, cd.f, &out);
+    for (int j = 0; j < cd.can.num_joints; j++) {
+        node_t *n = &cd.node[j];
+        n->position = can_rig_position_counts(n->joint, out.position[j]);
+        n->velocity = can_rig_velocity_counts(n->joint, out.velocity[j]);
+        n->torque = can_rig_torque_permille(n->joint, isfinite(out.effort[j]) ? out.effort[j] : 0);
+    }
+    if (cd.can.num_gauges) {
+        node_t *g = &cd.node[cd.num_nodes - 1];
+        for (int i = 0; i < cd.can.num_gauges && i < out.num_strain; i++)
+            g->analog[i] = can_rig_strain_counts(&cd.can, out.strain[i]);
+    }
+}
+
+static void send_tpdos(int64_t now_us)
+{
+    for (int i = 0; i < cd.num_nodes; i++) {
+        node_t *n = &cd.node[i];
+        if (!node_operational(n)) continue;
+        if (cd.drop_left[i] > 0) {              /* the SYNC's TPDOs of this node never go out */
+            cd.drop_left[i]--;
+            cd.tpdo_dropped++;
+            continue;
+        }
+        if (!cd.delay_us[i]) { node_send_tpdos(n, &cd.tx); continue; }
+        co_txq_t later = { .count = 0 };
+        node_send_tpdos(n, &later);
+        for (unsigned f = 0; f < later.count && cd.num_delayed < DELAY_QUEUE; f++) {
+            cd.delayed[cd.num_delayed++] = (delayed_t){ now_us + cd.delay_us[i], later.frame[f] };
+            cd.tpdo_delayed++;
+        }
+    }
+}
+
+static int on_sync(int64_t now_us)
+{
+    if (cd.synced) {
+        decide_inputs();
+        double t_end = sim_time(cd.sim) + (double)cd.cfg.period_us * 1e-6;
+        if (sim_advance(cd.sim, t_end, cd.u, cd.f, cd.err, sizeof cd.err)) return -1;
+    } else {
+        cd.synced = true;
+        cd.first_sync_us = now_us;
+    }
+    cd.syncs++;
+    sample();
+    send_tpdos(now_us);
+    return 0;
+}
+
+static void release_delayed(int64_t now_us)
+{
+    int kept = 0;
+    for (int i = 0; i < cd.num_delayed; i++) {
+        if (cd.delayed[i].release_us <= now_us) co_txq_push(&cd.tx, cd.delayed[i].frame.can_id,
+                                                            cd.delayed[i].frame.len, cd.delayed[i].frame.data);
+        else cd.delayed[kept++] = cd.delayed[i];
+    }
+    cd.num_delayed = kept;
+}
+
+static void write_stats(const char *path)
+{
+    FILE *f = fopen(path, "w");
+    if (!f) { fprintf(stderr, "rig-candrive: cannot write --stats %s\n", path); return; }
+    fprintf(f, "{\"process\":\"candrive\",\"syncs\":%lld,\"rx\":%u,\"tx\":%u,\"enobufs\":%u,\"unknown_frames\":%u,"
+            "\"tpdo_dropped\":%u,\"tpdo_delayed\":%u,\"error_frames_sent\":%u,\"nodes\":[",
+            (long long)cd.syncs, cd.sock.rx_frames, cd.sock.tx_frames, cd.sock.enobufs, cd.unknown_frames,
+            cd.tpdo_dropped, cd.tpdo_delayed, cd.error_frames_sent);
+    for (int i = 0; i < cd.num_nodes; i++) {
+        const node_t *n = &cd.node[i];
+        fprintf(f, "%s{\"node\":%u,\"sync_received\":%u,\"sync_missed\":%u,\"sync_malformed\":%u,"
+                "\"rpdo_received\":%u,\"rpdo_wrong_length\":%u,\"rpdo_out_of_range\":%u,\"rpdo_timeouts\":%u,"
+                "\"sdo_requests\":%u,\"sdo_aborts\":%u,\"sdo_malformed\":%u,\"nmt_malformed\":%u,\"emcy_sent\":%u,"
+                "\"state\":\"%s\"}", i ? "," : "", n->id, n->sync.received, co_sync_consumer_missed(&n->sync),
+                n->sync.malformed, n->rpdo.received, n->rpdo.wrong_length, n->rpdo.out_of_range, n->rpdo.timeouts,
+                n->sdo.requests, n->sdo.aborts, n->sdo.malformed, n->nmt.malformed, n->emcy.sent,
+                n->joint ? co_402_state_name(n->drive.state) : "gauges");
+    }
+    fprintf(f, "]}\n");
+    fclose(f);
+}
+
+int main(int argc, char **argv)
+{
+    static const char *const extra[] = { "--iface=NAME", "--fault=SPEC", "--stats=FILE", NULL };
+    const cli_spec_t spec = {
+        "rig-candrive", "The rig's virtual CiA 402 drives (and strain-gauge amplifier) on a CAN interface.", extra,
+        "  --iface NAME      CAN interface (default can.interface)\n"
+        "  --fault SPEC      inject a fault, KIND@SECONDS[:key=value,...], seconds after the first\n"
+        "                    SYNC (repeatable). KIND: heartbeat-stop (for=S resumes), emcy (code=),\n"
+        "                    fault (to Fault with an EMCY, code=), tpdo-delay (ms=, for=), tpdo-drop\n"
+        "                    (count= SYNCs), bus-off (an error frame CAN_ERR_BUSOFF); node=ID\n"
+        "                    (default the first joint's)\n"
+        "  --stats FILE      write the nodes' counters as JSON at exit\n" };
+    cli_parse(&cd.cli, &spec, argc, argv, &cd.cfg);
+    if (cd.cli.lockstep) {
+        fprintf(stderr, "rig-candrive: --lockstep: the drives run on the SYNCs they receive, in real time\n");
+        return 2;
+    }
+    char err[CONFIG_ERROR_LEN];
+    cd.model = &cd.cfg.model.model;
+    if (can_rig_load(&cd.can, &cd.cfg.model, cd.cli.config_path, cd.cli.sets, (size_t)cd.cli.num_sets, err) ||
+        can_rig_check(&cd.can, cd.cli.config_path, cd.model->actuation,
+                      drive_loop_configured(&cd.cfg.plant.drive_speed), err)) {
+        fprintf(stderr, "rig-candrive: %s\n", err);
+        return 2;
+    }
+    const char *iface = cli_extra(&cd.cli, "--iface");
+    if (!iface) iface = cd.can.interface;
+    for (int j = 0; j < cd.can.num_joints; j++) {
+        drive_loop_init(&cd.loop[j], &cd.cfg.plant.drive_speed);
+        cd.ratio[j] = models_motor_ratio(&cd.cfg.model, j);
+    }
+    cd.num_nodes = cd.can.num_joints + (cd.can.num_gauges > 0);
+    for (int i = 0; i < cd.cli.num_extra; i++) {
+        if (strcmp(cd.cli.extra_name[i], "--fault")) continue;
+        if (cd.num_faults == MAX_FAULTS || parse_fault(cd.cli.extra_value[i], &cd.fault[cd.num_faults])) {
+            fprintf(stderr, "rig-candrive: --fault %s: expected KIND@SECONDS[:node=ID,code=N,ms=N,count=N,for=S] "
+                    "with a KIND of heartbeat-stop, emcy, fault, tpdo-delay, tpdo-drop, bus-off and a node of "
+                    "the rig (at most %d faults)\n", cd.cli.extra_value[i], MAX_FAULTS);
+            return 2;
+        }
+        cd.num_faults++;
+    }
+    cli_catch_signals();
+    if (cd.cli.realtime && tick_request_realtime(80, err, sizeof err))
+        fprintf(stderr, "rig-candrive: --rt: %s\n", err);
+    if (co_socket_open(&cd.sock, iface, err, sizeof err)) { fprintf(stderr, "rig-candrive: %s\n", err); return 1; }
+    cd.sim = sim_create(cd.model, cd.model->x0, cd.cfg.plant.rtol, cd.cfg.plant.atol, err, sizeof err);
+    if (!cd.sim) { fprintf(stderr, "rig-candrive: %s\n", err); return 1; }
+    for (int j = 0; j < cd.can.num_joints; j++) node_init(&cd.node[j], &cd.can, &cd.can.joint[j], cd.cfg.period_us, &cd.tx);
+    if (cd.can.num_gauges) node_init(&cd.node[cd.num_nodes - 1], &cd.can, NULL, cd.cfg.period_us, &cd.tx);
+    sample();
+    fprintf(stderr, "rig-candrive: ready on %s: %d node%s (", iface, cd.num_nodes, cd.num_nodes > 1 ? "s" : "");
+    for (int i = 0; i < cd.num_nodes; i++)
+        fprintf(stderr, "%s%u %s", i ? ", " : "", cd.node[i].id,
+                cd.node[i].joint ? co_402_mode_name(cd.node[i].joint->mode) : "strain gauges");
+    fprintf(stderr, ")\n");
+
+    int rc = 0;
+    int64_t last = tick_monotonic_us();
+    struct pollfd pfd = { .fd = cd.sock.fd, .events = POLLIN };
+    while (!cli_stopping() && rc == 0) {
+        if (co_socket_flush(&cd.sock, &cd.tx) < 0) { snprintf(cd.err, sizeof cd.err, "CAN write: %s", strerror(errno)); rc = -1; break; }
+        struct timespec ts = { 0, 1000000 };   /* the timers (heartbeat, RPDO timeout) need no finer */
+        if (ppoll(&pfd, 1, &ts, NULL) < 0 && errno != EINTR) { snprintf(cd.err, sizeof cd.err, "poll: %s", strerror(errno)); rc = -1; break; }
+        int64_t now = tick_monotonic_us(), dt = now - last;
+        last = now;
+        for (int i = 0; i < cd.num_nodes; i++) node_process(&cd.node[i], dt, &cd.tx);
+        struct can_frame f;
+        int got;
+        while (rc == 0 && (got = co_socket_read(&cd.sock, &f)) == 1) {
+            if (f.can_id & CAN_ERR_FLAG) continue;          /* our own bus-off, or the controller's */
+            bool used = false, sync = false;
+            for (int i = 0; i < cd.num_nodes; i++) used |= node_receive(&cd.node[i], &f, &sync, &cd.tx);
+            if (!used) cd.unknown_frames++;
+            if (sync) {
+                for (int i = 0; i < cd.num_nodes; i++) node_process(&cd.node[i], 0, &cd.tx);   /* the new controlword */
+                rc = on_sync(now);
+            }
+        }
+        if (got < 0) { snprintf(cd.err, sizeof cd.err, "CAN read: %s", strerror(errno)); rc = -1; }
+        run_faults(now);
+        release_delayed(now);
+    }
+    if (rc) fprintf(stderr, "rig-candrive: %s\n", cd.err);
+    const char *stats = cli_extra(&cd.cli, "--stats");
+    if (stats) write_stats(stats);
+    fprintf(stderr, "rig-candrive: %lld SYNCs; %u frames received, %u sent, %u not for any node\n",
+            (long long)cd.syncs, cd.sock.rx_frames, cd.sock.tx_frames, cd.unknown_frames);
+    sim_destroy(cd.sim);
+    co_socket_close(&cd.sock);
+    return rc ? 1 : 0;
+}

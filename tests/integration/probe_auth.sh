@@ -10,8 +10,10 @@ source "$(dirname "$0")/common.bash"
 w=$(workdir probe_auth)
 url=$(bus_url 7728) expert=$(bus_url 7734)
 head -c 32 /dev/urandom > "$w/link.key"; chmod 600 "$w/link.key"
+# (a state timeout of 0.5 s: this is about the link, not timing; a loaded machine stalls the
+# plant for more than the default 50 ms and the controller would rightly fault)
 sets=(--set controller.start_enabled=true --set controller.law=probe --set teleop.script=scenarios/probe-auth.csv
-      --set "link.auth_key=$w/link.key")
+      --set "link.auth_key=$w/link.key" --set controller.state_timeout_us=500000)
 
 "$bin/rig-probeforge" --lcm-url "$url" --count 10000 --rate 2000 > "$w/forge.out" 2>&1 &
 forger=$!

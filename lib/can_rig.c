@@ -9,7 +9,7 @@
 
 #define POS DBL_MIN       /* strictly positive, as in the rig tables */
 #define BIG 1e12
-#define MAX_FIELDS (10 + 6 * CAN_RIG_MAX_JOINTS + 2)
+#define MAX_FIELDS (11 + 6 * CAN_RIG_MAX_JOINTS + 2)
 #define KEY_LEN 64
 
 /* The table depends on the model (a block of keys per joint name, the gauges' only when it has
@@ -41,6 +41,7 @@ static void build_table(const model_t *m, bool gauges)
     field("can.heartbeat_ms", CONFIG_INT, OFF(heartbeat_ms), 0, 1, 65535, "100");
     field("can.heartbeat_timeout_ms", CONFIG_INT, OFF(heartbeat_timeout_ms), 0, 1, 65535, "300");
     field("can.rpdo_timeout_ms", CONFIG_INT, OFF(rpdo_timeout_ms), 0, 0, 65535, "20");
+    field("can.tpdo_timeout_ms", CONFIG_INT, OFF(tpdo_timeout_ms), 0, 1, 600000, "5000");
     for (int j = 0; j < m->nu; j++) {
         char k[KEY_LEN];
 #define JKEY(leaf) (snprintf(k, sizeof k, "can.joint.%s." leaf, m->joint_name[j]), k)
@@ -163,7 +164,7 @@ void can_rig_busload(const can_rig_t *c, int64_t period_us, co_busload_t *b)
 {
     co_busload_init(b, (uint32_t)c->bitrate);
     uint32_t period = (uint32_t)period_us;
-    co_busload_add(b, 0, 1, period);                                 /* SYNC */
+    co_busload_add(b, c->sync_overflow ? 1 : 0, 1, period);          /* SYNC */
     for (int j = 0; j < c->num_joints; j++) {
         co_busload_add(b, can_rig_rpdo_bytes(&c->joint[j]), 1, period);
         co_busload_add(b, 6, 2, period);                             /* 0x6041 + 0x6064; 0x606C + 0x6077 */

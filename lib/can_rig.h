@@ -13,6 +13,8 @@
  *     heartbeat_ms: 100            # the nodes' heartbeat producer period (0x1017)
  *     heartbeat_timeout_ms: 300    # the master's consumer timeout per node (0x1016)
  *     rpdo_timeout_ms: 20          # the drives' RPDO receive timeout (0x1400 sub 5): -> Fault
+ *                                  #   (in lockstep counted in SYNC periods, 0x1006)
+ *     tpdo_timeout_ms: 5000        # lockstep: the wall-time wait for a SYNC's TPDOs -> FAULT_BUS
  *     joint:
  *       R1:                        # one per actuated joint, by the model's joint name
  *         node: 1
@@ -44,6 +46,15 @@
 #define CAN_RIG_MAX_PERMILLE 32000
 #define CAN_RIG_MAX_VELOCITY (1 << 30)
 
+/* Lockstep over CAN (rig-plant --backend can --lockstep): the master writes 1 to this
+ * manufacturer object of rig-candrive (u8; 0 = real time, the default and after reset
+ * communication): the master's SYNC is then the drives' clock. The drive counts its RPDO timeout
+ * in SYNC periods (0x1006) instead of wall time and its missed SYNCs by the SYNC counter (0x1019,
+ * CAN_RIG_SYNC_OVERFLOW) instead of the gaps between them; heartbeats stay in wall time. A real
+ * drive has no such object: its SDO abort refuses lockstep, which a real arm cannot follow. */
+#define CAN_RIG_IDX_LOCKSTEP 0x2100
+#define CAN_RIG_SYNC_OVERFLOW 240       /* 0x1019 in lockstep: SYNCs carry a counter 1..240 */
+
 typedef struct {
     char    name[16];                   /* the model's joint name */
     int64_t node;
@@ -61,7 +72,8 @@ typedef struct {
     int64_t bitrate;
     double  bus_load_limit;
     int64_t boot_timeout_ms, sdo_timeout_ms, transition_timeout_ms;
-    int64_t heartbeat_ms, heartbeat_timeout_ms, rpdo_timeout_ms;
+    int64_t heartbeat_ms, heartbeat_timeout_ms, rpdo_timeout_ms, tpdo_timeout_ms;
+    uint8_t sync_overflow;              /* 0x1019, not a key: the master sets it (lockstep) */
     int     num_joints;                 /* the model's actuated joints (nu) */
     can_rig_joint_t joint[CAN_RIG_MAX_JOINTS];
     int     num_gauges;                 /* the model's strain gauges; 0: no amplifier node */
@@ -86,7 +98,8 @@ int can_rig_check(const can_rig_t *c, const char *path, int8_t model_actuation, 
 int8_t can_rig_command_mode(const can_rig_t *c);
 const char *can_rig_mode_object_name(int8_t co402_mode);   /* "0x6071 target torque", ... */
 
-/* The bus budget at a cycle of PERIOD_US: one SYNC; per joint one RPDO (controlword + target)
+/* The bus budget at a cycle of PERIOD_US: one SYNC (with its counter byte when sync_overflow);
+ * per joint one RPDO (controlword + target)
  * and two TPDOs (statusword + position; velocity + torque); the gauges' TPDOs (four a frame);
  * every node's heartbeat. */
 void     can_rig_busload(const can_rig_t *c, int64_t period_us, co_busload_t *b);

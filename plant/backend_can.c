@@ -10,12 +10,20 @@
  *   -> the command that answers it, through the watchdog -> one RPDO per drive in cycle k
  *   (controlword + target), or, when none came by the end of the cycle, the watchdog's output
  *   for the cycle (the held command, or zero) just before SYNC k+1.
+ * Lockstep (--lockstep): the same cycle paced by the chain instead of the clock. The drives
+ * integrate exactly one SYNC period per SYNC, so the master may take its time:
+ *   SYNC k -> wait for every TPDO of SYNC k (wall timeout can.tpdo_timeout_ms: FAULT_BUS naming
+ *   the node) -> RIG_STATE k -> wait for the command answering it (plant_lockstep_wait, the sim
+ *   backend's wait) -> the RPDOs -> SYNC k+1.
+ * The drives are told by SDO (CAN_RIG_IDX_LOCKSTEP, can_rig.h) to count their RPDO timeout in
+ * SYNC periods and missed SYNCs by the SYNC counter (0x1019), which the master then sends; the
+ * heartbeats stay in wall time on both sides (the consumer's timeout must allow for a slow host).
+ * States carry the drives' time (utime = k * period), as the sim's lockstep states do.
  * Heartbeat loss, EMCY, a drive in Fault, bus-off: FAULT_DRIVE / FAULT_BUS with the node and
  * the reason in RIG_STATE, zero targets from the next RPDO on (within 2 cycles) and the drives
  * disabled, latched until the operator's reset, which asks the drives for a fault reset and
- * re-enables them. Lockstep is not possible: the drives run in real time on the SYNC. Frames
- * that are malformed or not for the master are counted and ignored. Nothing in the tick loop
- * allocates or prints. */
+ * re-enables them. Frames that are malformed or not for the master are counted and ignored.
+ * Nothing in the tick loop allocates or prints. */
 #include <errno.h>
 #include <math.h>
 #include <poll.h>
@@ -87,6 +95,8 @@ static struct {
     uint32_t resets_seen;
     uint32_t unknown, bus_off_frames, emcys;
     uint32_t held_cycles;         /* cycles whose RPDO did not carry the answer to their state */
+    uint32_t tpdo_timeouts;       /* lockstep: SYNCs whose TPDOs did not all come in time */
+    int64_t  hb_clock_us;         /* when the heartbeat consumer was last advanced (monotonic) */
     char fault_reason[MSG_REASON_LEN];
     int32_t fault_node;
 } cb;
@@ -132,11 +142,21 @@ static void dispatch(plant_t *p, const struct can_frame *f)
     if (!used) cb.unknown++;
 }
 
+/* The heartbeat consumer runs on the wall clock in both modes, advanced before frames are read
+ * (a heartbeat read now resets the silence measured up to now). */
+static void advance_heartbeats(void)
+{
+    int64_t now = tick_monotonic_us();
+    if (cb.hb_clock_us) co_hb_consumer_process(&cb.hb, now - cb.hb_clock_us);
+    cb.hb_clock_us = now;
+}
+
 /* Reads every frame waiting; -1 on a socket error. */
 static int read_frames(plant_t *p)
 {
     struct can_frame f;
     int got;
+    advance_heartbeats();
     while ((got = co_socket_read(&cb.sock, &f)) == 1) dispatch(p, &f);
     if (got < 0) snprintf(p->err, sizeof p->err, "CAN %s: read: %s", cb.sock.ifname, strerror(errno));
     return got;
@@ -223,6 +243,10 @@ static void common_writes(int i, int64_t period_us)
     w[(*n)++] = (co_sdo_write_t){ CO_IDX_HB_PRODUCER, 0, 2, (uint32_t)cb.can.heartbeat_ms };
     w[(*n)++] = (co_sdo_write_t){ CO_IDX_SYNC_COB_ID, 0, 4, CO_COB_SYNC };
     w[(*n)++] = (co_sdo_write_t){ CO_IDX_SYNC_PERIOD, 0, 4, (uint32_t)period_us };
+    if (cb.can.sync_overflow) {   /* lockstep: the SYNC counter, then the drives' SYNC clock */
+        w[(*n)++] = (co_sdo_write_t){ CO_IDX_SYNC_OVERFLOW, 0, 1, cb.can.sync_overflow };
+        w[(*n)++] = (co_sdo_write_t){ CAN_RIG_IDX_LOCKSTEP, 0, 1, 1 };
+    }
 }
 
 /* Runs the start-up's waits: STEP(p) returns > 0 while waiting, 0 when done, < 0 failed (p->err). */
@@ -251,19 +275,31 @@ static int step_sdo(plant_t *p, int64_t dt_us)
     int busy = 0;
     for (int i = 0; i < cb.num_nodes; i++) {
         co_sdo_status_t s = co_sdo_client_process(&cb.sdo[i], dt_us, &cb.tx);
-        if (s == CO_SDO_FAILED) { snprintf(p->err, sizeof p->err, "configuration: %s", cb.sdo[i].error); return -1; }
+        if (s == CO_SDO_FAILED) {
+            snprintf(p->err, sizeof p->err, "configuration: %s%s", cb.sdo[i].error,
+                     strstr(cb.sdo[i].error, "0x2100") ? " (--lockstep needs rig-candrive's lockstep object "
+                     "0x2100: a real drive runs in real time)" : "");
+            return -1;
+        }
         busy += s == CO_SDO_BUSY;
     }
     return busy;
 }
 
-static int64_t enable_due_us;
+static int64_t enable_due_us, enable_waited_us;
+static bool all_tpdos_in(void);
+static void send_sync(void);
 
-/* One cycle of the CiA 402 walk at the tick's period: controlwords and zero targets, SYNC. */
+/* One cycle of the CiA 402 walk at the tick's period: controlwords and zero targets, SYNC. In
+ * lockstep also no faster than the drives answer (a SYNC's TPDOs before the next SYNC, up to
+ * can.tpdo_timeout_ms), so that no TPDO of the walk comes after the run's first SYNC. */
 static int step_enable(plant_t *p, int64_t dt_us)
 {
     enable_due_us -= dt_us;
     if (enable_due_us > 0) return 1;
+    if (p->cli.lockstep && !all_tpdos_in() && (enable_waited_us += dt_us) < cb.can.tpdo_timeout_ms * 1000) return 1;
+    enable_waited_us = 0;
+    if (enable_due_us < 0) enable_due_us = 0;
     enable_due_us += p->cfg.period_us;
     int busy = 0;
     for (int j = 0; j < cb.can.num_joints; j++) {
@@ -274,11 +310,14 @@ static int step_enable(plant_t *p, int64_t dt_us)
             return -1;
         }
         busy += ax->cia.status != CO_402_MASTER_DONE;
+    }
+    if (!busy) return 0;       /* every drive said Operation enabled: the run's first SYNC is next */
+    for (int j = 0; j < cb.can.num_joints; j++) {
         struct can_frame f;
-        co_pdo_encode(&ax->rpdo, &f);
+        co_pdo_encode(&cb.axis[j].rpdo, &f);
         co_txq_push(&cb.tx, f.can_id, f.len, f.data);
     }
-    co_sync_producer_send(&cb.sync, &cb.tx);
+    send_sync();
     return busy;
 }
 
@@ -294,15 +333,20 @@ static int can_open(plant_t *p)
     }
     const char *iface = cli_extra(&p->cli, "--iface");
     if (!iface) iface = cb.can.interface;
+    if (p->cli.lockstep) cb.can.sync_overflow = CAN_RIG_SYNC_OVERFLOW;
 
     /* the budget first: nothing goes on a bus that cannot carry the cycle */
     can_rig_busload(&cb.can, p->cfg.period_us, &cb.load);
+    double cycle_s = (double)p->cfg.period_us * 1e-6;
     fprintf(stderr, "rig-plant: CAN %s at %lld kbit/s, cycle %lld us: bus load %.2f %% worst case, %.2f %% nominal, "
-            "%.1f frames/s (SYNC, %d RPDO, %d TPDO, %d heartbeats every %lld ms); limit %.0f %%\n", iface,
+            "%.1f frames/s (SYNC%s, %d RPDO, %d TPDO, %d heartbeats every %lld ms); per cycle %.2f frames, %.1f bits "
+            "worst case, %.1f nominal; limit %.0f %%%s\n", iface,
             (long long)cb.can.bitrate / 1000, (long long)p->cfg.period_us, 100 * co_busload_worst(&cb.load),
-            100 * co_busload_nominal(&cb.load), cb.load.frames_per_s, cb.can.num_joints,
-            2 * cb.can.num_joints + (cb.can.num_gauges + 3) / 4, can_rig_num_nodes(&cb.can),
-            (long long)cb.can.heartbeat_ms, 100 * cb.can.bus_load_limit);
+            100 * co_busload_nominal(&cb.load), cb.load.frames_per_s, cb.can.sync_overflow ? " with counter" : "",
+            cb.can.num_joints, 2 * cb.can.num_joints + (cb.can.num_gauges + 3) / 4, can_rig_num_nodes(&cb.can),
+            (long long)cb.can.heartbeat_ms, cb.load.frames_per_s * cycle_s, cb.load.bits_per_s_worst * cycle_s,
+            cb.load.bits_per_s_nominal * cycle_s, 100 * cb.can.bus_load_limit,
+            p->cli.lockstep ? "; lockstep: a cycle per SYNC, as fast as the chain answers" : "");
     if (co_busload_check(&cb.load, cb.can.bus_load_limit, err, sizeof err)) {
         snprintf(p->err, sizeof p->err, "%s: %s (can.bus_load_limit)", p->cli.config_path, err);
         return 2;
@@ -341,7 +385,7 @@ static int can_open(plant_t *p)
     }
     co_emcy_consumer_init(&cb.emcy);
     co_hb_consumer_init(&cb.hb);
-    co_sync_producer_init(&cb.sync, 0, 0);             /* one per tick, sent by hand */
+    co_sync_producer_init(&cb.sync, 0, cb.can.sync_overflow);   /* one per tick, sent by hand */
 
     /* NMT: every node boots again */
     co_nmt_master_init(&cb.nmt);
@@ -357,6 +401,7 @@ static int can_open(plant_t *p)
     if (run_step(p, step_sdo)) return 1;
     /* heartbeats watched from here on; operational */
     for (int i = 0; i < cb.num_nodes; i++) co_hb_consumer_set(&cb.hb, (unsigned)i, cb.node[i], (uint16_t)cb.can.heartbeat_timeout_ms);
+    cb.hb_clock_us = tick_monotonic_us();
     co_nmt_master_command(&cb.nmt, CO_NMT_START, 0, &cb.tx);
     for (int i = 0; i < cb.num_nodes; i++)
         co_nmt_master_wait_state(&cb.nmt, cb.node[i], CO_NMT_OPERATIONAL, cb.can.boot_timeout_ms * 1000, "start");
@@ -450,7 +495,7 @@ static void check_faults(plant_t *p)
         cb.fault_reason[0] = 0;
         for (int j = 0; j < cb.can.num_joints; j++) co_402_master_want(&cb.axis[j].cia, CO_402_WANT_ENABLED, true);
     }
-    co_hb_consumer_process(&cb.hb, p->cfg.period_us);
+    advance_heartbeats();
     for (int i = 0; i < cb.num_nodes; i++) {
         const co_hb_slot_t *s = co_hb_consumer_slot(&cb.hb, cb.node[i]);
         if (s && s->state == CO_HB_LATE) {
@@ -516,6 +561,57 @@ static int can_run(plant_t *p)
     return 0;
 }
 
+/* Lockstep: reads the CAN frames that woke plant_lockstep_wait. */
+static int on_can_readable(plant_t *p) { return read_frames(p) < 0 ? -1 : 0; }
+
+/* Lockstep: waits for every TPDO of the SYNC just sent, up to can.tpdo_timeout_ms; with FAULT,
+ * a timeout is FAULT_BUS naming the first node missing (the state then says what came). */
+static int wait_tpdos(plant_t *p, bool fault)
+{
+    int64_t deadline = tick_monotonic_us() + cb.can.tpdo_timeout_ms * 1000;
+    for (int64_t left; !all_tpdos_in() && (left = deadline - tick_monotonic_us()) > 0 && !cli_stopping();)
+        if (wait_bus(p, left, false)) return -1;
+    for (int i = 0; fault && i < cb.num_expected && !cli_stopping(); i++) {
+        const expected_t *e = &cb.expected[i];
+        if (e->pdo->received != e->received_at_sync) continue;
+        char why[MSG_REASON_LEN];
+        snprintf(why, sizeof why, "node %u: TPDO 0x%03X of SYNC %lld not received within %lld ms (lockstep)",
+                 (unsigned)e->node, (unsigned)(e->pdo->cob_id & CAN_SFF_MASK), (long long)p->k,
+                 (long long)cb.can.tpdo_timeout_ms);
+        raise_fault(p, RIG_STATE_T_FAULT_BUS, e->node, why);
+        cb.tpdo_timeouts++;
+        break;
+    }
+    return 0;
+}
+
+static int can_run_lockstep(plant_t *p)
+{
+    p->start_mono_us = tick_monotonic_us();
+    p->wall0_us = 0;                                    /* the drives' time, as the sim's lockstep */
+    if (wait_tpdos(p, false)) return -1;                /* the CiA 402 walk's last SYNC */
+    for (;;) {
+        send_sync();
+        if (flush(p) || wait_tpdos(p, true)) return -1;
+        if (cli_stopping()) break;
+        check_faults(p);                                /* what the TPDOs said is in state k */
+        publish_state(p);
+        int rc = plant_lockstep_wait(p, cb.sock.fd, on_can_readable);
+        if (rc < 0) return -1;
+        if (rc == 0) break;
+        if (read_frames(p) < 0) return -1;
+        check_faults(p);                                /* and what came while the chain answered */
+        send_rpdos(p);
+        if (flush(p)) return -1;
+        if (plant_done(p)) break;
+        p->k++;
+    }
+    for (int j = 0; j < cb.can.num_joints; j++) co_402_master_want(&cb.axis[j].cia, CO_402_WANT_DISABLED, false);
+    return 0;
+}
+
+static int can_run_any(plant_t *p) { return p->cli.lockstep ? can_run_lockstep(p) : can_run(p); }
+
 static void can_stats(const plant_t *p, FILE *f)
 {
     uint32_t wrong = 0, range = 0, late = 0;
@@ -527,10 +623,10 @@ static void can_stats(const plant_t *p, FILE *f)
     fprintf(f, ",\"syncs\":%u,\"bus_load_worst\":%.6f,\"bus_load_nominal\":%.6f,\"frames_per_s\":%.3f,"
             "\"tpdo_late\":%u,\"tpdo_wrong_length\":%u,\"tpdo_out_of_range\":%u,\"emcy_malformed\":%u,"
             "\"nmt_malformed\":%u,\"not_for_master\":%u,\"emcys\":%u,\"bus_off_frames\":%u,\"enobufs\":%u,"
-            "\"rx\":%u,\"tx\":%u,\"held_cycles\":%u,\"fault_reason\":\"%s\"", cb.sync.sent, co_busload_worst(&cb.load),
+            "\"rx\":%u,\"tx\":%u,\"held_cycles\":%u,\"tpdo_timeouts\":%u,\"lockstep\":%s,\"fault_reason\":\"%s\"", cb.sync.sent, co_busload_worst(&cb.load),
             co_busload_nominal(&cb.load), cb.load.frames_per_s, late, wrong, range, cb.emcy.malformed,
             cb.nmt.malformed, cb.unknown, cb.emcys, cb.bus_off_frames, cb.sock.enobufs, cb.sock.rx_frames,
-            cb.sock.tx_frames, cb.held_cycles, cb.fault_reason);
+            cb.sock.tx_frames, cb.held_cycles, cb.tpdo_timeouts, p->cli.lockstep ? "true" : "false", cb.fault_reason);
 }
 
 static void can_close(plant_t *p)
@@ -559,4 +655,4 @@ static void can_close(plant_t *p)
     }
 }
 
-const plant_backend_t plant_backend_can = { "can", can_open, can_run, can_stats, can_close };
+const plant_backend_t plant_backend_can = { "can", can_open, can_run_any, can_stats, can_close };

@@ -3,8 +3,9 @@
  * from the scenario's profile (plant.scenario) plus RIG_FORCE, each taking effect at its utime.
  *   real time: ticks paced by clock_nanosleep; a command switches the held input at the moment
  *              it arrives (the zero-order hold is piecewise within a tick);
- *   lockstep:  state k is published, the plant waits for the command computed from it, then
- *              integrates one tick: deterministic and faster than real time. */
+ *   lockstep:  state k is published, the plant waits for the command computed from it
+ *              (plant_lockstep_wait, shared with the CAN backend), then integrates one tick:
+ *              deterministic and faster than real time. */
 #include <math.h>
 #include <stdio.h>
 #include <string.h>
@@ -130,18 +131,15 @@ static void publish(plant_t *p)
     plant_publish(p);
 }
 
-/* Offers the pending command; returns true if accepted. In real time the input switches at the
- * arrival time, so the tick is integrated piecewise. */
-static bool take_command(plant_t *p, int64_t tick_us, bool realtime)
+/* Real time: offers the pending command; if accepted, the input switches at its arrival time,
+ * so the tick is integrated piecewise. */
+static void take_command(plant_t *p, int64_t tick_us)
 {
-    if (!plant_offer_command(p)) return false;
-    if (realtime) {
-        int64_t at = p->arrival_mono_us - p->start_mono_us;
-        if (at > tick_us + p->cfg.period_us) at = tick_us + p->cfg.period_us;
-        if (advance(p, at)) return false;
-    }
+    if (!plant_offer_command(p)) return;
+    int64_t at = p->arrival_mono_us - p->start_mono_us;
+    if (at > tick_us + p->cfg.period_us) at = tick_us + p->cfg.period_us;
+    if (advance(p, at)) return;
     decide_input(p, tick_us);
-    return true;
 }
 
 static int run_realtime(plant_t *p)
@@ -156,7 +154,7 @@ static int run_realtime(plant_t *p)
         int64_t tick_us = plant_tick_us(p, p->k);
         for (int64_t left; (left = tick_deadline_us(&tick) - tick_monotonic_us()) > 0 && !cli_stopping();) {
             if (bus_handle(p->lcm, left) < 0) { snprintf(p->err, sizeof p->err, "LCM receive failed"); return -1; }
-            if (p->pending) take_command(p, tick_us, true);
+            if (p->pending) take_command(p, tick_us);
         }
         timing_add(&p->lateness, tick_wait(&tick, &p->missed));
         int64_t next = tick.count - 1;   /* skips ticks the process slept through */
@@ -180,18 +178,9 @@ static int run_lockstep(plant_t *p)
         publish(p);
     }
     while (!plant_done(p)) {
-        bool answered = false;
-        while (!answered && !cli_stopping()) {
-            int rc = bus_handle(p->lcm, p->cfg.plant.lockstep_resend_us);
-            if (rc < 0) { snprintf(p->err, sizeof p->err, "LCM receive failed"); return -1; }
-            if (rc == 0) {   /* lost or not yet listening: say state k again */
-                lcm_publish(p->lcm, p->ch_state, p->buf, p->buf_len);
-                continue;
-            }
-            if (p->pending && take_command(p, plant_tick_us(p, p->k), false))
-                answered = p->wd.command.state_seq == p->k;
-        }
-        if (!answered) break;
+        int rc = plant_lockstep_wait(p, -1, NULL);
+        if (rc <= 0) return rc;
+        decide_input(p, plant_tick_us(p, p->k));
         if (advance(p, plant_tick_us(p, p->k + 1))) return -1;
         p->k++;
         update_forces(p, plant_tick_us(p, p->k));

@@ -1,7 +1,8 @@
 /* rig-plant: the clock of the rig. Ticks at the rig's period, publishes RIG_STATE every tick,
  * and applies the RIG_COMMAND that answers it through the watchdog to the actuators of its
  * backend (plant.h): the simulated model (--backend sim, the default; real time or lockstep),
- * or CiA 402 drives on a CAN interface (--backend can [--iface NAME]; the SYNC is the tick). */
+ * or CiA 402 drives on a CAN interface (--backend can [--iface NAME]; the SYNC is the tick; in
+ * lockstep the virtual drives of rig-candrive follow the SYNC, a cycle per SYNC). */
 #include <errno.h>
 #include <stdio.h>
 #include <string.h>
@@ -30,7 +31,7 @@ int main(int argc, char **argv)
     const cli_spec_t spec = { "rig-plant", "Runs the rig's actuators (simulated, or CiA 402 drives on CAN) and "
                               "publishes RIG_STATE each tick.", extra,
                               "  --backend NAME    sim (default): the rig's model; can: CiA 402 drives on CAN\n"
-                              "                    (the rig file's can: section; real time only)\n"
+                              "                    (the rig file's can: section; --lockstep: rig-candrive only)\n"
                               "  --iface NAME      can: the CAN interface (default can.interface)\n"
                               "  --stats FILE      write timing statistics as JSON at exit\n"
                               "  --open-loop       sim: actuators follow the scenario's joint columns; no controller\n"
@@ -43,10 +44,7 @@ int main(int argc, char **argv)
     else if (!strcmp(backend, "can")) p.backend = &plant_backend_can;
     else { fprintf(stderr, "rig-plant: --backend %s: expected sim or can\n", backend); return 2; }
     if (p.backend == &plant_backend_can) {
-        const char *sim_only = p.cli.lockstep ? "--lockstep: lockstep is not possible over CAN (the SYNC is the "
-                                                "clock and the drives run in real time): the CAN backend runs in "
-                                                "real time only"
-                             : cli_extra(&p.cli, "--open-loop") ? "--open-loop: the sim backend's (no scenario "
+        const char *sim_only = cli_extra(&p.cli, "--open-loop") ? "--open-loop: the sim backend's (no scenario "
                                                                   "drives real actuators)"
                              : NULL;
         if (sim_only) { fprintf(stderr, "rig-plant: --backend can: %s\n", sim_only); return 2; }

@@ -1,4 +1,6 @@
 #include "plant.h"
+#include <errno.h>
+#include <poll.h>
 #include <string.h>
 #include "rig_operator_t.h"
 #include "tick.h"
@@ -67,6 +69,44 @@ bool plant_offer_command(plant_t *p)
     if (p->k - seq < PLANT_LATENCY_RING)
         timing_add(&p->command_latency, p->arrival_mono_us - p->published_mono_us[seq % PLANT_LATENCY_RING]);
     return true;
+}
+
+/* Waits up to TIMEOUT_US for LCM or EXTRA_FD; handles what came. 1 something came, 0 timed out. */
+static int wait_either(plant_t *p, int64_t timeout_us, int extra_fd, int (*on_extra)(plant_t *p))
+{
+    if (extra_fd < 0) {
+        int rc = bus_handle(p->lcm, timeout_us);
+        if (rc < 0) snprintf(p->err, sizeof p->err, "LCM receive failed");
+        return rc;
+    }
+    struct pollfd pfd[2] = { { .fd = lcm_get_fileno(p->lcm), .events = POLLIN }, { .fd = extra_fd, .events = POLLIN } };
+    struct timespec ts = { timeout_us / 1000000, (timeout_us % 1000000) * 1000 };
+    int n = ppoll(pfd, 2, &ts, NULL);
+    if (n < 0 && errno != EINTR) { snprintf(p->err, sizeof p->err, "poll: %s", strerror(errno)); return -1; }
+    if (n <= 0) return 0;
+    if ((pfd[1].revents & POLLIN) && on_extra(p)) return -1;
+    if ((pfd[0].revents & POLLIN) && lcm_handle(p->lcm)) { snprintf(p->err, sizeof p->err, "LCM receive failed"); return -1; }
+    return 1;
+}
+
+int plant_lockstep_wait(plant_t *p, int extra_fd, int (*on_extra)(plant_t *p))
+{
+    int64_t quiet_since = tick_monotonic_us();
+    while (!cli_stopping()) {
+        int64_t left = quiet_since + p->cfg.plant.lockstep_resend_us - tick_monotonic_us();
+        int rc = left > 0 ? wait_either(p, left, extra_fd, on_extra) : 0;
+        if (rc < 0) return -1;
+        if (rc == 0) {   /* lost, or not yet listening: say state k again */
+            lcm_publish(p->lcm, p->ch_state, p->buf, p->buf_len);
+            quiet_since = tick_monotonic_us();
+            continue;
+        }
+        if (p->pending) {
+            quiet_since = tick_monotonic_us();
+            if (plant_offer_command(p) && p->wd.command.state_seq == p->k) return 1;
+        }
+    }
+    return 0;
 }
 
 bool plant_done(const plant_t *p)

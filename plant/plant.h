@@ -3,7 +3,8 @@
  * reset, the state published each tick (with its digest and, in lockstep, its record), and the
  * timing statistics. A backend owns the actuators and the measurement:
  *   sim (backend_sim.c): the rig's model integrated with CVODE, real time or lockstep;
- *   can (backend_can.c): CiA 402 drives on SocketCAN, the SYNC is the tick, real time only.
+ *   can (backend_can.c): CiA 402 drives on SocketCAN, the SYNC is the tick, real time or
+ *                        lockstep (the drives integrate one SYNC period per SYNC).
  * The contract (RIG_STATE / RIG_COMMAND, the watchdog) is the same for both. */
 #ifndef HILRIG_PLANT_H
 #define HILRIG_PLANT_H
@@ -80,6 +81,12 @@ static inline int64_t plant_tick_us(const plant_t *p, int64_t seq) { return seq 
 void plant_publish(plant_t *p);
 /* Offers the pending command to the watchdog (and times it); true if accepted. */
 bool plant_offer_command(plant_t *p);
+/* Lockstep, both backends: waits for the command that answers state p->k (the one piece of code
+ * for that wait), saying the state again after each plant.lockstep_resend_us of silence. With
+ * EXTRA_FD >= 0 it also wakes when that descriptor is readable and calls ON_EXTRA(p), which
+ * returns 0 or -1 (failed, reason in p->err). Returns 1 when the answer was accepted, 0 when
+ * stopped by a signal, -1 on a failure (p->err). */
+int  plant_lockstep_wait(plant_t *p, int extra_fd, int (*on_extra)(plant_t *p));
 /* The run's end: a signal, or plant.duration_s of ticks. */
 bool plant_done(const plant_t *p);
 

@@ -12,15 +12,24 @@
  * a command acts from t_k rather than from its arrival (~0.1-0.5 ms later) as in the sim's
  * real time; up to the drives' integer units a CAN step equals a lockstep sim step.
  *
+ * Nothing here runs on the wall clock but the heartbeats and, in real time, the RPDO timeout and
+ * the SYNC gap check: so when the master says lockstep (CAN_RIG_IDX_LOCKSTEP, by SDO) the
+ * drives wait for the SYNC as long as it takes, count their RPDO timeout in SYNC periods and
+ * their missed SYNCs by the SYNC counter, and a CAN step equals a lockstep sim step.
+ *
  * The drives answer SDO, follow NMT, send heartbeats, gate their output by the CiA 402 state
  * machine (not Operation enabled: zero input), fault on an RPDO timeout (EMCY 0x8250), and
- * inject faults on request (--fault, see --help). Nothing in the SYNC path allocates or prints. */
+ * inject faults on request (--fault, --fault-input, see --help), on the drives' clock (SYNCs
+ * times the period) so that in lockstep a fault lands on the same cycle in every run. Nothing
+ * in the SYNC path allocates or prints. */
 #include <errno.h>
+#include <fcntl.h>
 #include <math.h>
 #include <poll.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <unistd.h>
 #include <linux/can/error.h>
 #include "can_rig.h"
 #include "canopen/co_socket.h"
@@ -31,20 +40,22 @@
 #include "tick.h"
 
 #define MAX_NODES (CAN_RIG_MAX_JOINTS + 1)
-#define MAX_FAULTS 16
+#define MAX_FAULTS 32
 #define DELAY_QUEUE 256
 
-typedef enum { F_HEARTBEAT_STOP, F_EMCY, F_FAULT, F_TPDO_DELAY, F_TPDO_DROP, F_BUS_OFF } fault_kind_t;
-static const char *const fault_names[] = { "heartbeat-stop", "emcy", "fault", "tpdo-delay", "tpdo-drop", "bus-off" };
+typedef enum { F_HEARTBEAT_STOP, F_HEARTBEAT_START, F_EMCY, F_FAULT, F_TPDO_DELAY, F_TPDO_DROP, F_BUS_OFF } fault_kind_t;
+static const char *const fault_names[] = { "heartbeat-stop", "heartbeat-start", "emcy", "fault", "tpdo-delay",
+                                           "tpdo-drop", "bus-off" };
 
 typedef struct {
     fault_kind_t kind;
-    int64_t at_us, for_us;      /* since the first SYNC; for: 0 = for ever (heartbeat, delay) */
+    int64_t at_us, for_us;      /* drives' clock since the first SYNC; for: 0 = for ever (heartbeat, delay) */
     int node;                   /* index into nodes */
     uint16_t code;
     int64_t delay_us;
     int count;
     bool started, ended;
+    int64_t started_sync;       /* the SYNC (counted from 0) after which it started */
 } fault_t;
 
 typedef struct { int64_t release_us; struct can_frame frame; } delayed_t;
@@ -63,7 +74,10 @@ static struct {
     double ratio[CAN_RIG_MAX_JOINTS];
     double u[MODEL_MAX_U], f[MODEL_MAX_F];
     bool synced;
-    int64_t first_sync_us, syncs;
+    int64_t syncs;
+    int fault_input;            /* --fault-input: a FIFO of fault specs, -1 none */
+    char input[256];
+    size_t input_len;
     fault_t fault[MAX_FAULTS];
     int num_faults;
     int64_t delay_us[MAX_NODES];
@@ -94,7 +108,7 @@ static int parse_fault(const char *spec, fault_t *f)
     for (int i = 0; i < (int)(sizeof fault_names / sizeof fault_names[0]); i++)
         if (!strcmp(kind, fault_names[i])) k = i;
     if (k < 0) return -1;
-    *f = (fault_t){ .kind = (fault_kind_t)k, .node = cd.num_nodes ? 0 : -1, .count = 1,
+    *f = (fault_t){ .kind = (fault_kind_t)k, .node = cd.num_nodes ? 0 : -1, .count = 1, .started_sync = -1,
                     .code = k == F_FAULT ? 0x2310 : 0x5000 };   /* over-current; device hardware */
     char *end;
     double t = strtod(at + 1, &end);
@@ -127,17 +141,22 @@ static void send_bus_off(void)
     if (co_socket_write(&cd.sock, &f) == 1) cd.error_frames_sent++;
 }
 
-static void run_faults(int64_t now_us)
+/* The drives' clock: SYNC periods since the first SYNC (wall time while no SYNC is missed). */
+static int64_t drive_clock_us(void) { return cd.syncs > 0 ? (cd.syncs - 1) * cd.cfg.period_us : 0; }
+
+static void run_faults(void)
 {
     if (!cd.synced) return;
-    int64_t t = now_us - cd.first_sync_us;
+    int64_t t = drive_clock_us();
     for (int i = 0; i < cd.num_faults; i++) {
         fault_t *f = &cd.fault[i];
         node_t *n = f->node >= 0 ? &cd.node[f->node] : NULL;
         if (!f->started && t >= f->at_us) {
             f->started = true;
+            f->started_sync = cd.syncs - 1;
             switch (f->kind) {
             case F_HEARTBEAT_STOP: if (n) n->hb.muted = true; break;
+            case F_HEARTBEAT_START: if (n) n->hb.muted = false; break;
             case F_EMCY:           if (n) co_emcy_producer_send(&n->emcy, f->code, NULL, &cd.tx); break;
             case F_FAULT:          if (n) node_fault(n, f->code, &cd.tx); break;
             case F_TPDO_DELAY:     cd.delay_us[f->node] = f->delay_us; break;
@@ -231,7 +250,6 @@ static int on_sync(int64_t now_us)
         if (sim_advance(cd.sim, t_end, cd.u, cd.f, cd.err, sizeof cd.err)) return -1;
     } else {
         cd.synced = true;
-        cd.first_sync_us = now_us;
     }
     cd.syncs++;
     sample();
@@ -250,6 +268,36 @@ static void release_delayed(int64_t now_us)
     cd.num_delayed = kept;
 }
 
+/* --fault-input: complete lines of fault specs, their time counted from now on the drives' clock.
+ * Test equipment, not the SYNC path: a bad line is reported and skipped. */
+static void read_fault_input(void)
+{
+    ssize_t got = read(cd.fault_input, cd.input + cd.input_len, sizeof cd.input - 1 - cd.input_len);
+    if (got == 0 || (got < 0 && errno != EAGAIN && errno != EINTR)) {   /* the writer is gone */
+        close(cd.fault_input);
+        cd.fault_input = -1;
+        return;
+    }
+    if (got < 0) return;
+    cd.input_len += (size_t)got;
+    cd.input[cd.input_len] = 0;
+    char *line = cd.input, *nl;
+    while ((nl = strchr(line, '\n'))) {
+        *nl = 0;
+        if (*line && cd.num_faults < MAX_FAULTS && !parse_fault(line, &cd.fault[cd.num_faults])) {
+            cd.fault[cd.num_faults].at_us += drive_clock_us();
+            cd.num_faults++;
+        } else if (*line) {
+            fprintf(stderr, "rig-candrive: --fault-input: %s: not a fault spec (or more than %d faults), ignored\n",
+                    line, MAX_FAULTS);
+        }
+        line = nl + 1;
+    }
+    cd.input_len = strlen(line);
+    memmove(cd.input, line, cd.input_len + 1);
+    if (cd.input_len == sizeof cd.input - 1) cd.input_len = 0;           /* a line too long: dropped */
+}
+
 static void write_stats(const char *path)
 {
     FILE *f = fopen(path, "w");
@@ -260,33 +308,43 @@ static void write_stats(const char *path)
             cd.tpdo_dropped, cd.tpdo_delayed, cd.error_frames_sent);
     for (int i = 0; i < cd.num_nodes; i++) {
         const node_t *n = &cd.node[i];
-        fprintf(f, "%s{\"node\":%u,\"sync_received\":%u,\"sync_missed\":%u,\"sync_malformed\":%u,"
+        fprintf(f, "%s{\"node\":%u,\"sync_received\":%u,\"sync_missed\":%u,\"sync_counter_missed\":%u,"
+                "\"lockstep\":%u,\"sync_malformed\":%u,"
                 "\"rpdo_received\":%u,\"rpdo_wrong_length\":%u,\"rpdo_out_of_range\":%u,\"rpdo_timeouts\":%u,"
                 "\"sdo_requests\":%u,\"sdo_aborts\":%u,\"sdo_malformed\":%u,\"nmt_malformed\":%u,\"emcy_sent\":%u,"
-                "\"state\":\"%s\"}", i ? "," : "", n->id, n->sync.received, co_sync_consumer_missed(&n->sync),
-                n->sync.malformed, n->rpdo.received, n->rpdo.wrong_length, n->rpdo.out_of_range, n->rpdo.timeouts,
+                "\"state\":\"%s\"}", i ? "," : "", n->id, n->sync.received, node_sync_missed(n),
+                n->sync_counter_missed, n->lockstep, n->sync.malformed, n->rpdo.received, n->rpdo.wrong_length, n->rpdo.out_of_range, n->rpdo.timeouts,
                 n->sdo.requests, n->sdo.aborts, n->sdo.malformed, n->nmt.malformed, n->emcy.sent,
                 n->joint ? co_402_state_name(n->drive.state) : "gauges");
     }
+    fprintf(f, "],\"faults\":[");
+    for (int i = 0; i < cd.num_faults; i++)
+        fprintf(f, "%s{\"kind\":\"%s\",\"node\":%u,\"started_sync\":%lld}", i ? "," : "", fault_names[cd.fault[i].kind],
+                cd.fault[i].node >= 0 ? cd.node[cd.fault[i].node].id : 0, (long long)cd.fault[i].started_sync);
     fprintf(f, "]}\n");
     fclose(f);
 }
 
 int main(int argc, char **argv)
 {
-    static const char *const extra[] = { "--iface=NAME", "--fault=SPEC", "--stats=FILE", NULL };
+    static const char *const extra[] = { "--iface=NAME", "--fault=SPEC", "--fault-input=FILE", "--stats=FILE", NULL };
     const cli_spec_t spec = {
         "rig-candrive", "The rig's virtual CiA 402 drives (and strain-gauge amplifier) on a CAN interface.", extra,
         "  --iface NAME      CAN interface (default can.interface)\n"
-        "  --fault SPEC      inject a fault, KIND@SECONDS[:key=value,...], seconds after the first\n"
-        "                    SYNC (repeatable). KIND: heartbeat-stop (for=S resumes), emcy (code=),\n"
-        "                    fault (to Fault with an EMCY, code=), tpdo-delay (ms=, for=), tpdo-drop\n"
-        "                    (count= SYNCs), bus-off (an error frame CAN_ERR_BUSOFF); node=ID\n"
-        "                    (default the first joint's)\n"
+        "  --fault SPEC      inject a fault, KIND@SECONDS[:key=value,...], SECONDS after the first\n"
+        "                    SYNC on the drives' clock (SYNCs x period: wall time while no SYNC is\n"
+        "                    missed, the rig's time in lockstep); repeatable. KIND: heartbeat-stop\n"
+        "                    (for=S resumes), heartbeat-start, emcy (code=), fault (to Fault with\n"
+        "                    an EMCY, code=), tpdo-delay (ms= of wall time, for=), tpdo-drop (count=\n"
+        "                    SYNCs), bus-off (an error frame CAN_ERR_BUSOFF); node=ID (default the\n"
+        "                    first joint's)\n"
+        "  --fault-input FILE  more SPECs, one a line, from FILE (a FIFO) while running; their\n"
+        "                    SECONDS count from when the line is read (an operator's script)\n"
         "  --stats FILE      write the nodes' counters as JSON at exit\n" };
     cli_parse(&cd.cli, &spec, argc, argv, &cd.cfg);
     if (cd.cli.lockstep) {
-        fprintf(stderr, "rig-candrive: --lockstep: the drives run on the SYNCs they receive, in real time\n");
+        fprintf(stderr, "rig-candrive: --lockstep: the drives follow the master's SYNC; rig-plant --backend can "
+                "--lockstep tells them so by SDO (0x%04X)\n", CAN_RIG_IDX_LOCKSTEP);
         return 2;
     }
     char err[CONFIG_ERROR_LEN];
@@ -314,6 +372,12 @@ int main(int argc, char **argv)
         }
         cd.num_faults++;
     }
+    cd.fault_input = -1;
+    const char *input = cli_extra(&cd.cli, "--fault-input");
+    if (input && (cd.fault_input = open(input, O_RDONLY | O_NONBLOCK)) < 0) {
+        fprintf(stderr, "rig-candrive: --fault-input %s: %s\n", input, strerror(errno));
+        return 2;
+    }
     cli_catch_signals();
     if (cd.cli.realtime && tick_request_realtime(80, err, sizeof err))
         fprintf(stderr, "rig-candrive: --rt: %s\n", err);
@@ -331,11 +395,17 @@ int main(int argc, char **argv)
 
     int rc = 0;
     int64_t last = tick_monotonic_us();
-    struct pollfd pfd = { .fd = cd.sock.fd, .events = POLLIN };
+    struct pollfd pfd[2] = { { .fd = cd.sock.fd, .events = POLLIN }, { .fd = -1, .events = POLLIN } };
     while (!cli_stopping() && rc == 0) {
         if (co_socket_flush(&cd.sock, &cd.tx) < 0) { snprintf(cd.err, sizeof cd.err, "CAN write: %s", strerror(errno)); rc = -1; break; }
-        struct timespec ts = { 0, 1000000 };   /* the timers (heartbeat, RPDO timeout) need no finer */
-        if (ppoll(&pfd, 1, &ts, NULL) < 0 && errno != EINTR) { snprintf(cd.err, sizeof cd.err, "poll: %s", strerror(errno)); rc = -1; break; }
+        /* the wall timers: heartbeats and, in real time, the RPDO timeout need no finer than 1 ms;
+         * in lockstep only the heartbeats (a slow host's CPU is better left to the chain) */
+        bool lockstep = true;
+        for (int i = 0; i < cd.num_nodes; i++) lockstep &= cd.node[i].lockstep != 0;
+        struct timespec ts = { 0, lockstep ? 10000000 : 1000000 };
+        pfd[1].fd = cd.fault_input;                    /* negative: not polled */
+        if (ppoll(pfd, 2, &ts, NULL) < 0 && errno != EINTR) { snprintf(cd.err, sizeof cd.err, "poll: %s", strerror(errno)); rc = -1; break; }
+        if (pfd[1].revents & (POLLIN | POLLHUP)) read_fault_input();
         int64_t now = tick_monotonic_us(), dt = now - last;
         last = now;
         for (int i = 0; i < cd.num_nodes; i++) node_process(&cd.node[i], dt, &cd.tx);
@@ -347,12 +417,16 @@ int main(int argc, char **argv)
             for (int i = 0; i < cd.num_nodes; i++) used |= node_receive(&cd.node[i], &f, &sync, &cd.tx);
             if (!used) cd.unknown_frames++;
             if (sync) {
-                for (int i = 0; i < cd.num_nodes; i++) node_process(&cd.node[i], 0, &cd.tx);   /* the new controlword */
+                for (int i = 0; i < cd.num_nodes; i++) {
+                    node_sync(&cd.node[i], &cd.tx);
+                    node_process(&cd.node[i], 0, &cd.tx);   /* the new controlword */
+                }
                 rc = on_sync(now);
+                run_faults();                               /* on the SYNC it is due */
             }
         }
         if (got < 0) { snprintf(cd.err, sizeof cd.err, "CAN read: %s", strerror(errno)); rc = -1; }
-        run_faults(now);
+        run_faults();
         release_delayed(now);
     }
     if (rc) fprintf(stderr, "rig-candrive: %s\n", cd.err);

@@ -23,6 +23,7 @@ static void comm_defaults(node_t *n, int64_t period_us)
     co_hb_producer_init(&n->hb, id, (uint16_t)n->rig->heartbeat_ms);
     co_emcy_producer_init(&n->emcy, id);
     co_sync_consumer_init(&n->sync, (uint32_t)period_us);
+    n->lockstep = n->sync_overflow = 0;
     if (n->joint) {
         co_pdo_init(&n->rpdo, &n->od, false, CO_COB_RPDO(0, id), 1);
         uint32_t rmap[] = { CO_PDO_MAP(CO_IDX_CONTROLWORD, 0, 16), target_map(n) };
@@ -72,6 +73,8 @@ void node_init(node_t *n, const can_rig_t *rig, const can_rig_joint_t *joint, in
     add(n, (co_od_entry_t)CO_OD_RANGE(CO_IDX_SYNC_COB_ID, 0, CO_OD_RW, &n->sync.cob_id, 0x080, 0x080));
     add(n, (co_od_entry_t)CO_OD_VAR(CO_IDX_SYNC_PERIOD, 0, CO_OD_RW, &n->sync.period_us));
     add(n, (co_od_entry_t)CO_OD_VAR(CO_IDX_HB_PRODUCER, 0, CO_OD_RW, &n->hb.period_ms));
+    add(n, (co_od_entry_t)CO_OD_RANGE(CO_IDX_SYNC_OVERFLOW, 0, CO_OD_RW, &n->sync_overflow, 0, 240));
+    add(n, (co_od_entry_t)CO_OD_RANGE(CAN_RIG_IDX_LOCKSTEP, 0, CO_OD_RW, &n->lockstep, 0, 1));
     if (joint) {
         n->mode = n->mode_display = joint->mode;
         add(n, (co_od_entry_t)CO_OD_VAR(CO_IDX_CONTROLWORD, 0, CO_OD_RW | CO_OD_PDO, &n->controlword));
@@ -120,7 +123,14 @@ bool node_receive(node_t *n, const struct can_frame *f, bool *sync, co_txq_t *tx
         }
     }
     used |= co_sdo_server_receive(&n->sdo, f, tx);
-    if (co_sync_consumer_receive(&n->sync, f)) { *sync = true; used = true; }
+    uint8_t before = n->sync.counter;
+    if (co_sync_consumer_receive(&n->sync, f)) {
+        *sync = true;
+        used = true;
+        /* the counter runs 1..overflow: a jump is SYNCs lost (the first one only starts it) */
+        if (n->sync_overflow >= 2 && f->len == 1 && before)
+            n->sync_counter_missed += (uint32_t)((n->sync.counter - before - 1 + 2 * n->sync_overflow) % n->sync_overflow);
+    }
     if (n->joint && node_operational(n)) used |= co_pdo_receive(&n->rpdo, f);
     return used;
 }
@@ -134,15 +144,24 @@ void node_fault(node_t *n, uint16_t code, co_txq_t *tx)
 bool node_process(node_t *n, int64_t dt_us, co_txq_t *tx)
 {
     co_hb_producer_process(&n->hb, dt_us, (uint8_t)n->nmt.state, tx);
-    co_sync_consumer_process(&n->sync, dt_us);
+    if (!n->lockstep) co_sync_consumer_process(&n->sync, dt_us);
     if (!n->joint) return false;
-    bool timeout = node_operational(n) && co_pdo_process(&n->rpdo, dt_us);
+    bool timeout = !n->lockstep && node_operational(n) && co_pdo_process(&n->rpdo, dt_us);
     if (timeout) node_fault(n, CO_EMCY_RPDO_TIMEOUT, tx);
     /* the drive brakes at once (no ramp): a quick stop or fault reaction ends in the same step */
     co_402_drive_step(&n->drive, n->controlword, true);
     n->statusword = co_402_statusword(n->drive.state) | CO_402_SW_REMOTE;
     return timeout;
 }
+
+bool node_sync(node_t *n, co_txq_t *tx)
+{
+    bool timeout = n->joint && n->lockstep && node_operational(n) && co_pdo_process(&n->rpdo, n->sync.period_us);
+    if (timeout) node_fault(n, CO_EMCY_RPDO_TIMEOUT, tx);
+    return timeout;
+}
+
+uint32_t node_sync_missed(const node_t *n) { return co_sync_consumer_missed(&n->sync) + n->sync_counter_missed; }
 
 void node_send_tpdos(node_t *n, co_txq_t *tx)
 {

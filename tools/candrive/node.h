@@ -30,6 +30,11 @@ typedef struct {
     int16_t  torque, target_torque;
     uint8_t  analog_count;
     int16_t  analog[CAN_RIG_MAX_GAUGES];
+    /* lockstep (CAN_RIG_IDX_LOCKSTEP, written by the master; 0 after reset communication): the
+     * SYNC is the drive's clock. The RPDO timeout counts SYNC periods, missed SYNCs are counted
+     * by the counter (0x1019) alone: a slow SYNC is no lost one. */
+    uint8_t  lockstep, sync_overflow;
+    uint32_t sync_counter_missed;       /* SYNCs skipped by the counter */
 
     co_od_entry_t entry[NODE_OD_MAX];
     co_od_t  od;
@@ -49,9 +54,15 @@ void node_init(node_t *n, const can_rig_t *rig, const can_rig_joint_t *joint, in
 /* Gives F to every object of the node; true when the node used it. After an NMT reset the
  * communication parameters are back to their defaults. Sets *SYNC when F was a SYNC. */
 bool node_receive(node_t *n, const struct can_frame *f, bool *sync, co_txq_t *tx);
-/* Advances the node's timers by DT_US; steps the drive's state machine with its controlword.
- * Returns true when the RPDO timed out (an EMCY went into TX and the drive faulted). */
+/* Advances the node's wall-time timers by DT_US (heartbeat; in real time also the SYNC gap and
+ * the RPDO timeout); steps the drive's state machine with its controlword. Returns true when the
+ * RPDO timed out (an EMCY went into TX and the drive faulted). */
 bool node_process(node_t *n, int64_t dt_us, co_txq_t *tx);
+/* A SYNC came (after node_receive said so): in lockstep the RPDO timeout advances one SYNC
+ * period (0x1006). Returns true when it timed out, as node_process. */
+bool node_sync(node_t *n, co_txq_t *tx);
+/* SYNCs missed so far: by the gaps (real time) and by the counter. */
+uint32_t node_sync_missed(const node_t *n);
 bool node_operational(const node_t *n);
 /* The SYNC's TPDOs, from the variables (operational nodes only). */
 void node_send_tpdos(node_t *n, co_txq_t *tx);

@@ -161,6 +161,7 @@ install: all
 	install -d $(DESTDIR)$(PREFIX)/bin $(DESTDIR)$(PREFIX)/share/hilrig/config $(DESTDIR)$(PREFIX)/share/hilrig/lcmtypes
 	install -m 755 $(PROGRAMS) $(TOOLS) $(DESTDIR)$(PREFIX)/bin/
 	install -m 755 scripts/launch.sh $(DESTDIR)$(PREFIX)/bin/rig-launch
+	install -m 644 scripts/rig-lib.sh $(DESTDIR)$(PREFIX)/share/hilrig/
 	install -m 755 tools/plot/rig-plot.py $(DESTDIR)$(PREFIX)/bin/rig-plot
 	install -d $(DESTDIR)$(PREFIX)/share/hilrig/python/rig
 	install -m 644 $(GEN)/python/rig/*.py $(DESTDIR)$(PREFIX)/share/hilrig/python/rig/

@@ -19,6 +19,9 @@ else
   bin=$self configs=$self/../share/hilrig/config runs=$PWD/hilrig-run
 fi
 bin=${HILRIG_BIN:-$bin}
+# shellcheck source=rig-lib.sh
+source "$self/rig-lib.sh" 2>/dev/null || source "$self/../share/hilrig/rig-lib.sh" ||
+  { echo "launch: rig-lib.sh not found beside $0" >&2; exit 1; }
 
 usage() { sed -n '2,10s/^# \{0,1\}//p' "$0"; exit "${1:-2}"; }
 [ $# -ge 1 ] || usage 2
@@ -64,13 +67,7 @@ stop_all() {
   # written yet (it flushes every 100 ms).
   for i in "${!pids[@]}"; do
     [ "${names[$i]}" = logger ] || continue
-    local size=-1 now n
-    for ((n = 0; n < 100; n++)); do
-      now=$(stat -c %s "$out/log.lcm" 2>/dev/null || echo 0)
-      [ "$now" = "$size" ] && break
-      size=$now
-      sleep 0.25
-    done
+    file_settled "$out/log.lcm"
     kill -TERM "${pids[$i]}" 2>/dev/null; wait "${pids[$i]}" 2>/dev/null
   done
 }
@@ -87,20 +84,6 @@ wait_ready() {   # wait_ready NAME: until its log says "ready", it dies, or 10 s
   return 1
 }
 
-# lcm-logger says nothing when it is ready: wait until its udpm socket is bound to the port
-# (it subscribes right after), so that the log starts with the run's first message.
-logger_listening() {
-  local port i
-  port=$(sed -n 's|^udpm://[^:/]*:\([0-9]*\).*|\1|p' <<<"$url")
-  if [ -z "$port" ] || ! command -v ss >/dev/null; then sleep 0.5; return 0; fi
-  for ((i = 0; i < 200; i++)); do
-    ss -uanp "sport = :$port" 2>/dev/null | grep -q "pid=${pids[-1]}," && return 0
-    kill -0 "${pids[-1]}" 2>/dev/null || return 1
-    sleep 0.05
-  done
-  return 1
-}
-
 failed=0
 if [ $logger = 1 ]; then
   # The logger must lose nothing: a lockstep run bursts states faster than a starved logger
@@ -110,7 +93,7 @@ if [ $logger = 1 ]; then
   # ... and let it run before anything else on a loaded machine when the system allows it.
   prio=(); chrt -f 20 true 2>/dev/null && prio=(chrt -f 20)
   start logger "${prio[@]}" lcm-logger --lcm-url="$log_url" --quiet --force "$out/log.lcm"
-  logger_listening || failed=1
+  bus_listening "$url" "${pids[-1]}" || failed=1
 fi
 start controller "$bin/rig-controller" "${common[@]}" --stats "$out/controller.json"
 wait_ready controller || failed=1

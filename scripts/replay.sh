@@ -19,6 +19,8 @@
 set -u
 here=$(cd "$(dirname "$0")/.." && pwd)
 bin=${HILRIG_BIN:-$here/build/bin}
+# shellcheck source=rig-lib.sh
+source "$here/scripts/rig-lib.sh"
 
 usage() { sed -n '2,18s/^# \{0,1\}//p' "$0"; exit "${1:-2}"; }
 fail() { echo "replay: $*" >&2; exit 2; }
@@ -121,7 +123,6 @@ fi
 
 # The receivers get a large socket buffer: the player does not wait for anyone.
 case "$url" in *\?*) rx_url="$url&recv_buf_size=4194304" ;; *) rx_url="$url?recv_buf_size=4194304" ;; esac
-port=$(sed -n 's|^udpm://[^:/]*:\([0-9]*\).*|\1|p' <<<"$url")
 
 names=() pids=()
 start() {   # start NAME CMD...: in the background, output to $out/NAME.log
@@ -143,25 +144,6 @@ cleanup() {   # on exit: no process left behind; a temporary folder kept only af
 }
 trap cleanup EXIT
 trap 'exit 1' INT TERM
-listening() {   # listening PID: until it has a socket on the bus's port (or 10 s, or it died)
-  local i
-  if [ -z "$port" ] || ! command -v ss >/dev/null; then sleep 0.5; return 0; fi
-  for ((i = 0; i < 200; i++)); do
-    ss -uanp "sport = :$port" 2>/dev/null | grep -q "pid=$1," && return 0
-    kill -0 "$1" 2>/dev/null || return 1
-    sleep 0.05
-  done
-  return 1
-}
-settled() {     # settled FILE: until it stops growing (the logger flushes every 100 ms)
-  local size=-1 now n
-  for ((n = 0; n < 100; n++)); do
-    now=$(stat -c %s "$1" 2>/dev/null || echo 0)
-    [ "$now" = "$size" ] && return 0
-    size=$now
-    sleep 0.3
-  done
-}
 started_fail() { echo "replay: $1 did not start; its output ($out/$1.log):" >&2; sed 's/^/  /' "$out/$1.log" >&2; exit 1; }
 
 if [ $shadow = 1 ]; then
@@ -169,7 +151,7 @@ if [ $shadow = 1 ]; then
   prio=(); chrt -f 20 true 2>/dev/null && prio=(chrt -f 20)
   start logger "${prio[@]}" lcm-logger --lcm-url="$rx_url" --channel="^${prefix}SHADOW_RIG_(COMMAND|STATUS)\$" --quiet --force "$out/shadow.lcm"
   logger=${pids[-1]}
-  listening "$logger" || started_fail logger
+  bus_listening "$url" "$logger" || started_fail logger
   start controller "$bin/rig-controller" --config "$config" "${sets[@]}" --lcm-url "$rx_url" "${lockstep[@]}" --shadow
   controller=${pids[-1]}
   for ((i = 0; i < 200; i++)); do
@@ -182,7 +164,7 @@ fi
 if [ ${#overlay[@]} -gt 0 ]; then
   start overlay "$bin/rig-overlay" --config "$config" "${sets[@]}" --lcm-url "$rx_url" "${overlay[@]}"
   overlay_pid=${pids[-1]}
-  listening "$overlay_pid" || started_fail overlay
+  bus_listening "$url" "$overlay_pid" || started_fail overlay
 fi
 
 echo "replay: playing $played (${lockstep:+lockstep, }channels $channels) on $url at speed $speed" >&2
@@ -199,9 +181,9 @@ fi
 [ $shadow = 1 ] || exit $status
 
 # Let the shadow answer what is queued, then stop it, and the logger once it has written all.
-settled "$out/shadow.lcm"
+file_settled "$out/shadow.lcm"
 stop "$controller"
-settled "$out/shadow.lcm"
+file_settled "$out/shadow.lcm"
 stop "$logger"
 published=$(sed -n 's/^rig-controller: shadow: \([0-9]*\) commands.*/\1/p' "$out/controller.log")
 [ -n "$published" ] || { echo "replay: the shadow controller did not end cleanly; see $out/controller.log" >&2; exit 1; }

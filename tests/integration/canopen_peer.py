@@ -3,6 +3,7 @@ reads and writes the virtual drive's object dictionary by SDO, follows its NMT s
 its CiA 402 state machine by SDO. Prints one TAP line per check; exit 0 iff all pass.
     canopen_peer.py IFACE NODE"""
 import sys
+import threading
 import time
 
 import canopen
@@ -37,12 +38,12 @@ node.sdo.RESPONSE_TIMEOUT = 2.0          # the qemu guest is slow
 net.add_node(node)
 try:
     # NMT: reset communication -> boot-up -> pre-operational (heartbeat)
+    # listen before asking: the drive answers within a millisecond, and the guest's python can
+    # be slower than that to start waiting (wait_for_bootup would then miss it)
+    bootup = threading.Event()
+    node.nmt.add_heartbeat_callback(lambda state: state == 0 and bootup.set())   # boot-up: 0x00
     node.nmt.state = "RESET COMMUNICATION"
-    try:
-        node.nmt.wait_for_bootup(10)
-        booted = True
-    except Exception:
-        booted = False
+    booted = bootup.wait(10)
     check(booted, f"NMT reset communication: node {node_id} boots up")
     state = node.nmt.wait_for_heartbeat(5)
     check(state == "PRE-OPERATIONAL", f"heartbeat reports {state} after the boot-up")

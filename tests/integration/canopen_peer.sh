@@ -17,13 +17,8 @@ if [ "${1:-}" = --inner ]; then
   exit $rc
 fi
 w=$(workdir canopen_peer)
-bash "$here/scripts/vcan-run.sh" --timeout 150 "$here/tests/integration/canopen_peer.sh" --inner "$w" > "$w/inner.out" 2> "$w/vcan-run.err"
+vcan_inner "CANopen peer (python canopen) against rig-candrive" 150 "$w"
 rc=$?
-if [ $rc = 77 ]; then
-  skip "CANopen peer (python canopen) against rig-candrive" "$(sed -n 's/^vcan-run: skip: //p' "$w/vcan-run.err" | head -1)"
-  finish
-fi
-grep -h "^vcan-run: qemu\|^vcan-run: native" "$w/vcan-run.err" | sed 's/^/# /'
 cat "$w/inner.out"
 grep -q "^ok - " "$w/inner.out" || notok "the peer ran (vcan-run exit $rc; see $w/vcan-run.err)"
 fails=$((fails + $(grep -c "^not ok" "$w/inner.out")))

@@ -26,3 +26,19 @@ launch_complete() {
   done
   return 1
 }
+
+# vcan_inner WHAT TIMEOUT W: runs this script again with --inner W where vcan0 exists
+# (scripts/vcan-run.sh: natively, or in a qemu guest), its stdout in W/inner.out; says how it
+# ran. When neither way can be had, says so as a skip of WHAT and ends the test. Returns
+# vcan-run's status.
+vcan_inner() {
+  local what=$1 timeout=$2 w=$3 rc
+  bash "$here/scripts/vcan-run.sh" --timeout "$timeout" "$(realpath "$0")" --inner "$w" > "$w/inner.out" 2> "$w/vcan-run.err"
+  rc=$?
+  if [ $rc = 77 ]; then
+    skip "$what" "$(sed -n 's/^vcan-run: skip: //p' "$w/vcan-run.err" | head -1)"
+    finish
+  fi
+  grep -h "^vcan-run: qemu\|^vcan-run: native" "$w/vcan-run.err" | sed 's/^/# /'
+  return $rc
+}

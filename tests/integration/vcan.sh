@@ -128,13 +128,8 @@ if [ "${1:-}" = --inner ]; then inner "$2"; exit 0; fi
 # ------------------------------------------------------------------ outside -------------------
 start_s=$(date +%s)
 w=$(workdir vcan)
-bash "$here/scripts/vcan-run.sh" --timeout 240 "$here/tests/integration/vcan.sh" --inner "$w" > "$w/inner.out" 2> "$w/vcan-run.err"
+vcan_inner "vcan integration (CAN backend, virtual drives)" 240 "$w"
 rc=$?
-if [ $rc = 77 ]; then
-  skip "vcan integration (CAN backend, virtual drives)" "$(sed -n 's/^vcan-run: skip: //p' "$w/vcan-run.err" | head -1)"
-  finish
-fi
-grep -h "^vcan-run: qemu\|^vcan-run: native" "$w/vcan-run.err" | sed 's/^/# /'
 check "the CAN runs completed (vcan-run exit $rc)" test $rc = 0
 read -r period guest hb_timeout < "$w/setup" 2>/dev/null || { period=1000 guest=0 hb_timeout=300; }
 [ "$guest" = 1 ] && echo "# qemu guest: CAN lockstep at a ${period} us tick, the real-time path at 20 ms for 3 s"

@@ -84,6 +84,8 @@ static void values_and_defaults(void **state)
     assert_string_equal(can.interface, "vcan0");
     assert_int_equal(can.bitrate, 1000000);
     assert_true(can.bus_load_limit == 0.8);
+    assert_int_equal(can.tpdo_timeout_ms, 5000);   /* the lockstep master's wait for a SYNC's TPDOs */
+    assert_int_equal(can.sync_overflow, 0);        /* set by the master in lockstep, not a key */
     assert_int_equal(can.num_joints, 1);
     assert_int_equal(can.num_gauges, 0);
     assert_string_equal(can.joint[0].name, "J1");
@@ -197,6 +199,11 @@ static void bus_budget(void **state)
     assert_int_equal(load(NULL, NULL, cst, 1), 0);
     can_rig_busload(&can, 1000, &b);
     assert_close(co_busload_worst(&b), (55 + 95 + 2 * 115 + 65 / 100.0) / 1000, 1e-12, 0, "worst, CST axis");
+    /* lockstep: the SYNC carries its counter (0x1019), one byte: 55..65 bits instead of 47..55 */
+    can.sync_overflow = 240;
+    can_rig_busload(&can, 1000, &b);
+    assert_close(co_busload_worst(&b), (65 + 95 + 2 * 115 + 65 / 100.0) / 1000, 1e-12, 0, "worst, SYNC with counter");
+    assert_close(co_busload_nominal(&b), (55 + 79 + 2 * 95 + 55 / 100.0) / 1000, 1e-12, 0, "nominal, SYNC with counter");
 }
 
 /* The shipped rigs: probe-r1 (one CSV axis), flexarm (CST hub, four gauges on one node: one

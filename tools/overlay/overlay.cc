@@ -358,7 +358,7 @@ double find_offset(const char *video, double fps, const alpha_t *a, const flexar
     if (std::isnan(t_log)) fail(1, "--auto-offset: the arm does not move in the log: no motion to align on");
 
     /* the video: first frame whose beam region (the resting beam, widened) differs from frame 0 */
-    cv::VideoCapture cap(video);
+    cv::VideoCapture cap(video, cv::CAP_FFMPEG);   /* a file: FFmpeg only (see below) */
     cv::Mat frame, grey, first, diff;
     if (!cap.isOpened() || !cap.read(frame) || frame.empty()) fail(1, "%s: cannot read it as a video", video);
     cv::Mat mask = cv::Mat::zeros(frame.size(), CV_8UC1);
@@ -499,7 +499,8 @@ int main(int argc, char **argv)
     cv::VideoCapture cap;
     bool camera = all_digits(video);
     if (camera) cap.open(atoi(video), cv::CAP_V4L2);
-    else if (access(video, R_OK) == 0) cap.open(video);
+    /* a file through FFmpeg only: CAP_ANY would also probe cameras (FireWire through libusb) */
+    else if (access(video, R_OK) == 0) cap.open(video, cv::CAP_FFMPEG);
     cv::Mat frame;
     if (!cap.isOpened() || !cap.read(frame) || frame.empty())
         fail(1, "%s: cannot read it as a video (%s)", video,

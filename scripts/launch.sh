@@ -30,6 +30,7 @@ rig=$1; shift
 config=$rig
 [ -f "$config" ] || config=$configs/$rig.yaml
 [ -f "$config" ] || { echo "launch: no rig config '$rig' (looked for $config)" >&2; exit 2; }
+config=$(cd "$(dirname "$config")" && pwd)/$(basename "$config")   # absolute: run.args below
 rig_name=$(basename "$config" .yaml)
 
 out=$runs/$rig_name url=${LCM_DEFAULT_URL:-udpm://239.255.76.67:7667?ttl=0}
@@ -52,6 +53,11 @@ done
 common+=(--config "$config" --lcm-url "$url")
 mkdir -p "$out"
 rm -f "$out"/*.log "$out/log.lcm" "$out/states.lcm"
+# what the processes were given (one argument per line), so that a replay can take the same
+# configuration (scripts/replay.sh RUN --shadow)
+for ((i = 0; i < ${#common[@]}; i++)); do
+  case ${common[$i]} in --lcm-url) i=$((i + 1)) ;; *) printf '%s\n' "${common[$i]}" ;; esac
+done > "$out/run.args"
 
 names=() pids=()
 start() {   # start NAME CMD...: in the background, output to $out/NAME.log

@@ -9,7 +9,7 @@
 # LOGDIR is a scripts/launch.sh folder: its log.lcm, with the states the logger missed put back
 # from the plant's own states.lcm (lockstep runs) by rig-logmerge; a real-time log is played
 # with only the states its controller took (not --all-states). --shadow: the controller of
-# --config (repeat the run's --set) answers the replayed states on SHADOW_RIG_COMMAND; prints
+# --config (repeat the run's --set; a launch.sh folder's run.args gives both) answers the replayed states on SHADOW_RIG_COMMAND; prints
 # "replay: N commands compared, largest difference X (joint J, state seq S)" and exits 0 iff
 # X <= --tolerance (default 0), no mode differs and every replayed state was answered.
 # --overlay (last: the rest goes to rig-overlay, with --config) draws the replayed gauges on VIDEO.
@@ -57,8 +57,18 @@ number='^[0-9]*\.?[0-9]+([eE][-+]?[0-9]+)?$'
 [[ $tolerance =~ $number ]] || fail "--tolerance $tolerance: not a number >= 0"
 case "$url" in udpm://*) ;; *) fail "--lcm-url $url: the replay needs a udpm:// bus" ;; esac
 [ $shadow = 0 ] && [ ${#sets[@]} -gt 0 ] && [ ${#overlay[@]} = 0 ] && fail "--set goes with --shadow or --overlay"
+# a scripts/launch.sh folder says what its processes were given: its config, --set, --scenario
+if [ -z "$config" ] && [ -d "$input" ] && [ -f "$input/run.args" ]; then
+  mapfile -t given < "$input/run.args"
+  for ((i = 0; i + 1 < ${#given[@]}; i++)); do
+    case ${given[$i]} in
+      --config) config=${given[$((i + 1))]}; i=$((i + 1)) ;;
+      --set|--scenario) sets+=("${given[$i]}" "${given[$((i + 1))]}"); i=$((i + 1)) ;;
+    esac
+  done
+fi
 if [ $shadow = 1 ] || [ ${#overlay[@]} -gt 0 ]; then
-  [ -n "$config" ] || fail "--shadow and --overlay need the run's --config RIG.yaml"
+  [ -n "$config" ] || fail "--shadow and --overlay need the run's --config RIG.yaml (a run folder's run.args gives it)"
   [ -f "$config" ] || config=$here/config/$config.yaml
   [ -f "$config" ] || fail "--config: no rig config '$config'"
 fi

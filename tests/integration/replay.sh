@@ -72,7 +72,7 @@ check "probe-r1 lockstep (cascade): all $(states_of "$w/probe/states.lcm") state
 
 alpha=(--set controller.start_enabled=true --set teleop.script=scenarios/flexarm-step.csv --set model.dynamics=linear)
 launch_inputs "$w/alpha" flexarm --lockstep --lcm-url "$url" --duration 3 "${alpha[@]}" || notok "flexarm lockstep run"
-shadow alpha "$w/alpha" --config flexarm "${alpha[@]}"; rc=$?
+shadow alpha "$w/alpha"; rc=$?   # no --config: the run folder's run.args gives it and the --set
 sed -n 's/^replay: [0-9]* commands/# flexarm alpha lockstep: &/p' "$w/alpha.out"
 check "flexarm alpha lockstep: all $(states_of "$w/alpha/states.lcm") states answered, largest difference 0, exit 0" \
   test $rc = 0 -a -n "$(exact alpha && echo y)"

@@ -1,7 +1,9 @@
 #!/usr/bin/env bash
 # Real processes in real time on udpm: while the probe axis moves, the controller is killed
 # with SIGKILL. The plant must apply zero voltage (with FAULT_COMMAND_STALE) within the watchdog
-# limit plus one tick of the kill, and keep it at zero.
+# limit plus one tick of the last state answered, and keep it at zero. That state is the later
+# of the kill and the state of the last command logged: a signal takes effect when the kernel
+# delivers it, and a controller may still answer a state or two after bash sent it.
 source "$(dirname "$0")/common.bash"
 w=$(workdir watchdog_kill)
 url=$(bus_url 7712)
@@ -25,10 +27,16 @@ kill -TERM "${pids[@]}" 2>/dev/null; wait 2>/dev/null
 check "plant ends cleanly on SIGTERM (status $plant_rc)" test "$plant_rc" = 0
 
 "$bin/rig-logcsv" "$w/log.lcm" RIG_STATE > "$w/states.csv" || notok "states in the log"
-check "watchdog zeroes the voltage within 5 ms + 1 tick of the kill" python3 - "$w/states.csv" "$t_kill" <<'PY'
+"$bin/rig-logcsv" "$w/log.lcm" RIG_COMMAND > "$w/commands.csv" || notok "commands in the log"
+check "watchdog zeroes the voltage within 5 ms + 1 tick of the last state answered" python3 - "$w/states.csv" "$t_kill" "$w/commands.csv" <<'PY'
 import csv, sys
 t_kill = int(sys.argv[2])
 rows = [r for r in csv.DictReader(open(sys.argv[1]))]
+utime_of = {int(r["seq"]): int(r["utime"]) for r in rows}
+answered = [int(c["state_seq"]) for c in csv.DictReader(open(sys.argv[3]))]
+last = utime_of.get(max(answered), 0) if answered else 0
+print(f"# the last command logged answers the state at kill {last - t_kill:+d} us")
+t_ref = max(t_kill, last)
 before = [r for r in rows if int(r["utime"]) <= t_kill]
 after = [r for r in rows if int(r["utime"]) > t_kill]
 moving = before[-1]
@@ -37,9 +45,10 @@ print(f"# last state before the kill: |velocity| {abs(float(moving['R1.velocity'
 zero = next((r for r in after if float(r["R1.applied"]) == 0.0 and int(r["fault"]) & 1), None)
 if zero is None:
     sys.exit("no zero-voltage state after the kill")
-delay = int(zero["utime"]) - t_kill
+delay = int(zero["utime"]) - t_ref
 held = all(float(r["R1.applied"]) == 0.0 for r in after if int(r["utime"]) >= int(zero["utime"]))
-print(f"# first zero-voltage state {delay} us after the kill (limit 5000 + 1000 us); zero from then on: {held}")
+print(f"# first zero-voltage state {int(zero['utime']) - t_kill} us after the kill, {delay} us after the last state "
+      f"answered (limit 5000 + 1000 us); zero from then on: {held}")
 sys.exit(not (abs(float(moving["R1.velocity"])) > 0.05 and delay <= 6000 and held))
 PY
 finish

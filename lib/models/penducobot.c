@@ -2,6 +2,7 @@
 #include <float.h>
 #include <math.h>
 #include <stdio.h>
+#include "arm2.h"
 #include "rig_command_t.h"
 
 #define OFF(member) offsetof(penducobot_params_t, member)
@@ -166,20 +167,13 @@ static void generalised_force(const penducobot_params_t *p, const double q[2], c
 }
 
 /* x = M^-1 b for a 2 x 2 positive-definite M (Cramer: det > 0 is guaranteed by the check) */
-static void solve2(double a[2][2], const double b[2], double x[2])
-{
-    double det = a[0][0] * a[1][1] - a[0][1] * a[1][0];
-    x[0] = (a[1][1] * b[0] - a[0][1] * b[1]) / det;
-    x[1] = (a[0][0] * b[1] - a[1][0] * b[0]) / det;
-}
-
 void penducobot_forward_dynamics(const penducobot_params_t *p, const double q[2],
                                  const double qd[2], double u, const double f[2], double qdd[2])
 {
     double mass[2][2], r[2];
     penducobot_mass_matrix(p, q, mass);
     generalised_force(p, q, qd, u, f, r);
-    solve2(mass, r, qdd);
+    arm2_solve(mass, r, qdd);
 }
 
 void penducobot_inverse_dynamics(const penducobot_params_t *p, const double q[2],
@@ -251,20 +245,7 @@ static void jacobian(const model_t *m, const double *x, const double *u, const d
         { -(fo + fa), fa - 2 * k * s * qd[0] },
         { fa + 2 * k * s * qd[1], -fa },
     };
-    dr[0][0] -= k * s * qdd[1];
-    dr[0][1] -= k * s * qdd[0];
-    dr[1][0] += k * s * qdd[1];
-    dr[1][1] += k * s * qdd[0];
-
-    for (int i = 0; i < 16; i++) a[i] = 0;
-    a[0 * 4 + 2] = 1;
-    a[1 * 4 + 3] = 1;
-    for (int col = 0; col < 4; col++) {
-        double d[2];
-        solve2(mass, dr[col], d);
-        a[2 * 4 + col] = d[0];
-        a[3 * 4 + col] = d[1];
-    }
+    arm2_state_jacobian(mass, k * s, qdd, dr, a);
 }
 
 static void output(const model_t *m, const double *x, const double *u, const double *f,

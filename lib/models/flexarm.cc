@@ -302,21 +302,14 @@ void normalise(flexarm_params_t *p)
 }
 
 /* M0 = M(q_f = 0), its inverse and the linear state model (7.1). */
+void mk_matrices(const flexarm_params_t *p, MatrixXd &m0, MatrixXd &k, MatrixXd &b);
+
 int linear_model(flexarm_params_t *p, char *err, int errlen)
 {
     flexarm_derived_t *d = &p->d;
-    const int n = d->n, nu = d->nu;
-    MatrixXd m0(n, n), k = MatrixXd::Zero(n, n), b = MatrixXd::Zero(n, n);
-    m0(0, 0) = d->it;
-    b(0, 0) = p->hub_friction;
-    for (int i = 0; i < nu; i++) {
-        m0(0, i + 1) = m0(i + 1, 0) = d->beta[i];
-        for (int j = 0; j < nu; j++) {
-            m0(i + 1, j + 1) = d->mff[i][j];
-            k(i + 1, j + 1) = d->kff[i][j];
-            b(i + 1, j + 1) = d->bff[i][j];
-        }
-    }
+    const int n = d->n;
+    MatrixXd m0, k, b;
+    mk_matrices(p, m0, k, b);
     Eigen::LLT<MatrixXd> llt(m0);
     if (llt.info() != Eigen::Success) {
         snprintf(err, (size_t)errlen, "flexarm: mass matrix not positive definite (model.shapes = %s, model.modes = %d)",

@@ -29,9 +29,9 @@ CC      ?= cc
 CXX     ?= c++
 CFLAGS  ?= -O2 -g
 CXXFLAGS ?= -O2 -g
-CXXFLAGS += -std=c++17 -Wall -Wextra -Wno-unused-parameter -MMD -MP -Ilib -Ilib/models -I$(GEN)/c -I/usr/include/eigen3
+CXXFLAGS += -std=c++17 -Wall -Wextra -Wno-unused-parameter -MMD -MP -Ilib -I$(GEN)/c -I/usr/include/eigen3
 CFLAGS  += -std=c11 -D_GNU_SOURCE -Wall -Wextra -Wno-unused-parameter -MMD -MP
-CFLAGS  += -Ilib -Ilib/models -I$(GEN)/c $(shell pkg-config --cflags lcm yaml-0.1 libsodium 2>/dev/null)
+CFLAGS  += -Ilib -I$(GEN)/c $(shell pkg-config --cflags lcm yaml-0.1 libsodium 2>/dev/null)
 LDLIBS  += $(shell pkg-config --libs lcm yaml-0.1 libsodium 2>/dev/null) -lsundials_cvode -lsundials_nvecserial -lstdc++ -lm -lpthread
 ifeq ($(SAN),1)
   CFLAGS  += -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined
@@ -47,8 +47,9 @@ FLAGS_STAMP := $(BUILD)/flags.$(FLAGS_HASH)
 
 LCMTYPES := $(wildcard lcmtypes/*.lcm)
 GEN_C    := $(patsubst lcmtypes/%.lcm,$(GEN)/c/rig_%.c,$(LCMTYPES))
-LIB_SRC  := $(wildcard lib/*.c lib/models/*.c lib/canopen/*.c)
-LIB_CXX  := $(wildcard lib/*.cc lib/models/*.cc)     # C++ (Eigen) behind C headers
+# lib/ in layers, each a folder (core, sim, sim/models, canopen, rig, laws): tests/integration/layers.sh, scripts/check-layers.py
+LIB_SRC  := $(wildcard lib/*/*.c lib/*/*/*.c)
+LIB_CXX  := $(wildcard lib/*/*.cc lib/*/*/*.cc)     # C++ (Eigen) behind C headers
 LIB_OBJ  := $(patsubst %.c,$(OBJ)/%.o,$(LIB_SRC)) $(patsubst %.cc,$(OBJ)/%.o,$(LIB_CXX)) \
             $(patsubst $(GEN)/c/%.c,$(OBJ)/gen/%.o,$(GEN_C))
 LIBA     := $(BUILD)/lib/$(FLAGS_HASH)/libhilrig.a
@@ -125,18 +126,9 @@ $(BIN)/rig-$(1): $(patsubst %.c,$(OBJ)/%.o,$(wildcard tools/$(1)/*.c)) $(patsubs
 endef
 $(foreach t,$(TOOL_DIRS),$(eval $(call tool_dir,$(t))))
 
-# Unit tests link the process modules they test (everything but main.c) as well as lib/.
-$(OBJ)/tests/%.o: CFLAGS += -Iplant -Icontroller -Iteleop
-# rig-lawbench times the controller's laws off the bus: it links them
-CONTROLLER_OBJ := $(patsubst %.c,$(OBJ)/%.o,$(filter-out %/main.c,$(wildcard controller/*.c)))
-$(OBJ)/tools/lawbench.o: CFLAGS += -Icontroller
-$(BIN)/rig-lawbench: $(OBJ)/tools/lawbench.o $(CONTROLLER_OBJ) $(LIBA) $(FLAGS_STAMP)
-	@mkdir -p $(@D)
-	$(CC) $(LDFLAGS) $(filter %.o %.a,$^) $(LDLIBS) -o $@
-# rig-overlay reconstructs the beam with the controller's own strain estimator (controller/alpha.h)
-$(OBJ)/tools/overlay/%.o: CFLAGS += -Icontroller
-$(OBJ)/tools/overlay/%.o: CXXFLAGS += -Icontroller
-$(BIN)/rig-overlay: $(CONTROLLER_OBJ)
+# Unit tests link the process modules they test (everything but main.c) as well as lib/; they
+# name a process header by its folder (controller/modes.h).
+$(OBJ)/tests/%.o: CFLAGS += -I.
 APP_OBJ := $(patsubst %.c,$(OBJ)/%.o,$(filter-out %/main.c,$(wildcard plant/*.c controller/*.c teleop/*.c)))
 # the allocation counter wraps the allocator
 $(BUILD)/tests/test_noalloc: LDFLAGS += -Wl,--wrap=malloc,--wrap=calloc,--wrap=realloc

@@ -1,10 +1,10 @@
 # Two-axis rehabilitation exoskeleton (seed 000_5bad0bc21c36caa1, Centrale-Supelec PSI 2010;
 # digest ../shared/reference/exo2.md). SI units. Values marked [assumption] are not in the seed.
-# Sign conventions (lib/models/exo2.h): q = (gamma, delta); the seed's equations put gravity
+# Sign conventions (lib/sim/models/exo2.h): q = (gamma, delta); the seed's equations put gravity
 # along +z of R0 (the arm hangs at q = 0); F = (X_F, Z_F) is the patient force at the tip B.
 rig:
   name: exo2
-  model: exo2                     # lib/models/exo2.h
+  model: exo2                     # lib/sim/models/exo2.h
   period_us: 1000
 
 model:
@@ -44,7 +44,7 @@ plant:
   scenario: scenarios/exo2-force-step.csv   # the seed's case (a): Z_F step of -1 N at t0 = 1 s
 
 controller:
-  law: stiffness                  # controller/stiffness.h: computed torque + designed stiffness
+  law: stiffness                  # lib/laws/stiffness.h: computed torque + designed stiffness
   position:                       # (the cascade's gains: unused by this law, required by the file)
     kp: 10.0
     limit: 5.0

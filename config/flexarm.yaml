@@ -1,11 +1,11 @@
 # Single flexible link: hub motor, Euler-Bernoulli beam, payload at the tip (Saad 2003, thesis
-# Polytechnique Montreal; digest ../shared/reference/flexarm.md; model lib/models/flexarm.h).
+# Polytechnique Montreal; digest ../shared/reference/flexarm.md; model lib/sim/models/flexarm.h).
 # SI units. Values are TAB 7.1 ("Parametres pour le controle", chapters 7-8) unless marked
 # [assumption] (not in the thesis). Only the model: section; the rest of the rig file is
 # written elsewhere.
 rig:
   name: flexarm
-  model: flexarm                  # lib/models/flexarm.h
+  model: flexarm                  # lib/sim/models/flexarm.h
   period_us: 1000
 
 model:
@@ -52,7 +52,7 @@ plant:
   atol: 1.0e-10
 
 controller:
-  law: alpha                      # controller/alpha.h: the alpha-output passive law
+  law: alpha                      # lib/laws/alpha.h: the alpha-output passive law
   position:                       # (the cascade's gains: unused by this law, required by the file)
     kp: 10.0
     limit: 5.0
@@ -72,7 +72,7 @@ law:
 teleop:
   rate_hz: 100
 
-can:                              # lib/can_rig.h: hub drive in torque, the gauges on one amplifier
+can:                              # lib/rig/can_rig.h: hub drive in torque, the gauges on one amplifier
   interface: can0
   bitrate: 1000000                # SYNC + RPDO(4) + 2 TPDO(6) + gauges TPDO(8) a ms: 52 % worst case
   joint:

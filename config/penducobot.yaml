@@ -4,7 +4,7 @@
 # Values marked [assumption] are not in the thesis.
 rig:
   name: penducobot
-  model: penducobot                 # lib/models/penducobot.h
+  model: penducobot                 # lib/sim/models/penducobot.h
   period_us: 1000
 
 model:
@@ -32,7 +32,7 @@ plant:
   atol: 1.0e-10
 
 controller:
-  law: comanip                    # controller/comanip.h: the RTTG feeding the co-manipulation law
+  law: comanip                    # lib/laws/comanip.h: the RTTG feeding the co-manipulation law
   position:                       # (the cascade's gains: unused by this law, required by the file)
     kp: 10.0
     limit: 5.0

@@ -3,7 +3,7 @@
 # docs/tuning.md from the seed's model.
 rig:
   name: probe-r1
-  model: dcaxis                   # lib/models/dcaxis.h: one DC-motor axis, voltage in
+  model: dcaxis                   # lib/sim/models/dcaxis.h: one DC-motor axis, voltage in
   period_us: 1000                 # 1 kHz
   channel_prefix: ""
 
@@ -54,7 +54,7 @@ teleop:
   script: probe-demo.csv
   feed_forward: true              # the script's slope as velocity feed-forward
 
-can:                              # the CAN backend (plant --backend can) and rig-candrive: lib/can_rig.h
+can:                              # the CAN backend (plant --backend can) and rig-candrive: lib/rig/can_rig.h
   interface: can0
   bitrate: 1000000                # bit/s
   bus_load_limit: 0.8             # SYNC + 1 RPDO + 2 TPDOs of 6 bytes a ms: 40 % worst case

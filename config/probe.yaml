@@ -3,7 +3,7 @@
 # SI units, angles in rad. [assumption] marks what the seed does not give.
 rig:
   name: probe
-  model: probe                    # lib/models/probe.h
+  model: probe                    # lib/sim/models/probe.h
   period_us: 1000
 
 model:
@@ -53,7 +53,7 @@ plant:
   atol: 1.0e-10
 
 controller:                       # the cascade of config/probe-r1.yaml, per axis
-  laws: probe                     # rig-operator law probe: follow the expert (controller/probe_law.h)
+  laws: probe                     # rig-operator law probe: follow the expert (lib/laws/probe_law.h)
   position:
     kp: 55.0
     limit: 13.0
@@ -66,7 +66,7 @@ controller:                       # the cascade of config/probe-r1.yaml, per axi
 teleop:
   rate_hz: 100
 
-can:                              # lib/can_rig.h. Four CSV axes at 1 ms are 143 % of 1 Mbit/s worst
+can:                              # lib/rig/can_rig.h. Four CSV axes at 1 ms are 143 % of 1 Mbit/s worst
   interface: can0                 #   case (practice.md: 4 axes too much): the CAN backend refuses
   bitrate: 1000000                #   this cycle (bus_load_limit), as it should
   joint:

@@ -4,7 +4,7 @@
 # Values marked [assumption] are not in the thesis.
 rig:
   name: twolink
-  model: twolink                 # lib/models/twolink.h
+  model: twolink                 # lib/sim/models/twolink.h
   period_us: 1000
 
 model:
@@ -34,7 +34,7 @@ plant:
   atol: 1.0e-10
 
 controller:
-  law: comanip                    # controller/comanip.h: the RTTG feeding the co-manipulation law
+  law: comanip                    # lib/laws/comanip.h: the RTTG feeding the co-manipulation law
   position:                       # (the cascade's gains: unused by this law, required by the file)
     kp: 10.0
     limit: 5.0

@@ -9,18 +9,18 @@
 #include <math.h>
 #include <stdio.h>
 #include <string.h>
-#include "bus.h"
-#include "law.h"
-#include "cli.h"
+#include "core/bus.h"
+#include "laws/law.h"
+#include "rig/cli.h"
 #include "modes.h"
-#include "msg.h"
+#include "core/msg.h"
 #include "rig_operator_t.h"
 #include "probe_intake.h"
 #include "rig_probe_target_t.h"
 #include "rig_status_t.h"
 #include "targets.h"
-#include "tick.h"
-#include "timing.h"
+#include "core/tick.h"
+#include "core/timing.h"
 
 #define LOCKSTEP_POLL_US 1000     /* how often a lockstep wait for a target checks its timeout */
 #define CONTROLLER_MAX_LAWS 4

@@ -15,8 +15,8 @@
 
 #include <stdbool.h>
 #include <stdint.h>
-#include "link_auth.h"
-#include "probe_law.h"
+#include "core/link_auth.h"
+#include "laws/probe_law.h"
 #include "rig_probe_target_t.h"
 
 typedef enum {

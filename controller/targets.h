@@ -6,7 +6,7 @@
 
 #include <stdbool.h>
 #include <stdint.h>
-#include "msg.h"
+#include "core/msg.h"
 
 #define TARGETS_CAPACITY 32
 

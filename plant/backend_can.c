@@ -1,5 +1,5 @@
 /* backend_can.c - the real arm (or rig-candrive): CiA 402 drives and a strain-gauge amplifier on
- * SocketCAN, as the rig file's can: section places them (lib/can_rig.h), through lib/canopen.
+ * SocketCAN, as the rig file's can: section places them (lib/rig/can_rig.h), through lib/canopen.
  *
  * Start: the bus budget of the cycle (printed; refused above can.bus_load_limit), the socket,
  * NMT reset communication and every node's boot-up, the configuration by SDO (0x6060, the PDOs
@@ -29,7 +29,7 @@
 #include <poll.h>
 #include <stdio.h>
 #include <string.h>
-#include "can_rig.h"
+#include "rig/can_rig.h"
 #include "canopen/co_busload.h"
 #include "canopen/co_cia402.h"
 #include "canopen/co_emcy.h"
@@ -40,7 +40,7 @@
 #include "canopen/co_socket.h"
 #include "canopen/co_sync.h"
 #include "plant.h"
-#include "tick.h"
+#include "core/tick.h"
 
 #define MAX_NODES (CAN_RIG_MAX_JOINTS + 1)
 #define MAX_WRITES 48

@@ -1,5 +1,5 @@
-/* backend_sim.c - the simulated arm: the rig's model (rig.model, lib/models/) integrated with
- * CVODE, the drive's speed loop (lib/drive_loop.h) for MODE_VELOCITY commands, external forces
+/* backend_sim.c - the simulated arm: the rig's model (rig.model, lib/sim/models/) integrated with
+ * CVODE, the drive's speed loop (lib/sim/drive_loop.h) for MODE_VELOCITY commands, external forces
  * from the scenario's profile (plant.scenario) plus RIG_FORCE, each taking effect at its utime.
  *   real time: ticks paced by clock_nanosleep; a command switches the held input at the moment
  *              it arrives (the zero-order hold is piecewise within a tick);
@@ -9,13 +9,13 @@
 #include <math.h>
 #include <stdio.h>
 #include <string.h>
-#include "drive_loop.h"
-#include "measure.h"
+#include "sim/drive_loop.h"
+#include "sim/measure.h"
 #include "plant.h"
 #include "rig_force_t.h"
-#include "scenario.h"
-#include "sim.h"
-#include "tick.h"
+#include "sim/scenario.h"
+#include "sim/sim.h"
+#include "core/tick.h"
 
 #define FORCE_QUEUE 16
 

@@ -3,7 +3,7 @@
 #include <poll.h>
 #include <string.h>
 #include "rig_operator_t.h"
-#include "tick.h"
+#include "core/tick.h"
 
 static void on_command(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
 {

@@ -13,10 +13,10 @@
 #include <stdint.h>
 #include <stdio.h>
 #include <lcm/lcm.h>
-#include "bus.h"
-#include "cli.h"
-#include "msg.h"
-#include "timing.h"
+#include "core/bus.h"
+#include "rig/cli.h"
+#include "core/msg.h"
+#include "core/timing.h"
 #include "watchdog.h"
 
 #define PLANT_LATENCY_RING 64

@@ -12,7 +12,7 @@
 
 #include <stdbool.h>
 #include <stdint.h>
-#include "msg.h"
+#include "core/msg.h"
 
 typedef struct {
     int64_t limit_us, period_us;

@@ -187,7 +187,7 @@ def load(name):
         return None
 
 def cyclictest(path):
-    """Quantiles from cyclictest's 1 us histogram, with the rule of lib/timing.c: the bin
+    """Quantiles from cyclictest's 1 us histogram, with the rule of lib/core/timing.c: the bin
     holding the ceil(q*n)-th sample, capped by the exact max. Overflows count as >= max."""
     try:
         lines = open(path).read().splitlines()

@@ -6,14 +6,14 @@
 #include <string.h>
 #include <termios.h>
 #include <unistd.h>
-#include "bus.h"
-#include "cli.h"
+#include "core/bus.h"
+#include "rig/cli.h"
 #include "joystick.h"
 #include "keys.h"
-#include "msg.h"
+#include "core/msg.h"
 #include "rig_probe_target_t.h"
 #include "rig_status_t.h"
-#include "tick.h"
+#include "core/tick.h"
 
 #define DEG (180 / M_PI)
 #define SCREEN_PERIOD_US 100000

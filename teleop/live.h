@@ -8,8 +8,8 @@
 
 #include <lcm/lcm.h>
 #include <stdbool.h>
-#include "link_auth.h"
-#include "rig_config.h"
+#include "core/link_auth.h"
+#include "rig/rig_config.h"
 
 typedef struct {
     const rig_config_t *cfg;

@@ -12,14 +12,14 @@
 #include <stdio.h>
 #include <string.h>
 #include <time.h>
-#include "bus.h"
-#include "cli.h"
-#include "link_auth.h"
+#include "core/bus.h"
+#include "rig/cli.h"
+#include "core/link_auth.h"
 #include "live.h"
-#include "msg.h"
+#include "core/msg.h"
 #include "rig_probe_target_t.h"
-#include "script.h"
-#include "tick.h"
+#include "core/script.h"
+#include "core/tick.h"
 
 typedef struct {
     rig_config_t cfg;

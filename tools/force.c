@@ -7,9 +7,9 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include "bus.h"
+#include "core/bus.h"
 #include "rig_force_t.h"
-#include "tick.h"
+#include "core/tick.h"
 
 #define MAX_VALUES 8
 

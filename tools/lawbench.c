@@ -9,10 +9,10 @@
 #include <stdlib.h>
 #include <string.h>
 #include <time.h>
-#include "cli.h"
-#include "law.h"
-#include "measure.h"
-#include "sim.h"
+#include "rig/cli.h"
+#include "laws/law.h"
+#include "sim/measure.h"
+#include "sim/sim.h"
 
 static int64_t now_ns(void)
 {

@@ -21,7 +21,7 @@
 
 #include <lcm/lcm.h>
 
-#include "bus.h"
+#include "core/bus.h"
 #include "rig_command_t.h"
 #include "rig_joint_target_t.h"
 #include "rig_probe_target_t.h"

@@ -26,8 +26,8 @@
 
 #include <lcm/lcm.h>
 
-#include "bus.h"
-#include "msg.h"
+#include "core/bus.h"
+#include "core/msg.h"
 
 #define PROGRAM "rig-logmerge"
 

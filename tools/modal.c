@@ -9,8 +9,8 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include "cli.h"
-#include "linalg.h"
+#include "rig/cli.h"
+#include "sim/linalg.h"
 
 #define NX MODEL_MAX_X
 

@@ -2,9 +2,9 @@
  *   rig-operator [--lcm-url URL] [--prefix P] enable|disable|estop|reset|law NAME */
 #include <stdio.h>
 #include <string.h>
-#include "bus.h"
+#include "core/bus.h"
 #include "rig_operator_t.h"
-#include "tick.h"
+#include "core/tick.h"
 
 static int usage(FILE *out, int rc)
 {

@@ -23,9 +23,9 @@
 
 #include <lcm/lcm.h>
 
-#include "bus.h"
-#include "tick.h"
-#include "timing.h"
+#include "core/bus.h"
+#include "core/tick.h"
+#include "core/timing.h"
 
 #define PROG            "rig-pingpong"
 #define DEFAULT_CHANNEL "RIG"

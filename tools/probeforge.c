@@ -14,12 +14,12 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include "bus.h"
-#include "link_auth.h"
-#include "msg.h"
-#include "probe_geometry.h"
+#include "core/bus.h"
+#include "core/link_auth.h"
+#include "core/msg.h"
+#include "sim/probe_geometry.h"
 #include "rig_probe_target_t.h"
-#include "tick.h"
+#include "core/tick.h"
 
 #define CAPTURE 1024
 #define KINDS 5

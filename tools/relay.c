@@ -19,8 +19,8 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include "bus.h"
-#include "tick.h"
+#include "core/bus.h"
+#include "core/tick.h"
 
 #define RING 4096
 #define MAX_MSG 4096

@@ -19,9 +19,9 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include "bus.h"
-#include "msg.h"
-#include "probe_geometry.h"
+#include "core/bus.h"
+#include "core/msg.h"
+#include "sim/probe_geometry.h"
 #include "rig_probe_target_t.h"
 
 #define PROGRAM "rig-scansummary"

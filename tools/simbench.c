@@ -10,10 +10,10 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include "cli.h"
-#include "scenario.h"
-#include "sim.h"
-#include "tick.h"
+#include "rig/cli.h"
+#include "sim/scenario.h"
+#include "sim/sim.h"
+#include "core/tick.h"
 
 typedef struct {
     rig_config_t *cfg;

@@ -26,7 +26,7 @@
 
 #include <lcm/lcm.h>
 
-#include "bus.h"
+#include "core/bus.h"
 #include "rig_joint_target_t.h"
 #include "rig_state_t.h"
 

@@ -23,9 +23,9 @@
 #include <opencv2/videoio.hpp>
 
 extern "C" {
-#include "bus.h"
-#include "flexarm.h"
-#include "msg.h"
+#include "core/bus.h"
+#include "sim/models/flexarm.h"
+#include "core/msg.h"
 }
 
 namespace video {

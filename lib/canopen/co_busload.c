@@ -1,5 +1,5 @@
 /* co_busload.c - frame bit counts and bus load. */
-#include "co_busload.h"
+#include "canopen/co_busload.h"
 
 #include <stdio.h>
 

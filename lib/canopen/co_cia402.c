@@ -1,6 +1,6 @@
 /* co_cia402.c - CiA 402 state machine: statusword coding, the drive's transitions (numbers as in
  * CiA 402 figure 34), and the master's walk to a wanted state. */
-#include "co_cia402.h"
+#include "canopen/co_cia402.h"
 
 #include <stdio.h>
 

@@ -1,5 +1,5 @@
 /* co_emcy.c - EMCY producer and consumer. */
-#include "co_emcy.h"
+#include "canopen/co_emcy.h"
 
 #include <stdio.h>
 #include <string.h>

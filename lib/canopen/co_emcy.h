@@ -5,7 +5,7 @@
 #ifndef HILRIG_CO_EMCY_H
 #define HILRIG_CO_EMCY_H
 
-#include "co_frame.h"
+#include "canopen/co_frame.h"
 
 typedef struct {
     uint8_t  node;

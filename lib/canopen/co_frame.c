@@ -1,5 +1,5 @@
 /* co_frame.c - names, packing, frame checks, transmit queue. */
-#include "co_frame.h"
+#include "canopen/co_frame.h"
 
 #include <string.h>
 

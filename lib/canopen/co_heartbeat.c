@@ -1,5 +1,5 @@
 /* co_heartbeat.c - heartbeat producer and consumer. */
-#include "co_heartbeat.h"
+#include "canopen/co_heartbeat.h"
 
 #include <stdio.h>
 

@@ -1,5 +1,5 @@
 /* co_nmt.c - NMT slave state machine, NMT master commands and node tracking. */
-#include "co_nmt.h"
+#include "canopen/co_nmt.h"
 
 #include <stdio.h>
 

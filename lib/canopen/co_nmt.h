@@ -14,7 +14,7 @@
 #ifndef HILRIG_CO_NMT_H
 #define HILRIG_CO_NMT_H
 
-#include "co_frame.h"
+#include "canopen/co_frame.h"
 
 typedef enum {                      /* the heartbeat's state byte */
     CO_NMT_INITIALISING    = 0x00,  /* (the boot-up frame) */

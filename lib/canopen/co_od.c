@@ -1,6 +1,6 @@
 /* co_od.c - lookup, typed access, and the checks of an SDO write. */
-#include "co_od.h"
-#include "co_frame.h"
+#include "canopen/co_od.h"
+#include "canopen/co_frame.h"
 
 #include <string.h>
 

@@ -1,5 +1,5 @@
 /* co_pdo.c - PDO mapping, encoding, decoding, and its SDO configuration. */
-#include "co_pdo.h"
+#include "canopen/co_pdo.h"
 
 #include <string.h>
 

@@ -17,9 +17,9 @@
 #ifndef HILRIG_CO_PDO_H
 #define HILRIG_CO_PDO_H
 
-#include "co_frame.h"
-#include "co_od.h"
-#include "co_sdo_client.h"
+#include "canopen/co_frame.h"
+#include "canopen/co_od.h"
+#include "canopen/co_sdo_client.h"
 
 #define CO_PDO_MAP_MAX 8
 #define CO_PDO_COB_INVALID 0x80000000u     /* COB-ID bit 31: PDO not valid */

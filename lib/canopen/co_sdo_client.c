@@ -1,5 +1,5 @@
 /* co_sdo_client.c - expedited SDO transfers, client side. */
-#include "co_sdo_client.h"
+#include "canopen/co_sdo_client.h"
 
 #include <stdio.h>
 

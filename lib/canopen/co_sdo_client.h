@@ -11,7 +11,7 @@
 #ifndef HILRIG_CO_SDO_CLIENT_H
 #define HILRIG_CO_SDO_CLIENT_H
 
-#include "co_frame.h"
+#include "canopen/co_frame.h"
 
 typedef enum { CO_SDO_IDLE, CO_SDO_BUSY, CO_SDO_DONE, CO_SDO_FAILED } co_sdo_status_t;
 

@@ -1,5 +1,5 @@
 /* co_sdo_server.c - expedited SDO (CiA 301 7.2.4.3). */
-#include "co_sdo_server.h"
+#include "canopen/co_sdo_server.h"
 
 enum { CCS_DOWNLOAD = 1, CCS_UPLOAD = 2, CCS_ABORT = 4 };
 

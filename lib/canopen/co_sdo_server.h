@@ -5,8 +5,8 @@
 #ifndef HILRIG_CO_SDO_SERVER_H
 #define HILRIG_CO_SDO_SERVER_H
 
-#include "co_frame.h"
-#include "co_od.h"
+#include "canopen/co_frame.h"
+#include "canopen/co_od.h"
 
 typedef struct {
     uint8_t        node;

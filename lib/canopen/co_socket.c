@@ -1,5 +1,5 @@
 /* co_socket.c - raw SocketCAN. */
-#include "co_socket.h"
+#include "canopen/co_socket.h"
 
 #include <errno.h>
 #include <stdio.h>

@@ -10,7 +10,7 @@
 #define HILRIG_CO_SOCKET_H
 
 #include <net/if.h>
-#include "co_frame.h"
+#include "canopen/co_frame.h"
 
 typedef struct {
     int      fd;

@@ -1,5 +1,5 @@
 /* co_sync.c - SYNC producer and consumer. */
-#include "co_sync.h"
+#include "canopen/co_sync.h"
 
 void co_sync_producer_init(co_sync_producer_t *p, uint32_t period_us, uint8_t overflow)
 {

@@ -5,7 +5,7 @@
 #ifndef HILRIG_CO_SYNC_H
 #define HILRIG_CO_SYNC_H
 
-#include "co_frame.h"
+#include "canopen/co_frame.h"
 
 typedef struct {
     uint32_t cob_id;                /* 0x1005 (bit 30 = this node produces, ignored here) */

@@ -23,7 +23,7 @@ run push 6 --set plant.scenario=scenarios/exo2-push.csv --set teleop.script=scen
     --set model.initial.gamma=0 --set model.initial.delta=0
 
 cat > "$w/seed.py" <<'PY'
-# The seed's model (exo2.md "Equations"), written out independently of lib/models/exo2.c.
+# The seed's model (exo2.md "Equations"), written out independently of lib/sim/models/exo2.c.
 import math
 l1, m1, lam1, B1 = 0.350, 2.3, 0.050, 2.3e-2
 l2, m2, lam2, B2 = 0.270, 0.3, 0.135, 1.8e-3

@@ -3,7 +3,7 @@
 #define HILRIG_RTTG_TESTING_H
 
 #include <string.h>
-#include "rttg.h"
+#include "laws/rttg.h"
 
 static inline rttg_params_t rttg_test_params(double f_th, double f_th_minus, double v0, double er,
                                              double ef, double fc)

@@ -2,9 +2,9 @@
  * §5.1, target 14b), against references built here:
  *   - the plant discretised exactly (zero-order hold: expm of the augmented [[A, b], [0, 0]] T,
  *     by scaling and squaring written here) and the law's difference equation derived here in a
- *     minimal realisation, closed into one matrix whose eigenvalues (lib/linalg.h) decide
+ *     minimal realisation, closed into one matrix whose eigenvalues (lib/sim/linalg.h) decide
  *     stability;
- *   - the CVODE plant (lib/sim.h) driven at 1 kHz by the law through a zero-order hold, whose
+ *   - the CVODE plant (lib/sim/sim.h) driven at 1 kHz by the law through a zero-order hold, whose
  *     energy (T + V, zero at rest whatever the hub angle) decides stability from the run;
  *   - the model's own strain outputs for the gauge fit.
  * Run from the repository root (make test does): config/flexarm.yaml is read. Lines starting
@@ -19,11 +19,11 @@
 #include <stdlib.h>
 #include <string.h>
 #include <unistd.h>
-#include "alpha.h"
-#include "config.h"
-#include "linalg.h"
-#include "models.h"
-#include "sim.h"
+#include "laws/alpha.h"
+#include "core/config.h"
+#include "sim/linalg.h"
+#include "sim/models/models.h"
+#include "sim/sim.h"
 
 #define RIG       "config/flexarm.yaml"
 #define PERIOD_US 1000

@@ -12,10 +12,10 @@
 #include <stdlib.h>
 #include <string.h>
 #include <unistd.h>
-#include "can_rig.h"
+#include "rig/can_rig.h"
 #include "canopen/co_cia402.h"
 #include "rig_command_t.h"
-#include "rig_config.h"
+#include "rig/rig_config.h"
 #include "testing.h"
 
 static char dir[64], err[CONFIG_ERROR_LEN];

@@ -2,7 +2,7 @@
  * loop (ki > 0) and a 3 rad/s speed limit: a 90 degree step keeps the position loop saturated
  * for half a second. With conditional integration the axis arrives without an overshoot
  * blow-up; the same loops written here with naive integrators (the reference) wind up and
- * overshoot by tens of percent. Plant: CVODE on the DC-axis model (lib/sim.h). */
+ * overshoot by tens of percent. Plant: CVODE on the DC-axis model (lib/sim/sim.h). */
 #include <stdarg.h>
 #include <stddef.h>
 #include <setjmp.h>
@@ -11,9 +11,9 @@
 #include <math.h>
 #include <stdbool.h>
 #include <string.h>
-#include "cascade.h"
-#include "models.h"
-#include "sim.h"
+#include "laws/cascade.h"
+#include "sim/models/models.h"
+#include "sim/sim.h"
 
 static rig_model_t rm;
 static const pid_gains_t position = { 55.0, 300.0, 0, 100, 3.0 }, speed = { 0.551, 4.0, 0, 0, 24.0 };

@@ -1,9 +1,9 @@
 /* controller/comanip against Jlassi (2013) (seed 001, digest shared/reference/comanipulation.md
  * §4.1-4.4 and §9 targets 6, 9, 10, 15): the two-link joint-space law and the penducobot's
  * inversion + state feedback, each closed with its plant model (lib/models) integrated by a
- * fixed-step RK4 at 0.1 ms (and CVODE, lib/sim.h, as a cross-check) and driven at 1 kHz by the
+ * fixed-step RK4 at 0.1 ms (and CVODE, lib/sim/sim.h, as a cross-check) and driven at 1 kHz by the
  * law with a zero-order hold, as the rig runs it. References: the digest's linearisation
- * entries written out here (not the model's Jacobian), Eigen's eigenvalues (lib/linalg.h), the
+ * entries written out here (not the model's Jacobian), Eigen's eigenvalues (lib/sim/linalg.h), the
  * RTTG's phase durations for the final angle, forward kinematics and forward dynamics for the
  * inverse kinematics and the computed torque. Run from the repository root. */
 #include <stdarg.h>
@@ -19,9 +19,9 @@
 #include <stdlib.h>
 #include <string.h>
 #include <unistd.h>
-#include "comanip.h"
-#include "linalg.h"
-#include "sim.h"
+#include "laws/comanip.h"
+#include "sim/linalg.h"
+#include "sim/sim.h"
 
 #define T_US 1000
 #define DT 1e-3
@@ -684,7 +684,7 @@ static void penducobot_nominal_run(void **unused)
     assert_true(lag.err_max > 20 * run.err_max && lag.err_max < 1e-4);
     assert_near(lag.theta_final / DEG, expected, 1e-3, "same end point");
 
-    /* CVODE (lib/sim.h) as the plant instead of RK4: the same run */
+    /* CVODE (lib/sim/sim.h) as the plant instead of RK4: the same run */
     pc_run_t cv = penducobot_run("poles", 0, 0, true, CVODE);
     assert_near(cv.theta_final, run.theta_final, 1e-9, "CVODE = RK4");
     assert_near(cv.err_max, run.err_max, 0.01 * run.err_max, "");

@@ -14,8 +14,8 @@
 #include <string.h>
 #include <sys/stat.h>
 #include <unistd.h>
-#include "config.h"
-#include "rig_config.h"
+#include "core/config.h"
+#include "rig/rig_config.h"
 
 static char tmpdir[64];
 static char err[CONFIG_ERROR_LEN];
@@ -152,7 +152,7 @@ static void shipped_probe_config(void **state)
 }
 
 /* A file with only the required keys: given values read back, every optional key takes the
- * default documented in lib/rig_config.c's table. */
+ * default documented in lib/rig/rig_config.c's table. */
 static void defaults_fill_absent_keys(void **state)
 {
     const char *path = write_file("minimal.yaml", BASE);

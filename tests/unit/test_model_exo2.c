@@ -1,4 +1,4 @@
-/* lib/models/exo2 against the seed (000_5bad0bc21c36caa1, digest shared/reference/exo2.md):
+/* lib/sim/models/exo2 against the seed (000_5bad0bc21c36caa1, digest shared/reference/exo2.md):
  * its printed C1, C2 written out literally below, its linearised numbers, and first-principles
  * energy. Run from the repository root (it loads config/exo2.yaml). */
 #include <stdarg.h>
@@ -13,7 +13,7 @@
 #include <stdlib.h>
 #include <string.h>
 #include <unistd.h>
-#include "exo2.h"
+#include "sim/models/exo2.h"
 
 #define CONFIG "config/exo2.yaml"
 #define NRANDOM 200

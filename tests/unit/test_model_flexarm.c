@@ -1,4 +1,4 @@
-/* lib/models/flexarm against independent references: the pinned-beam characteristic equation
+/* lib/sim/models/flexarm against independent references: the pinned-beam characteristic equation
  * (4.13)/(B.47) solved here by root bracketing, the exact static deflection (5.43), the
  * thesis's spline matrices (App. D.3) and tables (TAB 5.2), the digest's re-derived alpha values
  * (shared/reference/flexarm.md §9, targets 1-3, 5-10, 12, 15), energy conservation under an RK4
@@ -13,8 +13,8 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include "config.h"
-#include "flexarm.h"
+#include "core/config.h"
+#include "sim/models/flexarm.h"
 
 static model_t model;
 static char err[CONFIG_ERROR_LEN];

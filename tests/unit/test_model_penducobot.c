@@ -1,4 +1,4 @@
-/* lib/models/penducobot against Jlassi (2013) (seed 001, digest shared/reference/comanipulation.md
+/* lib/sim/models/penducobot against Jlassi (2013) (seed 001, digest shared/reference/comanipulation.md
  * §3.1 and §9 targets 7 and 8): the thesis' Part II equations of motion (II.3.1.98-99) written
  * out literally below, its linearisation entries and controllability determinant (III.3.2.9),
  * first-principles energy, and CVODE. Eigenvalues come from the model's own Jacobian.
@@ -16,8 +16,8 @@
 #include <stdlib.h>
 #include <string.h>
 #include <unistd.h>
-#include "penducobot.h"
-#include "sim.h"
+#include "sim/models/penducobot.h"
+#include "sim/sim.h"
 
 #define CONFIG "config/penducobot.yaml"
 #define NRANDOM 500

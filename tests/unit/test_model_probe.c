@@ -8,9 +8,9 @@
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
-#include "models.h"
-#include "probe_geometry.h"
-#include "sim.h"
+#include "sim/models/models.h"
+#include "sim/probe_geometry.h"
+#include "sim/sim.h"
 
 #define DEG (M_PI / 180)
 static const double alpha = 22.5 * DEG;

@@ -1,4 +1,4 @@
-/* lib/models/twolink against Jlassi (2013) (seed 001, digest shared/reference/comanipulation.md
+/* lib/sim/models/twolink against Jlassi (2013) (seed 001, digest shared/reference/comanipulation.md
  * §3.2 and §9 target 11): the thesis' scalar equations of motion (II.3.2.146-147) written out
  * literally below, its LFR (§4.5) closed by hand, its printed determinant, first-principles
  * energy, and CVODE. Run from the repository root (it loads config/twolink.yaml). */
@@ -14,8 +14,8 @@
 #include <stdlib.h>
 #include <string.h>
 #include <unistd.h>
-#include "sim.h"
-#include "twolink.h"
+#include "sim/sim.h"
+#include "sim/models/twolink.h"
 
 #define CONFIG "config/twolink.yaml"
 #define NRANDOM 500

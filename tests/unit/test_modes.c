@@ -4,7 +4,7 @@
 #include <setjmp.h>
 #include <stdint.h>
 #include <cmocka.h>
-#include "modes.h"
+#include "controller/modes.h"
 #include "rig_status_t.h"
 
 enum { D = RIG_STATUS_T_MODE_DISABLED, E = RIG_STATUS_T_MODE_ENABLED, F = RIG_STATUS_T_MODE_FAULT,

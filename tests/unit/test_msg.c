@@ -9,7 +9,7 @@
 #include <stdlib.h>
 #include <string.h>
 #include <lcm/lcm.h>
-#include "msg.h"
+#include "core/msg.h"
 
 static rig_state_t received;
 static int got;

@@ -9,9 +9,9 @@
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
-#include "law.h"
-#include "measure.h"
-#include "sim.h"
+#include "laws/law.h"
+#include "sim/measure.h"
+#include "sim/sim.h"
 
 static long allocations;
 static volatile int counting;   /* volatile: GCC knows malloc reads no globals and would move the stores */

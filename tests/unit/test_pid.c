@@ -5,7 +5,7 @@
 #include <stdint.h>
 #include <cmocka.h>
 #include <math.h>
-#include "pid.h"
+#include "core/pid.h"
 
 #define T_US 1000
 #define T 1e-3

@@ -1,4 +1,4 @@
-/* The probe holder's inverse geometric model (lib/probe_geometry.h) against the direct model,
+/* The probe holder's inverse geometric model (lib/sim/probe_geometry.h) against the direct model,
  * by comparing rotation matrices (the reference: no Euler-angle algebra shared): identity over
  * 10 000 random reachable orientations in both aspects, continuity across the singularity and
  * the aspect boundary, stops never passed for targets all over the sphere, and the analytic
@@ -12,7 +12,7 @@
 #include "testing.h"
 #include <math.h>
 #include <string.h>
-#include "probe_geometry.h"
+#include "sim/probe_geometry.h"
 
 #define DEG (M_PI / 180)
 static const double alpha = 22.5 * DEG;

@@ -1,5 +1,5 @@
 /* Which RIG_PROBE_TARGET may reach the probe law (controller/probe_intake.h), and the link's
- * message authentication (lib/link_auth.h). The code is checked against HMAC-SHA-512 truncated
+ * message authentication (lib/core/link_auth.h). The code is checked against HMAC-SHA-512 truncated
  * to 32 bytes computed by Python's hmac/hashlib (an implementation nobody here wrote) over the
  * documented layout; then 10 000 forged and replayed messages of every kind, none of which may
  * change the target the law sees. */
@@ -13,7 +13,7 @@
 #include <sys/stat.h>
 #include <unistd.h>
 #include "testing.h"
-#include "probe_intake.h"
+#include "controller/probe_intake.h"
 
 #define TIMEOUT_US 100000
 

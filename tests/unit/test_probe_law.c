@@ -8,10 +8,10 @@
 #include <cmocka.h>
 #include <math.h>
 #include <string.h>
-#include "measure.h"
-#include "models.h"
-#include "probe_law.h"
-#include "sim.h"
+#include "sim/measure.h"
+#include "sim/models/models.h"
+#include "laws/probe_law.h"
+#include "sim/sim.h"
 
 #define DEG (M_PI / 180)
 static rig_model_t rm;

@@ -18,7 +18,7 @@
 #include <stdlib.h>
 #include <string.h>
 #include <unistd.h>
-#include "rttg.h"
+#include "laws/rttg.h"
 
 #define T_US 1000
 #define DT 1e-3

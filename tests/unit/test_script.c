@@ -10,7 +10,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include "script.h"
+#include "core/script.h"
 
 #define TOL 1e-12   /* interpolation of O(1) values: a few ulps */
 

@@ -7,8 +7,8 @@
 #include <cmocka.h>
 #include <math.h>
 #include <string.h>
-#include "dcaxis.h"
-#include "sim.h"
+#include "sim/models/dcaxis.h"
+#include "sim/sim.h"
 
 /* seed DS03 Fig. 14 with J_eq at the top of its range, as config/probe-r1.yaml */
 static dcaxis_params_t probe = {

@@ -7,7 +7,7 @@
 #include <cmocka.h>
 #include <math.h>
 #include <string.h>
-#include "targets.h"
+#include "controller/targets.h"
 
 #define JOINTS 2
 

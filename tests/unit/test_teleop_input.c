@@ -8,8 +8,8 @@
 #include <math.h>
 #include <string.h>
 #include "testing.h"
-#include "joystick.h"
-#include "keys.h"
+#include "teleop/joystick.h"
+#include "teleop/keys.h"
 
 #define DEG (M_PI / 180)
 

@@ -10,7 +10,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include "timing.h"
+#include "core/timing.h"
 
 #define N_MAX 20000
 

@@ -5,7 +5,7 @@
 #include <stdint.h>
 #include <cmocka.h>
 #include <math.h>
-#include "watchdog.h"
+#include "plant/watchdog.h"
 
 #define LIMIT 5000
 #define PERIOD 1000

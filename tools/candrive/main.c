@@ -1,8 +1,8 @@
 /* rig-candrive: the rig's virtual drive set on a CAN interface. One CiA 402 node per actuated
  * joint and, for rigs with strain gauges, the amplifier node (the rig file's can: section,
- * lib/can_rig.h), in front of the rig's plant model: the same model library, parameters and
- * CVODE tolerances (lib/sim.h) as the plant's sim backend, and in CSV the same drive speed loop
- * (lib/drive_loop.h, gains plant.drive.speed). The SYNCs it receives pace the model.
+ * lib/rig/can_rig.h), in front of the rig's plant model: the same model library, parameters and
+ * CVODE tolerances (lib/sim/sim.h) as the plant's sim backend, and in CSV the same drive speed loop
+ * (lib/sim/drive_loop.h, gains plant.drive.speed). The SYNCs it receives pace the model.
  *
  * Each SYNC: first integrate the cycle that just ended, [t, t + period], with the inputs
  * decided at t from the targets the RPDOs brought during that cycle; then sample the TPDOs from
@@ -31,13 +31,13 @@
 #include <string.h>
 #include <unistd.h>
 #include <linux/can/error.h>
-#include "can_rig.h"
+#include "rig/can_rig.h"
 #include "canopen/co_socket.h"
-#include "cli.h"
-#include "drive_loop.h"
+#include "rig/cli.h"
+#include "sim/drive_loop.h"
 #include "node.h"
-#include "sim.h"
-#include "tick.h"
+#include "sim/sim.h"
+#include "core/tick.h"
 
 #define MAX_NODES (CAN_RIG_MAX_JOINTS + 1)
 #define MAX_FAULTS 32

@@ -6,7 +6,7 @@
 #ifndef CANDRIVE_NODE_H
 #define CANDRIVE_NODE_H
 
-#include "can_rig.h"
+#include "rig/can_rig.h"
 #include "canopen/co_cia402.h"
 #include "canopen/co_emcy.h"
 #include "canopen/co_heartbeat.h"

@@ -11,7 +11,7 @@
  *     amber below 80 %, red above (--range-ue: one value for all gauges, or one per gauge);
  *   - a strip chart of the last --strip-s seconds (default 3) of every gauge;
  *   - the beam reconstructed from the gauges only, with the controller's own estimator
- *     (controller/alpha.h alpha_estimate, initialised by law_init from the rig file exactly as the
+ *     (lib/laws/alpha.h alpha_estimate, initialised by law_init from the rig file exactly as the
  *     controller does): q_f from the strains, v(x) = phi(x)^T q_f with the model's shapes,
  *     foreshortened as the model's kinematics say, turned by the measured hub angle and drawn
  *     through the image mapping (cyan line, magenta tip disk, gauge squares in their colour);
@@ -60,9 +60,9 @@
 #include "video_common.hh"
 
 extern "C" {
-#include "cli.h"
-#include "config.h"
-#include "law.h"
+#include "rig/cli.h"
+#include "core/config.h"
+#include "laws/law.h"
 }
 
 #define PROGRAM "rig-overlay"

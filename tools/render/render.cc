@@ -46,7 +46,7 @@
 #include "video_common.hh"
 
 extern "C" {
-#include "cli.h"
+#include "rig/cli.h"
 }
 
 #define PROGRAM "rig-render"

@@ -1,0 +1,339 @@
+#include "core/config.h"
+#include <errno.h>
+#include <float.h>
+#include <math.h>
+#include <stdarg.h>
+#include <stdbool.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <yaml.h>
+
+#define MAX_ENTRIES 256
+#define KEY_LEN 128
+#define VALUE_LEN 256
+#define MAX_DEPTH 8
+
+typedef struct {
+    char key[KEY_LEN];
+    char value[VALUE_LEN];
+    char origin[VALUE_LEN];   /* "file:line" or "--set" */
+} entry_t;
+
+typedef struct {
+    entry_t entries[MAX_ENTRIES];
+    size_t  count;
+    char   *err;
+} flat_t;
+
+static int fail(char *err, const char *fmt, ...)
+{
+    va_list ap;
+    va_start(ap, fmt);
+    vsnprintf(err, CONFIG_ERROR_LEN, fmt, ap);
+    va_end(ap);
+    for (char *c = err; *c; c++)   /* a value with a newline must not break the one-line error */
+        if ((unsigned char)*c < ' ') *c = ' ';
+    return -1;
+}
+
+static entry_t *find(flat_t *f, const char *key)
+{
+    for (size_t i = 0; i < f->count; i++)
+        if (strcmp(f->entries[i].key, key) == 0) return &f->entries[i];
+    return NULL;
+}
+
+static int add(flat_t *f, const char *key, const char *value, const char *origin, bool replace)
+{
+    if (strlen(key) >= KEY_LEN)
+        return fail(f->err, "%s: %.60s...: key longer than %d characters", origin, key, KEY_LEN - 1);
+    if (strlen(value) >= VALUE_LEN)
+        return fail(f->err, "%s: %s = %.60s...: value longer than %d characters", origin, key, value, VALUE_LEN - 1);
+    entry_t *e = find(f, key);
+    if (e && !replace) return fail(f->err, "%s: %s = %s: key given twice", origin, key, value);
+    if (!e) {
+        if (f->count == MAX_ENTRIES) return fail(f->err, "%s: %s: more than %d keys", origin, key, MAX_ENTRIES);
+        e = &f->entries[f->count++];
+    }
+    snprintf(e->key, KEY_LEN, "%s", key);
+    snprintf(e->value, VALUE_LEN, "%s", value);
+    snprintf(e->origin, VALUE_LEN, "%s", origin);
+    return 0;
+}
+
+/* Walks the YAML event stream, keeping the path of mapping keys, and records each scalar. */
+static int flatten(flat_t *f, const char *path, FILE *in)
+{
+    yaml_parser_t parser;
+    yaml_event_t ev;
+    char stack[MAX_DEPTH][KEY_LEN];
+    bool expect_key[MAX_DEPTH];
+    int depth = -1, rc = 0;
+    char pending[KEY_LEN] = "";   /* key waiting for its value at the current depth */
+
+    yaml_parser_initialize(&parser);
+    yaml_parser_set_input_file(&parser, in);
+    for (bool done = false; !done && rc == 0;) {
+        if (!yaml_parser_parse(&parser, &ev)) {
+            rc = fail(f->err, "%s:%zu: not valid YAML: %s", path, parser.problem_mark.line + 1,
+                      parser.problem ? parser.problem : "parse error");
+            break;
+        }
+        unsigned line = (unsigned)ev.start_mark.line + 1;
+        char origin[VALUE_LEN], full[KEY_LEN];
+        snprintf(origin, sizeof origin, "%s:%u", path, line);
+        switch (ev.type) {
+        case YAML_MAPPING_START_EVENT:
+            if (depth + 1 >= MAX_DEPTH) { rc = fail(f->err, "%s: nested deeper than %d", origin, MAX_DEPTH); break; }
+            depth++;
+            snprintf(stack[depth], KEY_LEN, "%s", depth == 0 ? "" : pending);
+            expect_key[depth] = true;
+            break;
+        case YAML_MAPPING_END_EVENT:
+            depth--;
+            if (depth >= 0) expect_key[depth] = true;
+            break;
+        case YAML_SCALAR_EVENT: {
+            const char *text = (const char *)ev.data.scalar.value;
+            if (depth < 0) { rc = fail(f->err, "%s: %s: expected a mapping of keys", origin, text); break; }
+            if (expect_key[depth]) {
+                if (depth == 0) snprintf(pending, KEY_LEN, "%s", text);
+                else snprintf(pending, KEY_LEN, "%s.%s", stack[depth], text);
+                expect_key[depth] = false;
+            } else {
+                snprintf(full, KEY_LEN, "%s", pending);
+                rc = add(f, full, text, origin, false);
+                expect_key[depth] = true;
+            }
+            break;
+        }
+        case YAML_SEQUENCE_START_EVENT:
+            rc = fail(f->err, "%s: %s = [...]: lists are not supported here", origin, pending);
+            break;
+        case YAML_ALIAS_EVENT:
+            rc = fail(f->err, "%s: %s: aliases are not supported", origin, pending);
+            break;
+        case YAML_STREAM_END_EVENT:
+            done = true;
+            break;
+        default:
+            break;
+        }
+        yaml_event_delete(&ev);
+    }
+    yaml_parser_delete(&parser);
+    return rc;
+}
+
+static size_t edit_distance(const char *a, const char *b)
+{
+    size_t la = strlen(a), lb = strlen(b), row[KEY_LEN + 1];
+    if (lb > KEY_LEN) return lb;
+    for (size_t j = 0; j <= lb; j++) row[j] = j;
+    for (size_t i = 1; i <= la; i++) {
+        size_t diag = row[0];
+        row[0] = i;
+        for (size_t j = 1; j <= lb; j++) {
+            size_t up = row[j];
+            size_t best = diag + (a[i - 1] != b[j - 1]);
+            if (up + 1 < best) best = up + 1;
+            if (row[j - 1] + 1 < best) best = row[j - 1] + 1;
+            row[j] = best;
+            diag = up;
+        }
+    }
+    return row[lb];
+}
+
+static const config_field_t *field_of(const config_field_t *fields, size_t n, const char *key)
+{
+    for (size_t i = 0; i < n; i++)
+        if (strcmp(fields[i].key, key) == 0) return &fields[i];
+    return NULL;
+}
+
+static int unknown_key(char *err, const entry_t *e, const config_field_t *fields, size_t n)
+{
+    const char *best = NULL;
+    size_t best_d = 4;   /* suggest only near misses */
+    for (size_t i = 0; i < n; i++) {
+        size_t d = edit_distance(e->key, fields[i].key);
+        if (d < best_d) { best_d = d; best = fields[i].key; }
+    }
+    if (best) return fail(err, "%s: %s = %s: unknown key (did you mean '%s'?)", e->origin, e->key, e->value, best);
+    return fail(err, "%s: %s = %s: unknown key", e->origin, e->key, e->value);
+}
+
+/* Converts VALUE into the field's slot; returns a reason on failure, NULL on success. */
+static const char *store(void *target, const config_field_t *fl, const char *value, char *why, size_t whylen)
+{
+    char *slot = (char *)target + fl->offset, *end;
+    errno = 0;
+    switch (fl->type) {
+    case CONFIG_DOUBLE: {
+        double v = strtod(value, &end);
+        if (end == value || *end || errno == ERANGE || !isfinite(v)) return "is not a finite number";
+        if (v < fl->min || v > fl->max) {
+            if (fl->min == DBL_MIN)   /* the tables' way of saying "strictly positive" */
+                snprintf(why, whylen, "is out of range (0, %g]", fl->max);
+            else
+                snprintf(why, whylen, "is out of range [%g, %g]", fl->min, fl->max);
+            return why;
+        }
+        memcpy(slot, &v, sizeof v);
+        return NULL;
+    }
+    case CONFIG_INT: {
+        long long v = strtoll(value, &end, 10);
+        if (end == value || *end || errno == ERANGE) return "is not an integer";
+        if ((double)v < fl->min || (double)v > fl->max) {
+            snprintf(why, whylen, "is out of range [%.0f, %.0f]", fl->min, fl->max);
+            return why;
+        }
+        int64_t i = v;
+        memcpy(slot, &i, sizeof i);
+        return NULL;
+    }
+    case CONFIG_BOOL: {
+        bool b;
+        if (!strcmp(value, "true")) b = true;
+        else if (!strcmp(value, "false")) b = false;
+        else return "is not a boolean (true or false)";
+        memcpy(slot, &b, sizeof b);
+        return NULL;
+    }
+    case CONFIG_STRING:
+        if (strlen(value) >= fl->size) {
+            snprintf(why, whylen, "is longer than %zu characters", fl->size - 1);
+            return why;
+        }
+        memcpy(slot, value, strlen(value) + 1);
+        return NULL;
+    }
+    return "has an unsupported type";
+}
+
+/* Which keys a load checks: all (no section), those under SECTION, or all but those. */
+typedef struct { const char *section; bool except; } scope_t;
+
+static bool under(const char *key, const char *section, size_t n)
+{
+    return strncmp(key, section, n) == 0 && key[n] == '.';
+}
+
+/* SECTION may list several, comma-separated ("model,law"). */
+static bool in_scope(const char *key, scope_t scope)
+{
+    if (!scope.section) return true;
+    bool in_any = false;
+    for (const char *s = scope.section; *s;) {
+        size_t n = strcspn(s, ",");
+        in_any |= under(key, s, n);
+        s += n + (s[n] == ',');
+    }
+    return in_any != scope.except;
+}
+
+static int load(void *target, const config_field_t *fields, size_t num_fields, const char *path,
+                scope_t scope, const char *const *overrides, size_t num_overrides,
+                char err[CONFIG_ERROR_LEN]);
+
+int config_load(void *target, const config_field_t *fields, size_t num_fields, const char *path,
+                const char *const *overrides, size_t num_overrides, char err[CONFIG_ERROR_LEN])
+{
+    return load(target, fields, num_fields, path, (scope_t){ NULL, false }, overrides, num_overrides, err);
+}
+
+int config_load_section(void *target, const config_field_t *fields, size_t num_fields,
+                        const char *path, const char *section, const char *const *overrides,
+                        size_t num_overrides, char err[CONFIG_ERROR_LEN])
+{
+    return load(target, fields, num_fields, path, (scope_t){ section, false }, overrides, num_overrides, err);
+}
+
+int config_load_except(void *target, const config_field_t *fields, size_t num_fields,
+                       const char *path, const char *section, const char *const *overrides,
+                       size_t num_overrides, char err[CONFIG_ERROR_LEN])
+{
+    return load(target, fields, num_fields, path, (scope_t){ section, true }, overrides, num_overrides, err);
+}
+
+static int load(void *target, const config_field_t *fields, size_t num_fields, const char *path,
+                scope_t scope, const char *const *overrides, size_t num_overrides,
+                char err[CONFIG_ERROR_LEN])
+{
+    static flat_t flat;   /* large; configuration is loaded once, before any loop runs */
+    memset(&flat, 0, sizeof flat);
+    flat.err = err;
+
+    FILE *in = fopen(path, "r");
+    if (!in) return fail(err, "%s: cannot open: %s", path, strerror(errno));
+    int rc = flatten(&flat, path, in);
+    fclose(in);
+    if (rc) return rc;
+
+    for (size_t i = 0; i < num_overrides; i++) {
+        const char *eq = strchr(overrides[i], '=');
+        if (!eq || eq == overrides[i])
+            return fail(err, "--set %s: expected KEY=VALUE", overrides[i]);
+        char key[KEY_LEN];
+        snprintf(key, sizeof key, "%.*s", (int)(eq - overrides[i]), overrides[i]);
+        if (!in_scope(key, scope)) continue;
+        if (add(&flat, key, eq + 1, "--set", true)) return -1;
+    }
+
+    for (size_t i = 0; i < flat.count; i++)
+        if (in_scope(flat.entries[i].key, scope) && !field_of(fields, num_fields, flat.entries[i].key))
+            return unknown_key(err, &flat.entries[i], fields, num_fields);
+
+    for (size_t i = 0; i < num_fields; i++) {
+        const config_field_t *fl = &fields[i];
+        const entry_t *e = find(&flat, fl->key);
+        const char *value = e ? e->value : fl->fallback;
+        if (!value) return fail(err, "%s: %s = (missing): required key not given", path, fl->key);
+        char why[128];
+        const char *reason = store(target, fl, value, why, sizeof why);
+        if (reason)
+            return fail(err, "%s: %s = %s: value %s", e ? e->origin : path, fl->key, value, reason);
+    }
+    return 0;
+}
+
+void config_print(FILE *out, const void *target, const config_field_t *fields, size_t num_fields)
+{
+    for (size_t i = 0; i < num_fields; i++) {
+        const char *slot = (const char *)target + fields[i].offset;
+        fprintf(out, "%s = ", fields[i].key);
+        switch (fields[i].type) {
+        case CONFIG_DOUBLE: { double v; memcpy(&v, slot, sizeof v); fprintf(out, "%.17g\n", v); break; }
+        case CONFIG_INT: { int64_t v; memcpy(&v, slot, sizeof v); fprintf(out, "%lld\n", (long long)v); break; }
+        case CONFIG_BOOL: { bool v; memcpy(&v, slot, sizeof v); fprintf(out, "%s\n", v ? "true" : "false"); break; }
+        case CONFIG_STRING: fprintf(out, "%s\n", slot); break;
+        }
+    }
+}
+
+int config_read_overlay(const char *path, char *storage, size_t storage_len, const char **sets,
+                        size_t max_sets, size_t *num_sets, char err[CONFIG_ERROR_LEN])
+{
+    static flat_t flat;
+    memset(&flat, 0, sizeof flat);
+    flat.err = err;
+    FILE *in = fopen(path, "r");
+    if (!in) return fail(err, "%s: cannot open: %s", path, strerror(errno));
+    int rc = flatten(&flat, path, in);
+    fclose(in);
+    if (rc) return rc;
+    size_t used = 0;
+    for (size_t i = 0; i < flat.count; i++) {
+        const entry_t *e = &flat.entries[i];
+        size_t need = strlen(e->key) + strlen(e->value) + 2;
+        if (*num_sets == max_sets || used + need > storage_len)
+            return fail(err, "%s: %s: too many keys for one overlay", e->origin, e->key);
+        snprintf(storage + used, need, "%s=%s", e->key, e->value);
+        sets[(*num_sets)++] = storage + used;
+        used += need;
+    }
+    return 0;
+}

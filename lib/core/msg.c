@@ -1,0 +1,129 @@
+#include "core/msg.h"
+#include <string.h>
+
+#define TAKE(call) do { int n_ = (call); if (n_ < 0) return -1; pos += n_; } while (0)
+
+static int fits(int32_t n, int cap) { return n >= 0 && n <= cap; }
+
+int msg_state_encode(const msg_state_t *s, void *buf, int maxlen)
+{
+    if (!fits(s->num_joints, MSG_MAX_JOINTS) || !fits(s->num_strain, MSG_MAX_SENSORS) ||
+        !fits(s->num_force, MSG_MAX_SENSORS) || !fits(s->num_aux, MSG_MAX_SENSORS))
+        return -1;
+    char *names[MSG_MAX_JOINTS];
+    for (int j = 0; j < s->num_joints; j++) names[j] = (char *)s->joint_name[j];
+    /* lcm-gen's encoder allocates nothing: point its struct at our arrays */
+    rig_state_t m = {
+        .utime = s->utime, .seq = s->seq, .backend = s->backend, .num_joints = s->num_joints,
+        .joint_name = names, .position = (double *)s->position, .velocity = (double *)s->velocity,
+        .effort = (double *)s->effort, .current = (double *)s->current,
+        .applied_mode = s->applied_mode, .applied = (double *)s->applied,
+        .num_strain = s->num_strain, .strain = (double *)s->strain,
+        .num_force = s->num_force, .force = (double *)s->force,
+        .num_aux = s->num_aux, .aux = (double *)s->aux,
+        .command_seq = s->command_seq, .fault = s->fault,
+        .fault_node = s->fault_node, .fault_reason = (char *)s->fault_reason,
+    };
+    return rig_state_t_encode(buf, 0, maxlen, &m);
+}
+
+int msg_command_encode(const msg_command_t *c, void *buf, int maxlen)
+{
+    if (!fits(c->num_joints, MSG_MAX_JOINTS)) return -1;
+    rig_command_t m = {
+        .utime = c->utime, .seq = c->seq, .state_seq = c->state_seq, .mode = c->mode,
+        .num_joints = c->num_joints, .value = (double *)c->value,
+    };
+    return rig_command_t_encode(buf, 0, maxlen, &m);
+}
+
+static int check_hash(const void *buf, int len, int64_t expected)
+{
+    int64_t hash;
+    if (__int64_t_decode_array(buf, 0, len, &hash, 1) < 0) return -1;
+    return hash == expected ? 8 : -1;
+}
+
+/* A string as lcm encodes it: int32 length including the NUL, then the bytes; CAP bytes at OUT. */
+static int decode_string(const void *buf, int offset, int maxlen, char *out, int cap)
+{
+    int32_t length;
+    if (__int32_t_decode_array(buf, offset, maxlen, &length, 1) < 0) return -1;
+    if (length < 1 || length > cap || length > maxlen - 4) return -1;
+    memcpy(out, (const char *)buf + offset + 4, (size_t)length);
+    out[length - 1] = '\0';
+    return 4 + length;
+}
+
+int msg_state_decode(msg_state_t *s, const void *buf, int len)
+{
+    int pos = 0;
+    TAKE(check_hash(buf, len, __rig_state_t_get_hash()));
+    TAKE(__int64_t_decode_array(buf, pos, len - pos, &s->utime, 1));
+    TAKE(__int64_t_decode_array(buf, pos, len - pos, &s->seq, 1));
+    TAKE(__int8_t_decode_array(buf, pos, len - pos, &s->backend, 1));
+    TAKE(__int32_t_decode_array(buf, pos, len - pos, &s->num_joints, 1));
+    if (!fits(s->num_joints, MSG_MAX_JOINTS)) return -1;
+    int nj = s->num_joints;
+    for (int j = 0; j < nj; j++) TAKE(decode_string(buf, pos, len - pos, s->joint_name[j], MSG_NAME_LEN));
+    TAKE(__double_decode_array(buf, pos, len - pos, s->position, nj));
+    TAKE(__double_decode_array(buf, pos, len - pos, s->velocity, nj));
+    TAKE(__double_decode_array(buf, pos, len - pos, s->effort, nj));
+    TAKE(__double_decode_array(buf, pos, len - pos, s->current, nj));
+    TAKE(__int8_t_decode_array(buf, pos, len - pos, &s->applied_mode, 1));
+    TAKE(__double_decode_array(buf, pos, len - pos, s->applied, nj));
+    TAKE(__int32_t_decode_array(buf, pos, len - pos, &s->num_strain, 1));
+    if (!fits(s->num_strain, MSG_MAX_SENSORS)) return -1;
+    TAKE(__double_decode_array(buf, pos, len - pos, s->strain, s->num_strain));
+    TAKE(__int32_t_decode_array(buf, pos, len - pos, &s->num_force, 1));
+    if (!fits(s->num_force, MSG_MAX_SENSORS)) return -1;
+    TAKE(__double_decode_array(buf, pos, len - pos, s->force, s->num_force));
+    TAKE(__int32_t_decode_array(buf, pos, len - pos, &s->num_aux, 1));
+    if (!fits(s->num_aux, MSG_MAX_SENSORS)) return -1;
+    TAKE(__double_decode_array(buf, pos, len - pos, s->aux, s->num_aux));
+    TAKE(__int64_t_decode_array(buf, pos, len - pos, &s->command_seq, 1));
+    TAKE(__int32_t_decode_array(buf, pos, len - pos, &s->fault, 1));
+    TAKE(__int32_t_decode_array(buf, pos, len - pos, &s->fault_node, 1));
+    TAKE(decode_string(buf, pos, len - pos, s->fault_reason, MSG_REASON_LEN));
+    return pos == len ? 0 : -1;
+}
+
+int msg_command_decode(msg_command_t *c, const void *buf, int len)
+{
+    int pos = 0;
+    TAKE(check_hash(buf, len, __rig_command_t_get_hash()));
+    TAKE(__int64_t_decode_array(buf, pos, len - pos, &c->utime, 1));
+    TAKE(__int64_t_decode_array(buf, pos, len - pos, &c->seq, 1));
+    TAKE(__int64_t_decode_array(buf, pos, len - pos, &c->state_seq, 1));
+    TAKE(__int8_t_decode_array(buf, pos, len - pos, &c->mode, 1));
+    TAKE(__int32_t_decode_array(buf, pos, len - pos, &c->num_joints, 1));
+    if (!fits(c->num_joints, MSG_MAX_JOINTS)) return -1;
+    TAKE(__double_decode_array(buf, pos, len - pos, c->value, c->num_joints));
+    return pos == len ? 0 : -1;
+}
+
+int msg_joint_target_encode(const msg_joint_target_t *t, void *buf, int maxlen)
+{
+    if (!fits(t->num_joints, MSG_MAX_JOINTS)) return -1;
+    rig_joint_target_t m = {
+        .utime = t->utime, .seq = t->seq, .next_utime = t->next_utime, .num_joints = t->num_joints,
+        .position = (double *)t->position, .velocity = (double *)t->velocity,
+        .acceleration = (double *)t->acceleration,
+    };
+    return rig_joint_target_t_encode(buf, 0, maxlen, &m);
+}
+
+int msg_joint_target_decode(msg_joint_target_t *t, const void *buf, int len)
+{
+    int pos = 0;
+    TAKE(check_hash(buf, len, __rig_joint_target_t_get_hash()));
+    TAKE(__int64_t_decode_array(buf, pos, len - pos, &t->utime, 1));
+    TAKE(__int64_t_decode_array(buf, pos, len - pos, &t->seq, 1));
+    TAKE(__int64_t_decode_array(buf, pos, len - pos, &t->next_utime, 1));
+    TAKE(__int32_t_decode_array(buf, pos, len - pos, &t->num_joints, 1));
+    if (!fits(t->num_joints, MSG_MAX_JOINTS)) return -1;
+    TAKE(__double_decode_array(buf, pos, len - pos, t->position, t->num_joints));
+    TAKE(__double_decode_array(buf, pos, len - pos, t->velocity, t->num_joints));
+    TAKE(__double_decode_array(buf, pos, len - pos, t->acceleration, t->num_joints));
+    return pos == len ? 0 : -1;
+}

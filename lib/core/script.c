@@ -1,0 +1,108 @@
+#include "core/script.h"
+#include <errno.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+static int fail(char *err, int errlen, const char *path, int line, const char *why, const char *text)
+{
+    snprintf(err, (size_t)errlen, "%s:%d: %s: %s", path, line, why, text);
+    return -1;
+}
+
+static void chomp(char *line) { line[strcspn(line, "\r\n")] = '\0'; }
+
+int script_load(script_t *s, const char *path, char *err, int errlen)
+{
+    memset(s, 0, sizeof *s);
+    FILE *f = fopen(path, "r");
+    if (!f) { snprintf(err, (size_t)errlen, "%s: cannot open: %s", path, strerror(errno)); return -1; }
+    char *line = NULL, copy[1024];
+    size_t line_cap = 0;
+    int lineno = 0, capacity = 0, rc = 0;
+    while (rc == 0 && getline(&line, &line_cap, f) >= 0) {   /* whole lines, however long */
+        lineno++;
+        chomp(line);
+        if (line[0] == '#' || line[strspn(line, " \t")] == '\0') continue;
+        snprintf(copy, sizeof copy, "%s", line);
+        if (s->num_columns == 0) {   /* header */
+            char *tok = strtok(line, ",");
+            if (!tok || strcmp(tok, "time") != 0) { rc = fail(err, errlen, path, lineno, "header must start with 'time'", copy); break; }
+            while ((tok = strtok(NULL, ",")) && rc == 0) {
+                tok += strspn(tok, " \t");                           /* "time, R1" names R1 */
+                tok[strcspn(tok, " \t")] = '\0';
+                if (s->num_columns == SCRIPT_MAX_COLUMNS || !*tok || strlen(tok) >= sizeof s->names[0])
+                    rc = fail(err, errlen, path, lineno, "too many or too long column names", copy);
+                else snprintf(s->names[s->num_columns++], sizeof s->names[0], "%s", tok);
+            }
+            if (rc == 0 && s->num_columns == 0) rc = fail(err, errlen, path, lineno, "no joint columns", copy);
+            continue;
+        }
+        if (s->num_rows == capacity) {
+            capacity = capacity ? 2 * capacity : 256;
+            int64_t *t = realloc(s->time_us, sizeof *t * (size_t)capacity);
+            double *v = realloc(s->value, sizeof *v * (size_t)capacity * (size_t)s->num_columns);
+            if (!t || !v) { free(t ? t : s->time_us); free(v ? v : s->value); s->time_us = NULL; s->value = NULL;
+                            rc = fail(err, errlen, path, lineno, "out of memory", copy); break; }
+            s->time_us = t;
+            s->value = v;
+        }
+        char *p = line, *end;
+        double fields[SCRIPT_MAX_COLUMNS + 1];
+        int n = 0;
+        for (; n <= s->num_columns; n++) {
+            errno = 0;
+            fields[n] = strtod(p, &end);
+            if (end == p || errno || !isfinite(fields[n])) break;
+            p = end + strspn(end, " \t");
+            if (*p == ',') p++;
+            else if (*p == '\0') { n++; break; }
+            else { n = -1; break; }
+        }
+        if (n != s->num_columns + 1 || *p != '\0') { rc = fail(err, errlen, path, lineno, "expected time and one finite number per joint", copy); break; }
+        int64_t t_us = llround(fields[0] * 1e6);
+        if (t_us < 0 || (s->num_rows && t_us < s->time_us[s->num_rows - 1])) { rc = fail(err, errlen, path, lineno, "time goes backwards or is negative", copy); break; }
+        s->time_us[s->num_rows] = t_us;
+        memcpy(&s->value[(size_t)s->num_rows * (size_t)s->num_columns], &fields[1], sizeof(double) * (size_t)s->num_columns);
+        s->num_rows++;
+    }
+    free(line);
+    fclose(f);
+    if (rc == 0 && s->num_rows == 0) rc = fail(err, errlen, path, lineno, "no rows", "(end of file)");
+    if (rc) script_free(s);
+    return rc;
+}
+
+void script_free(script_t *s)
+{
+    free(s->time_us);
+    free(s->value);
+    s->time_us = NULL;
+    s->value = NULL;
+    s->num_rows = 0;
+}
+
+int64_t script_end_us(const script_t *s) { return s->time_us[s->num_rows - 1]; }
+
+void script_sample(const script_t *s, int64_t t_us, double *out, double *rate)
+{
+    int n = s->num_columns;
+    if (rate) for (int j = 0; j < n; j++) rate[j] = 0;
+    /* the last row at or before t (binary search; rows at equal times: the last of them) */
+    int lo = 0, hi = s->num_rows - 1;
+    if (t_us < s->time_us[0]) { memcpy(out, s->value, sizeof(double) * (size_t)n); return; }
+    while (lo < hi) {
+        int mid = (lo + hi + 1) / 2;
+        if (s->time_us[mid] <= t_us) lo = mid; else hi = mid - 1;
+    }
+    const double *a = &s->value[(size_t)lo * (size_t)n];
+    if (lo == s->num_rows - 1) { memcpy(out, a, sizeof(double) * (size_t)n); return; }
+    const double *b = a + n;
+    double span_s = (double)(s->time_us[lo + 1] - s->time_us[lo]) * 1e-6;
+    double f = (double)(t_us - s->time_us[lo]) * 1e-6 / span_s;
+    for (int j = 0; j < n; j++) {
+        out[j] = a[j] + f * (b[j] - a[j]);
+        if (rate) rate[j] = (b[j] - a[j]) / span_s;
+    }
+}

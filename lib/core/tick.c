@@ -1,0 +1,59 @@
+#include "core/tick.h"
+#include <errno.h>
+#include <sched.h>
+#include <stdio.h>
+#include <string.h>
+#include <sys/mman.h>
+#include <time.h>
+
+static int64_t clock_us(clockid_t id)
+{
+    struct timespec ts;
+    clock_gettime(id, &ts);
+    return (int64_t)ts.tv_sec * 1000000 + ts.tv_nsec / 1000;
+}
+
+int64_t tick_monotonic_us(void) { return clock_us(CLOCK_MONOTONIC); }
+int64_t tick_wall_us(void) { return clock_us(CLOCK_REALTIME); }
+
+void tick_init(tick_t *t, int64_t period_us, int64_t now_us)
+{
+    t->period_us = period_us;
+    t->start_us = now_us;
+    t->count = 0;
+}
+
+int64_t tick_deadline_us(const tick_t *t) { return t->start_us + t->count * t->period_us; }
+
+int64_t tick_wait(tick_t *t, int64_t *missed)
+{
+    int64_t deadline = tick_deadline_us(t);
+    struct timespec ts = { deadline / 1000000, (deadline % 1000000) * 1000 };
+    while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, NULL) == EINTR) {}
+    int64_t late = tick_monotonic_us() - deadline;
+    t->count++;
+    /* Falling behind by whole periods: skip them rather than fire a burst of late ticks. */
+    int64_t behind = late / t->period_us;
+    if (behind > 0) {
+        t->count += behind;
+        if (missed) *missed += behind;
+    }
+    return late;
+}
+
+int tick_request_realtime(int priority, char *err, int errlen)
+{
+    struct sched_param sp = { .sched_priority = priority };
+    if (sched_setscheduler(0, SCHED_FIFO, &sp) != 0) {
+        snprintf(err, errlen, "SCHED_FIFO priority %d refused (%s): running without real-time "
+                 "priority; run as root or grant CAP_SYS_NICE / an rtprio limit", priority,
+                 strerror(errno));
+        return -1;
+    }
+    if (mlockall(MCL_CURRENT | MCL_FUTURE) != 0) {
+        snprintf(err, errlen, "mlockall refused (%s): memory is not locked; raise the memlock "
+                 "limit (ulimit -l)", strerror(errno));
+        return -1;
+    }
+    return 0;
+}

@@ -1,0 +1,97 @@
+#include "laws/probe_law.h"
+#include <math.h>
+#include <stddef.h>
+#include <stdio.h>
+#include <string.h>
+
+#define OFF(m) offsetof(probe_law_params_t, m)
+#define STR_(x) #x
+#define STR(x) STR_(x)
+static const config_field_t fields[] = {
+    { "law.probe.engage_angle", CONFIG_DOUBLE, OFF(engage_angle), 0, 0, M_PI, "0.08726646259971647" },  /* 5 deg */
+    { "law.probe.stream_timeout_us", CONFIG_INT, OFF(stream_timeout_us), 0, 1000, 10000000, STR(PROBE_STREAM_TIMEOUT_US) },
+    { "law.probe.max_speed", CONFIG_DOUBLE, OFF(max_speed), 0, 1e-3, 100, "2.0" },
+    { "law.probe.max_acceleration", CONFIG_DOUBLE, OFF(max_acceleration), 0, 1e-3, 1e4, "20.0" },
+    { "law.probe.force_gain", CONFIG_DOUBLE, OFF(force_gain), 0, 0, 1, "0.002" },
+    { "law.probe.max_travel_speed", CONFIG_DOUBLE, OFF(max_travel_speed), 0, 1e-4, 1, "0.02" },
+};
+
+const config_field_t *probe_law_config_fields(size_t *n)
+{
+    *n = sizeof fields / sizeof fields[0];
+    return fields;
+}
+
+int probe_law_init(probe_law_t *law, const probe_law_params_t *p, const probe_params_t *model,
+                   const pid_gains_t *position, const pid_gains_t *speed, char *err, int errlen)
+{
+    memset(law, 0, sizeof *law);
+    law->p = *p;
+    law->model = model;
+    law->stops = (probe_stops_t){ model->stop_min[0], model->stop_max[0], model->stop_min[1], model->stop_max[1] };
+    for (int a = 0; a < PROBE_AXES; a++) cascade_init(&law->axis[a], position, speed, probe_ratio(model, a));
+    return 0;
+}
+
+void probe_law_enable(probe_law_t *law, const msg_state_t *s)
+{
+    for (int a = 0; a < PROBE_AXES; a++) {
+        cascade_enable(&law->axis[a], s->position[a], s->velocity[a]);
+        law->set[a] = s->position[a];
+        law->rate[a] = 0;
+    }
+    law->engaged = false;
+}
+
+static double clampd(double v, double lo, double hi) { return v < lo ? lo : v > hi ? hi : v; }
+
+/* The rotation angle between two rotations: acos((trace(A^T B) - 1) / 2). */
+static double angle_between(const double a[3][3], const double b[3][3])
+{
+    double tr = 0;
+    for (int i = 0; i < 3; i++)
+        for (int k = 0; k < 3; k++) tr += a[k][i] * b[k][i];
+    return acos(clampd((tr - 1) / 2, -1, 1));
+}
+
+/* Moves set-point A towards GOAL within the speed and acceleration limits. */
+static void limit_towards(probe_law_t *law, int a, double goal, double vmax, double amax, double dt)
+{
+    double v = clampd((goal - law->set[a]) / dt, -vmax, vmax);
+    /* brake in time: |v| <= sqrt(2 amax |distance|) */
+    double brake = sqrt(2 * amax * fabs(goal - law->set[a]));
+    v = clampd(v, -brake, brake);
+    v = clampd(v, law->rate[a] - amax * dt, law->rate[a] + amax * dt);
+    law->rate[a] = v;
+    law->set[a] += v * dt;
+}
+
+void probe_law_step(probe_law_t *law, int64_t dt_us, const msg_state_t *s,
+                    const probe_target_in_t *target, double *u)
+{
+    double dt = (double)dt_us * 1e-6, alpha = law->model->alpha;
+    double actual[3][3], wanted[3][3];
+    probe_rotation(alpha, s->position, actual);
+    law->stale = !target || s->utime - target->utime > law->p.stream_timeout_us;
+    if (target) {
+        probe_euler_t e = { target->psi, target->theta, target->phi };
+        probe_rotation_of_euler(e, wanted);
+        law->angle = angle_between(wanted, actual);
+    }
+    /* engaging needs agreement; a stale stream only holds, so that when it comes back the arm
+     * resumes (through the rate limiter: no jump) instead of waiting for the expert to meet it */
+    if (!target || !target->engage) law->engaged = false;
+    else if (!law->engaged && !law->stale && law->angle < law->p.engage_angle) law->engaged = true;
+    bool follow = law->engaged && !law->stale;
+
+    double goal[3] = { law->set[0], law->set[1], law->set[2] };   /* hold */
+    if (follow) law->projected = probe_inverse(&law->stops, alpha, wanted, law->set, goal) != 0;
+    for (int a = 0; a < 3; a++) limit_towards(law, a, goal[a], law->p.max_speed, law->p.max_acceleration, dt);
+    /* T: admittance on the contact force while engaged, else hold */
+    double vt = follow ? clampd(law->p.force_gain * (target->contact_force - s->force[0]),
+                                      -law->p.max_travel_speed, law->p.max_travel_speed) : 0;
+    law->rate[3] = vt;
+    law->set[3] += vt * dt;
+    for (int a = 0; a < PROBE_AXES; a++)
+        u[a] = cascade_step(&law->axis[a], dt_us, law->set[a], law->rate[a], s->position[a], s->velocity[a]);
+}

@@ -1,0 +1,69 @@
+#include "laws/stiffness.h"
+#include <math.h>
+#include <stdbool.h>
+#include <stddef.h>
+#include <stdio.h>
+#include <string.h>
+
+static const config_field_t fields[] = {
+    { "law.stiffness.k1", CONFIG_DOUBLE, offsetof(stiffness_params_t, stiffness[0]), 0, 1, 1e6, "500" },
+    { "law.stiffness.k2", CONFIG_DOUBLE, offsetof(stiffness_params_t, stiffness[1]), 0, 1, 1e6, "500" },
+    { "law.stiffness.damping", CONFIG_DOUBLE, offsetof(stiffness_params_t, damping), 0, 0.05, 5, "0.7" },
+    { "law.stiffness.gamma0", CONFIG_DOUBLE, offsetof(stiffness_params_t, posture[0]), 0, -10, 10, NULL },
+    { "law.stiffness.delta0", CONFIG_DOUBLE, offsetof(stiffness_params_t, posture[1]), 0, -10, 10, NULL },
+};
+
+const config_field_t *stiffness_config_fields(size_t *n)
+{
+    *n = sizeof fields / sizeof fields[0];
+    return fields;
+}
+
+int stiffness_init(stiffness_t *law, const stiffness_params_t *p, const exo2_params_t *model,
+                   char *err, int errlen)
+{
+    memset(law, 0, sizeof *law);
+    law->model = model;
+    law->p = *p;
+    law->q0[0] = p->posture[0];
+    law->q0[1] = p->posture[1];
+    law->f0[0] = model->operating_force[0];
+    law->f0[1] = model->operating_force[1];
+    exo2_linear_t lin;
+    exo2_linearise(model, law->q0, law->f0, &lin);
+    for (int i = 0; i < 2; i++) {
+        double h = fabs(lin.ht[i][1]);   /* the Z_F column */
+        if (h < 1e-9) {
+            snprintf(err, (size_t)errlen, "stiffness: Z_F does not move joint %d at the operating point: no stiffness to design", i + 1);
+            return -1;
+        }
+        law->omega[i] = sqrt(p->stiffness[i] * h);
+        law->u0[i] = lin.u0[i];
+        for (int j = 0; j < 2; j++) {
+            law->kp[i][j] = lin.at[i][j] + (i == j ? law->omega[i] * law->omega[i] : 0);
+            law->kv[i][j] = i == j ? 2 * p->damping * law->omega[i] : 0;
+        }
+    }
+    return 0;
+}
+
+void stiffness_step(stiffness_t *law, int64_t dt_us, const double q[2], const double qd[2],
+                    const double q_ref[2], const double qd_ref[2], double torque[2])
+{
+    double u[2], a[2][2], b[2], c[2];
+    for (int i = 0; i < 2; i++)
+        u[i] = law->u0[i] + law->kp[i][0] * (q_ref[0] - q[0]) + law->kp[i][1] * (q_ref[1] - q[1]) +
+               law->kv[i][0] * (qd_ref[0] - qd[0]) + law->kv[i][1] * (qd_ref[1] - qd[1]);
+    exo2_mass_matrix(law->model, q, a);
+    exo2_coriolis(law->model, q, qd, b);
+    exo2_gravity(law->model, q, c);
+    double dt = (double)dt_us * 1e-6;
+    bool above = false;
+    for (int i = 0; i < 2; i++) {
+        double t = b[i] + c[i] + a[i][0] * u[0] + a[i][1] * u[1];
+        torque[i] = exo2_clamp_torque(law->model, t);
+        if (fabs(torque[i]) > law->peak_torque) law->peak_torque = fabs(torque[i]);
+        above |= fabs(torque[i]) > law->model->continuous_torque;
+    }
+    if (above) law->time_above_s += dt;
+}

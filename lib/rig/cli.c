@@ -1,0 +1,141 @@
+#include "rig/cli.h"
+#include "core/bus.h"
+#include "core/tick.h"
+#include <signal.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+static void usage(FILE *out, const cli_spec_t *spec)
+{
+    fprintf(out,
+            "usage: %s --config FILE [options]\n"
+            "%s\n\n"
+            "  --config FILE     rig configuration (config/<rig>.yaml)\n"
+            "  --set KEY=VALUE   override one configuration value (repeatable)\n"
+            "  --scenario FILE   a YAML overlay of configuration keys (initial state, duration,\n"
+            "                    plant.scenario profile ...); --set still overrides it\n"
+            "  --lcm-url URL     LCM bus (default $LCM_DEFAULT_URL, else %s)\n"
+            "  --lockstep        deterministic lockstep on the plant's sim time\n"
+            "  --rt              ask for SCHED_FIFO priority 80 and mlockall\n"
+            "  --print-config    print the configuration in effect (after --set) and exit\n"
+            "  --help            this text\n"
+            "%s",
+            spec->program, spec->summary, BUS_DEFAULT_URL, spec->extra_help ? spec->extra_help : "");
+}
+
+static void bad_usage(const cli_spec_t *spec, const char *what, const char *arg)
+{
+    fprintf(stderr, "%s: %s: %s (see --help)\n", spec->program, what, arg);
+    exit(2);
+}
+
+/* Returns 1 if NAME is an extra option taking a value, 0 if a flag, -1 if unknown. */
+static int extra_kind(const cli_spec_t *spec, const char *name)
+{
+    for (const char *const *e = spec->extra; e && *e; e++) {
+        size_t n = strcspn(*e, "=");
+        if (strlen(name) == n && strncmp(*e, name, n) == 0) return (*e)[n] == '=';
+    }
+    return -1;
+}
+
+void cli_parse(cli_t *cli, const cli_spec_t *spec, int argc, char **argv, rig_config_t *cfg)
+{
+    memset(cli, 0, sizeof *cli);
+    bool print = false;
+    const char *scenario = NULL;
+    for (int i = 1; i < argc; i++) {
+        const char *a = argv[i];
+        const char *inline_value = NULL;
+        char name[64];
+        /* accept both "--opt value" and "--opt=value" */
+        const char *eq = strncmp(a, "--", 2) == 0 ? strchr(a, '=') : NULL;
+        snprintf(name, sizeof name, "%.*s", eq ? (int)(eq - a) : (int)strlen(a), a);
+        if (eq) inline_value = eq + 1;
+#define VALUE() (inline_value ? inline_value : (i + 1 < argc ? argv[++i] : (bad_usage(spec, "missing value for", name), "")))
+        if (!strcmp(name, "--help") || !strcmp(name, "-h")) { usage(stdout, spec); exit(0); }
+        else if (!strcmp(name, "--config")) cli->config_path = VALUE();
+        else if (!strcmp(name, "--set")) {
+            if (cli->num_sets == CLI_MAX_SETS) bad_usage(spec, "too many --set options", a);
+            cli->sets[cli->num_sets++] = VALUE();
+        }
+        else if (!strcmp(name, "--lcm-url")) cli->lcm_url = VALUE();
+        else if (!strcmp(name, "--scenario")) scenario = VALUE();
+        else if (!strcmp(name, "--lockstep")) cli->lockstep = true;
+        else if (!strcmp(name, "--rt")) cli->realtime = true;
+        else if (!strcmp(name, "--print-config")) print = true;
+        else {
+            int kind = extra_kind(spec, name);
+            if (kind < 0) bad_usage(spec, "unknown option", a);
+            if (cli->num_extra == CLI_MAX_EXTRA) bad_usage(spec, "too many options", a);
+            cli->extra_name[cli->num_extra] = argv[i][0] == '-' && eq ? strdup(name) : a;
+            cli->extra_value[cli->num_extra] = kind ? VALUE() : "";
+            cli->num_extra++;
+        }
+#undef VALUE
+    }
+    if (!cli->config_path) bad_usage(spec, "missing option", "--config FILE");
+    char err[CONFIG_ERROR_LEN];
+    if (scenario) {   /* its keys go first, so that --set still has the last word */
+        static char storage[16384];
+        const char *sets[CLI_MAX_SETS];
+        size_t n = 0;
+        if (config_read_overlay(scenario, storage, sizeof storage, sets, CLI_MAX_SETS, &n, err) ||
+            n + (size_t)cli->num_sets > CLI_MAX_SETS) {
+            fprintf(stderr, "%s: --scenario: %s\n", spec->program, n ? "too many keys with --set" : err);
+            exit(2);
+        }
+        memmove(cli->sets + n, cli->sets, sizeof cli->sets[0] * (size_t)cli->num_sets);
+        memcpy(cli->sets, sets, sizeof sets[0] * n);
+        cli->num_sets += (int)n;
+    }
+    if (rig_config_load(cfg, cli->config_path, cli->sets, (size_t)cli->num_sets, err)) {
+        fprintf(stderr, "%s: %s\n", spec->program, err);
+        exit(2);
+    }
+    if (print) {
+        rig_config_print(stdout, cfg);
+        exit(0);
+    }
+}
+
+const char *cli_extra(const cli_t *cli, const char *name)
+{
+    for (int i = 0; i < cli->num_extra; i++)
+        if (!strcmp(cli->extra_name[i], name)) return cli->extra_value[i];
+    return NULL;
+}
+
+static volatile sig_atomic_t stopping;
+
+static void on_signal(int sig) { stopping = 1; }
+
+void cli_catch_signals(void)
+{
+    /* no SA_RESTART: a blocked poll or sleep returns EINTR so loops see the flag at once */
+    struct sigaction sa = { .sa_handler = on_signal };
+    sigemptyset(&sa.sa_mask);
+    sigaction(SIGINT, &sa, NULL);
+    sigaction(SIGTERM, &sa, NULL);
+}
+
+bool cli_stopping(void) { return stopping; }
+
+lcm_t *cli_connect(const cli_t *cli, const cli_spec_t *spec)
+{
+    char err[512];
+    cli_catch_signals();
+    /* before the bus: LCM's receive thread inherits the scheduling of its creator */
+    if (cli->realtime && tick_request_realtime(80, err, sizeof err))
+        fprintf(stderr, "%s: --rt: %s\n", spec->program, err);
+    lcm_t *lcm = bus_open(bus_url(cli->lcm_url), err, sizeof err);
+    if (!lcm) fprintf(stderr, "%s: %s\n", spec->program, err);
+    return lcm;
+}
+
+void cli_ready(const cli_t *cli, const cli_spec_t *spec)
+{
+    fprintf(stderr, "%s: ready on %s (%s)\n", spec->program, bus_url(cli->lcm_url),
+            cli->lockstep ? "lockstep" : "real time");
+}

@@ -1,0 +1,52 @@
+/* cli.h - the options every process takes:
+ *   --config FILE  --set KEY=VALUE (repeatable)  --lcm-url URL  --lockstep  --rt  --help
+ * Options a process adds of its own are passed through to it in order. */
+#ifndef HILRIG_CLI_H
+#define HILRIG_CLI_H
+
+#include <stdbool.h>
+#include <lcm/lcm.h>
+#include "rig/rig_config.h"
+
+#define CLI_MAX_SETS 64
+#define CLI_MAX_EXTRA 16
+
+typedef struct {
+    const char *config_path;
+    const char *sets[CLI_MAX_SETS];
+    int         num_sets;
+    const char *lcm_url;
+    bool        lockstep;
+    bool        realtime;
+    /* process-specific options: "--name" or "--name value", validated by the process */
+    const char *extra_name[CLI_MAX_EXTRA];
+    const char *extra_value[CLI_MAX_EXTRA];
+    int         num_extra;
+} cli_t;
+
+/* Each process describes its own options (NULL-terminated "--name" or "--name=VALUE" forms,
+ * the latter taking a value) and its usage text. */
+typedef struct {
+    const char        *program;
+    const char        *summary;       /* one line: what the process does */
+    const char *const *extra;         /* extra options, e.g. {"--script=FILE", NULL} */
+    const char        *extra_help;    /* lines describing them */
+} cli_spec_t;
+
+/* Parses ARGV and loads the config. On --help prints usage and exits 0; on bad usage or a bad
+ * config prints one line to stderr and exits 2. */
+void cli_parse(cli_t *cli, const cli_spec_t *spec, int argc, char **argv, rig_config_t *cfg);
+/* The start every process shares: SIGINT/SIGTERM caught, real time asked for with --rt (a
+ * refusal is said and the process goes on), the bus opened. NULL after a message on stderr. */
+lcm_t *cli_connect(const cli_t *cli, const cli_spec_t *spec);
+/* Says on stderr that the process listens (scripts/launch.sh waits for this line). */
+void cli_ready(const cli_t *cli, const cli_spec_t *spec);
+
+/* SIGINT and SIGTERM set a flag instead of killing the process; blocking waits return early. */
+void cli_catch_signals(void);
+bool cli_stopping(void);
+
+/* Value of an extra option, or NULL. */
+const char *cli_extra(const cli_t *cli, const char *name);
+
+#endif

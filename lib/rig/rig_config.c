@@ -1,0 +1,100 @@
+#include "rig/rig_config.h"
+#include <float.h>
+#include <libgen.h>
+#include <limits.h>
+#include <stddef.h>
+#include <stdio.h>
+#include <string.h>
+
+#define OFF(member) offsetof(rig_config_t, member)
+#define NUM(key, member, lo, hi, dflt) { key, CONFIG_DOUBLE, OFF(member), 0, lo, hi, dflt }
+#define INT(key, member, lo, hi, dflt) { key, CONFIG_INT, OFF(member), 0, lo, hi, dflt }
+#define BOOL(key, member, dflt)        { key, CONFIG_BOOL, OFF(member), 0, 0, 0, dflt }
+#define STR(key, member, dflt)         { key, CONFIG_STRING, OFF(member), sizeof(((rig_config_t *)0)->member), 0, 0, dflt }
+#define POS DBL_MIN       /* strictly positive */
+#define BIG 1e12
+
+#define PID(prefix, member) \
+    NUM(prefix ".kp", member.kp, -BIG, BIG, NULL), \
+    NUM(prefix ".ki", member.ki, -BIG, BIG, "0"), \
+    NUM(prefix ".kd", member.kd, -BIG, BIG, "0"), \
+    NUM(prefix ".derivative_hz", member.derivative_hz, 0, 1e6, "0"), \
+    NUM(prefix ".limit", member.limit, POS, BIG, NULL)
+
+static const config_field_t rig_fields[] = {
+    STR("rig.name", name, NULL),
+    STR("rig.model", model_kind, NULL),
+    INT("rig.period_us", period_us, 100, 1000000, "1000"),
+    STR("rig.channel_prefix", channel_prefix, ""),
+
+    INT("plant.watchdog_us", plant.watchdog_us, 1, 10000000, "5000"),
+    INT("plant.lockstep_resend_us", plant.lockstep_resend_us, 1000, 10000000, "100000"),
+    NUM("plant.duration_s", plant.duration_s, 0, 1e7, "0"),
+    STR("plant.scenario", plant.scenario, ""),
+    NUM("plant.rtol", plant.rtol, 1e-14, 1e-2, "1e-8"),
+    NUM("plant.atol", plant.atol, 1e-16, 1, "1e-10"),
+    NUM("plant.drive.speed.kp", plant.drive_speed.kp, 0, BIG, "0"),
+    NUM("plant.drive.speed.ki", plant.drive_speed.ki, 0, BIG, "0"),
+    NUM("plant.drive.speed.limit", plant.drive_speed.limit, 0, BIG, "0"),
+
+    PID("controller.position", controller.position),
+    PID("controller.speed", controller.speed),
+    INT("controller.state_timeout_us", controller.state_timeout_us, 1000, 60000000, "50000"),
+    INT("controller.status_period_us", controller.status_period_us, 1000, 10000000, "20000"),
+    BOOL("controller.start_enabled", controller.start_enabled, "false"),
+    STR("controller.law", controller.law, "cascade"),
+    STR("controller.laws", controller.laws, ""),
+    STR("controller.speed_loop", controller.speed_loop, "controller"),
+    NUM("controller.acceleration_ff", controller.acceleration_ff, -BIG, BIG, "0"),
+    INT("controller.lockstep_wait_us", controller.lockstep_wait_us, 1000, 60000000, "1000000"),
+
+    NUM("teleop.rate_hz", teleop.rate_hz, 0.1, 10000, "100"),
+    INT("teleop.lead_us", teleop.lead_us, 0, 10000000, "10000"),
+    STR("teleop.script", teleop.script, ""),
+    BOOL("teleop.feed_forward", teleop.feed_forward, "false"),
+    BOOL("teleop.loop", teleop.loop, "false"),
+    NUM("teleop.joystick.deadzone", teleop.joystick.deadzone, 0, 0.9, "0.1"),
+    NUM("teleop.joystick.max_rate", teleop.joystick.max_rate, 1e-3, 10, "0.5"),
+    NUM("teleop.joystick.max_force_rate", teleop.joystick.max_force_rate, 1e-3, 100, "2.0"),
+    STR("link.auth_key", link.auth_key, ""),
+};
+
+/* A relative file name in the rig file is relative to the rig file, so a rig folder can move whole. */
+static int relative_to_config(const char *path, const char *key, char *value, size_t size,
+                              char err[CONFIG_ERROR_LEN])
+{
+    if (!value[0] || value[0] == '/') return 0;
+    char dir[PATH_MAX], joined[PATH_MAX + 256];
+    if ((size_t)snprintf(dir, sizeof dir, "%s", path) >= sizeof dir) {
+        snprintf(err, CONFIG_ERROR_LEN, "%.100s...: config path too long", path);
+        return -1;
+    }
+    snprintf(joined, sizeof joined, "%s/%s", dirname(dir), value);
+    if (strlen(joined) >= size) {
+        snprintf(err, CONFIG_ERROR_LEN, "%s: %s = %s: path too long", path, key, value);
+        return -1;
+    }
+    snprintf(value, size, "%s", joined);
+    return 0;
+}
+
+int rig_config_load(rig_config_t *cfg, const char *path, const char *const *overrides,
+                    size_t num_overrides, char err[CONFIG_ERROR_LEN])
+{
+    memset(cfg, 0, sizeof *cfg);
+    if (config_load_except(cfg, rig_fields, sizeof rig_fields / sizeof rig_fields[0], path, "model,law,can",
+                           overrides, num_overrides, err) ||
+        models_load(&cfg->model, cfg->model_kind, path, overrides, num_overrides, err))
+        return -1;
+    if (relative_to_config(path, "teleop.script", cfg->teleop.script, sizeof cfg->teleop.script, err) ||
+        relative_to_config(path, "plant.scenario", cfg->plant.scenario, sizeof cfg->plant.scenario, err) ||
+        relative_to_config(path, "link.auth_key", cfg->link.auth_key, sizeof cfg->link.auth_key, err))
+        return -1;
+    return 0;
+}
+
+void rig_config_print(FILE *out, const rig_config_t *cfg)
+{
+    config_print(out, cfg, rig_fields, sizeof rig_fields / sizeof rig_fields[0]);
+    models_print(out, &cfg->model);
+}

@@ -1,0 +1,70 @@
+#include "sim/models/models.h"
+#include <stdio.h>
+#include <string.h>
+
+typedef struct {
+    const char *kind;
+    const config_field_t *(*fields)(size_t *n);
+    int (*init)(model_t *m, void *params, char *err, int errlen);
+    size_t offset;            /* of the params in rig_model_t */
+} entry_t;
+
+#define ENTRY(name) { #name, name##_config_fields, (int (*)(model_t *, void *, char *, int))name##_init, \
+                      offsetof(rig_model_t, p.name) }
+static const entry_t entries[] = {
+    ENTRY(dcaxis),
+    ENTRY(probe),
+    ENTRY(exo2),
+    ENTRY(twolink),
+    ENTRY(penducobot),
+    ENTRY(flexarm),
+};
+#define NUM_ENTRIES (sizeof entries / sizeof entries[0])
+
+static const entry_t *find(const char *kind)
+{
+    for (size_t i = 0; i < NUM_ENTRIES; i++)
+        if (!strcmp(entries[i].kind, kind)) return &entries[i];
+    return NULL;
+}
+
+int models_load(rig_model_t *rm, const char *kind, const char *path, const char *const *overrides,
+                size_t num_overrides, char err[CONFIG_ERROR_LEN])
+{
+    memset(rm, 0, sizeof *rm);
+    const entry_t *e = find(kind);
+    if (!e) {
+        int n = snprintf(err, CONFIG_ERROR_LEN, "%s: rig.model = %s: unknown model (known:", path, kind);
+        for (size_t i = 0; i < NUM_ENTRIES && n < CONFIG_ERROR_LEN; i++)
+            n += snprintf(err + n, (size_t)(CONFIG_ERROR_LEN - n), " %s", entries[i].kind);
+        if (n < CONFIG_ERROR_LEN) snprintf(err + n, (size_t)(CONFIG_ERROR_LEN - n), ")");
+        return -1;
+    }
+    size_t num_fields;
+    const config_field_t *fields = e->fields(&num_fields);
+    void *params = (char *)rm + e->offset;
+    if (config_load_section(params, fields, num_fields, path, "model", overrides, num_overrides, err))
+        return -1;
+    char why[CONFIG_ERROR_LEN - 64];
+    if (e->init(&rm->model, params, why, sizeof why)) {
+        snprintf(err, CONFIG_ERROR_LEN, "%s: %s", path, why);
+        return -1;
+    }
+    return 0;
+}
+
+void models_print(FILE *out, const rig_model_t *rm)
+{
+    const entry_t *e = find(rm->model.kind);
+    if (!e) return;
+    size_t n;
+    const config_field_t *fields = e->fields(&n);
+    config_print(out, (const char *)rm + e->offset, fields, n);
+}
+
+double models_motor_ratio(const rig_model_t *rm, int j)
+{
+    if (!strcmp(rm->model.kind, "dcaxis")) return dcaxis_ratio(&rm->p.dcaxis);
+    if (!strcmp(rm->model.kind, "probe")) return probe_ratio(&rm->p.probe, j);
+    return 1;
+}

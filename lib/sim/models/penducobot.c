@@ -1,0 +1,288 @@
+#include "sim/models/penducobot.h"
+#include <float.h>
+#include <math.h>
+#include <stdio.h>
+#include "sim/models/arm2.h"
+#include "rig_command_t.h"
+
+#define OFF(member) offsetof(penducobot_params_t, member)
+#define NUM(key, member, lo, hi) { key, CONFIG_DOUBLE, OFF(member), 0, lo, hi, NULL }
+#define POS DBL_MIN   /* strictly positive */
+
+/* No fallbacks: every value is either the thesis' or a stated assumption in the rig file. */
+static const config_field_t fields[] = {
+    NUM("model.arm.mass", arm_mass, POS, 1e6),
+    NUM("model.arm.length", arm_length, POS, 1e3),
+    NUM("model.arm.viscous_friction", arm_friction, 0, 1e9),
+    NUM("model.pendulum.pivot_distance", pivot_distance, POS, 1e3),
+    NUM("model.pendulum.mass", pendulum_mass, POS, 1e6),
+    NUM("model.pendulum.length", pendulum_length, POS, 1e3),
+    NUM("model.pendulum.viscous_friction", pendulum_friction, 0, 1e9),
+    NUM("model.gravity", gravity, 0, 100),
+    NUM("model.initial.theta", initial_theta, -1e3, 1e3),
+    NUM("model.initial.alpha", initial_alpha, -1e3, 1e3),
+};
+
+const config_field_t *penducobot_config_fields(size_t *n)
+{
+    *n = sizeof fields / sizeof fields[0];
+    return fields;
+}
+
+int penducobot_check(const penducobot_params_t *p, char *err, int errlen)
+{
+    /* the same bounds as the config table, for params filled by hand */
+    for (size_t i = 0; i < sizeof fields / sizeof fields[0]; i++) {
+        double v = *(const double *)((const char *)p + fields[i].offset);
+        if (!isfinite(v) || v < fields[i].min || v > fields[i].max) {
+            snprintf(err, (size_t)errlen, "%s = %g: must be in %s%g, %g]", fields[i].key, v,
+                     fields[i].min > 0 ? "(" : "[", fields[i].min > 0 ? 0 : fields[i].min, fields[i].max);
+            return -1;
+        }
+    }
+    if (p->pivot_distance > p->arm_length) {
+        snprintf(err, (size_t)errlen, "model.pendulum.pivot_distance = %g: must be at most "
+                 "model.arm.length = %g (the pivot A is on the arm)", p->pivot_distance, p->arm_length);
+        return -1;
+    }
+    return 0;
+}
+
+void penducobot_constants(const penducobot_params_t *p, penducobot_constants_t *c)
+{
+    double m = p->arm_mass, len = p->arm_length, l = p->pivot_distance;
+    double mu = p->pendulum_mass, h = p->pendulum_length;
+    c->j_theta = m * len * len / 3 + mu * l * l;
+    c->j_alpha = mu * h * h;
+    c->j_alpha_theta = mu * l * h;
+    c->gamma_theta = m * len / 2 + mu * l;
+    c->gamma_alpha = mu * h;
+}
+
+double penducobot_phi(const double q[2])
+{
+    return q[1] - q[0] - 1.5 * M_PI;
+}
+
+void penducobot_mass_matrix(const penducobot_params_t *p, const double q[2], double mass[2][2])
+{
+    penducobot_constants_t c;
+    penducobot_constants(p, &c);
+    double k = c.j_alpha_theta * cos(q[1] - q[0]);
+    mass[0][0] = c.j_theta;
+    mass[0][1] = k;
+    mass[1][0] = k;
+    mass[1][1] = c.j_alpha;
+}
+
+void penducobot_coriolis(const penducobot_params_t *p, const double q[2], const double qd[2],
+                         double c[2][2])
+{
+    double k = p->pendulum_mass * p->pivot_distance * p->pendulum_length * sin(q[1] - q[0]);
+    c[0][0] = 0;
+    c[0][1] = -k * qd[1];
+    c[1][0] = k * qd[0];
+    c[1][1] = 0;
+}
+
+void penducobot_gravity(const penducobot_params_t *p, const double q[2], double g[2])
+{
+    penducobot_constants_t c;
+    penducobot_constants(p, &c);
+    g[0] = c.gamma_theta * p->gravity * cos(q[0]);
+    g[1] = c.gamma_alpha * p->gravity * cos(q[1]);
+}
+
+void penducobot_friction(const penducobot_params_t *p, const double qd[2], double wf[2])
+{
+    /* the sign convention that reproduces the thesis' printed A33..A44 (digest §3.1) */
+    double c_fo = -p->arm_friction * qd[0];
+    double c_fa = p->pendulum_friction * (qd[1] - qd[0]);   /* phidot = alphadot - thetadot */
+    wf[0] = c_fa + c_fo;
+    wf[1] = -c_fa;
+}
+
+double penducobot_holding_torque(const penducobot_params_t *p, double theta)
+{
+    double q[2] = { theta, 1.5 * M_PI }, g[2];
+    penducobot_gravity(p, q, g);
+    return g[0];
+}
+
+void penducobot_tip(const penducobot_params_t *p, const double q[2], double x[2])
+{
+    x[0] = p->arm_length * cos(q[0]);
+    x[1] = p->arm_length * sin(q[0]);
+}
+
+void penducobot_tip_jacobian(const penducobot_params_t *p, const double q[2], double j[2][2])
+{
+    j[0][0] = -p->arm_length * sin(q[0]);
+    j[0][1] = 0;
+    j[1][0] = p->arm_length * cos(q[0]);
+    j[1][1] = 0;
+}
+
+void penducobot_tip_bias_acceleration(const penducobot_params_t *p, const double q[2],
+                                      const double qd[2], double a[2])
+{
+    double w2 = qd[0] * qd[0];   /* centripetal, towards O */
+    a[0] = -p->arm_length * w2 * cos(q[0]);
+    a[1] = -p->arm_length * w2 * sin(q[0]);
+}
+
+void penducobot_human_torque(const penducobot_params_t *p, const double q[2], const double f[2],
+                             double tau[2])
+{
+    /* C_h = L <F, v_theta>, the normal component only (digest §8.9: not L |F|) */
+    tau[0] = p->arm_length * (-sin(q[0]) * f[0] + cos(q[0]) * f[1]);
+    tau[1] = 0;
+}
+
+void penducobot_force_to_sensor(const double q[2], const double f[2], double h[2])
+{
+    double c = cos(q[0]), s = sin(q[0]);
+    h[0] = c * f[0] + s * f[1];
+    h[1] = -s * f[0] + c * f[1];
+}
+
+void penducobot_force_from_sensor(const double q[2], const double h[2], double f[2])
+{
+    double c = cos(q[0]), s = sin(q[0]);
+    f[0] = c * h[0] - s * h[1];
+    f[1] = s * h[0] + c * h[1];
+}
+
+/* The right-hand side r = U + J^T F + W_f - C qd - g with U = (u, 0), so that M qdd = r. */
+static void generalised_force(const penducobot_params_t *p, const double q[2], const double qd[2],
+                              double u, const double f[2], double r[2])
+{
+    double c[2][2], g[2], wf[2], th[2] = { 0, 0 };
+    penducobot_coriolis(p, q, qd, c);
+    penducobot_gravity(p, q, g);
+    penducobot_friction(p, qd, wf);
+    if (f) penducobot_human_torque(p, q, f, th);
+    for (int i = 0; i < 2; i++)
+        r[i] = (i == 0 ? u : 0) + th[i] + wf[i] - (c[i][0] * qd[0] + c[i][1] * qd[1]) - g[i];
+}
+
+/* x = M^-1 b for a 2 x 2 positive-definite M (Cramer: det > 0 is guaranteed by the check) */
+void penducobot_forward_dynamics(const penducobot_params_t *p, const double q[2],
+                                 const double qd[2], double u, const double f[2], double qdd[2])
+{
+    double mass[2][2], r[2];
+    penducobot_mass_matrix(p, q, mass);
+    generalised_force(p, q, qd, u, f, r);
+    arm2_solve(mass, r, qdd);
+}
+
+void penducobot_inverse_dynamics(const penducobot_params_t *p, const double q[2],
+                                 const double qd[2], const double qdd[2], const double f[2],
+                                 double tau[2])
+{
+    double mass[2][2], r0[2];
+    penducobot_mass_matrix(p, q, mass);
+    generalised_force(p, q, qd, 0, f, r0);
+    for (int i = 0; i < 2; i++) tau[i] = mass[i][0] * qdd[0] + mass[i][1] * qdd[1] - r0[i];
+}
+
+double penducobot_passive_acceleration(const penducobot_params_t *p, const double q[2],
+                                       const double qd[2], double thetadd)
+{
+    /* passive row: M21 thetadd + M22 alphadd = r2 (no input, no human torque on alpha) */
+    double mass[2][2], r[2];
+    penducobot_mass_matrix(p, q, mass);
+    generalised_force(p, q, qd, 0, NULL, r);
+    return (r[1] - mass[1][0] * thetadd) / mass[1][1];
+}
+
+double penducobot_energy(const penducobot_params_t *p, const double q[2], const double qd[2])
+{
+    double mass[2][2];
+    penducobot_constants_t c;
+    penducobot_mass_matrix(p, q, mass);
+    penducobot_constants(p, &c);
+    double kinetic = 0.5 * (mass[0][0] * qd[0] * qd[0] + 2 * mass[0][1] * qd[0] * qd[1] +
+                            mass[1][1] * qd[1] * qd[1]);
+    double potential = p->gravity * (c.gamma_theta * sin(q[0]) + c.gamma_alpha * sin(q[1]));
+    return kinetic + potential;
+}
+
+/* --- model_t ------------------------------------------------------------------------------ */
+
+static void derivative(const model_t *m, const double *x, const double *u, const double *f,
+                       double *dx)
+{
+    dx[PENDUCOBOT_THETA] = x[PENDUCOBOT_THETA_D];
+    dx[PENDUCOBOT_ALPHA] = x[PENDUCOBOT_ALPHA_D];
+    penducobot_forward_dynamics(m->params, &x[PENDUCOBOT_THETA], &x[PENDUCOBOT_THETA_D], u[0], f,
+                                &dx[PENDUCOBOT_THETA_D]);
+}
+
+/* d(dx)/dx, row-major 4 x 4. With M qdd = r(q, qd): d qdd = M^-1 (dr - dM qdd), where
+ * dM/dtheta = -dM/dalpha = [0 k s; k s 0] (k = J_at, s = sin(alpha - theta)). */
+static void jacobian(const model_t *m, const double *x, const double *u, const double *f,
+                     double *a)
+{
+    const penducobot_params_t *p = m->params;
+    const double *q = &x[PENDUCOBOT_THETA], *qd = &x[PENDUCOBOT_THETA_D];
+    penducobot_constants_t c;
+    penducobot_constants(p, &c);
+    double k = c.j_alpha_theta, s = sin(q[1] - q[0]), co = cos(q[1] - q[0]);
+    double mass[2][2], qdd[2];
+    penducobot_mass_matrix(p, q, mass);
+    penducobot_forward_dynamics(p, q, qd, u[0], f, qdd);
+    double fx = f ? f[0] : 0, fy = f ? f[1] : 0;
+    double fo = p->arm_friction, fa = p->pendulum_friction, g = p->gravity;
+
+    /* dr/dtheta, dr/dalpha (Coriolis, gravity, human force) and dr/dthetadot, dr/dalphadot */
+    double dr[4][2] = {
+        { -k * co * qd[1] * qd[1] + c.gamma_theta * g * sin(q[0]) +
+              p->arm_length * (-cos(q[0]) * fx - sin(q[0]) * fy),
+          k * co * qd[0] * qd[0] },
+        { k * co * qd[1] * qd[1],
+          -k * co * qd[0] * qd[0] + c.gamma_alpha * g * sin(q[1]) },
+        { -(fo + fa), fa - 2 * k * s * qd[0] },
+        { fa + 2 * k * s * qd[1], -fa },
+    };
+    arm2_state_jacobian(mass, k * s, qdd, dr, a);
+}
+
+static void output(const model_t *m, const double *x, const double *u, const double *f,
+                   model_output_t *out)
+{
+    (void)m;   /* everything comes from x, u and f */
+    const double *q = &x[PENDUCOBOT_THETA];
+    for (int i = 0; i < 2; i++) {
+        out->position[i] = x[PENDUCOBOT_THETA + i];
+        out->velocity[i] = x[PENDUCOBOT_THETA_D + i];
+        out->current[i] = NAN;   /* the thesis models torques, not motors */
+    }
+    out->effort[0] = u[0];
+    out->effort[1] = NAN;        /* the pendulum joint is passive */
+    out->num_strain = 0;
+    out->num_force = 2;
+    double zero[2] = { 0, 0 };
+    penducobot_force_to_sensor(q, f ? f : zero, out->force);
+    out->num_aux = 0;
+}
+
+int penducobot_init(model_t *m, penducobot_params_t *p, char *err, int errlen)
+{
+    if (penducobot_check(p, err, errlen)) return -1;
+    *m = (model_t){
+        .kind = "penducobot",
+        .nx = PENDUCOBOT_NX, .nq = 2, .nu = 1, .nf = 2,
+        .joint_name = { "theta", "alpha" },
+        .force_name = { "F_x", "F_y" },
+        .actuation = RIG_COMMAND_T_MODE_TORQUE,
+        .params = p,
+        .derivative = derivative,
+        .jacobian = jacobian,
+        .saturate = NULL,   /* the thesis gives no torque limits */
+        .output = output,
+    };
+    m->x0[PENDUCOBOT_THETA] = p->initial_theta;   /* at rest: the thesis' runs start still */
+    m->x0[PENDUCOBOT_ALPHA] = p->initial_alpha;
+    return 0;
+}

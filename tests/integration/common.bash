@@ -8,7 +8,8 @@ notok() { echo "not ok - $*"; fails=$((fails + 1)); }
 skip()  { echo "ok - $1 # SKIP $2"; }
 check() { local what=$1; shift; if "$@"; then ok "$what"; else notok "$what"; fi; }
 # A port per test (ttl=0: never leaves the host) so parallel runs do not hear each other.
-bus_url() { echo "udpm://239.255.76.67:$1?ttl=0"; }
+# HILRIG_TEST_PORT_OFFSET moves every test bus, for two checkouts tested side by side.
+bus_url() { echo "udpm://239.255.76.67:$(($1 + ${HILRIG_TEST_PORT_OFFSET:-0}))?ttl=0"; }
 workdir() { local d=$here/build/tests/work/$1; rm -rf "$d"; mkdir -p "$d"; echo "$d"; }
 finish() { exit $((fails > 0)); }
 # launch_complete OUT ARGS...: scripts/launch.sh ARGS --out OUT, again (up to 3 times) while

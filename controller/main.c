@@ -346,7 +346,7 @@ int main(int argc, char **argv)
     }
     int64_t stream_timeout_us = PROBE_STREAM_TIMEOUT_US;
     for (int i = 0; i < c.num_laws; i++)
-        if (c.laws[i].kind == LAW_PROBE) stream_timeout_us = c.laws[i].u.probe.p.stream_timeout_us;
+        if (c.laws[i].probe_stream_timeout_us) stream_timeout_us = c.laws[i].probe_stream_timeout_us;
     probe_intake_init(&c.probe, authenticated ? &c.link_key : NULL, stream_timeout_us);
     if (!(c.lcm = cli_connect(&c.cli, &spec))) return 1;
     const char *prefix = c.cfg.channel_prefix;

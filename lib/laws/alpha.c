@@ -3,6 +3,7 @@
 #include <math.h>
 #include <stdio.h>
 #include <string.h>
+#include "laws/law.h"
 #include "sim/linalg.h"
 
 static const char *const FORM_NAME[] = { "passive", "pd" };
@@ -325,3 +326,50 @@ int alpha_step_modal(alpha_t *a, int64_t dt_us, double theta, double theta_dot, 
     *torque = law(a, (double)dt_us * 1e-6, theta, theta_dot, reference);
     return 0;
 }
+
+/* ---- the controller's view (law.h): the state is an alpha_t (the overlay reads its estimator) -- */
+
+static int alpha_law_init(law_t *law, const rig_config_t *cfg, const char *path, const char *const *sets,
+                          size_t num_sets, char err[CONFIG_ERROR_LEN])
+{
+    size_t n;
+    const config_field_t *fields = alpha_config_fields(&n);
+    alpha_params_t p = { 0 };
+    if (config_load_section(&p, fields, n, path, law->ops->sections, sets, num_sets, err)) return -1;
+    char why[CONFIG_ERROR_LEN - 128];
+    if (alpha_init(law->state, &p, &cfg->model.p.flexarm, why, sizeof why)) {
+        snprintf(err, CONFIG_ERROR_LEN, "%s: %s", path, why);
+        return -1;
+    }
+    return 0;
+}
+
+static void alpha_law_enable(law_t *law, const msg_state_t *s, double *hold)
+{
+    alpha_t *a = law->state;
+    /* hold q_alpha, not theta: holding theta would step by alpha v(L)/L at enable */
+    alpha_enable(a, s->position[0], s->velocity[0], s->strain, s->num_strain, NAN, 0);
+    hold[0] = a->status.q_alpha;
+}
+
+static int alpha_law_step(law_t *law, int64_t dt_us, const msg_state_t *s, const double *q_ref,
+                          const double *qd_ref, const double *qdd_ref, double *u)
+{
+    return alpha_step(law->state, dt_us, s->position[0], s->velocity[0], s->strain, s->num_strain, q_ref[0], &u[0]);
+}
+
+static void alpha_law_status(const law_t *law, double *value)
+{
+    const alpha_status_t *st = &((const alpha_t *)law->state)->status;
+    double v[8] = { st->alpha, st->alpha_c, st->q_alpha, st->y_alpha, st->tip_deflection,
+                    st->tip_position, st->fit_residual, (double)st->saturated };
+    memcpy(value, v, sizeof v);
+}
+
+static const char *const alpha_values[] = { "alpha", "alpha_c", "q_alpha", "y_alpha", "tip_deflection",
+                                            "tip_position", "fit_residual", "saturated" };
+const law_ops_t alpha_law_ops = {
+    .name = "alpha", .model = "flexarm", .sections = "law.alpha", .state_size = sizeof(alpha_t),
+    .num_values = 8, .value_name = alpha_values,
+    .init = alpha_law_init, .enable = alpha_law_enable, .step = alpha_law_step, .status = alpha_law_status,
+};

@@ -1,5 +1,9 @@
 #include "laws/cascade.h"
 #include <math.h>
+#include <stdbool.h>
+#include <stdio.h>
+#include <string.h>
+#include "laws/law.h"
 
 void cascade_init(cascade_t *c, const pid_gains_t *position, const pid_gains_t *speed, double ratio)
 {
@@ -43,3 +47,53 @@ double cascade_step_ff(cascade_t *c, int64_t dt_us, double q_ref, double qdot_ff
     }
     return u;
 }
+
+/* ---- the controller's cascade law (law.h): one cascade per actuated axis --------------------- */
+
+typedef struct {
+    bool drive_speed_loop;        /* the drive closes speed, we send MODE_VELOCITY */
+    cascade_t axis[MSG_MAX_JOINTS];
+} cascade_law_t;
+
+static int cascade_law_init(law_t *law, const rig_config_t *cfg, const char *path, const char *const *sets,
+                            size_t num_sets, char err[CONFIG_ERROR_LEN])
+{
+    cascade_law_t *c = law->state;
+    if (!strcmp(cfg->controller.speed_loop, "drive")) {
+        c->drive_speed_loop = true;
+        law->mode = RIG_COMMAND_T_MODE_VELOCITY;
+    } else if (strcmp(cfg->controller.speed_loop, "controller")) {
+        snprintf(err, CONFIG_ERROR_LEN, "%s: controller.speed_loop = %s: expected controller or drive", path,
+                 cfg->controller.speed_loop);
+        return -1;
+    }
+    for (int j = 0; j < law->nu; j++) {
+        cascade_init(&c->axis[j], &cfg->controller.position, &cfg->controller.speed,
+                     models_motor_ratio(&cfg->model, j));
+        c->axis[j].acceleration_ff = cfg->controller.acceleration_ff;
+    }
+    return 0;
+}
+
+static void cascade_law_enable(law_t *law, const msg_state_t *s, double *hold)
+{
+    cascade_law_t *c = law->state;
+    for (int j = 0; j < law->nu; j++) cascade_enable(&c->axis[j], s->position[j], s->velocity[j]);
+}
+
+static int cascade_law_step(law_t *law, int64_t dt_us, const msg_state_t *s, const double *q_ref,
+                            const double *qd_ref, const double *qdd_ref, double *u)
+{
+    cascade_law_t *c = law->state;
+    for (int j = 0; j < law->nu; j++)
+        u[j] = c->drive_speed_loop
+             ? cascade_speed_reference(&c->axis[j], dt_us, q_ref[j], qd_ref[j], s->position[j])
+             : cascade_step_ff(&c->axis[j], dt_us, q_ref[j], qd_ref[j], qdd_ref[j], s->position[j], s->velocity[j]);
+    return 0;
+}
+
+const law_ops_t cascade_law_ops = {
+    .name = "cascade", .sections = "",   /* its gains live in controller.position/speed */
+    .state_size = sizeof(cascade_law_t),
+    .init = cascade_law_init, .enable = cascade_law_enable, .step = cascade_law_step,
+};

@@ -3,6 +3,7 @@
 #include <math.h>
 #include <stdio.h>
 #include <string.h>
+#include "laws/law.h"
 
 #define POS DBL_MIN   /* strictly positive */
 #define BIG 1e12
@@ -558,3 +559,98 @@ int comanip_penducobot_step(comanip_penducobot_t *c, int64_t dt_us, const double
     }
     return 0;
 }
+
+/* ---- the controller's view (law.h): comanip on each of its two rigs --------------------------- */
+
+static int init_result(const char *path, int rc, const char *why, char err[CONFIG_ERROR_LEN])
+{
+    if (!rc) return 0;
+    snprintf(err, CONFIG_ERROR_LEN, "%s: %s", path, why);
+    return -1;
+}
+
+static int comanip_twolink_law_init(law_t *law, const rig_config_t *cfg, const char *path, const char *const *sets,
+                                    size_t num_sets, char err[CONFIG_ERROR_LEN])
+{
+    char why[CONFIG_ERROR_LEN - 128];
+    size_t n;
+    comanip_twolink_params_t p = { 0 };   /* fields outside the table (speed_limit) stay 0 */
+    const config_field_t *fields = comanip_twolink_config_fields(&n);
+    if (config_load_section(&p, fields, n, path, law->ops->sections, sets, num_sets, err)) return -1;
+    int rc = comanip_twolink_init(law->state, &p, &cfg->model.p.twolink, why, sizeof why);
+    return init_result(path, rc, why, err);
+}
+
+static int comanip_penducobot_law_init(law_t *law, const rig_config_t *cfg, const char *path,
+                                       const char *const *sets, size_t num_sets, char err[CONFIG_ERROR_LEN])
+{
+    char why[CONFIG_ERROR_LEN - 128];
+    size_t n;
+    comanip_penducobot_params_t p = { 0 };
+    const config_field_t *fields = comanip_penducobot_config_fields(&n);
+    if (config_load_section(&p, fields, n, path, law->ops->sections, sets, num_sets, err)) return -1;
+    int rc = comanip_penducobot_init(law->state, &p, &cfg->model.p.penducobot, why, sizeof why);
+    return init_result(path, rc, why, err);
+}
+
+static void comanip_twolink_law_enable(law_t *law, const msg_state_t *s, double *hold)
+{
+    comanip_twolink_reset(law->state, s->position);
+}
+
+static void comanip_penducobot_law_enable(law_t *law, const msg_state_t *s, double *hold)
+{
+    double a = s->position[1];   /* the pendulum's reference: hanging, on its nearest turn */
+    comanip_penducobot_reset(law->state, s->position[0],
+                             3 * M_PI / 2 + 2 * M_PI * round((a - 3 * M_PI / 2) / (2 * M_PI)));
+}
+
+static int comanip_twolink_law_step(law_t *law, int64_t dt_us, const msg_state_t *s, const double *q_ref,
+                                    const double *qd_ref, const double *qdd_ref, double *u)
+{
+    double f[2];   /* the sensor turns with the last link: the law wants the base frame */
+    twolink_force_from_sensor(s->position, s->force, f);
+    return comanip_twolink_step(law->state, dt_us, s->position, s->velocity, f, u);
+}
+
+static int comanip_penducobot_law_step(law_t *law, int64_t dt_us, const msg_state_t *s, const double *q_ref,
+                                       const double *qd_ref, const double *qdd_ref, double *u)
+{
+    double f[2];
+    penducobot_force_from_sensor(s->position, s->force, f);
+    return comanip_penducobot_step(law->state, dt_us, s->position, s->velocity, f, &u[0]);
+}
+
+/* The RTTG's view, for RIG_STATUS. */
+static void rttg_values(const rttg_t *r, long saturated, double *value)
+{
+    double v[6] = { (double)r->out.phase, r->out.speed, (double)r->rises, (double)r->falls, (double)saturated,
+                    (double)r->violations };
+    memcpy(value, v, sizeof v);
+}
+
+static void comanip_twolink_law_status(const law_t *law, double *value)
+{
+    const comanip_twolink_t *c = law->state;
+    rttg_values(&c->rttg, c->saturated, value);
+}
+
+static void comanip_penducobot_law_status(const law_t *law, double *value)
+{
+    const comanip_penducobot_t *c = law->state;
+    rttg_values(&c->rttg, c->saturated, value);
+}
+
+static const char *const comanip_values[] = { "phase", "speed", "rises", "falls", "saturated", "speed_violations" };
+const law_ops_t comanip_twolink_law_ops = {   /* the RTTG feeding the rig's co-manipulation law */
+    .name = "comanip", .model = "twolink", .sections = "law.rttg,law.comanip",
+    .state_size = sizeof(comanip_twolink_t), .num_values = 6, .value_name = comanip_values,
+    .init = comanip_twolink_law_init, .enable = comanip_twolink_law_enable, .step = comanip_twolink_law_step,
+    .status = comanip_twolink_law_status,
+};
+const law_ops_t comanip_penducobot_law_ops = {
+    .name = "comanip", .model = "penducobot", .sections = "law.rttg,law.comanip",
+    .state_size = sizeof(comanip_penducobot_t), .num_values = 6, .value_name = comanip_values,
+    .init = comanip_penducobot_law_init, .enable = comanip_penducobot_law_enable,
+    .step = comanip_penducobot_law_step, .status = comanip_penducobot_law_status,
+};

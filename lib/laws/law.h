@@ -1,59 +1,76 @@
-/* law.h - the controller's laws behind one dispatcher: the rig file's controller.law picks
- * one, its `law:` section holds its parameters (the cascade's gains stay in
- * controller.position/speed). Every law: init from the config, enable (bumpless, from the
- * measured state), step once per state with time injected; no allocation per step. */
+/* law.h - the controller's laws behind one table of operations, as the plant models are behind
+ * model_t (sim/model.h): the rig file's controller.law (or one of controller.laws) names one,
+ * its `law:` section holds its parameters (the cascade's gains stay in controller.position/speed).
+ * A law is its own files (its state struct and its law_ops_t) and one line of LAWS (law.c).
+ * Every law: init from the config, its state allocated there once; enable (bumpless, from the
+ * measured state); step once per state with time injected; status, the values RIG_STATUS
+ * reports. Nothing allocates after law_init. */
 #ifndef HILRIG_LAW_H
 #define HILRIG_LAW_H
 
+#include <stddef.h>
 #include <stdint.h>
-#include "laws/alpha.h"
-#include "laws/cascade.h"
-#include "laws/comanip.h"
-#include "laws/probe_law.h"
 #include "core/msg.h"
 #include "rig/rig_config.h"
-#include "laws/stiffness.h"
 
 #define LAW_MAX_VALUES 8
 
-typedef enum { LAW_CASCADE, LAW_STIFFNESS, LAW_ALPHA, LAW_COMANIP_TWOLINK, LAW_COMANIP_PENDUCOBOT, LAW_PROBE } law_kind_t;
+typedef struct law law_t;
+struct probe_target_in;   /* laws/probe_law.h */
 
 typedef struct {
-    law_kind_t kind;
-    const char *name;
+    const char *name;                 /* controller.law: cascade, stiffness, alpha, comanip, probe */
+    const char *model;                /* the rig.model it runs on; NULL: any (a name may have one
+                                         entry per model: comanip) */
     const char *sections;             /* its config sections ("law.stiffness"; "" for none) */
+    size_t state_size;                /* its own struct, zeroed and held in law->state */
+    int num_values;                   /* what status() reports, named */
+    const char *const *value_name;
+    /* From the config into law->state (may set law->mode, law->probe_stream_timeout_us).
+     * Returns 0, or -1 with a one-line message naming the file, the key and the value. */
+    int  (*init)(law_t *law, const rig_config_t *cfg, const char *path, const char *const *sets,
+                 size_t num_sets, char err[CONFIG_ERROR_LEN]);
+    /* Bumpless start; HOLD[nq] holds the joint positions and may be changed (alpha: q_alpha).
+     * NULL: nothing to reset (the stiffness law's first step is bumpless by construction). */
+    void (*enable)(law_t *law, const msg_state_t *s, double *hold);
+    /* U[nu]; 0, or -1 when the law cannot use the state. */
+    int  (*step)(law_t *law, int64_t dt_us, const msg_state_t *s, const double *q_ref,
+                 const double *qd_ref, const double *qdd_ref, double *u);
+    /* VALUE[num_values] as of the last step; NULL when num_values is 0. */
+    void (*status)(const law_t *law, double *value);
+} law_ops_t;
+
+struct law {
+    const law_ops_t *ops;
+    const char *name;                 /* ops->name */
     int nq, nu;                       /* joints measured, actuators driven */
     int8_t mode;                      /* rig_command_t MODE_* of its output */
-    bool drive_speed_loop;            /* cascade: the drive closes speed, we send MODE_VELOCITY */
-    union {
-        cascade_t axis[MSG_MAX_JOINTS];
-        stiffness_t stiffness;
-        alpha_t alpha;
-        comanip_twolink_t twolink;
-        comanip_penducobot_t penducobot;
-        probe_law_t probe;
-    } u;
-    /* the expert's latest probe target (RIG_PROBE_TARGET), for the probe law */
-    const probe_target_in_t *probe_target;
-    /* what RIG_STATUS reports of the law */
+    void *state;                      /* the law's own struct (alpha: an alpha_t), ops->state_size */
+    int64_t probe_stream_timeout_us;  /* a law that follows RIG_PROBE_TARGET: how long one holds; else 0 */
+    /* the expert's latest probe target (RIG_PROBE_TARGET), for the probe law; NULL: none yet */
+    const struct probe_target_in *probe_target;
+    /* what RIG_STATUS reports of the law, refreshed by each law_step */
     int num_values;
-    const char *value_name[LAW_MAX_VALUES];
+    const char *const *value_name;
     double value[LAW_MAX_VALUES];
-} law_t;
+};
 
-/* Returns 0, or -1 with a one-line message naming the file, the key and the value. */
-/* NAME: cascade, stiffness, alpha or comanip (the rig file's controller.law, or one of
- * controller.laws). */
+/* NAME: cascade, stiffness, alpha, comanip or probe (the rig file's controller.law, or one of
+ * controller.laws). Allocates the law's state (law_close frees it). Returns 0, or -1 with a
+ * one-line message naming the file, the key and the value (nothing is then held). */
 int  law_init(law_t *law, const rig_config_t *cfg, const char *name, const char *path,
               const char *const *sets, size_t num_sets, char err[CONFIG_ERROR_LEN]);
-/* Bumpless start; HOLD[nq] gets the reference that holds the rig where it is (the joint
- * positions; the alpha law's q_alpha). */
+/* Frees the state of an initialised law (a zeroed law_t too); LAW may then be initialised again. */
+void law_close(law_t *law);
 /* Refuses law.* keys that none of LAWS reads (a typo'd law name, a law not in use). */
 int  law_check_sections(const law_t *laws, int num_laws, const char *path, const char *const *sets,
                         size_t num_sets, char err[CONFIG_ERROR_LEN]);
+/* Bumpless start; HOLD[nq] gets the reference that holds the rig where it is (the joint
+ * positions; the alpha law's q_alpha). */
 void law_enable(law_t *law, const msg_state_t *s, double *hold);
-/* U[nu] from the state and the references (Q_REF, QD_REF, QDD_REF[nq]; NaN = none). Returns
- * 0, or -1 when the law cannot use the state (U is then zero: the caller faults). */
+/* U[nu] from the state and the references (Q_REF, QD_REF, QDD_REF[nq]; NaN = none), then the
+ * status values. Returns 0, or -1 when the law cannot use the state (the caller faults and
+ * sends zero). */
 int  law_step(law_t *law, int64_t dt_us, const msg_state_t *s, const double *q_ref,
               const double *qd_ref, const double *qdd_ref, double *u);
 

@@ -3,6 +3,7 @@
 #include <stddef.h>
 #include <stdio.h>
 #include <string.h>
+#include "laws/law.h"
 
 #define OFF(m) offsetof(probe_law_params_t, m)
 #define STR_(x) #x
@@ -95,3 +96,50 @@ void probe_law_step(probe_law_t *law, int64_t dt_us, const msg_state_t *s,
     for (int a = 0; a < PROBE_AXES; a++)
         u[a] = cascade_step(&law->axis[a], dt_us, law->set[a], law->rate[a], s->position[a], s->velocity[a]);
 }
+
+/* ---- the controller's view (law.h) ------------------------------------------------------------ */
+
+static int probe_law_ops_init(law_t *law, const rig_config_t *cfg, const char *path, const char *const *sets,
+                              size_t num_sets, char err[CONFIG_ERROR_LEN])
+{
+    size_t n;
+    const config_field_t *fields = probe_law_config_fields(&n);
+    probe_law_params_t p = { 0 };
+    if (config_load_section(&p, fields, n, path, law->ops->sections, sets, num_sets, err)) return -1;
+    char why[256];
+    probe_law_t *pl = law->state;
+    if (probe_law_init(pl, &p, &cfg->model.p.probe, &cfg->controller.position, &cfg->controller.speed, why,
+                       sizeof why)) {
+        snprintf(err, CONFIG_ERROR_LEN, "%s: %s", path, why);
+        return -1;
+    }
+    law->probe_stream_timeout_us = pl->p.stream_timeout_us;
+    return 0;
+}
+
+static void probe_law_ops_enable(law_t *law, const msg_state_t *s, double *hold)
+{
+    probe_law_enable(law->state, s);
+}
+
+static int probe_law_ops_step(law_t *law, int64_t dt_us, const msg_state_t *s, const double *q_ref,
+                              const double *qd_ref, const double *qdd_ref, double *u)
+{
+    probe_law_step(law->state, dt_us, s, law->probe_target, u);
+    return 0;
+}
+
+static void probe_law_ops_status(const law_t *law, double *value)
+{
+    const probe_law_t *p = law->state;
+    double v[4] = { p->engaged, p->angle * 180 / M_PI, p->stale, p->projected };
+    memcpy(value, v, sizeof v);
+}
+
+static const char *const probe_values[] = { "engaged", "angle_deg", "stale", "projected" };
+const law_ops_t probe_law_ops = {
+    .name = "probe", .model = "probe", .sections = "law.probe", .state_size = sizeof(probe_law_t),
+    .num_values = 4, .value_name = probe_values,
+    .init = probe_law_ops_init, .enable = probe_law_ops_enable, .step = probe_law_ops_step,
+    .status = probe_law_ops_status,
+};

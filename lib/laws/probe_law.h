@@ -27,7 +27,7 @@ typedef struct {
     double max_travel_speed;    /* m/s on T */
 } probe_law_params_t;
 
-typedef struct {
+typedef struct probe_target_in {   /* law.h names it */
     int64_t utime, seq;
     double psi, theta, phi, contact_force;
     bool engage;

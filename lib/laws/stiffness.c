@@ -4,6 +4,7 @@
 #include <stddef.h>
 #include <stdio.h>
 #include <string.h>
+#include "laws/law.h"
 
 static const config_field_t fields[] = {
     { "law.stiffness.k1", CONFIG_DOUBLE, offsetof(stiffness_params_t, stiffness[0]), 0, 1, 1e6, "500" },
@@ -67,3 +68,43 @@ void stiffness_step(stiffness_t *law, int64_t dt_us, const double q[2], const do
     }
     if (above) law->time_above_s += dt;
 }
+
+/* ---- the controller's view (law.h) ------------------------------------------------------------ */
+
+static int stiffness_law_init(law_t *law, const rig_config_t *cfg, const char *path, const char *const *sets,
+                              size_t num_sets, char err[CONFIG_ERROR_LEN])
+{
+    size_t n;
+    const config_field_t *fields = stiffness_config_fields(&n);
+    stiffness_params_t p = { 0 };
+    if (config_load_section(&p, fields, n, path, law->ops->sections, sets, num_sets, err)) return -1;
+    char why[256];
+    if (stiffness_init(law->state, &p, &cfg->model.p.exo2, why, sizeof why)) {
+        snprintf(err, CONFIG_ERROR_LEN, "%s: %s", path, why);
+        return -1;
+    }
+    return 0;
+}
+
+static int stiffness_law_step(law_t *law, int64_t dt_us, const msg_state_t *s, const double *q_ref,
+                              const double *qd_ref, const double *qdd_ref, double *u)
+{
+    double qd[2] = { isfinite(qd_ref[0]) ? qd_ref[0] : 0, isfinite(qd_ref[1]) ? qd_ref[1] : 0 };
+    stiffness_step(law->state, dt_us, s->position, s->velocity, q_ref, qd, u);
+    return 0;
+}
+
+static void stiffness_law_status(const law_t *law, double *value)
+{
+    const stiffness_t *st = law->state;
+    double v[4] = { st->time_above_s, st->peak_torque, st->omega[0], st->omega[1] };
+    memcpy(value, v, sizeof v);
+}
+
+static const char *const stiffness_values[] = { "time_above_continuous_s", "peak_torque", "omega_gamma",
+                                                "omega_delta" };
+const law_ops_t stiffness_law_ops = {
+    .name = "stiffness", .model = "exo2", .sections = "law.stiffness", .state_size = sizeof(stiffness_t),
+    .num_values = 4, .value_name = stiffness_values,
+    .init = stiffness_law_init, .step = stiffness_law_step, .status = stiffness_law_status,
+};

@@ -59,6 +59,7 @@ static long ticks_of(const char *path)
     }
     counting = 0;
     sim_destroy(sim);
+    law_close(&law);
     return allocations;
 }
 

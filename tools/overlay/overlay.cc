@@ -62,6 +62,7 @@
 extern "C" {
 #include "rig/cli.h"
 #include "core/config.h"
+#include "laws/alpha.h"
 #include "laws/law.h"
 }
 
@@ -437,7 +438,7 @@ int main(int argc, char **argv)
     static law_t law;
     char err[CONFIG_ERROR_LEN];
     if (law_init(&law, &cfg, "alpha", cli.config_path, cli.sets, (size_t)cli.num_sets, err)) fail(2, "%s", err);
-    const alpha_t *alpha = &law.u.alpha;
+    const alpha_t *alpha = (const alpha_t *)law.state;   /* the alpha law's state */
     const flexarm_params_t *p = &cfg.model.p.flexarm;
     if (alpha->ng < 1) fail(2, "%s: model.gauges = 0: no gauges to draw", cli.config_path);
 

@@ -126,7 +126,8 @@ $(BIN)/rig-$(1): $(patsubst %.c,$(OBJ)/%.o,$(wildcard tools/$(1)/*.c)) $(patsubs
 endef
 $(foreach t,$(TOOL_DIRS),$(eval $(call tool_dir,$(t))))
 
-# Unit tests link the process modules they test (everything but main.c) as well as lib/; they
+# Unit tests link the process modules they test (everything but main.c, which holds only the
+# command line, the subscriptions and the wait loop) as well as lib/; they
 # name a process header by its folder (controller/modes.h).
 $(OBJ)/tests/%.o: CFLAGS += -I.
 APP_OBJ := $(patsubst %.c,$(OBJ)/%.o,$(filter-out %/main.c,$(wildcard plant/*.c controller/*.c teleop/*.c)))

@@ -1,0 +1,325 @@
+#include "controller.h"
+#include <math.h>
+#include <stdio.h>
+#include <string.h>
+#include "core/tick.h"
+#include "rig_operator_t.h"
+#include "rig_probe_target_t.h"
+#include "rig_status_t.h"
+
+int controller_init(controller_t *c, const rig_config_t *cfg, const controller_options_t *opt,
+                    char err[CONFIG_ERROR_LEN])
+{
+    memset(c, 0, sizeof *c);
+    c->cfg = cfg;
+    c->opt = *opt;
+    c->monotonic_us = tick_monotonic_us;
+    /* the laws' own checks (alpha_c, the model they need) before anything listens */
+    char names[sizeof cfg->controller.laws + sizeof cfg->controller.law + 2];
+    snprintf(names, sizeof names, "%s%s%s", cfg->controller.law, cfg->controller.laws[0] ? "," : "", cfg->controller.laws);
+    char *rest = NULL;
+    for (char *name = strtok_r(names, ", ", &rest); name; name = strtok_r(NULL, ", ", &rest)) {
+        if (c->num_laws == CONTROLLER_MAX_LAWS) {
+            snprintf(err, CONFIG_ERROR_LEN, "%s: controller.laws = %s: at most %d laws", opt->config_path,
+                     cfg->controller.laws, CONTROLLER_MAX_LAWS);
+            controller_close(c);
+            return -1;
+        }
+        if (law_init(&c->laws[c->num_laws], cfg, name, opt->config_path, opt->sets, opt->num_sets, err)) {
+            controller_close(c);
+            return -1;
+        }
+        c->num_laws++;
+    }
+    if (law_check_sections(c->laws, c->num_laws, opt->config_path, opt->sets, opt->num_sets, err)) {
+        controller_close(c);
+        return -1;
+    }
+    c->law = &c->laws[0];
+    bool authenticated = cfg->link.auth_key[0];
+    char why[CONFIG_ERROR_LEN - 32];
+    if (authenticated && link_key_load(&c->link_key, cfg->link.auth_key, why, sizeof why)) {
+        snprintf(err, CONFIG_ERROR_LEN, "link.auth_key: %s", why);
+        controller_close(c);
+        return -1;
+    }
+    int64_t stream_timeout_us = PROBE_STREAM_TIMEOUT_US;
+    for (int i = 0; i < c->num_laws; i++)
+        if (c->laws[i].probe_stream_timeout_us) stream_timeout_us = c->laws[i].probe_stream_timeout_us;
+    probe_intake_init(&c->probe, authenticated ? &c->link_key : NULL, stream_timeout_us);
+
+    modes_init(&c->modes);
+    targets_init(&c->targets, c->law->nq);
+    timing_init(&c->lateness);
+    timing_init(&c->compute);
+    c->command.num_joints = c->law->nu;
+    c->last_seq = -1;
+    /* In lockstep a slow plant (a loaded machine) is not a danger, a dead one is: allow it as
+     * long as a late target, so that a run does not fault on a scheduling hiccup. */
+    c->state_timeout_us = cfg->controller.state_timeout_us;
+    if (opt->lockstep && cfg->controller.lockstep_wait_us > c->state_timeout_us)
+        c->state_timeout_us = cfg->controller.lockstep_wait_us;
+    return 0;
+}
+
+void controller_bus(controller_t *c, lcm_t *lcm, const char *ch_command, const char *ch_status)
+{
+    c->lcm = lcm;
+    snprintf(c->ch_command, sizeof c->ch_command, "%s", ch_command);
+    snprintf(c->ch_status, sizeof c->ch_status, "%s", ch_status);
+}
+
+void controller_close(controller_t *c)
+{
+    for (int i = 0; i < CONTROLLER_MAX_LAWS; i++) law_close(&c->laws[i]);
+    c->num_laws = 0;
+    c->law = NULL;
+}
+
+static void publish(controller_t *c, const char *channel, const uint8_t *buf, int len)
+{
+    if (c->lcm && len > 0) lcm_publish(c->lcm, channel, buf, len);
+}
+
+void controller_on_state(controller_t *c, const void *data, int len, int64_t mono_us, int64_t wall_us)
+{
+    c->wake_mono_us = mono_us;
+    c->wake_wall_us = wall_us;
+    c->last_state_mono_us = mono_us;   /* the plant is alive, even if we wait to answer */
+    if (msg_state_decode(&c->state, data, len)) {
+        c->rejected_state++;
+        return;
+    }
+    c->state_pending = true;
+}
+
+void controller_on_target(controller_t *c, const void *data, int len)
+{
+    msg_joint_target_t t;
+    if (msg_joint_target_decode(&t, data, len) || !targets_offer(&c->targets, &t)) c->rejected_target++;
+}
+
+/* RIG_PROBE_TARGET: a fixed-size message (lcm-gen's decoder allocates nothing for it). */
+void controller_on_probe_target(controller_t *c, const void *data, int len)
+{
+    rig_probe_target_t m;
+    if (rig_probe_target_t_decode(data, 0, len, &m) < 0) {
+        c->probe.count[PROBE_INVALID]++;
+        return;
+    }
+    probe_intake_offer(&c->probe, &m, c->have_state ? c->last_utime : -1);
+}
+
+static void enable(controller_t *c)
+{
+    if (!c->have_state || !modes_handle(&c->modes, MODES_ENABLE, 0)) {
+        c->rejected_operator++;
+        return;
+    }
+    /* bumpless: hold where the axes are, loops start from zero output */
+    targets_forget_due(&c->targets, c->state.utime);
+    law_enable(c->law, &c->state, c->hold_position);
+}
+
+/* Switches to another of the rig's laws (controller.laws), only while disabled or at rest, and
+ * bumplessly: enabled, the new law starts from the state as an enable would. */
+static void select_law(controller_t *c, const char *name)
+{
+    law_t *next = NULL;
+    for (int i = 0; i < c->num_laws; i++)
+        if (!strcmp(c->laws[i].name, name)) next = &c->laws[i];
+    bool rest = c->have_state;
+    for (int j = 0; rest && j < c->state.num_joints; j++) rest = fabs(c->state.velocity[j]) < CONTROLLER_AT_REST;
+    bool enabled = modes_enabled(&c->modes);
+    if (!next || (enabled && !rest) || c->modes.mode == RIG_STATUS_T_MODE_FAULT || c->modes.mode == RIG_STATUS_T_MODE_ESTOP) {
+        c->rejected_operator++;
+        return;
+    }
+    c->law = next;
+    if (enabled) {
+        targets_forget_due(&c->targets, c->state.utime);
+        law_enable(c->law, &c->state, c->hold_position);
+    }
+}
+
+void controller_on_operator(controller_t *c, const void *data, int len)
+{
+    rig_operator_t op;
+    if (rig_operator_t_decode(data, 0, len, &op) < 0) {
+        c->rejected_operator++;
+        return;
+    }
+    switch (op.action) {
+    case RIG_OPERATOR_T_ACTION_ENABLE: enable(c); break;
+    case RIG_OPERATOR_T_ACTION_DISABLE: modes_handle(&c->modes, MODES_DISABLE, 0); break;
+    case RIG_OPERATOR_T_ACTION_ESTOP: modes_handle(&c->modes, MODES_ESTOP, 0); break;
+    case RIG_OPERATOR_T_ACTION_RESET: modes_handle(&c->modes, MODES_RESET, 0); break;
+    case RIG_OPERATOR_T_ACTION_SELECT_LAW: select_law(c, op.law); break;
+    default: c->rejected_operator++;
+    }
+    rig_operator_t_decode_cleanup(&op);
+}
+
+void controller_publish_status(controller_t *c)
+{
+    timing_summary_t l = timing_summary(&c->lateness), k = timing_summary(&c->compute);
+    rig_status_t s = {
+        .utime = c->last_utime, .seq = c->status_seq++, .mode = c->modes.mode, .law = (char *)c->law->name,
+        .fault = c->modes.fault, .last_state_seq = c->last_seq,
+        .rejected_state = c->rejected_state,
+        .rejected_target = c->rejected_target + c->probe.count[PROBE_INVALID] + c->probe.count[PROBE_OUT_OF_ORDER] +
+                           c->probe.count[PROBE_UNSIGNED] + c->probe.count[PROBE_FORGED] + c->probe.count[PROBE_REPLAYED],
+        .probe_accepted = c->probe.count[PROBE_ACCEPTED], .probe_unsigned = c->probe.count[PROBE_UNSIGNED],
+        .probe_forged = c->probe.count[PROBE_FORGED], .probe_replayed = c->probe.count[PROBE_REPLAYED],
+        .rejected_operator = c->rejected_operator, .missed_states = c->missed_states,
+        .lateness = { l.count, (int32_t)l.p50, (int32_t)l.p99, (int32_t)l.p999, (int32_t)l.max },
+        .compute = { k.count, (int32_t)k.p50, (int32_t)k.p99, (int32_t)k.p999, (int32_t)k.max },
+        .missed_deadlines = c->missed_deadlines,
+        .num_values = c->law->num_values, .value_name = (char **)c->law->value_name, .value = c->law->value,
+    };
+    /* encode into our own buffer: the generated _publish allocates one per call */
+    c->status_len = rig_status_t_encode(c->status_buf, 0, sizeof c->status_buf, &s);
+    publish(c, c->ch_status, c->status_buf, c->status_len);
+}
+
+static bool state_valid(const controller_t *c, const msg_state_t *s)
+{
+    if (s->num_joints != c->law->nq) return false;
+    for (int j = 0; j < s->num_joints; j++)
+        if (!isfinite(s->position[j]) || !isfinite(s->velocity[j])) return false;
+    return true;
+}
+
+/* The plant faults the controller reacts to; a stale command (the plant waiting for us at
+ * start-up) is not one of them. The plant's e-stop counts when it starts: states published
+ * before the plant saw a reset still carry it, and must not e-stop a controller just reset. */
+static void watch_plant(controller_t *c, int32_t plant_fault)
+{
+    bool estop_began = plant_fault & ~c->last_plant_fault & RIG_STATE_T_FAULT_ESTOP;
+    c->last_plant_fault = plant_fault;
+    if (estop_began) modes_handle(&c->modes, MODES_ESTOP, 0);
+    else if (modes_enabled(&c->modes) &&
+             plant_fault & (RIG_STATE_T_FAULT_COMMAND_INVALID | RIG_STATE_T_FAULT_STALE_CONTROLLER |
+                            RIG_STATE_T_FAULT_DRIVE | RIG_STATE_T_FAULT_BUS | RIG_STATE_T_FAULT_LIMIT))
+        modes_handle(&c->modes, MODES_FAULT, RIG_STATUS_T_FAULT_PLANT);
+}
+
+static void step(controller_t *c)
+{
+    const rig_config_t *cfg = c->cfg;
+    msg_state_t *s = &c->state;
+    c->state_pending = false;
+    if (c->have_state && s->seq == c->last_seq) {   /* lockstep resend: answer again, same bytes */
+        publish(c, c->ch_command, c->buf, c->buf_len);
+        return;
+    }
+    if (!state_valid(c, s)) {
+        c->rejected_state++;
+        modes_handle(&c->modes, MODES_FAULT, RIG_STATUS_T_FAULT_STATE_INVALID);
+        return;
+    }
+    if (c->have_state && s->seq > c->last_seq + 1) c->missed_states += s->seq - c->last_seq - 1;
+    int64_t dt_us = c->have_state && s->utime > c->last_utime ? s->utime - c->last_utime : cfg->period_us;
+    bool first = !c->have_state;
+    c->have_state = true;
+    c->last_seq = s->seq;
+    c->last_utime = s->utime;
+    if (first && cfg->controller.start_enabled) enable(c);
+    watch_plant(c, s->fault);
+
+    const msg_joint_target_t *t = targets_at(&c->targets, s->utime);
+    c->command.mode = RIG_COMMAND_T_MODE_DISABLED;
+    for (int j = 0; j < c->law->nu; j++) c->command.value[j] = 0;
+    if (modes_enabled(&c->modes)) {
+        double q_ref[MSG_MAX_JOINTS], qd_ref[MSG_MAX_JOINTS], qdd_ref[MSG_MAX_JOINTS];
+        for (int j = 0; j < c->law->nq; j++) {
+            q_ref[j] = t ? t->position[j] : c->hold_position[j];
+            qd_ref[j] = t ? t->velocity[j] : NAN;
+            qdd_ref[j] = t ? t->acceleration[j] : NAN;
+        }
+        c->command.mode = c->law->mode;
+        c->law->probe_target = probe_intake_at(&c->probe, s->utime);
+        if (law_step(c->law, dt_us, s, q_ref, qd_ref, qdd_ref, c->command.value)) {
+            modes_handle(&c->modes, MODES_FAULT, RIG_STATUS_T_FAULT_STATE_INVALID);   /* zero below */
+            c->command.mode = RIG_COMMAND_T_MODE_DISABLED;
+            for (int j = 0; j < c->law->nu; j++) c->command.value[j] = 0;
+        }
+    }
+    c->command.utime = s->utime;
+    c->command.state_seq = s->seq;
+    c->buf_len = msg_command_encode(&c->command, c->buf, sizeof c->buf);
+    publish(c, c->ch_command, c->buf, c->buf_len);
+    c->command.seq++;
+
+    int64_t compute_us = c->monotonic_us() - c->wake_mono_us;
+    timing_add(&c->compute, compute_us);
+    if (!c->opt.lockstep) {   /* lockstep utime is sim time: lateness has no meaning there */
+        int64_t late = c->wake_wall_us - s->utime;
+        timing_add(&c->lateness, late);
+        if (late + compute_us > cfg->period_us) c->missed_deadlines++;
+    }
+    if (s->utime >= c->next_status_utime) {
+        controller_publish_status(c);
+        c->next_status_utime = s->utime - s->utime % cfg->controller.status_period_us +
+                               cfg->controller.status_period_us;
+    }
+}
+
+/* In lockstep a state is answered only once the target stream has delivered what it promised
+ * for that time (or after a wall-clock timeout: the teleop died or a datagram was lost). In
+ * real time nothing waits: a late target simply takes effect late. */
+static bool ready(controller_t *c, int64_t now_us)
+{
+    if (!c->opt.lockstep ||
+        (targets_ready(&c->targets, c->state.utime) && probe_intake_ready(&c->probe, c->state.utime)) ||
+        (c->have_state && c->state.seq == c->last_seq)) {
+        c->waiting_since_us = 0;
+        return true;
+    }
+    if (!c->waiting_since_us) c->waiting_since_us = now_us;
+    if (now_us - c->waiting_since_us < c->cfg->controller.lockstep_wait_us) return false;
+    targets_give_up(&c->targets);
+    probe_intake_give_up(&c->probe);
+    c->rejected_target++;   /* counted as a target that never came */
+    c->waiting_since_us = 0;
+    return true;
+}
+
+/* Shadow mode: the stale-state watchdog on the states' own clock. The live one counts wall time
+ * since the last state, which a replay does not reproduce (the player may stall, or play faster);
+ * what the live controller saw as silence is a gap between two states' ticks. */
+static void shadow_watchdog(controller_t *c)
+{
+    const msg_state_t *s = &c->state;
+    if (c->have_state && s->seq != c->last_seq && s->utime - c->last_utime > c->state_timeout_us &&
+        (c->modes.mode == RIG_STATUS_T_MODE_ENABLED || !(c->modes.fault & RIG_STATUS_T_FAULT_STATE_STALE)))
+        modes_handle(&c->modes, MODES_FAULT, RIG_STATUS_T_FAULT_STATE_STALE);
+}
+
+void controller_tick(controller_t *c, int64_t now_us, bool silent)
+{
+    if (c->state_pending && ready(c, now_us)) {
+        if (c->opt.shadow) shadow_watchdog(c);
+        step(c);
+    }
+    if (!c->opt.shadow && c->have_state && now_us - c->last_state_mono_us > c->state_timeout_us) {
+        if (c->modes.mode == RIG_STATUS_T_MODE_ENABLED || !(c->modes.fault & RIG_STATUS_T_FAULT_STATE_STALE))
+            modes_handle(&c->modes, MODES_FAULT, RIG_STATUS_T_FAULT_STATE_STALE);
+        if (silent) controller_publish_status(c);   /* the plant is silent: keep reporting */
+    }
+}
+
+int64_t controller_wait_us(const controller_t *c)
+{
+    return c->waiting_since_us ? CONTROLLER_LOCKSTEP_POLL_US : c->cfg->controller.status_period_us;
+}
+
+void controller_stats_json(const controller_t *c, FILE *f)
+{
+    fprintf(f, "{\"process\":\"controller\",");
+    timing_json(f, "lateness", &c->lateness);
+    fputc(',', f);
+    timing_json(f, "compute", &c->compute);
+    fprintf(f, ",\"missed\":%lld,\"missed_states\":%lld}\n", (long long)c->missed_deadlines,
+            (long long)c->missed_states);
+}

@@ -1,0 +1,406 @@
+/* rig-controller's core (controller/controller.h) driven directly: states, targets and operator
+ * inputs as bytes with injected times, the commands read from the struct (no bus) or received
+ * on memq:// (LCM's in-process provider). Expectations are computed here from the rig file's
+ * numbers (probe-r1: one DC axis, the cascade), not through the law's code. */
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <cmocka.h>
+#include <math.h>
+#include <stdio.h>
+#include <string.h>
+#include <lcm/lcm.h>
+#include "testing.h"
+#include "controller/controller.h"
+#include "rig_operator_t.h"
+#include "rig_probe_target_t.h"
+#include "rig_status_t.h"
+
+#define R1 "config/probe-r1.yaml"
+#define T0 1000000000       /* monotonic clock of the tests, us (0 means "not waiting" to the core) */
+#define PERIOD 1000
+
+static rig_config_t cfg;
+static controller_t c;
+static int64_t fake_now;
+static int64_t fake_clock(void) { return fake_now; }
+
+/* The core on RIG with --set SETS (NULL-terminated); lockstep as asked. */
+static int start(const char *rig, bool lockstep, const char *const *sets, char err[CONFIG_ERROR_LEN])
+{
+    size_t n = 0;
+    while (sets && sets[n]) n++;
+    if (rig_config_load(&cfg, rig, sets, n, err)) fail_msg("%s", err);
+    const controller_options_t opt = { rig, sets, n, lockstep, false };
+    int rc = controller_init(&c, &cfg, &opt, err);
+    c.monotonic_us = fake_clock;
+    return rc;
+}
+
+static void start_ok(const char *rig, bool lockstep, const char *const *sets)
+{
+    char err[CONFIG_ERROR_LEN];
+    if (start(rig, lockstep, sets, err)) fail_msg("%s", err);
+}
+
+static void state(int64_t seq, double q, double qd, int32_t fault)
+{
+    msg_state_t s = { .utime = seq * PERIOD, .seq = seq, .num_joints = 1, .position = { q }, .velocity = { qd },
+                      .fault = fault };
+    uint8_t buf[MSG_MAX_BYTES];
+    int n = msg_state_encode(&s, buf, sizeof buf);
+    assert_true(n > 0);
+    fake_now = T0 + seq * PERIOD;
+    controller_on_state(&c, buf, n, fake_now, s.utime + 50);
+}
+
+static void operate(int8_t action, const char *law)
+{
+    rig_operator_t op = { .utime = 0, .action = action, .law = (char *)(law ? law : "") };
+    uint8_t buf[256];
+    int n = rig_operator_t_encode(buf, 0, sizeof buf, &op);
+    assert_true(n > 0);
+    controller_on_operator(&c, buf, n);
+}
+
+static void target(int64_t utime, int64_t next_utime, double q)
+{
+    msg_joint_target_t t = { .utime = utime, .next_utime = next_utime, .num_joints = 1, .position = { q },
+                             .velocity = { NAN }, .acceleration = { NAN } };
+    uint8_t buf[MSG_MAX_BYTES];
+    int n = msg_joint_target_encode(&t, buf, sizeof buf);
+    assert_true(n > 0);
+    controller_on_target(&c, buf, n);
+}
+
+static void tick(void) { controller_tick(&c, fake_now, false); }
+
+static rig_status_t last_status(void)
+{
+    rig_status_t s;
+    assert_true(c.status_len > 0);
+    assert_true(rig_status_t_decode(c.status_buf, 0, c.status_len, &s) > 0);
+    return s;
+}
+
+/* The cascade's first tick after a bumpless enable, from probe-r1.yaml's gains: position P
+ * (kp 55 1/s, limit 13 rad/s), speed PI on the motor shaft (kp 0.551, ki 4 per s, limit 24 V),
+ * the joint-to-motor ratio -(D1/D0) r of its transmission. */
+static double cascade_first_tick(double q_ref, double q, double qd)
+{
+    double ratio = -(0.013 / 0.042) * 0.0325732899;
+    double w_ref = fmin(fmax(55.0 * (q_ref - q), -13), 13);
+    double e = (w_ref - qd) / ratio;
+    return fmin(fmax(0.551 * e + 4.0 * 1e-3 * e, -24), 24);
+}
+
+static void state_in_command_out(void **unused)
+{
+    start_ok(R1, false, NULL);
+    assert_string_equal(c.law->name, "cascade");
+    state(0, 0.2, 0, 0);
+    tick();
+    assert_int_equal(c.command.seq, 1);                       /* answered, disabled: zero */
+    assert_int_equal(c.command.state_seq, 0);
+    assert_int_equal(c.command.mode, RIG_COMMAND_T_MODE_DISABLED);
+    assert_true(c.command.value[0] == 0);
+    operate(RIG_OPERATOR_T_ACTION_ENABLE, NULL);
+    assert_int_equal(c.modes.mode, RIG_STATUS_T_MODE_ENABLED);
+    state(1, 0.2001, 0.05, 0);
+    tick();
+    assert_int_equal(c.command.state_seq, 1);
+    assert_int_equal(c.command.utime, 1 * PERIOD);
+    assert_int_equal(c.command.mode, RIG_COMMAND_T_MODE_VOLTAGE);
+    assert_close(c.command.value[0], cascade_first_tick(0.2, 0.2001, 0.05), 1e-12, 1e-9, "voltage");
+    /* the bytes of the last command are the command */
+    msg_command_t sent;
+    assert_int_equal(msg_command_decode(&sent, c.buf, c.buf_len), 0);
+    assert_true(sent.value[0] == c.command.value[0]);
+    /* real time: lateness counted, wall utime + 50 us */
+    assert_int_equal(c.lateness.count, 2);
+    controller_close(&c);
+}
+
+static void lockstep_answers_the_states_seq(void **unused)
+{
+    start_ok(R1, true, (const char *const[]){ "controller.start_enabled=true", NULL });
+    state(0, 0, 0, 0);
+    tick();
+    assert_int_equal(c.modes.mode, RIG_STATUS_T_MODE_ENABLED);   /* start_enabled on the first state */
+    uint8_t first[MSG_MAX_BYTES];
+    int first_len = c.buf_len;
+    memcpy(first, c.buf, (size_t)first_len);
+    state(0, 0.5, 0, 0);   /* a resend (same seq): the same bytes again, the law not stepped */
+    tick();
+    assert_int_equal(c.command.seq, 1);
+    assert_int_equal(c.buf_len, first_len);
+    assert_memory_equal(c.buf, first, (size_t)first_len);
+    state(4, 0, 0, 0);     /* states 1..3 lost */
+    tick();
+    assert_int_equal(c.command.state_seq, 4);
+    assert_int_equal(c.missed_states, 3);
+    assert_int_equal(c.lateness.count, 0);   /* sim time: no lateness */
+    controller_close(&c);
+}
+
+/* Lockstep: a state waits for the target the stream promised for its time; a stream that dies
+ * is given up after controller.lockstep_wait_us and counted as a target that never came. */
+static void ready_waits_for_promised_targets(void **unused)
+{
+    start_ok(R1, true, (const char *const[]){ "controller.start_enabled=true", "controller.lockstep_wait_us=5000", NULL });
+    target(0, 2 * PERIOD, 0.1);   /* the next one is due at 2 ms */
+    state(0, 0, 0, 0);
+    tick();
+    state(1, 0, 0, 0);
+    tick();
+    assert_int_equal(c.command.state_seq, 1);
+    state(2, 0, 0, 0);
+    tick();
+    assert_int_equal(c.command.seq, 2);         /* state 2 waits */
+    assert_int_equal(controller_wait_us(&c), CONTROLLER_LOCKSTEP_POLL_US);
+    target(2 * PERIOD, 3 * PERIOD, 0.3);
+    fake_now += 100;
+    tick();
+    assert_int_equal(c.command.seq, 3);         /* answered once it came */
+    assert_int_equal(c.command.state_seq, 2);
+    assert_int_equal(controller_wait_us(&c), cfg.controller.status_period_us);
+    state(3, 0, 0, 0);                          /* the stream dies */
+    tick();
+    assert_int_equal(c.command.seq, 3);
+    fake_now += 4999;
+    tick();
+    assert_int_equal(c.command.seq, 3);
+    fake_now += 1;
+    tick();
+    assert_int_equal(c.command.seq, 4);
+    assert_int_equal(c.rejected_target, 1);
+    controller_close(&c);
+}
+
+static void stale_state_faults(void **unused)
+{
+    start_ok(R1, false, NULL);
+    state(0, 0, 0, 0);
+    tick();
+    operate(RIG_OPERATOR_T_ACTION_ENABLE, NULL);
+    int64_t seq = c.status_seq;
+    fake_now += cfg.controller.state_timeout_us;   /* exactly the timeout: not yet */
+    controller_tick(&c, fake_now, true);
+    assert_int_equal(c.modes.mode, RIG_STATUS_T_MODE_ENABLED);
+    fake_now += 1;
+    controller_tick(&c, fake_now, true);
+    assert_int_equal(c.modes.mode, RIG_STATUS_T_MODE_FAULT);
+    assert_true(c.modes.fault & RIG_STATUS_T_FAULT_STATE_STALE);
+    assert_int_equal(c.status_seq, seq + 1);       /* silent plant: still reported */
+    rig_status_t s = last_status();
+    assert_int_equal(s.mode, RIG_STATUS_T_MODE_FAULT);
+    assert_string_equal(s.law, "cascade");
+    rig_status_t_decode_cleanup(&s);
+    controller_tick(&c, fake_now, false);          /* something came (not a state): no report */
+    assert_int_equal(c.status_seq, seq + 1);
+    state(1, 0, 0, 0);                             /* the plant is back: the fault stays latched */
+    tick();
+    assert_int_equal(c.command.mode, RIG_COMMAND_T_MODE_DISABLED);
+    assert_true(c.command.value[0] == 0);
+    operate(RIG_OPERATOR_T_ACTION_ENABLE, NULL);   /* refused until a reset */
+    assert_int_equal(c.rejected_operator, 1);
+    operate(RIG_OPERATOR_T_ACTION_RESET, NULL);
+    operate(RIG_OPERATOR_T_ACTION_ENABLE, NULL);
+    assert_int_equal(c.modes.mode, RIG_STATUS_T_MODE_ENABLED);
+    controller_close(&c);
+}
+
+static void operator_modes_and_plant_faults(void **unused)
+{
+    start_ok(R1, false, NULL);
+    operate(RIG_OPERATOR_T_ACTION_ENABLE, NULL);     /* no state yet: refused */
+    assert_int_equal(c.rejected_operator, 1);
+    assert_int_equal(c.modes.mode, RIG_STATUS_T_MODE_DISABLED);
+    state(0, 0, 0, 0);
+    tick();
+    operate(RIG_OPERATOR_T_ACTION_ENABLE, NULL);
+    operate(RIG_OPERATOR_T_ACTION_DISABLE, NULL);
+    assert_int_equal(c.modes.mode, RIG_STATUS_T_MODE_DISABLED);
+    operate(RIG_OPERATOR_T_ACTION_ESTOP, NULL);
+    assert_int_equal(c.modes.mode, RIG_STATUS_T_MODE_ESTOP);
+    operate(RIG_OPERATOR_T_ACTION_ENABLE, NULL);
+    assert_int_equal(c.rejected_operator, 2);
+    operate(RIG_OPERATOR_T_ACTION_RESET, NULL);
+    assert_int_equal(c.modes.mode, RIG_STATUS_T_MODE_DISABLED);
+    operate(RIG_OPERATOR_T_ACTION_ENABLE, NULL);
+    /* the plant's e-stop: when it begins, not while states still carry it */
+    state(1, 0, 0, RIG_STATE_T_FAULT_ESTOP);
+    tick();
+    assert_int_equal(c.modes.mode, RIG_STATUS_T_MODE_ESTOP);
+    operate(RIG_OPERATOR_T_ACTION_RESET, NULL);
+    state(2, 0, 0, RIG_STATE_T_FAULT_ESTOP);
+    tick();
+    assert_int_equal(c.modes.mode, RIG_STATUS_T_MODE_DISABLED);
+    /* a drive fault while enabled faults the controller; a stale command does not */
+    operate(RIG_OPERATOR_T_ACTION_ENABLE, NULL);
+    state(3, 0, 0, RIG_STATE_T_FAULT_COMMAND_STALE);
+    tick();
+    assert_int_equal(c.modes.mode, RIG_STATUS_T_MODE_ENABLED);
+    state(4, 0, 0, RIG_STATE_T_FAULT_DRIVE);
+    tick();
+    assert_int_equal(c.modes.mode, RIG_STATUS_T_MODE_FAULT);
+    assert_true(c.modes.fault & RIG_STATUS_T_FAULT_PLANT);
+    assert_int_equal(c.command.mode, RIG_COMMAND_T_MODE_DISABLED);
+    operate(99, NULL);                                /* an unknown action */
+    assert_int_equal(c.rejected_operator, 3);
+    controller_close(&c);
+}
+
+/* controller.laws: a switch only while disabled or at rest, never in FAULT, to a law the rig has. */
+static void law_switch(void **unused)
+{
+    start_ok("config/exo2.yaml", false, (const char *const[]){ "controller.laws=cascade", NULL });
+    assert_int_equal(c.num_laws, 2);
+    assert_string_equal(c.law->name, "stiffness");
+    assert_int_equal(c.law->num_values, 4);
+    operate(RIG_OPERATOR_T_ACTION_SELECT_LAW, "cascade");   /* no state yet: disabled, allowed */
+    assert_string_equal(c.law->name, "cascade");
+    operate(RIG_OPERATOR_T_ACTION_SELECT_LAW, "alpha");     /* not one of the rig's */
+    assert_int_equal(c.rejected_operator, 1);
+    msg_state_t s = { .utime = 0, .seq = 0, .num_joints = 2, .position = { 0.1, 0.2 }, .velocity = { 0.5, 0 } };
+    uint8_t buf[MSG_MAX_BYTES];
+    int n = msg_state_encode(&s, buf, sizeof buf);
+    controller_on_state(&c, buf, n, T0, 0);
+    tick();
+    operate(RIG_OPERATOR_T_ACTION_ENABLE, NULL);
+    operate(RIG_OPERATOR_T_ACTION_SELECT_LAW, "stiffness");  /* enabled, moving: refused */
+    assert_int_equal(c.rejected_operator, 2);
+    assert_string_equal(c.law->name, "cascade");
+    s.seq = 1, s.utime = PERIOD, s.velocity[0] = 0.5e-3;     /* at rest: bumpless switch */
+    n = msg_state_encode(&s, buf, sizeof buf);
+    controller_on_state(&c, buf, n, T0 + PERIOD, 0);
+    tick();
+    operate(RIG_OPERATOR_T_ACTION_SELECT_LAW, "stiffness");
+    assert_string_equal(c.law->name, "stiffness");
+    assert_true(c.hold_position[0] == 0.1 && c.hold_position[1] == 0.2);
+    s.seq = 2, s.utime = 2 * PERIOD;
+    n = msg_state_encode(&s, buf, sizeof buf);
+    controller_on_state(&c, buf, n, T0 + 2 * PERIOD, 0);
+    tick();
+    controller_publish_status(&c);
+    rig_status_t st = last_status();
+    assert_string_equal(st.law, "stiffness");
+    assert_int_equal(st.num_values, 4);
+    assert_string_equal(st.value_name[1], "peak_torque");
+    assert_true(st.value[1] == c.law->value[1] && st.value[1] > 0);
+    rig_status_t_decode_cleanup(&st);
+    operate(RIG_OPERATOR_T_ACTION_ESTOP, NULL);
+    operate(RIG_OPERATOR_T_ACTION_SELECT_LAW, "cascade");    /* in ESTOP: refused */
+    assert_int_equal(c.rejected_operator, 3);
+    controller_close(&c);
+}
+
+static void refused_inputs_counted(void **unused)
+{
+    start_ok(R1, false, NULL);
+    static const uint8_t garbage[12] = { 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12 };
+    controller_on_state(&c, garbage, sizeof garbage, T0, 0);
+    assert_int_equal(c.rejected_state, 1);
+    assert_false(c.state_pending);
+    controller_on_target(&c, garbage, sizeof garbage);
+    target(0, -1, NAN);                                   /* a non-finite position */
+    assert_int_equal(c.rejected_target, 2);
+    controller_on_operator(&c, garbage, sizeof garbage);
+    assert_int_equal(c.rejected_operator, 1);
+    controller_on_probe_target(&c, garbage, sizeof garbage);
+    assert_int_equal(c.probe.count[PROBE_INVALID], 1);
+    /* a state of another rig (two joints) or with a NaN: refused, and the controller faults */
+    msg_state_t s = { .utime = 0, .seq = 0, .num_joints = 2 };
+    uint8_t buf[MSG_MAX_BYTES];
+    int n = msg_state_encode(&s, buf, sizeof buf);
+    controller_on_state(&c, buf, n, T0, 0);
+    tick();
+    assert_int_equal(c.rejected_state, 2);
+    assert_int_equal(c.command.seq, 0);                    /* not answered */
+    assert_int_equal(c.modes.mode, RIG_STATUS_T_MODE_FAULT);
+    assert_true(c.modes.fault & RIG_STATUS_T_FAULT_STATE_INVALID);
+    state(0, NAN, 0, 0);
+    tick();
+    assert_int_equal(c.rejected_state, 3);
+    /* all of it in RIG_STATUS (the probe's invalid ones count as refused targets) */
+    controller_publish_status(&c);
+    rig_status_t st = last_status();
+    assert_int_equal(st.rejected_state, 3);
+    assert_int_equal(st.rejected_target, 3);
+    assert_int_equal(st.rejected_operator, 1);
+    rig_status_t_decode_cleanup(&st);
+    controller_close(&c);
+}
+
+static int commands_received;
+static msg_command_t received;
+static void on_command(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
+{
+    assert_int_equal(msg_command_decode(&received, rbuf->data, (int)rbuf->data_size), 0);
+    commands_received++;
+}
+
+/* On a bus: the command and the status reach their channels; the status on its period. */
+static void on_memq(void **unused)
+{
+    start_ok(R1, false, (const char *const[]){ "controller.start_enabled=true", NULL });
+    lcm_t *lcm = lcm_create("memq://");
+    assert_non_null(lcm);
+    controller_bus(&c, lcm, "CMD", "STATUS");
+    lcm_subscribe(lcm, "CMD", on_command, NULL);
+    for (int k = 0; k < 50; k++) {
+        state(k, 0.01 * k, 0, 0);
+        tick();
+        while (lcm_handle_timeout(lcm, 0) > 0) {}
+    }
+    assert_int_equal(commands_received, 50);
+    assert_int_equal(received.state_seq, 49);
+    assert_int_equal(received.mode, RIG_COMMAND_T_MODE_VOLTAGE);
+    assert_int_equal(c.status_seq, 3);   /* at 0, 20 and 40 ms (status_period_us 20000) */
+    controller_close(&c);
+    lcm_destroy(lcm);
+}
+
+static void init_refuses(const char *rig, const char *const *sets, const char *expected)
+{
+    char err[CONFIG_ERROR_LEN] = "";
+    assert_int_equal(start(rig, false, sets, err), -1);
+    if (!strstr(err, expected)) fail_msg("expected \"%s\" in \"%s\"", expected, err);
+    assert_int_equal(c.num_laws, 0);
+}
+
+static void init_failures(void **unused)
+{
+    init_refuses(R1, (const char *const[]){ "controller.law=pid", NULL },
+                 R1 ": controller.law = pid: unknown law (known: cascade stiffness alpha comanip probe)");
+    init_refuses(R1, (const char *const[]){ "controller.law=alpha", NULL },
+                 R1 ": controller.law = alpha: needs rig.model = flexarm (it is dcaxis)");
+    init_refuses(R1, (const char *const[]){ "controller.law=comanip", NULL },
+                 R1 ": controller.law = comanip: needs rig.model = twolink or penducobot (it is dcaxis)");
+    init_refuses(R1, (const char *const[]){ "controller.laws=cascade,cascade,cascade,cascade", NULL },
+                 R1 ": controller.laws = cascade,cascade,cascade,cascade: at most 4 laws");
+    init_refuses(R1, (const char *const[]){ "controller.speed_loop=motor", NULL },
+                 R1 ": controller.speed_loop = motor: expected controller or drive");
+    init_refuses(R1, (const char *const[]){ "link.auth_key=/nonexistent/key", NULL }, "link.auth_key: ");
+    init_refuses(R1, (const char *const[]){ "law.stiffness.damping=1", NULL }, "law.stiffness");
+    /* and a controller refused once starts cleanly after */
+    start_ok(R1, false, NULL);
+    assert_int_equal(c.num_laws, 1);
+    controller_close(&c);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(state_in_command_out),
+        cmocka_unit_test(lockstep_answers_the_states_seq),
+        cmocka_unit_test(ready_waits_for_promised_targets),
+        cmocka_unit_test(stale_state_faults),
+        cmocka_unit_test(operator_modes_and_plant_faults),
+        cmocka_unit_test(law_switch),
+        cmocka_unit_test(refused_inputs_counted),
+        cmocka_unit_test(on_memq),
+        cmocka_unit_test(init_failures),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}

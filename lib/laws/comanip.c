@@ -4,54 +4,14 @@
 #include <stdio.h>
 #include <string.h>
 #include "laws/law.h"
+#include "sim/linalg.h"
 
 #define POS DBL_MIN   /* strictly positive */
 #define BIG 1e12
 
-/* ---- small dense solvers (init only; fixed sizes, no allocation) ------------------------- */
+/* ---- the designs (init only: linalg_solve allocates) ---------------------------------------- */
 
-#define MAXN 16
-
-/* Solves the N x N system A x = B (A row-major, destroyed) by Gaussian elimination with partial
- * pivoting. Returns -1 when a pivot is below TOL times the largest entry. */
-static int solve(int n, double *a, double *b, double *x, double tol)
-{
-    for (int col = 0; col < n; col++) {
-        int piv = col;
-        double scale = 0;
-        for (int r = col; r < n; r++) {
-            double v = fabs(a[r * n + col]);
-            if (v > fabs(a[piv * n + col])) piv = r;
-        }
-        for (int r = 0; r < n; r++)
-            for (int c = 0; c < n; c++) scale = fmax(scale, fabs(a[r * n + c]));
-        if (!(fabs(a[piv * n + col]) > tol * scale)) return -1;
-        if (piv != col) {
-            for (int c = 0; c < n; c++) {
-                double t = a[col * n + c];
-                a[col * n + c] = a[piv * n + c];
-                a[piv * n + c] = t;
-            }
-            double t = b[col];
-            b[col] = b[piv];
-            b[piv] = t;
-        }
-        for (int r = col + 1; r < n; r++) {
-            double f = a[r * n + col] / a[col * n + col];
-            if (f == 0) continue;
-            for (int c = col; c < n; c++) a[r * n + c] -= f * a[col * n + c];
-            b[r] -= f * b[col];
-        }
-    }
-    for (int r = n - 1; r >= 0; r--) {
-        double s = b[r];
-        for (int c = r + 1; c < n; c++) s -= a[r * n + c] * x[c];
-        x[r] = s / a[r * n + r];
-    }
-    for (int i = 0; i < n; i++)
-        if (!isfinite(x[i])) return -1;
-    return 0;
-}
+#define MAXN 16   /* the Lyapunov equation's unknowns */
 
 static bool all_finite(const double *v, int n)
 {
@@ -265,7 +225,7 @@ int comanip_place_poles(const double a[4][4], const double b[4], const double po
         }
     for (int i = 0; i < 4; i++)
         for (int j = 0; j < 4; j++) m[i * 4 + j] = cols[i][j];   /* C~^T: row i = (A / s)^i B / |B| */
-    if (solve(4, m, e4, w, 1e-10)) return -1;
+    if (linalg_solve(4, 4, m, e4, w)) return -1;
     double row[4];   /* e4^T C^-1 = e4^T C~^-1 / (|B| s^3) */
     for (int j = 0; j < 4; j++) row[j] = w[j] / (nb * s * s * s);
     for (int p = 0; p < 4; p++) {   /* row <- row (A - p I) */
@@ -329,7 +289,7 @@ int comanip_lqr(const double a[4][4], const double b[4], const double q[4][4], d
                 for (int l = 0; l < 4; l++) lhs[row * 16 + i * 4 + l] += acl[l][j];
                 rhs[row] = -(q[i][j] + r * g[i] * g[j]);
             }
-        if (solve(16, lhs, rhs, p, 1e-15)) return -1;
+        if (linalg_solve(16, 16, lhs, rhs, p)) return -1;
         double gn[4], change = 0, size = 0;
         for (int j = 0; j < 4; j++) {
             double s = 0;

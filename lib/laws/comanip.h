@@ -40,7 +40,7 @@
  * Non-finite measurements: the step returns -1 and outputs the feed-forward alone (computed on
  * the reference, not the measurement), so the controller can fault without dropping the arm.
  * Caller-owned structs, time injected, no allocation and no printing per step (init designs
- * the gains, with small fixed-size solvers). */
+ * the gains, solving with linalg_solve, which allocates). */
 #ifndef HILRIG_COMANIP_H
 #define HILRIG_COMANIP_H
 

@@ -14,6 +14,7 @@
 #define TESTING_SEED 0x10b6944f7f752888ull
 #include "testing.h"
 #include "rttg_testing.h"
+#include <float.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -769,6 +770,116 @@ static void penducobot_torque_threshold(void **unused)
     assert_int_equal(c.saturated, 1);
 }
 
+/* ---- the designs' linear solves (linalg_solve since the private Gaussian elimination went) ---- */
+
+/* det(sI - ACL) = s^4 + c1 s^3 + ... + c4 by Faddeev-LeVerrier, in long double. */
+static void charpoly_ld(const long double acl[4][4], long double c[5])
+{
+    long double mk[4][4];
+    for (int i = 0; i < 4; i++)
+        for (int j = 0; j < 4; j++) mk[i][j] = i == j;
+    c[0] = 1;
+    for (int n = 1; n <= 4; n++) {
+        long double am[4][4], tr = 0;
+        for (int i = 0; i < 4; i++)
+            for (int j = 0; j < 4; j++) {
+                long double s = 0;
+                for (int l = 0; l < 4; l++) s += acl[i][l] * mk[l][j];
+                am[i][j] = s;
+            }
+        for (int i = 0; i < 4; i++) tr += am[i][i];
+        c[n] = -tr / n;
+        for (int i = 0; i < 4; i++)
+            for (int j = 0; j < 4; j++) mk[i][j] = am[i][j] + (i == j ? c[n] : 0);
+    }
+}
+
+/* Largest relative error of the coefficients of det(sI - A - B K) against prod (s - p_i). */
+static double placement_error(const double a[4][4], const double b[4], const double k[4], const double poles[4])
+{
+    long double acl[4][4], c[5], want[5] = { 1, 0, 0, 0, 0 };
+    for (int i = 0; i < 4; i++)
+        for (int j = 0; j < 4; j++) acl[i][j] = (long double)a[i][j] + (long double)b[i] * k[j];
+    charpoly_ld(acl, c);
+    for (int p = 0; p < 4; p++)   /* multiply by (s - p) */
+        for (int n = p + 1; n >= 1; n--) want[n] -= poles[p] * want[n - 1];
+    double worst = 0;
+    for (int n = 1; n <= 4; n++) worst = fmax(worst, (double)fabsl((c[n] - want[n]) / want[n]));
+    return worst;
+}
+
+/* Newton-Kleinman's fixed point in long double: G = -K, P from the Lyapunov equation of A - B G
+ * (Gaussian elimination with partial pivoting, 64-bit mantissa), then |R^-1 B^T P - G| / |G|. */
+static double lqr_residual(const double a[4][4], const double b[4], const double q[4][4], double r, const double k[4])
+{
+    long double lhs[16][17], g[4], acl[4][4], p[16];
+    for (int i = 0; i < 4; i++) g[i] = -(long double)k[i];
+    for (int i = 0; i < 4; i++)
+        for (int j = 0; j < 4; j++) acl[i][j] = a[i][j] - b[i] * g[j];
+    memset(lhs, 0, sizeof lhs);
+    for (int i = 0; i < 4; i++)
+        for (int j = 0; j < 4; j++) {
+            int row = i * 4 + j;
+            for (int kk = 0; kk < 4; kk++) lhs[row][kk * 4 + j] += acl[kk][i];
+            for (int l = 0; l < 4; l++) lhs[row][i * 4 + l] += acl[l][j];
+            lhs[row][16] = -(q[i][j] + r * g[i] * g[j]);
+        }
+    for (int col = 0; col < 16; col++) {
+        int piv = col;
+        for (int rr = col + 1; rr < 16; rr++)
+            if (fabsl(lhs[rr][col]) > fabsl(lhs[piv][col])) piv = rr;
+        for (int cc = 0; cc < 17; cc++) {
+            long double t = lhs[col][cc];
+            lhs[col][cc] = lhs[piv][cc];
+            lhs[piv][cc] = t;
+        }
+        for (int rr = col + 1; rr < 16; rr++) {
+            long double f = lhs[rr][col] / lhs[col][col];
+            for (int cc = col; cc < 17; cc++) lhs[rr][cc] -= f * lhs[col][cc];
+        }
+    }
+    for (int rr = 15; rr >= 0; rr--) {
+        long double s = lhs[rr][16];
+        for (int cc = rr + 1; cc < 16; cc++) s -= lhs[rr][cc] * p[cc];
+        p[rr] = s / lhs[rr][rr];
+    }
+    long double worst = 0, size = 0;
+    for (int j = 0; j < 4; j++) {
+        long double s = 0;
+        for (int i = 0; i < 4; i++) s += b[i] * 0.5L * (p[i * 4 + j] + p[j * 4 + i]);
+        worst = fmaxl(worst, fabsl(s / r - g[j]));
+        size = fmaxl(size, fabsl(g[j]));
+    }
+    return (double)(worst / size);
+}
+
+/* The designs solve with linalg_solve (Eigen's pivoted QR) where a private Gaussian elimination
+ * did: the gains differ in their last bits (the digests do not see it: at rest on its reference
+ * the penducobot's state error is zero). The gains the elimination gave (recorded below, from the
+ * model of config/penducobot.yaml) against the new ones, each measured in long double: pole
+ * placement 2.3e-16 (was 4.3e-16), the LQ fixed point 3.5e-16 (was 3.1e-16): both within the
+ * rounding of a double. */
+static void designs_no_less_accurate(void **unused)
+{
+    penducobot_params_t m = penducobot();
+    double a[4][4], b[4], poles[4] = { -2, -8, -8.5, -20 }, k[4], klq[4];
+    comanip_penducobot_linearise(&m, m.initial_theta, a, b);
+    assert_int_equal(comanip_place_poles(a, b, poles, k), 0);
+    double q[4][4] = { { 1e4 }, { 0, 1 }, { 0, 0, 1e4 }, { 0, 0, 0, 1 } }, r = 1e-3;
+    assert_int_equal(comanip_lqr(a, b, q, r, k, klq), 0);
+    static const double k_gauss[4] = { -0x1.a7309000349bbp+13, 0x1.1f0ac00736b54p+11, -0x1.37d16b5b55b37p+13,
+                                       -0x1.18970e71c4166p+10 },
+                        klq_gauss[4] = { -0x1.6fb47e4114436p+11, -0x1.45d48cde85252p+5, -0x1.96742f069ff26p+11,
+                                         -0x1.85bb002a48185p+2 };
+    double e_new = placement_error(a, b, k, poles), e_old = placement_error(a, b, k_gauss, poles);
+    double l_new = lqr_residual(a, b, q, r, klq), l_old = lqr_residual(a, b, q, r, klq_gauss);
+    print_message("pole placement: coefficient error %.3g (Gaussian %.3g); LQ fixed-point residual %.3g "
+                  "(Gaussian %.3g)\n", e_new, e_old, l_new, l_old);
+    /* no worse, or both within two units in the last place (the rounding of the gains themselves) */
+    assert_true(e_new <= fmax(e_old, 2 * DBL_EPSILON));
+    assert_true(l_new <= fmax(l_old, 2 * DBL_EPSILON));
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -783,6 +894,7 @@ int main(void)
         cmocka_unit_test(penducobot_nominal_run),
         cmocka_unit_test(penducobot_perturbed_run),
         cmocka_unit_test(penducobot_torque_threshold),
+        cmocka_unit_test(designs_no_less_accurate),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

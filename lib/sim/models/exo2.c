@@ -4,18 +4,11 @@
 #include <stddef.h>
 #include <stdio.h>
 #include "rig_command_t.h"
+#include "sim/models/arm2.h"
 
-/* x = A^-1 b for a 2x2 A; A is positive definite here (exo2_init checks B1, B2 > 0), so the
- * determinant never vanishes and Cramer's rule is exact enough. (The 2-D array parameters are
- * not const: C11 does not convert double (*)[2] to const double (*)[2] implicitly.) */
-static void solve2(double a[2][2], const double b[2], double x[2])
-{
-    double det = a[0][0] * a[1][1] - a[0][1] * a[1][0];
-    double x0 = (a[1][1] * b[0] - a[0][1] * b[1]) / det;
-    double x1 = (a[0][0] * b[1] - a[1][0] * b[0]) / det;
-    x[0] = x0;
-    x[1] = x1;
-}
+/* x = A^-1 b is arm2_solve (Cramer): A is positive definite here (exo2_init checks B1, B2 > 0),
+ * so the determinant never vanishes and Cramer's rule is exact enough. (The 2-D array parameters
+ * are not const: C11 does not convert double (*)[2] to const double (*)[2] implicitly.) */
 
 static void mul2(double a[2][2], const double v[2], double out[2])
 {
@@ -96,7 +89,7 @@ void exo2_forward(const exo2_params_t *p, const double q[2], const double qd[2],
     bias(p, q, qd, f, b);
     r[0] = torque[0] - b[0];
     r[1] = torque[1] - b[1];
-    solve2(a, r, qdd);
+    arm2_solve(a, r, qdd);
 }
 
 void exo2_force_gain(const exo2_params_t *p, const double q[2], double mm[2][2])
@@ -106,7 +99,7 @@ void exo2_force_gain(const exo2_params_t *p, const double q[2], double mm[2][2])
     exo2_force_matrix(p, q, qm);
     for (int j = 0; j < 2; j++) {
         double col[2] = { -qm[0][j], -qm[1][j] }, x[2];
-        solve2(a, col, x);
+        arm2_solve(a, col, x);
         mm[0][j] = x[0];
         mm[1][j] = x[1];
     }
@@ -150,7 +143,7 @@ void exo2_linearise(const exo2_params_t *p, const double q0[2], const double f0[
         mul2(dq, f0, dqf);
         r[0] = -(dan[0] + dqf[0]);
         r[1] = -(dan[1] + dqf[1]);
-        solve2(a, r, col);
+        arm2_solve(a, r, col);
         lin->at[0][k] = col[0];
         lin->at[1][k] = col[1];
     }
@@ -198,7 +191,7 @@ void exo2_state_jacobian(const exo2_params_t *p, const double x[EXO2_NX], const 
             r[0] -= daq[0];
             r[1] -= daq[1];
         }
-        solve2(am, r, col);
+        arm2_solve(am, r, col);
         a[0][j] = j == EXO2_GAMMA_DOT;
         a[1][j] = j == EXO2_DELTA_DOT;
         a[2][j] = col[0];

@@ -320,7 +320,7 @@ int main(int argc, char **argv)
         }
     }
     /* the laws' own checks (alpha_c, the model they need) before anything listens */
-    char err[CONFIG_ERROR_LEN], names[sizeof c.cfg.controller.laws + sizeof c.cfg.controller.law + 2];
+    char err[ERR_LEN], names[sizeof c.cfg.controller.laws + sizeof c.cfg.controller.law + 2];
     snprintf(names, sizeof names, "%s%s%s", c.cfg.controller.law, c.cfg.controller.laws[0] ? "," : "", c.cfg.controller.laws);
     for (char *name = strtok(names, ", "); name; name = strtok(NULL, ", ")) {
         if (c.num_laws == CONTROLLER_MAX_LAWS) {
@@ -328,13 +328,13 @@ int main(int argc, char **argv)
                     c.cfg.controller.laws, CONTROLLER_MAX_LAWS);
             return 2;
         }
-        if (law_init(&c.laws[c.num_laws], &c.cfg, name, c.cli.config_path, c.cli.sets, (size_t)c.cli.num_sets, err)) {
+        if (law_init(&c.laws[c.num_laws], &c.cfg, name, err)) {
             fprintf(stderr, "rig-controller: %s\n", err);
             return 2;
         }
         c.num_laws++;
     }
-    if (law_check_sections(c.laws, c.num_laws, c.cli.config_path, c.cli.sets, (size_t)c.cli.num_sets, err)) {
+    if (law_check_sections(c.laws, c.num_laws, &c.cfg.doc, err)) {
         fprintf(stderr, "rig-controller: %s\n", err);
         return 2;
     }

@@ -324,9 +324,9 @@ static int step_enable(plant_t *p, int64_t dt_us)
 static int can_open(plant_t *p)
 {
     const model_t *m = p->model;
-    char err[CONFIG_ERROR_LEN];
+    char err[ERR_LEN];
     memset(&cb, 0, sizeof cb);
-    if (can_rig_load(&cb.can, &p->cfg.model, p->cli.config_path, p->cli.sets, (size_t)p->cli.num_sets, err) ||
+    if (can_rig_load(&cb.can, &p->cfg.model, &p->cfg.doc, err) ||
         can_rig_check(&cb.can, p->cli.config_path, m->actuation, true, err)) {
         snprintf(p->err, sizeof p->err, "%s", err);
         return 2;

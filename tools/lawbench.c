@@ -39,8 +39,8 @@ int main(int argc, char **argv)
     const char *t = cli_extra(&cli, "--ticks");
     int ticks = t ? atoi(t) : 10000;
     if (ticks < 1 || ticks > 10000000) { fprintf(stderr, "rig-lawbench: --ticks %s: expected 1 .. 1e7\n", t); return 2; }
-    char err[CONFIG_ERROR_LEN];
-    if (law_init(&law, &cfg, cfg.controller.law, cli.config_path, cli.sets, (size_t)cli.num_sets, err)) {
+    char err[ERR_LEN];
+    if (law_init(&law, &cfg, cfg.controller.law, err)) {
         fprintf(stderr, "rig-lawbench: %s\n", err);
         return 2;
     }

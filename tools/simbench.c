@@ -28,8 +28,8 @@ typedef struct { double wall_s, error; long rhs; int reps; } result_t;
 /* A fresh model per run: regimes (end stops, contact) live in its parameters. */
 static model_t *fresh_model(bench_t *b, rig_model_t *rm)
 {
-    char err[CONFIG_ERROR_LEN];
-    if (models_load(rm, b->cfg->model_kind, b->cli->config_path, b->cli->sets, (size_t)b->cli->num_sets, err)) {
+    char err[ERR_LEN];
+    if (models_load(rm, b->cfg->model_kind, &b->cfg->doc, err)) {
         fprintf(stderr, "rig-simbench: %s\n", err);
         exit(2);
     }

@@ -1,4 +1,5 @@
 #include "core/config.h"
+#include "core/err.h"
 #include <errno.h>
 #include <float.h>
 #include <math.h>
@@ -9,85 +10,60 @@
 #include <string.h>
 #include <yaml.h>
 
-#define MAX_ENTRIES 256
-#define KEY_LEN 128
-#define VALUE_LEN 256
 #define MAX_DEPTH 8
 
-typedef struct {
-    char key[KEY_LEN];
-    char value[VALUE_LEN];
-    char origin[VALUE_LEN];   /* "file:line" or "--set" */
-} entry_t;
 
-typedef struct {
-    entry_t entries[MAX_ENTRIES];
-    size_t  count;
-    char   *err;
-} flat_t;
-
-static int fail(char *err, const char *fmt, ...)
-{
-    va_list ap;
-    va_start(ap, fmt);
-    vsnprintf(err, CONFIG_ERROR_LEN, fmt, ap);
-    va_end(ap);
-    for (char *c = err; *c; c++)   /* a value with a newline must not break the one-line error */
-        if ((unsigned char)*c < ' ') *c = ' ';
-    return -1;
-}
-
-static entry_t *find(flat_t *f, const char *key)
+static const config_entry_t *find(const config_doc_t *f, const char *key)
 {
     for (size_t i = 0; i < f->count; i++)
         if (strcmp(f->entries[i].key, key) == 0) return &f->entries[i];
     return NULL;
 }
 
-static int add(flat_t *f, const char *key, const char *value, const char *origin, bool replace)
+static int add(config_doc_t *f, const char *key, const char *value, const char *origin, bool replace, char *err)
 {
-    if (strlen(key) >= KEY_LEN)
-        return fail(f->err, "%s: %.60s...: key longer than %d characters", origin, key, KEY_LEN - 1);
-    if (strlen(value) >= VALUE_LEN)
-        return fail(f->err, "%s: %s = %.60s...: value longer than %d characters", origin, key, value, VALUE_LEN - 1);
-    entry_t *e = find(f, key);
-    if (e && !replace) return fail(f->err, "%s: %s = %s: key given twice", origin, key, value);
+    if (strlen(key) >= CONFIG_KEY_LEN)
+        return err_set(err, "%s: %.60s...: key longer than %d characters", origin, key, CONFIG_KEY_LEN - 1);
+    if (strlen(value) >= CONFIG_VALUE_LEN)
+        return err_set(err, "%s: %s = %.60s...: value longer than %d characters", origin, key, value, CONFIG_VALUE_LEN - 1);
+    config_entry_t *e = (config_entry_t *)find(f, key);
+    if (e && !replace) return err_set(err, "%s: %s = %s: key given twice", origin, key, value);
     if (!e) {
-        if (f->count == MAX_ENTRIES) return fail(f->err, "%s: %s: more than %d keys", origin, key, MAX_ENTRIES);
+        if (f->count == CONFIG_MAX_ENTRIES) return err_set(err, "%s: %s: more than %d keys", origin, key, CONFIG_MAX_ENTRIES);
         e = &f->entries[f->count++];
     }
-    snprintf(e->key, KEY_LEN, "%s", key);
-    snprintf(e->value, VALUE_LEN, "%s", value);
-    snprintf(e->origin, VALUE_LEN, "%s", origin);
+    snprintf(e->key, CONFIG_KEY_LEN, "%s", key);
+    snprintf(e->value, CONFIG_VALUE_LEN, "%s", value);
+    snprintf(e->origin, CONFIG_VALUE_LEN, "%s", origin);
     return 0;
 }
 
 /* Walks the YAML event stream, keeping the path of mapping keys, and records each scalar. */
-static int flatten(flat_t *f, const char *path, FILE *in)
+static int flatten(config_doc_t *f, const char *path, FILE *in, char *err)
 {
     yaml_parser_t parser;
     yaml_event_t ev;
-    char stack[MAX_DEPTH][KEY_LEN];
+    char stack[MAX_DEPTH][CONFIG_KEY_LEN];
     bool expect_key[MAX_DEPTH];
     int depth = -1, rc = 0;
-    char pending[KEY_LEN] = "";   /* key waiting for its value at the current depth */
+    char pending[CONFIG_KEY_LEN] = "";   /* key waiting for its value at the current depth */
 
     yaml_parser_initialize(&parser);
     yaml_parser_set_input_file(&parser, in);
     for (bool done = false; !done && rc == 0;) {
         if (!yaml_parser_parse(&parser, &ev)) {
-            rc = fail(f->err, "%s:%zu: not valid YAML: %s", path, parser.problem_mark.line + 1,
+            rc = err_set(err, "%s:%zu: not valid YAML: %s", path, parser.problem_mark.line + 1,
                       parser.problem ? parser.problem : "parse error");
             break;
         }
         unsigned line = (unsigned)ev.start_mark.line + 1;
-        char origin[VALUE_LEN], full[KEY_LEN];
+        char origin[CONFIG_VALUE_LEN], full[CONFIG_KEY_LEN];
         snprintf(origin, sizeof origin, "%s:%u", path, line);
         switch (ev.type) {
         case YAML_MAPPING_START_EVENT:
-            if (depth + 1 >= MAX_DEPTH) { rc = fail(f->err, "%s: nested deeper than %d", origin, MAX_DEPTH); break; }
+            if (depth + 1 >= MAX_DEPTH) { rc = err_set(err, "%s: nested deeper than %d", origin, MAX_DEPTH); break; }
             depth++;
-            snprintf(stack[depth], KEY_LEN, "%s", depth == 0 ? "" : pending);
+            snprintf(stack[depth], CONFIG_KEY_LEN, "%s", depth == 0 ? "" : pending);
             expect_key[depth] = true;
             break;
         case YAML_MAPPING_END_EVENT:
@@ -96,23 +72,23 @@ static int flatten(flat_t *f, const char *path, FILE *in)
             break;
         case YAML_SCALAR_EVENT: {
             const char *text = (const char *)ev.data.scalar.value;
-            if (depth < 0) { rc = fail(f->err, "%s: %s: expected a mapping of keys", origin, text); break; }
+            if (depth < 0) { rc = err_set(err, "%s: %s: expected a mapping of keys", origin, text); break; }
             if (expect_key[depth]) {
-                if (depth == 0) snprintf(pending, KEY_LEN, "%s", text);
-                else snprintf(pending, KEY_LEN, "%s.%s", stack[depth], text);
+                if (depth == 0) snprintf(pending, CONFIG_KEY_LEN, "%s", text);
+                else snprintf(pending, CONFIG_KEY_LEN, "%s.%s", stack[depth], text);
                 expect_key[depth] = false;
             } else {
-                snprintf(full, KEY_LEN, "%s", pending);
-                rc = add(f, full, text, origin, false);
+                snprintf(full, CONFIG_KEY_LEN, "%s", pending);
+                rc = add(f, full, text, origin, false, err);
                 expect_key[depth] = true;
             }
             break;
         }
         case YAML_SEQUENCE_START_EVENT:
-            rc = fail(f->err, "%s: %s = [...]: lists are not supported here", origin, pending);
+            rc = err_set(err, "%s: %s = [...]: lists are not supported here", origin, pending);
             break;
         case YAML_ALIAS_EVENT:
-            rc = fail(f->err, "%s: %s: aliases are not supported", origin, pending);
+            rc = err_set(err, "%s: %s: aliases are not supported", origin, pending);
             break;
         case YAML_STREAM_END_EVENT:
             done = true;
@@ -128,8 +104,8 @@ static int flatten(flat_t *f, const char *path, FILE *in)
 
 static size_t edit_distance(const char *a, const char *b)
 {
-    size_t la = strlen(a), lb = strlen(b), row[KEY_LEN + 1];
-    if (lb > KEY_LEN) return lb;
+    size_t la = strlen(a), lb = strlen(b), row[CONFIG_KEY_LEN + 1];
+    if (lb > CONFIG_KEY_LEN) return lb;
     for (size_t j = 0; j <= lb; j++) row[j] = j;
     for (size_t i = 1; i <= la; i++) {
         size_t diag = row[0];
@@ -153,7 +129,7 @@ static const config_field_t *field_of(const config_field_t *fields, size_t n, co
     return NULL;
 }
 
-static int unknown_key(char *err, const entry_t *e, const config_field_t *fields, size_t n)
+static int unknown_key(char *err, const config_entry_t *e, const config_field_t *fields, size_t n)
 {
     const char *best = NULL;
     size_t best_d = 4;   /* suggest only near misses */
@@ -161,8 +137,8 @@ static int unknown_key(char *err, const entry_t *e, const config_field_t *fields
         size_t d = edit_distance(e->key, fields[i].key);
         if (d < best_d) { best_d = d; best = fields[i].key; }
     }
-    if (best) return fail(err, "%s: %s = %s: unknown key (did you mean '%s'?)", e->origin, e->key, e->value, best);
-    return fail(err, "%s: %s = %s: unknown key", e->origin, e->key, e->value);
+    if (best) return err_set(err, "%s: %s = %s: unknown key (did you mean '%s'?)", e->origin, e->key, e->value, best);
+    return err_set(err, "%s: %s = %s: unknown key", e->origin, e->key, e->value);
 }
 
 /* Converts VALUE into the field's slot; returns a reason on failure, NULL on success. */
@@ -235,69 +211,73 @@ static bool in_scope(const char *key, scope_t scope)
     return in_any != scope.except;
 }
 
-static int load(void *target, const config_field_t *fields, size_t num_fields, const char *path,
-                scope_t scope, const char *const *overrides, size_t num_overrides,
-                char err[CONFIG_ERROR_LEN]);
-
-int config_load(void *target, const config_field_t *fields, size_t num_fields, const char *path,
-                const char *const *overrides, size_t num_overrides, char err[CONFIG_ERROR_LEN])
+/* Reads the file at PATH (and no more than that: a YAML stream of mappings of scalars). */
+static int read_file(config_doc_t *doc, const char *path, char err[ERR_LEN])
 {
-    return load(target, fields, num_fields, path, (scope_t){ NULL, false }, overrides, num_overrides, err);
-}
-
-int config_load_section(void *target, const config_field_t *fields, size_t num_fields,
-                        const char *path, const char *section, const char *const *overrides,
-                        size_t num_overrides, char err[CONFIG_ERROR_LEN])
-{
-    return load(target, fields, num_fields, path, (scope_t){ section, false }, overrides, num_overrides, err);
-}
-
-int config_load_except(void *target, const config_field_t *fields, size_t num_fields,
-                       const char *path, const char *section, const char *const *overrides,
-                       size_t num_overrides, char err[CONFIG_ERROR_LEN])
-{
-    return load(target, fields, num_fields, path, (scope_t){ section, true }, overrides, num_overrides, err);
-}
-
-static int load(void *target, const config_field_t *fields, size_t num_fields, const char *path,
-                scope_t scope, const char *const *overrides, size_t num_overrides,
-                char err[CONFIG_ERROR_LEN])
-{
-    static flat_t flat;   /* large; configuration is loaded once, before any loop runs */
-    memset(&flat, 0, sizeof flat);
-    flat.err = err;
-
+    memset(doc, 0, sizeof *doc);
+    if (strlen(path) >= sizeof doc->path)
+        return err_set(err, "%.60s...: path longer than %zu characters", path, sizeof doc->path - 1);
+    snprintf(doc->path, sizeof doc->path, "%s", path);
     FILE *in = fopen(path, "r");
-    if (!in) return fail(err, "%s: cannot open: %s", path, strerror(errno));
-    int rc = flatten(&flat, path, in);
+    if (!in) return err_set(err, "%s: cannot open: %s", path, strerror(errno));
+    int rc = flatten(doc, path, in, err);
     fclose(in);
-    if (rc) return rc;
+    return rc;
+}
 
+int config_doc_read(config_doc_t *doc, const char *path, const char *const *overrides, size_t num_overrides,
+                    char err[ERR_LEN])
+{
+    if (read_file(doc, path, err)) return -1;
     for (size_t i = 0; i < num_overrides; i++) {
         const char *eq = strchr(overrides[i], '=');
         if (!eq || eq == overrides[i])
-            return fail(err, "--set %s: expected KEY=VALUE", overrides[i]);
-        char key[KEY_LEN];
+            return err_set(err, "--set %s: expected KEY=VALUE", overrides[i]);
+        char key[CONFIG_KEY_LEN];
+        if ((size_t)(eq - overrides[i]) >= CONFIG_KEY_LEN)
+            return err_set(err, "--set: %.60s...: key longer than %d characters", overrides[i], CONFIG_KEY_LEN - 1);
         snprintf(key, sizeof key, "%.*s", (int)(eq - overrides[i]), overrides[i]);
-        if (!in_scope(key, scope)) continue;
-        if (add(&flat, key, eq + 1, "--set", true)) return -1;
+        if (add(doc, key, eq + 1, "--set", true, err)) return -1;
     }
+    return 0;
+}
 
-    for (size_t i = 0; i < flat.count; i++)
-        if (in_scope(flat.entries[i].key, scope) && !field_of(fields, num_fields, flat.entries[i].key))
-            return unknown_key(err, &flat.entries[i], fields, num_fields);
+static int load(const config_doc_t *doc, scope_t scope, void *target, const config_field_t *fields,
+                size_t num_fields, char err[ERR_LEN])
+{
+    for (size_t i = 0; i < doc->count; i++)
+        if (in_scope(doc->entries[i].key, scope) && !field_of(fields, num_fields, doc->entries[i].key))
+            return unknown_key(err, &doc->entries[i], fields, num_fields);
 
     for (size_t i = 0; i < num_fields; i++) {
         const config_field_t *fl = &fields[i];
-        const entry_t *e = find(&flat, fl->key);
+        const config_entry_t *e = find(doc, fl->key);
         const char *value = e ? e->value : fl->fallback;
-        if (!value) return fail(err, "%s: %s = (missing): required key not given", path, fl->key);
+        if (!value) return err_set(err, "%s: %s = (missing): required key not given", doc->path, fl->key);
         char why[128];
         const char *reason = store(target, fl, value, why, sizeof why);
         if (reason)
-            return fail(err, "%s: %s = %s: value %s", e ? e->origin : path, fl->key, value, reason);
+            return err_set(err, "%s: %s = %s: value %s", e ? e->origin : doc->path, fl->key, value, reason);
     }
     return 0;
+}
+
+int config_load(const config_doc_t *doc, void *target, const config_field_t *fields, size_t num_fields,
+                char err[ERR_LEN])
+{
+    return load(doc, (scope_t){ NULL, false }, target, fields, num_fields, err);
+}
+
+int config_load_section(const config_doc_t *doc, const char *section, void *target, const config_field_t *fields,
+                        size_t num_fields, char err[ERR_LEN])
+{
+    return load(doc, (scope_t){ section, false }, target, fields, num_fields, err);
+}
+
+int config_load_except(const config_doc_t *doc, const char *sections, void *target, const config_field_t *fields,
+                       size_t num_fields, char err[ERR_LEN])
+{
+    return load(doc, (scope_t){ sections, true }, target, fields, num_fields, err);
 }
 
 void config_print(FILE *out, const void *target, const config_field_t *fields, size_t num_fields)
@@ -315,22 +295,16 @@ void config_print(FILE *out, const void *target, const config_field_t *fields, s
 }
 
 int config_read_overlay(const char *path, char *storage, size_t storage_len, const char **sets,
-                        size_t max_sets, size_t *num_sets, char err[CONFIG_ERROR_LEN])
+                        size_t max_sets, size_t *num_sets, char err[ERR_LEN])
 {
-    static flat_t flat;
-    memset(&flat, 0, sizeof flat);
-    flat.err = err;
-    FILE *in = fopen(path, "r");
-    if (!in) return fail(err, "%s: cannot open: %s", path, strerror(errno));
-    int rc = flatten(&flat, path, in);
-    fclose(in);
-    if (rc) return rc;
+    static config_doc_t overlay;   /* large; read once, before any loop runs */
+    if (read_file(&overlay, path, err)) return -1;
     size_t used = 0;
-    for (size_t i = 0; i < flat.count; i++) {
-        const entry_t *e = &flat.entries[i];
+    for (size_t i = 0; i < overlay.count; i++) {
+        const config_entry_t *e = &overlay.entries[i];
         size_t need = strlen(e->key) + strlen(e->value) + 2;
         if (*num_sets == max_sets || used + need > storage_len)
-            return fail(err, "%s: %s: too many keys for one overlay", e->origin, e->key);
+            return err_set(err, "%s: %s: too many keys for one overlay", e->origin, e->key);
         snprintf(storage + used, need, "%s=%s", e->key, e->value);
         sets[(*num_sets)++] = storage + used;
         used += need;

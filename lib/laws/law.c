@@ -4,17 +4,16 @@
 #include <string.h>
 
 static int need_model(const rig_config_t *cfg, const char *path, const char *law, const char *kind,
-                      char err[CONFIG_ERROR_LEN])
+                      char err[ERR_LEN])
 {
     if (!strcmp(cfg->model.model.kind, kind)) return 0;
-    snprintf(err, CONFIG_ERROR_LEN, "%s: controller.law = %s: needs rig.model = %s (it is %s)", path, law,
+    return err_set(err, "%s: controller.law = %s: needs rig.model = %s (it is %s)", path, law,
              kind, cfg->model.model.kind);
-    return -1;
 }
 
-int law_init(law_t *law, const rig_config_t *cfg, const char *name, const char *path,
-             const char *const *sets, size_t num_sets, char err[CONFIG_ERROR_LEN])
+int law_init(law_t *law, const rig_config_t *cfg, const char *name, char err[ERR_LEN])
 {
+    const char *path = cfg->doc.path;
     memset(law, 0, sizeof *law);
     const model_t *m = &cfg->model.model;
     law->nq = m->nq;
@@ -26,9 +25,8 @@ int law_init(law_t *law, const rig_config_t *cfg, const char *name, const char *
             law->drive_speed_loop = true;
             law->mode = RIG_COMMAND_T_MODE_VELOCITY;
         } else if (strcmp(cfg->controller.speed_loop, "controller")) {
-            snprintf(err, CONFIG_ERROR_LEN, "%s: controller.speed_loop = %s: expected controller or drive", path,
+            return err_set(err, "%s: controller.speed_loop = %s: expected controller or drive", path,
                      cfg->controller.speed_loop);
-            return -1;
         }
         law->kind = LAW_CASCADE;
         law->name = "cascade";
@@ -45,12 +43,9 @@ int law_init(law_t *law, const rig_config_t *cfg, const char *name, const char *
         const config_field_t *fields = stiffness_config_fields(&n);
         stiffness_params_t p = { 0 };
         law->sections = "law.stiffness";
-        if (config_load_section(&p, fields, n, path, law->sections, sets, num_sets, err)) return -1;
-        char why[256];
-        if (stiffness_init(&law->u.stiffness, &p, &cfg->model.p.exo2, why, sizeof why)) {
-            snprintf(err, CONFIG_ERROR_LEN, "%s: %s", path, why);
-            return -1;
-        }
+        if (config_load_section(&cfg->doc, law->sections, &p, fields, n, err)) return -1;
+        if (stiffness_init(&law->u.stiffness, &p, &cfg->model.p.exo2, err, ERR_LEN))
+            return err_wrap(err, "%s", path);
         law->kind = LAW_STIFFNESS;
         law->name = "stiffness";
         law->num_values = 4;
@@ -66,12 +61,9 @@ int law_init(law_t *law, const rig_config_t *cfg, const char *name, const char *
         const config_field_t *fields = alpha_config_fields(&n);
         alpha_params_t p = { 0 };
         law->sections = "law.alpha";
-        if (config_load_section(&p, fields, n, path, law->sections, sets, num_sets, err)) return -1;
-        char why[CONFIG_ERROR_LEN - 128];
-        if (alpha_init(&law->u.alpha, &p, &cfg->model.p.flexarm, why, sizeof why)) {
-            snprintf(err, CONFIG_ERROR_LEN, "%s: %s", path, why);
-            return -1;
-        }
+        if (config_load_section(&cfg->doc, law->sections, &p, fields, n, err)) return -1;
+        if (alpha_init(&law->u.alpha, &p, &cfg->model.p.flexarm, err, ERR_LEN))
+            return err_wrap(err, "%s", path);
         law->kind = LAW_ALPHA;
         law->name = "alpha";
         static const char *const names[] = { "alpha", "alpha_c", "q_alpha", "y_alpha", "tip_deflection",
@@ -81,31 +73,27 @@ int law_init(law_t *law, const rig_config_t *cfg, const char *name, const char *
         return 0;
     }
     if (!strcmp(name, "comanip")) {   /* the RTTG feeding the rig's co-manipulation law */
-        char why[CONFIG_ERROR_LEN - 128];
         size_t n;
         int rc;
         law->sections = "law.rttg,law.comanip";
         if (!strcmp(m->kind, "twolink")) {
             comanip_twolink_params_t p = { 0 };   /* fields outside the table (speed_limit) stay 0 */
             const config_field_t *fields = comanip_twolink_config_fields(&n);
-            if (config_load_section(&p, fields, n, path, law->sections, sets, num_sets, err)) return -1;
-            rc = comanip_twolink_init(&law->u.twolink, &p, &cfg->model.p.twolink, why, sizeof why);
+            if (config_load_section(&cfg->doc, law->sections, &p, fields, n, err)) return -1;
+            rc = comanip_twolink_init(&law->u.twolink, &p, &cfg->model.p.twolink, err, ERR_LEN);
             law->kind = LAW_COMANIP_TWOLINK;
         } else if (!strcmp(m->kind, "penducobot")) {
             comanip_penducobot_params_t p = { 0 };
             const config_field_t *fields = comanip_penducobot_config_fields(&n);
-            if (config_load_section(&p, fields, n, path, law->sections, sets, num_sets, err)) return -1;
-            rc = comanip_penducobot_init(&law->u.penducobot, &p, &cfg->model.p.penducobot, why, sizeof why);
+            if (config_load_section(&cfg->doc, law->sections, &p, fields, n, err)) return -1;
+            rc = comanip_penducobot_init(&law->u.penducobot, &p, &cfg->model.p.penducobot, err, ERR_LEN);
             law->kind = LAW_COMANIP_PENDUCOBOT;
         } else {
-            snprintf(err, CONFIG_ERROR_LEN, "%s: controller.law = comanip: needs rig.model = twolink or penducobot (it is %s)",
+            return err_set(err, "%s: controller.law = comanip: needs rig.model = twolink or penducobot (it is %s)",
                      path, m->kind);
-            return -1;
         }
-        if (rc) {
-            snprintf(err, CONFIG_ERROR_LEN, "%s: %s", path, why);
-            return -1;
-        }
+        if (rc) 
+            return err_wrap(err, "%s", path);
         law->name = "comanip";
         static const char *const names[] = { "phase", "speed", "rises", "falls", "saturated", "speed_violations" };
         law->num_values = 6;
@@ -118,13 +106,10 @@ int law_init(law_t *law, const rig_config_t *cfg, const char *name, const char *
         const config_field_t *fields = probe_law_config_fields(&n);
         probe_law_params_t p = { 0 };
         law->sections = "law.probe";
-        if (config_load_section(&p, fields, n, path, law->sections, sets, num_sets, err)) return -1;
-        char why[256];
+        if (config_load_section(&cfg->doc, law->sections, &p, fields, n, err)) return -1;
         if (probe_law_init(&law->u.probe, &p, &cfg->model.p.probe, &cfg->controller.position,
-                           &cfg->controller.speed, why, sizeof why)) {
-            snprintf(err, CONFIG_ERROR_LEN, "%s: %s", path, why);
-            return -1;
-        }
+                           &cfg->controller.speed, err, ERR_LEN))
+            return err_wrap(err, "%s", path);
         law->kind = LAW_PROBE;
         law->name = "probe";
         static const char *const names[] = { "engaged", "angle_deg", "stale", "projected" };
@@ -132,8 +117,7 @@ int law_init(law_t *law, const rig_config_t *cfg, const char *name, const char *
         for (int i = 0; i < 4; i++) law->value_name[i] = names[i];
         return 0;
     }
-    snprintf(err, CONFIG_ERROR_LEN, "%s: controller.law = %s: unknown law (known: cascade stiffness alpha comanip probe)", path, name);
-    return -1;
+    return err_set(err, "%s: controller.law = %s: unknown law (known: cascade stiffness alpha comanip probe)", path, name);
 }
 
 void law_enable(law_t *law, const msg_state_t *s, double *hold)
@@ -224,12 +208,11 @@ int law_step(law_t *law, int64_t dt_us, const msg_state_t *s, const double *q_re
     return 0;
 }
 
-int law_check_sections(const law_t *laws, int num_laws, const char *path, const char *const *sets,
-                       size_t num_sets, char err[CONFIG_ERROR_LEN])
+int law_check_sections(const law_t *laws, int num_laws, const config_doc_t *doc, char err[ERR_LEN])
 {
     /* every law.* key must belong to a law in use: a typo'd subsection would be ignored otherwise */
     char scope[512] = RIG_CONFIG_SECTIONS ",model";
     for (int i = 0; i < num_laws; i++)
         if (laws[i].sections[0]) snprintf(scope + strlen(scope), sizeof scope - strlen(scope), ",%s", laws[i].sections);
-    return config_load_except(NULL, NULL, 0, path, scope, sets, num_sets, err);
+    return config_load_except(doc, scope, NULL, NULL, 0, err);
 }

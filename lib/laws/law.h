@@ -44,13 +44,11 @@ typedef struct {
 /* Returns 0, or -1 with a one-line message naming the file, the key and the value. */
 /* NAME: cascade, stiffness, alpha or comanip (the rig file's controller.law, or one of
  * controller.laws). */
-int  law_init(law_t *law, const rig_config_t *cfg, const char *name, const char *path,
-              const char *const *sets, size_t num_sets, char err[CONFIG_ERROR_LEN]);
+int  law_init(law_t *law, const rig_config_t *cfg, const char *name, char err[ERR_LEN]);
 /* Bumpless start; HOLD[nq] gets the reference that holds the rig where it is (the joint
  * positions; the alpha law's q_alpha). */
 /* Refuses law.* keys that none of LAWS reads (a typo'd law name, a law not in use). */
-int  law_check_sections(const law_t *laws, int num_laws, const char *path, const char *const *sets,
-                        size_t num_sets, char err[CONFIG_ERROR_LEN]);
+int  law_check_sections(const law_t *laws, int num_laws, const config_doc_t *doc, char err[ERR_LEN]);
 void law_enable(law_t *law, const msg_state_t *s, double *hold);
 /* U[nu] from the state and the references (Q_REF, QD_REF, QDD_REF[nq]; NaN = none). Returns
  * 0, or -1 when the law cannot use the state (U is then zero: the caller faults). */

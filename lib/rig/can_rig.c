@@ -67,19 +67,18 @@ static int model_gauges(const model_t *m)
     return out.num_strain;
 }
 
-int can_rig_load(can_rig_t *c, const rig_model_t *rm, const char *path, const char *const *overrides,
-                 size_t num_overrides, char err[CONFIG_ERROR_LEN])
+int can_rig_load(can_rig_t *c, const rig_model_t *rm, const config_doc_t *doc, char err[ERR_LEN])
 {
     const model_t *m = &rm->model;
+    const char *path = doc->path;
     memset(c, 0, sizeof *c);
     int gauges = model_gauges(m);
     if (gauges > CAN_RIG_MAX_GAUGES) {
-        snprintf(err, CONFIG_ERROR_LEN, "%s: can: the model has %d strain gauges, one amplifier node takes %d",
+        return err_set(err, "%s: can: the model has %d strain gauges, one amplifier node takes %d",
                  path, gauges, CAN_RIG_MAX_GAUGES);
-        return -1;
     }
     build_table(m, gauges > 0);
-    if (config_load_section(c, fields, num_fields, path, "can", overrides, num_overrides, err)) return -1;
+    if (config_load_section(doc, "can", c, fields, num_fields, err)) return -1;
     c->num_joints = m->nu;
     c->num_gauges = gauges;
     for (int j = 0; j < m->nu; j++) {
@@ -89,41 +88,36 @@ int can_rig_load(can_rig_t *c, const rig_model_t *rm, const char *path, const ch
         else if (!strcmp(jt->mode_name, "csv")) jt->mode = CO_402_MODE_CSV, jt->command_mode = RIG_COMMAND_T_MODE_VELOCITY;
         else if (!strcmp(jt->mode_name, "csp")) jt->mode = CO_402_MODE_CSP, jt->command_mode = RIG_COMMAND_T_MODE_POSITION;
         else {
-            snprintf(err, CONFIG_ERROR_LEN, "%s: can.joint.%s.mode = %s: expected cst, csv or csp", path, jt->name,
+            return err_set(err, "%s: can.joint.%s.mode = %s: expected cst, csv or csp", path, jt->name,
                      jt->mode_name);
-            return -1;
         }
         /* the model's transmission wins; a model without one (ratio 1) takes the file's */
         double model_ratio = models_motor_ratio(rm, j);
         if (jt->gear_ratio == 0) {
             jt->gear_ratio = model_ratio;
         } else if (model_ratio != 1 && fabs(jt->gear_ratio - model_ratio) > 1e-9 * fabs(model_ratio)) {
-            snprintf(err, CONFIG_ERROR_LEN, "%s: can.joint.%s.gear_ratio = %.17g: the model's transmission gives %.17g "
+            return err_set(err, "%s: can.joint.%s.gear_ratio = %.17g: the model's transmission gives %.17g "
                      "(leave it 0)", path, jt->name, jt->gear_ratio, model_ratio);
-            return -1;
         }
         for (int i = 0; i < j; i++)
             if (c->joint[i].node == jt->node) {
-                snprintf(err, CONFIG_ERROR_LEN, "%s: can.joint.%s.node = %lld: also joint %s's node", path, jt->name,
+                return err_set(err, "%s: can.joint.%s.node = %lld: also joint %s's node", path, jt->name,
                          (long long)jt->node, c->joint[i].name);
-                return -1;
             }
         if (gauges && c->gauge_node == jt->node) {
-            snprintf(err, CONFIG_ERROR_LEN, "%s: can.gauges.node = %lld: also joint %s's node", path,
+            return err_set(err, "%s: can.gauges.node = %lld: also joint %s's node", path,
                      (long long)c->gauge_node, jt->name);
-            return -1;
         }
     }
     if (c->heartbeat_timeout_ms <= c->heartbeat_ms) {
-        snprintf(err, CONFIG_ERROR_LEN, "%s: can.heartbeat_timeout_ms = %lld: not longer than can.heartbeat_ms = %lld",
+        return err_set(err, "%s: can.heartbeat_timeout_ms = %lld: not longer than can.heartbeat_ms = %lld",
                  path, (long long)c->heartbeat_timeout_ms, (long long)c->heartbeat_ms);
-        return -1;
     }
     return 0;
 }
 
 int can_rig_check(const can_rig_t *c, const char *path, int8_t model_actuation, bool drive_speed_ok,
-                  char err[CONFIG_ERROR_LEN])
+                  char err[ERR_LEN])
 {
     for (int j = 0; j < c->num_joints; j++) {
         const can_rig_joint_t *jt = &c->joint[j];
@@ -137,8 +131,7 @@ int can_rig_check(const can_rig_t *c, const char *path, int8_t model_actuation, 
         else if (jt->command_mode != c->joint[0].command_mode)
             why = "RIG_COMMAND has one mode for all joints: give every joint the same mode";
         if (why) {
-            snprintf(err, CONFIG_ERROR_LEN, "%s: can.joint.%s.mode = %s: %s", path, jt->name, jt->mode_name, why);
-            return -1;
+            return err_set(err, "%s: can.joint.%s.mode = %s: %s", path, jt->name, jt->mode_name, why);
         }
     }
     return 0;

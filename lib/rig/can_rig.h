@@ -81,18 +81,17 @@ typedef struct {
     double  counts_per_strain;
 } can_rig_t;
 
-/* Loads the `can:` section of PATH (with --set OVERRIDES) for the rig's model RM (its joint
+/* Loads the `can:` section of DOC (the rig file with its --set overrides) for the rig's model RM (its joint
  * names, gauges and transmission). Returns 0, or -1 with one line naming file:line, key and
  * value (or the key and why). */
-int can_rig_load(can_rig_t *c, const rig_model_t *rm, const char *path, const char *const *overrides,
-                 size_t num_overrides, char err[CONFIG_ERROR_LEN]);
+int can_rig_load(can_rig_t *c, const rig_model_t *rm, const config_doc_t *doc, char err[ERR_LEN]);
 
 /* The checks that need the rest of the rig: a mode the model can be driven in (CST needs a
  * torque-actuated model, CSV the drive's speed loop plant.drive.speed, CSP also position_kp),
  * one command mode for all joints (RIG_COMMAND has one). MODEL_ACTUATION is
  * the model's MODE_*, DRIVE_SPEED_OK whether plant.drive.speed is configured. */
 int can_rig_check(const can_rig_t *c, const char *path, int8_t model_actuation, bool drive_speed_ok,
-                  char err[CONFIG_ERROR_LEN]);
+                  char err[ERR_LEN]);
 
 /* The command mode every joint takes (checked equal by can_rig_check). */
 int8_t can_rig_command_mode(const can_rig_t *c);

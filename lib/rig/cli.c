@@ -76,7 +76,7 @@ void cli_parse(cli_t *cli, const cli_spec_t *spec, int argc, char **argv, rig_co
 #undef VALUE
     }
     if (!cli->config_path) bad_usage(spec, "missing option", "--config FILE");
-    char err[CONFIG_ERROR_LEN];
+    char err[ERR_LEN];
     if (scenario) {   /* its keys go first, so that --set still has the last word */
         static char storage[16384];
         const char *sets[CLI_MAX_SETS];

@@ -61,17 +61,17 @@ static const config_field_t rig_fields[] = {
 
 /* A relative file name in the rig file is relative to the rig file, so a rig folder can move whole. */
 static int relative_to_config(const char *path, const char *key, char *value, size_t size,
-                              char err[CONFIG_ERROR_LEN])
+                              char err[ERR_LEN])
 {
     if (!value[0] || value[0] == '/') return 0;
     char dir[PATH_MAX], joined[PATH_MAX + 256];
     if ((size_t)snprintf(dir, sizeof dir, "%s", path) >= sizeof dir) {
-        snprintf(err, CONFIG_ERROR_LEN, "%.100s...: config path too long", path);
+        snprintf(err, ERR_LEN, "%.100s...: config path too long", path);
         return -1;
     }
     snprintf(joined, sizeof joined, "%s/%s", dirname(dir), value);
     if (strlen(joined) >= size) {
-        snprintf(err, CONFIG_ERROR_LEN, "%s: %s = %s: path too long", path, key, value);
+        snprintf(err, ERR_LEN, "%s: %s = %s: path too long", path, key, value);
         return -1;
     }
     snprintf(value, size, "%s", joined);
@@ -79,12 +79,13 @@ static int relative_to_config(const char *path, const char *key, char *value, si
 }
 
 int rig_config_load(rig_config_t *cfg, const char *path, const char *const *overrides,
-                    size_t num_overrides, char err[CONFIG_ERROR_LEN])
+                    size_t num_overrides, char err[ERR_LEN])
 {
     memset(cfg, 0, sizeof *cfg);
-    if (config_load_except(cfg, rig_fields, sizeof rig_fields / sizeof rig_fields[0], path, "model,law,can",
-                           overrides, num_overrides, err) ||
-        models_load(&cfg->model, cfg->model_kind, path, overrides, num_overrides, err))
+    if (config_doc_read(&cfg->doc, path, overrides, num_overrides, err) ||
+        config_load_except(&cfg->doc, "model,law,can", cfg, rig_fields, sizeof rig_fields / sizeof rig_fields[0],
+                           err) ||
+        models_load(&cfg->model, cfg->model_kind, &cfg->doc, err))
         return -1;
     if (relative_to_config(path, "teleop.script", cfg->teleop.script, sizeof cfg->teleop.script, err) ||
         relative_to_config(path, "plant.scenario", cfg->plant.scenario, sizeof cfg->plant.scenario, err) ||

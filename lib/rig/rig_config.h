@@ -16,6 +16,8 @@ typedef struct {
 } rig_joystick_t;
 
 typedef struct {
+    config_doc_t doc;             /* the file and its --set overrides, read once: every loader
+                                     (the laws, the CAN section) takes its keys from here */
     char    name[32];
     char    model_kind[16];       /* which plant model: lib/sim/models/models.h */
     int64_t period_us;            /* the plant's tick */
@@ -64,9 +66,10 @@ typedef struct {
 /* The sections rig_config_load reads (besides model: and law:, which their owners read). */
 #define RIG_CONFIG_SECTIONS "rig,plant,controller,teleop,link,can"
 
-/* Returns 0, or -1 with a one-line message naming file, key and value. */
+/* Reads PATH and OVERRIDES into cfg->doc, then loads the rig's sections and its model from it.
+ * Returns 0, or -1 with a one-line message naming file, key and value. */
 int rig_config_load(rig_config_t *cfg, const char *path, const char *const *overrides,
-                    size_t num_overrides, char err[CONFIG_ERROR_LEN]);
+                    size_t num_overrides, char err[ERR_LEN]);
 
 void rig_config_print(FILE *out, const rig_config_t *cfg);
 

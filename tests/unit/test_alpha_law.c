@@ -24,6 +24,7 @@
 #include "sim/linalg.h"
 #include "sim/models/models.h"
 #include "sim/sim.h"
+#include "config_testing.h"
 
 #define RIG       "config/flexarm.yaml"
 #define PERIOD_US 1000
@@ -31,7 +32,7 @@
 #define STEP_REF  (M_PI / 2)
 #define MAXZ      (FLEXARM_MAX_NX + 2 * FLEXARM_MAX_MODES + 1)
 
-static char err[CONFIG_ERROR_LEN];
+static char err[ERR_LEN];
 
 /* --- the plant ------------------------------------------------------------------------------- */
 
@@ -49,7 +50,7 @@ static void load(rig_model_t *rm, int friction, int modes)
         friction ? "model.hub.friction=0.05" : "model.hub.friction=0",
         friction ? "model.beam.damping=0.001" : "model.beam.damping=0",
     };
-    if (models_load(rm, "flexarm", RIG, sets, sizeof sets / sizeof sets[0], err)) fail_msg("%s", err);
+    if (test_models_load(rm, "flexarm", RIG, sets, sizeof sets / sizeof sets[0], err)) fail_msg("%s", err);
 }
 
 static alpha_params_t law_params(double alpha, double k)
@@ -330,7 +331,7 @@ static void config_fields(void **unused)
     fclose(fp);
     alpha_params_t p, def;
     memset(&p, 0, sizeof p);
-    if (config_load_section(&p, f, n, path, "law", NULL, 0, err)) fail_msg("%s", err);
+    if (test_config_load_section(&p, f, n, path, "law", NULL, 0, err)) fail_msg("%s", err);
     alpha_default_params(&def);
     assert_float_equal(p.alpha, 0.8, 0);
     assert_float_equal(p.k, 5, 0);
@@ -343,19 +344,19 @@ static void config_fields(void **unused)
     assert_float_equal(p.rate_cutoff_hz, def.rate_cutoff_hz, 0);
     assert_float_equal(p.torque_limit, def.torque_limit, 0);
     const char *over[] = { "law.alpha.force=true", "law.alpha.form=pd" };
-    if (config_load_section(&p, f, n, path, "law", over, 2, err)) fail_msg("%s", err);
+    if (test_config_load_section(&p, f, n, path, "law", over, 2, err)) fail_msg("%s", err);
     assert_true(p.force);
     assert_string_equal(p.form, "pd");
     const char *outside[] = { "law.alpha.alpha=1.5" };
-    assert_int_equal(config_load_section(&p, f, n, path, "law", outside, 1, err), -1);
+    assert_int_equal(test_config_load_section(&p, f, n, path, "law", outside, 1, err), -1);
     assert_non_null(strstr(err, "law.alpha.alpha"));
     const char *typo[] = { "law.alpha.tauf=0.1" };
-    assert_int_equal(config_load_section(&p, f, n, path, "law", typo, 1, err), -1);
+    assert_int_equal(test_config_load_section(&p, f, n, path, "law", typo, 1, err), -1);
     assert_non_null(strstr(err, "law.alpha.tauf"));
     fp = fopen(path, "w");
     fprintf(fp, "law:\n  alpha:\n    K: 5\n");   /* law.alpha.alpha has no fallback */
     fclose(fp);
-    assert_int_equal(config_load_section(&p, f, n, path, "law", NULL, 0, err), -1);
+    assert_int_equal(test_config_load_section(&p, f, n, path, "law", NULL, 0, err), -1);
     assert_non_null(strstr(err, "law.alpha.alpha"));
     unlink(path);
 }
@@ -401,7 +402,7 @@ static void alpha_c_refusal(void **unused)
     static rig_model_t light;
     const char *sets[] = { "model.dynamics=linear", "model.payload.mass=0", "model.payload.inertia=0",
                            "model.gauges=3", "model.gauge3.position=0.9" };
-    if (models_load(&light, "flexarm", RIG, sets, 5, err)) fail_msg("%s", err);
+    if (test_models_load(&light, "flexarm", RIG, sets, 5, err)) fail_msg("%s", err);
     p = law_params(0.5, 10);
     init_law(&a, &p, &light.p.flexarm);
     assert_float_equal(a.status.alpha_c, flexarm_alpha_critical(&light.p.flexarm), 0);
@@ -434,18 +435,18 @@ static void rejects_bad_params(void **unused)
     REJECT(p.torque_limit = -1, "law.alpha.torque_limit");
 #undef REJECT
     /* 2 gauges for 3 modes: too few (the shipped rig file has 4, which it accepts) */
-    if (models_load(&shipped, "flexarm", RIG, NULL, 0, err)) fail_msg("%s", err);
+    if (test_models_load(&shipped, "flexarm", RIG, NULL, 0, err)) fail_msg("%s", err);
     p = law_params(0.5, 10);
     assert_int_equal(alpha_init(&a, &p, &shipped.p.flexarm, err, sizeof err), 0);
     const char *two[] = { "model.gauges=2" };
-    if (models_load(&shipped, "flexarm", RIG, two, 1, err)) fail_msg("%s", err);
+    if (test_models_load(&shipped, "flexarm", RIG, two, 1, err)) fail_msg("%s", err);
     assert_int_equal(alpha_init(&a, &p, &shipped.p.flexarm, err, sizeof err), -1);
     assert_non_null(strstr(err, "model.gauges = 2"));
     print_message("# two gauges: %s\n", err);
     /* three gauges at one place cannot separate three modes */
     const char *same[] = { "model.gauges=3", "model.gauge1.position=0.3", "model.gauge2.position=0.3",
                            "model.gauge3.position=0.3" };
-    if (models_load(&shipped, "flexarm", RIG, same, 4, err)) fail_msg("%s", err);
+    if (test_models_load(&shipped, "flexarm", RIG, same, 4, err)) fail_msg("%s", err);
     assert_int_equal(alpha_init(&a, &p, &shipped.p.flexarm, err, sizeof err), -1);
     assert_non_null(strstr(err, "model.gauge1..3.position"));
     print_message("# coincident gauges: %s\n", err);

@@ -18,7 +18,7 @@
 #include "rig/rig_config.h"
 #include "testing.h"
 
-static char dir[64], err[CONFIG_ERROR_LEN];
+static char dir[64], err[ERR_LEN];
 static rig_config_t cfg;
 static can_rig_t can;
 
@@ -71,7 +71,7 @@ static int load(const char *old, const char *new, const char *const *sets, size_
     fclose(f);
     memset(err, 0, sizeof err);
     if (rig_config_load(&cfg, path, sets, nsets, err)) return -1;
-    int rc = can_rig_load(&can, &cfg.model, path, sets, nsets, err);
+    int rc = can_rig_load(&can, &cfg.model, &cfg.doc, err);
     if (rc) assert_null(strchr(err, '\n'));
     return rc;
 }
@@ -213,7 +213,7 @@ static void shipped_rigs(void **state)
     static const char *const rigs[] = { "config/probe-r1.yaml", "config/flexarm.yaml", "config/probe.yaml" };
     for (int i = 0; i < 3; i++) {
         assert_int_equal(rig_config_load(&cfg, rigs[i], NULL, 0, err), 0);
-        int rc = can_rig_load(&can, &cfg.model, rigs[i], NULL, 0, err);
+        int rc = can_rig_load(&can, &cfg.model, &cfg.doc, err);
         if (rc) print_error("%s\n", err);
         assert_int_equal(rc, 0);
     }
@@ -223,7 +223,7 @@ static void shipped_rigs(void **state)
     assert_close(co_busload_worst(&b), (55 + 4 * 345 + 4 * 65 / 100.0) / 1000, 1e-12, 0, "probe: 4 CSV axes");
     assert_int_equal(co_busload_check(&b, can.bus_load_limit, err, sizeof err), -1);
     assert_int_equal(rig_config_load(&cfg, "config/flexarm.yaml", NULL, 0, err), 0);
-    assert_int_equal(can_rig_load(&can, &cfg.model, "config/flexarm.yaml", NULL, 0, err), 0);
+    assert_int_equal(can_rig_load(&can, &cfg.model, &cfg.doc, err), 0);
     assert_int_equal(can.num_gauges, 4);
     assert_int_equal(can.joint[0].mode, CO_402_MODE_CST);
     assert_int_equal(can_rig_check(&can, "flexarm", cfg.model.model.actuation, false, err), 0);

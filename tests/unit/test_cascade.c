@@ -14,6 +14,7 @@
 #include "laws/cascade.h"
 #include "sim/models/models.h"
 #include "sim/sim.h"
+#include "config_testing.h"
 
 static rig_model_t rm;
 static const pid_gains_t position = { 55.0, 300.0, 0, 100, 3.0 }, speed = { 0.551, 4.0, 0, 0, 24.0 };
@@ -30,8 +31,8 @@ static double naive_pi(const pid_gains_t *g, double *integral, double e)
 /* Runs 1.5 s; returns the overshoot in % of the step, and the time at the limit in *SATURATED_S. */
 static double run(bool anti_windup, double *saturated_s)
 {
-    char err[CONFIG_ERROR_LEN];
-    assert_int_equal(models_load(&rm, "dcaxis", "config/probe-r1.yaml", NULL, 0, err), 0);
+    char err[ERR_LEN];
+    assert_int_equal(test_models_load(&rm, "dcaxis", "config/probe-r1.yaml", NULL, 0, err), 0);
     double ratio = dcaxis_ratio(&rm.p.dcaxis);
     sim_t *sim = sim_create(&rm.model, rm.model.x0, 1e-8, 1e-10, err, sizeof err);
     assert_non_null(sim);
@@ -76,8 +77,8 @@ static void anti_windup_prevents_overshoot_blow_up(void **unused)
  * the 250 rad/s speed loop already follows the inertia closely. */
 static double track(bool velocity, bool acceleration)
 {
-    char err[CONFIG_ERROR_LEN];
-    assert_int_equal(models_load(&rm, "dcaxis", "config/probe-r1.yaml", NULL, 0, err), 0);
+    char err[ERR_LEN];
+    assert_int_equal(test_models_load(&rm, "dcaxis", "config/probe-r1.yaml", NULL, 0, err), 0);
     const dcaxis_params_t *p = &rm.p.dcaxis;
     double ratio = dcaxis_ratio(p);
     sim_t *sim = sim_create(&rm.model, rm.model.x0, 1e-8, 1e-10, err, sizeof err);

@@ -22,6 +22,7 @@
 #include "laws/comanip.h"
 #include "sim/linalg.h"
 #include "sim/sim.h"
+#include "config_testing.h"
 
 #define T_US 1000
 #define DT 1e-3
@@ -63,9 +64,9 @@ static twolink_params_t twolink(void)
 /* defaults of a table, loaded from an empty law section */
 static void load_defaults(void *target, const config_field_t *fields, size_t n)
 {
-    char err[CONFIG_ERROR_LEN] = "";
+    char err[ERR_LEN] = "";
     char *path = write_temp("rig:\n  name: x\n");
-    if (config_load_section(target, fields, n, path, "law", NULL, 0, err)) fail_msg("%s", err);
+    if (test_config_load_section(target, fields, n, path, "law", NULL, 0, err)) fail_msg("%s", err);
     unlink(path);
 }
 
@@ -84,7 +85,7 @@ static void config_tables(void **unused)
     assert_float_equal(tp.kv, 40, 0);
     twolink_params_t tm = twolink();
     comanip_twolink_t tl;
-    char err[CONFIG_ERROR_LEN] = "";
+    char err[ERR_LEN] = "";
     if (comanip_twolink_init(&tl, &tp, &tm, err, sizeof err)) fail_msg("%s", err);
 
     /* one table for the whole law: section, both prefixes */
@@ -93,7 +94,7 @@ static void config_tables(void **unused)
     memset(&pp, 0, sizeof pp);
     char *path = write_temp("law:\n  rttg:\n    f_th: 4.475\n    f_th_minus: 4.475\n    eps_rise: 0.6\n"
                             "    V0: 0.25\n  comanip:\n    design: lqr\n");
-    if (config_load_section(&pp, pf, n, path, "law", NULL, 0, err)) fail_msg("%s", err);
+    if (test_config_load_section(&pp, pf, n, path, "law", NULL, 0, err)) fail_msg("%s", err);
     assert_string_equal(pp.design, "lqr");
     assert_float_equal(pp.rttg.f_th, 4.475, 0);
     assert_float_equal(pp.poles[3], -20, 0);
@@ -107,7 +108,7 @@ static void config_tables(void **unused)
 
     /* a typo */
     path = write_temp("law:\n  comanip:\n    pole5: -3\n");
-    assert_int_equal(config_load_section(&pp, pf, n, path, "law", NULL, 0, err), -1);
+    assert_int_equal(test_config_load_section(&pp, pf, n, path, "law", NULL, 0, err), -1);
     assert_non_null(strstr(err, "law.comanip.pole5"));
     unlink(path);
 }

@@ -16,9 +16,10 @@
 #include <unistd.h>
 #include "core/config.h"
 #include "rig/rig_config.h"
+#include "config_testing.h"
 
 static char tmpdir[64];
-static char err[CONFIG_ERROR_LEN];
+static char err[ERR_LEN];
 static rig_config_t cfg;
 
 /* A complete minimal rig file: every required key, no optional one. Line numbers matter to
@@ -219,7 +220,7 @@ static void script_path_too_long(void **state)
 static void typo_key_named_with_suggestion(void **state)
 {
     const char *path = load_fails("typo.yaml", base_with("resistance: 2.5", "resistnce: 2.5"), NULL, 0);
-    char expect[CONFIG_ERROR_LEN];
+    char expect[ERR_LEN];
     snprintf(expect, sizeof expect,
              "%s:6: model.motor.resistnce = 2.5: unknown key (did you mean 'model.motor.resistance'?)", path);
     assert_string_equal(err, expect);
@@ -228,7 +229,7 @@ static void typo_key_named_with_suggestion(void **state)
 /* An unknown key nowhere near a real one gets no (misleading) suggestion. */
 static void unknown_key_without_suggestion(void **state)
 {
-    char text[4096], expect[CONFIG_ERROR_LEN];
+    char text[4096], expect[ERR_LEN];
     snprintf(text, sizeof text, "%scompletely:\n  unrelated: 7\n", BASE);
     const char *path = load_fails("unknown.yaml", text, NULL, 0);
     snprintf(expect, sizeof expect, "%s:25: completely.unrelated = 7: unknown key", path);
@@ -239,7 +240,7 @@ static void unknown_key_without_suggestion(void **state)
 static void missing_required_key(void **state)
 {
     const char *path = load_fails("missing.yaml", base_with("    inductance: 1.0e-3\n", ""), NULL, 0);
-    char expect[CONFIG_ERROR_LEN];
+    char expect[ERR_LEN];
     snprintf(expect, sizeof expect, "%s: model.motor.inductance = (missing): required key not given", path);
     assert_string_equal(err, expect);
 }
@@ -256,7 +257,7 @@ static void empty_file_reports_missing(void **state)
 /* Wrong-typed values: a word for a double, a fraction for an int, YAML-1.1 'yes' for a bool. */
 static void wrong_types(void **state)
 {
-    char expect[CONFIG_ERROR_LEN];
+    char expect[ERR_LEN];
     const char *path = load_fails("type1.yaml", base_with("inductance: 1.0e-3", "inductance: abc"), NULL, 0);
     snprintf(expect, sizeof expect, "%s:7: model.motor.inductance = abc: value is not a finite number", path);
     assert_string_equal(err, expect);
@@ -286,7 +287,7 @@ static void wrong_types(void **state)
 /* Out of range: key, value and the range; integer ranges print as integers. */
 static void out_of_range(void **state)
 {
-    char expect[CONFIG_ERROR_LEN];
+    char expect[ERR_LEN];
     const char *path = load_fails("range1.yaml", base_with("resistance: 2.5", "resistance: -4.1"), NULL, 0);
     assert_non_null(strstr(err, path));
     assert_non_null(strstr(err, ":6: model.motor.resistance = -4.1: value is out of range "));
@@ -364,7 +365,7 @@ static void duplicate_key(void **state)
 {
     const char *path = load_fails("dup.yaml", base_with("    inductance: 1.0e-3\n",
                                                         "    inductance: 1.0e-3\n    resistance: 3\n"), NULL, 0);
-    char expect[CONFIG_ERROR_LEN];
+    char expect[ERR_LEN];
     snprintf(expect, sizeof expect, "%s:8: model.motor.resistance = 3: key given twice", path);
     assert_string_equal(err, expect);
 
@@ -394,7 +395,7 @@ static void invalid_yaml_has_line(void **state)
 static void unsupported_yaml_shapes(void **state)
 {
     const char *path = load_fails("list.yaml", base_with("{name: bench,", "{name: [a, b],"), NULL, 0);
-    char expect[CONFIG_ERROR_LEN];
+    char expect[ERR_LEN];
     snprintf(expect, sizeof expect, "%s:1: rig.name = [...]: lists are not supported here", path);
     assert_string_equal(err, expect);
 
@@ -412,7 +413,7 @@ static void unsupported_yaml_shapes(void **state)
 /* A missing file: the path and the OS reason. */
 static void missing_file(void **state)
 {
-    char path[256], expect[CONFIG_ERROR_LEN];
+    char path[256], expect[ERR_LEN];
     snprintf(path, sizeof path, "%s/does-not-exist.yaml", tmpdir);
     assert_int_equal(rig_config_load(&cfg, path, NULL, 0, err), -1);
     snprintf(expect, sizeof expect, "%s: cannot open: No such file or directory", path);
@@ -490,7 +491,7 @@ static int own_load(own_t *o, const char *name, const char *text)
     const char *path = write_file(name, text);
     memset(o, 0x5a, sizeof *o);
     memset(err, 0, sizeof err);
-    return config_load(o, own_fields, NOWN, path, NULL, 0, err);
+    return test_config_load(o, own_fields, NOWN, path, NULL, 0, err);
 }
 
 /* Absent keys take their fallback (parsed as the field's type); given ones their value. */
@@ -515,7 +516,7 @@ static void generic_fallbacks(void **state)
 static void generic_errors(void **state)
 {
     own_t o;
-    char expect[CONFIG_ERROR_LEN], path[256];
+    char expect[ERR_LEN], path[256];
     assert_int_equal(own_load(&o, "own3.yaml", "group:\n  i: 0\ns: \"12345678\"\n"), -1);
     assert_one_line(err);
     snprintf(path, sizeof path, "%s/own3.yaml", tmpdir);
@@ -548,12 +549,40 @@ static void generic_overrides(void **state)
     own_t o;
     const char *path = write_file("own9.yaml", "group:\n  i: 1\n");
     const char *ov[] = { "group.i=-5", "s=set" };
-    assert_int_equal(config_load(&o, own_fields, NOWN, path, ov, 2, err), 0);
+    assert_int_equal(test_config_load(&o, own_fields, NOWN, path, ov, 2, err), 0);
     assert_int_equal(o.i, -5);
     assert_string_equal(o.s, "set");
     const char *bad[] = { "s=waytoolong" };
-    assert_int_equal(config_load(&o, own_fields, NOWN, path, bad, 1, err), -1);
+    assert_int_equal(test_config_load(&o, own_fields, NOWN, path, bad, 1, err), -1);
     assert_string_equal(err, "--set: s = waytoolong: value is longer than 7 characters");
+}
+
+/* The file and its overrides are read once: each section then loads from the document, with
+ * the overrides in it, even after the file is gone; a section's unknown key is still that
+ * section's error, and another section's keys are not. */
+static void document_read_once(void **state)
+{
+    own_t o;
+    static config_doc_t doc;
+    const char *path = write_file("own10.yaml", "group:\n  i: 1\nother:\n  typo: 3\n");
+    const char *ov[] = { "group.i=4", "s=doc" };
+    assert_int_equal(config_doc_read(&doc, path, ov, 2, err), 0);
+    assert_int_equal(unlink(path), 0);
+    memset(&o, 0, sizeof o);
+    assert_int_equal(config_load_except(&doc, "other", &o, own_fields, NOWN, err), 0);
+    assert_int_equal(o.i, 4);
+    assert_string_equal(o.s, "doc");
+    assert_int_equal(config_load_except(&doc, "other", &o, own_fields, NOWN, err), 0);   /* and again */
+    assert_int_equal(o.i, 4);
+    assert_int_equal(config_load_section(&doc, "other", &o, own_fields, NOWN, err), -1);
+    assert_non_null(strstr(err, "other.typo = 3: unknown key"));
+    assert_non_null(strstr(err, path));
+    const char *no_eq[] = { "group.i" };
+    assert_int_equal(config_doc_read(&doc, "/nonexistent.yaml", NULL, 0, err), -1);
+    assert_string_equal(err, "/nonexistent.yaml: cannot open: No such file or directory");
+    path = write_file("own11.yaml", "group:\n  i: 1\n");
+    assert_int_equal(config_doc_read(&doc, path, no_eq, 1, err), -1);
+    assert_string_equal(err, "--set group.i: expected KEY=VALUE");
 }
 
 int main(void)
@@ -582,6 +611,7 @@ int main(void)
         cmocka_unit_test(generic_fallbacks),
         cmocka_unit_test(generic_errors),
         cmocka_unit_test(generic_overrides),
+        cmocka_unit_test(document_read_once),
     };
     return cmocka_run_group_tests(tests, setup, teardown);
 }

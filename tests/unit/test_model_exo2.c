@@ -14,6 +14,7 @@
 #include <string.h>
 #include <unistd.h>
 #include "sim/models/exo2.h"
+#include "config_testing.h"
 
 #define CONFIG "config/exo2.yaml"
 #define NRANDOM 200
@@ -25,9 +26,9 @@ static exo2_params_t load(void)
     exo2_params_t p;
     size_t n;
     const config_field_t *fields = exo2_config_fields(&n);
-    char err[CONFIG_ERROR_LEN] = "";
+    char err[ERR_LEN] = "";
     memset(&p, 0, sizeof p);
-    int rc = config_load_section(&p, fields, n, CONFIG, "model", NULL, 0, err);
+    int rc = test_config_load_section(&p, fields, n, CONFIG, "model", NULL, 0, err);
     if (rc) fail_msg("%s", err);
     return p;
 }
@@ -392,9 +393,9 @@ static void config_rejects_bad_values(void **unused)
     size_t n;
     const config_field_t *fields = exo2_config_fields(&n);
     exo2_params_t p;
-    char err[CONFIG_ERROR_LEN] = "";
+    char err[ERR_LEN] = "";
     const char *neg[] = { "model.arm.mass=-2.3" };
-    assert_int_equal(config_load_section(&p, fields, n, CONFIG, "model", neg, 1, err), -1);
+    assert_int_equal(test_config_load_section(&p, fields, n, CONFIG, "model", neg, 1, err), -1);
     assert_non_null(strstr(err, "model.arm.mass"));
 
     /* a seed value left out is an error, not a silent default */
@@ -409,7 +410,7 @@ static void config_rejects_bad_values(void **unused)
         if (!strstr(line, "gravity:")) fputs(line, out);
     fclose(in);
     fclose(out);
-    int rc = config_load_section(&p, fields, n, path, "model", NULL, 0, err);
+    int rc = test_config_load_section(&p, fields, n, path, "model", NULL, 0, err);
     unlink(path);
     assert_int_equal(rc, -1);
     assert_non_null(strstr(err, "model.gravity"));

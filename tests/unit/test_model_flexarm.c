@@ -15,9 +15,10 @@
 #include <string.h>
 #include "core/config.h"
 #include "sim/models/flexarm.h"
+#include "config_testing.h"
 
 static model_t model;
-static char err[CONFIG_ERROR_LEN];
+static char err[ERR_LEN];
 
 /* TAB 5.4 cases (L = 1.4, rho = 1, EI = 500): I_m, M_c, I_c, r_c */
 static const double TAB54[4][4] = {
@@ -777,7 +778,7 @@ static void shipped_config(void **unused)
     const config_field_t *fields = flexarm_config_fields(&n);
     for (size_t i = 0; i < n; i++) assert_int_equal(strncmp(fields[i].key, "model.", 6), 0);
     memset(&p, 0, sizeof p);
-    int rc = config_load_section(&p, fields, n, "config/flexarm.yaml", "model", NULL, 0, err);
+    int rc = test_config_load_section(&p, fields, n, "config/flexarm.yaml", "model", NULL, 0, err);
     if (rc) fail_msg("%s", err);
     flexarm_params_t ref;
     flexarm_default_params(&ref);   /* TAB 7.1 */
@@ -802,7 +803,7 @@ static void shipped_config(void **unused)
     assert_float_equal(flexarm_alpha_critical(&p), 0.8804, 1e-3);
     /* an override goes through the table's range check */
     const char *over[] = { "model.modes=9" };
-    assert_int_equal(config_load_section(&p, fields, n, "config/flexarm.yaml", "model", over, 1, err), -1);
+    assert_int_equal(test_config_load_section(&p, fields, n, "config/flexarm.yaml", "model", over, 1, err), -1);
     assert_non_null(strstr(err, "model.modes"));
 }
 

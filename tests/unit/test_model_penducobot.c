@@ -18,6 +18,7 @@
 #include <unistd.h>
 #include "sim/models/penducobot.h"
 #include "sim/sim.h"
+#include "config_testing.h"
 
 #define CONFIG "config/penducobot.yaml"
 #define NRANDOM 500
@@ -30,9 +31,9 @@ static penducobot_params_t load(void)
     penducobot_params_t p;
     size_t n;
     const config_field_t *fields = penducobot_config_fields(&n);
-    char err[CONFIG_ERROR_LEN] = "";
+    char err[ERR_LEN] = "";
     memset(&p, 0, sizeof p);
-    if (config_load_section(&p, fields, n, CONFIG, "model", NULL, 0, err)) fail_msg("%s", err);
+    if (test_config_load_section(&p, fields, n, CONFIG, "model", NULL, 0, err)) fail_msg("%s", err);
     return p;
 }
 
@@ -666,12 +667,12 @@ static void config_rejects_bad_files(void **unused)
         assert_null(fields[i].fallback);
     }
     penducobot_params_t p;
-    char err[CONFIG_ERROR_LEN];
+    char err[ERR_LEN];
     const char *neg[] = { "model.pendulum.viscous_friction=-1" };
-    assert_int_equal(config_load_section(&p, fields, n, CONFIG, "model", neg, 1, err), -1);
+    assert_int_equal(test_config_load_section(&p, fields, n, CONFIG, "model", neg, 1, err), -1);
     assert_non_null(strstr(err, "model.pendulum.viscous_friction"));
     const char *typo[] = { "model.pendulum.lenght=1" };
-    assert_int_equal(config_load_section(&p, fields, n, CONFIG, "model", typo, 1, err), -1);
+    assert_int_equal(test_config_load_section(&p, fields, n, CONFIG, "model", typo, 1, err), -1);
     assert_non_null(strstr(err, "model.pendulum.lenght"));
     char path[] = "/tmp/hilrig-test-penducobot-XXXXXX";
     int fd = mkstemp(path);
@@ -679,12 +680,12 @@ static void config_rejects_bad_files(void **unused)
     const char text[] = "model:\n  arm:\n    mass: 10\n";
     assert_int_equal(write(fd, text, sizeof text - 1), (ssize_t)(sizeof text - 1));
     close(fd);
-    assert_int_equal(config_load_section(&p, fields, n, path, "model", NULL, 0, err), -1);
+    assert_int_equal(test_config_load_section(&p, fields, n, path, "model", NULL, 0, err), -1);
     assert_non_null(strstr(err, "required key"));
     unlink(path);
     /* an override that passes the table but not the geometry: init says so */
     const char *far[] = { "model.pendulum.pivot_distance=6" };
-    assert_int_equal(config_load_section(&p, fields, n, CONFIG, "model", far, 1, err), 0);
+    assert_int_equal(test_config_load_section(&p, fields, n, CONFIG, "model", far, 1, err), 0);
     model_t m;
     char why[256];
     assert_int_equal(penducobot_init(&m, &p, why, sizeof why), -1);

@@ -11,6 +11,7 @@
 #include "sim/models/models.h"
 #include "sim/probe_geometry.h"
 #include "sim/sim.h"
+#include "config_testing.h"
 
 #define DEG (M_PI / 180)
 static const double alpha = 22.5 * DEG;
@@ -60,12 +61,12 @@ static void seed_geometry(void **unused)
 }
 
 static rig_model_t rm;
-static char err[CONFIG_ERROR_LEN];
+static char err[ERR_LEN];
 
 static int load(void **unused)
 {
     const char *sets[] = { "model.initial.r1=2.6" };   /* 150 deg: near the R1 max stop */
-    return models_load(&rm, "probe", "config/probe.yaml", sets, 1, err) ? (print_error("%s\n", err), -1) : 0;
+    return test_models_load(&rm, "probe", "config/probe.yaml", sets, 1, err) ? (print_error("%s\n", err), -1) : 0;
 }
 
 /* Full voltage into the R1 max stop for 1 s: the stop engages at the crossing the integrator
@@ -132,15 +133,15 @@ static void bad_parameters(void **unused)
 {
     rig_model_t bad;
     const char *outside[] = { "model.initial.r2=0" };   /* theta2 = 0 is outside [20, 340] deg */
-    assert_int_equal(models_load(&bad, "probe", "config/probe.yaml", outside, 1, err), -1);
+    assert_int_equal(test_models_load(&bad, "probe", "config/probe.yaml", outside, 1, err), -1);
     assert_non_null(strstr(err, "model.initial.r2 = 0 is not inside its stops"));
     const char *crossed[] = { "model.stops.r1_min=3", "model.stops.r1_max=2" };
-    assert_int_equal(models_load(&bad, "probe", "config/probe.yaml", crossed, 2, err), -1);
+    assert_int_equal(test_models_load(&bad, "probe", "config/probe.yaml", crossed, 2, err), -1);
     assert_non_null(strstr(err, "r1_min must be below r1_max"));
     const char *on_skin[] = { "model.initial.t=0.02" };
-    assert_int_equal(models_load(&bad, "probe", "config/probe.yaml", on_skin, 1, err), -1);
+    assert_int_equal(test_models_load(&bad, "probe", "config/probe.yaml", on_skin, 1, err), -1);
     assert_non_null(strstr(err, "must start off the skin"));
-    assert_int_equal(models_load(&bad, "nosuch", "config/probe.yaml", NULL, 0, err), -1);
+    assert_int_equal(test_models_load(&bad, "nosuch", "config/probe.yaml", NULL, 0, err), -1);
     assert_non_null(strstr(err, "unknown model (known: dcaxis probe"));
 }
 

@@ -16,6 +16,7 @@
 #include <unistd.h>
 #include "sim/sim.h"
 #include "sim/models/twolink.h"
+#include "config_testing.h"
 
 #define CONFIG "config/twolink.yaml"
 #define NRANDOM 500
@@ -27,9 +28,9 @@ static twolink_params_t load(void)
     twolink_params_t p;
     size_t n;
     const config_field_t *fields = twolink_config_fields(&n);
-    char err[CONFIG_ERROR_LEN] = "";
+    char err[ERR_LEN] = "";
     memset(&p, 0, sizeof p);
-    if (config_load_section(&p, fields, n, CONFIG, "model", NULL, 0, err)) fail_msg("%s", err);
+    if (test_config_load_section(&p, fields, n, CONFIG, "model", NULL, 0, err)) fail_msg("%s", err);
     return p;
 }
 
@@ -580,12 +581,12 @@ static void config_rejects_bad_files(void **unused)
         assert_null(fields[i].fallback);   /* every value said in the rig file */
     }
     twolink_params_t p;
-    char err[CONFIG_ERROR_LEN];
+    char err[ERR_LEN];
     const char *zero[] = { "model.link1.mass=0" };
-    assert_int_equal(config_load_section(&p, fields, n, CONFIG, "model", zero, 1, err), -1);
+    assert_int_equal(test_config_load_section(&p, fields, n, CONFIG, "model", zero, 1, err), -1);
     assert_non_null(strstr(err, "model.link1.mass"));
     const char *typo[] = { "model.link1.mas=3" };
-    assert_int_equal(config_load_section(&p, fields, n, CONFIG, "model", typo, 1, err), -1);
+    assert_int_equal(test_config_load_section(&p, fields, n, CONFIG, "model", typo, 1, err), -1);
     assert_non_null(strstr(err, "model.link1.mas"));
     /* a file missing a key */
     char path[] = "/tmp/hilrig-test-twolink-XXXXXX";
@@ -594,7 +595,7 @@ static void config_rejects_bad_files(void **unused)
     const char text[] = "model:\n  link1:\n    mass: 10\n";
     assert_int_equal(write(fd, text, sizeof text - 1), (ssize_t)(sizeof text - 1));
     close(fd);
-    assert_int_equal(config_load_section(&p, fields, n, path, "model", NULL, 0, err), -1);
+    assert_int_equal(test_config_load_section(&p, fields, n, path, "model", NULL, 0, err), -1);
     assert_non_null(strstr(err, "required key"));
     unlink(path);
 }

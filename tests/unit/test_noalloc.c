@@ -28,17 +28,17 @@ static rig_config_t cfg;
 
 static void load(const char *path)
 {
-    char err[CONFIG_ERROR_LEN];
+    char err[ERR_LEN];
     if (rig_config_load(&cfg, path, NULL, 0, err)) fail_msg("%s", err);
 }
 
 /* LAW over TICKS states of its own rig, the plant integrating its model in between. */
 static long ticks_of(const char *path)
 {
-    char err[CONFIG_ERROR_LEN];
+    char err[ERR_LEN];
     load(path);
     static law_t law;
-    if (law_init(&law, &cfg, cfg.controller.law, path, NULL, 0, err)) fail_msg("%s", err);
+    if (law_init(&law, &cfg, cfg.controller.law, err)) fail_msg("%s", err);
     model_t *m = &cfg.model.model;
     sim_t *sim = sim_create(m, m->x0, cfg.plant.rtol, cfg.plant.atol, err, sizeof err);
     assert_non_null(sim);

@@ -12,6 +12,7 @@
 #include "sim/models/models.h"
 #include "laws/probe_law.h"
 #include "sim/sim.h"
+#include "config_testing.h"
 
 #define DEG (M_PI / 180)
 static rig_model_t rm;
@@ -54,8 +55,8 @@ static double orientation_error(const double q[3])
 
 static void engage_follow_hold_resume(void **unused)
 {
-    char err[CONFIG_ERROR_LEN];
-    assert_int_equal(models_load(&rm, "probe", "config/probe.yaml", NULL, 0, err), 0);
+    char err[ERR_LEN];
+    assert_int_equal(test_models_load(&rm, "probe", "config/probe.yaml", NULL, 0, err), 0);
     sim = sim_create(&rm.model, rm.model.x0, 1e-8, 1e-10, err, sizeof err);
     assert_non_null(sim);
     probe_law_params_t p = { 5 * DEG, 100000, 2.0, 20.0, 0.002, 0.02 };

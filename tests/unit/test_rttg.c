@@ -19,6 +19,7 @@
 #include <string.h>
 #include <unistd.h>
 #include "laws/rttg.h"
+#include "config_testing.h"
 
 #define T_US 1000
 #define DT 1e-3
@@ -73,9 +74,9 @@ static void config_table(void **unused)
     /* defaults: the two-arm robot's thresholds and durations (III.4.3.1-2) */
     rttg_params_t p;
     memset(&p, 0, sizeof p);
-    char err[CONFIG_ERROR_LEN] = "";
+    char err[ERR_LEN] = "";
     char *path = write_temp("law:\n  rttg:\n    V0: 0.2\n");
-    if (config_load_section(&p, fields, n, path, "law.rttg", NULL, 0, err)) fail_msg("%s", err);
+    if (test_config_load_section(&p, fields, n, path, "law.rttg", NULL, 0, err)) fail_msg("%s", err);
     assert_float_equal(p.f_th, 1.0, 0);
     assert_float_equal(p.f_th_minus, 0.75, 0);
     assert_float_equal(p.eps_rise, 0.3, 0);
@@ -88,19 +89,19 @@ static void config_table(void **unused)
     /* the penducobot's (III.3.3) */
     path = write_temp("law:\n  rttg:\n    f_th: 4.475\n    f_th_minus: 4.475\n    eps_rise: 0.6\n"
                       "    eps_fall: 0.3\n    filter_hz: 0\n");
-    if (config_load_section(&p, fields, n, path, "law.rttg", NULL, 0, err)) fail_msg("%s", err);
+    if (test_config_load_section(&p, fields, n, path, "law.rttg", NULL, 0, err)) fail_msg("%s", err);
     assert_float_equal(p.f_th, 4.475, 0);
     assert_float_equal(p.V0, 0.1, 0);   /* [assumption] default */
     assert_int_equal(rttg_init(&r, &p, err, sizeof err), 0);
 
     /* a typo is caught by the loader */
     path = write_temp("law:\n  rttg:\n    f_thh: 1\n");
-    assert_int_equal(config_load_section(&p, fields, n, path, "law.rttg", NULL, 0, err), -1);
+    assert_int_equal(test_config_load_section(&p, fields, n, path, "law.rttg", NULL, 0, err), -1);
     assert_non_null(strstr(err, "law.rttg.f_thh"));
 
     /* target 15: a configured V0 above the ISO 10218 0.25 m/s is refused at init, naming the key */
     path = write_temp("law:\n  rttg:\n    V0: 0.3\n");
-    if (config_load_section(&p, fields, n, path, "law.rttg", NULL, 0, err)) fail_msg("%s", err);
+    if (test_config_load_section(&p, fields, n, path, "law.rttg", NULL, 0, err)) fail_msg("%s", err);
     assert_int_equal(rttg_init(&r, &p, err, sizeof err), -1);
     assert_non_null(strstr(err, "law.rttg.V0"));
     assert_non_null(strstr(err, "0.25"));

@@ -347,9 +347,9 @@ int main(int argc, char **argv)
                 "--lockstep tells them so by SDO (0x%04X)\n", CAN_RIG_IDX_LOCKSTEP);
         return 2;
     }
-    char err[CONFIG_ERROR_LEN];
+    char err[ERR_LEN];
     cd.model = &cd.cfg.model.model;
-    if (can_rig_load(&cd.can, &cd.cfg.model, cd.cli.config_path, cd.cli.sets, (size_t)cd.cli.num_sets, err) ||
+    if (can_rig_load(&cd.can, &cd.cfg.model, &cd.cfg.doc, err) ||
         can_rig_check(&cd.can, cd.cli.config_path, cd.model->actuation,
                       drive_loop_configured(&cd.cfg.plant.drive_speed), err)) {
         fprintf(stderr, "rig-candrive: %s\n", err);

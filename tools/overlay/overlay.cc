@@ -110,8 +110,10 @@ Mapping mapping_from_options(const cli_t *cli)
             { "mapping.direction_deg", CONFIG_DOUBLE, 2 * sizeof(double), 0, -360, 360, "0" },
             { "mapping.pixels_per_metre", CONFIG_DOUBLE, 3 * sizeof(double), 0, 1e-3, 1e6, NULL },
         };
-        char err[CONFIG_ERROR_LEN];
-        if (config_load_section(&m, fields, 4, file, "mapping", NULL, 0, err)) fail(2, "--mapping: %s", err);
+        char err[ERR_LEN];
+        static config_doc_t doc;
+        if (config_doc_read(&doc, file, NULL, 0, err) || config_load_section(&doc, "mapping", &m, fields, 4, err))
+            fail(2, "--mapping: %s", err);
         return Mapping::simple(m.hub_u, m.hub_v, m.direction_deg, m.scale);
     }
     if (!hub || !sc) fail(2, "--hub U,V and --scale PX_PER_M go together (--direction defaults to 0)");
@@ -435,8 +437,8 @@ int main(int argc, char **argv)
     if (strcmp(cfg.model.model.kind, "flexarm"))
         fail(2, "%s: rig.model = %s: the strain-gauge overlay is for the flexarm", cli.config_path, cfg.model.model.kind);
     static law_t law;
-    char err[CONFIG_ERROR_LEN];
-    if (law_init(&law, &cfg, "alpha", cli.config_path, cli.sets, (size_t)cli.num_sets, err)) fail(2, "%s", err);
+    char err[ERR_LEN];
+    if (law_init(&law, &cfg, "alpha", err)) fail(2, "%s", err);
     const alpha_t *alpha = &law.u.alpha;
     const flexarm_params_t *p = &cfg.model.p.flexarm;
     if (alpha->ng < 1) fail(2, "%s: model.gauges = 0: no gauges to draw", cli.config_path);

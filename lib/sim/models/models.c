@@ -28,28 +28,22 @@ static const entry_t *find(const char *kind)
     return NULL;
 }
 
-int models_load(rig_model_t *rm, const char *kind, const char *path, const char *const *overrides,
-                size_t num_overrides, char err[CONFIG_ERROR_LEN])
+int models_load(rig_model_t *rm, const char *kind, const config_doc_t *doc, char err[ERR_LEN])
 {
     memset(rm, 0, sizeof *rm);
     const entry_t *e = find(kind);
     if (!e) {
-        int n = snprintf(err, CONFIG_ERROR_LEN, "%s: rig.model = %s: unknown model (known:", path, kind);
-        for (size_t i = 0; i < NUM_ENTRIES && n < CONFIG_ERROR_LEN; i++)
-            n += snprintf(err + n, (size_t)(CONFIG_ERROR_LEN - n), " %s", entries[i].kind);
-        if (n < CONFIG_ERROR_LEN) snprintf(err + n, (size_t)(CONFIG_ERROR_LEN - n), ")");
+        int n = err_set(err, "%s: rig.model = %s: unknown model (known:", doc->path, kind);
+        for (size_t i = 0; i < NUM_ENTRIES && n < ERR_LEN; i++)
+            n += snprintf(err + n, (size_t)(ERR_LEN - n), " %s", entries[i].kind);
+        if (n < ERR_LEN) snprintf(err + n, (size_t)(ERR_LEN - n), ")");
         return -1;
     }
     size_t num_fields;
     const config_field_t *fields = e->fields(&num_fields);
     void *params = (char *)rm + e->offset;
-    if (config_load_section(params, fields, num_fields, path, "model", overrides, num_overrides, err))
-        return -1;
-    char why[CONFIG_ERROR_LEN - 64];
-    if (e->init(&rm->model, params, why, sizeof why)) {
-        snprintf(err, CONFIG_ERROR_LEN, "%s: %s", path, why);
-        return -1;
-    }
+    if (config_load_section(doc, "model", params, fields, num_fields, err)) return -1;
+    if (e->init(&rm->model, params, err, ERR_LEN)) return err_wrap(err, "%s", doc->path);
     return 0;
 }
 

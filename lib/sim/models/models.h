@@ -25,8 +25,7 @@ typedef struct {
 } rig_model_t;
 
 /* Returns 0, or -1 with a one-line message (unknown kind: the known ones are listed). */
-int models_load(rig_model_t *rm, const char *kind, const char *path, const char *const *overrides,
-                size_t num_overrides, char err[CONFIG_ERROR_LEN]);
+int models_load(rig_model_t *rm, const char *kind, const config_doc_t *doc, char err[ERR_LEN]);
 /* Joint speed / motor speed of actuated joint J, for loops that close speed on the motor
  * shaft (the cascade); 1 where the model has no transmission (torque actuators). */
 double models_motor_ratio(const rig_model_t *rm, int j);

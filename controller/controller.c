@@ -7,8 +7,7 @@
 #include "rig_probe_target_t.h"
 #include "rig_status_t.h"
 
-int controller_init(controller_t *c, const rig_config_t *cfg, const controller_options_t *opt,
-                    char err[CONFIG_ERROR_LEN])
+int controller_init(controller_t *c, const rig_config_t *cfg, const controller_options_t *opt, char err[ERR_LEN])
 {
     memset(c, 0, sizeof *c);
     c->cfg = cfg;
@@ -20,28 +19,25 @@ int controller_init(controller_t *c, const rig_config_t *cfg, const controller_o
     char *rest = NULL;
     for (char *name = strtok_r(names, ", ", &rest); name; name = strtok_r(NULL, ", ", &rest)) {
         if (c->num_laws == CONTROLLER_MAX_LAWS) {
-            snprintf(err, CONFIG_ERROR_LEN, "%s: controller.laws = %s: at most %d laws", opt->config_path,
-                     cfg->controller.laws, CONTROLLER_MAX_LAWS);
             controller_close(c);
-            return -1;
+            return err_set(err, "%s: controller.laws = %s: at most %d laws", cfg->doc.path, cfg->controller.laws,
+                           CONTROLLER_MAX_LAWS);
         }
-        if (law_init(&c->laws[c->num_laws], cfg, name, opt->config_path, opt->sets, opt->num_sets, err)) {
+        if (law_init(&c->laws[c->num_laws], cfg, name, err)) {
             controller_close(c);
             return -1;
         }
         c->num_laws++;
     }
-    if (law_check_sections(c->laws, c->num_laws, opt->config_path, opt->sets, opt->num_sets, err)) {
+    if (law_check_sections(c->laws, c->num_laws, &cfg->doc, err)) {
         controller_close(c);
         return -1;
     }
     c->law = &c->laws[0];
     bool authenticated = cfg->link.auth_key[0];
-    char why[CONFIG_ERROR_LEN - 32];
-    if (authenticated && link_key_load(&c->link_key, cfg->link.auth_key, why, sizeof why)) {
-        snprintf(err, CONFIG_ERROR_LEN, "link.auth_key: %s", why);
+    if (authenticated && link_key_load(&c->link_key, cfg->link.auth_key, err, ERR_LEN)) {
         controller_close(c);
-        return -1;
+        return err_wrap(err, "link.auth_key");
     }
     int64_t stream_timeout_us = PROBE_STREAM_TIMEOUT_US;
     for (int i = 0; i < c->num_laws; i++)

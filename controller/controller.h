@@ -32,9 +32,6 @@
 #define CONTROLLER_AT_REST 1e-3            /* |joint rate| below which a law may be switched while enabled */
 
 typedef struct {
-    const char *config_path;              /* for the laws' own sections and their messages */
-    const char *const *sets;              /* --set overrides */
-    size_t num_sets;
     bool lockstep;                        /* sim time: wait for promised targets, no lateness */
     bool shadow;                          /* replay: the stale-state watchdog on the states' clock */
 } controller_options_t;
@@ -75,11 +72,10 @@ typedef struct {
     timing_hist_t lateness, compute;
 } controller_t;
 
-/* The laws of CFG (controller.law, controller.laws) with their own checks, the link key, the
- * mode machine (DISABLED). Returns 0, or -1 with a one-line message naming the cause (the
- * controller then holds nothing). */
-int  controller_init(controller_t *c, const rig_config_t *cfg, const controller_options_t *opt,
-                     char err[CONFIG_ERROR_LEN]);
+/* The laws of CFG (controller.law, controller.laws, their sections of cfg->doc) with their own
+ * checks, the link key, the mode machine (DISABLED). Returns 0, or -1 with a one-line message
+ * naming the cause (the controller then holds nothing). */
+int  controller_init(controller_t *c, const rig_config_t *cfg, const controller_options_t *opt, char err[ERR_LEN]);
 /* Publishes commands on CH_COMMAND and status on CH_STATUS through LCM (NULL: nowhere). */
 void controller_bus(controller_t *c, lcm_t *lcm, const char *ch_command, const char *ch_status);
 void controller_close(controller_t *c);

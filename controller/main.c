@@ -69,8 +69,8 @@ int main(int argc, char **argv)
             return 2;
         }
     }
-    char err[CONFIG_ERROR_LEN];
-    const controller_options_t opt = { cli.config_path, cli.sets, (size_t)cli.num_sets, cli.lockstep, shadow };
+    char err[ERR_LEN];
+    const controller_options_t opt = { cli.lockstep, shadow };
     if (controller_init(&c, &cfg, &opt, err)) {
         fprintf(stderr, "rig-controller: %s\n", err);
         return 2;

@@ -329,18 +329,13 @@ int alpha_step_modal(alpha_t *a, int64_t dt_us, double theta, double theta_dot, 
 
 /* ---- the controller's view (law.h): the state is an alpha_t (the overlay reads its estimator) -- */
 
-static int alpha_law_init(law_t *law, const rig_config_t *cfg, const char *path, const char *const *sets,
-                          size_t num_sets, char err[CONFIG_ERROR_LEN])
+static int alpha_law_init(law_t *law, const rig_config_t *cfg, char err[ERR_LEN])
 {
     size_t n;
     const config_field_t *fields = alpha_config_fields(&n);
     alpha_params_t p = { 0 };
-    if (config_load_section(&p, fields, n, path, law->ops->sections, sets, num_sets, err)) return -1;
-    char why[CONFIG_ERROR_LEN - 128];
-    if (alpha_init(law->state, &p, &cfg->model.p.flexarm, why, sizeof why)) {
-        snprintf(err, CONFIG_ERROR_LEN, "%s: %s", path, why);
-        return -1;
-    }
+    if (config_load_section(&cfg->doc, law->ops->sections, &p, fields, n, err)) return -1;
+    if (alpha_init(law->state, &p, &cfg->model.p.flexarm, err, ERR_LEN)) return err_wrap(err, "%s", cfg->doc.path);
     return 0;
 }
 

@@ -55,17 +55,15 @@ typedef struct {
     cascade_t axis[MSG_MAX_JOINTS];
 } cascade_law_t;
 
-static int cascade_law_init(law_t *law, const rig_config_t *cfg, const char *path, const char *const *sets,
-                            size_t num_sets, char err[CONFIG_ERROR_LEN])
+static int cascade_law_init(law_t *law, const rig_config_t *cfg, char err[ERR_LEN])
 {
     cascade_law_t *c = law->state;
     if (!strcmp(cfg->controller.speed_loop, "drive")) {
         c->drive_speed_loop = true;
         law->mode = RIG_COMMAND_T_MODE_VELOCITY;
     } else if (strcmp(cfg->controller.speed_loop, "controller")) {
-        snprintf(err, CONFIG_ERROR_LEN, "%s: controller.speed_loop = %s: expected controller or drive", path,
-                 cfg->controller.speed_loop);
-        return -1;
+        return err_set(err, "%s: controller.speed_loop = %s: expected controller or drive", cfg->doc.path,
+                       cfg->controller.speed_loop);
     }
     for (int j = 0; j < law->nu; j++) {
         cascade_init(&c->axis[j], &cfg->controller.position, &cfg->controller.speed,

@@ -522,35 +522,26 @@ int comanip_penducobot_step(comanip_penducobot_t *c, int64_t dt_us, const double
 
 /* ---- the controller's view (law.h): comanip on each of its two rigs --------------------------- */
 
-static int init_result(const char *path, int rc, const char *why, char err[CONFIG_ERROR_LEN])
+static int comanip_twolink_law_init(law_t *law, const rig_config_t *cfg, char err[ERR_LEN])
 {
-    if (!rc) return 0;
-    snprintf(err, CONFIG_ERROR_LEN, "%s: %s", path, why);
-    return -1;
-}
-
-static int comanip_twolink_law_init(law_t *law, const rig_config_t *cfg, const char *path, const char *const *sets,
-                                    size_t num_sets, char err[CONFIG_ERROR_LEN])
-{
-    char why[CONFIG_ERROR_LEN - 128];
     size_t n;
     comanip_twolink_params_t p = { 0 };   /* fields outside the table (speed_limit) stay 0 */
     const config_field_t *fields = comanip_twolink_config_fields(&n);
-    if (config_load_section(&p, fields, n, path, law->ops->sections, sets, num_sets, err)) return -1;
-    int rc = comanip_twolink_init(law->state, &p, &cfg->model.p.twolink, why, sizeof why);
-    return init_result(path, rc, why, err);
+    if (config_load_section(&cfg->doc, law->ops->sections, &p, fields, n, err)) return -1;
+    if (comanip_twolink_init(law->state, &p, &cfg->model.p.twolink, err, ERR_LEN))
+        return err_wrap(err, "%s", cfg->doc.path);
+    return 0;
 }
 
-static int comanip_penducobot_law_init(law_t *law, const rig_config_t *cfg, const char *path,
-                                       const char *const *sets, size_t num_sets, char err[CONFIG_ERROR_LEN])
+static int comanip_penducobot_law_init(law_t *law, const rig_config_t *cfg, char err[ERR_LEN])
 {
-    char why[CONFIG_ERROR_LEN - 128];
     size_t n;
     comanip_penducobot_params_t p = { 0 };
     const config_field_t *fields = comanip_penducobot_config_fields(&n);
-    if (config_load_section(&p, fields, n, path, law->ops->sections, sets, num_sets, err)) return -1;
-    int rc = comanip_penducobot_init(law->state, &p, &cfg->model.p.penducobot, why, sizeof why);
-    return init_result(path, rc, why, err);
+    if (config_load_section(&cfg->doc, law->ops->sections, &p, fields, n, err)) return -1;
+    if (comanip_penducobot_init(law->state, &p, &cfg->model.p.penducobot, err, ERR_LEN))
+        return err_wrap(err, "%s", cfg->doc.path);
+    return 0;
 }
 
 static void comanip_twolink_law_enable(law_t *law, const msg_state_t *s, double *hold)

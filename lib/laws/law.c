@@ -14,7 +14,7 @@ static const law_ops_t *const registry[] = { LAWS(ENTRY) };
 #define NUM_LAWS (sizeof registry / sizeof registry[0])
 
 /* The entry for NAME on MODEL; NULL with the message when there is none. */
-static const law_ops_t *find(const char *name, const char *model, const char *path, char err[CONFIG_ERROR_LEN])
+static const law_ops_t *find(const char *name, const char *model, const char *path, char err[ERR_LEN])
 {
     char models[128] = "", known[128] = "";
     for (size_t i = 0; i < NUM_LAWS; i++) {
@@ -26,25 +26,20 @@ static const law_ops_t *find(const char *name, const char *model, const char *pa
         snprintf(models + strlen(models), sizeof models - strlen(models), "%s%s", models[0] ? " or " : "", o->model);
     }
     if (models[0])
-        snprintf(err, CONFIG_ERROR_LEN, "%s: controller.law = %s: needs rig.model = %s (it is %s)", path, name,
-                 models, model);
+        err_set(err, "%s: controller.law = %s: needs rig.model = %s (it is %s)", path, name, models, model);
     else
-        snprintf(err, CONFIG_ERROR_LEN, "%s: controller.law = %s: unknown law (known: %s)", path, name, known);
+        err_set(err, "%s: controller.law = %s: unknown law (known: %s)", path, name, known);
     return NULL;
 }
 
-int law_init(law_t *law, const rig_config_t *cfg, const char *name, const char *path,
-             const char *const *sets, size_t num_sets, char err[CONFIG_ERROR_LEN])
+int law_init(law_t *law, const rig_config_t *cfg, const char *name, char err[ERR_LEN])
 {
     memset(law, 0, sizeof *law);
     const model_t *m = &cfg->model.model;
-    const law_ops_t *ops = find(name, m->kind, path, err);
+    const law_ops_t *ops = find(name, m->kind, cfg->doc.path, err);
     if (!ops) return -1;
     law->state = calloc(1, ops->state_size);
-    if (!law->state) {
-        snprintf(err, CONFIG_ERROR_LEN, "%s: controller.law = %s: out of memory", path, name);
-        return -1;
-    }
+    if (!law->state) return err_set(err, "%s: controller.law = %s: out of memory", cfg->doc.path, name);
     law->ops = ops;
     law->name = ops->name;
     law->nq = m->nq;
@@ -52,7 +47,7 @@ int law_init(law_t *law, const rig_config_t *cfg, const char *name, const char *
     law->mode = m->actuation;
     law->num_values = ops->num_values;
     law->value_name = ops->value_name;
-    if (ops->init(law, cfg, path, sets, num_sets, err)) {
+    if (ops->init(law, cfg, err)) {
         law_close(law);
         return -1;
     }
@@ -79,13 +74,12 @@ int law_step(law_t *law, int64_t dt_us, const msg_state_t *s, const double *q_re
     return rc;
 }
 
-int law_check_sections(const law_t *laws, int num_laws, const char *path, const char *const *sets,
-                       size_t num_sets, char err[CONFIG_ERROR_LEN])
+int law_check_sections(const law_t *laws, int num_laws, const config_doc_t *doc, char err[ERR_LEN])
 {
     /* every law.* key must belong to a law in use: a typo'd subsection would be ignored otherwise */
     char scope[512] = RIG_CONFIG_SECTIONS ",model";
     for (int i = 0; i < num_laws; i++)
         if (laws[i].ops->sections[0])
             snprintf(scope + strlen(scope), sizeof scope - strlen(scope), ",%s", laws[i].ops->sections);
-    return config_load_except(NULL, NULL, 0, path, scope, sets, num_sets, err);
+    return config_load_except(doc, scope, NULL, NULL, 0, err);
 }

@@ -26,10 +26,10 @@ typedef struct {
     size_t state_size;                /* its own struct, zeroed and held in law->state */
     int num_values;                   /* what status() reports, named */
     const char *const *value_name;
-    /* From the config into law->state (may set law->mode, law->probe_stream_timeout_us).
-     * Returns 0, or -1 with a one-line message naming the file, the key and the value. */
-    int  (*init)(law_t *law, const rig_config_t *cfg, const char *path, const char *const *sets,
-                 size_t num_sets, char err[CONFIG_ERROR_LEN]);
+    /* From the rig file (cfg->doc) into law->state (may set law->mode,
+     * law->probe_stream_timeout_us). Returns 0, or -1 with a one-line message naming the file,
+     * the key and the value. */
+    int  (*init)(law_t *law, const rig_config_t *cfg, char err[ERR_LEN]);
     /* Bumpless start; HOLD[nq] holds the joint positions and may be changed (alpha: q_alpha).
      * NULL: nothing to reset (the stiffness law's first step is bumpless by construction). */
     void (*enable)(law_t *law, const msg_state_t *s, double *hold);
@@ -58,13 +58,11 @@ struct law {
 /* NAME: cascade, stiffness, alpha, comanip or probe (the rig file's controller.law, or one of
  * controller.laws). Allocates the law's state (law_close frees it). Returns 0, or -1 with a
  * one-line message naming the file, the key and the value (nothing is then held). */
-int  law_init(law_t *law, const rig_config_t *cfg, const char *name, const char *path,
-              const char *const *sets, size_t num_sets, char err[CONFIG_ERROR_LEN]);
+int  law_init(law_t *law, const rig_config_t *cfg, const char *name, char err[ERR_LEN]);
 /* Frees the state of an initialised law (a zeroed law_t too); LAW may then be initialised again. */
 void law_close(law_t *law);
 /* Refuses law.* keys that none of LAWS reads (a typo'd law name, a law not in use). */
-int  law_check_sections(const law_t *laws, int num_laws, const char *path, const char *const *sets,
-                        size_t num_sets, char err[CONFIG_ERROR_LEN]);
+int  law_check_sections(const law_t *laws, int num_laws, const config_doc_t *doc, char err[ERR_LEN]);
 /* Bumpless start; HOLD[nq] gets the reference that holds the rig where it is (the joint
  * positions; the alpha law's q_alpha). */
 void law_enable(law_t *law, const msg_state_t *s, double *hold);

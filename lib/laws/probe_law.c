@@ -99,20 +99,15 @@ void probe_law_step(probe_law_t *law, int64_t dt_us, const msg_state_t *s,
 
 /* ---- the controller's view (law.h) ------------------------------------------------------------ */
 
-static int probe_law_ops_init(law_t *law, const rig_config_t *cfg, const char *path, const char *const *sets,
-                              size_t num_sets, char err[CONFIG_ERROR_LEN])
+static int probe_law_ops_init(law_t *law, const rig_config_t *cfg, char err[ERR_LEN])
 {
     size_t n;
     const config_field_t *fields = probe_law_config_fields(&n);
     probe_law_params_t p = { 0 };
-    if (config_load_section(&p, fields, n, path, law->ops->sections, sets, num_sets, err)) return -1;
-    char why[256];
+    if (config_load_section(&cfg->doc, law->ops->sections, &p, fields, n, err)) return -1;
     probe_law_t *pl = law->state;
-    if (probe_law_init(pl, &p, &cfg->model.p.probe, &cfg->controller.position, &cfg->controller.speed, why,
-                       sizeof why)) {
-        snprintf(err, CONFIG_ERROR_LEN, "%s: %s", path, why);
-        return -1;
-    }
+    if (probe_law_init(pl, &p, &cfg->model.p.probe, &cfg->controller.position, &cfg->controller.speed, err, ERR_LEN))
+        return err_wrap(err, "%s", cfg->doc.path);
     law->probe_stream_timeout_us = pl->p.stream_timeout_us;
     return 0;
 }

@@ -71,18 +71,13 @@ void stiffness_step(stiffness_t *law, int64_t dt_us, const double q[2], const do
 
 /* ---- the controller's view (law.h) ------------------------------------------------------------ */
 
-static int stiffness_law_init(law_t *law, const rig_config_t *cfg, const char *path, const char *const *sets,
-                              size_t num_sets, char err[CONFIG_ERROR_LEN])
+static int stiffness_law_init(law_t *law, const rig_config_t *cfg, char err[ERR_LEN])
 {
     size_t n;
     const config_field_t *fields = stiffness_config_fields(&n);
     stiffness_params_t p = { 0 };
-    if (config_load_section(&p, fields, n, path, law->ops->sections, sets, num_sets, err)) return -1;
-    char why[256];
-    if (stiffness_init(law->state, &p, &cfg->model.p.exo2, why, sizeof why)) {
-        snprintf(err, CONFIG_ERROR_LEN, "%s: %s", path, why);
-        return -1;
-    }
+    if (config_load_section(&cfg->doc, law->ops->sections, &p, fields, n, err)) return -1;
+    if (stiffness_init(law->state, &p, &cfg->model.p.exo2, err, ERR_LEN)) return err_wrap(err, "%s", cfg->doc.path);
     return 0;
 }
 

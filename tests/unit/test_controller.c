@@ -26,12 +26,12 @@ static int64_t fake_now;
 static int64_t fake_clock(void) { return fake_now; }
 
 /* The core on RIG with --set SETS (NULL-terminated); lockstep as asked. */
-static int start(const char *rig, bool lockstep, const char *const *sets, char err[CONFIG_ERROR_LEN])
+static int start(const char *rig, bool lockstep, const char *const *sets, char err[ERR_LEN])
 {
     size_t n = 0;
     while (sets && sets[n]) n++;
     if (rig_config_load(&cfg, rig, sets, n, err)) fail_msg("%s", err);
-    const controller_options_t opt = { rig, sets, n, lockstep, false };
+    const controller_options_t opt = { lockstep, false };
     int rc = controller_init(&c, &cfg, &opt, err);
     c.monotonic_us = fake_clock;
     return rc;
@@ -39,7 +39,7 @@ static int start(const char *rig, bool lockstep, const char *const *sets, char e
 
 static void start_ok(const char *rig, bool lockstep, const char *const *sets)
 {
-    char err[CONFIG_ERROR_LEN];
+    char err[ERR_LEN];
     if (start(rig, lockstep, sets, err)) fail_msg("%s", err);
 }
 
@@ -363,7 +363,7 @@ static void on_memq(void **unused)
 
 static void init_refuses(const char *rig, const char *const *sets, const char *expected)
 {
-    char err[CONFIG_ERROR_LEN] = "";
+    char err[ERR_LEN] = "";
     assert_int_equal(start(rig, false, sets, err), -1);
     if (!strstr(err, expected)) fail_msg("expected \"%s\" in \"%s\"", expected, err);
     assert_int_equal(c.num_laws, 0);

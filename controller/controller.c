@@ -15,7 +15,8 @@ int controller_init(controller_t *c, const rig_config_t *cfg, const controller_o
     c->monotonic_us = tick_monotonic_us;
     /* the laws' own checks (alpha_c, the model they need) before anything listens */
     char names[sizeof cfg->controller.laws + sizeof cfg->controller.law + 2];
-    snprintf(names, sizeof names, "%s%s%s", cfg->controller.law, cfg->controller.laws[0] ? "," : "", cfg->controller.laws);
+    snprintf(names, sizeof names, "%s%s%s", cfg->controller.law, cfg->controller.laws[0] ? "," : "",
+             cfg->controller.laws);
     char *rest = NULL;
     for (char *name = strtok_r(names, ", ", &rest); name; name = strtok_r(NULL, ", ", &rest)) {
         if (c->num_laws == CONTROLLER_MAX_LAWS) {
@@ -127,7 +128,8 @@ static void select_law(controller_t *c, const char *name)
     bool rest = c->have_state;
     for (int j = 0; rest && j < c->state.num_joints; j++) rest = fabs(c->state.velocity[j]) < CONTROLLER_AT_REST;
     bool enabled = modes_enabled(&c->modes);
-    if (!next || (enabled && !rest) || c->modes.mode == RIG_STATUS_T_MODE_FAULT || c->modes.mode == RIG_STATUS_T_MODE_ESTOP) {
+    if (!next || (enabled && !rest) || c->modes.mode == RIG_STATUS_T_MODE_FAULT ||
+        c->modes.mode == RIG_STATUS_T_MODE_ESTOP) {
         c->rejected_operator++;
         return;
     }
@@ -163,8 +165,9 @@ void controller_publish_status(controller_t *c)
         .utime = c->last_utime, .seq = c->status_seq++, .mode = c->modes.mode, .law = (char *)c->law->name,
         .fault = c->modes.fault, .last_state_seq = c->last_seq,
         .rejected_state = c->rejected_state,
-        .rejected_target = c->rejected_target + c->probe.count[PROBE_INVALID] + c->probe.count[PROBE_OUT_OF_ORDER] +
-                           c->probe.count[PROBE_UNSIGNED] + c->probe.count[PROBE_FORGED] + c->probe.count[PROBE_REPLAYED],
+        .rejected_target = c->rejected_target + c->probe.count[PROBE_INVALID] +
+                           c->probe.count[PROBE_OUT_OF_ORDER] + c->probe.count[PROBE_UNSIGNED] +
+                           c->probe.count[PROBE_FORGED] + c->probe.count[PROBE_REPLAYED],
         .probe_accepted = c->probe.count[PROBE_ACCEPTED], .probe_unsigned = c->probe.count[PROBE_UNSIGNED],
         .probe_forged = c->probe.count[PROBE_FORGED], .probe_replayed = c->probe.count[PROBE_REPLAYED],
         .rejected_operator = c->rejected_operator, .missed_states = c->missed_states,

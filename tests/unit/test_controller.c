@@ -147,7 +147,8 @@ static void lockstep_answers_the_states_seq(void **unused)
  * is given up after controller.lockstep_wait_us and counted as a target that never came. */
 static void ready_waits_for_promised_targets(void **unused)
 {
-    start_ok(R1, true, (const char *const[]){ "controller.start_enabled=true", "controller.lockstep_wait_us=5000", NULL });
+    start_ok(R1, true,
+             (const char *const[]){ "controller.start_enabled=true", "controller.lockstep_wait_us=5000", NULL });
     target(0, 2 * PERIOD, 0.1);   /* the next one is due at 2 ms */
     state(0, 0, 0, 0);
     tick();

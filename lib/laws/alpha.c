@@ -327,7 +327,12 @@ int alpha_step_modal(alpha_t *a, int64_t dt_us, double theta, double theta_dot, 
     return 0;
 }
 
-/* ---- the controller's view (law.h): the state is an alpha_t (the overlay reads its estimator) -- */
+/* ---- the controller's view (law.h) ------------------------------------------------------------ */
+
+typedef struct {
+    alpha_t alpha;
+    alpha_status_t reported;   /* RIG_STATUS: as of the last step that succeeded (zero before) */
+} alpha_law_t;
 
 static int alpha_law_init(law_t *law, const rig_config_t *cfg, char err[ERR_LEN])
 {
@@ -335,13 +340,14 @@ static int alpha_law_init(law_t *law, const rig_config_t *cfg, char err[ERR_LEN]
     const config_field_t *fields = alpha_config_fields(&n);
     alpha_params_t p = { 0 };
     if (config_load_section(&cfg->doc, law->ops->sections, &p, fields, n, err)) return -1;
-    if (alpha_init(law->state, &p, &cfg->model.p.flexarm, err, ERR_LEN)) return err_wrap(err, "%s", cfg->doc.path);
+    alpha_law_t *a = law->state;
+    if (alpha_init(&a->alpha, &p, &cfg->model.p.flexarm, err, ERR_LEN)) return err_wrap(err, "%s", cfg->doc.path);
     return 0;
 }
 
 static void alpha_law_enable(law_t *law, const msg_state_t *s, double *hold)
 {
-    alpha_t *a = law->state;
+    alpha_t *a = &((alpha_law_t *)law->state)->alpha;
     /* hold q_alpha, not theta: holding theta would step by alpha v(L)/L at enable */
     alpha_enable(a, s->position[0], s->velocity[0], s->strain, s->num_strain, NAN, 0);
     hold[0] = a->status.q_alpha;
@@ -350,12 +356,16 @@ static void alpha_law_enable(law_t *law, const msg_state_t *s, double *hold)
 static int alpha_law_step(law_t *law, int64_t dt_us, const msg_state_t *s, const double *q_ref,
                           const double *qd_ref, const double *qdd_ref, double *u)
 {
-    return alpha_step(law->state, dt_us, s->position[0], s->velocity[0], s->strain, s->num_strain, q_ref[0], &u[0]);
+    alpha_law_t *a = law->state;
+    if (alpha_step(&a->alpha, dt_us, s->position[0], s->velocity[0], s->strain, s->num_strain, q_ref[0], &u[0]))
+        return -1;
+    a->reported = a->alpha.status;
+    return 0;
 }
 
 static void alpha_law_status(const law_t *law, double *value)
 {
-    const alpha_status_t *st = &((const alpha_t *)law->state)->status;
+    const alpha_status_t *st = &((const alpha_law_t *)law->state)->reported;
     double v[8] = { st->alpha, st->alpha_c, st->q_alpha, st->y_alpha, st->tip_deflection,
                     st->tip_position, st->fit_residual, (double)st->saturated };
     memcpy(value, v, sizeof v);
@@ -364,7 +374,12 @@ static void alpha_law_status(const law_t *law, double *value)
 static const char *const alpha_values[] = { "alpha", "alpha_c", "q_alpha", "y_alpha", "tip_deflection",
                                             "tip_position", "fit_residual", "saturated" };
 const law_ops_t alpha_law_ops = {
-    .name = "alpha", .model = "flexarm", .sections = "law.alpha", .state_size = sizeof(alpha_t),
+    .name = "alpha", .model = "flexarm", .sections = "law.alpha", .state_size = sizeof(alpha_law_t),
     .num_values = 8, .value_name = alpha_values,
     .init = alpha_law_init, .enable = alpha_law_enable, .step = alpha_law_step, .status = alpha_law_status,
 };
+
+const alpha_t *alpha_of_law(const law_t *law)
+{
+    return law->ops == &alpha_law_ops ? &((const alpha_law_t *)law->state)->alpha : NULL;
+}

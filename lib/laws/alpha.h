@@ -125,4 +125,8 @@ int alpha_step_modal(alpha_t *a, int64_t dt_us, double theta, double theta_dot, 
  * v(L) returned; per tick. NUM_STRAIN must be the model's gauge count (else NaN). */
 double alpha_estimate(const alpha_t *a, const double *strain, int num_strain, double *qf);
 
+/* The estimator of a controller law (laws/law.h) that is the alpha law; NULL for another. */
+struct law;
+const alpha_t *alpha_of_law(const struct law *law);
+
 #endif

@@ -45,7 +45,7 @@ struct law {
     const char *name;                 /* ops->name */
     int nq, nu;                       /* joints measured, actuators driven */
     int8_t mode;                      /* rig_command_t MODE_* of its output */
-    void *state;                      /* the law's own struct (alpha: an alpha_t), ops->state_size */
+    void *state;                      /* the law's own struct, ops->state_size bytes */
     int64_t probe_stream_timeout_us;  /* a law that follows RIG_PROBE_TARGET: how long one holds; else 0 */
     /* the expert's latest probe target (RIG_PROBE_TARGET), for the probe law; NULL: none yet */
     const struct probe_target_in *probe_target;

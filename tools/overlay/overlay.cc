@@ -440,7 +440,7 @@ int main(int argc, char **argv)
     static law_t law;
     char err[ERR_LEN];
     if (law_init(&law, &cfg, "alpha", err)) fail(2, "%s", err);
-    const alpha_t *alpha = (const alpha_t *)law.state;   /* the alpha law's state */
+    const alpha_t *alpha = alpha_of_law(&law);
     const flexarm_params_t *p = &cfg.model.p.flexarm;
     if (alpha->ng < 1) fail(2, "%s: model.gauges = 0: no gauges to draw", cli.config_path);
 

@@ -5,7 +5,8 @@
  * The demo plays a joint-target script: hold, one position STEP a -> b at t0, hold, then a SCAN
  * (a target that keeps moving). From RIG_STATE and RIG_JOINT_TARGET this reports the step's 5 %
  * response time and overshoot, the scan's RMS and maximum tracking error, the peak |applied|
- * (armature voltage on the DC axis) and the plant fault bits seen, e.g.
+ * (armature voltage on the DC axis) and the plant fault bits seen (the first state's COMMAND_STALE
+ * is the start-up, not a fault: no command can precede it), e.g.
  *
  *   R1 step 10.0 deg: t5% 44.1 ms, overshoot 0.3 % | scan RMS error 0.52 deg (max 1.1 deg) | peak voltage 24.0 V
  *
@@ -325,6 +326,14 @@ static int read_events(run_t *r, const char *path, bool states, bool targets)
     return rc;
 }
 
+/* The fault bits of state S that are faults: the first state (seq 0) is published before any
+ * command can exist (a command answers a state), so its COMMAND_STALE is the start-up, not a
+ * command gone stale; from the second state on it is one. */
+static int32_t start_up_fault_cleared(const sample_t *s)
+{
+    return s->seq == 0 ? s->fault & ~RIG_STATE_T_FAULT_COMMAND_STALE : s->fault;
+}
+
 /* ---- output ---------------------------------------------------------------------------------- */
 
 static void fault_names(char *out, size_t len, int32_t bits)
@@ -517,8 +526,9 @@ int main(int argc, char **argv)
     s.scan = i_scan < nt ? tracking_error(r.states + w1, ns - w1) : (track_error_t){NAN, NAN, 0};
     for (size_t i = 0; i < ns; i++) {
         if (fabs(r.states[i].applied) > s.peak_applied) s.peak_applied = fabs(r.states[i].applied);
-        s.faults |= r.states[i].fault;
-        s.faulted_states += r.states[i].fault != 0;
+        int32_t fault = start_up_fault_cleared(&r.states[i]);
+        s.faults |= fault;
+        s.faulted_states += fault != 0;
         if (i > 0 && r.states[i].seq > r.states[i - 1].seq + 1)
             s.missing += (size_t)(r.states[i].seq - r.states[i - 1].seq - 1);
     }

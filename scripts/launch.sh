@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Runs one rig: lcm-logger, controller, teleop, then the plant (the clock) last, once the others
-# are listening. Stops everything on Ctrl-C / SIGTERM or when the plant ends, by PID; reports
+# are listening (teleop only when there is a script to stream). Stops everything on Ctrl-C / SIGTERM or when the plant ends, by PID; reports
 # every child that failed and exits non-zero if one did.
 #
 #   scripts/launch.sh RIG [--lockstep] [--rt] [--out DIR] [--lcm-url URL] [--duration S]
@@ -60,6 +60,7 @@ for ((i = 0; i < ${#common[@]}; i++)); do
 done > "$out/run.args"
 
 names=() pids=()
+declare -A status   # exit status by pid, once reaped
 start() {   # start NAME CMD...: in the background, output to $out/NAME.log
   local name=$1; shift
   "$@" >"$out/$name.log" 2>&1 &
@@ -104,15 +105,24 @@ fi
 start controller "$bin/rig-controller" "${common[@]}" --stats "$out/controller.json"
 wait_ready controller || failed=1
 if [ $teleop = 1 ] && [ $failed = 0 ]; then
-  start teleop "$bin/rig-teleop" "${common[@]}"
-  wait_ready teleop || failed=1
+  # --optional: a rig without a script (teleop.script empty, the shipped default of most rigs)
+  # launches without a stream, driven by rig-operator or a live teleop; teleop says so and ends
+  start teleop "$bin/rig-teleop" "${common[@]}" --optional
+  if ! wait_ready teleop; then
+    pid=${pids[-1]} rc=1
+    kill -0 "$pid" 2>/dev/null || { wait "$pid"; rc=$?; status[$pid]=$rc; }
+    if [ $rc = 0 ] && grep -q "nothing to stream" "$out/teleop.log"; then
+      echo "launch: no teleop stream: $(sed -n 's/^rig-teleop: nothing to stream: //p' "$out/teleop.log")" >&2
+    else
+      failed=1
+    fi
+  fi
 fi
 record=()   # lockstep: the plant also writes every state itself (states.lcm), lossless
 case " ${common[*]} " in *" --lockstep "*) record=(--record "$out/states.lcm") ;; esac
 [ $failed = 0 ] && start plant "$bin/rig-plant" "${common[@]}" --stats "$out/plant.json" "${record[@]}"
 
 # Wait for the plant to end (or a signal, or any child to fail).
-declare -A status
 while [ $failed = 0 ] && [ $stopped = 0 ]; do
   wait -n 2>/dev/null
   for i in "${!pids[@]}"; do

@@ -108,12 +108,13 @@ static void send_due(teleop_t *t, int64_t now_us)
 int main(int argc, char **argv)
 {
     static teleop_t t;
-    static const char *const extra[] = { "--script=FILE", "--loop", "--interactive", "--joystick=DEV", NULL };
+    static const char *const extra[] = { "--script=FILE", "--loop", "--interactive", "--joystick=DEV", "--optional", NULL };
     const cli_spec_t spec = { "rig-teleop", "Streams targets: a CSV script (joints, or an expert's probe scan), or an expert live.", extra,
                               "  --script FILE     CSV script (default: teleop.script of the config)\n"
                               "  --loop            play the script again and again (teleop.loop)\n"
                               "  --interactive     the expert at this terminal: keys nudge the probe (real time)\n"
-                              "  --joystick DEV    the expert on an evdev gamepad, e.g. /dev/input/event3 (real time)\n" };
+                              "  --joystick DEV    the expert on an evdev gamepad, e.g. /dev/input/event3 (real time)\n"
+                              "  --optional        no script: say there is nothing to stream and exit 0, not 2\n" };
     cli_parse(&t.cli, &spec, argc, argv, &t.cfg);
     t.loop = t.cfg.teleop.loop || cli_extra(&t.cli, "--loop");
 
@@ -140,6 +141,11 @@ int main(int argc, char **argv)
     }
     const char *path = cli_extra(&t.cli, "--script");
     if (!path) path = t.cfg.teleop.script;
+    if (!path[0] && cli_extra(&t.cli, "--optional")) {
+        fprintf(stderr, "rig-teleop: nothing to stream: no script (teleop.script is empty; --script FILE or "
+                "--set teleop.script=FILE streams one)\n");
+        return 0;
+    }
     if (!path[0]) { fprintf(stderr, "rig-teleop: no script: pass --script FILE or set teleop.script\n"); return 2; }
     if (script_load(&t.script, path, err, sizeof err)) { fprintf(stderr, "rig-teleop: %s\n", err); return 2; }
     /* the script's columns are the rig's joints, in order, or an expert's probe scan */

@@ -26,4 +26,13 @@ echo "# children were: $children"
 check "SIGTERM: launch exits 0 ($rc)" test "$rc" = 0
 check "SIGTERM: no child left running" test -z "$left" -a -n "$children"
 check "the run left a log with states" bash -c "'$bin/rig-logcsv' '$w/run/log.lcm' RIG_STATE | wc -l | awk '{exit !(\$1 > 100)}'"
+# Every shipped rig launches with its own defaults (most have no teleop.script: no stream).
+for cfg in "$here"/config/*.yaml; do
+  rig=$(basename "$cfg" .yaml)
+  bash "$here/scripts/launch.sh" "$rig" --lockstep --out "$w/rig-$rig" --lcm-url "$url" --duration 0.2 --no-logger \
+    2> "$w/rig-$rig.txt"; rc=$?
+  [ $rc = 0 ] || sed 's/^/# /' "$w/rig-$rig.txt"
+  check "launch $rig --lockstep with its shipped file: exit 0 ($rc)" test "$rc" = 0
+done
+check "a rig without a script says it has no teleop stream" grep -q "launch: no teleop stream: no script" "$w/rig-probe.txt"
 finish

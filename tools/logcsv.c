@@ -17,11 +17,9 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include <sys/stat.h>
-
-#include <lcm/lcm.h>
 
 #include "core/bus.h"
+#include "core/logread.h"
 #include "rig_command_t.h"
 #include "rig_joint_target_t.h"
 #include "rig_probe_target_t.h"
@@ -297,33 +295,17 @@ static const struct {
 /* ---- reading the log ------------------------------------------------------------------------- */
 
 
-/* lcm_eventlog_read_next_event() returns NULL both at the end of the file and on a damaged
- * event; tell them apart by what is left after the last good event. A log with no event at all
- * is not an LCM log; a torn last event (logger killed mid-write) only earns a warning. */
-static int check_log_end(lcm_eventlog_t *log, const char *path, long good_end, int64_t events)
-{
-    struct stat st;
-    if (fstat(fileno(log->f), &st) != 0 || st.st_size <= good_end) return 0;
-    if (events == 0) {
-        fprintf(stderr, "%s: %s: no LCM events (not an LCM log?)\n", PROGRAM, path);
-        return -1;
-    }
-    fprintf(stderr, "%s: %s: warning: ignored %lld bytes after the last complete event "
-            "(log truncated?)\n", PROGRAM, path, (long long)(st.st_size - good_end));
-    return 0;
-}
-
 /* Joint names for the headers of channels that do not carry them: from the first RIG_STATE. */
 static void prescan_names(dump_t *d, const char *state_channel)
 {
-    lcm_eventlog_t *log = lcm_eventlog_create(log_path, "r");
+    char err[LOGREAD_ERR_LEN];
+    logread_t *log = logread_open(log_path, err, sizeof err);
     if (!log) return;
-    lcm_eventlog_event_t *ev;
-    while ((ev = lcm_eventlog_read_next_event(log))) {
+    logread_event_t ev;
+    while (logread_next(log, &ev) == 1) {
         rig_state_t m;
-        bool found = strcmp(ev->channel, state_channel) == 0
-                     && rig_state_t_decode(ev->data, 0, ev->datalen, &m) >= 0;
-        lcm_eventlog_free_event(ev);
+        bool found = strcmp(ev.channel, state_channel) == 0
+                     && rig_state_t_decode(ev.data, 0, ev.datalen, &m) >= 0;
         if (!found) continue;
         d->names = calloc(m.num_joints ? m.num_joints : 1, NAME_LEN);
         if (d->names) {
@@ -334,7 +316,7 @@ static void prescan_names(dump_t *d, const char *state_channel)
         rig_state_t_decode_cleanup(&m);
         break;
     }
-    lcm_eventlog_destroy(log);
+    logread_close(log);
 }
 
 static void usage(FILE *f)
@@ -354,10 +336,10 @@ static void usage(FILE *f)
 }
 
 /* The log, or NULL after a message naming it and the cause. */
-static lcm_eventlog_t *open_log(const char *path)
+static logread_t *open_log(const char *path)
 {
-    char err[512];
-    lcm_eventlog_t *log = bus_open_log(path, err, sizeof err);
+    char err[LOGREAD_ERR_LEN];
+    logread_t *log = logread_open(path, err, sizeof err);
     if (!log) fprintf(stderr, "%s: %s\n", PROGRAM, err);
     return log;
 }
@@ -398,28 +380,31 @@ int main(int argc, char **argv)
     bus_channel(channel, prefix, kind);
     bus_channel(state_channel, prefix, "RIG_STATE");
 
-    lcm_eventlog_t *log = open_log(log_path);
+    logread_t *log = open_log(log_path);
     if (!log) return 1;
 
     dump_t d = { .names = NULL, .num_names = 0, .num_joints = -1 };
     if (print != print_state) prescan_names(&d, state_channel);
 
     int rc = 0;
-    int64_t events = 0, rows = 0;
-    long good_end = 0;
-    lcm_eventlog_event_t *ev;
-    while (rc == 0 && (ev = lcm_eventlog_read_next_event(log))) {
-        events++;
-        good_end = ftell(log->f);
-        if (strcmp(ev->channel, channel) == 0) {
-            d.eventnum = ev->eventnum;
-            rc = print(&d, channel, ev->data, ev->datalen);
+    int64_t rows = 0;
+    logread_event_t ev;
+    while (rc == 0 && logread_next(log, &ev) == 1) {
+        if (strcmp(ev.channel, channel) == 0) {
+            d.eventnum = ev.eventnum;
+            rc = print(&d, channel, ev.data, ev.datalen);
             rows += rc == 0;
         }
-        lcm_eventlog_free_event(ev);
     }
-    if (rc == 0) rc = check_log_end(log, log_path, good_end, events);
-    lcm_eventlog_destroy(log);
+    /* A damaged log is said where the damage starts; the events before it count (a logger
+     * killed mid-write tears its last event), but with none at all it is not an LCM log. */
+    int64_t events = logread_events(log);
+    if (rc == 0 && logread_damaged(log)) {
+        char line[LOGREAD_ERR_LEN];
+        fprintf(stderr, "%s: %s\n", PROGRAM, logread_damage(log, line, sizeof line));
+        if (events == 0) rc = -1;
+    }
+    logread_close(log);
     free(d.names);
 
     /* An absent channel is an error, not an empty CSV: without a first message there is no

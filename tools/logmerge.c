@@ -27,6 +27,7 @@
 #include <lcm/lcm.h>
 
 #include "core/bus.h"
+#include "core/logread.h"
 #include "core/msg.h"
 
 #define PROGRAM "rig-logmerge"
@@ -65,12 +66,19 @@ static int usage(FILE *f, int rc)
     return rc;
 }
 
-static lcm_eventlog_t *open_log(const char *path)
+static logread_t *open_log(const char *path)
 {
-    char err[512];
-    lcm_eventlog_t *log = bus_open_log(path, err, sizeof err);
+    char err[LOGREAD_ERR_LEN];
+    logread_t *log = logread_open(path, err, sizeof err);
     if (!log) fprintf(stderr, "%s: %s\n", PROGRAM, err);
     return log;
+}
+
+/* Where a damaged log stops, said the way every tool says it: the events before it go on. */
+static void report_damage(const logread_t *log)
+{
+    char line[LOGREAD_ERR_LEN];
+    if (logread_damaged(log)) fprintf(stderr, "%s: %s\n", PROGRAM, logread_damage(log, line, sizeof line));
 }
 
 static recorded_state_t *find(const merge_t *m, int64_t seq)
@@ -107,23 +115,23 @@ static int insert_before(merge_t *m, int64_t before, int64_t timestamp)
 /* STATES into memory, in seq order; -1 after a message. */
 static int read_states(merge_t *m, const char *path)
 {
-    lcm_eventlog_t *log = open_log(path);
+    logread_t *log = open_log(path);
     if (!log) return -1;
     size_t capacity = 0;
     int rc = 0;
-    lcm_eventlog_event_t *ev;
+    logread_event_t ev;
     msg_state_t s;
-    while (rc == 0 && (ev = lcm_eventlog_read_next_event(log))) {
-        if (strcmp(ev->channel, m->channel)) {
+    while (rc == 0 && logread_next(log, &ev) == 1) {
+        if (strcmp(ev.channel, m->channel)) {
             fprintf(stderr, "%s: %s: event %lld is on %s: not a states record (only %s)\n", PROGRAM, path,
-                    (long long)ev->eventnum, ev->channel, m->channel);
+                    (long long)ev.eventnum, ev.channel, m->channel);
             rc = -1;
-        } else if (msg_state_decode(&s, ev->data, ev->datalen)) {
-            fprintf(stderr, "%s: %s: event %lld: not a RIG_STATE\n", PROGRAM, path, (long long)ev->eventnum);
+        } else if (msg_state_decode(&s, ev.data, ev.datalen)) {
+            fprintf(stderr, "%s: %s: event %lld: not a RIG_STATE\n", PROGRAM, path, (long long)ev.eventnum);
             rc = -1;
         } else if (m->count && s.seq <= m->states[m->count - 1].seq) {
             fprintf(stderr, "%s: %s: event %lld: state seq %lld after %lld (a record is in seq order)\n", PROGRAM,
-                    path, (long long)ev->eventnum, (long long)s.seq, (long long)m->states[m->count - 1].seq);
+                    path, (long long)ev.eventnum, (long long)s.seq, (long long)m->states[m->count - 1].seq);
             rc = -1;
         } else {
             if (m->count == capacity) {
@@ -132,16 +140,16 @@ static int read_states(merge_t *m, const char *path)
                 if (!grown) { fprintf(stderr, "%s: out of memory\n", PROGRAM); rc = -1; }
                 else m->states = grown;
             }
-            uint8_t *copy = rc ? NULL : malloc((size_t)ev->datalen);
+            uint8_t *copy = rc ? NULL : malloc((size_t)ev.datalen);
             if (!rc && !copy) { fprintf(stderr, "%s: out of memory\n", PROGRAM); rc = -1; }
             if (!rc) {
-                memcpy(copy, ev->data, (size_t)ev->datalen);
-                m->states[m->count++] = (recorded_state_t){ s.seq, ev->datalen, copy, false };
+                memcpy(copy, ev.data, (size_t)ev.datalen);
+                m->states[m->count++] = (recorded_state_t){ s.seq, ev.datalen, copy, false };
             }
         }
-        lcm_eventlog_free_event(ev);
     }
-    lcm_eventlog_destroy(log);
+    report_damage(log);
+    logread_close(log);
     if (rc == 0 && m->count == 0) {
         fprintf(stderr, "%s: %s: no states in it (not an LCM log, or empty)\n", PROGRAM, path);
         rc = -1;
@@ -152,17 +160,17 @@ static int read_states(merge_t *m, const char *path)
 /* The states the controller skipped, from the recorded commands' seq and state_seq. */
 static int find_skips(merge_t *m, const char *path)
 {
-    lcm_eventlog_t *log = open_log(path);
+    logread_t *log = open_log(path);
     if (!log) return -1;
     size_t capacity = 0;
     int64_t last_seq = -1, last_state = -1;
     int rc = 0;
-    lcm_eventlog_event_t *ev;
-    while (rc == 0 && (ev = lcm_eventlog_read_next_event(log))) {
+    logread_event_t ev;
+    while (rc == 0 && logread_next(log, &ev) == 1) {
         msg_command_t c;
-        if (strcmp(ev->channel, m->command_channel)) {
-        } else if (msg_command_decode(&c, ev->data, ev->datalen)) {
-            fprintf(stderr, "%s: %s: event %lld: not a RIG_COMMAND\n", PROGRAM, path, (long long)ev->eventnum);
+        if (strcmp(ev.channel, m->command_channel)) {
+        } else if (msg_command_decode(&c, ev.data, ev.datalen)) {
+            fprintf(stderr, "%s: %s: event %lld: not a RIG_COMMAND\n", PROGRAM, path, (long long)ev.eventnum);
             rc = -1;
         } else if (c.state_seq > last_state) {   /* the first answer to each state */
             int64_t answered = c.seq - last_seq, passed = c.state_seq - last_state;
@@ -180,9 +188,8 @@ static int find_skips(merge_t *m, const char *path)
             last_seq = c.seq;
             last_state = c.state_seq;
         }
-        lcm_eventlog_free_event(ev);
     }
-    lcm_eventlog_destroy(log);
+    logread_close(log);
     return rc;
 }
 
@@ -195,49 +202,49 @@ static bool skipped(merge_t *m, int64_t seq)
 /* LOG into OUT with the missing states put back; -1 after a message. */
 static int merge(merge_t *m, const char *path)
 {
-    lcm_eventlog_t *log = open_log(path);
+    logread_t *log = open_log(path);
     if (!log) return -1;
     int rc = 0;
     int64_t events = 0, last_timestamp = 0;
-    lcm_eventlog_event_t *ev;
-    while (rc == 0 && (ev = lcm_eventlog_read_next_event(log))) {
+    logread_event_t ev;
+    while (rc == 0 && logread_next(log, &ev) == 1) {
         events++;
-        last_timestamp = ev->timestamp;
-        if (!strcmp(ev->channel, m->channel)) {
+        last_timestamp = ev.timestamp;
+        if (!strcmp(ev.channel, m->channel)) {
             msg_state_t s;
             recorded_state_t *r = NULL;
-            if (msg_state_decode(&s, ev->data, ev->datalen)) {
-                fprintf(stderr, "%s: %s: event %lld: not a RIG_STATE\n", PROGRAM, path, (long long)ev->eventnum);
+            if (msg_state_decode(&s, ev.data, ev.datalen)) {
+                fprintf(stderr, "%s: %s: event %lld: not a RIG_STATE\n", PROGRAM, path, (long long)ev.eventnum);
                 rc = -1;
             } else if (skipped(m, s.seq)) {
                 m->skipped++;
-                lcm_eventlog_free_event(ev);
                 continue;
             } else if (!m->count) {   /* no states record: LOG's states as they are */
-            } else if (!(r = find(m, s.seq)) || r->len != ev->datalen || memcmp(r->data, ev->data, (size_t)r->len)) {
+            } else if (!(r = find(m, s.seq)) || r->len != ev.datalen || memcmp(r->data, ev.data, (size_t)r->len)) {
                 fprintf(stderr, "%s: %s: event %lld: state seq %lld %s the states record: not the same run\n",
-                        PROGRAM, path, (long long)ev->eventnum, (long long)s.seq, r ? "differs from" : "is not in");
+                        PROGRAM, path, (long long)ev.eventnum, (long long)s.seq, r ? "differs from" : "is not in");
                 rc = -1;
             } else {
                 r->in_log = true;   /* a lockstep resend repeats it: both copies stay */
-                rc = insert_before(m, s.seq, ev->timestamp);
+                rc = insert_before(m, s.seq, ev.timestamp);
                 if (m->next < m->count && m->states[m->next].seq == s.seq) m->next++;
             }
-        } else if (!strcmp(ev->channel, m->command_channel) && m->count) {
+        } else if (!strcmp(ev.channel, m->command_channel) && m->count) {
             msg_command_t c;
-            if (msg_command_decode(&c, ev->data, ev->datalen)) {
-                fprintf(stderr, "%s: %s: event %lld: not a RIG_COMMAND\n", PROGRAM, path, (long long)ev->eventnum);
+            if (msg_command_decode(&c, ev.data, ev.datalen)) {
+                fprintf(stderr, "%s: %s: event %lld: not a RIG_COMMAND\n", PROGRAM, path, (long long)ev.eventnum);
                 rc = -1;
             } else {
-                rc = insert_before(m, c.state_seq + 1, ev->timestamp);
+                rc = insert_before(m, c.state_seq + 1, ev.timestamp);
             }
         }
-        if (rc == 0 && write_event(m, ev->timestamp, ev->channel, ev->data, ev->datalen)) rc = -2;
-        lcm_eventlog_free_event(ev);
+        if (rc == 0 && write_event(m, ev.timestamp, ev.channel, ev.data, ev.datalen)) rc = -2;
     }
-    lcm_eventlog_destroy(log);
-    if (rc == 0 && events == 0) {
-        fprintf(stderr, "%s: %s: no LCM events (not an LCM log?)\n", PROGRAM, path);
+    report_damage(log);
+    bool damaged = logread_damaged(log);
+    logread_close(log);
+    if (rc == 0 && events == 0) {   /* a damaged first event has been said */
+        if (!damaged) fprintf(stderr, "%s: %s: no LCM events (not an LCM log?)\n", PROGRAM, path);
         rc = -1;
     }
     if (rc == 0 && insert_before(m, INT64_MAX, last_timestamp)) rc = -2;   /* the run's last states */

@@ -20,6 +20,7 @@
 #include <stdlib.h>
 #include <string.h>
 #include "core/bus.h"
+#include "core/logread.h"
 #include "core/msg.h"
 #include "sim/probe_geometry.h"
 #include "rig_probe_target_t.h"
@@ -49,31 +50,32 @@ static int by_utime(const void *a, const void *b)
 /* Reads CHANNEL's messages from PATH into V: states (aux orientation, force0) or targets. */
 static int read_log(const char *path, const char *channel, bool states, sample_t **v, size_t *n)
 {
-    char err[512];
-    lcm_eventlog_t *log = bus_open_log(path, err, sizeof err);
+    char err[LOGREAD_ERR_LEN];
+    logread_t *log = logread_open(path, err, sizeof err);
     if (!log) { fprintf(stderr, PROGRAM ": %s\n", err); return -1; }
     size_t cap = 0;
-    lcm_eventlog_event_t *ev;
-    while ((ev = lcm_eventlog_read_next_event(log))) {
-        if (!strcmp(ev->channel, channel) && !grow(v, &cap, *n)) {
+    logread_event_t ev;
+    while (logread_next(log, &ev) == 1) {
+        if (!strcmp(ev.channel, channel) && !grow(v, &cap, *n)) {
             sample_t *s = &(*v)[*n];
             if (states) {
                 static msg_state_t m;
-                if (!msg_state_decode(&m, ev->data, (int)ev->datalen) && m.num_aux >= 3) {
+                if (!msg_state_decode(&m, ev.data, (int)ev.datalen) && m.num_aux >= 3) {
                     *s = (sample_t){ m.utime, m.aux[0], m.aux[1], m.aux[2], m.num_force ? m.force[0] : NAN, false };
                     ++*n;
                 }
             } else {
                 rig_probe_target_t m;
-                if (rig_probe_target_t_decode(ev->data, 0, (int)ev->datalen, &m) >= 0) {
+                if (rig_probe_target_t_decode(ev.data, 0, (int)ev.datalen, &m) >= 0) {
                     *s = (sample_t){ m.utime, m.psi, m.theta, m.phi, m.contact_force, m.engage };
                     ++*n;
                 }
             }
         }
-        lcm_eventlog_free_event(ev);
     }
-    lcm_eventlog_destroy(log);
+    /* the samples before damage are good: say where it starts and go on with them */
+    if (logread_damaged(log)) fprintf(stderr, PROGRAM ": %s\n", logread_damage(log, err, sizeof err));
+    logread_close(log);
     qsort(*v, *n, sizeof **v, by_utime);
     return 0;
 }

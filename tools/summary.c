@@ -23,11 +23,9 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include <sys/stat.h>
-
-#include <lcm/lcm.h>
 
 #include "core/bus.h"
+#include "core/logread.h"
 #include "rig_joint_target_t.h"
 #include "rig_state_t.h"
 
@@ -191,10 +189,10 @@ static int grow(void **p, size_t *cap, size_t need, size_t size)
 
 
 /* The log, or NULL after a message naming it and the cause. */
-static lcm_eventlog_t *open_log(const char *path)
+static logread_t *open_log(const char *path)
 {
-    char err[512];
-    lcm_eventlog_t *log = bus_open_log(path, err, sizeof err);
+    char err[LOGREAD_ERR_LEN];
+    logread_t *log = logread_open(path, err, sizeof err);
     if (!log) fprintf(stderr, "%s: %s\n", PROGRAM, err);
     return log;
 }
@@ -203,24 +201,19 @@ static lcm_eventlog_t *open_log(const char *path)
  * Returns 0, 1 when the log has no state at all, or -1 after a message. */
 static int resolve_joint(run_t *r, const char *spec)
 {
-    lcm_eventlog_t *log = open_log(r->states_path ? r->states_path : r->path);
+    logread_t *log = open_log(r->states_path ? r->states_path : r->path);
     if (!log) return -1;
     int rc = 1;
-    lcm_eventlog_event_t *ev;
-    while (rc == 1 && (ev = lcm_eventlog_read_next_event(log))) {
+    logread_event_t ev;
+    while (rc == 1 && logread_next(log, &ev) == 1) {
         rig_state_t m;
-        if (strcmp(ev->channel, r->state_channel) != 0) {
-            lcm_eventlog_free_event(ev);
-            continue;
-        }
-        if (rig_state_t_decode(ev->data, 0, ev->datalen, &m) < 0) {
+        if (strcmp(ev.channel, r->state_channel) != 0) continue;
+        if (rig_state_t_decode(ev.data, 0, ev.datalen, &m) < 0) {
             fprintf(stderr, "%s: %s: event %" PRId64 " on %s does not decode as rig_state_t\n",
-                    PROGRAM, r->path, ev->eventnum, r->state_channel);
-            lcm_eventlog_free_event(ev);
+                    PROGRAM, r->path, ev.eventnum, r->state_channel);
             rc = -1;
             break;
         }
-        lcm_eventlog_free_event(ev);
 
         char *end;
         long idx = strtol(spec, &end, 10);
@@ -241,11 +234,13 @@ static int resolve_joint(run_t *r, const char *spec)
         }
         rig_state_t_decode_cleanup(&m);
     }
-    lcm_eventlog_destroy(log);
+    char line[LOGREAD_ERR_LEN];   /* no state before the damage: say where it is */
+    if (rc == 1 && logread_damaged(log)) fprintf(stderr, "%s: %s\n", PROGRAM, logread_damage(log, line, sizeof line));
+    logread_close(log);
     return rc;
 }
 
-static int add_state(run_t *r, const lcm_eventlog_event_t *ev)
+static int add_state(run_t *r, const logread_event_t *ev)
 {
     rig_state_t m;
     if (rig_state_t_decode(ev->data, 0, ev->datalen, &m) < 0) {
@@ -269,7 +264,7 @@ static int add_state(run_t *r, const lcm_eventlog_event_t *ev)
     return rc;
 }
 
-static int add_target(run_t *r, const lcm_eventlog_event_t *ev)
+static int add_target(run_t *r, const logread_event_t *ev)
 {
     rig_joint_target_t m;
     if (rig_joint_target_t_decode(ev->data, 0, ev->datalen, &m) < 0) {
@@ -305,24 +300,19 @@ static int read_log(run_t *r)
 
 static int read_events(run_t *r, const char *path, bool states, bool targets)
 {
-    lcm_eventlog_t *log = open_log(path);
+    logread_t *log = open_log(path);
     if (!log) return -1;
     int rc = 0;
-    long good_end = 0;
-    lcm_eventlog_event_t *ev;
-    while (rc == 0 && (ev = lcm_eventlog_read_next_event(log))) {
-        good_end = ftell(log->f);
-        if (states && strcmp(ev->channel, r->state_channel) == 0) rc = add_state(r, ev);
-        else if (targets && strcmp(ev->channel, r->target_channel) == 0) rc = add_target(r, ev);
-        lcm_eventlog_free_event(ev);
+    logread_event_t ev;
+    while (rc == 0 && logread_next(log, &ev) == 1) {
+        if (states && strcmp(ev.channel, r->state_channel) == 0) rc = add_state(r, &ev);
+        else if (targets && strcmp(ev.channel, r->target_channel) == 0) rc = add_target(r, &ev);
     }
-    /* The reader returns NULL at the end and on a torn event alike: say when it was the latter
-     * (logger killed mid-write), as the run then ends earlier than it seems. */
-    struct stat st;
-    if (rc == 0 && fstat(fileno(log->f), &st) == 0 && st.st_size > good_end)
-        fprintf(stderr, "%s: %s: warning: ignored %lld bytes after the last complete event "
-                "(log truncated?)\n", PROGRAM, path, (long long)(st.st_size - good_end));
-    lcm_eventlog_destroy(log);
+    /* say where a damaged log stops (a logger killed mid-write): the run then ends earlier
+     * than it seems */
+    char line[LOGREAD_ERR_LEN];
+    if (rc == 0 && logread_damaged(log)) fprintf(stderr, "%s: %s\n", PROGRAM, logread_damage(log, line, sizeof line));
+    logread_close(log);
     return rc;
 }
 

@@ -24,6 +24,7 @@
 
 extern "C" {
 #include "core/bus.h"
+#include "core/logread.h"
 #include "sim/models/flexarm.h"
 #include "core/msg.h"
 }
@@ -145,29 +146,29 @@ inline std::vector<cv::Point2d> beam_world(const flexarm_params_t *p, double the
 /* ---- states -------------------------------------------------------------------------------------- */
 
 /* Every state on CHANNEL of the LCM log PATH, once and in order (lockstep republishes a state
- * while it waits; an older seq is passed over), to ON_STATE. Returns the log's number of events. */
+ * while it waits; an older seq is passed over), to ON_STATE; a damaged log is said where it
+ * stops, and its states before that are used. Returns the log's number of events. */
 inline long read_states(const char *path, const char *channel, const std::function<void(const msg_state_t &)> &on_state)
 {
-    char err[512];
-    lcm_eventlog_t *log = bus_open_log(path, err, sizeof err);
+    char err[LOGREAD_ERR_LEN];
+    logread_t *log = logread_open(path, err, sizeof err);
     if (!log) fail(1, "%s", err);
-    long events = 0;
     int64_t last_seq = INT64_MIN;
-    lcm_eventlog_event_t *ev;
-    while ((ev = lcm_eventlog_read_next_event(log))) {
-        events++;
-        if (strcmp(ev->channel, channel) == 0) {
+    logread_event_t ev;
+    while (logread_next(log, &ev) == 1) {
+        if (strcmp(ev.channel, channel) == 0) {
             msg_state_t s;
-            if (msg_state_decode(&s, ev->data, ev->datalen))
-                fail(1, "%s: event %lld on %s does not decode as rig_state_t", path, (long long)ev->eventnum, channel);
+            if (msg_state_decode(&s, ev.data, ev.datalen))
+                fail(1, "%s: event %lld on %s does not decode as rig_state_t", path, (long long)ev.eventnum, channel);
             if (s.seq > last_seq) {
                 last_seq = s.seq;
                 on_state(s);
             }
         }
-        lcm_eventlog_free_event(ev);
     }
-    lcm_eventlog_destroy(log);
+    if (logread_damaged(log)) fprintf(stderr, "%s: %s\n", program, logread_damage(log, err, sizeof err));
+    long events = (long)logread_events(log);
+    logread_close(log);
     return events;
 }
 

@@ -4,7 +4,6 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include <sys/stat.h>
 #include <time.h>
 
 const char *bus_url(const char *explicit_url)
@@ -42,20 +41,4 @@ int bus_handle(lcm_t *lcm, int64_t timeout_us)
     if (n < 0) return errno == EINTR ? 0 : -1;
     if (n == 0) return 0;
     return lcm_handle(lcm) == 0 ? 1 : -1;
-}
-
-lcm_eventlog_t *bus_open_log(const char *path, char *err, int errlen)
-{
-    struct stat st;
-    if (stat(path, &st) != 0) {
-        snprintf(err, errlen, "%s: %s", path, strerror(errno));
-        return NULL;
-    }
-    if (!S_ISREG(st.st_mode)) {
-        snprintf(err, errlen, "%s: not a regular file", path);
-        return NULL;
-    }
-    lcm_eventlog_t *log = lcm_eventlog_create(path, "r");
-    if (!log) snprintf(err, errlen, "%s: %s", path, strerror(errno));
-    return log;
 }

@@ -19,8 +19,4 @@ const char *bus_channel(char out[BUS_CHANNEL_LEN], const char *prefix, const cha
  * Returns 1 handled, 0 timed out, -1 error (EINTR returns 0). */
 int bus_handle(lcm_t *lcm, int64_t timeout_us);
 
-/* Opens an LCM log for reading; NULL with the reason in ERR (a missing file, a folder, ...).
- * lcm_eventlog_create() alone fopen()s, which accepts a folder and then reads nothing. */
-lcm_eventlog_t *bus_open_log(const char *path, char *err, int errlen);
-
 #endif

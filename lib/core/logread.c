@@ -16,6 +16,7 @@ struct logread {
     int64_t offset;              /* of the next event */
     int64_t events;
     int64_t damage_offset;       /* -1: none */
+    bool    unread;              /* stopped for want of memory, not damage */
     char    reason[128];
     char    channel[LCM_MAX_CHANNEL_NAME_LENGTH + 1];
     uint8_t *data;
@@ -93,7 +94,10 @@ int logread_next(logread_t *r, logread_event_t *ev)
         size_t capacity = r->capacity ? r->capacity : 4096;
         while (capacity < (size_t)data_len) capacity *= 2;
         uint8_t *grown = realloc(r->data, capacity);
-        if (!grown) return -1;
+        if (!grown) {
+            r->unread = true;
+            return damaged(r, "out of memory for its %d bytes of data", data_len);
+        }
         r->data = grown;
         r->capacity = capacity;
     }
@@ -116,7 +120,8 @@ int64_t logread_damage_offset(const logread_t *r) { return r->damage_offset; }
 const char *logread_damage(const logread_t *r, char *out, int len)
 {
     if (r->damage_offset < 0) snprintf(out, len, "%s", "");
-    else snprintf(out, len, "%s: damaged at byte %lld after %lld events: %s%s", r->path, (long long)r->damage_offset,
+    else snprintf(out, len, "%s: %s at byte %lld after %lld events: %s%s", r->path, r->unread ? "unread" : "damaged",
+                  (long long)r->damage_offset,
                   (long long)r->events, r->reason, r->events ? "" : " (not an LCM log?)");
     return out;
 }

@@ -34,7 +34,8 @@ typedef struct {
 /* Opens PATH (a regular file) for reading; NULL with "PATH: reason" in ERR. */
 logread_t *logread_open(const char *path, char *err, int errlen);
 /* The next event into EV: 1, or 0 at the end of the log, whether clean or damaged
- * (logread_damaged says which), or -1 out of memory. */
+ * (logread_damaged says which; out of memory for an event's data stops it the same way, the
+ * line then saying "unread at byte N" instead of "damaged"). */
 int logread_next(logread_t *r, logread_event_t *ev);
 /* Events read so far. */
 int64_t logread_events(const logread_t *r);

@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Runs one rig: lcm-logger, controller, teleop, then the plant (the clock) last, once the others
-# are listening (teleop only when there is a script to stream). Stops everything on Ctrl-C / SIGTERM or when the plant ends, by PID; reports
-# every child that failed and exits non-zero if one did.
+# are listening (teleop only when there is a script to stream). Stops everything on Ctrl-C /
+# SIGTERM or when the plant ends, by PID; reports every child that failed and exits non-zero if
+# one did.
 #
 #   scripts/launch.sh RIG [--lockstep] [--rt] [--out DIR] [--lcm-url URL] [--duration S]
 #                         [--set KEY=VALUE]... [--scenario FILE.yaml] [--no-teleop] [--no-logger]

@@ -60,7 +60,8 @@ static void publish_probe_target(void *user, const rig_probe_target_t *target)
 int main(int argc, char **argv)
 {
     static teleop_t t;
-    static const char *const extra[] = { "--script=FILE", "--loop", "--interactive", "--joystick=DEV", "--optional", NULL };
+    static const char *const extra[] = { "--script=FILE", "--loop", "--interactive", "--joystick=DEV", "--optional",
+                                         NULL };
     const cli_spec_t spec = { "rig-teleop", "Streams targets: a CSV script (joints, or an expert's probe scan), or an expert live.", extra,
                               "  --script FILE     CSV script (default: teleop.script of the config)\n"
                               "  --loop            play the script again and again (teleop.loop)\n"

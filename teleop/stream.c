@@ -46,9 +46,10 @@ int stream_init(stream_t *s, const stream_config_t *cfg, char *err, int errlen)
     for (int j = 0; match && !s->probe && j < m->nq; j++) match = !strcmp(sc->names[j], m->joint_name[j]);
     if (!match) {
         char want[128] = "time";
-        for (int j = 0; j < m->nq; j++) snprintf(want + strlen(want), sizeof want - strlen(want), ",%s", m->joint_name[j]);
-        snprintf(err, errlen, "columns must be '%s' (or time,psi,theta,phi,force,engage) for rig %s (found %d columns, first '%s')",
-                 want, cfg->rig_name, sc->num_columns, sc->names[0]);
+        for (int j = 0; j < m->nq; j++)
+            snprintf(want + strlen(want), sizeof want - strlen(want), ",%s", m->joint_name[j]);
+        snprintf(err, errlen, "columns must be '%s' (or time,psi,theta,phi,force,engage) for rig %s "
+                 "(found %d columns, first '%s')", want, cfg->rig_name, sc->num_columns, sc->names[0]);
         return -1;
     }
     s->target.num_joints = m->nq;

@@ -34,5 +34,6 @@ for cfg in "$here"/config/*.yaml; do
   [ $rc = 0 ] || sed 's/^/# /' "$w/rig-$rig.txt"
   check "launch $rig --lockstep with its shipped file: exit 0 ($rc)" test "$rc" = 0
 done
-check "a rig without a script says it has no teleop stream" grep -q "launch: no teleop stream: no script" "$w/rig-probe.txt"
+check "a rig without a script says it has no teleop stream" \
+  grep -q "launch: no teleop stream: no script" "$w/rig-probe.txt"
 finish

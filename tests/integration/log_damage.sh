@@ -28,16 +28,18 @@ head -c $((size - 5)) "$log" > "$w/torn.lcm"
 head -c 20000 /dev/urandom > "$w/noise.lcm"
 printf '\x12\x34\x56\x78' | dd of="$w/noise.lcm" conv=notrunc status=none   # never the sync word by chance
 
-lines() {   # lines FILE: the damage line each tool prints (program name cut), one per tool
-  "$bin/rig-logcsv" "$1" RIG_STATE > "$w/csv.out" 2> "$w/logcsv.err"; echo "logcsv $? $(sed -n 's/^rig-logcsv: \(.*damaged at.*\)/\1/p' "$w/logcsv.err")"
-  "$bin/rig-summary" --log "$1" > /dev/null 2> "$w/summary.err"; echo "summary $? $(sed -n 's/^rig-summary: \(.*damaged at.*\)/\1/p' "$w/summary.err")"
-  "$bin/rig-logmerge" "$1" "$w/merged.lcm" 2> "$w/logmerge.err"; echo "logmerge $? $(sed -n 's/^rig-logmerge: \(.*damaged at.*\)/\1/p' "$w/logmerge.err")"
+damage() { sed -n "s/^rig-$1: \(.*damaged at.*\)/\1/p" "$w/$1.err"; }   # damage TOOL: its line, unprefixed
+lines() {   # lines FILE: per tool, its exit status and damage line
+  "$bin/rig-logcsv" "$1" RIG_STATE > "$w/csv.out" 2> "$w/logcsv.err"; echo "logcsv $? $(damage logcsv)"
+  "$bin/rig-summary" --log "$1" > /dev/null 2> "$w/summary.err"; echo "summary $? $(damage summary)"
+  "$bin/rig-logmerge" "$1" "$w/merged.lcm" 2> "$w/logmerge.err"; echo "logmerge $? $(damage logmerge)"
 }
+same() { test "$(cut -d' ' -f"$2"- "$1" | sort -u | wc -l)" = 1; }   # same FILE FIELD: one line from FIELD on
 lines "$w/torn.lcm" > "$w/torn.txt"
 sed 's/^/# /' "$w/torn.txt"
 want="$w/torn.lcm: damaged at byte $last after $before events: truncated:"
 check "a torn last event: the three tools print the same line, at byte $last after $before events" \
-  bash -c "test \$(cut -d' ' -f3- '$w/torn.txt' | sort -u | wc -l) = 1 && cut -d' ' -f3- '$w/torn.txt' | head -1 | grep -qF '$want'"
+  bash -c "$(declare -f same); same '$w/torn.txt' 3 && cut -d' ' -f3- '$w/torn.txt' | head -1 | grep -qF '$want'"
 "$bin/rig-logcsv" "$log" RIG_STATE > "$w/full.csv"
 check "a torn last event: the events before it are used (logcsv and logmerge exit 0, the states but the torn one)" \
   bash -c "grep -q '^logcsv 0 ' '$w/torn.txt' && grep -q '^logmerge 0 ' '$w/torn.txt' &&
@@ -49,5 +51,5 @@ lines "$w/noise.lcm" > "$w/noise.txt"
 sed 's/^/# /' "$w/noise.txt"
 want="$w/noise.lcm: damaged at byte 0 after 0 events: bad sync word 0x12345678 (not an LCM log?)"
 check "noise: the three tools print the same line, at byte 0 after 0 events, and exit 1" \
-  bash -c "test \$(cut -d' ' -f2- '$w/noise.txt' | sort -u | wc -l) = 1 && cut -d' ' -f2- '$w/noise.txt' | head -1 | grep -qxF '1 $want'"
+  bash -c "$(declare -f same); same '$w/noise.txt' 2 && cut -d' ' -f2- '$w/noise.txt' | head -1 | grep -qxF '1 $want'"
 finish

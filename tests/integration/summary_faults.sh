@@ -11,24 +11,20 @@ bash "$here/scripts/launch.sh" probe-r1 --lockstep --out "$w/clean" --lcm-url "$
 "$bin/rig-summary" --log "$w/clean/log.lcm" --states "$w/clean/states.lcm" > "$w/clean.txt" 2>&1
 echo "# $(cat "$w/clean.txt")"
 check "the plant's first state is stale (what the summary must not count)" \
-  bash -c "'$bin/rig-logcsv' '$w/clean/states.lcm' RIG_STATE | awk -F, 'NR == 1 { for (i = 1; i <= NF; i++) if (\$i == \"fault\") f = i } NR == 2 { exit !(\$2 == 0 && \$f == 1) }'"
+  bash -c "'$bin/rig-logcsv' '$w/clean/states.lcm' RIG_STATE |
+           awk -F, 'NR == 1 { for (i = 1; i <= NF; i++) if (\$i == \"fault\") f = i }
+                    NR == 2 { exit !(\$2 == 0 && \$f == 1) }'"
 check "a clean lockstep run: no faults in the summary" bash -c "! grep -q faults '$w/clean.txt'"
 
-cfg=(--config "$here/config/probe-r1.yaml" --lcm-url "$url")
-pids=()
-trap 'kill -CONT "${pids[@]}" 2>/dev/null; kill -TERM "${pids[@]}" 2>/dev/null; wait 2>/dev/null' EXIT
-lcm-logger --lcm-url="$url" --quiet --force "$w/stale.lcm" > /dev/null 2>&1 & pids+=($!)
-sleep 0.3
-"$bin/rig-controller" "${cfg[@]}" --set controller.start_enabled=true 2> "$w/controller.log" & ctl=$!; pids+=($ctl)
-"$bin/rig-teleop" "${cfg[@]}" 2> "$w/teleop.log" & pids+=($!)
-sleep 0.2
-"$bin/rig-plant" "${cfg[@]}" --set plant.duration_s=1.5 2> "$w/plant.log" & plant=$!; pids+=($plant)
-sleep 0.6                       # after the step
+# real time: the controller stopped (SIGSTOP) for 0.3 s after the step, then let go on
+bash "$here/scripts/launch.sh" probe-r1 --out "$w/stale" --lcm-url "$url" --duration 1.5 \
+     --set controller.start_enabled=true > "$w/stale.out" 2>&1 & launch=$!
+for _ in $(seq 50); do grep -q "ready" "$w/stale/plant.log" 2>/dev/null && break; sleep 0.1; done
+ctl=$(pgrep -P $launch -x rig-controller)
+sleep 0.6
 kill -STOP $ctl; sleep 0.3; kill -CONT $ctl   # about 300 states unanswered
-wait $plant
-sleep 0.3
-kill -TERM "${pids[@]}" 2>/dev/null; wait 2>/dev/null
-"$bin/rig-summary" --log "$w/stale.lcm" > "$w/stale.txt" 2>&1
+wait $launch || notok "the real-time run ($(tail -1 "$w/stale.out"))"
+"$bin/rig-summary" --log "$w/stale/log.lcm" > "$w/stale.txt" 2>&1
 echo "# $(cat "$w/stale.txt")"
 check "a controller stopped for 0.3 s: COMMAND_STALE in 100 states or more" \
   bash -c "grep -o 'faults COMMAND_STALE in [0-9]* states' '$w/stale.txt' | awk '{ exit !(\$4 >= 100) }'"

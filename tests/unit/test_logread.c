@@ -35,8 +35,9 @@ static int setup(void **state)
     offsets[0] = 0;
     for (int e = 0; e < NUM_EVENTS; e++) {
         for (int i = 0; i < lengths[e]; i++) data[i] = byte_of(e, i);
-        lcm_eventlog_event_t ev = { .eventnum = e, .timestamp = 1000000 * e + 17, .channellen = (int32_t)strlen(channels[e]),
-                                    .datalen = lengths[e], .channel = (char *)channels[e], .data = data };
+        lcm_eventlog_event_t ev = { .eventnum = e, .timestamp = 1000000 * e + 17,
+                                    .channellen = (int32_t)strlen(channels[e]), .datalen = lengths[e],
+                                    .channel = (char *)channels[e], .data = data };
         if (lcm_eventlog_write_event(log, &ev)) return -1;
         offsets[e + 1] = offsets[e] + 28 + (int64_t)strlen(channels[e]) + lengths[e];
     }
@@ -131,10 +132,11 @@ static void the_last_event_cut_at_every_byte(void **state)
         }
         assert_int_equal(events, NUM_EVENTS - 1);
         int64_t got = cut - last, body = (int64_t)strlen(channels[NUM_EVENTS - 1]) + lengths[NUM_EVENTS - 1];
-        if (got < 28) snprintf(want, sizeof want, "%s: damaged at byte %lld after 4 events: truncated: %lld of 28 bytes of its header",
-                               cut_path, (long long)last, (long long)got);
-        else snprintf(want, sizeof want, "%s: damaged at byte %lld after 4 events: truncated: %lld of %lld bytes of its channel and data",
-                      cut_path, (long long)last, (long long)(got - 28), (long long)body);
+        int n = snprintf(want, sizeof want, "%s: damaged at byte %lld after 4 events: truncated: ", cut_path,
+                         (long long)last);
+        if (got < 28) snprintf(want + n, sizeof want - n, "%lld of 28 bytes of its header", (long long)got);
+        else snprintf(want + n, sizeof want - n, "%lld of %lld bytes of its channel and data", (long long)(got - 28),
+                      (long long)body);
         assert_string_equal(line, want);
     }
 }
@@ -156,13 +158,14 @@ static void bad_sync_and_absurd_lengths(void **state)
     char line[LOGREAD_ERR_LEN], want[LOGREAD_ERR_LEN];
     corrupt(2, 0, 0xEDA1DA02);
     assert_int_equal(read_through(cut_path, line, sizeof line), 2);
-    snprintf(want, sizeof want, "%s: damaged at byte %lld after 2 events: bad sync word 0xeda1da02", cut_path, (long long)offsets[2]);
+    snprintf(want, sizeof want, "%s: damaged at byte %lld after 2 events: bad sync word 0xeda1da02", cut_path,
+             (long long)offsets[2]);
     assert_string_equal(line, want);
 
     corrupt(3, 24, 0x7fffffff);
     assert_int_equal(read_through(cut_path, line, sizeof line), 3);
-    snprintf(want, sizeof want, "%s: damaged at byte %lld after 3 events: absurd data length 2147483647 (0..%d)", cut_path,
-             (long long)offsets[3], LOGREAD_MAX_DATA);
+    snprintf(want, sizeof want, "%s: damaged at byte %lld after 3 events: absurd data length 2147483647 (0..%d)",
+             cut_path, (long long)offsets[3], LOGREAD_MAX_DATA);
     assert_string_equal(line, want);
 
     corrupt(1, 24, 0xffffffff);
@@ -180,7 +183,8 @@ static void bad_sync_and_absurd_lengths(void **state)
     /* the first event damaged: nothing read, maybe not a log at all */
     corrupt(0, 0, 0x12345678);
     assert_int_equal(read_through(cut_path, line, sizeof line), 0);
-    snprintf(want, sizeof want, "%s: damaged at byte 0 after 0 events: bad sync word 0x12345678 (not an LCM log?)", cut_path);
+    snprintf(want, sizeof want, "%s: damaged at byte 0 after 0 events: bad sync word 0x12345678 (not an LCM log?)",
+             cut_path);
     assert_string_equal(line, want);
 }
 

@@ -20,7 +20,10 @@
 static int64_t joint_times[] = { 0, 100000, 145000 };
 static double joint_values[] = { 0, 2, 0, 2, 0.45, 2 };
 static const script_t joint_script = { 2, { "a", "b" }, 3, joint_times, joint_values };
-static double expect_a(int64_t t_us) { return t_us <= 100000 ? 0 : t_us >= 145000 ? 0.45 : 10 * (t_us - 100000) * 1e-6; }
+static double expect_a(int64_t t_us)
+{
+    return t_us <= 100000 ? 0 : t_us >= 145000 ? 0.45 : 10 * (t_us - 100000) * 1e-6;
+}
 /* the slope of the segment that starts at or before T: 0 before 0.1 s and from the end on */
 static double expect_slope(int64_t t_us) { return t_us >= 100000 && t_us < 145000 ? 10 : 0; }
 
@@ -50,20 +53,27 @@ static void on_probe(void *user, const rig_probe_target_t *m)
     s->probes++;
 }
 
-static stream_config_t config(const script_t *script, sent_t *sent)
+static sent_t sent;   /* what the stream under test sent */
+
+/* 100 Hz, 10 ms lead, no feed-forward, no loop */
+static stream_config_t config(const script_t *script)
 {
-    return (stream_config_t){ script, &rig, "testrig", 100.0, 10000, false, false, on_joint, on_probe, sent };
+    return (stream_config_t){ script, &rig, "testrig", 100.0, 10000, false, false, on_joint, on_probe, &sent };
+}
+
+/* S on C, started at START_US, nothing sent yet */
+static void begin(stream_t *s, stream_config_t c, int64_t start_us)
+{
+    char err[256];
+    memset(&sent, 0, sizeof sent);
+    assert_int_equal(stream_init(s, &c, err, sizeof err), 0);
+    stream_start(s, start_us);
 }
 
 static void lockstep_start_sends_what_is_due_at_time_zero(void **state)
 {
-    static sent_t sent;
-    memset(&sent, 0, sizeof sent);
     stream_t s;
-    char err[256];
-    stream_config_t c = config(&joint_script, &sent);
-    assert_int_equal(stream_init(&s, &c, err, sizeof err), 0);
-    stream_start(&s, 0);
+    begin(&s, config(&joint_script), 0);
     /* due: utime - lead <= now. At 0: the samples of 0 and 10 ms (lead 10 ms) */
     assert_int_equal(stream_due_us(&s), -10000);
     assert_int_equal(stream_process(&s, 0), 10000);
@@ -86,13 +96,8 @@ static void lockstep_start_sends_what_is_due_at_time_zero(void **state)
 
 static void the_script_ends_where_it_says(void **state)
 {
-    static sent_t sent;
-    memset(&sent, 0, sizeof sent);
     stream_t s;
-    char err[256];
-    stream_config_t c = config(&joint_script, &sent);
-    assert_int_equal(stream_init(&s, &c, err, sizeof err), 0);
-    stream_start(&s, 0);
+    begin(&s, config(&joint_script), 0);
     assert_int_equal(stream_process(&s, 1000000000), INT64_MAX);
     /* every 10 ms from 0 to 140 ms, then the end itself at 145 ms: 16 targets */
     assert_int_equal(sent.joints, 16);
@@ -116,14 +121,9 @@ static void the_script_ends_where_it_says(void **state)
 
 static void real_time_start_waits_for_the_first_due(void **state)
 {
-    static sent_t sent;
-    memset(&sent, 0, sizeof sent);
     stream_t s;
-    char err[256];
-    stream_config_t c = config(&joint_script, &sent);
-    assert_int_equal(stream_init(&s, &c, err, sizeof err), 0);
     int64_t wall = 1700000000000000;
-    stream_start(&s, wall + 10000);   /* the first sample takes effect after one lead */
+    begin(&s, config(&joint_script), wall + 10000);   /* the first sample takes effect after one lead */
     assert_int_equal(stream_process(&s, wall - 1), wall);
     assert_int_equal(sent.joints, 0);
     assert_int_equal(stream_process(&s, wall + 25000), wall + 30000);
@@ -134,14 +134,10 @@ static void real_time_start_waits_for_the_first_due(void **state)
 
 static void feed_forward_is_the_slope_and_its_change(void **state)
 {
-    static sent_t sent;
-    memset(&sent, 0, sizeof sent);
     stream_t s;
-    char err[256];
-    stream_config_t c = config(&joint_script, &sent);
+    stream_config_t c = config(&joint_script);
     c.feed_forward = true;
-    assert_int_equal(stream_init(&s, &c, err, sizeof err), 0);
-    stream_start(&s, 0);
+    begin(&s, c, 0);
     stream_process(&s, 1000000);
     assert_int_equal(sent.joints, 16);
     for (int n = 0; n < 16; n++) {
@@ -159,14 +155,10 @@ static void feed_forward_is_the_slope_and_its_change(void **state)
 
 static void a_loop_wraps_the_script_and_never_ends(void **state)
 {
-    static sent_t sent;
-    memset(&sent, 0, sizeof sent);
     stream_t s;
-    char err[256];
-    stream_config_t c = config(&joint_script, &sent);
+    stream_config_t c = config(&joint_script);
     c.loop = true;
-    assert_int_equal(stream_init(&s, &c, err, sizeof err), 0);
-    stream_start(&s, 0);
+    begin(&s, c, 0);
     assert_int_equal(stream_process(&s, 500000 - 10000), 500000);
     assert_int_equal(sent.joints, 51);   /* 0 .. 500 ms, every 10 ms: time runs on */
     for (int n = 0; n < 51; n++) {
@@ -181,13 +173,8 @@ static void a_loop_wraps_the_script_and_never_ends(void **state)
 
 static void a_probe_scan_goes_to_the_probe(void **state)
 {
-    static sent_t sent;
-    memset(&sent, 0, sizeof sent);
     stream_t s;
-    char err[256];
-    stream_config_t c = config(&probe_script, &sent);
-    assert_int_equal(stream_init(&s, &c, err, sizeof err), 0);
-    stream_start(&s, 0);
+    begin(&s, config(&probe_script), 0);
     stream_process(&s, 1000000);
     assert_int_equal(sent.joints, 0);
     assert_int_equal(sent.probes, 3);   /* 0, 10, 20 ms */
@@ -207,23 +194,22 @@ static void a_probe_scan_goes_to_the_probe(void **state)
 
 static void refusals_name_the_cause(void **state)
 {
-    sent_t sent;
     stream_t s;
     char err[256] = "";
     static int64_t t[] = { 0, 10000 };
     static double v[] = { 0, 1 };
     static const script_t one_column = { 1, { "x" }, 2, t, v };
-    stream_config_t c = config(&one_column, &sent);
+    stream_config_t c = config(&one_column);
     assert_int_equal(stream_init(&s, &c, err, sizeof err), -1);
     assert_string_equal(err, "columns must be 'time,a,b' (or time,psi,theta,phi,force,engage) for rig testrig "
                              "(found 1 columns, first 'x')");
     /* the joints in another order are not the rig's */
     static double v2[] = { 0, 0, 1, 1 };
     static const script_t swapped = { 2, { "b", "a" }, 2, t, v2 };
-    c = config(&swapped, &sent);
+    c = config(&swapped);
     assert_int_equal(stream_init(&s, &c, err, sizeof err), -1);
     assert_non_null(strstr(err, "first 'b'"));
-    c = config(&joint_script, &sent);
+    c = config(&joint_script);
     c.rate_hz = 0;
     assert_int_equal(stream_init(&s, &c, err, sizeof err), -1);
     assert_string_equal(err, "teleop.rate_hz must be > 0 (is 0)");

@@ -155,37 +155,24 @@ static void corrupt(int e, int field_offset, uint32_t value)
 
 static void bad_sync_and_absurd_lengths(void **state)
 {
-    char line[LOGREAD_ERR_LEN], want[LOGREAD_ERR_LEN];
-    corrupt(2, 0, 0xEDA1DA02);
-    assert_int_equal(read_through(cut_path, line, sizeof line), 2);
-    snprintf(want, sizeof want, "%s: damaged at byte %lld after 2 events: bad sync word 0xeda1da02", cut_path,
-             (long long)offsets[2]);
-    assert_string_equal(line, want);
-
-    corrupt(3, 24, 0x7fffffff);
-    assert_int_equal(read_through(cut_path, line, sizeof line), 3);
-    snprintf(want, sizeof want, "%s: damaged at byte %lld after 3 events: absurd data length 2147483647 (0..%d)",
-             cut_path, (long long)offsets[3], LOGREAD_MAX_DATA);
-    assert_string_equal(line, want);
-
-    corrupt(1, 24, 0xffffffff);
-    assert_int_equal(read_through(cut_path, line, sizeof line), 1);
-    snprintf(want, sizeof want, "%s: damaged at byte %lld after 1 events: absurd data length -1 (0..%d)", cut_path,
-             (long long)offsets[1], LOGREAD_MAX_DATA);
-    assert_string_equal(line, want);
-
-    corrupt(4, 20, 64);
-    assert_int_equal(read_through(cut_path, line, sizeof line), 4);
-    snprintf(want, sizeof want, "%s: damaged at byte %lld after 4 events: absurd channel length 64 (1..63)", cut_path,
-             (long long)offsets[4]);
-    assert_string_equal(line, want);
-
-    /* the first event damaged: nothing read, maybe not a log at all */
-    corrupt(0, 0, 0x12345678);
-    assert_int_equal(read_through(cut_path, line, sizeof line), 0);
-    snprintf(want, sizeof want, "%s: damaged at byte 0 after 0 events: bad sync word 0x12345678 (not an LCM log?)",
-             cut_path);
-    assert_string_equal(line, want);
+    /* event E's header field at byte FIELD (0 sync, 20 channel length, 24 data length) set to VALUE:
+     * the damage starts at event E, after the E events before it */
+    static const struct { int event, field; uint32_t value; const char *reason; } cases[] = {
+        { 2, 0, 0xEDA1DA02, "bad sync word 0xeda1da02" },
+        { 3, 24, 0x7fffffff, "absurd data length 2147483647 (0..67108864)" },
+        { 1, 24, 0xffffffff, "absurd data length -1 (0..67108864)" },
+        { 4, 20, 64, "absurd channel length 64 (1..63)" },
+        { 0, 0, 0x12345678, "bad sync word 0x12345678 (not an LCM log?)" },   /* nothing read: maybe no log */
+    };
+    assert_int_equal(LOGREAD_MAX_DATA, 67108864);
+    for (size_t i = 0; i < sizeof cases / sizeof cases[0]; i++) {
+        char line[LOGREAD_ERR_LEN], want[LOGREAD_ERR_LEN];
+        corrupt(cases[i].event, cases[i].field, cases[i].value);
+        assert_int_equal(read_through(cut_path, line, sizeof line), cases[i].event);
+        snprintf(want, sizeof want, "%s: damaged at byte %lld after %d events: %s", cut_path,
+                 (long long)offsets[cases[i].event], cases[i].event, cases[i].reason);
+        assert_string_equal(line, want);
+    }
 }
 
 static void an_empty_file_is_a_clean_end(void **state)

@@ -71,7 +71,7 @@ int main(int argc, char **argv)
     cli_parse(&t.cli, &spec, argc, argv, &t.cfg);
     bool loop = t.cfg.teleop.loop || cli_extra(&t.cli, "--loop");
 
-    char err[512];
+    char err[ERR_LEN];
     if ((t.sign = t.cfg.link.auth_key[0]) && link_key_load(&t.key, t.cfg.link.auth_key, err, sizeof err)) {
         fprintf(stderr, "rig-teleop: link.auth_key: %s\n", err);
         return 2;
@@ -104,7 +104,7 @@ int main(int argc, char **argv)
     /* the script's columns are the rig's joints, in order, or an expert's probe scan */
     const stream_config_t sc = { &t.script, &t.cfg.model.model, t.cfg.name, t.cfg.teleop.rate_hz, t.cfg.teleop.lead_us,
                                  t.cfg.teleop.feed_forward, loop, publish_joint_target, publish_probe_target, &t };
-    if (stream_init(&t.stream, &sc, err, sizeof err)) { fprintf(stderr, "rig-teleop: %s: %s\n", path, err); return 2; }
+    if (stream_init(&t.stream, &sc, err)) { fprintf(stderr, "rig-teleop: %s: %s\n", path, err); return 2; }
 
     if (!(t.lcm = cli_connect(&t.cli, &spec))) return 1;
     bus_channel(t.ch_state, t.cfg.channel_prefix, "RIG_STATE");

@@ -30,15 +30,14 @@ static int64_t next_utime(const stream_t *s)
     return s->start_us + stream_time_us(s, s->sample + 1);
 }
 
-int stream_init(stream_t *s, const stream_config_t *cfg, char *err, int errlen)
+int stream_init(stream_t *s, const stream_config_t *cfg, char err[ERR_LEN])
 {
     memset(s, 0, sizeof *s);
     s->cfg = *cfg;
     const script_t *sc = cfg->script;
     const model_t *m = cfg->model;
     if (!(cfg->rate_hz > 0)) {
-        snprintf(err, errlen, "teleop.rate_hz must be > 0 (is %g)", cfg->rate_hz);
-        return -1;
+        return err_set(err, "teleop.rate_hz must be > 0 (is %g)", cfg->rate_hz);
     }
     s->probe = sc->num_columns == 5;
     for (int j = 0; s->probe && j < 5; j++) s->probe = !strcmp(sc->names[j], probe_columns[j]);
@@ -48,9 +47,8 @@ int stream_init(stream_t *s, const stream_config_t *cfg, char *err, int errlen)
         char want[128] = "time";
         for (int j = 0; j < m->nq; j++)
             snprintf(want + strlen(want), sizeof want - strlen(want), ",%s", m->joint_name[j]);
-        snprintf(err, errlen, "columns must be '%s' (or time,psi,theta,phi,force,engage) for rig %s "
-                 "(found %d columns, first '%s')", want, cfg->rig_name, sc->num_columns, sc->names[0]);
-        return -1;
+        return err_set(err, "columns must be '%s' (or time,psi,theta,phi,force,engage) for rig %s "
+                       "(found %d columns, first '%s')", want, cfg->rig_name, sc->num_columns, sc->names[0]);
     }
     s->target.num_joints = m->nq;
     for (int j = 0; j < m->nq; j++) s->target.velocity[j] = s->target.acceleration[j] = NAN;

@@ -10,6 +10,7 @@
 
 #include <stdbool.h>
 #include <stdint.h>
+#include "core/err.h"
 #include "core/msg.h"
 #include "core/script.h"
 #include "rig_probe_target_t.h"
@@ -40,7 +41,7 @@ typedef struct {
 
 /* Checks the script's columns against the rig (its joints, or a probe scan) and the rate.
  * Returns 0, or -1 with the reason in ERR. The stream starts with stream_start. */
-int stream_init(stream_t *s, const stream_config_t *cfg, char *err, int errlen);
+int stream_init(stream_t *s, const stream_config_t *cfg, char err[ERR_LEN]);
 /* Script time 0 takes effect at START_US: 0 in lockstep (what is due then goes out before the
  * plant's first state), the wall clock plus one lead in real time. */
 void stream_start(stream_t *s, int64_t start_us);

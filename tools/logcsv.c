@@ -298,8 +298,8 @@ static const struct {
 /* Joint names for the headers of channels that do not carry them: from the first RIG_STATE. */
 static void prescan_names(dump_t *d, const char *state_channel)
 {
-    char err[LOGREAD_ERR_LEN];
-    logread_t *log = logread_open(log_path, err, sizeof err);
+    char err[ERR_LEN];
+    logread_t *log = logread_open(log_path, err);
     if (!log) return;
     logread_event_t ev;
     while (logread_next(log, &ev) == 1) {
@@ -338,8 +338,8 @@ static void usage(FILE *f)
 /* The log, or NULL after a message naming it and the cause. */
 static logread_t *open_log(const char *path)
 {
-    char err[LOGREAD_ERR_LEN];
-    logread_t *log = logread_open(path, err, sizeof err);
+    char err[ERR_LEN];
+    logread_t *log = logread_open(path, err);
     if (!log) fprintf(stderr, "%s: %s\n", PROGRAM, err);
     return log;
 }
@@ -400,8 +400,8 @@ int main(int argc, char **argv)
      * killed mid-write tears its last event), but with none at all it is not an LCM log. */
     int64_t events = logread_events(log);
     if (rc == 0 && logread_damaged(log)) {
-        char line[LOGREAD_ERR_LEN];
-        fprintf(stderr, "%s: %s\n", PROGRAM, logread_damage(log, line, sizeof line));
+        char line[ERR_LEN];
+        fprintf(stderr, "%s: %s\n", PROGRAM, logread_damage(log, line));
         if (events == 0) rc = -1;
     }
     logread_close(log);

@@ -68,8 +68,8 @@ static int usage(FILE *f, int rc)
 
 static logread_t *open_log(const char *path)
 {
-    char err[LOGREAD_ERR_LEN];
-    logread_t *log = logread_open(path, err, sizeof err);
+    char err[ERR_LEN];
+    logread_t *log = logread_open(path, err);
     if (!log) fprintf(stderr, "%s: %s\n", PROGRAM, err);
     return log;
 }
@@ -77,8 +77,8 @@ static logread_t *open_log(const char *path)
 /* Where a damaged log stops, said the way every tool says it: the events before it go on. */
 static void report_damage(const logread_t *log)
 {
-    char line[LOGREAD_ERR_LEN];
-    if (logread_damaged(log)) fprintf(stderr, "%s: %s\n", PROGRAM, logread_damage(log, line, sizeof line));
+    char line[ERR_LEN];
+    if (logread_damaged(log)) fprintf(stderr, "%s: %s\n", PROGRAM, logread_damage(log, line));
 }
 
 static recorded_state_t *find(const merge_t *m, int64_t seq)

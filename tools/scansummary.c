@@ -50,8 +50,8 @@ static int by_utime(const void *a, const void *b)
 /* Reads CHANNEL's messages from PATH into V: states (aux orientation, force0) or targets. */
 static int read_log(const char *path, const char *channel, bool states, sample_t **v, size_t *n)
 {
-    char err[LOGREAD_ERR_LEN];
-    logread_t *log = logread_open(path, err, sizeof err);
+    char err[ERR_LEN];
+    logread_t *log = logread_open(path, err);
     if (!log) { fprintf(stderr, PROGRAM ": %s\n", err); return -1; }
     size_t cap = 0;
     logread_event_t ev;
@@ -74,7 +74,7 @@ static int read_log(const char *path, const char *channel, bool states, sample_t
         }
     }
     /* the samples before damage are good: say where it starts and go on with them */
-    if (logread_damaged(log)) fprintf(stderr, PROGRAM ": %s\n", logread_damage(log, err, sizeof err));
+    if (logread_damaged(log)) fprintf(stderr, PROGRAM ": %s\n", logread_damage(log, err));
     logread_close(log);
     qsort(*v, *n, sizeof **v, by_utime);
     return 0;

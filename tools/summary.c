@@ -191,8 +191,8 @@ static int grow(void **p, size_t *cap, size_t need, size_t size)
 /* The log, or NULL after a message naming it and the cause. */
 static logread_t *open_log(const char *path)
 {
-    char err[LOGREAD_ERR_LEN];
-    logread_t *log = logread_open(path, err, sizeof err);
+    char err[ERR_LEN];
+    logread_t *log = logread_open(path, err);
     if (!log) fprintf(stderr, "%s: %s\n", PROGRAM, err);
     return log;
 }
@@ -234,8 +234,8 @@ static int resolve_joint(run_t *r, const char *spec)
         }
         rig_state_t_decode_cleanup(&m);
     }
-    char line[LOGREAD_ERR_LEN];   /* no state before the damage: say where it is */
-    if (rc == 1 && logread_damaged(log)) fprintf(stderr, "%s: %s\n", PROGRAM, logread_damage(log, line, sizeof line));
+    char line[ERR_LEN];   /* no state before the damage: say where it is */
+    if (rc == 1 && logread_damaged(log)) fprintf(stderr, "%s: %s\n", PROGRAM, logread_damage(log, line));
     logread_close(log);
     return rc;
 }
@@ -310,8 +310,8 @@ static int read_events(run_t *r, const char *path, bool states, bool targets)
     }
     /* say where a damaged log stops (a logger killed mid-write): the run then ends earlier
      * than it seems */
-    char line[LOGREAD_ERR_LEN];
-    if (rc == 0 && logread_damaged(log)) fprintf(stderr, "%s: %s\n", PROGRAM, logread_damage(log, line, sizeof line));
+    char line[ERR_LEN];
+    if (rc == 0 && logread_damaged(log)) fprintf(stderr, "%s: %s\n", PROGRAM, logread_damage(log, line));
     logread_close(log);
     return rc;
 }

@@ -150,8 +150,8 @@ inline std::vector<cv::Point2d> beam_world(const flexarm_params_t *p, double the
  * stops, and its states before that are used. Returns the log's number of events. */
 inline long read_states(const char *path, const char *channel, const std::function<void(const msg_state_t &)> &on_state)
 {
-    char err[LOGREAD_ERR_LEN];
-    logread_t *log = logread_open(path, err, sizeof err);
+    char err[ERR_LEN];
+    logread_t *log = logread_open(path, err);
     if (!log) fail(1, "%s", err);
     int64_t last_seq = INT64_MIN;
     logread_event_t ev;
@@ -166,7 +166,7 @@ inline long read_states(const char *path, const char *channel, const std::functi
             }
         }
     }
-    if (logread_damaged(log)) fprintf(stderr, "%s: %s\n", program, logread_damage(log, err, sizeof err));
+    if (logread_damaged(log)) fprintf(stderr, "%s: %s\n", program, logread_damage(log, err));
     long events = (long)logread_events(log);
     logread_close(log);
     return events;

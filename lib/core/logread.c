@@ -23,25 +23,25 @@ struct logread {
     size_t  capacity;
 };
 
-logread_t *logread_open(const char *path, char *err, int errlen)
+logread_t *logread_open(const char *path, char err[ERR_LEN])
 {
     /* fopen() alone accepts a folder and then reads nothing */
     struct stat st;
     if (stat(path, &st) != 0) {
-        snprintf(err, errlen, "%s: %s", path, strerror(errno));
+        err_set(err, "%s: %s", path, strerror(errno));
         return NULL;
     }
     if (!S_ISREG(st.st_mode)) {
-        snprintf(err, errlen, "%s: not a regular file", path);
+        err_set(err, "%s: not a regular file", path);
         return NULL;
     }
     logread_t *r = calloc(1, sizeof *r);
     if (!r) {
-        snprintf(err, errlen, "%s: out of memory", path);
+        err_set(err, "%s: out of memory", path);
         return NULL;
     }
     if (!(r->f = fopen(path, "rb"))) {
-        snprintf(err, errlen, "%s: %s", path, strerror(errno));
+        err_set(err, "%s: %s", path, strerror(errno));
         free(r);
         return NULL;
     }
@@ -117,13 +117,12 @@ int64_t logread_events(const logread_t *r) { return r->events; }
 bool logread_damaged(const logread_t *r) { return r->damage_offset >= 0; }
 int64_t logread_damage_offset(const logread_t *r) { return r->damage_offset; }
 
-const char *logread_damage(const logread_t *r, char *out, int len)
+const char *logread_damage(const logread_t *r, char line[ERR_LEN])
 {
-    if (r->damage_offset < 0) snprintf(out, len, "%s", "");
-    else snprintf(out, len, "%s: %s at byte %lld after %lld events: %s%s", r->path, r->unread ? "unread" : "damaged",
-                  (long long)r->damage_offset,
-                  (long long)r->events, r->reason, r->events ? "" : " (not an LCM log?)");
-    return out;
+    if (r->damage_offset < 0) line[0] = '\0';
+    else err_set(line, "%s: %s at byte %lld after %lld events: %s%s", r->path, r->unread ? "unread" : "damaged",
+                 (long long)r->damage_offset, (long long)r->events, r->reason, r->events ? "" : " (not an LCM log?)");
+    return line;
 }
 
 void logread_close(logread_t *r)

@@ -16,9 +16,9 @@
 
 #include <stdbool.h>
 #include <stdint.h>
+#include "core/err.h"
 
 #define LOGREAD_MAX_DATA (64 << 20)   /* bytes of one event's data; more is damage, not a message */
-#define LOGREAD_ERR_LEN 4400          /* room for a path (PATH_MAX) and a reason */
 
 typedef struct logread logread_t;
 
@@ -32,7 +32,7 @@ typedef struct {
 } logread_event_t;
 
 /* Opens PATH (a regular file) for reading; NULL with "PATH: reason" in ERR. */
-logread_t *logread_open(const char *path, char *err, int errlen);
+logread_t *logread_open(const char *path, char err[ERR_LEN]);
 /* The next event into EV: 1, or 0 at the end of the log, whether clean or damaged
  * (logread_damaged says which; out of memory for an event's data stops it the same way, the
  * line then saying "unread at byte N" instead of "damaged"). */
@@ -42,8 +42,8 @@ int64_t logread_events(const logread_t *r);
 /* Reading stopped at damage: where it starts (-1 when there is none). */
 bool    logread_damaged(const logread_t *r);
 int64_t logread_damage_offset(const logread_t *r);
-/* "PATH: damaged at byte N after K events: reason" into OUT; "" when the log is whole. */
-const char *logread_damage(const logread_t *r, char *out, int len);
+/* "PATH: damaged at byte N after K events: reason" into LINE, and LINE; "" when the log is whole. */
+const char *logread_damage(const logread_t *r, char line[ERR_LEN]);
 void logread_close(logread_t *r);
 
 #endif

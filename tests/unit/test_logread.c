@@ -74,24 +74,24 @@ static void write_cut(const uint8_t *bytes, size_t n)
 }
 
 /* Reads FILE to its end: the events read, and the damage line into LINE. */
-static int64_t read_through(const char *file, char *line, int len)
+static int64_t read_through(const char *file, char line[ERR_LEN])
 {
-    char err[LOGREAD_ERR_LEN];
-    logread_t *r = logread_open(file, err, sizeof err);
+    char err[ERR_LEN];
+    logread_t *r = logread_open(file, err);
     assert_non_null(r);
     logread_event_t ev;
     while (logread_next(r, &ev) == 1) {}
     assert_int_equal(logread_next(r, &ev), 0);   /* and stays at the end */
     int64_t n = logread_events(r);
-    logread_damage(r, line, len);
+    logread_damage(r, line);
     logread_close(r);
     return n;
 }
 
 static void reads_back_what_liblcm_wrote(void **state)
 {
-    char err[LOGREAD_ERR_LEN], line[LOGREAD_ERR_LEN];
-    logread_t *r = logread_open(path, err, sizeof err);
+    char err[ERR_LEN], line[ERR_LEN];
+    logread_t *r = logread_open(path, err);
     assert_non_null(r);
     logread_event_t ev;
     for (int e = 0; e < NUM_EVENTS; e++) {
@@ -109,7 +109,7 @@ static void reads_back_what_liblcm_wrote(void **state)
     assert_int_equal(logread_events(r), NUM_EVENTS);
     assert_false(logread_damaged(r));
     assert_int_equal(logread_damage_offset(r), -1);
-    assert_string_equal(logread_damage(r, line, sizeof line), "");
+    assert_string_equal(logread_damage(r, line), "");
     logread_close(r);
 
     uint8_t *bytes;
@@ -121,10 +121,10 @@ static void the_last_event_cut_at_every_byte(void **state)
     uint8_t *bytes;
     size_t n = read_all(&bytes);
     int64_t last = offsets[NUM_EVENTS - 1];
-    char line[LOGREAD_ERR_LEN], want[LOGREAD_ERR_LEN];
+    char line[ERR_LEN], want[ERR_LEN];
     for (int64_t cut = last; cut <= (int64_t)n; cut++) {
         write_cut(bytes, (size_t)cut);
-        int64_t events = read_through(cut_path, line, sizeof line);
+        int64_t events = read_through(cut_path, line);
         if (cut == last || cut == (int64_t)n) {   /* whole events only: a clean end */
             assert_int_equal(events, cut == last ? NUM_EVENTS - 1 : NUM_EVENTS);
             assert_string_equal(line, "");
@@ -166,9 +166,9 @@ static void bad_sync_and_absurd_lengths(void **state)
     };
     assert_int_equal(LOGREAD_MAX_DATA, 67108864);
     for (size_t i = 0; i < sizeof cases / sizeof cases[0]; i++) {
-        char line[LOGREAD_ERR_LEN], want[LOGREAD_ERR_LEN];
+        char line[ERR_LEN], want[ERR_LEN];
         corrupt(cases[i].event, cases[i].field, cases[i].value);
-        assert_int_equal(read_through(cut_path, line, sizeof line), cases[i].event);
+        assert_int_equal(read_through(cut_path, line), cases[i].event);
         snprintf(want, sizeof want, "%s: damaged at byte %lld after %d events: %s", cut_path,
                  (long long)offsets[cases[i].event], cases[i].event, cases[i].reason);
         assert_string_equal(line, want);
@@ -177,20 +177,20 @@ static void bad_sync_and_absurd_lengths(void **state)
 
 static void an_empty_file_is_a_clean_end(void **state)
 {
-    char line[LOGREAD_ERR_LEN];
+    char line[ERR_LEN];
     write_cut((const uint8_t *)"", 0);
-    assert_int_equal(read_through(cut_path, line, sizeof line), 0);
+    assert_int_equal(read_through(cut_path, line), 0);
     assert_string_equal(line, "");
 }
 
 static void open_refuses_a_missing_file_and_a_folder(void **state)
 {
-    char err[LOGREAD_ERR_LEN], want[LOGREAD_ERR_LEN];
+    char err[ERR_LEN], want[ERR_LEN];
     snprintf(want, sizeof want, "%s/none.lcm", dir);
-    assert_null(logread_open(want, err, sizeof err));
+    assert_null(logread_open(want, err));
     strcat(want, ": No such file or directory");
     assert_string_equal(err, want);
-    assert_null(logread_open(dir, err, sizeof err));
+    assert_null(logread_open(dir, err));
     snprintf(want, sizeof want, "%s: not a regular file", dir);
     assert_string_equal(err, want);
     logread_close(NULL);   /* allowed, like free(NULL) */

@@ -64,9 +64,9 @@ static stream_config_t config(const script_t *script)
 /* S on C, started at START_US, nothing sent yet */
 static void begin(stream_t *s, stream_config_t c, int64_t start_us)
 {
-    char err[256];
+    char err[ERR_LEN];
     memset(&sent, 0, sizeof sent);
-    assert_int_equal(stream_init(s, &c, err, sizeof err), 0);
+    assert_int_equal(stream_init(s, &c, err), 0);
     stream_start(s, start_us);
 }
 
@@ -195,23 +195,23 @@ static void a_probe_scan_goes_to_the_probe(void **state)
 static void refusals_name_the_cause(void **state)
 {
     stream_t s;
-    char err[256] = "";
+    char err[ERR_LEN] = "";
     static int64_t t[] = { 0, 10000 };
     static double v[] = { 0, 1 };
     static const script_t one_column = { 1, { "x" }, 2, t, v };
     stream_config_t c = config(&one_column);
-    assert_int_equal(stream_init(&s, &c, err, sizeof err), -1);
+    assert_int_equal(stream_init(&s, &c, err), -1);
     assert_string_equal(err, "columns must be 'time,a,b' (or time,psi,theta,phi,force,engage) for rig testrig "
                              "(found 1 columns, first 'x')");
     /* the joints in another order are not the rig's */
     static double v2[] = { 0, 0, 1, 1 };
     static const script_t swapped = { 2, { "b", "a" }, 2, t, v2 };
     c = config(&swapped);
-    assert_int_equal(stream_init(&s, &c, err, sizeof err), -1);
+    assert_int_equal(stream_init(&s, &c, err), -1);
     assert_non_null(strstr(err, "first 'b'"));
     c = config(&joint_script);
     c.rate_hz = 0;
-    assert_int_equal(stream_init(&s, &c, err, sizeof err), -1);
+    assert_int_equal(stream_init(&s, &c, err), -1);
     assert_string_equal(err, "teleop.rate_hz must be > 0 (is 0)");
 }
 

@@ -7,22 +7,47 @@
 
 PREFIX  ?= /usr/local
 BUILD   := build
-BIN     := $(BUILD)/bin
-GEN     := $(BUILD)/gen
 SAN     ?= 0
+# Each set of flags links its programs and tests in a folder of its own (SAN=1: build/san), so
+# `make SAN=1` never replaces the normal build's binaries; `make test` tests the one it built.
+VARIANT := $(if $(filter 1,$(SAN)),$(BUILD)/san,$(BUILD))
+BIN     := $(VARIANT)/bin
+TESTBIN := $(VARIANT)/tests
+GEN     := $(BUILD)/gen
 
-# A fresh machine has none of the libraries: install them before anything needs pkg-config.
-ifeq ($(filter clean help,$(MAKECMDGOALS)),)
-  DEPS_OK := $(shell pkg-config --exists lcm yaml-0.1 cmocka eigen3 opencv4 libsodium 2>/dev/null \
-                     && test -f /usr/include/cvode/cvode.h && test -x $(CURDIR)/build/venv/bin/python \
-                     && command -v lcm-gen >/dev/null && echo yes)
-  ifneq ($(DEPS_OK),yes)
-    $(info make: required packages missing, running scripts/install-deps.sh)
-    DEPS_RC := $(shell bash scripts/install-deps.sh >&2; echo $$?)
-    ifneq ($(DEPS_RC),0)
-      $(error scripts/install-deps.sh failed (exit $(DEPS_RC)))
+# The build has no side effects: what a goal needs and this machine lacks is named, with the
+# command that installs it. Only `make deps`, and `make test` / `make demo` (the README's two
+# commands, through deps) run scripts/install-deps.sh, and those two only when something is missing.
+BUILD_PKGS    := lcm yaml-0.1 cmocka eigen3 opencv4 libsodium
+BUILD_MISSING := $(shell for p in $(BUILD_PKGS); do pkg-config --exists $$p 2>/dev/null || echo $$p; done; \
+                   test -f /usr/include/cvode/cvode.h || echo cvode; command -v lcm-gen >/dev/null || echo lcm-gen)
+DEPS_GOALS    := test demo
+NO_DEPS_GOALS := deps clean
+ifneq ($(filter $(DEPS_GOALS),$(MAKECMDGOALS)),)
+  # what the tests and the demo run besides the build: the project's Python, the tools they call
+  RUN_MISSING := $(shell test -x $(CURDIR)/build/venv/bin/python || echo build/venv; \
+                   for c in ffmpeg tmux valgrind candump cyclictest javac qemu-system-x86_64 busybox cpio; do \
+                     command -v $$c >/dev/null || echo $$c; done)
+endif
+DEPS_MISSING := $(strip $(BUILD_MISSING) $(RUN_MISSING))
+DEPS_INSTALL := make deps (runs scripts/install-deps.sh: apt-get, with sudo when not root)
+DRY_RUN      := $(findstring n,$(firstword -$(MAKEFLAGS)))
+ifneq ($(DEPS_MISSING),)
+  ifneq ($(HILRIG_DEPS_RAN),)
+    $(error missing after scripts/install-deps.sh ran: $(DEPS_MISSING))
+  endif
+  ifneq ($(filter-out $(DEPS_GOALS) $(NO_DEPS_GOALS),$(or $(MAKECMDGOALS),all)),)
+    ifneq ($(BUILD_MISSING),)
+      $(error missing: $(BUILD_MISSING); install with: $(DEPS_INSTALL))
     endif
   endif
+  ifneq ($(filter $(DEPS_GOALS),$(MAKECMDGOALS)),)
+    $(info make: missing $(DEPS_MISSING); $(firstword $(filter $(DEPS_GOALS),$(MAKECMDGOALS))) \
+      installs them first: $(DEPS_INSTALL))
+  endif
+  # A goal that waits for deps is made by a new make: pkg-config's flags, read when this one
+  # parsed, are empty until the libraries are installed. Under -n it is printed, not run.
+  AFTER_DEPS = $(if $(DRY_RUN),,+)$(MAKE) --no-print-directory $@ HILRIG_DEPS_RAN=1
 endif
 
 CC      ?= cc
@@ -43,7 +68,7 @@ endif
 # with another make using other flags); the stamp relinks the programs when the flags change.
 FLAGS_HASH  := $(shell echo '$(CC) $(CFLAGS) $(CXXFLAGS) $(LDFLAGS)' | md5sum | cut -c1-8)
 OBJ         := $(BUILD)/obj/$(FLAGS_HASH)
-FLAGS_STAMP := $(BUILD)/flags.$(FLAGS_HASH)
+FLAGS_STAMP := $(VARIANT)/flags.$(FLAGS_HASH)
 
 LCMTYPES := $(wildcard lcmtypes/*.lcm)
 GEN_C    := $(patsubst lcmtypes/%.lcm,$(GEN)/c/rig_%.c,$(LCMTYPES))
@@ -58,15 +83,15 @@ PROGRAMS := $(BIN)/rig-plant $(BIN)/rig-controller $(BIN)/rig-teleop
 # a tool of several files: tools/NAME/ with C or C++ sources (tools/plot/ is Python)
 TOOL_DIRS := $(sort $(patsubst tools/%/,%,$(dir $(wildcard tools/*/*.c tools/*/*.cc))))
 TOOLS    := $(patsubst tools/%.c,$(BIN)/rig-%,$(wildcard tools/*.c)) $(patsubst %,$(BIN)/rig-%,$(TOOL_DIRS))
-TESTS    := $(patsubst tests/unit/%.c,$(BUILD)/tests/%,$(wildcard tests/unit/test_*.c))
+TESTS    := $(patsubst tests/unit/%.c,$(TESTBIN)/%,$(wildcard tests/unit/test_*.c))
 
-.PHONY: all test demo bench spy install clean
+.PHONY: all deps test demo bench spy install clean
 # keep objects made through the pattern rule (tools, tests): make would delete them as intermediate
 .PRECIOUS: $(OBJ)/%.o
 all: $(PROGRAMS) $(TOOLS) $(GEN)/python/.stamp $(GEN)/java/.stamp
 
 $(FLAGS_STAMP):
-	@mkdir -p $(BUILD) && rm -f $(BUILD)/flags.* && touch $@
+	@mkdir -p $(VARIANT) && rm -f $(VARIANT)/flags.* && touch $@
 
 # --- the LCM contract -------------------------------------------------------------------------
 $(GEN)/c/.stamp: $(LCMTYPES)
@@ -125,26 +150,32 @@ $(BIN)/rig-$(1): $(patsubst %.c,$(OBJ)/%.o,$(wildcard tools/$(1)/*.c)) $(patsubs
 	$$(CXX) $$(LDFLAGS) $$(filter %.o,$$^) $$(filter %.a,$$^) $(if $(wildcard tools/$(1)/*.cc),$$(OPENCV_LIBS)) $$(LDLIBS) -o $$@
 endef
 $(foreach t,$(TOOL_DIRS),$(eval $(call tool_dir,$(t))))
+# `make rig-NAME`: one program or tool, in this flag set's bin folder
+.PHONY: $(notdir $(PROGRAMS) $(TOOLS))
+$(notdir $(PROGRAMS) $(TOOLS)): %: $(BIN)/%
 
 # Unit tests link the process modules they test (everything but main.c) as well as lib/; they
 # name a process header by its folder (controller/modes.h).
 $(OBJ)/tests/%.o: CFLAGS += -I.
 APP_OBJ := $(patsubst %.c,$(OBJ)/%.o,$(filter-out %/main.c,$(wildcard plant/*.c controller/*.c teleop/*.c)))
 # the allocation counter wraps the allocator
-$(BUILD)/tests/test_noalloc: LDFLAGS += -Wl,--wrap=malloc,--wrap=calloc,--wrap=realloc
-$(BUILD)/tests/%: $(OBJ)/tests/unit/%.o $(APP_OBJ) $(LIBA) $(FLAGS_STAMP)
+$(TESTBIN)/test_noalloc: LDFLAGS += -Wl,--wrap=malloc,--wrap=calloc,--wrap=realloc
+$(TESTBIN)/%: $(OBJ)/tests/unit/%.o $(APP_OBJ) $(LIBA) $(FLAGS_STAMP)
 	@mkdir -p $(@D)
 	$(CC) $(LDFLAGS) $(filter %.o %.a,$^) $(shell pkg-config --libs cmocka) $(LDLIBS) -o $@
 
 # --- what users run ---------------------------------------------------------------------------
-test: all $(TESTS)
-	@bash tests/run.sh
+deps:
+	bash scripts/install-deps.sh
 
-demo: all
-	@RIG=$(RIG) bash scripts/demo.sh
+test: $(if $(DEPS_MISSING),deps,all $(TESTS))
+	$(or $(AFTER_DEPS),@HILRIG_BUILD=$(abspath $(VARIANT)) HILRIG_BIN=$(abspath $(BIN)) bash tests/run.sh)
+
+demo: $(if $(DEPS_MISSING),deps,all)
+	$(or $(AFTER_DEPS),@RIG=$(RIG) HILRIG_BIN=$(abspath $(BIN)) bash scripts/demo.sh)
 
 bench: all
-	@bash scripts/bench.sh
+	@HILRIG_BIN=$(abspath $(BIN)) bash scripts/bench.sh
 
 spy: all $(BUILD)/rig_types.jar
 	@bash scripts/spy.sh

@@ -18,7 +18,7 @@ set -u
 
 cd "$(dirname "$0")/.." || exit 1
 OUT=build/bench
-BIN=build/bin
+BIN=${HILRIG_BIN:-build/bin}   # make bench: the build being benched
 PORT=${BENCH_PORT:-7790}
 RIG_URL="udpm://239.255.76.67:$PORT?ttl=0"
 PP_URL="udpm://239.255.76.67:$((PORT + 1))?ttl=0"

@@ -11,6 +11,7 @@
 #     drawn over it (scripts/flexarm-video.sh). Writes build/demo/flexarm/.
 set -eu
 here=$(cd "$(dirname "$0")/.." && pwd)
+bin=${HILRIG_BIN:-$here/build/bin}   # make demo: the build it made (SAN=1: build/san/bin)
 out=$here/build/demo
 url=${DEMO_LCM_URL:-udpm://239.255.76.67:7670?ttl=0}
 mode=--lockstep kind=lockstep
@@ -28,7 +29,7 @@ case "${RIG:-probe-r1}" in
     bash "$here/scripts/launch.sh" probe --lockstep --out "$out/probe" --lcm-url "$url" --duration 8 \
          --set controller.start_enabled=true --set controller.law=probe --set teleop.script=scenarios/probe-scan.csv \
       || { echo "demo: the probe run failed; logs in $out/probe" >&2; exit 1; }
-    "$here/build/bin/rig-scansummary" --log "$out/probe/log.lcm" --states "$out/probe/states.lcm" --json "$out/probe/summary.json"
+    "$bin/rig-scansummary" --log "$out/probe/log.lcm" --states "$out/probe/states.lcm" --json "$out/probe/summary.json"
     plot probe "$out/probe"
     echo "demo: logs in $out/probe, summary $out/probe/summary.json, plots $out/probe/plots/"
     exit 0 ;;
@@ -46,7 +47,7 @@ run() {   # run NAME EXTRA-ARGS...: one launch into $out/NAME
     || { echo "demo: the $name run failed; logs in $out/$name" >&2; exit 1; }
   local states=()   # in lockstep the plant's own record of every state (lossless)
   [ -f "$out/$name/states.lcm" ] && states=(--states "$out/$name/states.lcm")
-  "$here/build/bin/rig-summary" --log "$out/$name/log.lcm" "${states[@]}" --label "$name" --json "$out/$name/summary.json"
+  "$bin/rig-summary" --log "$out/$name/log.lcm" "${states[@]}" --label "$name" --json "$out/$name/summary.json"
 }
 
 rm -rf "$out"; mkdir -p "$out"

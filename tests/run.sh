@@ -5,6 +5,10 @@
 set -u
 here=$(cd "$(dirname "$0")/.." && pwd)
 cd "$here"
+# the build under test (make test passes its own: build, or build/san for SAN=1); the scripts
+# and the integration tests run the binaries of HILRIG_BIN
+build=${HILRIG_BUILD:-$here/build}
+export HILRIG_BIN=${HILRIG_BIN:-$build/bin}
 passed=0 failed=0 skipped=0 failures=()
 
 count() {   # count NAME < TAP-ish output: tallies ok / not ok lines, echoes failures
@@ -26,11 +30,11 @@ if ! ip route get 239.255.76.67 >/dev/null 2>&1; then
 fi
 
 echo "unit tests"
-for t in build/tests/test_*; do
+for t in "$build"/tests/test_*; do
   [ -x "$t" ] || continue
   name=$(basename "$t")
   out=$(CMOCKA_MESSAGE_OUTPUT=TAP "$t" 2>&1); rc=$?
-  echo "$out" > "build/tests/$name.out"
+  echo "$out" > "$build/tests/$name.out"
   before=$failed
   count "$name" <<<"$out"
   # a crash before any result line (sanitizer report, abort) is a failure too
@@ -45,7 +49,7 @@ for t in tests/integration/*.sh; do
   name=$(basename "$t" .sh)
   start=$(date +%s)
   out=$(bash "$t" 2>&1); rc=$?
-  mkdir -p build/tests && echo "$out" > "build/tests/$name.out"
+  mkdir -p "$build/tests" && echo "$out" > "$build/tests/$name.out"
   before=$failed
   count "$name" <<<"$out"
   if [ $rc -ne 0 ] && [ $failed = $before ]; then

@@ -8,10 +8,11 @@
 #include <stdlib.h>
 #include <string.h>
 #include "core/bus.h"
+#include "core/limits.h"
 #include "rig_force_t.h"
 #include "core/tick.h"
 
-#define MAX_VALUES 8
+#define MAX_VALUES LIMIT_FORCES   /* the components a model takes */
 
 static int usage(FILE *out, int rc)
 {

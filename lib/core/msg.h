@@ -6,12 +6,13 @@
 #define HILRIG_MSG_H
 
 #include <stdint.h>
+#include "core/limits.h"
 #include "rig_command_t.h"
 #include "rig_joint_target_t.h"
 #include "rig_state_t.h"
 
-#define MSG_MAX_JOINTS  8
-#define MSG_MAX_SENSORS 16
+#define MSG_MAX_JOINTS  LIMIT_JOINTS
+#define MSG_MAX_SENSORS LIMIT_SENSORS
 #define MSG_NAME_LEN    16
 #define MSG_REASON_LEN  160     /* RIG_STATE.fault_reason, with its NUL */
 #define MSG_MAX_BYTES   2048

@@ -10,11 +10,12 @@
 #include "laws/cascade.h"
 #include "laws/comanip.h"
 #include "laws/probe_law.h"
+#include "core/limits.h"
 #include "core/msg.h"
 #include "rig/rig_config.h"
 #include "laws/stiffness.h"
 
-#define LAW_MAX_VALUES 8
+#define LAW_MAX_VALUES LIMIT_VALUES
 
 typedef enum { LAW_CASCADE, LAW_STIFFNESS, LAW_ALPHA, LAW_COMANIP_TWOLINK, LAW_COMANIP_PENDUCOBOT, LAW_PROBE } law_kind_t;
 

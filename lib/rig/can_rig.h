@@ -41,6 +41,8 @@
 
 #define CAN_RIG_MAX_JOINTS MODEL_MAX_U
 #define CAN_RIG_MAX_GAUGES 8            /* two TPDOs of four int16 */
+static_assert(CAN_RIG_MAX_GAUGES <= MODEL_MAX_SENSORS, "the drives' gauges are the model's sensors");
+static_assert(CAN_RIG_MAX_JOINTS <= MSG_MAX_JOINTS, "the CAN rig's joints must fit RIG_STATE");
 /* The drives' target and actual ranges (0x6071/0x6077 per mille, 0x60FF/0x606C counts/s): the
  * conversions clamp to them, the dictionaries refuse values beyond them. */
 #define CAN_RIG_MAX_PERMILLE 32000

@@ -14,12 +14,18 @@
 #include <stdint.h>
 #include <stdio.h>
 #include "core/config.h"
+#include "core/limits.h"
+#include "core/msg.h"
 
 #define MODEL_MAX_X 64       /* states */
-#define MODEL_MAX_Q 8        /* joints reported in RIG_STATE */
-#define MODEL_MAX_U 8        /* actuator inputs */
-#define MODEL_MAX_F 8        /* external force components */
-#define MODEL_MAX_SENSORS 16 /* strain gauges, force sensors */
+#define MODEL_MAX_Q LIMIT_JOINTS        /* joints reported in RIG_STATE */
+#define MODEL_MAX_U LIMIT_JOINTS        /* actuator inputs */
+#define MODEL_MAX_F LIMIT_FORCES        /* external force components */
+#define MODEL_MAX_SENSORS LIMIT_SENSORS /* strain gauges, force sensors */
+/* the plant copies a model's output into RIG_STATE, the controller a command into its inputs */
+static_assert(MODEL_MAX_Q <= MSG_MAX_JOINTS, "a model's joints must fit RIG_STATE");
+static_assert(MODEL_MAX_U <= MSG_MAX_JOINTS, "a model's actuator inputs must fit RIG_COMMAND");
+static_assert(MODEL_MAX_SENSORS <= MSG_MAX_SENSORS, "a model's sensors must fit RIG_STATE");
 
 typedef struct {
     double position[MODEL_MAX_Q], velocity[MODEL_MAX_Q];

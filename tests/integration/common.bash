@@ -1,7 +1,7 @@
 # Shared by the integration scripts: TAP-style checks and a private LCM bus per test.
 # shellcheck shell=bash
 here=$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)
-bin=$here/build/bin
+bin=${HILRIG_BIN:-$here/build/bin}   # make test: the build being tested (tests/run.sh)
 fails=0
 ok()    { echo "ok - $*"; }
 notok() { echo "not ok - $*"; fails=$((fails + 1)); }

@@ -63,6 +63,7 @@ extern "C" {
 
 #define FLEXARM_MAX_MODES  8                      /* nu */
 #define FLEXARM_MAX_GAUGES 8
+static_assert(FLEXARM_MAX_GAUGES <= MODEL_MAX_SENSORS, "the flexarm's gauges are the model's sensors");
 #define FLEXARM_MAX_N      (FLEXARM_MAX_MODES + 1) /* generalised coordinates */
 #define FLEXARM_MAX_NX     (2 * FLEXARM_MAX_N)
 #define FLEXARM_GRAVITY    9.81                   /* m/s^2, the thesis's value (ROBOFLEX) */

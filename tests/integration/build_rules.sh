@@ -52,14 +52,21 @@ else
 fi
 
 # --- SAN=1 builds into build/san/bin, build/bin keeps the normal build ------------------------
-prog=rig-operator
-mk -s "$prog" > "$w/normal.out" 2>&1 || notok "make $prog: $(tail -1 "$w/normal.out")"
-before=$(md5sum < "$here/build/bin/$prog")
-mk -s -j2 SAN=1 "$prog" > "$w/san.out" 2>&1; rc=$?
+# in a small copy of the tree (the Makefile, the types, lib/core, one tool): the Makefile's rules
+# in full, but an ASan build of a handful of files, not of the whole library
+m=$w/mini prog=rig-operator
+mkdir -p "$m/lib" "$m/tools"
+cp -r "$here/Makefile" "$here/lcmtypes" "$m/" && cp -r "$here/lib/core" "$m/lib/" && cp "$here/tools/operator.c" "$m/tools/"
+mini() { env -u MAKEFLAGS -u MFLAGS -u MAKELEVEL make -C "$m" --no-print-directory -s "$@"; }
+mini -j2 "$prog" > "$w/normal.out" 2>&1 || notok "make $prog: $(tail -1 "$w/normal.out")"
+before=$(md5sum < "$m/build/bin/$prog")
+mini -j2 SAN=1 "$prog" > "$w/san.out" 2>&1; rc=$?
 check "make SAN=1 $prog builds (exit $rc)" test $rc = 0
-check "build/bin/$prog is unchanged by make SAN=1" test "$(md5sum < "$here/build/bin/$prog")" = "$before"
-check "build/bin/$prog is not ASan-linked" sh -c "! nm '$here/build/bin/$prog' | grep -q __asan_init"
-check "build/san/bin/$prog is ASan-linked" sh -c "nm '$here/build/san/bin/$prog' | grep -q __asan_init"
+check "build/bin/$prog is unchanged by make SAN=1" test "$(md5sum < "$m/build/bin/$prog")" = "$before"
+check "build/bin/$prog is not ASan-linked" sh -c "! nm '$m/build/bin/$prog' | grep -q __asan_init"
+check "build/san/bin/$prog is ASan-linked" sh -c "nm '$m/build/san/bin/$prog' 2>/dev/null | grep -q __asan_init"
+mini "$prog" > "$w/again.out" 2>&1
+check "and make $prog afterwards has nothing to relink" test "$(md5sum < "$m/build/bin/$prog")" = "$before"
 mk -n SAN=1 test > "$w/santest.out" 2>&1
 check "make SAN=1 test runs the tests on build/san" \
   grep -q "HILRIG_BUILD=$here/build/san HILRIG_BIN=$here/build/san/bin bash tests/run.sh" "$w/santest.out"
@@ -71,7 +78,7 @@ check "scripts/launch.sh runs HILRIG_BIN's binaries" grep -q '^bin=${HILRIG_BIN:
 # --- the tree cites nothing outside itself ---------------------------------------------------
 # the project's source documents are summarised in docs/ (docs/sources.md); no file points
 # at the material it was built from, outside the repository
-outside='\.\./'shared'|(^|[^a-z_])'shared/'(reference|seeds|design)|(^|[^[:alnum:]_.-])/'work/'
+outside='\.\./shared|(^|[^a-z_])shared/(reference|seeds|design)|(^|[^[:alnum:]_.-])/work/'
 git -C "$here" grep --untracked -nE "$outside" -- . ':!tests/integration/build_rules.sh' > "$w/outside.out"
 sed 's/^/# /' "$w/outside.out" | head -20
 check "no file cites a path outside the repository ($(wc -l < "$w/outside.out") found)" test ! -s "$w/outside.out"

@@ -1,5 +1,5 @@
 # Two-axis rehabilitation exoskeleton (seed 000_5bad0bc21c36caa1, Centrale-Supelec PSI 2010;
-# digest ../shared/reference/exo2.md). SI units. Values marked [assumption] are not in the seed.
+# docs/sources.md, exo2). SI units. Values marked [assumption] are not in the seed.
 # Sign conventions (lib/sim/models/exo2.h): q = (gamma, delta); the seed's equations put gravity
 # along +z of R0 (the arm hangs at q = 0); F = (X_F, Z_F) is the patient force at the tip B.
 rig:

@@ -1,5 +1,5 @@
 # Single flexible link: hub motor, Euler-Bernoulli beam, payload at the tip (Saad 2003, thesis
-# Polytechnique Montreal; digest ../shared/reference/flexarm.md; model lib/sim/models/flexarm.h).
+# Polytechnique Montreal; docs/sources.md, flexarm; model lib/sim/models/flexarm.h).
 # SI units. Values are TAB 7.1 ("Parametres pour le controle", chapters 7-8) unless marked
 # [assumption] (not in the thesis). Only the model: section; the rest of the rig file is
 # written elsewhere.

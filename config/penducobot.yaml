@@ -1,5 +1,5 @@
 # Penducobot: actuated arm carrying a passive pendulum, Jlassi (2013) Part II §3.1, Part III
-# §3.2-3.3 (seed 001; digest ../shared/reference/comanipulation.md §3.1). SI units.
+# §3.2-3.3 (seed 001; docs/sources.md, comanipulation §3.1). SI units.
 # Coordinates: theta (arm, from the horizontal), alpha = theta + phi + 3 pi/2 (rod, absolute).
 # Values marked [assumption] are not in the thesis.
 rig:

@@ -1,4 +1,4 @@
-# Tele-echography probe holder, axis 1 (seed DS03; digest ../shared/reference/probe.md).
+# Tele-echography probe holder, axis 1 (seed DS03; docs/sources.md, probe).
 # SI units. Values marked [assumption] are not in the seed; [derived] ones are computed in
 # docs/tuning.md from the seed's model.
 rig:

@@ -1,4 +1,4 @@
-# Tele-echography probe holder (seed DS03; digest ../shared/reference/probe.md): rotary axes
+# Tele-echography probe holder (seed DS03; docs/sources.md, probe): rotary axes
 # R1, R2, R3 of the spherical wrist and the translation T pressing the probe on the skin.
 # SI units, angles in rad. [assumption] marks what the seed does not give.
 rig:

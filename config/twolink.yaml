@@ -1,5 +1,5 @@
 # Two-link ("two-arm") planar co-manipulation robot, Jlassi (2013) Part II §3.2, Part III §4.3
-# and §5.5 (seed 001; digest ../shared/reference/comanipulation.md §3.2). SI units.
+# and §5.5 (seed 001; docs/sources.md, comanipulation §3.2). SI units.
 # Coordinates: absolute link angles q1, q2 from the horizontal; the human force acts at P.
 # Values marked [assumption] are not in the thesis.
 rig:

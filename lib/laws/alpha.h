@@ -1,5 +1,5 @@
 /* alpha.h - the alpha-output law for the flexible arm (Saad 2003 §7.5, §8.4; digest
- * shared/reference/flexarm.md §4-§5, model lib/sim/models/flexarm.h).
+ * docs/sources.md, flexarm §4-§5, model lib/sim/models/flexarm.h).
  *
  * Output: the hub angle plus a fraction alpha of the tip deflection seen from the hub,
  *   q_alpha = theta + alpha v(L) / L,       y_alpha = dq_alpha/dt = theta_dot + (alpha/L) v_dot(L)

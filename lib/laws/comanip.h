@@ -1,5 +1,5 @@
 /* comanip.h - the co-manipulation laws of Jlassi (2013) driven by the RTTG (rttg.h)
- * (digest: shared/reference/comanipulation.md §2, §4.1-4.4).
+ * (docs/sources.md, comanipulation §2, §4.1-4.4).
  *
  * Two-link robot (twolink.h), after OTBIC's inner loop (III.4.2.5) in joint space:
  *   RTTG (planar, on the tip force F in the base frame) -> X_d, X_d', X_d''

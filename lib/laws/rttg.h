@@ -1,6 +1,6 @@
 /* rttg.h - the event-controlled real-time trajectory generator (RTTG / OTG) of Jlassi (2013),
  * Part III ch.2, with the penducobot's signed-threshold variant (III.3.2.2) and the hysteresis
- * of III.4.3.1 (digest: shared/reference/comanipulation.md §2).
+ * of III.4.3.1 (docs/sources.md, comanipulation §2).
  *
  * Two discrete states, four phases in a fixed cycle (Fig. 2.3, 2.4):
  *   Sigma_imm:  phi_stop (V = 0)  --h_r-->  Sigma_mouv: phi_rise (eps_rise) -> phi_cruise (V0)

@@ -1,5 +1,5 @@
 /* stiffness.h - computed torque with a designed stiffness, for the exoskeleton (seed exo2,
- * ../shared/reference/exo2.md, Q5-Q9):
+ * docs/sources.md, exo2, Q5-Q9):
  *   inner  C_a = B(q, qd) qd + C(q) + A(q) U            (the patient force is not compensated:
  *                                                           it is what the stiffness answers)
  *   outer  U = U0 + qdd_ref + Kp (q_ref - q) + Kv (qd_ref - qd)

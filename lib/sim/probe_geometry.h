@@ -1,5 +1,5 @@
 /* probe_geometry.h - the tele-echography probe holder's spherical wrist (seed DS03, digest
- * ../shared/reference/probe.md): axis 2 tilted by alpha from axis 1, axis 3 by alpha from axis 2,
+ * docs/sources.md, probe): axis 2 tilted by alpha from axis 1, axis 3 by alpha from axis 2,
  *   R_S = Rz(theta1) Rx(alpha) Rz(theta2) Rx(alpha) Rz(theta3),
  * and the probe orientation as ZXZ Euler angles, R_S = Rz(psi) Rx(theta) Rz(phi). Angles in rad. */
 #ifndef HILRIG_PROBE_GEOMETRY_H

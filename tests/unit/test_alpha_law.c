@@ -1,4 +1,4 @@
-/* controller/alpha: the alpha-output law on the flexible arm (digest shared/reference/flexarm.md
+/* controller/alpha: the alpha-output law on the flexible arm (docs/sources.md, flexarm
  * §5.1, target 14b), against references built here:
  *   - the plant discretised exactly (zero-order hold: expm of the augmented [[A, b], [0, 0]] T,
  *     by scaling and squaring written here) and the law's difference equation derived here in a

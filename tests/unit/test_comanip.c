@@ -1,4 +1,4 @@
-/* controller/comanip against Jlassi (2013) (seed 001, digest shared/reference/comanipulation.md
+/* controller/comanip against Jlassi (2013) (seed 001, docs/sources.md, comanipulation
  * §4.1-4.4 and §9 targets 6, 9, 10, 15): the two-link joint-space law and the penducobot's
  * inversion + state feedback, each closed with its plant model (lib/models) integrated by a
  * fixed-step RK4 at 0.1 ms (and CVODE, lib/sim/sim.h, as a cross-check) and driven at 1 kHz by the

@@ -1,4 +1,4 @@
-/* lib/sim/models/exo2 against the seed (000_5bad0bc21c36caa1, digest shared/reference/exo2.md):
+/* lib/sim/models/exo2 against the seed (000_5bad0bc21c36caa1, docs/sources.md, exo2):
  * its printed C1, C2 written out literally below, its linearised numbers, and first-principles
  * energy. Run from the repository root (it loads config/exo2.yaml). */
 #include <stdarg.h>

@@ -1,7 +1,7 @@
 /* lib/sim/models/flexarm against independent references: the pinned-beam characteristic equation
  * (4.13)/(B.47) solved here by root bracketing, the exact static deflection (5.43), the
  * thesis's spline matrices (App. D.3) and tables (TAB 5.2), the digest's re-derived alpha values
- * (shared/reference/flexarm.md §9, targets 1-3, 5-10, 12, 15), energy conservation under an RK4
+ * (docs/sources.md, flexarm §9, targets 1-3, 5-10, 12, 15), energy conservation under an RK4
  * written here, and the skew-symmetry of dM/dt - 2C. Run from the repository root (make test
  * does): the shipped config/flexarm.yaml is read. Lines starting "# target" report the numbers. */
 #include <stdarg.h>

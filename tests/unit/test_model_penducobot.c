@@ -1,4 +1,4 @@
-/* lib/sim/models/penducobot against Jlassi (2013) (seed 001, digest shared/reference/comanipulation.md
+/* lib/sim/models/penducobot against Jlassi (2013) (seed 001, docs/sources.md, comanipulation
  * §3.1 and §9 targets 7 and 8): the thesis' Part II equations of motion (II.3.1.98-99) written
  * out literally below, its linearisation entries and controllability determinant (III.3.2.9),
  * first-principles energy, and CVODE. Eigenvalues come from the model's own Jacobian.

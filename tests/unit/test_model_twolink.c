@@ -1,4 +1,4 @@
-/* lib/sim/models/twolink against Jlassi (2013) (seed 001, digest shared/reference/comanipulation.md
+/* lib/sim/models/twolink against Jlassi (2013) (seed 001, docs/sources.md, comanipulation
  * §3.2 and §9 target 11): the thesis' scalar equations of motion (II.3.2.146-147) written out
  * literally below, its LFR (§4.5) closed by hand, its printed determinant, first-principles
  * energy, and CVODE. Run from the repository root (it loads config/twolink.yaml). */

@@ -1,5 +1,5 @@
 /* controller/rttg against Jlassi (2013) Part III ch.2 (seed 001, digest
- * shared/reference/comanipulation.md §2 and §9 targets 1-6, 15). References are independent of
+ * docs/sources.md, comanipulation §2 and §9 targets 1-6, 15). References are independent of
  * the module: the quintic's derivatives by central differences and its peaks by grid search,
  * the event times from the force laws solved by hand (asin) or by bisection on the continuous
  * first-order filter's closed-form response, path lengths from the phase durations.

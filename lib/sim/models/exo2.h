@@ -1,5 +1,5 @@
 /* exo2.h - two-axis rehabilitation exoskeleton in a vertical plane (seed 000_5bad0bc21c36caa1,
- * Centrale-Supelec PSI 2010; digest shared/reference/exo2.md).
+ * Centrale-Supelec PSI 2010; docs/sources.md, exo2).
  *
  * Arm (body 1) angle gamma about y at O, forearm (body 2) angle delta about y at A; patient
  * force F = (X_F, Z_F) at the forearm tip B, components in R0. The seed's matrix form (Q1):

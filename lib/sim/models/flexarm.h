@@ -1,5 +1,5 @@
 /* flexarm.h - a single flexible link: hub motor, Euler-Bernoulli beam, offset payload, in the
- * horizontal or vertical plane (Saad 2003; digest shared/reference/flexarm.md, equations by
+ * horizontal or vertical plane (Saad 2003; docs/sources.md, flexarm, equations by
  * the thesis's numbers).
  *
  * Hub angle theta (= q_r; theta = 0 hangs straight down in the vertical plane, i0 along

@@ -1,5 +1,5 @@
 /* penducobot.h - the underactuated "penducobot" of Jlassi (2013), Part II §3.1 and Part III
- * §3.2, in a vertical plane (digest: shared/reference/comanipulation.md §3.1).
+ * §3.2, in a vertical plane (docs/sources.md, comanipulation §3.1).
  *
  * An arm (homogeneous bar, mass m, length L) turns about the motor axis O; the human pushes at
  * its free end P (OP = L u_theta), where the force sensor sits. At A (OA = l u_theta) a passive

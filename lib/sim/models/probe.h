@@ -1,4 +1,4 @@
-/* probe.h - the tele-echography probe holder (seed DS03, ../shared/reference/probe.md):
+/* probe.h - the tele-echography probe holder (seed DS03, docs/sources.md, probe):
  * rotary axes R1, R2, R3 of the spherical wrist and the translation T along the probe axis,
  * each a DC motor driven in voltage (lib/sim/models/dcaxis.h), with
  *  - stiff end stops on R1 and R2 (spring-damper at the joint, switched on and off at the exact

@@ -1,6 +1,6 @@
 /* twolink.h - the fully actuated two-link ("two-arm") planar robot of Jlassi (2013), Part II
  * §3.2 and Part III §4.3/§5.3, in a vertical plane, with a point payload at the end effector P
- * where the human pushes (digest: shared/reference/comanipulation.md §3.2).
+ * where the human pushes (docs/sources.md, comanipulation §3.2).
  *
  * Coordinates are the thesis' ABSOLUTE link angles from the horizontal x axis (II.3.2.140):
  *   q = (q1, q2) = (theta1, theta1 + theta2); gravity is -g y.

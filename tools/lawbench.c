@@ -38,7 +38,10 @@ int main(int argc, char **argv)
     cli_parse(&cli, &spec, argc, argv, &cfg);
     const char *t = cli_extra(&cli, "--ticks");
     int ticks = t ? atoi(t) : 10000;
-    if (ticks < 1 || ticks > 10000000) { fprintf(stderr, "rig-lawbench: --ticks %s: expected 1 .. 1e7\n", t); return 2; }
+    if (ticks < 1 || ticks > 10000000) {
+        fprintf(stderr, "rig-lawbench: --ticks %s: expected 1 .. 1e7\n", t);
+        return 2;
+    }
     char err[CONFIG_ERROR_LEN];
     if (law_init(&law, &cfg, cfg.controller.law, cli.config_path, cli.sets, (size_t)cli.num_sets, err)) {
         fprintf(stderr, "rig-lawbench: %s\n", err);
@@ -60,7 +63,10 @@ int main(int argc, char **argv)
         law_step(&law, cfg.period_us, &s, q_ref, qd_ref, qd_ref, u);
         ns[k] = now_ns() - t0;
         if (m->saturate) m->saturate(m, u, u);
-        if (sim_advance(sim, (k + 1) * cfg.period_us * 1e-6, u, f, err, sizeof err)) { fprintf(stderr, "rig-lawbench: %s\n", err); return 1; }
+        if (sim_advance(sim, (k + 1) * cfg.period_us * 1e-6, u, f, err, sizeof err)) {
+            fprintf(stderr, "rig-lawbench: %s\n", err);
+            return 1;
+        }
         measure_state(&s, m, sim_state(sim), u, f);
     }
     qsort(ns, (size_t)ticks, sizeof ns[0], by_value);

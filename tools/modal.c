@@ -69,8 +69,9 @@ int main(int argc, char **argv)
 {
     static rig_config_t cfg;
     cli_t cli;
-    const cli_spec_t spec = { "rig-modal", "Prints the linearised model, its modes and the model's own analysis as JSON.",
-                              NULL, NULL };
+    const cli_spec_t spec = { "rig-modal",
+                              "Prints the linearised model, its modes and the model's own analysis as JSON.", NULL,
+                              NULL };
     cli_parse(&cli, &spec, argc, argv, &cfg);
     const model_t *m = &cfg.model.model;
     int nx = m->nx, nu = m->nu, nf = m->nf;

@@ -48,7 +48,13 @@ static void on_state(const lcm_recv_buf_t *rbuf, const char *channel, void *user
 }
 
 static uint64_t rng = 0x2545f4914f6cdd1dull;
-static uint64_t next_random(void) { rng ^= rng >> 12; rng ^= rng << 25; rng ^= rng >> 27; return rng * 2685821657736338717ull; }
+static uint64_t next_random(void)
+{
+    rng ^= rng >> 12;
+    rng ^= rng << 25;
+    rng ^= rng >> 27;
+    return rng * 2685821657736338717ull;
+}
 
 int main(int argc, char **argv)
 {
@@ -64,16 +70,23 @@ int main(int argc, char **argv)
         case 'n': count = atol(optarg); break;
         case 'r': rate = atof(optarg); break;
         case 'q': quiet_ms = atof(optarg); break;
-        default: fprintf(stderr, "usage: rig-probeforge --lcm-url URL [--prefix P] [--count N] [--rate HZ] [--quiet-ms MS]\n"); return 2;
+        default:
+            fprintf(stderr,
+                    "usage: rig-probeforge --lcm-url URL [--prefix P] [--count N] [--rate HZ] [--quiet-ms MS]\n");
+            return 2;
         }
     }
-    if (count < 1 || !(rate > 0)) { fprintf(stderr, "rig-probeforge: --count and --rate must be positive\n"); return 2; }
+    if (count < 1 || !(rate > 0)) {
+        fprintf(stderr, "rig-probeforge: --count and --rate must be positive\n");
+        return 2;
+    }
     char err[256], ch_target[BUS_CHANNEL_LEN], ch_state[BUS_CHANNEL_LEN];
     lcm_t *lcm = bus_open(bus_url(url), err, sizeof err);
     if (!lcm) { fprintf(stderr, "rig-probeforge: %s\n", err); return 1; }
     int attacking = 0;
     lcm_subscribe(lcm, bus_channel(ch_target, prefix, "RIG_PROBE_TARGET"), on_target, &attacking);
-    lcm_subscription_set_queue_capacity(lcm_subscribe(lcm, bus_channel(ch_state, prefix, "RIG_STATE"), on_state, NULL), 1);
+    lcm_subscription_set_queue_capacity(lcm_subscribe(lcm, bus_channel(ch_state, prefix, "RIG_STATE"), on_state, NULL),
+                                        1);
 
     /* wait for the genuine stream, then for its end */
     while (!num_captured || tick_monotonic_us() - last_heard_us < (int64_t)(quiet_ms * 1e3) || state_utime < 0)

@@ -78,7 +78,8 @@ static int open_end(end_t *e, const char *url, bool receive, char *err, int errl
     char *colon = strrchr(host, ':');
     if (!colon || !colon[1]) { snprintf(err, errlen, "%s: a UDP end is udp://HOST:PORT", url); return -1; }
     *colon = 0;
-    struct addrinfo hints = { .ai_family = AF_UNSPEC, .ai_socktype = SOCK_DGRAM, .ai_flags = receive ? AI_PASSIVE : 0 }, *ai;
+    struct addrinfo *ai,
+                    hints = { .ai_family = AF_UNSPEC, .ai_socktype = SOCK_DGRAM, .ai_flags = receive ? AI_PASSIVE : 0 };
     int rc = getaddrinfo(host[0] ? host : NULL, colon + 1, &hints, &ai);
     if (rc) { snprintf(err, errlen, "%s: %s", url, gai_strerror(rc)); return -1; }
     e->fd = socket(ai->ai_family, SOCK_DGRAM | SOCK_CLOEXEC, 0);
@@ -127,8 +128,12 @@ int main(int argc, char **argv)
     double duration = 0;
     for (int i = 1; i < argc; i++) {
         const char *a = argv[i], *v = i + 1 < argc ? argv[i + 1] : NULL;
-        if (!strcmp(a, "--help")) { printf("usage: rig-relay --from URL --from-channel CH --to URL --to-channel CH (URL: LCM, or udp://HOST:PORT) "
-                                            "[--delay-ms D] [--jitter-ms J] [--loss P] [--cut-from S --cut-to S] [--seed N] [--duration S]\n"); return 0; }
+        if (!strcmp(a, "--help")) {
+            printf(
+                "usage: rig-relay --from URL --from-channel CH --to URL --to-channel CH (URL: LCM, or udp://HOST:PORT) "
+                "[--delay-ms D] [--jitter-ms J] [--loss P] [--cut-from S --cut-to S] [--seed N] [--duration S]\n");
+            return 0;
+        }
         if (!v) { fprintf(stderr, "rig-relay: %s needs a value\n", a); return 2; }
         if (!strcmp(a, "--from")) from = v;
         else if (!strcmp(a, "--to")) to = v;
@@ -144,9 +149,10 @@ int main(int argc, char **argv)
         else { fprintf(stderr, "rig-relay: unknown option %s\n", a); return 2; }
         i++;
     }
-    if (!from || !to || !from_ch || !to_ch || loss < 0 || loss > 1 || delay_us < 0 || jitter_us < 0 || jitter_us > delay_us ||
-        strlen(from_ch) > 255 || strlen(to_ch) > 255) {
-        fprintf(stderr, "rig-relay: need --from, --to, --from-channel, --to-channel (up to 255 characters); 0 <= loss <= 1; 0 <= jitter <= delay\n");
+    if (!from || !to || !from_ch || !to_ch || loss < 0 || loss > 1 || delay_us < 0 || jitter_us < 0 ||
+        jitter_us > delay_us || strlen(from_ch) > 255 || strlen(to_ch) > 255) {
+        fprintf(stderr, "rig-relay: need --from, --to, --from-channel, --to-channel (up to 255 characters); "
+                        "0 <= loss <= 1; 0 <= jitter <= delay\n");
         return 2;
     }
     char err[512];

@@ -55,7 +55,10 @@ static long run_cvode(bench_t *b, double rtol, double atol, double *x)
     double u[MODEL_MAX_U], f[MODEL_MAX_F];
     for (int k = 0; k < b->ticks; k++) {
         inputs(b, m, k, u, f);
-        if (sim_advance(sim, (k + 1) * b->period_s, u, f, err, sizeof err)) { fprintf(stderr, "rig-simbench: %s\n", err); exit(1); }
+        if (sim_advance(sim, (k + 1) * b->period_s, u, f, err, sizeof err)) {
+            fprintf(stderr, "rig-simbench: %s\n", err);
+            exit(1);
+        }
         memcpy(x + (size_t)k * (size_t)b->nx, sim_state(sim), sizeof(double) * (size_t)b->nx);
     }
     long rhs = sim_rhs_evals(sim);
@@ -143,7 +146,10 @@ int main(int argc, char **argv)
     cli_parse(&cli, &spec, argc, argv, &cfg);
     const char *d = cli_extra(&cli, "--duration");
     double duration = d ? atof(d) : 2.0;
-    if (!(duration > 0 && duration < 1000)) { fprintf(stderr, "rig-simbench: --duration %s: expected (0, 1000) s\n", d); return 2; }
+    if (!(duration > 0 && duration < 1000)) {
+        fprintf(stderr, "rig-simbench: --duration %s: expected (0, 1000) s\n", d);
+        return 2;
+    }
 
     bench_t b = { .cfg = &cfg, .cli = &cli, .period_s = cfg.period_us * 1e-6 };
     b.ticks = (int)llround(duration / b.period_s);

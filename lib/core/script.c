@@ -28,7 +28,10 @@ int script_load(script_t *s, const char *path, char *err, int errlen)
         snprintf(copy, sizeof copy, "%s", line);
         if (s->num_columns == 0) {   /* header */
             char *tok = strtok(line, ",");
-            if (!tok || strcmp(tok, "time") != 0) { rc = fail(err, errlen, path, lineno, "header must start with 'time'", copy); break; }
+            if (!tok || strcmp(tok, "time") != 0) {
+                rc = fail(err, errlen, path, lineno, "header must start with 'time'", copy);
+                break;
+            }
             while ((tok = strtok(NULL, ",")) && rc == 0) {
                 tok += strspn(tok, " \t");                           /* "time, R1" names R1 */
                 tok[strcspn(tok, " \t")] = '\0';
@@ -60,11 +63,18 @@ int script_load(script_t *s, const char *path, char *err, int errlen)
             else if (*p == '\0') { n++; break; }
             else { n = -1; break; }
         }
-        if (n != s->num_columns + 1 || *p != '\0') { rc = fail(err, errlen, path, lineno, "expected time and one finite number per joint", copy); break; }
+        if (n != s->num_columns + 1 || *p != '\0') {
+            rc = fail(err, errlen, path, lineno, "expected time and one finite number per joint", copy);
+            break;
+        }
         int64_t t_us = llround(fields[0] * 1e6);
-        if (t_us < 0 || (s->num_rows && t_us < s->time_us[s->num_rows - 1])) { rc = fail(err, errlen, path, lineno, "time goes backwards or is negative", copy); break; }
+        if (t_us < 0 || (s->num_rows && t_us < s->time_us[s->num_rows - 1])) {
+            rc = fail(err, errlen, path, lineno, "time goes backwards or is negative", copy);
+            break;
+        }
         s->time_us[s->num_rows] = t_us;
-        memcpy(&s->value[(size_t)s->num_rows * (size_t)s->num_columns], &fields[1], sizeof(double) * (size_t)s->num_columns);
+        memcpy(&s->value[(size_t)s->num_rows * (size_t)s->num_columns], &fields[1],
+               sizeof(double) * (size_t)s->num_columns);
         s->num_rows++;
     }
     free(line);

@@ -86,8 +86,10 @@ int can_rig_load(can_rig_t *c, const rig_model_t *rm, const char *path, const ch
         can_rig_joint_t *jt = &c->joint[j];
         snprintf(jt->name, sizeof jt->name, "%s", m->joint_name[j]);
         if (!strcmp(jt->mode_name, "cst")) jt->mode = CO_402_MODE_CST, jt->command_mode = RIG_COMMAND_T_MODE_TORQUE;
-        else if (!strcmp(jt->mode_name, "csv")) jt->mode = CO_402_MODE_CSV, jt->command_mode = RIG_COMMAND_T_MODE_VELOCITY;
-        else if (!strcmp(jt->mode_name, "csp")) jt->mode = CO_402_MODE_CSP, jt->command_mode = RIG_COMMAND_T_MODE_POSITION;
+        else if (!strcmp(jt->mode_name, "csv"))
+            jt->mode = CO_402_MODE_CSV, jt->command_mode = RIG_COMMAND_T_MODE_VELOCITY;
+        else if (!strcmp(jt->mode_name, "csp"))
+            jt->mode = CO_402_MODE_CSP, jt->command_mode = RIG_COMMAND_T_MODE_POSITION;
         else {
             snprintf(err, CONFIG_ERROR_LEN, "%s: can.joint.%s.mode = %s: expected cst, csv or csp", path, jt->name,
                      jt->mode_name);

@@ -53,7 +53,8 @@ void cli_parse(cli_t *cli, const cli_spec_t *spec, int argc, char **argv, rig_co
         const char *eq = strncmp(a, "--", 2) == 0 ? strchr(a, '=') : NULL;
         snprintf(name, sizeof name, "%.*s", eq ? (int)(eq - a) : (int)strlen(a), a);
         if (eq) inline_value = eq + 1;
-#define VALUE() (inline_value ? inline_value : (i + 1 < argc ? argv[++i] : (bad_usage(spec, "missing value for", name), "")))
+#define VALUE() \
+    (inline_value ? inline_value : (i + 1 < argc ? argv[++i] : (bad_usage(spec, "missing value for", name), "")))
         if (!strcmp(name, "--help") || !strcmp(name, "-h")) { usage(stdout, spec); exit(0); }
         else if (!strcmp(name, "--config")) cli->config_path = VALUE();
         else if (!strcmp(name, "--set")) {

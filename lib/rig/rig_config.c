@@ -10,7 +10,8 @@
 #define NUM(key, member, lo, hi, dflt) { key, CONFIG_DOUBLE, OFF(member), 0, lo, hi, dflt }
 #define INT(key, member, lo, hi, dflt) { key, CONFIG_INT, OFF(member), 0, lo, hi, dflt }
 #define BOOL(key, member, dflt)        { key, CONFIG_BOOL, OFF(member), 0, 0, 0, dflt }
-#define STR(key, member, dflt)         { key, CONFIG_STRING, OFF(member), sizeof(((rig_config_t *)0)->member), 0, 0, dflt }
+#define STR(key, member, dflt) \
+    { key, CONFIG_STRING, OFF(member), sizeof(((rig_config_t *)0)->member), 0, 0, dflt }
 #define POS DBL_MIN       /* strictly positive */
 #define BIG 1e12
 

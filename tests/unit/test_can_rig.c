@@ -116,7 +116,8 @@ static void errors_name_file_key_value(void **state)
     assert_non_null(strstr(err, "can.gauges.node = 9: unknown key"));   /* the model has no gauges */
     const char *wrong_ratio[] = { "can.joint.J1.gear_ratio=0.05" };
     assert_int_equal(load(NULL, NULL, wrong_ratio, 1), -1);
-    assert_non_null(strstr(err, "can.joint.J1.gear_ratio = 0.050000000000000003: the model's transmission gives -0.05"));
+    assert_non_null(
+        strstr(err, "can.joint.J1.gear_ratio = 0.050000000000000003: the model's transmission gives -0.05"));
     const char *hb[] = { "can.heartbeat_timeout_ms=100" };
     assert_int_equal(load(NULL, NULL, hb, 1), -1);
     assert_non_null(strstr(err, "can.heartbeat_timeout_ms = 100: not longer than can.heartbeat_ms = 100"));
@@ -127,7 +128,8 @@ static void checks_against_the_rig(void **state)
     assert_int_equal(load(NULL, NULL, NULL, 0), 0);
     /* CSV on a voltage axis needs the drive's speed loop */
     assert_int_equal(can_rig_check(&can, "rig.yaml", RIG_COMMAND_T_MODE_VOLTAGE, false, err), -1);
-    assert_non_null(strstr(err, "rig.yaml: can.joint.J1.mode = csv: the drive's speed loop plant.drive.speed is not configured"));
+    assert_non_null(
+        strstr(err, "rig.yaml: can.joint.J1.mode = csv: the drive's speed loop plant.drive.speed is not configured"));
     assert_int_equal(can_rig_check(&can, "rig.yaml", RIG_COMMAND_T_MODE_VOLTAGE, true, err), 0);
     const char *cst[] = { "can.joint.J1.mode=cst" };
     assert_int_equal(load(NULL, NULL, cst, 1), 0);
@@ -175,10 +177,14 @@ static void round_trips(void **state)
     for (int i = 0; i < 100000; i++) {
         double q = uniform(-100, 100), qd = uniform(-600, 600), tau = uniform(-60, 60), eps = uniform(-3e-3, 3e-3);
         /* within the ranges: |tau| < 32000 per mille of 2 N m = 64 N m, |qd| * 3183 < 2^30 */
-        if (fabs(can_rig_position_rad(j, can_rig_position_counts(j, q)) - q) > 0.5 / per_rad + 1e-12) fail_msg("q %g", q);
-        if (fabs(can_rig_velocity_rad(j, can_rig_velocity_counts(j, qd)) - qd) > 0.5 / per_rad + 1e-12) fail_msg("qd %g", qd);
-        if (fabs(can_rig_torque_nm(j, can_rig_torque_permille(j, tau)) - tau) > 0.5 * 2.0 / 1000 + 1e-12) fail_msg("tau %g", tau);
-        if (fabs(can_rig_strain(&can, can_rig_strain_counts(&can, eps)) - eps) > 0.5e-7 + 1e-15) fail_msg("eps %g", eps);
+        if (fabs(can_rig_position_rad(j, can_rig_position_counts(j, q)) - q) > 0.5 / per_rad + 1e-12)
+            fail_msg("q %g", q);
+        if (fabs(can_rig_velocity_rad(j, can_rig_velocity_counts(j, qd)) - qd) > 0.5 / per_rad + 1e-12)
+            fail_msg("qd %g", qd);
+        if (fabs(can_rig_torque_nm(j, can_rig_torque_permille(j, tau)) - tau) > 0.5 * 2.0 / 1000 + 1e-12)
+            fail_msg("tau %g", tau);
+        if (fabs(can_rig_strain(&can, can_rig_strain_counts(&can, eps)) - eps) > 0.5e-7 + 1e-15)
+            fail_msg("eps %g", eps);
         /* and an integer comes back as itself */
         int32_t n = (int32_t)uniform(-2e9, 2e9);
         if (can_rig_position_counts(j, can_rig_position_rad(j, n)) != n) fail_msg("counts %d", n);
@@ -203,7 +209,8 @@ static void bus_budget(void **state)
     can.sync_overflow = 240;
     can_rig_busload(&can, 1000, &b);
     assert_close(co_busload_worst(&b), (65 + 95 + 2 * 115 + 65 / 100.0) / 1000, 1e-12, 0, "worst, SYNC with counter");
-    assert_close(co_busload_nominal(&b), (55 + 79 + 2 * 95 + 55 / 100.0) / 1000, 1e-12, 0, "nominal, SYNC with counter");
+    assert_close(co_busload_nominal(&b), (55 + 79 + 2 * 95 + 55 / 100.0) / 1000, 1e-12, 0,
+                 "nominal, SYNC with counter");
 }
 
 /* The shipped rigs: probe-r1 (one CSV axis), flexarm (CST hub, four gauges on one node: one

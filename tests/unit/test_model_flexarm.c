@@ -131,7 +131,9 @@ static void pinned_frequencies(void **unused)
     /* digest §3.1: 160-element FEM and the characteristic equation agree; thesis's rounding */
     static const double digest[4][3] = { { 2.73941, 10.21998, 43.93303 }, { 6.66074, 40.05376, 112.0411 },
                                          { 1.59508, 9.29525, 45.33590 }, { 8.08666, 29.82542, 75.29529 } };
-    static const double thesis[4][3] = { { 2.7, 10.2, 43.9 }, { 6.7, 40.1, 112 }, { 1.6, 9.3, 45.3 }, { 8.1, 29.8, 75.3 } };
+    static const double thesis[4][3] = {
+        { 2.7, 10.2, 43.9 }, { 6.7, 40.1, 112 }, { 1.6, 9.3, 45.3 }, { 8.1, 29.8, 75.3 }
+    };
     double worst_digest = 0, worst_ritz = 0, worst_spline[3] = { 0 };
     for (int c = 0; c < 4; c++) {
         mus_t m = mus(TAB54[c]);
@@ -140,7 +142,8 @@ static void pinned_frequencies(void **unused)
         roots(char_b47, &m, 3, lb47);
         for (int i = 0; i < 3; i++) {
             assert_float_equal(l413[i], lb47[i], 1e-12);   /* the two printed forms agree */
-            f[i] = l413[i] * l413[i] * sqrt(500 / (1 * pow(1.4, 4))) / (2 * M_PI);   /* omega = lam^2 sqrt(EI/(rho L^4)) */
+            /* omega = lam^2 sqrt(EI/(rho L^4)) */
+            f[i] = l413[i] * l413[i] * sqrt(500 / (1 * pow(1.4, 4))) / (2 * M_PI);
             double rel = fabs(f[i] / digest[c][i] - 1);
             if (rel > worst_digest) worst_digest = rel;
             assert_true(rel < 1e-4);
@@ -188,10 +191,13 @@ static void modal_relations(void **unused)
         flexarm_shape(&p, 0, NULL, NULL, dd0);
         for (int i = 0; i < 4; i++) {
             double w2 = 500 * pow(d->lambda[i] / 1.4, 4) / 1;   /* omega^2 = EI beta^4 / rho */
-            /* (4.16): beta_i = I_t EI phi''_i0 / (I_m omega_i^2); (7.7): M_ff = I + beta beta^T/I_t, K_ff = diag(omega^2) */
-            assert_float_equal(d->beta[i], d->it * 500 * dd0[i] / (p.hub_inertia * w2), 1e-8 * fabs(d->beta[i]) + 1e-10);
+            /* (4.16): beta_i = I_t EI phi''_i0 / (I_m omega_i^2);
+             * (7.7): M_ff = I + beta beta^T/I_t, K_ff = diag(omega^2) */
+            assert_float_equal(d->beta[i], d->it * 500 * dd0[i] / (p.hub_inertia * w2),
+                               1e-8 * fabs(d->beta[i]) + 1e-10);
             for (int j = 0; j < 4; j++) {
-                assert_float_equal(d->mff[i][j], (i == j) + d->beta[i] * d->beta[j] / d->it, 1e-8 * (1 + fabs(d->mff[i][j])));
+                assert_float_equal(d->mff[i][j], (i == j) + d->beta[i] * d->beta[j] / d->it,
+                                   1e-8 * (1 + fabs(d->mff[i][j])));
                 assert_float_equal(d->kff[i][j], i == j ? w2 : 0, 1e-8 * w2);
             }
         }
@@ -374,7 +380,8 @@ static void static_deflection(void **unused)
         const double g = 9.81, len = 1.4, ei = 500, rho = 1, mc = p.payload_mass, rc = p.payload_offset;
         for (int i = 1; i <= 4; i++) {
             x = len * i / 4;
-            double s = -(g * x * x / (24 * ei)) * (rho * (x * x - 4 * x * len + 6 * len * len) + mc * (12 * len + 12 * rc - 4 * x));
+            double s = -(g * x * x / (24 * ei)) *
+                       (rho * (x * x - 4 * x * len + 6 * len * len) + mc * (12 * len + 12 * rc - 4 * x));
             flexarm_deflection(&p, qf, x, &v, NULL, NULL);
             assert_float_equal(v, s, 1e-9);
             if (i == 4) {
@@ -616,7 +623,8 @@ static void skew_symmetry(void **unused)
                 qm[i] = q[i] - qd[i];
             }
             /* dM/dt along qd: M(q) is quadratic in q, so the central difference is exact */
-            double mp[FLEXARM_MAX_N * FLEXARM_MAX_N], mm[FLEXARM_MAX_N * FLEXARM_MAX_N], c[FLEXARM_MAX_N * FLEXARM_MAX_N];
+            double mp[FLEXARM_MAX_N * FLEXARM_MAX_N], mm[FLEXARM_MAX_N * FLEXARM_MAX_N],
+                c[FLEXARM_MAX_N * FLEXARM_MAX_N];
             flexarm_mass_matrix(&p, qp, mp);
             flexarm_mass_matrix(&p, qm, mm);
             flexarm_coriolis_matrix(&p, q, qd, c);
@@ -626,7 +634,8 @@ static void skew_symmetry(void **unused)
                 for (int j = 0; j < n; j++) {
                     double nij = 0.5 * (mp[i * n + j] - mm[i * n + j]) - 2 * c[i * n + j];
                     form += v[i] * nij * v[j];
-                    scale += fabs(v[i]) * (fabs(mp[i * n + j]) + fabs(mm[i * n + j]) + 2 * fabs(c[i * n + j])) * fabs(v[j]);
+                    scale +=
+                        fabs(v[i]) * (fabs(mp[i * n + j]) + fabs(mm[i * n + j]) + 2 * fabs(c[i * n + j])) * fabs(v[j]);
                 }
             double rel = fabs(form) / scale;
             if (rel > worst) worst = rel;
@@ -635,7 +644,8 @@ static void skew_symmetry(void **unused)
         /* and C qd is the derivative's Coriolis vector: M qdd + C qd + K q + G = 0 (tau = 0) */
         p.hub_friction = p.beam_damping = 0;
         init_ok(&p);
-        double x[FLEXARM_MAX_NX], dx[FLEXARM_MAX_NX], mq[FLEXARM_MAX_N * FLEXARM_MAX_N], c[FLEXARM_MAX_N * FLEXARM_MAX_N];
+        double x[FLEXARM_MAX_NX], dx[FLEXARM_MAX_NX], mq[FLEXARM_MAX_N * FLEXARM_MAX_N],
+            c[FLEXARM_MAX_N * FLEXARM_MAX_N];
         for (int i = 0; i < n; i++) {
             x[i] = urand() * (i ? 0.05 : 3);
             x[n + i] = urand() * (i ? 1 : 5);
@@ -835,7 +845,8 @@ static void rejects_bad_params(void **unused)
     REJECT((p.gauges = 1, p.beam_thickness = 0), "model.beam.thickness");
     REJECT((p.gauges = 2, p.gauge_position[1] = 1.2), "model.gauge2.position");
     REJECT(p.gauges = 9, "model.gauges");
-    REJECT((snprintf(p.dynamics, sizeof p.dynamics, "linear"), snprintf(p.plane, sizeof p.plane, "vertical")), "model.dynamics");
+    REJECT((snprintf(p.dynamics, sizeof p.dynamics, "linear"), snprintf(p.plane, sizeof p.plane, "vertical")),
+           "model.dynamics");
     REJECT(p.initial_angle = NAN, "model.initial_angle");
 #undef REJECT
     /* and the defaults pass */

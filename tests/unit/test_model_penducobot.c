@@ -204,7 +204,8 @@ static void target7_constants(void **unused)
     assert_float_equal(c.gamma_alpha, 1, 1e-12);
     /* Part II's J_O = 4/3 m r_G^2 with r_G = L/2 is the bar's m L^2/3 */
     double rg = p.arm_length / 2;
-    assert_close(c.j_theta, 4.0 / 3 * p.arm_mass * rg * rg + p.pendulum_mass * pow(p.pivot_distance, 2), 1e-15, 0, "J_theta");
+    assert_close(c.j_theta, 4.0 / 3 * p.arm_mass * rg * rg + p.pendulum_mass * pow(p.pivot_distance, 2), 1e-15, 0,
+                 "J_theta");
     /* the torque threshold L f_th = 22.375 N m (target 6): a 4.475 N normal force at P */
     double q[2] = { -45 * DEG, 1.5 * M_PI }, f[2], tau[2], h[2] = { 0, 4.475 };
     penducobot_force_from_sensor(q, h, f);
@@ -315,7 +316,8 @@ static void target8_linearisation(void **unused)
         print_message("eig %d: %+.5f %+.5fj  (|s| %.4f rad/s, zeta %.5f)\n", i, creal(ev[i]), cimag(ev[i]),
                       cabs(ev[i]), -creal(ev[i]) / cabs(ev[i]));
         if (!(cabs(ev[i] - want[i]) <= 0.005 * cabs(want[i])))
-            fail_msg("eigenvalue %d: %g%+gj, want %g%+gj", i, creal(ev[i]), cimag(ev[i]), creal(want[i]), cimag(want[i]));
+            fail_msg("eigenvalue %d: %g%+gj, want %g%+gj", i, creal(ev[i]), cimag(ev[i]), creal(want[i]),
+                     cimag(want[i]));
     }
     double rho1 = cabs(ev[2]), zeta1 = -creal(ev[2]) / rho1, rho2 = cabs(ev[3]), zeta2 = -creal(ev[3]) / rho2;
     assert_close(rho1, 1.398, 0.005, 0, "rho1");

@@ -91,7 +91,8 @@ static void hard_push_into_the_stop(void **unused)
     double impact_depth = v_max * sqrt(j_joint / p->stop_stiffness) + static_depth;   /* undamped bound */
     double depth = out.position[0] - p->stop_max[0];
     print_message("impact at %.2f rad/s: deepest %.3f mrad (bound %.3f), settled %.4f mrad (static %.4f), %ld events\n",
-                  v_max, (q_max - p->stop_max[0]) * 1e3, impact_depth * 1e3, depth * 1e3, static_depth * 1e3, sim_events(sim));
+                  v_max, (q_max - p->stop_max[0]) * 1e3, impact_depth * 1e3, depth * 1e3, static_depth * 1e3,
+                  sim_events(sim));
     assert_int_equal(p->stop_engaged[0], +1);
     assert_true(q_max - p->stop_max[0] < impact_depth);
     assert_float_equal(depth, static_depth, 1e-3 * static_depth);

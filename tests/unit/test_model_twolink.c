@@ -197,7 +197,9 @@ static void target11_lfr_reproduces_dynamics(void **unused)
         double m12[4][2] = { { 0, 0 }, { 0, 0 }, { 1 / ja, 0 }, { 0, 1 / jg } };
         double m13[4][4] = { { 0, 0, 0, 0 }, { 0, 0, 0, 0 }, { -1, 0, 1, 0 }, { 0, -1, 0, -1 } };
         double kk = k * k / (ja * jg);
-        double m31[4][4] = { { 0, 0, -kk * rn3, 0 }, { 0, 0, 0, kk * rn2 }, { 0, 0, 0, k / ja * r02 }, { 0, 0, k / jg * r03, 0 } };
+        double m31[4][4] = {
+            { 0, 0, -kk * rn3, 0 }, { 0, 0, 0, kk * rn2 }, { 0, 0, 0, k / ja * r02 }, { 0, 0, k / jg * r03, 0 }
+        };
         double m32[4][2] = { { 0, k / (ja * jg) }, { k / (ja * jg), 0 }, { 0, 0 }, { 0, 0 } };
         double m33[4][4] = { { 0, -k / ja, 0, -k / ja }, { -k / jg, 0, k / jg, 0 }, { 0, 0, 0, 0 }, { 0, 0, 0, 0 } };
         /* v = Delta z, z = M31 x + M32 tau + M33 v  =>  (I - Delta M33) v = Delta (M31 x + M32 tau) */

@@ -101,7 +101,8 @@ static void never_past_the_stops(void **unused)
         if (rc == 0) assert_true(matrix_error(g, r) < 1e-9);
         flagged += rc;
     }
-    print_message("%d of 10000 random orientations flagged unreachable (theta > 44.3 deg or behind the theta1 stops)\n", flagged);
+    print_message("%d of 10000 random orientations flagged unreachable (theta > 44.3 deg or behind the theta1 stops)\n",
+                  flagged);
     assert_true(flagged > 7000);   /* the cone of half-angle 44.3 deg is ~14 % of the sphere */
 }
 

@@ -231,7 +231,8 @@ static void many_rows(void **state)
 {
     static char text[64 * 1024];
     size_t n = (size_t)snprintf(text, sizeof text, "time,x\n");
-    for (int i = 0; i < 1000; i++) n += (size_t)snprintf(text + n, sizeof text - n, "%d.%03d,%d\n", i / 1000, i % 1000, 3 * i);
+    for (int i = 0; i < 1000; i++)
+        n += (size_t)snprintf(text + n, sizeof text - n, "%d.%03d,%d\n", i / 1000, i % 1000, 3 * i);
     script_t s;
     load_ok(&s, "many.csv", text);
     assert_int_equal(s.num_rows, 1000);

@@ -86,7 +86,8 @@ static void cvode_matches_closed_form(void **unused)
     assert_int_equal(dcaxis_init(&model, &probe, err, sizeof err), 0);
     sim_t *sim = sim_create(&model, x0, 1e-10, 1e-12, err, sizeof err);
     assert_non_null(sim);
-    double worst[DCAXIS_NX] = { 0 }, scale[DCAXIS_NX] = { 10 / probe.resistance, 10 / probe.back_emf, 10 / probe.back_emf };
+    double worst[DCAXIS_NX] = { 0 },
+           scale[DCAXIS_NX] = { 10 / probe.resistance, 10 / probe.back_emf, 10 / probe.back_emf };
     for (int k = 1; k <= 600; k++) {
         double t = k * 1e-3, u = t <= 0.2 + 1e-12 ? 10.0 : 0.0, ref[DCAXIS_NX], later[DCAXIS_NX] = { 0 };
         assert_int_equal(sim_advance(sim, t, &u, NULL, err, sizeof err), 0);

@@ -51,7 +51,8 @@ double dcaxis_mechanical_time_constant(const dcaxis_params_t *p)
 
 #define NUM(key, member, lo, hi, dflt) { key, CONFIG_DOUBLE, offsetof(dcaxis_params_t, member), 0, lo, hi, dflt }
 static const config_field_t fields[] = {
-    { "model.joint", CONFIG_STRING, offsetof(dcaxis_params_t, joint), sizeof(((dcaxis_params_t *)0)->joint), 0, 0, NULL },
+    { "model.joint", CONFIG_STRING, offsetof(dcaxis_params_t, joint), sizeof(((dcaxis_params_t *)0)->joint), 0, 0,
+      NULL },
     NUM("model.motor.resistance", resistance, DBL_MIN, 1e12, NULL),
     NUM("model.motor.inductance", inductance, DBL_MIN, 1e12, NULL),
     NUM("model.motor.back_emf", back_emf, DBL_MIN, 1e12, NULL),

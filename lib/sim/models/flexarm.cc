@@ -252,7 +252,8 @@ void integrate(flexarm_params_t *p)
     }
     eval_shapes(p, len, d->phi_l, d->dphi_l, NULL);
     Eigen::Map<VectorXd> fl(d->phi_l, nu), dfl(d->dphi_l, nu);
-    MatrixXd tip = fl * fl.transpose(), dtip = dfl * dfl.transpose(), cross = fl * dfl.transpose() + dfl * fl.transpose();
+    MatrixXd tip = fl * fl.transpose(), dtip = dfl * dfl.transpose(),
+             cross = fl * dfl.transpose() + dfl * fl.transpose();
     VectorXd beta = rho * bx + mc * (len + rc) * fl + d->ip * dfl;
     MatrixXd mff = rho * s0 + mc * tip + (ic + mc * rc * rc) * dtip + mc * rc * cross;
     MatrixXd crr = rho * s0 + mc * tip + mc * rc * cross - rho * sfs - mc * (len + rc) * s1 - mc * rc * len * dtip;
@@ -286,7 +287,8 @@ void normalise(flexarm_params_t *p)
             norm2 = d->mff[i][i];
         } else if (d->shapes == FLEXARM_SHAPES_CF) {   /* the beam's share of M_ff: rho int phi^2 */
             norm2 = d->mff[i][i] - p->payload_mass * d->phi_l[i] * d->phi_l[i]
-                  - (p->payload_inertia + p->payload_mass * p->payload_offset * p->payload_offset) * d->dphi_l[i] * d->dphi_l[i]
+                  - (p->payload_inertia + p->payload_mass * p->payload_offset * p->payload_offset)
+                        * d->dphi_l[i] * d->dphi_l[i]
                   - 2 * p->payload_mass * p->payload_offset * d->phi_l[i] * d->dphi_l[i];
         } else {   /* bp: M_ii - I_t (EI phi''_0 / (I_m omega^2))^2, the system mode's mass */
             double dd0[FLEXARM_MAX_MODES];
@@ -312,8 +314,8 @@ int linear_model(flexarm_params_t *p, char *err, int errlen)
     mk_matrices(p, m0, k, b);
     Eigen::LLT<MatrixXd> llt(m0);
     if (llt.info() != Eigen::Success) {
-        snprintf(err, (size_t)errlen, "flexarm: mass matrix not positive definite (model.shapes = %s, model.modes = %d)",
-                 p->shapes, d->nu);
+        snprintf(err, (size_t)errlen,
+                 "flexarm: mass matrix not positive definite (model.shapes = %s, model.modes = %d)", p->shapes, d->nu);
         return -1;
     }
     MatrixXd minv = llt.solve(MatrixXd::Identity(n, n));
@@ -794,23 +796,46 @@ extern "C" int flexarm_init(model_t *m, flexarm_params_t *p, char *err, int errl
     static const char *const shape_names[] = { "cp", "bp", "cf", "pol", "cs-c" };
     static const char *const mesh_names[] = { "uniform", "nested" };
     /* !(v > 0) also refuses NaN */
-    if (!(p->hub_inertia > 0) || !std::isfinite(p->hub_inertia)) return bad(err, errlen, "model.hub.inertia", p->hub_inertia, "must be > 0");
-    if (!(p->hub_friction >= 0) || !std::isfinite(p->hub_friction)) return bad(err, errlen, "model.hub.friction", p->hub_friction, "must be >= 0");
-    if (!(p->beam_length > 0) || !std::isfinite(p->beam_length)) return bad(err, errlen, "model.beam.length", p->beam_length, "must be > 0");
-    if (!(p->beam_density > 0) || !std::isfinite(p->beam_density)) return bad(err, errlen, "model.beam.mass_per_length", p->beam_density, "must be > 0");
-    if (!(p->beam_stiffness > 0) || !std::isfinite(p->beam_stiffness)) return bad(err, errlen, "model.beam.bending_stiffness", p->beam_stiffness, "must be > 0");
-    if (!(p->beam_damping >= 0) || !std::isfinite(p->beam_damping)) return bad(err, errlen, "model.beam.damping", p->beam_damping, "must be >= 0");
-    if (!(p->beam_thickness >= 0) || !std::isfinite(p->beam_thickness)) return bad(err, errlen, "model.beam.thickness", p->beam_thickness, "must be >= 0");
-    if (!(p->payload_mass >= 0) || !std::isfinite(p->payload_mass)) return bad(err, errlen, "model.payload.mass", p->payload_mass, "must be >= 0");
-    if (!(p->payload_inertia >= 0) || !std::isfinite(p->payload_inertia)) return bad(err, errlen, "model.payload.inertia", p->payload_inertia, "must be >= 0");
-    if (!(p->payload_offset >= 0) || !std::isfinite(p->payload_offset)) return bad(err, errlen, "model.payload.offset", p->payload_offset, "must be >= 0");
-    if (!std::isfinite(p->initial_angle)) return bad(err, errlen, "model.initial_angle", p->initial_angle, "must be finite");
+    if (!(p->hub_inertia > 0) || !std::isfinite(p->hub_inertia))
+        return bad(err, errlen, "model.hub.inertia", p->hub_inertia, "must be > 0");
+    if (!(p->hub_friction >= 0) || !std::isfinite(p->hub_friction))
+        return bad(err, errlen, "model.hub.friction", p->hub_friction, "must be >= 0");
+    if (!(p->beam_length > 0) || !std::isfinite(p->beam_length))
+        return bad(err, errlen, "model.beam.length", p->beam_length, "must be > 0");
+    if (!(p->beam_density > 0) || !std::isfinite(p->beam_density))
+        return bad(err, errlen, "model.beam.mass_per_length", p->beam_density, "must be > 0");
+    if (!(p->beam_stiffness > 0) || !std::isfinite(p->beam_stiffness))
+        return bad(err, errlen, "model.beam.bending_stiffness", p->beam_stiffness, "must be > 0");
+    if (!(p->beam_damping >= 0) || !std::isfinite(p->beam_damping))
+        return bad(err, errlen, "model.beam.damping", p->beam_damping, "must be >= 0");
+    if (!(p->beam_thickness >= 0) || !std::isfinite(p->beam_thickness))
+        return bad(err, errlen, "model.beam.thickness", p->beam_thickness, "must be >= 0");
+    if (!(p->payload_mass >= 0) || !std::isfinite(p->payload_mass))
+        return bad(err, errlen, "model.payload.mass", p->payload_mass, "must be >= 0");
+    if (!(p->payload_inertia >= 0) || !std::isfinite(p->payload_inertia))
+        return bad(err, errlen, "model.payload.inertia", p->payload_inertia, "must be >= 0");
+    if (!(p->payload_offset >= 0) || !std::isfinite(p->payload_offset))
+        return bad(err, errlen, "model.payload.offset", p->payload_offset, "must be >= 0");
+    if (!std::isfinite(p->initial_angle))
+        return bad(err, errlen, "model.initial_angle", p->initial_angle, "must be finite");
     int plane = lookup(p->plane, plane_names, 2), dyn = lookup(p->dynamics, dynamics_names, 3);
     int shapes = lookup(p->shapes, shape_names, 5), mesh = lookup(p->mesh, mesh_names, 2);
-    if (plane < 0) { snprintf(err, (size_t)errlen, "flexarm: model.plane = %s: not horizontal or vertical", p->plane); return -1; }
-    if (dyn < 0) { snprintf(err, (size_t)errlen, "flexarm: model.dynamics = %s: not nonlinear, reduced or linear", p->dynamics); return -1; }
-    if (shapes < 0) { snprintf(err, (size_t)errlen, "flexarm: model.shapes = %s: not cp, bp, cf, pol or cs-c", p->shapes); return -1; }
-    if (mesh < 0) { snprintf(err, (size_t)errlen, "flexarm: model.mesh = %s: not uniform or nested", p->mesh); return -1; }
+    if (plane < 0) {
+        snprintf(err, (size_t)errlen, "flexarm: model.plane = %s: not horizontal or vertical", p->plane);
+        return -1;
+    }
+    if (dyn < 0) {
+        snprintf(err, (size_t)errlen, "flexarm: model.dynamics = %s: not nonlinear, reduced or linear", p->dynamics);
+        return -1;
+    }
+    if (shapes < 0) {
+        snprintf(err, (size_t)errlen, "flexarm: model.shapes = %s: not cp, bp, cf, pol or cs-c", p->shapes);
+        return -1;
+    }
+    if (mesh < 0) {
+        snprintf(err, (size_t)errlen, "flexarm: model.mesh = %s: not uniform or nested", p->mesh);
+        return -1;
+    }
     if (dyn == FLEXARM_LINEAR && plane == 1) {
         snprintf(err, (size_t)errlen, "flexarm: model.dynamics = linear: the low-speed model (7.1) has no gravity; "
                  "use model.plane = horizontal, or reduced/nonlinear dynamics");
@@ -819,15 +844,18 @@ extern "C" int flexarm_init(model_t *m, flexarm_params_t *p, char *err, int errl
     int min_modes = shapes == FLEXARM_SHAPES_CSC ? 2 : 1;
     if (p->modes < min_modes || p->modes > FLEXARM_MAX_MODES) {
         snprintf(err, (size_t)errlen, "flexarm: model.modes = %lld: must be in [%d, %d]%s", (long long)p->modes,
-                 min_modes, FLEXARM_MAX_MODES, min_modes == 2 ? " (cs-c: one curvature per node, n + 1 for n elements)" : "");
+                 min_modes, FLEXARM_MAX_MODES,
+                 min_modes == 2 ? " (cs-c: one curvature per node, n + 1 for n elements)" : "");
         return -1;
     }
     if (p->gauges < 0 || p->gauges > FLEXARM_MAX_GAUGES) {
-        snprintf(err, (size_t)errlen, "flexarm: model.gauges = %lld: must be in [0, %d]", (long long)p->gauges, FLEXARM_MAX_GAUGES);
+        snprintf(err, (size_t)errlen, "flexarm: model.gauges = %lld: must be in [0, %d]", (long long)p->gauges,
+                 FLEXARM_MAX_GAUGES);
         return -1;
     }
     if (p->gauges > 0 && !(p->beam_thickness > 0))
-        return bad(err, errlen, "model.beam.thickness", p->beam_thickness, "must be > 0 with strain gauges (model.gauges > 0)");
+        return bad(err, errlen, "model.beam.thickness", p->beam_thickness,
+                   "must be > 0 with strain gauges (model.gauges > 0)");
     for (int g = 0; g < p->gauges; g++) {
         double x = p->gauge_position[g];
         if (!(x >= 0 && x <= p->beam_length)) {
@@ -880,7 +908,8 @@ extern "C" int flexarm_init(model_t *m, flexarm_params_t *p, char *err, int errl
     m->force_name[0] = "tip_lateral";
     m->aux_name[FLEXARM_AUX_TIP_DEFLECTION] = "tip_deflection";
     m->aux_name[FLEXARM_AUX_TIP_VELOCITY] = "tip_velocity";
-    static const char *const qf_name[FLEXARM_MAX_MODES] = { "q_f1", "q_f2", "q_f3", "q_f4", "q_f5", "q_f6", "q_f7", "q_f8" };
+    static const char *const qf_name[FLEXARM_MAX_MODES] = { "q_f1", "q_f2", "q_f3", "q_f4",
+                                                            "q_f5", "q_f6", "q_f7", "q_f8" };
     for (int i = 0; i < d->nu; i++) m->aux_name[FLEXARM_AUX_QF + i] = qf_name[i];
     m->actuation = RIG_COMMAND_T_MODE_TORQUE;
     m->params = p;
@@ -891,7 +920,8 @@ extern "C" int flexarm_init(model_t *m, flexarm_params_t *p, char *err, int errl
     /* start at rest in the static deflection, so the beam does not ring from t = 0 */
     m->x0[0] = p->initial_angle;
     if (flexarm_equilibrium(p, p->initial_angle, m->x0 + 1, NULL)) {
-        snprintf(err, (size_t)errlen, "flexarm: model.initial_angle = %g: no static deflection (gravity buckles the beam)",
+        snprintf(err, (size_t)errlen,
+                 "flexarm: model.initial_angle = %g: no static deflection (gravity buckles the beam)",
                  p->initial_angle);
         return -1;
     }

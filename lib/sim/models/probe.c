@@ -164,7 +164,8 @@ int probe_init(model_t *m, probe_params_t *p, char *err, int errlen)
         p->stop_engaged[a] = 0;
     }
     if (p->initial[PROBE_T] >= p->skin_position) {
-        snprintf(err, (size_t)errlen, "probe: model.initial.t = %g must start off the skin (< model.skin.position = %g)",
+        snprintf(err, (size_t)errlen,
+                 "probe: model.initial.t = %g must start off the skin (< model.skin.position = %g)",
                  p->initial[PROBE_T], p->skin_position);
         return -1;
     }

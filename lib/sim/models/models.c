@@ -33,7 +33,8 @@ int models_load(rig_model_t *rm, const char *kind, const config_doc_t *doc, char
     memset(rm, 0, sizeof *rm);
     const entry_t *e = find(kind);
     if (!e) {
-        int n = err_set(err, "%s: rig.model = %s: unknown model (known:", doc->path, kind);
+        err_set(err, "%s: rig.model = %s: unknown model (known:", doc->path, kind);   /* returns -1 */
+        int n = (int)strlen(err);
         for (size_t i = 0; i < NUM_ENTRIES && n < ERR_LEN; i++)
             n += snprintf(err + n, (size_t)(ERR_LEN - n), " %s", entries[i].kind);
         if (n < ERR_LEN) snprintf(err + n, (size_t)(ERR_LEN - n), ")");

@@ -752,6 +752,12 @@ static int bad(char *err, int errlen, const char *key, double value, const char 
     return -1;
 }
 
+static int not_one_of(char *err, int errlen, const char *key, const char *value, const char *names)
+{
+    snprintf(err, (size_t)errlen, "flexarm: %s = %s: not %s", key, value, names);
+    return -1;
+}
+
 /* rig-modal: the exact modes of the linear model (7.1), the per-mode alpha_k and alpha_c
  * (frictionless, this project's definition: flexarm.h), the largest passive alpha with the
  * model's damping, and the shape functions at the tip and the gauges. */
@@ -820,22 +826,10 @@ extern "C" int flexarm_init(model_t *m, flexarm_params_t *p, char *err, int errl
         return bad(err, errlen, "model.initial_angle", p->initial_angle, "must be finite");
     int plane = lookup(p->plane, plane_names, 2), dyn = lookup(p->dynamics, dynamics_names, 3);
     int shapes = lookup(p->shapes, shape_names, 5), mesh = lookup(p->mesh, mesh_names, 2);
-    if (plane < 0) {
-        snprintf(err, (size_t)errlen, "flexarm: model.plane = %s: not horizontal or vertical", p->plane);
-        return -1;
-    }
-    if (dyn < 0) {
-        snprintf(err, (size_t)errlen, "flexarm: model.dynamics = %s: not nonlinear, reduced or linear", p->dynamics);
-        return -1;
-    }
-    if (shapes < 0) {
-        snprintf(err, (size_t)errlen, "flexarm: model.shapes = %s: not cp, bp, cf, pol or cs-c", p->shapes);
-        return -1;
-    }
-    if (mesh < 0) {
-        snprintf(err, (size_t)errlen, "flexarm: model.mesh = %s: not uniform or nested", p->mesh);
-        return -1;
-    }
+    if (plane < 0) return not_one_of(err, errlen, "model.plane", p->plane, "horizontal or vertical");
+    if (dyn < 0) return not_one_of(err, errlen, "model.dynamics", p->dynamics, "nonlinear, reduced or linear");
+    if (shapes < 0) return not_one_of(err, errlen, "model.shapes", p->shapes, "cp, bp, cf, pol or cs-c");
+    if (mesh < 0) return not_one_of(err, errlen, "model.mesh", p->mesh, "uniform or nested");
     if (dyn == FLEXARM_LINEAR && plane == 1) {
         snprintf(err, (size_t)errlen, "flexarm: model.dynamics = linear: the low-speed model (7.1) has no gravity; "
                  "use model.plane = horizontal, or reduced/nonlinear dynamics");

@@ -8,6 +8,7 @@
  *              deterministic and faster than real time. */
 #include <math.h>
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 #include "sim/drive_loop.h"
 #include "sim/measure.h"
@@ -29,29 +30,29 @@ typedef struct {
     rig_force_t forces[FORCE_QUEUE];    /* RIG_FORCE waiting for their utime, oldest first */
     int num_forces;
     int64_t rejected_forces;
+    const model_t *model;
+    lcm_subscription_t *force_sub;
 } sim_backend_t;
-
-static sim_backend_t sb;
 
 /* RIG_FORCE is rare (an operator, a scenario tool): typed decode, copied into a fixed queue. */
 static void on_force(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
 {
-    plant_t *p = user;
+    sim_backend_t *sb = user;
     rig_force_t msg;
-    if (rig_force_t_decode(rbuf->data, 0, (int)rbuf->data_size, &msg) < 0) { sb.rejected_forces++; return; }
-    bool ok = sb.num_forces < FORCE_QUEUE && msg.num_values <= MODEL_MAX_F;
+    if (rig_force_t_decode(rbuf->data, 0, (int)rbuf->data_size, &msg) < 0) { sb->rejected_forces++; return; }
+    bool ok = sb->num_forces < FORCE_QUEUE && msg.num_values <= MODEL_MAX_F;
     for (int i = 0; ok && i < msg.num_values; i++) {
         int found = 0;
-        for (int j = 0; j < p->model->nf; j++) found |= !strcmp(msg.name[i], p->model->force_name[j]);
+        for (int j = 0; j < sb->model->nf; j++) found |= !strcmp(msg.name[i], sb->model->force_name[j]);
         ok = found && isfinite(msg.value[i]);
     }
     if (ok) {
-        rig_force_t *slot = &sb.forces[sb.num_forces++];
+        rig_force_t *slot = &sb->forces[sb->num_forces++];
         *slot = (rig_force_t){ .utime = msg.utime, .seq = msg.seq, .num_values = msg.num_values };
         static char names[FORCE_QUEUE][MODEL_MAX_F][32];
         static char *name_ptr[FORCE_QUEUE][MODEL_MAX_F];
         static double values[FORCE_QUEUE][MODEL_MAX_F];
-        int q = (int)(slot - sb.forces);
+        int q = (int)(slot - sb->forces);
         for (int i = 0; i < msg.num_values; i++) {
             snprintf(names[q][i], sizeof names[q][i], "%s", msg.name[i]);
             name_ptr[q][i] = names[q][i];
@@ -60,170 +61,184 @@ static void on_force(const lcm_recv_buf_t *rbuf, const char *channel, void *user
         slot->name = name_ptr[q];
         slot->value = values[q];
     } else {
-        sb.rejected_forces++;
+        sb->rejected_forces++;
     }
     rig_force_t_decode_cleanup(&msg);
 }
 
 /* The external forces from sim time T_US on: the scenario's profile plus the RIG_FORCE values
  * that have taken effect (each holds until replaced). */
-static void update_forces(plant_t *p, int64_t t_us)
+static void update_forces(sim_backend_t *sb, plant_t *p, int64_t t_us)
 {
     const model_t *m = p->model;
-    scenario_at(&sb.scenario, m, t_us, NULL, sb.f_script);
+    scenario_at(&sb->scenario, m, t_us, NULL, sb->f_script);
     int64_t now = p->wall0_us + t_us;
-    while (sb.num_forces > 0 && sb.forces[0].utime <= now) {
-        const rig_force_t *g = &sb.forces[0];
+    while (sb->num_forces > 0 && sb->forces[0].utime <= now) {
+        const rig_force_t *g = &sb->forces[0];
         for (int i = 0; i < g->num_values; i++)
             for (int j = 0; j < m->nf; j++)
-                if (!strcmp(g->name[i], m->force_name[j])) sb.f_bus[j] = g->value[i];
-        memmove(sb.forces, sb.forces + 1, sizeof sb.forces[0] * (size_t)--sb.num_forces);
+                if (!strcmp(g->name[i], m->force_name[j])) sb->f_bus[j] = g->value[i];
+        memmove(sb->forces, sb->forces + 1, sizeof sb->forces[0] * (size_t)--sb->num_forces);
     }
-    for (int j = 0; j < m->nf; j++) sb.f[j] = sb.f_script[j] + sb.f_bus[j];
+    for (int j = 0; j < m->nf; j++) sb->f[j] = sb->f_script[j] + sb->f_bus[j];
 }
 
 /* The drive's own speed loop on the simulated motor: VALUE holds joint speed references on
  * entry and actuator inputs on return. */
-static void drive_speed_loop(plant_t *p, double *value)
+static void drive_speed_loop(sim_backend_t *sb, plant_t *p, double *value)
 {
     const model_t *m = p->model;
     model_output_t out;
-    m->output(m, sim_state(sb.sim), sb.u, sb.f, &out);
+    m->output(m, sim_state(sb->sim), sb->u, sb->f, &out);
     double ratio[MODEL_MAX_U];
     for (int j = 0; j < m->nu; j++) ratio[j] = models_motor_ratio(&p->cfg.model, j);
-    int64_t now = (int64_t)llround(sim_time(sb.sim) * 1e6);
-    drive_loop_step(&sb.drive, m->nu, now, p->cfg.period_us, ratio, out.velocity, value, value);
+    int64_t now = (int64_t)llround(sim_time(sb->sim) * 1e6);
+    drive_loop_step(&sb->drive, m->nu, now, p->cfg.period_us, ratio, out.velocity, value, value);
     p->mode = m->actuation;
 }
 
 /* Decides the input held from now on, for the tick that starts at TICK_US. */
-static void decide_input(plant_t *p, int64_t tick_us)
+static void decide_input(sim_backend_t *sb, plant_t *p, int64_t tick_us)
 {
     const model_t *m = p->model;
     double value[MSG_MAX_JOINTS];
-    if (sb.open_loop) {
-        scenario_at(&sb.scenario, m, tick_us, value, NULL);
+    if (sb->open_loop) {
+        scenario_at(&sb->scenario, m, tick_us, value, NULL);
         p->mode = m->actuation;
         p->command_seq = -1;
     } else {
         p->mode = watchdog_output(&p->wd, tick_us, value, &p->command_seq);
     }
-    if (p->mode == RIG_COMMAND_T_MODE_VELOCITY) drive_speed_loop(p, value);
-    else drive_loop_stop(&sb.drive);
+    if (p->mode == RIG_COMMAND_T_MODE_VELOCITY) drive_speed_loop(sb, p, value);
+    else drive_loop_stop(&sb->drive);
     if (p->estop || p->mode != m->actuation) {
         p->mode = RIG_COMMAND_T_MODE_DISABLED;
         for (int j = 0; j < m->nu; j++) value[j] = 0;
     }
-    if (m->saturate) m->saturate(m, value, sb.u);
-    else memcpy(sb.u, value, sizeof(double) * (size_t)m->nu);
+    if (m->saturate) m->saturate(m, value, sb->u);
+    else memcpy(sb->u, value, sizeof(double) * (size_t)m->nu);
 }
 
-static int advance(plant_t *p, int64_t t_us)
+static int advance(sim_backend_t *sb, plant_t *p, int64_t t_us)
 {
     double t = (double)t_us * 1e-6;
-    if (t <= sim_time(sb.sim)) return 0;
-    return sim_advance(sb.sim, t, sb.u, sb.f, p->err, sizeof p->err);
+    if (t <= sim_time(sb->sim)) return 0;
+    return sim_advance(sb->sim, t, sb->u, sb->f, p->err, sizeof p->err);
 }
 
-static void publish(plant_t *p)
+static void publish(sim_backend_t *sb, plant_t *p)
 {
-    measure_state(&p->state, p->model, sim_state(sb.sim), sb.u, sb.f);
+    measure_state(&p->state, p->model, sim_state(sb->sim), sb->u, sb->f);
     plant_publish(p);
 }
 
 /* Real time: offers the pending command; if accepted, the input switches at its arrival time,
  * so the tick is integrated piecewise. */
-static void take_command(plant_t *p, int64_t tick_us)
+static void take_command(sim_backend_t *sb, plant_t *p, int64_t tick_us)
 {
     if (!plant_offer_command(p)) return;
     int64_t at = p->arrival_mono_us - p->start_mono_us;
     if (at > tick_us + p->cfg.period_us) at = tick_us + p->cfg.period_us;
-    if (advance(p, at)) return;
-    decide_input(p, tick_us);
+    if (advance(sb, p, at)) return;
+    decide_input(sb, p, tick_us);
 }
 
-static int run_realtime(plant_t *p)
+static int run_realtime(sim_backend_t *sb, plant_t *p)
 {
     tick_t tick;
     p->start_mono_us = tick_monotonic_us();
     p->wall0_us = tick_wall_us();
     tick_init(&tick, p->cfg.period_us, p->start_mono_us);
     tick.count = 1;
-    publish(p);
+    publish(sb, p);
     while (!plant_done(p)) {
         int64_t tick_us = plant_tick_us(p, p->k);
         for (int64_t left; (left = tick_deadline_us(&tick) - tick_monotonic_us()) > 0 && !cli_stopping();) {
             if (bus_handle(p->lcm, left) < 0) { snprintf(p->err, sizeof p->err, "LCM receive failed"); return -1; }
-            if (p->pending) take_command(p, tick_us);
+            if (p->pending) take_command(sb, p, tick_us);
         }
         timing_add(&p->lateness, tick_wait(&tick, &p->missed));
         int64_t next = tick.count - 1;   /* skips ticks the process slept through */
-        if (advance(p, plant_tick_us(p, next))) return -1;
+        if (advance(sb, p, plant_tick_us(p, next))) return -1;
         p->k = next;
-        decide_input(p, plant_tick_us(p, p->k));
-        update_forces(p, plant_tick_us(p, p->k));
-        publish(p);
+        decide_input(sb, p, plant_tick_us(p, p->k));
+        update_forces(sb, p, plant_tick_us(p, p->k));
+        publish(sb, p);
     }
     return 0;
 }
 
-static int run_lockstep(plant_t *p)
+static int run_lockstep(sim_backend_t *sb, plant_t *p)
 {
-    publish(p);
-    while (sb.open_loop && !plant_done(p)) {   /* nothing to wait for: as fast as the model goes */
-        decide_input(p, plant_tick_us(p, p->k));
-        if (advance(p, plant_tick_us(p, p->k + 1))) return -1;
+    publish(sb, p);
+    while (sb->open_loop && !plant_done(p)) {   /* nothing to wait for: as fast as the model goes */
+        decide_input(sb, p, plant_tick_us(p, p->k));
+        if (advance(sb, p, plant_tick_us(p, p->k + 1))) return -1;
         p->k++;
-        update_forces(p, plant_tick_us(p, p->k));
-        publish(p);
+        update_forces(sb, p, plant_tick_us(p, p->k));
+        publish(sb, p);
     }
     while (!plant_done(p)) {
-        int rc = plant_lockstep_wait(p, -1, NULL);
+        int rc = plant_lockstep_wait(p, -1, NULL, NULL);
         if (rc <= 0) return rc;
-        decide_input(p, plant_tick_us(p, p->k));
-        if (advance(p, plant_tick_us(p, p->k + 1))) return -1;
+        decide_input(sb, p, plant_tick_us(p, p->k));
+        if (advance(sb, p, plant_tick_us(p, p->k + 1))) return -1;
         p->k++;
-        update_forces(p, plant_tick_us(p, p->k));
-        publish(p);
+        update_forces(sb, p, plant_tick_us(p, p->k));
+        publish(sb, p);
     }
     return 0;
 }
 
-static int sim_open(plant_t *p)
+static void sim_close(void *backend, plant_t *p)
+{
+    sim_backend_t *sb = backend;
+    if (sb->force_sub) lcm_unsubscribe(p->lcm, sb->force_sub);
+    sim_destroy(sb->sim);
+    scenario_free(&sb->scenario);
+    free(sb);
+}
+
+static void *sim_open(plant_t *p, int *status)
 {
     const model_t *m = p->model;
-    sb.open_loop = cli_extra(&p->cli, "--open-loop") != NULL;
-    lcm_subscribe(p->lcm, p->ch_force, on_force, p);
+    sim_backend_t *sb = calloc(1, sizeof *sb);
+    if (!sb) { snprintf(p->err, sizeof p->err, "out of memory"); *status = 1; return NULL; }
+    sb->model = m;
+    sb->open_loop = cli_extra(&p->cli, "--open-loop") != NULL;
+    sb->force_sub = lcm_subscribe(p->lcm, p->ch_force, on_force, sb);
     char why[512];
-    if (scenario_load(&sb.scenario, p->cfg.plant.scenario, m, sb.open_loop, why, sizeof why)) {
+    if (scenario_load(&sb->scenario, p->cfg.plant.scenario, m, sb->open_loop, why, sizeof why)) {
         snprintf(p->err, sizeof p->err, "plant.scenario: %s", why);
-        return 2;
+        sim_close(sb, p);
+        *status = 2;
+        return NULL;
     }
-    update_forces(p, 0);
-    sb.sim = sim_create(p->model, m->x0, p->cfg.plant.rtol, p->cfg.plant.atol, p->err, sizeof p->err);
-    if (!sb.sim) return 1;
+    update_forces(sb, p, 0);
+    sb->sim = sim_create(p->model, m->x0, p->cfg.plant.rtol, p->cfg.plant.atol, p->err, sizeof p->err);
+    if (!sb->sim) { sim_close(sb, p); *status = 1; return NULL; }
     /* a drive with its own speed loop (plant.drive.speed) also takes speed commands */
     uint32_t modes = 1u << m->actuation;
-    drive_loop_init(&sb.drive, &p->cfg.plant.drive_speed);
+    drive_loop_init(&sb->drive, &p->cfg.plant.drive_speed);
     if (drive_loop_configured(&p->cfg.plant.drive_speed)) modes |= 1u << RIG_COMMAND_T_MODE_VELOCITY;
     watchdog_init(&p->wd, p->cfg.plant.watchdog_us, p->cfg.period_us, m->nu, modes);
     p->state.backend = RIG_STATE_T_BACKEND_SIM;
-    return 0;
+    *status = 0;
+    return sb;
 }
 
-static int sim_run(plant_t *p) { return p->cli.lockstep ? run_lockstep(p) : run_realtime(p); }
-
-static void sim_stats(const plant_t *p, FILE *f)
+static int sim_run(void *backend, plant_t *p)
 {
+    sim_backend_t *sb = backend;
+    return p->cli.lockstep ? run_lockstep(sb, p) : run_realtime(sb, p);
+}
+
+static void sim_stats(const void *backend, const plant_t *p, FILE *f)
+{
+    const sim_backend_t *sb = backend;
     fprintf(f, ",\"rhs_evals\":%ld,\"steps\":%ld,\"events\":%ld,\"rejected_forces\":%lld,\"sim_s\":%.6f",
-            sim_rhs_evals(sb.sim), sim_steps(sb.sim), sim_events(sb.sim), (long long)sb.rejected_forces,
-            sim_time(sb.sim));
-}
-
-static void sim_close(plant_t *p)
-{
-    sim_destroy(sb.sim);
-    sb.sim = NULL;
+            sim_rhs_evals(sb->sim), sim_steps(sb->sim), sim_events(sb->sim), (long long)sb->rejected_forces,
+            sim_time(sb->sim));
 }
 
 const plant_backend_t plant_backend_sim = { "sim", sim_open, sim_run, sim_stats, sim_close };

@@ -8,7 +8,7 @@
 #include <string.h>
 #include "plant.h"
 
-static void write_stats(const plant_t *p, const char *path)
+static void write_stats(const plant_t *p, const void *backend_ctx, const char *path)
 {
     FILE *f = fopen(path, "w");
     if (!f) { fprintf(stderr, "rig-plant: cannot write --stats %s\n", path); return; }
@@ -18,7 +18,7 @@ static void write_stats(const plant_t *p, const char *path)
     timing_json(f, "command_latency", &p->command_latency);
     fprintf(f, ",\"missed\":%lld,\"states\":%lld,\"rejected\":%lld,\"state_digest\":\"%016llx\"",
             (long long)p->missed, (long long)p->k + 1, (long long)p->wd.rejected, (unsigned long long)p->digest);
-    p->backend->stats_json(p, f);
+    p->backend->stats_json(backend_ctx, p, f);
     fprintf(f, "}\n");
     fclose(f);
 }
@@ -62,35 +62,28 @@ int main(int argc, char **argv)
         return 1;
     }
     if (!(p.lcm = cli_connect(&p.cli, &spec))) return 1;
-    plant_subscribe(&p);
+    plant_init(&p);
 
     cli_ready(&p.cli, &spec);
-    p.model = &p.cfg.model.model;
-    const model_t *m = p.model;
-    timing_init(&p.lateness);
-    timing_init(&p.command_latency);
-    p.command_seq = -1;
-    p.digest = 0xcbf29ce484222325ull;
-    p.state.num_joints = m->nq;
-    for (int j = 0; j < m->nq; j++) snprintf(p.state.joint_name[j], MSG_NAME_LEN, "%s", m->joint_name[j]);
-    int rc = p.backend->open(&p);
-    if (rc) {
+    int rc;
+    void *backend_ctx = p.backend->open(&p, &rc);
+    if (!backend_ctx) {
         fprintf(stderr, "rig-plant: %s\n", p.err);
         lcm_destroy(p.lcm);
         return rc;
     }
 
-    rc = p.backend->run(&p);
+    rc = p.backend->run(backend_ctx, &p);
     if (rc) fprintf(stderr, "rig-plant: %s\n", p.err);
     const char *stats = cli_extra(&p.cli, "--stats");
-    if (stats) write_stats(&p, stats);
+    if (stats) write_stats(&p, backend_ctx, stats);
     fprintf(stderr, "rig-plant: %lld ticks (%lld of them slept through, not published), %lld commands refused\n",
             (long long)p.k + 1, (long long)p.missed, (long long)p.wd.rejected);
     if (p.record) {
         lcm_eventlog_destroy(p.record);
         if (p.record_failed) { fprintf(stderr, "rig-plant: --record: a write failed\n"); rc = -1; }
     }
-    p.backend->close(&p);
+    p.backend->close(backend_ctx, &p);
     lcm_destroy(p.lcm);
     return rc ? 1 : 0;
 }

@@ -30,7 +30,7 @@ static void on_operator(const lcm_recv_buf_t *rbuf, const char *channel, void *u
     rig_operator_t_decode_cleanup(&op);
 }
 
-void plant_subscribe(plant_t *p)
+void plant_init(plant_t *p)
 {
     bus_channel(p->ch_state, p->cfg.channel_prefix, "RIG_STATE");
     bus_channel(p->ch_command, p->cfg.channel_prefix, "RIG_COMMAND");
@@ -38,6 +38,14 @@ void plant_subscribe(plant_t *p)
     bus_channel(p->ch_force, p->cfg.channel_prefix, "RIG_FORCE");
     lcm_subscription_set_queue_capacity(lcm_subscribe(p->lcm, p->ch_command, on_command, p), 1);
     lcm_subscribe(p->lcm, p->ch_operator, on_operator, p);
+    p->model = &p->cfg.model.model;
+    const model_t *m = p->model;
+    timing_init(&p->lateness);
+    timing_init(&p->command_latency);
+    p->command_seq = -1;
+    p->digest = 0xcbf29ce484222325ull;
+    p->state.num_joints = m->nq;
+    for (int j = 0; j < m->nq; j++) snprintf(p->state.joint_name[j], MSG_NAME_LEN, "%s", m->joint_name[j]);
 }
 
 void plant_publish(plant_t *p)
@@ -72,7 +80,8 @@ bool plant_offer_command(plant_t *p)
 }
 
 /* Waits up to TIMEOUT_US for LCM or EXTRA_FD; handles what came. 1 something came, 0 timed out. */
-static int wait_either(plant_t *p, int64_t timeout_us, int extra_fd, int (*on_extra)(plant_t *p))
+static int wait_either(plant_t *p, int64_t timeout_us, int extra_fd, int (*on_extra)(plant_t *p, void *user),
+                       void *user)
 {
     if (extra_fd < 0) {
         int rc = bus_handle(p->lcm, timeout_us);
@@ -84,17 +93,17 @@ static int wait_either(plant_t *p, int64_t timeout_us, int extra_fd, int (*on_ex
     int n = ppoll(pfd, 2, &ts, NULL);
     if (n < 0 && errno != EINTR) { snprintf(p->err, sizeof p->err, "poll: %s", strerror(errno)); return -1; }
     if (n <= 0) return 0;
-    if ((pfd[1].revents & POLLIN) && on_extra(p)) return -1;
+    if ((pfd[1].revents & POLLIN) && on_extra(p, user)) return -1;
     if ((pfd[0].revents & POLLIN) && lcm_handle(p->lcm)) { snprintf(p->err, sizeof p->err, "LCM receive failed"); return -1; }
     return 1;
 }
 
-int plant_lockstep_wait(plant_t *p, int extra_fd, int (*on_extra)(plant_t *p))
+int plant_lockstep_wait(plant_t *p, int extra_fd, int (*on_extra)(plant_t *p, void *user), void *user)
 {
     int64_t quiet_since = tick_monotonic_us();
     while (!cli_stopping()) {
         int64_t left = quiet_since + p->cfg.plant.lockstep_resend_us - tick_monotonic_us();
-        int rc = left > 0 ? wait_either(p, left, extra_fd, on_extra) : 0;
+        int rc = left > 0 ? wait_either(p, left, extra_fd, on_extra, user) : 0;
         if (rc < 0) return -1;
         if (rc == 0) {   /* lost, or not yet listening: say state k again */
             lcm_publish(p->lcm, p->ch_state, p->buf, p->buf_len);

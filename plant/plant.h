@@ -23,16 +23,20 @@
 
 typedef struct plant plant_t;
 
+/* A backend keeps its state in the context its open returns, never in the file: two backends
+ * (of one kind or both) can run side by side in one process, each with its own plant_t. */
 typedef struct {
     const char *name;
-    /* After the configuration and the bus; before the first tick. Returns 0, or the exit
-     * status (2 bad configuration, 1 failure) with the reason in p->err. */
-    int  (*open)(plant_t *p);
+    /* After plant_init; before the first tick. Returns the backend's context, or NULL with the
+     * exit status in *STATUS (2 bad configuration, 1 failure) and the reason in p->err (what it
+     * had opened is closed again). */
+    void *(*open)(plant_t *p, int *status);
     /* Ticks until done; 0, or -1 with the reason in p->err. */
-    int  (*run)(plant_t *p);
+    int  (*run)(void *backend, plant_t *p);
     /* Its statistics as JSON members, each written as ,"name":value. */
-    void (*stats_json)(const plant_t *p, FILE *f);
-    void (*close)(plant_t *p);
+    void (*stats_json)(const void *backend, const plant_t *p, FILE *f);
+    /* Leaves the actuators safe, closes what open opened and frees BACKEND. */
+    void (*close)(void *backend, plant_t *p);
 } plant_backend_t;
 
 extern const plant_backend_t plant_backend_sim, plant_backend_can;
@@ -73,8 +77,10 @@ struct plant {
     char err[640];
 };
 
-/* Subscribes RIG_COMMAND and RIG_OPERATOR (the backend may subscribe more). */
-void plant_subscribe(plant_t *p);
+/* The start every backend shares, once p->cfg and p->lcm are set: the channels named, RIG_COMMAND
+ * and RIG_OPERATOR subscribed (the backend may subscribe more), the model, the statistics, the
+ * digest's seed, the state's joint names. */
+void plant_init(plant_t *p);
 /* Sim time of tick SEQ, us. */
 static inline int64_t plant_tick_us(const plant_t *p, int64_t seq) { return seq * p->cfg.period_us; }
 /* Publishes state k: the backend has filled the measured part of p->state. */
@@ -86,7 +92,7 @@ bool plant_offer_command(plant_t *p);
  * EXTRA_FD >= 0 it also wakes when that descriptor is readable and calls ON_EXTRA(p), which
  * returns 0 or -1 (failed, reason in p->err). Returns 1 when the answer was accepted, 0 when
  * stopped by a signal, -1 on a failure (p->err). */
-int  plant_lockstep_wait(plant_t *p, int extra_fd, int (*on_extra)(plant_t *p));
+int  plant_lockstep_wait(plant_t *p, int extra_fd, int (*on_extra)(plant_t *p, void *user), void *user);
 /* The run's end: a signal, or plant.duration_s of ticks. */
 bool plant_done(const plant_t *p);
 

@@ -21,6 +21,7 @@ struct sim {
     double t;
     double u[MODEL_MAX_U], f[MODEL_MAX_F];
     double x[MODEL_MAX_X];       /* copy of y for callers */
+    double jac[MODEL_MAX_X * MODEL_MAX_X];   /* the model's Jacobian, row-major: each sim its own */
     long events;
     long steps_before, rhs_before;   /* counters of the runs before the last restart */
     char last_error[160];        /* CVODE's own words, kept for our messages instead of stderr */
@@ -43,7 +44,7 @@ static int jac(realtype t, N_Vector y, N_Vector fy, SUNMatrix j, void *data, N_V
                N_Vector t2, N_Vector t3)
 {
     struct sim *s = data;
-    static double a[MODEL_MAX_X * MODEL_MAX_X];   /* too big for the stack; one sim per process */
+    double *a = s->jac;
     int n = s->model->nx;
     s->model->jacobian(s->model, N_VGetArrayPointer(y), s->u, s->f, a);
     for (int r = 0; r < n; r++)

@@ -12,13 +12,11 @@
 #include <string.h>
 #include "sim/drive_loop.h"
 #include "sim/measure.h"
+#include "force_queue.h"
 #include "plant.h"
-#include "rig_force_t.h"
 #include "sim/scenario.h"
 #include "sim/sim.h"
 #include "core/tick.h"
-
-#define FORCE_QUEUE 16
 
 typedef struct {
     sim_t *sim;
@@ -27,42 +25,19 @@ typedef struct {
     bool open_loop;             /* --open-loop: actuators follow the scenario, no controller */
     drive_loop_t drive;         /* the drive's speed loop, for MODE_VELOCITY commands */
     double f_script[MODEL_MAX_F], f_bus[MODEL_MAX_F], f[MODEL_MAX_F];   /* f = script + bus */
-    rig_force_t forces[FORCE_QUEUE];    /* RIG_FORCE waiting for their utime, oldest first */
-    int num_forces;
+    force_queue_t forces;       /* RIG_FORCE waiting for their utime */
     int64_t rejected_forces;
     const model_t *model;
     lcm_subscription_t *force_sub;
 } sim_backend_t;
 
-/* RIG_FORCE is rare (an operator, a scenario tool): typed decode, copied into a fixed queue. */
+/* RIG_FORCE is rare (an operator, a scenario tool): typed decode, copied into the queue. */
 static void on_force(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
 {
     sim_backend_t *sb = user;
     rig_force_t msg;
     if (rig_force_t_decode(rbuf->data, 0, (int)rbuf->data_size, &msg) < 0) { sb->rejected_forces++; return; }
-    bool ok = sb->num_forces < FORCE_QUEUE && msg.num_values <= MODEL_MAX_F;
-    for (int i = 0; ok && i < msg.num_values; i++) {
-        int found = 0;
-        for (int j = 0; j < sb->model->nf; j++) found |= !strcmp(msg.name[i], sb->model->force_name[j]);
-        ok = found && isfinite(msg.value[i]);
-    }
-    if (ok) {
-        rig_force_t *slot = &sb->forces[sb->num_forces++];
-        *slot = (rig_force_t){ .utime = msg.utime, .seq = msg.seq, .num_values = msg.num_values };
-        static char names[FORCE_QUEUE][MODEL_MAX_F][32];
-        static char *name_ptr[FORCE_QUEUE][MODEL_MAX_F];
-        static double values[FORCE_QUEUE][MODEL_MAX_F];
-        int q = (int)(slot - sb->forces);
-        for (int i = 0; i < msg.num_values; i++) {
-            snprintf(names[q][i], sizeof names[q][i], "%s", msg.name[i]);
-            name_ptr[q][i] = names[q][i];
-            values[q][i] = msg.value[i];
-        }
-        slot->name = name_ptr[q];
-        slot->value = values[q];
-    } else {
-        sb->rejected_forces++;
-    }
+    if (force_queue_push(&sb->forces, sb->model, &msg)) sb->rejected_forces++;
     rig_force_t_decode_cleanup(&msg);
 }
 
@@ -73,13 +48,7 @@ static void update_forces(sim_backend_t *sb, plant_t *p, int64_t t_us)
     const model_t *m = p->model;
     scenario_at(&sb->scenario, m, t_us, NULL, sb->f_script);
     int64_t now = p->wall0_us + t_us;
-    while (sb->num_forces > 0 && sb->forces[0].utime <= now) {
-        const rig_force_t *g = &sb->forces[0];
-        for (int i = 0; i < g->num_values; i++)
-            for (int j = 0; j < m->nf; j++)
-                if (!strcmp(g->name[i], m->force_name[j])) sb->f_bus[j] = g->value[i];
-        memmove(sb->forces, sb->forces + 1, sizeof sb->forces[0] * (size_t)--sb->num_forces);
-    }
+    force_queue_apply(&sb->forces, now, sb->f_bus);
     for (int j = 0; j < m->nf; j++) sb->f[j] = sb->f_script[j] + sb->f_bus[j];
 }
 
@@ -205,6 +174,7 @@ static void *sim_open(plant_t *p, int *status)
     sim_backend_t *sb = calloc(1, sizeof *sb);
     if (!sb) { snprintf(p->err, sizeof p->err, "out of memory"); *status = 1; return NULL; }
     sb->model = m;
+    force_queue_init(&sb->forces);
     sb->open_loop = cli_extra(&p->cli, "--open-loop") != NULL;
     sb->force_sub = lcm_subscribe(p->lcm, p->ch_force, on_force, sb);
     char why[512];

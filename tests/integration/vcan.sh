@@ -37,8 +37,11 @@ fine_counts=8388608   # 2^23 counts per motor revolution: motor speeds up to 128
 
 # ------------------------------------------------------------------ inside (vcan0 exists) ----
 inner() {
-  local w=$1 period=1000 guest=0 hb_timeout=300
-  [ -n "${VCANRUN_GUEST:-}" ] && guest=1 period=5000 hb_timeout=3000
+  local w=$1 period=1000 guest=0 hb_timeout=300 stall_us=1000000
+  # the guest stalls whole for about a second at times (1.07 s seen with two CPU hogs on a 2-core
+  # host), the clocks running on: the chain's wall-clock limits there allow ten (the controller
+  # faults a lockstep plant silent for controller.lockstep_wait_us, and gives up on a target as late)
+  [ -n "${VCANRUN_GUEST:-}" ] && guest=1 period=5000 hb_timeout=3000 stall_us=10000000
   echo "$period $guest $hb_timeout" > "$w/setup"
   local url tmp
   url=$(bus_url 7731)
@@ -50,7 +53,8 @@ inner() {
     local drv=() sets=() ls=() rec=() lg=
     while [ $# -gt 0 ] && [ "$1" != -- ]; do drv+=("$1"); shift; done
     [ $# -gt 0 ] && shift
-    sets=(--set "rig.period_us=$period" --set "can.heartbeat_timeout_ms=$hb_timeout" "$@")
+    sets=(--set "rig.period_us=$period" --set "can.heartbeat_timeout_ms=$hb_timeout"
+          --set "controller.lockstep_wait_us=$stall_us" "$@")
     [ "$mode" = lockstep ] && ls=(--lockstep) rec=(--record "$d/states.lcm")
     mkdir -p "$d"
     local dump=$tmp/$name.dump
@@ -128,7 +132,7 @@ if [ "${1:-}" = --inner ]; then inner "$2"; exit 0; fi
 # ------------------------------------------------------------------ outside -------------------
 start_s=$(date +%s)
 w=$(workdir vcan)
-vcan_inner "vcan integration (CAN backend, virtual drives)" 240 "$w"
+vcan_inner "vcan integration (CAN backend, virtual drives)" 600 "$w"   # ~70 s alone, 240+ beside two CPU hogs
 rc=$?
 check "the CAN runs completed (vcan-run exit $rc)" test $rc = 0
 read -r period guest hb_timeout < "$w/setup" 2>/dev/null || { period=1000 guest=0 hb_timeout=300; }
@@ -175,14 +179,19 @@ def states(path, backend=None):
     return [x for x in s if backend is None or x.backend == backend]
 
 def capture(path):
-    """(t, id, data, is_error) of every frame of a candump -L log."""
+    """(t, id, data, is_error) of every frame of a candump -L log, in the order of the kernel's stamps.
+    A frame is stamped when its sender queues it; the file has them in the order candump's socket got
+    them, and on vcan every receiving socket is served by the sender's CPU: with two CPUs (the guest
+    has two) one sender's frame can reach candump after another's sent in reply to it (seen under CPU
+    load: the TPDOs of SYNC k before SYNC k in the file). The stamps keep the order they were sent in
+    (a reply is stamped after what it answers; ties, one sender's burst, keep the file's order)."""
     frames = []
     for line in open(path, errors="replace") if os.path.exists(path) else []:
         m = re.match(r"\((\d+\.\d+)\) \S+ ([0-9A-Fa-f]+)#([0-9A-Fa-f]*)", line)
         if m:
             cid = int(m.group(2), 16)
             frames.append((float(m.group(1)), cid & 0x1FFFFFFF, bytes.fromhex(m.group(3)), bool(len(m.group(2)) == 8 and cid & 0x20000000)))
-    return frames
+    return sorted(frames, key=lambda f: f[0])
 
 def load_json(path):
     try: return json.load(open(path))
@@ -246,6 +255,9 @@ m = re.search(r"(\d+) heartbeats every (\d+) ms\); per cycle ([\d.]+) frames, ([
 if m and len(syncs) > 100:
     hb_nodes, hb_ms, pf, pb = int(m.group(1)), int(m.group(2)), float(m.group(3)), float(m.group(4))
     hb_f, hb_b = hb_nodes * P / (hb_ms * 1e-3), hb_nodes * P / (hb_ms * 1e-3) * worst_bits(1)
+    # S SYNC, T a TPDO (0x180/0x280/0x380/0x480 + node), R an RPDO (0x200/0x300/0x400/0x500 + node)
+    def pdo_kind(cid): return "S" if cid == 0x080 else {0x180: "T", 0x280: "T", 0x380: "T", 0x480: "T",
+                                                          0x200: "R", 0x300: "R", 0x400: "R", 0x500: "R"}.get(cid & 0x780, "?")
     # the cycles of the run: between consecutive SYNCs, heartbeats apart (wall time, not cycles)
     per_cycle, cur, hbs = [], None, 0
     for t, cid, dd, err in frames:
@@ -255,8 +267,8 @@ if m and len(syncs) > 100:
             continue
         if cid == 0x080:
             if cur is not None: per_cycle.append(cur)
-            cur = [0, 0]
-        if cur is not None: cur[0] += 1; cur[1] += worst_bits(len(dd))
+            cur = [0, 0, ""]
+        if cur is not None: cur[0] += 1; cur[1] += worst_bits(len(dd)); cur[2] += pdo_kind(cid)
     cyc = per_cycle[len(per_cycle) + 1 - len(seqs):] if len(seqs) > 2 else []   # the run's, not the start-up's
     fmin, fmax = min(c[0] for c in cyc), max(c[0] for c in cyc)
     bmin, bmax = min(c[1] for c in cyc), max(c[1] for c in cyc)
@@ -269,8 +281,13 @@ if m and len(syncs) > 100:
           and abs(hbs / span - hb_nodes * 1000 / hb_ms) <= 0.2 * hb_nodes * 1000 / hb_ms,
           f"bus load per cycle: printed {pb:.1f} bits worst case = counted {bmax} + heartbeats {hb_b:.2f} "
           f"(every cycle the same {fmax} frames); heartbeats {hbs / span:.1f}/s")
+    # the master's lockstep order, frame by frame (docs/can.md): SYNC k, every TPDO of SYNC k, then the RPDOs
+    disorder = [c[2] for c in cyc if not re.fullmatch(r"ST+R+", c[2])]
+    check(cyc and not disorder, f"lockstep cycle order: each of the {len(cyc)} cycles SYNC, its TPDOs, then the RPDOs "
+          f"({len(disorder)} otherwise{': ' + ', '.join(sorted(set(disorder))[:4]) if disorder else ''})")
 else:
     check(False, "bus load per cycle vs the capture (no bus load line or no capture)")
+    check(False, "lockstep cycle order (no capture)")
 
 # ---- 2. flexarm ---------------------------------------------------------------------------------
 ks, d, can, sim = compare("flexarm", "sim-flexarm")

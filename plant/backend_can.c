@@ -328,8 +328,8 @@ static int step_enable(can_backend_t *cb, plant_t *p, int64_t dt_us)
 static int can_start(can_backend_t *cb, plant_t *p)
 {
     const model_t *m = p->model;
-    char err[CONFIG_ERROR_LEN];
-    if (can_rig_load(&cb->can, &p->cfg.model, p->cli.config_path, p->cli.sets, (size_t)p->cli.num_sets, err) ||
+    char err[ERR_LEN];
+    if (can_rig_load(&cb->can, &p->cfg.model, &p->cfg.doc, err) ||
         can_rig_check(&cb->can, p->cli.config_path, m->actuation, true, err)) {
         snprintf(p->err, sizeof p->err, "%s", err);
         return 2;

@@ -37,11 +37,15 @@ fine_counts=8388608   # 2^23 counts per motor revolution: motor speeds up to 128
 
 # ------------------------------------------------------------------ inside (vcan0 exists) ----
 inner() {
-  local w=$1 period=1000 guest=0 hb_timeout=300 stall_us=1000000
-  # the guest stalls whole for about a second at times (1.07 s seen with two CPU hogs on a 2-core
-  # host), the clocks running on: the chain's wall-clock limits there allow ten (the controller
-  # faults a lockstep plant silent for controller.lockstep_wait_us, and gives up on a target as late)
-  [ -n "${VCANRUN_GUEST:-}" ] && guest=1 period=5000 hb_timeout=3000 stall_us=10000000
+  local w=$1 period=1000 guest=0 hb_timeout=300 walls=()
+  # The guest stalls whole for about a second at times, its clocks running on (1.07 s seen with
+  # two CPU hogs on a 2-core host): there the chain's wall-clock limits allow ten, where the rig
+  # file's are made for a lab PC (the master's SDO answer 200 ms, CiA 402 transition 500 ms, boot-up
+  # 3 s; the controller's wait for a lockstep state or a promised target 1 s). The heartbeat
+  # consumer's 3 s (the heartbeat fault waits for it) and the TPDO wait's 5 s stay.
+  [ -n "${VCANRUN_GUEST:-}" ] && guest=1 period=5000 hb_timeout=3000 \
+    walls=(--set can.sdo_timeout_ms=10000 --set can.transition_timeout_ms=10000 --set can.boot_timeout_ms=10000
+           --set controller.lockstep_wait_us=10000000)
   echo "$period $guest $hb_timeout" > "$w/setup"
   local url tmp
   url=$(bus_url 7731)
@@ -53,8 +57,7 @@ inner() {
     local drv=() sets=() ls=() rec=() lg=
     while [ $# -gt 0 ] && [ "$1" != -- ]; do drv+=("$1"); shift; done
     [ $# -gt 0 ] && shift
-    sets=(--set "rig.period_us=$period" --set "can.heartbeat_timeout_ms=$hb_timeout"
-          --set "controller.lockstep_wait_us=$stall_us" "$@")
+    sets=(--set "rig.period_us=$period" --set "can.heartbeat_timeout_ms=$hb_timeout" "${walls[@]}" "$@")
     [ "$mode" = lockstep ] && ls=(--lockstep) rec=(--record "$d/states.lcm")
     mkdir -p "$d"
     local dump=$tmp/$name.dump

@@ -259,8 +259,8 @@ if m and len(syncs) > 100:
     hb_nodes, hb_ms, pf, pb = int(m.group(1)), int(m.group(2)), float(m.group(3)), float(m.group(4))
     hb_f, hb_b = hb_nodes * P / (hb_ms * 1e-3), hb_nodes * P / (hb_ms * 1e-3) * worst_bits(1)
     # S SYNC, T a TPDO (0x180/0x280/0x380/0x480 + node), R an RPDO (0x200/0x300/0x400/0x500 + node)
-    def pdo_kind(cid): return "S" if cid == 0x080 else {0x180: "T", 0x280: "T", 0x380: "T", 0x480: "T",
-                                                          0x200: "R", 0x300: "R", 0x400: "R", 0x500: "R"}.get(cid & 0x780, "?")
+    PDO_KIND = {0x180: "T", 0x280: "T", 0x380: "T", 0x480: "T", 0x200: "R", 0x300: "R", 0x400: "R", 0x500: "R"}
+    def pdo_kind(cid): return "S" if cid == 0x080 else PDO_KIND.get(cid & 0x780, "?")
     # the cycles of the run: between consecutive SYNCs, heartbeats apart (wall time, not cycles)
     per_cycle, cur, hbs = [], None, 0
     for t, cid, dd, err in frames:

@@ -33,11 +33,10 @@ int models_load(rig_model_t *rm, const char *kind, const config_doc_t *doc, char
     memset(rm, 0, sizeof *rm);
     const entry_t *e = find(kind);
     if (!e) {
-        int n = err_set(err, "%s: rig.model = %s: unknown model (known:", doc->path, kind);
-        for (size_t i = 0; i < NUM_ENTRIES && n < ERR_LEN; i++)
-            n += snprintf(err + n, (size_t)(ERR_LEN - n), " %s", entries[i].kind);
-        if (n < ERR_LEN) snprintf(err + n, (size_t)(ERR_LEN - n), ")");
-        return -1;
+        char known[256] = "";
+        for (size_t i = 0; i < NUM_ENTRIES; i++)
+            snprintf(known + strlen(known), sizeof known - strlen(known), " %s", entries[i].kind);
+        return err_set(err, "%s: rig.model = %s: unknown model (known:%s)", doc->path, kind, known);
     }
     size_t num_fields;
     const config_field_t *fields = e->fields(&num_fields);

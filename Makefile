@@ -30,7 +30,7 @@ ifneq ($(filter $(DEPS_GOALS),$(MAKECMDGOALS)),)
                      command -v $$c >/dev/null || echo $$c; done)
 endif
 DEPS_MISSING := $(strip $(BUILD_MISSING) $(RUN_MISSING))
-DEPS_INSTALL := make deps (runs scripts/install-deps.sh: apt-get, with sudo when not root)
+DEPS_INSTALL := make deps (runs scripts/install-deps.sh: apt-get, sudo when not root; pip for build/venv)
 DRY_RUN      := $(findstring n,$(firstword -$(MAKEFLAGS)))
 ifneq ($(DEPS_MISSING),)
   ifneq ($(HILRIG_DEPS_RAN),)

@@ -10,10 +10,11 @@
 
 #include <stddef.h>
 #include <stdint.h>
+#include "core/limits.h"
 #include "core/msg.h"
 #include "rig/rig_config.h"
 
-#define LAW_MAX_VALUES 8
+#define LAW_MAX_VALUES LIMIT_VALUES
 
 typedef struct law law_t;
 struct probe_target_in;   /* laws/probe_law.h */

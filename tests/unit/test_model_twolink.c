@@ -1,4 +1,4 @@
-/* lib/sim/models/twolink against Jlassi (2013) (seed 001, digest shared/reference/comanipulation.md
+/* lib/sim/models/twolink against Jlassi (2013) (seed 001, docs/sources.md, comanipulation
  * §3.2 and §9 target 11): the thesis' scalar equations of motion (II.3.2.146-147) written out
  * literally below, its LFR (§4.5) closed by hand, its printed determinant, first-principles
  * energy, and CVODE. Run from the repository root (it loads config/twolink.yaml). */
@@ -198,7 +198,9 @@ static void target11_lfr_reproduces_dynamics(void **unused)
         double m12[4][2] = { { 0, 0 }, { 0, 0 }, { 1 / ja, 0 }, { 0, 1 / jg } };
         double m13[4][4] = { { 0, 0, 0, 0 }, { 0, 0, 0, 0 }, { -1, 0, 1, 0 }, { 0, -1, 0, -1 } };
         double kk = k * k / (ja * jg);
-        double m31[4][4] = { { 0, 0, -kk * rn3, 0 }, { 0, 0, 0, kk * rn2 }, { 0, 0, 0, k / ja * r02 }, { 0, 0, k / jg * r03, 0 } };
+        double m31[4][4] = {
+            { 0, 0, -kk * rn3, 0 }, { 0, 0, 0, kk * rn2 }, { 0, 0, 0, k / ja * r02 }, { 0, 0, k / jg * r03, 0 }
+        };
         double m32[4][2] = { { 0, k / (ja * jg) }, { k / (ja * jg), 0 }, { 0, 0 }, { 0, 0 } };
         double m33[4][4] = { { 0, -k / ja, 0, -k / ja }, { -k / jg, 0, k / jg, 0 }, { 0, 0, 0, 0 }, { 0, 0, 0, 0 } };
         /* v = Delta z, z = M31 x + M32 tau + M33 v  =>  (I - Delta M33) v = Delta (M31 x + M32 tau) */

@@ -50,11 +50,13 @@ int main(int argc, char **argv)
     static cli_t cli;
     static controller_t c;
     static const char *const extra[] = { "--stats=FILE", "--shadow", "--shadow-channel=NAME", NULL };
+    static const char help[] =
+        "  --stats FILE      write timing statistics as JSON at exit\n"
+        "  --shadow          replay (scripts/replay.sh): answer on PREFIX" SHADOW_PREFIX "RIG_COMMAND\n"
+        "                    and report on PREFIX" SHADOW_PREFIX "RIG_STATUS, never on the live channels\n"
+        "  --shadow-channel NAME  with --shadow: the channel for the commands instead\n";
     const cli_spec_t spec = { "rig-controller", "Answers each RIG_STATE with a RIG_COMMAND from the rig's loops.",
-                              extra, "  --stats FILE      write timing statistics as JSON at exit\n"
-                                     "  --shadow          replay (scripts/replay.sh): answer on PREFIX" SHADOW_PREFIX "RIG_COMMAND\n"
-                                     "                    and report on PREFIX" SHADOW_PREFIX "RIG_STATUS, never on the live channels\n"
-                                     "  --shadow-channel NAME  with --shadow: the channel for the commands instead\n" };
+                              extra, help };
     cli_parse(&cli, &spec, argc, argv, &cfg);
     bool shadow = cli_extra(&cli, "--shadow") != NULL;
     const char *shadow_channel = cli_extra(&cli, "--shadow-channel");
@@ -65,7 +67,9 @@ int main(int argc, char **argv)
         bool live = !strcmp(shadow_channel, live_command) || !strcmp(shadow_channel, live_state);
         if (!shadow || live || !shadow_channel[0] || strlen(shadow_channel) >= BUS_CHANNEL_LEN) {
             fprintf(stderr, "rig-controller: --shadow-channel %s: %s\n", shadow_channel,
-                    !shadow ? "needs --shadow" : live ? "is a live channel" : "not a channel name (1 to 63 characters)");
+                    !shadow ? "needs --shadow"
+                    : live  ? "is a live channel"
+                            : "not a channel name (1 to 63 characters)");
             return 2;
         }
     }

@@ -81,7 +81,8 @@ int alpha_init(alpha_t *a, const alpha_params_t *p, const flexarm_params_t *mode
     if (!(p->margin >= 0 && p->margin < 1)) return bad(err, errlen, "law.alpha.margin", p->margin, "must be in [0, 1)");
     if (!(p->rate_cutoff_hz > 0) || !isfinite(p->rate_cutoff_hz))
         return bad(err, errlen, "law.alpha.rate_cutoff_hz", p->rate_cutoff_hz, "must be > 0 Hz");
-    if (!(p->torque_limit >= 0)) return bad(err, errlen, "law.alpha.torque_limit", p->torque_limit, "must be >= 0 (0: no limit)");
+    if (!(p->torque_limit >= 0))
+        return bad(err, errlen, "law.alpha.torque_limit", p->torque_limit, "must be >= 0 (0: no limit)");
 
     if (d->nu < 1 || d->nu > FLEXARM_MAX_MODES || !(model->beam_length > 0)) {
         snprintf(err, (size_t)errlen, "alpha: the flexarm model is not initialised (flexarm_init)");

@@ -316,7 +316,8 @@ int comanip_lqr(const double a[4][4], const double b[4], const double q[4][4], d
 
 static const config_field_t penducobot_fields[] = {
     RTTG_CONFIG_FIELDS(PC(rttg)),
-    { "law.comanip.design", CONFIG_STRING, PC(design), sizeof(((comanip_penducobot_params_t *)0)->design), 0, 0, "poles" },
+    { "law.comanip.design", CONFIG_STRING, PC(design), sizeof(((comanip_penducobot_params_t *)0)->design), 0, 0,
+      "poles" },
     PNUM("law.comanip.pole1", poles[0], -1e4, -1e-6, "-2"),
     PNUM("law.comanip.pole2", poles[1], -1e4, -1e-6, "-8"),
     PNUM("law.comanip.pole3", poles[2], -1e4, -1e-6, "-8.5"),

@@ -10,7 +10,8 @@
 #define STR(x) STR_(x)
 static const config_field_t fields[] = {
     { "law.probe.engage_angle", CONFIG_DOUBLE, OFF(engage_angle), 0, 0, M_PI, "0.08726646259971647" },  /* 5 deg */
-    { "law.probe.stream_timeout_us", CONFIG_INT, OFF(stream_timeout_us), 0, 1000, 10000000, STR(PROBE_STREAM_TIMEOUT_US) },
+    { "law.probe.stream_timeout_us", CONFIG_INT, OFF(stream_timeout_us), 0, 1000, 10000000,
+      STR(PROBE_STREAM_TIMEOUT_US) },
     { "law.probe.max_speed", CONFIG_DOUBLE, OFF(max_speed), 0, 1e-3, 100, "2.0" },
     { "law.probe.max_acceleration", CONFIG_DOUBLE, OFF(max_acceleration), 0, 1e-3, 1e4, "20.0" },
     { "law.probe.force_gain", CONFIG_DOUBLE, OFF(force_gain), 0, 0, 1, "0.002" },

@@ -35,7 +35,8 @@ int stiffness_init(stiffness_t *law, const stiffness_params_t *p, const exo2_par
     for (int i = 0; i < 2; i++) {
         double h = fabs(lin.ht[i][1]);   /* the Z_F column */
         if (h < 1e-9) {
-            snprintf(err, (size_t)errlen, "stiffness: Z_F does not move joint %d at the operating point: no stiffness to design", i + 1);
+            snprintf(err, (size_t)errlen,
+                     "stiffness: Z_F does not move joint %d at the operating point: no stiffness to design", i + 1);
             return -1;
         }
         law->omega[i] = sqrt(p->stiffness[i] * h);

@@ -36,7 +36,7 @@ int controller_init(controller_t *c, const rig_config_t *cfg, const controller_o
     }
     c->law = &c->laws[0];
     bool authenticated = cfg->link.auth_key[0];
-    if (authenticated && link_key_load(&c->link_key, cfg->link.auth_key, err, ERR_LEN)) {
+    if (authenticated && link_key_load(&c->link_key, cfg->link.auth_key, err)) {
         controller_close(c);
         return err_wrap(err, "link.auth_key");
     }

@@ -26,6 +26,7 @@
 #include "core/timing.h"
 #include "laws/law.h"
 #include "rig/rig_config.h"
+#include "core/err.h"
 
 #define CONTROLLER_MAX_LAWS 4
 #define CONTROLLER_LOCKSTEP_POLL_US 1000   /* how often a lockstep wait for a target checks its timeout */

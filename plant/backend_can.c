@@ -350,11 +350,11 @@ static int can_start(can_backend_t *cb, plant_t *p)
             (long long)cb->can.heartbeat_ms, cb->load.frames_per_s * cycle_s, cb->load.bits_per_s_worst * cycle_s,
             cb->load.bits_per_s_nominal * cycle_s, 100 * cb->can.bus_load_limit,
             p->cli.lockstep ? "; lockstep: a cycle per SYNC, as fast as the chain answers" : "");
-    if (co_busload_check(&cb->load, cb->can.bus_load_limit, err, sizeof err)) {
+    if (co_busload_check(&cb->load, cb->can.bus_load_limit, err)) {
         snprintf(p->err, sizeof p->err, "%s: %s (can.bus_load_limit)", p->cli.config_path, err);
         return 2;
     }
-    if (co_socket_open(&cb->sock, iface, err, sizeof err)) { snprintf(p->err, sizeof p->err, "%s", err); return 1; }
+    if (co_socket_open(&cb->sock, iface, err)) { snprintf(p->err, sizeof p->err, "%s", err); return 1; }
     cb->opened = true;
 
     for (int j = 0; j < cb->can.num_joints; j++) {

@@ -92,7 +92,7 @@ static int advance(sim_backend_t *sb, plant_t *p, int64_t t_us)
 {
     double t = (double)t_us * 1e-6;
     if (t <= sim_time(sb->sim)) return 0;
-    return sim_advance(sb->sim, t, sb->u, sb->f, p->err, sizeof p->err);
+    return sim_advance(sb->sim, t, sb->u, sb->f, p->err);
 }
 
 static void publish(sim_backend_t *sb, plant_t *p)
@@ -177,15 +177,15 @@ static void *sim_open(plant_t *p, int *status)
     force_queue_init(&sb->forces);
     sb->open_loop = cli_extra(&p->cli, "--open-loop") != NULL;
     sb->force_sub = lcm_subscribe(p->lcm, p->ch_force, on_force, sb);
-    char why[512];
-    if (scenario_load(&sb->scenario, p->cfg.plant.scenario, m, sb->open_loop, why, sizeof why)) {
+    char why[ERR_LEN];
+    if (scenario_load(&sb->scenario, p->cfg.plant.scenario, m, sb->open_loop, why)) {
         snprintf(p->err, sizeof p->err, "plant.scenario: %s", why);
         sim_close(sb, p);
         *status = 2;
         return NULL;
     }
     update_forces(sb, p, 0);
-    sb->sim = sim_create(p->model, m->x0, p->cfg.plant.rtol, p->cfg.plant.atol, p->err, sizeof p->err);
+    sb->sim = sim_create(p->model, m->x0, p->cfg.plant.rtol, p->cfg.plant.atol, p->err);
     if (!sb->sim) { sim_close(sb, p); *status = 1; return NULL; }
     /* a drive with its own speed loop (plant.drive.speed) also takes speed commands */
     uint32_t modes = 1u << m->actuation;

@@ -18,6 +18,7 @@
 #include "core/msg.h"
 #include "core/timing.h"
 #include "watchdog.h"
+#include "core/err.h"
 
 #define PLANT_LATENCY_RING 64
 
@@ -74,7 +75,7 @@ struct plant {
     bool record_failed;
     timing_hist_t lateness, command_latency;
     int64_t missed;
-    char err[640];
+    char err[ERR_LEN];
 };
 
 /* The start every backend shares, once p->cfg and p->lcm are set: the channels named, RIG_COMMAND

@@ -10,20 +10,20 @@
 static const int codes[JOY_AXES] = { ABS_X, ABS_Y, ABS_RX, ABS_RY };
 static const double sign[JOY_AXES] = { 1, -1, 1, -1 };   /* evdev's Y grows downwards */
 
-int joystick_open(joystick_t *j, const char *path, char *err, int errlen)
+int joystick_open(joystick_t *j, const char *path, char err[ERR_LEN])
 {
     memset(j, 0, sizeof *j);
     for (int a = 0; a < JOY_AXES; a++) j->min[a] = -32768, j->max[a] = 32767;
     j->fd = open(path, O_RDONLY | O_NONBLOCK | O_CLOEXEC);
     if (j->fd < 0) {
-        snprintf(err, errlen, "%s: cannot open the joystick: %s%s", path, strerror(errno),
+        snprintf(err, ERR_LEN, "%s: cannot open the joystick: %s%s", path, strerror(errno),
                  errno == EACCES ? " (add yourself to the 'input' group)" : "");
         return -1;
     }
     unsigned long abs_bits = 0;
     if (ioctl(j->fd, EVIOCGBIT(EV_ABS, sizeof abs_bits), &abs_bits) < 0) return 0;   /* not a device: defaults */
     if (!(abs_bits & (1ul << ABS_X)) || !(abs_bits & (1ul << ABS_Y))) {
-        snprintf(err, errlen, "%s: not a joystick or gamepad (no ABS_X/ABS_Y stick)", path);
+        snprintf(err, ERR_LEN, "%s: not a joystick or gamepad (no ABS_X/ABS_Y stick)", path);
         close(j->fd);
         return -1;
     }

@@ -12,6 +12,7 @@
 #include <linux/input.h>
 #include <stdbool.h>
 #include "pose.h"
+#include "core/err.h"
 
 enum { JOY_PSI, JOY_THETA, JOY_PHI, JOY_FORCE, JOY_AXES };
 
@@ -25,7 +26,7 @@ typedef struct {
 
 /* Opens PATH non-blocking; -1 with a message naming the device (and, for a device without
  * sticks, what it lacks). */
-int  joystick_open(joystick_t *j, const char *path, char *err, int errlen);
+int  joystick_open(joystick_t *j, const char *path, char err[ERR_LEN]);
 void joystick_close(joystick_t *j);
 /* Reads what is waiting; -1 when the device is gone (unplugged). */
 int  joystick_poll(joystick_t *j);

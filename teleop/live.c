@@ -118,8 +118,8 @@ int live_run(const live_options_t *o)
     bus_channel(l.ch_probe, prefix, "RIG_PROBE_TARGET");
 
     joystick_t joy = { .fd = -1 };
-    char err[256];
-    if (o->joystick && joystick_open(&joy, o->joystick, err, sizeof err)) {
+    char err[ERR_LEN];
+    if (o->joystick && joystick_open(&joy, o->joystick, err)) {
         fprintf(stderr, "rig-teleop: %s\n", err);
         return 2;
     }

@@ -72,7 +72,7 @@ int main(int argc, char **argv)
     bool loop = t.cfg.teleop.loop || cli_extra(&t.cli, "--loop");
 
     char err[ERR_LEN];
-    if ((t.sign = t.cfg.link.auth_key[0]) && link_key_load(&t.key, t.cfg.link.auth_key, err, sizeof err)) {
+    if ((t.sign = t.cfg.link.auth_key[0]) && link_key_load(&t.key, t.cfg.link.auth_key, err)) {
         fprintf(stderr, "rig-teleop: link.auth_key: %s\n", err);
         return 2;
     }
@@ -100,7 +100,7 @@ int main(int argc, char **argv)
         return 0;
     }
     if (!path[0]) { fprintf(stderr, "rig-teleop: no script: pass --script FILE or set teleop.script\n"); return 2; }
-    if (script_load(&t.script, path, err, sizeof err)) { fprintf(stderr, "rig-teleop: %s\n", err); return 2; }
+    if (script_load(&t.script, path, err)) { fprintf(stderr, "rig-teleop: %s\n", err); return 2; }
     /* the script's columns are the rig's joints, in order, or an expert's probe scan */
     const stream_config_t sc = { &t.script, &t.cfg.model.model, t.cfg.name, t.cfg.teleop.rate_hz, t.cfg.teleop.lead_us,
                                  t.cfg.teleop.feed_forward, loop, publish_joint_target, publish_probe_target, &t };

@@ -49,8 +49,8 @@ int main(int argc, char **argv)
         }
     }
     if (n == 0) return usage(stderr, 2);
-    char err[256], channel[BUS_CHANNEL_LEN];
-    lcm_t *lcm = bus_open(bus_url(url), err, sizeof err);
+    char err[ERR_LEN], channel[BUS_CHANNEL_LEN];
+    lcm_t *lcm = bus_open(bus_url(url), err);
     if (!lcm) { fprintf(stderr, "rig-force: %s\n", err); return 1; }
     rig_force_t msg = { .utime = utime, .seq = 0, .num_values = n, .name = name_ptr, .value = values };
     int rc = rig_force_t_publish(lcm, bus_channel(channel, prefix, "RIG_FORCE"), &msg);

@@ -48,7 +48,7 @@ int main(int argc, char **argv)
         return 2;
     }
     model_t *m = &cfg.model.model;
-    sim_t *sim = sim_create(m, m->x0, cfg.plant.rtol, cfg.plant.atol, err, sizeof err);
+    sim_t *sim = sim_create(m, m->x0, cfg.plant.rtol, cfg.plant.atol, err);
     if (!sim) { fprintf(stderr, "rig-lawbench: %s\n", err); return 1; }
     int64_t *ns = malloc(sizeof *ns * (size_t)ticks);
     if (!ns) return 1;
@@ -63,7 +63,7 @@ int main(int argc, char **argv)
         law_step(&law, cfg.period_us, &s, q_ref, qd_ref, qd_ref, u);
         ns[k] = now_ns() - t0;
         if (m->saturate) m->saturate(m, u, u);
-        if (sim_advance(sim, (k + 1) * cfg.period_us * 1e-6, u, f, err, sizeof err)) {
+        if (sim_advance(sim, (k + 1) * cfg.period_us * 1e-6, u, f, err)) {
             fprintf(stderr, "rig-lawbench: %s\n", err);
             return 1;
         }

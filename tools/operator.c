@@ -36,8 +36,8 @@ int main(int argc, char **argv)
         fprintf(stderr, "rig-operator: unknown or incomplete action '%s'\n", action ? action : "");
         return usage(stderr, 2);
     }
-    char err[256], channel[BUS_CHANNEL_LEN];
-    lcm_t *lcm = bus_open(bus_url(url), err, sizeof err);
+    char err[ERR_LEN], channel[BUS_CHANNEL_LEN];
+    lcm_t *lcm = bus_open(bus_url(url), err);
     if (!lcm) { fprintf(stderr, "rig-operator: %s\n", err); return 1; }
     int rc = rig_operator_t_publish(lcm, bus_channel(channel, prefix, "RIG_OPERATOR"), &op);
     lcm_destroy(lcm);

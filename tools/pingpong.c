@@ -70,7 +70,7 @@ static long long parse_int(const char *s, const char *opt, long long lo, long lo
     errno = 0;
     long long v = strtoll(s, &end, 10);
     if (errno || end == s || *end || v < lo || v > hi) {
-        char msg[96];
+        char msg[ERR_LEN];
         snprintf(msg, sizeof msg, "%s wants an integer in %lld..%lld", opt, lo, hi);
         bad_usage(msg, s);
     }
@@ -91,8 +91,8 @@ static uint64_t get_seq(const uint8_t *p)
 
 static lcm_t *open_bus(const char *url)
 {
-    char err[512];
-    lcm_t *lcm = bus_open(url, err, sizeof err);
+    char err[ERR_LEN];
+    lcm_t *lcm = bus_open(url, err);
     if (!lcm) {
         fprintf(stderr, PROG ": %s\n", err);
         exit(1);
@@ -125,8 +125,8 @@ static void catch_signals(void)
 /* Call before lcm_create: LCM's receive thread inherits the scheduling policy of its creator. */
 static void request_realtime(bool rt)
 {
-    char err[256];
-    if (rt && tick_request_realtime(RT_PRIORITY, err, sizeof err) != 0)
+    char err[ERR_LEN];
+    if (rt && tick_request_realtime(RT_PRIORITY, err) != 0)
         fprintf(stderr, PROG ": warning: %s\n", err);
 }
 

@@ -80,8 +80,8 @@ int main(int argc, char **argv)
         fprintf(stderr, "rig-probeforge: --count and --rate must be positive\n");
         return 2;
     }
-    char err[256], ch_target[BUS_CHANNEL_LEN], ch_state[BUS_CHANNEL_LEN];
-    lcm_t *lcm = bus_open(bus_url(url), err, sizeof err);
+    char err[ERR_LEN], ch_target[BUS_CHANNEL_LEN], ch_state[BUS_CHANNEL_LEN];
+    lcm_t *lcm = bus_open(bus_url(url), err);
     if (!lcm) { fprintf(stderr, "rig-probeforge: %s\n", err); return 1; }
     int attacking = 0;
     lcm_subscribe(lcm, bus_channel(ch_target, prefix, "RIG_PROBE_TARGET"), on_target, &attacking);

@@ -66,25 +66,25 @@ typedef struct {
     socklen_t peer_len;
 } end_t;
 
-static int open_end(end_t *e, const char *url, bool receive, char *err, int errlen)
+static int open_end(end_t *e, const char *url, bool receive, char err[ERR_LEN])
 {
     e->lcm = NULL, e->fd = -1;
     if (strncmp(url, "udp://", 6)) {
-        e->lcm = bus_open(url, err, errlen);
+        e->lcm = bus_open(url, err);
         return e->lcm ? 0 : -1;
     }
     char host[256];
     snprintf(host, sizeof host, "%s", url + 6);
     char *colon = strrchr(host, ':');
-    if (!colon || !colon[1]) { snprintf(err, errlen, "%s: a UDP end is udp://HOST:PORT", url); return -1; }
+    if (!colon || !colon[1]) { snprintf(err, ERR_LEN, "%s: a UDP end is udp://HOST:PORT", url); return -1; }
     *colon = 0;
     struct addrinfo *ai,
                     hints = { .ai_family = AF_UNSPEC, .ai_socktype = SOCK_DGRAM, .ai_flags = receive ? AI_PASSIVE : 0 };
     int rc = getaddrinfo(host[0] ? host : NULL, colon + 1, &hints, &ai);
-    if (rc) { snprintf(err, errlen, "%s: %s", url, gai_strerror(rc)); return -1; }
+    if (rc) { snprintf(err, ERR_LEN, "%s: %s", url, gai_strerror(rc)); return -1; }
     e->fd = socket(ai->ai_family, SOCK_DGRAM | SOCK_CLOEXEC, 0);
     if (e->fd < 0 || (receive && bind(e->fd, ai->ai_addr, ai->ai_addrlen))) {
-        snprintf(err, errlen, "%s: %s", url, strerror(errno));
+        snprintf(err, ERR_LEN, "%s: %s", url, strerror(errno));
         freeaddrinfo(ai);
         return -1;
     }
@@ -155,11 +155,11 @@ int main(int argc, char **argv)
                         "0 <= loss <= 1; 0 <= jitter <= delay\n");
         return 2;
     }
-    char err[512];
+    char err[ERR_LEN];
     end_t in, out;
-    if (open_end(&in, from, true, err, sizeof err)) { fprintf(stderr, "rig-relay: --from %s\n", err); return 1; }
+    if (open_end(&in, from, true, err)) { fprintf(stderr, "rig-relay: --from %s\n", err); return 1; }
     if (!strcmp(from, to) && in.lcm) out = in;   /* two channels of one bus */
-    else if (open_end(&out, to, false, err, sizeof err)) { fprintf(stderr, "rig-relay: --to %s\n", err); return 1; }
+    else if (open_end(&out, to, false, err)) { fprintf(stderr, "rig-relay: --to %s\n", err); return 1; }
     if (in.lcm) lcm_subscribe(in.lcm, from_ch, on_message, NULL);
     signal(SIGINT, on_signal);
     signal(SIGTERM, on_signal);

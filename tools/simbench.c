@@ -49,13 +49,13 @@ static long run_cvode(bench_t *b, double rtol, double atol, double *x)
 {
     static rig_model_t rm;
     model_t *m = fresh_model(b, &rm);
-    char err[256];
-    sim_t *sim = sim_create(m, m->x0, rtol, atol, err, sizeof err);
+    char err[ERR_LEN];
+    sim_t *sim = sim_create(m, m->x0, rtol, atol, err);
     if (!sim) { fprintf(stderr, "rig-simbench: %s\n", err); exit(1); }
     double u[MODEL_MAX_U], f[MODEL_MAX_F];
     for (int k = 0; k < b->ticks; k++) {
         inputs(b, m, k, u, f);
-        if (sim_advance(sim, (k + 1) * b->period_s, u, f, err, sizeof err)) {
+        if (sim_advance(sim, (k + 1) * b->period_s, u, f, err)) {
             fprintf(stderr, "rig-simbench: %s\n", err);
             exit(1);
         }
@@ -154,8 +154,8 @@ int main(int argc, char **argv)
     bench_t b = { .cfg = &cfg, .cli = &cli, .period_s = cfg.period_us * 1e-6 };
     b.ticks = (int)llround(duration / b.period_s);
     b.nx = cfg.model.model.nx;
-    char err[512];
-    if (scenario_load(&b.scenario, cfg.plant.scenario, &cfg.model.model, true, err, sizeof err)) {
+    char err[ERR_LEN];
+    if (scenario_load(&b.scenario, cfg.plant.scenario, &cfg.model.model, true, err)) {
         fprintf(stderr, "rig-simbench: %s\n", err);
         return 2;
     }

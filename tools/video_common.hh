@@ -27,6 +27,7 @@ extern "C" {
 #include "core/logread.h"
 #include "sim/models/flexarm.h"
 #include "core/msg.h"
+#include "core/err.h"
 }
 
 namespace video {

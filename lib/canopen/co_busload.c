@@ -26,13 +26,13 @@ int co_busload_add(co_busload_t *b, unsigned data_bytes, unsigned count, uint32_
 double co_busload_nominal(const co_busload_t *b) { return b->bitrate ? b->bits_per_s_nominal / b->bitrate : 1e9; }
 double co_busload_worst(const co_busload_t *b) { return b->bitrate ? b->bits_per_s_worst / b->bitrate : 1e9; }
 
-int co_busload_check(const co_busload_t *b, double limit, char *err, int errlen)
+int co_busload_check(const co_busload_t *b, double limit, char err[ERR_LEN])
 {
     if (limit <= 0) limit = 0.80;
-    if (!b->bitrate) { snprintf(err, errlen, "bus load: bitrate 0"); return -1; }
+    if (!b->bitrate) { snprintf(err, ERR_LEN, "bus load: bitrate 0"); return -1; }
     double worst = co_busload_worst(b);
     if (worst <= limit) return 0;
-    snprintf(err, errlen, "bus load %.1f %% (worst-case stuffing; %.1f %% nominal) at %u kbit/s exceeds the limit %.0f %%",
+    snprintf(err, ERR_LEN, "bus load %.1f %% (worst-case stuffing; %.1f %% nominal) at %u kbit/s exceeds the limit %.0f %%",
              100 * worst, 100 * co_busload_nominal(b), b->bitrate / 1000, 100 * limit);
     return -1;
 }

@@ -8,10 +8,11 @@
  *   co_busload_add(&b, 0, 1, 1000);                 // SYNC every 1 ms
  *   co_busload_add(&b, 6, 2 * axes, 1000);          // one RPDO + one TPDO per axis
  *   co_busload_add(&b, 1, axes, 100000);            // heartbeats every 100 ms
- *   if (co_busload_check(&b, 0.80, err, sizeof err)) fail(err); */
+ *   if (co_busload_check(&b, 0.80, err)) fail(err); */
 #ifndef HILRIG_CO_BUSLOAD_H
 #define HILRIG_CO_BUSLOAD_H
 
+#include "core/err.h"
 #include <stdint.h>
 
 unsigned co_frame_bits_nominal(unsigned data_bytes);
@@ -31,6 +32,6 @@ double co_busload_nominal(const co_busload_t *b);
 double co_busload_worst(const co_busload_t *b);
 /* 0 when the worst case is within LIMIT (a fraction; 0 = the default 0.80), else -1 and
  * "bus load 97.5 % (worst-case stuffing; 80.7 % nominal) at 1000 kbit/s exceeds the limit 80 %". */
-int    co_busload_check(const co_busload_t *b, double limit, char *err, int errlen);
+int    co_busload_check(const co_busload_t *b, double limit, char err[ERR_LEN]);
 
 #endif

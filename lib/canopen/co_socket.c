@@ -11,23 +11,23 @@
 
 #define RCVBUF_BYTES (1 << 20)     /* ~ 1 s of a saturated 1 Mbit/s bus */
 
-int co_socket_open(co_socket_t *s, const char *ifname, char *err, int errlen)
+int co_socket_open(co_socket_t *s, const char *ifname, char err[ERR_LEN])
 {
     *s = (co_socket_t){ .fd = -1 };
     if (!ifname || !*ifname || strlen(ifname) >= sizeof s->ifname) {
-        snprintf(err, errlen, "CAN interface '%s': not a valid interface name", ifname ? ifname : "");
+        snprintf(err, ERR_LEN, "CAN interface '%s': not a valid interface name", ifname ? ifname : "");
         return -1;
     }
     snprintf(s->ifname, sizeof s->ifname, "%s", ifname);
     int fd = socket(PF_CAN, SOCK_RAW | SOCK_NONBLOCK | SOCK_CLOEXEC, CAN_RAW);
     if (fd < 0) {
-        snprintf(err, errlen, "CAN interface %s: socket(PF_CAN, CAN_RAW): %s%s", ifname, strerror(errno),
+        snprintf(err, ERR_LEN, "CAN interface %s: socket(PF_CAN, CAN_RAW): %s%s", ifname, strerror(errno),
                  errno == EAFNOSUPPORT ? " (the kernel has no CAN support: modprobe can-raw)" : "");
         return -1;
     }
     unsigned index = if_nametoindex(ifname);
     if (!index) {
-        snprintf(err, errlen, "CAN interface %s: %s (create it, e.g. ip link add dev %s type vcan)",
+        snprintf(err, ERR_LEN, "CAN interface %s: %s (create it, e.g. ip link add dev %s type vcan)",
                  ifname, strerror(errno), ifname);
         close(fd);
         return -1;
@@ -39,7 +39,7 @@ int co_socket_open(co_socket_t *s, const char *ifname, char *err, int errlen)
     struct sockaddr_can addr = { .can_family = AF_CAN, .can_ifindex = (int)index };
     if (setsockopt(fd, SOL_CAN_RAW, CAN_RAW_ERR_FILTER, &mask, sizeof mask) ||
         bind(fd, (struct sockaddr *)&addr, sizeof addr)) {
-        snprintf(err, errlen, "CAN interface %s: %s", ifname, strerror(errno));
+        snprintf(err, ERR_LEN, "CAN interface %s: %s", ifname, strerror(errno));
         close(fd);
         return -1;
     }

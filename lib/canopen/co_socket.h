@@ -9,6 +9,7 @@
 #ifndef HILRIG_CO_SOCKET_H
 #define HILRIG_CO_SOCKET_H
 
+#include "core/err.h"
 #include <net/if.h>
 #include "canopen/co_frame.h"
 
@@ -20,7 +21,7 @@ typedef struct {
 
 /* 0, or -1 with ERR naming the interface and the errno text (no CAN in the kernel: the socket
  * family; no such interface: its name). */
-int  co_socket_open(co_socket_t *s, const char *ifname, char *err, int errlen);
+int  co_socket_open(co_socket_t *s, const char *ifname, char err[ERR_LEN]);
 void co_socket_close(co_socket_t *s);
 /* 1 with a frame (error frames included: see co_can_error()), 0 when none is waiting, -1 on
  * error (errno). */

@@ -13,16 +13,16 @@ const char *bus_url(const char *explicit_url)
     return env && *env ? env : BUS_DEFAULT_URL;
 }
 
-lcm_t *bus_open(const char *url, char *err, int errlen)
+lcm_t *bus_open(const char *url, char err[ERR_LEN])
 {
     lcm_t *lcm = lcm_create(url);
     if (lcm) return lcm;
     if (strncmp(url, "udpm://", 7) == 0)
-        snprintf(err, errlen, "cannot open LCM bus '%s': multicast is not routed; on a host without "
+        snprintf(err, ERR_LEN, "cannot open LCM bus '%s': multicast is not routed; on a host without "
                  "a default route run 'sudo ip link set lo up && sudo ip route add 239.0.0.0/8 dev lo' "
                  "(or pass --lcm-url memq:// for a single process)", url);
     else
-        snprintf(err, errlen, "cannot open LCM bus '%s': unknown provider or bad URL "
+        snprintf(err, ERR_LEN, "cannot open LCM bus '%s': unknown provider or bad URL "
                  "(udpm://ADDR:PORT?ttl=0, memq://, tcpq://HOST:PORT, file://PATH)", url);
     return NULL;
 }

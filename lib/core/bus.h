@@ -5,6 +5,7 @@
 
 #include <lcm/lcm.h>
 #include <stdint.h>
+#include "core/err.h"
 
 #define BUS_DEFAULT_URL "udpm://239.255.76.67:7667?ttl=0"
 #define BUS_CHANNEL_LEN 64
@@ -12,7 +13,7 @@
 /* URL: the explicit one if non-NULL, else $LCM_DEFAULT_URL, else BUS_DEFAULT_URL. */
 const char *bus_url(const char *explicit_url);
 /* Opens the bus; NULL with a message in ERR naming the URL and the likely fix. */
-lcm_t *bus_open(const char *url, char *err, int errlen);
+lcm_t *bus_open(const char *url, char err[ERR_LEN]);
 /* PREFIX + NAME into OUT ("" prefix leaves NAME). */
 const char *bus_channel(char out[BUS_CHANNEL_LEN], const char *prefix, const char *name);
 /* Handles at most one message, waiting up to TIMEOUT_US (<0: forever).

@@ -41,23 +41,23 @@ static void layout(const rig_probe_target_t *m, unsigned char out[LAYOUT_BYTES])
     put_u64(p, (uint64_t)m->next_utime);
 }
 
-int link_key_load(link_key_t *k, const char *path, char *err, int errlen)
+int link_key_load(link_key_t *k, const char *path, char err[ERR_LEN])
 {
-    if (sodium_init() < 0) { snprintf(err, errlen, "libsodium failed to initialise"); return -1; }
+    if (sodium_init() < 0) { snprintf(err, ERR_LEN, "libsodium failed to initialise"); return -1; }
     int fd = open(path, O_RDONLY | O_CLOEXEC);
-    if (fd < 0) { snprintf(err, errlen, "%s: cannot open the link key: %s", path, strerror(errno)); return -1; }
+    if (fd < 0) { snprintf(err, ERR_LEN, "%s: cannot open the link key: %s", path, strerror(errno)); return -1; }
     struct stat st;
     int rc = -1;
     if (fstat(fd, &st))
-        snprintf(err, errlen, "%s: %s", path, strerror(errno));
+        snprintf(err, ERR_LEN, "%s: %s", path, strerror(errno));
     else if (st.st_mode & (S_IRWXG | S_IRWXO))
-        snprintf(err, errlen, "%s: the link key is readable by others (mode %03o): chmod 600 %s",
+        snprintf(err, ERR_LEN, "%s: the link key is readable by others (mode %03o): chmod 600 %s",
                  path, (unsigned)(st.st_mode & 0777), path);
     else if (st.st_size != LINK_KEY_BYTES)
-        snprintf(err, errlen, "%s: the link key has %lld bytes, it must have %d (head -c %d /dev/urandom > %s)",
+        snprintf(err, ERR_LEN, "%s: the link key has %lld bytes, it must have %d (head -c %d /dev/urandom > %s)",
                  path, (long long)st.st_size, LINK_KEY_BYTES, LINK_KEY_BYTES, path);
     else if (read(fd, k->key, LINK_KEY_BYTES) != LINK_KEY_BYTES)
-        snprintf(err, errlen, "%s: short read of the link key", path);
+        snprintf(err, ERR_LEN, "%s: short read of the link key", path);
     else
         rc = 0;
     close(fd);

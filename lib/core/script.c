@@ -5,19 +5,19 @@
 #include <stdlib.h>
 #include <string.h>
 
-static int fail(char *err, int errlen, const char *path, int line, const char *why, const char *text)
+static int fail(char err[ERR_LEN], const char *path, int line, const char *why, const char *text)
 {
-    snprintf(err, (size_t)errlen, "%s:%d: %s: %s", path, line, why, text);
+    snprintf(err, ERR_LEN, "%s:%d: %s: %s", path, line, why, text);
     return -1;
 }
 
 static void chomp(char *line) { line[strcspn(line, "\r\n")] = '\0'; }
 
-int script_load(script_t *s, const char *path, char *err, int errlen)
+int script_load(script_t *s, const char *path, char err[ERR_LEN])
 {
     memset(s, 0, sizeof *s);
     FILE *f = fopen(path, "r");
-    if (!f) { snprintf(err, (size_t)errlen, "%s: cannot open: %s", path, strerror(errno)); return -1; }
+    if (!f) { snprintf(err, ERR_LEN, "%s: cannot open: %s", path, strerror(errno)); return -1; }
     char *line = NULL, copy[1024];
     size_t line_cap = 0;
     int lineno = 0, capacity = 0, rc = 0;
@@ -29,17 +29,17 @@ int script_load(script_t *s, const char *path, char *err, int errlen)
         if (s->num_columns == 0) {   /* header */
             char *tok = strtok(line, ",");
             if (!tok || strcmp(tok, "time") != 0) {
-                rc = fail(err, errlen, path, lineno, "header must start with 'time'", copy);
+                rc = fail(err, path, lineno, "header must start with 'time'", copy);
                 break;
             }
             while ((tok = strtok(NULL, ",")) && rc == 0) {
                 tok += strspn(tok, " \t");                           /* "time, R1" names R1 */
                 tok[strcspn(tok, " \t")] = '\0';
                 if (s->num_columns == SCRIPT_MAX_COLUMNS || !*tok || strlen(tok) >= sizeof s->names[0])
-                    rc = fail(err, errlen, path, lineno, "too many or too long column names", copy);
+                    rc = fail(err, path, lineno, "too many or too long column names", copy);
                 else snprintf(s->names[s->num_columns++], sizeof s->names[0], "%s", tok);
             }
-            if (rc == 0 && s->num_columns == 0) rc = fail(err, errlen, path, lineno, "no joint columns", copy);
+            if (rc == 0 && s->num_columns == 0) rc = fail(err, path, lineno, "no joint columns", copy);
             continue;
         }
         if (s->num_rows == capacity) {
@@ -47,7 +47,7 @@ int script_load(script_t *s, const char *path, char *err, int errlen)
             int64_t *t = realloc(s->time_us, sizeof *t * (size_t)capacity);
             double *v = realloc(s->value, sizeof *v * (size_t)capacity * (size_t)s->num_columns);
             if (!t || !v) { free(t ? t : s->time_us); free(v ? v : s->value); s->time_us = NULL; s->value = NULL;
-                            rc = fail(err, errlen, path, lineno, "out of memory", copy); break; }
+                            rc = fail(err, path, lineno, "out of memory", copy); break; }
             s->time_us = t;
             s->value = v;
         }
@@ -64,12 +64,12 @@ int script_load(script_t *s, const char *path, char *err, int errlen)
             else { n = -1; break; }
         }
         if (n != s->num_columns + 1 || *p != '\0') {
-            rc = fail(err, errlen, path, lineno, "expected time and one finite number per joint", copy);
+            rc = fail(err, path, lineno, "expected time and one finite number per joint", copy);
             break;
         }
         int64_t t_us = llround(fields[0] * 1e6);
         if (t_us < 0 || (s->num_rows && t_us < s->time_us[s->num_rows - 1])) {
-            rc = fail(err, errlen, path, lineno, "time goes backwards or is negative", copy);
+            rc = fail(err, path, lineno, "time goes backwards or is negative", copy);
             break;
         }
         s->time_us[s->num_rows] = t_us;
@@ -79,7 +79,7 @@ int script_load(script_t *s, const char *path, char *err, int errlen)
     }
     free(line);
     fclose(f);
-    if (rc == 0 && s->num_rows == 0) rc = fail(err, errlen, path, lineno, "no rows", "(end of file)");
+    if (rc == 0 && s->num_rows == 0) rc = fail(err, path, lineno, "no rows", "(end of file)");
     if (rc) script_free(s);
     return rc;
 }

@@ -6,6 +6,7 @@
 #define HILRIG_SCRIPT_H
 
 #include <stdint.h>
+#include "core/err.h"
 
 #define SCRIPT_MAX_COLUMNS 8
 
@@ -18,7 +19,7 @@ typedef struct {
 } script_t;
 
 /* Returns 0, or -1 with "FILE:LINE: reason" in ERR. */
-int  script_load(script_t *s, const char *path, char *err, int errlen);
+int  script_load(script_t *s, const char *path, char err[ERR_LEN]);
 void script_free(script_t *s);
 int64_t script_end_us(const script_t *s);
 /* Values at T_US (clamped to the first/last row) into OUT[num_columns], and into RATE (if not

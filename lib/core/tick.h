@@ -4,6 +4,7 @@
 #define HILRIG_TICK_H
 
 #include <stdint.h>
+#include "core/err.h"
 
 typedef struct {
     int64_t period_us;
@@ -22,6 +23,6 @@ int64_t tick_wait(tick_t *t, int64_t *missed);
 
 /* Asks for SCHED_FIFO at PRIORITY and locks memory. Returns 0, or -1 with the reason in ERR
  * (the caller decides whether running without real-time is acceptable). */
-int     tick_request_realtime(int priority, char *err, int errlen);
+int     tick_request_realtime(int priority, char err[ERR_LEN]);
 
 #endif

@@ -50,13 +50,13 @@ void alpha_default_params(alpha_params_t *p)
 
 /* --- init ---------------------------------------------------------------------------------------- */
 
-static int bad(char *err, int errlen, const char *key, double value, const char *why)
+static int bad(char err[ERR_LEN], const char *key, double value, const char *why)
 {
-    snprintf(err, (size_t)errlen, "alpha: %s = %g: %s", key, value, why);
+    snprintf(err, ERR_LEN, "alpha: %s = %g: %s", key, value, why);
     return -1;
 }
 
-int alpha_init(alpha_t *a, const alpha_params_t *p, const flexarm_params_t *model, char *err, int errlen)
+int alpha_init(alpha_t *a, const alpha_params_t *p, const flexarm_params_t *model, char err[ERR_LEN])
 {
     memset(a, 0, sizeof *a);
     a->p = *p;
@@ -66,26 +66,26 @@ int alpha_init(alpha_t *a, const alpha_params_t *p, const flexarm_params_t *mode
     for (int i = 0; i < NUM_FORMS; i++)
         if (!strcmp(p->form, FORM_NAME[i])) a->form = i;
     if (a->form < 0) {
-        snprintf(err, (size_t)errlen, "alpha: law.alpha.form = %s: unknown (passive or pd)", p->form);
+        snprintf(err, ERR_LEN, "alpha: law.alpha.form = %s: unknown (passive or pd)", p->form);
         return -1;
     }
-    if (!(p->alpha >= 0 && p->alpha <= 1)) return bad(err, errlen, "law.alpha.alpha", p->alpha, "must be in [0, 1]");
-    if (!(p->k > 0) || !isfinite(p->k)) return bad(err, errlen, "law.alpha.K", p->k, "must be > 0");
-    if (!(p->tau_f > 0) || !isfinite(p->tau_f)) return bad(err, errlen, "law.alpha.tau_f", p->tau_f, "must be > 0 s");
+    if (!(p->alpha >= 0 && p->alpha <= 1)) return bad(err, "law.alpha.alpha", p->alpha, "must be in [0, 1]");
+    if (!(p->k > 0) || !isfinite(p->k)) return bad(err, "law.alpha.K", p->k, "must be > 0");
+    if (!(p->tau_f > 0) || !isfinite(p->tau_f)) return bad(err, "law.alpha.tau_f", p->tau_f, "must be > 0 s");
     if (a->form == ALPHA_FORM_PD) {
         if (!(p->kp > 0) || !isfinite(p->kp))
-            return bad(err, errlen, "law.alpha.kp", p->kp, "must be > 0 with law.alpha.form = pd");
+            return bad(err, "law.alpha.kp", p->kp, "must be > 0 with law.alpha.form = pd");
         if (!(p->kd >= 0) || !isfinite(p->kd))
-            return bad(err, errlen, "law.alpha.kd", p->kd, "must be >= 0 with law.alpha.form = pd");
+            return bad(err, "law.alpha.kd", p->kd, "must be >= 0 with law.alpha.form = pd");
     }
-    if (!(p->margin >= 0 && p->margin < 1)) return bad(err, errlen, "law.alpha.margin", p->margin, "must be in [0, 1)");
+    if (!(p->margin >= 0 && p->margin < 1)) return bad(err, "law.alpha.margin", p->margin, "must be in [0, 1)");
     if (!(p->rate_cutoff_hz > 0) || !isfinite(p->rate_cutoff_hz))
-        return bad(err, errlen, "law.alpha.rate_cutoff_hz", p->rate_cutoff_hz, "must be > 0 Hz");
+        return bad(err, "law.alpha.rate_cutoff_hz", p->rate_cutoff_hz, "must be > 0 Hz");
     if (!(p->torque_limit >= 0))
-        return bad(err, errlen, "law.alpha.torque_limit", p->torque_limit, "must be >= 0 (0: no limit)");
+        return bad(err, "law.alpha.torque_limit", p->torque_limit, "must be >= 0 (0: no limit)");
 
     if (d->nu < 1 || d->nu > FLEXARM_MAX_MODES || !(model->beam_length > 0)) {
-        snprintf(err, (size_t)errlen, "alpha: the flexarm model is not initialised (flexarm_init)");
+        snprintf(err, ERR_LEN, "alpha: the flexarm model is not initialised (flexarm_init)");
         return -1;
     }
     a->nu = d->nu;
@@ -96,14 +96,14 @@ int alpha_init(alpha_t *a, const alpha_params_t *p, const flexarm_params_t *mode
     /* alpha_c for this model (its shapes, modes and payload), frictionless pole/zero coincidence */
     double ac = flexarm_alpha_critical(model);
     if (isnan(ac)) {
-        snprintf(err, (size_t)errlen, "alpha: flexarm_alpha_critical failed (eigensolver)");
+        snprintf(err, ERR_LEN, "alpha: flexarm_alpha_critical failed (eigensolver)");
         return -1;
     }
     a->status.alpha = p->alpha;
     a->status.alpha_c = ac;
     if (p->alpha >= ac - p->margin) {
         if (!p->force) {
-            snprintf(err, (size_t)errlen,
+            snprintf(err, ERR_LEN,
                      "alpha: law.alpha.alpha = %g: must be below alpha_c - law.alpha.margin = %.4f - %g = %.4f "
                      "(alpha_c: the model's critical alpha, %s shapes, %d modes; past it y_alpha is not "
                      "passive and the loop can go unstable); set law.alpha.force = true to run anyway",
@@ -115,13 +115,13 @@ int alpha_init(alpha_t *a, const alpha_params_t *p, const flexarm_params_t *mode
 
     /* the gauges: curvature = 2 eps / t, q_f = pinv(ddphi) curvature */
     if (a->ng < a->nu) {
-        snprintf(err, (size_t)errlen,
+        snprintf(err, ERR_LEN,
                  "alpha: model.gauges = %d: the law needs at least model.modes = %d strain gauges to "
                  "estimate the modal coordinates", a->ng, a->nu);
         return -1;
     }
     if (!(model->beam_thickness > 0))
-        return bad(err, errlen, "model.beam.thickness", model->beam_thickness, "must be > 0 for the strain gauges");
+        return bad(err, "model.beam.thickness", model->beam_thickness, "must be > 0 for the strain gauges");
     a->curvature_per_strain = 2 / model->beam_thickness;
     int ng = a->ng, nu = a->nu;
     double m[FLEXARM_MAX_GAUGES * FLEXARM_MAX_MODES], scaled[FLEXARM_MAX_GAUGES * FLEXARM_MAX_MODES];
@@ -157,11 +157,11 @@ int alpha_init(alpha_t *a, const alpha_params_t *p, const flexarm_params_t *mode
         }
     }
     if (!(cond < ALPHA_MAX_GAUGE_CONDITION)) {
-        int n = snprintf(err, (size_t)errlen, "alpha: model.gauge1..%d.position =", ng);
-        for (int g = 0; g < ng && n < errlen; g++)
-            n += snprintf(err + n, (size_t)(errlen - n), " %g", model->gauge_position[g]);
-        if (n < errlen)
-            snprintf(err + n, (size_t)(errlen - n), ": the gauges do not separate the %d modes (condition number %.3g)",
+        int n = snprintf(err, ERR_LEN, "alpha: model.gauge1..%d.position =", ng);
+        for (int g = 0; g < ng && n < ERR_LEN; g++)
+            n += snprintf(err + n, (size_t)(ERR_LEN - n), " %g", model->gauge_position[g]);
+        if (n < ERR_LEN)
+            snprintf(err + n, (size_t)(ERR_LEN - n), ": the gauges do not separate the %d modes (condition number %.3g)",
                      nu, cond);
         return -1;
     }
@@ -170,7 +170,7 @@ int alpha_init(alpha_t *a, const alpha_params_t *p, const flexarm_params_t *mode
         double e[FLEXARM_MAX_GAUGES] = { 0 }, col[FLEXARM_MAX_MODES];
         e[g] = 1;
         if (linalg_solve(ng, nu, m, e, col)) {
-            snprintf(err, (size_t)errlen, "alpha: the gauge least-squares fit failed (linalg_solve)");
+            snprintf(err, ERR_LEN, "alpha: the gauge least-squares fit failed (linalg_solve)");
             return -1;
         }
         for (int i = 0; i < nu; i++) a->pinv[i][g] = col[i] * a->curvature_per_strain;
@@ -342,7 +342,7 @@ static int alpha_law_init(law_t *law, const rig_config_t *cfg, char err[ERR_LEN]
     alpha_params_t p = { 0 };
     if (config_load_section(&cfg->doc, law->ops->sections, &p, fields, n, err)) return -1;
     alpha_law_t *a = law->state;
-    if (alpha_init(&a->alpha, &p, &cfg->model.p.flexarm, err, ERR_LEN)) return err_wrap(err, "%s", cfg->doc.path);
+    if (alpha_init(&a->alpha, &p, &cfg->model.p.flexarm, err)) return err_wrap(err, "%s", cfg->doc.path);
     return 0;
 }
 

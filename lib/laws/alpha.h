@@ -98,7 +98,7 @@ const config_field_t *alpha_config_fields(size_t *n);
  * copied), computes alpha_c = flexarm_alpha_critical(MODEL) and refuses alpha >= alpha_c - margin
  * unless P->force, and builds the gauge pseudo-inverse. Returns 0, or -1 with a one-line message
  * naming the key (law.alpha.* or model.*) in ERR. Not for the 1 kHz path (Eigen allocates). */
-int alpha_init(alpha_t *a, const alpha_params_t *p, const flexarm_params_t *model, char *err, int errlen);
+int alpha_init(alpha_t *a, const alpha_params_t *p, const flexarm_params_t *model, char err[ERR_LEN]);
 
 /* Bumpless start from the measurement: the rate filter starts at the present q_f (rates 0), the
  * passive filter continues from TORQUE (the torque applied now, e.g. 0) with the present error,

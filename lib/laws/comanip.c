@@ -34,13 +34,13 @@ static double clamp(double u, double limit, long *count)
 }
 
 /* The config table's ranges over the numeric fields of a params struct. */
-static int check_fields(const void *p, const config_field_t *fields, size_t n, char *err, int errlen)
+static int check_fields(const void *p, const config_field_t *fields, size_t n, char err[ERR_LEN])
 {
     for (size_t i = 0; i < n; i++) {
         if (fields[i].type != CONFIG_DOUBLE) continue;
         double v = *(const double *)((const char *)p + fields[i].offset);
         if (!isfinite(v) || v < fields[i].min || v > fields[i].max) {
-            snprintf(err, (size_t)errlen, "%s = %g: must be in %s%g, %g]", fields[i].key, v,
+            snprintf(err, ERR_LEN, "%s = %g: must be in %s%g, %g]", fields[i].key, v,
                      fields[i].min == POS ? "(" : "[", fields[i].min == POS ? 0 : fields[i].min,
                      fields[i].max);
             return -1;
@@ -101,19 +101,19 @@ int comanip_twolink_ik(const twolink_params_t *m, double elbow, double min_sin, 
 }
 
 int comanip_twolink_init(comanip_twolink_t *c, const comanip_twolink_params_t *p,
-                         const twolink_params_t *model, char *err, int errlen)
+                         const twolink_params_t *model, char err[ERR_LEN])
 {
-    if (check_fields(p, twolink_fields, sizeof twolink_fields / sizeof twolink_fields[0], err, errlen) ||
-        twolink_check(model, err, errlen))
+    if (check_fields(p, twolink_fields, sizeof twolink_fields / sizeof twolink_fields[0], err) ||
+        twolink_check(model, err))
         return -1;
     memset(c, 0, sizeof *c);
     c->model = model;
     c->p = *p;
     c->p.rttg.radius = 0;   /* planar: the tip moves along the force */
-    if (rttg_init(&c->rttg, &c->p.rttg, err, errlen)) return -1;
+    if (rttg_init(&c->rttg, &c->p.rttg, err)) return -1;
     double q0[2] = { model->initial_q1, model->initial_q2 };
     if (comanip_twolink_reset(c, q0)) {
-        snprintf(err, (size_t)errlen, "model.initial.q1, q2 = %g, %g: |sin(q2 - q1)| below "
+        snprintf(err, ERR_LEN, "model.initial.q1, q2 = %g, %g: |sin(q2 - q1)| below "
                  "law.comanip.min_elbow_sin = %g (too close to singular to start)",
                  q0[0], q0[1], p->min_elbow_sin);
         return -1;
@@ -184,11 +184,11 @@ void comanip_penducobot_linearise(const penducobot_params_t *m, double theta0, d
     /* the model's own analytic Jacobian (its model_t keeps a pointer: a local copy) */
     penducobot_params_t copy = *m;
     model_t model;
-    char err[256];
+    char err[ERR_LEN];
     double flat[16];
     double x[4] = { theta0, 1.5 * M_PI, 0, 0 }, u = penducobot_holding_torque(m, theta0);
     double f[2] = { 0, 0 };
-    if (penducobot_init(&model, &copy, err, sizeof err) == 0) {
+    if (penducobot_init(&model, &copy, err) == 0) {
         model.jacobian(&model, x, &u, f, flat);
     } else {
         for (int i = 0; i < 16; i++) flat[i] = NAN;
@@ -341,14 +341,14 @@ const config_field_t *comanip_penducobot_config_fields(size_t *n)
     return penducobot_fields;
 }
 
-static int design(comanip_penducobot_t *c, char *err, int errlen)
+static int design(comanip_penducobot_t *c, char err[ERR_LEN])
 {
     const comanip_penducobot_params_t *p = &c->p;
     double kpp[4];
     int placed = comanip_place_poles(c->a, c->b, p->poles, kpp);
     if (!strcmp(p->design, "poles")) {
         if (placed) {
-            snprintf(err, (size_t)errlen, "law.comanip.design = poles: the linearisation at "
+            snprintf(err, ERR_LEN, "law.comanip.design = poles: the linearisation at "
                      "model.initial.theta = %g is not controllable", c->theta0);
             return -1;
         }
@@ -364,7 +364,7 @@ static int design(comanip_penducobot_t *c, char *err, int errlen)
                 qz[i][j] = s;
             }
         if (placed || comanip_lqr(c->a, c->b, qz, p->lqr_r, kpp, c->k)) {
-            snprintf(err, (size_t)errlen, "law.comanip.design = lqr: no LQ solution from "
+            snprintf(err, ERR_LEN, "law.comanip.design = lqr: no LQ solution from "
                      "law.comanip.lqr.q1..q4, law.comanip.lqr.r at model.initial.theta = %g",
                      c->theta0);
             return -1;
@@ -372,11 +372,11 @@ static int design(comanip_penducobot_t *c, char *err, int errlen)
     } else if (!strcmp(p->design, "gains")) {
         memcpy(c->k, p->gains, sizeof c->k);
     } else {
-        snprintf(err, (size_t)errlen, "law.comanip.design = %s: unknown (poles, lqr or gains)", p->design);
+        snprintf(err, ERR_LEN, "law.comanip.design = %s: unknown (poles, lqr or gains)", p->design);
         return -1;
     }
     if (!comanip_hurwitz(c->a, c->b, c->k)) {
-        snprintf(err, (size_t)errlen, "law.comanip.k1..k4 = %g, %g, %g, %g (design %s): A + B K is "
+        snprintf(err, ERR_LEN, "law.comanip.k1..k4 = %g, %g, %g, %g (design %s): A + B K is "
                  "not Hurwitz at model.initial.theta = %g", c->k[0], c->k[1], c->k[2], c->k[3],
                  p->design, c->theta0);
         return -1;
@@ -385,24 +385,24 @@ static int design(comanip_penducobot_t *c, char *err, int errlen)
 }
 
 int comanip_penducobot_init(comanip_penducobot_t *c, const comanip_penducobot_params_t *p,
-                            const penducobot_params_t *model, char *err, int errlen)
+                            const penducobot_params_t *model, char err[ERR_LEN])
 {
     if (check_fields(p, penducobot_fields, sizeof penducobot_fields / sizeof penducobot_fields[0],
-                     err, errlen) ||
-        penducobot_check(model, err, errlen))
+                     err) ||
+        penducobot_check(model, err))
         return -1;
     if (!memchr(p->design, 0, sizeof p->design)) {
-        snprintf(err, (size_t)errlen, "law.comanip.design: not a terminated string");
+        snprintf(err, ERR_LEN, "law.comanip.design: not a terminated string");
         return -1;
     }
     memset(c, 0, sizeof *c);
     c->model = model;
     c->p = *p;
     c->p.rttg.radius = model->arm_length;   /* the profile is on theta: |P'| = L |theta'| */
-    if (rttg_init(&c->rttg, &c->p.rttg, err, errlen)) return -1;
+    if (rttg_init(&c->rttg, &c->p.rttg, err)) return -1;
     c->theta0 = model->initial_theta;
     comanip_penducobot_linearise(model, c->theta0, c->a, c->b);
-    if (design(c, err, errlen)) return -1;
+    if (design(c, err)) return -1;
     double alpha0 = 1.5 * M_PI + 2 * M_PI * round((model->initial_alpha - 1.5 * M_PI) / (2 * M_PI));
     comanip_penducobot_reset(c, model->initial_theta, alpha0);
     return 0;
@@ -529,7 +529,7 @@ static int comanip_twolink_law_init(law_t *law, const rig_config_t *cfg, char er
     comanip_twolink_params_t p = { 0 };   /* fields outside the table (speed_limit) stay 0 */
     const config_field_t *fields = comanip_twolink_config_fields(&n);
     if (config_load_section(&cfg->doc, law->ops->sections, &p, fields, n, err)) return -1;
-    if (comanip_twolink_init(law->state, &p, &cfg->model.p.twolink, err, ERR_LEN))
+    if (comanip_twolink_init(law->state, &p, &cfg->model.p.twolink, err))
         return err_wrap(err, "%s", cfg->doc.path);
     return 0;
 }
@@ -540,7 +540,7 @@ static int comanip_penducobot_law_init(law_t *law, const rig_config_t *cfg, char
     comanip_penducobot_params_t p = { 0 };
     const config_field_t *fields = comanip_penducobot_config_fields(&n);
     if (config_load_section(&cfg->doc, law->ops->sections, &p, fields, n, err)) return -1;
-    if (comanip_penducobot_init(law->state, &p, &cfg->model.p.penducobot, err, ERR_LEN))
+    if (comanip_penducobot_init(law->state, &p, &cfg->model.p.penducobot, err))
         return err_wrap(err, "%s", cfg->doc.path);
     return 0;
 }

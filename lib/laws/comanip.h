@@ -81,7 +81,7 @@ const config_field_t *comanip_twolink_config_fields(size_t *n);
 /* Checks P and MODEL (kept by pointer), the RTTG planar (radius forced to 0), resets at the
  * model's initial configuration. Returns 0, or -1 with a message naming the key. */
 int  comanip_twolink_init(comanip_twolink_t *c, const comanip_twolink_params_t *p,
-                          const twolink_params_t *model, char *err, int errlen);
+                          const twolink_params_t *model, char err[ERR_LEN]);
 /* Bumpless enable at the measured Q (at rest): X_d = P(q), q_d = q, the RTTG stopped.
  * Returns -1 (and changes nothing) at a configuration within min_elbow_sin of singular. */
 int  comanip_twolink_reset(comanip_twolink_t *c, const double q[2]);
@@ -132,7 +132,7 @@ const config_field_t *comanip_penducobot_config_fields(size_t *n);
 /* Checks P and MODEL (kept by pointer), designs K, resets at (model.initial.theta, the hanging
  * alpha nearest model.initial.alpha). Returns 0, or -1 with a message naming the key. */
 int  comanip_penducobot_init(comanip_penducobot_t *c, const comanip_penducobot_params_t *p,
-                             const penducobot_params_t *model, char *err, int errlen);
+                             const penducobot_params_t *model, char err[ERR_LEN]);
 /* Enable with the reference at (THETA_D0, ALPHA_D0) at rest (the thesis: theta_d(0) = theta(0),
  * alpha_d(0) = 3 pi/2); the RTTG stopped. */
 void comanip_penducobot_reset(comanip_penducobot_t *c, double theta_d0, double alpha_d0);

@@ -13,6 +13,7 @@
 #include "core/limits.h"
 #include "core/msg.h"
 #include "rig/rig_config.h"
+#include "core/err.h"
 
 #define LAW_MAX_VALUES LIMIT_VALUES
 

@@ -25,7 +25,7 @@ const config_field_t *probe_law_config_fields(size_t *n)
 }
 
 int probe_law_init(probe_law_t *law, const probe_law_params_t *p, const probe_params_t *model,
-                   const pid_gains_t *position, const pid_gains_t *speed, char *err, int errlen)
+                   const pid_gains_t *position, const pid_gains_t *speed, char err[ERR_LEN])
 {
     memset(law, 0, sizeof *law);
     law->p = *p;
@@ -107,7 +107,7 @@ static int probe_law_ops_init(law_t *law, const rig_config_t *cfg, char err[ERR_
     probe_law_params_t p = { 0 };
     if (config_load_section(&cfg->doc, law->ops->sections, &p, fields, n, err)) return -1;
     probe_law_t *pl = law->state;
-    if (probe_law_init(pl, &p, &cfg->model.p.probe, &cfg->controller.position, &cfg->controller.speed, err, ERR_LEN))
+    if (probe_law_init(pl, &p, &cfg->model.p.probe, &cfg->controller.position, &cfg->controller.speed, err))
         return err_wrap(err, "%s", cfg->doc.path);
     law->probe_stream_timeout_us = pl->p.stream_timeout_us;
     return 0;

@@ -45,7 +45,7 @@ typedef struct {
 
 const config_field_t *probe_law_config_fields(size_t *n);
 int  probe_law_init(probe_law_t *law, const probe_law_params_t *p, const probe_params_t *model,
-                    const pid_gains_t *position, const pid_gains_t *speed, char *err, int errlen);
+                    const pid_gains_t *position, const pid_gains_t *speed, char err[ERR_LEN]);
 void probe_law_enable(probe_law_t *law, const msg_state_t *s);
 /* One tick: voltages U[4]. TARGET may be NULL (no stream yet). */
 void probe_law_step(probe_law_t *law, int64_t dt_us, const msg_state_t *s,

@@ -13,35 +13,35 @@ const config_field_t *rttg_config_fields(size_t *n)
     return fields;
 }
 
-int rttg_check(const rttg_params_t *p, char *err, int errlen)
+int rttg_check(const rttg_params_t *p, char err[ERR_LEN])
 {
     /* the config table's ranges, for params filled by hand */
     for (size_t i = 0; i < sizeof fields / sizeof fields[0]; i++) {
         double v = *(const double *)((const char *)p + fields[i].offset);
         if (!isfinite(v) || v < fields[i].min || v > fields[i].max) {
-            snprintf(err, (size_t)errlen, "%s = %g: must be in %s%g, %g]", fields[i].key, v,
+            snprintf(err, ERR_LEN, "%s = %g: must be in %s%g, %g]", fields[i].key, v,
                      fields[i].min > 0 && fields[i].min < 1e-300 ? "(" : "[",
                      fields[i].min < 1e-300 ? 0 : fields[i].min, fields[i].max);
             return -1;
         }
     }
     if (p->f_th_minus > p->f_th) {
-        snprintf(err, (size_t)errlen, "law.rttg.f_th_minus = %g: must be at most law.rttg.f_th = %g "
+        snprintf(err, ERR_LEN, "law.rttg.f_th_minus = %g: must be at most law.rttg.f_th = %g "
                  "(the stop threshold is the hysteresis' lower one)", p->f_th_minus, p->f_th);
         return -1;
     }
     if (!isfinite(p->radius) || p->radius < 0) {
-        snprintf(err, (size_t)errlen, "rttg radius = %g: must be >= 0 (0: planar variant)", p->radius);
+        snprintf(err, ERR_LEN, "rttg radius = %g: must be >= 0 (0: planar variant)", p->radius);
         return -1;
     }
     if (!isfinite(p->speed_limit) || p->speed_limit < 0) {
-        snprintf(err, (size_t)errlen, "rttg speed_limit = %g: must be >= 0 (0: ISO 10218's %g m/s)",
+        snprintf(err, ERR_LEN, "rttg speed_limit = %g: must be >= 0 (0: ISO 10218's %g m/s)",
                  p->speed_limit, RTTG_ISO_SPEED_LIMIT);
         return -1;
     }
     double limit = p->speed_limit > 0 ? p->speed_limit : RTTG_ISO_SPEED_LIMIT;
     if (p->V0 > limit) {
-        snprintf(err, (size_t)errlen, "law.rttg.V0 = %g: the cruise speed of the interaction point "
+        snprintf(err, ERR_LEN, "law.rttg.V0 = %g: the cruise speed of the interaction point "
                  "(m/s) must not exceed %g m/s%s", p->V0, limit,
                  p->speed_limit > 0 ? "" : " (ISO 10218 collaborative limit, Jlassi III.2.1.2)");
         return -1;
@@ -145,9 +145,9 @@ void rttg_hold(rttg_t *r, const double x[2])
     fill(r, 0, r->x, 0, 0, &r->out);
 }
 
-int rttg_init(rttg_t *r, const rttg_params_t *p, char *err, int errlen)
+int rttg_init(rttg_t *r, const rttg_params_t *p, char err[ERR_LEN])
 {
-    if (rttg_check(p, err, errlen)) return -1;
+    if (rttg_check(p, err)) return -1;
     memset(r, 0, sizeof *r);
     r->p = *p;
     r->vmax = p->radius > 0 ? p->V0 / p->radius : p->V0;

@@ -123,9 +123,9 @@ const config_field_t *rttg_config_fields(size_t *n);
 
 /* Checks P (the config ranges, f_th_minus <= f_th, radius >= 0, V0 <= the speed limit).
  * Returns 0, or -1 with a message naming the offending key. */
-int  rttg_check(const rttg_params_t *p, char *err, int errlen);
+int  rttg_check(const rttg_params_t *p, char err[ERR_LEN]);
 /* Checks P, then rttg_reset(r, 0). Returns 0, or -1 with the rttg_check() message. */
-int  rttg_init(rttg_t *r, const rttg_params_t *p, char *err, int errlen);
+int  rttg_init(rttg_t *r, const rttg_params_t *p, char err[ERR_LEN]);
 /* Phase stop at desired position X0 (signed: angle X0[0]), time 0, filter at zero force. */
 void rttg_reset(rttg_t *r, const double x0[2]);
 /* Stops at X at once, time and filter kept: the velocity reference drops to zero without a

@@ -21,7 +21,7 @@ const config_field_t *stiffness_config_fields(size_t *n)
 }
 
 int stiffness_init(stiffness_t *law, const stiffness_params_t *p, const exo2_params_t *model,
-                   char *err, int errlen)
+                   char err[ERR_LEN])
 {
     memset(law, 0, sizeof *law);
     law->model = model;
@@ -35,7 +35,7 @@ int stiffness_init(stiffness_t *law, const stiffness_params_t *p, const exo2_par
     for (int i = 0; i < 2; i++) {
         double h = fabs(lin.ht[i][1]);   /* the Z_F column */
         if (h < 1e-9) {
-            snprintf(err, (size_t)errlen,
+            snprintf(err, ERR_LEN,
                      "stiffness: Z_F does not move joint %d at the operating point: no stiffness to design", i + 1);
             return -1;
         }
@@ -78,7 +78,7 @@ static int stiffness_law_init(law_t *law, const rig_config_t *cfg, char err[ERR_
     const config_field_t *fields = stiffness_config_fields(&n);
     stiffness_params_t p = { 0 };
     if (config_load_section(&cfg->doc, law->ops->sections, &p, fields, n, err)) return -1;
-    if (stiffness_init(law->state, &p, &cfg->model.p.exo2, err, ERR_LEN)) return err_wrap(err, "%s", cfg->doc.path);
+    if (stiffness_init(law->state, &p, &cfg->model.p.exo2, err)) return err_wrap(err, "%s", cfg->doc.path);
     return 0;
 }
 

@@ -34,7 +34,7 @@ typedef struct {
 const config_field_t *stiffness_config_fields(size_t *n);
 /* Designs Kp, Kv at the operating point (P->posture, model.operating_force). */
 int  stiffness_init(stiffness_t *law, const stiffness_params_t *p, const exo2_params_t *model,
-                    char *err, int errlen);
+                    char err[ERR_LEN]);
 /* One tick: torques C_a[2] (saturated) from the measured q, qd and the references. */
 void stiffness_step(stiffness_t *law, int64_t dt_us, const double q[2], const double qd[2],
                     const double q_ref[2], const double qd_ref[2], double torque[2]);

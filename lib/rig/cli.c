@@ -125,12 +125,12 @@ bool cli_stopping(void) { return stopping; }
 
 lcm_t *cli_connect(const cli_t *cli, const cli_spec_t *spec)
 {
-    char err[512];
+    char err[ERR_LEN];
     cli_catch_signals();
     /* before the bus: LCM's receive thread inherits the scheduling of its creator */
-    if (cli->realtime && tick_request_realtime(80, err, sizeof err))
+    if (cli->realtime && tick_request_realtime(80, err))
         fprintf(stderr, "%s: --rt: %s\n", spec->program, err);
-    lcm_t *lcm = bus_open(bus_url(cli->lcm_url), err, sizeof err);
+    lcm_t *lcm = bus_open(bus_url(cli->lcm_url), err);
     if (!lcm) fprintf(stderr, "%s: %s\n", spec->program, err);
     return lcm;
 }

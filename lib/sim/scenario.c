@@ -2,13 +2,13 @@
 #include <stdio.h>
 #include <string.h>
 
-int scenario_load(scenario_t *s, const char *path, const model_t *m, bool inputs, char *err, int errlen)
+int scenario_load(scenario_t *s, const char *path, const model_t *m, bool inputs, char err[ERR_LEN])
 {
     memset(s, 0, sizeof *s);
     for (int j = 0; j < MODEL_MAX_F; j++) s->force_column[j] = -1;
     for (int j = 0; j < MODEL_MAX_U; j++) s->input_column[j] = -1;
     if (!path || !path[0]) return 0;
-    if (script_load(&s->script, path, err, errlen)) return -1;
+    if (script_load(&s->script, path, err)) return -1;
     for (int c = 0; c < s->script.num_columns; c++) {
         const char *name = s->script.names[c];
         int force = -1, input = -1;
@@ -17,7 +17,7 @@ int scenario_load(scenario_t *s, const char *path, const model_t *m, bool inputs
         if (force >= 0) s->force_column[force] = c;
         else if (input >= 0 && inputs) s->input_column[input] = c;
         else {
-            snprintf(err, (size_t)errlen, "%s: column '%s' is not a force of model %s%s", path, name, m->kind,
+            snprintf(err, ERR_LEN, "%s: column '%s' is not a force of model %s%s", path, name, m->kind,
                      input >= 0 ? " (joint inputs need an open-loop run)" : " nor an actuated joint");
             scenario_free(s);
             return -1;

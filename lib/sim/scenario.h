@@ -8,6 +8,7 @@
 #include <stdint.h>
 #include "sim/model.h"
 #include "core/script.h"
+#include "core/err.h"
 
 typedef struct {
     script_t script;
@@ -17,7 +18,7 @@ typedef struct {
 
 /* PATH "" gives an empty scenario (all zero). Joint columns are refused unless INPUTS.
  * Returns 0, or -1 with "FILE...: reason" in ERR. */
-int  scenario_load(scenario_t *s, const char *path, const model_t *m, bool inputs, char *err, int errlen);
+int  scenario_load(scenario_t *s, const char *path, const model_t *m, bool inputs, char err[ERR_LEN]);
 void scenario_free(scenario_t *s);
 /* The profile's forces F[nf] and actuator inputs U[nu] at T_US. */
 void scenario_at(const scenario_t *s, const model_t *m, int64_t t_us, double *u, double *f);

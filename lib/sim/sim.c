@@ -60,19 +60,19 @@ static int roots(realtype t, N_Vector y, realtype *g, void *data)
 }
 
 #define CHECK(call) do { int rc_ = (call); if (rc_ < 0) { \
-    snprintf(err, errlen, "SUNDIALS: %s failed (%d) %s", #call, rc_, s->last_error); \
+    snprintf(err, ERR_LEN, "SUNDIALS: %s failed (%d) %s", #call, rc_, s->last_error); \
     sim_destroy(s); return NULL; } } while (0)
 
-sim_t *sim_create(model_t *model, const double *x0, double rtol, double atol, char *err, int errlen)
+sim_t *sim_create(model_t *model, const double *x0, double rtol, double atol, char err[ERR_LEN])
 {
     if (model->nx > MODEL_MAX_X || model->nu > MODEL_MAX_U || model->nf > MODEL_MAX_F ||
         model->nroots > MAX_ROOTS) {
-        snprintf(err, errlen, "model %s too large (%d states, %d inputs, %d forces, %d events)",
+        snprintf(err, ERR_LEN, "model %s too large (%d states, %d inputs, %d forces, %d events)",
                  model->kind, model->nx, model->nu, model->nf, model->nroots);
         return NULL;
     }
     struct sim *s = calloc(1, sizeof *s);
-    if (!s) { snprintf(err, errlen, "out of memory"); return NULL; }
+    if (!s) { snprintf(err, ERR_LEN, "out of memory"); return NULL; }
     s->model = model;
     CHECK(SUNContext_Create(NULL, &s->ctx));
     s->y = N_VNew_Serial(model->nx, s->ctx);
@@ -121,18 +121,18 @@ static long count_rhs(void *cvode)
     return n + lin;
 }
 
-static int restart(struct sim *s, char *err, int errlen)
+static int restart(struct sim *s, char err[ERR_LEN])
 {
     s->steps_before += count_steps(s->cvode);   /* CVodeReInit zeroes CVODE's counters */
     s->rhs_before += count_rhs(s->cvode);
     if (CVodeReInit(s->cvode, s->t, s->y) < 0) {
-        snprintf(err, errlen, "SUNDIALS: CVodeReInit at t = %.6f s failed: %s", s->t, s->last_error);
+        snprintf(err, ERR_LEN, "SUNDIALS: CVodeReInit at t = %.6f s failed: %s", s->t, s->last_error);
         return -1;
     }
     return 0;
 }
 
-int sim_advance(sim_t *s, double t_end, const double *u, const double *f, char *err, int errlen)
+int sim_advance(sim_t *s, double t_end, const double *u, const double *f, char err[ERR_LEN])
 {
     const model_t *m = s->model;
     bool changed = memcmp(u, s->u, sizeof(double) * (size_t)m->nu) != 0 ||
@@ -140,14 +140,14 @@ int sim_advance(sim_t *s, double t_end, const double *u, const double *f, char *
     if (changed) {
         memcpy(s->u, u, sizeof(double) * (size_t)m->nu);
         if (f) memcpy(s->f, f, sizeof(double) * (size_t)m->nf);
-        if (restart(s, err, errlen)) return -1;
+        if (restart(s, err)) return -1;
     }
     while (t_end > s->t) {
         CVodeSetStopTime(s->cvode, t_end);   /* never step past t_end: the input may change there */
         realtype reached = s->t;
         int rc = CVode(s->cvode, t_end, s->y, &reached, CV_NORMAL);
         if (rc < 0) {
-            snprintf(err, errlen, "SUNDIALS: CVode from t = %.6f s to %.6f s failed (%d) %s", s->t,
+            snprintf(err, ERR_LEN, "SUNDIALS: CVode from t = %.6f s to %.6f s failed (%d) %s", s->t,
                      t_end, rc, s->last_error);
             return -1;
         }
@@ -157,7 +157,7 @@ int sim_advance(sim_t *s, double t_end, const double *u, const double *f, char *
             CVodeGetRootInfo(s->cvode, crossed);
             s->model->on_root(s->model, N_VGetArrayPointer(s->y), crossed);
             s->events++;
-            if (restart(s, err, errlen)) return -1;
+            if (restart(s, err)) return -1;
         }
     }
     memcpy(s->x, N_VGetArrayPointer(s->y), sizeof(double) * (size_t)m->nx);

@@ -7,15 +7,16 @@
 #define HILRIG_SIM_H
 
 #include "sim/model.h"
+#include "core/err.h"
 
 typedef struct sim sim_t;
 
 /* NULL with a message naming the SUNDIALS call that failed. */
-sim_t *sim_create(model_t *model, const double *x0, double rtol, double atol, char *err, int errlen);
+sim_t *sim_create(model_t *model, const double *x0, double rtol, double atol, char err[ERR_LEN]);
 void   sim_destroy(sim_t *sim);
 /* Holds actuator inputs U and external forces F (may be NULL when the model has none) from the
  * current time to T_END (seconds). Returns 0, or -1 with the CVODE error. */
-int    sim_advance(sim_t *sim, double t_end, const double *u, const double *f, char *err, int errlen);
+int    sim_advance(sim_t *sim, double t_end, const double *u, const double *f, char err[ERR_LEN]);
 double sim_time(const sim_t *sim);
 const double *sim_state(const sim_t *sim);
 long   sim_steps(const sim_t *sim);       /* internal CVODE steps taken */

@@ -65,7 +65,7 @@ static alpha_params_t law_params(double alpha, double k)
 
 static void init_law(alpha_t *a, const alpha_params_t *p, const flexarm_params_t *m)
 {
-    if (alpha_init(a, p, m, err, sizeof err)) fail_msg("%s", err);
+    if (alpha_init(a, p, m, err)) fail_msg("%s", err);
 }
 
 /* --- matrices (row-major, n <= MAXZ) ------------------------------------------------------------ */
@@ -252,7 +252,7 @@ static run_t run(rig_model_t *rm, alpha_t *a, int source, double duration, doubl
     const flexarm_params_t *p = &rm->p.flexarm;
     const flexarm_derived_t *d = &p->d;
     double x0[MODEL_MAX_X] = { 0 };
-    sim_t *sim = sim_create(&rm->model, x0, 1e-8, 1e-10, err, sizeof err);
+    sim_t *sim = sim_create(&rm->model, x0, 1e-8, 1e-10, err);
     if (!sim) fail_msg("%s", err);
     model_output_t out;
     uint64_t lcg = 12345;
@@ -292,7 +292,7 @@ static run_t run(rig_model_t *rm, alpha_t *a, int source, double duration, doubl
         if (t > duration - 2 && t <= duration - 1 && energy > e_prev_s) e_prev_s = energy;
         if (t > duration - 1) e_last_s = fmax(e_last_s, energy);
         r.final_q_alpha = a->status.q_alpha;
-        if (k < steps && sim_advance(sim, (k + 1) * T_S, &tau, NULL, err, sizeof err)) fail_msg("%s", err);
+        if (k < steps && sim_advance(sim, (k + 1) * T_S, &tau, NULL, err)) fail_msg("%s", err);
     }
     r.rate = log(e_last_s / e_prev_s) / 2;
     sim_destroy(sim);
@@ -381,7 +381,7 @@ static void alpha_c_refusal(void **unused)
     const double refused[] = { 0.9, 0.85, 0.8804, 1.0 };
     for (size_t i = 0; i < sizeof refused / sizeof refused[0]; i++) {
         p = law_params(refused[i], 10);
-        assert_int_equal(alpha_init(&a, &p, &rm.p.flexarm, err, sizeof err), -1);
+        assert_int_equal(alpha_init(&a, &p, &rm.p.flexarm, err), -1);
         char value[32];
         snprintf(value, sizeof value, "= %g", refused[i]);
         if (!strstr(err, "law.alpha.alpha") || !strstr(err, value) || !strstr(err, "0.880") ||
@@ -420,7 +420,7 @@ static void rejects_bad_params(void **unused)
     do {                                                                               \
         p = law_params(0.5, 10);                                                       \
         stmt;                                                                          \
-        assert_int_equal(alpha_init(&a, &p, &rm.p.flexarm, err, sizeof err), -1);      \
+        assert_int_equal(alpha_init(&a, &p, &rm.p.flexarm, err), -1);      \
         if (!strstr(err, key)) fail_msg("message '%s' does not name %s", err, key);    \
     } while (0)
     REJECT(p.alpha = NAN, "law.alpha.alpha");
@@ -437,17 +437,17 @@ static void rejects_bad_params(void **unused)
     /* 2 gauges for 3 modes: too few (the shipped rig file has 4, which it accepts) */
     if (test_models_load(&shipped, "flexarm", RIG, NULL, 0, err)) fail_msg("%s", err);
     p = law_params(0.5, 10);
-    assert_int_equal(alpha_init(&a, &p, &shipped.p.flexarm, err, sizeof err), 0);
+    assert_int_equal(alpha_init(&a, &p, &shipped.p.flexarm, err), 0);
     const char *two[] = { "model.gauges=2" };
     if (test_models_load(&shipped, "flexarm", RIG, two, 1, err)) fail_msg("%s", err);
-    assert_int_equal(alpha_init(&a, &p, &shipped.p.flexarm, err, sizeof err), -1);
+    assert_int_equal(alpha_init(&a, &p, &shipped.p.flexarm, err), -1);
     assert_non_null(strstr(err, "model.gauges = 2"));
     print_message("# two gauges: %s\n", err);
     /* three gauges at one place cannot separate three modes */
     const char *same[] = { "model.gauges=3", "model.gauge1.position=0.3", "model.gauge2.position=0.3",
                            "model.gauge3.position=0.3" };
     if (test_models_load(&shipped, "flexarm", RIG, same, 4, err)) fail_msg("%s", err);
-    assert_int_equal(alpha_init(&a, &p, &shipped.p.flexarm, err, sizeof err), -1);
+    assert_int_equal(alpha_init(&a, &p, &shipped.p.flexarm, err), -1);
     assert_non_null(strstr(err, "model.gauge1..3.position"));
     print_message("# coincident gauges: %s\n", err);
 

@@ -228,7 +228,7 @@ static void shipped_rigs(void **state)
     co_busload_t b;
     can_rig_busload(&can, 1000, &b);
     assert_close(co_busload_worst(&b), (55 + 4 * 345 + 4 * 65 / 100.0) / 1000, 1e-12, 0, "probe: 4 CSV axes");
-    assert_int_equal(co_busload_check(&b, can.bus_load_limit, err, sizeof err), -1);
+    assert_int_equal(co_busload_check(&b, can.bus_load_limit, err), -1);
     assert_int_equal(rig_config_load(&cfg, "config/flexarm.yaml", NULL, 0, err), 0);
     assert_int_equal(can_rig_load(&can, &cfg.model, &cfg.doc, err), 0);
     assert_int_equal(can.num_gauges, 4);

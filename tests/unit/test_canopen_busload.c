@@ -33,21 +33,21 @@ static co_busload_t axes(unsigned n)
 
 static void practice_figures(void **unused)
 {
-    char err[160];
+    char err[ERR_LEN];
     /* 3 axes: (47 + 6 x 95) / 1000 = 61.7 % nominal, (55 + 6 x 115) / 1000 = 74.5 % worst */
     co_busload_t b = axes(3);
     assert_float_equal(co_busload_nominal(&b), 0.617, 1e-12);
     assert_float_equal(co_busload_worst(&b), 0.745, 1e-12);
     assert_true(co_busload_nominal(&b) >= 0.615 && co_busload_worst(&b) <= 0.755);   /* "62-75 %" */
-    assert_int_equal(co_busload_check(&b, 0, err, sizeof err), 0);
+    assert_int_equal(co_busload_check(&b, 0, err), 0);
     assert_float_equal(b.frames_per_s, 7000, 1e-9);
     /* 4 axes: (47 + 8 x 95) = 80.7 %, (55 + 8 x 115) = 97.5 %: "81-98 %", refused at 80 % */
     b = axes(4);
     assert_float_equal(co_busload_nominal(&b), 0.807, 1e-12);
     assert_float_equal(co_busload_worst(&b), 0.975, 1e-12);
-    assert_int_equal(co_busload_check(&b, 0.80, err, sizeof err), -1);
+    assert_int_equal(co_busload_check(&b, 0.80, err), -1);
     assert_string_equal(err, "bus load 97.5 % (worst-case stuffing; 80.7 % nominal) at 1000 kbit/s exceeds the limit 80 %");
-    assert_int_equal(co_busload_check(&b, 0.98, err, sizeof err), 0);
+    assert_int_equal(co_busload_check(&b, 0.98, err), 0);
     /* heartbeats: 4 nodes every 100 ms add 4 x 65 bits x 10/s = 2600 bit/s = 0.26 % */
     assert_int_equal(co_busload_add(&b, 1, 4, 100000), 0);
     assert_float_equal(co_busload_worst(&b), 0.975 + 0.0026, 1e-12);
@@ -87,11 +87,11 @@ static void socket_errors_are_named(void **unused)
 {
     /* no CAN in this kernel, or no such interface: either way a message naming the interface */
     co_socket_t s;
-    char err[200];
-    assert_int_equal(co_socket_open(&s, "nocan7", err, sizeof err), -1);
+    char err[ERR_LEN];
+    assert_int_equal(co_socket_open(&s, "nocan7", err), -1);
     assert_non_null(strstr(err, "CAN interface nocan7: "));
     assert_int_equal(s.fd, -1);
-    assert_int_equal(co_socket_open(&s, "a-name-longer-than-ifnamsiz", err, sizeof err), -1);
+    assert_int_equal(co_socket_open(&s, "a-name-longer-than-ifnamsiz", err), -1);
     assert_non_null(strstr(err, "not a valid interface name"));
 }
 

@@ -34,7 +34,7 @@ static double run(bool anti_windup, double *saturated_s)
     char err[ERR_LEN];
     assert_int_equal(test_models_load(&rm, "dcaxis", "config/probe-r1.yaml", NULL, 0, err), 0);
     double ratio = dcaxis_ratio(&rm.p.dcaxis);
-    sim_t *sim = sim_create(&rm.model, rm.model.x0, 1e-8, 1e-10, err, sizeof err);
+    sim_t *sim = sim_create(&rm.model, rm.model.x0, 1e-8, 1e-10, err);
     assert_non_null(sim);
     cascade_t c;
     cascade_init(&c, &position, &speed, ratio);
@@ -53,7 +53,7 @@ static double run(bool anti_windup, double *saturated_s)
         }
         if (fabs(anti_windup ? c.speed_reference : fmin(fmax(position.kp * (step - q) + naive_position, -3), 3)) >= position.limit - 1e-12)
             *saturated_s += 1e-3;
-        assert_int_equal(sim_advance(sim, (k + 1) * 1e-3, &u, NULL, err, sizeof err), 0);
+        assert_int_equal(sim_advance(sim, (k + 1) * 1e-3, &u, NULL, err), 0);
         if (q > peak) peak = q;
     }
     sim_destroy(sim);
@@ -81,7 +81,7 @@ static double track(bool velocity, bool acceleration)
     assert_int_equal(test_models_load(&rm, "dcaxis", "config/probe-r1.yaml", NULL, 0, err), 0);
     const dcaxis_params_t *p = &rm.p.dcaxis;
     double ratio = dcaxis_ratio(p);
-    sim_t *sim = sim_create(&rm.model, rm.model.x0, 1e-8, 1e-10, err, sizeof err);
+    sim_t *sim = sim_create(&rm.model, rm.model.x0, 1e-8, 1e-10, err);
     assert_non_null(sim);
     pid_gains_t pos = position;
     pos.ki = 0;
@@ -99,7 +99,7 @@ static double track(bool velocity, bool acceleration)
         if (k >= 1000) sum += e * e;   /* the second period: past the start transient */
         double u = cascade_step_ff(&c, 1000, amp * sin(w * t), velocity ? amp * w * cos(w * t) : NAN,
                                    -amp * w * w * sin(w * t), out.position[0], out.velocity[0]);
-        assert_int_equal(sim_advance(sim, t + 1e-3, &u, NULL, err, sizeof err), 0);
+        assert_int_equal(sim_advance(sim, t + 1e-3, &u, NULL, err), 0);
     }
     sim_destroy(sim);
     return sqrt(sum / 1000);

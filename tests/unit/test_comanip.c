@@ -87,7 +87,7 @@ static void config_tables(void **unused)
     twolink_params_t tm = twolink();
     comanip_twolink_t tl;
     char err[ERR_LEN] = "";
-    if (comanip_twolink_init(&tl, &tp, &tm, err, sizeof err)) fail_msg("%s", err);
+    if (comanip_twolink_init(&tl, &tp, &tm, err)) fail_msg("%s", err);
 
     /* one table for the whole law: section, both prefixes */
     const config_field_t *pf = comanip_penducobot_config_fields(&n);
@@ -104,7 +104,7 @@ static void config_tables(void **unused)
     assert_true(pp.feedforward_midpoint);
     penducobot_params_t pm = penducobot();
     comanip_penducobot_t pc;
-    if (comanip_penducobot_init(&pc, &pp, &pm, err, sizeof err)) fail_msg("%s", err);
+    if (comanip_penducobot_init(&pc, &pp, &pm, err)) fail_msg("%s", err);
     assert_float_equal(pc.rttg.vmax, 0.05, 1e-15);   /* omega0 = V0 / L */
 
     /* a typo */
@@ -116,7 +116,7 @@ static void config_tables(void **unused)
 
 static void refused_parameters(void **unused)
 {
-    char err[256];
+    char err[ERR_LEN];
     size_t n;
     twolink_params_t tm = twolink();
     comanip_twolink_params_t tp;
@@ -126,19 +126,19 @@ static void refused_parameters(void **unused)
     comanip_twolink_t tl;
     /* target 15 through the law: V0 above ISO 10218's 0.25 m/s, naming the key */
     tp.rttg.V0 = 0.3;
-    assert_int_equal(comanip_twolink_init(&tl, &tp, &tm, err, sizeof err), -1);
+    assert_int_equal(comanip_twolink_init(&tl, &tp, &tm, err), -1);
     assert_non_null(strstr(err, "law.rttg.V0"));
     tp.rttg.V0 = 0.2;
     tp.kp = -1;
-    assert_int_equal(comanip_twolink_init(&tl, &tp, &tm, err, sizeof err), -1);
+    assert_int_equal(comanip_twolink_init(&tl, &tp, &tm, err), -1);
     assert_non_null(strstr(err, "law.comanip.kp"));
     tp.kp = 400;
     tm.initial_q2 = tm.initial_q1 + 0.01;   /* all but folded */
-    assert_int_equal(comanip_twolink_init(&tl, &tp, &tm, err, sizeof err), -1);
+    assert_int_equal(comanip_twolink_init(&tl, &tp, &tm, err), -1);
     assert_non_null(strstr(err, "law.comanip.min_elbow_sin"));
     tm = twolink();
     tm.link1_length = -1;
-    assert_int_equal(comanip_twolink_init(&tl, &tp, &tm, err, sizeof err), -1);
+    assert_int_equal(comanip_twolink_init(&tl, &tp, &tm, err), -1);
     assert_non_null(strstr(err, "model.link1.length"));
 
     penducobot_params_t pm = penducobot();
@@ -148,29 +148,29 @@ static void refused_parameters(void **unused)
     load_defaults(&pp, fl_pp, n);
     comanip_penducobot_t pc;
     pp.rttg.V0 = 0.26;
-    assert_int_equal(comanip_penducobot_init(&pc, &pp, &pm, err, sizeof err), -1);
+    assert_int_equal(comanip_penducobot_init(&pc, &pp, &pm, err), -1);
     assert_non_null(strstr(err, "law.rttg.V0"));
     pp.rttg.V0 = 0.25;
     strcpy(pp.design, "place");
-    assert_int_equal(comanip_penducobot_init(&pc, &pp, &pm, err, sizeof err), -1);
+    assert_int_equal(comanip_penducobot_init(&pc, &pp, &pm, err), -1);
     assert_non_null(strstr(err, "law.comanip.design"));
     /* given gains that destabilise (positive feedback on theta) are refused */
     strcpy(pp.design, "gains");
     pp.gains[0] = 1e4;
-    assert_int_equal(comanip_penducobot_init(&pc, &pp, &pm, err, sizeof err), -1);
+    assert_int_equal(comanip_penducobot_init(&pc, &pp, &pm, err), -1);
     assert_non_null(strstr(err, "not Hurwitz"));
     /* K = 0 is the feed-forward alone: the open loop at -45 deg is stable (target 8) */
     pp.gains[0] = 0;
-    assert_int_equal(comanip_penducobot_init(&pc, &pp, &pm, err, sizeof err), 0);
+    assert_int_equal(comanip_penducobot_init(&pc, &pp, &pm, err), 0);
     /* target 8: without friction the arm horizontal is not controllable (Remark 8) */
     strcpy(pp.design, "poles");
     pm.arm_friction = pm.pendulum_friction = 0;
     pm.initial_theta = 0;
-    assert_int_equal(comanip_penducobot_init(&pc, &pp, &pm, err, sizeof err), -1);
+    assert_int_equal(comanip_penducobot_init(&pc, &pp, &pm, err), -1);
     assert_non_null(strstr(err, "not controllable"));
     pm = penducobot();
     pp.poles[1] = 1;
-    assert_int_equal(comanip_penducobot_init(&pc, &pp, &pm, err, sizeof err), -1);
+    assert_int_equal(comanip_penducobot_init(&pc, &pp, &pm, err), -1);
     assert_non_null(strstr(err, "law.comanip.pole2"));
 }
 
@@ -227,8 +227,8 @@ static void twolink_computed_torque(void **unused)
     p.torque_limit = 1e9;
     p.rttg.filter_hz = 0;
     comanip_twolink_t c;
-    char err[256];
-    if (comanip_twolink_init(&c, &p, &m, err, sizeof err)) fail_msg("%s", err);
+    char err[ERR_LEN];
+    if (comanip_twolink_init(&c, &p, &m, err)) fail_msg("%s", err);
     double f[2] = { 0.8, 2.5 };
     for (int k = 0; k < 600; k++) {
         double q[2] = { c.q_d[0] + uniform(-0.01, 0.01), c.q_d[1] + uniform(-0.01, 0.01) };
@@ -287,8 +287,8 @@ static void twolink_run_r2(void **unused)
     load_defaults(&p, fl_p, n);
     p.rttg.V0 = 0.25;
     comanip_twolink_t c;
-    char err[256];
-    if (comanip_twolink_init(&c, &p, &m, err, sizeof err)) fail_msg("%s", err);
+    char err[ERR_LEN];
+    if (comanip_twolink_init(&c, &p, &m, err)) fail_msg("%s", err);
     double qf[2] = { -M_PI / 6, M_PI / 4 }, x0[2], xf[2];
     double x[4] = { m.initial_q1, m.initial_q2, 0, 0 };
     twolink_tip(&m, x, x0);
@@ -351,8 +351,8 @@ static void twolink_workspace_limit(void **unused)
     load_defaults(&p, fl_p, n);
     p.rttg.V0 = 0.25;
     comanip_twolink_t c;
-    char err[256];
-    if (comanip_twolink_init(&c, &p, &m, err, sizeof err)) fail_msg("%s", err);
+    char err[ERR_LEN];
+    if (comanip_twolink_init(&c, &p, &m, err)) fail_msg("%s", err);
     double x[4] = { m.initial_q1, m.initial_q2, 0, 0 }, tip0[2];
     twolink_tip(&m, x, tip0);
     tl_plant_t plant = { &m, { 0, 0 }, { 0, 0 } };
@@ -493,8 +493,8 @@ static void penducobot_lq(void **unused)
     strcpy(p.design, "lqr");   /* Q2, R2 by default */
     p.rttg.f_th = p.rttg.f_th_minus = 4.475;
     comanip_penducobot_t c;
-    char err[256];
-    if (comanip_penducobot_init(&c, &p, &m, err, sizeof err)) fail_msg("%s", err);
+    char err[ERR_LEN];
+    if (comanip_penducobot_init(&c, &p, &m, err)) fail_msg("%s", err);
     /* target 10: LQR(Q2, R2) in (theta~, theta~', phi~, phi~'), u = -K w: ~[3.1621e6, 2.60e4, 33, 15] */
     double kw[4] = { -(c.k[0] + c.k[1]), -(c.k[2] + c.k[3]), -c.k[1], -c.k[3] };
     print_message("LQR(Q2, R2), u = -K w: K = [%.6g, %.6g, %.6g, %.6g]\n", kw[0], kw[1], kw[2], kw[3]);
@@ -606,8 +606,8 @@ static pc_run_t penducobot_run(const char *design, double dtheta, double dalpha,
     snprintf(p.design, sizeof p.design, "%s", design);
     p.feedforward_midpoint = midpoint;
     comanip_penducobot_t c;
-    char err[256];
-    if (comanip_penducobot_init(&c, &p, &m, err, sizeof err)) fail_msg("%s", err);
+    char err[ERR_LEN];
+    if (comanip_penducobot_init(&c, &p, &m, err)) fail_msg("%s", err);
     assert_near(c.rttg.vmax, 0.2, 1e-15, "omega0");
     double x[4] = { -M_PI / 4 + dtheta, 1.5 * M_PI + dalpha, 0, 0 };
     pc_plant_t plant = { &m, 0, 0, plant_kind == CONTINUOUS ? &c : NULL, 0 };
@@ -615,8 +615,8 @@ static pc_run_t penducobot_run(const char *design, double dtheta, double dalpha,
     model_t model;
     sim_t *sim = NULL;
     if (cvode) {
-        assert_int_equal(penducobot_init(&model, &m, err, sizeof err), 0);
-        sim = sim_create(&model, x, 1e-11, 1e-13, err, sizeof err);
+        assert_int_equal(penducobot_init(&model, &m, err), 0);
+        sim = sim_create(&model, x, 1e-11, 1e-13, err);
         if (!sim) fail_msg("%s", err);
     }
     pc_run_t run;
@@ -637,7 +637,7 @@ static pc_run_t penducobot_run(const char *design, double dtheta, double dalpha,
         if (cvode) {
             /* the force held over the tick: at 5 N normal, its normal part changes by
              * 5 (1 - cos(0.2 ms rad)) ~ 1e-7 N within it */
-            if (sim_advance(sim, (k + 1) * DT, &u, f, err, sizeof err)) fail_msg("%s", err);
+            if (sim_advance(sim, (k + 1) * DT, &u, f, err)) fail_msg("%s", err);
             memcpy(x, sim_state(sim), sizeof x);
         } else {
             plant.tau = 0;
@@ -735,8 +735,8 @@ static void penducobot_torque_threshold(void **unused)
         { 4.4, 0, 0 }, { 4.5, 0, 1 }, { -4.5, 0, -1 }, { -4.4, 0, 0 }, { 4.4, 30, 0 }, { 0, -50, 0 } };
     for (size_t i = 0; i < sizeof cases / sizeof cases[0]; i++) {
         comanip_penducobot_t c;
-        char err[256];
-        if (comanip_penducobot_init(&c, &p, &m, err, sizeof err)) fail_msg("%s", err);
+        char err[ERR_LEN];
+        if (comanip_penducobot_init(&c, &p, &m, err)) fail_msg("%s", err);
         double x[4] = { -M_PI / 4, 1.5 * M_PI, 0, 0 }, u;
         double th = x[0];
         double f[2] = { cases[i].normal * -sin(th) + cases[i].along * cos(th),
@@ -754,8 +754,8 @@ static void penducobot_torque_threshold(void **unused)
     }
     /* non-finite measurement: -1, the feed-forward alone (finite) */
     comanip_penducobot_t c;
-    char err[256];
-    if (comanip_penducobot_init(&c, &p, &m, err, sizeof err)) fail_msg("%s", err);
+    char err[ERR_LEN];
+    if (comanip_penducobot_init(&c, &p, &m, err)) fail_msg("%s", err);
     double q[2] = { NAN, 1.5 * M_PI }, qd[2] = { 0, 0 }, f[2] = { 0, 0 }, u;
     assert_int_equal(comanip_penducobot_step(&c, T_US, q, qd, f, &u), -1);
     assert_near(u, penducobot_holding_torque(&m, -M_PI / 4), 1e-9, "feed-forward at rest");
@@ -765,7 +765,7 @@ static void penducobot_torque_threshold(void **unused)
     assert_int_equal(c.bad_inputs, 2);
     /* saturation */
     p.torque_limit = 100;
-    if (comanip_penducobot_init(&c, &p, &m, err, sizeof err)) fail_msg("%s", err);
+    if (comanip_penducobot_init(&c, &p, &m, err)) fail_msg("%s", err);
     assert_int_equal(comanip_penducobot_step(&c, T_US, q2, qd, f, &u), 0);
     assert_near(u, 100, 0, "clamped");
     assert_int_equal(c.saturated, 1);

@@ -92,8 +92,8 @@ static double energy(const exo2_params_t *p, const double x[4])
 static model_t init_model(exo2_params_t *p)
 {
     model_t m;
-    char err[256] = "";
-    if (exo2_init(&m, p, err, sizeof err)) fail_msg("%s", err);
+    char err[ERR_LEN] = "";
+    if (exo2_init(&m, p, err)) fail_msg("%s", err);
     return m;
 }
 
@@ -433,17 +433,19 @@ static void init_rejects_bad_params(void **unused)
         exo2_params_t p = load();
         memcpy((char *)&p + bad[i].offset, &bad[i].value, sizeof(double));
         model_t m;
-        char err[256] = "";
-        assert_int_equal(exo2_init(&m, &p, err, sizeof err), -1);
+        char err[ERR_LEN] = "";
+        assert_int_equal(exo2_init(&m, &p, err), -1);
         if (!strstr(err, bad[i].key)) fail_msg("'%s' does not name %s", err, bad[i].key);
     }
-    /* a short buffer truncates the message, never overruns */
+    /* the message stays inside its ERR_LEN buffer (the bytes after it are untouched) */
     exo2_params_t p = load();
     p.m1 = -1;
     model_t m;
-    char small[8];
-    assert_int_equal(exo2_init(&m, &p, small, sizeof small), -1);
-    assert_true(strlen(small) == sizeof small - 1);
+    struct { char err[ERR_LEN]; char guard[8]; } out;
+    memset(&out, 'G', sizeof out);
+    assert_int_equal(exo2_init(&m, &p, out.err), -1);
+    assert_true(strlen(out.err) < ERR_LEN);
+    for (size_t i = 0; i < sizeof out.guard; i++) assert_int_equal(out.guard[i], 'G');
 }
 
 int main(void)

@@ -64,7 +64,7 @@ static void d4_variant(flexarm_params_t *p, const char *shapes, int modes, int f
 
 static void init_ok(flexarm_params_t *p)
 {
-    int rc = flexarm_init(&model, p, err, sizeof err);
+    int rc = flexarm_init(&model, p, err);
     if (rc) fail_msg("flexarm_init: %s", err);
 }
 
@@ -806,7 +806,7 @@ static void shipped_config(void **unused)
     assert_string_equal(p.shapes, "cp");
     assert_int_equal(p.modes, 3);
     assert_int_equal(p.gauges, 4);   /* one per mode at least, for the alpha law's gauge fit */
-    rc = flexarm_init(&model, &p, err, sizeof err);
+    rc = flexarm_init(&model, &p, err);
     if (rc) fail_msg("%s", err);
     assert_int_equal(model.nx, 8);
     /* the shipped model's passivity bound (frictionless definition) */
@@ -824,7 +824,7 @@ static void rejects_bad_params(void **unused)
     do {                                                                          \
         tab71(&p, "cp", 3, 1);                                                    \
         stmt;                                                                     \
-        assert_int_equal(flexarm_init(&model, &p, err, sizeof err), -1);          \
+        assert_int_equal(flexarm_init(&model, &p, err), -1);          \
         if (!strstr(err, key)) fail_msg("message '%s' does not name %s", err, key); \
     } while (0)
     REJECT(p.hub_inertia = 0, "model.hub.inertia");

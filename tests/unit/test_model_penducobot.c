@@ -51,8 +51,8 @@ static void random_state(double q[2], double qd[2])
 static model_t model_of(penducobot_params_t *p)
 {
     model_t m;
-    char err[256] = "";
-    if (penducobot_init(&m, p, err, sizeof err)) fail_msg("%s", err);
+    char err[ERR_LEN] = "";
+    if (penducobot_init(&m, p, err)) fail_msg("%s", err);
     return m;
 }
 
@@ -234,10 +234,10 @@ static void target7_equilibrium_holds(void **unused)
             assert_true(hypot(dx[2], dx[3]) < 1e-9);
         }
     /* and CVODE, the plant's integrator, keeps the state there for 10 s */
-    char err[256];
-    sim_t *sim = sim_create(&m, m.x0, 1e-10, 1e-12, err, sizeof err);
+    char err[ERR_LEN];
+    sim_t *sim = sim_create(&m, m.x0, 1e-10, 1e-12, err);
     assert_non_null(sim);
-    for (int k = 1; k <= 100; k++) assert_int_equal(sim_advance(sim, k * 0.1, &u0, f, err, sizeof err), 0);
+    for (int k = 1; k <= 100; k++) assert_int_equal(sim_advance(sim, k * 0.1, &u0, f, err), 0);
     const double *xs = sim_state(sim);
     double drift = 0;
     for (int i = 0; i < 4; i++) drift = fmax(drift, fabs(xs[i] - m.x0[i]));
@@ -653,8 +653,8 @@ static void init_rejects_bad_parameters(void **unused)
         penducobot_params_t p = load();
         *(double *)((char *)&p + bad[i].offset) = bad[i].value;
         model_t m;
-        char err[256] = "";
-        assert_int_equal(penducobot_init(&m, &p, err, sizeof err), -1);
+        char err[ERR_LEN] = "";
+        assert_int_equal(penducobot_init(&m, &p, err), -1);
         if (!strstr(err, bad[i].key)) fail_msg("'%s' does not name %s", err, bad[i].key);
     }
 }
@@ -689,8 +689,8 @@ static void config_rejects_bad_files(void **unused)
     const char *far[] = { "model.pendulum.pivot_distance=6" };
     assert_int_equal(test_config_load_section(&p, fields, n, CONFIG, "model", far, 1, err), 0);
     model_t m;
-    char why[256];
-    assert_int_equal(penducobot_init(&m, &p, why, sizeof why), -1);
+    char why[ERR_LEN];
+    assert_int_equal(penducobot_init(&m, &p, why), -1);
     assert_non_null(strstr(why, "model.arm.length"));
 }
 

@@ -75,13 +75,13 @@ static int load(void **unused)
 static void hard_push_into_the_stop(void **unused)
 {
     probe_params_t *p = &rm.p.probe;
-    sim_t *sim = sim_create(&rm.model, rm.model.x0, 1e-8, 1e-10, err, sizeof err);
+    sim_t *sim = sim_create(&rm.model, rm.model.x0, 1e-8, 1e-10, err);
     assert_non_null(sim);
     double u[4] = { -24, 0, 0, 0 };   /* the pulleys reverse: negative volts drive R1 up */
     double q_max = -1e9, v_max = 0;
     model_output_t out;
     for (int k = 1; k <= 1000; k++) {
-        assert_int_equal(sim_advance(sim, k * 1e-3, u, NULL, err, sizeof err), 0);
+        assert_int_equal(sim_advance(sim, k * 1e-3, u, NULL, err), 0);
         rm.model.output(&rm.model, sim_state(sim), u, NULL, &out);
         if (out.position[0] > q_max) q_max = out.position[0];
         if (out.position[0] < p->stop_max[0] && fabs(out.velocity[0]) > v_max) v_max = fabs(out.velocity[0]);
@@ -100,7 +100,7 @@ static void hard_push_into_the_stop(void **unused)
     assert_true(sim_events(sim) >= 1 && sim_events(sim) <= 4);
 
     u[0] = +24;   /* back out: the stop lets go at the crossing */
-    for (int k = 1001; k <= 1300; k++) assert_int_equal(sim_advance(sim, k * 1e-3, u, NULL, err, sizeof err), 0);
+    for (int k = 1001; k <= 1300; k++) assert_int_equal(sim_advance(sim, k * 1e-3, u, NULL, err), 0);
     rm.model.output(&rm.model, sim_state(sim), u, NULL, &out);
     assert_true(out.position[0] < p->stop_max[0]);
     assert_int_equal(p->stop_engaged[0], 0);
@@ -112,13 +112,13 @@ static void hard_push_into_the_stop(void **unused)
 static void skin_contact_force(void **unused)
 {
     probe_params_t *p = &rm.p.probe;
-    sim_t *sim = sim_create(&rm.model, rm.model.x0, 1e-8, 1e-10, err, sizeof err);
+    sim_t *sim = sim_create(&rm.model, rm.model.x0, 1e-8, 1e-10, err);
     assert_non_null(sim);
     double u[4] = { 0, 0, 0, 1.0 };
     model_output_t out;
     /* back-EMF damping at the screw, k_e k_c / (R ratio^2) = 616 N s/m on the 1000 N/m skin:
      * tau = 0.62 s; 8 s leaves e^-13 */
-    for (int k = 1; k <= 8000; k++) assert_int_equal(sim_advance(sim, k * 1e-3, u, NULL, err, sizeof err), 0);
+    for (int k = 1; k <= 8000; k++) assert_int_equal(sim_advance(sim, k * 1e-3, u, NULL, err), 0);
     rm.model.output(&rm.model, sim_state(sim), u, NULL, &out);
     double stall = p->motor.torque_constant * (1.0 / p->motor.resistance) / probe_ratio(p, PROBE_T);
     print_message("contact force %.4f N (stall %.4f N), depth %.3f mm, %ld events\n", out.force[0], stall,

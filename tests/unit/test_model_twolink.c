@@ -72,8 +72,8 @@ static void shipped_config_loads(void **unused)
     assert_float_equal(p.initial_q2, M_PI / 18, 1e-15);
 
     model_t m;
-    char err[256] = "";
-    assert_int_equal(twolink_init(&m, &p, err, sizeof err), 0);
+    char err[ERR_LEN] = "";
+    assert_int_equal(twolink_init(&m, &p, err), 0);
     assert_string_equal(m.kind, "twolink");
     assert_int_equal(m.nx, 4);
     assert_int_equal(m.nq, 2);
@@ -389,8 +389,8 @@ static void power_balance(void **unused)
     /* no friction, no torque, no force: d/dt energy = 0, 1e-9 relative */
     twolink_params_t p = load();
     model_t m;
-    char err[256];
-    assert_int_equal(twolink_init(&m, &p, err, sizeof err), 0);
+    char err[ERR_LEN];
+    assert_int_equal(twolink_init(&m, &p, err), 0);
     double worst = 0;
     for (int n = 0; n < NRANDOM; n++) {
         double x[4], dx[4], u[2] = { 0, 0 }, f[2] = { 0, 0 }, de, scale, e;
@@ -405,7 +405,7 @@ static void power_balance(void **unused)
 
     /* and the full balance with friction, torques and a force */
     twolink_params_t pf = with_friction();
-    assert_int_equal(twolink_init(&m, &pf, err, sizeof err), 0);
+    assert_int_equal(twolink_init(&m, &pf, err), 0);
     for (int n = 0; n < NRANDOM; n++) {
         double x[4], dx[4], u[2] = { uniform(-500, 500), uniform(-200, 200) };
         double f[2] = { uniform(-50, 50), uniform(-50, 50) }, de, scale, e, j[2][2];
@@ -468,8 +468,8 @@ static void model_output(void **unused)
 {
     twolink_params_t p = load();
     model_t m;
-    char err[256];
-    assert_int_equal(twolink_init(&m, &p, err, sizeof err), 0);
+    char err[ERR_LEN];
+    assert_int_equal(twolink_init(&m, &p, err), 0);
     double x[4] = { -M_PI / 3, M_PI / 18, 0.3, -0.2 }, u[2] = { 12, -7 }, f[2] = { 3, 0 };
     model_output_t out;
     memset(&out, 0, sizeof out);
@@ -493,8 +493,8 @@ static void jacobian_matches_differences(void **unused)
 {
     twolink_params_t p = with_friction();
     model_t m;
-    char err[256];
-    assert_int_equal(twolink_init(&m, &p, err, sizeof err), 0);
+    char err[ERR_LEN];
+    assert_int_equal(twolink_init(&m, &p, err), 0);
     double worst = 0;
     for (int n = 0; n < NRANDOM; n++) {
         double x[4], u[2] = { uniform(-800, 800), uniform(-300, 300) };
@@ -524,14 +524,14 @@ static void cvode_conserves_energy(void **unused)
 {
     twolink_params_t p = load();
     model_t m;
-    char err[256];
-    assert_int_equal(twolink_init(&m, &p, err, sizeof err), 0);
-    sim_t *sim = sim_create(&m, m.x0, 1e-10, 1e-12, err, sizeof err);
+    char err[ERR_LEN];
+    assert_int_equal(twolink_init(&m, &p, err), 0);
+    sim_t *sim = sim_create(&m, m.x0, 1e-10, 1e-12, err);
     assert_non_null(sim);
     double u[2] = { 0, 0 }, f[2] = { 0, 0 }, e0 = twolink_energy(&p, &m.x0[0], &m.x0[2]), worst = 0;
     double scale = fabs(e0) + 1;
     for (int k = 1; k <= 3000; k++) {
-        assert_int_equal(sim_advance(sim, k * 1e-3, u, f, err, sizeof err), 0);
+        assert_int_equal(sim_advance(sim, k * 1e-3, u, f, err), 0);
         const double *x = sim_state(sim);
         worst = fmax(worst, fabs(twolink_energy(&p, &x[0], &x[2]) - e0) / scale);
     }
@@ -561,16 +561,16 @@ static void init_rejects_bad_parameters(void **unused)
         twolink_params_t p = load();
         *(double *)((char *)&p + bad[i].offset) = bad[i].value;
         model_t m;
-        char err[256] = "";
-        assert_int_equal(twolink_init(&m, &p, err, sizeof err), -1);
+        char err[ERR_LEN] = "";
+        assert_int_equal(twolink_init(&m, &p, err), -1);
         if (!strstr(err, bad[i].key)) fail_msg("'%s' does not name %s", err, bad[i].key);
     }
     /* a payload of zero is a valid robot */
     twolink_params_t p = load();
     p.payload_mass = 0;
     model_t m;
-    char err[256];
-    assert_int_equal(twolink_init(&m, &p, err, sizeof err), 0);
+    char err[ERR_LEN];
+    assert_int_equal(twolink_init(&m, &p, err), 0);
 }
 
 static void config_rejects_bad_files(void **unused)

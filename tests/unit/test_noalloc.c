@@ -40,7 +40,7 @@ static long ticks_of(const char *path)
     static law_t law;
     if (law_init(&law, &cfg, cfg.controller.law, err)) fail_msg("%s", err);
     model_t *m = &cfg.model.model;
-    sim_t *sim = sim_create(m, m->x0, cfg.plant.rtol, cfg.plant.atol, err, sizeof err);
+    sim_t *sim = sim_create(m, m->x0, cfg.plant.rtol, cfg.plant.atol, err);
     assert_non_null(sim);
     msg_state_t s = { .num_joints = m->nq };
     double q_ref[MSG_MAX_JOINTS], qd_ref[MSG_MAX_JOINTS], u[MODEL_MAX_U] = { 0 }, f[MODEL_MAX_F] = { 0 };
@@ -54,7 +54,7 @@ static long ticks_of(const char *path)
     for (int k = 0; k < TICKS; k++) {
         law_step(&law, 1000, &s, q_ref, qd_ref, qd_ref, u);
         if (m->saturate) m->saturate(m, u, u);
-        if (sim_advance(sim, (k + 1) * 1e-3, u, f, err, sizeof err)) break;
+        if (sim_advance(sim, (k + 1) * 1e-3, u, f, err)) break;
         measure_state(&s, m, sim_state(sim), u, f);
     }
     counting = 0;

@@ -24,14 +24,14 @@ static double worst_rate;   /* largest set-point speed seen on R1..R3, rad/s */
 
 static void tick(const probe_target_in_t *t)
 {
-    char err[256];
+    char err[ERR_LEN];
     double u[4], before[3];
     memcpy(before, law.set, sizeof before);
     probe_law_step(&law, 1000, &s, t, u);
     for (int a = 0; a < 3; a++) worst_rate = fmax(worst_rate, fabs(law.set[a] - before[a]) / 1e-3);
     rm.model.saturate(&rm.model, u, u);
     now_us += 1000;
-    assert_int_equal(sim_advance(sim, now_us * 1e-6, u, NULL, err, sizeof err), 0);
+    assert_int_equal(sim_advance(sim, now_us * 1e-6, u, NULL, err), 0);
     measure_state(&s, &rm.model, sim_state(sim), u, NULL);
     s.utime = now_us;
 }
@@ -57,11 +57,11 @@ static void engage_follow_hold_resume(void **unused)
 {
     char err[ERR_LEN];
     assert_int_equal(test_models_load(&rm, "probe", "config/probe.yaml", NULL, 0, err), 0);
-    sim = sim_create(&rm.model, rm.model.x0, 1e-8, 1e-10, err, sizeof err);
+    sim = sim_create(&rm.model, rm.model.x0, 1e-8, 1e-10, err);
     assert_non_null(sim);
     probe_law_params_t p = { 5 * DEG, 100000, 2.0, 20.0, 0.002, 0.02 };
     pid_gains_t pos = { 55, 0, 0, 100, 13 }, spd = { 0.551, 4.0, 0, 0, 24 };
-    assert_int_equal(probe_law_init(&law, &p, &rm.p.probe, &pos, &spd, err, sizeof err), 0);
+    assert_int_equal(probe_law_init(&law, &p, &rm.p.probe, &pos, &spd, err), 0);
     measure_state(&s, &rm.model, sim_state(sim), (double[4]){ 0 }, NULL);
     probe_law_enable(&law, &s);
     double start[3] = { s.position[0], s.position[1], s.position[2] };

@@ -35,8 +35,8 @@ static void assert_near(double a, double b, double tol, const char *what)
 static rttg_t make(const rttg_params_t *p)
 {
     rttg_t r;
-    char err[256] = "";
-    if (rttg_init(&r, p, err, sizeof err)) fail_msg("rttg_init: %s", err);
+    char err[ERR_LEN] = "";
+    if (rttg_init(&r, p, err)) fail_msg("rttg_init: %s", err);
     return r;
 }
 
@@ -84,7 +84,7 @@ static void config_table(void **unused)
     assert_float_equal(p.filter_hz, 20, 0);
     assert_float_equal(p.V0, 0.2, 0);
     rttg_t r;
-    assert_int_equal(rttg_init(&r, &p, err, sizeof err), 0);
+    assert_int_equal(rttg_init(&r, &p, err), 0);
 
     /* the penducobot's (III.3.3) */
     path = write_temp("law:\n  rttg:\n    f_th: 4.475\n    f_th_minus: 4.475\n    eps_rise: 0.6\n"
@@ -92,7 +92,7 @@ static void config_table(void **unused)
     if (test_config_load_section(&p, fields, n, path, "law.rttg", NULL, 0, err)) fail_msg("%s", err);
     assert_float_equal(p.f_th, 4.475, 0);
     assert_float_equal(p.V0, 0.1, 0);   /* [assumption] default */
-    assert_int_equal(rttg_init(&r, &p, err, sizeof err), 0);
+    assert_int_equal(rttg_init(&r, &p, err), 0);
 
     /* a typo is caught by the loader */
     path = write_temp("law:\n  rttg:\n    f_thh: 1\n");
@@ -102,7 +102,7 @@ static void config_table(void **unused)
     /* target 15: a configured V0 above the ISO 10218 0.25 m/s is refused at init, naming the key */
     path = write_temp("law:\n  rttg:\n    V0: 0.3\n");
     if (test_config_load_section(&p, fields, n, path, "law.rttg", NULL, 0, err)) fail_msg("%s", err);
-    assert_int_equal(rttg_init(&r, &p, err, sizeof err), -1);
+    assert_int_equal(rttg_init(&r, &p, err), -1);
     assert_non_null(strstr(err, "law.rttg.V0"));
     assert_non_null(strstr(err, "0.25"));
     unlink(path);
@@ -110,7 +110,7 @@ static void config_table(void **unused)
 
 static void refused_parameters(void **unused)
 {
-    char err[256];
+    char err[ERR_LEN];
     rttg_t r;
     struct { rttg_params_t p; const char *key; } bad[] = {
         { rttg_test_params(1, 1.5, 0.2, 0.3, 0.3, 0), "law.rttg.f_th_minus" },     /* stop above start */
@@ -123,16 +123,16 @@ static void refused_parameters(void **unused)
     };
     for (size_t i = 0; i < sizeof bad / sizeof bad[0]; i++) {
         err[0] = 0;
-        assert_int_equal(rttg_init(&r, &bad[i].p, err, sizeof err), -1);
+        assert_int_equal(rttg_init(&r, &bad[i].p, err), -1);
         if (!strstr(err, bad[i].key)) fail_msg("case %zu: '%s' does not name %s", i, err, bad[i].key);
     }
     rttg_params_t p = rttg_test_params(1, 0.75, 0.25, 0.3, 0.3, 0);   /* the bound itself is allowed */
-    assert_int_equal(rttg_init(&r, &p, err, sizeof err), 0);
+    assert_int_equal(rttg_init(&r, &p, err), 0);
     p.radius = -1;
-    assert_int_equal(rttg_init(&r, &p, err, sizeof err), -1);
+    assert_int_equal(rttg_init(&r, &p, err), -1);
     /* the signed variant: V0 is the tip speed, so omega0 = V0 / L; 0.25 m/s at L = 5 is allowed */
     p.radius = 5;
-    assert_int_equal(rttg_init(&r, &p, err, sizeof err), 0);
+    assert_int_equal(rttg_init(&r, &p, err), 0);
     assert_float_equal(r.vmax, 0.05, 1e-15);
 }
 

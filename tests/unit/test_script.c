@@ -15,7 +15,7 @@
 #define TOL 1e-12   /* interpolation of O(1) values: a few ulps */
 
 static char tmpdir[64];
-static char err[512];
+static char err[ERR_LEN];
 
 static int rm_entry(const char *path, const struct stat *sb, int flag, struct FTW *ftw)
 {
@@ -45,7 +45,7 @@ static const char *write_file(const char *name, const char *text)
 static void load_ok(script_t *s, const char *name, const char *text)
 {
     const char *path = write_file(name, text);
-    int rc = script_load(s, path, err, sizeof err);
+    int rc = script_load(s, path, err);
     if (rc) print_error("%s\n", err);
     assert_int_equal(rc, 0);
 }
@@ -56,7 +56,7 @@ static void load_fails(const char *name, const char *text, int line, const char 
     script_t s;
     const char *path = write_file(name, text);
     memset(err, 0, sizeof err);
-    assert_int_equal(script_load(&s, path, err, sizeof err), -1);
+    assert_int_equal(script_load(&s, path, err), -1);
     char prefix[300];
     snprintf(prefix, sizeof prefix, "%s:%d: ", path, line);
     if (strncmp(err, prefix, strlen(prefix)) != 0) print_error("got \"%s\", want prefix \"%s\"\n", err, prefix);
@@ -295,7 +295,7 @@ static void error_missing_file(void **state)
     script_t s;
     char path[256], expect[512];
     snprintf(path, sizeof path, "%s/absent.csv", tmpdir);
-    assert_int_equal(script_load(&s, path, err, sizeof err), -1);
+    assert_int_equal(script_load(&s, path, err), -1);
     snprintf(expect, sizeof expect, "%s: cannot open: No such file or directory", path);
     assert_string_equal(err, expect);
 }
@@ -304,7 +304,7 @@ static void error_missing_file(void **state)
 static void shipped_demo_script(void **state)
 {
     script_t s;
-    assert_int_equal(script_load(&s, "config/probe-demo.csv", err, sizeof err), 0);
+    assert_int_equal(script_load(&s, "config/probe-demo.csv", err), 0);
     assert_int_equal(s.num_columns, 1);
     assert_string_equal(s.names[0], "R1");
     double out, rate;

@@ -80,17 +80,17 @@ static void closed_form(double u, double t, double x[DCAXIS_NX])
  * (superposition: x(t) = f(10, t) - f(10, t - 0.2)). Tolerance 1e-6 relative to the scale. */
 static void cvode_matches_closed_form(void **unused)
 {
-    char err[256];
+    char err[ERR_LEN];
     double x0[DCAXIS_NX] = { 0, 0, 0 };
     model_t model;
-    assert_int_equal(dcaxis_init(&model, &probe, err, sizeof err), 0);
-    sim_t *sim = sim_create(&model, x0, 1e-10, 1e-12, err, sizeof err);
+    assert_int_equal(dcaxis_init(&model, &probe, err), 0);
+    sim_t *sim = sim_create(&model, x0, 1e-10, 1e-12, err);
     assert_non_null(sim);
     double worst[DCAXIS_NX] = { 0 },
            scale[DCAXIS_NX] = { 10 / probe.resistance, 10 / probe.back_emf, 10 / probe.back_emf };
     for (int k = 1; k <= 600; k++) {
         double t = k * 1e-3, u = t <= 0.2 + 1e-12 ? 10.0 : 0.0, ref[DCAXIS_NX], later[DCAXIS_NX] = { 0 };
-        assert_int_equal(sim_advance(sim, t, &u, NULL, err, sizeof err), 0);
+        assert_int_equal(sim_advance(sim, t, &u, NULL, err), 0);
         closed_form(10.0, t, ref);
         if (t > 0.2) closed_form(10.0, t - 0.2, later);
         for (int s = 0; s < DCAXIS_NX; s++) {
@@ -107,19 +107,19 @@ static void cvode_matches_closed_form(void **unused)
 
 static void sim_reports_bad_setup(void **unused)
 {
-    char err[256];
+    char err[ERR_LEN];
     double x0[MODEL_MAX_X + 1] = { 0 };
     model_t huge;
-    assert_int_equal(dcaxis_init(&huge, &probe, err, sizeof err), 0);
+    assert_int_equal(dcaxis_init(&huge, &probe, err), 0);
     huge.nx = MODEL_MAX_X + 1;
-    assert_null(sim_create(&huge, x0, 1e-8, 1e-10, err, sizeof err));
+    assert_null(sim_create(&huge, x0, 1e-8, 1e-10, err));
     assert_non_null(strstr(err, "too large"));
     model_t ok;
-    assert_int_equal(dcaxis_init(&ok, &probe, err, sizeof err), 0);
-    assert_null(sim_create(&ok, x0, -1, 1e-10, err, sizeof err));       /* CVODE refuses rtol < 0 */
+    assert_int_equal(dcaxis_init(&ok, &probe, err), 0);
+    assert_null(sim_create(&ok, x0, -1, 1e-10, err));       /* CVODE refuses rtol < 0 */
     assert_non_null(strstr(err, "CVodeSStolerances"));
     probe.joint[0] = '\0';
-    assert_int_equal(dcaxis_init(&ok, &probe, err, sizeof err), -1);     /* a joint needs a name */
+    assert_int_equal(dcaxis_init(&ok, &probe, err), -1);     /* a joint needs a name */
     assert_non_null(strstr(err, "model.joint"));
     snprintf(probe.joint, sizeof probe.joint, "R1");
 }

@@ -132,8 +132,8 @@ static void joystick_rates_deadzone_and_buttons(void **state)
 static void joystick_open_names_the_device(void **state)
 {
     joystick_t j;
-    char err[256];
-    assert_int_equal(joystick_open(&j, "/nonexistent/event7", err, sizeof err), -1);
+    char err[ERR_LEN];
+    assert_int_equal(joystick_open(&j, "/nonexistent/event7", err), -1);
     assert_non_null(strstr(err, "/nonexistent/event7"));
     assert_non_null(strstr(err, "No such file"));
 }

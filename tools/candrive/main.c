@@ -86,7 +86,7 @@ static struct {
     int num_delayed;
     uint32_t unknown_frames, tpdo_dropped, tpdo_delayed, error_frames_sent;
     bool bus_off_emulated;
-    char err[512];
+    char err[ERR_LEN];
 } cd;
 
 /* The index of node ID in cd.node (joints first, then the gauges), from the configuration. */
@@ -247,7 +247,7 @@ static int on_sync(int64_t now_us)
     if (cd.synced) {
         decide_inputs();
         double t_end = sim_time(cd.sim) + (double)cd.cfg.period_us * 1e-6;
-        if (sim_advance(cd.sim, t_end, cd.u, cd.f, cd.err, sizeof cd.err)) return -1;
+        if (sim_advance(cd.sim, t_end, cd.u, cd.f, cd.err)) return -1;
     } else {
         cd.synced = true;
     }
@@ -379,10 +379,10 @@ int main(int argc, char **argv)
         return 2;
     }
     cli_catch_signals();
-    if (cd.cli.realtime && tick_request_realtime(80, err, sizeof err))
+    if (cd.cli.realtime && tick_request_realtime(80, err))
         fprintf(stderr, "rig-candrive: --rt: %s\n", err);
-    if (co_socket_open(&cd.sock, iface, err, sizeof err)) { fprintf(stderr, "rig-candrive: %s\n", err); return 1; }
-    cd.sim = sim_create(cd.model, cd.model->x0, cd.cfg.plant.rtol, cd.cfg.plant.atol, err, sizeof err);
+    if (co_socket_open(&cd.sock, iface, err)) { fprintf(stderr, "rig-candrive: %s\n", err); return 1; }
+    cd.sim = sim_create(cd.model, cd.model->x0, cd.cfg.plant.rtol, cd.cfg.plant.atol, err);
     if (!cd.sim) { fprintf(stderr, "rig-candrive: %s\n", err); return 1; }
     for (int j = 0; j < cd.can.num_joints; j++) node_init(&cd.node[j], &cd.can, &cd.can.joint[j], cd.cfg.period_us, &cd.tx);
     if (cd.can.num_gauges) node_init(&cd.node[cd.num_nodes - 1], &cd.can, NULL, cd.cfg.period_us, &cd.tx);

@@ -523,7 +523,7 @@ int main(int argc, char **argv)
                  "overlap in time", video, frames, fps, first, last, look.offset_ms, log_path, gauges.end());
     } else {
         cli_catch_signals();
-        if (!(lcm = bus_open(bus_url(cli.lcm_url), err, sizeof err))) fail(1, "%s", err);
+        if (!(lcm = bus_open(bus_url(cli.lcm_url), err))) fail(1, "%s", err);
         lcm_subscribe(lcm, channel, on_state, &gauges);
     }
     long snap_frame = snap ? std::lround(number("--snapshot", snap, 0, 1e7) * fps) : -1;

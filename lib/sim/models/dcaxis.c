@@ -98,10 +98,10 @@ static void output(const model_t *m, const double *x, const double *u, const dou
     out->num_strain = out->num_force = out->num_aux = 0;
 }
 
-int dcaxis_init(model_t *m, dcaxis_params_t *p, char *err, int errlen)
+int dcaxis_init(model_t *m, dcaxis_params_t *p, char err[ERR_LEN])
 {
     if (!p->joint[0]) {
-        snprintf(err, (size_t)errlen, "dcaxis: model.joint is empty");
+        snprintf(err, ERR_LEN, "dcaxis: model.joint is empty");
         return -1;
     }
     *m = (model_t){

@@ -38,6 +38,6 @@ double dcaxis_mechanical_time_constant(const dcaxis_params_t *p);     /* R J/(k_
 /* The rig file's model.* keys for a DC-motor axis. */
 const config_field_t *dcaxis_config_fields(size_t *n);
 /* One joint driven in voltage; outputs joint angle, rate, torque and motor current. */
-int dcaxis_init(model_t *m, dcaxis_params_t *p, char *err, int errlen);
+int dcaxis_init(model_t *m, dcaxis_params_t *p, char err[ERR_LEN]);
 
 #endif

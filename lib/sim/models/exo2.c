@@ -288,7 +288,7 @@ static void output(const model_t *m, const double *x, const double *u, const dou
 
 /* the config ranges hold for a loaded file; a caller may fill the struct itself */
 #define REQUIRE(ok, key, value, why) \
-    do { if (!(ok)) { snprintf(err, (size_t)errlen, "exo2: %s = %g: %s", key, value, why); return -1; } } while (0)
+    do { if (!(ok)) { snprintf(err, ERR_LEN, "exo2: %s = %g: %s", key, value, why); return -1; } } while (0)
 
 /* rig-modal: the seed's Q6 linearisation at the initial posture and the operating force. */
 static void print2(FILE *out, const char *name, const double a[2][2])
@@ -311,7 +311,7 @@ static void modal_json(const model_t *m, FILE *out)
     fprintf(out, ",\"U0\":[%.10g,%.10g]", lin.u0[0], lin.u0[1]);
 }
 
-int exo2_init(model_t *m, exo2_params_t *p, char *err, int errlen)
+int exo2_init(model_t *m, exo2_params_t *p, char err[ERR_LEN])
 {
     REQUIRE(p->l1 > 0 && p->l1 <= 10, "model.arm.length", p->l1, "must be in (0, 10] m");
     REQUIRE(p->m1 > 0 && p->m1 <= 1e3, "model.arm.mass", p->m1, "must be in (0, 1000] kg");

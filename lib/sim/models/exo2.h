@@ -105,6 +105,6 @@ const config_field_t *exo2_config_fields(size_t *n);
  * effort = saturated torques, current NaN; force = (X_F, Z_F) as measured at B; aux (EXO2_AUX_*)
  * = torque ratios to the continuous limit, applied and static. Returns 0, or -1 with a message
  * naming the parameter in ERR. */
-int exo2_init(model_t *m, exo2_params_t *p, char *err, int errlen);
+int exo2_init(model_t *m, exo2_params_t *p, char err[ERR_LEN]);
 
 #endif

@@ -112,7 +112,7 @@ double bc_det(const eigenproblem_t &ep, double lam) { return bc_matrix(ep, lam).
 
 /* The first NU roots lambda_i of det = 0 by a scan (step 0.01, finer than any root spacing
  * of these problems) and bisection to machine precision; the null vectors give coef. */
-int eigenfunctions(flexarm_params_t *p, const eigenproblem_t &ep, char *err, int errlen)
+int eigenfunctions(flexarm_params_t *p, const eigenproblem_t &ep, char err[ERR_LEN])
 {
     flexarm_derived_t *d = &p->d;
     const double step = 0.01, lam_max = (d->nu + 4) * M_PI;
@@ -137,7 +137,7 @@ int eigenfunctions(flexarm_params_t *p, const eigenproblem_t &ep, char *err, int
         flo = fhi;
     }
     if (found < d->nu) {
-        snprintf(err, (size_t)errlen, "flexarm: model.shapes = %s: found only %d of %d eigenvalues below lambda = %g",
+        snprintf(err, ERR_LEN, "flexarm: model.shapes = %s: found only %d of %d eigenvalues below lambda = %g",
                  p->shapes, found, d->nu, lam_max);
         return -1;
     }
@@ -306,7 +306,7 @@ void normalise(flexarm_params_t *p)
 /* M0 = M(q_f = 0), its inverse and the linear state model (7.1). */
 void mk_matrices(const flexarm_params_t *p, MatrixXd &m0, MatrixXd &k, MatrixXd &b);
 
-int linear_model(flexarm_params_t *p, char *err, int errlen)
+int linear_model(flexarm_params_t *p, char err[ERR_LEN])
 {
     flexarm_derived_t *d = &p->d;
     const int n = d->n;
@@ -314,7 +314,7 @@ int linear_model(flexarm_params_t *p, char *err, int errlen)
     mk_matrices(p, m0, k, b);
     Eigen::LLT<MatrixXd> llt(m0);
     if (llt.info() != Eigen::Success) {
-        snprintf(err, (size_t)errlen,
+        snprintf(err, ERR_LEN,
                  "flexarm: mass matrix not positive definite (model.shapes = %s, model.modes = %d)", p->shapes, d->nu);
         return -1;
     }
@@ -746,15 +746,15 @@ extern "C" double flexarm_alpha_passive(const flexarm_params_t *p)
 
 /* --- init ---------------------------------------------------------------------------------------- */
 
-static int bad(char *err, int errlen, const char *key, double value, const char *why)
+static int bad(char err[ERR_LEN], const char *key, double value, const char *why)
 {
-    snprintf(err, (size_t)errlen, "flexarm: %s = %g: %s", key, value, why);
+    snprintf(err, ERR_LEN, "flexarm: %s = %g: %s", key, value, why);
     return -1;
 }
 
-static int not_one_of(char *err, int errlen, const char *key, const char *value, const char *names)
+static int not_one_of(char err[ERR_LEN], const char *key, const char *value, const char *names)
 {
-    snprintf(err, (size_t)errlen, "flexarm: %s = %s: not %s", key, value, names);
+    snprintf(err, ERR_LEN, "flexarm: %s = %s: not %s", key, value, names);
     return -1;
 }
 
@@ -795,7 +795,7 @@ static void modal_json(const model_t *m, FILE *out)
     fputc(']', out);
 }
 
-extern "C" int flexarm_init(model_t *m, flexarm_params_t *p, char *err, int errlen)
+extern "C" int flexarm_init(model_t *m, flexarm_params_t *p, char err[ERR_LEN])
 {
     static const char *const plane_names[] = { "horizontal", "vertical" };
     static const char *const dynamics_names[] = { "nonlinear", "reduced", "linear" };
@@ -803,59 +803,59 @@ extern "C" int flexarm_init(model_t *m, flexarm_params_t *p, char *err, int errl
     static const char *const mesh_names[] = { "uniform", "nested" };
     /* !(v > 0) also refuses NaN */
     if (!(p->hub_inertia > 0) || !std::isfinite(p->hub_inertia))
-        return bad(err, errlen, "model.hub.inertia", p->hub_inertia, "must be > 0");
+        return bad(err, "model.hub.inertia", p->hub_inertia, "must be > 0");
     if (!(p->hub_friction >= 0) || !std::isfinite(p->hub_friction))
-        return bad(err, errlen, "model.hub.friction", p->hub_friction, "must be >= 0");
+        return bad(err, "model.hub.friction", p->hub_friction, "must be >= 0");
     if (!(p->beam_length > 0) || !std::isfinite(p->beam_length))
-        return bad(err, errlen, "model.beam.length", p->beam_length, "must be > 0");
+        return bad(err, "model.beam.length", p->beam_length, "must be > 0");
     if (!(p->beam_density > 0) || !std::isfinite(p->beam_density))
-        return bad(err, errlen, "model.beam.mass_per_length", p->beam_density, "must be > 0");
+        return bad(err, "model.beam.mass_per_length", p->beam_density, "must be > 0");
     if (!(p->beam_stiffness > 0) || !std::isfinite(p->beam_stiffness))
-        return bad(err, errlen, "model.beam.bending_stiffness", p->beam_stiffness, "must be > 0");
+        return bad(err, "model.beam.bending_stiffness", p->beam_stiffness, "must be > 0");
     if (!(p->beam_damping >= 0) || !std::isfinite(p->beam_damping))
-        return bad(err, errlen, "model.beam.damping", p->beam_damping, "must be >= 0");
+        return bad(err, "model.beam.damping", p->beam_damping, "must be >= 0");
     if (!(p->beam_thickness >= 0) || !std::isfinite(p->beam_thickness))
-        return bad(err, errlen, "model.beam.thickness", p->beam_thickness, "must be >= 0");
+        return bad(err, "model.beam.thickness", p->beam_thickness, "must be >= 0");
     if (!(p->payload_mass >= 0) || !std::isfinite(p->payload_mass))
-        return bad(err, errlen, "model.payload.mass", p->payload_mass, "must be >= 0");
+        return bad(err, "model.payload.mass", p->payload_mass, "must be >= 0");
     if (!(p->payload_inertia >= 0) || !std::isfinite(p->payload_inertia))
-        return bad(err, errlen, "model.payload.inertia", p->payload_inertia, "must be >= 0");
+        return bad(err, "model.payload.inertia", p->payload_inertia, "must be >= 0");
     if (!(p->payload_offset >= 0) || !std::isfinite(p->payload_offset))
-        return bad(err, errlen, "model.payload.offset", p->payload_offset, "must be >= 0");
+        return bad(err, "model.payload.offset", p->payload_offset, "must be >= 0");
     if (!std::isfinite(p->initial_angle))
-        return bad(err, errlen, "model.initial_angle", p->initial_angle, "must be finite");
+        return bad(err, "model.initial_angle", p->initial_angle, "must be finite");
     int plane = lookup(p->plane, plane_names, 2), dyn = lookup(p->dynamics, dynamics_names, 3);
     int shapes = lookup(p->shapes, shape_names, 5), mesh = lookup(p->mesh, mesh_names, 2);
-    if (plane < 0) return not_one_of(err, errlen, "model.plane", p->plane, "horizontal or vertical");
-    if (dyn < 0) return not_one_of(err, errlen, "model.dynamics", p->dynamics, "nonlinear, reduced or linear");
-    if (shapes < 0) return not_one_of(err, errlen, "model.shapes", p->shapes, "cp, bp, cf, pol or cs-c");
-    if (mesh < 0) return not_one_of(err, errlen, "model.mesh", p->mesh, "uniform or nested");
+    if (plane < 0) return not_one_of(err, "model.plane", p->plane, "horizontal or vertical");
+    if (dyn < 0) return not_one_of(err, "model.dynamics", p->dynamics, "nonlinear, reduced or linear");
+    if (shapes < 0) return not_one_of(err, "model.shapes", p->shapes, "cp, bp, cf, pol or cs-c");
+    if (mesh < 0) return not_one_of(err, "model.mesh", p->mesh, "uniform or nested");
     if (dyn == FLEXARM_LINEAR && plane == 1) {
-        snprintf(err, (size_t)errlen, "flexarm: model.dynamics = linear: the low-speed model (7.1) has no gravity; "
+        snprintf(err, ERR_LEN, "flexarm: model.dynamics = linear: the low-speed model (7.1) has no gravity; "
                  "use model.plane = horizontal, or reduced/nonlinear dynamics");
         return -1;
     }
     int min_modes = shapes == FLEXARM_SHAPES_CSC ? 2 : 1;
     if (p->modes < min_modes || p->modes > FLEXARM_MAX_MODES) {
-        snprintf(err, (size_t)errlen, "flexarm: model.modes = %lld: must be in [%d, %d]%s", (long long)p->modes,
+        snprintf(err, ERR_LEN, "flexarm: model.modes = %lld: must be in [%d, %d]%s", (long long)p->modes,
                  min_modes, FLEXARM_MAX_MODES,
                  min_modes == 2 ? " (cs-c: one curvature per node, n + 1 for n elements)" : "");
         return -1;
     }
     if (p->gauges < 0 || p->gauges > FLEXARM_MAX_GAUGES) {
-        snprintf(err, (size_t)errlen, "flexarm: model.gauges = %lld: must be in [0, %d]", (long long)p->gauges,
+        snprintf(err, ERR_LEN, "flexarm: model.gauges = %lld: must be in [0, %d]", (long long)p->gauges,
                  FLEXARM_MAX_GAUGES);
         return -1;
     }
     if (p->gauges > 0 && !(p->beam_thickness > 0))
-        return bad(err, errlen, "model.beam.thickness", p->beam_thickness,
+        return bad(err, "model.beam.thickness", p->beam_thickness,
                    "must be > 0 with strain gauges (model.gauges > 0)");
     for (int g = 0; g < p->gauges; g++) {
         double x = p->gauge_position[g];
         if (!(x >= 0 && x <= p->beam_length)) {
             char key[40];
             snprintf(key, sizeof key, "model.gauge%d.position", g + 1);
-            return bad(err, errlen, key, x, "must lie on the beam, in [0, model.beam.length]");
+            return bad(err, key, x, "must lie on the beam, in [0, model.beam.length]");
         }
     }
 
@@ -882,7 +882,7 @@ extern "C" int flexarm_init(model_t *m, flexarm_params_t *p, char *err, int errl
             ep.mu5 = mc * rc * rc / rl3;
         }
         ep.mu3 = p->hub_inertia / rl3;
-        if (eigenfunctions(p, ep, err, errlen)) return -1;
+        if (eigenfunctions(p, ep, err)) return -1;
         integrate(p);
         normalise(p);
     } else if (shapes == FLEXARM_SHAPES_CSC) {
@@ -890,7 +890,7 @@ extern "C" int flexarm_init(model_t *m, flexarm_params_t *p, char *err, int errl
     }
     integrate(p);
     for (int g = 0; g < p->gauges; g++) eval_shapes(p, p->gauge_position[g], NULL, NULL, d->gauge_ddphi[g]);
-    if (linear_model(p, err, errlen)) return -1;
+    if (linear_model(p, err)) return -1;
 
     *m = model_t{};
     m->kind = "flexarm";
@@ -914,7 +914,7 @@ extern "C" int flexarm_init(model_t *m, flexarm_params_t *p, char *err, int errl
     /* start at rest in the static deflection, so the beam does not ring from t = 0 */
     m->x0[0] = p->initial_angle;
     if (flexarm_equilibrium(p, p->initial_angle, m->x0 + 1, NULL)) {
-        snprintf(err, (size_t)errlen,
+        snprintf(err, ERR_LEN,
                  "flexarm: model.initial_angle = %g: no static deflection (gravity buckles the beam)",
                  p->initial_angle);
         return -1;

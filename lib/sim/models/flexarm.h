@@ -151,7 +151,7 @@ const config_field_t *flexarm_config_fields(size_t *n);
  * "tip_lateral", strain at the gauges, aux "tip_deflection", "tip_velocity", "q_f1".."q_fnu"; x0 = theta_0 with
  * the beam at rest in its static deflection. M->params = P, so P must outlive M.
  * Returns 0, or -1 with a message naming the parameter in ERR. */
-int flexarm_init(model_t *m, flexarm_params_t *p, char *err, int errlen);
+int flexarm_init(model_t *m, flexarm_params_t *p, char err[ERR_LEN]);
 
 /* --- the model (per tick: no allocation) ---------------------------------------------------- */
 

@@ -5,11 +5,11 @@
 typedef struct {
     const char *kind;
     const config_field_t *(*fields)(size_t *n);
-    int (*init)(model_t *m, void *params, char *err, int errlen);
+    int (*init)(model_t *m, void *params, char err[ERR_LEN]);
     size_t offset;            /* of the params in rig_model_t */
 } entry_t;
 
-#define ENTRY(name) { #name, name##_config_fields, (int (*)(model_t *, void *, char *, int))name##_init, \
+#define ENTRY(name) { #name, name##_config_fields, (int (*)(model_t *, void *, char *))name##_init, \
                       offsetof(rig_model_t, p.name) }
 static const entry_t entries[] = {
     ENTRY(dcaxis),
@@ -42,7 +42,7 @@ int models_load(rig_model_t *rm, const char *kind, const config_doc_t *doc, char
     const config_field_t *fields = e->fields(&num_fields);
     void *params = (char *)rm + e->offset;
     if (config_load_section(doc, "model", params, fields, num_fields, err)) return -1;
-    if (e->init(&rm->model, params, err, ERR_LEN)) return err_wrap(err, "%s", doc->path);
+    if (e->init(&rm->model, params, err)) return err_wrap(err, "%s", doc->path);
     return 0;
 }
 

@@ -29,19 +29,19 @@ const config_field_t *penducobot_config_fields(size_t *n)
     return fields;
 }
 
-int penducobot_check(const penducobot_params_t *p, char *err, int errlen)
+int penducobot_check(const penducobot_params_t *p, char err[ERR_LEN])
 {
     /* the same bounds as the config table, for params filled by hand */
     for (size_t i = 0; i < sizeof fields / sizeof fields[0]; i++) {
         double v = *(const double *)((const char *)p + fields[i].offset);
         if (!isfinite(v) || v < fields[i].min || v > fields[i].max) {
-            snprintf(err, (size_t)errlen, "%s = %g: must be in %s%g, %g]", fields[i].key, v,
+            snprintf(err, ERR_LEN, "%s = %g: must be in %s%g, %g]", fields[i].key, v,
                      fields[i].min > 0 ? "(" : "[", fields[i].min > 0 ? 0 : fields[i].min, fields[i].max);
             return -1;
         }
     }
     if (p->pivot_distance > p->arm_length) {
-        snprintf(err, (size_t)errlen, "model.pendulum.pivot_distance = %g: must be at most "
+        snprintf(err, ERR_LEN, "model.pendulum.pivot_distance = %g: must be at most "
                  "model.arm.length = %g (the pivot A is on the arm)", p->pivot_distance, p->arm_length);
         return -1;
     }
@@ -267,9 +267,9 @@ static void output(const model_t *m, const double *x, const double *u, const dou
     out->num_aux = 0;
 }
 
-int penducobot_init(model_t *m, penducobot_params_t *p, char *err, int errlen)
+int penducobot_init(model_t *m, penducobot_params_t *p, char err[ERR_LEN])
 {
-    if (penducobot_check(p, err, errlen)) return -1;
+    if (penducobot_check(p, err)) return -1;
     *m = (model_t){
         .kind = "penducobot",
         .nx = PENDUCOBOT_NX, .nq = 2, .nu = 1, .nf = 2,

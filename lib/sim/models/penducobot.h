@@ -52,7 +52,7 @@ const config_field_t *penducobot_config_fields(size_t *n);
 /* Checks P: every value finite, masses and lengths > 0, friction and gravity >= 0, l <= L,
  * initial angles within +-1000 rad.
  * Returns 0, or -1 with a message naming the parameter by its config key. */
-int penducobot_check(const penducobot_params_t *p, char *err, int errlen);
+int penducobot_check(const penducobot_params_t *p, char err[ERR_LEN]);
 
 void penducobot_constants(const penducobot_params_t *p, penducobot_constants_t *c);
 /* phi = alpha - theta - 3 pi/2, rad: the pendulum's angle on the arm, as its encoder reads. */
@@ -110,6 +110,6 @@ double penducobot_energy(const penducobot_params_t *p, const double q[2], const 
  * force = (H_x, H_y) as the end-effector sensor measures it (penducobot_force_to_sensor);
  * x0 = (initial_theta, initial_alpha, 0, 0).
  * Returns 0, or -1 with the penducobot_check() message. */
-int penducobot_init(model_t *m, penducobot_params_t *p, char *err, int errlen);
+int penducobot_init(model_t *m, penducobot_params_t *p, char err[ERR_LEN]);
 
 #endif

@@ -149,22 +149,22 @@ static void output(const model_t *m, const double *x, const double *u, const dou
     out->force[0] = contact_force(p, x);
 }
 
-int probe_init(model_t *m, probe_params_t *p, char *err, int errlen)
+int probe_init(model_t *m, probe_params_t *p, char err[ERR_LEN])
 {
     for (int a = 0; a < 2; a++) {
         if (p->stop_min[a] >= p->stop_max[a]) {
-            snprintf(err, (size_t)errlen, "probe: model.stops.r%d_min must be below r%d_max", a + 1, a + 1);
+            snprintf(err, ERR_LEN, "probe: model.stops.r%d_min must be below r%d_max", a + 1, a + 1);
             return -1;
         }
         if (p->initial[a] <= p->stop_min[a] || p->initial[a] >= p->stop_max[a]) {
-            snprintf(err, (size_t)errlen, "probe: model.initial.r%d = %g is not inside its stops (%g, %g)",
+            snprintf(err, ERR_LEN, "probe: model.initial.r%d = %g is not inside its stops (%g, %g)",
                      a + 1, p->initial[a], p->stop_min[a], p->stop_max[a]);
             return -1;
         }
         p->stop_engaged[a] = 0;
     }
     if (p->initial[PROBE_T] >= p->skin_position) {
-        snprintf(err, (size_t)errlen,
+        snprintf(err, ERR_LEN,
                  "probe: model.initial.t = %g must start off the skin (< model.skin.position = %g)",
                  p->initial[PROBE_T], p->skin_position);
         return -1;

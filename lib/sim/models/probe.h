@@ -41,7 +41,7 @@ typedef struct {
 } probe_params_t;
 
 const config_field_t *probe_config_fields(size_t *n);
-int  probe_init(model_t *m, probe_params_t *p, char *err, int errlen);
+int  probe_init(model_t *m, probe_params_t *p, char err[ERR_LEN]);
 /* Joint speed / motor speed of axis A (rad/rad for R1..R3, m/rad for T). */
 double probe_ratio(const probe_params_t *p, int axis);
 

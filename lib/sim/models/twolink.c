@@ -29,13 +29,13 @@ const config_field_t *twolink_config_fields(size_t *n)
     return fields;
 }
 
-int twolink_check(const twolink_params_t *p, char *err, int errlen)
+int twolink_check(const twolink_params_t *p, char err[ERR_LEN])
 {
     /* the same bounds as the config table, for params filled by hand */
     for (size_t i = 0; i < sizeof fields / sizeof fields[0]; i++) {
         double v = *(const double *)((const char *)p + fields[i].offset);
         if (!isfinite(v) || v < fields[i].min || v > fields[i].max) {
-            snprintf(err, (size_t)errlen, "%s = %g: must be in %s%g, %g]", fields[i].key, v,
+            snprintf(err, ERR_LEN, "%s = %g: must be in %s%g, %g]", fields[i].key, v,
                      fields[i].min > 0 ? "(" : "[", fields[i].min > 0 ? 0 : fields[i].min, fields[i].max);
             return -1;
         }
@@ -242,9 +242,9 @@ static void output(const model_t *m, const double *x, const double *u, const dou
     out->num_aux = 0;
 }
 
-int twolink_init(model_t *m, twolink_params_t *p, char *err, int errlen)
+int twolink_init(model_t *m, twolink_params_t *p, char err[ERR_LEN])
 {
-    if (twolink_check(p, err, errlen)) return -1;
+    if (twolink_check(p, err)) return -1;
     *m = (model_t){
         .kind = "twolink",
         .nx = TWOLINK_NX, .nq = 2, .nu = 2, .nf = 2,

@@ -55,7 +55,7 @@ const config_field_t *twolink_config_fields(size_t *n);
 
 /* Checks P: every value finite, masses and lengths > 0 (payload >= 0), friction and gravity
  * >= 0, initial angles within +-1000 rad. Returns 0, or -1 with a message naming the parameter by its config key. */
-int twolink_check(const twolink_params_t *p, char *err, int errlen);
+int twolink_check(const twolink_params_t *p, char err[ERR_LEN]);
 
 void twolink_constants(const twolink_params_t *p, twolink_constants_t *c);
 
@@ -100,6 +100,6 @@ double twolink_energy(const twolink_params_t *p, const double q[2], const double
  * force = (H_x, H_y) as the end-effector sensor measures it (twolink_force_to_sensor);
  * x0 = (initial_q1, initial_q2, 0, 0).
  * Returns 0, or -1 with the twolink_check() message. */
-int twolink_init(model_t *m, twolink_params_t *p, char *err, int errlen);
+int twolink_init(model_t *m, twolink_params_t *p, char err[ERR_LEN]);
 
 #endif

@@ -36,8 +36,6 @@ void co_master_init(co_master_t *m, const co_master_config_t *cfg, co_txq_t *tx)
     budget(m);
 }
 
-unsigned co_master_rpdo_bytes(int8_t mode) { return mode == CO_402_MODE_CST ? 4 : 6; }
-
 static co_master_node_t *add_node(co_master_t *m, uint8_t id, int8_t mode)
 {
     if (m->num_nodes == CO_MASTER_NODES_MAX) return NULL;

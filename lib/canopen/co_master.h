@@ -112,8 +112,6 @@ void co_master_init(co_master_t *m, const co_master_config_t *cfg, co_txq_t *tx)
 co_master_node_t *co_master_add_drive(co_master_t *m, uint8_t id, int8_t mode, int16_t torque_limit,
                                       int32_t velocity_limit);
 co_master_node_t *co_master_add_inputs(co_master_t *m, uint8_t id, unsigned count);
-/* RPDO1's data bytes of a drive in MODE: controlword + target (4 in CST, else 6). */
-unsigned co_master_rpdo_bytes(int8_t mode);
 
 /* Begins the start-up (NMT reset communication into TX). */
 void co_master_start(co_master_t *m);

@@ -1,4 +1,5 @@
 #include "rig/can_rig.h"
+#include "rig/can_bus.h"
 #include <float.h>
 #include <math.h>
 #include <stddef.h>
@@ -160,18 +161,13 @@ unsigned can_rig_rpdo_bytes(const can_rig_joint_t *j) { return j->mode == CO_402
 
 int can_rig_num_nodes(const can_rig_t *c) { return c->num_joints + (c->num_gauges > 0); }
 
+/* The master's own budget (co_master_t), so that the check and the cycle cannot disagree. */
 void can_rig_busload(const can_rig_t *c, int64_t period_us, co_busload_t *b)
 {
-    co_busload_init(b, (uint32_t)c->bitrate);
-    uint32_t period = (uint32_t)period_us;
-    co_busload_add(b, c->sync_overflow ? 1 : 0, 1, period);          /* SYNC */
-    for (int j = 0; j < c->num_joints; j++) {
-        co_busload_add(b, can_rig_rpdo_bytes(&c->joint[j]), 1, period);
-        co_busload_add(b, 6, 2, period);                             /* 0x6041 + 0x6064; 0x606C + 0x6077 */
-    }
-    for (int g = 0; g < c->num_gauges; g += 4)
-        co_busload_add(b, 2u * (unsigned)(c->num_gauges - g < 4 ? c->num_gauges - g : 4), 1, period);
-    co_busload_add(b, 1, (unsigned)can_rig_num_nodes(c), (uint32_t)(c->heartbeat_ms * 1000));
+    co_master_t m;
+    co_txq_t tx = { .count = 0 };
+    can_bus_master_init(&m, c, period_us, NULL, &tx);
+    *b = m.load;
 }
 
 static int32_t to_i32(double v)

@@ -35,7 +35,7 @@
 #include "canopen/co_socket.h"
 #include "rig/cli.h"
 #include "sim/drive_loop.h"
-#include "node.h"
+#include "rig/can_bus.h"
 #include "sim/sim.h"
 #include "core/tick.h"
 
@@ -66,7 +66,7 @@ static struct {
     can_rig_t can;
     co_socket_t sock;
     co_txq_t tx;
-    node_t node[MAX_NODES];
+    co_node_t node[MAX_NODES];  /* lib/canopen nodes: joints first, then the gauge amplifier */
     int num_nodes;              /* joints first, then the gauge node */
     model_t *model;
     sim_t *sim;
@@ -150,7 +150,7 @@ static void run_faults(void)
     int64_t t = drive_clock_us();
     for (int i = 0; i < cd.num_faults; i++) {
         fault_t *f = &cd.fault[i];
-        node_t *n = f->node >= 0 ? &cd.node[f->node] : NULL;
+        co_node_t *n = f->node >= 0 ? &cd.node[f->node] : NULL;
         if (!f->started && t >= f->at_us) {
             f->started = true;
             f->started_sync = cd.syncs - 1;
@@ -158,7 +158,7 @@ static void run_faults(void)
             case F_HEARTBEAT_STOP: if (n) n->hb.muted = true; break;
             case F_HEARTBEAT_START: if (n) n->hb.muted = false; break;
             case F_EMCY:           if (n) co_emcy_producer_send(&n->emcy, f->code, NULL, &cd.tx); break;
-            case F_FAULT:          if (n) node_fault(n, f->code, &cd.tx); break;
+            case F_FAULT:          if (n) co_node_fault(n, f->code); break;
             case F_TPDO_DELAY:     cd.delay_us[f->node] = f->delay_us; break;
             case F_TPDO_DROP:      cd.drop_left[f->node] += f->count; break;
             case F_BUS_OFF:        send_bus_off(); break;
@@ -181,8 +181,8 @@ static void decide_inputs(void)
     int64_t now = (int64_t)llround(sim_time(cd.sim) * 1e6);
     double value[MODEL_MAX_U] = { 0 };
     for (int j = 0; j < cd.can.num_joints; j++) {
-        node_t *n = &cd.node[j];
-        const can_rig_joint_t *jt = n->joint;
+        co_node_t *n = &cd.node[j];
+        const can_rig_joint_t *jt = &cd.can.joint[j];
         if (!co_402_drive_follows_targets(&n->drive)) {
             drive_loop_stop(&cd.loop[j]);
             continue;
@@ -210,31 +210,32 @@ static void sample(void)
     model_output_t out;
     m->output(m, sim_state(cd.sim), cd.u, cd.f, &out);
     for (int j = 0; j < cd.can.num_joints; j++) {
-        node_t *n = &cd.node[j];
-        n->position = can_rig_position_counts(n->joint, out.position[j]);
-        n->velocity = can_rig_velocity_counts(n->joint, out.velocity[j]);
-        n->torque = can_rig_torque_permille(n->joint, isfinite(out.effort[j]) ? out.effort[j] : 0);
+        co_node_t *n = &cd.node[j];
+        const can_rig_joint_t *jt = &cd.can.joint[j];
+        n->position = can_rig_position_counts(jt, out.position[j]);
+        n->velocity = can_rig_velocity_counts(jt, out.velocity[j]);
+        n->torque = can_rig_torque_permille(jt, isfinite(out.effort[j]) ? out.effort[j] : 0);
     }
     if (cd.can.num_gauges) {
-        node_t *g = &cd.node[cd.num_nodes - 1];
+        co_node_t *g = &cd.node[cd.num_nodes - 1];
         for (int i = 0; i < cd.can.num_gauges && i < out.num_strain; i++)
-            g->analog[i] = can_rig_strain_counts(&cd.can, out.strain[i]);
+            g->input[i] = can_rig_strain_counts(&cd.can, out.strain[i]);
     }
 }
 
 static void send_tpdos(int64_t now_us)
 {
     for (int i = 0; i < cd.num_nodes; i++) {
-        node_t *n = &cd.node[i];
-        if (!node_operational(n)) continue;
+        co_node_t *n = &cd.node[i];
+        if (!co_node_operational(n)) continue;
         if (cd.drop_left[i] > 0) {              /* the SYNC's TPDOs of this node never go out */
             cd.drop_left[i]--;
             cd.tpdo_dropped++;
             continue;
         }
-        if (!cd.delay_us[i]) { node_send_tpdos(n, &cd.tx); continue; }
+        if (!cd.delay_us[i]) { co_node_send_tpdos(n, &cd.tx); continue; }
         co_txq_t later = { .count = 0 };
-        node_send_tpdos(n, &later);
+        co_node_send_tpdos(n, &later);
         for (unsigned f = 0; f < later.count && cd.num_delayed < DELAY_QUEUE; f++) {
             cd.delayed[cd.num_delayed++] = (delayed_t){ now_us + cd.delay_us[i], later.frame[f] };
             cd.tpdo_delayed++;
@@ -307,20 +308,20 @@ static void write_stats(const char *path)
             (long long)cd.syncs, cd.sock.rx_frames, cd.sock.tx_frames, cd.sock.enobufs, cd.unknown_frames,
             cd.tpdo_dropped, cd.tpdo_delayed, cd.error_frames_sent);
     for (int i = 0; i < cd.num_nodes; i++) {
-        const node_t *n = &cd.node[i];
+        const co_node_t *n = &cd.node[i];
         fprintf(f, "%s{\"node\":%u,\"sync_received\":%u,\"sync_missed\":%u,\"sync_counter_missed\":%u,"
                 "\"lockstep\":%u,\"sync_malformed\":%u,"
                 "\"rpdo_received\":%u,\"rpdo_wrong_length\":%u,\"rpdo_out_of_range\":%u,\"rpdo_timeouts\":%u,"
                 "\"sdo_requests\":%u,\"sdo_aborts\":%u,\"sdo_malformed\":%u,\"nmt_malformed\":%u,\"emcy_sent\":%u,"
-                "\"state\":\"%s\"}", i ? "," : "", n->id, n->sync.received, node_sync_missed(n),
-                n->sync_counter_missed, n->lockstep, n->sync.malformed, n->rpdo.received, n->rpdo.wrong_length, n->rpdo.out_of_range, n->rpdo.timeouts,
+                "\"state\":\"%s\"}", i ? "," : "", n->cfg.id, n->sync.received, co_node_sync_missed(n),
+                n->sync_counter_missed, n->sync_clock, n->sync.malformed, n->rpdo.received, n->rpdo.wrong_length, n->rpdo.out_of_range, n->rpdo.timeouts,
                 n->sdo.requests, n->sdo.aborts, n->sdo.malformed, n->nmt.malformed, n->emcy.sent,
-                n->joint ? co_402_state_name(n->drive.state) : "gauges");
+                co_node_is_drive(n) ? co_402_state_name(n->drive.state) : "gauges");
     }
     fprintf(f, "],\"faults\":[");
     for (int i = 0; i < cd.num_faults; i++)
         fprintf(f, "%s{\"kind\":\"%s\",\"node\":%u,\"started_sync\":%lld}", i ? "," : "", fault_names[cd.fault[i].kind],
-                cd.fault[i].node >= 0 ? cd.node[cd.fault[i].node].id : 0, (long long)cd.fault[i].started_sync);
+                cd.fault[i].node >= 0 ? cd.node[cd.fault[i].node].cfg.id : 0, (long long)cd.fault[i].started_sync);
     fprintf(f, "]}\n");
     fclose(f);
 }
@@ -384,13 +385,16 @@ int main(int argc, char **argv)
     if (co_socket_open(&cd.sock, iface, err, sizeof err)) { fprintf(stderr, "rig-candrive: %s\n", err); return 1; }
     cd.sim = sim_create(cd.model, cd.model->x0, cd.cfg.plant.rtol, cd.cfg.plant.atol, err, sizeof err);
     if (!cd.sim) { fprintf(stderr, "rig-candrive: %s\n", err); return 1; }
-    for (int j = 0; j < cd.can.num_joints; j++) node_init(&cd.node[j], &cd.can, &cd.can.joint[j], cd.cfg.period_us, &cd.tx);
-    if (cd.can.num_gauges) node_init(&cd.node[cd.num_nodes - 1], &cd.can, NULL, cd.cfg.period_us, &cd.tx);
+    for (int i = 0; i < cd.num_nodes; i++) {
+        co_node_config_t nc = can_bus_node_config(&cd.can, i < cd.can.num_joints ? &cd.can.joint[i] : NULL,
+                                                  cd.cfg.period_us);
+        co_node_init(&cd.node[i], &nc, &cd.tx);
+    }
     sample();
     fprintf(stderr, "rig-candrive: ready on %s: %d node%s (", iface, cd.num_nodes, cd.num_nodes > 1 ? "s" : "");
     for (int i = 0; i < cd.num_nodes; i++)
-        fprintf(stderr, "%s%u %s", i ? ", " : "", cd.node[i].id,
-                cd.node[i].joint ? co_402_mode_name(cd.node[i].joint->mode) : "strain gauges");
+        fprintf(stderr, "%s%u %s", i ? ", " : "", cd.node[i].cfg.id,
+                co_node_is_drive(&cd.node[i]) ? co_402_mode_name(cd.node[i].cfg.mode) : "strain gauges");
     fprintf(stderr, ")\n");
 
     int rc = 0;
@@ -401,26 +405,23 @@ int main(int argc, char **argv)
         /* the wall timers: heartbeats and, in real time, the RPDO timeout need no finer than 1 ms;
          * in lockstep only the heartbeats (a slow host's CPU is better left to the chain) */
         bool lockstep = true;
-        for (int i = 0; i < cd.num_nodes; i++) lockstep &= cd.node[i].lockstep != 0;
+        for (int i = 0; i < cd.num_nodes; i++) lockstep &= cd.node[i].sync_clock != 0;
         struct timespec ts = { 0, lockstep ? 10000000 : 1000000 };
         pfd[1].fd = cd.fault_input;                    /* negative: not polled */
         if (ppoll(pfd, 2, &ts, NULL) < 0 && errno != EINTR) { snprintf(cd.err, sizeof cd.err, "poll: %s", strerror(errno)); rc = -1; break; }
         if (pfd[1].revents & (POLLIN | POLLHUP)) read_fault_input();
         int64_t now = tick_monotonic_us(), dt = now - last;
         last = now;
-        for (int i = 0; i < cd.num_nodes; i++) node_process(&cd.node[i], dt, &cd.tx);
+        for (int i = 0; i < cd.num_nodes; i++) co_node_process(&cd.node[i], dt, NULL);
         struct can_frame f;
         int got;
         while (rc == 0 && (got = co_socket_read(&cd.sock, &f)) == 1) {
             if (f.can_id & CAN_ERR_FLAG) continue;          /* our own bus-off, or the controller's */
-            bool used = false, sync = false;
-            for (int i = 0; i < cd.num_nodes; i++) used |= node_receive(&cd.node[i], &f, &sync, &cd.tx);
-            if (!used) cd.unknown_frames++;
-            if (sync) {
-                for (int i = 0; i < cd.num_nodes; i++) {
-                    node_sync(&cd.node[i], &cd.tx);
-                    node_process(&cd.node[i], 0, &cd.tx);   /* the new controlword */
-                }
+            int rx = 0;
+            for (int i = 0; i < cd.num_nodes; i++) rx |= co_node_receive(&cd.node[i], &f);
+            if (!(rx & CO_NODE_RX_USED)) cd.unknown_frames++;
+            if (rx & CO_NODE_RX_SYNC) {
+                for (int i = 0; i < cd.num_nodes; i++) co_node_sync(&cd.node[i]);   /* RPDO timeout, controlword */
                 rc = on_sync(now);
                 run_faults();                               /* on the SYNC it is due */
             }

@@ -203,6 +203,7 @@ uint16_t co_402_master_step(co_402_master_t *m, uint16_t statusword, int64_t dt_
     bool disabled_enough = m->want == CO_402_WANT_DISABLED && s == CO_402_FAULT && !m->reset_fault;
     if (s == wanted || disabled_enough) {
         m->status = CO_402_MASTER_DONE;
+        m->reset_fault = false;         /* the reset was for the way here: a later Fault is a new one */
         return m->controlword = s == CO_402_OPERATION_ENABLED ? CO_402_CW_ENABLE_OPERATION
                                                               : CO_402_CW_DISABLE_VOLTAGE;
     }

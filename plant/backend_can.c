@@ -59,8 +59,8 @@ typedef struct {
 /* --- frames in ------------------------------------------------------------------------------ */
 
 /* The master's time runs on the wall clock in both modes (its heartbeat consumer, the start-up's
- * waits), advanced before frames are read (a heartbeat read now resets the silence measured up
- * to now). Returns co_master_process's status. */
+ * waits), advanced after the frames waiting were read (a heartbeat or an SDO answer read now is
+ * not held late for a stall of this process). Returns co_master_process's status. */
 static int advance(can_backend_t *cb, int64_t *next_us)
 {
     int64_t now = tick_monotonic_us();
@@ -74,9 +74,9 @@ static int read_frames(can_backend_t *cb, plant_t *p)
 {
     struct can_frame f;
     int got;
-    advance(cb, NULL);
     while ((got = co_socket_read(&cb->sock, &f)) == 1) co_master_receive(&cb->master, &f);
     if (got < 0) snprintf(p->err, sizeof p->err, "CAN %s: read: %s", cb->sock.ifname, strerror(errno));
+    advance(cb, NULL);
     return got;
 }
 
@@ -90,7 +90,8 @@ static int flush(can_backend_t *cb, plant_t *p)
 /* Waits up to TIMEOUT_US for CAN frames (and LCM messages with WITH_LCM), handles them. */
 static int wait_bus(can_backend_t *cb, plant_t *p, int64_t timeout_us, bool with_lcm)
 {
-    struct pollfd pfd[2] = { { .fd = cb->sock.fd, .events = POLLIN }, { .fd = lcm_get_fileno(p->lcm), .events = POLLIN } };
+    struct pollfd pfd[2] = { { .fd = cb->sock.fd, .events = POLLIN },
+                             { .fd = lcm_get_fileno(p->lcm), .events = POLLIN } };
     if (timeout_us < 0) timeout_us = 0;
     struct timespec ts = { timeout_us / 1000000, (timeout_us % 1000000) * 1000 };
     int n = ppoll(pfd, with_lcm ? 2 : 1, &ts, NULL);

@@ -92,6 +92,17 @@ int co_hb_consumer_process(co_hb_consumer_t *c, int64_t dt_us)
     return changes;
 }
 
+int co_hb_consumer_process_received(co_hb_consumer_t *c, int64_t dt_us)
+{
+    for (unsigned i = 0; i < CO_HB_CONSUMER_MAX; i++) {
+        co_hb_slot_t *s = &c->slot[i];
+        if (s->received == s->received_before) continue;
+        s->received_before = s->received;
+        if (s->state == CO_HB_ALIVE) s->silent_us = -dt_us;      /* 0 once the interval is added */
+    }
+    return co_hb_consumer_process(c, dt_us);
+}
+
 const co_hb_slot_t *co_hb_consumer_slot(const co_hb_consumer_t *c, uint8_t node)
 {
     for (unsigned i = 0; i < CO_HB_CONSUMER_MAX; i++)

@@ -32,6 +32,7 @@ typedef struct {
     uint8_t  nmt_state;             /* the last one reported */
     bool     changed;               /* became late or recovered since the last process */
     uint32_t received, late_events, recoveries;
+    uint32_t received_before;       /* co_hb_consumer_process_received: received at its last call */
 } co_hb_slot_t;
 
 typedef struct {
@@ -50,6 +51,10 @@ bool co_hb_consumer_receive(co_hb_consumer_t *c, const struct can_frame *f);
 /* Advances the timers. Returns how many slots became late or recovered since the last call;
  * c->error names the last node found late ("node 3: heartbeat late: ..."). */
 int  co_hb_consumer_process(co_hb_consumer_t *c, int64_t dt_us);
+/* The same for a caller that gives the consumer the frames first and then the time that passed
+ * (CANopenNode's order): a slot whose heartbeat came since the last call restarts its silence at
+ * the end of DT_US, so that a heartbeat waiting to be read is not held late for the wait. */
+int  co_hb_consumer_process_received(co_hb_consumer_t *c, int64_t dt_us);
 /* The slot watching NODE, or NULL. */
 const co_hb_slot_t *co_hb_consumer_slot(const co_hb_consumer_t *c, uint8_t node);
 /* Dictionary entries for 0x1016 (sub 0 read-only count, sub 1..count read-write) into OUT;

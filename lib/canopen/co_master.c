@@ -49,7 +49,8 @@ static co_master_node_t *add_node(co_master_t *m, uint8_t id, int8_t mode)
 
 static void add_write(co_master_node_t *nd, uint16_t index, uint8_t sub, uint8_t size, uint32_t value)
 {
-    if (nd->num_writes < CO_MASTER_WRITES_MAX) nd->write[nd->num_writes++] = (co_sdo_write_t){ index, sub, size, value };
+    if (nd->num_writes < CO_MASTER_WRITES_MAX)
+        nd->write[nd->num_writes++] = (co_sdo_write_t){ index, sub, size, value };
 }
 
 static void add_pdo_writes(co_master_node_t *nd, const co_pdo_t *pdo, uint16_t comm, uint16_t map)
@@ -353,7 +354,8 @@ static int configure_step(co_master_t *m, int64_t dt_us)
     }
     if (busy) return 1;
     /* heartbeats watched from here on; operational */
-    for (int i = 0; i < m->num_nodes; i++) co_hb_consumer_set(&m->hb, (unsigned)i, m->node[i].id, m->cfg.heartbeat_timeout_ms);
+    for (int i = 0; i < m->num_nodes; i++)
+        co_hb_consumer_set(&m->hb, (unsigned)i, m->node[i].id, m->cfg.heartbeat_timeout_ms);
     co_nmt_master_command(&m->nmt, CO_NMT_START, 0, m->tx);
     for (int i = 0; i < m->num_nodes; i++)
         co_nmt_master_wait_state(&m->nmt, m->node[i].id, CO_NMT_OPERATIONAL, m->cfg.boot_timeout_ms * 1000, "start");
@@ -393,7 +395,7 @@ static int enable_step(co_master_t *m, int64_t dt_us)
 
 int co_master_process(co_master_t *m, int64_t dt_us, int64_t *next_us)
 {
-    co_hb_consumer_process(&m->hb, dt_us);
+    co_hb_consumer_process_received(&m->hb, dt_us);
     int64_t next = POLL_US;
     int rc = 1;
     switch (m->phase) {

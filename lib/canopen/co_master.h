@@ -115,10 +115,10 @@ co_master_node_t *co_master_add_inputs(co_master_t *m, uint8_t id, unsigned coun
 
 /* Begins the start-up (NMT reset communication into TX). */
 void co_master_start(co_master_t *m);
-/* Advances time by DT_US (call it before reading the frames that came meanwhile: a heartbeat
- * read then resets the silence measured up to now) and runs the start-up: > 0 while starting,
- * 0 once running (the drives enabled), -1 when the start-up failed (m->error). *NEXT_US (may be
- * NULL): when the master next needs a call. */
+/* Advances time by DT_US, after the frames that came meanwhile went to co_master_receive (as
+ * CO_process: an SDO answer or a heartbeat waiting to be read is not timed out for the wait),
+ * and runs the start-up: > 0 while starting, 0 once running (the drives enabled), -1 when the
+ * start-up failed (m->error). *NEXT_US (may be NULL): when the master next needs a call. */
 int  co_master_process(co_master_t *m, int64_t dt_us, int64_t *next_us);
 /* A frame from the bus (error frames included): true when an object of the master used it,
  * else counted in not_for_master. A bus-off error frame or an EMCY is latched as a fault. */

@@ -139,8 +139,10 @@ int co_node_receive(co_node_t *n, const struct can_frame *f)
     if (co_sync_consumer_receive(&n->sync, f)) {
         rx |= CO_NODE_RX_USED | CO_NODE_RX_SYNC;
         /* the counter runs 1..overflow: a jump is SYNCs lost (the first one only starts it) */
-        if (n->sync_overflow >= 2 && f->len == 1 && before)
-            n->sync_counter_missed += (uint32_t)((n->sync.counter - before - 1 + 2 * n->sync_overflow) % n->sync_overflow);
+        if (n->sync_overflow >= 2 && f->len == 1 && before) {
+            int jump = n->sync.counter - before - 1 + 2 * n->sync_overflow;
+            n->sync_counter_missed += (uint32_t)(jump % n->sync_overflow);
+        }
     }
     if (co_node_is_drive(n) && co_node_operational(n) && co_pdo_receive(&n->rpdo, f)) rx |= CO_NODE_RX_USED;
     return rx;

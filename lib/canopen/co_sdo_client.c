@@ -109,6 +109,7 @@ co_sdo_status_t co_sdo_client_process(co_sdo_client_t *c, int64_t dt_us, co_txq_
     if (c->status == CO_SDO_DONE && c->list && c->list_next < c->list_count) {
         const co_sdo_write_t *w = &c->list[c->list_next++];
         if (send_download(c, w->index, w->subindex, w->value, w->size, tx)) return c->status = CO_SDO_FAILED;
+        return c->status;               /* its request goes out now: the time before is not its wait */
     }
     if (c->status != CO_SDO_BUSY) return c->status;
     c->waited_us += dt_us;

@@ -562,6 +562,30 @@ static void restart(void **unused)
     assert_int_equal(R.m.faults, 0);
 }
 
+/* The master's process stalls with frames waiting for it (the backend reads them, then gives the
+ * time): an SDO answer or a heartbeat that came during the stall is not timed out for it. */
+static void stall_with_frames_waiting(void **unused)
+{
+    setup(true, LOCKSTEP_INDEX, false);     /* lockstep: the drives' RPDO timeout does not see the stall */
+    co_master_start(&R.m);
+    pump(&R);
+    while (R.m.phase != CO_MASTER_CONFIGURE) assert_true(advance(&R, 1000) > 0);
+    assert_true(co_master_process(&R.m, 500000, NULL) > 0);    /* 500 ms > the SDO timeout, answers in */
+    pump(&R);
+    int rc;
+    while ((rc = advance(&R, 1000)) > 0) {}
+    assert_int_equal(rc, 0);
+    for (int i = 0; i < NODES; i++) co_node_process(&R.n[i], 400000, NULL);   /* a heartbeat each */
+    pump(&R);
+    co_master_process(&R.m, 400000, NULL);                     /* > the consumer's 300 ms */
+    co_master_check(&R.m);
+    assert_int_equal(R.m.faults, 0);
+    co_master_process(&R.m, 400000, NULL);                     /* and now none came: late */
+    co_master_check(&R.m);
+    assert_int_equal(R.m.faults, CO_MASTER_FAULT_BUS);
+    if (!strstr(R.m.fault_reason, "heartbeat lost: none for 400 ms")) fail_msg("%s", R.m.fault_reason);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -581,6 +605,7 @@ int main(void)
         cmocka_unit_test(startup_sdo_abort),
         cmocka_unit_test(startup_drive_not_following),
         cmocka_unit_test(restart),
+        cmocka_unit_test(stall_with_frames_waiting),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -314,7 +314,8 @@ static void write_stats(const char *path)
                 "\"rpdo_received\":%u,\"rpdo_wrong_length\":%u,\"rpdo_out_of_range\":%u,\"rpdo_timeouts\":%u,"
                 "\"sdo_requests\":%u,\"sdo_aborts\":%u,\"sdo_malformed\":%u,\"nmt_malformed\":%u,\"emcy_sent\":%u,"
                 "\"state\":\"%s\"}", i ? "," : "", n->cfg.id, n->sync.received, co_node_sync_missed(n),
-                n->sync_counter_missed, n->sync_clock, n->sync.malformed, n->rpdo.received, n->rpdo.wrong_length, n->rpdo.out_of_range, n->rpdo.timeouts,
+                n->sync_counter_missed, n->sync_clock, n->sync.malformed, n->rpdo.received, n->rpdo.wrong_length,
+                n->rpdo.out_of_range, n->rpdo.timeouts,
                 n->sdo.requests, n->sdo.aborts, n->sdo.malformed, n->nmt.malformed, n->emcy.sent,
                 co_node_is_drive(n) ? co_402_state_name(n->drive.state) : "gauges");
     }

@@ -182,7 +182,10 @@ def capture(path):
         if m:
             cid = int(m.group(2), 16)
             frames.append((float(m.group(1)), cid & 0x1FFFFFFF, bytes.fromhex(m.group(3)), bool(len(m.group(2)) == 8 and cid & 0x20000000)))
-    return frames
+    # in the order of the kernel's receive timestamps, not of candump's lines: under load the
+    # guest's per-CPU backlogs can hand candump a SYNC after the TPDOs that answered it (seen:
+    # 2..6 frames "per cycle" where the stamps give 4 in each of the 2000 cycles)
+    return sorted(frames, key=lambda f: f[0])
 
 def load_json(path):
     try: return json.load(open(path))

@@ -1,5 +1,5 @@
 /* flexarm.h - a single flexible link: hub motor, Euler-Bernoulli beam, offset payload, in the
- * horizontal or vertical plane (Saad 2003; digest shared/reference/flexarm.md, equations by
+ * horizontal or vertical plane (Saad 2003; docs/sources.md, flexarm, equations by
  * the thesis's numbers).
  *
  * Hub angle theta (= q_r; theta = 0 hangs straight down in the vertical plane, i0 along
@@ -63,6 +63,7 @@ extern "C" {
 
 #define FLEXARM_MAX_MODES  8                      /* nu */
 #define FLEXARM_MAX_GAUGES 8
+static_assert(FLEXARM_MAX_GAUGES <= MODEL_MAX_SENSORS, "the flexarm's gauges are the model's sensors");
 #define FLEXARM_MAX_N      (FLEXARM_MAX_MODES + 1) /* generalised coordinates */
 #define FLEXARM_MAX_NX     (2 * FLEXARM_MAX_N)
 #define FLEXARM_GRAVITY    9.81                   /* m/s^2, the thesis's value (ROBOFLEX) */

@@ -3,6 +3,7 @@
 #include <math.h>
 #include <stdio.h>
 #include <string.h>
+#include "laws/law.h"
 #include "sim/linalg.h"
 
 static const char *const FORM_NAME[] = { "passive", "pd" };
@@ -80,7 +81,8 @@ int alpha_init(alpha_t *a, const alpha_params_t *p, const flexarm_params_t *mode
     if (!(p->margin >= 0 && p->margin < 1)) return bad(err, errlen, "law.alpha.margin", p->margin, "must be in [0, 1)");
     if (!(p->rate_cutoff_hz > 0) || !isfinite(p->rate_cutoff_hz))
         return bad(err, errlen, "law.alpha.rate_cutoff_hz", p->rate_cutoff_hz, "must be > 0 Hz");
-    if (!(p->torque_limit >= 0)) return bad(err, errlen, "law.alpha.torque_limit", p->torque_limit, "must be >= 0 (0: no limit)");
+    if (!(p->torque_limit >= 0))
+        return bad(err, errlen, "law.alpha.torque_limit", p->torque_limit, "must be >= 0 (0: no limit)");
 
     if (d->nu < 1 || d->nu > FLEXARM_MAX_MODES || !(model->beam_length > 0)) {
         snprintf(err, (size_t)errlen, "alpha: the flexarm model is not initialised (flexarm_init)");
@@ -324,4 +326,61 @@ int alpha_step_modal(alpha_t *a, int64_t dt_us, double theta, double theta_dot, 
     }
     *torque = law(a, (double)dt_us * 1e-6, theta, theta_dot, reference);
     return 0;
+}
+
+/* ---- the controller's view (law.h) ------------------------------------------------------------ */
+
+typedef struct {
+    alpha_t alpha;
+    alpha_status_t reported;   /* RIG_STATUS: as of the last step that succeeded (zero before) */
+} alpha_law_t;
+
+static int alpha_law_init(law_t *law, const rig_config_t *cfg, char err[ERR_LEN])
+{
+    size_t n;
+    const config_field_t *fields = alpha_config_fields(&n);
+    alpha_params_t p = { 0 };
+    if (config_load_section(&cfg->doc, law->ops->sections, &p, fields, n, err)) return -1;
+    alpha_law_t *a = law->state;
+    if (alpha_init(&a->alpha, &p, &cfg->model.p.flexarm, err, ERR_LEN)) return err_wrap(err, "%s", cfg->doc.path);
+    return 0;
+}
+
+static void alpha_law_enable(law_t *law, const msg_state_t *s, double *hold)
+{
+    alpha_t *a = &((alpha_law_t *)law->state)->alpha;
+    /* hold q_alpha, not theta: holding theta would step by alpha v(L)/L at enable */
+    alpha_enable(a, s->position[0], s->velocity[0], s->strain, s->num_strain, NAN, 0);
+    hold[0] = a->status.q_alpha;
+}
+
+static int alpha_law_step(law_t *law, int64_t dt_us, const msg_state_t *s, const double *q_ref,
+                          const double *qd_ref, const double *qdd_ref, double *u)
+{
+    alpha_law_t *a = law->state;
+    if (alpha_step(&a->alpha, dt_us, s->position[0], s->velocity[0], s->strain, s->num_strain, q_ref[0], &u[0]))
+        return -1;
+    a->reported = a->alpha.status;
+    return 0;
+}
+
+static void alpha_law_status(const law_t *law, double *value)
+{
+    const alpha_status_t *st = &((const alpha_law_t *)law->state)->reported;
+    double v[8] = { st->alpha, st->alpha_c, st->q_alpha, st->y_alpha, st->tip_deflection,
+                    st->tip_position, st->fit_residual, (double)st->saturated };
+    memcpy(value, v, sizeof v);
+}
+
+static const char *const alpha_values[] = { "alpha", "alpha_c", "q_alpha", "y_alpha", "tip_deflection",
+                                            "tip_position", "fit_residual", "saturated" };
+const law_ops_t alpha_law_ops = {
+    .name = "alpha", .model = "flexarm", .sections = "law.alpha", .state_size = sizeof(alpha_law_t),
+    .num_values = 8, .value_name = alpha_values,
+    .init = alpha_law_init, .enable = alpha_law_enable, .step = alpha_law_step, .status = alpha_law_status,
+};
+
+const alpha_t *alpha_of_law(const law_t *law)
+{
+    return law->ops == &alpha_law_ops ? &((const alpha_law_t *)law->state)->alpha : NULL;
 }

@@ -3,54 +3,15 @@
 #include <math.h>
 #include <stdio.h>
 #include <string.h>
+#include "laws/law.h"
+#include "sim/linalg.h"
 
 #define POS DBL_MIN   /* strictly positive */
 #define BIG 1e12
 
-/* ---- small dense solvers (init only; fixed sizes, no allocation) ------------------------- */
+/* ---- the designs (init only: linalg_solve allocates) ---------------------------------------- */
 
-#define MAXN 16
-
-/* Solves the N x N system A x = B (A row-major, destroyed) by Gaussian elimination with partial
- * pivoting. Returns -1 when a pivot is below TOL times the largest entry. */
-static int solve(int n, double *a, double *b, double *x, double tol)
-{
-    for (int col = 0; col < n; col++) {
-        int piv = col;
-        double scale = 0;
-        for (int r = col; r < n; r++) {
-            double v = fabs(a[r * n + col]);
-            if (v > fabs(a[piv * n + col])) piv = r;
-        }
-        for (int r = 0; r < n; r++)
-            for (int c = 0; c < n; c++) scale = fmax(scale, fabs(a[r * n + c]));
-        if (!(fabs(a[piv * n + col]) > tol * scale)) return -1;
-        if (piv != col) {
-            for (int c = 0; c < n; c++) {
-                double t = a[col * n + c];
-                a[col * n + c] = a[piv * n + c];
-                a[piv * n + c] = t;
-            }
-            double t = b[col];
-            b[col] = b[piv];
-            b[piv] = t;
-        }
-        for (int r = col + 1; r < n; r++) {
-            double f = a[r * n + col] / a[col * n + col];
-            if (f == 0) continue;
-            for (int c = col; c < n; c++) a[r * n + c] -= f * a[col * n + c];
-            b[r] -= f * b[col];
-        }
-    }
-    for (int r = n - 1; r >= 0; r--) {
-        double s = b[r];
-        for (int c = r + 1; c < n; c++) s -= a[r * n + c] * x[c];
-        x[r] = s / a[r * n + r];
-    }
-    for (int i = 0; i < n; i++)
-        if (!isfinite(x[i])) return -1;
-    return 0;
-}
+#define MAXN 16   /* the Lyapunov equation's unknowns */
 
 static bool all_finite(const double *v, int n)
 {
@@ -264,7 +225,7 @@ int comanip_place_poles(const double a[4][4], const double b[4], const double po
         }
     for (int i = 0; i < 4; i++)
         for (int j = 0; j < 4; j++) m[i * 4 + j] = cols[i][j];   /* C~^T: row i = (A / s)^i B / |B| */
-    if (solve(4, m, e4, w, 1e-10)) return -1;
+    if (linalg_solve(4, 4, m, e4, w)) return -1;
     double row[4];   /* e4^T C^-1 = e4^T C~^-1 / (|B| s^3) */
     for (int j = 0; j < 4; j++) row[j] = w[j] / (nb * s * s * s);
     for (int p = 0; p < 4; p++) {   /* row <- row (A - p I) */
@@ -328,7 +289,7 @@ int comanip_lqr(const double a[4][4], const double b[4], const double q[4][4], d
                 for (int l = 0; l < 4; l++) lhs[row * 16 + i * 4 + l] += acl[l][j];
                 rhs[row] = -(q[i][j] + r * g[i] * g[j]);
             }
-        if (solve(16, lhs, rhs, p, 1e-15)) return -1;
+        if (linalg_solve(16, 16, lhs, rhs, p)) return -1;
         double gn[4], change = 0, size = 0;
         for (int j = 0; j < 4; j++) {
             double s = 0;
@@ -355,7 +316,8 @@ int comanip_lqr(const double a[4][4], const double b[4], const double q[4][4], d
 
 static const config_field_t penducobot_fields[] = {
     RTTG_CONFIG_FIELDS(PC(rttg)),
-    { "law.comanip.design", CONFIG_STRING, PC(design), sizeof(((comanip_penducobot_params_t *)0)->design), 0, 0, "poles" },
+    { "law.comanip.design", CONFIG_STRING, PC(design), sizeof(((comanip_penducobot_params_t *)0)->design), 0, 0,
+      "poles" },
     PNUM("law.comanip.pole1", poles[0], -1e4, -1e-6, "-2"),
     PNUM("law.comanip.pole2", poles[1], -1e4, -1e-6, "-8"),
     PNUM("law.comanip.pole3", poles[2], -1e4, -1e-6, "-8.5"),
@@ -558,3 +520,89 @@ int comanip_penducobot_step(comanip_penducobot_t *c, int64_t dt_us, const double
     }
     return 0;
 }
+
+/* ---- the controller's view (law.h): comanip on each of its two rigs --------------------------- */
+
+static int comanip_twolink_law_init(law_t *law, const rig_config_t *cfg, char err[ERR_LEN])
+{
+    size_t n;
+    comanip_twolink_params_t p = { 0 };   /* fields outside the table (speed_limit) stay 0 */
+    const config_field_t *fields = comanip_twolink_config_fields(&n);
+    if (config_load_section(&cfg->doc, law->ops->sections, &p, fields, n, err)) return -1;
+    if (comanip_twolink_init(law->state, &p, &cfg->model.p.twolink, err, ERR_LEN))
+        return err_wrap(err, "%s", cfg->doc.path);
+    return 0;
+}
+
+static int comanip_penducobot_law_init(law_t *law, const rig_config_t *cfg, char err[ERR_LEN])
+{
+    size_t n;
+    comanip_penducobot_params_t p = { 0 };
+    const config_field_t *fields = comanip_penducobot_config_fields(&n);
+    if (config_load_section(&cfg->doc, law->ops->sections, &p, fields, n, err)) return -1;
+    if (comanip_penducobot_init(law->state, &p, &cfg->model.p.penducobot, err, ERR_LEN))
+        return err_wrap(err, "%s", cfg->doc.path);
+    return 0;
+}
+
+static void comanip_twolink_law_enable(law_t *law, const msg_state_t *s, double *hold)
+{
+    comanip_twolink_reset(law->state, s->position);
+}
+
+static void comanip_penducobot_law_enable(law_t *law, const msg_state_t *s, double *hold)
+{
+    double a = s->position[1];   /* the pendulum's reference: hanging, on its nearest turn */
+    comanip_penducobot_reset(law->state, s->position[0],
+                             3 * M_PI / 2 + 2 * M_PI * round((a - 3 * M_PI / 2) / (2 * M_PI)));
+}
+
+static int comanip_twolink_law_step(law_t *law, int64_t dt_us, const msg_state_t *s, const double *q_ref,
+                                    const double *qd_ref, const double *qdd_ref, double *u)
+{
+    double f[2];   /* the sensor turns with the last link: the law wants the base frame */
+    twolink_force_from_sensor(s->position, s->force, f);
+    return comanip_twolink_step(law->state, dt_us, s->position, s->velocity, f, u);
+}
+
+static int comanip_penducobot_law_step(law_t *law, int64_t dt_us, const msg_state_t *s, const double *q_ref,
+                                       const double *qd_ref, const double *qdd_ref, double *u)
+{
+    double f[2];
+    penducobot_force_from_sensor(s->position, s->force, f);
+    return comanip_penducobot_step(law->state, dt_us, s->position, s->velocity, f, &u[0]);
+}
+
+/* The RTTG's view, for RIG_STATUS. */
+static void rttg_values(const rttg_t *r, long saturated, double *value)
+{
+    double v[6] = { (double)r->out.phase, r->out.speed, (double)r->rises, (double)r->falls, (double)saturated,
+                    (double)r->violations };
+    memcpy(value, v, sizeof v);
+}
+
+static void comanip_twolink_law_status(const law_t *law, double *value)
+{
+    const comanip_twolink_t *c = law->state;
+    rttg_values(&c->rttg, c->saturated, value);
+}
+
+static void comanip_penducobot_law_status(const law_t *law, double *value)
+{
+    const comanip_penducobot_t *c = law->state;
+    rttg_values(&c->rttg, c->saturated, value);
+}
+
+static const char *const comanip_values[] = { "phase", "speed", "rises", "falls", "saturated", "speed_violations" };
+const law_ops_t comanip_twolink_law_ops = {   /* the RTTG feeding the rig's co-manipulation law */
+    .name = "comanip", .model = "twolink", .sections = "law.rttg,law.comanip",
+    .state_size = sizeof(comanip_twolink_t), .num_values = 6, .value_name = comanip_values,
+    .init = comanip_twolink_law_init, .enable = comanip_twolink_law_enable, .step = comanip_twolink_law_step,
+    .status = comanip_twolink_law_status,
+};
+const law_ops_t comanip_penducobot_law_ops = {
+    .name = "comanip", .model = "penducobot", .sections = "law.rttg,law.comanip",
+    .state_size = sizeof(comanip_penducobot_t), .num_values = 6, .value_name = comanip_values,
+    .init = comanip_penducobot_law_init, .enable = comanip_penducobot_law_enable,
+    .step = comanip_penducobot_law_step, .status = comanip_penducobot_law_status,
+};

@@ -3,13 +3,15 @@
 #include <stddef.h>
 #include <stdio.h>
 #include <string.h>
+#include "laws/law.h"
 
 #define OFF(m) offsetof(probe_law_params_t, m)
 #define STR_(x) #x
 #define STR(x) STR_(x)
 static const config_field_t fields[] = {
     { "law.probe.engage_angle", CONFIG_DOUBLE, OFF(engage_angle), 0, 0, M_PI, "0.08726646259971647" },  /* 5 deg */
-    { "law.probe.stream_timeout_us", CONFIG_INT, OFF(stream_timeout_us), 0, 1000, 10000000, STR(PROBE_STREAM_TIMEOUT_US) },
+    { "law.probe.stream_timeout_us", CONFIG_INT, OFF(stream_timeout_us), 0, 1000, 10000000,
+      STR(PROBE_STREAM_TIMEOUT_US) },
     { "law.probe.max_speed", CONFIG_DOUBLE, OFF(max_speed), 0, 1e-3, 100, "2.0" },
     { "law.probe.max_acceleration", CONFIG_DOUBLE, OFF(max_acceleration), 0, 1e-3, 1e4, "20.0" },
     { "law.probe.force_gain", CONFIG_DOUBLE, OFF(force_gain), 0, 0, 1, "0.002" },
@@ -95,3 +97,45 @@ void probe_law_step(probe_law_t *law, int64_t dt_us, const msg_state_t *s,
     for (int a = 0; a < PROBE_AXES; a++)
         u[a] = cascade_step(&law->axis[a], dt_us, law->set[a], law->rate[a], s->position[a], s->velocity[a]);
 }
+
+/* ---- the controller's view (law.h) ------------------------------------------------------------ */
+
+static int probe_law_ops_init(law_t *law, const rig_config_t *cfg, char err[ERR_LEN])
+{
+    size_t n;
+    const config_field_t *fields = probe_law_config_fields(&n);
+    probe_law_params_t p = { 0 };
+    if (config_load_section(&cfg->doc, law->ops->sections, &p, fields, n, err)) return -1;
+    probe_law_t *pl = law->state;
+    if (probe_law_init(pl, &p, &cfg->model.p.probe, &cfg->controller.position, &cfg->controller.speed, err, ERR_LEN))
+        return err_wrap(err, "%s", cfg->doc.path);
+    law->probe_stream_timeout_us = pl->p.stream_timeout_us;
+    return 0;
+}
+
+static void probe_law_ops_enable(law_t *law, const msg_state_t *s, double *hold)
+{
+    probe_law_enable(law->state, s);
+}
+
+static int probe_law_ops_step(law_t *law, int64_t dt_us, const msg_state_t *s, const double *q_ref,
+                              const double *qd_ref, const double *qdd_ref, double *u)
+{
+    probe_law_step(law->state, dt_us, s, law->probe_target, u);
+    return 0;
+}
+
+static void probe_law_ops_status(const law_t *law, double *value)
+{
+    const probe_law_t *p = law->state;
+    double v[4] = { p->engaged, p->angle * 180 / M_PI, p->stale, p->projected };
+    memcpy(value, v, sizeof v);
+}
+
+static const char *const probe_values[] = { "engaged", "angle_deg", "stale", "projected" };
+const law_ops_t probe_law_ops = {
+    .name = "probe", .model = "probe", .sections = "law.probe", .state_size = sizeof(probe_law_t),
+    .num_values = 4, .value_name = probe_values,
+    .init = probe_law_ops_init, .enable = probe_law_ops_enable, .step = probe_law_ops_step,
+    .status = probe_law_ops_status,
+};

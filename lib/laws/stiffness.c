@@ -4,6 +4,7 @@
 #include <stddef.h>
 #include <stdio.h>
 #include <string.h>
+#include "laws/law.h"
 
 static const config_field_t fields[] = {
     { "law.stiffness.k1", CONFIG_DOUBLE, offsetof(stiffness_params_t, stiffness[0]), 0, 1, 1e6, "500" },
@@ -34,7 +35,8 @@ int stiffness_init(stiffness_t *law, const stiffness_params_t *p, const exo2_par
     for (int i = 0; i < 2; i++) {
         double h = fabs(lin.ht[i][1]);   /* the Z_F column */
         if (h < 1e-9) {
-            snprintf(err, (size_t)errlen, "stiffness: Z_F does not move joint %d at the operating point: no stiffness to design", i + 1);
+            snprintf(err, (size_t)errlen,
+                     "stiffness: Z_F does not move joint %d at the operating point: no stiffness to design", i + 1);
             return -1;
         }
         law->omega[i] = sqrt(p->stiffness[i] * h);
@@ -67,3 +69,38 @@ void stiffness_step(stiffness_t *law, int64_t dt_us, const double q[2], const do
     }
     if (above) law->time_above_s += dt;
 }
+
+/* ---- the controller's view (law.h) ------------------------------------------------------------ */
+
+static int stiffness_law_init(law_t *law, const rig_config_t *cfg, char err[ERR_LEN])
+{
+    size_t n;
+    const config_field_t *fields = stiffness_config_fields(&n);
+    stiffness_params_t p = { 0 };
+    if (config_load_section(&cfg->doc, law->ops->sections, &p, fields, n, err)) return -1;
+    if (stiffness_init(law->state, &p, &cfg->model.p.exo2, err, ERR_LEN)) return err_wrap(err, "%s", cfg->doc.path);
+    return 0;
+}
+
+static int stiffness_law_step(law_t *law, int64_t dt_us, const msg_state_t *s, const double *q_ref,
+                              const double *qd_ref, const double *qdd_ref, double *u)
+{
+    double qd[2] = { isfinite(qd_ref[0]) ? qd_ref[0] : 0, isfinite(qd_ref[1]) ? qd_ref[1] : 0 };
+    stiffness_step(law->state, dt_us, s->position, s->velocity, q_ref, qd, u);
+    return 0;
+}
+
+static void stiffness_law_status(const law_t *law, double *value)
+{
+    const stiffness_t *st = law->state;
+    double v[4] = { st->time_above_s, st->peak_torque, st->omega[0], st->omega[1] };
+    memcpy(value, v, sizeof v);
+}
+
+static const char *const stiffness_values[] = { "time_above_continuous_s", "peak_torque", "omega_gamma",
+                                                "omega_delta" };
+const law_ops_t stiffness_law_ops = {
+    .name = "stiffness", .model = "exo2", .sections = "law.stiffness", .state_size = sizeof(stiffness_t),
+    .num_values = 4, .value_name = stiffness_values,
+    .init = stiffness_law_init, .step = stiffness_law_step, .status = stiffness_law_status,
+};

@@ -82,7 +82,7 @@ void controller_on_state(controller_t *c, const void *data, int len, int64_t mon
 {
     c->wake_mono_us = mono_us;
     c->wake_wall_us = wall_us;
-    c->last_state_mono_us = mono_us;   /* the plant is alive, even if we wait to answer */
+    c->last_state_mono_us = mono_us; /* the plant is alive, even if we wait to answer */
     if (msg_state_decode(&c->state, data, len)) {
         c->rejected_state++;
         return;
@@ -162,19 +162,28 @@ void controller_publish_status(controller_t *c)
 {
     timing_summary_t l = timing_summary(&c->lateness), k = timing_summary(&c->compute);
     rig_status_t s = {
-        .utime = c->last_utime, .seq = c->status_seq++, .mode = c->modes.mode, .law = (char *)c->law->name,
-        .fault = c->modes.fault, .last_state_seq = c->last_seq,
+        .utime = c->last_utime,
+        .seq = c->status_seq++,
+        .mode = c->modes.mode,
+        .law = (char *)c->law->name,
+        .fault = c->modes.fault,
+        .last_state_seq = c->last_seq,
         .rejected_state = c->rejected_state,
-        .rejected_target = c->rejected_target + c->probe.count[PROBE_INVALID] +
-                           c->probe.count[PROBE_OUT_OF_ORDER] + c->probe.count[PROBE_UNSIGNED] +
-                           c->probe.count[PROBE_FORGED] + c->probe.count[PROBE_REPLAYED],
-        .probe_accepted = c->probe.count[PROBE_ACCEPTED], .probe_unsigned = c->probe.count[PROBE_UNSIGNED],
-        .probe_forged = c->probe.count[PROBE_FORGED], .probe_replayed = c->probe.count[PROBE_REPLAYED],
-        .rejected_operator = c->rejected_operator, .missed_states = c->missed_states,
+        .rejected_target = c->rejected_target + c->probe.count[PROBE_INVALID] + c->probe.count[PROBE_OUT_OF_ORDER] +
+                           c->probe.count[PROBE_UNSIGNED] + c->probe.count[PROBE_FORGED] +
+                           c->probe.count[PROBE_REPLAYED],
+        .probe_accepted = c->probe.count[PROBE_ACCEPTED],
+        .probe_unsigned = c->probe.count[PROBE_UNSIGNED],
+        .probe_forged = c->probe.count[PROBE_FORGED],
+        .probe_replayed = c->probe.count[PROBE_REPLAYED],
+        .rejected_operator = c->rejected_operator,
+        .missed_states = c->missed_states,
         .lateness = { l.count, (int32_t)l.p50, (int32_t)l.p99, (int32_t)l.p999, (int32_t)l.max },
         .compute = { k.count, (int32_t)k.p50, (int32_t)k.p99, (int32_t)k.p999, (int32_t)k.max },
         .missed_deadlines = c->missed_deadlines,
-        .num_values = c->law->num_values, .value_name = (char **)c->law->value_name, .value = c->law->value,
+        .num_values = c->law->num_values,
+        .value_name = (char **)c->law->value_name,
+        .value = c->law->value,
     };
     /* encode into our own buffer: the generated _publish allocates one per call */
     c->status_len = rig_status_t_encode(c->status_buf, 0, sizeof c->status_buf, &s);
@@ -208,7 +217,7 @@ static void step(controller_t *c)
     const rig_config_t *cfg = c->cfg;
     msg_state_t *s = &c->state;
     c->state_pending = false;
-    if (c->have_state && s->seq == c->last_seq) {   /* lockstep resend: answer again, same bytes */
+    if (c->have_state && s->seq == c->last_seq) { /* lockstep resend: answer again, same bytes */
         publish(c, c->ch_command, c->buf, c->buf_len);
         return;
     }
@@ -239,7 +248,7 @@ static void step(controller_t *c)
         c->command.mode = c->law->mode;
         c->law->probe_target = probe_intake_at(&c->probe, s->utime);
         if (law_step(c->law, dt_us, s, q_ref, qd_ref, qdd_ref, c->command.value)) {
-            modes_handle(&c->modes, MODES_FAULT, RIG_STATUS_T_FAULT_STATE_INVALID);   /* zero below */
+            modes_handle(&c->modes, MODES_FAULT, RIG_STATUS_T_FAULT_STATE_INVALID); /* zero below */
             c->command.mode = RIG_COMMAND_T_MODE_DISABLED;
             for (int j = 0; j < c->law->nu; j++) c->command.value[j] = 0;
         }
@@ -252,7 +261,7 @@ static void step(controller_t *c)
 
     int64_t compute_us = c->monotonic_us() - c->wake_mono_us;
     timing_add(&c->compute, compute_us);
-    if (!c->opt.lockstep) {   /* lockstep utime is sim time: lateness has no meaning there */
+    if (!c->opt.lockstep) { /* lockstep utime is sim time: lateness has no meaning there */
         int64_t late = c->wake_wall_us - s->utime;
         timing_add(&c->lateness, late);
         if (late + compute_us > cfg->period_us) c->missed_deadlines++;
@@ -279,7 +288,7 @@ static bool ready(controller_t *c, int64_t now_us)
     if (now_us - c->waiting_since_us < c->cfg->controller.lockstep_wait_us) return false;
     targets_give_up(&c->targets);
     probe_intake_give_up(&c->probe);
-    c->rejected_target++;   /* counted as a target that never came */
+    c->rejected_target++; /* counted as a target that never came */
     c->waiting_since_us = 0;
     return true;
 }
@@ -304,7 +313,7 @@ void controller_tick(controller_t *c, int64_t now_us, bool silent)
     if (!c->opt.shadow && c->have_state && now_us - c->last_state_mono_us > c->state_timeout_us) {
         if (c->modes.mode == RIG_STATUS_T_MODE_ENABLED || !(c->modes.fault & RIG_STATUS_T_FAULT_STATE_STALE))
             modes_handle(&c->modes, MODES_FAULT, RIG_STATUS_T_FAULT_STATE_STALE);
-        if (silent) controller_publish_status(c);   /* the plant is silent: keep reporting */
+        if (silent) controller_publish_status(c); /* the plant is silent: keep reporting */
     }
 }
 

@@ -29,26 +29,26 @@
 #include "core/err.h"
 
 #define CONTROLLER_MAX_LAWS 4
-#define CONTROLLER_LOCKSTEP_POLL_US 1000   /* how often a lockstep wait for a target checks its timeout */
-#define CONTROLLER_AT_REST 1e-3            /* |joint rate| below which a law may be switched while enabled */
+#define CONTROLLER_LOCKSTEP_POLL_US 1000 /* how often a lockstep wait for a target checks its timeout */
+#define CONTROLLER_AT_REST 1e-3          /* |joint rate| below which a law may be switched while enabled */
 
 typedef struct {
-    bool lockstep;                        /* sim time: wait for promised targets, no lateness */
-    bool shadow;                          /* replay: the stale-state watchdog on the states' clock */
+    bool lockstep; /* sim time: wait for promised targets, no lateness */
+    bool shadow;   /* replay: the stale-state watchdog on the states' clock */
 } controller_options_t;
 
 typedef struct {
-    const rig_config_t *cfg;              /* the caller's, for the controller's lifetime */
+    const rig_config_t *cfg; /* the caller's, for the controller's lifetime */
     controller_options_t opt;
-    int64_t state_timeout_us;             /* controller.state_timeout_us (lockstep: at least the wait) */
-    lcm_t *lcm;                           /* NULL: publish nothing */
+    int64_t state_timeout_us; /* controller.state_timeout_us (lockstep: at least the wait) */
+    lcm_t *lcm;               /* NULL: publish nothing */
     char ch_command[BUS_CHANNEL_LEN], ch_status[BUS_CHANNEL_LEN];
-    int64_t (*monotonic_us)(void);        /* times a step's computation (tick_monotonic_us) */
+    int64_t (*monotonic_us)(void); /* times a step's computation (tick_monotonic_us) */
 
     modes_t modes;
-    law_t laws[CONTROLLER_MAX_LAWS];      /* controller.law first, then controller.laws */
+    law_t laws[CONTROLLER_MAX_LAWS]; /* controller.law first, then controller.laws */
     int num_laws;
-    law_t *law;                           /* the one in effect */
+    law_t *law; /* the one in effect */
     targets_t targets;
     double hold_position[MSG_MAX_JOINTS]; /* reference while no target is in effect */
 
@@ -59,16 +59,16 @@ typedef struct {
     int32_t last_plant_fault;
     bool have_state;
 
-    msg_command_t command;                /* the last one sent; command.seq counts them */
+    msg_command_t command; /* the last one sent; command.seq counts them */
     uint8_t buf[MSG_MAX_BYTES];
     int buf_len;
     int64_t next_status_utime, status_seq;
     uint8_t status_buf[2048];
-    int status_len;                       /* the last RIG_STATUS encoded */
-    int64_t waiting_since_us;             /* lockstep: waiting for a promised target since (monotonic) */
+    int status_len;           /* the last RIG_STATUS encoded */
+    int64_t waiting_since_us; /* lockstep: waiting for a promised target since (monotonic) */
 
-    probe_intake_t probe;                 /* RIG_PROBE_TARGET: checked, the newest kept */
-    link_key_t link_key;                  /* link.auth_key, in authenticated mode */
+    probe_intake_t probe; /* RIG_PROBE_TARGET: checked, the newest kept */
+    link_key_t link_key;  /* link.auth_key, in authenticated mode */
     int64_t rejected_state, rejected_target, rejected_operator, missed_states, missed_deadlines;
     timing_hist_t lateness, compute;
 } controller_t;
@@ -76,7 +76,7 @@ typedef struct {
 /* The laws of CFG (controller.law, controller.laws, their sections of cfg->doc) with their own
  * checks, the link key, the mode machine (DISABLED). Returns 0, or -1 with a one-line message
  * naming the cause (the controller then holds nothing). */
-int  controller_init(controller_t *c, const rig_config_t *cfg, const controller_options_t *opt, char err[ERR_LEN]);
+int controller_init(controller_t *c, const rig_config_t *cfg, const controller_options_t *opt, char err[ERR_LEN]);
 /* Publishes commands on CH_COMMAND and status on CH_STATUS through LCM (NULL: nowhere). */
 void controller_bus(controller_t *c, lcm_t *lcm, const char *ch_command, const char *ch_status);
 void controller_close(controller_t *c);

@@ -13,8 +13,8 @@
 #include "rig/cli.h"
 #include "controller.h"
 
-#define SHADOW_PREFIX "SHADOW_"   /* shadow mode: PREFIX SHADOW_RIG_COMMAND, PREFIX SHADOW_RIG_STATUS */
-#define SHADOW_STATE_QUEUE 1000   /* shadow mode: states LCM may queue for us (1 s at 1 kHz) */
+#define SHADOW_PREFIX "SHADOW_" /* shadow mode: PREFIX SHADOW_RIG_COMMAND, PREFIX SHADOW_RIG_STATUS */
+#define SHADOW_STATE_QUEUE 1000 /* shadow mode: states LCM may queue for us (1 s at 1 kHz) */
 
 static void on_state(const lcm_recv_buf_t *rbuf, const char *channel, void *c)
 {
@@ -39,7 +39,10 @@ static void on_operator(const lcm_recv_buf_t *rbuf, const char *channel, void *c
 static void write_stats(const controller_t *c, const char *path)
 {
     FILE *f = fopen(path, "w");
-    if (!f) { fprintf(stderr, "rig-controller: cannot write --stats %s\n", path); return; }
+    if (!f) {
+        fprintf(stderr, "rig-controller: cannot write --stats %s\n", path);
+        return;
+    }
     controller_stats_json(c, f);
     fclose(f);
 }
@@ -50,17 +53,18 @@ int main(int argc, char **argv)
     static cli_t cli;
     static controller_t c;
     static const char *const extra[] = { "--stats=FILE", "--shadow", "--shadow-channel=NAME", NULL };
-    static const char help[] =
-        "  --stats FILE      write timing statistics as JSON at exit\n"
-        "  --shadow          replay (scripts/replay.sh): answer on PREFIX" SHADOW_PREFIX "RIG_COMMAND\n"
-        "                    and report on PREFIX" SHADOW_PREFIX "RIG_STATUS, never on the live channels\n"
-        "  --shadow-channel NAME  with --shadow: the channel for the commands instead\n";
+    static const char help[] = "  --stats FILE      write timing statistics as JSON at exit\n"
+                               "  --shadow          replay (scripts/replay.sh): answer on PREFIX" SHADOW_PREFIX
+                               "RIG_COMMAND\n"
+                               "                    and report on PREFIX" SHADOW_PREFIX
+                               "RIG_STATUS, never on the live channels\n"
+                               "  --shadow-channel NAME  with --shadow: the channel for the commands instead\n";
     const cli_spec_t spec = { "rig-controller", "Answers each RIG_STATE with a RIG_COMMAND from the rig's loops.",
                               extra, help };
     cli_parse(&cli, &spec, argc, argv, &cfg);
     bool shadow = cli_extra(&cli, "--shadow") != NULL;
     const char *shadow_channel = cli_extra(&cli, "--shadow-channel");
-    if (shadow_channel) {   /* never a channel the plant or the controller itself listens to */
+    if (shadow_channel) { /* never a channel the plant or the controller itself listens to */
         char live_command[BUS_CHANNEL_LEN], live_state[BUS_CHANNEL_LEN];
         bus_channel(live_command, cfg.channel_prefix, "RIG_COMMAND");
         bus_channel(live_state, cfg.channel_prefix, "RIG_STATE");
@@ -82,8 +86,8 @@ int main(int argc, char **argv)
     lcm_t *lcm = cli_connect(&cli, &spec);
     if (!lcm) return 1;
     const char *prefix = cfg.channel_prefix;
-    char ch_state[BUS_CHANNEL_LEN], ch_command[BUS_CHANNEL_LEN], ch_target[BUS_CHANNEL_LEN],
-         ch_probe[BUS_CHANNEL_LEN], ch_operator[BUS_CHANNEL_LEN], ch_status[BUS_CHANNEL_LEN];
+    char ch_state[BUS_CHANNEL_LEN], ch_command[BUS_CHANNEL_LEN], ch_target[BUS_CHANNEL_LEN], ch_probe[BUS_CHANNEL_LEN],
+        ch_operator[BUS_CHANNEL_LEN], ch_status[BUS_CHANNEL_LEN];
     bus_channel(ch_state, prefix, "RIG_STATE");
     bus_channel(ch_command, prefix, "RIG_COMMAND");
     bus_channel(ch_target, prefix, "RIG_JOINT_TARGET");
@@ -110,17 +114,22 @@ int main(int argc, char **argv)
     int rc = 0;
     while (!cli_stopping()) {
         int n = bus_handle(lcm, controller_wait_us(&c));
-        if (n < 0) { fprintf(stderr, "rig-controller: LCM receive failed\n"); rc = 1; break; }
+        if (n < 0) {
+            fprintf(stderr, "rig-controller: LCM receive failed\n");
+            rc = 1;
+            break;
+        }
         controller_tick(&c, tick_monotonic_us(), n == 0);
     }
     const char *stats = cli_extra(&cli, "--stats");
     if (stats) write_stats(&c, stats);
-    fprintf(stderr, "rig-controller: %lld commands, %lld states refused, %lld missed\n",
-            (long long)c.command.seq, (long long)c.rejected_state, (long long)c.missed_states);
-    if (shadow)   /* scripts/replay.sh reads this line to say why a command has no shadow */
-        fprintf(stderr, "rig-controller: shadow: %lld commands on %s, %lld targets refused or never came, "
-                "%lld operator inputs refused\n", (long long)c.command.seq, c.ch_command,
-                (long long)c.rejected_target, (long long)c.rejected_operator);
+    fprintf(stderr, "rig-controller: %lld commands, %lld states refused, %lld missed\n", (long long)c.command.seq,
+            (long long)c.rejected_state, (long long)c.missed_states);
+    if (shadow) /* scripts/replay.sh reads this line to say why a command has no shadow */
+        fprintf(stderr,
+                "rig-controller: shadow: %lld commands on %s, %lld targets refused or never came, "
+                "%lld operator inputs refused\n",
+                (long long)c.command.seq, c.ch_command, (long long)c.rejected_target, (long long)c.rejected_operator);
     controller_close(&c);
     lcm_destroy(lcm);
     return rc;

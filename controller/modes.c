@@ -18,9 +18,7 @@ bool modes_handle(modes_t *m, modes_event_t event, int32_t fault_bits)
     case MODES_DISABLE:
         if (m->mode == RIG_STATUS_T_MODE_ENABLED) m->mode = RIG_STATUS_T_MODE_DISABLED;
         return m->mode == RIG_STATUS_T_MODE_DISABLED;
-    case MODES_ESTOP:
-        m->mode = RIG_STATUS_T_MODE_ESTOP;
-        return true;
+    case MODES_ESTOP: m->mode = RIG_STATUS_T_MODE_ESTOP; return true;
     case MODES_RESET:
         if (m->mode == RIG_STATUS_T_MODE_FAULT || m->mode == RIG_STATUS_T_MODE_ESTOP) {
             m->mode = RIG_STATUS_T_MODE_DISABLED;

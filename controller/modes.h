@@ -14,8 +14,8 @@
 typedef enum { MODES_ENABLE, MODES_DISABLE, MODES_ESTOP, MODES_RESET, MODES_FAULT } modes_event_t;
 
 typedef struct {
-    int8_t  mode;       /* rig_status_t MODE_* */
-    int32_t fault;      /* rig_status_t FAULT_* latched */
+    int8_t mode;   /* rig_status_t MODE_* */
+    int32_t fault; /* rig_status_t FAULT_* latched */
 } modes_t;
 
 void modes_init(modes_t *m);

@@ -4,8 +4,11 @@
 
 void probe_intake_init(probe_intake_t *in, const link_key_t *key, int64_t stream_timeout_us)
 {
-    *in = (probe_intake_t){ .key = key, .stream_timeout_us = stream_timeout_us, .newest = { .seq = -1 },
-                            .promised_us = -1, .current = { .seq = -1 } };
+    *in = (probe_intake_t){ .key = key,
+                            .stream_timeout_us = stream_timeout_us,
+                            .newest = { .seq = -1 },
+                            .promised_us = -1,
+                            .current = { .seq = -1 } };
 }
 
 static probe_verdict_t judge(const probe_intake_t *in, const rig_probe_target_t *m, int64_t now_us)
@@ -13,8 +16,7 @@ static probe_verdict_t judge(const probe_intake_t *in, const rig_probe_target_t 
     if (!isfinite(m->psi) || !isfinite(m->theta) || !isfinite(m->phi) || !isfinite(m->contact_force))
         return PROBE_INVALID;
     /* newer: a higher seq, or a stream begun again (a restarted teleop counts from 0) */
-    bool newer = in->newest.seq < 0 || m->seq > in->newest.seq ||
-                 m->utime > in->newest.utime + in->stream_timeout_us;
+    bool newer = in->newest.seq < 0 || m->seq > in->newest.seq || m->utime > in->newest.utime + in->stream_timeout_us;
     if (in->key) {
         if (link_unsigned(m)) return PROBE_UNSIGNED;
         if (!link_verify(in->key, m)) return PROBE_FORGED;
@@ -31,10 +33,15 @@ probe_verdict_t probe_intake_offer(probe_intake_t *in, const rig_probe_target_t 
     probe_verdict_t v = judge(in, m, now_us);
     in->count[v]++;
     if (v == PROBE_ACCEPTED) {
-        in->newest = (probe_target_in_t){ .utime = m->utime, .seq = m->seq, .psi = m->psi, .theta = m->theta,
-                                          .phi = m->phi, .contact_force = m->contact_force, .engage = m->engage };
+        in->newest = (probe_target_in_t){ .utime = m->utime,
+                                          .seq = m->seq,
+                                          .psi = m->psi,
+                                          .theta = m->theta,
+                                          .phi = m->phi,
+                                          .contact_force = m->contact_force,
+                                          .engage = m->engage };
         in->promised_us = m->next_utime;
-        if (in->num_pending == PROBE_INTAKE_QUEUE) {   /* drop the oldest: the newer ones matter */
+        if (in->num_pending == PROBE_INTAKE_QUEUE) { /* drop the oldest: the newer ones matter */
             memmove(in->pending, in->pending + 1, sizeof in->pending[0] * (PROBE_INTAKE_QUEUE - 1));
             in->num_pending--;
             in->overflowed++;
@@ -63,10 +70,7 @@ bool probe_intake_ready(const probe_intake_t *in, int64_t now_us)
     return in->promised_us < 0 || in->promised_us > now_us;
 }
 
-void probe_intake_give_up(probe_intake_t *in)
-{
-    in->promised_us = -1;
-}
+void probe_intake_give_up(probe_intake_t *in) { in->promised_us = -1; }
 
 const probe_target_in_t *probe_intake_newest(const probe_intake_t *in)
 {
@@ -75,7 +79,7 @@ const probe_target_in_t *probe_intake_newest(const probe_intake_t *in)
 
 const char *probe_verdict_name(probe_verdict_t v)
 {
-    static const char *const names[PROBE_VERDICTS] = { "accepted", "invalid", "out of order", "unsigned",
-                                                       "forged", "replayed" };
+    static const char *const names[PROBE_VERDICTS] = { "accepted", "invalid", "out of order",
+                                                       "unsigned", "forged",  "replayed" };
     return v < PROBE_VERDICTS ? names[v] : "?";
 }

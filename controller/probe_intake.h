@@ -20,21 +20,26 @@
 #include "rig_probe_target_t.h"
 
 typedef enum {
-    PROBE_ACCEPTED, PROBE_INVALID, PROBE_OUT_OF_ORDER, PROBE_UNSIGNED, PROBE_FORGED, PROBE_REPLAYED,
+    PROBE_ACCEPTED,
+    PROBE_INVALID,
+    PROBE_OUT_OF_ORDER,
+    PROBE_UNSIGNED,
+    PROBE_FORGED,
+    PROBE_REPLAYED,
     PROBE_VERDICTS
 } probe_verdict_t;
 
-#define PROBE_INTAKE_QUEUE 16   /* targets sent ahead (teleop.lead_us) wait here for their utime */
+#define PROBE_INTAKE_QUEUE 16 /* targets sent ahead (teleop.lead_us) wait here for their utime */
 
 typedef struct {
-    const link_key_t *key;        /* NULL: unauthenticated */
+    const link_key_t *key; /* NULL: unauthenticated */
     int64_t stream_timeout_us;
-    probe_target_in_t newest;     /* the newest accepted; seq -1: none yet */
-    int64_t promised_us;          /* the newest's next_utime; -1: nothing promised */
-    probe_target_in_t pending[PROBE_INTAKE_QUEUE];   /* accepted, utime still ahead, in utime order */
+    probe_target_in_t newest;                      /* the newest accepted; seq -1: none yet */
+    int64_t promised_us;                           /* the newest's next_utime; -1: nothing promised */
+    probe_target_in_t pending[PROBE_INTAKE_QUEUE]; /* accepted, utime still ahead, in utime order */
     int num_pending;
-    probe_target_in_t current;    /* the one in effect; seq -1: none yet */
-    int64_t overflowed;           /* pending targets dropped (a sender far ahead) */
+    probe_target_in_t current; /* the one in effect; seq -1: none yet */
+    int64_t overflowed;        /* pending targets dropped (a sender far ahead) */
     int64_t count[PROBE_VERDICTS];
 } probe_intake_t;
 

@@ -13,12 +13,12 @@ void targets_init(targets_t *t, int num_joints)
 bool targets_offer(targets_t *t, const msg_joint_target_t *target)
 {
     if (target->num_joints != t->num_joints || t->count == TARGETS_CAPACITY) return false;
-    if (t->have_current && target->utime < t->current.utime) return false;   /* late: would step back */
+    if (t->have_current && target->utime < t->current.utime) return false; /* late: would step back */
     for (int j = 0; j < target->num_joints; j++)
         if (!isfinite(target->position[j]) || isinf(target->velocity[j]) || isinf(target->acceleration[j]))
             return false;
     int i = t->count;
-    while (i > 0 && t->pending[i - 1].utime > target->utime) {   /* insertion keeps utime order */
+    while (i > 0 && t->pending[i - 1].utime > target->utime) { /* insertion keeps utime order */
         t->pending[i] = t->pending[i - 1];
         i--;
     }
@@ -44,10 +44,7 @@ const msg_joint_target_t *targets_at(targets_t *t, int64_t now_us)
     return t->have_current ? &t->current : NULL;
 }
 
-bool targets_ready(const targets_t *t, int64_t now_us)
-{
-    return t->promised_us < 0 || t->promised_us > now_us;
-}
+bool targets_ready(const targets_t *t, int64_t now_us) { return t->promised_us < 0 || t->promised_us > now_us; }
 
 void targets_give_up(targets_t *t) { t->promised_us = -1; }
 

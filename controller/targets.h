@@ -11,13 +11,13 @@
 #define TARGETS_CAPACITY 32
 
 typedef struct {
-    msg_joint_target_t pending[TARGETS_CAPACITY];   /* sorted by utime */
+    msg_joint_target_t pending[TARGETS_CAPACITY]; /* sorted by utime */
     int count;
-    msg_joint_target_t current;                     /* in effect */
+    msg_joint_target_t current; /* in effect */
     bool have_current;
     int num_joints;
-    int64_t latest_utime;                           /* newest target received */
-    int64_t promised_us;                            /* its next_utime; -1: no promise */
+    int64_t latest_utime; /* newest target received */
+    int64_t promised_us;  /* its next_utime; -1: no promise */
 } targets_t;
 
 void targets_init(targets_t *t, int num_joints);

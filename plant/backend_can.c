@@ -48,12 +48,12 @@ typedef struct {
     co_socket_t sock;
     co_txq_t tx;
     co_master_t master;
-    co_master_node_t *axis[CAN_RIG_MAX_JOINTS], *gauges;   /* the master's nodes of the joints, the gauges */
-    double applied[CAN_RIG_MAX_JOINTS];   /* the target of the last RPDO, SI */
+    co_master_node_t *axis[CAN_RIG_MAX_JOINTS], *gauges; /* the master's nodes of the joints, the gauges */
+    double applied[CAN_RIG_MAX_JOINTS];                  /* the target of the last RPDO, SI */
     bool opened, published, rpdo_sent;
     uint32_t resets_seen;
-    uint32_t held_cycles;         /* cycles whose RPDO did not carry the answer to their state */
-    int64_t  clock_us;            /* when the master's time was last advanced (monotonic) */
+    uint32_t held_cycles; /* cycles whose RPDO did not carry the answer to their state */
+    int64_t clock_us;     /* when the master's time was last advanced (monotonic) */
 } can_backend_t;
 
 /* --- frames in ------------------------------------------------------------------------------ */
@@ -95,7 +95,10 @@ static int wait_bus(can_backend_t *cb, plant_t *p, int64_t timeout_us, bool with
     if (timeout_us < 0) timeout_us = 0;
     struct timespec ts = { timeout_us / 1000000, (timeout_us % 1000000) * 1000 };
     int n = ppoll(pfd, with_lcm ? 2 : 1, &ts, NULL);
-    if (n < 0 && errno != EINTR) { snprintf(p->err, sizeof p->err, "poll: %s", strerror(errno)); return -1; }
+    if (n < 0 && errno != EINTR) {
+        snprintf(p->err, sizeof p->err, "poll: %s", strerror(errno));
+        return -1;
+    }
     if (n > 0 && (pfd[0].revents & POLLIN) && read_frames(cb, p) < 0) return -1;
     if (n > 0 && with_lcm && (pfd[1].revents & POLLIN) && lcm_handle(p->lcm)) {
         snprintf(p->err, sizeof p->err, "LCM receive failed");
@@ -121,14 +124,19 @@ static int start_master(can_backend_t *cb, plant_t *p)
     cb->clock_us = tick_monotonic_us();
     for (int64_t next = 0;;) {
         if (flush(cb, p) || wait_bus(cb, p, next, false)) return -1;
-        if (cli_stopping()) { snprintf(p->err, sizeof p->err, "stopped during the CAN start-up"); return -1; }
+        if (cli_stopping()) {
+            snprintf(p->err, sizeof p->err, "stopped during the CAN start-up");
+            return -1;
+        }
         int rc = advance(cb, &next);
         take_faults(cb, p);
         if (rc == 0) return 0;
         if (rc > 0) continue;
         const char *e = cb->master.error;
-        snprintf(p->err, sizeof p->err, "%s%s", e, !strncmp(e, "configuration: ", 15) && strstr(e, "0x2100") ?
-                 " (--lockstep needs rig-candrive's lockstep object 0x2100: a real drive runs in real time)" : "");
+        snprintf(p->err, sizeof p->err, "%s%s", e,
+                 !strncmp(e, "configuration: ", 15) && strstr(e, "0x2100")
+                     ? " (--lockstep needs rig-candrive's lockstep object 0x2100: a real drive runs in real time)"
+                     : "");
         return -1;
     }
 }
@@ -153,10 +161,11 @@ static int can_start(can_backend_t *cb, plant_t *p)
     /* the budget first: nothing goes on a bus that cannot carry the cycle */
     const co_busload_t *load = &cb->master.load;
     double cycle_s = (double)p->cfg.period_us * 1e-6;
-    fprintf(stderr, "rig-plant: CAN %s at %lld kbit/s, cycle %lld us: bus load %.2f %% worst case, %.2f %% nominal, "
+    fprintf(stderr,
+            "rig-plant: CAN %s at %lld kbit/s, cycle %lld us: bus load %.2f %% worst case, %.2f %% nominal, "
             "%.1f frames/s (SYNC%s, %d RPDO, %d TPDO, %d heartbeats every %lld ms); per cycle %.2f frames, %.1f bits "
-            "worst case, %.1f nominal; limit %.0f %%%s\n", iface,
-            (long long)cb->can.bitrate / 1000, (long long)p->cfg.period_us, 100 * co_busload_worst(load),
+            "worst case, %.1f nominal; limit %.0f %%%s\n",
+            iface, (long long)cb->can.bitrate / 1000, (long long)p->cfg.period_us, 100 * co_busload_worst(load),
             100 * co_busload_nominal(load), load->frames_per_s, cb->can.sync_overflow ? " with counter" : "",
             cb->can.num_joints, 2 * cb->can.num_joints + (cb->can.num_gauges + 3) / 4, can_rig_num_nodes(&cb->can),
             (long long)cb->can.heartbeat_ms, load->frames_per_s * cycle_s, load->bits_per_s_worst * cycle_s,
@@ -166,7 +175,10 @@ static int can_start(can_backend_t *cb, plant_t *p)
         err_set(p->err, "%s: %s (can.bus_load_limit)", p->cli.config_path, err);
         return 2;
     }
-    if (co_socket_open(&cb->sock, iface, err)) { snprintf(p->err, sizeof p->err, "%s", err); return 1; }
+    if (co_socket_open(&cb->sock, iface, err)) {
+        snprintf(p->err, sizeof p->err, "%s", err);
+        return 1;
+    }
     cb->opened = true;
     if (start_master(cb, p)) return 1;
     fprintf(stderr, "rig-plant: CAN %s: %d node%s configured, operational, drives enabled\n", iface,
@@ -181,7 +193,11 @@ static int can_start(can_backend_t *cb, plant_t *p)
 static void *can_open(plant_t *p, int *status)
 {
     can_backend_t *cb = calloc(1, sizeof *cb);
-    if (!cb) { snprintf(p->err, sizeof p->err, "out of memory"); *status = 1; return NULL; }
+    if (!cb) {
+        snprintf(p->err, sizeof p->err, "out of memory");
+        *status = 1;
+        return NULL;
+    }
     *status = can_start(cb, p);
     if (!*status) return cb;
     if (cb->opened) co_socket_close(&cb->sock);
@@ -196,7 +212,7 @@ static void publish_state(can_backend_t *cb, plant_t *p)
     const model_t *m = p->model;
     msg_state_t *s = &p->state;
     for (int j = 0; j < m->nq; j++) {
-        if (j >= cb->can.num_joints) {                  /* a passive joint: no drive measures it */
+        if (j >= cb->can.num_joints) { /* a passive joint: no drive measures it */
             s->position[j] = s->velocity[j] = s->effort[j] = s->current[j] = s->applied[j] = NAN;
             continue;
         }
@@ -211,7 +227,7 @@ static void publish_state(can_backend_t *cb, plant_t *p)
     s->num_strain = cb->can.num_gauges;
     for (int i = 0; i < cb->can.num_gauges; i++) s->strain[i] = can_rig_strain(&cb->can, cb->gauges->input[i]);
     s->num_force = s->num_aux = 0;
-    s->fault_node = cb->master.fault_node;             /* both cleared by the reset */
+    s->fault_node = cb->master.fault_node; /* both cleared by the reset */
     memcpy(s->fault_reason, cb->master.fault_reason, sizeof s->fault_reason);
     co_master_take_cycle(&cb->master);
     take_faults(cb, p);
@@ -292,15 +308,15 @@ static int can_run(can_backend_t *cb, plant_t *p)
         }
         if (cli_stopping()) break;
         timing_add(&p->lateness, tick_wait(&tick, &p->missed));
-        if (!cb->published) publish_state(cb, p);           /* a TPDO is late: the state says what came */
+        if (!cb->published) publish_state(cb, p); /* a TPDO is late: the state says what came */
         check_faults(cb, p);
         if (!cb->rpdo_sent) send_rpdos(cb, p);
         if (plant_done(p)) break;
-        p->k++;                                         /* one tick per SYNC: the drives' clock */
+        p->k++; /* one tick per SYNC: the drives' clock */
         send_sync(cb);
         if (flush(cb, p)) return -1;
     }
-    co_master_disable(&cb->master);                     /* leave the drives disabled */
+    co_master_disable(&cb->master); /* leave the drives disabled */
     return 0;
 }
 
@@ -312,8 +328,8 @@ static int on_can_readable(plant_t *p, void *backend) { return read_frames(backe
 static int wait_tpdos(can_backend_t *cb, plant_t *p, bool fault)
 {
     int64_t deadline = tick_monotonic_us() + cb->can.tpdo_timeout_ms * 1000;
-    for (int64_t left; !co_master_tpdos_in(&cb->master) && (left = deadline - tick_monotonic_us()) > 0 &&
-                       !cli_stopping();)
+    for (int64_t left;
+         !co_master_tpdos_in(&cb->master) && (left = deadline - tick_monotonic_us()) > 0 && !cli_stopping();)
         if (wait_bus(cb, p, left, false)) return -1;
     if (fault && !cli_stopping()) co_master_tpdo_timeout(&cb->master, p->k);
     return 0;
@@ -322,19 +338,19 @@ static int wait_tpdos(can_backend_t *cb, plant_t *p, bool fault)
 static int can_run_lockstep(can_backend_t *cb, plant_t *p)
 {
     p->start_mono_us = tick_monotonic_us();
-    p->wall0_us = 0;                                    /* the drives' time, as the sim's lockstep */
-    if (wait_tpdos(cb, p, false)) return -1;            /* the CiA 402 walk's last SYNC */
+    p->wall0_us = 0;                         /* the drives' time, as the sim's lockstep */
+    if (wait_tpdos(cb, p, false)) return -1; /* the CiA 402 walk's last SYNC */
     for (;;) {
         send_sync(cb);
         if (flush(cb, p) || wait_tpdos(cb, p, true)) return -1;
         if (cli_stopping()) break;
-        check_faults(cb, p);                            /* what the TPDOs said is in state k */
+        check_faults(cb, p); /* what the TPDOs said is in state k */
         publish_state(cb, p);
         int rc = plant_lockstep_wait(p, cb->sock.fd, on_can_readable, cb);
         if (rc < 0) return -1;
         if (rc == 0) break;
         if (read_frames(cb, p) < 0) return -1;
-        check_faults(cb, p);                            /* and what came while the chain answered */
+        check_faults(cb, p); /* and what came while the chain answered */
         send_rpdos(cb, p);
         if (flush(cb, p)) return -1;
         if (plant_done(p)) break;
@@ -356,7 +372,8 @@ static void can_stats(const void *backend, const plant_t *p, FILE *f)
     const co_master_t *m = &cb->master;
     uint32_t wrong, range, late;
     co_master_tpdo_counts(m, &wrong, &range, &late);
-    fprintf(f, ",\"syncs\":%u,\"bus_load_worst\":%.6f,\"bus_load_nominal\":%.6f,\"frames_per_s\":%.3f,"
+    fprintf(f,
+            ",\"syncs\":%u,\"bus_load_worst\":%.6f,\"bus_load_nominal\":%.6f,\"frames_per_s\":%.3f,"
             "\"tpdo_late\":%u,\"tpdo_wrong_length\":%u,\"tpdo_out_of_range\":%u,\"emcy_malformed\":%u,"
             "\"nmt_malformed\":%u,\"not_for_master\":%u,\"emcys\":%u,\"bus_off_frames\":%u,\"enobufs\":%u,"
             "\"rx\":%u,\"tx\":%u,\"held_cycles\":%u,\"tpdo_timeouts\":%u,\"lockstep\":%s,\"fault_reason\":\"%s\"",
@@ -375,10 +392,11 @@ static void can_close(void *backend, plant_t *p)
         co_socket_flush(&cb->sock, &cb->tx);
         uint32_t wrong, range, late;
         co_master_tpdo_counts(m, &wrong, &range, &late);
-        fprintf(stderr, "rig-plant: CAN: %u SYNCs; malformed frames ignored: %u TPDO of a wrong length, %u TPDO out "
-                "of range, %u EMCY, %u NMT; %u not for the master%s%s\n", m->sync.sent, wrong, range,
-                m->emcy.malformed, m->nmt.malformed, m->not_for_master, m->fault_reason[0] ? "; last fault: " : "",
-                m->fault_reason);
+        fprintf(stderr,
+                "rig-plant: CAN: %u SYNCs; malformed frames ignored: %u TPDO of a wrong length, %u TPDO out "
+                "of range, %u EMCY, %u NMT; %u not for the master%s%s\n",
+                m->sync.sent, wrong, range, m->emcy.malformed, m->nmt.malformed, m->not_for_master,
+                m->fault_reason[0] ? "; last fault: " : "", m->fault_reason);
         co_socket_close(&cb->sock);
     }
     free(cb);

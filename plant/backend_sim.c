@@ -20,12 +20,12 @@
 
 typedef struct {
     sim_t *sim;
-    double u[MODEL_MAX_U];      /* actuator inputs held now, after saturation */
-    scenario_t scenario;        /* force profile, and the inputs of an open-loop run */
-    bool open_loop;             /* --open-loop: actuators follow the scenario, no controller */
-    drive_loop_t drive;         /* the drive's speed loop, for MODE_VELOCITY commands */
-    double f_script[MODEL_MAX_F], f_bus[MODEL_MAX_F], f[MODEL_MAX_F];   /* f = script + bus */
-    force_queue_t forces;       /* RIG_FORCE waiting for their utime */
+    double u[MODEL_MAX_U]; /* actuator inputs held now, after saturation */
+    scenario_t scenario;   /* force profile, and the inputs of an open-loop run */
+    bool open_loop;        /* --open-loop: actuators follow the scenario, no controller */
+    drive_loop_t drive;    /* the drive's speed loop, for MODE_VELOCITY commands */
+    double f_script[MODEL_MAX_F], f_bus[MODEL_MAX_F], f[MODEL_MAX_F]; /* f = script + bus */
+    force_queue_t forces;                                             /* RIG_FORCE waiting for their utime */
     int64_t rejected_forces;
     const model_t *model;
     lcm_subscription_t *force_sub;
@@ -36,7 +36,10 @@ static void on_force(const lcm_recv_buf_t *rbuf, const char *channel, void *user
 {
     sim_backend_t *sb = user;
     rig_force_t msg;
-    if (rig_force_t_decode(rbuf->data, 0, (int)rbuf->data_size, &msg) < 0) { sb->rejected_forces++; return; }
+    if (rig_force_t_decode(rbuf->data, 0, (int)rbuf->data_size, &msg) < 0) {
+        sb->rejected_forces++;
+        return;
+    }
     if (force_queue_push(&sb->forces, sb->model, &msg)) sb->rejected_forces++;
     rig_force_t_decode_cleanup(&msg);
 }
@@ -123,11 +126,14 @@ static int run_realtime(sim_backend_t *sb, plant_t *p)
     while (!plant_done(p)) {
         int64_t tick_us = plant_tick_us(p, p->k);
         for (int64_t left; (left = tick_deadline_us(&tick) - tick_monotonic_us()) > 0 && !cli_stopping();) {
-            if (bus_handle(p->lcm, left) < 0) { snprintf(p->err, sizeof p->err, "LCM receive failed"); return -1; }
+            if (bus_handle(p->lcm, left) < 0) {
+                snprintf(p->err, sizeof p->err, "LCM receive failed");
+                return -1;
+            }
             if (p->pending) take_command(sb, p, tick_us);
         }
         timing_add(&p->lateness, tick_wait(&tick, &p->missed));
-        int64_t next = tick.count - 1;   /* skips ticks the process slept through */
+        int64_t next = tick.count - 1; /* skips ticks the process slept through */
         if (advance(sb, p, plant_tick_us(p, next))) return -1;
         p->k = next;
         decide_input(sb, p, plant_tick_us(p, p->k));
@@ -140,7 +146,7 @@ static int run_realtime(sim_backend_t *sb, plant_t *p)
 static int run_lockstep(sim_backend_t *sb, plant_t *p)
 {
     publish(sb, p);
-    while (sb->open_loop && !plant_done(p)) {   /* nothing to wait for: as fast as the model goes */
+    while (sb->open_loop && !plant_done(p)) { /* nothing to wait for: as fast as the model goes */
         decide_input(sb, p, plant_tick_us(p, p->k));
         if (advance(sb, p, plant_tick_us(p, p->k + 1))) return -1;
         p->k++;
@@ -172,21 +178,29 @@ static void *sim_open(plant_t *p, int *status)
 {
     const model_t *m = p->model;
     sim_backend_t *sb = calloc(1, sizeof *sb);
-    if (!sb) { snprintf(p->err, sizeof p->err, "out of memory"); *status = 1; return NULL; }
+    if (!sb) {
+        snprintf(p->err, sizeof p->err, "out of memory");
+        *status = 1;
+        return NULL;
+    }
     sb->model = m;
     force_queue_init(&sb->forces);
     sb->open_loop = cli_extra(&p->cli, "--open-loop") != NULL;
     sb->force_sub = lcm_subscribe(p->lcm, p->ch_force, on_force, sb);
     char why[ERR_LEN];
     if (scenario_load(&sb->scenario, p->cfg.plant.scenario, m, sb->open_loop, why)) {
-        snprintf(p->err, sizeof p->err, "plant.scenario: %s", why);
+        err_set(p->err, "plant.scenario: %s", why);
         sim_close(sb, p);
         *status = 2;
         return NULL;
     }
     update_forces(sb, p, 0);
     sb->sim = sim_create(p->model, m->x0, p->cfg.plant.rtol, p->cfg.plant.atol, p->err);
-    if (!sb->sim) { sim_close(sb, p); *status = 1; return NULL; }
+    if (!sb->sim) {
+        sim_close(sb, p);
+        *status = 1;
+        return NULL;
+    }
     /* a drive with its own speed loop (plant.drive.speed) also takes speed commands */
     uint32_t modes = 1u << m->actuation;
     drive_loop_init(&sb->drive, &p->cfg.plant.drive_speed);

@@ -12,7 +12,7 @@ int force_queue_push(force_queue_t *q, const model_t *m, const rig_force_t *msg)
         c->force[i] = -1;
         for (int j = 0; j < m->nf && c->force[i] < 0; j++)
             if (!strcmp(msg->name[i], m->force_name[j])) c->force[i] = j;
-        if (c->force[i] < 0 || !isfinite(msg->value[i])) return -1;   /* the free slot only: nothing queued */
+        if (c->force[i] < 0 || !isfinite(msg->value[i])) return -1; /* the free slot only: nothing queued */
         c->value[i] = msg->value[i];
     }
     c->utime = msg->utime;

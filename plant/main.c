@@ -11,13 +11,16 @@
 static void write_stats(const plant_t *p, const void *backend_ctx, const char *path)
 {
     FILE *f = fopen(path, "w");
-    if (!f) { fprintf(stderr, "rig-plant: cannot write --stats %s\n", path); return; }
+    if (!f) {
+        fprintf(stderr, "rig-plant: cannot write --stats %s\n", path);
+        return;
+    }
     fprintf(f, "{\"process\":\"plant\",\"backend\":\"%s\",", p->backend->name);
     timing_json(f, "lateness", &p->lateness);
     fputc(',', f);
     timing_json(f, "command_latency", &p->command_latency);
-    fprintf(f, ",\"missed\":%lld,\"states\":%lld,\"rejected\":%lld,\"state_digest\":\"%016llx\"",
-            (long long)p->missed, (long long)p->k + 1, (long long)p->wd.rejected, (unsigned long long)p->digest);
+    fprintf(f, ",\"missed\":%lld,\"states\":%lld,\"rejected\":%lld,\"state_digest\":\"%016llx\"", (long long)p->missed,
+            (long long)p->k + 1, (long long)p->wd.rejected, (unsigned long long)p->digest);
     p->backend->stats_json(backend_ctx, p, f);
     fprintf(f, "}\n");
     fclose(f);
@@ -25,11 +28,13 @@ static void write_stats(const plant_t *p, const void *backend_ctx, const char *p
 
 int main(int argc, char **argv)
 {
-    static plant_t p;   /* large histograms: static, not on the stack */
-    static const char *const extra[] = { "--stats=FILE", "--open-loop", "--record=FILE", "--backend=NAME",
-                                         "--iface=NAME", NULL };
-    const cli_spec_t spec = { "rig-plant", "Runs the rig's actuators (simulated, or CiA 402 drives on CAN) and "
-                              "publishes RIG_STATE each tick.", extra,
+    static plant_t p; /* large histograms: static, not on the stack */
+    static const char *const extra[] = { "--stats=FILE",   "--open-loop",  "--record=FILE",
+                                         "--backend=NAME", "--iface=NAME", NULL };
+    const cli_spec_t spec = { "rig-plant",
+                              "Runs the rig's actuators (simulated, or CiA 402 drives on CAN) and "
+                              "publishes RIG_STATE each tick.",
+                              extra,
                               "  --backend NAME    sim (default): the rig's model; can: CiA 402 drives on CAN\n"
                               "                    (the rig file's can: section; --lockstep: rig-candrive only)\n"
                               "  --iface NAME      can: the CAN interface (default can.interface)\n"
@@ -42,19 +47,26 @@ int main(int argc, char **argv)
     const char *backend = cli_extra(&p.cli, "--backend");
     if (!backend || !strcmp(backend, "sim")) p.backend = &plant_backend_sim;
     else if (!strcmp(backend, "can")) p.backend = &plant_backend_can;
-    else { fprintf(stderr, "rig-plant: --backend %s: expected sim or can\n", backend); return 2; }
+    else {
+        fprintf(stderr, "rig-plant: --backend %s: expected sim or can\n", backend);
+        return 2;
+    }
     if (p.backend == &plant_backend_can) {
         const char *sim_only = cli_extra(&p.cli, "--open-loop") ? "--open-loop: the sim backend's (no scenario "
                                                                   "drives real actuators)"
-                             : NULL;
-        if (sim_only) { fprintf(stderr, "rig-plant: --backend can: %s\n", sim_only); return 2; }
+                                                                : NULL;
+        if (sim_only) {
+            fprintf(stderr, "rig-plant: --backend can: %s\n", sim_only);
+            return 2;
+        }
     } else if (cli_extra(&p.cli, "--iface")) {
         fprintf(stderr, "rig-plant: --iface: the CAN backend's (--backend can)\n");
         return 2;
     }
     const char *record = cli_extra(&p.cli, "--record");
     if (record && !p.cli.lockstep) {
-        fprintf(stderr, "rig-plant: --record %s: lockstep only (a file write would block the real-time loop)\n", record);
+        fprintf(stderr, "rig-plant: --record %s: lockstep only (a file write would block the real-time loop)\n",
+                record);
         return 2;
     }
     if (record && !(p.record = lcm_eventlog_create(record, "w"))) {
@@ -81,7 +93,10 @@ int main(int argc, char **argv)
             (long long)p.k + 1, (long long)p.missed, (long long)p.wd.rejected);
     if (p.record) {
         lcm_eventlog_destroy(p.record);
-        if (p.record_failed) { fprintf(stderr, "rig-plant: --record: a write failed\n"); rc = -1; }
+        if (p.record_failed) {
+            fprintf(stderr, "rig-plant: --record: a write failed\n");
+            rc = -1;
+        }
     }
     p.backend->close(backend_ctx, &p);
     lcm_destroy(p.lcm);

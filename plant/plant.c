@@ -58,13 +58,16 @@ void plant_publish(plant_t *p)
     s->fault = p->wd.fault | p->backend_fault | (p->estop ? RIG_STATE_T_FAULT_ESTOP : 0);
     watchdog_published(&p->wd, p->k);
     p->buf_len = msg_state_encode(s, p->buf, sizeof p->buf);
-    for (int i = 0; i < p->buf_len; i++) p->digest = (p->digest ^ p->buf[i]) * 0x100000001b3ull;   /* FNV-1a */
+    for (int i = 0; i < p->buf_len; i++) p->digest = (p->digest ^ p->buf[i]) * 0x100000001b3ull; /* FNV-1a */
     p->published_mono_us[p->k % PLANT_LATENCY_RING] = tick_monotonic_us();
     lcm_publish(p->lcm, p->ch_state, p->buf, p->buf_len);
-    if (p->record) {   /* lockstep only: a file write may block, the lockstep loop can wait */
-        lcm_eventlog_event_t ev = { .eventnum = p->k, .timestamp = s->utime,
-                                    .channellen = (int32_t)strlen(p->ch_state), .datalen = p->buf_len,
-                                    .channel = p->ch_state, .data = p->buf };
+    if (p->record) { /* lockstep only: a file write may block, the lockstep loop can wait */
+        lcm_eventlog_event_t ev = { .eventnum = p->k,
+                                    .timestamp = s->utime,
+                                    .channellen = (int32_t)strlen(p->ch_state),
+                                    .datalen = p->buf_len,
+                                    .channel = p->ch_state,
+                                    .data = p->buf };
         if (lcm_eventlog_write_event(p->record, &ev)) p->record_failed = true;
     }
 }
@@ -91,10 +94,16 @@ static int wait_either(plant_t *p, int64_t timeout_us, int extra_fd, int (*on_ex
     struct pollfd pfd[2] = { { .fd = lcm_get_fileno(p->lcm), .events = POLLIN }, { .fd = extra_fd, .events = POLLIN } };
     struct timespec ts = { timeout_us / 1000000, (timeout_us % 1000000) * 1000 };
     int n = ppoll(pfd, 2, &ts, NULL);
-    if (n < 0 && errno != EINTR) { snprintf(p->err, sizeof p->err, "poll: %s", strerror(errno)); return -1; }
+    if (n < 0 && errno != EINTR) {
+        snprintf(p->err, sizeof p->err, "poll: %s", strerror(errno));
+        return -1;
+    }
     if (n <= 0) return 0;
     if ((pfd[1].revents & POLLIN) && on_extra(p, user)) return -1;
-    if ((pfd[0].revents & POLLIN) && lcm_handle(p->lcm)) { snprintf(p->err, sizeof p->err, "LCM receive failed"); return -1; }
+    if ((pfd[0].revents & POLLIN) && lcm_handle(p->lcm)) {
+        snprintf(p->err, sizeof p->err, "LCM receive failed");
+        return -1;
+    }
     return 1;
 }
 
@@ -105,7 +114,7 @@ int plant_lockstep_wait(plant_t *p, int extra_fd, int (*on_extra)(plant_t *p, vo
         int64_t left = quiet_since + p->cfg.plant.lockstep_resend_us - tick_monotonic_us();
         int rc = left > 0 ? wait_either(p, left, extra_fd, on_extra, user) : 0;
         if (rc < 0) return -1;
-        if (rc == 0) {   /* lost, or not yet listening: say state k again */
+        if (rc == 0) { /* lost, or not yet listening: say state k again */
             lcm_publish(p->lcm, p->ch_state, p->buf, p->buf_len);
             quiet_since = tick_monotonic_us();
             continue;
@@ -121,6 +130,5 @@ int plant_lockstep_wait(plant_t *p, int extra_fd, int (*on_extra)(plant_t *p, vo
 bool plant_done(const plant_t *p)
 {
     return cli_stopping() ||
-           (p->cfg.plant.duration_s > 0 &&
-            (double)plant_tick_us(p, p->k) * 1e-6 >= p->cfg.plant.duration_s - 1e-9);
+           (p->cfg.plant.duration_s > 0 && (double)plant_tick_us(p, p->k) * 1e-6 >= p->cfg.plant.duration_s - 1e-9);
 }

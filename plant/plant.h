@@ -33,7 +33,7 @@ typedef struct {
      * had opened is closed again). */
     void *(*open)(plant_t *p, int *status);
     /* Ticks until done; 0, or -1 with the reason in p->err. */
-    int  (*run)(void *backend, plant_t *p);
+    int (*run)(void *backend, plant_t *p);
     /* Its statistics as JSON members, each written as ,"name":value. */
     void (*stats_json)(const void *backend, const plant_t *p, FILE *f);
     /* Leaves the actuators safe, closes what open opened and frees BACKEND. */
@@ -48,30 +48,30 @@ struct plant {
     lcm_t *lcm;
     const plant_backend_t *backend;
     char ch_state[BUS_CHANNEL_LEN], ch_command[BUS_CHANNEL_LEN], ch_operator[BUS_CHANNEL_LEN],
-         ch_force[BUS_CHANNEL_LEN];
-    model_t *model;             /* the rig's model: simulated (sim), or behind the drives (can) */
+        ch_force[BUS_CHANNEL_LEN];
+    model_t *model; /* the rig's model: simulated (sim), or behind the drives (can) */
 
     watchdog_t wd;
-    int64_t k;                  /* seq of the newest state */
-    int64_t wall0_us;           /* utime of tick 0 in real time; 0 in lockstep */
+    int64_t k;        /* seq of the newest state */
+    int64_t wall0_us; /* utime of tick 0 in real time; 0 in lockstep */
     int64_t start_mono_us;
-    int8_t mode;                /* applied_mode of the next state */
+    int8_t mode; /* applied_mode of the next state */
     int64_t command_seq;
     bool estop;
-    uint32_t resets;            /* operator resets received (a backend acts on a change) */
+    uint32_t resets; /* operator resets received (a backend acts on a change) */
 
-    bool pending;               /* a command arrived and waits to be offered to the watchdog */
+    bool pending; /* a command arrived and waits to be offered to the watchdog */
     msg_command_t incoming;
     int64_t arrival_mono_us;
 
-    msg_state_t state;          /* the backend fills the measured part, plant_publish the rest */
-    int32_t backend_fault;      /* FAULT_* bits the backend holds (drive, bus) */
+    msg_state_t state;     /* the backend fills the measured part, plant_publish the rest */
+    int32_t backend_fault; /* FAULT_* bits the backend holds (drive, bus) */
     uint8_t buf[MSG_MAX_BYTES];
     int buf_len;
 
     int64_t published_mono_us[PLANT_LATENCY_RING];
-    uint64_t digest;            /* FNV-1a of every state published: equal runs, equal digests */
-    lcm_eventlog_t *record;     /* --record: every state published, lossless (lockstep) */
+    uint64_t digest;        /* FNV-1a of every state published: equal runs, equal digests */
+    lcm_eventlog_t *record; /* --record: every state published, lossless (lockstep) */
     bool record_failed;
     timing_hist_t lateness, command_latency;
     int64_t missed;
@@ -93,7 +93,7 @@ bool plant_offer_command(plant_t *p);
  * EXTRA_FD >= 0 it also wakes when that descriptor is readable and calls ON_EXTRA(p), which
  * returns 0 or -1 (failed, reason in p->err). Returns 1 when the answer was accepted, 0 when
  * stopped by a signal, -1 on a failure (p->err). */
-int  plant_lockstep_wait(plant_t *p, int extra_fd, int (*on_extra)(plant_t *p, void *user), void *user);
+int plant_lockstep_wait(plant_t *p, int extra_fd, int (*on_extra)(plant_t *p, void *user), void *user);
 /* The run's end: a signal, or plant.duration_s of ticks. */
 bool plant_done(const plant_t *p);
 

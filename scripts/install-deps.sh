@@ -20,6 +20,7 @@ packages=(
   tmux                                               # the interactive teleop test
   rt-tests                                           # cyclictest baseline for make bench
   valgrind                                           # the no-allocation test
+  clang-format                                       # the style test (.clang-format)
   iproute2 python3
 )
 

@@ -8,7 +8,7 @@
 #include <unistd.h>
 
 static const int codes[JOY_AXES] = { ABS_X, ABS_Y, ABS_RX, ABS_RY };
-static const double sign[JOY_AXES] = { 1, -1, 1, -1 };   /* evdev's Y grows downwards */
+static const double sign[JOY_AXES] = { 1, -1, 1, -1 }; /* evdev's Y grows downwards */
 
 int joystick_open(joystick_t *j, const char *path, char err[ERR_LEN])
 {
@@ -21,7 +21,7 @@ int joystick_open(joystick_t *j, const char *path, char err[ERR_LEN])
         return -1;
     }
     unsigned long abs_bits = 0;
-    if (ioctl(j->fd, EVIOCGBIT(EV_ABS, sizeof abs_bits), &abs_bits) < 0) return 0;   /* not a device: defaults */
+    if (ioctl(j->fd, EVIOCGBIT(EV_ABS, sizeof abs_bits), &abs_bits) < 0) return 0; /* not a device: defaults */
     if (!(abs_bits & (1ul << ABS_X)) || !(abs_bits & (1ul << ABS_Y))) {
         snprintf(err, ERR_LEN, "%s: not a joystick or gamepad (no ABS_X/ABS_Y stick)", path);
         close(j->fd);
@@ -29,7 +29,8 @@ int joystick_open(joystick_t *j, const char *path, char err[ERR_LEN])
     }
     for (int a = 0; a < JOY_AXES; a++) {
         struct input_absinfo info;
-        if ((abs_bits & (1ul << codes[a])) && ioctl(j->fd, EVIOCGABS(codes[a]), &info) == 0 && info.maximum > info.minimum)
+        if ((abs_bits & (1ul << codes[a])) && ioctl(j->fd, EVIOCGABS(codes[a]), &info) == 0 &&
+            info.maximum > info.minimum)
             j->min[a] = info.minimum, j->max[a] = info.maximum;
     }
     return 0;
@@ -52,7 +53,7 @@ void joystick_event(joystick_t *j, const struct input_event *e)
             return;
         }
     } else if (e->type == EV_KEY && (e->code == BTN_SOUTH || e->code == BTN_TRIGGER)) {
-        j->engage_presses += e->value == 1;   /* presses, not releases (0) or repeats (2) */
+        j->engage_presses += e->value == 1; /* presses, not releases (0) or repeats (2) */
         return;
     } else if (e->type == EV_KEY && (e->code == BTN_EAST || e->code == BTN_THUMB)) {
         j->sync_presses += e->value == 1;
@@ -69,7 +70,7 @@ int joystick_poll(joystick_t *j)
     for (;;) {
         ssize_t n = read(j->fd, e, sizeof e);
         if (n < 0) return errno == EAGAIN || errno == EINTR ? 0 : -1;
-        if (n == 0) return -1;   /* end of file: the writer of a FIFO closed it */
+        if (n == 0) return -1; /* end of file: the writer of a FIFO closed it */
         for (ssize_t i = 0; i < n / (ssize_t)sizeof e[0]; i++) joystick_event(j, &e[i]);
     }
 }
@@ -80,8 +81,8 @@ static double shaped(double x, double deadzone)
     return m <= deadzone ? 0 : copysign((m - deadzone) / (1 - deadzone), x);
 }
 
-void joystick_apply(joystick_t *j, double dt, double deadzone, double max_rate, double max_force_rate,
-                    pose_t *p, const pose_t *robot)
+void joystick_apply(joystick_t *j, double dt, double deadzone, double max_rate, double max_force_rate, pose_t *p,
+                    const pose_t *robot)
 {
     double r[JOY_AXES];
     for (int a = 0; a < JOY_AXES; a++) r[a] = sign[a] * shaped(j->deflection[a], deadzone) * dt;

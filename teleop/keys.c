@@ -13,7 +13,7 @@ static key_action_t nudge(keys_t *k, double psi, double theta, double phi, doubl
 key_action_t keys_feed(keys_t *k, unsigned char c)
 {
     const double s = KEYS_STEP_DEG * DEG, b = KEYS_BIG_DEG * DEG;
-    if (k->escape == 1) {   /* ESC seen: '[' or 'O' (application mode) go on */
+    if (k->escape == 1) { /* ESC seen: '[' or 'O' (application mode) go on */
         k->escape = (c == '[' || c == 'O') ? 2 : 0;
         return k->escape ? KEYS_NONE : KEYS_UNKNOWN;
     }
@@ -41,11 +41,16 @@ key_action_t keys_feed(keys_t *k, unsigned char c)
     case 'o': return nudge(k, 0, 0, s, 0);
     case 'U': return nudge(k, 0, 0, -b, 0);
     case 'O': return nudge(k, 0, 0, b, 0);
-    case '+': case '=': return nudge(k, 0, 0, 0, KEYS_FORCE_N);
-    case '-': case '_': return nudge(k, 0, 0, 0, -KEYS_FORCE_N);
+    case '+':
+    case '=': return nudge(k, 0, 0, 0, KEYS_FORCE_N);
+    case '-':
+    case '_': return nudge(k, 0, 0, 0, -KEYS_FORCE_N);
     case ' ': return KEYS_ENGAGE;
-    case 'r': case 'R': return KEYS_SYNC;
-    case 'q': case 'Q': case 3: return KEYS_QUIT;   /* 3: Ctrl-C in raw mode */
+    case 'r':
+    case 'R': return KEYS_SYNC;
+    case 'q':
+    case 'Q':
+    case 3: return KEYS_QUIT; /* 3: Ctrl-C in raw mode */
     default: return KEYS_UNKNOWN;
     }
 }

@@ -12,15 +12,15 @@
 
 #include "pose.h"
 
-#define KEYS_STEP_DEG  1.0
-#define KEYS_BIG_DEG   5.0
-#define KEYS_FORCE_N   0.5
+#define KEYS_STEP_DEG 1.0
+#define KEYS_BIG_DEG 5.0
+#define KEYS_FORCE_N 0.5
 
 typedef enum { KEYS_NONE, KEYS_NUDGE, KEYS_ENGAGE, KEYS_SYNC, KEYS_QUIT, KEYS_UNKNOWN } key_action_t;
 
 typedef struct {
-    int escape;             /* bytes of an escape sequence seen so far */
-    double d[4];            /* KEYS_NUDGE: psi, theta, phi (rad), force (N) */
+    int escape;  /* bytes of an escape sequence seen so far */
+    double d[4]; /* KEYS_NUDGE: psi, theta, phi (rad), force (N) */
 } keys_t;
 
 /* One byte in; what it means once complete (KEYS_NONE while a sequence is incomplete). */

@@ -25,7 +25,7 @@ typedef struct {
     double robot_force;
     bool have_state;
     int64_t state_utime, state_wall_us;
-    char controller[64];          /* mode, law and engagement from RIG_STATUS */
+    char controller[64]; /* mode, law and engagement from RIG_STATUS */
     int64_t status_wall_us;
     int64_t seq;
     struct termios saved;
@@ -54,16 +54,24 @@ static void on_status(const lcm_recv_buf_t *rbuf, const char *channel, void *use
     for (int i = 0; i < m.num_values; i++)
         if (!strcmp(m.value_name[i], "engaged")) engaged = m.value[i];
     snprintf(l->controller, sizeof l->controller, "%s %s%s", m.mode >= 0 && m.mode < 4 ? modes[m.mode] : "?",
-             m.law ? m.law : "", isnan(engaged) ? "" : engaged > 0.5 ? ", engaged" : ", not engaged");
+             m.law ? m.law : "",
+             isnan(engaged)  ? ""
+             : engaged > 0.5 ? ", engaged"
+                             : ", not engaged");
     l->status_wall_us = tick_wall_us();
     rig_status_t_decode_cleanup(&m);
 }
 
 static void publish(live_t *l)
 {
-    rig_probe_target_t m = { .utime = tick_wall_us(), .seq = l->seq++, .psi = l->pose.psi, .theta = l->pose.theta,
-                             .phi = l->pose.phi, .contact_force = l->pose.force, .engage = l->pose.engage,
-                             .next_utime = -1 };   /* live: nothing promised */
+    rig_probe_target_t m = { .utime = tick_wall_us(),
+                             .seq = l->seq++,
+                             .psi = l->pose.psi,
+                             .theta = l->pose.theta,
+                             .phi = l->pose.phi,
+                             .contact_force = l->pose.force,
+                             .engage = l->pose.engage,
+                             .next_utime = -1 }; /* live: nothing promised */
     if (l->o->key) link_sign(l->o->key, &m);
     uint8_t buf[256];
     int n = rig_probe_target_t_encode(buf, 0, sizeof buf, &m);
@@ -81,8 +89,7 @@ static void draw(const live_t *l)
     if (l->have_state)
         printf("robot     psi %8.2f deg  theta %7.2f deg  phi %8.2f deg  force %5.2f N  (t %.3f s)\r\n",
                l->robot.psi * DEG, l->robot.theta * DEG, l->robot.phi * DEG, l->robot_force, l->state_utime * 1e-6);
-    else
-        printf("robot     no RIG_STATE yet\r\n");
+    else printf("robot     no RIG_STATE yet\r\n");
     double state_age_ms = l->have_state ? (double)(now - l->state_wall_us) / 1e3 : INFINITY;
     printf("link      state %s (%.0f ms old) | controller %s\r\n", state_age_ms < 100 ? "live" : "LOST", state_age_ms,
            l->controller[0] && now - l->status_wall_us < 500000 ? l->controller : "silent");
@@ -101,7 +108,7 @@ static int raw_terminal(live_t *l)
     tcgetattr(STDIN_FILENO, &l->saved);
     t = l->saved;
     cfmakeraw(&t);
-    t.c_oflag |= OPOST;   /* keep \n -> \r\n for messages from elsewhere */
+    t.c_oflag |= OPOST; /* keep \n -> \r\n for messages from elsewhere */
     tcsetattr(STDIN_FILENO, TCSANOW, &t);
     l->raw = true;
     return 0;
@@ -113,8 +120,10 @@ int live_run(const live_options_t *o)
     memset(&l, 0, sizeof l);
     l.o = o;
     const char *prefix = o->cfg->channel_prefix;
-    lcm_subscription_set_queue_capacity(lcm_subscribe(o->lcm, bus_channel(l.ch_state, prefix, "RIG_STATE"), on_state, &l), 1);
-    lcm_subscription_set_queue_capacity(lcm_subscribe(o->lcm, bus_channel(l.ch_status, prefix, "RIG_STATUS"), on_status, &l), 1);
+    lcm_subscription_set_queue_capacity(
+        lcm_subscribe(o->lcm, bus_channel(l.ch_state, prefix, "RIG_STATE"), on_state, &l), 1);
+    lcm_subscription_set_queue_capacity(
+        lcm_subscribe(o->lcm, bus_channel(l.ch_status, prefix, "RIG_STATUS"), on_status, &l), 1);
     bus_channel(l.ch_probe, prefix, "RIG_PROBE_TARGET");
 
     joystick_t joy = { .fd = -1 };
@@ -123,7 +132,10 @@ int live_run(const live_options_t *o)
         fprintf(stderr, "rig-teleop: %s\n", err);
         return 2;
     }
-    if (o->interactive && raw_terminal(&l)) { joystick_close(&joy); return 2; }
+    if (o->interactive && raw_terminal(&l)) {
+        joystick_close(&joy);
+        return 2;
+    }
 
     /* the pose starts where the robot is, so that engaging needs no search */
     int64_t give_up = tick_monotonic_us() + 10000000;
@@ -147,10 +159,14 @@ int live_run(const live_options_t *o)
             last_apply = next;
     keys_t keys = { 0 };
     while (!quit && !cli_stopping()) {
-        struct pollfd fds[3] = { { lcm_get_fileno(o->lcm), POLLIN, 0 }, { o->interactive ? STDIN_FILENO : -1, POLLIN, 0 },
+        struct pollfd fds[3] = { { lcm_get_fileno(o->lcm), POLLIN, 0 },
+                                 { o->interactive ? STDIN_FILENO : -1, POLLIN, 0 },
                                  { joy.fd, POLLIN, 0 } };
         int64_t wait = next - tick_monotonic_us();
-        if (wait > 0 && poll(fds, 3, (int)((wait + 999) / 1000)) < 0 && errno != EINTR) { rc = 1; break; }
+        if (wait > 0 && poll(fds, 3, (int)((wait + 999) / 1000)) < 0 && errno != EINTR) {
+            rc = 1;
+            break;
+        }
         if (fds[0].revents & POLLIN) lcm_handle(o->lcm);
         if (fds[1].revents & POLLIN) {
             unsigned char c[32];
@@ -174,11 +190,17 @@ int live_run(const live_options_t *o)
         last_apply = now;
         publish(&l);
         next += period_us;
-        if (next < now) next = now + period_us;   /* after a stall: no burst */
-        if (o->interactive && now >= next_draw) { draw(&l); next_draw = now + SCREEN_PERIOD_US; }
+        if (next < now) next = now + period_us; /* after a stall: no burst */
+        if (o->interactive && now >= next_draw) {
+            draw(&l);
+            next_draw = now + SCREEN_PERIOD_US;
+        }
     }
 out:
-    if (l.raw) { tcsetattr(STDIN_FILENO, TCSANOW, &l.saved); printf("\r\n"); }
+    if (l.raw) {
+        tcsetattr(STDIN_FILENO, TCSANOW, &l.saved);
+        printf("\r\n");
+    }
     joystick_close(&joy);
     if (!rc) fprintf(stderr, "rig-teleop: %s after %lld targets\n", quit ? "quit" : "stopped", (long long)l.seq);
     return rc;

@@ -14,10 +14,10 @@
 typedef struct {
     const rig_config_t *cfg;
     lcm_t *lcm;
-    const char *url;              /* shown on the screen */
-    const link_key_t *key;        /* sign with it; NULL: unsigned */
-    bool interactive;             /* keys and screen on the terminal */
-    const char *joystick;         /* evdev device, or NULL */
+    const char *url;       /* shown on the screen */
+    const link_key_t *key; /* sign with it; NULL: unsigned */
+    bool interactive;      /* keys and screen on the terminal */
+    const char *joystick;  /* evdev device, or NULL */
 } live_options_t;
 
 /* Runs until q, SIGINT/SIGTERM or the joystick goes away. Returns 0, or 1/2 after a message on

@@ -26,9 +26,9 @@ typedef struct {
     char ch_state[BUS_CHANNEL_LEN], ch_target[BUS_CHANNEL_LEN], ch_probe[BUS_CHANNEL_LEN];
     script_t script;
     stream_t stream;
-    int64_t clock_us;          /* latest state utime (lockstep) */
+    int64_t clock_us; /* latest state utime (lockstep) */
     link_key_t key;
-    bool sign;                 /* link.auth_key: sign every RIG_PROBE_TARGET */
+    bool sign; /* link.auth_key: sign every RIG_PROBE_TARGET */
     uint8_t buf[MSG_MAX_BYTES];
 } teleop_t;
 
@@ -60,9 +60,11 @@ static void publish_probe_target(void *user, const rig_probe_target_t *target)
 int main(int argc, char **argv)
 {
     static teleop_t t;
-    static const char *const extra[] = { "--script=FILE", "--loop", "--interactive", "--joystick=DEV", "--optional",
-                                         NULL };
-    const cli_spec_t spec = { "rig-teleop", "Streams targets: a CSV script (joints, or an expert's probe scan), or an expert live.", extra,
+    static const char *const extra[] = { "--script=FILE",  "--loop",     "--interactive",
+                                         "--joystick=DEV", "--optional", NULL };
+    const cli_spec_t spec = { "rig-teleop",
+                              "Streams targets: a CSV script (joints, or an expert's probe scan), or an expert live.",
+                              extra,
                               "  --script FILE     CSV script (default: teleop.script of the config)\n"
                               "  --loop            play the script again and again (teleop.loop)\n"
                               "  --interactive     the expert at this terminal: keys nudge the probe (real time)\n"
@@ -79,9 +81,14 @@ int main(int argc, char **argv)
     bool interactive = cli_extra(&t.cli, "--interactive") != NULL;
     const char *joystick = cli_extra(&t.cli, "--joystick");
     if (interactive || joystick) {
-        if (t.cli.lockstep) { fprintf(stderr, "rig-teleop: --interactive and --joystick run in real time, not --lockstep\n"); return 2; }
+        if (t.cli.lockstep) {
+            fprintf(stderr, "rig-teleop: --interactive and --joystick run in real time, not --lockstep\n");
+            return 2;
+        }
         if (strcmp(t.cfg.model_kind, "probe")) {
-            fprintf(stderr, "rig-teleop: %s: rig.model = %s: --interactive and --joystick stream probe orientations (rig.model = probe)\n",
+            fprintf(stderr,
+                    "rig-teleop: %s: rig.model = %s: --interactive and --joystick stream probe orientations "
+                    "(rig.model = probe)\n",
                     t.cli.config_path, t.cfg.model_kind);
             return 2;
         }
@@ -96,15 +103,32 @@ int main(int argc, char **argv)
     if (!path) path = t.cfg.teleop.script;
     if (!path[0] && cli_extra(&t.cli, "--optional")) {
         fprintf(stderr, "rig-teleop: nothing to stream: no script (teleop.script is empty; --script FILE or "
-                "--set teleop.script=FILE streams one)\n");
+                        "--set teleop.script=FILE streams one)\n");
         return 0;
     }
-    if (!path[0]) { fprintf(stderr, "rig-teleop: no script: pass --script FILE or set teleop.script\n"); return 2; }
-    if (script_load(&t.script, path, err)) { fprintf(stderr, "rig-teleop: %s\n", err); return 2; }
+    if (!path[0]) {
+        fprintf(stderr, "rig-teleop: no script: pass --script FILE or set teleop.script\n");
+        return 2;
+    }
+    if (script_load(&t.script, path, err)) {
+        fprintf(stderr, "rig-teleop: %s\n", err);
+        return 2;
+    }
     /* the script's columns are the rig's joints, in order, or an expert's probe scan */
-    const stream_config_t sc = { &t.script, &t.cfg.model.model, t.cfg.name, t.cfg.teleop.rate_hz, t.cfg.teleop.lead_us,
-                                 t.cfg.teleop.feed_forward, loop, publish_joint_target, publish_probe_target, &t };
-    if (stream_init(&t.stream, &sc, err)) { fprintf(stderr, "rig-teleop: %s: %s\n", path, err); return 2; }
+    const stream_config_t sc = { &t.script,
+                                 &t.cfg.model.model,
+                                 t.cfg.name,
+                                 t.cfg.teleop.rate_hz,
+                                 t.cfg.teleop.lead_us,
+                                 t.cfg.teleop.feed_forward,
+                                 loop,
+                                 publish_joint_target,
+                                 publish_probe_target,
+                                 &t };
+    if (stream_init(&t.stream, &sc, err)) {
+        fprintf(stderr, "rig-teleop: %s: %s\n", path, err);
+        return 2;
+    }
 
     if (!(t.lcm = cli_connect(&t.cli, &spec))) return 1;
     bus_channel(t.ch_state, t.cfg.channel_prefix, "RIG_STATE");
@@ -119,14 +143,17 @@ int main(int argc, char **argv)
         stream_start(&t.stream, 0);
         stream_process(&t.stream, 0);
         while (!cli_stopping() && !stream_done(&t.stream)) {
-            if (bus_handle(t.lcm, 100000) < 0) { fprintf(stderr, "rig-teleop: LCM receive failed\n"); return 1; }
+            if (bus_handle(t.lcm, 100000) < 0) {
+                fprintf(stderr, "rig-teleop: LCM receive failed\n");
+                return 1;
+            }
             stream_process(&t.stream, t.clock_us);
         }
     } else {
-        stream_start(&t.stream, tick_wall_us() + t.cfg.teleop.lead_us);   /* first sample takes effect after one lead */
+        stream_start(&t.stream, tick_wall_us() + t.cfg.teleop.lead_us); /* first sample takes effect after one lead */
         for (int64_t due = stream_due_us(&t.stream); !cli_stopping() && !stream_done(&t.stream);) {
             int64_t wait = due - tick_wall_us();
-            if (wait > 0) bus_handle(t.lcm, wait);   /* sleeps, and keeps the state queue drained */
+            if (wait > 0) bus_handle(t.lcm, wait); /* sleeps, and keeps the state queue drained */
             due = stream_process(&t.stream, tick_wall_us());
         }
     }

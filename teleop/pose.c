@@ -1,7 +1,7 @@
 #include "pose.h"
 #include <math.h>
 
-static double wrap(double a) { return a - 2 * M_PI * ceil((a - M_PI) / (2 * M_PI)); }   /* (-pi, pi] */
+static double wrap(double a) { return a - 2 * M_PI * ceil((a - M_PI) / (2 * M_PI)); } /* (-pi, pi] */
 
 void pose_normalise(pose_t *p)
 {

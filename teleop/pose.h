@@ -7,7 +7,7 @@
 
 #include <stdbool.h>
 
-#define POSE_MAX_FORCE 20.0   /* N: more than a probe on skin needs */
+#define POSE_MAX_FORCE 20.0 /* N: more than a probe on skin needs */
 
 typedef struct {
     double psi, theta, phi, force;

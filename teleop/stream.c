@@ -36,9 +36,7 @@ int stream_init(stream_t *s, const stream_config_t *cfg, char err[ERR_LEN])
     s->cfg = *cfg;
     const script_t *sc = cfg->script;
     const model_t *m = cfg->model;
-    if (!(cfg->rate_hz > 0)) {
-        return err_set(err, "teleop.rate_hz must be > 0 (is %g)", cfg->rate_hz);
-    }
+    if (!(cfg->rate_hz > 0)) { return err_set(err, "teleop.rate_hz must be > 0 (is %g)", cfg->rate_hz); }
     s->probe = sc->num_columns == 5;
     for (int j = 0; s->probe && j < 5; j++) s->probe = !strcmp(sc->names[j], probe_columns[j]);
     bool match = s->probe || sc->num_columns == m->nq;
@@ -47,8 +45,10 @@ int stream_init(stream_t *s, const stream_config_t *cfg, char err[ERR_LEN])
         char want[128] = "time";
         for (int j = 0; j < m->nq; j++)
             snprintf(want + strlen(want), sizeof want - strlen(want), ",%s", m->joint_name[j]);
-        return err_set(err, "columns must be '%s' (or time,psi,theta,phi,force,engage) for rig %s "
-                       "(found %d columns, first '%s')", want, cfg->rig_name, sc->num_columns, sc->names[0]);
+        return err_set(err,
+                       "columns must be '%s' (or time,psi,theta,phi,force,engage) for rig %s "
+                       "(found %d columns, first '%s')",
+                       want, cfg->rig_name, sc->num_columns, sc->names[0]);
     }
     s->target.num_joints = m->nq;
     for (int j = 0; j < m->nq; j++) s->target.velocity[j] = s->target.acceleration[j] = NAN;
@@ -77,8 +77,13 @@ static void send_probe(stream_t *s, int64_t ts)
 {
     double v[SCRIPT_MAX_COLUMNS];
     script_sample(s->cfg.script, script_time(s, ts), v, NULL);
-    rig_probe_target_t m = { .utime = s->start_us + ts, .seq = s->sample, .psi = v[0], .theta = v[1],
-                             .phi = v[2], .contact_force = v[3], .engage = v[4] > 0.5,
+    rig_probe_target_t m = { .utime = s->start_us + ts,
+                             .seq = s->sample,
+                             .psi = v[0],
+                             .theta = v[1],
+                             .phi = v[2],
+                             .contact_force = v[3],
+                             .engage = v[4] > 0.5,
                              .next_utime = next_utime(s) };
     s->cfg.probe_target(s->cfg.user, &m);
 }

@@ -17,13 +17,13 @@
 #include "sim/model.h"
 
 typedef struct {
-    const script_t *script;       /* the caller's, outliving the stream */
-    const model_t  *model;        /* the rig's joints: a joint script's columns, in order */
-    const char     *rig_name;     /* named in the columns' error */
-    double          rate_hz;      /* samples per second */
-    int64_t         lead_us;      /* a sample is sent this long before it takes effect */
-    bool            feed_forward; /* joint targets carry the script's slope and its change */
-    bool            loop;
+    const script_t *script; /* the caller's, outliving the stream */
+    const model_t *model;   /* the rig's joints: a joint script's columns, in order */
+    const char *rig_name;   /* named in the columns' error */
+    double rate_hz;         /* samples per second */
+    int64_t lead_us;        /* a sample is sent this long before it takes effect */
+    bool feed_forward;      /* joint targets carry the script's slope and its change */
+    bool loop;
     /* one call per sample due, in order; a probe scan goes to probe_target, joints to joint_target */
     void (*joint_target)(void *user, const msg_joint_target_t *m);
     void (*probe_target)(void *user, const rig_probe_target_t *m);
@@ -32,10 +32,10 @@ typedef struct {
 
 typedef struct {
     stream_config_t cfg;
-    bool            probe;        /* the script is a probe scan: time,psi,theta,phi,force,engage */
-    int64_t         start_us;     /* utime of script time 0 */
-    int64_t         sample;       /* next sample index: the number sent so far */
-    int64_t         end_sample;   /* the last sample's index; INT64_MAX when looping */
+    bool probe;         /* the script is a probe scan: time,psi,theta,phi,force,engage */
+    int64_t start_us;   /* utime of script time 0 */
+    int64_t sample;     /* next sample index: the number sent so far */
+    int64_t end_sample; /* the last sample's index; INT64_MAX when looping */
     msg_joint_target_t target;
 } stream_t;
 

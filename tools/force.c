@@ -12,7 +12,7 @@
 #include "rig_force_t.h"
 #include "core/tick.h"
 
-#define MAX_VALUES LIMIT_FORCES   /* the components a model takes */
+#define MAX_VALUES LIMIT_FORCES /* the components a model takes */
 
 static int usage(FILE *out, int rc)
 {
@@ -51,10 +51,16 @@ int main(int argc, char **argv)
     if (n == 0) return usage(stderr, 2);
     char err[ERR_LEN], channel[BUS_CHANNEL_LEN];
     lcm_t *lcm = bus_open(bus_url(url), err);
-    if (!lcm) { fprintf(stderr, "rig-force: %s\n", err); return 1; }
+    if (!lcm) {
+        fprintf(stderr, "rig-force: %s\n", err);
+        return 1;
+    }
     rig_force_t msg = { .utime = utime, .seq = 0, .num_values = n, .name = name_ptr, .value = values };
     int rc = rig_force_t_publish(lcm, bus_channel(channel, prefix, "RIG_FORCE"), &msg);
     lcm_destroy(lcm);
-    if (rc) { fprintf(stderr, "rig-force: publish on %s failed\n", channel); return 1; }
+    if (rc) {
+        fprintf(stderr, "rig-force: publish on %s failed\n", channel);
+        return 1;
+    }
     return 0;
 }

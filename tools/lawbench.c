@@ -49,7 +49,10 @@ int main(int argc, char **argv)
     }
     model_t *m = &cfg.model.model;
     sim_t *sim = sim_create(m, m->x0, cfg.plant.rtol, cfg.plant.atol, err);
-    if (!sim) { fprintf(stderr, "rig-lawbench: %s\n", err); return 1; }
+    if (!sim) {
+        fprintf(stderr, "rig-lawbench: %s\n", err);
+        return 1;
+    }
     int64_t *ns = malloc(sizeof *ns * (size_t)ticks);
     if (!ns) return 1;
     msg_state_t s = { .num_joints = m->nq };
@@ -57,7 +60,10 @@ int main(int argc, char **argv)
     measure_state(&s, m, sim_state(sim), u, f);
     double hold[MSG_MAX_JOINTS];
     law_enable(&law, &s, hold);
-    for (int j = 0; j < m->nq; j++) { q_ref[j] = s.position[j] + 0.01; qd_ref[j] = NAN; }
+    for (int j = 0; j < m->nq; j++) {
+        q_ref[j] = s.position[j] + 0.01;
+        qd_ref[j] = NAN;
+    }
     for (int k = 0; k < ticks; k++) {
         int64_t t0 = now_ns();
         law_step(&law, cfg.period_us, &s, q_ref, qd_ref, qd_ref, u);
@@ -74,8 +80,8 @@ int main(int argc, char **argv)
     int64_t p50 = ns[ticks / 2], p99 = ns[(int)(0.99 * (ticks - 1))], max = ns[ticks - 1];
     printf("{\"rig\":\"%s\",\"law\":\"%s\",\"ticks\":%d,\"ns\":{\"p50\":%lld,\"p99\":%lld,\"max\":%lld},"
            "\"share_of_period\":{\"p50\":%.3g,\"p99\":%.3g,\"max\":%.3g}}\n",
-           cfg.name, law.name, ticks, (long long)p50, (long long)p99, (long long)max,
-           p50 / period_ns, p99 / period_ns, max / period_ns);
+           cfg.name, law.name, ticks, (long long)p50, (long long)p99, (long long)max, p50 / period_ns, p99 / period_ns,
+           max / period_ns);
     free(ns);
     sim_destroy(sim);
     return 0;

@@ -34,11 +34,11 @@ static const char *log_path;
 /* What every channel's printer shares: the joint column names and the joint count, which must
  * stay the same over the channel or the columns would no longer line up with the header. */
 typedef struct {
-    char    (*names)[NAME_LEN];   /* joint names for headers */
+    char (*names)[NAME_LEN]; /* joint names for headers */
     int32_t num_names;
-    int32_t num_joints;           /* of this channel; -1 before its first message */
-    int64_t eventnum;             /* of the message being printed, for error messages */
-    int32_t num_sensors[3];       /* RIG_STATE strain, force, aux counts, from its first message */
+    int32_t num_joints;     /* of this channel; -1 before its first message */
+    int64_t eventnum;       /* of the message being printed, for error messages */
+    int32_t num_sensors[3]; /* RIG_STATE strain, force, aux counts, from its first message */
 } dump_t;
 
 /* ---- CSV output ------------------------------------------------------------------------------ */
@@ -58,8 +58,8 @@ static void csv_string(const char *s)
     putchar('"');
 }
 
-static void csv_int(int64_t v)  { printf(",%" PRId64, v); }
-static void csv_dbl(double v)   { printf(",%.17g", v); }
+static void csv_int(int64_t v) { printf(",%" PRId64, v); }
+static void csv_dbl(double v) { printf(",%.17g", v); }
 
 /* Per-joint header columns "NAME.FIELD" for each joint, the fields grouped by joint. */
 static void header_joints(const dump_t *d, int32_t n, const char *const *fields)
@@ -67,10 +67,8 @@ static void header_joints(const dump_t *d, int32_t n, const char *const *fields)
     for (int32_t j = 0; j < n; j++)
         for (const char *const *f = fields; *f; f++) {
             char col[NAME_LEN + 32];
-            if (j < d->num_names && d->names[j][0])
-                snprintf(col, sizeof col, "%s.%s", d->names[j], *f);
-            else
-                snprintf(col, sizeof col, "j%d.%s", (int)j, *f);
+            if (j < d->num_names && d->names[j][0]) snprintf(col, sizeof col, "%s.%s", d->names[j], *f);
+            else snprintf(col, sizeof col, "j%d.%s", (int)j, *f);
             putchar(',');
             csv_string(col);
         }
@@ -84,7 +82,8 @@ static int check_joints(dump_t *d, int32_t n, const char *channel)
         return 0;
     }
     if (n == d->num_joints) return 0;
-    fprintf(stderr, "%s: %s: event %" PRId64 " on %s has %d joints, earlier ones %d "
+    fprintf(stderr,
+            "%s: %s: event %" PRId64 " on %s has %d joints, earlier ones %d "
             "(one CSV needs a constant joint count)\n",
             PROGRAM, log_path, d->eventnum, channel, (int)n, (int)d->num_joints);
     return -1;
@@ -92,7 +91,8 @@ static int check_joints(dump_t *d, int32_t n, const char *channel)
 
 static int decode_error(const dump_t *d, const char *channel, const char *type)
 {
-    fprintf(stderr, "%s: %s: event %" PRId64 " on %s does not decode as %s "
+    fprintf(stderr,
+            "%s: %s: event %" PRId64 " on %s does not decode as %s "
             "(another type or an older version of lcmtypes/)\n",
             PROGRAM, log_path, d->eventnum, channel, type);
     return -1;
@@ -115,10 +115,8 @@ static int print_state(dump_t *d, const char *channel, const void *data, int len
             rc = -1;
         } else {
             d->num_names = m.num_joints;
-            for (int32_t j = 0; j < m.num_joints; j++)
-                snprintf(d->names[j], NAME_LEN, "%s", m.joint_name[j]);
-            static const char *const fields[] =
-                {"position", "velocity", "effort", "current", "applied", NULL};
+            for (int32_t j = 0; j < m.num_joints; j++) snprintf(d->names[j], NAME_LEN, "%s", m.joint_name[j]);
+            static const char *const fields[] = { "position", "velocity", "effort", "current", "applied", NULL };
             fputs("utime,seq,backend,command_seq,fault,applied_mode", stdout);
             header_joints(d, m.num_joints, fields);
             /* then the sensors, by index: strain0.., force0.., aux0.. */
@@ -161,14 +159,13 @@ static int print_state(dump_t *d, const char *channel, const void *data, int len
 static int print_command(dump_t *d, const char *channel, const void *data, int len)
 {
     rig_command_t m;
-    if (rig_command_t_decode(data, 0, len, &m) < 0)
-        return decode_error(d, channel, "rig_command_t");
+    if (rig_command_t_decode(data, 0, len, &m) < 0) return decode_error(d, channel, "rig_command_t");
 
     bool first = d->num_joints < 0;
     int rc = check_joints(d, m.num_joints, channel);
     if (rc == 0) {
         if (first) {
-            static const char *const fields[] = {"value", NULL};
+            static const char *const fields[] = { "value", NULL };
             fputs("utime,seq,state_seq,mode", stdout);
             header_joints(d, m.num_joints, fields);
             putchar('\n');
@@ -187,14 +184,13 @@ static int print_command(dump_t *d, const char *channel, const void *data, int l
 static int print_joint_target(dump_t *d, const char *channel, const void *data, int len)
 {
     rig_joint_target_t m;
-    if (rig_joint_target_t_decode(data, 0, len, &m) < 0)
-        return decode_error(d, channel, "rig_joint_target_t");
+    if (rig_joint_target_t_decode(data, 0, len, &m) < 0) return decode_error(d, channel, "rig_joint_target_t");
 
     bool first = d->num_joints < 0;
     int rc = check_joints(d, m.num_joints, channel);
     if (rc == 0) {
         if (first) {
-            static const char *const fields[] = {"position", "velocity", NULL};
+            static const char *const fields[] = { "position", "velocity", NULL };
             fputs("utime,seq", stdout);
             header_joints(d, m.num_joints, fields);
             putchar('\n');
@@ -217,13 +213,13 @@ static int print_status(dump_t *d, const char *channel, const void *data, int le
     if (rig_status_t_decode(data, 0, len, &m) < 0) return decode_error(d, channel, "rig_status_t");
 
     if (d->num_joints < 0) {
-        d->num_joints = 0;      /* no joint columns; marks the header as printed */
+        d->num_joints = 0; /* no joint columns; marks the header as printed */
         fputs("utime,seq,mode,law,fault,last_state_seq,rejected_state,rejected_target,"
               "rejected_operator,probe_accepted,probe_unsigned,probe_forged,probe_replayed,"
               "missed_states,lateness_p50,lateness_p99,lateness_p999,"
               "lateness_max,compute_p50,compute_p99,compute_p999,compute_max,missed_deadlines",
               stdout);
-        for (int32_t i = 0; i < m.num_values; i++) printf(",%s", m.value_name[i]);   /* the law's own */
+        for (int32_t i = 0; i < m.num_values; i++) printf(",%s", m.value_name[i]); /* the law's own */
         putchar('\n');
         d->num_sensors[0] = m.num_values;
     }
@@ -242,7 +238,7 @@ static int print_status(dump_t *d, const char *channel, const void *data, int le
     csv_int(m.probe_forged);
     csv_int(m.probe_replayed);
     csv_int(m.missed_states);
-    const rig_timing_t *t[2] = {&m.lateness, &m.compute};
+    const rig_timing_t *t[2] = { &m.lateness, &m.compute };
     for (int i = 0; i < 2; i++) {
         csv_int(t[i]->p50);
         csv_int(t[i]->p99);
@@ -282,13 +278,13 @@ typedef int (*printer_t)(dump_t *d, const char *channel, const void *data, int l
 
 static const struct {
     const char *name;
-    printer_t   print;
+    printer_t print;
 } kinds[] = {
-    {"RIG_STATE",        print_state},
-    {"RIG_COMMAND",      print_command},
-    {"RIG_JOINT_TARGET", print_joint_target},
-    {"RIG_STATUS",       print_status},
-    {"RIG_PROBE_TARGET", print_probe_target},
+    { "RIG_STATE", print_state },
+    { "RIG_COMMAND", print_command },
+    { "RIG_JOINT_TARGET", print_joint_target },
+    { "RIG_STATUS", print_status },
+    { "RIG_PROBE_TARGET", print_probe_target },
 };
 #define NUM_KINDS (sizeof kinds / sizeof kinds[0])
 
@@ -304,14 +300,12 @@ static void prescan_names(dump_t *d, const char *state_channel)
     logread_event_t ev;
     while (logread_next(log, &ev) == 1) {
         rig_state_t m;
-        bool found = strcmp(ev.channel, state_channel) == 0
-                     && rig_state_t_decode(ev.data, 0, ev.datalen, &m) >= 0;
+        bool found = strcmp(ev.channel, state_channel) == 0 && rig_state_t_decode(ev.data, 0, ev.datalen, &m) >= 0;
         if (!found) continue;
         d->names = calloc(m.num_joints ? m.num_joints : 1, NAME_LEN);
         if (d->names) {
             d->num_names = m.num_joints;
-            for (int32_t j = 0; j < m.num_joints; j++)
-                snprintf(d->names[j], NAME_LEN, "%s", m.joint_name[j]);
+            for (int32_t j = 0; j < m.num_joints; j++) snprintf(d->names[j], NAME_LEN, "%s", m.joint_name[j]);
         }
         rig_state_t_decode_cleanup(&m);
         break;
@@ -326,13 +320,12 @@ static void usage(FILE *f)
         fprintf(f, "Try '%s --help'.\n", PROGRAM);
         return;
     }
-    fprintf(f,
-            "Dumps one channel of an LCM log as CSV on stdout: a header line, then one row per\n"
-            "message. CHANNEL is RIG_STATE, RIG_COMMAND, RIG_JOINT_TARGET, RIG_PROBE_TARGET or RIG_STATUS; the\n"
-            "channel read is P + CHANNEL.\n"
-            "  --prefix P   channel prefix of the rig (channel_prefix in its config)\n"
-            "  --help       this text\n"
-            "Exit status: 0 ok, 1 log or data error, 2 bad usage.\n");
+    fprintf(f, "Dumps one channel of an LCM log as CSV on stdout: a header line, then one row per\n"
+               "message. CHANNEL is RIG_STATE, RIG_COMMAND, RIG_JOINT_TARGET, RIG_PROBE_TARGET or RIG_STATUS; the\n"
+               "channel read is P + CHANNEL.\n"
+               "  --prefix P   channel prefix of the rig (channel_prefix in its config)\n"
+               "  --help       this text\n"
+               "Exit status: 0 ok, 1 log or data error, 2 bad usage.\n");
 }
 
 /* The log, or NULL after a message naming it and the cause. */
@@ -347,9 +340,9 @@ static logread_t *open_log(const char *path)
 int main(int argc, char **argv)
 {
     static const struct option options[] = {
-        {"prefix", required_argument, NULL, 'p'},
-        {"help",   no_argument,       NULL, 'h'},
-        {NULL, 0, NULL, 0},
+        { "prefix", required_argument, NULL, 'p' },
+        { "help", no_argument, NULL, 'h' },
+        { NULL, 0, NULL, 0 },
     };
     const char *prefix = "";
     int c;
@@ -357,7 +350,7 @@ int main(int argc, char **argv)
         switch (c) {
         case 'p': prefix = optarg; break;
         case 'h': usage(stdout); return 0;
-        default:  usage(stderr); return 2;
+        default: usage(stderr); return 2;
         }
     }
     if (argc - optind != 2) {
@@ -410,8 +403,8 @@ int main(int argc, char **argv)
     /* An absent channel is an error, not an empty CSV: without a first message there is no
      * joint count for the header, and in a test it almost always means a process did not run. */
     if (rc == 0 && rows == 0) {
-        fprintf(stderr, "%s: %s: no messages on %s (%" PRId64 " events in the log)\n",
-                PROGRAM, log_path, channel, events);
+        fprintf(stderr, "%s: %s: no messages on %s (%" PRId64 " events in the log)\n", PROGRAM, log_path, channel,
+                events);
         rc = -1;
     }
     if (fflush(stdout) != 0 || ferror(stdout)) {

@@ -32,20 +32,20 @@
 
 #define PROGRAM "rig-logmerge"
 
-typedef struct {            /* one state of STATES */
+typedef struct { /* one state of STATES */
     int64_t seq;
     int32_t len;
     uint8_t *data;
-    bool in_log;            /* LOG has it too */
+    bool in_log; /* LOG has it too */
 } recorded_state_t;
 
-typedef struct {            /* states the controller skipped: first < seq < last */
+typedef struct { /* states the controller skipped: first < seq < last */
     int64_t first, last;
 } skip_t;
 
 typedef struct {
     recorded_state_t *states;
-    size_t count, next;     /* states[next...] not yet written to OUT */
+    size_t count, next; /* states[next...] not yet written to OUT */
     skip_t *skips;
     size_t num_skips, skip_next;
     const char *channel, *command_channel;
@@ -94,8 +94,11 @@ static recorded_state_t *find(const merge_t *m, int64_t seq)
 
 static int write_event(merge_t *m, int64_t timestamp, const char *channel, const void *data, int32_t len)
 {
-    lcm_eventlog_event_t ev = { .timestamp = timestamp, .channellen = (int32_t)strlen(channel),
-                                .datalen = len, .channel = (char *)channel, .data = (void *)data };
+    lcm_eventlog_event_t ev = { .timestamp = timestamp,
+                                .channellen = (int32_t)strlen(channel),
+                                .datalen = len,
+                                .channel = (char *)channel,
+                                .data = (void *)data };
     m->written++;
     return lcm_eventlog_write_event(m->out, &ev);
 }
@@ -130,18 +133,23 @@ static int read_states(merge_t *m, const char *path)
             fprintf(stderr, "%s: %s: event %lld: not a RIG_STATE\n", PROGRAM, path, (long long)ev.eventnum);
             rc = -1;
         } else if (m->count && s.seq <= m->states[m->count - 1].seq) {
-            fprintf(stderr, "%s: %s: event %lld: state seq %lld after %lld (a record is in seq order)\n", PROGRAM,
-                    path, (long long)ev.eventnum, (long long)s.seq, (long long)m->states[m->count - 1].seq);
+            fprintf(stderr, "%s: %s: event %lld: state seq %lld after %lld (a record is in seq order)\n", PROGRAM, path,
+                    (long long)ev.eventnum, (long long)s.seq, (long long)m->states[m->count - 1].seq);
             rc = -1;
         } else {
             if (m->count == capacity) {
                 capacity = capacity ? 2 * capacity : 4096;
                 recorded_state_t *grown = realloc(m->states, capacity * sizeof *grown);
-                if (!grown) { fprintf(stderr, "%s: out of memory\n", PROGRAM); rc = -1; }
-                else m->states = grown;
+                if (!grown) {
+                    fprintf(stderr, "%s: out of memory\n", PROGRAM);
+                    rc = -1;
+                } else m->states = grown;
             }
             uint8_t *copy = rc ? NULL : malloc((size_t)ev.datalen);
-            if (!rc && !copy) { fprintf(stderr, "%s: out of memory\n", PROGRAM); rc = -1; }
+            if (!rc && !copy) {
+                fprintf(stderr, "%s: out of memory\n", PROGRAM);
+                rc = -1;
+            }
             if (!rc) {
                 memcpy(copy, ev.data, (size_t)ev.datalen);
                 m->states[m->count++] = (recorded_state_t){ s.seq, ev.datalen, copy, false };
@@ -172,18 +180,20 @@ static int find_skips(merge_t *m, const char *path)
         } else if (msg_command_decode(&c, ev.data, ev.datalen)) {
             fprintf(stderr, "%s: %s: event %lld: not a RIG_COMMAND\n", PROGRAM, path, (long long)ev.eventnum);
             rc = -1;
-        } else if (c.state_seq > last_state) {   /* the first answer to each state */
+        } else if (c.state_seq > last_state) { /* the first answer to each state */
             int64_t answered = c.seq - last_seq, passed = c.state_seq - last_state;
             if (last_seq >= 0 && answered == 1 && passed > 1) {
                 if (m->num_skips == capacity) {
                     capacity = capacity ? 2 * capacity : 256;
                     skip_t *grown = realloc(m->skips, capacity * sizeof *grown);
-                    if (!grown) { fprintf(stderr, "%s: out of memory\n", PROGRAM); rc = -1; }
-                    else m->skips = grown;
+                    if (!grown) {
+                        fprintf(stderr, "%s: out of memory\n", PROGRAM);
+                        rc = -1;
+                    } else m->skips = grown;
                 }
                 if (rc == 0) m->skips[m->num_skips++] = (skip_t){ last_state, c.state_seq };
             } else if (last_seq >= 0 && answered > 1 && answered < passed) {
-                m->ambiguous += passed - answered;   /* some skipped, some lost: which is unknown */
+                m->ambiguous += passed - answered; /* some skipped, some lost: which is unknown */
             }
             last_seq = c.seq;
             last_state = c.state_seq;
@@ -219,13 +229,13 @@ static int merge(merge_t *m, const char *path)
             } else if (skipped(m, s.seq)) {
                 m->skipped++;
                 continue;
-            } else if (!m->count) {   /* no states record: LOG's states as they are */
+            } else if (!m->count) { /* no states record: LOG's states as they are */
             } else if (!(r = find(m, s.seq)) || r->len != ev.datalen || memcmp(r->data, ev.data, (size_t)r->len)) {
-                fprintf(stderr, "%s: %s: event %lld: state seq %lld %s the states record: not the same run\n",
-                        PROGRAM, path, (long long)ev.eventnum, (long long)s.seq, r ? "differs from" : "is not in");
+                fprintf(stderr, "%s: %s: event %lld: state seq %lld %s the states record: not the same run\n", PROGRAM,
+                        path, (long long)ev.eventnum, (long long)s.seq, r ? "differs from" : "is not in");
                 rc = -1;
             } else {
-                r->in_log = true;   /* a lockstep resend repeats it: both copies stay */
+                r->in_log = true; /* a lockstep resend repeats it: both copies stay */
                 rc = insert_before(m, s.seq, ev.timestamp);
                 if (m->next < m->count && m->states[m->next].seq == s.seq) m->next++;
             }
@@ -243,11 +253,11 @@ static int merge(merge_t *m, const char *path)
     report_damage(log);
     bool damaged = logread_damaged(log);
     logread_close(log);
-    if (rc == 0 && events == 0) {   /* a damaged first event has been said */
+    if (rc == 0 && events == 0) { /* a damaged first event has been said */
         if (!damaged) fprintf(stderr, "%s: %s: no LCM events (not an LCM log?)\n", PROGRAM, path);
         rc = -1;
     }
-    if (rc == 0 && insert_before(m, INT64_MAX, last_timestamp)) rc = -2;   /* the run's last states */
+    if (rc == 0 && insert_before(m, INT64_MAX, last_timestamp)) rc = -2; /* the run's last states */
     return rc;
 }
 
@@ -289,9 +299,11 @@ int main(int argc, char **argv)
     if (rc) remove(tmp);
     else {
         fprintf(stderr, "%s: %s: %lld events", PROGRAM, out_path, (long long)m.written);
-        if (states_path) fprintf(stderr, ", %lld of %zu states put back from %s", (long long)m.inserted, m.count, states_path);
+        if (states_path)
+            fprintf(stderr, ", %lld of %zu states put back from %s", (long long)m.inserted, m.count, states_path);
         if (answered_only)
-            fprintf(stderr, ", %lld states the controller skipped left out (%lld more unknown: the logger lost commands there)",
+            fprintf(stderr,
+                    ", %lld states the controller skipped left out (%lld more unknown: the logger lost commands there)",
                     (long long)m.skipped, (long long)m.ambiguous);
         fputc('\n', stderr);
     }

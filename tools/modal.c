@@ -20,16 +20,20 @@ static void f_at(const model_t *m, const double *x, const double *u, const doubl
 }
 
 /* Column j of d(dx)/dv where v is x, u or f (WHICH 0, 1, 2), into out[row * cols + j]. */
-static void difference(const model_t *m, const double *x, const double *u, const double *f,
-                       int which, int cols, double *out)
+static void difference(const model_t *m, const double *x, const double *u, const double *f, int which, int cols,
+                       double *out)
 {
     double xp[NX], up[MODEL_MAX_U], fp[MODEL_MAX_F], dp[NX], dm[NX];
     for (int j = 0; j < cols; j++) {
-        memcpy(xp, x, sizeof xp); memcpy(up, u, sizeof up); memcpy(fp, f, sizeof fp);
+        memcpy(xp, x, sizeof xp);
+        memcpy(up, u, sizeof up);
+        memcpy(fp, f, sizeof fp);
         double *v = which == 0 ? xp : which == 1 ? up : fp;
         double h = 1e-6 * fmax(1.0, fabs(v[j])), v0 = v[j];
-        v[j] = v0 + h; f_at(m, xp, up, fp, dp);
-        v[j] = v0 - h; f_at(m, xp, up, fp, dm);
+        v[j] = v0 + h;
+        f_at(m, xp, up, fp, dp);
+        v[j] = v0 - h;
+        f_at(m, xp, up, fp, dm);
         for (int r = 0; r < m->nx; r++) out[r * cols + j] = (dp[r] - dm[r]) / (2 * h);
     }
 }
@@ -93,19 +97,22 @@ int main(int argc, char **argv)
     difference(m, x0, u0, f0, 1, nu, bu);
     difference(m, x0, u0, f0, 2, nf, bf);
     static double re[NX], im[NX], freq[NX], zeta[NX], real[NX];
-    if (linalg_eigenvalues(nx, a, re, im)) { fprintf(stderr, "rig-modal: eigenvalues did not converge\n"); return 1; }
+    if (linalg_eigenvalues(nx, a, re, im)) {
+        fprintf(stderr, "rig-modal: eigenvalues did not converge\n");
+        return 1;
+    }
     int nfreq = 0, nreal = 0;
     double scale = 0;
     for (int i = 0; i < nx; i++) scale = fmax(scale, hypot(re[i], im[i]));
     for (int i = 0; i < nx; i++) {
         double mag = hypot(re[i], im[i]);
-        if (mag <= 1e-9 * fmax(1, scale)) continue;                 /* rigid: left out */
-        if (im[i] > 1e-12 * mag) freq[nfreq++] = mag;               /* one of each pair */
+        if (mag <= 1e-9 * fmax(1, scale)) continue;   /* rigid: left out */
+        if (im[i] > 1e-12 * mag) freq[nfreq++] = mag; /* one of each pair */
         else if (fabs(im[i]) <= 1e-12 * mag) real[nreal++] = re[i];
     }
     qsort(freq, (size_t)nfreq, sizeof freq[0], by_value);
     qsort(real, (size_t)nreal, sizeof real[0], by_value);
-    for (int i = 0; i < nfreq; i++) {   /* damping ratio of each pair, matched by magnitude */
+    for (int i = 0; i < nfreq; i++) { /* damping ratio of each pair, matched by magnitude */
         zeta[i] = NAN;
         for (int j = 0; j < nx; j++)
             if (im[j] > 0 && fabs(hypot(re[j], im[j]) - freq[i]) <= 1e-12 * freq[i]) zeta[i] = -re[j] / freq[i];

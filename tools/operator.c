@@ -24,9 +24,12 @@ int main(int argc, char **argv)
         else if (!strcmp(action, "law") && !law[0]) law = argv[i];
         else return usage(stderr, 2);
     }
-    static const struct { const char *name; int8_t action; } actions[] = {
-        { "enable", RIG_OPERATOR_T_ACTION_ENABLE }, { "disable", RIG_OPERATOR_T_ACTION_DISABLE },
-        { "estop", RIG_OPERATOR_T_ACTION_ESTOP },   { "reset", RIG_OPERATOR_T_ACTION_RESET },
+    static const struct {
+        const char *name;
+        int8_t action;
+    } actions[] = {
+        { "enable", RIG_OPERATOR_T_ACTION_ENABLE },  { "disable", RIG_OPERATOR_T_ACTION_DISABLE },
+        { "estop", RIG_OPERATOR_T_ACTION_ESTOP },    { "reset", RIG_OPERATOR_T_ACTION_RESET },
         { "law", RIG_OPERATOR_T_ACTION_SELECT_LAW },
     };
     rig_operator_t op = { .utime = tick_wall_us(), .seq = 0, .action = 0, .law = (char *)law };
@@ -38,9 +41,15 @@ int main(int argc, char **argv)
     }
     char err[ERR_LEN], channel[BUS_CHANNEL_LEN];
     lcm_t *lcm = bus_open(bus_url(url), err);
-    if (!lcm) { fprintf(stderr, "rig-operator: %s\n", err); return 1; }
+    if (!lcm) {
+        fprintf(stderr, "rig-operator: %s\n", err);
+        return 1;
+    }
     int rc = rig_operator_t_publish(lcm, bus_channel(channel, prefix, "RIG_OPERATOR"), &op);
     lcm_destroy(lcm);
-    if (rc) { fprintf(stderr, "rig-operator: publish on %s failed\n", channel); return 1; }
+    if (rc) {
+        fprintf(stderr, "rig-operator: publish on %s failed\n", channel);
+        return 1;
+    }
     return 0;
 }

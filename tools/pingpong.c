@@ -27,34 +27,39 @@
 #include "core/tick.h"
 #include "core/timing.h"
 
-#define PROG            "rig-pingpong"
+#define PROG "rig-pingpong"
 #define DEFAULT_CHANNEL "RIG"
-#define RT_PRIORITY     80            /* the same as the cyclictest baseline in make bench */
-#define PONG_TIMEOUT_US 1000000       /* per round trip; longer counts as lost */
-#define WARMUP_US       5000000       /* the echo must answer within this */
-#define WARMUP_TRIPS    100           /* untimed round trips: page in caches, sockets, threads */
-#define MAX_LOST_IN_ROW 5             /* then the echo is gone: stop rather than wait 1 s per ping */
-#define MAX_SIZE        (1 << 20)
-#define SEQ_BYTES       8
+#define RT_PRIORITY 80          /* the same as the cyclictest baseline in make bench */
+#define PONG_TIMEOUT_US 1000000 /* per round trip; longer counts as lost */
+#define WARMUP_US 5000000       /* the echo must answer within this */
+#define WARMUP_TRIPS 100        /* untimed round trips: page in caches, sockets, threads */
+#define MAX_LOST_IN_ROW 5       /* then the echo is gone: stop rather than wait 1 s per ping */
+#define MAX_SIZE (1 << 20)
+#define SEQ_BYTES 8
 
 static volatile sig_atomic_t stop;
-static void on_signal(int sig) { (void)sig; stop = 1; }
+static void on_signal(int sig)
+{
+    (void)sig;
+    stop = 1;
+}
 
 static void usage(FILE *out)
 {
     fprintf(out,
-        "usage: " PROG " --echo [--lcm-url URL] [--channel NAME] [--idle-s S] [--rt]\n"
-        "       " PROG " --count N --size BYTES [--lcm-url URL] [--channel NAME] [--rt] [--json FILE]\n"
-        "Raw LCM ping-pong baseline: the round-trip time of the bus alone.\n"
-        "  --echo          republish every message on PING_NAME unchanged on PONG_NAME\n"
-        "  --idle-s S      echo: exit after S seconds without a ping (default 30)\n"
-        "  --count N       send N pings, one at a time, each waiting up to 1 s for its pong\n"
-        "  --size BYTES    ping size, %d..%d (the first 8 bytes are the sequence number)\n"
-        "  --channel NAME  channels PING_NAME and PONG_NAME (default " DEFAULT_CHANNEL ")\n"
-        "  --lcm-url URL   LCM URL (default $LCM_DEFAULT_URL, else " BUS_DEFAULT_URL ")\n"
-        "  --rt            SCHED_FIFO priority %d and mlockall (warns and goes on if refused)\n"
-        "  --json FILE     also write {\"count\",\"p50\",\"p99\",\"p999\",\"max\",\"lost\"} (us) to FILE\n"
-        "  --help          this text\n", SEQ_BYTES, MAX_SIZE, RT_PRIORITY);
+            "usage: " PROG " --echo [--lcm-url URL] [--channel NAME] [--idle-s S] [--rt]\n"
+            "       " PROG " --count N --size BYTES [--lcm-url URL] [--channel NAME] [--rt] [--json FILE]\n"
+            "Raw LCM ping-pong baseline: the round-trip time of the bus alone.\n"
+            "  --echo          republish every message on PING_NAME unchanged on PONG_NAME\n"
+            "  --idle-s S      echo: exit after S seconds without a ping (default 30)\n"
+            "  --count N       send N pings, one at a time, each waiting up to 1 s for its pong\n"
+            "  --size BYTES    ping size, %d..%d (the first 8 bytes are the sequence number)\n"
+            "  --channel NAME  channels PING_NAME and PONG_NAME (default " DEFAULT_CHANNEL ")\n"
+            "  --lcm-url URL   LCM URL (default $LCM_DEFAULT_URL, else " BUS_DEFAULT_URL ")\n"
+            "  --rt            SCHED_FIFO priority %d and mlockall (warns and goes on if refused)\n"
+            "  --json FILE     also write {\"count\",\"p50\",\"p99\",\"p999\",\"max\",\"lost\"} (us) to FILE\n"
+            "  --help          this text\n",
+            SEQ_BYTES, MAX_SIZE, RT_PRIORITY);
 }
 
 static void bad_usage(const char *msg, const char *arg)
@@ -100,8 +105,7 @@ static lcm_t *open_bus(const char *url)
     return lcm;
 }
 
-static lcm_subscription_t *subscribe(lcm_t *lcm, const char *channel, lcm_msg_handler_t fn,
-                                     void *user)
+static lcm_subscription_t *subscribe(lcm_t *lcm, const char *channel, lcm_msg_handler_t fn, void *user)
 {
     lcm_subscription_t *sub = lcm_subscribe(lcm, channel, fn, user);
     if (!sub) {
@@ -126,17 +130,16 @@ static void catch_signals(void)
 static void request_realtime(bool rt)
 {
     char err[ERR_LEN];
-    if (rt && tick_request_realtime(RT_PRIORITY, err) != 0)
-        fprintf(stderr, PROG ": warning: %s\n", err);
+    if (rt && tick_request_realtime(RT_PRIORITY, err) != 0) fprintf(stderr, PROG ": warning: %s\n", err);
 }
 
 /* --- echo ------------------------------------------------------------------------------------ */
 
 typedef struct {
-    lcm_t      *lcm;
+    lcm_t *lcm;
     const char *pong;
-    int64_t     last_us;     /* monotonic time of the last ping, for the idle exit */
-    int64_t     echoed;
+    int64_t last_us; /* monotonic time of the last ping, for the idle exit */
+    int64_t echoed;
 } echo_t;
 
 static void on_ping(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
@@ -147,15 +150,13 @@ static void on_ping(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
     if (lcm_publish(e->lcm, e->pong, rbuf->data, rbuf->data_size) == 0) e->echoed++;
 }
 
-static int run_echo(const char *url, const char *ping, const char *pong, int64_t idle_s,
-                    bool rt)
+static int run_echo(const char *url, const char *ping, const char *pong, int64_t idle_s, bool rt)
 {
     request_realtime(rt);
     lcm_t *lcm = open_bus(url);
     echo_t e = { .lcm = lcm, .pong = pong, .last_us = tick_monotonic_us() };
     lcm_subscription_t *sub = subscribe(lcm, ping, on_ping, &e);
-    fprintf(stderr, PROG ": echoing %s -> %s on %s (exits after %lld s idle)\n", ping, pong, url,
-            (long long)idle_s);
+    fprintf(stderr, PROG ": echoing %s -> %s on %s (exits after %lld s idle)\n", ping, pong, url, (long long)idle_s);
 
     int rc = 0;
     while (!stop) {
@@ -178,15 +179,15 @@ static int run_echo(const char *url, const char *ping, const char *pong, int64_t
 /* --- pinger ---------------------------------------------------------------------------------- */
 
 typedef struct {
-    uint64_t want;           /* sequence of the ping in flight */
-    bool     got;            /* its pong has arrived */
-    int64_t  recv_us;        /* monotonic time it arrived */
-    int64_t  strays;         /* pongs of another sequence (late answers to lost pings) */
+    uint64_t want;   /* sequence of the ping in flight */
+    bool got;        /* its pong has arrived */
+    int64_t recv_us; /* monotonic time it arrived */
+    int64_t strays;  /* pongs of another sequence (late answers to lost pings) */
 } pinger_t;
 
 static void on_pong(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
 {
-    int64_t now = tick_monotonic_us();     /* first thing: the handler's own cost is not RTT */
+    int64_t now = tick_monotonic_us(); /* first thing: the handler's own cost is not RTT */
     (void)channel;
     pinger_t *p = user;
     if (rbuf->data_size >= SEQ_BYTES && get_seq(rbuf->data) == p->want) {
@@ -199,8 +200,8 @@ static void on_pong(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
 
 /* Publishes BUF with sequence SEQ and waits up to TIMEOUT_US for its pong.
  * Returns the RTT in us, -1 if lost, -2 on an LCM error. Allocates nothing. */
-static int64_t round_trip(lcm_t *lcm, const char *ping, pinger_t *p, uint8_t *buf, int size,
-                          uint64_t seq, int64_t timeout_us)
+static int64_t round_trip(lcm_t *lcm, const char *ping, pinger_t *p, uint8_t *buf, int size, uint64_t seq,
+                          int64_t timeout_us)
 {
     put_seq(buf, seq);
     p->want = seq;
@@ -216,18 +217,18 @@ static int64_t round_trip(lcm_t *lcm, const char *ping, pinger_t *p, uint8_t *bu
     return p->got ? p->recv_us - sent : -1;
 }
 
-static int write_json(const char *path, const timing_summary_t *s, int64_t sent, int64_t lost,
-                      int size)
+static int write_json(const char *path, const timing_summary_t *s, int64_t sent, int64_t lost, int size)
 {
     FILE *f = fopen(path, "w");
     if (!f) {
         fprintf(stderr, PROG ": cannot write %s: %s\n", path, strerror(errno));
         return -1;
     }
-    fprintf(f, "{\"count\": %lld, \"p50\": %lld, \"p99\": %lld, \"p999\": %lld, \"max\": %lld, "
-               "\"lost\": %lld, \"sent\": %lld, \"size\": %d, \"unit\": \"us\"}\n",
-            (long long)s->count, (long long)s->p50, (long long)s->p99, (long long)s->p999,
-            (long long)s->max, (long long)lost, (long long)sent, size);
+    fprintf(f,
+            "{\"count\": %lld, \"p50\": %lld, \"p99\": %lld, \"p999\": %lld, \"max\": %lld, "
+            "\"lost\": %lld, \"sent\": %lld, \"size\": %d, \"unit\": \"us\"}\n",
+            (long long)s->count, (long long)s->p50, (long long)s->p99, (long long)s->p999, (long long)s->max,
+            (long long)lost, (long long)sent, size);
     if (fclose(f) != 0) {
         fprintf(stderr, PROG ": cannot write %s: %s\n", path, strerror(errno));
         return -1;
@@ -235,10 +236,10 @@ static int write_json(const char *path, const timing_summary_t *s, int64_t sent,
     return 0;
 }
 
-static timing_hist_t hist;     /* ~12 kB: static rather than on the stack */
+static timing_hist_t hist; /* ~12 kB: static rather than on the stack */
 
-static int run_ping(const char *url, const char *ping, const char *pong, long long count,
-                    int size, bool rt, const char *json)
+static int run_ping(const char *url, const char *ping, const char *pong, long long count, int size, bool rt,
+                    const char *json)
 {
     request_realtime(rt);
     uint8_t *buf = malloc(size);
@@ -246,7 +247,7 @@ static int run_ping(const char *url, const char *ping, const char *pong, long lo
         fprintf(stderr, PROG ": out of memory for a %d-byte message\n", size);
         return 1;
     }
-    for (int i = 0; i < size; i++) buf[i] = (uint8_t)i;     /* any payload; not checked */
+    for (int i = 0; i < size; i++) buf[i] = (uint8_t)i; /* any payload; not checked */
 
     lcm_t *lcm = open_bus(url);
     pinger_t p = { 0 };
@@ -257,13 +258,13 @@ static int run_ping(const char *url, const char *ping, const char *pong, long lo
     /* Warm-up: the echo may still be starting, so ping every 100 ms until one comes back. */
     int64_t give_up = tick_monotonic_us() + WARMUP_US;
     int64_t r = -1;
-    while (!stop && r == -1 && tick_monotonic_us() < give_up)
-        r = round_trip(lcm, ping, &p, buf, size, seq++, 100000);
+    while (!stop && r == -1 && tick_monotonic_us() < give_up) r = round_trip(lcm, ping, &p, buf, size, seq++, 100000);
     if (r == -2) goto lcm_error;
     if (r < 0 && !stop) {
-        fprintf(stderr, PROG ": no pong on %s within %d s of pinging %s on %s: is '" PROG
-                " --echo --lcm-url \"%s\" --channel %s' running? If it is, multicast is not "
-                "looped back: 'ip route add 239.0.0.0/8 dev lo'\n",
+        fprintf(stderr,
+                PROG ": no pong on %s within %d s of pinging %s on %s: is '" PROG
+                     " --echo --lcm-url \"%s\" --channel %s' running? If it is, multicast is not "
+                     "looped back: 'ip route add 239.0.0.0/8 dev lo'\n",
                 pong, WARMUP_US / 1000000, ping, url, url, ping + 5);
         rc = 1;
         goto out;
@@ -276,7 +277,7 @@ static int run_ping(const char *url, const char *ping, const char *pong, long lo
     for (long long i = 0; i < count && !stop && in_row < MAX_LOST_IN_ROW; i++) {
         r = round_trip(lcm, ping, &p, buf, size, seq++, PONG_TIMEOUT_US);
         if (r == -2) goto lcm_error;
-        if (stop) break;                     /* an interrupted wait is not a loss */
+        if (stop) break; /* an interrupted wait is not a loss */
         sent++;
         if (r < 0) {
             lost++;
@@ -289,16 +290,19 @@ static int run_ping(const char *url, const char *ping, const char *pong, long lo
 
     timing_summary_t s = timing_summary(&hist);
     printf("pingpong: %lld round trips, RTT p50 %lld us p99 %lld us p99.9 %lld us max %lld us, "
-           "lost %lld\n", (long long)s.count, (long long)s.p50, (long long)s.p99,
-           (long long)s.p999, (long long)s.max, (long long)lost);
+           "lost %lld\n",
+           (long long)s.count, (long long)s.p50, (long long)s.p99, (long long)s.p999, (long long)s.max,
+           (long long)lost);
     fflush(stdout);
     if (json && write_json(json, &s, sent, lost, size) != 0) rc = 1;
     if (stop) {
         fprintf(stderr, PROG ": interrupted after %lld of %lld pings\n", (long long)sent, count);
         rc = 1;
     } else if (in_row >= MAX_LOST_IN_ROW) {
-        fprintf(stderr, PROG ": %d pongs in a row lost after %lld of %lld pings: the echo on %s "
-                "stopped answering\n", MAX_LOST_IN_ROW, (long long)sent, count, url);
+        fprintf(stderr,
+                PROG ": %d pongs in a row lost after %lld of %lld pings: the echo on %s "
+                     "stopped answering\n",
+                MAX_LOST_IN_ROW, (long long)sent, count, url);
         rc = 1;
     }
     goto out;
@@ -315,8 +319,7 @@ out:
 
 int main(int argc, char **argv)
 {
-    enum { OPT_ECHO = 1, OPT_COUNT, OPT_SIZE, OPT_URL, OPT_CHANNEL, OPT_IDLE, OPT_RT, OPT_JSON,
-           OPT_HELP };
+    enum { OPT_ECHO = 1, OPT_COUNT, OPT_SIZE, OPT_URL, OPT_CHANNEL, OPT_IDLE, OPT_RT, OPT_JSON, OPT_HELP };
     static const struct option opts[] = {
         { "echo", no_argument, NULL, OPT_ECHO },
         { "count", required_argument, NULL, OPT_COUNT },
@@ -333,7 +336,7 @@ int main(int argc, char **argv)
     long long count = -1, size = -1, idle_s = 30;
     const char *url = NULL, *name = DEFAULT_CHANNEL, *json = NULL;
 
-    opterr = 0;      /* our own message, then the usage */
+    opterr = 0; /* our own message, then the usage */
     int c;
     while ((c = getopt_long(argc, argv, "", opts, NULL)) != -1) {
         switch (c) {
@@ -346,13 +349,11 @@ int main(int argc, char **argv)
         case OPT_RT: rt = true; break;
         case OPT_JSON: json = optarg; break;
         case OPT_HELP: usage(stdout); return 0;
-        default:
-            bad_usage(optopt ? "option needs a value" : "unknown option", argv[optind - 1]);
+        default: bad_usage(optopt ? "option needs a value" : "unknown option", argv[optind - 1]);
         }
     }
     if (optind < argc) bad_usage("unexpected argument", argv[optind]);
-    if (echo && (count >= 0 || size >= 0 || json))
-        bad_usage("--echo takes no --count, --size or --json", NULL);
+    if (echo && (count >= 0 || size >= 0 || json)) bad_usage("--echo takes no --count, --size or --json", NULL);
     if (!echo && (count < 0 || size < 0)) bad_usage("need --echo, or --count N and --size BYTES", NULL);
     if (!*name || strlen(name) > BUS_CHANNEL_LEN - 6) bad_usage("bad --channel", name);
 

@@ -33,7 +33,7 @@ static void on_target(const lcm_recv_buf_t *rbuf, const char *channel, void *use
 {
     rig_probe_target_t m;
     if (rig_probe_target_t_decode(rbuf->data, 0, (int)rbuf->data_size, &m) < 0 || link_unsigned(&m)) return;
-    if (*(int *)user) return;   /* attacking: our own messages come back */
+    if (*(int *)user) return; /* attacking: our own messages come back */
     if (num_captured < CAPTURE) captured[num_captured++] = m;
     if (m.seq > max_seq) max_seq = m.seq;
     last_heard_us = tick_monotonic_us();
@@ -61,8 +61,8 @@ int main(int argc, char **argv)
     const char *url = NULL, *prefix = "";
     long count = 10000;
     double rate = 2000, quiet_ms = 300;
-    static const struct option opts[] = { { "lcm-url", 1, 0, 'u' }, { "prefix", 1, 0, 'p' }, { "count", 1, 0, 'n' },
-                                          { "rate", 1, 0, 'r' }, { "quiet-ms", 1, 0, 'q' }, { 0, 0, 0, 0 } };
+    static const struct option opts[] = { { "lcm-url", 1, 0, 'u' }, { "prefix", 1, 0, 'p' },   { "count", 1, 0, 'n' },
+                                          { "rate", 1, 0, 'r' },    { "quiet-ms", 1, 0, 'q' }, { 0, 0, 0, 0 } };
     for (int o; (o = getopt_long(argc, argv, "", opts, NULL)) != -1;) {
         switch (o) {
         case 'u': url = optarg; break;
@@ -82,7 +82,10 @@ int main(int argc, char **argv)
     }
     char err[ERR_LEN], ch_target[BUS_CHANNEL_LEN], ch_state[BUS_CHANNEL_LEN];
     lcm_t *lcm = bus_open(bus_url(url), err);
-    if (!lcm) { fprintf(stderr, "rig-probeforge: %s\n", err); return 1; }
+    if (!lcm) {
+        fprintf(stderr, "rig-probeforge: %s\n", err);
+        return 1;
+    }
     int attacking = 0;
     lcm_subscribe(lcm, bus_channel(ch_target, prefix, "RIG_PROBE_TARGET"), on_target, &attacking);
     lcm_subscription_set_queue_capacity(lcm_subscribe(lcm, bus_channel(ch_state, prefix, "RIG_STATE"), on_state, NULL),
@@ -102,10 +105,16 @@ int main(int argc, char **argv)
     for (long k = 0; k < count; k++) {
         int kind = (int)(k % KINDS);
         rig_probe_target_t m;
-        if (kind < 3) {   /* a plausible new target: 3 deg off the arm, fresh, engage */
-            m = (rig_probe_target_t){ .utime = state_utime + 10000, .seq = max_seq + 1 + k, .psi = psi + 0.0524,
-                                      .theta = theta, .phi = phi, .contact_force = 1.0, .engage = 1 };
-            if (kind == 1) for (size_t i = 0; i < sizeof m.mac; i++) m.mac[i] = (int8_t)(next_random() | 1);
+        if (kind < 3) { /* a plausible new target: 3 deg off the arm, fresh, engage */
+            m = (rig_probe_target_t){ .utime = state_utime + 10000,
+                                      .seq = max_seq + 1 + k,
+                                      .psi = psi + 0.0524,
+                                      .theta = theta,
+                                      .phi = phi,
+                                      .contact_force = 1.0,
+                                      .engage = 1 };
+            if (kind == 1)
+                for (size_t i = 0; i < sizeof m.mac; i++) m.mac[i] = (int8_t)(next_random() | 1);
             if (kind == 2) link_sign(&other, &m);
         } else {
             m = captured[next_random() % (uint64_t)num_captured];
@@ -126,7 +135,10 @@ int main(int argc, char **argv)
     }
     printf("rig-probeforge: captured %d genuine; sent", num_captured);
     long total = 0;
-    for (int i = 0; i < KINDS; i++) { printf(" %s %ld,", names[i], sent[i]); total += sent[i]; }
+    for (int i = 0; i < KINDS; i++) {
+        printf(" %s %ld,", names[i], sent[i]);
+        total += sent[i];
+    }
     printf(" total %ld\n", total);
     lcm_destroy(lcm);
     return 0;

@@ -25,7 +25,11 @@
 #define RING 4096
 #define MAX_MSG 4096
 
-typedef struct { int64_t release_us; int len; uint8_t data[MAX_MSG]; } held_t;
+typedef struct {
+    int64_t release_us;
+    int len;
+    uint8_t data[MAX_MSG];
+} held_t;
 
 static held_t ring[RING];
 static int head, count;
@@ -37,16 +41,27 @@ static volatile sig_atomic_t stop;
 
 static double uniform01(void)
 {
-    rng ^= rng >> 12; rng ^= rng << 25; rng ^= rng >> 27;
+    rng ^= rng >> 12;
+    rng ^= rng << 25;
+    rng ^= rng >> 27;
     return (double)((rng * 2685821657736338717ull) >> 11) / 9007199254740992.0;
 }
 
 static void take(const void *data, size_t len)
 {
     int64_t now = tick_monotonic_us() - start_us;
-    if (now >= cut_from_us && now < cut_to_us) { cut++; return; }
-    if (uniform01() < loss) { lost++; return; }
-    if (count == RING || len > MAX_MSG) { overflow++; return; }
+    if (now >= cut_from_us && now < cut_to_us) {
+        cut++;
+        return;
+    }
+    if (uniform01() < loss) {
+        lost++;
+        return;
+    }
+    if (count == RING || len > MAX_MSG) {
+        overflow++;
+        return;
+    }
     held_t *h = &ring[(head + count++) % RING];
     h->release_us = now + delay_us + (int64_t)((2 * uniform01() - 1) * (double)jitter_us);
     h->len = (int)len;
@@ -76,12 +91,18 @@ static int open_end(end_t *e, const char *url, bool receive, char err[ERR_LEN])
     char host[256];
     snprintf(host, sizeof host, "%s", url + 6);
     char *colon = strrchr(host, ':');
-    if (!colon || !colon[1]) { snprintf(err, ERR_LEN, "%s: a UDP end is udp://HOST:PORT", url); return -1; }
+    if (!colon || !colon[1]) {
+        snprintf(err, ERR_LEN, "%s: a UDP end is udp://HOST:PORT", url);
+        return -1;
+    }
     *colon = 0;
     struct addrinfo *ai,
-                    hints = { .ai_family = AF_UNSPEC, .ai_socktype = SOCK_DGRAM, .ai_flags = receive ? AI_PASSIVE : 0 };
+        hints = { .ai_family = AF_UNSPEC, .ai_socktype = SOCK_DGRAM, .ai_flags = receive ? AI_PASSIVE : 0 };
     int rc = getaddrinfo(host[0] ? host : NULL, colon + 1, &hints, &ai);
-    if (rc) { snprintf(err, ERR_LEN, "%s: %s", url, gai_strerror(rc)); return -1; }
+    if (rc) {
+        snprintf(err, ERR_LEN, "%s: %s", url, gai_strerror(rc));
+        return -1;
+    }
     e->fd = socket(ai->ai_family, SOCK_DGRAM | SOCK_CLOEXEC, 0);
     if (e->fd < 0 || (receive && bind(e->fd, ai->ai_addr, ai->ai_addrlen))) {
         snprintf(err, ERR_LEN, "%s: %s", url, strerror(errno));
@@ -94,24 +115,33 @@ static int open_end(end_t *e, const char *url, bool receive, char err[ERR_LEN])
     return 0;
 }
 
-static long foreign;   /* datagrams naming another channel */
+static long foreign; /* datagrams naming another channel */
 
 /* Waits up to WAIT_US for a message at IN (taken if it is on CHANNEL). */
 static void receive(end_t *in, const char *channel, int64_t wait_us)
 {
-    if (in->lcm) { bus_handle(in->lcm, wait_us); return; }
+    if (in->lcm) {
+        bus_handle(in->lcm, wait_us);
+        return;
+    }
     struct pollfd p = { in->fd, POLLIN, 0 };
     if (poll(&p, 1, (int)((wait_us + 999) / 1000)) <= 0) return;
     uint8_t d[MAX_MSG + 256];
     ssize_t n = recv(in->fd, d, sizeof d, 0);
     size_t len = strlen(channel);
-    if (n < 1 || (size_t)n < 1 + (size_t)d[0] || d[0] != len || memcmp(d + 1, channel, len)) { foreign++; return; }
+    if (n < 1 || (size_t)n < 1 + (size_t)d[0] || d[0] != len || memcmp(d + 1, channel, len)) {
+        foreign++;
+        return;
+    }
     take(d + 1 + len, (size_t)n - 1 - len);
 }
 
 static void send_to(end_t *out, const char *channel, const void *data, int len)
 {
-    if (out->lcm) { lcm_publish(out->lcm, channel, data, (unsigned)len); return; }
+    if (out->lcm) {
+        lcm_publish(out->lcm, channel, data, (unsigned)len);
+        return;
+    }
     uint8_t d[MAX_MSG + 256];
     size_t cl = strlen(channel);
     d[0] = (uint8_t)cl;
@@ -134,7 +164,10 @@ int main(int argc, char **argv)
                 "[--delay-ms D] [--jitter-ms J] [--loss P] [--cut-from S --cut-to S] [--seed N] [--duration S]\n");
             return 0;
         }
-        if (!v) { fprintf(stderr, "rig-relay: %s needs a value\n", a); return 2; }
+        if (!v) {
+            fprintf(stderr, "rig-relay: %s needs a value\n", a);
+            return 2;
+        }
         if (!strcmp(a, "--from")) from = v;
         else if (!strcmp(a, "--to")) to = v;
         else if (!strcmp(a, "--from-channel")) from_ch = v;
@@ -146,7 +179,10 @@ int main(int argc, char **argv)
         else if (!strcmp(a, "--cut-to")) cut_to_us = (int64_t)(atof(v) * 1e6);
         else if (!strcmp(a, "--seed")) rng = strtoull(v, NULL, 0) | 1;
         else if (!strcmp(a, "--duration")) duration = atof(v);
-        else { fprintf(stderr, "rig-relay: unknown option %s\n", a); return 2; }
+        else {
+            fprintf(stderr, "rig-relay: unknown option %s\n", a);
+            return 2;
+        }
         i++;
     }
     if (!from || !to || !from_ch || !to_ch || loss < 0 || loss > 1 || delay_us < 0 || jitter_us < 0 ||
@@ -157,9 +193,15 @@ int main(int argc, char **argv)
     }
     char err[ERR_LEN];
     end_t in, out;
-    if (open_end(&in, from, true, err)) { fprintf(stderr, "rig-relay: --from %s\n", err); return 1; }
-    if (!strcmp(from, to) && in.lcm) out = in;   /* two channels of one bus */
-    else if (open_end(&out, to, false, err)) { fprintf(stderr, "rig-relay: --to %s\n", err); return 1; }
+    if (open_end(&in, from, true, err)) {
+        fprintf(stderr, "rig-relay: --from %s\n", err);
+        return 1;
+    }
+    if (!strcmp(from, to) && in.lcm) out = in; /* two channels of one bus */
+    else if (open_end(&out, to, false, err)) {
+        fprintf(stderr, "rig-relay: --to %s\n", err);
+        return 1;
+    }
     if (in.lcm) lcm_subscribe(in.lcm, from_ch, on_message, NULL);
     signal(SIGINT, on_signal);
     signal(SIGTERM, on_signal);
@@ -173,7 +215,7 @@ int main(int argc, char **argv)
             if (h->release_us <= now) {
                 send_to(&out, to_ch, h->data, h->len);
                 forwarded++;
-                ring[(head + k) % RING] = ring[head];   /* remove: move the head entry into its slot */
+                ring[(head + k) % RING] = ring[head]; /* remove: move the head entry into its slot */
                 head = (head + 1) % RING;
                 count--;
             } else {

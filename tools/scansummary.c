@@ -11,7 +11,8 @@
  * error = |measured - set-point| over the last SETTLE seconds (default 1) of the run, where the
  * force loop has had time to settle after T's approach to the skin. E.g.
  *
- *   probe scan: orientation error RMS 0.595 deg, max 1.857 deg (from 0.00 s, 7001 states) | contact force error RMS 0.004 N, max 0.011 N (last 1.0 s, set-point 3.00 N)
+ *   probe scan: orientation error RMS 0.595 deg, max 1.857 deg (from 0.00 s, 7001 states) | contact force
+ *   error RMS 0.004 N, max 0.011 N (last 1.0 s, set-point 3.00 N)      (one line)
  *
  * Exit status: 0 ok, 1 no states, no targets, never engaged or a log error, 2 usage. */
 #include <getopt.h>
@@ -29,7 +30,11 @@
 #define ENGAGE_ANGLE (5 * M_PI / 180)
 #define DEG (180 / M_PI)
 
-typedef struct { int64_t utime; double psi, theta, phi, force; bool engage; } sample_t;
+typedef struct {
+    int64_t utime;
+    double psi, theta, phi, force;
+    bool engage;
+} sample_t;
 
 static int grow(sample_t **v, size_t *cap, size_t n)
 {
@@ -52,7 +57,10 @@ static int read_log(const char *path, const char *channel, bool states, sample_t
 {
     char err[ERR_LEN];
     logread_t *log = logread_open(path, err);
-    if (!log) { fprintf(stderr, PROGRAM ": %s\n", err); return -1; }
+    if (!log) {
+        fprintf(stderr, PROGRAM ": %s\n", err);
+        return -1;
+    }
     size_t cap = 0;
     logread_event_t ev;
     while (logread_next(log, &ev) == 1) {
@@ -100,8 +108,8 @@ int main(int argc, char **argv)
 {
     const char *log = NULL, *states_path = NULL, *prefix = "", *json = NULL;
     double settle = 1.0;
-    static const struct option opts[] = { { "log", 1, 0, 'l' }, { "states", 1, 0, 's' }, { "prefix", 1, 0, 'p' },
-                                          { "settle", 1, 0, 't' }, { "json", 1, 0, 'j' }, { "help", 0, 0, 'h' },
+    static const struct option opts[] = { { "log", 1, 0, 'l' },    { "states", 1, 0, 's' }, { "prefix", 1, 0, 'p' },
+                                          { "settle", 1, 0, 't' }, { "json", 1, 0, 'j' },   { "help", 0, 0, 'h' },
                                           { 0, 0, 0, 0 } };
     for (int o; (o = getopt_long(argc, argv, "", opts, NULL)) != -1;) {
         switch (o) {
@@ -114,7 +122,10 @@ int main(int argc, char **argv)
         default: usage(stderr); return 2;
         }
     }
-    if (!log || optind < argc || !(settle > 0)) { usage(stderr); return 2; }
+    if (!log || optind < argc || !(settle > 0)) {
+        usage(stderr);
+        return 2;
+    }
     char ch_state[BUS_CHANNEL_LEN], ch_target[BUS_CHANNEL_LEN];
     sample_t *s = NULL, *t = NULL;
     size_t ns = 0, nt = 0;
@@ -131,25 +142,36 @@ int main(int argc, char **argv)
     int64_t engaged_at = -1, end = s[ns - 1].utime;
     for (size_t i = 0; i < ns; i++) {
         while (k + 1 < nt && t[k + 1].utime <= s[i].utime) k++;
-        if (t[k].utime > s[i].utime) continue;   /* before the first target */
+        if (t[k].utime > s[i].utime) continue; /* before the first target */
         double a = angle_between(&t[k], &s[i]);
         if (engaged_at < 0 && t[k].engage && a < ENGAGE_ANGLE) engaged_at = s[i].utime;
-        if (engaged_at >= 0) { sum2 += a * a; max = fmax(max, a); n++; }
+        if (engaged_at >= 0) {
+            sum2 += a * a;
+            max = fmax(max, a);
+            n++;
+        }
         if (s[i].utime >= end - (int64_t)(settle * 1e6) && isfinite(s[i].force)) {
             double e = fabs(s[i].force - t[k].force);
             fsum2 += e * e, fmax_err = fmax(fmax_err, e), nf++, setpoint = t[k].force;
         }
     }
-    if (engaged_at < 0) { fprintf(stderr, PROGRAM ": %s: the probe never came within 5 deg of an engaged target\n", log); return 1; }
+    if (engaged_at < 0) {
+        fprintf(stderr, PROGRAM ": %s: the probe never came within 5 deg of an engaged target\n", log);
+        return 1;
+    }
     double rms = sqrt(sum2 / (double)n) * DEG, frms = nf ? sqrt(fsum2 / (double)nf) : NAN;
     printf("probe scan: orientation error RMS %.3f deg, max %.3f deg (from %.2f s, %zu states) | contact force error "
-           "RMS %.3f N, max %.3f N (last %.1f s, set-point %.2f N)\n", rms, max * DEG, (double)(engaged_at - s[0].utime) * 1e-6,
-           n, frms, fmax_err, settle, setpoint);
+           "RMS %.3f N, max %.3f N (last %.1f s, set-point %.2f N)\n",
+           rms, max * DEG, (double)(engaged_at - s[0].utime) * 1e-6, n, frms, fmax_err, settle, setpoint);
     if (json) {
         FILE *f = fopen(json, "w");
-        if (!f) { fprintf(stderr, PROGRAM ": cannot write %s\n", json); return 1; }
-        fprintf(f, "{\"orientation_error_deg\":{\"rms\":%.6g,\"max\":%.6g,\"states\":%zu,\"from_s\":%.6g},"
-                   "\"contact_force_error_n\":{\"rms\":%.6g,\"max\":%.6g,\"last_s\":%.6g,\"setpoint\":%.6g}}\n",
+        if (!f) {
+            fprintf(stderr, PROGRAM ": cannot write %s\n", json);
+            return 1;
+        }
+        fprintf(f,
+                "{\"orientation_error_deg\":{\"rms\":%.6g,\"max\":%.6g,\"states\":%zu,\"from_s\":%.6g},"
+                "\"contact_force_error_n\":{\"rms\":%.6g,\"max\":%.6g,\"last_s\":%.6g,\"setpoint\":%.6g}}\n",
                 rms, max * DEG, n, (double)(engaged_at - s[0].utime) * 1e-6, frms, fmax_err, settle, setpoint);
         fclose(f);
     }

@@ -23,7 +23,11 @@ typedef struct {
     double period_s;
 } bench_t;
 
-typedef struct { double wall_s, error; long rhs; int reps; } result_t;
+typedef struct {
+    double wall_s, error;
+    long rhs;
+    int reps;
+} result_t;
 
 /* A fresh model per run: regimes (end stops, contact) live in its parameters. */
 static model_t *fresh_model(bench_t *b, rig_model_t *rm)
@@ -51,7 +55,10 @@ static long run_cvode(bench_t *b, double rtol, double atol, double *x)
     model_t *m = fresh_model(b, &rm);
     char err[ERR_LEN];
     sim_t *sim = sim_create(m, m->x0, rtol, atol, err);
-    if (!sim) { fprintf(stderr, "rig-simbench: %s\n", err); exit(1); }
+    if (!sim) {
+        fprintf(stderr, "rig-simbench: %s\n", err);
+        exit(1);
+    }
     double u[MODEL_MAX_U], f[MODEL_MAX_F];
     for (int k = 0; k < b->ticks; k++) {
         inputs(b, m, k, u, f);
@@ -127,13 +134,16 @@ static double error_of(const bench_t *b, const double *x, const double *ref)
 }
 
 /* Repeats RUN until 0.2 s of wall time (at most 50 times) so short runs are timed fairly. */
-#define TIMED(result, call)                                                          \
-    do {                                                                             \
-        int64_t t0_ = tick_monotonic_us(), spent_ = 0;                              \
-        (result).reps = 0;                                                           \
-        do { (result).rhs = (call); (result).reps++; spent_ = tick_monotonic_us() - t0_; } \
-        while (spent_ < 200000 && (result).reps < 50);                              \
-        (result).wall_s = (double)spent_ * 1e-6 / (result).reps;                     \
+#define TIMED(result, call) \
+    do { \
+        int64_t t0_ = tick_monotonic_us(), spent_ = 0; \
+        (result).reps = 0; \
+        do { \
+            (result).rhs = (call); \
+            (result).reps++; \
+            spent_ = tick_monotonic_us() - t0_; \
+        } while (spent_ < 200000 && (result).reps < 50); \
+        (result).wall_s = (double)spent_ * 1e-6 / (result).reps; \
     } while (0)
 
 int main(int argc, char **argv)
@@ -161,7 +171,10 @@ int main(int argc, char **argv)
     }
     size_t n = (size_t)b.ticks * (size_t)b.nx;
     double *ref = malloc(n * sizeof *ref), *x = malloc(n * sizeof *x);
-    if (!ref || !x) { fprintf(stderr, "rig-simbench: out of memory\n"); return 1; }
+    if (!ref || !x) {
+        fprintf(stderr, "rig-simbench: out of memory\n");
+        return 1;
+    }
 
     run_cvode(&b, 1e-12, 1e-14, ref);
     result_t cv;
@@ -184,9 +197,9 @@ int main(int argc, char **argv)
            "\"cvode\":{\"rtol\":%g,\"wall_s\":%.6g,\"rhs_evals\":%ld,\"error\":%.3g,\"realtime_factor\":%.4g},"
            "\"rk4\":{\"step_s\":%.6g,\"wall_s\":%.6g,\"rhs_evals\":%ld,\"error\":%.3g,\"realtime_factor\":%.4g},"
            "\"wall_ratio_rk4_over_cvode\":%.4g,\"rhs_ratio_rk4_over_cvode\":%.4g}\n",
-           cfg.name, cfg.model.model.kind, duration, cfg.plant.rtol, cv.wall_s, cv.rhs, cv.error,
-           duration / cv.wall_s, b.period_s / substeps, rk.wall_s, rk.rhs, rk.error, duration / rk.wall_s,
-           rk.wall_s / cv.wall_s, (double)rk.rhs / (double)cv.rhs);
+           cfg.name, cfg.model.model.kind, duration, cfg.plant.rtol, cv.wall_s, cv.rhs, cv.error, duration / cv.wall_s,
+           b.period_s / substeps, rk.wall_s, rk.rhs, rk.error, duration / rk.wall_s, rk.wall_s / cv.wall_s,
+           (double)rk.rhs / (double)cv.rhs);
     free(ref);
     free(x);
     scenario_free(&b.scenario);

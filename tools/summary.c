@@ -29,16 +29,16 @@
 #include "rig_joint_target_t.h"
 #include "rig_state_t.h"
 
-#define PROGRAM   "rig-summary"
-#define NAME_LEN  64
-#define STEP_EPS  1e-9      /* a target change smaller than this is numerical noise, not a step */
-#define BAND      0.05      /* settling band, fraction of the step size */
-#define DEG       (180.0 / M_PI)
+#define PROGRAM "rig-summary"
+#define NAME_LEN 64
+#define STEP_EPS 1e-9 /* a target change smaller than this is numerical noise, not a step */
+#define BAND 0.05     /* settling band, fraction of the step size */
+#define DEG (180.0 / M_PI)
 
 /* One state of the selected joint, and the reference in force at its utime. */
 typedef struct {
     int64_t utime, seq;
-    double  q, applied, ref;
+    double q, applied, ref;
     int32_t fault;
 } sample_t;
 
@@ -46,16 +46,16 @@ typedef struct {
  * message wins, as it would in the controller. */
 typedef struct {
     int64_t utime, order;
-    double  pos, vel;       /* vel: feed-forward, NaN when the target has none */
+    double pos, vel; /* vel: feed-forward, NaN when the target has none */
 } target_t;
 
 typedef struct {
-    double t5_s;            /* NaN: did not settle */
+    double t5_s; /* NaN: did not settle */
     double overshoot_pct;
 } step_metrics_t;
 
 typedef struct {
-    double rms, max;        /* NaN with no samples */
+    double rms, max; /* NaN with no samples */
     size_t samples;
 } track_error_t;
 
@@ -68,8 +68,7 @@ static size_t next_change(const target_t *t, size_t n, size_t from)
     /* a feed-forward that starts moving is a change too: the scan starts with its velocity */
     for (size_t i = from < 1 ? 1 : from; i < n; i++) {
         double dv = fabs(t[i].vel - t[i - 1].vel);
-        if (fabs(t[i].pos - t[i - 1].pos) > STEP_EPS || dv > STEP_EPS ||
-            isnan(t[i].vel) != isnan(t[i - 1].vel))
+        if (fabs(t[i].pos - t[i - 1].pos) > STEP_EPS || dv > STEP_EPS || isnan(t[i].vel) != isnan(t[i - 1].vel))
             return i;
     }
     return n;
@@ -79,7 +78,7 @@ static size_t next_change(const target_t *t, size_t n, size_t from)
  * first target). Both arrays are sorted by utime, so one merge pass does it. */
 static void assign_reference(sample_t *s, size_t ns, const target_t *t, size_t nt)
 {
-    size_t k = 0;   /* targets [0, k) have taken effect */
+    size_t k = 0; /* targets [0, k) have taken effect */
     for (size_t i = 0; i < ns; i++) {
         while (k < nt && t[k].utime <= s[i].utime) k++;
         s[i].ref = k ? t[k - 1].pos : NAN;
@@ -93,9 +92,9 @@ static void assign_reference(sample_t *s, size_t ns, const target_t *t, size_t n
 static step_metrics_t step_metrics(const sample_t *s, size_t n, double a, double b, int64_t t0_us)
 {
     double size = fabs(b - a), dir = b > a ? 1.0 : -1.0, peak = 0.0;
-    size_t inside = 0;      /* first sample of the final run inside the band */
+    size_t inside = 0; /* first sample of the final run inside the band */
     for (size_t i = 0; i < n; i++) {
-        if (!(fabs(s[i].q - b) <= BAND * size)) inside = i + 1;    /* NaN counts as outside */
+        if (!(fabs(s[i].q - b) <= BAND * size)) inside = i + 1; /* NaN counts as outside */
         double past = (s[i].q - b) * dir;
         if (past > peak) peak = past;
     }
@@ -114,7 +113,7 @@ static track_error_t tracking_error(const sample_t *s, size_t n)
     for (size_t i = 0; i < n; i++) {
         double err = s[i].ref - s[i].q;
         sum2 += err * err;
-        if (!(fabs(err) <= max)) max = fabs(err);      /* a NaN error shows up as NaN */
+        if (!(fabs(err) <= max)) max = fabs(err); /* a NaN error shows up as NaN */
     }
     e.rms = sqrt(sum2 / (double)n);
     e.max = max;
@@ -163,14 +162,14 @@ static size_t sort_unique_states(sample_t *s, size_t n)
 
 typedef struct {
     const char *path;
-    const char *states_path;            /* --states: the states from this log instead */
-    char        state_channel[BUS_CHANNEL_LEN], target_channel[BUS_CHANNEL_LEN];
-    int32_t     joint;                  /* index into the state's and the target's arrays */
-    char        joint_name[NAME_LEN];
-    sample_t   *states;
-    size_t      num_states, cap_states;
-    target_t   *targets;
-    size_t      num_targets, cap_targets;
+    const char *states_path; /* --states: the states from this log instead */
+    char state_channel[BUS_CHANNEL_LEN], target_channel[BUS_CHANNEL_LEN];
+    int32_t joint; /* index into the state's and the target's arrays */
+    char joint_name[NAME_LEN];
+    sample_t *states;
+    size_t num_states, cap_states;
+    target_t *targets;
+    size_t num_targets, cap_targets;
 } run_t;
 
 static int grow(void **p, size_t *cap, size_t need, size_t size)
@@ -209,8 +208,8 @@ static int resolve_joint(run_t *r, const char *spec)
         rig_state_t m;
         if (strcmp(ev.channel, r->state_channel) != 0) continue;
         if (rig_state_t_decode(ev.data, 0, ev.datalen, &m) < 0) {
-            fprintf(stderr, "%s: %s: event %" PRId64 " on %s does not decode as rig_state_t\n",
-                    PROGRAM, r->path, ev.eventnum, r->state_channel);
+            fprintf(stderr, "%s: %s: event %" PRId64 " on %s does not decode as rig_state_t\n", PROGRAM, r->path,
+                    ev.eventnum, r->state_channel);
             rc = -1;
             break;
         }
@@ -221,10 +220,8 @@ static int resolve_joint(run_t *r, const char *spec)
             for (idx = 0; idx < m.num_joints && strcmp(m.joint_name[idx], spec) != 0; idx++) {}
         }
         if (idx < 0 || idx >= m.num_joints) {
-            fprintf(stderr, "%s: %s: no joint '%s'; the states have %d:", PROGRAM, r->path, spec,
-                    (int)m.num_joints);
-            for (int32_t j = 0; j < m.num_joints; j++)
-                fprintf(stderr, " %d=%s", (int)j, m.joint_name[j]);
+            fprintf(stderr, "%s: %s: no joint '%s'; the states have %d:", PROGRAM, r->path, spec, (int)m.num_joints);
+            for (int32_t j = 0; j < m.num_joints; j++) fprintf(stderr, " %d=%s", (int)j, m.joint_name[j]);
             fputc('\n', stderr);
             rc = -1;
         } else {
@@ -234,7 +231,7 @@ static int resolve_joint(run_t *r, const char *spec)
         }
         rig_state_t_decode_cleanup(&m);
     }
-    char line[ERR_LEN];   /* no state before the damage: say where it is */
+    char line[ERR_LEN]; /* no state before the damage: say where it is */
     if (rc == 1 && logread_damaged(log)) fprintf(stderr, "%s: %s\n", PROGRAM, logread_damage(log, line));
     logread_close(log);
     return rc;
@@ -244,20 +241,23 @@ static int add_state(run_t *r, const logread_event_t *ev)
 {
     rig_state_t m;
     if (rig_state_t_decode(ev->data, 0, ev->datalen, &m) < 0) {
-        fprintf(stderr, "%s: %s: event %" PRId64 " on %s does not decode as rig_state_t\n",
-                PROGRAM, r->path, ev->eventnum, ev->channel);
+        fprintf(stderr, "%s: %s: event %" PRId64 " on %s does not decode as rig_state_t\n", PROGRAM, r->path,
+                ev->eventnum, ev->channel);
         return -1;
     }
     int rc = 0;
     if (m.num_joints <= r->joint) {
-        fprintf(stderr, "%s: %s: event %" PRId64 " on %s has %d joints, no joint %d\n",
-                PROGRAM, r->path, ev->eventnum, ev->channel, (int)m.num_joints, (int)r->joint);
+        fprintf(stderr, "%s: %s: event %" PRId64 " on %s has %d joints, no joint %d\n", PROGRAM, r->path, ev->eventnum,
+                ev->channel, (int)m.num_joints, (int)r->joint);
         rc = -1;
-    } else if ((rc = grow((void **)&r->states, &r->cap_states, r->num_states + 1,
-                          sizeof *r->states)) == 0) {
+    } else if ((rc = grow((void **)&r->states, &r->cap_states, r->num_states + 1, sizeof *r->states)) == 0) {
         r->states[r->num_states++] = (sample_t){
-            .utime = m.utime, .seq = m.seq, .q = m.position[r->joint],
-            .applied = m.applied[r->joint], .ref = NAN, .fault = m.fault,
+            .utime = m.utime,
+            .seq = m.seq,
+            .q = m.position[r->joint],
+            .applied = m.applied[r->joint],
+            .ref = NAN,
+            .fault = m.fault,
         };
     }
     rig_state_t_decode_cleanup(&m);
@@ -268,19 +268,20 @@ static int add_target(run_t *r, const logread_event_t *ev)
 {
     rig_joint_target_t m;
     if (rig_joint_target_t_decode(ev->data, 0, ev->datalen, &m) < 0) {
-        fprintf(stderr, "%s: %s: event %" PRId64 " on %s does not decode as rig_joint_target_t\n",
-                PROGRAM, r->path, ev->eventnum, ev->channel);
+        fprintf(stderr, "%s: %s: event %" PRId64 " on %s does not decode as rig_joint_target_t\n", PROGRAM, r->path,
+                ev->eventnum, ev->channel);
         return -1;
     }
     int rc = 0;
     if (m.num_joints <= r->joint) {
-        fprintf(stderr, "%s: %s: event %" PRId64 " on %s has %d joints, no joint %d\n",
-                PROGRAM, r->path, ev->eventnum, ev->channel, (int)m.num_joints, (int)r->joint);
+        fprintf(stderr, "%s: %s: event %" PRId64 " on %s has %d joints, no joint %d\n", PROGRAM, r->path, ev->eventnum,
+                ev->channel, (int)m.num_joints, (int)r->joint);
         rc = -1;
-    } else if ((rc = grow((void **)&r->targets, &r->cap_targets, r->num_targets + 1,
-                          sizeof *r->targets)) == 0) {
+    } else if ((rc = grow((void **)&r->targets, &r->cap_targets, r->num_targets + 1, sizeof *r->targets)) == 0) {
         r->targets[r->num_targets] = (target_t){
-            .utime = m.utime, .order = (int64_t)r->num_targets, .pos = m.position[r->joint],
+            .utime = m.utime,
+            .order = (int64_t)r->num_targets,
+            .pos = m.position[r->joint],
             .vel = m.velocity[r->joint],
         };
         r->num_targets++;
@@ -328,14 +329,14 @@ static int32_t start_up_fault_cleared(const sample_t *s)
 
 static void fault_names(char *out, size_t len, int32_t bits)
 {
-    static const char *const names[] =
-        {"COMMAND_STALE", "COMMAND_INVALID", "STALE_CONTROLLER", "LIMIT", "DRIVE", "BUS"};
+    static const char *const names[] = {
+        "COMMAND_STALE", "COMMAND_INVALID", "STALE_CONTROLLER", "LIMIT", "DRIVE", "BUS"
+    };
     size_t used = 0;
     out[0] = '\0';
     for (int i = 0; i < 6; i++)
         if (bits & (1 << i))
-            used += snprintf(out + used, used < len ? len - used : 0, "%s%s", used ? "," : "",
-                             names[i]);
+            used += snprintf(out + used, used < len ? len - used : 0, "%s%s", used ? "," : "", names[i]);
 }
 
 static void json_string(FILE *f, const char *s)
@@ -358,17 +359,17 @@ static void json_number(FILE *f, double v)
 }
 
 typedef struct {
-    const char    *label;
-    const char    *joint;
-    double         from, to;
-    int64_t        t0_us;
+    const char *label;
+    const char *joint;
+    double from, to;
+    int64_t t0_us;
     step_metrics_t step;
-    track_error_t  scan;
-    double         peak_applied;
-    int32_t        faults;
-    size_t         faulted_states;   /* states with any fault bit */
-    size_t         missing;          /* seq gaps: states the logger did not record */
-    size_t         states;
+    track_error_t scan;
+    double peak_applied;
+    int32_t faults;
+    size_t faulted_states; /* states with any fault bit */
+    size_t missing;        /* seq gaps: states the logger did not record */
+    size_t states;
 } summary_t;
 
 static void print_line(const summary_t *s)
@@ -378,10 +379,8 @@ static void print_line(const summary_t *s)
     if (isnan(s->step.t5_s)) printf("t5%% did not settle");
     else printf("t5%% %.1f ms", s->step.t5_s * 1e3);
     printf(", overshoot %.1f %% | ", s->step.overshoot_pct);
-    if (s->scan.samples)
-        printf("scan RMS error %.3g deg (max %.3g deg)", s->scan.rms * DEG, s->scan.max * DEG);
-    else
-        printf("no scan");
+    if (s->scan.samples) printf("scan RMS error %.3g deg (max %.3g deg)", s->scan.rms * DEG, s->scan.max * DEG);
+    else printf("no scan");
     printf(" | peak voltage %.1f V", s->peak_applied);
     if (s->faults) {
         char names[128];
@@ -418,8 +417,8 @@ static int write_json(const char *path, const summary_t *s)
     json_number(f, s->scan.max);
     fprintf(f, ",\"samples\":%zu},\"peak_voltage\":", s->scan.samples);
     json_number(f, s->peak_applied);
-    fprintf(f, ",\"faults\":%d,\"faulted_states\":%zu,\"states\":%zu,\"missing_states\":%zu}\n",
-            (int)s->faults, s->faulted_states, s->states, s->missing);
+    fprintf(f, ",\"faults\":%d,\"faulted_states\":%zu,\"states\":%zu,\"missing_states\":%zu}\n", (int)s->faults,
+            s->faulted_states, s->states, s->missing);
 
     int rc = ferror(f) ? -1 : 0;
     if (f == stdout ? fflush(f) != 0 : fclose(f) != 0) rc = -1;
@@ -431,38 +430,32 @@ static int write_json(const char *path, const summary_t *s)
 
 static void usage(FILE *f)
 {
-    fprintf(f, "usage: %s --log LOG [--states LOG] [--prefix P] [--joint N] [--label TEXT] [--json FILE]\n",
-            PROGRAM);
+    fprintf(f, "usage: %s --log LOG [--states LOG] [--prefix P] [--joint N] [--label TEXT] [--json FILE]\n", PROGRAM);
     if (f == stderr) {
         fprintf(f, "Try '%s --help'.\n", PROGRAM);
         return;
     }
-    fprintf(f,
-            "One-line summary of a one-axis step + scan run from its LCM log: 5 %% response time\n"
-            "and overshoot of the first target step, RMS and max tracking error over the scan\n"
-            "(from the second target change to the end), peak |applied| and plant faults.\n"
-            "  --log LOG      the LCM log (lcm-logger) of the run\n"
-            "  --states LOG   take the states from this log instead (the plant's own --record)\n"
-            "  --prefix P     channel prefix of the rig (channel_prefix in its config)\n"
-            "  --joint N      joint index or name (default 0)\n"
-            "  --label TEXT   printed before the summary and stored in the JSON\n"
-            "  --json FILE    also write the numbers as JSON (rad, s, V; '-' for stdout)\n"
-            "  --help         this text\n"
-            "Exit status: 0 ok; 1 no states, no step, a step that did not settle, or a log error;\n"
-            "2 bad usage.\n");
+    fprintf(f, "One-line summary of a one-axis step + scan run from its LCM log: 5 %% response time\n"
+               "and overshoot of the first target step, RMS and max tracking error over the scan\n"
+               "(from the second target change to the end), peak |applied| and plant faults.\n"
+               "  --log LOG      the LCM log (lcm-logger) of the run\n"
+               "  --states LOG   take the states from this log instead (the plant's own --record)\n"
+               "  --prefix P     channel prefix of the rig (channel_prefix in its config)\n"
+               "  --joint N      joint index or name (default 0)\n"
+               "  --label TEXT   printed before the summary and stored in the JSON\n"
+               "  --json FILE    also write the numbers as JSON (rad, s, V; '-' for stdout)\n"
+               "  --help         this text\n"
+               "Exit status: 0 ok; 1 no states, no step, a step that did not settle, or a log error;\n"
+               "2 bad usage.\n");
 }
 
 int main(int argc, char **argv)
 {
     static const struct option options[] = {
-        {"log",    required_argument, NULL, 'l'},
-        {"states", required_argument, NULL, 's'},
-        {"prefix", required_argument, NULL, 'p'},
-        {"joint",  required_argument, NULL, 'j'},
-        {"label",  required_argument, NULL, 'L'},
-        {"json",   required_argument, NULL, 'J'},
-        {"help",   no_argument,       NULL, 'h'},
-        {NULL, 0, NULL, 0},
+        { "log", required_argument, NULL, 'l' },    { "states", required_argument, NULL, 's' },
+        { "prefix", required_argument, NULL, 'p' }, { "joint", required_argument, NULL, 'j' },
+        { "label", required_argument, NULL, 'L' },  { "json", required_argument, NULL, 'J' },
+        { "help", no_argument, NULL, 'h' },         { NULL, 0, NULL, 0 },
     };
     const char *prefix = "", *joint = "0", *label = NULL, *json = NULL;
     run_t r = { .path = NULL };
@@ -476,7 +469,7 @@ int main(int argc, char **argv)
         case 'L': label = optarg; break;
         case 'J': json = optarg; break;
         case 'h': usage(stdout); return 0;
-        default:  usage(stderr); return 2;
+        default: usage(stderr); return 2;
         }
     }
     if (optind != argc || !r.path) {
@@ -497,23 +490,25 @@ int main(int argc, char **argv)
 
     size_t i_step = next_change(r.targets, nt, 1);
     if (i_step >= nt) {
-        fprintf(stderr, "%s: no target change in %s (%zu targets on %s)\n", PROGRAM, r.path, nt,
-                r.target_channel);
+        fprintf(stderr, "%s: no target change in %s (%zu targets on %s)\n", PROGRAM, r.path, nt, r.target_channel);
         return 1;
     }
     size_t i_scan = next_change(r.targets, nt, i_step + 1);
     assign_reference(r.states, ns, r.targets, nt);
 
     summary_t s = {
-        .label = label, .joint = r.joint_name,
-        .from = r.targets[i_step - 1].pos, .to = r.targets[i_step].pos,
-        .t0_us = r.targets[i_step].utime, .states = ns,
+        .label = label,
+        .joint = r.joint_name,
+        .from = r.targets[i_step - 1].pos,
+        .to = r.targets[i_step].pos,
+        .t0_us = r.targets[i_step].utime,
+        .states = ns,
     };
     /* The step window runs to the start of the scan, the scan from there to the end. */
     size_t w0 = first_at(r.states, ns, s.t0_us);
     size_t w1 = i_scan < nt ? first_at(r.states, ns, r.targets[i_scan].utime) : ns;
     s.step = step_metrics(r.states + w0, w1 - w0, s.from, s.to, s.t0_us);
-    s.scan = i_scan < nt ? tracking_error(r.states + w1, ns - w1) : (track_error_t){NAN, NAN, 0};
+    s.scan = i_scan < nt ? tracking_error(r.states + w1, ns - w1) : (track_error_t){ NAN, NAN, 0 };
     for (size_t i = 0; i < ns; i++) {
         if (fabs(r.states[i].applied) > s.peak_applied) s.peak_applied = fabs(r.states[i].applied);
         int32_t fault = start_up_fault_cleared(&r.states[i]);
@@ -526,8 +521,8 @@ int main(int argc, char **argv)
     print_line(&s);
     rc = json ? write_json(json, &s) : 0;
     if (isnan(s.step.t5_s)) {
-        fprintf(stderr, "%s: %s: the step did not settle inside +-%.0f %% of %.17g rad before %s\n",
-                PROGRAM, r.path, BAND * 100, s.to, i_scan < nt ? "the scan" : "the end of the log");
+        fprintf(stderr, "%s: %s: the step did not settle inside +-%.0f %% of %.17g rad before %s\n", PROGRAM, r.path,
+                BAND * 100, s.to, i_scan < nt ? "the scan" : "the end of the log");
         rc = -1;
     }
     free(r.states);

@@ -30,12 +30,13 @@ extern "C" {
 #include "core/err.h"
 }
 
-namespace video {
+namespace video
+{
 
-#define VIDEO_BEAM_POINTS 64   /* segments of a drawn beam, hub to tip */
+#define VIDEO_BEAM_POINTS 64 /* segments of a drawn beam, hub to tip */
 
-inline const char *program = "rig-video";   /* for the messages */
-inline std::vector<std::string> partial;    /* temporary outputs: fail() removes them */
+inline const char *program = "rig-video"; /* for the messages */
+inline std::vector<std::string> partial;  /* temporary outputs: fail() removes them */
 
 /* One line "program: message" on stderr, the temporary outputs removed, exit CODE (1 runtime,
  * 2 usage or configuration). */
@@ -58,7 +59,8 @@ inline double number(const char *opt, const char *s, double lo, double hi)
     char *end;
     errno = 0;
     double v = strtod(s, &end);
-    if (errno || end == s || *end || !(v >= lo && v <= hi)) fail(2, "%s %s: expected a number in [%g, %g]", opt, s, lo, hi);
+    if (errno || end == s || *end || !(v >= lo && v <= hi))
+        fail(2, "%s %s: expected a number in [%g, %g]", opt, s, lo, hi);
     return v;
 }
 
@@ -83,7 +85,8 @@ inline std::string begin_output(const std::string &path)
 inline void commit_output(const std::string &path)
 {
     std::string tmp = temp_name(path);
-    if (rename(tmp.c_str(), path.c_str())) fail(1, "%s: cannot rename from %s: %s", path.c_str(), tmp.c_str(), strerror(errno));
+    if (rename(tmp.c_str(), path.c_str()))
+        fail(1, "%s: cannot rename from %s: %s", path.c_str(), tmp.c_str(), strerror(errno));
 }
 
 /* The codec for a video named PATH: MJPG in .avi (OpenCV's own writer, always there), mp4v in
@@ -101,7 +104,7 @@ inline int video_fourcc(const std::string &path)
 /* World: metres on the table, X along the beam at theta = 0, Y 90 degrees counter-clockwise seen
  * from above (theta grows towards Y). Pixel centres at integer coordinates. */
 struct Mapping {
-    cv::Matx33d h;   /* world (X, Y, 1) -> pixel (u w, v w, w) */
+    cv::Matx33d h; /* world (X, Y, 1) -> pixel (u w, v w, w) */
 
     /* Hub pixel (U0, V0), image direction D of theta = 0 (degrees counter-clockwise from +u),
      * S pixels per metre: u = u0 + s (X cos d - Y sin d), v = v0 - s (X sin d + Y cos d), a camera
@@ -188,6 +191,6 @@ template <class Sample> bool between(const std::vector<Sample> &s, double t, Bet
     return true;
 }
 
-}  // namespace video
+}   // namespace video
 
 #endif

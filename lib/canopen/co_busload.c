@@ -8,10 +8,7 @@
 unsigned co_frame_bits_nominal(unsigned n) { return 47 + 8 * n; }
 unsigned co_frame_bits_worst(unsigned n) { return 47 + 8 * n + (34 + 8 * n - 1) / 4; }
 
-void co_busload_init(co_busload_t *b, uint32_t bitrate)
-{
-    *b = (co_busload_t){ .bitrate = bitrate };
-}
+void co_busload_init(co_busload_t *b, uint32_t bitrate) { *b = (co_busload_t){ .bitrate = bitrate }; }
 
 int co_busload_add(co_busload_t *b, unsigned data_bytes, unsigned count, uint32_t period_us)
 {
@@ -29,10 +26,14 @@ double co_busload_worst(const co_busload_t *b) { return b->bitrate ? b->bits_per
 int co_busload_check(const co_busload_t *b, double limit, char err[ERR_LEN])
 {
     if (limit <= 0) limit = 0.80;
-    if (!b->bitrate) { snprintf(err, ERR_LEN, "bus load: bitrate 0"); return -1; }
+    if (!b->bitrate) {
+        snprintf(err, ERR_LEN, "bus load: bitrate 0");
+        return -1;
+    }
     double worst = co_busload_worst(b);
     if (worst <= limit) return 0;
-    snprintf(err, ERR_LEN, "bus load %.1f %% (worst-case stuffing; %.1f %% nominal) at %u kbit/s exceeds the limit %.0f %%",
+    snprintf(err, ERR_LEN,
+             "bus load %.1f %% (worst-case stuffing; %.1f %% nominal) at %u kbit/s exceeds the limit %.0f %%",
              100 * worst, 100 * co_busload_nominal(b), b->bitrate / 1000, 100 * limit);
     return -1;
 }

@@ -19,19 +19,19 @@ unsigned co_frame_bits_nominal(unsigned data_bytes);
 unsigned co_frame_bits_worst(unsigned data_bytes);
 
 typedef struct {
-    uint32_t bitrate;               /* bit/s */
-    double   frames_per_s;
-    double   bits_per_s_nominal, bits_per_s_worst;
+    uint32_t bitrate; /* bit/s */
+    double frames_per_s;
+    double bits_per_s_nominal, bits_per_s_worst;
 } co_busload_t;
 
-void   co_busload_init(co_busload_t *b, uint32_t bitrate);
+void co_busload_init(co_busload_t *b, uint32_t bitrate);
 /* COUNT frames of DATA_BYTES (0..8) every PERIOD_US. -1 on a length over 8 or a period of 0. */
-int    co_busload_add(co_busload_t *b, unsigned data_bytes, unsigned count, uint32_t period_us);
+int co_busload_add(co_busload_t *b, unsigned data_bytes, unsigned count, uint32_t period_us);
 /* fractions of the bitrate (1.0 = 100 %) */
 double co_busload_nominal(const co_busload_t *b);
 double co_busload_worst(const co_busload_t *b);
 /* 0 when the worst case is within LIMIT (a fraction; 0 = the default 0.80), else -1 and
  * "bus load 97.5 % (worst-case stuffing; 80.7 % nominal) at 1000 kbit/s exceeds the limit 80 %". */
-int    co_busload_check(const co_busload_t *b, double limit, char err[ERR_LEN]);
+int co_busload_check(const co_busload_t *b, double limit, char err[ERR_LEN]);
 
 #endif

@@ -8,12 +8,12 @@
 #include "canopen/co_frame.h"
 
 typedef struct {
-    uint8_t  node;
-    uint8_t  error_register;        /* 0x1001 */
+    uint8_t node;
+    uint8_t error_register; /* 0x1001 */
     uint32_t sent;
 } co_emcy_producer_t;
 
-void    co_emcy_producer_init(co_emcy_producer_t *p, uint8_t node);
+void co_emcy_producer_init(co_emcy_producer_t *p, uint8_t node);
 /* Sends CODE with VENDOR[5] (NULL = zeros); updates and returns the error register. */
 uint8_t co_emcy_producer_send(co_emcy_producer_t *p, uint16_t code, const uint8_t *vendor, co_txq_t *tx);
 /* The error register bits CiA 301 gives an error code (0 for 0x0000). */
@@ -21,15 +21,15 @@ uint8_t co_emcy_register_bits(uint16_t code);
 
 typedef struct {
     uint16_t code;
-    uint8_t  error_register;
-    uint8_t  vendor[5];
-    uint32_t count;                 /* EMCYs from this node */
+    uint8_t error_register;
+    uint8_t vendor[5];
+    uint32_t count; /* EMCYs from this node */
 } co_emcy_record_t;
 
 typedef struct {
     co_emcy_record_t node[CO_NODE_MAX + 1];
-    uint8_t  last_node;             /* the node of the last EMCY received */
-    uint32_t received, malformed;   /* malformed: on 0x081..0x0FF but not 8 bytes */
+    uint8_t last_node;            /* the node of the last EMCY received */
+    uint32_t received, malformed; /* malformed: on 0x081..0x0FF but not 8 bytes */
 } co_emcy_consumer_t;
 
 void co_emcy_consumer_init(co_emcy_consumer_t *c);

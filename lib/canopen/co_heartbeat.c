@@ -10,7 +10,10 @@ void co_hb_producer_init(co_hb_producer_t *p, uint8_t node, uint16_t period_ms)
 
 bool co_hb_producer_process(co_hb_producer_t *p, int64_t dt_us, uint8_t nmt_state, co_txq_t *tx)
 {
-    if (!p->period_ms) { p->elapsed_us = 0; return false; }
+    if (!p->period_ms) {
+        p->elapsed_us = 0;
+        return false;
+    }
     p->elapsed_us += dt_us;
     int64_t period_us = (int64_t)p->period_ms * 1000;
     if (p->elapsed_us < period_us) return false;
@@ -23,10 +26,7 @@ bool co_hb_producer_process(co_hb_producer_t *p, int64_t dt_us, uint8_t nmt_stat
 static uint8_t entry_node(uint32_t e) { return (uint8_t)(e >> 16); }
 static uint16_t entry_timeout_ms(uint32_t e) { return (uint16_t)e; }
 
-void co_hb_consumer_init(co_hb_consumer_t *c)
-{
-    *c = (co_hb_consumer_t){ 0 };
-}
+void co_hb_consumer_init(co_hb_consumer_t *c) { *c = (co_hb_consumer_t){ 0 }; }
 
 int co_hb_consumer_set(co_hb_consumer_t *c, unsigned i, uint8_t node, uint16_t timeout_ms)
 {
@@ -58,7 +58,10 @@ bool co_hb_consumer_receive(co_hb_consumer_t *c, const struct can_frame *f)
         co_hb_slot_t *s = sync_slot(c, i);
         if (s->state == CO_HB_OFF || entry_node(s->entry) != node) continue;
         watched = true;
-        if (s->state == CO_HB_LATE) { s->recoveries++; s->changed = true; }
+        if (s->state == CO_HB_LATE) {
+            s->recoveries++;
+            s->changed = true;
+        }
         s->state = CO_HB_ALIVE;
         s->silent_us = 0;
         s->nmt_state = state;
@@ -81,13 +84,15 @@ int co_hb_consumer_process(co_hb_consumer_t *c, int64_t dt_us)
                 s->changed = true;
                 snprintf(c->error, sizeof c->error,
                          "node %u: heartbeat late: none for %lld ms (consumer timeout %u ms, 0x1016:%02X)",
-                         entry_node(s->entry), (long long)(s->silent_us / 1000),
-                         entry_timeout_ms(s->entry), i + 1);
+                         entry_node(s->entry), (long long)(s->silent_us / 1000), entry_timeout_ms(s->entry), i + 1);
             }
         } else if (s->state == CO_HB_LATE) {
             s->silent_us += dt_us;
         }
-        if (s->changed) { changes++; s->changed = false; }
+        if (s->changed) {
+            changes++;
+            s->changed = false;
+        }
     }
     return changes;
 }
@@ -98,7 +103,7 @@ int co_hb_consumer_process_received(co_hb_consumer_t *c, int64_t dt_us)
         co_hb_slot_t *s = &c->slot[i];
         if (s->received == s->received_before) continue;
         s->received_before = s->received;
-        if (s->state == CO_HB_ALIVE) s->silent_us = -dt_us;      /* 0 once the interval is added */
+        if (s->state == CO_HB_ALIVE) s->silent_us = -dt_us; /* 0 once the interval is added */
     }
     return co_hb_consumer_process(c, dt_us);
 }

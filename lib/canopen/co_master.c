@@ -4,7 +4,7 @@
 #include <string.h>
 #include "canopen/co_socket.h"
 
-#define POLL_US 1000                /* the start-up's waits need no finer */
+#define POLL_US 1000 /* the start-up's waits need no finer */
 
 static bool is_drive(const co_master_node_t *nd) { return nd->mode != 0; }
 
@@ -32,7 +32,7 @@ void co_master_init(co_master_t *m, const co_master_config_t *cfg, co_txq_t *tx)
     co_nmt_master_init(&m->nmt);
     co_hb_consumer_init(&m->hb);
     co_emcy_consumer_init(&m->emcy);
-    co_sync_producer_init(&m->sync, 0, cfg->lockstep ? cfg->sync_overflow : 0);   /* one per cycle, sent by hand */
+    co_sync_producer_init(&m->sync, 0, cfg->lockstep ? cfg->sync_overflow : 0); /* one per cycle, sent by hand */
     budget(m);
 }
 
@@ -91,9 +91,9 @@ co_master_node_t *co_master_add_drive(co_master_t *m, uint8_t id, int8_t mode, i
     _Static_assert(sizeof e / sizeof e[0] <= CO_MASTER_INPUTS_MAX, "a drive's mirrors fit the node's entries");
     memcpy(nd->entry, e, sizeof e);
     nd->od = (co_od_t){ nd->entry, sizeof e / sizeof e[0] };
-    uint32_t target = mode == CO_402_MODE_CST ? CO_PDO_MAP(CO_IDX_TARGET_TORQUE, 0, 16)
-                    : mode == CO_402_MODE_CSP ? CO_PDO_MAP(CO_IDX_TARGET_POSITION, 0, 32)
-                                              : CO_PDO_MAP(CO_IDX_TARGET_VELOCITY, 0, 32);
+    uint32_t target = mode == CO_402_MODE_CST   ? CO_PDO_MAP(CO_IDX_TARGET_TORQUE, 0, 16)
+                      : mode == CO_402_MODE_CSP ? CO_PDO_MAP(CO_IDX_TARGET_POSITION, 0, 32)
+                                                : CO_PDO_MAP(CO_IDX_TARGET_VELOCITY, 0, 32);
     uint32_t rmap[] = { CO_PDO_MAP(CO_IDX_CONTROLWORD, 0, 16), target };
     uint32_t t0[] = { CO_PDO_MAP(CO_IDX_STATUSWORD, 0, 16), CO_PDO_MAP(CO_IDX_POSITION_ACTUAL, 0, 32) };
     uint32_t t1[] = { CO_PDO_MAP(CO_IDX_VELOCITY_ACTUAL, 0, 32), CO_PDO_MAP(CO_IDX_TORQUE_ACTUAL, 0, 16) };
@@ -144,7 +144,7 @@ co_master_node_t *co_master_add_inputs(co_master_t *m, uint8_t id, unsigned coun
 
 static void raise_fault(co_master_t *m, unsigned bit, int node, const char *reason)
 {
-    if (!m->faults) {                                   /* the first one since the clear names it */
+    if (!m->faults) { /* the first one since the clear names it */
         m->fault_node = node;
         snprintf(m->fault_reason, sizeof m->fault_reason, "%s", reason);
         co_master_disable(m);
@@ -327,7 +327,7 @@ static int fail(co_master_t *m, const char *fmt, ...)
 
 void co_master_start(co_master_t *m)
 {
-    co_nmt_master_command(&m->nmt, CO_NMT_RESET_COMM, 0, m->tx);      /* every node boots again */
+    co_nmt_master_command(&m->nmt, CO_NMT_RESET_COMM, 0, m->tx); /* every node boots again */
     for (int i = 0; i < m->num_nodes; i++)
         co_nmt_master_wait_bootup(&m->nmt, m->node[i].id, m->cfg.boot_timeout_ms * 1000, "reset communication");
     m->phase = CO_MASTER_BOOT;
@@ -383,7 +383,7 @@ static int enable_step(co_master_t *m, int64_t dt_us)
         if (nd->cia.status == CO_402_MASTER_FAILED) return fail(m, "CiA 402 enable: %s", nd->cia.error);
         busy += nd->cia.status != CO_402_MASTER_DONE;
     }
-    if (!busy) {               /* every drive said Operation enabled: the run's first SYNC is next */
+    if (!busy) { /* every drive said Operation enabled: the run's first SYNC is next */
         m->phase = CO_MASTER_RUN;
         return 0;
     }
@@ -399,19 +399,18 @@ int co_master_process(co_master_t *m, int64_t dt_us, int64_t *next_us)
     int64_t next = POLL_US;
     int rc = 1;
     switch (m->phase) {
-    case CO_MASTER_IDLE:
-        break;
+    case CO_MASTER_IDLE: break;
     case CO_MASTER_BOOT:
         if ((rc = co_nmt_master_process(&m->nmt, dt_us)) < 0) rc = fail(m, "%s", m->nmt.error);
-        else if (rc == 0) { configure(m); rc = 1; }
+        else if (rc == 0) {
+            configure(m);
+            rc = 1;
+        }
         break;
-    case CO_MASTER_CONFIGURE:
-        rc = configure_step(m, dt_us);
-        break;
+    case CO_MASTER_CONFIGURE: rc = configure_step(m, dt_us); break;
     case CO_MASTER_START:
         if ((rc = co_nmt_master_process(&m->nmt, dt_us)) < 0) rc = fail(m, "%s", m->nmt.error);
-        else if (rc == 0) {    /* CiA 402: Operation enabled, a fault left from before reset once */
-            want_enabled(m);
+        else if (rc == 0) { /* CiA 402: Operation enabled, a fault left from before reset once */ want_enabled(m);
             m->enable_due_us = 0;
             m->phase = CO_MASTER_ENABLE;
             rc = 1;
@@ -425,9 +424,7 @@ int co_master_process(co_master_t *m, int64_t dt_us, int64_t *next_us)
         rc = 0;
         next = m->cfg.period_us;
         break;
-    case CO_MASTER_FAILED:
-        rc = -1;
-        break;
+    case CO_MASTER_FAILED: rc = -1; break;
     }
     if (next_us) *next_us = next;
     return rc;

@@ -36,44 +36,44 @@
 #include "canopen/co_sdo_client.h"
 #include "canopen/co_sync.h"
 
-#define CO_MASTER_NODES_MAX  CO_HB_CONSUMER_MAX   /* one heartbeat consumer slot each */
-#define CO_MASTER_INPUTS_MAX 8                    /* two TPDOs of four int16 */
+#define CO_MASTER_NODES_MAX CO_HB_CONSUMER_MAX /* one heartbeat consumer slot each */
+#define CO_MASTER_INPUTS_MAX 8                 /* two TPDOs of four int16 */
 #define CO_MASTER_WRITES_MAX 48
 #define CO_MASTER_REASON_LEN 160
 
 typedef struct {
-    const char *bus;                /* the interface, named in messages ("vcan0") */
+    const char *bus; /* the interface, named in messages ("vcan0") */
     uint32_t bitrate;
-    int64_t  period_us;             /* the cycle: one SYNC each */
-    int64_t  boot_timeout_ms, sdo_timeout_ms, transition_timeout_ms, tpdo_timeout_ms;
-    uint16_t heartbeat_ms;          /* the nodes' producers (0x1017) */
-    uint16_t heartbeat_timeout_ms;  /* the master's consumer */
-    uint16_t rpdo_timeout_ms;       /* the drives' RPDO timeout (0x1400 sub 5) */
+    int64_t period_us; /* the cycle: one SYNC each */
+    int64_t boot_timeout_ms, sdo_timeout_ms, transition_timeout_ms, tpdo_timeout_ms;
+    uint16_t heartbeat_ms;         /* the nodes' producers (0x1017) */
+    uint16_t heartbeat_timeout_ms; /* the master's consumer */
+    uint16_t rpdo_timeout_ms;      /* the drives' RPDO timeout (0x1400 sub 5) */
     /* lockstep: the SYNC is the nodes' clock. The master sends SYNCs with a counter
      * (sync_overflow, 0x1019) and writes 1 to each node's SYNC-clock object (sync_clock_index);
      * the enable walk waits for each SYNC's TPDOs. */
-    bool     lockstep;
-    uint8_t  sync_overflow;
+    bool lockstep;
+    uint8_t sync_overflow;
     uint16_t sync_clock_index;
 } co_master_config_t;
 
 typedef struct {
-    uint8_t  id;
-    int8_t   mode;                  /* CO_402_MODE_* of a drive; 0: an analog input node */
+    uint8_t id;
+    int8_t mode; /* CO_402_MODE_* of a drive; 0: an analog input node */
     /* mirrors of a drive's objects: targets to set before co_master_send_rpdos, actuals read */
     uint16_t controlword, statusword;
-    int16_t  target_torque, torque;
-    int32_t  target_velocity, target_position, position, velocity;
+    int16_t target_torque, torque;
+    int32_t target_velocity, target_position, position, velocity;
     /* an input node's 0x6401 sub 1..num_inputs */
-    uint8_t  num_inputs;
-    int16_t  input[CO_MASTER_INPUTS_MAX];
+    uint8_t num_inputs;
+    int16_t input[CO_MASTER_INPUTS_MAX];
 
     co_od_entry_t entry[CO_MASTER_INPUTS_MAX];
-    co_od_t  od;
-    co_pdo_t rpdo, tpdo[2];         /* a drive's RPDO1 (sent), its or an input node's TPDOs (received) */
-    int      num_tpdo;
-    uint32_t tpdo_at_sync[2];       /* tpdo[i].received when the last SYNC went out */
-    uint32_t tpdo_late[2];          /* SYNCs whose cycle was taken without the TPDO */
+    co_od_t od;
+    co_pdo_t rpdo, tpdo[2]; /* a drive's RPDO1 (sent), its or an input node's TPDOs (received) */
+    int num_tpdo;
+    uint32_t tpdo_at_sync[2]; /* tpdo[i].received when the last SYNC went out */
+    uint32_t tpdo_late[2];    /* SYNCs whose cycle was taken without the TPDO */
     co_402_master_t cia;
     co_sdo_client_t sdo;
     co_sdo_write_t write[CO_MASTER_WRITES_MAX];
@@ -81,7 +81,12 @@ typedef struct {
 } co_master_node_t;
 
 typedef enum {
-    CO_MASTER_IDLE, CO_MASTER_BOOT, CO_MASTER_CONFIGURE, CO_MASTER_START, CO_MASTER_ENABLE, CO_MASTER_RUN,
+    CO_MASTER_IDLE,
+    CO_MASTER_BOOT,
+    CO_MASTER_CONFIGURE,
+    CO_MASTER_START,
+    CO_MASTER_ENABLE,
+    CO_MASTER_RUN,
     CO_MASTER_FAILED,
 } co_master_phase_t;
 
@@ -91,19 +96,19 @@ typedef struct {
     co_master_config_t cfg;
     co_txq_t *tx;
     co_master_node_t node[CO_MASTER_NODES_MAX];
-    int      num_nodes;
-    co_busload_t load;              /* the budget of the cycle, from the nodes added */
+    int num_nodes;
+    co_busload_t load; /* the budget of the cycle, from the nodes added */
     co_nmt_master_t nmt;
     co_hb_consumer_t hb;
     co_emcy_consumer_t emcy;
     co_sync_producer_t sync;
     co_master_phase_t phase;
-    int64_t  enable_due_us, enable_waited_us;
-    unsigned faults;                /* CO_MASTER_FAULT_* held */
-    int      fault_node;            /* of the first fault since the last clear (0: the bus) */
-    char     fault_reason[CO_MASTER_REASON_LEN];
+    int64_t enable_due_us, enable_waited_us;
+    unsigned faults; /* CO_MASTER_FAULT_* held */
+    int fault_node;  /* of the first fault since the last clear (0: the bus) */
+    char fault_reason[CO_MASTER_REASON_LEN];
     uint32_t not_for_master, bus_off_frames, emcys, tpdo_timeouts;
-    char     error[256];            /* why the start-up failed */
+    char error[256]; /* why the start-up failed */
 } co_master_t;
 
 void co_master_init(co_master_t *m, const co_master_config_t *cfg, co_txq_t *tx);
@@ -119,7 +124,7 @@ void co_master_start(co_master_t *m);
  * CO_process: an SDO answer or a heartbeat waiting to be read is not timed out for the wait),
  * and runs the start-up: > 0 while starting, 0 once running (the drives enabled), -1 when the
  * start-up failed (m->error). *NEXT_US (may be NULL): when the master next needs a call. */
-int  co_master_process(co_master_t *m, int64_t dt_us, int64_t *next_us);
+int co_master_process(co_master_t *m, int64_t dt_us, int64_t *next_us);
 /* A frame from the bus (error frames included): true when an object of the master used it,
  * else counted in not_for_master. A bus-off error frame or an EMCY is latched as a fault. */
 bool co_master_receive(co_master_t *m, const struct can_frame *f);

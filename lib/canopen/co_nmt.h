@@ -16,18 +16,18 @@
 
 #include "canopen/co_frame.h"
 
-typedef enum {                      /* the heartbeat's state byte */
-    CO_NMT_INITIALISING    = 0x00,  /* (the boot-up frame) */
-    CO_NMT_STOPPED         = 0x04,
-    CO_NMT_OPERATIONAL     = 0x05,
-    CO_NMT_PRE_OPERATIONAL = 0x7F,
-    CO_NMT_UNKNOWN         = 0xFF,  /* master side: nothing heard yet, or reset since */
+typedef enum {                             /* the heartbeat's state byte */
+               CO_NMT_INITIALISING = 0x00, /* (the boot-up frame) */
+               CO_NMT_STOPPED = 0x04,
+               CO_NMT_OPERATIONAL = 0x05,
+               CO_NMT_PRE_OPERATIONAL = 0x7F,
+               CO_NMT_UNKNOWN = 0xFF, /* master side: nothing heard yet, or reset since */
 } co_nmt_state_t;
 
 typedef enum {
-    CO_NMT_START      = 0x01,
-    CO_NMT_STOP       = 0x02,
-    CO_NMT_PRE_OP     = 0x80,
+    CO_NMT_START = 0x01,
+    CO_NMT_STOP = 0x02,
+    CO_NMT_PRE_OP = 0x80,
     CO_NMT_RESET_NODE = 0x81,
     CO_NMT_RESET_COMM = 0x82,
 } co_nmt_command_t;
@@ -37,11 +37,11 @@ const char *co_nmt_command_name(uint8_t command);
 
 /* --- slave --- */
 typedef struct {
-    uint8_t        node;
+    uint8_t node;
     co_nmt_state_t state;
-    uint8_t        reset;           /* the last reset command obeyed (CO_NMT_RESET_*), 0 after read */
-    uint32_t       commands;        /* commands obeyed */
-    uint32_t       malformed;       /* NMT frames that were not 2 bytes, or had an unknown command */
+    uint8_t reset;      /* the last reset command obeyed (CO_NMT_RESET_*), 0 after read */
+    uint32_t commands;  /* commands obeyed */
+    uint32_t malformed; /* NMT frames that were not 2 bytes, or had an unknown command */
 } co_nmt_slave_t;
 
 /* Boots: initialising, the boot-up frame into TX, then pre-operational. */
@@ -56,19 +56,19 @@ enum { CO_NMT_WAIT_NONE, CO_NMT_WAIT_BOOTUP, CO_NMT_WAIT_STATE };
 
 typedef struct {
     co_nmt_state_t state;
-    bool           booted;          /* boot-up seen since the master last reset the node */
-    uint32_t       bootups;
-    int            wait;            /* CO_NMT_WAIT_* */
+    bool booted; /* boot-up seen since the master last reset the node */
+    uint32_t bootups;
+    int wait; /* CO_NMT_WAIT_* */
     co_nmt_state_t wait_state;
-    int64_t        wait_left_us, wait_total_us;
-    const char    *wait_step;
+    int64_t wait_left_us, wait_total_us;
+    const char *wait_step;
 } co_nmt_node_t;
 
 typedef struct {
-    co_nmt_node_t node[CO_NODE_MAX + 1];    /* by node-ID; [0] unused */
-    uint32_t      unexpected_bootups;       /* a node rebooted without being told (power loss?) */
-    uint32_t      malformed;                /* heartbeat frames with an invalid state byte */
-    char          error[160];
+    co_nmt_node_t node[CO_NODE_MAX + 1]; /* by node-ID; [0] unused */
+    uint32_t unexpected_bootups;         /* a node rebooted without being told (power loss?) */
+    uint32_t malformed;                  /* heartbeat frames with an invalid state byte */
+    char error[160];
 } co_nmt_master_t;
 
 void co_nmt_master_init(co_nmt_master_t *m);
@@ -79,10 +79,10 @@ bool co_nmt_master_receive(co_nmt_master_t *m, const struct can_frame *f);
 /* Wait for NODE's boot-up (since the last reset sent), or for its heartbeat to report STATE;
  * STEP names what the wait is part of, for the error message (a string literal). */
 void co_nmt_master_wait_bootup(co_nmt_master_t *m, uint8_t node, int64_t timeout_us, const char *step);
-void co_nmt_master_wait_state(co_nmt_master_t *m, uint8_t node, co_nmt_state_t state,
-                              int64_t timeout_us, const char *step);
+void co_nmt_master_wait_state(co_nmt_master_t *m, uint8_t node, co_nmt_state_t state, int64_t timeout_us,
+                              const char *step);
 /* Number of waits still pending, or -1 when one timed out (all waits are then dropped and
  * m->error names the node, the step, what was awaited and what was last heard). */
-int  co_nmt_master_process(co_nmt_master_t *m, int64_t dt_us);
+int co_nmt_master_process(co_nmt_master_t *m, int64_t dt_us);
 
 #endif

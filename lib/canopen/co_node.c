@@ -14,7 +14,7 @@ static uint32_t target_map(const co_node_t *n)
     switch (n->mode) {
     case CO_402_MODE_CST: return CO_PDO_MAP(CO_IDX_TARGET_TORQUE, 0, 16);
     case CO_402_MODE_CSP: return CO_PDO_MAP(CO_IDX_TARGET_POSITION, 0, 32);
-    default:              return CO_PDO_MAP(CO_IDX_TARGET_VELOCITY, 0, 32);
+    default: return CO_PDO_MAP(CO_IDX_TARGET_VELOCITY, 0, 32);
     }
 }
 
@@ -52,7 +52,10 @@ static void comm_defaults(co_node_t *n, uint32_t period_us)
     }
 }
 
-static void add(co_node_t *n, co_od_entry_t e) { if (n->od.count < CO_NODE_OD_MAX) n->od.entry[n->od.count++] = e; }
+static void add(co_node_t *n, co_od_entry_t e)
+{
+    if (n->od.count < CO_NODE_OD_MAX) n->od.entry[n->od.count++] = e;
+}
 
 /* A target within +-LIMIT, or any value when LIMIT is 0. */
 static co_od_entry_t target_entry(uint16_t index, int16_t *v16, int32_t *v32, int32_t limit)
@@ -114,8 +117,9 @@ void co_node_init(co_node_t *n, const co_node_config_t *cfg, co_txq_t *tx)
             add(n, (co_od_entry_t)CO_OD_VAR(CO_IDX_ANALOG_INPUT_16, g + 1, CO_OD_R | CO_OD_PDO, &n->input[g]));
     }
     comm_defaults(n, cfg->sync_period_us);
-    if (drive) n->od.count += co_pdo_od_entries(&n->rpdo, CO_IDX_RPDO_COMM, CO_IDX_RPDO_MAP, n->entry + n->od.count,
-                                                CO_NODE_OD_MAX - n->od.count);
+    if (drive)
+        n->od.count += co_pdo_od_entries(&n->rpdo, CO_IDX_RPDO_COMM, CO_IDX_RPDO_MAP, n->entry + n->od.count,
+                                         CO_NODE_OD_MAX - n->od.count);
     for (int t = 0; t < n->num_tpdo; t++)
         n->od.count += co_pdo_od_entries(&n->tpdo[t], (uint16_t)(CO_IDX_TPDO_COMM + t), (uint16_t)(CO_IDX_TPDO_MAP + t),
                                          n->entry + n->od.count, CO_NODE_OD_MAX - n->od.count);
@@ -129,7 +133,7 @@ int co_node_receive(co_node_t *n, const struct can_frame *f)
     int rx = 0;
     if (co_nmt_slave_receive(&n->nmt, f, n->tx)) {
         rx = CO_NODE_RX_USED;
-        if (n->nmt.reset) {                /* back to the defaults; the PDO objects keep their place in the OD */
+        if (n->nmt.reset) { /* back to the defaults; the PDO objects keep their place in the OD */
             comm_defaults(n, n->sync.period_us);
             n->nmt.reset = 0;
         }
@@ -184,14 +188,11 @@ bool co_node_sync(co_node_t *n)
     if (!co_node_is_drive(n)) return false;
     bool timeout = n->sync_clock && co_node_operational(n) && co_pdo_process(&n->rpdo, n->sync.period_us);
     if (timeout) co_node_fault(n, CO_EMCY_RPDO_TIMEOUT);
-    step_drive(n);                         /* the new controlword */
+    step_drive(n); /* the new controlword */
     return timeout;
 }
 
-uint32_t co_node_sync_missed(const co_node_t *n)
-{
-    return co_sync_consumer_missed(&n->sync) + n->sync_counter_missed;
-}
+uint32_t co_node_sync_missed(const co_node_t *n) { return co_sync_consumer_missed(&n->sync) + n->sync_counter_missed; }
 
 void co_node_send_tpdos(co_node_t *n, co_txq_t *tx)
 {

@@ -16,7 +16,10 @@ uint32_t co_od_lookup(const co_od_t *od, uint16_t index, uint8_t subindex, co_od
     for (unsigned i = 0; i < od->count; i++) {
         if (od->entry[i].index != index) continue;
         index_seen = true;
-        if (od->entry[i].subindex == subindex) { *e = &od->entry[i]; return 0; }
+        if (od->entry[i].subindex == subindex) {
+            *e = &od->entry[i];
+            return 0;
+        }
     }
     return index_seen ? CO_SDO_ABORT_NO_SUBINDEX : CO_SDO_ABORT_NO_OBJECT;
 }
@@ -64,7 +67,7 @@ uint32_t co_od_write(const co_od_t *od, uint16_t index, uint8_t subindex, uint32
     if (abort) return abort;
     if (!(e->flags & CO_OD_W)) return CO_SDO_ABORT_READ_ONLY;
     if (len && len != e->size) return CO_SDO_ABORT_LENGTH;
-    if (e->size < 4) {                     /* size not given: the low bytes are the value */
+    if (e->size < 4) { /* size not given: the low bytes are the value */
         if (!len) raw &= (1u << (8 * e->size)) - 1;
         else if (raw >> (8 * e->size)) return CO_SDO_ABORT_LENGTH;
     }

@@ -22,55 +22,54 @@
 #include "canopen/co_sdo_client.h"
 
 #define CO_PDO_MAP_MAX 8
-#define CO_PDO_COB_INVALID 0x80000000u     /* COB-ID bit 31: PDO not valid */
+#define CO_PDO_COB_INVALID 0x80000000u /* COB-ID bit 31: PDO not valid */
 /* a mapping entry: index, subindex, length in bits */
 #define CO_PDO_MAP(index, sub, bits) ((uint32_t)(index) << 16 | (uint32_t)(sub) << 8 | (bits))
 
 typedef struct {
     const co_od_t *od;
-    bool     tx;                    /* TPDO of the node that owns OD, else RPDO */
+    bool tx; /* TPDO of the node that owns OD, else RPDO */
     /* communication record */
-    uint8_t  comm_count;            /* sub 0 (5) */
-    uint32_t cob_id;                /* sub 1 */
-    uint8_t  trans_type;            /* sub 2: 1..240 */
-    uint16_t event_timer_ms;        /* sub 5: RPDO receive timeout, 0 = none */
+    uint8_t comm_count;      /* sub 0 (5) */
+    uint32_t cob_id;         /* sub 1 */
+    uint8_t trans_type;      /* sub 2: 1..240 */
+    uint16_t event_timer_ms; /* sub 5: RPDO receive timeout, 0 = none */
     /* mapping record */
-    uint8_t  map_count;             /* sub 0 */
-    uint32_t map[CO_PDO_MAP_MAX];   /* sub 1..8 */
+    uint8_t map_count;            /* sub 0 */
+    uint32_t map[CO_PDO_MAP_MAX]; /* sub 1..8 */
     /* the mapping resolved against OD */
     co_od_entry_t *mapped[CO_PDO_MAP_MAX];
-    uint8_t  length;                /* bytes */
-    uint8_t  syncs;                 /* since the last transmission */
-    int64_t  silent_us;
-    bool     seen, timed_out;
+    uint8_t length; /* bytes */
+    uint8_t syncs;  /* since the last transmission */
+    int64_t silent_us;
+    bool seen, timed_out;
     uint32_t sent, received, wrong_length, out_of_range, timeouts;
 } co_pdo_t;
 
-void     co_pdo_init(co_pdo_t *p, const co_od_t *od, bool tx, uint32_t cob_id, uint8_t trans_type);
+void co_pdo_init(co_pdo_t *p, const co_od_t *od, bool tx, uint32_t cob_id, uint8_t trans_type);
 /* Checks and installs a mapping: 0, or the abort code (CO_SDO_ABORT_NO_OBJECT, _NOT_MAPPABLE
  * for an entry without CO_OD_PDO or the wrong access for the direction, _LENGTH when the bits
  * are not the entry's size, _MAP_LENGTH beyond 64 bits); the old mapping stays on failure. */
 uint32_t co_pdo_set_mapping(co_pdo_t *p, const uint32_t *map, unsigned count);
-bool     co_pdo_valid(const co_pdo_t *p);
+bool co_pdo_valid(const co_pdo_t *p);
 
 /* The dictionary entries of both records into OUT (comm index, e.g. 0x1400 + n, and map
  * index); returns how many (13; fewer when MAX is smaller). */
-unsigned co_pdo_od_entries(co_pdo_t *p, uint16_t comm_index, uint16_t map_index, co_od_entry_t *out,
-                           unsigned max);
+unsigned co_pdo_od_entries(co_pdo_t *p, uint16_t comm_index, uint16_t map_index, co_od_entry_t *out, unsigned max);
 /* The SDO downloads that give the remote PDO at COMM_INDEX/MAP_INDEX this PDO's COB-ID,
  * transmission type, timer and mapping, in the order CiA 301 asks; returns how many (at most
  * 7 + CO_PDO_MAP_MAX; fewer when MAX is smaller). */
-unsigned co_pdo_config_writes(const co_pdo_t *p, uint16_t comm_index, uint16_t map_index,
-                              co_sdo_write_t *out, unsigned max);
+unsigned co_pdo_config_writes(const co_pdo_t *p, uint16_t comm_index, uint16_t map_index, co_sdo_write_t *out,
+                              unsigned max);
 
 /* TPDO: the frame from the current values. False when the PDO is not valid. */
-bool     co_pdo_encode(const co_pdo_t *p, struct can_frame *f);
+bool co_pdo_encode(const co_pdo_t *p, struct can_frame *f);
 /* TPDO: a SYNC came (or, on the master, was sent): sends the PDO when its turn is due. */
-bool     co_pdo_sync(co_pdo_t *p, co_txq_t *tx);
+bool co_pdo_sync(co_pdo_t *p, co_txq_t *tx);
 /* RPDO: true when F is on this PDO's COB-ID (applied, or counted as malformed and ignored). */
-bool     co_pdo_receive(co_pdo_t *p, const struct can_frame *f);
+bool co_pdo_receive(co_pdo_t *p, const struct can_frame *f);
 /* RPDO: advances the receive timeout; true in the call where it expires (once until the next
  * frame comes: recovery clears p->timed_out). */
-bool     co_pdo_process(co_pdo_t *p, int64_t dt_us);
+bool co_pdo_process(co_pdo_t *p, int64_t dt_us);
 
 #endif

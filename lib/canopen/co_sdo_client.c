@@ -25,12 +25,13 @@ static int start(co_sdo_client_t *c, bool upload, uint16_t index, uint8_t subind
     return 0;
 }
 
-static int send_download(co_sdo_client_t *c, uint16_t index, uint8_t subindex, uint32_t value,
-                         unsigned size, co_txq_t *tx)
+static int send_download(co_sdo_client_t *c, uint16_t index, uint8_t subindex, uint32_t value, unsigned size,
+                         co_txq_t *tx)
 {
     if (size != 1 && size != 2 && size != 4) {
-        snprintf(c->error, sizeof c->error, "node %u: SDO download 0x%04X:%02X: size %u bytes (expedited takes 1, 2 or 4)",
-                 c->node, index, subindex, size);
+        snprintf(c->error, sizeof c->error,
+                 "node %u: SDO download 0x%04X:%02X: size %u bytes (expedited takes 1, 2 or 4)", c->node, index,
+                 subindex, size);
         return -1;
     }
     if (start(c, false, index, subindex)) return -1;
@@ -40,8 +41,8 @@ static int send_download(co_sdo_client_t *c, uint16_t index, uint8_t subindex, u
     return 0;
 }
 
-int co_sdo_client_download(co_sdo_client_t *c, uint16_t index, uint8_t subindex, uint32_t value,
-                           unsigned size, co_txq_t *tx)
+int co_sdo_client_download(co_sdo_client_t *c, uint16_t index, uint8_t subindex, uint32_t value, unsigned size,
+                           co_txq_t *tx)
 {
     if (send_download(c, index, subindex, value, size, tx)) return -1;
     c->list = NULL;
@@ -58,10 +59,12 @@ int co_sdo_client_upload(co_sdo_client_t *c, uint16_t index, uint8_t subindex, c
     return 0;
 }
 
-int co_sdo_client_download_list(co_sdo_client_t *c, const co_sdo_write_t *list, unsigned count,
-                                co_txq_t *tx)
+int co_sdo_client_download_list(co_sdo_client_t *c, const co_sdo_write_t *list, unsigned count, co_txq_t *tx)
 {
-    if (!count) { c->status = CO_SDO_DONE; return 0; }
+    if (!count) {
+        c->status = CO_SDO_DONE;
+        return 0;
+    }
     if (send_download(c, list[0].index, list[0].subindex, list[0].value, list[0].size, tx)) return -1;
     c->list = list;
     c->list_count = count;
@@ -75,8 +78,8 @@ static void fail(co_sdo_client_t *c, uint32_t abort, const char *why)
     c->status = CO_SDO_FAILED;
     c->abort_code = abort;
     snprintf(c->error, sizeof c->error, "node %u: SDO %s 0x%04X:%02X (%s): %s 0x%08X (%s)", c->node,
-             c->upload ? "upload" : "download", c->index, c->subindex, co_index_name(c->index), why,
-             abort, co_sdo_abort_name(abort));
+             c->upload ? "upload" : "download", c->index, c->subindex, co_index_name(c->index), why, abort,
+             co_sdo_abort_name(abort));
 }
 
 bool co_sdo_client_receive(co_sdo_client_t *c, const struct can_frame *f)
@@ -92,14 +95,14 @@ bool co_sdo_client_receive(co_sdo_client_t *c, const struct can_frame *f)
         fail(c, co_get_u32(d + 4), "aborted by the drive:");
     } else if (!c->upload && cmd == 0x60) {
         c->status = CO_SDO_DONE;
-    } else if (c->upload && (cmd & 0xE2) == 0x42) {           /* expedited upload response */
+    } else if (c->upload && (cmd & 0xE2) == 0x42) { /* expedited upload response */
         c->size = (cmd & 0x01) ? 4u - ((cmd >> 2) & 3u) : 0;
         c->value = co_get_le(d + 4, c->size ? c->size : 4);
         c->status = CO_SDO_DONE;
     } else if (c->upload && (cmd & 0xE2) == 0x40) {
         fail(c, CO_SDO_ABORT_COMMAND, "the drive answered with a segmented transfer (not in the subset):");
     } else {
-        c->ignored++;                                         /* not an answer to this request */
+        c->ignored++; /* not an answer to this request */
     }
     return true;
 }
@@ -109,7 +112,7 @@ co_sdo_status_t co_sdo_client_process(co_sdo_client_t *c, int64_t dt_us, co_txq_
     if (c->status == CO_SDO_DONE && c->list && c->list_next < c->list_count) {
         const co_sdo_write_t *w = &c->list[c->list_next++];
         if (send_download(c, w->index, w->subindex, w->value, w->size, tx)) return c->status = CO_SDO_FAILED;
-        return c->status;               /* its request goes out now: the time before is not its wait */
+        return c->status; /* its request goes out now: the time before is not its wait */
     }
     if (c->status != CO_SDO_BUSY) return c->status;
     c->waited_us += dt_us;

@@ -11,7 +11,7 @@ void co_sdo_server_init(co_sdo_server_t *s, uint8_t node, const co_od_t *od)
 static uint32_t download(const co_sdo_server_t *s, const uint8_t *d)
 {
     uint8_t cmd = d[0];
-    if (!(cmd & 0x02)) return CO_SDO_ABORT_COMMAND;          /* segmented: not in the subset */
+    if (!(cmd & 0x02)) return CO_SDO_ABORT_COMMAND;           /* segmented: not in the subset */
     unsigned len = (cmd & 0x01) ? 4u - ((cmd >> 2) & 3u) : 0; /* 0: size not indicated */
     return co_od_write(s->od, co_get_u16(d + 1), d[3], co_get_le(d + 4, len ? len : 4), len);
 }
@@ -19,15 +19,16 @@ static uint32_t download(const co_sdo_server_t *s, const uint8_t *d)
 bool co_sdo_server_receive(co_sdo_server_t *s, const struct can_frame *f, co_txq_t *tx)
 {
     if (co_frame_cob(f) != CO_COB_SDO_RX + s->node) return false;
-    if (f->len != 8) { s->malformed++; return true; }
+    if (f->len != 8) {
+        s->malformed++;
+        return true;
+    }
     const uint8_t *d = f->data;
     uint16_t index = co_get_u16(d + 1);
     uint8_t sub = d[3];
     uint32_t cob = CO_COB_SDO_TX + s->node, abort = 0;
     switch (d[0] >> 5) {
-    case CCS_ABORT:                                           /* the client gave up: no answer */
-        s->client_aborts++;
-        return true;
+    case CCS_ABORT: /* the client gave up: no answer */ s->client_aborts++; return true;
     case CCS_DOWNLOAD:
         if (!(abort = download(s, d))) co_sdo_push(tx, cob, 0x60, index, sub, 0);
         break;
@@ -38,8 +39,7 @@ bool co_sdo_server_receive(co_sdo_server_t *s, const struct can_frame *f, co_txq
             co_sdo_push(tx, cob, (uint8_t)(0x43 | (4 - len) << 2), index, sub, raw);
         break;
     }
-    default:
-        abort = CO_SDO_ABORT_COMMAND;
+    default: abort = CO_SDO_ABORT_COMMAND;
     }
     s->requests++;
     if (abort) {

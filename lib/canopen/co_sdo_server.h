@@ -9,13 +9,13 @@
 #include "canopen/co_od.h"
 
 typedef struct {
-    uint8_t        node;
+    uint8_t node;
     const co_od_t *od;
-    uint32_t       requests;       /* well-formed requests answered */
-    uint32_t       aborts;         /* of which answered by an abort */
-    uint32_t       malformed;      /* on our COB-ID but not 8 bytes: ignored */
-    uint32_t       client_aborts;  /* abort requests from the client (not answered) */
-    uint32_t       last_abort;     /* the last abort code sent */
+    uint32_t requests;      /* well-formed requests answered */
+    uint32_t aborts;        /* of which answered by an abort */
+    uint32_t malformed;     /* on our COB-ID but not 8 bytes: ignored */
+    uint32_t client_aborts; /* abort requests from the client (not answered) */
+    uint32_t last_abort;    /* the last abort code sent */
 } co_sdo_server_t;
 
 void co_sdo_server_init(co_sdo_server_t *s, uint8_t node, const co_od_t *od);

@@ -9,7 +9,7 @@
 #include <linux/can/error.h>
 #include <linux/can/raw.h>
 
-#define RCVBUF_BYTES (1 << 20)     /* ~ 1 s of a saturated 1 Mbit/s bus */
+#define RCVBUF_BYTES (1 << 20) /* ~ 1 s of a saturated 1 Mbit/s bus */
 
 int co_socket_open(co_socket_t *s, const char *ifname, char err[ERR_LEN])
 {
@@ -27,12 +27,12 @@ int co_socket_open(co_socket_t *s, const char *ifname, char err[ERR_LEN])
     }
     unsigned index = if_nametoindex(ifname);
     if (!index) {
-        snprintf(err, ERR_LEN, "CAN interface %s: %s (create it, e.g. ip link add dev %s type vcan)",
-                 ifname, strerror(errno), ifname);
+        snprintf(err, ERR_LEN, "CAN interface %s: %s (create it, e.g. ip link add dev %s type vcan)", ifname,
+                 strerror(errno), ifname);
         close(fd);
         return -1;
     }
-    int rcvbuf = RCVBUF_BYTES;   /* FORCE passes rmem_max when allowed (root); else capped */
+    int rcvbuf = RCVBUF_BYTES; /* FORCE passes rmem_max when allowed (root); else capped */
     if (setsockopt(fd, SOL_SOCKET, SO_RCVBUFFORCE, &rcvbuf, sizeof rcvbuf))
         setsockopt(fd, SOL_SOCKET, SO_RCVBUF, &rcvbuf, sizeof rcvbuf);
     can_err_mask_t mask = CAN_ERR_BUSOFF | CAN_ERR_RESTARTED | CAN_ERR_CRTL | CAN_ERR_TX_TIMEOUT | CAN_ERR_ACK;
@@ -69,8 +69,14 @@ int co_socket_read(co_socket_t *s, struct can_frame *f)
 int co_socket_write(co_socket_t *s, const struct can_frame *f)
 {
     ssize_t n = write(s->fd, f, sizeof *f);
-    if (n == (ssize_t)sizeof *f) { s->tx_frames++; return 1; }
-    if (n < 0 && (errno == ENOBUFS || errno == EAGAIN || errno == EWOULDBLOCK)) { s->enobufs++; return 0; }
+    if (n == (ssize_t)sizeof *f) {
+        s->tx_frames++;
+        return 1;
+    }
+    if (n < 0 && (errno == ENOBUFS || errno == EAGAIN || errno == EWOULDBLOCK)) {
+        s->enobufs++;
+        return 0;
+    }
     if (n >= 0) errno = EIO;
     return -1;
 }
@@ -106,17 +112,17 @@ co_can_error_t co_can_error(const struct can_frame *f)
 const char *co_can_error_name(co_can_error_t e)
 {
     switch (e) {
-    case CO_CAN_NO_ERROR:      return "no error";
-    case CO_CAN_BUS_OFF:       return "bus-off";
-    case CO_CAN_RESTARTED:     return "controller restarted after bus-off";
+    case CO_CAN_NO_ERROR: return "no error";
+    case CO_CAN_BUS_OFF: return "bus-off";
+    case CO_CAN_RESTARTED: return "controller restarted after bus-off";
     case CO_CAN_ERROR_PASSIVE: return "error passive";
-    case CO_CAN_RX_OVERFLOW:   return "controller buffer overflow";
+    case CO_CAN_RX_OVERFLOW: return "controller buffer overflow";
     case CO_CAN_ERROR_WARNING: return "error warning level";
-    case CO_CAN_ERROR_ACTIVE:  return "back to error active";
-    case CO_CAN_TX_TIMEOUT:    return "transmit timeout";
-    case CO_CAN_NO_ACK:        return "no acknowledge (no other node on the bus?)";
-    case CO_CAN_PROTOCOL:      return "protocol violation";
-    case CO_CAN_OTHER_ERROR:   return "other error";
+    case CO_CAN_ERROR_ACTIVE: return "back to error active";
+    case CO_CAN_TX_TIMEOUT: return "transmit timeout";
+    case CO_CAN_NO_ACK: return "no acknowledge (no other node on the bus?)";
+    case CO_CAN_PROTOCOL: return "protocol violation";
+    case CO_CAN_OTHER_ERROR: return "other error";
     }
     return "invalid";
 }

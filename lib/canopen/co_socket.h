@@ -14,31 +14,31 @@
 #include "canopen/co_frame.h"
 
 typedef struct {
-    int      fd;
-    char     ifname[IF_NAMESIZE];
+    int fd;
+    char ifname[IF_NAMESIZE];
     uint32_t rx_frames, tx_frames, error_frames, enobufs;
 } co_socket_t;
 
 /* 0, or -1 with ERR naming the interface and the errno text (no CAN in the kernel: the socket
  * family; no such interface: its name). */
-int  co_socket_open(co_socket_t *s, const char *ifname, char err[ERR_LEN]);
+int co_socket_open(co_socket_t *s, const char *ifname, char err[ERR_LEN]);
 void co_socket_close(co_socket_t *s);
 /* 1 with a frame (error frames included: see co_can_error()), 0 when none is waiting, -1 on
  * error (errno). */
-int  co_socket_read(co_socket_t *s, struct can_frame *f);
+int co_socket_read(co_socket_t *s, struct can_frame *f);
 /* 1 sent, 0 refused for now (ENOBUFS/EAGAIN, counted), -1 on error (errno). */
-int  co_socket_write(co_socket_t *s, const struct can_frame *f);
+int co_socket_write(co_socket_t *s, const struct can_frame *f);
 /* Sends Q's frames in order; removes those sent. Returns how many, or -1 on error. */
-int  co_socket_flush(co_socket_t *s, co_txq_t *q);
+int co_socket_flush(co_socket_t *s, co_txq_t *q);
 
 typedef enum {
-    CO_CAN_NO_ERROR,                /* not an error frame */
+    CO_CAN_NO_ERROR, /* not an error frame */
     CO_CAN_BUS_OFF,
-    CO_CAN_RESTARTED,               /* the controller came back from bus-off */
+    CO_CAN_RESTARTED, /* the controller came back from bus-off */
     CO_CAN_ERROR_PASSIVE,
     CO_CAN_RX_OVERFLOW,
     CO_CAN_ERROR_WARNING,
-    CO_CAN_ERROR_ACTIVE,            /* back to error active */
+    CO_CAN_ERROR_ACTIVE, /* back to error active */
     CO_CAN_TX_TIMEOUT,
     CO_CAN_NO_ACK,
     CO_CAN_PROTOCOL,
@@ -47,6 +47,6 @@ typedef enum {
 
 /* The most serious condition an error frame reports (CO_CAN_NO_ERROR for other frames). */
 co_can_error_t co_can_error(const struct can_frame *f);
-const char    *co_can_error_name(co_can_error_t e);
+const char *co_can_error_name(co_can_error_t e);
 
 #endif

@@ -3,7 +3,8 @@
 
 void co_sync_producer_init(co_sync_producer_t *p, uint32_t period_us, uint8_t overflow)
 {
-    *p = (co_sync_producer_t){ .cob_id = CO_COB_SYNC, .period_us = period_us,
+    *p = (co_sync_producer_t){ .cob_id = CO_COB_SYNC,
+                               .period_us = period_us,
                                .overflow = overflow >= 2 && overflow <= 240 ? overflow : 0 };
 }
 
@@ -21,7 +22,7 @@ bool co_sync_producer_process(co_sync_producer_t *p, int64_t dt_us, co_txq_t *tx
     p->elapsed_us += dt_us;
     if (p->elapsed_us < p->period_us) return false;
     p->elapsed_us -= p->period_us;
-    if (p->elapsed_us >= p->period_us) p->elapsed_us = 0;   /* fell behind: no burst */
+    if (p->elapsed_us >= p->period_us) p->elapsed_us = 0; /* fell behind: no burst */
     return co_sync_producer_send(p, tx);
 }
 
@@ -40,7 +41,10 @@ static uint32_t lost(const co_sync_consumer_t *c, int64_t gap)
 bool co_sync_consumer_receive(co_sync_consumer_t *c, const struct can_frame *f)
 {
     if (co_frame_cob(f) != (int)(c->cob_id & CAN_SFF_MASK)) return false;
-    if (f->len > 1) { c->malformed++; return false; }
+    if (f->len > 1) {
+        c->malformed++;
+        return false;
+    }
     if (c->seen) c->missed += lost(c, c->since_us);
     c->seen = true;
     c->since_us = 0;

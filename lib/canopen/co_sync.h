@@ -8,11 +8,11 @@
 #include "canopen/co_frame.h"
 
 typedef struct {
-    uint32_t cob_id;                /* 0x1005 (bit 30 = this node produces, ignored here) */
-    uint32_t period_us;             /* 0x1006; 0 = off (send by hand) */
-    uint8_t  overflow;              /* 0x1019; 0 = no counter byte */
-    uint8_t  counter;
-    int64_t  elapsed_us;
+    uint32_t cob_id;    /* 0x1005 (bit 30 = this node produces, ignored here) */
+    uint32_t period_us; /* 0x1006; 0 = off (send by hand) */
+    uint8_t overflow;   /* 0x1019; 0 = no counter byte */
+    uint8_t counter;
+    int64_t elapsed_us;
     uint32_t sent;
 } co_sync_producer_t;
 
@@ -23,11 +23,11 @@ bool co_sync_producer_send(co_sync_producer_t *p, co_txq_t *tx);
 bool co_sync_producer_process(co_sync_producer_t *p, int64_t dt_us, co_txq_t *tx);
 
 typedef struct {
-    uint32_t cob_id;                /* 0x1005 */
-    uint32_t period_us;             /* 0x1006; 0 = no period check */
-    int64_t  since_us;              /* since the last SYNC */
-    bool     seen;
-    uint8_t  counter;               /* the last counter byte (0 without) */
+    uint32_t cob_id;    /* 0x1005 */
+    uint32_t period_us; /* 0x1006; 0 = no period check */
+    int64_t since_us;   /* since the last SYNC */
+    bool seen;
+    uint8_t counter; /* the last counter byte (0 without) */
     uint32_t received, missed, malformed;
 } co_sync_consumer_t;
 

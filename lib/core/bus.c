@@ -18,12 +18,16 @@ lcm_t *bus_open(const char *url, char err[ERR_LEN])
     lcm_t *lcm = lcm_create(url);
     if (lcm) return lcm;
     if (strncmp(url, "udpm://", 7) == 0)
-        snprintf(err, ERR_LEN, "cannot open LCM bus '%s': multicast is not routed; on a host without "
+        snprintf(err, ERR_LEN,
+                 "cannot open LCM bus '%s': multicast is not routed; on a host without "
                  "a default route run 'sudo ip link set lo up && sudo ip route add 239.0.0.0/8 dev lo' "
-                 "(or pass --lcm-url memq:// for a single process)", url);
+                 "(or pass --lcm-url memq:// for a single process)",
+                 url);
     else
-        snprintf(err, ERR_LEN, "cannot open LCM bus '%s': unknown provider or bad URL "
-                 "(udpm://ADDR:PORT?ttl=0, memq://, tcpq://HOST:PORT, file://PATH)", url);
+        snprintf(err, ERR_LEN,
+                 "cannot open LCM bus '%s': unknown provider or bad URL "
+                 "(udpm://ADDR:PORT?ttl=0, memq://, tcpq://HOST:PORT, file://PATH)",
+                 url);
     return NULL;
 }
 
@@ -37,7 +41,7 @@ int bus_handle(lcm_t *lcm, int64_t timeout_us)
 {
     struct pollfd pfd = { .fd = lcm_get_fileno(lcm), .events = POLLIN };
     struct timespec ts = { timeout_us / 1000000, (timeout_us % 1000000) * 1000 };
-    int n = ppoll(&pfd, 1, timeout_us < 0 ? NULL : &ts, NULL);   /* ns resolution, unlike poll */
+    int n = ppoll(&pfd, 1, timeout_us < 0 ? NULL : &ts, NULL); /* ns resolution, unlike poll */
     if (n < 0) return errno == EINTR ? 0 : -1;
     if (n == 0) return 0;
     return lcm_handle(lcm) == 0 ? 1 : -1;

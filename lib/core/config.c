@@ -25,11 +25,13 @@ static int add(config_doc_t *f, const char *key, const char *value, const char *
     if (strlen(key) >= CONFIG_KEY_LEN)
         return err_set(err, "%s: %.60s...: key longer than %d characters", origin, key, CONFIG_KEY_LEN - 1);
     if (strlen(value) >= CONFIG_VALUE_LEN)
-        return err_set(err, "%s: %s = %.60s...: value longer than %d characters", origin, key, value, CONFIG_VALUE_LEN - 1);
+        return err_set(err, "%s: %s = %.60s...: value longer than %d characters", origin, key, value,
+                       CONFIG_VALUE_LEN - 1);
     config_entry_t *e = (config_entry_t *)find(f, key);
     if (e && !replace) return err_set(err, "%s: %s = %s: key given twice", origin, key, value);
     if (!e) {
-        if (f->count == CONFIG_MAX_ENTRIES) return err_set(err, "%s: %s: more than %d keys", origin, key, CONFIG_MAX_ENTRIES);
+        if (f->count == CONFIG_MAX_ENTRIES)
+            return err_set(err, "%s: %s: more than %d keys", origin, key, CONFIG_MAX_ENTRIES);
         e = &f->entries[f->count++];
     }
     snprintf(e->key, CONFIG_KEY_LEN, "%s", key);
@@ -46,14 +48,14 @@ static int flatten(config_doc_t *f, const char *path, FILE *in, char *err)
     char stack[MAX_DEPTH][CONFIG_KEY_LEN];
     bool expect_key[MAX_DEPTH];
     int depth = -1, rc = 0;
-    char pending[CONFIG_KEY_LEN] = "";   /* key waiting for its value at the current depth */
+    char pending[CONFIG_KEY_LEN] = ""; /* key waiting for its value at the current depth */
 
     yaml_parser_initialize(&parser);
     yaml_parser_set_input_file(&parser, in);
     for (bool done = false; !done && rc == 0;) {
         if (!yaml_parser_parse(&parser, &ev)) {
             rc = err_set(err, "%s:%zu: not valid YAML: %s", path, parser.problem_mark.line + 1,
-                      parser.problem ? parser.problem : "parse error");
+                         parser.problem ? parser.problem : "parse error");
             break;
         }
         unsigned line = (unsigned)ev.start_mark.line + 1;
@@ -61,7 +63,10 @@ static int flatten(config_doc_t *f, const char *path, FILE *in, char *err)
         snprintf(origin, sizeof origin, "%s:%u", path, line);
         switch (ev.type) {
         case YAML_MAPPING_START_EVENT:
-            if (depth + 1 >= MAX_DEPTH) { rc = err_set(err, "%s: nested deeper than %d", origin, MAX_DEPTH); break; }
+            if (depth + 1 >= MAX_DEPTH) {
+                rc = err_set(err, "%s: nested deeper than %d", origin, MAX_DEPTH);
+                break;
+            }
             depth++;
             snprintf(stack[depth], CONFIG_KEY_LEN, "%s", depth == 0 ? "" : pending);
             expect_key[depth] = true;
@@ -72,7 +77,10 @@ static int flatten(config_doc_t *f, const char *path, FILE *in, char *err)
             break;
         case YAML_SCALAR_EVENT: {
             const char *text = (const char *)ev.data.scalar.value;
-            if (depth < 0) { rc = err_set(err, "%s: %s: expected a mapping of keys", origin, text); break; }
+            if (depth < 0) {
+                rc = err_set(err, "%s: %s: expected a mapping of keys", origin, text);
+                break;
+            }
             if (expect_key[depth]) {
                 if (depth == 0) snprintf(pending, CONFIG_KEY_LEN, "%s", text);
                 else snprintf(pending, CONFIG_KEY_LEN, "%s.%s", stack[depth], text);
@@ -87,14 +95,9 @@ static int flatten(config_doc_t *f, const char *path, FILE *in, char *err)
         case YAML_SEQUENCE_START_EVENT:
             rc = err_set(err, "%s: %s = [...]: lists are not supported here", origin, pending);
             break;
-        case YAML_ALIAS_EVENT:
-            rc = err_set(err, "%s: %s: aliases are not supported", origin, pending);
-            break;
-        case YAML_STREAM_END_EVENT:
-            done = true;
-            break;
-        default:
-            break;
+        case YAML_ALIAS_EVENT: rc = err_set(err, "%s: %s: aliases are not supported", origin, pending); break;
+        case YAML_STREAM_END_EVENT: done = true; break;
+        default: break;
         }
         yaml_event_delete(&ev);
     }
@@ -132,10 +135,13 @@ static const config_field_t *field_of(const config_field_t *fields, size_t n, co
 static int unknown_key(char *err, const config_entry_t *e, const config_field_t *fields, size_t n)
 {
     const char *best = NULL;
-    size_t best_d = 4;   /* suggest only near misses */
+    size_t best_d = 4; /* suggest only near misses */
     for (size_t i = 0; i < n; i++) {
         size_t d = edit_distance(e->key, fields[i].key);
-        if (d < best_d) { best_d = d; best = fields[i].key; }
+        if (d < best_d) {
+            best_d = d;
+            best = fields[i].key;
+        }
     }
     if (best) return err_set(err, "%s: %s = %s: unknown key (did you mean '%s'?)", e->origin, e->key, e->value, best);
     return err_set(err, "%s: %s = %s: unknown key", e->origin, e->key, e->value);
@@ -151,10 +157,9 @@ static const char *store(void *target, const config_field_t *fl, const char *val
         double v = strtod(value, &end);
         if (end == value || *end || errno == ERANGE || !isfinite(v)) return "is not a finite number";
         if (v < fl->min || v > fl->max) {
-            if (fl->min == DBL_MIN)   /* the tables' way of saying "strictly positive" */
+            if (fl->min == DBL_MIN) /* the tables' way of saying "strictly positive" */
                 snprintf(why, whylen, "is out of range (0, %g]", fl->max);
-            else
-                snprintf(why, whylen, "is out of range [%g, %g]", fl->min, fl->max);
+            else snprintf(why, whylen, "is out of range [%g, %g]", fl->min, fl->max);
             return why;
         }
         memcpy(slot, &v, sizeof v);
@@ -191,7 +196,10 @@ static const char *store(void *target, const config_field_t *fl, const char *val
 }
 
 /* Which keys a load checks: all (no section), those under SECTION, or all but those. */
-typedef struct { const char *section; bool except; } scope_t;
+typedef struct {
+    const char *section;
+    bool except;
+} scope_t;
 
 static bool under(const char *key, const char *section, size_t n)
 {
@@ -231,8 +239,7 @@ int config_doc_read(config_doc_t *doc, const char *path, const char *const *over
     if (read_file(doc, path, err)) return -1;
     for (size_t i = 0; i < num_overrides; i++) {
         const char *eq = strchr(overrides[i], '=');
-        if (!eq || eq == overrides[i])
-            return err_set(err, "--set %s: expected KEY=VALUE", overrides[i]);
+        if (!eq || eq == overrides[i]) return err_set(err, "--set %s: expected KEY=VALUE", overrides[i]);
         char key[CONFIG_KEY_LEN];
         if ((size_t)(eq - overrides[i]) >= CONFIG_KEY_LEN)
             return err_set(err, "--set: %.60s...: key longer than %d characters", overrides[i], CONFIG_KEY_LEN - 1);
@@ -242,8 +249,8 @@ int config_doc_read(config_doc_t *doc, const char *path, const char *const *over
     return 0;
 }
 
-static int load(const config_doc_t *doc, scope_t scope, void *target, const config_field_t *fields,
-                size_t num_fields, char err[ERR_LEN])
+static int load(const config_doc_t *doc, scope_t scope, void *target, const config_field_t *fields, size_t num_fields,
+                char err[ERR_LEN])
 {
     for (size_t i = 0; i < doc->count; i++)
         if (in_scope(doc->entries[i].key, scope) && !field_of(fields, num_fields, doc->entries[i].key))
@@ -256,8 +263,7 @@ static int load(const config_doc_t *doc, scope_t scope, void *target, const conf
         if (!value) return err_set(err, "%s: %s = (missing): required key not given", doc->path, fl->key);
         char why[128];
         const char *reason = store(target, fl, value, why, sizeof why);
-        if (reason)
-            return err_set(err, "%s: %s = %s: value %s", e ? e->origin : doc->path, fl->key, value, reason);
+        if (reason) return err_set(err, "%s: %s = %s: value %s", e ? e->origin : doc->path, fl->key, value, reason);
     }
     return 0;
 }
@@ -286,18 +292,33 @@ void config_print(FILE *out, const void *target, const config_field_t *fields, s
         const char *slot = (const char *)target + fields[i].offset;
         fprintf(out, "%s = ", fields[i].key);
         switch (fields[i].type) {
-        case CONFIG_DOUBLE: { double v; memcpy(&v, slot, sizeof v); fprintf(out, "%.17g\n", v); break; }
-        case CONFIG_INT: { int64_t v; memcpy(&v, slot, sizeof v); fprintf(out, "%lld\n", (long long)v); break; }
-        case CONFIG_BOOL: { bool v; memcpy(&v, slot, sizeof v); fprintf(out, "%s\n", v ? "true" : "false"); break; }
+        case CONFIG_DOUBLE: {
+            double v;
+            memcpy(&v, slot, sizeof v);
+            fprintf(out, "%.17g\n", v);
+            break;
+        }
+        case CONFIG_INT: {
+            int64_t v;
+            memcpy(&v, slot, sizeof v);
+            fprintf(out, "%lld\n", (long long)v);
+            break;
+        }
+        case CONFIG_BOOL: {
+            bool v;
+            memcpy(&v, slot, sizeof v);
+            fprintf(out, "%s\n", v ? "true" : "false");
+            break;
+        }
         case CONFIG_STRING: fprintf(out, "%s\n", slot); break;
         }
     }
 }
 
-int config_read_overlay(const char *path, char *storage, size_t storage_len, const char **sets,
-                        size_t max_sets, size_t *num_sets, char err[ERR_LEN])
+int config_read_overlay(const char *path, char *storage, size_t storage_len, const char **sets, size_t max_sets,
+                        size_t *num_sets, char err[ERR_LEN])
 {
-    static config_doc_t overlay;   /* large; read once, before any loop runs */
+    static config_doc_t overlay; /* large; read once, before any loop runs */
     if (read_file(&overlay, path, err)) return -1;
     size_t used = 0;
     for (size_t i = 0; i < overlay.count; i++) {

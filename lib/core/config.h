@@ -17,12 +17,12 @@
 typedef enum { CONFIG_DOUBLE, CONFIG_INT, CONFIG_BOOL, CONFIG_STRING } config_type_t;
 
 typedef struct {
-    const char   *key;        /* dotted path */
+    const char *key; /* dotted path */
     config_type_t type;
-    size_t        offset;     /* of a double, int64_t, bool or char[size] in the target struct */
-    size_t        size;       /* CONFIG_STRING: capacity of the char array */
-    double        min, max;   /* inclusive range for numbers */
-    const char   *fallback;   /* value used when the key is absent; NULL: the key is required */
+    size_t offset;        /* of a double, int64_t, bool or char[size] in the target struct */
+    size_t size;          /* CONFIG_STRING: capacity of the char array */
+    double min, max;      /* inclusive range for numbers */
+    const char *fallback; /* value used when the key is absent; NULL: the key is required */
 } config_field_t;
 
 #define CONFIG_MAX_ENTRIES 256
@@ -32,13 +32,13 @@ typedef struct {
 typedef struct {
     char key[CONFIG_KEY_LEN];
     char value[CONFIG_VALUE_LEN];
-    char origin[CONFIG_VALUE_LEN];   /* "file:line" or "--set" */
+    char origin[CONFIG_VALUE_LEN]; /* "file:line" or "--set" */
 } config_entry_t;
 
 /* A file and its overrides, read once: every loader of a process takes its keys from here
  * (about 160 kB: keep it static or inside a static struct, as rig_config_t does). */
 typedef struct {
-    char path[4096];                 /* PATH_MAX */
+    char path[4096]; /* PATH_MAX */
     config_entry_t entries[CONFIG_MAX_ENTRIES];
     size_t count;
 } config_doc_t;
@@ -63,8 +63,8 @@ int config_load_except(const config_doc_t *doc, const char *sections, void *targ
 /* An overlay file (a scenario): a YAML file whose keys are any other file's dotted keys. Its
  * entries become "KEY=VALUE" strings in STORAGE (one after the other), pointed to by
  * SETS[*num_sets...], to pass as overrides. Returns 0, or -1 with the reason in ERR. */
-int config_read_overlay(const char *path, char *storage, size_t storage_len, const char **sets,
-                        size_t max_sets, size_t *num_sets, char err[ERR_LEN]);
+int config_read_overlay(const char *path, char *storage, size_t storage_len, const char **sets, size_t max_sets,
+                        size_t *num_sets, char err[ERR_LEN]);
 
 /* Prints every field of TARGET as "key = value", one a line, in table order. */
 void config_print(FILE *out, const void *target, const config_field_t *fields, size_t num_fields);

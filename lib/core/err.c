@@ -5,7 +5,7 @@
 
 static void one_line(char *s)
 {
-    for (; *s; s++)   /* a value with a newline must not break the one-line error */
+    for (; *s; s++) /* a value with a newline must not break the one-line error */
         if ((unsigned char)*s < ' ') *s = ' ';
 }
 

@@ -8,9 +8,9 @@
 
 #include <assert.h>
 
-#define LIMIT_JOINTS  8   /* joints in a RIG_STATE, actuated joints in a RIG_COMMAND */
-#define LIMIT_SENSORS 16  /* strain gauges and force sensors in a RIG_STATE */
-#define LIMIT_FORCES  8   /* external force components a model takes (RIG_FORCE) */
-#define LIMIT_VALUES  8   /* a law's named values in RIG_STATUS */
+#define LIMIT_JOINTS 8   /* joints in a RIG_STATE, actuated joints in a RIG_COMMAND */
+#define LIMIT_SENSORS 16 /* strain gauges and force sensors in a RIG_STATE */
+#define LIMIT_FORCES 8   /* external force components a model takes (RIG_FORCE) */
+#define LIMIT_VALUES 8   /* a law's named values in RIG_STATUS */
 
 #endif

@@ -11,12 +11,12 @@
 _Static_assert(crypto_auth_KEYBYTES == LINK_KEY_BYTES, "link key size");
 _Static_assert(crypto_auth_BYTES == sizeof(((rig_probe_target_t *)0)->mac), "mac size");
 
-#define LAYOUT "hilrig.probe_target.2"   /* names the layout below: change it with the layout */
+#define LAYOUT "hilrig.probe_target.2" /* names the layout below: change it with the layout */
 #define LAYOUT_BYTES (sizeof LAYOUT + 2 * 8 + 4 * 8 + 1 + 8)
 
 static unsigned char *put_u64(unsigned char *p, uint64_t v)
 {
-    for (int i = 0; i < 8; i++) *p++ = (unsigned char)(v >> (8 * i));   /* little-endian */
+    for (int i = 0; i < 8; i++) *p++ = (unsigned char)(v >> (8 * i)); /* little-endian */
     return p;
 }
 
@@ -43,23 +43,27 @@ static void layout(const rig_probe_target_t *m, unsigned char out[LAYOUT_BYTES])
 
 int link_key_load(link_key_t *k, const char *path, char err[ERR_LEN])
 {
-    if (sodium_init() < 0) { snprintf(err, ERR_LEN, "libsodium failed to initialise"); return -1; }
+    if (sodium_init() < 0) {
+        snprintf(err, ERR_LEN, "libsodium failed to initialise");
+        return -1;
+    }
     int fd = open(path, O_RDONLY | O_CLOEXEC);
-    if (fd < 0) { snprintf(err, ERR_LEN, "%s: cannot open the link key: %s", path, strerror(errno)); return -1; }
+    if (fd < 0) {
+        snprintf(err, ERR_LEN, "%s: cannot open the link key: %s", path, strerror(errno));
+        return -1;
+    }
     struct stat st;
     int rc = -1;
-    if (fstat(fd, &st))
-        snprintf(err, ERR_LEN, "%s: %s", path, strerror(errno));
+    if (fstat(fd, &st)) snprintf(err, ERR_LEN, "%s: %s", path, strerror(errno));
     else if (st.st_mode & (S_IRWXG | S_IRWXO))
-        snprintf(err, ERR_LEN, "%s: the link key is readable by others (mode %03o): chmod 600 %s",
-                 path, (unsigned)(st.st_mode & 0777), path);
+        snprintf(err, ERR_LEN, "%s: the link key is readable by others (mode %03o): chmod 600 %s", path,
+                 (unsigned)(st.st_mode & 0777), path);
     else if (st.st_size != LINK_KEY_BYTES)
-        snprintf(err, ERR_LEN, "%s: the link key has %lld bytes, it must have %d (head -c %d /dev/urandom > %s)",
-                 path, (long long)st.st_size, LINK_KEY_BYTES, LINK_KEY_BYTES, path);
+        snprintf(err, ERR_LEN, "%s: the link key has %lld bytes, it must have %d (head -c %d /dev/urandom > %s)", path,
+                 (long long)st.st_size, LINK_KEY_BYTES, LINK_KEY_BYTES, path);
     else if (read(fd, k->key, LINK_KEY_BYTES) != LINK_KEY_BYTES)
         snprintf(err, ERR_LEN, "%s: short read of the link key", path);
-    else
-        rc = 0;
+    else rc = 0;
     close(fd);
     return rc;
 }

@@ -15,11 +15,13 @@
 
 #define LINK_KEY_BYTES 32
 
-typedef struct { unsigned char key[LINK_KEY_BYTES]; } link_key_t;
+typedef struct {
+    unsigned char key[LINK_KEY_BYTES];
+} link_key_t;
 
 /* Reads the key file at PATH: exactly 32 bytes, not readable by group or others. Returns 0, or
  * -1 with a message naming the file and what is wrong. */
-int  link_key_load(link_key_t *k, const char *path, char err[ERR_LEN]);
+int link_key_load(link_key_t *k, const char *path, char err[ERR_LEN]);
 
 /* Fills m->mac. */
 void link_sign(const link_key_t *k, rig_probe_target_t *m);

@@ -7,20 +7,20 @@
 #include <string.h>
 #include <sys/stat.h>
 
-#define SYNC        0xEDA1DA01u
-#define HEADER_LEN  28           /* sync 4, eventnum 8, timestamp 8, channel length 4, data length 4 */
+#define SYNC 0xEDA1DA01u
+#define HEADER_LEN 28 /* sync 4, eventnum 8, timestamp 8, channel length 4, data length 4 */
 
 struct logread {
-    FILE   *f;
-    char    path[4096];
-    int64_t offset;              /* of the next event */
+    FILE *f;
+    char path[4096];
+    int64_t offset; /* of the next event */
     int64_t events;
-    int64_t damage_offset;       /* -1: none */
-    bool    unread;              /* stopped for want of memory, not damage */
-    char    reason[128];
-    char    channel[LCM_MAX_CHANNEL_NAME_LENGTH + 1];
+    int64_t damage_offset; /* -1: none */
+    bool unread;           /* stopped for want of memory, not damage */
+    char reason[128];
+    char channel[LCM_MAX_CHANNEL_NAME_LENGTH + 1];
     uint8_t *data;
-    size_t  capacity;
+    size_t capacity;
 };
 
 logread_t *logread_open(const char *path, char err[ERR_LEN])
@@ -81,7 +81,7 @@ int logread_next(logread_t *r, logread_event_t *ev)
     if (r->damage_offset >= 0) return 0;
     uint8_t h[HEADER_LEN];
     size_t got = fread(h, 1, sizeof h, r->f);
-    if (got == 0 && feof(r->f)) return 0;   /* the clean end */
+    if (got == 0 && feof(r->f)) return 0; /* the clean end */
     if (got < sizeof h) return short_read(r, got, sizeof h, "header");
     uint32_t sync = (uint32_t)be(h, 4);
     int32_t channel_len = (int32_t)be(h + 20, 4), data_len = (int32_t)be(h + 24, 4);
@@ -106,8 +106,12 @@ int logread_next(logread_t *r, logread_event_t *ev)
     if (got == (size_t)channel_len) got += fread(r->data, 1, (size_t)data_len, r->f);
     if (got < body) return short_read(r, got, body, "channel and data");
     r->channel[channel_len] = '\0';
-    *ev = (logread_event_t){ .eventnum = (int64_t)be(h + 4, 8), .timestamp = (int64_t)be(h + 12, 8),
-                             .offset = r->offset, .channel = r->channel, .data = r->data, .datalen = data_len };
+    *ev = (logread_event_t){ .eventnum = (int64_t)be(h + 4, 8),
+                             .timestamp = (int64_t)be(h + 12, 8),
+                             .offset = r->offset,
+                             .channel = r->channel,
+                             .data = r->data,
+                             .datalen = data_len };
     r->offset += HEADER_LEN + (int64_t)body;
     r->events++;
     return 1;
@@ -120,8 +124,9 @@ int64_t logread_damage_offset(const logread_t *r) { return r->damage_offset; }
 const char *logread_damage(const logread_t *r, char line[ERR_LEN])
 {
     if (r->damage_offset < 0) line[0] = '\0';
-    else err_set(line, "%s: %s at byte %lld after %lld events: %s%s", r->path, r->unread ? "unread" : "damaged",
-                 (long long)r->damage_offset, (long long)r->events, r->reason, r->events ? "" : " (not an LCM log?)");
+    else
+        err_set(line, "%s: %s at byte %lld after %lld events: %s%s", r->path, r->unread ? "unread" : "damaged",
+                (long long)r->damage_offset, (long long)r->events, r->reason, r->events ? "" : " (not an LCM log?)");
     return line;
 }
 

@@ -18,17 +18,17 @@
 #include <stdint.h>
 #include "core/err.h"
 
-#define LOGREAD_MAX_DATA (64 << 20)   /* bytes of one event's data; more is damage, not a message */
+#define LOGREAD_MAX_DATA (64 << 20) /* bytes of one event's data; more is damage, not a message */
 
 typedef struct logread logread_t;
 
 typedef struct {
-    int64_t     eventnum;            /* as written in the log */
-    int64_t     timestamp;           /* us */
-    int64_t     offset;              /* byte offset of the event in the file */
-    const char *channel;             /* NUL-terminated; valid until the next logread_next */
+    int64_t eventnum;    /* as written in the log */
+    int64_t timestamp;   /* us */
+    int64_t offset;      /* byte offset of the event in the file */
+    const char *channel; /* NUL-terminated; valid until the next logread_next */
     const void *data;
-    int32_t     datalen;
+    int32_t datalen;
 } logread_event_t;
 
 /* Opens PATH (a regular file) for reading; NULL with "PATH: reason" in ERR. */
@@ -40,7 +40,7 @@ int logread_next(logread_t *r, logread_event_t *ev);
 /* Events read so far. */
 int64_t logread_events(const logread_t *r);
 /* Reading stopped at damage: where it starts (-1 when there is none). */
-bool    logread_damaged(const logread_t *r);
+bool logread_damaged(const logread_t *r);
 int64_t logread_damage_offset(const logread_t *r);
 /* "PATH: damaged at byte N after K events: reason" into LINE, and LINE; "" when the log is whole. */
 const char *logread_damage(const logread_t *r, char line[ERR_LEN]);

@@ -1,7 +1,12 @@
 #include "core/msg.h"
 #include <string.h>
 
-#define TAKE(call) do { int n_ = (call); if (n_ < 0) return -1; pos += n_; } while (0)
+#define TAKE(call) \
+    do { \
+        int n_ = (call); \
+        if (n_ < 0) return -1; \
+        pos += n_; \
+    } while (0)
 
 static int fits(int32_t n, int cap) { return n >= 0 && n <= cap; }
 
@@ -14,15 +19,27 @@ int msg_state_encode(const msg_state_t *s, void *buf, int maxlen)
     for (int j = 0; j < s->num_joints; j++) names[j] = (char *)s->joint_name[j];
     /* lcm-gen's encoder allocates nothing: point its struct at our arrays */
     rig_state_t m = {
-        .utime = s->utime, .seq = s->seq, .backend = s->backend, .num_joints = s->num_joints,
-        .joint_name = names, .position = (double *)s->position, .velocity = (double *)s->velocity,
-        .effort = (double *)s->effort, .current = (double *)s->current,
-        .applied_mode = s->applied_mode, .applied = (double *)s->applied,
-        .num_strain = s->num_strain, .strain = (double *)s->strain,
-        .num_force = s->num_force, .force = (double *)s->force,
-        .num_aux = s->num_aux, .aux = (double *)s->aux,
-        .command_seq = s->command_seq, .fault = s->fault,
-        .fault_node = s->fault_node, .fault_reason = (char *)s->fault_reason,
+        .utime = s->utime,
+        .seq = s->seq,
+        .backend = s->backend,
+        .num_joints = s->num_joints,
+        .joint_name = names,
+        .position = (double *)s->position,
+        .velocity = (double *)s->velocity,
+        .effort = (double *)s->effort,
+        .current = (double *)s->current,
+        .applied_mode = s->applied_mode,
+        .applied = (double *)s->applied,
+        .num_strain = s->num_strain,
+        .strain = (double *)s->strain,
+        .num_force = s->num_force,
+        .force = (double *)s->force,
+        .num_aux = s->num_aux,
+        .aux = (double *)s->aux,
+        .command_seq = s->command_seq,
+        .fault = s->fault,
+        .fault_node = s->fault_node,
+        .fault_reason = (char *)s->fault_reason,
     };
     return rig_state_t_encode(buf, 0, maxlen, &m);
 }
@@ -31,8 +48,12 @@ int msg_command_encode(const msg_command_t *c, void *buf, int maxlen)
 {
     if (!fits(c->num_joints, MSG_MAX_JOINTS)) return -1;
     rig_command_t m = {
-        .utime = c->utime, .seq = c->seq, .state_seq = c->state_seq, .mode = c->mode,
-        .num_joints = c->num_joints, .value = (double *)c->value,
+        .utime = c->utime,
+        .seq = c->seq,
+        .state_seq = c->state_seq,
+        .mode = c->mode,
+        .num_joints = c->num_joints,
+        .value = (double *)c->value,
     };
     return rig_command_t_encode(buf, 0, maxlen, &m);
 }
@@ -106,8 +127,12 @@ int msg_joint_target_encode(const msg_joint_target_t *t, void *buf, int maxlen)
 {
     if (!fits(t->num_joints, MSG_MAX_JOINTS)) return -1;
     rig_joint_target_t m = {
-        .utime = t->utime, .seq = t->seq, .next_utime = t->next_utime, .num_joints = t->num_joints,
-        .position = (double *)t->position, .velocity = (double *)t->velocity,
+        .utime = t->utime,
+        .seq = t->seq,
+        .next_utime = t->next_utime,
+        .num_joints = t->num_joints,
+        .position = (double *)t->position,
+        .velocity = (double *)t->velocity,
         .acceleration = (double *)t->acceleration,
     };
     return rig_joint_target_t_encode(buf, 0, maxlen, &m);

@@ -11,44 +11,43 @@
 #include "rig_joint_target_t.h"
 #include "rig_state_t.h"
 
-#define MSG_MAX_JOINTS  LIMIT_JOINTS
+#define MSG_MAX_JOINTS LIMIT_JOINTS
 #define MSG_MAX_SENSORS LIMIT_SENSORS
-#define MSG_NAME_LEN    16
-#define MSG_REASON_LEN  160     /* RIG_STATE.fault_reason, with its NUL */
-#define MSG_MAX_BYTES   2048
+#define MSG_NAME_LEN 16
+#define MSG_REASON_LEN 160 /* RIG_STATE.fault_reason, with its NUL */
+#define MSG_MAX_BYTES 2048
 
 typedef struct {
     int64_t utime, seq;
-    int8_t  backend;
+    int8_t backend;
     int32_t num_joints;
-    char    joint_name[MSG_MAX_JOINTS][MSG_NAME_LEN];
-    double  position[MSG_MAX_JOINTS], velocity[MSG_MAX_JOINTS], effort[MSG_MAX_JOINTS],
-            current[MSG_MAX_JOINTS];
-    int8_t  applied_mode;
-    double  applied[MSG_MAX_JOINTS];
+    char joint_name[MSG_MAX_JOINTS][MSG_NAME_LEN];
+    double position[MSG_MAX_JOINTS], velocity[MSG_MAX_JOINTS], effort[MSG_MAX_JOINTS], current[MSG_MAX_JOINTS];
+    int8_t applied_mode;
+    double applied[MSG_MAX_JOINTS];
     int32_t num_strain;
-    double  strain[MSG_MAX_SENSORS];
+    double strain[MSG_MAX_SENSORS];
     int32_t num_force;
-    double  force[MSG_MAX_SENSORS];
+    double force[MSG_MAX_SENSORS];
     int32_t num_aux;
-    double  aux[MSG_MAX_SENSORS];
+    double aux[MSG_MAX_SENSORS];
     int64_t command_seq;
     int32_t fault;
     int32_t fault_node;
-    char    fault_reason[MSG_REASON_LEN];
+    char fault_reason[MSG_REASON_LEN];
 } msg_state_t;
 
 typedef struct {
     int64_t utime, seq, state_seq;
-    int8_t  mode;
+    int8_t mode;
     int32_t num_joints;
-    double  value[MSG_MAX_JOINTS];
+    double value[MSG_MAX_JOINTS];
 } msg_command_t;
 
 typedef struct {
     int64_t utime, seq, next_utime;
     int32_t num_joints;
-    double  position[MSG_MAX_JOINTS], velocity[MSG_MAX_JOINTS], acceleration[MSG_MAX_JOINTS];
+    double position[MSG_MAX_JOINTS], velocity[MSG_MAX_JOINTS], acceleration[MSG_MAX_JOINTS];
 } msg_joint_target_t;
 
 /* Return the encoded length, or -1 if BUF is too small or a count exceeds the capacity. */

@@ -2,10 +2,7 @@
 #include <math.h>
 #include <string.h>
 
-static double clamp(double u, double limit)
-{
-    return u > limit ? limit : u < -limit ? -limit : u;
-}
+static double clamp(double u, double limit) { return u > limit ? limit : u < -limit ? -limit : u; }
 
 void pid_init(pid_state_t *pid, const pid_gains_t *gains)
 {

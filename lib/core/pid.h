@@ -12,20 +12,20 @@
 #include <stdint.h>
 
 typedef struct {
-    double kp, ki, kd;        /* u per unit error, per unit error-second, per unit error/second */
-    double derivative_hz;     /* derivative filter cut-off; 0 = derivative off */
-    double limit;             /* |u| <= limit */
+    double kp, ki, kd;    /* u per unit error, per unit error-second, per unit error/second */
+    double derivative_hz; /* derivative filter cut-off; 0 = derivative off */
+    double limit;         /* |u| <= limit */
 } pid_gains_t;
 
 typedef struct {
     pid_gains_t g;
     double integral, derivative, last_measurement;
-    int    primed;            /* last_measurement valid */
+    int primed; /* last_measurement valid */
 } pid_state_t;
 
-void   pid_init(pid_state_t *pid, const pid_gains_t *gains);
+void pid_init(pid_state_t *pid, const pid_gains_t *gains);
 /* Bumpless start: the next step outputs OUTPUT (clamped) for zero error at MEASUREMENT. */
-void   pid_reset(pid_state_t *pid, double measurement, double output);
+void pid_reset(pid_state_t *pid, double measurement, double output);
 double pid_step(pid_state_t *pid, int64_t dt_us, double reference, double measurement);
 
 #endif

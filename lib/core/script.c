@@ -7,8 +7,7 @@
 
 static int fail(char err[ERR_LEN], const char *path, int line, const char *why, const char *text)
 {
-    snprintf(err, ERR_LEN, "%s:%d: %s: %s", path, line, why, text);
-    return -1;
+    return err_set(err, "%s:%d: %s: %s", path, line, why, text);
 }
 
 static void chomp(char *line) { line[strcspn(line, "\r\n")] = '\0'; }
@@ -17,23 +16,26 @@ int script_load(script_t *s, const char *path, char err[ERR_LEN])
 {
     memset(s, 0, sizeof *s);
     FILE *f = fopen(path, "r");
-    if (!f) { snprintf(err, ERR_LEN, "%s: cannot open: %s", path, strerror(errno)); return -1; }
+    if (!f) {
+        snprintf(err, ERR_LEN, "%s: cannot open: %s", path, strerror(errno));
+        return -1;
+    }
     char *line = NULL, copy[1024];
     size_t line_cap = 0;
     int lineno = 0, capacity = 0, rc = 0;
-    while (rc == 0 && getline(&line, &line_cap, f) >= 0) {   /* whole lines, however long */
+    while (rc == 0 && getline(&line, &line_cap, f) >= 0) { /* whole lines, however long */
         lineno++;
         chomp(line);
         if (line[0] == '#' || line[strspn(line, " \t")] == '\0') continue;
         snprintf(copy, sizeof copy, "%s", line);
-        if (s->num_columns == 0) {   /* header */
+        if (s->num_columns == 0) { /* header */
             char *tok = strtok(line, ",");
             if (!tok || strcmp(tok, "time") != 0) {
                 rc = fail(err, path, lineno, "header must start with 'time'", copy);
                 break;
             }
             while ((tok = strtok(NULL, ",")) && rc == 0) {
-                tok += strspn(tok, " \t");                           /* "time, R1" names R1 */
+                tok += strspn(tok, " \t"); /* "time, R1" names R1 */
                 tok[strcspn(tok, " \t")] = '\0';
                 if (s->num_columns == SCRIPT_MAX_COLUMNS || !*tok || strlen(tok) >= sizeof s->names[0])
                     rc = fail(err, path, lineno, "too many or too long column names", copy);
@@ -46,8 +48,14 @@ int script_load(script_t *s, const char *path, char err[ERR_LEN])
             capacity = capacity ? 2 * capacity : 256;
             int64_t *t = realloc(s->time_us, sizeof *t * (size_t)capacity);
             double *v = realloc(s->value, sizeof *v * (size_t)capacity * (size_t)s->num_columns);
-            if (!t || !v) { free(t ? t : s->time_us); free(v ? v : s->value); s->time_us = NULL; s->value = NULL;
-                            rc = fail(err, path, lineno, "out of memory", copy); break; }
+            if (!t || !v) {
+                free(t ? t : s->time_us);
+                free(v ? v : s->value);
+                s->time_us = NULL;
+                s->value = NULL;
+                rc = fail(err, path, lineno, "out of memory", copy);
+                break;
+            }
             s->time_us = t;
             s->value = v;
         }
@@ -60,8 +68,13 @@ int script_load(script_t *s, const char *path, char err[ERR_LEN])
             if (end == p || errno || !isfinite(fields[n])) break;
             p = end + strspn(end, " \t");
             if (*p == ',') p++;
-            else if (*p == '\0') { n++; break; }
-            else { n = -1; break; }
+            else if (*p == '\0') {
+                n++;
+                break;
+            } else {
+                n = -1;
+                break;
+            }
         }
         if (n != s->num_columns + 1 || *p != '\0') {
             rc = fail(err, path, lineno, "expected time and one finite number per joint", copy);
@@ -98,16 +111,24 @@ int64_t script_end_us(const script_t *s) { return s->time_us[s->num_rows - 1]; }
 void script_sample(const script_t *s, int64_t t_us, double *out, double *rate)
 {
     int n = s->num_columns;
-    if (rate) for (int j = 0; j < n; j++) rate[j] = 0;
+    if (rate)
+        for (int j = 0; j < n; j++) rate[j] = 0;
     /* the last row at or before t (binary search; rows at equal times: the last of them) */
     int lo = 0, hi = s->num_rows - 1;
-    if (t_us < s->time_us[0]) { memcpy(out, s->value, sizeof(double) * (size_t)n); return; }
+    if (t_us < s->time_us[0]) {
+        memcpy(out, s->value, sizeof(double) * (size_t)n);
+        return;
+    }
     while (lo < hi) {
         int mid = (lo + hi + 1) / 2;
-        if (s->time_us[mid] <= t_us) lo = mid; else hi = mid - 1;
+        if (s->time_us[mid] <= t_us) lo = mid;
+        else hi = mid - 1;
     }
     const double *a = &s->value[(size_t)lo * (size_t)n];
-    if (lo == s->num_rows - 1) { memcpy(out, a, sizeof(double) * (size_t)n); return; }
+    if (lo == s->num_rows - 1) {
+        memcpy(out, a, sizeof(double) * (size_t)n);
+        return;
+    }
     const double *b = a + n;
     double span_s = (double)(s->time_us[lo + 1] - s->time_us[lo]) * 1e-6;
     double f = (double)(t_us - s->time_us[lo]) * 1e-6 / span_s;

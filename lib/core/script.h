@@ -11,15 +11,15 @@
 #define SCRIPT_MAX_COLUMNS 8
 
 typedef struct {
-    int      num_columns;                 /* joints */
-    char     names[SCRIPT_MAX_COLUMNS][16];
-    int      num_rows;
-    int64_t *time_us;                     /* num_rows */
-    double  *value;                       /* num_rows * num_columns */
+    int num_columns; /* joints */
+    char names[SCRIPT_MAX_COLUMNS][16];
+    int num_rows;
+    int64_t *time_us; /* num_rows */
+    double *value;    /* num_rows * num_columns */
 } script_t;
 
 /* Returns 0, or -1 with "FILE:LINE: reason" in ERR. */
-int  script_load(script_t *s, const char *path, char err[ERR_LEN]);
+int script_load(script_t *s, const char *path, char err[ERR_LEN]);
 void script_free(script_t *s);
 int64_t script_end_us(const script_t *s);
 /* Values at T_US (clamped to the first/last row) into OUT[num_columns], and into RATE (if not

@@ -45,14 +45,17 @@ int tick_request_realtime(int priority, char err[ERR_LEN])
 {
     struct sched_param sp = { .sched_priority = priority };
     if (sched_setscheduler(0, SCHED_FIFO, &sp) != 0) {
-        snprintf(err, ERR_LEN, "SCHED_FIFO priority %d refused (%s): running without real-time "
-                 "priority; run as root or grant CAP_SYS_NICE / an rtprio limit", priority,
-                 strerror(errno));
+        snprintf(err, ERR_LEN,
+                 "SCHED_FIFO priority %d refused (%s): running without real-time "
+                 "priority; run as root or grant CAP_SYS_NICE / an rtprio limit",
+                 priority, strerror(errno));
         return -1;
     }
     if (mlockall(MCL_CURRENT | MCL_FUTURE) != 0) {
-        snprintf(err, ERR_LEN, "mlockall refused (%s): memory is not locked; raise the memlock "
-                 "limit (ulimit -l)", strerror(errno));
+        snprintf(err, ERR_LEN,
+                 "mlockall refused (%s): memory is not locked; raise the memlock "
+                 "limit (ulimit -l)",
+                 strerror(errno));
         return -1;
     }
     return 0;

@@ -8,21 +8,21 @@
 
 typedef struct {
     int64_t period_us;
-    int64_t start_us;      /* CLOCK_MONOTONIC at tick 0 */
-    int64_t count;         /* ticks elapsed: the deadline of the next one is start + count*period */
+    int64_t start_us; /* CLOCK_MONOTONIC at tick 0 */
+    int64_t count;    /* ticks elapsed: the deadline of the next one is start + count*period */
 } tick_t;
 
 int64_t tick_monotonic_us(void);
-int64_t tick_wall_us(void);                      /* CLOCK_REALTIME, LCM's utime convention */
+int64_t tick_wall_us(void); /* CLOCK_REALTIME, LCM's utime convention */
 
-void    tick_init(tick_t *t, int64_t period_us, int64_t now_us);
-int64_t tick_deadline_us(const tick_t *t);       /* monotonic time of the next tick */
+void tick_init(tick_t *t, int64_t period_us, int64_t now_us);
+int64_t tick_deadline_us(const tick_t *t); /* monotonic time of the next tick */
 /* Sleeps until the next deadline; returns the wake-up lateness in us and advances. When the
  * loop fell more than one period behind, the missed ticks are skipped and counted in *missed. */
 int64_t tick_wait(tick_t *t, int64_t *missed);
 
 /* Asks for SCHED_FIFO at PRIORITY and locks memory. Returns 0, or -1 with the reason in ERR
  * (the caller decides whether running without real-time is acceptable). */
-int     tick_request_realtime(int priority, char err[ERR_LEN]);
+int tick_request_realtime(int priority, char err[ERR_LEN]);
 
 #endif

@@ -31,7 +31,7 @@ int64_t timing_quantile(const timing_hist_t *h, double q)
 {
     if (h->count == 0) return 0;
     /* the smallest bin whose cumulative count reaches ceil(q * count) */
-    int64_t rank = (int64_t)ceil(q * (double)h->count - 1e-6);   /* 0.007 * 20000 is 140.00000000000003 */
+    int64_t rank = (int64_t)ceil(q * (double)h->count - 1e-6); /* 0.007 * 20000 is 140.00000000000003 */
     if (rank < 1) rank = 1;
     int64_t seen = 0;
     for (int b = 0; b < TIMING_BINS; b++) {
@@ -46,8 +46,8 @@ int64_t timing_quantile(const timing_hist_t *h, double q)
 
 timing_summary_t timing_summary(const timing_hist_t *h)
 {
-    timing_summary_t s = { h->count, timing_quantile(h, 0.5), timing_quantile(h, 0.99),
-                           timing_quantile(h, 0.999), h->max_us };
+    timing_summary_t s = { h->count, timing_quantile(h, 0.5), timing_quantile(h, 0.99), timing_quantile(h, 0.999),
+                           h->max_us };
     return s;
 }
 

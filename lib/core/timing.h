@@ -6,19 +6,21 @@
 #include <stdint.h>
 #include <stdio.h>
 
-#define TIMING_FINE_BINS   2000          /* 0 .. 1999 us, 1 us wide */
-#define TIMING_COARSE_BINS 980           /* 2 ms .. 100 ms, 100 us wide */
+#define TIMING_FINE_BINS 2000  /* 0 .. 1999 us, 1 us wide */
+#define TIMING_COARSE_BINS 980 /* 2 ms .. 100 ms, 100 us wide */
 #define TIMING_BINS (TIMING_FINE_BINS + TIMING_COARSE_BINS + 1)
 
 typedef struct {
     uint32_t bins[TIMING_BINS];
-    int64_t  count, max_us;
+    int64_t count, max_us;
 } timing_hist_t;
 
-typedef struct { int64_t count, p50, p99, p999, max; } timing_summary_t;
+typedef struct {
+    int64_t count, p50, p99, p999, max;
+} timing_summary_t;
 
 void timing_init(timing_hist_t *h);
-void timing_add(timing_hist_t *h, int64_t us);          /* negative samples count as 0 */
+void timing_add(timing_hist_t *h, int64_t us); /* negative samples count as 0 */
 /* Upper edge of the bin holding quantile Q (0..1) of the samples; max is exact. */
 int64_t timing_quantile(const timing_hist_t *h, double q);
 timing_summary_t timing_summary(const timing_hist_t *h);

@@ -16,7 +16,10 @@ static const char *const FORM_NAME[] = { "passive", "pd" };
 /* --- configuration ------------------------------------------------------------------------------ */
 
 #define OFF(member) offsetof(alpha_params_t, member)
-#define NUM(key, member, lo, hi, dflt) { key, CONFIG_DOUBLE, OFF(member), 0, lo, hi, dflt }
+#define NUM(key, member, lo, hi, dflt) \
+    { \
+        key, CONFIG_DOUBLE, OFF(member), 0, lo, hi, dflt \
+    }
 #define BIG 1e12
 static const config_field_t fields[] = {
     NUM("law.alpha.alpha", alpha, 0, 1, NULL),
@@ -117,7 +120,8 @@ int alpha_init(alpha_t *a, const alpha_params_t *p, const flexarm_params_t *mode
     if (a->ng < a->nu) {
         snprintf(err, ERR_LEN,
                  "alpha: model.gauges = %d: the law needs at least model.modes = %d strain gauges to "
-                 "estimate the modal coordinates", a->ng, a->nu);
+                 "estimate the modal coordinates",
+                 a->ng, a->nu);
         return -1;
     }
     if (!(model->beam_thickness > 0))
@@ -161,8 +165,8 @@ int alpha_init(alpha_t *a, const alpha_params_t *p, const flexarm_params_t *mode
         for (int g = 0; g < ng && n < ERR_LEN; g++)
             n += snprintf(err + n, (size_t)(ERR_LEN - n), " %g", model->gauge_position[g]);
         if (n < ERR_LEN)
-            snprintf(err + n, (size_t)(ERR_LEN - n), ": the gauges do not separate the %d modes (condition number %.3g)",
-                     nu, cond);
+            snprintf(err + n, (size_t)(ERR_LEN - n),
+                     ": the gauges do not separate the %d modes (condition number %.3g)", nu, cond);
         return -1;
     }
     a->gauge_condition = cond;
@@ -180,10 +184,7 @@ int alpha_init(alpha_t *a, const alpha_params_t *p, const flexarm_params_t *mode
 
 /* --- per tick ------------------------------------------------------------------------------------ */
 
-static double clamp(double u, double limit)
-{
-    return limit > 0 ? (u > limit ? limit : u < -limit ? -limit : u) : u;
-}
+static double clamp(double u, double limit) { return limit > 0 ? (u > limit ? limit : u < -limit ? -limit : u) : u; }
 
 static int finite_all(const double *v, int n)
 {
@@ -234,8 +235,8 @@ static double observe(alpha_t *a, double theta, double theta_dot, const double *
     return s->q_alpha;
 }
 
-static void start(alpha_t *a, double theta, double theta_dot, const double *qf, const double *qfd,
-                  double reference, double torque)
+static void start(alpha_t *a, double theta, double theta_dot, const double *qf, const double *qfd, double reference,
+                  double torque)
 {
     for (int i = 0; i < a->nu; i++) {
         a->qf[i] = a->qf_prev[i] = qf[i];
@@ -274,8 +275,8 @@ static double law(alpha_t *a, double dt, double theta, double theta_dot, double 
     return out;
 }
 
-int alpha_enable(alpha_t *a, double theta, double theta_dot, const double *strain, int num_strain,
-                 double reference, double torque)
+int alpha_enable(alpha_t *a, double theta, double theta_dot, const double *strain, int num_strain, double reference,
+                 double torque)
 {
     double qf[FLEXARM_MAX_MODES];
     if (!isfinite(theta) || !isfinite(theta_dot) || !isfinite(torque) || isinf(reference)) return -1;
@@ -296,8 +297,8 @@ int alpha_enable_modal(alpha_t *a, double theta, double theta_dot, const double 
     return 0;
 }
 
-int alpha_step(alpha_t *a, int64_t dt_us, double theta, double theta_dot, const double *strain,
-               int num_strain, double reference, double *torque)
+int alpha_step(alpha_t *a, int64_t dt_us, double theta, double theta_dot, const double *strain, int num_strain,
+               double reference, double *torque)
 {
     *torque = 0;
     if (!a->enabled || dt_us <= 0 || !isfinite(theta) || !isfinite(theta_dot) || !isfinite(reference)) return -1;
@@ -314,8 +315,8 @@ int alpha_step(alpha_t *a, int64_t dt_us, double theta, double theta_dot, const 
     return 0;
 }
 
-int alpha_step_modal(alpha_t *a, int64_t dt_us, double theta, double theta_dot, const double *qf,
-                     const double *qfd, double reference, double *torque)
+int alpha_step_modal(alpha_t *a, int64_t dt_us, double theta, double theta_dot, const double *qf, const double *qfd,
+                     double reference, double *torque)
 {
     *torque = 0;
     if (!a->enabled || dt_us <= 0 || !isfinite(theta) || !isfinite(theta_dot) || !isfinite(reference)) return -1;
@@ -332,7 +333,7 @@ int alpha_step_modal(alpha_t *a, int64_t dt_us, double theta, double theta_dot, 
 
 typedef struct {
     alpha_t alpha;
-    alpha_status_t reported;   /* RIG_STATUS: as of the last step that succeeded (zero before) */
+    alpha_status_t reported; /* RIG_STATUS: as of the last step that succeeded (zero before) */
 } alpha_law_t;
 
 static int alpha_law_init(law_t *law, const rig_config_t *cfg, char err[ERR_LEN])
@@ -354,8 +355,8 @@ static void alpha_law_enable(law_t *law, const msg_state_t *s, double *hold)
     hold[0] = a->status.q_alpha;
 }
 
-static int alpha_law_step(law_t *law, int64_t dt_us, const msg_state_t *s, const double *q_ref,
-                          const double *qd_ref, const double *qdd_ref, double *u)
+static int alpha_law_step(law_t *law, int64_t dt_us, const msg_state_t *s, const double *q_ref, const double *qd_ref,
+                          const double *qdd_ref, double *u)
 {
     alpha_law_t *a = law->state;
     if (alpha_step(&a->alpha, dt_us, s->position[0], s->velocity[0], s->strain, s->num_strain, q_ref[0], &u[0]))
@@ -367,17 +368,24 @@ static int alpha_law_step(law_t *law, int64_t dt_us, const msg_state_t *s, const
 static void alpha_law_status(const law_t *law, double *value)
 {
     const alpha_status_t *st = &((const alpha_law_t *)law->state)->reported;
-    double v[8] = { st->alpha, st->alpha_c, st->q_alpha, st->y_alpha, st->tip_deflection,
-                    st->tip_position, st->fit_residual, (double)st->saturated };
+    double v[8] = { st->alpha,          st->alpha_c,      st->q_alpha,      st->y_alpha,
+                    st->tip_deflection, st->tip_position, st->fit_residual, (double)st->saturated };
     memcpy(value, v, sizeof v);
 }
 
-static const char *const alpha_values[] = { "alpha", "alpha_c", "q_alpha", "y_alpha", "tip_deflection",
-                                            "tip_position", "fit_residual", "saturated" };
+static const char *const alpha_values[] = { "alpha",          "alpha_c",      "q_alpha",      "y_alpha",
+                                            "tip_deflection", "tip_position", "fit_residual", "saturated" };
 const law_ops_t alpha_law_ops = {
-    .name = "alpha", .model = "flexarm", .sections = "law.alpha", .state_size = sizeof(alpha_law_t),
-    .num_values = 8, .value_name = alpha_values,
-    .init = alpha_law_init, .enable = alpha_law_enable, .step = alpha_law_step, .status = alpha_law_status,
+    .name = "alpha",
+    .model = "flexarm",
+    .sections = "law.alpha",
+    .state_size = sizeof(alpha_law_t),
+    .num_values = 8,
+    .value_name = alpha_values,
+    .init = alpha_law_init,
+    .enable = alpha_law_enable,
+    .step = alpha_law_step,
+    .status = alpha_law_status,
 };
 
 const alpha_t *alpha_of_law(const law_t *law)

@@ -43,45 +43,45 @@ enum { ALPHA_FORM_PASSIVE, ALPHA_FORM_PD };
 
 /* law.alpha.* (alpha_config_fields) */
 typedef struct {
-    double alpha;            /* law.alpha.alpha, in [0, 1]; required */
-    char   form[16];         /* law.alpha.form: "passive" (default) or "pd" */
-    double k;                /* law.alpha.K, N m s/rad: C(s) = K s/(1 + tau_f s); default 10 (§7.5) */
-    double tau_f;            /* law.alpha.tau_f, s, > 0; default 0.02 (§7.5) */
-    double kp;               /* law.alpha.kp, N m/rad, pd form (> 0 there); default 0 */
-    double kd;               /* law.alpha.kd, N m s/rad, pd form (>= 0); default 0 */
-    double margin;           /* law.alpha.margin: alpha must be < alpha_c - margin; default 0.05 */
-    bool   force;            /* law.alpha.force: accept alpha >= alpha_c - margin; default false */
-    double rate_cutoff_hz;   /* law.alpha.rate_cutoff_hz, > 0: q_f_dot filter; default 100 */
-    double torque_limit;     /* law.alpha.torque_limit, N m, |tau| <= it; 0 = none (default) */
+    double alpha;          /* law.alpha.alpha, in [0, 1]; required */
+    char form[16];         /* law.alpha.form: "passive" (default) or "pd" */
+    double k;              /* law.alpha.K, N m s/rad: C(s) = K s/(1 + tau_f s); default 10 (§7.5) */
+    double tau_f;          /* law.alpha.tau_f, s, > 0; default 0.02 (§7.5) */
+    double kp;             /* law.alpha.kp, N m/rad, pd form (> 0 there); default 0 */
+    double kd;             /* law.alpha.kd, N m s/rad, pd form (>= 0); default 0 */
+    double margin;         /* law.alpha.margin: alpha must be < alpha_c - margin; default 0.05 */
+    bool force;            /* law.alpha.force: accept alpha >= alpha_c - margin; default false */
+    double rate_cutoff_hz; /* law.alpha.rate_cutoff_hz, > 0: q_f_dot filter; default 100 */
+    double torque_limit;   /* law.alpha.torque_limit, N m, |tau| <= it; 0 = none (default) */
 } alpha_params_t;
 
 /* What the controller reports (RIG_STATUS, logs); updated by enable and every step. */
 typedef struct {
-    double alpha, alpha_c;   /* configured alpha; the model's critical alpha (frictionless) */
-    bool   forced;           /* alpha >= alpha_c - margin, accepted because law.alpha.force */
-    double q_alpha, y_alpha; /* rad, rad/s (y_alpha from the filtered rates on the gauge path) */
-    double error;            /* r - q_alpha, rad (0 until the first step) */
-    double tip_deflection;   /* estimated v(L), m */
-    double tip_velocity;     /* estimated v_dot(L), m/s */
-    double tip_position;     /* L theta + v(L), m: the tip's arc position */
-    double fit_residual;     /* rms curvature misfit of the gauge fit, 1/m (0 with gauges = modes) */
-    double torque;           /* last output (after the clamp), N m */
-    int64_t steps, saturated;/* steps since enable; of them clamped */
+    double alpha, alpha_c;    /* configured alpha; the model's critical alpha (frictionless) */
+    bool forced;              /* alpha >= alpha_c - margin, accepted because law.alpha.force */
+    double q_alpha, y_alpha;  /* rad, rad/s (y_alpha from the filtered rates on the gauge path) */
+    double error;             /* r - q_alpha, rad (0 until the first step) */
+    double tip_deflection;    /* estimated v(L), m */
+    double tip_velocity;      /* estimated v_dot(L), m/s */
+    double tip_position;      /* L theta + v(L), m: the tip's arc position */
+    double fit_residual;      /* rms curvature misfit of the gauge fit, 1/m (0 with gauges = modes) */
+    double torque;            /* last output (after the clamp), N m */
+    int64_t steps, saturated; /* steps since enable; of them clamped */
 } alpha_status_t;
 
 typedef struct {
     alpha_params_t p;
     int form;
-    int nu, ng;                                    /* modes, gauges */
-    double length;                                 /* L, m */
-    double phi_l[FLEXARM_MAX_MODES];               /* phi_i(L) */
-    double ddphi[FLEXARM_MAX_GAUGES][FLEXARM_MAX_MODES];  /* phi_i''(x_g) */
-    double pinv[FLEXARM_MAX_MODES][FLEXARM_MAX_GAUGES];   /* strain -> q_f: P * 2/t */
-    double curvature_per_strain;                   /* 2 / t, 1/m */
-    double gauge_condition;                        /* of [phi_i''(x_g)], columns scaled to 1 */
+    int nu, ng;                                          /* modes, gauges */
+    double length;                                       /* L, m */
+    double phi_l[FLEXARM_MAX_MODES];                     /* phi_i(L) */
+    double ddphi[FLEXARM_MAX_GAUGES][FLEXARM_MAX_MODES]; /* phi_i''(x_g) */
+    double pinv[FLEXARM_MAX_MODES][FLEXARM_MAX_GAUGES];  /* strain -> q_f: P * 2/t */
+    double curvature_per_strain;                         /* 2 / t, 1/m */
+    double gauge_condition;                              /* of [phi_i''(x_g)], columns scaled to 1 */
     /* state */
-    bool   enabled;
-    double u_prev, e_prev;                         /* passive filter (unclamped output, error) */
+    bool enabled;
+    double u_prev, e_prev; /* passive filter (unclamped output, error) */
     double qf[FLEXARM_MAX_MODES], qf_prev[FLEXARM_MAX_MODES], qfd[FLEXARM_MAX_MODES];
     alpha_status_t status;
 } alpha_t;
@@ -105,21 +105,21 @@ int alpha_init(alpha_t *a, const alpha_params_t *p, const flexarm_params_t *mode
  * so a constant error gives no kick. REFERENCE NaN: hold here (error 0). Afterwards
  * a->status.q_alpha is the present q_alpha: the reference that holds the arm where it is.
  * Returns 0, or -1 (NUM_STRAIN differs from the model's gauges, or a non-finite input). */
-int alpha_enable(alpha_t *a, double theta, double theta_dot, const double *strain, int num_strain,
-                 double reference, double torque);
+int alpha_enable(alpha_t *a, double theta, double theta_dot, const double *strain, int num_strain, double reference,
+                 double torque);
 /* One tick, per tick (no allocation): TORQUE = the hub torque, N m, for REFERENCE (rad, for
  * q_alpha) from the hub angle/speed and the gauges' strain. Returns 0, or -1 with *TORQUE = 0
  * and the state untouched if not enabled, dt_us <= 0, NUM_STRAIN is not the model's gauge count
  * or an input is not finite. */
-int alpha_step(alpha_t *a, int64_t dt_us, double theta, double theta_dot, const double *strain,
-               int num_strain, double reference, double *torque);
+int alpha_step(alpha_t *a, int64_t dt_us, double theta, double theta_dot, const double *strain, int num_strain,
+               double reference, double *torque);
 
 /* The same with the modal state given (QF, QFD: nu each, the model's coordinates) instead of
  * the gauge estimate and the rate filter. */
 int alpha_enable_modal(alpha_t *a, double theta, double theta_dot, const double *qf, const double *qfd,
                        double reference, double torque);
-int alpha_step_modal(alpha_t *a, int64_t dt_us, double theta, double theta_dot, const double *qf,
-                     const double *qfd, double reference, double *torque);
+int alpha_step_modal(alpha_t *a, int64_t dt_us, double theta, double theta_dot, const double *qf, const double *qfd,
+                     double reference, double *torque);
 
 /* q_f from the gauges' strain by the init-time pseudo-inverse (NU values), the tip deflection
  * v(L) returned; per tick. NUM_STRAIN must be the model's gauge count (else NaN). */

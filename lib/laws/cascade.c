@@ -35,12 +35,12 @@ double cascade_step(cascade_t *c, int64_t dt_us, double q_ref, double qdot_ff, d
     return cascade_step_ff(c, dt_us, q_ref, qdot_ff, NAN, q, qdot);
 }
 
-double cascade_step_ff(cascade_t *c, int64_t dt_us, double q_ref, double qdot_ff, double qddot_ff,
-                       double q, double qdot)
+double cascade_step_ff(cascade_t *c, int64_t dt_us, double q_ref, double qdot_ff, double qddot_ff, double q,
+                       double qdot)
 {
     double w_ref = cascade_speed_reference(c, dt_us, q_ref, qdot_ff, q);
     double u = pid_step(&c->speed, dt_us, w_ref / c->ratio, qdot / c->ratio);
-    if (c->acceleration_ff != 0 && isfinite(qddot_ff)) {   /* the torque the motion needs, ahead */
+    if (c->acceleration_ff != 0 && isfinite(qddot_ff)) { /* the torque the motion needs, ahead */
         double limit = c->speed.g.limit;
         u += c->acceleration_ff * qddot_ff / c->ratio;
         u = u > limit ? limit : u < -limit ? -limit : u;
@@ -51,7 +51,7 @@ double cascade_step_ff(cascade_t *c, int64_t dt_us, double q_ref, double qdot_ff
 /* ---- the controller's cascade law (law.h): one cascade per actuated axis --------------------- */
 
 typedef struct {
-    bool drive_speed_loop;        /* the drive closes speed, we send MODE_VELOCITY */
+    bool drive_speed_loop; /* the drive closes speed, we send MODE_VELOCITY */
     cascade_t axis[MSG_MAX_JOINTS];
 } cascade_law_t;
 
@@ -79,19 +79,22 @@ static void cascade_law_enable(law_t *law, const msg_state_t *s, double *hold)
     for (int j = 0; j < law->nu; j++) cascade_enable(&c->axis[j], s->position[j], s->velocity[j]);
 }
 
-static int cascade_law_step(law_t *law, int64_t dt_us, const msg_state_t *s, const double *q_ref,
-                            const double *qd_ref, const double *qdd_ref, double *u)
+static int cascade_law_step(law_t *law, int64_t dt_us, const msg_state_t *s, const double *q_ref, const double *qd_ref,
+                            const double *qdd_ref, double *u)
 {
     cascade_law_t *c = law->state;
     for (int j = 0; j < law->nu; j++)
-        u[j] = c->drive_speed_loop
-             ? cascade_speed_reference(&c->axis[j], dt_us, q_ref[j], qd_ref[j], s->position[j])
-             : cascade_step_ff(&c->axis[j], dt_us, q_ref[j], qd_ref[j], qdd_ref[j], s->position[j], s->velocity[j]);
+        u[j] = c->drive_speed_loop ? cascade_speed_reference(&c->axis[j], dt_us, q_ref[j], qd_ref[j], s->position[j])
+                                   : cascade_step_ff(&c->axis[j], dt_us, q_ref[j], qd_ref[j], qdd_ref[j],
+                                                     s->position[j], s->velocity[j]);
     return 0;
 }
 
 const law_ops_t cascade_law_ops = {
-    .name = "cascade", .sections = "",   /* its gains live in controller.position/speed */
+    .name = "cascade",
+    .sections = "", /* its gains live in controller.position/speed */
     .state_size = sizeof(cascade_law_t),
-    .init = cascade_law_init, .enable = cascade_law_enable, .step = cascade_law_step,
+    .init = cascade_law_init,
+    .enable = cascade_law_enable,
+    .step = cascade_law_step,
 };

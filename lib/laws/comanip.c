@@ -6,12 +6,12 @@
 #include "laws/law.h"
 #include "sim/linalg.h"
 
-#define POS DBL_MIN   /* strictly positive */
+#define POS DBL_MIN /* strictly positive */
 #define BIG 1e12
 
 /* ---- the designs (init only: linalg_solve allocates) ---------------------------------------- */
 
-#define MAXN 16   /* the Lyapunov equation's unknowns */
+#define MAXN 16 /* the Lyapunov equation's unknowns */
 
 static bool all_finite(const double *v, int n)
 {
@@ -40,9 +40,8 @@ static int check_fields(const void *p, const config_field_t *fields, size_t n, c
         if (fields[i].type != CONFIG_DOUBLE) continue;
         double v = *(const double *)((const char *)p + fields[i].offset);
         if (!isfinite(v) || v < fields[i].min || v > fields[i].max) {
-            snprintf(err, ERR_LEN, "%s = %g: must be in %s%g, %g]", fields[i].key, v,
-                     fields[i].min == POS ? "(" : "[", fields[i].min == POS ? 0 : fields[i].min,
-                     fields[i].max);
+            snprintf(err, ERR_LEN, "%s = %g: must be in %s%g, %g]", fields[i].key, v, fields[i].min == POS ? "(" : "[",
+                     fields[i].min == POS ? 0 : fields[i].min, fields[i].max);
             return -1;
         }
     }
@@ -67,18 +66,14 @@ const config_field_t *comanip_twolink_config_fields(size_t *n)
     return twolink_fields;
 }
 
-static double unwrap_near(double a, double near)
-{
-    return a + 2 * M_PI * round((near - a) / (2 * M_PI));
-}
+static double unwrap_near(double a, double near) { return a + 2 * M_PI * round((near - a) / (2 * M_PI)); }
 
-int comanip_twolink_ik(const twolink_params_t *m, double elbow, double min_sin, const double x[2],
-                       const double xd[2], const double xdd[2], const double q_near[2],
-                       double q[2], double qd[2], double qdd[2])
+int comanip_twolink_ik(const twolink_params_t *m, double elbow, double min_sin, const double x[2], const double xd[2],
+                       const double xdd[2], const double q_near[2], double q[2], double qd[2], double qdd[2])
 {
     double l1 = m->link1_length, l2 = m->link2_length;
     double c = (x[0] * x[0] + x[1] * x[1] - l1 * l1 - l2 * l2) / (2 * l1 * l2);
-    if (!(c * c <= 1 - min_sin * min_sin)) return -1;   /* also catches NaN */
+    if (!(c * c <= 1 - min_sin * min_sin)) return -1; /* also catches NaN */
     double s = (elbow < 0 ? -1 : 1) * sqrt(1 - c * c);
     double q1 = atan2(x[1], x[0]) - atan2(l2 * s, l1 + l2 * c);
     double q2 = q1 + atan2(s, c);
@@ -87,9 +82,8 @@ int comanip_twolink_ik(const twolink_params_t *m, double elbow, double min_sin, 
     if (!xd) return 0;
     double j[2][2];
     twolink_tip_jacobian(m, qq, j);
-    double det = j[0][0] * j[1][1] - j[0][1] * j[1][0];   /* L1 L2 sin(q2 - q1), >= L1 L2 min_sin */
-    double v[2] = { (j[1][1] * xd[0] - j[0][1] * xd[1]) / det,
-                    (j[0][0] * xd[1] - j[1][0] * xd[0]) / det };
+    double det = j[0][0] * j[1][1] - j[0][1] * j[1][0]; /* L1 L2 sin(q2 - q1), >= L1 L2 min_sin */
+    double v[2] = { (j[1][1] * xd[0] - j[0][1] * xd[1]) / det, (j[0][0] * xd[1] - j[1][0] * xd[0]) / det };
     if (qd) qd[0] = v[0], qd[1] = v[1];
     if (!xdd || !qdd) return 0;
     double bias[2];
@@ -100,8 +94,8 @@ int comanip_twolink_ik(const twolink_params_t *m, double elbow, double min_sin, 
     return 0;
 }
 
-int comanip_twolink_init(comanip_twolink_t *c, const comanip_twolink_params_t *p,
-                         const twolink_params_t *model, char err[ERR_LEN])
+int comanip_twolink_init(comanip_twolink_t *c, const comanip_twolink_params_t *p, const twolink_params_t *model,
+                         char err[ERR_LEN])
 {
     if (check_fields(p, twolink_fields, sizeof twolink_fields / sizeof twolink_fields[0], err) ||
         twolink_check(model, err))
@@ -109,11 +103,12 @@ int comanip_twolink_init(comanip_twolink_t *c, const comanip_twolink_params_t *p
     memset(c, 0, sizeof *c);
     c->model = model;
     c->p = *p;
-    c->p.rttg.radius = 0;   /* planar: the tip moves along the force */
+    c->p.rttg.radius = 0; /* planar: the tip moves along the force */
     if (rttg_init(&c->rttg, &c->p.rttg, err)) return -1;
     double q0[2] = { model->initial_q1, model->initial_q2 };
     if (comanip_twolink_reset(c, q0)) {
-        snprintf(err, ERR_LEN, "model.initial.q1, q2 = %g, %g: |sin(q2 - q1)| below "
+        snprintf(err, ERR_LEN,
+                 "model.initial.q1, q2 = %g, %g: |sin(q2 - q1)| below "
                  "law.comanip.min_elbow_sin = %g (too close to singular to start)",
                  q0[0], q0[1], p->min_elbow_sin);
         return -1;
@@ -136,8 +131,8 @@ int comanip_twolink_reset(comanip_twolink_t *c, const double q[2])
     return 0;
 }
 
-int comanip_twolink_step(comanip_twolink_t *c, int64_t dt_us, const double q[2],
-                         const double qd[2], const double f[2], double u[2])
+int comanip_twolink_step(comanip_twolink_t *c, int64_t dt_us, const double q[2], const double qd[2], const double f[2],
+                         double u[2])
 {
     const twolink_params_t *m = c->model;
     bool measured = all_finite(q, 2) && all_finite(qd, 2), forced = all_finite(f, 2);
@@ -151,7 +146,7 @@ int comanip_twolink_step(comanip_twolink_t *c, int64_t dt_us, const double q[2],
             c->qdd_d[i] = qddn[i];
         }
         c->holding = false;
-    } else {   /* the workspace limit: hold the last reachable reference, stop the generator */
+    } else { /* the workspace limit: hold the last reachable reference, stop the generator */
         double xh[2];
         twolink_tip(m, c->q_d, xh);
         rttg_hold(&c->rttg, xh);
@@ -162,10 +157,9 @@ int comanip_twolink_step(comanip_twolink_t *c, int64_t dt_us, const double q[2],
     double tau[2];
     if (measured) {
         double v[2];
-        for (int i = 0; i < 2; i++)
-            v[i] = c->qdd_d[i] + c->p.kv * (c->qd_d[i] - qd[i]) + c->p.kp * (c->q_d[i] - q[i]);
+        for (int i = 0; i < 2; i++) v[i] = c->qdd_d[i] + c->p.kv * (c->qd_d[i] - qd[i]) + c->p.kp * (c->q_d[i] - q[i]);
         twolink_inverse_dynamics(m, q, qd, v, forced ? f : NULL, tau);
-    } else {   /* no measurement: the feed-forward of the reference alone */
+    } else { /* no measurement: the feed-forward of the reference alone */
         twolink_inverse_dynamics(m, c->q_d, c->qd_d, c->qdd_d, forced ? f : NULL, tau);
     }
     for (int i = 0; i < 2; i++) u[i] = c->u[i] = clamp(tau[i], c->p.torque_limit, &c->saturated);
@@ -178,8 +172,7 @@ int comanip_twolink_step(comanip_twolink_t *c, int64_t dt_us, const double q[2],
 
 /* ---- penducobot: design ------------------------------------------------------------------ */
 
-void comanip_penducobot_linearise(const penducobot_params_t *m, double theta0, double a[4][4],
-                                  double b[4])
+void comanip_penducobot_linearise(const penducobot_params_t *m, double theta0, double a[4][4], double b[4])
 {
     /* the model's own analytic Jacobian (its model_t keeps a pointer: a local copy) */
     penducobot_params_t copy = *m;
@@ -199,7 +192,7 @@ void comanip_penducobot_linearise(const penducobot_params_t *m, double theta0, d
     penducobot_mass_matrix(m, q, mass);
     double det = mass[0][0] * mass[1][1] - mass[0][1] * mass[1][0];
     b[0] = b[1] = 0;
-    b[2] = mass[1][1] / det;    /* M^-1 (1, 0) */
+    b[2] = mass[1][1] / det; /* M^-1 (1, 0) */
     b[3] = -mass[1][0] / det;
 }
 
@@ -224,11 +217,11 @@ int comanip_place_poles(const double a[4][4], const double b[4], const double po
             cols[j][i] = acc;
         }
     for (int i = 0; i < 4; i++)
-        for (int j = 0; j < 4; j++) m[i * 4 + j] = cols[i][j];   /* C~^T: row i = (A / s)^i B / |B| */
+        for (int j = 0; j < 4; j++) m[i * 4 + j] = cols[i][j]; /* C~^T: row i = (A / s)^i B / |B| */
     if (linalg_solve(4, 4, m, e4, w)) return -1;
-    double row[4];   /* e4^T C^-1 = e4^T C~^-1 / (|B| s^3) */
+    double row[4]; /* e4^T C^-1 = e4^T C~^-1 / (|B| s^3) */
     for (int j = 0; j < 4; j++) row[j] = w[j] / (nb * s * s * s);
-    for (int p = 0; p < 4; p++) {   /* row <- row (A - p I) */
+    for (int p = 0; p < 4; p++) { /* row <- row (A - p I) */
         double next[4];
         for (int j = 0; j < 4; j++) {
             double acc = -poles[p] * row[j];
@@ -237,7 +230,7 @@ int comanip_place_poles(const double a[4][4], const double b[4], const double po
         }
         memcpy(row, next, sizeof row);
     }
-    for (int j = 0; j < 4; j++) k[j] = -row[j];   /* U = +K z */
+    for (int j = 0; j < 4; j++) k[j] = -row[j]; /* U = +K z */
     return all_finite(k, 4) ? 0 : -1;
 }
 
@@ -268,8 +261,8 @@ bool comanip_hurwitz(const double a[4][4], const double b[4], const double k[4])
     return c[1] * c[2] > c[3] && c[1] * c[2] * c[3] > c[3] * c[3] + c[1] * c[1] * c[4];
 }
 
-int comanip_lqr(const double a[4][4], const double b[4], const double q[4][4], double r,
-                const double k0[4], double k[4])
+int comanip_lqr(const double a[4][4], const double b[4], const double q[4][4], double r, const double k0[4],
+                double k[4])
 {
     /* Newton-Kleinman in the u = -G z convention: (A - B G)^T P + P (A - B G) = -(Q + G^T R G),
      * G <- R^-1 B^T P; every iterate stabilising when G0 is, quadratic convergence near P. */
@@ -312,7 +305,10 @@ int comanip_lqr(const double a[4][4], const double b[4], const double q[4][4], d
 /* ---- penducobot: the law ----------------------------------------------------------------- */
 
 #define PC(member) offsetof(comanip_penducobot_params_t, member)
-#define PNUM(key, member, lo, hi, dflt) { key, CONFIG_DOUBLE, PC(member), 0, lo, hi, dflt }
+#define PNUM(key, member, lo, hi, dflt) \
+    { \
+        key, CONFIG_DOUBLE, PC(member), 0, lo, hi, dflt \
+    }
 
 static const config_field_t penducobot_fields[] = {
     RTTG_CONFIG_FIELDS(PC(rttg)),
@@ -348,8 +344,10 @@ static int design(comanip_penducobot_t *c, char err[ERR_LEN])
     int placed = comanip_place_poles(c->a, c->b, p->poles, kpp);
     if (!strcmp(p->design, "poles")) {
         if (placed) {
-            snprintf(err, ERR_LEN, "law.comanip.design = poles: the linearisation at "
-                     "model.initial.theta = %g is not controllable", c->theta0);
+            snprintf(err, ERR_LEN,
+                     "law.comanip.design = poles: the linearisation at "
+                     "model.initial.theta = %g is not controllable",
+                     c->theta0);
             return -1;
         }
         memcpy(c->k, kpp, sizeof c->k);
@@ -364,7 +362,8 @@ static int design(comanip_penducobot_t *c, char err[ERR_LEN])
                 qz[i][j] = s;
             }
         if (placed || comanip_lqr(c->a, c->b, qz, p->lqr_r, kpp, c->k)) {
-            snprintf(err, ERR_LEN, "law.comanip.design = lqr: no LQ solution from "
+            snprintf(err, ERR_LEN,
+                     "law.comanip.design = lqr: no LQ solution from "
                      "law.comanip.lqr.q1..q4, law.comanip.lqr.r at model.initial.theta = %g",
                      c->theta0);
             return -1;
@@ -376,9 +375,10 @@ static int design(comanip_penducobot_t *c, char err[ERR_LEN])
         return -1;
     }
     if (!comanip_hurwitz(c->a, c->b, c->k)) {
-        snprintf(err, ERR_LEN, "law.comanip.k1..k4 = %g, %g, %g, %g (design %s): A + B K is "
-                 "not Hurwitz at model.initial.theta = %g", c->k[0], c->k[1], c->k[2], c->k[3],
-                 p->design, c->theta0);
+        snprintf(err, ERR_LEN,
+                 "law.comanip.k1..k4 = %g, %g, %g, %g (design %s): A + B K is "
+                 "not Hurwitz at model.initial.theta = %g",
+                 c->k[0], c->k[1], c->k[2], c->k[3], p->design, c->theta0);
         return -1;
     }
     return 0;
@@ -387,8 +387,7 @@ static int design(comanip_penducobot_t *c, char err[ERR_LEN])
 int comanip_penducobot_init(comanip_penducobot_t *c, const comanip_penducobot_params_t *p,
                             const penducobot_params_t *model, char err[ERR_LEN])
 {
-    if (check_fields(p, penducobot_fields, sizeof penducobot_fields / sizeof penducobot_fields[0],
-                     err) ||
+    if (check_fields(p, penducobot_fields, sizeof penducobot_fields / sizeof penducobot_fields[0], err) ||
         penducobot_check(model, err))
         return -1;
     if (!memchr(p->design, 0, sizeof p->design)) {
@@ -398,7 +397,7 @@ int comanip_penducobot_init(comanip_penducobot_t *c, const comanip_penducobot_pa
     memset(c, 0, sizeof *c);
     c->model = model;
     c->p = *p;
-    c->p.rttg.radius = model->arm_length;   /* the profile is on theta: |P'| = L |theta'| */
+    c->p.rttg.radius = model->arm_length; /* the profile is on theta: |P'| = L |theta'| */
     if (rttg_init(&c->rttg, &c->p.rttg, err)) return -1;
     c->theta0 = model->initial_theta;
     comanip_penducobot_linearise(model, c->theta0, c->a, c->b);
@@ -421,8 +420,7 @@ void comanip_penducobot_reset(comanip_penducobot_t *c, double theta_d0, double a
 }
 
 /* alpha_d'' of the inversion module at AHEAD seconds after the last RTTG sample, pendulum Y */
-static void inversion_rate(const comanip_penducobot_t *c, double ahead, const double y[2],
-                           double dy[2])
+static void inversion_rate(const comanip_penducobot_t *c, double ahead, const double y[2], double dy[2])
 {
     rttg_out_t o;
     rttg_sample(&c->rttg, ahead, &o);
@@ -446,16 +444,15 @@ static void inversion_rk4(const comanip_penducobot_t *c, double ahead, double h,
 }
 
 /* U_d: the actuated row of the inverse dynamics on the reference (q, qd, thetadd), tau[1] = 0 */
-static double feedforward(const penducobot_params_t *m, const double q[2], const double qd[2],
-                          double thetadd)
+static double feedforward(const penducobot_params_t *m, const double q[2], const double qd[2], double thetadd)
 {
     double qdd[2] = { thetadd, penducobot_passive_acceleration(m, q, qd, thetadd) }, tau[2];
     penducobot_inverse_dynamics(m, q, qd, qdd, NULL, tau);
     return tau[0];
 }
 
-void comanip_penducobot_reference(const comanip_penducobot_t *c, double ahead_s, double q_d[2],
-                                  double qd_d[2], double qdd_d[2], double *u_d)
+void comanip_penducobot_reference(const comanip_penducobot_t *c, double ahead_s, double q_d[2], double qd_d[2],
+                                  double qdd_d[2], double *u_d)
 {
     double y[2] = { c->alpha_d, c->alphad_d };
     if (ahead_s > 0) inversion_rk4(c, 0, ahead_s, y);
@@ -469,8 +466,8 @@ void comanip_penducobot_reference(const comanip_penducobot_t *c, double ahead_s,
     if (u_d) *u_d = feedforward(c->model, q, qd, qdd[0]);
 }
 
-int comanip_penducobot_step(comanip_penducobot_t *c, int64_t dt_us, const double q[2],
-                            const double qd[2], const double f[2], double *u)
+int comanip_penducobot_step(comanip_penducobot_t *c, int64_t dt_us, const double q[2], const double qd[2],
+                            const double f[2], double *u)
 {
     const penducobot_params_t *m = c->model;
     bool measured = all_finite(q, 2) && all_finite(qd, 2), forced = all_finite(f, 2);
@@ -509,8 +506,8 @@ int comanip_penducobot_step(comanip_penducobot_t *c, int64_t dt_us, const double
     /* 5. state feedback U = +K z */
     c->u_fb = 0;
     if (measured) {
-        double z[4] = { q[0] - c->q_d[0], remainder(q[1] - c->q_d[1], 2 * M_PI),
-                        qd[0] - c->qd_d[0], qd[1] - c->qd_d[1] };
+        double z[4] = { q[0] - c->q_d[0], remainder(q[1] - c->q_d[1], 2 * M_PI), qd[0] - c->qd_d[0],
+                        qd[1] - c->qd_d[1] };
         for (int i = 0; i < 4; i++) c->u_fb += c->k[i] * z[i];
     }
     *u = c->u = clamp(c->u_ff - c->c_h + c->u_fb, c->p.torque_limit, &c->saturated);
@@ -526,11 +523,10 @@ int comanip_penducobot_step(comanip_penducobot_t *c, int64_t dt_us, const double
 static int comanip_twolink_law_init(law_t *law, const rig_config_t *cfg, char err[ERR_LEN])
 {
     size_t n;
-    comanip_twolink_params_t p = { 0 };   /* fields outside the table (speed_limit) stay 0 */
+    comanip_twolink_params_t p = { 0 }; /* fields outside the table (speed_limit) stay 0 */
     const config_field_t *fields = comanip_twolink_config_fields(&n);
     if (config_load_section(&cfg->doc, law->ops->sections, &p, fields, n, err)) return -1;
-    if (comanip_twolink_init(law->state, &p, &cfg->model.p.twolink, err))
-        return err_wrap(err, "%s", cfg->doc.path);
+    if (comanip_twolink_init(law->state, &p, &cfg->model.p.twolink, err)) return err_wrap(err, "%s", cfg->doc.path);
     return 0;
 }
 
@@ -552,7 +548,7 @@ static void comanip_twolink_law_enable(law_t *law, const msg_state_t *s, double 
 
 static void comanip_penducobot_law_enable(law_t *law, const msg_state_t *s, double *hold)
 {
-    double a = s->position[1];   /* the pendulum's reference: hanging, on its nearest turn */
+    double a = s->position[1]; /* the pendulum's reference: hanging, on its nearest turn */
     comanip_penducobot_reset(law->state, s->position[0],
                              3 * M_PI / 2 + 2 * M_PI * round((a - 3 * M_PI / 2) / (2 * M_PI)));
 }
@@ -560,7 +556,7 @@ static void comanip_penducobot_law_enable(law_t *law, const msg_state_t *s, doub
 static int comanip_twolink_law_step(law_t *law, int64_t dt_us, const msg_state_t *s, const double *q_ref,
                                     const double *qd_ref, const double *qdd_ref, double *u)
 {
-    double f[2];   /* the sensor turns with the last link: the law wants the base frame */
+    double f[2]; /* the sensor turns with the last link: the law wants the base frame */
     twolink_force_from_sensor(s->position, s->force, f);
     return comanip_twolink_step(law->state, dt_us, s->position, s->velocity, f, u);
 }
@@ -576,8 +572,8 @@ static int comanip_penducobot_law_step(law_t *law, int64_t dt_us, const msg_stat
 /* The RTTG's view, for RIG_STATUS. */
 static void rttg_values(const rttg_t *r, long saturated, double *value)
 {
-    double v[6] = { (double)r->out.phase, r->out.speed, (double)r->rises, (double)r->falls, (double)saturated,
-                    (double)r->violations };
+    double v[6] = { (double)r->out.phase, r->out.speed,      (double)r->rises,
+                    (double)r->falls,     (double)saturated, (double)r->violations };
     memcpy(value, v, sizeof v);
 }
 
@@ -594,15 +590,28 @@ static void comanip_penducobot_law_status(const law_t *law, double *value)
 }
 
 static const char *const comanip_values[] = { "phase", "speed", "rises", "falls", "saturated", "speed_violations" };
-const law_ops_t comanip_twolink_law_ops = {   /* the RTTG feeding the rig's co-manipulation law */
-    .name = "comanip", .model = "twolink", .sections = "law.rttg,law.comanip",
-    .state_size = sizeof(comanip_twolink_t), .num_values = 6, .value_name = comanip_values,
-    .init = comanip_twolink_law_init, .enable = comanip_twolink_law_enable, .step = comanip_twolink_law_step,
+const law_ops_t comanip_twolink_law_ops = {
+    /* the RTTG feeding the rig's co-manipulation law */
+    .name = "comanip",
+    .model = "twolink",
+    .sections = "law.rttg,law.comanip",
+    .state_size = sizeof(comanip_twolink_t),
+    .num_values = 6,
+    .value_name = comanip_values,
+    .init = comanip_twolink_law_init,
+    .enable = comanip_twolink_law_enable,
+    .step = comanip_twolink_law_step,
     .status = comanip_twolink_law_status,
 };
 const law_ops_t comanip_penducobot_law_ops = {
-    .name = "comanip", .model = "penducobot", .sections = "law.rttg,law.comanip",
-    .state_size = sizeof(comanip_penducobot_t), .num_values = 6, .value_name = comanip_values,
-    .init = comanip_penducobot_law_init, .enable = comanip_penducobot_law_enable,
-    .step = comanip_penducobot_law_step, .status = comanip_penducobot_law_status,
+    .name = "comanip",
+    .model = "penducobot",
+    .sections = "law.rttg,law.comanip",
+    .state_size = sizeof(comanip_penducobot_t),
+    .num_values = 6,
+    .value_name = comanip_values,
+    .init = comanip_penducobot_law_init,
+    .enable = comanip_penducobot_law_enable,
+    .step = comanip_penducobot_law_step,
+    .status = comanip_penducobot_law_status,
 };

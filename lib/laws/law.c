@@ -25,10 +25,8 @@ static const law_ops_t *find(const char *name, const char *model, const char *pa
         if (!o->model || !strcmp(o->model, model)) return o;
         snprintf(models + strlen(models), sizeof models - strlen(models), "%s%s", models[0] ? " or " : "", o->model);
     }
-    if (models[0])
-        err_set(err, "%s: controller.law = %s: needs rig.model = %s (it is %s)", path, name, models, model);
-    else
-        err_set(err, "%s: controller.law = %s: unknown law (known: %s)", path, name, known);
+    if (models[0]) err_set(err, "%s: controller.law = %s: needs rig.model = %s (it is %s)", path, name, models, model);
+    else err_set(err, "%s: controller.law = %s: unknown law (known: %s)", path, name, known);
     return NULL;
 }
 
@@ -66,8 +64,8 @@ void law_enable(law_t *law, const msg_state_t *s, double *hold)
     if (law->ops->enable) law->ops->enable(law, s, hold);
 }
 
-int law_step(law_t *law, int64_t dt_us, const msg_state_t *s, const double *q_ref,
-             const double *qd_ref, const double *qdd_ref, double *u)
+int law_step(law_t *law, int64_t dt_us, const msg_state_t *s, const double *q_ref, const double *qd_ref,
+             const double *qdd_ref, double *u)
 {
     int rc = law->ops->step(law, dt_us, s, q_ref, qd_ref, qdd_ref, u);
     if (law->ops->status) law->ops->status(law, law->value);

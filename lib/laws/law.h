@@ -18,37 +18,37 @@
 #define LAW_MAX_VALUES LIMIT_VALUES
 
 typedef struct law law_t;
-struct probe_target_in;   /* laws/probe_law.h */
+struct probe_target_in; /* laws/probe_law.h */
 
 typedef struct {
-    const char *name;                 /* controller.law: cascade, stiffness, alpha, comanip, probe */
-    const char *model;                /* the rig.model it runs on; NULL: any (a name may have one
+    const char *name;     /* controller.law: cascade, stiffness, alpha, comanip, probe */
+    const char *model;    /* the rig.model it runs on; NULL: any (a name may have one
                                          entry per model: comanip) */
-    const char *sections;             /* its config sections ("law.stiffness"; "" for none) */
-    size_t state_size;                /* its own struct, zeroed and held in law->state */
-    int num_values;                   /* what status() reports, named */
+    const char *sections; /* its config sections ("law.stiffness"; "" for none) */
+    size_t state_size;    /* its own struct, zeroed and held in law->state */
+    int num_values;       /* what status() reports, named */
     const char *const *value_name;
     /* From the rig file (cfg->doc) into law->state (may set law->mode,
      * law->probe_stream_timeout_us). Returns 0, or -1 with a one-line message naming the file,
      * the key and the value. */
-    int  (*init)(law_t *law, const rig_config_t *cfg, char err[ERR_LEN]);
+    int (*init)(law_t *law, const rig_config_t *cfg, char err[ERR_LEN]);
     /* Bumpless start; HOLD[nq] holds the joint positions and may be changed (alpha: q_alpha).
      * NULL: nothing to reset (the stiffness law's first step is bumpless by construction). */
     void (*enable)(law_t *law, const msg_state_t *s, double *hold);
     /* U[nu]; 0, or -1 when the law cannot use the state. */
-    int  (*step)(law_t *law, int64_t dt_us, const msg_state_t *s, const double *q_ref,
-                 const double *qd_ref, const double *qdd_ref, double *u);
+    int (*step)(law_t *law, int64_t dt_us, const msg_state_t *s, const double *q_ref, const double *qd_ref,
+                const double *qdd_ref, double *u);
     /* VALUE[num_values] as of the last step; NULL when num_values is 0. */
     void (*status)(const law_t *law, double *value);
 } law_ops_t;
 
 struct law {
     const law_ops_t *ops;
-    const char *name;                 /* ops->name */
-    int nq, nu;                       /* joints measured, actuators driven */
-    int8_t mode;                      /* rig_command_t MODE_* of its output */
-    void *state;                      /* the law's own struct, ops->state_size bytes */
-    int64_t probe_stream_timeout_us;  /* a law that follows RIG_PROBE_TARGET: how long one holds; else 0 */
+    const char *name;                /* ops->name */
+    int nq, nu;                      /* joints measured, actuators driven */
+    int8_t mode;                     /* rig_command_t MODE_* of its output */
+    void *state;                     /* the law's own struct, ops->state_size bytes */
+    int64_t probe_stream_timeout_us; /* a law that follows RIG_PROBE_TARGET: how long one holds; else 0 */
     /* the expert's latest probe target (RIG_PROBE_TARGET), for the probe law; NULL: none yet */
     const struct probe_target_in *probe_target;
     /* what RIG_STATUS reports of the law, refreshed by each law_step */
@@ -60,18 +60,18 @@ struct law {
 /* NAME: cascade, stiffness, alpha, comanip or probe (the rig file's controller.law, or one of
  * controller.laws). Allocates the law's state (law_close frees it). Returns 0, or -1 with a
  * one-line message naming the file, the key and the value (nothing is then held). */
-int  law_init(law_t *law, const rig_config_t *cfg, const char *name, char err[ERR_LEN]);
+int law_init(law_t *law, const rig_config_t *cfg, const char *name, char err[ERR_LEN]);
 /* Frees the state of an initialised law (a zeroed law_t too); LAW may then be initialised again. */
 void law_close(law_t *law);
 /* Refuses law.* keys that none of LAWS reads (a typo'd law name, a law not in use). */
-int  law_check_sections(const law_t *laws, int num_laws, const config_doc_t *doc, char err[ERR_LEN]);
+int law_check_sections(const law_t *laws, int num_laws, const config_doc_t *doc, char err[ERR_LEN]);
 /* Bumpless start; HOLD[nq] gets the reference that holds the rig where it is (the joint
  * positions; the alpha law's q_alpha). */
 void law_enable(law_t *law, const msg_state_t *s, double *hold);
 /* U[nu] from the state and the references (Q_REF, QD_REF, QDD_REF[nq]; NaN = none), then the
  * status values. Returns 0, or -1 when the law cannot use the state (the caller faults and
  * sends zero). */
-int  law_step(law_t *law, int64_t dt_us, const msg_state_t *s, const double *q_ref,
-              const double *qd_ref, const double *qdd_ref, double *u);
+int law_step(law_t *law, int64_t dt_us, const msg_state_t *s, const double *q_ref, const double *qd_ref,
+             const double *qdd_ref, double *u);
 
 #endif

@@ -9,7 +9,7 @@
 #define STR_(x) #x
 #define STR(x) STR_(x)
 static const config_field_t fields[] = {
-    { "law.probe.engage_angle", CONFIG_DOUBLE, OFF(engage_angle), 0, 0, M_PI, "0.08726646259971647" },  /* 5 deg */
+    { "law.probe.engage_angle", CONFIG_DOUBLE, OFF(engage_angle), 0, 0, M_PI, "0.08726646259971647" }, /* 5 deg */
     { "law.probe.stream_timeout_us", CONFIG_INT, OFF(stream_timeout_us), 0, 1000, 10000000,
       STR(PROBE_STREAM_TIMEOUT_US) },
     { "law.probe.max_speed", CONFIG_DOUBLE, OFF(max_speed), 0, 1e-3, 100, "2.0" },
@@ -68,8 +68,7 @@ static void limit_towards(probe_law_t *law, int a, double goal, double vmax, dou
     law->set[a] += v * dt;
 }
 
-void probe_law_step(probe_law_t *law, int64_t dt_us, const msg_state_t *s,
-                    const probe_target_in_t *target, double *u)
+void probe_law_step(probe_law_t *law, int64_t dt_us, const msg_state_t *s, const probe_target_in_t *target, double *u)
 {
     double dt = (double)dt_us * 1e-6, alpha = law->model->alpha;
     double actual[3][3], wanted[3][3];
@@ -86,12 +85,13 @@ void probe_law_step(probe_law_t *law, int64_t dt_us, const msg_state_t *s,
     else if (!law->engaged && !law->stale && law->angle < law->p.engage_angle) law->engaged = true;
     bool follow = law->engaged && !law->stale;
 
-    double goal[3] = { law->set[0], law->set[1], law->set[2] };   /* hold */
+    double goal[3] = { law->set[0], law->set[1], law->set[2] }; /* hold */
     if (follow) law->projected = probe_inverse(&law->stops, alpha, wanted, law->set, goal) != 0;
     for (int a = 0; a < 3; a++) limit_towards(law, a, goal[a], law->p.max_speed, law->p.max_acceleration, dt);
     /* T: admittance on the contact force while engaged, else hold */
-    double vt = follow ? clampd(law->p.force_gain * (target->contact_force - s->force[0]),
-                                      -law->p.max_travel_speed, law->p.max_travel_speed) : 0;
+    double vt = follow ? clampd(law->p.force_gain * (target->contact_force - s->force[0]), -law->p.max_travel_speed,
+                                law->p.max_travel_speed)
+                       : 0;
     law->rate[3] = vt;
     law->set[3] += vt * dt;
     for (int a = 0; a < PROBE_AXES; a++)
@@ -113,10 +113,7 @@ static int probe_law_ops_init(law_t *law, const rig_config_t *cfg, char err[ERR_
     return 0;
 }
 
-static void probe_law_ops_enable(law_t *law, const msg_state_t *s, double *hold)
-{
-    probe_law_enable(law->state, s);
-}
+static void probe_law_ops_enable(law_t *law, const msg_state_t *s, double *hold) { probe_law_enable(law->state, s); }
 
 static int probe_law_ops_step(law_t *law, int64_t dt_us, const msg_state_t *s, const double *q_ref,
                               const double *qd_ref, const double *qdd_ref, double *u)
@@ -134,8 +131,14 @@ static void probe_law_ops_status(const law_t *law, double *value)
 
 static const char *const probe_values[] = { "engaged", "angle_deg", "stale", "projected" };
 const law_ops_t probe_law_ops = {
-    .name = "probe", .model = "probe", .sections = "law.probe", .state_size = sizeof(probe_law_t),
-    .num_values = 4, .value_name = probe_values,
-    .init = probe_law_ops_init, .enable = probe_law_ops_enable, .step = probe_law_ops_step,
+    .name = "probe",
+    .model = "probe",
+    .sections = "law.probe",
+    .state_size = sizeof(probe_law_t),
+    .num_values = 4,
+    .value_name = probe_values,
+    .init = probe_law_ops_init,
+    .enable = probe_law_ops_enable,
+    .step = probe_law_ops_step,
     .status = probe_law_ops_status,
 };

@@ -16,18 +16,18 @@
 #include "sim/models/probe.h"
 #include "sim/probe_geometry.h"
 
-#define PROBE_STREAM_TIMEOUT_US 100000   /* law.probe.stream_timeout_us's default */
+#define PROBE_STREAM_TIMEOUT_US 100000 /* law.probe.stream_timeout_us's default */
 
 typedef struct {
-    double engage_angle;        /* rad */
+    double engage_angle; /* rad */
     int64_t stream_timeout_us;
-    double max_speed;           /* rad/s per rotary joint */
-    double max_acceleration;    /* rad/s^2 */
-    double force_gain;          /* T admittance, m/s per N of force error */
-    double max_travel_speed;    /* m/s on T */
+    double max_speed;        /* rad/s per rotary joint */
+    double max_acceleration; /* rad/s^2 */
+    double force_gain;       /* T admittance, m/s per N of force error */
+    double max_travel_speed; /* m/s on T */
 } probe_law_params_t;
 
-typedef struct probe_target_in {   /* law.h names it */
+typedef struct probe_target_in { /* law.h names it */
     int64_t utime, seq;
     double psi, theta, phi, contact_force;
     bool engage;
@@ -38,17 +38,16 @@ typedef struct {
     const probe_params_t *model;
     probe_stops_t stops;
     cascade_t axis[PROBE_AXES];
-    double set[PROBE_AXES], rate[PROBE_AXES];   /* the rate-limited set-points */
+    double set[PROBE_AXES], rate[PROBE_AXES]; /* the rate-limited set-points */
     bool engaged, stale, projected;
-    double angle;                               /* target vs actual orientation, rad */
+    double angle; /* target vs actual orientation, rad */
 } probe_law_t;
 
 const config_field_t *probe_law_config_fields(size_t *n);
-int  probe_law_init(probe_law_t *law, const probe_law_params_t *p, const probe_params_t *model,
-                    const pid_gains_t *position, const pid_gains_t *speed, char err[ERR_LEN]);
+int probe_law_init(probe_law_t *law, const probe_law_params_t *p, const probe_params_t *model,
+                   const pid_gains_t *position, const pid_gains_t *speed, char err[ERR_LEN]);
 void probe_law_enable(probe_law_t *law, const msg_state_t *s);
 /* One tick: voltages U[4]. TARGET may be NULL (no stream yet). */
-void probe_law_step(probe_law_t *law, int64_t dt_us, const msg_state_t *s,
-                    const probe_target_in_t *target, double *u);
+void probe_law_step(probe_law_t *law, int64_t dt_us, const msg_state_t *s, const probe_target_in_t *target, double *u);
 
 #endif

@@ -26,8 +26,10 @@ int rttg_check(const rttg_params_t *p, char err[ERR_LEN])
         }
     }
     if (p->f_th_minus > p->f_th) {
-        snprintf(err, ERR_LEN, "law.rttg.f_th_minus = %g: must be at most law.rttg.f_th = %g "
-                 "(the stop threshold is the hysteresis' lower one)", p->f_th_minus, p->f_th);
+        snprintf(err, ERR_LEN,
+                 "law.rttg.f_th_minus = %g: must be at most law.rttg.f_th = %g "
+                 "(the stop threshold is the hysteresis' lower one)",
+                 p->f_th_minus, p->f_th);
         return -1;
     }
     if (!isfinite(p->radius) || p->radius < 0) {
@@ -35,22 +37,22 @@ int rttg_check(const rttg_params_t *p, char err[ERR_LEN])
         return -1;
     }
     if (!isfinite(p->speed_limit) || p->speed_limit < 0) {
-        snprintf(err, ERR_LEN, "rttg speed_limit = %g: must be >= 0 (0: ISO 10218's %g m/s)",
-                 p->speed_limit, RTTG_ISO_SPEED_LIMIT);
+        snprintf(err, ERR_LEN, "rttg speed_limit = %g: must be >= 0 (0: ISO 10218's %g m/s)", p->speed_limit,
+                 RTTG_ISO_SPEED_LIMIT);
         return -1;
     }
     double limit = p->speed_limit > 0 ? p->speed_limit : RTTG_ISO_SPEED_LIMIT;
     if (p->V0 > limit) {
-        snprintf(err, ERR_LEN, "law.rttg.V0 = %g: the cruise speed of the interaction point "
-                 "(m/s) must not exceed %g m/s%s", p->V0, limit,
-                 p->speed_limit > 0 ? "" : " (ISO 10218 collaborative limit, Jlassi III.2.1.2)");
+        snprintf(err, ERR_LEN,
+                 "law.rttg.V0 = %g: the cruise speed of the interaction point "
+                 "(m/s) must not exceed %g m/s%s",
+                 p->V0, limit, p->speed_limit > 0 ? "" : " (ISO 10218 collaborative limit, Jlassi III.2.1.2)");
         return -1;
     }
     return 0;
 }
 
-void rttg_profile(double vi, double vf, double period, double tau, double *v, double *dv,
-                  double *ddv, double *dist)
+void rttg_profile(double vi, double vf, double period, double tau, double *v, double *dv, double *ddv, double *dist)
 {
     double val, d1 = 0, d2 = 0, d;
     if (tau <= 0) {
@@ -78,19 +80,15 @@ static rttg_phase_t phase_of(bool moving, double tau, double period)
     return tau < period ? RTTG_FALL : RTTG_STOP;
 }
 
-static bool is_signed(const rttg_t *r)
-{
-    return r->p.radius > 0;
-}
+static bool is_signed(const rttg_t *r) { return r->p.radius > 0; }
 
 static double since(const rttg_t *r)
 {
-    return (double)(r->t_us - r->t0_us) / 1e6;   /* exact integer difference, one rounding */
+    return (double)(r->t_us - r->t0_us) / 1e6; /* exact integer difference, one rounding */
 }
 
 /* The output at TAU after the segment's start, position X; THETA_RATE: the direction's rate. */
-static void fill(const rttg_t *r, double tau, const double x[2], double theta_rate, unsigned events,
-                 rttg_out_t *o)
+static void fill(const rttg_t *r, double tau, const double x[2], double theta_rate, unsigned events, rttg_out_t *o)
 {
     double v, dv;
     rttg_profile(r->vi, r->vf, r->period, tau, &v, &dv, NULL, NULL);
@@ -165,7 +163,7 @@ static int step(rttg_t *r, int64_t dt_us, double fx, double fy, rttg_out_t *out)
         dt_us = 0;
         events |= RTTG_EVENT_BAD_INPUT;
     }
-    if (!isfinite(fx) || !isfinite(fy)) {   /* no trustworthy force: no intent, the robot stops */
+    if (!isfinite(fx) || !isfinite(fy)) { /* no trustworthy force: no intent, the robot stops */
         fx = fy = 0;
         events |= RTTG_EVENT_BAD_INPUT;
     }
@@ -191,7 +189,7 @@ static int step(rttg_t *r, int64_t dt_us, double fx, double fy, rttg_out_t *out)
     }
 
     /* the automaton: a Schmitt trigger on the filtered force */
-    int start = 0;   /* sense of a start event */
+    int start = 0; /* sense of a start event */
     bool stop = false;
     double mag = planar ? hypot(r->ff[0], r->ff[1]) : r->ff[0];
     if (planar) {
@@ -203,7 +201,7 @@ static int step(rttg_t *r, int64_t dt_us, double fx, double fy, rttg_out_t *out)
     }
     bool was_moving = r->moving, moving_now = start ? true : stop ? false : r->moving;
     double unew[2] = { r->u[0], r->u[1] };
-    if (planar && moving_now) {   /* |F_f| >= f_th_minus > 0 here */
+    if (planar && moving_now) { /* |F_f| >= f_th_minus > 0 here */
         unew[0] = r->ff[0] / mag;
         unew[1] = r->ff[1] / mag;
     }
@@ -212,7 +210,7 @@ static int step(rttg_t *r, int64_t dt_us, double fx, double fy, rttg_out_t *out)
     double tau = since(r), dist;
     rttg_profile(r->vi, r->vf, r->period, tau, NULL, NULL, NULL, &dist);
     if (planar) {
-        double w[2] = { r->u[0], r->u[1] };   /* fall, stop, or the last motion direction */
+        double w[2] = { r->u[0], r->u[1] }; /* fall, stop, or the last motion direction */
         if (was_moving && moving_now) {
             double s0 = r->u[0] + unew[0], s1 = r->u[1] + unew[1], n = hypot(s0, s1);
             w[0] = n > 1e-9 ? s0 / n : unew[0];
@@ -226,7 +224,7 @@ static int step(rttg_t *r, int64_t dt_us, double fx, double fy, rttg_out_t *out)
     }
     r->dist = dist;
 
-    if (start || stop) {   /* an event: the new segment starts where the old one is (V_i := V) */
+    if (start || stop) { /* an event: the new segment starts where the old one is (V_i := V) */
         double vnow;
         rttg_profile(r->vi, r->vf, r->period, tau, &vnow, NULL, NULL, NULL);
         r->vi = vnow;
@@ -246,7 +244,7 @@ static int step(rttg_t *r, int64_t dt_us, double fx, double fy, rttg_out_t *out)
             }
             events |= RTTG_EVENT_RISE;
             r->rises++;
-        } else {           /* the direction (sense) stays frozen through the fall */
+        } else { /* the direction (sense) stays frozen through the fall */
             r->moving = false;
             r->vf = 0;
             r->period = p->eps_fall;
@@ -259,8 +257,7 @@ static int step(rttg_t *r, int64_t dt_us, double fx, double fy, rttg_out_t *out)
             r->u[0] = unew[0];
             r->u[1] = unew[1];
         }
-        if (tau_prev < r->period && tau >= r->period)
-            events |= r->moving ? RTTG_EVENT_CRUISE : RTTG_EVENT_STOP;
+        if (tau_prev < r->period && tau >= r->period) events |= r->moving ? RTTG_EVENT_CRUISE : RTTG_EVENT_STOP;
     }
 
     /* the direction's rate, from the filter's ODE: theta_h' = (F_f x F_f') / |F_f|^2 */

@@ -46,44 +46,44 @@
 #include <stdint.h>
 #include "core/config.h"
 
-#define RTTG_ISO_SPEED_LIMIT 0.25   /* m/s, ISO 10218 collaborative end-effector speed */
+#define RTTG_ISO_SPEED_LIMIT 0.25 /* m/s, ISO 10218 collaborative end-effector speed */
 
 typedef struct {
-    double f_th;          /* N, start threshold (law.rttg.f_th) */
-    double f_th_minus;    /* N, stop threshold, 0 < f_th_minus <= f_th (law.rttg.f_th_minus) */
-    double V0;            /* m/s, cruise speed of the interaction point (law.rttg.V0) */
-    double eps_rise;      /* s, rise duration (law.rttg.eps_rise) */
-    double eps_fall;      /* s, fall duration (law.rttg.eps_fall) */
-    double filter_hz;     /* Hz, first-order low-pass on the force; 0: off (law.rttg.filter_hz) */
+    double f_th;       /* N, start threshold (law.rttg.f_th) */
+    double f_th_minus; /* N, stop threshold, 0 < f_th_minus <= f_th (law.rttg.f_th_minus) */
+    double V0;         /* m/s, cruise speed of the interaction point (law.rttg.V0) */
+    double eps_rise;   /* s, rise duration (law.rttg.eps_rise) */
+    double eps_fall;   /* s, fall duration (law.rttg.eps_fall) */
+    double filter_hz;  /* Hz, first-order low-pass on the force; 0: off (law.rttg.filter_hz) */
     /* Not config keys (zero from a config load): */
-    double radius;        /* m; > 0: signed variant on an angle, omega0 = V0 / radius (set by the
+    double radius;      /* m; > 0: signed variant on an angle, omega0 = V0 / radius (set by the
                              law from its model: the penducobot's L); 0: planar variant */
-    double speed_limit;   /* m/s; 0: RTTG_ISO_SPEED_LIMIT (law.rttg.speed_limit). Raising it is
+    double speed_limit; /* m/s; 0: RTTG_ISO_SPEED_LIMIT (law.rttg.speed_limit). Raising it is
                              only for reproducing the thesis' runs (omega0 = 0.2 rad/s at L = 5 m
                              is 1 m/s): no shipped rig file does */
 } rttg_params_t;
 
 typedef enum { RTTG_STOP, RTTG_RISE, RTTG_CRUISE, RTTG_FALL } rttg_phase_t;
 
-enum {                      /* rttg_out_t.events bits, one step's */
-    RTTG_EVENT_RISE = 1,    /* h_r (h_r+ or h_f- signed): enters Sigma_mouv, phi_rise */
-    RTTG_EVENT_FALL = 2,    /* h_f (h_f+ or h_r- signed): enters Sigma_imm, phi_fall */
-    RTTG_EVENT_CRUISE = 4,  /* rise over: phi_cruise */
-    RTTG_EVENT_STOP = 8,    /* fall over: phi_stop */
-    RTTG_EVENT_BAD_INPUT = 16 /* non-finite force (taken as zero) or negative dt (taken as 0) */
+enum {                           /* rttg_out_t.events bits, one step's */
+       RTTG_EVENT_RISE = 1,      /* h_r (h_r+ or h_f- signed): enters Sigma_mouv, phi_rise */
+       RTTG_EVENT_FALL = 2,      /* h_f (h_f+ or h_r- signed): enters Sigma_imm, phi_fall */
+       RTTG_EVENT_CRUISE = 4,    /* rise over: phi_cruise */
+       RTTG_EVENT_STOP = 8,      /* fall over: phi_stop */
+       RTTG_EVENT_BAD_INPUT = 16 /* non-finite force (taken as zero) or negative dt (taken as 0) */
 };
 
 typedef struct {
-    double x[2], v[2], a[2];  /* desired task position (m), velocity (m/s), acceleration (m/s^2);
+    double x[2], v[2], a[2]; /* desired task position (m), velocity (m/s), acceleration (m/s^2);
                                  signed variant: [0] = angle (rad, rad/s, rad/s^2), [1] = 0 */
-    double profile;           /* V(t) in the profile's unit (m/s planar, signed rad/s) */
-    double speed;             /* |Xd'| of the interaction point, m/s: <= V0 */
-    double force[2];          /* filtered force (N); signed variant: [0] the signed normal force */
-    double direction[2];      /* planar: u, the unit direction of motion (frozen in the fall);
+    double profile;          /* V(t) in the profile's unit (m/s planar, signed rad/s) */
+    double speed;            /* |Xd'| of the interaction point, m/s: <= V0 */
+    double force[2];         /* filtered force (N); signed variant: [0] the signed normal force */
+    double direction[2];     /* planar: u, the unit direction of motion (frozen in the fall);
                                  signed: [0] = the sense s (+1 CCW, -1 CW) */
-    double since_event;       /* s since the last h_r / h_f (or reset) */
+    double since_event;      /* s since the last h_r / h_f (or reset) */
     rttg_phase_t phase;
-    unsigned events;          /* RTTG_EVENT_* of this step */
+    unsigned events; /* RTTG_EVENT_* of this step */
 } rttg_out_t;
 
 typedef struct {
@@ -100,19 +100,23 @@ typedef struct {
     long rises, falls;        /* events since init */
     long violations;          /* speed-bound clamps (should stay 0) */
     long bad_inputs;
-    rttg_out_t out;           /* the last step's output */
+    rttg_out_t out; /* the last step's output */
 } rttg_t;
 
 /* The law.rttg.* fields at byte offset BASE of an enclosing struct, for a law's own table. */
+/* a table, one field a line */
+/* clang-format off */
 #define RTTG_CONFIG_FIELDS(BASE)                                                                 \
     { "law.rttg.f_th", CONFIG_DOUBLE, (BASE) + offsetof(rttg_params_t, f_th), 0, DBL_MIN, 1e4, "1" }, \
-    { "law.rttg.f_th_minus", CONFIG_DOUBLE, (BASE) + offsetof(rttg_params_t, f_th_minus), 0, DBL_MIN, 1e4, "0.75" }, \
+    { "law.rttg.f_th_minus", CONFIG_DOUBLE, (BASE) + offsetof(rttg_params_t, f_th_minus), 0, DBL_MIN, 1e4,     \
+      "0.75" },                                                                                      \
     { "law.rttg.V0", CONFIG_DOUBLE, (BASE) + offsetof(rttg_params_t, V0), 0, DBL_MIN, 1e3, "0.1" },  \
     { "law.rttg.eps_rise", CONFIG_DOUBLE, (BASE) + offsetof(rttg_params_t, eps_rise), 0, 1e-3, 100, "0.3" }, \
     { "law.rttg.eps_fall", CONFIG_DOUBLE, (BASE) + offsetof(rttg_params_t, eps_fall), 0, 1e-3, 100, "0.3" }, \
     { "law.rttg.filter_hz", CONFIG_DOUBLE, (BASE) + offsetof(rttg_params_t, filter_hz), 0, 0, 1e4, "20" }, \
     { "law.rttg.speed_limit", CONFIG_DOUBLE, (BASE) + offsetof(rttg_params_t, speed_limit), 0, 0, 10, "0" }
 #define RTTG_NUM_CONFIG_FIELDS 7
+/* clang-format on */
 
 /* The law.rttg.* keys into an rttg_params_t (radius is left alone). Defaults:
  * f_th 1 N, f_th_minus 0.75 N, eps 0.3 s (two-arm robot, III.4.3.1-2; the penducobot's rig file
@@ -123,9 +127,9 @@ const config_field_t *rttg_config_fields(size_t *n);
 
 /* Checks P (the config ranges, f_th_minus <= f_th, radius >= 0, V0 <= the speed limit).
  * Returns 0, or -1 with a message naming the offending key. */
-int  rttg_check(const rttg_params_t *p, char err[ERR_LEN]);
+int rttg_check(const rttg_params_t *p, char err[ERR_LEN]);
 /* Checks P, then rttg_reset(r, 0). Returns 0, or -1 with the rttg_check() message. */
-int  rttg_init(rttg_t *r, const rttg_params_t *p, char err[ERR_LEN]);
+int rttg_init(rttg_t *r, const rttg_params_t *p, char err[ERR_LEN]);
 /* Phase stop at desired position X0 (signed: angle X0[0]), time 0, filter at zero force. */
 void rttg_reset(rttg_t *r, const double x0[2]);
 /* Stops at X at once, time and filter kept: the velocity reference drops to zero without a
@@ -137,8 +141,8 @@ void rttg_hold(rttg_t *r, const double x[2]);
  * OUT (may be NULL; r->out always holds it). Returns 0, or -1 (RTTG_EVENT_BAD_INPUT) when the
  * force was not finite (taken as zero: the robot stops) or DT_US < 0 (taken as 0). A planar
  * step on a signed generator or the reverse returns -1 and changes nothing. */
-int  rttg_step(rttg_t *r, int64_t dt_us, const double force[2], rttg_out_t *out);
-int  rttg_step_signed(rttg_t *r, int64_t dt_us, double force, rttg_out_t *out);
+int rttg_step(rttg_t *r, int64_t dt_us, const double force[2], rttg_out_t *out);
+int rttg_step_signed(rttg_t *r, int64_t dt_us, double force, rttg_out_t *out);
 /* The current segment evaluated AHEAD_S seconds after the last step (no state change; no event
  * can happen before the next sample, so this is the reference until then; planar: the
  * direction held). For feed-forward between samples and the inversion module's integration. */
@@ -147,7 +151,6 @@ void rttg_sample(const rttg_t *r, double ahead_s, rttg_out_t *out);
 /* The closed-form profile from VI to VF over PERIOD seconds at TAU seconds after its start
  * (TAU <= 0: the start; TAU >= PERIOD: VF): value V, its first two time derivatives (DV the
  * acceleration, DDV the jerk) and the distance Int_0^TAU V. Any output may be NULL. */
-void rttg_profile(double vi, double vf, double period, double tau, double *v, double *dv,
-                  double *ddv, double *dist);
+void rttg_profile(double vi, double vf, double period, double tau, double *v, double *dv, double *ddv, double *dist);
 
 #endif

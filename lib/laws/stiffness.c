@@ -20,8 +20,7 @@ const config_field_t *stiffness_config_fields(size_t *n)
     return fields;
 }
 
-int stiffness_init(stiffness_t *law, const stiffness_params_t *p, const exo2_params_t *model,
-                   char err[ERR_LEN])
+int stiffness_init(stiffness_t *law, const stiffness_params_t *p, const exo2_params_t *model, char err[ERR_LEN])
 {
     memset(law, 0, sizeof *law);
     law->model = model;
@@ -33,7 +32,7 @@ int stiffness_init(stiffness_t *law, const stiffness_params_t *p, const exo2_par
     exo2_linear_t lin;
     exo2_linearise(model, law->q0, law->f0, &lin);
     for (int i = 0; i < 2; i++) {
-        double h = fabs(lin.ht[i][1]);   /* the Z_F column */
+        double h = fabs(lin.ht[i][1]); /* the Z_F column */
         if (h < 1e-9) {
             snprintf(err, ERR_LEN,
                      "stiffness: Z_F does not move joint %d at the operating point: no stiffness to design", i + 1);
@@ -49,8 +48,8 @@ int stiffness_init(stiffness_t *law, const stiffness_params_t *p, const exo2_par
     return 0;
 }
 
-void stiffness_step(stiffness_t *law, int64_t dt_us, const double q[2], const double qd[2],
-                    const double q_ref[2], const double qd_ref[2], double torque[2])
+void stiffness_step(stiffness_t *law, int64_t dt_us, const double q[2], const double qd[2], const double q_ref[2],
+                    const double qd_ref[2], double torque[2])
 {
     double u[2], a[2][2], b[2], c[2];
     for (int i = 0; i < 2; i++)
@@ -100,7 +99,13 @@ static void stiffness_law_status(const law_t *law, double *value)
 static const char *const stiffness_values[] = { "time_above_continuous_s", "peak_torque", "omega_gamma",
                                                 "omega_delta" };
 const law_ops_t stiffness_law_ops = {
-    .name = "stiffness", .model = "exo2", .sections = "law.stiffness", .state_size = sizeof(stiffness_t),
-    .num_values = 4, .value_name = stiffness_values,
-    .init = stiffness_law_init, .step = stiffness_law_step, .status = stiffness_law_status,
+    .name = "stiffness",
+    .model = "exo2",
+    .sections = "law.stiffness",
+    .state_size = sizeof(stiffness_t),
+    .num_values = 4,
+    .value_name = stiffness_values,
+    .init = stiffness_law_init,
+    .step = stiffness_law_step,
+    .status = stiffness_law_status,
 };

@@ -18,9 +18,9 @@
 #include "sim/models/exo2.h"
 
 typedef struct {
-    double stiffness[2];      /* K1, K2: |dZ_F/dgamma|, |dZ_F/ddelta|, N/rad */
-    double damping;           /* xi of both responses */
-    double posture[2];        /* q0 = (gamma0, delta0): the operating point, rad */
+    double stiffness[2]; /* K1, K2: |dZ_F/dgamma|, |dZ_F/ddelta|, N/rad */
+    double damping;      /* xi of both responses */
+    double posture[2];   /* q0 = (gamma0, delta0): the operating point, rad */
 } stiffness_params_t;
 
 typedef struct {
@@ -33,10 +33,9 @@ typedef struct {
 
 const config_field_t *stiffness_config_fields(size_t *n);
 /* Designs Kp, Kv at the operating point (P->posture, model.operating_force). */
-int  stiffness_init(stiffness_t *law, const stiffness_params_t *p, const exo2_params_t *model,
-                    char err[ERR_LEN]);
+int stiffness_init(stiffness_t *law, const stiffness_params_t *p, const exo2_params_t *model, char err[ERR_LEN]);
 /* One tick: torques C_a[2] (saturated) from the measured q, qd and the references. */
-void stiffness_step(stiffness_t *law, int64_t dt_us, const double q[2], const double qd[2],
-                    const double q_ref[2], const double qd_ref[2], double torque[2]);
+void stiffness_step(stiffness_t *law, int64_t dt_us, const double q[2], const double qd[2], const double q_ref[2],
+                    const double qd_ref[2], double torque[2]);
 
 #endif

@@ -40,7 +40,7 @@
 #include "sim/models/models.h"
 
 #define CAN_RIG_MAX_JOINTS MODEL_MAX_U
-#define CAN_RIG_MAX_GAUGES 8            /* two TPDOs of four int16 */
+#define CAN_RIG_MAX_GAUGES 8 /* two TPDOs of four int16 */
 static_assert(CAN_RIG_MAX_GAUGES <= MODEL_MAX_SENSORS, "the drives' gauges are the model's sensors");
 static_assert(CAN_RIG_MAX_JOINTS <= MSG_MAX_JOINTS, "the CAN rig's joints must fit RIG_STATE");
 /* The drives' target and actual ranges (0x6071/0x6077 per mille, 0x60FF/0x606C counts/s): the
@@ -55,32 +55,32 @@ static_assert(CAN_RIG_MAX_JOINTS <= MSG_MAX_JOINTS, "the CAN rig's joints must f
  * CAN_RIG_SYNC_OVERFLOW) instead of the gaps between them; heartbeats stay in wall time. A real
  * drive has no such object: its SDO abort refuses lockstep, which a real arm cannot follow. */
 #define CAN_RIG_IDX_LOCKSTEP 0x2100
-#define CAN_RIG_SYNC_OVERFLOW 240       /* 0x1019 in lockstep: SYNCs carry a counter 1..240 */
+#define CAN_RIG_SYNC_OVERFLOW 240 /* 0x1019 in lockstep: SYNCs carry a counter 1..240 */
 
 typedef struct {
-    char    name[16];                   /* the model's joint name */
+    char name[16]; /* the model's joint name */
     int64_t node;
-    char    mode_name[8];
-    int8_t  mode;                       /* CO_402_MODE_CST, _CSV, _CSP */
-    int8_t  command_mode;               /* rig_command_t MODE_TORQUE, _VELOCITY, _POSITION */
-    double  counts_per_rev;
-    double  gear_ratio;                 /* resolved: never 0 */
-    double  rated_torque;
-    double  position_kp;
+    char mode_name[8];
+    int8_t mode;         /* CO_402_MODE_CST, _CSV, _CSP */
+    int8_t command_mode; /* rig_command_t MODE_TORQUE, _VELOCITY, _POSITION */
+    double counts_per_rev;
+    double gear_ratio; /* resolved: never 0 */
+    double rated_torque;
+    double position_kp;
 } can_rig_joint_t;
 
 typedef struct {
-    char    interface[16];
+    char interface[16];
     int64_t bitrate;
-    double  bus_load_limit;
+    double bus_load_limit;
     int64_t boot_timeout_ms, sdo_timeout_ms, transition_timeout_ms;
     int64_t heartbeat_ms, heartbeat_timeout_ms, rpdo_timeout_ms, tpdo_timeout_ms;
-    uint8_t sync_overflow;              /* 0x1019, not a key: the master sets it (lockstep) */
-    int     num_joints;                 /* the model's actuated joints (nu) */
+    uint8_t sync_overflow; /* 0x1019, not a key: the master sets it (lockstep) */
+    int num_joints;        /* the model's actuated joints (nu) */
     can_rig_joint_t joint[CAN_RIG_MAX_JOINTS];
-    int     num_gauges;                 /* the model's strain gauges; 0: no amplifier node */
+    int num_gauges; /* the model's strain gauges; 0: no amplifier node */
     int64_t gauge_node;
-    double  counts_per_strain;
+    double counts_per_strain;
 } can_rig_t;
 
 /* Loads the `can:` section of DOC (the rig file with its --set overrides) for the rig's model RM (its joint
@@ -92,29 +92,28 @@ int can_rig_load(can_rig_t *c, const rig_model_t *rm, const config_doc_t *doc, c
  * torque-actuated model, CSV the drive's speed loop plant.drive.speed, CSP also position_kp),
  * one command mode for all joints (RIG_COMMAND has one). MODEL_ACTUATION is
  * the model's MODE_*, DRIVE_SPEED_OK whether plant.drive.speed is configured. */
-int can_rig_check(const can_rig_t *c, const char *path, int8_t model_actuation, bool drive_speed_ok,
-                  char err[ERR_LEN]);
+int can_rig_check(const can_rig_t *c, const char *path, int8_t model_actuation, bool drive_speed_ok, char err[ERR_LEN]);
 
 /* The command mode every joint takes (checked equal by can_rig_check). */
 int8_t can_rig_command_mode(const can_rig_t *c);
-const char *can_rig_mode_object_name(int8_t co402_mode);   /* "0x6071 target torque", ... */
+const char *can_rig_mode_object_name(int8_t co402_mode); /* "0x6071 target torque", ... */
 
 /* The bus budget at a cycle of PERIOD_US: one SYNC (with its counter byte when sync_overflow);
  * per joint one RPDO (controlword + target)
  * and two TPDOs (statusword + position; velocity + torque); the gauges' TPDOs (four a frame);
  * every node's heartbeat. */
-void     can_rig_busload(const can_rig_t *c, int64_t period_us, co_busload_t *b);
-unsigned can_rig_rpdo_bytes(const can_rig_joint_t *j);     /* 4 (CST) or 6 */
-int      can_rig_num_nodes(const can_rig_t *c);             /* joints + the gauge node */
+void can_rig_busload(const can_rig_t *c, int64_t period_us, co_busload_t *b);
+unsigned can_rig_rpdo_bytes(const can_rig_joint_t *j); /* 4 (CST) or 6 */
+int can_rig_num_nodes(const can_rig_t *c);             /* joints + the gauge node */
 
 /* Unit conversions (J: a joint's record). */
 int32_t can_rig_position_counts(const can_rig_joint_t *j, double q_rad);
-double  can_rig_position_rad(const can_rig_joint_t *j, int32_t counts);
+double can_rig_position_rad(const can_rig_joint_t *j, int32_t counts);
 int32_t can_rig_velocity_counts(const can_rig_joint_t *j, double qd_rad_s);
-double  can_rig_velocity_rad(const can_rig_joint_t *j, int32_t counts_per_s);
+double can_rig_velocity_rad(const can_rig_joint_t *j, int32_t counts_per_s);
 int16_t can_rig_torque_permille(const can_rig_joint_t *j, double torque_nm);
-double  can_rig_torque_nm(const can_rig_joint_t *j, int16_t permille);
+double can_rig_torque_nm(const can_rig_joint_t *j, int16_t permille);
 int16_t can_rig_strain_counts(const can_rig_t *c, double strain);
-double  can_rig_strain(const can_rig_t *c, int16_t counts);
+double can_rig_strain(const can_rig_t *c, int16_t counts);
 
 #endif

@@ -55,13 +55,14 @@ void cli_parse(cli_t *cli, const cli_spec_t *spec, int argc, char **argv, rig_co
         if (eq) inline_value = eq + 1;
 #define VALUE() \
     (inline_value ? inline_value : (i + 1 < argc ? argv[++i] : (bad_usage(spec, "missing value for", name), "")))
-        if (!strcmp(name, "--help") || !strcmp(name, "-h")) { usage(stdout, spec); exit(0); }
-        else if (!strcmp(name, "--config")) cli->config_path = VALUE();
+        if (!strcmp(name, "--help") || !strcmp(name, "-h")) {
+            usage(stdout, spec);
+            exit(0);
+        } else if (!strcmp(name, "--config")) cli->config_path = VALUE();
         else if (!strcmp(name, "--set")) {
             if (cli->num_sets == CLI_MAX_SETS) bad_usage(spec, "too many --set options", a);
             cli->sets[cli->num_sets++] = VALUE();
-        }
-        else if (!strcmp(name, "--lcm-url")) cli->lcm_url = VALUE();
+        } else if (!strcmp(name, "--lcm-url")) cli->lcm_url = VALUE();
         else if (!strcmp(name, "--scenario")) scenario = VALUE();
         else if (!strcmp(name, "--lockstep")) cli->lockstep = true;
         else if (!strcmp(name, "--rt")) cli->realtime = true;
@@ -78,7 +79,7 @@ void cli_parse(cli_t *cli, const cli_spec_t *spec, int argc, char **argv, rig_co
     }
     if (!cli->config_path) bad_usage(spec, "missing option", "--config FILE");
     char err[ERR_LEN];
-    if (scenario) {   /* its keys go first, so that --set still has the last word */
+    if (scenario) { /* its keys go first, so that --set still has the last word */
         static char storage[16384];
         const char *sets[CLI_MAX_SETS];
         size_t n = 0;
@@ -128,8 +129,7 @@ lcm_t *cli_connect(const cli_t *cli, const cli_spec_t *spec)
     char err[ERR_LEN];
     cli_catch_signals();
     /* before the bus: LCM's receive thread inherits the scheduling of its creator */
-    if (cli->realtime && tick_request_realtime(80, err))
-        fprintf(stderr, "%s: --rt: %s\n", spec->program, err);
+    if (cli->realtime && tick_request_realtime(80, err)) fprintf(stderr, "%s: --rt: %s\n", spec->program, err);
     lcm_t *lcm = bus_open(bus_url(cli->lcm_url), err);
     if (!lcm) fprintf(stderr, "%s: %s\n", spec->program, err);
     return lcm;

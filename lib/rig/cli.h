@@ -14,23 +14,23 @@
 typedef struct {
     const char *config_path;
     const char *sets[CLI_MAX_SETS];
-    int         num_sets;
+    int num_sets;
     const char *lcm_url;
-    bool        lockstep;
-    bool        realtime;
+    bool lockstep;
+    bool realtime;
     /* process-specific options: "--name" or "--name value", validated by the process */
     const char *extra_name[CLI_MAX_EXTRA];
     const char *extra_value[CLI_MAX_EXTRA];
-    int         num_extra;
+    int num_extra;
 } cli_t;
 
 /* Each process describes its own options (NULL-terminated "--name" or "--name=VALUE" forms,
  * the latter taking a value) and its usage text. */
 typedef struct {
-    const char        *program;
-    const char        *summary;       /* one line: what the process does */
-    const char *const *extra;         /* extra options, e.g. {"--script=FILE", NULL} */
-    const char        *extra_help;    /* lines describing them */
+    const char *program;
+    const char *summary;      /* one line: what the process does */
+    const char *const *extra; /* extra options, e.g. {"--script=FILE", NULL} */
+    const char *extra_help;   /* lines describing them */
 } cli_spec_t;
 
 /* Parses ARGV and loads the config. On --help prints usage and exits 0; on bad usage or a bad

@@ -7,20 +7,29 @@
 #include <string.h>
 
 #define OFF(member) offsetof(rig_config_t, member)
-#define NUM(key, member, lo, hi, dflt) { key, CONFIG_DOUBLE, OFF(member), 0, lo, hi, dflt }
-#define INT(key, member, lo, hi, dflt) { key, CONFIG_INT, OFF(member), 0, lo, hi, dflt }
-#define BOOL(key, member, dflt)        { key, CONFIG_BOOL, OFF(member), 0, 0, 0, dflt }
+#define NUM(key, member, lo, hi, dflt) \
+    { \
+        key, CONFIG_DOUBLE, OFF(member), 0, lo, hi, dflt \
+    }
+#define INT(key, member, lo, hi, dflt) \
+    { \
+        key, CONFIG_INT, OFF(member), 0, lo, hi, dflt \
+    }
+#define BOOL(key, member, dflt) \
+    { \
+        key, CONFIG_BOOL, OFF(member), 0, 0, 0, dflt \
+    }
 #define STR(key, member, dflt) \
-    { key, CONFIG_STRING, OFF(member), sizeof(((rig_config_t *)0)->member), 0, 0, dflt }
-#define POS DBL_MIN       /* strictly positive */
+    { \
+        key, CONFIG_STRING, OFF(member), sizeof(((rig_config_t *)0)->member), 0, 0, dflt \
+    }
+#define POS DBL_MIN /* strictly positive */
 #define BIG 1e12
 
 #define PID(prefix, member) \
-    NUM(prefix ".kp", member.kp, -BIG, BIG, NULL), \
-    NUM(prefix ".ki", member.ki, -BIG, BIG, "0"), \
-    NUM(prefix ".kd", member.kd, -BIG, BIG, "0"), \
-    NUM(prefix ".derivative_hz", member.derivative_hz, 0, 1e6, "0"), \
-    NUM(prefix ".limit", member.limit, POS, BIG, NULL)
+    NUM(prefix ".kp", member.kp, -BIG, BIG, NULL), NUM(prefix ".ki", member.ki, -BIG, BIG, "0"), \
+        NUM(prefix ".kd", member.kd, -BIG, BIG, "0"), NUM(prefix ".derivative_hz", member.derivative_hz, 0, 1e6, "0"), \
+        NUM(prefix ".limit", member.limit, POS, BIG, NULL)
 
 static const config_field_t rig_fields[] = {
     STR("rig.name", name, NULL),
@@ -61,8 +70,7 @@ static const config_field_t rig_fields[] = {
 };
 
 /* A relative file name in the rig file is relative to the rig file, so a rig folder can move whole. */
-static int relative_to_config(const char *path, const char *key, char *value, size_t size,
-                              char err[ERR_LEN])
+static int relative_to_config(const char *path, const char *key, char *value, size_t size, char err[ERR_LEN])
 {
     if (!value[0] || value[0] == '/') return 0;
     char dir[PATH_MAX], joined[PATH_MAX + 256];
@@ -79,8 +87,8 @@ static int relative_to_config(const char *path, const char *key, char *value, si
     return 0;
 }
 
-int rig_config_load(rig_config_t *cfg, const char *path, const char *const *overrides,
-                    size_t num_overrides, char err[ERR_LEN])
+int rig_config_load(rig_config_t *cfg, const char *path, const char *const *overrides, size_t num_overrides,
+                    char err[ERR_LEN])
 {
     memset(cfg, 0, sizeof *cfg);
     if (config_doc_read(&cfg->doc, path, overrides, num_overrides, err) ||

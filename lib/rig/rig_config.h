@@ -10,55 +10,55 @@
 #include "core/pid.h"
 
 typedef struct {
-    double deadzone;                  /* fraction of the half range read as 0 */
-    double max_rate;                  /* rad/s at full deflection (psi, theta, phi) */
-    double max_force_rate;            /* N/s at full deflection */
+    double deadzone;       /* fraction of the half range read as 0 */
+    double max_rate;       /* rad/s at full deflection (psi, theta, phi) */
+    double max_force_rate; /* N/s at full deflection */
 } rig_joystick_t;
 
 typedef struct {
-    config_doc_t doc;             /* the file and its --set overrides, read once: every loader
+    config_doc_t doc; /* the file and its --set overrides, read once: every loader
                                      (the laws, the CAN section) takes its keys from here */
-    char    name[32];
-    char    model_kind[16];       /* which plant model: lib/sim/models/models.h */
-    int64_t period_us;            /* the plant's tick */
-    char    channel_prefix[32];   /* prepended to every RIG_* channel */
-    rig_model_t model;            /* the `model:` section: the sim integrates it, the controller
+    char name[32];
+    char model_kind[16];     /* which plant model: lib/sim/models/models.h */
+    int64_t period_us;       /* the plant's tick */
+    char channel_prefix[32]; /* prepended to every RIG_* channel */
+    rig_model_t model;       /* the `model:` section: the sim integrates it, the controller
                                      takes the transmission (and later feed-forward) from it */
 
     struct {
-        int64_t watchdog_us;          /* command older than this: zero actuation */
-        int64_t lockstep_resend_us;   /* lockstep: republish the state this often while waiting */
-        double  duration_s;           /* stop after this much sim time; 0 = run until signalled */
-        char    scenario[256];        /* force profile CSV (time, <force>...), relative to the config */
-        double  rtol, atol;           /* CVODE tolerances */
-        pid_gains_t drive_speed;      /* the drive's own speed loop (MODE_VELOCITY commands);
+        int64_t watchdog_us;        /* command older than this: zero actuation */
+        int64_t lockstep_resend_us; /* lockstep: republish the state this often while waiting */
+        double duration_s;          /* stop after this much sim time; 0 = run until signalled */
+        char scenario[256];         /* force profile CSV (time, <force>...), relative to the config */
+        double rtol, atol;          /* CVODE tolerances */
+        pid_gains_t drive_speed;    /* the drive's own speed loop (MODE_VELOCITY commands);
                                          kp = 0: the drive takes no speed commands */
     } plant;
 
     struct {
-        pid_gains_t position;         /* joint rad -> joint speed reference rad/s */
-        pid_gains_t speed;            /* motor rad/s -> armature voltage V */
-        int64_t state_timeout_us;     /* no state for this long while enabled: FAULT */
-        int64_t status_period_us;     /* RIG_STATUS period, state time base */
-        bool    start_enabled;        /* enable at start-up, as if an operator had */
-        char    law[24];              /* lib/laws/law.h: cascade, stiffness, ... */
-        char    laws[96];             /* others RIG_OPERATOR may select, comma-separated */
-        double  acceleration_ff;      /* cascade: output per motor rad/s^2 of target acceleration */
-        char    speed_loop[16];       /* cascade: "controller", or "drive" (send MODE_VELOCITY) */
-        int64_t lockstep_wait_us;     /* lockstep: longest wait for a promised target (wall) */
+        pid_gains_t position;     /* joint rad -> joint speed reference rad/s */
+        pid_gains_t speed;        /* motor rad/s -> armature voltage V */
+        int64_t state_timeout_us; /* no state for this long while enabled: FAULT */
+        int64_t status_period_us; /* RIG_STATUS period, state time base */
+        bool start_enabled;       /* enable at start-up, as if an operator had */
+        char law[24];             /* lib/laws/law.h: cascade, stiffness, ... */
+        char laws[96];            /* others RIG_OPERATOR may select, comma-separated */
+        double acceleration_ff;   /* cascade: output per motor rad/s^2 of target acceleration */
+        char speed_loop[16];      /* cascade: "controller", or "drive" (send MODE_VELOCITY) */
+        int64_t lockstep_wait_us; /* lockstep: longest wait for a promised target (wall) */
     } controller;
 
     struct {
-        double  rate_hz;              /* target stream rate */
-        int64_t lead_us;              /* targets are sent this long before they take effect */
-        char    script[256];          /* CSV script, relative to the config file's folder */
-        bool    feed_forward;         /* send the script's slope as target velocity */
-        bool    loop;                 /* play the script again and again (time keeps running) */
-        rig_joystick_t joystick;      /* --joystick: the sticks' rates */
+        double rate_hz;          /* target stream rate */
+        int64_t lead_us;         /* targets are sent this long before they take effect */
+        char script[256];        /* CSV script, relative to the config file's folder */
+        bool feed_forward;       /* send the script's slope as target velocity */
+        bool loop;               /* play the script again and again (time keeps running) */
+        rig_joystick_t joystick; /* --joystick: the sticks' rates */
     } teleop;
 
     struct {
-        char    auth_key[256];        /* teleop <-> controller shared key file (lib/core/link_auth.h),
+        char auth_key[256]; /* teleop <-> controller shared key file (lib/core/link_auth.h),
                                          relative to the config; "" = unauthenticated */
     } link;
 } rig_config_t;
@@ -68,8 +68,8 @@ typedef struct {
 
 /* Reads PATH and OVERRIDES into cfg->doc, then loads the rig's sections and its model from it.
  * Returns 0, or -1 with a one-line message naming file, key and value. */
-int rig_config_load(rig_config_t *cfg, const char *path, const char *const *overrides,
-                    size_t num_overrides, char err[ERR_LEN]);
+int rig_config_load(rig_config_t *cfg, const char *path, const char *const *overrides, size_t num_overrides,
+                    char err[ERR_LEN]);
 
 void rig_config_print(FILE *out, const rig_config_t *cfg);
 

@@ -2,10 +2,7 @@
 
 bool drive_loop_configured(const pid_gains_t *g) { return g->kp > 0 && g->limit > 0; }
 
-void drive_loop_init(drive_loop_t *d, const pid_gains_t *gains)
-{
-    *d = (drive_loop_t){ .gains = *gains };
-}
+void drive_loop_init(drive_loop_t *d, const pid_gains_t *gains) { *d = (drive_loop_t){ .gains = *gains }; }
 
 void drive_loop_stop(drive_loop_t *d) { d->active = false; }
 

@@ -18,8 +18,8 @@
 typedef struct {
     pid_gains_t gains;
     pid_state_t pid[MODEL_MAX_U];
-    bool        active;             /* a decision was taken since the last stop */
-    int64_t     last_us;            /* the time of the last decision */
+    bool active;     /* a decision was taken since the last stop */
+    int64_t last_us; /* the time of the last decision */
 } drive_loop_t;
 
 /* Whether GAINS make a speed loop (kp > 0 and limit > 0): a drive without one takes no speed

@@ -12,7 +12,7 @@ void measure_state(msg_state_t *s, const model_t *m, const double *x, const doub
         s->velocity[j] = out.velocity[j];
         s->effort[j] = out.effort[j];
         s->current[j] = out.current[j];
-        s->applied[j] = j < m->nu ? u[j] : NAN;   /* actuated joints come first */
+        s->applied[j] = j < m->nu ? u[j] : NAN; /* actuated joints come first */
     }
     s->num_strain = out.num_strain;
     memcpy(s->strain, out.strain, sizeof(double) * (size_t)out.num_strain);

@@ -17,7 +17,7 @@
 #include "core/limits.h"
 #include "core/msg.h"
 
-#define MODEL_MAX_X 64       /* states */
+#define MODEL_MAX_X 64                  /* states */
 #define MODEL_MAX_Q LIMIT_JOINTS        /* joints reported in RIG_STATE */
 #define MODEL_MAX_U LIMIT_JOINTS        /* actuator inputs */
 #define MODEL_MAX_F LIMIT_FORCES        /* external force components */
@@ -29,26 +29,26 @@ static_assert(MODEL_MAX_SENSORS <= MSG_MAX_SENSORS, "a model's sensors must fit 
 
 typedef struct {
     double position[MODEL_MAX_Q], velocity[MODEL_MAX_Q];
-    double effort[MODEL_MAX_Q];       /* actuator torque/force at the joint; NaN if not actuated */
-    double current[MODEL_MAX_Q];      /* motor current; NaN where not modelled */
-    int    num_strain;
+    double effort[MODEL_MAX_Q];  /* actuator torque/force at the joint; NaN if not actuated */
+    double current[MODEL_MAX_Q]; /* motor current; NaN where not modelled */
+    int num_strain;
     double strain[MODEL_MAX_SENSORS]; /* surface strain at the configured gauges */
-    int    num_force;
-    double force[MODEL_MAX_SENSORS];  /* measured forces (contact, human, ...) */
-    int    num_aux;
-    double aux[MODEL_MAX_SENSORS];    /* other named outputs (tip deflection, ...): aux_name */
+    int num_force;
+    double force[MODEL_MAX_SENSORS]; /* measured forces (contact, human, ...) */
+    int num_aux;
+    double aux[MODEL_MAX_SENSORS]; /* other named outputs (tip deflection, ...): aux_name */
 } model_output_t;
 
 typedef struct model model_t;
 struct model {
-    const char *kind;                      /* "dcaxis", "exo2", "flexarm", ... */
-    int nx, nq, nu, nf;                    /* states, joints, actuator inputs, force inputs */
+    const char *kind;   /* "dcaxis", "exo2", "flexarm", ... */
+    int nx, nq, nu, nf; /* states, joints, actuator inputs, force inputs */
     const char *joint_name[MODEL_MAX_Q];
     const char *force_name[MODEL_MAX_F];
     const char *aux_name[MODEL_MAX_SENSORS];
-    int8_t actuation;                      /* rig_command_t MODE_* the actuators take */
-    void *params;                          /* the model's own parameter struct */
-    double x0[MODEL_MAX_X];                /* initial state, from the parameters (init fills it) */
+    int8_t actuation;       /* rig_command_t MODE_* the actuators take */
+    void *params;           /* the model's own parameter struct */
+    double x0[MODEL_MAX_X]; /* initial state, from the parameters (init fills it) */
 
     /* dx = f(x, u, f) */
     void (*derivative)(const model_t *m, const double *x, const double *u, const double *f, double *dx);
@@ -61,7 +61,7 @@ struct model {
     /* Discontinuities (end stops, contact): nroots functions g_i(x) whose zero crossings the
      * integrator locates exactly (CVODE root finding) and then calls on_root() so the model
      * can switch its regime (e.g. engage the stop spring) without chattering. */
-    int  nroots;
+    int nroots;
     void (*roots)(const model_t *m, const double *x, double *g);
     void (*on_root)(model_t *m, const double *x, const int *crossed);
 

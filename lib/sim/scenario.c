@@ -12,8 +12,10 @@ int scenario_load(scenario_t *s, const char *path, const model_t *m, bool inputs
     for (int c = 0; c < s->script.num_columns; c++) {
         const char *name = s->script.names[c];
         int force = -1, input = -1;
-        for (int j = 0; j < m->nf; j++) if (!strcmp(name, m->force_name[j])) force = j;
-        for (int j = 0; j < m->nu; j++) if (!strcmp(name, m->joint_name[j])) input = j;
+        for (int j = 0; j < m->nf; j++)
+            if (!strcmp(name, m->force_name[j])) force = j;
+        for (int j = 0; j < m->nu; j++)
+            if (!strcmp(name, m->joint_name[j])) input = j;
         if (force >= 0) s->force_column[force] = c;
         else if (input >= 0 && inputs) s->input_column[input] = c;
         else {

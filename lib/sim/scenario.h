@@ -12,13 +12,13 @@
 
 typedef struct {
     script_t script;
-    int force_column[MODEL_MAX_F];   /* model force -> script column, -1: none (0 N) */
-    int input_column[MODEL_MAX_U];   /* actuator -> script column, -1: none (0) */
+    int force_column[MODEL_MAX_F]; /* model force -> script column, -1: none (0 N) */
+    int input_column[MODEL_MAX_U]; /* actuator -> script column, -1: none (0) */
 } scenario_t;
 
 /* PATH "" gives an empty scenario (all zero). Joint columns are refused unless INPUTS.
  * Returns 0, or -1 with "FILE...: reason" in ERR. */
-int  scenario_load(scenario_t *s, const char *path, const model_t *m, bool inputs, char err[ERR_LEN]);
+int scenario_load(scenario_t *s, const char *path, const model_t *m, bool inputs, char err[ERR_LEN]);
 void scenario_free(scenario_t *s);
 /* The profile's forces F[nf] and actuator inputs U[nu] at T_US. */
 void scenario_at(const scenario_t *s, const model_t *m, int64_t t_us, double *u, double *f);

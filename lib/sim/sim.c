@@ -20,11 +20,11 @@ struct sim {
     SUNLinearSolver ls;
     double t;
     double u[MODEL_MAX_U], f[MODEL_MAX_F];
-    double x[MODEL_MAX_X];       /* copy of y for callers */
-    double jac[MODEL_MAX_X * MODEL_MAX_X];   /* the model's Jacobian, row-major: each sim its own */
+    double x[MODEL_MAX_X];                 /* copy of y for callers */
+    double jac[MODEL_MAX_X * MODEL_MAX_X]; /* the model's Jacobian, row-major: each sim its own */
     long events;
-    long steps_before, rhs_before;   /* counters of the runs before the last restart */
-    char last_error[160];        /* CVODE's own words, kept for our messages instead of stderr */
+    long steps_before, rhs_before; /* counters of the runs before the last restart */
+    char last_error[160];          /* CVODE's own words, kept for our messages instead of stderr */
 };
 
 static void keep_error(int code, const char *module, const char *function, char *msg, void *data)
@@ -40,8 +40,7 @@ static int rhs(realtype t, N_Vector y, N_Vector ydot, void *data)
     return 0;
 }
 
-static int jac(realtype t, N_Vector y, N_Vector fy, SUNMatrix j, void *data, N_Vector t1,
-               N_Vector t2, N_Vector t3)
+static int jac(realtype t, N_Vector y, N_Vector fy, SUNMatrix j, void *data, N_Vector t1, N_Vector t2, N_Vector t3)
 {
     struct sim *s = data;
     double *a = s->jac;
@@ -59,20 +58,28 @@ static int roots(realtype t, N_Vector y, realtype *g, void *data)
     return 0;
 }
 
-#define CHECK(call) do { int rc_ = (call); if (rc_ < 0) { \
-    snprintf(err, ERR_LEN, "SUNDIALS: %s failed (%d) %s", #call, rc_, s->last_error); \
-    sim_destroy(s); return NULL; } } while (0)
+#define CHECK(call) \
+    do { \
+        int rc_ = (call); \
+        if (rc_ < 0) { \
+            snprintf(err, ERR_LEN, "SUNDIALS: %s failed (%d) %s", #call, rc_, s->last_error); \
+            sim_destroy(s); \
+            return NULL; \
+        } \
+    } while (0)
 
 sim_t *sim_create(model_t *model, const double *x0, double rtol, double atol, char err[ERR_LEN])
 {
-    if (model->nx > MODEL_MAX_X || model->nu > MODEL_MAX_U || model->nf > MODEL_MAX_F ||
-        model->nroots > MAX_ROOTS) {
-        snprintf(err, ERR_LEN, "model %s too large (%d states, %d inputs, %d forces, %d events)",
-                 model->kind, model->nx, model->nu, model->nf, model->nroots);
+    if (model->nx > MODEL_MAX_X || model->nu > MODEL_MAX_U || model->nf > MODEL_MAX_F || model->nroots > MAX_ROOTS) {
+        snprintf(err, ERR_LEN, "model %s too large (%d states, %d inputs, %d forces, %d events)", model->kind,
+                 model->nx, model->nu, model->nf, model->nroots);
         return NULL;
     }
     struct sim *s = calloc(1, sizeof *s);
-    if (!s) { snprintf(err, ERR_LEN, "out of memory"); return NULL; }
+    if (!s) {
+        snprintf(err, ERR_LEN, "out of memory");
+        return NULL;
+    }
     s->model = model;
     CHECK(SUNContext_Create(NULL, &s->ctx));
     s->y = N_VNew_Serial(model->nx, s->ctx);
@@ -117,13 +124,13 @@ static long count_rhs(void *cvode)
 {
     long n = 0, lin = 0;
     CVodeGetNumRhsEvals(cvode, &n);
-    CVodeGetNumLinRhsEvals(cvode, &lin);   /* difference-quotient Jacobians cost these */
+    CVodeGetNumLinRhsEvals(cvode, &lin); /* difference-quotient Jacobians cost these */
     return n + lin;
 }
 
 static int restart(struct sim *s, char err[ERR_LEN])
 {
-    s->steps_before += count_steps(s->cvode);   /* CVodeReInit zeroes CVODE's counters */
+    s->steps_before += count_steps(s->cvode); /* CVodeReInit zeroes CVODE's counters */
     s->rhs_before += count_rhs(s->cvode);
     if (CVodeReInit(s->cvode, s->t, s->y) < 0) {
         snprintf(err, ERR_LEN, "SUNDIALS: CVodeReInit at t = %.6f s failed: %s", s->t, s->last_error);
@@ -143,16 +150,16 @@ int sim_advance(sim_t *s, double t_end, const double *u, const double *f, char e
         if (restart(s, err)) return -1;
     }
     while (t_end > s->t) {
-        CVodeSetStopTime(s->cvode, t_end);   /* never step past t_end: the input may change there */
+        CVodeSetStopTime(s->cvode, t_end); /* never step past t_end: the input may change there */
         realtype reached = s->t;
         int rc = CVode(s->cvode, t_end, s->y, &reached, CV_NORMAL);
         if (rc < 0) {
-            snprintf(err, ERR_LEN, "SUNDIALS: CVode from t = %.6f s to %.6f s failed (%d) %s", s->t,
-                     t_end, rc, s->last_error);
+            snprintf(err, ERR_LEN, "SUNDIALS: CVode from t = %.6f s to %.6f s failed (%d) %s", s->t, t_end, rc,
+                     s->last_error);
             return -1;
         }
         s->t = rc == CV_ROOT_RETURN ? reached : t_end;
-        if (rc == CV_ROOT_RETURN) {   /* an event: let the model switch regime, then restart */
+        if (rc == CV_ROOT_RETURN) { /* an event: let the model switch regime, then restart */
             int crossed[MAX_ROOTS];
             CVodeGetRootInfo(s->cvode, crossed);
             s->model->on_root(s->model, N_VGetArrayPointer(s->y), crossed);

@@ -7,13 +7,15 @@
 #include "core/config.h"
 #include "sim/models/models.h"
 
-static config_doc_t test_doc;   /* large: static, as in the processes */
+static config_doc_t test_doc; /* large: static, as in the processes */
 
 static inline int test_config_load(void *target, const config_field_t *fields, size_t num_fields, const char *path,
                                    const char *const *sets, size_t num_sets, char err[ERR_LEN])
 {
     return config_doc_read(&test_doc, path, sets, num_sets, err) ||
-           config_load(&test_doc, target, fields, num_fields, err) ? -1 : 0;
+                   config_load(&test_doc, target, fields, num_fields, err)
+               ? -1
+               : 0;
 }
 
 static inline int test_config_load_section(void *target, const config_field_t *fields, size_t num_fields,
@@ -21,7 +23,9 @@ static inline int test_config_load_section(void *target, const config_field_t *f
                                            size_t num_sets, char err[ERR_LEN])
 {
     return config_doc_read(&test_doc, path, sets, num_sets, err) ||
-           config_load_section(&test_doc, section, target, fields, num_fields, err) ? -1 : 0;
+                   config_load_section(&test_doc, section, target, fields, num_fields, err)
+               ? -1
+               : 0;
 }
 
 static inline int test_models_load(rig_model_t *rm, const char *kind, const char *path, const char *const *sets,

@@ -5,8 +5,7 @@
 #include <string.h>
 #include "laws/rttg.h"
 
-static inline rttg_params_t rttg_test_params(double f_th, double f_th_minus, double v0, double er,
-                                             double ef, double fc)
+static inline rttg_params_t rttg_test_params(double f_th, double f_th_minus, double v0, double er, double ef, double fc)
 {
     rttg_params_t p;
     memset(&p, 0, sizeof p);

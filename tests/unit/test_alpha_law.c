@@ -26,11 +26,11 @@
 #include "sim/sim.h"
 #include "config_testing.h"
 
-#define RIG       "config/flexarm.yaml"
+#define RIG "config/flexarm.yaml"
 #define PERIOD_US 1000
-#define T_S       1e-3
-#define STEP_REF  (M_PI / 2)
-#define MAXZ      (FLEXARM_MAX_NX + 2 * FLEXARM_MAX_MODES + 1)
+#define T_S 1e-3
+#define STEP_REF (M_PI / 2)
+#define MAXZ (FLEXARM_MAX_NX + 2 * FLEXARM_MAX_MODES + 1)
 
 static char err[ERR_LEN];
 
@@ -44,9 +44,14 @@ static void load(rig_model_t *rm, int friction, int modes)
     char modes_set[32];
     snprintf(modes_set, sizeof modes_set, "model.modes=%d", modes);
     const char *sets[] = {
-        "model.dynamics=linear", "model.shapes=cp", modes_set,
-        "model.gauges=4", "model.gauge1.position=0.05", "model.gauge2.position=0.40",
-        "model.gauge3.position=0.75", "model.gauge4.position=1.05",
+        "model.dynamics=linear",
+        "model.shapes=cp",
+        modes_set,
+        "model.gauges=4",
+        "model.gauge1.position=0.05",
+        "model.gauge2.position=0.40",
+        "model.gauge3.position=0.75",
+        "model.gauge4.position=1.05",
         friction ? "model.hub.friction=0.05" : "model.hub.friction=0",
         friction ? "model.beam.damping=0.001" : "model.beam.damping=0",
     };
@@ -92,7 +97,10 @@ static void expm(int n, const double *m, double *e)
         if (r > norm) norm = r;
     }
     int s = 0;
-    while (norm > 0.125) { norm /= 2; s++; }
+    while (norm > 0.125) {
+        norm /= 2;
+        s++;
+    }
     double a[MAXZ * MAXZ], term[MAXZ * MAXZ];
     for (int i = 0; i < n * n; i++) a[i] = m[i] / ldexp(1, s);
     for (int i = 0; i < n * n; i++) e[i] = term[i] = (i % (n + 1) == 0);
@@ -190,8 +198,8 @@ static int closed_loop_pd(const flexarm_params_t *p, double alpha, double kp, do
             f[nx + nu + i] += w * b;
         }
         for (int i = 0; i < nu; i++) {
-            acl[(nx + i) * n + 1 + i] = 1;                              /* q_k */
-            acl[(nx + nu + i) * n + 1 + i] = (1 - b) / T_S;             /* d_k */
+            acl[(nx + i) * n + 1 + i] = 1;                  /* q_k */
+            acl[(nx + nu + i) * n + 1 + i] = (1 - b) / T_S; /* d_k */
             acl[(nx + nu + i) * n + nx + i] = -(1 - b) / T_S;
             acl[(nx + nu + i) * n + nx + nu + i] = b;
         }
@@ -216,7 +224,10 @@ static double spectral_radius(int n, const double *acl, int structural_one, doub
         double best = INFINITY;
         for (int i = 0; i < n; i++) {
             double dist = hypot(re[i] - 1, im[i]);
-            if (dist < best) { best = dist; skip = i; }
+            if (dist < best) {
+                best = dist;
+                skip = i;
+            }
         }
         if (!(best < 1e-8)) fail_msg("no eigenvalue at z = 1 (closest %.3g away)", best);
     }
@@ -232,13 +243,13 @@ static double spectral_radius(int n, const double *acl, int structural_one, doub
 enum { SOURCE_GAUGES, SOURCE_MODAL };
 
 typedef struct {
-    double settling;       /* last time the tip L theta + v(L) is outside 5 % of L r about L r, s */
-    double settling2;      /* the same for a 2 % band (the digest's §5.1 table) */
-    double overshoot;      /* of the tip, % of L r */
-    double e_early, e_late;/* peak energy T + V over [1, 2] s and over the last second, J */
-    double rate;           /* ln(E(last s)/E(second-to-last s)) / 2, 1/s: the amplitude's rate */
-    double final_q_alpha;  /* rad */
-    double peak_torque;    /* N m */
+    double settling;        /* last time the tip L theta + v(L) is outside 5 % of L r about L r, s */
+    double settling2;       /* the same for a 2 % band (the digest's §5.1 table) */
+    double overshoot;       /* of the tip, % of L r */
+    double e_early, e_late; /* peak energy T + V over [1, 2] s and over the last second, J */
+    double rate;            /* ln(E(last s)/E(second-to-last s)) / 2, 1/s: the amplitude's rate */
+    double final_q_alpha;   /* rad */
+    double peak_torque;     /* N m */
 } run_t;
 
 /* Starts at rest at theta = 0, enables the law there (reference 0, torque 0), then steps the
@@ -317,9 +328,10 @@ static void config_fields(void **unused)
 {
     size_t n;
     const config_field_t *f = alpha_config_fields(&n);
-    const char *want[] = { "law.alpha.alpha", "law.alpha.form", "law.alpha.K", "law.alpha.tau_f",
-                           "law.alpha.kp", "law.alpha.kd", "law.alpha.margin", "law.alpha.force",
-                           "law.alpha.rate_cutoff_hz", "law.alpha.torque_limit" };
+    const char *want[] = { "law.alpha.alpha",       "law.alpha.form",  "law.alpha.K",
+                           "law.alpha.tau_f",       "law.alpha.kp",    "law.alpha.kd",
+                           "law.alpha.margin",      "law.alpha.force", "law.alpha.rate_cutoff_hz",
+                           "law.alpha.torque_limit" };
     assert_int_equal(n, sizeof want / sizeof want[0]);
     for (size_t i = 0; i < n; i++) assert_string_equal(f[i].key, want[i]);
 
@@ -335,7 +347,7 @@ static void config_fields(void **unused)
     alpha_default_params(&def);
     assert_float_equal(p.alpha, 0.8, 0);
     assert_float_equal(p.k, 5, 0);
-    assert_string_equal(p.form, def.form);           /* the fallbacks are alpha_default_params' */
+    assert_string_equal(p.form, def.form); /* the fallbacks are alpha_default_params' */
     assert_float_equal(p.tau_f, def.tau_f, 0);
     assert_float_equal(p.kp, def.kp, 0);
     assert_float_equal(p.kd, def.kd, 0);
@@ -354,7 +366,7 @@ static void config_fields(void **unused)
     assert_int_equal(test_config_load_section(&p, f, n, path, "law", typo, 1, err), -1);
     assert_non_null(strstr(err, "law.alpha.tauf"));
     fp = fopen(path, "w");
-    fprintf(fp, "law:\n  alpha:\n    K: 5\n");   /* law.alpha.alpha has no fallback */
+    fprintf(fp, "law:\n  alpha:\n    K: 5\n"); /* law.alpha.alpha has no fallback */
     fclose(fp);
     assert_int_equal(test_config_load_section(&p, f, n, path, "law", NULL, 0, err), -1);
     assert_non_null(strstr(err, "law.alpha.alpha"));
@@ -375,7 +387,8 @@ static void alpha_c_refusal(void **unused)
     assert_float_equal(a.status.alpha_c, flexarm_alpha_critical(&rm.p.flexarm), 0);
     assert_false(a.status.forced);
     print_message("# alpha_c = %.5f (TAB 7.1, cp, nu = 3, frictionless); margin %.2f; gauges at 0.05 0.40 0.75 "
-                  "1.05 m: condition number %.2f\n", a.status.alpha_c, p.margin, a.gauge_condition);
+                  "1.05 m: condition number %.2f\n",
+                  a.status.alpha_c, p.margin, a.gauge_condition);
     assert_true(a.gauge_condition >= 1 && a.gauge_condition < 100);
 
     const double refused[] = { 0.9, 0.85, 0.8804, 1.0 };
@@ -400,8 +413,8 @@ static void alpha_c_refusal(void **unused)
     assert_false(a.status.forced);
     /* the payload matters: no payload, alpha_c is another number (the law uses the model's) */
     static rig_model_t light;
-    const char *sets[] = { "model.dynamics=linear", "model.payload.mass=0", "model.payload.inertia=0",
-                           "model.gauges=3", "model.gauge3.position=0.9" };
+    const char *sets[] = { "model.dynamics=linear", "model.payload.mass=0", "model.payload.inertia=0", "model.gauges=3",
+                           "model.gauge3.position=0.9" };
     if (test_models_load(&light, "flexarm", RIG, sets, 5, err)) fail_msg("%s", err);
     p = law_params(0.5, 10);
     init_law(&a, &p, &light.p.flexarm);
@@ -416,19 +429,19 @@ static void rejects_bad_params(void **unused)
     static alpha_t a;
     load(&rm, 0, 3);
     alpha_params_t p;
-#define REJECT(stmt, key)                                                              \
-    do {                                                                               \
-        p = law_params(0.5, 10);                                                       \
-        stmt;                                                                          \
-        assert_int_equal(alpha_init(&a, &p, &rm.p.flexarm, err), -1);      \
-        if (!strstr(err, key)) fail_msg("message '%s' does not name %s", err, key);    \
+#define REJECT(stmt, key) \
+    do { \
+        p = law_params(0.5, 10); \
+        stmt; \
+        assert_int_equal(alpha_init(&a, &p, &rm.p.flexarm, err), -1); \
+        if (!strstr(err, key)) fail_msg("message '%s' does not name %s", err, key); \
     } while (0)
     REJECT(p.alpha = NAN, "law.alpha.alpha");
     REJECT(p.alpha = -0.1, "law.alpha.alpha");
     REJECT(snprintf(p.form, sizeof p.form, "lqr"), "law.alpha.form");
     REJECT(p.k = 0, "law.alpha.K");
     REJECT(p.tau_f = 0, "law.alpha.tau_f");
-    REJECT(snprintf(p.form, sizeof p.form, "pd"), "law.alpha.kp");   /* kp = 0 */
+    REJECT(snprintf(p.form, sizeof p.form, "pd"), "law.alpha.kp"); /* kp = 0 */
     REJECT((snprintf(p.form, sizeof p.form, "pd"), p.kp = 1, p.kd = -1), "law.alpha.kd");
     REJECT(p.margin = -0.01, "law.alpha.margin");
     REJECT(p.rate_cutoff_hz = 0, "law.alpha.rate_cutoff_hz");
@@ -454,11 +467,11 @@ static void rejects_bad_params(void **unused)
     /* per-step failures: -1, torque 0, nothing changed */
     init_law(&a, &p, &rm.p.flexarm);
     double strain[4] = { 0 }, tau = 1;
-    assert_int_equal(alpha_step(&a, PERIOD_US, 0, 0, strain, 4, 0, &tau), -1);   /* not enabled */
+    assert_int_equal(alpha_step(&a, PERIOD_US, 0, 0, strain, 4, 0, &tau), -1); /* not enabled */
     assert_float_equal(tau, 0, 0);
-    assert_int_equal(alpha_enable(&a, 0, 0, strain, 3, 0, 0), -1);               /* wrong count */
+    assert_int_equal(alpha_enable(&a, 0, 0, strain, 3, 0, 0), -1); /* wrong count */
     assert_int_equal(alpha_enable(&a, NAN, 0, strain, 4, 0, 0), -1);
-    assert_int_equal(alpha_enable(&a, 0, 0, strain, 4, NAN, 0), 0);               /* NaN: hold */
+    assert_int_equal(alpha_enable(&a, 0, 0, strain, 4, NAN, 0), 0); /* NaN: hold */
     alpha_t before = a;
     tau = 1;
     assert_int_equal(alpha_step(&a, 0, 0, 0, strain, 4, 0, &tau), -1);
@@ -513,14 +526,14 @@ static void gauge_estimate(void **unused)
     load(&rm5, 0, 5);
     double x5[MODEL_MAX_X] = { 0 };
     x5[1] = 0.05;
-    x5[5] = 0.002;   /* the fifth mode, unknown to a 3-mode law */
+    x5[5] = 0.002; /* the fifth mode, unknown to a 3-mode law */
     rm5.model.output(&rm5.model, x5, &tau, NULL, &out);
     double v = alpha_estimate(&a, out.strain, out.num_strain, qf);
     assert_int_equal(alpha_enable(&a, 0, 0, out.strain, out.num_strain, NAN, 0), 0);
     assert_true(a.status.fit_residual > 1e-3);
     print_message("# spillover: mode 5 at 0.002 reads as q_f = %.4g %.4g %.4g, v(L) %.4g m (true %.4g), "
-                  "residual %.3g 1/m\n", qf[0], qf[1], qf[2], v, out.aux[FLEXARM_AUX_TIP_DEFLECTION],
-                  a.status.fit_residual);
+                  "residual %.3g 1/m\n",
+                  qf[0], qf[1], qf[2], v, out.aux[FLEXARM_AUX_TIP_DEFLECTION], a.status.fit_residual);
 }
 
 /* The module is the difference equation analysed: driven on the exactly discretised plant, its
@@ -553,7 +566,7 @@ static void difference_equation(void **unused)
         x[nx - 1] = 0.5;
         memcpy(z, x, sizeof(double) * (size_t)nx);
         model_output_t out;
-        if (form == 2) {   /* z's q_(k-1) = q at enable, d = 0 */
+        if (form == 2) { /* z's q_(k-1) = q at enable, d = 0 */
             for (int i = 0; i < nu; i++) z[nx + i] = x[1 + i];
             rm.model.output(&rm.model, x, &tau, NULL, &out);
             assert_int_equal(alpha_enable(&a, x[0], x[d->n], out.strain, out.num_strain, 0, 0), 0);
@@ -591,8 +604,11 @@ static void difference_equation(void **unused)
             for (int i = 0; i < nx; i++) scale = fmax(scale, fabs(z[i]));
             for (int i = 0; i < nx; i++) worst = fmax(worst, fabs(x[i] - z[i]) / scale);
         }
-        print_message("# difference equation, form %s%s: max rel. deviation from the matrix %.1e\n",
-                      p.form, form == 2 ? " (gauge rates)" : form == 1 ? " (true rates)" : "", worst);
+        print_message("# difference equation, form %s%s: max rel. deviation from the matrix %.1e\n", p.form,
+                      form == 2   ? " (gauge rates)"
+                      : form == 1 ? " (true rates)"
+                                  : "",
+                      worst);
         assert_true(worst < 1e-9);
     }
 
@@ -635,10 +651,14 @@ static void target_14b(void **unused)
     static alpha_t a;
     /* the digest's continuous-time numbers (§5.1 table, [X]): tip overshoot %, tip 2 % settling s,
      * growth rate 1/s; NAN where it gives none */
-    const struct { double alpha, k; int friction, stable; double overshoot, settling2, rate; } cases[] = {
+    const struct {
+        double alpha, k;
+        int friction, stable;
+        double overshoot, settling2, rate;
+    } cases[] = {
         { 0.5, 10, 0, 1, 36, 1.03, NAN }, { 0.8, 10, 0, 1, 35, 0.76, NAN }, { 0.9, 10, 0, 0, NAN, NAN, NAN },
-        { 0.9, 5, 0, 0, NAN, NAN, 0.81 },
-        { 0.8, 10, 1, 1, 30, 0.61, NAN }, { 0.9, 5, 1, 1, 27, NAN, NAN }, { 0.9, 10, 1, 0, NAN, NAN, NAN },
+        { 0.9, 5, 0, 0, NAN, NAN, 0.81 }, { 0.8, 10, 1, 1, 30, 0.61, NAN }, { 0.9, 5, 1, 1, 27, NAN, NAN },
+        { 0.9, 10, 1, 0, NAN, NAN, NAN },
     };
     for (size_t c = 0; c < sizeof cases / sizeof cases[0]; c++) {
         load(&rm, cases[c].friction, 3);
@@ -655,17 +675,17 @@ static void target_14b(void **unused)
                       "run E late/early %.1e (rate %+.3f 1/s) %s; tip overshoot %.1f %%, settling 5 %% %.3f s, "
                       "2 %% %.3f s; peak torque %.0f N m, final q_alpha %.4f\n",
                       cases[c].friction ? "friction    " : "frictionless", cases[c].alpha, cases[c].k, rho, rate,
-                      eig_stable ? "stable" : "UNSTABLE", r.e_late / r.e_early, r.rate,
-                      sim_ok ? "stable" : "UNSTABLE", r.overshoot, r.settling, r.settling2, r.peak_torque, r.final_q_alpha);
+                      eig_stable ? "stable" : "UNSTABLE", r.e_late / r.e_early, r.rate, sim_ok ? "stable" : "UNSTABLE",
+                      r.overshoot, r.settling, r.settling2, r.peak_torque, r.final_q_alpha);
         assert_int_equal(eig_stable, sim_ok);
         assert_int_equal(eig_stable, cases[c].stable);
         assert_float_equal(r.rate, rate, 0.15 * fabs(rate));
-        if (eig_stable && !cases[c].friction)   /* frictionless: the final value is exact */
+        if (eig_stable && !cases[c].friction) /* frictionless: the final value is exact */
             assert_float_equal(r.final_q_alpha, STEP_REF, 1e-6);
         /* the digest's continuous-time numbers, within what 1 kHz sampling and the ZOH move them */
         if (!isnan(cases[c].overshoot)) assert_float_equal(r.overshoot, cases[c].overshoot, 1.5);
         if (!isnan(cases[c].settling2)) assert_float_equal(r.settling2, cases[c].settling2, 0.10 * cases[c].settling2);
-        if (!isnan(cases[c].rate)) {   /* continuous-time limit: the same loop sampled at 10 kHz */
+        if (!isnan(cases[c].rate)) { /* continuous-time limit: the same loop sampled at 10 kHz */
             double rate_ct;
             n = closed_loop_passive(&rm.p.flexarm, cases[c].alpha, cases[c].k, 0.02, 1e-4, acl);
             spectral_radius(n, acl, 1, 1e-4, &rate_ct);
@@ -682,7 +702,8 @@ static void target_14b(void **unused)
         double acl[MAXZ * MAXZ], rate;
         int n = closed_loop_passive(&rm.p.flexarm, 0.9, gains[i], 0.02, T_S, acl);
         double rho = spectral_radius(n, acl, 1, T_S, &rate);
-        print_message("# target 14b frictionless alpha 0.9 K %4.1f: eig radius %.6f (rate %+.3f 1/s)\n", gains[i], rho, rate);
+        print_message("# target 14b frictionless alpha 0.9 K %4.1f: eig radius %.6f (rate %+.3f 1/s)\n", gains[i], rho,
+                      rate);
         assert_true(rho > 1);
     }
 }
@@ -712,21 +733,23 @@ static double seen_row(const rig_model_t *plant, alpha_t *a, double alpha, doubl
         cq[1 + j] = alpha / fp->beam_length * alpha_estimate(a, out.strain, out.num_strain, qf);
         worst = fmax(worst, fabs(cq[1 + j] / (alpha / fp->beam_length * d->phi_l[j])));
     }
-    return worst;   /* the largest ratio seen/true of a mode's weight in q_alpha */
+    return worst; /* the largest ratio seen/true of a mode's weight in q_alpha */
 }
 
 static void gauges_vs_true_state(void **unused)
 {
     static rig_model_t plant, law_model;
     static alpha_t a;
-    const struct { int modes, friction; double alpha, noise; int stable; } cases[] = {
-        { 3, 0, 0.5, 0, 1 }, { 3, 0, 0.8, 0, 1 },
-        { 5, 1, 0.5, 1e-6, 1 }, { 5, 1, 0.8, 1e-6, 1 },
-        { 5, 0, 0.5, 0, 0 },
+    const struct {
+        int modes, friction;
+        double alpha, noise;
+        int stable;
+    } cases[] = {
+        { 3, 0, 0.5, 0, 1 }, { 3, 0, 0.8, 0, 1 }, { 5, 1, 0.5, 1e-6, 1 }, { 5, 1, 0.8, 1e-6, 1 }, { 5, 0, 0.5, 0, 0 },
     };
     for (size_t c = 0; c < sizeof cases / sizeof cases[0]; c++) {
         load(&plant, cases[c].friction, cases[c].modes);
-        load(&law_model, cases[c].friction, 3);   /* the law's model: 3 cp modes */
+        load(&law_model, cases[c].friction, 3); /* the law's model: 3 cp modes */
         alpha_params_t p = law_params(cases[c].alpha, 10);
         init_law(&a, &p, &law_model.p.flexarm);
         double cq[MAXZ], acl[MAXZ * MAXZ], rate;
@@ -747,9 +770,8 @@ static void gauges_vs_true_state(void **unused)
         }
         init_law(&a, &p, &law_model.p.flexarm);
         run_t truth = run(&plant, &a, SOURCE_MODAL, 4, 0);
-        print_message("; tip settling %.3f s vs %.3f s true (%+.1f %%), overshoot %.1f %% vs %.1f %%\n",
-                      est.settling, truth.settling, 100 * (est.settling / truth.settling - 1), est.overshoot,
-                      truth.overshoot);
+        print_message("; tip settling %.3f s vs %.3f s true (%+.1f %%), overshoot %.1f %% vs %.1f %%\n", est.settling,
+                      truth.settling, 100 * (est.settling / truth.settling - 1), est.overshoot, truth.overshoot);
         assert_true(truth.settling > 0.2 && truth.settling < 3);
         assert_float_equal(est.settling, truth.settling, 0.10 * truth.settling);
     }
@@ -792,14 +814,10 @@ static void pd_form(void **unused)
 int main(void)
 {
     const struct CMUnitTest tests[] = {
-        cmocka_unit_test(config_fields),
-        cmocka_unit_test(alpha_c_refusal),
-        cmocka_unit_test(rejects_bad_params),
-        cmocka_unit_test(gauge_estimate),
-        cmocka_unit_test(difference_equation),
-        cmocka_unit_test(target_14b),
-        cmocka_unit_test(gauges_vs_true_state),
-        cmocka_unit_test(pd_form),
+        cmocka_unit_test(config_fields),        cmocka_unit_test(alpha_c_refusal),
+        cmocka_unit_test(rejects_bad_params),   cmocka_unit_test(gauge_estimate),
+        cmocka_unit_test(difference_equation),  cmocka_unit_test(target_14b),
+        cmocka_unit_test(gauges_vs_true_state), cmocka_unit_test(pd_form),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

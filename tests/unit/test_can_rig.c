@@ -23,24 +23,23 @@ static rig_config_t cfg;
 static can_rig_t can;
 
 /* A dcaxis rig: ratio = -(pulley_in / pulley_out) * reducer = -(0.01 / 0.02) * 0.1 = -0.05. */
-static const char RIG[] =
-    "rig: {name: bench, model: dcaxis}\n"                                            /*  1 */
-    "model:\n"                                                                       /*  2 */
-    "  joint: J1\n"                                                                  /*  3 */
-    "  motor: {resistance: 2.5, inductance: 1.0e-3, back_emf: 0.02, torque_constant: 0.03,\n"
-    "          inertia: 1.0e-5, viscous_friction: 0, supply_voltage: 12}\n"          /*  5 */
-    "  transmission: {reducer: 0.1, pulley_in: 0.01, pulley_out: 0.02}\n"           /*  6 */
-    "controller:\n"                                                                  /*  7 */
-    "  position: {kp: 10, limit: 5}\n"                                               /*  8 */
-    "  speed: {kp: 0.5, limit: 12}\n"                                                /*  9 */
-    "can:\n"                                                                         /* 10 */
-    "  interface: vcan0\n"                                                           /* 11 */
-    "  joint:\n"                                                                     /* 12 */
-    "    J1:\n"                                                                      /* 13 */
-    "      node: 3\n"                                                                /* 14 */
-    "      mode: csv\n"                                                              /* 15 */
-    "      counts_per_rev: 1000\n"                                                   /* 16 */
-    "      rated_torque: 2.0\n";                                                     /* 17 */
+static const char RIG[] = "rig: {name: bench, model: dcaxis}\n" /*  1 */
+                          "model:\n"                            /*  2 */
+                          "  joint: J1\n"                       /*  3 */
+                          "  motor: {resistance: 2.5, inductance: 1.0e-3, back_emf: 0.02, torque_constant: 0.03,\n"
+                          "          inertia: 1.0e-5, viscous_friction: 0, supply_voltage: 12}\n" /*  5 */
+                          "  transmission: {reducer: 0.1, pulley_in: 0.01, pulley_out: 0.02}\n"   /*  6 */
+                          "controller:\n"                                                         /*  7 */
+                          "  position: {kp: 10, limit: 5}\n"                                      /*  8 */
+                          "  speed: {kp: 0.5, limit: 12}\n"                                       /*  9 */
+                          "can:\n"                                                                /* 10 */
+                          "  interface: vcan0\n"                                                  /* 11 */
+                          "  joint:\n"                                                            /* 12 */
+                          "    J1:\n"                                                             /* 13 */
+                          "      node: 3\n"                                                       /* 14 */
+                          "      mode: csv\n"                                                     /* 15 */
+                          "      counts_per_rev: 1000\n"                                          /* 16 */
+                          "      rated_torque: 2.0\n";                                            /* 17 */
 
 static int setup(void **state)
 {
@@ -84,8 +83,8 @@ static void values_and_defaults(void **state)
     assert_string_equal(can.interface, "vcan0");
     assert_int_equal(can.bitrate, 1000000);
     assert_true(can.bus_load_limit == 0.8);
-    assert_int_equal(can.tpdo_timeout_ms, 5000);   /* the lockstep master's wait for a SYNC's TPDOs */
-    assert_int_equal(can.sync_overflow, 0);        /* set by the master in lockstep, not a key */
+    assert_int_equal(can.tpdo_timeout_ms, 5000); /* the lockstep master's wait for a SYNC's TPDOs */
+    assert_int_equal(can.sync_overflow, 0);      /* set by the master in lockstep, not a key */
     assert_int_equal(can.num_joints, 1);
     assert_int_equal(can.num_gauges, 0);
     assert_string_equal(can.joint[0].name, "J1");
@@ -110,10 +109,10 @@ static void errors_name_file_key_value(void **state)
     assert_non_null(strstr(err, "rig.yaml:14: can.joint.J1.node = 128: value is out of range [1, 127]"));
     assert_int_equal(load("      node: 3\n", "", NULL, 0), -1);
     assert_non_null(strstr(err, "can.joint.J1.node = (missing): required key not given"));
-    assert_int_equal(load("    J1:\n", "    J2:\n", NULL, 0), -1);     /* not the model's joint */
+    assert_int_equal(load("    J1:\n", "    J2:\n", NULL, 0), -1); /* not the model's joint */
     assert_non_null(strstr(err, "can.joint.J2.node = 3: unknown key"));
     assert_int_equal(load("  interface: vcan0\n", "  interface: vcan0\n  gauges: {node: 9}\n", NULL, 0), -1);
-    assert_non_null(strstr(err, "can.gauges.node = 9: unknown key"));   /* the model has no gauges */
+    assert_non_null(strstr(err, "can.gauges.node = 9: unknown key")); /* the model has no gauges */
     const char *wrong_ratio[] = { "can.joint.J1.gear_ratio=0.05" };
     assert_int_equal(load(NULL, NULL, wrong_ratio, 1), -1);
     assert_non_null(
@@ -147,19 +146,19 @@ static void conversions_by_hand(void **state)
 {
     assert_int_equal(load(NULL, NULL, NULL, 0), 0);
     const can_rig_joint_t *j = &can.joint[0];
-    assert_int_equal(can_rig_position_counts(j, 0.5), -1592);       /* -1591.549 */
+    assert_int_equal(can_rig_position_counts(j, 0.5), -1592); /* -1591.549 */
     assert_int_equal(can_rig_position_counts(j, -0.5), 1592);
-    assert_int_equal(can_rig_velocity_counts(j, 2.0), -6366);       /* -6366.198 */
+    assert_int_equal(can_rig_velocity_counts(j, 2.0), -6366); /* -6366.198 */
     assert_close(can_rig_position_rad(j, -1592), 0.50014160, 1e-7, 0, "-1592 counts");
     assert_close(can_rig_velocity_rad(j, 3183), -0.99996892, 1e-7, 0, "3183 counts/s");
     assert_int_equal(can_rig_torque_permille(j, 0.5), 250);
-    assert_int_equal(can_rig_torque_permille(j, -1.2345), -617);    /* -617.25 */
+    assert_int_equal(can_rig_torque_permille(j, -1.2345), -617); /* -617.25 */
     assert_close(can_rig_torque_nm(j, -617), -1.234, 1e-12, 0, "-617 per mille");
-    assert_int_equal(can_rig_torque_permille(j, 100.0), CAN_RIG_MAX_PERMILLE);     /* clamped */
+    assert_int_equal(can_rig_torque_permille(j, 100.0), CAN_RIG_MAX_PERMILLE); /* clamped */
     assert_int_equal(can_rig_torque_permille(j, -100.0), -CAN_RIG_MAX_PERMILLE);
     assert_int_equal(can_rig_velocity_counts(j, -1e9), CAN_RIG_MAX_VELOCITY);
     assert_int_equal(can_rig_torque_permille(j, NAN), 0);
-    assert_int_equal(can_rig_position_counts(j, 1e9), INT32_MIN);   /* clamped (negative ratio) */
+    assert_int_equal(can_rig_position_counts(j, 1e9), INT32_MIN); /* clamped (negative ratio) */
     can.counts_per_strain = 1e7;
     assert_int_equal(can_rig_strain_counts(&can, 1.5e-4), 1500);
     assert_int_equal(can_rig_strain_counts(&can, -2.44e-5), -244);
@@ -201,7 +200,7 @@ static void bus_budget(void **state)
     assert_close(co_busload_worst(&b), (55 + 3 * 115 + 65 / 100.0) / 1000, 1e-12, 0, "worst, CSV axis");
     assert_close(co_busload_nominal(&b), (47 + 3 * 95 + 55 / 100.0) / 1000, 1e-12, 0, "nominal, CSV axis");
     assert_close(b.frames_per_s, 4000 + 10, 1e-12, 0, "frames per second");
-    const char *cst[] = { "can.joint.J1.mode=cst" };            /* 4-byte RPDO: 79..95 bits */
+    const char *cst[] = { "can.joint.J1.mode=cst" }; /* 4-byte RPDO: 79..95 bits */
     assert_int_equal(load(NULL, NULL, cst, 1), 0);
     can_rig_busload(&can, 1000, &b);
     assert_close(co_busload_worst(&b), (55 + 95 + 2 * 115 + 65 / 100.0) / 1000, 1e-12, 0, "worst, CST axis");

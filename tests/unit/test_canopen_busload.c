@@ -19,15 +19,15 @@ static void frame_bits(void **unused)
     assert_int_equal(co_frame_bits_worst(6), 115);
     assert_int_equal(co_frame_bits_nominal(8), 111);
     assert_int_equal(co_frame_bits_worst(8), 135);
-    assert_int_equal(co_frame_bits_worst(1), 65);       /* heartbeat: 55 + floor(41/4) = 65 */
+    assert_int_equal(co_frame_bits_worst(1), 65); /* heartbeat: 55 + floor(41/4) = 65 */
 }
 
 static co_busload_t axes(unsigned n)
 {
     co_busload_t b;
     co_busload_init(&b, 1000000);
-    assert_int_equal(co_busload_add(&b, 0, 1, 1000), 0);          /* SYNC, 1 ms */
-    assert_int_equal(co_busload_add(&b, 6, 2 * n, 1000), 0);      /* RPDO + TPDO per axis */
+    assert_int_equal(co_busload_add(&b, 0, 1, 1000), 0);     /* SYNC, 1 ms */
+    assert_int_equal(co_busload_add(&b, 6, 2 * n, 1000), 0); /* RPDO + TPDO per axis */
     return b;
 }
 
@@ -38,7 +38,7 @@ static void practice_figures(void **unused)
     co_busload_t b = axes(3);
     assert_float_equal(co_busload_nominal(&b), 0.617, 1e-12);
     assert_float_equal(co_busload_worst(&b), 0.745, 1e-12);
-    assert_true(co_busload_nominal(&b) >= 0.615 && co_busload_worst(&b) <= 0.755);   /* "62-75 %" */
+    assert_true(co_busload_nominal(&b) >= 0.615 && co_busload_worst(&b) <= 0.755); /* "62-75 %" */
     assert_int_equal(co_busload_check(&b, 0, err), 0);
     assert_float_equal(b.frames_per_s, 7000, 1e-9);
     /* 4 axes: (47 + 8 x 95) = 80.7 %, (55 + 8 x 115) = 97.5 %: "81-98 %", refused at 80 % */
@@ -46,7 +46,8 @@ static void practice_figures(void **unused)
     assert_float_equal(co_busload_nominal(&b), 0.807, 1e-12);
     assert_float_equal(co_busload_worst(&b), 0.975, 1e-12);
     assert_int_equal(co_busload_check(&b, 0.80, err), -1);
-    assert_string_equal(err, "bus load 97.5 % (worst-case stuffing; 80.7 % nominal) at 1000 kbit/s exceeds the limit 80 %");
+    assert_string_equal(err,
+                        "bus load 97.5 % (worst-case stuffing; 80.7 % nominal) at 1000 kbit/s exceeds the limit 80 %");
     assert_int_equal(co_busload_check(&b, 0.98, err), 0);
     /* heartbeats: 4 nodes every 100 ms add 4 x 65 bits x 10/s = 2600 bit/s = 0.26 % */
     assert_int_equal(co_busload_add(&b, 1, 4, 100000), 0);
@@ -74,7 +75,7 @@ static void error_frames(void **unused)
     assert_int_equal(co_can_error(&f), CO_CAN_RX_OVERFLOW);
     f.data[1] = CAN_ERR_CRTL_ACTIVE;
     assert_int_equal(co_can_error(&f), CO_CAN_ERROR_ACTIVE);
-    f.can_id = CAN_ERR_FLAG | CAN_ERR_BUSOFF | CAN_ERR_CRTL;     /* bus-off is the most serious */
+    f.can_id = CAN_ERR_FLAG | CAN_ERR_BUSOFF | CAN_ERR_CRTL; /* bus-off is the most serious */
     assert_int_equal(co_can_error(&f), CO_CAN_BUS_OFF);
     f.can_id = CAN_ERR_FLAG | CAN_ERR_ACK;
     assert_int_equal(co_can_error(&f), CO_CAN_NO_ACK);

@@ -12,16 +12,19 @@
 #include "canopen/co_cia402.h"
 
 /* CiA 402 table 30, bits 6..0 (SOD, QS, VE, F, OE, SO, RTSO); -1 = x */
-static const struct { co_402_state_t s; int bit[7]; } table[] = {
+static const struct {
+    co_402_state_t s;
+    int bit[7];
+} table[] = {
     /*                               RTSO SO OE  F VE QS SOD */
-    { CO_402_NOT_READY,             { 0,  0, 0,  0, -1, -1, 0 } },
-    { CO_402_SWITCH_ON_DISABLED,    { 0,  0, 0,  0, -1, -1, 1 } },
-    { CO_402_READY,                 { 1,  0, 0,  0, -1, 1,  0 } },
-    { CO_402_SWITCHED_ON,           { 1,  1, 0,  0, -1, 1,  0 } },
-    { CO_402_OPERATION_ENABLED,     { 1,  1, 1,  0, -1, 1,  0 } },
-    { CO_402_QUICK_STOP_ACTIVE,     { 1,  1, 1,  0, -1, 0,  0 } },
-    { CO_402_FAULT_REACTION_ACTIVE, { 1,  1, 1,  1, -1, -1, 0 } },
-    { CO_402_FAULT,                 { 0,  0, 0,  1, -1, -1, 0 } },
+    { CO_402_NOT_READY, { 0, 0, 0, 0, -1, -1, 0 } },
+    { CO_402_SWITCH_ON_DISABLED, { 0, 0, 0, 0, -1, -1, 1 } },
+    { CO_402_READY, { 1, 0, 0, 0, -1, 1, 0 } },
+    { CO_402_SWITCHED_ON, { 1, 1, 0, 0, -1, 1, 0 } },
+    { CO_402_OPERATION_ENABLED, { 1, 1, 1, 0, -1, 1, 0 } },
+    { CO_402_QUICK_STOP_ACTIVE, { 1, 1, 1, 0, -1, 0, 0 } },
+    { CO_402_FAULT_REACTION_ACTIVE, { 1, 1, 1, 1, -1, -1, 0 } },
+    { CO_402_FAULT, { 0, 0, 0, 1, -1, -1, 0 } },
 };
 #define NSTATES (sizeof table / sizeof table[0])
 
@@ -35,7 +38,10 @@ static bool matches(unsigned row, uint16_t sw)
 static void expect_statusword(co_402_state_t s, uint16_t sw)
 {
     for (unsigned r = 0; r < NSTATES; r++)
-        if (table[r].s == s) { if (!matches(r, sw)) fail_msg("%s: statusword 0x%04X", co_402_state_name(s), sw); return; }
+        if (table[r].s == s) {
+            if (!matches(r, sw)) fail_msg("%s: statusword 0x%04X", co_402_state_name(s), sw);
+            return;
+        }
     fail_msg("state %d not in the table", s);
 }
 
@@ -46,7 +52,8 @@ static void statusword_table(void **unused)
      * matches, or to unknown when it matches none */
     for (unsigned sw = 0; sw < 0x80; sw++) {
         co_402_state_t want = CO_402_UNKNOWN;
-        for (unsigned r = 0; r < NSTATES; r++) if (matches(r, (uint16_t)sw)) want = table[r].s;
+        for (unsigned r = 0; r < NSTATES; r++)
+            if (matches(r, (uint16_t)sw)) want = table[r].s;
         assert_int_equal(co_402_state((uint16_t)(sw | 0xFE00)), want);
         assert_int_equal(co_402_state((uint16_t)sw), want);
     }
@@ -57,7 +64,7 @@ static co_402_state_t after(const uint16_t *path, int n, uint16_t cw)
 {
     co_402_drive_t d;
     co_402_drive_init(&d);
-    co_402_drive_step(&d, 0, false);                 /* 1: Not ready -> Switch on disabled */
+    co_402_drive_step(&d, 0, false); /* 1: Not ready -> Switch on disabled */
     for (int i = 0; i < n; i++) co_402_drive_step(&d, path[i], false);
     return co_402_drive_step(&d, cw, false);
 }
@@ -68,21 +75,21 @@ static void transitions(void **unused)
     co_402_drive_init(&d);
     assert_int_equal(d.state, CO_402_NOT_READY);
     const uint16_t to_ready[] = { 0x06 }, to_on[] = { 0x06, 0x07 }, to_op[] = { 0x06, 0x07, 0x0F };
-    assert_int_equal(after(NULL, 0, 0x06), CO_402_READY);                    /* 2 */
-    assert_int_equal(after(NULL, 0, 0x07), CO_402_SWITCH_ON_DISABLED);       /* no such transition */
+    assert_int_equal(after(NULL, 0, 0x06), CO_402_READY);              /* 2 */
+    assert_int_equal(after(NULL, 0, 0x07), CO_402_SWITCH_ON_DISABLED); /* no such transition */
     assert_int_equal(after(NULL, 0, 0x0F), CO_402_SWITCH_ON_DISABLED);
-    assert_int_equal(after(to_ready, 1, 0x07), CO_402_SWITCHED_ON);          /* 3 */
-    assert_int_equal(after(to_ready, 1, 0x0F), CO_402_OPERATION_ENABLED);    /* 3 + 4 */
-    assert_int_equal(after(to_ready, 1, 0x00), CO_402_SWITCH_ON_DISABLED);   /* 7 disable voltage */
-    assert_int_equal(after(to_ready, 1, 0x02), CO_402_SWITCH_ON_DISABLED);   /* 7 quick stop */
-    assert_int_equal(after(to_on, 2, 0x0F), CO_402_OPERATION_ENABLED);       /* 4 */
-    assert_int_equal(after(to_on, 2, 0x06), CO_402_READY);                   /* 6 */
-    assert_int_equal(after(to_on, 2, 0x0D), CO_402_SWITCH_ON_DISABLED);      /* 10: bit 1 clear */
-    assert_int_equal(after(to_op, 3, 0x07), CO_402_SWITCHED_ON);             /* 5 */
-    assert_int_equal(after(to_op, 3, 0x0E), CO_402_READY);                   /* 8 */
-    assert_int_equal(after(to_op, 3, 0x00), CO_402_SWITCH_ON_DISABLED);      /* 9 */
-    assert_int_equal(after(to_op, 3, 0x0B), CO_402_QUICK_STOP_ACTIVE);       /* 11: bit 2 clear */
-    assert_int_equal(after(to_op, 3, 0x0F), CO_402_OPERATION_ENABLED);       /* stays */
+    assert_int_equal(after(to_ready, 1, 0x07), CO_402_SWITCHED_ON);        /* 3 */
+    assert_int_equal(after(to_ready, 1, 0x0F), CO_402_OPERATION_ENABLED);  /* 3 + 4 */
+    assert_int_equal(after(to_ready, 1, 0x00), CO_402_SWITCH_ON_DISABLED); /* 7 disable voltage */
+    assert_int_equal(after(to_ready, 1, 0x02), CO_402_SWITCH_ON_DISABLED); /* 7 quick stop */
+    assert_int_equal(after(to_on, 2, 0x0F), CO_402_OPERATION_ENABLED);     /* 4 */
+    assert_int_equal(after(to_on, 2, 0x06), CO_402_READY);                 /* 6 */
+    assert_int_equal(after(to_on, 2, 0x0D), CO_402_SWITCH_ON_DISABLED);    /* 10: bit 1 clear */
+    assert_int_equal(after(to_op, 3, 0x07), CO_402_SWITCHED_ON);           /* 5 */
+    assert_int_equal(after(to_op, 3, 0x0E), CO_402_READY);                 /* 8 */
+    assert_int_equal(after(to_op, 3, 0x00), CO_402_SWITCH_ON_DISABLED);    /* 9 */
+    assert_int_equal(after(to_op, 3, 0x0B), CO_402_QUICK_STOP_ACTIVE);     /* 11: bit 2 clear */
+    assert_int_equal(after(to_op, 3, 0x0F), CO_402_OPERATION_ENABLED);     /* stays */
 }
 
 static void quick_stop_and_fault(void **unused)
@@ -97,22 +104,22 @@ static void quick_stop_and_fault(void **unused)
     assert_int_equal(d.state, CO_402_QUICK_STOP_ACTIVE);
     assert_false(co_402_drive_follows_targets(&d));
     assert_true(co_402_drive_powered(&d));
-    co_402_drive_step(&d, 0x02, false);                          /* still braking */
+    co_402_drive_step(&d, 0x02, false); /* still braking */
     assert_int_equal(d.state, CO_402_QUICK_STOP_ACTIVE);
-    co_402_drive_step(&d, 0x02, true);                           /* 12: stopped */
+    co_402_drive_step(&d, 0x02, true); /* 12: stopped */
     assert_int_equal(d.state, CO_402_SWITCH_ON_DISABLED);
     expect_statusword(d.state, co_402_statusword(d.state));
 
     for (int i = 1; i < 4; i++) co_402_drive_step(&d, walk[i], false);
     co_402_drive_fault(&d, 0x8611);
-    co_402_drive_step(&d, 0x0F, false);                          /* 13 */
+    co_402_drive_step(&d, 0x0F, false); /* 13 */
     assert_int_equal(d.state, CO_402_FAULT_REACTION_ACTIVE);
-    co_402_drive_step(&d, 0x0F, true);                           /* 14 */
+    co_402_drive_step(&d, 0x0F, true); /* 14 */
     assert_int_equal(d.state, CO_402_FAULT);
     co_402_drive_step(&d, 0x0F, true);
-    co_402_drive_step(&d, 0x06, true);                           /* no reset, no way out */
+    co_402_drive_step(&d, 0x06, true); /* no reset, no way out */
     assert_int_equal(d.state, CO_402_FAULT);
-    co_402_drive_step(&d, 0x80, true);                           /* 15: rising edge of bit 7 */
+    co_402_drive_step(&d, 0x80, true); /* 15: rising edge of bit 7 */
     assert_int_equal(d.state, CO_402_SWITCH_ON_DISABLED);
     /* a fault reset held high is not an edge: a second fault stays until bit 7 drops and rises */
     co_402_drive_fault(&d, 0x8611);
@@ -171,7 +178,7 @@ static void master_walks_the_drive(void **unused)
     n = 0;
     run(&m, &d, 50, seen, &n);
     assert_int_equal(m.status, CO_402_MASTER_DONE);
-    assert_int_equal(seen[0], CO_402_SWITCH_ON_DISABLED);       /* fault reset worked */
+    assert_int_equal(seen[0], CO_402_SWITCH_ON_DISABLED); /* fault reset worked */
     assert_int_equal(d.state, CO_402_OPERATION_ENABLED);
     /* back down to disabled */
     co_402_master_want(&m, CO_402_WANT_DISABLED, false);
@@ -189,9 +196,10 @@ static void master_timeout_names_transition(void **unused)
     int k = 0;
     while (k < 1000 && (co_402_master_step(&m, 0x0233, 1000), m.status == CO_402_MASTER_BUSY)) k++;
     assert_int_equal(m.status, CO_402_MASTER_FAILED);
-    assert_int_equal(k, 501);                  /* the first step starts the clock at 0; fails at 501 ms > 500 */
-    assert_string_equal(m.error, "node 3: transition Switched on -> Operation enabled timed out after 501 ms (statusword 0x0233)");
-    assert_int_equal(co_402_master_step(&m, 0x0233, 1000), 0x00);   /* failed: disable voltage */
+    assert_int_equal(k, 501); /* the first step starts the clock at 0; fails at 501 ms > 500 */
+    assert_string_equal(
+        m.error, "node 3: transition Switched on -> Operation enabled timed out after 501 ms (statusword 0x0233)");
+    assert_int_equal(co_402_master_step(&m, 0x0233, 1000), 0x00); /* failed: disable voltage */
     assert_string_equal(co_402_mode_name(CO_402_MODE_CSV), "cyclic synchronous velocity");
 }
 

@@ -28,11 +28,11 @@ static unsigned pick(unsigned n) { return (unsigned)uniform(0, n) % n; }
 /* the drive's process data and dictionary */
 typedef struct {
     uint16_t controlword, statusword;
-    int32_t  target_velocity, velocity;
-    int8_t   mode;
+    int32_t target_velocity, velocity;
+    int8_t mode;
     uint16_t hb_period_ms;
-    uint32_t cob_id, map[CO_PDO_MAP_MAX];       /* RPDO2's records, reachable by SDO */
-    uint8_t  trans_type, map_count;
+    uint32_t cob_id, map[CO_PDO_MAP_MAX]; /* RPDO2's records, reachable by SDO */
+    uint8_t trans_type, map_count;
     uint16_t event_timer_ms;
     uint32_t hb_entry[2];
 } drive_values_t;
@@ -40,12 +40,17 @@ typedef struct {
 static drive_values_t snapshot(const drive_values_t *v, const co_pdo_t *rpdo2, const co_hb_consumer_t *hb)
 {
     drive_values_t s;
-    memset(&s, 0, sizeof s);                    /* padding too: compared with memcmp */
-    s.controlword = v->controlword; s.statusword = v->statusword;
-    s.target_velocity = v->target_velocity; s.velocity = v->velocity;
-    s.mode = v->mode; s.hb_period_ms = v->hb_period_ms;
-    s.cob_id = rpdo2->cob_id; memcpy(s.map, rpdo2->map, sizeof s.map);
-    s.trans_type = rpdo2->trans_type; s.map_count = rpdo2->map_count;
+    memset(&s, 0, sizeof s); /* padding too: compared with memcmp */
+    s.controlword = v->controlword;
+    s.statusword = v->statusword;
+    s.target_velocity = v->target_velocity;
+    s.velocity = v->velocity;
+    s.mode = v->mode;
+    s.hb_period_ms = v->hb_period_ms;
+    s.cob_id = rpdo2->cob_id;
+    memcpy(s.map, rpdo2->map, sizeof s.map);
+    s.trans_type = rpdo2->trans_type;
+    s.map_count = rpdo2->map_count;
     s.event_timer_ms = rpdo2->event_timer_ms;
     memcpy(s.hb_entry, hb->entry, sizeof s.hb_entry);
     return s;
@@ -54,7 +59,7 @@ static drive_values_t snapshot(const drive_values_t *v, const co_pdo_t *rpdo2, c
 /* a classical 11-bit data frame of 0..8 bytes: the only kind any object may act on */
 static bool data_frame(const struct can_frame *f, uint32_t cob)
 {
-    return f->can_id == cob && f->len <= 8;       /* flags set make can_id differ */
+    return f->can_id == cob && f->len <= 8; /* flags set make can_id differ */
 }
 
 static void random_frame(struct can_frame *f)
@@ -80,7 +85,7 @@ static void random_frame(struct can_frame *f)
     } else if (cob == 0x000) {
         if (pick(4)) f->data[0] = nmt_cmd[pick(sizeof nmt_cmd)];
         if (pick(2)) f->data[1] = pick(2) ? 0 : NODE;
-    } else if (cob == 0x202 && pick(2)) {         /* targets near the range +-100000 */
+    } else if (cob == 0x202 && pick(2)) { /* targets near the range +-100000 */
         co_put_u32(f->data + 2, (uint32_t)(int32_t)uniform(-200000, 200000));
     } else if (cob >= 0x701 && pick(4)) {
         f->data[0] = hb_state[pick(sizeof hb_state)];
@@ -99,7 +104,7 @@ static void million_random_frames(void **unused)
     static co_pdo_t rpdo1, rpdo2, m_tpdo_in;
     static co_hb_consumer_t d_hb;
     co_hb_consumer_init(&d_hb);
-    co_hb_consumer_set(&d_hb, 1, 3, 100);       /* count 2 */
+    co_hb_consumer_set(&d_hb, 1, 3, 100); /* count 2 */
     co_od_entry_t e[32] = {
         CO_OD_VAR(0x6040, 0, CO_OD_RW | CO_OD_PDO, &v.controlword),
         CO_OD_RANGE(0x60FF, 0, CO_OD_RW | CO_OD_PDO, &v.target_velocity, -100000, 100000),
@@ -113,7 +118,8 @@ static void million_random_frames(void **unused)
     const uint32_t map1[] = { CO_PDO_MAP(0x6040, 0, 16), CO_PDO_MAP(0x60FF, 0, 32) };
     assert_int_equal(co_pdo_set_mapping(&rpdo1, map1, 2), 0);
     co_pdo_init(&rpdo2, &od, false, 0x302, 1);
-    rpdo2.cob_id = 0x302; rpdo2.trans_type = 1;
+    rpdo2.cob_id = 0x302;
+    rpdo2.trans_type = 1;
     od.count += co_pdo_od_entries(&rpdo2, 0x1401, 0x1601, e + od.count, 32 - od.count);
     od.count += co_hb_consumer_od_entries(&d_hb, e + od.count, 32 - od.count);
     assert_int_equal(od.count, 6 + 13 + 3);
@@ -149,8 +155,8 @@ static void million_random_frames(void **unused)
     co_sdo_client_init(&client, NODE, 1000000000);
 
     /* frame counts kept here, from the frames alone */
-    unsigned n_rpdo = 0, n_rpdo_ok = 0, n_sdo = 0, n_client = 0, n_answers = 0, n_sync = 0, n_sync_ok = 0,
-             n_emcy = 0, n_emcy_ok = 0, n_nmt_cmd = 0, n_nmt_bad = 0, n_tpdo_in_ok = 0, n_hb_bad = 0;
+    unsigned n_rpdo = 0, n_rpdo_ok = 0, n_sdo = 0, n_client = 0, n_answers = 0, n_sync = 0, n_sync_ok = 0, n_emcy = 0,
+             n_emcy_ok = 0, n_nmt_cmd = 0, n_nmt_bad = 0, n_tpdo_in_ok = 0, n_hb_bad = 0;
     struct can_frame f;
     for (long k = 0; k < FRAMES; k++) {
         random_frame(&f);
@@ -180,17 +186,21 @@ static void million_random_frames(void **unused)
         assert_true(v.mode >= 8 && v.mode <= 10);
         assert_true(v.target_velocity >= -100000 && v.target_velocity <= 100000);
         assert_true(rpdo2.map_count <= CO_PDO_MAP_MAX);
-        co_pdo_receive(&rpdo2, &f);                          /* whatever SDO made of it */
+        co_pdo_receive(&rpdo2, &f); /* whatever SDO made of it */
 
         co_nmt_slave_receive(&nmt_s, &f, &out);
         if (data_frame(&f, 0x000)) {
             bool ours = f.len == 2 && (f.data[1] == 0 || f.data[1] == NODE);
-            bool known = f.data[0] == 1 || f.data[0] == 2 || f.data[0] == 0x80 || f.data[0] == 0x81 || f.data[0] == 0x82;
+            bool known = f.data[0] == 1 || f.data[0] == 2 || f.data[0] == 0x80 || f.data[0] == 0x81 ||
+                         f.data[0] == 0x82;
             if (f.len != 2 || (ours && !known)) n_nmt_bad++;
             if (ours && known) n_nmt_cmd++;
         }
         co_sync_consumer_receive(&sync_c, &f);
-        if (data_frame(&f, 0x080)) { n_sync++; n_sync_ok += f.len <= 1; }
+        if (data_frame(&f, 0x080)) {
+            n_sync++;
+            n_sync_ok += f.len <= 1;
+        }
         co_hb_consumer_receive(&d_hb, &f);
         co_402_drive_step(&drive, v.controlword, pick(2));
         v.statusword = co_402_statusword(drive.state);
@@ -218,7 +228,10 @@ static void million_random_frames(void **unused)
         }
         co_emcy_consumer_receive(&emcy, &f);
         for (uint32_t c = 0x081; c <= 0x0FF; c++)
-            if (data_frame(&f, c)) { n_emcy++; n_emcy_ok += f.len == 8; }
+            if (data_frame(&f, c)) {
+                n_emcy++;
+                n_emcy_ok += f.len == 8;
+            }
         co_sdo_status_t before_client = client.status;
         co_sdo_client_receive(&client, &f);
         if (data_frame(&f, 0x582)) n_client++;
@@ -231,8 +244,10 @@ static void million_random_frames(void **unused)
         co_nmt_master_process(&nmt_m, 1000);
         co_sdo_client_process(&client, 1000, &out);
     }
-    print_message("rpdo %u frames (%u applied), sdo %u requests (%u aborts), nmt %u commands, sync %u, emcy %u (%u ok), client answers %u\n",
-                  n_rpdo, n_rpdo_ok, n_sdo, server.aborts, n_nmt_cmd, n_sync, n_emcy, n_emcy_ok, n_answers);
+    print_message(
+        "rpdo %u frames (%u applied), sdo %u requests (%u aborts), nmt %u commands, sync %u, emcy %u (%u ok), "
+        "client answers %u\n",
+        n_rpdo, n_rpdo_ok, n_sdo, server.aborts, n_nmt_cmd, n_sync, n_emcy, n_emcy_ok, n_answers);
     assert_int_equal(rpdo1.received, n_rpdo_ok);
     assert_int_equal(rpdo1.received + rpdo1.wrong_length + rpdo1.out_of_range, n_rpdo);
     assert_true(rpdo1.wrong_length > 0 && rpdo1.out_of_range > 0 && rpdo1.received > 0);

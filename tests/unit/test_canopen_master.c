@@ -21,7 +21,7 @@
 #include "canopen/co_node.h"
 
 #define PERIOD_US 1000
-#define NODES 4                     /* three drives and the input node */
+#define NODES 4 /* three drives and the input node */
 #define INPUTS 5
 #define LOCKSTEP_INDEX 0x2100
 #define TORQUE_LIMIT 32000
@@ -33,15 +33,15 @@ typedef struct {
     co_node_t n[NODES];
     co_txq_t ntx[NODES];
     int num_nodes;
-    bool no_tpdo[NODES];            /* a node whose TPDOs never go out */
-    bool deaf[NODES];               /* a drive that ignores the controlword */
-    int64_t syncs[NODES];           /* SYNCs each node saw */
+    bool no_tpdo[NODES];  /* a node whose TPDOs never go out */
+    bool deaf[NODES];     /* a drive that ignores the controlword */
+    int64_t syncs[NODES]; /* SYNCs each node saw */
     int64_t now_us;
     /* the bus, counted: frames and worst-case bits of everything but heartbeats */
     uint32_t frames, bits;
 } rig_t;
 
-static rig_t R;                     /* large: static */
+static rig_t R; /* large: static */
 
 static const uint8_t ids[NODES] = { 1, 2, 3, 10 };
 static const int8_t modes[NODES] = { CO_402_MODE_CSV, CO_402_MODE_CST, CO_402_MODE_CSP, 0 };
@@ -52,9 +52,18 @@ static uint32_t worst_bits(unsigned n) { return 47 + 8 * n + (34 + 8 * n - 1) / 
 static co_master_config_t master_config(bool lockstep)
 {
     return (co_master_config_t){
-        .bus = "memq", .bitrate = 1000000, .period_us = PERIOD_US, .boot_timeout_ms = 2000, .sdo_timeout_ms = 200,
-        .transition_timeout_ms = 500, .tpdo_timeout_ms = 5000, .heartbeat_ms = 100, .heartbeat_timeout_ms = 300,
-        .rpdo_timeout_ms = 20, .lockstep = lockstep, .sync_overflow = lockstep ? 240 : 0,
+        .bus = "memq",
+        .bitrate = 1000000,
+        .period_us = PERIOD_US,
+        .boot_timeout_ms = 2000,
+        .sdo_timeout_ms = 200,
+        .transition_timeout_ms = 500,
+        .tpdo_timeout_ms = 5000,
+        .heartbeat_ms = 100,
+        .heartbeat_timeout_ms = 300,
+        .rpdo_timeout_ms = 20,
+        .lockstep = lockstep,
+        .sync_overflow = lockstep ? 240 : 0,
         .sync_clock_index = LOCKSTEP_INDEX,
     };
 }
@@ -62,9 +71,15 @@ static co_master_config_t master_config(bool lockstep)
 static co_node_config_t node_config(int i, uint16_t sync_clock_index)
 {
     return (co_node_config_t){
-        .id = ids[i], .mode = modes[i], .num_inputs = modes[i] ? 0 : INPUTS, .heartbeat_ms = 100,
-        .sync_period_us = PERIOD_US, .rpdo_timeout_ms = 20, .torque_limit = TORQUE_LIMIT,
-        .velocity_limit = VELOCITY_LIMIT, .sync_clock_index = sync_clock_index,
+        .id = ids[i],
+        .mode = modes[i],
+        .num_inputs = modes[i] ? 0 : INPUTS,
+        .heartbeat_ms = 100,
+        .sync_period_us = PERIOD_US,
+        .rpdo_timeout_ms = 20,
+        .torque_limit = TORQUE_LIMIT,
+        .velocity_limit = VELOCITY_LIMIT,
+        .sync_clock_index = sync_clock_index,
     };
 }
 
@@ -214,10 +229,12 @@ static void cycle(rig_t *r, int64_t k, bool check)
         for (int i = 0; i < 3; i++) {
             const co_master_node_t *nd = &r->m.node[i];
             const co_node_t *n = &r->n[i];
-            int32_t want = modes[i] == CO_402_MODE_CSV ? nd->target_velocity : modes[i] == CO_402_MODE_CST
-                         ? nd->target_torque : nd->target_position;
-            int32_t got = modes[i] == CO_402_MODE_CSV ? n->target_velocity : modes[i] == CO_402_MODE_CST
-                        ? n->target_torque : n->target_position;
+            int32_t want = modes[i] == CO_402_MODE_CSV   ? nd->target_velocity
+                           : modes[i] == CO_402_MODE_CST ? nd->target_torque
+                                                         : nd->target_position;
+            int32_t got = modes[i] == CO_402_MODE_CSV   ? n->target_velocity
+                          : modes[i] == CO_402_MODE_CST ? n->target_torque
+                                                        : n->target_position;
             if (got != want || n->controlword != nd->controlword)
                 fail_msg("cycle %lld, node %u: RPDO target %d controlword 0x%04X, sent %d 0x%04X", (long long)k,
                          n->cfg.id, got, n->controlword, want, nd->controlword);
@@ -254,13 +271,13 @@ static void budget_by_hand(void **unused)
     double hb = 4 * worst_bits(1) / 0.1;
     assert_true(R.m.load.bits_per_s_worst == per_cycle * 1000 + hb);
     assert_true(R.m.load.frames_per_s == 12 * 1000 + 4 * 10);
-    assert_int_equal(worst_bits(0), 55);        /* practice.md: a SYNC 47..55 bits, a 6-byte PDO 95..115 */
+    assert_int_equal(worst_bits(0), 55); /* practice.md: a SYNC 47..55 bits, a 6-byte PDO 95..115 */
     assert_int_equal(worst_bits(6), 115);
-    char err[ERR_LEN];                              /* 1280 bits a 1 ms cycle: refused at 1 Mbit/s */
+    char err[ERR_LEN]; /* 1280 bits a 1 ms cycle: refused at 1 Mbit/s */
     assert_int_equal(co_busload_check(&R.m.load, 0.8, err), -1);
     if (!strstr(err, "exceeds the limit 80 %")) fail_msg("%s", err);
     co_master_config_t slow = master_config(false);
-    slow.period_us = 2000;                      /* 640 bits every 2 ms: 32 % + heartbeats */
+    slow.period_us = 2000; /* 640 bits every 2 ms: 32 % + heartbeats */
     co_master_init(&R.m, &slow, &R.mtx);
     add_nodes(&R.m);
     assert_true(R.m.load.bits_per_s_worst == per_cycle * 500 + hb);
@@ -296,9 +313,9 @@ static void boot_configure_enable(void **unused)
         assert_int_equal(n->sdo.aborts, 0);
         assert_int_equal(n->hb.period_ms, 100);
         assert_int_equal(n->sync.period_us, PERIOD_US);
-        assert_int_equal(n->sync_clock, 0);     /* real time */
+        assert_int_equal(n->sync_clock, 0); /* real time */
         assert_int_equal(n->num_tpdo, nd->num_tpdo);
-        for (int t = 0; t < n->num_tpdo; t++) {  /* the node's TPDO is the master's twin */
+        for (int t = 0; t < n->num_tpdo; t++) { /* the node's TPDO is the master's twin */
             assert_int_equal(n->tpdo[t].cob_id, nd->tpdo[t].cob_id);
             assert_int_equal(n->tpdo[t].map_count, nd->tpdo[t].map_count);
             assert_memory_equal(n->tpdo[t].map, nd->tpdo[t].map, sizeof n->tpdo[t].map);
@@ -365,9 +382,9 @@ static void fault_and_reset(fault_kind_t kind, unsigned bit, int node, const cha
     for (; k < 200; k++) cycle(&R, k, true);
     co_node_t *n1 = &R.n[0];
     switch (kind) {
-    case HEARTBEAT:    n1->hb.muted = true; break;
-    case EMCY:         co_emcy_producer_send(&n1->emcy, 0x4310, NULL, n1->tx); break;
-    case DRIVE_FAULT:  co_node_fault(n1, 0x2310); break;
+    case HEARTBEAT: n1->hb.muted = true; break;
+    case EMCY: co_emcy_producer_send(&n1->emcy, 0x4310, NULL, n1->tx); break;
+    case DRIVE_FAULT: co_node_fault(n1, 0x2310); break;
     case BUS_OFF: {
         struct can_frame f = { .can_id = CAN_ERR_FLAG | CAN_ERR_BUSOFF, .len = CAN_ERR_DLC };
         assert_true(co_master_receive(&R.m, &f));
@@ -377,7 +394,7 @@ static void fault_and_reset(fault_kind_t kind, unsigned bit, int node, const cha
     }
     int64_t at = k;
     for (; !R.m.faults && k < at + limit; k++) {
-        if (kind == RPDO_TIMEOUT) {         /* SYNCs without RPDOs: the drives time out */
+        if (kind == RPDO_TIMEOUT) { /* SYNCs without RPDOs: the drives time out */
             co_master_sync(&R.m);
             pump(&R);
             advance(&R, PERIOD_US);
@@ -401,7 +418,7 @@ static void fault_and_reset(fault_kind_t kind, unsigned bit, int node, const cha
     char first[CO_MASTER_REASON_LEN];
     snprintf(first, sizeof first, "%s", R.m.fault_reason);
     for (int c = 0; c < 20; c++) cycle(&R, k++, false);
-    assert_string_equal(R.m.fault_reason, first);   /* latched: the first fault stays named */
+    assert_string_equal(R.m.fault_reason, first); /* latched: the first fault stays named */
     assert_int_equal(R.m.fault_node, node);
     /* the cause goes, the operator resets: enabled again, targets followed */
     if (kind == HEARTBEAT) {
@@ -441,7 +458,7 @@ static void fault_statusword(void **unused)
     assert_int_equal(start(&R, NULL), 0);
     int64_t k = 0;
     for (; k < 10; k++) cycle(&R, k, true);
-    co_402_drive_fault(&R.n[1].drive, 0x2310);     /* no EMCY */
+    co_402_drive_fault(&R.n[1].drive, 0x2310); /* no EMCY */
     cycle(&R, k++, false);
     cycle(&R, k++, false);
     assert_int_equal(R.m.faults, CO_MASTER_FAULT_DRIVE);
@@ -466,7 +483,7 @@ static void lockstep_tpdo_timeout(void **unused)
     co_master_take_cycle(&R.m);
     uint32_t wrong, range, late;
     co_master_tpdo_counts(&R.m, &wrong, &range, &late);
-    assert_int_equal(late, 2);                  /* node 2's two TPDOs */
+    assert_int_equal(late, 2); /* node 2's two TPDOs */
     R.no_tpdo[1] = false;
     co_master_sync(&R.m);
     pump(&R);
@@ -492,7 +509,7 @@ static void malformed_frames(void **unused)
     assert_int_equal(wrong, 1);
     assert_int_equal(range, 1);
     assert_int_equal(R.m.not_for_master, 1);
-    assert_int_equal(R.m.node[0].position, position);   /* nothing applied */
+    assert_int_equal(R.m.node[0].position, position); /* nothing applied */
     assert_int_equal(R.m.node[0].velocity, velocity);
     /* to the drive: RPDO1 of a wrong length, a target beyond the range, an SDO request of 3 bytes */
     struct can_frame to_node[] = {
@@ -505,25 +522,25 @@ static void malformed_frames(void **unused)
     assert_int_equal(R.n[0].rpdo.out_of_range, 1);
     assert_int_equal(R.n[0].sdo.malformed, 1);
     assert_int_equal(R.n[0].target_velocity, target);
-    assert_int_equal(R.ntx[0].count, 0);                /* no answer to the short SDO request */
-    for (; k < 100; k++) cycle(&R, k, true);            /* and the cycle goes on */
+    assert_int_equal(R.ntx[0].count, 0);     /* no answer to the short SDO request */
+    for (; k < 100; k++) cycle(&R, k, true); /* and the cycle goes on */
     assert_int_equal(R.m.faults, 0);
 }
 
 static void startup_missing_node(void **unused)
 {
-    setup(false, LOCKSTEP_INDEX, true);                 /* node 5 is not on the bus */
+    setup(false, LOCKSTEP_INDEX, true); /* node 5 is not on the bus */
     int64_t took;
     assert_int_equal(start(&R, &took), -1);
     assert_int_equal(R.m.phase, CO_MASTER_FAILED);
     assert_in_range(took, 2000000, 2002000);
     if (!strstr(R.m.error, "node 5") || !strstr(R.m.error, "reset communication")) fail_msg("%s", R.m.error);
-    assert_int_equal(co_master_process(&R.m, 1000, NULL), -1);   /* stays failed */
+    assert_int_equal(co_master_process(&R.m, 1000, NULL), -1); /* stays failed */
 }
 
 static void startup_sdo_abort(void **unused)
 {
-    setup(true, 0, false);                              /* lockstep, but the nodes have no SYNC-clock object */
+    setup(true, 0, false); /* lockstep, but the nodes have no SYNC-clock object */
     assert_int_equal(start(&R, NULL), -1);
     if (strncmp(R.m.error, "configuration: node 1", 21) || !strstr(R.m.error, "0x2100")) fail_msg("%s", R.m.error);
 }
@@ -551,7 +568,7 @@ static void restart(void **unused)
     add_nodes(&R.m);
     co_master_start(&R.m);
     pump(&R);
-    assert_int_equal(R.n[0].sync_clock, 0);              /* reset communication: the defaults */
+    assert_int_equal(R.n[0].sync_clock, 0); /* reset communication: the defaults */
     int rc = 1;
     while (rc > 0) rc = advance(&R, 1000);
     assert_int_equal(rc, 0);
@@ -566,21 +583,21 @@ static void restart(void **unused)
  * time): an SDO answer or a heartbeat that came during the stall is not timed out for it. */
 static void stall_with_frames_waiting(void **unused)
 {
-    setup(true, LOCKSTEP_INDEX, false);     /* lockstep: the drives' RPDO timeout does not see the stall */
+    setup(true, LOCKSTEP_INDEX, false); /* lockstep: the drives' RPDO timeout does not see the stall */
     co_master_start(&R.m);
     pump(&R);
     while (R.m.phase != CO_MASTER_CONFIGURE) assert_true(advance(&R, 1000) > 0);
-    assert_true(co_master_process(&R.m, 500000, NULL) > 0);    /* 500 ms > the SDO timeout, answers in */
+    assert_true(co_master_process(&R.m, 500000, NULL) > 0); /* 500 ms > the SDO timeout, answers in */
     pump(&R);
     int rc;
     while ((rc = advance(&R, 1000)) > 0) {}
     assert_int_equal(rc, 0);
-    for (int i = 0; i < NODES; i++) co_node_process(&R.n[i], 400000, NULL);   /* a heartbeat each */
+    for (int i = 0; i < NODES; i++) co_node_process(&R.n[i], 400000, NULL); /* a heartbeat each */
     pump(&R);
-    co_master_process(&R.m, 400000, NULL);                     /* > the consumer's 300 ms */
+    co_master_process(&R.m, 400000, NULL); /* > the consumer's 300 ms */
     co_master_check(&R.m);
     assert_int_equal(R.m.faults, 0);
-    co_master_process(&R.m, 400000, NULL);                     /* and now none came: late */
+    co_master_process(&R.m, 400000, NULL); /* and now none came: late */
     co_master_check(&R.m);
     assert_int_equal(R.m.faults, CO_MASTER_FAULT_BUS);
     if (!strstr(R.m.fault_reason, "heartbeat lost: none for 400 ms")) fail_msg("%s", R.m.fault_reason);

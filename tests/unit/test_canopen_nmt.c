@@ -13,7 +13,7 @@
 #include "canopen/co_nmt.h"
 #include "canopen/co_sync.h"
 
-static co_txq_t bus;        /* every frame sent, in order */
+static co_txq_t bus; /* every frame sent, in order */
 
 static void boot_to_operational(void **unused)
 {
@@ -40,7 +40,7 @@ static void boot_to_operational(void **unused)
     assert_int_equal(bus.frame[0].data[0], 0x00);
     assert_int_equal(s3.state, CO_NMT_PRE_OPERATIONAL);
     assert_true(co_nmt_master_receive(&m, &bus.frame[0]));
-    assert_int_equal(co_nmt_master_process(&m, 1000), 1);          /* node 4 not heard yet */
+    assert_int_equal(co_nmt_master_process(&m, 1000), 1); /* node 4 not heard yet */
     assert_true(co_nmt_master_receive(&m, &bus.frame[1]));
     assert_int_equal(co_nmt_master_process(&m, 1000), 0);
     assert_int_equal(m.node[3].state, CO_NMT_PRE_OPERATIONAL);
@@ -49,7 +49,7 @@ static void boot_to_operational(void **unused)
     co_txq_clear(&bus);
     co_nmt_master_command(&m, CO_NMT_START, 3, &bus);
     assert_true(co_nmt_slave_receive(&s3, &bus.frame[0], &bus));
-    assert_false(co_nmt_slave_receive(&s4, &bus.frame[0], &bus));  /* not for node 4 */
+    assert_false(co_nmt_slave_receive(&s4, &bus.frame[0], &bus)); /* not for node 4 */
     assert_int_equal(s3.state, CO_NMT_OPERATIONAL);
     assert_int_equal(s4.state, CO_NMT_PRE_OPERATIONAL);
     co_nmt_master_wait_state(&m, 3, CO_NMT_OPERATIONAL, 50000, "start");
@@ -77,11 +77,13 @@ static void boot_to_operational(void **unused)
     assert_int_equal(bus.count, 1);
     assert_int_equal(bus.frame[0].can_id, 0x703);
     co_nmt_master_receive(&m, &bus.frame[0]);
-    assert_int_equal(m.unexpected_bootups, 1);       /* the master did not ask for this reset */
+    assert_int_equal(m.unexpected_bootups, 1); /* the master did not ask for this reset */
     /* malformed NMT: wrong length, unknown command: ignored and counted */
     struct can_frame bad = { .can_id = 0, .len = 1, .data = { 0x01 } };
     assert_false(co_nmt_slave_receive(&s3, &bad, &bus));
-    bad.len = 2; bad.data[0] = 0x33; bad.data[1] = 3;
+    bad.len = 2;
+    bad.data[0] = 0x33;
+    bad.data[1] = 3;
     assert_false(co_nmt_slave_receive(&s3, &bad, &bus));
     assert_int_equal(s3.malformed, 2);
     assert_int_equal(s3.state, CO_NMT_PRE_OPERATIONAL);
@@ -97,7 +99,7 @@ static void bootup_timeout_names_node_and_step(void **unused)
     for (int t = 0; t < 1999; t++) assert_int_equal(co_nmt_master_process(&m, 1000), 1);
     assert_int_equal(co_nmt_master_process(&m, 1000), -1);
     assert_string_equal(m.error, "node 7: reset node: no boot-up within 2000 ms (last heard: unknown (nothing heard))");
-    assert_int_equal(co_nmt_master_process(&m, 1000), 0);          /* the waits were dropped */
+    assert_int_equal(co_nmt_master_process(&m, 1000), 0); /* the waits were dropped */
     /* a heartbeat with an invalid state byte is not recorded */
     struct can_frame f = { .can_id = 0x707, .len = 1, .data = { 0x33 } };
     assert_false(co_nmt_master_receive(&m, &f));
@@ -108,19 +110,20 @@ static void bootup_timeout_names_node_and_step(void **unused)
     co_nmt_master_receive(&m, &f);
     for (int t = 0; t < 2; t++) co_nmt_master_process(&m, 1000);
     assert_int_equal(co_nmt_master_process(&m, 1000), -1);
-    assert_string_equal(m.error, "node 7: start: no heartbeat reporting operational within 3 ms (last heard: pre-operational)");
+    assert_string_equal(m.error,
+                        "node 7: start: no heartbeat reporting operational within 3 ms (last heard: pre-operational)");
 }
 
 static void heartbeat_loss_and_recovery(void **unused)
 {
     co_hb_producer_t p;
     co_hb_consumer_t c;
-    co_hb_producer_init(&p, 2, 20);                 /* 20 ms */
+    co_hb_producer_init(&p, 2, 20); /* 20 ms */
     co_hb_consumer_init(&c);
-    co_hb_consumer_set(&c, 0, 2, 50);               /* timeout 50 ms */
+    co_hb_consumer_set(&c, 0, 2, 50); /* timeout 50 ms */
     assert_int_equal(c.entry[0], 0x00020032u);
     int64_t t = 0, lost_at = 0, late_at = -1, back_at = -1;
-    for (; t < 1000000; t += 1000) {                /* 1 s at 1 kHz; the producer goes silent at 0.3 s */
+    for (; t < 1000000; t += 1000) { /* 1 s at 1 kHz; the producer goes silent at 0.3 s */
         co_txq_clear(&bus);
         p.muted = t >= 300000 && t < 600000;
         if (p.muted && !lost_at) lost_at = t;
@@ -146,7 +149,7 @@ static void heartbeat_loss_and_recovery(void **unused)
     co_hb_consumer_set(&c, 1, 9, 10);
     int changes = 0;
     for (int k = 0; k < 100; k++) changes += co_hb_consumer_process(&c, 1000);
-    assert_int_equal(changes, 1);                   /* node 2's (its producer stopped with the loop) */
+    assert_int_equal(changes, 1); /* node 2's (its producer stopped with the loop) */
     assert_int_equal(co_hb_consumer_slot(&c, 2)->state, CO_HB_LATE);
     assert_int_equal(co_hb_consumer_slot(&c, 9)->state, CO_HB_WAITING);
     /* the dictionary view: sub 0 = count, sub 1.. = entries; a write there re-arms the slot */
@@ -167,15 +170,18 @@ static void sync_producer_and_missed(void **unused)
     co_sync_producer_init(&p, 1000, 0);
     co_sync_consumer_init(&c, 1000);
     int dropped = 0;
-    for (int t = 0; t < 10000; t++) {               /* 10 s at 1 kHz... in 1 ms steps: 10 000 SYNC */
+    for (int t = 0; t < 10000; t++) { /* 10 s at 1 kHz... in 1 ms steps: 10 000 SYNC */
         co_txq_clear(&bus);
         co_sync_producer_process(&p, 1000, &bus);
         co_sync_consumer_process(&c, 1000);
         assert_int_equal(bus.count, 1);
         assert_int_equal(bus.frame[0].can_id, 0x080);
         assert_int_equal(bus.frame[0].len, 0);
-        bool drop = (t >= 5000 && t < 5003) || t == 7000;   /* 3 in a row, then 1 */
-        if (drop) { dropped++; continue; }
+        bool drop = (t >= 5000 && t < 5003) || t == 7000; /* 3 in a row, then 1 */
+        if (drop) {
+            dropped++;
+            continue;
+        }
         assert_true(co_sync_consumer_receive(&c, &bus.frame[0]));
     }
     assert_int_equal(p.sent, 10000);
@@ -218,7 +224,8 @@ static void emcy_encode_decode(void **unused)
     assert_int_equal(c.node[6].error_register, 0x11);
     char text[160];
     co_emcy_describe(&c, 6, text, sizeof text);
-    assert_string_equal(text, "node 6: EMCY 0x8130 (life guard or heartbeat error), error register 0x11, data 01 02 03 04 05");
+    assert_string_equal(
+        text, "node 6: EMCY 0x8130 (life guard or heartbeat error), error register 0x11, data 01 02 03 04 05");
     /* 0x2310 current: bits 0 and 1 added; 0x0000 resets */
     assert_int_equal(co_emcy_producer_send(&p, 0x2310, NULL, &bus), 0x13);
     assert_int_equal(co_emcy_producer_send(&p, CO_EMCY_NO_ERROR, NULL, &bus), 0x00);
@@ -228,7 +235,8 @@ static void emcy_encode_decode(void **unused)
     /* wrong length: ignored, the record unchanged; SYNC (0x080) is not an EMCY */
     struct can_frame f = { .can_id = 0x086, .len = 7, .data = { 0x50, 0x82 } };
     assert_false(co_emcy_consumer_receive(&c, &f));
-    f.can_id = 0x080; f.len = 8;
+    f.can_id = 0x080;
+    f.len = 8;
     assert_false(co_emcy_consumer_receive(&c, &f));
     assert_int_equal(c.malformed, 1);
     assert_int_equal(c.received, 3);
@@ -241,10 +249,8 @@ static void emcy_encode_decode(void **unused)
 int main(void)
 {
     const struct CMUnitTest tests[] = {
-        cmocka_unit_test(boot_to_operational),
-        cmocka_unit_test(bootup_timeout_names_node_and_step),
-        cmocka_unit_test(heartbeat_loss_and_recovery),
-        cmocka_unit_test(sync_producer_and_missed),
+        cmocka_unit_test(boot_to_operational),         cmocka_unit_test(bootup_timeout_names_node_and_step),
+        cmocka_unit_test(heartbeat_loss_and_recovery), cmocka_unit_test(sync_producer_and_missed),
         cmocka_unit_test(emcy_encode_decode),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);

@@ -16,9 +16,9 @@
 
 /* the drive */
 static uint16_t d_controlword, d_statusword;
-static int32_t  d_target_velocity, d_velocity;
-static int16_t  d_torque;
-static uint8_t  d_mode = 9;
+static int32_t d_target_velocity, d_velocity;
+static int16_t d_torque;
+static uint8_t d_mode = 9;
 static co_pdo_t d_rpdo, d_tpdo;
 static co_od_entry_t d_entries[6 + 26];
 static co_od_t d_od;
@@ -26,7 +26,7 @@ static co_sdo_server_t server;
 
 /* the master's mirror of it */
 static uint16_t m_controlword, m_statusword;
-static int32_t  m_target_velocity, m_velocity;
+static int32_t m_target_velocity, m_velocity;
 static co_od_entry_t m_entries[] = {
     CO_OD_VAR(0x6040, 0, CO_OD_RW | CO_OD_PDO, &m_controlword),
     CO_OD_VAR(0x60FF, 0, CO_OD_RW | CO_OD_PDO, &m_target_velocity),
@@ -34,7 +34,7 @@ static co_od_entry_t m_entries[] = {
     CO_OD_VAR(0x606C, 0, CO_OD_RW | CO_OD_PDO, &m_velocity),
 };
 static co_od_t m_od = { m_entries, 4 };
-static co_pdo_t m_rpdo_out, m_tpdo_in;      /* the drive's RPDO1 (sent by the master), TPDO1 */
+static co_pdo_t m_rpdo_out, m_tpdo_in; /* the drive's RPDO1 (sent by the master), TPDO1 */
 static co_sdo_client_t client;
 static co_txq_t bus;
 
@@ -46,7 +46,7 @@ static int setup(void **unused)
         CO_OD_VAR(0x6041, 0, CO_OD_R | CO_OD_PDO, &d_statusword),
         CO_OD_VAR(0x606C, 0, CO_OD_R | CO_OD_PDO, &d_velocity),
         CO_OD_VAR(0x6077, 0, CO_OD_R | CO_OD_PDO, &d_torque),
-        CO_OD_VAR(0x6060, 0, CO_OD_RW, &d_mode),            /* not mappable */
+        CO_OD_VAR(0x6060, 0, CO_OD_RW, &d_mode), /* not mappable */
     };
     memcpy(d_entries, app, sizeof app);
     d_od = (co_od_t){ d_entries, 6 };
@@ -86,11 +86,11 @@ static void map_both(void)
     co_pdo_init(&m_tpdo_in, &m_od, false, CO_COB_TPDO(0, NODE), 1);
     assert_int_equal(co_pdo_set_mapping(&m_rpdo_out, rx_map, 2), 0);
     assert_int_equal(co_pdo_set_mapping(&m_tpdo_in, tx_map, 2), 0);
-    m_rpdo_out.event_timer_ms = 5;                  /* the drive's RPDO timeout */
+    m_rpdo_out.event_timer_ms = 5; /* the drive's RPDO timeout */
     co_sdo_write_t w[2][16];
     unsigned n0 = co_pdo_config_writes(&m_rpdo_out, 0x1400, 0x1600, w[0], 16);
     unsigned n1 = co_pdo_config_writes(&m_tpdo_in, 0x1800, 0x1A00, w[1], 16);
-    assert_int_equal(n0, 8);                        /* disable, count 0, 2 entries, count, type, timer, enable */
+    assert_int_equal(n0, 8); /* disable, count 0, 2 entries, count, type, timer, enable */
     assert_int_equal(w[0][0].value, 0x80000202u);
     assert_int_equal(w[0][7].value, 0x202u);
     assert_int_equal(configure(w[0], n0), CO_SDO_DONE);
@@ -111,7 +111,7 @@ static void mapping_by_sdo_used_both_ways(void **unused)
     m_target_velocity = -12345;
     co_txq_clear(&bus);
     assert_true(co_pdo_sync(&m_rpdo_out, &bus));
-    const uint8_t rx[6] = { 0x0F, 0x00, 0xC7, 0xCF, 0xFF, 0xFF };    /* -12345 = 0xFFFFCFC7 */
+    const uint8_t rx[6] = { 0x0F, 0x00, 0xC7, 0xCF, 0xFF, 0xFF }; /* -12345 = 0xFFFFCFC7 */
     assert_int_equal(bus.frame[0].can_id, 0x202);
     assert_int_equal(bus.frame[0].len, 6);
     assert_memory_equal(bus.frame[0].data, rx, 6);
@@ -141,7 +141,7 @@ static void malformed_never_applied(void **unused)
     d_controlword = 0x0006;
     d_target_velocity = 77;
     struct can_frame f = { .can_id = 0x202, .len = 5, .data = { 0x0F, 0, 1, 0, 0, 0 } };
-    for (int len = 0; len <= 8; len++) {           /* every length but 6 */
+    for (int len = 0; len <= 8; len++) { /* every length but 6 */
         if (len == 6) continue;
         f.len = (uint8_t)len;
         assert_true(co_pdo_receive(&d_rpdo, &f));
@@ -174,34 +174,34 @@ static void mapping_errors(void **unused)
     const uint32_t good[] = { CO_PDO_MAP(0x6040, 0, 16) };
     assert_int_equal(co_pdo_set_mapping(&p, good, 1), 0);
     uint32_t m[9];
-    m[0] = CO_PDO_MAP(0x6041, 0, 16);               /* read-only into an RPDO */
+    m[0] = CO_PDO_MAP(0x6041, 0, 16); /* read-only into an RPDO */
     assert_int_equal(co_pdo_set_mapping(&p, m, 1), CO_SDO_ABORT_NOT_MAPPABLE);
-    m[0] = CO_PDO_MAP(0x6060, 0, 8);                /* not marked mappable */
+    m[0] = CO_PDO_MAP(0x6060, 0, 8); /* not marked mappable */
     assert_int_equal(co_pdo_set_mapping(&p, m, 1), CO_SDO_ABORT_NOT_MAPPABLE);
-    m[0] = CO_PDO_MAP(0x6040, 0, 32);               /* 32 bits of a 16-bit object */
+    m[0] = CO_PDO_MAP(0x6040, 0, 32); /* 32 bits of a 16-bit object */
     assert_int_equal(co_pdo_set_mapping(&p, m, 1), CO_SDO_ABORT_LENGTH);
     m[0] = CO_PDO_MAP(0x6099, 0, 16);
     assert_int_equal(co_pdo_set_mapping(&p, m, 1), CO_SDO_ABORT_NO_OBJECT);
-    for (int i = 0; i < 3; i++) m[i] = CO_PDO_MAP(0x60FF, 0, 32);   /* 96 bits */
+    for (int i = 0; i < 3; i++) m[i] = CO_PDO_MAP(0x60FF, 0, 32); /* 96 bits */
     assert_int_equal(co_pdo_set_mapping(&p, m, 3), CO_SDO_ABORT_MAP_LENGTH);
     for (int i = 0; i < 9; i++) m[i] = CO_PDO_MAP(0x6040, 0, 16);
     assert_int_equal(co_pdo_set_mapping(&p, m, 9), CO_SDO_ABORT_MAP_LENGTH);
-    assert_int_equal(co_pdo_set_mapping(&p, m, 4), 0);              /* 4 x 16 = 64 bits: fits */
+    assert_int_equal(co_pdo_set_mapping(&p, m, 4), 0); /* 4 x 16 = 64 bits: fits */
     assert_int_equal(p.length, 8);
     assert_int_equal(co_pdo_set_mapping(&p, good, 1), 0);
 
     /* through the dictionary: the procedure's order is enforced */
     map_both();
-    assert_int_equal(co_od_write(&d_od, 0x1600, 0, 1, 1), CO_SDO_ABORT_STATE);      /* PDO enabled */
+    assert_int_equal(co_od_write(&d_od, 0x1600, 0, 1, 1), CO_SDO_ABORT_STATE); /* PDO enabled */
     assert_int_equal(co_od_write(&d_od, 0x1600, 1, 0x60400010u, 4), CO_SDO_ABORT_STATE);
-    assert_int_equal(co_od_write(&d_od, 0x1400, 1, 0x203, 4), CO_SDO_ABORT_RANGE);   /* change while valid */
-    assert_int_equal(co_od_write(&d_od, 0x1400, 1, 0x20000202u, 4), CO_SDO_ABORT_RANGE);  /* 29-bit */
-    assert_int_equal(co_od_write(&d_od, 0x1400, 2, 0xFF, 1), CO_SDO_ABORT_RANGE);    /* not SYNC */
+    assert_int_equal(co_od_write(&d_od, 0x1400, 1, 0x203, 4), CO_SDO_ABORT_RANGE);       /* change while valid */
+    assert_int_equal(co_od_write(&d_od, 0x1400, 1, 0x20000202u, 4), CO_SDO_ABORT_RANGE); /* 29-bit */
+    assert_int_equal(co_od_write(&d_od, 0x1400, 2, 0xFF, 1), CO_SDO_ABORT_RANGE);        /* not SYNC */
     assert_int_equal(co_od_write(&d_od, 0x1400, 0, 6, 1), CO_SDO_ABORT_READ_ONLY);
-    assert_int_equal(co_od_write(&d_od, 0x1400, 1, 0x80000202u, 4), 0);              /* disable */
-    assert_int_equal(co_od_write(&d_od, 0x1600, 1, 0x60400010u, 4), CO_SDO_ABORT_STATE);  /* count != 0 */
+    assert_int_equal(co_od_write(&d_od, 0x1400, 1, 0x80000202u, 4), 0);                  /* disable */
+    assert_int_equal(co_od_write(&d_od, 0x1600, 1, 0x60400010u, 4), CO_SDO_ABORT_STATE); /* count != 0 */
     assert_int_equal(co_od_write(&d_od, 0x1600, 0, 0, 1), 0);
-    assert_int_equal(co_od_write(&d_od, 0x1600, 1, 0x60410010u, 4), 0);             /* checked at count */
+    assert_int_equal(co_od_write(&d_od, 0x1600, 1, 0x60410010u, 4), 0); /* checked at count */
     assert_int_equal(co_od_write(&d_od, 0x1600, 0, 1, 1), CO_SDO_ABORT_NOT_MAPPABLE);
     assert_int_equal(d_rpdo.map_count, 0);
     assert_int_equal(co_od_write(&d_od, 0x1600, 0, 9, 1), CO_SDO_ABORT_MAP_LENGTH);
@@ -212,16 +212,19 @@ static void mapping_errors(void **unused)
 
 static void rpdo_timeout_once_and_recovery(void **unused)
 {
-    map_both();                                    /* drive's RPDO1 timeout 5 ms */
+    map_both(); /* drive's RPDO1 timeout 5 ms */
     co_txq_clear(&bus);
-    for (int k = 0; k < 100; k++) assert_false(co_pdo_process(&d_rpdo, 1000));   /* not armed yet */
+    for (int k = 0; k < 100; k++) assert_false(co_pdo_process(&d_rpdo, 1000)); /* not armed yet */
     co_pdo_sync(&m_rpdo_out, &bus);
     co_pdo_receive(&d_rpdo, &bus.frame[0]);
     int fired = 0, at = -1;
     for (int k = 1; k <= 20; k++)
-        if (co_pdo_process(&d_rpdo, 1000)) { fired++; at = k; }
+        if (co_pdo_process(&d_rpdo, 1000)) {
+            fired++;
+            at = k;
+        }
     assert_int_equal(fired, 1);
-    assert_int_equal(at, 6);                        /* 6 ms > 5 ms */
+    assert_int_equal(at, 6); /* 6 ms > 5 ms */
     assert_true(d_rpdo.timed_out);
     co_pdo_receive(&d_rpdo, &bus.frame[0]);
     assert_false(d_rpdo.timed_out);

@@ -12,15 +12,16 @@
 
 #define NODE 5
 
-static int8_t   mode = 8;
+static int8_t mode = 8;
 static uint16_t controlword, statusword = 0x0250;
 static uint32_t counter_value = 0x12345678u, secret;
-static int32_t  target;
-static uint8_t  refused_value;
+static int32_t target;
+static uint8_t refused_value;
 
 static uint32_t refuse_odd(void *ctx, const co_od_entry_t *e, uint32_t v)
 {
-    (void)ctx; (void)e;
+    (void)ctx;
+    (void)e;
     return (v & 1) ? CO_SDO_ABORT_STATE : 0;
 }
 
@@ -31,8 +32,7 @@ static co_od_entry_t entries[] = {
     CO_OD_VAR(0x2000, 1, CO_OD_RW, &counter_value),
     CO_OD_VAR(0x2000, 2, CO_OD_W, &secret),
     CO_OD_RANGE(0x607A, 0, CO_OD_RW, &target, -1000, 1000),
-    { .index = 0x2001, .subindex = 0, .size = 1, .flags = CO_OD_RW, .data = &refused_value,
-      .on_write = refuse_odd },
+    { .index = 0x2001, .subindex = 0, .size = 1, .flags = CO_OD_RW, .data = &refused_value, .on_write = refuse_odd },
 };
 static co_od_t od = { entries, sizeof entries / sizeof entries[0] };
 
@@ -113,14 +113,15 @@ static void upload_8_16_32(void **unused)
     assert_int_equal(client.size, 2);
 
     assert_int_equal(co_sdo_client_upload(&client, 0x2000, 1, &to_server), 0);
-    assert_int_equal(exchange_expect((const uint8_t[8]){ 0x43, 0x00, 0x20, 0x01, 0x78, 0x56, 0x34, 0x12 }), CO_SDO_DONE);
+    assert_int_equal(exchange_expect((const uint8_t[8]){ 0x43, 0x00, 0x20, 0x01, 0x78, 0x56, 0x34, 0x12 }),
+                     CO_SDO_DONE);
     assert_int_equal(client.value, 0x12345678u);
     assert_int_equal(client.size, 4);
 }
 
 /* a download that must fail with ABORT and leave the variable as it was */
-static void expect_download_abort(uint16_t index, uint8_t sub, uint32_t value, unsigned size,
-                                  uint32_t abort, const void *var, size_t var_size)
+static void expect_download_abort(uint16_t index, uint8_t sub, uint32_t value, unsigned size, uint32_t abort,
+                                  const void *var, size_t var_size)
 {
     uint8_t before[4];
     if (var) memcpy(before, var, var_size);
@@ -138,16 +139,16 @@ static void every_abort(void **unused)
     expect_download_abort(0x3000, 0, 1, 1, CO_SDO_ABORT_NO_OBJECT, NULL, 0);
     expect_download_abort(0x2000, 9, 1, 1, CO_SDO_ABORT_NO_SUBINDEX, NULL, 0);
     expect_download_abort(0x6041, 0, 1, 2, CO_SDO_ABORT_READ_ONLY, &statusword, 2);
-    expect_download_abort(0x6060, 0, 9, 2, CO_SDO_ABORT_LENGTH, &mode, 1);      /* 2 bytes to int8 */
+    expect_download_abort(0x6060, 0, 9, 2, CO_SDO_ABORT_LENGTH, &mode, 1); /* 2 bytes to int8 */
     expect_download_abort(0x6040, 0, 7, 4, CO_SDO_ABORT_LENGTH, &controlword, 2);
     expect_download_abort(0x6060, 0, 11, 1, CO_SDO_ABORT_RANGE, &mode, 1);
-    expect_download_abort(0x6060, 0, 0xF9, 1, CO_SDO_ABORT_RANGE, &mode, 1);    /* -7 */
+    expect_download_abort(0x6060, 0, 0xF9, 1, CO_SDO_ABORT_RANGE, &mode, 1); /* -7 */
     expect_download_abort(0x607A, 0, 1001, 4, CO_SDO_ABORT_RANGE, &target, 4);
-    expect_download_abort(0x2001, 0, 3, 1, CO_SDO_ABORT_STATE, &refused_value, 1);   /* callback */
-    assert_string_equal(client.error,
-        "node 5: SDO download 0x2001:00 (manufacturer-specific object): aborted by the drive: 0x08000022 "
-        "(data cannot be transferred because of the present device state)");
-    assert_int_equal(co_sdo_client_download(&client, 0x2001, 0, 4, 1, &to_server), 0);  /* even: fine */
+    expect_download_abort(0x2001, 0, 3, 1, CO_SDO_ABORT_STATE, &refused_value, 1); /* callback */
+    assert_string_equal(
+        client.error, "node 5: SDO download 0x2001:00 (manufacturer-specific object): aborted by the drive: 0x08000022 "
+                      "(data cannot be transferred because of the present device state)");
+    assert_int_equal(co_sdo_client_download(&client, 0x2001, 0, 4, 1, &to_server), 0); /* even: fine */
     assert_int_equal(exchange(), CO_SDO_DONE);
     assert_int_equal(refused_value, 4);
 
@@ -191,14 +192,15 @@ static void size_not_indicated(void **unused)
 static void timeout_and_busy(void **unused)
 {
     assert_int_equal(co_sdo_client_upload(&client, 0x6041, 0, &to_server), 0);
-    co_txq_clear(&to_server);                             /* the request is lost */
-    assert_int_equal(co_sdo_client_upload(&client, 0x6040, 0, &to_server), -1);   /* busy */
+    co_txq_clear(&to_server);                                                   /* the request is lost */
+    assert_int_equal(co_sdo_client_upload(&client, 0x6040, 0, &to_server), -1); /* busy */
     assert_non_null(strstr(client.error, "in progress"));
-    for (int t = 1000; t < 50000; t += 1000) assert_int_equal(co_sdo_client_process(&client, 1000, &to_server), CO_SDO_BUSY);
+    for (int t = 1000; t < 50000; t += 1000)
+        assert_int_equal(co_sdo_client_process(&client, 1000, &to_server), CO_SDO_BUSY);
     assert_int_equal(to_server.count, 0);
-    assert_int_equal(co_sdo_client_process(&client, 1000, &to_server), CO_SDO_FAILED);   /* at 50 ms */
+    assert_int_equal(co_sdo_client_process(&client, 1000, &to_server), CO_SDO_FAILED); /* at 50 ms */
     assert_int_equal(client.abort_code, CO_SDO_ABORT_TIMEOUT);
-    assert_int_equal(to_server.count, 1);                  /* the client tells the server */
+    assert_int_equal(to_server.count, 1); /* the client tells the server */
     expect_frame(&to_server.frame[0], 0x605, (const uint8_t[8]){ 0x80, 0x41, 0x60, 0x00, 0x00, 0x00, 0x04, 0x05 });
     assert_string_equal(client.error, "node 5: SDO upload 0x6041:00 (statusword): no answer within 50 ms: "
                                       "0x05040000 (SDO protocol timed out)");
@@ -210,19 +212,20 @@ static void timeout_and_busy(void **unused)
     assert_int_equal(client.ignored, 1);
     assert_int_equal(client.status, CO_SDO_BUSY);
     assert_int_equal(exchange(), CO_SDO_DONE);
-    assert_int_equal(co_sdo_client_download(&client, 0x6040, 0, 1, 3, &to_server), -1);   /* 3 bytes */
+    assert_int_equal(co_sdo_client_download(&client, 0x6040, 0, 1, 3, &to_server), -1); /* 3 bytes */
 }
 
 static void download_list(void **unused)
 {
     static const co_sdo_write_t list[] = {
-        { 0x6060, 0, 1, 10 }, { 0x6040, 0, 2, 0x0080 }, { 0x607A, 0, 4, 500 }, { 0x6060, 0, 1, 12 }, { 0x6040, 0, 2, 1 },
+        { 0x6060, 0, 1, 10 }, { 0x6040, 0, 2, 0x0080 }, { 0x607A, 0, 4, 500 },
+        { 0x6060, 0, 1, 12 }, { 0x6040, 0, 2, 1 },
     };
     assert_int_equal(co_sdo_client_download_list(&client, list, 5, &to_server), 0);
     co_sdo_status_t s;
     int rounds = 0;
     while ((s = exchange()) == CO_SDO_BUSY) rounds++;
-    assert_int_equal(s, CO_SDO_FAILED);                   /* the 4th: 12 is out of range */
+    assert_int_equal(s, CO_SDO_FAILED); /* the 4th: 12 is out of range */
     assert_int_equal(rounds, 3);
     assert_int_equal(mode, 10);
     assert_int_equal(controlword, 0x0080);
@@ -237,12 +240,9 @@ static void download_list(void **unused)
 int main(void)
 {
     const struct CMUnitTest tests[] = {
-        cmocka_unit_test_setup(download_8_16_32, setup),
-        cmocka_unit_test_setup(upload_8_16_32, setup),
-        cmocka_unit_test_setup(every_abort, setup),
-        cmocka_unit_test_setup(size_not_indicated, setup),
-        cmocka_unit_test_setup(timeout_and_busy, setup),
-        cmocka_unit_test_setup(download_list, setup),
+        cmocka_unit_test_setup(download_8_16_32, setup), cmocka_unit_test_setup(upload_8_16_32, setup),
+        cmocka_unit_test_setup(every_abort, setup),      cmocka_unit_test_setup(size_not_indicated, setup),
+        cmocka_unit_test_setup(timeout_and_busy, setup), cmocka_unit_test_setup(download_list, setup),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

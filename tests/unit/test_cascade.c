@@ -51,7 +51,8 @@ static double run(bool anti_windup, double *saturated_s)
             double w_ref = naive_pi(&position, &naive_position, step - q);
             u = naive_pi(&speed, &naive_speed, w_ref / ratio - qd / ratio);
         }
-        if (fabs(anti_windup ? c.speed_reference : fmin(fmax(position.kp * (step - q) + naive_position, -3), 3)) >= position.limit - 1e-12)
+        if (fabs(anti_windup ? c.speed_reference : fmin(fmax(position.kp * (step - q) + naive_position, -3), 3)) >=
+            position.limit - 1e-12)
             *saturated_s += 1e-3;
         assert_int_equal(sim_advance(sim, (k + 1) * 1e-3, &u, NULL, err), 0);
         if (q > peak) peak = q;
@@ -66,9 +67,9 @@ static void anti_windup_prevents_overshoot_blow_up(void **unused)
     double os_aw = run(true, &sat_aw), os_naive = run(false, &sat_naive);
     print_message("90 deg step: position loop saturated %.2f s; overshoot %.2f %% with anti-windup, %.1f %% naive\n",
                   sat_aw, os_aw, os_naive);
-    assert_true(sat_aw > 0.2);              /* the case is a long saturation */
-    assert_true(os_aw < 2.0);               /* arrives without a blow-up ... */
-    assert_true(os_naive > 10 * (os_aw > 0.1 ? os_aw : 0.1));   /* ... where the naive loop overshoots */
+    assert_true(sat_aw > 0.2);                                /* the case is a long saturation */
+    assert_true(os_aw < 2.0);                                 /* arrives without a blow-up ... */
+    assert_true(os_naive > 10 * (os_aw > 0.1 ? os_aw : 0.1)); /* ... where the naive loop overshoots */
 }
 
 /* Feed-forward on a 0.5 Hz, 20 degree sine (references exact at each tick): the velocity
@@ -96,7 +97,7 @@ static double track(bool velocity, bool acceleration)
         double t = k * 1e-3;
         rm.model.output(&rm.model, sim_state(sim), NULL, NULL, &out);
         double e = amp * sin(w * t) - out.position[0];
-        if (k >= 1000) sum += e * e;   /* the second period: past the start transient */
+        if (k >= 1000) sum += e * e; /* the second period: past the start transient */
         double u = cascade_step_ff(&c, 1000, amp * sin(w * t), velocity ? amp * w * cos(w * t) : NAN,
                                    -amp * w * w * sin(w * t), out.position[0], out.velocity[0]);
         assert_int_equal(sim_advance(sim, t + 1e-3, &u, NULL, err), 0);
@@ -109,7 +110,8 @@ static void feed_forward_reduces_tracking_error(void **unused)
 {
     double none = track(false, false), vel = track(true, false), both = track(true, true);
     print_message("RMS tracking error: %.4f deg without feed-forward, %.4f with velocity, %.5f with velocity "
-                  "and acceleration\n", none * 180 / M_PI, vel * 180 / M_PI, both * 180 / M_PI);
+                  "and acceleration\n",
+                  none * 180 / M_PI, vel * 180 / M_PI, both * 180 / M_PI);
     assert_true(vel < none / 5);
     assert_true(both < 0.95 * vel);
 }

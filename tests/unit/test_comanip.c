@@ -27,7 +27,7 @@
 
 #define T_US 1000
 #define DT 1e-3
-#define SUB 10            /* RK4 substeps of the plant per tick */
+#define SUB 10 /* RK4 substeps of the plant per tick */
 #define DEG (M_PI / 180)
 
 /* ---- helpers ------------------------------------------------------------------------------- */
@@ -105,7 +105,7 @@ static void config_tables(void **unused)
     penducobot_params_t pm = penducobot();
     comanip_penducobot_t pc;
     if (comanip_penducobot_init(&pc, &pp, &pm, err)) fail_msg("%s", err);
-    assert_float_equal(pc.rttg.vmax, 0.05, 1e-15);   /* omega0 = V0 / L */
+    assert_float_equal(pc.rttg.vmax, 0.05, 1e-15); /* omega0 = V0 / L */
 
     /* a typo */
     path = write_temp("law:\n  comanip:\n    pole5: -3\n");
@@ -133,7 +133,7 @@ static void refused_parameters(void **unused)
     assert_int_equal(comanip_twolink_init(&tl, &tp, &tm, err), -1);
     assert_non_null(strstr(err, "law.comanip.kp"));
     tp.kp = 400;
-    tm.initial_q2 = tm.initial_q1 + 0.01;   /* all but folded */
+    tm.initial_q2 = tm.initial_q1 + 0.01; /* all but folded */
     assert_int_equal(comanip_twolink_init(&tl, &tp, &tm, err), -1);
     assert_non_null(strstr(err, "law.comanip.min_elbow_sin"));
     tm = twolink();
@@ -196,7 +196,7 @@ static void twolink_inverse_kinematics(void **unused)
         assert_int_equal(comanip_twolink_ik(&m, elbow, 0.05, x, xd, xdd, near, qi, qdi, qddi), 0);
         for (int r = 0; r < 2; r++) {
             assert_near(remainder(qi[r] - q[r], 2 * M_PI), 0, 1e-9, "q");
-            assert_true(fabs(qi[r] - near[r]) <= M_PI + 1e-12);   /* unwrapped next to the last */
+            assert_true(fabs(qi[r] - near[r]) <= M_PI + 1e-12); /* unwrapped next to the last */
             assert_near(qdi[r], qd[r], 1e-8, "qd = J^-1 xd");
             assert_near(qddi[r], qdd[r], 1e-7, "qdd = J^-1 (xdd - Jdot qd)");
         }
@@ -204,7 +204,7 @@ static void twolink_inverse_kinematics(void **unused)
     /* out of reach and within the singular margin */
     double far[2] = { 9.01, 0 }, near0[2] = { 0, 0 }, q[2];
     assert_int_equal(comanip_twolink_ik(&m, 1, 0.05, far, NULL, NULL, near0, q, NULL, NULL), -1);
-    double edge[2] = { sqrt(25 + 16 + 40 * cos(0.04)), 0 };   /* sin(q2 - q1) = 0.04 < 0.05 */
+    double edge[2] = { sqrt(25 + 16 + 40 * cos(0.04)), 0 }; /* sin(q2 - q1) = 0.04 < 0.05 */
     assert_int_equal(comanip_twolink_ik(&m, 1, 0.05, edge, NULL, NULL, near0, q, NULL, NULL), -1);
     double in[2] = { sqrt(25 + 16 + 40 * cos(0.06)), 0 };
     assert_int_equal(comanip_twolink_ik(&m, 1, 0.05, in, NULL, NULL, near0, q, NULL, NULL), 0);
@@ -217,7 +217,7 @@ static void twolink_computed_torque(void **unused)
     /* exact linearisation: the model's forward dynamics under the law's U, with the same human
      * force, gives qdd = qdd_d + Kv e' + Kp e, whatever the force (it is compensated) */
     twolink_params_t m = twolink();
-    m.joint1_friction = 0.7;   /* friction compensated too */
+    m.joint1_friction = 0.7; /* friction compensated too */
     m.joint2_friction = 0.3;
     size_t n;
     comanip_twolink_params_t p;
@@ -253,7 +253,10 @@ static void twolink_computed_torque(void **unused)
 
 /* ---- two-link closed loop (run R2) --------------------------------------------------------- */
 
-typedef struct { const twolink_params_t *m; double u[2], f[2]; } tl_plant_t;
+typedef struct {
+    const twolink_params_t *m;
+    double u[2], f[2];
+} tl_plant_t;
 
 static void tl_rhs(const tl_plant_t *p, const double x[4], double dx[4])
 {
@@ -313,19 +316,20 @@ static void twolink_run_r2(void **unused)
         length += hypot(tip[0] - tip_prev[0], tip[1] - tip_prev[1]);
         tip_prev[0] = tip[0];
         tip_prev[1] = tip[1];
-        if (c.rttg.out.phase == RTTG_CRUISE && t > 2) {   /* the tip's velocity J qd along F */
+        if (c.rttg.out.phase == RTTG_CRUISE && t > 2) { /* the tip's velocity J qd along F */
             twolink_tip_jacobian(&m, x, j);
             double v[2] = { j[0][0] * x[2] + j[0][1] * x[3], j[1][0] * x[2] + j[1][1] * x[3] };
             angle_max = fmax(angle_max, fabs(atan2(v[0] * f[1] - v[1] * f[0], v[0] * f[0] + v[1] * f[1])));
         }
-        for (int s = 0; s < SUB; s++) {   /* the force moves slowly: held over the tick */
+        for (int s = 0; s < SUB; s++) { /* the force moves slowly: held over the tick */
             plant.f[0] = f[0];
             plant.f[1] = f[1];
             tl_rk4(&plant, x, DT / SUB);
         }
     }
     print_message("R2: max |X - X_d| %.3g m, max angle(J qd, F) in cruise %.3g rad, path %.6f m "
-                  "= %.4f V0, max |U| %.1f N m\n", err_max, angle_max, length, length / 0.25, umax);
+                  "= %.4f V0, max |U| %.1f N m\n",
+                  err_max, angle_max, length, length / 0.25, umax);
     /* "velocity colinear with F_h from the rising-threshold crossing until the stop" (R2) */
     assert_true(angle_max < 1e-3);
     /* "position errors tres negligeables": the ZOH at 1 kHz leaves micrometres */
@@ -333,7 +337,7 @@ static void twolink_run_r2(void **unused)
     /* the tip's path: V0 (t_f - t_r), t_r, t_f the filtered force's crossings (target 3) */
     assert_near(length, 8.1140 * 0.25, 0.03 * 0.25, "path length about 8.114 V0");
     assert_near(length, hypot(c.rttg.out.x[0] - x0[0], c.rttg.out.x[1] - x0[1]), 1e-4, "a straight path");
-    assert_true(fabs(x[2]) < 1e-6 && fabs(x[3]) < 1e-6);   /* at rest again */
+    assert_true(fabs(x[2]) < 1e-6 && fabs(x[3]) < 1e-6); /* at rest again */
     assert_true(umax < 1000);
     assert_int_equal(c.saturated, 0);
     assert_int_equal(c.rttg.rises, 1);
@@ -358,7 +362,7 @@ static void twolink_workspace_limit(void **unused)
     tl_plant_t plant = { &m, { 0, 0 }, { 0, 0 } };
     double r0 = hypot(tip0[0], tip0[1]), sin_min = 1;
     for (int k = 0; k <= 16000; k++) {
-        double sign = k < 12000 ? 5 : -5;   /* outwards, then back */
+        double sign = k < 12000 ? 5 : -5; /* outwards, then back */
         double f[2] = { sign * tip0[0] / r0, sign * tip0[1] / r0 }, u[2];
         comanip_twolink_step(&c, k ? T_US : 0, x, x + 2, f, u);
         assert_true(isfinite(u[0]) && isfinite(u[1]));
@@ -374,12 +378,12 @@ static void twolink_workspace_limit(void **unused)
             assert_true(c.workspace_holds > 100);
         }
     }
-    assert_false(c.holding);   /* pushed back in: it follows again */
+    assert_false(c.holding); /* pushed back in: it follows again */
     /* the reference never entered the margin; the arm, stopped from ~1 rad/s joint speed (the
      * Jacobian's inverse near stretched) under the 2000 N m limit, overshoots into it (computed:
      * sin(q2 - q1) down to ~0.008) but stays on its elbow branch */
-    print_message("workspace: %ld holds, %ld saturated samples, min sin(q2 - q1) of the arm %.4f\n",
-                  c.workspace_holds, c.saturated, sin_min);
+    print_message("workspace: %ld holds, %ld saturated samples, min sin(q2 - q1) of the arm %.4f\n", c.workspace_holds,
+                  c.saturated, sin_min);
     assert_true(sin_min > 0.005);
     assert_true(c.saturated > 0);
     double tip[2];
@@ -412,18 +416,21 @@ static void digest_linear(const penducobot_params_t *m, double x01, double a[4][
     b[3] = dl * jat * s;
 }
 
-static void closed_loop_eigs(const double a[4][4], const double b[4], const double k[4],
-                             double re[4], double im[4])
+static void closed_loop_eigs(const double a[4][4], const double b[4], const double k[4], double re[4], double im[4])
 {
     double acl[16];
     for (int i = 0; i < 4; i++)
         for (int j = 0; j < 4; j++) acl[i * 4 + j] = a[i][j] + b[i] * k[j];
     assert_int_equal(linalg_eigenvalues(4, acl, re, im), 0);
-    for (int i = 0; i < 4; i++)   /* sort by real part, then imaginary */
+    for (int i = 0; i < 4; i++) /* sort by real part, then imaginary */
         for (int j = i + 1; j < 4; j++)
             if (re[j] < re[i] - 1e-9 || (fabs(re[j] - re[i]) <= 1e-9 && im[j] < im[i])) {
-                double t = re[i]; re[i] = re[j]; re[j] = t;
-                t = im[i]; im[i] = im[j]; im[j] = t;
+                double t = re[i];
+                re[i] = re[j];
+                re[j] = t;
+                t = im[i];
+                im[i] = im[j];
+                im[j] = t;
             }
 }
 
@@ -463,7 +470,7 @@ static void penducobot_pole_placement(void **unused)
     /* ... and the same K in (theta~, phi~, ...): [-11245.73, 2296.34, -11100.54, -1122.36] */
     assert_near(k[0] + k[1], -11245.73, 0.01, "K_phi 1");
     assert_near(k[2] + k[3], -11100.54, 0.01, "K_phi 3");
-    closed_loop_eigs(ad, bd, k, re, im);   /* on the digest's A, B, by Eigen */
+    closed_loop_eigs(ad, bd, k, re, im); /* on the digest's A, B, by Eigen */
     double sorted[4] = { -20, -8.5, -8, -2 };
     for (int i = 0; i < 4; i++) {
         assert_near(re[i], sorted[i], 1e-6, "eig(A + B K)");
@@ -490,7 +497,7 @@ static void penducobot_lq(void **unused)
     memset(&p, 0, sizeof p);
     const config_field_t *fl_p = comanip_penducobot_config_fields(&n);
     load_defaults(&p, fl_p, n);
-    strcpy(p.design, "lqr");   /* Q2, R2 by default */
+    strcpy(p.design, "lqr"); /* Q2, R2 by default */
     p.rttg.f_th = p.rttg.f_th_minus = 4.475;
     comanip_penducobot_t c;
     char err[ERR_LEN];
@@ -534,9 +541,9 @@ static void penducobot_lq(void **unused)
 typedef struct {
     const penducobot_params_t *m;
     double u;
-    double fn;          /* the human's force normal to the arm at P, N (follows the arm) */
-    const comanip_penducobot_t *law;   /* non-NULL: the continuous-time law, evaluated at t */
-    double tau;         /* time since the law's last sample */
+    double fn;                       /* the human's force normal to the arm at P, N (follows the arm) */
+    const comanip_penducobot_t *law; /* non-NULL: the continuous-time law, evaluated at t */
+    double tau;                      /* time since the law's last sample */
 } pc_plant_t;
 
 static void pc_force(const pc_plant_t *p, const double x[4], double f[2]);
@@ -555,7 +562,7 @@ static double continuous_law(const pc_plant_t *p, double tau, const double x[4])
 
 static void pc_force(const pc_plant_t *p, const double x[4], double f[2])
 {
-    f[0] = -sin(x[0]) * p->fn;   /* fn v_theta */
+    f[0] = -sin(x[0]) * p->fn; /* fn v_theta */
     f[1] = cos(x[0]) * p->fn;
 }
 
@@ -591,8 +598,7 @@ typedef struct {
  * [1, 6) s, eps 0.6 / 0.3 s, thresholds +-4.475 N (no filter, as the thesis); 8 s. */
 enum { ZOH, CONTINUOUS, CVODE };
 
-static pc_run_t penducobot_run(const char *design, double dtheta, double dalpha, bool midpoint,
-                               int plant_kind)
+static pc_run_t penducobot_run(const char *design, double dtheta, double dalpha, bool midpoint, int plant_kind)
 {
     penducobot_params_t m = penducobot();
     size_t n;
@@ -622,7 +628,7 @@ static pc_run_t penducobot_run(const char *design, double dtheta, double dalpha,
     pc_run_t run;
     memset(&run, 0, sizeof run);
     for (int k = 0; k <= 8000; k++) {
-        plant.fn = k >= 1000 && k < 6000 ? 5.0 : 0.0;   /* <F, v_theta> = 5 N > 4.475 N */
+        plant.fn = k >= 1000 && k < 6000 ? 5.0 : 0.0; /* <F, v_theta> = 5 N > 4.475 N */
         double f[2], u;
         pc_force(&plant, x, f);
         int rc = comanip_penducobot_step(&c, k ? T_US : 0, x, x + 2, f, &u);
@@ -671,8 +677,8 @@ static void penducobot_nominal_run(void **unused)
     assert_near(ct.theta_final / DEG, expected, 1e-7, "continuous-time law, degrees");
 
     print_message("nominal: final theta %.6f deg (theta_d %.6f); max |theta~| continuous-time law "
-                  "%.3g rad, 1 kHz ZOH %.3g rad\n", run.theta_final / DEG, run.theta_d_final / DEG,
-                  ct.err_max, run.err_max);
+                  "%.3g rad, 1 kHz ZOH %.3g rad\n",
+                  run.theta_final / DEG, run.theta_d_final / DEG, ct.err_max, run.err_max);
     /* At 1 kHz with the torque held over each tick (the rig) it cannot hold: a constant torque
      * cannot follow U_d's slope U_d' (~370 N m/s in the rise) within the tick. With U_d taken at
      * mid-tick the velocity matches at the tick's end but the position lags by U_d' T^3 / (12 J)
@@ -713,8 +719,8 @@ static void penducobot_perturbed_run(void **unused)
     /* LQ (Q2, R2) stabilises the same perturbation; its theta gain is 230x larger, so a 0.05 rad
      * error asks ~1.6e5 N m: the 2000 N m limit clamps the first samples */
     pc_run_t lq = penducobot_run("lqr", 0.05, 0.05, true, ZOH);
-    print_message("perturbed, LQ: |theta~| = %.4f, %.3g, %.3g deg at 0, 1, 2 s; max |U| %.1f N m\n",
-                  lq.err_at[0] / DEG, lq.err_at[1] / DEG, lq.err_at[2] / DEG, lq.umax);
+    print_message("perturbed, LQ: |theta~| = %.4f, %.3g, %.3g deg at 0, 1, 2 s; max |U| %.1f N m\n", lq.err_at[0] / DEG,
+                  lq.err_at[1] / DEG, lq.err_at[2] / DEG, lq.umax);
     assert_near(lq.theta_final / DEG, 10.577, 1e-3, "LQ end point");
     assert_true(lq.err_at[1] < run.err_at[1]);
     assert_true(lq.saturated > 0);
@@ -731,8 +737,10 @@ static void penducobot_torque_threshold(void **unused)
     const config_field_t *fl_p = comanip_penducobot_config_fields(&n);
     load_defaults(&p, fl_p, n);
     p.rttg = rttg_test_params(4.475, 4.475, 0.25, 0.6, 0.3, 0);
-    struct { double normal, along; int sense; } cases[] = {
-        { 4.4, 0, 0 }, { 4.5, 0, 1 }, { -4.5, 0, -1 }, { -4.4, 0, 0 }, { 4.4, 30, 0 }, { 0, -50, 0 } };
+    struct {
+        double normal, along;
+        int sense;
+    } cases[] = { { 4.4, 0, 0 }, { 4.5, 0, 1 }, { -4.5, 0, -1 }, { -4.4, 0, 0 }, { 4.4, 30, 0 }, { 0, -50, 0 } };
     for (size_t i = 0; i < sizeof cases / sizeof cases[0]; i++) {
         comanip_penducobot_t c;
         char err[ERR_LEN];
@@ -802,7 +810,7 @@ static double placement_error(const double a[4][4], const double b[4], const dou
     for (int i = 0; i < 4; i++)
         for (int j = 0; j < 4; j++) acl[i][j] = (long double)a[i][j] + (long double)b[i] * k[j];
     charpoly_ld(acl, c);
-    for (int p = 0; p < 4; p++)   /* multiply by (s - p) */
+    for (int p = 0; p < 4; p++) /* multiply by (s - p) */
         for (int n = p + 1; n >= 1; n--) want[n] -= poles[p] * want[n - 1];
     double worst = 0;
     for (int n = 1; n <= 4; n++) worst = fmax(worst, (double)fabsl((c[n] - want[n]) / want[n]));
@@ -875,7 +883,8 @@ static void designs_no_less_accurate(void **unused)
     double e_new = placement_error(a, b, k, poles), e_old = placement_error(a, b, k_gauss, poles);
     double l_new = lqr_residual(a, b, q, r, klq), l_old = lqr_residual(a, b, q, r, klq_gauss);
     print_message("pole placement: coefficient error %.3g (Gaussian %.3g); LQ fixed-point residual %.3g "
-                  "(Gaussian %.3g)\n", e_new, e_old, l_new, l_old);
+                  "(Gaussian %.3g)\n",
+                  e_new, e_old, l_new, l_old);
     /* no worse, or both within two units in the last place (the rounding of the gains themselves) */
     assert_true(e_new <= fmax(e_old, 2 * DBL_EPSILON));
     assert_true(l_new <= fmax(l_old, 2 * DBL_EPSILON));

@@ -24,34 +24,35 @@ static rig_config_t cfg;
 
 /* A complete minimal rig file: every required key, no optional one. Line numbers matter to
  * the tests below (resistance is line 6, inductance 7, supply_voltage 12). */
-static const char BASE[] =
-    "rig: {name: bench, model: dcaxis}\n" /*  1 */
-    "model:\n"                        /*  2 */
-    "  joint: J1\n"                   /*  3 */
-    "  # the DC motor axis\n"         /*  4 */
-    "  motor:\n"                      /*  5 */
-    "    resistance: 2.5\n"           /*  6 */
-    "    inductance: 1.0e-3\n"        /*  7 */
-    "    back_emf: 0.02\n"            /*  8 */
-    "    torque_constant: 0.03\n"     /*  9 */
-    "    inertia: 1.0e-5\n"           /* 10 */
-    "    viscous_friction: 0\n"       /* 11 */
-    "    supply_voltage: 12\n"        /* 12 */
-    "  transmission:\n"               /* 13 */
-    "    reducer: 0.1\n"              /* 14 */
-    "    pulley_in: 0.01\n"           /* 15 */
-    "    pulley_out: 0.02\n"          /* 16 */
-    "controller:\n"                   /* 17 */
-    "  position:\n"                   /* 18 */
-    "    kp: 10\n"                    /* 19 */
-    "    limit: 5\n"                  /* 20 */
-    "  speed:\n"                      /* 21 */
-    "    kp: 0.5\n"                   /* 22 */
-    "    limit: 12\n";                /* 23 */
+static const char BASE[] = "rig: {name: bench, model: dcaxis}\n" /*  1 */
+                           "model:\n"                            /*  2 */
+                           "  joint: J1\n"                       /*  3 */
+                           "  # the DC motor axis\n"             /*  4 */
+                           "  motor:\n"                          /*  5 */
+                           "    resistance: 2.5\n"               /*  6 */
+                           "    inductance: 1.0e-3\n"            /*  7 */
+                           "    back_emf: 0.02\n"                /*  8 */
+                           "    torque_constant: 0.03\n"         /*  9 */
+                           "    inertia: 1.0e-5\n"               /* 10 */
+                           "    viscous_friction: 0\n"           /* 11 */
+                           "    supply_voltage: 12\n"            /* 12 */
+                           "  transmission:\n"                   /* 13 */
+                           "    reducer: 0.1\n"                  /* 14 */
+                           "    pulley_in: 0.01\n"               /* 15 */
+                           "    pulley_out: 0.02\n"              /* 16 */
+                           "controller:\n"                       /* 17 */
+                           "  position:\n"                       /* 18 */
+                           "    kp: 10\n"                        /* 19 */
+                           "    limit: 5\n"                      /* 20 */
+                           "  speed:\n"                          /* 21 */
+                           "    kp: 0.5\n"                       /* 22 */
+                           "    limit: 12\n";                    /* 23 */
 
 static int rm_entry(const char *path, const struct stat *sb, int flag, struct FTW *ftw)
 {
-    (void)sb; (void)flag; (void)ftw;
+    (void)sb;
+    (void)flag;
+    (void)ftw;
     return remove(path);
 }
 
@@ -61,10 +62,7 @@ static int setup(void **state)
     return mkdtemp(tmpdir) ? 0 : -1;
 }
 
-static int teardown(void **state)
-{
-    return nftw(tmpdir, rm_entry, 8, FTW_DEPTH | FTW_PHYS);
-}
+static int teardown(void **state) { return nftw(tmpdir, rm_entry, 8, FTW_DEPTH | FTW_PHYS); }
 
 /* Writes TEXT to TMPDIR/NAME; the full path goes to PATH (static buffer). */
 static const char *write_file(const char *name, const char *text)
@@ -140,7 +138,7 @@ static void shipped_probe_config(void **state)
     assert_float_equal(cfg.controller.position.limit, 13.0, 0);
     assert_float_equal(cfg.controller.speed.kp, 0.551, 0);
     assert_float_equal(cfg.controller.speed.ki, 4.0, 0);
-    assert_float_equal(cfg.controller.speed.derivative_hz, 0.0, 0);   /* default: not in the file */
+    assert_float_equal(cfg.controller.speed.derivative_hz, 0.0, 0); /* default: not in the file */
     assert_float_equal(cfg.controller.speed.limit, 24.0, 0);
     assert_int_equal(cfg.controller.state_timeout_us, 50000);
     assert_int_equal(cfg.controller.status_period_us, 20000);
@@ -181,7 +179,7 @@ static void defaults_fill_absent_keys(void **state)
     assert_float_equal(cfg.teleop.rate_hz, 100.0, 0);
     assert_int_equal(cfg.teleop.lead_us, 10000);
     assert_false(cfg.teleop.feed_forward);
-    assert_string_equal(cfg.teleop.script, "");   /* empty stays empty: not turned into "dir/" */
+    assert_string_equal(cfg.teleop.script, ""); /* empty stays empty: not turned into "dir/" */
 }
 
 /* teleop.script: a relative path is joined to the config's folder, an absolute one is kept. */
@@ -268,10 +266,10 @@ static void wrong_types(void **state)
     snprintf(expect, sizeof expect, "%s:25: plant.watchdog_us = 5.5: value is not an integer", path);
     assert_string_equal(err, expect);
 
-    snprintf(text, sizeof text, "%s  start_enabled: yes\n", BASE);   /* under controller: */
+    snprintf(text, sizeof text, "%s  start_enabled: yes\n", BASE); /* under controller: */
     path = load_fails("type3.yaml", text, NULL, 0);
-    snprintf(expect, sizeof expect,
-             "%s:24: controller.start_enabled = yes: value is not a boolean (true or false)", path);
+    snprintf(expect, sizeof expect, "%s:24: controller.start_enabled = yes: value is not a boolean (true or false)",
+             path);
     assert_string_equal(err, expect);
 
     /* non-finite spellings strtod would accept are refused too */
@@ -318,14 +316,14 @@ static void range_bounds_inclusive(void **state)
 static void overrides_take_effect(void **state)
 {
     const char *path = write_file("ov.yaml", BASE);
-    const char *ov[] = { "model.motor.supply_voltage=48", "plant.watchdog_us=7000",
-                         "rig.name=first", "rig.name=second", "controller.start_enabled=true" };
+    const char *ov[] = { "model.motor.supply_voltage=48", "plant.watchdog_us=7000", "rig.name=first", "rig.name=second",
+                         "controller.start_enabled=true" };
     assert_int_equal(rig_config_load(&cfg, path, ov, 5, err), 0);
     assert_float_equal(cfg.model.p.dcaxis.supply_voltage, 48.0, 0);
     assert_int_equal(cfg.plant.watchdog_us, 7000);
     assert_string_equal(cfg.name, "second");
     assert_true(cfg.controller.start_enabled);
-    assert_float_equal(cfg.model.p.dcaxis.resistance, 2.5, 0);   /* untouched keys keep the file's value */
+    assert_float_equal(cfg.model.p.dcaxis.resistance, 2.5, 0); /* untouched keys keep the file's value */
 
     path = write_file("ov2.yaml", base_with("    inductance: 1.0e-3\n", ""));
     const char *add[] = { "model.motor.inductance=2e-3" };
@@ -363,8 +361,8 @@ static void override_errors(void **state)
 /* A key given twice (libyaml itself accepts that) is an error at the second occurrence. */
 static void duplicate_key(void **state)
 {
-    const char *path = load_fails("dup.yaml", base_with("    inductance: 1.0e-3\n",
-                                                        "    inductance: 1.0e-3\n    resistance: 3\n"), NULL, 0);
+    const char *path = load_fails(
+        "dup.yaml", base_with("    inductance: 1.0e-3\n", "    inductance: 1.0e-3\n    resistance: 3\n"), NULL, 0);
     char expect[ERR_LEN];
     snprintf(expect, sizeof expect, "%s:8: model.motor.resistance = 3: key given twice", path);
     assert_string_equal(err, expect);
@@ -462,7 +460,7 @@ static void long_config_path_resolves_in_its_folder(void **state)
     if (rig_config_load(&cfg, path, NULL, 0, err) == 0) {
         char expect[1024];
         snprintf(expect, sizeof expect, "%s/s.csv", dir);
-        assert_string_equal(cfg.teleop.script, expect);   /* cannot fit: so this must not happen */
+        assert_string_equal(cfg.teleop.script, expect); /* cannot fit: so this must not happen */
     } else {
         assert_one_line(err);
         assert_non_null(strstr(err, "teleop.script"));
@@ -472,10 +470,10 @@ static void long_config_path_resolves_in_its_folder(void **state)
 /* ---- config_load with a table of our own ----------------------------------------------- */
 
 typedef struct {
-    double  d;
+    double d;
     int64_t i;
-    bool    b;
-    char    s[8];
+    bool b;
+    char s[8];
 } own_t;
 
 static const config_field_t own_fields[] = {
@@ -508,7 +506,7 @@ static void generic_fallbacks(void **state)
     assert_float_equal(o.d, 10.0, 0);
     assert_int_equal(o.i, 5);
     assert_false(o.b);
-    assert_string_equal(o.s, "1234567");   /* 7 characters + NUL fills char[8] exactly */
+    assert_string_equal(o.s, "1234567"); /* 7 characters + NUL fills char[8] exactly */
 }
 
 /* CONFIG_STRING one character over capacity, CONFIG_INT just outside its range (both ends),
@@ -572,7 +570,7 @@ static void document_read_once(void **state)
     assert_int_equal(config_load_except(&doc, "other", &o, own_fields, NOWN, err), 0);
     assert_int_equal(o.i, 4);
     assert_string_equal(o.s, "doc");
-    assert_int_equal(config_load_except(&doc, "other", &o, own_fields, NOWN, err), 0);   /* and again */
+    assert_int_equal(config_load_except(&doc, "other", &o, own_fields, NOWN, err), 0); /* and again */
     assert_int_equal(o.i, 4);
     assert_int_equal(config_load_section(&doc, "other", &o, own_fields, NOWN, err), -1);
     assert_non_null(strstr(err, "other.typo = 3: unknown key"));

@@ -17,7 +17,7 @@
 #include "rig_status_t.h"
 
 #define R1 "config/probe-r1.yaml"
-#define T0 1000000000       /* monotonic clock of the tests, us (0 means "not waiting" to the core) */
+#define T0 1000000000 /* monotonic clock of the tests, us (0 means "not waiting" to the core) */
 #define PERIOD 1000
 
 static rig_config_t cfg;
@@ -45,8 +45,9 @@ static void start_ok(const char *rig, bool lockstep, const char *const *sets)
 
 static void state(int64_t seq, double q, double qd, int32_t fault)
 {
-    msg_state_t s = { .utime = seq * PERIOD, .seq = seq, .num_joints = 1, .position = { q }, .velocity = { qd },
-                      .fault = fault };
+    msg_state_t s = {
+        .utime = seq * PERIOD, .seq = seq, .num_joints = 1, .position = { q }, .velocity = { qd }, .fault = fault
+    };
     uint8_t buf[MSG_MAX_BYTES];
     int n = msg_state_encode(&s, buf, sizeof buf);
     assert_true(n > 0);
@@ -65,8 +66,12 @@ static void operate(int8_t action, const char *law)
 
 static void target(int64_t utime, int64_t next_utime, double q)
 {
-    msg_joint_target_t t = { .utime = utime, .next_utime = next_utime, .num_joints = 1, .position = { q },
-                             .velocity = { NAN }, .acceleration = { NAN } };
+    msg_joint_target_t t = { .utime = utime,
+                             .next_utime = next_utime,
+                             .num_joints = 1,
+                             .position = { q },
+                             .velocity = { NAN },
+                             .acceleration = { NAN } };
     uint8_t buf[MSG_MAX_BYTES];
     int n = msg_joint_target_encode(&t, buf, sizeof buf);
     assert_true(n > 0);
@@ -100,7 +105,7 @@ static void state_in_command_out(void **unused)
     assert_string_equal(c.law->name, "cascade");
     state(0, 0.2, 0, 0);
     tick();
-    assert_int_equal(c.command.seq, 1);                       /* answered, disabled: zero */
+    assert_int_equal(c.command.seq, 1); /* answered, disabled: zero */
     assert_int_equal(c.command.state_seq, 0);
     assert_int_equal(c.command.mode, RIG_COMMAND_T_MODE_DISABLED);
     assert_true(c.command.value[0] == 0);
@@ -126,20 +131,20 @@ static void lockstep_answers_the_states_seq(void **unused)
     start_ok(R1, true, (const char *const[]){ "controller.start_enabled=true", NULL });
     state(0, 0, 0, 0);
     tick();
-    assert_int_equal(c.modes.mode, RIG_STATUS_T_MODE_ENABLED);   /* start_enabled on the first state */
+    assert_int_equal(c.modes.mode, RIG_STATUS_T_MODE_ENABLED); /* start_enabled on the first state */
     uint8_t first[MSG_MAX_BYTES];
     int first_len = c.buf_len;
     memcpy(first, c.buf, (size_t)first_len);
-    state(0, 0.5, 0, 0);   /* a resend (same seq): the same bytes again, the law not stepped */
+    state(0, 0.5, 0, 0); /* a resend (same seq): the same bytes again, the law not stepped */
     tick();
     assert_int_equal(c.command.seq, 1);
     assert_int_equal(c.buf_len, first_len);
     assert_memory_equal(c.buf, first, (size_t)first_len);
-    state(4, 0, 0, 0);     /* states 1..3 lost */
+    state(4, 0, 0, 0); /* states 1..3 lost */
     tick();
     assert_int_equal(c.command.state_seq, 4);
     assert_int_equal(c.missed_states, 3);
-    assert_int_equal(c.lateness.count, 0);   /* sim time: no lateness */
+    assert_int_equal(c.lateness.count, 0); /* sim time: no lateness */
     controller_close(&c);
 }
 
@@ -149,7 +154,7 @@ static void ready_waits_for_promised_targets(void **unused)
 {
     start_ok(R1, true,
              (const char *const[]){ "controller.start_enabled=true", "controller.lockstep_wait_us=5000", NULL });
-    target(0, 2 * PERIOD, 0.1);   /* the next one is due at 2 ms */
+    target(0, 2 * PERIOD, 0.1); /* the next one is due at 2 ms */
     state(0, 0, 0, 0);
     tick();
     state(1, 0, 0, 0);
@@ -157,15 +162,15 @@ static void ready_waits_for_promised_targets(void **unused)
     assert_int_equal(c.command.state_seq, 1);
     state(2, 0, 0, 0);
     tick();
-    assert_int_equal(c.command.seq, 2);         /* state 2 waits */
+    assert_int_equal(c.command.seq, 2); /* state 2 waits */
     assert_int_equal(controller_wait_us(&c), CONTROLLER_LOCKSTEP_POLL_US);
     target(2 * PERIOD, 3 * PERIOD, 0.3);
     fake_now += 100;
     tick();
-    assert_int_equal(c.command.seq, 3);         /* answered once it came */
+    assert_int_equal(c.command.seq, 3); /* answered once it came */
     assert_int_equal(c.command.state_seq, 2);
     assert_int_equal(controller_wait_us(&c), cfg.controller.status_period_us);
-    state(3, 0, 0, 0);                          /* the stream dies */
+    state(3, 0, 0, 0); /* the stream dies */
     tick();
     assert_int_equal(c.command.seq, 3);
     fake_now += 4999;
@@ -185,25 +190,25 @@ static void stale_state_faults(void **unused)
     tick();
     operate(RIG_OPERATOR_T_ACTION_ENABLE, NULL);
     int64_t seq = c.status_seq;
-    fake_now += cfg.controller.state_timeout_us;   /* exactly the timeout: not yet */
+    fake_now += cfg.controller.state_timeout_us; /* exactly the timeout: not yet */
     controller_tick(&c, fake_now, true);
     assert_int_equal(c.modes.mode, RIG_STATUS_T_MODE_ENABLED);
     fake_now += 1;
     controller_tick(&c, fake_now, true);
     assert_int_equal(c.modes.mode, RIG_STATUS_T_MODE_FAULT);
     assert_true(c.modes.fault & RIG_STATUS_T_FAULT_STATE_STALE);
-    assert_int_equal(c.status_seq, seq + 1);       /* silent plant: still reported */
+    assert_int_equal(c.status_seq, seq + 1); /* silent plant: still reported */
     rig_status_t s = last_status();
     assert_int_equal(s.mode, RIG_STATUS_T_MODE_FAULT);
     assert_string_equal(s.law, "cascade");
     rig_status_t_decode_cleanup(&s);
-    controller_tick(&c, fake_now, false);          /* something came (not a state): no report */
+    controller_tick(&c, fake_now, false); /* something came (not a state): no report */
     assert_int_equal(c.status_seq, seq + 1);
-    state(1, 0, 0, 0);                             /* the plant is back: the fault stays latched */
+    state(1, 0, 0, 0); /* the plant is back: the fault stays latched */
     tick();
     assert_int_equal(c.command.mode, RIG_COMMAND_T_MODE_DISABLED);
     assert_true(c.command.value[0] == 0);
-    operate(RIG_OPERATOR_T_ACTION_ENABLE, NULL);   /* refused until a reset */
+    operate(RIG_OPERATOR_T_ACTION_ENABLE, NULL); /* refused until a reset */
     assert_int_equal(c.rejected_operator, 1);
     operate(RIG_OPERATOR_T_ACTION_RESET, NULL);
     operate(RIG_OPERATOR_T_ACTION_ENABLE, NULL);
@@ -214,7 +219,7 @@ static void stale_state_faults(void **unused)
 static void operator_modes_and_plant_faults(void **unused)
 {
     start_ok(R1, false, NULL);
-    operate(RIG_OPERATOR_T_ACTION_ENABLE, NULL);     /* no state yet: refused */
+    operate(RIG_OPERATOR_T_ACTION_ENABLE, NULL); /* no state yet: refused */
     assert_int_equal(c.rejected_operator, 1);
     assert_int_equal(c.modes.mode, RIG_STATUS_T_MODE_DISABLED);
     state(0, 0, 0, 0);
@@ -247,7 +252,7 @@ static void operator_modes_and_plant_faults(void **unused)
     assert_int_equal(c.modes.mode, RIG_STATUS_T_MODE_FAULT);
     assert_true(c.modes.fault & RIG_STATUS_T_FAULT_PLANT);
     assert_int_equal(c.command.mode, RIG_COMMAND_T_MODE_DISABLED);
-    operate(99, NULL);                                /* an unknown action */
+    operate(99, NULL); /* an unknown action */
     assert_int_equal(c.rejected_operator, 3);
     controller_close(&c);
 }
@@ -259,9 +264,9 @@ static void law_switch(void **unused)
     assert_int_equal(c.num_laws, 2);
     assert_string_equal(c.law->name, "stiffness");
     assert_int_equal(c.law->num_values, 4);
-    operate(RIG_OPERATOR_T_ACTION_SELECT_LAW, "cascade");   /* no state yet: disabled, allowed */
+    operate(RIG_OPERATOR_T_ACTION_SELECT_LAW, "cascade"); /* no state yet: disabled, allowed */
     assert_string_equal(c.law->name, "cascade");
-    operate(RIG_OPERATOR_T_ACTION_SELECT_LAW, "alpha");     /* not one of the rig's */
+    operate(RIG_OPERATOR_T_ACTION_SELECT_LAW, "alpha"); /* not one of the rig's */
     assert_int_equal(c.rejected_operator, 1);
     msg_state_t s = { .utime = 0, .seq = 0, .num_joints = 2, .position = { 0.1, 0.2 }, .velocity = { 0.5, 0 } };
     uint8_t buf[MSG_MAX_BYTES];
@@ -269,10 +274,10 @@ static void law_switch(void **unused)
     controller_on_state(&c, buf, n, T0, 0);
     tick();
     operate(RIG_OPERATOR_T_ACTION_ENABLE, NULL);
-    operate(RIG_OPERATOR_T_ACTION_SELECT_LAW, "stiffness");  /* enabled, moving: refused */
+    operate(RIG_OPERATOR_T_ACTION_SELECT_LAW, "stiffness"); /* enabled, moving: refused */
     assert_int_equal(c.rejected_operator, 2);
     assert_string_equal(c.law->name, "cascade");
-    s.seq = 1, s.utime = PERIOD, s.velocity[0] = 0.5e-3;     /* at rest: bumpless switch */
+    s.seq = 1, s.utime = PERIOD, s.velocity[0] = 0.5e-3; /* at rest: bumpless switch */
     n = msg_state_encode(&s, buf, sizeof buf);
     controller_on_state(&c, buf, n, T0 + PERIOD, 0);
     tick();
@@ -291,7 +296,7 @@ static void law_switch(void **unused)
     assert_true(st.value[1] == c.law->value[1] && st.value[1] > 0);
     rig_status_t_decode_cleanup(&st);
     operate(RIG_OPERATOR_T_ACTION_ESTOP, NULL);
-    operate(RIG_OPERATOR_T_ACTION_SELECT_LAW, "cascade");    /* in ESTOP: refused */
+    operate(RIG_OPERATOR_T_ACTION_SELECT_LAW, "cascade"); /* in ESTOP: refused */
     assert_int_equal(c.rejected_operator, 3);
     controller_close(&c);
 }
@@ -304,7 +309,7 @@ static void refused_inputs_counted(void **unused)
     assert_int_equal(c.rejected_state, 1);
     assert_false(c.state_pending);
     controller_on_target(&c, garbage, sizeof garbage);
-    target(0, -1, NAN);                                   /* a non-finite position */
+    target(0, -1, NAN); /* a non-finite position */
     assert_int_equal(c.rejected_target, 2);
     controller_on_operator(&c, garbage, sizeof garbage);
     assert_int_equal(c.rejected_operator, 1);
@@ -317,7 +322,7 @@ static void refused_inputs_counted(void **unused)
     controller_on_state(&c, buf, n, T0, 0);
     tick();
     assert_int_equal(c.rejected_state, 2);
-    assert_int_equal(c.command.seq, 0);                    /* not answered */
+    assert_int_equal(c.command.seq, 0); /* not answered */
     assert_int_equal(c.modes.mode, RIG_STATUS_T_MODE_FAULT);
     assert_true(c.modes.fault & RIG_STATUS_T_FAULT_STATE_INVALID);
     state(0, NAN, 0, 0);
@@ -357,7 +362,7 @@ static void on_memq(void **unused)
     assert_int_equal(commands_received, 50);
     assert_int_equal(received.state_seq, 49);
     assert_int_equal(received.mode, RIG_COMMAND_T_MODE_VOLTAGE);
-    assert_int_equal(c.status_seq, 3);   /* at 0, 20 and 40 ms (status_period_us 20000) */
+    assert_int_equal(c.status_seq, 3); /* at 0, 20 and 40 ms (status_period_us 20000) */
     controller_close(&c);
     lcm_destroy(lcm);
 }

@@ -8,7 +8,10 @@
 #include "core/err.h"
 #include <string.h>
 
-typedef struct { char err[ERR_LEN]; char guard[16]; } guarded_t;
+typedef struct {
+    char err[ERR_LEN];
+    char guard[16];
+} guarded_t;
 
 static void guard_intact(const guarded_t *g)
 {

@@ -48,26 +48,26 @@ static void order(void **unused)
     force_queue_t q;
     force_queue_init(&q);
     double f[2] = { 0, 0 };
-    assert_int_equal(force_queue_apply(&q, 1000000, f), 0);     /* empty */
+    assert_int_equal(force_queue_apply(&q, 1000000, f), 0); /* empty */
     assert_int_equal(push1(&q, 5000, "F_x", 1), 0);
-    assert_int_equal(push1(&q, 2000, "F_x", 2), 0);            /* due earlier, queued later */
+    assert_int_equal(push1(&q, 2000, "F_x", 2), 0); /* due earlier, queued later */
     assert_int_equal(push1(&q, 2000, "F_y", 7), 0);
     assert_int_equal(force_queue_apply(&q, 4999, f), 0);
     assert_true(f[0] == 0 && f[1] == 0);
     assert_int_equal(force_queue_apply(&q, 5000, f), 3);
-    assert_true(f[0] == 2 && f[1] == 7);                         /* applied in queue order */
+    assert_true(f[0] == 2 && f[1] == 7); /* applied in queue order */
     assert_int_equal(force_queue_apply(&q, 9000, f), 0);
-    assert_true(f[0] == 2 && f[1] == 7);                         /* held */
+    assert_true(f[0] == 2 && f[1] == 7); /* held */
 
     char *names[] = { "F_y", "F_x", "F_y" };
     double values[] = { -1, -2, -3 };
     rig_force_t msg = { .utime = 9000, .num_values = 3, .name = names, .value = values };
     assert_int_equal(force_queue_push(&q, &two_forces, &msg), 0);
-    values[0] = values[1] = values[2] = 99;                      /* the caller's buffer is reused */
+    values[0] = values[1] = values[2] = 99; /* the caller's buffer is reused */
     assert_int_equal(force_queue_apply(&q, 9000, f), 1);
-    assert_true(f[0] == -2 && f[1] == -3);                       /* the last value of a name wins */
+    assert_true(f[0] == -2 && f[1] == -3); /* the last value of a name wins */
 
-    rig_force_t none = { .utime = 9500, .num_values = 0 };       /* accepted, changes nothing */
+    rig_force_t none = { .utime = 9500, .num_values = 0 }; /* accepted, changes nothing */
     assert_int_equal(force_queue_push(&q, &two_forces, &none), 0);
     assert_int_equal(force_queue_apply(&q, 9500, f), 1);
     assert_true(f[0] == -2 && f[1] == -3);
@@ -87,7 +87,7 @@ static void capacity(void **unused)
         assert_int_equal(force_queue_apply(&q, t0, f), 1);
         assert_true(f[1] == round * 100);
         assert_int_equal(push1(&q, t0 + FORCE_QUEUE_CAPACITY, "F_y", round * 100 + FORCE_QUEUE_CAPACITY), 0);
-        for (int i = 1; i <= FORCE_QUEUE_CAPACITY; i++) {       /* one at a time, each its own value */
+        for (int i = 1; i <= FORCE_QUEUE_CAPACITY; i++) { /* one at a time, each its own value */
             assert_int_equal(force_queue_apply(&q, t0 + i, f), 1);
             assert_true(f[1] == round * 100 + i);
         }
@@ -102,22 +102,25 @@ static void refusals(void **unused)
     force_queue_init(&q);
     double f[2] = { 0, 0 };
     assert_int_equal(push1(&q, 0, "NOT_A_FORCE", 1), -1);
-    assert_int_equal(push1(&q, 0, "F_X", 1), -1);                /* names are exact */
+    assert_int_equal(push1(&q, 0, "F_X", 1), -1); /* names are exact */
     assert_int_equal(push1(&q, 0, "F_x", NAN), -1);
     assert_int_equal(push1(&q, 0, "F_x", INFINITY), -1);
     assert_int_equal(push1(&q, 0, "F_x", -INFINITY), -1);
     char *names[MODEL_MAX_F + 1];
     double values[MODEL_MAX_F + 1];
-    for (int i = 0; i <= MODEL_MAX_F; i++) { names[i] = "F_x"; values[i] = i; }
+    for (int i = 0; i <= MODEL_MAX_F; i++) {
+        names[i] = "F_x";
+        values[i] = i;
+    }
     rig_force_t many = { .utime = 0, .num_values = MODEL_MAX_F + 1, .name = names, .value = values };
     assert_int_equal(force_queue_push(&q, &two_forces, &many), -1);
-    char *half[] = { "F_x", "nope" };                            /* one bad value refuses the message */
+    char *half[] = { "F_x", "nope" }; /* one bad value refuses the message */
     rig_force_t mixed = { .utime = 0, .num_values = 2, .name = half, .value = values };
     assert_int_equal(force_queue_push(&q, &two_forces, &mixed), -1);
     assert_int_equal(q.count, 0);
     assert_int_equal(force_queue_apply(&q, 1000000, f), 0);
     assert_true(f[0] == 0 && f[1] == 0);
-    many.num_values = MODEL_MAX_F;                               /* the limit itself is accepted */
+    many.num_values = MODEL_MAX_F; /* the limit itself is accepted */
     assert_int_equal(force_queue_push(&q, &two_forces, &many), 0);
     assert_int_equal(force_queue_apply(&q, 0, f), 1);
     assert_true(f[0] == MODEL_MAX_F - 1);
@@ -127,7 +130,12 @@ static void refusals(void **unused)
  * by hand. Same refusals, same count applied, the same forces bit for bit after every apply. */
 static void against_a_reference(void **unused)
 {
-    struct { int64_t utime; int n; int force[3]; double value[3]; } ref[FORCE_QUEUE_CAPACITY];
+    struct {
+        int64_t utime;
+        int n;
+        int force[3];
+        double value[3];
+    } ref[FORCE_QUEUE_CAPACITY];
     int num_ref = 0;
     force_queue_t q;
     force_queue_init(&q);

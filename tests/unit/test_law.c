@@ -32,20 +32,20 @@ static void status_kept_by_a_failed_step(void **unused)
     const model_t *m = &cfg.model.model;
     double x[MODEL_MAX_X], u[MODEL_MAX_U] = { 0 }, f[MODEL_MAX_F] = { 0 };
     memcpy(x, m->x0, sizeof x);
-    x[m->nq] = 0.3;   /* the first flexible coordinate: the arm bent */
+    x[m->nq] = 0.3; /* the first flexible coordinate: the arm bent */
     msg_state_t s = { .num_joints = m->nq };
     measure_state(&s, m, x, u, f);
     double hold[MSG_MAX_JOINTS], q_ref[MSG_MAX_JOINTS] = { 0.1 }, none[MSG_MAX_JOINTS] = { NAN }, cmd[MSG_MAX_JOINTS];
-    for (int i = 0; i < LAW_MAX_VALUES; i++) assert_true(law.value[i] == 0);   /* nothing stepped yet */
+    for (int i = 0; i < LAW_MAX_VALUES; i++) assert_true(law.value[i] == 0); /* nothing stepped yet */
     law_enable(&law, &s, hold);
     assert_int_equal(law_step(&law, 1000, &s, q_ref, none, none, cmd), 0);
     double reported[LAW_MAX_VALUES];
     memcpy(reported, law.value, sizeof reported);
     assert_true(reported[2] != 0);
-    s.position[0] += 0.05;             /* enabled again elsewhere: q_alpha moves */
+    s.position[0] += 0.05; /* enabled again elsewhere: q_alpha moves */
     law_enable(&law, &s, hold);
     assert_true(hold[0] != reported[2]);
-    s.num_strain--;                    /* a gauge short: the law cannot use the state */
+    s.num_strain--; /* a gauge short: the law cannot use the state */
     assert_int_equal(law_step(&law, 1000, &s, q_ref, none, none, cmd), -1);
     assert_memory_equal(law.value, reported, sizeof reported);
     s.num_strain++;
@@ -67,7 +67,7 @@ static void alpha_estimator_of_the_alpha_law_only(void **unused)
     law_close(&alpha);
     law_close(&cascade);
     assert_null(alpha.state);
-    law_close(&alpha);                 /* closing a closed law is harmless */
+    law_close(&alpha); /* closing a closed law is harmless */
     if (law_init(&alpha, &cfg, "alpha", err)) fail_msg("%s", err);
     assert_non_null(alpha_of_law(&alpha));
     law_close(&alpha);

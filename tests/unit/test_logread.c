@@ -19,7 +19,7 @@
 static char dir[64], path[128], cut_path[160];
 static const char *const channels[NUM_EVENTS] = { "RIG_STATE", "A", "RIG_JOINT_TARGET", "X_RIG_COMMAND", "RIG_STATE" };
 static int32_t lengths[NUM_EVENTS] = { 100, 0, 7, 5000, 33 };
-static int64_t offsets[NUM_EVENTS + 1];     /* where each event starts, and the end */
+static int64_t offsets[NUM_EVENTS + 1]; /* where each event starts, and the end */
 
 static uint8_t byte_of(int event, int i) { return (uint8_t)(event * 31 + i * 7); }
 
@@ -35,9 +35,12 @@ static int setup(void **state)
     offsets[0] = 0;
     for (int e = 0; e < NUM_EVENTS; e++) {
         for (int i = 0; i < lengths[e]; i++) data[i] = byte_of(e, i);
-        lcm_eventlog_event_t ev = { .eventnum = e, .timestamp = 1000000 * e + 17,
-                                    .channellen = (int32_t)strlen(channels[e]), .datalen = lengths[e],
-                                    .channel = (char *)channels[e], .data = data };
+        lcm_eventlog_event_t ev = { .eventnum = e,
+                                    .timestamp = 1000000 * e + 17,
+                                    .channellen = (int32_t)strlen(channels[e]),
+                                    .datalen = lengths[e],
+                                    .channel = (char *)channels[e],
+                                    .data = data };
         if (lcm_eventlog_write_event(log, &ev)) return -1;
         offsets[e + 1] = offsets[e] + 28 + (int64_t)strlen(channels[e]) + lengths[e];
     }
@@ -81,7 +84,7 @@ static int64_t read_through(const char *file, char line[ERR_LEN])
     assert_non_null(r);
     logread_event_t ev;
     while (logread_next(r, &ev) == 1) {}
-    assert_int_equal(logread_next(r, &ev), 0);   /* and stays at the end */
+    assert_int_equal(logread_next(r, &ev), 0); /* and stays at the end */
     int64_t n = logread_events(r);
     logread_damage(r, line);
     logread_close(r);
@@ -125,7 +128,7 @@ static void the_last_event_cut_at_every_byte(void **state)
     for (int64_t cut = last; cut <= (int64_t)n; cut++) {
         write_cut(bytes, (size_t)cut);
         int64_t events = read_through(cut_path, line);
-        if (cut == last || cut == (int64_t)n) {   /* whole events only: a clean end */
+        if (cut == last || cut == (int64_t)n) { /* whole events only: a clean end */
             assert_int_equal(events, cut == last ? NUM_EVENTS - 1 : NUM_EVENTS);
             assert_string_equal(line, "");
             continue;
@@ -135,8 +138,9 @@ static void the_last_event_cut_at_every_byte(void **state)
         int n = snprintf(want, sizeof want, "%s: damaged at byte %lld after 4 events: truncated: ", cut_path,
                          (long long)last);
         if (got < 28) snprintf(want + n, sizeof want - n, "%lld of 28 bytes of its header", (long long)got);
-        else snprintf(want + n, sizeof want - n, "%lld of %lld bytes of its channel and data", (long long)(got - 28),
-                      (long long)body);
+        else
+            snprintf(want + n, sizeof want - n, "%lld of %lld bytes of its channel and data", (long long)(got - 28),
+                     (long long)body);
         assert_string_equal(line, want);
     }
 }
@@ -157,12 +161,16 @@ static void bad_sync_and_absurd_lengths(void **state)
 {
     /* event E's header field at byte FIELD (0 sync, 20 channel length, 24 data length) set to VALUE:
      * the damage starts at event E, after the E events before it */
-    static const struct { int event, field; uint32_t value; const char *reason; } cases[] = {
+    static const struct {
+        int event, field;
+        uint32_t value;
+        const char *reason;
+    } cases[] = {
         { 2, 0, 0xEDA1DA02, "bad sync word 0xeda1da02" },
         { 3, 24, 0x7fffffff, "absurd data length 2147483647 (0..67108864)" },
         { 1, 24, 0xffffffff, "absurd data length -1 (0..67108864)" },
         { 4, 20, 64, "absurd channel length 64 (1..63)" },
-        { 0, 0, 0x12345678, "bad sync word 0x12345678 (not an LCM log?)" },   /* nothing read: maybe no log */
+        { 0, 0, 0x12345678, "bad sync word 0x12345678 (not an LCM log?)" }, /* nothing read: maybe no log */
     };
     assert_int_equal(LOGREAD_MAX_DATA, 67108864);
     for (size_t i = 0; i < sizeof cases / sizeof cases[0]; i++) {
@@ -193,7 +201,7 @@ static void open_refuses_a_missing_file_and_a_folder(void **state)
     assert_null(logread_open(dir, err));
     snprintf(want, sizeof want, "%s: not a regular file", dir);
     assert_string_equal(err, want);
-    logread_close(NULL);   /* allowed, like free(NULL) */
+    logread_close(NULL); /* allowed, like free(NULL) */
 }
 
 int main(void)

@@ -34,27 +34,24 @@ static exo2_params_t load(void)
 }
 
 
-
 /* The seed's C1, C2 as printed (exo2.md "Equations"), term by term: the independent reference.
  * gd, dd = gamma_dot, delta_dot; gdd, ddd = the accelerations. */
-static void seed_torques(const exo2_params_t *p, const double q[2], const double qd[2],
-                         const double qdd[2], const double f[2], double c[2])
+static void seed_torques(const exo2_params_t *p, const double q[2], const double qd[2], const double qdd[2],
+                         const double f[2], double c[2])
 {
     double l1 = p->l1, m1 = p->m1, lambda1 = p->lambda1, B1 = p->b1;
     double l2 = p->l2, m2 = p->m2, lambda2 = p->lambda2, B2 = p->b2, g = p->g;
     double gamma = q[0], delta = q[1], gd = qd[0], dd = qd[1], gdd = qdd[0], ddd = qdd[1];
     double X_F = f[0], Z_F = f[1];
-    c[0] = (B1 + B2 + m1 * lambda1 * lambda1 + m2 * l1 * l1 + m2 * lambda2 * lambda2) * gdd
-         + (B2 + m2 * lambda2 * lambda2) * ddd
-         + m2 * l1 * (lambda2 * (2 * gdd + ddd) * cos(delta)
-                      + lambda2 * (gd * gd - (gd + dd) * (gd + dd)) * sin(delta))
-         + m1 * g * lambda1 * sin(gamma) + m2 * g * (l1 * sin(gamma) + lambda2 * sin(gamma + delta))
-         - X_F * (l1 * cos(gamma) + l2 * cos(gamma + delta))
-         + Z_F * (l1 * sin(gamma) + l2 * sin(gamma + delta));
-    c[1] = -l2 * X_F * cos(gamma + delta) + l2 * Z_F * sin(gamma + delta)
-         + lambda2 * m2 * g * sin(gamma + delta)
-         + gdd * (B2 + m2 * l1 * lambda2 * cos(delta) + m2 * lambda2 * lambda2)
-         + ddd * (B2 + m2 * lambda2 * lambda2) + m2 * lambda2 * l1 * gd * gd * sin(delta);
+    c[0] = (B1 + B2 + m1 * lambda1 * lambda1 + m2 * l1 * l1 + m2 * lambda2 * lambda2) * gdd +
+           (B2 + m2 * lambda2 * lambda2) * ddd +
+           m2 * l1 *
+               (lambda2 * (2 * gdd + ddd) * cos(delta) + lambda2 * (gd * gd - (gd + dd) * (gd + dd)) * sin(delta)) +
+           m1 * g * lambda1 * sin(gamma) + m2 * g * (l1 * sin(gamma) + lambda2 * sin(gamma + delta)) -
+           X_F * (l1 * cos(gamma) + l2 * cos(gamma + delta)) + Z_F * (l1 * sin(gamma) + l2 * sin(gamma + delta));
+    c[1] = -l2 * X_F * cos(gamma + delta) + l2 * Z_F * sin(gamma + delta) + lambda2 * m2 * g * sin(gamma + delta) +
+           gdd * (B2 + m2 * l1 * lambda2 * cos(delta) + m2 * lambda2 * lambda2) + ddd * (B2 + m2 * lambda2 * lambda2) +
+           m2 * lambda2 * l1 * gd * gd * sin(delta);
 }
 
 /* N(q, F) = qdd - U under the inner loop C_a = B qd + C + A U, built from seed_torques only:
@@ -68,7 +65,7 @@ static void seed_n(const exo2_params_t *p, const double q[2], const double f[2],
     seed_torques(p, q, zero, e1, zero, cb);
     seed_torques(p, q, zero, zero, f, cf);
     double a00 = ca[0] - c0[0], a10 = ca[1] - c0[1], a01 = cb[0] - c0[0], a11 = cb[1] - c0[1];
-    double r0 = -(cf[0] - c0[0]), r1 = -(cf[1] - c0[1]);    /* -Q F */
+    double r0 = -(cf[0] - c0[0]), r1 = -(cf[1] - c0[1]); /* -Q F */
     double det = a00 * a11 - a01 * a10;
     n[0] = (a11 * r0 - a01 * r1) / det;
     n[1] = (a00 * r1 - a10 * r0) / det;
@@ -82,8 +79,8 @@ static double energy(const exo2_params_t *p, const double x[4])
     double v1x = p->lambda1 * w1 * cos(g1), v1z = -p->lambda1 * w1 * sin(g1);
     double v2x = p->l1 * w1 * cos(g1) + p->lambda2 * w12 * cos(g12);
     double v2z = -p->l1 * w1 * sin(g1) - p->lambda2 * w12 * sin(g12);
-    double kinetic = 0.5 * p->m1 * (v1x * v1x + v1z * v1z) + 0.5 * p->b1 * w1 * w1
-                   + 0.5 * p->m2 * (v2x * v2x + v2z * v2z) + 0.5 * p->b2 * w12 * w12;
+    double kinetic = 0.5 * p->m1 * (v1x * v1x + v1z * v1z) + 0.5 * p->b1 * w1 * w1 +
+                     0.5 * p->m2 * (v2x * v2x + v2z * v2z) + 0.5 * p->b2 * w12 * w12;
     double z1 = p->lambda1 * cos(g1), z2 = p->l1 * cos(g1) + p->lambda2 * cos(g12);
     double potential = -p->g * (p->m1 * z1 + p->m2 * z2);
     return kinetic + potential;
@@ -105,9 +102,8 @@ static void linearisation_reproduces_seed(void **unused)
     const double q0[2] = { 0.6, 0.7 }, f0[2] = { 0, -5 };
     exo2_linear_t lin;
     exo2_linearise(&p, q0, f0, &lin);
-    printf("# At = [[%.4f, %.4f], [%.4f, %.4f]]  Ht(z_F) = (%.4f, %.4f)  Ht(x_F) = (%.4f, %.4f)\n",
-           lin.at[0][0], lin.at[0][1], lin.at[1][0], lin.at[1][1], lin.ht[0][1], lin.ht[1][1],
-           lin.ht[0][0], lin.ht[1][0]);
+    printf("# At = [[%.4f, %.4f], [%.4f, %.4f]]  Ht(z_F) = (%.4f, %.4f)  Ht(x_F) = (%.4f, %.4f)\n", lin.at[0][0],
+           lin.at[0][1], lin.at[1][0], lin.at[1][1], lin.ht[0][1], lin.ht[1][1], lin.ht[0][0], lin.ht[1][0]);
 
     /* The seed prints At = [[-18.4, -33], [4, -56.5]], Ht z_F column = (-3.9, -45.4): the
      * magnitudes must round to the printed digits (half a unit of the last digit printed). */
@@ -123,12 +119,12 @@ static void linearisation_reproduces_seed(void **unused)
      * prints them negative; the second row agrees in sign (+3.94, -56.50; -45.42). We trust the
      * computation (checked below against central differences of the seed's printed C1, C2):
      * the printed signs of that row are an extraction or sign-convention slip (exo2.md). */
-    assert_true(lin.at[0][0] > 0);    /* seed prints -18.4 */
-    assert_true(lin.at[0][1] > 0);    /* seed prints -33 */
-    assert_true(lin.ht[0][1] > 0);    /* seed prints -3.9 */
-    assert_true(lin.at[1][0] > 0);    /* seed: 4, agrees */
-    assert_true(lin.at[1][1] < 0);    /* seed: -56.5, agrees */
-    assert_true(lin.ht[1][1] < 0);    /* seed: -45.4, agrees */
+    assert_true(lin.at[0][0] > 0); /* seed prints -18.4 */
+    assert_true(lin.at[0][1] > 0); /* seed prints -33 */
+    assert_true(lin.ht[0][1] > 0); /* seed prints -3.9 */
+    assert_true(lin.at[1][0] > 0); /* seed: 4, agrees */
+    assert_true(lin.at[1][1] < 0); /* seed: -56.5, agrees */
+    assert_true(lin.ht[1][1] < 0); /* seed: -45.4, agrees */
 
     /* the analytic derivatives against central differences of N built from the seed's printed
      * expressions only (h = 1e-5: truncation ~h^2 N''' ~ 1e-9 relative) */
@@ -165,12 +161,12 @@ static void static_torques_are_the_seed_gravity_terms(void **unused)
 {
     exo2_params_t p = load();
     const double zero[2] = { 0, 0 };
-    double scale = p.g * (p.m1 * p.lambda1 + p.m2 * (p.l1 + p.lambda2));   /* max gravity torque */
+    double scale = p.g * (p.m1 * p.lambda1 + p.m2 * (p.l1 + p.lambda2)); /* max gravity torque */
     for (int i = 0; i < NRANDOM; i++) {
         double q[2] = { uniform(-M_PI, M_PI), uniform(-M_PI, M_PI) }, torque[2], c[2];
         double gamma = q[0], delta = q[1];
-        double c1 = p.m1 * p.g * p.lambda1 * sin(gamma)
-                  + p.m2 * p.g * (p.l1 * sin(gamma) + p.lambda2 * sin(gamma + delta));
+        double c1 = p.m1 * p.g * p.lambda1 * sin(gamma) +
+                    p.m2 * p.g * (p.l1 * sin(gamma) + p.lambda2 * sin(gamma + delta));
         double c2 = p.lambda2 * p.m2 * p.g * sin(gamma + delta);
         exo2_inverse(&p, q, zero, zero, zero, torque);
         exo2_gravity(&p, q, c);
@@ -232,7 +228,7 @@ static void mass_matrix_symmetric_positive_definite(void **unused)
         exo2_mass_matrix(&p, q, a);
         assert_true(a[0][1] == a[1][0]);
         assert_true(a[0][0] > 0);
-        assert_true(a[0][0] * a[1][1] - a[0][1] * a[1][0] > 0);   /* Sylvester, 2x2 */
+        assert_true(a[0][0] * a[1][1] - a[0][1] * a[1][0] > 0); /* Sylvester, 2x2 */
         /* and it is the kinetic energy's: T = 1/2 qd' A qd, first principles (1e-12) */
         double qd[2] = { uniform(-5, 5), uniform(-5, 5) };
         double x[4] = { q[0], q[1], qd[0], qd[1] }, x0[4] = { q[0], q[1], 0, 0 };
@@ -251,7 +247,10 @@ static double energy_rate(const exo2_params_t *p, const double x[4], const doubl
     if (norm == 0) return 0;
     for (int k = 0; k < 2; k++) {
         double h = (k == 0 ? 1e-3 : 0.5e-3) / norm, xp[4], xm[4];
-        for (int i = 0; i < 4; i++) { xp[i] = x[i] + h * dx[i]; xm[i] = x[i] - h * dx[i]; }
+        for (int i = 0; i < 4; i++) {
+            xp[i] = x[i] + h * dx[i];
+            xm[i] = x[i] - h * dx[i];
+        }
         d[k] = (energy(p, xp) - energy(p, xm)) / (2 * h);
     }
     return (4 * d[1] - d[0]) / 3;
@@ -277,7 +276,7 @@ static void power_balance(void **unused)
         /* and -q_dot . Q F is F . v_B with B = l1 z1 + l2 z2: the force acts where it should */
         double vbx = p.l1 * x[2] * cos(g1) + p.l2 * (x[2] + x[3]) * cos(g12);
         double vbz = -p.l1 * x[2] * sin(g1) - p.l2 * (x[2] + x[3]) * sin(g12);
-        double scale = 3 * (200 + 31 + 3);     /* |qd| (|C_a| + |Q F| + |C|): the cancelling terms */
+        double scale = 3 * (200 + 31 + 3); /* |qd| (|C_a| + |Q F| + |C|): the cancelling terms */
         assert_close(-(x[2] * qf0 + x[3] * qf1), f[0] * vbx + f[1] * vbz, 1e-12, 100, "F . v_B");
         assert_close(rate, power, 1e-9, scale, "dE/dt");
 
@@ -308,8 +307,7 @@ static void jacobian_matches_differences(void **unused)
             m.derivative(&m, xp, u, f, dp);
             m.derivative(&m, xm, u, f, dm);
             /* the entries reach ~1e4 1/s^2; differences are good to ~1e-6 of that */
-            for (int r = 0; r < 4; r++)
-                assert_close(a[r * 4 + k], (dp[r] - dm[r]) / (2 * h), 1e-6, 1e3, "jacobian");
+            for (int r = 0; r < 4; r++) assert_close(a[r * 4 + k], (dp[r] - dm[r]) / (2 * h), 1e-6, 1e3, "jacobian");
         }
     }
 }
@@ -338,7 +336,7 @@ static void model_fields_and_output(void **unused)
     assert_int_equal(m.nq, 2);
     assert_int_equal(m.nu, 2);
     assert_int_equal(m.nf, 2);
-    assert_int_equal(m.actuation, 1);               /* RIG_COMMAND_T_MODE_TORQUE */
+    assert_int_equal(m.actuation, 1); /* RIG_COMMAND_T_MODE_TORQUE */
     assert_string_equal(m.joint_name[0], "gamma");
     assert_string_equal(m.joint_name[1], "delta");
     assert_string_equal(m.force_name[0], "X_F");
@@ -352,7 +350,7 @@ static void model_fields_and_output(void **unused)
     m.output(&m, x, u, f, &out);
     assert_true(out.position[0] == 0.6 && out.position[1] == 0.7);
     assert_true(out.velocity[0] == 0.1 && out.velocity[1] == -0.2);
-    assert_true(out.effort[0] == 200 && out.effort[1] == 10);    /* saturated */
+    assert_true(out.effort[0] == 200 && out.effort[1] == 10); /* saturated */
     assert_true(isnan(out.current[0]) && isnan(out.current[1]));
     assert_int_equal(out.num_strain, 0);
     assert_int_equal(out.num_force, 2);
@@ -419,12 +417,16 @@ static void config_rejects_bad_values(void **unused)
 
 static void init_rejects_bad_params(void **unused)
 {
-    struct { const char *key; size_t offset; double value; } bad[] = {
+    struct {
+        const char *key;
+        size_t offset;
+        double value;
+    } bad[] = {
         { "model.arm.mass", offsetof(exo2_params_t, m1), -2.3 },
         { "model.forearm.mass", offsetof(exo2_params_t, m2), 0 },
         { "model.arm.length", offsetof(exo2_params_t, l1), -0.35 },
         { "model.forearm.length", offsetof(exo2_params_t, l2), -0.27 },
-        { "model.forearm.center_of_mass", offsetof(exo2_params_t, lambda2), 0.3 },  /* > l2 */
+        { "model.forearm.center_of_mass", offsetof(exo2_params_t, lambda2), 0.3 }, /* > l2 */
         { "model.arm.inertia.y", offsetof(exo2_params_t, b1), 0 },
         { "model.gravity", offsetof(exo2_params_t, g), NAN },
         { "model.actuator.continuous_torque", offsetof(exo2_params_t, continuous_torque), 250 },
@@ -441,7 +443,10 @@ static void init_rejects_bad_params(void **unused)
     exo2_params_t p = load();
     p.m1 = -1;
     model_t m;
-    struct { char err[ERR_LEN]; char guard[8]; } out;
+    struct {
+        char err[ERR_LEN];
+        char guard[8];
+    } out;
     memset(&out, 'G', sizeof out);
     assert_int_equal(exo2_init(&m, &p, out.err), -1);
     assert_true(strlen(out.err) < ERR_LEN);

@@ -22,10 +22,10 @@ static char err[ERR_LEN];
 
 /* TAB 5.4 cases (L = 1.4, rho = 1, EI = 500): I_m, M_c, I_c, r_c */
 static const double TAB54[4][4] = {
-    { 10, 2, 0.36, 0 },     /* Nominal */
-    { 10, 0, 0, 0 },        /* Cas 1 */
-    { 10, 5, 1, 0.7 },      /* Cas 2 */
-    { 0.01, 2, 0.36, 0 },   /* Cas 3 */
+    { 10, 2, 0.36, 0 },   /* Nominal */
+    { 10, 0, 0, 0 },      /* Cas 1 */
+    { 10, 5, 1, 0.7 },    /* Cas 2 */
+    { 0.01, 2, 0.36, 0 }, /* Cas 3 */
 };
 static const char *const CASE_NAME[4] = { "Nominal", "Cas 1", "Cas 2", "Cas 3" };
 
@@ -59,7 +59,7 @@ static void d4_variant(flexarm_params_t *p, const char *shapes, int modes, int f
     tab71(p, shapes, modes, friction);
     p->beam_length = 1.0;
     p->payload_inertia = 0;
-    p->hub_inertia = 0.52781 - 0.624 / 3 - 0.31;   /* I_t = I_m + rho L^3/3 + M_c L^2 */
+    p->hub_inertia = 0.52781 - 0.624 / 3 - 0.31; /* I_t = I_m + rho L^3/3 + M_c L^2 */
 }
 
 static void init_ok(flexarm_params_t *p)
@@ -70,13 +70,14 @@ static void init_ok(flexarm_params_t *p)
 
 /* --- target 1: pinned-beam frequencies ------------------------------------------------------ */
 
-typedef struct { double mu1, mu2, mu3, mu4, mu5; } mus_t;
+typedef struct {
+    double mu1, mu2, mu3, mu4, mu5;
+} mus_t;
 
 static mus_t mus(const double c[4])
 {
     const double rho = 1, len = 1.4, rl3 = rho * len * len * len;
-    mus_t m = { c[2] / rl3, c[1] / (rho * len), c[0] / rl3, c[1] * c[3] / (rho * len * len),
-                c[1] * c[3] * c[3] / rl3 };
+    mus_t m = { c[2] / rl3, c[1] / (rho * len), c[0] / rl3, c[1] * c[3] / (rho * len * len), c[1] * c[3] * c[3] / rl3 };
     return m;
 }
 
@@ -85,11 +86,11 @@ static double char_4_13(const mus_t *m, double l)
 {
     double C = cos(l), S = sin(l), Ch = cosh(l), Sh = sinh(l);
     double m1 = m->mu1, m2 = m->mu2, m3 = m->mu3, m4 = m->mu4, m5 = m->mu5;
-    return (m1 * m2 * m3 + m2 * m3 * m5 - m3 * m4 * m4) * pow(l, 7) * (1 - C * Ch)
-         - m3 * (m1 + m5) * pow(l, 6) * (S * Ch + C * Sh) - 2 * m3 * m4 * pow(l, 5) * S * Sh
-         + (m2 * m5 + m1 * m2 + m2 * m3 - m4 * m4) * pow(l, 4) * (C * Sh - S * Ch)
-         + m3 * pow(l, 3) * (1 + C * Ch) + 2 * (m1 + m5) * pow(l, 3) * C * Ch
-         + 2 * m4 * l * l * (C * Sh + S * Ch) + 2 * m2 * l * S * Sh + S * Ch - C * Sh;
+    return (m1 * m2 * m3 + m2 * m3 * m5 - m3 * m4 * m4) * pow(l, 7) * (1 - C * Ch) -
+           m3 * (m1 + m5) * pow(l, 6) * (S * Ch + C * Sh) - 2 * m3 * m4 * pow(l, 5) * S * Sh +
+           (m2 * m5 + m1 * m2 + m2 * m3 - m4 * m4) * pow(l, 4) * (C * Sh - S * Ch) + m3 * pow(l, 3) * (1 + C * Ch) +
+           2 * (m1 + m5) * pow(l, 3) * C * Ch + 2 * m4 * l * l * (C * Sh + S * Ch) + 2 * m2 * l * S * Sh + S * Ch -
+           C * Sh;
 }
 
 /* The 2x2 determinant form (B.47) */
@@ -97,11 +98,11 @@ static double char_b47(const mus_t *m, double l)
 {
     double C = cos(l), S = sin(l), Ch = cosh(l), Sh = sinh(l);
     double m1 = m->mu1, m2 = m->mu2, m3 = m->mu3, m4 = m->mu4, m5 = m->mu5;
-    double a11 = (m2 * m3 * pow(l, 4) - 1) * (-C + Ch) + (m3 * m4 * pow(l, 5) - m2 * l) * (S + Sh)
-               + m3 * pow(l, 3) * (-S + Sh) - m4 * l * l * (C + Ch);
+    double a11 = (m2 * m3 * pow(l, 4) - 1) * (-C + Ch) + (m3 * m4 * pow(l, 5) - m2 * l) * (S + Sh) +
+                 m3 * pow(l, 3) * (-S + Sh) - m4 * l * l * (C + Ch);
     double a12 = (C + Ch) + m2 * l * (-S + Sh) + m4 * l * l * (-C + Ch);
-    double a21 = (S - Sh) - m3 * (m1 + m5) * pow(l, 6) * (S + Sh) + (m1 + m3 + m5) * pow(l, 3) * (C + Ch)
-               + m3 * m4 * pow(l, 5) * (C - Ch) + m4 * l * l * (S + Sh);
+    double a21 = (S - Sh) - m3 * (m1 + m5) * pow(l, 6) * (S + Sh) + (m1 + m3 + m5) * pow(l, 3) * (C + Ch) +
+                 m3 * m4 * pow(l, 5) * (C - Ch) + m4 * l * l * (S + Sh);
     double a22 = (S + Sh) + (m1 + m5) * pow(l, 3) * (C - Ch) + m4 * l * l * (S - Sh);
     return a11 * a22 - a21 * a12;
 }
@@ -117,7 +118,10 @@ static void roots(double (*f)(const mus_t *, double), const mus_t *m, int count,
             double lo = a, hi = b, flo = fa;
             for (int i = 0; i < 80; i++) {
                 double mid = 0.5 * (lo + hi), fm = f(m, mid);
-                if ((fm < 0) == (flo < 0)) { lo = mid; flo = fm; } else hi = mid;
+                if ((fm < 0) == (flo < 0)) {
+                    lo = mid;
+                    flo = fm;
+                } else hi = mid;
             }
             out[found++] = 0.5 * (lo + hi);
         }
@@ -130,8 +134,10 @@ static void roots(double (*f)(const mus_t *, double), const mus_t *m, int count,
 static void pinned_frequencies(void **unused)
 {
     /* digest §3.1: 160-element FEM and the characteristic equation agree; thesis's rounding */
-    static const double digest[4][3] = { { 2.73941, 10.21998, 43.93303 }, { 6.66074, 40.05376, 112.0411 },
-                                         { 1.59508, 9.29525, 45.33590 }, { 8.08666, 29.82542, 75.29529 } };
+    static const double digest[4][3] = { { 2.73941, 10.21998, 43.93303 },
+                                         { 6.66074, 40.05376, 112.0411 },
+                                         { 1.59508, 9.29525, 45.33590 },
+                                         { 8.08666, 29.82542, 75.29529 } };
     static const double thesis[4][3] = {
         { 2.7, 10.2, 43.9 }, { 6.7, 40.1, 112 }, { 1.6, 9.3, 45.3 }, { 8.1, 29.8, 75.3 }
     };
@@ -142,7 +148,7 @@ static void pinned_frequencies(void **unused)
         roots(char_4_13, &m, 3, l413);
         roots(char_b47, &m, 3, lb47);
         for (int i = 0; i < 3; i++) {
-            assert_float_equal(l413[i], lb47[i], 1e-12);   /* the two printed forms agree */
+            assert_float_equal(l413[i], lb47[i], 1e-12); /* the two printed forms agree */
             /* omega = lam^2 sqrt(EI/(rho L^4)) */
             f[i] = l413[i] * l413[i] * sqrt(500 / (1 * pow(1.4, 4))) / (2 * M_PI);
             double rel = fabs(f[i] / digest[c][i] - 1);
@@ -191,7 +197,7 @@ static void modal_relations(void **unused)
         double dd0[FLEXARM_MAX_MODES];
         flexarm_shape(&p, 0, NULL, NULL, dd0);
         for (int i = 0; i < 4; i++) {
-            double w2 = 500 * pow(d->lambda[i] / 1.4, 4) / 1;   /* omega^2 = EI beta^4 / rho */
+            double w2 = 500 * pow(d->lambda[i] / 1.4, 4) / 1; /* omega^2 = EI beta^4 / rho */
             /* (4.16): beta_i = I_t EI phi''_i0 / (I_m omega_i^2);
              * (7.7): M_ff = I + beta beta^T/I_t, K_ff = diag(omega^2) */
             assert_float_equal(d->beta[i], d->it * 500 * dd0[i] / (p.hub_inertia * w2),
@@ -289,8 +295,8 @@ static void spline_matrices(void **unused)
     snprintf(p.shapes, sizeof p.shapes, "cs-c");
     snprintf(p.mesh, sizeof p.mesh, "nested");
     const double l4 = pow(len, 4), l5 = pow(len, 5), l3 = pow(len, 3), l2 = len * len;
-#define COEF(r4, m3, i1) ((r4) * rho * l4 + (m3) * mc * l3 + (i1) * ic * len)
-#define COEF5(r5, m4, i2) ((r5) * rho * l5 + (m4) * mc * l4 + (i2) * ic * l2)
+#define COEF(r4, m3, i1) ((r4)*rho * l4 + (m3)*mc * l3 + (i1)*ic * len)
+#define COEF5(r5, m4, i2) ((r5)*rho * l5 + (m4)*mc * l4 + (i2)*ic * l2)
     /* 1 element */
     p.modes = 2;
     init_ok(&p);
@@ -368,7 +374,7 @@ static void spline_small_basis(void **unused)
 
 static void static_deflection(void **unused)
 {
-    static const double expected[2] = { -0.045313, -0.166447 };   /* digest §3.4, 6 digits */
+    static const double expected[2] = { -0.045313, -0.166447 }; /* digest §3.4, 6 digits */
     const int cases[2] = { 0, 2 };
     for (int k = 0; k < 2; k++) {
         flexarm_params_t p;
@@ -419,7 +425,7 @@ static void alpha_pinned(void **unused)
     for (int i = 0; i < 3; i++) {
         assert_float_equal(f[i], freq[i], 1e-4);
         assert_float_equal(a[i], alpha[i], 1e-3);
-        assert_float_equal(as[i], a[i], 1e-8);   /* (7.13) = the system-mode definition for bp */
+        assert_float_equal(as[i], a[i], 1e-8); /* (7.13) = the system-mode definition for bp */
         /* digest §4.3: beta_i^2 / I_t, the residues of G_0 */
     }
     assert_float_equal(p.d.beta[0] * p.d.beta[0] / p.d.it, 14.5859, 1e-3);
@@ -455,7 +461,7 @@ static void alpha_clamped_payload(void **unused)
     tab71(&p, "cp", 1, 0);
     init_ok(&p);
     flexarm_alpha_shapes(&p, as);
-    assert_float_equal(flexarm_alpha_critical(&p), as[0], 1e-8);   /* exact for nu = 1 */
+    assert_float_equal(flexarm_alpha_critical(&p), as[0], 1e-8); /* exact for nu = 1 */
     print_message("# target 8: cp formula (7.20) %.5f %.3f %.3f; alpha_c (system modes) nu=2 %.5f, nu=3 %.5f\n",
                   formula[0], formula[1], formula[2], ac2, ac3);
 }
@@ -475,8 +481,8 @@ static void alpha_mode_count(void **unused)
         init_ok(&p);
         assert_float_equal(flexarm_alpha_critical(&p), crit[nu], 0.002);
     }
-    print_message("# target 9: bp alpha_k, k = 1..8: %.4f %.4f %.4f %.4f %.4f %.4f %.4f %.4f\n", a[0], a[1], a[2],
-                  a[3], a[4], a[5], a[6], a[7]);
+    print_message("# target 9: bp alpha_k, k = 1..8: %.4f %.4f %.4f %.4f %.4f %.4f %.4f %.4f\n", a[0], a[1], a[2], a[3],
+                  a[4], a[5], a[6], a[7]);
 }
 
 static void alpha_friction(void **unused)
@@ -502,7 +508,8 @@ static void alpha_friction(void **unused)
 static void alpha_splines(void **unused)
 {
     /* App. D.4 guardian-map roots, nested meshes, D.4 variant, frictionless */
-    static const double expect[3][4] = { { 0.89913, 1.10921 }, { 0.79679, 0.88638, 1.06322 },
+    static const double expect[3][4] = { { 0.89913, 1.10921 },
+                                         { 0.79679, 0.88638, 1.06322 },
                                          { 0.88638, 0.88663, 1.06450, 1.52245 } };
     for (int n = 1; n <= 3; n++) {
         flexarm_params_t p;
@@ -514,7 +521,11 @@ static void alpha_splines(void **unused)
         /* sort the alpha_k (roots of the guardian map, listed ascending) */
         for (int i = 0; i <= n; i++)
             for (int j = i + 1; j <= n; j++)
-                if (a[j] < a[i]) { double t = a[i]; a[i] = a[j]; a[j] = t; }
+                if (a[j] < a[i]) {
+                    double t = a[i];
+                    a[i] = a[j];
+                    a[j] = t;
+                }
         for (int i = 0; i <= n; i++) assert_float_equal(a[i], expect[n - 1][i], 2e-4);
         assert_float_equal(flexarm_alpha_critical(&p), expect[n - 1][0], 2e-4);
         print_message("# target 12: %d element(s): alpha_k = %.5f %.5f%s\n", n, a[0], a[1], n > 1 ? " ..." : "");
@@ -551,7 +562,7 @@ static double energy_drift(flexarm_params_t *p, double theta0, double *tip_trave
     double x[FLEXARM_MAX_NX] = { 0 };
     const int n = p->d.n;
     x[0] = theta0;
-    x[n] = 2.0;   /* hub at 2 rad/s: centrifugal terms act */
+    x[n] = 2.0; /* hub at 2 rad/s: centrifugal terms act */
     /* each shape deflected by up to 1 cm / (i + 1) and moving at 0.3 m/s / (i + 1) at its
      * largest point: small deformations (slopes ~0.02 rad), the model's range */
     double peak[FLEXARM_MAX_MODES] = { 0 }, phi[FLEXARM_MAX_MODES];
@@ -581,9 +592,13 @@ static double energy_drift(flexarm_params_t *p, double theta0, double *tip_trave
 
 static void energy_conservation(void **unused)
 {
-    struct { const char *shapes, *plane, *dynamics; int modes; double theta0; } runs[] = {
+    struct {
+        const char *shapes, *plane, *dynamics;
+        int modes;
+        double theta0;
+    } runs[] = {
         { "cp", "horizontal", "nonlinear", 3, 0 },
-        { "cp", "vertical", "nonlinear", 3, M_PI / 2 },   /* released horizontal: swings through */
+        { "cp", "vertical", "nonlinear", 3, M_PI / 2 }, /* released horizontal: swings through */
         { "cs-c", "vertical", "nonlinear", 4, 1.0 },
         { "bp", "vertical", "reduced", 3, 2.0 },
         { "cp", "horizontal", "linear", 3, 0 },
@@ -597,7 +612,7 @@ static void energy_conservation(void **unused)
         print_message("# target 15a %s %s %s nu=%d: max |dE/E0| over 10 s = %.1e (tip deflection range %.3f m)\n",
                       runs[r].shapes, runs[r].plane, runs[r].dynamics, runs[r].modes, drift, travel);
         assert_true(drift < 1e-6);
-        assert_true(travel > 0.005);   /* the beam did move */
+        assert_true(travel > 0.005); /* the beam did move */
     }
 }
 
@@ -635,8 +650,8 @@ static void skew_symmetry(void **unused)
                 for (int j = 0; j < n; j++) {
                     double nij = 0.5 * (mp[i * n + j] - mm[i * n + j]) - 2 * c[i * n + j];
                     form += v[i] * nij * v[j];
-                    scale +=
-                        fabs(v[i]) * (fabs(mp[i * n + j]) + fabs(mm[i * n + j]) + 2 * fabs(c[i * n + j])) * fabs(v[j]);
+                    scale += fabs(v[i]) * (fabs(mp[i * n + j]) + fabs(mm[i * n + j]) + 2 * fabs(c[i * n + j])) *
+                             fabs(v[j]);
                 }
             double rel = fabs(form) / scale;
             if (rel > worst) worst = rel;
@@ -720,7 +735,7 @@ static void linear_and_jacobian(void **unused)
 static void outputs_and_gauges(void **unused)
 {
     flexarm_params_t p;
-    tab71(&p, "cs-c", 4, 1);   /* 3 uniform elements: nodes 0, L/3, 2L/3, L */
+    tab71(&p, "cs-c", 4, 1); /* 3 uniform elements: nodes 0, L/3, 2L/3, L */
     p.gauges = 3;
     p.gauge_position[0] = 0;
     p.gauge_position[1] = p.beam_length / 3;
@@ -731,7 +746,7 @@ static void outputs_and_gauges(void **unused)
     assert_int_equal(model.nq, 1);
     assert_int_equal(model.nu, 1);
     assert_int_equal(model.nf, 1);
-    assert_int_equal(model.actuation, 1);   /* RIG_COMMAND_T_MODE_TORQUE */
+    assert_int_equal(model.actuation, 1); /* RIG_COMMAND_T_MODE_TORQUE */
     assert_string_equal(model.joint_name[0], "hub");
     assert_string_equal(model.force_name[0], "tip_lateral");
     assert_string_equal(model.aux_name[FLEXARM_AUX_TIP_DEFLECTION], "tip_deflection");
@@ -778,7 +793,7 @@ static void outputs_and_gauges(void **unused)
     for (int i = 0; i < 4; i++) assert_float_equal(model.x0[1 + i], qf[i], 0);
     for (int i = 5; i < 10; i++) assert_float_equal(model.x0[i], 0, 0);
     flexarm_deflection(&p, qf, p.beam_length, &v, NULL, NULL);
-    assert_true(v < -0.01);   /* sags: at theta = pi/2 gravity in R1 is (0, -g), along -j1 */
+    assert_true(v < -0.01); /* sags: at theta = pi/2 gravity in R1 is (0, -g), along -j1 */
 }
 
 static void shipped_config(void **unused)
@@ -791,7 +806,7 @@ static void shipped_config(void **unused)
     int rc = test_config_load_section(&p, fields, n, "config/flexarm.yaml", "model", NULL, 0, err);
     if (rc) fail_msg("%s", err);
     flexarm_params_t ref;
-    flexarm_default_params(&ref);   /* TAB 7.1 */
+    flexarm_default_params(&ref); /* TAB 7.1 */
     assert_float_equal(p.hub_inertia, ref.hub_inertia, 0);
     assert_float_equal(p.hub_friction, ref.hub_friction, 0);
     assert_float_equal(p.beam_length, ref.beam_length, 0);
@@ -805,7 +820,7 @@ static void shipped_config(void **unused)
     assert_string_equal(p.plane, "horizontal");
     assert_string_equal(p.shapes, "cp");
     assert_int_equal(p.modes, 3);
-    assert_int_equal(p.gauges, 4);   /* one per mode at least, for the alpha law's gauge fit */
+    assert_int_equal(p.gauges, 4); /* one per mode at least, for the alpha law's gauge fit */
     rc = flexarm_init(&model, &p, err);
     if (rc) fail_msg("%s", err);
     assert_int_equal(model.nx, 8);
@@ -820,11 +835,11 @@ static void shipped_config(void **unused)
 static void rejects_bad_params(void **unused)
 {
     flexarm_params_t p;
-#define REJECT(stmt, key)                                                         \
-    do {                                                                          \
-        tab71(&p, "cp", 3, 1);                                                    \
-        stmt;                                                                     \
-        assert_int_equal(flexarm_init(&model, &p, err), -1);          \
+#define REJECT(stmt, key) \
+    do { \
+        tab71(&p, "cp", 3, 1); \
+        stmt; \
+        assert_int_equal(flexarm_init(&model, &p, err), -1); \
         if (!strstr(err, key)) fail_msg("message '%s' does not name %s", err, key); \
     } while (0)
     REJECT(p.hub_inertia = 0, "model.hub.inertia");
@@ -858,22 +873,14 @@ static void rejects_bad_params(void **unused)
 int main(void)
 {
     const struct CMUnitTest tests[] = {
-        cmocka_unit_test(pinned_frequencies),
-        cmocka_unit_test(modal_relations),
-        cmocka_unit_test(spline_tab52),
-        cmocka_unit_test(spline_matrices),
-        cmocka_unit_test(spline_small_basis),
-        cmocka_unit_test(static_deflection),
-        cmocka_unit_test(alpha_pinned),
-        cmocka_unit_test(alpha_clamped_payload),
-        cmocka_unit_test(alpha_mode_count),
-        cmocka_unit_test(alpha_friction),
-        cmocka_unit_test(alpha_splines),
-        cmocka_unit_test(energy_conservation),
-        cmocka_unit_test(skew_symmetry),
-        cmocka_unit_test(linear_and_jacobian),
-        cmocka_unit_test(outputs_and_gauges),
-        cmocka_unit_test(shipped_config),
+        cmocka_unit_test(pinned_frequencies), cmocka_unit_test(modal_relations),
+        cmocka_unit_test(spline_tab52),       cmocka_unit_test(spline_matrices),
+        cmocka_unit_test(spline_small_basis), cmocka_unit_test(static_deflection),
+        cmocka_unit_test(alpha_pinned),       cmocka_unit_test(alpha_clamped_payload),
+        cmocka_unit_test(alpha_mode_count),   cmocka_unit_test(alpha_friction),
+        cmocka_unit_test(alpha_splines),      cmocka_unit_test(energy_conservation),
+        cmocka_unit_test(skew_symmetry),      cmocka_unit_test(linear_and_jacobian),
+        cmocka_unit_test(outputs_and_gauges), cmocka_unit_test(shipped_config),
         cmocka_unit_test(rejects_bad_params),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);

@@ -38,7 +38,6 @@ static penducobot_params_t load(void)
 }
 
 
-
 static void random_state(double q[2], double qd[2])
 {
     for (int i = 0; i < 2; i++) {
@@ -74,7 +73,7 @@ static void linearise(model_t *m, double theta0, double alpha0, double a[4][4], 
  * (Durand-Kerner, then Newton polish). Sorted by imaginary part, then real part. */
 static void eigenvalues(const double a[4][4], double complex ev[4])
 {
-    double mk[4][4] = { { 0 } }, coef[5];   /* p(s) = s^4 + coef[3] s^3 + ... + coef[0] */
+    double mk[4][4] = { { 0 } }, coef[5]; /* p(s) = s^4 + coef[3] s^3 + ... + coef[0] */
     coef[4] = 1;
     for (int k = 1; k <= 4; k++) {
         double next[4][4];
@@ -108,7 +107,9 @@ static void eigenvalues(const double a[4][4], double complex ev[4])
     for (int i = 0; i < 4; i++)
         for (int j = i + 1; j < 4; j++)
             if (cimag(z[j]) < cimag(z[i]) || (cimag(z[j]) == cimag(z[i]) && creal(z[j]) < creal(z[i]))) {
-                double complex t = z[i]; z[i] = z[j]; z[j] = t;
+                double complex t = z[i];
+                z[i] = z[j];
+                z[j] = t;
             }
     memcpy(ev, z, sizeof z);
 }
@@ -122,7 +123,11 @@ static double det4(double m[4][4])
         for (int r = piv + 1; r < 4; r++)
             if (fabs(a[r][piv]) > fabs(a[best][piv])) best = r;
         if (best != piv) {
-            for (int j = 0; j < 4; j++) { double t = a[piv][j]; a[piv][j] = a[best][j]; a[best][j] = t; }
+            for (int j = 0; j < 4; j++) {
+                double t = a[piv][j];
+                a[piv][j] = a[best][j];
+                a[best][j] = t;
+            }
             det = -det;
         }
         if (a[piv][piv] == 0) return 0;
@@ -165,27 +170,27 @@ static void shipped_config_loads(void **unused)
     assert_float_equal(p.pendulum_length, 0.5, 0);
     assert_float_equal(p.arm_friction, 0.8, 0);
     assert_float_equal(p.pendulum_friction, 0.8, 0);
-    assert_float_equal(p.gravity, 9.81, 0);              /* [assumption] in the file */
+    assert_float_equal(p.gravity, 9.81, 0); /* [assumption] in the file */
     assert_float_equal(p.initial_theta, -45 * DEG, 1e-15);
     assert_float_equal(p.initial_alpha, 1.5 * M_PI, 1e-14);
     double q0[2] = { p.initial_theta, p.initial_alpha };
-    assert_float_equal(penducobot_phi(q0), 45 * DEG, 1e-14);   /* phi(0) = 45 deg */
+    assert_float_equal(penducobot_phi(q0), 45 * DEG, 1e-14); /* phi(0) = 45 deg */
 
     model_t m = model_of(&p);
     assert_string_equal(m.kind, "penducobot");
     assert_int_equal(m.nx, 4);
     assert_int_equal(m.nq, 2);
-    assert_int_equal(m.nu, 1);                           /* the pendulum is passive */
+    assert_int_equal(m.nu, 1); /* the pendulum is passive */
     assert_int_equal(m.nf, 2);
     assert_string_equal(m.joint_name[0], "theta");
     assert_string_equal(m.joint_name[1], "alpha");
     assert_string_equal(m.force_name[0], "F_x");
     assert_string_equal(m.force_name[1], "F_y");
-    assert_int_equal(m.actuation, 1);                    /* RIG_COMMAND_T_MODE_TORQUE */
+    assert_int_equal(m.actuation, 1); /* RIG_COMMAND_T_MODE_TORQUE */
     assert_ptr_equal(m.params, &p);
     assert_non_null(m.derivative);
     assert_non_null(m.jacobian);
-    assert_null(m.saturate);                             /* the thesis gives no torque limits */
+    assert_null(m.saturate); /* the thesis gives no torque limits */
     assert_non_null(m.output);
     assert_int_equal(m.nroots, 0);
     for (int i = 0; i < 4; i++) assert_float_equal(m.x0[i], i == 0 ? q0[0] : i == 1 ? q0[1] : 0, 0);
@@ -268,8 +273,8 @@ static void target7_upright_pendulum_unstable(void **unused)
     penducobot_constants(&p, &c);
     double th = -45 * DEG;
     assert_true(-c.gamma_theta * p.gravity * sin(th) > 0);
-    assert_true(-c.gamma_alpha * p.gravity * sin(1.5 * M_PI) > 0);   /* hanging: minimum */
-    assert_true(-c.gamma_alpha * p.gravity * sin(M_PI / 2) < 0);     /* upright: saddle */
+    assert_true(-c.gamma_alpha * p.gravity * sin(1.5 * M_PI) > 0); /* hanging: minimum */
+    assert_true(-c.gamma_alpha * p.gravity * sin(M_PI / 2) < 0);   /* upright: saddle */
     /* digest: open-loop stable only with the arm below the horizontal; at +45 deg a real pole +1.41 */
     linearise(&m, 45 * DEG, 1.5 * M_PI, a, b);
     eigenvalues(a, ev);
@@ -298,10 +303,10 @@ static void target8_linearisation(void **unused)
     double ref[4][4] = {
         { 0, 0, 1, 0 },
         { 0, 0, 0, 1 },
-        { d * ja * c.gamma_theta * g * s, -d * jat * c.gamma_alpha * g * s,
-          d * (-(fa + fo) * ja + fa * jat * s), d * (fa * ja - fa * jat * s) },
-        { d * jat * c.gamma_theta * g * s * s, -d * jt * c.gamma_alpha * g,
-          d * (fa * jt - jat * s * (fa + fo)), d * (-fa * jt + fa * jat * s) },
+        { d * ja * c.gamma_theta * g * s, -d * jat * c.gamma_alpha * g * s, d * (-(fa + fo) * ja + fa * jat * s),
+          d * (fa * ja - fa * jat * s) },
+        { d * jat * c.gamma_theta * g * s * s, -d * jt * c.gamma_alpha * g, d * (fa * jt - jat * s * (fa + fo)),
+          d * (-fa * jt + fa * jat * s) },
     };
     double bref[4] = { 0, 0, d * ja, d * jat * s };
     for (int r = 0; r < 4; r++) {
@@ -310,12 +315,12 @@ static void target8_linearisation(void **unused)
     }
 
     /* open-loop modes: digest -0.0038 +- 1.3982j and -0.9787 +- 4.7085j, tolerance 0.5 % */
-    double complex ev[4], want[4] = { -0.9787 - 4.7085 * I, -0.0038 - 1.3982 * I,
-                                      -0.0038 + 1.3982 * I, -0.9787 + 4.7085 * I };
+    double complex ev[4],
+        want[4] = { -0.9787 - 4.7085 * I, -0.0038 - 1.3982 * I, -0.0038 + 1.3982 * I, -0.9787 + 4.7085 * I };
     eigenvalues(a, ev);
     for (int i = 0; i < 4; i++) {
-        print_message("eig %d: %+.5f %+.5fj  (|s| %.4f rad/s, zeta %.5f)\n", i, creal(ev[i]), cimag(ev[i]),
-                      cabs(ev[i]), -creal(ev[i]) / cabs(ev[i]));
+        print_message("eig %d: %+.5f %+.5fj  (|s| %.4f rad/s, zeta %.5f)\n", i, creal(ev[i]), cimag(ev[i]), cabs(ev[i]),
+                      -creal(ev[i]) / cabs(ev[i]));
         if (!(cabs(ev[i] - want[i]) <= 0.005 * cabs(want[i])))
             fail_msg("eigenvalue %d: %g%+gj, want %g%+gj", i, creal(ev[i]), cimag(ev[i]), creal(want[i]),
                      cimag(want[i]));
@@ -323,7 +328,7 @@ static void target8_linearisation(void **unused)
     double rho1 = cabs(ev[2]), zeta1 = -creal(ev[2]) / rho1, rho2 = cabs(ev[3]), zeta2 = -creal(ev[3]) / rho2;
     assert_close(rho1, 1.398, 0.005, 0, "rho1");
     assert_close(rho2, 4.809, 0.005, 0, "rho2");
-    assert_close(zeta1, 0.0027, 0.02, 0, "zeta1");   /* 0.0027 printed to two digits */
+    assert_close(zeta1, 0.0027, 0.02, 0, "zeta1"); /* 0.0027 printed to two digits */
     assert_close(zeta2, 0.2035, 0.005, 0, "zeta2");
     /* The thesis reports rho1 ~ 1.4, xi1 ~ 0.027, rho2 ~ 4.8, xi2 ~ 0.2. The frequencies and
      * xi2 agree at its precision, but xi1 from its own model and parameters is ten times smaller
@@ -403,8 +408,8 @@ static void target8_controllability(void **unused)
 /* (II.3.1.98) and (II.3.1.99) as printed, in theta and phi (M = mu there), with r_G = L/2,
  * C_h = L <F, v_theta> (digest §8.9), C_fO = -f_O thetadot, C_fA = +f_A phidot. Returns C_m
  * from (99) and the residual of (98), the torque the passive joint would need. */
-static void printed_equations(const penducobot_params_t *p, const double q[2], const double qd[2],
-                              const double qdd[2], const double f[2], double *cm, double *residual)
+static void printed_equations(const penducobot_params_t *p, const double q[2], const double qd[2], const double qdd[2],
+                              const double f[2], double *cm, double *residual)
 {
     double m = p->arm_mass, M = p->pendulum_mass, L = p->arm_length, l = p->pivot_distance;
     double h = p->pendulum_length, g = p->gravity, rG = L / 2;
@@ -473,7 +478,7 @@ static void mass_matrix_symmetric_positive_definite(void **unused)
         double det = mass[0][0] * mass[1][1] - mass[0][1] * mass[1][0];
         double bound = p.pendulum_mass * pow(p.pendulum_length, 2) * p.arm_mass * pow(p.arm_length, 2) / 3;
         assert_true(mass[0][0] > 0);
-        assert_true(det >= bound * (1 - 1e-12));   /* the header's lower bound */
+        assert_true(det >= bound * (1 - 1e-12)); /* the header's lower bound */
         assert_true(det > 1e-9 * mass[0][0] * mass[1][1]);
     }
 }
@@ -481,12 +486,12 @@ static void mass_matrix_symmetric_positive_definite(void **unused)
 /* Energy and power from first principles: the arm (bar about O) and the point mass at
  * M = l u_theta - h v_(theta+phi), from the geometry in theta and phi; qdd from derivative().
  * Power in = C_m thetadot + F.v_P minus the viscous dissipation f_O thetadot^2 + f_A phidot^2. */
-static void geometric_power(const penducobot_params_t *p, const double q[2], const double qd[2],
-                            const double qdd[2], double *de_dt, double *scale, double *energy)
+static void geometric_power(const penducobot_params_t *p, const double q[2], const double qd[2], const double qdd[2],
+                            double *de_dt, double *scale, double *energy)
 {
     double m = p->arm_mass, mu = p->pendulum_mass, L = p->arm_length, l = p->pivot_distance;
     double h = p->pendulum_length, g = p->gravity;
-    double th = q[0], psi = q[0] + penducobot_phi(q);   /* theta + phi */
+    double th = q[0], psi = q[0] + penducobot_phi(q); /* theta + phi */
     double thd = qd[0], psid = qd[1], thdd = qdd[0], psidd = qdd[1];
     /* M = l (cos th, sin th) + h (sin psi, -cos psi) */
     double vm[2] = { -l * thd * sin(th) + h * psid * cos(psi), l * thd * cos(th) + h * psid * sin(psi) };
@@ -596,7 +601,7 @@ static void model_output(void **unused)
         assert_true(isnan(out.current[i]));
     }
     assert_float_equal(out.effort[0], u, 0);
-    assert_true(isnan(out.effort[1]));               /* passive joint */
+    assert_true(isnan(out.effort[1])); /* passive joint */
     assert_int_equal(out.num_strain, 0);
     assert_int_equal(out.num_aux, 0);
     /* (2, 2) N at -45 deg is normal to the arm: (H_x, H_y) = (0, 2 sqrt 2) */
@@ -636,12 +641,16 @@ static void jacobian_matches_differences(void **unused)
 
 static void init_rejects_bad_parameters(void **unused)
 {
-    struct { size_t offset; double value; const char *key; } bad[] = {
+    struct {
+        size_t offset;
+        double value;
+        const char *key;
+    } bad[] = {
         { offsetof(penducobot_params_t, arm_mass), 0, "model.arm.mass" },
         { offsetof(penducobot_params_t, arm_length), -5, "model.arm.length" },
         { offsetof(penducobot_params_t, arm_friction), -0.8, "model.arm.viscous_friction" },
         { offsetof(penducobot_params_t, pivot_distance), 0, "model.pendulum.pivot_distance" },
-        { offsetof(penducobot_params_t, pivot_distance), 5.5, "model.pendulum.pivot_distance" },   /* > L */
+        { offsetof(penducobot_params_t, pivot_distance), 5.5, "model.pendulum.pivot_distance" }, /* > L */
         { offsetof(penducobot_params_t, pendulum_mass), 0, "model.pendulum.mass" },
         { offsetof(penducobot_params_t, pendulum_length), NAN, "model.pendulum.length" },
         { offsetof(penducobot_params_t, pendulum_friction), INFINITY, "model.pendulum.viscous_friction" },

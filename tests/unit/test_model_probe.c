@@ -25,14 +25,13 @@ static void seed_geometry(void **unused)
     double stretched[3] = { 0.3, 0, -0.2 }, folded[3] = { 0.3, M_PI, -0.2 };
     assert_float_equal(probe_direct(alpha, stretched).theta, 45 * DEG, 1e-12);
     assert_float_equal(probe_direct(alpha, folded).theta, 0, 1e-7);
-    assert_float_equal(probe_direct(alpha, folded).psi, PROBE_SINGULAR_PSI, 0);   /* the seed's 90 deg */
+    assert_float_equal(probe_direct(alpha, folded).psi, PROBE_SINGULAR_PSI, 0); /* the seed's 90 deg */
     srand(7);
     for (int k = 0; k < 200; k++) {
         double q[3] = { uniform(-M_PI, M_PI), uniform(-M_PI, M_PI), uniform(-M_PI, M_PI) };
         double c = cos(alpha), s = sin(alpha), s1 = sin(q[0]), c1 = cos(q[0]), s2 = sin(q[1]), c2 = cos(q[1]);
         /* the seed's z3, written out as printed (probe.md) */
-        double z3[3] = { c * s * s1 + s * (c * s1 * c2 + c1 * s2),
-                         -c * s * c1 - s * (c * c1 * c2 - s1 * s2),
+        double z3[3] = { c * s * s1 + s * (c * s1 * c2 + c1 * s2), -c * s * c1 - s * (c * c1 * c2 - s1 * s2),
                          c * c - s * s * c2 };
         double z[3];
         probe_axis(alpha, q, z);
@@ -65,7 +64,7 @@ static char err[ERR_LEN];
 
 static int load(void **unused)
 {
-    const char *sets[] = { "model.initial.r1=2.6" };   /* 150 deg: near the R1 max stop */
+    const char *sets[] = { "model.initial.r1=2.6" }; /* 150 deg: near the R1 max stop */
     return test_models_load(&rm, "probe", "config/probe.yaml", sets, 1, err) ? (print_error("%s\n", err), -1) : 0;
 }
 
@@ -77,7 +76,7 @@ static void hard_push_into_the_stop(void **unused)
     probe_params_t *p = &rm.p.probe;
     sim_t *sim = sim_create(&rm.model, rm.model.x0, 1e-8, 1e-10, err);
     assert_non_null(sim);
-    double u[4] = { -24, 0, 0, 0 };   /* the pulleys reverse: negative volts drive R1 up */
+    double u[4] = { -24, 0, 0, 0 }; /* the pulleys reverse: negative volts drive R1 up */
     double q_max = -1e9, v_max = 0;
     model_output_t out;
     for (int k = 1; k <= 1000; k++) {
@@ -89,7 +88,7 @@ static void hard_push_into_the_stop(void **unused)
     double ratio = probe_ratio(p, PROBE_R1), j_joint = p->inertia[0] / (ratio * ratio);
     double tau_stall = p->motor.torque_constant * 24 / p->motor.resistance / fabs(ratio);
     double static_depth = tau_stall / p->stop_stiffness;
-    double impact_depth = v_max * sqrt(j_joint / p->stop_stiffness) + static_depth;   /* undamped bound */
+    double impact_depth = v_max * sqrt(j_joint / p->stop_stiffness) + static_depth; /* undamped bound */
     double depth = out.position[0] - p->stop_max[0];
     print_message("impact at %.2f rad/s: deepest %.3f mrad (bound %.3f), settled %.4f mrad (static %.4f), %ld events\n",
                   v_max, (q_max - p->stop_max[0]) * 1e3, impact_depth * 1e3, depth * 1e3, static_depth * 1e3,
@@ -99,7 +98,7 @@ static void hard_push_into_the_stop(void **unused)
     assert_float_equal(depth, static_depth, 1e-3 * static_depth);
     assert_true(sim_events(sim) >= 1 && sim_events(sim) <= 4);
 
-    u[0] = +24;   /* back out: the stop lets go at the crossing */
+    u[0] = +24; /* back out: the stop lets go at the crossing */
     for (int k = 1001; k <= 1300; k++) assert_int_equal(sim_advance(sim, k * 1e-3, u, NULL, err), 0);
     rm.model.output(&rm.model, sim_state(sim), u, NULL, &out);
     assert_true(out.position[0] < p->stop_max[0]);
@@ -133,7 +132,7 @@ static void skin_contact_force(void **unused)
 static void bad_parameters(void **unused)
 {
     rig_model_t bad;
-    const char *outside[] = { "model.initial.r2=0" };   /* theta2 = 0 is outside [20, 340] deg */
+    const char *outside[] = { "model.initial.r2=0" }; /* theta2 = 0 is outside [20, 340] deg */
     assert_int_equal(test_models_load(&bad, "probe", "config/probe.yaml", outside, 1, err), -1);
     assert_non_null(strstr(err, "model.initial.r2 = 0 is not inside its stops"));
     const char *crossed[] = { "model.stops.r1_min=3", "model.stops.r1_max=2" };

@@ -35,7 +35,6 @@ static twolink_params_t load(void)
 }
 
 
-
 /* The shipped robot with friction and a random state, force and input, for the identities
  * that must hold for any parameters. */
 static twolink_params_t with_friction(void)
@@ -66,7 +65,7 @@ static void shipped_config_loads(void **unused)
     assert_float_equal(p.link1_length, 5, 0);
     assert_float_equal(p.link2_length, 4, 0);
     assert_float_equal(p.gravity, 9.81, 0);
-    assert_float_equal(p.joint1_friction, 0, 0);   /* the thesis simulates without friction */
+    assert_float_equal(p.joint1_friction, 0, 0); /* the thesis simulates without friction */
     assert_float_equal(p.joint2_friction, 0, 0);
     assert_float_equal(p.initial_q1, -M_PI / 3, 1e-15);
     assert_float_equal(p.initial_q2, M_PI / 18, 1e-15);
@@ -83,11 +82,11 @@ static void shipped_config_loads(void **unused)
     assert_string_equal(m.joint_name[1], "q2");
     assert_string_equal(m.force_name[0], "F_x");
     assert_string_equal(m.force_name[1], "F_y");
-    assert_int_equal(m.actuation, 1);              /* RIG_COMMAND_T_MODE_TORQUE */
+    assert_int_equal(m.actuation, 1); /* RIG_COMMAND_T_MODE_TORQUE */
     assert_ptr_equal(m.params, &p);
     assert_non_null(m.derivative);
     assert_non_null(m.jacobian);
-    assert_null(m.saturate);                       /* the thesis gives no torque limits */
+    assert_null(m.saturate); /* the thesis gives no torque limits */
     assert_non_null(m.output);
     assert_int_equal(m.nroots, 0);
     assert_float_equal(m.x0[0], -M_PI / 3, 1e-15);
@@ -129,8 +128,8 @@ static void target11_values_at_start(void **unused)
     twolink_tip(&p, qf, x);
     assert_float_equal(x[0], 7.1586, 1e-3);
     assert_float_equal(x[1], 0.3284, 1e-3);
-    print_message("M(q0) = [%.4f %.4f; %.4f %.4f], g(q0) = (%.4f, %.4f), det J = %.4f\n", mass[0][0],
-                  mass[0][1], mass[1][0], mass[1][1], g[0], g[1], j[0][0] * j[1][1] - j[0][1] * j[1][0]);
+    print_message("M(q0) = [%.4f %.4f; %.4f %.4f], g(q0) = (%.4f, %.4f), det J = %.4f\n", mass[0][0], mass[0][1],
+                  mass[1][0], mass[1][1], g[0], g[1], j[0][0] * j[1][1] - j[0][1] * j[1][0]);
 
     /* target 12's model part: the mobility W = J M^-1 J^T at q(0) (digest §4.4) */
     double det = mass[0][0] * mass[1][1] - mass[0][1] * mass[1][0];
@@ -174,7 +173,7 @@ static void target11_mass_matrix_determinant(void **unused)
  * the gravity-compensated frictionless dynamics, at random (q, qd, tau~). */
 static void target11_lfr_reproduces_dynamics(void **unused)
 {
-    twolink_params_t p = load();   /* frictionless, as the LPV design (III.5.3.1) */
+    twolink_params_t p = load(); /* frictionless, as the LPV design (III.5.3.1) */
     twolink_constants_t c;
     twolink_constants(&p, &c);
     double ja = c.j_alpha, jg = c.j_gamma, k = c.j_beta * c.j_eta, vmax = 2;
@@ -212,11 +211,15 @@ static void target11_lfr_reproduces_dynamics(void **unused)
             for (int j = 0; j < 4; j++) a[r][j] = (r == j) - delta[r] * m33[r][j];
             a[r][4] = delta[r] * rhs;
         }
-        for (int piv = 0; piv < 4; piv++) {   /* Gauss-Jordan with partial pivoting */
+        for (int piv = 0; piv < 4; piv++) { /* Gauss-Jordan with partial pivoting */
             int best = piv;
             for (int r = piv + 1; r < 4; r++)
                 if (fabs(a[r][piv]) > fabs(a[best][piv])) best = r;
-            for (int j = 0; j < 5; j++) { double t = a[piv][j]; a[piv][j] = a[best][j]; a[best][j] = t; }
+            for (int j = 0; j < 5; j++) {
+                double t = a[piv][j];
+                a[piv][j] = a[best][j];
+                a[best][j] = t;
+            }
             for (int r = 0; r < 4; r++) {
                 if (r == piv) continue;
                 double f = a[r][piv] / a[piv][piv];
@@ -255,8 +258,8 @@ static void target11_lfr_reproduces_dynamics(void **unused)
  * c = m2 L2^2/12 are the centroidal inertias of the homogeneous bars (II.3.2.125, .134);
  * x_G1 = L1/2, x_G2 = L2/2. Friction: C_fo1 = -f1 theta1dot, C_fo2 = f2 theta2dot (the viscous
  * law this model assumes; the thesis names the torques only). */
-static void printed_equations(const twolink_params_t *p, const double q[2], const double qd[2],
-                              const double qdd[2], const double f[2], double cm[2])
+static void printed_equations(const twolink_params_t *p, const double q[2], const double qd[2], const double qdd[2],
+                              const double f[2], double cm[2])
 {
     double m1 = p->link1_mass, m2 = p->link2_mass, M = p->payload_mass, g = p->gravity;
     double L1 = p->link1_length, L2 = p->link2_length, xG1 = L1 / 2, xG2 = L2 / 2;
@@ -273,15 +276,15 @@ static void printed_equations(const twolink_params_t *p, const double q[2], cons
                     (m2 * L1 * xG2 + M * L2 * L1) * cos(th2) * th2dd;
     /* = (m2 L1 xG2 + M L2 L1) sin th2 (th1d + th2d)^2 + Cm1 - m1 xG1 g cos th1 + L1 cos th2 Hy
      *   + L1 sin th2 Hx + Cf01 + Cf02 - (m2 + M) g L1 cos th1 */
-    cm[0] = lhs146 - ((m2 * L1 * xG2 + M * L2 * L1) * sin(th2) * (th1d + th2d) * (th1d + th2d) -
-                      m1 * xG1 * g * cos(th1) + L1 * cos(th2) * Hy + L1 * sin(th2) * Hx + Cf01 + Cf02 -
-                      (m2 + M) * g * L1 * cos(th1));
+    cm[0] = lhs146 -
+            ((m2 * L1 * xG2 + M * L2 * L1) * sin(th2) * (th1d + th2d) * (th1d + th2d) - m1 * xG1 * g * cos(th1) +
+             L1 * cos(th2) * Hy + L1 * sin(th2) * Hx + Cf01 + Cf02 - (m2 + M) * g * L1 * cos(th1));
 
     double lhs147 = (-M * L2 * L1 * cos(th2) - M * L2 * L2 - m2 * xG2 * L1 * cos(th2) - (c + m2 * xG2 * xG2)) * th1dd +
                     (-M * L2 * L2 - (c + m2 * xG2 * xG2)) * th2dd;
     /* = -L2 Hy - Cm2 + g cos(th1 + th2) (m2 xG2 + L2 M) + (M L2 + m2 xG2) L1 th1d^2 sin th2 + Cf02 */
-    cm[1] = -L2 * Hy + g * cos(th1 + th2) * (m2 * xG2 + L2 * M) +
-            (M * L2 + m2 * xG2) * L1 * th1d * th1d * sin(th2) + Cf02 - lhs147;
+    cm[1] = -L2 * Hy + g * cos(th1 + th2) * (m2 * xG2 + L2 * M) + (M * L2 + m2 * xG2) * L1 * th1d * th1d * sin(th2) +
+            Cf02 - lhs147;
 }
 
 static void inverse_dynamics_matches_printed_equations(void **unused)
@@ -295,7 +298,7 @@ static void inverse_dynamics_matches_printed_equations(void **unused)
         twolink_inverse_dynamics(&p, q, qd, qdd, f, u);
         printed_equations(&p, q, qd, qdd, f, ref);
         for (int i = 0; i < 2; i++) {
-            double scale = 1000;   /* the size of the gravity and inertia torques that sum here */
+            double scale = 1000; /* the size of the gravity and inertia torques that sum here */
             worst = fmax(worst, fabs(u[i] - ref[i]) / scale);
             assert_close(u[i], ref[i], 1e-12, scale, "U vs (II.3.2.146-147)");
         }
@@ -340,15 +343,15 @@ static void mass_matrix_symmetric_positive_definite(void **unused)
         assert_true(mass[0][1] == mass[1][0]);
         double det = mass[0][0] * mass[1][1] - mass[0][1] * mass[1][0];
         assert_true(mass[0][0] > 0);
-        assert_true(det > 1e-9 * mass[0][0] * mass[1][1]);   /* well inside, not rounding */
+        assert_true(det > 1e-9 * mass[0][0] * mass[1][1]); /* well inside, not rounding */
     }
 }
 
 /* Energy and power from first principles: the bars' and the payload's velocities and
  * accelerations from the geometry, qdd from derivative(). Power in = U.qd + F.v_P minus the
  * viscous dissipation f1 theta1dot^2 + f2 theta2dot^2. */
-static void geometric_power(const twolink_params_t *p, const double q[2], const double qd[2],
-                            const double qdd[2], double *de_dt, double *scale, double *energy)
+static void geometric_power(const twolink_params_t *p, const double q[2], const double qd[2], const double qdd[2],
+                            double *de_dt, double *scale, double *energy)
 {
     double m1 = p->link1_mass, m2 = p->link2_mass, mp = p->payload_mass, g = p->gravity;
     double L1 = p->link1_length, L2 = p->link2_length;
@@ -363,7 +366,7 @@ static void geometric_power(const twolink_params_t *p, const double q[2], const 
     }
     yg2 = L1 * u1[1] + L2 / 2 * u2[1];
     yp = L1 * u1[1] + L2 * u2[1];
-    double i1 = m1 * L1 * L1 / 3, i2 = m2 * L2 * L2 / 12;   /* bar 1 about O1, bar 2 about G2 */
+    double i1 = m1 * L1 * L1 / 3, i2 = m2 * L2 * L2 / 12; /* bar 1 about O1, bar 2 about G2 */
     double terms[7] = {
         i1 * qd[0] * qdd[0],
         m2 * (vg2[0] * ag2[0] + vg2[1] * ag2[1]),
@@ -379,9 +382,8 @@ static void geometric_power(const twolink_params_t *p, const double q[2], const 
         *de_dt += terms[i];
         *scale += fabs(terms[i]);
     }
-    *energy = 0.5 * i1 * qd[0] * qd[0] + 0.5 * m2 * (vg2[0] * vg2[0] + vg2[1] * vg2[1]) +
-              0.5 * i2 * qd[1] * qd[1] + 0.5 * mp * (vp[0] * vp[0] + vp[1] * vp[1]) +
-              g * (m1 * L1 / 2 * u1[1] + m2 * yg2 + mp * yp);
+    *energy = 0.5 * i1 * qd[0] * qd[0] + 0.5 * m2 * (vg2[0] * vg2[0] + vg2[1] * vg2[1]) + 0.5 * i2 * qd[1] * qd[1] +
+              0.5 * mp * (vp[0] * vp[0] + vp[1] * vp[1]) + g * (m1 * L1 / 2 * u1[1] + m2 * yg2 + mp * yp);
 }
 
 static void power_balance(void **unused)
@@ -415,8 +417,8 @@ static void power_balance(void **unused)
         twolink_tip_jacobian(&pf, &x[0], j);
         double vp[2] = { j[0][0] * x[2] + j[0][1] * x[3], j[1][0] * x[2] + j[1][1] * x[3] };
         double rel = x[3] - x[2];
-        double in = u[0] * x[2] + u[1] * x[3] + f[0] * vp[0] + f[1] * vp[1] -
-                    pf.joint1_friction * x[2] * x[2] - pf.joint2_friction * rel * rel;
+        double in = u[0] * x[2] + u[1] * x[3] + f[0] * vp[0] + f[1] * vp[1] - pf.joint1_friction * x[2] * x[2] -
+                    pf.joint2_friction * rel * rel;
         assert_close(de, in, 1e-9, scale + fabs(in), "dE/dt = power in");
     }
 }
@@ -440,8 +442,8 @@ static void kinematics_and_force_mapping(void **unused)
             twolink_tip(&p, qm, xm);
             for (int r = 0; r < 2; r++) assert_close(j[r][c], (xp[r] - xm[r]) / (2 * h), 1e-8, 5, "J");
         }
-        assert_close(j[0][0] * j[1][1] - j[0][1] * j[1][0],
-                     p.link1_length * p.link2_length * sin(q[1] - q[0]), 1e-12, 20, "det J");
+        assert_close(j[0][0] * j[1][1] - j[0][1] * j[1][0], p.link1_length * p.link2_length * sin(q[1] - q[0]), 1e-12,
+                     20, "det J");
         /* Jdot qd = d/dt (J) qd along qd */
         double a[2], jp[2][2], jm[2][2];
         double qp[2] = { q[0] + h * qd[0], q[1] + h * qd[1] }, qm[2] = { q[0] - h * qd[0], q[1] - h * qd[1] };
@@ -544,7 +546,11 @@ static void cvode_conserves_energy(void **unused)
 
 static void init_rejects_bad_parameters(void **unused)
 {
-    struct { size_t offset; double value; const char *key; } bad[] = {
+    struct {
+        size_t offset;
+        double value;
+        const char *key;
+    } bad[] = {
         { offsetof(twolink_params_t, link1_mass), 0, "model.link1.mass" },
         { offsetof(twolink_params_t, link1_mass), -3, "model.link1.mass" },
         { offsetof(twolink_params_t, link1_length), 0, "model.link1.length" },
@@ -580,7 +586,7 @@ static void config_rejects_bad_files(void **unused)
     assert_int_equal(n, 10);
     for (size_t i = 0; i < n; i++) {
         assert_memory_equal(fields[i].key, "model.", 6);
-        assert_null(fields[i].fallback);   /* every value said in the rig file */
+        assert_null(fields[i].fallback); /* every value said in the rig file */
     }
     twolink_params_t p;
     char err[ERR_LEN];

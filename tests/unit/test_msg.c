@@ -16,7 +16,7 @@ static int got;
 
 static void on_state(const lcm_recv_buf_t *rbuf, const char *ch, const rig_state_t *msg, void *user)
 {
-    rig_state_t *copy = rig_state_t_copy(msg);   /* decoded by lcm-gen's code: the reference */
+    rig_state_t *copy = rig_state_t_copy(msg); /* decoded by lcm-gen's code: the reference */
     received = *copy;
     free(copy);
     got++;
@@ -24,16 +24,26 @@ static void on_state(const lcm_recv_buf_t *rbuf, const char *ch, const rig_state
 
 static msg_state_t sample_state(void)
 {
-    msg_state_t s = { .utime = 1700000000123456, .seq = 42, .backend = RIG_STATE_T_BACKEND_SIM,
-                      .num_joints = 2, .applied_mode = RIG_COMMAND_T_MODE_VOLTAGE,
-                      .num_strain = 3, .num_force = 1, .num_aux = 2, .command_seq = 41,
-                      .fault = RIG_STATE_T_FAULT_COMMAND_STALE | RIG_STATE_T_FAULT_DRIVE, .fault_node = 3 };
+    msg_state_t s = { .utime = 1700000000123456,
+                      .seq = 42,
+                      .backend = RIG_STATE_T_BACKEND_SIM,
+                      .num_joints = 2,
+                      .applied_mode = RIG_COMMAND_T_MODE_VOLTAGE,
+                      .num_strain = 3,
+                      .num_force = 1,
+                      .num_aux = 2,
+                      .command_seq = 41,
+                      .fault = RIG_STATE_T_FAULT_COMMAND_STALE | RIG_STATE_T_FAULT_DRIVE,
+                      .fault_node = 3 };
     strcpy(s.fault_reason, "node 3: EMCY 0x5000 (device hardware)");
     strcpy(s.joint_name[0], "R1");
     strcpy(s.joint_name[1], "joint_two_name"); /* 14 chars + NUL: near the capacity */
     for (int j = 0; j < 2; j++) {
-        s.position[j] = 0.1 * (j + 1); s.velocity[j] = -1.5 * j; s.effort[j] = 1e-3;
-        s.current[j] = j ? NAN : 2.5; s.applied[j] = 24.0 - j;
+        s.position[j] = 0.1 * (j + 1);
+        s.velocity[j] = -1.5 * j;
+        s.effort[j] = 1e-3;
+        s.current[j] = j ? NAN : 2.5;
+        s.applied[j] = 24.0 - j;
     }
     for (int i = 0; i < 3; i++) s.strain[i] = 1e-6 * i;
     s.force[0] = -9.81;
@@ -109,8 +119,13 @@ static void state_decode_matches_lcmgen(void **unused)
 
 static void command_and_target_round_trip(void **unused)
 {
-    msg_command_t c = { .utime = 7, .seq = 8, .state_seq = 6, .mode = RIG_COMMAND_T_MODE_VOLTAGE,
-                        .num_joints = 1, .value = { -3.25 } }, dc;
+    msg_command_t c = { .utime = 7,
+                        .seq = 8,
+                        .state_seq = 6,
+                        .mode = RIG_COMMAND_T_MODE_VOLTAGE,
+                        .num_joints = 1,
+                        .value = { -3.25 } },
+                  dc;
     uint8_t buf[MSG_MAX_BYTES];
     int n = msg_command_encode(&c, buf, sizeof buf);
     rig_command_t ref;
@@ -120,9 +135,14 @@ static void command_and_target_round_trip(void **unused)
     assert_int_equal(msg_command_decode(&dc, buf, n), 0);
     assert_memory_equal(&dc, &c, offsetof(msg_command_t, value) + sizeof(double));
 
-    msg_joint_target_t t = { .utime = 100000, .seq = 3, .next_utime = 110000, .num_joints = 1, .position = { 0.17 },
+    msg_joint_target_t t = { .utime = 100000,
+                             .seq = 3,
+                             .next_utime = 110000,
+                             .num_joints = 1,
+                             .position = { 0.17 },
                              .acceleration = { -2.5 },
-                             .velocity = { NAN } }, dt;
+                             .velocity = { NAN } },
+                       dt;
     n = msg_joint_target_encode(&t, buf, sizeof buf);
     rig_joint_target_t rt;
     assert_true(rig_joint_target_t_decode(buf, 0, n, &rt) == n);
@@ -142,10 +162,10 @@ static void decode_refuses_bad_input(void **unused)
     int n = msg_state_encode(&s, buf, sizeof buf);
     for (int len = 0; len < n; len++) assert_int_equal(msg_state_decode(&d, buf, len), -1);
     msg_command_t c;
-    assert_int_equal(msg_command_decode(&c, buf, n), -1);          /* a state is not a command */
+    assert_int_equal(msg_command_decode(&c, buf, n), -1); /* a state is not a command */
     uint8_t longer[MSG_MAX_BYTES + 8];
     memcpy(longer, buf, (size_t)n);
-    assert_int_equal(msg_state_decode(&d, longer, n + 1), -1);     /* trailing bytes */
+    assert_int_equal(msg_state_decode(&d, longer, n + 1), -1); /* trailing bytes */
 
     rig_command_t big = { .num_joints = MSG_MAX_JOINTS + 1 };
     double values[MSG_MAX_JOINTS + 1] = { 0 };
@@ -155,7 +175,7 @@ static void decode_refuses_bad_input(void **unused)
     assert_int_equal(msg_command_decode(&c, buf, n), -1);
     msg_command_t over = { .num_joints = MSG_MAX_JOINTS + 1 };
     assert_int_equal(msg_command_encode(&over, buf, sizeof buf), -1);
-    assert_int_equal(msg_state_encode(&s, buf, 10), -1);           /* buffer too small */
+    assert_int_equal(msg_state_encode(&s, buf, 10), -1); /* buffer too small */
 }
 
 int main(void)

@@ -14,13 +14,25 @@
 #include "sim/sim.h"
 
 static long allocations;
-static volatile int counting;   /* volatile: GCC knows malloc reads no globals and would move the stores */
+static volatile int counting; /* volatile: GCC knows malloc reads no globals and would move the stores */
 void *__real_malloc(size_t n);
 void *__real_calloc(size_t n, size_t m);
 void *__real_realloc(void *p, size_t n);
-void *__wrap_malloc(size_t n) { allocations += counting; return __real_malloc(n); }
-void *__wrap_calloc(size_t n, size_t m) { allocations += counting; return __real_calloc(n, m); }
-void *__wrap_realloc(void *p, size_t n) { allocations += counting; return __real_realloc(p, n); }
+void *__wrap_malloc(size_t n)
+{
+    allocations += counting;
+    return __real_malloc(n);
+}
+void *__wrap_calloc(size_t n, size_t m)
+{
+    allocations += counting;
+    return __real_calloc(n, m);
+}
+void *__wrap_realloc(void *p, size_t n)
+{
+    allocations += counting;
+    return __real_realloc(p, n);
+}
 
 #define TICKS 10000
 
@@ -47,7 +59,10 @@ static long ticks_of(const char *path)
     measure_state(&s, m, sim_state(sim), u, f);
     double hold[MSG_MAX_JOINTS];
     law_enable(&law, &s, hold);
-    for (int j = 0; j < m->nq; j++) { q_ref[j] = s.position[j] + 0.01; qd_ref[j] = NAN; }
+    for (int j = 0; j < m->nq; j++) {
+        q_ref[j] = s.position[j] + 0.01;
+        qd_ref[j] = NAN;
+    }
 
     allocations = 0;
     counting = 1;
@@ -65,8 +80,8 @@ static long ticks_of(const char *path)
 
 static void every_law_and_model(void **unused)
 {
-    static const char *const rigs[] = { "config/probe-r1.yaml", "config/probe.yaml", "config/exo2.yaml",
-                                        "config/flexarm.yaml", "config/twolink.yaml", "config/penducobot.yaml" };
+    static const char *const rigs[] = { "config/probe-r1.yaml", "config/probe.yaml",   "config/exo2.yaml",
+                                        "config/flexarm.yaml",  "config/twolink.yaml", "config/penducobot.yaml" };
     for (size_t i = 0; i < sizeof rigs / sizeof rigs[0]; i++) {
         long n = ticks_of(rigs[i]);
         print_message("%s (%s, law %s): %ld allocations in %d ticks\n", rigs[i], cfg.model.model.kind,
@@ -75,7 +90,7 @@ static void every_law_and_model(void **unused)
     }
     /* the counter itself works */
     counting = 1;
-    void *volatile probe = malloc(8);   /* volatile: the compiler may not elide the pair */
+    void *volatile probe = malloc(8); /* volatile: the compiler may not elide the pair */
     free(probe);
     counting = 0;
     assert_int_equal(allocations, 1);

@@ -42,7 +42,7 @@ static void clamp_and_anti_windup(void **unused)
     for (int k = 0; k < 5; k++) pid_step(&q, T_US, 1.0, 0.0);
     assert_float_equal(q.integral, 0.5, 1e-12);
     for (int k = 0; k < 20; k++) pid_step(&q, T_US, 1.0, 0.0);
-    assert_true(q.integral <= 1.0 + 0.1 + 1e-12);    /* stops within one step of the limit */
+    assert_true(q.integral <= 1.0 + 0.1 + 1e-12); /* stops within one step of the limit */
 }
 
 static void filtered_derivative_on_measurement(void **unused)
@@ -50,7 +50,7 @@ static void filtered_derivative_on_measurement(void **unused)
     double fc = 10.0, a = exp(-2 * M_PI * fc * T), slope = 2.0;
     pid_state_t p = make(0, 0, 1.0, fc, 1e9);
     /* measurement ramp y = slope t; D_k = a D_{k-1} - (1 - a) kd slope => D_k = -slope (1 - a^k) */
-    assert_float_equal(pid_step(&p, T_US, 0.0, 0.0), 0.0, 0);   /* first step: no history, no kick */
+    assert_float_equal(pid_step(&p, T_US, 0.0, 0.0), 0.0, 0); /* first step: no history, no kick */
     for (int k = 1; k <= 300; k++) {
         double u = pid_step(&p, T_US, 0.0, slope * k * T);
         assert_float_equal(u, -slope * (1 - pow(a, k)), 1e-9);
@@ -65,12 +65,12 @@ static void bumpless_reset(void **unused)
 {
     pid_state_t p = make(2.0, 5.0, 1.0, 50.0, 10.0);
     pid_reset(&p, 0.3, 0.7);
-    assert_float_equal(pid_step(&p, T_US, 0.3, 0.3), 0.7, 1e-12);   /* continues from 0.7 */
+    assert_float_equal(pid_step(&p, T_US, 0.3, 0.3), 0.7, 1e-12); /* continues from 0.7 */
     pid_state_t q = make(2.0, 0.0, 0.0, 0.0, 10.0);
-    pid_reset(&q, 0.3, 0.7);                                       /* no integrator: cannot hold */
+    pid_reset(&q, 0.3, 0.7); /* no integrator: cannot hold */
     assert_float_equal(pid_step(&q, T_US, 0.3, 0.3), 0.0, 0);
     pid_state_t r = make(1.0, 1.0, 0.0, 0.0, 0.5);
-    pid_reset(&r, 0.0, 3.0);                                       /* clamped to the limit */
+    pid_reset(&r, 0.0, 3.0); /* clamped to the limit */
     assert_float_equal(pid_step(&r, T_US, 0.0, 0.0), 0.5, 0);
 }
 

@@ -15,27 +15,28 @@
 #include "plant/plant.h"
 
 typedef struct {
-    const char *rig;            /* config/<rig>.yaml */
-    const char *scenario;       /* plant.scenario, relative to the rig file */
+    const char *rig;      /* config/<rig>.yaml */
+    const char *scenario; /* plant.scenario, relative to the rig file */
 } rig_input_t;
 
 typedef struct {
     plant_t p;
-    char config[96], set_scenario[160];   /* cli_parse keeps pointers to its arguments */
+    char config[96], set_scenario[160]; /* cli_parse keeps pointers to its arguments */
     void *backend;
     int rc;
-    char stats[1024];           /* the backend's stats_json after the run */
+    char stats[1024]; /* the backend's stats_json after the run */
 } run_t;
 
-static run_t runs[6];           /* large (the plant's histograms): static, not on the stack */
+static run_t runs[6]; /* large (the plant's histograms): static, not on the stack */
 
 static void open_run(run_t *r, const rig_input_t *in)
 {
     memset(r, 0, sizeof *r);
     snprintf(r->config, sizeof r->config, "config/%s.yaml", in->rig);
     snprintf(r->set_scenario, sizeof r->set_scenario, "plant.scenario=%s", in->scenario);
-    char *argv[] = { "test_plant_backend", "--config", r->config, "--lockstep", "--open-loop",
-                     "--set", r->set_scenario, "--set", "plant.duration_s=0.6", NULL };
+    char *argv[] = { "test_plant_backend",   "--config", r->config,       "--lockstep",
+                     "--open-loop",          "--set",    r->set_scenario, "--set",
+                     "plant.duration_s=0.6", NULL };
     static const char *const extra[] = { "--open-loop", NULL };
     const cli_spec_t spec = { "test_plant_backend", "", extra, "" };
     cli_parse(&r->p.cli, &spec, (int)(sizeof argv / sizeof argv[0]) - 1, argv, &r->p.cfg);
@@ -73,7 +74,7 @@ static void assert_same_run(const run_t *r, const run_t *alone, const char *what
         fail_msg("%s: %lld states, digest %016llx; alone %lld states, digest %016llx", what, (long long)r->p.k + 1,
                  (unsigned long long)r->p.digest, (long long)alone->p.k + 1, (unsigned long long)alone->p.digest);
     assert_string_equal(r->stats, alone->stats);
-    assert_memory_equal(&r->p.state, &alone->p.state, sizeof r->p.state);   /* the last state, every byte */
+    assert_memory_equal(&r->p.state, &alone->p.state, sizeof r->p.state); /* the last state, every byte */
 }
 
 /* A and B alone, then side by side: opened both before either runs (one after the other, then
@@ -87,13 +88,13 @@ static void side_by_side(const rig_input_t *a, const rig_input_t *b)
     open_run(alone_b, b);
     run_thread(alone_b);
     close_run(alone_b);
-    assert_int_equal(alone_a->p.k, 600);                   /* 0.6 s at 1 kHz: states 0..600 */
-    assert_true(alone_a->p.digest != alone_b->p.digest);   /* different runs, or the test proves nothing */
+    assert_int_equal(alone_a->p.k, 600);                 /* 0.6 s at 1 kHz: states 0..600 */
+    assert_true(alone_a->p.digest != alone_b->p.digest); /* different runs, or the test proves nothing */
 
     run_t *seq_a = &runs[2], *seq_b = &runs[3];
     open_run(seq_a, a);
     open_run(seq_b, b);
-    run_thread(seq_b);   /* B first: A's context has waited, opened, behind B's */
+    run_thread(seq_b); /* B first: A's context has waited, opened, behind B's */
     run_thread(seq_a);
     close_run(seq_a);
     close_run(seq_b);

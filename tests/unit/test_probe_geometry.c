@@ -68,21 +68,21 @@ static void continuous_across_the_singularity(void **unused)
     for (int k = 0; k <= 1000; k++) {
         /* the axis tilts from +40 deg to -40 deg about the x axis through the apex: 0.08 deg per sample */
         double tilt = (40 - 0.08 * k) * DEG;
-        probe_euler_t e = { 0, tilt, 0.1 };   /* a negative theta is just Rx(tilt) */
+        probe_euler_t e = { 0, tilt, 0.1 }; /* a negative theta is just Rx(tilt) */
         probe_rotation_of_euler(e, r);
         double got[3], g[3][3];
         probe_inverse(&stops, alpha, r, prev, got);
         probe_rotation(alpha, got, g);
         if (fabs(tilt) > 1e-6) worst_err = fmax(worst_err, matrix_error(g, r));
         if (k == 0) assert_true(got[1] < M_PI);
-        if (k == 1000) assert_true(got[1] > M_PI);   /* crossed into the other aspect */
+        if (k == 1000) assert_true(got[1] > M_PI); /* crossed into the other aspect */
         for (int j = 0; k > 0 && j < 3; j++) worst_step = fmax(worst_step, fabs(got[j] - prev[j]));
         memcpy(prev, got, sizeof got);
     }
-    print_message("largest joint step %.4f deg per 0.08 deg of path; worst rotation error %.2e\n",
-                  worst_step / DEG, worst_err);
+    print_message("largest joint step %.4f deg per 0.08 deg of path; worst rotation error %.2e\n", worst_step / DEG,
+                  worst_err);
     assert_true(worst_err < 1e-9);
-    assert_true(worst_step < 1 * DEG);   /* theta2 moves ~2.6x the tilt near the apex; never a jump */
+    assert_true(worst_step < 1 * DEG); /* theta2 moves ~2.6x the tilt near the apex; never a jump */
 }
 
 /* Targets all over the sphere, from anywhere: the joints returned are always inside the stops;
@@ -103,7 +103,7 @@ static void never_past_the_stops(void **unused)
     }
     print_message("%d of 10000 random orientations flagged unreachable (theta > 44.3 deg or behind the theta1 stops)\n",
                   flagged);
-    assert_true(flagged > 7000);   /* the cone of half-angle 44.3 deg is ~14 % of the sphere */
+    assert_true(flagged > 7000); /* the cone of half-angle 44.3 deg is ~14 % of the sphere */
 }
 
 static void jacobian_against_differences(void **unused)
@@ -113,8 +113,10 @@ static void jacobian_against_differences(void **unused)
         if (probe_euler_jacobian(alpha, q, j)) continue;
         for (int k = 0; k < 3; k++) {
             double qp[3], qm[3], h = 1e-6;
-            memcpy(qp, q, sizeof q); memcpy(qm, q, sizeof q);
-            qp[k] += h; qm[k] -= h;
+            memcpy(qp, q, sizeof q);
+            memcpy(qm, q, sizeof q);
+            qp[k] += h;
+            qm[k] -= h;
             probe_euler_t ep = probe_direct(alpha, qp), em = probe_direct(alpha, qm);
             double d[3] = { remainder(ep.psi - em.psi, 2 * M_PI) / (2 * h), (ep.theta - em.theta) / (2 * h),
                             remainder(ep.phi - em.phi, 2 * M_PI) / (2 * h) };

@@ -29,8 +29,13 @@ static void keys(void)
 
 static rig_probe_target_t target(int64_t utime, int64_t seq)
 {
-    return (rig_probe_target_t){ .utime = utime, .seq = seq, .psi = uniform(-3, 3), .theta = uniform(0, 1.5),
-                                 .phi = uniform(-3, 3), .contact_force = uniform(0, 5), .engage = 1 };
+    return (rig_probe_target_t){ .utime = utime,
+                                 .seq = seq,
+                                 .psi = uniform(-3, 3),
+                                 .theta = uniform(0, 1.5),
+                                 .phi = uniform(-3, 3),
+                                 .contact_force = uniform(0, 5),
+                                 .engage = 1 };
 }
 
 static void mac_matches_hmac_sha512_256(void **state)
@@ -40,8 +45,14 @@ static void mac_matches_hmac_sha512_256(void **state)
      *   1700000000123456, 42, 0.5, -0.25, 1.0, 3.0) + b'\1' + struct.pack('<q', 1700000000133456),
      *   hashlib.sha512).digest()[:32] */
     static const char *want = "7dac3d87143b9a7ebaf3e7dc72d501f2e815f525daf737df33d3bdd1c812d17f";
-    rig_probe_target_t m = { .utime = 1700000000123456, .seq = 42, .psi = 0.5, .theta = -0.25, .phi = 1.0,
-                             .contact_force = 3.0, .engage = 1, .next_utime = 1700000000133456 };
+    rig_probe_target_t m = { .utime = 1700000000123456,
+                             .seq = 42,
+                             .psi = 0.5,
+                             .theta = -0.25,
+                             .phi = 1.0,
+                             .contact_force = 3.0,
+                             .engage = 1,
+                             .next_utime = 1700000000133456 };
     assert_true(link_unsigned(&m));
     link_sign(&key_a, &m);
     char hex[65];
@@ -60,8 +71,8 @@ static void unauthenticated_drops_duplicates_and_reordered(void **state)
     rig_probe_target_t a = target(10000, 5), b = target(20000, 6);
     assert_int_equal(probe_intake_offer(&in, &a, 0), PROBE_ACCEPTED);
     assert_int_equal(probe_intake_offer(&in, &b, 0), PROBE_ACCEPTED);
-    assert_int_equal(probe_intake_offer(&in, &b, 0), PROBE_OUT_OF_ORDER);   /* duplicate */
-    assert_int_equal(probe_intake_offer(&in, &a, 0), PROBE_OUT_OF_ORDER);   /* reordered */
+    assert_int_equal(probe_intake_offer(&in, &b, 0), PROBE_OUT_OF_ORDER); /* duplicate */
+    assert_int_equal(probe_intake_offer(&in, &a, 0), PROBE_OUT_OF_ORDER); /* reordered */
     rig_probe_target_t nan = target(30000, 7);
     nan.theta = NAN;
     assert_int_equal(probe_intake_offer(&in, &nan, 0), PROBE_INVALID);
@@ -83,7 +94,7 @@ static void ten_thousand_forged_or_replayed_change_nothing(void **state)
     enum { GENUINE = 200, ATTACKS = 10000 };
     static rig_probe_target_t sent[GENUINE];
     int64_t now = 1700000000000000;
-    for (int k = 0; k < GENUINE; k++) {   /* the expert's stream at 100 Hz */
+    for (int k = 0; k < GENUINE; k++) { /* the expert's stream at 100 Hz */
         sent[k] = target(now, k);
         link_sign(&key_a, &sent[k]);
         assert_int_equal(probe_intake_offer(&in, &sent[k], now), PROBE_ACCEPTED);
@@ -95,19 +106,19 @@ static void ten_thousand_forged_or_replayed_change_nothing(void **state)
         rig_probe_target_t m;
         probe_verdict_t want;
         int kind = k % 6;
-        if (kind == 0) {            /* unsigned, fresh and new */
+        if (kind == 0) { /* unsigned, fresh and new */
             m = target(now, GENUINE + k);
             want = PROBE_UNSIGNED;
-        } else if (kind == 1) {     /* random code */
+        } else if (kind == 1) { /* random code */
             m = target(now, GENUINE + k);
             for (size_t i = 0; i < sizeof m.mac; i++) m.mac[i] = (int8_t)(uniform(0, 256));
             m.mac[0] |= 1;
             want = PROBE_FORGED;
-        } else if (kind == 2) {     /* signed with another key */
+        } else if (kind == 2) { /* signed with another key */
             m = target(now, GENUINE + k);
             link_sign(&key_b, &m);
             want = PROBE_FORGED;
-        } else if (kind == 3) {     /* a genuine message with one field altered after signing */
+        } else if (kind == 3) { /* a genuine message with one field altered after signing */
             m = sent[(int)uniform(0, GENUINE)];
             switch (k / 6 % 8) {
             case 0: m.utime = now; break;
@@ -120,18 +131,19 @@ static void ten_thousand_forged_or_replayed_change_nothing(void **state)
             default: m.engage = !m.engage;
             }
             want = PROBE_FORGED;
-        } else if (kind == 4) {     /* replayed at once: a seq already seen, still fresh */
+        } else if (kind == 4) { /* replayed at once: a seq already seen, still fresh */
             m = sent[GENUINE - 1 - (int)uniform(0, 5)];
             want = PROBE_REPLAYED;
-        } else {                    /* replayed later: any capture, played once the stream is old */
+        } else { /* replayed later: any capture, played once the stream is old */
             m = sent[(int)uniform(0, GENUINE)];
             want = PROBE_REPLAYED;
         }
         /* the late replays arrive after the stream timeout; everything else within it */
         int64_t at = kind == 5 ? now + 2 * TIMEOUT_US : now;
         probe_verdict_t got = probe_intake_offer(&in, &m, at);
-        if (got != want) fail_msg("attack %d (kind %d): %s, expected %s", k, kind, probe_verdict_name(got),
-                                  probe_verdict_name(want));
+        if (got != want)
+            fail_msg("attack %d (kind %d): %s, expected %s", k, kind, probe_verdict_name(got),
+                     probe_verdict_name(want));
         expect[want]++;
     }
     assert_int_equal(in.count[PROBE_ACCEPTED], GENUINE);
@@ -152,25 +164,25 @@ static void promised_target_is_waited_for(void **state)
 {
     probe_intake_t in;
     probe_intake_init(&in, NULL, TIMEOUT_US);
-    assert_true(probe_intake_ready(&in, 0));   /* no stream: nothing to wait for */
+    assert_true(probe_intake_ready(&in, 0)); /* no stream: nothing to wait for */
     rig_probe_target_t a = target(10000, 0);
     a.next_utime = 20000;
     assert_int_equal(probe_intake_offer(&in, &a, 0), PROBE_ACCEPTED);
     assert_true(probe_intake_ready(&in, 19999));
-    assert_false(probe_intake_ready(&in, 20000));   /* due, not come */
-    rig_probe_target_t refused = target(20000, 0);   /* a duplicate seq keeps no promise */
+    assert_false(probe_intake_ready(&in, 20000));  /* due, not come */
+    rig_probe_target_t refused = target(20000, 0); /* a duplicate seq keeps no promise */
     refused.next_utime = -1;
     assert_int_equal(probe_intake_offer(&in, &refused, 0), PROBE_OUT_OF_ORDER);
     assert_false(probe_intake_ready(&in, 20000));
     rig_probe_target_t b = target(20000, 1);
-    b.next_utime = -1;                               /* the last of a script */
+    b.next_utime = -1; /* the last of a script */
     assert_int_equal(probe_intake_offer(&in, &b, 0), PROBE_ACCEPTED);
     assert_true(probe_intake_ready(&in, 1000000));
     rig_probe_target_t c = target(30000, 2);
     c.next_utime = 40000;
     probe_intake_offer(&in, &c, 0);
     assert_false(probe_intake_ready(&in, 50000));
-    probe_intake_give_up(&in);                       /* the sender died */
+    probe_intake_give_up(&in); /* the sender died */
     assert_true(probe_intake_ready(&in, 50000));
 }
 
@@ -180,7 +192,7 @@ static void the_target_in_effect_is_the_one_due(void **state)
     probe_intake_t in;
     probe_intake_init(&in, NULL, TIMEOUT_US);
     assert_null(probe_intake_at(&in, 0));
-    for (int k = 0; k < 3; k++) {   /* 0, 10, 20 ms, all sent at once (a 20 ms lead) */
+    for (int k = 0; k < 3; k++) { /* 0, 10, 20 ms, all sent at once (a 20 ms lead) */
         rig_probe_target_t m = target(10000 * k, k);
         assert_int_equal(probe_intake_offer(&in, &m, 0), PROBE_ACCEPTED);
     }
@@ -189,7 +201,7 @@ static void the_target_in_effect_is_the_one_due(void **state)
     assert_int_equal(probe_intake_at(&in, 9999)->seq, 0);
     assert_int_equal(probe_intake_at(&in, 10000)->seq, 1);
     assert_int_equal(probe_intake_at(&in, 35000)->seq, 2);
-    assert_int_equal(probe_intake_at(&in, 99999)->seq, 2);   /* held: the law judges its age */
+    assert_int_equal(probe_intake_at(&in, 99999)->seq, 2); /* held: the law judges its age */
     /* a sender far ahead: the oldest pending are dropped, counted */
     for (int k = 3; k < 3 + PROBE_INTAKE_QUEUE + 2; k++) {
         rig_probe_target_t m = target(10000 * k, k);

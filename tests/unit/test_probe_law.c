@@ -20,7 +20,7 @@ static probe_law_t law;
 static sim_t *sim;
 static msg_state_t s;
 static int64_t now_us;
-static double worst_rate;   /* largest set-point speed seen on R1..R3, rad/s */
+static double worst_rate; /* largest set-point speed seen on R1..R3, rad/s */
 
 static void tick(const probe_target_in_t *t)
 {
@@ -39,8 +39,9 @@ static void tick(const probe_target_in_t *t)
 static probe_target_in_t toward(const double q[3], double force, bool engage)
 {
     probe_euler_t e = probe_direct(rm.p.probe.alpha, q);
-    return (probe_target_in_t){ .utime = now_us, .psi = e.psi, .theta = e.theta, .phi = e.phi,
-                                .contact_force = force, .engage = engage };
+    return (probe_target_in_t){
+        .utime = now_us, .psi = e.psi, .theta = e.theta, .phi = e.phi, .contact_force = force, .engage = engage
+    };
 }
 
 static double orientation_error(const double q[3])
@@ -68,7 +69,10 @@ static void engage_follow_hold_resume(void **unused)
 
     /* 1. a target 25 deg away with engage: the arm holds */
     double far[3] = { 0.3, 110 * DEG, 0.2 };
-    for (int k = 0; k < 300; k++) { probe_target_in_t t = toward(far, 0, true); tick(&t); }
+    for (int k = 0; k < 300; k++) {
+        probe_target_in_t t = toward(far, 0, true);
+        tick(&t);
+    }
     print_message("far target: angle %.1f deg, engaged %d, R1 moved %.2e rad\n", law.angle / DEG, law.engaged,
                   fabs(s.position[0] - start[0]));
     assert_false(law.engaged);
@@ -83,7 +87,10 @@ static void engage_follow_hold_resume(void **unused)
         tick(&t);
         if (k == 5) assert_true(law.engaged);
     }
-    for (int k = 0; k < 1000; k++) { probe_target_in_t t = toward(far, 0, true); tick(&t); }
+    for (int k = 0; k < 1000; k++) {
+        probe_target_in_t t = toward(far, 0, true);
+        tick(&t);
+    }
     double err_follow = orientation_error(far);
     print_message("followed: orientation error %.3f deg, largest set-point speed %.3f rad/s (limit 2)\n",
                   err_follow / DEG, worst_rate);
@@ -94,17 +101,23 @@ static void engage_follow_hold_resume(void **unused)
     probe_target_in_t last = toward(far, 0, true);
     double held[3] = { law.set[0], law.set[1], law.set[2] };
     for (int k = 0; k < 1000; k++) tick(&last);
-    assert_true(law.stale && law.engaged);   /* engaged still: it holds, and will resume */
+    assert_true(law.stale && law.engaged); /* engaged still: it holds, and will resume */
     for (int j = 0; j < 3; j++) assert_float_equal(law.set[j], held[j], 1e-12);
-    double back[3] = { far[0] + 0.15, far[1] - 0.1, far[2] };   /* the expert moved on meanwhile */
+    double back[3] = { far[0] + 0.15, far[1] - 0.1, far[2] }; /* the expert moved on meanwhile */
     worst_rate = 0;
-    for (int k = 0; k < 1000; k++) { probe_target_in_t t = toward(back, 0, true); tick(&t); }
-    print_message("resumed: engaged %d, largest set-point speed %.3f rad/s, error %.3f deg\n", law.engaged,
-                  worst_rate, orientation_error(back) / DEG);
+    for (int k = 0; k < 1000; k++) {
+        probe_target_in_t t = toward(back, 0, true);
+        tick(&t);
+    }
+    print_message("resumed: engaged %d, largest set-point speed %.3f rad/s, error %.3f deg\n", law.engaged, worst_rate,
+                  orientation_error(back) / DEG);
     assert_true(law.engaged && worst_rate <= 2.0 + 1e-9 && orientation_error(back) < 0.2 * DEG);
 
     /* 4. engage off: hold; a contact-force set-point while engaged presses T onto the skin */
-    for (int k = 0; k < 8000; k++) { probe_target_in_t t = toward(back, 5.0, true); tick(&t); }
+    for (int k = 0; k < 8000; k++) {
+        probe_target_in_t t = toward(back, 5.0, true);
+        tick(&t);
+    }
     print_message("contact force %.3f N (set-point 5)\n", s.force[0]);
     assert_float_equal(s.force[0], 5.0, 0.05);
     sim_destroy(sim);

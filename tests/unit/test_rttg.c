@@ -40,16 +40,10 @@ static rttg_t make(const rttg_params_t *p)
     return r;
 }
 
-static double vnorm(const double v[2])
-{
-    return hypot(v[0], v[1]);
-}
+static double vnorm(const double v[2]) { return hypot(v[0], v[1]); }
 
 /* the quintic blend, written out independently of the module */
-static double blend(double s)
-{
-    return s <= 0 ? 0 : s >= 1 ? 1 : 10 * pow(s, 3) - 15 * pow(s, 4) + 6 * pow(s, 5);
-}
+static double blend(double s) { return s <= 0 ? 0 : s >= 1 ? 1 : 10 * pow(s, 3) - 15 * pow(s, 4) + 6 * pow(s, 5); }
 
 static char *write_temp(const char *text)
 {
@@ -91,7 +85,7 @@ static void config_table(void **unused)
                       "    eps_fall: 0.3\n    filter_hz: 0\n");
     if (test_config_load_section(&p, fields, n, path, "law.rttg", NULL, 0, err)) fail_msg("%s", err);
     assert_float_equal(p.f_th, 4.475, 0);
-    assert_float_equal(p.V0, 0.1, 0);   /* [assumption] default */
+    assert_float_equal(p.V0, 0.1, 0); /* [assumption] default */
     assert_int_equal(rttg_init(&r, &p, err), 0);
 
     /* a typo is caught by the loader */
@@ -112,11 +106,14 @@ static void refused_parameters(void **unused)
 {
     char err[ERR_LEN];
     rttg_t r;
-    struct { rttg_params_t p; const char *key; } bad[] = {
-        { rttg_test_params(1, 1.5, 0.2, 0.3, 0.3, 0), "law.rttg.f_th_minus" },     /* stop above start */
+    struct {
+        rttg_params_t p;
+        const char *key;
+    } bad[] = {
+        { rttg_test_params(1, 1.5, 0.2, 0.3, 0.3, 0), "law.rttg.f_th_minus" }, /* stop above start */
         { rttg_test_params(0, 0, 0.2, 0.3, 0.3, 0), "law.rttg.f_th" },
         { rttg_test_params(1, 0.75, 0, 0.3, 0.3, 0), "law.rttg.V0" },
-        { rttg_test_params(1, 0.75, 0.2500001, 0.3, 0.3, 0), "law.rttg.V0" },      /* ISO bound */
+        { rttg_test_params(1, 0.75, 0.2500001, 0.3, 0.3, 0), "law.rttg.V0" }, /* ISO bound */
         { rttg_test_params(1, 0.75, 0.2, 0, 0.3, 0), "law.rttg.eps_rise" },
         { rttg_test_params(1, 0.75, 0.2, 0.3, NAN, 0), "law.rttg.eps_fall" },
         { rttg_test_params(1, 0.75, 0.2, 0.3, 0.3, -1), "law.rttg.filter_hz" },
@@ -126,7 +123,7 @@ static void refused_parameters(void **unused)
         assert_int_equal(rttg_init(&r, &bad[i].p, err), -1);
         if (!strstr(err, bad[i].key)) fail_msg("case %zu: '%s' does not name %s", i, err, bad[i].key);
     }
-    rttg_params_t p = rttg_test_params(1, 0.75, 0.25, 0.3, 0.3, 0);   /* the bound itself is allowed */
+    rttg_params_t p = rttg_test_params(1, 0.75, 0.25, 0.3, 0.3, 0); /* the bound itself is allowed */
     assert_int_equal(rttg_init(&r, &p, err), 0);
     p.radius = -1;
     assert_int_equal(rttg_init(&r, &p, err), -1);
@@ -140,7 +137,7 @@ static void refused_parameters(void **unused)
 
 static void quintic_rise(void **unused)
 {
-    const double T = 0.6;   /* V0 = 1, eps_r = 0.6 s, event at 0 */
+    const double T = 0.6; /* V0 = 1, eps_r = 0.6 s, event at 0 */
     double v, a, j, d;
     rttg_profile(0, 1, T, 0.3, &v, NULL, NULL, NULL);
     assert_near(v, 0.5, 1e-12, "V(0.3)");
@@ -199,7 +196,7 @@ static void quintic_rise(void **unused)
 
 static void quintic_fall(void **unused)
 {
-    const double T = 0.3;   /* V0 = 1, eps_f = 0.3 s */
+    const double T = 0.3; /* V0 = 1, eps_f = 0.3 s */
     double v, a, d, amin = 0, tmin = 0, prev = 1;
     rttg_profile(1, 0, T, 0.15, &v, NULL, NULL, NULL);
     assert_near(v, 0.5, 1e-12, "V(0.15)");
@@ -211,7 +208,7 @@ static void quintic_fall(void **unused)
         rttg_profile(1, 0, T, t, &v, &a, NULL, NULL);
         /* the correct expression V0 (1 - b(s)); Table 2.1's printed V0 b(s) would rise to 1 */
         assert_near(v, 1 - blend(t / T), 1e-14, "V = V0 (1 - b)");
-        assert_true(v <= prev + 1e-15);   /* monotone down: never the printed (rising) line */
+        assert_true(v <= prev + 1e-15); /* monotone down: never the printed (rising) line */
         prev = v;
         if (a < amin) amin = a, tmin = t;
     }
@@ -262,7 +259,7 @@ static void generator_rise_exact(void **unused)
         double d = t < 0.6 ? 0.25 * 0.6 * (2.5 * pow(t / 0.6, 4) - 3 * pow(t / 0.6, 5) + pow(t / 0.6, 6))
                            : 0.25 * (0.3 + t - 0.6);
         assert_near(o.x[1], d, 1e-13, "X_d = the exact integral");
-        euler += o.v[1] * DT;   /* the thesis' explicit Euler */
+        euler += o.v[1] * DT; /* the thesis' explicit Euler */
         if (k == 300) assert_near(o.speed, 0.125, 1e-14, "V_p(0.3) = V0 / 2");
         if (k == 600) {
             assert_true(o.events & RTTG_EVENT_CRUISE);
@@ -312,7 +309,7 @@ static run_t sinusoid_run(const rttg_params_t *p, double v0)
 
 static void hysteresis_events(void **unused)
 {
-    rttg_params_t p = rttg_test_params(1, 0.75, 0.25, 0.3, 0.3, 0);   /* the thesis' automaton: no filter */
+    rttg_params_t p = rttg_test_params(1, 0.75, 0.25, 0.3, 0.3, 0); /* the thesis' automaton: no filter */
     run_t run = sinusoid_run(&p, 0.25);
     double t_rise = 10 / M_PI * asin(1.0 / 3), t_fall = 10 - 10 / M_PI * asin(0.25);
     assert_near(t_rise, 1.0817, 1e-4, "digest's rise time");
@@ -378,13 +375,13 @@ static int noisy_transitions(double f_th_minus, double fc, int *falls)
     rttg_t r = make(&p);
     rng_state = 0x1234567ull;
     rttg_out_t o;
-    for (int k = 1; k <= 500; k++) {   /* a clean ramp up to 1.0 N */
+    for (int k = 1; k <= 500; k++) { /* a clean ramp up to 1.0 N */
         double f[2] = { 1.0 * k / 500, 0 };
         rttg_step(&r, T_US, f, &o);
     }
     int rises = 0;
     *falls = 0;
-    for (int k = 0; k < 5000; k++) {   /* 5 s of 1.0 + U(-0.1, 0.1) N */
+    for (int k = 0; k < 5000; k++) { /* 5 s of 1.0 + U(-0.1, 0.1) N */
         double f[2] = { 1.0 + uniform(-0.1, 0.1), 0 };
         rttg_step(&r, T_US, f, &o);
         rises += !!(o.events & RTTG_EVENT_RISE);
@@ -455,7 +452,7 @@ static void analytic_acceleration_and_frozen_fall(void **unused)
     for (int k = 1; k <= 3000; k++) {
         double t = k * DT, f[2] = { 3 * cos(0.5 * t), 3 * sin(0.5 * t) };
         rttg_step(&r, T_US, f, &o);
-        if (k > 100 && k % 7 == 0) {   /* a = (v_k - v_{k-1}) / dt + O(dt) */
+        if (k > 100 && k % 7 == 0) { /* a = (v_k - v_{k-1}) / dt + O(dt) */
             double ax = (o.v[0] - prev.v[0]) / DT, ay = (o.v[1] - prev.v[1]) / DT;
             worst = fmax(worst, hypot(ax - o.a[0], ay - o.a[1]));
         }
@@ -472,7 +469,7 @@ static void analytic_acceleration_and_frozen_fall(void **unused)
         double f[2] = { uniform(-0.5, 0.5), uniform(-0.5, 0.5) };
         rttg_out_t before = o;
         rttg_step(&r, T_US, f, &o);
-        if (o.events & RTTG_EVENT_FALL) {   /* frozen at the last direction in motion */
+        if (o.events & RTTG_EVENT_FALL) { /* frozen at the last direction in motion */
             falls++;
             assert_near(o.direction[0], before.direction[0], 0, "the last motion direction x");
             assert_near(o.direction[1], before.direction[1], 0, "y");
@@ -501,8 +498,10 @@ static void signed_thresholds(void **unused)
     p.radius = L;
     assert_near(L * p.f_th, 22.375, 1e-12, "equivalent torque threshold L f_th");
     double omega0 = 0.25 / L;
-    struct { double f; double sense; } cases[] = { { 5, 1 }, { -5, -1 }, { 4, 0 }, { -4, 0 },
-                                                   { 4.474, 0 }, { -4.474, 0 }, { 4.475, 1 } };
+    struct {
+        double f;
+        double sense;
+    } cases[] = { { 5, 1 }, { -5, -1 }, { 4, 0 }, { -4, 0 }, { 4.474, 0 }, { -4.474, 0 }, { 4.475, 1 } };
     for (size_t i = 0; i < sizeof cases / sizeof cases[0]; i++) {
         rttg_t r = make(&p);
         double x0[2] = { -M_PI / 4, 0 };
@@ -595,7 +594,7 @@ static void speed_bound_invariant(void **unused)
     rng_state = 0xfeedbeefull;
     for (int variant = 0; variant < 4; variant++) {
         rttg_params_t p = rttg_test_params(uniform(0.5, 5), 0, 0.25, uniform(0.01, 1), uniform(0.01, 1),
-                                 variant % 2 ? 0 : uniform(1, 200));
+                                           variant % 2 ? 0 : uniform(1, 200));
         p.f_th_minus = p.f_th * uniform(0.3, 1);
         if (variant >= 2) p.radius = uniform(0.5, 6);
         rttg_t r = make(&p);
@@ -603,12 +602,12 @@ static void speed_bound_invariant(void **unused)
         int bad = 0;
         for (int k = 0; k < 50000; k++) {
             double u = uniform(0, 1);
-            if (u < 0.01) f[0] = uniform(-1e6, 1e6), f[1] = uniform(-1e6, 1e6);    /* spikes */
-            else if (u < 0.02) f[0] = f[1] = 0;                                     /* release */
-            else f[0] += uniform(-1, 1), f[1] += uniform(-1, 1);                    /* wander */
+            if (u < 0.01) f[0] = uniform(-1e6, 1e6), f[1] = uniform(-1e6, 1e6); /* spikes */
+            else if (u < 0.02) f[0] = f[1] = 0;                                 /* release */
+            else f[0] += uniform(-1, 1), f[1] += uniform(-1, 1);                /* wander */
             double g[2] = { f[0], f[1] };
-            if (uniform(0, 1) < 0.001) g[k % 2] = k % 3 ? NAN : INFINITY;           /* sensor fault */
-            int64_t dt = 1000 + (int64_t)uniform(-300, 300);                       /* jitter */
+            if (uniform(0, 1) < 0.001) g[k % 2] = k % 3 ? NAN : INFINITY; /* sensor fault */
+            int64_t dt = 1000 + (int64_t)uniform(-300, 300);              /* jitter */
             rttg_out_t o;
             int rc = p.radius > 0 ? rttg_step_signed(&r, dt, g[0], &o) : rttg_step(&r, dt, g, &o);
             bad += rc != 0;
@@ -629,7 +628,7 @@ static void speed_bound_invariant(void **unused)
     for (int k = 0; k < 500; k++) rttg_step(&r, T_US, push, &o);
     assert_int_equal(rttg_step(&r, T_US, bad, &o), -1);
     assert_true(o.events & RTTG_EVENT_FALL && o.events & RTTG_EVENT_BAD_INPUT);
-    assert_int_equal(rttg_step(&r, -5, push, &o), -1);   /* negative dt: no time passes */
+    assert_int_equal(rttg_step(&r, -5, push, &o), -1); /* negative dt: no time passes */
     assert_int_equal(r.t_us, 501000);
 }
 
@@ -642,10 +641,10 @@ static void time_injection_and_sampling(void **unused)
     double f[2] = { 0, 2 };
     rttg_out_t o, ahead;
     int64_t t = 0;
-    rttg_step(&r, 500, f, &o);   /* the event at t = 500 us */
+    rttg_step(&r, 500, f, &o); /* the event at t = 500 us */
     t = 500;
     for (int k = 0; k < 900; k++) {
-        int64_t dt = k % 2 ? 1250 : 700;   /* irregular ticks */
+        int64_t dt = k % 2 ? 1250 : 700; /* irregular ticks */
         rttg_sample(&r, dt / 1e6, &ahead);
         rttg_step(&r, dt, f, &o);
         t += dt;
@@ -675,20 +674,13 @@ static void time_injection_and_sampling(void **unused)
 int main(void)
 {
     const struct CMUnitTest tests[] = {
-        cmocka_unit_test(config_table),
-        cmocka_unit_test(refused_parameters),
-        cmocka_unit_test(quintic_rise),
-        cmocka_unit_test(quintic_fall),
-        cmocka_unit_test(generator_rise_exact),
-        cmocka_unit_test(hysteresis_events),
-        cmocka_unit_test(filter_delay),
-        cmocka_unit_test(no_chattering),
-        cmocka_unit_test(colinearity),
-        cmocka_unit_test(analytic_acceleration_and_frozen_fall),
-        cmocka_unit_test(signed_thresholds),
-        cmocka_unit_test(interrupted_transients),
-        cmocka_unit_test(speed_bound_invariant),
-        cmocka_unit_test(time_injection_and_sampling),
+        cmocka_unit_test(config_table),          cmocka_unit_test(refused_parameters),
+        cmocka_unit_test(quintic_rise),          cmocka_unit_test(quintic_fall),
+        cmocka_unit_test(generator_rise_exact),  cmocka_unit_test(hysteresis_events),
+        cmocka_unit_test(filter_delay),          cmocka_unit_test(no_chattering),
+        cmocka_unit_test(colinearity),           cmocka_unit_test(analytic_acceleration_and_frozen_fall),
+        cmocka_unit_test(signed_thresholds),     cmocka_unit_test(interrupted_transients),
+        cmocka_unit_test(speed_bound_invariant), cmocka_unit_test(time_injection_and_sampling),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -12,14 +12,16 @@
 #include <string.h>
 #include "core/script.h"
 
-#define TOL 1e-12   /* interpolation of O(1) values: a few ulps */
+#define TOL 1e-12 /* interpolation of O(1) values: a few ulps */
 
 static char tmpdir[64];
 static char err[ERR_LEN];
 
 static int rm_entry(const char *path, const struct stat *sb, int flag, struct FTW *ftw)
 {
-    (void)sb; (void)flag; (void)ftw;
+    (void)sb;
+    (void)flag;
+    (void)ftw;
     return remove(path);
 }
 
@@ -62,9 +64,9 @@ static void load_fails(const char *name, const char *text, int line, const char 
     if (strncmp(err, prefix, strlen(prefix)) != 0) print_error("got \"%s\", want prefix \"%s\"\n", err, prefix);
     assert_int_equal(strncmp(err, prefix, strlen(prefix)), 0);
     assert_non_null(strstr(err, what));
-    assert_null(s.time_us);   /* nothing left allocated on failure */
+    assert_null(s.time_us); /* nothing left allocated on failure */
     assert_null(s.value);
-    script_free(&s);          /* and freeing again is harmless */
+    script_free(&s); /* and freeing again is harmless */
 }
 
 /* Mid-segment value and slope of two joints vs hand computation:
@@ -112,7 +114,7 @@ static void clamping(void **state)
     script_sample(&s, -5000000, &out, &rate);
     assert_float_equal(out, 3.0, 0);
     assert_float_equal(rate, 0.0, 0);
-    script_sample(&s, 2000000, &out, &rate);   /* at the last row */
+    script_sample(&s, 2000000, &out, &rate); /* at the last row */
     assert_float_equal(out, 5.0, 0);
     assert_float_equal(rate, 0.0, 0);
     script_sample(&s, 60000000, &out, &rate);
@@ -168,8 +170,7 @@ static void step_later_row_wins(void **state)
 static void times_in_exact_microseconds(void **state)
 {
     script_t s;
-    load_ok(&s, "times.csv",
-            "time,x\n0,0\n0.000001,0\n0.1,0\n0.256229,0\n0.3,0\n1.000997,0\n1.234567,0\n2.5e1,0\n");
+    load_ok(&s, "times.csv", "time,x\n0,0\n0.000001,0\n0.1,0\n0.256229,0\n0.3,0\n1.000997,0\n1.234567,0\n2.5e1,0\n");
     const int64_t expect[] = { 0, 1, 100000, 256229, 300000, 1000997, 1234567, 25000000 };
     assert_int_equal(s.num_rows, 8);
     for (int i = 0; i < 8; i++) assert_int_equal(s.time_us[i], expect[i]);
@@ -202,13 +203,13 @@ static void long_comment_line_is_skipped(void **state)
     char pad[1023];
     memset(pad, 'x', sizeof pad - 1);
     pad[sizeof pad - 1] = '\0';
-    snprintf(text, sizeof text, "time,x\n0,0\n#%s2,9\n3,0\n", pad);   /* '#' + 1022 x + "2,9" */
+    snprintf(text, sizeof text, "time,x\n0,0\n#%s2,9\n3,0\n", pad); /* '#' + 1022 x + "2,9" */
     script_t s;
     load_ok(&s, "longcomment.csv", text);
     int rows = s.num_rows;
     double out;
-    script_sample(&s, 1000000, &out, NULL);   /* on the ramp 0 -> 0: 0, not 4.5 */
-    script_free(&s);                          /* before asserting: no leak when it fails */
+    script_sample(&s, 1000000, &out, NULL); /* on the ramp 0 -> 0: 0, not 4.5 */
+    script_free(&s);                        /* before asserting: no leak when it fails */
     assert_int_equal(rows, 2);
     assert_float_equal(out, 0.0, 0);
 }
@@ -241,7 +242,7 @@ static void many_rows(void **state)
         assert_float_equal(s.value[i], 3.0 * i, 0);
     }
     double out, rate;
-    script_sample(&s, 700500, &out, &rate);   /* between rows 700 (2100) and 701 (2103) */
+    script_sample(&s, 700500, &out, &rate); /* between rows 700 (2100) and 701 (2103) */
     assert_float_equal(out, 2101.5, 1e-9);
     assert_float_equal(rate, 3000.0, 1e-9);
     script_free(&s);
@@ -251,7 +252,7 @@ static void many_rows(void **state)
 static void error_missing_time_header(void **state)
 {
     load_fails("hdr1.csv", "t,x\n0,1\n", 1, "time");
-    load_fails("hdr2.csv", "# comment\n\n0,1\n1,2\n", 3, "time");   /* data where the header belongs */
+    load_fails("hdr2.csv", "# comment\n\n0,1\n1,2\n", 3, "time"); /* data where the header belongs */
     load_fails("hdr3.csv", "time\n0\n", 1, "no joint columns");
 }
 
@@ -263,7 +264,7 @@ static void error_non_numeric(void **state)
     load_fails("nan3.csv", "time,x\n0,inf\n", 2, "finite");
     load_fails("nan4.csv", "time,x\n0,1e999\n", 2, "finite");
     load_fails("nan5.csv", "time,x\nzero,1\n", 2, "finite");
-    load_fails("nan6.csv", "time,x\n0,1.5x\n", 2, "finite");   /* trailing junk after a number */
+    load_fails("nan6.csv", "time,x\n0,1.5x\n", 2, "finite"); /* trailing junk after a number */
 }
 
 /* Too few or too many columns for the header. */

@@ -12,18 +12,26 @@
 
 /* seed DS03 Fig. 14 with J_eq at the top of its range, as config/probe-r1.yaml */
 static dcaxis_params_t probe = {
-    .resistance = 4.1, .inductance = 0.18e-3, .back_emf = 1.6e-2, .torque_constant = 1.6e-2,
-    .inertia = 8.6e-6, .viscous_friction = 0, .supply_voltage = 24,
-    .reducer = 1 / 30.7, .pulley_in = 0.013, .pulley_out = 0.042, .joint = "R1",
+    .resistance = 4.1,
+    .inductance = 0.18e-3,
+    .back_emf = 1.6e-2,
+    .torque_constant = 1.6e-2,
+    .inertia = 8.6e-6,
+    .viscous_friction = 0,
+    .supply_voltage = 24,
+    .reducer = 1 / 30.7,
+    .pulley_in = 0.013,
+    .pulley_out = 0.042,
+    .joint = "R1",
 };
 
 static void seed_derived_numbers(void **unused)
 {
-    assert_float_equal(dcaxis_electrical_time_constant(&probe), 43.9e-6, 0.05e-6);    /* tau_e */
-    assert_float_equal(dcaxis_mechanical_time_constant(&probe), 0.138, 0.0005);       /* tau_em, J max */
+    assert_float_equal(dcaxis_electrical_time_constant(&probe), 43.9e-6, 0.05e-6); /* tau_e */
+    assert_float_equal(dcaxis_mechanical_time_constant(&probe), 0.138, 0.0005);    /* tau_em, J max */
     dcaxis_params_t light = probe;
     light.inertia = 7.2e-6;
-    assert_float_equal(dcaxis_mechanical_time_constant(&light), 0.115, 0.0005);       /* tau_em, J min */
+    assert_float_equal(dcaxis_mechanical_time_constant(&light), 0.115, 0.0005); /* tau_em, J min */
     /* K_R = -(D1/D0) r = -0.01008: the seed rounds it to 1/107, its own numbers give 1/99.2 */
     assert_float_equal(dcaxis_ratio(&probe), -0.01008, 0.000005);
     assert_float_equal(-1 / dcaxis_ratio(&probe), 99.2, 0.05);
@@ -40,11 +48,11 @@ static void seed_speed_loop_unit_error(void **unused)
 {
     double k_vit = 8.3e-3, k_a = 9.4, k_m = 1 / probe.back_emf;
     double k = k_vit * k_a * k_m;
-    assert_float_equal(k, 4.88, 0.005);                                  /* open-loop gain */
+    assert_float_equal(k, 4.88, 0.005); /* open-loop gain */
     double tau_e = dcaxis_electrical_time_constant(&probe), tau_em = dcaxis_mechanical_time_constant(&probe);
     double ki_seconds = tau_em / (4 * k * tau_e), ki_ms = tau_em / (4 * k * tau_e * 1e3);
     assert_float_equal(ki_seconds, 161, 1);
-    assert_float_equal(ki_ms, 0.161, 0.001);                             /* ~ the seed's 0.15 */
+    assert_float_equal(ki_ms, 0.161, 0.001); /* ~ the seed's 0.15 */
     double wn = sqrt(ki_seconds * k / (tau_em * tau_e));
     assert_float_equal(wn, 11400, 50);
     /* with the seed's K_i = 0.15: H_V = 1 / (1 + a p + b p^2) */
@@ -98,8 +106,8 @@ static void cvode_matches_closed_form(void **unused)
             if (e > worst[s]) worst[s] = e;
         }
     }
-    print_message("worst relative error: i %.2e, w %.2e, theta %.2e (%ld CVODE steps)\n",
-                  worst[0], worst[1], worst[2], sim_steps(sim));
+    print_message("worst relative error: i %.2e, w %.2e, theta %.2e (%ld CVODE steps)\n", worst[0], worst[1], worst[2],
+                  sim_steps(sim));
     for (int s = 0; s < DCAXIS_NX; s++) assert_true(worst[s] < 1e-6);
     /* the speed reaches U/k_e (1 - e^{-t/tau_em}) at the scale of tau_em: a sanity check on the form */
     sim_destroy(sim);
@@ -116,10 +124,10 @@ static void sim_reports_bad_setup(void **unused)
     assert_non_null(strstr(err, "too large"));
     model_t ok;
     assert_int_equal(dcaxis_init(&ok, &probe, err), 0);
-    assert_null(sim_create(&ok, x0, -1, 1e-10, err));       /* CVODE refuses rtol < 0 */
+    assert_null(sim_create(&ok, x0, -1, 1e-10, err)); /* CVODE refuses rtol < 0 */
     assert_non_null(strstr(err, "CVodeSStolerances"));
     probe.joint[0] = '\0';
-    assert_int_equal(dcaxis_init(&ok, &probe, err), -1);     /* a joint needs a name */
+    assert_int_equal(dcaxis_init(&ok, &probe, err), -1); /* a joint needs a name */
     assert_non_null(strstr(err, "model.joint"));
     snprintf(probe.joint, sizeof probe.joint, "R1");
 }

@@ -61,7 +61,7 @@ static void takes_effect_at_utime(void **state)
     assert_float_equal(current_id(&t, 0), 0, 0);
     assert_float_equal(current_id(&t, 999), 0, 0);
     assert_float_equal(current_id(&t, 1000), 1, 0);
-    assert_float_equal(current_id(&t, 5000), 1, 0);   /* held until replaced */
+    assert_float_equal(current_id(&t, 5000), 1, 0); /* held until replaced */
     assert_int_equal(t.count, 0);
     /* a second one replaces it at its own utime only */
     offer_ok(&t, 6000, 2);
@@ -134,7 +134,7 @@ static void rejects_bad_targets(void **state)
     m.position[0] = NAN;
     assert_false(targets_offer(&t, &m));
     m = mk(1000, 1);
-    m.position[1] = NAN;                  /* the last joint is checked too */
+    m.position[1] = NAN; /* the last joint is checked too */
     assert_false(targets_offer(&t, &m));
     m = mk(1000, 1);
     m.position[0] = INFINITY;
@@ -180,7 +180,7 @@ static void full_queue(void **state)
     targets_init(&t, JOINTS);
     for (int i = 1; i <= TARGETS_CAPACITY; i++) offer_ok(&t, 1000 * i, i);
     assert_int_equal(t.count, TARGETS_CAPACITY);
-    msg_joint_target_t extra = mk(500, 99);   /* earliest of all: would sort first */
+    msg_joint_target_t extra = mk(500, 99); /* earliest of all: would sort first */
     assert_false(targets_offer(&t, &extra));
     assert_int_equal(t.count, TARGETS_CAPACITY);
     assert_float_equal(current_id(&t, 500), 0, 0);
@@ -228,7 +228,7 @@ static void one_joint_queue(void **state)
     m.utime = 10;
     m.num_joints = 1;
     m.position[0] = 0.25;
-    m.position[1] = NAN;   /* beyond num_joints: not part of the message */
+    m.position[1] = NAN; /* beyond num_joints: not part of the message */
     assert_true(targets_offer(&t, &m));
     m.num_joints = 2;
     assert_false(targets_offer(&t, &m));
@@ -243,12 +243,12 @@ static void promised_targets(void **state)
 {
     targets_t t;
     targets_init(&t, JOINTS);
-    assert_true(targets_ready(&t, 0));                 /* no stream: never wait */
+    assert_true(targets_ready(&t, 0)); /* no stream: never wait */
     msg_joint_target_t a = mk(0, 1);
     a.next_utime = 10000;
     assert_true(targets_offer(&t, &a));
     assert_true(targets_ready(&t, 9999));
-    assert_false(targets_ready(&t, 10000));            /* due, not here */
+    assert_false(targets_ready(&t, 10000)); /* due, not here */
     msg_joint_target_t b = mk(10000, 2);
     b.next_utime = 20000;
     assert_true(targets_offer(&t, &b));
@@ -259,9 +259,9 @@ static void promised_targets(void **state)
     msg_joint_target_t c = mk(30000, 3);
     c.next_utime = 40000;
     assert_true(targets_offer(&t, &c));
-    assert_false(targets_ready(&t, 40000));            /* a new promise after giving up */
+    assert_false(targets_ready(&t, 40000)); /* a new promise after giving up */
     msg_joint_target_t last = mk(40000, 4);
-    last.next_utime = -1;                              /* the end of the stream */
+    last.next_utime = -1; /* the end of the stream */
     assert_true(targets_offer(&t, &last));
     assert_true(targets_ready(&t, 1000000));
     assert_true(current_id(&t, 40000) == 4);

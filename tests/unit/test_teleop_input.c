@@ -43,7 +43,7 @@ static void keys_nudge_engage_sync_quit(void **state)
     assert_close(p.theta, 0.2, 1e-15, 1, "theta synced");
     assert_close(p.phi, 0.3, 1e-15, 1, "phi synced");
     assert_close(p.force, 1.5, 1e-15, 1, "force kept");
-    assert_false(p.engage);   /* the second space */
+    assert_false(p.engage); /* the second space */
     assert_int_equal(quits, 1);
 }
 
@@ -105,12 +105,12 @@ static void joystick_rates_deadzone_and_buttons(void **state)
     pose_t p = { 0, 1.0, 0, 0, false }, robot = { 0.4, 0.5, 0.6, 0, false };
     /* X at +full: psi at +max_rate; Y at -half (stick up): theta up at (0.5 - 0.1)/0.9 of max;
      * RX inside the deadzone: nothing; RY up full: force at max_force_rate */
-    struct input_event e[] = { ev(EV_ABS, ABS_X, 32767), ev(EV_ABS, ABS_Y, -16384), ev(EV_ABS, ABS_RX, 3000),
+    struct input_event e[] = { ev(EV_ABS, ABS_X, 32767),   ev(EV_ABS, ABS_Y, -16384), ev(EV_ABS, ABS_RX, 3000),
                                ev(EV_ABS, ABS_RY, -32768), ev(EV_SYN, SYN_REPORT, 0), ev(EV_KEY, BTN_SOUTH, 1),
-                               ev(EV_KEY, BTN_SOUTH, 0), ev(EV_MSC, MSC_SCAN, 5) };
+                               ev(EV_KEY, BTN_SOUTH, 0),   ev(EV_MSC, MSC_SCAN, 5) };
     for (size_t i = 0; i < sizeof e / sizeof e[0]; i++) joystick_event(&j, &e[i]);
     assert_int_equal(j.events, 8);
-    assert_int_equal(j.ignored, 1);   /* the MSC event */
+    assert_int_equal(j.ignored, 1); /* the MSC event */
     joystick_apply(&j, 0.5, 0.1, 0.4, 2.0, &p, &robot);
     double mid = -0.5, half = 32767.5;
     double x = (32767 - mid) / half, y = (-16384 - mid) / half;
@@ -118,7 +118,7 @@ static void joystick_rates_deadzone_and_buttons(void **state)
     assert_close(p.theta, 1.0 + 0.5 * 0.4 * (-y - 0.1) / 0.9, 1e-12, 1, "theta");
     assert_close(p.phi, 0, 1e-15, 1, "phi in the deadzone");
     assert_close(p.force, 0.5 * 2.0, 1e-12, 1, "force");
-    assert_true(p.engage);   /* one press (the release does not count) */
+    assert_true(p.engage); /* one press (the release does not count) */
     /* a second press toggles it off; B takes the robot's orientation */
     struct input_event b[] = { ev(EV_KEY, BTN_SOUTH, 1), ev(EV_KEY, BTN_EAST, 1), ev(EV_ABS, ABS_X, 0),
                                ev(EV_ABS, ABS_Y, 0), ev(EV_ABS, ABS_RY, 0) };
@@ -141,10 +141,8 @@ static void joystick_open_names_the_device(void **state)
 int main(void)
 {
     const struct CMUnitTest tests[] = {
-        cmocka_unit_test(keys_nudge_engage_sync_quit),
-        cmocka_unit_test(arrows_are_escape_sequences_split_anywhere),
-        cmocka_unit_test(pose_stays_a_valid_zxz_frame),
-        cmocka_unit_test(joystick_rates_deadzone_and_buttons),
+        cmocka_unit_test(keys_nudge_engage_sync_quit),    cmocka_unit_test(arrows_are_escape_sequences_split_anywhere),
+        cmocka_unit_test(pose_stays_a_valid_zxz_frame),   cmocka_unit_test(joystick_rates_deadzone_and_buttons),
         cmocka_unit_test(joystick_open_names_the_device),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);

@@ -12,7 +12,7 @@
 #include "testing.h"
 #include "teleop/stream.h"
 
-#define TOL 1e-12   /* linear interpolation of O(1) values: a few ulps */
+#define TOL 1e-12 /* linear interpolation of O(1) values: a few ulps */
 #define MAX_SENT 64
 
 /* joints a, b: a holds 0 until 0.1 s, then rises at 10 rad/s to 0.45 at the end (0.145 s);
@@ -53,7 +53,7 @@ static void on_probe(void *user, const rig_probe_target_t *m)
     s->probes++;
 }
 
-static sent_t sent;   /* what the stream under test sent */
+static sent_t sent; /* what the stream under test sent */
 
 /* 100 Hz, 10 ms lead, no feed-forward, no loop */
 static stream_config_t config(const script_t *script)
@@ -112,7 +112,7 @@ static void the_script_ends_where_it_says(void **state)
         assert_int_equal(t->next_utime, n < 15 ? sent.joint[n + 1].utime : -1);
         assert_close(t->position[0], expect_a(want), TOL, 1, "a");
         assert_close(t->position[1], 2, TOL, 1, "b");
-        assert_true(isnan(t->velocity[0]) && isnan(t->acceleration[1]));   /* no feed-forward */
+        assert_true(isnan(t->velocity[0]) && isnan(t->acceleration[1])); /* no feed-forward */
     }
     /* done: nothing more, ever */
     assert_int_equal(stream_process(&s, INT64_MAX - 1), INT64_MAX);
@@ -123,11 +123,11 @@ static void real_time_start_waits_for_the_first_due(void **state)
 {
     stream_t s;
     int64_t wall = 1700000000000000;
-    begin(&s, config(&joint_script), wall + 10000);   /* the first sample takes effect after one lead */
+    begin(&s, config(&joint_script), wall + 10000); /* the first sample takes effect after one lead */
     assert_int_equal(stream_process(&s, wall - 1), wall);
     assert_int_equal(sent.joints, 0);
     assert_int_equal(stream_process(&s, wall + 25000), wall + 30000);
-    assert_int_equal(sent.joints, 3);   /* due at 0, 10, 20 ms: utimes a lead later */
+    assert_int_equal(sent.joints, 3); /* due at 0, 10, 20 ms: utimes a lead later */
     assert_int_equal(sent.joint[2].utime, wall + 10000 + 20000);
     assert_int_equal(sent.joint[2].next_utime, wall + 10000 + 30000);
 }
@@ -160,7 +160,7 @@ static void a_loop_wraps_the_script_and_never_ends(void **state)
     c.loop = true;
     begin(&s, c, 0);
     assert_int_equal(stream_process(&s, 500000 - 10000), 500000);
-    assert_int_equal(sent.joints, 51);   /* 0 .. 500 ms, every 10 ms: time runs on */
+    assert_int_equal(sent.joints, 51); /* 0 .. 500 ms, every 10 ms: time runs on */
     for (int n = 0; n < 51; n++) {
         const msg_joint_target_t *t = &sent.joint[n];
         assert_int_equal(t->utime, n * 10000);
@@ -177,7 +177,7 @@ static void a_probe_scan_goes_to_the_probe(void **state)
     begin(&s, config(&probe_script), 0);
     stream_process(&s, 1000000);
     assert_int_equal(sent.joints, 0);
-    assert_int_equal(sent.probes, 3);   /* 0, 10, 20 ms */
+    assert_int_equal(sent.probes, 3); /* 0, 10, 20 ms */
     const rig_probe_target_t *mid = &sent.probe[1], *last = &sent.probe[2];
     assert_int_equal(mid->utime, 10000);
     assert_int_equal(mid->seq, 1);
@@ -186,7 +186,7 @@ static void a_probe_scan_goes_to_the_probe(void **state)
     assert_close(mid->theta, 0.2, TOL, 1, "theta");
     assert_close(mid->phi, 0.2, TOL, 1, "phi");
     assert_close(mid->contact_force, 2, TOL, 1, "force");
-    assert_false(mid->engage);          /* 0.5 is not engaged: above half */
+    assert_false(mid->engage); /* 0.5 is not engaged: above half */
     assert_true(last->engage);
     assert_int_equal(last->next_utime, -1);
     assert_true(stream_done(&s));

@@ -18,8 +18,8 @@
 static const int PERMILLE[] = { 0, 1, 10, 100, 250, 500, 750, 900, 990, 999, 1000 };
 #define NQ (int)(sizeof PERMILLE / sizeof PERMILLE[0])
 
-static uint64_t rng = 0x9E3779B97F4A7C15ull;   /* fixed seed: the runs are reproducible */
-static uint64_t next_u64(void)                  /* xorshift64* */
+static uint64_t rng = 0x9E3779B97F4A7C15ull; /* fixed seed: the runs are reproducible */
+static uint64_t next_u64(void)               /* xorshift64* */
 {
     rng ^= rng >> 12;
     rng ^= rng << 25;
@@ -86,7 +86,7 @@ static void coarse_range_within_a_bin(void **state)
         assert_in_range(got, ref, ref + 100);
         assert_true(got <= sorted_s[n - 1]);
     }
-    assert_int_equal(timing_quantile(&h, 1.0), sorted_s[n - 1]);   /* max exact */
+    assert_int_equal(timing_quantile(&h, 1.0), sorted_s[n - 1]); /* max exact */
     assert_int_equal(timing_summary(&h).max, sorted_s[n - 1]);
 }
 
@@ -123,7 +123,7 @@ static void mixed_ranges(void **state)
 {
     const int64_t n = 20000;
     for (int64_t i = 0; i < n; i++) {
-        uint64_t r = next_u64() % 100;   /* 70 % fine, 25 % coarse, 5 % beyond 100 ms */
+        uint64_t r = next_u64() % 100; /* 70 % fine, 25 % coarse, 5 % beyond 100 ms */
         samples[i] = r < 70 ? uniform(0, 1999) : r < 95 ? uniform(2000, 99999) : uniform(100000, 5000000);
     }
     fill(n);
@@ -147,7 +147,7 @@ static void negative_counts_as_zero(void **state)
     timing_add(&h, 7);
     assert_int_equal(h.count, 3);
     assert_int_equal(timing_quantile(&h, 0.0), 0);
-    assert_int_equal(timing_quantile(&h, 0.5), 0);    /* rank 2 of {0, 0, 7} */
+    assert_int_equal(timing_quantile(&h, 0.5), 0); /* rank 2 of {0, 0, 7} */
     assert_int_equal(timing_quantile(&h, 1.0), 7);
     assert_int_equal(h.max_us, 7);
     /* only negatives: everything 0 but the count */
@@ -172,8 +172,8 @@ static void overflow_counts_and_max_exact(void **state)
     timing_summary_t s = timing_summary(&h);
     assert_int_equal(s.count, 1000);
     assert_int_equal(s.p50, 10);
-    assert_int_equal(s.p99, 10);        /* rank 990 */
-    assert_int_equal(s.p999, 250123);   /* rank 999 = 150000 lies in the overflow bin: max */
+    assert_int_equal(s.p99, 10);      /* rank 990 */
+    assert_int_equal(s.p999, 250123); /* rank 999 = 150000 lies in the overflow bin: max */
     assert_int_equal(s.max, 250123);
     /* a huge sample does not wrap */
     timing_add(&h, INT64_MAX / 2);
@@ -218,14 +218,10 @@ static void json_fragment(void **state)
 int main(void)
 {
     const struct CMUnitTest tests[] = {
-        cmocka_unit_test(fine_range_exact),
-        cmocka_unit_test(coarse_range_within_a_bin),
-        cmocka_unit_test(bin_edges_by_hand),
-        cmocka_unit_test(mixed_ranges),
-        cmocka_unit_test(negative_counts_as_zero),
-        cmocka_unit_test(overflow_counts_and_max_exact),
-        cmocka_unit_test(empty_is_zero),
-        cmocka_unit_test(json_fragment),
+        cmocka_unit_test(fine_range_exact),        cmocka_unit_test(coarse_range_within_a_bin),
+        cmocka_unit_test(bin_edges_by_hand),       cmocka_unit_test(mixed_ranges),
+        cmocka_unit_test(negative_counts_as_zero), cmocka_unit_test(overflow_counts_and_max_exact),
+        cmocka_unit_test(empty_is_zero),           cmocka_unit_test(json_fragment),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

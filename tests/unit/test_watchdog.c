@@ -21,8 +21,12 @@ static int setup(void **unused)
 
 static msg_command_t cmd(int64_t state_seq, int8_t mode, double v)
 {
-    msg_command_t c = { .utime = state_seq * PERIOD, .seq = state_seq + 100, .state_seq = state_seq,
-                        .mode = mode, .num_joints = 1, .value = { v } };
+    msg_command_t c = { .utime = state_seq * PERIOD,
+                        .seq = state_seq + 100,
+                        .state_seq = state_seq,
+                        .mode = mode,
+                        .num_joints = 1,
+                        .value = { v } };
     return c;
 }
 
@@ -44,7 +48,7 @@ static void nothing_applied_before_a_command(void **unused)
 static void startup_guard(void **unused)
 {
     msg_command_t c = cmd(0, VOLTAGE, 3.0);
-    assert_int_equal(watchdog_offer(&wd, &c), -1);           /* nothing published yet */
+    assert_int_equal(watchdog_offer(&wd, &c), -1); /* nothing published yet */
     assert_true(wd.fault & RIG_STATE_T_FAULT_STALE_CONTROLLER);
     watchdog_published(&wd, 0);
     msg_command_t future = cmd(7, VOLTAGE, 3.0);
@@ -65,7 +69,7 @@ static void age_limit_to_the_tick(void **unused)
         assert_int_equal(out(tick * PERIOD, &v), VOLTAGE);
         assert_float_equal(v, 3.0, 0);
     }
-    assert_int_equal(out(15 * PERIOD, &v), RIG_COMMAND_T_MODE_DISABLED);   /* would end at 16 ms */
+    assert_int_equal(out(15 * PERIOD, &v), RIG_COMMAND_T_MODE_DISABLED); /* would end at 16 ms */
     assert_float_equal(v, 0, 0);
     assert_true(wd.fault & RIG_STATE_T_FAULT_COMMAND_STALE);
     /* a fresh command clears it */
@@ -85,7 +89,7 @@ static void invalid_commands_zero_at_once(void **unused)
     msg_command_t good = cmd(1, VOLTAGE, 3.0);
     assert_int_equal(watchdog_offer(&wd, &good), 0);
     msg_command_t bad[] = { cmd(1, VOLTAGE, NAN), cmd(1, VOLTAGE, INFINITY), cmd(1, RIG_COMMAND_T_MODE_TORQUE, 1.0),
-                            cmd(1, 99, 1.0), cmd(1, -1, 1.0), cmd(1, VOLTAGE, 1.0) };
+                            cmd(1, 99, 1.0),      cmd(1, -1, 1.0),           cmd(1, VOLTAGE, 1.0) };
     bad[5].num_joints = 2;
     for (size_t i = 0; i < sizeof bad / sizeof bad[0]; i++) {
         assert_int_equal(watchdog_offer(&wd, &good), 0);
@@ -107,10 +111,10 @@ static void reordered_and_disabled(void **unused)
     watchdog_published(&wd, 3);
     msg_command_t c3 = cmd(3, VOLTAGE, 3.0), c2 = cmd(2, VOLTAGE, 2.0), off = cmd(3, RIG_COMMAND_T_MODE_DISABLED, 9.0);
     assert_int_equal(watchdog_offer(&wd, &c3), 0);
-    assert_int_equal(watchdog_offer(&wd, &c2), -1);          /* older than the one applied */
+    assert_int_equal(watchdog_offer(&wd, &c2), -1); /* older than the one applied */
     assert_int_equal(out(3 * PERIOD, &v), VOLTAGE);
     assert_float_equal(v, 3.0, 0);
-    assert_int_equal(watchdog_offer(&wd, &off), 0);          /* DISABLED: zero, not a fault */
+    assert_int_equal(watchdog_offer(&wd, &off), 0); /* DISABLED: zero, not a fault */
     assert_int_equal(out(3 * PERIOD, &v), RIG_COMMAND_T_MODE_DISABLED);
     assert_float_equal(v, 0, 0);
     assert_int_equal(wd.fault, 0);

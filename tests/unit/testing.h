@@ -27,8 +27,7 @@ static inline double uniform(double lo, double hi)
 static inline void assert_close(double a, double b, double rel, double scale, const char *what)
 {
     double tol = rel * fmax(fabs(b), scale);
-    if (!(fabs(a - b) <= tol))
-        fail_msg("%s: %.17g != %.17g (|diff| %.3g > %.3g)", what, a, b, fabs(a - b), tol);
+    if (!(fabs(a - b) <= tol)) fail_msg("%s: %.17g != %.17g (|diff| %.3g > %.3g)", what, a, b, fabs(a - b), tol);
 }
 
 #endif

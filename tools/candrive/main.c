@@ -43,22 +43,33 @@
 #define MAX_FAULTS 32
 #define DELAY_QUEUE 256
 
-typedef enum { F_HEARTBEAT_STOP, F_HEARTBEAT_START, F_EMCY, F_FAULT, F_TPDO_DELAY, F_TPDO_DROP, F_BUS_OFF } fault_kind_t;
-static const char *const fault_names[] = { "heartbeat-stop", "heartbeat-start", "emcy", "fault", "tpdo-delay",
-                                           "tpdo-drop", "bus-off" };
+typedef enum {
+    F_HEARTBEAT_STOP,
+    F_HEARTBEAT_START,
+    F_EMCY,
+    F_FAULT,
+    F_TPDO_DELAY,
+    F_TPDO_DROP,
+    F_BUS_OFF
+} fault_kind_t;
+static const char *const fault_names[] = { "heartbeat-stop", "heartbeat-start", "emcy",   "fault",
+                                           "tpdo-delay",     "tpdo-drop",       "bus-off" };
 
 typedef struct {
     fault_kind_t kind;
-    int64_t at_us, for_us;      /* drives' clock since the first SYNC; for: 0 = for ever (heartbeat, delay) */
-    int node;                   /* index into nodes */
+    int64_t at_us, for_us; /* drives' clock since the first SYNC; for: 0 = for ever (heartbeat, delay) */
+    int node;              /* index into nodes */
     uint16_t code;
     int64_t delay_us;
     int count;
     bool started, ended;
-    int64_t started_sync;       /* the SYNC (counted from 0) after which it started */
+    int64_t started_sync; /* the SYNC (counted from 0) after which it started */
 } fault_t;
 
-typedef struct { int64_t release_us; struct can_frame frame; } delayed_t;
+typedef struct {
+    int64_t release_us;
+    struct can_frame frame;
+} delayed_t;
 
 static struct {
     rig_config_t cfg;
@@ -66,8 +77,8 @@ static struct {
     can_rig_t can;
     co_socket_t sock;
     co_txq_t tx;
-    co_node_t node[MAX_NODES];  /* lib/canopen nodes: joints first, then the gauge amplifier */
-    int num_nodes;              /* joints first, then the gauge node */
+    co_node_t node[MAX_NODES]; /* lib/canopen nodes: joints first, then the gauge amplifier */
+    int num_nodes;             /* joints first, then the gauge node */
     model_t *model;
     sim_t *sim;
     drive_loop_t loop[CAN_RIG_MAX_JOINTS];
@@ -75,7 +86,7 @@ static struct {
     double u[MODEL_MAX_U], f[MODEL_MAX_F];
     bool synced;
     int64_t syncs;
-    int fault_input;            /* --fault-input: a FIFO of fault specs, -1 none */
+    int fault_input; /* --fault-input: a FIFO of fault specs, -1 none */
     char input[256];
     size_t input_len;
     fault_t fault[MAX_FAULTS];
@@ -108,8 +119,11 @@ static int parse_fault(const char *spec, fault_t *f)
     for (int i = 0; i < (int)(sizeof fault_names / sizeof fault_names[0]); i++)
         if (!strcmp(kind, fault_names[i])) k = i;
     if (k < 0) return -1;
-    *f = (fault_t){ .kind = (fault_kind_t)k, .node = cd.num_nodes ? 0 : -1, .count = 1, .started_sync = -1,
-                    .code = k == F_FAULT ? 0x2310 : 0x5000 };   /* over-current; device hardware */
+    *f = (fault_t){ .kind = (fault_kind_t)k,
+                    .node = cd.num_nodes ? 0 : -1,
+                    .count = 1,
+                    .started_sync = -1,
+                    .code = k == F_FAULT ? 0x2310 : 0x5000 }; /* over-current; device hardware */
     char *end;
     double t = strtod(at + 1, &end);
     if (end == at + 1 || t < 0) return -1;
@@ -121,8 +135,9 @@ static int parse_fault(const char *spec, fault_t *f)
         snprintf(key, sizeof key, "%.*s", (int)(eq - p), p);
         double v = strtod(eq + 1, &end);
         if (end == eq + 1 || (*end && *end != ',')) return -1;
-        if (!strcmp(key, "node")) { if ((f->node = node_index((int)v)) < 0) return -1; }
-        else if (!strcmp(key, "code")) f->code = (uint16_t)v;
+        if (!strcmp(key, "node")) {
+            if ((f->node = node_index((int)v)) < 0) return -1;
+        } else if (!strcmp(key, "code")) f->code = (uint16_t)v;
         else if (!strcmp(key, "ms")) f->delay_us = (int64_t)llround(v * 1000);
         else if (!strcmp(key, "count")) f->count = (int)v;
         else if (!strcmp(key, "for")) f->for_us = (int64_t)llround(v * 1e6);
@@ -155,13 +170,21 @@ static void run_faults(void)
             f->started = true;
             f->started_sync = cd.syncs - 1;
             switch (f->kind) {
-            case F_HEARTBEAT_STOP: if (n) n->hb.muted = true; break;
-            case F_HEARTBEAT_START: if (n) n->hb.muted = false; break;
-            case F_EMCY:           if (n) co_emcy_producer_send(&n->emcy, f->code, NULL, &cd.tx); break;
-            case F_FAULT:          if (n) co_node_fault(n, f->code); break;
-            case F_TPDO_DELAY:     cd.delay_us[f->node] = f->delay_us; break;
-            case F_TPDO_DROP:      cd.drop_left[f->node] += f->count; break;
-            case F_BUS_OFF:        send_bus_off(); break;
+            case F_HEARTBEAT_STOP:
+                if (n) n->hb.muted = true;
+                break;
+            case F_HEARTBEAT_START:
+                if (n) n->hb.muted = false;
+                break;
+            case F_EMCY:
+                if (n) co_emcy_producer_send(&n->emcy, f->code, NULL, &cd.tx);
+                break;
+            case F_FAULT:
+                if (n) co_node_fault(n, f->code);
+                break;
+            case F_TPDO_DELAY: cd.delay_us[f->node] = f->delay_us; break;
+            case F_TPDO_DROP: cd.drop_left[f->node] += f->count; break;
+            case F_BUS_OFF: send_bus_off(); break;
             }
         }
         if (f->started && !f->ended && f->for_us > 0 && t >= f->at_us + f->for_us) {
@@ -189,14 +212,11 @@ static void decide_inputs(void)
         }
         double ref;
         switch (n->mode) {
-        case CO_402_MODE_CST:
-            value[j] = can_rig_torque_nm(jt, n->target_torque);
-            continue;
+        case CO_402_MODE_CST: value[j] = can_rig_torque_nm(jt, n->target_torque); continue;
         case CO_402_MODE_CSP:
             ref = jt->position_kp * (can_rig_position_rad(jt, n->target_position) - out.position[j]);
             break;
-        default:
-            ref = can_rig_velocity_rad(jt, n->target_velocity);
+        default: ref = can_rig_velocity_rad(jt, n->target_velocity);
         }
         drive_loop_step(&cd.loop[j], 1, now, cd.cfg.period_us, &cd.ratio[j], &out.velocity[j], &ref, &value[j]);
     }
@@ -228,12 +248,15 @@ static void send_tpdos(int64_t now_us)
     for (int i = 0; i < cd.num_nodes; i++) {
         co_node_t *n = &cd.node[i];
         if (!co_node_operational(n)) continue;
-        if (cd.drop_left[i] > 0) {              /* the SYNC's TPDOs of this node never go out */
+        if (cd.drop_left[i] > 0) { /* the SYNC's TPDOs of this node never go out */
             cd.drop_left[i]--;
             cd.tpdo_dropped++;
             continue;
         }
-        if (!cd.delay_us[i]) { co_node_send_tpdos(n, &cd.tx); continue; }
+        if (!cd.delay_us[i]) {
+            co_node_send_tpdos(n, &cd.tx);
+            continue;
+        }
         co_txq_t later = { .count = 0 };
         co_node_send_tpdos(n, &later);
         for (unsigned f = 0; f < later.count && cd.num_delayed < DELAY_QUEUE; f++) {
@@ -262,8 +285,8 @@ static void release_delayed(int64_t now_us)
 {
     int kept = 0;
     for (int i = 0; i < cd.num_delayed; i++) {
-        if (cd.delayed[i].release_us <= now_us) co_txq_push(&cd.tx, cd.delayed[i].frame.can_id,
-                                                            cd.delayed[i].frame.len, cd.delayed[i].frame.data);
+        if (cd.delayed[i].release_us <= now_us)
+            co_txq_push(&cd.tx, cd.delayed[i].frame.can_id, cd.delayed[i].frame.len, cd.delayed[i].frame.data);
         else cd.delayed[kept++] = cd.delayed[i];
     }
     cd.num_delayed = kept;
@@ -274,7 +297,7 @@ static void release_delayed(int64_t now_us)
 static void read_fault_input(void)
 {
     ssize_t got = read(cd.fault_input, cd.input + cd.input_len, sizeof cd.input - 1 - cd.input_len);
-    if (got == 0 || (got < 0 && errno != EAGAIN && errno != EINTR)) {   /* the writer is gone */
+    if (got == 0 || (got < 0 && errno != EAGAIN && errno != EINTR)) { /* the writer is gone */
         close(cd.fault_input);
         cd.fault_input = -1;
         return;
@@ -296,27 +319,32 @@ static void read_fault_input(void)
     }
     cd.input_len = strlen(line);
     memmove(cd.input, line, cd.input_len + 1);
-    if (cd.input_len == sizeof cd.input - 1) cd.input_len = 0;           /* a line too long: dropped */
+    if (cd.input_len == sizeof cd.input - 1) cd.input_len = 0; /* a line too long: dropped */
 }
 
 static void write_stats(const char *path)
 {
     FILE *f = fopen(path, "w");
-    if (!f) { fprintf(stderr, "rig-candrive: cannot write --stats %s\n", path); return; }
-    fprintf(f, "{\"process\":\"candrive\",\"syncs\":%lld,\"rx\":%u,\"tx\":%u,\"enobufs\":%u,\"unknown_frames\":%u,"
+    if (!f) {
+        fprintf(stderr, "rig-candrive: cannot write --stats %s\n", path);
+        return;
+    }
+    fprintf(f,
+            "{\"process\":\"candrive\",\"syncs\":%lld,\"rx\":%u,\"tx\":%u,\"enobufs\":%u,\"unknown_frames\":%u,"
             "\"tpdo_dropped\":%u,\"tpdo_delayed\":%u,\"error_frames_sent\":%u,\"nodes\":[",
             (long long)cd.syncs, cd.sock.rx_frames, cd.sock.tx_frames, cd.sock.enobufs, cd.unknown_frames,
             cd.tpdo_dropped, cd.tpdo_delayed, cd.error_frames_sent);
     for (int i = 0; i < cd.num_nodes; i++) {
         const co_node_t *n = &cd.node[i];
-        fprintf(f, "%s{\"node\":%u,\"sync_received\":%u,\"sync_missed\":%u,\"sync_counter_missed\":%u,"
+        fprintf(f,
+                "%s{\"node\":%u,\"sync_received\":%u,\"sync_missed\":%u,\"sync_counter_missed\":%u,"
                 "\"lockstep\":%u,\"sync_malformed\":%u,"
                 "\"rpdo_received\":%u,\"rpdo_wrong_length\":%u,\"rpdo_out_of_range\":%u,\"rpdo_timeouts\":%u,"
                 "\"sdo_requests\":%u,\"sdo_aborts\":%u,\"sdo_malformed\":%u,\"nmt_malformed\":%u,\"emcy_sent\":%u,"
-                "\"state\":\"%s\"}", i ? "," : "", n->cfg.id, n->sync.received, co_node_sync_missed(n),
-                n->sync_counter_missed, n->sync_clock, n->sync.malformed, n->rpdo.received, n->rpdo.wrong_length,
-                n->rpdo.out_of_range, n->rpdo.timeouts,
-                n->sdo.requests, n->sdo.aborts, n->sdo.malformed, n->nmt.malformed, n->emcy.sent,
+                "\"state\":\"%s\"}",
+                i ? "," : "", n->cfg.id, n->sync.received, co_node_sync_missed(n), n->sync_counter_missed,
+                n->sync_clock, n->sync.malformed, n->rpdo.received, n->rpdo.wrong_length, n->rpdo.out_of_range,
+                n->rpdo.timeouts, n->sdo.requests, n->sdo.aborts, n->sdo.malformed, n->nmt.malformed, n->emcy.sent,
                 co_node_is_drive(n) ? co_402_state_name(n->drive.state) : "gauges");
     }
     fprintf(f, "],\"faults\":[");
@@ -342,11 +370,14 @@ int main(int argc, char **argv)
         "                    first joint's)\n"
         "  --fault-input FILE  more SPECs, one a line, from FILE (a FIFO) while running; their\n"
         "                    SECONDS count from when the line is read (an operator's script)\n"
-        "  --stats FILE      write the nodes' counters as JSON at exit\n" };
+        "  --stats FILE      write the nodes' counters as JSON at exit\n"
+    };
     cli_parse(&cd.cli, &spec, argc, argv, &cd.cfg);
     if (cd.cli.lockstep) {
-        fprintf(stderr, "rig-candrive: --lockstep: the drives follow the master's SYNC; rig-plant --backend can "
-                "--lockstep tells them so by SDO (0x%04X)\n", CAN_RIG_IDX_LOCKSTEP);
+        fprintf(stderr,
+                "rig-candrive: --lockstep: the drives follow the master's SYNC; rig-plant --backend can "
+                "--lockstep tells them so by SDO (0x%04X)\n",
+                CAN_RIG_IDX_LOCKSTEP);
         return 2;
     }
     char err[ERR_LEN];
@@ -367,9 +398,11 @@ int main(int argc, char **argv)
     for (int i = 0; i < cd.cli.num_extra; i++) {
         if (strcmp(cd.cli.extra_name[i], "--fault")) continue;
         if (cd.num_faults == MAX_FAULTS || parse_fault(cd.cli.extra_value[i], &cd.fault[cd.num_faults])) {
-            fprintf(stderr, "rig-candrive: --fault %s: expected KIND@SECONDS[:node=ID,code=N,ms=N,count=N,for=S] "
+            fprintf(stderr,
+                    "rig-candrive: --fault %s: expected KIND@SECONDS[:node=ID,code=N,ms=N,count=N,for=S] "
                     "with a KIND of heartbeat-stop, emcy, fault, tpdo-delay, tpdo-drop, bus-off and a node of "
-                    "the rig (at most %d faults)\n", cd.cli.extra_value[i], MAX_FAULTS);
+                    "the rig (at most %d faults)\n",
+                    cd.cli.extra_value[i], MAX_FAULTS);
             return 2;
         }
         cd.num_faults++;
@@ -381,11 +414,16 @@ int main(int argc, char **argv)
         return 2;
     }
     cli_catch_signals();
-    if (cd.cli.realtime && tick_request_realtime(80, err))
-        fprintf(stderr, "rig-candrive: --rt: %s\n", err);
-    if (co_socket_open(&cd.sock, iface, err)) { fprintf(stderr, "rig-candrive: %s\n", err); return 1; }
+    if (cd.cli.realtime && tick_request_realtime(80, err)) fprintf(stderr, "rig-candrive: --rt: %s\n", err);
+    if (co_socket_open(&cd.sock, iface, err)) {
+        fprintf(stderr, "rig-candrive: %s\n", err);
+        return 1;
+    }
     cd.sim = sim_create(cd.model, cd.model->x0, cd.cfg.plant.rtol, cd.cfg.plant.atol, err);
-    if (!cd.sim) { fprintf(stderr, "rig-candrive: %s\n", err); return 1; }
+    if (!cd.sim) {
+        fprintf(stderr, "rig-candrive: %s\n", err);
+        return 1;
+    }
     for (int i = 0; i < cd.num_nodes; i++) {
         co_node_config_t nc = can_bus_node_config(&cd.can, i < cd.can.num_joints ? &cd.can.joint[i] : NULL,
                                                   cd.cfg.period_us);
@@ -402,14 +440,22 @@ int main(int argc, char **argv)
     int64_t last = tick_monotonic_us();
     struct pollfd pfd[2] = { { .fd = cd.sock.fd, .events = POLLIN }, { .fd = -1, .events = POLLIN } };
     while (!cli_stopping() && rc == 0) {
-        if (co_socket_flush(&cd.sock, &cd.tx) < 0) { snprintf(cd.err, sizeof cd.err, "CAN write: %s", strerror(errno)); rc = -1; break; }
+        if (co_socket_flush(&cd.sock, &cd.tx) < 0) {
+            snprintf(cd.err, sizeof cd.err, "CAN write: %s", strerror(errno));
+            rc = -1;
+            break;
+        }
         /* the wall timers: heartbeats and, in real time, the RPDO timeout need no finer than 1 ms;
          * in lockstep only the heartbeats (a slow host's CPU is better left to the chain) */
         bool lockstep = true;
         for (int i = 0; i < cd.num_nodes; i++) lockstep &= cd.node[i].sync_clock != 0;
         struct timespec ts = { 0, lockstep ? 10000000 : 1000000 };
-        pfd[1].fd = cd.fault_input;                    /* negative: not polled */
-        if (ppoll(pfd, 2, &ts, NULL) < 0 && errno != EINTR) { snprintf(cd.err, sizeof cd.err, "poll: %s", strerror(errno)); rc = -1; break; }
+        pfd[1].fd = cd.fault_input; /* negative: not polled */
+        if (ppoll(pfd, 2, &ts, NULL) < 0 && errno != EINTR) {
+            snprintf(cd.err, sizeof cd.err, "poll: %s", strerror(errno));
+            rc = -1;
+            break;
+        }
         if (pfd[1].revents & (POLLIN | POLLHUP)) read_fault_input();
         int64_t now = tick_monotonic_us(), dt = now - last;
         last = now;
@@ -417,25 +463,28 @@ int main(int argc, char **argv)
         struct can_frame f;
         int got;
         while (rc == 0 && (got = co_socket_read(&cd.sock, &f)) == 1) {
-            if (f.can_id & CAN_ERR_FLAG) continue;          /* our own bus-off, or the controller's */
+            if (f.can_id & CAN_ERR_FLAG) continue; /* our own bus-off, or the controller's */
             int rx = 0;
             for (int i = 0; i < cd.num_nodes; i++) rx |= co_node_receive(&cd.node[i], &f);
             if (!(rx & CO_NODE_RX_USED)) cd.unknown_frames++;
             if (rx & CO_NODE_RX_SYNC) {
-                for (int i = 0; i < cd.num_nodes; i++) co_node_sync(&cd.node[i]);   /* RPDO timeout, controlword */
+                for (int i = 0; i < cd.num_nodes; i++) co_node_sync(&cd.node[i]); /* RPDO timeout, controlword */
                 rc = on_sync(now);
-                run_faults();                               /* on the SYNC it is due */
+                run_faults(); /* on the SYNC it is due */
             }
         }
-        if (got < 0) { snprintf(cd.err, sizeof cd.err, "CAN read: %s", strerror(errno)); rc = -1; }
+        if (got < 0) {
+            snprintf(cd.err, sizeof cd.err, "CAN read: %s", strerror(errno));
+            rc = -1;
+        }
         run_faults();
         release_delayed(now);
     }
     if (rc) fprintf(stderr, "rig-candrive: %s\n", cd.err);
     const char *stats = cli_extra(&cd.cli, "--stats");
     if (stats) write_stats(stats);
-    fprintf(stderr, "rig-candrive: %lld SYNCs; %u frames received, %u sent, %u not for any node\n",
-            (long long)cd.syncs, cd.sock.rx_frames, cd.sock.tx_frames, cd.unknown_frames);
+    fprintf(stderr, "rig-candrive: %lld SYNCs; %u frames received, %u sent, %u not for any node\n", (long long)cd.syncs,
+            cd.sock.rx_frames, cd.sock.tx_frames, cd.unknown_frames);
     sim_destroy(cd.sim);
     co_socket_close(&cd.sock);
     return rc ? 1 : 0;

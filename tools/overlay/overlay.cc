@@ -76,7 +76,8 @@ using video::fixed;
 using video::Mapping;
 using video::number;
 
-namespace {
+namespace
+{
 
 /* ---- the image mapping -------------------------------------------------------------------------- */
 
@@ -104,7 +105,9 @@ Mapping mapping_from_options(const cli_t *cli)
         return { cv::Matx33d(h) };
     }
     if (file) {
-        struct { double hub_u, hub_v, direction_deg, scale; } m;
+        struct {
+            double hub_u, hub_v, direction_deg, scale;
+        } m;
         static const config_field_t fields[] = {
             { "mapping.hub_u", CONFIG_DOUBLE, 0, 0, -1e6, 1e6, NULL },
             { "mapping.hub_v", CONFIG_DOUBLE, sizeof(double), 0, -1e6, 1e6, NULL },
@@ -127,7 +130,7 @@ Mapping mapping_from_options(const cli_t *cli)
 /* ---- the gauges: states from a log or the bus ---------------------------------------------------- */
 
 struct Sample {
-    double t;                              /* s since the first state */
+    double t; /* s since the first state */
     double theta;
     double strain[FLEXARM_MAX_GAUGES];
 };
@@ -136,12 +139,12 @@ struct Gauges {
     int ng = 0;
     int64_t t0 = 0;
     int64_t last_seq = -1;
-    std::vector<Sample> s;                 /* in time order */
+    std::vector<Sample> s; /* in time order */
 
     void add(const msg_state_t &m)
     {
         if (s.empty()) t0 = m.utime;
-        if (m.seq <= last_seq) return;     /* a state republished in lockstep, or older */
+        if (m.seq <= last_seq) return; /* a state republished in lockstep, or older */
         last_seq = m.seq;
         Sample x;
         x.t = (double)(m.utime - t0) * 1e-6;
@@ -197,8 +200,8 @@ void on_state(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
 /* ---- the beam as the gauges see it --------------------------------------------------------------- */
 
 struct Beam {
-    std::vector<cv::Point2d> px;           /* VIDEO_BEAM_POINTS + 1 pixels, hub to tip */
-    double tip_deflection;                 /* estimated v(L), m */
+    std::vector<cv::Point2d> px; /* VIDEO_BEAM_POINTS + 1 pixels, hub to tip */
+    double tip_deflection;       /* estimated v(L), m */
 };
 
 Beam estimate_beam(const alpha_t *a, const flexarm_params_t *p, const Mapping &map, const Sample &s)
@@ -214,8 +217,9 @@ Beam estimate_beam(const alpha_t *a, const flexarm_params_t *p, const Mapping &m
 
 const cv::Scalar GREEN(60, 180, 60), AMBER(0, 170, 255), RED(40, 40, 230), CYAN(255, 255, 0), MAGENTA(255, 0, 255),
     WHITE(255, 255, 255), GREY(150, 150, 150), PANEL(40, 36, 32);
-const cv::Scalar TRACE[FLEXARM_MAX_GAUGES] = { {255, 200, 80}, {90, 220, 90}, {80, 160, 255}, {230, 120, 230},
-                                               {0, 220, 220}, {200, 200, 200}, {120, 120, 255}, {255, 120, 120} };
+const cv::Scalar TRACE[FLEXARM_MAX_GAUGES] = { { 255, 200, 80 },  { 90, 220, 90 },  { 80, 160, 255 },
+                                               { 230, 120, 230 }, { 0, 220, 220 },  { 200, 200, 200 },
+                                               { 120, 120, 255 }, { 255, 120, 120 } };
 
 cv::Scalar level_colour(double strain, double range)
 {
@@ -232,10 +236,12 @@ struct Text {
             try {
                 ft = cv::freetype::createFreeType2();
                 ft->loadFontData(FONT_PATH, 0);
-            } catch (const cv::Exception &) { ft.release(); }
+            } catch (const cv::Exception &) {
+                ft.release();
+            }
         }
     }
-    std::string micro() const { return ft ? "\xc2\xb5\xce\xb5" : "ue"; }   /* µε */
+    std::string micro() const { return ft ? "\xc2\xb5\xce\xb5" : "ue"; } /* µε */
     /* AT: the left end of the baseline, as cv::putText; FreeType2 places the top of the line there */
     void put(cv::Mat &img, const std::string &s, cv::Point at, int height, cv::Scalar colour) const
     {
@@ -247,11 +253,11 @@ struct Text {
 
 struct Look {
     int ng;
-    double length;                         /* L, m */
-    double range[FLEXARM_MAX_GAUGES];      /* microstrain */
-    double position[FLEXARM_MAX_GAUGES];   /* m from the hub */
+    double length;                       /* L, m */
+    double range[FLEXARM_MAX_GAUGES];    /* microstrain */
+    double position[FLEXARM_MAX_GAUGES]; /* m from the hub */
     double strip_s;
-    double chart_ue;                       /* strip chart's scale: +- this, microstrain */
+    double chart_ue; /* strip chart's scale: +- this, microstrain */
     double offset_ms;
     bool auto_offset;
 };
@@ -281,8 +287,8 @@ void draw_panel(cv::Mat &panel, const Look &k, const Text &text, const Gauges &g
 
     /* the colour code, then one bar per gauge: zero in the middle, the box is the gauge's range */
     int x = 8;
-    for (auto [word, colour] : { std::pair<const char *, cv::Scalar>{ "< 50 %", GREEN }, { "< 80 %", AMBER },
-                                 { ">= 80 % of range", RED } }) {
+    for (auto [word, colour] :
+         { std::pair<const char *, cv::Scalar>{ "< 50 %", GREEN }, { "< 80 %", AMBER }, { ">= 80 % of range", RED } }) {
         text.put(panel, word, { x, TEXT_Y + 3 * TEXT_DY }, 13, colour);
         x += 58;
     }
@@ -296,8 +302,9 @@ void draw_panel(cv::Mat &panel, const Look &k, const Text &text, const Gauges &g
         text.put(panel, line, { 8, y + BAR_H }, 14, TRACE[g]);
         cv::rectangle(panel, cv::Point(BAR_ZERO - BAR_HALF, y), cv::Point(BAR_ZERO + BAR_HALF, y + BAR_H), GREY, 1);
         int end = BAR_ZERO + (int)std::lround(r * BAR_HALF);
-        if (end != BAR_ZERO) cv::rectangle(panel, cv::Point(std::min(BAR_ZERO, end), y + 1),
-                                           cv::Point(std::max(BAR_ZERO, end), y + BAR_H - 1), colour, cv::FILLED);
+        if (end != BAR_ZERO)
+            cv::rectangle(panel, cv::Point(std::min(BAR_ZERO, end), y + 1),
+                          cv::Point(std::max(BAR_ZERO, end), y + BAR_H - 1), colour, cv::FILLED);
         cv::line(panel, cv::Point(BAR_ZERO, y - 2), cv::Point(BAR_ZERO, y + BAR_H + 2), WHITE, 1);
         snprintf(line, sizeof line, "%+.0f%s", ue, std::fabs(ue) > k.range[g] ? " over" : "");
         text.put(panel, line, { BAR_ZERO + BAR_HALF + 6, y + BAR_H }, 14, colour);
@@ -356,12 +363,15 @@ double find_offset(const char *video, double fps, const alpha_t *a, const flexar
         Beam b = estimate_beam(a, p, map, s);
         double moved = 0;
         for (size_t j = 0; j < b.px.size(); j++) moved = std::max(moved, cv::norm(b.px[j] - rest.px[j]));
-        if (moved > 0.5) { t_log = s.t; break; }
+        if (moved > 0.5) {
+            t_log = s.t;
+            break;
+        }
     }
     if (std::isnan(t_log)) fail(1, "--auto-offset: the arm does not move in the log: no motion to align on");
 
     /* the video: first frame whose beam region (the resting beam, widened) differs from frame 0 */
-    cv::VideoCapture cap(video, cv::CAP_FFMPEG);   /* a file: FFmpeg only (see below) */
+    cv::VideoCapture cap(video, cv::CAP_FFMPEG); /* a file: FFmpeg only (see below) */
     cv::Mat frame, grey, first, diff;
     if (!cap.isOpened() || !cap.read(frame) || frame.empty()) fail(1, "%s: cannot read it as a video", video);
     cv::Mat mask = cv::Mat::zeros(frame.size(), CV_8UC1);
@@ -392,7 +402,8 @@ double find_offset(const char *video, double fps, const alpha_t *a, const flexar
 bool all_digits(const char *s)
 {
     if (!*s) return false;
-    for (; *s; s++) if (*s < '0' || *s > '9') return false;
+    for (; *s; s++)
+        if (*s < '0' || *s > '9') return false;
     return true;
 }
 
@@ -403,15 +414,16 @@ double wall_s()
     return ts.tv_sec + ts.tv_nsec * 1e-9;
 }
 
-}  // namespace
+}   // namespace
 
 int main(int argc, char **argv)
 {
     video::program = PROGRAM;
     static const char *const extra[] = {
-        "--video=FILE", "--log=FILE", "--mapping=FILE", "--hub=U,V", "--direction=DEG", "--scale=PX_PER_M",
-        "--homography=POINTS", "--offset-ms=MS", "--auto-offset", "--out=FILE", "--snapshot=T", "--png=FILE",
-        "--range-ue=R", "--strip-s=S", "--tips=FILE", "--progress", "--show", NULL };
+        "--video=FILE",        "--log=FILE",     "--mapping=FILE", "--hub=U,V",  "--direction=DEG", "--scale=PX_PER_M",
+        "--homography=POINTS", "--offset-ms=MS", "--auto-offset",  "--out=FILE", "--snapshot=T",    "--png=FILE",
+        "--range-ue=R",        "--strip-s=S",    "--tips=FILE",    "--progress", "--show",          NULL
+    };
     static const cli_spec_t spec = {
         PROGRAM, "Draws the strain gauges, and the beam they see, over a video of the flexible arm.", extra,
         "  --video FILE|N    the video (any format OpenCV reads), or V4L2 camera N (live)\n"
@@ -429,14 +441,16 @@ int main(int argc, char **argv)
         "  --strip-s S       strip chart length, s (default 3)\n"
         "  --tips FILE       CSV per frame: log time, hub angle, estimated tip deflection and tip pixel\n"
         "  --progress        progress on stderr even when it is not a terminal\n"
-        "  --show            show the frames in a window (live use)\n" };
+        "  --show            show the frames in a window (live use)\n"
+    };
     static rig_config_t cfg;
     cli_t cli;
     cli_parse(&cli, &spec, argc, argv, &cfg);
     /* OpenCV's backends each log their own failure to open a bad file: one message is ours */
     cv::utils::logging::setLogLevel(cv::utils::logging::LOG_LEVEL_SILENT);
     if (strcmp(cfg.model.model.kind, "flexarm"))
-        fail(2, "%s: rig.model = %s: the strain-gauge overlay is for the flexarm", cli.config_path, cfg.model.model.kind);
+        fail(2, "%s: rig.model = %s: the strain-gauge overlay is for the flexarm", cli.config_path,
+             cfg.model.model.kind);
     static law_t law;
     char err[ERR_LEN];
     if (law_init(&law, &cfg, "alpha", err)) fail(2, "%s", err);
@@ -449,14 +463,16 @@ int main(int argc, char **argv)
     const char *tips = cli_extra(&cli, "--tips");
     bool show = cli_extra(&cli, "--show"), live = !log_path;
     if (!video) fail(2, "--video FILE (or a camera index) is required (see --help)");
-    if (!out && !show && !snap && !tips) fail(2, "nothing to write: give --out FILE, --snapshot T, --tips FILE or --show");
+    if (!out && !show && !snap && !tips)
+        fail(2, "nothing to write: give --out FILE, --snapshot T, --tips FILE or --show");
     if (snap && !png && !out) fail(2, "--snapshot needs --png FILE or --out FILE");
     Mapping map = mapping_from_options(&cli);
     Look look = {};
     look.ng = alpha->ng;
     look.length = p->beam_length;
     look.strip_s = cli_extra(&cli, "--strip-s") ? number("--strip-s", cli_extra(&cli, "--strip-s"), 0.1, 600) : 3;
-    look.offset_ms = cli_extra(&cli, "--offset-ms") ? number("--offset-ms", cli_extra(&cli, "--offset-ms"), -1e9, 1e9) : 0;
+    look.offset_ms = cli_extra(&cli, "--offset-ms") ? number("--offset-ms", cli_extra(&cli, "--offset-ms"), -1e9, 1e9)
+                                                    : 0;
     look.auto_offset = cli_extra(&cli, "--auto-offset");
     if (look.auto_offset && cli_extra(&cli, "--offset-ms")) fail(2, "--offset-ms and --auto-offset: give one");
     if (look.auto_offset && live) fail(2, "--auto-offset needs a log (--log): live, give --offset-ms");
@@ -469,7 +485,8 @@ int main(int argc, char **argv)
         for (const char *s = r;;) {
             char *end;
             double x = strtod(s, &end);
-            if (end == s || !(x > 0) || !std::isfinite(x)) fail(2, "--range-ue %s: expected positive microstrain values", r);
+            if (end == s || !(x > 0) || !std::isfinite(x))
+                fail(2, "--range-ue %s: expected positive microstrain values", r);
             v.push_back(x);
             if (*end == '\0') break;
             if (*end != ',') fail(2, "--range-ue %s: expected R or R1,R2,...", r);
@@ -497,7 +514,10 @@ int main(int argc, char **argv)
             for (int g = 0; g < look.ng; g++) peak = std::max(peak, std::fabs(x.strain[g]) * 1e6);
         double step = std::pow(10, std::floor(std::log10(std::max(peak, 1.0))));
         for (double m : { 1.0, 2.0, 5.0, 10.0 })
-            if (m * step >= peak) { look.chart_ue = std::min(look.chart_ue, m * step); break; }
+            if (m * step >= peak) {
+                look.chart_ue = std::min(look.chart_ue, m * step);
+                break;
+            }
     }
     cv::VideoCapture cap;
     bool camera = all_digits(video);
@@ -507,8 +527,9 @@ int main(int argc, char **argv)
     cv::Mat frame;
     if (!cap.isOpened() || !cap.read(frame) || frame.empty())
         fail(1, "%s: cannot read it as a video (%s)", video,
-             camera ? "no such V4L2 camera, or it is busy" : access(video, R_OK) ? strerror(errno)
-                                                                               : "not a format OpenCV decodes");
+             camera                ? "no such V4L2 camera, or it is busy"
+             : access(video, R_OK) ? strerror(errno)
+                                   : "not a format OpenCV decodes");
     double fps = cap.get(cv::CAP_PROP_FPS);
     if (!(fps > 0 && fps < 1000)) {
         if (!camera) fail(1, "%s: the video gives no frame rate", video);
@@ -519,8 +540,10 @@ int main(int argc, char **argv)
         if (look.auto_offset) look.offset_ms = find_offset(video, fps, alpha, p, map, gauges);
         double first = look.offset_ms / 1e3, last = first + (frames > 0 ? frames - 1 : 0) / fps;
         if (last < 0 || first > gauges.end())
-            fail(1, "%s (%ld frames at %g fps: log time %.3f..%.3f s with offset %+.0f ms) and %s (0..%.3f s) do not "
-                 "overlap in time", video, frames, fps, first, last, look.offset_ms, log_path, gauges.end());
+            fail(1,
+                 "%s (%ld frames at %g fps: log time %.3f..%.3f s with offset %+.0f ms) and %s (0..%.3f s) do not "
+                 "overlap in time",
+                 video, frames, fps, first, last, look.offset_ms, log_path, gauges.end());
     } else {
         cli_catch_signals();
         if (!(lcm = bus_open(bus_url(cli.lcm_url), err))) fail(1, "%s", err);
@@ -547,7 +570,8 @@ int main(int argc, char **argv)
     }
     FILE *tips_file = NULL;
     if (tips) {
-        if (!(tips_file = fopen(video::begin_output(tips).c_str(), "w"))) fail(1, "%s: cannot create: %s", tips, strerror(errno));
+        if (!(tips_file = fopen(video::begin_output(tips).c_str(), "w")))
+            fail(1, "%s: cannot create: %s", tips, strerror(errno));
         fprintf(tips_file, "frame,t_video,t_log,theta,tip_deflection,tip_u,tip_v\n");
     }
 
@@ -560,7 +584,7 @@ int main(int argc, char **argv)
         double t_video = i / fps, t_log = t_video + look.offset_ms / 1e3;
         if (live) {
             while (bus_handle(lcm, 0) > 0) {}
-            if (!gauges.s.empty()) {   /* keep what the strip chart needs */
+            if (!gauges.s.empty()) { /* keep what the strip chart needs */
                 double keep = gauges.end() - look.strip_s - 1;
                 auto first = std::lower_bound(gauges.s.begin(), gauges.s.end(), keep,
                                               [](const Sample &a, double v) { return a.t < v; });
@@ -583,15 +607,16 @@ int main(int argc, char **argv)
             if (!cv::imwrite(png_tmp, canvas)) fail(1, "%s: cannot write the PNG", png_path.c_str());
         }
         if (tips_file) {
-            if (have) fprintf(tips_file, "%ld,%.6f,%.6f,%.9g,%.9g,%.4f,%.4f\n", i, t_video, t_log, s.theta,
-                              beam.tip_deflection, beam.px.back().x, beam.px.back().y);
+            if (have)
+                fprintf(tips_file, "%ld,%.6f,%.6f,%.9g,%.9g,%.4f,%.4f\n", i, t_video, t_log, s.theta,
+                        beam.tip_deflection, beam.px.back().x, beam.px.back().y);
             else fprintf(tips_file, "%ld,%.6f,%.6f,,,,\n", i, t_video, t_log);
         }
         if (show) {
             cv::imshow(PROGRAM, canvas);
             if (cv::waitKey(1) == 27) break;
         }
-        if (live && !camera) {   /* a file played live: at its own pace */
+        if (live && !camera) { /* a file played live: at its own pace */
             double wait = started + (i + 1) / fps - wall_s();
             if (wait > 0) usleep((useconds_t)(wait * 1e6));
         }
@@ -599,8 +624,9 @@ int main(int argc, char **argv)
         double now = wall_s();
         if (progress && frames > 0 && (now - last_report > 0.5 || i == frames)) {
             last_report = now;
-            if (isatty(2)) fprintf(stderr, "\r%s: frame %ld/%ld (%ld %%)%s", PROGRAM, i, frames, 100 * i / frames,
-                                   i == frames ? "\n" : "");
+            if (isatty(2))
+                fprintf(stderr, "\r%s: frame %ld/%ld (%ld %%)%s", PROGRAM, i, frames, 100 * i / frames,
+                        i == frames ? "\n" : "");
             else fprintf(stderr, "%s: frame %ld/%ld (%ld %%)\n", PROGRAM, i, frames, 100 * i / frames);
         }
     } while (!(live && cli_stopping()) && cap.read(frame) && !frame.empty());

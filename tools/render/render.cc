@@ -50,17 +50,18 @@ extern "C" {
 }
 
 #define PROGRAM "rig-render"
-#define TIP_TOLERANCE 1e-9       /* m: the logged tip deflection vs the one from the logged q_f */
-#define STRAIN_TOLERANCE 1e-12   /* strain (1e-6 microstrain): likewise for the gauges */
+#define TIP_TOLERANCE 1e-9     /* m: the logged tip deflection vs the one from the logged q_f */
+#define STRAIN_TOLERANCE 1e-12 /* strain (1e-6 microstrain): likewise for the gauges */
 
 using video::fail;
 using video::fixed;
 using video::number;
 
-namespace {
+namespace
+{
 
-struct Sample {                 /* the true state at one state of the log */
-    double t;                   /* s since the first state */
+struct Sample { /* the true state at one state of the log */
+    double t;   /* s since the first state */
     double theta;
     double qf[FLEXARM_MAX_MODES];
 };
@@ -80,12 +81,15 @@ std::vector<Sample> read_true_states(const char *path, const char *channel, cons
             fail(1, "%s: state %lld has %d strains; %s's flexarm has %d gauges", path, (long long)s.seq,
                  (int)s.num_strain, config_path, (int)p->gauges);
         if (s.num_aux == FLEXARM_AUX_QF)
-            fail(1, "%s: the states carry no modal coordinates (aux is tip_deflection, tip_velocity only: a log "
-                 "from before the flexarm published q_f1..); record the run again to render it", path);
+            fail(1,
+                 "%s: the states carry no modal coordinates (aux is tip_deflection, tip_velocity only: a log "
+                 "from before the flexarm published q_f1..); record the run again to render it",
+                 path);
         if (s.num_aux != FLEXARM_AUX_QF + nu)
-            fail(1, "%s: state %lld has %d aux values, %d modal coordinates after tip_deflection, tip_velocity; "
-                 "%s's flexarm has model.modes = %d (the run's --set?)", path, (long long)s.seq, (int)s.num_aux,
-                 (int)s.num_aux - FLEXARM_AUX_QF, config_path, nu);
+            fail(1,
+                 "%s: state %lld has %d aux values, %d modal coordinates after tip_deflection, tip_velocity; "
+                 "%s's flexarm has model.modes = %d (the run's --set?)",
+                 path, (long long)s.seq, (int)s.num_aux, (int)s.num_aux - FLEXARM_AUX_QF, config_path, nu);
         Sample x;
         if (out.empty()) t0 = s.utime;
         x.t = (double)(s.utime - t0) * 1e-6;
@@ -100,10 +104,11 @@ std::vector<Sample> read_true_states(const char *path, const char *channel, cons
             e_strain = std::max(e_strain, std::fabs(0.5 * p->beam_thickness * ddv - s.strain[g]));
         }
         if (!(e_tip <= TIP_TOLERANCE && e_strain <= STRAIN_TOLERANCE))
-            fail(1, "%s: state %lld: the logged q_f through %s's mode shapes give tip deflection %.9g m (the log "
+            fail(1,
+                 "%s: state %lld: the logged q_f through %s's mode shapes give tip deflection %.9g m (the log "
                  "has %.9g m) and gauge strains off by up to %.3g microstrain: the run had another beam (shapes, "
-                 "length, payload, thickness, gauges; its --set?)", path, (long long)s.seq, config_path, v_l,
-                 s.aux[FLEXARM_AUX_TIP_DEFLECTION], e_strain * 1e6);
+                 "length, payload, thickness, gauges; its --set?)",
+                 path, (long long)s.seq, config_path, v_l, s.aux[FLEXARM_AUX_TIP_DEFLECTION], e_strain * 1e6);
         *tip_err = std::max(*tip_err, e_tip);
         *strain_err = std::max(*strain_err, e_strain);
         if (!out.empty() && !(x.t > out.back().t))
@@ -150,21 +155,26 @@ cv::Mat background(cv::Size size, const video::Mapping &map)
     double reach = (size.width + size.height) / map.scale() + 1;
     for (int i = -(int)(reach * 10); i <= (int)(reach * 10); i++) {
         double g = i * 0.1;
-        cv::line(img, fixed(map.pixel({ g, -reach })), fixed(map.pixel({ g, reach })), cv::Scalar(95, 130, 155), 1, cv::LINE_AA, 4);
-        cv::line(img, fixed(map.pixel({ -reach, g })), fixed(map.pixel({ reach, g })), cv::Scalar(95, 130, 155), 1, cv::LINE_AA, 4);
+        cv::line(img, fixed(map.pixel({ g, -reach })), fixed(map.pixel({ g, reach })), cv::Scalar(95, 130, 155), 1,
+                 cv::LINE_AA, 4);
+        cv::line(img, fixed(map.pixel({ -reach, g })), fixed(map.pixel({ reach, g })), cv::Scalar(95, 130, 155), 1,
+                 cv::LINE_AA, 4);
     }
     return img;
 }
 
-}  // namespace
+}   // namespace
 
 int main(int argc, char **argv)
 {
     video::program = PROGRAM;
-    static const char *const extra[] = { "--log=FILE", "--out=FILE", "--fps=N", "--size=WxH", "--start-ms=MS",
-                                         "--duration=S", "--scale=PX_PER_M", "--hub=U,V", "--direction=DEG", NULL };
+    static const char *const extra[] = {
+        "--log=FILE",   "--out=FILE",       "--fps=N",   "--size=WxH",      "--start-ms=MS",
+        "--duration=S", "--scale=PX_PER_M", "--hub=U,V", "--direction=DEG", NULL
+    };
     static const cli_spec_t spec = {
-        PROGRAM, "Renders a synthetic top view of a flexarm run from its log (the true beam shape, logged).",
+        PROGRAM,
+        "Renders a synthetic top view of a flexarm run from its log (the true beam shape, logged).",
         extra,
         "  --log FILE        the run's states: the plant's states.lcm (lockstep), or log.lcm\n"
         "  --out FILE        video to write: .avi (MJPG) or .mp4 (mp4v); also FILE.csv (true tip\n"
@@ -192,7 +202,8 @@ int main(int argc, char **argv)
             height > 8192)
             fail(2, "--size %s: expected WxH, 64..8192 each", s);
     }
-    double start = cli_extra(&cli, "--start-ms") ? number("--start-ms", cli_extra(&cli, "--start-ms"), -1e9, 1e9) / 1e3 : 0;
+    double start = cli_extra(&cli, "--start-ms") ? number("--start-ms", cli_extra(&cli, "--start-ms"), -1e9, 1e9) / 1e3
+                                                 : 0;
     const std::string out = out_path, csv_path = out + ".csv", map_path = out + ".mapping.yaml";
     int fourcc = video::video_fourcc(out);
 
@@ -206,13 +217,14 @@ int main(int argc, char **argv)
     long frames = cli_extra(&cli, "--duration")
                       ? std::lround(number("--duration", cli_extra(&cli, "--duration"), 0, 1e6) * fps)
                       : (long)std::floor((t_end - start) * fps + 1e-9) + 1;
-    if (frames < 1) fail(1, "--start-ms %g: after the log's last state (%.3f s): no frame to render", start * 1e3, t_end);
+    if (frames < 1)
+        fail(1, "--start-ms %g: after the log's last state (%.3f s): no frame to render", start * 1e3, t_end);
 
     /* The mapping: fit the beam's whole sweep (frames shown) unless given. */
     double hub_u = 0, hub_v = 0, direction = 0, scale;
     if (const char *s = cli_extra(&cli, "--direction")) direction = number("--direction", s, -360, 360);
-    const double payload_r = 0.035, hub_r = 0.05;   /* m: the drawn markers */
-    const video::Mapping turn = video::Mapping::simple(0, 0, direction, 1);   /* metres, image axes */
+    const double payload_r = 0.035, hub_r = 0.05;                           /* m: the drawn markers */
+    const video::Mapping turn = video::Mapping::simple(0, 0, direction, 1); /* metres, image axes */
     cv::Point2d lo(-hub_r, -hub_r), hi(hub_r, hub_r);
     for (long i = 0; i < frames; i++) {
         Sample x = state_at(samples, nu, start + i / fps);
@@ -227,7 +239,7 @@ int main(int argc, char **argv)
     if (const char *s = cli_extra(&cli, "--hub")) {
         char tail;
         if (sscanf(s, "%lf,%lf%c", &hub_u, &hub_v, &tail) != 2) fail(2, "--hub %s: expected U,V", s);
-    } else {   /* centre the sweep; the hub on the pixel grid keeps the numbers readable */
+    } else { /* centre the sweep; the hub on the pixel grid keeps the numbers readable */
         hub_u = std::round(width / 2.0 - scale * (lo.x + hi.x) / 2);
         hub_v = std::round(height / 2.0 - scale * (lo.y + hi.y) / 2);
     }
@@ -251,14 +263,18 @@ int main(int argc, char **argv)
         std::vector<cv::Point> beam;
         for (const cv::Point2d &w : world) beam.push_back(fixed(map.pixel(w)));
         cv::Point2d hub = map.pixel({ 0, 0 }), tip = map.pixel(world.back());
-        cv::circle(frame, fixed(hub), (int)std::lround(hub_r * scale * 16), cv::Scalar(60, 60, 60), cv::FILLED, cv::LINE_AA, 4);
+        cv::circle(frame, fixed(hub), (int)std::lround(hub_r * scale * 16), cv::Scalar(60, 60, 60), cv::FILLED,
+                   cv::LINE_AA, 4);
         cv::polylines(frame, beam, false, cv::Scalar(225, 225, 215), beam_px, cv::LINE_AA, 4);
-        cv::circle(frame, fixed(hub), (int)std::lround(0.3 * hub_r * scale * 16), cv::Scalar(200, 200, 200), cv::FILLED, cv::LINE_AA, 4);
-        for (int g = 0; g < p->gauges; g++) {   /* the gauges: small orange patches on the beam */
+        cv::circle(frame, fixed(hub), (int)std::lround(0.3 * hub_r * scale * 16), cv::Scalar(200, 200, 200), cv::FILLED,
+                   cv::LINE_AA, 4);
+        for (int g = 0; g < p->gauges; g++) { /* the gauges: small orange patches on the beam */
             size_t j = (size_t)std::lround(p->gauge_position[g] / L * VIDEO_BEAM_POINTS);
-            cv::circle(frame, beam[j], std::max(1, beam_px / 2) * 16, cv::Scalar(0, 140, 255), cv::FILLED, cv::LINE_AA, 4);
+            cv::circle(frame, beam[j], std::max(1, beam_px / 2) * 16, cv::Scalar(0, 140, 255), cv::FILLED, cv::LINE_AA,
+                       4);
         }
-        cv::circle(frame, fixed(tip), (int)std::lround(payload_r * scale * 16), cv::Scalar(40, 40, 220), cv::FILLED, cv::LINE_AA, 4);
+        cv::circle(frame, fixed(tip), (int)std::lround(payload_r * scale * 16), cv::Scalar(40, 40, 220), cv::FILLED,
+                   cv::LINE_AA, 4);
         writer.write(frame);
         double v_l;
         flexarm_deflection(p, x.qf, L, &v_l, NULL, NULL);
@@ -280,8 +296,9 @@ int main(int argc, char **argv)
             e_strain);
     if (fclose(mf)) fail(1, "%s: write failed", map_path.c_str());
     for (const std::string &f : { out, csv_path, map_path }) video::commit_output(f);
-    fprintf(stderr, "%s: %s: %ld frames %dx%d at %g fps from log time %.3f s; %.1f px/m; %zu states, whose q_f give "
-            "the logged tip deflection to %.1e m and strains to %.1e\n", PROGRAM, out_path, frames, width, height, fps,
-            start, scale, samples.size(), e_tip, e_strain);
+    fprintf(stderr,
+            "%s: %s: %ld frames %dx%d at %g fps from log time %.3f s; %.1f px/m; %zu states, whose q_f give "
+            "the logged tip deflection to %.1e m and strains to %.1e\n",
+            PROGRAM, out_path, frames, width, height, fps, start, scale, samples.size(), e_tip, e_strain);
     return 0;
 }

@@ -5,7 +5,7 @@ void arm2_solve(double a[2][2], const double b[2], double x[2])
     double det = a[0][0] * a[1][1] - a[0][1] * a[1][0];
     double x0 = (a[1][1] * b[0] - a[0][1] * b[1]) / det;
     double x1 = (a[0][0] * b[1] - a[1][0] * b[0]) / det;
-    x[0] = x0;   /* X may be B */
+    x[0] = x0; /* X may be B */
     x[1] = x1;
 }
 

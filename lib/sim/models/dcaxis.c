@@ -18,8 +18,7 @@ double dcaxis_clamp_voltage(const dcaxis_params_t *p, double u)
     return u;
 }
 
-void dcaxis_derivative(const dcaxis_params_t *p, const double x[DCAXIS_NX], double u,
-                       double dx[DCAXIS_NX])
+void dcaxis_derivative(const dcaxis_params_t *p, const double x[DCAXIS_NX], double u, double dx[DCAXIS_NX])
 {
     double i = x[DCAXIS_I], w = x[DCAXIS_W];
     dx[DCAXIS_I] = (u - p->resistance * i - p->back_emf * w) / p->inductance;
@@ -39,17 +38,17 @@ void dcaxis_jacobian(const dcaxis_params_t *p, double a[DCAXIS_NX][DCAXIS_NX])
         for (int c = 0; c < DCAXIS_NX; c++) a[r][c] = rows[r][c];
 }
 
-double dcaxis_electrical_time_constant(const dcaxis_params_t *p)
-{
-    return p->inductance / p->resistance;
-}
+double dcaxis_electrical_time_constant(const dcaxis_params_t *p) { return p->inductance / p->resistance; }
 
 double dcaxis_mechanical_time_constant(const dcaxis_params_t *p)
 {
     return p->resistance * p->inertia / (p->back_emf * p->torque_constant);
 }
 
-#define NUM(key, member, lo, hi, dflt) { key, CONFIG_DOUBLE, offsetof(dcaxis_params_t, member), 0, lo, hi, dflt }
+#define NUM(key, member, lo, hi, dflt) \
+    { \
+        key, CONFIG_DOUBLE, offsetof(dcaxis_params_t, member), 0, lo, hi, dflt \
+    }
 static const config_field_t fields[] = {
     { "model.joint", CONFIG_STRING, offsetof(dcaxis_params_t, joint), sizeof(((dcaxis_params_t *)0)->joint), 0, 0,
       NULL },
@@ -79,7 +78,7 @@ static void derivative(const model_t *m, const double *x, const double *u, const
 
 static void jacobian(const model_t *m, const double *x, const double *u, const double *f, double *a)
 {
-    dcaxis_jacobian(m->params, (double (*)[DCAXIS_NX])a);
+    dcaxis_jacobian(m->params, (double(*)[DCAXIS_NX])a);
 }
 
 static void saturate(const model_t *m, const double *u_in, double *u_out)
@@ -93,7 +92,7 @@ static void output(const model_t *m, const double *x, const double *u, const dou
     double ratio = dcaxis_ratio(p);
     out->position[0] = p->initial_position + ratio * x[DCAXIS_THETA];
     out->velocity[0] = ratio * x[DCAXIS_W];
-    out->effort[0] = p->torque_constant * x[DCAXIS_I] / ratio;   /* ideal transmission */
+    out->effort[0] = p->torque_constant * x[DCAXIS_I] / ratio; /* ideal transmission */
     out->current[0] = x[DCAXIS_I];
     out->num_strain = out->num_force = out->num_aux = 0;
 }
@@ -105,10 +104,19 @@ int dcaxis_init(model_t *m, dcaxis_params_t *p, char err[ERR_LEN])
         return -1;
     }
     *m = (model_t){
-        .kind = "dcaxis", .nx = DCAXIS_NX, .nq = 1, .nu = 1, .nf = 0,
-        .joint_name = { p->joint }, .actuation = RIG_COMMAND_T_MODE_VOLTAGE, .params = p,
-        .derivative = derivative, .jacobian = jacobian, .saturate = saturate, .output = output,
+        .kind = "dcaxis",
+        .nx = DCAXIS_NX,
+        .nq = 1,
+        .nu = 1,
+        .nf = 0,
+        .joint_name = { p->joint },
+        .actuation = RIG_COMMAND_T_MODE_VOLTAGE,
+        .params = p,
+        .derivative = derivative,
+        .jacobian = jacobian,
+        .saturate = saturate,
+        .output = output,
     };
-    m->x0[DCAXIS_THETA] = 0;   /* the joint offset is initial_position, so the motor starts at 0 */
+    m->x0[DCAXIS_THETA] = 0; /* the joint offset is initial_position, so the motor starts at 0 */
     return 0;
 }

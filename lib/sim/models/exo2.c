@@ -19,10 +19,7 @@ static void mul2(double a[2][2], const double v[2], double out[2])
 }
 
 /* m2 l1 lambda2: the only coupling between the two bodies */
-static double coupling(const exo2_params_t *p)
-{
-    return p->m2 * p->l1 * p->lambda2;
-}
+static double coupling(const exo2_params_t *p) { return p->m2 * p->l1 * p->lambda2; }
 
 void exo2_mass_matrix(const exo2_params_t *p, const double q[2], double a[2][2])
 {
@@ -58,8 +55,7 @@ void exo2_force_matrix(const exo2_params_t *p, const double q[2], double qm[2][2
 }
 
 /* B qd + C + Q F: every torque but the inertial one */
-static void bias(const exo2_params_t *p, const double q[2], const double qd[2], const double f[2],
-                 double b[2])
+static void bias(const exo2_params_t *p, const double q[2], const double qd[2], const double f[2], double b[2])
 {
     double h[2], c[2], qm[2][2], qf[2];
     exo2_coriolis(p, q, qd, h);
@@ -70,8 +66,8 @@ static void bias(const exo2_params_t *p, const double q[2], const double qd[2], 
     b[1] = h[1] + c[1] + qf[1];
 }
 
-void exo2_inverse(const exo2_params_t *p, const double q[2], const double qd[2],
-                  const double qdd[2], const double f[2], double torque[2])
+void exo2_inverse(const exo2_params_t *p, const double q[2], const double qd[2], const double qdd[2], const double f[2],
+                  double torque[2])
 {
     double a[2][2], aq[2], b[2];
     exo2_mass_matrix(p, q, a);
@@ -81,8 +77,8 @@ void exo2_inverse(const exo2_params_t *p, const double q[2], const double qd[2],
     torque[1] = aq[1] + b[1];
 }
 
-void exo2_forward(const exo2_params_t *p, const double q[2], const double qd[2],
-                  const double torque[2], const double f[2], double qdd[2])
+void exo2_forward(const exo2_params_t *p, const double q[2], const double qd[2], const double torque[2],
+                  const double f[2], double qdd[2])
 {
     double a[2][2], b[2], r[2];
     exo2_mass_matrix(p, q, a);
@@ -118,7 +114,7 @@ static void mass_matrix_dq(const exo2_params_t *p, const double q[2], int k, dou
 static void force_matrix_dq(const exo2_params_t *p, const double q[2], int k, double dq[2][2])
 {
     double c12 = cos(q[0] + q[1]), s12 = sin(q[0] + q[1]);
-    double l1 = k == 0 ? p->l1 : 0;   /* the arm terms move with gamma only */
+    double l1 = k == 0 ? p->l1 : 0; /* the arm terms move with gamma only */
     dq[0][0] = l1 * sin(q[0]) + p->l2 * s12;
     dq[0][1] = l1 * cos(q[0]) + p->l2 * c12;
     dq[1][0] = p->l2 * s12;
@@ -128,8 +124,7 @@ static void force_matrix_dq(const exo2_params_t *p, const double q[2], int k, do
 /* Analytic, not differenced: with N = -A^-1 Q F, A dN/dq_k = -(dA/dq_k N + dQ/dq_k F), so each
  * column costs one 2x2 solve and there is no step size to choose. N has no qd in it (the inner
  * loop cancels B qd exactly), hence Bt = 0 and Gt = I. */
-void exo2_linearise(const exo2_params_t *p, const double q0[2], const double f0[2],
-                    exo2_linear_t *lin)
+void exo2_linearise(const exo2_params_t *p, const double q0[2], const double f0[2], exo2_linear_t *lin)
 {
     double a[2][2], mm[2][2], n0[2];
     exo2_mass_matrix(p, q0, a);
@@ -158,8 +153,8 @@ void exo2_linearise(const exo2_params_t *p, const double q0[2], const double f0[
 }
 
 /* A qdd = C_a - b(q, qd, F) gives A d(qdd)/dx_k = -(db/dx_k + dA/dx_k qdd). */
-void exo2_state_jacobian(const exo2_params_t *p, const double x[EXO2_NX], const double u[2],
-                         const double f[2], double a[EXO2_NX][EXO2_NX])
+void exo2_state_jacobian(const exo2_params_t *p, const double x[EXO2_NX], const double u[2], const double f[2],
+                         double a[EXO2_NX][EXO2_NX])
 {
     const double *q = x, *qd = x + 2;
     double am[2][2], qdd[2];
@@ -167,7 +162,7 @@ void exo2_state_jacobian(const exo2_params_t *p, const double x[EXO2_NX], const 
     exo2_forward(p, q, qd, u, f, qdd);
 
     double k = coupling(p), s = k * sin(q[1]), c = k * cos(q[1]);
-    double w = qd[1] * (2 * qd[0] + qd[1]);                  /* 2 gd dd + dd^2 */
+    double w = qd[1] * (2 * qd[0] + qd[1]); /* 2 gd dd + dd^2 */
     double g12 = p->m2 * p->g * p->lambda2 * cos(q[0] + q[1]);
     double g1 = (p->m1 * p->lambda1 + p->m2 * p->l1) * p->g * cos(q[0]);
     /* db/dx, columns gamma, delta, gamma_dot, delta_dot */
@@ -206,8 +201,11 @@ double exo2_clamp_torque(const exo2_params_t *p, double c)
     return c;
 }
 
-#define NUM(key, member, lo, hi, dflt) { key, CONFIG_DOUBLE, offsetof(exo2_params_t, member), 0, lo, hi, dflt }
-#define POS DBL_MIN       /* strictly positive */
+#define NUM(key, member, lo, hi, dflt) \
+    { \
+        key, CONFIG_DOUBLE, offsetof(exo2_params_t, member), 0, lo, hi, dflt \
+    }
+#define POS DBL_MIN /* strictly positive */
 static const config_field_t fields[] = {
     NUM("model.arm.length", l1, POS, 10, NULL),
     NUM("model.arm.mass", m1, POS, 1e3, NULL),
@@ -248,7 +246,7 @@ static void derivative(const model_t *m, const double *x, const double *u, const
 
 static void jacobian(const model_t *m, const double *x, const double *u, const double *f, double *a)
 {
-    exo2_state_jacobian(m->params, x, u, f, (double (*)[EXO2_NX])a);
+    exo2_state_jacobian(m->params, x, u, f, (double(*)[EXO2_NX])a);
 }
 
 static void saturate(const model_t *m, const double *u_in, double *u_out)
@@ -272,12 +270,12 @@ static void output(const model_t *m, const double *x, const double *u, const dou
     hold[0] = c[0] + qf[0];
     hold[1] = c[1] + qf[1];
     for (int i = 0; i < EXO2_NQ; i++) {
-        double torque = exo2_clamp_torque(p, u[i]);   /* idempotent if u is already saturated */
+        double torque = exo2_clamp_torque(p, u[i]); /* idempotent if u is already saturated */
         out->position[i] = x[EXO2_GAMMA + i];
         out->velocity[i] = x[EXO2_GAMMA_DOT + i];
         out->effort[i] = torque;
-        out->current[i] = NAN;                        /* motors not modelled: ideal torque source */
-        out->force[i] = f[i];                         /* ideal force sensor at B, R0 components */
+        out->current[i] = NAN; /* motors not modelled: ideal torque source */
+        out->force[i] = f[i];  /* ideal force sensor at B, R0 components */
         out->aux[EXO2_AUX_CONTINUOUS_C1 + i] = fabs(torque) / p->continuous_torque;
         out->aux[EXO2_AUX_HOLDING_C1 + i] = fabs(hold[i]) / p->continuous_torque;
     }
@@ -288,7 +286,12 @@ static void output(const model_t *m, const double *x, const double *u, const dou
 
 /* the config ranges hold for a loaded file; a caller may fill the struct itself */
 #define REQUIRE(ok, key, value, why) \
-    do { if (!(ok)) { snprintf(err, ERR_LEN, "exo2: %s = %g: %s", key, value, why); return -1; } } while (0)
+    do { \
+        if (!(ok)) { \
+            snprintf(err, ERR_LEN, "exo2: %s = %g: %s", key, value, why); \
+            return -1; \
+        } \
+    } while (0)
 
 /* rig-modal: the seed's Q6 linearisation at the initial posture and the operating force. */
 static void print2(FILE *out, const char *name, const double a[2][2])
@@ -315,8 +318,7 @@ int exo2_init(model_t *m, exo2_params_t *p, char err[ERR_LEN])
 {
     REQUIRE(p->l1 > 0 && p->l1 <= 10, "model.arm.length", p->l1, "must be in (0, 10] m");
     REQUIRE(p->m1 > 0 && p->m1 <= 1e3, "model.arm.mass", p->m1, "must be in (0, 1000] kg");
-    REQUIRE(fabs(p->lambda1) <= p->l1, "model.arm.center_of_mass", p->lambda1,
-            "must lie within the arm length");
+    REQUIRE(fabs(p->lambda1) <= p->l1, "model.arm.center_of_mass", p->lambda1, "must lie within the arm length");
     REQUIRE(p->a1 >= 0 && p->a1 <= 1e3, "model.arm.inertia.x", p->a1, "must be in [0, 1000] kg m^2");
     /* B1, B2 > 0 keep A positive definite at every q (both bodies then store energy) */
     REQUIRE(p->b1 > 0 && p->b1 <= 1e3, "model.arm.inertia.y", p->b1, "must be in (0, 1000] kg m^2");
@@ -331,19 +333,26 @@ int exo2_init(model_t *m, exo2_params_t *p, char err[ERR_LEN])
     REQUIRE(p->g >= 0 && p->g <= 100, "model.gravity", p->g, "must be in [0, 100] m/s^2");
     REQUIRE(p->transient_torque > 0 && p->transient_torque <= 1e6, "model.actuator.transient_torque",
             p->transient_torque, "must be in (0, 1e6] N m");
-    REQUIRE(p->continuous_torque > 0 && p->continuous_torque <= p->transient_torque,
-            "model.actuator.continuous_torque", p->continuous_torque,
-            "must be in (0, transient_torque] N m");
+    REQUIRE(p->continuous_torque > 0 && p->continuous_torque <= p->transient_torque, "model.actuator.continuous_torque",
+            p->continuous_torque, "must be in (0, transient_torque] N m");
     REQUIRE(isfinite(p->initial_gamma), "model.initial.gamma", p->initial_gamma, "must be finite");
     REQUIRE(isfinite(p->initial_delta), "model.initial.delta", p->initial_delta, "must be finite");
 
     *m = (model_t){
-        .kind = "exo2", .nx = EXO2_NX, .nq = EXO2_NQ, .nu = 2, .nf = 2,
+        .kind = "exo2",
+        .nx = EXO2_NX,
+        .nq = EXO2_NQ,
+        .nu = 2,
+        .nf = 2,
         .joint_name = { "gamma", "delta" },
         .force_name = { "X_F", "Z_F" },
         .aux_name = { "continuous_ratio_C1", "continuous_ratio_C2", "holding_ratio_C1", "holding_ratio_C2" },
-        .actuation = RIG_COMMAND_T_MODE_TORQUE, .params = p,
-        .derivative = derivative, .jacobian = jacobian, .saturate = saturate, .output = output,
+        .actuation = RIG_COMMAND_T_MODE_TORQUE,
+        .params = p,
+        .derivative = derivative,
+        .jacobian = jacobian,
+        .saturate = saturate,
+        .output = output,
         .modal_json = modal_json,
     };
     m->x0[EXO2_GAMMA] = p->initial_gamma;

@@ -31,19 +31,19 @@
 
 typedef struct {
     /* arm (body 1, motors included), seed table */
-    double l1;                 /* OA, m */
-    double m1;                 /* kg */
-    double lambda1;            /* OG1 = lambda1 z1, m */
-    double a1, b1, d1;         /* I(G1, 1) = diag(A1, B1, D1) in (x1, y1, z1), kg m^2; B1 acts */
+    double l1;         /* OA, m */
+    double m1;         /* kg */
+    double lambda1;    /* OG1 = lambda1 z1, m */
+    double a1, b1, d1; /* I(G1, 1) = diag(A1, B1, D1) in (x1, y1, z1), kg m^2; B1 acts */
     /* forearm (body 2) */
-    double l2;                 /* AB, m */
-    double m2;                 /* kg */
-    double lambda2;            /* AG2 = lambda2 z2, m */
-    double a2, b2, d2;         /* I(G2, 2) = diag(A2, B2, D2) in (x2, y2, z2), kg m^2; B2 acts */
-    double g;                  /* gravity, m/s^2 */
+    double l2;         /* AB, m */
+    double m2;         /* kg */
+    double lambda2;    /* AG2 = lambda2 z2, m */
+    double a2, b2, d2; /* I(G2, 2) = diag(A2, B2, D2) in (x2, y2, z2), kg m^2; B2 acts */
+    double g;          /* gravity, m/s^2 */
     /* actuators, seed requirements */
-    double transient_torque;   /* |C_i| the actuators deliver (4 x continuous), saturation, N m */
-    double continuous_torque;  /* |C_i| allowed in steady state, monitored, N m */
+    double transient_torque;  /* |C_i| the actuators deliver (4 x continuous), saturation, N m */
+    double continuous_torque; /* |C_i| allowed in steady state, monitored, N m */
     /* initial state (not a physical parameter) */
     double initial_gamma;      /* rad */
     double initial_delta;      /* rad */
@@ -55,21 +55,21 @@ enum { EXO2_NQ = 2 };
 
 /* Outputs in model_output_t.aux (see exo2_init). */
 enum {
-    EXO2_AUX_CONTINUOUS_C1,    /* "continuous_ratio_C1": |C1| / continuous_torque, applied */
-    EXO2_AUX_CONTINUOUS_C2,    /* "continuous_ratio_C2" */
-    EXO2_AUX_HOLDING_C1,       /* "holding_ratio_C1": |C(q) + Q(q) F|_1 / continuous_torque */
-    EXO2_AUX_HOLDING_C2,       /* "holding_ratio_C2" */
+    EXO2_AUX_CONTINUOUS_C1, /* "continuous_ratio_C1": |C1| / continuous_torque, applied */
+    EXO2_AUX_CONTINUOUS_C2, /* "continuous_ratio_C2" */
+    EXO2_AUX_HOLDING_C1,    /* "holding_ratio_C1": |C(q) + Q(q) F|_1 / continuous_torque */
+    EXO2_AUX_HOLDING_C2,    /* "holding_ratio_C2" */
     EXO2_NAUX
 };
 
 /* Linearised closed inner loop about (q0, qd0 = 0, F0), seed Q6:
  *   q1dd = At q1 + Bt q1d + Gt u + Ht f,   q = q0 + q1, U = U0 + u, F = F0 + f. */
 typedef struct {
-    double at[2][2];           /* dN/dq, 1/s^2 */
-    double bt[2][2];           /* dN/dqd, 1/s (zero: N does not depend on qd) */
-    double gt[2][2];           /* identity: qdd = U + N */
-    double ht[2][2];           /* dN/dF = M(q0), rad/(s^2 N) */
-    double u0[2];              /* U0 = -N(q0, F0): the command that holds q0 under F0, rad/s^2 */
+    double at[2][2]; /* dN/dq, 1/s^2 */
+    double bt[2][2]; /* dN/dqd, 1/s (zero: N does not depend on qd) */
+    double gt[2][2]; /* identity: qdd = U + N */
+    double ht[2][2]; /* dN/dF = M(q0), rad/(s^2 N) */
+    double u0[2];    /* U0 = -N(q0, F0): the command that holds q0 under F0, rad/s^2 */
 } exo2_linear_t;
 
 /* Mass matrix A(q), symmetric positive definite, kg m^2 (N m per rad/s^2). */
@@ -81,20 +81,19 @@ void exo2_gravity(const exo2_params_t *p, const double q[2], double c[2]);
 /* Force lever arms Q(q), m (N m per N); Q F is the torque the patient force costs. */
 void exo2_force_matrix(const exo2_params_t *p, const double q[2], double qm[2][2]);
 /* Inverse dynamics: C_a = A qdd + B qd + C + Q F, N m (computed-torque feed-forward). */
-void exo2_inverse(const exo2_params_t *p, const double q[2], const double qd[2],
-                  const double qdd[2], const double f[2], double torque[2]);
+void exo2_inverse(const exo2_params_t *p, const double q[2], const double qd[2], const double qdd[2], const double f[2],
+                  double torque[2]);
 /* Forward dynamics: qdd = A^-1 (C_a - B qd - C - Q F), rad/s^2 (2x2 solved directly). */
-void exo2_forward(const exo2_params_t *p, const double q[2], const double qd[2],
-                  const double torque[2], const double f[2], double qdd[2]);
+void exo2_forward(const exo2_params_t *p, const double q[2], const double qd[2], const double torque[2],
+                  const double f[2], double qdd[2]);
 /* Seed Q5: M(q) = -A^-1 Q, rad/(s^2 N); with the inner loop, qdd = U + M F. */
 void exo2_force_gain(const exo2_params_t *p, const double q[2], double mm[2][2]);
 /* Seed Q6: the linearisation of qdd = U + N(q, qd, F), N = M F, at (q0, qd0 = 0, F0);
  * analytic derivatives (see exo2.c). */
-void exo2_linearise(const exo2_params_t *p, const double q0[2], const double f0[2],
-                    exo2_linear_t *lin);
+void exo2_linearise(const exo2_params_t *p, const double q0[2], const double f0[2], exo2_linear_t *lin);
 /* State jacobian d(dx)/dx of the plant, row-major EXO2_NX x EXO2_NX, analytic. */
-void exo2_state_jacobian(const exo2_params_t *p, const double x[EXO2_NX], const double u[2],
-                         const double f[2], double a[EXO2_NX][EXO2_NX]);
+void exo2_state_jacobian(const exo2_params_t *p, const double x[EXO2_NX], const double u[2], const double f[2],
+                         double a[EXO2_NX][EXO2_NX]);
 /* Clamps a joint torque to +-transient_torque, N m. */
 double exo2_clamp_torque(const exo2_params_t *p, double c);
 

@@ -22,7 +22,8 @@
 
 static_assert(FLEXARM_NAUX <= MODEL_MAX_SENSORS, "the flexarm's aux outputs (q_f included) must fit model_output_t");
 
-namespace {
+namespace
+{
 
 using Eigen::MatrixXd;
 using Eigen::VectorXd;
@@ -40,7 +41,7 @@ void eval_shapes(const flexarm_params_t *p, double x, double *phi, double *dphi,
     for (int i = 0; i < d->nu; i++) {
         double v = 0, v1 = 0, v2 = 0;
         switch (d->shapes) {
-        case FLEXARM_SHAPES_POL: {   /* (x/L)^(i+2) */
+        case FLEXARM_SHAPES_POL: { /* (x/L)^(i+2) */
             int k = i + 2;
             v = std::pow(xi, k);
             v1 = k * std::pow(xi, k - 1) / len;
@@ -59,7 +60,7 @@ void eval_shapes(const flexarm_params_t *p, double x, double *phi, double *dphi,
             v2 = c0 * (1 - s) + c1 * s;
             break;
         }
-        default: {   /* eigenfunctions: coef on cos, sin, exp(-lam xi), exp(lam (xi - 1)), xi */
+        default: { /* eigenfunctions: coef on cos, sin, exp(-lam xi), exp(lam (xi - 1)), xi */
             const double *a = d->coef[i], lam = d->lambda[i];
             double c = std::cos(lam * xi), sn = std::sin(lam * xi);
             double em = std::exp(-lam * xi), ep = std::exp(lam * (xi - 1));
@@ -124,7 +125,10 @@ int eigenfunctions(flexarm_params_t *p, const eigenproblem_t &ep, char err[ERR_L
             double a = lo, b = hi, fa = flo;
             for (int it = 0; it < 200 && b - a > 4 * DBL_EPSILON * b; it++) {
                 double mid = 0.5 * (a + b), fm = bc_det(ep, mid);
-                if ((fm < 0) == (fa < 0) && fm != 0) { a = mid; fa = fm; } else b = mid;
+                if ((fm < 0) == (fa < 0) && fm != 0) {
+                    a = mid;
+                    fa = fm;
+                } else b = mid;
             }
             double lam = 0.5 * (a + b);
             Eigen::JacobiSVD<Mat5> svd(bc_matrix(ep, lam), Eigen::ComputeFullV);
@@ -155,11 +159,11 @@ void splines(flexarm_params_t *p)
     const double len = p->beam_length;
     double *x = d->node;
     x[0] = 0;
-    if (!strcmp(p->mesh, "nested")) {   /* TAB 5.2: halve the leftmost longest element */
+    if (!strcmp(p->mesh, "nested")) { /* TAB 5.2: halve the leftmost longest element */
         x[1] = len;
         for (int count = 1; count < ne; count++) {
             int best = 0;
-            for (int e = 1; e < count; e++)   /* strictly longer (halving is exact up to rounding) */
+            for (int e = 1; e < count; e++) /* strictly longer (halving is exact up to rounding) */
                 if (x[e + 1] - x[e] > (x[best + 1] - x[best]) * (1 + 1e-9)) best = e;
             for (int k = count + 1; k > best + 1; k--) x[k] = x[k - 1];
             x[best + 1] = 0.5 * (x[best] + x[best + 2]);
@@ -173,7 +177,7 @@ void splines(flexarm_params_t *p)
     c(0, 0) = 6;
     a(0, 0) = 2 * h0 * h0;
     a(0, 1) = h0 * h0;
-    for (int i = 1; i < ne; i++) {   /* row i: node i; column k: y_(k+1) */
+    for (int i = 1; i < ne; i++) { /* row i: node i; column k: y_(k+1) */
         double hm = x[i] - x[i - 1], hp = x[i + 1] - x[i];
         c(i, i) = 6 / hp;
         c(i, i - 1) = -6 / hp - 6 / hm;
@@ -182,7 +186,7 @@ void splines(flexarm_params_t *p)
         a(i, i) = 2 * (hm + hp);
         a(i, i + 1) = hp;
     }
-    MatrixXd t = c.partialPivLu().solve(a);   /* Y = T Y'' */
+    MatrixXd t = c.partialPivLu().solve(a); /* Y = T Y'' */
     for (int j = 0; j <= ne; j++) {
         d->node_y[j][0] = 0;
         for (int i = 1; i <= ne; i++) d->node_y[j][i] = t(i - 1, j);
@@ -243,7 +247,7 @@ void integrate(flexarm_params_t *p)
             Eigen::Map<VectorXd> f(phi, nu), f1(dphi, nu), f2(ddphi, nu);
             s0 += w * f * f.transpose();
             s1 += w * f1 * f1.transpose();
-            sfs += w * 0.5 * (len * len - x * x) * f1 * f1.transpose();   /* int x int_0^x = int (L^2 - s^2)/2 */
+            sfs += w * 0.5 * (len * len - x * x) * f1 * f1.transpose(); /* int x int_0^x = int (L^2 - s^2)/2 */
             slx += w * (len - x) * f1 * f1.transpose();
             s2 += w * f2 * f2.transpose();
             bx += w * x * f;
@@ -285,12 +289,12 @@ void normalise(flexarm_params_t *p)
         double norm2;
         if (d->shapes == FLEXARM_SHAPES_CP) {
             norm2 = d->mff[i][i];
-        } else if (d->shapes == FLEXARM_SHAPES_CF) {   /* the beam's share of M_ff: rho int phi^2 */
-            norm2 = d->mff[i][i] - p->payload_mass * d->phi_l[i] * d->phi_l[i]
-                  - (p->payload_inertia + p->payload_mass * p->payload_offset * p->payload_offset)
-                        * d->dphi_l[i] * d->dphi_l[i]
-                  - 2 * p->payload_mass * p->payload_offset * d->phi_l[i] * d->dphi_l[i];
-        } else {   /* bp: M_ii - I_t (EI phi''_0 / (I_m omega^2))^2, the system mode's mass */
+        } else if (d->shapes == FLEXARM_SHAPES_CF) { /* the beam's share of M_ff: rho int phi^2 */
+            norm2 = d->mff[i][i] - p->payload_mass * d->phi_l[i] * d->phi_l[i] -
+                    (p->payload_inertia + p->payload_mass * p->payload_offset * p->payload_offset) * d->dphi_l[i] *
+                        d->dphi_l[i] -
+                    2 * p->payload_mass * p->payload_offset * d->phi_l[i] * d->dphi_l[i];
+        } else { /* bp: M_ii - I_t (EI phi''_0 / (I_m omega^2))^2, the system mode's mass */
             double dd0[FLEXARM_MAX_MODES];
             eval_shapes(p, 0, NULL, NULL, dd0);
             double w2 = ei * std::pow(d->lambda[i] / len, 4) / rho;
@@ -314,8 +318,8 @@ int linear_model(flexarm_params_t *p, char err[ERR_LEN])
     mk_matrices(p, m0, k, b);
     Eigen::LLT<MatrixXd> llt(m0);
     if (llt.info() != Eigen::Success) {
-        snprintf(err, ERR_LEN,
-                 "flexarm: mass matrix not positive definite (model.shapes = %s, model.modes = %d)", p->shapes, d->nu);
+        snprintf(err, ERR_LEN, "flexarm: mass matrix not positive definite (model.shapes = %s, model.modes = %d)",
+                 p->shapes, d->nu);
         return -1;
     }
     MatrixXd minv = llt.solve(MatrixXd::Identity(n, n));
@@ -378,7 +382,7 @@ void model_output(const model_t *m, const double *x, const double *u, const doub
     out->position[0] = x[0];
     out->velocity[0] = x[d->n];
     out->effort[0] = u ? u[0] : NAN;
-    out->current[0] = NAN;   /* a pure torque source: no motor circuit in the thesis */
+    out->current[0] = NAN; /* a pure torque source: no motor circuit in the thesis */
     out->num_strain = (int)p->gauges;
     for (int g = 0; g < p->gauges; g++) {
         double v2 = 0;
@@ -401,10 +405,19 @@ void model_output(const model_t *m, const double *x, const double *u, const doub
 /* --- configuration ------------------------------------------------------------------------------ */
 
 #define OFF(member) offsetof(flexarm_params_t, member)
-#define NUM(key, member, lo, hi, dflt) { key, CONFIG_DOUBLE, OFF(member), 0, lo, hi, dflt }
-#define INT(key, member, lo, hi, dflt) { key, CONFIG_INT, OFF(member), 0, lo, hi, dflt }
-#define STR(key, member, dflt) { key, CONFIG_STRING, OFF(member), sizeof(((flexarm_params_t *)0)->member), 0, 0, dflt }
-#define POS DBL_MIN   /* strictly positive, as the config engine spells it */
+#define NUM(key, member, lo, hi, dflt) \
+    { \
+        key, CONFIG_DOUBLE, OFF(member), 0, lo, hi, dflt \
+    }
+#define INT(key, member, lo, hi, dflt) \
+    { \
+        key, CONFIG_INT, OFF(member), 0, lo, hi, dflt \
+    }
+#define STR(key, member, dflt) \
+    { \
+        key, CONFIG_STRING, OFF(member), sizeof(((flexarm_params_t *)0)->member), 0, 0, dflt \
+    }
+#define POS DBL_MIN /* strictly positive, as the config engine spells it */
 #define BIG 1e12
 #define GAUGE(k) NUM("model.gauge" #k ".position", gauge_position[k - 1], 0, BIG, "0")
 
@@ -425,7 +438,14 @@ const config_field_t fields[] = {
     STR("model.mesh", mesh, "uniform"),
     INT("model.modes", modes, 1, FLEXARM_MAX_MODES, NULL),
     INT("model.gauges", gauges, 0, FLEXARM_MAX_GAUGES, "0"),
-    GAUGE(1), GAUGE(2), GAUGE(3), GAUGE(4), GAUGE(5), GAUGE(6), GAUGE(7), GAUGE(8),
+    GAUGE(1),
+    GAUGE(2),
+    GAUGE(3),
+    GAUGE(4),
+    GAUGE(5),
+    GAUGE(6),
+    GAUGE(7),
+    GAUGE(8),
     NUM("model.initial_angle", initial_angle, -1e3, 1e3, "0"),
 };
 static_assert(FLEXARM_MAX_GAUGES == 8, "one model.gaugeK.position key per gauge");
@@ -437,7 +457,7 @@ int lookup(const char *value, const char *const *names, int count)
     return -1;
 }
 
-}  // namespace
+}   // namespace
 
 /* --- public functions ------------------------------------------------------------------------- */
 
@@ -474,8 +494,7 @@ void flexarm_shape(const flexarm_params_t *p, double x, double *phi, double *dph
     eval_shapes(p, x, phi, dphi, ddphi);
 }
 
-void flexarm_deflection(const flexarm_params_t *p, const double *qf, double x, double *v, double *dv,
-                        double *ddv)
+void flexarm_deflection(const flexarm_params_t *p, const double *qf, double x, double *v, double *dv, double *ddv)
 {
     double phi[FLEXARM_MAX_MODES], dphi[FLEXARM_MAX_MODES], ddphi[FLEXARM_MAX_MODES];
     eval_shapes(p, x, phi, dphi, ddphi);
@@ -504,7 +523,7 @@ void flexarm_derivative(const flexarm_params_t *p, const double *x, double tau, 
         for (int j = 0; j < nu; j++) s -= d->bff[i][j] * qfd[j] + d->kff[i][j] * qf[j];
         r[i + 1] = s;
     }
-    double mrr = 0;   /* q_f^T C_rr q_f: the deflection-dependent hub inertia */
+    double mrr = 0; /* q_f^T C_rr q_f: the deflection-dependent hub inertia */
     if (d->dynamics != FLEXARM_LINEAR) {
         const double sn = std::sin(th), cs = std::cos(th);
         double grfq = 0;
@@ -522,7 +541,7 @@ void flexarm_derivative(const flexarm_params_t *p, const double *x, double tau, 
                 mrr += qf[i] * cq;
                 qcqd += cq * qfd[i];
                 qgq += qf[i] * gq;
-                r[i + 1] += thd * thd * cq - cs * gq;   /* centrifugal stiffening, gravity stiffness */
+                r[i + 1] += thd * thd * cq - cs * gq; /* centrifugal stiffening, gravity stiffness */
             }
             /* Coriolis, and the hub share of the 1/2 cos th q_f^T G_ff q_f potential */
             r[0] += -2 * thd * qcqd + 0.5 * sn * qgq;
@@ -575,8 +594,8 @@ void flexarm_coriolis_matrix(const flexarm_params_t *p, const double *q, const d
             cqd += d->crr[i][j] * qd[1 + j];
         }
         c[0] += q[1 + i] * cqd;
-        c[i + 1] = qd[0] * cq;          /* row 0: thd (C_rr q_f)^T */
-        c[(i + 1) * n] = -qd[0] * cq;   /* column 0 */
+        c[i + 1] = qd[0] * cq;        /* row 0: thd (C_rr q_f)^T */
+        c[(i + 1) * n] = -qd[0] * cq; /* column 0 */
     }
 }
 
@@ -624,7 +643,7 @@ int flexarm_equilibrium(const flexarm_params_t *p, double theta, double *qf, dou
         for (int j = 0; j < nu; j++) k(i, j) = d->kff[i][j] + (gff ? cs * d->gff[i][j] : 0);
     }
     Eigen::FullPivLU<Mat> lu(k);
-    if (!lu.isInvertible()) return -1;   /* buckled: gravity cancels the stiffness (upright arm) */
+    if (!lu.isInvertible()) return -1; /* buckled: gravity cancels the stiffness (upright arm) */
     Vec sol = lu.solve(rhs);
     double t = d->grr * sn, qgq = 0;
     for (int i = 0; i < nu; i++) {
@@ -650,9 +669,9 @@ int flexarm_modes(const flexarm_params_t *p, double *freq_hz, double *alpha)
     const flexarm_derived_t *d = &p->d;
     MatrixXd m0, k, b;
     mk_matrices(p, m0, k, b);
-    Eigen::GeneralizedSelfAdjointEigenSolver<MatrixXd> es(k, m0);   /* K u = w^2 M0 u, u^T M0 u = 1 */
+    Eigen::GeneralizedSelfAdjointEigenSolver<MatrixXd> es(k, m0); /* K u = w^2 M0 u, u^T M0 u = 1 */
     if (es.info() != Eigen::Success) return -1;
-    for (int m = 0; m < d->nu; m++) {   /* eigenvalue 0 is the rigid mode */
+    for (int m = 0; m < d->nu; m++) { /* eigenvalue 0 is the rigid mode */
         double w2 = es.eigenvalues()(m + 1);
         freq_hz[m] = std::sqrt(w2 > 0 ? w2 : 0) / (2 * M_PI);
         if (alpha) {
@@ -681,14 +700,15 @@ void flexarm_alpha_shapes(const flexarm_params_t *p, double *alpha)
         alpha[i] = d->phi_l[i] != 0 ? p->beam_length * d->beta[i] / (d->it * d->phi_l[i]) : INF;
 }
 
-}  // extern "C"
+}   // extern "C"
 
-namespace {
+namespace
+{
 
 /* Re G_alpha(j w) = a + alpha b for the damped linear model: G_alpha(s) = s c_alpha^T
  * (s^2 M0 + s B + K)^-1 e0 with c_alpha = (1, alpha phi_L / L). */
-void re_g_alpha(const flexarm_params_t *p, const MatrixXd &m0, const MatrixXd &k, const MatrixXd &b,
-                double w, double *a, double *bb)
+void re_g_alpha(const flexarm_params_t *p, const MatrixXd &m0, const MatrixXd &k, const MatrixXd &b, double w,
+                double *a, double *bb)
 {
     const flexarm_derived_t *d = &p->d;
     typedef std::complex<double> cd;
@@ -698,7 +718,7 @@ void re_g_alpha(const flexarm_params_t *p, const MatrixXd &m0, const MatrixXd &k
     Eigen::VectorXcd h = z.partialPivLu().solve(e0);
     cd tip = 0;
     for (int i = 0; i < d->nu; i++) tip += d->phi_l[i] * h(i + 1);
-    *a = -w * h(0).imag();   /* Re(j w z) = -w Im z */
+    *a = -w * h(0).imag(); /* Re(j w z) = -w Im z */
     *bb = -w * tip.imag() / p->beam_length;
 }
 
@@ -710,7 +730,7 @@ double alpha_bound(const flexarm_params_t *p, const MatrixXd &m0, const MatrixXd
     return bb < 0 ? -a / bb : INF;
 }
 
-}  // namespace
+}   // namespace
 
 extern "C" double flexarm_alpha_passive(const flexarm_params_t *p)
 {
@@ -725,14 +745,25 @@ extern "C" double flexarm_alpha_passive(const flexarm_params_t *p)
     double best = INF, prev2 = INF, prev = alpha_bound(p, m0, k, b, lo);
     for (int i = 1; i <= count; i++) {
         double cur = i < count ? alpha_bound(p, m0, k, b, lo + i * step) : INF;
-        if (prev < INF && prev <= prev2 && prev <= cur) {   /* local minimum: golden section */
+        if (prev < INF && prev <= prev2 && prev <= cur) { /* local minimum: golden section */
             double a = lo + (i - 2) * step, c = lo + i * step;
             const double r = 0.5 * (std::sqrt(5.0) - 1);
             double x1 = c - r * (c - a), x2 = a + r * (c - a);
             double f1 = alpha_bound(p, m0, k, b, x1), f2 = alpha_bound(p, m0, k, b, x2);
             for (int it = 0; it < 80; it++) {
-                if (f1 < f2) { c = x2; x2 = x1; f2 = f1; x1 = c - r * (c - a); f1 = alpha_bound(p, m0, k, b, x1); }
-                else { a = x1; x1 = x2; f1 = f2; x2 = a + r * (c - a); f2 = alpha_bound(p, m0, k, b, x2); }
+                if (f1 < f2) {
+                    c = x2;
+                    x2 = x1;
+                    f2 = f1;
+                    x1 = c - r * (c - a);
+                    f1 = alpha_bound(p, m0, k, b, x1);
+                } else {
+                    a = x1;
+                    x1 = x2;
+                    f1 = f2;
+                    x2 = a + r * (c - a);
+                    f2 = alpha_bound(p, m0, k, b, x2);
+                }
             }
             double m = f1 < f2 ? f1 : f2;
             if (prev < m) m = prev;
@@ -779,8 +810,9 @@ static void modal_json(const model_t *m, FILE *out)
     if (n < 0) return;
     print_list(out, "flexible_frequencies_hz", n, freq);
     print_list(out, "alpha_k", n, alpha);
-    fprintf(out, ",\"alpha_c\":%.10g,\"alpha_c_definition\":\"smallest positive alpha_k: the residue "
-                 "theta_k (theta_k + alpha v_k(L)/L) of mode k in G_alpha changes sign (flexarm.h)\"",
+    fprintf(out,
+            ",\"alpha_c\":%.10g,\"alpha_c_definition\":\"smallest positive alpha_k: the residue "
+            "theta_k (theta_k + alpha v_k(L)/L) of mode k in G_alpha changes sign (flexarm.h)\"",
             flexarm_alpha_critical(p));
     fprintf(out, ",\"alpha_passive_with_damping\":%.10g", flexarm_alpha_passive(p));
     flexarm_shape(p, p->beam_length, phi, NULL, NULL);
@@ -822,8 +854,7 @@ extern "C" int flexarm_init(model_t *m, flexarm_params_t *p, char err[ERR_LEN])
         return bad(err, "model.payload.inertia", p->payload_inertia, "must be >= 0");
     if (!(p->payload_offset >= 0) || !std::isfinite(p->payload_offset))
         return bad(err, "model.payload.offset", p->payload_offset, "must be >= 0");
-    if (!std::isfinite(p->initial_angle))
-        return bad(err, "model.initial_angle", p->initial_angle, "must be finite");
+    if (!std::isfinite(p->initial_angle)) return bad(err, "model.initial_angle", p->initial_angle, "must be finite");
     int plane = lookup(p->plane, plane_names, 2), dyn = lookup(p->dynamics, dynamics_names, 3);
     int shapes = lookup(p->shapes, shape_names, 5), mesh = lookup(p->mesh, mesh_names, 2);
     if (plane < 0) return not_one_of(err, "model.plane", p->plane, "horizontal or vertical");
@@ -831,15 +862,15 @@ extern "C" int flexarm_init(model_t *m, flexarm_params_t *p, char err[ERR_LEN])
     if (shapes < 0) return not_one_of(err, "model.shapes", p->shapes, "cp, bp, cf, pol or cs-c");
     if (mesh < 0) return not_one_of(err, "model.mesh", p->mesh, "uniform or nested");
     if (dyn == FLEXARM_LINEAR && plane == 1) {
-        snprintf(err, ERR_LEN, "flexarm: model.dynamics = linear: the low-speed model (7.1) has no gravity; "
+        snprintf(err, ERR_LEN,
+                 "flexarm: model.dynamics = linear: the low-speed model (7.1) has no gravity; "
                  "use model.plane = horizontal, or reduced/nonlinear dynamics");
         return -1;
     }
     int min_modes = shapes == FLEXARM_SHAPES_CSC ? 2 : 1;
     if (p->modes < min_modes || p->modes > FLEXARM_MAX_MODES) {
-        snprintf(err, ERR_LEN, "flexarm: model.modes = %lld: must be in [%d, %d]%s", (long long)p->modes,
-                 min_modes, FLEXARM_MAX_MODES,
-                 min_modes == 2 ? " (cs-c: one curvature per node, n + 1 for n elements)" : "");
+        snprintf(err, ERR_LEN, "flexarm: model.modes = %lld: must be in [%d, %d]%s", (long long)p->modes, min_modes,
+                 FLEXARM_MAX_MODES, min_modes == 2 ? " (cs-c: one curvature per node, n + 1 for n elements)" : "");
         return -1;
     }
     if (p->gauges < 0 || p->gauges > FLEXARM_MAX_GAUGES) {
@@ -848,8 +879,7 @@ extern "C" int flexarm_init(model_t *m, flexarm_params_t *p, char err[ERR_LEN])
         return -1;
     }
     if (p->gauges > 0 && !(p->beam_thickness > 0))
-        return bad(err, "model.beam.thickness", p->beam_thickness,
-                   "must be > 0 with strain gauges (model.gauges > 0)");
+        return bad(err, "model.beam.thickness", p->beam_thickness, "must be > 0 with strain gauges (model.gauges > 0)");
     for (int g = 0; g < p->gauges; g++) {
         double x = p->gauge_position[g];
         if (!(x >= 0 && x <= p->beam_length)) {
@@ -875,7 +905,7 @@ extern "C" int flexarm_init(model_t *m, flexarm_params_t *p, char err[ERR_LEN])
     if (shapes == FLEXARM_SHAPES_CP || shapes == FLEXARM_SHAPES_BP || shapes == FLEXARM_SHAPES_CF) {
         const double rl3 = rho * len * len * len;
         eigenproblem_t ep = { shapes == FLEXARM_SHAPES_BP, 0, 0, 0, 0, 0 };
-        if (shapes != FLEXARM_SHAPES_CF) {   /* cf: the bare beam, whatever the payload */
+        if (shapes != FLEXARM_SHAPES_CF) { /* cf: the bare beam, whatever the payload */
             ep.mu1 = p->payload_inertia / rl3;
             ep.mu2 = mc / (rho * len);
             ep.mu4 = mc * rc / (rho * len * len);
@@ -908,14 +938,13 @@ extern "C" int flexarm_init(model_t *m, flexarm_params_t *p, char err[ERR_LEN])
     m->actuation = RIG_COMMAND_T_MODE_TORQUE;
     m->params = p;
     m->derivative = model_derivative;
-    m->jacobian = dyn == FLEXARM_LINEAR ? model_jacobian : NULL;   /* NULL: CVODE differences */
+    m->jacobian = dyn == FLEXARM_LINEAR ? model_jacobian : NULL; /* NULL: CVODE differences */
     m->output = model_output;
     m->modal_json = modal_json;
     /* start at rest in the static deflection, so the beam does not ring from t = 0 */
     m->x0[0] = p->initial_angle;
     if (flexarm_equilibrium(p, p->initial_angle, m->x0 + 1, NULL)) {
-        snprintf(err, ERR_LEN,
-                 "flexarm: model.initial_angle = %g: no static deflection (gravity buckles the beam)",
+        snprintf(err, ERR_LEN, "flexarm: model.initial_angle = %g: no static deflection (gravity buckles the beam)",
                  p->initial_angle);
         return -1;
     }

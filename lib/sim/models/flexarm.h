@@ -61,46 +61,50 @@
 extern "C" {
 #endif
 
-#define FLEXARM_MAX_MODES  8                      /* nu */
+#define FLEXARM_MAX_MODES 8 /* nu */
 #define FLEXARM_MAX_GAUGES 8
 static_assert(FLEXARM_MAX_GAUGES <= MODEL_MAX_SENSORS, "the flexarm's gauges are the model's sensors");
-#define FLEXARM_MAX_N      (FLEXARM_MAX_MODES + 1) /* generalised coordinates */
-#define FLEXARM_MAX_NX     (2 * FLEXARM_MAX_N)
-#define FLEXARM_GRAVITY    9.81                   /* m/s^2, the thesis's value (ROBOFLEX) */
+#define FLEXARM_MAX_N (FLEXARM_MAX_MODES + 1) /* generalised coordinates */
+#define FLEXARM_MAX_NX (2 * FLEXARM_MAX_N)
+#define FLEXARM_GRAVITY 9.81 /* m/s^2, the thesis's value (ROBOFLEX) */
 
 enum { FLEXARM_SHAPES_CP, FLEXARM_SHAPES_BP, FLEXARM_SHAPES_CF, FLEXARM_SHAPES_POL, FLEXARM_SHAPES_CSC };
 enum { FLEXARM_NONLINEAR, FLEXARM_REDUCED, FLEXARM_LINEAR };
 /* RIG_STATE.aux of a flexarm: v(L), dv(L)/dt, then the flexible coordinates q_f1 .. q_fnu
  * ("q_f1" ...), so a log has the true beam shape (rig-render draws it): FLEXARM_AUX_QF + nu
  * values, at most FLEXARM_NAUX. */
-enum { FLEXARM_AUX_TIP_DEFLECTION, FLEXARM_AUX_TIP_VELOCITY, FLEXARM_AUX_QF,
-       FLEXARM_NAUX = FLEXARM_AUX_QF + FLEXARM_MAX_MODES };
+enum {
+    FLEXARM_AUX_TIP_DEFLECTION,
+    FLEXARM_AUX_TIP_VELOCITY,
+    FLEXARM_AUX_QF,
+    FLEXARM_NAUX = FLEXARM_AUX_QF + FLEXARM_MAX_MODES
+};
 
 /* What flexarm_init computes from the parameters; indices run over the nu flexible
  * coordinates, matrices are [row][column]. Read-only for users. */
 typedef struct {
-    int    nu, n, nx;                  /* flexible coordinates, n = nu + 1, nx = 2 n */
-    int    shapes, dynamics, vertical; /* FLEXARM_SHAPES_*, FLEXARM_NONLINEAR..., plane */
-    double g;                          /* gravity, m/s^2: 0 in the horizontal plane */
-    double it;                         /* I_t = I_m + rho L^3/3 + I_c + M_c (L + r_c)^2, kg m^2 */
-    double ip;                         /* I_p = I_c + M_c r_c (L + r_c), kg m^2 */
-    double beta[FLEXARM_MAX_MODES];    /* hub-beam coupling (3.16) */
+    int nu, n, nx;                  /* flexible coordinates, n = nu + 1, nx = 2 n */
+    int shapes, dynamics, vertical; /* FLEXARM_SHAPES_*, FLEXARM_NONLINEAR..., plane */
+    double g;                       /* gravity, m/s^2: 0 in the horizontal plane */
+    double it;                      /* I_t = I_m + rho L^3/3 + I_c + M_c (L + r_c)^2, kg m^2 */
+    double ip;                      /* I_p = I_c + M_c r_c (L + r_c), kg m^2 */
+    double beta[FLEXARM_MAX_MODES]; /* hub-beam coupling (3.16) */
     double mff[FLEXARM_MAX_MODES][FLEXARM_MAX_MODES];
-    double crr[FLEXARM_MAX_MODES][FLEXARM_MAX_MODES];  /* q_f-dependent hub inertia (3.16) */
-    double kff[FLEXARM_MAX_MODES][FLEXARM_MAX_MODES];  /* EI int phi'' phi''^T */
-    double bff[FLEXARM_MAX_MODES][FLEXARM_MAX_MODES];  /* kappa_e K_ff (3.18) */
-    double grr;                        /* 1/2 rho g L^2 + M_c g (L + r_c), N m */
+    double crr[FLEXARM_MAX_MODES][FLEXARM_MAX_MODES]; /* q_f-dependent hub inertia (3.16) */
+    double kff[FLEXARM_MAX_MODES][FLEXARM_MAX_MODES]; /* EI int phi'' phi''^T */
+    double bff[FLEXARM_MAX_MODES][FLEXARM_MAX_MODES]; /* kappa_e K_ff (3.18) */
+    double grr;                                       /* 1/2 rho g L^2 + M_c g (L + r_c), N m */
     double grf[FLEXARM_MAX_MODES];
     double gff[FLEXARM_MAX_MODES][FLEXARM_MAX_MODES];
-    double phi_l[FLEXARM_MAX_MODES];   /* phi_i(L) */
-    double dphi_l[FLEXARM_MAX_MODES];  /* phi_i'(L) */
+    double phi_l[FLEXARM_MAX_MODES];                             /* phi_i(L) */
+    double dphi_l[FLEXARM_MAX_MODES];                            /* phi_i'(L) */
     double gauge_ddphi[FLEXARM_MAX_GAUGES][FLEXARM_MAX_MODES];   /* phi_i''(x_gauge) */
     double minv[FLEXARM_MAX_N][FLEXARM_MAX_N];                   /* M0^-1 */
     double a[FLEXARM_MAX_NX][FLEXARM_MAX_NX], b[FLEXARM_MAX_NX]; /* linear model (7.1): dx = A x + b tau */
     /* shape data: eigenfunctions phi_i = sum_k coef[i][k] u_k(x/L) with u = (cos lam xi,
      * sin lam xi, exp(-lam xi), exp(lam (xi - 1)), xi), a basis that stays well conditioned
      * for high modes (cosh/sinh would cancel to e^lam * eps) */
-    double lambda[FLEXARM_MAX_MODES];  /* lambda_i = beta_i L of the shape's own eigenproblem */
+    double lambda[FLEXARM_MAX_MODES]; /* lambda_i = beta_i L of the shape's own eigenproblem */
     double coef[FLEXARM_MAX_MODES][5];
     /* cs-c: nodes x_0 = 0 .. x_(nu-1) = L; shape j has y''_i = delta_ij, displacements node_y[j][i] */
     double node[FLEXARM_MAX_MODES];
@@ -109,29 +113,29 @@ typedef struct {
 
 typedef struct {
     /* hub (TAB 7.1) */
-    double hub_inertia;          /* I_m, kg m^2 */
-    double hub_friction;         /* b_m, N m s/rad */
+    double hub_inertia;  /* I_m, kg m^2 */
+    double hub_friction; /* b_m, N m s/rad */
     /* beam */
-    double beam_length;          /* L, m */
-    double beam_density;         /* rho, mass per unit length, kg/m */
-    double beam_stiffness;       /* EI_z, N m^2 */
-    double beam_damping;         /* kappa_e, Kelvin-Voigt, s: B_ff = kappa_e K_ff */
-    double beam_thickness;       /* t, m, for the gauges' surface strain; 0 = not given */
+    double beam_length;    /* L, m */
+    double beam_density;   /* rho, mass per unit length, kg/m */
+    double beam_stiffness; /* EI_z, N m^2 */
+    double beam_damping;   /* kappa_e, Kelvin-Voigt, s: B_ff = kappa_e K_ff */
+    double beam_thickness; /* t, m, for the gauges' surface strain; 0 = not given */
     /* payload: rigid body, centre of mass r_c beyond the tip along the tip tangent */
-    double payload_mass;         /* M_c, kg */
-    double payload_inertia;      /* I_c about its own centre of mass, kg m^2 */
-    double payload_offset;       /* r_c, m */
+    double payload_mass;    /* M_c, kg */
+    double payload_inertia; /* I_c about its own centre of mass, kg m^2 */
+    double payload_offset;  /* r_c, m */
     /* discretisation and plane */
-    char    plane[16];           /* "horizontal" (g = 0) or "vertical" (g = 9.81) */
-    char    dynamics[16];        /* "nonlinear", "reduced" (8.1) or "linear" (7.1) */
-    char    shapes[8];           /* "cp", "bp", "cf", "pol", "cs-c" */
-    char    mesh[16];            /* cs-c: "uniform" or "nested" */
-    int64_t modes;               /* nu, 1..FLEXARM_MAX_MODES (cs-c: 2..) */
-    int64_t gauges;              /* strain gauges used, 0..FLEXARM_MAX_GAUGES */
-    double  gauge_position[FLEXARM_MAX_GAUGES];   /* x from the hub, m, in [0, L] */
-    double  initial_angle;       /* theta at t = 0, rad; the beam starts at rest in its
+    char plane[16];                            /* "horizontal" (g = 0) or "vertical" (g = 9.81) */
+    char dynamics[16];                         /* "nonlinear", "reduced" (8.1) or "linear" (7.1) */
+    char shapes[8];                            /* "cp", "bp", "cf", "pol", "cs-c" */
+    char mesh[16];                             /* cs-c: "uniform" or "nested" */
+    int64_t modes;                             /* nu, 1..FLEXARM_MAX_MODES (cs-c: 2..) */
+    int64_t gauges;                            /* strain gauges used, 0..FLEXARM_MAX_GAUGES */
+    double gauge_position[FLEXARM_MAX_GAUGES]; /* x from the hub, m, in [0, L] */
+    double initial_angle;                      /* theta at t = 0, rad; the beam starts at rest in its
                                     static deflection there */
-    flexarm_derived_t d;         /* filled by flexarm_init */
+    flexarm_derived_t d;                       /* filled by flexarm_init */
 } flexarm_params_t;
 
 /* TAB 7.1 (r_c = 0, which reproduces the thesis's numbers), horizontal plane, nonlinear,
@@ -156,12 +160,10 @@ int flexarm_init(model_t *m, flexarm_params_t *p, char err[ERR_LEN]);
 /* --- the model (per tick: no allocation) ---------------------------------------------------- */
 
 /* dx = f(x, tau, F) for the configured dynamics. x, dx: nx; F may be NULL (0). Per tick. */
-void flexarm_derivative(const flexarm_params_t *p, const double *x, double tau, const double *f,
-                        double *dx);
+void flexarm_derivative(const flexarm_params_t *p, const double *x, double tau, const double *f, double *dx);
 /* Deflection at X (m from the hub) and its first two x-derivatives for coordinates QF:
  * v m, v' rad, v'' 1/m (any output may be NULL). */
-void flexarm_deflection(const flexarm_params_t *p, const double *qf, double x, double *v,
-                        double *dv, double *ddv);
+void flexarm_deflection(const flexarm_params_t *p, const double *qf, double x, double *v, double *dv, double *ddv);
 /* The shape functions at X: phi_i, phi_i' (1/m), phi_i'' (1/m^2) times the coordinate units;
  * arrays of nu, any may be NULL. */
 void flexarm_shape(const flexarm_params_t *p, double x, double *phi, double *dphi, double *ddphi);
@@ -173,8 +175,7 @@ void flexarm_shape(const flexarm_params_t *p, double x, double *phi, double *dph
 void flexarm_mass_matrix(const flexarm_params_t *p, const double *q, double *mq);
 /* C(q, qd) of (3.25), row-major n x n, such that C qd is the Coriolis/centrifugal vector of
  * (3.22) and dM/dt - 2 C is skew-symmetric (Proposition 1); zero for reduced and linear. */
-void flexarm_coriolis_matrix(const flexarm_params_t *p, const double *q, const double *qd,
-                             double *c);
+void flexarm_coriolis_matrix(const flexarm_params_t *p, const double *q, const double *qd, double *c);
 /* T + V of (3.16)-(3.17), J (V = -G_rr hanging at rest), for the configured dynamics: the
  * reduced model has M0 and no G_ff term, the linear one no gravity. Each of the three is
  * Lagrangian with it, so it is conserved when b_m = kappa_e = tau = F = 0. */

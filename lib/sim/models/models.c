@@ -6,18 +6,15 @@ typedef struct {
     const char *kind;
     const config_field_t *(*fields)(size_t *n);
     int (*init)(model_t *m, void *params, char err[ERR_LEN]);
-    size_t offset;            /* of the params in rig_model_t */
+    size_t offset; /* of the params in rig_model_t */
 } entry_t;
 
-#define ENTRY(name) { #name, name##_config_fields, (int (*)(model_t *, void *, char *))name##_init, \
-                      offsetof(rig_model_t, p.name) }
+#define ENTRY(name) \
+    { \
+#name, name##_config_fields, (int (*)(model_t *, void *, char *))name##_init, offsetof(rig_model_t, p.name) \
+    }
 static const entry_t entries[] = {
-    ENTRY(dcaxis),
-    ENTRY(probe),
-    ENTRY(exo2),
-    ENTRY(twolink),
-    ENTRY(penducobot),
-    ENTRY(flexarm),
+    ENTRY(dcaxis), ENTRY(probe), ENTRY(exo2), ENTRY(twolink), ENTRY(penducobot), ENTRY(flexarm),
 };
 #define NUM_ENTRIES (sizeof entries / sizeof entries[0])
 

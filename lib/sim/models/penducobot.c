@@ -6,8 +6,11 @@
 #include "rig_command_t.h"
 
 #define OFF(member) offsetof(penducobot_params_t, member)
-#define NUM(key, member, lo, hi) { key, CONFIG_DOUBLE, OFF(member), 0, lo, hi, NULL }
-#define POS DBL_MIN   /* strictly positive */
+#define NUM(key, member, lo, hi) \
+    { \
+        key, CONFIG_DOUBLE, OFF(member), 0, lo, hi, NULL \
+    }
+#define POS DBL_MIN /* strictly positive */
 
 /* No fallbacks: every value is either the thesis' or a stated assumption in the rig file. */
 static const config_field_t fields[] = {
@@ -35,14 +38,16 @@ int penducobot_check(const penducobot_params_t *p, char err[ERR_LEN])
     for (size_t i = 0; i < sizeof fields / sizeof fields[0]; i++) {
         double v = *(const double *)((const char *)p + fields[i].offset);
         if (!isfinite(v) || v < fields[i].min || v > fields[i].max) {
-            snprintf(err, ERR_LEN, "%s = %g: must be in %s%g, %g]", fields[i].key, v,
-                     fields[i].min > 0 ? "(" : "[", fields[i].min > 0 ? 0 : fields[i].min, fields[i].max);
+            snprintf(err, ERR_LEN, "%s = %g: must be in %s%g, %g]", fields[i].key, v, fields[i].min > 0 ? "(" : "[",
+                     fields[i].min > 0 ? 0 : fields[i].min, fields[i].max);
             return -1;
         }
     }
     if (p->pivot_distance > p->arm_length) {
-        snprintf(err, ERR_LEN, "model.pendulum.pivot_distance = %g: must be at most "
-                 "model.arm.length = %g (the pivot A is on the arm)", p->pivot_distance, p->arm_length);
+        snprintf(err, ERR_LEN,
+                 "model.pendulum.pivot_distance = %g: must be at most "
+                 "model.arm.length = %g (the pivot A is on the arm)",
+                 p->pivot_distance, p->arm_length);
         return -1;
     }
     return 0;
@@ -59,10 +64,7 @@ void penducobot_constants(const penducobot_params_t *p, penducobot_constants_t *
     c->gamma_alpha = mu * h;
 }
 
-double penducobot_phi(const double q[2])
-{
-    return q[1] - q[0] - 1.5 * M_PI;
-}
+double penducobot_phi(const double q[2]) { return q[1] - q[0] - 1.5 * M_PI; }
 
 void penducobot_mass_matrix(const penducobot_params_t *p, const double q[2], double mass[2][2])
 {
@@ -75,8 +77,7 @@ void penducobot_mass_matrix(const penducobot_params_t *p, const double q[2], dou
     mass[1][1] = c.j_alpha;
 }
 
-void penducobot_coriolis(const penducobot_params_t *p, const double q[2], const double qd[2],
-                         double c[2][2])
+void penducobot_coriolis(const penducobot_params_t *p, const double q[2], const double qd[2], double c[2][2])
 {
     double k = p->pendulum_mass * p->pivot_distance * p->pendulum_length * sin(q[1] - q[0]);
     c[0][0] = 0;
@@ -97,7 +98,7 @@ void penducobot_friction(const penducobot_params_t *p, const double qd[2], doubl
 {
     /* the sign convention that reproduces the thesis' printed A33..A44 (digest §3.1) */
     double c_fo = -p->arm_friction * qd[0];
-    double c_fa = p->pendulum_friction * (qd[1] - qd[0]);   /* phidot = alphadot - thetadot */
+    double c_fa = p->pendulum_friction * (qd[1] - qd[0]); /* phidot = alphadot - thetadot */
     wf[0] = c_fa + c_fo;
     wf[1] = -c_fa;
 }
@@ -123,16 +124,14 @@ void penducobot_tip_jacobian(const penducobot_params_t *p, const double q[2], do
     j[1][1] = 0;
 }
 
-void penducobot_tip_bias_acceleration(const penducobot_params_t *p, const double q[2],
-                                      const double qd[2], double a[2])
+void penducobot_tip_bias_acceleration(const penducobot_params_t *p, const double q[2], const double qd[2], double a[2])
 {
-    double w2 = qd[0] * qd[0];   /* centripetal, towards O */
+    double w2 = qd[0] * qd[0]; /* centripetal, towards O */
     a[0] = -p->arm_length * w2 * cos(q[0]);
     a[1] = -p->arm_length * w2 * sin(q[0]);
 }
 
-void penducobot_human_torque(const penducobot_params_t *p, const double q[2], const double f[2],
-                             double tau[2])
+void penducobot_human_torque(const penducobot_params_t *p, const double q[2], const double f[2], double tau[2])
 {
     /* C_h = L <F, v_theta>, the normal component only (digest §8.9: not L |F|) */
     tau[0] = p->arm_length * (-sin(q[0]) * f[0] + cos(q[0]) * f[1]);
@@ -154,21 +153,20 @@ void penducobot_force_from_sensor(const double q[2], const double h[2], double f
 }
 
 /* The right-hand side r = U + J^T F + W_f - C qd - g with U = (u, 0), so that M qdd = r. */
-static void generalised_force(const penducobot_params_t *p, const double q[2], const double qd[2],
-                              double u, const double f[2], double r[2])
+static void generalised_force(const penducobot_params_t *p, const double q[2], const double qd[2], double u,
+                              const double f[2], double r[2])
 {
     double c[2][2], g[2], wf[2], th[2] = { 0, 0 };
     penducobot_coriolis(p, q, qd, c);
     penducobot_gravity(p, q, g);
     penducobot_friction(p, qd, wf);
     if (f) penducobot_human_torque(p, q, f, th);
-    for (int i = 0; i < 2; i++)
-        r[i] = (i == 0 ? u : 0) + th[i] + wf[i] - (c[i][0] * qd[0] + c[i][1] * qd[1]) - g[i];
+    for (int i = 0; i < 2; i++) r[i] = (i == 0 ? u : 0) + th[i] + wf[i] - (c[i][0] * qd[0] + c[i][1] * qd[1]) - g[i];
 }
 
 /* x = M^-1 b for a 2 x 2 positive-definite M (Cramer: det > 0 is guaranteed by the check) */
-void penducobot_forward_dynamics(const penducobot_params_t *p, const double q[2],
-                                 const double qd[2], double u, const double f[2], double qdd[2])
+void penducobot_forward_dynamics(const penducobot_params_t *p, const double q[2], const double qd[2], double u,
+                                 const double f[2], double qdd[2])
 {
     double mass[2][2], r[2];
     penducobot_mass_matrix(p, q, mass);
@@ -176,9 +174,8 @@ void penducobot_forward_dynamics(const penducobot_params_t *p, const double q[2]
     arm2_solve(mass, r, qdd);
 }
 
-void penducobot_inverse_dynamics(const penducobot_params_t *p, const double q[2],
-                                 const double qd[2], const double qdd[2], const double f[2],
-                                 double tau[2])
+void penducobot_inverse_dynamics(const penducobot_params_t *p, const double q[2], const double qd[2],
+                                 const double qdd[2], const double f[2], double tau[2])
 {
     double mass[2][2], r0[2];
     penducobot_mass_matrix(p, q, mass);
@@ -186,8 +183,8 @@ void penducobot_inverse_dynamics(const penducobot_params_t *p, const double q[2]
     for (int i = 0; i < 2; i++) tau[i] = mass[i][0] * qdd[0] + mass[i][1] * qdd[1] - r0[i];
 }
 
-double penducobot_passive_acceleration(const penducobot_params_t *p, const double q[2],
-                                       const double qd[2], double thetadd)
+double penducobot_passive_acceleration(const penducobot_params_t *p, const double q[2], const double qd[2],
+                                       double thetadd)
 {
     /* passive row: M21 thetadd + M22 alphadd = r2 (no input, no human torque on alpha) */
     double mass[2][2], r[2];
@@ -202,16 +199,14 @@ double penducobot_energy(const penducobot_params_t *p, const double q[2], const 
     penducobot_constants_t c;
     penducobot_mass_matrix(p, q, mass);
     penducobot_constants(p, &c);
-    double kinetic = 0.5 * (mass[0][0] * qd[0] * qd[0] + 2 * mass[0][1] * qd[0] * qd[1] +
-                            mass[1][1] * qd[1] * qd[1]);
+    double kinetic = 0.5 * (mass[0][0] * qd[0] * qd[0] + 2 * mass[0][1] * qd[0] * qd[1] + mass[1][1] * qd[1] * qd[1]);
     double potential = p->gravity * (c.gamma_theta * sin(q[0]) + c.gamma_alpha * sin(q[1]));
     return kinetic + potential;
 }
 
 /* --- model_t ------------------------------------------------------------------------------ */
 
-static void derivative(const model_t *m, const double *x, const double *u, const double *f,
-                       double *dx)
+static void derivative(const model_t *m, const double *x, const double *u, const double *f, double *dx)
 {
     dx[PENDUCOBOT_THETA] = x[PENDUCOBOT_THETA_D];
     dx[PENDUCOBOT_ALPHA] = x[PENDUCOBOT_ALPHA_D];
@@ -221,8 +216,7 @@ static void derivative(const model_t *m, const double *x, const double *u, const
 
 /* d(dx)/dx, row-major 4 x 4. With M qdd = r(q, qd): d qdd = M^-1 (dr - dM qdd), where
  * dM/dtheta = -dM/dalpha = [0 k s; k s 0] (k = J_at, s = sin(alpha - theta)). */
-static void jacobian(const model_t *m, const double *x, const double *u, const double *f,
-                     double *a)
+static void jacobian(const model_t *m, const double *x, const double *u, const double *f, double *a)
 {
     const penducobot_params_t *p = m->params;
     const double *q = &x[PENDUCOBOT_THETA], *qd = &x[PENDUCOBOT_THETA_D];
@@ -237,29 +231,26 @@ static void jacobian(const model_t *m, const double *x, const double *u, const d
 
     /* dr/dtheta, dr/dalpha (Coriolis, gravity, human force) and dr/dthetadot, dr/dalphadot */
     double dr[4][2] = {
-        { -k * co * qd[1] * qd[1] + c.gamma_theta * g * sin(q[0]) +
-              p->arm_length * (-cos(q[0]) * fx - sin(q[0]) * fy),
+        { -k * co * qd[1] * qd[1] + c.gamma_theta * g * sin(q[0]) + p->arm_length * (-cos(q[0]) * fx - sin(q[0]) * fy),
           k * co * qd[0] * qd[0] },
-        { k * co * qd[1] * qd[1],
-          -k * co * qd[0] * qd[0] + c.gamma_alpha * g * sin(q[1]) },
+        { k * co * qd[1] * qd[1], -k * co * qd[0] * qd[0] + c.gamma_alpha * g * sin(q[1]) },
         { -(fo + fa), fa - 2 * k * s * qd[0] },
         { fa + 2 * k * s * qd[1], -fa },
     };
     arm2_state_jacobian(mass, k * s, qdd, dr, a);
 }
 
-static void output(const model_t *m, const double *x, const double *u, const double *f,
-                   model_output_t *out)
+static void output(const model_t *m, const double *x, const double *u, const double *f, model_output_t *out)
 {
-    (void)m;   /* everything comes from x, u and f */
+    (void)m; /* everything comes from x, u and f */
     const double *q = &x[PENDUCOBOT_THETA];
     for (int i = 0; i < 2; i++) {
         out->position[i] = x[PENDUCOBOT_THETA + i];
         out->velocity[i] = x[PENDUCOBOT_THETA_D + i];
-        out->current[i] = NAN;   /* the thesis models torques, not motors */
+        out->current[i] = NAN; /* the thesis models torques, not motors */
     }
     out->effort[0] = u[0];
-    out->effort[1] = NAN;        /* the pendulum joint is passive */
+    out->effort[1] = NAN; /* the pendulum joint is passive */
     out->num_strain = 0;
     out->num_force = 2;
     double zero[2] = { 0, 0 };
@@ -272,17 +263,20 @@ int penducobot_init(model_t *m, penducobot_params_t *p, char err[ERR_LEN])
     if (penducobot_check(p, err)) return -1;
     *m = (model_t){
         .kind = "penducobot",
-        .nx = PENDUCOBOT_NX, .nq = 2, .nu = 1, .nf = 2,
+        .nx = PENDUCOBOT_NX,
+        .nq = 2,
+        .nu = 1,
+        .nf = 2,
         .joint_name = { "theta", "alpha" },
         .force_name = { "F_x", "F_y" },
         .actuation = RIG_COMMAND_T_MODE_TORQUE,
         .params = p,
         .derivative = derivative,
         .jacobian = jacobian,
-        .saturate = NULL,   /* the thesis gives no torque limits */
+        .saturate = NULL, /* the thesis gives no torque limits */
         .output = output,
     };
-    m->x0[PENDUCOBOT_THETA] = p->initial_theta;   /* at rest: the thesis' runs start still */
+    m->x0[PENDUCOBOT_THETA] = p->initial_theta; /* at rest: the thesis' runs start still */
     m->x0[PENDUCOBOT_ALPHA] = p->initial_alpha;
     return 0;
 }

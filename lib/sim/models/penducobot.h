@@ -27,16 +27,16 @@
 #include "sim/model.h"
 
 typedef struct {
-    double arm_mass;             /* m, kg */
-    double arm_length;           /* L = |OP|, m */
-    double pivot_distance;       /* l = |OA|, m, at most L: the pendulum hangs on the arm */
-    double pendulum_mass;        /* mu, kg, point mass */
-    double pendulum_length;      /* h = |AM|, m */
-    double arm_friction;         /* f_O, N m s/rad: viscous, frame - arm */
-    double pendulum_friction;    /* f_A, N m s/rad: viscous, arm - pendulum */
-    double gravity;              /* g, m/s^2 */
-    double initial_theta;        /* theta at t = 0, rad (at rest) */
-    double initial_alpha;        /* alpha at t = 0, rad */
+    double arm_mass;          /* m, kg */
+    double arm_length;        /* L = |OP|, m */
+    double pivot_distance;    /* l = |OA|, m, at most L: the pendulum hangs on the arm */
+    double pendulum_mass;     /* mu, kg, point mass */
+    double pendulum_length;   /* h = |AM|, m */
+    double arm_friction;      /* f_O, N m s/rad: viscous, frame - arm */
+    double pendulum_friction; /* f_A, N m s/rad: viscous, arm - pendulum */
+    double gravity;           /* g, m/s^2 */
+    double initial_theta;     /* theta at t = 0, rad (at rest) */
+    double initial_alpha;     /* alpha at t = 0, rad */
 } penducobot_params_t;
 
 enum { PENDUCOBOT_THETA, PENDUCOBOT_ALPHA, PENDUCOBOT_THETA_D, PENDUCOBOT_ALPHA_D, PENDUCOBOT_NX };
@@ -61,8 +61,7 @@ double penducobot_phi(const double q[2]);
 /* M(q), kg m^2: symmetric, positive definite (det = J_a J_t - J_at^2 cos^2 >= mu h^2 m L^2/3). */
 void penducobot_mass_matrix(const penducobot_params_t *p, const double q[2], double mass[2][2]);
 /* C(q, qd) of the thesis, kg m^2/s: the Coriolis/centrifugal torques are C qd. */
-void penducobot_coriolis(const penducobot_params_t *p, const double q[2], const double qd[2],
-                         double c[2][2]);
+void penducobot_coriolis(const penducobot_params_t *p, const double q[2], const double qd[2], double c[2][2]);
 /* g(q), N m: the torques gravity needs held. */
 void penducobot_gravity(const penducobot_params_t *p, const double q[2], double g[2]);
 /* W_f(qd), N m: the torques friction applies (on the same side as U). */
@@ -76,11 +75,9 @@ void penducobot_tip(const penducobot_params_t *p, const double q[2], double x[2]
 /* J(q) = dP/dq, m/rad, row-major; its alpha column is zero. */
 void penducobot_tip_jacobian(const penducobot_params_t *p, const double q[2], double j[2][2]);
 /* Jdot(q, qd) qd, m/s^2: the acceleration of P at qdd = 0. */
-void penducobot_tip_bias_acceleration(const penducobot_params_t *p, const double q[2],
-                                      const double qd[2], double a[2]);
+void penducobot_tip_bias_acceleration(const penducobot_params_t *p, const double q[2], const double qd[2], double a[2]);
 /* tau_h = J^T F = (C_h, 0), N m, C_h = L <F, v_theta>: the base-frame force F (N) at P. */
-void penducobot_human_torque(const penducobot_params_t *p, const double q[2], const double f[2],
-                             double tau[2]);
+void penducobot_human_torque(const penducobot_params_t *p, const double q[2], const double f[2], double tau[2]);
 /* The sensor frame (u_theta, v_theta) turns with the arm: base-frame F (N) to sensor
  * components (H_x along OP, H_y normal to it; II.3.1) and back. */
 void penducobot_force_to_sensor(const double q[2], const double f[2], double h[2]);
@@ -88,19 +85,18 @@ void penducobot_force_from_sensor(const double q[2], const double h[2], double f
 
 /* qdd (rad/s^2) from q, qd, motor torque U (N m) and the base-frame force F at P (N; NULL:
  * none). */
-void penducobot_forward_dynamics(const penducobot_params_t *p, const double q[2],
-                                 const double qd[2], double u, const double f[2], double qdd[2]);
+void penducobot_forward_dynamics(const penducobot_params_t *p, const double q[2], const double qd[2], double u,
+                                 const double f[2], double qdd[2]);
 /* The generalised torques (N m) that give qdd with force F at P (NULL: none):
  * tau = M qdd + C qd + g - W_f - J^T F. tau[0] is the motor torque C_m; tau[1] is what the
  * passive joint would have to supply: zero exactly when qdd is reachable. */
-void penducobot_inverse_dynamics(const penducobot_params_t *p, const double q[2],
-                                 const double qd[2], const double qdd[2], const double f[2],
-                                 double tau[2]);
+void penducobot_inverse_dynamics(const penducobot_params_t *p, const double q[2], const double qd[2],
+                                 const double qdd[2], const double f[2], double tau[2]);
 /* The pendulum's acceleration alphadd (rad/s^2) when the arm has thetadd: the passive row
  * solved for alphadd (the feed-forward's inversion module, III.3.1). Then
  * inverse_dynamics(q, qd, (thetadd, alphadd)) gives the motor torque with tau[1] = 0. */
-double penducobot_passive_acceleration(const penducobot_params_t *p, const double q[2],
-                                       const double qd[2], double thetadd);
+double penducobot_passive_acceleration(const penducobot_params_t *p, const double q[2], const double qd[2],
+                                       double thetadd);
 /* Kinetic + potential energy, J (potential zero at O's height). */
 double penducobot_energy(const penducobot_params_t *p, const double q[2], const double qd[2]);
 

@@ -8,7 +8,10 @@
 #include "rig_command_t.h"
 
 #define OFF(member) offsetof(probe_params_t, member)
-#define NUM(key, member, lo, hi, dflt) { key, CONFIG_DOUBLE, OFF(member), 0, lo, hi, dflt }
+#define NUM(key, member, lo, hi, dflt) \
+    { \
+        key, CONFIG_DOUBLE, OFF(member), 0, lo, hi, dflt \
+    }
 #define POS DBL_MIN
 
 static const config_field_t fields[] = {
@@ -95,7 +98,8 @@ static void derivative(const model_t *m, const double *x, const double *u, const
         da[DCAXIS_I] = (u[a] - mp->resistance * xa[DCAXIS_I] - mp->back_emf * xa[DCAXIS_W]) / mp->inductance;
         /* a joint torque (force) F reaches the motor shaft as ratio * F: the same power */
         da[DCAXIS_W] = (mp->torque_constant * xa[DCAXIS_I] - mp->viscous_friction * xa[DCAXIS_W] +
-                        probe_ratio(p, a) * load) / p->inertia_total[a];
+                        probe_ratio(p, a) * load) /
+                       p->inertia_total[a];
         da[DCAXIS_THETA] = xa[DCAXIS_W];
     }
 }
@@ -122,7 +126,7 @@ static void on_root(model_t *m, const double *x, const int *crossed)
     probe_params_t *p = m->params;
     for (int a = 0; a < 2; a++) {
         int hi = crossed[2 * a], lo = crossed[2 * a + 1];
-        if (hi) p->stop_engaged[a] = hi > 0 ? +1 : 0;   /* into the max stop, or back out */
+        if (hi) p->stop_engaged[a] = hi > 0 ? +1 : 0; /* into the max stop, or back out */
         if (lo) p->stop_engaged[a] = lo < 0 ? -1 : 0;
     }
     if (crossed[PROBE_ROOT_SKIN]) p->in_contact = crossed[PROBE_ROOT_SKIN] > 0;
@@ -135,7 +139,7 @@ static void output(const model_t *m, const double *x, const double *u, const dou
         double ratio = probe_ratio(p, a);
         out->position[a] = joint_q(p, x, a);
         out->velocity[a] = joint_qd(p, x, a);
-        out->effort[a] = p->motor.torque_constant * x[3 * a + DCAXIS_I] / ratio;   /* ideal transmission */
+        out->effort[a] = p->motor.torque_constant * x[3 * a + DCAXIS_I] / ratio; /* ideal transmission */
         out->current[a] = x[3 * a + DCAXIS_I];
     }
     double q[3] = { out->position[0], out->position[1], out->position[2] };
@@ -157,29 +161,38 @@ int probe_init(model_t *m, probe_params_t *p, char err[ERR_LEN])
             return -1;
         }
         if (p->initial[a] <= p->stop_min[a] || p->initial[a] >= p->stop_max[a]) {
-            snprintf(err, ERR_LEN, "probe: model.initial.r%d = %g is not inside its stops (%g, %g)",
-                     a + 1, p->initial[a], p->stop_min[a], p->stop_max[a]);
+            snprintf(err, ERR_LEN, "probe: model.initial.r%d = %g is not inside its stops (%g, %g)", a + 1,
+                     p->initial[a], p->stop_min[a], p->stop_max[a]);
             return -1;
         }
         p->stop_engaged[a] = 0;
     }
     if (p->initial[PROBE_T] >= p->skin_position) {
-        snprintf(err, ERR_LEN,
-                 "probe: model.initial.t = %g must start off the skin (< model.skin.position = %g)",
+        snprintf(err, ERR_LEN, "probe: model.initial.t = %g must start off the skin (< model.skin.position = %g)",
                  p->initial[PROBE_T], p->skin_position);
         return -1;
     }
     p->in_contact = 0;
-    p->motor.inertia = p->inertia[PROBE_R1];   /* for dcaxis_* helpers on axis 1 */
+    p->motor.inertia = p->inertia[PROBE_R1]; /* for dcaxis_* helpers on axis 1 */
     for (int a = 0; a < PROBE_AXES; a++) p->inertia_total[a] = p->inertia[a];
     double r_t = probe_ratio(p, PROBE_T);
-    p->inertia_total[PROBE_T] += p->carriage_mass * r_t * r_t;   /* the carriage seen at the motor */
+    p->inertia_total[PROBE_T] += p->carriage_mass * r_t * r_t; /* the carriage seen at the motor */
     static const char *const names[PROBE_AXES] = { "R1", "R2", "R3", "T" };
     *m = (model_t){
-        .kind = "probe", .nx = 3 * PROBE_AXES, .nq = PROBE_AXES, .nu = PROBE_AXES, .nf = 0,
-        .actuation = RIG_COMMAND_T_MODE_VOLTAGE, .params = p,
-        .derivative = derivative, .jacobian = NULL, .saturate = saturate, .output = output,
-        .nroots = PROBE_ROOTS, .roots = roots, .on_root = on_root,
+        .kind = "probe",
+        .nx = 3 * PROBE_AXES,
+        .nq = PROBE_AXES,
+        .nu = PROBE_AXES,
+        .nf = 0,
+        .actuation = RIG_COMMAND_T_MODE_VOLTAGE,
+        .params = p,
+        .derivative = derivative,
+        .jacobian = NULL,
+        .saturate = saturate,
+        .output = output,
+        .nroots = PROBE_ROOTS,
+        .roots = roots,
+        .on_root = on_root,
         .aux_name = { "psi", "theta", "phi" },
     };
     for (int a = 0; a < PROBE_AXES; a++) m->joint_name[a] = names[a];

@@ -17,31 +17,30 @@
 #include "sim/model.h"
 
 enum { PROBE_R1, PROBE_R2, PROBE_R3, PROBE_T, PROBE_AXES };
-enum { PROBE_ROOT_R1_MAX, PROBE_ROOT_R1_MIN, PROBE_ROOT_R2_MAX, PROBE_ROOT_R2_MIN,
-       PROBE_ROOT_SKIN, PROBE_ROOTS };
+enum { PROBE_ROOT_R1_MAX, PROBE_ROOT_R1_MIN, PROBE_ROOT_R2_MAX, PROBE_ROOT_R2_MIN, PROBE_ROOT_SKIN, PROBE_ROOTS };
 
 typedef struct {
-    dcaxis_params_t motor;          /* motor, reducer and pulleys of the rotary axes (axis 1's) */
-    double inertia[PROBE_AXES];     /* J_eq at each motor shaft, kg m^2 (T: motor only) */
-    double alpha;                   /* tilt between successive rotary axes, rad */
-    double stop_min[2], stop_max[2];/* R1 and R2 joint stops, rad (R3 turns freely) */
-    double stop_stiffness;          /* N m/rad at the joint */
-    double stop_damping;            /* N m s/rad at the joint */
-    double lead;                    /* T ball-screw lead, m per motor revolution */
-    double carriage_mass;           /* kg moved by T (probe, carriage) */
-    double skin_position;           /* T travel at which the probe touches the skin, m */
-    double skin_stiffness;          /* N/m */
-    double skin_damping;            /* N s/m */
-    double initial[PROBE_AXES];     /* joint positions at t = 0: rad, rad, rad, m */
+    dcaxis_params_t motor;           /* motor, reducer and pulleys of the rotary axes (axis 1's) */
+    double inertia[PROBE_AXES];      /* J_eq at each motor shaft, kg m^2 (T: motor only) */
+    double alpha;                    /* tilt between successive rotary axes, rad */
+    double stop_min[2], stop_max[2]; /* R1 and R2 joint stops, rad (R3 turns freely) */
+    double stop_stiffness;           /* N m/rad at the joint */
+    double stop_damping;             /* N m s/rad at the joint */
+    double lead;                     /* T ball-screw lead, m per motor revolution */
+    double carriage_mass;            /* kg moved by T (probe, carriage) */
+    double skin_position;            /* T travel at which the probe touches the skin, m */
+    double skin_stiffness;           /* N/m */
+    double skin_damping;             /* N s/m */
+    double initial[PROBE_AXES];      /* joint positions at t = 0: rad, rad, rad, m */
 
     /* regimes, switched at the roots (the integrator owns the timing) */
-    int stop_engaged[2];            /* R1, R2: +1 at the max stop, -1 at the min stop, 0 free */
-    int in_contact;                 /* probe on the skin */
-    double inertia_total[PROBE_AXES];   /* at each motor shaft, the carriage's mass included */
+    int stop_engaged[2];              /* R1, R2: +1 at the max stop, -1 at the min stop, 0 free */
+    int in_contact;                   /* probe on the skin */
+    double inertia_total[PROBE_AXES]; /* at each motor shaft, the carriage's mass included */
 } probe_params_t;
 
 const config_field_t *probe_config_fields(size_t *n);
-int  probe_init(model_t *m, probe_params_t *p, char err[ERR_LEN]);
+int probe_init(model_t *m, probe_params_t *p, char err[ERR_LEN]);
 /* Joint speed / motor speed of axis A (rad/rad for R1..R3, m/rad for T). */
 double probe_ratio(const probe_params_t *p, int axis);
 

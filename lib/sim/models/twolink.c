@@ -6,8 +6,11 @@
 #include "rig_command_t.h"
 
 #define OFF(member) offsetof(twolink_params_t, member)
-#define NUM(key, member, lo, hi) { key, CONFIG_DOUBLE, OFF(member), 0, lo, hi, NULL }
-#define POS DBL_MIN   /* strictly positive */
+#define NUM(key, member, lo, hi) \
+    { \
+        key, CONFIG_DOUBLE, OFF(member), 0, lo, hi, NULL \
+    }
+#define POS DBL_MIN /* strictly positive */
 
 /* No fallbacks: every value is either the thesis' or a stated assumption in the rig file. */
 static const config_field_t fields[] = {
@@ -35,8 +38,8 @@ int twolink_check(const twolink_params_t *p, char err[ERR_LEN])
     for (size_t i = 0; i < sizeof fields / sizeof fields[0]; i++) {
         double v = *(const double *)((const char *)p + fields[i].offset);
         if (!isfinite(v) || v < fields[i].min || v > fields[i].max) {
-            snprintf(err, ERR_LEN, "%s = %g: must be in %s%g, %g]", fields[i].key, v,
-                     fields[i].min > 0 ? "(" : "[", fields[i].min > 0 ? 0 : fields[i].min, fields[i].max);
+            snprintf(err, ERR_LEN, "%s = %g: must be in %s%g, %g]", fields[i].key, v, fields[i].min > 0 ? "(" : "[",
+                     fields[i].min > 0 ? 0 : fields[i].min, fields[i].max);
             return -1;
         }
     }
@@ -65,11 +68,9 @@ void twolink_mass_matrix(const twolink_params_t *p, const double q[2], double ma
     mass[1][1] = c.j_gamma;
 }
 
-void twolink_coriolis(const twolink_params_t *p, const double q[2], const double qd[2],
-                      double c[2][2])
+void twolink_coriolis(const twolink_params_t *p, const double q[2], const double qd[2], double c[2][2])
 {
-    double k = (p->link2_mass / 2 + p->payload_mass) * p->link1_length * p->link2_length *
-               sin(q[1] - q[0]);
+    double k = (p->link2_mass / 2 + p->payload_mass) * p->link1_length * p->link2_length * sin(q[1] - q[0]);
     c[0][0] = 0;
     c[0][1] = -k * qd[1];
     c[1][0] = k * qd[0];
@@ -107,8 +108,7 @@ void twolink_tip_jacobian(const twolink_params_t *p, const double q[2], double j
     j[1][1] = p->link2_length * cos(q[1]);
 }
 
-void twolink_tip_bias_acceleration(const twolink_params_t *p, const double q[2],
-                                   const double qd[2], double a[2])
+void twolink_tip_bias_acceleration(const twolink_params_t *p, const double q[2], const double qd[2], double a[2])
 {
     /* centripetal: each link's contribution is -L w^2 along the link */
     double w1 = qd[0] * qd[0], w2 = qd[1] * qd[1];
@@ -116,8 +116,7 @@ void twolink_tip_bias_acceleration(const twolink_params_t *p, const double q[2],
     a[1] = -p->link1_length * w1 * sin(q[0]) - p->link2_length * w2 * sin(q[1]);
 }
 
-void twolink_human_torque(const twolink_params_t *p, const double q[2], const double f[2],
-                          double tau[2])
+void twolink_human_torque(const twolink_params_t *p, const double q[2], const double f[2], double tau[2])
 {
     double j[2][2];
     twolink_tip_jacobian(p, q, j);
@@ -140,21 +139,20 @@ void twolink_force_from_sensor(const double q[2], const double h[2], double f[2]
 }
 
 /* The right-hand side r = U + J^T F + W_f - C qd - g, so that M qdd = r. */
-static void generalised_force(const twolink_params_t *p, const double q[2], const double qd[2],
-                              const double u[2], const double f[2], double r[2])
+static void generalised_force(const twolink_params_t *p, const double q[2], const double qd[2], const double u[2],
+                              const double f[2], double r[2])
 {
     double c[2][2], g[2], wf[2], th[2] = { 0, 0 };
     twolink_coriolis(p, q, qd, c);
     twolink_gravity(p, q, g);
     twolink_friction(p, qd, wf);
     if (f) twolink_human_torque(p, q, f, th);
-    for (int i = 0; i < 2; i++)
-        r[i] = u[i] + th[i] + wf[i] - (c[i][0] * qd[0] + c[i][1] * qd[1]) - g[i];
+    for (int i = 0; i < 2; i++) r[i] = u[i] + th[i] + wf[i] - (c[i][0] * qd[0] + c[i][1] * qd[1]) - g[i];
 }
 
 /* x = M^-1 b for a 2 x 2 positive-definite M (Cramer: det > 0 is guaranteed by twolink_check) */
-void twolink_forward_dynamics(const twolink_params_t *p, const double q[2], const double qd[2],
-                              const double u[2], const double f[2], double qdd[2])
+void twolink_forward_dynamics(const twolink_params_t *p, const double q[2], const double qd[2], const double u[2],
+                              const double f[2], double qdd[2])
 {
     double mass[2][2], r[2];
     twolink_mass_matrix(p, q, mass);
@@ -162,8 +160,8 @@ void twolink_forward_dynamics(const twolink_params_t *p, const double q[2], cons
     arm2_solve(mass, r, qdd);
 }
 
-void twolink_inverse_dynamics(const twolink_params_t *p, const double q[2], const double qd[2],
-                              const double qdd[2], const double f[2], double u[2])
+void twolink_inverse_dynamics(const twolink_params_t *p, const double q[2], const double qd[2], const double qdd[2],
+                              const double f[2], double u[2])
 {
     /* r(U = 0) = M qdd - U  =>  U = M qdd - r(0) */
     double mass[2][2], r0[2], zero[2] = { 0, 0 };
@@ -178,16 +176,14 @@ double twolink_energy(const twolink_params_t *p, const double q[2], const double
     twolink_constants_t c;
     twolink_mass_matrix(p, q, mass);
     twolink_constants(p, &c);
-    double kinetic = 0.5 * (mass[0][0] * qd[0] * qd[0] + 2 * mass[0][1] * qd[0] * qd[1] +
-                            mass[1][1] * qd[1] * qd[1]);
+    double kinetic = 0.5 * (mass[0][0] * qd[0] * qd[0] + 2 * mass[0][1] * qd[0] * qd[1] + mass[1][1] * qd[1] * qd[1]);
     double potential = p->gravity * (c.j_epsilon * sin(q[0]) + c.j_beta * p->link2_length * sin(q[1]));
     return kinetic + potential;
 }
 
 /* --- model_t ------------------------------------------------------------------------------ */
 
-static void derivative(const model_t *m, const double *x, const double *u, const double *f,
-                       double *dx)
+static void derivative(const model_t *m, const double *x, const double *u, const double *f, double *dx)
 {
     dx[TWOLINK_Q1] = x[TWOLINK_QD1];
     dx[TWOLINK_Q2] = x[TWOLINK_QD2];
@@ -196,8 +192,7 @@ static void derivative(const model_t *m, const double *x, const double *u, const
 
 /* d(dx)/dx, row-major 4 x 4. With M qdd = r(q, qd): d qdd = M^-1 (dr - dM qdd), where
  * dM/dq1 = -dM/dq2 = [0 k s; k s 0] (k = J_b J_e, s = sin(q2 - q1)). */
-static void jacobian(const model_t *m, const double *x, const double *u, const double *f,
-                     double *a)
+static void jacobian(const model_t *m, const double *x, const double *u, const double *f, double *a)
 {
     const twolink_params_t *p = m->params;
     const double *q = &x[TWOLINK_Q1], *qd = &x[TWOLINK_QD1];
@@ -212,28 +207,25 @@ static void jacobian(const model_t *m, const double *x, const double *u, const d
 
     /* dr/dq1, dr/dq2 (Coriolis, gravity, human force) and dr/dqd1, dr/dqd2 (friction, Coriolis) */
     double dr[4][2] = {
-        { -k * co * qd[1] * qd[1] + c.j_epsilon * g * sin(q[0]) +
-              p->link1_length * (-cos(q[0]) * fx - sin(q[0]) * fy),
+        { -k * co * qd[1] * qd[1] + c.j_epsilon * g * sin(q[0]) + p->link1_length * (-cos(q[0]) * fx - sin(q[0]) * fy),
           k * co * qd[0] * qd[0] },
-        { k * co * qd[1] * qd[1],
-          -k * co * qd[0] * qd[0] + c.j_beta * p->link2_length * g * sin(q[1]) +
-              p->link2_length * (-cos(q[1]) * fx - sin(q[1]) * fy) },
+        { k * co * qd[1] * qd[1], -k * co * qd[0] * qd[0] + c.j_beta * p->link2_length * g * sin(q[1]) +
+                                      p->link2_length * (-cos(q[1]) * fx - sin(q[1]) * fy) },
         { -(f1 + f2), f2 - 2 * k * s * qd[0] },
         { f2 + 2 * k * s * qd[1], -f2 },
     };
     arm2_state_jacobian(mass, k * s, qdd, dr, a);
 }
 
-static void output(const model_t *m, const double *x, const double *u, const double *f,
-                   model_output_t *out)
+static void output(const model_t *m, const double *x, const double *u, const double *f, model_output_t *out)
 {
-    (void)m;   /* everything comes from x, u and f */
+    (void)m; /* everything comes from x, u and f */
     const double *q = &x[TWOLINK_Q1];
     for (int i = 0; i < 2; i++) {
         out->position[i] = x[TWOLINK_Q1 + i];
         out->velocity[i] = x[TWOLINK_QD1 + i];
         out->effort[i] = u[i];
-        out->current[i] = NAN;   /* the thesis models torques, not motors */
+        out->current[i] = NAN; /* the thesis models torques, not motors */
     }
     out->num_strain = 0;
     out->num_force = 2;
@@ -247,17 +239,20 @@ int twolink_init(model_t *m, twolink_params_t *p, char err[ERR_LEN])
     if (twolink_check(p, err)) return -1;
     *m = (model_t){
         .kind = "twolink",
-        .nx = TWOLINK_NX, .nq = 2, .nu = 2, .nf = 2,
+        .nx = TWOLINK_NX,
+        .nq = 2,
+        .nu = 2,
+        .nf = 2,
         .joint_name = { "q1", "q2" },
         .force_name = { "F_x", "F_y" },
         .actuation = RIG_COMMAND_T_MODE_TORQUE,
         .params = p,
         .derivative = derivative,
         .jacobian = jacobian,
-        .saturate = NULL,   /* the thesis gives no torque limits */
+        .saturate = NULL, /* the thesis gives no torque limits */
         .output = output,
     };
-    m->x0[TWOLINK_Q1] = p->initial_q1;   /* at rest: the thesis' runs start still */
+    m->x0[TWOLINK_Q1] = p->initial_q1; /* at rest: the thesis' runs start still */
     m->x0[TWOLINK_Q2] = p->initial_q2;
     return 0;
 }

@@ -31,16 +31,16 @@
 #include "sim/model.h"
 
 typedef struct {
-    double link1_mass;        /* m1, kg: homogeneous bar O1-O2 */
-    double link1_length;      /* L1, m */
-    double link2_mass;        /* m2, kg: homogeneous bar O2-P */
-    double link2_length;      /* L2, m */
-    double payload_mass;      /* M, kg: point mass at P */
-    double joint1_friction;   /* f1, N m s/rad: viscous, frame - link 1 */
-    double joint2_friction;   /* f2, N m s/rad: viscous, link 1 - link 2 */
-    double gravity;           /* g, m/s^2 */
-    double initial_q1;        /* q1 at t = 0, rad (at rest) */
-    double initial_q2;        /* q2 at t = 0, rad */
+    double link1_mass;      /* m1, kg: homogeneous bar O1-O2 */
+    double link1_length;    /* L1, m */
+    double link2_mass;      /* m2, kg: homogeneous bar O2-P */
+    double link2_length;    /* L2, m */
+    double payload_mass;    /* M, kg: point mass at P */
+    double joint1_friction; /* f1, N m s/rad: viscous, frame - link 1 */
+    double joint2_friction; /* f2, N m s/rad: viscous, link 1 - link 2 */
+    double gravity;         /* g, m/s^2 */
+    double initial_q1;      /* q1 at t = 0, rad (at rest) */
+    double initial_q2;      /* q2 at t = 0, rad */
 } twolink_params_t;
 
 enum { TWOLINK_Q1, TWOLINK_Q2, TWOLINK_QD1, TWOLINK_QD2, TWOLINK_NX };
@@ -63,8 +63,7 @@ void twolink_constants(const twolink_params_t *p, twolink_constants_t *c);
  * + m2^2/12), III.5.3.43). */
 void twolink_mass_matrix(const twolink_params_t *p, const double q[2], double mass[2][2]);
 /* C(q, qd) of the thesis, kg m^2/s: the Coriolis/centrifugal torques are C qd. */
-void twolink_coriolis(const twolink_params_t *p, const double q[2], const double qd[2],
-                      double c[2][2]);
+void twolink_coriolis(const twolink_params_t *p, const double q[2], const double qd[2], double c[2][2]);
 /* g(q), N m: the torques gravity needs held. */
 void twolink_gravity(const twolink_params_t *p, const double q[2], double g[2]);
 /* W_f(qd), N m: the torques friction applies (on the same side as U). */
@@ -75,22 +74,20 @@ void twolink_tip(const twolink_params_t *p, const double q[2], double x[2]);
 /* J(q) = dP/dq, m/rad, row-major; det J = L1 L2 sin(q2 - q1). */
 void twolink_tip_jacobian(const twolink_params_t *p, const double q[2], double j[2][2]);
 /* Jdot(q, qd) qd, m/s^2: the acceleration of P at qdd = 0 (Pdd = J qdd + Jdot qd). */
-void twolink_tip_bias_acceleration(const twolink_params_t *p, const double q[2],
-                                   const double qd[2], double a[2]);
+void twolink_tip_bias_acceleration(const twolink_params_t *p, const double q[2], const double qd[2], double a[2]);
 /* tau_h = J^T F, N m: the joint torques of the base-frame force F (N) at P. */
-void twolink_human_torque(const twolink_params_t *p, const double q[2], const double f[2],
-                          double tau[2]);
+void twolink_human_torque(const twolink_params_t *p, const double q[2], const double f[2], double tau[2]);
 /* The end-effector sensor's frame (u, v) turns with link 2: u along O2->P, v normal to it.
  * Base-frame force F (N) to sensor components (H_x, H_y) and back (II.3.2.141). */
 void twolink_force_to_sensor(const double q[2], const double f[2], double h[2]);
 void twolink_force_from_sensor(const double q[2], const double h[2], double f[2]);
 
 /* qdd (rad/s^2) from q, qd, U (N m) and the base-frame force F at P (N; NULL: none). */
-void twolink_forward_dynamics(const twolink_params_t *p, const double q[2], const double qd[2],
-                              const double u[2], const double f[2], double qdd[2]);
+void twolink_forward_dynamics(const twolink_params_t *p, const double q[2], const double qd[2], const double u[2],
+                              const double f[2], double qdd[2]);
 /* U (N m) that gives qdd with force F at P (NULL: none): M qdd + C qd + g - W_f - J^T F. */
-void twolink_inverse_dynamics(const twolink_params_t *p, const double q[2], const double qd[2],
-                              const double qdd[2], const double f[2], double u[2]);
+void twolink_inverse_dynamics(const twolink_params_t *p, const double q[2], const double qd[2], const double qdd[2],
+                              const double f[2], double u[2]);
 /* Kinetic + potential energy, J (potential zero with both links horizontal). */
 double twolink_energy(const twolink_params_t *p, const double q[2], const double qd[2]);
 

@@ -11,7 +11,10 @@ source "$(dirname "$0")/common.bash"
 w=$(workdir teleop_live)
 url=$(bus_url 7729)
 command -v tmux >/dev/null || { skip "interactive teleop" "tmux not installed"; finish; }
-sets=(--set controller.start_enabled=true --set controller.law=probe --set teleop.joystick.max_rate=0.17453292519943295)
+# a state timeout of 0.5 s: this is about the keys and the gamepad, not timing (a loaded machine
+# stalled the plant 68 ms once, past the default 50 ms: the controller faulted and the arm stopped)
+sets=(--set controller.start_enabled=true --set controller.law=probe --set teleop.joystick.max_rate=0.17453292519943295
+      --set controller.state_timeout_us=500000)
 bash "$here/scripts/launch.sh" probe --no-teleop --lcm-url "$url" --duration 30 --out "$w/run" "${sets[@]}" &
 rig=$!
 session=hilrig-teleop-$$

@@ -99,6 +99,42 @@ inline int video_fourcc(const std::string &path)
     fail(2, "--out %s: the name must end in .avi (MJPG) or .mp4", path.c_str());
 }
 
+/* A video being written to PATH (under its temporary name) at FPS frames of SIZE, into WRITER. */
+inline void open_video_writer(cv::VideoWriter &writer, const std::string &path, double fps, cv::Size size)
+{
+    int fourcc = video_fourcc(path);
+    if (!writer.open(begin_output(path), cv::CAP_ANY, fourcc, fps, size) || !writer.isOpened())
+        fail(1, "%s: OpenCV cannot write this video (no encoder for it?)", path.c_str());
+    writer.set(cv::VIDEOWRITER_PROP_QUALITY, 95);
+}
+
+/* A text output PATH (under its temporary name), open for writing. */
+inline FILE *create_text(const std::string &path)
+{
+    FILE *f = fopen(begin_output(path).c_str(), "w");
+    if (!f) fail(1, "%s: cannot create: %s", path.c_str(), strerror(errno));
+    return f;
+}
+
+/* The text output F of PATH closed; what did not reach the disk is a failure. */
+inline void close_text(FILE *f, const std::string &path)
+{
+    if (fclose(f)) fail(1, "%s: write failed", path.c_str());
+}
+
+/* The header of the per-frame tip CSV both tools write (rig-render's OUT.csv, the true tip;
+ * rig-overlay --tips, the gauges' tip): the tests compare them row by row. */
+inline const char TIPS_CSV_HEADER[] = "frame,t_video,t_log,theta,tip_deflection,tip_u,tip_v\n";
+
+/* The pixel "U,V" S of option OPT, or a usage error. */
+inline cv::Point2d pixel_option(const char *opt, const char *s)
+{
+    double u, v;
+    char tail;
+    if (sscanf(s, "%lf,%lf%c", &u, &v, &tail) != 2) fail(2, "%s %s: expected U,V", opt, s);
+    return { u, v };
+}
+
 /* ---- the image mapping --------------------------------------------------------------------------- */
 
 /* World: metres on the table, X along the beam at theta = 0, Y 90 degrees counter-clockwise seen
@@ -125,6 +161,14 @@ struct Mapping {
 
 /* A pixel in the 4-bit fixed point (shift 4) that OpenCV's anti-aliased drawing takes. */
 inline cv::Point fixed(cv::Point2d p) { return { (int)std::lround(p.x * 16), (int)std::lround(p.y * 16) }; }
+
+/* The pixels PX in that fixed point, for a polyline. */
+inline std::vector<cv::Point> fixed_polyline(const std::vector<cv::Point2d> &px)
+{
+    std::vector<cv::Point> out;
+    for (const cv::Point2d &p : px) out.push_back(fixed(p));
+    return out;
+}
 
 /* ---- the beam ------------------------------------------------------------------------------------ */
 

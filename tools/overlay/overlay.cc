@@ -267,25 +267,10 @@ struct Look {
  * BARS_Y + g BAR_DY .. + BAR_H, zero at BAR_ZERO, full range at BAR_ZERO +- BAR_HALF. */
 constexpr int TEXT_Y = 20, TEXT_DY = 20, BARS_Y = 112, BAR_DY = 22, BAR_H = 12, BAR_ZERO = 140, BAR_HALF = 80;
 
-void draw_panel(cv::Mat &panel, const Look &k, const Text &text, const Gauges &gauges, bool have, const Sample &s,
-                const Beam &beam, double t_video)
+/* The colour code, then one bar per gauge: zero in the middle, the box is the gauge's range. */
+void draw_bars(cv::Mat &panel, const Look &k, const Text &text, const Sample &s)
 {
-    panel.setTo(PANEL);
     char line[160];
-    auto row = [&](int i, cv::Scalar colour) { text.put(panel, line, { 8, TEXT_Y + i * TEXT_DY }, 15, colour); };
-    snprintf(line, sizeof line, "video %.3f s   log %.3f s", t_video, t_video + k.offset_ms / 1e3);
-    row(0, WHITE);
-    snprintf(line, sizeof line, "offset %+.0f ms%s", k.offset_ms, k.auto_offset ? " (found from the motion)" : "");
-    row(1, GREY);
-    if (!have) {
-        snprintf(line, sizeof line, "no gauge data at this time");
-        row(2, RED);
-        return;
-    }
-    snprintf(line, sizeof line, "hub %.3f rad   tip %+.1f mm", s.theta, beam.tip_deflection * 1e3);
-    row(2, WHITE);
-
-    /* the colour code, then one bar per gauge: zero in the middle, the box is the gauge's range */
     int x = 8;
     for (auto [word, colour] :
          { std::pair<const char *, cv::Scalar>{ "< 50 %", GREEN }, { "< 80 %", AMBER }, { ">= 80 % of range", RED } }) {
@@ -309,8 +294,12 @@ void draw_panel(cv::Mat &panel, const Look &k, const Text &text, const Gauges &g
         snprintf(line, sizeof line, "%+.0f%s", ue, std::fabs(ue) > k.range[g] ? " over" : "");
         text.put(panel, line, { BAR_ZERO + BAR_HALF + 6, y + BAR_H }, 14, colour);
     }
+}
 
-    /* strip chart: the last strip_s seconds of every gauge */
+/* The strip chart: the last strip_s seconds of every gauge, up to the time of S. */
+void draw_strip_chart(cv::Mat &panel, const Look &k, const Text &text, const Gauges &gauges, const Sample &s)
+{
+    char line[160];
     int top = BARS_Y + k.ng * BAR_DY + 14, bottom = panel.rows - 22, x0 = 30, x1 = PANEL_W - 10;
     if (bottom - top < 40) return;
     double ymax = k.chart_ue, mid = (top + bottom) / 2.0, half = (bottom - top) / 2.0;
@@ -336,12 +325,33 @@ void draw_panel(cv::Mat &panel, const Look &k, const Text &text, const Gauges &g
     }
 }
 
+/* The panel: the times and the offset, then (with gauge data at this time) hub angle and tip, the
+ * bars and the strip chart. */
+void draw_panel(cv::Mat &panel, const Look &k, const Text &text, const Gauges &gauges, bool have, const Sample &s,
+                const Beam &beam, double t_video)
+{
+    panel.setTo(PANEL);
+    char line[160];
+    auto row = [&](int i, cv::Scalar colour) { text.put(panel, line, { 8, TEXT_Y + i * TEXT_DY }, 15, colour); };
+    snprintf(line, sizeof line, "video %.3f s   log %.3f s", t_video, t_video + k.offset_ms / 1e3);
+    row(0, WHITE);
+    snprintf(line, sizeof line, "offset %+.0f ms%s", k.offset_ms, k.auto_offset ? " (found from the motion)" : "");
+    row(1, GREY);
+    if (!have) {
+        snprintf(line, sizeof line, "no gauge data at this time");
+        row(2, RED);
+        return;
+    }
+    snprintf(line, sizeof line, "hub %.3f rad   tip %+.1f mm", s.theta, beam.tip_deflection * 1e3);
+    row(2, WHITE);
+    draw_bars(panel, k, text, s);
+    draw_strip_chart(panel, k, text, gauges, s);
+}
+
 /* Over the arm: the beam the gauges see (cyan), the gauges in their level's colour, the tip. */
 void draw_arm(cv::Mat &image, const Look &k, const Mapping &map, const Sample &s, const Beam &beam)
 {
-    std::vector<cv::Point> px;
-    for (const cv::Point2d &p : beam.px) px.push_back(fixed(p));
-    cv::polylines(image, px, false, CYAN, 2, cv::LINE_AA, 4);
+    cv::polylines(image, video::fixed_polyline(beam.px), false, CYAN, 2, cv::LINE_AA, 4);
     int half = std::max(2, (int)std::lround(0.008 * map.scale()));
     for (int g = 0; g < k.ng; g++) {
         cv::Point c = beam.px[(size_t)std::lround(k.position[g] / k.length * VIDEO_BEAM_POINTS)];
@@ -375,10 +385,8 @@ double find_offset(const char *video, double fps, const alpha_t *a, const flexar
     cv::Mat frame, grey, first, diff;
     if (!cap.isOpened() || !cap.read(frame) || frame.empty()) fail(1, "%s: cannot read it as a video", video);
     cv::Mat mask = cv::Mat::zeros(frame.size(), CV_8UC1);
-    std::vector<cv::Point> px;
-    for (const cv::Point2d &q : rest.px) px.push_back(fixed(q));
     int width = std::max(9, (int)std::lround(0.05 * map.scale()));
-    cv::polylines(mask, px, false, cv::Scalar(255), width, cv::LINE_8, 4);
+    cv::polylines(mask, video::fixed_polyline(rest.px), false, cv::Scalar(255), width, cv::LINE_8, 4);
     int area = cv::countNonZero(mask);
     if (area == 0) fail(1, "--auto-offset: the resting beam is outside the picture: check the image mapping");
     cv::cvtColor(frame, grey, cv::COLOR_BGR2GRAY);
@@ -414,11 +422,15 @@ double wall_s()
     return ts.tv_sec + ts.tv_nsec * 1e-9;
 }
 
-}   // namespace
+/* ---- the command line ------------------------------------------------------------------------ */
 
-int main(int argc, char **argv)
+struct Options {
+    const char *video, *log_path, *out, *snap, *png, *tips;
+    bool show, live; /* live: no --log, the states come from the bus */
+};
+
+void parse_command_line(int argc, char **argv, cli_t *cli, rig_config_t *cfg)
 {
-    video::program = PROGRAM;
     static const char *const extra[] = {
         "--video=FILE",        "--log=FILE",     "--mapping=FILE", "--hub=U,V",  "--direction=DEG", "--scale=PX_PER_M",
         "--homography=POINTS", "--offset-ms=MS", "--auto-offset",  "--out=FILE", "--snapshot=T",    "--png=FILE",
@@ -443,204 +455,340 @@ int main(int argc, char **argv)
         "  --progress        progress on stderr even when it is not a terminal\n"
         "  --show            show the frames in a window (live use)\n"
     };
-    static rig_config_t cfg;
-    cli_t cli;
-    cli_parse(&cli, &spec, argc, argv, &cfg);
+    cli_parse(cli, &spec, argc, argv, cfg);
     /* OpenCV's backends each log their own failure to open a bad file: one message is ours */
     cv::utils::logging::setLogLevel(cv::utils::logging::LOG_LEVEL_SILENT);
-    if (strcmp(cfg.model.model.kind, "flexarm"))
-        fail(2, "%s: rig.model = %s: the strain-gauge overlay is for the flexarm", cli.config_path,
-             cfg.model.model.kind);
-    static law_t law;
-    char err[ERR_LEN];
-    if (law_init(&law, &cfg, "alpha", err)) fail(2, "%s", err);
-    const alpha_t *alpha = alpha_of_law(&law);
-    const flexarm_params_t *p = &cfg.model.p.flexarm;
-    if (alpha->ng < 1) fail(2, "%s: model.gauges = 0: no gauges to draw", cli.config_path);
+}
 
-    const char *video = cli_extra(&cli, "--video"), *log_path = cli_extra(&cli, "--log");
-    const char *out = cli_extra(&cli, "--out"), *snap = cli_extra(&cli, "--snapshot"), *png = cli_extra(&cli, "--png");
-    const char *tips = cli_extra(&cli, "--tips");
-    bool show = cli_extra(&cli, "--show"), live = !log_path;
-    if (!video) fail(2, "--video FILE (or a camera index) is required (see --help)");
-    if (!out && !show && !snap && !tips)
+/* The controller's own estimator, initialised from the rig file as the controller does. */
+const alpha_t *init_estimator(const cli_t *cli, const rig_config_t *cfg, law_t *law)
+{
+    if (strcmp(cfg->model.model.kind, "flexarm"))
+        fail(2, "%s: rig.model = %s: the strain-gauge overlay is for the flexarm", cli->config_path,
+             cfg->model.model.kind);
+    char err[ERR_LEN];
+    if (law_init(law, cfg, "alpha", err)) fail(2, "%s", err);
+    const alpha_t *alpha = alpha_of_law(law);
+    if (alpha->ng < 1) fail(2, "%s: model.gauges = 0: no gauges to draw", cli->config_path);
+    return alpha;
+}
+
+Options options_from(const cli_t *cli)
+{
+    Options o;
+    o.video = cli_extra(cli, "--video");
+    o.log_path = cli_extra(cli, "--log");
+    o.out = cli_extra(cli, "--out");
+    o.snap = cli_extra(cli, "--snapshot");
+    o.png = cli_extra(cli, "--png");
+    o.tips = cli_extra(cli, "--tips");
+    o.show = cli_extra(cli, "--show");
+    o.live = !o.log_path;
+    if (!o.video) fail(2, "--video FILE (or a camera index) is required (see --help)");
+    if (!o.out && !o.show && !o.snap && !o.tips)
         fail(2, "nothing to write: give --out FILE, --snapshot T, --tips FILE or --show");
-    if (snap && !png && !out) fail(2, "--snapshot needs --png FILE or --out FILE");
-    Mapping map = mapping_from_options(&cli);
+    if (o.snap && !o.png && !o.out) fail(2, "--snapshot needs --png FILE or --out FILE");
+    return o;
+}
+
+/* --range-ue R: one range for all NG gauges, or one per gauge (R1,R2,...), into RANGE. */
+void parse_ranges(const char *r, int ng, double *range)
+{
+    std::vector<double> v;
+    for (const char *s = r;;) {
+        char *end;
+        double x = strtod(s, &end);
+        if (end == s || !(x > 0) || !std::isfinite(x))
+            fail(2, "--range-ue %s: expected positive microstrain values", r);
+        v.push_back(x);
+        if (*end == '\0') break;
+        if (*end != ',') fail(2, "--range-ue %s: expected R or R1,R2,...", r);
+        s = end + 1;
+    }
+    if (v.size() != 1 && (int)v.size() != ng)
+        fail(2, "--range-ue %s: %zu values for %d gauges (give one, or one per gauge)", r, v.size(), ng);
+    for (int g = 0; g < ng; g++) range[g] = v.size() == 1 ? v[0] : v[g];
+}
+
+Look look_from_options(const cli_t *cli, int ng, const flexarm_params_t *p, bool live)
+{
     Look look = {};
-    look.ng = alpha->ng;
+    look.ng = ng;
     look.length = p->beam_length;
-    look.strip_s = cli_extra(&cli, "--strip-s") ? number("--strip-s", cli_extra(&cli, "--strip-s"), 0.1, 600) : 3;
-    look.offset_ms = cli_extra(&cli, "--offset-ms") ? number("--offset-ms", cli_extra(&cli, "--offset-ms"), -1e9, 1e9)
-                                                    : 0;
-    look.auto_offset = cli_extra(&cli, "--auto-offset");
-    if (look.auto_offset && cli_extra(&cli, "--offset-ms")) fail(2, "--offset-ms and --auto-offset: give one");
+    look.strip_s = cli_extra(cli, "--strip-s") ? number("--strip-s", cli_extra(cli, "--strip-s"), 0.1, 600) : 3;
+    look.offset_ms = cli_extra(cli, "--offset-ms") ? number("--offset-ms", cli_extra(cli, "--offset-ms"), -1e9, 1e9)
+                                                   : 0;
+    look.auto_offset = cli_extra(cli, "--auto-offset");
+    if (look.auto_offset && cli_extra(cli, "--offset-ms")) fail(2, "--offset-ms and --auto-offset: give one");
     if (look.auto_offset && live) fail(2, "--auto-offset needs a log (--log): live, give --offset-ms");
     for (int g = 0; g < look.ng; g++) {
         look.range[g] = 1000;
         look.position[g] = p->gauge_position[g];
     }
-    if (const char *r = cli_extra(&cli, "--range-ue")) {
-        std::vector<double> v;
-        for (const char *s = r;;) {
-            char *end;
-            double x = strtod(s, &end);
-            if (end == s || !(x > 0) || !std::isfinite(x))
-                fail(2, "--range-ue %s: expected positive microstrain values", r);
-            v.push_back(x);
-            if (*end == '\0') break;
-            if (*end != ',') fail(2, "--range-ue %s: expected R or R1,R2,...", r);
-            s = end + 1;
-        }
-        if (v.size() != 1 && (int)v.size() != look.ng)
-            fail(2, "--range-ue %s: %zu values for %d gauges (give one, or one per gauge)", r, v.size(), look.ng);
-        for (int g = 0; g < look.ng; g++) look.range[g] = v.size() == 1 ? v[0] : v[g];
-    }
-
-    /* the strip chart spans +- the largest range live; from a log, the largest strain in it
-     * (rounded up to 1, 2 or 5 x 10^n) if that is smaller, so small strains stay readable */
+    if (const char *r = cli_extra(cli, "--range-ue")) parse_ranges(r, look.ng, look.range);
+    /* the strip chart spans +- the largest range live; from a log, see fit_chart_to_log */
     look.chart_ue = *std::max_element(look.range, look.range + look.ng);
+    return look;
+}
+
+/* From a log, the strip chart spans +- the largest strain in it (rounded up to 1, 2 or 5 x 10^n)
+ * if that is less than the largest range, so small strains stay readable. */
+void fit_chart_to_log(Look *look, const Gauges &gauges)
+{
+    double peak = 0;
+    for (const Sample &x : gauges.s)
+        for (int g = 0; g < look->ng; g++) peak = std::max(peak, std::fabs(x.strain[g]) * 1e6);
+    double step = std::pow(10, std::floor(std::log10(std::max(peak, 1.0))));
+    for (double m : { 1.0, 2.0, 5.0, 10.0 })
+        if (m * step >= peak) {
+            look->chart_ue = std::min(look->chart_ue, m * step);
+            break;
+        }
+}
+
+/* ---- the inputs: the video, and the states from the log or the bus -------------------------------- */
+
+/* What a frame is drawn from. */
+struct Scene {
+    const alpha_t *alpha;
+    const flexarm_params_t *p;
+    Mapping map;
+    Look look;
+    lcm_t *lcm = NULL; /* live: the bus the states come from */
+};
+
+struct Input {
+    cv::VideoCapture cap;
+    cv::Mat frame; /* the first, then the current one */
+    bool camera;
+    double fps;
+    long frames; /* -1: a camera */
+};
+
+void open_video(const char *video, Input *in)
+{
+    in->camera = all_digits(video);
+    if (in->camera) in->cap.open(atoi(video), cv::CAP_V4L2);
+    /* a file through FFmpeg only: CAP_ANY would also probe cameras (FireWire through libusb) */
+    else if (access(video, R_OK) == 0) in->cap.open(video, cv::CAP_FFMPEG);
+    if (!in->cap.isOpened() || !in->cap.read(in->frame) || in->frame.empty())
+        fail(1, "%s: cannot read it as a video (%s)", video,
+             in->camera            ? "no such V4L2 camera, or it is busy"
+             : access(video, R_OK) ? strerror(errno)
+                                   : "not a format OpenCV decodes");
+    in->fps = in->cap.get(cv::CAP_PROP_FPS);
+    if (!(in->fps > 0 && in->fps < 1000)) {
+        if (!in->camera) fail(1, "%s: the video gives no frame rate", video);
+        in->fps = 30;
+    }
+    in->frames = in->camera ? -1 : (long)in->cap.get(cv::CAP_PROP_FRAME_COUNT);
+}
+
+/* The offset, found from the motion with --auto-offset, and the video's log times checked to
+ * overlap the log's. */
+void align_with_log(Scene *sc, const Options &o, const Input &in, const Gauges &gauges)
+{
+    Look &look = sc->look;
+    if (look.auto_offset) look.offset_ms = find_offset(o.video, in.fps, sc->alpha, sc->p, sc->map, gauges);
+    double first = look.offset_ms / 1e3, last = first + (in.frames > 0 ? in.frames - 1 : 0) / in.fps;
+    if (last < 0 || first > gauges.end())
+        fail(1,
+             "%s (%ld frames at %g fps: log time %.3f..%.3f s with offset %+.0f ms) and %s (0..%.3f s) do not "
+             "overlap in time",
+             o.video, in.frames, in.fps, first, last, look.offset_ms, o.log_path, gauges.end());
+}
+
+lcm_t *open_bus(const cli_t *cli, const char *channel, Gauges *gauges)
+{
+    cli_catch_signals();
+    char err[ERR_LEN];
+    lcm_t *lcm = bus_open(bus_url(cli->lcm_url), err);
+    if (!lcm) fail(1, "%s", err);
+    lcm_subscribe(lcm, channel, on_state, gauges);
+    return lcm;
+}
+
+/* Live: the states that came meanwhile, those the strip chart no longer needs dropped. Returns the
+ * log time to show: the newest state's plus the offset. */
+double take_live_states(const Scene &sc, Gauges *gauges)
+{
+    while (bus_handle(sc.lcm, 0) > 0) {}
+    if (!gauges->s.empty()) { /* keep what the strip chart needs */
+        double keep = gauges->end() - sc.look.strip_s - 1;
+        auto first = std::lower_bound(gauges->s.begin(), gauges->s.end(), keep,
+                                      [](const Sample &a, double v) { return a.t < v; });
+        if (first - gauges->s.begin() > 1000) gauges->s.erase(gauges->s.begin(), first);
+    }
+    return std::min(gauges->end(), gauges->end() + sc.look.offset_ms / 1e3);
+}
+
+/* ---- the outputs ------------------------------------------------------------------------------ */
+
+struct Outputs {
+    const char *out = NULL, *tips = NULL;
+    bool show = false;
+    long snap_frame = -1; /* the frame of --snapshot */
+    std::string png_path, png_tmp;
+    cv::VideoWriter writer;
+    FILE *tips_file = NULL;
+};
+
+/* The outputs of O, of frames of SIZE at FPS, under their temporary names. */
+void open_outputs(const Options &o, const Input &in, cv::Size size, Outputs *w)
+{
+    w->out = o.out;
+    w->tips = o.tips;
+    w->show = o.show;
+    w->snap_frame = o.snap ? std::lround(number("--snapshot", o.snap, 0, 1e7) * in.fps) : -1;
+    if (o.snap && in.frames > 0 && w->snap_frame >= in.frames)
+        fail(1, "--snapshot %s: after the video's last frame (%.3f s)", o.snap, (in.frames - 1) / in.fps);
+    if (o.out) video::open_video_writer(w->writer, o.out, in.fps, size);
+    if (o.snap) {
+        w->png_path = o.png ? o.png : std::string(o.out).substr(0, std::string(o.out).find_last_of('.')) + ".png";
+        w->png_tmp = video::begin_output(w->png_path);
+    }
+    if (o.tips) {
+        w->tips_file = video::create_text(o.tips);
+        fputs(video::TIPS_CSV_HEADER, w->tips_file);
+    }
+}
+
+/* What frame I shows: the gauges at its log time, and the beam they see. */
+struct Shown {
+    long i;
+    double t_video, t_log;
+    bool have; /* gauge data at t_log */
+    Sample s;
+    Beam beam;
+};
+
+/* FRAME with the arm drawn over it, and the panel on its right, into CANVAS. */
+void compose(cv::Mat &canvas, const cv::Mat &frame, const Scene &sc, const Text &text, const Gauges &gauges,
+             const Shown &f)
+{
+    int width = canvas.cols - PANEL_W, height = canvas.rows;
+    canvas.setTo(PANEL);
+    frame.copyTo(canvas(cv::Rect(0, 0, frame.cols, frame.rows)));
+    cv::Mat image = canvas(cv::Rect(0, 0, width, height)), panel = canvas(cv::Rect(width, 0, PANEL_W, height));
+    if (f.have) draw_arm(image, sc.look, sc.map, f.s, f.beam);
+    draw_panel(panel, sc.look, text, gauges, f.have, f.s, f.beam, f.t_video);
+}
+
+/* CANVAS to the outputs: the video, the snapshot if this is its frame, the tips row. */
+void write_frame(Outputs *w, const cv::Mat &canvas, const Shown &f)
+{
+    if (w->out) w->writer.write(canvas);
+    if (f.i == w->snap_frame) {
+        if (!cv::imwrite(w->png_tmp, canvas)) fail(1, "%s: cannot write the PNG", w->png_path.c_str());
+    }
+    if (w->tips_file) {
+        if (f.have)
+            fprintf(w->tips_file, "%ld,%.6f,%.6f,%.9g,%.9g,%.4f,%.4f\n", f.i, f.t_video, f.t_log, f.s.theta,
+                    f.beam.tip_deflection, f.beam.px.back().x, f.beam.px.back().y);
+        else fprintf(w->tips_file, "%ld,%.6f,%.6f,,,,\n", f.i, f.t_video, f.t_log);
+    }
+}
+
+/* "frame I/FRAMES" on stderr, twice a second at most and at the last frame: on one line that is
+ * rewritten on a terminal, a line each otherwise. */
+void report_progress(long i, long frames, double *last_report)
+{
+    double now = wall_s();
+    if (frames > 0 && (now - *last_report > 0.5 || i == frames)) {
+        *last_report = now;
+        if (isatty(2))
+            fprintf(stderr, "\r%s: frame %ld/%ld (%ld %%)%s", PROGRAM, i, frames, 100 * i / frames,
+                    i == frames ? "\n" : "");
+        else fprintf(stderr, "%s: frame %ld/%ld (%ld %%)\n", PROGRAM, i, frames, 100 * i / frames);
+    }
+}
+
+/* Every frame of IN drawn and written to W, until the video ends (live: or Ctrl-C; shown: or Esc).
+ * Returns the number of frames; *DRAWN: those with gauge data. */
+long draw_frames(const Scene &sc, Gauges *gauges, Input *in, Outputs *w, cv::Size size, bool progress, long *drawn)
+{
+    Text text;
+    bool live = sc.lcm != NULL;
+    double last_report = 0, started = wall_s();
+    long i = 0;
+    *drawn = 0;
+    cv::Mat canvas(size, CV_8UC3);
+    do {
+        Shown f = {};
+        f.i = i;
+        f.t_video = i / in->fps;
+        f.t_log = live ? take_live_states(sc, gauges) : f.t_video + sc.look.offset_ms / 1e3;
+        f.have = gauges->at(f.t_log, &f.s);
+        if (f.have) f.beam = estimate_beam(sc.alpha, sc.p, sc.map, f.s);
+        compose(canvas, in->frame, sc, text, *gauges, f);
+        *drawn += f.have;
+        write_frame(w, canvas, f);
+        if (w->show) {
+            cv::imshow(PROGRAM, canvas);
+            if (cv::waitKey(1) == 27) break;
+        }
+        if (live && !in->camera) { /* a file played live: at its own pace */
+            double wait = started + (i + 1) / in->fps - wall_s();
+            if (wait > 0) usleep((useconds_t)(wait * 1e6));
+        }
+        i++;
+        if (progress) report_progress(i, in->frames, &last_report);
+    } while (!(live && cli_stopping()) && in->cap.read(in->frame) && !in->frame.empty());
+    return i;
+}
+
+/* After the last of FRAMES frames: what was asked for is there, and the outputs take their names. */
+void finish_outputs(Outputs *w, const Options &o, long frames, long drawn, double fps)
+{
+    if (o.snap && frames <= w->snap_frame)
+        fail(1, "--snapshot %s: after the video's last frame (%.3f s)", o.snap, (frames - 1) / fps);
+    if (drawn == 0) fail(1, "%s: no frame had gauge data at its time", o.video);
+    w->writer.release();
+    if (w->tips_file) video::close_text(w->tips_file, o.tips);
+    if (o.out) video::commit_output(o.out);
+    if (o.snap) video::commit_output(w->png_path);
+    if (o.tips) video::commit_output(o.tips);
+}
+
+}   // namespace
+
+int main(int argc, char **argv)
+{
+    video::program = PROGRAM;
+    static rig_config_t cfg;
+    static law_t law;
+    cli_t cli;
+    parse_command_line(argc, argv, &cli, &cfg);
+    Scene sc;
+    sc.alpha = init_estimator(&cli, &cfg, &law);
+    sc.p = &cfg.model.p.flexarm;
+    const Options o = options_from(&cli);
+    sc.map = mapping_from_options(&cli);
+    sc.look = look_from_options(&cli, sc.alpha->ng, sc.p, o.live);
 
     /* the inputs, all checked before any output exists */
     char channel[BUS_CHANNEL_LEN];
     bus_channel(channel, cfg.channel_prefix, "RIG_STATE");
     Gauges gauges;
-    gauges.ng = look.ng;
-    lcm_t *lcm = NULL;
-    if (!live) {
-        gauges = read_log(log_path, channel, look.ng);
-        double peak = 0;
-        for (const Sample &x : gauges.s)
-            for (int g = 0; g < look.ng; g++) peak = std::max(peak, std::fabs(x.strain[g]) * 1e6);
-        double step = std::pow(10, std::floor(std::log10(std::max(peak, 1.0))));
-        for (double m : { 1.0, 2.0, 5.0, 10.0 })
-            if (m * step >= peak) {
-                look.chart_ue = std::min(look.chart_ue, m * step);
-                break;
-            }
+    gauges.ng = sc.look.ng;
+    if (!o.live) {
+        gauges = read_log(o.log_path, channel, sc.look.ng);
+        fit_chart_to_log(&sc.look, gauges);
     }
-    cv::VideoCapture cap;
-    bool camera = all_digits(video);
-    if (camera) cap.open(atoi(video), cv::CAP_V4L2);
-    /* a file through FFmpeg only: CAP_ANY would also probe cameras (FireWire through libusb) */
-    else if (access(video, R_OK) == 0) cap.open(video, cv::CAP_FFMPEG);
-    cv::Mat frame;
-    if (!cap.isOpened() || !cap.read(frame) || frame.empty())
-        fail(1, "%s: cannot read it as a video (%s)", video,
-             camera                ? "no such V4L2 camera, or it is busy"
-             : access(video, R_OK) ? strerror(errno)
-                                   : "not a format OpenCV decodes");
-    double fps = cap.get(cv::CAP_PROP_FPS);
-    if (!(fps > 0 && fps < 1000)) {
-        if (!camera) fail(1, "%s: the video gives no frame rate", video);
-        fps = 30;
-    }
-    long frames = camera ? -1 : (long)cap.get(cv::CAP_PROP_FRAME_COUNT);
-    if (!live) {
-        if (look.auto_offset) look.offset_ms = find_offset(video, fps, alpha, p, map, gauges);
-        double first = look.offset_ms / 1e3, last = first + (frames > 0 ? frames - 1 : 0) / fps;
-        if (last < 0 || first > gauges.end())
-            fail(1,
-                 "%s (%ld frames at %g fps: log time %.3f..%.3f s with offset %+.0f ms) and %s (0..%.3f s) do not "
-                 "overlap in time",
-                 video, frames, fps, first, last, look.offset_ms, log_path, gauges.end());
-    } else {
-        cli_catch_signals();
-        if (!(lcm = bus_open(bus_url(cli.lcm_url), err))) fail(1, "%s", err);
-        lcm_subscribe(lcm, channel, on_state, &gauges);
-    }
-    long snap_frame = snap ? std::lround(number("--snapshot", snap, 0, 1e7) * fps) : -1;
-    if (snap && frames > 0 && snap_frame >= frames)
-        fail(1, "--snapshot %s: after the video's last frame (%.3f s)", snap, (frames - 1) / fps);
+    Input in;
+    open_video(o.video, &in);
+    if (!o.live) align_with_log(&sc, o, in, gauges);
+    else sc.lcm = open_bus(&cli, channel, &gauges);
 
-    /* outputs under temporary names */
-    int width = frame.cols, height = std::max(frame.rows, PANEL_MIN_H);
-    cv::Size size(width + PANEL_W, height);
-    std::string png_path, png_tmp;
-    cv::VideoWriter writer;
-    if (out) {
-        int fourcc = video::video_fourcc(out);
-        if (!writer.open(video::begin_output(out), cv::CAP_ANY, fourcc, fps, size) || !writer.isOpened())
-            fail(1, "%s: OpenCV cannot write this video (no encoder for it?)", out);
-        writer.set(cv::VIDEOWRITER_PROP_QUALITY, 95);
-    }
-    if (snap) {
-        png_path = png ? png : std::string(out).substr(0, std::string(out).find_last_of('.')) + ".png";
-        png_tmp = video::begin_output(png_path);
-    }
-    FILE *tips_file = NULL;
-    if (tips) {
-        if (!(tips_file = fopen(video::begin_output(tips).c_str(), "w")))
-            fail(1, "%s: cannot create: %s", tips, strerror(errno));
-        fprintf(tips_file, "frame,t_video,t_log,theta,tip_deflection,tip_u,tip_v\n");
-    }
-
-    Text text;
-    bool progress = isatty(2) || cli_extra(&cli, "--progress");
-    double last_report = 0, started = wall_s();
-    long i = 0, drawn = 0;
-    cv::Mat canvas(size, CV_8UC3);
-    do {
-        double t_video = i / fps, t_log = t_video + look.offset_ms / 1e3;
-        if (live) {
-            while (bus_handle(lcm, 0) > 0) {}
-            if (!gauges.s.empty()) { /* keep what the strip chart needs */
-                double keep = gauges.end() - look.strip_s - 1;
-                auto first = std::lower_bound(gauges.s.begin(), gauges.s.end(), keep,
-                                              [](const Sample &a, double v) { return a.t < v; });
-                if (first - gauges.s.begin() > 1000) gauges.s.erase(gauges.s.begin(), first);
-            }
-            t_log = std::min(gauges.end(), gauges.end() + look.offset_ms / 1e3);
-        }
-        Sample s = {};
-        bool have = gauges.at(t_log, &s);
-        Beam beam;
-        if (have) beam = estimate_beam(alpha, p, map, s);
-        canvas.setTo(PANEL);
-        frame.copyTo(canvas(cv::Rect(0, 0, frame.cols, frame.rows)));
-        cv::Mat image = canvas(cv::Rect(0, 0, width, height)), panel = canvas(cv::Rect(width, 0, PANEL_W, height));
-        if (have) draw_arm(image, look, map, s, beam);
-        draw_panel(panel, look, text, gauges, have, s, beam, t_video);
-        drawn += have;
-        if (out) writer.write(canvas);
-        if (i == snap_frame) {
-            if (!cv::imwrite(png_tmp, canvas)) fail(1, "%s: cannot write the PNG", png_path.c_str());
-        }
-        if (tips_file) {
-            if (have)
-                fprintf(tips_file, "%ld,%.6f,%.6f,%.9g,%.9g,%.4f,%.4f\n", i, t_video, t_log, s.theta,
-                        beam.tip_deflection, beam.px.back().x, beam.px.back().y);
-            else fprintf(tips_file, "%ld,%.6f,%.6f,,,,\n", i, t_video, t_log);
-        }
-        if (show) {
-            cv::imshow(PROGRAM, canvas);
-            if (cv::waitKey(1) == 27) break;
-        }
-        if (live && !camera) { /* a file played live: at its own pace */
-            double wait = started + (i + 1) / fps - wall_s();
-            if (wait > 0) usleep((useconds_t)(wait * 1e6));
-        }
-        i++;
-        double now = wall_s();
-        if (progress && frames > 0 && (now - last_report > 0.5 || i == frames)) {
-            last_report = now;
-            if (isatty(2))
-                fprintf(stderr, "\r%s: frame %ld/%ld (%ld %%)%s", PROGRAM, i, frames, 100 * i / frames,
-                        i == frames ? "\n" : "");
-            else fprintf(stderr, "%s: frame %ld/%ld (%ld %%)\n", PROGRAM, i, frames, 100 * i / frames);
-        }
-    } while (!(live && cli_stopping()) && cap.read(frame) && !frame.empty());
-
-    if (snap && i <= snap_frame) fail(1, "--snapshot %s: after the video's last frame (%.3f s)", snap, (i - 1) / fps);
-    if (drawn == 0) fail(1, "%s: no frame had gauge data at its time", video);
-    writer.release();
-    if (tips_file && fclose(tips_file)) fail(1, "%s: write failed", tips);
-    if (out) video::commit_output(out);
-    if (snap) video::commit_output(png_path);
-    if (tips) video::commit_output(tips);
-    if (lcm) lcm_destroy(lcm);
-    fprintf(stderr, "%s: %ld frames (%d x %d), %ld with gauge data, offset %+.1f ms%s%s%s\n", PROGRAM, i, size.width,
-            size.height, drawn, look.offset_ms, out ? "; wrote " : "", out ? out : "",
-            snap ? (" and " + png_path).c_str() : "");
+    /* the picture: the video frame, the panel on its right */
+    cv::Size size(in.frame.cols + PANEL_W, std::max(in.frame.rows, PANEL_MIN_H));
+    Outputs w;
+    open_outputs(o, in, size, &w);
+    long drawn, frames = draw_frames(sc, &gauges, &in, &w, size, isatty(2) || cli_extra(&cli, "--progress"), &drawn);
+    finish_outputs(&w, o, frames, drawn, in.fps);
+    if (sc.lcm) lcm_destroy(sc.lcm);
+    fprintf(stderr, "%s: %ld frames (%d x %d), %ld with gauge data, offset %+.1f ms%s%s%s\n", PROGRAM, frames,
+            size.width, size.height, drawn, sc.look.offset_ms, o.out ? "; wrote " : "", o.out ? o.out : "",
+            o.snap ? (" and " + w.png_path).c_str() : "");
     return 0;
 }

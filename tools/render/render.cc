@@ -163,11 +163,17 @@ cv::Mat background(cv::Size size, const video::Mapping &map)
     return img;
 }
 
-}   // namespace
+/* ---- the command line ------------------------------------------------------------------------ */
 
-int main(int argc, char **argv)
+struct Options {
+    const char *log_path, *out_path;
+    double fps;
+    int width, height;
+    double start; /* s: log time of frame 0 */
+};
+
+void parse_command_line(int argc, char **argv, cli_t *cli, rig_config_t *cfg)
 {
-    video::program = PROGRAM;
     static const char *const extra[] = {
         "--log=FILE",   "--out=FILE",       "--fps=N",   "--size=WxH",      "--start-ms=MS",
         "--duration=S", "--scale=PX_PER_M", "--hub=U,V", "--direction=DEG", NULL
@@ -187,103 +193,140 @@ int main(int argc, char **argv)
         "  --hub U,V         hub pixel (default: centre the run in the frame)\n"
         "  --direction DEG   image direction of theta = 0, counter-clockwise from +u (default 0)\n",
     };
-    static rig_config_t cfg;
-    cli_t cli;
-    cli_parse(&cli, &spec, argc, argv, &cfg);
-    if (strcmp(cfg.model.model.kind, "flexarm"))
-        fail(2, "%s: rig.model = %s: rig-render draws the flexarm only", cli.config_path, cfg.model.model.kind);
-    const char *log_path = cli_extra(&cli, "--log"), *out_path = cli_extra(&cli, "--out");
-    if (!log_path || !out_path) fail(2, "--log FILE and --out FILE are required (see --help)");
-    double fps = cli_extra(&cli, "--fps") ? number("--fps", cli_extra(&cli, "--fps"), 1, 1000) : 30;
-    int width = 640, height = 480;
-    if (const char *s = cli_extra(&cli, "--size")) {
+    cli_parse(cli, &spec, argc, argv, cfg);
+    if (strcmp(cfg->model.model.kind, "flexarm"))
+        fail(2, "%s: rig.model = %s: rig-render draws the flexarm only", cli->config_path, cfg->model.model.kind);
+}
+
+/* The options read before the log (--duration and the mapping's wait for its states). */
+Options options_from(const cli_t *cli)
+{
+    Options o;
+    o.log_path = cli_extra(cli, "--log");
+    o.out_path = cli_extra(cli, "--out");
+    if (!o.log_path || !o.out_path) fail(2, "--log FILE and --out FILE are required (see --help)");
+    o.fps = cli_extra(cli, "--fps") ? number("--fps", cli_extra(cli, "--fps"), 1, 1000) : 30;
+    o.width = 640;
+    o.height = 480;
+    if (const char *s = cli_extra(cli, "--size")) {
         char tail;
-        if (sscanf(s, "%dx%d%c", &width, &height, &tail) != 2 || width < 64 || height < 64 || width > 8192 ||
-            height > 8192)
+        if (sscanf(s, "%dx%d%c", &o.width, &o.height, &tail) != 2 || o.width < 64 || o.height < 64 || o.width > 8192 ||
+            o.height > 8192)
             fail(2, "--size %s: expected WxH, 64..8192 each", s);
     }
-    double start = cli_extra(&cli, "--start-ms") ? number("--start-ms", cli_extra(&cli, "--start-ms"), -1e9, 1e9) / 1e3
-                                                 : 0;
-    const std::string out = out_path, csv_path = out + ".csv", map_path = out + ".mapping.yaml";
-    int fourcc = video::video_fourcc(out);
+    o.start = cli_extra(cli, "--start-ms") ? number("--start-ms", cli_extra(cli, "--start-ms"), -1e9, 1e9) / 1e3 : 0;
+    video::video_fourcc(o.out_path); /* a name of no known video is a usage error before any work */
+    return o;
+}
 
-    char channel[BUS_CHANNEL_LEN];
-    bus_channel(channel, cfg.channel_prefix, "RIG_STATE");
-    const flexarm_params_t *p = &cfg.model.p.flexarm;
-    const int nu = p->d.nu;
-    double e_tip, e_strain;
-    std::vector<Sample> samples = read_true_states(log_path, channel, cli.config_path, p, &e_tip, &e_strain);
+/* The number of frames: --duration, or to the log's last state. */
+long frame_count(const cli_t *cli, const Options &o, const std::vector<Sample> &samples)
+{
     double t_end = samples.back().t;
-    long frames = cli_extra(&cli, "--duration")
-                      ? std::lround(number("--duration", cli_extra(&cli, "--duration"), 0, 1e6) * fps)
-                      : (long)std::floor((t_end - start) * fps + 1e-9) + 1;
+    long frames = cli_extra(cli, "--duration")
+                      ? std::lround(number("--duration", cli_extra(cli, "--duration"), 0, 1e6) * o.fps)
+                      : (long)std::floor((t_end - o.start) * o.fps + 1e-9) + 1;
     if (frames < 1)
-        fail(1, "--start-ms %g: after the log's last state (%.3f s): no frame to render", start * 1e3, t_end);
+        fail(1, "--start-ms %g: after the log's last state (%.3f s): no frame to render", o.start * 1e3, t_end);
+    return frames;
+}
 
-    /* The mapping: fit the beam's whole sweep (frames shown) unless given. */
-    double hub_u = 0, hub_v = 0, direction = 0, scale;
-    if (const char *s = cli_extra(&cli, "--direction")) direction = number("--direction", s, -360, 360);
-    const double payload_r = 0.035, hub_r = 0.05;                           /* m: the drawn markers */
-    const video::Mapping turn = video::Mapping::simple(0, 0, direction, 1); /* metres, image axes */
-    cv::Point2d lo(-hub_r, -hub_r), hi(hub_r, hub_r);
+/* ---- the image mapping ------------------------------------------------------------------------ */
+
+const double PAYLOAD_R = 0.035, HUB_R = 0.05; /* m: the drawn markers */
+
+struct Placement { /* what OUT.mapping.yaml says */
+    double hub_u, hub_v, direction, scale;
+};
+
+/* The mapping from the options, the rest fitted to the beam's whole sweep over the frames shown:
+ * the scale to fit it with a margin, the hub to centre it. */
+Placement fit_mapping(const cli_t *cli, const Options &o, const flexarm_params_t *p, const std::vector<Sample> &samples,
+                      long frames)
+{
+    Placement m = { 0, 0, 0, 0 };
+    if (const char *s = cli_extra(cli, "--direction")) m.direction = number("--direction", s, -360, 360);
+    const video::Mapping turn = video::Mapping::simple(0, 0, m.direction, 1); /* metres, image axes */
+    cv::Point2d lo(-HUB_R, -HUB_R), hi(HUB_R, HUB_R);
     for (long i = 0; i < frames; i++) {
-        Sample x = state_at(samples, nu, start + i / fps);
+        Sample x = state_at(samples, p->d.nu, o.start + i / o.fps);
         for (const cv::Point2d &w : video::beam_world(p, x.theta, x.qf)) {
             cv::Point2d q = turn.pixel(w);
-            lo = { std::min(lo.x, q.x - payload_r), std::min(lo.y, q.y - payload_r) };
-            hi = { std::max(hi.x, q.x + payload_r), std::max(hi.y, q.y + payload_r) };
+            lo = { std::min(lo.x, q.x - PAYLOAD_R), std::min(lo.y, q.y - PAYLOAD_R) };
+            hi = { std::max(hi.x, q.x + PAYLOAD_R), std::max(hi.y, q.y + PAYLOAD_R) };
         }
     }
-    scale = cli_extra(&cli, "--scale") ? number("--scale", cli_extra(&cli, "--scale"), 1e-3, 1e6)
-                                       : 0.9 * std::min(width / (hi.x - lo.x), height / (hi.y - lo.y));
-    if (const char *s = cli_extra(&cli, "--hub")) {
-        char tail;
-        if (sscanf(s, "%lf,%lf%c", &hub_u, &hub_v, &tail) != 2) fail(2, "--hub %s: expected U,V", s);
+    m.scale = cli_extra(cli, "--scale") ? number("--scale", cli_extra(cli, "--scale"), 1e-3, 1e6)
+                                        : 0.9 * std::min(o.width / (hi.x - lo.x), o.height / (hi.y - lo.y));
+    if (const char *s = cli_extra(cli, "--hub")) {
+        cv::Point2d hub = video::pixel_option("--hub", s);
+        m.hub_u = hub.x;
+        m.hub_v = hub.y;
     } else { /* centre the sweep; the hub on the pixel grid keeps the numbers readable */
-        hub_u = std::round(width / 2.0 - scale * (lo.x + hi.x) / 2);
-        hub_v = std::round(height / 2.0 - scale * (lo.y + hi.y) / 2);
+        m.hub_u = std::round(o.width / 2.0 - m.scale * (lo.x + hi.x) / 2);
+        m.hub_v = std::round(o.height / 2.0 - m.scale * (lo.y + hi.y) / 2);
     }
-    const video::Mapping map = video::Mapping::simple(hub_u, hub_v, direction, scale);
+    return m;
+}
 
-    cv::VideoWriter writer(video::begin_output(out), cv::CAP_ANY, fourcc, fps, cv::Size(width, height));
-    if (!writer.isOpened()) fail(1, "%s: OpenCV cannot write this video (no encoder for it?)", out_path);
-    writer.set(cv::VIDEOWRITER_PROP_QUALITY, 95);
-    FILE *csv = fopen(video::begin_output(csv_path).c_str(), "w");
-    if (!csv) fail(1, "%s: cannot create: %s", csv_path.c_str(), strerror(errno));
-    fprintf(csv, "frame,t_video,t_log,theta,tip_deflection,tip_u,tip_v\n");
+/* ---- the frames --------------------------------------------------------------------------------- */
 
-    cv::Mat table = background(cv::Size(width, height), map), frame;
+/* The arm in state X over FRAME (the table already there): hub, beam, gauges, payload. Returns
+ * the tip pixel. */
+cv::Point2d draw_arm(cv::Mat &frame, const flexarm_params_t *p, const video::Mapping &map, double scale,
+                     const Sample &x)
+{
     const double L = p->beam_length;
     int beam_px = std::max(3, (int)std::lround(0.02 * scale));
+    std::vector<cv::Point2d> world = video::beam_world(p, x.theta, x.qf);
+    std::vector<cv::Point> beam;
+    for (const cv::Point2d &w : world) beam.push_back(fixed(map.pixel(w)));
+    cv::Point2d hub = map.pixel({ 0, 0 }), tip = map.pixel(world.back());
+    cv::circle(frame, fixed(hub), (int)std::lround(HUB_R * scale * 16), cv::Scalar(60, 60, 60), cv::FILLED, cv::LINE_AA,
+               4);
+    cv::polylines(frame, beam, false, cv::Scalar(225, 225, 215), beam_px, cv::LINE_AA, 4);
+    cv::circle(frame, fixed(hub), (int)std::lround(0.3 * HUB_R * scale * 16), cv::Scalar(200, 200, 200), cv::FILLED,
+               cv::LINE_AA, 4);
+    for (int g = 0; g < p->gauges; g++) { /* the gauges: small orange patches on the beam */
+        size_t j = (size_t)std::lround(p->gauge_position[g] / L * VIDEO_BEAM_POINTS);
+        cv::circle(frame, beam[j], std::max(1, beam_px / 2) * 16, cv::Scalar(0, 140, 255), cv::FILLED, cv::LINE_AA, 4);
+    }
+    cv::circle(frame, fixed(tip), (int)std::lround(PAYLOAD_R * scale * 16), cv::Scalar(40, 40, 220), cv::FILLED,
+               cv::LINE_AA, 4);
+    return tip;
+}
+
+/* The video OUT and its CSV of true tips, frame by frame. */
+void render_frames(const Options &o, const flexarm_params_t *p, const Placement &m, const std::vector<Sample> &samples,
+                   long frames, const std::string &csv_path)
+{
+    const video::Mapping map = video::Mapping::simple(m.hub_u, m.hub_v, m.direction, m.scale);
+    cv::VideoWriter writer;
+    video::open_video_writer(writer, o.out_path, o.fps, cv::Size(o.width, o.height));
+    FILE *csv = video::create_text(csv_path);
+    fputs(video::TIPS_CSV_HEADER, csv);
+
+    cv::Mat table = background(cv::Size(o.width, o.height), map), frame;
     for (long i = 0; i < frames; i++) {
-        double tv = i / fps, tl = start + tv;
-        Sample x = state_at(samples, nu, tl);
+        double tv = i / o.fps, tl = o.start + tv;
+        Sample x = state_at(samples, p->d.nu, tl);
         table.copyTo(frame);
-        std::vector<cv::Point2d> world = video::beam_world(p, x.theta, x.qf);
-        std::vector<cv::Point> beam;
-        for (const cv::Point2d &w : world) beam.push_back(fixed(map.pixel(w)));
-        cv::Point2d hub = map.pixel({ 0, 0 }), tip = map.pixel(world.back());
-        cv::circle(frame, fixed(hub), (int)std::lround(hub_r * scale * 16), cv::Scalar(60, 60, 60), cv::FILLED,
-                   cv::LINE_AA, 4);
-        cv::polylines(frame, beam, false, cv::Scalar(225, 225, 215), beam_px, cv::LINE_AA, 4);
-        cv::circle(frame, fixed(hub), (int)std::lround(0.3 * hub_r * scale * 16), cv::Scalar(200, 200, 200), cv::FILLED,
-                   cv::LINE_AA, 4);
-        for (int g = 0; g < p->gauges; g++) { /* the gauges: small orange patches on the beam */
-            size_t j = (size_t)std::lround(p->gauge_position[g] / L * VIDEO_BEAM_POINTS);
-            cv::circle(frame, beam[j], std::max(1, beam_px / 2) * 16, cv::Scalar(0, 140, 255), cv::FILLED, cv::LINE_AA,
-                       4);
-        }
-        cv::circle(frame, fixed(tip), (int)std::lround(payload_r * scale * 16), cv::Scalar(40, 40, 220), cv::FILLED,
-                   cv::LINE_AA, 4);
+        cv::Point2d tip = draw_arm(frame, p, map, m.scale, x);
         writer.write(frame);
         double v_l;
-        flexarm_deflection(p, x.qf, L, &v_l, NULL, NULL);
+        flexarm_deflection(p, x.qf, p->beam_length, &v_l, NULL, NULL);
         fprintf(csv, "%ld,%.6f,%.6f,%.12g,%.12g,%.4f,%.4f\n", i, tv, tl, x.theta, v_l, tip.x, tip.y);
     }
     writer.release();
-    if (fclose(csv)) fail(1, "%s: write failed", csv_path.c_str());
-    FILE *mf = fopen(video::begin_output(map_path).c_str(), "w");
-    if (!mf) fail(1, "%s: cannot create: %s", map_path.c_str(), strerror(errno));
+    video::close_text(csv, csv_path);
+}
+
+/* OUT.mapping.yaml: the mapping (rig-overlay --mapping reads it), the video, and how well the
+ * logged q_f gave the logged outputs. */
+void write_mapping(const std::string &map_path, const Options &o, const Placement &m, long frames, size_t states,
+                   double e_tip, double e_strain)
+{
+    FILE *mf = video::create_text(map_path);
     fprintf(mf,
             "# rig-render: the image mapping of %s (rig-overlay --mapping reads the mapping: section).\n"
             "# World: X along the beam at theta = 0, Y 90 deg counter-clockwise seen from above, metres;\n"
@@ -292,13 +335,36 @@ int main(int argc, char **argv)
             "video:\n  width: %d\n  height: %d\n  fps: %g\n  frames: %ld\n  start_ms: %.3f   # log time of frame 0\n"
             "states:   # the logged q_f through the model's shapes vs the logged outputs, largest difference\n"
             "  count: %zu\n  tip_deflection_m: %.3g\n  strain: %.3g\n",
-            out_path, hub_u, hub_v, direction, scale, width, height, fps, frames, start * 1e3, samples.size(), e_tip,
-            e_strain);
-    if (fclose(mf)) fail(1, "%s: write failed", map_path.c_str());
+            o.out_path, m.hub_u, m.hub_v, m.direction, m.scale, o.width, o.height, o.fps, frames, o.start * 1e3, states,
+            e_tip, e_strain);
+    video::close_text(mf, map_path);
+}
+
+}   // namespace
+
+int main(int argc, char **argv)
+{
+    video::program = PROGRAM;
+    static rig_config_t cfg;
+    cli_t cli;
+    parse_command_line(argc, argv, &cli, &cfg);
+    const Options o = options_from(&cli);
+    const std::string out = o.out_path, csv_path = out + ".csv", map_path = out + ".mapping.yaml";
+
+    char channel[BUS_CHANNEL_LEN];
+    bus_channel(channel, cfg.channel_prefix, "RIG_STATE");
+    const flexarm_params_t *p = &cfg.model.p.flexarm;
+    double e_tip, e_strain;
+    std::vector<Sample> samples = read_true_states(o.log_path, channel, cli.config_path, p, &e_tip, &e_strain);
+    long frames = frame_count(&cli, o, samples);
+    Placement m = fit_mapping(&cli, o, p, samples, frames);
+
+    render_frames(o, p, m, samples, frames, csv_path);
+    write_mapping(map_path, o, m, frames, samples.size(), e_tip, e_strain);
     for (const std::string &f : { out, csv_path, map_path }) video::commit_output(f);
     fprintf(stderr,
             "%s: %s: %ld frames %dx%d at %g fps from log time %.3f s; %.1f px/m; %zu states, whose q_f give "
             "the logged tip deflection to %.1e m and strains to %.1e\n",
-            PROGRAM, out_path, frames, width, height, fps, start, scale, samples.size(), e_tip, e_strain);
+            PROGRAM, o.out_path, frames, o.width, o.height, o.fps, o.start, m.scale, samples.size(), e_tip, e_strain);
     return 0;
 }

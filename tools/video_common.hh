@@ -1,8 +1,9 @@
 /* video_common.hh - what the video tools (rig-render, rig-overlay) share: the one-line error that
- * leaves no partial output, option numbers, outputs written under a temporary name, the image
- * mapping (world metres on the table <-> pixels), the beam's points from its modal coordinates,
- * and the states of an LCM log. Header-only: every folder tools/NAME/ is a program of its own
- * (the Makefile compiles them with -Itools), so a shared .cc there would need a folder of its own.
+ * leaves no partial output, option numbers and pixels, outputs written under a temporary name (the
+ * video, the text files, the tip CSV's header), the image mapping (world metres on the table <->
+ * pixels), the beam's points from its modal coordinates, and the states of an LCM log. Header-only:
+ * every folder tools/NAME/ is a program of its own (the Makefile compiles them with -Itools), so a
+ * shared .cc there would need a folder of its own.
  *
  * A tool sets video::program first thing in main(). */
 #ifndef HILRIG_VIDEO_COMMON_HH

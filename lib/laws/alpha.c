@@ -59,12 +59,9 @@ static int bad(char err[ERR_LEN], const char *key, double value, const char *why
     return -1;
 }
 
-int alpha_init(alpha_t *a, const alpha_params_t *p, const flexarm_params_t *model, char err[ERR_LEN])
+/* The law's own parameters, against the design (form, ranges); sets a->form. */
+static int check_params(alpha_t *a, const alpha_params_t *p, char err[ERR_LEN])
 {
-    memset(a, 0, sizeof *a);
-    a->p = *p;
-    const flexarm_derived_t *d = &model->d;
-
     a->form = -1;
     for (int i = 0; i < NUM_FORMS; i++)
         if (!strcmp(p->form, FORM_NAME[i])) a->form = i;
@@ -86,17 +83,13 @@ int alpha_init(alpha_t *a, const alpha_params_t *p, const flexarm_params_t *mode
         return bad(err, "law.alpha.rate_cutoff_hz", p->rate_cutoff_hz, "must be > 0 Hz");
     if (!(p->torque_limit >= 0))
         return bad(err, "law.alpha.torque_limit", p->torque_limit, "must be >= 0 (0: no limit)");
+    return 0;
+}
 
-    if (d->nu < 1 || d->nu > FLEXARM_MAX_MODES || !(model->beam_length > 0)) {
-        snprintf(err, ERR_LEN, "alpha: the flexarm model is not initialised (flexarm_init)");
-        return -1;
-    }
-    a->nu = d->nu;
-    a->ng = (int)model->gauges;
-    a->length = model->beam_length;
-    for (int i = 0; i < a->nu; i++) a->phi_l[i] = d->phi_l[i];
-
-    /* alpha_c for this model (its shapes, modes and payload), frictionless pole/zero coincidence */
+/* alpha_c for this model (its shapes, modes and payload), frictionless pole/zero coincidence:
+ * alpha must stay below it by the margin unless forced. */
+static int check_alpha_critical(alpha_t *a, const alpha_params_t *p, const flexarm_params_t *model, char err[ERR_LEN])
+{
     double ac = flexarm_alpha_critical(model);
     if (isnan(ac)) {
         snprintf(err, ERR_LEN, "alpha: flexarm_alpha_critical failed (eigensolver)");
@@ -115,29 +108,14 @@ int alpha_init(alpha_t *a, const alpha_params_t *p, const flexarm_params_t *mode
         }
         a->status.forced = true;
     }
+    return 0;
+}
 
-    /* the gauges: curvature = 2 eps / t, q_f = pinv(ddphi) curvature */
-    if (a->ng < a->nu) {
-        snprintf(err, ERR_LEN,
-                 "alpha: model.gauges = %d: the law needs at least model.modes = %d strain gauges to "
-                 "estimate the modal coordinates",
-                 a->ng, a->nu);
-        return -1;
-    }
-    if (!(model->beam_thickness > 0))
-        return bad(err, "model.beam.thickness", model->beam_thickness, "must be > 0 for the strain gauges");
-    a->curvature_per_strain = 2 / model->beam_thickness;
-    int ng = a->ng, nu = a->nu;
-    double m[FLEXARM_MAX_GAUGES * FLEXARM_MAX_MODES], scaled[FLEXARM_MAX_GAUGES * FLEXARM_MAX_MODES];
-    double norm[FLEXARM_MAX_MODES] = { 0 };
-    for (int g = 0; g < ng; g++)
-        for (int i = 0; i < nu; i++) {
-            a->ddphi[g][i] = d->gauge_ddphi[g][i];
-            m[g * nu + i] = d->gauge_ddphi[g][i];
-            norm[i] += m[g * nu + i] * m[g * nu + i];
-        }
-    for (int i = 0; i < nu; i++) norm[i] = sqrt(norm[i]);
-    /* conditioning: eigenvalues of S^T S with the columns of S scaled to unit norm */
+/* The condition number of the NG x NU matrix M with its columns scaled to unit norm (NORM):
+ * sqrt of the eigenvalue ratio of S^T S; INFINITY when a column is zero or the solver fails. */
+static double scaled_condition(int ng, int nu, const double *m, const double *norm)
+{
+    double scaled[FLEXARM_MAX_GAUGES * FLEXARM_MAX_MODES];
     double sts[FLEXARM_MAX_MODES * FLEXARM_MAX_MODES], re[FLEXARM_MAX_MODES], im[FLEXARM_MAX_MODES];
     int rank_ok = 1;
     for (int i = 0; i < nu; i++) rank_ok &= norm[i] > 0;
@@ -160,6 +138,34 @@ int alpha_init(alpha_t *a, const alpha_params_t *p, const flexarm_params_t *mode
             if (lo > 0) cond = sqrt(hi / lo);
         }
     }
+    return cond;
+}
+
+/* the gauges: curvature = 2 eps / t, q_f = pinv(ddphi) curvature */
+static int init_gauges(alpha_t *a, const flexarm_params_t *model, char err[ERR_LEN])
+{
+    const flexarm_derived_t *d = &model->d;
+    if (a->ng < a->nu) {
+        snprintf(err, ERR_LEN,
+                 "alpha: model.gauges = %d: the law needs at least model.modes = %d strain gauges to "
+                 "estimate the modal coordinates",
+                 a->ng, a->nu);
+        return -1;
+    }
+    if (!(model->beam_thickness > 0))
+        return bad(err, "model.beam.thickness", model->beam_thickness, "must be > 0 for the strain gauges");
+    a->curvature_per_strain = 2 / model->beam_thickness;
+    int ng = a->ng, nu = a->nu;
+    double m[FLEXARM_MAX_GAUGES * FLEXARM_MAX_MODES];
+    double norm[FLEXARM_MAX_MODES] = { 0 };
+    for (int g = 0; g < ng; g++)
+        for (int i = 0; i < nu; i++) {
+            a->ddphi[g][i] = d->gauge_ddphi[g][i];
+            m[g * nu + i] = d->gauge_ddphi[g][i];
+            norm[i] += m[g * nu + i] * m[g * nu + i];
+        }
+    for (int i = 0; i < nu; i++) norm[i] = sqrt(norm[i]);
+    double cond = scaled_condition(ng, nu, m, norm);
     if (!(cond < ALPHA_MAX_GAUGE_CONDITION)) {
         int n = snprintf(err, ERR_LEN, "alpha: model.gauge1..%d.position =", ng);
         for (int g = 0; g < ng && n < ERR_LEN; g++)
@@ -180,6 +186,24 @@ int alpha_init(alpha_t *a, const alpha_params_t *p, const flexarm_params_t *mode
         for (int i = 0; i < nu; i++) a->pinv[i][g] = col[i] * a->curvature_per_strain;
     }
     return 0;
+}
+
+int alpha_init(alpha_t *a, const alpha_params_t *p, const flexarm_params_t *model, char err[ERR_LEN])
+{
+    memset(a, 0, sizeof *a);
+    a->p = *p;
+    const flexarm_derived_t *d = &model->d;
+    if (check_params(a, p, err)) return -1;
+    if (d->nu < 1 || d->nu > FLEXARM_MAX_MODES || !(model->beam_length > 0)) {
+        snprintf(err, ERR_LEN, "alpha: the flexarm model is not initialised (flexarm_init)");
+        return -1;
+    }
+    a->nu = d->nu;
+    a->ng = (int)model->gauges;
+    a->length = model->beam_length;
+    for (int i = 0; i < a->nu; i++) a->phi_l[i] = d->phi_l[i];
+    if (check_alpha_critical(a, p, model, err)) return -1;
+    return init_gauges(a, model, err);
 }
 
 /* --- per tick ------------------------------------------------------------------------------------ */

@@ -154,29 +154,28 @@ int rttg_init(rttg_t *r, const rttg_params_t *p, char err[ERR_LEN])
     return 0;
 }
 
-static int step(rttg_t *r, int64_t dt_us, double fx, double fy, rttg_out_t *out)
+/* Bad input counts as none: a negative tick is no tick, a non-finite force no intent (the robot stops). */
+static unsigned sanitize(int64_t *dt_us, double *fx, double *fy)
 {
-    const rttg_params_t *p = &r->p;
-    const bool planar = !is_signed(r);
     unsigned events = 0;
-    if (dt_us < 0) {
-        dt_us = 0;
+    if (*dt_us < 0) {
+        *dt_us = 0;
         events |= RTTG_EVENT_BAD_INPUT;
     }
-    if (!isfinite(fx) || !isfinite(fy)) { /* no trustworthy force: no intent, the robot stops */
-        fx = fy = 0;
+    if (!isfinite(*fx) || !isfinite(*fy)) {
+        *fx = *fy = 0;
         events |= RTTG_EVENT_BAD_INPUT;
     }
-    double f[2] = { fx, planar ? fy : 0 };
-    double tau_prev = since(r);
-    r->t_us += dt_us;
-    double dt = (double)dt_us / 1e6;
+    return events;
+}
 
-    /* first-order low-pass F_f' = wc (F - F_f), exact for the sample held over the tick that
-     * ends with it; its rate (1 - a) / (a T) (F - F_f) is the discrete filter's own (exact on a
-     * ramp, where wc (F - F_f) would be low by wc a T / (1 - a), 6 % at 20 Hz and 1 kHz) */
-    if (p->filter_hz > 0) {
-        double wc = 2 * M_PI * p->filter_hz, a = exp(-wc * dt);
+/* first-order low-pass F_f' = wc (F - F_f), exact for the sample held over the tick that
+ * ends with it; its rate (1 - a) / (a T) (F - F_f) is the discrete filter's own (exact on a
+ * ramp, where wc (F - F_f) would be low by wc a T / (1 - a), 6 % at 20 Hz and 1 kHz) */
+static void filter_force(rttg_t *r, double dt, const double f[2])
+{
+    if (r->p.filter_hz > 0) {
+        double wc = 2 * M_PI * r->p.filter_hz, a = exp(-wc * dt);
         for (int i = 0; i < 2; i++) {
             r->ff[i] = a * r->ff[i] + (1 - a) * f[i];
             if (dt > 0) r->ff_rate[i] = -expm1(-wc * dt) / (a * dt) * (f[i] - r->ff[i]);
@@ -187,34 +186,51 @@ static int step(rttg_t *r, int64_t dt_us, double fx, double fy, rttg_out_t *out)
             r->ff_rate[i] = 0;
         }
     }
+}
 
-    /* the automaton: a Schmitt trigger on the filtered force */
-    int start = 0; /* sense of a start event */
-    bool stop = false;
-    double mag = planar ? hypot(r->ff[0], r->ff[1]) : r->ff[0];
+/* What the automaton decides on this tick's filtered force. */
+typedef struct {
+    int start;       /* sense of a start event, 0: none */
+    bool stop;       /* a stop event */
+    bool moving_now; /* the discrete state after the events */
+    double mag;      /* |F_f| (planar) or the signed F_f */
+    double unew[2];  /* the motion direction after this tick */
+} rttg_trigger_t;
+
+/* the automaton: a Schmitt trigger on the filtered force */
+static rttg_trigger_t trigger(const rttg_t *r, bool planar)
+{
+    const rttg_params_t *p = &r->p;
+    rttg_trigger_t t = { 0 };
+    t.mag = planar ? hypot(r->ff[0], r->ff[1]) : r->ff[0];
     if (planar) {
-        if (!r->moving && mag >= p->f_th) start = 1;
-        else if (r->moving && mag < p->f_th_minus) stop = true;
+        if (!r->moving && t.mag >= p->f_th) t.start = 1;
+        else if (r->moving && t.mag < p->f_th_minus) t.stop = true;
     } else {
-        if (!r->moving) start = mag >= p->f_th ? 1 : mag <= -p->f_th ? -1 : 0;
-        else if (r->u[0] * mag < p->f_th_minus) stop = true;
+        if (!r->moving) t.start = t.mag >= p->f_th ? 1 : t.mag <= -p->f_th ? -1 : 0;
+        else if (r->u[0] * t.mag < p->f_th_minus) t.stop = true;
     }
-    bool was_moving = r->moving, moving_now = start ? true : stop ? false : r->moving;
-    double unew[2] = { r->u[0], r->u[1] };
-    if (planar && moving_now) { /* |F_f| >= f_th_minus > 0 here */
-        unew[0] = r->ff[0] / mag;
-        unew[1] = r->ff[1] / mag;
+    t.moving_now = t.start ? true : t.stop ? false : r->moving;
+    t.unew[0] = r->u[0];
+    t.unew[1] = r->u[1];
+    if (planar && t.moving_now) { /* |F_f| >= f_th_minus > 0 here */
+        t.unew[0] = r->ff[0] / t.mag;
+        t.unew[1] = r->ff[1] / t.mag;
     }
+    return t;
+}
 
-    /* the position over (t_prev, t]: the old segment, in closed form */
-    double tau = since(r), dist;
+/* the position over (t_prev, t] at TAU into the old segment, in closed form */
+static void advance_position(rttg_t *r, double tau, bool planar, const rttg_trigger_t *t)
+{
+    double dist;
     rttg_profile(r->vi, r->vf, r->period, tau, NULL, NULL, NULL, &dist);
     if (planar) {
         double w[2] = { r->u[0], r->u[1] }; /* fall, stop, or the last motion direction */
-        if (was_moving && moving_now) {
-            double s0 = r->u[0] + unew[0], s1 = r->u[1] + unew[1], n = hypot(s0, s1);
-            w[0] = n > 1e-9 ? s0 / n : unew[0];
-            w[1] = n > 1e-9 ? s1 / n : unew[1];
+        if (r->moving && t->moving_now) {
+            double s0 = r->u[0] + t->unew[0], s1 = r->u[1] + t->unew[1], n = hypot(s0, s1);
+            w[0] = n > 1e-9 ? s0 / n : t->unew[0];
+            w[1] = n > 1e-9 ? s1 / n : t->unew[1];
         }
         double dd = dist - r->dist;
         r->x[0] += dd * w[0];
@@ -223,57 +239,82 @@ static int step(rttg_t *r, int64_t dt_us, double fx, double fy, rttg_out_t *out)
         r->x[0] = r->anchor[0] + dist;
     }
     r->dist = dist;
+}
 
-    if (start || stop) { /* an event: the new segment starts where the old one is (V_i := V) */
-        double vnow;
-        rttg_profile(r->vi, r->vf, r->period, tau, &vnow, NULL, NULL, NULL);
-        r->vi = vnow;
-        r->t0_us = r->t_us;
-        r->dist = 0;
-        r->anchor[0] = r->x[0];
-        r->anchor[1] = r->x[1];
-        if (start) {
-            r->moving = true;
-            r->vf = start * r->vmax;
-            r->period = p->eps_rise;
-            if (planar) {
-                r->u[0] = unew[0];
-                r->u[1] = unew[1];
-            } else {
-                r->u[0] = start;
-            }
-            events |= RTTG_EVENT_RISE;
-            r->rises++;
-        } else { /* the direction (sense) stays frozen through the fall */
-            r->moving = false;
-            r->vf = 0;
-            r->period = p->eps_fall;
-            events |= RTTG_EVENT_FALL;
-            r->falls++;
+/* an event at TAU into the old segment: the new segment starts where the old one is (V_i := V) */
+static unsigned begin_segment(rttg_t *r, double tau, bool planar, const rttg_trigger_t *t)
+{
+    double vnow;
+    rttg_profile(r->vi, r->vf, r->period, tau, &vnow, NULL, NULL, NULL);
+    r->vi = vnow;
+    r->t0_us = r->t_us;
+    r->dist = 0;
+    r->anchor[0] = r->x[0];
+    r->anchor[1] = r->x[1];
+    if (t->start) {
+        r->moving = true;
+        r->vf = t->start * r->vmax;
+        r->period = r->p.eps_rise;
+        if (planar) {
+            r->u[0] = t->unew[0];
+            r->u[1] = t->unew[1];
+        } else {
+            r->u[0] = t->start;
         }
+        r->rises++;
+        return RTTG_EVENT_RISE;
+    }
+    /* the direction (sense) stays frozen through the fall */
+    r->moving = false;
+    r->vf = 0;
+    r->period = r->p.eps_fall;
+    r->falls++;
+    return RTTG_EVENT_FALL;
+}
+
+/* the safety invariant |Xd'| <= V0 holds by construction; keep it enforced regardless */
+static void enforce_speed_limit(rttg_t *r)
+{
+    double V0 = r->p.V0;
+    if (!(r->out.speed <= V0 * (1 + 1e-12))) {
+        double k = V0 / r->out.speed;
+        for (int i = 0; i < 2; i++) r->out.v[i] *= k;
+        r->out.profile *= k;
+        r->out.speed = V0;
+        r->violations++;
+    }
+}
+
+static int step(rttg_t *r, int64_t dt_us, double fx, double fy, rttg_out_t *out)
+{
+    const bool planar = !is_signed(r);
+    unsigned events = sanitize(&dt_us, &fx, &fy);
+    double f[2] = { fx, planar ? fy : 0 };
+    double tau_prev = since(r);
+    r->t_us += dt_us;
+    filter_force(r, (double)dt_us / 1e6, f);
+
+    rttg_trigger_t t = trigger(r, planar);
+    double tau = since(r);
+    advance_position(r, tau, planar, &t);
+    if (t.start || t.stop) {
+        events |= begin_segment(r, tau, planar, &t);
         tau = 0;
     } else {
         if (planar && r->moving) {
-            r->u[0] = unew[0];
-            r->u[1] = unew[1];
+            r->u[0] = t.unew[0];
+            r->u[1] = t.unew[1];
         }
         if (tau_prev < r->period && tau >= r->period) events |= r->moving ? RTTG_EVENT_CRUISE : RTTG_EVENT_STOP;
     }
 
     /* the direction's rate, from the filter's ODE: theta_h' = (F_f x F_f') / |F_f|^2 */
     double theta_rate = 0;
-    if (planar && r->moving && p->filter_hz > 0)
-        theta_rate = (r->ff[0] * r->ff_rate[1] - r->ff[1] * r->ff_rate[0]) / (mag * mag);
+    if (planar && r->moving && r->p.filter_hz > 0)
+        theta_rate = (r->ff[0] * r->ff_rate[1] - r->ff[1] * r->ff_rate[0]) / (t.mag * t.mag);
 
     fill(r, tau, r->x, theta_rate, events, &r->out);
-    /* the safety invariant |Xd'| <= V0 holds by construction; keep it enforced regardless */
-    if (!(r->out.speed <= p->V0 * (1 + 1e-12))) {
-        double k = p->V0 / r->out.speed;
-        for (int i = 0; i < 2; i++) r->out.v[i] *= k;
-        r->out.profile *= k;
-        r->out.speed = p->V0;
-        r->violations++;
-    }
+    enforce_speed_limit(r);
     if (events & RTTG_EVENT_BAD_INPUT) r->bad_inputs++;
     if (out) *out = r->out;
     return events & RTTG_EVENT_BAD_INPUT ? -1 : 0;

@@ -827,12 +827,9 @@ static void modal_json(const model_t *m, FILE *out)
     fputc(']', out);
 }
 
-extern "C" int flexarm_init(model_t *m, flexarm_params_t *p, char err[ERR_LEN])
+/* The physical parameters: each finite and positive or non-negative as it must be. */
+static int check_physics(const flexarm_params_t *p, char err[ERR_LEN])
 {
-    static const char *const plane_names[] = { "horizontal", "vertical" };
-    static const char *const dynamics_names[] = { "nonlinear", "reduced", "linear" };
-    static const char *const shape_names[] = { "cp", "bp", "cf", "pol", "cs-c" };
-    static const char *const mesh_names[] = { "uniform", "nested" };
     /* !(v > 0) also refuses NaN */
     if (!(p->hub_inertia > 0) || !std::isfinite(p->hub_inertia))
         return bad(err, "model.hub.inertia", p->hub_inertia, "must be > 0");
@@ -855,6 +852,16 @@ extern "C" int flexarm_init(model_t *m, flexarm_params_t *p, char err[ERR_LEN])
     if (!(p->payload_offset >= 0) || !std::isfinite(p->payload_offset))
         return bad(err, "model.payload.offset", p->payload_offset, "must be >= 0");
     if (!std::isfinite(p->initial_angle)) return bad(err, "model.initial_angle", p->initial_angle, "must be finite");
+    return 0;
+}
+
+/* The named choices (plane, dynamics, shapes, mesh) as indices, and the numbers of modes and gauges. */
+static int check_choices(const flexarm_params_t *p, int *plane_out, int *dyn_out, int *shapes_out, char err[ERR_LEN])
+{
+    static const char *const plane_names[] = { "horizontal", "vertical" };
+    static const char *const dynamics_names[] = { "nonlinear", "reduced", "linear" };
+    static const char *const shape_names[] = { "cp", "bp", "cf", "pol", "cs-c" };
+    static const char *const mesh_names[] = { "uniform", "nested" };
     int plane = lookup(p->plane, plane_names, 2), dyn = lookup(p->dynamics, dynamics_names, 3);
     int shapes = lookup(p->shapes, shape_names, 5), mesh = lookup(p->mesh, mesh_names, 2);
     if (plane < 0) return not_one_of(err, "model.plane", p->plane, "horizontal or vertical");
@@ -888,7 +895,15 @@ extern "C" int flexarm_init(model_t *m, flexarm_params_t *p, char err[ERR_LEN])
             return bad(err, key, x, "must lie on the beam, in [0, model.beam.length]");
         }
     }
+    *plane_out = plane;
+    *dyn_out = dyn;
+    *shapes_out = shapes;
+    return 0;
+}
 
+/* The derived constants: sizes, the inertias, the mode shapes and their integrals, the gauges' curvatures. */
+static int derive(flexarm_params_t *p, int plane, int dyn, int shapes, char err[ERR_LEN])
+{
     flexarm_derived_t *d = &p->d;
     memset(d, 0, sizeof *d);
     d->nu = (int)p->modes;
@@ -921,7 +936,12 @@ extern "C" int flexarm_init(model_t *m, flexarm_params_t *p, char err[ERR_LEN])
     integrate(p);
     for (int g = 0; g < p->gauges; g++) eval_shapes(p, p->gauge_position[g], NULL, NULL, d->gauge_ddphi[g]);
     if (linear_model(p, err)) return -1;
+    return 0;
+}
 
+static void fill_model(model_t *m, flexarm_params_t *p)
+{
+    const flexarm_derived_t *d = &p->d;
     *m = model_t{};
     m->kind = "flexarm";
     m->nx = d->nx;
@@ -938,9 +958,17 @@ extern "C" int flexarm_init(model_t *m, flexarm_params_t *p, char err[ERR_LEN])
     m->actuation = RIG_COMMAND_T_MODE_TORQUE;
     m->params = p;
     m->derivative = model_derivative;
-    m->jacobian = dyn == FLEXARM_LINEAR ? model_jacobian : NULL; /* NULL: CVODE differences */
+    m->jacobian = d->dynamics == FLEXARM_LINEAR ? model_jacobian : NULL; /* NULL: CVODE differences */
     m->output = model_output;
     m->modal_json = modal_json;
+}
+
+extern "C" int flexarm_init(model_t *m, flexarm_params_t *p, char err[ERR_LEN])
+{
+    int plane, dyn, shapes;
+    if (check_physics(p, err) || check_choices(p, &plane, &dyn, &shapes, err)) return -1;
+    if (derive(p, plane, dyn, shapes, err)) return -1;
+    fill_model(m, p);
     /* start at rest in the static deflection, so the beam does not ring from t = 0 */
     m->x0[0] = p->initial_angle;
     if (flexarm_equilibrium(p, p->initial_angle, m->x0 + 1, NULL)) {

@@ -25,6 +25,24 @@ typedef struct {
     const char *fallback; /* value used when the key is absent; NULL: the key is required */
 } config_field_t;
 
+/* Table rows for MEMBER of the target struct TYPE: the offset (and a string's capacity) come from it. */
+#define CONFIG_FIELD_DOUBLE(type, key, member, lo, hi, dflt) \
+    { \
+        key, CONFIG_DOUBLE, offsetof(type, member), 0, lo, hi, dflt \
+    }
+#define CONFIG_FIELD_INT(type, key, member, lo, hi, dflt) \
+    { \
+        key, CONFIG_INT, offsetof(type, member), 0, lo, hi, dflt \
+    }
+#define CONFIG_FIELD_BOOL(type, key, member, dflt) \
+    { \
+        key, CONFIG_BOOL, offsetof(type, member), 0, 0, 0, dflt \
+    }
+#define CONFIG_FIELD_STRING(type, key, member, dflt) \
+    { \
+        key, CONFIG_STRING, offsetof(type, member), sizeof(((type *)0)->member), 0, 0, dflt \
+    }
+
 #define CONFIG_MAX_ENTRIES 256
 #define CONFIG_KEY_LEN 128
 #define CONFIG_VALUE_LEN 256

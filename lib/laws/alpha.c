@@ -16,10 +16,7 @@ static const char *const FORM_NAME[] = { "passive", "pd" };
 /* --- configuration ------------------------------------------------------------------------------ */
 
 #define OFF(member) offsetof(alpha_params_t, member)
-#define NUM(key, member, lo, hi, dflt) \
-    { \
-        key, CONFIG_DOUBLE, OFF(member), 0, lo, hi, dflt \
-    }
+#define NUM(key, member, lo, hi, dflt) CONFIG_FIELD_DOUBLE(alpha_params_t, key, member, lo, hi, dflt)
 #define BIG 1e12
 static const config_field_t fields[] = {
     NUM("law.alpha.alpha", alpha, 0, 1, NULL),

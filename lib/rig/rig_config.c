@@ -6,23 +6,10 @@
 #include <stdio.h>
 #include <string.h>
 
-#define OFF(member) offsetof(rig_config_t, member)
-#define NUM(key, member, lo, hi, dflt) \
-    { \
-        key, CONFIG_DOUBLE, OFF(member), 0, lo, hi, dflt \
-    }
-#define INT(key, member, lo, hi, dflt) \
-    { \
-        key, CONFIG_INT, OFF(member), 0, lo, hi, dflt \
-    }
-#define BOOL(key, member, dflt) \
-    { \
-        key, CONFIG_BOOL, OFF(member), 0, 0, 0, dflt \
-    }
-#define STR(key, member, dflt) \
-    { \
-        key, CONFIG_STRING, OFF(member), sizeof(((rig_config_t *)0)->member), 0, 0, dflt \
-    }
+#define NUM(key, member, lo, hi, dflt) CONFIG_FIELD_DOUBLE(rig_config_t, key, member, lo, hi, dflt)
+#define INT(key, member, lo, hi, dflt) CONFIG_FIELD_INT(rig_config_t, key, member, lo, hi, dflt)
+#define BOOL(key, member, dflt) CONFIG_FIELD_BOOL(rig_config_t, key, member, dflt)
+#define STR(key, member, dflt) CONFIG_FIELD_STRING(rig_config_t, key, member, dflt)
 #define POS DBL_MIN /* strictly positive */
 #define BIG 1e12
 

@@ -1,4 +1,90 @@
 #include "sim/models/arm2.h"
+#include <math.h>
+#include <stdio.h>
+
+int arm2_check_fields(const config_field_t *fields, size_t n, const void *params, char err[ERR_LEN])
+{
+    for (size_t i = 0; i < n; i++) {
+        double v = *(const double *)((const char *)params + fields[i].offset);
+        if (!isfinite(v) || v < fields[i].min || v > fields[i].max) {
+            snprintf(err, ERR_LEN, "%s = %g: must be in %s%g, %g]", fields[i].key, v, fields[i].min > 0 ? "(" : "[",
+                     fields[i].min > 0 ? 0 : fields[i].min, fields[i].max);
+            return -1;
+        }
+    }
+    return 0;
+}
+
+void arm2_mass_matrix(double a, double b, double k, const double q[2], double mass[2][2])
+{
+    double kc = k * cos(q[1] - q[0]);
+    mass[0][0] = a;
+    mass[0][1] = kc;
+    mass[1][0] = kc;
+    mass[1][1] = b;
+}
+
+void arm2_coriolis(double k, const double q[2], const double qd[2], double c[2][2])
+{
+    double ks = k * sin(q[1] - q[0]);
+    c[0][0] = 0;
+    c[0][1] = -ks * qd[1];
+    c[1][0] = ks * qd[0];
+    c[1][1] = 0;
+}
+
+void arm2_friction(double f1, double f2, const double qd[2], double wf[2])
+{
+    double c1 = -f1 * qd[0];
+    double c2 = f2 * (qd[1] - qd[0]);
+    wf[0] = c1 + c2;
+    wf[1] = -c2;
+}
+
+void arm2_right_hand_side(const double u[2], const double th[2], const double wf[2], double c[2][2], const double qd[2],
+                          const double g[2], double r[2])
+{
+    for (int i = 0; i < 2; i++) r[i] = u[i] + th[i] + wf[i] - (c[i][0] * qd[0] + c[i][1] * qd[1]) - g[i];
+}
+
+void arm2_torques(double mass[2][2], const double qdd[2], const double r0[2], double tau[2])
+{
+    for (int i = 0; i < 2; i++) tau[i] = mass[i][0] * qdd[0] + mass[i][1] * qdd[1] - r0[i];
+}
+
+double arm2_kinetic_energy(double mass[2][2], const double qd[2])
+{
+    return 0.5 * (mass[0][0] * qd[0] * qd[0] + 2 * mass[0][1] * qd[0] * qd[1] + mass[1][1] * qd[1] * qd[1]);
+}
+
+void arm2_to_frame(double angle, const double f[2], double h[2])
+{
+    double c = cos(angle), s = sin(angle);
+    h[0] = c * f[0] + s * f[1];
+    h[1] = -s * f[0] + c * f[1];
+}
+
+void arm2_from_frame(double angle, const double h[2], double f[2])
+{
+    double c = cos(angle), s = sin(angle);
+    f[0] = c * h[0] - s * h[1];
+    f[1] = s * h[0] + c * h[1];
+}
+
+void arm2_output(const double *x, const double *f, int sensor_joint, model_output_t *out)
+{
+    for (int i = 0; i < 2; i++) {
+        out->position[i] = x[i];
+        out->velocity[i] = x[2 + i];
+        out->current[i] = NAN;
+    }
+    out->num_strain = 0;
+    out->num_force = 2;
+    double zero[2] = { 0, 0 };
+    arm2_to_frame(x[sensor_joint], f ? f : zero, out->force);
+    out->num_aux = 0;
+}
+
 
 void arm2_solve(double a[2][2], const double b[2], double x[2])
 {

@@ -201,24 +201,17 @@ double exo2_clamp_torque(const exo2_params_t *p, double c)
     return c;
 }
 
-#define NUM(key, member, lo, hi, dflt) \
-    { \
-        key, CONFIG_DOUBLE, offsetof(exo2_params_t, member), 0, lo, hi, dflt \
-    }
+#define NUM(key, member, lo, hi, dflt) CONFIG_FIELD_DOUBLE(exo2_params_t, key, member, lo, hi, dflt)
 #define POS DBL_MIN /* strictly positive */
+/* the rows of one segment: the arm (1) and the forearm (2) take the same keys and ranges */
+#define SEGMENT(name, i) \
+    NUM("model." name ".length", l##i, POS, 10, NULL), NUM("model." name ".mass", m##i, POS, 1e3, NULL), \
+        NUM("model." name ".center_of_mass", lambda##i, -10, 10, NULL), \
+        NUM("model." name ".inertia.x", a##i, 0, 1e3, NULL), NUM("model." name ".inertia.y", b##i, POS, 1e3, NULL), \
+        NUM("model." name ".inertia.z", d##i, 0, 1e3, NULL)
 static const config_field_t fields[] = {
-    NUM("model.arm.length", l1, POS, 10, NULL),
-    NUM("model.arm.mass", m1, POS, 1e3, NULL),
-    NUM("model.arm.center_of_mass", lambda1, -10, 10, NULL),
-    NUM("model.arm.inertia.x", a1, 0, 1e3, NULL),
-    NUM("model.arm.inertia.y", b1, POS, 1e3, NULL),
-    NUM("model.arm.inertia.z", d1, 0, 1e3, NULL),
-    NUM("model.forearm.length", l2, POS, 10, NULL),
-    NUM("model.forearm.mass", m2, POS, 1e3, NULL),
-    NUM("model.forearm.center_of_mass", lambda2, -10, 10, NULL),
-    NUM("model.forearm.inertia.x", a2, 0, 1e3, NULL),
-    NUM("model.forearm.inertia.y", b2, POS, 1e3, NULL),
-    NUM("model.forearm.inertia.z", d2, 0, 1e3, NULL),
+    SEGMENT("arm", 1),
+    SEGMENT("forearm", 2),
     NUM("model.gravity", g, 0, 100, NULL),
     NUM("model.actuator.transient_torque", transient_torque, POS, 1e6, NULL),
     NUM("model.actuator.continuous_torque", continuous_torque, POS, 1e6, NULL),

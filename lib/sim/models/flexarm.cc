@@ -404,19 +404,9 @@ void model_output(const model_t *m, const double *x, const double *u, const doub
 
 /* --- configuration ------------------------------------------------------------------------------ */
 
-#define OFF(member) offsetof(flexarm_params_t, member)
-#define NUM(key, member, lo, hi, dflt) \
-    { \
-        key, CONFIG_DOUBLE, OFF(member), 0, lo, hi, dflt \
-    }
-#define INT(key, member, lo, hi, dflt) \
-    { \
-        key, CONFIG_INT, OFF(member), 0, lo, hi, dflt \
-    }
-#define STR(key, member, dflt) \
-    { \
-        key, CONFIG_STRING, OFF(member), sizeof(((flexarm_params_t *)0)->member), 0, 0, dflt \
-    }
+#define NUM(key, member, lo, hi, dflt) CONFIG_FIELD_DOUBLE(flexarm_params_t, key, member, lo, hi, dflt)
+#define INT(key, member, lo, hi, dflt) CONFIG_FIELD_INT(flexarm_params_t, key, member, lo, hi, dflt)
+#define STR(key, member, dflt) CONFIG_FIELD_STRING(flexarm_params_t, key, member, dflt)
 #define POS DBL_MIN /* strictly positive, as the config engine spells it */
 #define BIG 1e12
 #define GAUGE(k) NUM("model.gauge" #k ".position", gauge_position[k - 1], 0, BIG, "0")

@@ -35,14 +35,7 @@ const config_field_t *penducobot_config_fields(size_t *n)
 int penducobot_check(const penducobot_params_t *p, char err[ERR_LEN])
 {
     /* the same bounds as the config table, for params filled by hand */
-    for (size_t i = 0; i < sizeof fields / sizeof fields[0]; i++) {
-        double v = *(const double *)((const char *)p + fields[i].offset);
-        if (!isfinite(v) || v < fields[i].min || v > fields[i].max) {
-            snprintf(err, ERR_LEN, "%s = %g: must be in %s%g, %g]", fields[i].key, v, fields[i].min > 0 ? "(" : "[",
-                     fields[i].min > 0 ? 0 : fields[i].min, fields[i].max);
-            return -1;
-        }
-    }
+    if (arm2_check_fields(fields, sizeof fields / sizeof fields[0], p, err)) return -1;
     if (p->pivot_distance > p->arm_length) {
         snprintf(err, ERR_LEN,
                  "model.pendulum.pivot_distance = %g: must be at most "
@@ -70,20 +63,12 @@ void penducobot_mass_matrix(const penducobot_params_t *p, const double q[2], dou
 {
     penducobot_constants_t c;
     penducobot_constants(p, &c);
-    double k = c.j_alpha_theta * cos(q[1] - q[0]);
-    mass[0][0] = c.j_theta;
-    mass[0][1] = k;
-    mass[1][0] = k;
-    mass[1][1] = c.j_alpha;
+    arm2_mass_matrix(c.j_theta, c.j_alpha, c.j_alpha_theta, q, mass);
 }
 
 void penducobot_coriolis(const penducobot_params_t *p, const double q[2], const double qd[2], double c[2][2])
 {
-    double k = p->pendulum_mass * p->pivot_distance * p->pendulum_length * sin(q[1] - q[0]);
-    c[0][0] = 0;
-    c[0][1] = -k * qd[1];
-    c[1][0] = k * qd[0];
-    c[1][1] = 0;
+    arm2_coriolis(p->pendulum_mass * p->pivot_distance * p->pendulum_length, q, qd, c);
 }
 
 void penducobot_gravity(const penducobot_params_t *p, const double q[2], double g[2])
@@ -96,11 +81,9 @@ void penducobot_gravity(const penducobot_params_t *p, const double q[2], double 
 
 void penducobot_friction(const penducobot_params_t *p, const double qd[2], double wf[2])
 {
-    /* the sign convention that reproduces the thesis' printed A33..A44 (digest §3.1) */
-    double c_fo = -p->arm_friction * qd[0];
-    double c_fa = p->pendulum_friction * (qd[1] - qd[0]); /* phidot = alphadot - thetadot */
-    wf[0] = c_fa + c_fo;
-    wf[1] = -c_fa;
+    /* the sign convention that reproduces the thesis' printed A33..A44 (digest §3.1); the
+     * pendulum's friction acts on phidot = alphadot - thetadot */
+    arm2_friction(p->arm_friction, p->pendulum_friction, qd, wf);
 }
 
 double penducobot_holding_torque(const penducobot_params_t *p, double theta)
@@ -138,30 +121,20 @@ void penducobot_human_torque(const penducobot_params_t *p, const double q[2], co
     tau[1] = 0;
 }
 
-void penducobot_force_to_sensor(const double q[2], const double f[2], double h[2])
-{
-    double c = cos(q[0]), s = sin(q[0]);
-    h[0] = c * f[0] + s * f[1];
-    h[1] = -s * f[0] + c * f[1];
-}
+void penducobot_force_to_sensor(const double q[2], const double f[2], double h[2]) { arm2_to_frame(q[0], f, h); }
 
-void penducobot_force_from_sensor(const double q[2], const double h[2], double f[2])
-{
-    double c = cos(q[0]), s = sin(q[0]);
-    f[0] = c * h[0] - s * h[1];
-    f[1] = s * h[0] + c * h[1];
-}
+void penducobot_force_from_sensor(const double q[2], const double h[2], double f[2]) { arm2_from_frame(q[0], h, f); }
 
 /* The right-hand side r = U + J^T F + W_f - C qd - g with U = (u, 0), so that M qdd = r. */
 static void generalised_force(const penducobot_params_t *p, const double q[2], const double qd[2], double u,
                               const double f[2], double r[2])
 {
-    double c[2][2], g[2], wf[2], th[2] = { 0, 0 };
+    double c[2][2], g[2], wf[2], th[2] = { 0, 0 }, torques[2] = { u, 0 };
     penducobot_coriolis(p, q, qd, c);
     penducobot_gravity(p, q, g);
     penducobot_friction(p, qd, wf);
     if (f) penducobot_human_torque(p, q, f, th);
-    for (int i = 0; i < 2; i++) r[i] = (i == 0 ? u : 0) + th[i] + wf[i] - (c[i][0] * qd[0] + c[i][1] * qd[1]) - g[i];
+    arm2_right_hand_side(torques, th, wf, c, qd, g, r);
 }
 
 /* x = M^-1 b for a 2 x 2 positive-definite M (Cramer: det > 0 is guaranteed by the check) */
@@ -180,7 +153,7 @@ void penducobot_inverse_dynamics(const penducobot_params_t *p, const double q[2]
     double mass[2][2], r0[2];
     penducobot_mass_matrix(p, q, mass);
     generalised_force(p, q, qd, 0, f, r0);
-    for (int i = 0; i < 2; i++) tau[i] = mass[i][0] * qdd[0] + mass[i][1] * qdd[1] - r0[i];
+    arm2_torques(mass, qdd, r0, tau);
 }
 
 double penducobot_passive_acceleration(const penducobot_params_t *p, const double q[2], const double qd[2],
@@ -199,7 +172,7 @@ double penducobot_energy(const penducobot_params_t *p, const double q[2], const 
     penducobot_constants_t c;
     penducobot_mass_matrix(p, q, mass);
     penducobot_constants(p, &c);
-    double kinetic = 0.5 * (mass[0][0] * qd[0] * qd[0] + 2 * mass[0][1] * qd[0] * qd[1] + mass[1][1] * qd[1] * qd[1]);
+    double kinetic = arm2_kinetic_energy(mass, qd);
     double potential = p->gravity * (c.gamma_theta * sin(q[0]) + c.gamma_alpha * sin(q[1]));
     return kinetic + potential;
 }
@@ -242,20 +215,10 @@ static void jacobian(const model_t *m, const double *x, const double *u, const d
 
 static void output(const model_t *m, const double *x, const double *u, const double *f, model_output_t *out)
 {
-    (void)m; /* everything comes from x, u and f */
-    const double *q = &x[PENDUCOBOT_THETA];
-    for (int i = 0; i < 2; i++) {
-        out->position[i] = x[PENDUCOBOT_THETA + i];
-        out->velocity[i] = x[PENDUCOBOT_THETA_D + i];
-        out->current[i] = NAN; /* the thesis models torques, not motors */
-    }
+    (void)m;                                  /* everything comes from x, u and f */
+    arm2_output(x, f, PENDUCOBOT_THETA, out); /* the sensor frame turns with the arm */
     out->effort[0] = u[0];
     out->effort[1] = NAN; /* the pendulum joint is passive */
-    out->num_strain = 0;
-    out->num_force = 2;
-    double zero[2] = { 0, 0 };
-    penducobot_force_to_sensor(q, f ? f : zero, out->force);
-    out->num_aux = 0;
 }
 
 int penducobot_init(model_t *m, penducobot_params_t *p, char err[ERR_LEN])

@@ -7,11 +7,7 @@
 #include "sim/probe_geometry.h"
 #include "rig_command_t.h"
 
-#define OFF(member) offsetof(probe_params_t, member)
-#define NUM(key, member, lo, hi, dflt) \
-    { \
-        key, CONFIG_DOUBLE, OFF(member), 0, lo, hi, dflt \
-    }
+#define NUM(key, member, lo, hi, dflt) CONFIG_FIELD_DOUBLE(probe_params_t, key, member, lo, hi, dflt)
 #define POS DBL_MIN
 
 static const config_field_t fields[] = {

@@ -35,14 +35,7 @@ const config_field_t *twolink_config_fields(size_t *n)
 int twolink_check(const twolink_params_t *p, char err[ERR_LEN])
 {
     /* the same bounds as the config table, for params filled by hand */
-    for (size_t i = 0; i < sizeof fields / sizeof fields[0]; i++) {
-        double v = *(const double *)((const char *)p + fields[i].offset);
-        if (!isfinite(v) || v < fields[i].min || v > fields[i].max) {
-            snprintf(err, ERR_LEN, "%s = %g: must be in %s%g, %g]", fields[i].key, v, fields[i].min > 0 ? "(" : "[",
-                     fields[i].min > 0 ? 0 : fields[i].min, fields[i].max);
-            return -1;
-        }
-    }
+    if (arm2_check_fields(fields, sizeof fields / sizeof fields[0], p, err)) return -1;
     return 0;
 }
 
@@ -61,20 +54,12 @@ void twolink_mass_matrix(const twolink_params_t *p, const double q[2], double ma
 {
     twolink_constants_t c;
     twolink_constants(p, &c);
-    double k = c.j_beta * c.j_eta * cos(q[1] - q[0]);
-    mass[0][0] = c.j_alpha;
-    mass[0][1] = k;
-    mass[1][0] = k;
-    mass[1][1] = c.j_gamma;
+    arm2_mass_matrix(c.j_alpha, c.j_gamma, c.j_beta * c.j_eta, q, mass);
 }
 
 void twolink_coriolis(const twolink_params_t *p, const double q[2], const double qd[2], double c[2][2])
 {
-    double k = (p->link2_mass / 2 + p->payload_mass) * p->link1_length * p->link2_length * sin(q[1] - q[0]);
-    c[0][0] = 0;
-    c[0][1] = -k * qd[1];
-    c[1][0] = k * qd[0];
-    c[1][1] = 0;
+    arm2_coriolis((p->link2_mass / 2 + p->payload_mass) * p->link1_length * p->link2_length, q, qd, c);
 }
 
 void twolink_gravity(const twolink_params_t *p, const double q[2], double g[2])
@@ -88,10 +73,7 @@ void twolink_gravity(const twolink_params_t *p, const double q[2], double g[2])
 void twolink_friction(const twolink_params_t *p, const double qd[2], double wf[2])
 {
     /* viscous at the joints, on the joint (relative) rates theta1dot = qd1, theta2dot = qd2 - qd1 */
-    double c1 = -p->joint1_friction * qd[0];
-    double c2 = p->joint2_friction * (qd[1] - qd[0]);
-    wf[0] = c1 + c2;
-    wf[1] = -c2;
+    arm2_friction(p->joint1_friction, p->joint2_friction, qd, wf);
 }
 
 void twolink_tip(const twolink_params_t *p, const double q[2], double x[2])
@@ -124,19 +106,9 @@ void twolink_human_torque(const twolink_params_t *p, const double q[2], const do
     tau[1] = j[0][1] * f[0] + j[1][1] * f[1];
 }
 
-void twolink_force_to_sensor(const double q[2], const double f[2], double h[2])
-{
-    double c = cos(q[1]), s = sin(q[1]);
-    h[0] = c * f[0] + s * f[1];
-    h[1] = -s * f[0] + c * f[1];
-}
+void twolink_force_to_sensor(const double q[2], const double f[2], double h[2]) { arm2_to_frame(q[1], f, h); }
 
-void twolink_force_from_sensor(const double q[2], const double h[2], double f[2])
-{
-    double c = cos(q[1]), s = sin(q[1]);
-    f[0] = c * h[0] - s * h[1];
-    f[1] = s * h[0] + c * h[1];
-}
+void twolink_force_from_sensor(const double q[2], const double h[2], double f[2]) { arm2_from_frame(q[1], h, f); }
 
 /* The right-hand side r = U + J^T F + W_f - C qd - g, so that M qdd = r. */
 static void generalised_force(const twolink_params_t *p, const double q[2], const double qd[2], const double u[2],
@@ -147,7 +119,7 @@ static void generalised_force(const twolink_params_t *p, const double q[2], cons
     twolink_gravity(p, q, g);
     twolink_friction(p, qd, wf);
     if (f) twolink_human_torque(p, q, f, th);
-    for (int i = 0; i < 2; i++) r[i] = u[i] + th[i] + wf[i] - (c[i][0] * qd[0] + c[i][1] * qd[1]) - g[i];
+    arm2_right_hand_side(u, th, wf, c, qd, g, r);
 }
 
 /* x = M^-1 b for a 2 x 2 positive-definite M (Cramer: det > 0 is guaranteed by twolink_check) */
@@ -167,7 +139,7 @@ void twolink_inverse_dynamics(const twolink_params_t *p, const double q[2], cons
     double mass[2][2], r0[2], zero[2] = { 0, 0 };
     twolink_mass_matrix(p, q, mass);
     generalised_force(p, q, qd, zero, f, r0);
-    for (int i = 0; i < 2; i++) u[i] = mass[i][0] * qdd[0] + mass[i][1] * qdd[1] - r0[i];
+    arm2_torques(mass, qdd, r0, u);
 }
 
 double twolink_energy(const twolink_params_t *p, const double q[2], const double qd[2])
@@ -176,7 +148,7 @@ double twolink_energy(const twolink_params_t *p, const double q[2], const double
     twolink_constants_t c;
     twolink_mass_matrix(p, q, mass);
     twolink_constants(p, &c);
-    double kinetic = 0.5 * (mass[0][0] * qd[0] * qd[0] + 2 * mass[0][1] * qd[0] * qd[1] + mass[1][1] * qd[1] * qd[1]);
+    double kinetic = arm2_kinetic_energy(mass, qd);
     double potential = p->gravity * (c.j_epsilon * sin(q[0]) + c.j_beta * p->link2_length * sin(q[1]));
     return kinetic + potential;
 }
@@ -219,19 +191,15 @@ static void jacobian(const model_t *m, const double *x, const double *u, const d
 
 static void output(const model_t *m, const double *x, const double *u, const double *f, model_output_t *out)
 {
-    (void)m; /* everything comes from x, u and f */
-    const double *q = &x[TWOLINK_Q1];
-    for (int i = 0; i < 2; i++) {
-        out->position[i] = x[TWOLINK_Q1 + i];
-        out->velocity[i] = x[TWOLINK_QD1 + i];
-        out->effort[i] = u[i];
-        out->current[i] = NAN; /* the thesis models torques, not motors */
-    }
-    out->num_strain = 0;
-    out->num_force = 2;
-    double zero[2] = { 0, 0 };
-    twolink_force_to_sensor(q, f ? f : zero, out->force);
-    out->num_aux = 0;
+    (void)m;                            /* everything comes from x, u and f */
+    arm2_output(x, f, TWOLINK_Q2, out); /* the sensor frame turns with link 2 */
+    for (int i = 0; i < 2; i++) out->effort[i] = u[i];
+}
+out->num_strain = 0;
+out->num_force = 2;
+double zero[2] = { 0, 0 };
+twolink_force_to_sensor(q, f ? f : zero, out->force);
+out->num_aux = 0;
 }
 
 int twolink_init(model_t *m, twolink_params_t *p, char err[ERR_LEN])

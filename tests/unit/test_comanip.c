@@ -71,6 +71,27 @@ static void load_defaults(void *target, const config_field_t *fields, size_t n)
     unlink(path);
 }
 
+/* A law's parameters at their config defaults: each test then sets what it is about. */
+static comanip_twolink_params_t twolink_law_defaults(void)
+{
+    size_t n;
+    comanip_twolink_params_t p;
+    memset(&p, 0, sizeof p);
+    const config_field_t *fl_p = comanip_twolink_config_fields(&n);
+    load_defaults(&p, fl_p, n);
+    return p;
+}
+
+static comanip_penducobot_params_t penducobot_law_defaults(void)
+{
+    size_t n;
+    comanip_penducobot_params_t p;
+    memset(&p, 0, sizeof p);
+    const config_field_t *fl_p = comanip_penducobot_config_fields(&n);
+    load_defaults(&p, fl_p, n);
+    return p;
+}
+
 /* ---- configuration ------------------------------------------------------------------------- */
 
 static void config_tables(void **unused)
@@ -219,11 +240,7 @@ static void twolink_computed_torque(void **unused)
     twolink_params_t m = twolink();
     m.joint1_friction = 0.7; /* friction compensated too */
     m.joint2_friction = 0.3;
-    size_t n;
-    comanip_twolink_params_t p;
-    memset(&p, 0, sizeof p);
-    const config_field_t *fl_p = comanip_twolink_config_fields(&n);
-    load_defaults(&p, fl_p, n);
+    comanip_twolink_params_t p = twolink_law_defaults();
     p.torque_limit = 1e9;
     p.rttg.filter_hz = 0;
     comanip_twolink_t c;
@@ -283,11 +300,7 @@ static void twolink_run_r2(void **unused)
     /* R2: force towards X(q_f), q_f = (-pi/6, pi/4), amplitude 3 sin(pi t / 10) N (max 3 N);
      * thresholds 1 / 0.75 N, eps 0.3 s, V0 = 0.25 m/s, the default 20 Hz filter */
     twolink_params_t m = twolink();
-    size_t n;
-    comanip_twolink_params_t p;
-    memset(&p, 0, sizeof p);
-    const config_field_t *fl_p = comanip_twolink_config_fields(&n);
-    load_defaults(&p, fl_p, n);
+    comanip_twolink_params_t p = twolink_law_defaults();
     p.rttg.V0 = 0.25;
     comanip_twolink_t c;
     char err[ERR_LEN];
@@ -348,11 +361,7 @@ static void twolink_workspace_limit(void **unused)
 {
     /* pushing outwards for 12 s would stretch the arm (singular): the law holds at the margin */
     twolink_params_t m = twolink();
-    size_t n;
-    comanip_twolink_params_t p;
-    memset(&p, 0, sizeof p);
-    const config_field_t *fl_p = comanip_twolink_config_fields(&n);
-    load_defaults(&p, fl_p, n);
+    comanip_twolink_params_t p = twolink_law_defaults();
     p.rttg.V0 = 0.25;
     comanip_twolink_t c;
     char err[ERR_LEN];
@@ -492,11 +501,7 @@ static void penducobot_pole_placement(void **unused)
 static void penducobot_lq(void **unused)
 {
     penducobot_params_t m = penducobot();
-    size_t n;
-    comanip_penducobot_params_t p;
-    memset(&p, 0, sizeof p);
-    const config_field_t *fl_p = comanip_penducobot_config_fields(&n);
-    load_defaults(&p, fl_p, n);
+    comanip_penducobot_params_t p = penducobot_law_defaults();
     strcpy(p.design, "lqr"); /* Q2, R2 by default */
     p.rttg.f_th = p.rttg.f_th_minus = 4.475;
     comanip_penducobot_t c;
@@ -601,11 +606,7 @@ enum { ZOH, CONTINUOUS, CVODE };
 static pc_run_t penducobot_run(const char *design, double dtheta, double dalpha, bool midpoint, int plant_kind)
 {
     penducobot_params_t m = penducobot();
-    size_t n;
-    comanip_penducobot_params_t p;
-    memset(&p, 0, sizeof p);
-    const config_field_t *fl_p = comanip_penducobot_config_fields(&n);
-    load_defaults(&p, fl_p, n);
+    comanip_penducobot_params_t p = penducobot_law_defaults();
     p.rttg = rttg_test_params(4.475, 4.475, 0.2 * 5, 0.6, 0.3, 0);
     /* the thesis' run exceeds ISO 10218: omega0 L = 1 m/s; a deliberate override, no rig file can */
     p.rttg.speed_limit = 1.0;
@@ -731,11 +732,7 @@ static void penducobot_torque_threshold(void **unused)
     /* target 6 through the law: the normal force at P against f_th = 4.475 N, i.e. the torque
      * L <F, v_theta> against 22.375 N m; a force along the arm does not count */
     penducobot_params_t m = penducobot();
-    size_t n;
-    comanip_penducobot_params_t p;
-    memset(&p, 0, sizeof p);
-    const config_field_t *fl_p = comanip_penducobot_config_fields(&n);
-    load_defaults(&p, fl_p, n);
+    comanip_penducobot_params_t p = penducobot_law_defaults();
     p.rttg = rttg_test_params(4.475, 4.475, 0.25, 0.6, 0.3, 0);
     struct {
         double normal, along;

@@ -184,14 +184,22 @@ static void static_torques_are_the_seed_gravity_terms(void **unused)
 
 /* ---- 3. inverse dynamics = the seed's C1, C2 -------------------------------------------------- */
 
+/* A random motion and force: q in [-pi, pi] rad, qd in [-5, 5] rad/s, qdd in [-50, 50] rad/s^2,
+ * F in [-50, 50] N (drawn in that order). */
+static void random_motion(double q[2], double qd[2], double qdd[2], double f[2])
+{
+    for (int i = 0; i < 2; i++) q[i] = uniform(-M_PI, M_PI);
+    for (int i = 0; i < 2; i++) qd[i] = uniform(-5, 5);
+    for (int i = 0; i < 2; i++) qdd[i] = uniform(-50, 50);
+    for (int i = 0; i < 2; i++) f[i] = uniform(-50, 50);
+}
+
 static void inverse_dynamics_is_the_seed_equations(void **unused)
 {
     exo2_params_t p = load();
     for (int i = 0; i < NRANDOM; i++) {
-        double q[2] = { uniform(-M_PI, M_PI), uniform(-M_PI, M_PI) };
-        double qd[2] = { uniform(-5, 5), uniform(-5, 5) };
-        double qdd[2] = { uniform(-50, 50), uniform(-50, 50) };
-        double f[2] = { uniform(-50, 50), uniform(-50, 50) };
+        double q[2], qd[2], qdd[2], f[2];
+        random_motion(q, qd, qdd, f);
         double ref[2], torque[2];
         seed_torques(&p, q, qd, qdd, f, ref);
         exo2_inverse(&p, q, qd, qdd, f, torque);
@@ -207,10 +215,8 @@ static void forward_inverts_inverse(void **unused)
 {
     exo2_params_t p = load();
     for (int i = 0; i < NRANDOM; i++) {
-        double q[2] = { uniform(-M_PI, M_PI), uniform(-M_PI, M_PI) };
-        double qd[2] = { uniform(-5, 5), uniform(-5, 5) };
-        double qdd[2] = { uniform(-50, 50), uniform(-50, 50) };
-        double f[2] = { uniform(-50, 50), uniform(-50, 50) };
+        double q[2], qd[2], qdd[2], f[2];
+        random_motion(q, qd, qdd, f);
         double torque[2], back[2];
         exo2_inverse(&p, q, qd, qdd, f, torque);
         exo2_forward(&p, q, qd, torque, f, back);

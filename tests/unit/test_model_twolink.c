@@ -17,6 +17,7 @@
 #include "sim/sim.h"
 #include "sim/models/twolink.h"
 #include "config_testing.h"
+#include "model_testing.h"
 
 #define CONFIG "config/twolink.yaml"
 #define NRANDOM 500
@@ -500,23 +501,9 @@ static void jacobian_matches_differences(void **unused)
     double worst = 0;
     for (int n = 0; n < NRANDOM; n++) {
         double x[4], u[2] = { uniform(-800, 800), uniform(-300, 300) };
-        double f[2] = { uniform(-50, 50), uniform(-50, 50) }, a[16];
+        double f[2] = { uniform(-50, 50), uniform(-50, 50) };
         random_state(&x[0], &x[2]);
-        m.jacobian(&m, x, u, f, a);
-        for (int c = 0; c < 4; c++) {
-            double h = 1e-6, xp[4], xm[4], dp[4], dm[4];
-            memcpy(xp, x, sizeof x);
-            memcpy(xm, x, sizeof x);
-            xp[c] += h;
-            xm[c] -= h;
-            m.derivative(&m, xp, u, f, dp);
-            m.derivative(&m, xm, u, f, dm);
-            for (int r = 0; r < 4; r++) {
-                double ref = (dp[r] - dm[r]) / (2 * h);
-                worst = fmax(worst, fabs(a[r * 4 + c] - ref) / fmax(fabs(ref), 10));
-                assert_close(a[r * 4 + c], ref, 1e-6, 10, "d(dx)/dx");
-            }
-        }
+        worst = fmax(worst, check_jacobian_by_differences(&m, x, u, f));
     }
     print_message("jacobian vs differences: worst %.2e\n", worst);
 }
@@ -589,23 +576,10 @@ static void config_rejects_bad_files(void **unused)
         assert_null(fields[i].fallback); /* every value said in the rig file */
     }
     twolink_params_t p;
-    char err[ERR_LEN];
-    const char *zero[] = { "model.link1.mass=0" };
-    assert_int_equal(test_config_load_section(&p, fields, n, CONFIG, "model", zero, 1, err), -1);
-    assert_non_null(strstr(err, "model.link1.mass"));
-    const char *typo[] = { "model.link1.mas=3" };
-    assert_int_equal(test_config_load_section(&p, fields, n, CONFIG, "model", typo, 1, err), -1);
-    assert_non_null(strstr(err, "model.link1.mas"));
+    expect_override_refused(&p, fields, n, CONFIG, "model", "model.link1.mass=0", "model.link1.mass");
+    expect_override_refused(&p, fields, n, CONFIG, "model", "model.link1.mas=3", "model.link1.mas");
     /* a file missing a key */
-    char path[] = "/tmp/hilrig-test-twolink-XXXXXX";
-    int fd = mkstemp(path);
-    assert_true(fd >= 0);
-    const char text[] = "model:\n  link1:\n    mass: 10\n";
-    assert_int_equal(write(fd, text, sizeof text - 1), (ssize_t)(sizeof text - 1));
-    close(fd);
-    assert_int_equal(test_config_load_section(&p, fields, n, path, "model", NULL, 0, err), -1);
-    assert_non_null(strstr(err, "required key"));
-    unlink(path);
+    expect_missing_key_refused(&p, fields, n, "twolink", "model", "model:\n  link1:\n    mass: 10\n");
 }
 
 int main(void)

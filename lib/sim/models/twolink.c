@@ -195,12 +195,6 @@ static void output(const model_t *m, const double *x, const double *u, const dou
     arm2_output(x, f, TWOLINK_Q2, out); /* the sensor frame turns with link 2 */
     for (int i = 0; i < 2; i++) out->effort[i] = u[i];
 }
-out->num_strain = 0;
-out->num_force = 2;
-double zero[2] = { 0, 0 };
-twolink_force_to_sensor(q, f ? f : zero, out->force);
-out->num_aux = 0;
-}
 
 int twolink_init(model_t *m, twolink_params_t *p, char err[ERR_LEN])
 {

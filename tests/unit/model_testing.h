@@ -1,0 +1,66 @@
+/* model_testing.h - the checks every model's tests make the same way: the analytic state
+ * Jacobian against central differences of the derivative, and a config table's refusals
+ * (an override out of range or misspelt, a file missing a required key). Include after
+ * cmocka.h and testing.h. */
+#ifndef HILRIG_MODEL_TESTING_H
+#define HILRIG_MODEL_TESTING_H
+
+#include <math.h>
+#include <stdio.h>
+#include <string.h>
+#include <unistd.h>
+#include "config_testing.h"
+#include "sim/model.h"
+
+/* M's jacobian at X, U, F against central differences (h = 1e-6) of its derivative, each entry
+ * within 1e-6 relative to max(|reference|, 10). Returns the worst such error. */
+static inline double check_jacobian_by_differences(model_t *m, const double *x, const double *u, const double *f)
+{
+    int nx = m->nx;
+    double a[MODEL_MAX_X * MODEL_MAX_X], worst = 0;
+    m->jacobian(m, x, u, f, a);
+    for (int c = 0; c < nx; c++) {
+        double h = 1e-6, xp[MODEL_MAX_X], xm[MODEL_MAX_X], dp[MODEL_MAX_X], dm[MODEL_MAX_X];
+        memcpy(xp, x, sizeof(double) * (size_t)nx);
+        memcpy(xm, x, sizeof(double) * (size_t)nx);
+        xp[c] += h;
+        xm[c] -= h;
+        m->derivative(m, xp, u, f, dp);
+        m->derivative(m, xm, u, f, dm);
+        for (int r = 0; r < nx; r++) {
+            double ref = (dp[r] - dm[r]) / (2 * h);
+            worst = fmax(worst, fabs(a[r * nx + c] - ref) / fmax(fabs(ref), 10));
+            assert_close(a[r * nx + c], ref, 1e-6, 10, "d(dx)/dx");
+        }
+    }
+    return worst;
+}
+
+/* Loading SECTION of PATH into TARGET with the one override SET fails, naming WHAT. */
+static inline void expect_override_refused(void *target, const config_field_t *fields, size_t n, const char *path,
+                                           const char *section, const char *set, const char *what)
+{
+    char err[ERR_LEN];
+    const char *sets[] = { set };
+    assert_int_equal(test_config_load_section(target, fields, n, path, section, sets, 1, err), -1);
+    assert_non_null(strstr(err, what));
+}
+
+/* A file of TEXT (a temporary named after NAME) that lacks a key of SECTION without a fallback
+ * fails to load, saying "required key". */
+static inline void expect_missing_key_refused(void *target, const config_field_t *fields, size_t n, const char *name,
+                                              const char *section, const char *text)
+{
+    char err[ERR_LEN], path[64];
+    snprintf(path, sizeof path, "/tmp/hilrig-test-%s-XXXXXX", name);
+    int fd = mkstemp(path);
+    assert_true(fd >= 0);
+    size_t len = strlen(text);
+    assert_int_equal(write(fd, text, len), (ssize_t)len);
+    close(fd);
+    assert_int_equal(test_config_load_section(target, fields, n, path, section, NULL, 0, err), -1);
+    assert_non_null(strstr(err, "required key"));
+    unlink(path);
+}
+
+#endif

@@ -111,3 +111,21 @@ void arm2_state_jacobian(double mass[2][2], double ks, const double qdd[2], doub
         a[3 * 4 + col] = d[1];
     }
 }
+
+void arm2_jacobian(const arm2_terms_t *t, double mass[2][2], const double qdd[2], const double q[2], const double qd[2],
+                   const double *f, double a[16])
+{
+    double k = t->coupling, s = sin(q[1] - q[0]), co = cos(q[1] - q[0]);
+    double fx = f ? f[0] : 0, fy = f ? f[1] : 0;
+    double f1 = t->friction[0], f2 = t->friction[1], g = t->gravity;
+    /* dr/dq1, dr/dq2 (Coriolis, gravity, human force) and dr/dqd1, dr/dqd2 (friction, Coriolis) */
+    double dr[4][2] = {
+        { -k * co * qd[1] * qd[1] + t->gravity_moment[0] * g * sin(q[0]), k * co * qd[0] * qd[0] },
+        { k * co * qd[1] * qd[1], -k * co * qd[0] * qd[0] + t->gravity_moment[1] * g * sin(q[1]) },
+        { -(f1 + f2), f2 - 2 * k * s * qd[0] },
+        { f2 + 2 * k * s * qd[1], -f2 },
+    };
+    for (int i = 0; i < 2; i++)
+        if (t->lever[i] != 0) dr[i][i] += t->lever[i] * (-cos(q[i]) * fx - sin(q[i]) * fy);
+    arm2_state_jacobian(mass, k * s, qdd, dr, a);
+}

@@ -38,6 +38,19 @@ void arm2_from_frame(double angle, const double h[2], double f[2]);
  * frame turned by joint SENSOR_JOINT's angle, no strain, no aux. The efforts are the caller's. */
 void arm2_output(const double *x, const double *f, int sensor_joint, model_output_t *out);
 
+/* The numbers that tell the arms' r(q, qd) apart, for its derivatives: the coupling K of M12 =
+ * K cos(q2 - q1) (and of C), the gravity torques g_i = GRAVITY_MOMENT[i] G cos(q_i), the human
+ * force's torques LEVER[i] <F, (-sin q_i, cos q_i)> (0: the joint takes none) and the viscous
+ * FRICTION of joint 1 and joint 2 (arm2_friction). */
+typedef struct {
+    double coupling, gravity_moment[2], lever[2], friction[2], gravity;
+} arm2_terms_t;
+
+/* The 4x4 state Jacobian A (row-major) of qdd = M^-1 r at Q, QD with base-frame force F (NULL:
+ * none), given M(q) (MASS) and qdd there (QDD). */
+void arm2_jacobian(const arm2_terms_t *t, double mass[2][2], const double qdd[2], const double q[2], const double qd[2],
+                   const double *f, double a[16]);
+
 /* X = A^-1 B (Cramer); X may be B. */
 void arm2_solve(double a[2][2], const double b[2], double x[2]);
 

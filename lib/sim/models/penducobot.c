@@ -195,22 +195,16 @@ static void jacobian(const model_t *m, const double *x, const double *u, const d
     const double *q = &x[PENDUCOBOT_THETA], *qd = &x[PENDUCOBOT_THETA_D];
     penducobot_constants_t c;
     penducobot_constants(p, &c);
-    double k = c.j_alpha_theta, s = sin(q[1] - q[0]), co = cos(q[1] - q[0]);
     double mass[2][2], qdd[2];
     penducobot_mass_matrix(p, q, mass);
     penducobot_forward_dynamics(p, q, qd, u[0], f, qdd);
-    double fx = f ? f[0] : 0, fy = f ? f[1] : 0;
-    double fo = p->arm_friction, fa = p->pendulum_friction, g = p->gravity;
-
-    /* dr/dtheta, dr/dalpha (Coriolis, gravity, human force) and dr/dthetadot, dr/dalphadot */
-    double dr[4][2] = {
-        { -k * co * qd[1] * qd[1] + c.gamma_theta * g * sin(q[0]) + p->arm_length * (-cos(q[0]) * fx - sin(q[0]) * fy),
-          k * co * qd[0] * qd[0] },
-        { k * co * qd[1] * qd[1], -k * co * qd[0] * qd[0] + c.gamma_alpha * g * sin(q[1]) },
-        { -(fo + fa), fa - 2 * k * s * qd[0] },
-        { fa + 2 * k * s * qd[1], -fa },
-    };
-    arm2_state_jacobian(mass, k * s, qdd, dr, a);
+    /* the human force acts on theta only (tau_h = (C_h, 0)) */
+    arm2_terms_t t = { c.j_alpha_theta,
+                       { c.gamma_theta, c.gamma_alpha },
+                       { p->arm_length, 0 },
+                       { p->arm_friction, p->pendulum_friction },
+                       p->gravity };
+    arm2_jacobian(&t, mass, qdd, q, qd, f, a);
 }
 
 static void output(const model_t *m, const double *x, const double *u, const double *f, model_output_t *out)

@@ -170,23 +170,15 @@ static void jacobian(const model_t *m, const double *x, const double *u, const d
     const double *q = &x[TWOLINK_Q1], *qd = &x[TWOLINK_QD1];
     twolink_constants_t c;
     twolink_constants(p, &c);
-    double k = c.j_beta * c.j_eta, s = sin(q[1] - q[0]), co = cos(q[1] - q[0]);
     double mass[2][2], qdd[2];
     twolink_mass_matrix(p, q, mass);
     twolink_forward_dynamics(p, q, qd, u, f, qdd);
-    double fx = f ? f[0] : 0, fy = f ? f[1] : 0;
-    double f1 = p->joint1_friction, f2 = p->joint2_friction, g = p->gravity;
-
-    /* dr/dq1, dr/dq2 (Coriolis, gravity, human force) and dr/dqd1, dr/dqd2 (friction, Coriolis) */
-    double dr[4][2] = {
-        { -k * co * qd[1] * qd[1] + c.j_epsilon * g * sin(q[0]) + p->link1_length * (-cos(q[0]) * fx - sin(q[0]) * fy),
-          k * co * qd[0] * qd[0] },
-        { k * co * qd[1] * qd[1], -k * co * qd[0] * qd[0] + c.j_beta * p->link2_length * g * sin(q[1]) +
-                                      p->link2_length * (-cos(q[1]) * fx - sin(q[1]) * fy) },
-        { -(f1 + f2), f2 - 2 * k * s * qd[0] },
-        { f2 + 2 * k * s * qd[1], -f2 },
-    };
-    arm2_state_jacobian(mass, k * s, qdd, dr, a);
+    arm2_terms_t t = { c.j_beta * c.j_eta,
+                       { c.j_epsilon, c.j_beta * p->link2_length },
+                       { p->link1_length, p->link2_length },
+                       { p->joint1_friction, p->joint2_friction },
+                       p->gravity };
+    arm2_jacobian(&t, mass, qdd, q, qd, f, a);
 }
 
 static void output(const model_t *m, const double *x, const double *u, const double *f, model_output_t *out)

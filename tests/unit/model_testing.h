@@ -36,6 +36,22 @@ static inline double check_jacobian_by_differences(model_t *m, const double *x, 
     return worst;
 }
 
+/* Column C of a tip Jacobian J against the central difference (XP - XM) / 2H of the tip at q +- H e_c. */
+static inline void check_jacobian_column(double j[2][2], int c, const double xp[2], const double xm[2], double h)
+{
+    for (int r = 0; r < 2; r++) assert_close(j[r][c], (xp[r] - xm[r]) / (2 * h), 1e-8, 5, "J");
+}
+
+/* The tip's bias acceleration A = Jdot qd against (J(q + H qd) - J(q - H qd)) qd / 2H (JP, JM). */
+static inline void check_bias_acceleration(const double a[2], double jp[2][2], double jm[2][2], const double qd[2],
+                                           double h)
+{
+    for (int r = 0; r < 2; r++) {
+        double ref = ((jp[r][0] - jm[r][0]) * qd[0] + (jp[r][1] - jm[r][1]) * qd[1]) / (2 * h);
+        assert_close(a[r], ref, 1e-7, 20, "Jdot qd");
+    }
+}
+
 /* Loading SECTION of PATH into TARGET with the one override SET fails, naming WHAT. */
 static inline void expect_override_refused(void *target, const config_field_t *fields, size_t n, const char *path,
                                            const char *section, const char *set, const char *what)

@@ -565,17 +565,14 @@ static void kinematics_and_force_mapping(void **unused)
             qm[c] -= h;
             penducobot_tip(&p, qp, xp);
             penducobot_tip(&p, qm, xm);
-            for (int r = 0; r < 2; r++) assert_close(j[r][c], (xp[r] - xm[r]) / (2 * h), 1e-8, 5, "J");
+            check_jacobian_column(j, c, xp, xm, h);
         }
         double a[2], jp[2][2], jm[2][2];
         double qp[2] = { q[0] + h * qd[0], q[1] + h * qd[1] }, qm[2] = { q[0] - h * qd[0], q[1] - h * qd[1] };
         penducobot_tip_bias_acceleration(&p, q, qd, a);
         penducobot_tip_jacobian(&p, qp, jp);
         penducobot_tip_jacobian(&p, qm, jm);
-        for (int r = 0; r < 2; r++) {
-            double ref = ((jp[r][0] - jm[r][0]) * qd[0] + (jp[r][1] - jm[r][1]) * qd[1]) / (2 * h);
-            assert_close(a[r], ref, 1e-7, 20, "Jdot qd");
-        }
+        check_bias_acceleration(a, jp, jm, qd, h);
         /* tau_h = J^T F = (L H_y, 0): Part II's C_h = L H~_y; Part III's L |F| only for F normal */
         double f[2] = { uniform(-50, 50), uniform(-50, 50) }, hs[2], tau[2], back[2];
         penducobot_force_to_sensor(q, f, hs);

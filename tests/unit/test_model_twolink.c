@@ -441,7 +441,7 @@ static void kinematics_and_force_mapping(void **unused)
             qm[c] -= h;
             twolink_tip(&p, qp, xp);
             twolink_tip(&p, qm, xm);
-            for (int r = 0; r < 2; r++) assert_close(j[r][c], (xp[r] - xm[r]) / (2 * h), 1e-8, 5, "J");
+            check_jacobian_column(j, c, xp, xm, h);
         }
         assert_close(j[0][0] * j[1][1] - j[0][1] * j[1][0], p.link1_length * p.link2_length * sin(q[1] - q[0]), 1e-12,
                      20, "det J");
@@ -451,10 +451,7 @@ static void kinematics_and_force_mapping(void **unused)
         twolink_tip_bias_acceleration(&p, q, qd, a);
         twolink_tip_jacobian(&p, qp, jp);
         twolink_tip_jacobian(&p, qm, jm);
-        for (int r = 0; r < 2; r++) {
-            double ref = ((jp[r][0] - jm[r][0]) * qd[0] + (jp[r][1] - jm[r][1]) * qd[1]) / (2 * h);
-            assert_close(a[r], ref, 1e-7, 20, "Jdot qd");
-        }
+        check_bias_acceleration(a, jp, jm, qd, h);
         /* tau_h = J^T F is the thesis' (II.3.2.141): (L1 cos th2 H_y + L1 sin th2 H_x, L2 H_y) */
         double f[2] = { uniform(-50, 50), uniform(-50, 50) }, hs[2], tau[2], back[2];
         twolink_force_to_sensor(q, f, hs);

@@ -71,24 +71,27 @@ static void load_defaults(void *target, const config_field_t *fields, size_t n)
     unlink(path);
 }
 
-/* A law's parameters at their config defaults: each test then sets what it is about. */
-static comanip_twolink_params_t twolink_law_defaults(void)
+/* A law's parameters (SIZE bytes at TARGET) zeroed, then at the defaults of the table FIELDS_OF gives. */
+static void law_defaults(void *target, size_t size, const config_field_t *(*fields_of)(size_t *n))
 {
     size_t n;
+    memset(target, 0, size);
+    const config_field_t *fields = fields_of(&n);
+    load_defaults(target, fields, n);
+}
+
+/* each test then sets what it is about */
+static comanip_twolink_params_t twolink_law_defaults(void)
+{
     comanip_twolink_params_t p;
-    memset(&p, 0, sizeof p);
-    const config_field_t *fl_p = comanip_twolink_config_fields(&n);
-    load_defaults(&p, fl_p, n);
+    law_defaults(&p, sizeof p, comanip_twolink_config_fields);
     return p;
 }
 
 static comanip_penducobot_params_t penducobot_law_defaults(void)
 {
-    size_t n;
     comanip_penducobot_params_t p;
-    memset(&p, 0, sizeof p);
-    const config_field_t *fl_p = comanip_penducobot_config_fields(&n);
-    load_defaults(&p, fl_p, n);
+    law_defaults(&p, sizeof p, comanip_penducobot_config_fields);
     return p;
 }
 

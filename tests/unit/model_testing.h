@@ -36,6 +36,30 @@ static inline double check_jacobian_by_differences(model_t *m, const double *x, 
     return worst;
 }
 
+/* M as a two-joint arm fills it (arm2): KIND, NU torque inputs, joints JOINT0 JOINT1, forces
+ * "F_x" "F_y", torque actuation, PARAMS kept, derivative, jacobian and output, no saturate
+ * (the thesis gives no torque limits), no roots. */
+static inline void check_arm2_model(const model_t *m, const void *params, const char *kind, int nu, const char *joint0,
+                                    const char *joint1)
+{
+    assert_string_equal(m->kind, kind);
+    assert_int_equal(m->nx, 4);
+    assert_int_equal(m->nq, 2);
+    assert_int_equal(m->nu, nu);
+    assert_int_equal(m->nf, 2);
+    assert_string_equal(m->joint_name[0], joint0);
+    assert_string_equal(m->joint_name[1], joint1);
+    assert_string_equal(m->force_name[0], "F_x");
+    assert_string_equal(m->force_name[1], "F_y");
+    assert_int_equal(m->actuation, 1); /* RIG_COMMAND_T_MODE_TORQUE */
+    assert_ptr_equal(m->params, params);
+    assert_non_null(m->derivative);
+    assert_non_null(m->jacobian);
+    assert_null(m->saturate);
+    assert_non_null(m->output);
+    assert_int_equal(m->nroots, 0);
+}
+
 /* Column C of a tip Jacobian J against the central difference (XP - XM) / 2H of the tip at q +- H e_c. */
 static inline void check_jacobian_column(double j[2][2], int c, const double xp[2], const double xm[2], double h)
 {

@@ -178,22 +178,7 @@ static void shipped_config_loads(void **unused)
     assert_float_equal(penducobot_phi(q0), 45 * DEG, 1e-14); /* phi(0) = 45 deg */
 
     model_t m = model_of(&p);
-    assert_string_equal(m.kind, "penducobot");
-    assert_int_equal(m.nx, 4);
-    assert_int_equal(m.nq, 2);
-    assert_int_equal(m.nu, 1); /* the pendulum is passive */
-    assert_int_equal(m.nf, 2);
-    assert_string_equal(m.joint_name[0], "theta");
-    assert_string_equal(m.joint_name[1], "alpha");
-    assert_string_equal(m.force_name[0], "F_x");
-    assert_string_equal(m.force_name[1], "F_y");
-    assert_int_equal(m.actuation, 1); /* RIG_COMMAND_T_MODE_TORQUE */
-    assert_ptr_equal(m.params, &p);
-    assert_non_null(m.derivative);
-    assert_non_null(m.jacobian);
-    assert_null(m.saturate); /* the thesis gives no torque limits */
-    assert_non_null(m.output);
-    assert_int_equal(m.nroots, 0);
+    check_arm2_model(&m, &p, "penducobot", 1, "theta", "alpha"); /* nu 1: the pendulum is passive */
     for (int i = 0; i < 4; i++) assert_float_equal(m.x0[i], i == 0 ? q0[0] : i == 1 ? q0[1] : 0, 0);
 }
 

@@ -74,22 +74,7 @@ static void shipped_config_loads(void **unused)
     model_t m;
     char err[ERR_LEN] = "";
     assert_int_equal(twolink_init(&m, &p, err), 0);
-    assert_string_equal(m.kind, "twolink");
-    assert_int_equal(m.nx, 4);
-    assert_int_equal(m.nq, 2);
-    assert_int_equal(m.nu, 2);
-    assert_int_equal(m.nf, 2);
-    assert_string_equal(m.joint_name[0], "q1");
-    assert_string_equal(m.joint_name[1], "q2");
-    assert_string_equal(m.force_name[0], "F_x");
-    assert_string_equal(m.force_name[1], "F_y");
-    assert_int_equal(m.actuation, 1); /* RIG_COMMAND_T_MODE_TORQUE */
-    assert_ptr_equal(m.params, &p);
-    assert_non_null(m.derivative);
-    assert_non_null(m.jacobian);
-    assert_null(m.saturate); /* the thesis gives no torque limits */
-    assert_non_null(m.output);
-    assert_int_equal(m.nroots, 0);
+    check_arm2_model(&m, &p, "twolink", 2, "q1", "q2");
     assert_float_equal(m.x0[0], -M_PI / 3, 1e-15);
     assert_float_equal(m.x0[1], M_PI / 18, 1e-15);
     assert_float_equal(m.x0[2], 0, 0);

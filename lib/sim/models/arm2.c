@@ -1,6 +1,7 @@
 #include "sim/models/arm2.h"
 #include <math.h>
 #include <stdio.h>
+#include "rig_command_t.h"
 
 int arm2_check_fields(const config_field_t *fields, size_t n, const void *params, char err[ERR_LEN])
 {
@@ -128,4 +129,20 @@ void arm2_jacobian(const arm2_terms_t *t, double mass[2][2], const double qdd[2]
     for (int i = 0; i < 2; i++)
         if (t->lever[i] != 0) dr[i][i] += t->lever[i] * (-cos(q[i]) * fx - sin(q[i]) * fy);
     arm2_state_jacobian(mass, k * s, qdd, dr, a);
+}
+
+void arm2_model(model_t *m, const char *kind, int nu, const char *joint0, const char *joint1, void *params)
+{
+    *m = (model_t){
+        .kind = kind,
+        .nx = 4,
+        .nq = 2,
+        .nu = nu,
+        .nf = 2,
+        .joint_name = { joint0, joint1 },
+        .force_name = { "F_x", "F_y" },
+        .actuation = RIG_COMMAND_T_MODE_TORQUE,
+        .params = params,
+        .saturate = NULL,
+    };
 }

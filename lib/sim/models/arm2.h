@@ -51,6 +51,11 @@ typedef struct {
 void arm2_jacobian(const arm2_terms_t *t, double mass[2][2], const double qdd[2], const double q[2], const double qd[2],
                    const double *f, double a[16]);
 
+/* Resets M to a two-joint arm: KIND, nx 4, nq 2, NU torque inputs, nf 2, joints JOINT0 JOINT1,
+ * forces "F_x" "F_y" (base frame, at the tip), torque actuation, PARAMS kept by pointer, no
+ * saturate (the thesis gives no torque limits), x0 = 0. The caller adds its functions and x0. */
+void arm2_model(model_t *m, const char *kind, int nu, const char *joint0, const char *joint1, void *params);
+
 /* X = A^-1 B (Cramer); X may be B. */
 void arm2_solve(double a[2][2], const double b[2], double x[2]);
 

@@ -3,7 +3,6 @@
 #include <math.h>
 #include <stdio.h>
 #include "sim/models/arm2.h"
-#include "rig_command_t.h"
 
 #define OFF(member) offsetof(penducobot_params_t, member)
 #define NUM(key, member, lo, hi) \
@@ -218,21 +217,11 @@ static void output(const model_t *m, const double *x, const double *u, const dou
 int penducobot_init(model_t *m, penducobot_params_t *p, char err[ERR_LEN])
 {
     if (penducobot_check(p, err)) return -1;
-    *m = (model_t){
-        .kind = "penducobot",
-        .nx = PENDUCOBOT_NX,
-        .nq = 2,
-        .nu = 1,
-        .nf = 2,
-        .joint_name = { "theta", "alpha" },
-        .force_name = { "F_x", "F_y" },
-        .actuation = RIG_COMMAND_T_MODE_TORQUE,
-        .params = p,
-        .derivative = derivative,
-        .jacobian = jacobian,
-        .saturate = NULL, /* the thesis gives no torque limits */
-        .output = output,
-    };
+    _Static_assert(PENDUCOBOT_NX == 4, "arm2_model's layout");
+    arm2_model(m, "penducobot", 1, "theta", "alpha", p); /* the thesis gives no torque limits: no saturate */
+    m->derivative = derivative;
+    m->jacobian = jacobian;
+    m->output = output;
     m->x0[PENDUCOBOT_THETA] = p->initial_theta; /* at rest: the thesis' runs start still */
     m->x0[PENDUCOBOT_ALPHA] = p->initial_alpha;
     return 0;

@@ -3,7 +3,6 @@
 #include <math.h>
 #include <stdio.h>
 #include "sim/models/arm2.h"
-#include "rig_command_t.h"
 
 #define OFF(member) offsetof(twolink_params_t, member)
 #define NUM(key, member, lo, hi) \
@@ -191,21 +190,11 @@ static void output(const model_t *m, const double *x, const double *u, const dou
 int twolink_init(model_t *m, twolink_params_t *p, char err[ERR_LEN])
 {
     if (twolink_check(p, err)) return -1;
-    *m = (model_t){
-        .kind = "twolink",
-        .nx = TWOLINK_NX,
-        .nq = 2,
-        .nu = 2,
-        .nf = 2,
-        .joint_name = { "q1", "q2" },
-        .force_name = { "F_x", "F_y" },
-        .actuation = RIG_COMMAND_T_MODE_TORQUE,
-        .params = p,
-        .derivative = derivative,
-        .jacobian = jacobian,
-        .saturate = NULL, /* the thesis gives no torque limits */
-        .output = output,
-    };
+    _Static_assert(TWOLINK_NX == 4, "arm2_model's layout");
+    arm2_model(m, "twolink", 2, "q1", "q2", p); /* the thesis gives no torque limits: no saturate */
+    m->derivative = derivative;
+    m->jacobian = jacobian;
+    m->output = output;
     m->x0[TWOLINK_Q1] = p->initial_q1; /* at rest: the thesis' runs start still */
     m->x0[TWOLINK_Q2] = p->initial_q2;
     return 0;

@@ -141,12 +141,8 @@ static void config_tables(void **unused)
 static void refused_parameters(void **unused)
 {
     char err[ERR_LEN];
-    size_t n;
     twolink_params_t tm = twolink();
-    comanip_twolink_params_t tp;
-    memset(&tp, 0, sizeof tp);
-    const config_field_t *fl_tp = comanip_twolink_config_fields(&n);
-    load_defaults(&tp, fl_tp, n);
+    comanip_twolink_params_t tp = twolink_law_defaults();
     comanip_twolink_t tl;
     /* target 15 through the law: V0 above ISO 10218's 0.25 m/s, naming the key */
     tp.rttg.V0 = 0.3;
@@ -166,10 +162,7 @@ static void refused_parameters(void **unused)
     assert_non_null(strstr(err, "model.link1.length"));
 
     penducobot_params_t pm = penducobot();
-    comanip_penducobot_params_t pp;
-    memset(&pp, 0, sizeof pp);
-    const config_field_t *fl_pp = comanip_penducobot_config_fields(&n);
-    load_defaults(&pp, fl_pp, n);
+    comanip_penducobot_params_t pp = penducobot_law_defaults();
     comanip_penducobot_t pc;
     pp.rttg.V0 = 0.26;
     assert_int_equal(comanip_penducobot_init(&pc, &pp, &pm, err), -1);

@@ -17,6 +17,7 @@
 #include "sim/sim.h"
 #include "sim/models/twolink.h"
 #include "config_testing.h"
+#include "model_testing.h"
 
 #define CONFIG "config/twolink.yaml"
 #define NRANDOM 500
@@ -73,22 +74,7 @@ static void shipped_config_loads(void **unused)
     model_t m;
     char err[ERR_LEN] = "";
     assert_int_equal(twolink_init(&m, &p, err), 0);
-    assert_string_equal(m.kind, "twolink");
-    assert_int_equal(m.nx, 4);
-    assert_int_equal(m.nq, 2);
-    assert_int_equal(m.nu, 2);
-    assert_int_equal(m.nf, 2);
-    assert_string_equal(m.joint_name[0], "q1");
-    assert_string_equal(m.joint_name[1], "q2");
-    assert_string_equal(m.force_name[0], "F_x");
-    assert_string_equal(m.force_name[1], "F_y");
-    assert_int_equal(m.actuation, 1); /* RIG_COMMAND_T_MODE_TORQUE */
-    assert_ptr_equal(m.params, &p);
-    assert_non_null(m.derivative);
-    assert_non_null(m.jacobian);
-    assert_null(m.saturate); /* the thesis gives no torque limits */
-    assert_non_null(m.output);
-    assert_int_equal(m.nroots, 0);
+    check_arm2_model(&m, &p, "twolink", 2, "q1", "q2");
     assert_float_equal(m.x0[0], -M_PI / 3, 1e-15);
     assert_float_equal(m.x0[1], M_PI / 18, 1e-15);
     assert_float_equal(m.x0[2], 0, 0);
@@ -440,7 +426,7 @@ static void kinematics_and_force_mapping(void **unused)
             qm[c] -= h;
             twolink_tip(&p, qp, xp);
             twolink_tip(&p, qm, xm);
-            for (int r = 0; r < 2; r++) assert_close(j[r][c], (xp[r] - xm[r]) / (2 * h), 1e-8, 5, "J");
+            check_jacobian_column(j, c, xp, xm, h);
         }
         assert_close(j[0][0] * j[1][1] - j[0][1] * j[1][0], p.link1_length * p.link2_length * sin(q[1] - q[0]), 1e-12,
                      20, "det J");
@@ -450,10 +436,7 @@ static void kinematics_and_force_mapping(void **unused)
         twolink_tip_bias_acceleration(&p, q, qd, a);
         twolink_tip_jacobian(&p, qp, jp);
         twolink_tip_jacobian(&p, qm, jm);
-        for (int r = 0; r < 2; r++) {
-            double ref = ((jp[r][0] - jm[r][0]) * qd[0] + (jp[r][1] - jm[r][1]) * qd[1]) / (2 * h);
-            assert_close(a[r], ref, 1e-7, 20, "Jdot qd");
-        }
+        check_bias_acceleration(a, jp, jm, qd, h);
         /* tau_h = J^T F is the thesis' (II.3.2.141): (L1 cos th2 H_y + L1 sin th2 H_x, L2 H_y) */
         double f[2] = { uniform(-50, 50), uniform(-50, 50) }, hs[2], tau[2], back[2];
         twolink_force_to_sensor(q, f, hs);
@@ -500,23 +483,9 @@ static void jacobian_matches_differences(void **unused)
     double worst = 0;
     for (int n = 0; n < NRANDOM; n++) {
         double x[4], u[2] = { uniform(-800, 800), uniform(-300, 300) };
-        double f[2] = { uniform(-50, 50), uniform(-50, 50) }, a[16];
+        double f[2] = { uniform(-50, 50), uniform(-50, 50) };
         random_state(&x[0], &x[2]);
-        m.jacobian(&m, x, u, f, a);
-        for (int c = 0; c < 4; c++) {
-            double h = 1e-6, xp[4], xm[4], dp[4], dm[4];
-            memcpy(xp, x, sizeof x);
-            memcpy(xm, x, sizeof x);
-            xp[c] += h;
-            xm[c] -= h;
-            m.derivative(&m, xp, u, f, dp);
-            m.derivative(&m, xm, u, f, dm);
-            for (int r = 0; r < 4; r++) {
-                double ref = (dp[r] - dm[r]) / (2 * h);
-                worst = fmax(worst, fabs(a[r * 4 + c] - ref) / fmax(fabs(ref), 10));
-                assert_close(a[r * 4 + c], ref, 1e-6, 10, "d(dx)/dx");
-            }
-        }
+        worst = fmax(worst, check_jacobian_by_differences(&m, x, u, f));
     }
     print_message("jacobian vs differences: worst %.2e\n", worst);
 }
@@ -589,23 +558,10 @@ static void config_rejects_bad_files(void **unused)
         assert_null(fields[i].fallback); /* every value said in the rig file */
     }
     twolink_params_t p;
-    char err[ERR_LEN];
-    const char *zero[] = { "model.link1.mass=0" };
-    assert_int_equal(test_config_load_section(&p, fields, n, CONFIG, "model", zero, 1, err), -1);
-    assert_non_null(strstr(err, "model.link1.mass"));
-    const char *typo[] = { "model.link1.mas=3" };
-    assert_int_equal(test_config_load_section(&p, fields, n, CONFIG, "model", typo, 1, err), -1);
-    assert_non_null(strstr(err, "model.link1.mas"));
+    expect_override_refused(&p, fields, n, CONFIG, "model", "model.link1.mass=0", "model.link1.mass");
+    expect_override_refused(&p, fields, n, CONFIG, "model", "model.link1.mas=3", "model.link1.mas");
     /* a file missing a key */
-    char path[] = "/tmp/hilrig-test-twolink-XXXXXX";
-    int fd = mkstemp(path);
-    assert_true(fd >= 0);
-    const char text[] = "model:\n  link1:\n    mass: 10\n";
-    assert_int_equal(write(fd, text, sizeof text - 1), (ssize_t)(sizeof text - 1));
-    close(fd);
-    assert_int_equal(test_config_load_section(&p, fields, n, path, "model", NULL, 0, err), -1);
-    assert_non_null(strstr(err, "required key"));
-    unlink(path);
+    expect_missing_key_refused(&p, fields, n, "twolink", "model", "model:\n  link1:\n    mass: 10\n");
 }
 
 int main(void)

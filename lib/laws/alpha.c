@@ -113,7 +113,7 @@ static int check_alpha_critical(alpha_t *a, const alpha_params_t *p, const flexa
 static double scaled_condition(int ng, int nu, const double *m, const double *norm)
 {
     double scaled[FLEXARM_MAX_GAUGES * FLEXARM_MAX_MODES];
-    double sts[FLEXARM_MAX_MODES * FLEXARM_MAX_MODES], re[FLEXARM_MAX_MODES], im[FLEXARM_MAX_MODES];
+    double sts[FLEXARM_MAX_MODES * FLEXARM_MAX_MODES] = { 0 }, re[FLEXARM_MAX_MODES], im[FLEXARM_MAX_MODES];
     int rank_ok = 1;
     for (int i = 0; i < nu; i++) rank_ok &= norm[i] > 0;
     double cond = INFINITY;

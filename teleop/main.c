@@ -57,22 +57,109 @@ static void publish_probe_target(void *user, const rig_probe_target_t *target)
     if (n > 0) lcm_publish(t->lcm, t->ch_probe, t->buf, n);
 }
 
+static const char *const extra_options[] = { "--script=FILE",  "--loop",     "--interactive",
+                                             "--joystick=DEV", "--optional", NULL };
+static const cli_spec_t spec = {
+    "rig-teleop", "Streams targets: a CSV script (joints, or an expert's probe scan), or an expert live.",
+    extra_options,
+    "  --script FILE     CSV script (default: teleop.script of the config)\n"
+    "  --loop            play the script again and again (teleop.loop)\n"
+    "  --interactive     the expert at this terminal: keys nudge the probe (real time)\n"
+    "  --joystick DEV    the expert on an evdev gamepad, e.g. /dev/input/event3 (real time)\n"
+    "  --optional        no script: say there is nothing to stream and exit 0, not 2\n"
+};
+
+/* --interactive or --joystick DEV: the expert live, in real time on a probe rig; the exit status. */
+static int run_live(teleop_t *t, bool interactive, const char *joystick)
+{
+    if (t->cli.lockstep) {
+        fprintf(stderr, "rig-teleop: --interactive and --joystick run in real time, not --lockstep\n");
+        return 2;
+    }
+    if (strcmp(t->cfg.model_kind, "probe")) {
+        fprintf(stderr,
+                "rig-teleop: %s: rig.model = %s: --interactive and --joystick stream probe orientations "
+                "(rig.model = probe)\n",
+                t->cli.config_path, t->cfg.model_kind);
+        return 2;
+    }
+    if (!(t->lcm = cli_connect(&t->cli, &spec))) return 1;
+    cli_ready(&t->cli, &spec);
+    live_options_t o = { &t->cfg, t->lcm, bus_url(t->cli.lcm_url), t->sign ? &t->key : NULL, interactive, joystick };
+    int rc = live_run(&o);
+    lcm_destroy(t->lcm);
+    return rc;
+}
+
+/* The script (--script, else teleop.script) loaded and its stream set up: true, or false with
+ * the exit status in *STATUS (0 with --optional and no script, after saying so). */
+static bool prepare_stream(teleop_t *t, int *status)
+{
+    char err[ERR_LEN];
+    const char *path = cli_extra(&t->cli, "--script");
+    if (!path) path = t->cfg.teleop.script;
+    *status = 2;
+    if (!path[0] && cli_extra(&t->cli, "--optional")) {
+        fprintf(stderr, "rig-teleop: nothing to stream: no script (teleop.script is empty; --script FILE or "
+                        "--set teleop.script=FILE streams one)\n");
+        *status = 0;
+        return false;
+    }
+    if (!path[0]) {
+        fprintf(stderr, "rig-teleop: no script: pass --script FILE or set teleop.script\n");
+        return false;
+    }
+    if (script_load(&t->script, path, err)) {
+        fprintf(stderr, "rig-teleop: %s\n", err);
+        return false;
+    }
+    /* the script's columns are the rig's joints, in order, or an expert's probe scan */
+    const stream_config_t sc = { &t->script,
+                                 &t->cfg.model.model,
+                                 t->cfg.name,
+                                 t->cfg.teleop.rate_hz,
+                                 t->cfg.teleop.lead_us,
+                                 t->cfg.teleop.feed_forward,
+                                 t->cfg.teleop.loop || cli_extra(&t->cli, "--loop"),
+                                 publish_joint_target,
+                                 publish_probe_target,
+                                 t };
+    if (stream_init(&t->stream, &sc, err)) {
+        fprintf(stderr, "rig-teleop: %s: %s\n", path, err);
+        return false;
+    }
+    return true;
+}
+
+/* Lockstep: the stream on the plant's state time, until done or stopped; -1 when LCM fails. */
+static int stream_lockstep(teleop_t *t)
+{
+    /* lockstep time starts at 0: what is due then goes out before the plant's first state
+     * (the plant starts last), so that even state 0 is answered with the stream's target */
+    stream_start(&t->stream, 0);
+    stream_process(&t->stream, 0);
+    while (!cli_stopping() && !stream_done(&t->stream)) {
+        if (bus_handle(t->lcm, 100000) < 0) return -1;
+        stream_process(&t->stream, t->clock_us);
+    }
+    return 0;
+}
+
+/* Real time: the stream on the wall clock, until done or stopped. */
+static void stream_real_time(teleop_t *t)
+{
+    stream_start(&t->stream, tick_wall_us() + t->cfg.teleop.lead_us); /* first sample takes effect after one lead */
+    for (int64_t due = stream_due_us(&t->stream); !cli_stopping() && !stream_done(&t->stream);) {
+        int64_t wait = due - tick_wall_us();
+        if (wait > 0) bus_handle(t->lcm, wait); /* sleeps, and keeps the state queue drained */
+        due = stream_process(&t->stream, tick_wall_us());
+    }
+}
+
 int main(int argc, char **argv)
 {
     static teleop_t t;
-    static const char *const extra[] = { "--script=FILE",  "--loop",     "--interactive",
-                                         "--joystick=DEV", "--optional", NULL };
-    const cli_spec_t spec = { "rig-teleop",
-                              "Streams targets: a CSV script (joints, or an expert's probe scan), or an expert live.",
-                              extra,
-                              "  --script FILE     CSV script (default: teleop.script of the config)\n"
-                              "  --loop            play the script again and again (teleop.loop)\n"
-                              "  --interactive     the expert at this terminal: keys nudge the probe (real time)\n"
-                              "  --joystick DEV    the expert on an evdev gamepad, e.g. /dev/input/event3 (real time)\n"
-                              "  --optional        no script: say there is nothing to stream and exit 0, not 2\n" };
     cli_parse(&t.cli, &spec, argc, argv, &t.cfg);
-    bool loop = t.cfg.teleop.loop || cli_extra(&t.cli, "--loop");
-
     char err[ERR_LEN];
     if ((t.sign = t.cfg.link.auth_key[0]) && link_key_load(&t.key, t.cfg.link.auth_key, err)) {
         fprintf(stderr, "rig-teleop: link.auth_key: %s\n", err);
@@ -80,82 +167,20 @@ int main(int argc, char **argv)
     }
     bool interactive = cli_extra(&t.cli, "--interactive") != NULL;
     const char *joystick = cli_extra(&t.cli, "--joystick");
-    if (interactive || joystick) {
-        if (t.cli.lockstep) {
-            fprintf(stderr, "rig-teleop: --interactive and --joystick run in real time, not --lockstep\n");
-            return 2;
-        }
-        if (strcmp(t.cfg.model_kind, "probe")) {
-            fprintf(stderr,
-                    "rig-teleop: %s: rig.model = %s: --interactive and --joystick stream probe orientations "
-                    "(rig.model = probe)\n",
-                    t.cli.config_path, t.cfg.model_kind);
-            return 2;
-        }
-        if (!(t.lcm = cli_connect(&t.cli, &spec))) return 1;
-        cli_ready(&t.cli, &spec);
-        live_options_t o = { &t.cfg, t.lcm, bus_url(t.cli.lcm_url), t.sign ? &t.key : NULL, interactive, joystick };
-        int rc = live_run(&o);
-        lcm_destroy(t.lcm);
-        return rc;
-    }
-    const char *path = cli_extra(&t.cli, "--script");
-    if (!path) path = t.cfg.teleop.script;
-    if (!path[0] && cli_extra(&t.cli, "--optional")) {
-        fprintf(stderr, "rig-teleop: nothing to stream: no script (teleop.script is empty; --script FILE or "
-                        "--set teleop.script=FILE streams one)\n");
-        return 0;
-    }
-    if (!path[0]) {
-        fprintf(stderr, "rig-teleop: no script: pass --script FILE or set teleop.script\n");
-        return 2;
-    }
-    if (script_load(&t.script, path, err)) {
-        fprintf(stderr, "rig-teleop: %s\n", err);
-        return 2;
-    }
-    /* the script's columns are the rig's joints, in order, or an expert's probe scan */
-    const stream_config_t sc = { &t.script,
-                                 &t.cfg.model.model,
-                                 t.cfg.name,
-                                 t.cfg.teleop.rate_hz,
-                                 t.cfg.teleop.lead_us,
-                                 t.cfg.teleop.feed_forward,
-                                 loop,
-                                 publish_joint_target,
-                                 publish_probe_target,
-                                 &t };
-    if (stream_init(&t.stream, &sc, err)) {
-        fprintf(stderr, "rig-teleop: %s: %s\n", path, err);
-        return 2;
-    }
+    if (interactive || joystick) return run_live(&t, interactive, joystick);
+    int status;
+    if (!prepare_stream(&t, &status)) return status;
 
     if (!(t.lcm = cli_connect(&t.cli, &spec))) return 1;
     bus_channel(t.ch_state, t.cfg.channel_prefix, "RIG_STATE");
     bus_channel(t.ch_target, t.cfg.channel_prefix, "RIG_JOINT_TARGET");
     bus_channel(t.ch_probe, t.cfg.channel_prefix, "RIG_PROBE_TARGET");
     lcm_subscription_set_queue_capacity(lcm_subscribe(t.lcm, t.ch_state, on_state, &t), 1);
-
     cli_ready(&t.cli, &spec);
-    if (t.cli.lockstep) {
-        /* lockstep time starts at 0: what is due then goes out before the plant's first state
-         * (the plant starts last), so that even state 0 is answered with the stream's target */
-        stream_start(&t.stream, 0);
-        stream_process(&t.stream, 0);
-        while (!cli_stopping() && !stream_done(&t.stream)) {
-            if (bus_handle(t.lcm, 100000) < 0) {
-                fprintf(stderr, "rig-teleop: LCM receive failed\n");
-                return 1;
-            }
-            stream_process(&t.stream, t.clock_us);
-        }
-    } else {
-        stream_start(&t.stream, tick_wall_us() + t.cfg.teleop.lead_us); /* first sample takes effect after one lead */
-        for (int64_t due = stream_due_us(&t.stream); !cli_stopping() && !stream_done(&t.stream);) {
-            int64_t wait = due - tick_wall_us();
-            if (wait > 0) bus_handle(t.lcm, wait); /* sleeps, and keeps the state queue drained */
-            due = stream_process(&t.stream, tick_wall_us());
-        }
+    if (!t.cli.lockstep) stream_real_time(&t);
+    else if (stream_lockstep(&t)) {
+        fprintf(stderr, "rig-teleop: LCM receive failed\n");
+        return 1;
     }
     fprintf(stderr, "rig-teleop: %s after %lld targets\n", stream_done(&t.stream) ? "script done" : "stopped",
             (long long)stream_sent(&t.stream));

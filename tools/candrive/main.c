@@ -355,75 +355,76 @@ static void write_stats(const char *path)
     fclose(f);
 }
 
-int main(int argc, char **argv)
+static const char *const extra_options[] = { "--iface=NAME", "--fault=SPEC", "--fault-input=FILE", "--stats=FILE",
+                                             NULL };
+static const cli_spec_t spec = {
+    "rig-candrive", "The rig's virtual CiA 402 drives (and strain-gauge amplifier) on a CAN interface.", extra_options,
+    "  --iface NAME      CAN interface (default can.interface)\n"
+    "  --fault SPEC      inject a fault, KIND@SECONDS[:key=value,...], SECONDS after the first\n"
+    "                    SYNC on the drives' clock (SYNCs x period: wall time while no SYNC is\n"
+    "                    missed, the rig's time in lockstep); repeatable. KIND: heartbeat-stop\n"
+    "                    (for=S resumes), heartbeat-start, emcy (code=), fault (to Fault with\n"
+    "                    an EMCY, code=), tpdo-delay (ms= of wall time, for=), tpdo-drop (count=\n"
+    "                    SYNCs), bus-off (an error frame CAN_ERR_BUSOFF); node=ID (default the\n"
+    "                    first joint's)\n"
+    "  --fault-input FILE  more SPECs, one a line, from FILE (a FIFO) while running; their\n"
+    "                    SECONDS count from when the line is read (an operator's script)\n"
+    "  --stats FILE      write the nodes' counters as JSON at exit\n"
+};
+
+/* The --fault options into cd.fault; -1 with ERR naming the first that is not a fault of the rig. */
+static int take_fault_options(char err[ERR_LEN])
 {
-    static const char *const extra[] = { "--iface=NAME", "--fault=SPEC", "--fault-input=FILE", "--stats=FILE", NULL };
-    const cli_spec_t spec = {
-        "rig-candrive", "The rig's virtual CiA 402 drives (and strain-gauge amplifier) on a CAN interface.", extra,
-        "  --iface NAME      CAN interface (default can.interface)\n"
-        "  --fault SPEC      inject a fault, KIND@SECONDS[:key=value,...], SECONDS after the first\n"
-        "                    SYNC on the drives' clock (SYNCs x period: wall time while no SYNC is\n"
-        "                    missed, the rig's time in lockstep); repeatable. KIND: heartbeat-stop\n"
-        "                    (for=S resumes), heartbeat-start, emcy (code=), fault (to Fault with\n"
-        "                    an EMCY, code=), tpdo-delay (ms= of wall time, for=), tpdo-drop (count=\n"
-        "                    SYNCs), bus-off (an error frame CAN_ERR_BUSOFF); node=ID (default the\n"
-        "                    first joint's)\n"
-        "  --fault-input FILE  more SPECs, one a line, from FILE (a FIFO) while running; their\n"
-        "                    SECONDS count from when the line is read (an operator's script)\n"
-        "  --stats FILE      write the nodes' counters as JSON at exit\n"
-    };
-    cli_parse(&cd.cli, &spec, argc, argv, &cd.cfg);
-    if (cd.cli.lockstep) {
-        fprintf(stderr,
-                "rig-candrive: --lockstep: the drives follow the master's SYNC; rig-plant --backend can "
-                "--lockstep tells them so by SDO (0x%04X)\n",
-                CAN_RIG_IDX_LOCKSTEP);
-        return 2;
+    for (int i = 0; i < cd.cli.num_extra; i++) {
+        if (strcmp(cd.cli.extra_name[i], "--fault")) continue;
+        if (cd.num_faults == MAX_FAULTS || parse_fault(cd.cli.extra_value[i], &cd.fault[cd.num_faults]))
+            return err_set(err,
+                           "--fault %s: expected KIND@SECONDS[:node=ID,code=N,ms=N,count=N,for=S] "
+                           "with a KIND of heartbeat-stop, emcy, fault, tpdo-delay, tpdo-drop, bus-off and a node of "
+                           "the rig (at most %d faults)",
+                           cd.cli.extra_value[i], MAX_FAULTS);
+        cd.num_faults++;
     }
-    char err[ERR_LEN];
+    return 0;
+}
+
+/* The command line and the rig's can: section: the drives' speed loops, the nodes, the faults to
+ * inject, the --fault-input FIFO opened. -1 with ERR (bad usage or configuration: exit 2). */
+static int take_options(int argc, char **argv, char err[ERR_LEN])
+{
+    cli_parse(&cd.cli, &spec, argc, argv, &cd.cfg);
+    if (cd.cli.lockstep)
+        return err_set(err,
+                       "--lockstep: the drives follow the master's SYNC; rig-plant --backend can "
+                       "--lockstep tells them so by SDO (0x%04X)",
+                       CAN_RIG_IDX_LOCKSTEP);
     cd.model = &cd.cfg.model.model;
     if (can_rig_load(&cd.can, &cd.cfg.model, &cd.cfg.doc, err) ||
         can_rig_check(&cd.can, cd.cli.config_path, cd.model->actuation,
-                      drive_loop_configured(&cd.cfg.plant.drive_speed), err)) {
-        fprintf(stderr, "rig-candrive: %s\n", err);
-        return 2;
-    }
-    const char *iface = cli_extra(&cd.cli, "--iface");
-    if (!iface) iface = cd.can.interface;
+                      drive_loop_configured(&cd.cfg.plant.drive_speed), err))
+        return -1;
     for (int j = 0; j < cd.can.num_joints; j++) {
         drive_loop_init(&cd.loop[j], &cd.cfg.plant.drive_speed);
         cd.ratio[j] = models_motor_ratio(&cd.cfg.model, j);
     }
     cd.num_nodes = cd.can.num_joints + (cd.can.num_gauges > 0);
-    for (int i = 0; i < cd.cli.num_extra; i++) {
-        if (strcmp(cd.cli.extra_name[i], "--fault")) continue;
-        if (cd.num_faults == MAX_FAULTS || parse_fault(cd.cli.extra_value[i], &cd.fault[cd.num_faults])) {
-            fprintf(stderr,
-                    "rig-candrive: --fault %s: expected KIND@SECONDS[:node=ID,code=N,ms=N,count=N,for=S] "
-                    "with a KIND of heartbeat-stop, emcy, fault, tpdo-delay, tpdo-drop, bus-off and a node of "
-                    "the rig (at most %d faults)\n",
-                    cd.cli.extra_value[i], MAX_FAULTS);
-            return 2;
-        }
-        cd.num_faults++;
-    }
+    if (take_fault_options(err)) return -1;
     cd.fault_input = -1;
     const char *input = cli_extra(&cd.cli, "--fault-input");
-    if (input && (cd.fault_input = open(input, O_RDONLY | O_NONBLOCK)) < 0) {
-        fprintf(stderr, "rig-candrive: --fault-input %s: %s\n", input, strerror(errno));
-        return 2;
-    }
+    if (input && (cd.fault_input = open(input, O_RDONLY | O_NONBLOCK)) < 0)
+        return err_set(err, "--fault-input %s: %s", input, strerror(errno));
+    return 0;
+}
+
+/* The socket on IFACE, the model at its initial state, the nodes initialised and their first
+ * TPDO values sampled; says it is ready. -1 with ERR. */
+static int open_drives(const char *iface, char err[ERR_LEN])
+{
     cli_catch_signals();
     if (cd.cli.realtime && tick_request_realtime(80, err)) fprintf(stderr, "rig-candrive: --rt: %s\n", err);
-    if (co_socket_open(&cd.sock, iface, err)) {
-        fprintf(stderr, "rig-candrive: %s\n", err);
-        return 1;
-    }
+    if (co_socket_open(&cd.sock, iface, err)) return -1;
     cd.sim = sim_create(cd.model, cd.model->x0, cd.cfg.plant.rtol, cd.cfg.plant.atol, err);
-    if (!cd.sim) {
-        fprintf(stderr, "rig-candrive: %s\n", err);
-        return 1;
-    }
+    if (!cd.sim) return -1;
     for (int i = 0; i < cd.num_nodes; i++) {
         co_node_config_t nc = can_bus_node_config(&cd.can, i < cd.can.num_joints ? &cd.can.joint[i] : NULL,
                                                   cd.cfg.period_us);
@@ -435,51 +436,66 @@ int main(int argc, char **argv)
         fprintf(stderr, "%s%u %s", i ? ", " : "", cd.node[i].cfg.id,
                 co_node_is_drive(&cd.node[i]) ? co_402_mode_name(cd.node[i].cfg.mode) : "strain gauges");
     fprintf(stderr, ")\n");
+    return 0;
+}
 
+/* Waits for a frame, the fault FIFO or the wall timers: the heartbeats and, in real time, the
+ * RPDO timeout need no finer than 1 ms; in lockstep only the heartbeats (a slow host's CPU is
+ * better left to the chain). -1 with cd.err. */
+static int wait_bus(struct pollfd pfd[2])
+{
+    bool lockstep = true;
+    for (int i = 0; i < cd.num_nodes; i++) lockstep &= cd.node[i].sync_clock != 0;
+    struct timespec ts = { 0, lockstep ? 10000000 : 1000000 };
+    pfd[1].fd = cd.fault_input; /* negative: not polled */
+    if (ppoll(pfd, 2, &ts, NULL) < 0 && errno != EINTR) return err_set(cd.err, "poll: %s", strerror(errno));
+    return 0;
+}
+
+/* Every frame waiting, to the nodes; a SYNC steps the model. -1 with cd.err. */
+static int receive_frames(int64_t now_us)
+{
+    int rc = 0, got;
+    struct can_frame f;
+    while (rc == 0 && (got = co_socket_read(&cd.sock, &f)) == 1) {
+        if (f.can_id & CAN_ERR_FLAG) continue; /* our own bus-off, or the controller's */
+        int rx = 0;
+        for (int i = 0; i < cd.num_nodes; i++) rx |= co_node_receive(&cd.node[i], &f);
+        if (!(rx & CO_NODE_RX_USED)) cd.unknown_frames++;
+        if (rx & CO_NODE_RX_SYNC) {
+            for (int i = 0; i < cd.num_nodes; i++) co_node_sync(&cd.node[i]); /* RPDO timeout, controlword */
+            rc = on_sync(now_us);
+            run_faults(); /* on the SYNC it is due */
+        }
+    }
+    if (got < 0) rc = err_set(cd.err, "CAN read: %s", strerror(errno));
+    return rc;
+}
+
+/* Until a signal or a failure (-1 with cd.err): what the nodes queued goes out, then the frames
+ * that came in, the nodes' wall timers, the faults due and the delayed TPDOs released. */
+static int serve(void)
+{
     int rc = 0;
     int64_t last = tick_monotonic_us();
     struct pollfd pfd[2] = { { .fd = cd.sock.fd, .events = POLLIN }, { .fd = -1, .events = POLLIN } };
     while (!cli_stopping() && rc == 0) {
-        if (co_socket_flush(&cd.sock, &cd.tx) < 0) {
-            snprintf(cd.err, sizeof cd.err, "CAN write: %s", strerror(errno));
-            rc = -1;
-            break;
-        }
-        /* the wall timers: heartbeats and, in real time, the RPDO timeout need no finer than 1 ms;
-         * in lockstep only the heartbeats (a slow host's CPU is better left to the chain) */
-        bool lockstep = true;
-        for (int i = 0; i < cd.num_nodes; i++) lockstep &= cd.node[i].sync_clock != 0;
-        struct timespec ts = { 0, lockstep ? 10000000 : 1000000 };
-        pfd[1].fd = cd.fault_input; /* negative: not polled */
-        if (ppoll(pfd, 2, &ts, NULL) < 0 && errno != EINTR) {
-            snprintf(cd.err, sizeof cd.err, "poll: %s", strerror(errno));
-            rc = -1;
-            break;
-        }
+        if (co_socket_flush(&cd.sock, &cd.tx) < 0) return err_set(cd.err, "CAN write: %s", strerror(errno));
+        if (wait_bus(pfd)) return -1;
         if (pfd[1].revents & (POLLIN | POLLHUP)) read_fault_input();
         int64_t now = tick_monotonic_us(), dt = now - last;
         last = now;
         for (int i = 0; i < cd.num_nodes; i++) co_node_process(&cd.node[i], dt, NULL);
-        struct can_frame f;
-        int got;
-        while (rc == 0 && (got = co_socket_read(&cd.sock, &f)) == 1) {
-            if (f.can_id & CAN_ERR_FLAG) continue; /* our own bus-off, or the controller's */
-            int rx = 0;
-            for (int i = 0; i < cd.num_nodes; i++) rx |= co_node_receive(&cd.node[i], &f);
-            if (!(rx & CO_NODE_RX_USED)) cd.unknown_frames++;
-            if (rx & CO_NODE_RX_SYNC) {
-                for (int i = 0; i < cd.num_nodes; i++) co_node_sync(&cd.node[i]); /* RPDO timeout, controlword */
-                rc = on_sync(now);
-                run_faults(); /* on the SYNC it is due */
-            }
-        }
-        if (got < 0) {
-            snprintf(cd.err, sizeof cd.err, "CAN read: %s", strerror(errno));
-            rc = -1;
-        }
+        rc = receive_frames(now);
         run_faults();
         release_delayed(now);
     }
+    return rc;
+}
+
+/* The end: the failure said, the --stats written, the counts said. */
+static int finish(int rc)
+{
     if (rc) fprintf(stderr, "rig-candrive: %s\n", cd.err);
     const char *stats = cli_extra(&cd.cli, "--stats");
     if (stats) write_stats(stats);
@@ -488,4 +504,19 @@ int main(int argc, char **argv)
     sim_destroy(cd.sim);
     co_socket_close(&cd.sock);
     return rc ? 1 : 0;
+}
+
+int main(int argc, char **argv)
+{
+    char err[ERR_LEN];
+    if (take_options(argc, argv, err)) {
+        fprintf(stderr, "rig-candrive: %s\n", err);
+        return 2;
+    }
+    const char *iface = cli_extra(&cd.cli, "--iface");
+    if (open_drives(iface ? iface : cd.can.interface, err)) {
+        fprintf(stderr, "rig-candrive: %s\n", err);
+        return 1;
+    }
+    return finish(serve());
 }

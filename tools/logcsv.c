@@ -20,6 +20,7 @@
 
 #include "core/bus.h"
 #include "core/logread.h"
+#include "log_tool.h"
 #include "rig_command_t.h"
 #include "rig_joint_target_t.h"
 #include "rig_probe_target_t.h"
@@ -315,98 +316,110 @@ static void prescan_names(dump_t *d, const char *state_channel)
 
 static void usage(FILE *f)
 {
-    fprintf(f, "usage: %s LOG CHANNEL [--prefix P]\n", PROGRAM);
-    if (f == stderr) {
-        fprintf(f, "Try '%s --help'.\n", PROGRAM);
-        return;
-    }
-    fprintf(f, "Dumps one channel of an LCM log as CSV on stdout: a header line, then one row per\n"
-               "message. CHANNEL is RIG_STATE, RIG_COMMAND, RIG_JOINT_TARGET, RIG_PROBE_TARGET or RIG_STATUS; the\n"
-               "channel read is P + CHANNEL.\n"
-               "  --prefix P   channel prefix of the rig (channel_prefix in its config)\n"
-               "  --help       this text\n"
-               "Exit status: 0 ok, 1 log or data error, 2 bad usage.\n");
+    log_tool_usage(f, PROGRAM, "LOG CHANNEL [--prefix P]",
+                   "Dumps one channel of an LCM log as CSV on stdout: a header line, then one row per\n"
+                   "message. CHANNEL is RIG_STATE, RIG_COMMAND, RIG_JOINT_TARGET, RIG_PROBE_TARGET or RIG_STATUS; the\n"
+                   "channel read is P + CHANNEL.\n"
+                   "  --prefix P   channel prefix of the rig (channel_prefix in its config)\n"
+                   "  --help       this text\n"
+                   "Exit status: 0 ok, 1 log or data error, 2 bad usage.\n");
 }
 
-/* The log, or NULL after a message naming it and the cause. */
-static logread_t *open_log(const char *path)
-{
-    char err[ERR_LEN];
-    logread_t *log = logread_open(path, err);
-    if (!log) fprintf(stderr, "%s: %s\n", PROGRAM, err);
-    return log;
-}
-
-int main(int argc, char **argv)
+/* The command line: log_path, *KIND and *PREFIX set and true, or false with the exit status in
+ * *STATUS (0 after --help, 2 after a usage message). */
+static bool take_options(int argc, char **argv, const char **kind, const char **prefix, int *status)
 {
     static const struct option options[] = {
         { "prefix", required_argument, NULL, 'p' },
         { "help", no_argument, NULL, 'h' },
         { NULL, 0, NULL, 0 },
     };
-    const char *prefix = "";
+    *status = 2;
     int c;
     while ((c = getopt_long(argc, argv, "h", options, NULL)) != -1) {
         switch (c) {
-        case 'p': prefix = optarg; break;
-        case 'h': usage(stdout); return 0;
-        default: usage(stderr); return 2;
+        case 'p': *prefix = optarg; break;
+        case 'h':
+            usage(stdout);
+            *status = 0;
+            return false;
+        default: usage(stderr); return false;
         }
     }
     if (argc - optind != 2) {
         usage(stderr);
-        return 2;
+        return false;
     }
     log_path = argv[optind];
-    const char *kind = argv[optind + 1];
+    *kind = argv[optind + 1];
+    return true;
+}
 
-    printer_t print = NULL;
+/* The printer of channel KIND, or NULL after a message listing the channels there are. */
+static printer_t find_printer(const char *kind)
+{
     for (size_t i = 0; i < NUM_KINDS; i++)
-        if (strcmp(kind, kinds[i].name) == 0) print = kinds[i].print;
-    if (!print) {
-        fprintf(stderr, "%s: unknown channel '%s' (supported:", PROGRAM, kind);
-        for (size_t i = 0; i < NUM_KINDS; i++) fprintf(stderr, "%s %s", i ? "," : "", kinds[i].name);
-        fprintf(stderr, "; the prefix goes in --prefix)\n");
-        return 1;
-    }
-    char channel[BUS_CHANNEL_LEN], state_channel[BUS_CHANNEL_LEN];
-    bus_channel(channel, prefix, kind);
-    bus_channel(state_channel, prefix, "RIG_STATE");
+        if (strcmp(kind, kinds[i].name) == 0) return kinds[i].print;
+    fprintf(stderr, "%s: unknown channel '%s' (supported:", PROGRAM, kind);
+    for (size_t i = 0; i < NUM_KINDS; i++) fprintf(stderr, "%s %s", i ? "," : "", kinds[i].name);
+    fprintf(stderr, "; the prefix goes in --prefix)\n");
+    return NULL;
+}
 
-    logread_t *log = open_log(log_path);
-    if (!log) return 1;
+typedef struct {
+    dump_t dump;
+    printer_t print;
+    const char *channel;
+    int64_t rows;
+} channel_dump_t;
 
-    dump_t d = { .names = NULL, .num_names = 0, .num_joints = -1 };
-    if (print != print_state) prescan_names(&d, state_channel);
+static int print_event(void *user, const logread_event_t *ev)
+{
+    channel_dump_t *c = user;
+    if (strcmp(ev->channel, c->channel) != 0) return 0;
+    c->dump.eventnum = ev->eventnum;
+    int rc = c->print(&c->dump, c->channel, ev->data, ev->datalen);
+    c->rows += rc == 0;
+    return rc;
+}
 
-    int rc = 0;
-    int64_t rows = 0;
-    logread_event_t ev;
-    while (rc == 0 && logread_next(log, &ev) == 1) {
-        if (strcmp(ev.channel, channel) == 0) {
-            d.eventnum = ev.eventnum;
-            rc = print(&d, channel, ev.data, ev.datalen);
-            rows += rc == 0;
-        }
-    }
+/* CHANNEL of the log as CSV on stdout with PRINT: 0, or -1 after a message. */
+static int dump_channel(printer_t print, const char *channel, const char *state_channel)
+{
+    channel_dump_t c = { .dump = { .names = NULL, .num_names = 0, .num_joints = -1 },
+                         .print = print,
+                         .channel = channel };
+    if (print != print_state) prescan_names(&c.dump, state_channel);
+    int64_t events = 0;
+    bool damaged = false;
     /* A damaged log is said where the damage starts; the events before it count (a logger
      * killed mid-write tears its last event), but with none at all it is not an LCM log. */
-    int64_t events = logread_events(log);
-    if (rc == 0 && logread_damaged(log)) {
-        char line[ERR_LEN];
-        fprintf(stderr, "%s: %s\n", PROGRAM, logread_damage(log, line));
-        if (events == 0) rc = -1;
-    }
-    logread_close(log);
-    free(d.names);
+    int rc = log_tool_read(PROGRAM, log_path, print_event, &c, &events, &damaged);
+    if (rc == 0 && damaged && events == 0) rc = -1;
+    free(c.dump.names);
 
     /* An absent channel is an error, not an empty CSV: without a first message there is no
      * joint count for the header, and in a test it almost always means a process did not run. */
-    if (rc == 0 && rows == 0) {
+    if (rc == 0 && c.rows == 0) {
         fprintf(stderr, "%s: %s: no messages on %s (%" PRId64 " events in the log)\n", PROGRAM, log_path, channel,
                 events);
         rc = -1;
     }
+    return rc;
+}
+
+int main(int argc, char **argv)
+{
+    const char *prefix = "", *kind;
+    int status;
+    if (!take_options(argc, argv, &kind, &prefix, &status)) return status;
+    printer_t print = find_printer(kind);
+    if (!print) return 1;
+    char channel[BUS_CHANNEL_LEN], state_channel[BUS_CHANNEL_LEN];
+    bus_channel(channel, prefix, kind);
+    bus_channel(state_channel, prefix, "RIG_STATE");
+
+    int rc = dump_channel(print, channel, state_channel);
     if (fflush(stdout) != 0 || ferror(stdout)) {
         fprintf(stderr, "%s: writing stdout: %s\n", PROGRAM, strerror(errno));
         rc = -1;

@@ -26,6 +26,7 @@
 
 #include "core/bus.h"
 #include "core/logread.h"
+#include "log_tool.h"
 #include "rig_joint_target_t.h"
 #include "rig_state_t.h"
 
@@ -172,85 +173,77 @@ typedef struct {
     size_t num_targets, cap_targets;
 } run_t;
 
-static int grow(void **p, size_t *cap, size_t need, size_t size)
+/* -1 after a message: EV does not decode as TYPE. */
+static int not_decoded(const run_t *r, const logread_event_t *ev, const char *type)
 {
-    if (need <= *cap) return 0;
-    size_t cap2 = *cap ? 2 * *cap : 4096;
-    void *q = realloc(*p, cap2 * size);
-    if (!q) {
-        fprintf(stderr, "%s: out of memory\n", PROGRAM);
-        return -1;
-    }
-    *p = q;
-    *cap = cap2;
-    return 0;
+    fprintf(stderr, "%s: %s: event %" PRId64 " on %s does not decode as %s\n", PROGRAM, r->path, ev->eventnum,
+            ev->channel, type);
+    return -1;
 }
 
-
-/* The log, or NULL after a message naming it and the cause. */
-static logread_t *open_log(const char *path)
+/* 0 when a message of EV with NUM_JOINTS joints has the selected one, else -1 after a message. */
+static int has_joint(const run_t *r, const logread_event_t *ev, int32_t num_joints)
 {
-    char err[ERR_LEN];
-    logread_t *log = logread_open(path, err);
-    if (!log) fprintf(stderr, "%s: %s\n", PROGRAM, err);
-    return log;
+    if (num_joints > r->joint) return 0;
+    fprintf(stderr, "%s: %s: event %" PRId64 " on %s has %d joints, no joint %d\n", PROGRAM, r->path, ev->eventnum,
+            ev->channel, (int)num_joints, (int)r->joint);
+    return -1;
+}
+
+typedef struct {
+    run_t *run;
+    const char *spec; /* --joint */
+} joint_query_t;
+
+#define JOINT_RESOLVED 1 /* stops the reading */
+
+/* The first state resolves --joint: JOINT_RESOLVED, or -1 after a message. */
+static int resolve_on_state(void *user, const logread_event_t *ev)
+{
+    joint_query_t *q = user;
+    run_t *r = q->run;
+    const char *spec = q->spec;
+    rig_state_t m;
+    if (strcmp(ev->channel, r->state_channel) != 0) return 0;
+    if (rig_state_t_decode(ev->data, 0, ev->datalen, &m) < 0) return not_decoded(r, ev, "rig_state_t");
+
+    int rc = JOINT_RESOLVED;
+    char *end;
+    long idx = strtol(spec, &end, 10);
+    if (*spec == '\0' || *end != '\0') {
+        for (idx = 0; idx < m.num_joints && strcmp(m.joint_name[idx], spec) != 0; idx++) {}
+    }
+    if (idx < 0 || idx >= m.num_joints) {
+        fprintf(stderr, "%s: %s: no joint '%s'; the states have %d:", PROGRAM, r->path, spec, (int)m.num_joints);
+        for (int32_t j = 0; j < m.num_joints; j++) fprintf(stderr, " %d=%s", (int)j, m.joint_name[j]);
+        fputc('\n', stderr);
+        rc = -1;
+    } else {
+        r->joint = (int32_t)idx;
+        snprintf(r->joint_name, NAME_LEN, "%s", m.joint_name[idx][0] ? m.joint_name[idx] : spec);
+    }
+    rig_state_t_decode_cleanup(&m);
+    return rc;
 }
 
 /* Resolves --joint (an index or a joint name) against the first state, which names the joints.
- * Returns 0, 1 when the log has no state at all, or -1 after a message. */
+ * Returns 0, 1 when the log has no state at all (where a damaged log stops is said), or -1 after
+ * a message. */
 static int resolve_joint(run_t *r, const char *spec)
 {
-    logread_t *log = open_log(r->states_path ? r->states_path : r->path);
-    if (!log) return -1;
-    int rc = 1;
-    logread_event_t ev;
-    while (rc == 1 && logread_next(log, &ev) == 1) {
-        rig_state_t m;
-        if (strcmp(ev.channel, r->state_channel) != 0) continue;
-        if (rig_state_t_decode(ev.data, 0, ev.datalen, &m) < 0) {
-            fprintf(stderr, "%s: %s: event %" PRId64 " on %s does not decode as rig_state_t\n", PROGRAM, r->path,
-                    ev.eventnum, r->state_channel);
-            rc = -1;
-            break;
-        }
-
-        char *end;
-        long idx = strtol(spec, &end, 10);
-        if (*spec == '\0' || *end != '\0') {
-            for (idx = 0; idx < m.num_joints && strcmp(m.joint_name[idx], spec) != 0; idx++) {}
-        }
-        if (idx < 0 || idx >= m.num_joints) {
-            fprintf(stderr, "%s: %s: no joint '%s'; the states have %d:", PROGRAM, r->path, spec, (int)m.num_joints);
-            for (int32_t j = 0; j < m.num_joints; j++) fprintf(stderr, " %d=%s", (int)j, m.joint_name[j]);
-            fputc('\n', stderr);
-            rc = -1;
-        } else {
-            r->joint = (int32_t)idx;
-            snprintf(r->joint_name, NAME_LEN, "%s", m.joint_name[idx][0] ? m.joint_name[idx] : spec);
-            rc = 0;
-        }
-        rig_state_t_decode_cleanup(&m);
-    }
-    char line[ERR_LEN]; /* no state before the damage: say where it is */
-    if (rc == 1 && logread_damaged(log)) fprintf(stderr, "%s: %s\n", PROGRAM, logread_damage(log, line));
-    logread_close(log);
-    return rc;
+    joint_query_t q = { r, spec };
+    int rc = log_tool_read(PROGRAM, r->states_path ? r->states_path : r->path, resolve_on_state, &q, NULL, NULL);
+    return rc == JOINT_RESOLVED ? 0 : rc == 0 ? 1 : -1;
 }
 
 static int add_state(run_t *r, const logread_event_t *ev)
 {
     rig_state_t m;
-    if (rig_state_t_decode(ev->data, 0, ev->datalen, &m) < 0) {
-        fprintf(stderr, "%s: %s: event %" PRId64 " on %s does not decode as rig_state_t\n", PROGRAM, r->path,
-                ev->eventnum, ev->channel);
-        return -1;
-    }
-    int rc = 0;
-    if (m.num_joints <= r->joint) {
-        fprintf(stderr, "%s: %s: event %" PRId64 " on %s has %d joints, no joint %d\n", PROGRAM, r->path, ev->eventnum,
-                ev->channel, (int)m.num_joints, (int)r->joint);
-        rc = -1;
-    } else if ((rc = grow((void **)&r->states, &r->cap_states, r->num_states + 1, sizeof *r->states)) == 0) {
+    if (rig_state_t_decode(ev->data, 0, ev->datalen, &m) < 0) return not_decoded(r, ev, "rig_state_t");
+    int rc = has_joint(r, ev, m.num_joints);
+    if (rc == 0)
+        rc = log_tool_grow(PROGRAM, (void **)&r->states, &r->cap_states, r->num_states + 1, sizeof *r->states, 4096);
+    if (rc == 0) {
         r->states[r->num_states++] = (sample_t){
             .utime = m.utime,
             .seq = m.seq,
@@ -267,17 +260,12 @@ static int add_state(run_t *r, const logread_event_t *ev)
 static int add_target(run_t *r, const logread_event_t *ev)
 {
     rig_joint_target_t m;
-    if (rig_joint_target_t_decode(ev->data, 0, ev->datalen, &m) < 0) {
-        fprintf(stderr, "%s: %s: event %" PRId64 " on %s does not decode as rig_joint_target_t\n", PROGRAM, r->path,
-                ev->eventnum, ev->channel);
-        return -1;
-    }
-    int rc = 0;
-    if (m.num_joints <= r->joint) {
-        fprintf(stderr, "%s: %s: event %" PRId64 " on %s has %d joints, no joint %d\n", PROGRAM, r->path, ev->eventnum,
-                ev->channel, (int)m.num_joints, (int)r->joint);
-        rc = -1;
-    } else if ((rc = grow((void **)&r->targets, &r->cap_targets, r->num_targets + 1, sizeof *r->targets)) == 0) {
+    if (rig_joint_target_t_decode(ev->data, 0, ev->datalen, &m) < 0) return not_decoded(r, ev, "rig_joint_target_t");
+    int rc = has_joint(r, ev, m.num_joints);
+    if (rc == 0)
+        rc = log_tool_grow(PROGRAM, (void **)&r->targets, &r->cap_targets, r->num_targets + 1, sizeof *r->targets,
+                           4096);
+    if (rc == 0) {
         r->targets[r->num_targets] = (target_t){
             .utime = m.utime,
             .order = (int64_t)r->num_targets,
@@ -290,31 +278,25 @@ static int add_target(run_t *r, const logread_event_t *ev)
     return rc;
 }
 
-/* The states (from r->states_path when given: the plant's own record) and the targets. */
-static int read_events(run_t *r, const char *path, bool states, bool targets);
+typedef struct {
+    run_t *run;
+    bool states, targets; /* which to take from this log */
+} events_query_t;
 
-static int read_log(run_t *r)
+static int add_event(void *user, const logread_event_t *ev)
 {
-    int rc = r->states_path ? read_events(r, r->states_path, true, false) : 0;
-    return rc ? rc : read_events(r, r->path, !r->states_path, true);
+    events_query_t *q = user;
+    if (q->states && strcmp(ev->channel, q->run->state_channel) == 0) return add_state(q->run, ev);
+    if (q->targets && strcmp(ev->channel, q->run->target_channel) == 0) return add_target(q->run, ev);
+    return 0;
 }
 
-static int read_events(run_t *r, const char *path, bool states, bool targets)
+/* The states (from r->states_path when given: the plant's own record) and the targets. */
+static int read_log(run_t *r)
 {
-    logread_t *log = open_log(path);
-    if (!log) return -1;
-    int rc = 0;
-    logread_event_t ev;
-    while (rc == 0 && logread_next(log, &ev) == 1) {
-        if (states && strcmp(ev.channel, r->state_channel) == 0) rc = add_state(r, &ev);
-        else if (targets && strcmp(ev.channel, r->target_channel) == 0) rc = add_target(r, &ev);
-    }
-    /* say where a damaged log stops (a logger killed mid-write): the run then ends earlier
-     * than it seems */
-    char line[ERR_LEN];
-    if (rc == 0 && logread_damaged(log)) fprintf(stderr, "%s: %s\n", PROGRAM, logread_damage(log, line));
-    logread_close(log);
-    return rc;
+    events_query_t states = { r, true, false }, both = { r, !r->states_path, true };
+    int rc = r->states_path ? log_tool_read(PROGRAM, r->states_path, add_event, &states, NULL, NULL) : 0;
+    return rc ? rc : log_tool_read(PROGRAM, r->path, add_event, &both, NULL, NULL);
 }
 
 /* The fault bits of state S that are faults: the first state (seq 0) is published before any
@@ -430,26 +412,28 @@ static int write_json(const char *path, const summary_t *s)
 
 static void usage(FILE *f)
 {
-    fprintf(f, "usage: %s --log LOG [--states LOG] [--prefix P] [--joint N] [--label TEXT] [--json FILE]\n", PROGRAM);
-    if (f == stderr) {
-        fprintf(f, "Try '%s --help'.\n", PROGRAM);
-        return;
-    }
-    fprintf(f, "One-line summary of a one-axis step + scan run from its LCM log: 5 %% response time\n"
-               "and overshoot of the first target step, RMS and max tracking error over the scan\n"
-               "(from the second target change to the end), peak |applied| and plant faults.\n"
-               "  --log LOG      the LCM log (lcm-logger) of the run\n"
-               "  --states LOG   take the states from this log instead (the plant's own --record)\n"
-               "  --prefix P     channel prefix of the rig (channel_prefix in its config)\n"
-               "  --joint N      joint index or name (default 0)\n"
-               "  --label TEXT   printed before the summary and stored in the JSON\n"
-               "  --json FILE    also write the numbers as JSON (rad, s, V; '-' for stdout)\n"
-               "  --help         this text\n"
-               "Exit status: 0 ok; 1 no states, no step, a step that did not settle, or a log error;\n"
-               "2 bad usage.\n");
+    log_tool_usage(f, PROGRAM, "--log LOG [--states LOG] [--prefix P] [--joint N] [--label TEXT] [--json FILE]",
+                   "One-line summary of a one-axis step + scan run from its LCM log: 5 % response time\n"
+                   "and overshoot of the first target step, RMS and max tracking error over the scan\n"
+                   "(from the second target change to the end), peak |applied| and plant faults.\n"
+                   "  --log LOG      the LCM log (lcm-logger) of the run\n"
+                   "  --states LOG   take the states from this log instead (the plant's own --record)\n"
+                   "  --prefix P     channel prefix of the rig (channel_prefix in its config)\n"
+                   "  --joint N      joint index or name (default 0)\n"
+                   "  --label TEXT   printed before the summary and stored in the JSON\n"
+                   "  --json FILE    also write the numbers as JSON (rad, s, V; '-' for stdout)\n"
+                   "  --help         this text\n"
+                   "Exit status: 0 ok; 1 no states, no step, a step that did not settle, or a log error;\n"
+                   "2 bad usage.\n");
 }
 
-int main(int argc, char **argv)
+typedef struct {
+    const char *prefix, *joint, *label, *json;
+} options_t;
+
+/* The command line into R and O: true, or false with the exit status in *STATUS (0 after
+ * --help, 2 after a usage message). */
+static bool take_options(int argc, char **argv, run_t *r, options_t *o, int *status)
 {
     static const struct option options[] = {
         { "log", required_argument, NULL, 'l' },    { "states", required_argument, NULL, 's' },
@@ -457,72 +441,89 @@ int main(int argc, char **argv)
         { "label", required_argument, NULL, 'L' },  { "json", required_argument, NULL, 'J' },
         { "help", no_argument, NULL, 'h' },         { NULL, 0, NULL, 0 },
     };
-    const char *prefix = "", *joint = "0", *label = NULL, *json = NULL;
-    run_t r = { .path = NULL };
+    *status = 2;
     int c;
     while ((c = getopt_long(argc, argv, "h", options, NULL)) != -1) {
         switch (c) {
-        case 'l': r.path = optarg; break;
-        case 's': r.states_path = optarg; break;
-        case 'p': prefix = optarg; break;
-        case 'j': joint = optarg; break;
-        case 'L': label = optarg; break;
-        case 'J': json = optarg; break;
-        case 'h': usage(stdout); return 0;
-        default: usage(stderr); return 2;
+        case 'l': r->path = optarg; break;
+        case 's': r->states_path = optarg; break;
+        case 'p': o->prefix = optarg; break;
+        case 'j': o->joint = optarg; break;
+        case 'L': o->label = optarg; break;
+        case 'J': o->json = optarg; break;
+        case 'h':
+            usage(stdout);
+            *status = 0;
+            return false;
+        default: usage(stderr); return false;
         }
     }
-    if (optind != argc || !r.path) {
-        fprintf(stderr, "%s: %s\n", PROGRAM, r.path ? "unexpected argument" : "--log is required");
+    if (optind != argc || !r->path) {
+        fprintf(stderr, "%s: %s\n", PROGRAM, r->path ? "unexpected argument" : "--log is required");
         usage(stderr);
-        return 2;
+        return false;
     }
-    bus_channel(r.state_channel, prefix, "RIG_STATE");
-    bus_channel(r.target_channel, prefix, "RIG_JOINT_TARGET");
+    return true;
+}
 
-    int rc = resolve_joint(&r, joint);
+/* The step and the scan of the run into S; *SCANNED: the targets go on changing after the step.
+ * -1 after a message when the targets never change. */
+static int measure(run_t *r, summary_t *s, bool *scanned)
+{
+    size_t ns = sort_unique_states(r->states, r->num_states);
+    size_t nt = r->num_targets;
+    if (nt) qsort(r->targets, nt, sizeof *r->targets, cmp_target);
+
+    size_t i_step = next_change(r->targets, nt, 1);
+    if (i_step >= nt) {
+        fprintf(stderr, "%s: no target change in %s (%zu targets on %s)\n", PROGRAM, r->path, nt, r->target_channel);
+        return -1;
+    }
+    size_t i_scan = next_change(r->targets, nt, i_step + 1);
+    assign_reference(r->states, ns, r->targets, nt);
+
+    s->from = r->targets[i_step - 1].pos;
+    s->to = r->targets[i_step].pos;
+    s->t0_us = r->targets[i_step].utime;
+    s->states = ns;
+    *scanned = i_scan < nt;
+    /* The step window runs to the start of the scan, the scan from there to the end. */
+    size_t w0 = first_at(r->states, ns, s->t0_us);
+    size_t w1 = *scanned ? first_at(r->states, ns, r->targets[i_scan].utime) : ns;
+    s->step = step_metrics(r->states + w0, w1 - w0, s->from, s->to, s->t0_us);
+    s->scan = *scanned ? tracking_error(r->states + w1, ns - w1) : (track_error_t){ NAN, NAN, 0 };
+    for (size_t i = 0; i < ns; i++) {
+        if (fabs(r->states[i].applied) > s->peak_applied) s->peak_applied = fabs(r->states[i].applied);
+        int32_t fault = start_up_fault_cleared(&r->states[i]);
+        s->faults |= fault;
+        s->faulted_states += fault != 0;
+        if (i > 0 && r->states[i].seq > r->states[i - 1].seq + 1)
+            s->missing += (size_t)(r->states[i].seq - r->states[i - 1].seq - 1);
+    }
+    return 0;
+}
+
+int main(int argc, char **argv)
+{
+    run_t r = { .path = NULL };
+    options_t o = { .prefix = "", .joint = "0" };
+    int status;
+    if (!take_options(argc, argv, &r, &o, &status)) return status;
+    bus_channel(r.state_channel, o.prefix, "RIG_STATE");
+    bus_channel(r.target_channel, o.prefix, "RIG_JOINT_TARGET");
+
+    int rc = resolve_joint(&r, o.joint);
     if (rc == 1) fprintf(stderr, "%s: %s: no states on %s\n", PROGRAM, r.path, r.state_channel);
     if (rc != 0 || read_log(&r) != 0) return 1;
-
-    size_t ns = sort_unique_states(r.states, r.num_states);
-    size_t nt = r.num_targets;
-    if (nt) qsort(r.targets, nt, sizeof *r.targets, cmp_target);
-
-    size_t i_step = next_change(r.targets, nt, 1);
-    if (i_step >= nt) {
-        fprintf(stderr, "%s: no target change in %s (%zu targets on %s)\n", PROGRAM, r.path, nt, r.target_channel);
-        return 1;
-    }
-    size_t i_scan = next_change(r.targets, nt, i_step + 1);
-    assign_reference(r.states, ns, r.targets, nt);
-
-    summary_t s = {
-        .label = label,
-        .joint = r.joint_name,
-        .from = r.targets[i_step - 1].pos,
-        .to = r.targets[i_step].pos,
-        .t0_us = r.targets[i_step].utime,
-        .states = ns,
-    };
-    /* The step window runs to the start of the scan, the scan from there to the end. */
-    size_t w0 = first_at(r.states, ns, s.t0_us);
-    size_t w1 = i_scan < nt ? first_at(r.states, ns, r.targets[i_scan].utime) : ns;
-    s.step = step_metrics(r.states + w0, w1 - w0, s.from, s.to, s.t0_us);
-    s.scan = i_scan < nt ? tracking_error(r.states + w1, ns - w1) : (track_error_t){ NAN, NAN, 0 };
-    for (size_t i = 0; i < ns; i++) {
-        if (fabs(r.states[i].applied) > s.peak_applied) s.peak_applied = fabs(r.states[i].applied);
-        int32_t fault = start_up_fault_cleared(&r.states[i]);
-        s.faults |= fault;
-        s.faulted_states += fault != 0;
-        if (i > 0 && r.states[i].seq > r.states[i - 1].seq + 1)
-            s.missing += (size_t)(r.states[i].seq - r.states[i - 1].seq - 1);
-    }
+    summary_t s = { .label = o.label, .joint = r.joint_name };
+    bool scanned;
+    if (measure(&r, &s, &scanned)) return 1;
 
     print_line(&s);
-    rc = json ? write_json(json, &s) : 0;
+    rc = o.json ? write_json(o.json, &s) : 0;
     if (isnan(s.step.t5_s)) {
         fprintf(stderr, "%s: %s: the step did not settle inside +-%.0f %% of %.17g rad before %s\n", PROGRAM, r.path,
-                BAND * 100, s.to, i_scan < nt ? "the scan" : "the end of the log");
+                BAND * 100, s.to, scanned ? "the scan" : "the end of the log");
         rc = -1;
     }
     free(r.states);

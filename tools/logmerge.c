@@ -29,6 +29,7 @@
 #include "core/bus.h"
 #include "core/logread.h"
 #include "core/msg.h"
+#include "log_tool.h"
 
 #define PROGRAM "rig-logmerge"
 
@@ -64,21 +65,6 @@ static int usage(FILE *f, int rc)
                    "  --prefix P       channel prefix of the rig (channel_prefix in its config)\n"
                    "Exit status: 0 ok, 1 a file or data error, 2 bad usage.\n");
     return rc;
-}
-
-static logread_t *open_log(const char *path)
-{
-    char err[ERR_LEN];
-    logread_t *log = logread_open(path, err);
-    if (!log) fprintf(stderr, "%s: %s\n", PROGRAM, err);
-    return log;
-}
-
-/* Where a damaged log stops, said the way every tool says it: the events before it go on. */
-static void report_damage(const logread_t *log)
-{
-    char line[ERR_LEN];
-    if (logread_damaged(log)) fprintf(stderr, "%s: %s\n", PROGRAM, logread_damage(log, line));
 }
 
 static recorded_state_t *find(const merge_t *m, int64_t seq)
@@ -118,7 +104,7 @@ static int insert_before(merge_t *m, int64_t before, int64_t timestamp)
 /* STATES into memory, in seq order; -1 after a message. */
 static int read_states(merge_t *m, const char *path)
 {
-    logread_t *log = open_log(path);
+    logread_t *log = log_tool_open(PROGRAM, path);
     if (!log) return -1;
     size_t capacity = 0;
     int rc = 0;
@@ -137,14 +123,7 @@ static int read_states(merge_t *m, const char *path)
                     (long long)ev.eventnum, (long long)s.seq, (long long)m->states[m->count - 1].seq);
             rc = -1;
         } else {
-            if (m->count == capacity) {
-                capacity = capacity ? 2 * capacity : 4096;
-                recorded_state_t *grown = realloc(m->states, capacity * sizeof *grown);
-                if (!grown) {
-                    fprintf(stderr, "%s: out of memory\n", PROGRAM);
-                    rc = -1;
-                } else m->states = grown;
-            }
+            rc = log_tool_grow(PROGRAM, (void **)&m->states, &capacity, m->count + 1, sizeof *m->states, 4096);
             uint8_t *copy = rc ? NULL : malloc((size_t)ev.datalen);
             if (!rc && !copy) {
                 fprintf(stderr, "%s: out of memory\n", PROGRAM);
@@ -156,7 +135,7 @@ static int read_states(merge_t *m, const char *path)
             }
         }
     }
-    report_damage(log);
+    log_tool_say_damage(PROGRAM, log);
     logread_close(log);
     if (rc == 0 && m->count == 0) {
         fprintf(stderr, "%s: %s: no states in it (not an LCM log, or empty)\n", PROGRAM, path);
@@ -168,7 +147,7 @@ static int read_states(merge_t *m, const char *path)
 /* The states the controller skipped, from the recorded commands' seq and state_seq. */
 static int find_skips(merge_t *m, const char *path)
 {
-    logread_t *log = open_log(path);
+    logread_t *log = log_tool_open(PROGRAM, path);
     if (!log) return -1;
     size_t capacity = 0;
     int64_t last_seq = -1, last_state = -1;
@@ -183,14 +162,7 @@ static int find_skips(merge_t *m, const char *path)
         } else if (c.state_seq > last_state) { /* the first answer to each state */
             int64_t answered = c.seq - last_seq, passed = c.state_seq - last_state;
             if (last_seq >= 0 && answered == 1 && passed > 1) {
-                if (m->num_skips == capacity) {
-                    capacity = capacity ? 2 * capacity : 256;
-                    skip_t *grown = realloc(m->skips, capacity * sizeof *grown);
-                    if (!grown) {
-                        fprintf(stderr, "%s: out of memory\n", PROGRAM);
-                        rc = -1;
-                    } else m->skips = grown;
-                }
+                rc = log_tool_grow(PROGRAM, (void **)&m->skips, &capacity, m->num_skips + 1, sizeof *m->skips, 256);
                 if (rc == 0) m->skips[m->num_skips++] = (skip_t){ last_state, c.state_seq };
             } else if (last_seq >= 0 && answered > 1 && answered < passed) {
                 m->ambiguous += passed - answered; /* some skipped, some lost: which is unknown */
@@ -212,7 +184,7 @@ static bool skipped(merge_t *m, int64_t seq)
 /* LOG into OUT with the missing states put back; -1 after a message. */
 static int merge(merge_t *m, const char *path)
 {
-    logread_t *log = open_log(path);
+    logread_t *log = log_tool_open(PROGRAM, path);
     if (!log) return -1;
     int rc = 0;
     int64_t events = 0, last_timestamp = 0;
@@ -250,7 +222,7 @@ static int merge(merge_t *m, const char *path)
         }
         if (rc == 0 && write_event(m, ev.timestamp, ev.channel, ev.data, ev.datalen)) rc = -2;
     }
-    report_damage(log);
+    log_tool_say_damage(PROGRAM, log);
     bool damaged = logread_damaged(log);
     logread_close(log);
     if (rc == 0 && events == 0) { /* a damaged first event has been said */

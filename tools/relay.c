@@ -152,79 +152,99 @@ static void send_to(end_t *out, const char *channel, const void *data, int len)
 
 static void on_signal(int sig) { stop = 1; }
 
-int main(int argc, char **argv)
+typedef struct {
+    const char *from, *to, *from_ch, *to_ch;
+    double duration;
+} options_t;
+
+/* The command line into O and the link's settings: true, or false with the exit status in
+ * *STATUS (0 after --help, 2 after a message). */
+static bool take_options(int argc, char **argv, options_t *o, int *status)
 {
-    const char *from = NULL, *to = NULL, *from_ch = NULL, *to_ch = NULL;
-    double duration = 0;
+    *status = 2;
     for (int i = 1; i < argc; i++) {
         const char *a = argv[i], *v = i + 1 < argc ? argv[i + 1] : NULL;
         if (!strcmp(a, "--help")) {
             printf(
                 "usage: rig-relay --from URL --from-channel CH --to URL --to-channel CH (URL: LCM, or udp://HOST:PORT) "
                 "[--delay-ms D] [--jitter-ms J] [--loss P] [--cut-from S --cut-to S] [--seed N] [--duration S]\n");
-            return 0;
+            *status = 0;
+            return false;
         }
         if (!v) {
             fprintf(stderr, "rig-relay: %s needs a value\n", a);
-            return 2;
+            return false;
         }
-        if (!strcmp(a, "--from")) from = v;
-        else if (!strcmp(a, "--to")) to = v;
-        else if (!strcmp(a, "--from-channel")) from_ch = v;
-        else if (!strcmp(a, "--to-channel")) to_ch = v;
+        if (!strcmp(a, "--from")) o->from = v;
+        else if (!strcmp(a, "--to")) o->to = v;
+        else if (!strcmp(a, "--from-channel")) o->from_ch = v;
+        else if (!strcmp(a, "--to-channel")) o->to_ch = v;
         else if (!strcmp(a, "--delay-ms")) delay_us = (int64_t)(atof(v) * 1000);
         else if (!strcmp(a, "--jitter-ms")) jitter_us = (int64_t)(atof(v) * 1000);
         else if (!strcmp(a, "--loss")) loss = atof(v);
         else if (!strcmp(a, "--cut-from")) cut_from_us = (int64_t)(atof(v) * 1e6);
         else if (!strcmp(a, "--cut-to")) cut_to_us = (int64_t)(atof(v) * 1e6);
         else if (!strcmp(a, "--seed")) rng = strtoull(v, NULL, 0) | 1;
-        else if (!strcmp(a, "--duration")) duration = atof(v);
+        else if (!strcmp(a, "--duration")) o->duration = atof(v);
         else {
             fprintf(stderr, "rig-relay: unknown option %s\n", a);
-            return 2;
+            return false;
         }
         i++;
     }
-    if (!from || !to || !from_ch || !to_ch || loss < 0 || loss > 1 || delay_us < 0 || jitter_us < 0 ||
-        jitter_us > delay_us || strlen(from_ch) > 255 || strlen(to_ch) > 255) {
+    if (!o->from || !o->to || !o->from_ch || !o->to_ch || loss < 0 || loss > 1 || delay_us < 0 || jitter_us < 0 ||
+        jitter_us > delay_us || strlen(o->from_ch) > 255 || strlen(o->to_ch) > 255) {
         fprintf(stderr, "rig-relay: need --from, --to, --from-channel, --to-channel (up to 255 characters); "
                         "0 <= loss <= 1; 0 <= jitter <= delay\n");
-        return 2;
+        return false;
     }
+    return true;
+}
+
+/* Sends to OUT on TO_CH whatever is due at NOW, in release order (jitter may reorder: as a
+ * network can). Returns how long until the next is due, at most 1 ms. */
+static int64_t release_due(end_t *out, const char *to_ch, int64_t now)
+{
+    int64_t wait = 1000;
+    for (int k = 0; k < count;) {
+        held_t *h = &ring[(head + k) % RING];
+        if (h->release_us <= now) {
+            send_to(out, to_ch, h->data, h->len);
+            forwarded++;
+            ring[(head + k) % RING] = ring[head]; /* remove: move the head entry into its slot */
+            head = (head + 1) % RING;
+            count--;
+        } else {
+            if (h->release_us - now < wait) wait = h->release_us - now;
+            k++;
+        }
+    }
+    return wait;
+}
+
+int main(int argc, char **argv)
+{
+    options_t o = { .duration = 0 };
+    int status;
+    if (!take_options(argc, argv, &o, &status)) return status;
     char err[ERR_LEN];
     end_t in, out;
-    if (open_end(&in, from, true, err)) {
+    if (open_end(&in, o.from, true, err)) {
         fprintf(stderr, "rig-relay: --from %s\n", err);
         return 1;
     }
-    if (!strcmp(from, to) && in.lcm) out = in; /* two channels of one bus */
-    else if (open_end(&out, to, false, err)) {
+    if (!strcmp(o.from, o.to) && in.lcm) out = in; /* two channels of one bus */
+    else if (open_end(&out, o.to, false, err)) {
         fprintf(stderr, "rig-relay: --to %s\n", err);
         return 1;
     }
-    if (in.lcm) lcm_subscribe(in.lcm, from_ch, on_message, NULL);
+    if (in.lcm) lcm_subscribe(in.lcm, o.from_ch, on_message, NULL);
     signal(SIGINT, on_signal);
     signal(SIGTERM, on_signal);
     start_us = tick_monotonic_us();
-    fprintf(stderr, "rig-relay: ready, %s -> %s\n", from_ch, to_ch);
-    while (!stop && (duration <= 0 || tick_monotonic_us() - start_us < (int64_t)(duration * 1e6))) {
-        int64_t now = tick_monotonic_us() - start_us, wait = 1000;
-        /* release whatever is due, in release order (jitter may reorder: as a network can) */
-        for (int k = 0; k < count;) {
-            held_t *h = &ring[(head + k) % RING];
-            if (h->release_us <= now) {
-                send_to(&out, to_ch, h->data, h->len);
-                forwarded++;
-                ring[(head + k) % RING] = ring[head]; /* remove: move the head entry into its slot */
-                head = (head + 1) % RING;
-                count--;
-            } else {
-                if (h->release_us - now < wait) wait = h->release_us - now;
-                k++;
-            }
-        }
-        receive(&in, from_ch, wait);
-    }
+    fprintf(stderr, "rig-relay: ready, %s -> %s\n", o.from_ch, o.to_ch);
+    while (!stop && (o.duration <= 0 || tick_monotonic_us() - start_us < (int64_t)(o.duration * 1e6)))
+        receive(&in, o.from_ch, release_due(&out, o.to_ch, tick_monotonic_us() - start_us));
     fprintf(stderr, "rig-relay: %ld forwarded, %ld lost, %ld cut, %ld overflowed%s\n", forwarded, lost, cut, overflow,
             foreign ? ", some datagrams for other channels ignored" : "");
     if (out.lcm && out.lcm != in.lcm) lcm_destroy(out.lcm);

@@ -289,10 +289,7 @@ static void send_sync(can_backend_t *cb)
 static int can_run(can_backend_t *cb, plant_t *p)
 {
     tick_t tick;
-    p->start_mono_us = tick_monotonic_us();
-    p->wall0_us = tick_wall_us();
-    tick_init(&tick, p->cfg.period_us, p->start_mono_us);
-    tick.count = 1;
+    plant_start_real_time(p, &tick);
     send_sync(cb);
     if (flush(cb, p)) return -1;
     for (;;) {

@@ -118,10 +118,7 @@ static void take_command(sim_backend_t *sb, plant_t *p, int64_t tick_us)
 static int run_realtime(sim_backend_t *sb, plant_t *p)
 {
     tick_t tick;
-    p->start_mono_us = tick_monotonic_us();
-    p->wall0_us = tick_wall_us();
-    tick_init(&tick, p->cfg.period_us, p->start_mono_us);
-    tick.count = 1;
+    plant_start_real_time(p, &tick);
     publish(sb, p);
     while (!plant_done(p)) {
         int64_t tick_us = plant_tick_us(p, p->k);
@@ -143,24 +140,26 @@ static int run_realtime(sim_backend_t *sb, plant_t *p)
     return 0;
 }
 
+/* Lockstep, one tick: the input decided at t_k, the model integrated to t_k+1, state k+1 out. */
+static int lockstep_tick(sim_backend_t *sb, plant_t *p)
+{
+    decide_input(sb, p, plant_tick_us(p, p->k));
+    if (advance(sb, p, plant_tick_us(p, p->k + 1))) return -1;
+    p->k++;
+    update_forces(sb, p, plant_tick_us(p, p->k));
+    publish(sb, p);
+    return 0;
+}
+
 static int run_lockstep(sim_backend_t *sb, plant_t *p)
 {
     publish(sb, p);
-    while (sb->open_loop && !plant_done(p)) { /* nothing to wait for: as fast as the model goes */
-        decide_input(sb, p, plant_tick_us(p, p->k));
-        if (advance(sb, p, plant_tick_us(p, p->k + 1))) return -1;
-        p->k++;
-        update_forces(sb, p, plant_tick_us(p, p->k));
-        publish(sb, p);
-    }
+    while (sb->open_loop && !plant_done(p)) /* nothing to wait for: as fast as the model goes */
+        if (lockstep_tick(sb, p)) return -1;
     while (!plant_done(p)) {
         int rc = plant_lockstep_wait(p, -1, NULL, NULL);
         if (rc <= 0) return rc;
-        decide_input(sb, p, plant_tick_us(p, p->k));
-        if (advance(sb, p, plant_tick_us(p, p->k + 1))) return -1;
-        p->k++;
-        update_forces(sb, p, plant_tick_us(p, p->k));
-        publish(sb, p);
+        if (lockstep_tick(sb, p)) return -1;
     }
     return 0;
 }

@@ -48,6 +48,14 @@ void plant_init(plant_t *p)
     for (int j = 0; j < m->nq; j++) snprintf(p->state.joint_name[j], MSG_NAME_LEN, "%s", m->joint_name[j]);
 }
 
+void plant_start_real_time(plant_t *p, tick_t *tick)
+{
+    p->start_mono_us = tick_monotonic_us();
+    p->wall0_us = tick_wall_us();
+    tick_init(tick, p->cfg.period_us, p->start_mono_us);
+    tick->count = 1;
+}
+
 void plant_publish(plant_t *p)
 {
     msg_state_t *s = &p->state;

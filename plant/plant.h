@@ -16,6 +16,7 @@
 #include "core/bus.h"
 #include "rig/cli.h"
 #include "core/msg.h"
+#include "core/tick.h"
 #include "core/timing.h"
 #include "watchdog.h"
 #include "core/err.h"
@@ -84,6 +85,9 @@ struct plant {
 void plant_init(plant_t *p);
 /* Sim time of tick SEQ, us. */
 static inline int64_t plant_tick_us(const plant_t *p, int64_t seq) { return seq * p->cfg.period_us; }
+/* Real time, both backends: tick 0 is now, on the monotonic clock (p->start_mono_us) and the
+ * wall clock (p->wall0_us, the states' utime); TICK counts from there, its first wait for tick 1. */
+void plant_start_real_time(plant_t *p, tick_t *tick);
 /* Publishes state k: the backend has filled the measured part of p->state. */
 void plant_publish(plant_t *p);
 /* Offers the pending command to the watchdog (and times it); true if accepted. */

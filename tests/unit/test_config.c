@@ -17,8 +17,8 @@
 #include "core/config.h"
 #include "rig/rig_config.h"
 #include "config_testing.h"
+#include "testing.h"
 
-static char tmpdir[64];
 static char err[ERR_LEN];
 static rig_config_t cfg;
 
@@ -48,33 +48,8 @@ static const char BASE[] = "rig: {name: bench, model: dcaxis}\n" /*  1 */
                            "    kp: 0.5\n"                       /* 22 */
                            "    limit: 12\n";                    /* 23 */
 
-static int rm_entry(const char *path, const struct stat *sb, int flag, struct FTW *ftw)
-{
-    (void)sb;
-    (void)flag;
-    (void)ftw;
-    return remove(path);
-}
-
-static int setup(void **state)
-{
-    snprintf(tmpdir, sizeof tmpdir, "/tmp/hilrig-test-config-XXXXXX");
-    return mkdtemp(tmpdir) ? 0 : -1;
-}
-
-static int teardown(void **state) { return nftw(tmpdir, rm_entry, 8, FTW_DEPTH | FTW_PHYS); }
-
-/* Writes TEXT to TMPDIR/NAME; the full path goes to PATH (static buffer). */
-static const char *write_file(const char *name, const char *text)
-{
-    static char path[1024];
-    snprintf(path, sizeof path, "%s/%s", tmpdir, name);
-    FILE *f = fopen(path, "w");
-    assert_non_null(f);
-    assert_int_equal(fputs(text, f) >= 0, 1);
-    assert_int_equal(fclose(f), 0);
-    return path;
-}
+static int setup(void **state) { return tmpdir_make("config"); }
+static int teardown(void **state) { return tmpdir_remove(); }
 
 /* BASE with the single occurrence of OLD replaced by NEW (OLD must occur exactly once). */
 static const char *base_with(const char *old, const char *new)

@@ -11,38 +11,14 @@
 #include <stdlib.h>
 #include <string.h>
 #include "core/script.h"
+#include "testing.h"
 
 #define TOL 1e-12 /* interpolation of O(1) values: a few ulps */
 
-static char tmpdir[64];
 static char err[ERR_LEN];
 
-static int rm_entry(const char *path, const struct stat *sb, int flag, struct FTW *ftw)
-{
-    (void)sb;
-    (void)flag;
-    (void)ftw;
-    return remove(path);
-}
-
-static int setup(void **state)
-{
-    snprintf(tmpdir, sizeof tmpdir, "/tmp/hilrig-test-script-XXXXXX");
-    return mkdtemp(tmpdir) ? 0 : -1;
-}
-
-static int teardown(void **state) { return nftw(tmpdir, rm_entry, 8, FTW_DEPTH | FTW_PHYS); }
-
-static const char *write_file(const char *name, const char *text)
-{
-    static char path[256];
-    snprintf(path, sizeof path, "%s/%s", tmpdir, name);
-    FILE *f = fopen(path, "w");
-    assert_non_null(f);
-    assert_true(fputs(text, f) >= 0);
-    assert_int_equal(fclose(f), 0);
-    return path;
-}
+static int setup(void **state) { return tmpdir_make("script"); }
+static int teardown(void **state) { return tmpdir_remove(); }
 
 static void load_ok(script_t *s, const char *name, const char *text)
 {
@@ -59,7 +35,7 @@ static void load_fails(const char *name, const char *text, int line, const char 
     const char *path = write_file(name, text);
     memset(err, 0, sizeof err);
     assert_int_equal(script_load(&s, path, err), -1);
-    char prefix[300];
+    char prefix[1040]; /* the path (write_file) and ":LINE: " */
     snprintf(prefix, sizeof prefix, "%s:%d: ", path, line);
     if (strncmp(err, prefix, strlen(prefix)) != 0) print_error("got \"%s\", want prefix \"%s\"\n", err, prefix);
     assert_int_equal(strncmp(err, prefix, strlen(prefix)), 0);

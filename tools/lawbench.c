@@ -10,9 +10,7 @@
 #include <string.h>
 #include <time.h>
 #include "rig/cli.h"
-#include "laws/law.h"
-#include "sim/measure.h"
-#include "sim/sim.h"
+#include "law_trial.h"
 
 static int64_t now_ns(void)
 {
@@ -55,25 +53,16 @@ int main(int argc, char **argv)
     }
     int64_t *ns = malloc(sizeof *ns * (size_t)ticks);
     if (!ns) return 1;
-    msg_state_t s = { .num_joints = m->nq };
-    double q_ref[MSG_MAX_JOINTS], qd_ref[MSG_MAX_JOINTS], u[MODEL_MAX_U] = { 0 }, f[MODEL_MAX_F] = { 0 };
-    measure_state(&s, m, sim_state(sim), u, f);
-    double hold[MSG_MAX_JOINTS];
-    law_enable(&law, &s, hold);
-    for (int j = 0; j < m->nq; j++) {
-        q_ref[j] = s.position[j] + 0.01;
-        qd_ref[j] = NAN;
-    }
+    static law_trial_t trial;
+    law_trial_start(&trial, &law, m, sim);
     for (int k = 0; k < ticks; k++) {
         int64_t t0 = now_ns();
-        law_step(&law, cfg.period_us, &s, q_ref, qd_ref, qd_ref, u);
+        law_trial_step(&trial, cfg.period_us);
         ns[k] = now_ns() - t0;
-        if (m->saturate) m->saturate(m, u, u);
-        if (sim_advance(sim, (k + 1) * cfg.period_us * 1e-6, u, f, err)) {
+        if (law_trial_advance(&trial, (k + 1) * cfg.period_us * 1e-6, err)) {
             fprintf(stderr, "rig-lawbench: %s\n", err);
             return 1;
         }
-        measure_state(&s, m, sim_state(sim), u, f);
     }
     qsort(ns, (size_t)ticks, sizeof ns[0], by_value);
     double period_ns = cfg.period_us * 1e3;

@@ -9,9 +9,7 @@
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
-#include "laws/law.h"
-#include "sim/measure.h"
-#include "sim/sim.h"
+#include "tools/law_trial.h"
 
 static long allocations;
 static volatile int counting; /* volatile: GCC knows malloc reads no globals and would move the stores */
@@ -54,23 +52,14 @@ static long ticks_of(const char *path)
     model_t *m = &cfg.model.model;
     sim_t *sim = sim_create(m, m->x0, cfg.plant.rtol, cfg.plant.atol, err);
     assert_non_null(sim);
-    msg_state_t s = { .num_joints = m->nq };
-    double q_ref[MSG_MAX_JOINTS], qd_ref[MSG_MAX_JOINTS], u[MODEL_MAX_U] = { 0 }, f[MODEL_MAX_F] = { 0 };
-    measure_state(&s, m, sim_state(sim), u, f);
-    double hold[MSG_MAX_JOINTS];
-    law_enable(&law, &s, hold);
-    for (int j = 0; j < m->nq; j++) {
-        q_ref[j] = s.position[j] + 0.01;
-        qd_ref[j] = NAN;
-    }
+    static law_trial_t trial;
+    law_trial_start(&trial, &law, m, sim);
 
     allocations = 0;
     counting = 1;
     for (int k = 0; k < TICKS; k++) {
-        law_step(&law, 1000, &s, q_ref, qd_ref, qd_ref, u);
-        if (m->saturate) m->saturate(m, u, u);
-        if (sim_advance(sim, (k + 1) * 1e-3, u, f, err)) break;
-        measure_state(&s, m, sim_state(sim), u, f);
+        law_trial_step(&trial, 1000);
+        if (law_trial_advance(&trial, (k + 1) * 1e-3, err)) break;
     }
     counting = 0;
     sim_destroy(sim);

@@ -19,6 +19,7 @@
 #include "sim/models/penducobot.h"
 #include "sim/sim.h"
 #include "config_testing.h"
+#include "model_testing.h"
 
 #define CONFIG "config/penducobot.yaml"
 #define NRANDOM 500
@@ -177,22 +178,7 @@ static void shipped_config_loads(void **unused)
     assert_float_equal(penducobot_phi(q0), 45 * DEG, 1e-14); /* phi(0) = 45 deg */
 
     model_t m = model_of(&p);
-    assert_string_equal(m.kind, "penducobot");
-    assert_int_equal(m.nx, 4);
-    assert_int_equal(m.nq, 2);
-    assert_int_equal(m.nu, 1); /* the pendulum is passive */
-    assert_int_equal(m.nf, 2);
-    assert_string_equal(m.joint_name[0], "theta");
-    assert_string_equal(m.joint_name[1], "alpha");
-    assert_string_equal(m.force_name[0], "F_x");
-    assert_string_equal(m.force_name[1], "F_y");
-    assert_int_equal(m.actuation, 1); /* RIG_COMMAND_T_MODE_TORQUE */
-    assert_ptr_equal(m.params, &p);
-    assert_non_null(m.derivative);
-    assert_non_null(m.jacobian);
-    assert_null(m.saturate); /* the thesis gives no torque limits */
-    assert_non_null(m.output);
-    assert_int_equal(m.nroots, 0);
+    check_arm2_model(&m, &p, "penducobot", 1, "theta", "alpha"); /* nu 1: the pendulum is passive */
     for (int i = 0; i < 4; i++) assert_float_equal(m.x0[i], i == 0 ? q0[0] : i == 1 ? q0[1] : 0, 0);
 }
 
@@ -564,17 +550,14 @@ static void kinematics_and_force_mapping(void **unused)
             qm[c] -= h;
             penducobot_tip(&p, qp, xp);
             penducobot_tip(&p, qm, xm);
-            for (int r = 0; r < 2; r++) assert_close(j[r][c], (xp[r] - xm[r]) / (2 * h), 1e-8, 5, "J");
+            check_jacobian_column(j, c, xp, xm, h);
         }
         double a[2], jp[2][2], jm[2][2];
         double qp[2] = { q[0] + h * qd[0], q[1] + h * qd[1] }, qm[2] = { q[0] - h * qd[0], q[1] - h * qd[1] };
         penducobot_tip_bias_acceleration(&p, q, qd, a);
         penducobot_tip_jacobian(&p, qp, jp);
         penducobot_tip_jacobian(&p, qm, jm);
-        for (int r = 0; r < 2; r++) {
-            double ref = ((jp[r][0] - jm[r][0]) * qd[0] + (jp[r][1] - jm[r][1]) * qd[1]) / (2 * h);
-            assert_close(a[r], ref, 1e-7, 20, "Jdot qd");
-        }
+        check_bias_acceleration(a, jp, jm, qd, h);
         /* tau_h = J^T F = (L H_y, 0): Part II's C_h = L H~_y; Part III's L |F| only for F normal */
         double f[2] = { uniform(-50, 50), uniform(-50, 50) }, hs[2], tau[2], back[2];
         penducobot_force_to_sensor(q, f, hs);
@@ -616,23 +599,9 @@ static void jacobian_matches_differences(void **unused)
     model_t m = model_of(&p);
     double worst = 0;
     for (int n = 0; n < NRANDOM; n++) {
-        double x[4], u = uniform(-800, 800), f[2] = { uniform(-50, 50), uniform(-50, 50) }, a[16];
+        double x[4], u = uniform(-800, 800), f[2] = { uniform(-50, 50), uniform(-50, 50) };
         random_state(&x[0], &x[2]);
-        m.jacobian(&m, x, &u, f, a);
-        for (int c = 0; c < 4; c++) {
-            double h = 1e-6, xp[4], xm[4], dp[4], dm[4];
-            memcpy(xp, x, sizeof x);
-            memcpy(xm, x, sizeof x);
-            xp[c] += h;
-            xm[c] -= h;
-            m.derivative(&m, xp, &u, f, dp);
-            m.derivative(&m, xm, &u, f, dm);
-            for (int r = 0; r < 4; r++) {
-                double ref = (dp[r] - dm[r]) / (2 * h);
-                worst = fmax(worst, fabs(a[r * 4 + c] - ref) / fmax(fabs(ref), 10));
-                assert_close(a[r * 4 + c], ref, 1e-6, 10, "d(dx)/dx");
-            }
-        }
+        worst = fmax(worst, check_jacobian_by_differences(&m, x, &u, f));
     }
     print_message("jacobian vs differences: worst %.2e\n", worst);
 }
@@ -679,21 +648,10 @@ static void config_rejects_bad_files(void **unused)
     }
     penducobot_params_t p;
     char err[ERR_LEN];
-    const char *neg[] = { "model.pendulum.viscous_friction=-1" };
-    assert_int_equal(test_config_load_section(&p, fields, n, CONFIG, "model", neg, 1, err), -1);
-    assert_non_null(strstr(err, "model.pendulum.viscous_friction"));
-    const char *typo[] = { "model.pendulum.lenght=1" };
-    assert_int_equal(test_config_load_section(&p, fields, n, CONFIG, "model", typo, 1, err), -1);
-    assert_non_null(strstr(err, "model.pendulum.lenght"));
-    char path[] = "/tmp/hilrig-test-penducobot-XXXXXX";
-    int fd = mkstemp(path);
-    assert_true(fd >= 0);
-    const char text[] = "model:\n  arm:\n    mass: 10\n";
-    assert_int_equal(write(fd, text, sizeof text - 1), (ssize_t)(sizeof text - 1));
-    close(fd);
-    assert_int_equal(test_config_load_section(&p, fields, n, path, "model", NULL, 0, err), -1);
-    assert_non_null(strstr(err, "required key"));
-    unlink(path);
+    expect_override_refused(&p, fields, n, CONFIG, "model", "model.pendulum.viscous_friction=-1",
+                            "model.pendulum.viscous_friction");
+    expect_override_refused(&p, fields, n, CONFIG, "model", "model.pendulum.lenght=1", "model.pendulum.lenght");
+    expect_missing_key_refused(&p, fields, n, "penducobot", "model", "model:\n  arm:\n    mass: 10\n");
     /* an override that passes the table but not the geometry: init says so */
     const char *far[] = { "model.pendulum.pivot_distance=6" };
     assert_int_equal(test_config_load_section(&p, fields, n, CONFIG, "model", far, 1, err), 0);

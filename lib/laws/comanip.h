@@ -103,7 +103,7 @@ typedef struct {
     double poles[4];           /* law.comanip.pole1..pole4, real, < 0 (1/s) */
     double gains[4];           /* law.comanip.k1..k4: U = +K z (design gains) */
     double lqr_q[4];           /* law.comanip.lqr.q1..q4: diagonal weights on (theta~, theta~',
-                                 phi~, phi~') (design lqr) */
+                                  phi~, phi~') (design lqr) */
     double lqr_r;              /* law.comanip.lqr.r */
     double torque_limit;       /* law.comanip.torque_limit, N m, on C_m */
     bool feedforward_midpoint; /* law.comanip.feedforward_midpoint */

@@ -21,9 +21,9 @@ typedef struct law law_t;
 struct probe_target_in; /* laws/probe_law.h */
 
 typedef struct {
-    const char *name;     /* controller.law: cascade, stiffness, alpha, comanip, probe */
-    const char *model;    /* the rig.model it runs on; NULL: any (a name may have one
-                                         entry per model: comanip) */
+    const char *name; /* controller.law: cascade, stiffness, alpha, comanip, probe */
+    /* the rig.model it runs on; NULL: any (a name may have one entry per model: comanip) */
+    const char *model;
     const char *sections; /* its config sections ("law.stiffness"; "" for none) */
     size_t state_size;    /* its own struct, zeroed and held in law->state */
     int num_values;       /* what status() reports, named */

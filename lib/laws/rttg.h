@@ -57,10 +57,10 @@ typedef struct {
     double filter_hz;  /* Hz, first-order low-pass on the force; 0: off (law.rttg.filter_hz) */
     /* Not config keys (zero from a config load): */
     double radius;      /* m; > 0: signed variant on an angle, omega0 = V0 / radius (set by the
-                             law from its model: the penducobot's L); 0: planar variant */
+                           law from its model: the penducobot's L); 0: planar variant */
     double speed_limit; /* m/s; 0: RTTG_ISO_SPEED_LIMIT (law.rttg.speed_limit). Raising it is
-                             only for reproducing the thesis' runs (omega0 = 0.2 rad/s at L = 5 m
-                             is 1 m/s): no shipped rig file does */
+                           only for reproducing the thesis' runs (omega0 = 0.2 rad/s at L = 5 m
+                           is 1 m/s): no shipped rig file does */
 } rttg_params_t;
 
 typedef enum { RTTG_STOP, RTTG_RISE, RTTG_CRUISE, RTTG_FALL } rttg_phase_t;
@@ -75,12 +75,12 @@ enum {                           /* rttg_out_t.events bits, one step's */
 
 typedef struct {
     double x[2], v[2], a[2]; /* desired task position (m), velocity (m/s), acceleration (m/s^2);
-                                 signed variant: [0] = angle (rad, rad/s, rad/s^2), [1] = 0 */
+                                signed variant: [0] = angle (rad, rad/s, rad/s^2), [1] = 0 */
     double profile;          /* V(t) in the profile's unit (m/s planar, signed rad/s) */
     double speed;            /* |Xd'| of the interaction point, m/s: <= V0 */
     double force[2];         /* filtered force (N); signed variant: [0] the signed normal force */
     double direction[2];     /* planar: u, the unit direction of motion (frozen in the fall);
-                                 signed: [0] = the sense s (+1 CCW, -1 CW) */
+                                signed: [0] = the sense s (+1 CCW, -1 CW) */
     double since_event;      /* s since the last h_r / h_f (or reset) */
     rttg_phase_t phase;
     unsigned events; /* RTTG_EVENT_* of this step */

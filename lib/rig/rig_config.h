@@ -17,13 +17,13 @@ typedef struct {
 
 typedef struct {
     config_doc_t doc; /* the file and its --set overrides, read once: every loader
-                                     (the laws, the CAN section) takes its keys from here */
+                         (the laws, the CAN section) takes its keys from here */
     char name[32];
     char model_kind[16];     /* which plant model: lib/sim/models/models.h */
     int64_t period_us;       /* the plant's tick */
     char channel_prefix[32]; /* prepended to every RIG_* channel */
     rig_model_t model;       /* the `model:` section: the sim integrates it, the controller
-                                     takes the transmission (and later feed-forward) from it */
+                                takes the transmission (and later feed-forward) from it */
 
     struct {
         int64_t watchdog_us;        /* command older than this: zero actuation */
@@ -32,7 +32,7 @@ typedef struct {
         char scenario[256];         /* force profile CSV (time, <force>...), relative to the config */
         double rtol, atol;          /* CVODE tolerances */
         pid_gains_t drive_speed;    /* the drive's own speed loop (MODE_VELOCITY commands);
-                                         kp = 0: the drive takes no speed commands */
+                                       kp = 0: the drive takes no speed commands */
     } plant;
 
     struct {
@@ -59,7 +59,7 @@ typedef struct {
 
     struct {
         char auth_key[256]; /* teleop <-> controller shared key file (lib/core/link_auth.h),
-                                         relative to the config; "" = unauthenticated */
+                               relative to the config; "" = unauthenticated */
     } link;
 } rig_config_t;
 

@@ -134,7 +134,7 @@ typedef struct {
     int64_t gauges;                            /* strain gauges used, 0..FLEXARM_MAX_GAUGES */
     double gauge_position[FLEXARM_MAX_GAUGES]; /* x from the hub, m, in [0, L] */
     double initial_angle;                      /* theta at t = 0, rad; the beam starts at rest in its
-                                    static deflection there */
+                                                  static deflection there */
     flexarm_derived_t d;                       /* filled by flexarm_init */
 } flexarm_params_t;
 

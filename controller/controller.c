@@ -142,8 +142,8 @@ static void select_law(controller_t *c, const char *name)
 
 void controller_on_operator(controller_t *c, const void *data, int len)
 {
-    rig_operator_t op;
-    if (rig_operator_t_decode(data, 0, len, &op) < 0) {
+    msg_operator_t op;
+    if (msg_operator_decode(&op, data, len)) {
         c->rejected_operator++;
         return;
     }
@@ -155,7 +155,6 @@ void controller_on_operator(controller_t *c, const void *data, int len)
     case RIG_OPERATOR_T_ACTION_SELECT_LAW: select_law(c, op.law); break;
     default: c->rejected_operator++;
     }
-    rig_operator_t_decode_cleanup(&op);
 }
 
 void controller_publish_status(controller_t *c)

@@ -31,17 +31,20 @@ typedef struct {
     lcm_subscription_t *force_sub;
 } sim_backend_t;
 
-/* RIG_FORCE is rare (an operator, a scenario tool): typed decode, copied into the queue. */
+/* RIG_FORCE is rare (an operator, a scenario tool): decoded whole and bounded (core/msg.h),
+ * then copied into the queue. */
 static void on_force(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
 {
     sim_backend_t *sb = user;
-    rig_force_t msg;
-    if (rig_force_t_decode(rbuf->data, 0, (int)rbuf->data_size, &msg) < 0) {
+    msg_force_t f;
+    if (msg_force_decode(&f, rbuf->data, (int)rbuf->data_size)) {
         sb->rejected_forces++;
         return;
     }
+    char *names[MSG_MAX_FORCES];
+    for (int i = 0; i < f.num_values; i++) names[i] = f.name[i];
+    const rig_force_t msg = { f.utime, f.seq, f.num_values, names, f.value };
     if (force_queue_push(&sb->forces, sb->model, &msg)) sb->rejected_forces++;
-    rig_force_t_decode_cleanup(&msg);
 }
 
 /* The external forces from sim time T_US on: the scenario's profile plus the RIG_FORCE values

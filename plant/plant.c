@@ -20,14 +20,13 @@ static void on_command(const lcm_recv_buf_t *rbuf, const char *channel, void *us
 static void on_operator(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
 {
     plant_t *p = user;
-    rig_operator_t op;
-    if (rig_operator_t_decode(rbuf->data, 0, (int)rbuf->data_size, &op) < 0) return;
+    msg_operator_t op;
+    if (msg_operator_decode(&op, rbuf->data, (int)rbuf->data_size)) return;
     if (op.action == RIG_OPERATOR_T_ACTION_ESTOP) p->estop = true;
     if (op.action == RIG_OPERATOR_T_ACTION_RESET) {
         p->estop = false;
         p->resets++;
     }
-    rig_operator_t_decode_cleanup(&op);
 }
 
 void plant_init(plant_t *p)

@@ -71,12 +71,13 @@ static int decode_string(const void *buf, int offset, int maxlen, char *out, int
     int32_t length;
     if (__int32_t_decode_array(buf, offset, maxlen, &length, 1) < 0) return -1;
     if (length < 1 || length > cap || length > maxlen - 4) return -1;
-    memcpy(out, (const char *)buf + offset + 4, (size_t)length);
-    out[length - 1] = '\0';
+    const char *text = (const char *)buf + offset + 4;
+    if (text[length - 1] != '\0' || memchr(text, '\0', (size_t)length - 1)) return -1; /* one string, ended */
+    memcpy(out, text, (size_t)length);
     return 4 + length;
 }
 
-int msg_state_decode(msg_state_t *s, const void *buf, int len)
+static int decode_state(msg_state_t *s, const void *buf, int len)
 {
     int pos = 0;
     TAKE(check_hash(buf, len, __rig_state_t_get_hash()));
@@ -109,7 +110,7 @@ int msg_state_decode(msg_state_t *s, const void *buf, int len)
     return pos == len ? 0 : -1;
 }
 
-int msg_command_decode(msg_command_t *c, const void *buf, int len)
+static int decode_command(msg_command_t *c, const void *buf, int len)
 {
     int pos = 0;
     TAKE(check_hash(buf, len, __rig_command_t_get_hash()));
@@ -138,7 +139,7 @@ int msg_joint_target_encode(const msg_joint_target_t *t, void *buf, int maxlen)
     return rig_joint_target_t_encode(buf, 0, maxlen, &m);
 }
 
-int msg_joint_target_decode(msg_joint_target_t *t, const void *buf, int len)
+static int decode_joint_target(msg_joint_target_t *t, const void *buf, int len)
 {
     int pos = 0;
     TAKE(check_hash(buf, len, __rig_joint_target_t_get_hash()));
@@ -152,3 +153,48 @@ int msg_joint_target_decode(msg_joint_target_t *t, const void *buf, int len)
     TAKE(__double_decode_array(buf, pos, len - pos, t->acceleration, t->num_joints));
     return pos == len ? 0 : -1;
 }
+
+
+static int decode_operator(msg_operator_t *o, const void *buf, int len)
+{
+    int pos = 0;
+    TAKE(check_hash(buf, len, __rig_operator_t_get_hash()));
+    TAKE(__int64_t_decode_array(buf, pos, len - pos, &o->utime, 1));
+    TAKE(__int64_t_decode_array(buf, pos, len - pos, &o->seq, 1));
+    TAKE(__int8_t_decode_array(buf, pos, len - pos, &o->action, 1));
+    TAKE(decode_string(buf, pos, len - pos, o->law, MSG_LAW_LEN));
+    return pos == len ? 0 : -1;
+}
+
+static int decode_force(msg_force_t *f, const void *buf, int len)
+{
+    int pos = 0;
+    TAKE(check_hash(buf, len, __rig_force_t_get_hash()));
+    TAKE(__int64_t_decode_array(buf, pos, len - pos, &f->utime, 1));
+    TAKE(__int64_t_decode_array(buf, pos, len - pos, &f->seq, 1));
+    TAKE(__int32_t_decode_array(buf, pos, len - pos, &f->num_values, 1));
+    if (!fits(f->num_values, MSG_MAX_FORCES)) return -1;
+    for (int i = 0; i < f->num_values; i++) TAKE(decode_string(buf, pos, len - pos, f->name[i], MSG_FORCE_NAME_LEN));
+    TAKE(__double_decode_array(buf, pos, len - pos, f->value, f->num_values));
+    return pos == len ? 0 : -1;
+}
+
+/* Each decoder fills a copy and hands it over whole: a message refused half-way leaves nothing
+ * of itself in the caller's state. */
+#define DECODE_WHOLE(type, decode) \
+    type copy = { 0 }; \
+    if (decode(&copy, buf, len)) return -1; \
+    memcpy(out, &copy, sizeof copy); \
+    return 0
+
+int msg_state_decode(msg_state_t *out, const void *buf, int len) { DECODE_WHOLE(msg_state_t, decode_state); }
+int msg_command_decode(msg_command_t *out, const void *buf, int len) { DECODE_WHOLE(msg_command_t, decode_command); }
+int msg_joint_target_decode(msg_joint_target_t *out, const void *buf, int len)
+{
+    DECODE_WHOLE(msg_joint_target_t, decode_joint_target);
+}
+int msg_operator_decode(msg_operator_t *out, const void *buf, int len)
+{
+    DECODE_WHOLE(msg_operator_t, decode_operator);
+}
+int msg_force_decode(msg_force_t *out, const void *buf, int len) { DECODE_WHOLE(msg_force_t, decode_force); }

@@ -8,7 +8,9 @@
 #include <stdint.h>
 #include "core/limits.h"
 #include "rig_command_t.h"
+#include "rig_force_t.h"
 #include "rig_joint_target_t.h"
+#include "rig_operator_t.h"
 #include "rig_state_t.h"
 
 #define MSG_MAX_JOINTS LIMIT_JOINTS
@@ -50,13 +52,36 @@ typedef struct {
     double position[MSG_MAX_JOINTS], velocity[MSG_MAX_JOINTS], acceleration[MSG_MAX_JOINTS];
 } msg_joint_target_t;
 
+/* RIG_OPERATOR and RIG_FORCE, decoded here rather than by lcm-gen 1.3.1's decoders, which trust
+ * the signed lengths of a datagram (malloc(-1), then memcpy) and its strings' terminators. */
+#define MSG_LAW_LEN 32 /* RIG_OPERATOR.law, with its NUL */
+#define MSG_MAX_FORCES LIMIT_FORCES
+#define MSG_FORCE_NAME_LEN 32
+
+typedef struct {
+    int64_t utime, seq;
+    int8_t action;
+    char law[MSG_LAW_LEN];
+} msg_operator_t;
+
+typedef struct {
+    int64_t utime, seq;
+    int32_t num_values;
+    char name[MSG_MAX_FORCES][MSG_FORCE_NAME_LEN];
+    double value[MSG_MAX_FORCES];
+} msg_force_t;
+
 /* Return the encoded length, or -1 if BUF is too small or a count exceeds the capacity. */
 int msg_state_encode(const msg_state_t *s, void *buf, int maxlen);
 int msg_command_encode(const msg_command_t *c, void *buf, int maxlen);
 int msg_joint_target_encode(const msg_joint_target_t *t, void *buf, int maxlen);
-/* Return 0, or -1 for a wrong fingerprint, a truncated buffer or a count over the capacity. */
+/* Return 0, or -1 for a wrong fingerprint, a truncated or overlong buffer, a count or string
+ * length outside the capacity, or a string without its terminator. The whole message is
+ * checked before any of it is written to the output: on -1 the output is as it was. */
 int msg_state_decode(msg_state_t *s, const void *buf, int len);
 int msg_command_decode(msg_command_t *c, const void *buf, int len);
 int msg_joint_target_decode(msg_joint_target_t *t, const void *buf, int len);
+int msg_operator_decode(msg_operator_t *o, const void *buf, int len);
+int msg_force_decode(msg_force_t *f, const void *buf, int len);
 
 #endif

@@ -178,6 +178,141 @@ static void decode_refuses_bad_input(void **unused)
     assert_int_equal(msg_state_encode(&s, buf, 10), -1); /* buffer too small */
 }
 
+/* Big-endian writers for hand-made datagrams (the layout lcm-gen encodes). */
+static int put64(uint8_t *b, int64_t v)
+{
+    for (int i = 0; i < 8; i++) b[i] = (uint8_t)((uint64_t)v >> (56 - 8 * i));
+    return 8;
+}
+static int put32(uint8_t *b, int32_t v)
+{
+    for (int i = 0; i < 4; i++) b[i] = (uint8_t)((uint32_t)v >> (24 - 8 * i));
+    return 4;
+}
+
+/* Issue 12, D1: the 33-byte RIG_OPERATOR (fingerprint, utime 0, seq 0, action 5, then the law
+ * string's length -1) that lcm-gen's decoder takes to malloc(-1) and a crash; a law without its
+ * NUL; a length of 2^31 - 1. Refused, the output untouched; a good one decodes. */
+static void operator_decode_refuses_hostile_lengths(void **unused)
+{
+    uint8_t b[64];
+    int n = 0;
+    n += put64(b + n, __rig_operator_t_get_hash());
+    n += put64(b + n, 0);
+    n += put64(b + n, 0);
+    b[n++] = RIG_OPERATOR_T_ACTION_SELECT_LAW;
+    int at_length = n;
+    n += put32(b + n, -1);
+    assert_int_equal(n, 29); /* the issue says 33 bytes: these 29 and 4 of the string's */
+    memcpy(b + n, "prob", 4);
+    msg_operator_t o, before;
+    memset(&o, 0x5a, sizeof o);
+    before = o;
+    assert_int_equal(msg_operator_decode(&o, b, n), -1);
+    assert_int_equal(msg_operator_decode(&o, b, n + 4), -1);
+    put32(b + at_length, INT32_MAX);
+    assert_int_equal(msg_operator_decode(&o, b, n), -1);
+    /* "alpha" without its NUL: length 5 */
+    put32(b + at_length, 5);
+    memcpy(b + n, "alpha", 5);
+    assert_int_equal(msg_operator_decode(&o, b, n + 5), -1);
+    /* two strings in one (an inner NUL) */
+    put32(b + at_length, 6);
+    memcpy(b + n, "al\0ha", 6);
+    assert_int_equal(msg_operator_decode(&o, b, n + 6), -1);
+    /* longer than the capacity */
+    put32(b + at_length, MSG_LAW_LEN + 1);
+    memset(b + n, 'x', MSG_LAW_LEN);
+    b[n + MSG_LAW_LEN] = '\0';
+    assert_int_equal(msg_operator_decode(&o, b, n + MSG_LAW_LEN + 1), -1);
+    assert_memory_equal(&o, &before, sizeof o);
+    /* the real thing, as rig-operator encodes it, and every cut of it refused */
+    rig_operator_t ref = { .utime = 123, .seq = 7, .action = RIG_OPERATOR_T_ACTION_SELECT_LAW, .law = "alpha" };
+    uint8_t good[64];
+    int len = rig_operator_t_encode(good, 0, sizeof good, &ref);
+    assert_true(len > 0);
+    for (int cut = 0; cut < len; cut++) assert_int_equal(msg_operator_decode(&o, good, cut), -1);
+    assert_memory_equal(&o, &before, sizeof o);
+    good[len] = 0;
+    assert_int_equal(msg_operator_decode(&o, good, len + 1), -1); /* a byte too many */
+    assert_int_equal(msg_operator_decode(&o, good, len), 0);
+    assert_int_equal(o.utime, 123);
+    assert_int_equal(o.seq, 7);
+    assert_int_equal(o.action, RIG_OPERATOR_T_ACTION_SELECT_LAW);
+    assert_string_equal(o.law, "alpha");
+}
+
+/* D2: RIG_FORCE with a name length of -1, num_values 2^31 - 1 or -1, more values than a model
+ * takes. Refused, the output untouched; lcm-gen's encoding of a good one decodes to its values. */
+static void force_decode_refuses_hostile_lengths(void **unused)
+{
+    uint8_t b[256];
+    int n = 0;
+    n += put64(b + n, __rig_force_t_get_hash());
+    n += put64(b + n, 1000);
+    n += put64(b + n, 1);
+    int at_count = n;
+    n += put32(b + n, 1);
+    int at_name = n;
+    n += put32(b + n, -1);
+    msg_force_t f, before;
+    memset(&f, 0x5a, sizeof f);
+    before = f;
+    assert_int_equal(msg_force_decode(&f, b, n + 8), -1);
+    put32(b + at_name, 6);
+    memcpy(b + at_name + 4, "tip_x", 6);
+    int full = at_name + 4 + 6;
+    full += put64(b + full, 0x4000000000000000); /* 2.0 */
+    const int32_t counts[] = { INT32_MAX, -1, MSG_MAX_FORCES + 1 };
+    for (int i = 0; i < 3; i++) {
+        put32(b + at_count, counts[i]);
+        assert_int_equal(msg_force_decode(&f, b, full), -1);
+    }
+    assert_memory_equal(&f, &before, sizeof f);
+    put32(b + at_count, 1);
+    assert_int_equal(msg_force_decode(&f, b, full), 0);
+    assert_int_equal(f.num_values, 1);
+    assert_string_equal(f.name[0], "tip_x");
+    assert_true(f.value[0] == 2.0);
+
+    char *names[2] = { "X_F", "Z_F" };
+    double values[2] = { 1.5, -3.25 };
+    rig_force_t ref = { .utime = 5, .seq = 6, .num_values = 2, .name = names, .value = values };
+    uint8_t good[256];
+    int len = rig_force_t_encode(good, 0, sizeof good, &ref);
+    assert_true(len > 0);
+    for (int cut = 0; cut < len; cut++) assert_int_equal(msg_force_decode(&f, good, cut), -1);
+    assert_int_equal(msg_force_decode(&f, good, len), 0);
+    assert_int_equal(f.num_values, 2);
+    assert_string_equal(f.name[1], "Z_F");
+    assert_true(f.value[0] == 1.5 && f.value[1] == -3.25);
+}
+
+/* D3: a state refused half-way (cut short after its positions) leaves the caller's state as it
+ * was: nothing of it reaches the state until the whole message is valid. */
+static void refused_state_changes_nothing(void **unused)
+{
+    msg_state_t s = sample_state(), live, before;
+    uint8_t buf[MSG_MAX_BYTES];
+    int len = msg_state_encode(&s, buf, sizeof buf);
+    assert_true(len > 0);
+    assert_int_equal(msg_state_decode(&live, buf, len), 0);
+    before = live;
+    s.position[0] = 1.0;
+    s.seq = 43;
+    len = msg_state_encode(&s, buf, sizeof buf);
+    for (int cut = 0; cut < len; cut++) {
+        assert_int_equal(msg_state_decode(&live, buf, cut), -1);
+        assert_memory_equal(&live, &before, sizeof live);
+    }
+    msg_command_t c = { .utime = 1, .seq = 2, .state_seq = 3, .mode = 1, .num_joints = 1, .value = { 4.0 } }, got_c;
+    memset(&got_c, 0x5a, sizeof got_c);
+    msg_command_t was = got_c;
+    len = msg_command_encode(&c, buf, sizeof buf);
+    for (int cut = 0; cut < len; cut++) assert_int_equal(msg_command_decode(&got_c, buf, cut), -1);
+    assert_memory_equal(&got_c, &was, sizeof got_c);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -185,6 +320,9 @@ int main(void)
         cmocka_unit_test(state_decode_matches_lcmgen),
         cmocka_unit_test(command_and_target_round_trip),
         cmocka_unit_test(decode_refuses_bad_input),
+        cmocka_unit_test(operator_decode_refuses_hostile_lengths),
+        cmocka_unit_test(force_decode_refuses_hostile_lengths),
+        cmocka_unit_test(refused_state_changes_nothing),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -2,7 +2,7 @@
 # One datagram must never crash the rig (issue 12, D1/D2): while probe-r1 runs in real time, a
 # stranger on the bus sends RIG_OPERATOR and RIG_FORCE messages whose string and array lengths
 # lcm-gen 1.3.1's decoders trust (-1, 2^31 - 1, a string without its NUL). Plant and controller
-# live on to the end of the run, publish every state, and the controller counts what it refused.
+# live on to the end of the run, and count what they refused.
 source "$(dirname "$0")/common.bash"
 w=$(workdir hostile_datagrams)
 port=$(sed -n 's|.*:\([0-9]*\)?.*|\1|p' <<<"$(bus_url 7741)")
@@ -43,7 +43,9 @@ wait $launch; rc=$?
 echo "# sent $(cat "$w/sent.txt"); launch: $(tail -1 "$w/launch.out")"
 check "plant and controller live on to the end of the run (launch exit $rc)" test $rc = 0
 states=$(sed -n 's/.*"states":\([0-9]*\).*/\1/p' "$w/run/plant.json")
-check "every state published: 3001 ($states)" test "${states:-0}" = 3001
+check "the plant ran every tick: 3001 ($states)" test "${states:-0}" = 3001
+forces=$(sed -n 's/.*"rejected_forces":\([0-9]*\).*/\1/p' "$w/run/plant.json")
+check "the plant counted the 60 force messages it refused (${forces:-none})" test "${forces:-0}" -ge 60
 refused=$("$bin/rig-logcsv" "$w/run/log.lcm" RIG_STATUS | awk -F, 'NR == 1 { for (i = 1; i <= NF; i++) if ($i == "rejected_operator") f = i }
                                                                   NR > 1 { r = $f } END { print r + 0 }')
 check "the controller counted the 60 operator messages it refused ($refused)" test "$refused" -ge 60

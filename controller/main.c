@@ -8,6 +8,7 @@
  * stale-state watchdog on the states' clock instead of the wall clock. docs/replay.md */
 #include <stdio.h>
 #include <string.h>
+#include "core/outfile.h"
 #include "core/bus.h"
 #include "core/tick.h"
 #include "rig/cli.h"
@@ -36,15 +37,17 @@ static void on_operator(const lcm_recv_buf_t *rbuf, const char *channel, void *c
     controller_on_operator(c, rbuf->data, (int)rbuf->data_size);
 }
 
-static void write_stats(const controller_t *c, const char *path)
+/* 0, or -1 after saying on stderr why the file is not whole. */
+static int write_stats(const controller_t *c, const char *path)
 {
-    FILE *f = fopen(path, "w");
-    if (!f) {
-        fprintf(stderr, "rig-controller: cannot write --stats %s\n", path);
-        return;
+    char err[ERR_LEN];
+    FILE *f = outfile_open(path, err);
+    if (f) controller_stats_json(c, f);
+    if (!f || outfile_close(f, path, err)) {
+        fprintf(stderr, "rig-controller: --stats %s\n", err);
+        return -1;
     }
-    controller_stats_json(c, f);
-    fclose(f);
+    return 0;
 }
 
 int main(int argc, char **argv)
@@ -122,7 +125,7 @@ int main(int argc, char **argv)
         controller_tick(&c, tick_monotonic_us(), n == 0);
     }
     const char *stats = cli_extra(&cli, "--stats");
-    if (stats) write_stats(&c, stats);
+    if (stats && write_stats(&c, stats)) rc = 1;
     fprintf(stderr, "rig-controller: %lld commands, %lld states refused, %lld missed\n", (long long)c.command.seq,
             (long long)c.rejected_state, (long long)c.missed_states);
     if (shadow) /* scripts/replay.sh reads this line to say why a command has no shadow */

@@ -7,13 +7,16 @@
 #include <stdio.h>
 #include <string.h>
 #include "plant.h"
+#include "core/outfile.h"
 
-static void write_stats(const plant_t *p, const void *backend_ctx, const char *path)
+/* 0, or -1 after saying on stderr why the file is not whole. */
+static int write_stats(const plant_t *p, const void *backend_ctx, const char *path)
 {
-    FILE *f = fopen(path, "w");
+    char err[ERR_LEN];
+    FILE *f = outfile_open(path, err);
     if (!f) {
-        fprintf(stderr, "rig-plant: cannot write --stats %s\n", path);
-        return;
+        fprintf(stderr, "rig-plant: --stats %s\n", err);
+        return -1;
     }
     fprintf(f, "{\"process\":\"plant\",\"backend\":\"%s\",", p->backend->name);
     timing_json(f, "lateness", &p->lateness);
@@ -23,7 +26,11 @@ static void write_stats(const plant_t *p, const void *backend_ctx, const char *p
             (long long)p->k + 1, (long long)p->wd.rejected, (unsigned long long)p->digest);
     p->backend->stats_json(backend_ctx, p, f);
     fprintf(f, "}\n");
-    fclose(f);
+    if (outfile_close(f, path, err)) {
+        fprintf(stderr, "rig-plant: --stats %s\n", err);
+        return -1;
+    }
+    return 0;
 }
 
 int main(int argc, char **argv)
@@ -88,7 +95,7 @@ int main(int argc, char **argv)
     rc = p.backend->run(backend_ctx, &p);
     if (rc) fprintf(stderr, "rig-plant: %s\n", p.err);
     const char *stats = cli_extra(&p.cli, "--stats");
-    if (stats) write_stats(&p, backend_ctx, stats);
+    if (stats && write_stats(&p, backend_ctx, stats)) rc = -1;
     fprintf(stderr, "rig-plant: %lld ticks (%lld of them slept through, not published), %lld commands refused\n",
             (long long)p.k + 1, (long long)p.missed, (long long)p.wd.rejected);
     if (p.record) {

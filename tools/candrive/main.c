@@ -31,6 +31,7 @@
 #include <string.h>
 #include <unistd.h>
 #include <linux/can/error.h>
+#include "core/outfile.h"
 #include "rig/can_rig.h"
 #include "canopen/co_socket.h"
 #include "rig/cli.h"
@@ -322,12 +323,14 @@ static void read_fault_input(void)
     if (cd.input_len == sizeof cd.input - 1) cd.input_len = 0; /* a line too long: dropped */
 }
 
-static void write_stats(const char *path)
+/* 0, or -1 after saying on stderr why the file is not whole. */
+static int write_stats(const char *path)
 {
-    FILE *f = fopen(path, "w");
+    char err[ERR_LEN];
+    FILE *f = outfile_open(path, err);
     if (!f) {
-        fprintf(stderr, "rig-candrive: cannot write --stats %s\n", path);
-        return;
+        fprintf(stderr, "rig-candrive: --stats %s\n", err);
+        return -1;
     }
     fprintf(f,
             "{\"process\":\"candrive\",\"syncs\":%lld,\"rx\":%u,\"tx\":%u,\"enobufs\":%u,\"unknown_frames\":%u,"
@@ -352,7 +355,11 @@ static void write_stats(const char *path)
         fprintf(f, "%s{\"kind\":\"%s\",\"node\":%u,\"started_sync\":%lld}", i ? "," : "", fault_names[cd.fault[i].kind],
                 cd.fault[i].node >= 0 ? cd.node[cd.fault[i].node].cfg.id : 0, (long long)cd.fault[i].started_sync);
     fprintf(f, "]}\n");
-    fclose(f);
+    if (outfile_close(f, path, err)) {
+        fprintf(stderr, "rig-candrive: --stats %s\n", err);
+        return -1;
+    }
+    return 0;
 }
 
 static const char *const extra_options[] = { "--iface=NAME", "--fault=SPEC", "--fault-input=FILE", "--stats=FILE",
@@ -498,7 +505,7 @@ static int finish(int rc)
 {
     if (rc) fprintf(stderr, "rig-candrive: %s\n", cd.err);
     const char *stats = cli_extra(&cd.cli, "--stats");
-    if (stats) write_stats(stats);
+    if (stats && write_stats(stats)) rc = 1;
     fprintf(stderr, "rig-candrive: %lld SYNCs; %u frames received, %u sent, %u not for any node\n", (long long)cd.syncs,
             cd.sock.rx_frames, cd.sock.tx_frames, cd.unknown_frames);
     sim_destroy(cd.sim);

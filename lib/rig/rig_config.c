@@ -83,6 +83,13 @@ int rig_config_load(rig_config_t *cfg, const char *path, const char *const *over
                            err) ||
         models_load(&cfg->model, cfg->model_kind, &cfg->doc, err))
         return -1;
+    /* the watchdog holds a command to the end of the tick it is applied in: a limit under the
+     * tick would zero every command (issue 12: it was accepted) */
+    if (cfg->plant.watchdog_us < cfg->period_us)
+        return err_set(err,
+                       "%s: plant.watchdog_us = %lld: below the tick (rig.period_us = %lld): every command would "
+                       "be stale before it is applied",
+                       path, (long long)cfg->plant.watchdog_us, (long long)cfg->period_us);
     if (relative_to_config(path, "teleop.script", cfg->teleop.script, sizeof cfg->teleop.script, err) ||
         relative_to_config(path, "plant.scenario", cfg->plant.scenario, sizeof cfg->plant.scenario, err) ||
         relative_to_config(path, "link.auth_key", cfg->link.auth_key, sizeof cfg->link.auth_key, err))

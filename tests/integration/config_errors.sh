@@ -19,6 +19,7 @@ expect_error() {   # expect_error WHAT PROGRAM FILE PATTERN... : exit 2, one lin
 sed 's/^    resistance: 4.1 /    resistnce: 4.1 /' "$good" > "$w/typo.yaml"
 sed '/^    inductance:/d' "$good" > "$w/missing.yaml"
 sed 's/^  watchdog_us: 5000 /  watchdog_us: five /' "$good" > "$w/wrongtype.yaml"
+sed 's/^  watchdog_us: 5000 /  watchdog_us: 500 /' "$good" > "$w/shortwatchdog.yaml"
 sed 's/^    supply_voltage: 24.0 /    supply_voltage: -24 /' "$good" > "$w/range.yaml"
 sed 's/^  start_enabled: false /  start_enabled: maybe /' "$good" > "$w/bool.yaml"
 printf 'rig:\n  name: "probe\n  joint: R1\n' > "$w/broken.yaml"
@@ -28,6 +29,10 @@ for prog in rig-plant rig-controller rig-teleop; do
 done
 expect_error "missing key" rig-plant "$w/missing.yaml" "$w/missing.yaml" "model.motor.inductance" "(missing)"
 expect_error "wrong-typed value" rig-plant "$w/wrongtype.yaml" "$w/wrongtype.yaml:" "plant.watchdog_us" "five" "not an integer"
+for prog in rig-plant rig-controller; do
+  expect_error "watchdog under the tick" $prog "$w/shortwatchdog.yaml" "$w/shortwatchdog.yaml:" "plant.watchdog_us = 500" \
+    "below the tick (rig.period_us = 1000)"
+done
 expect_error "out of range" rig-controller "$w/range.yaml" "$w/range.yaml:" "model.motor.supply_voltage" "-24" "out of range"
 expect_error "not a boolean" rig-controller "$w/bool.yaml" "$w/bool.yaml:" "controller.start_enabled" "maybe"
 expect_error "invalid YAML" rig-plant "$w/broken.yaml" "$w/broken.yaml:" "not valid YAML"

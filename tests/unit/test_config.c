@@ -274,6 +274,17 @@ static void out_of_range(void **state)
     path = load_fails("range3.yaml", text, NULL, 0);
     snprintf(expect, sizeof expect, "%s:1: rig.period_us = 50: value is out of range [100, 1000000]", path);
     assert_string_equal(err, expect);
+
+    /* a watchdog under the tick (1000 us) would zero every command: refused; at the tick, held */
+    const char *short_watchdog[] = { "plant.watchdog_us=999" };
+    path = load_fails("range4.yaml", BASE, short_watchdog, 1);
+    snprintf(expect, sizeof expect,
+             "%s: plant.watchdog_us = 999: below the tick (rig.period_us = 1000): every command would be stale "
+             "before it is applied",
+             path);
+    assert_string_equal(err, expect);
+    const char *at_tick[] = { "plant.watchdog_us=1000" };
+    assert_int_equal(rig_config_load(&cfg, path, at_tick, 1, err), 0);
 }
 
 /* The bounds are inclusive: both ends of an int range load. */
@@ -283,7 +294,8 @@ static void range_bounds_inclusive(void **state)
     assert_int_equal(rig_config_load(&cfg, path, NULL, 0, err), 0);
     assert_int_equal(cfg.period_us, 100);
     path = write_file("bounds2.yaml", base_with("model: dcaxis}", "model: dcaxis, period_us: 1000000}"));
-    assert_int_equal(rig_config_load(&cfg, path, NULL, 0, err), 0);
+    const char *watchdog_over_a_tick[] = { "plant.watchdog_us=2000000" }; /* the default 5 ms is under it */
+    assert_int_equal(rig_config_load(&cfg, path, watchdog_over_a_tick, 1, err), 0);
     assert_int_equal(cfg.period_us, 1000000);
 }
 

@@ -2,6 +2,7 @@
 #include <math.h>
 #include <stdio.h>
 #include <string.h>
+#include "core/limits.h"
 #include "core/tick.h"
 #include "rig_operator_t.h"
 #include "rig_probe_target_t.h"
@@ -43,10 +44,10 @@ int controller_init(controller_t *c, const rig_config_t *cfg, const controller_o
     int64_t stream_timeout_us = PROBE_STREAM_TIMEOUT_US;
     for (int i = 0; i < c->num_laws; i++)
         if (c->laws[i].probe_stream_timeout_us) stream_timeout_us = c->laws[i].probe_stream_timeout_us;
-    probe_intake_init(&c->probe, authenticated ? &c->link_key : NULL, stream_timeout_us);
+    probe_intake_init(&c->probe, authenticated ? &c->link_key : NULL, stream_timeout_us, cfg->controller.max_lead_us);
 
     modes_init(&c->modes);
-    targets_init(&c->targets, c->law->nq);
+    targets_init(&c->targets, c->law->nq, cfg->controller.max_lead_us);
     timing_init(&c->lateness);
     timing_init(&c->compute);
     c->command.num_joints = c->law->nu;
@@ -83,10 +84,14 @@ void controller_on_state(controller_t *c, const void *data, int len, int64_t mon
     c->wake_mono_us = mono_us;
     c->wake_wall_us = wall_us;
     c->last_state_mono_us = mono_us; /* the plant is alive, even if we wait to answer */
-    if (msg_state_decode(&c->state, data, len)) {
+    msg_state_t s;
+    /* a time or seq outside 0 .. LIMIT_TIME_US is refused before any arithmetic on it (issue 12,
+     * D9: INT64_MAX overflowed the lateness and last_seq + 1) */
+    if (msg_state_decode(&s, data, len) || !limit_time_ok(s.utime) || !limit_time_ok(s.seq)) {
         c->rejected_state++;
         return;
     }
+    c->state = s;
     c->state_pending = true;
 }
 
@@ -168,9 +173,9 @@ void controller_publish_status(controller_t *c)
         .fault = c->modes.fault,
         .last_state_seq = c->last_seq,
         .rejected_state = c->rejected_state,
-        .rejected_target = c->rejected_target + c->probe.count[PROBE_INVALID] + c->probe.count[PROBE_OUT_OF_ORDER] +
-                           c->probe.count[PROBE_UNSIGNED] + c->probe.count[PROBE_FORGED] +
-                           c->probe.count[PROBE_REPLAYED],
+        .rejected_target = c->rejected_target + c->targets.dropped + c->probe.dropped + c->probe.count[PROBE_INVALID] +
+                           c->probe.count[PROBE_OUT_OF_ORDER] + c->probe.count[PROBE_UNSIGNED] +
+                           c->probe.count[PROBE_FORGED] + c->probe.count[PROBE_REPLAYED],
         .probe_accepted = c->probe.count[PROBE_ACCEPTED],
         .probe_unsigned = c->probe.count[PROBE_UNSIGNED],
         .probe_forged = c->probe.count[PROBE_FORGED],
@@ -225,7 +230,10 @@ static void step(controller_t *c)
         modes_handle(&c->modes, MODES_FAULT, RIG_STATUS_T_FAULT_STATE_INVALID);
         return;
     }
-    if (c->have_state && s->seq > c->last_seq + 1) c->missed_states += s->seq - c->last_seq - 1;
+    if (c->have_state && s->seq > c->last_seq + 1) { /* saturates: forged seqs may jump by 2^62 */
+        int64_t gap = s->seq - c->last_seq - 1;
+        c->missed_states = c->missed_states > INT64_MAX - gap ? INT64_MAX : c->missed_states + gap;
+    }
     int64_t dt_us = c->have_state && s->utime > c->last_utime ? s->utime - c->last_utime : cfg->period_us;
     bool first = !c->have_state;
     c->have_state = true;

@@ -1,11 +1,13 @@
 #include "probe_intake.h"
 #include <math.h>
 #include <string.h>
+#include "core/limits.h"
 
-void probe_intake_init(probe_intake_t *in, const link_key_t *key, int64_t stream_timeout_us)
+void probe_intake_init(probe_intake_t *in, const link_key_t *key, int64_t stream_timeout_us, int64_t max_lead_us)
 {
     *in = (probe_intake_t){ .key = key,
                             .stream_timeout_us = stream_timeout_us,
+                            .max_lead_us = max_lead_us,
                             .newest = { .seq = -1 },
                             .promised_us = -1,
                             .current = { .seq = -1 } };
@@ -14,6 +16,9 @@ void probe_intake_init(probe_intake_t *in, const link_key_t *key, int64_t stream
 static probe_verdict_t judge(const probe_intake_t *in, const rig_probe_target_t *m, int64_t now_us)
 {
     if (!isfinite(m->psi) || !isfinite(m->theta) || !isfinite(m->phi) || !isfinite(m->contact_force))
+        return PROBE_INVALID;
+    /* checked before any arithmetic on it (issue 12, D9: utime INT64_MAX overflowed below) */
+    if (!limit_time_ok(m->utime) || (now_us >= 0 && limit_ahead_by_more(m->utime, now_us, in->max_lead_us)))
         return PROBE_INVALID;
     /* newer: a higher seq, or a stream begun again (a restarted teleop counts from 0) */
     bool newer = in->newest.seq < 0 || m->seq > in->newest.seq || m->utime > in->newest.utime + in->stream_timeout_us;
@@ -55,6 +60,11 @@ probe_verdict_t probe_intake_offer(probe_intake_t *in, const rig_probe_target_t 
 
 const probe_target_in_t *probe_intake_at(probe_intake_t *in, int64_t now_us)
 {
+    while (in->num_pending > 0 &&
+           limit_ahead_by_more(in->pending[in->num_pending - 1].utime, now_us, in->max_lead_us)) {
+        in->num_pending--; /* the latest are last */
+        in->dropped++;
+    }
     int due = 0;
     while (due < in->num_pending && in->pending[due].utime <= now_us) due++;
     if (due) {

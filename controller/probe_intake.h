@@ -1,6 +1,8 @@
 /* probe_intake.h - which RIG_PROBE_TARGET the probe law may see. Every message is checked
  * before it replaces the newest target; a refused one is counted by reason and changes nothing.
- *   - invalid: a non-finite field;
+ *   - invalid: a non-finite field, a utime outside 0 .. LIMIT_TIME_US (core/limits.h), or more
+ *     than max_lead_us after the plant's time (a far-future target would hold a place in the
+ *     queue for good; one accepted before the first state is dropped at it);
  *   - authenticated mode (a key): unsigned (no code), forged (the code does not verify: wrong
  *     key, altered field), replayed (authentic but not new, as below, or older than the stream
  *     timeout against the plant's clock: a capture played back later);
@@ -40,10 +42,12 @@ typedef struct {
     int num_pending;
     probe_target_in_t current; /* the one in effect; seq -1: none yet */
     int64_t overflowed;        /* pending targets dropped (a sender far ahead) */
+    int64_t max_lead_us;       /* how far after the plant's time a target may take effect */
+    int64_t dropped;           /* accepted before the first state, past its lead: dropped at it */
     int64_t count[PROBE_VERDICTS];
 } probe_intake_t;
 
-void probe_intake_init(probe_intake_t *in, const link_key_t *key, int64_t stream_timeout_us);
+void probe_intake_init(probe_intake_t *in, const link_key_t *key, int64_t stream_timeout_us, int64_t max_lead_us);
 
 /* Offers M at plant time NOW_US (the newest state's utime; < 0 before the first state). */
 probe_verdict_t probe_intake_offer(probe_intake_t *in, const rig_probe_target_t *m, int64_t now_us);
@@ -58,7 +62,8 @@ void probe_intake_give_up(probe_intake_t *in);
 const probe_target_in_t *probe_intake_newest(const probe_intake_t *in);
 
 /* The target in effect at NOW_US (the latest accepted with utime <= NOW_US), or NULL: targets
- * are sent ahead of the time they take effect, as joint targets are (controller/targets.h). */
+ * are sent ahead of the time they take effect, as joint targets are (controller/targets.h).
+ * Pending targets more than max_lead_us after NOW_US are dropped (counted in dropped). */
 const probe_target_in_t *probe_intake_at(probe_intake_t *in, int64_t now_us);
 
 const char *probe_verdict_name(probe_verdict_t v);

@@ -1,18 +1,27 @@
 #include "targets.h"
 #include <math.h>
 #include <string.h>
+#include "core/limits.h"
 
-void targets_init(targets_t *t, int num_joints)
+void targets_init(targets_t *t, int num_joints, int64_t max_lead_us)
 {
     memset(t, 0, sizeof *t);
     t->num_joints = num_joints;
     t->latest_utime = INT64_MIN;
     t->promised_us = -1;
+    t->max_lead_us = max_lead_us;
+    t->now_us = -1;
+}
+
+static bool too_far_ahead(const targets_t *t, int64_t utime)
+{
+    return t->now_us >= 0 && limit_ahead_by_more(utime, t->now_us, t->max_lead_us);
 }
 
 bool targets_offer(targets_t *t, const msg_joint_target_t *target)
 {
     if (target->num_joints != t->num_joints || t->count == TARGETS_CAPACITY) return false;
+    if (!limit_time_ok(target->utime) || too_far_ahead(t, target->utime)) return false;
     if (t->have_current && target->utime < t->current.utime) return false; /* late: would step back */
     for (int j = 0; j < target->num_joints; j++)
         if (!isfinite(target->position[j]) || isinf(target->velocity[j]) || isinf(target->acceleration[j]))
@@ -33,6 +42,11 @@ bool targets_offer(targets_t *t, const msg_joint_target_t *target)
 
 const msg_joint_target_t *targets_at(targets_t *t, int64_t now_us)
 {
+    t->now_us = now_us;
+    while (t->count > 0 && too_far_ahead(t, t->pending[t->count - 1].utime)) { /* the latest are last */
+        t->count--;
+        t->dropped++;
+    }
     int due = 0;
     while (due < t->count && t->pending[due].utime <= now_us) due++;
     if (due > 0) {

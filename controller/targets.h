@@ -1,6 +1,9 @@
 /* targets.h - joint targets scheduled on the state time base. A target takes effect at its
  * utime; the teleop sends it ahead (its lead), so in lockstep the controller already holds the
- * target for a state when that state arrives: runs do not depend on message timing. */
+ * target for a state when that state arrives: runs do not depend on message timing. A target
+ * dated more than controller.max_lead_us after the state time is refused (and one queued before
+ * the first state is dropped at it): a far-future target would hold its place in the queue for
+ * good (issue 12, D6: 80 targets at INT64_MAX filled it, the stream was refused from then on). */
 #ifndef HILRIG_TARGETS_H
 #define HILRIG_TARGETS_H
 
@@ -18,13 +21,19 @@ typedef struct {
     int num_joints;
     int64_t latest_utime; /* newest target received */
     int64_t promised_us;  /* its next_utime; -1: no promise */
+    int64_t max_lead_us;  /* how far after now_us a target may take effect */
+    int64_t now_us;       /* the state time last asked (targets_at); -1: none yet */
+    int64_t dropped;      /* queued before the first state, past its lead: dropped at it */
 } targets_t;
 
-void targets_init(targets_t *t, int num_joints);
+void targets_init(targets_t *t, int num_joints, int64_t max_lead_us);
 /* Queues a target. Returns false (and keeps nothing) for a wrong joint count, a non-finite
- * position, a full queue, or a time before the target in effect (it arrived too late). */
+ * position, a utime outside 0 .. LIMIT_TIME_US or more than max_lead_us after the state time,
+ * a full queue, or a time before the target in effect (it arrived too late). */
 bool targets_offer(targets_t *t, const msg_joint_target_t *target);
-/* Makes every pending target with utime <= NOW_US current; returns the current one or NULL. */
+/* Makes every pending target with utime <= NOW_US current; returns the current one or NULL.
+ * Drops (and counts) those more than max_lead_us after NOW_US: queued before there was a state
+ * time to bound them by. */
 const msg_joint_target_t *targets_at(targets_t *t, int64_t now_us);
 /* False while the stream has promised a target due by NOW_US that has not arrived: in
  * lockstep the controller waits for it, so that runs do not depend on message timing. */

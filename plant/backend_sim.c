@@ -28,11 +28,13 @@ typedef struct {
     force_queue_t forces;                                             /* RIG_FORCE waiting for their utime */
     int64_t rejected_forces;
     const model_t *model;
+    const plant_t *plant; /* its clock: a RIG_FORCE is bounded by the plant's time */
     lcm_subscription_t *force_sub;
 } sim_backend_t;
 
 /* RIG_FORCE is rare (an operator, a scenario tool): decoded whole and bounded (core/msg.h),
- * then copied into the queue. */
+ * then copied into the queue, which refuses a value beyond plant.max_force or a time more than
+ * plant.max_force_lead_us after the newest tick's. */
 static void on_force(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
 {
     sim_backend_t *sb = user;
@@ -44,7 +46,8 @@ static void on_force(const lcm_recv_buf_t *rbuf, const char *channel, void *user
     char *names[MSG_MAX_FORCES];
     for (int i = 0; i < f.num_values; i++) names[i] = f.name[i];
     const rig_force_t msg = { f.utime, f.seq, f.num_values, names, f.value };
-    if (force_queue_push(&sb->forces, sb->model, &msg)) sb->rejected_forces++;
+    int64_t now = sb->plant->wall0_us + plant_tick_us(sb->plant, sb->plant->k);
+    if (force_queue_push(&sb->forces, sb->model, &msg, now)) sb->rejected_forces++;
 }
 
 /* The external forces from sim time T_US on: the scenario's profile plus the RIG_FORCE values
@@ -94,11 +97,34 @@ static void decide_input(sim_backend_t *sb, plant_t *p, int64_t tick_us)
     else memcpy(sb->u, value, sizeof(double) * (size_t)m->nu);
 }
 
-static int advance(sim_backend_t *sb, plant_t *p, int64_t t_us)
+/* Integrates to T_US with the input held; a failure names the tick and what was held. */
+static int integrate(sim_backend_t *sb, plant_t *p, int64_t t_us)
 {
     double t = (double)t_us * 1e-6;
-    if (t <= sim_time(sb->sim)) return 0;
-    return sim_advance(sb->sim, t, sb->u, sb->f, p->err);
+    if (t <= sim_time(sb->sim) || sim_advance(sb->sim, t, sb->u, sb->f, p->err) == 0) return 0;
+    const model_t *m = p->model;
+    char held[160] = "";
+    for (int j = 0; j < m->nu; j++)
+        snprintf(held + strlen(held), sizeof held - strlen(held), "%su%d = %g", j ? ", " : "", j, sb->u[j]);
+    for (int j = 0; j < m->nf; j++)
+        snprintf(held + strlen(held), sizeof held - strlen(held), ", %s = %g", m->force_name[j], sb->f[j]);
+    return err_wrap(p->err, "tick %lld (%s)", (long long)p->k, held);
+}
+
+/* Integrates to T_US. A command is applied only until its state's time plus plant.watchdog_us,
+ * in sim time too: past it (ticks slept through in real time), zero from there on (issue 12,
+ * D11: a 200 ms stall was integrated with the old command). In lockstep the limit is never
+ * reached within the one tick integrated. */
+static int advance(sim_backend_t *sb, plant_t *p, int64_t t_us)
+{
+    if (!sb->open_loop && p->mode != RIG_COMMAND_T_MODE_DISABLED) {
+        int64_t until = watchdog_expiry_us(&p->wd);
+        if (t_us > until) {
+            if (integrate(sb, p, until)) return -1;
+            decide_input(sb, p, until); /* stale from there: zero */
+        }
+    }
+    return integrate(sb, p, t_us);
 }
 
 static void publish(sim_backend_t *sb, plant_t *p)
@@ -186,7 +212,8 @@ static void *sim_open(plant_t *p, int *status)
         return NULL;
     }
     sb->model = m;
-    force_queue_init(&sb->forces);
+    sb->plant = p;
+    force_queue_init(&sb->forces, p->cfg.plant.max_force_lead_us, p->cfg.plant.max_force);
     sb->open_loop = cli_extra(&p->cli, "--open-loop") != NULL;
     sb->force_sub = lcm_subscribe(p->lcm, p->ch_force, on_force, sb);
     char why[ERR_LEN];

@@ -1,34 +1,41 @@
 #include "force_queue.h"
 #include <math.h>
 #include <string.h>
+#include "core/limits.h"
 
-void force_queue_init(force_queue_t *q) { memset(q, 0, sizeof *q); }
+void force_queue_init(force_queue_t *q, int64_t max_lead_us, double max_force)
+{
+    memset(q, 0, sizeof *q);
+    q->max_lead_us = max_lead_us;
+    q->max_force = max_force;
+}
 
-int force_queue_push(force_queue_t *q, const model_t *m, const rig_force_t *msg)
+int force_queue_push(force_queue_t *q, const model_t *m, const rig_force_t *msg, int64_t now_us)
 {
     if (q->count == FORCE_QUEUE_CAPACITY || msg->num_values < 0 || msg->num_values > MODEL_MAX_F) return -1;
-    force_change_t *c = &q->change[(q->head + q->count) % FORCE_QUEUE_CAPACITY];
+    if (msg->utime < 0 || limit_ahead_by_more(msg->utime, now_us, q->max_lead_us)) return -1;
+    force_change_t c = { .utime = msg->utime, .num_values = msg->num_values };
     for (int i = 0; i < msg->num_values; i++) {
-        c->force[i] = -1;
-        for (int j = 0; j < m->nf && c->force[i] < 0; j++)
-            if (!strcmp(msg->name[i], m->force_name[j])) c->force[i] = j;
-        if (c->force[i] < 0 || !isfinite(msg->value[i])) return -1; /* the free slot only: nothing queued */
-        c->value[i] = msg->value[i];
+        c.force[i] = -1;
+        for (int j = 0; j < m->nf && c.force[i] < 0; j++)
+            if (!strcmp(msg->name[i], m->force_name[j])) c.force[i] = j;
+        if (c.force[i] < 0 || !(fabs(msg->value[i]) <= q->max_force)) return -1; /* NaN fails too */
+        c.value[i] = msg->value[i];
     }
-    c->utime = msg->utime;
-    c->num_values = msg->num_values;
-    q->count++;
+    int i = q->count++;
+    for (; i > 0 && q->change[i - 1].utime > c.utime; i--) q->change[i] = q->change[i - 1]; /* after equals */
+    q->change[i] = c;
     return 0;
 }
 
 int force_queue_apply(force_queue_t *q, int64_t now, double *f)
 {
-    int applied = 0;
-    for (; q->count > 0 && q->change[q->head].utime <= now; applied++) {
-        const force_change_t *c = &q->change[q->head];
+    int due = 0;
+    for (; due < q->count && q->change[due].utime <= now; due++) {
+        const force_change_t *c = &q->change[due];
         for (int i = 0; i < c->num_values; i++) f[c->force[i]] = c->value[i];
-        q->head = (q->head + 1) % FORCE_QUEUE_CAPACITY;
-        q->count--;
     }
-    return applied;
+    memmove(q->change, q->change + due, sizeof q->change[0] * (size_t)(q->count - due));
+    q->count -= due;
+    return due;
 }

@@ -56,3 +56,9 @@ int8_t watchdog_output(watchdog_t *w, int64_t now_us, double *value, int64_t *co
     for (int j = 0; j < w->num_joints; j++) value[j] = disabled ? 0 : w->command.value[j];
     return w->command.mode;
 }
+
+int64_t watchdog_expiry_us(const watchdog_t *w)
+{
+    if (!w->have_command || (w->fault & RIG_STATE_T_FAULT_COMMAND_INVALID)) return INT64_MIN;
+    return w->command.state_seq * w->period_us + w->limit_us;
+}

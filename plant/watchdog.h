@@ -33,5 +33,9 @@ void watchdog_published(watchdog_t *w, int64_t seq);
 int watchdog_offer(watchdog_t *w, const msg_command_t *c);
 /* What to hold over the tick starting at NOW_US: returns the mode and fills VALUE[num_joints]. */
 int8_t watchdog_output(watchdog_t *w, int64_t now_us, double *value, int64_t *command_seq);
+/* Until when (sim us) the last accepted command may be applied: its state's time plus the limit;
+ * INT64_MIN when there is none to apply. A backend that integrates over ticks it slept through
+ * applies the command up to there and zero from there on. */
+int64_t watchdog_expiry_us(const watchdog_t *w);
 
 #endif

@@ -33,6 +33,8 @@ static const config_field_t rig_fields[] = {
     NUM("plant.drive.speed.kp", plant.drive_speed.kp, 0, BIG, "0"),
     NUM("plant.drive.speed.ki", plant.drive_speed.ki, 0, BIG, "0"),
     NUM("plant.drive.speed.limit", plant.drive_speed.limit, 0, BIG, "0"),
+    INT("plant.max_force_lead_us", plant.max_force_lead_us, 0, 3600000000, "10000000"),
+    NUM("plant.max_force", plant.max_force, POS, 1e9, "1000"),
 
     PID("controller.position", controller.position),
     PID("controller.speed", controller.speed),
@@ -44,6 +46,7 @@ static const config_field_t rig_fields[] = {
     STR("controller.speed_loop", controller.speed_loop, "controller"),
     NUM("controller.acceleration_ff", controller.acceleration_ff, -BIG, BIG, "0"),
     INT("controller.lockstep_wait_us", controller.lockstep_wait_us, 1000, 60000000, "1000000"),
+    INT("controller.max_lead_us", controller.max_lead_us, 1000, 3600000000, "1000000"),
 
     NUM("teleop.rate_hz", teleop.rate_hz, 0.1, 10000, "100"),
     INT("teleop.lead_us", teleop.lead_us, 0, 10000000, "10000"),
@@ -90,6 +93,14 @@ int rig_config_load(rig_config_t *cfg, const char *path, const char *const *over
                        "%s: plant.watchdog_us = %lld: below the tick (rig.period_us = %lld): every command would "
                        "be stale before it is applied",
                        path, (long long)cfg->plant.watchdog_us, (long long)cfg->period_us);
+    /* the controller bounds a target's date by its newest state time, which the teleop's may pass
+     * by a tick: the stream's own lead must fit with two ticks to spare */
+    if (cfg->controller.max_lead_us < cfg->teleop.lead_us + 2 * cfg->period_us)
+        return err_set(err,
+                       "%s: controller.max_lead_us = %lld: below teleop.lead_us = %lld plus two ticks "
+                       "(rig.period_us = %lld): the stream's own targets would be refused",
+                       path, (long long)cfg->controller.max_lead_us, (long long)cfg->teleop.lead_us,
+                       (long long)cfg->period_us);
     if (relative_to_config(path, "teleop.script", cfg->teleop.script, sizeof cfg->teleop.script, err) ||
         relative_to_config(path, "plant.scenario", cfg->plant.scenario, sizeof cfg->plant.scenario, err) ||
         relative_to_config(path, "link.auth_key", cfg->link.auth_key, sizeof cfg->link.auth_key, err))

@@ -33,6 +33,8 @@ typedef struct {
         double rtol, atol;          /* CVODE tolerances */
         pid_gains_t drive_speed;    /* the drive's own speed loop (MODE_VELOCITY commands);
                                        kp = 0: the drive takes no speed commands */
+        int64_t max_force_lead_us;  /* a RIG_FORCE dated further after the plant's time is refused */
+        double max_force;           /* a RIG_FORCE value beyond +-max_force (N) is refused */
     } plant;
 
     struct {
@@ -46,6 +48,7 @@ typedef struct {
         double acceleration_ff;   /* cascade: output per motor rad/s^2 of target acceleration */
         char speed_loop[16];      /* cascade: "controller", or "drive" (send MODE_VELOCITY) */
         int64_t lockstep_wait_us; /* lockstep: longest wait for a promised target (wall) */
+        int64_t max_lead_us;      /* a target dated further after the state time is refused */
     } controller;
 
     struct {

@@ -294,8 +294,9 @@ static void range_bounds_inclusive(void **state)
     assert_int_equal(rig_config_load(&cfg, path, NULL, 0, err), 0);
     assert_int_equal(cfg.period_us, 100);
     path = write_file("bounds2.yaml", base_with("model: dcaxis}", "model: dcaxis, period_us: 1000000}"));
-    const char *watchdog_over_a_tick[] = { "plant.watchdog_us=2000000" }; /* the default 5 ms is under it */
-    assert_int_equal(rig_config_load(&cfg, path, watchdog_over_a_tick, 1, err), 0);
+    const char *over_a_tick[] = { "plant.watchdog_us=2000000",        /* the default 5 ms is under it */
+                                  "controller.max_lead_us=3000000" }; /* the default 1 s too */
+    assert_int_equal(rig_config_load(&cfg, path, over_a_tick, 2, err), 0);
     assert_int_equal(cfg.period_us, 1000000);
 }
 

@@ -14,6 +14,7 @@
 #include <unistd.h>
 #include "testing.h"
 #include "controller/probe_intake.h"
+#include "core/limits.h"
 
 #define TIMEOUT_US 100000
 
@@ -66,7 +67,7 @@ static void mac_matches_hmac_sha512_256(void **state)
 static void unauthenticated_drops_duplicates_and_reordered(void **state)
 {
     probe_intake_t in;
-    probe_intake_init(&in, NULL, TIMEOUT_US);
+    probe_intake_init(&in, NULL, TIMEOUT_US, LIMIT_TIME_US);
     assert_null(probe_intake_newest(&in));
     rig_probe_target_t a = target(10000, 5), b = target(20000, 6);
     assert_int_equal(probe_intake_offer(&in, &a, 0), PROBE_ACCEPTED);
@@ -90,7 +91,7 @@ static void ten_thousand_forged_or_replayed_change_nothing(void **state)
 {
     keys();
     probe_intake_t in;
-    probe_intake_init(&in, &key_a, TIMEOUT_US);
+    probe_intake_init(&in, &key_a, TIMEOUT_US, LIMIT_TIME_US);
     enum { GENUINE = 200, ATTACKS = 10000 };
     static rig_probe_target_t sent[GENUINE];
     int64_t now = 1700000000000000;
@@ -163,7 +164,7 @@ static void ten_thousand_forged_or_replayed_change_nothing(void **state)
 static void promised_target_is_waited_for(void **state)
 {
     probe_intake_t in;
-    probe_intake_init(&in, NULL, TIMEOUT_US);
+    probe_intake_init(&in, NULL, TIMEOUT_US, LIMIT_TIME_US);
     assert_true(probe_intake_ready(&in, 0)); /* no stream: nothing to wait for */
     rig_probe_target_t a = target(10000, 0);
     a.next_utime = 20000;
@@ -190,7 +191,7 @@ static void promised_target_is_waited_for(void **state)
 static void the_target_in_effect_is_the_one_due(void **state)
 {
     probe_intake_t in;
-    probe_intake_init(&in, NULL, TIMEOUT_US);
+    probe_intake_init(&in, NULL, TIMEOUT_US, LIMIT_TIME_US);
     assert_null(probe_intake_at(&in, 0));
     for (int k = 0; k < 3; k++) { /* 0, 10, 20 ms, all sent at once (a 20 ms lead) */
         rig_probe_target_t m = target(10000 * k, k);
@@ -209,6 +210,44 @@ static void the_target_in_effect_is_the_one_due(void **state)
     }
     assert_int_equal(in.overflowed, 2);
     assert_int_equal(probe_intake_at(&in, 1000000)->seq, 3 + PROBE_INTAKE_QUEUE + 1);
+}
+
+/* Issue 12, D6 for probe targets and D9: a utime at the int64 limits is refused as invalid before
+ * any arithmetic on it (INT64_MAX overflowed the restart test, INT64_MIN the age: the UBSan build
+ * aborted), signed or not; dated past the lead from the plant's time, refused; accepted before the
+ * first state and past the lead at it, dropped (counted). The stream goes on. */
+static void far_future_and_limits_refused(void **state)
+{
+    keys();
+    enum { LEAD = 1000000 };
+    for (int authenticated = 0; authenticated < 2; authenticated++) {
+        probe_intake_t in;
+        probe_intake_init(&in, authenticated ? &key_a : NULL, TIMEOUT_US, LEAD);
+        const int64_t limits[] = { INT64_MAX, INT64_MIN, INT64_MAX - 1, INT64_MIN + 1, -1, LIMIT_TIME_US + 1 };
+        for (int n = 0; n < 2; n++) /* before the first state, and after */
+            for (size_t i = 0; i < sizeof limits / sizeof limits[0]; i++) {
+                rig_probe_target_t m = target(limits[i], (int64_t)i + 1);
+                if (authenticated) link_sign(&key_a, &m);
+                assert_int_equal(probe_intake_offer(&in, &m, n ? 5000 : -1), PROBE_INVALID);
+            }
+        rig_probe_target_t early = target(LIMIT_TIME_US, 1); /* no state yet: no lead to bound it */
+        if (authenticated) link_sign(&key_a, &early);
+        assert_int_equal(probe_intake_offer(&in, &early, -1), PROBE_ACCEPTED);
+        assert_null(probe_intake_at(&in, 0)); /* the first state */
+        assert_int_equal(in.dropped, 1);
+        for (int k = 0; k < 100; k++) {
+            int64_t now = 1000 * k;
+            rig_probe_target_t far = target(now + LEAD + 1, 1000 + 2 * k);
+            if (authenticated) link_sign(&key_a, &far);
+            assert_int_equal(probe_intake_offer(&in, &far, now), PROBE_INVALID);
+            rig_probe_target_t m = target(now + 10000, 1000 + 2 * k + 1);
+            if (authenticated) link_sign(&key_a, &m);
+            assert_int_equal(probe_intake_offer(&in, &m, now), PROBE_ACCEPTED);
+            if (k >= 10) assert_int_equal(probe_intake_at(&in, now)->seq, 1000 + 2 * (k - 10) + 1);
+        }
+        assert_int_equal(in.count[PROBE_INVALID], 12 + 100);
+        assert_int_equal(in.overflowed, 0);
+    }
 }
 
 static char dir[64];
@@ -255,6 +294,7 @@ int main(void)
         cmocka_unit_test(ten_thousand_forged_or_replayed_change_nothing),
         cmocka_unit_test(promised_target_is_waited_for),
         cmocka_unit_test(the_target_in_effect_is_the_one_due),
+        cmocka_unit_test(far_future_and_limits_refused),
         cmocka_unit_test(key_file_errors_name_the_file_and_the_fault),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);

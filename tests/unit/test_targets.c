@@ -8,6 +8,7 @@
 #include <math.h>
 #include <string.h>
 #include "controller/targets.h"
+#include "core/limits.h"
 
 #define JOINTS 2
 
@@ -47,7 +48,7 @@ static void offer_ok(targets_t *t, int64_t utime, double id)
 static void empty_has_no_target(void **state)
 {
     targets_t t;
-    targets_init(&t, JOINTS);
+    targets_init(&t, JOINTS, LIMIT_TIME_US);
     assert_null(targets_at(&t, 0));
     assert_null(targets_at(&t, INT64_MAX));
 }
@@ -56,7 +57,7 @@ static void empty_has_no_target(void **state)
 static void takes_effect_at_utime(void **state)
 {
     targets_t t;
-    targets_init(&t, JOINTS);
+    targets_init(&t, JOINTS, LIMIT_TIME_US);
     offer_ok(&t, 1000, 1);
     assert_float_equal(current_id(&t, 0), 0, 0);
     assert_float_equal(current_id(&t, 999), 0, 0);
@@ -73,7 +74,7 @@ static void takes_effect_at_utime(void **state)
 static void out_of_order_is_sorted(void **state)
 {
     targets_t t;
-    targets_init(&t, JOINTS);
+    targets_init(&t, JOINTS, LIMIT_TIME_US);
     offer_ok(&t, 3000, 3);
     offer_ok(&t, 1000, 1);
     offer_ok(&t, 4000, 4);
@@ -94,7 +95,7 @@ static void out_of_order_is_sorted(void **state)
 static void latest_due_wins(void **state)
 {
     targets_t t;
-    targets_init(&t, JOINTS);
+    targets_init(&t, JOINTS, LIMIT_TIME_US);
     offer_ok(&t, 2000, 2);
     offer_ok(&t, 5000, 5);
     offer_ok(&t, 3000, 3);
@@ -112,7 +113,7 @@ static void latest_due_wins(void **state)
 static void same_utime_later_offer_wins(void **state)
 {
     targets_t t;
-    targets_init(&t, JOINTS);
+    targets_init(&t, JOINTS, LIMIT_TIME_US);
     offer_ok(&t, 1000, 1);
     offer_ok(&t, 2000, 7);
     offer_ok(&t, 2000, 8);
@@ -124,7 +125,7 @@ static void same_utime_later_offer_wins(void **state)
 static void rejects_bad_targets(void **state)
 {
     targets_t t;
-    targets_init(&t, JOINTS);
+    targets_init(&t, JOINTS, LIMIT_TIME_US);
     msg_joint_target_t m = mk(1000, 1);
     m.num_joints = 1;
     assert_false(targets_offer(&t, &m));
@@ -161,7 +162,7 @@ static void rejects_bad_targets(void **state)
 static void rejection_keeps_state(void **state)
 {
     targets_t t;
-    targets_init(&t, JOINTS);
+    targets_init(&t, JOINTS, LIMIT_TIME_US);
     offer_ok(&t, 1000, 1);
     assert_float_equal(current_id(&t, 1000), 1, 0);
     offer_ok(&t, 3000, 3);
@@ -177,7 +178,7 @@ static void rejection_keeps_state(void **state)
 static void full_queue(void **state)
 {
     targets_t t;
-    targets_init(&t, JOINTS);
+    targets_init(&t, JOINTS, LIMIT_TIME_US);
     for (int i = 1; i <= TARGETS_CAPACITY; i++) offer_ok(&t, 1000 * i, i);
     assert_int_equal(t.count, TARGETS_CAPACITY);
     msg_joint_target_t extra = mk(500, 99); /* earliest of all: would sort first */
@@ -196,7 +197,7 @@ static void full_queue(void **state)
 static void forget_due_keeps_future(void **state)
 {
     targets_t t;
-    targets_init(&t, JOINTS);
+    targets_init(&t, JOINTS, LIMIT_TIME_US);
     offer_ok(&t, 1000, 1);
     assert_float_equal(current_id(&t, 1000), 1, 0);
     offer_ok(&t, 2000, 2);
@@ -222,7 +223,7 @@ static void forget_due_keeps_future(void **state)
 static void one_joint_queue(void **state)
 {
     targets_t t;
-    targets_init(&t, 1);
+    targets_init(&t, 1, LIMIT_TIME_US);
     msg_joint_target_t m;
     memset(&m, 0, sizeof m);
     m.utime = 10;
@@ -242,7 +243,7 @@ static void one_joint_queue(void **state)
 static void promised_targets(void **state)
 {
     targets_t t;
-    targets_init(&t, JOINTS);
+    targets_init(&t, JOINTS, LIMIT_TIME_US);
     assert_true(targets_ready(&t, 0)); /* no stream: never wait */
     msg_joint_target_t a = mk(0, 1);
     a.next_utime = 10000;
@@ -267,6 +268,46 @@ static void promised_targets(void **state)
     assert_true(current_id(&t, 40000) == 4);
 }
 
+/* Issue 12, D6: 80 targets at INT64_MAX filled the queue for good (the stream was refused from
+ * then on; disable/enable did not clear it). Dated outside 0 .. LIMIT_TIME_US, or more than the
+ * lead after the state time, a target is refused; one queued before the first state (no state
+ * time to bound it by yet) past the lead is dropped, and counted, at the first state. The stream
+ * goes on through a burst at every tick. */
+static void far_future_refused(void **state)
+{
+    enum { LEAD = 1000000 };
+    targets_t t;
+    targets_init(&t, JOINTS, LEAD);
+    msg_joint_target_t m;
+    for (int i = 0; i < 80; i++) {
+        m = mk(INT64_MAX - i, 7);
+        assert_false(targets_offer(&t, &m));
+    }
+    m = mk(-1, 7);
+    assert_false(targets_offer(&t, &m));
+    m = mk(INT64_MIN, 7);
+    assert_false(targets_offer(&t, &m));
+    for (int i = 0; i < TARGETS_CAPACITY; i++) offer_ok(&t, LIMIT_TIME_US - i, 7); /* before any state */
+    m = mk(5000, 1);
+    assert_false(targets_offer(&t, &m));         /* full */
+    assert_float_equal(current_id(&t, 0), 0, 0); /* the first state: dropped */
+    assert_int_equal(t.count, 0);
+    assert_int_equal(t.dropped, TARGETS_CAPACITY);
+    for (int k = 1; k <= 200; k++) { /* 1 kHz states, a 5 ms lead */
+        for (int i = 0; i < 80; i++) {
+            m = mk(INT64_MAX - i, 7);
+            assert_false(targets_offer(&t, &m));
+        }
+        m = mk(1000 * (k - 1) + LEAD + 1, 7); /* the lead counts from the state time (k - 1) */
+        assert_false(targets_offer(&t, &m));
+        offer_ok(&t, 1000 * k + 4000, k + 4);
+        if (k > 5) assert_float_equal(current_id(&t, 1000 * k), k, 0);
+        else current_id(&t, 1000 * k);
+    }
+    offer_ok(&t, 200000 + LEAD, 300); /* the lead itself is taken */
+    assert_int_equal(t.dropped, TARGETS_CAPACITY);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -281,6 +322,7 @@ int main(void)
         cmocka_unit_test(forget_due_keeps_future),
         cmocka_unit_test(one_joint_queue),
         cmocka_unit_test(promised_targets),
+        cmocka_unit_test(far_future_refused),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

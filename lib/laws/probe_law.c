@@ -3,6 +3,7 @@
 #include <stddef.h>
 #include <stdio.h>
 #include <string.h>
+#include "core/limits.h"
 #include "laws/law.h"
 
 #define OFF(m) offsetof(probe_law_params_t, m)
@@ -73,7 +74,8 @@ void probe_law_step(probe_law_t *law, int64_t dt_us, const msg_state_t *s, const
     double dt = (double)dt_us * 1e-6, alpha = law->model->alpha;
     double actual[3][3], wanted[3][3];
     probe_rotation(alpha, s->position, actual);
-    law->stale = !target || s->utime - target->utime > law->p.stream_timeout_us;
+    /* the age without overflow, whatever the times (issue 12, D9: a forged utime at the limits) */
+    law->stale = !target || limit_ahead_by_more(s->utime, target->utime, law->p.stream_timeout_us);
     if (target) {
         probe_euler_t e = { target->psi, target->theta, target->phi };
         probe_rotation_of_euler(e, wanted);

@@ -338,6 +338,103 @@ static void refused_inputs_counted(void **unused)
     controller_close(&c);
 }
 
+/* A one-joint state of SEQ at UTIME, at rest at Q, received now. */
+static void state_at(int64_t seq, int64_t utime, double q)
+{
+    msg_state_t s = { .utime = utime, .seq = seq, .num_joints = 1, .position = { q } };
+    uint8_t buf[MSG_MAX_BYTES];
+    int n = msg_state_encode(&s, buf, sizeof buf);
+    assert_true(n > 0);
+    controller_on_state(&c, buf, n, fake_now, fake_now);
+}
+
+/* Issue 12, D9: a state whose utime or seq is at the int64 limits (or negative) overflowed the
+ * lateness and last_seq + 1 (the UBSan build aborted): refused, counted as rejected_state, and
+ * nothing of it kept (the state an enable holds is the last good one). Real time and lockstep. */
+static void absurd_state_times_refused(void **unused)
+{
+    for (int lockstep = 0; lockstep < 2; lockstep++) {
+        start_ok(R1, lockstep, NULL);
+        fake_now = T0;
+        state_at(0, 0, 0.25);
+        tick();
+        assert_int_equal(c.command.seq, 1);
+        const int64_t bad[] = { INT64_MAX, INT64_MIN, -1, INT64_MIN + 1, LIMIT_TIME_US + 1 };
+        int refused = 0;
+        for (size_t i = 0; i < sizeof bad / sizeof bad[0]; i++) {
+            state_at(1, bad[i], 1.0); /* the utime */
+            tick();
+            state_at(bad[i], PERIOD, 1.0); /* the seq */
+            tick();
+            refused += 2;
+            if (c.rejected_state != refused)
+                fail_msg("%s: utime or seq %lld: %lld refused, not %d", lockstep ? "lockstep" : "real time",
+                         (long long)bad[i], (long long)c.rejected_state, refused);
+        }
+        state_at(INT64_MAX, INT64_MAX, 1.0);
+        tick();
+        state_at(INT64_MAX - 1, INT64_MAX, 1.0);
+        tick();
+        assert_int_equal(c.rejected_state, refused + 2);
+        assert_int_equal(c.command.seq, 1); /* none answered */
+        assert_int_equal(c.last_seq, 0);
+        assert_float_equal(c.state.position[0], 0.25, 0);
+        operate(RIG_OPERATOR_T_ACTION_ENABLE, NULL);
+        assert_float_equal(c.hold_position[0], 0.25, 0); /* not the refused 1.0 */
+        fake_now += PERIOD;
+        state_at(1, PERIOD, 0.25); /* the plant's next goes on */
+        tick();
+        assert_int_equal(c.command.seq, 2);
+        assert_int_equal(c.missed_states, 0);
+        state_at(LIMIT_TIME_US, LIMIT_TIME_US, 0.25); /* the limits themselves: answered */
+        tick();
+        assert_int_equal(c.command.seq, 3);
+        assert_int_equal(c.missed_states, LIMIT_TIME_US - 2);
+        assert_int_equal(c.rejected_state, refused + 2);
+        controller_close(&c);
+    }
+}
+
+/* Issue 12, D6: 80 RIG_JOINT_TARGETs dated INT64_MAX filled the queue, and the stream was refused
+ * from then on (disable/enable did not clear it): refused (controller.max_lead_us), counted on
+ * RIG_STATUS, and the stream's targets go on taking effect. D9 for RIG_PROBE_TARGET: an
+ * unauthenticated one at INT64_MAX, then one with a lower seq (the restart test overflowed): the
+ * first refused as invalid, the second taken. */
+static void far_future_targets_refused(void **unused)
+{
+    start_ok(R1, false, NULL);
+    fake_now = T0;
+    state(0, 0, 0, 0);
+    tick();
+    for (int i = 0; i < 80; i++) target(INT64_MAX, -1, 0.5);
+    target(cfg.controller.max_lead_us + 1, -1, 0.5); /* one past the lead */
+    assert_int_equal(c.rejected_target, 81);
+    operate(RIG_OPERATOR_T_ACTION_ENABLE, NULL);
+    for (int k = 1; k <= 50; k++) {
+        target(k * PERIOD + 10000, -1, 0.001 * k); /* a stream 10 ms ahead */
+        state(k, 0, 0, 0);
+        tick();
+    }
+    assert_int_equal(c.rejected_target, 81);
+    assert_non_null(targets_at(&c.targets, 50 * PERIOD));
+    assert_float_equal(c.targets.current.position[0], 0.040, 1e-12); /* sent at 40, due at 50 */
+    rig_probe_target_t m = { .utime = INT64_MAX, .seq = 5, .theta = 1.5 };
+    uint8_t buf[256];
+    int n = rig_probe_target_t_encode(buf, 0, sizeof buf, &m);
+    controller_on_probe_target(&c, buf, n);
+    m.utime = 50 * PERIOD + 10000;
+    m.seq = 1;
+    n = rig_probe_target_t_encode(buf, 0, sizeof buf, &m);
+    controller_on_probe_target(&c, buf, n);
+    assert_int_equal(c.probe.count[PROBE_INVALID], 1);
+    assert_int_equal(c.probe.count[PROBE_ACCEPTED], 1);
+    controller_publish_status(&c);
+    rig_status_t st = last_status();
+    assert_int_equal(st.rejected_target, 82);
+    rig_status_t_decode_cleanup(&st);
+    controller_close(&c);
+}
+
 static int commands_received;
 static msg_command_t received;
 static void on_command(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
@@ -405,6 +502,8 @@ int main(void)
         cmocka_unit_test(operator_modes_and_plant_faults),
         cmocka_unit_test(law_switch),
         cmocka_unit_test(refused_inputs_counted),
+        cmocka_unit_test(absurd_state_times_refused),
+        cmocka_unit_test(far_future_targets_refused),
         cmocka_unit_test(on_memq),
         cmocka_unit_test(init_failures),
     };

@@ -54,6 +54,35 @@ static double orientation_error(const double q[3])
     return acos(fmin(1, (tr - 1) / 2));
 }
 
+/* Issue 12, D9: the target's age at the int64 limits (a forged utime; the UBSan build aborted on
+ * the subtraction): stale when the target is older than the timeout, whatever the two times, and
+ * no overflow; a target from the future is not stale. */
+static void ages_at_the_int64_limits(void **unused)
+{
+    char err[ERR_LEN];
+    assert_int_equal(test_models_load(&rm, "probe", "config/probe.yaml", NULL, 0, err), 0);
+    probe_law_params_t p = { 5 * DEG, 100000, 2.0, 20.0, 0.002, 0.02 };
+    pid_gains_t pos = { 55, 0, 0, 100, 13 }, spd = { 0.551, 4.0, 0, 0, 24 };
+    assert_int_equal(probe_law_init(&law, &p, &rm.p.probe, &pos, &spd, err), 0);
+    msg_state_t st = { .num_joints = 4 };
+    probe_law_enable(&law, &st);
+    const struct {
+        int64_t state, target;
+        bool stale;
+    } cases[] = { { INT64_MAX, INT64_MIN, true },  { INT64_MIN, INT64_MAX, false }, { 0, INT64_MIN, true },
+                  { INT64_MAX, 0, true },          { 100000, 0, false },            { 100001, 0, true },
+                  { INT64_MIN, INT64_MIN, false }, { INT64_MAX, INT64_MAX - 100000, false } };
+    for (size_t i = 0; i < sizeof cases / sizeof cases[0]; i++) {
+        st.utime = cases[i].state;
+        probe_target_in_t t = { .utime = cases[i].target, .theta = 1.5 };
+        double u[4];
+        probe_law_step(&law, 1000, &st, &t, u);
+        if (law.stale != cases[i].stale)
+            fail_msg("state %lld, target %lld: stale %d", (long long)cases[i].state, (long long)cases[i].target,
+                     law.stale);
+    }
+}
+
 static void engage_follow_hold_resume(void **unused)
 {
     char err[ERR_LEN];
@@ -125,6 +154,7 @@ static void engage_follow_hold_resume(void **unused)
 
 int main(void)
 {
-    const struct CMUnitTest tests[] = { cmocka_unit_test(engage_follow_hold_resume) };
+    const struct CMUnitTest tests[] = { cmocka_unit_test(engage_follow_hold_resume),
+                                        cmocka_unit_test(ages_at_the_int64_limits) };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

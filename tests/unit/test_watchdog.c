@@ -1,4 +1,5 @@
-/* The plant's command gate: start-up guard, age limit, invalid commands, reordering. */
+/* The plant's command gate: start-up guard, age limit, invalid commands, reordering; the limit
+ * in sim time (watchdog_expiry_us, issue 12, D11), against the tick-by-tick judgement. */
 #include <stdarg.h>
 #include <stddef.h>
 #include <setjmp.h>
@@ -120,6 +121,36 @@ static void reordered_and_disabled(void **unused)
     assert_int_equal(wd.fault, 0);
 }
 
+/* Issue 12, D11: ticks the plant slept through were integrated with the old command. The command
+ * of state k may be applied until k*T + limit of sim time, the end of the last tick it is held
+ * over, and from there on zero: expiry agrees with watchdog_output tick by tick for every state,
+ * limit and period; no command, or an invalid one, has no expiry (INT64_MIN: zero at once). */
+static void expiry_in_sim_time(void **unused)
+{
+    assert_int_equal(watchdog_expiry_us(&wd), INT64_MIN); /* nothing accepted */
+    const int64_t limits[] = { PERIOD, LIMIT, 5500, 200000 };
+    for (size_t i = 0; i < sizeof limits / sizeof limits[0]; i++) {
+        watchdog_init(&wd, limits[i], PERIOD, 1, 1u << VOLTAGE);
+        for (int64_t k = 0; k < 50; k += 7) {
+            watchdog_published(&wd, k);
+            msg_command_t c = cmd(k, VOLTAGE, 3.0);
+            assert_int_equal(watchdog_offer(&wd, &c), 0);
+            int64_t until = watchdog_expiry_us(&wd);
+            assert_int_equal(until, k * PERIOD + limits[i]);
+            for (int64_t tick = k; tick < k + limits[i] / PERIOD + 3; tick++) {
+                double v;
+                bool held = out(tick * PERIOD, &v) == VOLTAGE;
+                if (held != (tick * PERIOD + PERIOD <= until))
+                    fail_msg("limit %lld, state %lld, tick %lld: held %d, expiry %lld", (long long)limits[i],
+                             (long long)k, (long long)tick, held, (long long)until);
+            }
+        }
+    }
+    msg_command_t bad = cmd(49, VOLTAGE, NAN);
+    assert_int_equal(watchdog_offer(&wd, &bad), -1);
+    assert_int_equal(watchdog_expiry_us(&wd), INT64_MIN);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -128,6 +159,7 @@ int main(void)
         cmocka_unit_test_setup(age_limit_to_the_tick, setup),
         cmocka_unit_test_setup(invalid_commands_zero_at_once, setup),
         cmocka_unit_test_setup(reordered_and_disabled, setup),
+        cmocka_unit_test_setup(expiry_in_sim_time, setup),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

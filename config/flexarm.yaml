@@ -46,6 +46,8 @@ model:
 
 plant:
   watchdog_us: 5000
+  max_force: 5.0                  # N, a RIG_FORCE on the tip beyond it is refused: 5 N bends the
+                                  #   strip 0.17 m (F L^3 / 3 EI); 100 N made CVODE fail (issue 12)
   lockstep_resend_us: 100000
   duration_s: 0
   rtol: 1.0e-8

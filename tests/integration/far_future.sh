@@ -3,42 +3,52 @@
 # on the bus. Each is refused and counted; nothing after it is held back; no process exits.
 #  1. exo2's plant in real time, open loop at the holding torques: a RIG_FORCE dated INT64_MAX
 #     (D5: it held the head of the force queue, every later force waited behind it), then
-#     Z_F = -20 N now, which must take effect; then X_F = 1e300 N (D7: CVODE failed, the plant
-#     exited): refused, the plant runs to its end.
+#     Z_F = -20 N now, which must take effect. Another run: X_F = 1e300 N (D7: CVODE failed, the
+#     plant exited): refused, the plant runs to its end, the force after it is taken.
 #  2. probe-r1 closed loop in real time with its teleop stream: 80 RIG_JOINT_TARGETs dated
 #     INT64_MAX, 0.6 s in (D6: they filled the controller's target queue and the stream was refused
 #     from then on): the 80 are refused and counted on RIG_STATUS, the stream is not.
 source "$(dirname "$0")/common.bash"
 w=$(workdir far_future)
 url=$(bus_url 7747)
-pids=()
-trap 'kill -TERM "${pids[@]}" 2>/dev/null; wait 2>/dev/null' EXIT
-lcm-logger --lcm-url="$url" --quiet --force "$w/log.lcm" > /dev/null 2>&1 & pids+=($!)
-sleep 0.3
-"$bin/rig-plant" --config "$here/config/exo2.yaml" --open-loop --lcm-url "$url" --set plant.duration_s=1.5 \
-  --set plant.scenario=scenarios/exo2-hold.csv --set model.initial.gamma=0.6 --set model.initial.delta=0.7 \
-  --stats "$w/plant.json" 2> "$w/plant.log" & plant=$!; pids+=($plant)
-sleep 0.3
-"$bin/rig-force" --lcm-url "$url" --utime 9223372036854775807 Z_F=-5
-"$bin/rig-force" --lcm-url "$url" Z_F=-20
-sleep 0.3
-"$bin/rig-force" --lcm-url "$url" X_F=1e300
-wait $plant; rc=$?
-sleep 0.3
-kill -TERM "${pids[@]}" 2>/dev/null; wait 2>/dev/null
-pids=()
-check "D7: the plant runs to its end through a 1e300 N force (status $rc: $(tail -1 "$w/plant.log"))" test "$rc" = 0
-"$bin/rig-logcsv" "$w/log.lcm" RIG_STATE > "$w/states.csv"
-check "D5: the force sent after one dated INT64_MAX takes effect; both refused ones counted" \
-  python3 - "$w/states.csv" "$w/plant.json" <<'PY'
+trap 'kill -TERM $(jobs -p) 2>/dev/null; wait 2>/dev/null' EXIT
+# exo2_run NAME FORCE...: exo2's plant for 1.5 s, logged; each FORCE (rig-force arguments) 0.3 s apart
+exo2_run() {
+  local name=$1; shift
+  lcm-logger --lcm-url="$url" --quiet --force "$w/$name.lcm" > /dev/null 2>&1 & local logger=$!
+  sleep 0.3
+  "$bin/rig-plant" --config "$here/config/exo2.yaml" --open-loop --lcm-url "$url" --set plant.duration_s=1.5 \
+    --set plant.scenario=scenarios/exo2-hold.csv --set model.initial.gamma=0.6 --set model.initial.delta=0.7 \
+    --stats "$w/$name.json" 2> "$w/$name.log" & local plant=$!
+  for force in "$@"; do sleep 0.3; eval "\"$bin/rig-force\" --lcm-url \"$url\" $force"; done
+  wait $plant; rc=$?
+  sleep 0.3
+  kill -TERM $logger; wait $logger 2>/dev/null
+  "$bin/rig-logcsv" "$w/$name.lcm" RIG_STATE > "$w/$name.csv"
+  return $rc
+}
+exo2_run d5 "--utime 9223372036854775807 Z_F=-5" "Z_F=-20"; rc=$?
+check "D5: the plant runs (status $rc)" test "$rc" = 0
+check "D5: the force sent after one dated INT64_MAX takes effect; the far one refused, counted" \
+  python3 - "$w/d5.csv" "$w/d5.json" <<'PY'
 import csv, json, sys
 rows = list(csv.DictReader(open(sys.argv[1])))
 stats = json.load(open(sys.argv[2]))
 applied = [r for r in rows if float(r["force1"]) != 0]
 print(f"# {len(applied)} of {len(rows)} states show Z_F (first {applied[0]['force1'] if applied else '-'} N);"
-      f" X_F at most {max(abs(float(r['force0'])) for r in rows):g} N; plant refused {stats['rejected_forces']} RIG_FORCE")
-sys.exit(not (applied and float(applied[0]["force1"]) == -20 and stats["rejected_forces"] == 2
-              and all(float(r["force0"]) == 0 for r in rows)))
+      f" plant refused {stats['rejected_forces']} RIG_FORCE")
+sys.exit(not (applied and float(applied[0]["force1"]) == -20 and stats["rejected_forces"] == 1))
+PY
+exo2_run d7 "X_F=1e300" "Z_F=-20"; rc=$?
+check "D7: the plant runs to its end through a 1e300 N force (status $rc: $(tail -1 "$w/d7.log"))" test "$rc" = 0
+check "D7: the 1e300 N refused, counted; the force after it taken" python3 - "$w/d7.csv" "$w/d7.json" <<'PY'
+import csv, json, sys
+rows = list(csv.DictReader(open(sys.argv[1])))
+stats = json.load(open(sys.argv[2]))
+print(f"# X_F at most {max(abs(float(r['force0'])) for r in rows):g} N, Z_F in {sum(float(r['force1']) == -20 for r in rows)}"
+      f" of {len(rows)} states; plant refused {stats['rejected_forces']} RIG_FORCE")
+sys.exit(not (all(float(r["force0"]) == 0 for r in rows) and float(rows[-1]["force1"]) == -20
+              and stats["rejected_forces"] == 1))
 PY
 
 out=$w/run

@@ -285,6 +285,22 @@ static void out_of_range(void **state)
     assert_string_equal(err, expect);
     const char *at_tick[] = { "plant.watchdog_us=1000" };
     assert_int_equal(rig_config_load(&cfg, path, at_tick, 1, err), 0);
+    /* a target lead bound under the stream's own lead (+ two ticks) would refuse the stream */
+    const char *short_lead[] = { "teleop.lead_us=20000", "controller.max_lead_us=21999" };
+    path = load_fails("range5.yaml", BASE, short_lead, 2);
+    snprintf(expect, sizeof expect,
+             "%s: controller.max_lead_us = 21999: below teleop.lead_us = 20000 plus two ticks (rig.period_us = "
+             "1000): the stream's own targets would be refused",
+             path);
+    assert_string_equal(err, expect);
+    const char *lead_fits[] = { "teleop.lead_us=20000", "controller.max_lead_us=22000" };
+    assert_int_equal(rig_config_load(&cfg, path, lead_fits, 2, err), 0);
+    const char *no_force[] = { "plant.max_force=0" };
+    path = load_fails("range6.yaml", BASE, no_force, 1);
+    assert_non_null(strstr(err, "plant.max_force = 0: value is out of range"));
+    const char *past_lead[] = { "plant.max_force_lead_us=-1" };
+    path = load_fails("range7.yaml", BASE, past_lead, 1);
+    assert_non_null(strstr(err, "plant.max_force_lead_us = -1: value is out of range"));
 }
 
 /* The bounds are inclusive: both ends of an int range load. */

@@ -69,9 +69,14 @@ static void ages_at_the_int64_limits(void **unused)
     const struct {
         int64_t state, target;
         bool stale;
-    } cases[] = { { INT64_MAX, INT64_MIN, true },  { INT64_MIN, INT64_MAX, false }, { 0, INT64_MIN, true },
-                  { INT64_MAX, 0, true },          { 100000, 0, false },            { 100001, 0, true },
-                  { INT64_MIN, INT64_MIN, false }, { INT64_MAX, INT64_MAX - 100000, false } };
+    } cases[] = { { INT64_MAX, INT64_MIN, true },
+                  { INT64_MIN, INT64_MAX, false },
+                  { 0, INT64_MIN, true },
+                  { INT64_MAX, 0, true },
+                  { 100000, 0, false },
+                  { 100001, 0, true },
+                  { INT64_MIN, INT64_MIN, false },
+                  { INT64_MAX, INT64_MAX - 100000, false } };
     for (size_t i = 0; i < sizeof cases / sizeof cases[0]; i++) {
         st.utime = cases[i].state;
         probe_target_in_t t = { .utime = cases[i].target, .theta = 1.5 };

@@ -41,31 +41,29 @@ static void layout(const rig_probe_target_t *m, unsigned char out[LAYOUT_BYTES])
     put_u64(p, (uint64_t)m->next_utime);
 }
 
-int link_key_load(link_key_t *k, const char *path, char err[ERR_LEN])
+int key_file_load(unsigned char key[LINK_KEY_BYTES], const char *path, const char *what, char err[ERR_LEN])
 {
-    if (sodium_init() < 0) {
-        snprintf(err, ERR_LEN, "libsodium failed to initialise");
-        return -1;
-    }
+    if (sodium_init() < 0) return err_set(err, "libsodium failed to initialise");
     int fd = open(path, O_RDONLY | O_CLOEXEC);
-    if (fd < 0) {
-        snprintf(err, ERR_LEN, "%s: cannot open the link key: %s", path, strerror(errno));
-        return -1;
-    }
+    if (fd < 0) return err_set(err, "%s: cannot open the %s: %s", path, what, strerror(errno));
     struct stat st;
     int rc = -1;
-    if (fstat(fd, &st)) snprintf(err, ERR_LEN, "%s: %s", path, strerror(errno));
+    if (fstat(fd, &st)) err_set(err, "%s: %s", path, strerror(errno));
     else if (st.st_mode & (S_IRWXG | S_IRWXO))
-        snprintf(err, ERR_LEN, "%s: the link key is readable by others (mode %03o): chmod 600 %s", path,
-                 (unsigned)(st.st_mode & 0777), path);
+        err_set(err, "%s: the %s is readable by others (mode %03o): chmod 600 %s", path, what,
+                (unsigned)(st.st_mode & 0777), path);
     else if (st.st_size != LINK_KEY_BYTES)
-        snprintf(err, ERR_LEN, "%s: the link key has %lld bytes, it must have %d (head -c %d /dev/urandom > %s)", path,
-                 (long long)st.st_size, LINK_KEY_BYTES, LINK_KEY_BYTES, path);
-    else if (read(fd, k->key, LINK_KEY_BYTES) != LINK_KEY_BYTES)
-        snprintf(err, ERR_LEN, "%s: short read of the link key", path);
+        err_set(err, "%s: the %s has %lld bytes, it must have %d (head -c %d /dev/urandom > %s)", path, what,
+                (long long)st.st_size, LINK_KEY_BYTES, LINK_KEY_BYTES, path);
+    else if (read(fd, key, LINK_KEY_BYTES) != LINK_KEY_BYTES) err_set(err, "%s: short read of the %s", path, what);
     else rc = 0;
     close(fd);
     return rc;
+}
+
+int link_key_load(link_key_t *k, const char *path, char err[ERR_LEN])
+{
+    return key_file_load(k->key, path, "link key", err);
 }
 
 void link_sign(const link_key_t *k, rig_probe_target_t *m)

@@ -19,6 +19,10 @@ typedef struct {
     unsigned char key[LINK_KEY_BYTES];
 } link_key_t;
 
+/* Reads a key file (the WHAT: "link key", "bus key") at PATH into KEY: exactly 32 bytes, not
+ * readable by group or others. Returns 0, or -1 with a message naming the file and what is wrong. */
+int key_file_load(unsigned char key[LINK_KEY_BYTES], const char *path, const char *what, char err[ERR_LEN]);
+
 /* Reads the key file at PATH: exactly 32 bytes, not readable by group or others. Returns 0, or
  * -1 with a message naming the file and what is wrong. */
 int link_key_load(link_key_t *k, const char *path, char err[ERR_LEN]);

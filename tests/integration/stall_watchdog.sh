@@ -45,9 +45,10 @@ while True:
     n += 1
 out.close()
 PY
-sleep 0.5
+for _ in $(seq 100); do grep -q listening "$w/controller.out" 2>/dev/null && break; sleep 0.05; done
 "$bin/rig-plant" --config "$here/config/probe-r1.yaml" --lcm-url "$url" --set plant.duration_s=1.2 \
   --stats "$w/plant.json" 2> "$w/plant.log" & plant=$!; pids+=($plant)
+for _ in $(seq 100); do grep -q ": ready on" "$w/plant.log" 2>/dev/null && break; sleep 0.05; done
 sleep 0.5
 kill -STOP $plant; sleep 0.2; kill -CONT $plant
 wait $plant; rc=$?

@@ -23,6 +23,8 @@ sed 's/^  watchdog_us: 5000 /  watchdog_us: 500 /' "$good" > "$w/shortwatchdog.y
 sed 's/^    supply_voltage: 24.0 /    supply_voltage: -24 /' "$good" > "$w/range.yaml"
 sed 's/^  start_enabled: false /  start_enabled: maybe /' "$good" > "$w/bool.yaml"
 printf 'rig:\n  name: "probe\n  joint: R1\n' > "$w/broken.yaml"
+sed 's/^  lead_us: 10000$/  lead_us: 999000/' "$good" > "$w/longlead.yaml"
+sed 's/^\(  watchdog_us: 5000 .*\)$/\1\n  max_force: -5/' "$good" > "$w/negforce.yaml"
 
 for prog in rig-plant rig-controller rig-teleop; do
   expect_error "typo'd key" $prog "$w/typo.yaml" "$w/typo.yaml:" "model.motor.resistnce" "4.1" "did you mean 'model.motor.resistance'"
@@ -33,6 +35,11 @@ for prog in rig-plant rig-controller; do
   expect_error "watchdog under the tick" $prog "$w/shortwatchdog.yaml" "$w/shortwatchdog.yaml:" "plant.watchdog_us = 500" \
     "below the tick (rig.period_us = 1000)"
 done
+for prog in rig-plant rig-controller rig-teleop; do
+  expect_error "target lead bound under the stream's lead" $prog "$w/longlead.yaml" "$w/longlead.yaml:" \
+    "controller.max_lead_us = 1000000" "teleop.lead_us = 999000"
+done
+expect_error "force bound not positive" rig-plant "$w/negforce.yaml" "$w/negforce.yaml:" "plant.max_force" "-5" "out of range"
 expect_error "out of range" rig-controller "$w/range.yaml" "$w/range.yaml:" "model.motor.supply_voltage" "-24" "out of range"
 expect_error "not a boolean" rig-controller "$w/bool.yaml" "$w/bool.yaml:" "controller.start_enabled" "maybe"
 expect_error "invalid YAML" rig-plant "$w/broken.yaml" "$w/broken.yaml:" "not valid YAML"

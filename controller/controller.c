@@ -35,6 +35,13 @@ int controller_init(controller_t *c, const rig_config_t *cfg, const controller_o
         return -1;
     }
     c->law = &c->laws[0];
+    c->wall_us = tick_wall_us;
+    if (seal_init(&c->seal, SEAL_CONTROLLER, cfg->bus.auth_key, cfg->bus.auth_window_us, err)) {
+        controller_close(c);
+        return err_wrap(err, "bus.auth_key");
+    }
+    for (int k = 0; k < SEAL_NUM_CHANNELS; k++)
+        bus_channel(c->ch_in[k], cfg->channel_prefix, seal_channel_name((seal_channel_t)k));
     bool authenticated = cfg->link.auth_key[0];
     if (authenticated && link_key_load(&c->link_key, cfg->link.auth_key, err)) {
         controller_close(c);
@@ -75,32 +82,88 @@ void controller_close(controller_t *c)
 
 static void publish(controller_t *c, const char *channel, const uint8_t *buf, int len)
 {
-    if (c->lcm && len > 0) lcm_publish(c->lcm, channel, buf, len);
+    if (c->lcm && len > 0) seal_publish(&c->seal, c->lcm, channel, buf, len, c->wall_us());
+}
+
+/* The length of the message's encoding once its seal is opened, or -1 (refused, counted by the
+ * seal). A replay (shadow) takes the log's messages as they were recorded: their seals are old. */
+static int open_sealed(controller_t *c, seal_channel_t kind, const void *data, int len, seal_sender_t *from)
+{
+    if (!c->opt.shadow) return seal_open(&c->seal, kind, c->ch_in[kind], data, len, c->wall_us(), from);
+    *from = (seal_sender_t){ 0 };
+    return seal_strip(data, len);
+}
+
+/* A second plant, or a second controller: named in the status and, the first time, on stderr
+ * (rare, and the lab must hear of it). */
+static void second_source(controller_t *c, const seal_sender_t *from, const char *what)
+{
+    seal_sender_name(from, c->second_source);
+    fprintf(stderr, "rig-controller: %s %s on the bus (this controller answers %s)\n", what, c->second_source,
+            c->plant_name[0] ? c->plant_name : "no plant yet");
 }
 
 void controller_on_state(controller_t *c, const void *data, int len, int64_t mono_us, int64_t wall_us)
 {
-    c->wake_mono_us = mono_us;
-    c->wake_wall_us = wall_us;
-    c->last_state_mono_us = mono_us; /* the plant is alive, even if we wait to answer */
-    if (msg_state_decode(&c->state, data, len)) {
+    seal_sender_t from;
+    if ((len = open_sealed(c, SEAL_CH_STATE, data, len, &from)) < 0) {
         c->rejected_state++;
         return;
     }
+    if (c->plant.bound && !seal_same(&c->plant.who, &from)) {
+        bool first = !c->plant.foreign || !seal_same(&c->plant.last_other, &from);
+        seal_bind(&c->plant, &from); /* counts it, keeps it as the newest other */
+        seal_refuse(&c->seal, SEAL_CH_STATE, SEAL_FOREIGN);
+        c->rejected_state++;
+        if (first) second_source(c, &from, "a second plant,");
+        return;
+    }
+    msg_state_t s;
+    if (msg_state_decode(&s, data, len) || len > MSG_MAX_BYTES ||
+        (c->have_state && s.seq == c->last_seq &&
+         (len != c->answered_len || memcmp(data, c->answered_bytes, (size_t)len)))) {
+        /* undecodable, or a "resend" of the state answered last that is not that state */
+        seal_refuse(&c->seal, SEAL_CH_STATE, SEAL_MALFORMED);
+        c->rejected_state++;
+        return;
+    }
+    if (!c->plant.bound) {
+        seal_bind(&c->plant, &from);
+        seal_sender_name(&from, c->plant_name);
+    }
+    c->wake_mono_us = mono_us;
+    c->wake_wall_us = wall_us;
+    c->last_state_mono_us = mono_us; /* the plant is alive, even if we wait to answer */
+    c->state = s;
+    memcpy(c->pending_bytes, data, (size_t)len);
+    c->pending_len = len;
     c->state_pending = true;
 }
 
 void controller_on_target(controller_t *c, const void *data, int len)
 {
     msg_joint_target_t t;
-    if (msg_joint_target_decode(&t, data, len) || !targets_offer(&c->targets, &t)) c->rejected_target++;
+    seal_sender_t from;
+    if ((len = open_sealed(c, SEAL_CH_JOINT_TARGET, data, len, &from)) < 0 || msg_joint_target_decode(&t, data, len) ||
+        !targets_offer(&c->targets, &t))
+        c->rejected_target++;
+}
+
+void controller_on_status(controller_t *c, const void *data, int len)
+{
+    seal_sender_t from;
+    if (open_sealed(c, SEAL_CH_STATUS, data, len, &from) < 0 || !from.nonce || seal_same(&from, &c->seal.self)) return;
+    if (!seal_same(&from, &c->other_controller)) second_source(c, &from, "a second controller,");
+    c->other_controller = from;
 }
 
 /* RIG_PROBE_TARGET: a fixed-size message (lcm-gen's decoder allocates nothing for it). */
 void controller_on_probe_target(controller_t *c, const void *data, int len)
 {
     rig_probe_target_t m;
-    if (rig_probe_target_t_decode(data, 0, len, &m) < 0) {
+    seal_sender_t from;
+    if ((len = open_sealed(c, SEAL_CH_PROBE_TARGET, data, len, &from)) < 0 ||
+        rig_probe_target_t_decode(data, 0, len, &m) < 0) {
         c->probe.count[PROBE_INVALID]++;
         return;
     }
@@ -143,12 +206,24 @@ static void select_law(controller_t *c, const char *name)
 void controller_on_operator(controller_t *c, const void *data, int len)
 {
     msg_operator_t op;
-    if (msg_operator_decode(&op, data, len)) {
+    seal_sender_t from;
+    int opened = open_sealed(c, SEAL_CH_OPERATOR, data, len, &from);
+    if (msg_operator_decode(&op, data, opened >= 0 ? opened : seal_strip(data, len))) {
+        c->rejected_operator++;
+        return;
+    }
+    /* an e-stop is taken from anyone (stopping is always allowed), every other action only
+     * when authentic (the seal counted the refusal) */
+    if (opened < 0 && op.action != RIG_OPERATOR_T_ACTION_ESTOP) {
         c->rejected_operator++;
         return;
     }
     switch (op.action) {
-    case RIG_OPERATOR_T_ACTION_ENABLE: enable(c); break;
+    case RIG_OPERATOR_T_ACTION_ENABLE:
+        enable(c);
+        seal_unbind(&c->plant); /* the handover: the next plant heard is the one */
+        c->plant_name[0] = '\0';
+        break;
     case RIG_OPERATOR_T_ACTION_DISABLE: modes_handle(&c->modes, MODES_DISABLE, 0); break;
     case RIG_OPERATOR_T_ACTION_ESTOP: modes_handle(&c->modes, MODES_ESTOP, 0); break;
     case RIG_OPERATOR_T_ACTION_RESET: modes_handle(&c->modes, MODES_RESET, 0); break;
@@ -160,6 +235,13 @@ void controller_on_operator(controller_t *c, const void *data, int len)
 void controller_publish_status(controller_t *c)
 {
     timing_summary_t l = timing_summary(&c->lateness), k = timing_summary(&c->compute);
+    static const seal_channel_t heard[] = { SEAL_CH_STATE, SEAL_CH_JOINT_TARGET, SEAL_CH_PROBE_TARGET, SEAL_CH_OPERATOR,
+                                            SEAL_CH_STATUS };
+    enum { HEARD = sizeof heard / sizeof heard[0] };
+    msg_refused_t counts[HEARD];
+    rig_refused_t refused[HEARD];
+    int num_refused = msg_refused_from_seal(counts, &c->seal, heard, HEARD);
+    msg_refused_lcm(refused, counts, num_refused);
     rig_status_t s = {
         .utime = c->last_utime,
         .seq = c->status_seq++,
@@ -183,6 +265,10 @@ void controller_publish_status(controller_t *c)
         .num_values = c->law->num_values,
         .value_name = (char **)c->law->value_name,
         .value = c->law->value,
+        .plant = c->plant_name,
+        .second_source = c->second_source,
+        .num_refused = num_refused,
+        .refused = refused,
     };
     /* encode into our own buffer: the generated _publish allocates one per call */
     c->status_len = rig_status_t_encode(c->status_buf, 0, sizeof c->status_buf, &s);
@@ -220,6 +306,8 @@ static void step(controller_t *c)
         publish(c, c->ch_command, c->buf, c->buf_len);
         return;
     }
+    memcpy(c->answered_bytes, c->pending_bytes, (size_t)c->pending_len);
+    c->answered_len = c->pending_len;
     if (!state_valid(c, s)) {
         c->rejected_state++;
         modes_handle(&c->modes, MODES_FAULT, RIG_STATUS_T_FAULT_STATE_INVALID);

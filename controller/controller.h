@@ -44,6 +44,13 @@ typedef struct {
     lcm_t *lcm;               /* NULL: publish nothing */
     char ch_command[BUS_CHANNEL_LEN], ch_status[BUS_CHANNEL_LEN];
     int64_t (*monotonic_us)(void); /* times a step's computation (tick_monotonic_us) */
+    int64_t (*wall_us)(void);      /* dates what arrives, for the seal's window (tick_wall_us) */
+    seal_t seal;                   /* the bus's seal: who sent each message, may it act (core/seal.h) */
+    char ch_in[SEAL_NUM_CHANNELS][BUS_CHANNEL_LEN]; /* the channels it hears, by kind */
+    seal_binding_t plant;                           /* the plant whose states it answers: the first heard after start
+                                      or an enable (the handover) */
+    char plant_name[MSG_SOURCE_LEN], second_source[MSG_SOURCE_LEN];
+    seal_sender_t other_controller; /* the newest other controller heard on RIG_STATUS */
 
     modes_t modes;
     law_t laws[CONTROLLER_MAX_LAWS]; /* controller.law first, then controller.laws */
@@ -54,6 +61,10 @@ typedef struct {
 
     bool state_pending;
     msg_state_t state;
+    /* the encodings of the pending and the last answered state: a lockstep resend must be the
+     * same bytes (the plant says its state again), anything else with that seq is refused */
+    uint8_t pending_bytes[MSG_MAX_BYTES], answered_bytes[MSG_MAX_BYTES];
+    int pending_len, answered_len;
     int64_t wake_mono_us, wake_wall_us, last_state_mono_us;
     int64_t last_seq, last_utime;
     int32_t last_plant_fault;
@@ -74,19 +85,23 @@ typedef struct {
 } controller_t;
 
 /* The laws of CFG (controller.law, controller.laws, their sections of cfg->doc) with their own
- * checks, the link key, the mode machine (DISABLED). Returns 0, or -1 with a one-line message
+ * checks, the bus's seal and the link key, the mode machine (DISABLED). Returns 0, or -1 with a one-line message
  * naming the cause (the controller then holds nothing). */
 int controller_init(controller_t *c, const rig_config_t *cfg, const controller_options_t *opt, char err[ERR_LEN]);
 /* Publishes commands on CH_COMMAND and status on CH_STATUS through LCM (NULL: nowhere). */
 void controller_bus(controller_t *c, lcm_t *lcm, const char *ch_command, const char *ch_status);
 void controller_close(controller_t *c);
 
-/* The messages, as received (bytes) at MONO_US / WALL_US (monotonic and wall clocks, us). A
- * message that does not decode, or is refused, is counted (rejected_*, probe.count). */
+/* The messages, as received (bytes) at MONO_US / WALL_US (monotonic and wall clocks, us). Each
+ * is opened by the seal first (refused: counted there and in rejected_*), then decoded: one that
+ * does not decode, or is refused, is counted (rejected_*, probe.count). A state from another
+ * plant than the bound one is refused and named (second_source). */
 void controller_on_state(controller_t *c, const void *data, int len, int64_t mono_us, int64_t wall_us);
 void controller_on_target(controller_t *c, const void *data, int len);
 void controller_on_probe_target(controller_t *c, const void *data, int len);
 void controller_on_operator(controller_t *c, const void *data, int len);
+/* RIG_STATUS as heard on the live channel: another controller's is named (second_source). */
+void controller_on_status(controller_t *c, const void *data, int len);
 
 /* After each wait, at NOW_US (monotonic): answers the pending state when it is ready, then the
  * live stale-state watchdog (faults, and reports RIG_STATUS when SILENT: nothing came). */

@@ -37,6 +37,11 @@ static void on_operator(const lcm_recv_buf_t *rbuf, const char *channel, void *c
     controller_on_operator(c, rbuf->data, (int)rbuf->data_size);
 }
 
+static void on_status(const lcm_recv_buf_t *rbuf, const char *channel, void *c)
+{
+    controller_on_status(c, rbuf->data, (int)rbuf->data_size);
+}
+
 /* 0, or -1 after saying on stderr why the file is not whole. */
 static int write_stats(const controller_t *c, const char *path)
 {
@@ -112,6 +117,9 @@ int main(int argc, char **argv)
     lcm_subscribe(lcm, ch_target, on_target, &c);
     lcm_subscribe(lcm, ch_probe, on_probe_target, &c);
     lcm_subscribe(lcm, ch_operator, on_operator, &c);
+    /* a second controller on the live bus says so on RIG_STATUS (a replay's log holds the
+     * recorded controller's: not a second one) */
+    if (!shadow) lcm_subscription_set_queue_capacity(lcm_subscribe(lcm, ch_status, on_status, &c), 4);
     cli_ready(&cli, &spec);
 
     int rc = 0;

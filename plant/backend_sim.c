@@ -28,6 +28,7 @@ typedef struct {
     force_queue_t forces;                                             /* RIG_FORCE waiting for their utime */
     int64_t rejected_forces;
     const model_t *model;
+    seal_t *seal; /* the plant's */
     lcm_subscription_t *force_sub;
 } sim_backend_t;
 
@@ -37,7 +38,10 @@ static void on_force(const lcm_recv_buf_t *rbuf, const char *channel, void *user
 {
     sim_backend_t *sb = user;
     msg_force_t f;
-    if (msg_force_decode(&f, rbuf->data, (int)rbuf->data_size)) {
+    int len = seal_open(sb->seal, SEAL_CH_FORCE, channel, rbuf->data, (int)rbuf->data_size, tick_wall_us(), NULL);
+    if (len < 0) return; /* refused, and counted by the seal */
+    if (msg_force_decode(&f, rbuf->data, len)) {
+        seal_refuse(sb->seal, SEAL_CH_FORCE, SEAL_MALFORMED);
         sb->rejected_forces++;
         return;
     }
@@ -188,6 +192,7 @@ static void *sim_open(plant_t *p, int *status)
     sb->model = m;
     force_queue_init(&sb->forces);
     sb->open_loop = cli_extra(&p->cli, "--open-loop") != NULL;
+    sb->seal = &p->seal;
     sb->force_sub = lcm_subscribe(p->lcm, p->ch_force, on_force, sb);
     char why[ERR_LEN];
     if (scenario_load(&sb->scenario, p->cfg.plant.scenario, m, sb->open_loop, why)) {

@@ -70,6 +70,7 @@ int main(int argc, char **argv)
         fprintf(stderr, "rig-plant: --iface: the CAN backend's (--backend can)\n");
         return 2;
     }
+    if (cli_seal(&p.seal, SEAL_PLANT, &p.cfg, &spec)) return 2;
     const char *record = cli_extra(&p.cli, "--record");
     if (record && !p.cli.lockstep) {
         fprintf(stderr, "rig-plant: --record %s: lockstep only (a file write would block the real-time loop)\n",

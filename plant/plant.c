@@ -5,14 +5,49 @@
 #include "rig_operator_t.h"
 #include "core/tick.h"
 
+/* The channels the plant listens to, as its state reports their refusals */
+static const seal_channel_t heard[] = { SEAL_CH_COMMAND, SEAL_CH_OPERATOR, SEAL_CH_FORCE };
+
+/* Not the bound controller: refused, counted, named in the state and, the first time a source
+ * is seen, on stderr (rare, and the lab must hear of it). */
+static void foreign_command(plant_t *p, const seal_sender_t *from)
+{
+    seal_sender_t before = p->controller.last_other;
+    bool first = p->controller.foreign == 0;
+    seal_bind(&p->controller, from); /* counts it, keeps it as the newest other */
+    seal_refuse(&p->seal, SEAL_CH_COMMAND, SEAL_FOREIGN);
+    p->wd.rejected++;
+    if (!first && seal_same(&before, from)) return;
+    seal_sender_name(from, p->state.second_source);
+    fprintf(stderr, "rig-plant: a second source of RIG_COMMAND, %s, refused: the plant takes commands from %s\n",
+            p->state.second_source, p->state.controller);
+}
+
 static void on_command(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
 {
     plant_t *p = user;
-    if (msg_command_decode(&p->incoming, rbuf->data, (int)rbuf->data_size)) {
+    seal_sender_t from;
+    int len = seal_open(&p->seal, SEAL_CH_COMMAND, channel, rbuf->data, (int)rbuf->data_size, tick_wall_us(), &from);
+    if (len < 0) {
+        p->wd.rejected++;
+        return;
+    }
+    if (p->controller.bound && !seal_same(&p->controller.who, &from)) {
+        foreign_command(p, &from);
+        return;
+    }
+    msg_command_t c;
+    if (msg_command_decode(&c, rbuf->data, len)) {
+        seal_refuse(&p->seal, SEAL_CH_COMMAND, SEAL_MALFORMED);
         p->wd.rejected++;
         p->wd.fault |= RIG_STATE_T_FAULT_COMMAND_INVALID;
         return;
     }
+    if (!p->controller.bound && c.mode != RIG_COMMAND_T_MODE_DISABLED) { /* the first to enable is the one */
+        seal_bind(&p->controller, &from);
+        seal_sender_name(&from, p->state.controller);
+    }
+    p->incoming = c;
     p->pending = true;
     p->arrival_mono_us = tick_monotonic_us();
 }
@@ -21,11 +56,24 @@ static void on_operator(const lcm_recv_buf_t *rbuf, const char *channel, void *u
 {
     plant_t *p = user;
     msg_operator_t op;
-    if (msg_operator_decode(&op, rbuf->data, (int)rbuf->data_size)) return;
+    int size = (int)rbuf->data_size;
+    int len = seal_open(&p->seal, SEAL_CH_OPERATOR, channel, rbuf->data, size, tick_wall_us(), NULL);
+    bool authentic = len >= 0;
+    if (msg_operator_decode(&op, rbuf->data, authentic ? len : seal_strip(rbuf->data, size))) {
+        if (authentic) seal_refuse(&p->seal, SEAL_CH_OPERATOR, SEAL_MALFORMED);
+        return;
+    }
+    /* an e-stop is taken from anyone (stopping is always allowed); every other action only
+     * when authentic (the seal counted the refusal) */
     if (op.action == RIG_OPERATOR_T_ACTION_ESTOP) p->estop = true;
+    if (!authentic) return;
     if (op.action == RIG_OPERATOR_T_ACTION_RESET) {
         p->estop = false;
         p->resets++;
+    }
+    if (op.action == RIG_OPERATOR_T_ACTION_RESET || op.action == RIG_OPERATOR_T_ACTION_ENABLE) {
+        seal_unbind(&p->controller); /* the handover: the next controller to enable is bound */
+        p->state.controller[0] = p->state.second_source[0] = '\0';
     }
 }
 
@@ -44,6 +92,7 @@ void plant_init(plant_t *p)
     p->command_seq = -1;
     p->digest = 0xcbf29ce484222325ull;
     p->state.num_joints = m->nq;
+    p->state.num_refused = msg_refused_from_seal(p->state.refused, &p->seal, heard, sizeof heard / sizeof heard[0]);
     for (int j = 0; j < m->nq; j++) snprintf(p->state.joint_name[j], MSG_NAME_LEN, "%s", m->joint_name[j]);
 }
 
@@ -63,11 +112,12 @@ void plant_publish(plant_t *p)
     s->applied_mode = p->mode;
     s->command_seq = p->command_seq;
     s->fault = p->wd.fault | p->backend_fault | (p->estop ? RIG_STATE_T_FAULT_ESTOP : 0);
+    msg_refused_from_seal(s->refused, &p->seal, heard, s->num_refused);
     watchdog_published(&p->wd, p->k);
     p->buf_len = msg_state_encode(s, p->buf, sizeof p->buf);
     for (int i = 0; i < p->buf_len; i++) p->digest = (p->digest ^ p->buf[i]) * 0x100000001b3ull; /* FNV-1a */
     p->published_mono_us[p->k % PLANT_LATENCY_RING] = tick_monotonic_us();
-    lcm_publish(p->lcm, p->ch_state, p->buf, p->buf_len);
+    seal_publish(&p->seal, p->lcm, p->ch_state, p->buf, p->buf_len, tick_wall_us());
     if (p->record) { /* lockstep only: a file write may block, the lockstep loop can wait */
         lcm_eventlog_event_t ev = { .eventnum = p->k,
                                     .timestamp = s->utime,
@@ -122,7 +172,7 @@ int plant_lockstep_wait(plant_t *p, int extra_fd, int (*on_extra)(plant_t *p, vo
         int rc = left > 0 ? wait_either(p, left, extra_fd, on_extra, user) : 0;
         if (rc < 0) return -1;
         if (rc == 0) { /* lost, or not yet listening: say state k again */
-            lcm_publish(p->lcm, p->ch_state, p->buf, p->buf_len);
+            seal_publish(&p->seal, p->lcm, p->ch_state, p->buf, p->buf_len, tick_wall_us());
             quiet_since = tick_monotonic_us();
             continue;
         }

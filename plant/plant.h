@@ -52,6 +52,10 @@ struct plant {
         ch_force[BUS_CHANNEL_LEN];
     model_t *model; /* the rig's model: simulated (sim), or behind the drives (can) */
 
+    seal_t seal;               /* the bus's seal: who sent each message, may it act (core/seal.h) */
+    seal_binding_t controller; /* the one controller whose commands act, bound at its first enabled
+                                  command after start, an enable or a reset (the handover) */
+
     watchdog_t wd;
     int64_t k;        /* seq of the newest state */
     int64_t wall0_us; /* utime of tick 0 in real time; 0 in lockstep */
@@ -79,7 +83,7 @@ struct plant {
     char err[ERR_LEN];
 };
 
-/* The start every backend shares, once p->cfg and p->lcm are set: the channels named, RIG_COMMAND
+/* The start every backend shares, once p->cfg, p->lcm and p->seal are set: the channels named, RIG_COMMAND
  * and RIG_OPERATOR subscribed (the backend may subscribe more), the model, the statistics, the
  * digest's seed, the state's joint names. */
 void plant_init(plant_t *p);

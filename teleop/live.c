@@ -36,7 +36,8 @@ static void on_state(const lcm_recv_buf_t *rbuf, const char *channel, void *user
 {
     live_t *l = user;
     msg_state_t s;
-    if (msg_state_decode(&s, rbuf->data, (int)rbuf->data_size) || s.num_aux < 3) return;
+    int len = seal_open(l->o->seal, SEAL_CH_STATE, channel, rbuf->data, (int)rbuf->data_size, tick_wall_us(), NULL);
+    if (len < 0 || msg_state_decode(&s, rbuf->data, len) || s.num_aux < 3) return;
     l->robot = (pose_t){ s.aux[0], s.aux[1], s.aux[2], 0, false };
     l->robot_force = s.num_force ? s.force[0] : NAN;
     l->state_utime = s.utime;
@@ -48,7 +49,8 @@ static void on_status(const lcm_recv_buf_t *rbuf, const char *channel, void *use
 {
     live_t *l = user;
     rig_status_t m;
-    if (rig_status_t_decode(rbuf->data, 0, (int)rbuf->data_size, &m) < 0) return;
+    int len = seal_open(l->o->seal, SEAL_CH_STATUS, channel, rbuf->data, (int)rbuf->data_size, tick_wall_us(), NULL);
+    if (len < 0 || rig_status_t_decode(rbuf->data, 0, len, &m) < 0) return;
     static const char *const modes[] = { "DISABLED", "ENABLED", "FAULT", "ESTOP" };
     double engaged = NAN;
     for (int i = 0; i < m.num_values; i++)
@@ -75,7 +77,7 @@ static void publish(live_t *l)
     if (l->o->key) link_sign(l->o->key, &m);
     uint8_t buf[256];
     int n = rig_probe_target_t_encode(buf, 0, sizeof buf, &m);
-    if (n > 0) lcm_publish(l->o->lcm, l->ch_probe, buf, n);
+    if (n > 0) seal_publish(l->o->seal, l->o->lcm, l->ch_probe, buf, n, tick_wall_us());
 }
 
 static void draw(const live_t *l)

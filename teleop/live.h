@@ -9,6 +9,7 @@
 #include <lcm/lcm.h>
 #include <stdbool.h>
 #include "core/link_auth.h"
+#include "core/seal.h"
 #include "rig/rig_config.h"
 
 typedef struct {
@@ -16,6 +17,7 @@ typedef struct {
     lcm_t *lcm;
     const char *url;       /* shown on the screen */
     const link_key_t *key; /* sign with it; NULL: unsigned */
+    seal_t *seal;          /* the bus's (core/seal.h) */
     bool interactive;      /* keys and screen on the terminal */
     const char *joystick;  /* evdev device, or NULL */
 } live_options_t;

@@ -28,7 +28,8 @@ typedef struct {
     stream_t stream;
     int64_t clock_us; /* latest state utime (lockstep) */
     link_key_t key;
-    bool sign; /* link.auth_key: sign every RIG_PROBE_TARGET */
+    bool sign;   /* link.auth_key: sign every RIG_PROBE_TARGET */
+    seal_t seal; /* the bus's (core/seal.h) */
     uint8_t buf[MSG_MAX_BYTES];
 } teleop_t;
 
@@ -36,7 +37,8 @@ static void on_state(const lcm_recv_buf_t *rbuf, const char *channel, void *user
 {
     teleop_t *t = user;
     msg_state_t s;
-    if (msg_state_decode(&s, rbuf->data, (int)rbuf->data_size)) return;
+    int len = seal_open(&t->seal, SEAL_CH_STATE, channel, rbuf->data, (int)rbuf->data_size, tick_wall_us(), NULL);
+    if (len < 0 || msg_state_decode(&s, rbuf->data, len)) return;
     t->clock_us = s.utime;
 }
 
@@ -44,7 +46,7 @@ static void publish_joint_target(void *user, const msg_joint_target_t *m)
 {
     teleop_t *t = user;
     int n = msg_joint_target_encode(m, t->buf, sizeof t->buf);
-    lcm_publish(t->lcm, t->ch_target, t->buf, n);
+    seal_publish(&t->seal, t->lcm, t->ch_target, t->buf, n, tick_wall_us());
 }
 
 /* the expert's dummy probe: orientation, force, engage */
@@ -54,7 +56,7 @@ static void publish_probe_target(void *user, const rig_probe_target_t *target)
     rig_probe_target_t m = *target;
     if (t->sign) link_sign(&t->key, &m);
     int n = rig_probe_target_t_encode(t->buf, 0, sizeof t->buf, &m);
-    if (n > 0) lcm_publish(t->lcm, t->ch_probe, t->buf, n);
+    if (n > 0) seal_publish(&t->seal, t->lcm, t->ch_probe, t->buf, n, tick_wall_us());
 }
 
 static const char *const extra_options[] = { "--script=FILE",  "--loop",     "--interactive",
@@ -85,7 +87,8 @@ static int run_live(teleop_t *t, bool interactive, const char *joystick)
     }
     if (!(t->lcm = cli_connect(&t->cli, &spec))) return 1;
     cli_ready(&t->cli, &spec);
-    live_options_t o = { &t->cfg, t->lcm, bus_url(t->cli.lcm_url), t->sign ? &t->key : NULL, interactive, joystick };
+    live_options_t o = { &t->cfg,     t->lcm,  bus_url(t->cli.lcm_url), t->sign ? &t->key : NULL, &t->seal,
+                         interactive, joystick };
     int rc = live_run(&o);
     lcm_destroy(t->lcm);
     return rc;
@@ -165,6 +168,7 @@ int main(int argc, char **argv)
         fprintf(stderr, "rig-teleop: link.auth_key: %s\n", err);
         return 2;
     }
+    if (cli_seal(&t.seal, SEAL_TELEOP, &t.cfg, &spec)) return 2;
     bool interactive = cli_extra(&t.cli, "--interactive") != NULL;
     const char *joystick = cli_extra(&t.cli, "--joystick");
     if (interactive || joystick) return run_live(&t, interactive, joystick);

@@ -1,5 +1,5 @@
 /* rig-force: sends one RIG_FORCE to a simulated plant, as a scenario tool or a person would.
- *   rig-force [--lcm-url URL] [--prefix P] [--utime US] NAME=VALUE [NAME=VALUE ...]
+ *   rig-force [--lcm-url URL] [--prefix P] [--utime US] [--key FILE] NAME=VALUE [NAME=VALUE ...]
  * NAME is a force of the rig's model (e.g. Z_F for exo2, F_x for twolink), VALUE in N (N m).
  * It takes effect at --utime (the state time base; default: now, wall clock) and holds until
  * the next RIG_FORCE names it again. */
@@ -7,8 +7,8 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include "core/bus.h"
 #include "core/limits.h"
+#include "one_shot.h"
 #include "rig_force_t.h"
 #include "core/tick.h"
 
@@ -16,14 +16,15 @@
 
 static int usage(FILE *out, int rc)
 {
-    fprintf(out, "usage: rig-force [--lcm-url URL] [--prefix P] [--utime US] NAME=VALUE [NAME=VALUE ...]\n"
-                 "Sends one RIG_FORCE (N or N m per named component) to a simulated plant.\n");
+    fprintf(out, "usage: rig-force [--lcm-url URL] [--prefix P] [--utime US] [--key FILE] NAME=VALUE [NAME=VALUE ...]\n"
+                 "Sends one RIG_FORCE (N or N m per named component) to a simulated plant (--key: the\n"
+                 "rig's bus.auth_key, which an authenticated bus needs).\n");
     return rc;
 }
 
 int main(int argc, char **argv)
 {
-    const char *url = NULL, *prefix = "";
+    const char *url = NULL, *prefix = "", *key = NULL;
     int64_t utime = tick_wall_us();
     static char names[MAX_VALUES][32];
     char *name_ptr[MAX_VALUES];
@@ -34,6 +35,7 @@ int main(int argc, char **argv)
         if (!strcmp(a, "--help") || !strcmp(a, "-h")) return usage(stdout, 0);
         else if (!strcmp(a, "--lcm-url") && i + 1 < argc) url = argv[++i];
         else if (!strcmp(a, "--prefix") && i + 1 < argc) prefix = argv[++i];
+        else if (!strcmp(a, "--key") && i + 1 < argc) key = argv[++i];
         else if (!strcmp(a, "--utime") && i + 1 < argc) utime = strtoll(argv[++i], NULL, 10);
         else {
             const char *eq = strchr(a, '=');
@@ -49,18 +51,8 @@ int main(int argc, char **argv)
         }
     }
     if (n == 0) return usage(stderr, 2);
-    char err[ERR_LEN], channel[BUS_CHANNEL_LEN];
-    lcm_t *lcm = bus_open(bus_url(url), err);
-    if (!lcm) {
-        fprintf(stderr, "rig-force: %s\n", err);
-        return 1;
-    }
     rig_force_t msg = { .utime = utime, .seq = 0, .num_values = n, .name = name_ptr, .value = values };
-    int rc = rig_force_t_publish(lcm, bus_channel(channel, prefix, "RIG_FORCE"), &msg);
-    lcm_destroy(lcm);
-    if (rc) {
-        fprintf(stderr, "rig-force: publish on %s failed\n", channel);
-        return 1;
-    }
-    return 0;
+    static uint8_t buf[4096];
+    int len = rig_force_t_encode(buf, 0, sizeof buf, &msg);
+    return one_shot_send("rig-force", url, prefix, key, SEAL_FORCE, "RIG_FORCE", buf, len);
 }

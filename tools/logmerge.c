@@ -124,14 +124,14 @@ static int read_states(merge_t *m, const char *path)
             rc = -1;
         } else {
             rc = log_tool_grow(PROGRAM, (void **)&m->states, &capacity, m->count + 1, sizeof *m->states, 4096);
-            uint8_t *copy = rc ? NULL : malloc((size_t)ev.datalen);
+            uint8_t *copy = rc ? NULL : malloc((size_t)ev.recorded_len);
             if (!rc && !copy) {
                 fprintf(stderr, "%s: out of memory\n", PROGRAM);
                 rc = -1;
             }
             if (!rc) {
-                memcpy(copy, ev.data, (size_t)ev.datalen);
-                m->states[m->count++] = (recorded_state_t){ s.seq, ev.datalen, copy, false };
+                memcpy(copy, ev.data, (size_t)ev.recorded_len);
+                m->states[m->count++] = (recorded_state_t){ s.seq, ev.recorded_len, copy, false };
             }
         }
     }
@@ -220,7 +220,7 @@ static int merge(merge_t *m, const char *path)
                 rc = insert_before(m, c.state_seq + 1, ev.timestamp);
             }
         }
-        if (rc == 0 && write_event(m, ev.timestamp, ev.channel, ev.data, ev.datalen)) rc = -2;
+        if (rc == 0 && write_event(m, ev.timestamp, ev.channel, ev.data, ev.recorded_len)) rc = -2;
     }
     log_tool_say_damage(PROGRAM, log);
     bool damaged = logread_damaged(log);

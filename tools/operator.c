@@ -1,25 +1,29 @@
 /* rig-operator: sends one RIG_OPERATOR action, as a lab operator would from a shell.
- *   rig-operator [--lcm-url URL] [--prefix P] enable|disable|estop|reset|law NAME */
+ *   rig-operator [--lcm-url URL] [--prefix P] [--key FILE] enable|disable|estop|reset|law NAME
+ * --key: the rig's bus key (bus.auth_key): on an authenticated bus only a sealed action acts
+ * (an e-stop acts from anyone). */
 #include <stdio.h>
 #include <string.h>
-#include "core/bus.h"
+#include "one_shot.h"
 #include "rig_operator_t.h"
 #include "core/tick.h"
 
 static int usage(FILE *out, int rc)
 {
-    fprintf(out, "usage: rig-operator [--lcm-url URL] [--prefix P] enable|disable|estop|reset|law NAME\n"
-                 "Sends one action on RIG_OPERATOR to the controller and the plant.\n");
+    fprintf(out, "usage: rig-operator [--lcm-url URL] [--prefix P] [--key FILE] enable|disable|estop|reset|law NAME\n"
+                 "Sends one action on RIG_OPERATOR to the controller and the plant (--key: the rig's\n"
+                 "bus.auth_key, which an authenticated bus needs for every action but an e-stop).\n");
     return rc;
 }
 
 int main(int argc, char **argv)
 {
-    const char *url = NULL, *prefix = "", *action = NULL, *law = "";
+    const char *url = NULL, *prefix = "", *key = NULL, *action = NULL, *law = "";
     for (int i = 1; i < argc; i++) {
         if (!strcmp(argv[i], "--help") || !strcmp(argv[i], "-h")) return usage(stdout, 0);
         else if (!strcmp(argv[i], "--lcm-url") && i + 1 < argc) url = argv[++i];
         else if (!strcmp(argv[i], "--prefix") && i + 1 < argc) prefix = argv[++i];
+        else if (!strcmp(argv[i], "--key") && i + 1 < argc) key = argv[++i];
         else if (!action) action = argv[i];
         else if (!strcmp(action, "law") && !law[0]) law = argv[i];
         else return usage(stderr, 2);
@@ -39,17 +43,11 @@ int main(int argc, char **argv)
         fprintf(stderr, "rig-operator: unknown or incomplete action '%s'\n", action ? action : "");
         return usage(stderr, 2);
     }
-    char err[ERR_LEN], channel[BUS_CHANNEL_LEN];
-    lcm_t *lcm = bus_open(bus_url(url), err);
-    if (!lcm) {
-        fprintf(stderr, "rig-operator: %s\n", err);
-        return 1;
+    uint8_t buf[256];
+    int len = rig_operator_t_encode(buf, 0, sizeof buf, &op);
+    if (len < 0) {
+        fprintf(stderr, "rig-operator: law '%s': too long\n", law);
+        return 2;
     }
-    int rc = rig_operator_t_publish(lcm, bus_channel(channel, prefix, "RIG_OPERATOR"), &op);
-    lcm_destroy(lcm);
-    if (rc) {
-        fprintf(stderr, "rig-operator: publish on %s failed\n", channel);
-        return 1;
-    }
-    return 0;
+    return one_shot_send("rig-operator", url, prefix, key, SEAL_OPERATOR, "RIG_OPERATOR", buf, len);
 }

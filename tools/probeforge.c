@@ -42,7 +42,7 @@ static void on_target(const lcm_recv_buf_t *rbuf, const char *channel, void *use
 static void on_state(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
 {
     msg_state_t s;
-    if (msg_state_decode(&s, rbuf->data, (int)rbuf->data_size) || s.num_aux < 3) return;
+    if (msg_state_decode(&s, rbuf->data, seal_strip(rbuf->data, (int)rbuf->data_size)) || s.num_aux < 3) return;
     state_utime = s.utime;
     psi = s.aux[0], theta = s.aux[1], phi = s.aux[2];
 }

@@ -1,4 +1,5 @@
 #include "core/logread.h"
+#include "core/seal.h"
 #include <errno.h>
 #include <stdarg.h>
 #include <lcm/lcm.h>
@@ -111,7 +112,8 @@ int logread_next(logread_t *r, logread_event_t *ev)
                              .offset = r->offset,
                              .channel = r->channel,
                              .data = r->data,
-                             .datalen = data_len };
+                             .datalen = seal_strip(r->data, data_len),
+                             .recorded_len = data_len };
     r->offset += HEADER_LEN + (int64_t)body;
     r->events++;
     return 1;

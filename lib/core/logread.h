@@ -28,7 +28,9 @@ typedef struct {
     int64_t offset;      /* byte offset of the event in the file */
     const char *channel; /* NUL-terminated; valid until the next logread_next */
     const void *data;
-    int32_t datalen;
+    int32_t datalen;      /* the message's encoding: its seal (core/seal.h), if any, cut off: a log
+                             keeps messages for what they say, their freshness is long gone */
+    int32_t recorded_len; /* as recorded, seal included */
 } logread_event_t;
 
 /* Opens PATH (a regular file) for reading; NULL with "PATH: reason" in ERR. */

@@ -1,4 +1,5 @@
 #include "core/msg.h"
+#include <stdio.h>
 #include <string.h>
 
 #define TAKE(call) \
@@ -10,11 +11,36 @@
 
 static int fits(int32_t n, int cap) { return n >= 0 && n <= cap; }
 
+_Static_assert(SEAL_REASONS == 5, "rig.refused_t has a count per seal_reason_t");
+
+int msg_refused_from_seal(msg_refused_t *out, const seal_t *seal, const seal_channel_t *kinds, int n)
+{
+    for (int i = 0; i < n; i++) {
+        snprintf(out[i].channel, MSG_CHANNEL_LEN, "%s", seal_channel_name(kinds[i]));
+        memcpy(out[i].count, seal->refused[kinds[i]], sizeof out[i].count);
+    }
+    return n;
+}
+
+void msg_refused_lcm(rig_refused_t *view, const msg_refused_t *r, int n)
+{
+    for (int i = 0; i < n; i++)
+        view[i] = (rig_refused_t){ .channel = (char *)r[i].channel,
+                                   .unauthenticated = r[i].count[SEAL_UNSIGNED],
+                                   .forged = r[i].count[SEAL_FORGED],
+                                   .replayed = r[i].count[SEAL_REPLAYED],
+                                   .malformed = r[i].count[SEAL_MALFORMED],
+                                   .foreign = r[i].count[SEAL_FOREIGN] };
+}
+
 int msg_state_encode(const msg_state_t *s, void *buf, int maxlen)
 {
     if (!fits(s->num_joints, MSG_MAX_JOINTS) || !fits(s->num_strain, MSG_MAX_SENSORS) ||
-        !fits(s->num_force, MSG_MAX_SENSORS) || !fits(s->num_aux, MSG_MAX_SENSORS))
+        !fits(s->num_force, MSG_MAX_SENSORS) || !fits(s->num_aux, MSG_MAX_SENSORS) ||
+        !fits(s->num_refused, MSG_MAX_REFUSED))
         return -1;
+    rig_refused_t refused[MSG_MAX_REFUSED];
+    msg_refused_lcm(refused, s->refused, s->num_refused);
     char *names[MSG_MAX_JOINTS];
     for (int j = 0; j < s->num_joints; j++) names[j] = (char *)s->joint_name[j];
     /* lcm-gen's encoder allocates nothing: point its struct at our arrays */
@@ -40,6 +66,10 @@ int msg_state_encode(const msg_state_t *s, void *buf, int maxlen)
         .fault = s->fault,
         .fault_node = s->fault_node,
         .fault_reason = (char *)s->fault_reason,
+        .controller = (char *)s->controller,
+        .second_source = (char *)s->second_source,
+        .num_refused = s->num_refused,
+        .refused = refused,
     };
     return rig_state_t_encode(buf, 0, maxlen, &m);
 }
@@ -77,6 +107,19 @@ static int decode_string(const void *buf, int offset, int maxlen, char *out, int
     return 4 + length;
 }
 
+/* num_refused, then each rig.refused_t (no fingerprint of its own inside a message) */
+static int decode_refused(const void *buf, int offset, int maxlen, int32_t *num, msg_refused_t *r)
+{
+    int pos = offset, len = offset + maxlen;
+    TAKE(__int32_t_decode_array(buf, pos, len - pos, num, 1));
+    if (!fits(*num, MSG_MAX_REFUSED)) return -1;
+    for (int i = 0; i < *num; i++) {
+        TAKE(decode_string(buf, pos, len - pos, r[i].channel, MSG_CHANNEL_LEN));
+        TAKE(__int64_t_decode_array(buf, pos, len - pos, r[i].count, SEAL_REASONS));
+    }
+    return pos - offset;
+}
+
 static int decode_state(msg_state_t *s, const void *buf, int len)
 {
     int pos = 0;
@@ -107,6 +150,9 @@ static int decode_state(msg_state_t *s, const void *buf, int len)
     TAKE(__int32_t_decode_array(buf, pos, len - pos, &s->fault, 1));
     TAKE(__int32_t_decode_array(buf, pos, len - pos, &s->fault_node, 1));
     TAKE(decode_string(buf, pos, len - pos, s->fault_reason, MSG_REASON_LEN));
+    TAKE(decode_string(buf, pos, len - pos, s->controller, MSG_SOURCE_LEN));
+    TAKE(decode_string(buf, pos, len - pos, s->second_source, MSG_SOURCE_LEN));
+    TAKE(decode_refused(buf, pos, len - pos, &s->num_refused, s->refused));
     return pos == len ? 0 : -1;
 }
 

@@ -7,10 +7,12 @@
 
 #include <stdint.h>
 #include "core/limits.h"
+#include "core/seal.h"
 #include "rig_command_t.h"
 #include "rig_force_t.h"
 #include "rig_joint_target_t.h"
 #include "rig_operator_t.h"
+#include "rig_refused_t.h"
 #include "rig_state_t.h"
 
 #define MSG_MAX_JOINTS LIMIT_JOINTS
@@ -18,6 +20,16 @@
 #define MSG_NAME_LEN 16
 #define MSG_REASON_LEN 160 /* RIG_STATE.fault_reason, with its NUL */
 #define MSG_MAX_BYTES 2048
+#define MSG_SOURCE_LEN SEAL_NAME_LEN /* RIG_STATE.controller, .second_source */
+#define MSG_MAX_REFUSED SEAL_NUM_CHANNELS
+#define MSG_CHANNEL_LEN 24
+
+/* rig.refused_t: COUNT in the order of seal_reason_t (unauthenticated, forged, replayed,
+ * malformed, foreign), as the type lists them. */
+typedef struct {
+    char channel[MSG_CHANNEL_LEN];
+    int64_t count[SEAL_REASONS];
+} msg_refused_t;
 
 typedef struct {
     int64_t utime, seq;
@@ -37,6 +49,9 @@ typedef struct {
     int32_t fault;
     int32_t fault_node;
     char fault_reason[MSG_REASON_LEN];
+    char controller[MSG_SOURCE_LEN], second_source[MSG_SOURCE_LEN];
+    int32_t num_refused;
+    msg_refused_t refused[MSG_MAX_REFUSED];
 } msg_state_t;
 
 typedef struct {
@@ -70,6 +85,12 @@ typedef struct {
     char name[MSG_MAX_FORCES][MSG_FORCE_NAME_LEN];
     double value[MSG_MAX_FORCES];
 } msg_force_t;
+
+/* Fills OUT with SEAL's counts for the N channel kinds KINDS (the channels a process listens to);
+ * returns N. */
+int msg_refused_from_seal(msg_refused_t *out, const seal_t *seal, const seal_channel_t *kinds, int n);
+/* lcm-gen's view of N refusals (pointing into R), for its encoders, which allocate nothing. */
+void msg_refused_lcm(rig_refused_t *view, const msg_refused_t *r, int n);
 
 /* Return the encoded length, or -1 if BUF is too small or a count exceeds the capacity. */
 int msg_state_encode(const msg_state_t *s, void *buf, int maxlen);

@@ -135,6 +135,14 @@ lcm_t *cli_connect(const cli_t *cli, const cli_spec_t *spec)
     return lcm;
 }
 
+int cli_seal(seal_t *seal, seal_role_t role, const rig_config_t *cfg, const cli_spec_t *spec)
+{
+    char err[ERR_LEN];
+    if (!seal_init(seal, role, cfg->bus.auth_key, cfg->bus.auth_window_us, err)) return 0;
+    fprintf(stderr, "%s: bus.auth_key: %s\n", spec->program, err);
+    return -1;
+}
+
 void cli_ready(const cli_t *cli, const cli_spec_t *spec)
 {
     fprintf(stderr, "%s: ready on %s (%s)\n", spec->program, bus_url(cli->lcm_url),

@@ -6,6 +6,7 @@
 
 #include <stdbool.h>
 #include <lcm/lcm.h>
+#include "core/seal.h"
 #include "rig/rig_config.h"
 
 #define CLI_MAX_SETS 64
@@ -39,6 +40,9 @@ void cli_parse(cli_t *cli, const cli_spec_t *spec, int argc, char **argv, rig_co
 /* The start every process shares: SIGINT/SIGTERM caught, real time asked for with --rt (a
  * refusal is said and the process goes on), the bus opened. NULL after a message on stderr. */
 lcm_t *cli_connect(const cli_t *cli, const cli_spec_t *spec);
+/* The process's seal as ROLE on the rig's bus (bus.auth_key, bus.auth_window_us of CFG).
+ * 0, or -1 after a message on stderr naming the key file and the fault. */
+int cli_seal(seal_t *seal, seal_role_t role, const rig_config_t *cfg, const cli_spec_t *spec);
 /* Says on stderr that the process listens (scripts/launch.sh waits for this line). */
 void cli_ready(const cli_t *cli, const cli_spec_t *spec);
 

@@ -53,6 +53,8 @@ static const config_field_t rig_fields[] = {
     NUM("teleop.joystick.deadzone", teleop.joystick.deadzone, 0, 0.9, "0.1"),
     NUM("teleop.joystick.max_rate", teleop.joystick.max_rate, 1e-3, 10, "0.5"),
     NUM("teleop.joystick.max_force_rate", teleop.joystick.max_force_rate, 1e-3, 100, "2.0"),
+    STR("bus.auth_key", bus.auth_key, ""),
+    INT("bus.auth_window_us", bus.auth_window_us, 1000, 60000000, "1000000"),
     STR("link.auth_key", link.auth_key, ""),
 };
 
@@ -92,6 +94,7 @@ int rig_config_load(rig_config_t *cfg, const char *path, const char *const *over
                        path, (long long)cfg->plant.watchdog_us, (long long)cfg->period_us);
     if (relative_to_config(path, "teleop.script", cfg->teleop.script, sizeof cfg->teleop.script, err) ||
         relative_to_config(path, "plant.scenario", cfg->plant.scenario, sizeof cfg->plant.scenario, err) ||
+        relative_to_config(path, "bus.auth_key", cfg->bus.auth_key, sizeof cfg->bus.auth_key, err) ||
         relative_to_config(path, "link.auth_key", cfg->link.auth_key, sizeof cfg->link.auth_key, err))
         return -1;
     return 0;

@@ -58,13 +58,19 @@ typedef struct {
     } teleop;
 
     struct {
+        char auth_key[256];     /* the rig's bus key file (lib/core/seal.h), relative to the config;
+                                   "" = a bus without a key: seals name senders, prove nothing */
+        int64_t auth_window_us; /* an authenticated message older (or further ahead) than this: refused */
+    } bus;
+
+    struct {
         char auth_key[256]; /* teleop <-> controller shared key file (lib/core/link_auth.h),
                                relative to the config; "" = unauthenticated */
     } link;
 } rig_config_t;
 
 /* The sections rig_config_load reads (besides model: and law:, which their owners read). */
-#define RIG_CONFIG_SECTIONS "rig,plant,controller,teleop,link,can"
+#define RIG_CONFIG_SECTIONS "rig,plant,controller,teleop,bus,link,can"
 
 /* Reads PATH and OVERRIDES into cfg->doc, then loads the rig's sections and its model from it.
  * Returns 0, or -1 with a one-line message naming file, key and value. */

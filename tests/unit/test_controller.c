@@ -342,7 +342,12 @@ static int commands_received;
 static msg_command_t received;
 static void on_command(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
 {
-    assert_int_equal(msg_command_decode(&received, rbuf->data, (int)rbuf->data_size), 0);
+    static seal_t rx; /* a bus without a key: the seal names the controller */
+    seal_sender_t from;
+    int len = seal_open(&rx, SEAL_CH_COMMAND, channel, rbuf->data, (int)rbuf->data_size, 0, &from);
+    assert_int_equal(len, (int)rbuf->data_size - SEAL_BYTES);
+    assert_int_equal(from.role, SEAL_CONTROLLER);
+    assert_int_equal(msg_command_decode(&received, rbuf->data, len), 0);
     commands_received++;
 }
 

@@ -36,6 +36,12 @@ static msg_state_t sample_state(void)
                       .fault = RIG_STATE_T_FAULT_COMMAND_STALE | RIG_STATE_T_FAULT_DRIVE,
                       .fault_node = 3 };
     strcpy(s.fault_reason, "node 3: EMCY 0x5000 (device hardware)");
+    strcpy(s.controller, "controller pid 4242 id 5f3a9c0112ab34cd");
+    s.num_refused = 2;
+    strcpy(s.refused[0].channel, "RIG_COMMAND");
+    strcpy(s.refused[1].channel, "RIG_FORCE");
+    for (int r = 0; r < SEAL_REASONS; r++)
+        s.refused[0].count[r] = 10 + r, s.refused[1].count[r] = (int64_t)1 << (40 + r);
     strcpy(s.joint_name[0], "R1");
     strcpy(s.joint_name[1], "joint_two_name"); /* 14 chars + NUL: near the capacity */
     for (int j = 0; j < 2; j++) {
@@ -80,6 +86,13 @@ static void state_round_trip_memq(void **unused)
     assert_int_equal(received.fault, RIG_STATE_T_FAULT_COMMAND_STALE | RIG_STATE_T_FAULT_DRIVE);
     assert_int_equal(received.fault_node, 3);
     assert_string_equal(received.fault_reason, "node 3: EMCY 0x5000 (device hardware)");
+    assert_string_equal(received.controller, "controller pid 4242 id 5f3a9c0112ab34cd");
+    assert_string_equal(received.second_source, "");
+    assert_int_equal(received.num_refused, 2);
+    assert_string_equal(received.refused[1].channel, "RIG_FORCE");
+    assert_true(received.refused[0].unauthenticated == 10 && received.refused[0].forged == 11 &&
+                received.refused[0].replayed == 12 && received.refused[0].malformed == 13 &&
+                received.refused[0].foreign == 14 && received.refused[1].foreign == (int64_t)1 << 44);
     rig_state_t_decode_cleanup(&received);
     memset(&received, 0, sizeof received);
     rig_state_t_unsubscribe(lcm, sub);

@@ -192,7 +192,8 @@ void on_state(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
 {
     Gauges *g = static_cast<Gauges *>(user);
     msg_state_t m;
-    if (msg_state_decode(&m, rbuf->data, (int)rbuf->data_size)) return;
+    if (msg_state_decode(&m, rbuf->data, seal_strip(rbuf->data, (int)rbuf->data_size)))
+        return; /* shown, not acted on */
     check_gauges(m, channel, g->ng);
     g->add(m);
 }

@@ -98,7 +98,9 @@ $(GEN)/c/.stamp: $(LCMTYPES)
 	@mkdir -p $(GEN)/c
 	lcm-gen -c --c-cpath $(GEN)/c --c-hpath $(GEN)/c $(LCMTYPES)
 	@touch $@
-$(GEN_C): $(GEN)/c/.stamp
+# the empty recipe makes make look at the generated files again once the stamp has run (without
+# it, the first make after a change of an .lcm file linked objects of the old ones)
+$(GEN_C): $(GEN)/c/.stamp ;
 $(GEN)/python/.stamp: $(LCMTYPES)
 	@mkdir -p $(GEN)/python
 	lcm-gen -p --ppath $(GEN)/python $(LCMTYPES)

@@ -20,7 +20,7 @@ static void foreign_command(plant_t *p, const seal_sender_t *from)
     if (!first && seal_same(&before, from)) return;
     seal_sender_name(from, p->state.second_source);
     fprintf(stderr, "rig-plant: a second source of RIG_COMMAND, %s, refused: the plant takes commands from %s\n",
-            p->state.second_source, p->state.controller);
+            p->state.second_source, p->controller_name);
 }
 
 static void on_command(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
@@ -45,7 +45,7 @@ static void on_command(const lcm_recv_buf_t *rbuf, const char *channel, void *us
     }
     if (!p->controller.bound && c.mode != RIG_COMMAND_T_MODE_DISABLED) { /* the first to enable is the one */
         seal_bind(&p->controller, &from);
-        seal_sender_name(&from, p->state.controller);
+        fprintf(stderr, "rig-plant: commands from %s\n", seal_sender_name(&from, p->controller_name));
     }
     p->incoming = c;
     p->pending = true;
@@ -73,7 +73,7 @@ static void on_operator(const lcm_recv_buf_t *rbuf, const char *channel, void *u
     }
     if (op.action == RIG_OPERATOR_T_ACTION_RESET || op.action == RIG_OPERATOR_T_ACTION_ENABLE) {
         seal_unbind(&p->controller); /* the handover: the next controller to enable is bound */
-        p->state.controller[0] = p->state.second_source[0] = '\0';
+        p->state.second_source[0] = '\0';
     }
 }
 

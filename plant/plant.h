@@ -55,6 +55,7 @@ struct plant {
     seal_t seal;               /* the bus's seal: who sent each message, may it act (core/seal.h) */
     seal_binding_t controller; /* the one controller whose commands act, bound at its first enabled
                                   command after start, an enable or a reset (the handover) */
+    char controller_name[SEAL_NAME_LEN];
 
     watchdog_t wd;
     int64_t k;        /* seq of the newest state */

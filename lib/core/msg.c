@@ -66,7 +66,6 @@ int msg_state_encode(const msg_state_t *s, void *buf, int maxlen)
         .fault = s->fault,
         .fault_node = s->fault_node,
         .fault_reason = (char *)s->fault_reason,
-        .controller = (char *)s->controller,
         .second_source = (char *)s->second_source,
         .num_refused = s->num_refused,
         .refused = refused,
@@ -150,7 +149,6 @@ static int decode_state(msg_state_t *s, const void *buf, int len)
     TAKE(__int32_t_decode_array(buf, pos, len - pos, &s->fault, 1));
     TAKE(__int32_t_decode_array(buf, pos, len - pos, &s->fault_node, 1));
     TAKE(decode_string(buf, pos, len - pos, s->fault_reason, MSG_REASON_LEN));
-    TAKE(decode_string(buf, pos, len - pos, s->controller, MSG_SOURCE_LEN));
     TAKE(decode_string(buf, pos, len - pos, s->second_source, MSG_SOURCE_LEN));
     TAKE(decode_refused(buf, pos, len - pos, &s->num_refused, s->refused));
     return pos == len ? 0 : -1;

@@ -20,7 +20,7 @@
 #define MSG_NAME_LEN 16
 #define MSG_REASON_LEN 160 /* RIG_STATE.fault_reason, with its NUL */
 #define MSG_MAX_BYTES 2048
-#define MSG_SOURCE_LEN SEAL_NAME_LEN /* RIG_STATE.controller, .second_source */
+#define MSG_SOURCE_LEN SEAL_NAME_LEN /* RIG_STATE.second_source */
 #define MSG_MAX_REFUSED SEAL_NUM_CHANNELS
 #define MSG_CHANNEL_LEN 24
 
@@ -49,7 +49,7 @@ typedef struct {
     int32_t fault;
     int32_t fault_node;
     char fault_reason[MSG_REASON_LEN];
-    char controller[MSG_SOURCE_LEN], second_source[MSG_SOURCE_LEN];
+    char second_source[MSG_SOURCE_LEN];
     int32_t num_refused;
     msg_refused_t refused[MSG_MAX_REFUSED];
 } msg_state_t;

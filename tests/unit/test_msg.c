@@ -36,7 +36,7 @@ static msg_state_t sample_state(void)
                       .fault = RIG_STATE_T_FAULT_COMMAND_STALE | RIG_STATE_T_FAULT_DRIVE,
                       .fault_node = 3 };
     strcpy(s.fault_reason, "node 3: EMCY 0x5000 (device hardware)");
-    strcpy(s.controller, "controller pid 4242 id 5f3a9c0112ab34cd");
+    strcpy(s.second_source, "controller pid 4242 id 5f3a9c0112ab34cd");
     s.num_refused = 2;
     strcpy(s.refused[0].channel, "RIG_COMMAND");
     strcpy(s.refused[1].channel, "RIG_FORCE");
@@ -86,8 +86,7 @@ static void state_round_trip_memq(void **unused)
     assert_int_equal(received.fault, RIG_STATE_T_FAULT_COMMAND_STALE | RIG_STATE_T_FAULT_DRIVE);
     assert_int_equal(received.fault_node, 3);
     assert_string_equal(received.fault_reason, "node 3: EMCY 0x5000 (device hardware)");
-    assert_string_equal(received.controller, "controller pid 4242 id 5f3a9c0112ab34cd");
-    assert_string_equal(received.second_source, "");
+    assert_string_equal(received.second_source, "controller pid 4242 id 5f3a9c0112ab34cd");
     assert_int_equal(received.num_refused, 2);
     assert_string_equal(received.refused[1].channel, "RIG_FORCE");
     assert_true(received.refused[0].unauthenticated == 10 && received.refused[0].forged == 11 &&

@@ -83,7 +83,9 @@ void plant_init(plant_t *p)
     bus_channel(p->ch_command, p->cfg.channel_prefix, "RIG_COMMAND");
     bus_channel(p->ch_operator, p->cfg.channel_prefix, "RIG_OPERATOR");
     bus_channel(p->ch_force, p->cfg.channel_prefix, "RIG_FORCE");
-    lcm_subscription_set_queue_capacity(lcm_subscribe(p->lcm, p->ch_command, on_command, p), 1);
+    /* room for a burst: with one place a datagram arriving just before the controller's command
+     * (a foreign one, refused in a few us) would make LCM drop the command */
+    lcm_subscription_set_queue_capacity(lcm_subscribe(p->lcm, p->ch_command, on_command, p), PLANT_COMMAND_QUEUE);
     lcm_subscribe(p->lcm, p->ch_operator, on_operator, p);
     p->model = &p->cfg.model.model;
     const model_t *m = p->model;

@@ -22,6 +22,7 @@
 #include "core/err.h"
 
 #define PLANT_LATENCY_RING 64
+#define PLANT_COMMAND_QUEUE 16 /* RIG_COMMAND datagrams LCM may hold for the plant */
 
 typedef struct plant plant_t;
 

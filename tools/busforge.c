@@ -9,7 +9,7 @@
  *   zero code     the same with the seal of a genuine sender of that channel, its code zero;
  *   random code   the same with random bytes as its code;
  *   other key     the same sealed with a key of its own (as the genuine sender);
- *   altered       a genuine message heard with one byte of its encoding changed;
+ *   altered       a genuine message heard with one bit changed (not an operator's action);
  *   replayed      a genuine message heard, sent again as it was;
  *   re-channeled  a genuine message of another channel (its code covers its channel).
  *   rig-busforge --lcm-url URL [--prefix P] [--count N] [--rate HZ] [--listen-ms MS]
@@ -27,7 +27,8 @@
 
 #define TARGETS 5 /* the channels attacked: OPERATOR, COMMAND, JOINT_TARGET, STATE, FORCE */
 #define KINDS 7
-#define KEEP 64 /* genuine messages kept per channel */
+#define KEEP 64               /* genuine messages kept per channel */
+#define OPERATOR_ACTION_AT 24 /* RIG_OPERATOR's action: after the fingerprint, utime and seq */
 
 typedef struct {
     uint8_t bytes[MSG_MAX_BYTES + SEAL_BYTES];
@@ -50,15 +51,44 @@ static uint64_t next_random(void)
     return rng * 2685821657736338717ull;
 }
 
+/* What it sent itself comes back (multicast loops back): known by its hash, not taken as heard. */
+#define SENT_RING 256
+static uint64_t sent_hash[SENT_RING];
+static long num_sent;
+
+static uint64_t hash_of(const void *data, int len)
+{
+    uint64_t h = 0xcbf29ce484222325ull;
+    for (int i = 0; i < len; i++) h = (h ^ ((const uint8_t *)data)[i]) * 0x100000001b3ull;
+    return h;
+}
+
+static bool ours(const void *data, int len)
+{
+    uint64_t h = hash_of(data, len);
+    for (int i = 0; i < SENT_RING && i < num_sent; i++)
+        if (sent_hash[i] == h) return true;
+    return false;
+}
+
+/* Keeps the genuine sealed messages heard before the attack; follows the newest state always
+ * (the attacks aim at the state of the moment: a command for an old state would be refused by
+ * the plant's watchdog whatever its seal). */
 static void on_message(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
 {
     seal_channel_t kind = (seal_channel_t)(intptr_t)user;
     int len = (int)rbuf->data_size;
-    if (attacking || len > (int)sizeof heard[0][0].bytes || seal_strip(rbuf->data, len) == len) return;
+    if (len > (int)sizeof heard[0][0].bytes || seal_strip(rbuf->data, len) == len || ours(rbuf->data, len)) return;
+    msg_state_t s;
+    if (kind == SEAL_CH_STATE && !msg_state_decode(&s, rbuf->data, len - SEAL_BYTES) &&
+        (!have_state || s.seq > newest.seq)) {
+        newest = s;
+        have_state = true;
+    }
+    if (attacking) return;
     message_t *m = &heard[kind][num_heard[kind]++ % KEEP];
     memcpy(m->bytes, rbuf->data, (size_t)len);
     m->len = len;
-    if (kind == SEAL_CH_STATE && !msg_state_decode(&newest, rbuf->data, len - SEAL_BYTES)) have_state = true;
 }
 
 typedef struct {
@@ -163,7 +193,12 @@ static int forge(long k, seal_channel_t kind, const char *channel, const options
     if (how >= 4) { /* altered, replayed, re-channeled: a genuine one */
         const message_t *from = how == 6 ? genuine(targets[(k + 1) % TARGETS]) : g;
         memcpy(out, from->bytes, (size_t)from->len);
-        if (how == 4) out[next_random() % (uint64_t)from->len] ^= (uint8_t)(1u << (next_random() % 8));
+        if (how == 4) { /* never an operator's action byte: an altered action could become an e-stop, which
+                         * acts from anyone, by design */
+            int at = (int)(next_random() % (uint64_t)from->len);
+            if (kind == SEAL_CH_OPERATOR && at == OPERATOR_ACTION_AT) at++;
+            out[at] ^= (uint8_t)(1u << (next_random() % 8));
+        }
         return from->len;
     }
     int len = harmful(kind, k, o, out, cap - SEAL_BYTES);
@@ -200,6 +235,7 @@ int main(int argc, char **argv)
     for (int c = 0; c < SEAL_NUM_CHANNELS; c++)
         lcm_subscribe(lcm, bus_channel(channel[c], o.prefix, seal_channel_name((seal_channel_t)c)), on_message,
                       (void *)(intptr_t)c);
+    fprintf(stderr, "rig-busforge: listening\n"); /* a test may now send what it is to hear */
     for (int64_t end = tick_monotonic_us() + o.listen_ms * 1000, left; (left = end - tick_monotonic_us()) > 0;)
         if (bus_handle(lcm, left) < 0) return 1;
     if (!have_state) {
@@ -217,6 +253,7 @@ int main(int argc, char **argv)
     for (long k = 0; k < o.count; k++) {
         seal_channel_t kind = targets[k % TARGETS];
         int n = forge(k, kind, channel[kind], &o, &other, buf, (int)sizeof buf);
+        if (n > 0) sent_hash[num_sent++ % SENT_RING] = hash_of(buf, n);
         if (n > 0 && lcm_publish(lcm, channel[kind], buf, (unsigned)n) == 0) sent[k % TARGETS]++;
         next += period_us;
         for (int64_t wait; (wait = next - tick_monotonic_us()) > 0;) bus_handle(lcm, wait);

@@ -381,3 +381,64 @@ with open(path, "w") as f:
     json.dump(bench, f, indent=2)
     f.write("\n")
 PY
+
+# --- (f) the bus's seal and a flood: what authentication costs, what a flood does ----------------
+# The seal's own cost per RIG_STATE beside encoding and decoding it (rig-sealbench); then the rig
+# (probe-r1, 6 s each, --rt when allowed) without a key, with one (bus.auth_key), and with a
+# 50 000 datagrams/s flood of junk beside it (rig-busforge --flood) on a channel the rig does not
+# use, on RIG_COMMAND (the plant's) and on RIG_STATE (the controller's): the plant's ticks slept
+# through and its tick lateness, and the state -> command latency, each as a ratio to the plain
+# run measured just before.
+say "(f) the seal and a flood: rig-sealbench, then probe-r1 6 s: plain, keyed, flooded 50 000/s x 3..."
+"$BIN/rig-sealbench" --config config/probe-r1.yaml > "$OUT/sealbench.json" 2> "$OUT/sealbench.log" ||
+    say "note: rig-sealbench failed: $(tail -n 1 "$OUT/sealbench.log")"
+head -c 32 /dev/urandom > "$OUT/bus.key"; chmod 600 "$OUT/bus.key"
+FLOOD_URL="udpm://239.255.76.67:$((PORT + 2))?ttl=0"
+rig_run() {   # rig_run NAME [FLOOD_CHANNEL] [--set ...]: plant + controller, 6 s, stats in NAME-*.json
+    local name=$1 flood=$2; shift 2
+    local args=(--config config/probe-r1.yaml --lcm-url "$FLOOD_URL" --set controller.start_enabled=true "$@")
+    [ "$rt" = 1 ] && args+=(--rt)
+    "$BIN/rig-controller" "${args[@]}" > "$OUT/$name-controller.log" 2>&1 & local ctl=$!
+    sleep 0.5
+    "$BIN/rig-plant" "${args[@]}" --set plant.duration_s=6 --stats "$OUT/$name-plant.json" > "$OUT/$name-plant.log" 2>&1 &
+    local plant=$!
+    [ -n "$flood" ] && "$BIN/rig-busforge" --lcm-url "$FLOOD_URL" --flood "$flood" --count 300000 --rate 50000 \
+        > "$OUT/$name-flood.log" 2>&1
+    wait "$plant"; kill -TERM "$ctl" 2>/dev/null; wait "$ctl" 2>/dev/null
+}
+rig_run plain ""; rig_run keyed "" --set "bus.auth_key=$PWD/$OUT/bus.key"
+rig_run flood-foreign NOT_A_RIG_CHANNEL; rig_run flood-command RIG_COMMAND; rig_run flood-state RIG_STATE
+python3 - "$OUT" <<'PY'
+import json, os, sys
+out = sys.argv[1]
+def stats(name):
+    try: return json.load(open(f"{out}/{name}-plant.json"))
+    except (OSError, ValueError): return None
+seal = json.load(open(f"{out}/sealbench.json")) if os.path.getsize(f"{out}/sealbench.json") else None
+runs = {n: stats(n) for n in ("plain", "keyed", "flood-foreign", "flood-command", "flood-state")}
+plain = runs["plain"]
+ratio = lambda a, b: round(a / b, 2) if a is not None and b else None
+print()
+if seal:
+    print(f"seal, per RIG_STATE of {seal['state_bytes']} bytes: encode+decode {seal['encode_decode_ns']:.0f} ns, "
+          f"seal+open {seal['seal_open_unkeyed_ns']:.0f} ns without a key, {seal['seal_open_keyed_ns']:.0f} ns with one "
+          f"(x{seal['keyed_over_codec']} the codec)")
+print("rig, 6 s        ticks slept   tick lateness p99 / max us     state->command p50 / p99 us     vs plain: p99 lateness, p99 latency")
+rows = {}
+for name, s in runs.items():
+    if not s: print(f"  {name:<15} (no stats: see {out}/{name}-plant.log)"); continue
+    l, c = s["lateness"], s["command_latency"]
+    rows[name] = {"missed": s["missed"], "ticks": s["states"], "lateness": l, "command_latency": c,
+                  "lateness_p99_over_plain": ratio(l["p99"], plain and plain["lateness"]["p99"]),
+                  "command_p99_over_plain": ratio(c["p99"], plain and plain["command_latency"]["p99"])}
+    r = rows[name]
+    print(f"  {name:<15} {s['missed']:>5} of {s['states']:<6} {l['p99']:>8} / {l['max']:<8}          {c['p50']:>6} / {c['p99']:<8}"
+          f"               x{r['lateness_p99_over_plain']}, x{r['command_p99_over_plain']}")
+path = f"{out}/bench.json"
+bench = json.load(open(path))
+bench["seal"] = seal
+bench["flood"] = rows
+with open(path, "w") as f:
+    json.dump(bench, f, indent=2)
+    f.write("\n")
+PY

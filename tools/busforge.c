@@ -14,12 +14,16 @@
  *   re-channeled  a genuine message of another channel (its code covers its channel).
  *   rig-busforge --lcm-url URL [--prefix P] [--count N] [--rate HZ] [--listen-ms MS]
  *                [--law NAME] [--force NAME]
+ *   rig-busforge --lcm-url URL --flood CHANNEL [--count N] [--rate HZ]
+ * --flood: a flood instead, COUNT datagrams of 200 random bytes at RATE on CHANNEL (a foreign
+ * one, or one of the rig's with its prefix: malformed there), nothing listened to first.
  * Prints what it sent, one line a channel ("RIG_COMMAND 2000"), then the total. Exit 1 when it
  * heard no genuine sealed state. */
 #include <getopt.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <time.h>
 #include "core/bus.h"
 #include "core/msg.h"
 #include "core/seal.h"
@@ -92,7 +96,7 @@ static void on_message(const lcm_recv_buf_t *rbuf, const char *channel, void *us
 }
 
 typedef struct {
-    const char *url, *prefix, *law, *force;
+    const char *url, *prefix, *law, *force, *flood;
     long count;
     double rate;
     long listen_ms;
@@ -100,11 +104,11 @@ typedef struct {
 
 static int take_options(int argc, char **argv, options_t *o)
 {
-    static const struct option long_options[] = {
-        { "lcm-url", 1, 0, 'u' }, { "prefix", 1, 0, 'p' },    { "count", 1, 0, 'n' },
-        { "rate", 1, 0, 'r' },    { "listen-ms", 1, 0, 'l' }, { "law", 1, 0, 'L' },
-        { "force", 1, 0, 'f' },   { "help", 0, 0, 'h' },      { 0, 0, 0, 0 }
-    };
+    static const struct option long_options[] = { { "lcm-url", 1, 0, 'u' },   { "prefix", 1, 0, 'p' },
+                                                  { "count", 1, 0, 'n' },     { "rate", 1, 0, 'r' },
+                                                  { "listen-ms", 1, 0, 'l' }, { "law", 1, 0, 'L' },
+                                                  { "force", 1, 0, 'f' },     { "flood", 1, 0, 'F' },
+                                                  { "help", 0, 0, 'h' },      { 0, 0, 0, 0 } };
     for (int c; (c = getopt_long(argc, argv, "", long_options, NULL)) != -1;) {
         switch (c) {
         case 'u': o->url = optarg; break;
@@ -114,9 +118,11 @@ static int take_options(int argc, char **argv, options_t *o)
         case 'l': o->listen_ms = atol(optarg); break;
         case 'L': o->law = optarg; break;
         case 'f': o->force = optarg; break;
+        case 'F': o->flood = optarg; break;
         case 'h':
-            printf("usage: rig-busforge --lcm-url URL [--prefix P] [--count N] [--rate HZ] [--listen-ms MS] "
-                   "[--law NAME] [--force NAME]\n");
+            printf(
+                "usage: rig-busforge --lcm-url URL [--prefix P] [--count N] [--rate HZ] [--listen-ms MS] "
+                "[--law NAME] [--force NAME]\n       rig-busforge --lcm-url URL --flood CHANNEL [--count N] [--rate HZ]\n");
             exit(0);
         default: return 2;
         }
@@ -219,6 +225,30 @@ static int forge(long k, seal_channel_t kind, const char *channel, const options
     return n;
 }
 
+/* --flood: COUNT datagrams at RATE on CHANNEL, sent in the bursts each wake-up owes. */
+static int flood(lcm_t *lcm, const options_t *o)
+{
+    uint8_t junk[200];
+    int64_t start = tick_monotonic_us();
+    long sent = 0;
+    for (long k = 0; k < o->count;) {
+        long due = (long)((double)(tick_monotonic_us() - start) * 1e-6 * o->rate) + 1;
+        for (; k < due && k < o->count; k++) {
+            for (size_t i = 0; i < sizeof junk; i += 8) {
+                uint64_t r = next_random();
+                memcpy(junk + i, &r, 8);
+            }
+            if (lcm_publish(lcm, o->flood, junk, sizeof junk) == 0) sent++;
+        }
+        struct timespec nap = { 0, 100000 };
+        nanosleep(&nap, NULL);
+    }
+    double s = (double)(tick_monotonic_us() - start) * 1e-6;
+    printf("flood %s %ld in %.2f s (%.0f/s)\n", o->flood, sent, s, (double)sent / s);
+    lcm_destroy(lcm);
+    return 0;
+}
+
 int main(int argc, char **argv)
 {
     options_t o = {
@@ -232,6 +262,7 @@ int main(int argc, char **argv)
         fprintf(stderr, "rig-busforge: %s\n", err);
         return 1;
     }
+    if (o.flood) return flood(lcm, &o);
     for (int c = 0; c < SEAL_NUM_CHANNELS; c++)
         lcm_subscribe(lcm, bus_channel(channel[c], o.prefix, seal_channel_name((seal_channel_t)c)), on_message,
                       (void *)(intptr_t)c);

@@ -2,7 +2,7 @@
  * publishes on a RIG_* channel ends in a seal of SEAL_BYTES after its LCM encoding: the sender
  * (role, process id, a random number drawn at start), a counter, the wall-clock time it was
  * sent and, on an authenticated bus (bus.auth_key: a file of 32 random bytes shared by the
- * rig's hosts), a code (libsodium crypto_auth, HMAC-SHA-512-256) over the channel's name, the
+ * rig's hosts), a code (keyed BLAKE2b-256, libsodium's crypto_generichash) over the channel's name, the
  * encoding and the seal. A receiver opens each message before decoding it: on an
  * authenticated bus it refuses one without a code (unsigned), with a code that does not
  * verify or from a role that does not publish on that channel (forged), and one already seen,
@@ -17,7 +17,8 @@
  * and the code covers "hilrig.seal.1", the channel (length byte, bytes), the encoding and the
  * seal up to the code. On a bus without a key the seal carries the same sender (the code is
  * zero) and nothing is refused for lack of one: the sender then names a second controller or
- * plant but proves nothing. Nothing here allocates; opening costs one HMAC. */
+ * plant but proves nothing. Nothing here allocates; sealing or opening costs one keyed hash
+ * (about 0.7 us for a RIG_STATE here: rig-sealbench, make bench). */
 #ifndef HILRIG_SEAL_H
 #define HILRIG_SEAL_H
 
@@ -77,6 +78,8 @@ typedef struct {
 typedef struct {
     bool keyed;
     unsigned char key[SEAL_KEY_BYTES];
+    unsigned char keyed_state[384] __attribute__((aligned(64))); /* the code's state after the key and
+                                                                   the domain (seal.c) */
     int64_t window_us;
     seal_sender_t self;
     uint64_t counter;

@@ -128,10 +128,19 @@ lcm_t *cli_connect(const cli_t *cli, const cli_spec_t *spec)
 {
     char err[ERR_LEN];
     cli_catch_signals();
-    /* before the bus: LCM's receive thread inherits the scheduling of its creator */
-    if (cli->realtime && tick_request_realtime(80, err)) fprintf(stderr, "%s: --rt: %s\n", spec->program, err);
+    /* LCM's receive thread inherits the scheduling of the thread that starts it: real time, so
+     * that other load does not delay the rig's messages, but one step below the loop's own, so
+     * that a flood of datagrams (which keeps that thread busy) cannot hold the loop off its
+     * tick: at one priority, SCHED_FIFO lets a busy thread run on (issue 12, W5) */
+    bool rt = cli->realtime && !tick_request_realtime(CLI_RT_PRIORITY - 1, err);
+    if (cli->realtime && !rt) fprintf(stderr, "%s: --rt: %s\n", spec->program, err);
     lcm_t *lcm = bus_open(bus_url(cli->lcm_url), err);
-    if (!lcm) fprintf(stderr, "%s: %s\n", spec->program, err);
+    if (!lcm) {
+        fprintf(stderr, "%s: %s\n", spec->program, err);
+        return NULL;
+    }
+    if (lcm_get_fileno(lcm) < 0) fprintf(stderr, "%s: LCM could not start receiving\n", spec->program);
+    if (rt && tick_request_realtime(CLI_RT_PRIORITY, err)) fprintf(stderr, "%s: --rt: %s\n", spec->program, err);
     return lcm;
 }
 

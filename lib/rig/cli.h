@@ -11,6 +11,7 @@
 
 #define CLI_MAX_SETS 64
 #define CLI_MAX_EXTRA 16
+#define CLI_RT_PRIORITY 80 /* --rt: the loop's SCHED_FIFO priority (LCM's receive thread: one below) */
 
 typedef struct {
     const char *config_path;

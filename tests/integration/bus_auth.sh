@@ -7,7 +7,7 @@
 # commands, targets 0.5 rad away, states 1 rad away, enable/reset/disable, 50 N). Then a second
 # controller with the key, enabled, answers the same plant; then an e-stop and a reset without
 # the key, then with it. Checked from the log, keeping only the states whose seal verifies
-# (HMAC-SHA-512-256 computed here, in Python: an independent check of the seal's layout):
+# (keyed BLAKE2b-256 computed here, in Python: an independent check of the seal's layout):
 #   the axis does not move (below 1e-6 rad), the controller's mode changes only by the genuine
 #   actions and the e-stop, every attack is counted by reason by the process it was aimed at
 #   (at least 95 %: LCM drops a datagram a subscription's queue cannot hold before anyone
@@ -58,8 +58,9 @@ key = open(f"{w}/bus.key", "rb").read()
 def genuine(channel, data):   # the seal's layout (lib/core/seal.h), its code checked with the key: (encoding, pid)
     if len(data) < 65 or data[-65:-61] != b"HRS1": return None, None
     body, seal = data[:-65], data[-65:]
-    code = hmac.new(key, b"hilrig.seal.1\0" + bytes([len(channel)]) + channel + body + seal[:33], hashlib.sha512)
-    if not hmac.compare_digest(code.digest()[:32], seal[33:]): return None, None
+    code = hashlib.blake2b(b"hilrig.seal.1\0" + bytes([len(channel)]) + channel + body + seal[:33], key=key,
+                           digest_size=32)
+    if not hmac.compare_digest(code.digest(), seal[33:]): return None, None
     return body, struct.unpack(">I", seal[5:9])[0]
 
 blob, at, states, status = open(f"{w}/run/log.lcm", "rb").read(), 0, [], []

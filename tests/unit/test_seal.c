@@ -1,5 +1,5 @@
 /* core/seal: the layout against the documented one (each field at its offset, the code against
- * libsodium's one-shot crypto_auth over bytes assembled here), and opening: a genuine message
+ * libsodium's one-shot keyed BLAKE2b over bytes assembled here), and opening: a genuine message
  * once, then each way of refusing it (no seal, zero code, any byte changed, another channel,
  * key or role, a replay, a date outside the window), each counted under its reason; a bus
  * without a key; the replay window over reordering; one source bound at a time. */
@@ -80,7 +80,7 @@ static void the_layout_is_the_documented_one(void **state)
     assert_true(be(t + 9, 8) != 0);
     assert_int_equal(be(t + 17, 8), 2); /* the second message */
     assert_int_equal(be(t + 25, 8), (uint64_t)(NOW + 7));
-    /* the code: crypto_auth over domain (with its NUL), channel length and name, encoding, seal head */
+    /* the code: keyed BLAKE2b-256 over domain (with its NUL), channel length and name, encoding, seal head */
     uint8_t layout[256];
     size_t n = 0;
     memcpy(layout, "hilrig.seal.1", 14), n = 14;
@@ -89,7 +89,7 @@ static void the_layout_is_the_documented_one(void **state)
     memcpy(layout + n, buf, 100 + 33), n += 133;
     unsigned char k[32], mac[32];
     for (int i = 0; i < 32; i++) k[i] = (uint8_t)((i * 7 + 1) & 0xff);
-    crypto_auth(mac, layout, n, k);
+    crypto_generichash(mac, 32, layout, n, k, 32);
     assert_memory_equal(t + 33, mac, 32);
     assert_int_equal(seal_strip(buf, 100 + SEAL_BYTES), 100);
     assert_int_equal(seal_strip(buf, 100), 100);

@@ -120,9 +120,9 @@ static int take_options(int argc, char **argv, options_t *o)
         case 'f': o->force = optarg; break;
         case 'F': o->flood = optarg; break;
         case 'h':
-            printf(
-                "usage: rig-busforge --lcm-url URL [--prefix P] [--count N] [--rate HZ] [--listen-ms MS] "
-                "[--law NAME] [--force NAME]\n       rig-busforge --lcm-url URL --flood CHANNEL [--count N] [--rate HZ]\n");
+            printf("usage: rig-busforge --lcm-url URL [--prefix P] [--count N] [--rate HZ] [--listen-ms MS] "
+                   "[--law NAME] [--force NAME]\n"
+                   "       rig-busforge --lcm-url URL --flood CHANNEL [--count N] [--rate HZ]\n");
             exit(0);
         default: return 2;
         }

@@ -1,5 +1,6 @@
 #include "controller.h"
 #include <math.h>
+#include <stdarg.h>
 #include <stdio.h>
 #include <string.h>
 #include "core/tick.h"
@@ -197,14 +198,29 @@ static bool state_valid(const controller_t *c, const msg_state_t *s)
     return true;
 }
 
+/* A fault of the controller's own, with the reason main.c says on stderr. */
+static __attribute__((format(printf, 3, 4))) void fault(controller_t *c, int32_t bits, const char *fmt, ...)
+{
+    va_list ap;
+    va_start(ap, fmt);
+    vsnprintf(c->fault_why, sizeof c->fault_why, fmt, ap);
+    va_end(ap);
+    modes_handle(&c->modes, MODES_FAULT, bits);
+}
+
 /* The plant faults the controller reacts to; a stale command (the plant waiting for us at
  * start-up) is not one of them. The plant's e-stop counts when it starts: states published
  * before the plant saw a reset still carry it, and must not e-stop a controller just reset. */
 static void watch_plant(controller_t *c, int32_t plant_fault)
 {
     bool estop_began = plant_fault & ~c->last_plant_fault & RIG_STATE_T_FAULT_ESTOP;
+    /* lost counts when it starts too: the plant latched it while we were gone, and states sent
+     * before the plant saw the enable that clears it still carry it */
+    bool lost_began = plant_fault & ~c->last_plant_fault & RIG_STATE_T_FAULT_CONTROLLER_LOST;
     c->last_plant_fault = plant_fault;
     if (estop_began) modes_handle(&c->modes, MODES_ESTOP, 0);
+    else if (modes_enabled(&c->modes) && lost_began)
+        fault(c, RIG_STATUS_T_FAULT_PLANT, "the plant lost us (no command from us for its controller timeout)");
     else if (modes_enabled(&c->modes) &&
              plant_fault & (RIG_STATE_T_FAULT_COMMAND_INVALID | RIG_STATE_T_FAULT_STALE_CONTROLLER |
                             RIG_STATE_T_FAULT_DRIVE | RIG_STATE_T_FAULT_BUS | RIG_STATE_T_FAULT_LIMIT))
@@ -303,17 +319,29 @@ static void shadow_watchdog(controller_t *c)
         modes_handle(&c->modes, MODES_FAULT, RIG_STATUS_T_FAULT_STATE_STALE);
 }
 
-void controller_tick(controller_t *c, int64_t now_us, bool silent)
+void controller_tick(controller_t *c, int64_t now_us)
 {
+    /* before the state that woke us is answered: what we would send was computed by a loop that
+     * was not running, and the plant may have gone on without us */
+    int64_t overrun = now_us - c->expected_wake_us;
+    if (!c->opt.shadow && c->expected_wake_us && overrun > c->state_timeout_us && modes_enabled(&c->modes))
+        fault(c, RIG_STATUS_T_FAULT_STATE_STALE, "woke %lld ms later than its wait asked (frozen?)", (long long)(overrun / 1000));
     if (c->state_pending && ready(c, now_us)) {
         if (c->opt.shadow) shadow_watchdog(c);
         step(c);
     }
-    if (!c->opt.shadow && c->have_state && now_us - c->last_state_mono_us > c->state_timeout_us) {
+    int64_t silence = now_us - c->last_state_mono_us;
+    if (!c->opt.shadow && c->have_state && silence > c->state_timeout_us) {
         if (c->modes.mode == RIG_STATUS_T_MODE_ENABLED || !(c->modes.fault & RIG_STATUS_T_FAULT_STATE_STALE))
-            modes_handle(&c->modes, MODES_FAULT, RIG_STATUS_T_FAULT_STATE_STALE);
-        if (silent) controller_publish_status(c); /* the plant is silent: keep reporting */
+            fault(c, RIG_STATUS_T_FAULT_STATE_STALE, "no state from the plant for %lld ms", (long long)(silence / 1000));
+        /* the plant is silent: keep reporting at the status period, whatever else comes (a target
+         * stream kept it quiet when it reported only after a wait with nothing at all: issue 12, D4) */
+        if (now_us >= c->next_silent_status_us) {
+            controller_publish_status(c);
+            c->next_silent_status_us = now_us + c->cfg->controller.status_period_us;
+        }
     }
+    c->expected_wake_us = now_us + controller_wait_us(c);
 }
 
 int64_t controller_wait_us(const controller_t *c)

@@ -66,6 +66,11 @@ typedef struct {
     uint8_t status_buf[2048];
     int status_len;           /* the last RIG_STATUS encoded */
     int64_t waiting_since_us; /* lockstep: waiting for a promised target since (monotonic) */
+    /* Supervision (issue 12, D4, W6): while the plant is silent RIG_STATUS goes on at its period
+     * on the monotonic clock; a wake-up later than the wait asked by more than the state timeout
+     * means this process was frozen (SIGSTOP, a stalled host) and it faults while enabled. */
+    int64_t next_silent_status_us, expected_wake_us;
+    char fault_why[96]; /* why the newest fault of the controller's own came, for main.c to say */
 
     probe_intake_t probe; /* RIG_PROBE_TARGET: checked, the newest kept */
     link_key_t link_key;  /* link.auth_key, in authenticated mode */
@@ -88,9 +93,10 @@ void controller_on_target(controller_t *c, const void *data, int len);
 void controller_on_probe_target(controller_t *c, const void *data, int len);
 void controller_on_operator(controller_t *c, const void *data, int len);
 
-/* After each wait, at NOW_US (monotonic): answers the pending state when it is ready, then the
- * live stale-state watchdog (faults, and reports RIG_STATUS when SILENT: nothing came). */
-void controller_tick(controller_t *c, int64_t now_us, bool silent);
+/* After each wait, at NOW_US (monotonic): a wake-up far later than asked faults while enabled (the
+ * process was frozen), then answers the pending state when it is ready, then the live stale-state
+ * watchdog (faults, and reports RIG_STATUS at its period while no state comes, whatever else does). */
+void controller_tick(controller_t *c, int64_t now_us);
 /* How long the next wait may last, us. */
 int64_t controller_wait_us(const controller_t *c);
 /* Publishes RIG_STATUS now. */

@@ -1,6 +1,6 @@
 /* rig-controller: runs the rig's loops once per RIG_STATE and answers it with one RIG_COMMAND
  * (the core: controller.h). A wait timeout serves only as the stale-state watchdog and keeps
- * RIG_STATUS going when the plant is silent.
+ * RIG_STATUS going when the plant is silent; each fault is said on stderr as it latches.
  *
  * --shadow (scripts/replay.sh): the same loop on a replayed log, answering on shadow channels
  * (PREFIX SHADOW_RIG_COMMAND, PREFIX SHADOW_RIG_STATUS) so that it can never drive a plant. The
@@ -13,6 +13,7 @@
 #include "core/tick.h"
 #include "rig/cli.h"
 #include "controller.h"
+#include "rig_status_t.h"
 
 #define SHADOW_PREFIX "SHADOW_" /* shadow mode: PREFIX SHADOW_RIG_COMMAND, PREFIX SHADOW_RIG_STATUS */
 #define SHADOW_STATE_QUEUE 1000 /* shadow mode: states LCM may queue for us (1 s at 1 kHz) */
@@ -35,6 +36,22 @@ static void on_probe_target(const lcm_recv_buf_t *rbuf, const char *channel, voi
 static void on_operator(const lcm_recv_buf_t *rbuf, const char *channel, void *c)
 {
     controller_on_operator(c, rbuf->data, (int)rbuf->data_size);
+}
+
+/* Says each new fault on stderr as it latches (once: it holds until a reset), with its reason. */
+static void say_faults(controller_t *c, int32_t *said)
+{
+    int32_t fresh = c->modes.fault & ~*said;
+    *said = c->modes.fault;
+    if (!fresh) return;
+    char plant[48] = "";
+    if (fresh & RIG_STATUS_T_FAULT_PLANT) snprintf(plant, sizeof plant, " (plant fault bits 0x%x)", c->last_plant_fault);
+    fprintf(stderr, "rig-controller: state %lld: %s:%s%s%s%s%s%s: holding, commands zero until reset and enable\n",
+            (long long)c->last_seq, c->modes.mode == RIG_STATUS_T_MODE_ESTOP ? "ESTOP" : "FAULT",
+            fresh & RIG_STATUS_T_FAULT_STATE_STALE ? " state stale" : "",
+            fresh & RIG_STATUS_T_FAULT_STATE_INVALID ? " state invalid" : "",
+            fresh & RIG_STATUS_T_FAULT_PLANT ? " plant" : "", plant, c->fault_why[0] ? ": " : "", c->fault_why);
+    c->fault_why[0] = 0;
 }
 
 /* 0, or -1 after saying on stderr why the file is not whole. */
@@ -115,6 +132,7 @@ int main(int argc, char **argv)
     cli_ready(&cli, &spec);
 
     int rc = 0;
+    int32_t faults_said = 0;
     while (!cli_stopping()) {
         int n = bus_handle(lcm, controller_wait_us(&c));
         if (n < 0) {
@@ -122,7 +140,8 @@ int main(int argc, char **argv)
             rc = 1;
             break;
         }
-        controller_tick(&c, tick_monotonic_us(), n == 0);
+        controller_tick(&c, tick_monotonic_us());
+        if (c.modes.fault != faults_said) say_faults(&c, &faults_said);
     }
     const char *stats = cli_extra(&cli, "--stats");
     if (stats && write_stats(&c, stats)) rc = 1;

@@ -76,6 +76,7 @@ int main(int argc, char **argv)
                 record);
         return 2;
     }
+    p.record_path = record;
     if (record && !(p.record = lcm_eventlog_create(record, "w"))) {
         fprintf(stderr, "rig-plant: --record %s: cannot create: %s\n", record, strerror(errno));
         return 1;
@@ -98,12 +99,9 @@ int main(int argc, char **argv)
     if (stats && write_stats(&p, backend_ctx, stats)) rc = -1;
     fprintf(stderr, "rig-plant: %lld ticks (%lld of them slept through, not published), %lld commands refused\n",
             (long long)p.k + 1, (long long)p.missed, (long long)p.wd.rejected);
-    if (p.record) {
+    if (p.record) { /* its failure was said when it happened */
         lcm_eventlog_destroy(p.record);
-        if (p.record_failed) {
-            fprintf(stderr, "rig-plant: --record: a write failed\n");
-            rc = -1;
-        }
+        if (p.record_failed) rc = -1;
     }
     p.backend->close(backend_ctx, &p);
     lcm_destroy(p.lcm);

@@ -27,6 +27,12 @@ static void on_operator(const lcm_recv_buf_t *rbuf, const char *channel, void *u
         p->estop = false;
         p->resets++;
     }
+    if ((op.action == RIG_OPERATOR_T_ACTION_RESET || op.action == RIG_OPERATOR_T_ACTION_ENABLE) && p->controller_lost) {
+        p->controller_lost = false;
+        p->unanswered = 0;
+        fprintf(stderr, "rig-plant: controller lost: cleared by the operator's %s\n",
+                op.action == RIG_OPERATOR_T_ACTION_RESET ? "reset" : "enable");
+    }
 }
 
 void plant_init(plant_t *p)
@@ -63,6 +69,14 @@ void plant_publish(plant_t *p)
     s->applied_mode = p->mode;
     s->command_seq = p->command_seq;
     s->fault = p->wd.fault | p->backend_fault | (p->estop ? RIG_STATE_T_FAULT_ESTOP : 0);
+    if (p->controller_seen && !p->controller_lost && ++p->unanswered * p->cfg.period_us > p->cfg.plant.controller_timeout_us) {
+        p->controller_lost = true; /* said once, when it latches */
+        fprintf(stderr,
+                "rig-plant: state %lld: no command accepted for %lld states (plant.controller_timeout_us = %lld): "
+                "controller lost, zero held until the operator's reset or enable\n",
+                (long long)p->k, (long long)p->unanswered, (long long)p->cfg.plant.controller_timeout_us);
+    }
+    if (p->controller_lost) s->fault |= RIG_STATE_T_FAULT_CONTROLLER_LOST;
     watchdog_published(&p->wd, p->k);
     p->buf_len = msg_state_encode(s, p->buf, sizeof p->buf);
     for (int i = 0; i < p->buf_len; i++) p->digest = (p->digest ^ p->buf[i]) * 0x100000001b3ull; /* FNV-1a */
@@ -75,14 +89,22 @@ void plant_publish(plant_t *p)
                                     .datalen = p->buf_len,
                                     .channel = p->ch_state,
                                     .data = p->buf };
-        if (lcm_eventlog_write_event(p->record, &ev)) p->record_failed = true;
+        /* flushed state by state: a failure is seen at the state that failed, and what is on
+         * disk is every state before it */
+        if (!p->record_failed && (lcm_eventlog_write_event(p->record, &ev) || fflush(p->record->f))) {
+            p->record_failed = true;
+            fprintf(stderr, "rig-plant: --record %s: state %lld: write failed: %s; stopping\n", p->record_path,
+                    (long long)p->k, strerror(errno));
+        }
     }
 }
 
 bool plant_offer_command(plant_t *p)
 {
     p->pending = false;
-    if (watchdog_offer(&p->wd, &p->incoming)) return false;
+    if (p->controller_lost || watchdog_offer(&p->wd, &p->incoming)) return false;
+    p->controller_seen = true;
+    p->unanswered = 0;
     int64_t seq = p->incoming.state_seq;
     if (p->k - seq < PLANT_LATENCY_RING)
         timing_add(&p->command_latency, p->arrival_mono_us - p->published_mono_us[seq % PLANT_LATENCY_RING]);
@@ -116,9 +138,15 @@ static int wait_either(plant_t *p, int64_t timeout_us, int extra_fd, int (*on_ex
 
 int plant_lockstep_wait(plant_t *p, int extra_fd, int (*on_extra)(plant_t *p, void *user), void *user)
 {
-    int64_t quiet_since = tick_monotonic_us();
+    int64_t since = tick_monotonic_us(), quiet_since = since;
     while (!cli_stopping()) {
-        int64_t left = quiet_since + p->cfg.plant.lockstep_resend_us - tick_monotonic_us();
+        int64_t now = tick_monotonic_us();
+        if (now - since > p->cfg.plant.lockstep_timeout_us) /* issue 12, W7: it waited forever */
+            return err_set(p->err,
+                           "lockstep: no command answering state %lld for %.1f s (plant.lockstep_timeout_us = %lld): "
+                           "the controller is gone",
+                           (long long)p->k, (double)(now - since) * 1e-6, (long long)p->cfg.plant.lockstep_timeout_us);
+        int64_t left = quiet_since + p->cfg.plant.lockstep_resend_us - now;
         int rc = left > 0 ? wait_either(p, left, extra_fd, on_extra, user) : 0;
         if (rc < 0) return -1;
         if (rc == 0) { /* lost, or not yet listening: say state k again */
@@ -136,6 +164,6 @@ int plant_lockstep_wait(plant_t *p, int extra_fd, int (*on_extra)(plant_t *p, vo
 
 bool plant_done(const plant_t *p)
 {
-    return cli_stopping() ||
+    return cli_stopping() || p->record_failed ||
            (p->cfg.plant.duration_s > 0 && (double)plant_tick_us(p, p->k) * 1e-6 >= p->cfg.plant.duration_s - 1e-9);
 }

@@ -60,6 +60,13 @@ struct plant {
     int64_t command_seq;
     bool estop;
     uint32_t resets; /* operator resets received (a backend acts on a change) */
+    /* A controller gone or frozen (issue 12, W6): once a command has been accepted, states published
+     * without one accepted since are counted (ticks the plant slept through are not: that pause
+     * was its own); past plant.controller_timeout_us of them FAULT_CONTROLLER_LOST is latched and
+     * every command refused (zero held) until the operator's reset or enable, so that a controller
+     * that wakes up does not take the arm back by itself. */
+    bool controller_seen, controller_lost;
+    int64_t unanswered;
 
     bool pending; /* a command arrived and waits to be offered to the watchdog */
     msg_command_t incoming;
@@ -73,7 +80,8 @@ struct plant {
     int64_t published_mono_us[PLANT_LATENCY_RING];
     uint64_t digest;        /* FNV-1a of every state published: equal runs, equal digests */
     lcm_eventlog_t *record; /* --record: every state published, lossless (lockstep) */
-    bool record_failed;
+    const char *record_path;
+    bool record_failed; /* a write failed (said on stderr at once): the run ends */
     timing_hist_t lateness, command_latency;
     int64_t missed;
     char err[ERR_LEN];
@@ -88,17 +96,21 @@ static inline int64_t plant_tick_us(const plant_t *p, int64_t seq) { return seq 
 /* Real time, both backends: tick 0 is now, on the monotonic clock (p->start_mono_us) and the
  * wall clock (p->wall0_us, the states' utime); TICK counts from there, its first wait for tick 1. */
 void plant_start_real_time(plant_t *p, tick_t *tick);
-/* Publishes state k: the backend has filled the measured part of p->state. */
+/* Publishes state k: the backend has filled the measured part of p->state. With --record, the
+ * state is written and flushed; the first write that fails is said on stderr (errno, state k)
+ * and ends the run (plant_done). */
 void plant_publish(plant_t *p);
-/* Offers the pending command to the watchdog (and times it); true if accepted. */
+/* Offers the pending command to the watchdog (and times it); true if accepted. Refused while
+ * FAULT_CONTROLLER_LOST is latched. */
 bool plant_offer_command(plant_t *p);
 /* Lockstep, both backends: waits for the command that answers state p->k (the one piece of code
  * for that wait), saying the state again after each plant.lockstep_resend_us of silence. With
  * EXTRA_FD >= 0 it also wakes when that descriptor is readable and calls ON_EXTRA(p), which
  * returns 0 or -1 (failed, reason in p->err). Returns 1 when the answer was accepted, 0 when
- * stopped by a signal, -1 on a failure (p->err). */
+ * stopped by a signal, -1 on a failure or after plant.lockstep_timeout_us without an answer (the
+ * controller is gone; p->err says so). */
 int plant_lockstep_wait(plant_t *p, int extra_fd, int (*on_extra)(plant_t *p, void *user), void *user);
-/* The run's end: a signal, or plant.duration_s of ticks. */
+/* The run's end: a signal, plant.duration_s of ticks, or a failed --record write. */
 bool plant_done(const plant_t *p);
 
 #endif

@@ -6,10 +6,13 @@
 #
 #   scripts/launch.sh RIG [--lockstep] [--rt] [--out DIR] [--lcm-url URL] [--duration S]
 #                         [--set KEY=VALUE]... [--scenario FILE.yaml] [--no-teleop] [--no-logger]
+#                         [--restart controller]
 # RIG is a name in config/ (probe) or a path to a YAML file. Logs go to DIR (default
 # build/run/RIG, or ./hilrig-run/RIG when installed): log.lcm, one NAME.log per process, and
 # plant.json / controller.json (timing, and the plant's digest of every state it published),
-# and in lockstep states.lcm: every state, written by the plant itself.
+# and in lockstep states.lcm: every state, written by the plant itself. --restart controller: a
+# controller that crashes is started again, disabled whatever controller.start_enabled says (it
+# waits for the operator's enable; the plant holds zero until then).
 set -u
 # From a source tree (scripts/launch.sh) or installed (PREFIX/bin/rig-launch beside the binaries,
 # rig files in PREFIX/share/hilrig/config).
@@ -35,7 +38,7 @@ config=$(cd "$(dirname "$config")" && pwd)/$(basename "$config")   # absolute: r
 rig_name=$(basename "$config" .yaml)
 
 out=$runs/$rig_name url=${LCM_DEFAULT_URL:-udpm://239.255.76.67:7667?ttl=0}
-common=() teleop=1 logger=1
+common=() teleop=1 logger=1 restart=""
 while [ $# -gt 0 ]; do
   case "$1" in
     --lockstep|--rt) common+=("$1") ;;
@@ -46,6 +49,9 @@ while [ $# -gt 0 ]; do
     --scenario) common+=(--scenario "$2"); shift ;;
     --no-teleop) teleop=0 ;;
     --no-logger) logger=0 ;;
+    --restart)
+      [ "${2:-}" = controller ] || { echo "launch: --restart: only 'controller' can be restarted (got '${2:-}')" >&2; exit 2; }
+      restart=$2; shift ;;
     -h|--help) usage 0 ;;
     *) echo "launch: unknown option '$1'" >&2; usage 2 ;;
   esac
@@ -67,6 +73,20 @@ start() {   # start NAME CMD...: in the background, output to $out/NAME.log
   "$@" >"$out/$name.log" 2>&1 &
   names+=("$name"); pids+=($!)
 }
+# The logger's output goes through a relay, not straight to its file: on a full disk that file is
+# lost with the log (its reason with it), and lcm-logger goes on after a failed write that is not
+# ENOSPC. The relay keeps logger.log as before, says each of its errors on our stderr as it comes,
+# and ends with status 1 if there was one (issue 12, D12).
+logger_relay() {   # logger_relay FILE < the logger's output
+  local line bad=0
+  while IFS= read -r line; do
+    printf '%s\n' "$line" >> "$1" 2>/dev/null
+    [ "$line" = "Logger exiting" ] && continue
+    echo "launch: logger: $line" >&2
+    bad=1
+  done
+  return $bad
+}
 stop_all() {
   local i
   for i in "${!pids[@]}"; do [ "${names[$i]}" = logger ] || kill -TERM "${pids[$i]}" 2>/dev/null; done
@@ -82,10 +102,10 @@ stop_all() {
 trap 'echo "launch: stopping" >&2; stopped=1' INT TERM
 stopped=0
 
-wait_ready() {   # wait_ready NAME: until its log says "ready", it dies, or 10 s pass
-  local name=$1 i
+wait_ready() {   # wait_ready NAME [N]: until its log says "ready" more than N times (0), it dies, or 10 s pass
+  local name=$1 before=${2:-0} i
   for ((i = 0; i < 200; i++)); do
-    grep -q ": ready on" "$out/$name.log" 2>/dev/null && return 0
+    [ "$(grep -c ": ready on" "$out/$name.log" 2>/dev/null)" -gt "$before" ] && return 0
     kill -0 "${pids[-1]}" 2>/dev/null || return 1
     sleep 0.05
   done
@@ -100,7 +120,16 @@ if [ $logger = 1 ]; then
   case "$url" in udpm://*\?*) log_url="$url&recv_buf_size=4194304" ;; udpm://*) log_url="$url?recv_buf_size=4194304" ;; esac
   # ... and let it run before anything else on a loaded machine when the system allows it.
   prio=(); chrt -f 20 true 2>/dev/null && prio=(chrt -f 20)
-  start logger "${prio[@]}" lcm-logger --lcm-url="$log_url" --quiet --force "$out/log.lcm"
+  # a pipe held open at both ends here (a fifo opened read-write does not block), so that only
+  # the logger holds its write end once we let go: the relay ends when the logger does
+  relay_dir=$(mktemp -d) && mkfifo "$relay_dir/logger" && exec {relay_w}<>"$relay_dir/logger" {relay_r}<"$relay_dir/logger" ||
+    { echo "launch: cannot make the logger's relay" >&2; exit 1; }
+  rm -rf "$relay_dir"
+  : > "$out/logger.log"
+  logger_relay "$out/logger.log" <&$relay_r {relay_w}>&- & relay=$!
+  "${prio[@]}" lcm-logger --lcm-url="$log_url" --quiet --force "$out/log.lcm" >&$relay_w 2>&1 {relay_r}<&- &
+  names+=(logger); pids+=($!)
+  exec {relay_w}>&- {relay_r}<&-
   bus_listening "$url" "${pids[-1]}" || failed=1
 fi
 start controller "$bin/rig-controller" "${common[@]}" --stats "$out/controller.json"
@@ -123,6 +152,26 @@ record=()   # lockstep: the plant also writes every state itself (states.lcm), l
 case " ${common[*]} " in *" --lockstep "*) record=(--record "$out/states.lcm") ;; esac
 [ $failed = 0 ] && start plant "$bin/rig-plant" "${common[@]}" --stats "$out/plant.json" "${record[@]}"
 
+declare -A restarted   # pids of crashed controllers started again (not a failure of the run)
+started_at=$SECONDS
+restart_controller() {   # restart_controller PID RC: start it again, disabled; 1 when it cannot be
+  local before
+  # a bad configuration stays bad, and a controller crashing at once would only crash again
+  if [ "$2" = 2 ] || [ $((SECONDS - started_at)) -lt 2 ]; then
+    echo "launch: controller (pid $1) ended with status $2; not restarting it (bad configuration, or it crashed within 2 s of its start)" >&2
+    return 1
+  fi
+  restarted[$1]=1
+  before=$(grep -c ": ready on" "$out/controller.log" 2>/dev/null)
+  "$bin/rig-controller" "${common[@]}" --stats "$out/controller.json" --set controller.start_enabled=false \
+    >> "$out/controller.log" 2>&1 &
+  names+=(controller); pids+=($!)
+  started_at=$SECONDS
+  echo "launch: controller (pid $1) ended with status $2; restarted as pid $! DISABLED (controller.start_enabled is" \
+    "ignored): it waits for the operator's enable (rig-operator reset, then enable)" >&2
+  wait_ready controller "$before"
+}
+
 # Wait for the plant to end (or a signal, or any child to fail).
 while [ $failed = 0 ] && [ $stopped = 0 ]; do
   wait -n 2>/dev/null
@@ -132,6 +181,10 @@ while [ $failed = 0 ] && [ $stopped = 0 ]; do
     if ! kill -0 "$pid" 2>/dev/null; then
       wait "$pid"; rc=$?
       status[$pid]=$rc
+      if [ "${names[$i]}" = controller ] && [ "$restart" = controller ] && [ $stopped = 0 ]; then
+        restart_controller "$pid" "$rc" || failed=1
+        continue
+      fi
       [ $rc -ne 0 ] && failed=1
       [ "${names[$i]}" = plant ] && stopped=1
     fi
@@ -144,12 +197,17 @@ for i in "${!pids[@]}"; do
   pid=${pids[$i]} name=${names[$i]}
   if [ -z "${status[$pid]:-}" ]; then wait "$pid" 2>/dev/null; status[$pid]=$?; fi
   rc=${status[$pid]}
+  [ -n "${restarted[$pid]:-}" ] && continue   # said when it was restarted
   # stopped by us with SIGTERM (143) is a clean end for everything but a child that failed first
   if [ "$rc" -ne 0 ] && [ "$rc" -ne 143 ]; then
     echo "launch: $name (pid $pid) failed with status $rc; last lines of $out/$name.log:" >&2
-    tail -n 5 "$out/$name.log" | sed 's/^/  /' >&2
+    if [ -s "$out/$name.log" ]; then tail -n 5 "$out/$name.log" | sed 's/^/  /' >&2; else echo "  (empty: a full disk? anything it said is above)" >&2; fi
     rc_all=1
   fi
 done
+if [ -n "${relay:-}" ] && ! wait "$relay"; then   # the logger said something other than its goodbye
+  echo "launch: logger failed: the log may miss events (its errors above, launch: logger: ...)" >&2
+  rc_all=1
+fi
 [ $failed = 1 ] && [ $rc_all = 0 ] && { echo "launch: a process did not start; see $out/*.log" >&2; rc_all=1; }
 exit $rc_all

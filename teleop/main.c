@@ -19,6 +19,8 @@
 #include "core/tick.h"
 #include "stream.h"
 
+#define TELEOP_POLL_US 10000 /* longest wait, so that a silent plant is seen within it */
+
 typedef struct {
     rig_config_t cfg;
     cli_t cli;
@@ -27,6 +29,10 @@ typedef struct {
     script_t script;
     stream_t stream;
     int64_t clock_us; /* latest state utime (lockstep) */
+    /* the plant's liveness (issue 12, D4): a silent plant is said on stderr and the stream holds */
+    int64_t last_state_mono_us; /* 0 until the first state */
+    int64_t silent_after_us;    /* controller.state_timeout_us (lockstep: at least controller.lockstep_wait_us) */
+    bool holding;
     link_key_t key;
     bool sign; /* link.auth_key: sign every RIG_PROBE_TARGET */
     uint8_t buf[MSG_MAX_BYTES];
@@ -38,6 +44,25 @@ static void on_state(const lcm_recv_buf_t *rbuf, const char *channel, void *user
     msg_state_t s;
     if (msg_state_decode(&s, rbuf->data, (int)rbuf->data_size)) return;
     t->clock_us = s.utime;
+    t->last_state_mono_us = tick_monotonic_us();
+}
+
+/* Whether to hold: the plant has been silent past the timeout. Said once when the stream holds and
+ * once when states come again; SINCE_US is when the hold began (monotonic). */
+static bool plant_silent(teleop_t *t, int64_t *since_us)
+{
+    int64_t now = tick_monotonic_us(), silence = now - t->last_state_mono_us;
+    bool silent = t->last_state_mono_us && silence > t->silent_after_us;
+    if (silent && !t->holding) {
+        fprintf(stderr, "rig-teleop: no state from the plant for %lld ms: holding the last target, streaming stopped\n",
+                (long long)(silence / 1000));
+        *since_us = now;
+    } else if (!silent && t->holding) {
+        fprintf(stderr, "rig-teleop: states again after %.2f s: streaming on from where it held\n",
+                (double)(now - *since_us) * 1e-6);
+    }
+    t->holding = silent;
+    return silent;
 }
 
 static void publish_joint_target(void *user, const msg_joint_target_t *m)
@@ -138,9 +163,10 @@ static int stream_lockstep(teleop_t *t)
      * (the plant starts last), so that even state 0 is answered with the stream's target */
     stream_start(&t->stream, 0);
     stream_process(&t->stream, 0);
+    int64_t held_since = 0;
     while (!cli_stopping() && !stream_done(&t->stream)) {
-        if (bus_handle(t->lcm, 100000) < 0) return -1;
-        stream_process(&t->stream, t->clock_us);
+        if (bus_handle(t->lcm, TELEOP_POLL_US) < 0) return -1;
+        if (!plant_silent(t, &held_since)) stream_process(&t->stream, t->clock_us); /* sim time: nothing to shift */
     }
     return 0;
 }
@@ -149,9 +175,15 @@ static int stream_lockstep(teleop_t *t)
 static void stream_real_time(teleop_t *t)
 {
     stream_start(&t->stream, tick_wall_us() + t->cfg.teleop.lead_us); /* first sample takes effect after one lead */
+    int64_t held_since = 0;
     for (int64_t due = stream_due_us(&t->stream); !cli_stopping() && !stream_done(&t->stream);) {
         int64_t wait = due - tick_wall_us();
-        if (wait > 0) bus_handle(t->lcm, wait); /* sleeps, and keeps the state queue drained */
+        if (wait > TELEOP_POLL_US) wait = TELEOP_POLL_US; /* the plant's silence is seen within one poll */
+        if (wait > 0) bus_handle(t->lcm, wait);  /* sleeps, and keeps the state queue drained */
+        bool was_holding = t->holding;
+        if (plant_silent(t, &held_since)) continue;
+        /* the script goes on from where it held, not from where the wall clock has got to */
+        if (was_holding) stream_shift(&t->stream, tick_monotonic_us() - held_since);
         due = stream_process(&t->stream, tick_wall_us());
     }
 }
@@ -176,6 +208,9 @@ int main(int argc, char **argv)
     bus_channel(t.ch_target, t.cfg.channel_prefix, "RIG_JOINT_TARGET");
     bus_channel(t.ch_probe, t.cfg.channel_prefix, "RIG_PROBE_TARGET");
     lcm_subscription_set_queue_capacity(lcm_subscribe(t.lcm, t.ch_state, on_state, &t), 1);
+    t.silent_after_us = t.cfg.controller.state_timeout_us;
+    if (t.cli.lockstep && t.cfg.controller.lockstep_wait_us > t.silent_after_us)
+        t.silent_after_us = t.cfg.controller.lockstep_wait_us; /* as the controller's: a slow plant is no danger */
     cli_ready(&t.cli, &spec);
     if (!t.cli.lockstep) stream_real_time(&t);
     else if (stream_lockstep(&t)) {

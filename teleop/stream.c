@@ -63,6 +63,8 @@ void stream_start(stream_t *s, int64_t start_us)
     s->sample = 0;
 }
 
+void stream_shift(stream_t *s, int64_t dt_us) { s->start_us += dt_us; }
+
 bool stream_done(const stream_t *s) { return s->sample > s->end_sample; }
 
 int64_t stream_due_us(const stream_t *s)

@@ -45,6 +45,8 @@ int stream_init(stream_t *s, const stream_config_t *cfg, char err[ERR_LEN]);
 /* Script time 0 takes effect at START_US: 0 in lockstep (what is due then goes out before the
  * plant's first state), the wall clock plus one lead in real time. */
 void stream_start(stream_t *s, int64_t start_us);
+/* Moves what is still to come DT_US later: the stream goes on from where it held (a pause). */
+void stream_shift(stream_t *s, int64_t dt_us);
 /* Sends every sample due by NOW_US (its utime - lead_us <= NOW_US). Returns stream_due_us. */
 int64_t stream_process(stream_t *s, int64_t now_us);
 /* When the next sample is due to be sent (before the start in lockstep: a lead ahead of time 0);

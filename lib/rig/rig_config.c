@@ -26,6 +26,8 @@ static const config_field_t rig_fields[] = {
 
     INT("plant.watchdog_us", plant.watchdog_us, 1, 10000000, "5000"),
     INT("plant.lockstep_resend_us", plant.lockstep_resend_us, 1000, 10000000, "100000"),
+    INT("plant.controller_timeout_us", plant.controller_timeout_us, 0, 60000000, "0"),
+    INT("plant.lockstep_timeout_us", plant.lockstep_timeout_us, 0, 3600000000, "0"),
     NUM("plant.duration_s", plant.duration_s, 0, 1e7, "0"),
     STR("plant.scenario", plant.scenario, ""),
     NUM("plant.rtol", plant.rtol, 1e-14, 1e-2, "1e-8"),
@@ -74,6 +76,28 @@ static int relative_to_config(const char *path, const char *key, char *value, si
     return 0;
 }
 
+/* The plant's two limits on a controller that is gone (issue 12, W6 and W7), 0 = automatic. The
+ * latch must not come before the watchdog zeroes; the lockstep wait must outlast the controller's
+ * own longest wait for a target (it answers a state only after it). */
+static int supervision_limits(rig_config_t *cfg, const char *path, char err[ERR_LEN])
+{
+    int64_t *latch = &cfg->plant.controller_timeout_us, *lockstep = &cfg->plant.lockstep_timeout_us;
+    int64_t automatic = cfg->plant.watchdog_us + 10 * cfg->period_us;
+    if (!*latch) *latch = automatic > 50000 ? automatic : 50000;
+    else if (*latch < cfg->plant.watchdog_us)
+        return err_set(err,
+                       "%s: plant.controller_timeout_us = %lld: below plant.watchdog_us = %lld: the plant would "
+                       "declare its controller lost before it stops applying its commands",
+                       path, (long long)*latch, (long long)cfg->plant.watchdog_us);
+    if (!*lockstep) *lockstep = 10 * cfg->controller.lockstep_wait_us;
+    else if (*lockstep <= cfg->controller.lockstep_wait_us)
+        return err_set(err,
+                       "%s: plant.lockstep_timeout_us = %lld: not over controller.lockstep_wait_us = %lld: a "
+                       "controller waiting for a late target would be taken for a dead one",
+                       path, (long long)*lockstep, (long long)cfg->controller.lockstep_wait_us);
+    return 0;
+}
+
 int rig_config_load(rig_config_t *cfg, const char *path, const char *const *overrides, size_t num_overrides,
                     char err[ERR_LEN])
 {
@@ -90,6 +114,7 @@ int rig_config_load(rig_config_t *cfg, const char *path, const char *const *over
                        "%s: plant.watchdog_us = %lld: below the tick (rig.period_us = %lld): every command would "
                        "be stale before it is applied",
                        path, (long long)cfg->plant.watchdog_us, (long long)cfg->period_us);
+    if (supervision_limits(cfg, path, err)) return -1;
     if (relative_to_config(path, "teleop.script", cfg->teleop.script, sizeof cfg->teleop.script, err) ||
         relative_to_config(path, "plant.scenario", cfg->plant.scenario, sizeof cfg->plant.scenario, err) ||
         relative_to_config(path, "link.auth_key", cfg->link.auth_key, sizeof cfg->link.auth_key, err))

@@ -78,7 +78,7 @@ static void target(int64_t utime, int64_t next_utime, double q)
     controller_on_target(&c, buf, n);
 }
 
-static void tick(void) { controller_tick(&c, fake_now, false); }
+static void tick(void) { controller_tick(&c, fake_now); }
 
 static rig_status_t last_status(void)
 {
@@ -191,10 +191,10 @@ static void stale_state_faults(void **unused)
     operate(RIG_OPERATOR_T_ACTION_ENABLE, NULL);
     int64_t seq = c.status_seq;
     fake_now += cfg.controller.state_timeout_us; /* exactly the timeout: not yet */
-    controller_tick(&c, fake_now, true);
+    controller_tick(&c, fake_now);
     assert_int_equal(c.modes.mode, RIG_STATUS_T_MODE_ENABLED);
     fake_now += 1;
-    controller_tick(&c, fake_now, true);
+    controller_tick(&c, fake_now);
     assert_int_equal(c.modes.mode, RIG_STATUS_T_MODE_FAULT);
     assert_true(c.modes.fault & RIG_STATUS_T_FAULT_STATE_STALE);
     assert_int_equal(c.status_seq, seq + 1); /* silent plant: still reported */
@@ -202,7 +202,7 @@ static void stale_state_faults(void **unused)
     assert_int_equal(s.mode, RIG_STATUS_T_MODE_FAULT);
     assert_string_equal(s.law, "cascade");
     rig_status_t_decode_cleanup(&s);
-    controller_tick(&c, fake_now, false); /* something came (not a state): no report */
+    controller_tick(&c, fake_now); /* something came (not a state): no report */
     assert_int_equal(c.status_seq, seq + 1);
     state(1, 0, 0, 0); /* the plant is back: the fault stays latched */
     tick();

@@ -287,6 +287,44 @@ static void out_of_range(void **state)
     assert_int_equal(rig_config_load(&cfg, path, at_tick, 1, err), 0);
 }
 
+/* The plant's limits on a lost controller (issue 12, W6, W7): automatic by default (the larger of
+ * 50 ms and the watchdog plus 10 ticks; 10 controller lockstep waits), and refused below what
+ * they must outlast, naming the file, both keys and both values. */
+static void supervision_limits(void **state)
+{
+    char expect[2 * ERR_LEN + 256];
+    const char *path = write_file("superv.yaml", BASE);
+    assert_int_equal(rig_config_load(&cfg, path, NULL, 0, err), 0);
+    assert_int_equal(cfg.plant.controller_timeout_us, 50000);
+    assert_int_equal(cfg.plant.lockstep_timeout_us, 10000000);
+    const char *slow[] = { "plant.watchdog_us=45000", "controller.lockstep_wait_us=3000000" };
+    assert_int_equal(rig_config_load(&cfg, path, slow, 2, err), 0);
+    assert_int_equal(cfg.plant.controller_timeout_us, 45000 + 10 * 1000);
+    assert_int_equal(cfg.plant.lockstep_timeout_us, 30000000);
+    const char *set[] = { "plant.controller_timeout_us=5000", "plant.lockstep_timeout_us=1000001" };
+    assert_int_equal(rig_config_load(&cfg, path, set, 2, err), 0); /* at the watchdog, just over the wait */
+    assert_int_equal(cfg.plant.controller_timeout_us, 5000);
+    assert_int_equal(cfg.plant.lockstep_timeout_us, 1000001);
+
+    const char *early[] = { "plant.controller_timeout_us=4999" };
+    load_fails("superv.yaml", BASE, early, 1);
+    snprintf(expect, sizeof expect,
+             "%s: plant.controller_timeout_us = 4999: below plant.watchdog_us = 5000: the plant would declare its "
+             "controller lost before it stops applying its commands",
+             path);
+    assert_string_equal(err, expect);
+    const char *impatient[] = { "plant.lockstep_timeout_us=1000000" };
+    load_fails("superv.yaml", BASE, impatient, 1);
+    snprintf(expect, sizeof expect,
+             "%s: plant.lockstep_timeout_us = 1000000: not over controller.lockstep_wait_us = 1000000: a controller "
+             "waiting for a late target would be taken for a dead one",
+             path);
+    assert_string_equal(err, expect);
+    const char *negative[] = { "plant.lockstep_timeout_us=-1" };
+    load_fails("superv.yaml", BASE, negative, 1);
+    assert_non_null(strstr(err, "plant.lockstep_timeout_us = -1: value is out of range"));
+}
+
 /* The bounds are inclusive: both ends of an int range load. */
 static void range_bounds_inclusive(void **state)
 {
@@ -583,6 +621,7 @@ int main(void)
         cmocka_unit_test(empty_file_reports_missing),
         cmocka_unit_test(wrong_types),
         cmocka_unit_test(out_of_range),
+        cmocka_unit_test(supervision_limits),
         cmocka_unit_test(range_bounds_inclusive),
         cmocka_unit_test(overrides_take_effect),
         cmocka_unit_test(override_errors),

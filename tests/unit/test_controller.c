@@ -43,7 +43,8 @@ static void start_ok(const char *rig, bool lockstep, const char *const *sets)
     if (start(rig, lockstep, sets, err)) fail_msg("%s", err);
 }
 
-static void state(int64_t seq, double q, double qd, int32_t fault)
+/* State SEQ arriving at NOW (monotonic), which becomes the tests' clock. */
+static void state_at(int64_t seq, double q, double qd, int32_t fault, int64_t now)
 {
     msg_state_t s = {
         .utime = seq * PERIOD, .seq = seq, .num_joints = 1, .position = { q }, .velocity = { qd }, .fault = fault
@@ -51,9 +52,11 @@ static void state(int64_t seq, double q, double qd, int32_t fault)
     uint8_t buf[MSG_MAX_BYTES];
     int n = msg_state_encode(&s, buf, sizeof buf);
     assert_true(n > 0);
-    fake_now = T0 + seq * PERIOD;
+    fake_now = now;
     controller_on_state(&c, buf, n, fake_now, s.utime + 50);
 }
+
+static void state(int64_t seq, double q, double qd, int32_t fault) { state_at(seq, q, qd, fault, T0 + seq * PERIOD); }
 
 static void operate(int8_t action, const char *law)
 {
@@ -202,8 +205,11 @@ static void stale_state_faults(void **unused)
     assert_int_equal(s.mode, RIG_STATUS_T_MODE_FAULT);
     assert_string_equal(s.law, "cascade");
     rig_status_t_decode_cleanup(&s);
-    controller_tick(&c, fake_now); /* something came (not a state): no report */
+    controller_tick(&c, fake_now); /* something came (not a state): the next report a period on */
     assert_int_equal(c.status_seq, seq + 1);
+    fake_now += cfg.controller.status_period_us;
+    controller_tick(&c, fake_now);
+    assert_int_equal(c.status_seq, seq + 2);
     state(1, 0, 0, 0); /* the plant is back: the fault stays latched */
     tick();
     assert_int_equal(c.command.mode, RIG_COMMAND_T_MODE_DISABLED);
@@ -213,6 +219,85 @@ static void stale_state_faults(void **unused)
     operate(RIG_OPERATOR_T_ACTION_RESET, NULL);
     operate(RIG_OPERATOR_T_ACTION_ENABLE, NULL);
     assert_int_equal(c.modes.mode, RIG_STATUS_T_MODE_ENABLED);
+    controller_close(&c);
+}
+
+/* Issue 12, D4: a plant that dies while a teleop streams. Targets keep coming, so no wait ends
+ * empty; the controller still faults within the timeout and reports RIG_STATUS at its period
+ * (20 ms) on the monotonic clock, saying FAULT and STATE_STALE, with the reason for stderr. */
+static void silent_plant_reported_while_targets_stream(void **unused)
+{
+    start_ok(R1, false, NULL);
+    state(0, 0, 0, 0);
+    tick();
+    operate(RIG_OPERATOR_T_ACTION_ENABLE, NULL);
+    int64_t seq = c.status_seq, dead = fake_now, period = cfg.controller.status_period_us;
+    for (int i = 1; i <= 30; i++) { /* 300 ms of a 100 Hz stream, nothing else */
+        fake_now = dead + i * 10000;
+        target(fake_now, fake_now + 10000, 0.1);
+        controller_tick(&c, fake_now);
+        if (fake_now - dead <= cfg.controller.state_timeout_us) assert_int_equal(c.modes.mode, RIG_STATUS_T_MODE_ENABLED);
+        else assert_int_equal(c.modes.mode, RIG_STATUS_T_MODE_FAULT);
+    }
+    assert_true(c.modes.fault & RIG_STATUS_T_FAULT_STATE_STALE);
+    assert_string_equal(c.fault_why, "no state from the plant for 60 ms");
+    /* from the fault at 60 ms on, one every period: 60, 80, ..., 300 ms */
+    int64_t expected = (300000 - 60000) / period + 1;
+    assert_int_equal(c.status_seq - seq, expected);
+    rig_status_t s = last_status();
+    assert_int_equal(s.mode, RIG_STATUS_T_MODE_FAULT);
+    assert_true(s.fault & RIG_STATUS_T_FAULT_STATE_STALE);
+    rig_status_t_decode_cleanup(&s);
+    controller_close(&c);
+}
+
+/* Issue 12, W6: a controller frozen (SIGSTOP) wakes up with a state pending. A wake-up later than
+ * its wait by more than the state timeout faults it before that state is answered (zero, not
+ * what the loop would have said); at the timeout exactly it does not. Disabled, it stays so. */
+static void frozen_controller_faults_on_waking(void **unused)
+{
+    start_ok(R1, false, NULL);
+    state(0, 0, 0, 0);
+    tick();
+    operate(RIG_OPERATOR_T_ACTION_ENABLE, NULL);
+    /* the state that woke it arrived while it was frozen: it is fresh, we are not */
+    state_at(1, 0, 0, 0, T0 + controller_wait_us(&c) + cfg.controller.state_timeout_us); /* late by the timeout */
+    tick();
+    assert_int_equal(c.modes.mode, RIG_STATUS_T_MODE_ENABLED);
+    assert_int_equal(c.command.mode, RIG_COMMAND_T_MODE_VOLTAGE);
+    state_at(2, 0.1, 0, 0, fake_now + controller_wait_us(&c) + 300000); /* 300 ms frozen */
+    tick();
+    assert_int_equal(c.modes.mode, RIG_STATUS_T_MODE_FAULT);
+    assert_true(c.modes.fault & RIG_STATUS_T_FAULT_STATE_STALE);
+    assert_int_equal(c.command.state_seq, 2);
+    assert_int_equal(c.command.mode, RIG_COMMAND_T_MODE_DISABLED);
+    assert_true(c.command.value[0] == 0);
+    assert_string_equal(c.fault_why, "woke 300 ms later than its wait asked (frozen?)");
+    operate(RIG_OPERATOR_T_ACTION_RESET, NULL);
+    state_at(3, 0.1, 0, 0, fake_now + controller_wait_us(&c) + 300000); /* disabled: a late wake-up is harmless */
+    tick();
+    assert_int_equal(c.modes.mode, RIG_STATUS_T_MODE_DISABLED);
+    controller_close(&c);
+}
+
+/* Issue 12, W6: the plant's FAULT_CONTROLLER_LOST faults an enabled controller when it begins; a
+ * controller enabled while states sent before the plant saw the enable still carry it does not. */
+static void plant_lost_controller_faults(void **unused)
+{
+    start_ok(R1, false, NULL);
+    state(0, 0, 0, RIG_STATE_T_FAULT_CONTROLLER_LOST); /* a restarted controller: the plant latched */
+    tick();
+    operate(RIG_OPERATOR_T_ACTION_ENABLE, NULL);
+    state(1, 0, 0, RIG_STATE_T_FAULT_CONTROLLER_LOST | RIG_STATE_T_FAULT_COMMAND_STALE);
+    tick();
+    assert_int_equal(c.modes.mode, RIG_STATUS_T_MODE_ENABLED);
+    state(2, 0, 0, 0); /* the plant saw the enable */
+    tick();
+    state(3, 0, 0, RIG_STATE_T_FAULT_CONTROLLER_LOST | RIG_STATE_T_FAULT_COMMAND_STALE);
+    tick();
+    assert_int_equal(c.modes.mode, RIG_STATUS_T_MODE_FAULT);
+    assert_true(c.modes.fault & RIG_STATUS_T_FAULT_PLANT);
+    assert_int_equal(c.command.mode, RIG_COMMAND_T_MODE_DISABLED);
     controller_close(&c);
 }
 
@@ -402,6 +487,9 @@ int main(void)
         cmocka_unit_test(lockstep_answers_the_states_seq),
         cmocka_unit_test(ready_waits_for_promised_targets),
         cmocka_unit_test(stale_state_faults),
+        cmocka_unit_test(silent_plant_reported_while_targets_stream),
+        cmocka_unit_test(frozen_controller_faults_on_waking),
+        cmocka_unit_test(plant_lost_controller_faults),
         cmocka_unit_test(operator_modes_and_plant_faults),
         cmocka_unit_test(law_switch),
         cmocka_unit_test(refused_inputs_counted),

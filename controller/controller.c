@@ -341,12 +341,17 @@ void controller_tick(controller_t *c, int64_t now_us)
             c->next_silent_status_us = now_us + c->cfg->controller.status_period_us;
         }
     }
+    c->last_tick_us = now_us;
     c->expected_wake_us = now_us + controller_wait_us(c);
 }
 
 int64_t controller_wait_us(const controller_t *c)
 {
-    return c->waiting_since_us ? CONTROLLER_LOCKSTEP_POLL_US : c->cfg->controller.status_period_us;
+    int64_t wait = c->waiting_since_us ? CONTROLLER_LOCKSTEP_POLL_US : c->cfg->controller.status_period_us;
+    /* wake at the stale-state deadline, not up to a period after it (issue 12, D4: within 100 ms) */
+    int64_t to_deadline = c->last_state_mono_us + c->state_timeout_us + 1 - c->last_tick_us;
+    if (!c->opt.shadow && c->have_state && to_deadline > 0 && to_deadline < wait) wait = to_deadline;
+    return wait;
 }
 
 void controller_stats_json(const controller_t *c, FILE *f)

@@ -69,7 +69,7 @@ typedef struct {
     /* Supervision (issue 12, D4, W6): while the plant is silent RIG_STATUS goes on at its period
      * on the monotonic clock; a wake-up later than the wait asked by more than the state timeout
      * means this process was frozen (SIGSTOP, a stalled host) and it faults while enabled. */
-    int64_t next_silent_status_us, expected_wake_us;
+    int64_t next_silent_status_us, expected_wake_us, last_tick_us;
     char fault_why[96]; /* why the newest fault of the controller's own came, for main.c to say */
 
     probe_intake_t probe; /* RIG_PROBE_TARGET: checked, the newest kept */

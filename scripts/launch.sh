@@ -103,9 +103,10 @@ trap 'echo "launch: stopping" >&2; stopped=1' INT TERM
 stopped=0
 
 wait_ready() {   # wait_ready NAME [N]: until its log says "ready" more than N times (0), it dies, or 10 s pass
-  local name=$1 before=${2:-0} i
+  local name=$1 before=${2:-0} i n
   for ((i = 0; i < 200; i++)); do
-    [ "$(grep -c ": ready on" "$out/$name.log" 2>/dev/null)" -gt "$before" ] && return 0
+    n=$(grep -c ": ready on" "$out/$name.log" 2>/dev/null)
+    [ "${n:-0}" -gt "$before" ] && return 0
     kill -0 "${pids[-1]}" 2>/dev/null || return 1
     sleep 0.05
   done
@@ -162,13 +163,13 @@ restart_controller() {   # restart_controller PID RC: start it again, disabled; 
     return 1
   fi
   restarted[$1]=1
-  before=$(grep -c ": ready on" "$out/controller.log" 2>/dev/null)
+  before=$(grep -c ": ready on" "$out/controller.log" 2>/dev/null || true)
   "$bin/rig-controller" "${common[@]}" --stats "$out/controller.json" --set controller.start_enabled=false \
     >> "$out/controller.log" 2>&1 &
   names+=(controller); pids+=($!)
   started_at=$SECONDS
   echo "launch: controller (pid $1) ended with status $2; restarted as pid $! DISABLED (controller.start_enabled is" \
-    "ignored): it waits for the operator's enable (rig-operator reset, then enable)" >&2
+    "ignored): it waits for the operator's enable (rig-operator enable)" >&2
   wait_ready controller "$before"
 }
 

@@ -325,7 +325,8 @@ void controller_tick(controller_t *c, int64_t now_us)
      * was not running, and the plant may have gone on without us */
     int64_t overrun = now_us - c->expected_wake_us;
     if (!c->opt.shadow && c->expected_wake_us && overrun > c->state_timeout_us && modes_enabled(&c->modes))
-        fault(c, RIG_STATUS_T_FAULT_STATE_STALE, "woke %lld ms later than its wait asked (frozen?)", (long long)(overrun / 1000));
+        fault(c, RIG_STATUS_T_FAULT_STATE_STALE, "woke %lld ms later than its wait asked (frozen?)",
+              (long long)(overrun / 1000));
     if (c->state_pending && ready(c, now_us)) {
         if (c->opt.shadow) shadow_watchdog(c);
         step(c);
@@ -333,7 +334,8 @@ void controller_tick(controller_t *c, int64_t now_us)
     int64_t silence = now_us - c->last_state_mono_us;
     if (!c->opt.shadow && c->have_state && silence > c->state_timeout_us) {
         if (c->modes.mode == RIG_STATUS_T_MODE_ENABLED || !(c->modes.fault & RIG_STATUS_T_FAULT_STATE_STALE))
-            fault(c, RIG_STATUS_T_FAULT_STATE_STALE, "no state from the plant for %lld ms", (long long)(silence / 1000));
+            fault(c, RIG_STATUS_T_FAULT_STATE_STALE, "no state from the plant for %lld ms",
+                  (long long)(silence / 1000));
         /* the plant is silent: keep reporting at the status period, whatever else comes (a target
          * stream kept it quiet when it reported only after a wait with nothing at all: issue 12, D4) */
         if (now_us >= c->next_silent_status_us) {

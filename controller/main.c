@@ -45,7 +45,8 @@ static void say_faults(controller_t *c, int32_t *said)
     *said = c->modes.fault;
     if (!fresh) return;
     char plant[48] = "";
-    if (fresh & RIG_STATUS_T_FAULT_PLANT) snprintf(plant, sizeof plant, " (plant fault bits 0x%x)", c->last_plant_fault);
+    if (fresh & RIG_STATUS_T_FAULT_PLANT)
+        snprintf(plant, sizeof plant, " (plant fault bits 0x%x)", c->last_plant_fault);
     fprintf(stderr, "rig-controller: state %lld: %s:%s%s%s%s%s%s: holding, commands zero until reset and enable\n",
             (long long)c->last_seq, c->modes.mode == RIG_STATUS_T_MODE_ESTOP ? "ESTOP" : "FAULT",
             fresh & RIG_STATUS_T_FAULT_STATE_STALE ? " state stale" : "",

@@ -69,7 +69,8 @@ void plant_publish(plant_t *p)
     s->applied_mode = p->mode;
     s->command_seq = p->command_seq;
     s->fault = p->wd.fault | p->backend_fault | (p->estop ? RIG_STATE_T_FAULT_ESTOP : 0);
-    if (p->controller_seen && !p->controller_lost && ++p->unanswered * p->cfg.period_us > p->cfg.plant.controller_timeout_us) {
+    if (p->controller_seen && !p->controller_lost &&
+        ++p->unanswered * p->cfg.period_us > p->cfg.plant.controller_timeout_us) {
         p->controller_lost = true; /* said once, when it latches */
         fprintf(stderr,
                 "rig-plant: state %lld: no command accepted for %lld states (plant.controller_timeout_us = %lld): "

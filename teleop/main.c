@@ -179,7 +179,7 @@ static void stream_real_time(teleop_t *t)
     for (int64_t due = stream_due_us(&t->stream); !cli_stopping() && !stream_done(&t->stream);) {
         int64_t wait = t->holding ? TELEOP_POLL_US : due - tick_wall_us(); /* holding: nothing is due */
         if (wait > TELEOP_POLL_US) wait = TELEOP_POLL_US; /* the plant's silence is seen within one poll */
-        if (wait > 0) bus_handle(t->lcm, wait);  /* sleeps, and keeps the state queue drained */
+        if (wait > 0) bus_handle(t->lcm, wait);           /* sleeps, and keeps the state queue drained */
         bool was_holding = t->holding;
         if (plant_silent(t, &held_since)) continue;
         /* the script goes on from where it held, not from where the wall clock has got to */

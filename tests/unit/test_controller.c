@@ -236,7 +236,8 @@ static void silent_plant_reported_while_targets_stream(void **unused)
         fake_now = dead + i * 10000;
         target(fake_now, fake_now + 10000, 0.1);
         controller_tick(&c, fake_now);
-        if (fake_now - dead <= cfg.controller.state_timeout_us) assert_int_equal(c.modes.mode, RIG_STATUS_T_MODE_ENABLED);
+        if (fake_now - dead <= cfg.controller.state_timeout_us)
+            assert_int_equal(c.modes.mode, RIG_STATUS_T_MODE_ENABLED);
         else assert_int_equal(c.modes.mode, RIG_STATUS_T_MODE_FAULT);
     }
     assert_true(c.modes.fault & RIG_STATUS_T_FAULT_STATE_STALE);

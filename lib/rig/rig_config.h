@@ -26,18 +26,20 @@ typedef struct {
                                 takes the transmission (and later feed-forward) from it */
 
     struct {
-        int64_t watchdog_us;           /* command older than this: zero actuation */
-        int64_t lockstep_resend_us;    /* lockstep: republish the state this often while waiting */
-        int64_t controller_timeout_us; /* states unanswered this long: FAULT_CONTROLLER_LOST latched
-                                          until the operator's reset or enable (0 in the file: the
-                                          larger of 50 ms and watchdog_us + 10 ticks) */
-        int64_t lockstep_timeout_us;   /* lockstep: no answer for this long: say so, exit 1 (0 in the
-                                          file: 10 x controller.lockstep_wait_us) */
-        double duration_s;             /* stop after this much sim time; 0 = run until signalled */
-        char scenario[256];            /* force profile CSV (time, <force>...), relative to the config */
-        double rtol, atol;             /* CVODE tolerances */
-        pid_gains_t drive_speed;       /* the drive's own speed loop (MODE_VELOCITY commands);
+        int64_t watchdog_us;        /* command older than this: zero actuation */
+        int64_t lockstep_resend_us; /* lockstep: republish the state this often while waiting */
+        double duration_s;          /* stop after this much sim time; 0 = run until signalled */
+        char scenario[256];         /* force profile CSV (time, <force>...), relative to the config */
+        double rtol, atol;          /* CVODE tolerances */
+        pid_gains_t drive_speed;    /* the drive's own speed loop (MODE_VELOCITY commands);
                                        kp = 0: the drive takes no speed commands */
+
+        /* a controller gone (issue 12, W6, W7); 0 in the file: automatic */
+        int64_t controller_timeout_us; /* states unanswered this long: FAULT_CONTROLLER_LOST latched until
+                                          the operator's reset or enable (0: the larger of 50 ms and
+                                          watchdog_us + 10 ticks) */
+        int64_t lockstep_timeout_us;   /* lockstep: no answer for this long: say so, exit 1 (0: 10 x
+                                          controller.lockstep_wait_us) */
     } plant;
 
     struct {

@@ -132,6 +132,26 @@ static void real_time_start_waits_for_the_first_due(void **state)
     assert_int_equal(sent.joint[2].next_utime, wall + 10000 + 30000);
 }
 
+/* A hold (the plant silent, teleop/main.c): what is still to come moves on by the pause, so the
+ * script goes on from where it held; what was sent stays as it was. */
+static void a_shift_resumes_where_it_held(void **state)
+{
+    stream_t s;
+    int64_t wall = 1700000000000000;
+    begin(&s, config(&joint_script), wall + 10000);
+    assert_int_equal(stream_process(&s, wall + 10000), wall + 20000); /* samples 0 and 1 */
+    stream_shift(&s, 500000);                                         /* held 0.5 s */
+    assert_int_equal(stream_due_us(&s), wall + 520000);
+    assert_int_equal(stream_process(&s, wall + 519999), wall + 520000);
+    assert_int_equal(sent.joints, 2);
+    assert_int_equal(stream_process(&s, wall + 520000), wall + 530000);
+    assert_int_equal(sent.joints, 3);
+    assert_int_equal(sent.joint[1].next_utime, wall + 10000 + 20000); /* promised before the hold */
+    assert_int_equal(sent.joint[2].utime, wall + 510000 + 20000);     /* sample 2, 0.5 s on */
+    assert_int_equal(sent.joint[2].seq, 2);
+    assert_close(sent.joint[2].position[0], expect_a(20000), TOL, 1, "a");
+}
+
 static void feed_forward_is_the_slope_and_its_change(void **state)
 {
     stream_t s;
@@ -221,6 +241,7 @@ int main(void)
         cmocka_unit_test(lockstep_start_sends_what_is_due_at_time_zero),
         cmocka_unit_test(the_script_ends_where_it_says),
         cmocka_unit_test(real_time_start_waits_for_the_first_due),
+        cmocka_unit_test(a_shift_resumes_where_it_held),
         cmocka_unit_test(feed_forward_is_the_slope_and_its_change),
         cmocka_unit_test(a_loop_wraps_the_script_and_never_ends),
         cmocka_unit_test(a_probe_scan_goes_to_the_probe),

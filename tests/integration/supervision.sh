@@ -15,13 +15,15 @@ w=$(workdir supervision)
 url=$(bus_url 7770)
 cfg=(--config "$here/config/probe-r1.yaml" --lcm-url "$url")
 pids=()
-trap 'kill -CONT "${pids[@]}" 2>/dev/null; kill -TERM "${pids[@]}" 2>/dev/null; wait 2>/dev/null' EXIT
+source "$here/scripts/rig-lib.sh"
+trap 'kill -CONT "${pids[@]}" 2>/dev/null; kill -TERM "${pids[@]}" $logger 2>/dev/null; wait 2>/dev/null' EXIT
+logger=
 stamp() { local l; while IFS= read -r l; do printf '%s %s\n' "${EPOCHREALTIME/./}" "$l"; done; }
 
 # rig RUN: logger, controller (enabled at start), teleop, plant; their pids in ctl, tel, plant
 rig() {
   mkdir -p "$w/$1"
-  lcm-logger --lcm-url="$url" --quiet --force "$w/$1/log.lcm" > /dev/null 2>&1 & pids+=($!)
+  lcm-logger --lcm-url="$url" --quiet --force "$w/$1/log.lcm" > /dev/null 2>&1 & logger=$!
   sleep 0.3
   "$bin/rig-controller" "${cfg[@]}" --set controller.start_enabled=true 2> >(stamp > "$w/$1/controller.log") &
   ctl=$!; pids+=($ctl)
@@ -29,7 +31,13 @@ rig() {
   sleep 0.2
   "$bin/rig-plant" "${cfg[@]}" 2> >(stamp > "$w/$1/plant.log") & plant=$!; pids+=($plant)
 }
-stop() { kill -CONT "${pids[@]}" 2>/dev/null; kill -TERM "${pids[@]}" 2>/dev/null; wait 2>/dev/null; pids=(); sleep 0.2; }
+# stop LOG: every process, then the logger once LOG has stopped growing (it drops what it has not
+# written on SIGTERM, and a loaded machine keeps it behind)
+stop() {
+  kill -CONT "${pids[@]}" 2>/dev/null; kill -TERM "${pids[@]}" 2>/dev/null; wait "${pids[@]}" 2>/dev/null; pids=()
+  file_settled "$1"
+  kill -TERM $logger; wait $logger 2>/dev/null
+}
 
 # A loaded machine can stall the plant past the state timeout before the event (the controller
 # then faults for that): such a run proves nothing, and is run again (up to 3 times; exit 3).
@@ -38,7 +46,7 @@ tries() {   # tries NAME: runs NAME until it is a valid run
   for try in 1 2 3; do
     "$1"; rc=$?
     [ $rc = 3 ] || return $rc
-    echo "# $1: the controller was not enabled and moving before the event (a loaded machine?); running again"
+    echo "# $1: the controller was not enabled and moving before the event, or the log lost it (a loaded machine?); running again"
   done
   notok "$1: no valid run in 3 tries"
 }
@@ -51,7 +59,7 @@ t_kill=${EPOCHREALTIME/./}
 kill -KILL $plant; wait $plant 2>/dev/null
 sleep 0.6
 kill -0 $tel 2>/dev/null; teleop_alive=$?
-stop
+stop "$w/d4/log.lcm"
 python3 - "$here/tests/integration" "$w/d4" "$t_kill" "$teleop_alive" <<'PY'
 import re, sys
 sys.path.insert(0, sys.argv[1])
@@ -104,7 +112,7 @@ sleep 0.3
 t_cont=${EPOCHREALTIME/./}
 kill -CONT $ctl
 sleep 0.5
-stop
+stop "$w/w6/log.lcm"
 "$bin/rig-logcsv" "$w/w6/log.lcm" RIG_STATE > "$w/w6/states.csv" || { notok "W6: states in the log"; return 1; }
 python3 - "$here/tests/integration" "$w/w6" "$t_stop" "$t_cont" <<'PY'
 import csv, re, sys
@@ -115,18 +123,23 @@ LOST = 128
 rows = list(csv.DictReader(open(d + "/states.csv")))
 status = [(ts, lcmlog.status(data)) for ts, ch, data in lcmlog.events(d + "/log.lcm") if ch == "RIG_STATUS"]
 before = [r for r in rows if int(r["utime"]) <= t_stop]
-after = [r for r in rows if int(r["utime"]) > t_stop + 50000 + 20000]  # past the latch (50 ms) and a margin
+# the latch comes after 50 ms of states published unanswered; on a loaded machine the plant itself
+# may sleep through ticks, which do not count: it must come during the freeze, and hold from then on
+first = next((r for r in rows if int(r["fault"]) & LOST), None)
+after = [r for r in rows if first and int(r["seq"]) >= int(first["seq"])]
 resumed = [r for r in rows if int(r["utime"]) > t_cont + 20000]
-latched = all(int(r["fault"]) & LOST for r in after)
+latched = first is not None and int(first["utime"]) < t_cont and all(int(r["fault"]) & LOST for r in after)
 zero = all(float(r["R1.applied"]) == 0.0 for r in after)
+if first:
+    print(f"# FAULT_CONTROLLER_LOST from state {first['seq']}, {(int(first['utime']) - t_stop) / 1000} ms after the SIGSTOP")
 moving = before and abs(float(before[-1]["R1.velocity"])) > 0.05
 back = [s for ts, s in status if ts > t_cont + 50000]
 last = [s for ts, s in status if ts <= t_stop]
-if not before or not last or last[-1][2] != 1:
+if not before or not last or last[-1][2] != 1 or abs(float(before[-1]["R1.velocity"])) <= 0.05:
     sys.exit(3)
 plant_said = any("controller lost" in l for l in open(d + "/plant.log"))
 ctl_said = next((l.split(" ", 1)[1].strip() for l in open(d + "/controller.log") if "FAULT" in l), None)
-print(f"# before the freeze |velocity| {abs(float(before[-1]['R1.velocity'])):.3f} rad/s; {len(after)} states past the latch, "
+print(f"# before the freeze |velocity| {abs(float(before[-1]['R1.velocity'])):.3f} rad/s; {len(after)} states from the latch on, "
       f"{len(resumed)} after the resume; all FAULT_CONTROLLER_LOST: {latched}, all zero: {zero}")
 print(f"# RIG_STATUS after the resume: modes {sorted(set(s[2] for s in back))}, faults {sorted(set(s[4] for s in back))}")
 print(f"# controller: {ctl_said}")

@@ -57,18 +57,14 @@ print(f"# states before the enable: {len(held)}, all zero {all(float(r['R1.appli
       f"FAULT_CONTROLLER_LOST in {sum(1 for r in held if int(r['fault']) & LOST)} (latched when the restart took "
       f"over 50 ms); after: in {sum(1 for r in driven if int(r['fault']) & LOST)} of {len(driven)}, "
       f"largest |applied| {max((abs(float(r['R1.applied'])) for r in driven), default=0):.3f} V")
-bad = 0
-def line(ok, what):
-    global bad
-    bad += not ok
-    print(("ok - " if ok else "not ok - ") + what)
+line = lcmlog.Checks()
 line(first and first[-1][2] == 1, "the first controller was enabled at start (controller.start_enabled)")
 line(len(between) >= 10 and all(s[2] == 0 for s in between), "the restarted controller reports DISABLED until the enable")
 line(later and all(s[2] == 1 for s in later), "after the operator's enable it reports ENABLED")
 line(held and all(float(r["R1.applied"]) == 0 for r in held), "meanwhile the plant holds zero")
 line(driven and not any(int(r["fault"]) & LOST for r in driven) and any(float(r["R1.applied"]) != 0 for r in driven),
      "after the enable the plant holds no latch and the arm is driven again")
-sys.exit(bad > 0)
+sys.exit(line.failed > 0)
 PY
 }
 for try in 1 2 3; do

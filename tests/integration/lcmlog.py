@@ -26,3 +26,14 @@ def status(data):
     law = data[29:29 + n - 1].decode()
     (fault,) = struct.unpack(">i", data[29 + n:33 + n])
     return utime, seq, mode, law, fault
+
+
+class Checks:
+    """ok / not ok lines as common.bash prints them; failed counts the not ok ones."""
+
+    def __init__(self):
+        self.failed = 0
+
+    def __call__(self, ok, what):
+        self.failed += not ok
+        print(("ok - " if ok else "not ok - ") + what)

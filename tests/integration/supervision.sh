@@ -86,18 +86,14 @@ print(f"# RIG_STATUS FAULT/STATE_STALE {None if fault is None else (fault - t_ki
 print(f"# controller stderr {None if ctl_ms is None else ctl_ms / 1000} ms after: {ctl_line}")
 print(f"# teleop stderr {None if tel_ms is None else tel_ms / 1000} ms after: {tel_line}")
 print(f"# targets: {len([t for t in targets if t <= t_kill])} before the kill, {len(late_targets)} sent later than 100 ms after it")
-bad = 0
-def line(ok, what):
-    global bad
-    bad += not ok
-    print(("ok - " if ok else "not ok - ") + what)
+line = lcmlog.Checks()
 line(fault is not None and fault - t_kill <= 100000, "D4: RIG_STATUS says FAULT (STATE_STALE) within 100 ms of the plant's death")
 line(len(after) >= 20 and not enabled_late, "D4: RIG_STATUS goes on at its rate (at least 20 in 500 ms), none ENABLED")
 line(sys.argv[4] == "0", "D4: the teleop holds, it does not end")
 line(ctl_ms is not None and ctl_ms <= 100000, "D4: the controller says so on stderr within 100 ms")
 line(tel_ms is not None and tel_ms <= 100000, "D4: the teleop says so on stderr within 100 ms")
 line(len(targets) > 50 and not late_targets, "D4: the teleop holds: no target sent later than 100 ms after the death")
-sys.exit(bad > 0)
+sys.exit(line.failed > 0)
 PY
 }
 tries d4 || fails=$((fails + 1))
@@ -143,17 +139,13 @@ print(f"# before the freeze |velocity| {abs(float(before[-1]['R1.velocity'])):.3
       f"{len(resumed)} after the resume; all FAULT_CONTROLLER_LOST: {latched}, all zero: {zero}")
 print(f"# RIG_STATUS after the resume: modes {sorted(set(s[2] for s in back))}, faults {sorted(set(s[4] for s in back))}")
 print(f"# controller: {ctl_said}")
-bad = 0
-def line(ok, what):
-    global bad
-    bad += not ok
-    print(("ok - " if ok else "not ok - ") + what)
+line = lcmlog.Checks()
 line(moving and after and resumed and latched and zero,
      "W6: the plant latches FAULT_CONTROLLER_LOST and holds zero, through and after the resume")
 line(plant_said, "W6: the plant says the controller is lost on stderr")
 line(back and all(s[2] == 2 for s in back), "W6: the resumed controller reports FAULT, never ENABLED")
 line(ctl_said is not None, "W6: the controller says its fault on stderr")
-sys.exit(bad > 0)
+sys.exit(line.failed > 0)
 PY
 }
 tries w6 || fails=$((fails + 1))

@@ -33,6 +33,15 @@ for prog in rig-plant rig-controller; do
   expect_error "watchdog under the tick" $prog "$w/shortwatchdog.yaml" "$w/shortwatchdog.yaml:" "plant.watchdog_us = 500" \
     "below the tick (rig.period_us = 1000)"
 done
+# the plant's limits on a lost controller (issue 12, W6, W7): not under what they must outlast
+sed 's/^  watchdog_us: 5000 /  controller_timeout_us: 4000\n  watchdog_us: 5000 /' "$good" > "$w/earlylatch.yaml"
+sed 's/^  lockstep_resend_us: 100000/  lockstep_timeout_us: 1000000\n  lockstep_resend_us: 100000/' "$good" > "$w/impatient.yaml"
+for prog in rig-plant rig-controller; do
+  expect_error "controller timeout under the watchdog" $prog "$w/earlylatch.yaml" "$w/earlylatch.yaml:" \
+    "plant.controller_timeout_us = 4000" "below plant.watchdog_us = 5000"
+done
+expect_error "lockstep timeout not over the controller's wait" rig-plant "$w/impatient.yaml" "$w/impatient.yaml:" \
+  "plant.lockstep_timeout_us = 1000000" "not over controller.lockstep_wait_us = 1000000"
 expect_error "out of range" rig-controller "$w/range.yaml" "$w/range.yaml:" "model.motor.supply_voltage" "-24" "out of range"
 expect_error "not a boolean" rig-controller "$w/bool.yaml" "$w/bool.yaml:" "controller.start_enabled" "maybe"
 expect_error "invalid YAML" rig-plant "$w/broken.yaml" "$w/broken.yaml:" "not valid YAML"

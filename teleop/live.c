@@ -30,6 +30,7 @@ typedef struct {
     int64_t seq;
     struct termios saved;
     bool raw;
+    bool holding; /* the plant is silent: nothing streamed */
 } live_t;
 
 static void on_state(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
@@ -62,6 +63,25 @@ static void on_status(const lcm_recv_buf_t *rbuf, const char *channel, void *use
                              : ", not engaged");
     l->status_wall_us = tick_wall_us();
     rig_status_t_decode_cleanup(&m);
+}
+
+/* The plant silent for controller.state_timeout_us (issue 12, D4): said once on stderr, and nothing
+ * is streamed (the controller keeps the last target) until states come again; HELD is the pose
+ * at the start of the hold. */
+static bool holding(live_t *l, pose_t *held)
+{
+    int64_t silence = tick_wall_us() - l->state_wall_us;
+    bool silent = silence > l->o->cfg->controller.state_timeout_us;
+    if (silent && !l->holding) {
+        fprintf(stderr,
+                "rig-teleop: no state from the plant for %lld ms: holding the last target, streaming stopped\r\n",
+                (long long)(silence / 1000));
+        *held = l->pose;
+    } else if (!silent && l->holding) {
+        fprintf(stderr, "rig-teleop: states again: streaming on from the held pose\r\n");
+    }
+    l->holding = silent;
+    return silent;
 }
 
 static void publish(live_t *l)
@@ -160,6 +180,7 @@ int live_run(const live_options_t *o)
     int64_t period_us = (int64_t)llround(1e6 / o->cfg->teleop.rate_hz), next = tick_monotonic_us(), next_draw = next,
             last_apply = next;
     keys_t keys = { 0 };
+    pose_t held = l.pose;
     while (!quit && !cli_stopping()) {
         struct pollfd fds[3] = { { lcm_get_fileno(o->lcm), POLLIN, 0 },
                                  { o->interactive ? STDIN_FILENO : -1, POLLIN, 0 },
@@ -186,6 +207,16 @@ int live_run(const live_options_t *o)
         }
         int64_t now = tick_monotonic_us();
         if (now < next) continue;
+        if (holding(&l, &held)) { /* the pose waits where it was, whatever the keys or sticks do */
+            l.pose = held;
+            next = now + period_us;
+            last_apply = now; /* no sweep of the held time's stick on the way out */
+            if (o->interactive && now >= next_draw) {
+                draw(&l);
+                next_draw = now + SCREEN_PERIOD_US;
+            }
+            continue;
+        }
         if (joy.fd >= 0)
             joystick_apply(&joy, (double)(now - last_apply) * 1e-6, p->deadzone, p->max_rate, p->max_force_rate,
                            &l.pose, &l.robot);

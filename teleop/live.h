@@ -2,7 +2,9 @@
  * RIG_PROBE_TARGET at teleop.rate_hz in real time from a pose the keys nudge or the sticks
  * drive, starting from the robot's achieved orientation (RIG_STATE aux psi, theta, phi) with
  * engage off. The interactive screen shows the streamed values, the link (age of the newest
- * state, the controller's mode and engagement from RIG_STATUS) and the robot's orientation. */
+ * state, the controller's mode and engagement from RIG_STATUS) and the robot's orientation. A
+ * plant silent for controller.state_timeout_us is said on stderr and nothing is streamed (the
+ * pose held) until states come again. */
 #ifndef HILRIG_LIVE_H
 #define HILRIG_LIVE_H
 

@@ -93,4 +93,25 @@ robot = math.degrees(float(s["aux0"]))
 print(f"# joystick stream: {len(js)} targets, psi {psi[0]:.2f} -> {psi[-1]:.2f} deg (turned {turned:.2f}), engage {js[-1]['engage']}; robot psi {robot:.2f} deg")
 sys.exit(not (abs(turned - 10) < 0.5 and js[-1]["engage"] == "1" and abs(robot - psi[-1]) < 0.5))
 PY
+# the plant dies under a live stream (issue 12, D4): the teleop says so within the state timeout
+# (0.5 s here) and 100 ms, holds (streams nothing) and does not end
+bash "$here/scripts/launch.sh" probe --no-teleop --no-logger --lcm-url "$url" --duration 30 --out "$w/run2" "${sets[@]}" &
+rig=$!
+for _ in $(seq 100); do grep -q ": ready on" "$w/run2/plant.log" 2>/dev/null && break; sleep 0.1; done
+mkfifo "$w/js2"
+exec {js2}<>"$w/js2"   # a gamepad that sends nothing
+"${teleop[@]}" --joystick "$w/js2" 2> >(while IFS= read -r l; do echo "${EPOCHREALTIME/./} $l"; done > "$w/js2.err") &
+jst=$!
+sleep 1.5
+t_kill=${EPOCHREALTIME/./}
+kill -KILL "$(pgrep -P $rig -x rig-plant)"
+sleep 1
+kill -0 $jst 2>/dev/null; alive=$?
+kill $jst 2>/dev/null; wait $jst
+exec {js2}>&-
+said=$(awk -v t="$t_kill" '/no state from the plant/ { print ($1 - t) / 1000; exit }' "$w/js2.err")
+echo "# live teleop: said ${said:-nothing} ms after the plant's death: $(grep -o 'no state.*' "$w/js2.err")"
+check "joystick, the plant dies: said on stderr within the timeout and 100 ms, the teleop holds (it does not end)" \
+  bash -c "[ -n '$said' ] && [ $alive = 0 ] && awk 'BEGIN { exit !($said >= 500 && $said <= 600) }'"
+wait $rig
 finish

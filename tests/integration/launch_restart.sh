@@ -51,6 +51,9 @@ between = [s for ts, s in status if t_kill + 100000 < ts < t_enable]
 later = [s for ts, s in status if ts > t_enable + 100000]
 held = [r for r in rows if t_kill + 100000 < int(r["utime"]) < t_enable]
 driven = [r for r in rows if int(r["utime"]) > t_enable + 100000]
+if not status or status[-1][0] < t_enable + 500000 or not held:
+    print("# the log misses the end of the run (a logger starved by a loaded machine)")
+    sys.exit(3)
 print(f"# statuses before the kill: mode {first[-1][2] if first else None}; between the restart and the enable: modes "
       f"{sorted(set(s[2] for s in between))} ({len(between)}); after the enable: {sorted(set(s[2] for s in later))}")
 print(f"# states before the enable: {len(held)}, all zero {all(float(r['R1.applied']) == 0 for r in held)}, "
@@ -70,9 +73,10 @@ PY
 for try in 1 2 3; do
   restart_run; rc=$?
   [ $rc = 3 ] || break
-  echo "# the controller faulted after the restart (a loaded machine?); running again"
+  echo "# the controller faulted after the restart, or the log lost the run's end (a loaded machine?); running again"
 done
 [ $rc = 0 ] || fails=$((fails + 1))
+[ $rc = 3 ] && notok "the restart: no valid run in 3 tries"
 
 bash "$here/scripts/launch.sh" probe-r1 --restart controller --out "$w/bad" --lcm-url "$url" \
   --set controller.state_timeout_us=1 2> "$w/bad.err"; rc=$?

@@ -43,6 +43,7 @@ check "logger past a file size limit: launch says the log may miss events" grep 
 # a full disk: a 64 KiB tmpfs where the system lets us mount one
 mkdir -p "$w/small"
 if mount -t tmpfs -o size=64k tmpfs "$w/small" 2> /dev/null; then
+  trap 'umount "$w/small" 2>/dev/null' EXIT
   launch "$w/small/run" 2> "$w/full.err"; rc=$?
   umount "$w/small"
   sed 's/^/# /' "$w/full.err" | head -3

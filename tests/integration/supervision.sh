@@ -68,6 +68,8 @@ d, t_kill = sys.argv[2], int(sys.argv[3])
 status = [(ts, lcmlog.status(data)) for ts, ch, data in lcmlog.events(d + "/log.lcm") if ch == "RIG_STATUS"]
 if not [s for ts, s in status if ts <= t_kill] or [s for ts, s in status if ts <= t_kill][-1][2] != 1:
     sys.exit(3)
+if status[-1][0] < t_kill + 550000:  # the log misses the end of the run (a starved logger)
+    sys.exit(3)
 targets = [ts for ts, ch, _ in lcmlog.events(d + "/log.lcm") if ch in ("RIG_JOINT_TARGET", "RIG_PROBE_TARGET")]
 fault = next((ts for ts, s in status if ts > t_kill and s[2] == 2 and s[4] & 1), None)
 after = [ts for ts, s in status if t_kill + 100000 < ts <= t_kill + 600000]
@@ -132,6 +134,8 @@ moving = before and abs(float(before[-1]["R1.velocity"])) > 0.05
 back = [s for ts, s in status if ts > t_cont + 50000]
 last = [s for ts, s in status if ts <= t_stop]
 if not before or not last or last[-1][2] != 1 or abs(float(before[-1]["R1.velocity"])) <= 0.05:
+    sys.exit(3)
+if int(rows[-1]["utime"]) < t_cont + 400000:  # the log misses the end of the run (a starved logger)
     sys.exit(3)
 plant_said = any("controller lost" in l for l in open(d + "/plant.log"))
 ctl_said = next((l.split(" ", 1)[1].strip() for l in open(d + "/controller.log") if "FAULT" in l), None)

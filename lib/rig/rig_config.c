@@ -84,8 +84,10 @@ static int relative_to_config(const char *path, const char *key, char *value, si
 static int supervision_limits(rig_config_t *cfg, const char *path, char err[ERR_LEN])
 {
     int64_t *latch = &cfg->plant.controller_timeout_us, *lockstep = &cfg->plant.lockstep_timeout_us;
+    /* as long as the controller bears a silent plant (controller.state_timeout_us), and a few
+     * ticks past the watchdog at least */
     int64_t automatic = cfg->plant.watchdog_us + 10 * cfg->period_us;
-    if (!*latch) *latch = automatic > 50000 ? automatic : 50000;
+    if (!*latch) *latch = automatic > cfg->controller.state_timeout_us ? automatic : cfg->controller.state_timeout_us;
     else if (*latch < cfg->plant.watchdog_us)
         return err_set(err,
                        "%s: plant.controller_timeout_us = %lld: below plant.watchdog_us = %lld: the plant would "

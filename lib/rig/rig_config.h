@@ -36,8 +36,8 @@ typedef struct {
 
         /* a controller gone (issue 12, W6, W7); 0 in the file: automatic */
         int64_t controller_timeout_us; /* states unanswered this long: FAULT_CONTROLLER_LOST latched until
-                                          the operator's reset or enable (0: the larger of 50 ms and
-                                          watchdog_us + 10 ticks) */
+                                          the operator's reset or enable (0: the larger of
+                                          controller.state_timeout_us and watchdog_us + 10 ticks) */
         int64_t lockstep_timeout_us;   /* lockstep: no answer for this long: say so, exit 1 (0: 10 x
                                           controller.lockstep_wait_us) */
     } plant;

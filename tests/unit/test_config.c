@@ -288,8 +288,8 @@ static void out_of_range(void **state)
 }
 
 /* The plant's limits on a lost controller (issue 12, W6, W7): automatic by default (the larger of
- * 50 ms and the watchdog plus 10 ticks; 10 controller lockstep waits), and refused below what
- * they must outlast, naming the file, both keys and both values. */
+ * the controller's state timeout and the watchdog plus 10 ticks; 10 controller lockstep waits),
+ * and refused below what they must outlast, naming the file, both keys and both values. */
 static void supervision_limits(void **state)
 {
     char expect[2 * ERR_LEN + 256];
@@ -301,6 +301,9 @@ static void supervision_limits(void **state)
     assert_int_equal(rig_config_load(&cfg, path, slow, 2, err), 0);
     assert_int_equal(cfg.plant.controller_timeout_us, 45000 + 10 * 1000);
     assert_int_equal(cfg.plant.lockstep_timeout_us, 30000000);
+    const char *patient[] = { "controller.state_timeout_us=500000" }; /* bears a silent plant 0.5 s */
+    assert_int_equal(rig_config_load(&cfg, path, patient, 1, err), 0);
+    assert_int_equal(cfg.plant.controller_timeout_us, 500000);
     const char *set[] = { "plant.controller_timeout_us=5000", "plant.lockstep_timeout_us=1000001" };
     assert_int_equal(rig_config_load(&cfg, path, set, 2, err), 0); /* at the watchdog, just over the wait */
     assert_int_equal(cfg.plant.controller_timeout_us, 5000);

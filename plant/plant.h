@@ -22,6 +22,7 @@
 #include "core/err.h"
 
 #define PLANT_LATENCY_RING 64
+#define PLANT_COMMAND_QUEUE 16 /* RIG_COMMAND datagrams LCM may hold for the plant */
 
 typedef struct plant plant_t;
 
@@ -55,6 +56,7 @@ struct plant {
     seal_t seal;               /* the bus's seal: who sent each message, may it act (core/seal.h) */
     seal_binding_t controller; /* the one controller whose commands act, bound at its first enabled
                                   command after start, an enable or a reset (the handover) */
+    char controller_name[SEAL_NAME_LEN];
 
     watchdog_t wd;
     int64_t k;        /* seq of the newest state */

@@ -17,9 +17,9 @@
 
 #define SHADOW_PREFIX "SHADOW_" /* shadow mode: PREFIX SHADOW_RIG_COMMAND, PREFIX SHADOW_RIG_STATUS */
 #define SHADOW_STATE_QUEUE 1000 /* shadow mode: states LCM may queue for us (1 s at 1 kHz) */
-#define LIVE_STATE_QUEUE 16     /* live: room for a burst, so that a datagram arriving just before the
-                                   plant's state (a foreign one, refused in a few us) does not make
-                                   LCM drop the state */
+/* live: room for a burst, so that a datagram arriving just before the plant's state (a foreign
+ * one, refused in a few us) does not make LCM drop the state */
+#define LIVE_STATE_QUEUE 16
 
 static void on_state(const lcm_recv_buf_t *rbuf, const char *channel, void *c)
 {
@@ -134,7 +134,8 @@ int main(int argc, char **argv)
     controller_bus(&c, lcm, ch_command, ch_status);
     /* Shadow: a log player does not wait for us, so a burst of states must queue, not be lost
      * (the order of every message is the log's either way). */
-    lcm_subscription_set_queue_capacity(lcm_subscribe(lcm, ch_state, on_state, &c), shadow ? SHADOW_STATE_QUEUE : LIVE_STATE_QUEUE);
+    lcm_subscription_set_queue_capacity(lcm_subscribe(lcm, ch_state, on_state, &c),
+                                        shadow ? SHADOW_STATE_QUEUE : LIVE_STATE_QUEUE);
     lcm_subscribe(lcm, ch_target, on_target, &c);
     lcm_subscribe(lcm, ch_probe, on_probe_target, &c);
     lcm_subscribe(lcm, ch_operator, on_operator, &c);

@@ -56,7 +56,7 @@ fi
 # in full, but an ASan build of a handful of files, not of the whole library
 m=$w/mini prog=rig-operator
 mkdir -p "$m/lib" "$m/tools"
-cp -r "$here/Makefile" "$here/lcmtypes" "$m/" && cp -r "$here/lib/core" "$m/lib/" && cp "$here/tools/operator.c" "$m/tools/"
+cp -r "$here/Makefile" "$here/lcmtypes" "$m/" && cp -r "$here/lib/core" "$m/lib/" && cp "$here/tools/operator.c" "$here/tools/one_shot.h" "$m/tools/"
 mini() { env -u MAKEFLAGS -u MFLAGS -u MAKELEVEL make -C "$m" --no-print-directory -s "$@"; }
 mini -j2 "$prog" > "$w/normal.out" 2>&1 || notok "make $prog: $(tail -1 "$w/normal.out")"
 before=$(md5sum < "$m/build/bin/$prog")

@@ -387,6 +387,75 @@ static void law_switch(void **unused)
     controller_close(&c);
 }
 
+/* State SEQ at position Q, sealed by FROM (another process's seal), as it would arrive. */
+static void sealed_state(seal_t *from, int64_t seq, double q)
+{
+    msg_state_t s = { .utime = seq * PERIOD, .seq = seq, .num_joints = 1, .position = { q } };
+    uint8_t buf[MSG_MAX_BYTES + SEAL_BYTES];
+    int n = seal_append(from, c.ch_in[SEAL_CH_STATE], buf, msg_state_encode(&s, buf, MSG_MAX_BYTES), sizeof buf, 0);
+    assert_true(n > SEAL_BYTES);
+    fake_now = T0 + seq * PERIOD;
+    controller_on_state(&c, buf, n, fake_now, s.utime + 50);
+}
+
+/* D10: a forged state for the next seq pre-empted the real one, and one with the seq answered
+ * last was answered as a lockstep resend whatever it said. Now the controller answers the plant
+ * it bound (the first heard after start or an enable) and refuses another's states, naming it;
+ * and a state with the seq it answered last is a resend only when it is the same bytes. */
+static void only_the_bound_plant_is_answered(void **unused)
+{
+    start_ok(R1, false, (const char *const[]){ "controller.start_enabled=true", NULL });
+    seal_t a, b;
+    char err[ERR_LEN];
+    assert_int_equal(seal_init(&a, SEAL_PLANT, NULL, 1000000, err), 0);
+    assert_int_equal(seal_init(&b, SEAL_PLANT, NULL, 1000000, err), 0);
+    sealed_state(&a, 0, 0.0);
+    tick();
+    sealed_state(&a, 1, 0.0);
+    tick();
+    assert_int_equal(c.command.seq, 2);
+    assert_int_equal(c.modes.mode, RIG_STATUS_T_MODE_ENABLED);
+    /* another plant's state 2, 0.415 rad away: refused, named, nothing of it taken */
+    sealed_state(&b, 2, 0.415);
+    tick();
+    assert_int_equal(c.command.seq, 2);
+    assert_int_equal(c.rejected_state, 1);
+    assert_int_equal(c.seal.refused[SEAL_CH_STATE][SEAL_FOREIGN], 1);
+    assert_true(c.state.position[0] == 0.0);
+    char name[SEAL_NAME_LEN];
+    assert_string_equal(c.second_source, seal_sender_name(&b.self, name));
+    seal_sender_name(&a.self, name);
+    assert_string_equal(c.plant_name, name);
+    /* "state 1 again", saying 1 rad: not the state answered, refused */
+    sealed_state(&a, 1, 1.0);
+    tick();
+    assert_int_equal(c.rejected_state, 2);
+    assert_int_equal(c.seal.refused[SEAL_CH_STATE][SEAL_MALFORMED], 1);
+    assert_true(c.state.position[0] == 0.0);
+    /* the real resend (same bytes, a new seal) is taken, and the plant's state 2 answered */
+    sealed_state(&a, 1, 0.0);
+    tick();
+    assert_int_equal(c.rejected_state, 2);
+    sealed_state(&a, 2, 0.0);
+    tick();
+    assert_int_equal(c.command.seq, 3);
+    assert_int_equal(c.command.state_seq, 2);
+    /* the status names both */
+    rig_status_t st;
+    controller_publish_status(&c);
+    st = last_status();
+    assert_string_equal(st.plant, c.plant_name);
+    assert_string_equal(st.second_source, c.second_source);
+    rig_status_t_decode_cleanup(&st);
+    /* an operator's enable hands over: the next plant heard is bound */
+    operate(RIG_OPERATOR_T_ACTION_ENABLE, NULL);
+    sealed_state(&b, 3, 0.0);
+    tick();
+    assert_int_equal(c.command.state_seq, 3);
+    assert_string_equal(c.plant_name, seal_sender_name(&b.self, name));
+    controller_close(&c);
+}
+
 static void refused_inputs_counted(void **unused)
 {
     start_ok(R1, false, NULL);
@@ -499,6 +568,7 @@ int main(void)
         cmocka_unit_test(operator_modes_and_plant_faults),
         cmocka_unit_test(law_switch),
         cmocka_unit_test(refused_inputs_counted),
+        cmocka_unit_test(only_the_bound_plant_is_answered),
         cmocka_unit_test(on_memq),
         cmocka_unit_test(init_failures),
     };

@@ -35,6 +35,13 @@ typedef struct {
                                        kp = 0: the drive takes no speed commands */
         int64_t max_force_lead_us;  /* a RIG_FORCE dated further after the plant's time is refused */
         double max_force;           /* a RIG_FORCE value beyond +-max_force (N) is refused */
+
+        /* a controller gone (issue 12, W6, W7); 0 in the file: automatic */
+        int64_t controller_timeout_us; /* states unanswered this long: FAULT_CONTROLLER_LOST latched until
+                                          the operator's reset or enable (0: the larger of
+                                          controller.state_timeout_us and watchdog_us + 10 ticks) */
+        int64_t lockstep_timeout_us;   /* lockstep: no answer for this long: say so, exit 1 (0: 10 x
+                                          controller.lockstep_wait_us) */
     } plant;
 
     struct {

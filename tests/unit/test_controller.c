@@ -494,7 +494,7 @@ static void refused_inputs_counted(void **unused)
 }
 
 /* A one-joint state of SEQ at UTIME, at rest at Q, received now. */
-static void state_at(int64_t seq, int64_t utime, double q)
+static void state_dated(int64_t seq, int64_t utime, double q)
 {
     msg_state_t s = { .utime = utime, .seq = seq, .num_joints = 1, .position = { q } };
     uint8_t buf[MSG_MAX_BYTES];
@@ -511,24 +511,24 @@ static void absurd_state_times_refused(void **unused)
     for (int lockstep = 0; lockstep < 2; lockstep++) {
         start_ok(R1, lockstep, NULL);
         fake_now = T0;
-        state_at(0, 0, 0.25);
+        state_dated(0, 0, 0.25);
         tick();
         assert_int_equal(c.command.seq, 1);
         const int64_t bad[] = { INT64_MAX, INT64_MIN, -1, INT64_MIN + 1, LIMIT_TIME_US + 1 };
         int refused = 0;
         for (size_t i = 0; i < sizeof bad / sizeof bad[0]; i++) {
-            state_at(1, bad[i], 1.0); /* the utime */
+            state_dated(1, bad[i], 1.0); /* the utime */
             tick();
-            state_at(bad[i], PERIOD, 1.0); /* the seq */
+            state_dated(bad[i], PERIOD, 1.0); /* the seq */
             tick();
             refused += 2;
             if (c.rejected_state != refused)
                 fail_msg("%s: utime or seq %lld: %lld refused, not %d", lockstep ? "lockstep" : "real time",
                          (long long)bad[i], (long long)c.rejected_state, refused);
         }
-        state_at(INT64_MAX, INT64_MAX, 1.0);
+        state_dated(INT64_MAX, INT64_MAX, 1.0);
         tick();
-        state_at(INT64_MAX - 1, INT64_MAX, 1.0);
+        state_dated(INT64_MAX - 1, INT64_MAX, 1.0);
         tick();
         assert_int_equal(c.rejected_state, refused + 2);
         assert_int_equal(c.command.seq, 1); /* none answered */
@@ -537,11 +537,11 @@ static void absurd_state_times_refused(void **unused)
         operate(RIG_OPERATOR_T_ACTION_ENABLE, NULL);
         assert_float_equal(c.hold_position[0], 0.25, 0); /* not the refused 1.0 */
         fake_now += PERIOD;
-        state_at(1, PERIOD, 0.25); /* the plant's next goes on */
+        state_dated(1, PERIOD, 0.25); /* the plant's next goes on */
         tick();
         assert_int_equal(c.command.seq, 2);
         assert_int_equal(c.missed_states, 0);
-        state_at(LIMIT_TIME_US, LIMIT_TIME_US, 0.25); /* the limits themselves: answered */
+        state_dated(LIMIT_TIME_US, LIMIT_TIME_US, 0.25); /* the limits themselves: answered */
         tick();
         assert_int_equal(c.command.seq, 3);
         assert_int_equal(c.missed_states, LIMIT_TIME_US - 2);

@@ -43,7 +43,7 @@ static void on_command(const lcm_recv_buf_t *rbuf, const char *channel, void *us
         p->wd.fault |= RIG_STATE_T_FAULT_COMMAND_INVALID;
         return;
     }
-    if (!p->controller.bound && c.mode != RIG_COMMAND_T_MODE_DISABLED) { /* the first to enable is the one */
+    if (!p->controller.bound) { /* the first to answer after start, an enable or a reset is the one */
         seal_bind(&p->controller, &from);
         fprintf(stderr, "rig-plant: commands from %s\n", seal_sender_name(&from, p->controller_name));
     }

@@ -54,8 +54,8 @@ struct plant {
     model_t *model; /* the rig's model: simulated (sim), or behind the drives (can) */
 
     seal_t seal;               /* the bus's seal: who sent each message, may it act (core/seal.h) */
-    seal_binding_t controller; /* the one controller whose commands act, bound at its first enabled
-                                  command after start, an enable or a reset (the handover) */
+    seal_binding_t controller; /* the one controller whose commands act: the first to answer after
+                                  start, an operator's enable or a reset (the handover) */
     char controller_name[SEAL_NAME_LEN];
 
     watchdog_t wd;

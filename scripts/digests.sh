@@ -4,22 +4,24 @@
 # that give the same lines publish the same state streams, bit for bit: the check for a change
 # that must not change behaviour (a refactor).
 #
-#   scripts/digests.sh [--repo DIR] [--port N]     one line a run: NAME rc=STATUS STATES DIGEST
+#   scripts/digests.sh [--repo DIR] [--port N] [--keep OUT]   one line a run: NAME rc=STATUS STATES DIGEST
+# --keep OUT: leave each run's folder (its states.lcm) in OUT (for scripts/compare-states.py).
 # DIR is the checkout whose scripts/launch.sh and build/bin run (default this one; an older
 # checkout works as long as its launch.sh takes --lockstep --out --lcm-url --no-logger --no-teleop).
 set -u
-repo=$(cd "$(dirname "$0")/.." && pwd) port=7830
+repo=$(cd "$(dirname "$0")/.." && pwd) port=7830 keep=
 while [ $# -gt 0 ]; do
   case "$1" in
     --repo) repo=$(cd "$2" && pwd); shift ;;
     --port) port=$2; shift ;;
-    -h|--help) sed -n '2,9s/^# \{0,1\}//p' "$0"; exit 0 ;;
+    --keep) keep=$2; shift ;;
+    -h|--help) sed -n '2,10s/^# \{0,1\}//p' "$0"; exit 0 ;;
     *) echo "digests: unknown option '$1'" >&2; exit 2 ;;
   esac
   shift
 done
-out=$(mktemp -d /tmp/hilrig-digests.XXXXXX)
-trap 'rm -rf "$out"' EXIT
+if [ -n "$keep" ]; then out=$keep; mkdir -p "$out"; else
+  out=$(mktemp -d /tmp/hilrig-digests.XXXXXX); trap 'rm -rf "$out"' EXIT; fi
 run() {   # run NAME RIG ARGS...
   local name=$1 rig=$2; shift 2
   port=$((port + 1))

@@ -28,6 +28,7 @@
 #include "core/msg.h"
 #include "core/seal.h"
 #include "core/tick.h"
+#include "forge_random.h"
 
 #define TARGETS 5 /* the channels attacked: OPERATOR, COMMAND, JOINT_TARGET, STATE, FORCE */
 #define KINDS 7
@@ -47,13 +48,7 @@ static msg_state_t newest; /* the newest genuine state */
 static bool have_state, attacking;
 
 static uint64_t rng = 0x9e3779b97f4a7c15ull;
-static uint64_t next_random(void)
-{
-    rng ^= rng >> 12;
-    rng ^= rng << 25;
-    rng ^= rng >> 27;
-    return rng * 2685821657736338717ull;
-}
+static uint64_t next_random(void) { return forge_random(&rng); }
 
 /* What it sent itself comes back (multicast loops back): known by its hash, not taken as heard. */
 #define SENT_RING 256

@@ -20,6 +20,7 @@
 #include "sim/probe_geometry.h"
 #include "rig_probe_target_t.h"
 #include "core/tick.h"
+#include "forge_random.h"
 
 #define CAPTURE 1024
 #define KINDS 5
@@ -48,13 +49,7 @@ static void on_state(const lcm_recv_buf_t *rbuf, const char *channel, void *user
 }
 
 static uint64_t rng = 0x2545f4914f6cdd1dull;
-static uint64_t next_random(void)
-{
-    rng ^= rng >> 12;
-    rng ^= rng << 25;
-    rng ^= rng >> 27;
-    return rng * 2685821657736338717ull;
-}
+static uint64_t next_random(void) { return forge_random(&rng); }
 
 typedef struct {
     const char *url, *prefix;

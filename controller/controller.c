@@ -96,11 +96,11 @@ void controller_on_target(controller_t *c, const void *data, int len)
     if (msg_joint_target_decode(&t, data, len) || !targets_offer(&c->targets, &t)) c->rejected_target++;
 }
 
-/* RIG_PROBE_TARGET: a fixed-size message (lcm-gen's decoder allocates nothing for it). */
+/* RIG_PROBE_TARGET: bounded, whole, as every message (core/msg.h). */
 void controller_on_probe_target(controller_t *c, const void *data, int len)
 {
     rig_probe_target_t m;
-    if (rig_probe_target_t_decode(data, 0, len, &m) < 0) {
+    if (msg_probe_target_decode(&m, data, len)) {
         c->probe.count[PROBE_INVALID]++;
         return;
     }

@@ -47,19 +47,18 @@ static void on_state(const lcm_recv_buf_t *rbuf, const char *channel, void *user
 static void on_status(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
 {
     live_t *l = user;
-    rig_status_t m;
-    if (rig_status_t_decode(rbuf->data, 0, (int)rbuf->data_size, &m) < 0) return;
+    msg_status_t m;
+    if (msg_status_decode(&m, rbuf->data, (int)rbuf->data_size)) return;
     static const char *const modes[] = { "DISABLED", "ENABLED", "FAULT", "ESTOP" };
     double engaged = NAN;
     for (int i = 0; i < m.num_values; i++)
         if (!strcmp(m.value_name[i], "engaged")) engaged = m.value[i];
     snprintf(l->controller, sizeof l->controller, "%s %s%s", m.mode >= 0 && m.mode < 4 ? modes[m.mode] : "?",
-             m.law ? m.law : "",
+             m.law,
              isnan(engaged)  ? ""
              : engaged > 0.5 ? ", engaged"
                              : ", not engaged");
     l->status_wall_us = tick_wall_us();
-    rig_status_t_decode_cleanup(&m);
 }
 
 static void publish(live_t *l)

@@ -20,12 +20,8 @@
 
 #include "core/bus.h"
 #include "core/logread.h"
+#include "core/msg.h"
 #include "log_tool.h"
-#include "rig_command_t.h"
-#include "rig_joint_target_t.h"
-#include "rig_probe_target_t.h"
-#include "rig_state_t.h"
-#include "rig_status_t.h"
 
 #define PROGRAM "rig-logcsv"
 #define NAME_LEN 64
@@ -90,12 +86,11 @@ static int check_joints(dump_t *d, int32_t n, const char *channel)
     return -1;
 }
 
-static int decode_error(const dump_t *d, const char *channel, const char *type)
+/* WHY: the decoder's (core/msg.h), naming the field and the byte. */
+static int decode_error(const dump_t *d, const char *channel, const char *type, const char *why)
 {
-    fprintf(stderr,
-            "%s: %s: event %" PRId64 " on %s does not decode as %s "
-            "(another type or an older version of lcmtypes/)\n",
-            PROGRAM, log_path, d->eventnum, channel, type);
+    fprintf(stderr, "%s: %s: event %" PRId64 " on %s does not decode as %s: %s\n", PROGRAM, log_path, d->eventnum,
+            channel, type, why);
     return -1;
 }
 
@@ -103,8 +98,9 @@ static int decode_error(const dump_t *d, const char *channel, const char *type)
 
 static int print_state(dump_t *d, const char *channel, const void *data, int len)
 {
-    rig_state_t m;
-    if (rig_state_t_decode(data, 0, len, &m) < 0) return decode_error(d, channel, "rig_state_t");
+    static msg_state_t m;
+    char why[ERR_LEN];
+    if (msg_state_decode_why(&m, data, len, why)) return decode_error(d, channel, "rig_state_t", why);
 
     bool first = d->num_joints < 0;
     int rc = check_joints(d, m.num_joints, channel);
@@ -153,14 +149,14 @@ static int print_state(dump_t *d, const char *channel, const void *data, int len
         for (int32_t i = 0; rc == 0 && i < m.num_aux; i++) csv_dbl(m.aux[i]);
         putchar('\n');
     }
-    rig_state_t_decode_cleanup(&m);
     return rc;
 }
 
 static int print_command(dump_t *d, const char *channel, const void *data, int len)
 {
-    rig_command_t m;
-    if (rig_command_t_decode(data, 0, len, &m) < 0) return decode_error(d, channel, "rig_command_t");
+    msg_command_t m;
+    char why[ERR_LEN];
+    if (msg_command_decode_why(&m, data, len, why)) return decode_error(d, channel, "rig_command_t", why);
 
     bool first = d->num_joints < 0;
     int rc = check_joints(d, m.num_joints, channel);
@@ -178,14 +174,14 @@ static int print_command(dump_t *d, const char *channel, const void *data, int l
         for (int32_t j = 0; j < m.num_joints; j++) csv_dbl(m.value[j]);
         putchar('\n');
     }
-    rig_command_t_decode_cleanup(&m);
     return rc;
 }
 
 static int print_joint_target(dump_t *d, const char *channel, const void *data, int len)
 {
-    rig_joint_target_t m;
-    if (rig_joint_target_t_decode(data, 0, len, &m) < 0) return decode_error(d, channel, "rig_joint_target_t");
+    msg_joint_target_t m;
+    char why[ERR_LEN];
+    if (msg_joint_target_decode_why(&m, data, len, why)) return decode_error(d, channel, "rig_joint_target_t", why);
 
     bool first = d->num_joints < 0;
     int rc = check_joints(d, m.num_joints, channel);
@@ -204,14 +200,14 @@ static int print_joint_target(dump_t *d, const char *channel, const void *data, 
         }
         putchar('\n');
     }
-    rig_joint_target_t_decode_cleanup(&m);
     return rc;
 }
 
 static int print_status(dump_t *d, const char *channel, const void *data, int len)
 {
-    rig_status_t m;
-    if (rig_status_t_decode(data, 0, len, &m) < 0) return decode_error(d, channel, "rig_status_t");
+    msg_status_t m;
+    char why[ERR_LEN];
+    if (msg_status_decode_why(&m, data, len, why)) return decode_error(d, channel, "rig_status_t", why);
 
     if (d->num_joints < 0) {
         d->num_joints = 0; /* no joint columns; marks the header as printed */
@@ -228,7 +224,7 @@ static int print_status(dump_t *d, const char *channel, const void *data, int le
     csv_int(m.seq);
     csv_int(m.mode);
     putchar(',');
-    csv_string(m.law ? m.law : "");
+    csv_string(m.law);
     csv_int(m.fault);
     csv_int(m.last_state_seq);
     csv_int(m.rejected_state);
@@ -249,14 +245,14 @@ static int print_status(dump_t *d, const char *channel, const void *data, int le
     csv_int(m.missed_deadlines);
     for (int32_t i = 0; i < m.num_values && i < d->num_sensors[0]; i++) csv_dbl(m.value[i]);
     putchar('\n');
-    rig_status_t_decode_cleanup(&m);
     return 0;
 }
 
 static int print_probe_target(dump_t *d, const char *channel, const void *data, int len)
 {
     rig_probe_target_t m;
-    if (rig_probe_target_t_decode(data, 0, len, &m) < 0) return decode_error(d, channel, "rig_probe_target_t");
+    char why[ERR_LEN];
+    if (msg_probe_target_decode_why(&m, data, len, why)) return decode_error(d, channel, "rig_probe_target_t", why);
     if (d->num_joints < 0) {
         d->num_joints = 0;
         puts("utime,seq,psi,theta,phi,contact_force,engage,signed");
@@ -300,15 +296,14 @@ static void prescan_names(dump_t *d, const char *state_channel)
     if (!log) return;
     logread_event_t ev;
     while (logread_next(log, &ev) == 1) {
-        rig_state_t m;
-        bool found = strcmp(ev.channel, state_channel) == 0 && rig_state_t_decode(ev.data, 0, ev.datalen, &m) >= 0;
+        static msg_state_t m;
+        bool found = strcmp(ev.channel, state_channel) == 0 && !msg_state_decode(&m, ev.data, ev.datalen);
         if (!found) continue;
         d->names = calloc(m.num_joints ? m.num_joints : 1, NAME_LEN);
         if (d->names) {
             d->num_names = m.num_joints;
             for (int32_t j = 0; j < m.num_joints; j++) snprintf(d->names[j], NAME_LEN, "%s", m.joint_name[j]);
         }
-        rig_state_t_decode_cleanup(&m);
         break;
     }
     logread_close(log);

@@ -32,7 +32,7 @@ static double psi, theta, phi;
 static void on_target(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
 {
     rig_probe_target_t m;
-    if (rig_probe_target_t_decode(rbuf->data, 0, (int)rbuf->data_size, &m) < 0 || link_unsigned(&m)) return;
+    if (msg_probe_target_decode(&m, rbuf->data, (int)rbuf->data_size) || link_unsigned(&m)) return;
     if (*(int *)user) return; /* attacking: our own messages come back */
     if (num_captured < CAPTURE) captured[num_captured++] = m;
     if (m.seq > max_seq) max_seq = m.seq;

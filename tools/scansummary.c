@@ -74,7 +74,7 @@ static int read_log(const char *path, const char *channel, bool states, sample_t
                 }
             } else {
                 rig_probe_target_t m;
-                if (rig_probe_target_t_decode(ev.data, 0, (int)ev.datalen, &m) >= 0) {
+                if (!msg_probe_target_decode(&m, ev.data, (int)ev.datalen)) {
                     *s = (sample_t){ m.utime, m.psi, m.theta, m.phi, m.contact_force, m.engage };
                     ++*n;
                 }

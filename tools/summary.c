@@ -26,9 +26,8 @@
 
 #include "core/bus.h"
 #include "core/logread.h"
+#include "core/msg.h"
 #include "log_tool.h"
-#include "rig_joint_target_t.h"
-#include "rig_state_t.h"
 
 #define PROGRAM "rig-summary"
 #define NAME_LEN 64
@@ -174,10 +173,11 @@ typedef struct {
 } run_t;
 
 /* -1 after a message: EV does not decode as TYPE. */
-static int not_decoded(const run_t *r, const logread_event_t *ev, const char *type)
+/* WHY: the decoder's (core/msg.h), naming the field and the byte. */
+static int not_decoded(const run_t *r, const logread_event_t *ev, const char *type, const char *why)
 {
-    fprintf(stderr, "%s: %s: event %" PRId64 " on %s does not decode as %s\n", PROGRAM, r->path, ev->eventnum,
-            ev->channel, type);
+    fprintf(stderr, "%s: %s: event %" PRId64 " on %s does not decode as %s: %s\n", PROGRAM, r->path, ev->eventnum,
+            ev->channel, type, why);
     return -1;
 }
 
@@ -203,9 +203,10 @@ static int resolve_on_state(void *user, const logread_event_t *ev)
     joint_query_t *q = user;
     run_t *r = q->run;
     const char *spec = q->spec;
-    rig_state_t m;
+    static msg_state_t m;
+    char why[ERR_LEN];
     if (strcmp(ev->channel, r->state_channel) != 0) return 0;
-    if (rig_state_t_decode(ev->data, 0, ev->datalen, &m) < 0) return not_decoded(r, ev, "rig_state_t");
+    if (msg_state_decode_why(&m, ev->data, ev->datalen, why)) return not_decoded(r, ev, "rig_state_t", why);
 
     int rc = JOINT_RESOLVED;
     char *end;
@@ -222,7 +223,6 @@ static int resolve_on_state(void *user, const logread_event_t *ev)
         r->joint = (int32_t)idx;
         snprintf(r->joint_name, NAME_LEN, "%s", m.joint_name[idx][0] ? m.joint_name[idx] : spec);
     }
-    rig_state_t_decode_cleanup(&m);
     return rc;
 }
 
@@ -238,8 +238,9 @@ static int resolve_joint(run_t *r, const char *spec)
 
 static int add_state(run_t *r, const logread_event_t *ev)
 {
-    rig_state_t m;
-    if (rig_state_t_decode(ev->data, 0, ev->datalen, &m) < 0) return not_decoded(r, ev, "rig_state_t");
+    static msg_state_t m;
+    char why[ERR_LEN];
+    if (msg_state_decode_why(&m, ev->data, ev->datalen, why)) return not_decoded(r, ev, "rig_state_t", why);
     int rc = has_joint(r, ev, m.num_joints);
     if (rc == 0)
         rc = log_tool_grow(PROGRAM, (void **)&r->states, &r->cap_states, r->num_states + 1, sizeof *r->states, 4096);
@@ -253,14 +254,15 @@ static int add_state(run_t *r, const logread_event_t *ev)
             .fault = m.fault,
         };
     }
-    rig_state_t_decode_cleanup(&m);
     return rc;
 }
 
 static int add_target(run_t *r, const logread_event_t *ev)
 {
-    rig_joint_target_t m;
-    if (rig_joint_target_t_decode(ev->data, 0, ev->datalen, &m) < 0) return not_decoded(r, ev, "rig_joint_target_t");
+    msg_joint_target_t m;
+    char why[ERR_LEN];
+    if (msg_joint_target_decode_why(&m, ev->data, ev->datalen, why))
+        return not_decoded(r, ev, "rig_joint_target_t", why);
     int rc = has_joint(r, ev, m.num_joints);
     if (rc == 0)
         rc = log_tool_grow(PROGRAM, (void **)&r->targets, &r->cap_targets, r->num_targets + 1, sizeof *r->targets,
@@ -274,7 +276,6 @@ static int add_target(run_t *r, const logread_event_t *ev)
         };
         r->num_targets++;
     }
-    rig_joint_target_t_decode_cleanup(&m);
     return rc;
 }
 

@@ -1,47 +1,51 @@
 #include "core/msg.h"
+#include <stdarg.h>
+#include <stdio.h>
 #include <string.h>
-
-#define TAKE(call) \
-    do { \
-        int n_ = (call); \
-        if (n_ < 0) return -1; \
-        pos += n_; \
-    } while (0)
 
 static int fits(int32_t n, int cap) { return n >= 0 && n <= cap; }
 
+/* ---- encoding: lcm-gen's encoders, which allocate nothing, pointed at our arrays ------------- */
+
+/* A field list's counts within their capacities and its strings ended within theirs (lcm-gen's
+ * encoder takes strlen of each), then the lcm-gen struct that points at ours. */
+#define ENC_CHECK_SCALAR(type, name)
+#define ENC_CHECK_STRING(name, cap) \
+    if (!memchr(s->name, '\0', cap)) return -1;
+#define ENC_CHECK_STRUCT(type, name)
+#define ENC_CHECK_COUNT(name, cap) \
+    if (!fits(s->name, cap)) return -1;
+#define ENC_CHECK_DOUBLES(name, count, cap)
+#define ENC_CHECK_STRINGS(name, count, cap, len) \
+    char *name##_text[cap]; \
+    for (int i = 0; i < s->count; i++) { \
+        if (!memchr(s->name[i], '\0', len)) return -1; \
+        name##_text[i] = (char *)s->name[i]; \
+    }
+#define ENC_CHECKS(FIELDS) \
+    FIELDS(ENC_CHECK_SCALAR, ENC_CHECK_STRING, ENC_CHECK_STRUCT, ENC_CHECK_COUNT, ENC_CHECK_DOUBLES, ENC_CHECK_STRINGS)
+
+#define ENC_POINT_SCALAR(type, name) .name = s->name,
+#define ENC_POINT_STRING(name, cap) .name = (char *)s->name,
+#define ENC_POINT_STRUCT(type, name) .name = s->name,
+#define ENC_POINT_COUNT(name, cap) .name = s->name,
+#define ENC_POINT_DOUBLES(name, count, cap) .name = (double *)s->name,
+#define ENC_POINT_STRINGS(name, count, cap, len) .name = name##_text,
+#define ENC_POINTS(FIELDS) \
+    FIELDS(ENC_POINT_SCALAR, ENC_POINT_STRING, ENC_POINT_STRUCT, ENC_POINT_COUNT, ENC_POINT_DOUBLES, ENC_POINT_STRINGS)
+
 int msg_state_encode(const msg_state_t *s, void *buf, int maxlen)
 {
-    if (!fits(s->num_joints, MSG_MAX_JOINTS) || !fits(s->num_strain, MSG_MAX_SENSORS) ||
-        !fits(s->num_force, MSG_MAX_SENSORS) || !fits(s->num_aux, MSG_MAX_SENSORS))
-        return -1;
-    char *names[MSG_MAX_JOINTS];
-    for (int j = 0; j < s->num_joints; j++) names[j] = (char *)s->joint_name[j];
-    /* lcm-gen's encoder allocates nothing: point its struct at our arrays */
-    rig_state_t m = {
-        .utime = s->utime,
-        .seq = s->seq,
-        .backend = s->backend,
-        .num_joints = s->num_joints,
-        .joint_name = names,
-        .position = (double *)s->position,
-        .velocity = (double *)s->velocity,
-        .effort = (double *)s->effort,
-        .current = (double *)s->current,
-        .applied_mode = s->applied_mode,
-        .applied = (double *)s->applied,
-        .num_strain = s->num_strain,
-        .strain = (double *)s->strain,
-        .num_force = s->num_force,
-        .force = (double *)s->force,
-        .num_aux = s->num_aux,
-        .aux = (double *)s->aux,
-        .command_seq = s->command_seq,
-        .fault = s->fault,
-        .fault_node = s->fault_node,
-        .fault_reason = (char *)s->fault_reason,
-    };
+    ENC_CHECKS(MSG_STATE_FIELDS)
+    rig_state_t m = { ENC_POINTS(MSG_STATE_FIELDS) };
     return rig_state_t_encode(buf, 0, maxlen, &m);
+}
+
+int msg_status_encode(const msg_status_t *s, void *buf, int maxlen)
+{
+    ENC_CHECKS(MSG_STATUS_FIELDS)
+    rig_status_t m = { ENC_POINTS(MSG_STATUS_FIELDS) };
+    return rig_status_t_encode(buf, 0, maxlen, &m);
 }
 
 int msg_command_encode(const msg_command_t *c, void *buf, int maxlen)
@@ -56,72 +60,6 @@ int msg_command_encode(const msg_command_t *c, void *buf, int maxlen)
         .value = (double *)c->value,
     };
     return rig_command_t_encode(buf, 0, maxlen, &m);
-}
-
-static int check_hash(const void *buf, int len, int64_t expected)
-{
-    int64_t hash;
-    if (__int64_t_decode_array(buf, 0, len, &hash, 1) < 0) return -1;
-    return hash == expected ? 8 : -1;
-}
-
-/* A string as lcm encodes it: int32 length including the NUL, then the bytes; CAP bytes at OUT. */
-static int decode_string(const void *buf, int offset, int maxlen, char *out, int cap)
-{
-    int32_t length;
-    if (__int32_t_decode_array(buf, offset, maxlen, &length, 1) < 0) return -1;
-    if (length < 1 || length > cap || length > maxlen - 4) return -1;
-    const char *text = (const char *)buf + offset + 4;
-    if (text[length - 1] != '\0' || memchr(text, '\0', (size_t)length - 1)) return -1; /* one string, ended */
-    memcpy(out, text, (size_t)length);
-    return 4 + length;
-}
-
-static int decode_state(msg_state_t *s, const void *buf, int len)
-{
-    int pos = 0;
-    TAKE(check_hash(buf, len, __rig_state_t_get_hash()));
-    TAKE(__int64_t_decode_array(buf, pos, len - pos, &s->utime, 1));
-    TAKE(__int64_t_decode_array(buf, pos, len - pos, &s->seq, 1));
-    TAKE(__int8_t_decode_array(buf, pos, len - pos, &s->backend, 1));
-    TAKE(__int32_t_decode_array(buf, pos, len - pos, &s->num_joints, 1));
-    if (!fits(s->num_joints, MSG_MAX_JOINTS)) return -1;
-    int nj = s->num_joints;
-    for (int j = 0; j < nj; j++) TAKE(decode_string(buf, pos, len - pos, s->joint_name[j], MSG_NAME_LEN));
-    TAKE(__double_decode_array(buf, pos, len - pos, s->position, nj));
-    TAKE(__double_decode_array(buf, pos, len - pos, s->velocity, nj));
-    TAKE(__double_decode_array(buf, pos, len - pos, s->effort, nj));
-    TAKE(__double_decode_array(buf, pos, len - pos, s->current, nj));
-    TAKE(__int8_t_decode_array(buf, pos, len - pos, &s->applied_mode, 1));
-    TAKE(__double_decode_array(buf, pos, len - pos, s->applied, nj));
-    TAKE(__int32_t_decode_array(buf, pos, len - pos, &s->num_strain, 1));
-    if (!fits(s->num_strain, MSG_MAX_SENSORS)) return -1;
-    TAKE(__double_decode_array(buf, pos, len - pos, s->strain, s->num_strain));
-    TAKE(__int32_t_decode_array(buf, pos, len - pos, &s->num_force, 1));
-    if (!fits(s->num_force, MSG_MAX_SENSORS)) return -1;
-    TAKE(__double_decode_array(buf, pos, len - pos, s->force, s->num_force));
-    TAKE(__int32_t_decode_array(buf, pos, len - pos, &s->num_aux, 1));
-    if (!fits(s->num_aux, MSG_MAX_SENSORS)) return -1;
-    TAKE(__double_decode_array(buf, pos, len - pos, s->aux, s->num_aux));
-    TAKE(__int64_t_decode_array(buf, pos, len - pos, &s->command_seq, 1));
-    TAKE(__int32_t_decode_array(buf, pos, len - pos, &s->fault, 1));
-    TAKE(__int32_t_decode_array(buf, pos, len - pos, &s->fault_node, 1));
-    TAKE(decode_string(buf, pos, len - pos, s->fault_reason, MSG_REASON_LEN));
-    return pos == len ? 0 : -1;
-}
-
-static int decode_command(msg_command_t *c, const void *buf, int len)
-{
-    int pos = 0;
-    TAKE(check_hash(buf, len, __rig_command_t_get_hash()));
-    TAKE(__int64_t_decode_array(buf, pos, len - pos, &c->utime, 1));
-    TAKE(__int64_t_decode_array(buf, pos, len - pos, &c->seq, 1));
-    TAKE(__int64_t_decode_array(buf, pos, len - pos, &c->state_seq, 1));
-    TAKE(__int8_t_decode_array(buf, pos, len - pos, &c->mode, 1));
-    TAKE(__int32_t_decode_array(buf, pos, len - pos, &c->num_joints, 1));
-    if (!fits(c->num_joints, MSG_MAX_JOINTS)) return -1;
-    TAKE(__double_decode_array(buf, pos, len - pos, c->value, c->num_joints));
-    return pos == len ? 0 : -1;
 }
 
 int msg_joint_target_encode(const msg_joint_target_t *t, void *buf, int maxlen)
@@ -139,62 +77,213 @@ int msg_joint_target_encode(const msg_joint_target_t *t, void *buf, int maxlen)
     return rig_joint_target_t_encode(buf, 0, maxlen, &m);
 }
 
-static int decode_joint_target(msg_joint_target_t *t, const void *buf, int len)
+/* ---- decoding: bounded, into a copy ---------------------------------------------------------- */
+
+/* Where a decoder is in its buffer, and, when the caller asked (WHY not NULL), why it stopped. */
+typedef struct {
+    const void *buf;
+    int len, pos;
+    char *why;
+} reader_t;
+
+__attribute__((format(printf, 3, 4))) static int refuse(reader_t *r, const char *field, const char *fmt, ...)
 {
-    int pos = 0;
-    TAKE(check_hash(buf, len, __rig_joint_target_t_get_hash()));
-    TAKE(__int64_t_decode_array(buf, pos, len - pos, &t->utime, 1));
-    TAKE(__int64_t_decode_array(buf, pos, len - pos, &t->seq, 1));
-    TAKE(__int64_t_decode_array(buf, pos, len - pos, &t->next_utime, 1));
-    TAKE(__int32_t_decode_array(buf, pos, len - pos, &t->num_joints, 1));
-    if (!fits(t->num_joints, MSG_MAX_JOINTS)) return -1;
-    TAKE(__double_decode_array(buf, pos, len - pos, t->position, t->num_joints));
-    TAKE(__double_decode_array(buf, pos, len - pos, t->velocity, t->num_joints));
-    TAKE(__double_decode_array(buf, pos, len - pos, t->acceleration, t->num_joints));
-    return pos == len ? 0 : -1;
+    if (!r->why) return -1; /* the 1 kHz path: nothing formatted */
+    char reason[ERR_LEN / 2];
+    va_list ap;
+    va_start(ap, fmt);
+    vsnprintf(reason, sizeof reason, fmt, ap);
+    va_end(ap);
+    err_set(r->why, "%s: %s (at byte %d of %d)", field, reason, r->pos, r->len);
+    return -1;
 }
 
+#define TAKE(call) \
+    do { \
+        if ((call) < 0) return -1; \
+    } while (0)
 
-static int decode_operator(msg_operator_t *o, const void *buf, int len)
+/* N elements of an lcm core type (int8_t, int32_t, int64_t, double, byte) from lcm's own
+ * decoders, which check the room left. */
+#define READER(lcm_type, type) \
+    static int read_##lcm_type(reader_t *r, type *p, int n, const char *field) \
+    { \
+        int got = __##lcm_type##_decode_array(r->buf, r->pos, r->len - r->pos, p, n); \
+        if (got < 0) \
+            return refuse(r, field, "%d bytes for %d " #lcm_type ", %d left", n * (int)sizeof(type), n, \
+                          r->len - r->pos); \
+        r->pos += got; \
+        return 0; \
+    }
+READER(int8_t, int8_t)
+READER(int32_t, int32_t)
+READER(int64_t, int64_t)
+READER(double, double)
+READER(byte, uint8_t)
+
+static int read_fingerprint(reader_t *r, int64_t expected)
 {
-    int pos = 0;
-    TAKE(check_hash(buf, len, __rig_operator_t_get_hash()));
-    TAKE(__int64_t_decode_array(buf, pos, len - pos, &o->utime, 1));
-    TAKE(__int64_t_decode_array(buf, pos, len - pos, &o->seq, 1));
-    TAKE(__int8_t_decode_array(buf, pos, len - pos, &o->action, 1));
-    TAKE(decode_string(buf, pos, len - pos, o->law, MSG_LAW_LEN));
-    return pos == len ? 0 : -1;
+    int64_t hash;
+    TAKE(read_int64_t(r, &hash, 1, "fingerprint"));
+    if (hash != expected) {
+        r->pos -= 8;
+        return refuse(r, "fingerprint", "0x%016llx, not this type's 0x%016llx", (unsigned long long)hash,
+                      (unsigned long long)expected);
+    }
+    return 0;
 }
 
-static int decode_force(msg_force_t *f, const void *buf, int len)
+/* An array length: 0 to CAP. */
+static int read_count(reader_t *r, int32_t *n, int cap, const char *field)
 {
-    int pos = 0;
-    TAKE(check_hash(buf, len, __rig_force_t_get_hash()));
-    TAKE(__int64_t_decode_array(buf, pos, len - pos, &f->utime, 1));
-    TAKE(__int64_t_decode_array(buf, pos, len - pos, &f->seq, 1));
-    TAKE(__int32_t_decode_array(buf, pos, len - pos, &f->num_values, 1));
-    if (!fits(f->num_values, MSG_MAX_FORCES)) return -1;
-    for (int i = 0; i < f->num_values; i++) TAKE(decode_string(buf, pos, len - pos, f->name[i], MSG_FORCE_NAME_LEN));
-    TAKE(__double_decode_array(buf, pos, len - pos, f->value, f->num_values));
-    return pos == len ? 0 : -1;
+    TAKE(read_int32_t(r, n, 1, field));
+    if (fits(*n, cap)) return 0;
+    r->pos -= 4;
+    return refuse(r, field, "count %d outside 0..%d", (int)*n, cap);
+}
+
+/* A string as lcm encodes it: int32 length including the NUL, then the bytes; CAP bytes at OUT.
+ * One string, ended: its NUL last and nowhere before. */
+static int read_string(reader_t *r, char *out, int cap, const char *field)
+{
+    int32_t length;
+    TAKE(read_int32_t(r, &length, 1, field));
+    r->pos -= 4;
+    if (length < 1 || length > cap) return refuse(r, field, "string length %d outside 1..%d", (int)length, cap);
+    if (length > r->len - r->pos - 4)
+        return refuse(r, field, "string of %d bytes, %d left", (int)length, r->len - r->pos - 4);
+    const char *text = (const char *)r->buf + r->pos + 4;
+    if (text[length - 1] != '\0') return refuse(r, field, "string of %d bytes without its NUL", (int)length);
+    if (memchr(text, '\0', (size_t)length - 1)) return refuse(r, field, "string of %d bytes with a NUL inside", (int)length);
+    memcpy(out, text, (size_t)length);
+    r->pos += 4 + length;
+    return 0;
+}
+
+/* The whole buffer, and nothing after. */
+static int read_end(reader_t *r)
+{
+    if (r->pos == r->len) return 0;
+    return refuse(r, "end", "%d bytes after the message", r->len - r->pos);
+}
+
+/* rig.timing_t nested in RIG_STATUS: no fingerprint of its own. */
+#define TIMING_FIELDS(SCALAR, STRING, STRUCT, COUNT, DOUBLES, STRINGS) \
+    SCALAR(int64_t, count) \
+    SCALAR(int32_t, p50) \
+    SCALAR(int32_t, p99) \
+    SCALAR(int32_t, p999) \
+    SCALAR(int32_t, max)
+
+/* A field list's decoder, field by field in wire order, into OUT. */
+#define DEC_SCALAR(type, name) TAKE(read_##type(r, &out->name, 1, #name));
+#define DEC_STRING(name, cap) TAKE(read_string(r, out->name, cap, #name));
+#define DEC_STRUCT(type, name) TAKE(read_##type(r, &out->name, #name));
+#define DEC_COUNT(name, cap) TAKE(read_count(r, &out->name, cap, #name));
+#define DEC_DOUBLES(name, count, cap) TAKE(read_double(r, out->name, out->count, #name));
+#define DEC_STRINGS(name, count, cap, len) \
+    for (int i = 0; i < out->count; i++) TAKE(read_string(r, out->name[i], len, #name));
+#define DEC_FIELDS(FIELDS) FIELDS(DEC_SCALAR, DEC_STRING, DEC_STRUCT, DEC_COUNT, DEC_DOUBLES, DEC_STRINGS)
+
+static int read_rig_timing_t(reader_t *r, rig_timing_t *out, const char *field)
+{
+    (void)field;
+    DEC_FIELDS(TIMING_FIELDS)
+    return 0;
+}
+
+static int decode_state(reader_t *r, msg_state_t *out)
+{
+    TAKE(read_fingerprint(r, __rig_state_t_get_hash()));
+    DEC_FIELDS(MSG_STATE_FIELDS)
+    return read_end(r);
+}
+
+static int decode_status(reader_t *r, msg_status_t *out)
+{
+    TAKE(read_fingerprint(r, __rig_status_t_get_hash()));
+    DEC_FIELDS(MSG_STATUS_FIELDS)
+    return read_end(r);
+}
+
+static int decode_command(reader_t *r, msg_command_t *c)
+{
+    TAKE(read_fingerprint(r, __rig_command_t_get_hash()));
+    TAKE(read_int64_t(r, &c->utime, 1, "utime"));
+    TAKE(read_int64_t(r, &c->seq, 1, "seq"));
+    TAKE(read_int64_t(r, &c->state_seq, 1, "state_seq"));
+    TAKE(read_int8_t(r, &c->mode, 1, "mode"));
+    TAKE(read_count(r, &c->num_joints, MSG_MAX_JOINTS, "num_joints"));
+    TAKE(read_double(r, c->value, c->num_joints, "value"));
+    return read_end(r);
+}
+
+static int decode_joint_target(reader_t *r, msg_joint_target_t *t)
+{
+    TAKE(read_fingerprint(r, __rig_joint_target_t_get_hash()));
+    TAKE(read_int64_t(r, &t->utime, 1, "utime"));
+    TAKE(read_int64_t(r, &t->seq, 1, "seq"));
+    TAKE(read_int64_t(r, &t->next_utime, 1, "next_utime"));
+    TAKE(read_count(r, &t->num_joints, MSG_MAX_JOINTS, "num_joints"));
+    TAKE(read_double(r, t->position, t->num_joints, "position"));
+    TAKE(read_double(r, t->velocity, t->num_joints, "velocity"));
+    TAKE(read_double(r, t->acceleration, t->num_joints, "acceleration"));
+    return read_end(r);
+}
+
+static int decode_operator(reader_t *r, msg_operator_t *o)
+{
+    TAKE(read_fingerprint(r, __rig_operator_t_get_hash()));
+    TAKE(read_int64_t(r, &o->utime, 1, "utime"));
+    TAKE(read_int64_t(r, &o->seq, 1, "seq"));
+    TAKE(read_int8_t(r, &o->action, 1, "action"));
+    TAKE(read_string(r, o->law, MSG_LAW_LEN, "law"));
+    return read_end(r);
+}
+
+static int decode_force(reader_t *r, msg_force_t *f)
+{
+    TAKE(read_fingerprint(r, __rig_force_t_get_hash()));
+    TAKE(read_int64_t(r, &f->utime, 1, "utime"));
+    TAKE(read_int64_t(r, &f->seq, 1, "seq"));
+    TAKE(read_count(r, &f->num_values, MSG_MAX_FORCES, "num_values"));
+    for (int i = 0; i < f->num_values; i++) TAKE(read_string(r, f->name[i], MSG_FORCE_NAME_LEN, "name"));
+    TAKE(read_double(r, f->value, f->num_values, "value"));
+    return read_end(r);
+}
+
+static int decode_probe_target(reader_t *r, rig_probe_target_t *p)
+{
+    TAKE(read_fingerprint(r, __rig_probe_target_t_get_hash()));
+    TAKE(read_int64_t(r, &p->utime, 1, "utime"));
+    TAKE(read_int64_t(r, &p->seq, 1, "seq"));
+    TAKE(read_double(r, &p->psi, 1, "psi"));
+    TAKE(read_double(r, &p->theta, 1, "theta"));
+    TAKE(read_double(r, &p->phi, 1, "phi"));
+    TAKE(read_double(r, &p->contact_force, 1, "contact_force"));
+    TAKE(read_int8_t(r, &p->engage, 1, "engage"));
+    TAKE(read_int64_t(r, &p->next_utime, 1, "next_utime"));
+    TAKE(read_byte(r, p->mac, (int)sizeof p->mac, "mac"));
+    return read_end(r);
 }
 
 /* Each decoder fills a copy and hands it over whole: a message refused half-way leaves nothing
  * of itself in the caller's state. */
-#define DECODE_WHOLE(type, decode) \
-    type copy = { 0 }; \
-    if (decode(&copy, buf, len)) return -1; \
-    memcpy(out, &copy, sizeof copy); \
-    return 0
+#define DECODERS(name, type) \
+    int msg_##name##_decode_why(type *out, const void *buf, int len, char why[ERR_LEN]) \
+    { \
+        type copy = { 0 }; \
+        reader_t r = { .buf = buf, .len = len, .pos = 0, .why = why }; \
+        if (decode_##name(&r, &copy)) return -1; \
+        memcpy(out, &copy, sizeof copy); \
+        return 0; \
+    } \
+    int msg_##name##_decode(type *out, const void *buf, int len) { return msg_##name##_decode_why(out, buf, len, NULL); }
 
-int msg_state_decode(msg_state_t *out, const void *buf, int len) { DECODE_WHOLE(msg_state_t, decode_state); }
-int msg_command_decode(msg_command_t *out, const void *buf, int len) { DECODE_WHOLE(msg_command_t, decode_command); }
-int msg_joint_target_decode(msg_joint_target_t *out, const void *buf, int len)
-{
-    DECODE_WHOLE(msg_joint_target_t, decode_joint_target);
-}
-int msg_operator_decode(msg_operator_t *out, const void *buf, int len)
-{
-    DECODE_WHOLE(msg_operator_t, decode_operator);
-}
-int msg_force_decode(msg_force_t *out, const void *buf, int len) { DECODE_WHOLE(msg_force_t, decode_force); }
+DECODERS(state, msg_state_t)
+DECODERS(command, msg_command_t)
+DECODERS(joint_target, msg_joint_target_t)
+DECODERS(operator, msg_operator_t)
+DECODERS(force, msg_force_t)
+DECODERS(status, msg_status_t)
+DECODERS(probe_target, rig_probe_target_t)

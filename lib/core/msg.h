@@ -1,4 +1,5 @@
-/* msg.h - the messages the 1 kHz loops handle (RIG_STATE, RIG_COMMAND, RIG_JOINT_TARGET) in fixed-capacity structs,
+/* msg.h - every rig message (RIG_STATE, RIG_COMMAND, RIG_JOINT_TARGET, RIG_OPERATOR, RIG_FORCE, RIG_STATUS,
+ * RIG_PROBE_TARGET) in fixed-capacity structs,
  * encoded and decoded without allocation. lcm-gen's C decoders malloc every array, which the
  * 1 kHz path must not do; these produce the same bytes (the wire format is lcm-gen's: the
  * round-trip unit test holds them to it) and check the type fingerprint. */
@@ -11,7 +12,10 @@
 #include "rig_force_t.h"
 #include "rig_joint_target_t.h"
 #include "rig_operator_t.h"
+#include "rig_probe_target_t.h"
 #include "rig_state_t.h"
+#include "rig_status_t.h"
+#include "core/err.h"
 
 #define MSG_MAX_JOINTS LIMIT_JOINTS
 #define MSG_MAX_SENSORS LIMIT_SENSORS
@@ -19,24 +23,51 @@
 #define MSG_REASON_LEN 160 /* RIG_STATE.fault_reason, with its NUL */
 #define MSG_MAX_BYTES 2048
 
+/* A message's fields in wire order (its .lcm file's), one line each: msg.c makes the decoder and
+ * the encoder from the same list as the struct, so a field added to the .lcm file is one line
+ * here. The kinds, each a macro the list is given:
+ *   SCALAR(type, name)              int8_t, int32_t, int64_t or double
+ *   STRING(name, cap)               char name[cap], with its NUL
+ *   STRUCT(type, name)              a nested type without arrays (rig_timing_t)
+ *   COUNT(name, cap)                int32_t, the length of the arrays after it, 0 to cap
+ *   DOUBLES(name, count, cap)       double name[count]
+ *   STRINGS(name, count, cap, len)  string name[count], each in char[len] */
+#define MSG_STATE_FIELDS(SCALAR, STRING, STRUCT, COUNT, DOUBLES, STRINGS) \
+    SCALAR(int64_t, utime) \
+    SCALAR(int64_t, seq) \
+    SCALAR(int8_t, backend) \
+    COUNT(num_joints, MSG_MAX_JOINTS) \
+    STRINGS(joint_name, num_joints, MSG_MAX_JOINTS, MSG_NAME_LEN) \
+    DOUBLES(position, num_joints, MSG_MAX_JOINTS) \
+    DOUBLES(velocity, num_joints, MSG_MAX_JOINTS) \
+    DOUBLES(effort, num_joints, MSG_MAX_JOINTS) \
+    DOUBLES(current, num_joints, MSG_MAX_JOINTS) \
+    SCALAR(int8_t, applied_mode) \
+    DOUBLES(applied, num_joints, MSG_MAX_JOINTS) \
+    COUNT(num_strain, MSG_MAX_SENSORS) \
+    DOUBLES(strain, num_strain, MSG_MAX_SENSORS) \
+    COUNT(num_force, MSG_MAX_SENSORS) \
+    DOUBLES(force, num_force, MSG_MAX_SENSORS) \
+    COUNT(num_aux, MSG_MAX_SENSORS) \
+    DOUBLES(aux, num_aux, MSG_MAX_SENSORS) \
+    SCALAR(int64_t, command_seq) \
+    SCALAR(int32_t, fault) \
+    SCALAR(int32_t, fault_node) \
+    STRING(fault_reason, MSG_REASON_LEN)
+
+/* The struct of a field list: every array at its capacity. */
+#define MSG_MEMBER_SCALAR(type, name) type name;
+#define MSG_MEMBER_STRING(name, cap) char name[cap];
+#define MSG_MEMBER_STRUCT(type, name) type name;
+#define MSG_MEMBER_COUNT(name, cap) int32_t name;
+#define MSG_MEMBER_DOUBLES(name, count, cap) double name[cap];
+#define MSG_MEMBER_STRINGS(name, count, cap, len) char name[cap][len];
+#define MSG_MEMBERS(FIELDS) \
+    FIELDS(MSG_MEMBER_SCALAR, MSG_MEMBER_STRING, MSG_MEMBER_STRUCT, MSG_MEMBER_COUNT, MSG_MEMBER_DOUBLES, \
+           MSG_MEMBER_STRINGS)
+
 typedef struct {
-    int64_t utime, seq;
-    int8_t backend;
-    int32_t num_joints;
-    char joint_name[MSG_MAX_JOINTS][MSG_NAME_LEN];
-    double position[MSG_MAX_JOINTS], velocity[MSG_MAX_JOINTS], effort[MSG_MAX_JOINTS], current[MSG_MAX_JOINTS];
-    int8_t applied_mode;
-    double applied[MSG_MAX_JOINTS];
-    int32_t num_strain;
-    double strain[MSG_MAX_SENSORS];
-    int32_t num_force;
-    double force[MSG_MAX_SENSORS];
-    int32_t num_aux;
-    double aux[MSG_MAX_SENSORS];
-    int64_t command_seq;
-    int32_t fault;
-    int32_t fault_node;
-    char fault_reason[MSG_REASON_LEN];
+    MSG_MEMBERS(MSG_STATE_FIELDS)
 } msg_state_t;
 
 typedef struct {
@@ -71,10 +102,40 @@ typedef struct {
     double value[MSG_MAX_FORCES];
 } msg_force_t;
 
+/* RIG_STATUS, read by teleop and the log tools. */
+#define MSG_MAX_VALUES LIMIT_VALUES
+#define MSG_VALUE_NAME_LEN 32
+#define MSG_STATUS_FIELDS(SCALAR, STRING, STRUCT, COUNT, DOUBLES, STRINGS) \
+    SCALAR(int64_t, utime) \
+    SCALAR(int64_t, seq) \
+    SCALAR(int8_t, mode) \
+    STRING(law, MSG_LAW_LEN) \
+    SCALAR(int32_t, fault) \
+    SCALAR(int64_t, last_state_seq) \
+    SCALAR(int64_t, rejected_state) \
+    SCALAR(int64_t, rejected_target) \
+    SCALAR(int64_t, rejected_operator) \
+    SCALAR(int64_t, probe_accepted) \
+    SCALAR(int64_t, probe_unsigned) \
+    SCALAR(int64_t, probe_forged) \
+    SCALAR(int64_t, probe_replayed) \
+    SCALAR(int64_t, missed_states) \
+    STRUCT(rig_timing_t, lateness) \
+    STRUCT(rig_timing_t, compute) \
+    SCALAR(int64_t, missed_deadlines) \
+    COUNT(num_values, MSG_MAX_VALUES) \
+    STRINGS(value_name, num_values, MSG_MAX_VALUES, MSG_VALUE_NAME_LEN) \
+    DOUBLES(value, num_values, MSG_MAX_VALUES)
+
+typedef struct {
+    MSG_MEMBERS(MSG_STATUS_FIELDS)
+} msg_status_t;
+
 /* Return the encoded length, or -1 if BUF is too small or a count exceeds the capacity. */
 int msg_state_encode(const msg_state_t *s, void *buf, int maxlen);
 int msg_command_encode(const msg_command_t *c, void *buf, int maxlen);
 int msg_joint_target_encode(const msg_joint_target_t *t, void *buf, int maxlen);
+int msg_status_encode(const msg_status_t *s, void *buf, int maxlen);
 /* Return 0, or -1 for a wrong fingerprint, a truncated or overlong buffer, a count or string
  * length outside the capacity, or a string without its terminator. The whole message is
  * checked before any of it is written to the output: on -1 the output is as it was. */
@@ -83,5 +144,19 @@ int msg_command_decode(msg_command_t *c, const void *buf, int len);
 int msg_joint_target_decode(msg_joint_target_t *t, const void *buf, int len);
 int msg_operator_decode(msg_operator_t *o, const void *buf, int len);
 int msg_force_decode(msg_force_t *f, const void *buf, int len);
+int msg_status_decode(msg_status_t *s, const void *buf, int len);
+/* RIG_PROBE_TARGET straight into lcm-gen's struct: it has no pointers to own, and the probe
+ * link's code (core/link_auth.h) and probe_intake take that struct as it is. */
+int msg_probe_target_decode(rig_probe_target_t *p, const void *buf, int len);
+
+/* The same, saying in WHY (when not NULL) which field is wrong and how, e.g.
+ * "joint_name: count -1 outside 0..8 (at byte 29)": for the tools, which name what they refuse. */
+int msg_state_decode_why(msg_state_t *s, const void *buf, int len, char why[ERR_LEN]);
+int msg_command_decode_why(msg_command_t *c, const void *buf, int len, char why[ERR_LEN]);
+int msg_joint_target_decode_why(msg_joint_target_t *t, const void *buf, int len, char why[ERR_LEN]);
+int msg_operator_decode_why(msg_operator_t *o, const void *buf, int len, char why[ERR_LEN]);
+int msg_force_decode_why(msg_force_t *f, const void *buf, int len, char why[ERR_LEN]);
+int msg_status_decode_why(msg_status_t *s, const void *buf, int len, char why[ERR_LEN]);
+int msg_probe_target_decode_why(rig_probe_target_t *p, const void *buf, int len, char why[ERR_LEN]);
 
 #endif

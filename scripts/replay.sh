@@ -88,13 +88,24 @@ if [ -n "$config" ]; then
   prefix=$("$bin/rig-controller" --config "$config" "${sets[@]}" --print-config | sed -n 's/^rig\.channel_prefix = //p') ||
     exit 2   # rig-controller said what is wrong with the config
 fi
-# A readable LCM log with states in it (rig-logcsv names the file and what is wrong).
-first_state=$("$bin/rig-logcsv" "$log" RIG_STATE --prefix "$prefix" 2>"${TMPDIR:-/tmp}/replay.$$.err" | sed -n 2p)
-if [ -z "$first_state" ]; then
-  echo "replay: $log: not a log of a run: $(cat "${TMPDIR:-/tmp}/replay.$$.err")" >&2
-  rm -f "${TMPDIR:-/tmp}/replay.$$.err"; exit 2
+# A readable LCM log with states in it, every one of which decodes (rig-logcsv names the file,
+# the event and what is wrong; a tool that died says nothing, so its status is the reason).
+states_err=${TMPDIR:-/tmp}/replay.$$.err states_csv=${TMPDIR:-/tmp}/replay.$$.csv
+"$bin/rig-logcsv" "$log" RIG_STATE --prefix "$prefix" >"$states_csv" 2>"$states_err"
+states_rc=$?
+first_state=$(sed -n 2p "$states_csv")
+if [ $states_rc != 0 ] || [ -z "$first_state" ]; then
+  reason=$(grep -v 'damaged at byte' "$states_err" | head -1)
+  [ -n "$reason" ] || reason=$(head -1 "$states_err")
+  if [ -z "$reason" ]; then
+    reason="rig-logcsv exited with status $states_rc"
+    [ $states_rc -gt 128 ] && reason="rig-logcsv died of signal $((states_rc - 128))"
+    [ $states_rc = 0 ] && reason="no RIG_STATE in it"
+  fi
+  echo "replay: $log: not a log of a run: $reason" >&2
+  rm -f "$states_err" "$states_csv"; exit 2
 fi
-rm -f "${TMPDIR:-/tmp}/replay.$$.err"
+rm -f "$states_err" "$states_csv"
 # Lockstep states carry sim time from 0, real-time ones wall-clock time since 1970.
 lockstep=()
 [ "${first_state%%,*}" -lt 1000000000000 ] && lockstep=(--lockstep)

@@ -53,8 +53,7 @@ static void on_status(const lcm_recv_buf_t *rbuf, const char *channel, void *use
     double engaged = NAN;
     for (int i = 0; i < m.num_values; i++)
         if (!strcmp(m.value_name[i], "engaged")) engaged = m.value[i];
-    snprintf(l->controller, sizeof l->controller, "%s %s%s", m.mode >= 0 && m.mode < 4 ? modes[m.mode] : "?",
-             m.law,
+    snprintf(l->controller, sizeof l->controller, "%s %s%s", m.mode >= 0 && m.mode < 4 ? modes[m.mode] : "?", m.law,
              isnan(engaged)  ? ""
              : engaged > 0.5 ? ", engaged"
                              : ", not engaged");

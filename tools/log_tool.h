@@ -37,6 +37,16 @@ static inline void log_tool_say_damage(const char *program, const logread_t *log
     if (logread_damaged(log)) fprintf(stderr, "%s: %s\n", program, logread_damage(log, line));
 }
 
+/* An event that does not decode (core/msg.h's bounded decoders; WHY is theirs, naming the field
+ * and the byte), said the way every tool says it: -1. */
+static inline int log_tool_undecoded(const char *program, const char *path, const logread_event_t *ev, const char *type,
+                                     const char *why)
+{
+    fprintf(stderr, "%s: %s: event %lld on %s does not decode as %s: %s\n", program, path, (long long)ev->eventnum,
+            ev->channel, type, why);
+    return -1;
+}
+
 typedef int (*log_tool_reader_t)(void *user, const logread_event_t *ev);
 
 /* Reads the log at PATH, each event to READ(USER, event) until it returns nonzero, and says

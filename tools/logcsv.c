@@ -86,12 +86,10 @@ static int check_joints(dump_t *d, int32_t n, const char *channel)
     return -1;
 }
 
-/* WHY: the decoder's (core/msg.h), naming the field and the byte. */
 static int decode_error(const dump_t *d, const char *channel, const char *type, const char *why)
 {
-    fprintf(stderr, "%s: %s: event %" PRId64 " on %s does not decode as %s: %s\n", PROGRAM, log_path, d->eventnum,
-            channel, type, why);
-    return -1;
+    const logread_event_t ev = { .eventnum = d->eventnum, .channel = channel };
+    return log_tool_undecoded(PROGRAM, log_path, &ev, type, why);
 }
 
 /* ---- one printer per channel: decode, header before the first row, row ---------------------- */

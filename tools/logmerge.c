@@ -109,15 +109,15 @@ static int read_states(merge_t *m, const char *path)
     size_t capacity = 0;
     int rc = 0;
     logread_event_t ev;
+    char why[ERR_LEN];
     msg_state_t s;
     while (rc == 0 && logread_next(log, &ev) == 1) {
         if (strcmp(ev.channel, m->channel)) {
             fprintf(stderr, "%s: %s: event %lld is on %s: not a states record (only %s)\n", PROGRAM, path,
                     (long long)ev.eventnum, ev.channel, m->channel);
             rc = -1;
-        } else if (msg_state_decode(&s, ev.data, ev.datalen)) {
-            fprintf(stderr, "%s: %s: event %lld: not a RIG_STATE\n", PROGRAM, path, (long long)ev.eventnum);
-            rc = -1;
+        } else if (msg_state_decode_why(&s, ev.data, ev.datalen, why)) {
+            rc = log_tool_undecoded(PROGRAM, path, &ev, "rig_state_t", why);
         } else if (m->count && s.seq <= m->states[m->count - 1].seq) {
             fprintf(stderr, "%s: %s: event %lld: state seq %lld after %lld (a record is in seq order)\n", PROGRAM, path,
                     (long long)ev.eventnum, (long long)s.seq, (long long)m->states[m->count - 1].seq);
@@ -153,12 +153,12 @@ static int find_skips(merge_t *m, const char *path)
     int64_t last_seq = -1, last_state = -1;
     int rc = 0;
     logread_event_t ev;
+    char why[ERR_LEN];
     while (rc == 0 && logread_next(log, &ev) == 1) {
         msg_command_t c;
         if (strcmp(ev.channel, m->command_channel)) {
-        } else if (msg_command_decode(&c, ev.data, ev.datalen)) {
-            fprintf(stderr, "%s: %s: event %lld: not a RIG_COMMAND\n", PROGRAM, path, (long long)ev.eventnum);
-            rc = -1;
+        } else if (msg_command_decode_why(&c, ev.data, ev.datalen, why)) {
+            rc = log_tool_undecoded(PROGRAM, path, &ev, "rig_command_t", why);
         } else if (c.state_seq > last_state) { /* the first answer to each state */
             int64_t answered = c.seq - last_seq, passed = c.state_seq - last_state;
             if (last_seq >= 0 && answered == 1 && passed > 1) {
@@ -189,15 +189,15 @@ static int merge(merge_t *m, const char *path)
     int rc = 0;
     int64_t events = 0, last_timestamp = 0;
     logread_event_t ev;
+    char why[ERR_LEN];
     while (rc == 0 && logread_next(log, &ev) == 1) {
         events++;
         last_timestamp = ev.timestamp;
         if (!strcmp(ev.channel, m->channel)) {
             msg_state_t s;
             recorded_state_t *r = NULL;
-            if (msg_state_decode(&s, ev.data, ev.datalen)) {
-                fprintf(stderr, "%s: %s: event %lld: not a RIG_STATE\n", PROGRAM, path, (long long)ev.eventnum);
-                rc = -1;
+            if (msg_state_decode_why(&s, ev.data, ev.datalen, why)) {
+                rc = log_tool_undecoded(PROGRAM, path, &ev, "rig_state_t", why);
             } else if (skipped(m, s.seq)) {
                 m->skipped++;
                 continue;
@@ -213,9 +213,8 @@ static int merge(merge_t *m, const char *path)
             }
         } else if (!strcmp(ev.channel, m->command_channel) && m->count) {
             msg_command_t c;
-            if (msg_command_decode(&c, ev.data, ev.datalen)) {
-                fprintf(stderr, "%s: %s: event %lld: not a RIG_COMMAND\n", PROGRAM, path, (long long)ev.eventnum);
-                rc = -1;
+            if (msg_command_decode_why(&c, ev.data, ev.datalen, why)) {
+                rc = log_tool_undecoded(PROGRAM, path, &ev, "rig_command_t", why);
             } else {
                 rc = insert_before(m, c.state_seq + 1, ev.timestamp);
             }

@@ -173,12 +173,9 @@ typedef struct {
 } run_t;
 
 /* -1 after a message: EV does not decode as TYPE. */
-/* WHY: the decoder's (core/msg.h), naming the field and the byte. */
 static int not_decoded(const run_t *r, const logread_event_t *ev, const char *type, const char *why)
 {
-    fprintf(stderr, "%s: %s: event %" PRId64 " on %s does not decode as %s: %s\n", PROGRAM, r->path, ev->eventnum,
-            ev->channel, type, why);
-    return -1;
+    return log_tool_undecoded(PROGRAM, r->path, ev, type, why);
 }
 
 /* 0 when a message of EV with NUM_JOINTS joints has the selected one, else -1 after a message. */

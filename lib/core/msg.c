@@ -154,7 +154,8 @@ static int read_string(reader_t *r, char *out, int cap, const char *field)
         return refuse(r, field, "string of %d bytes, %d left", (int)length, r->len - r->pos - 4);
     const char *text = (const char *)r->buf + r->pos + 4;
     if (text[length - 1] != '\0') return refuse(r, field, "string of %d bytes without its NUL", (int)length);
-    if (memchr(text, '\0', (size_t)length - 1)) return refuse(r, field, "string of %d bytes with a NUL inside", (int)length);
+    if (memchr(text, '\0', (size_t)length - 1))
+        return refuse(r, field, "string of %d bytes with a NUL inside", (int)length);
     memcpy(out, text, (size_t)length);
     r->pos += 4 + length;
     return 0;
@@ -278,7 +279,10 @@ static int decode_probe_target(reader_t *r, rig_probe_target_t *p)
         memcpy(out, &copy, sizeof copy); \
         return 0; \
     } \
-    int msg_##name##_decode(type *out, const void *buf, int len) { return msg_##name##_decode_why(out, buf, len, NULL); }
+    int msg_##name##_decode(type *out, const void *buf, int len) \
+    { \
+        return msg_##name##_decode_why(out, buf, len, NULL); \
+    }
 
 DECODERS(state, msg_state_t)
 DECODERS(command, msg_command_t)

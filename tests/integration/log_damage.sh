@@ -52,4 +52,57 @@ sed 's/^/# /' "$w/noise.txt"
 want="$w/noise.lcm: damaged at byte 0 after 0 events: bad sync word 0x12345678 (not an LCM log?)"
 check "noise: the three tools print the same line, at byte 0 after 0 events, and exit 1" \
   bash -c "$(declare -f same); same '$w/noise.txt' 2 && cut -d' ' -f2- '$w/noise.txt' | head -1 | grep -qxF '1 $want'"
+# D8: whole events whose message is hostile (lcm-gen's decoders crashed rig-logcsv and rig-summary
+# on them, and scripts/replay.sh then gave an empty reason). The fifth RIG_STATE of the log is
+# altered in place (the log stays well formed): each tool names the event (number, channel) and
+# the field and exits 1; replay.sh says the same and exits 2.
+read -r nth_event nth_len <<< "$(python3 - "$log" "$w" <<'PY'
+import struct, sys
+log, w = sys.argv[1], sys.argv[2]
+b = bytearray(open(log, "rb").read())
+off, states = 0, []
+while off + 28 <= len(b):
+    _, num, _, clen, dlen = struct.unpack(">IqqII", b[off:off + 28])
+    if b[off + 28:off + 28 + clen] == b"RIG_STATE":
+        states.append((off + 28 + clen, num, dlen))
+    off += 28 + clen + dlen
+data, num, dlen = states[4]
+# hash 8, utime 8, seq 8, backend 1: num_joints at 25, then joint_name[0]'s length and text
+name_len = struct.unpack(">i", b[data + 29:data + 33])[0]
+cases = {
+    "count-1": (25, struct.pack(">i", -1)),
+    "count2^31-1": (25, struct.pack(">i", 2**31 - 1)),
+    "name-1": (29, struct.pack(">i", -1)),
+    "name2^31-1": (29, struct.pack(">i", 2**31 - 1)),
+    "nameunended": (33 + name_len - 1, b"x"),
+}
+for name, (at, patch) in cases.items():
+    c = bytearray(b)
+    c[data + at:data + at + len(patch)] = patch
+    open(f"{w}/{name}.lcm", "wb").write(c)
+print(num, dlen)
+PY
+)"
+declare -A want_why=(
+  [count-1]="num_joints: count -1 outside 0..8 (at byte 25 of $nth_len)"
+  [count2^31-1]="num_joints: count 2147483647 outside 0..8 (at byte 25 of $nth_len)"
+  [name-1]="joint_name: string length -1 outside 1..16 (at byte 29 of $nth_len)"
+  [name2^31-1]="joint_name: string length 2147483647 outside 1..16 (at byte 29 of $nth_len)"
+  [nameunended]="joint_name: string of "
+)
+for c in count-1 count2^31-1 name-1 name2^31-1 nameunended; do
+  f=$w/$c.lcm
+  want="$f: event $nth_event on RIG_STATE does not decode as rig_state_t: ${want_why[$c]}"
+  "$bin/rig-logcsv" "$f" RIG_STATE > /dev/null 2> "$w/$c.logcsv.err"; csv=$?
+  "$bin/rig-summary" --log "$f" > /dev/null 2> "$w/$c.summary.err"; sum=$?
+  "$bin/rig-logmerge" "$f" "$w/merged.lcm" 2> "$w/$c.logmerge.err"; merge=$?
+  bash "$here/scripts/replay.sh" "$f" --lcm-url "$(bus_url 7719)" > /dev/null 2> "$w/$c.replay.err"; replay=$?
+  echo "# $c: logcsv $csv, summary $sum, logmerge $merge, replay $replay: $(head -1 "$w/$c.replay.err")"
+  check "a RIG_STATE with $c: rig-logcsv, rig-summary and rig-logmerge name event $nth_event, RIG_STATE and the field, exit 1" \
+    bash -c "[ $csv = 1 ] && [ $sum = 1 ] && [ $merge = 1 ] &&
+             grep -qF 'rig-logcsv: $want' '$w/$c.logcsv.err' && grep -qF 'rig-summary: $want' '$w/$c.summary.err' &&
+             grep -qF 'rig-logmerge: $want' '$w/$c.logmerge.err'"
+  check "a RIG_STATE with $c: scripts/replay.sh gives the reason, exit 2" \
+    bash -c "[ $replay = 2 ] && grep -qF 'replay: $f: not a log of a run: rig-logcsv: $want' '$w/$c.replay.err'"
+done
 finish

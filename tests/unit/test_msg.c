@@ -313,6 +313,121 @@ static void refused_state_changes_nothing(void **unused)
     assert_memory_equal(&got_c, &was, sizeof got_c);
 }
 
+/* RIG_STATUS as the controller publishes it (lcm-gen's encoder, a rig_status_t pointing at the
+ * law's names) decodes with ours to the same fields, and ours encodes back to the same bytes;
+ * lcm-gen's decoder reads ours the same. */
+static void status_decode_matches_lcmgen(void **unused)
+{
+    static const char *const names[] = { "engaged", "time_above_continuous_s", "x" };
+    double values[] = { 1.0, NAN, -2.5e-3 };
+    rig_status_t ref = { .utime = 123456,
+                         .seq = 7,
+                         .mode = RIG_STATUS_T_MODE_ENABLED,
+                         .law = "cascade",
+                         .fault = RIG_STATUS_T_FAULT_PLANT,
+                         .last_state_seq = 99,
+                         .rejected_state = 1,
+                         .rejected_target = 2,
+                         .rejected_operator = 3,
+                         .probe_accepted = 4,
+                         .probe_unsigned = 5,
+                         .probe_forged = 6,
+                         .probe_replayed = 7,
+                         .missed_states = 8,
+                         .lateness = { 1000, 10, 20, 30, 40 },
+                         .compute = { 1000, 1, 2, 3, 4 },
+                         .missed_deadlines = 9,
+                         .num_values = 3,
+                         .value_name = (char **)names,
+                         .value = values };
+    uint8_t theirs[MSG_MAX_BYTES], ours[MSG_MAX_BYTES];
+    int n = rig_status_t_encode(theirs, 0, sizeof theirs, &ref);
+    assert_true(n > 0);
+    msg_status_t d;
+    assert_int_equal(msg_status_decode(&d, theirs, n), 0);
+    assert_true(d.utime == 123456 && d.seq == 7 && d.mode == RIG_STATUS_T_MODE_ENABLED);
+    assert_string_equal(d.law, "cascade");
+    assert_true(d.fault == RIG_STATUS_T_FAULT_PLANT && d.last_state_seq == 99 && d.rejected_state == 1);
+    assert_true(d.rejected_target == 2 && d.rejected_operator == 3 && d.probe_accepted == 4);
+    assert_true(d.probe_unsigned == 5 && d.probe_forged == 6 && d.probe_replayed == 7 && d.missed_states == 8);
+    assert_true(d.lateness.count == 1000 && d.lateness.p50 == 10 && d.lateness.max == 40 && d.compute.p999 == 3);
+    assert_true(d.missed_deadlines == 9 && d.num_values == 3);
+    assert_string_equal(d.value_name[1], "time_above_continuous_s");
+    assert_true(d.value[0] == 1.0 && isnan(d.value[1]) && d.value[2] == -2.5e-3);
+    assert_int_equal(msg_status_encode(&d, ours, sizeof ours), n);
+    assert_memory_equal(ours, theirs, (size_t)n);
+    rig_status_t back;
+    assert_int_equal(rig_status_t_decode(ours, 0, n, &back), n);
+    assert_true(back.missed_deadlines == 9 && back.compute.p999 == 3 && !strcmp(back.value_name[2], "x"));
+    rig_status_t_decode_cleanup(&back);
+    /* more values than the capacity: refused, not cut */
+    const char *many_names[MSG_MAX_VALUES + 1];
+    double many[MSG_MAX_VALUES + 1] = { 0 };
+    for (int i = 0; i <= MSG_MAX_VALUES; i++) many_names[i] = "v";
+    ref.num_values = MSG_MAX_VALUES + 1, ref.value_name = (char **)many_names, ref.value = many;
+    n = rig_status_t_encode(theirs, 0, sizeof theirs, &ref);
+    char why[ERR_LEN];
+    assert_int_equal(msg_status_decode_why(&d, theirs, n, why), -1);
+    assert_non_null(strstr(why, "num_values: count 9 outside 0..8"));
+}
+
+/* RIG_PROBE_TARGET straight into lcm-gen's struct: the same fields as lcm-gen's decoder, the MAC
+ * included; cut or lengthened by a byte, refused. */
+static void probe_target_decode_matches_lcmgen(void **unused)
+{
+    rig_probe_target_t m = {
+        .utime = 5, .seq = 6, .psi = 0.1, .theta = -0.2, .phi = NAN, .contact_force = 4.5, .engage = 1, .next_utime = -1
+    };
+    for (int i = 0; i < 32; i++) m.mac[i] = (uint8_t)(i * 37);
+    uint8_t buf[256];
+    int n = rig_probe_target_t_encode(buf, 0, sizeof buf, &m);
+    rig_probe_target_t ref, d;
+    assert_int_equal(rig_probe_target_t_decode(buf, 0, n, &ref), n);
+    assert_int_equal(msg_probe_target_decode(&d, buf, n), 0);
+    assert_true(d.utime == ref.utime && d.seq == ref.seq && d.psi == ref.psi && d.theta == ref.theta);
+    assert_true(isnan(d.phi) && d.contact_force == ref.contact_force && d.engage == 1 && d.next_utime == -1);
+    assert_memory_equal(d.mac, ref.mac, sizeof d.mac);
+    char why[ERR_LEN];
+    rig_probe_target_t kept = d;
+    assert_int_equal(msg_probe_target_decode_why(&d, buf, n - 1, why), -1);
+    assert_non_null(strstr(why, "mac: 32 bytes for 32 byte, 31 left"));
+    buf[n] = 0;
+    assert_int_equal(msg_probe_target_decode_why(&d, buf, n + 1, why), -1);
+    assert_string_equal(why, "end: 1 bytes after the message (at byte 97 of 98)");
+    assert_memory_equal(&d, &kept, sizeof d);
+}
+
+/* What a refusal says: the field, the cause, the byte (the log tools print it, issue 12 D8). */
+static void decode_says_why(void **unused)
+{
+    msg_state_t s = sample_state(), d;
+    uint8_t buf[MSG_MAX_BYTES];
+    int n = msg_state_encode(&s, buf, sizeof buf);
+    char why[ERR_LEN];
+    assert_int_equal(n, 254); /* the bytes named below */
+    put32(buf + 25, -1);      /* num_joints, after fingerprint, utime, seq and backend */
+    assert_int_equal(msg_state_decode_why(&d, buf, n, why), -1);
+    assert_string_equal(why, "num_joints: count -1 outside 0..8 (at byte 25 of 254)");
+    put32(buf + 25, 2);
+    put32(buf + 29, 0x7fffffff); /* joint_name[0]'s length */
+    assert_int_equal(msg_state_decode_why(&d, buf, n, why), -1);
+    assert_string_equal(why, "joint_name: string length 2147483647 outside 1..16 (at byte 29 of 254)");
+    put32(buf + 29, 3);
+    buf[35] = 'x'; /* "R1" without its NUL */
+    assert_int_equal(msg_state_decode_why(&d, buf, n, why), -1);
+    assert_string_equal(why, "joint_name: string of 3 bytes without its NUL (at byte 29 of 254)");
+    buf[35] = '\0';
+    buf[34] = '\0'; /* "R" then two NULs */
+    assert_int_equal(msg_state_decode_why(&d, buf, n, why), -1);
+    assert_string_equal(why, "joint_name: string of 3 bytes with a NUL inside (at byte 29 of 254)");
+    buf[34] = '1';
+    assert_int_equal(msg_state_decode_why(&d, buf, n, why), 0);
+    msg_command_t c;
+    assert_int_equal(msg_command_decode_why(&c, buf, n, why), -1); /* a state is not a command */
+    assert_non_null(strstr(why, "fingerprint: 0x"));
+    assert_non_null(strstr(why, ", not this type's 0x"));
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -323,6 +438,9 @@ int main(void)
         cmocka_unit_test(operator_decode_refuses_hostile_lengths),
         cmocka_unit_test(force_decode_refuses_hostile_lengths),
         cmocka_unit_test(refused_state_changes_nothing),
+        cmocka_unit_test(status_decode_matches_lcmgen),
+        cmocka_unit_test(probe_target_decode_matches_lcmgen),
+        cmocka_unit_test(decode_says_why),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -34,48 +34,20 @@ static int fits(int32_t n, int cap) { return n >= 0 && n <= cap; }
 #define ENC_POINTS(FIELDS) \
     FIELDS(ENC_POINT_SCALAR, ENC_POINT_STRING, ENC_POINT_STRUCT, ENC_POINT_COUNT, ENC_POINT_DOUBLES, ENC_POINT_STRINGS)
 
-int msg_state_encode(const msg_state_t *s, void *buf, int maxlen)
-{
-    ENC_CHECKS(MSG_STATE_FIELDS)
-    rig_state_t m = { ENC_POINTS(MSG_STATE_FIELDS) };
-    return rig_state_t_encode(buf, 0, maxlen, &m);
-}
-
-int msg_status_encode(const msg_status_t *s, void *buf, int maxlen)
-{
-    ENC_CHECKS(MSG_STATUS_FIELDS)
-    rig_status_t m = { ENC_POINTS(MSG_STATUS_FIELDS) };
-    return rig_status_t_encode(buf, 0, maxlen, &m);
-}
-
-int msg_command_encode(const msg_command_t *c, void *buf, int maxlen)
-{
-    if (!fits(c->num_joints, MSG_MAX_JOINTS)) return -1;
-    rig_command_t m = {
-        .utime = c->utime,
-        .seq = c->seq,
-        .state_seq = c->state_seq,
-        .mode = c->mode,
-        .num_joints = c->num_joints,
-        .value = (double *)c->value,
-    };
-    return rig_command_t_encode(buf, 0, maxlen, &m);
-}
-
-int msg_joint_target_encode(const msg_joint_target_t *t, void *buf, int maxlen)
-{
-    if (!fits(t->num_joints, MSG_MAX_JOINTS)) return -1;
-    rig_joint_target_t m = {
-        .utime = t->utime,
-        .seq = t->seq,
-        .next_utime = t->next_utime,
-        .num_joints = t->num_joints,
-        .position = (double *)t->position,
-        .velocity = (double *)t->velocity,
-        .acceleration = (double *)t->acceleration,
-    };
-    return rig_joint_target_t_encode(buf, 0, maxlen, &m);
-}
+/* Each type's encoder, from its field list. */
+#define ENCODER(name, FIELDS) \
+    int msg_##name##_encode(const msg_##name##_t *s, void *buf, int maxlen) \
+    { \
+        ENC_CHECKS(FIELDS) \
+        rig_##name##_t m = { ENC_POINTS(FIELDS) }; \
+        return rig_##name##_t_encode(buf, 0, maxlen, &m); \
+    }
+ENCODER(state, MSG_STATE_FIELDS)
+ENCODER(command, MSG_COMMAND_FIELDS)
+ENCODER(joint_target, MSG_JOINT_TARGET_FIELDS)
+ENCODER(operator, MSG_OPERATOR_FIELDS)
+ENCODER(force, MSG_FORCE_FIELDS)
+ENCODER(status, MSG_STATUS_FIELDS)
 
 /* ---- decoding: bounded, into a copy ---------------------------------------------------------- */
 
@@ -193,80 +165,34 @@ static int read_rig_timing_t(reader_t *r, rig_timing_t *out, const char *field)
     return 0;
 }
 
-static int decode_state(reader_t *r, msg_state_t *out)
-{
-    TAKE(read_fingerprint(r, __rig_state_t_get_hash()));
-    DEC_FIELDS(MSG_STATE_FIELDS)
-    return read_end(r);
-}
+/* RIG_PROBE_TARGET, read into lcm-gen's struct; its code (mac) after the fields. */
+#define PROBE_TARGET_FIELDS(SCALAR, STRING, STRUCT, COUNT, DOUBLES, STRINGS) \
+    SCALAR(int64_t, utime) \
+    SCALAR(int64_t, seq) \
+    SCALAR(double, psi) \
+    SCALAR(double, theta) \
+    SCALAR(double, phi) \
+    SCALAR(double, contact_force) \
+    SCALAR(int8_t, engage) \
+    SCALAR(int64_t, next_utime)
 
-static int decode_status(reader_t *r, msg_status_t *out)
-{
-    TAKE(read_fingerprint(r, __rig_status_t_get_hash()));
-    DEC_FIELDS(MSG_STATUS_FIELDS)
-    return read_end(r);
-}
-
-static int decode_command(reader_t *r, msg_command_t *c)
-{
-    TAKE(read_fingerprint(r, __rig_command_t_get_hash()));
-    TAKE(read_int64_t(r, &c->utime, 1, "utime"));
-    TAKE(read_int64_t(r, &c->seq, 1, "seq"));
-    TAKE(read_int64_t(r, &c->state_seq, 1, "state_seq"));
-    TAKE(read_int8_t(r, &c->mode, 1, "mode"));
-    TAKE(read_count(r, &c->num_joints, MSG_MAX_JOINTS, "num_joints"));
-    TAKE(read_double(r, c->value, c->num_joints, "value"));
-    return read_end(r);
-}
-
-static int decode_joint_target(reader_t *r, msg_joint_target_t *t)
-{
-    TAKE(read_fingerprint(r, __rig_joint_target_t_get_hash()));
-    TAKE(read_int64_t(r, &t->utime, 1, "utime"));
-    TAKE(read_int64_t(r, &t->seq, 1, "seq"));
-    TAKE(read_int64_t(r, &t->next_utime, 1, "next_utime"));
-    TAKE(read_count(r, &t->num_joints, MSG_MAX_JOINTS, "num_joints"));
-    TAKE(read_double(r, t->position, t->num_joints, "position"));
-    TAKE(read_double(r, t->velocity, t->num_joints, "velocity"));
-    TAKE(read_double(r, t->acceleration, t->num_joints, "acceleration"));
-    return read_end(r);
-}
-
-static int decode_operator(reader_t *r, msg_operator_t *o)
-{
-    TAKE(read_fingerprint(r, __rig_operator_t_get_hash()));
-    TAKE(read_int64_t(r, &o->utime, 1, "utime"));
-    TAKE(read_int64_t(r, &o->seq, 1, "seq"));
-    TAKE(read_int8_t(r, &o->action, 1, "action"));
-    TAKE(read_string(r, o->law, MSG_LAW_LEN, "law"));
-    return read_end(r);
-}
-
-static int decode_force(reader_t *r, msg_force_t *f)
-{
-    TAKE(read_fingerprint(r, __rig_force_t_get_hash()));
-    TAKE(read_int64_t(r, &f->utime, 1, "utime"));
-    TAKE(read_int64_t(r, &f->seq, 1, "seq"));
-    TAKE(read_count(r, &f->num_values, MSG_MAX_FORCES, "num_values"));
-    for (int i = 0; i < f->num_values; i++) TAKE(read_string(r, f->name[i], MSG_FORCE_NAME_LEN, "name"));
-    TAKE(read_double(r, f->value, f->num_values, "value"));
-    return read_end(r);
-}
-
-static int decode_probe_target(reader_t *r, rig_probe_target_t *p)
-{
-    TAKE(read_fingerprint(r, __rig_probe_target_t_get_hash()));
-    TAKE(read_int64_t(r, &p->utime, 1, "utime"));
-    TAKE(read_int64_t(r, &p->seq, 1, "seq"));
-    TAKE(read_double(r, &p->psi, 1, "psi"));
-    TAKE(read_double(r, &p->theta, 1, "theta"));
-    TAKE(read_double(r, &p->phi, 1, "phi"));
-    TAKE(read_double(r, &p->contact_force, 1, "contact_force"));
-    TAKE(read_int8_t(r, &p->engage, 1, "engage"));
-    TAKE(read_int64_t(r, &p->next_utime, 1, "next_utime"));
-    TAKE(read_byte(r, p->mac, (int)sizeof p->mac, "mac"));
-    return read_end(r);
-}
+/* Each type's decoder: its fingerprint, its fields, then the end of the buffer. */
+#define DECODER(name, type, FIELDS, ...) \
+    static int decode_##name(reader_t *r, type *out) \
+    { \
+        TAKE(read_fingerprint(r, __rig_##name##_t_get_hash())); \
+        DEC_FIELDS(FIELDS) \
+        __VA_ARGS__ \
+        return read_end(r); \
+    }
+DECODER(state, msg_state_t, MSG_STATE_FIELDS)
+DECODER(command, msg_command_t, MSG_COMMAND_FIELDS)
+DECODER(joint_target, msg_joint_target_t, MSG_JOINT_TARGET_FIELDS)
+DECODER(operator, msg_operator_t, MSG_OPERATOR_FIELDS)
+DECODER(force, msg_force_t, MSG_FORCE_FIELDS)
+DECODER(status, msg_status_t, MSG_STATUS_FIELDS)
+DECODER(probe_target, rig_probe_target_t, PROBE_TARGET_FIELDS,
+        TAKE(read_byte(r, out->mac, (int)sizeof out->mac, "mac"));)
 
 /* Each decoder fills a copy and hands it over whole: a message refused half-way leaves nothing
  * of itself in the caller's state. */

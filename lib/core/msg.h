@@ -70,36 +70,57 @@ typedef struct {
     MSG_MEMBERS(MSG_STATE_FIELDS)
 } msg_state_t;
 
+#define MSG_COMMAND_FIELDS(SCALAR, STRING, STRUCT, COUNT, DOUBLES, STRINGS) \
+    SCALAR(int64_t, utime) \
+    SCALAR(int64_t, seq) \
+    SCALAR(int64_t, state_seq) \
+    SCALAR(int8_t, mode) \
+    COUNT(num_joints, MSG_MAX_JOINTS) \
+    DOUBLES(value, num_joints, MSG_MAX_JOINTS)
+
 typedef struct {
-    int64_t utime, seq, state_seq;
-    int8_t mode;
-    int32_t num_joints;
-    double value[MSG_MAX_JOINTS];
+    MSG_MEMBERS(MSG_COMMAND_FIELDS)
 } msg_command_t;
 
+#define MSG_JOINT_TARGET_FIELDS(SCALAR, STRING, STRUCT, COUNT, DOUBLES, STRINGS) \
+    SCALAR(int64_t, utime) \
+    SCALAR(int64_t, seq) \
+    SCALAR(int64_t, next_utime) \
+    COUNT(num_joints, MSG_MAX_JOINTS) \
+    DOUBLES(position, num_joints, MSG_MAX_JOINTS) \
+    DOUBLES(velocity, num_joints, MSG_MAX_JOINTS) \
+    DOUBLES(acceleration, num_joints, MSG_MAX_JOINTS)
+
 typedef struct {
-    int64_t utime, seq, next_utime;
-    int32_t num_joints;
-    double position[MSG_MAX_JOINTS], velocity[MSG_MAX_JOINTS], acceleration[MSG_MAX_JOINTS];
+    MSG_MEMBERS(MSG_JOINT_TARGET_FIELDS)
 } msg_joint_target_t;
 
-/* RIG_OPERATOR and RIG_FORCE, decoded here rather than by lcm-gen 1.3.1's decoders, which trust
- * the signed lengths of a datagram (malloc(-1), then memcpy) and its strings' terminators. */
+/* RIG_OPERATOR, RIG_FORCE and the rest, decoded here rather than by lcm-gen 1.3.1's decoders,
+ * which trust the signed lengths of a datagram (malloc(-1), then memcpy) and its strings'
+ * terminators. */
 #define MSG_LAW_LEN 32 /* RIG_OPERATOR.law, with its NUL */
 #define MSG_MAX_FORCES LIMIT_FORCES
 #define MSG_FORCE_NAME_LEN 32
 
-typedef struct {
-    int64_t utime, seq;
-    int8_t action;
-    char law[MSG_LAW_LEN];
-} msg_operator_t;
+#define MSG_OPERATOR_FIELDS(SCALAR, STRING, STRUCT, COUNT, DOUBLES, STRINGS) \
+    SCALAR(int64_t, utime) \
+    SCALAR(int64_t, seq) \
+    SCALAR(int8_t, action) \
+    STRING(law, MSG_LAW_LEN)
 
 typedef struct {
-    int64_t utime, seq;
-    int32_t num_values;
-    char name[MSG_MAX_FORCES][MSG_FORCE_NAME_LEN];
-    double value[MSG_MAX_FORCES];
+    MSG_MEMBERS(MSG_OPERATOR_FIELDS)
+} msg_operator_t;
+
+#define MSG_FORCE_FIELDS(SCALAR, STRING, STRUCT, COUNT, DOUBLES, STRINGS) \
+    SCALAR(int64_t, utime) \
+    SCALAR(int64_t, seq) \
+    COUNT(num_values, MSG_MAX_FORCES) \
+    STRINGS(name, num_values, MSG_MAX_FORCES, MSG_FORCE_NAME_LEN) \
+    DOUBLES(value, num_values, MSG_MAX_FORCES)
+
+typedef struct {
+    MSG_MEMBERS(MSG_FORCE_FIELDS)
 } msg_force_t;
 
 /* RIG_STATUS, read by teleop and the log tools. */
@@ -135,6 +156,8 @@ typedef struct {
 int msg_state_encode(const msg_state_t *s, void *buf, int maxlen);
 int msg_command_encode(const msg_command_t *c, void *buf, int maxlen);
 int msg_joint_target_encode(const msg_joint_target_t *t, void *buf, int maxlen);
+int msg_operator_encode(const msg_operator_t *o, void *buf, int maxlen);
+int msg_force_encode(const msg_force_t *f, void *buf, int maxlen);
 int msg_status_encode(const msg_status_t *s, void *buf, int maxlen);
 /* Return 0, or -1 for a wrong fingerprint, a truncated or overlong buffer, a count or string
  * length outside the capacity, or a string without its terminator. The whole message is

@@ -28,11 +28,11 @@ for src in "${srcs[@]}"; do echo "gcc ${san[*]} ${cflags[*]} -c $src -o $w/$(bas
 
 gcc "${san[@]}" "${cflags[@]}" -I"$here" "$here/tests/unit/test_msg_fuzz.c" "${objs[@]}" "${libs[@]}" \
   -o "$w/test_msg_fuzz" 2>> "$w/build.err" || { notok "the sanitized fuzzer builds ($(head -1 "$w/build.err"))"; finish; }
-start=$(date +%s.%N)
+start=$(date +%s%N)
 "$w/test_msg_fuzz" > "$w/fuzz.out" 2>&1
 rc=$?
 grep '^# fuzz' "$w/fuzz.out"
-echo "# sanitized fuzzer: exit $rc in $(echo "$(date +%s.%N) - $start" | bc | cut -c1-5) s"
+echo "# sanitized fuzzer: exit $rc in $((($(date +%s%N) - start) / 1000000)) ms"
 crashes=$(grep -c "ERROR: AddressSanitizer\|runtime error" "$w/fuzz.out")
 echo "# sanitized fuzzer: $crashes crashes"
 check "every message type's decoder and the log reader, 100 000 cases each under ASan+UBSan: no report, every reference holds" \

@@ -5,6 +5,28 @@
 
 static int fits(int32_t n, int cap) { return n >= 0 && n <= cap; }
 
+_Static_assert(SEAL_REASONS == 5, "rig.refused_t has a count per seal_reason_t");
+
+int msg_refused_from_seal(msg_refused_t *out, const seal_t *seal, const seal_channel_t *kinds, int n)
+{
+    for (int i = 0; i < n; i++) {
+        snprintf(out[i].channel, MSG_CHANNEL_LEN, "%s", seal_channel_name(kinds[i]));
+        memcpy(out[i].count, seal->refused[kinds[i]], sizeof out[i].count);
+    }
+    return n;
+}
+
+void msg_refused_lcm(rig_refused_t *view, const msg_refused_t *r, int n)
+{
+    for (int i = 0; i < n; i++)
+        view[i] = (rig_refused_t){ .channel = (char *)r[i].channel,
+                                   .unauthenticated = r[i].count[SEAL_UNSIGNED],
+                                   .forged = r[i].count[SEAL_FORGED],
+                                   .replayed = r[i].count[SEAL_REPLAYED],
+                                   .malformed = r[i].count[SEAL_MALFORMED],
+                                   .foreign = r[i].count[SEAL_FOREIGN] };
+}
+
 /* ---- encoding: lcm-gen's encoders, which allocate nothing, pointed at our arrays ------------- */
 
 /* A field list's counts within their capacities and its strings ended within theirs (lcm-gen's
@@ -22,8 +44,12 @@ static int fits(int32_t n, int cap) { return n >= 0 && n <= cap; }
         if (!memchr(s->name[i], '\0', len)) return -1; \
         name##_text[i] = (char *)s->name[i]; \
     }
+#define ENC_CHECK_STRUCTS(kind, name, count, cap) \
+    rig_##kind##_t name##_view[cap]; \
+    msg_##kind##_lcm(name##_view, s->name, s->count);
 #define ENC_CHECKS(FIELDS) \
-    FIELDS(ENC_CHECK_SCALAR, ENC_CHECK_STRING, ENC_CHECK_STRUCT, ENC_CHECK_COUNT, ENC_CHECK_DOUBLES, ENC_CHECK_STRINGS)
+    FIELDS(ENC_CHECK_SCALAR, ENC_CHECK_STRING, ENC_CHECK_STRUCT, ENC_CHECK_COUNT, ENC_CHECK_DOUBLES, \
+           ENC_CHECK_STRINGS, ENC_CHECK_STRUCTS)
 
 #define ENC_POINT_SCALAR(type, name) .name = s->name,
 #define ENC_POINT_STRING(name, cap) .name = (char *)s->name,
@@ -31,8 +57,10 @@ static int fits(int32_t n, int cap) { return n >= 0 && n <= cap; }
 #define ENC_POINT_COUNT(name, cap) .name = s->name,
 #define ENC_POINT_DOUBLES(name, count, cap) .name = (double *)s->name,
 #define ENC_POINT_STRINGS(name, count, cap, len) .name = name##_text,
+#define ENC_POINT_STRUCTS(kind, name, count, cap) .name = name##_view,
 #define ENC_POINTS(FIELDS) \
-    FIELDS(ENC_POINT_SCALAR, ENC_POINT_STRING, ENC_POINT_STRUCT, ENC_POINT_COUNT, ENC_POINT_DOUBLES, ENC_POINT_STRINGS)
+    FIELDS(ENC_POINT_SCALAR, ENC_POINT_STRING, ENC_POINT_STRUCT, ENC_POINT_COUNT, ENC_POINT_DOUBLES, \
+           ENC_POINT_STRINGS, ENC_POINT_STRUCTS)
 
 /* Each type's encoder, from its field list. */
 #define ENCODER(name, FIELDS) \
@@ -141,7 +169,7 @@ static int read_end(reader_t *r)
 }
 
 /* rig.timing_t nested in RIG_STATUS: no fingerprint of its own. */
-#define TIMING_FIELDS(SCALAR, STRING, STRUCT, COUNT, DOUBLES, STRINGS) \
+#define TIMING_FIELDS(SCALAR, STRING, STRUCT, COUNT, DOUBLES, STRINGS, STRUCTS) \
     SCALAR(int64_t, count) \
     SCALAR(int32_t, p50) \
     SCALAR(int32_t, p99) \
@@ -156,7 +184,9 @@ static int read_end(reader_t *r)
 #define DEC_DOUBLES(name, count, cap) TAKE(read_double(r, out->name, out->count, #name));
 #define DEC_STRINGS(name, count, cap, len) \
     for (int i = 0; i < out->count; i++) TAKE(read_string(r, out->name[i], len, #name));
-#define DEC_FIELDS(FIELDS) FIELDS(DEC_SCALAR, DEC_STRING, DEC_STRUCT, DEC_COUNT, DEC_DOUBLES, DEC_STRINGS)
+#define DEC_STRUCTS(kind, name, count, cap) \
+    for (int i = 0; i < out->count; i++) TAKE(read_##kind(r, &out->name[i], #name));
+#define DEC_FIELDS(FIELDS) FIELDS(DEC_SCALAR, DEC_STRING, DEC_STRUCT, DEC_COUNT, DEC_DOUBLES, DEC_STRINGS, DEC_STRUCTS)
 
 static int read_rig_timing_t(reader_t *r, rig_timing_t *out, const char *field)
 {
@@ -165,8 +195,15 @@ static int read_rig_timing_t(reader_t *r, rig_timing_t *out, const char *field)
     return 0;
 }
 
+/* rig.refused_t, an element of RIG_STATE.refused and RIG_STATUS.refused: its counts by reason. */
+static int read_refused(reader_t *r, msg_refused_t *out, const char *field)
+{
+    TAKE(read_string(r, out->channel, MSG_CHANNEL_LEN, field));
+    return read_int64_t(r, out->count, SEAL_REASONS, field);
+}
+
 /* RIG_PROBE_TARGET, read into lcm-gen's struct; its code (mac) after the fields. */
-#define PROBE_TARGET_FIELDS(SCALAR, STRING, STRUCT, COUNT, DOUBLES, STRINGS) \
+#define PROBE_TARGET_FIELDS(SCALAR, STRING, STRUCT, COUNT, DOUBLES, STRINGS, STRUCTS) \
     SCALAR(int64_t, utime) \
     SCALAR(int64_t, seq) \
     SCALAR(double, psi) \

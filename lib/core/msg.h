@@ -8,11 +8,13 @@
 
 #include <stdint.h>
 #include "core/limits.h"
+#include "core/seal.h"
 #include "rig_command_t.h"
 #include "rig_force_t.h"
 #include "rig_joint_target_t.h"
 #include "rig_operator_t.h"
 #include "rig_probe_target_t.h"
+#include "rig_refused_t.h"
 #include "rig_state_t.h"
 #include "rig_status_t.h"
 #include "core/err.h"
@@ -22,6 +24,22 @@
 #define MSG_NAME_LEN 16
 #define MSG_REASON_LEN 160 /* RIG_STATE.fault_reason, with its NUL */
 #define MSG_MAX_BYTES 2048
+#define MSG_SOURCE_LEN SEAL_NAME_LEN /* RIG_STATE.controller, .second_source */
+#define MSG_MAX_REFUSED SEAL_NUM_CHANNELS
+#define MSG_CHANNEL_LEN 24
+
+/* rig.refused_t: COUNT in the order of seal_reason_t (unauthenticated, forged, replayed,
+ * malformed, foreign), as the type lists them. */
+typedef struct {
+    char channel[MSG_CHANNEL_LEN];
+    int64_t count[SEAL_REASONS];
+} msg_refused_t;
+
+/* Fills OUT with SEAL's counts for the N channel kinds KINDS (the channels a process listens to);
+ * returns N. */
+int msg_refused_from_seal(msg_refused_t *out, const seal_t *seal, const seal_channel_t *kinds, int n);
+/* lcm-gen's view of N refusals (pointing into R), for its encoders, which allocate nothing. */
+void msg_refused_lcm(rig_refused_t *view, const msg_refused_t *r, int n);
 
 /* A message's fields in wire order (its .lcm file's), one line each: msg.c makes the decoder and
  * the encoder from the same list as the struct, so a field added to the .lcm file is one line
@@ -31,8 +49,10 @@
  *   STRUCT(type, name)              a nested type without arrays (rig_timing_t)
  *   COUNT(name, cap)                int32_t, the length of the arrays after it, 0 to cap
  *   DOUBLES(name, count, cap)       double name[count]
- *   STRINGS(name, count, cap, len)  string name[count], each in char[len] */
-#define MSG_STATE_FIELDS(SCALAR, STRING, STRUCT, COUNT, DOUBLES, STRINGS) \
+ *   STRINGS(name, count, cap, len)  string name[count], each in char[len]
+ *   STRUCTS(kind, name, count, cap) rig.KIND_t name[count], each a msg_KIND_t (msg.c reads it, and
+ *                                   msg_KIND_lcm gives lcm-gen's view of it) */
+#define MSG_STATE_FIELDS(SCALAR, STRING, STRUCT, COUNT, DOUBLES, STRINGS, STRUCTS) \
     SCALAR(int64_t, utime) \
     SCALAR(int64_t, seq) \
     SCALAR(int8_t, backend) \
@@ -53,7 +73,11 @@
     SCALAR(int64_t, command_seq) \
     SCALAR(int32_t, fault) \
     SCALAR(int32_t, fault_node) \
-    STRING(fault_reason, MSG_REASON_LEN)
+    STRING(fault_reason, MSG_REASON_LEN) \
+    STRING(controller, MSG_SOURCE_LEN) \
+    STRING(second_source, MSG_SOURCE_LEN) \
+    COUNT(num_refused, MSG_MAX_REFUSED) \
+    STRUCTS(refused, refused, num_refused, MSG_MAX_REFUSED)
 
 /* The struct of a field list: every array at its capacity. */
 #define MSG_MEMBER_SCALAR(type, name) type name;
@@ -62,15 +86,16 @@
 #define MSG_MEMBER_COUNT(name, cap) int32_t name;
 #define MSG_MEMBER_DOUBLES(name, count, cap) double name[cap];
 #define MSG_MEMBER_STRINGS(name, count, cap, len) char name[cap][len];
+#define MSG_MEMBER_STRUCTS(kind, name, count, cap) msg_##kind##_t name[cap];
 #define MSG_MEMBERS(FIELDS) \
     FIELDS(MSG_MEMBER_SCALAR, MSG_MEMBER_STRING, MSG_MEMBER_STRUCT, MSG_MEMBER_COUNT, MSG_MEMBER_DOUBLES, \
-           MSG_MEMBER_STRINGS)
+           MSG_MEMBER_STRINGS, MSG_MEMBER_STRUCTS)
 
 typedef struct {
     MSG_MEMBERS(MSG_STATE_FIELDS)
 } msg_state_t;
 
-#define MSG_COMMAND_FIELDS(SCALAR, STRING, STRUCT, COUNT, DOUBLES, STRINGS) \
+#define MSG_COMMAND_FIELDS(SCALAR, STRING, STRUCT, COUNT, DOUBLES, STRINGS, STRUCTS) \
     SCALAR(int64_t, utime) \
     SCALAR(int64_t, seq) \
     SCALAR(int64_t, state_seq) \
@@ -82,7 +107,7 @@ typedef struct {
     MSG_MEMBERS(MSG_COMMAND_FIELDS)
 } msg_command_t;
 
-#define MSG_JOINT_TARGET_FIELDS(SCALAR, STRING, STRUCT, COUNT, DOUBLES, STRINGS) \
+#define MSG_JOINT_TARGET_FIELDS(SCALAR, STRING, STRUCT, COUNT, DOUBLES, STRINGS, STRUCTS) \
     SCALAR(int64_t, utime) \
     SCALAR(int64_t, seq) \
     SCALAR(int64_t, next_utime) \
@@ -102,7 +127,7 @@ typedef struct {
 #define MSG_MAX_FORCES LIMIT_FORCES
 #define MSG_FORCE_NAME_LEN 32
 
-#define MSG_OPERATOR_FIELDS(SCALAR, STRING, STRUCT, COUNT, DOUBLES, STRINGS) \
+#define MSG_OPERATOR_FIELDS(SCALAR, STRING, STRUCT, COUNT, DOUBLES, STRINGS, STRUCTS) \
     SCALAR(int64_t, utime) \
     SCALAR(int64_t, seq) \
     SCALAR(int8_t, action) \
@@ -112,7 +137,7 @@ typedef struct {
     MSG_MEMBERS(MSG_OPERATOR_FIELDS)
 } msg_operator_t;
 
-#define MSG_FORCE_FIELDS(SCALAR, STRING, STRUCT, COUNT, DOUBLES, STRINGS) \
+#define MSG_FORCE_FIELDS(SCALAR, STRING, STRUCT, COUNT, DOUBLES, STRINGS, STRUCTS) \
     SCALAR(int64_t, utime) \
     SCALAR(int64_t, seq) \
     COUNT(num_values, MSG_MAX_FORCES) \
@@ -126,7 +151,7 @@ typedef struct {
 /* RIG_STATUS, read by teleop and the log tools. */
 #define MSG_MAX_VALUES LIMIT_VALUES
 #define MSG_VALUE_NAME_LEN 32
-#define MSG_STATUS_FIELDS(SCALAR, STRING, STRUCT, COUNT, DOUBLES, STRINGS) \
+#define MSG_STATUS_FIELDS(SCALAR, STRING, STRUCT, COUNT, DOUBLES, STRINGS, STRUCTS) \
     SCALAR(int64_t, utime) \
     SCALAR(int64_t, seq) \
     SCALAR(int8_t, mode) \
@@ -146,7 +171,11 @@ typedef struct {
     SCALAR(int64_t, missed_deadlines) \
     COUNT(num_values, MSG_MAX_VALUES) \
     STRINGS(value_name, num_values, MSG_MAX_VALUES, MSG_VALUE_NAME_LEN) \
-    DOUBLES(value, num_values, MSG_MAX_VALUES)
+    DOUBLES(value, num_values, MSG_MAX_VALUES) \
+    STRING(plant, MSG_SOURCE_LEN) \
+    STRING(second_source, MSG_SOURCE_LEN) \
+    COUNT(num_refused, MSG_MAX_REFUSED) \
+    STRUCTS(refused, refused, num_refused, MSG_MAX_REFUSED)
 
 typedef struct {
     MSG_MEMBERS(MSG_STATUS_FIELDS)

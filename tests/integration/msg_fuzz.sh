@@ -2,8 +2,9 @@
 # The bounded decoders (core/msg: every message type) and the log readers under ASan + UBSan,
 # whatever build make test tests:
 #  (i)  tests/unit/test_msg_fuzz.c built here with -fsanitize=address,undefined
-#       -fno-sanitize-recover from lib/core's msg.c, logread.c, err.c and the generated types:
-#       100 000 cases per message type and 100 000 logs, each against its reference (it says
+#       -fno-sanitize-recover from lib/core's msg, logread, seal (and what they use) and the
+#       generated types:
+#       at least 100 000 cases per message type and 100 000 logs, each against its reference (it says
 #       how in its header); a sanitizer report aborts it.
 #  (ii) rig-logcsv (every channel it prints), rig-summary and rig-logmerge built the same way,
 #       run on damaged copies of a real run's log (hostile lengths, bit flips, bytes written,
@@ -16,12 +17,12 @@ url=$(bus_url 7720)
 gen=$here/build/gen/c
 [ -f "$gen/rig_state_t.c" ] || { notok "the generated types in $gen (make)"; finish; }
 san=(-fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer)
-cflags=(-std=c11 -D_GNU_SOURCE -O1 -g -w -I"$here/lib" -I"$here/tools" -I"$gen" $(pkg-config --cflags lcm cmocka))
-libs=($(pkg-config --libs lcm cmocka) -lm)
+cflags=(-std=c11 -D_GNU_SOURCE -O1 -g -w -I"$here/lib" -I"$here/tools" -I"$gen" $(pkg-config --cflags lcm cmocka libsodium))
+libs=($(pkg-config --libs lcm cmocka libsodium) -lm)
 export ASAN_OPTIONS=detect_leaks=0:abort_on_error=0:exitcode=99 UBSAN_OPTIONS=print_stacktrace=1:exitcode=98
 
 # the objects both parts link, once (two at a time: the machine's cores are shared)
-srcs=("$here"/lib/core/{msg,logread,err,bus}.c "$gen"/*.c) objs=()
+srcs=("$here"/lib/core/{msg,logread,err,bus,seal,link_auth}.c "$gen"/*.c) objs=()
 for src in "${srcs[@]}"; do objs+=("$w/$(basename "$src" .c).o"); done
 for src in "${srcs[@]}"; do echo "gcc ${san[*]} ${cflags[*]} -c $src -o $w/$(basename "$src" .c).o"; done |
   xargs -P 2 -I{} sh -c '{}' 2> "$w/build.err" || { notok "sanitized objects build ($(head -1 "$w/build.err"))"; finish; }
@@ -36,7 +37,7 @@ echo "# sanitized fuzzer: exit $rc in $((($(date +%s%N) - start) / 1000000)) ms"
 crashes=$(grep -c "ERROR: AddressSanitizer\|runtime error" "$w/fuzz.out")
 echo "# sanitized fuzzer: $crashes crashes"
 check "every message type's decoder and the log reader, 100 000 cases each under ASan+UBSan: no report, every reference holds" \
-  bash -c "[ $rc = 0 ] && [ $crashes = 0 ] && [ \$(grep -c '^# fuzz .*: 100000 cases' '$w/fuzz.out') = 8 ] &&
+  bash -c "[ $rc = 0 ] && [ $crashes = 0 ] && [ \$(awk '/^# fuzz .*: [0-9]+ cases/ && \$4 >= 100000' '$w/fuzz.out' | wc -l) = 8 ] &&
            grep -q 'PASSED  \] 8 test' '$w/fuzz.out'"
 [ $rc = 0 ] || sed -n '/ERROR\|runtime error\|FAILED\|\[  ERROR\|Failure/{p;q}' "$w/fuzz.out" | sed 's/^/# /'
 

@@ -36,6 +36,12 @@ static msg_state_t sample_state(void)
                       .fault = RIG_STATE_T_FAULT_COMMAND_STALE | RIG_STATE_T_FAULT_DRIVE,
                       .fault_node = 3 };
     strcpy(s.fault_reason, "node 3: EMCY 0x5000 (device hardware)");
+    strcpy(s.controller, "controller pid 4242 id 5f3a9c0112ab34cd");
+    s.num_refused = 2;
+    strcpy(s.refused[0].channel, "RIG_COMMAND");
+    strcpy(s.refused[1].channel, "RIG_FORCE");
+    for (int r = 0; r < SEAL_REASONS; r++)
+        s.refused[0].count[r] = 10 + r, s.refused[1].count[r] = (int64_t)1 << (40 + r);
     strcpy(s.joint_name[0], "R1");
     strcpy(s.joint_name[1], "joint_two_name"); /* 14 chars + NUL: near the capacity */
     for (int j = 0; j < 2; j++) {
@@ -80,6 +86,13 @@ static void state_round_trip_memq(void **unused)
     assert_int_equal(received.fault, RIG_STATE_T_FAULT_COMMAND_STALE | RIG_STATE_T_FAULT_DRIVE);
     assert_int_equal(received.fault_node, 3);
     assert_string_equal(received.fault_reason, "node 3: EMCY 0x5000 (device hardware)");
+    assert_string_equal(received.controller, "controller pid 4242 id 5f3a9c0112ab34cd");
+    assert_string_equal(received.second_source, "");
+    assert_int_equal(received.num_refused, 2);
+    assert_string_equal(received.refused[1].channel, "RIG_FORCE");
+    assert_true(received.refused[0].unauthenticated == 10 && received.refused[0].forged == 11 &&
+                received.refused[0].replayed == 12 && received.refused[0].malformed == 13 &&
+                received.refused[0].foreign == 14 && received.refused[1].foreign == (int64_t)1 << 44);
     rig_state_t_decode_cleanup(&received);
     memset(&received, 0, sizeof received);
     rig_state_t_unsubscribe(lcm, sub);
@@ -339,7 +352,11 @@ static void status_decode_matches_lcmgen(void **unused)
                          .missed_deadlines = 9,
                          .num_values = 3,
                          .value_name = (char **)names,
-                         .value = values };
+                         .value = values,
+                         .plant = "plant pid 7 id 0123456789abcdef",
+                         .second_source = "",
+                         .num_refused = 1,
+                         .refused = &(rig_refused_t){ .channel = "RIG_STATE", .forged = 3, .foreign = 1 } };
     uint8_t theirs[MSG_MAX_BYTES], ours[MSG_MAX_BYTES];
     int n = rig_status_t_encode(theirs, 0, sizeof theirs, &ref);
     assert_true(n > 0);
@@ -354,6 +371,9 @@ static void status_decode_matches_lcmgen(void **unused)
     assert_true(d.missed_deadlines == 9 && d.num_values == 3);
     assert_string_equal(d.value_name[1], "time_above_continuous_s");
     assert_true(d.value[0] == 1.0 && isnan(d.value[1]) && d.value[2] == -2.5e-3);
+    assert_string_equal(d.plant, "plant pid 7 id 0123456789abcdef");
+    assert_true(d.num_refused == 1 && !strcmp(d.refused[0].channel, "RIG_STATE"));
+    assert_true(d.refused[0].count[SEAL_FORGED] == 3 && d.refused[0].count[SEAL_FOREIGN] == 1);
     assert_int_equal(msg_status_encode(&d, ours, sizeof ours), n);
     assert_memory_equal(ours, theirs, (size_t)n);
     rig_status_t back;
@@ -404,22 +424,22 @@ static void decode_says_why(void **unused)
     uint8_t buf[MSG_MAX_BYTES];
     int n = msg_state_encode(&s, buf, sizeof buf);
     char why[ERR_LEN];
-    assert_int_equal(n, 254); /* the bytes named below */
+    assert_int_equal(n, 417); /* the bytes named below */
     put32(buf + 25, -1);      /* num_joints, after fingerprint, utime, seq and backend */
     assert_int_equal(msg_state_decode_why(&d, buf, n, why), -1);
-    assert_string_equal(why, "num_joints: count -1 outside 0..8 (at byte 25 of 254)");
+    assert_string_equal(why, "num_joints: count -1 outside 0..8 (at byte 25 of 417)");
     put32(buf + 25, 2);
     put32(buf + 29, 0x7fffffff); /* joint_name[0]'s length */
     assert_int_equal(msg_state_decode_why(&d, buf, n, why), -1);
-    assert_string_equal(why, "joint_name: string length 2147483647 outside 1..16 (at byte 29 of 254)");
+    assert_string_equal(why, "joint_name: string length 2147483647 outside 1..16 (at byte 29 of 417)");
     put32(buf + 29, 3);
     buf[35] = 'x'; /* "R1" without its NUL */
     assert_int_equal(msg_state_decode_why(&d, buf, n, why), -1);
-    assert_string_equal(why, "joint_name: string of 3 bytes without its NUL (at byte 29 of 254)");
+    assert_string_equal(why, "joint_name: string of 3 bytes without its NUL (at byte 29 of 417)");
     buf[35] = '\0';
     buf[34] = '\0'; /* "R" then two NULs */
     assert_int_equal(msg_state_decode_why(&d, buf, n, why), -1);
-    assert_string_equal(why, "joint_name: string of 3 bytes with a NUL inside (at byte 29 of 254)");
+    assert_string_equal(why, "joint_name: string of 3 bytes with a NUL inside (at byte 29 of 417)");
     buf[34] = '1';
     assert_int_equal(msg_state_decode_why(&d, buf, n, why), 0);
     msg_command_t c;

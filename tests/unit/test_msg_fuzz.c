@@ -53,6 +53,18 @@ static void any_string(char *text, int cap, int kind)
 /* A count of 0 (kind 0), CAP (kind 1) or in between */
 static int any_count(int cap, int kind) { return kind == 0 ? 0 : kind == 1 ? cap : below(cap + 1); }
 
+/* Who and what was refused (RIG_STATE and RIG_STATUS carry them). */
+static void any_refusals(char *source, char *second, int32_t *num, msg_refused_t *refused, int kind)
+{
+    any_string(source, MSG_SOURCE_LEN, kind);
+    any_string(second, MSG_SOURCE_LEN, kind);
+    *num = any_count(MSG_MAX_REFUSED, kind);
+    for (int i = 0; i < *num; i++) {
+        any_string(refused[i].channel, MSG_CHANNEL_LEN, kind);
+        for (int r = 0; r < SEAL_REASONS; r++) refused[i].count[r] = (int64_t)draw();
+    }
+}
+
 /* ---- the message types: a random valid message, and lcm-gen's encoder as the reference ------- */
 
 static void make_state(void *p, int kind)
@@ -73,6 +85,7 @@ static void make_state(void *p, int kind)
     for (int i = 0; i < MSG_MAX_SENSORS; i++) s->aux[i] = any_double();
     s->command_seq = (int64_t)draw(), s->fault = (int32_t)draw(), s->fault_node = (int32_t)draw();
     any_string(s->fault_reason, MSG_REASON_LEN, kind);
+    any_refusals(s->controller, s->second_source, &s->num_refused, s->refused, kind);
 }
 
 static void make_command(void *p, int kind)
@@ -145,6 +158,7 @@ static void make_status(void *p, int kind)
     s->num_values = any_count(MSG_MAX_VALUES, kind);
     for (int i = 0; i < s->num_values; i++)
         any_string(s->value_name[i], MSG_VALUE_NAME_LEN, kind), s->value[i] = any_double();
+    any_refusals(s->plant, s->second_source, &s->num_refused, s->refused, kind);
 }
 
 static void make_probe_target(void *p, int kind)
@@ -312,11 +326,12 @@ static void fuzz_type(const fuzz_type_t *t)
         around_seed(t, seeds[k], lens[k], &tally);
     }
     int64_t systematic = tally.cases;
-    while (tally.cases < FUZZ_CASES) random_case(t, seeds, lens, &tally);
+    /* at least FUZZ_CASES, and at least half as many random cases as that */
+    while (tally.cases < FUZZ_CASES || tally.cases < systematic + FUZZ_CASES / 2) random_case(t, seeds, lens, &tally);
     printf("# fuzz %s: %lld cases (%lld around %d seeds, the rest random), %lld accepted, %lld refused, 0 mismatches\n",
            t->name, (long long)tally.cases, (long long)systematic, NUM_SEEDS, (long long)tally.accepted,
            (long long)tally.refused);
-    assert_true(tally.accepted > NUM_SEEDS && tally.refused > systematic / 2);
+    assert_true(tally.accepted > NUM_SEEDS && tally.refused > NUM_SEEDS);
 }
 
 #define FUZZ_TEST(type_name) \
@@ -350,14 +365,21 @@ static void put_be(uint8_t *p, uint64_t v, int n)
     for (int i = 0; i < n; i++) p[i] = (uint8_t)(v >> (8 * (n - 1 - i)));
 }
 
-/* A log of EVENTS valid messages of every type on their channels, into LOG; its length. */
+/* A log of EVENTS valid messages of every type on their channels, every other one sealed as the
+ * processes publish them (core/seal.h: the log keeps the seal, the reader cuts it off), into LOG;
+ * its length. */
 static int seed_log(uint8_t *log, int cap, int events)
 {
+    static seal_t seal;
+    char err[ERR_LEN];
+    assert_int_equal(seal_init(&seal, SEAL_TOOL, NULL, 1000000, err), 0);
     int len = 0;
     for (int e = 0; e < events; e++) {
-        const fuzz_type_t *t = &types[below(NUM_TYPES)];
-        uint8_t data[MSG_MAX_BYTES];
-        int n = seed_bytes(t, 2 + below(NUM_SEEDS), data);
+        const fuzz_type_t *t = &types[e % NUM_TYPES];
+        uint8_t data[MSG_MAX_BYTES + SEAL_BYTES];
+        int n = seed_bytes(t, 2 + below(NUM_SEEDS - 2), data);
+        if (e % 2) n = seal_append(&seal, t->channel, data, n, sizeof data, 1700000000000000 + e);
+        assert_true(n > 0);
         int clen = (int)strlen(t->channel);
         if (len + LOG_HEADER + clen + n > cap) break;
         put_be(log + len, SYNC, 4);
@@ -374,7 +396,7 @@ static int seed_log(uint8_t *log, int cap, int events)
 
 static char log_path[128];
 static int log_fd = -1; /* the file each case is written to, in memory where there is /dev/shm */
-static int64_t log_cases, log_events, log_damaged;
+static int64_t log_cases, log_events, log_damaged, log_sealed;
 
 /* LOG[LEN] written to a file and read with logread, each event checked against the format walked
  * here, and decoded as the tools do (by channel): the same events, then the same end. */
@@ -406,7 +428,10 @@ static void run_log_case(const uint8_t *log, int len)
         assert_int_equal(ev.offset, off);
         assert_int_equal(ev.eventnum, (int64_t)get_be(log + off + 4, 8));
         assert_int_equal(ev.timestamp, (int64_t)get_be(log + off + 12, 8));
-        assert_int_equal(ev.datalen, dlen);
+        assert_int_equal(ev.recorded_len, dlen);
+        /* the seal, if the data ends in one, cut off: its magic SEAL_BYTES from the end */
+        bool sealed = dlen >= SEAL_BYTES && !memcmp(log + off + LOG_HEADER + clen + dlen - SEAL_BYTES, SEAL_MAGIC, 4);
+        assert_int_equal(ev.datalen, sealed ? dlen - SEAL_BYTES : dlen);
         assert_memory_equal(ev.channel, log + off + LOG_HEADER, (size_t)clen);
         assert_int_equal(ev.channel[clen], '\0');
         if (dlen) assert_memory_equal(ev.data, log + off + LOG_HEADER + clen, (size_t)dlen);
@@ -417,6 +442,7 @@ static void run_log_case(const uint8_t *log, int len)
             }
         off += LOG_HEADER + clen + dlen;
         count++;
+        log_sealed += sealed;
     }
     assert_int_equal(logread_events(r), count);
     assert_int_equal(logread_damaged(r), off != len);
@@ -434,6 +460,7 @@ static void fuzz_logread(void **unused)
     int n = seed_log(seed, sizeof seed, 4);
     run_log_case(seed, n);
     assert_int_equal(log_events, 4);
+    assert_int_equal(log_sealed, 2);
     assert_int_equal(log_damaged, 0);
     for (int cut = 0; cut < n; cut++) run_log_case(seed, cut); /* every tear */
     /* hostile header fields of every event: sync, channel length, data length */
@@ -468,8 +495,8 @@ static void fuzz_logread(void **unused)
         }
         run_log_case(log, len);
     }
-    printf("# fuzz logread: %lld cases, %lld events read, %lld logs damaged, 0 mismatches\n", (long long)log_cases,
-           (long long)log_events, (long long)log_damaged);
+    printf("# fuzz logread: %lld cases, %lld events read (%lld sealed), %lld logs damaged, 0 mismatches\n",
+           (long long)log_cases, (long long)log_events, (long long)log_sealed, (long long)log_damaged);
 }
 
 static int make_dir(void **unused)

@@ -24,7 +24,7 @@
 #define MSG_NAME_LEN 16
 #define MSG_REASON_LEN 160 /* RIG_STATE.fault_reason, with its NUL */
 #define MSG_MAX_BYTES 2048
-#define MSG_SOURCE_LEN SEAL_NAME_LEN /* RIG_STATE.controller, .second_source */
+#define MSG_SOURCE_LEN SEAL_NAME_LEN /* RIG_STATE.second_source, RIG_STATUS.plant, .second_source */
 #define MSG_MAX_REFUSED SEAL_NUM_CHANNELS
 #define MSG_CHANNEL_LEN 24
 
@@ -74,7 +74,6 @@ void msg_refused_lcm(rig_refused_t *view, const msg_refused_t *r, int n);
     SCALAR(int32_t, fault) \
     SCALAR(int32_t, fault_node) \
     STRING(fault_reason, MSG_REASON_LEN) \
-    STRING(controller, MSG_SOURCE_LEN) \
     STRING(second_source, MSG_SOURCE_LEN) \
     COUNT(num_refused, MSG_MAX_REFUSED) \
     STRUCTS(refused, refused, num_refused, MSG_MAX_REFUSED)

@@ -36,7 +36,7 @@ static msg_state_t sample_state(void)
                       .fault = RIG_STATE_T_FAULT_COMMAND_STALE | RIG_STATE_T_FAULT_DRIVE,
                       .fault_node = 3 };
     strcpy(s.fault_reason, "node 3: EMCY 0x5000 (device hardware)");
-    strcpy(s.controller, "controller pid 4242 id 5f3a9c0112ab34cd");
+    strcpy(s.second_source, "controller pid 4242 id 5f3a9c0112ab34cd");
     s.num_refused = 2;
     strcpy(s.refused[0].channel, "RIG_COMMAND");
     strcpy(s.refused[1].channel, "RIG_FORCE");
@@ -86,8 +86,7 @@ static void state_round_trip_memq(void **unused)
     assert_int_equal(received.fault, RIG_STATE_T_FAULT_COMMAND_STALE | RIG_STATE_T_FAULT_DRIVE);
     assert_int_equal(received.fault_node, 3);
     assert_string_equal(received.fault_reason, "node 3: EMCY 0x5000 (device hardware)");
-    assert_string_equal(received.controller, "controller pid 4242 id 5f3a9c0112ab34cd");
-    assert_string_equal(received.second_source, "");
+    assert_string_equal(received.second_source, "controller pid 4242 id 5f3a9c0112ab34cd");
     assert_int_equal(received.num_refused, 2);
     assert_string_equal(received.refused[1].channel, "RIG_FORCE");
     assert_true(received.refused[0].unauthenticated == 10 && received.refused[0].forged == 11 &&
@@ -417,6 +416,17 @@ static void probe_target_decode_matches_lcmgen(void **unused)
     assert_memory_equal(&d, &kept, sizeof d);
 }
 
+/* WHY is FMT with its arguments (the message's length). */
+__attribute__((format(printf, 2, 3))) static void assert_why(const char *why, const char *fmt, ...)
+{
+    char want[ERR_LEN];
+    va_list ap;
+    va_start(ap, fmt);
+    vsnprintf(want, sizeof want, fmt, ap);
+    va_end(ap);
+    assert_string_equal(why, want);
+}
+
 /* What a refusal says: the field, the cause, the byte (the log tools print it, issue 12 D8). */
 static void decode_says_why(void **unused)
 {
@@ -424,22 +434,21 @@ static void decode_says_why(void **unused)
     uint8_t buf[MSG_MAX_BYTES];
     int n = msg_state_encode(&s, buf, sizeof buf);
     char why[ERR_LEN];
-    assert_int_equal(n, 417); /* the bytes named below */
-    put32(buf + 25, -1);      /* num_joints, after fingerprint, utime, seq and backend */
+    put32(buf + 25, -1); /* num_joints, after fingerprint, utime, seq and backend */
     assert_int_equal(msg_state_decode_why(&d, buf, n, why), -1);
-    assert_string_equal(why, "num_joints: count -1 outside 0..8 (at byte 25 of 417)");
+    assert_why(why, "num_joints: count -1 outside 0..8 (at byte 25 of %d)", n);
     put32(buf + 25, 2);
     put32(buf + 29, 0x7fffffff); /* joint_name[0]'s length */
     assert_int_equal(msg_state_decode_why(&d, buf, n, why), -1);
-    assert_string_equal(why, "joint_name: string length 2147483647 outside 1..16 (at byte 29 of 417)");
+    assert_why(why, "joint_name: string length 2147483647 outside 1..16 (at byte 29 of %d)", n);
     put32(buf + 29, 3);
     buf[35] = 'x'; /* "R1" without its NUL */
     assert_int_equal(msg_state_decode_why(&d, buf, n, why), -1);
-    assert_string_equal(why, "joint_name: string of 3 bytes without its NUL (at byte 29 of 417)");
+    assert_why(why, "joint_name: string of 3 bytes without its NUL (at byte 29 of %d)", n);
     buf[35] = '\0';
     buf[34] = '\0'; /* "R" then two NULs */
     assert_int_equal(msg_state_decode_why(&d, buf, n, why), -1);
-    assert_string_equal(why, "joint_name: string of 3 bytes with a NUL inside (at byte 29 of 417)");
+    assert_why(why, "joint_name: string of 3 bytes with a NUL inside (at byte 29 of %d)", n);
     buf[34] = '1';
     assert_int_equal(msg_state_decode_why(&d, buf, n, why), 0);
     msg_command_t c;

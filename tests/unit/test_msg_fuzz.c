@@ -53,10 +53,10 @@ static void any_string(char *text, int cap, int kind)
 /* A count of 0 (kind 0), CAP (kind 1) or in between */
 static int any_count(int cap, int kind) { return kind == 0 ? 0 : kind == 1 ? cap : below(cap + 1); }
 
-/* Who and what was refused (RIG_STATE and RIG_STATUS carry them). */
+/* Who and what was refused (RIG_STATE and RIG_STATUS carry them; SOURCE: RIG_STATUS.plant). */
 static void any_refusals(char *source, char *second, int32_t *num, msg_refused_t *refused, int kind)
 {
-    any_string(source, MSG_SOURCE_LEN, kind);
+    if (source) any_string(source, MSG_SOURCE_LEN, kind);
     any_string(second, MSG_SOURCE_LEN, kind);
     *num = any_count(MSG_MAX_REFUSED, kind);
     for (int i = 0; i < *num; i++) {
@@ -85,7 +85,7 @@ static void make_state(void *p, int kind)
     for (int i = 0; i < MSG_MAX_SENSORS; i++) s->aux[i] = any_double();
     s->command_seq = (int64_t)draw(), s->fault = (int32_t)draw(), s->fault_node = (int32_t)draw();
     any_string(s->fault_reason, MSG_REASON_LEN, kind);
-    any_refusals(s->controller, s->second_source, &s->num_refused, s->refused, kind);
+    any_refusals(NULL, s->second_source, &s->num_refused, s->refused, kind);
 }
 
 static void make_command(void *p, int kind)

@@ -67,6 +67,8 @@ while off + 28 <= len(b):
         states.append((off + 28 + clen, num, dlen))
     off += 28 + clen + dlen
 data, num, dlen = states[4]
+if dlen >= 65 and b[data + dlen - 65:data + dlen - 61] == b"HRS1":
+    dlen -= 65   # its seal (lib/core/seal.h), which the readers cut off before decoding
 # hash 8, utime 8, seq 8, backend 1: num_joints at 25, then joint_name[0]'s length and text
 name_len = struct.unpack(">i", b[data + 29:data + 33])[0]
 cases = {

@@ -161,13 +161,12 @@ void controller_on_status(controller_t *c, const void *data, int len)
     c->other_controller = from;
 }
 
-/* RIG_PROBE_TARGET: a fixed-size message (lcm-gen's decoder allocates nothing for it). */
+/* RIG_PROBE_TARGET: bounded, whole, as every message (core/msg.h). */
 void controller_on_probe_target(controller_t *c, const void *data, int len)
 {
     rig_probe_target_t m;
     seal_sender_t from;
-    if ((len = open_sealed(c, SEAL_CH_PROBE_TARGET, data, len, &from)) < 0 ||
-        rig_probe_target_t_decode(data, 0, len, &m) < 0) {
+    if ((len = open_sealed(c, SEAL_CH_PROBE_TARGET, data, len, &from)) < 0 || msg_probe_target_decode(&m, data, len)) {
         c->probe.count[PROBE_INVALID]++;
         return;
     }

@@ -49,20 +49,18 @@ static void on_state(const lcm_recv_buf_t *rbuf, const char *channel, void *user
 static void on_status(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
 {
     live_t *l = user;
-    rig_status_t m;
+    msg_status_t m;
     int len = seal_open(l->o->seal, SEAL_CH_STATUS, channel, rbuf->data, (int)rbuf->data_size, tick_wall_us(), NULL);
-    if (len < 0 || rig_status_t_decode(rbuf->data, 0, len, &m) < 0) return;
+    if (len < 0 || msg_status_decode(&m, rbuf->data, len)) return;
     static const char *const modes[] = { "DISABLED", "ENABLED", "FAULT", "ESTOP" };
     double engaged = NAN;
     for (int i = 0; i < m.num_values; i++)
         if (!strcmp(m.value_name[i], "engaged")) engaged = m.value[i];
-    snprintf(l->controller, sizeof l->controller, "%s %s%s", m.mode >= 0 && m.mode < 4 ? modes[m.mode] : "?",
-             m.law ? m.law : "",
+    snprintf(l->controller, sizeof l->controller, "%s %s%s", m.mode >= 0 && m.mode < 4 ? modes[m.mode] : "?", m.law,
              isnan(engaged)  ? ""
              : engaged > 0.5 ? ", engaged"
                              : ", not engaged");
     l->status_wall_us = tick_wall_us();
-    rig_status_t_decode_cleanup(&m);
 }
 
 /* The plant silent for controller.state_timeout_us (issue 12, D4): said once on stderr, and nothing

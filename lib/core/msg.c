@@ -1,13 +1,7 @@
 #include "core/msg.h"
+#include <stdarg.h>
 #include <stdio.h>
 #include <string.h>
-
-#define TAKE(call) \
-    do { \
-        int n_ = (call); \
-        if (n_ < 0) return -1; \
-        pos += n_; \
-    } while (0)
 
 static int fits(int32_t n, int cap) { return n >= 0 && n <= cap; }
 
@@ -33,212 +27,230 @@ void msg_refused_lcm(rig_refused_t *view, const msg_refused_t *r, int n)
                                    .foreign = r[i].count[SEAL_FOREIGN] };
 }
 
-int msg_state_encode(const msg_state_t *s, void *buf, int maxlen)
+/* ---- encoding: lcm-gen's encoders, which allocate nothing, pointed at our arrays ------------- */
+
+/* A field list's counts within their capacities and its strings ended within theirs (lcm-gen's
+ * encoder takes strlen of each), then the lcm-gen struct that points at ours. */
+#define ENC_CHECK_SCALAR(type, name)
+#define ENC_CHECK_STRING(name, cap) \
+    if (!memchr(s->name, '\0', cap)) return -1;
+#define ENC_CHECK_STRUCT(type, name)
+#define ENC_CHECK_COUNT(name, cap) \
+    if (!fits(s->name, cap)) return -1;
+#define ENC_CHECK_DOUBLES(name, count, cap)
+#define ENC_CHECK_STRINGS(name, count, cap, len) \
+    char *name##_text[cap]; \
+    for (int i = 0; i < s->count; i++) { \
+        if (!memchr(s->name[i], '\0', len)) return -1; \
+        name##_text[i] = (char *)s->name[i]; \
+    }
+#define ENC_CHECK_STRUCTS(kind, name, count, cap) \
+    rig_##kind##_t name##_view[cap]; \
+    msg_##kind##_lcm(name##_view, s->name, s->count);
+#define ENC_CHECKS(FIELDS) \
+    FIELDS(ENC_CHECK_SCALAR, ENC_CHECK_STRING, ENC_CHECK_STRUCT, ENC_CHECK_COUNT, ENC_CHECK_DOUBLES, \
+           ENC_CHECK_STRINGS, ENC_CHECK_STRUCTS)
+
+#define ENC_POINT_SCALAR(type, name) .name = s->name,
+#define ENC_POINT_STRING(name, cap) .name = (char *)s->name,
+#define ENC_POINT_STRUCT(type, name) .name = s->name,
+#define ENC_POINT_COUNT(name, cap) .name = s->name,
+#define ENC_POINT_DOUBLES(name, count, cap) .name = (double *)s->name,
+#define ENC_POINT_STRINGS(name, count, cap, len) .name = name##_text,
+#define ENC_POINT_STRUCTS(kind, name, count, cap) .name = name##_view,
+#define ENC_POINTS(FIELDS) \
+    FIELDS(ENC_POINT_SCALAR, ENC_POINT_STRING, ENC_POINT_STRUCT, ENC_POINT_COUNT, ENC_POINT_DOUBLES, \
+           ENC_POINT_STRINGS, ENC_POINT_STRUCTS)
+
+/* Each type's encoder, from its field list. */
+#define ENCODER(name, FIELDS) \
+    int msg_##name##_encode(const msg_##name##_t *s, void *buf, int maxlen) \
+    { \
+        ENC_CHECKS(FIELDS) \
+        rig_##name##_t m = { ENC_POINTS(FIELDS) }; \
+        return rig_##name##_t_encode(buf, 0, maxlen, &m); \
+    }
+ENCODER(state, MSG_STATE_FIELDS)
+ENCODER(command, MSG_COMMAND_FIELDS)
+ENCODER(joint_target, MSG_JOINT_TARGET_FIELDS)
+ENCODER(operator, MSG_OPERATOR_FIELDS)
+ENCODER(force, MSG_FORCE_FIELDS)
+ENCODER(status, MSG_STATUS_FIELDS)
+
+/* ---- decoding: bounded, into a copy ---------------------------------------------------------- */
+
+/* Where a decoder is in its buffer, and, when the caller asked (WHY not NULL), why it stopped. */
+typedef struct {
+    const void *buf;
+    int len, pos;
+    char *why;
+} reader_t;
+
+__attribute__((format(printf, 3, 4))) static int refuse(reader_t *r, const char *field, const char *fmt, ...)
 {
-    if (!fits(s->num_joints, MSG_MAX_JOINTS) || !fits(s->num_strain, MSG_MAX_SENSORS) ||
-        !fits(s->num_force, MSG_MAX_SENSORS) || !fits(s->num_aux, MSG_MAX_SENSORS) ||
-        !fits(s->num_refused, MSG_MAX_REFUSED))
-        return -1;
-    rig_refused_t refused[MSG_MAX_REFUSED];
-    msg_refused_lcm(refused, s->refused, s->num_refused);
-    char *names[MSG_MAX_JOINTS];
-    for (int j = 0; j < s->num_joints; j++) names[j] = (char *)s->joint_name[j];
-    /* lcm-gen's encoder allocates nothing: point its struct at our arrays */
-    rig_state_t m = {
-        .utime = s->utime,
-        .seq = s->seq,
-        .backend = s->backend,
-        .num_joints = s->num_joints,
-        .joint_name = names,
-        .position = (double *)s->position,
-        .velocity = (double *)s->velocity,
-        .effort = (double *)s->effort,
-        .current = (double *)s->current,
-        .applied_mode = s->applied_mode,
-        .applied = (double *)s->applied,
-        .num_strain = s->num_strain,
-        .strain = (double *)s->strain,
-        .num_force = s->num_force,
-        .force = (double *)s->force,
-        .num_aux = s->num_aux,
-        .aux = (double *)s->aux,
-        .command_seq = s->command_seq,
-        .fault = s->fault,
-        .fault_node = s->fault_node,
-        .fault_reason = (char *)s->fault_reason,
-        .second_source = (char *)s->second_source,
-        .num_refused = s->num_refused,
-        .refused = refused,
-    };
-    return rig_state_t_encode(buf, 0, maxlen, &m);
+    if (!r->why) return -1; /* the 1 kHz path: nothing formatted */
+    char reason[ERR_LEN / 2];
+    va_list ap;
+    va_start(ap, fmt);
+    vsnprintf(reason, sizeof reason, fmt, ap);
+    va_end(ap);
+    err_set(r->why, "%s: %s (at byte %d of %d)", field, reason, r->pos, r->len);
+    return -1;
 }
 
-int msg_command_encode(const msg_command_t *c, void *buf, int maxlen)
-{
-    if (!fits(c->num_joints, MSG_MAX_JOINTS)) return -1;
-    rig_command_t m = {
-        .utime = c->utime,
-        .seq = c->seq,
-        .state_seq = c->state_seq,
-        .mode = c->mode,
-        .num_joints = c->num_joints,
-        .value = (double *)c->value,
-    };
-    return rig_command_t_encode(buf, 0, maxlen, &m);
-}
+#define TAKE(call) \
+    do { \
+        if ((call) < 0) return -1; \
+    } while (0)
 
-static int check_hash(const void *buf, int len, int64_t expected)
+/* N elements of an lcm core type (int8_t, int32_t, int64_t, double, byte) from lcm's own
+ * decoders, which check the room left. */
+#define READER(lcm_type, type) \
+    static int read_##lcm_type(reader_t *r, type *p, int n, const char *field) \
+    { \
+        int got = __##lcm_type##_decode_array(r->buf, r->pos, r->len - r->pos, p, n); \
+        if (got < 0) \
+            return refuse(r, field, "%d bytes for %d " #lcm_type ", %d left", n * (int)sizeof(type), n, \
+                          r->len - r->pos); \
+        r->pos += got; \
+        return 0; \
+    }
+READER(int8_t, int8_t)
+READER(int32_t, int32_t)
+READER(int64_t, int64_t)
+READER(double, double)
+READER(byte, uint8_t)
+
+static int read_fingerprint(reader_t *r, int64_t expected)
 {
     int64_t hash;
-    if (__int64_t_decode_array(buf, 0, len, &hash, 1) < 0) return -1;
-    return hash == expected ? 8 : -1;
+    TAKE(read_int64_t(r, &hash, 1, "fingerprint"));
+    if (hash != expected) {
+        r->pos -= 8;
+        return refuse(r, "fingerprint", "0x%016llx, not this type's 0x%016llx", (unsigned long long)hash,
+                      (unsigned long long)expected);
+    }
+    return 0;
 }
 
-/* A string as lcm encodes it: int32 length including the NUL, then the bytes; CAP bytes at OUT. */
-static int decode_string(const void *buf, int offset, int maxlen, char *out, int cap)
+/* An array length: 0 to CAP. */
+static int read_count(reader_t *r, int32_t *n, int cap, const char *field)
+{
+    TAKE(read_int32_t(r, n, 1, field));
+    if (fits(*n, cap)) return 0;
+    r->pos -= 4;
+    return refuse(r, field, "count %d outside 0..%d", (int)*n, cap);
+}
+
+/* A string as lcm encodes it: int32 length including the NUL, then the bytes; CAP bytes at OUT.
+ * One string, ended: its NUL last and nowhere before. */
+static int read_string(reader_t *r, char *out, int cap, const char *field)
 {
     int32_t length;
-    if (__int32_t_decode_array(buf, offset, maxlen, &length, 1) < 0) return -1;
-    if (length < 1 || length > cap || length > maxlen - 4) return -1;
-    const char *text = (const char *)buf + offset + 4;
-    if (text[length - 1] != '\0' || memchr(text, '\0', (size_t)length - 1)) return -1; /* one string, ended */
+    TAKE(read_int32_t(r, &length, 1, field));
+    r->pos -= 4;
+    if (length < 1 || length > cap) return refuse(r, field, "string length %d outside 1..%d", (int)length, cap);
+    if (length > r->len - r->pos - 4)
+        return refuse(r, field, "string of %d bytes, %d left", (int)length, r->len - r->pos - 4);
+    const char *text = (const char *)r->buf + r->pos + 4;
+    if (text[length - 1] != '\0') return refuse(r, field, "string of %d bytes without its NUL", (int)length);
+    if (memchr(text, '\0', (size_t)length - 1))
+        return refuse(r, field, "string of %d bytes with a NUL inside", (int)length);
     memcpy(out, text, (size_t)length);
-    return 4 + length;
+    r->pos += 4 + length;
+    return 0;
 }
 
-/* num_refused, then each rig.refused_t (no fingerprint of its own inside a message) */
-static int decode_refused(const void *buf, int offset, int maxlen, int32_t *num, msg_refused_t *r)
+/* The whole buffer, and nothing after. */
+static int read_end(reader_t *r)
 {
-    int pos = offset, len = offset + maxlen;
-    TAKE(__int32_t_decode_array(buf, pos, len - pos, num, 1));
-    if (!fits(*num, MSG_MAX_REFUSED)) return -1;
-    for (int i = 0; i < *num; i++) {
-        TAKE(decode_string(buf, pos, len - pos, r[i].channel, MSG_CHANNEL_LEN));
-        TAKE(__int64_t_decode_array(buf, pos, len - pos, r[i].count, SEAL_REASONS));
+    if (r->pos == r->len) return 0;
+    return refuse(r, "end", "%d bytes after the message", r->len - r->pos);
+}
+
+/* rig.timing_t nested in RIG_STATUS: no fingerprint of its own. */
+#define TIMING_FIELDS(SCALAR, STRING, STRUCT, COUNT, DOUBLES, STRINGS, STRUCTS) \
+    SCALAR(int64_t, count) \
+    SCALAR(int32_t, p50) \
+    SCALAR(int32_t, p99) \
+    SCALAR(int32_t, p999) \
+    SCALAR(int32_t, max)
+
+/* A field list's decoder, field by field in wire order, into OUT. */
+#define DEC_SCALAR(type, name) TAKE(read_##type(r, &out->name, 1, #name));
+#define DEC_STRING(name, cap) TAKE(read_string(r, out->name, cap, #name));
+#define DEC_STRUCT(type, name) TAKE(read_##type(r, &out->name, #name));
+#define DEC_COUNT(name, cap) TAKE(read_count(r, &out->name, cap, #name));
+#define DEC_DOUBLES(name, count, cap) TAKE(read_double(r, out->name, out->count, #name));
+#define DEC_STRINGS(name, count, cap, len) \
+    for (int i = 0; i < out->count; i++) TAKE(read_string(r, out->name[i], len, #name));
+#define DEC_STRUCTS(kind, name, count, cap) \
+    for (int i = 0; i < out->count; i++) TAKE(read_##kind(r, &out->name[i], #name));
+#define DEC_FIELDS(FIELDS) FIELDS(DEC_SCALAR, DEC_STRING, DEC_STRUCT, DEC_COUNT, DEC_DOUBLES, DEC_STRINGS, DEC_STRUCTS)
+
+static int read_rig_timing_t(reader_t *r, rig_timing_t *out, const char *field)
+{
+    (void)field;
+    DEC_FIELDS(TIMING_FIELDS)
+    return 0;
+}
+
+/* rig.refused_t, an element of RIG_STATE.refused and RIG_STATUS.refused: its counts by reason. */
+static int read_refused(reader_t *r, msg_refused_t *out, const char *field)
+{
+    TAKE(read_string(r, out->channel, MSG_CHANNEL_LEN, field));
+    return read_int64_t(r, out->count, SEAL_REASONS, field);
+}
+
+/* RIG_PROBE_TARGET, read into lcm-gen's struct; its code (mac) after the fields. */
+#define PROBE_TARGET_FIELDS(SCALAR, STRING, STRUCT, COUNT, DOUBLES, STRINGS, STRUCTS) \
+    SCALAR(int64_t, utime) \
+    SCALAR(int64_t, seq) \
+    SCALAR(double, psi) \
+    SCALAR(double, theta) \
+    SCALAR(double, phi) \
+    SCALAR(double, contact_force) \
+    SCALAR(int8_t, engage) \
+    SCALAR(int64_t, next_utime)
+
+/* Each type's decoder: its fingerprint, its fields, then the end of the buffer. */
+#define DECODER(name, type, FIELDS, ...) \
+    static int decode_##name(reader_t *r, type *out) \
+    { \
+        TAKE(read_fingerprint(r, __rig_##name##_t_get_hash())); \
+        DEC_FIELDS(FIELDS) \
+        __VA_ARGS__ \
+        return read_end(r); \
     }
-    return pos - offset;
-}
-
-static int decode_state(msg_state_t *s, const void *buf, int len)
-{
-    int pos = 0;
-    TAKE(check_hash(buf, len, __rig_state_t_get_hash()));
-    TAKE(__int64_t_decode_array(buf, pos, len - pos, &s->utime, 1));
-    TAKE(__int64_t_decode_array(buf, pos, len - pos, &s->seq, 1));
-    TAKE(__int8_t_decode_array(buf, pos, len - pos, &s->backend, 1));
-    TAKE(__int32_t_decode_array(buf, pos, len - pos, &s->num_joints, 1));
-    if (!fits(s->num_joints, MSG_MAX_JOINTS)) return -1;
-    int nj = s->num_joints;
-    for (int j = 0; j < nj; j++) TAKE(decode_string(buf, pos, len - pos, s->joint_name[j], MSG_NAME_LEN));
-    TAKE(__double_decode_array(buf, pos, len - pos, s->position, nj));
-    TAKE(__double_decode_array(buf, pos, len - pos, s->velocity, nj));
-    TAKE(__double_decode_array(buf, pos, len - pos, s->effort, nj));
-    TAKE(__double_decode_array(buf, pos, len - pos, s->current, nj));
-    TAKE(__int8_t_decode_array(buf, pos, len - pos, &s->applied_mode, 1));
-    TAKE(__double_decode_array(buf, pos, len - pos, s->applied, nj));
-    TAKE(__int32_t_decode_array(buf, pos, len - pos, &s->num_strain, 1));
-    if (!fits(s->num_strain, MSG_MAX_SENSORS)) return -1;
-    TAKE(__double_decode_array(buf, pos, len - pos, s->strain, s->num_strain));
-    TAKE(__int32_t_decode_array(buf, pos, len - pos, &s->num_force, 1));
-    if (!fits(s->num_force, MSG_MAX_SENSORS)) return -1;
-    TAKE(__double_decode_array(buf, pos, len - pos, s->force, s->num_force));
-    TAKE(__int32_t_decode_array(buf, pos, len - pos, &s->num_aux, 1));
-    if (!fits(s->num_aux, MSG_MAX_SENSORS)) return -1;
-    TAKE(__double_decode_array(buf, pos, len - pos, s->aux, s->num_aux));
-    TAKE(__int64_t_decode_array(buf, pos, len - pos, &s->command_seq, 1));
-    TAKE(__int32_t_decode_array(buf, pos, len - pos, &s->fault, 1));
-    TAKE(__int32_t_decode_array(buf, pos, len - pos, &s->fault_node, 1));
-    TAKE(decode_string(buf, pos, len - pos, s->fault_reason, MSG_REASON_LEN));
-    TAKE(decode_string(buf, pos, len - pos, s->second_source, MSG_SOURCE_LEN));
-    TAKE(decode_refused(buf, pos, len - pos, &s->num_refused, s->refused));
-    return pos == len ? 0 : -1;
-}
-
-static int decode_command(msg_command_t *c, const void *buf, int len)
-{
-    int pos = 0;
-    TAKE(check_hash(buf, len, __rig_command_t_get_hash()));
-    TAKE(__int64_t_decode_array(buf, pos, len - pos, &c->utime, 1));
-    TAKE(__int64_t_decode_array(buf, pos, len - pos, &c->seq, 1));
-    TAKE(__int64_t_decode_array(buf, pos, len - pos, &c->state_seq, 1));
-    TAKE(__int8_t_decode_array(buf, pos, len - pos, &c->mode, 1));
-    TAKE(__int32_t_decode_array(buf, pos, len - pos, &c->num_joints, 1));
-    if (!fits(c->num_joints, MSG_MAX_JOINTS)) return -1;
-    TAKE(__double_decode_array(buf, pos, len - pos, c->value, c->num_joints));
-    return pos == len ? 0 : -1;
-}
-
-int msg_joint_target_encode(const msg_joint_target_t *t, void *buf, int maxlen)
-{
-    if (!fits(t->num_joints, MSG_MAX_JOINTS)) return -1;
-    rig_joint_target_t m = {
-        .utime = t->utime,
-        .seq = t->seq,
-        .next_utime = t->next_utime,
-        .num_joints = t->num_joints,
-        .position = (double *)t->position,
-        .velocity = (double *)t->velocity,
-        .acceleration = (double *)t->acceleration,
-    };
-    return rig_joint_target_t_encode(buf, 0, maxlen, &m);
-}
-
-static int decode_joint_target(msg_joint_target_t *t, const void *buf, int len)
-{
-    int pos = 0;
-    TAKE(check_hash(buf, len, __rig_joint_target_t_get_hash()));
-    TAKE(__int64_t_decode_array(buf, pos, len - pos, &t->utime, 1));
-    TAKE(__int64_t_decode_array(buf, pos, len - pos, &t->seq, 1));
-    TAKE(__int64_t_decode_array(buf, pos, len - pos, &t->next_utime, 1));
-    TAKE(__int32_t_decode_array(buf, pos, len - pos, &t->num_joints, 1));
-    if (!fits(t->num_joints, MSG_MAX_JOINTS)) return -1;
-    TAKE(__double_decode_array(buf, pos, len - pos, t->position, t->num_joints));
-    TAKE(__double_decode_array(buf, pos, len - pos, t->velocity, t->num_joints));
-    TAKE(__double_decode_array(buf, pos, len - pos, t->acceleration, t->num_joints));
-    return pos == len ? 0 : -1;
-}
-
-
-static int decode_operator(msg_operator_t *o, const void *buf, int len)
-{
-    int pos = 0;
-    TAKE(check_hash(buf, len, __rig_operator_t_get_hash()));
-    TAKE(__int64_t_decode_array(buf, pos, len - pos, &o->utime, 1));
-    TAKE(__int64_t_decode_array(buf, pos, len - pos, &o->seq, 1));
-    TAKE(__int8_t_decode_array(buf, pos, len - pos, &o->action, 1));
-    TAKE(decode_string(buf, pos, len - pos, o->law, MSG_LAW_LEN));
-    return pos == len ? 0 : -1;
-}
-
-static int decode_force(msg_force_t *f, const void *buf, int len)
-{
-    int pos = 0;
-    TAKE(check_hash(buf, len, __rig_force_t_get_hash()));
-    TAKE(__int64_t_decode_array(buf, pos, len - pos, &f->utime, 1));
-    TAKE(__int64_t_decode_array(buf, pos, len - pos, &f->seq, 1));
-    TAKE(__int32_t_decode_array(buf, pos, len - pos, &f->num_values, 1));
-    if (!fits(f->num_values, MSG_MAX_FORCES)) return -1;
-    for (int i = 0; i < f->num_values; i++) TAKE(decode_string(buf, pos, len - pos, f->name[i], MSG_FORCE_NAME_LEN));
-    TAKE(__double_decode_array(buf, pos, len - pos, f->value, f->num_values));
-    return pos == len ? 0 : -1;
-}
+DECODER(state, msg_state_t, MSG_STATE_FIELDS)
+DECODER(command, msg_command_t, MSG_COMMAND_FIELDS)
+DECODER(joint_target, msg_joint_target_t, MSG_JOINT_TARGET_FIELDS)
+DECODER(operator, msg_operator_t, MSG_OPERATOR_FIELDS)
+DECODER(force, msg_force_t, MSG_FORCE_FIELDS)
+DECODER(status, msg_status_t, MSG_STATUS_FIELDS)
+DECODER(probe_target, rig_probe_target_t, PROBE_TARGET_FIELDS,
+        TAKE(read_byte(r, out->mac, (int)sizeof out->mac, "mac"));)
 
 /* Each decoder fills a copy and hands it over whole: a message refused half-way leaves nothing
  * of itself in the caller's state. */
-#define DECODE_WHOLE(type, decode) \
-    type copy = { 0 }; \
-    if (decode(&copy, buf, len)) return -1; \
-    memcpy(out, &copy, sizeof copy); \
-    return 0
+#define DECODERS(name, type) \
+    int msg_##name##_decode_why(type *out, const void *buf, int len, char why[ERR_LEN]) \
+    { \
+        type copy = { 0 }; \
+        reader_t r = { .buf = buf, .len = len, .pos = 0, .why = why }; \
+        if (decode_##name(&r, &copy)) return -1; \
+        memcpy(out, &copy, sizeof copy); \
+        return 0; \
+    } \
+    int msg_##name##_decode(type *out, const void *buf, int len) \
+    { \
+        return msg_##name##_decode_why(out, buf, len, NULL); \
+    }
 
-int msg_state_decode(msg_state_t *out, const void *buf, int len) { DECODE_WHOLE(msg_state_t, decode_state); }
-int msg_command_decode(msg_command_t *out, const void *buf, int len) { DECODE_WHOLE(msg_command_t, decode_command); }
-int msg_joint_target_decode(msg_joint_target_t *out, const void *buf, int len)
-{
-    DECODE_WHOLE(msg_joint_target_t, decode_joint_target);
-}
-int msg_operator_decode(msg_operator_t *out, const void *buf, int len)
-{
-    DECODE_WHOLE(msg_operator_t, decode_operator);
-}
-int msg_force_decode(msg_force_t *out, const void *buf, int len) { DECODE_WHOLE(msg_force_t, decode_force); }
+DECODERS(state, msg_state_t)
+DECODERS(command, msg_command_t)
+DECODERS(joint_target, msg_joint_target_t)
+DECODERS(operator, msg_operator_t)
+DECODERS(force, msg_force_t)
+DECODERS(status, msg_status_t)
+DECODERS(probe_target, rig_probe_target_t)

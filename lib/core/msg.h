@@ -1,4 +1,5 @@
-/* msg.h - the messages the 1 kHz loops handle (RIG_STATE, RIG_COMMAND, RIG_JOINT_TARGET) in fixed-capacity structs,
+/* msg.h - every rig message (RIG_STATE, RIG_COMMAND, RIG_JOINT_TARGET, RIG_OPERATOR, RIG_FORCE, RIG_STATUS,
+ * RIG_PROBE_TARGET) in fixed-capacity structs,
  * encoded and decoded without allocation. lcm-gen's C decoders malloc every array, which the
  * 1 kHz path must not do; these produce the same bytes (the wire format is lcm-gen's: the
  * round-trip unit test holds them to it) and check the type fingerprint. */
@@ -12,15 +13,18 @@
 #include "rig_force_t.h"
 #include "rig_joint_target_t.h"
 #include "rig_operator_t.h"
+#include "rig_probe_target_t.h"
 #include "rig_refused_t.h"
 #include "rig_state_t.h"
+#include "rig_status_t.h"
+#include "core/err.h"
 
 #define MSG_MAX_JOINTS LIMIT_JOINTS
 #define MSG_MAX_SENSORS LIMIT_SENSORS
 #define MSG_NAME_LEN 16
 #define MSG_REASON_LEN 160 /* RIG_STATE.fault_reason, with its NUL */
 #define MSG_MAX_BYTES 2048
-#define MSG_SOURCE_LEN SEAL_NAME_LEN /* RIG_STATE.second_source */
+#define MSG_SOURCE_LEN SEAL_NAME_LEN /* RIG_STATE.second_source, RIG_STATUS.plant, .second_source */
 #define MSG_MAX_REFUSED SEAL_NUM_CHANNELS
 #define MSG_CHANNEL_LEN 24
 
@@ -31,71 +35,158 @@ typedef struct {
     int64_t count[SEAL_REASONS];
 } msg_refused_t;
 
-typedef struct {
-    int64_t utime, seq;
-    int8_t backend;
-    int32_t num_joints;
-    char joint_name[MSG_MAX_JOINTS][MSG_NAME_LEN];
-    double position[MSG_MAX_JOINTS], velocity[MSG_MAX_JOINTS], effort[MSG_MAX_JOINTS], current[MSG_MAX_JOINTS];
-    int8_t applied_mode;
-    double applied[MSG_MAX_JOINTS];
-    int32_t num_strain;
-    double strain[MSG_MAX_SENSORS];
-    int32_t num_force;
-    double force[MSG_MAX_SENSORS];
-    int32_t num_aux;
-    double aux[MSG_MAX_SENSORS];
-    int64_t command_seq;
-    int32_t fault;
-    int32_t fault_node;
-    char fault_reason[MSG_REASON_LEN];
-    char second_source[MSG_SOURCE_LEN];
-    int32_t num_refused;
-    msg_refused_t refused[MSG_MAX_REFUSED];
-} msg_state_t;
-
-typedef struct {
-    int64_t utime, seq, state_seq;
-    int8_t mode;
-    int32_t num_joints;
-    double value[MSG_MAX_JOINTS];
-} msg_command_t;
-
-typedef struct {
-    int64_t utime, seq, next_utime;
-    int32_t num_joints;
-    double position[MSG_MAX_JOINTS], velocity[MSG_MAX_JOINTS], acceleration[MSG_MAX_JOINTS];
-} msg_joint_target_t;
-
-/* RIG_OPERATOR and RIG_FORCE, decoded here rather than by lcm-gen 1.3.1's decoders, which trust
- * the signed lengths of a datagram (malloc(-1), then memcpy) and its strings' terminators. */
-#define MSG_LAW_LEN 32 /* RIG_OPERATOR.law, with its NUL */
-#define MSG_MAX_FORCES LIMIT_FORCES
-#define MSG_FORCE_NAME_LEN 32
-
-typedef struct {
-    int64_t utime, seq;
-    int8_t action;
-    char law[MSG_LAW_LEN];
-} msg_operator_t;
-
-typedef struct {
-    int64_t utime, seq;
-    int32_t num_values;
-    char name[MSG_MAX_FORCES][MSG_FORCE_NAME_LEN];
-    double value[MSG_MAX_FORCES];
-} msg_force_t;
-
 /* Fills OUT with SEAL's counts for the N channel kinds KINDS (the channels a process listens to);
  * returns N. */
 int msg_refused_from_seal(msg_refused_t *out, const seal_t *seal, const seal_channel_t *kinds, int n);
 /* lcm-gen's view of N refusals (pointing into R), for its encoders, which allocate nothing. */
 void msg_refused_lcm(rig_refused_t *view, const msg_refused_t *r, int n);
 
+/* A message's fields in wire order (its .lcm file's), one line each: msg.c makes the decoder and
+ * the encoder from the same list as the struct, so a field added to the .lcm file is one line
+ * here. The kinds, each a macro the list is given:
+ *   SCALAR(type, name)              int8_t, int32_t, int64_t or double
+ *   STRING(name, cap)               char name[cap], with its NUL
+ *   STRUCT(type, name)              a nested type without arrays (rig_timing_t)
+ *   COUNT(name, cap)                int32_t, the length of the arrays after it, 0 to cap
+ *   DOUBLES(name, count, cap)       double name[count]
+ *   STRINGS(name, count, cap, len)  string name[count], each in char[len]
+ *   STRUCTS(kind, name, count, cap) rig.KIND_t name[count], each a msg_KIND_t (msg.c reads it, and
+ *                                   msg_KIND_lcm gives lcm-gen's view of it) */
+#define MSG_STATE_FIELDS(SCALAR, STRING, STRUCT, COUNT, DOUBLES, STRINGS, STRUCTS) \
+    SCALAR(int64_t, utime) \
+    SCALAR(int64_t, seq) \
+    SCALAR(int8_t, backend) \
+    COUNT(num_joints, MSG_MAX_JOINTS) \
+    STRINGS(joint_name, num_joints, MSG_MAX_JOINTS, MSG_NAME_LEN) \
+    DOUBLES(position, num_joints, MSG_MAX_JOINTS) \
+    DOUBLES(velocity, num_joints, MSG_MAX_JOINTS) \
+    DOUBLES(effort, num_joints, MSG_MAX_JOINTS) \
+    DOUBLES(current, num_joints, MSG_MAX_JOINTS) \
+    SCALAR(int8_t, applied_mode) \
+    DOUBLES(applied, num_joints, MSG_MAX_JOINTS) \
+    COUNT(num_strain, MSG_MAX_SENSORS) \
+    DOUBLES(strain, num_strain, MSG_MAX_SENSORS) \
+    COUNT(num_force, MSG_MAX_SENSORS) \
+    DOUBLES(force, num_force, MSG_MAX_SENSORS) \
+    COUNT(num_aux, MSG_MAX_SENSORS) \
+    DOUBLES(aux, num_aux, MSG_MAX_SENSORS) \
+    SCALAR(int64_t, command_seq) \
+    SCALAR(int32_t, fault) \
+    SCALAR(int32_t, fault_node) \
+    STRING(fault_reason, MSG_REASON_LEN) \
+    STRING(second_source, MSG_SOURCE_LEN) \
+    COUNT(num_refused, MSG_MAX_REFUSED) \
+    STRUCTS(refused, refused, num_refused, MSG_MAX_REFUSED)
+
+/* The struct of a field list: every array at its capacity. */
+#define MSG_MEMBER_SCALAR(type, name) type name;
+#define MSG_MEMBER_STRING(name, cap) char name[cap];
+#define MSG_MEMBER_STRUCT(type, name) type name;
+#define MSG_MEMBER_COUNT(name, cap) int32_t name;
+#define MSG_MEMBER_DOUBLES(name, count, cap) double name[cap];
+#define MSG_MEMBER_STRINGS(name, count, cap, len) char name[cap][len];
+#define MSG_MEMBER_STRUCTS(kind, name, count, cap) msg_##kind##_t name[cap];
+#define MSG_MEMBERS(FIELDS) \
+    FIELDS(MSG_MEMBER_SCALAR, MSG_MEMBER_STRING, MSG_MEMBER_STRUCT, MSG_MEMBER_COUNT, MSG_MEMBER_DOUBLES, \
+           MSG_MEMBER_STRINGS, MSG_MEMBER_STRUCTS)
+
+typedef struct {
+    MSG_MEMBERS(MSG_STATE_FIELDS)
+} msg_state_t;
+
+#define MSG_COMMAND_FIELDS(SCALAR, STRING, STRUCT, COUNT, DOUBLES, STRINGS, STRUCTS) \
+    SCALAR(int64_t, utime) \
+    SCALAR(int64_t, seq) \
+    SCALAR(int64_t, state_seq) \
+    SCALAR(int8_t, mode) \
+    COUNT(num_joints, MSG_MAX_JOINTS) \
+    DOUBLES(value, num_joints, MSG_MAX_JOINTS)
+
+typedef struct {
+    MSG_MEMBERS(MSG_COMMAND_FIELDS)
+} msg_command_t;
+
+#define MSG_JOINT_TARGET_FIELDS(SCALAR, STRING, STRUCT, COUNT, DOUBLES, STRINGS, STRUCTS) \
+    SCALAR(int64_t, utime) \
+    SCALAR(int64_t, seq) \
+    SCALAR(int64_t, next_utime) \
+    COUNT(num_joints, MSG_MAX_JOINTS) \
+    DOUBLES(position, num_joints, MSG_MAX_JOINTS) \
+    DOUBLES(velocity, num_joints, MSG_MAX_JOINTS) \
+    DOUBLES(acceleration, num_joints, MSG_MAX_JOINTS)
+
+typedef struct {
+    MSG_MEMBERS(MSG_JOINT_TARGET_FIELDS)
+} msg_joint_target_t;
+
+/* RIG_OPERATOR, RIG_FORCE and the rest, decoded here rather than by lcm-gen 1.3.1's decoders,
+ * which trust the signed lengths of a datagram (malloc(-1), then memcpy) and its strings'
+ * terminators. */
+#define MSG_LAW_LEN 32 /* RIG_OPERATOR.law, with its NUL */
+#define MSG_MAX_FORCES LIMIT_FORCES
+#define MSG_FORCE_NAME_LEN 32
+
+#define MSG_OPERATOR_FIELDS(SCALAR, STRING, STRUCT, COUNT, DOUBLES, STRINGS, STRUCTS) \
+    SCALAR(int64_t, utime) \
+    SCALAR(int64_t, seq) \
+    SCALAR(int8_t, action) \
+    STRING(law, MSG_LAW_LEN)
+
+typedef struct {
+    MSG_MEMBERS(MSG_OPERATOR_FIELDS)
+} msg_operator_t;
+
+#define MSG_FORCE_FIELDS(SCALAR, STRING, STRUCT, COUNT, DOUBLES, STRINGS, STRUCTS) \
+    SCALAR(int64_t, utime) \
+    SCALAR(int64_t, seq) \
+    COUNT(num_values, MSG_MAX_FORCES) \
+    STRINGS(name, num_values, MSG_MAX_FORCES, MSG_FORCE_NAME_LEN) \
+    DOUBLES(value, num_values, MSG_MAX_FORCES)
+
+typedef struct {
+    MSG_MEMBERS(MSG_FORCE_FIELDS)
+} msg_force_t;
+
+/* RIG_STATUS, read by teleop and the log tools. */
+#define MSG_MAX_VALUES LIMIT_VALUES
+#define MSG_VALUE_NAME_LEN 32
+#define MSG_STATUS_FIELDS(SCALAR, STRING, STRUCT, COUNT, DOUBLES, STRINGS, STRUCTS) \
+    SCALAR(int64_t, utime) \
+    SCALAR(int64_t, seq) \
+    SCALAR(int8_t, mode) \
+    STRING(law, MSG_LAW_LEN) \
+    SCALAR(int32_t, fault) \
+    SCALAR(int64_t, last_state_seq) \
+    SCALAR(int64_t, rejected_state) \
+    SCALAR(int64_t, rejected_target) \
+    SCALAR(int64_t, rejected_operator) \
+    SCALAR(int64_t, probe_accepted) \
+    SCALAR(int64_t, probe_unsigned) \
+    SCALAR(int64_t, probe_forged) \
+    SCALAR(int64_t, probe_replayed) \
+    SCALAR(int64_t, missed_states) \
+    STRUCT(rig_timing_t, lateness) \
+    STRUCT(rig_timing_t, compute) \
+    SCALAR(int64_t, missed_deadlines) \
+    COUNT(num_values, MSG_MAX_VALUES) \
+    STRINGS(value_name, num_values, MSG_MAX_VALUES, MSG_VALUE_NAME_LEN) \
+    DOUBLES(value, num_values, MSG_MAX_VALUES) \
+    STRING(plant, MSG_SOURCE_LEN) \
+    STRING(second_source, MSG_SOURCE_LEN) \
+    COUNT(num_refused, MSG_MAX_REFUSED) \
+    STRUCTS(refused, refused, num_refused, MSG_MAX_REFUSED)
+
+typedef struct {
+    MSG_MEMBERS(MSG_STATUS_FIELDS)
+} msg_status_t;
+
 /* Return the encoded length, or -1 if BUF is too small or a count exceeds the capacity. */
 int msg_state_encode(const msg_state_t *s, void *buf, int maxlen);
 int msg_command_encode(const msg_command_t *c, void *buf, int maxlen);
 int msg_joint_target_encode(const msg_joint_target_t *t, void *buf, int maxlen);
+int msg_operator_encode(const msg_operator_t *o, void *buf, int maxlen);
+int msg_force_encode(const msg_force_t *f, void *buf, int maxlen);
+int msg_status_encode(const msg_status_t *s, void *buf, int maxlen);
 /* Return 0, or -1 for a wrong fingerprint, a truncated or overlong buffer, a count or string
  * length outside the capacity, or a string without its terminator. The whole message is
  * checked before any of it is written to the output: on -1 the output is as it was. */
@@ -104,5 +195,19 @@ int msg_command_decode(msg_command_t *c, const void *buf, int len);
 int msg_joint_target_decode(msg_joint_target_t *t, const void *buf, int len);
 int msg_operator_decode(msg_operator_t *o, const void *buf, int len);
 int msg_force_decode(msg_force_t *f, const void *buf, int len);
+int msg_status_decode(msg_status_t *s, const void *buf, int len);
+/* RIG_PROBE_TARGET straight into lcm-gen's struct: it has no pointers to own, and the probe
+ * link's code (core/link_auth.h) and probe_intake take that struct as it is. */
+int msg_probe_target_decode(rig_probe_target_t *p, const void *buf, int len);
+
+/* The same, saying in WHY (when not NULL) which field is wrong and how, e.g.
+ * "joint_name: count -1 outside 0..8 (at byte 29)": for the tools, which name what they refuse. */
+int msg_state_decode_why(msg_state_t *s, const void *buf, int len, char why[ERR_LEN]);
+int msg_command_decode_why(msg_command_t *c, const void *buf, int len, char why[ERR_LEN]);
+int msg_joint_target_decode_why(msg_joint_target_t *t, const void *buf, int len, char why[ERR_LEN]);
+int msg_operator_decode_why(msg_operator_t *o, const void *buf, int len, char why[ERR_LEN]);
+int msg_force_decode_why(msg_force_t *f, const void *buf, int len, char why[ERR_LEN]);
+int msg_status_decode_why(msg_status_t *s, const void *buf, int len, char why[ERR_LEN]);
+int msg_probe_target_decode_why(rig_probe_target_t *p, const void *buf, int len, char why[ERR_LEN]);
 
 #endif

@@ -20,6 +20,11 @@
 /* live: room for a burst, so that a datagram arriving just before the plant's state (a foreign
  * one, refused in a few us) does not make LCM drop the state */
 #define LIVE_STATE_QUEUE 16
+/* Real time: datagrams handled in one tick's period at most. A flood must not keep the loop
+ * busy: a SCHED_FIFO loop that never sleeps uses up the kernel's real-time share, and every
+ * real-time thread, the plant's too, is then stopped for tens of ms (issue 12, W5). A period
+ * brings one state, and now and then a target, an operator's action, a status. */
+#define CONTROLLER_MESSAGES_PER_PERIOD 32
 
 static void on_state(const lcm_recv_buf_t *rbuf, const char *channel, void *c)
 {
@@ -146,8 +151,20 @@ int main(int argc, char **argv)
 
     int rc = 0;
     int32_t faults_said = 0;
+    /* real time: at most CONTROLLER_MESSAGES_PER_PERIOD datagrams handled a tick's period */
+    bool budgeted = !cli.lockstep && !shadow;
+    int64_t window_end = 0;
+    int handled = 0;
     while (!cli_stopping()) {
+        int64_t now = tick_monotonic_us();
+        if (now >= window_end) window_end = now + cfg.period_us, handled = 0;
+        if (budgeted && handled >= CONTROLLER_MESSAGES_PER_PERIOD) {
+            tick_sleep_until(window_end);
+            controller_tick(&c, tick_monotonic_us());
+            continue;
+        }
         int n = bus_handle(lcm, controller_wait_us(&c));
+        handled += n > 0;
         if (n < 0) {
             fprintf(stderr, "rig-controller: LCM receive failed\n");
             rc = 1;

@@ -94,15 +94,19 @@ static int wait_bus(can_backend_t *cb, plant_t *p, int64_t timeout_us, bool with
                              { .fd = lcm_get_fileno(p->lcm), .events = POLLIN } };
     if (timeout_us < 0) timeout_us = 0;
     struct timespec ts = { timeout_us / 1000000, (timeout_us % 1000000) * 1000 };
+    with_lcm = with_lcm && plant_may_handle(p);
     int n = ppoll(pfd, with_lcm ? 2 : 1, &ts, NULL);
     if (n < 0 && errno != EINTR) {
         snprintf(p->err, sizeof p->err, "poll: %s", strerror(errno));
         return -1;
     }
     if (n > 0 && (pfd[0].revents & POLLIN) && read_frames(cb, p) < 0) return -1;
-    if (n > 0 && with_lcm && (pfd[1].revents & POLLIN) && lcm_handle(p->lcm)) {
-        snprintf(p->err, sizeof p->err, "LCM receive failed");
-        return -1;
+    if (n > 0 && with_lcm && (pfd[1].revents & POLLIN)) {
+        p->handled++;
+        if (lcm_handle(p->lcm)) {
+            snprintf(p->err, sizeof p->err, "LCM receive failed");
+            return -1;
+        }
     }
     return 0;
 }

@@ -155,7 +155,9 @@ static int run_realtime(sim_backend_t *sb, plant_t *p)
     publish(sb, p);
     while (!plant_done(p)) {
         int64_t tick_us = plant_tick_us(p, p->k);
-        for (int64_t left; (left = tick_deadline_us(&tick) - tick_monotonic_us()) > 0 && !cli_stopping();) {
+        for (int64_t left;
+             (left = tick_deadline_us(&tick) - tick_monotonic_us()) > 0 && !cli_stopping() && plant_may_handle(p);
+             p->handled++) {
             if (bus_handle(p->lcm, left) < 0) {
                 snprintf(p->err, sizeof p->err, "LCM receive failed");
                 return -1;

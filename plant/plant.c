@@ -115,6 +115,7 @@ void plant_start_real_time(plant_t *p, tick_t *tick)
 void plant_publish(plant_t *p)
 {
     msg_state_t *s = &p->state;
+    p->handled = 0;
     s->utime = p->wall0_us + plant_tick_us(p, p->k);
     s->seq = p->k;
     s->applied_mode = p->mode;

@@ -23,6 +23,13 @@
 
 #define PLANT_LATENCY_RING 64
 #define PLANT_COMMAND_QUEUE 16 /* RIG_COMMAND datagrams LCM may hold for the plant */
+/* Real time: datagrams handled in one tick at most. A flood on the rig's channels must not keep
+ * the loop busy: with SCHED_FIFO a loop that never sleeps uses up the kernel's real-time share
+ * and every real-time thread is then stopped for tens of ms (issue 12, W5: 104 of 6001 ticks
+ * lost under 50 000 junk RIG_COMMAND/s); past the budget the rest wait for the next tick, and
+ * LCM drops what its queues cannot hold. A tick needs one command, and now and then an
+ * operator's action or a force. */
+#define PLANT_MESSAGES_PER_TICK 32
 
 typedef struct plant plant_t;
 
@@ -74,6 +81,7 @@ struct plant {
     bool controller_seen, controller_lost;
     int64_t unanswered;
 
+    int handled;  /* datagrams handled since the last state (real time: PLANT_MESSAGES_PER_TICK) */
     bool pending; /* a command arrived and waits to be offered to the watchdog */
     msg_command_t incoming;
     int64_t arrival_mono_us;
@@ -102,6 +110,8 @@ static inline int64_t plant_tick_us(const plant_t *p, int64_t seq) { return seq 
 /* Real time, both backends: tick 0 is now, on the monotonic clock (p->start_mono_us) and the
  * wall clock (p->wall0_us, the states' utime); TICK counts from there, its first wait for tick 1. */
 void plant_start_real_time(plant_t *p, tick_t *tick);
+/* Real time: true while the tick's budget of datagrams is not spent (then: sleep to the tick). */
+static inline bool plant_may_handle(const plant_t *p) { return p->handled < PLANT_MESSAGES_PER_TICK; }
 /* Publishes state k: the backend has filled the measured part of p->state. With --record, the
  * state is written and flushed; the first write that fails is said on stderr (errno, state k)
  * and ends the run (plant_done). */

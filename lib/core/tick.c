@@ -25,11 +25,16 @@ void tick_init(tick_t *t, int64_t period_us, int64_t now_us)
 
 int64_t tick_deadline_us(const tick_t *t) { return t->start_us + t->count * t->period_us; }
 
+void tick_sleep_until(int64_t mono_us)
+{
+    struct timespec ts = { mono_us / 1000000, (mono_us % 1000000) * 1000 };
+    while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, NULL) == EINTR) {}
+}
+
 int64_t tick_wait(tick_t *t, int64_t *missed)
 {
     int64_t deadline = tick_deadline_us(t);
-    struct timespec ts = { deadline / 1000000, (deadline % 1000000) * 1000 };
-    while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, NULL) == EINTR) {}
+    tick_sleep_until(deadline);
     int64_t late = tick_monotonic_us() - deadline;
     t->count++;
     /* Falling behind by whole periods: skip them rather than fire a burst of late ticks. */

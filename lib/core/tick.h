@@ -17,6 +17,8 @@ int64_t tick_wall_us(void); /* CLOCK_REALTIME, LCM's utime convention */
 
 void tick_init(tick_t *t, int64_t period_us, int64_t now_us);
 int64_t tick_deadline_us(const tick_t *t); /* monotonic time of the next tick */
+/* Sleeps until MONO_US on CLOCK_MONOTONIC (signals do not end it early). */
+void tick_sleep_until(int64_t mono_us);
 /* Sleeps until the next deadline; returns the wake-up lateness in us and advances. When the
  * loop fell more than one period behind, the missed ticks are skipped and counted in *missed. */
 int64_t tick_wait(tick_t *t, int64_t *missed);

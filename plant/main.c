@@ -25,6 +25,7 @@ static int write_stats(const plant_t *p, const void *backend_ctx, const char *pa
     fprintf(f, ",\"missed\":%lld,\"states\":%lld,\"rejected\":%lld,\"state_digest\":\"%016llx\"", (long long)p->missed,
             (long long)p->k + 1, (long long)p->wd.rejected, (unsigned long long)p->digest);
     p->backend->stats_json(backend_ctx, p, f);
+    if (p->record_path) record_json((record_t *)&p->record, f);
     fprintf(f, "}\n");
     if (outfile_close(f, path, err)) {
         fprintf(stderr, "rig-plant: --stats %s\n", err);
@@ -47,9 +48,9 @@ int main(int argc, char **argv)
                               "  --iface NAME      can: the CAN interface (default can.interface)\n"
                               "  --stats FILE      write timing statistics as JSON at exit\n"
                               "  --open-loop       sim: actuators follow the scenario's joint columns; no controller\n"
-                              "  --record FILE     lockstep: write every state published to an LCM log (a\n"
-                              "                    subscriber such as lcm-logger may drop some on a busy host)\n"
-                              "                    (in lockstep the plant then runs as fast as it can)\n" };
+                              "  --record FILE     write every state published to an LCM log, real time or\n"
+                              "                    lockstep (a subscriber such as lcm-logger may drop some on a\n"
+                              "                    busy host); through a ring of record.ring_bytes\n" };
     cli_parse(&p.cli, &spec, argc, argv, &p.cfg);
     const char *backend = cli_extra(&p.cli, "--backend");
     if (!backend || !strcmp(backend, "sim")) p.backend = &plant_backend_sim;
@@ -71,17 +72,8 @@ int main(int argc, char **argv)
         return 2;
     }
     if (cli_seal(&p.seal, SEAL_PLANT, &p.cfg, &spec)) return 2;
-    const char *record = cli_extra(&p.cli, "--record");
-    if (record && !p.cli.lockstep) {
-        fprintf(stderr, "rig-plant: --record %s: lockstep only (a file write would block the real-time loop)\n",
-                record);
-        return 2;
-    }
-    p.record_path = record;
-    if (record && !(p.record = lcm_eventlog_create(record, "w"))) {
-        fprintf(stderr, "rig-plant: --record %s: cannot create: %s\n", record, strerror(errno));
-        return 1;
-    }
+    p.record_path = cli_extra(&p.cli, "--record");
+    if (cli_record(&p.record, &p.cli, &p.cfg, &spec)) return 1;
     if (!(p.lcm = cli_connect(&p.cli, &spec))) return 1;
     plant_init(&p);
 
@@ -100,10 +92,7 @@ int main(int argc, char **argv)
     if (stats && write_stats(&p, backend_ctx, stats)) rc = -1;
     fprintf(stderr, "rig-plant: %lld ticks (%lld of them slept through, not published), %lld commands refused\n",
             (long long)p.k + 1, (long long)p.missed, (long long)p.wd.rejected);
-    if (p.record) { /* its failure was said when it happened */
-        lcm_eventlog_destroy(p.record);
-        if (p.record_failed) rc = -1;
-    }
+    if (record_close(&p.record) || p.record_failed) rc = -1; /* what was lost was said */
     p.backend->close(backend_ctx, &p);
     lcm_destroy(p.lcm);
     return rc ? 1 : 0;

@@ -135,21 +135,15 @@ void plant_publish(plant_t *p)
     p->buf_len = msg_state_encode(s, p->buf, sizeof p->buf);
     for (int i = 0; i < p->buf_len; i++) p->digest = (p->digest ^ p->buf[i]) * 0x100000001b3ull; /* FNV-1a */
     p->published_mono_us[p->k % PLANT_LATENCY_RING] = tick_monotonic_us();
-    seal_publish(&p->seal, p->lcm, p->ch_state, p->buf, p->buf_len, tick_wall_us());
-    if (p->record) { /* lockstep only: a file write may block, the lockstep loop can wait */
-        lcm_eventlog_event_t ev = { .eventnum = p->k,
-                                    .timestamp = s->utime,
-                                    .channellen = (int32_t)strlen(p->ch_state),
-                                    .datalen = p->buf_len,
-                                    .channel = p->ch_state,
-                                    .data = p->buf };
-        /* flushed state by state: a failure is seen at the state that failed, and what is on
-         * disk is every state before it */
-        if (!p->record_failed && (lcm_eventlog_write_event(p->record, &ev) || fflush(p->record->f))) {
-            p->record_failed = true;
-            fprintf(stderr, "rig-plant: --record %s: state %lld: write failed: %s; stopping\n", p->record_path,
-                    (long long)p->k, strerror(errno));
-        }
+    seal_publish_recorded(&p->seal, p->lcm, p->ch_state, p->buf, p->buf_len, tick_wall_us(), &p->record, s->utime);
+    /* lockstep: written before the next tick, so a failure is seen at the state that failed, and
+     * what is on disk is every state before it (the loop can wait; the real-time one never does) */
+    if (p->cli.lockstep && p->record_path && !p->record_failed && record_sync(&p->record)) {
+        record_stats_t st;
+        record_stats(&p->record, &st);
+        p->record_failed = true;
+        fprintf(stderr, "rig-plant: --record %s: state %lld: write failed: %s; stopping\n", p->record_path,
+                (long long)p->k, strerror(st.write_errno));
     }
 }
 

@@ -92,10 +92,10 @@ struct plant {
     int buf_len;
 
     int64_t published_mono_us[PLANT_LATENCY_RING];
-    uint64_t digest;        /* FNV-1a of every state published: equal runs, equal digests */
-    lcm_eventlog_t *record; /* --record: every state published, lossless (lockstep) */
+    uint64_t digest; /* FNV-1a of every state published: equal runs, equal digests */
+    record_t record; /* --record: every state published, as published (core/record.h) */
     const char *record_path;
-    bool record_failed; /* a write failed (said on stderr at once): the run ends */
+    bool record_failed; /* lockstep: a write failed (said on stderr at once): the run ends */
     timing_hist_t lateness, command_latency;
     int64_t missed;
     char err[ERR_LEN];
@@ -113,8 +113,9 @@ void plant_start_real_time(plant_t *p, tick_t *tick);
 /* Real time: true while the tick's budget of datagrams is not spent (then: sleep to the tick). */
 static inline bool plant_may_handle(const plant_t *p) { return p->handled < PLANT_MESSAGES_PER_TICK; }
 /* Publishes state k: the backend has filled the measured part of p->state. With --record, the
- * state is written and flushed; the first write that fails is said on stderr (errno, state k)
- * and ends the run (plant_done). */
+ * state is put into the record's ring; in lockstep it is also waited for until written, and the
+ * first write that fails is said on stderr (errno, state k) and ends the run (plant_done); in
+ * real time the record's writer says it and the loop goes on. */
 void plant_publish(plant_t *p);
 /* Offers the pending command to the watchdog (and times it); true if accepted. Refused while
  * FAULT_CONTROLLER_LOST is latched. */

@@ -21,7 +21,12 @@
 #define HILRIG_RECORD_H
 
 #include <pthread.h>
+#ifdef __cplusplus /* C++ sources include it through seal.h; only C code touches the fields */
+#define RECORD_ATOMIC(type) type
+#else
 #include <stdatomic.h>
+#define RECORD_ATOMIC(type) _Atomic type
+#endif
 #include <stdbool.h>
 #include <stdint.h>
 #include <stdio.h>
@@ -50,17 +55,17 @@ typedef struct {
     int fd;
     uint8_t *ring;
     uint64_t capacity;
-    _Atomic uint64_t head, tail; /* bytes put, bytes drained (head: the producer's, tail: the writer's) */
-    _Atomic int64_t high_water, overflows, lost_first_seq, lost_last_seq;
+    RECORD_ATOMIC(uint64_t) head, tail; /* bytes put, bytes drained (head: the producer's, tail: the writer's) */
+    RECORD_ATOMIC(int64_t) high_water, overflows, lost_first_seq, lost_last_seq;
     char lost_channel[RECORD_MAX_CHANNEL + 1]; /* set by the producer before overflows becomes 1 */
-    _Atomic int64_t events, bytes, unwritten, failed_at;
-    _Atomic int write_errno;
-    _Atomic bool stop;
+    RECORD_ATOMIC(int64_t) events, bytes, unwritten, failed_at;
+    RECORD_ATOMIC(int) write_errno;
+    RECORD_ATOMIC(bool) stop;
     int64_t overflows_said;
     uint8_t *event; /* the writer's: one event as written */
     pthread_t writer;
     int wake_fd, drained_fd; /* eventfds: record_sync wakes the writer, the writer says it drained */
-    _Atomic bool syncing;
+    RECORD_ATOMIC(bool) syncing;
     bool open;
 } record_t;
 

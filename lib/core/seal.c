@@ -100,13 +100,22 @@ int seal_append(seal_t *s, const char *channel, uint8_t *buf, int len, int cap, 
     return len + SEAL_BYTES;
 }
 
-int seal_publish(seal_t *s, lcm_t *lcm, const char *channel, const void *data, int len, int64_t wall_us)
+int seal_publish_recorded(seal_t *s, lcm_t *lcm, const char *channel, const void *data, int len, int64_t wall_us,
+                          record_t *record, int64_t record_us)
 {
     uint8_t buf[SEAL_MAX_BYTES + SEAL_BYTES];
     if (len < 0 || len > SEAL_MAX_BYTES) return -1;
     memcpy(buf, data, (size_t)len);
     int n = seal_append(s, channel, buf, len, (int)sizeof buf, wall_us);
-    return n < 0 ? -1 : lcm_publish(lcm, channel, buf, (unsigned)n);
+    if (n < 0) return -1;
+    int rc = lcm_publish(lcm, channel, buf, (unsigned)n);
+    record_put(record, channel, record_us, buf, n);
+    return rc;
+}
+
+int seal_publish(seal_t *s, lcm_t *lcm, const char *channel, const void *data, int len, int64_t wall_us)
+{
+    return seal_publish_recorded(s, lcm, channel, data, len, wall_us, NULL, 0);
 }
 
 static bool has_seal(const uint8_t *data, int len)

@@ -26,6 +26,7 @@
 #include <stdbool.h>
 #include <stdint.h>
 #include "core/err.h"
+#include "core/record.h"
 
 #define SEAL_BYTES 65
 #define SEAL_MAGIC "HRS1"
@@ -97,6 +98,10 @@ int seal_init(seal_t *s, seal_role_t role, const char *key_path, int64_t window_
 int seal_append(seal_t *s, const char *channel, uint8_t *buf, int len, int cap, int64_t wall_us);
 /* seal_append into a buffer of its own, then lcm_publish. Returns lcm_publish's result, or -1. */
 int seal_publish(seal_t *s, lcm_t *lcm, const char *channel, const void *data, int len, int64_t wall_us);
+/* seal_publish, and the sealed bytes (what was published) put into RECORD (NULL: none) at
+ * RECORD_US (lib/core/record.h: no allocation, no system call). */
+int seal_publish_recorded(seal_t *s, lcm_t *lcm, const char *channel, const void *data, int len, int64_t wall_us,
+                          record_t *record, int64_t record_us);
 
 /* Opens a message received on CHANNEL (of kind KIND) at WALL_US. Returns the length of its LCM
  * encoding (the seal cut off), or -1 refused and counted. FROM, if not NULL, gets the sender

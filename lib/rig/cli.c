@@ -152,6 +152,18 @@ int cli_seal(seal_t *seal, seal_role_t role, const rig_config_t *cfg, const cli_
     return -1;
 }
 
+int cli_record(record_t *r, const cli_t *cli, const rig_config_t *cfg, const cli_spec_t *spec)
+{
+    const char *path = cli_extra(cli, "--record");
+    char err[ERR_LEN];
+    if (!path) return 0;
+    if (record_open(r, path, cfg->record.ring_bytes, err)) {
+        fprintf(stderr, "%s: --record %s\n", spec->program, err);
+        return -1;
+    }
+    return 0;
+}
+
 void cli_ready(const cli_t *cli, const cli_spec_t *spec)
 {
     fprintf(stderr, "%s: ready on %s (%s)\n", spec->program, bus_url(cli->lcm_url),

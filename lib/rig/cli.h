@@ -6,6 +6,7 @@
 
 #include <stdbool.h>
 #include <lcm/lcm.h>
+#include "core/record.h"
 #include "core/seal.h"
 #include "rig/rig_config.h"
 
@@ -44,6 +45,10 @@ lcm_t *cli_connect(const cli_t *cli, const cli_spec_t *spec);
 /* The process's seal as ROLE on the rig's bus (bus.auth_key, bus.auth_window_us of CFG).
  * 0, or -1 after a message on stderr naming the key file and the fault. */
 int cli_seal(seal_t *seal, seal_role_t role, const rig_config_t *cfg, const cli_spec_t *spec);
+/* --record FILE (an extra option of the process): opens R, the process's record of what it
+ * publishes, with a ring of record.ring_bytes. 0 (also without --record: R then stays closed),
+ * or -1 after a message on stderr naming the file. */
+int cli_record(record_t *r, const cli_t *cli, const rig_config_t *cfg, const cli_spec_t *spec);
 /* Says on stderr that the process listens (scripts/launch.sh waits for this line). */
 void cli_ready(const cli_t *cli, const cli_spec_t *spec);
 

@@ -50,6 +50,8 @@ static const config_field_t rig_fields[] = {
     INT("controller.lockstep_wait_us", controller.lockstep_wait_us, 1000, 60000000, "1000000"),
     INT("controller.max_lead_us", controller.max_lead_us, 1000, 3600000000, "1000000"),
 
+    INT("record.ring_bytes", record.ring_bytes, 4096, 1073741824, "1048576"),
+
     NUM("teleop.rate_hz", teleop.rate_hz, 0.1, 10000, "100"),
     INT("teleop.lead_us", teleop.lead_us, 0, 10000000, "10000"),
     STR("teleop.script", teleop.script, ""),

@@ -68,6 +68,10 @@ typedef struct {
     } teleop;
 
     struct {
+        int64_t ring_bytes; /* --record: the ring between the loop and the record's writer (lib/core/record.h) */
+    } record;
+
+    struct {
         char auth_key[256];     /* the rig's bus key file (lib/core/seal.h), relative to the config;
                                    "" = a bus without a key: seals name senders, prove nothing */
         int64_t auth_window_us; /* an authenticated message older (or further ahead) than this: refused */

@@ -84,7 +84,9 @@ void controller_close(controller_t *c)
 
 static void publish(controller_t *c, const char *channel, const uint8_t *buf, int len)
 {
-    if (c->lcm && len > 0) seal_publish(&c->seal, c->lcm, channel, buf, len, c->wall_us());
+    if (!c->lcm || len <= 0) return;
+    int64_t now = c->wall_us();
+    seal_publish_recorded(&c->seal, c->lcm, channel, buf, len, now, c->record, now);
 }
 
 /* The length of the message's encoding once its seal is opened, or -1 (refused, counted by the
@@ -455,6 +457,7 @@ void controller_stats_json(const controller_t *c, FILE *f)
     timing_json(f, "lateness", &c->lateness);
     fputc(',', f);
     timing_json(f, "compute", &c->compute);
-    fprintf(f, ",\"missed\":%lld,\"missed_states\":%lld}\n", (long long)c->missed_deadlines,
-            (long long)c->missed_states);
+    fprintf(f, ",\"missed\":%lld,\"missed_states\":%lld", (long long)c->missed_deadlines, (long long)c->missed_states);
+    if (c->record) record_json(c->record, f);
+    fprintf(f, "}\n");
 }

@@ -42,6 +42,7 @@ typedef struct {
     controller_options_t opt;
     int64_t state_timeout_us; /* controller.state_timeout_us (lockstep: at least the wait) */
     lcm_t *lcm;               /* NULL: publish nothing */
+    record_t *record;         /* --record: what it publishes, as published (NULL: none) */
     char ch_command[BUS_CHANNEL_LEN], ch_status[BUS_CHANNEL_LEN];
     int64_t (*monotonic_us)(void); /* times a step's computation (tick_monotonic_us) */
     int64_t (*wall_us)(void);      /* dates what arrives, for the seal's window (tick_wall_us) */

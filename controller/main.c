@@ -86,8 +86,11 @@ int main(int argc, char **argv)
     static rig_config_t cfg;
     static cli_t cli;
     static controller_t c;
-    static const char *const extra[] = { "--stats=FILE", "--shadow", "--shadow-channel=NAME", NULL };
+    static record_t record;
+    static const char *const extra[] = { "--stats=FILE", "--shadow", "--shadow-channel=NAME", "--record=FILE", NULL };
     static const char help[] = "  --stats FILE      write timing statistics as JSON at exit\n"
+                               "  --record FILE     write every RIG_COMMAND and RIG_STATUS it publishes to an LCM log\n"
+                               "                    (through a ring of record.ring_bytes: the loop never waits)\n"
                                "  --shadow          replay (scripts/replay.sh): answer on PREFIX" SHADOW_PREFIX
                                "RIG_COMMAND\n"
                                "                    and report on PREFIX" SHADOW_PREFIX
@@ -117,6 +120,8 @@ int main(int argc, char **argv)
         fprintf(stderr, "rig-controller: %s\n", err);
         return 2;
     }
+    if (cli_record(&record, &cli, &cfg, &spec)) return 1;
+    if (cli_extra(&cli, "--record")) c.record = &record;
     lcm_t *lcm = cli_connect(&cli, &spec);
     if (!lcm) return 1;
     const char *prefix = cfg.channel_prefix;
@@ -182,6 +187,7 @@ int main(int argc, char **argv)
                 "rig-controller: shadow: %lld commands on %s, %lld targets refused or never came, "
                 "%lld operator inputs refused\n",
                 (long long)c.command.seq, c.ch_command, (long long)c.rejected_target, (long long)c.rejected_operator);
+    if (record_close(&record)) rc = 1; /* what was lost was said */
     controller_close(&c);
     lcm_destroy(lcm);
     return rc;

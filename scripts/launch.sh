@@ -6,11 +6,14 @@
 #
 #   scripts/launch.sh RIG [--lockstep] [--rt] [--out DIR] [--lcm-url URL] [--duration S]
 #                         [--set KEY=VALUE]... [--scenario FILE.yaml] [--no-teleop] [--no-logger]
-#                         [--restart controller]
+#                         [--restart controller] [--record-dir DIR]
 # RIG is a name in config/ (probe) or a path to a YAML file. Logs go to DIR (default
 # build/run/RIG, or ./hilrig-run/RIG when installed): log.lcm, one NAME.log per process, and
 # plant.json / controller.json (timing, and the plant's digest of every state it published),
-# and in lockstep states.lcm: every state, written by the plant itself. --restart controller: a
+# and in lockstep states.lcm: every state, written by the plant itself. Each process also records
+# what it publishes (--record; lib/core/record.h) into DIR/records (or --record-dir DIR):
+# plant.lcm (real time; lockstep: states.lcm), controller.lcm (controller.N.lcm after a
+# restart), teleop.lcm. --restart controller: a
 # controller that crashes is started again, disabled whatever controller.start_enabled says (it
 # waits for the operator's enable; the plant holds zero until then).
 set -u
@@ -38,7 +41,7 @@ config=$(cd "$(dirname "$config")" && pwd)/$(basename "$config")   # absolute: r
 rig_name=$(basename "$config" .yaml)
 
 out=$runs/$rig_name url=${LCM_DEFAULT_URL:-udpm://239.255.76.67:7667?ttl=0}
-common=() teleop=1 logger=1 restart=""
+common=() teleop=1 logger=1 restart="" record_dir=""
 while [ $# -gt 0 ]; do
   case "$1" in
     --lockstep|--rt) common+=("$1") ;;
@@ -52,6 +55,7 @@ while [ $# -gt 0 ]; do
     --restart)
       [ "${2:-}" = controller ] || { echo "launch: --restart: only 'controller' can be restarted (got '${2:-}')" >&2; exit 2; }
       restart=$2; shift ;;
+    --record-dir) record_dir=$2; shift ;;
     -h|--help) usage 0 ;;
     *) echo "launch: unknown option '$1'" >&2; usage 2 ;;
   esac
@@ -60,6 +64,9 @@ done
 common+=(--config "$config" --lcm-url "$url")
 mkdir -p "$out"
 rm -f "$out"/*.log "$out/log.lcm" "$out/states.lcm"
+record_dir=${record_dir:-$out/records}
+mkdir -p "$record_dir" || { echo "launch: --record-dir $record_dir: cannot create" >&2; exit 1; }
+rm -f "$record_dir"/*.lcm
 # what the processes were given (one argument per line), so that a replay can take the same
 # configuration (scripts/replay.sh RUN --shadow)
 for ((i = 0; i < ${#common[@]}; i++)); do
@@ -133,12 +140,12 @@ if [ $logger = 1 ]; then
   exec {relay_w}>&- {relay_r}<&-
   bus_listening "$url" "${pids[-1]}" || failed=1
 fi
-start controller "$bin/rig-controller" "${common[@]}" --stats "$out/controller.json"
+start controller "$bin/rig-controller" "${common[@]}" --stats "$out/controller.json" --record "$record_dir/controller.lcm"
 wait_ready controller || failed=1
 if [ $teleop = 1 ] && [ $failed = 0 ]; then
   # --optional: a rig without a script (teleop.script empty, the shipped default of most rigs)
   # launches without a stream, driven by rig-operator or a live teleop; teleop says so and ends
-  start teleop "$bin/rig-teleop" "${common[@]}" --optional
+  start teleop "$bin/rig-teleop" "${common[@]}" --optional --record "$record_dir/teleop.lcm"
   if ! wait_ready teleop; then
     pid=${pids[-1]} rc=1
     kill -0 "$pid" 2>/dev/null || { wait "$pid"; rc=$?; status[$pid]=$rc; }
@@ -149,7 +156,7 @@ if [ $teleop = 1 ] && [ $failed = 0 ]; then
     fi
   fi
 fi
-record=()   # lockstep: the plant also writes every state itself (states.lcm), lossless
+record=(--record "$record_dir/plant.lcm")   # every state, written by the plant itself, lossless
 case " ${common[*]} " in *" --lockstep "*) record=(--record "$out/states.lcm") ;; esac
 [ $failed = 0 ] && start plant "$bin/rig-plant" "${common[@]}" --stats "$out/plant.json" "${record[@]}"
 
@@ -165,6 +172,7 @@ restart_controller() {   # restart_controller PID RC: start it again, disabled; 
   restarted[$1]=1
   before=$(grep -c ": ready on" "$out/controller.log" 2>/dev/null || true)
   "$bin/rig-controller" "${common[@]}" --stats "$out/controller.json" --set controller.start_enabled=false \
+    --record "$record_dir/controller.$((${#pids[@]})).lcm" \
     >> "$out/controller.log" 2>&1 &
   names+=(controller); pids+=($!)
   started_at=$SECONDS

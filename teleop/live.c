@@ -95,7 +95,8 @@ static void publish(live_t *l)
     if (l->o->key) link_sign(l->o->key, &m);
     uint8_t buf[256];
     int n = rig_probe_target_t_encode(buf, 0, sizeof buf, &m);
-    if (n > 0) seal_publish(l->o->seal, l->o->lcm, l->ch_probe, buf, n, tick_wall_us());
+    int64_t now = tick_wall_us();
+    if (n > 0) seal_publish_recorded(l->o->seal, l->o->lcm, l->ch_probe, buf, n, now, l->o->record, now);
 }
 
 static void draw(const live_t *l)

@@ -22,6 +22,7 @@ typedef struct {
     seal_t *seal;          /* the bus's (core/seal.h) */
     bool interactive;      /* keys and screen on the terminal */
     const char *joystick;  /* evdev device, or NULL */
+    record_t *record;      /* --record: what it publishes (NULL: none) */
 } live_options_t;
 
 /* Runs until q, SIGINT/SIGTERM or the joystick goes away. Returns 0, or 1/2 after a message on

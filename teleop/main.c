@@ -34,8 +34,9 @@ typedef struct {
     int64_t silent_after_us;    /* controller.state_timeout_us (lockstep: at least controller.lockstep_wait_us) */
     bool holding;
     link_key_t key;
-    bool sign;   /* link.auth_key: sign every RIG_PROBE_TARGET */
-    seal_t seal; /* the bus's (core/seal.h) */
+    bool sign;       /* link.auth_key: sign every RIG_PROBE_TARGET */
+    seal_t seal;     /* the bus's (core/seal.h) */
+    record_t record; /* --record: every target published (core/record.h) */
     uint8_t buf[MSG_MAX_BYTES];
 } teleop_t;
 
@@ -71,7 +72,8 @@ static void publish_joint_target(void *user, const msg_joint_target_t *m)
 {
     teleop_t *t = user;
     int n = msg_joint_target_encode(m, t->buf, sizeof t->buf);
-    seal_publish(&t->seal, t->lcm, t->ch_target, t->buf, n, tick_wall_us());
+    int64_t now = tick_wall_us();
+    seal_publish_recorded(&t->seal, t->lcm, t->ch_target, t->buf, n, now, &t->record, now);
 }
 
 /* the expert's dummy probe: orientation, force, engage */
@@ -81,11 +83,12 @@ static void publish_probe_target(void *user, const rig_probe_target_t *target)
     rig_probe_target_t m = *target;
     if (t->sign) link_sign(&t->key, &m);
     int n = rig_probe_target_t_encode(t->buf, 0, sizeof t->buf, &m);
-    if (n > 0) seal_publish(&t->seal, t->lcm, t->ch_probe, t->buf, n, tick_wall_us());
+    int64_t now = tick_wall_us();
+    if (n > 0) seal_publish_recorded(&t->seal, t->lcm, t->ch_probe, t->buf, n, now, &t->record, now);
 }
 
-static const char *const extra_options[] = { "--script=FILE",  "--loop",     "--interactive",
-                                             "--joystick=DEV", "--optional", NULL };
+static const char *const extra_options[] = { "--script=FILE", "--loop", "--interactive", "--joystick=DEV", "--optional",
+                                             "--record=FILE", NULL };
 static const cli_spec_t spec = {
     "rig-teleop", "Streams targets: a CSV script (joints, or an expert's probe scan), or an expert live.",
     extra_options,
@@ -94,6 +97,8 @@ static const cli_spec_t spec = {
     "  --interactive     the expert at this terminal: keys nudge the probe (real time)\n"
     "  --joystick DEV    the expert on an evdev gamepad, e.g. /dev/input/event3 (real time)\n"
     "  --optional        no script: say there is nothing to stream and exit 0, not 2\n"
+    "  --record FILE     write every target it publishes to an LCM log (through a ring of\n"
+    "                    record.ring_bytes: the stream never waits)\n"
 };
 
 /* --interactive or --joystick DEV: the expert live, in real time on a probe rig; the exit status. */
@@ -112,9 +117,10 @@ static int run_live(teleop_t *t, bool interactive, const char *joystick)
     }
     if (!(t->lcm = cli_connect(&t->cli, &spec))) return 1;
     cli_ready(&t->cli, &spec);
-    live_options_t o = { &t->cfg,     t->lcm,  bus_url(t->cli.lcm_url), t->sign ? &t->key : NULL, &t->seal,
-                         interactive, joystick };
+    live_options_t o = { &t->cfg,  t->lcm,    bus_url(t->cli.lcm_url), t->sign ? &t->key : NULL, &t->seal, interactive,
+                         joystick, &t->record };
     int rc = live_run(&o);
+    if (record_close(&t->record) && !rc) rc = 1;
     lcm_destroy(t->lcm);
     return rc;
 }
@@ -203,6 +209,7 @@ int main(int argc, char **argv)
     if (cli_seal(&t.seal, SEAL_TELEOP, &t.cfg, &spec)) return 2;
     bool interactive = cli_extra(&t.cli, "--interactive") != NULL;
     const char *joystick = cli_extra(&t.cli, "--joystick");
+    if (cli_record(&t.record, &t.cli, &t.cfg, &spec)) return 1;
     if (interactive || joystick) return run_live(&t, interactive, joystick);
     int status;
     if (!prepare_stream(&t, &status)) return status;
@@ -225,5 +232,5 @@ int main(int argc, char **argv)
             (long long)stream_sent(&t.stream));
     script_free(&t.script);
     lcm_destroy(t.lcm);
-    return 0;
+    return record_close(&t.record) ? 1 : 0; /* what was lost was said */
 }

@@ -80,15 +80,18 @@ LIB_OBJ  := $(patsubst %.c,$(OBJ)/%.o,$(LIB_SRC)) $(patsubst %.cc,$(OBJ)/%.o,$(L
 LIBA     := $(BUILD)/lib/$(FLAGS_HASH)/libhilrig.a
 
 PROGRAMS := $(BIN)/rig-plant $(BIN)/rig-controller $(BIN)/rig-teleop
-# a tool of several files: tools/NAME/ with C or C++ sources (tools/plot/ is Python)
+# a tool of several files: tools/NAME/ with C or C++ sources (tools/plot/ and tools/export/ are Python)
 TOOL_DIRS := $(sort $(patsubst tools/%/,%,$(dir $(wildcard tools/*/*.c tools/*/*.cc))))
 TOOLS    := $(patsubst tools/%.c,$(BIN)/rig-%,$(wildcard tools/*.c)) $(patsubst %,$(BIN)/rig-%,$(TOOL_DIRS))
+# Python tools run from build/bin (a link to the source: the script finds build/gen/python and
+# build/venv from where it really is); installed as copies, beside the types in share/hilrig
+PY_TOOLS := $(BIN)/rig-export
 TESTS    := $(patsubst tests/unit/%.c,$(TESTBIN)/%,$(wildcard tests/unit/test_*.c))
 
 .PHONY: all deps test demo bench spy install clean
 # keep objects made through the pattern rule (tools, tests): make would delete them as intermediate
 .PRECIOUS: $(OBJ)/%.o
-all: $(PROGRAMS) $(TOOLS) $(GEN)/python/.stamp $(GEN)/java/.stamp
+all: $(PROGRAMS) $(TOOLS) $(PY_TOOLS) $(GEN)/python/.stamp $(GEN)/java/.stamp
 
 $(FLAGS_STAMP):
 	@mkdir -p $(VARIANT) && rm -f $(VARIANT)/flags.* && touch $@
@@ -152,9 +155,12 @@ $(BIN)/rig-$(1): $(patsubst %.c,$(OBJ)/%.o,$(wildcard tools/$(1)/*.c)) $(patsubs
 	$$(CXX) $$(LDFLAGS) $$(filter %.o,$$^) $$(filter %.a,$$^) $(if $(wildcard tools/$(1)/*.cc),$$(OPENCV_LIBS)) $$(LDLIBS) -o $$@
 endef
 $(foreach t,$(TOOL_DIRS),$(eval $(call tool_dir,$(t))))
+$(BIN)/rig-export: tools/export/rig-export.py
+	@mkdir -p $(@D)
+	ln -sf $(CURDIR)/$< $@
 # `make rig-NAME`: one program or tool, in this flag set's bin folder
-.PHONY: $(notdir $(PROGRAMS) $(TOOLS))
-$(notdir $(PROGRAMS) $(TOOLS)): %: $(BIN)/%
+.PHONY: $(notdir $(PROGRAMS) $(TOOLS) $(PY_TOOLS))
+$(notdir $(PROGRAMS) $(TOOLS) $(PY_TOOLS)): %: $(BIN)/%
 
 # Unit tests link the process modules they test (everything but main.c, which holds only the
 # command line, the subscriptions and the wait loop) as well as lib/; they
@@ -189,6 +195,7 @@ install: all
 	install -m 755 scripts/launch.sh $(DESTDIR)$(PREFIX)/bin/rig-launch
 	install -m 644 scripts/rig-lib.sh $(DESTDIR)$(PREFIX)/share/hilrig/
 	install -m 755 tools/plot/rig-plot.py $(DESTDIR)$(PREFIX)/bin/rig-plot
+	install -m 755 tools/export/rig-export.py $(DESTDIR)$(PREFIX)/bin/rig-export
 	install -d $(DESTDIR)$(PREFIX)/share/hilrig/python/rig
 	install -m 644 $(GEN)/python/rig/*.py $(DESTDIR)$(PREFIX)/share/hilrig/python/rig/
 	install -m 644 config/*.yaml config/*.csv $(DESTDIR)$(PREFIX)/share/hilrig/config/

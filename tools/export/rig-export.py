@@ -39,7 +39,7 @@ import tempfile
 PROGRAM = "rig-export"
 # From a source tree (tools/export/) or installed (PREFIX/bin/rig-export, the types and the .lcm
 # files in PREFIX/share/hilrig): both are found beside the script.
-HERE = os.path.dirname(os.path.abspath(__file__))
+HERE = os.path.dirname(os.path.realpath(__file__))  # build/bin/rig-export links to tools/export/
 ROOT = os.path.normpath(os.path.join(HERE, "..", ".."))
 if os.path.isdir(os.path.join(ROOT, "build", "gen", "python")):
     TYPES, LCMTYPES = os.path.join(ROOT, "build", "gen", "python"), os.path.join(ROOT, "lcmtypes")
@@ -606,7 +606,7 @@ def main():
             if VENV_PYTHON and os.access(VENV_PYTHON, os.X_OK) and os.path.realpath(sys.executable) != \
                     os.path.realpath(VENV_PYTHON) and not os.environ.get("RIG_EXPORT_REEXEC"):
                 os.environ["RIG_EXPORT_REEXEC"] = "1"
-                os.execv(VENV_PYTHON, [VENV_PYTHON, os.path.abspath(__file__)] + sys.argv[1:])
+                os.execv(VENV_PYTHON, [VENV_PYTHON, os.path.realpath(__file__)] + sys.argv[1:])
             die("--mcap needs the Python package mcap (scripts/install-deps.sh puts it in build/venv; "
                 "or pip install mcap==1.6.0)", 2)
     for out in (args.mcap, args.csv):

@@ -2,7 +2,8 @@
 # rig-export (issue 13, item 3): a short lockstep run of probe-r1 as MCAP and CSV, read back with
 # the mcap package's reader and compared with the LCM log decoded here (export_check.py): channel
 # names, schema names, message counts per channel, every 100th message's fields. A log with a
-# prefixed SHADOW_ channel carrying NaN and inf, and an event of a foreign type. Bad input (a
+# prefixed SHADOW_ channel carrying NaN and inf, a channel whose CSV columns change, and an event
+# of a foreign type. Bad input (a
 # missing file, random bytes, a truncated log, an empty file, a folder without log.lcm, a
 # message that does not decode): one line naming the file, exit 1, no output left behind.
 source "$(dirname "$0")/common.bash"
@@ -26,8 +27,8 @@ ms=$((($(date +%s%N) - start) / 1000000))
 echo "# $(cat "$w/export.out") in $ms ms; $(wc -c < "$w/run.mcap") bytes of MCAP for $(wc -c < "$run/log.lcm") of log"
 check "rig-export RUN --mcap --csv: exit 0 ($rc)" test $rc = 0
 check "it says what it skipped: lcm-logger's self test" grep -q 'skipped [0-9]* events on LCM_SELF_TEST' "$w/export.err"
-PYTHONPATH=$here/tests/integration "$py" "$here/tests/integration/export_check.py" "$run/log.lcm" "$w/run.mcap" "$w/csv" ||
-  fails=$((fails + 1))
+check_export() { PYTHONPATH=$here/tests/integration "$py" "$here/tests/integration/export_check.py" "$@"; }
+check_export "$run/log.lcm" "$w/run.mcap" "$w/csv" || fails=$((fails + 1))
 check "the MCAP file is readable by others (umask, not mkstemp's 0600)" test "$(stat -c %a "$w/run.mcap")" = 644
 check "build/bin/rig-export runs the venv's python for --mcap" \
   bash -c "[ ! -e '$bin/rig-export' ] || '$bin/rig-export' '$run' --mcap '$w/again.mcap' > /dev/null 2>&1"
@@ -36,7 +37,7 @@ check "the same log gives the same MCAP, byte for byte" cmp -s "$w/run.mcap" "$w
 # --- prefixed SHADOW_ channel (NaN, inf, no seal) and a foreign event -------------------------
 PYTHONPATH=$here/build/gen/python "$py" - "$run/log.lcm" "$w/shadow.lcm" <<'EOF'
 import math, struct, sys
-from rig import joint_target_t
+from rig import force_t, joint_target_t
 src, dst = sys.argv[1:3]
 blob = open(src, "rb").read()
 def event(number, stamp, channel, data):
@@ -46,17 +47,24 @@ t.utime, t.seq, t.next_utime, t.num_joints = 5000, 7, 6000, 1
 t.position, t.velocity, t.acceleration = [1.25], [math.nan], [math.inf]
 extra = event(1 << 40, 1797000000000000, "EXPERT_SHADOW_RIG_JOINT_TARGET", t.encode())
 extra += event((1 << 40) + 1, 1797000000000001, "OTHER_TOOL", bytes(range(40)))
+for k, names in enumerate((["tip_x"], ["tip_x", "tip_y"])):  # the CSV's columns change
+    f = force_t()
+    f.utime, f.seq, f.num_values, f.name, f.value = 7000 + k, k, len(names), names, [0.5 + k] * len(names)
+    extra += event((1 << 40) + 2 + k, 1797000000000002 + k, "EXPERT_RIG_FORCE", f.encode())
 open(dst, "wb").write(blob + extra)
 EOF
 "$py" "$export_tool" "$w/shadow.lcm" --mcap "$w/shadow.mcap" --csv "$w/shadow-csv" > /dev/null 2> "$w/shadow.err"; rc=$?
 check "a log with EXPERT_SHADOW_RIG_JOINT_TARGET and a foreign event: exit 0 ($rc)" test $rc = 0
 check "the foreign event is skipped and said" grep -q 'skipped 1 events on OTHER_TOOL' "$w/shadow.err"
 echo "# the prefixed SHADOW_ channel, found by fingerprint:"
-PYTHONPATH=$here/tests/integration "$py" "$here/tests/integration/export_check.py" "$w/shadow.lcm" "$w/shadow.mcap" \
-  "$w/shadow-csv" | sed 's/^\(not \)\{0,1\}ok - /&shadow log: /' > "$w/shadow.check"
+check_export "$w/shadow.lcm" "$w/shadow.mcap" "$w/shadow-csv" | sed 's/^\(not \)\{0,1\}ok - /&shadow log: /' > "$w/shadow.check"
 cat "$w/shadow.check"
 fails=$((fails + $(grep -c '^not ok' "$w/shadow.check")))
 check "its CSV says nan and inf as such" grep -q ',1.25,nan,inf$' "$w/shadow-csv/EXPERT_SHADOW_RIG_JOINT_TARGET.csv"
+printf 'log_time_us,utime,seq,num_values,tip_x.value,tip_y.value\n%s\n%s\n' 1797000000000002,7000,0,1,0.5, \
+  1797000000000003,7001,1,2,1.5,1.5 > "$w/force.expected"
+check "a channel whose columns change: their union, blank where a message had none" \
+  cmp -s "$w/force.expected" "$w/shadow-csv/EXPERT_RIG_FORCE.csv"
 
 # --- bad input ------------------------------------------------------------------------------
 head -c 4096 /dev/urandom > "$w/random.lcm"

@@ -147,7 +147,7 @@ def main():
     check(n_targets > 0 and targets == n_targets,
           f"sampled joint targets as in the log, NaN and inf as null ({targets} of {n_targets})")
     check(times == len(sample), f"log time = receive time, publish time = utime, in ns ({times} of {len(sample)})")
-    sealed = [b for (c, _), (_, _, b) in sample.items() if "SHADOW" not in c]
+    sealed = [b for (c, _), (_, _, b) in sample.items() if c.startswith("RIG_")]  # the run's own
     check(sealed and all(b.get("_seal", {}).get("role") in ("plant", "controller", "teleop") for b in sealed),
           "the seal's sender in _seal (plant, controller, teleop)")
 

@@ -26,6 +26,8 @@ input leaves none. Exit 0 ok, 1 bad input (one line naming the file and the caus
 """
 import argparse
 import csv
+import importlib
+import importlib.util
 import io
 import json
 import math
@@ -177,8 +179,6 @@ class TypeInfo:
 def load_types():
     """Every type of lcmtypes/*.lcm with its Python class, by name. The .lcm files are the source
     of truth: a generated class whose fields differ (a stale build) is an error."""
-    import importlib
-
     try:
         files = sorted(f for f in os.listdir(LCMTYPES) if f.endswith(".lcm"))
     except OSError as e:
@@ -402,7 +402,7 @@ class CsvChannel:
     """One channel's rows, written to a temporary body file as they come; the header (and, where
     the columns changed within the channel, the rows mapped onto the union of them) at the end."""
 
-    def __init__(self, folder, channel):
+    def __init__(self, folder):
         self.file = tempfile.TemporaryFile("w+", newline="", encoding="utf-8", dir=folder)
         self.writer = csv.writer(self.file, lineterminator="\n")
         self.shapes, self.segments, self.rows = {}, [], 0  # shape -> index; (first row, shape index)
@@ -527,7 +527,7 @@ def export(log, types, mcap_path, csv_dir, partial):
                                    data=json.dumps(body, separators=(",", ":"), allow_nan=False).encode())
             if csv_dir:
                 if channel not in tables:
-                    tables[channel] = CsvChannel(tmp_csv, channel)
+                    tables[channel] = CsvChannel(tmp_csv)
                 cells = []
                 flatten(msg, info, types, "", cells)
                 if seal:
@@ -599,9 +599,7 @@ def main():
     if not args.mcap and not args.csv:
         p.error("nothing to write: give --mcap FILE and/or --csv DIR")
     if args.mcap:
-        try:
-            import mcap.writer  # noqa: F401
-        except ImportError:
+        if importlib.util.find_spec("mcap") is None:
             # build/bin/rig-export runs with the system's python3: the project's venv has mcap
             if VENV_PYTHON and os.access(VENV_PYTHON, os.X_OK) and os.path.realpath(sys.executable) != \
                     os.path.realpath(VENV_PYTHON) and not os.environ.get("RIG_EXPORT_REEXEC"):

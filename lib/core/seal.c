@@ -5,6 +5,8 @@
 #include <unistd.h>
 #include "core/link_auth.h"
 
+_Static_assert(SEAL_KEY_BYTES >= crypto_generichash_KEYBYTES_MIN && SEAL_KEY_BYTES <= crypto_generichash_KEYBYTES_MAX,
+               "seal key size");
 
 #define DOMAIN "hilrig.seal.1" /* names the layout: change it with the layout */
 #define AT_ROLE 4
@@ -17,7 +19,7 @@ _Static_assert(AT_MAC + 32 == SEAL_BYTES, "seal layout");
 
 #define CHANNEL_NAME(id, name) name,
 static const char *const channel_names[] = { SEAL_CHANNELS(CHANNEL_NAME) };
-static const char *const reason_names[] = { "unsigned", "forged", "replayed", "malformed", "foreign" };
+static const char *const reason_names[] = { "unauthenticated", "forged", "replayed", "malformed", "foreign" };
 static const char *const role_names[] = { "anonymous", "plant", "controller", "teleop", "operator", "force", "tool" };
 
 /* Who may publish on each channel (a key holder claiming another role is refused as forged);
@@ -49,8 +51,8 @@ static uint64_t get_be(const uint8_t *p, int n)
 }
 
 /* The code over the domain, the channel, the encoding and the seal up to its code: keyed
- * BLAKE2b-256 (libsodium's crypto_generichash with the key: a MAC, and four times cheaper than
- * HMAC-SHA-512-256 on a message of the 1 kHz path). The keyed state, the domain hashed in, is
+ * BLAKE2b-256 (libsodium's crypto_generichash with the key: a MAC, and 3.5 times cheaper than
+ * HMAC-SHA-512-256 on a message of the 1 kHz path, rig-sealbench). The keyed state, the domain hashed in, is
  * made once in seal_init and copied for each message. */
 static void code(const seal_t *s, const char *channel, const uint8_t *msg, int len, uint8_t out[32])
 {

@@ -110,7 +110,7 @@ void seal_refuse(seal_t *s, seal_channel_t kind, seal_reason_t why);
  * message as it was recorded (freshness means nothing there) and keep it for what it says. */
 int seal_strip(const void *data, int len);
 
-/* The channel kind's name ("RIG_COMMAND"), a reason's ("unsigned", ...), a role's ("plant"). */
+/* The channel kind's name ("RIG_COMMAND"), a reason's ("unauthenticated", ...), a role's ("plant"). */
 const char *seal_channel_name(seal_channel_t kind);
 const char *seal_reason_name(seal_reason_t why);
 const char *seal_role_name(seal_role_t role);

@@ -25,7 +25,7 @@ DEPS_GOALS    := test demo
 NO_DEPS_GOALS := deps clean
 ifneq ($(filter $(DEPS_GOALS),$(MAKECMDGOALS)),)
   # what the tests and the demo run besides the build: the project's Python, the tools they call
-  RUN_MISSING := $(shell test -x $(CURDIR)/build/venv/bin/python || echo build/venv; \
+  RUN_MISSING := $(shell $(CURDIR)/build/venv/bin/python -c 'import canopen, can, mcap' 2>/dev/null || echo build/venv; \
                    for c in ffmpeg tmux valgrind clang-format candump cyclictest javac qemu-system-x86_64 busybox cpio; do \
                      command -v $$c >/dev/null || echo $$c; done)
 endif

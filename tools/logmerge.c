@@ -29,6 +29,7 @@
 #include "core/bus.h"
 #include "core/logread.h"
 #include "core/msg.h"
+#include "core/outfile.h"
 #include "log_tool.h"
 
 #define PROGRAM "rig-logmerge"
@@ -57,12 +58,18 @@ typedef struct {
 static int usage(FILE *f, int rc)
 {
     fprintf(f, "usage: %s LOG OUT [--states STATES] [--answered-only] [--prefix P]\n", PROGRAM);
+    fprintf(f, "       %s --records OUT [--log LOG] [--json FILE] [--prefix P] [--keep-damaged] RECORD...\n", PROGRAM);
     if (rc == 0)
         fprintf(f, "Writes OUT: the lcm-logger LOG of a run, for a replay.\n"
                    "  --states STATES  put back every state LOG missed from STATES (the plant's --record\n"
                    "                   file of a lockstep run), each just before the first event after it\n"
                    "  --answered-only  leave out the states the run's controller skipped (real time)\n"
                    "  --prefix P       channel prefix of the rig (channel_prefix in its config)\n"
+                   "--records: OUT is the RECORDs (the processes' own, --record) and what LOG (the bus\n"
+                   "logger's) holds that no RECORD does, by timestamp, each event once (the seal tells a\n"
+                   "publication); --json FILE: per channel events, first and last seq, seq gaps, sources,\n"
+                   "and where each file ends. A damaged file is an error; --keep-damaged takes it up to\n"
+                   "the damage (a record on a full disk), said and in the JSON.\n"
                    "Exit status: 0 ok, 1 a file or data error, 2 bad usage.\n");
     return rc;
 }
@@ -232,8 +239,296 @@ static int merge(merge_t *m, const char *path)
     return rc;
 }
 
+
+/* ---- --records: one log of a run from the processes' own records and the logger's log ---- */
+
+#define MAX_SOURCES 32
+#define MAX_CHANNELS 64
+
+typedef struct {
+    const char *path;
+    bool is_log; /* the bus logger's: only what no record holds is taken from it */
+    logread_t *r;
+    logread_event_t ev;
+    bool has;
+    int64_t used;
+    char damage[ERR_LEN];
+} source_t;
+
+typedef struct {
+    char name[BUS_CHANNEL_LEN];
+    int64_t events, first_seq, last_seq, gaps, missing;
+    uint32_t sources; /* bit i: source i gave events */
+} channel_count_t;
+
+typedef struct {
+    uint64_t *slots; /* hashes of the records' events, 0 empty */
+    size_t mask;
+} seen_t;
+
+static uint64_t event_hash(const logread_event_t *ev)
+{
+    /* the seal (its sender and counter) makes each publication unique; without one, all of it */
+    const uint8_t *d = ev->data;
+    int32_t n = ev->recorded_len, from = n > ev->datalen ? ev->datalen : 0;
+    uint64_t h = 0xcbf29ce484222325ull;
+    for (const char *c = ev->channel; *c; c++) h = (h ^ (uint8_t)*c) * 0x100000001b3ull;
+    for (int32_t i = from; i < n; i++) h = (h ^ d[i]) * 0x100000001b3ull;
+    return h | 1;
+}
+
+/* True if H is there; else ADD puts it there. */
+static bool seen_find(seen_t *s, uint64_t h, bool add)
+{
+    for (size_t i = h & s->mask;; i = (i + 1) & s->mask) {
+        if (s->slots[i] == h) return true;
+        if (!s->slots[i]) {
+            if (add) s->slots[i] = h;
+            return false;
+        }
+    }
+}
+
+static int64_t seq_of(const logread_event_t *ev)
+{
+    if (ev->recorded_len < 24) return -1;
+    const uint8_t *p = (const uint8_t *)ev->data + 16;
+    uint64_t v = 0;
+    for (int i = 0; i < 8; i++) v = v << 8 | p[i];
+    return (int64_t)v;
+}
+
+/* Opens SRC and reads its first event; -1 after a message. */
+static int source_next(source_t *src, bool keep_damaged)
+{
+    src->has = logread_next(src->r, &src->ev) == 1;
+    if (!src->has && logread_damaged(src->r)) {
+        logread_damage(src->r, src->damage);
+        if (!keep_damaged || logread_events(src->r) == 0) {
+            fprintf(stderr, "%s: %s\n", PROGRAM, src->damage);
+            return -1;
+        }
+        fprintf(stderr, "%s: %s (kept up to there)\n", PROGRAM, src->damage);
+    }
+    return 0;
+}
+
+static int check_record_event(const source_t *src, const char *prefix)
+{
+    size_t n = strlen(prefix);
+    if (src->is_log || (!strncmp(src->ev.channel, prefix, n) && !strncmp(src->ev.channel + n, "RIG_", 4))) return 0;
+    fprintf(stderr, "%s: %s: event %lld on %s: not a record of this rig (its channels are %sRIG_*)\n", PROGRAM,
+            src->path, (long long)src->ev.eventnum, src->ev.channel, prefix);
+    return -1;
+}
+
+static void json_string(FILE *f, const char *s)
+{
+    fputc('"', f);
+    for (; *s; s++) {
+        if (*s == '"' || *s == '\\') fputc('\\', f);
+        if ((unsigned char)*s >= 0x20) fputc(*s, f);
+    }
+    fputc('"', f);
+}
+
+static int write_record_json(const char *path, source_t *src, int num_sources, channel_count_t *ch, int num_channels)
+{
+    char err[ERR_LEN];
+    FILE *f = outfile_open(path, err);
+    if (!f) {
+        fprintf(stderr, "%s: %s\n", PROGRAM, err);
+        return -1;
+    }
+    fprintf(f, "{\"channels\":{");
+    for (int c = 0; c < num_channels; c++) {
+        fprintf(f, "%s", c ? "," : "");
+        json_string(f, ch[c].name);
+        fprintf(f,
+                ":{\"events\":%lld,\"first_seq\":%lld,\"last_seq\":%lld,\"seq_gaps\":%lld,\"seq_missing\":%lld,"
+                "\"sources\":[",
+                (long long)ch[c].events, (long long)ch[c].first_seq, (long long)ch[c].last_seq, (long long)ch[c].gaps,
+                (long long)ch[c].missing);
+        for (int i = 0, k = 0; i < num_sources; i++)
+            if (ch[c].sources & (1u << i)) {
+                fprintf(f, "%s", k++ ? "," : "");
+                json_string(f, src[i].path);
+            }
+        fprintf(f, "]}");
+    }
+    fprintf(f, "},\"files\":[");
+    for (int i = 0; i < num_sources; i++) {
+        fprintf(f, "%s{\"path\":", i ? "," : "");
+        json_string(f, src[i].path);
+        fprintf(f, ",\"kind\":\"%s\",\"events\":%lld,\"merged\":%lld,\"ends\":", src[i].is_log ? "bus log" : "record",
+                (long long)logread_events(src[i].r), (long long)src[i].used);
+        json_string(f, src[i].damage[0] ? src[i].damage : "whole");
+        fputc('}', f);
+    }
+    fprintf(f, "]}\n");
+    if (outfile_close(f, path, err)) {
+        fprintf(stderr, "%s: %s\n", PROGRAM, err);
+        return -1;
+    }
+    return 0;
+}
+
+static channel_count_t *channel_of(channel_count_t *ch, int *num, const char *name)
+{
+    for (int c = 0; c < *num; c++)
+        if (!strcmp(ch[c].name, name)) return &ch[c];
+    if (*num == MAX_CHANNELS) return NULL;
+    channel_count_t *c = &ch[(*num)++];
+    snprintf(c->name, sizeof c->name, "%s", name);
+    c->first_seq = c->last_seq = -1;
+    return c;
+}
+
+/* The sources' events by timestamp into OUT (each once), and JSON_PATH; -1 after a message and
+ * nothing left behind. */
+static int merge_records(source_t *src, int n, const char *out_path, const char *json_path, const char *prefix,
+                         bool keep_damaged)
+{
+    static channel_count_t ch[MAX_CHANNELS];
+    int num_channels = 0, rc = 0;
+    seen_t seen = { 0 };
+    int64_t record_events = 0;
+    /* pass 1: the records checked and counted; 2: what they hold, to leave out of the logger's log;
+     * 3: the merge */
+    for (int i = 0; i < n && rc == 0; i++) {
+        if (!(src[i].r = log_tool_open(PROGRAM, src[i].path))) return -1;
+        if (src[i].is_log) continue;
+        while (rc == 0 && (rc = source_next(&src[i], keep_damaged)) == 0 && src[i].has)
+            rc = check_record_event(&src[i], prefix), record_events++;
+        logread_close(src[i].r);
+        src[i].r = NULL;
+    }
+    size_t size = 1024;
+    while (size < 2 * (size_t)record_events + 2) size *= 2;
+    if (rc == 0 && !(seen.slots = calloc(size, sizeof *seen.slots))) {
+        fprintf(stderr, "%s: out of memory\n", PROGRAM);
+        rc = -1;
+    }
+    seen.mask = size - 1;
+    for (int i = 0; i < n && rc == 0; i++) { /* pass 2: their events' hashes */
+        if (src[i].is_log) continue;
+        if (!(src[i].r = log_tool_open(PROGRAM, src[i].path))) rc = -1;
+        logread_event_t ev;
+        while (rc == 0 && logread_next(src[i].r, &ev) == 1) seen_find(&seen, event_hash(&ev), true);
+        if (src[i].r) logread_close(src[i].r);
+        src[i].r = NULL;
+    }
+    char tmp[4096];
+    snprintf(tmp, sizeof tmp, "%s.tmp", out_path);
+    lcm_eventlog_t *out = NULL;
+    if (rc == 0 && !(out = lcm_eventlog_create(tmp, "w"))) {
+        fprintf(stderr, "%s: %s: cannot create: %s\n", PROGRAM, tmp, strerror(errno));
+        rc = -1;
+    }
+    for (int i = 0; i < n && rc == 0; i++) {
+        src[i].damage[0] = '\0';
+        if (!src[i].r && !(src[i].r = log_tool_open(PROGRAM, src[i].path))) rc = -1;
+        else rc = source_next(&src[i], keep_damaged);
+        if (rc == 0 && src[i].is_log && !src[i].has && !src[i].damage[0] && logread_events(src[i].r) == 0) {
+            fprintf(stderr, "%s: %s: no LCM events (empty)\n", PROGRAM, src[i].path);
+            rc = -1;
+        }
+    }
+    int64_t written = 0;
+    while (rc == 0) {
+        int best = -1;
+        for (int i = 0; i < n; i++)
+            if (src[i].has && (best < 0 || src[i].ev.timestamp < src[best].ev.timestamp)) best = i;
+        if (best < 0) break;
+        source_t *s = &src[best];
+        bool dup = s->is_log && seen_find(&seen, event_hash(&s->ev), false); /* a record has it */
+        if (!dup) {
+            lcm_eventlog_event_t ev = { .eventnum = written,
+                                        .timestamp = s->ev.timestamp,
+                                        .channellen = (int32_t)strlen(s->ev.channel),
+                                        .datalen = s->ev.recorded_len,
+                                        .channel = (char *)s->ev.channel,
+                                        .data = (void *)s->ev.data };
+            if (lcm_eventlog_write_event(out, &ev)) {
+                fprintf(stderr, "%s: %s: write failed: %s\n", PROGRAM, tmp, strerror(errno));
+                rc = -1;
+                break;
+            }
+            written++;
+            s->used++;
+            channel_count_t *c = channel_of(ch, &num_channels, s->ev.channel);
+            if (c) {
+                int64_t seq = seq_of(&s->ev);
+                if (c->events && seq > c->last_seq + 1) c->gaps++, c->missing += seq - c->last_seq - 1;
+                if (!c->events) c->first_seq = seq;
+                if (seq > c->last_seq) c->last_seq = seq;
+                c->events++;
+                c->sources |= 1u << best;
+            }
+        }
+        rc = source_next(s, keep_damaged);
+    }
+    if (out && (fflush(out->f) || ferror(out->f)) && rc == 0) {
+        fprintf(stderr, "%s: %s: write failed: %s\n", PROGRAM, tmp, strerror(errno));
+        rc = -1;
+    }
+    if (out) lcm_eventlog_destroy(out);
+    if (rc == 0 && written == 0) {
+        fprintf(stderr, "%s: %s: no events in any file\n", PROGRAM, out_path);
+        rc = -1;
+    }
+    if (rc == 0 && json_path) rc = write_record_json(json_path, src, n, ch, num_channels);
+    if (rc == 0 && rename(tmp, out_path)) {
+        fprintf(stderr, "%s: %s: cannot rename to %s: %s\n", PROGRAM, tmp, out_path, strerror(errno));
+        rc = -1;
+    }
+    if (rc) {
+        remove(tmp);
+        if (json_path) remove(json_path);
+    } else {
+        fprintf(stderr, "%s: %s: %lld events from %d files\n", PROGRAM, out_path, (long long)written, n);
+    }
+    for (int i = 0; i < n; i++)
+        if (src[i].r) logread_close(src[i].r);
+    free(seen.slots);
+    return rc;
+}
+
+/* rig-logmerge --records OUT [--log LOG] [--json FILE] [--prefix P] [--keep-damaged] RECORD... */
+static int main_records(int argc, char **argv)
+{
+    static source_t src[MAX_SOURCES];
+    int n = 0;
+    const char *out = NULL, *json = NULL, *prefix = "", *log = NULL;
+    bool keep_damaged = false;
+    for (int i = 1; i < argc; i++) {
+        if (!strcmp(argv[i], "--records")) continue;
+        if (!strcmp(argv[i], "--log") && i + 1 < argc) log = argv[++i];
+        else if (!strcmp(argv[i], "--json") && i + 1 < argc) json = argv[++i];
+        else if (!strcmp(argv[i], "--prefix") && i + 1 < argc) prefix = argv[++i];
+        else if (!strcmp(argv[i], "--keep-damaged")) keep_damaged = true;
+        else if (argv[i][0] == '-') return usage(stderr, 2);
+        else if (!out) out = argv[i];
+        else if (n == MAX_SOURCES - 1) {
+            fprintf(stderr, "%s: more than %d records\n", PROGRAM, MAX_SOURCES - 1);
+            return 2;
+        } else src[n++] = (source_t){ .path = argv[i] };
+    }
+    if (!out || n == 0) return usage(stderr, 2);
+    if (log) src[n++] = (source_t){ .path = log, .is_log = true };
+    for (int i = 0; i < n; i++)
+        for (int j = 0; j < i; j++)
+            if (!strcmp(src[i].path, src[j].path)) {
+                fprintf(stderr, "%s: %s: given twice\n", PROGRAM, src[i].path);
+                return 2;
+            }
+    return merge_records(src, n, out, json, prefix, keep_damaged) ? 1 : 0;
+}
+
 int main(int argc, char **argv)
 {
+    for (int i = 1; i < argc; i++)
+        if (!strcmp(argv[i], "--records")) return main_records(argc, argv);
     const char *paths[2], *prefix = "", *states_path = NULL;
     bool answered_only = false;
     int num_paths = 0;

@@ -219,4 +219,24 @@ if [ -n "${relay:-}" ] && ! wait "$relay"; then   # the logger said something ot
   rc_all=1
 fi
 [ $failed = 1 ] && [ $rc_all = 0 ] && { echo "launch: a process did not start; see $out/*.log" >&2; rc_all=1; }
+
+# One run, one log (real time): the processes' records and what only the logger heard (other
+# publishers) into log.lcm, by time, each publication once; the logger's own log kept as bus.lcm;
+# record.json says per channel what it holds and where each file ends. Lockstep keeps its log
+# and states.lcm as they were (the states' time there is sim time; replay.sh merges them).
+records=()
+for f in "$record_dir"/*.lcm; do [ -s "$f" ] && records+=("$f"); done
+case " ${common[*]} " in *" --lockstep "*) records=() ;; esac
+if [ ${#records[@]} -gt 0 ]; then
+  bus_log=()
+  [ -f "$out/log.lcm" ] && mv -f "$out/log.lcm" "$out/bus.lcm" && bus_log=(--log "$out/bus.lcm")
+  prefix=$("$bin/rig-controller" "${common[@]}" --print-config 2>/dev/null | sed -n 's/^rig\.channel_prefix = //p')
+  if ! "$bin/rig-logmerge" --records "$out/log.lcm" "${bus_log[@]}" --json "$out/record.json" --prefix "$prefix" \
+    --keep-damaged "${records[@]}" 2> "$out/logmerge.log"; then
+    sed 's/^/launch: /' "$out/logmerge.log" >&2
+    echo "launch: the records could not be merged: the logger's log is $out/bus.lcm" >&2
+    [ -f "$out/bus.lcm" ] && cp "$out/bus.lcm" "$out/log.lcm"
+    rc_all=1
+  fi
+fi
 exit $rc_all

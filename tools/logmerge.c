@@ -429,7 +429,7 @@ static int merge_records(source_t *src, int n, const char *out_path, const char 
         src[i].damage[0] = '\0';
         if (!src[i].r && !(src[i].r = log_tool_open(PROGRAM, src[i].path))) rc = -1;
         else rc = source_next(&src[i], keep_damaged);
-        if (rc == 0 && src[i].is_log && !src[i].has && !src[i].damage[0] && logread_events(src[i].r) == 0) {
+        if (rc == 0 && !src[i].has && !src[i].damage[0] && logread_events(src[i].r) == 0) {
             fprintf(stderr, "%s: %s: no LCM events (empty)\n", PROGRAM, src[i].path);
             rc = -1;
         }

@@ -247,6 +247,8 @@ void controller_publish_status(controller_t *c)
     rig_refused_t refused[HEARD];
     int num_refused = msg_refused_from_seal(counts, &c->seal, heard, HEARD);
     msg_refused_lcm(refused, counts, num_refused);
+    record_stats_t rec;
+    record_stats(c->record, &rec); /* atomic loads: no system call */
     rig_status_t s = {
         .utime = c->last_utime,
         .seq = c->status_seq++,
@@ -274,6 +276,8 @@ void controller_publish_status(controller_t *c)
         .second_source = c->second_source,
         .num_refused = num_refused,
         .refused = refused,
+        .record_high_water = rec.high_water,
+        .record_lost = rec.overflows + rec.unwritten,
     };
     /* encode into our own buffer: the generated _publish allocates one per call */
     c->status_len = rig_status_t_encode(c->status_buf, 0, sizeof c->status_buf, &s);

@@ -174,7 +174,9 @@ typedef struct {
     STRING(plant, MSG_SOURCE_LEN) \
     STRING(second_source, MSG_SOURCE_LEN) \
     COUNT(num_refused, MSG_MAX_REFUSED) \
-    STRUCTS(refused, refused, num_refused, MSG_MAX_REFUSED)
+    STRUCTS(refused, refused, num_refused, MSG_MAX_REFUSED) \
+    SCALAR(int64_t, record_high_water) \
+    SCALAR(int64_t, record_lost)
 
 typedef struct {
     MSG_MEMBERS(MSG_STATUS_FIELDS)

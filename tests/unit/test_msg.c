@@ -355,7 +355,9 @@ static void status_decode_matches_lcmgen(void **unused)
                          .plant = "plant pid 7 id 0123456789abcdef",
                          .second_source = "",
                          .num_refused = 1,
-                         .refused = &(rig_refused_t){ .channel = "RIG_STATE", .forged = 3, .foreign = 1 } };
+                         .refused = &(rig_refused_t){ .channel = "RIG_STATE", .forged = 3, .foreign = 1 },
+                         .record_high_water = 65536,
+                         .record_lost = 11 };
     uint8_t theirs[MSG_MAX_BYTES], ours[MSG_MAX_BYTES];
     int n = rig_status_t_encode(theirs, 0, sizeof theirs, &ref);
     assert_true(n > 0);
@@ -373,6 +375,7 @@ static void status_decode_matches_lcmgen(void **unused)
     assert_string_equal(d.plant, "plant pid 7 id 0123456789abcdef");
     assert_true(d.num_refused == 1 && !strcmp(d.refused[0].channel, "RIG_STATE"));
     assert_true(d.refused[0].count[SEAL_FORGED] == 3 && d.refused[0].count[SEAL_FOREIGN] == 1);
+    assert_true(d.record_high_water == 65536 && d.record_lost == 11);
     assert_int_equal(msg_status_encode(&d, ours, sizeof ours), n);
     assert_memory_equal(ours, theirs, (size_t)n);
     rig_status_t back;

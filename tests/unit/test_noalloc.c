@@ -9,6 +9,8 @@
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
+#include "core/record.h"
+#include "core/seal.h"
 #include "tools/law_trial.h"
 
 static long allocations;
@@ -85,8 +87,36 @@ static void every_law_and_model(void **unused)
     assert_int_equal(allocations, 1);
 }
 
+/* A process's record on the 1 kHz path: a state sealed, published (no bus here) and put into the
+ * record's ring, 10 000 times, the writer draining beside it; its set-up may allocate. */
+static void record_put_allocates_nothing(void **unused)
+{
+    static record_t r;
+    static seal_t seal;
+    char err[ERR_LEN];
+    assert_int_equal(seal_init(&seal, SEAL_PLANT, NULL, 1000000, err), 0);
+    assert_int_equal(record_open(&r, "/dev/null", 1 << 23, err), 0);
+    static uint8_t buf[400 + SEAL_BYTES];
+    long before = allocations;
+    counting = 1;
+    for (int k = 0; k < TICKS; k++) {
+        buf[23] = (uint8_t)k;
+        int n = seal_append(&seal, "RIG_STATE", buf, 400, (int)sizeof buf, k);
+        record_put(&r, "RIG_STATE", k, buf, n);
+    }
+    counting = 0;
+    record_stats_t st;
+    record_sync(&r);
+    record_stats(&r, &st);
+    print_message("record_put: %ld allocations in %d puts (%lld written, %lld lost)\n", allocations - before, TICKS,
+                  (long long)st.events, (long long)st.overflows);
+    assert_int_equal(allocations - before, 0);
+    assert_int_equal(record_close(&r) == 0, st.overflows == 0);
+}
+
 int main(void)
 {
-    const struct CMUnitTest tests[] = { cmocka_unit_test(every_law_and_model) };
+    const struct CMUnitTest tests[] = { cmocka_unit_test(every_law_and_model),
+                                        cmocka_unit_test(record_put_allocates_nothing) };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -442,3 +442,59 @@ with open(path, "w") as f:
     json.dump(bench, f, indent=2)
     f.write("\n")
 PY
+
+# --- (g) the cost of recording: each process's own record (--record, lib/core/record.h) ----------
+# The rig (probe-r1, 6 s, --rt when allowed) with every process recording what it publishes and
+# without, in alternating pairs (off, on, off, on): the plant's tick lateness and the controller's
+# lateness, on / off as a ratio of the same run (goal: within 5 %).
+say "(g) the cost of recording: probe-r1 6 s, records off / on, two pairs..."
+REC_URL="udpm://239.255.76.67:$((PORT + 3))?ttl=0"
+rec_run() {   # rec_run NAME on|off
+    local name=$1 args=(--config config/probe-r1.yaml --lcm-url "$REC_URL" --set controller.start_enabled=true)
+    local rc=() rp=()
+    [ "$rt" = 1 ] && args+=(--rt)
+    [ "$2" = on ] && rc=(--record "$OUT/$name-controller.lcm") rp=(--record "$OUT/$name-plant.lcm")
+    "$BIN/rig-controller" "${args[@]}" --stats "$OUT/$name-controller.json" "${rc[@]}" > "$OUT/$name-controller.log" 2>&1 &
+    local ctl=$!
+    sleep 0.5
+    "$BIN/rig-plant" "${args[@]}" --set plant.duration_s=6 --stats "$OUT/$name-plant.json" "${rp[@]}" \
+        > "$OUT/$name-plant.log" 2>&1
+    kill -TERM "$ctl" 2>/dev/null; wait "$ctl" 2>/dev/null
+    rm -f "$OUT/$name-controller.lcm" "$OUT/$name-plant.lcm"
+}
+rec_run rec-off-1 off; rec_run rec-on-1 on; rec_run rec-off-2 off; rec_run rec-on-2 on
+python3 - "$OUT" <<'PY'
+import json, sys
+out = sys.argv[1]
+def load(name, p):
+    try: return json.load(open(f"{out}/{name}-{p}.json"))
+    except (OSError, ValueError): return None
+rows = {}
+print()
+print("recording, 6 s x 2    plant lateness p50 / p99 / max us   controller lateness p50 / p99 / max us   ticks slept")
+for state in ("off", "on"):
+    for i in (1, 2):
+        name = f"rec-{state}-{i}"
+        p, c = load(name, "plant"), load(name, "controller")
+        if not p or not c: print(f"  {name:<12} (no stats: see {out}/{name}-*.log)"); continue
+        rows[name] = {"plant": p["lateness"], "controller": c["lateness"], "missed": p["missed"],
+                      "high_water": p.get("record", {}).get("high_water")}
+        pl, cl = p["lateness"], c["lateness"]
+        print(f"  {name:<12} {pl['p50']:>10} / {pl['p99']:>5} / {pl['max']:<8}      {cl['p50']:>12} / {cl['p99']:>5} / {cl['max']:<8}"
+              f"        {p['missed']}")
+def mean(state, proc, key):
+    v = [rows[n][proc][key] for n in rows if n.startswith(f"rec-{state}")]
+    return sum(v) / len(v) if v else None
+ratios = {}
+for proc in ("plant", "controller"):
+    for key in ("p50", "p99"):
+        on, off = mean("on", proc, key), mean("off", proc, key)
+        ratios[f"{proc}_{key}_on_over_off"] = round(on / off, 3) if on is not None and off else None
+print("  on / off (mean of the pairs): " + ", ".join(f"{k} x{v}" for k, v in ratios.items()))
+path = f"{out}/bench.json"
+bench = json.load(open(path))
+bench["recording"] = {"runs": rows, "ratios": ratios}
+with open(path, "w") as f:
+    json.dump(bench, f, indent=2)
+    f.write("\n")
+PY

@@ -1,5 +1,5 @@
 /* rig-force: sends one RIG_FORCE to a simulated plant, as a scenario tool or a person would.
- *   rig-force [--lcm-url URL] [--prefix P] [--utime US] [--key FILE] NAME=VALUE [NAME=VALUE ...]
+ *   rig-force [--lcm-url URL] [--prefix P] [--utime US] [--key FILE] [--record FILE] NAME=VALUE [NAME=VALUE ...]
  * NAME is a force of the rig's model (e.g. Z_F for exo2, F_x for twolink), VALUE in N (N m).
  * It takes effect at --utime (the state time base; default: now, wall clock) and holds until
  * the next RIG_FORCE names it again. */
@@ -16,15 +16,19 @@
 
 static int usage(FILE *out, int rc)
 {
-    fprintf(out, "usage: rig-force [--lcm-url URL] [--prefix P] [--utime US] [--key FILE] NAME=VALUE [NAME=VALUE ...]\n"
-                 "Sends one RIG_FORCE (N or N m per named component) to a simulated plant (--key: the\n"
-                 "rig's bus.auth_key, which an authenticated bus needs).\n");
+    fprintf(
+        out,
+        "usage: rig-force [--lcm-url URL] [--prefix P] [--utime US] [--key FILE] [--record FILE] NAME=VALUE [NAME=VALUE ...]\n"
+        "Sends one RIG_FORCE (N or N m per named component) to a simulated plant (--key: the\n"
+        "rig's bus.auth_key, which an authenticated bus needs).\n"
+        "--record FILE: the message sent is also added to the LCM log FILE (a run's records/,\n"
+        "merged by scripts/launch.sh into its log.lcm).\n");
     return rc;
 }
 
 int main(int argc, char **argv)
 {
-    const char *url = NULL, *prefix = "", *key = NULL;
+    const char *url = NULL, *prefix = "", *key = NULL, *record = NULL;
     int64_t utime = tick_wall_us();
     static char names[MAX_VALUES][32];
     char *name_ptr[MAX_VALUES];
@@ -36,6 +40,7 @@ int main(int argc, char **argv)
         else if (!strcmp(a, "--lcm-url") && i + 1 < argc) url = argv[++i];
         else if (!strcmp(a, "--prefix") && i + 1 < argc) prefix = argv[++i];
         else if (!strcmp(a, "--key") && i + 1 < argc) key = argv[++i];
+        else if (!strcmp(a, "--record") && i + 1 < argc) record = argv[++i];
         else if (!strcmp(a, "--utime") && i + 1 < argc) utime = strtoll(argv[++i], NULL, 10);
         else {
             const char *eq = strchr(a, '=');
@@ -54,5 +59,5 @@ int main(int argc, char **argv)
     rig_force_t msg = { .utime = utime, .seq = 0, .num_values = n, .name = name_ptr, .value = values };
     static uint8_t buf[4096];
     int len = rig_force_t_encode(buf, 0, sizeof buf, &msg);
-    return one_shot_send("rig-force", url, prefix, key, SEAL_FORCE, "RIG_FORCE", buf, len);
+    return one_shot_send("rig-force", url, prefix, key, SEAL_FORCE, "RIG_FORCE", buf, len, record);
 }

@@ -36,7 +36,8 @@
 
 typedef struct { /* one state of STATES */
     int64_t seq;
-    int32_t len;
+    int32_t len;          /* its encoding (compared: a resend's seal differs, its encoding not) */
+    int32_t recorded_len; /* with its seal, as recorded (written) */
     uint8_t *data;
     bool in_log; /* LOG has it too */
 } recorded_state_t;
@@ -102,7 +103,7 @@ static int insert_before(merge_t *m, int64_t before, int64_t timestamp)
     for (; m->next < m->count && m->states[m->next].seq < before; m->next++) {
         recorded_state_t *s = &m->states[m->next];
         if (s->in_log) continue;
-        if (write_event(m, timestamp, m->channel, s->data, s->len)) return -1;
+        if (write_event(m, timestamp, m->channel, s->data, s->recorded_len)) return -1;
         m->inserted++;
     }
     return 0;
@@ -138,7 +139,7 @@ static int read_states(merge_t *m, const char *path)
             }
             if (!rc) {
                 memcpy(copy, ev.data, (size_t)ev.recorded_len);
-                m->states[m->count++] = (recorded_state_t){ s.seq, ev.recorded_len, copy, false };
+                m->states[m->count++] = (recorded_state_t){ s.seq, ev.datalen, ev.recorded_len, copy, false };
             }
         }
     }

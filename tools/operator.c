@@ -1,5 +1,5 @@
 /* rig-operator: sends one RIG_OPERATOR action, as a lab operator would from a shell.
- *   rig-operator [--lcm-url URL] [--prefix P] [--key FILE] enable|disable|estop|reset|law NAME
+ *   rig-operator [--lcm-url URL] [--prefix P] [--key FILE] [--record FILE] enable|disable|estop|reset|law NAME
  * --key: the rig's bus key (bus.auth_key): on an authenticated bus only a sealed action acts
  * (an e-stop acts from anyone). */
 #include <stdio.h>
@@ -10,20 +10,25 @@
 
 static int usage(FILE *out, int rc)
 {
-    fprintf(out, "usage: rig-operator [--lcm-url URL] [--prefix P] [--key FILE] enable|disable|estop|reset|law NAME\n"
-                 "Sends one action on RIG_OPERATOR to the controller and the plant (--key: the rig's\n"
-                 "bus.auth_key, which an authenticated bus needs for every action but an e-stop).\n");
+    fprintf(
+        out,
+        "usage: rig-operator [--lcm-url URL] [--prefix P] [--key FILE] [--record FILE] enable|disable|estop|reset|law NAME\n"
+        "Sends one action on RIG_OPERATOR to the controller and the plant (--key: the rig's\n"
+        "bus.auth_key, which an authenticated bus needs for every action but an e-stop).\n"
+        "--record FILE: the message sent is also added to the LCM log FILE (a run's records/,\n"
+        "merged by scripts/launch.sh into its log.lcm).\n");
     return rc;
 }
 
 int main(int argc, char **argv)
 {
-    const char *url = NULL, *prefix = "", *key = NULL, *action = NULL, *law = "";
+    const char *url = NULL, *prefix = "", *key = NULL, *record = NULL, *action = NULL, *law = "";
     for (int i = 1; i < argc; i++) {
         if (!strcmp(argv[i], "--help") || !strcmp(argv[i], "-h")) return usage(stdout, 0);
         else if (!strcmp(argv[i], "--lcm-url") && i + 1 < argc) url = argv[++i];
         else if (!strcmp(argv[i], "--prefix") && i + 1 < argc) prefix = argv[++i];
         else if (!strcmp(argv[i], "--key") && i + 1 < argc) key = argv[++i];
+        else if (!strcmp(argv[i], "--record") && i + 1 < argc) record = argv[++i];
         else if (!action) action = argv[i];
         else if (!strcmp(action, "law") && !law[0]) law = argv[i];
         else return usage(stderr, 2);
@@ -49,5 +54,5 @@ int main(int argc, char **argv)
         fprintf(stderr, "rig-operator: law '%s': too long\n", law);
         return 2;
     }
-    return one_shot_send("rig-operator", url, prefix, key, SEAL_OPERATOR, "RIG_OPERATOR", buf, len);
+    return one_shot_send("rig-operator", url, prefix, key, SEAL_OPERATOR, "RIG_OPERATOR", buf, len, record);
 }

@@ -181,7 +181,7 @@ static void *writer_main(void *arg)
     }
 }
 
-int record_open(record_t *r, const char *path, int64_t capacity_bytes, char err[ERR_LEN])
+static int open_with(record_t *r, const char *path, int64_t capacity_bytes, int mode, char err[ERR_LEN])
 {
     memset(r, 0, sizeof *r);
     r->fd = -1;
@@ -201,7 +201,7 @@ int record_open(record_t *r, const char *path, int64_t capacity_bytes, char err[
         return err_set(err, "%s: ring of %lld bytes: out of memory", path, (long long)capacity_bytes);
     }
     memset(r->ring, 0, r->capacity); /* touched now, not on the loop's first lap */
-    r->fd = open(path, O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+    r->fd = open(path, O_WRONLY | O_CREAT | O_CLOEXEC | mode, 0644);
     if (r->fd < 0) {
         err_set(err, "%s: cannot create: %s", path, strerror(errno));
         free(r->ring);
@@ -221,6 +221,16 @@ int record_open(record_t *r, const char *path, int64_t capacity_bytes, char err[
     }
     r->open = true;
     return 0;
+}
+
+int record_open(record_t *r, const char *path, int64_t capacity_bytes, char err[ERR_LEN])
+{
+    return open_with(r, path, capacity_bytes, O_TRUNC, err);
+}
+
+int record_open_append(record_t *r, const char *path, int64_t capacity_bytes, char err[ERR_LEN])
+{
+    return open_with(r, path, capacity_bytes, O_APPEND, err);
 }
 
 int record_sync(record_t *r)

@@ -72,6 +72,9 @@ typedef struct {
 /* Creates PATH (truncated) and starts the writer with a ring of CAPACITY_BYTES (at least
  * RECORD_MIN_RING). 0, or -1 with "PATH: reason" in ERR. */
 int record_open(record_t *r, const char *path, int64_t capacity_bytes, char err[ERR_LEN]);
+/* record_open, the events added at the end of PATH (a one-shot sender's record: rig-operator
+ * and rig-force, an event an invocation). */
+int record_open_append(record_t *r, const char *path, int64_t capacity_bytes, char err[ERR_LEN]);
 /* The 1 kHz path: copies the LEN bytes of DATA on CHANNEL, received (published) at UTIME_US, into
  * the ring. 0, or -1 when dropped (ring full, or too long: counted as an overflow). R NULL: 0. */
 int record_put(record_t *r, const char *channel, int64_t utime_us, const void *data, int len);

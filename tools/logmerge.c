@@ -1,6 +1,15 @@
 /* logmerge.c - rig-logmerge: the log a replay plays, with the states the run's controller took.
  *
  *   rig-logmerge LOG OUT [--states STATES] [--answered-only] [--prefix P]
+ *   rig-logmerge --records OUT [--log LOG] [--json FILE] [--prefix P] [--keep-damaged] RECORD...
+ *
+ * --records (issue 13): OUT is one log of a real-time run from the processes' own records
+ * (--record, lib/core/record.h) and what LOG (lcm-logger's) holds that no record does, by
+ * timestamp, each publication once (told by its seal, which a record and the logger share); the
+ * JSON gives per channel events, first and last seq, seq gaps and sources, and where each file
+ * ends. A record must hold only PREFIX RIG_* channels (else it is another rig's). A damaged or
+ * empty file is an error, said in one line naming it; --keep-damaged takes a damaged one up to
+ * the damage (a record on a full disk). OUT and the JSON are whole, or not there.
  *
  * LOG is lcm-logger's log.lcm (every channel, but it may have dropped messages). OUT is LOG and:
  *  --states: STATES is the plant's own states.lcm of a lockstep run (every state it published,
@@ -30,6 +39,7 @@
 #include "core/logread.h"
 #include "core/msg.h"
 #include "core/outfile.h"
+#include "core/record.h"
 #include "log_tool.h"
 
 #define PROGRAM "rig-logmerge"
@@ -290,15 +300,6 @@ static bool seen_find(seen_t *s, uint64_t h, bool add)
     }
 }
 
-static int64_t seq_of(const logread_event_t *ev)
-{
-    if (ev->recorded_len < 24) return -1;
-    const uint8_t *p = (const uint8_t *)ev->data + 16;
-    uint64_t v = 0;
-    for (int i = 0; i < 8; i++) v = v << 8 | p[i];
-    return (int64_t)v;
-}
-
 /* Opens SRC and reads its first event; -1 after a message. */
 static int source_next(source_t *src, bool keep_damaged)
 {
@@ -459,7 +460,7 @@ static int merge_records(source_t *src, int n, const char *out_path, const char 
             s->used++;
             channel_count_t *c = channel_of(ch, &num_channels, s->ev.channel);
             if (c) {
-                int64_t seq = seq_of(&s->ev);
+                int64_t seq = record_seq_of(s->ev.data, s->ev.recorded_len);
                 if (c->events && seq > c->last_seq + 1) c->gaps++, c->missing += seq - c->last_seq - 1;
                 if (!c->events) c->first_seq = seq;
                 if (seq > c->last_seq) c->last_seq = seq;

@@ -37,7 +37,7 @@ static void ring_copy_out(const record_t *r, uint64_t at, void *dst, size_t n)
     memcpy((uint8_t *)dst + first, r->ring, n - first);
 }
 
-static int64_t seq_of(const void *data, int len)
+int64_t record_seq_of(const void *data, int len)
 {
     if (len < 24) return -1;
     const uint8_t *p = (const uint8_t *)data + 16;
@@ -59,7 +59,7 @@ int record_put(record_t *r, const char *channel, int64_t utime_us, const void *d
     uint64_t head = atomic_load_explicit(&r->head, memory_order_relaxed);
     uint64_t used = head - atomic_load_explicit(&r->tail, memory_order_acquire);
     if (len < 0 || len > RECORD_MAX_DATA || channel_len > RECORD_MAX_CHANNEL || used + size > r->capacity) {
-        int64_t seq = seq_of(data, len);
+        int64_t seq = record_seq_of(data, len);
         if (atomic_load_explicit(&r->overflows, memory_order_relaxed) == 0) {
             memcpy(r->lost_channel, channel, channel_len < RECORD_MAX_CHANNEL ? channel_len : RECORD_MAX_CHANNEL);
             atomic_store_explicit(&r->lost_first_seq, seq, memory_order_relaxed);
@@ -123,7 +123,7 @@ static uint64_t write_entry(record_t *r, uint64_t tail)
                 "%s: --record %s: write failed at event %lld (%s seq %lld): %s; the record ends before it, "
                 "that event and every later one not recorded\n",
                 program_invocation_short_name, r->path, (long long)eventnum, channel,
-                (long long)seq_of(ev + LOG_HEADER + e.channel_len, e.data_len), strerror(code));
+                (long long)record_seq_of(ev + LOG_HEADER + e.channel_len, e.data_len), strerror(code));
         atomic_store_explicit(&r->failed_at, eventnum, memory_order_relaxed);
         atomic_store_explicit(&r->write_errno, code, memory_order_relaxed);
         atomic_fetch_add_explicit(&r->unwritten, 1, memory_order_relaxed);

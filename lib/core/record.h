@@ -81,6 +81,8 @@ int record_put(record_t *r, const char *channel, int64_t utime_us, const void *d
 /* Waits until everything put so far is written (lockstep: the loop may wait). 0, or -1 once a
  * write has failed (ERRNO in the stats). */
 int record_sync(record_t *r);
+/* The seq of a rig message's LEN-byte encoding (its bytes 16..23), or -1 when shorter. */
+int64_t record_seq_of(const void *data, int len);
 /* A snapshot of the counters (any thread). */
 void record_stats(record_t *r, record_stats_t *st);
 /* The counters as JSON members: ,"record":{...} */

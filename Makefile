@@ -26,8 +26,8 @@ NO_DEPS_GOALS := deps clean
 ifneq ($(filter $(DEPS_GOALS),$(MAKECMDGOALS)),)
   # what the tests and the demo run besides the build: the project's Python, the tools they call
   RUN_MISSING := $(shell test -x $(CURDIR)/build/venv/bin/python || echo build/venv; \
-                   for c in ffmpeg tmux valgrind clang-format candump cyclictest javac qemu-system-x86_64 busybox cpio; do \
-                     command -v $$c >/dev/null || echo $$c; done)
+                   for c in ffmpeg tmux valgrind clang-format candump cyclictest javac Xvfb qemu-system-x86_64 busybox cpio; do \
+                     command -v $$c >/dev/null || echo $$c; done; test -f /usr/share/java/jchart2d.jar || echo jchart2d)
 endif
 DEPS_MISSING := $(strip $(BUILD_MISSING) $(RUN_MISSING))
 DEPS_INSTALL := make deps (runs scripts/install-deps.sh: apt-get, sudo when not root; pip for build/venv)
@@ -171,7 +171,7 @@ $(TESTBIN)/%: $(OBJ)/tests/unit/%.o $(APP_OBJ) $(LIBA) $(FLAGS_STAMP)
 deps:
 	bash scripts/install-deps.sh
 
-test: $(if $(DEPS_MISSING),deps,all $(TESTS))
+test: $(if $(DEPS_MISSING),deps,all $(TESTS) $(BUILD)/rig_types.jar)   # the jar: lcm-spy's test (spy_plot.sh)
 	$(or $(AFTER_DEPS),@HILRIG_BUILD=$(abspath $(VARIANT)) HILRIG_BIN=$(abspath $(BIN)) bash tests/run.sh)
 
 demo: $(if $(DEPS_MISSING),deps,all)

@@ -6,7 +6,9 @@ set -euo pipefail
 packages=(
   build-essential pkg-config
   liblcm-dev liblcm-bin liblcm-java libglib2.0-dev   # pkg-config lcm needs glib's .pc
-  default-jdk-headless                               # javac for the types jar; lcm-spy runs on it
+  default-jdk-headless                               # javac for the types jar (make spy)
+  default-jre libjchart2d-java                       # lcm-spy's windows (AWT on X) and its field plots (jchart2d)
+  xvfb                                               # a display for the lcm-spy plot test (spy_plot.sh)
   libsundials-dev                                    # CVODE for the plant
   libeigen3-dev                                      # model algebra (modal analysis), C++ behind C headers
   libyaml-dev                                        # rig configuration

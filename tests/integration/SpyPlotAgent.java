@@ -76,7 +76,9 @@ public class SpyPlotAgent {
 
     private void note(String key, Object value) {
         report.add(key + "=" + value);
-        if (key.equals("stage")) report.add(String.format("at_%s=%.1f", String.valueOf(value).replace(' ', '_'), (System.nanoTime() - started) / 1e9));
+        if (key.equals("stage"))
+            report.add(String.format("at_%s=%.1f", String.valueOf(value).replace(' ', '_'),
+                    (System.nanoTime() - started) / 1e9));
     }
 
     private boolean run() throws Exception {
@@ -169,7 +171,8 @@ public class SpyPlotAgent {
         onEdt(() -> {
             int at = table.rowAtPoint(rowOf(table, channel).getLocation());
             for (int c = 0; c < table.getColumnCount(); c++)
-                note(prefix + table.getColumnName(c).toLowerCase().replaceAll("[^a-z0-9]+", "_"), table.getValueAt(at, c));
+                note(prefix + table.getColumnName(c).toLowerCase().replaceAll("[^a-z0-9]+", "_"),
+                        table.getValueAt(at, c));
             return null;
         });
     }
@@ -280,7 +283,8 @@ public class SpyPlotAgent {
         for (Object section : (List<?>) get(panel, "sections")) {
             Object spark = ((Map<?, ?>) get(section, "sparklines")).get(name);
             if (spark == null) continue;
-            int xmin = (Integer) get(spark, "xmin"), ymin = (Integer) get(spark, "ymin"), ymax = (Integer) get(spark, "ymax");
+            int xmin = (Integer) get(spark, "xmin"), ymin = (Integer) get(spark, "ymin");
+            int ymax = (Integer) get(spark, "ymax");
             Point p = new Point(xmin + 20, (ymin + ymax) / 2);
             if (ymax <= ymin || !((JComponent) panel).getVisibleRect().contains(p)) return null;
             Point s = panel.getLocationOnScreen();

@@ -11,17 +11,18 @@ source "$(dirname "$0")/common.bash"
 w=$(workdir spy_plot)
 url=$(bus_url 7797)
 types_jar=$here/build/rig_types.jar
+what="lcm-spy plots a field of RIG_STATE"
 for need in Xvfb java javac jar; do
-  command -v $need > /dev/null || { skip "lcm-spy plots a field" "$need not found (scripts/install-deps.sh)"; finish; }
+  command -v $need > /dev/null || { skip "$what" "$need not found (scripts/install-deps.sh)"; finish; }
 done
-[ -f /usr/share/java/lcm.jar ] || { skip "lcm-spy plots a field" "/usr/share/java/lcm.jar missing (liblcm-java)"; finish; }
-[ -f "$types_jar" ] || { skip "lcm-spy plots a field" "$types_jar missing (make test and make spy build it)"; finish; }
+[ -f /usr/share/java/lcm.jar ] || { skip "$what" "/usr/share/java/lcm.jar missing (liblcm-java)"; finish; }
+[ -f "$types_jar" ] || { skip "$what" "$types_jar missing (make test and make spy build it)"; finish; }
 
 mkdir -p "$w/classes"
 javac -nowarn -d "$w/classes" "$here/tests/integration/SpyPlotAgent.java" 2> "$w/javac.err" &&
   printf 'Premain-Class: SpyPlotAgent\n' > "$w/manifest.txt" &&
   jar cfm "$w/agent.jar" "$w/manifest.txt" -C "$w/classes" .
-if [ -s "$w/agent.jar" ]; then ok "the agent builds"; else notok "the agent builds ($(head -1 "$w/javac.err"))"; finish; fi
+[ -s "$w/agent.jar" ] && ok "the agent builds" || { notok "the agent builds ($(head -1 "$w/javac.err"))"; finish; }
 
 # a display of its own: Xvfb picks a free number and writes it to fd 3
 Xvfb -displayfd 3 -screen 0 1280x1024x24 -nolisten tcp 3> "$w/display" 2> "$w/xvfb.err" &
@@ -30,9 +31,10 @@ rig=
 trap 'kill $rig $xvfb 2> /dev/null' EXIT
 for _ in $(seq 100); do [ -s "$w/display" ] && break; sleep 0.1; done
 display=$(cat "$w/display")
-if [ -n "$display" ]; then ok "Xvfb started (display :$display)"; else notok "Xvfb started ($(head -1 "$w/xvfb.err"))"; finish; fi
+[ -n "$display" ] && ok "Xvfb started (display :$display)" || { notok "Xvfb started ($(head -1 "$w/xvfb.err"))"; finish; }
 
-bash "$here/scripts/launch.sh" probe-r1 --lcm-url "$url" --duration 50 --out "$w/run" --no-logger > "$w/launch.out" 2>&1 &
+bash "$here/scripts/launch.sh" probe-r1 --lcm-url "$url" --duration 50 --out "$w/run" --no-logger \
+  > "$w/launch.out" 2>&1 &
 rig=$!
 # the agent's steps share 40 s; it ends the JVM when done (0: the chart was seen)
 DISPLAY=:$display LCM_DEFAULT_URL=$url JAVA_TOOL_OPTIONS="-javaagent:$w/agent.jar=$w,RIG_STATE,seq,200,40" \
@@ -56,16 +58,18 @@ check "lcm-spy lists RIG_STATE decoded as state_t" test "$(val before_type)" = s
 check "it decodes every RIG_STATE, seal and all (over $(val before_num_msgs) messages)" \
   test "$(val before_undecodable)" = 0 -a "$(val before_num_msgs)" -gt 100 2> /dev/null
 check "a double-click on its row opened its viewer ($(val double_clicks) tries)" test -n "$(val field_clicks)"
-check "a click on the field seq opened a chart window titled seq ($(val field_clicks) tries)" test "$(val chart_title)" = seq
-check "the chart's trace holds $(val trace_points) states (at least 200)" test "$(val trace_points)" -ge 200 2> /dev/null
+check "a click on the field seq opened a chart window titled seq ($(val field_clicks) tries)" \
+  test "$(val chart_title)" = seq
+check "the chart's trace holds $(val trace_points) points (at least 200)" test "$(val trace_points)" -ge 200 2> /dev/null
 width=$(val width) height=$(val height)
-echo "# screenshot $w/chart.png: ${width}x$height, longest dark runs $(val axis_row_run) across, $(val axis_column_run) down;" \
-  "trace #$(val trace_rgb): $(val trace_pixels) pixels in $(val trace_columns) columns over $(val trace_span), correlation $(val trace_corr)"
+echo "# screenshot $w/chart.png: ${width}x$height, longest dark runs $(val axis_row_run) across," \
+  "$(val axis_column_run) down; trace #$(val trace_rgb): $(val trace_pixels) pixels in $(val trace_columns)" \
+  "columns over $(val trace_span), correlation $(val trace_corr)"
 check "the screenshot shows both axes (dark runs over half the chart's width and height)" \
   test "$(val axis_row_run)" -gt $((width / 2)) -a "$(val axis_column_run)" -gt $((height / 2)) 2> /dev/null
 check "it shows the trace across the plot (its colour in over 40 % of the columns, spanning over half)" \
   test "$(val trace_columns)" -gt $((width * 2 / 5)) -a "$(val trace_span)" -gt $((width / 2)) 2> /dev/null
-check "the trace rises left to right as seq does (correlation of height with column $(val trace_corr) < -0.95)" \
+check "the trace rises left to right as seq does (height against column: correlation $(val trace_corr) < -0.95)" \
   awk -v c="$(val trace_corr)" 'BEGIN { exit !(c != "nan" && c + 0 < -0.95) }'
 grep -E 'Error|Exception' "$w/spy.out" | head -3 | sed 's/^/# /'
 check "lcm-spy printed no error" bash -c "! grep -qE 'Error|Exception' '$w/spy.out'"

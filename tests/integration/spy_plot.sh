@@ -31,7 +31,8 @@ rig=
 trap 'kill $rig $xvfb 2> /dev/null' EXIT
 for _ in $(seq 100); do [ -s "$w/display" ] && break; sleep 0.1; done
 display=$(cat "$w/display")
-[ -n "$display" ] && ok "Xvfb started (display :$display)" || { notok "Xvfb started ($(head -1 "$w/xvfb.err"))"; finish; }
+[ -n "$display" ] && ok "Xvfb started (display :$display)" ||
+  { notok "Xvfb started ($(head -1 "$w/xvfb.err"))"; finish; }
 
 bash "$here/scripts/launch.sh" probe-r1 --lcm-url "$url" --duration 50 --out "$w/run" --no-logger \
   > "$w/launch.out" 2>&1 &
@@ -60,7 +61,8 @@ check "it decodes every RIG_STATE, seal and all (over $(val before_num_msgs) mes
 check "a double-click on its row opened its viewer ($(val double_clicks) tries)" test -n "$(val field_clicks)"
 check "a click on the field seq opened a chart window titled seq ($(val field_clicks) tries)" \
   test "$(val chart_title)" = seq
-check "the chart's trace holds $(val trace_points) points (at least 200)" test "$(val trace_points)" -ge 200 2> /dev/null
+check "the chart's trace holds $(val trace_points) points (at least 200)" \
+  test "$(val trace_points)" -ge 200 2> /dev/null
 width=$(val width) height=$(val height)
 echo "# screenshot $w/chart.png: ${width}x$height, longest dark runs $(val axis_row_run) across," \
   "$(val axis_column_run) down; trace #$(val trace_rgb): $(val trace_pixels) pixels in $(val trace_columns)" \

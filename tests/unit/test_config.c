@@ -70,6 +70,13 @@ static void assert_one_line(const char *msg)
 }
 
 /* Loads TEXT (written as NAME) with OVERRIDES; expects failure and returns the error. */
+static int lines_of(const char *text)
+{
+    int n = 0;
+    for (; *text; text++) n += *text == '\n';
+    return n;
+}
+
 static const char *load_fails(const char *name, const char *text, const char *const *ov, size_t nov)
 {
     const char *path = write_file(name, text);
@@ -301,6 +308,14 @@ static void out_of_range(void **state)
     const char *past_lead[] = { "plant.max_force_lead_us=-1" };
     path = load_fails("range7.yaml", BASE, past_lead, 1);
     assert_non_null(strstr(err, "plant.max_force_lead_us = -1: value is out of range"));
+    /* the record's ring (lib/core/record.h): at least RECORD_MIN_RING, 1 MiB by default */
+    snprintf(text, sizeof text, "%srecord: {ring_bytes: 100}\n", BASE);
+    path = load_fails("range8.yaml", text, NULL, 0);
+    snprintf(expect, sizeof expect, "%s:%d: record.ring_bytes = 100: value is out of range [4096, 1073741824]", path,
+             lines_of(BASE) + 1);
+    assert_string_equal(err, expect);
+    assert_int_equal(rig_config_load(&cfg, path, (const char *[]){ "record.ring_bytes=4096" }, 1, err), 0);
+    assert_int_equal(cfg.record.ring_bytes, 4096);
 }
 
 /* The plant's limits on a lost controller (issue 12, W6, W7): automatic by default (the larger of

@@ -102,8 +102,24 @@ if mount -t tmpfs -o size=2m tmpfs "$w/small" 2> /dev/null; then
   check "full disk: launch exits 1 ($rc): what is lost is not silent" test "$rc" = 1
   check "full disk: the plant and the controller each say the write error once ($said lines)" \
     bash -c "[ \$(grep -c 'write failed at event' '$f/plant.log') = 1 ] && [ \$(grep -c 'write failed at event' '$f/controller.log') = 1 ]"
-  check "full disk: the loop keeps its timing ($full_missed ticks slept through, $missed without; up to 2x + 20)" \
-    test "$full_missed" -le $((2 * missed + 20))
+  # the ticks slept through in the 2 s from the plant's write error, against the same 2 s of the
+  # run without (the machine's other load comes and goes over 20 s; the full disk is one moment)
+  at=$(sed -n 's/.*write failed at event [0-9]* (RIG_STATE seq \([0-9]*\)).*/\1/p' "$f/plant.log")
+  window() { python3 - "$1" "${at:-0}" << 'EOF'
+import struct, sys
+b = open(sys.argv[1], "rb").read(); i = 0; at = int(sys.argv[2]); seqs = set()
+while i + 28 <= len(b):
+    sync, num, ts, cl, dl = struct.unpack(">IqqII", b[i:i + 28])
+    if sync != 0xEDA1DA01 or i + 28 + cl + dl > len(b): break
+    if b[i + 28:i + 28 + cl] == b"RIG_STATE": seqs.add(struct.unpack(">q", b[i + 28 + cl + 16:i + 28 + cl + 24])[0])
+    i += 28 + cl + dl
+print(sum(1 for k in range(at, at + 2000) if k not in seqs))
+EOF
+  }
+  after_full=$(window "$f/log.lcm") after_base=$(window "$r/log.lcm")
+  what="the loop keeps its timing (from the error at state ${at:-?}, 2 s: $after_full ticks slept through,"
+  check "full disk: $what $after_base in the run without; the whole run $full_missed, $missed; up to 2x + 20)" \
+    test "$after_full" -le $((2 * after_base + 20))
   check "full disk: the plant ran its 20 s (states $(plant_json "$f" states))" test "$(plant_json "$f" states)" = 20001
   kept=$("$bin/rig-logcsv" "$w/small.copy/plant.lcm" RIG_STATE 2> /dev/null | tail -n +2 | wc -l)
   written=$(python3 -c 'import json,sys; d=json.load(open(sys.argv[1])); print([x["merged"] for x in d["files"] if x["path"].endswith("plant.lcm")][0])' "$f/record.json")

@@ -16,13 +16,12 @@
 
 static int usage(FILE *out, int rc)
 {
-    fprintf(
-        out,
-        "usage: rig-force [--lcm-url URL] [--prefix P] [--utime US] [--key FILE] [--record FILE] NAME=VALUE [NAME=VALUE ...]\n"
-        "Sends one RIG_FORCE (N or N m per named component) to a simulated plant (--key: the\n"
-        "rig's bus.auth_key, which an authenticated bus needs).\n"
-        "--record FILE: the message sent is also added to the LCM log FILE (a run's records/,\n"
-        "merged by scripts/launch.sh into its log.lcm).\n");
+    fprintf(out, "usage: rig-force [--lcm-url URL] [--prefix P] [--utime US] [--key FILE] [--record FILE]\n"
+                 "                 NAME=VALUE [NAME=VALUE ...]\n"
+                 "Sends one RIG_FORCE (N or N m per named component) to a simulated plant (--key: the\n"
+                 "rig's bus.auth_key, which an authenticated bus needs).\n"
+                 "--record FILE: the message sent is also added to the LCM log FILE (a run's records/,\n"
+                 "merged by scripts/launch.sh into its log.lcm).\n");
     return rc;
 }
 

@@ -10,13 +10,12 @@
 
 static int usage(FILE *out, int rc)
 {
-    fprintf(
-        out,
-        "usage: rig-operator [--lcm-url URL] [--prefix P] [--key FILE] [--record FILE] enable|disable|estop|reset|law NAME\n"
-        "Sends one action on RIG_OPERATOR to the controller and the plant (--key: the rig's\n"
-        "bus.auth_key, which an authenticated bus needs for every action but an e-stop).\n"
-        "--record FILE: the message sent is also added to the LCM log FILE (a run's records/,\n"
-        "merged by scripts/launch.sh into its log.lcm).\n");
+    fprintf(out, "usage: rig-operator [--lcm-url URL] [--prefix P] [--key FILE] [--record FILE]\n"
+                 "                    enable|disable|estop|reset|law NAME\n"
+                 "Sends one action on RIG_OPERATOR to the controller and the plant (--key: the rig's\n"
+                 "bus.auth_key, which an authenticated bus needs for every action but an e-stop).\n"
+                 "--record FILE: the message sent is also added to the LCM log FILE (a run's records/,\n"
+                 "merged by scripts/launch.sh into its log.lcm).\n");
     return rc;
 }
 

@@ -89,6 +89,11 @@ printf 'plant.duraton_s: 3\n' > "$w/bad-scenario.yaml"
 check "a scenario with a typo: exit 2, names the key" bash -c "test $rc = 2 && grep -q 'plant.duraton_s = 3: unknown key' '$w/err.txt'"
 "$bin/rig-plant" --config "$here/config/exo2.yaml" --scenario "$w/none.yaml" > /dev/null 2> "$w/err.txt"; rc=$?
 check "a missing scenario file: exit 2, names it" bash -c "test $rc = 2 && grep -q 'none.yaml: cannot open' '$w/err.txt'"
-"$bin/rig-plant" --config "$good" --record "$w/x.lcm" > /dev/null 2> "$w/err.txt"; rc=$?
-check "--record in real time is refused (it would block the loop): exit 2" bash -c "test $rc = 2 && grep -q 'lockstep only' '$w/err.txt'"
+# --record in real time (issue 13: the loop only copies into the record's ring): a ring under
+# RECORD_MIN_RING is refused naming the key and value; a record in a folder that is not there,
+# naming the file
+"$bin/rig-plant" --config "$good" --set record.ring_bytes=100 --record "$w/x.lcm" > /dev/null 2> "$w/err.txt"; rc=$?
+check "--record: record.ring_bytes = 100 refused: exit 2, names key and value" bash -c "test $rc = 2 && grep -q 'record.ring_bytes = 100: value is out of range' '$w/err.txt'"
+"$bin/rig-plant" --config "$good" --record "$w/no/x.lcm" > /dev/null 2> "$w/err.txt"; rc=$?
+check "--record in a missing folder: exit 1, names the file" bash -c "test $rc = 1 && grep -q -- '--record $w/no/x.lcm: cannot create: No such file' '$w/err.txt'"
 finish

@@ -18,11 +18,11 @@ gen=$here/build/gen/c
 [ -f "$gen/rig_state_t.c" ] || { notok "the generated types in $gen (make)"; finish; }
 san=(-fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer)
 cflags=(-std=c11 -D_GNU_SOURCE -O1 -g -w -I"$here/lib" -I"$here/tools" -I"$gen" $(pkg-config --cflags lcm cmocka libsodium))
-libs=($(pkg-config --libs lcm cmocka libsodium) -lm)
+libs=($(pkg-config --libs lcm cmocka libsodium) -lm -lpthread)
 export ASAN_OPTIONS=detect_leaks=0:abort_on_error=0:exitcode=99 UBSAN_OPTIONS=print_stacktrace=1:exitcode=98
 
 # the objects both parts link, once (two at a time: the machine's cores are shared)
-srcs=("$here"/lib/core/{msg,logread,err,bus,seal,link_auth}.c "$gen"/*.c) objs=()
+srcs=("$here"/lib/core/{msg,logread,err,bus,seal,link_auth,record,tick,outfile}.c "$gen"/*.c) objs=()
 for src in "${srcs[@]}"; do objs+=("$w/$(basename "$src" .c).o"); done
 for src in "${srcs[@]}"; do echo "gcc ${san[*]} ${cflags[*]} -c $src -o $w/$(basename "$src" .c).o"; done |
   xargs -P 2 -I{} sh -c '{}' 2> "$w/build.err" || { notok "sanitized objects build ($(head -1 "$w/build.err"))"; finish; }

@@ -163,6 +163,31 @@ void controller_on_status(controller_t *c, const void *data, int len)
     c->other_controller = from;
 }
 
+void controller_on_record(controller_t *c, const void *data, int len)
+{
+    seal_sender_t from;
+    msg_record_health_t h;
+    if ((len = open_sealed(c, SEAL_CH_RECORD, data, len, &from)) < 0) return;
+    if (msg_record_health_decode(&h, data, len) || !limit_time_ok(h.utime)) {
+        seal_refuse(&c->seal, SEAL_CH_RECORD, SEAL_MALFORMED);
+        return;
+    }
+    if (from.role == SEAL_PLANT && c->plant.bound && !seal_same(&c->plant.who, &from)) {
+        seal_refuse(&c->seal, SEAL_CH_RECORD, SEAL_FOREIGN); /* another plant's: not this rig's arm */
+        return;
+    }
+    int slot = 0;
+    while (slot < c->num_heard_records && !seal_same(&c->heard_records[slot].who, &from)) slot++;
+    if (slot == MSG_MAX_RECORDS - 1) { /* full: the oldest gives way */
+        memmove(&c->heard_records[0], &c->heard_records[1], sizeof c->heard_records[0] * (size_t)--slot);
+    } else if (slot == c->num_heard_records) {
+        c->num_heard_records++;
+    }
+    c->heard_records[slot].who = from;
+    c->heard_records[slot].health = h;
+    seal_sender_name(&from, c->heard_records[slot].health.process); /* who sent it, as the seal says */
+}
+
 /* RIG_PROBE_TARGET: bounded, whole, as every message (core/msg.h). */
 void controller_on_probe_target(controller_t *c, const void *data, int len)
 {
@@ -240,8 +265,8 @@ void controller_on_operator(controller_t *c, const void *data, int len)
 void controller_publish_status(controller_t *c)
 {
     timing_summary_t l = timing_summary(&c->lateness), k = timing_summary(&c->compute);
-    static const seal_channel_t heard[] = { SEAL_CH_STATE, SEAL_CH_JOINT_TARGET, SEAL_CH_PROBE_TARGET, SEAL_CH_OPERATOR,
-                                            SEAL_CH_STATUS };
+    static const seal_channel_t heard[] = { SEAL_CH_STATE,    SEAL_CH_JOINT_TARGET, SEAL_CH_PROBE_TARGET,
+                                            SEAL_CH_OPERATOR, SEAL_CH_STATUS,       SEAL_CH_RECORD };
     enum { HEARD = sizeof heard / sizeof heard[0] };
     msg_refused_t counts[HEARD];
     rig_refused_t refused[HEARD];
@@ -249,6 +274,12 @@ void controller_publish_status(controller_t *c)
     msg_refused_lcm(refused, counts, num_refused);
     record_stats_t rec;
     record_stats(c->record, &rec); /* atomic loads: no system call */
+    msg_record_health_t records[MSG_MAX_RECORDS];
+    int num_records = 0;
+    if (c->record) msg_record_health(&records[num_records++], &rec, "controller", c->last_utime);
+    for (int i = 0; i < c->num_heard_records; i++) records[num_records++] = c->heard_records[i].health;
+    rig_record_health_t records_view[MSG_MAX_RECORDS];
+    msg_record_health_lcm(records_view, records, num_records);
     rig_status_t s = {
         .utime = c->last_utime,
         .seq = c->status_seq++,
@@ -276,8 +307,8 @@ void controller_publish_status(controller_t *c)
         .second_source = c->second_source,
         .num_refused = num_refused,
         .refused = refused,
-        .record_high_water = rec.high_water,
-        .record_lost = rec.overflows + rec.unwritten,
+        .num_records = num_records,
+        .records = records_view,
     };
     /* encode into our own buffer: the generated _publish allocates one per call */
     c->status_len = rig_status_t_encode(c->status_buf, 0, sizeof c->status_buf, &s);

@@ -52,6 +52,13 @@ typedef struct {
                                       or an enable (the handover) */
     char plant_name[MSG_SOURCE_LEN], second_source[MSG_SOURCE_LEN];
     seal_sender_t other_controller; /* the newest other controller heard on RIG_STATUS */
+    /* RIG_RECORD: the newest record health of each other process heard (the bound plant, any
+     * teleop), relayed on RIG_STATUS.records after the controller's own; the oldest gives way */
+    struct {
+        seal_sender_t who;
+        msg_record_health_t health;
+    } heard_records[MSG_MAX_RECORDS - 1];
+    int num_heard_records;
 
     modes_t modes;
     law_t laws[CONTROLLER_MAX_LAWS]; /* controller.law first, then controller.laws */
@@ -75,7 +82,7 @@ typedef struct {
     uint8_t buf[MSG_MAX_BYTES];
     int buf_len;
     int64_t next_status_utime, status_seq;
-    uint8_t status_buf[2048];
+    uint8_t status_buf[MSG_MAX_BYTES];
     int status_len;           /* the last RIG_STATUS encoded */
     int64_t waiting_since_us; /* lockstep: waiting for a promised target since (monotonic) */
     /* Supervision (issue 12, D4, W6): while the plant is silent RIG_STATUS goes on at its period
@@ -106,6 +113,8 @@ void controller_on_state(controller_t *c, const void *data, int len, int64_t mon
 void controller_on_target(controller_t *c, const void *data, int len);
 void controller_on_probe_target(controller_t *c, const void *data, int len);
 void controller_on_operator(controller_t *c, const void *data, int len);
+/* RIG_RECORD: a plant's (the bound one's) or teleop's record health, kept for RIG_STATUS. */
+void controller_on_record(controller_t *c, const void *data, int len);
 /* RIG_STATUS as heard on the live channel: another controller's is named (second_source). */
 void controller_on_status(controller_t *c, const void *data, int len);
 

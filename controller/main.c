@@ -46,6 +46,11 @@ static void on_operator(const lcm_recv_buf_t *rbuf, const char *channel, void *c
     controller_on_operator(c, rbuf->data, (int)rbuf->data_size);
 }
 
+static void on_record(const lcm_recv_buf_t *rbuf, const char *channel, void *c)
+{
+    controller_on_record(c, rbuf->data, (int)rbuf->data_size);
+}
+
 static void on_status(const lcm_recv_buf_t *rbuf, const char *channel, void *c)
 {
     controller_on_status(c, rbuf->data, (int)rbuf->data_size);
@@ -152,6 +157,8 @@ int main(int argc, char **argv)
     /* a second controller on the live bus says so on RIG_STATUS (a replay's log holds the
      * recorded controller's: not a second one) */
     if (!shadow) lcm_subscription_set_queue_capacity(lcm_subscribe(lcm, ch_status, on_status, &c), 4);
+    /* the plant's and teleop's record health, for RIG_STATUS (a replay's are the log's: old news) */
+    if (!shadow) lcm_subscription_set_queue_capacity(lcm_subscribe(lcm, c.ch_in[SEAL_CH_RECORD], on_record, &c), 4);
     cli_ready(&cli, &spec);
 
     int rc = 0;

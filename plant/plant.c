@@ -89,6 +89,7 @@ void plant_init(plant_t *p)
     bus_channel(p->ch_command, p->cfg.channel_prefix, "RIG_COMMAND");
     bus_channel(p->ch_operator, p->cfg.channel_prefix, "RIG_OPERATOR");
     bus_channel(p->ch_force, p->cfg.channel_prefix, "RIG_FORCE");
+    record_report_init(&p->record_report, p->record_path ? &p->record : NULL, "plant", p->cfg.channel_prefix);
     /* room for a burst: with one place a datagram arriving just before the controller's command
      * (a foreign one, refused in a few us) would make LCM drop the command */
     lcm_subscription_set_queue_capacity(lcm_subscribe(p->lcm, p->ch_command, on_command, p), PLANT_COMMAND_QUEUE);
@@ -145,6 +146,7 @@ void plant_publish(plant_t *p)
         fprintf(stderr, "rig-plant: --record %s: state %lld: write failed: %s; stopping\n", p->record_path,
                 (long long)p->k, strerror(st.write_errno));
     }
+    record_report_process(&p->record_report, &p->seal, p->lcm, s->utime, tick_wall_us()); /* after the state */
 }
 
 bool plant_offer_command(plant_t *p)

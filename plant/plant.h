@@ -16,6 +16,7 @@
 #include "core/bus.h"
 #include "rig/cli.h"
 #include "core/msg.h"
+#include "core/record_report.h"
 #include "core/tick.h"
 #include "core/timing.h"
 #include "watchdog.h"
@@ -92,8 +93,9 @@ struct plant {
     int buf_len;
 
     int64_t published_mono_us[PLANT_LATENCY_RING];
-    uint64_t digest; /* FNV-1a of every state published: equal runs, equal digests */
-    record_t record; /* --record: every state published, as published (core/record.h) */
+    uint64_t digest;               /* FNV-1a of every state published: equal runs, equal digests */
+    record_t record;               /* --record: every state published, as published (core/record.h) */
+    record_report_t record_report; /* its health on RIG_RECORD (core/record_report.h) */
     const char *record_path;
     bool record_failed; /* lockstep: a write failed (said on stderr at once): the run ends */
     timing_hist_t lateness, command_latency;

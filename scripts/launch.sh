@@ -66,7 +66,7 @@ mkdir -p "$out"
 rm -f "$out"/*.log "$out/log.lcm" "$out/states.lcm"
 record_dir=${record_dir:-$out/records}
 mkdir -p "$record_dir" || { echo "launch: --record-dir $record_dir: cannot create" >&2; exit 1; }
-rm -f "$record_dir"/*.lcm
+find "$record_dir" -maxdepth 1 -name '*.lcm' -type f -delete   # a previous run's (a FIFO placed there is kept)
 # what the processes were given (one argument per line), so that a replay can take the same
 # configuration (scripts/replay.sh RUN --shadow)
 for ((i = 0; i < ${#common[@]}; i++)); do

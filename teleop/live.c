@@ -97,6 +97,7 @@ static void publish(live_t *l)
     int n = rig_probe_target_t_encode(buf, 0, sizeof buf, &m);
     int64_t now = tick_wall_us();
     if (n > 0) seal_publish_recorded(l->o->seal, l->o->lcm, l->ch_probe, buf, n, now, l->o->record, now);
+    record_report_process(l->o->report, l->o->seal, l->o->lcm, now, now);
 }
 
 static void draw(const live_t *l)

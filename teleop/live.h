@@ -11,18 +11,20 @@
 #include <lcm/lcm.h>
 #include <stdbool.h>
 #include "core/link_auth.h"
+#include "core/record_report.h"
 #include "core/seal.h"
 #include "rig/rig_config.h"
 
 typedef struct {
     const rig_config_t *cfg;
     lcm_t *lcm;
-    const char *url;       /* shown on the screen */
-    const link_key_t *key; /* sign with it; NULL: unsigned */
-    seal_t *seal;          /* the bus's (core/seal.h) */
-    bool interactive;      /* keys and screen on the terminal */
-    const char *joystick;  /* evdev device, or NULL */
-    record_t *record;      /* --record: what it publishes (NULL: none) */
+    const char *url;         /* shown on the screen */
+    const link_key_t *key;   /* sign with it; NULL: unsigned */
+    seal_t *seal;            /* the bus's (core/seal.h) */
+    bool interactive;        /* keys and screen on the terminal */
+    const char *joystick;    /* evdev device, or NULL */
+    record_t *record;        /* --record: what it publishes (NULL: none) */
+    record_report_t *report; /* the record's health on RIG_RECORD */
 } live_options_t;
 
 /* Runs until q, SIGINT/SIGTERM or the joystick goes away. Returns 0, or 1/2 after a message on

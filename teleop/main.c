@@ -14,6 +14,7 @@
 #include "core/link_auth.h"
 #include "live.h"
 #include "core/msg.h"
+#include "core/record_report.h"
 #include "rig_probe_target_t.h"
 #include "core/script.h"
 #include "core/tick.h"
@@ -34,9 +35,10 @@ typedef struct {
     int64_t silent_after_us;    /* controller.state_timeout_us (lockstep: at least controller.lockstep_wait_us) */
     bool holding;
     link_key_t key;
-    bool sign;       /* link.auth_key: sign every RIG_PROBE_TARGET */
-    seal_t seal;     /* the bus's (core/seal.h) */
-    record_t record; /* --record: every target published (core/record.h) */
+    bool sign;              /* link.auth_key: sign every RIG_PROBE_TARGET */
+    seal_t seal;            /* the bus's (core/seal.h) */
+    record_t record;        /* --record: every target published (core/record.h) */
+    record_report_t report; /* its health on RIG_RECORD (core/record_report.h) */
     uint8_t buf[MSG_MAX_BYTES];
 } teleop_t;
 
@@ -74,6 +76,7 @@ static void publish_joint_target(void *user, const msg_joint_target_t *m)
     int n = msg_joint_target_encode(m, t->buf, sizeof t->buf);
     int64_t now = tick_wall_us();
     seal_publish_recorded(&t->seal, t->lcm, t->ch_target, t->buf, n, now, &t->record, now);
+    record_report_process(&t->report, &t->seal, t->lcm, now, now);
 }
 
 /* the expert's dummy probe: orientation, force, engage */
@@ -85,6 +88,7 @@ static void publish_probe_target(void *user, const rig_probe_target_t *target)
     int n = rig_probe_target_t_encode(t->buf, 0, sizeof t->buf, &m);
     int64_t now = tick_wall_us();
     if (n > 0) seal_publish_recorded(&t->seal, t->lcm, t->ch_probe, t->buf, n, now, &t->record, now);
+    record_report_process(&t->report, &t->seal, t->lcm, now, now);
 }
 
 static const char *const extra_options[] = { "--script=FILE", "--loop", "--interactive", "--joystick=DEV", "--optional",
@@ -117,8 +121,10 @@ static int run_live(teleop_t *t, bool interactive, const char *joystick)
     }
     if (!(t->lcm = cli_connect(&t->cli, &spec))) return 1;
     cli_ready(&t->cli, &spec);
-    live_options_t o = { &t->cfg,  t->lcm,    bus_url(t->cli.lcm_url), t->sign ? &t->key : NULL, &t->seal, interactive,
-                         joystick, &t->record };
+    live_options_t o = {
+        &t->cfg,    t->lcm,    bus_url(t->cli.lcm_url), t->sign ? &t->key : NULL, &t->seal, interactive, joystick,
+        &t->record, &t->report
+    };
     int rc = live_run(&o);
     if (record_close(&t->record) && !rc) rc = 1;
     lcm_destroy(t->lcm);
@@ -210,6 +216,7 @@ int main(int argc, char **argv)
     bool interactive = cli_extra(&t.cli, "--interactive") != NULL;
     const char *joystick = cli_extra(&t.cli, "--joystick");
     if (cli_record(&t.record, &t.cli, &t.cfg, &spec)) return 1;
+    record_report_init(&t.report, &t.record, "teleop", t.cfg.channel_prefix);
     if (interactive || joystick) return run_live(&t, interactive, joystick);
     int status;
     if (!prepare_stream(&t, &status)) return status;

@@ -27,6 +27,23 @@ void msg_refused_lcm(rig_refused_t *view, const msg_refused_t *r, int n)
                                    .foreign = r[i].count[SEAL_FOREIGN] };
 }
 
+void msg_record_health(msg_record_health_t *h, const record_stats_t *st, const char *process, int64_t utime)
+{
+    h->utime = utime;
+    snprintf(h->process, sizeof h->process, "%s", process);
+    h->ring_bytes = st->capacity;
+    h->high_water = st->high_water;
+    h->events = st->events;
+    h->overflows = st->overflows;
+    snprintf(h->overflow_channel, sizeof h->overflow_channel, "%s", st->lost_channel);
+    h->overflow_first_seq = st->lost_first_seq;
+    h->overflow_last_seq = st->lost_last_seq;
+    snprintf(h->write_error, sizeof h->write_error, "%s", st->write_errno ? strerror(st->write_errno) : "");
+    snprintf(h->failed_channel, sizeof h->failed_channel, "%s", st->failed_channel);
+    h->failed_seq = st->failed_seq;
+    h->unwritten = st->unwritten;
+}
+
 /* ---- encoding: lcm-gen's encoders, which allocate nothing, pointed at our arrays ------------- */
 
 /* A field list's counts within their capacities and its strings ended within theirs (lcm-gen's
@@ -62,6 +79,14 @@ void msg_refused_lcm(rig_refused_t *view, const msg_refused_t *r, int n)
     FIELDS(ENC_POINT_SCALAR, ENC_POINT_STRING, ENC_POINT_STRUCT, ENC_POINT_COUNT, ENC_POINT_DOUBLES, \
            ENC_POINT_STRINGS, ENC_POINT_STRUCTS)
 
+void msg_record_health_lcm(rig_record_health_t *view, const msg_record_health_t *r, int n)
+{
+    for (int i = 0; i < n; i++) {
+        const msg_record_health_t *s = &r[i];
+        view[i] = (rig_record_health_t){ ENC_POINTS(MSG_RECORD_HEALTH_FIELDS) };
+    }
+}
+
 /* Each type's encoder, from its field list. */
 #define ENCODER(name, FIELDS) \
     int msg_##name##_encode(const msg_##name##_t *s, void *buf, int maxlen) \
@@ -76,6 +101,7 @@ ENCODER(joint_target, MSG_JOINT_TARGET_FIELDS)
 ENCODER(operator, MSG_OPERATOR_FIELDS)
 ENCODER(force, MSG_FORCE_FIELDS)
 ENCODER(status, MSG_STATUS_FIELDS)
+ENCODER(record_health, MSG_RECORD_HEALTH_FIELDS)
 
 /* ---- decoding: bounded, into a copy ---------------------------------------------------------- */
 
@@ -202,6 +228,14 @@ static int read_refused(reader_t *r, msg_refused_t *out, const char *field)
     return read_int64_t(r, out->count, SEAL_REASONS, field);
 }
 
+/* rig.record_health_t nested in RIG_STATUS.records: no fingerprint of its own. */
+static int read_record_health(reader_t *r, msg_record_health_t *out, const char *field)
+{
+    (void)field;
+    DEC_FIELDS(MSG_RECORD_HEALTH_FIELDS)
+    return 0;
+}
+
 /* RIG_PROBE_TARGET, read into lcm-gen's struct; its code (mac) after the fields. */
 #define PROBE_TARGET_FIELDS(SCALAR, STRING, STRUCT, COUNT, DOUBLES, STRINGS, STRUCTS) \
     SCALAR(int64_t, utime) \
@@ -228,6 +262,7 @@ DECODER(joint_target, msg_joint_target_t, MSG_JOINT_TARGET_FIELDS)
 DECODER(operator, msg_operator_t, MSG_OPERATOR_FIELDS)
 DECODER(force, msg_force_t, MSG_FORCE_FIELDS)
 DECODER(status, msg_status_t, MSG_STATUS_FIELDS)
+DECODER(record_health, msg_record_health_t, MSG_RECORD_HEALTH_FIELDS)
 DECODER(probe_target, rig_probe_target_t, PROBE_TARGET_FIELDS,
         TAKE(read_byte(r, out->mac, (int)sizeof out->mac, "mac"));)
 
@@ -253,4 +288,5 @@ DECODERS(joint_target, msg_joint_target_t)
 DECODERS(operator, msg_operator_t)
 DECODERS(force, msg_force_t)
 DECODERS(status, msg_status_t)
+DECODERS(record_health, msg_record_health_t)
 DECODERS(probe_target, rig_probe_target_t)

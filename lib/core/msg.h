@@ -1,5 +1,5 @@
 /* msg.h - every rig message (RIG_STATE, RIG_COMMAND, RIG_JOINT_TARGET, RIG_OPERATOR, RIG_FORCE, RIG_STATUS,
- * RIG_PROBE_TARGET) in fixed-capacity structs,
+ * RIG_PROBE_TARGET, RIG_RECORD) in fixed-capacity structs,
  * encoded and decoded without allocation. lcm-gen's C decoders malloc every array, which the
  * 1 kHz path must not do; these produce the same bytes (the wire format is lcm-gen's: the
  * round-trip unit test holds them to it) and check the type fingerprint. */
@@ -14,6 +14,7 @@
 #include "rig_joint_target_t.h"
 #include "rig_operator_t.h"
 #include "rig_probe_target_t.h"
+#include "rig_record_health_t.h"
 #include "rig_refused_t.h"
 #include "rig_state_t.h"
 #include "rig_status_t.h"
@@ -23,7 +24,7 @@
 #define MSG_MAX_SENSORS LIMIT_SENSORS
 #define MSG_NAME_LEN 16
 #define MSG_REASON_LEN 160 /* RIG_STATE.fault_reason, with its NUL */
-#define MSG_MAX_BYTES 2048
+#define MSG_MAX_BYTES 4096 /* the longest message: a RIG_STATUS full to every capacity is about 2.5 kB */
 #define MSG_SOURCE_LEN SEAL_NAME_LEN /* RIG_STATE.second_source, RIG_STATUS.plant, .second_source */
 #define MSG_MAX_REFUSED SEAL_NUM_CHANNELS
 #define MSG_CHANNEL_LEN 24
@@ -147,6 +148,36 @@ typedef struct {
     MSG_MEMBERS(MSG_FORCE_FIELDS)
 } msg_force_t;
 
+/* RIG_RECORD (the plant's and teleop's), and an element of RIG_STATUS.records: a process's
+ * record of what it publishes, from record_stats. */
+#define MSG_PROCESS_LEN SEAL_NAME_LEN
+#define MSG_ERROR_LEN 64
+#define MSG_MAX_RECORDS 4 /* the controller's own, the plant's, teleop's, one more */
+#define MSG_RECORD_HEALTH_FIELDS(SCALAR, STRING, STRUCT, COUNT, DOUBLES, STRINGS, STRUCTS) \
+    SCALAR(int64_t, utime) \
+    SCALAR(int64_t, seq) \
+    STRING(process, MSG_PROCESS_LEN) \
+    SCALAR(int64_t, ring_bytes) \
+    SCALAR(int64_t, high_water) \
+    SCALAR(int64_t, events) \
+    SCALAR(int64_t, overflows) \
+    STRING(overflow_channel, RECORD_MAX_CHANNEL + 1) \
+    SCALAR(int64_t, overflow_first_seq) \
+    SCALAR(int64_t, overflow_last_seq) \
+    STRING(write_error, MSG_ERROR_LEN) \
+    STRING(failed_channel, RECORD_MAX_CHANNEL + 1) \
+    SCALAR(int64_t, failed_seq) \
+    SCALAR(int64_t, unwritten)
+
+typedef struct {
+    MSG_MEMBERS(MSG_RECORD_HEALTH_FIELDS)
+} msg_record_health_t;
+
+/* H from the counters of the record ST of PROCESS, taken at UTIME (seq left as it is). */
+void msg_record_health(msg_record_health_t *h, const record_stats_t *st, const char *process, int64_t utime);
+/* lcm-gen's view of N of them (pointing into R), for its encoders. */
+void msg_record_health_lcm(rig_record_health_t *view, const msg_record_health_t *r, int n);
+
 /* RIG_STATUS, read by teleop and the log tools. */
 #define MSG_MAX_VALUES LIMIT_VALUES
 #define MSG_VALUE_NAME_LEN 32
@@ -175,8 +206,8 @@ typedef struct {
     STRING(second_source, MSG_SOURCE_LEN) \
     COUNT(num_refused, MSG_MAX_REFUSED) \
     STRUCTS(refused, refused, num_refused, MSG_MAX_REFUSED) \
-    SCALAR(int64_t, record_high_water) \
-    SCALAR(int64_t, record_lost)
+    COUNT(num_records, MSG_MAX_RECORDS) \
+    STRUCTS(record_health, records, num_records, MSG_MAX_RECORDS)
 
 typedef struct {
     MSG_MEMBERS(MSG_STATUS_FIELDS)
@@ -189,6 +220,7 @@ int msg_joint_target_encode(const msg_joint_target_t *t, void *buf, int maxlen);
 int msg_operator_encode(const msg_operator_t *o, void *buf, int maxlen);
 int msg_force_encode(const msg_force_t *f, void *buf, int maxlen);
 int msg_status_encode(const msg_status_t *s, void *buf, int maxlen);
+int msg_record_health_encode(const msg_record_health_t *h, void *buf, int maxlen);
 /* Return 0, or -1 for a wrong fingerprint, a truncated or overlong buffer, a count or string
  * length outside the capacity, or a string without its terminator. The whole message is
  * checked before any of it is written to the output: on -1 the output is as it was. */
@@ -198,6 +230,7 @@ int msg_joint_target_decode(msg_joint_target_t *t, const void *buf, int len);
 int msg_operator_decode(msg_operator_t *o, const void *buf, int len);
 int msg_force_decode(msg_force_t *f, const void *buf, int len);
 int msg_status_decode(msg_status_t *s, const void *buf, int len);
+int msg_record_health_decode(msg_record_health_t *h, const void *buf, int len);
 /* RIG_PROBE_TARGET straight into lcm-gen's struct: it has no pointers to own, and the probe
  * link's code (core/link_auth.h) and probe_intake take that struct as it is. */
 int msg_probe_target_decode(rig_probe_target_t *p, const void *buf, int len);
@@ -210,6 +243,7 @@ int msg_joint_target_decode_why(msg_joint_target_t *t, const void *buf, int len,
 int msg_operator_decode_why(msg_operator_t *o, const void *buf, int len, char why[ERR_LEN]);
 int msg_force_decode_why(msg_force_t *f, const void *buf, int len, char why[ERR_LEN]);
 int msg_status_decode_why(msg_status_t *s, const void *buf, int len, char why[ERR_LEN]);
+int msg_record_health_decode_why(msg_record_health_t *h, const void *buf, int len, char why[ERR_LEN]);
 int msg_probe_target_decode_why(rig_probe_target_t *p, const void *buf, int len, char why[ERR_LEN]);
 
 #endif

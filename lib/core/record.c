@@ -117,15 +117,15 @@ static uint64_t write_entry(record_t *r, uint64_t tail)
     size_t n = LOG_HEADER + e.channel_len + (size_t)e.data_len;
     if (write_all(r->fd, ev, n)) {
         int code = errno ? errno : EIO;
-        char channel[RECORD_MAX_CHANNEL + 1] = { 0 };
-        memcpy(channel, ev + LOG_HEADER, e.channel_len);
+        memcpy(r->failed_channel, ev + LOG_HEADER, e.channel_len);
+        r->failed_seq = record_seq_of(ev + LOG_HEADER + e.channel_len, e.data_len);
         fprintf(stderr,
                 "%s: --record %s: write failed at event %lld (%s seq %lld): %s; the record ends before it, "
                 "that event and every later one not recorded\n",
-                program_invocation_short_name, r->path, (long long)eventnum, channel,
-                (long long)record_seq_of(ev + LOG_HEADER + e.channel_len, e.data_len), strerror(code));
+                program_invocation_short_name, r->path, (long long)eventnum, r->failed_channel,
+                (long long)r->failed_seq, strerror(code));
         atomic_store_explicit(&r->failed_at, eventnum, memory_order_relaxed);
-        atomic_store_explicit(&r->write_errno, code, memory_order_relaxed);
+        atomic_store_explicit(&r->write_errno, code, memory_order_release);
         atomic_fetch_add_explicit(&r->unwritten, 1, memory_order_relaxed);
         return e.size;
     }
@@ -193,6 +193,7 @@ static int open_with(record_t *r, const char *path, int64_t capacity_bytes, int 
     atomic_store(&r->lost_first_seq, -1);
     atomic_store(&r->lost_last_seq, -1);
     atomic_store(&r->failed_at, -1);
+    r->failed_seq = -1;
     r->ring = malloc(r->capacity);
     r->event = malloc(LOG_HEADER + RECORD_MAX_CHANNEL + RECORD_MAX_DATA);
     if (!r->ring || !r->event) {
@@ -249,7 +250,7 @@ int record_sync(record_t *r)
 void record_stats(record_t *r, record_stats_t *st)
 {
     memset(st, 0, sizeof *st);
-    st->lost_first_seq = st->lost_last_seq = st->failed_at = -1;
+    st->lost_first_seq = st->lost_last_seq = st->failed_at = st->failed_seq = -1;
     if (!r || !r->open) return;
     st->overflows = atomic_load_explicit(&r->overflows, memory_order_acquire);
     if (st->overflows) {
@@ -261,7 +262,11 @@ void record_stats(record_t *r, record_stats_t *st)
     st->bytes = atomic_load_explicit(&r->bytes, memory_order_relaxed);
     st->high_water = atomic_load_explicit(&r->high_water, memory_order_relaxed);
     st->capacity = (int64_t)r->capacity;
-    st->write_errno = atomic_load_explicit(&r->write_errno, memory_order_relaxed);
+    st->write_errno = atomic_load_explicit(&r->write_errno, memory_order_acquire);
+    if (st->write_errno) {
+        memcpy(st->failed_channel, r->failed_channel, sizeof st->failed_channel);
+        st->failed_seq = r->failed_seq;
+    }
     st->failed_at = atomic_load_explicit(&r->failed_at, memory_order_relaxed);
     st->unwritten = atomic_load_explicit(&r->unwritten, memory_order_relaxed);
 }
@@ -270,14 +275,15 @@ void record_json(record_t *r, FILE *f)
 {
     record_stats_t st;
     record_stats(r, &st);
-    fprintf(f,
-            ",\"record\":{\"path\":\"%s\",\"events\":%lld,\"bytes\":%lld,\"ring_bytes\":%lld,\"high_water\":%lld,"
-            "\"overflows\":%lld,\"lost_channel\":\"%s\",\"lost_first_seq\":%lld,\"lost_last_seq\":%lld,"
-            "\"write_error\":\"%s\",\"failed_at\":%lld,\"unwritten\":%lld}",
-            r && r->open ? r->path : "", (long long)st.events, (long long)st.bytes, (long long)st.capacity,
-            (long long)st.high_water, (long long)st.overflows, st.lost_channel, (long long)st.lost_first_seq,
-            (long long)st.lost_last_seq, st.write_errno ? strerror(st.write_errno) : "", (long long)st.failed_at,
-            (long long)st.unwritten);
+    fprintf(
+        f,
+        ",\"record\":{\"path\":\"%s\",\"events\":%lld,\"bytes\":%lld,\"ring_bytes\":%lld,\"high_water\":%lld,"
+        "\"overflows\":%lld,\"lost_channel\":\"%s\",\"lost_first_seq\":%lld,\"lost_last_seq\":%lld,"
+        "\"write_error\":\"%s\",\"failed_at\":%lld,\"failed_channel\":\"%s\",\"failed_seq\":%lld,\"unwritten\":%lld}",
+        r && r->open ? r->path : "", (long long)st.events, (long long)st.bytes, (long long)st.capacity,
+        (long long)st.high_water, (long long)st.overflows, st.lost_channel, (long long)st.lost_first_seq,
+        (long long)st.lost_last_seq, st.write_errno ? strerror(st.write_errno) : "", (long long)st.failed_at,
+        st.failed_channel, (long long)st.failed_seq, (long long)st.unwritten);
 }
 
 int record_close(record_t *r)

@@ -38,15 +38,17 @@
 #define RECORD_DEFAULT_RING (1 << 20) /* bytes: about 2.5 s of a 1 kHz state stream */
 
 typedef struct {
-    int64_t events, bytes;                     /* written to the log (bytes: the file's size) */
-    int64_t high_water;                        /* most bytes ever waiting in the ring */
-    int64_t capacity;                          /* the ring's bytes */
-    int64_t overflows;                         /* events lost: the ring was full */
-    int64_t lost_first_seq, lost_last_seq;     /* of the first and the last of them (-1: none) */
-    char lost_channel[RECORD_MAX_CHANNEL + 1]; /* the first one's channel */
-    int write_errno;                           /* the failed write's errno (0: none) */
-    int64_t failed_at;                         /* the event number the record ends before (-1: it does not) */
-    int64_t unwritten;                         /* events drained after the write error, not written */
+    int64_t events, bytes;                       /* written to the log (bytes: the file's size) */
+    int64_t high_water;                          /* most bytes ever waiting in the ring */
+    int64_t capacity;                            /* the ring's bytes */
+    int64_t overflows;                           /* events lost: the ring was full */
+    int64_t lost_first_seq, lost_last_seq;       /* of the first and the last of them (-1: none) */
+    char lost_channel[RECORD_MAX_CHANNEL + 1];   /* the first one's channel */
+    int write_errno;                             /* the failed write's errno (0: none) */
+    int64_t failed_at;                           /* the event number the record ends before (-1: it does not) */
+    char failed_channel[RECORD_MAX_CHANNEL + 1]; /* that event's channel and seq (-1: none) */
+    int64_t failed_seq;
+    int64_t unwritten; /* events drained after the write error, not written */
 } record_stats_t;
 
 /* Caller-owned; its fields are the module's. */
@@ -59,7 +61,9 @@ typedef struct {
     RECORD_ATOMIC(int64_t) high_water, overflows, lost_first_seq, lost_last_seq;
     char lost_channel[RECORD_MAX_CHANNEL + 1]; /* set by the producer before overflows becomes 1 */
     RECORD_ATOMIC(int64_t) events, bytes, unwritten, failed_at;
-    RECORD_ATOMIC(int) write_errno;
+    RECORD_ATOMIC(int) write_errno;              /* set last (release), after failed_*: */
+    char failed_channel[RECORD_MAX_CHANNEL + 1]; /* the writer's, read once write_errno is set */
+    int64_t failed_seq;
     RECORD_ATOMIC(bool) stop;
     int64_t overflows_said;
     uint8_t *event; /* the writer's: one event as written */

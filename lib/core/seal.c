@@ -28,6 +28,7 @@ static bool may_publish(seal_channel_t kind, uint8_t role)
 {
     switch (kind) {
     case SEAL_CH_STATE: return role == SEAL_PLANT;
+    case SEAL_CH_RECORD: return role == SEAL_PLANT || role == SEAL_TELEOP;
     case SEAL_CH_COMMAND:
     case SEAL_CH_STATUS: return role == SEAL_CONTROLLER;
     case SEAL_CH_JOINT_TARGET:

@@ -54,7 +54,8 @@ typedef enum {
     X(PROBE_TARGET, "RIG_PROBE_TARGET") \
     X(OPERATOR, "RIG_OPERATOR") \
     X(FORCE, "RIG_FORCE") \
-    X(STATUS, "RIG_STATUS")
+    X(STATUS, "RIG_STATUS") \
+    X(RECORD, "RIG_RECORD")
 #define SEAL_CHANNEL_ENUM(id, name) SEAL_CH_##id,
 typedef enum { SEAL_CHANNELS(SEAL_CHANNEL_ENUM) SEAL_NUM_CHANNELS } seal_channel_t;
 #undef SEAL_CHANNEL_ENUM

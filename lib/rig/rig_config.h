@@ -84,7 +84,7 @@ typedef struct {
 } rig_config_t;
 
 /* The sections rig_config_load reads (besides model: and law:, which their owners read). */
-#define RIG_CONFIG_SECTIONS "rig,plant,controller,teleop,bus,link,can"
+#define RIG_CONFIG_SECTIONS "rig,plant,controller,teleop,bus,link,can,record"
 
 /* Reads PATH and OVERRIDES into cfg->doc, then loads the rig's sections and its model from it.
  * Returns 0, or -1 with a one-line message naming file, key and value. */

@@ -43,3 +43,21 @@ vcan_inner() {
   grep -h "^vcan-run: qemu\|^vcan-run: native" "$w/vcan-run.err" | sed 's/^/# /'
   return $rc
 }
+
+# status_records LOG: the records' health (RIG_STATUS.records, issue 13) of the last RIG_STATUS in
+# LOG, one line each: process|events|overflows|overflow_channel|first|last|write_error|failed_channel|failed_seq|unwritten
+status_records() {
+  PYTHONPATH=$here/build/gen/python python3 - "$1" << 'PY'
+import struct, sys
+from rig import status_t
+b = open(sys.argv[1], "rb").read(); i = 0; last = None
+while i + 28 <= len(b):
+    sync, num, ts, cl, dl = struct.unpack(">IqqII", b[i:i + 28])
+    if sync != 0xEDA1DA01 or i + 28 + cl + dl > len(b): break
+    if b[i + 28:i + 28 + cl].endswith(b"RIG_STATUS"): last = b[i + 28 + cl:i + 28 + cl + dl]
+    i += 28 + cl + dl
+for r in (status_t.decode(last).records if last else []):
+    print("|".join(str(v) for v in (r.process, r.events, r.overflows, r.overflow_channel, r.overflow_first_seq,
+                                    r.overflow_last_seq, r.write_error, r.failed_channel, r.failed_seq, r.unwritten)))
+PY
+}

@@ -17,12 +17,13 @@ url=$(bus_url 7720)
 gen=$here/build/gen/c
 [ -f "$gen/rig_state_t.c" ] || { notok "the generated types in $gen (make)"; finish; }
 san=(-fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer)
-cflags=(-std=c11 -D_GNU_SOURCE -O1 -g -w -I"$here/lib" -I"$here/tools" -I"$gen" $(pkg-config --cflags lcm cmocka libsodium))
-libs=($(pkg-config --libs lcm cmocka libsodium) -lm -lpthread)
+cflags=(-std=c11 -D_GNU_SOURCE -O1 -g -w -I"$here/lib" -I"$here/tools" -I"$gen" $(pkg-config --cflags lcm cmocka libsodium yaml-0.1))
+libs=($(pkg-config --libs lcm cmocka libsodium yaml-0.1) -lm -lpthread)
 export ASAN_OPTIONS=detect_leaks=0:abort_on_error=0:exitcode=99 UBSAN_OPTIONS=print_stacktrace=1:exitcode=98
 
-# the objects both parts link, once (two at a time: the machine's cores are shared)
-srcs=("$here"/lib/core/{msg,logread,err,bus,seal,link_auth,record,tick,outfile}.c "$gen"/*.c) objs=()
+# the objects both parts link, once (two at a time: the machine's cores are shared): the whole
+# core layer, which the tools' sources below may use any of
+srcs=("$here"/lib/core/*.c "$gen"/*.c) objs=()
 for src in "${srcs[@]}"; do objs+=("$w/$(basename "$src" .c).o"); done
 for src in "${srcs[@]}"; do echo "gcc ${san[*]} ${cflags[*]} -c $src -o $w/$(basename "$src" .c).o"; done |
   xargs -P 2 -I{} sh -c '{}' 2> "$w/build.err" || { notok "sanitized objects build ($(head -1 "$w/build.err"))"; finish; }
@@ -37,8 +38,8 @@ echo "# sanitized fuzzer: exit $rc in $((($(date +%s%N) - start) / 1000000)) ms"
 crashes=$(grep -c "ERROR: AddressSanitizer\|runtime error" "$w/fuzz.out")
 echo "# sanitized fuzzer: $crashes crashes"
 check "every message type's decoder and the log reader, 100 000 cases each under ASan+UBSan: no report, every reference holds" \
-  bash -c "[ $rc = 0 ] && [ $crashes = 0 ] && [ \$(awk '/^# fuzz .*: [0-9]+ cases/ && \$4 >= 100000' '$w/fuzz.out' | wc -l) = 8 ] &&
-           grep -q 'PASSED  \] 8 test' '$w/fuzz.out'"
+  bash -c "[ $rc = 0 ] && [ $crashes = 0 ] && [ \$(awk '/^# fuzz .*: [0-9]+ cases/ && \$4 >= 100000' '$w/fuzz.out' | wc -l) = 9 ] &&
+           grep -q 'PASSED  \] 9 test' '$w/fuzz.out'"
 [ $rc = 0 ] || sed -n '/ERROR\|runtime error\|FAILED\|\[  ERROR\|Failure/{p;q}' "$w/fuzz.out" | sed 's/^/# /'
 
 # (ii) the tools

@@ -6,7 +6,7 @@
 #    its stats count them), every command (no gap) and every target teleop sent; lcm-logger's
 #    own count beside it;
 #  - the records on a full disk (a 2 MB tmpfs): each process says the write error once with what
-#    is lost, the loop keeps its timing, the record is readable up to the error and record.json
+#    is lost (stderr, and RIG_STATUS.records: the controller's own and the plant's), the loop keeps its timing, the record is readable up to the error and record.json
 #    says where it ends;
 #  - bad input to rig-logmerge --records: one line naming the file, exit 1, nothing left behind.
 source "$(dirname "$0")/common.bash"
@@ -125,6 +125,12 @@ EOF
   written=$(python3 -c 'import json,sys; d=json.load(open(sys.argv[1])); print([x["merged"] for x in d["files"] if x["path"].endswith("plant.lcm")][0])' "$f/record.json")
   check "full disk: the plant's record is readable up to the error ($kept states; $written merged)" \
     bash -c "[ '$kept' -gt 1000 ] && [ '$kept' = '$written' ]"
+  status_records "$f/log.lcm" > "$w/full.records"
+  sed 's/^/# RIG_STATUS.records: /' "$w/full.records"
+  check "full disk: RIG_STATUS names the plant's write error and the state it ends before (seq ${at:-?})" \
+    grep -q "^plant pid [0-9]* id [0-9a-f]*|[0-9]*|0||-1|-1|No space left on device|RIG_STATE|${at:-x}|[1-9]" "$w/full.records"
+  check "full disk: RIG_STATUS names the controller's own write error" \
+    grep -q "^controller|[0-9]*|0||-1|-1|No space left on device|RIG_\(COMMAND\|STATUS\)|[0-9]*|[0-9]" "$w/full.records"
   check "full disk: record.json says where the records end" grep -q '"ends":"[^"]*damaged at byte\|"ends":"whole"' "$f/record.json"
 else
   skip "records on a full disk" "cannot mount a small tmpfs here (not root?)"

@@ -6,6 +6,7 @@
 #include <stdarg.h>
 #include <stddef.h>
 #include <cmocka.h>
+#include <errno.h>
 #include <math.h>
 #include <stdio.h>
 #include <string.h>
@@ -456,6 +457,79 @@ static void only_the_bound_plant_is_answered(void **unused)
     controller_close(&c);
 }
 
+static void sealed_record(seal_t *from, const msg_record_health_t *h)
+{
+    uint8_t buf[1024 + SEAL_BYTES];
+    int n = seal_append(from, c.ch_in[SEAL_CH_RECORD], buf, msg_record_health_encode(h, buf, 1024), sizeof buf, 0);
+    assert_true(n > SEAL_BYTES);
+    controller_on_record(&c, buf, n);
+}
+
+/* Issue 13: the plant's and teleop's record health (RIG_RECORD) on RIG_STATUS, each the newest
+ * of its sender, named as the seal says; another plant's and a malformed one refused. */
+static void records_relayed_on_status(void **unused)
+{
+    /* record.* is the rig's section, not a law's: taken (the controller refused it as unknown) */
+    start_ok(R1, false, (const char *const[]){ "record.ring_bytes=65536", NULL });
+    seal_t plant, other_plant, teleop;
+    char err[ERR_LEN], name[SEAL_NAME_LEN];
+    assert_int_equal(seal_init(&plant, SEAL_PLANT, NULL, 1000000, err), 0);
+    assert_int_equal(seal_init(&other_plant, SEAL_PLANT, NULL, 1000000, err), 0);
+    assert_int_equal(seal_init(&teleop, SEAL_TELEOP, NULL, 1000000, err), 0);
+    sealed_state(&plant, 0, 0.0); /* binds it */
+    record_stats_t lost = { .events = 500,
+                            .high_water = 4096,
+                            .capacity = 4096,
+                            .overflows = 3,
+                            .lost_first_seq = 10,
+                            .lost_last_seq = 12,
+                            .lost_channel = "RIG_STATE",
+                            .failed_at = -1,
+                            .failed_seq = -1 };
+    record_stats_t full = { .events = 80,
+                            .high_water = 300,
+                            .capacity = 1 << 20,
+                            .lost_first_seq = -1,
+                            .lost_last_seq = -1,
+                            .write_errno = ENOSPC,
+                            .failed_at = 80,
+                            .failed_channel = "RIG_PROBE_TARGET",
+                            .failed_seq = 79,
+                            .unwritten = 4 };
+    msg_record_health_t h;
+    msg_record_health(&h, &lost, "plant", 1000000);
+    sealed_record(&plant, &h);
+    msg_record_health(&h, &full, "teleop", 2000000);
+    sealed_record(&teleop, &h);
+    msg_record_health(&h, &full, "plant", 3000000);
+    sealed_record(&other_plant, &h); /* not the bound plant's */
+    assert_int_equal(c.seal.refused[SEAL_CH_RECORD][SEAL_FOREIGN], 1);
+    static const uint8_t garbage[40] = { 1, 2, 3 };
+    controller_on_record(&c, garbage, sizeof garbage);
+    assert_int_equal(c.seal.refused[SEAL_CH_RECORD][SEAL_MALFORMED], 1);
+    lost.overflows = 7, lost.lost_last_seq = 20; /* the plant's newer report replaces its older */
+    msg_record_health(&h, &lost, "plant", 4000000);
+    sealed_record(&plant, &h);
+    controller_publish_status(&c);
+    rig_status_t st = last_status();
+    assert_int_equal(st.num_records, 2); /* no record of its own here (c.record NULL) */
+    assert_string_equal(st.records[0].process, seal_sender_name(&plant.self, name));
+    assert_true(st.records[0].overflows == 7 && st.records[0].overflow_first_seq == 10 &&
+                st.records[0].overflow_last_seq == 20 && st.records[0].utime == 4000000);
+    assert_string_equal(st.records[0].overflow_channel, "RIG_STATE");
+    assert_string_equal(st.records[1].process, seal_sender_name(&teleop.self, name));
+    assert_string_equal(st.records[1].write_error, strerror(ENOSPC));
+    assert_string_equal(st.records[1].failed_channel, "RIG_PROBE_TARGET");
+    assert_true(st.records[1].failed_seq == 79 && st.records[1].unwritten == 4);
+    bool listed = false; /* RIG_RECORD's refusals are on the status too */
+    for (int i = 0; i < st.num_refused; i++)
+        if (!strcmp(st.refused[i].channel, "RIG_RECORD"))
+            listed = st.refused[i].foreign == 1 && st.refused[i].malformed == 1;
+    assert_true(listed);
+    rig_status_t_decode_cleanup(&st);
+    controller_close(&c);
+}
+
 static void refused_inputs_counted(void **unused)
 {
     start_ok(R1, false, NULL);
@@ -668,6 +742,7 @@ int main(void)
         cmocka_unit_test(absurd_state_times_refused),
         cmocka_unit_test(far_future_targets_refused),
         cmocka_unit_test(only_the_bound_plant_is_answered),
+        cmocka_unit_test(records_relayed_on_status),
         cmocka_unit_test(on_memq),
         cmocka_unit_test(init_failures),
     };

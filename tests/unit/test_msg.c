@@ -1,5 +1,6 @@
 /* The allocation-free codecs of lib/msg against lcm-gen's own, over a real LCM instance on
  * memq:// (LCM's in-process provider for unit tests). */
+#include <errno.h>
 #include <stdarg.h>
 #include <stddef.h>
 #include <setjmp.h>
@@ -356,8 +357,35 @@ static void status_decode_matches_lcmgen(void **unused)
                          .second_source = "",
                          .num_refused = 1,
                          .refused = &(rig_refused_t){ .channel = "RIG_STATE", .forged = 3, .foreign = 1 },
-                         .record_high_water = 65536,
-                         .record_lost = 11 };
+                         .num_records = 2,
+                         .records = (rig_record_health_t[]){ { .utime = 5,
+                                                               .seq = 1,
+                                                               .process = "controller",
+                                                               .ring_bytes = 1 << 20,
+                                                               .high_water = 65536,
+                                                               .events = 40,
+                                                               .overflows = 11,
+                                                               .overflow_channel = "RIG_COMMAND",
+                                                               .overflow_first_seq = 30,
+                                                               .overflow_last_seq = 41,
+                                                               .write_error = "",
+                                                               .failed_channel = "",
+                                                               .failed_seq = -1,
+                                                               .unwritten = 0 },
+                                                             { .utime = 6,
+                                                               .seq = 2,
+                                                               .process = "plant pid 7 id 0123456789abcdef",
+                                                               .ring_bytes = 4096,
+                                                               .high_water = 4000,
+                                                               .events = 3568,
+                                                               .overflows = 0,
+                                                               .overflow_channel = "",
+                                                               .overflow_first_seq = -1,
+                                                               .overflow_last_seq = -1,
+                                                               .write_error = "No space left on device",
+                                                               .failed_channel = "RIG_STATE",
+                                                               .failed_seq = 3649,
+                                                               .unwritten = 12 } } };
     uint8_t theirs[MSG_MAX_BYTES], ours[MSG_MAX_BYTES];
     int n = rig_status_t_encode(theirs, 0, sizeof theirs, &ref);
     assert_true(n > 0);
@@ -375,7 +403,13 @@ static void status_decode_matches_lcmgen(void **unused)
     assert_string_equal(d.plant, "plant pid 7 id 0123456789abcdef");
     assert_true(d.num_refused == 1 && !strcmp(d.refused[0].channel, "RIG_STATE"));
     assert_true(d.refused[0].count[SEAL_FORGED] == 3 && d.refused[0].count[SEAL_FOREIGN] == 1);
-    assert_true(d.record_high_water == 65536 && d.record_lost == 11);
+    assert_true(d.num_records == 2 && d.records[0].high_water == 65536 && d.records[0].overflows == 11);
+    assert_string_equal(d.records[0].overflow_channel, "RIG_COMMAND");
+    assert_true(d.records[0].overflow_first_seq == 30 && d.records[0].overflow_last_seq == 41);
+    assert_string_equal(d.records[1].process, "plant pid 7 id 0123456789abcdef");
+    assert_string_equal(d.records[1].write_error, "No space left on device");
+    assert_string_equal(d.records[1].failed_channel, "RIG_STATE");
+    assert_true(d.records[1].failed_seq == 3649 && d.records[1].unwritten == 12 && d.records[1].events == 3568);
     assert_int_equal(msg_status_encode(&d, ours, sizeof ours), n);
     assert_memory_equal(ours, theirs, (size_t)n);
     rig_status_t back;
@@ -391,6 +425,68 @@ static void status_decode_matches_lcmgen(void **unused)
     char why[ERR_LEN];
     assert_int_equal(msg_status_decode_why(&d, theirs, n, why), -1);
     assert_non_null(strstr(why, "num_values: count 9 outside 0..8"));
+}
+
+/* RIG_RECORD: lcm-gen's bytes decode with ours to the same fields and encode back to them; cut
+ * anywhere, or a string longer than its capacity, refused with the output untouched. */
+static void record_health_matches_lcmgen(void **unused)
+{
+    rig_record_health_t ref = { .utime = 1000000,
+                                .seq = 3,
+                                .process = "teleop",
+                                .ring_bytes = 4096,
+                                .high_water = 4096,
+                                .events = 17,
+                                .overflows = 5,
+                                .overflow_channel = "X_RIG_PROBE_TARGET",
+                                .overflow_first_seq = 17,
+                                .overflow_last_seq = 21,
+                                .write_error = "",
+                                .failed_channel = "",
+                                .failed_seq = -1,
+                                .unwritten = 0 };
+    uint8_t theirs[1024], ours[1024];
+    int n = rig_record_health_t_encode(theirs, 0, sizeof theirs, &ref);
+    assert_true(n > 0);
+    msg_record_health_t d;
+    assert_int_equal(msg_record_health_decode(&d, theirs, n), 0);
+    assert_true(d.utime == 1000000 && d.seq == 3 && d.ring_bytes == 4096 && d.high_water == 4096 && d.events == 17);
+    assert_true(d.overflows == 5 && d.overflow_first_seq == 17 && d.overflow_last_seq == 21 && d.failed_seq == -1);
+    assert_string_equal(d.process, "teleop");
+    assert_string_equal(d.overflow_channel, "X_RIG_PROBE_TARGET");
+    assert_int_equal(msg_record_health_encode(&d, ours, sizeof ours), n);
+    assert_memory_equal(ours, theirs, (size_t)n);
+    msg_record_health_t was;
+    memset(&was, 0x5a, sizeof was);
+    d = was;
+    for (int cut = 0; cut < n; cut++) assert_int_equal(msg_record_health_decode(&d, theirs, cut), -1);
+    assert_memory_equal(&d, &was, sizeof d);
+    char long_error[MSG_ERROR_LEN + 1];
+    memset(long_error, 'e', sizeof long_error - 1);
+    long_error[MSG_ERROR_LEN] = '\0'; /* MSG_ERROR_LEN characters: one more than the capacity holds */
+    ref.write_error = long_error;
+    n = rig_record_health_t_encode(theirs, 0, sizeof theirs, &ref);
+    char why[ERR_LEN];
+    assert_int_equal(msg_record_health_decode_why(&d, theirs, n, why), -1);
+    assert_non_null(strstr(why, "write_error: string length 65 outside 1..64"));
+    /* from a record's counters: what record_stats says, field by field */
+    record_stats_t st = { .events = 9,
+                          .high_water = 100,
+                          .capacity = 8192,
+                          .overflows = 2,
+                          .lost_first_seq = 4,
+                          .lost_last_seq = 6,
+                          .lost_channel = "RIG_STATE",
+                          .write_errno = ENOSPC,
+                          .failed_at = 9,
+                          .failed_channel = "RIG_STATE",
+                          .failed_seq = 11,
+                          .unwritten = 3 };
+    msg_record_health(&d, &st, "plant", 77);
+    assert_true(d.utime == 77 && d.events == 9 && d.ring_bytes == 8192 && d.overflows == 2 && d.unwritten == 3);
+    assert_true(d.overflow_first_seq == 4 && d.overflow_last_seq == 6 && d.failed_seq == 11);
+    assert_string_equal(d.write_error, strerror(ENOSPC));
+    assert_string_equal(d.failed_channel, "RIG_STATE");
 }
 
 /* RIG_PROBE_TARGET straight into lcm-gen's struct: the same fields as lcm-gen's decoder, the MAC
@@ -471,6 +567,7 @@ int main(void)
         cmocka_unit_test(force_decode_refuses_hostile_lengths),
         cmocka_unit_test(refused_state_changes_nothing),
         cmocka_unit_test(status_decode_matches_lcmgen),
+        cmocka_unit_test(record_health_matches_lcmgen),
         cmocka_unit_test(probe_target_decode_matches_lcmgen),
         cmocka_unit_test(decode_says_why),
     };

@@ -139,6 +139,19 @@ static int encode_force(const void *p, void *buf, int maxlen)
     return rig_force_t_encode(buf, 0, maxlen, &m);
 }
 
+static void make_record_health(void *p, int kind)
+{
+    msg_record_health_t *h = p;
+    int64_t *counters[] = { &h->utime,      &h->seq,       &h->ring_bytes,         &h->high_water,
+                            &h->events,     &h->overflows, &h->overflow_first_seq, &h->overflow_last_seq,
+                            &h->failed_seq, &h->unwritten };
+    for (size_t i = 0; i < sizeof counters / sizeof *counters; i++) *counters[i] = (int64_t)draw();
+    any_string(h->process, MSG_PROCESS_LEN, kind);
+    any_string(h->overflow_channel, RECORD_MAX_CHANNEL + 1, kind);
+    any_string(h->write_error, MSG_ERROR_LEN, kind);
+    any_string(h->failed_channel, RECORD_MAX_CHANNEL + 1, kind);
+}
+
 static void make_status(void *p, int kind)
 {
     msg_status_t *s = p;
@@ -159,6 +172,8 @@ static void make_status(void *p, int kind)
     for (int i = 0; i < s->num_values; i++)
         any_string(s->value_name[i], MSG_VALUE_NAME_LEN, kind), s->value[i] = any_double();
     any_refusals(s->plant, s->second_source, &s->num_refused, s->refused, kind);
+    s->num_records = any_count(MSG_MAX_RECORDS, kind);
+    for (int i = 0; i < s->num_records; i++) make_record_health(&s->records[i], kind);
 }
 
 static void make_probe_target(void *p, int kind)
@@ -198,6 +213,7 @@ static const fuzz_type_t types[] = {
     TYPE(operator, msg_operator_t, "RIG_OPERATOR", encode_operator),
     TYPE(force, msg_force_t, "RIG_FORCE", encode_force),
     TYPE(status, msg_status_t, "RIG_STATUS", msg_status_encode),
+    TYPE(record_health, msg_record_health_t, "RIG_RECORD", msg_record_health_encode),
     TYPE(probe_target, rig_probe_target_t, "RIG_PROBE_TARGET", encode_probe_target),
 };
 #define NUM_TYPES (int)(sizeof types / sizeof *types)
@@ -346,6 +362,7 @@ FUZZ_TEST(joint_target)
 FUZZ_TEST(operator)
 FUZZ_TEST(force)
 FUZZ_TEST(status)
+FUZZ_TEST(record_health)
 FUZZ_TEST(probe_target)
 
 /* ---- the log reader -------------------------------------------------------------------------- */
@@ -521,9 +538,9 @@ int main(void)
 {
     setvbuf(stdout, NULL, _IOLBF, 0);
     const struct CMUnitTest tests[] = {
-        cmocka_unit_test(fuzz_state),        cmocka_unit_test(fuzz_command), cmocka_unit_test(fuzz_joint_target),
-        cmocka_unit_test(fuzz_operator),     cmocka_unit_test(fuzz_force),   cmocka_unit_test(fuzz_status),
-        cmocka_unit_test(fuzz_probe_target), cmocka_unit_test(fuzz_logread),
+        cmocka_unit_test(fuzz_state),        cmocka_unit_test(fuzz_command),       cmocka_unit_test(fuzz_joint_target),
+        cmocka_unit_test(fuzz_operator),     cmocka_unit_test(fuzz_force),         cmocka_unit_test(fuzz_status),
+        cmocka_unit_test(fuzz_probe_target), cmocka_unit_test(fuzz_record_health), cmocka_unit_test(fuzz_logread),
     };
     return cmocka_run_group_tests(tests, make_dir, remove_dir);
 }

@@ -158,9 +158,10 @@ static void test_full_disk(void **state)
     char err[ERR_LEN];
     assert_int_equal(record_open(&r, "/dev/full", 1 << 16, err), 0);
     static uint8_t buf[RECORD_MAX_DATA];
-    for (int k = 0; k < 10; k++) assert_int_equal(record_put(&r, "RIG_STATE", k, buf, message(buf, k, 200)), 0);
+    for (int k = 0; k < 10; k++) assert_int_equal(record_put(&r, "RIG_STATE", k, buf, message(buf, 100 + k, 200)), 0);
     assert_int_equal(record_sync(&r), -1);
-    for (int k = 10; k < 15; k++) assert_int_equal(record_put(&r, "RIG_STATE", k, buf, message(buf, k, 200)), 0);
+    for (int k = 10; k < 15; k++)
+        assert_int_equal(record_put(&r, "RIG_COMMAND", k, buf, message(buf, 100 + k, 200)), 0);
     assert_int_equal(record_sync(&r), -1);
     record_stats_t st;
     record_stats(&r, &st);
@@ -168,6 +169,8 @@ static void test_full_disk(void **state)
     assert_int_equal(st.failed_at, 0);
     assert_int_equal(st.events, 0);
     assert_int_equal(st.unwritten, 15);
+    assert_string_equal(st.failed_channel, "RIG_STATE"); /* the event it failed at: the first */
+    assert_int_equal(st.failed_seq, 100);
     assert_int_equal(record_close(&r), -1);
 }
 

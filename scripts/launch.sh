@@ -13,7 +13,8 @@
 # and in lockstep states.lcm: every state, written by the plant itself. Each process also records
 # what it publishes (--record; lib/core/record.h) into DIR/records (or --record-dir DIR):
 # plant.lcm (real time; lockstep: states.lcm), controller.lcm (controller.N.lcm after a
-# restart), teleop.lcm. --restart controller: a
+# restart), teleop.lcm; at the end they are merged with lcm-logger's log (kept as bus.lcm) into
+# log.lcm, with record.json (rig-logmerge --records). --restart controller: a
 # controller that crashes is started again, disabled whatever controller.start_enabled says (it
 # waits for the operator's enable; the plant holds zero until then).
 set -u
@@ -220,13 +221,15 @@ if [ -n "${relay:-}" ] && ! wait "$relay"; then   # the logger said something ot
 fi
 [ $failed = 1 ] && [ $rc_all = 0 ] && { echo "launch: a process did not start; see $out/*.log" >&2; rc_all=1; }
 
-# One run, one log (real time): the processes' records and what only the logger heard (other
-# publishers) into log.lcm, by time, each publication once; the logger's own log kept as bus.lcm;
-# record.json says per channel what it holds and where each file ends. Lockstep keeps its log
-# and states.lcm as they were (the states' time there is sim time; replay.sh merges them).
+# One run, one log: the processes' records (in lockstep the plant's is states.lcm, kept as it is)
+# and what only the logger heard (other publishers, a lockstep plant's resends) into log.lcm, by
+# the time each was sent (their seals'), each publication once; the logger's own log kept as
+# bus.lcm; record.json says per channel what it holds and where each file ends. Without a logger
+# (--no-logger), the records alone. The plant's first: at an equal time a state goes first.
 records=()
-for f in "$record_dir"/*.lcm; do [ -s "$f" ] && records+=("$f"); done
-case " ${common[*]} " in *" --lockstep "*) records=() ;; esac
+case " ${common[*]} " in *" --lockstep "*) [ -s "$out/states.lcm" ] && records+=("$out/states.lcm") ;; esac
+[ -s "$record_dir/plant.lcm" ] && records+=("$record_dir/plant.lcm")
+for f in "$record_dir"/*.lcm; do [ -s "$f" ] && [ "$f" != "$record_dir/plant.lcm" ] && records+=("$f"); done
 if [ ${#records[@]} -gt 0 ]; then
   bus_log=()
   [ -f "$out/log.lcm" ] && mv -f "$out/log.lcm" "$out/bus.lcm" && bus_log=(--log "$out/bus.lcm")

@@ -3,13 +3,30 @@
  *   rig-logmerge LOG OUT [--states STATES] [--answered-only] [--prefix P]
  *   rig-logmerge --records OUT [--log LOG] [--json FILE] [--prefix P] [--keep-damaged] RECORD...
  *
- * --records (issue 13): OUT is one log of a real-time run from the processes' own records
- * (--record, lib/core/record.h) and what LOG (lcm-logger's) holds that no record does, by
- * timestamp, each publication once (told by its seal, which a record and the logger share); the
- * JSON gives per channel events, first and last seq, seq gaps and sources, and where each file
- * ends. A record must hold only PREFIX RIG_* channels (else it is another rig's). A damaged or
- * empty file is an error, said in one line naming it; --keep-damaged takes a damaged one up to
- * the damage (a record on a full disk). OUT and the JSON are whole, or not there.
+ * --records (issue 13): OUT is one log of a run (real time or lockstep) from the processes' own
+ * records (--record, lib/core/record.h; a lockstep plant's is states.lcm) and what LOG
+ * (lcm-logger's) holds that no record does, in time order, each publication once (told by its
+ * seal, which a record and the logger share); the JSON gives per channel events, first and last
+ * seq, seq gaps and sources, and where each file ends.
+ *   Time: a record's event is placed and stamped in OUT by its seal's sent_us, the wall clock when
+ * it was published (an event without a seal keeps the record's timestamp); the logger's keep
+ * theirs, when it received them. A record's own timestamp is not the wall clock in every case: a
+ * lockstep plant stamps states.lcm in sim time (from 0), and a real-time plant stamps each state
+ * with its tick's utime, the tick's scheduled time, where its seal says when it went out (a few us
+ * later; more on a tick the plant woke late for). So each state comes before the command that
+ * answers it, on the one clock the logger's receive times are on too. The controller and teleop
+ * stamp their records with the time they seal, so their events keep their timestamps.
+ *   Bad input, each said in one line naming the file: a damaged or empty file (--keep-damaged
+ * takes a damaged one up to the damage: a record on a full disk); a record with a channel other
+ * than PREFIX RIG_* (another rig's); with --log, a record none of whose sealed events LOG holds
+ * (another run's: the seal's sender id is drawn at each start). The last is safe for a record of
+ * the run itself: launch.sh starts the logger before every other process and stops it after
+ * them once its file has stopped growing, every process publishes again and again (the plant at
+ * 1 kHz, the controller a command per state and its status, teleop its stream), and a logger that
+ * drops drops bursts, not all of one process's messages; a record cut short on a full disk holds
+ * its first events, which the logger heard. Only events sent while LOG was recording are judged:
+ * when LOG ends in damage (taken with --keep-damaged), a record sent wholly after it passes.
+ * OUT and the JSON are whole, or not there.
  *
  * LOG is lcm-logger's log.lcm (every channel, but it may have dropped messages). OUT is LOG and:
  *  --states: STATES is the plant's own states.lcm of a lockstep run (every state it published,
@@ -40,6 +57,7 @@
 #include "core/msg.h"
 #include "core/outfile.h"
 #include "core/record.h"
+#include "core/seal.h"
 #include "log_tool.h"
 
 #define PROGRAM "rig-logmerge"
@@ -77,10 +95,12 @@ static int usage(FILE *f, int rc)
                    "  --answered-only  leave out the states the run's controller skipped (real time)\n"
                    "  --prefix P       channel prefix of the rig (channel_prefix in its config)\n"
                    "--records: OUT is the RECORDs (the processes' own, --record) and what LOG (the bus\n"
-                   "logger's) holds that no RECORD does, by timestamp, each event once (the seal tells a\n"
-                   "publication); --json FILE: per channel events, first and last seq, seq gaps, sources,\n"
-                   "and where each file ends. A damaged file is an error; --keep-damaged takes it up to\n"
-                   "the damage (a record on a full disk), said and in the JSON.\n"
+                   "logger's) holds that no RECORD does, in time order, each event once (the seal tells a\n"
+                   "publication); a RECORD's events are placed and stamped by their seal's send time (wall\n"
+                   "clock), LOG's by their receive time; --json FILE: per channel events, first and last\n"
+                   "seq, seq gaps, sources, and where each file ends. A damaged file is an error;\n"
+                   "--keep-damaged takes it up to the damage (a record on a full disk), said and in the\n"
+                   "JSON. With --log, a RECORD none of whose sealed events LOG holds is another run's.\n"
                    "Exit status: 0 ok, 1 a file or data error, 2 bad usage.\n");
     return rc;
 }
@@ -262,7 +282,9 @@ typedef struct {
     logread_t *r;
     logread_event_t ev;
     bool has;
+    int64_t at; /* the event's time in OUT (event_time) */
     int64_t used;
+    int64_t sealed, judged, heard; /* a record's: sealed events, of them sent while LOG was there, and in LOG */
     char damage[ERR_LEN];
 } source_t;
 
@@ -274,6 +296,7 @@ typedef struct {
 
 typedef struct {
     uint64_t *slots; /* hashes of the records' events, 0 empty */
+    uint8_t *owner;  /* the record each came from (its index) */
     size_t mask;
 } seen_t;
 
@@ -288,22 +311,28 @@ static uint64_t event_hash(const logread_event_t *ev)
     return h | 1;
 }
 
-/* True if H is there; else ADD puts it there. */
-static bool seen_find(seen_t *s, uint64_t h, bool add)
+/* The slot holding H, or the empty one where it would go. */
+static size_t seen_slot(const seen_t *s, uint64_t h)
 {
-    for (size_t i = h & s->mask;; i = (i + 1) & s->mask) {
-        if (s->slots[i] == h) return true;
-        if (!s->slots[i]) {
-            if (add) s->slots[i] = h;
-            return false;
-        }
-    }
+    size_t i = h & s->mask;
+    while (s->slots[i] && s->slots[i] != h) i = (i + 1) & s->mask;
+    return i;
+}
+
+/* The event's time in OUT: a record's by its seal's sent_us, the wall clock when it was published
+ * (a lockstep plant stamps its record, states.lcm, in sim time; the others stamp theirs with the
+ * wall clock too), else (no seal, or the logger's event: when it was received) its timestamp. */
+static int64_t event_time(const source_t *src)
+{
+    int64_t sent = src->is_log ? -1 : seal_sent_us(src->ev.data, src->ev.recorded_len);
+    return sent >= 0 ? sent : src->ev.timestamp;
 }
 
 /* Opens SRC and reads its first event; -1 after a message. */
 static int source_next(source_t *src, bool keep_damaged)
 {
     src->has = logread_next(src->r, &src->ev) == 1;
+    if (src->has) src->at = event_time(src);
     if (!src->has && logread_damaged(src->r)) {
         logread_damage(src->r, src->damage);
         if (!keep_damaged || logread_events(src->r) == 0) {
@@ -407,7 +436,7 @@ static int merge_records(source_t *src, int n, const char *out_path, const char 
     }
     size_t size = 1024;
     while (size < 2 * (size_t)record_events + 2) size *= 2;
-    if (rc == 0 && !(seen.slots = calloc(size, sizeof *seen.slots))) {
+    if (rc == 0 && (!(seen.slots = calloc(size, sizeof *seen.slots)) || !(seen.owner = malloc(size)))) {
         fprintf(stderr, "%s: out of memory\n", PROGRAM);
         rc = -1;
     }
@@ -416,7 +445,12 @@ static int merge_records(source_t *src, int n, const char *out_path, const char 
         if (src[i].is_log) continue;
         if (!(src[i].r = log_tool_open(PROGRAM, src[i].path))) rc = -1;
         logread_event_t ev;
-        while (rc == 0 && logread_next(src[i].r, &ev) == 1) seen_find(&seen, event_hash(&ev), true);
+        while (rc == 0 && logread_next(src[i].r, &ev) == 1) {
+            uint64_t h = event_hash(&ev);
+            size_t slot = seen_slot(&seen, h);
+            seen.slots[slot] = h;
+            seen.owner[slot] = (uint8_t)i;
+        }
         if (src[i].r) logread_close(src[i].r);
         src[i].r = NULL;
     }
@@ -437,16 +471,24 @@ static int merge_records(source_t *src, int n, const char *out_path, const char 
         }
     }
     int64_t written = 0;
+    const source_t *log = src[n - 1].is_log ? &src[n - 1] : NULL;
     while (rc == 0) {
         int best = -1;
         for (int i = 0; i < n; i++)
-            if (src[i].has && (best < 0 || src[i].ev.timestamp < src[best].ev.timestamp)) best = i;
+            if (src[i].has && (best < 0 || src[i].at < src[best].at)) best = i;
         if (best < 0) break;
         source_t *s = &src[best];
-        bool dup = s->is_log && seen_find(&seen, event_hash(&s->ev), false); /* a record has it */
+        bool dup = false;
+        if (s->is_log) { /* a record has it: it is taken from there */
+            size_t slot = seen_slot(&seen, event_hash(&s->ev));
+            if ((dup = seen.slots[slot] != 0)) src[seen.owner[slot]].heard++;
+        } else if (s->ev.recorded_len > s->ev.datalen) {
+            s->sealed++;
+            s->judged += log && (log->has || !log->damage[0]); /* LOG was there when it was sent */
+        }
         if (!dup) {
             lcm_eventlog_event_t ev = { .eventnum = written,
-                                        .timestamp = s->ev.timestamp,
+                                        .timestamp = s->at,
                                         .channellen = (int32_t)strlen(s->ev.channel),
                                         .datalen = s->ev.recorded_len,
                                         .channel = (char *)s->ev.channel,
@@ -479,6 +521,12 @@ static int merge_records(source_t *src, int n, const char *out_path, const char 
         fprintf(stderr, "%s: %s: no events in any file\n", PROGRAM, out_path);
         rc = -1;
     }
+    for (int i = 0; i < n && rc == 0; i++)
+        if (src[i].judged && !src[i].heard) {
+            fprintf(stderr, "%s: %s: none of its %lld sealed events is in %s: a record of another run\n", PROGRAM,
+                    src[i].path, (long long)src[i].judged, log->path);
+            rc = -1;
+        }
     if (rc == 0 && json_path) rc = write_record_json(json_path, src, n, ch, num_channels);
     if (rc == 0 && rename(tmp, out_path)) {
         fprintf(stderr, "%s: %s: cannot rename to %s: %s\n", PROGRAM, tmp, out_path, strerror(errno));
@@ -493,6 +541,7 @@ static int merge_records(source_t *src, int n, const char *out_path, const char 
     for (int i = 0; i < n; i++)
         if (src[i].r) logread_close(src[i].r);
     free(seen.slots);
+    free(seen.owner);
     return rc;
 }
 

@@ -127,6 +127,11 @@ static bool has_seal(const uint8_t *data, int len)
 
 int seal_strip(const void *data, int len) { return has_seal(data, len) ? len - SEAL_BYTES : len; }
 
+int64_t seal_sent_us(const void *data, int len)
+{
+    return has_seal(data, len) ? (int64_t)get_be((const uint8_t *)data + len - SEAL_BYTES + AT_SENT, 8) : -1;
+}
+
 static int refuse(seal_t *s, seal_channel_t kind, seal_reason_t why)
 {
     seal_refuse(s, kind, why);

@@ -114,6 +114,9 @@ void seal_refuse(seal_t *s, seal_channel_t kind, seal_reason_t why);
 /* The encoding's length if DATA ends in a seal, else LEN: for readers of logs, which take the
  * message as it was recorded (freshness means nothing there) and keep it for what it says. */
 int seal_strip(const void *data, int len);
+/* When DATA's seal says it was sent (wall clock, us), or -1 if DATA does not end in a seal: for
+ * readers of logs (rig-logmerge orders the processes' records by it). */
+int64_t seal_sent_us(const void *data, int len);
 
 /* The channel kind's name ("RIG_COMMAND"), a reason's ("unauthenticated", ...), a role's ("plant"). */
 const char *seal_channel_name(seal_channel_t kind);

@@ -93,6 +93,9 @@ static void the_layout_is_the_documented_one(void **state)
     assert_memory_equal(t + 33, mac, 32);
     assert_int_equal(seal_strip(buf, 100 + SEAL_BYTES), 100);
     assert_int_equal(seal_strip(buf, 100), 100);
+    assert_int_equal(seal_sent_us(buf, 100 + SEAL_BYTES), NOW + 7);                 /* as be(t + 25, 8) above */
+    assert_int_equal(seal_sent_us(buf, 100), -1);                                   /* no seal there */
+    assert_int_equal(seal_sent_us(buf, SEAL_BYTES - 1), -1);                        /* too short for one */
     assert_int_equal(seal_append(&s, CH, buf, 100, 100 + SEAL_BYTES - 1, NOW), -1); /* no room */
 }
 

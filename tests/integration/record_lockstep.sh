@@ -1,0 +1,112 @@
+#!/usr/bin/env bash
+# One run, one log in lockstep too (issue 13): launch.sh merges the plant's states.lcm (stamped
+# in sim time), the controller's and teleop's records (wall clock) and lcm-logger's log (kept as
+# bus.lcm) into log.lcm with rig-logmerge --records, each record event placed by its seal's
+# sent_us (the wall clock when it was published).
+#  - probe-r1 with teleop and a logger: log.lcm holds every state of states.lcm (the same bytes),
+#    every command of the controller's record (seq without a gap, one per state it answered),
+#    every target of teleop's; its events are in time order and each state comes before the
+#    command answering it; record.json counts what log.lcm holds;
+#  - what the logger dropped (a burst of states, commands and targets cut out of bus.lcm) is in
+#    the merge all the same;
+#  - without a logger (--no-logger, as scripts/digests.sh runs) the records are merged alone;
+#    states.lcm stays the plant's own.
+source "$(dirname "$0")/common.bash"
+w=$(workdir record_lockstep)
+url=$(bus_url 7783)
+r=$w/run
+
+# check_log LOG STATES CONTROLLER TELEOP [RECORD_JSON]: the checks above, one "ok"/"not ok" line each
+check_log() {
+  PYTHONPATH=$here/tests/integration python3 - "$@" << 'EOF'
+import json, struct, sys
+from lcmlog import events, Checks
+SEAL = 65
+log, states, controller, teleop = sys.argv[1:5]
+ok = Checks()
+ev = list(events(log))
+name = log.split("/")[-1]
+seq = lambda d: struct.unpack(">q", d[16:24])[0]
+def on(path, channel): return [d for _, c, d in events(path) if c == channel]
+rec_states, rec_commands = on(states, "RIG_STATE"), on(controller, "RIG_COMMAND")
+rec_targets = [d for _, c, d in events(teleop) if c.endswith("_TARGET")]
+log_states = [d for _, c, d in ev if c == "RIG_STATE"]
+in_log = set(d for _, _, d in ev)
+# every state of states.lcm, the same bytes (seal included), in its order (a resend of the logger's between)
+it = iter(log_states)
+ok(len(rec_states) > 1000 and all(any(d == e for e in it) for d in rec_states),
+   f"{name}: every state of states.lcm, the same bytes, in order ({len(rec_states)}; {len(log_states)} in the log)")
+cseq = [seq(d) for d in rec_commands]
+answered = [struct.unpack(">q", d[24:32])[0] for d in rec_commands]
+ok(cseq == list(range(len(cseq))) and answered == cseq and len(cseq) >= len(rec_states) - 1,
+   f"{name}: the controller's record: {len(cseq)} commands, seq without a gap, one per state answered "
+   f"(state_seq = seq; {len(rec_states)} states)")
+ok(all(d in in_log for d in rec_commands), f"{name}: every command of the controller's record")
+ok(len(rec_targets) > 10 and all(d in in_log for d in rec_targets),
+   f"{name}: every target of teleop's record ({len(rec_targets)})")
+stamps = [t for t, _, _ in ev]
+back = sum(1 for a, b in zip(stamps, stamps[1:]) if b < a)
+ok(back == 0, f"{name}: events in time order ({back} stamped before the one ahead)")
+first_state, late = {}, 0
+for i, (_, c, d) in enumerate(ev):
+    if c == "RIG_STATE": first_state.setdefault(seq(d), i)
+    elif c == "RIG_COMMAND": late += first_state.get(struct.unpack(">q", d[24:32])[0], len(ev)) > i
+ok(late == 0, f"{name}: each state before the command answering it ({late} after)")
+sent = lambda d: struct.unpack(">q", d[-SEAL + 25:-SEAL + 33])[0]
+wall = sum(1 for t, c, d in ev if c == "RIG_STATE" and d in set(rec_states) and t != sent(d))
+ok(wall == 0, f"{name}: the plant's states stamped with their seal's sent_us, not sim time ({wall} not)")
+if len(sys.argv) > 5:
+    j = json.load(open(sys.argv[5]))
+    counts = {}
+    for _, c, _ in ev: counts[c] = counts.get(c, 0) + 1
+    got = {c: v["events"] for c, v in j["channels"].items()}
+    merged = {f["path"].split("/")[-1]: f["merged"] for f in j["files"]}
+    ok(got == counts and merged.get("states.lcm") == len(rec_states) and merged.get("controller.lcm") ==
+       len(on(controller, "RIG_COMMAND")) + len(on(controller, "RIG_STATUS")) and merged.get("teleop.lcm") ==
+       len(rec_targets) and j["channels"]["RIG_COMMAND"]["seq_gaps"] == 0,
+       f"record.json counts what {name} holds ({got}; merged {merged})")
+sys.exit(ok.failed > 0)
+EOF
+}
+
+bash "$here/scripts/launch.sh" probe-r1 --lockstep --duration 4 --lcm-url "$url" --out "$r" \
+  --set controller.start_enabled=true > "$w/launch.out" 2>&1; rc=$?
+check "lockstep: launch exit 0 ($rc)" test $rc = 0
+check "lockstep: the logger's log kept as bus.lcm, the merge said" \
+  bash -c "[ -s '$r/bus.lcm' ] && grep -q 'events from 4 files' '$r/logmerge.log'"
+check_log "$r/log.lcm" "$r/states.lcm" "$r/records/controller.lcm" "$r/records/teleop.lcm" "$r/record.json" ||
+  fails=$((fails + 1))
+check "lockstep: states.lcm is the plant's own (sim time from 0)" bash -c \
+  "'$bin/rig-logcsv' '$r/states.lcm' RIG_STATE > /dev/null && python3 -c '
+import sys; sys.path.insert(0, \"$here/tests/integration\"); from lcmlog import events
+t = [s for s, _, _ in events(\"$r/states.lcm\")]; sys.exit(not (t[0] == 0 and t[1] == 1000))'"
+check "lockstep: rig-logcsv reads log.lcm whole" bash -c "'$bin/rig-logcsv' '$r/log.lcm' RIG_STATE > /dev/null"
+
+# what the logger dropped: a burst of 150 events cut out of bus.lcm
+python3 - "$r/bus.lcm" "$w/dropped.lcm" << 'EOF'
+import struct, sys
+b = open(sys.argv[1], "rb").read(); out = bytearray(); i = k = 0
+while i + 28 <= len(b):
+    cl, dl = struct.unpack(">II", b[i + 20:i + 28]); n = 28 + cl + dl
+    if not 1000 <= k < 1150: out += b[i:i + n]
+    i += n; k += 1
+open(sys.argv[2], "wb").write(out)
+EOF
+"$bin/rig-logmerge" --records "$w/merged.lcm" --log "$w/dropped.lcm" --json "$w/merged.json" \
+  "$r/states.lcm" "$r/records/controller.lcm" "$r/records/teleop.lcm" 2> "$w/merged.err"; rc=$?
+check "a bus log missing a burst of 150 events: merged, exit 0 ($rc)" test $rc = 0
+check_log "$w/merged.lcm" "$r/states.lcm" "$r/records/controller.lcm" "$r/records/teleop.lcm" "$w/merged.json" |
+  sed 's/^\(not \)\{0,1\}ok - /&the logger dropped a burst: /' > "$w/merged.check"
+cat "$w/merged.check"
+grep -q "^not ok" "$w/merged.check" && fails=$((fails + 1))
+
+# without a logger: the records alone
+n=$w/nolog
+bash "$here/scripts/launch.sh" probe-r1 --lockstep --duration 2 --lcm-url "$url" --out "$n" --no-logger \
+  --set controller.start_enabled=true > "$w/nolog.out" 2>&1; rc=$?
+check "lockstep, no logger: launch exit 0 ($rc), no bus.lcm" bash -c "[ $rc = 0 ] && ! [ -e '$n/bus.lcm' ]"
+check_log "$n/log.lcm" "$n/states.lcm" "$n/records/controller.lcm" "$n/records/teleop.lcm" "$n/record.json" |
+  sed 's/^\(not \)\{0,1\}ok - /&no logger: /' > "$w/nolog.check"
+cat "$w/nolog.check"
+grep -q "^not ok" "$w/nolog.check" && fails=$((fails + 1))
+finish

@@ -5,8 +5,9 @@
 # sent_us (the wall clock when it was published).
 #  - probe-r1 with teleop and a logger: log.lcm holds every state of states.lcm (the same bytes),
 #    every command of the controller's record (seq without a gap, one per state it answered),
-#    every target of teleop's; its events are in time order and each state comes before the
-#    command answering it; record.json counts what log.lcm holds;
+#    every target of teleop's; its events are in time order, each state comes before the command
+#    answering it and after the command answering the one before; record.json counts what
+#    log.lcm holds;
 #  - what the logger dropped (a burst of states, commands and targets cut out of bus.lcm) is in
 #    the merge all the same;
 #  - without a logger (--no-logger, as scripts/digests.sh runs) the records are merged alone;
@@ -52,6 +53,12 @@ for i, (_, c, d) in enumerate(ev):
     if c == "RIG_STATE": first_state.setdefault(seq(d), i)
     elif c == "RIG_COMMAND": late += first_state.get(struct.unpack(">q", d[24:32])[0], len(ev)) > i
 ok(late == 0, f"{name}: each state before the command answering it ({late} after)")
+# and state k + 1 after command k: in lockstep the plant publishes it once it has taken that command
+first_command, early = {}, 0
+for i, (_, c, d) in enumerate(ev):
+    if c == "RIG_COMMAND": first_command.setdefault(struct.unpack(">q", d[24:32])[0], i)
+    elif c == "RIG_STATE" and seq(d) > 0: early += first_command.get(seq(d) - 1, -1) > i
+ok(early == 0, f"{name}: each state after the command answering the one before ({early} before)")
 sent = lambda d: struct.unpack(">q", d[-SEAL + 25:-SEAL + 33])[0]
 wall = sum(1 for t, c, d in ev if c == "RIG_STATE" and d in set(rec_states) and t != sent(d))
 ok(wall == 0, f"{name}: the plant's states stamped with their seal's sent_us, not sim time ({wall} not)")

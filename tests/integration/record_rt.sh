@@ -8,13 +8,19 @@
 #  - the records on a full disk (a 2 MB tmpfs): each process says the write error once with what
 #    is lost, the loop keeps its timing, the record is readable up to the error and record.json
 #    says where it ends;
-#  - bad input to rig-logmerge --records: one line naming the file, exit 1, nothing left behind.
+#  - bad input to rig-logmerge --records: one line naming the file, exit 1, nothing left behind
+#    (a record of another run among them: none of its events in this run's bus log); a record of
+#    this run cut short passes.
 source "$(dirname "$0")/common.bash"
 w=$(workdir record_rt)
 url=$(bus_url 7781)
 hogs=()
 stop_hogs() { for p in "${hogs[@]}"; do kill "$p" 2> /dev/null; done; hogs=(); }
 trap 'stop_hogs; umount "$w/small" 2>/dev/null' EXIT
+# a run before this one (its records are another run's to this one's bus log)
+bash "$here/scripts/launch.sh" probe-r1 --lockstep --duration 1 --no-logger --no-teleop --out "$w/previous" \
+  --lcm-url "$url" --set controller.start_enabled=true > "$w/previous.out" 2>&1 ||
+  notok "a lockstep run before: $(tail -1 "$w/previous.out")"
 for _ in 1 2; do sh -c 'while :; do :; done' & hogs+=($!); done
 
 run() { # run OUT [launch options]: 20 s of probe-r1 in real time, the scan looped
@@ -62,10 +68,10 @@ check "real time: log.lcm plays with lcm-logplayer" bash -c \
 check "real time: rig-logcsv reads log.lcm whole" bash -c "'$bin/rig-logcsv' '$r/log.lcm' RIG_STATE > /dev/null"
 
 # bad input: one line naming the file, exit 1, nothing left behind
-bad() { # bad WHAT FILE PATTERN
+bad() { # bad WHAT FILE PATTERN [MERGE OPTIONS...]
   local out=$w/bad.lcm
   rm -f "$out" "$out.tmp" "$w/bad.json"
-  "$bin/rig-logmerge" --records "$out" --json "$w/bad.json" "$2" 2> "$w/bad.err"
+  "$bin/rig-logmerge" --records "$out" --json "$w/bad.json" "${@:4}" "$2" 2> "$w/bad.err"
   local rc=$?
   echo "# $1: $(cat "$w/bad.err")"
   check "rig-logmerge, $1: exit 1, one line naming the file, nothing left" bash -c \
@@ -89,6 +95,31 @@ bad "random bytes" "$w/random.lcm" "damaged at byte 0"
 bad "a truncated log" "$w/truncated.lcm" "damaged at byte"
 bad "a log of another rig" "$w/other_rig.lcm" "not a record of this rig"
 bad "an empty file" "$w/empty.lcm" "empty\|no events\|damaged"
+bad "a record of another run, with this run's bus log" "$w/previous/records/controller.lcm" \
+  "none of its [0-9]* sealed events is in .*bus.lcm: a record of another run" --log "$r/bus.lcm"
+bad "a plant's record of another run, with this run's bus log" "$w/previous/states.lcm" "a record of another run" \
+  --log "$r/bus.lcm"
+"$bin/rig-logmerge" --records "$w/short.lcm" --log "$r/bus.lcm" --keep-damaged "$w/truncated.lcm" \
+  "$r/records/controller.lcm" 2> "$w/short.err"; rc=$?
+check "rig-logmerge: a record of this run cut short (a full disk), with its bus log, passes ($rc: $(tail -1 "$w/short.err"))" \
+  test $rc = 0
+# the logger's log cut at half the run (its disk full) and a controller started after that (the
+# last quarter of this run's controller record): none of its events can be in the log, and none
+# is judged (sent after the log ends), so it passes
+python3 - "$r/bus.lcm" "$r/records/controller.lcm" "$w/bus_cut.lcm" "$w/late_controller.lcm" << 'EOF'
+import struct, sys
+def cut(src, dst, keep):
+    b = open(src, "rb").read(); spans = []; i = 0
+    while i + 28 <= len(b):
+        cl, dl = struct.unpack(">II", b[i + 20:i + 28]); spans.append((i, i + 28 + cl + dl)); i += 28 + cl + dl
+    open(dst, "wb").write(b"".join(b[a:e] for a, e in keep(spans)))
+cut(sys.argv[1], sys.argv[3], lambda s: s[:len(s) // 2] + [(s[len(s) // 2][0], s[len(s) // 2][0] + 20)])  # torn
+cut(sys.argv[2], sys.argv[4], lambda s: s[3 * len(s) // 4:])
+EOF
+"$bin/rig-logmerge" --records "$w/late.lcm" --log "$w/bus_cut.lcm" --keep-damaged "$w/late_controller.lcm" \
+  2> "$w/late.err"; rc=$?
+check "rig-logmerge: a record wholly after the end of a damaged bus log passes ($rc: $(tail -1 "$w/late.err"))" \
+  test $rc = 0
 
 # the records on a full disk
 mkdir -p "$w/small"

@@ -101,8 +101,8 @@ bad "a plant's record of another run, with this run's bus log" "$w/previous/stat
   --log "$r/bus.lcm"
 "$bin/rig-logmerge" --records "$w/short.lcm" --log "$r/bus.lcm" --keep-damaged "$w/truncated.lcm" \
   "$r/records/controller.lcm" 2> "$w/short.err"; rc=$?
-check "rig-logmerge: a record of this run cut short (a full disk), with its bus log, passes ($rc: $(tail -1 "$w/short.err"))" \
-  test $rc = 0
+check "rig-logmerge: a record of this run cut short (a full disk), with its bus log, passes" \
+  bash -c "[ $rc = 0 ] || { sed 's/^/# /' '$w/short.err'; false; }"
 # the logger's log cut at half the run (its disk full) and a controller started after that (the
 # last quarter of this run's controller record): none of its events can be in the log, and none
 # is judged (sent after the log ends), so it passes

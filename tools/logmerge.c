@@ -19,7 +19,8 @@
  *   Bad input, each said in one line naming the file: a damaged or empty file (--keep-damaged
  * takes a damaged one up to the damage: a record on a full disk); a record with a channel other
  * than PREFIX RIG_* (another rig's); with --log, a record none of whose sealed events LOG holds
- * (another run's: the seal's sender id is drawn at each start). The last is safe for a record of
+ * (another run's: the seal's sender id is drawn at each start); a sealed event in two records
+ * (one record given under two names). The another-run rule is safe for a record of
  * the run itself: launch.sh starts the logger before every other process and stops it after
  * them once its file has stopped growing, every process publishes again and again (the plant at
  * 1 kHz, the controller a command per state and its status, teleop its stream), and a logger that
@@ -448,6 +449,12 @@ static int merge_records(source_t *src, int n, const char *out_path, const char 
         while (rc == 0 && logread_next(src[i].r, &ev) == 1) {
             uint64_t h = event_hash(&ev);
             size_t slot = seen_slot(&seen, h);
+            if (seen.slots[slot] && seen.owner[slot] != i && ev.recorded_len > ev.datalen) {
+                /* one publication (its seal) in two records: one record under two names */
+                fprintf(stderr, "%s: %s: event %lld is also in %s: the same record given twice\n", PROGRAM, src[i].path,
+                        (long long)ev.eventnum, src[seen.owner[slot]].path);
+                rc = -1;
+            }
             seen.slots[slot] = h;
             seen.owner[slot] = (uint8_t)i;
         }

@@ -99,6 +99,9 @@ bad "a record of another run, with this run's bus log" "$w/previous/records/cont
   "none of its [0-9]* sealed events is in .*bus.lcm: a record of another run" --log "$r/bus.lcm"
 bad "a plant's record of another run, with this run's bus log" "$w/previous/states.lcm" "a record of another run" \
   --log "$r/bus.lcm"
+cp "$r/records/controller.lcm" "$w/controller_copy.lcm"
+bad "a record given twice" "$w/controller_copy.lcm" "also in .*controller.lcm: the same record given twice" \
+  --log "$r/bus.lcm" "$r/records/controller.lcm"
 "$bin/rig-logmerge" --records "$w/short.lcm" --log "$r/bus.lcm" --keep-damaged "$w/truncated.lcm" \
   "$r/records/controller.lcm" 2> "$w/short.err"; rc=$?
 check "rig-logmerge: a record of this run cut short (a full disk), with its bus log, passes" \

@@ -27,7 +27,8 @@ ifneq ($(filter $(DEPS_GOALS),$(MAKECMDGOALS)),)
   # what the tests and the demo run besides the build: the project's Python, the tools they call
   RUN_MISSING := $(shell $(CURDIR)/build/venv/bin/python -c 'import canopen, can, mcap' 2>/dev/null || echo build/venv; \
                    for c in ffmpeg tmux valgrind clang-format candump cyclictest javac Xvfb qemu-system-x86_64 busybox cpio; do \
-                     command -v $$c >/dev/null || echo $$c; done; test -f /usr/share/java/jchart2d.jar || echo jchart2d)
+                     command -v $$c >/dev/null || echo $$c; done; test -f /usr/share/java/jchart2d.jar || echo jchart2d; \
+                   test -f $(CURDIR)/build/node/node_modules/@mcap/core/package.json || echo build/node)
 endif
 DEPS_MISSING := $(strip $(BUILD_MISSING) $(RUN_MISSING))
 DEPS_INSTALL := make deps (runs scripts/install-deps.sh: apt-get, sudo when not root; pip for build/venv)

@@ -54,3 +54,21 @@ if ! "$venv/bin/python" -c 'import canopen, can, matplotlib, mcap' 2>/dev/null; 
   /usr/bin/python3 -m venv --system-site-packages "$venv"
   "$venv/bin/pip" install -q --disable-pip-version-check "${pip_packages[@]}"
 fi
+
+# Foxglove's own MCAP reader (@mcap/core with @mcap/support's decompressors: what Foxglove and
+# Lichtblick open a file with), pinned by tests/integration/foxglove/package-lock.json, for the
+# export test: Node.js from Debian when the machine has none, the packages in build/node.
+node_dir="$(cd "$(dirname "$0")/.." && pwd)/build/node"
+lock_dir="$(cd "$(dirname "$0")/.." && pwd)/tests/integration/foxglove"
+if ! command -v npm > /dev/null; then
+  echo "install-deps: installing nodejs npm"
+  sudo=""; [ "$(id -u)" -ne 0 ] && sudo="sudo"
+  DEBIAN_FRONTEND=noninteractive $sudo apt-get install -y -q --no-install-recommends nodejs npm
+fi
+if ! cmp -s "$lock_dir/package-lock.json" "$node_dir/package-lock.json" ||
+  [ ! -f "$node_dir/node_modules/@mcap/core/package.json" ]; then
+  echo "install-deps: installing @mcap/core and @mcap/support into $node_dir"
+  mkdir -p "$node_dir"
+  cp "$lock_dir/package.json" "$lock_dir/package-lock.json" "$node_dir/"
+  (cd "$node_dir" && npm ci --no-audit --no-fund --ignore-scripts --loglevel=error)
+fi

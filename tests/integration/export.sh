@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # rig-export (issue 13, item 3): a short lockstep run of probe-r1 as MCAP and CSV, read back with
-# the mcap package's reader and compared with the LCM log decoded here (export_check.py): channel
+# the mcap package's reader and with Foxglove's own (@mcap/core, in node: what Foxglove and
+# Lichtblick open a file with), compared with the LCM log decoded here (export_check.py): channel
 # names, schema names, message counts per channel, every 100th message's fields. A log with a
 # prefixed SHADOW_ channel carrying NaN and inf, a channel whose CSV columns change, and an event
 # of a foreign type. Bad input (a
@@ -28,7 +29,16 @@ echo "# $(cat "$w/export.out") in $ms ms; $(wc -c < "$w/run.mcap") bytes of MCAP
 check "rig-export RUN --mcap --csv: exit 0 ($rc)" test $rc = 0
 check "it says what it skipped: lcm-logger's self test" grep -q 'skipped [0-9]* events on LCM_SELF_TEST' "$w/export.err"
 check_export() { PYTHONPATH=$here/tests/integration "$py" "$here/tests/integration/export_check.py" "$@"; }
-check_export "$run/log.lcm" "$w/run.mcap" "$w/csv" || fails=$((fails + 1))
+# Foxglove's own reader (@mcap/core; scripts/install-deps.sh puts it in build/node)
+fox=()
+if NODE_PATH=$here/build/node/node_modules node "$here/tests/integration/foxglove/mcap_check.js" "$w/run.mcap" \
+  > "$w/foxglove.json" 2> "$w/foxglove.err"; then
+  fox=("$w/foxglove.json")
+  echo "# Foxglove's reader: $(python3 -c 'import json,sys; d=json.load(open(sys.argv[1])); print(d["stream_records"], "records,", d["stream_messages"], "messages, every CRC checked")' "$w/foxglove.json")"
+else
+  notok "Foxglove's MCAP reader (@mcap/core) reads the file: $(head -c 300 "$w/foxglove.err")"
+fi
+check_export "$run/log.lcm" "$w/run.mcap" "$w/csv" "${fox[@]}" || fails=$((fails + 1))
 check "the MCAP file is readable by others (umask, not mkstemp's 0600)" test "$(stat -c %a "$w/run.mcap")" = 644
 check "build/bin/rig-export runs the venv's python for --mcap" \
   bash -c "[ ! -e '$bin/rig-export' ] || '$bin/rig-export' '$run' --mcap '$w/again.mcap' > /dev/null 2>&1"

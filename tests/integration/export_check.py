@@ -1,10 +1,12 @@
 """Checks rig-export's MCAP and CSVs against the LCM log they came from (tests/integration/export.sh).
 
-    export_check.py LOG MCAP CSV_DIR
+    export_check.py LOG MCAP CSV_DIR [FOXGLOVE_JSON]
 
 The MCAP is read with the `mcap` package's reader, the log with tests/integration/lcmlog.py, and
 RIG_STATE's leading fields and RIG_JOINT_TARGET's arrays decoded here by hand from the LCM
-encoding: nothing of rig-export's own code. Prints ok / not ok lines; exits 1 if one failed."""
+encoding: nothing of rig-export's own code. FOXGLOVE_JSON: what Foxglove's own reader (@mcap/core,
+tests/integration/foxglove/mcap_check.js) read of the same MCAP, held to the log too. Prints ok / not
+ok lines; exits 1 if one failed."""
 import csv
 import json
 import math
@@ -123,6 +125,20 @@ def main():
                 conforms(body, schemas[topic], f"{topic}[{i}]", problems)
     check(read == counts, f"messages read back per channel equal the log's ({read})")
     check(not problems, f"sampled messages conform to their JSON schemas ({len(sample)} checked) {problems[:3]}")
+
+    # --- the MCAP, through Foxglove's own reader (what Foxglove and Lichtblick open it with) -------
+    if len(sys.argv) > 4:
+        fox = json.load(open(sys.argv[4]))["channels"]
+        got = {t: c["count"] for t, c in fox.items()}
+        check(got == counts and all(c["parsed"] == c["count"] == c["stats_count"] for c in fox.values()),
+              f"Foxglove's reader: every message of every channel, each JSON, as many as the log's ({got})")
+        check(all(c["schema"] == type_of(t) and c["schema_encoding"] == "jsonschema" and c["message_encoding"] == "json"
+                  for t, c in fox.items()), "Foxglove's reader: the LCM types as schema names, JSON schemas")
+        first = {}
+        for stamp, channel, _ in events:
+            first.setdefault(channel, stamp * 1000)
+        check(all(c["ordered"] and int(c["first_log_ns"]) == first[t] for t, c in fox.items()),
+              "Foxglove's reader: each channel in log-time order, its first message at the log's first receive time")
 
     seen, states, targets, times = {}, 0, 0, 0
     for stamp, channel, data in events:

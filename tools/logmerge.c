@@ -286,6 +286,8 @@ typedef struct {
     int64_t at; /* the event's time in OUT (event_time) */
     int64_t used;
     int64_t sealed, judged, heard; /* a record's: sealed events, of them sent while LOG was there, and in LOG */
+    int64_t first_at, last_at;     /* the span of its events' times in OUT */
+    bool spanned;
     char damage[ERR_LEN];
 } source_t;
 
@@ -327,6 +329,27 @@ static int64_t event_time(const source_t *src)
 {
     int64_t sent = src->is_log ? -1 : seal_sent_us(src->ev.data, src->ev.recorded_len);
     return sent >= 0 ? sent : src->ev.timestamp;
+}
+
+static bool overlap(const source_t *a, const source_t *b)
+{
+    return a->spanned && b->spanned && a->first_at <= b->last_at && b->first_at <= a->last_at;
+}
+
+/* Record I, none of whose events LOG (the last source) holds: still of this run when it was sent
+ * while LOG or a record LOG heard from was being sent (a logger that missed it all: starved
+ * on a loaded host, its file stopped growing and launch.sh stopped it). When LOG heard none of
+ * any record, while another record was, and after LOG began (the logger starts first): a record
+ * of an earlier run was sent before. */
+static bool of_this_run(const source_t *src, int n, int i)
+{
+    const source_t *log = &src[n - 1];
+    bool any_heard = false;
+    for (int j = 0; j < n - 1; j++) any_heard |= src[j].heard > 0;
+    for (int j = 0; j < n; j++)
+        if (j != i && (src[j].is_log || src[j].heard || !any_heard) && overlap(&src[i], &src[j]))
+            return any_heard || (log->spanned && log->first_at <= src[i].first_at);
+    return false;
 }
 
 /* Opens SRC and reads its first event; -1 after a message. */
@@ -485,6 +508,8 @@ static int merge_records(source_t *src, int n, const char *out_path, const char 
             if (src[i].has && (best < 0 || src[i].at < src[best].at)) best = i;
         if (best < 0) break;
         source_t *s = &src[best];
+        if (!s->spanned) s->first_at = s->at, s->spanned = true;
+        s->last_at = s->at;
         bool dup = false;
         if (s->is_log) { /* a record has it: it is taken from there */
             size_t slot = seen_slot(&seen, event_hash(&s->ev));
@@ -530,9 +555,16 @@ static int merge_records(source_t *src, int n, const char *out_path, const char 
     }
     for (int i = 0; i < n && rc == 0; i++)
         if (src[i].judged && !src[i].heard) {
-            fprintf(stderr, "%s: %s: none of its %lld sealed events is in %s: a record of another run\n", PROGRAM,
-                    src[i].path, (long long)src[i].judged, log->path);
-            rc = -1;
+            if (!of_this_run(src, n, i)) {
+                fprintf(stderr, "%s: %s: none of its %lld sealed events is in %s: a record of another run\n", PROGRAM,
+                        src[i].path, (long long)src[i].judged, log->path);
+                rc = -1;
+            } else {
+                fprintf(stderr,
+                        "%s: %s: %s holds none of its %lld sealed events (the logger missed them: starved?); "
+                        "taken, as it was sent while the run's other files were\n",
+                        PROGRAM, src[i].path, log->path, (long long)src[i].judged);
+            }
         }
     if (rc == 0 && json_path) rc = write_record_json(json_path, src, n, ch, num_channels);
     if (rc == 0 && rename(tmp, out_path)) {

@@ -10,6 +10,7 @@
 #    log.lcm holds;
 #  - what the logger dropped (a burst of states, commands and targets cut out of bus.lcm) is in
 #    the merge all the same;
+#  - a starved logger that heard nothing but its self test: the records are merged all the same;
 #  - without a logger (--no-logger, as scripts/digests.sh runs) the records are merged alone;
 #    states.lcm stays the plant's own.
 source "$(dirname "$0")/common.bash"
@@ -106,6 +107,23 @@ check_log "$w/merged.lcm" "$r/states.lcm" "$r/records/controller.lcm" "$r/record
   sed 's/^\(not \)\{0,1\}ok - /&the logger dropped a burst: /' > "$w/merged.check"
 cat "$w/merged.check"
 grep -q "^not ok" "$w/merged.check" && fails=$((fails + 1))
+
+# a starved logger (seen beside a loaded host's other work: its file stopped growing, launch.sh
+# stopped it, and it held its self test alone): the records are this run's all the same
+python3 - "$r/bus.lcm" "$w/starved.lcm" << 'EOF'
+import struct, sys
+b = open(sys.argv[1], "rb").read(); cl, dl = struct.unpack(">II", b[20:28])
+open(sys.argv[2], "wb").write(b[:28 + cl + dl])
+EOF
+"$bin/rig-logmerge" --records "$w/starved-merged.lcm" --log "$w/starved.lcm" --json "$w/starved.json" \
+  "$r/states.lcm" "$r/records/controller.lcm" "$r/records/teleop.lcm" 2> "$w/starved.err"; rc=$?
+sed 's/^/# /' "$w/starved.err"
+check "a starved logger's log (its self test alone): merged, exit 0 ($rc), what it missed said for each record" \
+  bash -c "[ $rc = 0 ] && [ \$(grep -c 'the logger missed them' '$w/starved.err') = 3 ]"
+check_log "$w/starved-merged.lcm" "$r/states.lcm" "$r/records/controller.lcm" "$r/records/teleop.lcm" \
+  "$w/starved.json" | sed 's/^\(not \)\{0,1\}ok - /&a starved logger: /' > "$w/starved.check"
+cat "$w/starved.check"
+grep -q "^not ok" "$w/starved.check" && fails=$((fails + 1))
 
 # without a logger: the records alone
 n=$w/nolog

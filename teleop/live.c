@@ -30,15 +30,19 @@ typedef struct {
     int64_t seq;
     struct termios saved;
     bool raw;
-    bool holding; /* the plant is silent: nothing streamed */
+    bool holding;         /* the plant is silent: nothing streamed */
+    seal_binding_t plant; /* the plant shown (the first heard; another once it is silent) */
 } live_t;
 
 static void on_state(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
 {
     live_t *l = user;
     msg_state_t s;
-    int len = seal_open(l->o->seal, SEAL_CH_STATE, channel, rbuf->data, (int)rbuf->data_size, tick_wall_us(), NULL);
+    seal_sender_t from;
+    int len = seal_open(l->o->seal, SEAL_CH_STATE, channel, rbuf->data, (int)rbuf->data_size, tick_wall_us(), &from);
     if (len < 0 || msg_state_decode(&s, rbuf->data, len) || s.num_aux < 3) return;
+    bool silent = l->have_state && tick_wall_us() - l->state_wall_us > l->o->cfg->controller.state_timeout_us;
+    if (!seal_follow(&l->plant, &from, silent)) return; /* the robot shown is one plant's */
     l->robot = (pose_t){ s.aux[0], s.aux[1], s.aux[2], 0, false };
     l->robot_force = s.num_force ? s.force[0] : NAN;
     l->state_utime = s.utime;

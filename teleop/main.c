@@ -29,7 +29,8 @@ typedef struct {
     char ch_state[BUS_CHANNEL_LEN], ch_target[BUS_CHANNEL_LEN], ch_probe[BUS_CHANNEL_LEN];
     script_t script;
     stream_t stream;
-    int64_t clock_us; /* latest state utime (lockstep) */
+    int64_t clock_us;     /* latest state utime (lockstep) */
+    seal_binding_t plant; /* the plant whose states it follows (the first heard; another once it is silent) */
     /* the plant's liveness (issue 12, D4): a silent plant is said on stderr and the stream holds */
     int64_t last_state_mono_us; /* 0 until the first state */
     int64_t silent_after_us;    /* controller.state_timeout_us (lockstep: at least controller.lockstep_wait_us) */
@@ -46,8 +47,13 @@ static void on_state(const lcm_recv_buf_t *rbuf, const char *channel, void *user
 {
     teleop_t *t = user;
     msg_state_t s;
-    int len = seal_open(&t->seal, SEAL_CH_STATE, channel, rbuf->data, (int)rbuf->data_size, tick_wall_us(), NULL);
+    seal_sender_t from;
+    int len = seal_open(&t->seal, SEAL_CH_STATE, channel, rbuf->data, (int)rbuf->data_size, tick_wall_us(), &from);
     if (len < 0 || msg_state_decode(&s, rbuf->data, len)) return;
+    /* one plant's clock: a second plant's states (its own sim time, in lockstep) would pull the
+     * stream's clock back and forth; another is taken once the one followed has gone silent */
+    bool silent = t->last_state_mono_us && tick_monotonic_us() - t->last_state_mono_us > t->silent_after_us;
+    if (!seal_follow(&t->plant, &from, silent)) return;
     t->clock_us = s.utime;
     t->last_state_mono_us = tick_monotonic_us();
 }

@@ -8,13 +8,15 @@
  * (lcm-logger's) holds that no record does, in time order, each publication once (told by its
  * seal, which a record and the logger share); the JSON gives per channel events, first and last
  * seq, seq gaps and sources, and where each file ends.
- *   Time: a record's event is placed and stamped in OUT by its seal's sent_us, the wall clock when
- * it was published (an event without a seal keeps the record's timestamp); the logger's keep
- * theirs, when it received them. A record's own timestamp is not the wall clock in every case: a
+ *   Time: every event is placed and stamped in OUT by its seal's sent_us, the wall clock when it
+ * was published (an event without a seal, such as LCM_SELF_TEST, keeps its file's timestamp; an
+ * event is never put before its file's previous one): the order it was sent in, which is the
+ * order the processes on the bus took it in (one socket each), whatever a starved logger's
+ * receive times say. A record's own timestamp is not the wall clock in every case: a
  * lockstep plant stamps states.lcm in sim time (from 0), and a real-time plant stamps each state
  * with its tick's utime, the tick's scheduled time, where its seal says when it went out (a few us
  * later; more on a tick the plant woke late for). So each state comes before the command that
- * answers it, on the one clock the logger's receive times are on too. The controller and teleop
+ * answers it, on one clock. The controller and teleop
  * stamp their records with the time they seal, so their events keep their timestamps.
  *   Bad input, each said in one line naming the file: a damaged or empty file (--keep-damaged
  * takes a damaged one up to the damage: a record on a full disk); a record with a channel other
@@ -97,8 +99,8 @@ static int usage(FILE *f, int rc)
                    "  --prefix P       channel prefix of the rig (channel_prefix in its config)\n"
                    "--records: OUT is the RECORDs (the processes' own, --record) and what LOG (the bus\n"
                    "logger's) holds that no RECORD does, in time order, each event once (the seal tells a\n"
-                   "publication); a RECORD's events are placed and stamped by their seal's send time (wall\n"
-                   "clock), LOG's by their receive time; --json FILE: per channel events, first and last\n"
+                   "publication); events are placed and stamped by their seal's send time (wall clock;\n"
+                   "without a seal, the file's timestamp); --json FILE: per channel events, first and last\n"
                    "seq, seq gaps, sources, and where each file ends. A damaged file is an error;\n"
                    "--keep-damaged takes it up to the damage (a record on a full disk), said and in the\n"
                    "JSON. With --log, a RECORD none of whose sealed events LOG holds is another run's.\n"
@@ -322,13 +324,17 @@ static size_t seen_slot(const seen_t *s, uint64_t h)
     return i;
 }
 
-/* The event's time in OUT: a record's by its seal's sent_us, the wall clock when it was published
- * (a lockstep plant stamps its record, states.lcm, in sim time; the others stamp theirs with the
- * wall clock too), else (no seal, or the logger's event: when it was received) its timestamp. */
+/* The event's time in OUT: its seal's sent_us, the wall clock when it was published, where it has
+ * one (a lockstep plant stamps its record, states.lcm, in sim time; a logger starved on a loaded
+ * host receives late: every process on the bus reads one socket, so the order in which they were
+ * sent is the order a controller took them in), else (LCM_SELF_TEST, a tool's unsealed message)
+ * its timestamp. Never before the same file's event before it (two senders seal, then send: a
+ * few us apart, the logger's order stands). */
 static int64_t event_time(const source_t *src)
 {
-    int64_t sent = src->is_log ? -1 : seal_sent_us(src->ev.data, src->ev.recorded_len);
-    return sent >= 0 ? sent : src->ev.timestamp;
+    int64_t sent = seal_sent_us(src->ev.data, src->ev.recorded_len);
+    int64_t at = sent >= 0 ? sent : src->ev.timestamp;
+    return src->spanned && at < src->last_at ? src->last_at : at;
 }
 
 static bool overlap(const source_t *a, const source_t *b)
@@ -337,10 +343,10 @@ static bool overlap(const source_t *a, const source_t *b)
 }
 
 /* Record I, none of whose events LOG (the last source) holds: still of this run when it was sent
- * while LOG or a record LOG heard from was being sent (a logger that missed it all: starved
- * on a loaded host, its file stopped growing and launch.sh stopped it). When LOG heard none of
- * any record, while another record was, and after LOG began (the logger starts first): a record
- * of an earlier run was sent before. */
+ * while LOG or a record LOG heard from was being sent (a logger that missed it all: starved on a
+ * loaded host, its file stopped growing and launch.sh stopped it). When LOG heard none of any
+ * record: while another record was, and after LOG began (the logger starts first): a record of
+ * an earlier run was sent before. */
 static bool of_this_run(const source_t *src, int n, int i)
 {
     const source_t *log = &src[n - 1];

@@ -23,8 +23,8 @@
 #define MSG_MAX_JOINTS LIMIT_JOINTS
 #define MSG_MAX_SENSORS LIMIT_SENSORS
 #define MSG_NAME_LEN 16
-#define MSG_REASON_LEN 160 /* RIG_STATE.fault_reason, with its NUL */
-#define MSG_MAX_BYTES 4096 /* the longest message: a RIG_STATUS full to every capacity is about 2.5 kB */
+#define MSG_REASON_LEN 160           /* RIG_STATE.fault_reason, with its NUL */
+#define MSG_MAX_BYTES 4096           /* the longest message: a RIG_STATUS full to every capacity is about 2.5 kB */
 #define MSG_SOURCE_LEN SEAL_NAME_LEN /* RIG_STATE.second_source, RIG_STATUS.plant, .second_source */
 #define MSG_MAX_REFUSED SEAL_NUM_CHANNELS
 #define MSG_CHANNEL_LEN 24

@@ -248,4 +248,10 @@ bool seal_bind(seal_binding_t *b, const seal_sender_t *from)
     return false;
 }
 
+bool seal_follow(seal_binding_t *b, const seal_sender_t *from, bool bound_silent)
+{
+    if (b->bound && bound_silent && !seal_same(&b->who, from)) seal_unbind(b);
+    return seal_bind(b, from);
+}
+
 void seal_unbind(seal_binding_t *b) { b->bound = false; }

@@ -138,6 +138,10 @@ typedef struct {
 
 /* true when FROM is (now) the bound source. */
 bool seal_bind(seal_binding_t *b, const seal_sender_t *from);
+/* seal_bind for a follower no operator hands over (teleop and the plant it takes its clock from):
+ * the bound source gives way to another once it has been silent (BOUND_SILENT, the caller's
+ * judgement: a plant restarted). true when FROM is (now) the bound source. */
+bool seal_follow(seal_binding_t *b, const seal_sender_t *from, bool bound_silent);
 void seal_unbind(seal_binding_t *b);
 
 #endif

@@ -248,6 +248,23 @@ static void one_source_is_bound_until_unbound(void **state)
     assert_false(seal_bind(&b, &a));
 }
 
+/* teleop follows one plant's clock: another's states are refused while the one followed
+ * speaks, and taken once it has gone silent (a plant restarted) */
+static void a_follower_gives_way_only_to_silence(void **state)
+{
+    seal_binding_t b = { 0 };
+    seal_sender_t rig = { SEAL_PLANT, 10, 111 }, intruder = { SEAL_PLANT, 11, 222 },
+                  restarted = { SEAL_PLANT, 12, 333 };
+    assert_true(seal_follow(&b, &rig, false));
+    assert_false(seal_follow(&b, &intruder, false));
+    assert_true(seal_follow(&b, &rig, false));
+    assert_int_equal(b.foreign, 1);
+    assert_true(seal_follow(&b, &rig, true)); /* silent, then heard again: still the one */
+    assert_true(seal_follow(&b, &restarted, true));
+    assert_false(seal_follow(&b, &rig, false));
+    assert_true(seal_same(&b.who, &restarted));
+}
+
 static void key_file_errors_name_the_bus_key(void **state)
 {
     seal_t s;
@@ -273,6 +290,7 @@ int main(void)
         cmocka_unit_test(many_senders_each_keep_their_counters),
         cmocka_unit_test(a_bus_without_a_key_refuses_nothing_and_still_names_the_sender),
         cmocka_unit_test(one_source_is_bound_until_unbound),
+        cmocka_unit_test(a_follower_gives_way_only_to_silence),
         cmocka_unit_test(key_file_errors_name_the_bus_key),
     };
     return cmocka_run_group_tests(tests, setup, teardown);

@@ -58,6 +58,8 @@ int controller_init(controller_t *c, const rig_config_t *cfg, const controller_o
     targets_init(&c->targets, c->law->nq, cfg->controller.max_lead_us);
     timing_init(&c->lateness);
     timing_init(&c->compute);
+    timing_init(&c->state_transit);
+    timing_init(&c->wake_to_command);
     c->command.num_joints = c->law->nu;
     c->last_seq = -1;
     /* In lockstep a slow plant (a loaded machine) is not a danger, a dead one is: allow it as
@@ -110,6 +112,7 @@ static void second_source(controller_t *c, const seal_sender_t *from, const char
 void controller_on_state(controller_t *c, const void *data, int len, int64_t mono_us, int64_t wall_us)
 {
     seal_sender_t from;
+    int64_t sent_us = seal_sent_us(data, len);
     if ((len = open_sealed(c, SEAL_CH_STATE, data, len, &from)) < 0) {
         c->rejected_state++;
         return;
@@ -139,6 +142,7 @@ void controller_on_state(controller_t *c, const void *data, int len, int64_t mon
     }
     c->wake_mono_us = mono_us;
     c->wake_wall_us = wall_us;
+    if (sent_us >= 0 && !c->opt.shadow) timing_add(&c->state_transit, wall_us - sent_us);
     c->last_state_mono_us = mono_us; /* the plant is alive, even if we wait to answer */
     c->state = s;
     memcpy(c->pending_bytes, data, (size_t)len);
@@ -401,6 +405,7 @@ static void step(controller_t *c)
     c->command.utime = s->utime;
     c->command.state_seq = s->seq;
     c->buf_len = msg_command_encode(&c->command, c->buf, sizeof c->buf);
+    timing_add(&c->wake_to_command, c->monotonic_us() - c->wake_mono_us);
     publish(c, c->ch_command, c->buf, c->buf_len);
     c->command.seq++;
 
@@ -492,6 +497,10 @@ void controller_stats_json(const controller_t *c, FILE *f)
     timing_json(f, "lateness", &c->lateness);
     fputc(',', f);
     timing_json(f, "compute", &c->compute);
+    fputc(',', f);
+    timing_json(f, "state_transit", &c->state_transit);
+    fputc(',', f);
+    timing_json(f, "wake_to_command", &c->wake_to_command);
     fprintf(f, ",\"missed\":%lld,\"missed_states\":%lld", (long long)c->missed_deadlines, (long long)c->missed_states);
     if (c->record) record_json(c->record, f);
     fprintf(f, "}\n");

@@ -95,6 +95,9 @@ typedef struct {
     link_key_t link_key;  /* link.auth_key, in authenticated mode */
     int64_t rejected_state, rejected_target, rejected_operator, missed_states, missed_deadlines;
     timing_hist_t lateness, compute;
+    /* The critical path (docs/timing.md): a state's seal sent_us -> its arrival (wall clock,
+     * one host); the arrival -> the command handed to LCM (compute: -> after the publish). */
+    timing_hist_t state_transit, wake_to_command;
 } controller_t;
 
 /* The laws of CFG (controller.law, controller.laws, their sections of cfg->doc) with their own

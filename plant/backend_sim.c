@@ -165,8 +165,10 @@ static int run_realtime(sim_backend_t *sb, plant_t *p)
             if (p->pending) take_command(sb, p, tick_us);
         }
         timing_add(&p->lateness, tick_wait(&tick, &p->missed));
+        p->woke_mono_us = tick_monotonic_us();
         int64_t next = tick.count - 1; /* skips ticks the process slept through */
         if (advance(sb, p, plant_tick_us(p, next))) return -1;
+        timing_add(&p->integrate_after_wake, tick_monotonic_us() - p->woke_mono_us);
         p->k = next;
         decide_input(sb, p, plant_tick_us(p, p->k));
         update_forces(sb, p, plant_tick_us(p, p->k));

@@ -22,6 +22,19 @@ static int write_stats(const plant_t *p, const void *backend_ctx, const char *pa
     timing_json(f, "lateness", &p->lateness);
     fputc(',', f);
     timing_json(f, "command_latency", &p->command_latency);
+    const struct {
+        const char *name;
+        const timing_hist_t *h;
+    } steps[] = { { "wake_to_publish", &p->wake_to_publish },
+                  { "integrate_after_wake", &p->integrate_after_wake },
+                  { "command_transit", &p->command_transit },
+                  { "lockstep_wait", &p->lockstep_wait },
+                  { "lockstep_tick", &p->lockstep_tick } };
+    for (size_t i = 0; i < sizeof steps / sizeof steps[0]; i++) {
+        fputc(',', f);
+        timing_json(f, steps[i].name, steps[i].h);
+    }
+    fprintf(f, ",\"published_span_us\":%lld", (long long)(p->last_publish_mono_us - p->first_publish_mono_us));
     fprintf(f, ",\"missed\":%lld,\"states\":%lld,\"rejected\":%lld,\"state_digest\":\"%016llx\"", (long long)p->missed,
             (long long)p->k + 1, (long long)p->wd.rejected, (unsigned long long)p->digest);
     p->backend->stats_json(backend_ctx, p, f);

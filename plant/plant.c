@@ -27,7 +27,8 @@ static void on_command(const lcm_recv_buf_t *rbuf, const char *channel, void *us
 {
     plant_t *p = user;
     seal_sender_t from;
-    int len = seal_open(&p->seal, SEAL_CH_COMMAND, channel, rbuf->data, (int)rbuf->data_size, tick_wall_us(), &from);
+    int64_t wall_us = tick_wall_us();
+    int len = seal_open(&p->seal, SEAL_CH_COMMAND, channel, rbuf->data, (int)rbuf->data_size, wall_us, &from);
     if (len < 0) {
         p->wd.rejected++;
         return;
@@ -50,6 +51,8 @@ static void on_command(const lcm_recv_buf_t *rbuf, const char *channel, void *us
     p->incoming = c;
     p->pending = true;
     p->arrival_mono_us = tick_monotonic_us();
+    int64_t sent_us = seal_sent_us(rbuf->data, (int)rbuf->data_size);
+    if (sent_us >= 0) timing_add(&p->command_transit, wall_us - sent_us);
 }
 
 static void on_operator(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
@@ -98,6 +101,11 @@ void plant_init(plant_t *p)
     const model_t *m = p->model;
     timing_init(&p->lateness);
     timing_init(&p->command_latency);
+    timing_init(&p->wake_to_publish);
+    timing_init(&p->integrate_after_wake);
+    timing_init(&p->command_transit);
+    timing_init(&p->lockstep_wait);
+    timing_init(&p->lockstep_tick);
     p->command_seq = -1;
     p->digest = 0xcbf29ce484222325ull;
     p->state.num_joints = m->nq;
@@ -135,7 +143,13 @@ void plant_publish(plant_t *p)
     watchdog_published(&p->wd, p->k);
     p->buf_len = msg_state_encode(s, p->buf, sizeof p->buf);
     for (int i = 0; i < p->buf_len; i++) p->digest = (p->digest ^ p->buf[i]) * 0x100000001b3ull; /* FNV-1a */
-    p->published_mono_us[p->k % PLANT_LATENCY_RING] = tick_monotonic_us();
+    int64_t now_us = tick_monotonic_us();
+    p->published_mono_us[p->k % PLANT_LATENCY_RING] = now_us;
+    if (p->woke_mono_us) timing_add(&p->wake_to_publish, now_us - p->woke_mono_us);
+    p->woke_mono_us = 0;
+    if (p->last_publish_mono_us) timing_add(&p->lockstep_tick, now_us - p->last_publish_mono_us);
+    else p->first_publish_mono_us = now_us;
+    p->last_publish_mono_us = now_us;
     seal_publish_recorded(&p->seal, p->lcm, p->ch_state, p->buf, p->buf_len, tick_wall_us(), &p->record, s->utime);
     /* lockstep: written before the next tick, so a failure is seen at the state that failed, and
      * what is on disk is every state before it (the loop can wait; the real-time one never does) */
@@ -206,7 +220,10 @@ int plant_lockstep_wait(plant_t *p, int extra_fd, int (*on_extra)(plant_t *p, vo
         }
         if (p->pending) {
             quiet_since = tick_monotonic_us();
-            if (plant_offer_command(p) && p->wd.command.state_seq == p->k) return 1;
+            if (plant_offer_command(p) && p->wd.command.state_seq == p->k) {
+                timing_add(&p->lockstep_wait, p->arrival_mono_us - p->published_mono_us[p->k % PLANT_LATENCY_RING]);
+                return 1;
+            }
         }
     }
     return 0;

@@ -99,6 +99,13 @@ struct plant {
     const char *record_path;
     bool record_failed; /* lockstep: a write failed (said on stderr at once): the run ends */
     timing_hist_t lateness, command_latency;
+    /* The critical path step by step (docs/timing.md): the tick's wait returned -> its state
+     * handed to LCM (mono), of which the integration after the wake-up; a command's seal sent_us
+     * -> its arrival (wall clock, one host); lockstep: a state published -> its command accepted,
+     * and one state published -> the next. */
+    timing_hist_t wake_to_publish, integrate_after_wake, command_transit, lockstep_wait, lockstep_tick;
+    int64_t woke_mono_us; /* real time: when the tick's wait returned (0: not timed) */
+    int64_t first_publish_mono_us, last_publish_mono_us;
     int64_t missed;
     char err[ERR_LEN];
 };

@@ -34,7 +34,8 @@ static int write_stats(const plant_t *p, const void *backend_ctx, const char *pa
         fputc(',', f);
         timing_json(f, steps[i].name, steps[i].h);
     }
-    fprintf(f, ",\"published_span_us\":%lld", (long long)(p->last_publish_mono_us - p->first_publish_mono_us));
+    fprintf(f, ",\"period_us\":%lld,\"published_span_us\":%lld", (long long)p->cfg.period_us,
+            (long long)(p->last_publish_mono_us - p->first_publish_mono_us));
     fprintf(f, ",\"missed\":%lld,\"states\":%lld,\"rejected\":%lld,\"state_digest\":\"%016llx\"", (long long)p->missed,
             (long long)p->k + 1, (long long)p->wd.rejected, (unsigned long long)p->digest);
     p->backend->stats_json(backend_ctx, p, f);

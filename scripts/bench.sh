@@ -6,10 +6,15 @@
 #   (b) rig-plant + rig-controller, config/probe-r1.yaml, --rt, 10 s: tick / wake-up lateness,
 #       controller compute and the plant-measured state -> command latency (--stats files)
 #   (c) rig-pingpong: 20000 raw LCM round trips of 200 bytes: the floor of the bus
+#   then the critical path of (b) step by step (docs/timing.md), from the processes' own clocks
+#   (h) after (d) and (e): a closed-loop lockstep run of every rig (scripts/launch.sh --lockstep:
+#       plant, controller, teleop, logger) against ping-pong + integration + law per tick, and
+#       the issue's table (issue 14): each figure, its floor, the ratio, the goal, met or not
 #
 # Usage: make bench   (or scripts/bench.sh from the repo root, after make)
 # Environment:
 #   BENCH_PORT=7790    first of two udpm ports (rig, ping-pong), ttl=0
+#   BENCH_DURATION_S=10 the length of (a) and (b); BENCH_LOCKSTEP_S=8 each lockstep run of (h)
 #   BENCH_PM_QOS=1     hold /dev/cpu_dma_latency at 0 us during all three runs (what cyclictest
 #                      does on its own by default); unset, all three run on the untuned system,
 #                      which is what the rig processes get in normal use.
@@ -23,7 +28,8 @@ PORT=${BENCH_PORT:-7790}
 RIG_URL="udpm://239.255.76.67:$PORT?ttl=0"
 PP_URL="udpm://239.255.76.67:$((PORT + 1))?ttl=0"
 PRIO=80
-DURATION_S=10
+DURATION_S=${BENCH_DURATION_S:-10}   # shorter while iterating; quote 10 s runs
+LOCKSTEP_S=${BENCH_LOCKSTEP_S:-8}
 PP_COUNT=20000
 PP_SIZE=200
 
@@ -287,6 +293,28 @@ print("  (plant tick lateness / cyclictest:          " + fmt(ratios["plant_laten
 print("  " + wake_note)
 print("plant state->command / ping-pong RTT:        " + fmt(ratios["command_latency_over_pingpong_rtt"]))
 print("  " + path_note)
+
+# The critical path of one tick, step by step, from timestamps the processes take themselves
+# (docs/timing.md): monotonic within a process, wall clock (the seal's sent_us) across two.
+steps = [
+    ("plant: tick deadline -> woken", part(plant, "lateness")),
+    ("plant: woken -> state published", part(plant, "wake_to_publish")),
+    ("  of which integration", part(plant, "integrate_after_wake")),
+    ("bus: state sent -> controller woken", part(ctl, "state_transit")),
+    ("controller: woken -> command published", part(ctl, "wake_to_command")),
+    ("bus: command sent -> plant received", part(plant, "command_transit")),
+]
+print()
+print("critical path, one tick          %8s %7s %7s %7s %7s  (us)" % ("count", "p50", "p99", "p99.9", "max"))
+for name, d in steps:
+    if d:
+        print("%-38s %2s %7d %7d %7d %7d" % ((name, "") + tuple(int(d[k]) for k in KEYS[1:])))
+    else:
+        print("%-38s not measured" % name)
+path_steps = [d for n, d in steps if not n.startswith(" ")]
+if all(path_steps):
+    print("  sum of the p50s %d us, of the p99s %d us (percentiles do not add: a bound, not a figure)"
+          % (sum(d["p50"] for d in path_steps), sum(d["p99"] for d in path_steps)))
 for n in notes:
     print("note: " + n)
 
@@ -303,6 +331,7 @@ bench = {
     "controller": ctl,
     "pingpong": pp,
     "ratios": ratios,
+    "critical_path": {n.strip(): d for n, d in steps},
     "lateness_meaning": wake_note,
     "command_latency_path": path_note,
     "notes": notes,
@@ -377,6 +406,91 @@ for rig in rigs:
 path = f"{out}/bench.json"
 bench = json.load(open(path))
 bench["laws"] = rows
+with open(path, "w") as f:
+    json.dump(bench, f, indent=2)
+    f.write("\n")
+PY
+
+# --- (h) lockstep per rig, and the issue's table (issue 14) ---------------------------------------
+# A closed-loop lockstep run of every rig (scripts/launch.sh --lockstep: plant, controller, teleop,
+# logger; LOCKSTEP_S of rig time): the wall time per tick from the plant's own clock (its first
+# state published to its last, per tick), beside its floor: one ping-pong round trip (c) + the
+# plant's integration of one tick (d, CVODE) + the law's compute (e). Then the issue's table: each
+# figure of this run, its floor from this run, the ratio and the goal.
+say "(h) lockstep: every rig, ${LOCKSTEP_S} s of rig time closed loop (plant, controller, teleop, logger)..."
+LS_URL="udpm://239.255.76.67:$((PORT + 4))?ttl=0"
+for cfg in config/*.yaml; do
+    rig=$(basename "$cfg" .yaml)
+    rm -rf "$OUT/lockstep-$rig"
+    timeout -k 3 120 scripts/launch.sh "$cfg" --lockstep --duration "$LOCKSTEP_S" --lcm-url "$LS_URL" \
+        --out "$OUT/lockstep-$rig" > "$OUT/lockstep-$rig.log" 2>&1 ||
+        say "note: lockstep run of $rig failed: $(tail -n 1 "$OUT/lockstep-$rig.log")"
+done
+python3 - "$OUT" <<'PY'
+import glob, json, os, sys
+out = sys.argv[1]
+path = f"{out}/bench.json"
+bench = json.load(open(path))
+def load(p):
+    try: return json.load(open(p))
+    except (OSError, ValueError): return None
+pp, ct = bench.get("pingpong"), bench.get("cyclictest")
+plant, ctl = bench.get("plant") or {}, bench.get("controller") or {}
+integ = {r["rig"]: r for r in bench.get("integrators", [])}
+laws = {r["rig"]: r for r in bench.get("laws", [])}
+lock = {}
+print()
+print("lockstep, closed loop     wall/tick us   floor us (RTT + integration + law)   ratio   goal <= 1.3")
+for d in sorted(glob.glob(f"{out}/lockstep-*/")):
+    rig = os.path.basename(d.rstrip("/"))[len("lockstep-"):]
+    p, c = load(f"{d}plant.json"), load(f"{d}controller.json")
+    if not p or p.get("states", 0) < 2 or not pp:
+        print(f"  {rig:<14} not measured (see {out}/lockstep-{rig}.log)"); continue
+    wall = p["published_span_us"] / (p["states"] - 1)
+    i, l = integ.get(rig), laws.get(rig)
+    integ_us = i["cvode"]["wall_s"] * 1e6 / (i["sim_s"] * 1e6 / p.get("period_us", 1000)) if i else None
+    law_us = l["ns"]["p50"] / 1000 if l else None
+    floor = pp["p50"] + (integ_us or 0) + (law_us or 0)
+    ratio = round(wall / floor, 2)
+    lock[rig] = {"states": p["states"], "wall_us_per_tick": round(wall, 1), "pingpong_rtt_p50": pp["p50"],
+                 "integration_us_per_tick": integ_us and round(integ_us, 2), "law_us_per_tick": law_us,
+                 "floor_us": round(floor, 1), "ratio": ratio, "goal": 1.3, "met": ratio <= 1.3,
+                 "lockstep_wait": p.get("lockstep_wait"), "lockstep_tick": p.get("lockstep_tick"),
+                 "state_transit": (c or {}).get("state_transit"), "command_transit": p.get("command_transit"),
+                 "controller_compute": (c or {}).get("compute")}
+    print(f"  {rig:<14} {wall:>12.1f}   {floor:>8.1f} = {pp['p50']} + {integ_us or 0:.1f} + {law_us or 0:.3f}"
+          f"              {ratio:>5}   {'met' if ratio <= 1.3 else 'not met'}")
+    w, t = p.get("lockstep_wait") or {}, p.get("lockstep_tick") or {}
+    print(f"  {'':<14} p50 tick {t.get('p50')} us: state out -> its command in {w.get('p50')}, state transit "
+          f"{((c or {}).get('state_transit') or {}).get('p50')}, controller {((c or {}).get('compute') or {}).get('p50')}, "
+          f"command transit {(p.get('command_transit') or {}).get('p50')}")
+
+def row(name, meas, floor, goal):
+    r = {"measured": meas, "floor": floor, "goal": goal}
+    r["ratio"] = round(meas / floor, 2) if meas is not None and floor else None
+    r["met"] = r["ratio"] is not None and r["ratio"] <= goal
+    return name, r
+g = lambda d, k: d.get(k) if isinstance(d, dict) else None
+half = lambda k: g(ct, k) + g(pp, k) / 2 if g(ct, k) is not None and g(pp, k) is not None else None
+rows = [
+    row("plant tick lateness p99 / cyclictest p99", g(plant.get("lateness"), "p99"), g(ct, "p99"), 1.1),
+    row("controller wake-up lateness p50 / (cyclictest + RTT/2) p50", g(ctl.get("lateness"), "p50"), half("p50"), 1.2),
+    row("controller wake-up lateness p99 / (cyclictest + RTT/2) p99", g(ctl.get("lateness"), "p99"), half("p99"), 1.2),
+    row("plant state->command p50 / ping-pong RTT p50", g(plant.get("command_latency"), "p50"), g(pp, "p50"), 1.2),
+    row("plant state->command p99 / ping-pong RTT p99", g(plant.get("command_latency"), "p99"), g(pp, "p99"), 1.2),
+]
+for rig, r in lock.items():
+    rows.append((f"lockstep wall/tick {rig} / (RTT + integration + law)",
+                 {"measured": r["wall_us_per_tick"], "floor": r["floor_us"], "ratio": r["ratio"], "goal": 1.3, "met": r["met"]}))
+print()
+print("issue 14                                                      measured    floor   ratio   goal   met")
+for name, r in rows:
+    fmt = lambda v: "n/a" if v is None else (f"{v:.1f}" if isinstance(v, float) else str(v))
+    print(f"  {name:<58} {fmt(r['measured']):>8} {fmt(r['floor']):>8} {fmt(r['ratio']):>7} {r['goal']:>6}   "
+          f"{'yes' if r['met'] else 'no'}")
+print(f"  missed: plant {plant.get('missed', '?')} ticks, controller {ctl.get('missed', '?')} deadlines")
+bench["lockstep"] = lock
+bench["issue14"] = {name: r for name, r in rows}
 with open(path, "w") as f:
     json.dump(bench, f, indent=2)
     f.write("\n")

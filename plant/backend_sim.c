@@ -9,7 +9,9 @@
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
+#include <errno.h>
 #include <string.h>
+#include <unistd.h>
 #include "sim/drive_loop.h"
 #include "sim/measure.h"
 #include "force_queue.h"
@@ -138,43 +140,68 @@ static void publish(sim_backend_t *sb, plant_t *p)
 }
 
 /* Real time: offers the pending command; if accepted, the input switches at its arrival time,
- * so the tick is integrated piecewise. */
-static void take_command(sim_backend_t *sb, plant_t *p, int64_t tick_us)
+ * so the tick is integrated piecewise. The command answering the newest state is the tick's
+ * last input change (forces and an e-stop take effect at tick boundaries, an older answer is
+ * refused, a second answer to one state never comes): the rest of the tick is integrated at
+ * once, so that at the deadline the state goes out with nothing left to do (issue 14). The same
+ * two integrations as at the deadline, earlier: the same result. */
+static int take_command(sim_backend_t *sb, plant_t *p, int64_t tick_us)
 {
-    if (!plant_offer_command(p)) return;
+    if (!plant_offer_command(p)) return 0;
+    int64_t end = tick_us + p->cfg.period_us;
     int64_t at = p->arrival_mono_us - p->start_mono_us;
-    if (at > tick_us + p->cfg.period_us) at = tick_us + p->cfg.period_us;
-    if (advance(sb, p, at)) return;
+    if (at > end) at = end;
+    if (advance(sb, p, at)) return -1;
     decide_input(sb, p, tick_us);
+    return p->wd.command.state_seq == p->k ? advance(sb, p, end) : 0;
 }
 
+/* Real time: datagrams until the tick's deadline, which a timer in the same poll keeps
+ * (absolute, on CLOCK_MONOTONIC: no timeout computed and then slept twice); past the tick's
+ * budget of datagrams, or stopping, a plain sleep to the deadline. */
 static int run_realtime(sim_backend_t *sb, plant_t *p)
 {
     tick_t tick;
+    int timer = tick_timer_open(p->err);
+    if (timer < 0) return -1;
     plant_start_real_time(p, &tick);
     publish(sb, p);
+    int rc = 0;
     while (!plant_done(p)) {
         int64_t tick_us = plant_tick_us(p, p->k);
-        for (int64_t left;
-             (left = tick_deadline_us(&tick) - tick_monotonic_us()) > 0 && !cli_stopping() && plant_may_handle(p);
-             p->handled++) {
-            if (bus_handle(p->lcm, left) < 0) {
-                snprintf(p->err, sizeof p->err, "LCM receive failed");
-                return -1;
-            }
-            if (p->pending) take_command(sb, p, tick_us);
+        bool due = false;
+        if (tick_timer_arm(timer, tick_deadline_us(&tick))) {
+            rc = err_set(p->err, "timerfd_settime: %s", strerror(errno));
+            break;
         }
-        timing_add(&p->lateness, tick_wait(&tick, &p->missed));
+        for (int n; !due && !cli_stopping() && plant_may_handle(p); p->handled++) {
+            if ((n = bus_handle_until(p->lcm, timer)) < 0) {
+                rc = err_set(p->err, "LCM receive failed");
+                break;
+            }
+            due = n == 2;
+            if (p->pending && take_command(sb, p, tick_us)) {
+                rc = -1;
+                break;
+            }
+        }
+        if (rc) break;
+        int64_t late = due ? tick_account(&tick, tick_monotonic_us(), &p->missed) : tick_wait(&tick, &p->missed);
+        timing_add(&p->lateness, late);
         p->woke_mono_us = tick_monotonic_us();
         int64_t next = tick.count - 1; /* skips ticks the process slept through */
-        if (advance(sb, p, plant_tick_us(p, next))) return -1;
+        if (advance(sb, p, plant_tick_us(p, next))) {
+            rc = -1;
+            break;
+        }
         timing_add(&p->integrate_after_wake, tick_monotonic_us() - p->woke_mono_us);
         p->k = next;
         decide_input(sb, p, plant_tick_us(p, p->k));
         update_forces(sb, p, plant_tick_us(p, p->k));
         publish(sb, p);
     }
-    return 0;
+    close(timer);
+    return rc;
 }
 
 /* Lockstep, one tick: the input decided at t_k, the model integrated to t_k+1, state k+1 out. */

@@ -5,6 +5,7 @@
 #include <stdlib.h>
 #include <string.h>
 #include <time.h>
+#include <unistd.h>
 
 const char *bus_url(const char *explicit_url)
 {
@@ -44,5 +45,18 @@ int bus_handle(lcm_t *lcm, int64_t timeout_us)
     int n = ppoll(&pfd, 1, timeout_us < 0 ? NULL : &ts, NULL); /* ns resolution, unlike poll */
     if (n < 0) return errno == EINTR ? 0 : -1;
     if (n == 0) return 0;
+    return lcm_handle(lcm) == 0 ? 1 : -1;
+}
+
+int bus_handle_until(lcm_t *lcm, int timer_fd)
+{
+    struct pollfd pfd[2] = { { .fd = timer_fd, .events = POLLIN }, { .fd = lcm_get_fileno(lcm), .events = POLLIN } };
+    int n = ppoll(pfd, 2, NULL, NULL);
+    if (n < 0) return errno == EINTR ? 0 : -1;
+    if (pfd[0].revents & POLLIN) {
+        uint64_t expirations;
+        return read(timer_fd, &expirations, sizeof expirations) == (ssize_t)sizeof expirations || errno == EAGAIN ? 2
+                                                                                                                  : -1;
+    }
     return lcm_handle(lcm) == 0 ? 1 : -1;
 }

@@ -4,6 +4,7 @@
 #include <stdio.h>
 #include <string.h>
 #include <sys/mman.h>
+#include <sys/timerfd.h>
 #include <time.h>
 
 static int64_t clock_us(clockid_t id)
@@ -33,9 +34,13 @@ void tick_sleep_until(int64_t mono_us)
 
 int64_t tick_wait(tick_t *t, int64_t *missed)
 {
-    int64_t deadline = tick_deadline_us(t);
-    tick_sleep_until(deadline);
-    int64_t late = tick_monotonic_us() - deadline;
+    tick_sleep_until(tick_deadline_us(t));
+    return tick_account(t, tick_monotonic_us(), missed);
+}
+
+int64_t tick_account(tick_t *t, int64_t now_us, int64_t *missed)
+{
+    int64_t late = now_us - tick_deadline_us(t);
     t->count++;
     /* Falling behind by whole periods: skip them rather than fire a burst of late ticks. */
     int64_t behind = late / t->period_us;
@@ -44,6 +49,19 @@ int64_t tick_wait(tick_t *t, int64_t *missed)
         if (missed) *missed += behind;
     }
     return late;
+}
+
+int tick_timer_open(char err[ERR_LEN])
+{
+    int fd = timerfd_create(CLOCK_MONOTONIC, TFD_NONBLOCK | TFD_CLOEXEC);
+    if (fd < 0) snprintf(err, ERR_LEN, "timerfd_create: %s", strerror(errno));
+    return fd;
+}
+
+int tick_timer_arm(int fd, int64_t mono_us)
+{
+    struct itimerspec its = { .it_value = { mono_us / 1000000, (mono_us % 1000000) * 1000 } };
+    return timerfd_settime(fd, TFD_TIMER_ABSTIME, &its, NULL);
 }
 
 int tick_request_realtime(int priority, char err[ERR_LEN])

@@ -22,6 +22,16 @@ void tick_sleep_until(int64_t mono_us);
 /* Sleeps until the next deadline; returns the wake-up lateness in us and advances. When the
  * loop fell more than one period behind, the missed ticks are skipped and counted in *missed. */
 int64_t tick_wait(tick_t *t, int64_t *missed);
+/* tick_wait's accounting without its sleep, for a caller woken at NOW_US by a timer of its own
+ * (tick_timer_*): the lateness, the tick advanced, whole periods behind skipped into *missed. */
+int64_t tick_account(tick_t *t, int64_t now_us, int64_t *missed);
+
+/* A timer for a poll set that fires at an absolute time on CLOCK_MONOTONIC (timerfd): a loop
+ * that waits for datagrams and its deadline in one poll, the deadline kept by the kernel.
+ * tick_timer_open returns the descriptor or -1 with the reason in ERR; tick_timer_arm sets it to
+ * fire at MONO_US (0, or -1: errno). Reading the expiry is the caller's (bus_handle_until). */
+int tick_timer_open(char err[ERR_LEN]);
+int tick_timer_arm(int fd, int64_t mono_us);
 
 /* Asks for SCHED_FIFO at PRIORITY and locks memory. Returns 0, or -1 with the reason in ERR
  * (the caller decides whether running without real-time is acceptable). */

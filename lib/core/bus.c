@@ -53,6 +53,7 @@ int bus_handle_until(lcm_t *lcm, int timer_fd)
     struct pollfd pfd[2] = { { .fd = timer_fd, .events = POLLIN }, { .fd = lcm_get_fileno(lcm), .events = POLLIN } };
     int n = ppoll(pfd, 2, NULL, NULL);
     if (n < 0) return errno == EINTR ? 0 : -1;
+    if (pfd[0].revents & (POLLNVAL | POLLERR)) return -1; /* not a timer: it would never fire */
     if (pfd[0].revents & POLLIN) {
         uint64_t expirations;
         return read(timer_fd, &expirations, sizeof expirations) == (ssize_t)sizeof expirations || errno == EAGAIN ? 2

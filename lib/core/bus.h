@@ -21,7 +21,7 @@ const char *bus_channel(char out[BUS_CHANNEL_LEN], const char *prefix, const cha
 int bus_handle(lcm_t *lcm, int64_t timeout_us);
 /* Handles at most one message, waiting until TIMER_FD (core/tick.h: tick_timer_arm) fires.
  * Returns 1 handled, 2 the timer fired (read; nothing handled: the deadline comes first),
- * 0 interrupted by a signal, -1 error. */
+ * 0 interrupted by a signal, -1 error (TIMER_FD not a descriptor, LCM failed). */
 int bus_handle_until(lcm_t *lcm, int timer_fd);
 
 #endif

@@ -54,8 +54,11 @@ scale_row() {
     # Controller first so that it is listening when the first state goes out; timeout caps both.
     timeout -k 3 $((RUN_S + 20)) "$BIN/rig-controller" "${args[@]}" --stats "$OUT/scale-$name-controller.json" \
         > "$OUT/scale-$name-controller.log" 2>&1 &
-    local ctl=$!
-    sleep 0.5
+    local ctl=$! wait_ms=0
+    # until it listens (a fixed pause lost a whole run once on a loaded machine), at most 10 s
+    until grep -q "ready on" "$OUT/scale-$name-controller.log" 2>/dev/null || [ "$wait_ms" -ge 10000 ]; do
+        sleep 0.05; wait_ms=$((wait_ms + 50))
+    done
     timeout -k 3 $((RUN_S + 15)) "$BIN/rig-plant" "${args[@]}" --set plant.duration_s="$RUN_S" \
         --stats "$OUT/scale-$name-plant.json" > "$OUT/scale-$name-plant.log" 2>&1 ||
         say "note: rig-plant on $name exited with $?, see $OUT/scale-$name-plant.log"
@@ -103,12 +106,15 @@ for name in names:
 FIGS = [("law_offbus_us", "law off bus"), ("integrate_offbus_us", "integrate/tick"),
         ("controller_compute_us", "ctl compute rt"), ("state_to_command_us", "state->command")]
 smallest = min((r for r in rows if r["nx"]), key=lambda r: r["nx"], default=None)
+nu1 = next((r for r in rows if r["name"] == "flexarm-nu1"), None)
 def ratio(a, b):
     return round(a / b, 2) if a is not None and b else None
+def growth(r, base):
+    return {fig: {k: ratio(r[fig][k], base[fig][k]) for k in ("p50", "p99")} if base and r[fig] and base[fig] else None
+            for fig, _ in FIGS}
 for r in rows:
-    r["growth_over_smallest"] = {
-        fig: {k: ratio(r[fig][k], smallest[fig][k]) for k in ("p50", "p99")}
-        if smallest and r[fig] and smallest[fig] else None for fig, _ in FIGS}
+    r["growth_over_smallest"] = growth(r, smallest)
+    if r["name"].startswith("flexarm-nu"): r["growth_over_nu1"] = growth(r, nu1)
 
 rt = os.environ["RT"] == "1"
 cond = ("SCHED_FIFO %s (--rt, chrt off the bus)" % os.environ["PRIO"] if rt else "normal priority (SCHED_FIFO refused)")
@@ -123,12 +129,19 @@ for r in rows:
     print(f"  {r['name']:<15} {r['nx'] if r['nx'] is not None else '?':>3}  "
           + "  ".join(f"{pair(r[f], small):>19}" for f, _ in FIGS)
           + f"   {m['plant_ticks']}/{m['controller_deadlines']}")
-if smallest:
-    print(f"growth, x {smallest['name']} (nx = {smallest['nx']}), p50 / p99:")
+def growth_table(title, key, keep):
+    print(title)
     for r in rows:
-        g = r["growth_over_smallest"]
+        if not keep(r): continue
+        g = r[key]
         print(f"  {r['name']:<15} {r['nx'] if r['nx'] is not None else '?':>3}  "
               + "  ".join(f"{pair(g[f], lambda v: 'n/a' if v is None else f'x{v}'):>19}" for f, _ in FIGS))
+if smallest:
+    growth_table(f"growth with joints and states, x {smallest['name']} (nx = {smallest['nx']}), p50 / p99:",
+                 "growth_over_smallest", lambda r: True)
+if nu1:
+    growth_table(f"growth with modes, x flexarm-nu1 (nx = {nu1['nx']}), p50 / p99:", "growth_over_nu1",
+                 lambda r: "growth_over_nu1" in r)
 print("  (missed: plant ticks slept through / controller deadlines; flexarm-nuN: 8 gauges, alpha = 0.6,"
       " the shipped flexarm row: nu = 3, 4 gauges, alpha = 0.8)")
 

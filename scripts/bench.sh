@@ -498,3 +498,6 @@ with open(path, "w") as f:
     json.dump(bench, f, indent=2)
     f.write("\n")
 PY
+
+# --- (h) scale: joints and modes (scripts/bench-scale.sh; its figures under "scale") ------------
+BENCH_PORT="$PORT" HILRIG_BIN="$BIN" bash scripts/bench-scale.sh

@@ -50,6 +50,9 @@ done
 expect_error "lockstep timeout not over the controller's wait" rig-plant "$w/impatient.yaml" "$w/impatient.yaml:" \
   "plant.lockstep_timeout_us = 1000000" "not over controller.lockstep_wait_us = 1000000"
 expect_error "out of range" rig-controller "$w/range.yaml" "$w/range.yaml:" "model.motor.supply_voltage" "-24" "out of range"
+# the flexarm's number of modes (nu, make bench's scale rows): 1 .. FLEXARM_MAX_MODES = 8
+sed 's/^  modes: 3 /  modes: 9 /' "$here/config/flexarm.yaml" > "$w/modes.yaml"
+expect_error "flexarm modes out of range" rig-plant "$w/modes.yaml" "$w/modes.yaml:" "model.modes" "9" "out of range [1, 8]"
 expect_error "not a boolean" rig-controller "$w/bool.yaml" "$w/bool.yaml:" "controller.start_enabled" "maybe"
 expect_error "invalid YAML" rig-plant "$w/broken.yaml" "$w/broken.yaml:" "not valid YAML"
 expect_error "no such file" rig-plant "$w/nope.yaml" "$w/nope.yaml" "cannot open"

@@ -74,12 +74,15 @@ typedef struct {
     double mu1, mu2, mu3, mu4, mu5;
 } mus_t;
 
-static mus_t mus(const double c[4])
+/* C = { I_m, M_c, I_c, r_c } on a beam of density RHO and length LEN */
+static mus_t mus_of(const double c[4], double rho, double len)
 {
-    const double rho = 1, len = 1.4, rl3 = rho * len * len * len;
+    const double rl3 = rho * len * len * len;
     mus_t m = { c[2] / rl3, c[1] / (rho * len), c[0] / rl3, c[1] * c[3] / (rho * len * len), c[1] * c[3] * c[3] / rl3 };
     return m;
 }
+
+static mus_t mus(const double c[4]) { return mus_of(c, 1, 1.4); }
 
 /* Expanded characteristic equation (4.13) */
 static double char_4_13(const mus_t *m, double l)
@@ -183,6 +186,59 @@ static void pinned_frequencies(void **unused)
     print_message("# target 1: max rel. error vs digest %.1e, bp Ritz (nu = 5) vs char. eq. %.1e, "
                   "cs-c (7 elements) f1 %.1e f2 %.1e f3 %.1e\n",
                   worst_digest, worst_ritz, worst_spline[0], worst_spline[1], worst_spline[2]);
+}
+
+/* The shipped rig's shapes (cp, TAB 7.1) as nu grows, what make bench's scale rows run: the Ritz
+ * system frequencies against the exact ones, the roots of (4.13) for TAB 7.1. Nested bases, so
+ * each frequency is an upper bound that never rises with nu (Rayleigh-Ritz); nu = 1 has f1 only. */
+static void clamped_payload_mode_count(void **unused)
+{
+    flexarm_params_t p;
+    tab71(&p, "cp", 1, 0);
+    const double c[4] = { p.hub_inertia, p.payload_mass, p.payload_inertia, p.payload_offset };
+    mus_t m = mus_of(c, p.beam_density, p.beam_length);
+    double lam[3], exact[3];
+    roots(char_4_13, &m, 3, lam);
+    for (int i = 0; i < 3; i++)
+        exact[i] = lam[i] * lam[i] * sqrt(p.beam_stiffness / (p.beam_density * pow(p.beam_length, 4))) / (2 * M_PI);
+    /* the same numbers as alpha_pinned's exact (bp) modes, from the characteristic equation */
+    static const double bp[3] = { 5.7069, 14.0895, 25.1657 };
+    for (int i = 0; i < 3; i++) assert_float_equal(exact[i], bp[i], 1e-4);
+    /* bounds of the relative error of each frequency at each nu: about twice what this model gives
+     * (the printed line), so that the convergence is pinned; one cp mode is 14 % high on f1 */
+    static const int nus[4] = { 1, 3, 5, 8 };
+    static const double tol[4][3] = {
+        { 0.15 }, { 2.5e-4, 3.5e-3, 6e-3 }, { 5e-6, 7e-5, 8e-5 }, { 1.2e-7, 1.5e-6, 2e-6 }
+    };
+    double prev[3] = { INFINITY, INFINITY, INFINITY }, rel[4][3] = { { 0 } };
+    for (int k = 0; k < 4; k++) {
+        double f[FLEXARM_MAX_MODES];
+        tab71(&p, "cp", nus[k], 0);
+        init_ok(&p);
+        assert_int_equal(flexarm_modes(&p, f, NULL), nus[k]);
+        for (int i = 0; i < 3 && i < nus[k]; i++) {
+            rel[k][i] = f[i] / exact[i] - 1;
+            assert_true(rel[k][i] > -1e-9);      /* an upper bound */
+            assert_true(f[i] <= prev[i] + 1e-9); /* and it never rises with nu */
+            assert_true(rel[k][i] < tol[k][i]);
+            prev[i] = f[i];
+        }
+        if (nus[k] == 1) {
+            /* closed form of one cp mode (B.53)-(B.55): M = [I_t beta; beta 1], K = diag(0, omega1^2),
+             * omega1 = lambda1^2 sqrt(EI / (rho L^4)), beta = EI phi''(0) / omega1^2:
+             * omega^2 = omega1^2 / (1 - beta^2 / I_t) */
+            double dd0[FLEXARM_MAX_MODES], lam1 = p.d.lambda[0];
+            flexarm_shape(&p, 0, NULL, NULL, dd0);
+            double w1 = lam1 * lam1 * sqrt(p.beam_stiffness / (p.beam_density * pow(p.beam_length, 4)));
+            double beta = p.beam_stiffness * dd0[0] / (w1 * w1);
+            assert_float_equal(lam1, 1.43923, 1e-5); /* alpha_clamped_payload's lambda_1 */
+            assert_float_equal(f[0], w1 / sqrt(1 - beta * beta / p.d.it) / (2 * M_PI), 1e-9 * f[0]);
+        }
+    }
+    print_message("# cp, TAB 7.1: exact f = %.5f %.5f %.5f Hz; rel. error nu=1 %.1e; nu=3 %.1e %.1e %.1e; "
+                  "nu=5 %.1e %.1e %.1e; nu=8 %.1e %.1e %.1e\n",
+                  exact[0], exact[1], exact[2], rel[0][0], rel[1][0], rel[1][1], rel[1][2], rel[2][0], rel[2][1],
+                  rel[2][2], rel[3][0], rel[3][1], rel[3][2]);
 }
 
 /* --- target 15c and the cp relations ---------------------------------------------------------- */
@@ -873,15 +929,15 @@ static void rejects_bad_params(void **unused)
 int main(void)
 {
     const struct CMUnitTest tests[] = {
-        cmocka_unit_test(pinned_frequencies), cmocka_unit_test(modal_relations),
-        cmocka_unit_test(spline_tab52),       cmocka_unit_test(spline_matrices),
-        cmocka_unit_test(spline_small_basis), cmocka_unit_test(static_deflection),
-        cmocka_unit_test(alpha_pinned),       cmocka_unit_test(alpha_clamped_payload),
-        cmocka_unit_test(alpha_mode_count),   cmocka_unit_test(alpha_friction),
-        cmocka_unit_test(alpha_splines),      cmocka_unit_test(energy_conservation),
-        cmocka_unit_test(skew_symmetry),      cmocka_unit_test(linear_and_jacobian),
-        cmocka_unit_test(outputs_and_gauges), cmocka_unit_test(shipped_config),
-        cmocka_unit_test(rejects_bad_params),
+        cmocka_unit_test(pinned_frequencies),  cmocka_unit_test(modal_relations),
+        cmocka_unit_test(spline_tab52),        cmocka_unit_test(spline_matrices),
+        cmocka_unit_test(spline_small_basis),  cmocka_unit_test(static_deflection),
+        cmocka_unit_test(alpha_pinned),        cmocka_unit_test(alpha_clamped_payload),
+        cmocka_unit_test(alpha_mode_count),    cmocka_unit_test(clamped_payload_mode_count),
+        cmocka_unit_test(alpha_friction),      cmocka_unit_test(alpha_splines),
+        cmocka_unit_test(energy_conservation), cmocka_unit_test(skew_symmetry),
+        cmocka_unit_test(linear_and_jacobian), cmocka_unit_test(outputs_and_gauges),
+        cmocka_unit_test(shipped_config),      cmocka_unit_test(rejects_bad_params),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -9,8 +9,9 @@
 #       integration of each tick with the law's inputs as the plant does it (saturate, CVODE to
 #       the next tick, measure), p50/p99, and the model's state variables nx;
 #   on the bus (rig-plant + rig-controller, 3 s, law enabled, --rt when SCHED_FIFO is allowed):
-#       the controller's compute histogram (wake-up to command sent) and the plant-measured
-#       state -> command latency (the critical path), p50/p99, from their --stats files.
+#       the controller's wake-up lateness (after the plant's tick time: it holds the plant's
+#       integration before publishing), its compute histogram (wake-up to command sent) and the
+#       plant-measured state -> command latency, p50/p99, from their --stats files.
 # Then the growth: each p50 and p99 as a ratio to the smallest row's (fewest state variables).
 #
 # Usage: scripts/bench-scale.sh (bench.sh runs it last, section (h)), from the repo root after make
@@ -56,7 +57,8 @@ scale_row() {
         > "$OUT/scale-$name-controller.log" 2>&1 &
     local ctl=$! wait_ms=0
     # until it listens (a fixed pause lost a whole run once on a loaded machine), at most 10 s
-    until grep -q "ready on" "$OUT/scale-$name-controller.log" 2>/dev/null || [ "$wait_ms" -ge 10000 ]; do
+    until grep -q "ready on" "$OUT/scale-$name-controller.log" 2>/dev/null || ! kill -0 "$ctl" 2>/dev/null ||
+        [ "$wait_ms" -ge 10000 ]; do
         sleep 0.05; wait_ms=$((wait_ms + 50))
     done
     timeout -k 3 $((RUN_S + 15)) "$BIN/rig-plant" "${args[@]}" --set plant.duration_s="$RUN_S" \
@@ -97,6 +99,7 @@ for name in names:
         "law_offbus_us": pq((lb or {}).get("ns"), 1e-3),
         "integrate_offbus_us": pq((lb or {}).get("integrate_ns"), 1e-3),
         "controller_compute_us": pq((ctl or {}).get("compute")),
+        "controller_lateness_us": pq((ctl or {}).get("lateness")),
         "state_to_command_us": pq((plant or {}).get("command_latency")),
         "plant_lateness_us": pq((plant or {}).get("lateness")),
         "missed": {"plant_ticks": (plant or {}).get("missed"), "controller_deadlines": (ctl or {}).get("missed"),
@@ -104,7 +107,8 @@ for name in names:
     })
 
 FIGS = [("law_offbus_us", "law off bus"), ("integrate_offbus_us", "integrate/tick"),
-        ("controller_compute_us", "ctl compute rt"), ("state_to_command_us", "state->command")]
+        ("controller_lateness_us", "ctl wake-up late"), ("controller_compute_us", "ctl compute rt"),
+        ("state_to_command_us", "state->command")]
 smallest = min((r for r in rows if r["nx"]), key=lambda r: r["nx"], default=None)
 nu1 = next((r for r in rows if r["name"] == "flexarm-nu1"), None)
 def ratio(a, b):
@@ -148,8 +152,10 @@ print("  (missed: plant ticks slept through / controller deadlines; flexarm-nuN:
 scale = {"unit": "us", "realtime": rt, "run_s": int(os.environ["RUN_S"]), "offbus_ticks": 10000,
          "smallest_row": smallest and smallest["name"], "rows": rows,
          "meaning": "law_offbus and integrate_offbus: rig-lawbench, closed loop off the bus (integrate: saturate, "
-                    "CVODE over the tick, measure, as the plant does); controller_compute: the controller's own "
-                    "histogram, wake-up to command sent; state_to_command: the plant's, the critical path"}
+                    "CVODE over the tick, measure, as the plant does); controller_lateness: its wake-up after the "
+                    "plant's tick time, which holds the plant's integration before it publishes; "
+                    "controller_compute: the controller's own histogram, wake-up to command sent; "
+                    "state_to_command: the plant's, from just before it publishes to the command's arrival"}
 with open(f"{out}/scale.json", "w") as f:
     json.dump(scale, f, indent=2)
     f.write("\n")

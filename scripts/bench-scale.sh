@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# bench-scale.sh - make bench section (h): how the 1 kHz path grows with joints and modes.
+# bench-scale.sh - make bench section (i): how the 1 kHz path grows with joints and modes.
 # A benchmark, never a pass/fail test: it prints numbers and ratios and exits 0 unless it could
 # not run at all. Rows: probe-r1 (1 axis), probe (4 axes), the shipped flexarm (nu = 3, 4
 # gauges), the flexarm with nu = 1, 3, 5, 8 modes on the same 8 gauges and alpha = 0.6 (below
@@ -14,7 +14,7 @@
 #       plant-measured state -> command latency, p50/p99, from their --stats files.
 # Then the growth: each p50 and p99 as a ratio to the smallest row's (fewest state variables).
 #
-# Usage: scripts/bench-scale.sh (bench.sh runs it last, section (h)), from the repo root after make
+# Usage: scripts/bench-scale.sh (bench.sh runs it last, section (i)), from the repo root after make
 # Environment: BENCH_PORT (as bench.sh: this uses BENCH_PORT + 4), HILRIG_BIN, BENCH_SCALE_S=3
 # Output: a table on stdout; build/bench/scale.json, and the same under "scale" in
 # build/bench/bench.json when that exists (bench.sh's own sections write it first).
@@ -31,7 +31,7 @@ RUN_S=${BENCH_SCALE_S:-3}
 say() { echo "bench: $*"; }
 mkdir -p "$OUT" || exit 1
 for b in rig-lawbench rig-plant rig-controller; do
-    [ -x "$BIN/$b" ] || { say "(h) scale not measured: $BIN/$b is missing (run make all)"; exit 1; }
+    [ -x "$BIN/$b" ] || { say "(i) scale not measured: $BIN/$b is missing (run make all)"; exit 1; }
 done
 
 # SCHED_FIFO as bench.sh decides it: the real-time runs use --rt and the off-bus runs chrt when
@@ -67,7 +67,7 @@ scale_row() {
     kill -TERM "$ctl" 2>/dev/null; wait "$ctl" 2>/dev/null
 }
 
-say "(h) scale: law and integration per tick off the bus, then ${RUN_S} s on the bus$([ "$rt" = 1 ] && echo " (--rt)"), per rig and nu..."
+say "(i) scale: law and integration per tick off the bus, then ${RUN_S} s on the bus$([ "$rt" = 1 ] && echo " (--rt)"), per rig and nu..."
 rm -f "$OUT"/scale-*.json "$OUT"/scale-*.log "$OUT/scale.json"
 rows=(probe-r1 probe flexarm)
 scale_row probe-r1 config/probe-r1.yaml

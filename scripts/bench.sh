@@ -10,6 +10,8 @@
 #   (h) after (d) and (e): a closed-loop lockstep run of every rig (scripts/launch.sh --lockstep:
 #       plant, controller, teleop, logger) against ping-pong + integration + law per tick, and
 #       the issue's table (issue 14): each figure, its floor, the ratio, the goal, met or not
+#   (d) integrators, (e) control laws, (f) the seal and a flood, (g) the cost of recording
+#   (i) scale (scripts/bench-scale.sh): law, integration and critical path per rig and nu modes
 #
 # Usage: make bench   (or scripts/bench.sh from the repo root, after make)
 # Environment:
@@ -613,5 +615,5 @@ with open(path, "w") as f:
     f.write("\n")
 PY
 
-# --- (h) scale: joints and modes (scripts/bench-scale.sh; its figures under "scale") ------------
+# --- (i) scale: joints and modes (scripts/bench-scale.sh; its figures under "scale") ------------
 BENCH_PORT="$PORT" HILRIG_BIN="$BIN" bash scripts/bench-scale.sh

@@ -12,7 +12,10 @@
  * was published (an event without a seal, such as LCM_SELF_TEST, keeps its file's timestamp; an
  * event is never put before its file's previous one): the order it was sent in, which is the
  * order the processes on the bus took it in (one socket each), whatever a starved logger's
- * receive times say. A record's own timestamp is not the wall clock in every case: a
+ * receive times say. An event LOG holds is taken from LOG, in LOG's order (the order the bus
+ * delivered it in: a sender preempted between sealing and sending went out later than its seal
+ * says), a record's copy left out; what LOG missed comes from the records at its seal's time.
+ * A record's own timestamp is not the wall clock in every case: a
  * lockstep plant stamps states.lcm in sim time (from 0), and a real-time plant stamps each state
  * with its tick's utime, the tick's scheduled time, where its seal says when it went out (a few us
  * later; more on a tick the plant woke late for). So each state comes before the command that
@@ -452,7 +455,7 @@ static int merge_records(source_t *src, int n, const char *out_path, const char 
 {
     static channel_count_t ch[MAX_CHANNELS];
     int num_channels = 0, rc = 0;
-    seen_t seen = { 0 };
+    seen_t seen = { 0 }, heard = { 0 }; /* the records' events; LOG's sealed ones */
     int64_t record_events = 0;
     /* pass 1: the records checked and counted; 2: what they hold, to leave out of the logger's log;
      * 3: the merge */
@@ -490,6 +493,34 @@ static int merge_records(source_t *src, int n, const char *out_path, const char 
         if (src[i].r) logread_close(src[i].r);
         src[i].r = NULL;
     }
+    /* pass 2b: LOG's sealed events, which it holds in the order the bus delivered them: a record's
+     * copy is left out and LOG's taken where LOG has it (a sender preempted between sealing and
+     * sending went out later than its seal says; the processes on the bus took it when LOG did) */
+    source_t *log_src = src[n - 1].is_log ? &src[n - 1] : NULL;
+    for (int pass = 0; log_src && rc == 0 && pass < 2; pass++) {
+        logread_t *r = log_tool_open(PROGRAM, log_src->path);
+        if (!r) {
+            rc = -1;
+            break;
+        }
+        logread_event_t ev;
+        size_t count = 0;
+        while (logread_next(r, &ev) == 1)
+            if (ev.recorded_len > ev.datalen) {
+                if (pass == 1) heard.slots[seen_slot(&heard, event_hash(&ev))] = event_hash(&ev);
+                count++;
+            }
+        logread_close(r);
+        if (pass == 0) {
+            size_t slots = 1024;
+            while (slots < 2 * count + 2) slots *= 2;
+            if (!(heard.slots = calloc(slots, sizeof *heard.slots))) {
+                fprintf(stderr, "%s: out of memory\n", PROGRAM);
+                rc = -1;
+            }
+            heard.mask = slots - 1;
+        }
+    }
     char tmp[4096];
     snprintf(tmp, sizeof tmp, "%s.tmp", out_path);
     lcm_eventlog_t *out = NULL;
@@ -516,13 +547,11 @@ static int merge_records(source_t *src, int n, const char *out_path, const char 
         source_t *s = &src[best];
         if (!s->spanned) s->first_at = s->at, s->spanned = true;
         s->last_at = s->at;
-        bool dup = false;
-        if (s->is_log) { /* a record has it: it is taken from there */
-            size_t slot = seen_slot(&seen, event_hash(&s->ev));
-            if ((dup = seen.slots[slot] != 0)) src[seen.owner[slot]].heard++;
-        } else if (s->ev.recorded_len > s->ev.datalen) {
+        bool dup = false; /* a record's event LOG holds too: taken from LOG, where LOG has it */
+        if (!s->is_log && s->ev.recorded_len > s->ev.datalen) {
             s->sealed++;
             s->judged += log && (log->has || !log->damage[0]); /* LOG was there when it was sent */
+            if (heard.slots && (dup = heard.slots[seen_slot(&heard, event_hash(&s->ev))] != 0)) s->heard++;
         }
         if (!dup) {
             lcm_eventlog_event_t ev = { .eventnum = written,
@@ -587,6 +616,7 @@ static int merge_records(source_t *src, int n, const char *out_path, const char 
         if (src[i].r) logread_close(src[i].r);
     free(seen.slots);
     free(seen.owner);
+    free(heard.slots);
     return rc;
 }
 

@@ -69,9 +69,14 @@ if len(sys.argv) > 5:
     for _, c, _ in ev: counts[c] = counts.get(c, 0) + 1
     got = {c: v["events"] for c, v in j["channels"].items()}
     merged = {f["path"].split("/")[-1]: f["merged"] for f in j["files"]}
-    ok(got == counts and merged.get("states.lcm") == len(rec_states) and merged.get("controller.lcm") ==
-       len(on(controller, "RIG_COMMAND")) + len(on(controller, "RIG_STATUS")) and merged.get("teleop.lcm") ==
-       len(rec_targets) and j["channels"]["RIG_COMMAND"]["seq_gaps"] == 0,
+    # without a bus log every event comes from a record; with one, what it holds comes from it
+    # (its order is the bus's) and a record gives what it missed, at most all of its own
+    whole = {"states.lcm": len(rec_states), "teleop.lcm": len(rec_targets),
+             "controller.lcm": len(on(controller, "RIG_COMMAND")) + len(on(controller, "RIG_STATUS"))}
+    bus = [f for f in j["files"] if f["kind"] == "bus log"]
+    taken = all(merged.get(k) == v for k, v in whole.items()) if not bus else \
+        sum(merged.values()) == len(ev) and all(0 <= merged.get(k, -1) <= v for k, v in whole.items())
+    ok(got == counts and taken and j["channels"]["RIG_COMMAND"]["seq_gaps"] == 0,
        f"record.json counts what {name} holds ({got}; merged {merged})")
 sys.exit(ok.failed > 0)
 EOF

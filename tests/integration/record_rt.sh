@@ -156,8 +156,8 @@ EOF
     test "$after_full" -le $((2 * after_base + 20))
   check "full disk: the plant ran its 20 s (states $(plant_json "$f" states))" test "$(plant_json "$f" states)" = 20001
   kept=$("$bin/rig-logcsv" "$w/small.copy/plant.lcm" RIG_STATE 2> /dev/null | tail -n +2 | wc -l)
-  written=$(python3 -c 'import json,sys; d=json.load(open(sys.argv[1])); print([x["merged"] for x in d["files"] if x["path"].endswith("plant.lcm")][0])' "$f/record.json")
-  check "full disk: the plant's record is readable up to the error ($kept states; $written merged)" \
+  written=$(python3 -c 'import json,sys; d=json.load(open(sys.argv[1])); print([x["events"] for x in d["files"] if x["path"].endswith("plant.lcm")][0])' "$f/record.json")
+  check "full disk: the plant's record is readable up to the error ($kept states; the merge read $written)" \
     bash -c "[ '$kept' -gt 1000 ] && [ '$kept' = '$written' ]"
   status_records "$f/log.lcm" > "$w/full.records"
   sed 's/^/# RIG_STATUS.records: /' "$w/full.records"

@@ -13,13 +13,29 @@ cfg=(--config "$here/config/probe-r1.yaml" --lcm-url "$url")
 pids=()
 trap 'kill -TERM "${pids[@]}" 2>/dev/null; wait 2>/dev/null' EXIT
 
-lcm-logger --lcm-url="$url" --quiet --force "$w/log.lcm" > /dev/null 2>&1 & pids+=($!)
-sleep 0.3
-"$bin/rig-controller" "${cfg[@]}" --set controller.start_enabled=true 2> "$w/controller.log" & ctl=$!; pids+=($ctl)
+# the processes' own records (lib/core/record.h), not lcm-logger's: a logger starved beside two
+# CPU hogs held no state after the kill
+"$bin/rig-controller" "${cfg[@]}" --set controller.start_enabled=true --record "$w/commands.lcm" \
+  2> "$w/controller.log" & ctl=$!; pids+=($ctl)
 "$bin/rig-teleop" "${cfg[@]}" 2> "$w/teleop.log" & pids+=($!)
 sleep 0.2
-"$bin/rig-plant" "${cfg[@]}" 2> "$w/plant.log" & plant=$!; pids+=($plant)
-sleep 1.5                      # into the scan: the axis is moving
+"$bin/rig-plant" "${cfg[@]}" --record "$w/states.lcm" 2> "$w/plant.log" & plant=$!; pids+=($plant)
+# into the scan: wait until the logged states show the axis moving (a fixed sleep was not always
+# enough on a loaded machine: the test then killed a controller whose axis had not yet moved)
+moving() {
+  PYTHONPATH=$here/build/gen/python python3 - "$w/states.lcm" << 'EOF'
+import struct, sys
+from rig import state_t
+b = open(sys.argv[1], "rb").read(); i = 0; last = None
+while i + 28 <= len(b):
+    cl, dl = struct.unpack(">II", b[i + 20:i + 28])
+    if i + 28 + cl + dl > len(b): break  # the plant's writer is writing it
+    if b[i + 28:i + 28 + cl] == b"RIG_STATE": last = b[i + 28 + cl:i + 28 + cl + dl]
+    i += 28 + cl + dl
+sys.exit(not (last and abs(state_t.decode(last).velocity[0]) > 0.2))
+EOF
+}
+for _ in $(seq 100); do sleep 0.1; moving && break; done
 t_kill=${EPOCHREALTIME/./}     # wall-clock us, taken by bash itself right before the kill
 kill -KILL $ctl; wait $ctl 2>/dev/null
 sleep 0.3
@@ -28,8 +44,11 @@ sleep 0.2
 kill -TERM "${pids[@]}" 2>/dev/null; wait 2>/dev/null
 check "plant ends cleanly on SIGTERM (status $plant_rc)" test "$plant_rc" = 0
 
-"$bin/rig-logcsv" "$w/log.lcm" RIG_STATE > "$w/states.csv" || notok "states in the log"
-"$bin/rig-logcsv" "$w/log.lcm" RIG_COMMAND > "$w/commands.csv" || notok "commands in the log"
+"$bin/rig-logcsv" "$w/states.lcm" RIG_STATE > "$w/states.csv" || notok "states in the plant's record"
+# the controller's record ends where SIGKILL found its writer: its last commands may be missing,
+# which only makes the reference time the kill's
+"$bin/rig-logcsv" "$w/commands.lcm" RIG_COMMAND > "$w/commands.csv" 2> /dev/null ||
+  [ -s "$w/commands.csv" ] || notok "commands in the controller's record"
 check "watchdog: no voltage in a state dated past 5 ms + 1 tick of the last state answered, zero from then on" python3 - "$w/states.csv" "$t_kill" "$w/commands.csv" <<'PY'
 import csv, sys
 t_kill = int(sys.argv[2])

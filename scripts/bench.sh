@@ -5,7 +5,11 @@
 #   (a) cyclictest at 1 kHz, SCHED_FIFO 80, mlockall, 10 s: the wake-up floor of this kernel
 #   (b) rig-plant + rig-controller, config/probe-r1.yaml, --rt, 10 s: tick / wake-up lateness,
 #       controller compute and the plant-measured state -> command latency (--stats files)
-#   (c) rig-pingpong: 20000 raw LCM round trips of 200 bytes: the floor of the bus
+#   (c) rig-pingpong: raw LCM round trips of 200 bytes, the floor of the bus, two ways: 20000 back
+#       to back (both ends hot), then paced at the rig's period (--period-us 1000, as many as
+#       (b) has ticks: both ends sleep and wake cold, as every hop of the rig does). The paced
+#       RTT is the floor of the issue's table; the back-to-back one is printed beside it, and is
+#       the floor of lockstep (h), which runs back to back too
 #   then the critical path of (b) step by step (docs/timing.md), from the processes' own clocks
 #   (h) after (d) and (e): a closed-loop lockstep run of every rig (scripts/launch.sh --lockstep:
 #       plant, controller, teleop, logger) against ping-pong + integration + law per tick, and
@@ -34,6 +38,8 @@ DURATION_S=${BENCH_DURATION_S:-10}   # shorter while iterating; quote 10 s runs
 LOCKSTEP_S=${BENCH_LOCKSTEP_S:-8}
 PP_COUNT=20000
 PP_SIZE=200
+PP_PERIOD_US=1000                                     # the rig's period (config/probe-r1.yaml)
+PP_PACED_COUNT=$((DURATION_S * 1000000 / PP_PERIOD_US))   # as long as (b): as many samples
 
 say() { echo "bench: $*"; }
 
@@ -61,6 +67,7 @@ wait_or_kill() {
 mkdir -p "$OUT" || exit 1
 rm -f "$OUT"/cyclictest.hist "$OUT"/cyclictest.log "$OUT"/plant.json "$OUT"/controller.json \
       "$OUT"/plant.log "$OUT"/controller.log "$OUT"/pingpong.json "$OUT"/pingpong.log \
+      "$OUT"/pingpong-paced.json "$OUT"/pingpong-paced.log \
       "$OUT"/echo.log "$OUT"/bench.json "$OUT"/notes.txt
 notes=()
 
@@ -161,14 +168,22 @@ if [ ! -x "$BIN/rig-pingpong" ]; then
     notes+=("ping-pong not measured: $BIN/rig-pingpong is missing (run make all)")
     say "${notes[-1]}"
 elif [ "$mcast" = 1 ]; then
-    say "(c) ping-pong: $PP_COUNT round trips of $PP_SIZE bytes on $PP_URL..."
+    say "(c) ping-pong on $PP_URL, $PP_SIZE bytes: $PP_COUNT round trips back to back," \
+        "then $PP_PACED_COUNT paced every $PP_PERIOD_US us..."
     pprt=(); [ "$rt" = 1 ] && pprt=(--rt)
     "$BIN/rig-pingpong" --echo --lcm-url "$PP_URL" --idle-s 10 "${pprt[@]}" >"$OUT/echo.log" 2>&1 & children+=($!); echo_pid=$!
-    # Normally 2-3 s; on SIGTERM from timeout it still writes what it measured.
-    timeout -k 3 40 "$BIN/rig-pingpong" --count "$PP_COUNT" --size "$PP_SIZE" --lcm-url "$PP_URL" \
-        "${pprt[@]}" --json "$OUT/pingpong.json" >"$OUT/pingpong.log" 2>&1 & children+=($!)
-    wait_or_kill "${children[-1]}" 45
-    [ "$WAIT_RC" -ne 0 ] && { notes+=("rig-pingpong exited with $WAIT_RC: $(tail -n 1 "$OUT/pingpong.log")"); say "${notes[-1]}"; }
+    # pingpong NAME TIMEOUT_S ARGS...: one pinger run into NAME.json / NAME.log. On SIGTERM from
+    # timeout it still writes what it measured.
+    pingpong() {
+        local name=$1 limit=$2; shift 2
+        timeout -k 3 "$limit" "$BIN/rig-pingpong" --size "$PP_SIZE" --lcm-url "$PP_URL" "${pprt[@]}" "$@" \
+            --json "$OUT/$name.json" >"$OUT/$name.log" 2>&1 & children+=($!)
+        wait_or_kill "${children[-1]}" $((limit + 5))
+        [ "$WAIT_RC" -ne 0 ] &&
+            { notes+=("rig-pingpong ($name) exited with $WAIT_RC: $(tail -n 1 "$OUT/$name.log")"); say "${notes[-1]}"; }
+    }
+    pingpong pingpong 40 --count "$PP_COUNT"   # normally 2-3 s
+    pingpong pingpong-paced $((DURATION_S + 40)) --count "$PP_PACED_COUNT" --period-us "$PP_PERIOD_US"
     kill -TERM "$echo_pid" 2>/dev/null
     wait_or_kill "$echo_pid" 3
 fi
@@ -176,7 +191,7 @@ cleanup
 
 # --- table, ratios, bench.json ------------------------------------------------------------------
 BENCH_NOTES="$(printf '%s\n' "${notes[@]}")" OUT="$OUT" RT="$rt" CT_RT="$ct_rt" PM_QOS="$pm_qos" PRIO="$PRIO" DURATION_S="$DURATION_S" \
-PP_COUNT="$PP_COUNT" PP_SIZE="$PP_SIZE" RIG_URL="$RIG_URL" PP_URL="$PP_URL" python3 - <<'EOF'
+PP_COUNT="$PP_COUNT" PP_SIZE="$PP_SIZE" PP_PERIOD_US="$PP_PERIOD_US" RIG_URL="$RIG_URL" PP_URL="$PP_URL" python3 - <<'EOF'
 import json, os, platform
 
 out = os.environ["OUT"]
@@ -226,6 +241,7 @@ def cyclictest(path):
 
 ct = cyclictest(os.path.join(out, "cyclictest.hist"))
 plant, ctl, pp = load("plant.json"), load("controller.json"), load("pingpong.json")
+pp_paced = load("pingpong-paced.json")
 
 def part(obj, key):
     d = obj.get(key) if isinstance(obj, dict) else None
@@ -241,7 +257,8 @@ rows = [
     ("controller wake-up lateness", part(ctl, "lateness")),
     ("controller compute", part(ctl, "compute")),
     ("plant state->command latency", part(plant, "command_latency")),
-    ("ping-pong RTT (%s B)" % os.environ["PP_SIZE"], pp),
+    ("ping-pong RTT (%s B) paced" % os.environ["PP_SIZE"], pp_paced),
+    ("  back to back", pp),
 ]
 
 def ratio(a, b, k):
@@ -250,7 +267,10 @@ def ratio(a, b, k):
     return round(a[k] / b[k], 2)
 
 plant_lat, ctl_lat, cmd_lat = rows[1][1], rows[2][1], rows[4][1]
+# The floor of state->command is the paced round trip: each hop of the rig follows a period of
+# sleep, as each of the paced ping-pong's does; back to back both ends stay hot (docs/timing.md).
 ratios = {
+    "command_latency_over_pingpong_paced_rtt": {k: ratio(cmd_lat, pp_paced, k) for k in ("p50", "p99")},
     "controller_lateness_over_cyclictest": {k: ratio(ctl_lat, ct, k) for k in ("p50", "p99", "max")},
     "plant_lateness_over_cyclictest": {k: ratio(plant_lat, ct, k) for k in ("p50", "p99", "max")},
     "command_latency_over_pingpong_rtt": {k: ratio(cmd_lat, pp, k) for k in ("p50", "p99")},
@@ -265,8 +285,10 @@ wake_note = ("cyclictest and the plant's tick lateness are the same quantity (ti
              "LCM hop: expect it above cyclictest.")
 path_note = ("state->command is a round trip, not one-way: the plant times it from just before it "
              "publishes a state to the arrival of the command computed from it (plant -> "
-             "controller -> plant); ping-pong is also a round trip, through a zero-work echo. The "
-             "ratio is like for like: the excess is the controller's wake-up and compute.")
+             "controller -> plant); ping-pong is also a round trip, through a zero-work echo, paced "
+             "at the rig's period so that both ends wake from sleep as the rig's do. The ratio is "
+             "like for like: the excess is the controller's wake-up and compute. Back to back "
+             "(both ends hot) is shown for reference.")
 
 rt = os.environ["RT"] == "1"
 cond = "%s, 1 kHz, %s s runs, %s" % (
@@ -285,7 +307,11 @@ if plant or ctl:
     print("missed: plant %s ticks, controller %s deadlines (wake-up lateness + compute > period)"
           % ((plant or {}).get("missed", "?"), (ctl or {}).get("missed", "?")))
 if pp:
-    print("ping-pong lost: %s of %s" % (pp.get("lost"), pp.get("sent", pp.get("count"))))
+    print("ping-pong lost: %s of %s back to back" % (pp.get("lost"), pp.get("sent", pp.get("count"))))
+if pp_paced:
+    print("ping-pong paced every %s us: lost %s of %s, missed %s deadlines, send lateness p50 %s p99 %s us"
+          % (pp_paced.get("period_us"), pp_paced.get("lost"), pp_paced.get("sent"), pp_paced.get("missed"),
+             (pp_paced.get("lateness") or {}).get("p50"), (pp_paced.get("lateness") or {}).get("p99")))
 
 def fmt(r):
     return "  ".join("%s x%s" % (k, "n/a" if v is None else v) for k, v in r.items())
@@ -293,7 +319,8 @@ print()
 print("controller wake-up lateness / cyclictest:    " + fmt(ratios["controller_lateness_over_cyclictest"]))
 print("  (plant tick lateness / cyclictest:          " + fmt(ratios["plant_lateness_over_cyclictest"]) + ")")
 print("  " + wake_note)
-print("plant state->command / ping-pong RTT:        " + fmt(ratios["command_latency_over_pingpong_rtt"]))
+print("plant state->command / ping-pong RTT paced:  " + fmt(ratios["command_latency_over_pingpong_paced_rtt"]))
+print("  (/ ping-pong RTT back to back:              " + fmt(ratios["command_latency_over_pingpong_rtt"]) + ")")
 print("  " + path_note)
 
 # The critical path of one tick, step by step, from timestamps the processes take themselves
@@ -332,6 +359,7 @@ bench = {
     "plant": plant,
     "controller": ctl,
     "pingpong": pp,
+    "pingpong_paced": pp_paced,
     "ratios": ratios,
     "critical_path": {n.strip(): d for n, d in steps},
     "lateness_meaning": wake_note,
@@ -436,7 +464,9 @@ bench = json.load(open(path))
 def load(p):
     try: return json.load(open(p))
     except (OSError, ValueError): return None
-pp, ct = bench.get("pingpong"), bench.get("cyclictest")
+# pp (back to back) is lockstep's floor: lockstep runs as fast as it can, without sleeping;
+# pp_paced (every period, both ends waking from sleep) is the real-time rows' floor.
+pp, pp_paced, ct = bench.get("pingpong"), bench.get("pingpong_paced"), bench.get("cyclictest")
 plant, ctl = bench.get("plant") or {}, bench.get("controller") or {}
 integ = {r["rig"]: r for r in bench.get("integrators", [])}
 laws = {r["rig"]: r for r in bench.get("laws", [])}
@@ -467,29 +497,36 @@ for d in sorted(glob.glob(f"{out}/lockstep-*/")):
           f"{((c or {}).get('state_transit') or {}).get('p50')}, controller {((c or {}).get('compute') or {}).get('p50')}, "
           f"command transit {(p.get('command_transit') or {}).get('p50')}")
 
-def row(name, meas, floor, goal):
-    r = {"measured": meas, "floor": floor, "goal": goal}
-    r["ratio"] = round(meas / floor, 2) if meas is not None and floor else None
+share = lambda meas, floor: round(meas / floor, 2) if meas is not None and floor else None
+def row(name, meas, floor, goal, floor_b2b=None):
+    r = {"measured": meas, "floor": floor, "goal": goal, "ratio": share(meas, floor)}
     r["met"] = r["ratio"] is not None and r["ratio"] <= goal
+    if floor_b2b is not None:   # the back-to-back ping-pong's floor, for reference only
+        r["floor_back_to_back"], r["ratio_back_to_back"] = floor_b2b, share(meas, floor_b2b)
     return name, r
 g = lambda d, k: d.get(k) if isinstance(d, dict) else None
-half = lambda k: g(ct, k) + g(pp, k) / 2 if g(ct, k) is not None and g(pp, k) is not None else None
+half = lambda p, k: g(ct, k) + g(p, k) / 2 if g(ct, k) is not None and g(p, k) is not None else None
+ctl_l, cmd_l = ctl.get("lateness"), plant.get("command_latency")
 rows = [
     row("plant tick lateness p99 / cyclictest p99", g(plant.get("lateness"), "p99"), g(ct, "p99"), 1.1),
-    row("controller wake-up lateness p50 / (cyclictest + RTT/2) p50", g(ctl.get("lateness"), "p50"), half("p50"), 1.2),
-    row("controller wake-up lateness p99 / (cyclictest + RTT/2) p99", g(ctl.get("lateness"), "p99"), half("p99"), 1.2),
-    row("plant state->command p50 / ping-pong RTT p50", g(plant.get("command_latency"), "p50"), g(pp, "p50"), 1.2),
-    row("plant state->command p99 / ping-pong RTT p99", g(plant.get("command_latency"), "p99"), g(pp, "p99"), 1.2),
+    row("controller wake-up lateness p50 / (cyclictest + RTT/2) p50", g(ctl_l, "p50"), half(pp_paced, "p50"), 1.2,
+        half(pp, "p50")),
+    row("controller wake-up lateness p99 / (cyclictest + RTT/2) p99", g(ctl_l, "p99"), half(pp_paced, "p99"), 1.2,
+        half(pp, "p99")),
+    row("plant state->command p50 / ping-pong RTT p50", g(cmd_l, "p50"), g(pp_paced, "p50"), 1.2, g(pp, "p50")),
+    row("plant state->command p99 / ping-pong RTT p99", g(cmd_l, "p99"), g(pp_paced, "p99"), 1.2, g(pp, "p99")),
 ]
 for rig, r in lock.items():
     rows.append((f"lockstep wall/tick {rig} / (RTT + integration + law)",
                  {"measured": r["wall_us_per_tick"], "floor": r["floor_us"], "ratio": r["ratio"], "goal": 1.3, "met": r["met"]}))
 print()
-print("issue 14                                                      measured    floor   ratio   goal   met")
+print("issue 14 (RTT: ping-pong paced every %s us)                      measured    floor   ratio   goal   met"
+      "   (back to back: floor, ratio)" % g(pp_paced, "period_us"))
 for name, r in rows:
     fmt = lambda v: "n/a" if v is None else (f"{v:.1f}" if isinstance(v, float) else str(v))
+    ref = f"   ({fmt(r['floor_back_to_back'])}, {fmt(r['ratio_back_to_back'])})" if "floor_back_to_back" in r else ""
     print(f"  {name:<58} {fmt(r['measured']):>8} {fmt(r['floor']):>8} {fmt(r['ratio']):>7} {r['goal']:>6}   "
-          f"{'yes' if r['met'] else 'no'}")
+          f"{'yes' if r['met'] else 'no ':<3}{ref}")
 print(f"  missed: plant {plant.get('missed', '?')} ticks, controller {ctl.get('missed', '?')} deadlines")
 bench["lockstep"] = lock
 bench["issue14"] = {name: r for name, r in rows}

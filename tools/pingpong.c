@@ -1,12 +1,19 @@
 /* rig-pingpong - raw LCM round-trip baseline, no rig logic: what the bus alone costs.
  *
  *   rig-pingpong --echo [--lcm-url URL] [--channel NAME] [--idle-s S] [--rt]
- *   rig-pingpong --count N --size BYTES [--lcm-url URL] [--channel NAME] [--rt] [--json FILE]
+ *   rig-pingpong --count N --size BYTES [--period-us P] [--lcm-url URL] [--channel NAME] [--rt] [--json FILE]
  *
  * The echo republishes every message on PING_<NAME> unchanged on PONG_<NAME>. The pinger sends
  * N raw messages (the first 8 bytes are the sequence number, big-endian), one at a time, and
  * times each until its pong comes back, on CLOCK_MONOTONIC. A pong that does not come back
  * within 1 s counts as lost and the run goes on.
+ *
+ * Back to back (the default), each ping leaves as soon as the last pong is in: both ends stay
+ * hot. With --period-us P each ping leaves at an absolute deadline P apart (clock_nanosleep
+ * TIMER_ABSTIME on CLOCK_MONOTONIC, as the plant's tick), so both ends sleep between round
+ * trips and wake cold, as every hop of the rig does: the fair floor for the rig's 1 kHz path.
+ * A deadline already a whole period past when the last round trip ends is skipped and counted
+ * as missed, as the plant counts its ticks.
  *
  * Example (two shells, or & the first):
  *   rig-pingpong --echo --lcm-url 'udpm://239.255.76.67:7791?ttl=0' &
@@ -36,6 +43,7 @@
 #define MAX_LOST_IN_ROW 5       /* then the echo is gone: stop rather than wait 1 s per ping */
 #define MAX_SIZE (1 << 20)
 #define SEQ_BYTES 8
+#define MAX_PERIOD_US 1000000 /* the pong timeout: a longer period measures nothing more */
 
 static volatile sig_atomic_t stop;
 static void on_signal(int sig)
@@ -48,18 +56,22 @@ static void usage(FILE *out)
 {
     fprintf(out,
             "usage: " PROG " --echo [--lcm-url URL] [--channel NAME] [--idle-s S] [--rt]\n"
-            "       " PROG " --count N --size BYTES [--lcm-url URL] [--channel NAME] [--rt] [--json FILE]\n"
+            "       " PROG " --count N --size BYTES [--period-us P] [--lcm-url URL] [--channel NAME] [--rt]\n"
+            "                   [--json FILE]\n"
             "Raw LCM ping-pong baseline: the round-trip time of the bus alone.\n"
             "  --echo          republish every message on PING_NAME unchanged on PONG_NAME\n"
             "  --idle-s S      echo: exit after S seconds without a ping (default 30)\n"
             "  --count N       send N pings, one at a time, each waiting up to 1 s for its pong\n"
             "  --size BYTES    ping size, %d..%d (the first 8 bytes are the sequence number)\n"
+            "  --period-us P   send each ping at an absolute deadline P us apart, 1..%d (default: back\n"
+            "                  to back); deadlines passed by a whole period are skipped and counted as missed\n"
             "  --channel NAME  channels PING_NAME and PONG_NAME (default " DEFAULT_CHANNEL ")\n"
             "  --lcm-url URL   LCM URL (default $LCM_DEFAULT_URL, else " BUS_DEFAULT_URL ")\n"
             "  --rt            SCHED_FIFO priority %d and mlockall (warns and goes on if refused)\n"
-            "  --json FILE     also write {\"count\",\"p50\",\"p99\",\"p999\",\"max\",\"lost\"} (us) to FILE\n"
+            "  --json FILE     also write {\"count\",\"p50\",\"p99\",\"p999\",\"max\",\"lost\"} (us) to FILE;\n"
+            "                  paced, also \"period_us\", \"missed\" and the send \"lateness\"\n"
             "  --help          this text\n",
-            SEQ_BYTES, MAX_SIZE, RT_PRIORITY);
+            SEQ_BYTES, MAX_SIZE, MAX_PERIOD_US, RT_PRIORITY);
 }
 
 static void bad_usage(const char *msg, const char *arg)
@@ -217,7 +229,16 @@ static int64_t round_trip(lcm_t *lcm, const char *ping, pinger_t *p, uint8_t *bu
     return p->got ? p->recv_us - sent : -1;
 }
 
-static int write_json(const char *path, const timing_summary_t *s, int64_t sent, int64_t lost, int size)
+/* What a paced run adds to a back-to-back one: its period, the deadlines it missed, and how late
+ * the pinger itself woke for each ping (its own floor, as cyclictest's). */
+typedef struct {
+    int64_t period_us; /* 0: back to back */
+    int64_t missed;
+    timing_summary_t lateness;
+} pacing_t;
+
+static int write_json(const char *path, const timing_summary_t *s, int64_t sent, int64_t lost, int size,
+                      const pacing_t *pace)
 {
     FILE *f = fopen(path, "w");
     if (!f) {
@@ -226,9 +247,18 @@ static int write_json(const char *path, const timing_summary_t *s, int64_t sent,
     }
     fprintf(f,
             "{\"count\": %lld, \"p50\": %lld, \"p99\": %lld, \"p999\": %lld, \"max\": %lld, "
-            "\"lost\": %lld, \"sent\": %lld, \"size\": %d, \"unit\": \"us\"}\n",
+            "\"lost\": %lld, \"sent\": %lld, \"size\": %d, ",
             (long long)s->count, (long long)s->p50, (long long)s->p99, (long long)s->p999, (long long)s->max,
             (long long)lost, (long long)sent, size);
+    if (pace->period_us > 0) {
+        const timing_summary_t *l = &pace->lateness;
+        fprintf(f,
+                "\"period_us\": %lld, \"missed\": %lld, \"lateness\": {\"count\": %lld, \"p50\": %lld, "
+                "\"p99\": %lld, \"p999\": %lld, \"max\": %lld}, ",
+                (long long)pace->period_us, (long long)pace->missed, (long long)l->count, (long long)l->p50,
+                (long long)l->p99, (long long)l->p999, (long long)l->max);
+    }
+    fprintf(f, "\"unit\": \"us\"}\n");
     if (fclose(f) != 0) {
         fprintf(stderr, PROG ": cannot write %s: %s\n", path, strerror(errno));
         return -1;
@@ -236,10 +266,10 @@ static int write_json(const char *path, const timing_summary_t *s, int64_t sent,
     return 0;
 }
 
-static timing_hist_t hist; /* ~12 kB: static rather than on the stack */
+static timing_hist_t hist, send_lateness; /* ~12 kB each: static rather than on the stack */
 
-static int run_ping(const char *url, const char *ping, const char *pong, long long count, int size, bool rt,
-                    const char *json)
+static int run_ping(const char *url, const char *ping, const char *pong, long long count, int size, int64_t period_us,
+                    bool rt, const char *json)
 {
     request_realtime(rt);
     uint8_t *buf = malloc(size);
@@ -273,8 +303,13 @@ static int run_ping(const char *url, const char *ping, const char *pong, long lo
         if (round_trip(lcm, ping, &p, buf, size, seq++, PONG_TIMEOUT_US) == -2) goto lcm_error;
 
     timing_init(&hist);
+    timing_init(&send_lateness);
+    pacing_t pace = { .period_us = period_us };
+    tick_t tick;
+    if (period_us > 0) tick_init(&tick, period_us, tick_monotonic_us());
     int64_t sent = 0, lost = 0, in_row = 0;
     for (long long i = 0; i < count && !stop && in_row < MAX_LOST_IN_ROW; i++) {
+        if (period_us > 0) timing_add(&send_lateness, tick_wait(&tick, &pace.missed));
         r = round_trip(lcm, ping, &p, buf, size, seq++, PONG_TIMEOUT_US);
         if (r == -2) goto lcm_error;
         if (stop) break; /* an interrupted wait is not a loss */
@@ -290,11 +325,18 @@ static int run_ping(const char *url, const char *ping, const char *pong, long lo
 
     timing_summary_t s = timing_summary(&hist);
     printf("pingpong: %lld round trips, RTT p50 %lld us p99 %lld us p99.9 %lld us max %lld us, "
-           "lost %lld\n",
+           "lost %lld",
            (long long)s.count, (long long)s.p50, (long long)s.p99, (long long)s.p999, (long long)s.max,
            (long long)lost);
+    if (period_us > 0) {
+        pace.lateness = timing_summary(&send_lateness);
+        printf("; paced every %lld us: missed %lld deadlines, send lateness p50 %lld us p99 %lld us",
+               (long long)period_us, (long long)pace.missed, (long long)pace.lateness.p50,
+               (long long)pace.lateness.p99);
+    }
+    printf("\n");
     fflush(stdout);
-    if (json && write_json(json, &s, sent, lost, size) != 0) rc = 1;
+    if (json && write_json(json, &s, sent, lost, size, &pace) != 0) rc = 1;
     if (stop) {
         fprintf(stderr, PROG ": interrupted after %lld of %lld pings\n", (long long)sent, count);
         rc = 1;
@@ -319,11 +361,12 @@ out:
 
 int main(int argc, char **argv)
 {
-    enum { OPT_ECHO = 1, OPT_COUNT, OPT_SIZE, OPT_URL, OPT_CHANNEL, OPT_IDLE, OPT_RT, OPT_JSON, OPT_HELP };
+    enum { OPT_ECHO = 1, OPT_COUNT, OPT_SIZE, OPT_PERIOD, OPT_URL, OPT_CHANNEL, OPT_IDLE, OPT_RT, OPT_JSON, OPT_HELP };
     static const struct option opts[] = {
         { "echo", no_argument, NULL, OPT_ECHO },
         { "count", required_argument, NULL, OPT_COUNT },
         { "size", required_argument, NULL, OPT_SIZE },
+        { "period-us", required_argument, NULL, OPT_PERIOD },
         { "lcm-url", required_argument, NULL, OPT_URL },
         { "channel", required_argument, NULL, OPT_CHANNEL },
         { "idle-s", required_argument, NULL, OPT_IDLE },
@@ -333,7 +376,7 @@ int main(int argc, char **argv)
         { NULL, 0, NULL, 0 },
     };
     bool echo = false, rt = false;
-    long long count = -1, size = -1, idle_s = 30;
+    long long count = -1, size = -1, idle_s = 30, period_us = 0;
     const char *url = NULL, *name = DEFAULT_CHANNEL, *json = NULL;
 
     opterr = 0; /* our own message, then the usage */
@@ -343,6 +386,7 @@ int main(int argc, char **argv)
         case OPT_ECHO: echo = true; break;
         case OPT_COUNT: count = parse_int(optarg, "--count", 1, 1000000000LL); break;
         case OPT_SIZE: size = parse_int(optarg, "--size", SEQ_BYTES, MAX_SIZE); break;
+        case OPT_PERIOD: period_us = parse_int(optarg, "--period-us", 1, MAX_PERIOD_US); break;
         case OPT_URL: url = optarg; break;
         case OPT_CHANNEL: name = optarg; break;
         case OPT_IDLE: idle_s = parse_int(optarg, "--idle-s", 1, 86400); break;
@@ -354,6 +398,7 @@ int main(int argc, char **argv)
     }
     if (optind < argc) bad_usage("unexpected argument", argv[optind]);
     if (echo && (count >= 0 || size >= 0 || json)) bad_usage("--echo takes no --count, --size or --json", NULL);
+    if (echo && period_us > 0) bad_usage("--echo takes no --period-us", NULL);
     if (!echo && (count < 0 || size < 0)) bad_usage("need --echo, or --count N and --size BYTES", NULL);
     if (!*name || strlen(name) > BUS_CHANNEL_LEN - 6) bad_usage("bad --channel", name);
 
@@ -364,5 +409,5 @@ int main(int argc, char **argv)
     catch_signals();
 
     if (echo) return run_echo(url, ping, pong, idle_s, rt);
-    return run_ping(url, ping, pong, count, (int)size, rt, json);
+    return run_ping(url, ping, pong, count, (int)size, period_us, rt, json);
 }

@@ -520,13 +520,17 @@ for rig, r in lock.items():
     rows.append((f"lockstep wall/tick {rig} / (RTT + integration + law)",
                  {"measured": r["wall_us_per_tick"], "floor": r["floor_us"], "ratio": r["ratio"], "goal": 1.3, "met": r["met"]}))
 print()
-print("issue 14 (RTT: ping-pong paced every %s us)                      measured    floor   ratio   goal   met"
-      "   (back to back: floor, ratio)" % g(pp_paced, "period_us"))
+print("issue 14                                                      measured    floor   ratio   goal   met"
+      "   back to back: floor, ratio")
 for name, r in rows:
-    fmt = lambda v: "n/a" if v is None else (f"{v:.1f}" if isinstance(v, float) else str(v))
-    ref = f"   ({fmt(r['floor_back_to_back'])}, {fmt(r['ratio_back_to_back'])})" if "floor_back_to_back" in r else ""
-    print(f"  {name:<58} {fmt(r['measured']):>8} {fmt(r['floor']):>8} {fmt(r['ratio']):>7} {r['goal']:>6}   "
-          f"{'yes' if r['met'] else 'no ':<3}{ref}")
+    fmt = lambda v, f=".1f": "n/a" if v is None else (format(v, f) if isinstance(v, float) else str(v))
+    ref = ""
+    if "floor_back_to_back" in r:
+        ref = f"   {fmt(r['floor_back_to_back']):>8}  {fmt(r['ratio_back_to_back'], '.2f'):>5}"
+    print(f"  {name:<58} {fmt(r['measured']):>8} {fmt(r['floor']):>8} {fmt(r['ratio'], '.2f'):>7} {r['goal']:>6}   "
+          f"{'yes' if r['met'] else 'no':<3}{ref}".rstrip())
+print(f"  RTT: ping-pong paced every {g(pp_paced, 'period_us')} us (the rig's period: both ends wake from sleep, as "
+      f"the rig's do); back to back beside it for reference; lockstep's floor is back to back")
 print(f"  missed: plant {plant.get('missed', '?')} ticks, controller {ctl.get('missed', '?')} deadlines")
 bench["lockstep"] = lock
 bench["issue14"] = {name: r for name, r in rows}

@@ -23,11 +23,16 @@ check "--echo --period-us: exit 2 ($rc), says the echo takes none" \
 echo_pid=$!
 # field FILE EXPR: a value of the JSON, by a Python expression on j
 field() { python3 -c 'import json, sys; j = json.load(open(sys.argv[1])); print(eval(sys.argv[2]))' "$1" "$2"; }
+# pinger NAME N ARGS...: N pings into NAME.json / NAME.out, its exit status in rc
+pinger() {
+  local name=$1 count=$2; shift 2
+  "$bin/rig-pingpong" --count "$count" --lcm-url "$url" --json "$w/$name.json" "$@" > "$w/$name.out" 2>&1
+  rc=$?
+  echo "# $(cat "$w/$name.out")"
+}
 
 n=200
-"$bin/rig-pingpong" --count $n --size 200 --period-us 2000 --lcm-url "$url" --json "$w/paced.json" > "$w/paced.out" 2>&1
-rc=$?
-echo "# $(cat "$w/paced.out")"
+pinger paced $n --size 200 --period-us 2000
 check "paced every 2000 us: exit 0 ($rc), $n pongs for $n pings, none lost" \
   test "$rc" = 0 -a "$(field "$w/paced.json" '(j["count"], j["sent"], j["lost"])')" = "($n, $n, 0)"
 check "paced: the JSON holds its period, a missed count and the send lateness of every ping" \
@@ -36,14 +41,11 @@ check "paced: the JSON holds its period, a missed count and the send lateness of
 check "paced: stdout says the period and the missed deadlines" grep -q "paced every 2000 us: missed [0-9]* deadlines" "$w/paced.out"
 
 n=50
-"$bin/rig-pingpong" --count $n --size 64 --period-us 1 --lcm-url "$url" --json "$w/tight.json" > "$w/tight.out" 2>&1
-rc=$?
-echo "# $(cat "$w/tight.out")"
+pinger tight $n --size 64 --period-us 1
 check "paced every 1 us: exit 0 ($rc), $n pongs, every deadline after the first missed (>= $((n - 1)))" \
   test "$rc" = 0 -a "$(field "$w/tight.json" '(j["count"], j["lost"], j["missed"] >= '$((n - 1))')')" = "($n, 0, True)"
 
-"$bin/rig-pingpong" --count $n --size 64 --lcm-url "$url" --json "$w/b2b.json" > "$w/b2b.out" 2>&1
-rc=$?
+pinger b2b $n --size 64
 check "back to back (no --period-us): exit 0 ($rc), $n pongs, the JSON as before (no period, no missed)" \
   test "$rc" = 0 -a "$(field "$w/b2b.json" '(j["count"], "period_us" in j, "missed" in j)')" = "($n, False, False)"
 kill -TERM $echo_pid 2> /dev/null

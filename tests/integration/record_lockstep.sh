@@ -61,8 +61,13 @@ for i, (_, c, d) in enumerate(ev):
     elif c == "RIG_STATE" and seq(d) > 0: early += first_command.get(seq(d) - 1, -1) > i
 ok(early == 0, f"{name}: each state after the command answering the one before ({early} before)")
 sent = lambda d: struct.unpack(">q", d[-SEAL + 25:-SEAL + 33])[0]
-wall = sum(1 for t, c, d in ev if c == "RIG_STATE" and d in set(rec_states) and t != sent(d))
-ok(wall == 0, f"{name}: the plant's states stamped with their seal's sent_us, not sim time ({wall} not)")
+# at their seal's sent_us, or a little after it where the bus log's order puts them after an
+# event sealed later (a sender preempted between sealing and sending): never sim time
+rec_set = set(rec_states)
+off = [t - sent(d) for t, c, d in ev if c == "RIG_STATE" and d in rec_set]
+wall = sum(1 for x in off if not 0 <= x <= 1000000)  # sim time is 10^15 us away
+ok(wall == 0, f"{name}: the plant's states stamped with their seal's sent_us (0 to 1 s after it: "
+              f"{sum(1 for x in off if x)} after, at most {max(off)} us), not sim time ({wall} not)")
 if len(sys.argv) > 5:
     j = json.load(open(sys.argv[5]))
     counts = {}

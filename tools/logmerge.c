@@ -448,7 +448,7 @@ static channel_count_t *channel_of(channel_count_t *ch, int *num, const char *na
     return c;
 }
 
-/* The sources' events by timestamp into OUT (each once), and JSON_PATH; -1 after a message and
+/* The sources' events in time order into OUT (each once), and JSON_PATH; -1 after a message and
  * nothing left behind. */
 static int merge_records(source_t *src, int n, const char *out_path, const char *json_path, const char *prefix,
                          bool keep_damaged)

@@ -43,6 +43,12 @@ typedef struct {
     uint8_t buf[MSG_MAX_BYTES];
 } teleop_t;
 
+/* The plant followed has been silent past the timeout at NOW (monotonic); never before a state. */
+static bool plant_quiet(const teleop_t *t, int64_t now)
+{
+    return t->last_state_mono_us && now - t->last_state_mono_us > t->silent_after_us;
+}
+
 static void on_state(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
 {
     teleop_t *t = user;
@@ -52,8 +58,7 @@ static void on_state(const lcm_recv_buf_t *rbuf, const char *channel, void *user
     if (len < 0 || msg_state_decode(&s, rbuf->data, len)) return;
     /* one plant's clock: a second plant's states (its own sim time, in lockstep) would pull the
      * stream's clock back and forth; another is taken once the one followed has gone silent */
-    bool silent = t->last_state_mono_us && tick_monotonic_us() - t->last_state_mono_us > t->silent_after_us;
-    if (!seal_follow(&t->plant, &from, silent)) return;
+    if (!seal_follow(&t->plant, &from, plant_quiet(t, tick_monotonic_us()))) return;
     t->clock_us = s.utime;
     t->last_state_mono_us = tick_monotonic_us();
 }
@@ -63,7 +68,7 @@ static void on_state(const lcm_recv_buf_t *rbuf, const char *channel, void *user
 static bool plant_silent(teleop_t *t, int64_t *since_us)
 {
     int64_t now = tick_monotonic_us(), silence = now - t->last_state_mono_us;
-    bool silent = t->last_state_mono_us && silence > t->silent_after_us;
+    bool silent = plant_quiet(t, now);
     if (silent && !t->holding) {
         fprintf(stderr, "rig-teleop: no state from the plant for %lld ms: holding the last target, streaming stopped\n",
                 (long long)(silence / 1000));

@@ -55,6 +55,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
 
 #include <lcm/lcm.h>
 
@@ -284,7 +285,7 @@ static int merge(merge_t *m, const char *path)
 
 typedef struct {
     const char *path;
-    bool is_log; /* the bus logger's: only what no record holds is taken from it */
+    bool is_log; /* the bus logger's: what it holds is taken from it, in its order */
     logread_t *r;
     logread_event_t ev;
     bool has;
@@ -303,10 +304,21 @@ typedef struct {
 } channel_count_t;
 
 typedef struct {
-    uint64_t *slots; /* hashes of the records' events, 0 empty */
-    uint8_t *owner;  /* the record each came from (its index) */
+    uint64_t *slots; /* hashes of events, 0 empty */
+    uint8_t *owner;  /* the record each came from (its index); NULL when not kept */
     size_t mask;
 } seen_t;
+
+/* Room for EVENTS at most half full; OWNERS: keep each one's record. -1 after a message. */
+static int seen_alloc(seen_t *s, size_t events, bool owners)
+{
+    size_t size = 1024;
+    while (size < 2 * events + 2) size *= 2;
+    s->mask = size - 1;
+    if ((s->slots = calloc(size, sizeof *s->slots)) && (!owners || (s->owner = malloc(size)))) return 0;
+    fprintf(stderr, "%s: out of memory\n", PROGRAM);
+    return -1;
+}
 
 static uint64_t event_hash(const logread_event_t *ev)
 {
@@ -457,8 +469,8 @@ static int merge_records(source_t *src, int n, const char *out_path, const char 
     int num_channels = 0, rc = 0;
     seen_t seen = { 0 }, heard = { 0 }; /* the records' events; LOG's sealed ones */
     int64_t record_events = 0;
-    /* pass 1: the records checked and counted; 2: what they hold, to leave out of the logger's log;
-     * 3: the merge */
+    /* pass 1: the records checked and counted; 2: their events, for a record given twice; 3: the
+     * bus log's sealed events, which the merge takes from it; 4: the merge */
     for (int i = 0; i < n && rc == 0; i++) {
         if (!(src[i].r = log_tool_open(PROGRAM, src[i].path))) return -1;
         if (src[i].is_log) continue;
@@ -467,14 +479,8 @@ static int merge_records(source_t *src, int n, const char *out_path, const char 
         logread_close(src[i].r);
         src[i].r = NULL;
     }
-    size_t size = 1024;
-    while (size < 2 * (size_t)record_events + 2) size *= 2;
-    if (rc == 0 && (!(seen.slots = calloc(size, sizeof *seen.slots)) || !(seen.owner = malloc(size)))) {
-        fprintf(stderr, "%s: out of memory\n", PROGRAM);
-        rc = -1;
-    }
-    seen.mask = size - 1;
-    for (int i = 0; i < n && rc == 0; i++) { /* pass 2: their events' hashes */
+    if (rc == 0) rc = seen_alloc(&seen, (size_t)record_events, true);
+    for (int i = 0; i < n && rc == 0; i++) { /* pass 2 */
         if (src[i].is_log) continue;
         if (!(src[i].r = log_tool_open(PROGRAM, src[i].path))) rc = -1;
         logread_event_t ev;
@@ -493,33 +499,30 @@ static int merge_records(source_t *src, int n, const char *out_path, const char 
         if (src[i].r) logread_close(src[i].r);
         src[i].r = NULL;
     }
-    /* pass 2b: LOG's sealed events, which it holds in the order the bus delivered them: a record's
-     * copy is left out and LOG's taken where LOG has it (a sender preempted between sealing and
-     * sending went out later than its seal says; the processes on the bus took it when LOG did) */
-    source_t *log_src = src[n - 1].is_log ? &src[n - 1] : NULL;
-    for (int pass = 0; log_src && rc == 0 && pass < 2; pass++) {
-        logread_t *r = log_tool_open(PROGRAM, log_src->path);
+    /* pass 3: LOG holds its events in the order the bus delivered them: where it has one, the
+     * merge takes LOG's copy and leaves a record's out (a sender preempted between sealing and
+     * sending went out later than its seal says; the processes on the bus took it when LOG did).
+     * A sealed event takes at least its header, a channel byte and the seal: the file's size
+     * bounds their number. */
+    const source_t *log = src[n - 1].is_log ? &src[n - 1] : NULL;
+    struct stat log_stat;
+    if (log && rc == 0) {
+        logread_t *r = log_tool_open(PROGRAM, log->path);
         if (!r) {
             rc = -1;
-            break;
+        } else if (stat(log->path, &log_stat)) {
+            fprintf(stderr, "%s: %s: %s\n", PROGRAM, log->path, strerror(errno));
+            rc = -1;
+        } else {
+            rc = seen_alloc(&heard, (size_t)log_stat.st_size / (28 + 1 + SEAL_BYTES), false);
         }
         logread_event_t ev;
-        size_t count = 0;
-        while (logread_next(r, &ev) == 1)
+        while (rc == 0 && logread_next(r, &ev) == 1)
             if (ev.recorded_len > ev.datalen) {
-                if (pass == 1) heard.slots[seen_slot(&heard, event_hash(&ev))] = event_hash(&ev);
-                count++;
+                uint64_t h = event_hash(&ev);
+                heard.slots[seen_slot(&heard, h)] = h;
             }
-        logread_close(r);
-        if (pass == 0) {
-            size_t slots = 1024;
-            while (slots < 2 * count + 2) slots *= 2;
-            if (!(heard.slots = calloc(slots, sizeof *heard.slots))) {
-                fprintf(stderr, "%s: out of memory\n", PROGRAM);
-                rc = -1;
-            }
-            heard.mask = slots - 1;
-        }
+        if (r) logread_close(r);
     }
     char tmp[4096];
     snprintf(tmp, sizeof tmp, "%s.tmp", out_path);
@@ -538,7 +541,6 @@ static int merge_records(source_t *src, int n, const char *out_path, const char 
         }
     }
     int64_t written = 0;
-    const source_t *log = src[n - 1].is_log ? &src[n - 1] : NULL;
     while (rc == 0) {
         int best = -1;
         for (int i = 0; i < n; i++)

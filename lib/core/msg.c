@@ -38,7 +38,7 @@ void msg_record_health(msg_record_health_t *h, const record_stats_t *st, const c
     snprintf(h->overflow_channel, sizeof h->overflow_channel, "%s", st->lost_channel);
     h->overflow_first_seq = st->lost_first_seq;
     h->overflow_last_seq = st->lost_last_seq;
-    snprintf(h->write_error, sizeof h->write_error, "%s", st->write_errno ? strerror(st->write_errno) : "");
+    snprintf(h->write_error, sizeof h->write_error, "%s", st->write_error);
     snprintf(h->failed_channel, sizeof h->failed_channel, "%s", st->failed_channel);
     h->failed_seq = st->failed_seq;
     h->unwritten = st->unwritten;

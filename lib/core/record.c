@@ -119,6 +119,7 @@ static uint64_t write_entry(record_t *r, uint64_t tail)
         int code = errno ? errno : EIO;
         memcpy(r->failed_channel, ev + LOG_HEADER, e.channel_len);
         r->failed_seq = record_seq_of(ev + LOG_HEADER + e.channel_len, e.data_len);
+        snprintf(r->write_error, sizeof r->write_error, "%s", strerror(code));
         fprintf(stderr,
                 "%s: --record %s: write failed at event %lld (%s seq %lld): %s; the record ends before it, "
                 "that event and every later one not recorded\n",
@@ -266,9 +267,17 @@ void record_stats(record_t *r, record_stats_t *st)
     if (st->write_errno) {
         memcpy(st->failed_channel, r->failed_channel, sizeof st->failed_channel);
         st->failed_seq = r->failed_seq;
+        memcpy(st->write_error, r->write_error, sizeof st->write_error);
     }
     st->failed_at = atomic_load_explicit(&r->failed_at, memory_order_relaxed);
     st->unwritten = atomic_load_explicit(&r->unwritten, memory_order_relaxed);
+}
+
+int64_t record_lost(record_t *r)
+{
+    if (!r || !r->open) return 0;
+    return atomic_load_explicit(&r->overflows, memory_order_relaxed) +
+           atomic_load_explicit(&r->unwritten, memory_order_relaxed);
 }
 
 void record_json(record_t *r, FILE *f)
@@ -282,8 +291,8 @@ void record_json(record_t *r, FILE *f)
         "\"write_error\":\"%s\",\"failed_at\":%lld,\"failed_channel\":\"%s\",\"failed_seq\":%lld,\"unwritten\":%lld}",
         r && r->open ? r->path : "", (long long)st.events, (long long)st.bytes, (long long)st.capacity,
         (long long)st.high_water, (long long)st.overflows, st.lost_channel, (long long)st.lost_first_seq,
-        (long long)st.lost_last_seq, st.write_errno ? strerror(st.write_errno) : "", (long long)st.failed_at,
-        st.failed_channel, (long long)st.failed_seq, (long long)st.unwritten);
+        (long long)st.lost_last_seq, st.write_error, (long long)st.failed_at, st.failed_channel,
+        (long long)st.failed_seq, (long long)st.unwritten);
 }
 
 int record_close(record_t *r)

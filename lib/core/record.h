@@ -36,6 +36,7 @@
 #define RECORD_MAX_DATA 8192          /* bytes of one message; longer ones are counted as lost */
 #define RECORD_MIN_RING 4096          /* smallest ring record_open takes */
 #define RECORD_DEFAULT_RING (1 << 20) /* bytes: about 2.5 s of a 1 kHz state stream */
+#define RECORD_ERROR_LEN 64           /* bytes of a write error's text, with its NUL */
 
 typedef struct {
     int64_t events, bytes;                       /* written to the log (bytes: the file's size) */
@@ -48,7 +49,8 @@ typedef struct {
     int64_t failed_at;                           /* the event number the record ends before (-1: it does not) */
     char failed_channel[RECORD_MAX_CHANNEL + 1]; /* that event's channel and seq (-1: none) */
     int64_t failed_seq;
-    int64_t unwritten; /* events drained after the write error, not written */
+    char write_error[RECORD_ERROR_LEN]; /* strerror of write_errno, taken by the writer ("" none) */
+    int64_t unwritten;                  /* events drained after the write error, not written */
 } record_stats_t;
 
 /* Caller-owned; its fields are the module's. */
@@ -64,6 +66,7 @@ typedef struct {
     RECORD_ATOMIC(int) write_errno;              /* set last (release), after failed_*: */
     char failed_channel[RECORD_MAX_CHANNEL + 1]; /* the writer's, read once write_errno is set */
     int64_t failed_seq;
+    char write_error[RECORD_ERROR_LEN]; /* said here, by the writer: the loop formats nothing */
     RECORD_ATOMIC(bool) stop;
     int64_t overflows_said;
     uint8_t *event; /* the writer's: one event as written */
@@ -89,6 +92,8 @@ int record_sync(record_t *r);
 int64_t record_seq_of(const void *data, int len);
 /* A snapshot of the counters (any thread). */
 void record_stats(record_t *r, record_stats_t *st);
+/* The events lost so far (overflows and unwritten): two atomic loads, for the loop to poll. */
+int64_t record_lost(record_t *r);
 /* The counters as JSON members: ,"record":{...} */
 void record_json(record_t *r, FILE *f);
 /* Drains what is left, stops the writer, closes the file, says on stderr what was lost (if

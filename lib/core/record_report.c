@@ -14,11 +14,11 @@ void record_report_init(record_report_t *rr, record_t *record, const char *proce
 int record_report_process(record_report_t *rr, seal_t *seal, lcm_t *lcm, int64_t now_us, int64_t wall_us)
 {
     if (!rr->record || !rr->record->open || !lcm) return 0;
-    record_stats_t st;
-    record_stats(rr->record, &st); /* atomic loads */
-    int64_t lost = st.overflows + st.unwritten;
+    int64_t lost = record_lost(rr->record); /* every tick: two loads; the whole snapshot when due */
     if (now_us < rr->next_us && !(lost > 0 && rr->lost == 0)) return 0;
     rr->lost = lost;
+    record_stats_t st;
+    record_stats(rr->record, &st);
     rr->next_us = now_us + RECORD_REPORT_PERIOD_US;
     msg_record_health(&rr->health, &st, rr->process, now_us);
     int n = msg_record_health_encode(&rr->health, rr->buf, sizeof rr->buf);

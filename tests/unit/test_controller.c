@@ -492,6 +492,7 @@ static void records_relayed_on_status(void **unused)
                             .lost_first_seq = -1,
                             .lost_last_seq = -1,
                             .write_errno = ENOSPC,
+                            .write_error = "No space left on device",
                             .failed_at = 80,
                             .failed_channel = "RIG_PROBE_TARGET",
                             .failed_seq = 79,

@@ -478,6 +478,7 @@ static void record_health_matches_lcmgen(void **unused)
                           .lost_last_seq = 6,
                           .lost_channel = "RIG_STATE",
                           .write_errno = ENOSPC,
+                          .write_error = "No space left on device",
                           .failed_at = 9,
                           .failed_channel = "RIG_STATE",
                           .failed_seq = 11,

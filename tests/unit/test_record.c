@@ -166,6 +166,8 @@ static void test_full_disk(void **state)
     record_stats_t st;
     record_stats(&r, &st);
     assert_int_equal(st.write_errno, ENOSPC);
+    assert_string_equal(st.write_error, strerror(ENOSPC)); /* taken by the writer, not the loop */
+    assert_int_equal(record_lost(&r), 15);
     assert_int_equal(st.failed_at, 0);
     assert_int_equal(st.events, 0);
     assert_int_equal(st.unwritten, 15);

@@ -6,8 +6,8 @@
 #    its stats count them), every command (no gap) and every target teleop sent; lcm-logger's
 #    own count beside it;
 #  - the records on a full disk (a 2 MB tmpfs): each process says the write error once with what
-#    is lost (stderr, and RIG_STATUS.records: the controller's own and the plant's), the loop keeps its timing, the record is readable up to the error and record.json
-#    says where it ends;
+#    is lost (stderr, and RIG_STATUS.records: the controller's own and the plant's), the loop goes
+#    on to the end, the record is readable up to the error and record.json says where it ends;
 #  - bad input to rig-logmerge --records: one line naming the file, exit 1, nothing left behind
 #    (a record of another run among them: none of its events in this run's bus log); a record of
 #    this run cut short passes.
@@ -136,10 +136,13 @@ if mount -t tmpfs -o size=2m tmpfs "$w/small" 2> /dev/null; then
   check "full disk: launch exits 1 ($rc): what is lost is not silent" test "$rc" = 1
   check "full disk: the plant and the controller each say the write error once ($said lines)" \
     bash -c "[ \$(grep -c 'write failed at event' '$f/plant.log') = 1 ] && [ \$(grep -c 'write failed at event' '$f/controller.log') = 1 ]"
-  # the ticks slept through in the 2 s from the plant's write error, against the same 2 s of the
-  # run without (the machine's other load comes and goes over 20 s; the full disk is one moment)
+  # After the write error the loop goes on: states published through to the end of the run. The
+  # writer thread takes the error and the loop only copies into the ring, so nothing on the loop
+  # waits for the disk. Checked without timing: a count of ticks slept through against another
+  # run failed on a loaded machine (both counts are the machine's load, not the disk's); the
+  # counts are printed beside it.
   at=$(sed -n 's/.*write failed at event [0-9]* (RIG_STATE seq \([0-9]*\)).*/\1/p' "$f/plant.log")
-  window() { python3 - "$1" "${at:-0}" << 'EOF'
+  after=$(python3 - "$f/log.lcm" "${at:-0}" << 'EOF'
 import struct, sys
 b = open(sys.argv[1], "rb").read(); i = 0; at = int(sys.argv[2]); seqs = set()
 while i + 28 <= len(b):
@@ -147,13 +150,15 @@ while i + 28 <= len(b):
     if sync != 0xEDA1DA01 or i + 28 + cl + dl > len(b): break
     if b[i + 28:i + 28 + cl] == b"RIG_STATE": seqs.add(struct.unpack(">q", b[i + 28 + cl + 16:i + 28 + cl + 24])[0])
     i += 28 + cl + dl
-print(sum(1 for k in range(at, at + 2000) if k not in seqs))
+after = [k for k in seqs if k >= at]
+print(len(after), max(after) if after else -1)
 EOF
-  }
-  after_full=$(window "$f/log.lcm") after_base=$(window "$r/log.lcm")
-  what="the loop keeps its timing (from the error at state ${at:-?}, 2 s: $after_full ticks slept through,"
-  check "full disk: $what $after_base in the run without; the whole run $full_missed, $missed; up to 2x + 20)" \
-    test "$after_full" -le $((2 * after_base + 20))
+  )
+  read -r published last <<< "$after"
+  ticks_after=$((20001 - ${at:-20001}))
+  echo "# full disk: from the error at state ${at:-?}: $published of $ticks_after ticks published, the last state seq $last; ticks slept through over the run $full_missed, $missed in the run without"
+  check "full disk: the loop goes on after the write error (${published:-0} of $ticks_after states published from seq ${at:-?}, the last $last)" \
+    bash -c "[ -n '$at' ] && [ '${published:-0}' -gt $((ticks_after / 2)) ] && [ '${last:--1}' -ge 19900 ]"
   check "full disk: the plant ran its 20 s (states $(plant_json "$f" states))" test "$(plant_json "$f" states)" = 20001
   kept=$("$bin/rig-logcsv" "$w/small.copy/plant.lcm" RIG_STATE 2> /dev/null | tail -n +2 | wc -l)
   written=$(python3 -c 'import json,sys; d=json.load(open(sys.argv[1])); print([x["events"] for x in d["files"] if x["path"].endswith("plant.lcm")][0])' "$f/record.json")

@@ -54,6 +54,12 @@ typedef struct {
     uint32_t resets_seen;
     uint32_t held_cycles; /* cycles whose RPDO did not carry the answer to their state */
     int64_t clock_us;     /* when the master's time was last advanced (monotonic) */
+    /* The cycle step by step (docs/timing.md), on this process's monotonic clock: SYNC k written
+     * -> the last TPDO of SYNC k read -> state k handed to LCM -> the command answering it read ->
+     * the RPDOs written; and the whole. Only cycles that ran it all: every TPDO came, the RPDOs
+     * carried the answer. */
+    int64_t sync_out_us, tpdos_in_us; /* of the cycle running; 0: not yet */
+    timing_hist_t sync_to_tpdos, tpdos_to_publish, publish_to_command, command_to_rpdos, sync_to_rpdos;
 } can_backend_t;
 
 /* --- frames in ------------------------------------------------------------------------------ */
@@ -75,6 +81,7 @@ static int read_frames(can_backend_t *cb, plant_t *p)
     struct can_frame f;
     int got;
     while ((got = co_socket_read(&cb->sock, &f)) == 1) co_master_receive(&cb->master, &f);
+    if (cb->sync_out_us && !cb->tpdos_in_us && co_master_tpdos_in(&cb->master)) cb->tpdos_in_us = tick_monotonic_us();
     if (got < 0) snprintf(p->err, sizeof p->err, "CAN %s: read: %s", cb->sock.ifname, strerror(errno));
     advance(cb, NULL);
     return got;
@@ -196,7 +203,7 @@ static int can_start(can_backend_t *cb, plant_t *p)
 
 static void *can_open(plant_t *p, int *status)
 {
-    can_backend_t *cb = calloc(1, sizeof *cb);
+    can_backend_t *cb = calloc(1, sizeof *cb); /* zeroed: the cycle's histograms empty (timing_init) */
     if (!cb) {
         snprintf(p->err, sizeof p->err, "out of memory");
         *status = 1;
@@ -284,18 +291,35 @@ static void check_faults(can_backend_t *cb, plant_t *p)
     take_faults(cb, p);
 }
 
-static void send_sync(can_backend_t *cb)
+/* SYNC k out, the cycle's clock started. */
+static int send_sync(can_backend_t *cb, plant_t *p)
 {
     co_master_sync(&cb->master);
     cb->published = cb->rpdo_sent = false;
+    cb->tpdos_in_us = 0;
+    int rc = flush(cb, p);
+    cb->sync_out_us = tick_monotonic_us();
+    return rc;
+}
+
+/* The RPDOs of cycle k are out: its steps timed, if it ran them all (the TPDOs came, the RPDOs
+ * carry the answer to state k). */
+static void time_cycle(can_backend_t *cb, const plant_t *p)
+{
+    int64_t rpdos_out = tick_monotonic_us(), published = p->published_mono_us[p->k % PLANT_LATENCY_RING];
+    if (!cb->tpdos_in_us || !cb->published || !p->wd.have_command || p->wd.command.state_seq != p->k) return;
+    timing_add(&cb->sync_to_tpdos, cb->tpdos_in_us - cb->sync_out_us);
+    timing_add(&cb->tpdos_to_publish, published - cb->tpdos_in_us);
+    timing_add(&cb->publish_to_command, p->arrival_mono_us - published);
+    timing_add(&cb->command_to_rpdos, rpdos_out - p->arrival_mono_us);
+    timing_add(&cb->sync_to_rpdos, rpdos_out - cb->sync_out_us);
 }
 
 static int can_run(can_backend_t *cb, plant_t *p)
 {
     tick_t tick;
     plant_start_real_time(p, &tick);
-    send_sync(cb);
-    if (flush(cb, p)) return -1;
+    if (send_sync(cb, p)) return -1;
     for (;;) {
         for (int64_t left; (left = tick_deadline_us(&tick) - tick_monotonic_us()) > 0 && !cli_stopping();) {
             if (wait_bus(cb, p, left, true)) return -1;
@@ -305,6 +329,7 @@ static int can_run(can_backend_t *cb, plant_t *p)
                 p->wd.command.state_seq == p->k) {
                 send_rpdos(cb, p);
                 if (flush(cb, p)) return -1;
+                time_cycle(cb, p);
             }
         }
         if (cli_stopping()) break;
@@ -314,8 +339,7 @@ static int can_run(can_backend_t *cb, plant_t *p)
         if (!cb->rpdo_sent) send_rpdos(cb, p);
         if (plant_done(p)) break;
         p->k++; /* one tick per SYNC: the drives' clock */
-        send_sync(cb);
-        if (flush(cb, p)) return -1;
+        if (send_sync(cb, p)) return -1;
     }
     co_master_disable(&cb->master); /* leave the drives disabled */
     return 0;
@@ -342,8 +366,7 @@ static int can_run_lockstep(can_backend_t *cb, plant_t *p)
     p->wall0_us = 0;                         /* the drives' time, as the sim's lockstep */
     if (wait_tpdos(cb, p, false)) return -1; /* the CiA 402 walk's last SYNC */
     for (;;) {
-        send_sync(cb);
-        if (flush(cb, p) || wait_tpdos(cb, p, true)) return -1;
+        if (send_sync(cb, p) || wait_tpdos(cb, p, true)) return -1;
         if (cli_stopping()) break;
         check_faults(cb, p); /* what the TPDOs said is in state k */
         publish_state(cb, p);
@@ -354,6 +377,7 @@ static int can_run_lockstep(can_backend_t *cb, plant_t *p)
         check_faults(cb, p); /* and what came while the chain answered */
         send_rpdos(cb, p);
         if (flush(cb, p)) return -1;
+        time_cycle(cb, p);
         if (plant_done(p)) break;
         p->k++;
     }
@@ -382,6 +406,18 @@ static void can_stats(const void *backend, const plant_t *p, FILE *f)
             range, m->emcy.malformed, m->nmt.malformed, m->not_for_master, m->emcys, m->bus_off_frames,
             cb->sock.enobufs, cb->sock.rx_frames, cb->sock.tx_frames, cb->held_cycles, m->tpdo_timeouts,
             p->cli.lockstep ? "true" : "false", m->fault_reason);
+    const struct {
+        const char *name;
+        const timing_hist_t *h;
+    } steps[] = { { "sync_to_tpdos", &cb->sync_to_tpdos },
+                  { "tpdos_to_publish", &cb->tpdos_to_publish },
+                  { "publish_to_command", &cb->publish_to_command },
+                  { "command_to_rpdos", &cb->command_to_rpdos },
+                  { "sync_to_rpdos", &cb->sync_to_rpdos } };
+    for (size_t i = 0; i < sizeof steps / sizeof steps[0]; i++) {
+        fputc(',', f);
+        timing_json(f, steps[i].name, steps[i].h);
+    }
 }
 
 static void can_close(void *backend, plant_t *p)

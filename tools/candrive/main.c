@@ -39,6 +39,7 @@
 #include "rig/can_bus.h"
 #include "sim/sim.h"
 #include "core/tick.h"
+#include "core/timing.h"
 
 #define MAX_NODES (CAN_RIG_MAX_JOINTS + 1)
 #define MAX_FAULTS 32
@@ -98,6 +99,10 @@ static struct {
     int num_delayed;
     uint32_t unknown_frames, tpdo_dropped, tpdo_delayed, error_frames_sent;
     bool bus_off_emulated;
+    /* The SYNC's path (docs/timing.md), monotonic clock: woken with a SYNC waiting -> its TPDOs
+     * written (the flush that follows), of which the model's integration of the cycle. */
+    int64_t sync_in_us; /* 0: no SYNC since the last flush */
+    timing_hist_t sync_to_tpdos, integrate;
     char err[ERR_LEN];
 } cd;
 
@@ -272,7 +277,9 @@ static int on_sync(int64_t now_us)
     if (cd.synced) {
         decide_inputs();
         double t_end = sim_time(cd.sim) + (double)cd.cfg.period_us * 1e-6;
+        int64_t t0 = tick_monotonic_us();
         if (sim_advance(cd.sim, t_end, cd.u, cd.f, cd.err)) return -1;
+        timing_add(&cd.integrate, tick_monotonic_us() - t0);
     } else {
         cd.synced = true;
     }
@@ -334,9 +341,13 @@ static int write_stats(const char *path)
     }
     fprintf(f,
             "{\"process\":\"candrive\",\"syncs\":%lld,\"rx\":%u,\"tx\":%u,\"enobufs\":%u,\"unknown_frames\":%u,"
-            "\"tpdo_dropped\":%u,\"tpdo_delayed\":%u,\"error_frames_sent\":%u,\"nodes\":[",
+            "\"tpdo_dropped\":%u,\"tpdo_delayed\":%u,\"error_frames_sent\":%u,",
             (long long)cd.syncs, cd.sock.rx_frames, cd.sock.tx_frames, cd.sock.enobufs, cd.unknown_frames,
             cd.tpdo_dropped, cd.tpdo_delayed, cd.error_frames_sent);
+    timing_json(f, "sync_to_tpdos", &cd.sync_to_tpdos);
+    fputc(',', f);
+    timing_json(f, "integrate", &cd.integrate);
+    fprintf(f, ",\"nodes\":[");
     for (int i = 0; i < cd.num_nodes; i++) {
         const co_node_t *n = &cd.node[i];
         fprintf(f,
@@ -471,6 +482,7 @@ static int receive_frames(int64_t now_us)
         if (!(rx & CO_NODE_RX_USED)) cd.unknown_frames++;
         if (rx & CO_NODE_RX_SYNC) {
             for (int i = 0; i < cd.num_nodes; i++) co_node_sync(&cd.node[i]); /* RPDO timeout, controlword */
+            cd.sync_in_us = now_us;
             rc = on_sync(now_us);
             run_faults(); /* on the SYNC it is due */
         }
@@ -488,6 +500,8 @@ static int serve(void)
     struct pollfd pfd[2] = { { .fd = cd.sock.fd, .events = POLLIN }, { .fd = -1, .events = POLLIN } };
     while (!cli_stopping() && rc == 0) {
         if (co_socket_flush(&cd.sock, &cd.tx) < 0) return err_set(cd.err, "CAN write: %s", strerror(errno));
+        if (cd.sync_in_us) timing_add(&cd.sync_to_tpdos, tick_monotonic_us() - cd.sync_in_us);
+        cd.sync_in_us = 0;
         if (wait_bus(pfd)) return -1;
         if (pfd[1].revents & (POLLIN | POLLHUP)) read_fault_input();
         int64_t now = tick_monotonic_us(), dt = now - last;

@@ -16,6 +16,8 @@
 #       the issue's table (issue 14): each figure, its floor, the ratio, the goal, met or not
 #   (d) integrators, (e) control laws, (f) the seal and a flood, (g) the cost of recording
 #   (i) scale (scripts/bench-scale.sh): law, integration and critical path per rig and nu modes
+#   (j) the CAN backend's cycle, lockstep in the qemu guest (scripts/bench-can.sh): SYNC -> TPDOs
+#       -> state -> command -> RPDOs step by step, and natively where vcan exists
 #
 # Usage: make bench   (or scripts/bench.sh from the repo root, after make)
 # Environment:
@@ -658,3 +660,7 @@ PY
 
 # --- (i) scale: joints and modes (scripts/bench-scale.sh; its figures under "scale") ------------
 BENCH_PORT="$PORT" HILRIG_BIN="$BIN" bash scripts/bench-scale.sh
+
+# --- (j) the CAN backend's cycle, lockstep in the qemu guest (scripts/bench-can.sh; its figures
+# under "can_cycle") -----------------------------------------------------------------------------
+BENCH_PORT="$PORT" HILRIG_BIN="$BIN" bash scripts/bench-can.sh

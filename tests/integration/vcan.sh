@@ -200,6 +200,38 @@ def load_json(path):
     try: return json.load(open(path))
     except Exception: return {}
 
+# The cycle step by step (the plant's and the drive's --stats, docs/timing.md): timing-free checks.
+# The plant's four steps follow each other (SYNC out, last TPDO in, state published, command in,
+# RPDOs out): each cycle's whole is their sum, so at every percentile no step exceeds the whole and
+# the steps' maxima add up to at least the whole's; a cycle is timed when its RPDOs carry the answer
+# (every cycle but the held ones, whose TPDOs or answer were late). The drive's integration lies
+# within its SYNC in -> TPDOs out, every SYNC but the first; that one is timed on every SYNC in
+# lockstep, in real time on at most every (two SYNCs read at once, after a stall, are timed as one).
+CYCLE_STEPS = ("sync_to_tpdos", "tpdos_to_publish", "publish_to_command", "command_to_rpdos")
+def cycle_checks(run, pj, dj, lockstep):
+    h = {k: pj.get(k) or {} for k in CYCLE_STEPS + ("sync_to_rpdos",)}
+    whole, timed = h["sync_to_rpdos"], pj.get("states", -1) - pj.get("held_cycles", 0)
+    qs = ("p50", "p99", "p999", "max")
+    dt, di = dj.get("sync_to_tpdos") or {}, dj.get("integrate") or {}
+    print(f"# {run}: the cycle's steps p50/p99 us: "
+          + ", ".join(f"{k} {v.get('p50')}/{v.get('p99')}" for k, v in h.items())
+          + f"; the drive's SYNC -> TPDOs {dt.get('p50')}/{dt.get('p99')}")
+    check(timed > 0 and all(v.get("count") == timed for v in h.values()),
+          f"{run}: every step of the cycle timed once per answered cycle ({timed}: states - held cycles): "
+          + ", ".join(f"{k} {v.get('count')}" for k, v in h.items()))
+    check(all(v and v["p50"] <= v["p99"] <= v["p999"] <= v["max"] for v in h.values())
+          and all(h[k][q] <= whole[q] for k in CYCLE_STEPS for q in qs)
+          and sum(h[k]["max"] for k in CYCLE_STEPS) >= whole["max"],
+          f"{run}: p50 <= p99 <= max of each step, each step <= SYNC -> RPDOs at p50/p99/p999/max, "
+          f"the steps' maxima sum to >= its max ({whole.get('max')} us)")
+    each = dt.get("count") == dj.get("syncs") if lockstep else 0 < dt.get("count", 0) <= dj.get("syncs", 0)
+    check(each and di.get("count") == dj.get("syncs", 0) - 1
+          and 0 <= di.get("max", -1) <= dt.get("max", -1),
+          f"{run}: the drive's SYNC in -> TPDOs out timed on {'each' if lockstep else 'at most each'} of its "
+          f"{dj.get('syncs')} SYNCs ({dt.get('count')}), "
+          f"its integration on all but the first ({di.get('count')}), "
+          f"within it (max {di.get('max')} <= {dt.get('max')} us)")
+
 def worst_bits(n): return 47 + 8 * n + (34 + 8 * n - 1) // 4
 
 def compare(run, ref, joint=0, upto=None):
@@ -251,6 +283,7 @@ print(f"# SYNCs: {len(syncs)} in the capture ({pj.get('syncs')} sent), counter j
 check(len(syncs) >= 10 / P and jumps == 0 and no_counter == 0 and seq_gaps == 0 and seqs and seqs[0] == 0
       and missed_drive == 0 and lockstep_drive and pj.get("held_cycles") == 0,
       f"0 missed SYNC cycles over {len(seqs) * P:.1f} s of rig time (counter, seq, drive's consumer, every cycle answered)")
+cycle_checks("probe lockstep", pj, dj, True)
 
 # ---- bus load per cycle: printed vs the capture ----------------------------------------------
 log = open(f"{w}/probe/plant.log").read() if os.path.exists(f"{w}/probe/plant.log") else ""
@@ -385,6 +418,7 @@ print(f"# real time at {rtp} us: {syncs_rt} SYNCs, {len(rt_states)} states logge
       f"{(syncs_rt - held) / max(syncs_rt, 1) * 100:.1f} % of the cycles; SYNC gaps max {max(gaps, default=0) * 1e3:.1f} ms, "
       f"{sum(1 for g in gaps if g > 1.5 * rtp * 1e-6)} over 1.5 periods; the drive counted {missed_rt} missed; "
       f"lateness {pj.get('lateness', {})}")
+cycle_checks("real time", pj, dj, False)
 if guest:
     check(syncs_rt > 0 and len(rt_states) > 0 and held < syncs_rt,
           "real time in the guest: SYNCs go out, states flow, commands come back (fraction in time reported above)")

@@ -100,7 +100,8 @@ static struct {
     uint32_t unknown_frames, tpdo_dropped, tpdo_delayed, error_frames_sent;
     bool bus_off_emulated;
     /* The SYNC's path (docs/timing.md), monotonic clock: woken with a SYNC waiting -> its TPDOs
-     * written (the flush that follows), of which the model's integration of the cycle. */
+     * written (the flush that follows; two SYNCs read at once, after a stall, are one sample), of which
+     * the model's integration of the cycle. */
     int64_t sync_in_us; /* 0: no SYNC since the last flush */
     timing_hist_t sync_to_tpdos, integrate;
     char err[ERR_LEN];

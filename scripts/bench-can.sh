@@ -95,6 +95,8 @@ fi
 
 NATIVE_SKIP=$native_skip RUN_S=$RUN_S python3 - "$OUT" <<'PY'
 import json, os, sys
+sys.path.insert(0, "scripts")   # bench_json.py (the cwd is the repo root)
+import bench_json
 out = sys.argv[1]
 def load(path):
     try: return json.load(open(path))
@@ -140,15 +142,5 @@ can = {"unit": "us", "rig": "probe-r1", "rig_s": int(os.environ["RUN_S"]), "runs
                   "written, and the whole; drive.*: rig-candrive, woken with the SYNC -> its TPDOs written, of "
                   "which the model's integration; plant.lockstep_tick: state k -> state k+1. qemu: TCG, a 5 ms "
                   "tick; absolute times are the emulator's, the ratios between steps are what it shows"}
-with open(f"{out}/can.json", "w") as f:
-    json.dump(can, f, indent=2)
-    f.write("\n")
-path = f"{out}/bench.json"
-if os.path.exists(path):
-    bench = json.load(open(path))
-    bench["can_cycle"] = can
-    with open(path, "w") as f:
-        json.dump(bench, f, indent=2)
-        f.write("\n")
-print(f"bench: wrote {out}/can.json" + (f" and its 'can_cycle' key in {path}" if os.path.exists(path) else ""))
+bench_json.save(out, "can", "can_cycle", can)
 PY

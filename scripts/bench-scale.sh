@@ -82,6 +82,8 @@ done
 
 RT="$rt" PRIO="$PRIO" RUN_S="$RUN_S" python3 - "$OUT" "${rows[@]}" <<'PY'
 import json, os, sys
+sys.path.insert(0, "scripts")   # bench_json.py (the cwd is the repo root)
+import bench_json
 out, names = sys.argv[1], sys.argv[2:]
 def load(name, what):
     try: return json.load(open(f"{out}/scale-{name}-{what}.json"))
@@ -156,15 +158,5 @@ scale = {"unit": "us", "realtime": rt, "run_s": int(os.environ["RUN_S"]), "offbu
                     "plant's tick time, which holds the plant's integration before it publishes; "
                     "controller_compute: the controller's own histogram, wake-up to command sent; "
                     "state_to_command: the plant's, from just before it publishes to the command's arrival"}
-with open(f"{out}/scale.json", "w") as f:
-    json.dump(scale, f, indent=2)
-    f.write("\n")
-path = f"{out}/bench.json"
-if os.path.exists(path):
-    bench = json.load(open(path))
-    bench["scale"] = scale
-    with open(path, "w") as f:
-        json.dump(bench, f, indent=2)
-        f.write("\n")
-print(f"bench: wrote {out}/scale.json" + (f" and its 'scale' key in {path}" if os.path.exists(path) else ""))
+bench_json.save(out, "scale", "scale", scale)
 PY

@@ -70,9 +70,10 @@ int controller_init(controller_t *c, const rig_config_t *cfg, const controller_o
     return 0;
 }
 
-void controller_bus(controller_t *c, lcm_t *lcm, const char *ch_command, const char *ch_status)
+void controller_bus(controller_t *c, lcm_t *lcm, lcm_t *lcm_command, const char *ch_command, const char *ch_status)
 {
     c->lcm = lcm;
+    c->lcm_command = lcm_command;
     snprintf(c->ch_command, sizeof c->ch_command, "%s", ch_command);
     snprintf(c->ch_status, sizeof c->ch_status, "%s", ch_status);
 }
@@ -84,11 +85,11 @@ void controller_close(controller_t *c)
     c->law = NULL;
 }
 
-static void publish(controller_t *c, const char *channel, const uint8_t *buf, int len)
+static void publish(controller_t *c, lcm_t *lcm, const char *channel, const uint8_t *buf, int len)
 {
-    if (!c->lcm || len <= 0) return;
+    if (!lcm || len <= 0) return;
     int64_t now = c->wall_us();
-    seal_publish_recorded(&c->seal, c->lcm, channel, buf, len, now, c->record, now);
+    seal_publish_recorded(&c->seal, lcm, channel, buf, len, now, c->record, now);
 }
 
 /* The length of the message's encoding once its seal is opened, or -1 (refused, counted by the
@@ -316,7 +317,7 @@ void controller_publish_status(controller_t *c)
     };
     /* encode into our own buffer: the generated _publish allocates one per call */
     c->status_len = rig_status_t_encode(c->status_buf, 0, sizeof c->status_buf, &s);
-    publish(c, c->ch_status, c->status_buf, c->status_len);
+    publish(c, c->lcm, c->ch_status, c->status_buf, c->status_len);
 }
 
 static bool state_valid(const controller_t *c, const msg_state_t *s)
@@ -362,7 +363,7 @@ static void step(controller_t *c)
     msg_state_t *s = &c->state;
     c->state_pending = false;
     if (c->have_state && s->seq == c->last_seq) { /* lockstep resend: answer again, same bytes */
-        publish(c, c->ch_command, c->buf, c->buf_len);
+        publish(c, c->lcm_command, c->ch_command, c->buf, c->buf_len);
         return;
     }
     memcpy(c->answered_bytes, c->pending_bytes, (size_t)c->pending_len);
@@ -406,7 +407,7 @@ static void step(controller_t *c)
     c->command.state_seq = s->seq;
     c->buf_len = msg_command_encode(&c->command, c->buf, sizeof c->buf);
     timing_add(&c->wake_to_command, c->monotonic_us() - c->wake_mono_us);
-    publish(c, c->ch_command, c->buf, c->buf_len);
+    publish(c, c->lcm_command, c->ch_command, c->buf, c->buf_len);
     c->command.seq++;
 
     int64_t compute_us = c->monotonic_us() - c->wake_mono_us;

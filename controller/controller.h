@@ -42,6 +42,7 @@ typedef struct {
     controller_options_t opt;
     int64_t state_timeout_us; /* controller.state_timeout_us (lockstep: at least the wait) */
     lcm_t *lcm;               /* NULL: publish nothing */
+    lcm_t *lcm_command;       /* the command's lane (core/bus.h; without lanes: lcm) */
     record_t *record;         /* --record: what it publishes, as published (NULL: none) */
     char ch_command[BUS_CHANNEL_LEN], ch_status[BUS_CHANNEL_LEN];
     int64_t (*monotonic_us)(void); /* times a step's computation (tick_monotonic_us) */
@@ -104,8 +105,9 @@ typedef struct {
  * checks, the bus's seal and the link key, the mode machine (DISABLED). Returns 0, or -1 with a one-line message
  * naming the cause (the controller then holds nothing). */
 int controller_init(controller_t *c, const rig_config_t *cfg, const controller_options_t *opt, char err[ERR_LEN]);
-/* Publishes commands on CH_COMMAND and status on CH_STATUS through LCM (NULL: nowhere). */
-void controller_bus(controller_t *c, lcm_t *lcm, const char *ch_command, const char *ch_status);
+/* Publishes commands on CH_COMMAND through LCM_COMMAND (the command's lane, or LCM) and status on
+ * CH_STATUS through LCM (NULL: nowhere). */
+void controller_bus(controller_t *c, lcm_t *lcm, lcm_t *lcm_command, const char *ch_command, const char *ch_status);
 void controller_close(controller_t *c);
 
 /* The messages, as received (bytes) at MONO_US / WALL_US (monotonic and wall clocks, us). Each

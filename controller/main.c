@@ -129,6 +129,13 @@ int main(int argc, char **argv)
     if (cli_extra(&cli, "--record")) c.record = &record;
     lcm_t *lcm = cli_connect(&cli, &spec);
     if (!lcm) return 1;
+    /* a replay plays its log on one URL: a shadow takes everything from there */
+    lcm_t *lcm_state = shadow ? lcm : cli_lane(&cli, &spec, &cfg, lcm, BUS_LANE_STATE, true);
+    lcm_t *lcm_command = shadow ? lcm : cli_lane(&cli, &spec, &cfg, lcm, BUS_LANE_COMMAND, false);
+    if (!lcm_state || !lcm_command) return 1;
+    bus_set_t rx = { 0 };
+    bus_set_add(&rx, lcm);
+    bus_set_add(&rx, lcm_state);
     const char *prefix = cfg.channel_prefix;
     char ch_state[BUS_CHANNEL_LEN], ch_command[BUS_CHANNEL_LEN], ch_target[BUS_CHANNEL_LEN], ch_probe[BUS_CHANNEL_LEN],
         ch_operator[BUS_CHANNEL_LEN], ch_status[BUS_CHANNEL_LEN];
@@ -146,10 +153,10 @@ int main(int argc, char **argv)
         if (shadow_channel) snprintf(ch_command, sizeof ch_command, "%s", shadow_channel);
         fprintf(stderr, "rig-controller: shadow mode: commands on %s, status on %s\n", ch_command, ch_status);
     }
-    controller_bus(&c, lcm, ch_command, ch_status);
+    controller_bus(&c, lcm, lcm_command, ch_command, ch_status);
     /* Shadow: a log player does not wait for us, so a burst of states must queue, not be lost
      * (the order of every message is the log's either way). */
-    lcm_subscription_set_queue_capacity(lcm_subscribe(lcm, ch_state, on_state, &c),
+    lcm_subscription_set_queue_capacity(lcm_subscribe(lcm_state, ch_state, on_state, &c),
                                         shadow ? SHADOW_STATE_QUEUE : LIVE_STATE_QUEUE);
     lcm_subscribe(lcm, ch_target, on_target, &c);
     lcm_subscribe(lcm, ch_probe, on_probe_target, &c);
@@ -163,7 +170,8 @@ int main(int argc, char **argv)
 
     int rc = 0;
     int32_t faults_said = 0;
-    /* real time: at most CONTROLLER_MESSAGES_PER_PERIOD datagrams handled a tick's period */
+    /* real time: at most CONTROLLER_MESSAGES_PER_PERIOD waits that handled datagrams a tick's period (each
+     * handles at most one per handle: the bus, the state's lane) */
     bool budgeted = !cli.lockstep && !shadow;
     int64_t window_end = 0;
     int handled = 0;
@@ -175,7 +183,7 @@ int main(int argc, char **argv)
             controller_tick(&c, tick_monotonic_us());
             continue;
         }
-        int n = bus_handle(lcm, controller_wait_us(&c));
+        int n = bus_set_handle(&rx, -1, controller_wait_us(&c));
         handled += n > 0;
         if (n < 0) {
             fprintf(stderr, "rig-controller: LCM receive failed\n");
@@ -196,6 +204,8 @@ int main(int argc, char **argv)
                 (long long)c.command.seq, c.ch_command, (long long)c.rejected_target, (long long)c.rejected_operator);
     if (record_close(&record)) rc = 1; /* what was lost was said */
     controller_close(&c);
+    cli_lane_close(lcm_state, lcm);
+    cli_lane_close(lcm_command, lcm);
     lcm_destroy(lcm);
     return rc;
 }

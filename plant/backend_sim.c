@@ -175,7 +175,7 @@ static int run_realtime(sim_backend_t *sb, plant_t *p)
             break;
         }
         for (int n; !due && !cli_stopping() && plant_may_handle(p); p->handled++) {
-            if ((n = bus_handle_until(p->lcm, timer)) < 0) {
+            if ((n = bus_handle_until(&p->rx, timer)) < 0) {
                 rc = err_set(p->err, "LCM receive failed");
                 break;
             }

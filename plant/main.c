@@ -89,6 +89,9 @@ int main(int argc, char **argv)
     p.record_path = cli_extra(&p.cli, "--record");
     if (cli_record(&p.record, &p.cli, &p.cfg, &spec)) return 1;
     if (!(p.lcm = cli_connect(&p.cli, &spec))) return 1;
+    if (!(p.lcm_state = cli_lane(&p.cli, &spec, &p.cfg, p.lcm, BUS_LANE_STATE, false)) ||
+        !(p.lcm_command = cli_lane(&p.cli, &spec, &p.cfg, p.lcm, BUS_LANE_COMMAND, true)))
+        return 1;
     plant_init(&p);
 
     cli_ready(&p.cli, &spec);
@@ -96,7 +99,7 @@ int main(int argc, char **argv)
     void *backend_ctx = p.backend->open(&p, &rc);
     if (!backend_ctx) {
         fprintf(stderr, "rig-plant: %s\n", p.err);
-        lcm_destroy(p.lcm);
+        plant_close_bus(&p);
         return rc;
     }
 
@@ -108,6 +111,6 @@ int main(int argc, char **argv)
             (long long)p.k + 1, (long long)p.missed, (long long)p.wd.rejected);
     if (record_close(&p.record) || p.record_failed) rc = -1; /* what was lost was said */
     p.backend->close(backend_ctx, &p);
-    lcm_destroy(p.lcm);
+    plant_close_bus(&p);
     return rc ? 1 : 0;
 }

@@ -95,7 +95,12 @@ void plant_init(plant_t *p)
     record_report_init(&p->record_report, p->record_path ? &p->record : NULL, "plant", p->cfg.channel_prefix);
     /* room for a burst: with one place a datagram arriving just before the controller's command
      * (a foreign one, refused in a few us) would make LCM drop the command */
-    lcm_subscription_set_queue_capacity(lcm_subscribe(p->lcm, p->ch_command, on_command, p), PLANT_COMMAND_QUEUE);
+    if (!p->lcm_state) p->lcm_state = p->lcm; /* no lanes */
+    if (!p->lcm_command) p->lcm_command = p->lcm;
+    bus_set_add(&p->rx, p->lcm);
+    bus_set_add(&p->rx, p->lcm_command);
+    lcm_subscription_set_queue_capacity(lcm_subscribe(p->lcm_command, p->ch_command, on_command, p),
+                                        PLANT_COMMAND_QUEUE);
     lcm_subscribe(p->lcm, p->ch_operator, on_operator, p);
     p->model = &p->cfg.model.model;
     const model_t *m = p->model;
@@ -150,7 +155,8 @@ void plant_publish(plant_t *p)
     if (p->last_publish_mono_us) timing_add(&p->lockstep_tick, now_us - p->last_publish_mono_us);
     else p->first_publish_mono_us = now_us;
     p->last_publish_mono_us = now_us;
-    seal_publish_recorded(&p->seal, p->lcm, p->ch_state, p->buf, p->buf_len, tick_wall_us(), &p->record, s->utime);
+    seal_publish_recorded(&p->seal, p->lcm_state, p->ch_state, p->buf, p->buf_len, tick_wall_us(), &p->record,
+                          s->utime);
     /* lockstep: written before the next tick, so a failure is seen at the state that failed, and
      * what is on disk is every state before it (the loop can wait; the real-time one never does) */
     if (p->cli.lockstep && p->record_path && !p->record_failed && record_sync(&p->record)) {
@@ -179,25 +185,10 @@ bool plant_offer_command(plant_t *p)
 static int wait_either(plant_t *p, int64_t timeout_us, int extra_fd, int (*on_extra)(plant_t *p, void *user),
                        void *user)
 {
-    if (extra_fd < 0) {
-        int rc = bus_handle(p->lcm, timeout_us);
-        if (rc < 0) snprintf(p->err, sizeof p->err, "LCM receive failed");
-        return rc;
-    }
-    struct pollfd pfd[2] = { { .fd = lcm_get_fileno(p->lcm), .events = POLLIN }, { .fd = extra_fd, .events = POLLIN } };
-    struct timespec ts = { timeout_us / 1000000, (timeout_us % 1000000) * 1000 };
-    int n = ppoll(pfd, 2, &ts, NULL);
-    if (n < 0 && errno != EINTR) {
-        snprintf(p->err, sizeof p->err, "poll: %s", strerror(errno));
-        return -1;
-    }
-    if (n <= 0) return 0;
-    if ((pfd[1].revents & POLLIN) && on_extra(p, user)) return -1;
-    if ((pfd[0].revents & POLLIN) && lcm_handle(p->lcm)) {
-        snprintf(p->err, sizeof p->err, "LCM receive failed");
-        return -1;
-    }
-    return 1;
+    int rc = bus_set_handle(&p->rx, extra_fd, timeout_us);
+    if (rc < 0) return err_set(p->err, "LCM receive failed");
+    if (rc == 2 && on_extra(p, user)) return -1;
+    return rc > 0;
 }
 
 int plant_lockstep_wait(plant_t *p, int extra_fd, int (*on_extra)(plant_t *p, void *user), void *user)
@@ -214,7 +205,7 @@ int plant_lockstep_wait(plant_t *p, int extra_fd, int (*on_extra)(plant_t *p, vo
         int rc = left > 0 ? wait_either(p, left, extra_fd, on_extra, user) : 0;
         if (rc < 0) return -1;
         if (rc == 0) { /* lost, or not yet listening: say state k again */
-            seal_publish(&p->seal, p->lcm, p->ch_state, p->buf, p->buf_len, tick_wall_us());
+            seal_publish(&p->seal, p->lcm_state, p->ch_state, p->buf, p->buf_len, tick_wall_us());
             quiet_since = tick_monotonic_us();
             continue;
         }
@@ -227,6 +218,13 @@ int plant_lockstep_wait(plant_t *p, int extra_fd, int (*on_extra)(plant_t *p, vo
         }
     }
     return 0;
+}
+
+void plant_close_bus(plant_t *p)
+{
+    cli_lane_close(p->lcm_state, p->lcm);
+    cli_lane_close(p->lcm_command, p->lcm);
+    lcm_destroy(p->lcm);
 }
 
 bool plant_done(const plant_t *p)

@@ -55,7 +55,10 @@ extern const plant_backend_t plant_backend_sim, plant_backend_can;
 struct plant {
     rig_config_t cfg;
     cli_t cli;
-    lcm_t *lcm;
+    lcm_t *lcm;         /* the rig's bus */
+    lcm_t *lcm_state;   /* the state's lane, only published on (core/bus.h; without lanes: lcm) */
+    lcm_t *lcm_command; /* the command's lane */
+    bus_set_t rx;       /* the handles the plant receives on: lcm, lcm_command */
     const plant_backend_t *backend;
     char ch_state[BUS_CHANNEL_LEN], ch_command[BUS_CHANNEL_LEN], ch_operator[BUS_CHANNEL_LEN],
         ch_force[BUS_CHANNEL_LEN];
@@ -110,10 +113,12 @@ struct plant {
     char err[ERR_LEN];
 };
 
-/* The start every backend shares, once p->cfg, p->lcm and p->seal are set: the channels named, RIG_COMMAND
- * and RIG_OPERATOR subscribed (the backend may subscribe more), the model, the statistics, the
- * digest's seed, the state's joint names. */
+/* The start every backend shares, once p->cfg, p->lcm (and the lanes, or NULL: none) and p->seal
+ * are set: the channels named, RIG_COMMAND and RIG_OPERATOR subscribed (the backend may subscribe
+ * more), the model, the statistics, the digest's seed, the state's joint names. */
 void plant_init(plant_t *p);
+/* Destroys the bus and its lanes. */
+void plant_close_bus(plant_t *p);
 /* Sim time of tick SEQ, us. */
 static inline int64_t plant_tick_us(const plant_t *p, int64_t seq) { return seq * p->cfg.period_us; }
 /* Real time, both backends: tick 0 is now, on the monotonic clock (p->start_mono_us) and the

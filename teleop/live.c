@@ -147,7 +147,7 @@ int live_run(const live_options_t *o)
     l.o = o;
     const char *prefix = o->cfg->channel_prefix;
     lcm_subscription_set_queue_capacity(
-        lcm_subscribe(o->lcm, bus_channel(l.ch_state, prefix, "RIG_STATE"), on_state, &l), 1);
+        lcm_subscribe(o->lcm_state, bus_channel(l.ch_state, prefix, "RIG_STATE"), on_state, &l), 1);
     lcm_subscription_set_queue_capacity(
         lcm_subscribe(o->lcm, bus_channel(l.ch_status, prefix, "RIG_STATUS"), on_status, &l), 1);
     bus_channel(l.ch_probe, prefix, "RIG_PROBE_TARGET");
@@ -168,7 +168,7 @@ int live_run(const live_options_t *o)
     if (!o->interactive) fprintf(stderr, "rig-teleop: waiting for RIG_STATE\n");
     while (!l.have_state && !cli_stopping() && tick_monotonic_us() < give_up) {
         if (o->interactive) draw(&l);
-        bus_handle(o->lcm, SCREEN_PERIOD_US);
+        bus_handle(o->lcm_state, SCREEN_PERIOD_US);
     }
     int rc = 0;
     bool quit = false;
@@ -186,15 +186,17 @@ int live_run(const live_options_t *o)
     keys_t keys = { 0 };
     pose_t held = l.pose;
     while (!quit && !cli_stopping()) {
-        struct pollfd fds[3] = { { lcm_get_fileno(o->lcm), POLLIN, 0 },
+        struct pollfd fds[4] = { { lcm_get_fileno(o->lcm), POLLIN, 0 },
                                  { o->interactive ? STDIN_FILENO : -1, POLLIN, 0 },
-                                 { joy.fd, POLLIN, 0 } };
+                                 { joy.fd, POLLIN, 0 },
+                                 { o->lcm_state != o->lcm ? lcm_get_fileno(o->lcm_state) : -1, POLLIN, 0 } };
         int64_t wait = next - tick_monotonic_us();
-        if (wait > 0 && poll(fds, 3, (int)((wait + 999) / 1000)) < 0 && errno != EINTR) {
+        if (wait > 0 && poll(fds, 4, (int)((wait + 999) / 1000)) < 0 && errno != EINTR) {
             rc = 1;
             break;
         }
         if (fds[0].revents & POLLIN) lcm_handle(o->lcm);
+        if (fds[3].revents & POLLIN) lcm_handle(o->lcm_state);
         if (fds[1].revents & POLLIN) {
             unsigned char c[32];
             ssize_t n = read(STDIN_FILENO, c, sizeof c);

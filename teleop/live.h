@@ -18,6 +18,7 @@
 typedef struct {
     const rig_config_t *cfg;
     lcm_t *lcm;
+    lcm_t *lcm_state;        /* the state's lane (core/bus.h; without lanes: lcm) */
     const char *url;         /* shown on the screen */
     const link_key_t *key;   /* sign with it; NULL: unsigned */
     seal_t *seal;            /* the bus's (core/seal.h) */

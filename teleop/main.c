@@ -26,6 +26,7 @@ typedef struct {
     rig_config_t cfg;
     cli_t cli;
     lcm_t *lcm;
+    lcm_t *lcm_state; /* the state's lane (core/bus.h; without lanes: lcm), the only one it listens to */
     char ch_state[BUS_CHANNEL_LEN], ch_target[BUS_CHANNEL_LEN], ch_probe[BUS_CHANNEL_LEN];
     script_t script;
     stream_t stream;
@@ -117,6 +118,21 @@ static const cli_spec_t spec = {
 };
 
 /* --interactive or --joystick DEV: the expert live, in real time on a probe rig; the exit status. */
+/* The bus and the state's lane: 0, or -1 after a message on stderr. */
+static int open_bus(teleop_t *t)
+{
+    if (!(t->lcm = cli_connect(&t->cli, &spec))) return -1;
+    if ((t->lcm_state = cli_lane(&t->cli, &spec, &t->cfg, t->lcm, BUS_LANE_STATE, true))) return 0;
+    lcm_destroy(t->lcm);
+    return -1;
+}
+
+static void close_bus(teleop_t *t)
+{
+    cli_lane_close(t->lcm_state, t->lcm);
+    lcm_destroy(t->lcm);
+}
+
 static int run_live(teleop_t *t, bool interactive, const char *joystick)
 {
     if (t->cli.lockstep) {
@@ -130,15 +146,15 @@ static int run_live(teleop_t *t, bool interactive, const char *joystick)
                 t->cli.config_path, t->cfg.model_kind);
         return 2;
     }
-    if (!(t->lcm = cli_connect(&t->cli, &spec))) return 1;
+    if (open_bus(t)) return 1;
     cli_ready(&t->cli, &spec);
     live_options_t o = {
-        &t->cfg,    t->lcm,    bus_url(t->cli.lcm_url), t->sign ? &t->key : NULL, &t->seal, interactive, joystick,
-        &t->record, &t->report
+        &t->cfg,  t->lcm,     t->lcm_state, bus_url(t->cli.lcm_url), t->sign ? &t->key : NULL, &t->seal, interactive,
+        joystick, &t->record, &t->report
     };
     int rc = live_run(&o);
     if (record_close(&t->record) && !rc) rc = 1;
-    lcm_destroy(t->lcm);
+    close_bus(t);
     return rc;
 }
 
@@ -191,7 +207,7 @@ static int stream_lockstep(teleop_t *t)
     stream_process(&t->stream, 0);
     int64_t held_since = 0;
     while (!cli_stopping() && !stream_done(&t->stream)) {
-        if (bus_handle(t->lcm, TELEOP_POLL_US) < 0) return -1;
+        if (bus_handle(t->lcm_state, TELEOP_POLL_US) < 0) return -1;
         if (!plant_silent(t, &held_since)) stream_process(&t->stream, t->clock_us); /* sim time: nothing to shift */
     }
     return 0;
@@ -205,7 +221,7 @@ static void stream_real_time(teleop_t *t)
     for (int64_t due = stream_due_us(&t->stream); !cli_stopping() && !stream_done(&t->stream);) {
         int64_t wait = t->holding ? TELEOP_POLL_US : due - tick_wall_us(); /* holding: nothing is due */
         if (wait > TELEOP_POLL_US) wait = TELEOP_POLL_US; /* the plant's silence is seen within one poll */
-        if (wait > 0) bus_handle(t->lcm, wait);           /* sleeps, and keeps the state queue drained */
+        if (wait > 0) bus_handle(t->lcm_state, wait);     /* sleeps, and keeps the state queue drained */
         bool was_holding = t->holding;
         if (plant_silent(t, &held_since)) continue;
         /* the script goes on from where it held, not from where the wall clock has got to */
@@ -232,11 +248,11 @@ int main(int argc, char **argv)
     int status;
     if (!prepare_stream(&t, &status)) return status;
 
-    if (!(t.lcm = cli_connect(&t.cli, &spec))) return 1;
+    if (open_bus(&t)) return 1;
     bus_channel(t.ch_state, t.cfg.channel_prefix, "RIG_STATE");
     bus_channel(t.ch_target, t.cfg.channel_prefix, "RIG_JOINT_TARGET");
     bus_channel(t.ch_probe, t.cfg.channel_prefix, "RIG_PROBE_TARGET");
-    lcm_subscription_set_queue_capacity(lcm_subscribe(t.lcm, t.ch_state, on_state, &t), 1);
+    lcm_subscription_set_queue_capacity(lcm_subscribe(t.lcm_state, t.ch_state, on_state, &t), 1);
     t.silent_after_us = t.cfg.controller.state_timeout_us;
     if (t.cli.lockstep && t.cfg.controller.lockstep_wait_us > t.silent_after_us)
         t.silent_after_us = t.cfg.controller.lockstep_wait_us; /* as the controller's: a slow plant is no danger */
@@ -249,6 +265,6 @@ int main(int argc, char **argv)
     fprintf(stderr, "rig-teleop: %s after %lld targets\n", stream_done(&t.stream) ? "script done" : "stopped",
             (long long)stream_sent(&t.stream));
     script_free(&t.script);
-    lcm_destroy(t.lcm);
+    close_bus(&t);
     return record_close(&t.record) ? 1 : 0; /* what was lost was said */
 }

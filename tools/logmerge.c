@@ -598,7 +598,8 @@ static int merge_records(source_t *src, int n, const char *out_path, const char 
                 rc = -1;
             } else {
                 fprintf(stderr,
-                        "%s: %s: %s holds none of its %lld sealed events (the logger missed them: starved?); "
+                        "%s: %s: %s holds none of its %lld sealed events (the logger missed them: starved, or not on "
+                        "their lane, bus.lanes); "
                         "taken, as it was sent while the run's other files were\n",
                         PROGRAM, src[i].path, log->path, (long long)src[i].judged);
             }

@@ -38,26 +38,58 @@ const char *bus_channel(char out[BUS_CHANNEL_LEN], const char *prefix, const cha
     return out;
 }
 
-int bus_handle(lcm_t *lcm, int64_t timeout_us)
+int bus_lane_url(char out[BUS_URL_LEN], const char *url, int lane, char err[ERR_LEN])
 {
-    struct pollfd pfd = { .fd = lcm_get_fileno(lcm), .events = POLLIN };
-    struct timespec ts = { timeout_us / 1000000, (timeout_us % 1000000) * 1000 };
-    int n = ppoll(&pfd, 1, timeout_us < 0 ? NULL : &ts, NULL); /* ns resolution, unlike poll */
-    if (n < 0) return errno == EINTR ? 0 : -1;
-    if (n == 0) return 0;
-    return lcm_handle(lcm) == 0 ? 1 : -1;
+    const char *colon = strncmp(url, "udpm://", 7) == 0 ? strchr(url + 7, ':') : NULL;
+    char *end = NULL;
+    long port = colon ? strtol(colon + 1, &end, 10) : -1;
+    if (!colon || end == colon + 1 || (*end && *end != '?') || port < 1)
+        return err_set(err, "bus.lanes: the URL '%s' is not udpm://ADDR:PORT[?OPTIONS] (lanes are ports beside it)",
+                       url);
+    if (port + lane > 65535)
+        return err_set(err, "bus.lanes: the URL '%s': port %ld + lane %d is past 65535", url, port, lane);
+    int n = snprintf(out, BUS_URL_LEN, "%.*s%ld%s", (int)(colon + 1 - url), url, port + lane, end);
+    if (n >= BUS_URL_LEN) return err_set(err, "bus.lanes: the URL '%s' is too long (%d bytes)", url, n);
+    return 0;
 }
 
-int bus_handle_until(lcm_t *lcm, int timer_fd)
+void bus_set_add(bus_set_t *s, lcm_t *lcm)
 {
-    struct pollfd pfd[2] = { { .fd = timer_fd, .events = POLLIN }, { .fd = lcm_get_fileno(lcm), .events = POLLIN } };
-    int n = ppoll(pfd, 2, NULL, NULL);
+    if (!lcm || s->num == BUS_SET_MAX) return;
+    for (int i = 0; i < s->num; i++)
+        if (s->lcm[i] == lcm) return;
+    s->lcm[s->num++] = lcm;
+}
+
+int bus_set_handle(const bus_set_t *s, int other_fd, int64_t timeout_us)
+{
+    struct pollfd pfd[BUS_SET_MAX + 1] = { { .fd = other_fd, .events = POLLIN } };
+    for (int i = 0; i < s->num; i++) pfd[i + 1] = (struct pollfd){ .fd = lcm_get_fileno(s->lcm[i]), .events = POLLIN };
+    struct timespec ts = { timeout_us / 1000000, (timeout_us % 1000000) * 1000 };
+    int n = ppoll(pfd, s->num + 1, timeout_us < 0 ? NULL : &ts, NULL); /* ns resolution, unlike poll */
     if (n < 0) return errno == EINTR ? 0 : -1;
-    if (pfd[0].revents & (POLLNVAL | POLLERR)) return -1; /* not a timer: it would never fire */
-    if (pfd[0].revents & POLLIN) {
-        uint64_t expirations;
-        return read(timer_fd, &expirations, sizeof expirations) == (ssize_t)sizeof expirations || errno == EAGAIN ? 2
-                                                                                                                  : -1;
-    }
-    return lcm_handle(lcm) == 0 ? 1 : -1;
+    if (other_fd >= 0 && (pfd[0].revents & (POLLNVAL | POLLERR))) return -1; /* it would never be readable */
+    if (pfd[0].revents & POLLIN) return 2;
+    int handled = 0;
+    for (int i = 0; i < s->num; i++)
+        if (pfd[i + 1].revents & POLLIN) {
+            if (lcm_handle(s->lcm[i])) return -1;
+            handled = 1;
+        }
+    return handled;
+}
+
+int bus_handle(lcm_t *lcm, int64_t timeout_us)
+{
+    const bus_set_t one = { { lcm }, 1 };
+    return bus_set_handle(&one, -1, timeout_us);
+}
+
+int bus_handle_until(const bus_set_t *s, int timer_fd)
+{
+    if (timer_fd < 0) return -1;
+    int rc = bus_set_handle(s, timer_fd, -1);
+    if (rc != 2) return rc;
+    uint64_t expirations;
+    return read(timer_fd, &expirations, sizeof expirations) == (ssize_t)sizeof expirations || errno == EAGAIN ? 2 : -1;
 }

@@ -40,6 +40,15 @@ static int extra_kind(const cli_spec_t *spec, const char *name)
     return -1;
 }
 
+/* bus.lanes on a URL that cannot have them: said at the start, with the config's other faults. */
+static int lanes_refused(const cli_t *cli, const rig_config_t *cfg, char err[ERR_LEN])
+{
+    const char *url = bus_url(cli->lcm_url);
+    char lane_url[BUS_URL_LEN];
+    if (!cfg->bus.lanes || strncmp(url, "memq://", 7) == 0) return 0;
+    return bus_lane_url(lane_url, url, BUS_LANE_STATE, err) || bus_lane_url(lane_url, url, BUS_LANE_COMMAND, err);
+}
+
 void cli_parse(cli_t *cli, const cli_spec_t *spec, int argc, char **argv, rig_config_t *cfg)
 {
     memset(cli, 0, sizeof *cli);
@@ -92,7 +101,7 @@ void cli_parse(cli_t *cli, const cli_spec_t *spec, int argc, char **argv, rig_co
         memcpy(cli->sets, sets, sizeof sets[0] * n);
         cli->num_sets += (int)n;
     }
-    if (rig_config_load(cfg, cli->config_path, cli->sets, (size_t)cli->num_sets, err)) {
+    if (rig_config_load(cfg, cli->config_path, cli->sets, (size_t)cli->num_sets, err) || lanes_refused(cli, cfg, err)) {
         fprintf(stderr, "%s: %s\n", spec->program, err);
         exit(2);
     }
@@ -124,24 +133,47 @@ void cli_catch_signals(void)
 
 bool cli_stopping(void) { return stopping; }
 
-lcm_t *cli_connect(const cli_t *cli, const cli_spec_t *spec)
+/* Opens URL; with RECEIVE its receive thread is started now. LCM's receive thread inherits the
+ * scheduling of the thread that starts it: real time, so that other load does not delay the
+ * rig's messages, but one step below the loop's own, so that a flood of datagrams (which keeps
+ * that thread busy) cannot hold the loop off its tick: at one priority, SCHED_FIFO lets a busy
+ * thread run on (issue 12, W5). */
+static lcm_t *open_bus(const cli_t *cli, const cli_spec_t *spec, const char *url, bool receive)
 {
     char err[ERR_LEN];
-    cli_catch_signals();
-    /* LCM's receive thread inherits the scheduling of the thread that starts it: real time, so
-     * that other load does not delay the rig's messages, but one step below the loop's own, so
-     * that a flood of datagrams (which keeps that thread busy) cannot hold the loop off its
-     * tick: at one priority, SCHED_FIFO lets a busy thread run on (issue 12, W5) */
-    bool rt = cli->realtime && !tick_request_realtime(CLI_RT_PRIORITY - 1, err);
-    if (cli->realtime && !rt) fprintf(stderr, "%s: --rt: %s\n", spec->program, err);
-    lcm_t *lcm = bus_open(bus_url(cli->lcm_url), err);
+    bool rt = cli->realtime && receive && !tick_request_realtime(CLI_RT_PRIORITY - 1, err);
+    if (cli->realtime && receive && !rt) fprintf(stderr, "%s: --rt: %s\n", spec->program, err);
+    lcm_t *lcm = bus_open(url, err);
     if (!lcm) {
         fprintf(stderr, "%s: %s\n", spec->program, err);
         return NULL;
     }
-    if (lcm_get_fileno(lcm) < 0) fprintf(stderr, "%s: LCM could not start receiving\n", spec->program);
+    if (receive && lcm_get_fileno(lcm) < 0) fprintf(stderr, "%s: LCM could not start receiving\n", spec->program);
     if (rt && tick_request_realtime(CLI_RT_PRIORITY, err)) fprintf(stderr, "%s: --rt: %s\n", spec->program, err);
     return lcm;
+}
+
+lcm_t *cli_connect(const cli_t *cli, const cli_spec_t *spec)
+{
+    cli_catch_signals();
+    return open_bus(cli, spec, bus_url(cli->lcm_url), true);
+}
+
+lcm_t *cli_lane(const cli_t *cli, const cli_spec_t *spec, const rig_config_t *cfg, lcm_t *bus, int lane, bool receive)
+{
+    const char *url = bus_url(cli->lcm_url);
+    if (!cfg->bus.lanes || strncmp(url, "memq://", 7) == 0) return bus;
+    char lane_url[BUS_URL_LEN], err[ERR_LEN];
+    if (bus_lane_url(lane_url, url, lane, err)) {
+        fprintf(stderr, "%s: %s\n", spec->program, err);
+        return NULL;
+    }
+    return open_bus(cli, spec, lane_url, receive);
+}
+
+void cli_lane_close(lcm_t *lane, lcm_t *bus)
+{
+    if (lane && lane != bus) lcm_destroy(lane);
 }
 
 int cli_seal(seal_t *seal, seal_role_t role, const rig_config_t *cfg, const cli_spec_t *spec)

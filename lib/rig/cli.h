@@ -42,6 +42,14 @@ void cli_parse(cli_t *cli, const cli_spec_t *spec, int argc, char **argv, rig_co
 /* The start every process shares: SIGINT/SIGTERM caught, real time asked for with --rt (a
  * refusal is said and the process goes on), the bus opened. NULL after a message on stderr. */
 lcm_t *cli_connect(const cli_t *cli, const cli_spec_t *spec);
+/* The handle that carries LANE (core/bus.h: BUS_LANE_STATE, BUS_LANE_COMMAND) beside BUS, the
+ * rig's bus from cli_connect: BUS itself without bus.lanes, and on memq:// (one process, and
+ * every handle a queue of its own). RECEIVE: the process subscribes to the lane (its receive
+ * thread starts now); without, the handle only publishes and nothing it carries wakes the
+ * process. NULL after a message on stderr naming the URL (lanes need udpm://ADDR:PORT). */
+lcm_t *cli_lane(const cli_t *cli, const cli_spec_t *spec, const rig_config_t *cfg, lcm_t *bus, int lane, bool receive);
+/* Destroys LANE unless it is BUS. */
+void cli_lane_close(lcm_t *lane, lcm_t *bus);
 /* The process's seal as ROLE on the rig's bus (bus.auth_key, bus.auth_window_us of CFG).
  * 0, or -1 after a message on stderr naming the key file and the fault. */
 int cli_seal(seal_t *seal, seal_role_t role, const rig_config_t *cfg, const cli_spec_t *spec);

@@ -62,6 +62,7 @@ static const config_field_t rig_fields[] = {
     NUM("teleop.joystick.max_force_rate", teleop.joystick.max_force_rate, 1e-3, 100, "2.0"),
     STR("bus.auth_key", bus.auth_key, ""),
     INT("bus.auth_window_us", bus.auth_window_us, 1000, 60000000, "1000000"),
+    BOOL("bus.lanes", bus.lanes, "false"),
     STR("link.auth_key", link.auth_key, ""),
 };
 

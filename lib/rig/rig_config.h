@@ -75,6 +75,7 @@ typedef struct {
         char auth_key[256];     /* the rig's bus key file (lib/core/seal.h), relative to the config;
                                    "" = a bus without a key: seals name senders, prove nothing */
         int64_t auth_window_us; /* an authenticated message older (or further ahead) than this: refused */
+        bool lanes;             /* the state and the command on ports of their own (core/bus.h) */
     } bus;
 
     struct {

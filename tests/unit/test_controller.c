@@ -684,7 +684,7 @@ static void on_memq(void **unused)
     start_ok(R1, false, (const char *const[]){ "controller.start_enabled=true", NULL });
     lcm_t *lcm = lcm_create("memq://");
     assert_non_null(lcm);
-    controller_bus(&c, lcm, "CMD", "STATUS");
+    controller_bus(&c, lcm, lcm, "CMD", "STATUS");
     lcm_subscribe(lcm, "CMD", on_command, NULL);
     for (int k = 0; k < 50; k++) {
         state(k, 0.01 * k, 0, 0);

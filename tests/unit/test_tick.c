@@ -72,21 +72,23 @@ static void handle_until_message_or_timer(void **state)
     lcm_t *lcm = bus_open("memq://", err);
     assert_non_null(lcm);
     lcm_subscribe(lcm, "T", on_message, NULL);
+    bus_set_t set = { 0 };
+    bus_set_add(&set, lcm);
     int fd = tick_timer_open(err);
     assert_true(fd >= 0);
     assert_int_equal(tick_timer_arm(fd, tick_monotonic_us() + 3600 * 1000000LL), 0);
     uint8_t byte = 1;
     assert_int_equal(lcm_publish(lcm, "T", &byte, 1), 0);
-    assert_int_equal(bus_handle_until(lcm, fd), 1); /* the message, the timer an hour away */
+    assert_int_equal(bus_handle_until(&set, fd), 1); /* the message, the timer an hour away */
     assert_int_equal(handled, 1);
     assert_int_equal(tick_timer_arm(fd, tick_monotonic_us() - 1), 0);
     assert_int_equal(lcm_publish(lcm, "T", &byte, 1), 0);
-    assert_int_equal(bus_handle_until(lcm, fd), 2); /* both ready: the deadline first */
+    assert_int_equal(bus_handle_until(&set, fd), 2); /* both ready: the deadline first */
     assert_int_equal(handled, 1);
-    assert_int_equal(bus_handle_until(lcm, fd), 1); /* the timer read: then the message */
+    assert_int_equal(bus_handle_until(&set, fd), 1); /* the timer read: then the message */
     assert_int_equal(handled, 2);
     close(fd);
-    assert_int_equal(bus_handle_until(lcm, fd), -1); /* not a descriptor: an error, never a hang */
+    assert_int_equal(bus_handle_until(&set, fd), -1); /* not a descriptor: an error, never a hang */
     lcm_destroy(lcm);
 }
 

@@ -447,15 +447,26 @@ PY
 # state published to its last, per tick), beside its floor: one ping-pong round trip (c) + the
 # plant's integration of one tick (d, CVODE) + the law's compute (e). Then the issue's table: each
 # figure of this run, its floor from this run, the ratio and the goal.
-say "(h) lockstep: every rig, ${LOCKSTEP_S} s of rig time closed loop (plant, controller, teleop, logger)..."
+say "(h) lockstep: every rig, ${LOCKSTEP_S} s of rig time closed loop (plant, controller, teleop, logger), one group and lanes..."
 LS_URL="udpm://239.255.76.67:$((PORT + 4))?ttl=0"
+# lockstep NAME CONFIG [launch options]: one run into $OUT/lockstep-NAME
+lockstep() {
+    local name=$1 cfg=$2; shift 2
+    rm -rf "$OUT/lockstep-$name"
+    timeout -k 3 120 scripts/launch.sh "$cfg" --lockstep --duration "$LOCKSTEP_S" --lcm-url "$LS_URL" \
+        --out "$OUT/lockstep-$name" "$@" > "$OUT/lockstep-$name.log" 2>&1 ||
+        say "note: lockstep run of $name failed: $(tail -n 1 "$OUT/lockstep-$name.log")"
+}
+# Each rig on one group, then with lanes (bus.lanes: the state and the command on ports of their
+# own, docs/timing.md); probe-r1 with lanes also without the logger, and without teleop too: who
+# costs what.
 for cfg in config/*.yaml; do
     rig=$(basename "$cfg" .yaml)
-    rm -rf "$OUT/lockstep-$rig"
-    timeout -k 3 120 scripts/launch.sh "$cfg" --lockstep --duration "$LOCKSTEP_S" --lcm-url "$LS_URL" \
-        --out "$OUT/lockstep-$rig" > "$OUT/lockstep-$rig.log" 2>&1 ||
-        say "note: lockstep run of $rig failed: $(tail -n 1 "$OUT/lockstep-$rig.log")"
+    lockstep "$rig" "$cfg"
+    lockstep "$rig+lanes" "$cfg" --set bus.lanes=true
 done
+lockstep "probe-r1+lanes-logger" config/probe-r1.yaml --set bus.lanes=true --no-logger
+lockstep "probe-r1+lanes-logger-teleop" config/probe-r1.yaml --set bus.lanes=true --no-logger --no-teleop
 python3 - "$OUT" <<'PY'
 import glob, json, os, sys
 out = sys.argv[1]
@@ -472,28 +483,29 @@ integ = {r["rig"]: r for r in bench.get("integrators", [])}
 laws = {r["rig"]: r for r in bench.get("laws", [])}
 lock = {}
 print()
-print("lockstep, closed loop     wall/tick us   floor us (RTT + integration + law)   ratio   goal <= 1.3")
+print("lockstep, closed loop           wall/tick us   floor us (RTT + integration + law)   ratio   goal <= 1.3")
 for d in sorted(glob.glob(f"{out}/lockstep-*/")):
-    rig = os.path.basename(d.rstrip("/"))[len("lockstep-"):]
+    name = os.path.basename(d.rstrip("/"))[len("lockstep-"):]   # RIG, RIG+lanes, probe-r1+lanes-logger...
+    rig = name.split("+")[0]
     p, c = load(f"{d}plant.json"), load(f"{d}controller.json")
     if not p or p.get("states", 0) < 2 or not pp:
-        print(f"  {rig:<14} not measured (see {out}/lockstep-{rig}.log)"); continue
+        print(f"  {name:<30} not measured (see {out}/lockstep-{name}.log)"); continue
     wall = p["published_span_us"] / (p["states"] - 1)
     i, l = integ.get(rig), laws.get(rig)
     integ_us = i["cvode"]["wall_s"] * 1e6 / (i["sim_s"] * 1e6 / p.get("period_us", 1000)) if i else None
     law_us = l["ns"]["p50"] / 1000 if l else None
     floor = pp["p50"] + (integ_us or 0) + (law_us or 0)
     ratio = round(wall / floor, 2)
-    lock[rig] = {"states": p["states"], "wall_us_per_tick": round(wall, 1), "pingpong_rtt_p50": pp["p50"],
+    lock[name] = {"states": p["states"], "lanes": "+lanes" in name, "wall_us_per_tick": round(wall, 1), "pingpong_rtt_p50": pp["p50"],
                  "integration_us_per_tick": integ_us and round(integ_us, 2), "law_us_per_tick": law_us,
                  "floor_us": round(floor, 1), "ratio": ratio, "goal": 1.3, "met": ratio <= 1.3,
                  "lockstep_wait": p.get("lockstep_wait"), "lockstep_tick": p.get("lockstep_tick"),
                  "state_transit": (c or {}).get("state_transit"), "command_transit": p.get("command_transit"),
                  "controller_compute": (c or {}).get("compute")}
-    print(f"  {rig:<14} {wall:>12.1f}   {floor:>8.1f} = {pp['p50']} + {integ_us or 0:.1f} + {law_us or 0:.3f}"
+    print(f"  {name:<30} {wall:>8.1f}   {floor:>8.1f} = {pp['p50']} + {integ_us or 0:.1f} + {law_us or 0:.3f}"
           f"              {ratio:>5}   {'met' if ratio <= 1.3 else 'not met'}")
     w, t = p.get("lockstep_wait") or {}, p.get("lockstep_tick") or {}
-    print(f"  {'':<14} p50 tick {t.get('p50')} us: state out -> its command in {w.get('p50')}, state transit "
+    print(f"  {'':<30} p50 tick {t.get('p50')} us: state out -> its command in {w.get('p50')}, state transit "
           f"{((c or {}).get('state_transit') or {}).get('p50')}, controller {((c or {}).get('compute') or {}).get('p50')}, "
           f"command transit {(p.get('command_transit') or {}).get('p50')}")
 
@@ -516,8 +528,9 @@ rows = [
     row("plant state->command p50 / ping-pong RTT p50", g(cmd_l, "p50"), g(pp_paced, "p50"), 1.2, g(pp, "p50")),
     row("plant state->command p99 / ping-pong RTT p99", g(cmd_l, "p99"), g(pp_paced, "p99"), 1.2, g(pp, "p99")),
 ]
-for rig, r in lock.items():
-    rows.append((f"lockstep wall/tick {rig} / (RTT + integration + law)",
+for name, r in lock.items():   # every rig as a lab runs it (plant, controller, teleop, logger), with lanes
+    if not name.endswith("+lanes"): continue
+    rows.append((f"lockstep wall/tick {name} / (RTT + integration + law)",
                  {"measured": r["wall_us_per_tick"], "floor": r["floor_us"], "ratio": r["ratio"], "goal": 1.3, "met": r["met"]}))
 print()
 print("issue 14                                                      measured    floor   ratio   goal   met"

@@ -70,7 +70,8 @@ for b in rig-plant rig-candrive rig-controller rig-teleop; do
 done
 rm -f "$OUT/can.json"
 self=$here/scripts/bench-can.sh
-# run WAY DIR: the lockstep run the vcan-run way (qemu | native) says; vcan-run's console in DIR.
+# run WAY: the lockstep run the vcan-run way WAY (qemu | native) says, in build/bench/can-WAY
+# (its --stats files, logs, vcan-run's console).
 run() {
     local way=$1 d=$here/$OUT/can-$1 rc
     mkdir -p "$d"
@@ -127,7 +128,8 @@ for way in ("qemu", "native"):
     title = {"qemu": "in the qemu guest (TCG-emulated)", "native": "natively"}[way]
     print()
     print(f"CAN cycle, lockstep {title}: {plant.get('states')} states at a {period} us tick, "
-          f"{plant.get('held_cycles')} cycles without their answer, rig-plant ran {wall_ms} ms of wall time with its CAN start-up")
+          f"{plant.get('held_cycles')} cycles without their answer, "
+          f"rig-plant ran {wall_ms} ms of wall time with its CAN start-up")
     print(f"  {'step':<38} {'p50':>7} {'p99':>7} {'max':>7}  count  (us)")
     for key, where, label in STEPS:
         h = src[where].get(key)

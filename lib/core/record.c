@@ -51,6 +51,8 @@ static void put_be(uint8_t *p, uint64_t v, int n)
     for (int i = n - 1; i >= 0; i--, v >>= 8) p[i] = (uint8_t)v;
 }
 
+static uint64_t drain(record_t *r);
+
 int record_put(record_t *r, const char *channel, int64_t utime_us, const void *data, int len)
 {
     if (!r || !r->open) return 0;
@@ -75,7 +77,8 @@ int record_put(record_t *r, const char *channel, int64_t utime_us, const void *d
     if ((int64_t)(used + size) > atomic_load_explicit(&r->high_water, memory_order_relaxed))
         atomic_store_explicit(&r->high_water, (int64_t)(used + size), memory_order_relaxed);
     atomic_store_explicit(&r->head, head + size, memory_order_release);
-    return 0;
+    if (r->in_loop) drain(r); /* the loop is the writer */
+    return r->in_loop && atomic_load_explicit(&r->write_errno, memory_order_relaxed) ? -1 : 0;
 }
 
 /* Writes all N bytes; 0, or -1 with errno. */
@@ -164,17 +167,24 @@ static void wait_poke(int fd, int ns)
     if (ppoll(&p, 1, &t, NULL) > 0) (void)!read(fd, &n, sizeof n);
 }
 
+/* The consumer's: writes every entry put so far; returns the tail reached. */
+static uint64_t drain(record_t *r)
+{
+    uint64_t tail = atomic_load_explicit(&r->tail, memory_order_relaxed);
+    uint64_t head = atomic_load_explicit(&r->head, memory_order_acquire);
+    while (tail != head) {
+        tail += write_entry(r, tail);
+        atomic_store_explicit(&r->tail, tail, memory_order_release);
+    }
+    return tail;
+}
+
 static void *writer_main(void *arg)
 {
     record_t *r = arg;
     for (;;) {
         bool stopping = atomic_load(&r->stop);
-        uint64_t tail = atomic_load_explicit(&r->tail, memory_order_relaxed);
-        uint64_t head = atomic_load_explicit(&r->head, memory_order_acquire);
-        while (tail != head) {
-            tail += write_entry(r, tail);
-            atomic_store_explicit(&r->tail, tail, memory_order_release);
-        }
+        uint64_t tail = drain(r);
         say_overflows(r);
         if (atomic_load(&r->syncing)) poke(r->drained_fd);
         if (stopping) return NULL; /* drained after the stop was asked: nothing can come later */
@@ -182,7 +192,7 @@ static void *writer_main(void *arg)
     }
 }
 
-static int open_with(record_t *r, const char *path, int64_t capacity_bytes, int mode, char err[ERR_LEN])
+static int open_with(record_t *r, const char *path, int64_t capacity_bytes, int mode, bool in_loop, char err[ERR_LEN])
 {
     memset(r, 0, sizeof *r);
     r->fd = -1;
@@ -212,7 +222,10 @@ static int open_with(record_t *r, const char *path, int64_t capacity_bytes, int 
     }
     r->wake_fd = eventfd(0, EFD_CLOEXEC | EFD_NONBLOCK);
     r->drained_fd = eventfd(0, EFD_CLOEXEC | EFD_NONBLOCK);
-    int rc = r->wake_fd < 0 || r->drained_fd < 0 ? errno : pthread_create(&r->writer, NULL, writer_main, r);
+    r->in_loop = in_loop;
+    int rc = r->wake_fd < 0 || r->drained_fd < 0 ? errno
+             : in_loop                           ? 0
+                                                 : pthread_create(&r->writer, NULL, writer_main, r);
     if (rc) {
         close(r->fd);
         if (r->wake_fd >= 0) close(r->wake_fd);
@@ -227,17 +240,23 @@ static int open_with(record_t *r, const char *path, int64_t capacity_bytes, int 
 
 int record_open(record_t *r, const char *path, int64_t capacity_bytes, char err[ERR_LEN])
 {
-    return open_with(r, path, capacity_bytes, O_TRUNC, err);
+    return open_with(r, path, capacity_bytes, O_TRUNC, false, err);
+}
+
+int record_open_in_loop(record_t *r, const char *path, int64_t capacity_bytes, char err[ERR_LEN])
+{
+    return open_with(r, path, capacity_bytes, O_TRUNC, true, err);
 }
 
 int record_open_append(record_t *r, const char *path, int64_t capacity_bytes, char err[ERR_LEN])
 {
-    return open_with(r, path, capacity_bytes, O_APPEND, err);
+    return open_with(r, path, capacity_bytes, O_APPEND, false, err);
 }
 
 int record_sync(record_t *r)
 {
     if (!r || !r->open) return 0;
+    if (r->in_loop) return atomic_load_explicit(&r->write_errno, memory_order_relaxed) ? -1 : 0; /* written */
     uint64_t target = atomic_load_explicit(&r->head, memory_order_relaxed);
     atomic_store(&r->syncing, true);
     while (atomic_load_explicit(&r->tail, memory_order_acquire) < target) {
@@ -300,7 +319,8 @@ int record_close(record_t *r)
     if (!r || !r->open) return 0;
     atomic_store(&r->stop, true);
     poke(r->wake_fd);
-    pthread_join(r->writer, NULL);
+    if (!r->in_loop) pthread_join(r->writer, NULL);
+    say_overflows(r); /* in the loop's record: an event too long for the ring */
     record_stats_t st;
     record_stats(r, &st);
     int rc = 0;

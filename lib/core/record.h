@@ -73,17 +73,23 @@ typedef struct {
     pthread_t writer;
     int wake_fd, drained_fd; /* eventfds: record_sync wakes the writer, the writer says it drained */
     RECORD_ATOMIC(bool) syncing;
+    bool in_loop; /* record_open_in_loop: no writer thread, record_put writes */
     bool open;
 } record_t;
 
 /* Creates PATH (truncated) and starts the writer with a ring of CAPACITY_BYTES (at least
  * RECORD_MIN_RING). 0, or -1 with "PATH: reason" in ERR. */
 int record_open(record_t *r, const char *path, int64_t capacity_bytes, char err[ERR_LEN]);
+/* record_open without a writer thread: record_put writes each event at once, one write(2), on
+ * the caller's thread (lockstep, where the loop may wait: a write costs less than waking a
+ * writer thread and waiting for it, and a failure is seen at the event that failed). */
+int record_open_in_loop(record_t *r, const char *path, int64_t capacity_bytes, char err[ERR_LEN]);
 /* record_open, the events added at the end of PATH (a one-shot sender's record: rig-operator
  * and rig-force, an event an invocation). */
 int record_open_append(record_t *r, const char *path, int64_t capacity_bytes, char err[ERR_LEN]);
 /* The 1 kHz path: copies the LEN bytes of DATA on CHANNEL, received (published) at UTIME_US, into
- * the ring. 0, or -1 when dropped (ring full, or too long: counted as an overflow). R NULL: 0. */
+ * the ring. 0, or -1 when dropped (ring full, or too long: counted as an overflow; in the loop's
+ * record also once a write has failed). R NULL: 0. */
 int record_put(record_t *r, const char *channel, int64_t utime_us, const void *data, int len);
 /* Waits until everything put so far is written (lockstep: the loop may wait). 0, or -1 once a
  * write has failed (ERRNO in the stats). */

@@ -189,7 +189,8 @@ int cli_record(record_t *r, const cli_t *cli, const rig_config_t *cfg, const cli
     const char *path = cli_extra(cli, "--record");
     char err[ERR_LEN];
     if (!path) return 0;
-    if (record_open(r, path, cfg->record.ring_bytes, err)) {
+    /* lockstep: the loop writes (it may wait), no thread to wake each tick */
+    if ((cli->lockstep ? record_open_in_loop : record_open)(r, path, cfg->record.ring_bytes, err)) {
         fprintf(stderr, "%s: --record %s\n", spec->program, err);
         return -1;
     }

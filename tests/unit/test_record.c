@@ -176,6 +176,55 @@ static void test_full_disk(void **state)
     assert_int_equal(record_close(&r), -1);
 }
 
+/* The loop's own record (lockstep): each event is in the file when record_put returns (its size
+ * is the events' sum, read back by the independent reader), with no writer thread; a full disk
+ * fails the put that failed, at once, and every later one. */
+static void test_in_loop(void **state)
+{
+    (void)state;
+    record_t r;
+    char err[ERR_LEN];
+    const char *path = path_of("in_loop.lcm");
+    assert_int_equal(record_open_in_loop(&r, path, RECORD_MIN_RING * 4, err), 0);
+    static uint8_t buf[RECORD_MAX_DATA];
+    long size = 0;
+    for (int k = 0; k < 500; k++) {
+        int len = message(buf, k, 24 + (k * 37) % 700);
+        assert_int_equal(record_put(&r, "RIG_STATE", k, buf, len), 0);
+        size += 28 + 9 + len; /* the event's header, "RIG_STATE", the data */
+        FILE *f = fopen(path, "rb");
+        assert_non_null(f);
+        fseek(f, 0, SEEK_END);
+        assert_int_equal(ftell(f), size); /* written, not waiting in the ring */
+        fclose(f);
+    }
+    assert_int_equal(record_sync(&r), 0);
+    assert_int_equal(record_close(&r), 0);
+    logread_t *lr = logread_open(path, err);
+    assert_non_null(lr);
+    logread_event_t ev;
+    int k = 0;
+    while (logread_next(lr, &ev)) {
+        int len = message(buf, k, 24 + (k * 37) % 700);
+        assert_int_equal(ev.eventnum, k);
+        assert_memory_equal(ev.data, buf, (size_t)len);
+        k++;
+    }
+    assert_int_equal(k, 500);
+    logread_close(lr);
+
+    assert_int_equal(record_open_in_loop(&r, "/dev/full", RECORD_MIN_RING, err), 0);
+    assert_int_equal(record_put(&r, "RIG_STATE", 0, buf, message(buf, 7, 200)), -1); /* the first fails */
+    assert_int_equal(record_sync(&r), -1);
+    assert_int_equal(record_put(&r, "RIG_STATE", 1, buf, message(buf, 8, 200)), -1);
+    record_stats_t st;
+    record_stats(&r, &st);
+    assert_int_equal(st.write_errno, ENOSPC);
+    assert_int_equal(st.failed_seq, 7);
+    assert_int_equal(st.unwritten, 2);
+    assert_int_equal(record_close(&r), -1);
+}
+
 static void test_open_errors(void **state)
 {
     (void)state;
@@ -208,6 +257,7 @@ int main(void)
         cmocka_unit_test(test_stats_before_close),
         cmocka_unit_test(test_overflow_counted_exactly),
         cmocka_unit_test(test_full_disk),
+        cmocka_unit_test(test_in_loop),
         cmocka_unit_test(test_open_errors),
     };
     return cmocka_run_group_tests(tests, setup, teardown);

@@ -446,8 +446,9 @@ PY
 # --- (h) lockstep per rig, and the issue's table (issue 14) ---------------------------------------
 # A closed-loop lockstep run of every rig (scripts/launch.sh --lockstep: plant, controller, teleop,
 # logger; LOCKSTEP_S of rig time): the wall time per tick from the plant's own clock (its first
-# state published to its last, per tick), beside its floor: one ping-pong round trip (c) + the
-# plant's integration of one tick (d, CVODE) + the law's compute (e). Then the issue's table: each
+# state published to its last, per tick: a mean), beside its floor: the mean back-to-back
+# ping-pong round trip (c) + the plant's integration of one tick (d, CVODE) + the law's compute
+# (e); the p50 tick against the p50 round trip beside it. Then the issue's table: each
 # figure of this run, its floor from this run, the ratio and the goal.
 say "(h) lockstep: every rig, ${LOCKSTEP_S} s of rig time closed loop (plant, controller, teleop, logger), one group and lanes..."
 LS_URL="udpm://239.255.76.67:$((PORT + 4))?ttl=0"
@@ -485,7 +486,7 @@ integ = {r["rig"]: r for r in bench.get("integrators", [])}
 laws = {r["rig"]: r for r in bench.get("laws", [])}
 lock = {}
 print()
-print("lockstep, closed loop           wall/tick us   floor us (RTT + integration + law)   ratio   goal <= 1.3")
+print("lockstep, closed loop      mean wall/tick us   floor us (mean RTT + integration + law)   ratio   goal <= 1.3")
 for d in sorted(glob.glob(f"{out}/lockstep-*/")):
     name = os.path.basename(d.rstrip("/"))[len("lockstep-"):]   # RIG, RIG+lanes, probe-r1+lanes-logger...
     rig = name.split("+")[0]
@@ -496,16 +497,25 @@ for d in sorted(glob.glob(f"{out}/lockstep-*/")):
     i, l = integ.get(rig), laws.get(rig)
     integ_us = i["cvode"]["wall_s"] * 1e6 / (i["sim_s"] * 1e6 / p.get("period_us", 1000)) if i else None
     law_us = l["ns"]["p50"] / 1000 if l else None
-    floor = pp["p50"] + (integ_us or 0) + (law_us or 0)
+    # the wall time per tick is a mean (a run's span over its ticks), so its floor is the mean
+    # round trip; the p50 tick against the p50 round trip beside it
+    rtt = pp.get("mean", pp["p50"])
+    floor = rtt + (integ_us or 0) + (law_us or 0)
     ratio = round(wall / floor, 2)
-    lock[name] = {"states": p["states"], "lanes": "+lanes" in name, "wall_us_per_tick": round(wall, 1), "pingpong_rtt_p50": pp["p50"],
+    tick_p50 = (p.get("lockstep_tick") or {}).get("p50")
+    floor_p50 = pp["p50"] + (integ_us or 0) + (law_us or 0)
+    lock[name] = {"states": p["states"], "lanes": "+lanes" in name, "wall_us_per_tick": round(wall, 1),
+                 "pingpong_rtt_mean": rtt, "pingpong_rtt_p50": pp["p50"],
                  "integration_us_per_tick": integ_us and round(integ_us, 2), "law_us_per_tick": law_us,
                  "floor_us": round(floor, 1), "ratio": ratio, "goal": 1.3, "met": ratio <= 1.3,
+                 "tick_p50": tick_p50, "floor_p50_us": round(floor_p50, 1),
+                 "ratio_p50": tick_p50 and round(tick_p50 / floor_p50, 2),
                  "lockstep_wait": p.get("lockstep_wait"), "lockstep_tick": p.get("lockstep_tick"),
                  "state_transit": (c or {}).get("state_transit"), "command_transit": p.get("command_transit"),
                  "controller_compute": (c or {}).get("compute")}
-    print(f"  {name:<30} {wall:>8.1f}   {floor:>8.1f} = {pp['p50']} + {integ_us or 0:.1f} + {law_us or 0:.3f}"
-          f"              {ratio:>5}   {'met' if ratio <= 1.3 else 'not met'}")
+    print(f"  {name:<30} {wall:>8.1f}   {floor:>8.1f} = {rtt} + {integ_us or 0:.1f} + {law_us or 0:.3f}"
+          f"          {ratio:>5}   {'met' if ratio <= 1.3 else 'not met'}   (p50 tick {tick_p50} / "
+          f"{floor_p50:.1f}: {lock[name]['ratio_p50']})")
     w, t = p.get("lockstep_wait") or {}, p.get("lockstep_tick") or {}
     print(f"  {'':<30} p50 tick {t.get('p50')} us: state out -> its command in {w.get('p50')}, state transit "
           f"{((c or {}).get('state_transit') or {}).get('p50')}, controller {((c or {}).get('compute') or {}).get('p50')}, "
@@ -532,7 +542,7 @@ rows = [
 ]
 for name, r in lock.items():   # every rig as a lab runs it (plant, controller, teleop, logger), with lanes
     if not name.endswith("+lanes"): continue
-    rows.append((f"lockstep wall/tick {name} / (RTT + integration + law)",
+    rows.append((f"lockstep wall/tick {name} / (mean RTT + integ. + law)",
                  {"measured": r["wall_us_per_tick"], "floor": r["floor_us"], "ratio": r["ratio"], "goal": 1.3, "met": r["met"]}))
 print()
 print("issue 14                                                      measured    floor   ratio   goal   met"

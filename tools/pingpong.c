@@ -54,24 +54,25 @@ static void on_signal(int sig)
 
 static void usage(FILE *out)
 {
-    fprintf(out,
-            "usage: " PROG " --echo [--lcm-url URL] [--channel NAME] [--idle-s S] [--rt]\n"
-            "       " PROG " --count N --size BYTES [--period-us P] [--lcm-url URL] [--channel NAME] [--rt]\n"
-            "                   [--json FILE]\n"
-            "Raw LCM ping-pong baseline: the round-trip time of the bus alone.\n"
-            "  --echo          republish every message on PING_NAME unchanged on PONG_NAME\n"
-            "  --idle-s S      echo: exit after S seconds without a ping (default 30)\n"
-            "  --count N       send N pings, one at a time, each waiting up to 1 s for its pong\n"
-            "  --size BYTES    ping size, %d..%d (the first 8 bytes are the sequence number)\n"
-            "  --period-us P   send each ping at an absolute deadline P us apart, 1..%d (default: back\n"
-            "                  to back); deadlines passed by a whole period are skipped and counted as missed\n"
-            "  --channel NAME  channels PING_NAME and PONG_NAME (default " DEFAULT_CHANNEL ")\n"
-            "  --lcm-url URL   LCM URL (default $LCM_DEFAULT_URL, else " BUS_DEFAULT_URL ")\n"
-            "  --rt            SCHED_FIFO priority %d and mlockall (warns and goes on if refused)\n"
-            "  --json FILE     also write {\"count\",\"p50\",\"p99\",\"p999\",\"max\",\"lost\"} (us) to FILE;\n"
-            "                  paced, also \"period_us\", \"missed\" and the send \"lateness\"\n"
-            "  --help          this text\n",
-            SEQ_BYTES, MAX_SIZE, MAX_PERIOD_US, RT_PRIORITY);
+    fprintf(
+        out,
+        "usage: " PROG " --echo [--lcm-url URL] [--channel NAME] [--idle-s S] [--rt]\n"
+        "       " PROG " --count N --size BYTES [--period-us P] [--lcm-url URL] [--channel NAME] [--rt]\n"
+        "                   [--json FILE]\n"
+        "Raw LCM ping-pong baseline: the round-trip time of the bus alone.\n"
+        "  --echo          republish every message on PING_NAME unchanged on PONG_NAME\n"
+        "  --idle-s S      echo: exit after S seconds without a ping (default 30)\n"
+        "  --count N       send N pings, one at a time, each waiting up to 1 s for its pong\n"
+        "  --size BYTES    ping size, %d..%d (the first 8 bytes are the sequence number)\n"
+        "  --period-us P   send each ping at an absolute deadline P us apart, 1..%d (default: back\n"
+        "                  to back); deadlines passed by a whole period are skipped and counted as missed\n"
+        "  --channel NAME  channels PING_NAME and PONG_NAME (default " DEFAULT_CHANNEL ")\n"
+        "  --lcm-url URL   LCM URL (default $LCM_DEFAULT_URL, else " BUS_DEFAULT_URL ")\n"
+        "  --rt            SCHED_FIFO priority %d and mlockall (warns and goes on if refused)\n"
+        "  --json FILE     also write {\"count\",\"p50\",\"p99\",\"p999\",\"max\",\"mean\",\"lost\"} (us) to FILE;\n"
+        "                  paced, also \"period_us\", \"missed\" and the send \"lateness\"\n"
+        "  --help          this text\n",
+        SEQ_BYTES, MAX_SIZE, MAX_PERIOD_US, RT_PRIORITY);
 }
 
 static void bad_usage(const char *msg, const char *arg)
@@ -246,9 +247,9 @@ static int write_json(const char *path, const timing_summary_t *s, int64_t sent,
         return -1;
     }
     fprintf(f,
-            "{\"count\": %lld, \"p50\": %lld, \"p99\": %lld, \"p999\": %lld, \"max\": %lld, "
+            "{\"count\": %lld, \"p50\": %lld, \"p99\": %lld, \"p999\": %lld, \"max\": %lld, \"mean\": %.1f, "
             "\"lost\": %lld, \"sent\": %lld, \"size\": %d, ",
-            (long long)s->count, (long long)s->p50, (long long)s->p99, (long long)s->p999, (long long)s->max,
+            (long long)s->count, (long long)s->p50, (long long)s->p99, (long long)s->p999, (long long)s->max, s->mean,
             (long long)lost, (long long)sent, size);
     if (pace->period_us > 0) {
         const timing_summary_t *l = &pace->lateness;

@@ -24,6 +24,7 @@ void timing_add(timing_hist_t *h, int64_t us)
     if (us < 0) us = 0;
     h->bins[bin_of(us)]++;
     h->count++;
+    h->sum_us += us;
     if (us > h->max_us) h->max_us = us;
 }
 
@@ -46,14 +47,18 @@ int64_t timing_quantile(const timing_hist_t *h, double q)
 
 timing_summary_t timing_summary(const timing_hist_t *h)
 {
-    timing_summary_t s = { h->count, timing_quantile(h, 0.5), timing_quantile(h, 0.99), timing_quantile(h, 0.999),
-                           h->max_us };
+    timing_summary_t s = { h->count,
+                           timing_quantile(h, 0.5),
+                           timing_quantile(h, 0.99),
+                           timing_quantile(h, 0.999),
+                           h->max_us,
+                           h->count ? (double)h->sum_us / (double)h->count : 0 };
     return s;
 }
 
 void timing_json(FILE *out, const char *name, const timing_hist_t *h)
 {
     timing_summary_t s = timing_summary(h);
-    fprintf(out, "\"%s\":{\"count\":%lld,\"p50\":%lld,\"p99\":%lld,\"p999\":%lld,\"max\":%lld}", name,
-            (long long)s.count, (long long)s.p50, (long long)s.p99, (long long)s.p999, (long long)s.max);
+    fprintf(out, "\"%s\":{\"count\":%lld,\"p50\":%lld,\"p99\":%lld,\"p999\":%lld,\"max\":%lld,\"mean\":%.1f}", name,
+            (long long)s.count, (long long)s.p50, (long long)s.p99, (long long)s.p999, (long long)s.max, s.mean);
 }

@@ -13,10 +13,12 @@
 typedef struct {
     uint32_t bins[TIMING_BINS];
     int64_t count, max_us;
+    int64_t sum_us; /* for the mean: a wall time per tick is a mean, its floor too */
 } timing_hist_t;
 
 typedef struct {
     int64_t count, p50, p99, p999, max;
+    double mean;
 } timing_summary_t;
 
 void timing_init(timing_hist_t *h);
@@ -24,7 +26,7 @@ void timing_add(timing_hist_t *h, int64_t us); /* negative samples count as 0 */
 /* Upper edge of the bin holding quantile Q (0..1) of the samples; max is exact. */
 int64_t timing_quantile(const timing_hist_t *h, double q);
 timing_summary_t timing_summary(const timing_hist_t *h);
-/* Writes "NAME":{"count":..,"p50":..,"p99":..,"p999":..,"max":..} (no trailing comma). */
+/* Writes "NAME":{"count":..,"p50":..,"p99":..,"p999":..,"max":..,"mean":..} (no trailing comma). */
 void timing_json(FILE *out, const char *name, const timing_hist_t *h);
 
 #endif

@@ -210,8 +210,8 @@ static void json_fragment(void **state)
     assert_non_null(f);
     timing_json(f, "loop", &h);
     assert_int_equal(fclose(f), 0);
-    /* p50: rank 2 -> 2; p99: rank ceil(3.96) = 4 -> 4; p999: rank 4 -> 4 */
-    assert_string_equal(buf, "\"loop\":{\"count\":4,\"p50\":2,\"p99\":4,\"p999\":4,\"max\":4}");
+    /* p50: rank 2 -> 2; p99: rank ceil(3.96) = 4 -> 4; p999: rank 4 -> 4; mean 10 / 4 */
+    assert_string_equal(buf, "\"loop\":{\"count\":4,\"p50\":2,\"p99\":4,\"p999\":4,\"max\":4,\"mean\":2.5}");
     free(buf);
 }
 

@@ -447,15 +447,24 @@ PY
 # A closed-loop lockstep run of every rig (scripts/launch.sh --lockstep: plant, controller, teleop,
 # logger; LOCKSTEP_S of rig time): the wall time per tick from the plant's own clock (its first
 # state published to its last, per tick: a mean), beside its floor: the mean back-to-back
-# ping-pong round trip (c) + the plant's integration of one tick (d, CVODE) + the law's compute
-# (e); the p50 tick against the p50 round trip beside it. Then the issue's table: each
-# figure of this run, its floor from this run, the ratio and the goal.
+# ping-pong round trip (3000, just before the run) + the plant's integration of one tick (d,
+# CVODE) + the law's compute (e); the p50 tick against the p50 round trip beside it. Then the
+# issue's table: each figure of this run, its floor from this run, the ratio and the goal.
 say "(h) lockstep: every rig, ${LOCKSTEP_S} s of rig time closed loop (plant, controller, teleop, logger), one group and lanes..."
 LS_URL="udpm://239.255.76.67:$((PORT + 4))?ttl=0"
-# lockstep NAME CONFIG [launch options]: one run into $OUT/lockstep-NAME
+# lockstep NAME CONFIG [launch options]: one run into $OUT/lockstep-NAME, its floor's round trip
+# measured just before it (3000 back to back into lockstep-NAME.pingpong.json): on a shared
+# machine the floor itself moves by a third between two minutes, so each run has its own.
 lockstep() {
     local name=$1 cfg=$2; shift 2
     rm -rf "$OUT/lockstep-$name"
+    if [ -x "$BIN/rig-pingpong" ]; then
+        "$BIN/rig-pingpong" --echo --lcm-url "$PP_URL" --idle-s 5 > /dev/null 2>&1 & local echo_pid=$!
+        timeout -k 3 30 "$BIN/rig-pingpong" --size "$PP_SIZE" --lcm-url "$PP_URL" --count 3000 \
+            --json "$OUT/lockstep-$name.pingpong.json" > "$OUT/lockstep-$name.pingpong.log" 2>&1 ||
+            say "note: the ping-pong before $name failed: $(tail -n 1 "$OUT/lockstep-$name.pingpong.log")"
+        kill -TERM "$echo_pid" 2> /dev/null; wait "$echo_pid" 2> /dev/null
+    fi
     timeout -k 3 120 scripts/launch.sh "$cfg" --lockstep --duration "$LOCKSTEP_S" --lcm-url "$LS_URL" \
         --out "$OUT/lockstep-$name" "$@" > "$OUT/lockstep-$name.log" 2>&1 ||
         say "note: lockstep run of $name failed: $(tail -n 1 "$OUT/lockstep-$name.log")"
@@ -491,7 +500,8 @@ for d in sorted(glob.glob(f"{out}/lockstep-*/")):
     name = os.path.basename(d.rstrip("/"))[len("lockstep-"):]   # RIG, RIG+lanes, probe-r1+lanes-logger...
     rig = name.split("+")[0]
     p, c = load(f"{d}plant.json"), load(f"{d}controller.json")
-    if not p or p.get("states", 0) < 2 or not pp:
+    pp_run = load(f"{out}/lockstep-{name}.pingpong.json") or pp   # the round trip just before this run
+    if not p or p.get("states", 0) < 2 or not pp_run:
         print(f"  {name:<30} not measured (see {out}/lockstep-{name}.log)"); continue
     wall = p["published_span_us"] / (p["states"] - 1)
     i, l = integ.get(rig), laws.get(rig)
@@ -499,13 +509,13 @@ for d in sorted(glob.glob(f"{out}/lockstep-*/")):
     law_us = l["ns"]["p50"] / 1000 if l else None
     # the wall time per tick is a mean (a run's span over its ticks), so its floor is the mean
     # round trip; the p50 tick against the p50 round trip beside it
-    rtt = pp.get("mean", pp["p50"])
+    rtt = pp_run.get("mean", pp_run["p50"])
     floor = rtt + (integ_us or 0) + (law_us or 0)
     ratio = round(wall / floor, 2)
     tick_p50 = (p.get("lockstep_tick") or {}).get("p50")
-    floor_p50 = pp["p50"] + (integ_us or 0) + (law_us or 0)
+    floor_p50 = pp_run["p50"] + (integ_us or 0) + (law_us or 0)
     lock[name] = {"states": p["states"], "lanes": "+lanes" in name, "wall_us_per_tick": round(wall, 1),
-                 "pingpong_rtt_mean": rtt, "pingpong_rtt_p50": pp["p50"],
+                 "pingpong_rtt_mean": rtt, "pingpong_rtt_p50": pp_run["p50"], "pingpong": pp_run,
                  "integration_us_per_tick": integ_us and round(integ_us, 2), "law_us_per_tick": law_us,
                  "floor_us": round(floor, 1), "ratio": ratio, "goal": 1.3, "met": ratio <= 1.3,
                  "tick_p50": tick_p50, "floor_p50_us": round(floor_p50, 1),

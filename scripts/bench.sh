@@ -23,6 +23,7 @@
 # Environment:
 #   BENCH_PORT=7790    first of two udpm ports (rig, ping-pong), ttl=0
 #   BENCH_DURATION_S=10 the length of (a) and (b); BENCH_LOCKSTEP_S=8 each lockstep run of (h)
+#   BENCH_ROUNDS=3     rounds of (a) to (c), each ratio of the issue's table taken within a round
 #   BENCH_PM_QOS=1     hold /dev/cpu_dma_latency at 0 us during all three runs (what cyclictest
 #                      does on its own by default); unset, all three run on the untuned system,
 #                      which is what the rig processes get in normal use.
@@ -38,6 +39,7 @@ PP_URL="udpm://239.255.76.67:$((PORT + 1))?ttl=0"
 PRIO=80
 DURATION_S=${BENCH_DURATION_S:-10}   # shorter while iterating; quote 10 s runs
 LOCKSTEP_S=${BENCH_LOCKSTEP_S:-8}
+ROUNDS=${BENCH_ROUNDS:-3}
 PP_COUNT=20000
 PP_SIZE=200
 PP_PERIOD_US=1000                                     # the rig's period (config/probe-r1.yaml)
@@ -116,80 +118,88 @@ if command -v ip >/dev/null && ! ip route get 239.255.76.67 >/dev/null 2>&1; the
     fi
 fi
 
-# --- (a) cyclictest -----------------------------------------------------------------------------
-ct_rt=0
-if ! command -v cyclictest >/dev/null; then
-    notes+=("cyclictest not found (package rt-tests; scripts/install-deps.sh)")
-    say "error: ${notes[-1]}"
-else
-    say "(a) cyclictest: 1 kHz for ${DURATION_S} s..."
-    ct=(cyclictest -m -i 1000 -D "$DURATION_S" -q -h 10000 --histfile="$OUT/cyclictest.hist" "${ct_pm[@]}")
-    [ "$rt" = 1 ] && { ct+=(-p "$PRIO"); ct_rt=1; }
-    echo "${ct[*]}" >"$OUT/cyclictest.log"
-    timeout -k 3 $((DURATION_S + 10)) "${ct[@]}" >>"$OUT/cyclictest.log" 2>&1 & children+=($!)
-    wait_or_kill "${children[-1]}" $((DURATION_S + 15))
-    if [ "$WAIT_RC" -ne 0 ]; then
-        if grep -q "Unable to change scheduling policy" "$OUT/cyclictest.log"; then
-            # It checks for SCHED_FIFO permission at start even without -p: no unprivileged run.
-            notes+=("cyclictest not measured: it refuses to start without SCHED_FIFO permission, even without -p; run as root or raise 'ulimit -r'")
-        else
-            notes+=("cyclictest exited with $WAIT_RC, see $OUT/cyclictest.log")
-        fi
+# --- (a) to (c), BENCH_ROUNDS times ---------------------------------------------------------------
+# On a shared machine the floors move by a third from one minute to the next: each round runs the
+# three back to back (round 1 into build/bench, round N into build/bench/round-N) and the issue's
+# table takes each ratio within its round, then the median of the rounds.
+for round in $(seq 1 "$ROUNDS"); do
+    R=$OUT
+    [ "$round" -gt 1 ] && { R=$OUT/round-$round; rm -rf "$R"; mkdir -p "$R"; say "round $round of $ROUNDS, into $R"; }
+    # --- (a) cyclictest -----------------------------------------------------------------------------
+    ct_rt=0
+    if ! command -v cyclictest >/dev/null; then
+        notes+=("cyclictest not found (package rt-tests; scripts/install-deps.sh)")
         say "error: ${notes[-1]}"
+    else
+        say "(a) cyclictest: 1 kHz for ${DURATION_S} s..."
+        ct=(cyclictest -m -i 1000 -D "$DURATION_S" -q -h 10000 --histfile="$R/cyclictest.hist" "${ct_pm[@]}")
+        [ "$rt" = 1 ] && { ct+=(-p "$PRIO"); ct_rt=1; }
+        echo "${ct[*]}" >"$R/cyclictest.log"
+        timeout -k 3 $((DURATION_S + 10)) "${ct[@]}" >>"$R/cyclictest.log" 2>&1 & children+=($!)
+        wait_or_kill "${children[-1]}" $((DURATION_S + 15))
+        if [ "$WAIT_RC" -ne 0 ]; then
+            if grep -q "Unable to change scheduling policy" "$R/cyclictest.log"; then
+                # It checks for SCHED_FIFO permission at start even without -p: no unprivileged run.
+                notes+=("cyclictest not measured: it refuses to start without SCHED_FIFO permission, even without -p; run as root or raise 'ulimit -r'")
+            else
+                notes+=("cyclictest exited with $WAIT_RC, see $R/cyclictest.log")
+            fi
+            say "error: ${notes[-1]}"
+        fi
     fi
-fi
 
-# --- (b) the rig --------------------------------------------------------------------------------
-rig_ok=1
-for f in "$BIN/rig-plant" "$BIN/rig-controller" config/probe-r1.yaml; do
-    [ -e "$f" ] || { rig_ok=0; notes+=("rig not measured: $f is missing"); say "${notes[-1]}"; }
-done
-if [ "$rig_ok" = 1 ] && [ "$mcast" = 1 ]; then
-    say "(b) rig: plant + controller$([ "$rt" = 1 ] && echo ", --rt"), ${DURATION_S} s on $RIG_URL..."
-    common=(--config config/probe-r1.yaml --lcm-url "$RIG_URL" --set plant.duration_s="$DURATION_S")
-    [ "$rt" = 1 ] && common+=(--rt)
-    # Controller first so that it is listening when the first state goes out; timeout caps both.
-    timeout -k 3 $((DURATION_S + 25)) "$BIN/rig-controller" "${common[@]}" --stats "$OUT/controller.json" \
-        >"$OUT/controller.log" 2>&1 & children+=($!); ctl=$!
-    sleep 0.5
-    timeout -k 3 $((DURATION_S + 15)) "$BIN/rig-plant" "${common[@]}" --stats "$OUT/plant.json" \
-        >"$OUT/plant.log" 2>&1 & children+=($!); plant=$!
-    wait_or_kill "$plant" $((DURATION_S + 20))
-    [ "$WAIT_RC" -ne 0 ] && { notes+=("rig-plant exited with $WAIT_RC, see $OUT/plant.log"); say "${notes[-1]}"; }
-    kill -TERM "$ctl" 2>/dev/null
-    wait_or_kill "$ctl" 5
-    # 143 = our SIGTERM through timeout(1): expected.
-    [ "$WAIT_RC" -ne 0 ] && [ "$WAIT_RC" -ne 143 ] && { notes+=("rig-controller exited with $WAIT_RC, see $OUT/controller.log"); say "${notes[-1]}"; }
-    for p in plant controller; do
-        [ -s "$OUT/$p.json" ] || { notes+=("no stats from rig-$p ($OUT/$p.json missing: does it support --stats?), see $OUT/$p.log"); say "${notes[-1]}"; }
+    # --- (b) the rig --------------------------------------------------------------------------------
+    rig_ok=1
+    for f in "$BIN/rig-plant" "$BIN/rig-controller" config/probe-r1.yaml; do
+        [ -e "$f" ] || { rig_ok=0; notes+=("rig not measured: $f is missing"); say "${notes[-1]}"; }
     done
-fi
+    if [ "$rig_ok" = 1 ] && [ "$mcast" = 1 ]; then
+        say "(b) rig: plant + controller$([ "$rt" = 1 ] && echo ", --rt"), ${DURATION_S} s on $RIG_URL..."
+        common=(--config config/probe-r1.yaml --lcm-url "$RIG_URL" --set plant.duration_s="$DURATION_S")
+        [ "$rt" = 1 ] && common+=(--rt)
+        # Controller first so that it is listening when the first state goes out; timeout caps both.
+        timeout -k 3 $((DURATION_S + 25)) "$BIN/rig-controller" "${common[@]}" --stats "$R/controller.json" \
+            >"$R/controller.log" 2>&1 & children+=($!); ctl=$!
+        sleep 0.5
+        timeout -k 3 $((DURATION_S + 15)) "$BIN/rig-plant" "${common[@]}" --stats "$R/plant.json" \
+            >"$R/plant.log" 2>&1 & children+=($!); plant=$!
+        wait_or_kill "$plant" $((DURATION_S + 20))
+        [ "$WAIT_RC" -ne 0 ] && { notes+=("rig-plant exited with $WAIT_RC, see $R/plant.log"); say "${notes[-1]}"; }
+        kill -TERM "$ctl" 2>/dev/null
+        wait_or_kill "$ctl" 5
+        # 143 = our SIGTERM through timeout(1): expected.
+        [ "$WAIT_RC" -ne 0 ] && [ "$WAIT_RC" -ne 143 ] && { notes+=("rig-controller exited with $WAIT_RC, see $R/controller.log"); say "${notes[-1]}"; }
+        for p in plant controller; do
+            [ -s "$R/$p.json" ] || { notes+=("no stats from rig-$p ($R/$p.json missing: does it support --stats?), see $R/$p.log"); say "${notes[-1]}"; }
+        done
+    fi
 
-# --- (c) ping-pong ------------------------------------------------------------------------------
-if [ ! -x "$BIN/rig-pingpong" ]; then
-    notes+=("ping-pong not measured: $BIN/rig-pingpong is missing (run make all)")
-    say "${notes[-1]}"
-elif [ "$mcast" = 1 ]; then
-    say "(c) ping-pong on $PP_URL, $PP_SIZE bytes: $PP_COUNT round trips back to back," \
-        "then $PP_PACED_COUNT paced every $PP_PERIOD_US us..."
-    pprt=(); [ "$rt" = 1 ] && pprt=(--rt)
-    "$BIN/rig-pingpong" --echo --lcm-url "$PP_URL" --idle-s 10 "${pprt[@]}" >"$OUT/echo.log" 2>&1 & children+=($!); echo_pid=$!
-    # pingpong NAME TIMEOUT_S ARGS...: one pinger run into NAME.json / NAME.log. On SIGTERM from
-    # timeout it still writes what it measured.
-    pingpong() {
-        local name=$1 limit=$2; shift 2
-        timeout -k 3 "$limit" "$BIN/rig-pingpong" --size "$PP_SIZE" --lcm-url "$PP_URL" "${pprt[@]}" "$@" \
-            --json "$OUT/$name.json" >"$OUT/$name.log" 2>&1 & children+=($!)
-        wait_or_kill "${children[-1]}" $((limit + 5))
-        [ "$WAIT_RC" -ne 0 ] &&
-            { notes+=("rig-pingpong ($name) exited with $WAIT_RC: $(tail -n 1 "$OUT/$name.log")"); say "${notes[-1]}"; }
-    }
-    pingpong pingpong 40 --count "$PP_COUNT"   # normally 2-3 s
-    pingpong pingpong-paced $((DURATION_S + 40)) --count "$PP_PACED_COUNT" --period-us "$PP_PERIOD_US"
-    kill -TERM "$echo_pid" 2>/dev/null
-    wait_or_kill "$echo_pid" 3
-fi
-cleanup
+    # --- (c) ping-pong ------------------------------------------------------------------------------
+    if [ ! -x "$BIN/rig-pingpong" ]; then
+        notes+=("ping-pong not measured: $BIN/rig-pingpong is missing (run make all)")
+        say "${notes[-1]}"
+    elif [ "$mcast" = 1 ]; then
+        say "(c) ping-pong on $PP_URL, $PP_SIZE bytes: $PP_COUNT round trips back to back," \
+            "then $PP_PACED_COUNT paced every $PP_PERIOD_US us..."
+        pprt=(); [ "$rt" = 1 ] && pprt=(--rt)
+        "$BIN/rig-pingpong" --echo --lcm-url "$PP_URL" --idle-s 10 "${pprt[@]}" >"$R/echo.log" 2>&1 & children+=($!); echo_pid=$!
+        # pingpong NAME TIMEOUT_S ARGS...: one pinger run into NAME.json / NAME.log. On SIGTERM from
+        # timeout it still writes what it measured.
+        pingpong() {
+            local name=$1 limit=$2; shift 2
+            timeout -k 3 "$limit" "$BIN/rig-pingpong" --size "$PP_SIZE" --lcm-url "$PP_URL" "${pprt[@]}" "$@" \
+                --json "$R/$name.json" >"$R/$name.log" 2>&1 & children+=($!)
+            wait_or_kill "${children[-1]}" $((limit + 5))
+            [ "$WAIT_RC" -ne 0 ] &&
+                { notes+=("rig-pingpong ($name) exited with $WAIT_RC: $(tail -n 1 "$R/$name.log")"); say "${notes[-1]}"; }
+        }
+        pingpong pingpong 40 --count "$PP_COUNT"   # normally 2-3 s
+        pingpong pingpong-paced $((DURATION_S + 40)) --count "$PP_PACED_COUNT" --period-us "$PP_PERIOD_US"
+        kill -TERM "$echo_pid" 2>/dev/null
+        wait_or_kill "$echo_pid" 3
+    fi
+    cleanup
+done
 
 # --- table, ratios, bench.json ------------------------------------------------------------------
 BENCH_NOTES="$(printf '%s\n' "${notes[@]}")" OUT="$OUT" RT="$rt" CT_RT="$ct_rt" PM_QOS="$pm_qos" PRIO="$PRIO" DURATION_S="$DURATION_S" \
@@ -349,7 +359,19 @@ if all(path_steps):
 for n in notes:
     print("note: " + n)
 
+# Every round's figures for the issue's table (section (h)): round 1 is the one above.
+rounds = []
+for n, sub in enumerate([""] + sorted((d + "/" for d in os.listdir(out) if d.startswith("round-")),
+                                      key=lambda d: int(d[6:-1]))):
+    pl, cl = load(sub + "plant.json") or {}, load(sub + "controller.json") or {}
+    rounds.append({"round": n + 1, "cyclictest": cyclictest(os.path.join(out, sub + "cyclictest.hist")),
+                   "plant_lateness": pl.get("lateness"), "controller_lateness": cl.get("lateness"),
+                   "command_latency": pl.get("command_latency"), "plant_missed": pl.get("missed"),
+                   "controller_missed": cl.get("missed"),
+                   "pingpong": load(sub + "pingpong.json"), "pingpong_paced": load(sub + "pingpong-paced.json")})
+
 bench = {
+    "rounds": rounds,
     "conditions": {"realtime": rt, "priority": int(os.environ["PRIO"]) if rt else None,
                    "cyclictest_realtime": os.environ["CT_RT"] == "1",
                    "cpu_dma_latency_0": os.environ["PM_QOS"] == "1",
@@ -539,17 +561,29 @@ def row(name, meas, floor, goal, floor_b2b=None):
         r["floor_back_to_back"], r["ratio_back_to_back"] = floor_b2b, share(meas, floor_b2b)
     return name, r
 g = lambda d, k: d.get(k) if isinstance(d, dict) else None
-half = lambda p, k: g(ct, k) + g(p, k) / 2 if g(ct, k) is not None and g(p, k) is not None else None
-ctl_l, cmd_l = ctl.get("lateness"), plant.get("command_latency")
-rows = [
-    row("plant tick lateness p99 / cyclictest p99", g(plant.get("lateness"), "p99"), g(ct, "p99"), 1.1),
-    row("controller wake-up lateness p50 / (cyclictest + RTT/2) p50", g(ctl_l, "p50"), half(pp_paced, "p50"), 1.2,
-        half(pp, "p50")),
-    row("controller wake-up lateness p99 / (cyclictest + RTT/2) p99", g(ctl_l, "p99"), half(pp_paced, "p99"), 1.2,
-        half(pp, "p99")),
-    row("plant state->command p50 / ping-pong RTT p50", g(cmd_l, "p50"), g(pp_paced, "p50"), 1.2, g(pp, "p50")),
-    row("plant state->command p99 / ping-pong RTT p99", g(cmd_l, "p99"), g(pp_paced, "p99"), 1.2, g(pp, "p99")),
-]
+def realtime_rows(rd):
+    """The issue's real-time rows of one round: each figure against the floors of the same round."""
+    ct, pp, pp_paced = rd.get("cyclictest"), rd.get("pingpong"), rd.get("pingpong_paced")
+    half = lambda p, k: g(ct, k) + g(p, k) / 2 if g(ct, k) is not None and g(p, k) is not None else None
+    ctl_l, cmd_l = rd.get("controller_lateness"), rd.get("command_latency")
+    return [
+        row("plant tick lateness p99 / cyclictest p99", g(rd.get("plant_lateness"), "p99"), g(ct, "p99"), 1.1),
+        row("controller wake-up lateness p50 / (cyclictest + RTT/2) p50", g(ctl_l, "p50"), half(pp_paced, "p50"),
+            1.2, half(pp, "p50")),
+        row("controller wake-up lateness p99 / (cyclictest + RTT/2) p99", g(ctl_l, "p99"), half(pp_paced, "p99"),
+            1.2, half(pp, "p99")),
+        row("plant state->command p50 / ping-pong RTT p50", g(cmd_l, "p50"), g(pp_paced, "p50"), 1.2, g(pp, "p50")),
+        row("plant state->command p99 / ping-pong RTT p99", g(cmd_l, "p99"), g(pp_paced, "p99"), 1.2, g(pp, "p99")),
+    ]
+# Each row from the round whose ratio is the median of the rounds' (every round's ratio beside it).
+per_round = [realtime_rows(rd) for rd in bench.get("rounds") or [{}]]
+rows = []
+for i, (name, _) in enumerate(per_round[0]):
+    runs = [rr[i][1] for rr in per_round]
+    ranked = sorted((r for r in runs if r["ratio"] is not None), key=lambda r: r["ratio"])
+    chosen = dict(ranked[(len(ranked) - 1) // 2] if ranked else runs[0])
+    chosen["rounds"] = [r["ratio"] for r in runs]
+    rows.append((name, chosen))
 for name, r in lock.items():   # every rig as a lab runs it (plant, controller, teleop, logger), with lanes
     if not name.endswith("+lanes"): continue
     rows.append((f"lockstep wall/tick {name} / (mean RTT + integ. + law)",
@@ -564,9 +598,12 @@ for name, r in rows:
         ref = f"   {fmt(r['floor_back_to_back']):>8}  {fmt(r['ratio_back_to_back'], '.2f'):>5}"
     print(f"  {name:<58} {fmt(r['measured']):>8} {fmt(r['floor']):>8} {fmt(r['ratio'], '.2f'):>7} {r['goal']:>6}   "
           f"{'yes' if r['met'] else 'no':<3}{ref}".rstrip())
+    if len(r.get("rounds", [])) > 1:
+        print(f"  {'':<58} rounds: " + ", ".join(fmt(x, ".2f") for x in r["rounds"]) + " (the median above)")
 print(f"  RTT: ping-pong paced every {g(pp_paced, 'period_us')} us (the rig's period: both ends wake from sleep, as "
       f"the rig's do); back to back beside it for reference; lockstep's floor is back to back")
-print(f"  missed: plant {plant.get('missed', '?')} ticks, controller {ctl.get('missed', '?')} deadlines")
+print("  missed per round: " + ", ".join(f"plant {rd.get('plant_missed', '?')} ticks, controller "
+                                      f"{rd.get('controller_missed', '?')} deadlines" for rd in bench.get("rounds", [])))
 bench["lockstep"] = lock
 bench["issue14"] = {name: r for name, r in rows}
 with open(path, "w") as f:

@@ -157,8 +157,9 @@ void plant_publish(plant_t *p)
     p->last_publish_mono_us = now_us;
     seal_publish_recorded(&p->seal, p->lcm_state, p->ch_state, p->buf, p->buf_len, tick_wall_us(), &p->record,
                           s->utime);
-    /* lockstep: written before the next tick, so a failure is seen at the state that failed, and
-     * what is on disk is every state before it (the loop can wait; the real-time one never does) */
+    /* lockstep: the loop's own record (cli_record) wrote it in the put, so a failure is seen at the
+     * state that failed, and what is on disk is every state before it (the loop can wait; the
+     * real-time one never does) */
     if (p->cli.lockstep && p->record_path && !p->record_failed && record_sync(&p->record)) {
         record_stats_t st;
         record_stats(&p->record, &st);

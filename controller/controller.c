@@ -494,14 +494,12 @@ int64_t controller_wait_us(const controller_t *c)
 
 void controller_stats_json(const controller_t *c, FILE *f)
 {
-    fprintf(f, "{\"process\":\"controller\",");
-    timing_json(f, "lateness", &c->lateness);
-    fputc(',', f);
-    timing_json(f, "compute", &c->compute);
-    fputc(',', f);
-    timing_json(f, "state_transit", &c->state_transit);
-    fputc(',', f);
-    timing_json(f, "wake_to_command", &c->wake_to_command);
+    fprintf(f, "{\"process\":\"controller\"");
+    const timing_named_t hists[] = { { "lateness", &c->lateness },
+                                     { "compute", &c->compute },
+                                     { "state_transit", &c->state_transit },
+                                     { "wake_to_command", &c->wake_to_command } };
+    timing_json_each(f, hists, sizeof hists / sizeof hists[0]);
     fprintf(f, ",\"missed\":%lld,\"missed_states\":%lld", (long long)c->missed_deadlines, (long long)c->missed_states);
     if (c->record) record_json(c->record, f);
     fprintf(f, "}\n");

@@ -407,18 +407,12 @@ static void can_stats(const void *backend, const plant_t *p, FILE *f)
             range, m->emcy.malformed, m->nmt.malformed, m->not_for_master, m->emcys, m->bus_off_frames,
             cb->sock.enobufs, cb->sock.rx_frames, cb->sock.tx_frames, cb->held_cycles, m->tpdo_timeouts,
             p->cli.lockstep ? "true" : "false", m->fault_reason);
-    const struct {
-        const char *name;
-        const timing_hist_t *h;
-    } steps[] = { { "sync_to_tpdos", &cb->sync_to_tpdos },
-                  { "tpdos_to_publish", &cb->tpdos_to_publish },
-                  { "publish_to_command", &cb->publish_to_command },
-                  { "command_to_rpdos", &cb->command_to_rpdos },
-                  { "sync_to_rpdos", &cb->sync_to_rpdos } };
-    for (size_t i = 0; i < sizeof steps / sizeof steps[0]; i++) {
-        fputc(',', f);
-        timing_json(f, steps[i].name, steps[i].h);
-    }
+    const timing_named_t steps[] = { { "sync_to_tpdos", &cb->sync_to_tpdos },
+                                     { "tpdos_to_publish", &cb->tpdos_to_publish },
+                                     { "publish_to_command", &cb->publish_to_command },
+                                     { "command_to_rpdos", &cb->command_to_rpdos },
+                                     { "sync_to_rpdos", &cb->sync_to_rpdos } };
+    timing_json_each(f, steps, sizeof steps / sizeof steps[0]);
 }
 
 static void can_close(void *backend, plant_t *p)

@@ -18,22 +18,15 @@ static int write_stats(const plant_t *p, const void *backend_ctx, const char *pa
         fprintf(stderr, "rig-plant: --stats %s\n", err);
         return -1;
     }
-    fprintf(f, "{\"process\":\"plant\",\"backend\":\"%s\",", p->backend->name);
-    timing_json(f, "lateness", &p->lateness);
-    fputc(',', f);
-    timing_json(f, "command_latency", &p->command_latency);
-    const struct {
-        const char *name;
-        const timing_hist_t *h;
-    } steps[] = { { "wake_to_publish", &p->wake_to_publish },
-                  { "integrate_after_wake", &p->integrate_after_wake },
-                  { "command_transit", &p->command_transit },
-                  { "lockstep_wait", &p->lockstep_wait },
-                  { "lockstep_tick", &p->lockstep_tick } };
-    for (size_t i = 0; i < sizeof steps / sizeof steps[0]; i++) {
-        fputc(',', f);
-        timing_json(f, steps[i].name, steps[i].h);
-    }
+    fprintf(f, "{\"process\":\"plant\",\"backend\":\"%s\"", p->backend->name);
+    const timing_named_t steps[] = { { "lateness", &p->lateness },
+                                     { "command_latency", &p->command_latency },
+                                     { "wake_to_publish", &p->wake_to_publish },
+                                     { "integrate_after_wake", &p->integrate_after_wake },
+                                     { "command_transit", &p->command_transit },
+                                     { "lockstep_wait", &p->lockstep_wait },
+                                     { "lockstep_tick", &p->lockstep_tick } };
+    timing_json_each(f, steps, sizeof steps / sizeof steps[0]);
     fprintf(f, ",\"period_us\":%lld,\"published_span_us\":%lld", (long long)p->cfg.period_us,
             (long long)(p->last_publish_mono_us - p->first_publish_mono_us));
     fprintf(f, ",\"missed\":%lld,\"states\":%lld,\"rejected\":%lld,\"state_digest\":\"%016llx\"", (long long)p->missed,

@@ -56,6 +56,14 @@ timing_summary_t timing_summary(const timing_hist_t *h)
     return s;
 }
 
+void timing_json_each(FILE *out, const timing_named_t *list, size_t n)
+{
+    for (size_t i = 0; i < n; i++) {
+        fputc(',', out);
+        timing_json(out, list[i].name, list[i].h);
+    }
+}
+
 void timing_json(FILE *out, const char *name, const timing_hist_t *h)
 {
     timing_summary_t s = timing_summary(h);

@@ -28,5 +28,12 @@ int64_t timing_quantile(const timing_hist_t *h, double q);
 timing_summary_t timing_summary(const timing_hist_t *h);
 /* Writes "NAME":{"count":..,"p50":..,"p99":..,"p999":..,"max":..,"mean":..} (no trailing comma). */
 void timing_json(FILE *out, const char *name, const timing_hist_t *h);
+/* A histogram and its name in a stats JSON. */
+typedef struct {
+    const char *name;
+    const timing_hist_t *h;
+} timing_named_t;
+/* Writes ,"NAME":{...} for each of the N of LIST (inside an object, after its first member). */
+void timing_json_each(FILE *out, const timing_named_t *list, size_t n);
 
 #endif

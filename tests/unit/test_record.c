@@ -31,6 +31,33 @@ static const char *path_of(const char *name)
     return path;
 }
 
+/* The event K of the test stream: its channel, its timestamp and its message (LEN bytes in BUF). */
+static const char *channel_of(int k) { return k % 3 ? "RIG_STATE" : "X_RIG_COMMAND"; }
+static int message_of(uint8_t *buf, int k) { return message(buf, k, 24 + (k * 37) % 700); }
+
+/* PATH holds events 0..N-1 of the test stream, byte for byte, read by the independent reader. */
+static void assert_stream(const char *path, int n)
+{
+    char err[ERR_LEN];
+    static uint8_t buf[RECORD_MAX_DATA];
+    logread_t *lr = logread_open(path, err);
+    assert_non_null(lr);
+    logread_event_t ev;
+    int k = 0;
+    while (logread_next(lr, &ev)) {
+        int len = message_of(buf, k);
+        assert_int_equal(ev.eventnum, k);
+        assert_int_equal(ev.timestamp, 1000000 + k);
+        assert_string_equal(ev.channel, channel_of(k));
+        assert_int_equal(ev.recorded_len, len);
+        assert_memory_equal(ev.data, buf, (size_t)ev.datalen);
+        k++;
+    }
+    assert_false(logread_damaged(lr));
+    logread_close(lr);
+    assert_int_equal(k, n);
+}
+
 static void test_round_trip(void **state)
 {
     (void)state;
@@ -41,27 +68,11 @@ static void test_round_trip(void **state)
     enum { N = 3000 };
     static uint8_t buf[RECORD_MAX_DATA];
     for (int k = 0; k < N; k++) {
-        int len = message(buf, k, 24 + (k * 37) % 700);
-        assert_int_equal(record_put(&r, k % 3 ? "RIG_STATE" : "X_RIG_COMMAND", 1000000 + k, buf, len), 0);
+        assert_int_equal(record_put(&r, channel_of(k), 1000000 + k, buf, message_of(buf, k)), 0);
         if (k % 50 == 0) assert_int_equal(record_sync(&r), 0);
     }
     assert_int_equal(record_close(&r), 0);
-    logread_t *lr = logread_open(path, err);
-    assert_non_null(lr);
-    logread_event_t ev;
-    int k = 0;
-    while (logread_next(lr, &ev)) {
-        int len = message(buf, k, 24 + (k * 37) % 700);
-        assert_int_equal(ev.eventnum, k);
-        assert_int_equal(ev.timestamp, 1000000 + k);
-        assert_string_equal(ev.channel, k % 3 ? "RIG_STATE" : "X_RIG_COMMAND");
-        assert_int_equal(ev.recorded_len, len);
-        assert_memory_equal(ev.data, buf, (size_t)ev.datalen);
-        k++;
-    }
-    assert_false(logread_damaged(lr));
-    logread_close(lr);
-    assert_int_equal(k, N);
+    assert_stream(path, N);
 }
 
 /* The counters once synced: every event and byte written, nothing lost. */
@@ -189,9 +200,9 @@ static void test_in_loop(void **state)
     static uint8_t buf[RECORD_MAX_DATA];
     long size = 0;
     for (int k = 0; k < 500; k++) {
-        int len = message(buf, k, 24 + (k * 37) % 700);
-        assert_int_equal(record_put(&r, "RIG_STATE", k, buf, len), 0);
-        size += 28 + 9 + len; /* the event's header, "RIG_STATE", the data */
+        int len = message_of(buf, k);
+        assert_int_equal(record_put(&r, channel_of(k), 1000000 + k, buf, len), 0);
+        size += 28 + (long)strlen(channel_of(k)) + len; /* the event's header, its channel, the data */
         FILE *f = fopen(path, "rb");
         assert_non_null(f);
         fseek(f, 0, SEEK_END);
@@ -200,18 +211,7 @@ static void test_in_loop(void **state)
     }
     assert_int_equal(record_sync(&r), 0);
     assert_int_equal(record_close(&r), 0);
-    logread_t *lr = logread_open(path, err);
-    assert_non_null(lr);
-    logread_event_t ev;
-    int k = 0;
-    while (logread_next(lr, &ev)) {
-        int len = message(buf, k, 24 + (k * 37) % 700);
-        assert_int_equal(ev.eventnum, k);
-        assert_memory_equal(ev.data, buf, (size_t)len);
-        k++;
-    }
-    assert_int_equal(k, 500);
-    logread_close(lr);
+    assert_stream(path, 500);
 
     assert_int_equal(record_open_in_loop(&r, "/dev/full", RECORD_MIN_RING, err), 0);
     assert_int_equal(record_put(&r, "RIG_STATE", 0, buf, message(buf, 7, 200)), -1); /* the first fails */

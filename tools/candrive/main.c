@@ -342,12 +342,11 @@ static int write_stats(const char *path)
     }
     fprintf(f,
             "{\"process\":\"candrive\",\"syncs\":%lld,\"rx\":%u,\"tx\":%u,\"enobufs\":%u,\"unknown_frames\":%u,"
-            "\"tpdo_dropped\":%u,\"tpdo_delayed\":%u,\"error_frames_sent\":%u,",
+            "\"tpdo_dropped\":%u,\"tpdo_delayed\":%u,\"error_frames_sent\":%u",
             (long long)cd.syncs, cd.sock.rx_frames, cd.sock.tx_frames, cd.sock.enobufs, cd.unknown_frames,
             cd.tpdo_dropped, cd.tpdo_delayed, cd.error_frames_sent);
-    timing_json(f, "sync_to_tpdos", &cd.sync_to_tpdos);
-    fputc(',', f);
-    timing_json(f, "integrate", &cd.integrate);
+    const timing_named_t hists[] = { { "sync_to_tpdos", &cd.sync_to_tpdos }, { "integrate", &cd.integrate } };
+    timing_json_each(f, hists, sizeof hists / sizeof hists[0]);
     fprintf(f, ",\"nodes\":[");
     for (int i = 0; i < cd.num_nodes; i++) {
         const co_node_t *n = &cd.node[i];

@@ -12,9 +12,9 @@
  * was published (an event without a seal, such as LCM_SELF_TEST, keeps its file's timestamp; an
  * event is never put before its file's previous one): the order it was sent in, which is the
  * order the processes on the bus took it in (one socket each), whatever a starved logger's
- * receive times say. An event LOG holds is taken from LOG, in LOG's order (the order the bus
- * delivered it in: a sender preempted between sealing and sending went out later than its seal
- * says), a record's copy left out; what LOG missed comes from the records at its seal's time.
+ * receive times say. An event LOG holds in seal order is taken from LOG, a record's copy left
+ * out; one LOG heard after an event sealed later (its socket took it late) and what LOG missed
+ * come from the records at their seal's time (logged_in_order).
  * A record's own timestamp is not the wall clock in every case: a
  * lockstep plant stamps states.lcm in sim time (from 0), and a real-time plant stamps each state
  * with its tick's utime, the tick's scheduled time, where its seal says when it went out (a few us
@@ -293,6 +293,7 @@ typedef struct {
     int64_t used;
     int64_t sealed, judged, heard; /* a record's: sealed events, of them sent while LOG was there, and in LOG */
     int64_t first_at, last_at;     /* the span of its events' times in OUT */
+    int64_t in_order_high;         /* LOG's: the latest seal of its events in seal order (logged_in_order) */
     bool spanned;
     char damage[ERR_LEN];
 } source_t;
@@ -350,6 +351,22 @@ static int64_t event_time(const source_t *src)
     int64_t sent = seal_sent_us(src->ev.data, src->ev.recorded_len);
     int64_t at = sent >= 0 ? sent : src->ev.timestamp;
     return src->spanned && at < src->last_at ? src->last_at : at;
+}
+
+/* Whether LOG heard an event sealed at SENT in the order it was sealed: not after one sealed later.
+ * A logger's socket may take a datagram late (a state 2.4 ms after the command answering it, in a
+ * loaded CI run): LOG's order is then not the one the processes took it in, and where a record
+ * holds the event its copy, at its seal's time, is the event's place. Seal order is causal on one
+ * host: a reply is sealed after what it answers was received, so after it was sealed (a sender
+ * preempted between sealing and sending sends later than its seal, never earlier). HIGH: the
+ * latest seal so far of the events in order. */
+static bool logged_in_order(int64_t *high, int64_t sent)
+{
+    if (sent >= *high) {
+        if (sent > *high) *high = sent;
+        return true;
+    }
+    return false;
 }
 
 static bool overlap(const source_t *a, const source_t *b)
@@ -499,11 +516,10 @@ static int merge_records(source_t *src, int n, const char *out_path, const char 
         if (src[i].r) logread_close(src[i].r);
         src[i].r = NULL;
     }
-    /* pass 3: LOG holds its events in the order the bus delivered them: where it has one, the
-     * merge takes LOG's copy and leaves a record's out (a sender preempted between sealing and
-     * sending went out later than its seal says; the processes on the bus took it when LOG did).
-     * A sealed event takes at least its header, a channel byte and the seal: the file's size
-     * bounds their number. */
+    /* pass 3: where LOG holds an event in seal order, the merge takes LOG's copy and leaves a
+     * record's out; one LOG took late (after an event sealed later) is taken from its record when
+     * one holds it (logged_in_order). A sealed event takes at least its header, a channel byte and
+     * the seal: the file's size bounds their number. */
     const source_t *log = src[n - 1].is_log ? &src[n - 1] : NULL;
     struct stat log_stat;
     if (log && rc == 0) {
@@ -517,10 +533,12 @@ static int merge_records(source_t *src, int n, const char *out_path, const char 
             rc = seen_alloc(&heard, (size_t)log_stat.st_size / (28 + 1 + SEAL_BYTES), false);
         }
         logread_event_t ev;
+        int64_t high = INT64_MIN / 2;
         while (rc == 0 && logread_next(r, &ev) == 1)
             if (ev.recorded_len > ev.datalen) {
                 uint64_t h = event_hash(&ev);
-                heard.slots[seen_slot(&heard, h)] = h;
+                bool in_order = logged_in_order(&high, seal_sent_us(ev.data, ev.recorded_len));
+                if (in_order || !seen.slots[seen_slot(&seen, h)]) heard.slots[seen_slot(&heard, h)] = h;
             }
         if (r) logread_close(r);
     }
@@ -549,7 +567,12 @@ static int merge_records(source_t *src, int n, const char *out_path, const char 
         source_t *s = &src[best];
         if (!s->spanned) s->first_at = s->at, s->spanned = true;
         s->last_at = s->at;
-        bool dup = false; /* a record's event LOG holds too: taken from LOG, where LOG has it */
+        bool dup = false; /* a record's event LOG holds too: taken from LOG, where LOG has it in order */
+        if (s->is_log && s->ev.recorded_len > s->ev.datalen) {
+            uint64_t h = event_hash(&s->ev);
+            dup = !logged_in_order(&s->in_order_high, seal_sent_us(s->ev.data, s->ev.recorded_len)) &&
+                  seen.slots[seen_slot(&seen, h)]; /* out of order: the record's copy, at its seal's time */
+        }
         if (!s->is_log && s->ev.recorded_len > s->ev.datalen) {
             s->sealed++;
             s->judged += log && (log->has || !log->damage[0]); /* LOG was there when it was sent */
@@ -644,7 +667,7 @@ static int main_records(int argc, char **argv)
         } else src[n++] = (source_t){ .path = argv[i] };
     }
     if (!out || n == 0) return usage(stderr, 2);
-    if (log) src[n++] = (source_t){ .path = log, .is_log = true };
+    if (log) src[n++] = (source_t){ .path = log, .is_log = true, .in_order_high = INT64_MIN / 2 };
     for (int i = 0; i < n; i++)
         for (int j = 0; j < i; j++)
             if (!strcmp(src[i].path, src[j].path)) {

@@ -9,7 +9,8 @@
 #    answering it and after the command answering the one before; record.json counts what
 #    log.lcm holds;
 #  - what the logger dropped (a burst of states, commands and targets cut out of bus.lcm) is in
-#    the merge all the same;
+#    the merge all the same; states the logger's socket took late (each after the command
+#    answering it) are put back before it, from states.lcm;
 #  - a starved logger that heard nothing but its self test: the records are merged all the same;
 #  - without a logger (--no-logger, as scripts/digests.sh runs) the records are merged alone;
 #    states.lcm stays the plant's own.
@@ -117,6 +118,32 @@ check_log "$w/merged.lcm" "$r/states.lcm" "$r/records/controller.lcm" "$r/record
   sed 's/^\(not \)\{0,1\}ok - /&the logger dropped a burst: /' > "$w/merged.check"
 cat "$w/merged.check"
 grep -q "^not ok" "$w/merged.check" && fails=$((fails + 1))
+
+# a logger whose socket took states late (seen in a loaded CI run: a state 2.4 ms after the
+# command answering it): in bus.lcm ten states each moved after the command answering it and the
+# event after that; the merge takes each from states.lcm at its seal's time, every state before
+# its command, each once
+python3 - "$r/bus.lcm" "$w/late.lcm" << 'EOF'
+import struct, sys
+b = open(sys.argv[1], "rb").read(); ev = []; i = 0
+while i + 28 <= len(b):
+    cl, dl = struct.unpack(">II", b[i + 20:i + 28]); n = 28 + cl + dl
+    ev.append((b[i + 28:i + 28 + cl], b[i + 28 + cl:i + n], b[i:i + n])); i += n
+seq = lambda d: struct.unpack(">q", d[16:24])[0]
+for k in range(1000, 3000, 200):
+    j = next(x for x, (c, d, _) in enumerate(ev) if c == b"RIG_STATE" and seq(d) == k)
+    a = next(x for x in range(j + 1, len(ev))
+             if ev[x][0] == b"RIG_COMMAND" and struct.unpack(">q", ev[x][1][24:32])[0] == k)
+    ev.insert(a + 1, ev.pop(j))   # after the command (at a - 1 once popped) and the event after it
+open(sys.argv[2], "wb").write(b"".join(e for _, _, e in ev))
+EOF
+"$bin/rig-logmerge" --records "$w/late-merged.lcm" --log "$w/late.lcm" --json "$w/late.json" \
+  "$r/states.lcm" "$r/records/controller.lcm" "$r/records/teleop.lcm" 2> "$w/late.err"; rc=$?
+check "a bus log that took ten states late: merged, exit 0 ($rc)" test $rc = 0
+check_log "$w/late-merged.lcm" "$r/states.lcm" "$r/records/controller.lcm" "$r/records/teleop.lcm" "$w/late.json" |
+  sed 's/^\(not \)\{0,1\}ok - /&states the logger took late: /' > "$w/late.check"
+cat "$w/late.check"
+grep -q "^not ok" "$w/late.check" && fails=$((fails + 1))
 
 # a starved logger (seen beside a loaded host's other work: its file stopped growing, launch.sh
 # stopped it, and it held its self test alone): the records are this run's all the same

@@ -3,6 +3,7 @@
 #include <stdarg.h>
 #include <stdio.h>
 #include <string.h>
+#include "core/lane.h"
 #include "core/limits.h"
 #include "core/tick.h"
 #include "rig_operator_t.h"
@@ -502,5 +503,6 @@ void controller_stats_json(const controller_t *c, FILE *f)
     timing_json_each(f, hists, sizeof hists / sizeof hists[0]);
     fprintf(f, ",\"missed\":%lld,\"missed_states\":%lld", (long long)c->missed_deadlines, (long long)c->missed_states);
     if (c->record) record_json(c->record, f);
+    if (c->state_lane) lane_json(f, c->state_lane);
     fprintf(f, "}\n");
 }

@@ -40,10 +40,11 @@ typedef struct {
 typedef struct {
     const rig_config_t *cfg; /* the caller's, for the controller's lifetime */
     controller_options_t opt;
-    int64_t state_timeout_us; /* controller.state_timeout_us (lockstep: at least the wait) */
-    lcm_t *lcm;               /* NULL: publish nothing */
-    lcm_t *lcm_command;       /* the command's lane (core/bus.h; without lanes: lcm) */
-    record_t *record;         /* --record: what it publishes, as published (NULL: none) */
+    int64_t state_timeout_us;      /* controller.state_timeout_us (lockstep: at least the wait) */
+    lcm_t *lcm;                    /* NULL: publish nothing */
+    lcm_t *lcm_command;            /* the command's lane (core/bus.h; without lanes: lcm) */
+    record_t *record;              /* --record: what it publishes, as published (NULL: none) */
+    const struct lane *state_lane; /* with lanes: the state's, read by the loop (its counts in the stats) */
     char ch_command[BUS_CHANNEL_LEN], ch_status[BUS_CHANNEL_LEN];
     int64_t (*monotonic_us)(void); /* times a step's computation (tick_monotonic_us) */
     int64_t (*wall_us)(void);      /* dates what arrives, for the seal's window (tick_wall_us) */

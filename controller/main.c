@@ -130,12 +130,10 @@ int main(int argc, char **argv)
     lcm_t *lcm = cli_connect(&cli, &spec);
     if (!lcm) return 1;
     /* a replay plays its log on one URL: a shadow takes everything from there */
-    lcm_t *lcm_state = shadow ? lcm : cli_lane(&cli, &spec, &cfg, lcm, BUS_LANE_STATE, true);
     lcm_t *lcm_command = shadow ? lcm : cli_lane(&cli, &spec, &cfg, lcm, BUS_LANE_COMMAND, false);
-    if (!lcm_state || !lcm_command) return 1;
+    if (!lcm_command) return 1;
     bus_set_t rx = { 0 };
     bus_set_add(&rx, lcm);
-    bus_set_add(&rx, lcm_state);
     const char *prefix = cfg.channel_prefix;
     char ch_state[BUS_CHANNEL_LEN], ch_command[BUS_CHANNEL_LEN], ch_target[BUS_CHANNEL_LEN], ch_probe[BUS_CHANNEL_LEN],
         ch_operator[BUS_CHANNEL_LEN], ch_status[BUS_CHANNEL_LEN];
@@ -156,8 +154,13 @@ int main(int argc, char **argv)
     controller_bus(&c, lcm, lcm_command, ch_command, ch_status);
     /* Shadow: a log player does not wait for us, so a burst of states must queue, not be lost
      * (the order of every message is the log's either way). */
-    lcm_subscription_set_queue_capacity(lcm_subscribe(lcm_state, ch_state, on_state, &c),
-                                        shadow ? SHADOW_STATE_QUEUE : LIVE_STATE_QUEUE);
+    static lane_t state_lane; /* with lanes: the state's, read by the loop itself */
+    int on_lane = shadow ? 0 : cli_lane_reader(&state_lane, &cli, &spec, &cfg, BUS_LANE_STATE, ch_state, on_state, &c);
+    if (on_lane < 0) return 1;
+    if (on_lane) bus_set_add_lane(&rx, &state_lane), c.state_lane = &state_lane;
+    else
+        lcm_subscription_set_queue_capacity(lcm_subscribe(lcm, ch_state, on_state, &c),
+                                            shadow ? SHADOW_STATE_QUEUE : LIVE_STATE_QUEUE);
     lcm_subscribe(lcm, ch_target, on_target, &c);
     lcm_subscribe(lcm, ch_probe, on_probe_target, &c);
     lcm_subscribe(lcm, ch_operator, on_operator, &c);
@@ -204,7 +207,7 @@ int main(int argc, char **argv)
                 (long long)c.command.seq, c.ch_command, (long long)c.rejected_target, (long long)c.rejected_operator);
     if (record_close(&record)) rc = 1; /* what was lost was said */
     controller_close(&c);
-    cli_lane_close(lcm_state, lcm);
+    if (on_lane) lane_close(&state_lane);
     cli_lane_close(lcm_command, lcm);
     lcm_destroy(lcm);
     return rc;

@@ -97,17 +97,24 @@ static int flush(can_backend_t *cb, plant_t *p)
 /* Waits up to TIMEOUT_US for CAN frames (and LCM messages with WITH_LCM), handles them. */
 static int wait_bus(can_backend_t *cb, plant_t *p, int64_t timeout_us, bool with_lcm)
 {
-    struct pollfd pfd[1 + BUS_SET_MAX] = { { .fd = cb->sock.fd, .events = POLLIN } };
+    struct pollfd pfd[1 + 2 * BUS_SET_MAX] = { { .fd = cb->sock.fd, .events = POLLIN } };
+    const int lanes = 1 + p->rx.num; /* the lanes' descriptors after the LCM handles' */
     for (int i = 0; i < p->rx.num; i++) pfd[1 + i] = (struct pollfd){ lcm_get_fileno(p->rx.lcm[i]), POLLIN, 0 };
+    for (int i = 0; i < p->rx.num_lanes; i++) pfd[lanes + i] = (struct pollfd){ p->rx.lane[i]->fd, POLLIN, 0 };
     if (timeout_us < 0) timeout_us = 0;
     struct timespec ts = { timeout_us / 1000000, (timeout_us % 1000000) * 1000 };
     with_lcm = with_lcm && plant_may_handle(p);
-    int n = ppoll(pfd, with_lcm ? 1 + p->rx.num : 1, &ts, NULL);
+    int n = ppoll(pfd, with_lcm ? (nfds_t)(lanes + p->rx.num_lanes) : 1, &ts, NULL);
     if (n < 0 && errno != EINTR) {
         snprintf(p->err, sizeof p->err, "poll: %s", strerror(errno));
         return -1;
     }
     if (n > 0 && (pfd[0].revents & POLLIN) && read_frames(cb, p) < 0) return -1;
+    for (int i = 0; n > 0 && with_lcm && i < p->rx.num_lanes; i++)
+        if (pfd[lanes + i].revents & POLLIN) {
+            p->handled++;
+            if (lane_handle(p->rx.lane[i]) < 0) return err_set(p->err, "the command's lane: %s", strerror(errno));
+        }
     for (int i = 0; n > 0 && with_lcm && i < p->rx.num; i++)
         if (pfd[1 + i].revents & POLLIN) {
             p->handled++;

@@ -33,6 +33,7 @@ static int write_stats(const plant_t *p, const void *backend_ctx, const char *pa
             (long long)p->k + 1, (long long)p->wd.rejected, (unsigned long long)p->digest);
     p->backend->stats_json(backend_ctx, p, f);
     if (p->record_path) record_json((record_t *)&p->record, f);
+    if (p->command_on_lane) lane_json(f, &p->command_lane);
     fprintf(f, "}\n");
     if (outfile_close(f, path, err)) {
         fprintf(stderr, "rig-plant: --stats %s\n", err);
@@ -82,9 +83,12 @@ int main(int argc, char **argv)
     p.record_path = cli_extra(&p.cli, "--record");
     if (cli_record(&p.record, &p.cli, &p.cfg, &spec)) return 1;
     if (!(p.lcm = cli_connect(&p.cli, &spec))) return 1;
-    if (!(p.lcm_state = cli_lane(&p.cli, &spec, &p.cfg, p.lcm, BUS_LANE_STATE, false)) ||
-        !(p.lcm_command = cli_lane(&p.cli, &spec, &p.cfg, p.lcm, BUS_LANE_COMMAND, true)))
-        return 1;
+    char ch_command[BUS_CHANNEL_LEN];
+    bus_channel(ch_command, p.cfg.channel_prefix, "RIG_COMMAND");
+    int on_lane = cli_lane_reader(&p.command_lane, &p.cli, &spec, &p.cfg, BUS_LANE_COMMAND, ch_command,
+                                  plant_on_command, &p);
+    if (on_lane < 0 || !(p.lcm_state = cli_lane(&p.cli, &spec, &p.cfg, p.lcm, BUS_LANE_STATE, false))) return 1;
+    p.command_on_lane = on_lane;
     plant_init(&p);
 
     cli_ready(&p.cli, &spec);

@@ -23,7 +23,7 @@ static void foreign_command(plant_t *p, const seal_sender_t *from)
             p->state.second_source, p->controller_name);
 }
 
-static void on_command(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
+void plant_on_command(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
 {
     plant_t *p = user;
     seal_sender_t from;
@@ -96,11 +96,11 @@ void plant_init(plant_t *p)
     /* room for a burst: with one place a datagram arriving just before the controller's command
      * (a foreign one, refused in a few us) would make LCM drop the command */
     if (!p->lcm_state) p->lcm_state = p->lcm; /* no lanes */
-    if (!p->lcm_command) p->lcm_command = p->lcm;
     bus_set_add(&p->rx, p->lcm);
-    bus_set_add(&p->rx, p->lcm_command);
-    lcm_subscription_set_queue_capacity(lcm_subscribe(p->lcm_command, p->ch_command, on_command, p),
-                                        PLANT_COMMAND_QUEUE);
+    if (p->command_on_lane) bus_set_add_lane(&p->rx, &p->command_lane);
+    else
+        lcm_subscription_set_queue_capacity(lcm_subscribe(p->lcm, p->ch_command, plant_on_command, p),
+                                            PLANT_COMMAND_QUEUE);
     lcm_subscribe(p->lcm, p->ch_operator, on_operator, p);
     p->model = &p->cfg.model.model;
     const model_t *m = p->model;
@@ -224,7 +224,7 @@ int plant_lockstep_wait(plant_t *p, int extra_fd, int (*on_extra)(plant_t *p, vo
 void plant_close_bus(plant_t *p)
 {
     cli_lane_close(p->lcm_state, p->lcm);
-    cli_lane_close(p->lcm_command, p->lcm);
+    if (p->command_on_lane) lane_close(&p->command_lane);
     lcm_destroy(p->lcm);
 }
 

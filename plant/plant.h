@@ -55,10 +55,11 @@ extern const plant_backend_t plant_backend_sim, plant_backend_can;
 struct plant {
     rig_config_t cfg;
     cli_t cli;
-    lcm_t *lcm;         /* the rig's bus */
-    lcm_t *lcm_state;   /* the state's lane, only published on (core/bus.h; without lanes: lcm) */
-    lcm_t *lcm_command; /* the command's lane */
-    bus_set_t rx;       /* the handles the plant receives on: lcm, lcm_command */
+    lcm_t *lcm;          /* the rig's bus */
+    lcm_t *lcm_state;    /* the state's lane, only published on (core/bus.h; without lanes: lcm) */
+    lane_t command_lane; /* with lanes: the command's, read by the loop itself (core/lane.h) */
+    bool command_on_lane;
+    bus_set_t rx; /* what the plant receives on: lcm, and the command's lane */
     const plant_backend_t *backend;
     char ch_state[BUS_CHANNEL_LEN], ch_command[BUS_CHANNEL_LEN], ch_operator[BUS_CHANNEL_LEN],
         ch_force[BUS_CHANNEL_LEN];
@@ -117,6 +118,8 @@ struct plant {
  * are set: the channels named, RIG_COMMAND and RIG_OPERATOR subscribed (the backend may subscribe
  * more), the model, the statistics, the digest's seed, the state's joint names. */
 void plant_init(plant_t *p);
+/* RIG_COMMAND's handler: subscribed by plant_init, or the command lane's (p->command_lane). */
+void plant_on_command(const lcm_recv_buf_t *rbuf, const char *channel, void *user);
 /* Destroys the bus and its lanes. */
 void plant_close_bus(plant_t *p);
 /* Sim time of tick SEQ, us. */

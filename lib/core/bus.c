@@ -1,4 +1,5 @@
 #include "core/bus.h"
+#include "core/lane.h"
 #include <errno.h>
 #include <poll.h>
 #include <stdio.h>
@@ -61,16 +62,29 @@ void bus_set_add(bus_set_t *s, lcm_t *lcm)
     s->lcm[s->num++] = lcm;
 }
 
+void bus_set_add_lane(bus_set_t *s, struct lane *lane)
+{
+    if (lane && s->num_lanes < BUS_SET_MAX) s->lane[s->num_lanes++] = lane;
+}
+
 int bus_set_handle(const bus_set_t *s, int other_fd, int64_t timeout_us)
 {
-    struct pollfd pfd[BUS_SET_MAX + 1] = { { .fd = other_fd, .events = POLLIN } };
+    struct pollfd pfd[2 * BUS_SET_MAX + 1] = { { .fd = other_fd, .events = POLLIN } };
     for (int i = 0; i < s->num; i++) pfd[i + 1] = (struct pollfd){ .fd = lcm_get_fileno(s->lcm[i]), .events = POLLIN };
+    for (int i = 0; i < s->num_lanes; i++)
+        pfd[1 + s->num + i] = (struct pollfd){ .fd = s->lane[i]->fd, .events = POLLIN };
     struct timespec ts = { timeout_us / 1000000, (timeout_us % 1000000) * 1000 };
-    int n = ppoll(pfd, s->num + 1, timeout_us < 0 ? NULL : &ts, NULL); /* ns resolution, unlike poll */
+    int n = ppoll(pfd, (nfds_t)(1 + s->num + s->num_lanes), timeout_us < 0 ? NULL : &ts, NULL); /* ns, unlike poll */
     if (n < 0) return errno == EINTR ? 0 : -1;
     if (other_fd >= 0 && (pfd[0].revents & (POLLNVAL | POLLERR))) return -1; /* it would never be readable */
     if (pfd[0].revents & POLLIN) return 2;
     int handled = 0;
+    for (int i = 0; i < s->num_lanes; i++) /* the hot lanes first */
+        if (pfd[1 + s->num + i].revents & POLLIN) {
+            int rc = lane_handle(s->lane[i]);
+            if (rc < 0) return -1;
+            handled |= rc;
+        }
     for (int i = 0; i < s->num; i++)
         if (pfd[i + 1].revents & POLLIN) {
             if (lcm_handle(s->lcm[i])) return -1;
@@ -81,7 +95,7 @@ int bus_set_handle(const bus_set_t *s, int other_fd, int64_t timeout_us)
 
 int bus_handle(lcm_t *lcm, int64_t timeout_us)
 {
-    const bus_set_t one = { { lcm }, 1 };
+    const bus_set_t one = { .lcm = { lcm }, .num = 1 };
     return bus_set_handle(&one, -1, timeout_us);
 }
 

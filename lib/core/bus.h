@@ -28,14 +28,20 @@ const char *bus_channel(char out[BUS_CHANNEL_LEN], const char *prefix, const cha
  * or the lane's port is past 65535. */
 int bus_lane_url(char out[BUS_URL_LEN], const char *url, int lane, char err[ERR_LEN]);
 
-/* The handles a loop receives on (its bus and the lanes it listens to), each once. */
+/* The handles a loop receives on (its bus, the lanes it listens to), each once: LCM handles, and
+ * lanes it reads itself (core/lane.h). */
 #define BUS_SET_MAX 3
+struct lane;
 typedef struct {
     lcm_t *lcm[BUS_SET_MAX];
     int num;
+    struct lane *lane[BUS_SET_MAX];
+    int num_lanes;
 } bus_set_t;
 /* Adds LCM to S unless it is NULL or already in it (without lanes a lane is the bus itself). */
 void bus_set_add(bus_set_t *s, lcm_t *lcm);
+/* Adds a lane the loop reads itself (NULL: nothing). */
+void bus_set_add_lane(bus_set_t *s, struct lane *lane);
 /* Handles the messages ready on S, waiting for the first up to TIMEOUT_US (<0: forever) or until
  * OTHER_FD (>= 0: a timer, a CAN socket) is readable, which comes first and is not read.
  * Returns 1 handled, 2 OTHER_FD readable (nothing handled), 0 timed out or interrupted by a

@@ -171,6 +171,19 @@ lcm_t *cli_lane(const cli_t *cli, const cli_spec_t *spec, const rig_config_t *cf
     return open_bus(cli, spec, lane_url, receive);
 }
 
+int cli_lane_reader(lane_t *l, const cli_t *cli, const cli_spec_t *spec, const rig_config_t *cfg, int lane,
+                    const char *channel, lcm_msg_handler_t handler, void *user)
+{
+    const char *url = bus_url(cli->lcm_url);
+    if (!cfg->bus.lanes || strncmp(url, "memq://", 7) == 0) return 0;
+    char lane_url[BUS_URL_LEN], err[ERR_LEN];
+    if (bus_lane_url(lane_url, url, lane, err) || lane_open(l, lane_url, channel, handler, user, err)) {
+        fprintf(stderr, "%s: %s\n", spec->program, err);
+        return -1;
+    }
+    return 1;
+}
+
 void cli_lane_close(lcm_t *lane, lcm_t *bus)
 {
     if (lane && lane != bus) lcm_destroy(lane);

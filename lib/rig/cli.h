@@ -6,6 +6,7 @@
 
 #include <stdbool.h>
 #include <lcm/lcm.h>
+#include "core/lane.h"
 #include "core/record.h"
 #include "core/seal.h"
 #include "rig/rig_config.h"
@@ -48,6 +49,12 @@ lcm_t *cli_connect(const cli_t *cli, const cli_spec_t *spec);
  * thread starts now); without, the handle only publishes and nothing it carries wakes the
  * process. NULL after a message on stderr naming the URL (lanes need udpm://ADDR:PORT). */
 lcm_t *cli_lane(const cli_t *cli, const cli_spec_t *spec, const rig_config_t *cfg, lcm_t *bus, int lane, bool receive);
+/* With bus.lanes on a udpm URL: opens L, LANE's socket read by the loop itself (core/lane.h: no
+ * LCM receive thread), for CHANNEL's messages to HANDLER(rbuf, CHANNEL, USER), and returns 1;
+ * without lanes 0 (the process subscribes on its bus); -1 after a message on stderr naming the
+ * URL. */
+int cli_lane_reader(lane_t *l, const cli_t *cli, const cli_spec_t *spec, const rig_config_t *cfg, int lane,
+                    const char *channel, lcm_msg_handler_t handler, void *user);
 /* Destroys LANE unless it is BUS. */
 void cli_lane_close(lcm_t *lane, lcm_t *bus);
 /* The process's seal as ROLE on the rig's bus (bus.auth_key, bus.auth_window_us of CFG).

@@ -8,7 +8,8 @@
 #    (merged from the records) holds every state and every command all the same;
 #  - real time, 3 s with lanes: the plant takes the controller's commands (from its lane), most
 #    states answered (a count, not a time: under load some answers come after their tick),
-#    none refused;
+#    none refused; junk datagrams sent to both lanes meanwhile are each refused and counted by
+#    the lane that got it (core/lane.h: the loops read the lanes themselves);
 #  - bad URLs: a provider that has no ports (tcpq://) and a port whose lanes pass 65535: each
 #    process exits 2 with one line naming the URL, with the config's other faults (before it
 #    opens anything).
@@ -50,12 +51,48 @@ sys.exit(ok.failed > 0)
 EOF
 [ $? = 0 ] || fails=$((fails + 1))
 
-# real time
+# real time with lanes, and junk on both lanes once it runs (each lane is read by the loop itself,
+# core/lane.h): LCM datagrams of another channel, bad magic, a fragment without its first, a
+# length cut short, random bytes; each refused and counted by the lane that got it, the rig
+# unmoved
+lane_port() { echo "$1" | sed 's/.*:\([0-9]*\)?.*/\1/'; }
+python3 - "$(lane_port "$state_url")" "$(lane_port "$command_url")" "$w/rt/plant.log" > "$w/junk.count" << 'EOF' &
+import os, socket, struct, sys, time
+for _ in range(600):  # once the plant is up (its lane, and the controller's, opened before it says so)
+    try:
+        if "ready on" in open(sys.argv[3]).read(): break
+    except OSError: pass
+    time.sleep(0.05)
+time.sleep(0.3)
+s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+s.setsockopt(socket.IPPROTO_IP, socket.IP_MULTICAST_TTL, 0)
+kinds = [struct.pack(">II", 0x4c433032, 1) + b"RIG_OTHER\0" + b"x" * 40,     # another channel
+         struct.pack(">II", 0x12345678, 1) + os.urandom(60),                  # bad magic
+         struct.pack(">IIIIHH", 0x4c433033, 5, 3000, 1400, 1, 3) + b"y" * 50,  # a fragment without its first
+         struct.pack(">II", 0x4c433032, 1) + b"RIG_STA",                       # the channel cut short
+         b"\x00\x01"]                                                          # shorter than a header
+sent = {}
+for port in map(int, sys.argv[1:3]):
+    n = 0
+    for i in range(200):
+        s.sendto(kinds[i % len(kinds)], ("239.255.76.67", port)); n += 1
+        if i % 20 == 0: time.sleep(0.01)
+    sent[port] = n
+print(sent[int(sys.argv[1])], sent[int(sys.argv[2])])
+EOF
+junk=$!
 launch --duration 3 --out "$w/rt" --no-teleop --set bus.lanes=true > "$w/rt.out" 2>&1; rc=$?
+wait $junk
+read -r junk_state junk_command < "$w/junk.count"
+lane_of() { python3 -c 'import json,sys; print(json.load(open(sys.argv[1]))["lane"][sys.argv[2]])' "$w/rt/$1.json" "$2"; }
 stats() { python3 -c 'import json,sys; d=json.load(open(sys.argv[1])); print(d[sys.argv[2]])' "$w/rt/plant.json" "$1"; }
 answered=$(python3 -c 'import json,sys; print(json.load(open(sys.argv[1]))["command_latency"]["count"])' "$w/rt/plant.json")
 check "real time with lanes: launch exits 0 ($rc), $(stats states) states, $answered answered, $(stats rejected) commands refused" \
   bash -c "[ $rc = 0 ] && [ $answered -gt $((($(stats states) - $(stats missed)) / 2)) ] && [ $(stats rejected) = 0 ]"
+check "real time with lanes: the controller's state lane refused the ${junk_state:-?} junk datagrams, took $(lane_of controller received) states" \
+  test "$(lane_of controller refused)" = "${junk_state:-x}"
+check "real time with lanes: the plant's command lane refused the ${junk_command:-?} junk datagrams, took $(lane_of plant received) commands" \
+  test "$(lane_of plant refused)" = "${junk_command:-x}"
 check "real time with lanes: the plant took the controller's commands ($(grep -o 'commands from controller.*' "$w/rt/plant.log"))" \
   grep -q 'commands from controller pid' "$w/rt/plant.log"
 

@@ -153,25 +153,31 @@ for round in $(seq 1 "$ROUNDS"); do
     for f in "$BIN/rig-plant" "$BIN/rig-controller" config/probe-r1.yaml; do
         [ -e "$f" ] || { rig_ok=0; notes+=("rig not measured: $f is missing"); say "${notes[-1]}"; }
     done
-    if [ "$rig_ok" = 1 ] && [ "$mcast" = 1 ]; then
-        say "(b) rig: plant + controller$([ "$rt" = 1 ] && echo ", --rt"), ${DURATION_S} s on $RIG_URL..."
-        common=(--config config/probe-r1.yaml --lcm-url "$RIG_URL" --set plant.duration_s="$DURATION_S")
+    # rig_run SUFFIX [options]: plant + controller into $R/plant$SUFFIX.json, controller$SUFFIX.json
+    rig_run() {
+        local sfx=$1; shift
+        common=(--config config/probe-r1.yaml --lcm-url "$RIG_URL" --set plant.duration_s="$DURATION_S" "$@")
         [ "$rt" = 1 ] && common+=(--rt)
         # Controller first so that it is listening when the first state goes out; timeout caps both.
-        timeout -k 3 $((DURATION_S + 25)) "$BIN/rig-controller" "${common[@]}" --stats "$R/controller.json" \
-            >"$R/controller.log" 2>&1 & children+=($!); ctl=$!
+        timeout -k 3 $((DURATION_S + 25)) "$BIN/rig-controller" "${common[@]}" --stats "$R/controller$sfx.json" \
+            >"$R/controller$sfx.log" 2>&1 & children+=($!); ctl=$!
         sleep 0.5
-        timeout -k 3 $((DURATION_S + 15)) "$BIN/rig-plant" "${common[@]}" --stats "$R/plant.json" \
-            >"$R/plant.log" 2>&1 & children+=($!); plant=$!
+        timeout -k 3 $((DURATION_S + 15)) "$BIN/rig-plant" "${common[@]}" --stats "$R/plant$sfx.json" \
+            >"$R/plant$sfx.log" 2>&1 & children+=($!); plant=$!
         wait_or_kill "$plant" $((DURATION_S + 20))
-        [ "$WAIT_RC" -ne 0 ] && { notes+=("rig-plant exited with $WAIT_RC, see $R/plant.log"); say "${notes[-1]}"; }
+        [ "$WAIT_RC" -ne 0 ] && { notes+=("rig-plant exited with $WAIT_RC, see $R/plant$sfx.log"); say "${notes[-1]}"; }
         kill -TERM "$ctl" 2>/dev/null
         wait_or_kill "$ctl" 5
         # 143 = our SIGTERM through timeout(1): expected.
-        [ "$WAIT_RC" -ne 0 ] && [ "$WAIT_RC" -ne 143 ] && { notes+=("rig-controller exited with $WAIT_RC, see $R/controller.log"); say "${notes[-1]}"; }
+        [ "$WAIT_RC" -ne 0 ] && [ "$WAIT_RC" -ne 143 ] && { notes+=("rig-controller exited with $WAIT_RC, see $R/controller$sfx.log"); say "${notes[-1]}"; }
         for p in plant controller; do
-            [ -s "$R/$p.json" ] || { notes+=("no stats from rig-$p ($R/$p.json missing: does it support --stats?), see $R/$p.log"); say "${notes[-1]}"; }
+            [ -s "$R/$p$sfx.json" ] || { notes+=("no stats from rig-$p ($R/$p$sfx.json missing: does it support --stats?), see $R/$p$sfx.log"); say "${notes[-1]}"; }
         done
+    }
+    if [ "$rig_ok" = 1 ] && [ "$mcast" = 1 ]; then
+        say "(b) rig: plant + controller$([ "$rt" = 1 ] && echo ", --rt"), ${DURATION_S} s on $RIG_URL, then with lanes..."
+        rig_run ""
+        rig_run -lanes --set bus.lanes=true   # the state and the command on lanes the loops read (core/lane.h)
     fi
 
     # --- (c) ping-pong ------------------------------------------------------------------------------
@@ -364,10 +370,14 @@ rounds = []
 for n, sub in enumerate([""] + sorted((d + "/" for d in os.listdir(out) if d.startswith("round-")),
                                       key=lambda d: int(d[6:-1]))):
     pl, cl = load(sub + "plant.json") or {}, load(sub + "controller.json") or {}
+    ll, lc = load(sub + "plant-lanes.json") or {}, load(sub + "controller-lanes.json") or {}
     rounds.append({"round": n + 1, "cyclictest": cyclictest(os.path.join(out, sub + "cyclictest.hist")),
                    "plant_lateness": pl.get("lateness"), "controller_lateness": cl.get("lateness"),
                    "command_latency": pl.get("command_latency"), "plant_missed": pl.get("missed"),
                    "controller_missed": cl.get("missed"),
+                   "lanes": {"plant_lateness": ll.get("lateness"), "controller_lateness": lc.get("lateness"),
+                             "command_latency": ll.get("command_latency"), "state_transit": lc.get("state_transit"),
+                             "command_transit": ll.get("command_transit")},
                    "pingpong": load(sub + "pingpong.json"), "pingpong_paced": load(sub + "pingpong-paced.json")})
 
 bench = {
@@ -561,12 +571,13 @@ def row(name, meas, floor, goal, floor_b2b=None):
         r["floor_back_to_back"], r["ratio_back_to_back"] = floor_b2b, share(meas, floor_b2b)
     return name, r
 g = lambda d, k: d.get(k) if isinstance(d, dict) else None
-def realtime_rows(rd):
+def realtime_rows(rd, lanes=False):
     """The issue's real-time rows of one round: each figure against the floors of the same round."""
     ct, pp, pp_paced = rd.get("cyclictest"), rd.get("pingpong"), rd.get("pingpong_paced")
     half = lambda p, k: g(ct, k) + g(p, k) / 2 if g(ct, k) is not None and g(p, k) is not None else None
-    ctl_l, cmd_l = rd.get("controller_lateness"), rd.get("command_latency")
-    return [
+    fig = (rd.get("lanes") or {}) if lanes else rd
+    ctl_l, cmd_l = fig.get("controller_lateness"), fig.get("command_latency")
+    rows = [
         row("plant tick lateness p99 / cyclictest p99", g(rd.get("plant_lateness"), "p99"), g(ct, "p99"), 1.1),
         row("controller wake-up lateness p50 / (cyclictest + RTT/2) p50", g(ctl_l, "p50"), half(pp_paced, "p50"),
             1.2, half(pp, "p50")),
@@ -575,8 +586,11 @@ def realtime_rows(rd):
         row("plant state->command p50 / ping-pong RTT p50", g(cmd_l, "p50"), g(pp_paced, "p50"), 1.2, g(pp, "p50")),
         row("plant state->command p99 / ping-pong RTT p99", g(cmd_l, "p99"), g(pp_paced, "p99"), 1.2, g(pp, "p99")),
     ]
-# Each row from the round whose ratio is the median of the rounds' (every round's ratio beside it).
-per_round = [realtime_rows(rd) for rd in bench.get("rounds") or [{}]]
+    return [(n + ", lanes", r) for n, r in rows[1:]] if lanes else rows
+# Each row from the round whose ratio is the median of the rounds' (every round's ratio beside it);
+# the rig on one group, then with lanes (bus.lanes: the loops read the state's and the command's
+# lanes themselves)
+per_round = [realtime_rows(rd) + realtime_rows(rd, True) for rd in bench.get("rounds") or [{}]]
 rows = []
 for i, (name, _) in enumerate(per_round[0]):
     runs = [rr[i][1] for rr in per_round]

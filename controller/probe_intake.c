@@ -9,8 +9,18 @@ void probe_intake_init(probe_intake_t *in, const link_key_t *key, int64_t stream
                             .stream_timeout_us = stream_timeout_us,
                             .max_lead_us = max_lead_us,
                             .newest = { .seq = -1 },
-                            .promised_us = -1,
                             .current = { .seq = -1 } };
+    promise_chain_init(&in->chain);
+}
+
+/* Overtaken on the way by a later target, and still to take effect: new all the same. */
+static bool overtaken(const probe_intake_t *in, const rig_probe_target_t *m, int64_t now_us)
+{
+    if (m->seq <= in->current.seq || m->utime <= now_us || (in->current.seq >= 0 && m->utime <= in->current.utime))
+        return false;
+    for (int i = 0; i < in->num_pending; i++)
+        if (in->pending[i].seq == m->seq) return false;
+    return true;
 }
 
 static probe_verdict_t judge(const probe_intake_t *in, const rig_probe_target_t *m, int64_t now_us)
@@ -21,7 +31,8 @@ static probe_verdict_t judge(const probe_intake_t *in, const rig_probe_target_t 
     if (!limit_time_ok(m->utime) || (now_us >= 0 && limit_ahead_by_more(m->utime, now_us, in->max_lead_us)))
         return PROBE_INVALID;
     /* newer: a higher seq, or a stream begun again (a restarted teleop counts from 0) */
-    bool newer = in->newest.seq < 0 || m->seq > in->newest.seq || m->utime > in->newest.utime + in->stream_timeout_us;
+    bool newer = in->newest.seq < 0 || m->seq > in->newest.seq || m->utime > in->newest.utime + in->stream_timeout_us ||
+                 overtaken(in, m, now_us);
     if (in->key) {
         if (link_unsigned(m)) return PROBE_UNSIGNED;
         if (!link_verify(in->key, m)) return PROBE_FORGED;
@@ -38,22 +49,25 @@ probe_verdict_t probe_intake_offer(probe_intake_t *in, const rig_probe_target_t 
     probe_verdict_t v = judge(in, m, now_us);
     in->count[v]++;
     if (v == PROBE_ACCEPTED) {
-        in->newest = (probe_target_in_t){ .utime = m->utime,
-                                          .seq = m->seq,
-                                          .psi = m->psi,
-                                          .theta = m->theta,
-                                          .phi = m->phi,
-                                          .contact_force = m->contact_force,
-                                          .engage = m->engage };
-        in->promised_us = m->next_utime;
+        probe_target_in_t t = { .utime = m->utime,
+                                .seq = m->seq,
+                                .psi = m->psi,
+                                .theta = m->theta,
+                                .phi = m->phi,
+                                .contact_force = m->contact_force,
+                                .engage = m->engage };
+        bool restarted = in->newest.seq >= 0 && m->seq <= in->newest.seq && !overtaken(in, m, now_us);
+        if (restarted) promise_chain_restart(&in->chain);
+        promise_chain_add(&in->chain, m->utime, m->next_utime);
+        if (in->newest.seq < 0 || m->seq > in->newest.seq || restarted) in->newest = t;
         if (in->num_pending == PROBE_INTAKE_QUEUE) { /* drop the oldest: the newer ones matter */
             memmove(in->pending, in->pending + 1, sizeof in->pending[0] * (PROBE_INTAKE_QUEUE - 1));
             in->num_pending--;
             in->overflowed++;
         }
         int i = in->num_pending++;
-        for (; i > 0 && in->pending[i - 1].utime > in->newest.utime; i--) in->pending[i] = in->pending[i - 1];
-        in->pending[i] = in->newest;
+        for (; i > 0 && in->pending[i - 1].utime > t.utime; i--) in->pending[i] = in->pending[i - 1];
+        in->pending[i] = t;
     }
     return v;
 }
@@ -65,6 +79,7 @@ const probe_target_in_t *probe_intake_at(probe_intake_t *in, int64_t now_us)
         in->num_pending--; /* the latest are last */
         in->dropped++;
     }
+    promise_chain_advance(&in->chain, now_us);
     int due = 0;
     while (due < in->num_pending && in->pending[due].utime <= now_us) due++;
     if (due) {
@@ -75,12 +90,11 @@ const probe_target_in_t *probe_intake_at(probe_intake_t *in, int64_t now_us)
     return in->current.seq >= 0 ? &in->current : NULL;
 }
 
-bool probe_intake_ready(const probe_intake_t *in, int64_t now_us)
-{
-    return in->promised_us < 0 || in->promised_us > now_us;
-}
+bool probe_intake_ready(const probe_intake_t *in, int64_t now_us) { return promise_chain_ready(&in->chain, now_us); }
 
-void probe_intake_give_up(probe_intake_t *in) { in->promised_us = -1; }
+void probe_intake_give_up(probe_intake_t *in) { promise_chain_give_up(&in->chain); }
+
+void probe_intake_expect(probe_intake_t *in, int64_t from_us) { promise_chain_announce(&in->chain, from_us); }
 
 const probe_target_in_t *probe_intake_newest(const probe_intake_t *in)
 {

@@ -8,7 +8,10 @@
  *     timeout against the plant's clock: a capture played back later);
  *   - out of order (unauthenticated): not new, i.e. seq not above the newest (duplicate,
  *     reordered), unless the stream restarted (a teleop begun again counts from 0: its utime
- *     lies a stream timeout beyond the newest target's).
+ *     lies a stream timeout beyond the newest target's). A target overtaken on the way by a
+ *     later one is still new while it has not taken effect: seq above the target in effect's,
+ *     utime after the plant's time, and not already waiting (a network may reorder; lockstep
+ *     needs every target the stream promised, promise_chain.h).
  * Freshness by age needs the sender's utime on the plant's time base: in real time that is the
  * wall clock of both sites (NTP keeps them well within the 100 ms default); in lockstep it is
  * sim time, which starts at 0 each run, so age cannot tell an earlier run's capture. */
@@ -19,6 +22,7 @@
 #include <stdint.h>
 #include "core/link_auth.h"
 #include "laws/probe_law.h"
+#include "promise_chain.h"
 #include "rig_probe_target_t.h"
 
 typedef enum {
@@ -37,7 +41,7 @@ typedef struct {
     const link_key_t *key; /* NULL: unauthenticated */
     int64_t stream_timeout_us;
     probe_target_in_t newest;                      /* the newest accepted; seq -1: none yet */
-    int64_t promised_us;                           /* the newest's next_utime; -1: nothing promised */
+    promise_chain_t chain;                         /* what the stream owes ahead of the plant's time */
     probe_target_in_t pending[PROBE_INTAKE_QUEUE]; /* accepted, utime still ahead, in utime order */
     int num_pending;
     probe_target_in_t current; /* the one in effect; seq -1: none yet */
@@ -57,6 +61,8 @@ probe_verdict_t probe_intake_offer(probe_intake_t *in, const rig_probe_target_t 
 bool probe_intake_ready(const probe_intake_t *in, int64_t now_us);
 /* Stops waiting for the promised target (its sender died, or the datagram was lost). */
 void probe_intake_give_up(probe_intake_t *in);
+/* The stream's sender announced its first target at FROM_US (its hello): owed from then. */
+void probe_intake_expect(probe_intake_t *in, int64_t from_us);
 
 /* The newest accepted target, or NULL. */
 const probe_target_in_t *probe_intake_newest(const probe_intake_t *in);

@@ -7,8 +7,7 @@ void targets_init(targets_t *t, int num_joints, int64_t max_lead_us)
 {
     memset(t, 0, sizeof *t);
     t->num_joints = num_joints;
-    t->latest_utime = INT64_MIN;
-    t->promised_us = -1;
+    promise_chain_init(&t->chain);
     t->max_lead_us = max_lead_us;
     t->now_us = -1;
 }
@@ -33,10 +32,7 @@ bool targets_offer(targets_t *t, const msg_joint_target_t *target)
     }
     t->pending[i] = *target;
     t->count++;
-    if (target->utime >= t->latest_utime) {
-        t->latest_utime = target->utime;
-        t->promised_us = target->next_utime > target->utime ? target->next_utime : -1;
-    }
+    promise_chain_add(&t->chain, target->utime, target->next_utime);
     return true;
 }
 
@@ -47,6 +43,7 @@ const msg_joint_target_t *targets_at(targets_t *t, int64_t now_us)
         t->count--;
         t->dropped++;
     }
+    promise_chain_advance(&t->chain, now_us);
     int due = 0;
     while (due < t->count && t->pending[due].utime <= now_us) due++;
     if (due > 0) {
@@ -58,9 +55,11 @@ const msg_joint_target_t *targets_at(targets_t *t, int64_t now_us)
     return t->have_current ? &t->current : NULL;
 }
 
-bool targets_ready(const targets_t *t, int64_t now_us) { return t->promised_us < 0 || t->promised_us > now_us; }
+bool targets_ready(const targets_t *t, int64_t now_us) { return promise_chain_ready(&t->chain, now_us); }
 
-void targets_give_up(targets_t *t) { t->promised_us = -1; }
+void targets_expect(targets_t *t, int64_t from_us) { promise_chain_announce(&t->chain, from_us); }
+
+void targets_give_up(targets_t *t) { promise_chain_give_up(&t->chain); }
 
 void targets_forget_due(targets_t *t, int64_t now_us)
 {

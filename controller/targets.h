@@ -10,6 +10,7 @@
 #include <stdbool.h>
 #include <stdint.h>
 #include "core/msg.h"
+#include "promise_chain.h"
 
 #define TARGETS_CAPACITY 32
 
@@ -19,8 +20,7 @@ typedef struct {
     msg_joint_target_t current; /* in effect */
     bool have_current;
     int num_joints;
-    int64_t latest_utime; /* newest target received */
-    int64_t promised_us;  /* its next_utime; -1: no promise */
+    promise_chain_t chain; /* what the stream owes ahead of the state time (lockstep) */
     int64_t max_lead_us;  /* how far after now_us a target may take effect */
     int64_t now_us;       /* the state time last asked (targets_at); -1: none yet */
     int64_t dropped;      /* queued before the first state, past its lead: dropped at it */
@@ -35,9 +35,12 @@ bool targets_offer(targets_t *t, const msg_joint_target_t *target);
  * Drops (and counts) those more than max_lead_us after NOW_US: queued before there was a state
  * time to bound them by. */
 const msg_joint_target_t *targets_at(targets_t *t, int64_t now_us);
-/* False while the stream has promised a target due by NOW_US that has not arrived: in
- * lockstep the controller waits for it, so that runs do not depend on message timing. */
+/* False while the stream has promised a target due by NOW_US that has not arrived (or one came
+ * before another promised earlier): in lockstep the controller waits for it, so that runs do not
+ * depend on message timing or order (promise_chain.h). */
 bool targets_ready(const targets_t *t, int64_t now_us);
+/* The stream's sender announced its first target at FROM_US (its hello): owed from then. */
+void targets_expect(targets_t *t, int64_t from_us);
 /* Stops waiting for the promised target (its sender died or the datagram was lost). */
 void targets_give_up(targets_t *t);
 /* Forgets the current target and those already due at NOW_US (on enable: a target sent while

@@ -187,6 +187,32 @@ static void promised_target_is_waited_for(void **state)
     assert_true(probe_intake_ready(&in, 50000));
 }
 
+/* A network that reorders: a target overtaken by a later one is still taken while it has not
+ * taken effect (lockstep needs every promised target); once the later one is in effect, or for
+ * a copy of one waiting, it is out of order as before. */
+static void overtaken_target_is_taken_until_its_time(void **state)
+{
+    probe_intake_t in;
+    probe_intake_init(&in, NULL, TIMEOUT_US, LIMIT_TIME_US);
+    rig_probe_target_t m[4];
+    for (int k = 0; k < 4; k++) {
+        m[k] = target(10000 * (k + 1), k);
+        m[k].next_utime = 10000 * (k + 2);
+    }
+    assert_int_equal(probe_intake_offer(&in, &m[0], 0), PROBE_ACCEPTED);
+    assert_int_equal(probe_intake_offer(&in, &m[2], 0), PROBE_ACCEPTED);
+    assert_false(probe_intake_ready(&in, 20000)); /* 1 promised, not come */
+    assert_int_equal(probe_intake_offer(&in, &m[1], 0), PROBE_ACCEPTED);
+    assert_int_equal(probe_intake_offer(&in, &m[1], 0), PROBE_OUT_OF_ORDER); /* a copy: waiting already */
+    assert_true(probe_intake_ready(&in, 39999));
+    assert_int_equal(probe_intake_newest(&in)->seq, 2);
+    for (int k = 0; k < 3; k++) assert_int_equal(probe_intake_at(&in, 10000 * (k + 1))->seq, k);
+    rig_probe_target_t late = target(15000, 1); /* its time has passed: out of order */
+    assert_int_equal(probe_intake_offer(&in, &late, 30000), PROBE_OUT_OF_ORDER);
+    assert_int_equal(probe_intake_offer(&in, &m[3], 30000), PROBE_ACCEPTED);
+    assert_int_equal(probe_intake_at(&in, 40000)->seq, 3);
+}
+
 /* Targets are sent ahead: the law sees the one whose time has come, not the newest. */
 static void the_target_in_effect_is_the_one_due(void **state)
 {
@@ -293,6 +319,7 @@ int main(void)
         cmocka_unit_test(unauthenticated_drops_duplicates_and_reordered),
         cmocka_unit_test(ten_thousand_forged_or_replayed_change_nothing),
         cmocka_unit_test(promised_target_is_waited_for),
+        cmocka_unit_test(overtaken_target_is_taken_until_its_time),
         cmocka_unit_test(the_target_in_effect_is_the_one_due),
         cmocka_unit_test(far_future_and_limits_refused),
         cmocka_unit_test(key_file_errors_name_the_file_and_the_fault),

@@ -240,6 +240,28 @@ static void one_joint_queue(void **state)
 
 /* A stream's promise: not ready at the promised time until that target arrives; a target
  * without a promise (next_utime <= utime) or the last of a stream ends the wait; give_up too. */
+/* Reordered on the way, and announced before the first came (the teleop's hello): a state is
+ * answered once every target promised up to its time is here, whatever the order. */
+static void promised_targets_reordered_and_announced(void **state)
+{
+    targets_t t;
+    targets_init(&t, JOINTS, LIMIT_TIME_US);
+    targets_expect(&t, 0);
+    assert_false(targets_ready(&t, 0)); /* the stream's first is owed */
+    msg_joint_target_t m[3];
+    for (int k = 0; k < 3; k++) {
+        m[k] = mk(10000 * k, k + 1);
+        m[k].next_utime = 10000 * (k + 1);
+    }
+    assert_true(targets_offer(&t, &m[2]));
+    assert_true(targets_offer(&t, &m[1]));
+    assert_false(targets_ready(&t, 0));
+    assert_true(targets_offer(&t, &m[0]));
+    assert_true(targets_ready(&t, 29999));
+    assert_false(targets_ready(&t, 30000));
+    for (int k = 0; k < 3; k++) assert_true(current_id(&t, 10000 * k) == k + 1);
+}
+
 static void promised_targets(void **state)
 {
     targets_t t;
@@ -322,6 +344,7 @@ int main(void)
         cmocka_unit_test(forget_due_keeps_future),
         cmocka_unit_test(one_joint_queue),
         cmocka_unit_test(promised_targets),
+        cmocka_unit_test(promised_targets_reordered_and_announced),
         cmocka_unit_test(far_future_refused),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);

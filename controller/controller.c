@@ -425,6 +425,13 @@ static void step(controller_t *c)
     }
 }
 
+void controller_on_hello(controller_t *c, const msg_hello_t *h)
+{
+    if (!c->opt.lockstep || h->role != SEAL_TELEOP || !h->lockstep) return;
+    if (h->stream == RIG_HELLO_T_STREAM_PROBE) probe_intake_expect(&c->probe, h->stream_from_us);
+    else if (h->stream == RIG_HELLO_T_STREAM_JOINT) targets_expect(&c->targets, h->stream_from_us);
+}
+
 /* In lockstep a state is answered only once the target stream has delivered what it promised
  * for that time (or after a wall-clock timeout: the teleop died or a datagram was lost). In
  * real time nothing waits: a late target simply takes effect late. */

@@ -119,6 +119,9 @@ void controller_on_state(controller_t *c, const void *data, int len, int64_t mon
 void controller_on_target(controller_t *c, const void *data, int len);
 void controller_on_probe_target(controller_t *c, const void *data, int len);
 void controller_on_operator(controller_t *c, const void *data, int len);
+/* RIG_HELLO of a peer (rig/peers.h): in lockstep, a teleop's announced stream is owed from its
+ * first target's time, so that state 0 waits for it wherever the teleop runs. */
+void controller_on_hello(controller_t *c, const msg_hello_t *h);
 /* RIG_RECORD: a plant's (the bound one's) or teleop's record health, kept for RIG_STATUS. */
 void controller_on_record(controller_t *c, const void *data, int len);
 /* RIG_STATUS as heard on the live channel: another controller's is named (second_source). */

@@ -51,6 +51,8 @@ static void on_record(const lcm_recv_buf_t *rbuf, const char *channel, void *c)
     controller_on_record(c, rbuf->data, (int)rbuf->data_size);
 }
 
+static void on_hello(void *c, const msg_hello_t *h) { controller_on_hello(c, h); }
+
 static void on_status(const lcm_recv_buf_t *rbuf, const char *channel, void *c)
 {
     controller_on_status(c, rbuf->data, (int)rbuf->data_size);
@@ -170,8 +172,14 @@ int main(int argc, char **argv)
     /* the plant's and teleop's record health, for RIG_STATUS (a replay's are the log's: old news) */
     if (!shadow) lcm_subscription_set_queue_capacity(lcm_subscribe(lcm, c.ch_in[SEAL_CH_RECORD], on_record, &c), 4);
     cli_ready(&cli, &spec);
-
-    int rc = 0;
+    /* a replay plays the recorded processes' hellos: a shadow is nobody's peer */
+    static peers_t peers;
+    const cli_peers_t how = { .stream_from_us = -1, .on_peer = on_hello, .user = &c };
+    int rc = shadow ? 0 : cli_peers(&peers, &cli, &spec, &cfg, lcm, &c.seal, SEAL_CONTROLLER, &how);
+    if (rc) {
+        controller_close(&c);
+        return rc < 0 ? 1 : 0;
+    }
     int32_t faults_said = 0;
     /* real time: at most CONTROLLER_MESSAGES_PER_PERIOD waits that handled datagrams a tick's period (each
      * handles at most one per handle: the bus, the state's lane) */
@@ -194,6 +202,7 @@ int main(int argc, char **argv)
             break;
         }
         controller_tick(&c, tick_monotonic_us());
+        if (!shadow) peers_process(&peers, tick_wall_us());
         if (c.modes.fault != faults_said) say_faults(&c, &faults_said);
     }
     const char *stats = cli_extra(&cli, "--stats");

@@ -92,7 +92,11 @@ int main(int argc, char **argv)
     plant_init(&p);
 
     cli_ready(&p.cli, &spec);
-    int rc;
+    int rc = cli_peers(&p.peers, &p.cli, &spec, &p.cfg, p.lcm, &p.seal, SEAL_PLANT, NULL);
+    if (rc) {
+        plant_close_bus(&p);
+        return rc < 0 ? 1 : 0;
+    }
     void *backend_ctx = p.backend->open(&p, &rc);
     if (!backend_ctx) {
         fprintf(stderr, "rig-plant: %s\n", p.err);

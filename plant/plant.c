@@ -167,7 +167,9 @@ void plant_publish(plant_t *p)
         fprintf(stderr, "rig-plant: --record %s: state %lld: write failed: %s; stopping\n", p->record_path,
                 (long long)p->k, strerror(st.write_errno));
     }
-    record_report_process(&p->record_report, &p->seal, p->lcm, s->utime, tick_wall_us()); /* after the state */
+    int64_t wall_us = tick_wall_us();
+    record_report_process(&p->record_report, &p->seal, p->lcm, s->utime, wall_us); /* after the state */
+    peers_process(&p->peers, wall_us);
 }
 
 bool plant_offer_command(plant_t *p)

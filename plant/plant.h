@@ -66,6 +66,7 @@ struct plant {
     model_t *model; /* the rig's model: simulated (sim), or behind the drives (can) */
 
     seal_t seal;               /* the bus's seal: who sent each message, may it act (core/seal.h) */
+    peers_t peers;             /* its hello, and the rig's other processes heard (rig/peers.h) */
     seal_binding_t controller; /* the one controller whose commands act: the first to answer after
                                   start, an operator's enable or a reset (the handover) */
     char controller_name[SEAL_NAME_LEN];

@@ -121,7 +121,7 @@ wait_ready() {   # wait_ready NAME [N]: until its log says "ready" more than N t
   return 1
 }
 
-failed=0
+failed=0 streaming=0
 if [ $logger = 1 ]; then
   # The logger must lose nothing: a lockstep run bursts states faster than a starved logger
   # reads them, so give its socket a large receive buffer (capped by net.core.rmem_max).
@@ -147,7 +147,9 @@ if [ $teleop = 1 ] && [ $failed = 0 ]; then
   # --optional: a rig without a script (teleop.script empty, the shipped default of most rigs)
   # launches without a stream, driven by rig-operator or a live teleop; teleop says so and ends
   start teleop "$bin/rig-teleop" "${common[@]}" --optional --record "$record_dir/teleop.lcm"
-  if ! wait_ready teleop; then
+  if wait_ready teleop; then
+    streaming=1
+  else
     pid=${pids[-1]} rc=1
     kill -0 "$pid" 2>/dev/null || { wait "$pid"; rc=$?; status[$pid]=$rc; }
     if [ $rc = 0 ] && grep -q "nothing to stream" "$out/teleop.log"; then
@@ -158,8 +160,14 @@ if [ $teleop = 1 ] && [ $failed = 0 ]; then
   fi
 fi
 record=(--record "$record_dir/plant.lcm")   # every state, written by the plant itself, lossless
-case " ${common[*]} " in *" --lockstep "*) record=(--record "$out/states.lcm") ;; esac
-[ $failed = 0 ] && start plant "$bin/rig-plant" "${common[@]}" --stats "$out/plant.json" "${record[@]}"
+# lockstep: the clock starts once the controller and the stream's teleop have heard each other
+# (rig/peers.h: the controller then knows from when the stream is owed)
+peers=()
+case " ${common[*]} " in *" --lockstep "*)
+  record=(--record "$out/states.lcm") peers=(--wait-peers controller)
+  [ $streaming = 1 ] && peers=(--wait-peers controller,teleop) ;;
+esac
+[ $failed = 0 ] && start plant "$bin/rig-plant" "${common[@]}" --stats "$out/plant.json" "${record[@]}" "${peers[@]}"
 
 declare -A restarted   # pids of crashed controllers started again (not a failure of the run)
 started_at=$SECONDS

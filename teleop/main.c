@@ -41,6 +41,7 @@ typedef struct {
     seal_t seal;            /* the bus's (core/seal.h) */
     record_t record;        /* --record: every target published (core/record.h) */
     record_report_t report; /* its health on RIG_RECORD (core/record_report.h) */
+    peers_t peers;          /* its hello, and the rig's other processes heard (rig/peers.h) */
     uint8_t buf[MSG_MAX_BYTES];
 } teleop_t;
 
@@ -209,6 +210,9 @@ static int stream_lockstep(teleop_t *t)
     while (!cli_stopping() && !stream_done(&t->stream)) {
         if (bus_handle(t->lcm_state, TELEOP_POLL_US) < 0) return -1;
         if (!plant_silent(t, &held_since)) stream_process(&t->stream, t->clock_us); /* sim time: nothing to shift */
+        /* a controller that joins now is owed the stream from the next target on */
+        peers_set_stream(&t->peers, t->peers.self.stream, stream_due_us(&t->stream) + t->cfg.teleop.lead_us);
+        peers_process(&t->peers, tick_wall_us());
     }
     return 0;
 }
@@ -222,6 +226,7 @@ static void stream_real_time(teleop_t *t)
         int64_t wait = t->holding ? TELEOP_POLL_US : due - tick_wall_us(); /* holding: nothing is due */
         if (wait > TELEOP_POLL_US) wait = TELEOP_POLL_US; /* the plant's silence is seen within one poll */
         if (wait > 0) bus_handle(t->lcm_state, wait);     /* sleeps, and keeps the state queue drained */
+        peers_process(&t->peers, tick_wall_us());
         bool was_holding = t->holding;
         if (plant_silent(t, &held_since)) continue;
         /* the script goes on from where it held, not from where the wall clock has got to */
@@ -257,6 +262,17 @@ int main(int argc, char **argv)
     if (t.cli.lockstep && t.cfg.controller.lockstep_wait_us > t.silent_after_us)
         t.silent_after_us = t.cfg.controller.lockstep_wait_us; /* as the controller's: a slow plant is no danger */
     cli_ready(&t.cli, &spec);
+    /* lockstep: the first targets go out once the controller listens, and the hello tells it from
+     * when the stream is owed (its state 0 then waits for them, wherever each process runs) */
+    stream_start(&t.stream, 0);
+    const cli_peers_t how = { .wait = t.cli.lockstep ? PEER_BIT(SEAL_CONTROLLER) : 0,
+                              .stream = t.stream.probe ? RIG_HELLO_T_STREAM_PROBE : RIG_HELLO_T_STREAM_JOINT,
+                              .stream_from_us = t.cli.lockstep ? stream_due_us(&t.stream) + t.cfg.teleop.lead_us : -1 };
+    int peers = cli_peers(&t.peers, &t.cli, &spec, &t.cfg, t.lcm, &t.seal, SEAL_TELEOP, &how);
+    if (peers) {
+        close_bus(&t);
+        return peers < 0 ? 1 : 0;
+    }
     if (!t.cli.lockstep) stream_real_time(&t);
     else if (stream_lockstep(&t)) {
         fprintf(stderr, "rig-teleop: LCM receive failed\n");

@@ -11,6 +11,7 @@
 #include "core/seal.h"
 #include "rig_command_t.h"
 #include "rig_force_t.h"
+#include "rig_hello_t.h"
 #include "rig_joint_target_t.h"
 #include "rig_operator_t.h"
 #include "rig_probe_target_t.h"
@@ -148,6 +149,25 @@ typedef struct {
     MSG_MEMBERS(MSG_FORCE_FIELDS)
 } msg_force_t;
 
+/* RIG_HELLO: every rig process to the others (lib/rig/peers.h). */
+#define MSG_RIG_NAME_LEN 64
+#define MSG_HOST_LEN 64
+#define MSG_HELLO_FIELDS(SCALAR, STRING, STRUCT, COUNT, DOUBLES, STRINGS, STRUCTS) \
+    SCALAR(int64_t, utime) \
+    SCALAR(int64_t, seq) \
+    SCALAR(int8_t, role) \
+    STRING(rig, MSG_RIG_NAME_LEN) \
+    STRING(host, MSG_HOST_LEN) \
+    SCALAR(int32_t, pid) \
+    SCALAR(int8_t, lockstep) \
+    SCALAR(int8_t, heard) \
+    SCALAR(int8_t, stream) \
+    SCALAR(int64_t, stream_from_us)
+
+typedef struct {
+    MSG_MEMBERS(MSG_HELLO_FIELDS)
+} msg_hello_t;
+
 /* RIG_RECORD (the plant's and teleop's), and an element of RIG_STATUS.records: a process's
  * record of what it publishes, from record_stats. */
 #define MSG_PROCESS_LEN SEAL_NAME_LEN
@@ -218,6 +238,7 @@ int msg_state_encode(const msg_state_t *s, void *buf, int maxlen);
 int msg_command_encode(const msg_command_t *c, void *buf, int maxlen);
 int msg_joint_target_encode(const msg_joint_target_t *t, void *buf, int maxlen);
 int msg_operator_encode(const msg_operator_t *o, void *buf, int maxlen);
+int msg_hello_encode(const msg_hello_t *h, void *buf, int maxlen);
 int msg_force_encode(const msg_force_t *f, void *buf, int maxlen);
 int msg_status_encode(const msg_status_t *s, void *buf, int maxlen);
 int msg_record_health_encode(const msg_record_health_t *h, void *buf, int maxlen);
@@ -228,6 +249,7 @@ int msg_state_decode(msg_state_t *s, const void *buf, int len);
 int msg_command_decode(msg_command_t *c, const void *buf, int len);
 int msg_joint_target_decode(msg_joint_target_t *t, const void *buf, int len);
 int msg_operator_decode(msg_operator_t *o, const void *buf, int len);
+int msg_hello_decode(msg_hello_t *h, const void *buf, int len);
 int msg_force_decode(msg_force_t *f, const void *buf, int len);
 int msg_status_decode(msg_status_t *s, const void *buf, int len);
 int msg_record_health_decode(msg_record_health_t *h, const void *buf, int len);
@@ -241,6 +263,7 @@ int msg_state_decode_why(msg_state_t *s, const void *buf, int len, char why[ERR_
 int msg_command_decode_why(msg_command_t *c, const void *buf, int len, char why[ERR_LEN]);
 int msg_joint_target_decode_why(msg_joint_target_t *t, const void *buf, int len, char why[ERR_LEN]);
 int msg_operator_decode_why(msg_operator_t *o, const void *buf, int len, char why[ERR_LEN]);
+int msg_hello_decode_why(msg_hello_t *h, const void *buf, int len, char why[ERR_LEN]);
 int msg_force_decode_why(msg_force_t *f, const void *buf, int len, char why[ERR_LEN]);
 int msg_status_decode_why(msg_status_t *s, const void *buf, int len, char why[ERR_LEN]);
 int msg_record_health_decode_why(msg_record_health_t *h, const void *buf, int len, char why[ERR_LEN]);

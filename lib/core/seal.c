@@ -35,6 +35,7 @@ static bool may_publish(seal_channel_t kind, uint8_t role)
     case SEAL_CH_PROBE_TARGET: return role == SEAL_TELEOP || role == SEAL_TOOL;
     case SEAL_CH_OPERATOR: return role == SEAL_OPERATOR;
     case SEAL_CH_FORCE: return role == SEAL_FORCE || role == SEAL_TOOL;
+    case SEAL_CH_HELLO: return role == SEAL_PLANT || role == SEAL_CONTROLLER || role == SEAL_TELEOP;
     default: return false;
     }
 }

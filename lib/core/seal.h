@@ -55,7 +55,8 @@ typedef enum {
     X(OPERATOR, "RIG_OPERATOR") \
     X(FORCE, "RIG_FORCE") \
     X(STATUS, "RIG_STATUS") \
-    X(RECORD, "RIG_RECORD")
+    X(RECORD, "RIG_RECORD") \
+    X(HELLO, "RIG_HELLO")
 #define SEAL_CHANNEL_ENUM(id, name) SEAL_CH_##id,
 typedef enum { SEAL_CHANNELS(SEAL_CHANNEL_ENUM) SEAL_NUM_CHANNELS } seal_channel_t;
 #undef SEAL_CHANNEL_ENUM

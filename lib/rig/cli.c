@@ -1,6 +1,7 @@
 #include "rig/cli.h"
 #include "core/bus.h"
 #include "core/tick.h"
+#include "rig/peers.h"
 #include <signal.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -18,6 +19,8 @@ static void usage(FILE *out, const cli_spec_t *spec)
             "  --lcm-url URL     LCM bus (default $LCM_DEFAULT_URL, else %s)\n"
             "  --lockstep        deterministic lockstep on the plant's sim time\n"
             "  --rt              ask for SCHED_FIFO priority 80 and mlockall\n"
+            "  --wait-peers ROLES  before starting, wait until the rig's ROLES (plant,controller,teleop)\n"
+            "                    are heard on the bus and have heard each other (bus.peer_timeout_us)\n"
             "  --print-config    print the configuration in effect (after --set) and exit\n"
             "  --help            this text\n"
             "%s",
@@ -75,7 +78,10 @@ void cli_parse(cli_t *cli, const cli_spec_t *spec, int argc, char **argv, rig_co
         else if (!strcmp(name, "--scenario")) scenario = VALUE();
         else if (!strcmp(name, "--lockstep")) cli->lockstep = true;
         else if (!strcmp(name, "--rt")) cli->realtime = true;
-        else if (!strcmp(name, "--print-config")) print = true;
+        else if (!strcmp(name, "--wait-peers")) {
+            char err[ERR_LEN];
+            if (peers_parse_roles(VALUE(), &cli->wait_peers, err)) bad_usage(spec, "--wait-peers", err);
+        } else if (!strcmp(name, "--print-config")) print = true;
         else {
             int kind = extra_kind(spec, name);
             if (kind < 0) bad_usage(spec, "unknown option", a);
@@ -208,6 +214,24 @@ int cli_record(record_t *r, const cli_t *cli, const rig_config_t *cfg, const cli
         return -1;
     }
     return 0;
+}
+
+int cli_peers(peers_t *p, const cli_t *cli, const cli_spec_t *spec, const rig_config_t *cfg, lcm_t *lcm, seal_t *seal,
+              seal_role_t role, const cli_peers_t *how)
+{
+    char err[ERR_LEN];
+    if (peers_init(p, lcm, seal, cfg->channel_prefix, role, cfg->name, cli->lockstep, err)) {
+        fprintf(stderr, "%s: %s\n", spec->program, err);
+        return -1;
+    }
+    if (how) {
+        p->on_peer = how->on_peer, p->user = how->user;
+        peers_set_stream(p, how->stream, how->stream_from_us);
+    }
+    int rc = peers_start(p, cli->wait_peers | (how ? how->wait : 0), cfg->bus.claim_us, cfg->bus.peer_timeout_us,
+                         bus_url(cli->lcm_url), cli_stopping, err);
+    if (rc < 0) fprintf(stderr, "%s: %s\n", spec->program, err);
+    return rc;
 }
 
 void cli_ready(const cli_t *cli, const cli_spec_t *spec)

@@ -1,5 +1,5 @@
 /* cli.h - the options every process takes:
- *   --config FILE  --set KEY=VALUE (repeatable)  --lcm-url URL  --lockstep  --rt  --help
+ *   --config FILE  --set KEY=VALUE (repeatable)  --lcm-url URL  --lockstep  --rt  --wait-peers ROLES  --help
  * Options a process adds of its own are passed through to it in order. */
 #ifndef HILRIG_CLI_H
 #define HILRIG_CLI_H
@@ -9,6 +9,7 @@
 #include "core/lane.h"
 #include "core/record.h"
 #include "core/seal.h"
+#include "rig/peers.h"
 #include "rig/rig_config.h"
 
 #define CLI_MAX_SETS 64
@@ -22,6 +23,7 @@ typedef struct {
     const char *lcm_url;
     bool lockstep;
     bool realtime;
+    unsigned wait_peers; /* --wait-peers: PEER_BIT of each role to wait for */
     /* process-specific options: "--name" or "--name value", validated by the process */
     const char *extra_name[CLI_MAX_EXTRA];
     const char *extra_value[CLI_MAX_EXTRA];
@@ -64,6 +66,20 @@ int cli_seal(seal_t *seal, seal_role_t role, const rig_config_t *cfg, const cli_
  * publishes, with a ring of record.ring_bytes. 0 (also without --record: R then stays closed),
  * or -1 after a message on stderr naming the file. */
 int cli_record(record_t *r, const cli_t *cli, const rig_config_t *cfg, const cli_spec_t *spec);
+/* What a process adds to its hello and its wait (NULL: nothing). */
+typedef struct {
+    unsigned wait;                                     /* roles waited for beside --wait-peers */
+    int8_t stream;                                     /* RIG_HELLO_T_STREAM_*: what it streams */
+    int64_t stream_from_us;                            /* when the stream's first target takes effect */
+    void (*on_peer)(void *user, const msg_hello_t *h); /* each hello of the rig's peers */
+    void *user;
+} cli_peers_t;
+/* The process's hello on LCM as ROLE (rig/peers.h): listens bus.claim_us for another rig under
+ * the prefix and, with --wait-peers (and HOW's roles), waits for those peers
+ * (bus.peer_timeout_us). 0; 1 stopped by a signal; -1 after a message on stderr (another rig
+ * under the prefix, the peers not heard). */
+int cli_peers(peers_t *p, const cli_t *cli, const cli_spec_t *spec, const rig_config_t *cfg, lcm_t *lcm, seal_t *seal,
+              seal_role_t role, const cli_peers_t *how);
 /* Says on stderr that the process listens (scripts/launch.sh waits for this line). */
 void cli_ready(const cli_t *cli, const cli_spec_t *spec);
 

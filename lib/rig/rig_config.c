@@ -63,6 +63,8 @@ static const config_field_t rig_fields[] = {
     STR("bus.auth_key", bus.auth_key, ""),
     INT("bus.auth_window_us", bus.auth_window_us, 1000, 60000000, "1000000"),
     BOOL("bus.lanes", bus.lanes, "false"),
+    INT("bus.claim_us", bus.claim_us, 0, 60000000, "100000"),
+    INT("bus.peer_timeout_us", bus.peer_timeout_us, 100000, 3600000000, "10000000"),
     STR("link.auth_key", link.auth_key, ""),
 };
 

@@ -76,6 +76,8 @@ typedef struct {
                                    "" = a bus without a key: seals name senders, prove nothing */
         int64_t auth_window_us; /* an authenticated message older (or further ahead) than this: refused */
         bool lanes;             /* the state and the command on ports of their own (core/bus.h) */
+        int64_t claim_us;        /* how long a process listens at start for another rig under its prefix */
+        int64_t peer_timeout_us; /* --wait-peers: how long it waits for its peers (rig/peers.h) */
     } bus;
 
     struct {

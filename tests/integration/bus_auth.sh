@@ -34,7 +34,9 @@ for i in $(seq 50); do grep -q listening "$w/forge.err" && break; sleep 0.1; don
 op --key "$w/bus.key" enable   # genuine (the controller is enabled already), heard by the forger: replayed later
 wait $forger; forge_rc=$?
 sleep 0.3
-"$bin/rig-controller" --config "$here/config/probe-r1.yaml" --lcm-url "$url" "${sets[@]}" > "$w/second.log" 2>&1 &
+# past the start's check for another controller under the prefix (rig/peers.h): the runtime defence is tested here
+"$bin/rig-controller" --config "$here/config/probe-r1.yaml" --lcm-url "$url" "${sets[@]}" --set bus.claim_us=0 \
+  > "$w/second.log" 2>&1 &
 second=$!
 sleep 1.5; kill -INT $second; wait $second
 second_pid=$second

@@ -17,11 +17,13 @@ bash "$here/scripts/launch.sh" probe-r1 --lcm-url "$url" --out "$w/alone" "${run
 check "the run alone (exit $?)" test -s "$w/alone/states.lcm"
 
 # join WHAT LOG PATTERN ARGS...: once LOG says PATTERN, start rig-WHAT ARGS on the bus (it runs
-# until the run ends); its pid in $joined
+# until the run ends); its pid in $joined. bus.claim_us=0: past the start's check for another
+# process of its role under the prefix (rig/peers.h, tested at the end), to test the defence at run time
 join() {
   local what=$1 log=$2 pattern=$3; shift 3
   for _ in $(seq 200); do grep -q "$pattern" "$log" 2>/dev/null && break; sleep 0.01; done
-  "$bin/rig-$what" --config "$here/config/probe-r1.yaml" --lcm-url "$url" --lockstep "$@" > "$w/second-$what.log" 2>&1 &
+  "$bin/rig-$what" --config "$here/config/probe-r1.yaml" --lcm-url "$url" --lockstep --set bus.claim_us=0 "$@" \
+    > "$w/second-$what.log" 2>&1 &
   joined=$!
 }
 
@@ -94,4 +96,17 @@ status_named = open(f"{w}/two-plants/controller.log").read().count(f"a second pl
 print(f"# the controller said so {status_named} time(s) on stderr")
 sys.exit(not (ok and status_named == 1))
 PY
+# At start a second controller or plant under the rig's prefix refuses to run, naming the prefix
+# and the process already there (rig/peers.h), within bus.claim_us
+for what in controller plant; do
+  bash "$here/scripts/launch.sh" probe-r1 --lcm-url "$url" --out "$w/refused-$what" "${run[@]}" --duration 4 \
+    > "$w/refused-$what.out" 2>&1 & rig=$!
+  for _ in $(seq 300); do grep -q "commands from" "$w/refused-$what/plant.log" 2>/dev/null && break; sleep 0.01; done
+  "$bin/rig-$what" --config "$here/config/probe-r1.yaml" --lcm-url "$url" --lockstep > "$w/refused-$what.log" 2>&1
+  rc=$?
+  wait $rig
+  sed 's/^/# /' "$w/refused-$what.log" | tail -n 1
+  check "a second $what at start: exit 1, naming the prefix and the $what already there (pid, rig)" bash -c \
+    "[ $rc = 1 ] && grep -q \"prefix '' on $url is taken: the $what of rig 'probe-r1' (host $(hostname), pid \" '$w/refused-$what.log'"
+done
 finish

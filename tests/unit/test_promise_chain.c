@@ -55,8 +55,7 @@ static void reordered_counts_only_once_the_gap_closes(void **state)
             have[orders[o][i]] = 1;
             int complete = 0; /* the reference: the first sample not yet come */
             while (complete < 6 && have[complete]) complete++;
-            for (int k = 0; k < 6; k++)
-                assert_int_equal(promise_chain_ready(&c, k * 10 * MS), k < complete);
+            for (int k = 0; k < 6; k++) assert_int_equal(promise_chain_ready(&c, k * 10 * MS), k < complete);
         }
         assert_true(promise_chain_ready(&c, 1000000)); /* sample 5 was the last */
     }

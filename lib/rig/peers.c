@@ -9,8 +9,6 @@
 #define ANSWER_GAP_US 10000 /* a flood of newcomers' hellos costs at most one answer per 10 ms */
 #define ROLES_KNOWN (PEER_BIT(SEAL_PLANT) | PEER_BIT(SEAL_CONTROLLER) | PEER_BIT(SEAL_TELEOP))
 
-static int64_t last_answer_us;
-
 static bool hello_valid(const msg_hello_t *h)
 {
     return h->seq >= 0 && (ROLES_KNOWN & PEER_BIT((unsigned)h->role)) && h->role > 0 && h->rig[0] && h->pid > 0 &&
@@ -82,10 +80,10 @@ void peers_set_stream(peers_t *p, int8_t kind, int64_t from_us)
 
 void peers_process(peers_t *p, int64_t wall_us)
 {
-    bool answer = p->answer && wall_us - last_answer_us >= ANSWER_GAP_US;
-    if (!answer && wall_us < p->next_us) return;
+    bool answer = p->answer && wall_us - p->last_answer_us >= ANSWER_GAP_US;
+    if (!p->lcm || (!answer && wall_us < p->next_us)) return; /* not started (peers_init) */
     p->answer = false;
-    last_answer_us = wall_us;
+    p->last_answer_us = wall_us;
     p->next_us = wall_us + p->period_us;
     p->self.utime = wall_us;
     uint8_t buf[512];

@@ -42,6 +42,7 @@ typedef struct {
     peer_t peer[PEERS_MAX]; /* by role */
     int64_t next_us;        /* next hello due (wall) */
     int64_t period_us;
+    int64_t last_answer_us;
     bool answer;       /* a newcomer was heard: hello at once */
     int64_t refused;   /* malformed or out of bounds */
     int64_t others;    /* hellos from another rig, or a second process of a role */
@@ -59,7 +60,7 @@ int peers_init(peers_t *p, lcm_t *lcm, seal_t *seal, const char *prefix, seal_ro
                bool lockstep, char err[ERR_LEN]);
 /* Teleop: it streams KIND (RIG_HELLO_T_STREAM_*) from FROM_US on. */
 void peers_set_stream(peers_t *p, int8_t kind, int64_t from_us);
-/* Says hello when one is due at WALL_US (at most one per call). */
+/* Says hello when one is due at WALL_US (at most one per call); nothing before peers_init. */
 void peers_process(peers_t *p, int64_t wall_us);
 /* The roles heard (PEER_BIT each). */
 unsigned peers_heard(const peers_t *p);

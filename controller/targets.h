@@ -21,9 +21,9 @@ typedef struct {
     bool have_current;
     int num_joints;
     promise_chain_t chain; /* what the stream owes ahead of the state time (lockstep) */
-    int64_t max_lead_us;  /* how far after now_us a target may take effect */
-    int64_t now_us;       /* the state time last asked (targets_at); -1: none yet */
-    int64_t dropped;      /* queued before the first state, past its lead: dropped at it */
+    int64_t max_lead_us;   /* how far after now_us a target may take effect */
+    int64_t now_us;        /* the state time last asked (targets_at); -1: none yet */
+    int64_t dropped;       /* queued before the first state, past its lead: dropped at it */
 } targets_t;
 
 void targets_init(targets_t *t, int num_joints, int64_t max_lead_us);

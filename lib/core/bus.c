@@ -23,7 +23,8 @@ lcm_t *bus_open(const char *url, char err[ERR_LEN])
         snprintf(err, ERR_LEN,
                  "cannot open LCM bus '%s': multicast is not routed; on a host without "
                  "a default route run 'sudo ip link set lo up && sudo ip route add 239.0.0.0/8 dev lo' "
-                 "(or pass --lcm-url memq:// for a single process)",
+                 "(one host), or route it on the interface facing the rig's other hosts: 'sudo ip route add "
+                 "239.0.0.0/8 dev IFACE' (docs/multihost.md), or pass --lcm-url memq:// for a single process",
                  url);
     else
         snprintf(err, ERR_LEN,

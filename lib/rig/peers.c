@@ -1,4 +1,4 @@
-#include "peers.h"
+#include "rig/peers.h"
 #include <errno.h>
 #include <stdio.h>
 #include <string.h>

@@ -72,10 +72,10 @@ typedef struct {
     } record;
 
     struct {
-        char auth_key[256];     /* the rig's bus key file (lib/core/seal.h), relative to the config;
+        char auth_key[256];      /* the rig's bus key file (lib/core/seal.h), relative to the config;
                                    "" = a bus without a key: seals name senders, prove nothing */
-        int64_t auth_window_us; /* an authenticated message older (or further ahead) than this: refused */
-        bool lanes;             /* the state and the command on ports of their own (core/bus.h) */
+        int64_t auth_window_us;  /* an authenticated message older (or further ahead) than this: refused */
+        bool lanes;              /* the state and the command on ports of their own (core/bus.h) */
         int64_t claim_us;        /* how long a process listens at start for another rig under its prefix */
         int64_t peer_timeout_us; /* --wait-peers: how long it waits for its peers (rig/peers.h) */
     } bus;

@@ -138,6 +138,13 @@ void controller_on_state(controller_t *c, const void *data, int len, int64_t mon
         c->rejected_state++;
         return;
     }
+    /* an older state of our plant after a newer one: a resend overtaken on the way (lockstep), or
+     * a datagram the network reordered. Answered or passed over already: answering it again
+     * would send a second command for one state */
+    if (c->plant.bound && ((c->have_state && s.seq < c->last_seq) || (c->state_pending && s.seq < c->state.seq))) {
+        c->late_states++;
+        return;
+    }
     if (!c->plant.bound) {
         seal_bind(&c->plant, &from);
         seal_sender_name(&from, c->plant_name);
@@ -508,7 +515,8 @@ void controller_stats_json(const controller_t *c, FILE *f)
                                      { "state_transit", &c->state_transit },
                                      { "wake_to_command", &c->wake_to_command } };
     timing_json_each(f, hists, sizeof hists / sizeof hists[0]);
-    fprintf(f, ",\"missed\":%lld,\"missed_states\":%lld", (long long)c->missed_deadlines, (long long)c->missed_states);
+    fprintf(f, ",\"missed\":%lld,\"missed_states\":%lld,\"late_states\":%lld", (long long)c->missed_deadlines,
+            (long long)c->missed_states, (long long)c->late_states);
     if (c->record) record_json(c->record, f);
     if (c->state_lane) lane_json(f, c->state_lane);
     fprintf(f, "}\n");

@@ -96,6 +96,7 @@ typedef struct {
     probe_intake_t probe; /* RIG_PROBE_TARGET: checked, the newest kept */
     link_key_t link_key;  /* link.auth_key, in authenticated mode */
     int64_t rejected_state, rejected_target, rejected_operator, missed_states, missed_deadlines;
+    int64_t late_states; /* older than one answered or waiting: a resend overtaken, a reordered datagram */
     timing_hist_t lateness, compute;
     /* The critical path (docs/timing.md): a state's seal sent_us -> its arrival (wall clock,
      * one host); the arrival -> the command handed to LCM (compute: -> after the publish). */

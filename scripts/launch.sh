@@ -122,6 +122,9 @@ wait_ready() {   # wait_ready NAME [N]: until its log says "ready" more than N t
 }
 
 failed=0 streaming=0
+# the rig's channels are its prefix + RIG_*: the logger takes those, not another rig's on the same bus
+# (LCM anchors a subscription's regex at both ends)
+prefix=$("$bin/rig-controller" "${common[@]}" --print-config 2>/dev/null | sed -n 's/^rig\.channel_prefix = //p')
 if [ $logger = 1 ]; then
   # The logger must lose nothing: a lockstep run bursts states faster than a starved logger
   # reads them, so give its socket a large receive buffer (capped by net.core.rmem_max).
@@ -136,7 +139,8 @@ if [ $logger = 1 ]; then
   rm -rf "$relay_dir"
   : > "$out/logger.log"
   logger_relay "$out/logger.log" <&$relay_r {relay_w}>&- & relay=$!
-  "${prio[@]}" lcm-logger --lcm-url="$log_url" --quiet --force "$out/log.lcm" >&$relay_w 2>&1 {relay_r}<&- &
+  "${prio[@]}" lcm-logger --lcm-url="$log_url" --channel="$(sed 's/[][\.*^$+?(){}|]/\\&/g' <<<"$prefix")RIG_.*" --quiet \
+    --force "$out/log.lcm" >&$relay_w 2>&1 {relay_r}<&- &
   names+=(logger); pids+=($!)
   exec {relay_w}>&- {relay_r}<&-
   bus_listening "$url" "${pids[-1]}" || failed=1
@@ -241,7 +245,6 @@ for f in "$record_dir"/*.lcm; do [ -s "$f" ] && [ "$f" != "$record_dir/plant.lcm
 if [ ${#records[@]} -gt 0 ]; then
   bus_log=()
   [ -f "$out/log.lcm" ] && mv -f "$out/log.lcm" "$out/bus.lcm" && bus_log=(--log "$out/bus.lcm")
-  prefix=$("$bin/rig-controller" "${common[@]}" --print-config 2>/dev/null | sed -n 's/^rig\.channel_prefix = //p')
   if ! "$bin/rig-logmerge" --records "$out/log.lcm" "${bus_log[@]}" --json "$out/record.json" --prefix "$prefix" \
     --keep-damaged "${records[@]}" 2> "$out/logmerge.log"; then
     sed 's/^/launch: /' "$out/logmerge.log" >&2

@@ -47,13 +47,15 @@ for rig in "${rigs[@]}"; do
 done
 pids+=("${rig_pids[@]}")
 
-# --- RESERVED (the lead adds it): a rig refuses to start when another rig already publishes
-# under its prefix. Both rigs are running here (their plants tick for 5 s): launch a third one
-# under R1_ (e.g. probe-r1 --set rig.channel_prefix=R1_ --out "$w/intruder") and check that it
-# refuses to start, naming the prefix and the rig that holds it, and that neither running rig
-# counted any of its messages (the checks below then hold as they are).
-skip "a rig refuses to start under a prefix another rig already publishes on" "not implemented yet"
-# --- end of the reserved place
+# A rig refuses to start under a prefix another rig already publishes on (rig/peers.h): exo2's
+# plant under R1_, once probe-r1's is ticking, ends at once naming the prefix and the rig there
+for _ in $(seq 300); do grep -q "commands from" "$w/probe-r1/plant.log" 2>/dev/null && break; sleep 0.02; done
+"$bin/rig-plant" --config "$here/config/exo2.yaml" --lcm-url "$url" --set rig.channel_prefix=R1_ \
+  --set plant.duration_s=1 > "$w/intruder.log" 2>&1
+intruder=$?
+sed 's/^/# intruder: /' "$w/intruder.log" | tail -n 1
+check "exo2's plant under R1_ refuses to start (exit $intruder), naming the prefix and probe-r1" bash -c \
+  "[ $intruder = 1 ] && grep -q \"prefix 'R1_' on .* is taken: the [a-z]* of rig 'probe-r1' (host \" '$w/intruder.log'"
 
 for i in "${!rigs[@]}"; do
   wait "${rig_pids[$i]}"

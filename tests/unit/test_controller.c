@@ -149,6 +149,19 @@ static void lockstep_answers_the_states_seq(void **unused)
     assert_int_equal(c.command.state_seq, 4);
     assert_int_equal(c.missed_states, 3);
     assert_int_equal(c.lateness.count, 0); /* sim time: no lateness */
+    /* a resend of state 0 overtaken by the network (it comes after 4 was answered): passed over,
+     * no second command for it (a relay with jitter did this, issue 15) */
+    state(0, 0, 0, 0);
+    tick();
+    assert_int_equal(c.command.seq, 2);
+    assert_int_equal(c.command.state_seq, 4);
+    assert_int_equal(c.late_states, 1);
+    assert_int_equal(c.rejected_state, 1); /* the altered "resend" above, not this one */
+    state(6, 0, 0, 0); /* waiting (not ticked), then 5 arrives late: 6 stays the one to answer */
+    state(5, 0, 0, 0);
+    tick();
+    assert_int_equal(c.command.state_seq, 6);
+    assert_int_equal(c.late_states, 2);
     controller_close(&c);
 }
 

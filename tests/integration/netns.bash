@@ -15,11 +15,15 @@
 #   netns_need PREFIX N PORT WHAT   netns_up, or the test's skip of WHAT ("ok - WHAT # SKIP why")
 #                            and the end of the test with status 0: tests/run.sh counts a skip by
 #                            that line, and any non-zero status without a "not ok" as a failure
-#   netns_exec K CMD...      CMD in the K-th namespace (ip netns exec: no fork, $! is CMD's pid)
+#   netns_exec K CMD...      CMD in the K-th namespace (ip netns exec), in the foreground
+#   netns_spawn K LOG CMD... CMD in the K-th namespace in the background, its stdout and stderr
+#                            into LOG; NETNS_PID is CMD's own pid (ip netns exec execs it), to
+#                            signal and wait for (a function put in the background with & would
+#                            be a subshell: its $! is the subshell's, and a kill stops there)
 #   netns_addr K             the K-th namespace's address
 #   netns_down               ends what runs in the namespaces (by pid, ip netns pids), removes
 #                            them, their veths and the bridge; for an EXIT trap (idempotent)
-NETNS_PREFIX="" NETNS_N=0 NETNS_SUBNET="" NETNS_WHY=""
+NETNS_PREFIX="" NETNS_N=0 NETNS_SUBNET="" NETNS_WHY="" NETNS_PID=""
 
 netns_subnet() {   # netns_subnet PORT: A.B of 10.A.B.0/24, A in 150..249
   echo "10.$((150 + ($1 / 256) % 100)).$(($1 % 256))"
@@ -30,6 +34,12 @@ netns_addr() { echo "$NETNS_SUBNET.$1"; }
 netns_exec() {
   local k=$1; shift
   ip netns exec "$NETNS_PREFIX-$k" "$@"
+}
+
+netns_spawn() {
+  local k=$1 log=$2; shift 2
+  ip netns exec "$NETNS_PREFIX-$k" "$@" > "$log" 2>&1 &
+  NETNS_PID=$!
 }
 
 # _netns_remove P: everything named P-K (namespaces), P-hK (veths) and P-br, and what runs inside
@@ -61,7 +71,8 @@ _netns_sweep() {
   case $p in *"$$") stem=${p%"$$"} ;; *) return 0 ;; esac
   [ -n "$stem" ] || return 0
   names=$( { ip netns list 2>/dev/null | awk '{print $1}'; ip -o link show 2>/dev/null |
-    sed -n 's/^[0-9]*: \([^:@]*\)[:@].*/\1/p'; } | sed -n "s/^\(${stem//./\\.}[0-9][0-9]*\)-\(h\{0,1\}[0-9]*\|br\)$/\1/p" | sort -u)
+    sed -n 's/^[0-9]*: \([^:@]*\)[:@].*/\1/p'; } |
+    sed -n "s/^\(${stem//./\\.}[0-9][0-9]*\)-\(h\{0,1\}[0-9]*\|br\)$/\1/p" | sort -u)
   for name in $names; do
     pid=${name#"$stem"}
     [ -d "/proc/$pid" ] && continue

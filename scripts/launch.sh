@@ -7,7 +7,10 @@
 #   scripts/launch.sh RIG [--lockstep] [--rt] [--out DIR] [--lcm-url URL] [--duration S]
 #                         [--set KEY=VALUE]... [--scenario FILE.yaml] [--no-teleop] [--no-logger]
 #                         [--restart controller] [--record-dir DIR]
-# RIG is a name in config/ (probe) or a path to a YAML file. Logs go to DIR (default
+#                         [--only plant|controller|teleop|logger]
+# RIG is a name in config/ (probe) or a path to a YAML file. --only PART: that part alone, here
+# (a rig across hosts: one part a host, the same rig file and options everywhere; docs/multihost.md).
+# Logs go to DIR (default
 # build/run/RIG, or ./hilrig-run/RIG when installed): log.lcm, one NAME.log per process, and
 # plant.json / controller.json (timing, and the plant's digest of every state it published),
 # and in lockstep states.lcm: every state, written by the plant itself. Each process also records
@@ -17,6 +20,16 @@
 # log.lcm, with record.json (rig-logmerge --records). --restart controller: a
 # controller that crashes is started again, disabled whatever controller.start_enabled says (it
 # waits for the operator's enable; the plant holds zero until then).
+#
+# --only PART starts PART alone, with the files launch.sh writes for it (PART.log; plant.json and
+# its record, states.lcm in lockstep; controller.json and records/controller.lcm; records/teleop.lcm;
+# the logger's log.lcm and logger.log), and leaves every other part's files in DIR alone; it merges
+# nothing (the other records are on the other hosts). Each process waits for its peers on the bus
+# (--wait-peers: it says hello on RIG_HELLO until it has heard each, at most bus.peer_timeout_us, then
+# exits 1 naming the URL and what it waited for), so the hosts can start in any order: the plant
+# waits for the controller, and for teleop when the rig streams (teleop.script set and no
+# --no-teleop); the controller for the plant; teleop for the controller and the plant. The logger
+# waits for nobody. It stops on Ctrl-C / SIGTERM or when PART ends (the logger: on a signal).
 set -u
 # From a source tree (scripts/launch.sh) or installed (PREFIX/bin/rig-launch beside the binaries,
 # rig files in PREFIX/share/hilrig/config).
@@ -31,7 +44,7 @@ bin=${HILRIG_BIN:-$bin}
 source "$self/rig-lib.sh" 2>/dev/null || source "$self/../share/hilrig/rig-lib.sh" ||
   { echo "launch: rig-lib.sh not found beside $0" >&2; exit 1; }
 
-usage() { sed -n '2,10s/^# \{0,1\}//p' "$0"; exit "${1:-2}"; }
+usage() { sed -n '2,12s/^# \{0,1\}//p' "$0"; exit "${1:-2}"; }
 [ $# -ge 1 ] || usage 2
 case "$1" in -h|--help) usage 0 ;; esac
 rig=$1; shift
@@ -42,7 +55,7 @@ config=$(cd "$(dirname "$config")" && pwd)/$(basename "$config")   # absolute: r
 rig_name=$(basename "$config" .yaml)
 
 out=$runs/$rig_name url=${LCM_DEFAULT_URL:-udpm://239.255.76.67:7667?ttl=0}
-common=() teleop=1 logger=1 restart="" record_dir=""
+common=() teleop=1 logger=1 restart="" record_dir="" only="" only_given=0
 while [ $# -gt 0 ]; do
   case "$1" in
     --lockstep|--rt) common+=("$1") ;;
@@ -57,17 +70,42 @@ while [ $# -gt 0 ]; do
       [ "${2:-}" = controller ] || { echo "launch: --restart: only 'controller' can be restarted (got '${2:-}')" >&2; exit 2; }
       restart=$2; shift ;;
     --record-dir) record_dir=$2; shift ;;
+    --only) only=${2:-} only_given=1; [ $# -ge 2 ] && shift ;;
     -h|--help) usage 0 ;;
     *) echo "launch: unknown option '$1'" >&2; usage 2 ;;
   esac
   shift
 done
+if [ $only_given = 1 ]; then
+  case "$only" in
+    plant|controller|teleop|logger) ;;
+    *) echo "launch: --only: '$only' is not a part of a rig (plant, controller, teleop or logger)" >&2; exit 2 ;;
+  esac
+  [ "$only" = teleop ] && [ $teleop = 0 ] &&
+    { echo "launch: --only teleop with --no-teleop: nothing to run" >&2; exit 2; }
+  [ "$only" = logger ] && [ $logger = 0 ] &&
+    { echo "launch: --only logger with --no-logger: nothing to run" >&2; exit 2; }
+  [ -n "$restart" ] && [ "$only" != controller ] &&
+    { echo "launch: --restart controller with --only $only: the controller runs elsewhere" >&2; exit 2; }
+fi
 common+=(--config "$config" --lcm-url "$url")
 mkdir -p "$out"
-rm -f "$out"/*.log "$out/log.lcm" "$out/states.lcm"
 record_dir=${record_dir:-$out/records}
 mkdir -p "$record_dir" || { echo "launch: --record-dir $record_dir: cannot create" >&2; exit 1; }
-find "$record_dir" -maxdepth 1 -name '*.lcm' -type f -delete   # a previous run's (a FIFO placed there is kept)
+case "$only" in
+  "")
+    rm -f "$out"/*.log "$out/log.lcm" "$out/states.lcm"
+    find "$record_dir" -maxdepth 1 -name '*.lcm' -type f -delete ;;   # a previous run's (a FIFO placed there is kept)
+  # one part: its own files only (another part may run beside it with the same DIR)
+  plant)
+    rm -f "$out/plant.log" "$out/plant.json" "$out/states.lcm"
+    find "$record_dir" -maxdepth 1 -name plant.lcm -type f -delete ;;
+  controller)
+    rm -f "$out/controller.log" "$out/controller.json"
+    find "$record_dir" -maxdepth 1 -name 'controller*.lcm' -type f -delete ;;
+  teleop) rm -f "$out/teleop.log"; find "$record_dir" -maxdepth 1 -name teleop.lcm -type f -delete ;;
+  logger) rm -f "$out/logger.log" "$out/log.lcm" ;;
+esac
 # what the processes were given (one argument per line), so that a replay can take the same
 # configuration (scripts/replay.sh RUN --shadow)
 for ((i = 0; i < ${#common[@]}; i++)); do
@@ -121,8 +159,22 @@ wait_ready() {   # wait_ready NAME [N]: until its log says "ready" more than N t
   return 1
 }
 
+# What runs here: everything, or --only's part, which then waits for its peers on the bus itself.
+run_logger=$logger run_controller=1 run_teleop=$teleop run_plant=1
+peers_controller=() peers_teleop=() peers_plant=()
+if [ -n "$only" ]; then
+  run_logger=0 run_controller=0 run_teleop=0 run_plant=0
+  printf -v "run_$only" 1
+  peers_controller=(--wait-peers plant) peers_teleop=(--wait-peers controller,plant)
+  peers_plant=(--wait-peers controller)
+  if [ "$only" = plant ] && [ $teleop = 1 ]; then   # the rig streams: its teleop.script, after --set and --scenario
+    script=$("$bin/rig-controller" "${common[@]}" --print-config 2>/dev/null | sed -n 's/^teleop\.script = //p')
+    [ -n "$script" ] && peers_plant=(--wait-peers controller,teleop)
+  fi
+fi
+
 failed=0
-if [ $logger = 1 ]; then
+if [ $run_logger = 1 ]; then
   # The logger must lose nothing: a lockstep run bursts states faster than a starved logger
   # reads them, so give its socket a large receive buffer (capped by net.core.rmem_max).
   log_url=$url
@@ -141,13 +193,18 @@ if [ $logger = 1 ]; then
   exec {relay_w}>&- {relay_r}<&-
   bus_listening "$url" "${pids[-1]}" || failed=1
 fi
-start controller "$bin/rig-controller" "${common[@]}" --stats "$out/controller.json" --record "$record_dir/controller.lcm"
-wait_ready controller || failed=1
-if [ $teleop = 1 ] && [ $failed = 0 ]; then
+# Each part once the one before is listening ("ready on"); --only's part waits for its peers itself
+# (up to bus.peer_timeout_us, which may be longer than wait_ready's 10 s)
+if [ $run_controller = 1 ]; then
+  start controller "$bin/rig-controller" "${common[@]}" --stats "$out/controller.json" \
+    --record "$record_dir/controller.lcm" "${peers_controller[@]}"
+  [ -n "$only" ] || wait_ready controller || failed=1
+fi
+if [ $run_teleop = 1 ] && [ $failed = 0 ]; then
   # --optional: a rig without a script (teleop.script empty, the shipped default of most rigs)
   # launches without a stream, driven by rig-operator or a live teleop; teleop says so and ends
-  start teleop "$bin/rig-teleop" "${common[@]}" --optional --record "$record_dir/teleop.lcm"
-  if ! wait_ready teleop; then
+  start teleop "$bin/rig-teleop" "${common[@]}" --optional --record "$record_dir/teleop.lcm" "${peers_teleop[@]}"
+  if [ -z "$only" ] && ! wait_ready teleop; then
     pid=${pids[-1]} rc=1
     kill -0 "$pid" 2>/dev/null || { wait "$pid"; rc=$?; status[$pid]=$rc; }
     if [ $rc = 0 ] && grep -q "nothing to stream" "$out/teleop.log"; then
@@ -159,7 +216,8 @@ if [ $teleop = 1 ] && [ $failed = 0 ]; then
 fi
 record=(--record "$record_dir/plant.lcm")   # every state, written by the plant itself, lossless
 case " ${common[*]} " in *" --lockstep "*) record=(--record "$out/states.lcm") ;; esac
-[ $failed = 0 ] && start plant "$bin/rig-plant" "${common[@]}" --stats "$out/plant.json" "${record[@]}"
+[ $run_plant = 1 ] && [ $failed = 0 ] &&
+  start plant "$bin/rig-plant" "${common[@]}" --stats "$out/plant.json" "${record[@]}" "${peers_plant[@]}"
 
 declare -A restarted   # pids of crashed controllers started again (not a failure of the run)
 started_at=$SECONDS
@@ -171,6 +229,7 @@ restart_controller() {   # restart_controller PID RC: start it again, disabled; 
     return 1
   fi
   restarted[$1]=1
+  # no --wait-peers: the plant has been there since the first start (it may say hello no more)
   before=$(grep -c ": ready on" "$out/controller.log" 2>/dev/null || true)
   "$bin/rig-controller" "${common[@]}" --stats "$out/controller.json" --set controller.start_enabled=false \
     --record "$record_dir/controller.$((${#pids[@]})).lcm" \
@@ -182,7 +241,7 @@ restart_controller() {   # restart_controller PID RC: start it again, disabled; 
   wait_ready controller "$before"
 }
 
-# Wait for the plant to end (or a signal, or any child to fail).
+# Wait for the plant to end (--only: its part), or a signal, or any child to fail.
 while [ $failed = 0 ] && [ $stopped = 0 ]; do
   wait -n 2>/dev/null
   for i in "${!pids[@]}"; do
@@ -196,7 +255,7 @@ while [ $failed = 0 ] && [ $stopped = 0 ]; do
         continue
       fi
       [ $rc -ne 0 ] && failed=1
-      [ "${names[$i]}" = plant ] && stopped=1
+      [ "${names[$i]}" = "${only:-plant}" ] && stopped=1
     fi
   done
 done
@@ -220,6 +279,11 @@ if [ -n "${relay:-}" ] && ! wait "$relay"; then   # the logger said something ot
   rc_all=1
 fi
 [ $failed = 1 ] && [ $rc_all = 0 ] && { echo "launch: a process did not start; see $out/*.log" >&2; rc_all=1; }
+if [ "$only" = teleop ] && grep -q "nothing to stream" "$out/teleop.log" 2>/dev/null; then
+  echo "launch: no teleop stream: $(sed -n 's/^rig-teleop: nothing to stream: //p' "$out/teleop.log")" >&2
+fi
+# --only: the other parts' records are on their hosts; nothing to merge here
+[ -n "$only" ] && exit $rc_all
 
 # One run, one log: the processes' records (in lockstep the plant's is states.lcm, kept as it is)
 # and what only the logger heard (other publishers, a lockstep plant's resends) into log.lcm, by

@@ -14,7 +14,12 @@
 #     first command carries FAULT_COMMAND_STALE or FAULT_CONTROLLER_LOST, no RIG_STATUS of the run
 #     says FAULT or a fault bit, neither process says one on stderr. The state -> command latency
 #     across the namespaces (the plant's command_latency, docs/timing.md) and its two hops are
-#     printed as comments beside a single-host run's; never asserted.
+#     printed as comments beside a single-host run's; never asserted;
+#  d. scripts/launch.sh --only: a bad part exits 2 with one line; then the probe scan with one
+#     launch.sh --only a namespace (plant, teleop, controller, and the logger in a fourth), started
+#     in the worst order, plant first: each part waits for its peers (--wait-peers), each launch
+#     ends well, each writes its part's files, the digest equals the single host's. Until the
+#     processes have --wait-peers, the scan is a skip.
 # Skips (ok # SKIP) where namespaces cannot be made (not root, no netns support).
 source "$(dirname "$0")/common.bash"
 source "$(dirname "$0")/netns.bash"
@@ -29,10 +34,10 @@ cleanup() {
   netns_down
 }
 trap cleanup EXIT
-netns_need "mh$$" 3 "$port" "multihost: the rig across three network namespaces"
+netns_need "mh$$" 4 "$port" "multihost: the rig across network namespaces"
 w=$(workdir multihost)
-echo "# namespaces $NETNS_PREFIX-1..3 ($(netns_addr 1), $(netns_addr 2), $(netns_addr 3)):" \
-  "plant, controller, teleop; $xurl"
+echo "# namespaces $NETNS_PREFIX-1..4 ($(netns_addr 1), $(netns_addr 2), $(netns_addr 3), $(netns_addr 4)):" \
+  "plant, controller, teleop, logger; $xurl"
 
 digest() { sed -n 's/.*"state_digest":"\([0-9a-f]*\)".*/\1/p' "$1/plant.json" 2> /dev/null; }
 states() { sed -n 's/.*"states":\([0-9]*\).*/\1/p' "$1/plant.json" 2> /dev/null; }
@@ -192,4 +197,44 @@ for d, where in ((sys.argv[1], "across namespaces"), (sys.argv[2], "single host 
           f"{f(p, 'command_transit')}; controller lateness {f(c, 'lateness')}; plant lateness {f(p, 'lateness')}; "
           f"missed: plant {p.get('missed', '?')} ticks, controller {c.get('missed', '?')}")
 PY
+# --- d. launch.sh --only, one part a namespace ----------------------------------------------------
+bash "$here/scripts/launch.sh" probe --only plantt --out "$w/only-bad" > "$w/only-bad.out" 2>&1; rc=$?
+check "d. launch.sh --only plantt: exit 2 ($rc) with one line ($(head -n 1 "$w/only-bad.out"))" \
+  test $rc = 2 -a "$(wc -l < "$w/only-bad.out")" = 1
+lacking=""
+for p in plant controller teleop; do "$bin/rig-$p" --help 2>&1 | grep -q -- --wait-peers || lacking+=" rig-$p"; done
+if [ -n "$lacking" ]; then
+  skip "d. the probe scan with one launch.sh --only a namespace, plant first" "no --wait-peers in$lacking yet"
+  finish
+fi
+ref=$(digest "$w/scan-single")
+o=$w/only
+rm -rf "$o"
+only=(--lockstep --lcm-url "$xurl" --set controller.law=probe --set teleop.script=scenarios/probe-scan.csv
+  --set controller.start_enabled=true --duration 4)
+declare -A launch_pid
+for part in plant:1 teleop:3 controller:2 logger:4; do   # the worst order: the clock first
+  netns_spawn "${part#*:}" "$o-${part%:*}.out" \
+    bash "$here/scripts/launch.sh" probe --only "${part%:*}" "${only[@]}" --out "$o/${part%:*}"
+  launch_pid[${part%:*}]=$NETNS_PID; ns_pids+=($NETNS_PID)
+  sleep 0.5
+done
+wait "${launch_pid[plant]}"; rc_plant=$?
+sleep 0.5
+for part in teleop controller logger; do kill -TERM "${launch_pid[$part]}" 2> /dev/null; done
+rcs=""
+for part in teleop controller logger; do wait "${launch_pid[$part]}"; rcs+=" $part $?"; done
+ns_pids=()
+check "d. launch.sh --only: the plant's launch ends with the plant (0: $rc_plant), the others' on SIGTERM (0:$rcs)" \
+  test "$rc_plant $rcs" = "0  teleop 0 controller 0 logger 0"
+missing=""
+for f in plant/plant.log plant/plant.json plant/states.lcm controller/controller.log controller/controller.json \
+  controller/records/controller.lcm teleop/teleop.log teleop/records/teleop.lcm logger/logger.log logger/log.lcm; do
+  [ -s "$o/$f" ] || missing+=" $f"
+done
+check "d. launch.sh --only: each part's files, as launch.sh writes them${missing:+ (missing:$missing)}" test -z "$missing"
+check "d. launch.sh --only, plant first: the state digest equals the single host's ($(digest "$o/plant") = $ref)" \
+  test -n "$ref" -a "$(digest "$o/plant")" = "$ref"
+echo "# d. the logger in the fourth namespace logged $("$bin/rig-logcsv" "$o/logger/log.lcm" RIG_STATE 2> /dev/null |
+  awk -F, 'NR > 1 && !seen[$2]++' | wc -l) of 4001 states"
 finish

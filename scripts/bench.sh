@@ -18,12 +18,18 @@
 #   (i) scale (scripts/bench-scale.sh): law, integration and critical path per rig and nu modes
 #   (j) the CAN backend's cycle, lockstep in the qemu guest (scripts/bench-can.sh): SYNC -> TPDOs
 #       -> state -> command -> RPDOs step by step, and natively where vcan exists
+#   (k) across hosts (issue 15), two network namespaces on a bridge standing for two hosts
+#       (tests/integration/netns.bash): the paced ping-pong between them, then the plant in one and
+#       the controller in the other (probe-r1, real time, BENCH_DURATION_S): the state -> command
+#       latency over the round trip of the same link, p50 and p99 (goal <= 1.2), BENCH_ROUNDS
+#       rounds, the median; skipped with one line where namespaces cannot be made (not root)
 #
 # Usage: make bench   (or scripts/bench.sh from the repo root, after make)
 # Environment:
 #   BENCH_PORT=7790    first of two udpm ports (rig, ping-pong), ttl=0
 #   BENCH_DURATION_S=10 the length of (a) and (b); BENCH_LOCKSTEP_S=8 each lockstep run of (h)
-#   BENCH_ROUNDS=3     rounds of (a) to (c), each ratio of the issue's table taken within a round
+#   BENCH_ROUNDS=3     rounds of (a) to (c) and of (k), each ratio taken within a round
+#   BENCH_ONLY=k       run section (k) alone, into the bench.json already there (else a new one)
 #   BENCH_PM_QOS=1     hold /dev/cpu_dma_latency at 0 us during all three runs (what cyclictest
 #                      does on its own by default); unset, all three run on the untuned system,
 #                      which is what the rig processes get in normal use.
@@ -69,6 +75,151 @@ wait_or_kill() {
 }
 
 mkdir -p "$OUT" || exit 1
+
+# --- (k) across hosts: two network namespaces (run at the end, or alone with BENCH_ONLY=k) ------
+# The rig's state -> command path between two "hosts" against the raw round trip of the same link:
+# a veth into a bridge and out of another veth, each namespace with a stack of its own, udpm with
+# ttl=1 as between two hosts on one LAN. Namespaces on one machine: the link costs what the
+# kernel's bridge costs, not a wire and a switch; the two ends still share CPUs.
+XH_PORT=$((PORT + 6))
+XH_URL="udpm://239.255.76.67:$XH_PORT?ttl=1"
+cross_host() {
+    local d=$OUT/cross-host round rtx=() reason=""
+    rm -rf "$d"; mkdir -p "$d"
+    chrt -f "$PRIO" true 2>/dev/null && rtx=(--rt)
+    # shellcheck source=../tests/integration/netns.bash
+    if ! source tests/integration/netns.bash 2>/dev/null; then
+        reason="tests/integration/netns.bash not found"
+    elif ! netns_up "bx$$" 2 "$XH_PORT"; then
+        reason=$NETNS_WHY
+    fi
+    if [ -n "$reason" ]; then
+        say "(k) across hosts: skipped: $reason"
+    else
+        trap 'cleanup; netns_down' EXIT
+        say "(k) across hosts: namespaces $NETNS_PREFIX-1 ($(netns_addr 1)) and -2 ($(netns_addr 2)) on a bridge," \
+            "$XH_URL: ping-pong paced every $PP_PERIOD_US us, then plant | controller, ${DURATION_S} s," \
+            "$ROUNDS round(s)..."
+        for round in $(seq 1 "$ROUNDS"); do
+            local r=$d/round-$round
+            mkdir -p "$r"
+            # the ping-pong: the echo in the controller's namespace, the pinger in the plant's
+            ip netns exec "$NETNS_PREFIX-2" "$BIN/rig-pingpong" --echo --lcm-url "$XH_URL" --idle-s 10 "${rtx[@]}" \
+                >"$r/echo.log" 2>&1 & children+=($!); local echo_pid=$!
+            sleep 0.3
+            local name limit args
+            for name in pingpong-paced pingpong; do
+                if [ $name = pingpong-paced ]; then
+                    limit=$((DURATION_S + 40)) args=(--count "$PP_PACED_COUNT" --period-us "$PP_PERIOD_US")
+                else
+                    limit=40 args=(--count 5000)
+                fi
+                ip netns exec "$NETNS_PREFIX-1" timeout -k 3 "$limit" "$BIN/rig-pingpong" --size "$PP_SIZE" \
+                    --lcm-url "$XH_URL" "${rtx[@]}" "${args[@]}" --json "$r/$name.json" >"$r/$name.log" 2>&1 &
+                children+=($!)
+                wait_or_kill "${children[-1]}" $((limit + 5))
+                [ "$WAIT_RC" -ne 0 ] && {
+                    notes+=("(k) rig-pingpong ($name) exited with $WAIT_RC: $(tail -n 1 "$r/$name.log")")
+                    say "${notes[-1]}"
+                }
+            done
+            kill -TERM "$echo_pid" 2>/dev/null
+            wait_or_kill "$echo_pid" 3
+            # the rig: as (b), the controller first, the plant in the other namespace
+            local common=(--config config/probe-r1.yaml --lcm-url "$XH_URL" --set plant.duration_s="$DURATION_S"
+                          "${rtx[@]}")
+            ip netns exec "$NETNS_PREFIX-2" timeout -k 3 $((DURATION_S + 25)) "$BIN/rig-controller" "${common[@]}" \
+                --stats "$r/controller.json" >"$r/controller.log" 2>&1 & children+=($!); local ctl=$!
+            sleep 0.5
+            ip netns exec "$NETNS_PREFIX-1" timeout -k 3 $((DURATION_S + 15)) "$BIN/rig-plant" "${common[@]}" \
+                --stats "$r/plant.json" >"$r/plant.log" 2>&1 & children+=($!); local plant=$!
+            wait_or_kill "$plant" $((DURATION_S + 20))
+            [ "$WAIT_RC" -ne 0 ] &&
+                { notes+=("(k) rig-plant exited with $WAIT_RC, see $r/plant.log"); say "${notes[-1]}"; }
+            kill -TERM "$ctl" 2>/dev/null
+            wait_or_kill "$ctl" 5
+            [ "$WAIT_RC" -ne 0 ] && [ "$WAIT_RC" -ne 143 ] &&
+                { notes+=("(k) rig-controller exited with $WAIT_RC, see $r/controller.log"); say "${notes[-1]}"; }
+        done
+        netns_down
+        trap cleanup EXIT
+    fi
+    XH_REASON=$reason XH_ROUNDS=$ROUNDS XH_URL=$XH_URL XH_SUBNET=${NETNS_SUBNET:-} XH_RT=${#rtx[@]} \
+    XH_NOTES="$(printf '%s\n' "${notes[@]}" | grep '^(k)')" python3 - "$OUT" <<'PY'
+import json, os, sys
+out = sys.argv[1]
+d = f"{out}/cross-host"
+def load(p):
+    try: return json.load(open(p))
+    except (OSError, ValueError): return None
+g = lambda x, k: x.get(k) if isinstance(x, dict) else None
+ratio = lambda a, b: round(a / b, 2) if a is not None and b else None
+reason = os.environ["XH_REASON"]
+res = {"goal": 1.2, "url": os.environ["XH_URL"],
+       "where": "two network namespaces on one VM, a veth pair each into one Linux bridge: the link "
+                "is the kernel's bridge, not a wire and a switch, and both ends share the VM's CPUs",
+       "notes": [n for n in os.environ["XH_NOTES"].splitlines() if n]}
+if reason:
+    res["skipped"] = reason   # said above, in one line
+else:
+    sub = os.environ["XH_SUBNET"]
+    res.update({"namespaces": {"plant, pinger": f"{sub}.1", "controller, echo": f"{sub}.2"},
+                "realtime": os.environ["XH_RT"] != "0", "rounds": []})
+    for n in range(1, int(os.environ["XH_ROUNDS"]) + 1):
+        r = f"{d}/round-{n}"
+        pp, b2b, p, c = (load(f"{r}/{f}.json") for f in ("pingpong-paced", "pingpong", "plant", "controller"))
+        cmd = g(p, "command_latency")
+        res["rounds"].append({
+            "round": n, "pingpong_paced": pp, "pingpong": b2b, "command_latency": cmd,
+            "state_transit": g(c, "state_transit"), "command_transit": g(p, "command_transit"),
+            "controller_lateness": g(c, "lateness"), "plant_lateness": g(p, "lateness"),
+            "plant_missed": g(p, "missed"), "controller_missed": g(c, "missed"),
+            "ratio": {k: ratio(g(cmd, k), g(pp, k)) for k in ("p50", "p99")},
+            "ratio_back_to_back": {k: ratio(g(cmd, k), g(b2b, k)) for k in ("p50", "p99")}})
+    # each ratio: the median of the rounds' (the round it comes from beside it)
+    res["ratio"], res["met"], res["median_round"] = {}, {}, {}
+    for k in ("p50", "p99"):
+        ranked = sorted((rd for rd in res["rounds"] if rd["ratio"][k] is not None), key=lambda rd: rd["ratio"][k])
+        mid = ranked[(len(ranked) - 1) // 2] if ranked else None
+        res["ratio"][k] = mid and mid["ratio"][k]
+        res["median_round"][k] = mid and mid["round"]
+        res["met"][k] = mid is not None and mid["ratio"][k] <= res["goal"]
+    print()
+    print("across hosts (k), two namespaces      p50 us   p99 us   (the plant in one, the controller in the other)")
+    for rd in res["rounds"]:
+        f = lambda x, k: "n/a" if g(x, k) is None else g(x, k)
+        pp, cmd, st, ct = rd["pingpong_paced"], rd["command_latency"], rd["state_transit"], rd["command_transit"]
+        print(f"  round {rd['round']}: ping-pong RTT paced    {f(pp, 'p50'):>6}   {f(pp, 'p99'):>6}   "
+              f"(back to back {f(rd['pingpong'], 'p50')} / {f(rd['pingpong'], 'p99')})")
+        print(f"           state->command         {f(cmd, 'p50'):>6}   {f(cmd, 'p99'):>6}   "
+              f"ratio {rd['ratio']['p50']} / {rd['ratio']['p99']}; hops: state {f(st, 'p50')} / {f(st, 'p99')}, "
+              f"command {f(ct, 'p50')} / {f(ct, 'p99')}; missed: plant {rd['plant_missed']}, "
+              f"controller {rd['controller_missed']}")
+    fmt = lambda k: ("n/a" if res["ratio"][k] is None
+                     else f"{res['ratio'][k]:.2f} ({'met' if res['met'][k] else 'not met'})")
+    print(f"  state->command / ping-pong RTT paced, across the link: p50 {fmt('p50')}, p99 {fmt('p99')}; goal <= 1.2"
+          + (f"; median of {len(res['rounds'])} rounds" if len(res["rounds"]) > 1 else ""))
+    one = g(g(load(f"{out}/bench.json"), "issue14"), "plant state->command p50 / ping-pong RTT p50")
+    if one:
+        print(f"  (on one host, section (b)/(c): p50 ratio {one.get('ratio')})")
+    print("  " + res["where"])
+for n in res["notes"]:
+    print("note: " + n)
+path = f"{out}/bench.json"
+bench = load(path) or {}
+bench["cross_host"] = res
+with open(path, "w") as f:
+    json.dump(bench, f, indent=2)
+    f.write("\n")
+PY
+}
+if [ -n "${BENCH_ONLY:-}" ]; then
+    [ "$BENCH_ONLY" = k ] || { say "BENCH_ONLY=$BENCH_ONLY: only section k (across hosts) runs alone"; exit 2; }
+    notes=()
+    cross_host
+    exit 0
+fi
+
 rm -f "$OUT"/cyclictest.hist "$OUT"/cyclictest.log "$OUT"/plant.json "$OUT"/controller.json \
       "$OUT"/plant.log "$OUT"/controller.log "$OUT"/pingpong.json "$OUT"/pingpong.log \
       "$OUT"/pingpong-paced.json "$OUT"/pingpong-paced.log \
@@ -748,3 +899,6 @@ BENCH_PORT="$PORT" HILRIG_BIN="$BIN" bash scripts/bench-scale.sh
 # --- (j) the CAN backend's cycle, lockstep in the qemu guest (scripts/bench-can.sh; its figures
 # under "can_cycle") -----------------------------------------------------------------------------
 BENCH_PORT="$PORT" HILRIG_BIN="$BIN" bash scripts/bench-can.sh
+
+# --- (k) across hosts: two network namespaces (above; its figures under "cross_host") ------------
+cross_host

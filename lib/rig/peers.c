@@ -159,7 +159,7 @@ static void say_timeout(const peers_t *p, unsigned roles, int64_t timeout_us, co
         snprintf(why, sizeof why, "sending fails (%s): no route for multicast? (ip route add 224.0.0.0/4 dev IFACE); ",
                  strerror(p->publish_errno));
     err_set(err,
-            "no %s heard on %s (%s) within %.1f s (heard: %s). %sis it started, on the same URL (group and port) and "
+            "no %s heard on %s (%s) within %.1f s (heard: %s); %sis it started, on the same URL (group and port) and "
             "rig.channel_prefix, with a multicast route on the interface facing it and UDP to the port let through? "
             "(docs/multihost.md)",
             role_list(absent, missing), url, p->channel, (double)timeout_us / 1e6,

@@ -237,4 +237,37 @@ check "d. launch.sh --only, plant first: the state digest equals the single host
   test -n "$ref" -a "$(digest "$o/plant")" = "$ref"
 echo "# d. the logger in the fourth namespace logged $("$bin/rig-logcsv" "$o/logger/log.lcm" RIG_STATE 2> /dev/null |
   awk -F, 'NR > 1 && !seen[$2]++' | wc -l) of 4001 states"
+
+# --- e. bad setups: each ends within its timeout with a message naming the URL and the cause ----
+r1=(--config "$here/config/probe-r1.yaml" --lockstep --set bus.peer_timeout_us=2000000)
+# e1. the controller on another port than the plant's
+other_url="udpm://239.255.76.67:$((port + 10))?ttl=1"
+netns_spawn 2 "$w/e1-controller.log" "$bin/rig-controller" "${r1[@]}" --lcm-url "$other_url"
+cpid=$NETNS_PID ns_pids+=($cpid)
+wait_ready "$w/e1-controller.log" $cpid
+start_s=$SECONDS
+netns_exec 1 timeout 30 "$bin/rig-plant" "${r1[@]}" --lcm-url "$xurl" --wait-peers controller > "$w/e1.log" 2>&1
+rc=$?
+kill -TERM $cpid 2> /dev/null; wait $cpid 2> /dev/null; ns_pids=()
+sed 's/^/# e1: /' "$w/e1.log" | tail -n 1
+check "e. a controller on another port: the plant ends (exit $rc, after $((SECONDS - start_s)) s of a 2 s timeout) saying no controller was heard on its URL" \
+  bash -c "[ $rc = 1 ] && grep -qF 'no controller heard on $xurl (RIG_HELLO) within 2.0 s' '$w/e1.log'"
+# e2. no route for multicast in the plant's namespace
+netns_exec 1 ip route del 224.0.0.0/4 dev eth0
+netns_exec 1 timeout 30 "$bin/rig-plant" "${r1[@]}" --lcm-url "$xurl" --wait-peers controller > "$w/e2.log" 2>&1
+rc=$?
+netns_exec 1 ip route add 224.0.0.0/4 dev eth0
+sed 's/^/# e2: /' "$w/e2.log" | tail -n 1
+check "e. no multicast route: the plant ends at once (exit $rc), naming the URL and how to route it" \
+  bash -c "[ $rc = 1 ] && grep -qF \"cannot open LCM bus '$xurl': multicast is not routed\" '$w/e2.log' && grep -q 'ip route add 239.0.0.0/8 dev IFACE' '$w/e2.log'"
+# (e1-e3 run inside the namespaces: their ports are not the host's)
+# e3. ttl=0 towards another host. This kernel carries a multicast datagram of TTL 0 over a veth
+# to the other namespace (a real host's stack drops it before the wire), so a peer would be heard
+# here: what is checked is that a peer not heard on a ttl=0 URL is blamed on the ttl first.
+ttl0_url="udpm://239.255.76.67:$((port + 11))?ttl=0"
+netns_exec 1 timeout 30 "$bin/rig-plant" "${r1[@]}" --lcm-url "$ttl0_url" --wait-peers controller > "$w/e3.log" 2>&1
+rc=$?
+sed 's/^/# e3: /' "$w/e3.log" | tail -n 1
+check "e. ttl=0 and no peer heard: the plant ends (exit $rc), naming ttl=0 as the likely cause" \
+  bash -c "[ $rc = 1 ] && grep -qF 'ttl=0 keeps every datagram on this host (ttl=1 for peers on other hosts)' '$w/e3.log'"
 finish

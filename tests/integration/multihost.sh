@@ -95,6 +95,8 @@ single() {
     { echo "# $out: launch.sh failed: $(tail -n 1 "$out.out")"; return 1; }
 }
 
+# MULTIHOST_RUNS=N: each lockstep case N times across the namespaces (default: the scan 3, the rest 1)
+runs_a=${MULTIHOST_RUNS:-3} runs_b=${MULTIHOST_RUNS:-1}
 # --- a. the probe scan, lockstep, 3 times across the namespaces ---------------------------------
 scan=(--lockstep --config "$here/config/probe.yaml" --set controller.law=probe
   --set teleop.script=scenarios/probe-scan.csv --set controller.start_enabled=true --set plant.duration_s=4)
@@ -103,7 +105,7 @@ single "$w/scan-single" probe --lockstep --no-logger --set controller.law=probe 
 ref=$(digest "$w/scan-single")
 check "a. single host: the probe scan publishes 4001 states ($(states "$w/scan-single"), digest ${ref:-none})" \
   test "$(states "$w/scan-single")" = 4001 -a -n "$ref"
-for run in 1 2 3; do
+for ((run = 1; run <= runs_a; run++)); do
   o=$w/scan-x$run
   xrun "$o" 1 "${scan[@]}"; rc=$?
   check "a. across namespaces, run $run: every process ended well, 4001 states ($(states "$o"))" \
@@ -119,13 +121,16 @@ for rig in exo2 flexarm penducobot twolink probe-r1; do
   single "$w/$rig-single" "$rig" --lockstep --no-logger --set controller.start_enabled=true --duration 2.0 \
     "${no_teleop[@]}"
   ref=$(digest "$w/$rig-single")
-  xrun "$w/$rig-x" $teleop --lockstep --config "$here/config/$rig.yaml" --set controller.start_enabled=true \
-    --set plant.duration_s=2.0; rc=$?
-  check "b. $rig$([ $teleop = 1 ] && echo " with teleop"): across namespaces, every process ended well, 2001 states\
- ($(states "$w/$rig-x"); single host $(states "$w/$rig-single"))" \
-    test $rc = 0 -a "$(states "$w/$rig-x")" = 2001 -a "$(states "$w/$rig-single")" = 2001
-  check "b. $rig: the state digest equals the single host's ($(digest "$w/$rig-x") = ${ref:-none})" \
-    test -n "$ref" -a "$(digest "$w/$rig-x")" = "$ref"
+  for ((run = 1; run <= runs_b; run++)); do
+    o=$w/$rig-x$run
+    xrun "$o" $teleop --lockstep --config "$here/config/$rig.yaml" --set controller.start_enabled=true \
+      --set plant.duration_s=2.0; rc=$?
+    check "b. $rig$([ $teleop = 1 ] && echo " with teleop"), run $run: across namespaces, every process ended well,\
+ 2001 states ($(states "$o"); single host $(states "$w/$rig-single"))" \
+      test $rc = 0 -a "$(states "$o")" = 2001 -a "$(states "$w/$rig-single")" = 2001
+    check "b. $rig, run $run: the state digest equals the single host's ($(digest "$o") = ${ref:-none})" \
+      test -n "$ref" -a "$(digest "$o")" = "$ref"
+  done
 done
 
 # --- c. real time across the namespaces, probe-r1, 10 s -----------------------------------------

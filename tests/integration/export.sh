@@ -27,7 +27,9 @@ start=$(date +%s%N)
 ms=$((($(date +%s%N) - start) / 1000000))
 echo "# $(cat "$w/export.out") in $ms ms; $(wc -c < "$w/run.mcap") bytes of MCAP for $(wc -c < "$run/log.lcm") of log"
 check "rig-export RUN --mcap --csv: exit 0 ($rc)" test $rc = 0
-check "it says what it skipped: lcm-logger's self test" grep -q 'skipped [0-9]* events on LCM_SELF_TEST' "$w/export.err"
+# launch.sh's logger takes only the rig's channels (prefix + RIG_*): its own self test is not in
+# the log, so nothing is skipped here (a foreign type is, below)
+check "nothing skipped: the run's log holds only the rig's channels" bash -c "! grep -q skipped '$w/export.err'"
 check_export() { PYTHONPATH=$here/tests/integration "$py" "$here/tests/integration/export_check.py" "$@"; }
 # Foxglove's own reader (@mcap/core; scripts/install-deps.sh puts it in build/node)
 fox=()

@@ -21,7 +21,8 @@ import lcmlog
 # the channels' types by name, as the rig's processes publish them (docs/architecture.md)
 TYPES = {"RIG_STATE": "rig.state_t", "RIG_COMMAND": "rig.command_t", "RIG_STATUS": "rig.status_t",
          "RIG_JOINT_TARGET": "rig.joint_target_t", "RIG_PROBE_TARGET": "rig.probe_target_t",
-         "RIG_OPERATOR": "rig.operator_t", "RIG_FORCE": "rig.force_t", "RIG_RECORD": "rig.record_health_t"}
+         "RIG_OPERATOR": "rig.operator_t", "RIG_FORCE": "rig.force_t", "RIG_RECORD": "rig.record_health_t",
+         "RIG_HELLO": "rig.hello_t"}
 EVERY = 100  # the sample of field values: every 100th message of a channel
 
 

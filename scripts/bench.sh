@@ -125,21 +125,26 @@ cross_host() {
             done
             kill -TERM "$echo_pid" 2>/dev/null
             wait_or_kill "$echo_pid" 3
-            # the rig: as (b), the controller first, the plant in the other namespace
-            local common=(--config config/probe-r1.yaml --lcm-url "$XH_URL" --set plant.duration_s="$DURATION_S"
-                          "${rtx[@]}")
-            ip netns exec "$NETNS_PREFIX-2" timeout -k 3 $((DURATION_S + 25)) "$BIN/rig-controller" "${common[@]}" \
-                --stats "$r/controller.json" >"$r/controller.log" 2>&1 & children+=($!); local ctl=$!
-            sleep 0.5
-            ip netns exec "$NETNS_PREFIX-1" timeout -k 3 $((DURATION_S + 15)) "$BIN/rig-plant" "${common[@]}" \
-                --stats "$r/plant.json" >"$r/plant.log" 2>&1 & children+=($!); local plant=$!
-            wait_or_kill "$plant" $((DURATION_S + 20))
-            [ "$WAIT_RC" -ne 0 ] &&
-                { notes+=("(k) rig-plant exited with $WAIT_RC, see $r/plant.log"); say "${notes[-1]}"; }
-            kill -TERM "$ctl" 2>/dev/null
-            wait_or_kill "$ctl" 5
-            [ "$WAIT_RC" -ne 0 ] && [ "$WAIT_RC" -ne 143 ] &&
-                { notes+=("(k) rig-controller exited with $WAIT_RC, see $r/controller.log"); say "${notes[-1]}"; }
+            # the rig: as (b), the controller first, the plant in the other namespace; on one
+            # group, then with lanes (the loops reading their lane: no LCM receive thread between)
+            local lanes sfx
+            for lanes in false true; do
+                sfx=""; [ $lanes = true ] && sfx=-lanes
+                local common=(--config config/probe-r1.yaml --lcm-url "$XH_URL" --set plant.duration_s="$DURATION_S"
+                              --set bus.lanes=$lanes "${rtx[@]}")
+                ip netns exec "$NETNS_PREFIX-2" timeout -k 3 $((DURATION_S + 25)) "$BIN/rig-controller" "${common[@]}" \
+                    --stats "$r/controller$sfx.json" >"$r/controller$sfx.log" 2>&1 & children+=($!); local ctl=$!
+                sleep 0.5
+                ip netns exec "$NETNS_PREFIX-1" timeout -k 3 $((DURATION_S + 15)) "$BIN/rig-plant" "${common[@]}" \
+                    --stats "$r/plant$sfx.json" >"$r/plant$sfx.log" 2>&1 & children+=($!); local plant=$!
+                wait_or_kill "$plant" $((DURATION_S + 20))
+                [ "$WAIT_RC" -ne 0 ] &&
+                    { notes+=("(k) rig-plant exited with $WAIT_RC, see $r/plant$sfx.log"); say "${notes[-1]}"; }
+                kill -TERM "$ctl" 2>/dev/null
+                wait_or_kill "$ctl" 5
+                [ "$WAIT_RC" -ne 0 ] && [ "$WAIT_RC" -ne 143 ] &&
+                    { notes+=("(k) rig-controller exited with $WAIT_RC, see $r/controller$sfx.log"); say "${notes[-1]}"; }
+            done
         done
         netns_down
         trap cleanup EXIT
@@ -167,23 +172,30 @@ else:
                 "realtime": os.environ["XH_RT"] != "0", "rounds": []})
     for n in range(1, int(os.environ["XH_ROUNDS"]) + 1):
         r = f"{d}/round-{n}"
-        pp, b2b, p, c = (load(f"{r}/{f}.json") for f in ("pingpong-paced", "pingpong", "plant", "controller"))
-        cmd = g(p, "command_latency")
+        pp, b2b, p, c, pl, cl = (load(f"{r}/{f}.json") for f in ("pingpong-paced", "pingpong", "plant", "controller",
+                                                                   "plant-lanes", "controller-lanes"))
+        cmd, cmdl = g(p, "command_latency"), g(pl, "command_latency")
         res["rounds"].append({
             "round": n, "pingpong_paced": pp, "pingpong": b2b, "command_latency": cmd,
             "state_transit": g(c, "state_transit"), "command_transit": g(p, "command_transit"),
             "controller_lateness": g(c, "lateness"), "plant_lateness": g(p, "lateness"),
             "plant_missed": g(p, "missed"), "controller_missed": g(c, "missed"),
             "ratio": {k: ratio(g(cmd, k), g(pp, k)) for k in ("p50", "p99")},
-            "ratio_back_to_back": {k: ratio(g(cmd, k), g(b2b, k)) for k in ("p50", "p99")}})
+            "ratio_back_to_back": {k: ratio(g(cmd, k), g(b2b, k)) for k in ("p50", "p99")},
+            "lanes": {"command_latency": cmdl, "state_transit": g(cl, "state_transit"),
+                      "command_transit": g(pl, "command_transit"), "plant_missed": g(pl, "missed"),
+                      "ratio": {k: ratio(g(cmdl, k), g(pp, k)) for k in ("p50", "p99")}}})
     # each ratio: the median of the rounds' (the round it comes from beside it)
     res["ratio"], res["met"], res["median_round"] = {}, {}, {}
+    res["lanes"] = {"ratio": {}, "met": {}}
     for k in ("p50", "p99"):
-        ranked = sorted((rd for rd in res["rounds"] if rd["ratio"][k] is not None), key=lambda rd: rd["ratio"][k])
-        mid = ranked[(len(ranked) - 1) // 2] if ranked else None
-        res["ratio"][k] = mid and mid["ratio"][k]
-        res["median_round"][k] = mid and mid["round"]
-        res["met"][k] = mid is not None and mid["ratio"][k] <= res["goal"]
+        for key, of in (("one group", lambda rd: rd["ratio"][k]), ("lanes", lambda rd: rd["lanes"]["ratio"][k])):
+            ranked = sorted((rd for rd in res["rounds"] if of(rd) is not None), key=of)
+            mid = ranked[(len(ranked) - 1) // 2] if ranked else None
+            into = res if key == "one group" else res["lanes"]
+            into["ratio"][k] = mid and of(mid)
+            into["met"][k] = mid is not None and of(mid) <= res["goal"]
+            if key == "one group": res["median_round"][k] = mid and mid["round"]
     print()
     print("across hosts (k), two namespaces      p50 us   p99 us   (the plant in one, the controller in the other)")
     for rd in res["rounds"]:
@@ -195,10 +207,18 @@ else:
               f"ratio {rd['ratio']['p50']} / {rd['ratio']['p99']}; hops: state {f(st, 'p50')} / {f(st, 'p99')}, "
               f"command {f(ct, 'p50')} / {f(ct, 'p99')}; missed: plant {rd['plant_missed']}, "
               f"controller {rd['controller_missed']}")
+        ln = rd["lanes"]
+        print(f"           with lanes             {f(ln['command_latency'], 'p50'):>6}   "
+              f"{f(ln['command_latency'], 'p99'):>6}   ratio {ln['ratio']['p50']} / {ln['ratio']['p99']}; hops: state "
+              f"{f(ln['state_transit'], 'p50')} / {f(ln['state_transit'], 'p99')}, command "
+              f"{f(ln['command_transit'], 'p50')} / {f(ln['command_transit'], 'p99')}; missed: plant {ln['plant_missed']}")
     fmt = lambda k: ("n/a" if res["ratio"][k] is None
                      else f"{res['ratio'][k]:.2f} ({'met' if res['met'][k] else 'not met'})")
     print(f"  state->command / ping-pong RTT paced, across the link: p50 {fmt('p50')}, p99 {fmt('p99')}; goal <= 1.2"
           + (f"; median of {len(res['rounds'])} rounds" if len(res["rounds"]) > 1 else ""))
+    fl = lambda k: ("n/a" if res["lanes"]["ratio"][k] is None
+                    else f"{res['lanes']['ratio'][k]:.2f} ({'met' if res['lanes']['met'][k] else 'not met'})")
+    print(f"  the same with lanes (bus.lanes: true): p50 {fl('p50')}, p99 {fl('p99')}")
     one = g(g(load(f"{out}/bench.json"), "issue14"), "plant state->command p50 / ping-pong RTT p50")
     if one:
         print(f"  (on one host, section (b)/(c): p50 ratio {one.get('ratio')})")

@@ -122,7 +122,7 @@ single() { # single NAME: on one host, launch.sh --lockstep --no-logger, as scri
 }
 
 hub_run() { # hub_run NAME ORDER LANE: through the hub, each process on its own bus, started in ORDER
-  local name=$1 order=$2 lane=$3 rig duration teleop rest sets
+  local name=$1 order=$2 lane=$3 rig duration teleop rest sets peers
   read -r name rig duration teleop rest <<<"${spec[$1]}"
   read -ra sets <<<"$rest"
   local d=$w/$name.$order port=$((base + 1 + 3 * lane))
@@ -148,8 +148,10 @@ hub_run() { # hub_run NAME ORDER LANE: through the hub, each process on its own 
       mine+=($!)
       wait_log "$d/teleop.log" ": ready on\|nothing to stream" $! || echo "teleop did not start" >> "$d/errors" ;;
     p)
+      # as launch.sh: the clock starts once its peers have heard each other (rig/peers.h)
+      peers=controller; [ "$teleop" = 1 ] && peers=controller,teleop
       timeout 120 "$bin/rig-plant" "${common[@]}" --lcm-url "$up" --stats "$d/plant.json" --record "$d/states.lcm" \
-        > "$d/plant.log" 2>&1 &
+        --wait-peers $peers > "$d/plant.log" 2>&1 &
       plant=$!
       wait_log "$d/plant.log" ": ready on" $plant || echo "plant did not start" >> "$d/errors" ;;
     esac

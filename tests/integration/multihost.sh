@@ -18,8 +18,9 @@
 #  d. scripts/launch.sh --only: a bad part exits 2 with one line; then the probe scan with one
 #     launch.sh --only a namespace (plant, teleop, controller, and the logger in a fourth), started
 #     in the worst order, plant first: each part waits for its peers (--wait-peers), each launch
-#     ends well, each writes its part's files, the digest equals the single host's. Until the
-#     processes have --wait-peers, the scan is a skip.
+#     ends well, each writes its part's files, the digest equals the single host's;
+#  e. bad setups (a peer on another port, no multicast route, ttl=0 and no peer heard): each ends
+#     within bus.peer_timeout_us with a message naming the URL and the likely cause.
 # Skips (ok # SKIP) where namespaces cannot be made (not root, no netns support).
 source "$(dirname "$0")/common.bash"
 source "$(dirname "$0")/netns.bash"
@@ -58,11 +59,16 @@ wait_ready() {
 # --optional, 0: without (--no-teleop). ARGS: launch.sh's common options (--lockstep, --rt,
 # --set ...). Prints why it failed and returns 1 when a process did not start or did not end well.
 xrun() {
-  local out=$1 teleop=$2 args rec plant ctl tel rc bad=0; shift 2
+  local out=$1 teleop=$2 args rec peers plant ctl tel rc bad=0; shift 2
   rm -rf "$out"; mkdir -p "$out/records"
   args=("$@" --lcm-url "$xurl")
   rec=(--record "$out/records/plant.lcm")
-  case " $* " in *" --lockstep "*) rec=(--record "$out/states.lcm") ;; esac
+  # as launch.sh in lockstep: the clock starts once its peers have heard each other (rig/peers.h)
+  peers=()
+  case " $* " in *" --lockstep "*)
+    rec=(--record "$out/states.lcm") peers=(--wait-peers controller)
+    [ $teleop = 1 ] && peers=(--wait-peers controller,teleop) ;;
+  esac
   netns_spawn 2 "$out/controller.log" timeout -k 3 120 "$bin/rig-controller" "${args[@]}" \
     --stats "$out/controller.json" --record "$out/records/controller.lcm"
   ctl=$NETNS_PID; ns_pids+=($ctl)
@@ -75,7 +81,8 @@ xrun() {
     wait_ready "$out/teleop.log" $tel || { echo "# $out: teleop did not start: $(tail -n 1 "$out/teleop.log")"; bad=1; }
   fi
   if [ $bad = 0 ]; then
-    netns_spawn 1 "$out/plant.log" timeout -k 3 120 "$bin/rig-plant" "${args[@]}" --stats "$out/plant.json" "${rec[@]}"
+    netns_spawn 1 "$out/plant.log" timeout -k 3 120 "$bin/rig-plant" "${args[@]}" --stats "$out/plant.json" \
+      "${rec[@]}" "${peers[@]}"
     plant=$NETNS_PID; ns_pids+=($plant)
     wait $plant; rc=$?
     [ $rc = 0 ] || { echo "# $out: the plant ended with $rc: $(tail -n 1 "$out/plant.log")"; bad=1; }
@@ -206,12 +213,6 @@ PY
 bash "$here/scripts/launch.sh" probe --only plantt --out "$w/only-bad" > "$w/only-bad.out" 2>&1; rc=$?
 check "d. launch.sh --only plantt: exit 2 ($rc) with one line ($(head -n 1 "$w/only-bad.out"))" \
   test $rc = 2 -a "$(wc -l < "$w/only-bad.out")" = 1
-lacking=""
-for p in plant controller teleop; do "$bin/rig-$p" --help 2>&1 | grep -q -- --wait-peers || lacking+=" rig-$p"; done
-if [ -n "$lacking" ]; then
-  skip "d. the probe scan with one launch.sh --only a namespace, plant first" "no --wait-peers in$lacking yet"
-  finish
-fi
 ref=$(digest "$w/scan-single")
 o=$w/only
 rm -rf "$o"

@@ -11,9 +11,10 @@
 
 static bool hello_valid(const msg_hello_t *h)
 {
-    return h->seq >= 0 && (ROLES_KNOWN & PEER_BIT((unsigned)h->role)) && h->role > 0 && h->rig[0] && h->pid > 0 &&
-           !((unsigned)(uint8_t)h->heard & ~ROLES_KNOWN) && h->stream >= RIG_HELLO_T_STREAM_NONE &&
-           h->stream <= RIG_HELLO_T_STREAM_PROBE && (h->stream_from_us == -1 || limit_time_ok(h->stream_from_us));
+    return h->seq >= 0 && h->role > 0 && h->role < PEERS_MAX && (ROLES_KNOWN & PEER_BIT((unsigned)h->role)) &&
+           h->rig[0] && h->pid > 0 && !((unsigned)(uint8_t)h->heard & ~ROLES_KNOWN) &&
+           h->stream >= RIG_HELLO_T_STREAM_NONE && h->stream <= RIG_HELLO_T_STREAM_PROBE &&
+           (h->stream_from_us == -1 || limit_time_ok(h->stream_from_us));
 }
 
 static bool same_sender(const peer_t *a, const seal_sender_t *who, const msg_hello_t *h)

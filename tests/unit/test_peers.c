@@ -120,10 +120,10 @@ static void hostile_hellos_refused(void **state)
     uint8_t junk[40] = { 0xde, 0xad };
     lcm_publish(lcm, "P_RIG_HELLO", junk, sizeof junk);
     drain(lcm);
-    assert_int_equal(plant.peers.refused, 8);
+    assert_int_equal(plant.peers.refused, 9);
     assert_int_equal(peers_heard(&plant.peers), 0);
     assert_int_equal(plant.peers.others, 0);
-    assert_int_equal(plant.seal.refused[SEAL_CH_HELLO][SEAL_MALFORMED], 8);
+    assert_int_equal(plant.seal.refused[SEAL_CH_HELLO][SEAL_MALFORMED], 9);
     lcm_destroy(lcm);
 }
 

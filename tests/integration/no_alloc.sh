@@ -1,7 +1,10 @@
 #!/usr/bin/env bash
 # The 1 kHz path allocates nothing: under valgrind, the plant's and the controller's heap
-# allocation counts are the same for a 0.5 s and a 1.5 s lockstep run (1000 more ticks), so
-# every allocation (LCM's included) is start-up or shut-down work.
+# allocation counts for a 1.5 s lockstep run (1000 more ticks) exceed a 0.5 s run's by fewer than
+# 10, so every allocation (LCM's included) is start-up or shut-down work: one per tick would add
+# 1000, one per RIG_STATUS period 50. Not equal: since the processes say hello at start
+# (rig/peers.h), the plant's start-up count varies by a few with the timing of that exchange
+# (2819 or 2824 here, for either duration).
 source "$(dirname "$0")/common.bash"
 w=$(workdir no_alloc)
 command -v valgrind >/dev/null || { notok "valgrind installed (scripts/install-deps.sh)"; finish; }
@@ -23,6 +26,7 @@ done
 for p in plant controller; do
   a=$(allocs "$w/$p-0.5.txt") b=$(allocs "$w/$p-1.5.txt")
   echo "# $p: $a allocations for 500 ticks, $b for 1500"
-  check "$p allocates nothing per tick" test -n "$a" -a "${a:-0}" -gt 0 -a "$a" = "$b"
+  check "$p allocates nothing per tick (1000 more ticks: $((b - a)) more allocations, fewer than 10)" \
+    test -n "$a" -a "${a:-0}" -gt 0 -a -n "$b" -a $((b - a)) -lt 10
 done
 finish

@@ -104,6 +104,7 @@ static void hostile_hellos_refused(void **state)
     start(&plant, lcm, SEAL_PLANT, "probe");
     msg_hello_t bad[] = {
         { .role = 9, .rig = "probe", .host = "h", .pid = 1, .stream_from_us = -1 },                /* no such role */
+        { .role = -1, .rig = "probe", .host = "h", .pid = 1, .stream_from_us = -1 },               /* nor this */
         { .role = 2, .rig = "", .host = "h", .pid = 1, .stream_from_us = -1 },                     /* no rig */
         { .role = 2, .rig = "probe", .host = "h", .pid = 0, .stream_from_us = -1 },                /* no pid */
         { .role = 2, .rig = "probe", .host = "h", .pid = 1, .heard = 0x40, .stream_from_us = -1 }, /* heard what? */

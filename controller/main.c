@@ -176,10 +176,11 @@ int main(int argc, char **argv)
     static peers_t peers;
     const cli_peers_t how = { .stream_from_us = -1, .on_peer = on_hello, .user = &c };
     int rc = shadow ? 0 : cli_peers(&peers, &cli, &spec, &cfg, lcm, &c.seal, SEAL_CONTROLLER, &how);
-    if (rc) {
+    if (rc < 0) {
         controller_close(&c);
-        return rc < 0 ? 1 : 0;
+        return 1;
     }
+    rc = 0; /* stopped while starting: the loop ends at once, the stats are written as ever */
     int32_t faults_said = 0;
     /* real time: at most CONTROLLER_MESSAGES_PER_PERIOD waits that handled datagrams a tick's period (each
      * handles at most one per handle: the bus, the state's lane) */

@@ -157,7 +157,7 @@ static void lockstep_answers_the_states_seq(void **unused)
     assert_int_equal(c.command.state_seq, 4);
     assert_int_equal(c.late_states, 1);
     assert_int_equal(c.rejected_state, 1); /* the altered "resend" above, not this one */
-    state(6, 0, 0, 0); /* waiting (not ticked), then 5 arrives late: 6 stays the one to answer */
+    state(6, 0, 0, 0);                     /* waiting (not ticked), then 5 arrives late: 6 stays the one to answer */
     state(5, 0, 0, 0);
     tick();
     assert_int_equal(c.command.state_seq, 6);

@@ -515,8 +515,9 @@ void controller_stats_json(const controller_t *c, FILE *f)
                                      { "state_transit", &c->state_transit },
                                      { "wake_to_command", &c->wake_to_command } };
     timing_json_each(f, hists, sizeof hists / sizeof hists[0]);
-    fprintf(f, ",\"missed\":%lld,\"missed_states\":%lld,\"late_states\":%lld", (long long)c->missed_deadlines,
-            (long long)c->missed_states, (long long)c->late_states);
+    fprintf(f, ",\"missed\":%lld,\"missed_states\":%lld,\"late_states\":%lld,\"duplicate_targets\":%lld",
+            (long long)c->missed_deadlines, (long long)c->missed_states, (long long)c->late_states,
+            (long long)(c->targets.duplicates + c->probe.count[PROBE_DUPLICATE]));
     if (c->record) record_json(c->record, f);
     if (c->state_lane) lane_json(f, c->state_lane);
     fprintf(f, "}\n");

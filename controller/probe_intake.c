@@ -23,6 +23,21 @@ static bool overtaken(const probe_intake_t *in, const rig_probe_target_t *m, int
     return true;
 }
 
+static bool same(const probe_target_in_t *t, const rig_probe_target_t *m)
+{
+    return t->seq == m->seq && t->utime == m->utime && t->psi == m->psi && t->theta == m->theta && t->phi == m->phi &&
+           t->contact_force == m->contact_force && t->engage == m->engage;
+}
+
+/* The very target again, waiting or in effect: a resend, taken once. */
+static bool held(const probe_intake_t *in, const rig_probe_target_t *m)
+{
+    if (in->current.seq >= 0 && same(&in->current, m)) return true;
+    for (int i = 0; i < in->num_pending; i++)
+        if (same(&in->pending[i], m)) return true;
+    return false;
+}
+
 static probe_verdict_t judge(const probe_intake_t *in, const rig_probe_target_t *m, int64_t now_us)
 {
     if (!isfinite(m->psi) || !isfinite(m->theta) || !isfinite(m->phi) || !isfinite(m->contact_force))
@@ -30,6 +45,8 @@ static probe_verdict_t judge(const probe_intake_t *in, const rig_probe_target_t 
     /* checked before any arithmetic on it (issue 12, D9: utime INT64_MAX overflowed below) */
     if (!limit_time_ok(m->utime) || (now_us >= 0 && limit_ahead_by_more(m->utime, now_us, in->max_lead_us)))
         return PROBE_INVALID;
+    /* unauthenticated, a copy is a resend; with a key it cannot be told from a replay, and is one */
+    if (!in->key && held(in, m)) return PROBE_DUPLICATE;
     /* newer: a higher seq, or a stream begun again (a restarted teleop counts from 0) */
     bool newer = in->newest.seq < 0 || m->seq > in->newest.seq || m->utime > in->newest.utime + in->stream_timeout_us ||
                  overtaken(in, m, now_us);
@@ -103,7 +120,7 @@ const probe_target_in_t *probe_intake_newest(const probe_intake_t *in)
 
 const char *probe_verdict_name(probe_verdict_t v)
 {
-    static const char *const names[PROBE_VERDICTS] = { "accepted", "invalid", "out of order",
-                                                       "unsigned", "forged",  "replayed" };
+    static const char *const names[PROBE_VERDICTS] = { "accepted", "invalid",  "out of order", "unsigned",
+                                                       "forged",   "replayed", "duplicate" };
     return v < PROBE_VERDICTS ? names[v] : "?";
 }

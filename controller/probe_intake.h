@@ -6,6 +6,8 @@
  *   - authenticated mode (a key): unsigned (no code), forged (the code does not verify: wrong
  *     key, altered field), replayed (authentic but not new, as below, or older than the stream
  *     timeout against the plant's clock: a capture played back later);
+ *   - duplicate (unauthenticated): the very target waiting or in effect again (a lockstep teleop
+ *     sends again what is not yet in effect when the plant sends a state again); not a refusal;
  *   - out of order (unauthenticated): not new, i.e. seq not above the newest (duplicate,
  *     reordered), unless the stream restarted (a teleop begun again counts from 0: its utime
  *     lies a stream timeout beyond the newest target's). A target overtaken on the way by a
@@ -32,6 +34,7 @@ typedef enum {
     PROBE_UNSIGNED,
     PROBE_FORGED,
     PROBE_REPLAYED,
+    PROBE_DUPLICATE, /* unauthenticated: a copy of a target waiting or in effect (a lockstep resend) */
     PROBE_VERDICTS
 } probe_verdict_t;
 

@@ -17,8 +17,21 @@ static bool too_far_ahead(const targets_t *t, int64_t utime)
     return t->now_us >= 0 && limit_ahead_by_more(utime, t->now_us, t->max_lead_us);
 }
 
+/* The same target again (its seq and time): one held already, waiting or in effect. */
+static bool held(const targets_t *t, const msg_joint_target_t *target)
+{
+    if (t->have_current && t->current.seq == target->seq && t->current.utime == target->utime) return true;
+    for (int i = 0; i < t->count; i++)
+        if (t->pending[i].seq == target->seq && t->pending[i].utime == target->utime) return true;
+    return false;
+}
+
 bool targets_offer(targets_t *t, const msg_joint_target_t *target)
 {
+    if (target->num_joints == t->num_joints && held(t, target)) { /* a lockstep resend: taken once */
+        t->duplicates++;
+        return true;
+    }
     if (target->num_joints != t->num_joints || t->count == TARGETS_CAPACITY) return false;
     if (!limit_time_ok(target->utime) || too_far_ahead(t, target->utime)) return false;
     if (t->have_current && target->utime < t->current.utime) return false; /* late: would step back */

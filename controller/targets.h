@@ -24,10 +24,12 @@ typedef struct {
     int64_t max_lead_us;   /* how far after now_us a target may take effect */
     int64_t now_us;        /* the state time last asked (targets_at); -1: none yet */
     int64_t dropped;       /* queued before the first state, past its lead: dropped at it */
+    int64_t duplicates;    /* the same target again (a lockstep resend): kept once */
 } targets_t;
 
 void targets_init(targets_t *t, int num_joints, int64_t max_lead_us);
-/* Queues a target. Returns false (and keeps nothing) for a wrong joint count, a non-finite
+/* Queues a target; the same target again (seq and utime of one held: a lockstep resend) is
+ * counted in duplicates and changes nothing. Returns false (and keeps nothing) for a wrong joint count, a non-finite
  * position, a utime outside 0 .. LIMIT_TIME_US or more than max_lead_us after the state time,
  * a full queue, or a time before the target in effect (it arrived too late). */
 bool targets_offer(targets_t *t, const msg_joint_target_t *target);

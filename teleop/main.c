@@ -20,7 +20,18 @@
 #include "core/tick.h"
 #include "stream.h"
 
-#define TELEOP_POLL_US 10000 /* longest wait, so that a silent plant is seen within it */
+#define TELEOP_POLL_US 10000   /* longest wait, so that a silent plant is seen within it */
+#define TELEOP_KEPT 64         /* targets kept as sent, for a lockstep resend */
+#define TELEOP_KEPT_BYTES 1024 /* the longest kept (a sealed joint target of 8 joints is ~500) */
+
+/* A target as it was published (sealed): in lockstep a state the plant sends again means its
+ * answer is late, perhaps for a target lost on the way, so those not yet in effect go again. */
+typedef struct {
+    int64_t utime;
+    const char *channel;
+    int len; /* 0: empty */
+    uint8_t bytes[TELEOP_KEPT_BYTES];
+} kept_target_t;
 
 typedef struct {
     rig_config_t cfg;
@@ -37,11 +48,15 @@ typedef struct {
     int64_t silent_after_us;    /* controller.state_timeout_us (lockstep: at least controller.lockstep_wait_us) */
     bool holding;
     link_key_t key;
-    bool sign;              /* link.auth_key: sign every RIG_PROBE_TARGET */
-    seal_t seal;            /* the bus's (core/seal.h) */
-    record_t record;        /* --record: every target published (core/record.h) */
-    record_report_t report; /* its health on RIG_RECORD (core/record_report.h) */
-    peers_t peers;          /* its hello, and the rig's other processes heard (rig/peers.h) */
+    bool sign;                       /* link.auth_key: sign every RIG_PROBE_TARGET */
+    seal_t seal;                     /* the bus's (core/seal.h) */
+    record_t record;                 /* --record: every target published (core/record.h) */
+    record_report_t report;          /* its health on RIG_RECORD (core/record_report.h) */
+    peers_t peers;                   /* its hello, and the rig's other processes heard (rig/peers.h) */
+    kept_target_t kept[TELEOP_KEPT]; /* the newest sent, for a lockstep resend */
+    int kept_next;
+    int64_t last_seq; /* of the newest state; -1 before one */
+    int64_t resent;   /* targets sent again */
     uint8_t buf[MSG_MAX_BYTES];
 } teleop_t;
 
@@ -61,6 +76,14 @@ static void on_state(const lcm_recv_buf_t *rbuf, const char *channel, void *user
     /* one plant's clock: a second plant's states (its own sim time, in lockstep) would pull the
      * stream's clock back and forth; another is taken once the one followed has gone silent */
     if (!seal_follow(&t->plant, &from, plant_quiet(t, tick_monotonic_us()))) return;
+    if (t->cli.lockstep && s.seq == t->last_seq) /* sent again: its answer is late */
+        for (int i = 0; i < TELEOP_KEPT; i++) {
+            const kept_target_t *k = &t->kept[i];
+            if (!k->len || k->utime < s.utime) continue; /* in effect already: not what it waits for */
+            lcm_publish(t->lcm, k->channel, k->bytes, (unsigned)k->len);
+            t->resent++;
+        }
+    t->last_seq = s.seq;
     t->clock_us = s.utime;
     t->last_state_mono_us = tick_monotonic_us();
 }
@@ -83,13 +106,32 @@ static bool plant_silent(teleop_t *t, int64_t *since_us)
     return silent;
 }
 
+/* Publishes the N bytes in t->buf on CHANNEL, sealed and recorded, and keeps them (a target
+ * taking effect at UTIME) for a resend. */
+static void publish_target(teleop_t *t, const char *channel, int n, int64_t utime)
+{
+    int64_t now = tick_wall_us();
+    kept_target_t *k = &t->kept[t->kept_next];
+    if (n > 0 && n + SEAL_BYTES <= TELEOP_KEPT_BYTES) {
+        memcpy(k->bytes, t->buf, (size_t)n);
+        int sealed = seal_append(&t->seal, channel, k->bytes, n, (int)sizeof k->bytes, now);
+        k->len = sealed > 0 ? sealed : 0;
+        if (k->len) {
+            k->utime = utime, k->channel = channel;
+            t->kept_next = (t->kept_next + 1) % TELEOP_KEPT;
+            lcm_publish(t->lcm, channel, k->bytes, (unsigned)k->len);
+            record_put(&t->record, channel, now, k->bytes, k->len);
+        }
+    } else if (n > 0) {
+        seal_publish_recorded(&t->seal, t->lcm, channel, t->buf, n, now, &t->record, now);
+    }
+    record_report_process(&t->report, &t->seal, t->lcm, now, now);
+}
+
 static void publish_joint_target(void *user, const msg_joint_target_t *m)
 {
     teleop_t *t = user;
-    int n = msg_joint_target_encode(m, t->buf, sizeof t->buf);
-    int64_t now = tick_wall_us();
-    seal_publish_recorded(&t->seal, t->lcm, t->ch_target, t->buf, n, now, &t->record, now);
-    record_report_process(&t->report, &t->seal, t->lcm, now, now);
+    publish_target(t, t->ch_target, msg_joint_target_encode(m, t->buf, sizeof t->buf), m->utime);
 }
 
 /* the expert's dummy probe: orientation, force, engage */
@@ -98,10 +140,7 @@ static void publish_probe_target(void *user, const rig_probe_target_t *target)
     teleop_t *t = user;
     rig_probe_target_t m = *target;
     if (t->sign) link_sign(&t->key, &m);
-    int n = rig_probe_target_t_encode(t->buf, 0, sizeof t->buf, &m);
-    int64_t now = tick_wall_us();
-    if (n > 0) seal_publish_recorded(&t->seal, t->lcm, t->ch_probe, t->buf, n, now, &t->record, now);
-    record_report_process(&t->report, &t->seal, t->lcm, now, now);
+    publish_target(t, t->ch_probe, rig_probe_target_t_encode(t->buf, 0, sizeof t->buf, &m), m.utime);
 }
 
 static const char *const extra_options[] = { "--script=FILE", "--loop", "--interactive", "--joystick=DEV", "--optional",
@@ -238,6 +277,7 @@ static void stream_real_time(teleop_t *t)
 int main(int argc, char **argv)
 {
     static teleop_t t;
+    t.last_seq = -1;
     cli_parse(&t.cli, &spec, argc, argv, &t.cfg);
     char err[ERR_LEN];
     if ((t.sign = t.cfg.link.auth_key[0]) && link_key_load(&t.key, t.cfg.link.auth_key, err)) {
@@ -278,8 +318,8 @@ int main(int argc, char **argv)
         fprintf(stderr, "rig-teleop: LCM receive failed\n");
         return 1;
     }
-    fprintf(stderr, "rig-teleop: %s after %lld targets\n", stream_done(&t.stream) ? "script done" : "stopped",
-            (long long)stream_sent(&t.stream));
+    fprintf(stderr, "rig-teleop: %s after %lld targets (%lld sent again for a state sent again)\n",
+            stream_done(&t.stream) ? "script done" : "stopped", (long long)stream_sent(&t.stream), (long long)t.resent);
     script_free(&t.script);
     close_bus(&t);
     return record_close(&t.record) ? 1 : 0; /* what was lost was said */

@@ -105,6 +105,10 @@ cases=(
 runs=()
 for c in "${cases[@]}"; do runs+=("${c%% *} ctp"); done
 runs+=("probe-law tcp" "probe-law pct")
+# L: the hub also loses 1 % of the messages, each way (states, commands, targets, hellos): each is
+# recovered by the plant's resend (every 20 ms here), the controller's answer again, and teleop's
+# sending again what is not yet in effect when it hears a state again
+runs+=("probe-law ctpL" "exo2-push ctpL" "probe-r1-step ctpL")
 declare -A spec
 for c in "${cases[@]}"; do spec[${c%% *}]=$c; done
 
@@ -125,14 +129,15 @@ hub_run() { # hub_run NAME ORDER LANE: through the hub, each process on its own 
   local name=$1 order=$2 lane=$3 rig duration teleop rest sets peers
   read -r name rig duration teleop rest <<<"${spec[$1]}"
   read -ra sets <<<"$rest"
-  local d=$w/$name.$order port=$((base + 1 + 3 * lane))
+  local d=$w/$name.$order port=$((base + 1 + 3 * lane)) lossy=()
   mkdir -p "$d"
   local common=(--lockstep --set controller.start_enabled=true --set "plant.duration_s=$duration" "${sets[@]}"
     --config "$here/config/$rig.yaml")
+  case $order in *L) order=${order%L} lossy=(--loss 0.01) common+=(--set plant.lockstep_resend_us=20000) ;; esac
   local uc ut up relay p plant=
   uc=$(bus_url $port) ut=$(bus_url $((port + 1))) up=$(bus_url $((port + 2)))
   local mine=()
-  "$bin/rig-relay" --hub "$uc$big,$ut$big,$up$big" --delay-ms 2 --jitter-ms 2 --seed $((lane + 1)) 2> "$d/relay.log" &
+  "$bin/rig-relay" --hub "$uc$big,$ut$big,$up$big" --delay-ms 2 --jitter-ms 2 --seed $((lane + 1)) "${lossy[@]}" 2> "$d/relay.log" &
   relay=$!
   wait_log "$d/relay.log" ready $relay || echo "hub did not start" >> "$d/errors"
   for ((k = 0; k < 3; k++)); do
@@ -244,6 +249,10 @@ for r in "${runs[@]}"; do
   printf '# %-15s %-5s %-27s %-27s %s\n' "$n" "$o" "${sstates:-?} ${sdigest:-none}" "${hstates:-?} ${hdigest:-none}" \
     "$htick"
   [ -s "$w/$n.$o/errors" ] && sed "s/^/#   $n $o: /" "$w/$n.$o/errors"
+  case $o in *L) # what was lost and how it came back
+    echo "#   $n $o: teleop: $(sed -n 's/.*(\([0-9]* sent again\) .*/\1/p' "$w/$n.$o/teleop.log" 2>/dev/null);" \
+      "controller: $(grep -o '"duplicate_targets":[0-9]*\|"late_states":[0-9]*' "$w/$n.$o/controller.json" | tr '\n' ' ')" ;;
+  esac
   grep -h "overflowed" "$w/$n.$o/relay.log" | grep -v " 0 lost, [0-9]* echoes suppressed, 0 overflowed" |
     sed "s/^/#   $n $o: /"
   what="$n ($o): the hub run's state digest is the single-host run's ($sstates states $sdigest, single-host rc $src)"

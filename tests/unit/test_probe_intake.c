@@ -72,8 +72,11 @@ static void unauthenticated_drops_duplicates_and_reordered(void **state)
     rig_probe_target_t a = target(10000, 5), b = target(20000, 6);
     assert_int_equal(probe_intake_offer(&in, &a, 0), PROBE_ACCEPTED);
     assert_int_equal(probe_intake_offer(&in, &b, 0), PROBE_ACCEPTED);
-    assert_int_equal(probe_intake_offer(&in, &b, 0), PROBE_OUT_OF_ORDER); /* duplicate */
-    assert_int_equal(probe_intake_offer(&in, &a, 0), PROBE_OUT_OF_ORDER); /* reordered */
+    assert_int_equal(probe_intake_offer(&in, &b, 0), PROBE_DUPLICATE); /* the same again, waiting: a resend */
+    rig_probe_target_t a2 = a;
+    a2.psi += 0.1; /* seq 5 again, but another target: not new */
+    assert_int_equal(probe_intake_offer(&in, &a2, 0), PROBE_OUT_OF_ORDER);
+    assert_int_equal(probe_intake_at(&in, 10000)->psi, a.psi); /* the copy changed nothing */
     rig_probe_target_t nan = target(30000, 7);
     nan.theta = NAN;
     assert_int_equal(probe_intake_offer(&in, &nan, 0), PROBE_INVALID);
@@ -82,7 +85,8 @@ static void unauthenticated_drops_duplicates_and_reordered(void **state)
     rig_probe_target_t again = target(20000 + TIMEOUT_US + 1, 0);
     assert_int_equal(probe_intake_offer(&in, &again, 0), PROBE_ACCEPTED);
     assert_int_equal(in.count[PROBE_ACCEPTED], 3);
-    assert_int_equal(in.count[PROBE_OUT_OF_ORDER], 2);
+    assert_int_equal(in.count[PROBE_OUT_OF_ORDER], 1);
+    assert_int_equal(in.count[PROBE_DUPLICATE], 1);
     assert_int_equal(in.count[PROBE_INVALID], 1);
 }
 
@@ -203,7 +207,7 @@ static void overtaken_target_is_taken_until_its_time(void **state)
     assert_int_equal(probe_intake_offer(&in, &m[2], 0), PROBE_ACCEPTED);
     assert_false(probe_intake_ready(&in, 20000)); /* 1 promised, not come */
     assert_int_equal(probe_intake_offer(&in, &m[1], 0), PROBE_ACCEPTED);
-    assert_int_equal(probe_intake_offer(&in, &m[1], 0), PROBE_OUT_OF_ORDER); /* a copy: waiting already */
+    assert_int_equal(probe_intake_offer(&in, &m[1], 0), PROBE_DUPLICATE); /* a copy: waiting already */
     assert_true(probe_intake_ready(&in, 39999));
     assert_int_equal(probe_intake_newest(&in)->seq, 2);
     for (int k = 0; k < 3; k++) assert_int_equal(probe_intake_at(&in, 10000 * (k + 1))->seq, k);

@@ -259,7 +259,15 @@ static void promised_targets_reordered_and_announced(void **state)
     assert_true(targets_offer(&t, &m[0]));
     assert_true(targets_ready(&t, 29999));
     assert_false(targets_ready(&t, 30000));
+    assert_true(targets_offer(&t, &m[1])); /* sent again (a lockstep resend): held once */
+    assert_int_equal(t.count, 3);
+    assert_int_equal(t.duplicates, 1);
     for (int k = 0; k < 3; k++) assert_true(current_id(&t, 10000 * k) == k + 1);
+    assert_true(targets_offer(&t, &m[2])); /* the one in effect again */
+    assert_int_equal(t.count, 0);
+    assert_int_equal(t.duplicates, 2);
+    msg_joint_target_t other = mk(15000, 9); /* seq 9 at 15 ms: not a copy, and late */
+    assert_false(targets_offer(&t, &other));
 }
 
 static void promised_targets(void **state)

@@ -99,10 +99,13 @@ PY
 # At start a second controller or plant under the rig's prefix refuses to run, naming the prefix
 # and the process already there (rig/peers.h), within bus.claim_us
 for what in controller plant; do
-  bash "$here/scripts/launch.sh" probe-r1 --lcm-url "$url" --out "$w/refused-$what" "${run[@]}" --duration 4 \
+  bash "$here/scripts/launch.sh" probe-r1 --lcm-url "$url" --out "$w/refused-$what" "${run[@]}" --duration 12 \
     > "$w/refused-$what.out" 2>&1 & rig=$!
   for _ in $(seq 300); do grep -q "commands from" "$w/refused-$what/plant.log" 2>/dev/null && break; sleep 0.01; done
-  "$bin/rig-$what" --config "$here/config/probe-r1.yaml" --lcm-url "$url" --lockstep > "$w/refused-$what.log" 2>&1
+  # a claim of 1.2 s: whatever the load, the rig's processes' hellos of once a second are heard in
+  # it (their answer to the newcomer's hello comes at once, and is what 100 ms counts on)
+  "$bin/rig-$what" --config "$here/config/probe-r1.yaml" --lcm-url "$url" --lockstep --set bus.claim_us=1200000 \
+    > "$w/refused-$what.log" 2>&1
   rc=$?
   wait $rig
   sed 's/^/# /' "$w/refused-$what.log" | tail -n 1

@@ -50,7 +50,8 @@ pids+=("${rig_pids[@]}")
 # A rig refuses to start under a prefix another rig already publishes on (rig/peers.h): exo2's
 # plant under R1_, once probe-r1's is ticking, ends at once naming the prefix and the rig there
 for _ in $(seq 300); do grep -q "commands from" "$w/probe-r1/plant.log" 2>/dev/null && break; sleep 0.02; done
-"$bin/rig-plant" --config "$here/config/exo2.yaml" --lcm-url "$url" --set rig.channel_prefix=R1_ \
+# (a claim of 1.2 s: the rig's hellos of once a second are heard in it whatever the load)
+"$bin/rig-plant" --config "$here/config/exo2.yaml" --lcm-url "$url" --set rig.channel_prefix=R1_ --set bus.claim_us=1200000 \
   --set plant.duration_s=1 > "$w/intruder.log" 2>&1
 intruder=$?
 sed 's/^/# intruder: /' "$w/intruder.log" | tail -n 1

@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # make test: every unit test binary (cmocka, TAP output) and every integration script, each
 # counted; ends with the plain line "N passed, N failed[, N skipped]". Integration scripts exit
-# 0 on success and print "ok - ...", "not ok - ..." or "ok - ... # SKIP why" for each check.
+# 0 on success and print "ok - ...", "not ok - ..." or "ok - ... # SKIP why" for each check; a
+# script that cannot run here at all prints its SKIP line and exits 77.
 set -u
 here=$(cd "$(dirname "$0")/.." && pwd)
 cd "$here"
@@ -52,7 +53,10 @@ for t in tests/integration/*.sh; do
   mkdir -p "$build/tests" && echo "$out" > "$build/tests/$name.out"
   before=$failed
   count "$name" <<<"$out"
-  if [ $rc -ne 0 ] && [ $failed = $before ]; then
+  # 77: the test could not run here and said why in its "# SKIP" line (automake's convention)
+  if [ $rc = 77 ] && [ $failed = $before ] && grep -q '^ok .*# SKIP' <<<"$out"; then
+    :
+  elif [ $rc -ne 0 ] && [ $failed = $before ]; then
     failed=$((failed + 1)); failures+=("$name: exit status $rc"); echo "$out" | tail -20
   fi
   echo "  $name: $(grep -c '^ok' <<<"$out") ok, exit $rc, $(( $(date +%s) - start )) s"

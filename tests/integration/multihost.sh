@@ -21,7 +21,8 @@
 #     ends well, each writes its part's files, the digest equals the single host's;
 #  e. bad setups (a peer on another port, no multicast route, ttl=0 and no peer heard): each ends
 #     within bus.peer_timeout_us with a message naming the URL and the likely cause.
-# Skips (ok # SKIP) where namespaces cannot be made (not root, no netns support).
+# Skips (ok # SKIP, exit 77) where namespaces cannot be made (not root, no netns support); with
+# CI=true as root that is a failure.
 source "$(dirname "$0")/common.bash"
 source "$(dirname "$0")/netns.bash"
 port=$((7851 + ${HILRIG_TEST_PORT_OFFSET:-0}))

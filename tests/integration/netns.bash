@@ -13,8 +13,8 @@
 #                            Returns 1 with the reason in NETNS_WHY (nothing left behind) when
 #                            namespaces cannot be made here (not root, no ip, refused).
 #   netns_need PREFIX N PORT WHAT   netns_up, or the test's skip of WHAT ("ok - WHAT # SKIP why")
-#                            and the end of the test with status 0: tests/run.sh counts a skip by
-#                            that line, and any non-zero status without a "not ok" as a failure
+#                            and the end of the test with status 77 (tests/run.sh: a skip); with
+#                            CI=true as root, where they must be made, "not ok" and status 1
 #   netns_exec K CMD...      CMD in the K-th namespace (ip netns exec), in the foreground
 #   netns_spawn K LOG CMD... CMD in the K-th namespace in the background, its stdout and stderr
 #                            into LOG; NETNS_PID is CMD's own pid (ip netns exec execs it), to
@@ -125,6 +125,11 @@ netns_up() {
 netns_need() {
   local what=$4
   netns_up "$1" "$2" "$3" && return 0
+  # CI runs as root: there the namespaces must be made, and a failure to is the test's failure
+  if [ "${CI:-}" = true ] && [ "$(id -u)" = 0 ]; then
+    echo "not ok - $what: CI as root must make network namespaces: $NETNS_WHY"
+    exit 1
+  fi
   echo "ok - $what # SKIP $NETNS_WHY"
-  exit 0
+  exit 77
 }

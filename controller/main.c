@@ -187,7 +187,7 @@ int main(int argc, char **argv)
     bool budgeted = !cli.lockstep && !shadow;
     int64_t window_end = 0;
     int handled = 0;
-    while (!cli_stopping()) {
+    while (!cli_stopping() && !peers.evicted) {
         int64_t now = tick_monotonic_us();
         if (now >= window_end) window_end = now + cfg.period_us, handled = 0;
         if (budgeted && handled >= CONTROLLER_MESSAGES_PER_PERIOD) {
@@ -205,6 +205,11 @@ int main(int argc, char **argv)
         controller_tick(&c, tick_monotonic_us());
         if (!shadow) peers_process(&peers, tick_wall_us());
         if (c.modes.fault != faults_said) say_faults(&c, &faults_said);
+    }
+    if (peers.evicted) { /* started all the same (its claim heard nothing): the older one stays */
+        char why[ERR_LEN];
+        fprintf(stderr, "rig-controller: stopping: %s\n", peers_why(&peers, bus_url(cli.lcm_url), why));
+        rc = 1;
     }
     const char *stats = cli_extra(&cli, "--stats");
     if (stats && write_stats(&c, stats)) rc = 1;

@@ -197,8 +197,9 @@ static int wait_either(plant_t *p, int64_t timeout_us, int extra_fd, int (*on_ex
 int plant_lockstep_wait(plant_t *p, int extra_fd, int (*on_extra)(plant_t *p, void *user), void *user)
 {
     int64_t since = tick_monotonic_us(), quiet_since = since;
-    while (!cli_stopping()) {
+    while (!cli_stopping() && !p->peers.evicted) {
         int64_t now = tick_monotonic_us();
+        peers_process(&p->peers, tick_wall_us());           /* a newcomer's hello is answered while we wait too */
         if (now - since > p->cfg.plant.lockstep_timeout_us) /* issue 12, W7: it waited forever */
             return err_set(p->err,
                            "lockstep: no command answering state %lld for %.1f s (plant.lockstep_timeout_us = %lld): "
@@ -232,6 +233,6 @@ void plant_close_bus(plant_t *p)
 
 bool plant_done(const plant_t *p)
 {
-    return cli_stopping() || p->record_failed ||
+    return cli_stopping() || p->record_failed || p->peers.evicted ||
            (p->cfg.plant.duration_s > 0 && (double)plant_tick_us(p, p->k) * 1e-6 >= p->cfg.plant.duration_s - 1e-9);
 }

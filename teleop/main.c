@@ -246,7 +246,7 @@ static int stream_lockstep(teleop_t *t)
     stream_start(&t->stream, 0);
     stream_process(&t->stream, 0);
     int64_t held_since = 0;
-    while (!cli_stopping() && !stream_done(&t->stream)) {
+    while (!cli_stopping() && !stream_done(&t->stream) && !t->peers.evicted) {
         if (bus_handle(t->lcm_state, TELEOP_POLL_US) < 0) return -1;
         if (!plant_silent(t, &held_since)) stream_process(&t->stream, t->clock_us); /* sim time: nothing to shift */
         /* a controller that joins now is owed the stream from the next target on */
@@ -261,7 +261,7 @@ static void stream_real_time(teleop_t *t)
 {
     stream_start(&t->stream, tick_wall_us() + t->cfg.teleop.lead_us); /* first sample takes effect after one lead */
     int64_t held_since = 0;
-    for (int64_t due = stream_due_us(&t->stream); !cli_stopping() && !stream_done(&t->stream);) {
+    for (int64_t due = stream_due_us(&t->stream); !cli_stopping() && !stream_done(&t->stream) && !t->peers.evicted;) {
         int64_t wait = t->holding ? TELEOP_POLL_US : due - tick_wall_us(); /* holding: nothing is due */
         if (wait > TELEOP_POLL_US) wait = TELEOP_POLL_US; /* the plant's silence is seen within one poll */
         if (wait > 0) bus_handle(t->lcm_state, wait);     /* sleeps, and keeps the state queue drained */
@@ -318,9 +318,13 @@ int main(int argc, char **argv)
         fprintf(stderr, "rig-teleop: LCM receive failed\n");
         return 1;
     }
+    if (t.peers.evicted) { /* started all the same (its claim heard nothing): the older one stays */
+        char why[ERR_LEN];
+        fprintf(stderr, "rig-teleop: stopping: %s\n", peers_why(&t.peers, bus_url(t.cli.lcm_url), why));
+    }
     fprintf(stderr, "rig-teleop: %s after %lld targets (%lld sent again for a state sent again)\n",
             stream_done(&t.stream) ? "script done" : "stopped", (long long)stream_sent(&t.stream), (long long)t.resent);
     script_free(&t.script);
     close_bus(&t);
-    return record_close(&t.record) ? 1 : 0; /* what was lost was said */
+    return record_close(&t.record) || t.peers.evicted ? 1 : 0; /* what was lost was said */
 }

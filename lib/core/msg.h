@@ -159,6 +159,7 @@ typedef struct {
     STRING(rig, MSG_RIG_NAME_LEN) \
     STRING(host, MSG_HOST_LEN) \
     SCALAR(int32_t, pid) \
+    SCALAR(int64_t, started_us) \
     SCALAR(int8_t, lockstep) \
     SCALAR(int8_t, heard) \
     SCALAR(int8_t, stream) \

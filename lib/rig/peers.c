@@ -22,6 +22,14 @@ static bool same_sender(const peer_t *a, const seal_sender_t *who, const msg_hel
     return seal_same(&a->who, who) && a->hello.pid == h->pid && !strcmp(a->hello.host, h->host);
 }
 
+/* A started before B (ties: the lower pid, then host): of two in conflict, A stays. */
+static bool older(const msg_hello_t *a, const msg_hello_t *b)
+{
+    if (a->started_us != b->started_us) return a->started_us < b->started_us;
+    if (a->pid != b->pid) return a->pid < b->pid;
+    return strcmp(a->host, b->host) < 0;
+}
+
 static void on_hello(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
 {
     peers_t *p = user;
@@ -40,11 +48,15 @@ static void on_hello(const lcm_recv_buf_t *rbuf, const char *channel, void *user
     bool known = slot->heard_us && same_sender(slot, &from, &h);
     /* another rig under our prefix, a second process of our role, or of another role while the
      * first still speaks: not a peer */
-    if (strcmp(h.rig, p->self.rig) || h.role == p->self.role ||
-        (!known && slot->heard_us && now - slot->heard_us < PEERS_GONE_US)) {
+    bool mine = strcmp(h.rig, p->self.rig) || h.role == p->self.role; /* a conflict of this process's */
+    if (mine || (!known && slot->heard_us && now - slot->heard_us < PEERS_GONE_US)) {
         p->others++;
         p->other = (peer_t){ from, h, now };
         p->answer = true; /* so that a newcomer hears us before it starts */
+        if (mine && p->claims && older(&h, &p->self) && !p->evicted) {
+            p->evicted = true;
+            p->evictor = p->other;
+        }
         return;
     }
     *slot = (peer_t){ from, h, now };
@@ -61,9 +73,11 @@ int peers_init(peers_t *p, lcm_t *lcm, seal_t *seal, const char *prefix, seal_ro
     p->period_us = PEERS_WAITING_PERIOD_US;
     bus_channel(p->channel, prefix, "RIG_HELLO");
     snprintf(p->prefix, sizeof p->prefix, "%s", prefix ? prefix : "");
-    p->self = (msg_hello_t){
-        .role = (int8_t)role, .pid = (int32_t)getpid(), .lockstep = lockstep, .stream_from_us = -1
-    };
+    p->self = (msg_hello_t){ .role = (int8_t)role,
+                             .pid = (int32_t)getpid(),
+                             .started_us = tick_wall_us(),
+                             .lockstep = lockstep,
+                             .stream_from_us = -1 };
     snprintf(p->self.rig, sizeof p->self.rig, "%s", rig_name && rig_name[0] ? rig_name : "unnamed");
     if (gethostname(p->self.host, sizeof p->self.host - 1)) snprintf(p->self.host, sizeof p->self.host, "?");
     if (!lcm_subscribe(lcm, p->channel, on_hello, p)) {
@@ -167,19 +181,26 @@ static void say_timeout(const peers_t *p, unsigned roles, int64_t timeout_us, co
             peers_heard(p) ? role_list(peers_heard(p), heard) : "nobody", why);
 }
 
+const char *peers_why(const peers_t *p, const char *url, char err[ERR_LEN])
+{
+    const msg_hello_t *o = &p->evictor.hello;
+    err_set(err,
+            "prefix '%s' on %s is taken: the %s of rig '%s' (host %s, pid %d) already runs under it; give this rig "
+            "another rig.channel_prefix, or stop that one",
+            p->prefix, url, seal_role_name((seal_role_t)o->role), o->rig, o->host, (int)o->pid);
+    return err;
+}
+
 int peers_start(peers_t *p, unsigned roles, int64_t claim_us, int64_t timeout_us, const char *url, bool (*stop)(void),
                 char err[ERR_LEN])
 {
     int64_t start = tick_monotonic_us();
     p->period_us = PEERS_WAITING_PERIOD_US;
+    p->claims = claim_us > 0;
     for (;;) {
         peers_process(p, tick_wall_us());
-        if (p->others) {
-            const msg_hello_t *o = &p->other.hello;
-            err_set(err,
-                    "prefix '%s' on %s is taken: the %s of rig '%s' (host %s, pid %d) already runs under it; give "
-                    "this rig another rig.channel_prefix, or stop that one",
-                    p->prefix, url, seal_role_name((seal_role_t)o->role), o->rig, o->host, (int)o->pid);
+        if (p->evicted) {
+            peers_why(p, url, err);
             return -1;
         }
         int64_t elapsed = tick_monotonic_us() - start;

@@ -7,7 +7,11 @@
  *     heard and the likely causes.
  *   - At start every process listens bus.claim_us for another rig under its prefix (another
  *     rig.name, or a second process of its own role): it then refuses to start, naming the
- *     prefix and the other. Those already running answer a newcomer's hello at once.
+ *     prefix and the other. Those already running answer a newcomer's hello at once. Of two
+ *     that conflict the younger (later started_us) goes: at start it refuses, and one that
+ *     started all the same (it heard nothing in its claim: a lost datagram) is evicted when it
+ *     hears the older's hello of once a second, and ends. bus.claim_us = 0: no claim, a
+ *     conflict is only counted (the tests of the runtime defences use it).
  * A hello is sealed and opened like every message (seal.h), decoded bounded (msg.h), checked
  * whole (role, lengths, times), and refused and counted otherwise. Nothing here allocates; the
  * loop calls peers_process, which publishes at most one hello per call. */
@@ -43,14 +47,20 @@ typedef struct {
     int64_t next_us;        /* next hello due (wall) */
     int64_t period_us;
     int64_t last_answer_us;
-    bool answer;       /* a newcomer was heard: hello at once */
-    int64_t refused;   /* malformed or out of bounds */
-    int64_t others;    /* hellos from another rig, or a second process of a role */
-    peer_t other;      /* the newest of them */
+    bool answer;     /* a newcomer was heard: hello at once */
+    int64_t refused; /* malformed or out of bounds */
+    int64_t others;  /* hellos from another rig, or a second process of a role */
+    peer_t other;    /* the newest of them */
+    bool claims;     /* bus.claim_us > 0: an older process in conflict evicts this one */
+    bool evicted;    /* an older one is here: this process must go (peers_why says why) */
+    peer_t evictor;
     int publish_errno; /* the last failed hello's errno (no route for multicast), 0: none */
     void (*on_peer)(void *user, const msg_hello_t *h); /* a peer of this rig said hello */
     void *user;
 } peers_t;
+
+/* Why this process must go (evicted): "prefix 'P' on URL is taken: the plant of rig ...". */
+const char *peers_why(const peers_t *p, const char *url, char err[ERR_LEN]);
 
 /* Bits of msg_hello_t.heard / roles: 1 << seal role. */
 #define PEER_BIT(role) (1u << (role))

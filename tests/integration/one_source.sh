@@ -112,4 +112,16 @@ for what in controller plant; do
   check "a second $what at start: exit 1, naming the prefix and the $what already there (pid, rig)" bash -c \
     "[ $rc = 1 ] && grep -q \"prefix '' on $url is taken: the $what of rig 'probe-r1' (host $(hostname), pid \" '$w/refused-$what.log'"
 done
+# One that started all the same (a claim of 1 us hears nothing) is evicted once it hears the
+# older's hello (at once, or its once-a-second one), and ends
+bash "$here/scripts/launch.sh" probe-r1 --lcm-url "$url" --out "$w/evicted" "${run[@]}" --duration 12 \
+  > "$w/evicted.out" 2>&1 & rig=$!
+for _ in $(seq 300); do grep -q "commands from" "$w/evicted/plant.log" 2>/dev/null && break; sleep 0.01; done
+timeout 20 "$bin/rig-controller" --config "$here/config/probe-r1.yaml" --lcm-url "$url" --lockstep --set bus.claim_us=1 \
+  > "$w/evicted.log" 2>&1
+rc=$?
+wait $rig; rig_rc=$?
+sed 's/^/# /' "$w/evicted.log" | grep stopping
+check "a second controller past its claim: evicted (exit $rc), naming the one there; the rig's run unharmed (exit $rig_rc)" \
+  bash -c "[ $rc = 1 ] && [ $rig_rc = 0 ] && grep -q \"rig-controller: stopping: prefix '' on $url is taken: the controller of rig 'probe-r1'\" '$w/evicted.log'"
 finish

@@ -61,37 +61,70 @@ static void hear_each_other_in_two_rounds(void **state)
     lcm_destroy(lcm);
 }
 
-static void another_rig_and_a_second_controller_are_not_peers(void **state)
+/* Another rig under the prefix: the younger (a later started_us) refuses to start, naming the
+ * prefix and the older, which only counts it. */
+static void another_rig_the_younger_goes(void **state)
 {
     char err[ERR_LEN];
     lcm_t *lcm = bus_open("memq://", err);
-    static proc_t plant, exo2, second;
+    static proc_t plant, exo2;
     start(&plant, lcm, SEAL_PLANT, "probe");
     start(&exo2, lcm, SEAL_CONTROLLER, "exo2");
+    exo2.peers.self.started_us = plant.peers.self.started_us + 1; /* exo2 came second */
+    plant.peers.claims = exo2.peers.claims = true;                /* as peers_start sets it */
     peers_process(&exo2.peers, tick_wall_us());
     drain(lcm);
-    assert_int_equal(plant.peers.others, 1);
+    assert_int_equal(plant.peers.others, 1); /* heard, counted, not a peer, and the plant stays */
     assert_int_equal(peers_heard(&plant.peers), 0);
     assert_string_equal(plant.peers.other.hello.rig, "exo2");
-    /* peers_start says so, naming the prefix and the other rig */
-    assert_int_equal(peers_start(&plant.peers, 0, 0, 1000000, "memq://", NULL, err), -1);
-    assert_non_null(strstr(err, "prefix 'P_' on memq:// is taken: the controller of rig 'exo2'"));
+    assert_false(plant.peers.evicted);
+    /* exo2 hears the plant's answer: it must go, and says why */
+    peers_process(&plant.peers, tick_wall_us());
+    assert_int_equal(peers_start(&exo2.peers, 0, 50000, 1000000, "memq://", NULL, err), -1);
+    assert_true(exo2.peers.evicted);
+    assert_non_null(strstr(err, "prefix 'P_' on memq:// is taken: the plant of rig 'probe' (host "));
+    /* the plant, started before, stays through its own start */
+    assert_int_equal(peers_start(&plant.peers, 0, 50000, 1000000, "memq://", NULL, err), 0);
     lcm_destroy(lcm);
-    /* a second controller of the same rig while the first still speaks */
-    lcm = bus_open("memq://", err);
-    static proc_t first;
+}
+
+/* A second controller of the same rig: the peers count it; of the two controllers the younger is
+ * evicted whenever it hears the older (a claim that heard nothing, then the older's hello), the
+ * older is not; without a claim (bus.claim_us = 0) nobody is. */
+static void second_controller_the_younger_is_evicted(void **state)
+{
+    char err[ERR_LEN];
+    lcm_t *lcm = bus_open("memq://", err);
+    static proc_t plant, first, second;
     start(&plant, lcm, SEAL_PLANT, "probe");
     start(&first, lcm, SEAL_CONTROLLER, "probe");
     start(&second, lcm, SEAL_CONTROLLER, "probe");
     second.peers.self.pid++; /* another process (one pid in this test) */
+    second.peers.self.started_us = first.peers.self.started_us + 1;
+    first.peers.claims = second.peers.claims = true;
     peers_process(&first.peers, tick_wall_us());
     drain(lcm);
     assert_int_equal(peers_heard(&plant.peers), PEER_BIT(SEAL_CONTROLLER));
+    assert_true(second.peers.evicted); /* it heard the older */
+    assert_non_null(strstr(peers_why(&second.peers, "memq://", err),
+                           "prefix 'P_' on memq:// is taken: the controller of rig 'probe'"));
     peers_process(&second.peers, tick_wall_us());
     drain(lcm);
-    assert_int_equal(plant.peers.others, 1);
+    assert_int_equal(plant.peers.others, 1); /* a second controller while the first speaks */
     assert_int_equal(plant.peers.other.hello.pid, second.peers.self.pid);
-    assert_int_equal(first.peers.others, 1); /* the first hears a second of its own role */
+    assert_int_equal(first.peers.others, 1);
+    assert_false(first.peers.evicted);
+    lcm_destroy(lcm);
+    /* no claim: counted only */
+    lcm = bus_open("memq://", err);
+    start(&first, lcm, SEAL_CONTROLLER, "probe");
+    start(&second, lcm, SEAL_CONTROLLER, "probe");
+    second.peers.self.pid++;
+    second.peers.self.started_us = first.peers.self.started_us + 1;
+    peers_process(&first.peers, tick_wall_us());
+    drain(lcm);
+    assert_int_equal(second.peers.others, 1);
+    assert_false(second.peers.evicted);
     lcm_destroy(lcm);
 }
 
@@ -162,7 +195,8 @@ int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(hear_each_other_in_two_rounds),
-        cmocka_unit_test(another_rig_and_a_second_controller_are_not_peers),
+        cmocka_unit_test(another_rig_the_younger_goes),
+        cmocka_unit_test(second_controller_the_younger_is_evicted),
         cmocka_unit_test(hostile_hellos_refused),
         cmocka_unit_test(nobody_heard_names_what_and_why),
         cmocka_unit_test(roles_parsed),

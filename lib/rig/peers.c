@@ -53,7 +53,7 @@ static void on_hello(const lcm_recv_buf_t *rbuf, const char *channel, void *user
         p->others++;
         p->other = (peer_t){ from, h, now };
         p->answer = true; /* so that a newcomer hears us before it starts */
-        if (mine && p->claims && older(&h, &p->self) && !p->evicted) {
+        if (mine && p->claims && now < p->evictable_until_us && older(&h, &p->self) && !p->evicted) {
             p->evicted = true;
             p->evictor = p->other;
         }
@@ -71,6 +71,7 @@ int peers_init(peers_t *p, lcm_t *lcm, seal_t *seal, const char *prefix, seal_ro
     memset(p, 0, sizeof *p);
     p->lcm = lcm, p->seal = seal;
     p->period_us = PEERS_WAITING_PERIOD_US;
+    p->evictable_until_us = INT64_MAX; /* not started yet */
     bus_channel(p->channel, prefix, "RIG_HELLO");
     snprintf(p->prefix, sizeof p->prefix, "%s", prefix ? prefix : "");
     p->self = (msg_hello_t){ .role = (int8_t)role,
@@ -214,6 +215,7 @@ int peers_start(peers_t *p, unsigned roles, int64_t claim_us, int64_t timeout_us
     }
     p->period_us = PEERS_PERIOD_US;
     p->next_us = tick_wall_us() + p->period_us;
+    p->evictable_until_us = tick_wall_us() + PEERS_EVICTABLE_US;
     p->answer = true; /* the peers learn at once that we have heard them all */
     return 0;
 }

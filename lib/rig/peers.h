@@ -10,8 +10,9 @@
  *     prefix and the other. Those already running answer a newcomer's hello at once. Of two
  *     that conflict the younger (later started_us) goes: at start it refuses, and one that
  *     started all the same (it heard nothing in its claim: a lost datagram) is evicted when it
- *     hears the older's hello of once a second, and ends. bus.claim_us = 0: no claim, a
- *     conflict is only counted (the tests of the runtime defences use it).
+ *     hears the older's hello of once a second, and ends; only in its first PEERS_EVICTABLE_US:
+ *     a rig that runs is never ended by a datagram. bus.claim_us = 0: no claim, a conflict is
+ *     only counted (the tests of the runtime defences use it).
  * A hello is sealed and opened like every message (seal.h), decoded bounded (msg.h), checked
  * whole (role, lengths, times), and refused and counted otherwise. Nothing here allocates; the
  * loop calls peers_process, which publishes at most one hello per call. */
@@ -30,6 +31,10 @@
 #define PEERS_WAITING_PERIOD_US 100000 /* hello while waiting */
 #define PEERS_PERIOD_US 1000000        /* hello once running */
 #define PEERS_GONE_US 3000000          /* a peer silent this long may be replaced (a restart) */
+/* how long after its start an older process's hello may still evict one: two of the older's
+ * hellos of once a second. Later a conflict is only counted, so that no datagram (a forged
+ * hello, on a bus without a key) can end a rig that runs */
+#define PEERS_EVICTABLE_US 2500000
 
 typedef struct {
     seal_sender_t who;
@@ -47,12 +52,13 @@ typedef struct {
     int64_t next_us;        /* next hello due (wall) */
     int64_t period_us;
     int64_t last_answer_us;
-    bool answer;     /* a newcomer was heard: hello at once */
-    int64_t refused; /* malformed or out of bounds */
-    int64_t others;  /* hellos from another rig, or a second process of a role */
-    peer_t other;    /* the newest of them */
-    bool claims;     /* bus.claim_us > 0: an older process in conflict evicts this one */
-    bool evicted;    /* an older one is here: this process must go (peers_why says why) */
+    bool answer;                /* a newcomer was heard: hello at once */
+    int64_t refused;            /* malformed or out of bounds */
+    int64_t others;             /* hellos from another rig, or a second process of a role */
+    peer_t other;               /* the newest of them */
+    bool claims;                /* bus.claim_us > 0: an older process in conflict evicts this one */
+    bool evicted;               /* an older one is here: this process must go (peers_why says why) */
+    int64_t evictable_until_us; /* wall: while starting, and PEERS_EVICTABLE_US after */
     peer_t evictor;
     int publish_errno; /* the last failed hello's errno (no route for multicast), 0: none */
     void (*on_peer)(void *user, const msg_hello_t *h); /* a peer of this rig said hello */

@@ -115,6 +115,19 @@ static void second_controller_the_younger_is_evicted(void **state)
     assert_int_equal(first.peers.others, 1);
     assert_false(first.peers.evicted);
     lcm_destroy(lcm);
+    /* running past PEERS_EVICTABLE_US: a conflict is counted only (no datagram ends a rig that runs) */
+    lcm = bus_open("memq://", err);
+    start(&first, lcm, SEAL_CONTROLLER, "probe");
+    start(&second, lcm, SEAL_CONTROLLER, "probe");
+    second.peers.self.pid++;
+    second.peers.self.started_us = first.peers.self.started_us + 1;
+    second.peers.claims = true;
+    second.peers.evictable_until_us = tick_wall_us() - 1;
+    peers_process(&first.peers, tick_wall_us());
+    drain(lcm);
+    assert_int_equal(second.peers.others, 1);
+    assert_false(second.peers.evicted);
+    lcm_destroy(lcm);
     /* no claim: counted only */
     lcm = bus_open("memq://", err);
     start(&first, lcm, SEAL_CONTROLLER, "probe");

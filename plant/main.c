@@ -34,6 +34,7 @@ static int write_stats(const plant_t *p, const void *backend_ctx, const char *pa
     p->backend->stats_json(backend_ctx, p, f);
     if (p->record_path) record_json((record_t *)&p->record, f);
     if (p->command_on_lane) lane_json(f, &p->command_lane);
+    peers_json(f, &p->peers);
     fprintf(f, "}\n");
     if (outfile_close(f, path, err)) {
         fprintf(stderr, "rig-plant: --stats %s\n", err);

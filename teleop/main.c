@@ -322,8 +322,9 @@ int main(int argc, char **argv)
         char why[ERR_LEN];
         fprintf(stderr, "rig-teleop: stopping: %s\n", peers_why(&t.peers, bus_url(t.cli.lcm_url), why));
     }
-    fprintf(stderr, "rig-teleop: %s after %lld targets (%lld sent again for a state sent again)\n",
-            stream_done(&t.stream) ? "script done" : "stopped", (long long)stream_sent(&t.stream), (long long)t.resent);
+    if (t.resent) fprintf(stderr, "rig-teleop: %lld targets sent again, for states sent again\n", (long long)t.resent);
+    fprintf(stderr, "rig-teleop: %s after %lld targets\n", stream_done(&t.stream) ? "script done" : "stopped",
+            (long long)stream_sent(&t.stream));
     script_free(&t.script);
     close_bus(&t);
     return record_close(&t.record) || t.peers.evicted ? 1 : 0; /* what was lost was said */

@@ -219,3 +219,9 @@ int peers_start(peers_t *p, unsigned roles, int64_t claim_us, int64_t timeout_us
     p->answer = true; /* the peers learn at once that we have heard them all */
     return 0;
 }
+
+void peers_json(FILE *f, const peers_t *p)
+{
+    fprintf(f, ",\"hello\":{\"heard\":%u,\"others\":%lld,\"refused\":%lld,\"evicted\":%s}", peers_heard(p),
+            (long long)p->others, (long long)p->refused, p->evicted ? "true" : "false");
+}

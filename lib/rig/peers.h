@@ -22,6 +22,7 @@
 #include <lcm/lcm.h>
 #include <stdbool.h>
 #include <stdint.h>
+#include <stdio.h>
 #include "core/bus.h"
 #include "core/err.h"
 #include "core/msg.h"
@@ -67,6 +68,9 @@ typedef struct {
 
 /* Why this process must go (evicted): "prefix 'P' on URL is taken: the plant of rig ...". */
 const char *peers_why(const peers_t *p, const char *url, char err[ERR_LEN]);
+
+/* ,"hello":{"heard":BITS,"others":N,"refused":N,"evicted":B} for a stats JSON. */
+void peers_json(FILE *f, const peers_t *p);
 
 /* Bits of msg_hello_t.heard / roles: 1 << seal role. */
 #define PEER_BIT(role) (1u << (role))

@@ -250,7 +250,7 @@ for r in "${runs[@]}"; do
     "$htick"
   [ -s "$w/$n.$o/errors" ] && sed "s/^/#   $n $o: /" "$w/$n.$o/errors"
   case $o in *L) # what was lost and how it came back
-    echo "#   $n $o: teleop: $(sed -n 's/.*(\([0-9]* sent again\) .*/\1/p' "$w/$n.$o/teleop.log" 2>/dev/null);" \
+    echo "#   $n $o: teleop: $(sed -n 's/^rig-teleop: \([0-9]*\) targets sent again.*/\1 sent again/p' "$w/$n.$o/teleop.log" 2>/dev/null);" \
       "controller: $(grep -o '"duplicate_targets":[0-9]*\|"late_states":[0-9]*' "$w/$n.$o/controller.json" | tr '\n' ' ')" ;;
   esac
   grep -h "overflowed" "$w/$n.$o/relay.log" | grep -v " 0 lost, [0-9]* echoes suppressed, 0 overflowed" |

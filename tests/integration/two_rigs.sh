@@ -58,10 +58,31 @@ sed 's/^/# intruder: /' "$w/intruder.log" | tail -n 1
 check "exo2's plant under R1_ refuses to start (exit $intruder), naming the prefix and probe-r1" bash -c \
   "[ $intruder = 1 ] && grep -q \"prefix 'R1_' on .* is taken: the [a-z]* of rig 'probe-r1' (host \" '$w/intruder.log'"
 
+# A rig that runs is never ended by a datagram: 3 s in (past the 2.5 s in which an older process
+# may still evict a newcomer), 40 forged hellos on R1_RIG_HELLO, unsealed, from an "older" rig of
+# every role (started_us 1), 5 ms apart: probe-r1's plant counts them and runs on to its end
+# (checked below: exit 0, every state)
+sleep 3
+PYTHONPATH=$here/build/gen/python python3 - "$url" <<'PY'
+import socket, struct, sys, time
+from rig.hello_t import hello_t
+group, port = sys.argv[1].split("//")[1].split("?")[0].split(":")
+s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+s.setsockopt(socket.IPPROTO_IP, socket.IP_MULTICAST_TTL, 0)
+for k in range(40):
+    h = hello_t()
+    h.utime, h.seq, h.role, h.rig, h.host, h.pid, h.started_us = 1, k, 1 + k % 3, "forged", "nowhere", 1, 1
+    h.lockstep, h.heard, h.stream, h.stream_from_us = False, 0, 0, -1
+    s.sendto(struct.pack(">II", 0x4C433032, k) + b"R1_RIG_HELLO\0" + h.encode(), (group, int(port)))
+    time.sleep(0.005)  # a subscription's queue is bounded (LCM's 30): a burst would lose some
+PY
 for i in "${!rigs[@]}"; do
   wait "${rig_pids[$i]}"
   check "${rigs[$i]}: launch.sh together with the other rig (exit 0)" test $? = 0
 done
+others=$(grep -o '"others":[0-9]*' "$w/probe-r1/plant.json" | cut -d: -f2)
+check "probe-r1 ran on past 40 forged hellos of an older rig (its plant counted ${others:-?} hellos not of its rig, and no process says it is stopping)" \
+  bash -c "[ '${others:-0}' -ge 40 ] && ! grep -h 'stopping: prefix' '$w/probe-r1/'*.log"
 file_settled "$w/shared.lcm"
 kill -TERM $logger; wait $logger 2>/dev/null
 

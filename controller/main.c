@@ -206,11 +206,7 @@ int main(int argc, char **argv)
         if (!shadow) peers_process(&peers, tick_wall_us());
         if (c.modes.fault != faults_said) say_faults(&c, &faults_said);
     }
-    if (peers.evicted) { /* started all the same (its claim heard nothing): the older one stays */
-        char why[ERR_LEN];
-        fprintf(stderr, "rig-controller: stopping: %s\n", peers_why(&peers, bus_url(cli.lcm_url), why));
-        rc = 1;
-    }
+    if (cli_peers_evicted(&peers, &cli, &spec)) rc = 1; /* the older one under the prefix stays */
     const char *stats = cli_extra(&cli, "--stats");
     if (stats && write_stats(&c, stats)) rc = 1;
     fprintf(stderr, "rig-controller: %lld commands, %lld states refused, %lld missed\n", (long long)c.command.seq,

@@ -107,11 +107,7 @@ int main(int argc, char **argv)
 
     rc = p.backend->run(backend_ctx, &p);
     if (rc) fprintf(stderr, "rig-plant: %s\n", p.err);
-    if (p.peers.evicted) { /* started all the same (its claim heard nothing): the older one stays */
-        char why[ERR_LEN];
-        fprintf(stderr, "rig-plant: stopping: %s\n", peers_why(&p.peers, bus_url(p.cli.lcm_url), why));
-        rc = -1;
-    }
+    if (cli_peers_evicted(&p.peers, &p.cli, &spec)) rc = -1; /* the older one under the prefix stays */
     const char *stats = cli_extra(&p.cli, "--stats");
     if (stats && write_stats(&p, backend_ctx, stats)) rc = -1;
     fprintf(stderr, "rig-plant: %lld ticks (%lld of them slept through, not published), %lld commands refused\n",

@@ -318,14 +318,11 @@ int main(int argc, char **argv)
         fprintf(stderr, "rig-teleop: LCM receive failed\n");
         return 1;
     }
-    if (t.peers.evicted) { /* started all the same (its claim heard nothing): the older one stays */
-        char why[ERR_LEN];
-        fprintf(stderr, "rig-teleop: stopping: %s\n", peers_why(&t.peers, bus_url(t.cli.lcm_url), why));
-    }
+    bool evicted = cli_peers_evicted(&t.peers, &t.cli, &spec); /* the older one under the prefix stays */
     if (t.resent) fprintf(stderr, "rig-teleop: %lld targets sent again, for states sent again\n", (long long)t.resent);
     fprintf(stderr, "rig-teleop: %s after %lld targets\n", stream_done(&t.stream) ? "script done" : "stopped",
             (long long)stream_sent(&t.stream));
     script_free(&t.script);
     close_bus(&t);
-    return record_close(&t.record) || t.peers.evicted ? 1 : 0; /* what was lost was said */
+    return record_close(&t.record) || evicted ? 1 : 0; /* what was lost was said */
 }

@@ -234,6 +234,14 @@ int cli_peers(peers_t *p, const cli_t *cli, const cli_spec_t *spec, const rig_co
     return rc;
 }
 
+bool cli_peers_evicted(const peers_t *p, const cli_t *cli, const cli_spec_t *spec)
+{
+    if (!p->evicted) return false;
+    char why[ERR_LEN];
+    fprintf(stderr, "%s: stopping: %s\n", spec->program, peers_why(p, bus_url(cli->lcm_url), why));
+    return true;
+}
+
 void cli_ready(const cli_t *cli, const cli_spec_t *spec)
 {
     fprintf(stderr, "%s: ready on %s (%s)\n", spec->program, bus_url(cli->lcm_url),

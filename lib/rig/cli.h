@@ -80,6 +80,9 @@ typedef struct {
  * under the prefix, the peers not heard). */
 int cli_peers(peers_t *p, const cli_t *cli, const cli_spec_t *spec, const rig_config_t *cfg, lcm_t *lcm, seal_t *seal,
               seal_role_t role, const cli_peers_t *how);
+/* True, after saying why on stderr ("PROGRAM: stopping: prefix ... is taken ..."), when P's process
+ * was evicted: it started all the same beside an older one under its prefix (rig/peers.h). */
+bool cli_peers_evicted(const peers_t *p, const cli_t *cli, const cli_spec_t *spec);
 /* Says on stderr that the process listens (scripts/launch.sh waits for this line). */
 void cli_ready(const cli_t *cli, const cli_spec_t *spec);
 

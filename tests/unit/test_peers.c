@@ -88,6 +88,26 @@ static void another_rig_the_younger_goes(void **state)
     lcm_destroy(lcm);
 }
 
+/* Two controllers of one rig, the second younger, which hears the first's hello: it counts it,
+ * and is not evicted (CLAIMS false: bus.claim_us = 0; or past EVICTABLE_UNTIL_US). */
+static void younger_hears_older(bool claims, int64_t evictable_until_us)
+{
+    char err[ERR_LEN];
+    lcm_t *lcm = bus_open("memq://", err);
+    static proc_t first, second;
+    start(&first, lcm, SEAL_CONTROLLER, "probe");
+    start(&second, lcm, SEAL_CONTROLLER, "probe");
+    second.peers.self.pid++; /* another process (one pid in this test) */
+    second.peers.self.started_us = first.peers.self.started_us + 1;
+    second.peers.claims = claims;
+    second.peers.evictable_until_us = evictable_until_us;
+    peers_process(&first.peers, tick_wall_us());
+    drain(lcm);
+    assert_int_equal(second.peers.others, 1);
+    assert_false(second.peers.evicted);
+    lcm_destroy(lcm);
+}
+
 /* A second controller of the same rig: the peers count it; of the two controllers the younger is
  * evicted whenever it hears the older (a claim that heard nothing, then the older's hello), the
  * older is not; without a claim (bus.claim_us = 0) nobody is. */
@@ -116,29 +136,9 @@ static void second_controller_the_younger_is_evicted(void **state)
     assert_false(first.peers.evicted);
     lcm_destroy(lcm);
     /* running past PEERS_EVICTABLE_US: a conflict is counted only (no datagram ends a rig that runs) */
-    lcm = bus_open("memq://", err);
-    start(&first, lcm, SEAL_CONTROLLER, "probe");
-    start(&second, lcm, SEAL_CONTROLLER, "probe");
-    second.peers.self.pid++;
-    second.peers.self.started_us = first.peers.self.started_us + 1;
-    second.peers.claims = true;
-    second.peers.evictable_until_us = tick_wall_us() - 1;
-    peers_process(&first.peers, tick_wall_us());
-    drain(lcm);
-    assert_int_equal(second.peers.others, 1);
-    assert_false(second.peers.evicted);
-    lcm_destroy(lcm);
+    younger_hears_older(true, tick_wall_us() - 1);
     /* no claim: counted only */
-    lcm = bus_open("memq://", err);
-    start(&first, lcm, SEAL_CONTROLLER, "probe");
-    start(&second, lcm, SEAL_CONTROLLER, "probe");
-    second.peers.self.pid++;
-    second.peers.self.started_us = first.peers.self.started_us + 1;
-    peers_process(&first.peers, tick_wall_us());
-    drain(lcm);
-    assert_int_equal(second.peers.others, 1);
-    assert_false(second.peers.evicted);
-    lcm_destroy(lcm);
+    younger_hears_older(false, INT64_MAX);
 }
 
 /* Hellos that do not validate change nothing and are counted. */

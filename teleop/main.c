@@ -20,9 +20,8 @@
 #include "core/tick.h"
 #include "stream.h"
 
-#define TELEOP_POLL_US 10000   /* longest wait, so that a silent plant is seen within it */
-#define TELEOP_KEPT 64         /* targets kept as sent, for a lockstep resend */
-#define TELEOP_KEPT_BYTES 1024 /* the longest kept (a sealed joint target of 8 joints is ~500) */
+#define TELEOP_POLL_US 10000 /* longest wait, so that a silent plant is seen within it */
+#define TELEOP_KEPT 64       /* targets kept as sent, for a lockstep resend */
 
 /* A target as it was published (sealed): in lockstep a state the plant sends again means its
  * answer is late, perhaps for a target lost on the way, so those not yet in effect go again. */
@@ -30,7 +29,7 @@ typedef struct {
     int64_t utime;
     const char *channel;
     int len; /* 0: empty */
-    uint8_t bytes[TELEOP_KEPT_BYTES];
+    uint8_t bytes[MSG_MAX_BYTES + SEAL_BYTES];
 } kept_target_t;
 
 typedef struct {
@@ -112,18 +111,16 @@ static void publish_target(teleop_t *t, const char *channel, int n, int64_t utim
 {
     int64_t now = tick_wall_us();
     kept_target_t *k = &t->kept[t->kept_next];
-    if (n > 0 && n + SEAL_BYTES <= TELEOP_KEPT_BYTES) {
+    if (n > 0 && n <= MSG_MAX_BYTES) {
         memcpy(k->bytes, t->buf, (size_t)n);
         int sealed = seal_append(&t->seal, channel, k->bytes, n, (int)sizeof k->bytes, now);
         k->len = sealed > 0 ? sealed : 0;
+        k->utime = utime, k->channel = channel;
         if (k->len) {
-            k->utime = utime, k->channel = channel;
             t->kept_next = (t->kept_next + 1) % TELEOP_KEPT;
             lcm_publish(t->lcm, channel, k->bytes, (unsigned)k->len);
             record_put(&t->record, channel, now, k->bytes, k->len);
         }
-    } else if (n > 0) {
-        seal_publish_recorded(&t->seal, t->lcm, channel, t->buf, n, now, &t->record, now);
     }
     record_report_process(&t->report, &t->seal, t->lcm, now, now);
 }

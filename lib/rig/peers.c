@@ -111,14 +111,18 @@ void peers_process(peers_t *p, int64_t wall_us)
 
 unsigned peers_heard(const peers_t *p) { return (unsigned)(uint8_t)p->self.heard; }
 
+/* The roles of ROLES (and this process) that peer R, one of them, has not heard yet. */
+static unsigned unheard_by(const peers_t *p, unsigned roles, unsigned r)
+{
+    unsigned need = (roles | PEER_BIT((unsigned)p->self.role)) & ROLES_KNOWN & ~PEER_BIT(r);
+    return need & ~(unsigned)(uint8_t)p->peer[r].hello.heard;
+}
+
 bool peers_complete(const peers_t *p, unsigned roles)
 {
-    unsigned all = (roles | PEER_BIT((unsigned)p->self.role)) & ROLES_KNOWN;
-    for (unsigned r = 1; r < PEERS_MAX; r++) {
-        if (!(roles & PEER_BIT(r)) || r == (unsigned)p->self.role) continue;
-        unsigned need = all & ~PEER_BIT(r);
-        if (!p->peer[r].heard_us || ((unsigned)(uint8_t)p->peer[r].hello.heard & need) != need) return false;
-    }
+    for (unsigned r = 1; r < PEERS_MAX; r++)
+        if (roles & PEER_BIT(r) && r != (unsigned)p->self.role && (!p->peer[r].heard_us || unheard_by(p, roles, r)))
+            return false;
     return true;
 }
 
@@ -158,8 +162,7 @@ static void say_timeout(const peers_t *p, unsigned roles, int64_t timeout_us, co
     if (!absent) { /* all heard; one of them has not heard the rest yet */
         for (unsigned r = 1; r < PEERS_MAX; r++)
             if (roles & PEER_BIT(r) && r != (unsigned)p->self.role) {
-                unsigned need = (roles | PEER_BIT((unsigned)p->self.role)) & ~PEER_BIT(r) & ROLES_KNOWN;
-                unsigned lacks = need & ~(unsigned)(uint8_t)p->peer[r].hello.heard;
+                unsigned lacks = unheard_by(p, roles, r);
                 if (lacks) {
                     char l[64];
                     err_set(err, "%s: the %s (host %s) has not heard %s within %.1f s: is every host on the same URL?",

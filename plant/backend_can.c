@@ -82,7 +82,7 @@ static int read_frames(can_backend_t *cb, plant_t *p)
     int got;
     while ((got = co_socket_read(&cb->sock, &f)) == 1) co_master_receive(&cb->master, &f);
     if (cb->sync_out_us && !cb->tpdos_in_us && co_master_tpdos_in(&cb->master)) cb->tpdos_in_us = tick_monotonic_us();
-    if (got < 0) snprintf(p->err, sizeof p->err, "CAN %s: read: %s", cb->sock.ifname, strerror(errno));
+    if (got < 0) snprintf(p->err, sizeof p->err, "CAN %s: read: %s", cb->sock.name, strerror(errno));
     advance(cb, NULL);
     return got;
 }
@@ -90,7 +90,7 @@ static int read_frames(can_backend_t *cb, plant_t *p)
 static int flush(can_backend_t *cb, plant_t *p)
 {
     if (co_socket_flush(&cb->sock, &cb->tx) >= 0) return 0;
-    snprintf(p->err, sizeof p->err, "CAN %s: write: %s", cb->sock.ifname, strerror(errno));
+    snprintf(p->err, sizeof p->err, "CAN %s: write: %s", cb->sock.name, strerror(errno));
     return -1;
 }
 

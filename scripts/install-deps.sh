@@ -46,10 +46,11 @@ fi
 
 # The project's own Python (plots, the independent CANopen peer): Debian's python3 with its
 # matplotlib and numpy, plus the PyPI packages Debian does not have (mcap: rig-export's MCAP
-# writer, with the compressors it imports).
+# writer, with the compressors it imports; msgpack: python-can's udp_multicast bus, the CAN transport
+# of tests/integration/can_udpmc.sh).
 venv="$(cd "$(dirname "$0")/.." && pwd)/build/venv"
-pip_packages=(canopen==2.4.1 python-can==4.6.1 mcap==1.6.0 lz4==4.4.5 zstandard==0.26.0)
-if ! "$venv/bin/python" -c 'import canopen, can, matplotlib, mcap' 2>/dev/null; then
+pip_packages=(canopen==2.4.1 python-can==4.6.1 msgpack==1.1.2 mcap==1.6.0 lz4==4.4.5 zstandard==0.26.0)
+if ! "$venv/bin/python" -c 'import canopen, can, msgpack, matplotlib, mcap' 2>/dev/null; then
   echo "install-deps: creating $venv (${pip_packages[*]})"
   /usr/bin/python3 -m venv --system-site-packages "$venv"
   "$venv/bin/pip" install -q --disable-pip-version-check "${pip_packages[@]}"

@@ -70,7 +70,7 @@ typedef struct {
 } can_rig_joint_t;
 
 typedef struct {
-    char interface[16];
+    char interface[64]; /* an interface name or a udpmc:// URL (co_socket.h) */
     int64_t bitrate;
     double bus_load_limit;
     int64_t boot_timeout_ms, sdo_timeout_ms, transition_timeout_ms;

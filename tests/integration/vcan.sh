@@ -3,6 +3,9 @@
 # rig-candrive (the virtual CiA 402 drives) on vcan0, with a candump capture. The CAN part runs
 # where vcan0 exists, through scripts/vcan-run.sh (natively, or in a qemu guest with LCM on its
 # loopback); the sim references and the analysis run here.
+# `vcan.sh --bus udpmc://GROUP:PORT` (tests/integration/can_udpmc.sh) runs the same on the UDP
+# multicast bus (docs/can.md), natively on this host, captured and fed by rig-can instead of
+# candump and cansend: every check below holds there too.
 #
 # What is checked where, and why:
 #   CAN lockstep (everywhere): the master's SYNC is the drives' clock (docs/can.md), so these
@@ -37,7 +40,8 @@ fine_counts=8388608   # 2^23 counts per motor revolution: motor speeds up to 128
 
 # ------------------------------------------------------------------ inside (vcan0 exists) ----
 inner() {
-  local w=$1 period=1000 guest=0 hb_timeout=300 walls=()
+  local w=$1 period=1000 guest=0 hb_timeout=300 walls=() dump_cmd=(candump -L vcan0,0:0,#FFFFFFFF)
+  [ "$bus" = vcan0 ] || dump_cmd=("$bin/rig-can" dump "$bus")
   # The guest stalls whole for about a second at times, its clocks running on (1.07 s seen with
   # two CPU hogs on a 2-core host): there the chain's wall-clock limits allow ten, where the rig
   # file's are made for a lab PC (the master's SDO answer 200 ms, CiA 402 transition 500 ms, boot-up
@@ -61,8 +65,8 @@ inner() {
     [ "$mode" = lockstep ] && ls=(--lockstep) rec=(--record "$d/states.lcm")
     mkdir -p "$d"
     local dump=$tmp/$name.dump
-    candump -L vcan0,0:0,#FFFFFFFF > "$dump" & local cdump=$!
-    "$bin/rig-candrive" --config "$cfg" "${sets[@]}" --iface vcan0 --stats "$d/drive.json" "${drv[@]}" 2> "$d/drive.log" & local cd=$!
+    "${dump_cmd[@]}" > "$dump" 2> "$d/dump.err" & local cdump=$!
+    "$bin/rig-candrive" --config "$cfg" "${sets[@]}" --iface "$bus" --stats "$d/drive.json" "${drv[@]}" 2> "$d/drive.log" & local cd=$!
     if [ "$mode" = realtime ]; then lcm-logger --lcm-url="$url" --quiet --force "$d/log.lcm" & lg=$!; fi
     "$bin/rig-controller" --config "$cfg" "${sets[@]}" "${ls[@]}" --lcm-url "$url" 2> "$d/controller.log" & local ctl=$!
     "$bin/rig-teleop" --config "$cfg" "${sets[@]}" "${ls[@]}" --lcm-url "$url" 2> "$d/teleop.log" & local tel=$!
@@ -71,7 +75,7 @@ inner() {
       sleep 0.05
     done
     local t0; t0=$(date +%s%N)
-    "$bin/rig-plant" --config "$cfg" "${sets[@]}" "${ls[@]}" --backend can --iface vcan0 --lcm-url "$url" \
+    "$bin/rig-plant" --config "$cfg" "${sets[@]}" "${ls[@]}" --backend can --iface "$bus" --lcm-url "$url" \
       --set "plant.duration_s=$secs" --stats "$d/plant.json" "${rec[@]}" 2> "$d/plant.log" & local plant=$!
     [ -n "${during:-}" ] && "$during" "$d" "$url" "$plant" "$dump"
     wait $plant; echo $? > "$d/plant.rc"
@@ -124,19 +128,30 @@ operate() {
   # wrong length (TPDO1, RPDO1), out of range (TPDO2 velocity 2^31-1; RPDO1 target 2^31-1),
   # a COB-ID nobody uses, an SDO request of 3 bytes
   note "malformed"
-  for f in 181#0102 281#FFFFFF7F0000 201#00 201#0F00FFFFFF7F 123#DEADBEEF 601#400060; do cansend vcan0 "$f"; done
+  for f in 181#0102 281#FFFFFF7F0000 201#00 201#0F00FFFFFF7F 123#DEADBEEF 601#400060; do
+    if [ "$bus" = vcan0 ]; then cansend vcan0 "$f"; else "$bin/rig-can" send "$bus" "$f"; fi
+  done
   sleep 1
   note "stop"; kill -TERM "$plant"
   exec 3>&-
 }
 
+bus=vcan0
+if [ "${1:-}" = --bus ]; then bus=$2; shift 2; fi
 if [ "${1:-}" = --inner ]; then inner "$2"; exit 0; fi
 
 # ------------------------------------------------------------------ outside -------------------
 start_s=$(date +%s)
-w=$(workdir vcan)
-vcan_inner "vcan integration (CAN backend, virtual drives)" 600 "$w"   # ~70 s alone, 240+ beside two CPU hogs
-rc=$?
+if [ "$bus" = vcan0 ]; then
+  w=$(workdir vcan)
+  vcan_inner "vcan integration (CAN backend, virtual drives)" 600 "$w"   # ~70 s alone, 240+ beside two CPU hogs
+  rc=$?
+else
+  w=$(workdir can_udpmc)
+  echo "# the CAN bus: $bus (natively, UDP multicast)"
+  timeout 600 bash "$0" --bus "$bus" --inner "$w" > "$w/inner.out" 2> "$w/inner.err"
+  rc=$?
+fi
 check "the CAN runs completed (vcan-run exit $rc)" test $rc = 0
 read -r period guest hb_timeout < "$w/setup" 2>/dev/null || { period=1000 guest=0 hb_timeout=300; }
 [ "$guest" = 1 ] && echo "# qemu guest: CAN lockstep at a ${period} us tick, the real-time path at 20 ms for 3 s"

@@ -147,7 +147,8 @@ static int send_frames(co_socket_t *s, int n, char **text)
             poll(&p, 1, 10); /* the queue is full: wait for room, 10 s at most */
         }
         if (r != 1) {
-            fprintf(stderr, "rig-can: %s: send %s: %s\n", s->name, text[i], r ? strerror(errno) : "queue full for 10 s");
+            fprintf(stderr, "rig-can: %s: send %s: %s\n", s->name, text[i],
+                    r ? strerror(errno) : "queue full for 10 s");
             return 1;
         }
     }

@@ -96,8 +96,7 @@ static int open_udpmc(co_socket_t *s, const char *url, char err[ERR_LEN])
     socklen_t self_len = sizeof self;
     if (tx < 0 || setsockopt(tx, IPPROTO_IP, IP_MULTICAST_TTL, &ttl, sizeof ttl) ||
         setsockopt(tx, IPPROTO_IP, IP_MULTICAST_LOOP, &one, sizeof one) ||
-        connect(tx, (struct sockaddr *)&group, sizeof group) ||
-        getsockname(tx, (struct sockaddr *)&self, &self_len)) {
+        connect(tx, (struct sockaddr *)&group, sizeof group) || getsockname(tx, (struct sockaddr *)&self, &self_len)) {
         err_set(err, "CAN bus %s: sending to %s: %s%s", url, where, strerror(errno),
                 errno == ENETUNREACH ? " (no route to the group: add one, e.g. ip route add 224.0.0.0/4 dev lo)" : "");
         if (tx >= 0) close(tx);
@@ -166,7 +165,10 @@ static ssize_t receive(co_socket_t *s, void *buf, size_t cap, struct sockaddr_in
         char bytes[CMSG_SPACE(sizeof(struct timespec))];
         struct cmsghdr align;
     } control;
-    struct msghdr msg = { .msg_name = from, .msg_namelen = from ? *from_len : 0, .msg_iov = &iov, .msg_iovlen = 1,
+    struct msghdr msg = { .msg_name = from,
+                          .msg_namelen = from ? *from_len : 0,
+                          .msg_iov = &iov,
+                          .msg_iovlen = 1,
                           .msg_control = s->stamps ? control.bytes : NULL,
                           .msg_controllen = s->stamps ? sizeof control.bytes : 0 };
     ssize_t n = recvmsg(s->fd, &msg, from ? MSG_TRUNC : 0);

@@ -23,17 +23,17 @@
 #define CO_SOCKET_NAME_MAX 64
 
 typedef struct {
-    int fd;       /* to poll for frames */
-    int send_fd;  /* udpmc: the sending socket; SocketCAN: fd */
+    int fd;      /* to poll for frames */
+    int send_fd; /* udpmc: the sending socket; SocketCAN: fd */
     bool udpmc;
     char name[CO_SOCKET_NAME_MAX]; /* as opened */
     uint32_t rx_frames, tx_frames, error_frames, enobufs;
-    uint32_t refused;          /* udpmc: datagrams that were no valid frame */
-    const char *refused_why;   /* the last one's reason */
-    uint32_t own;              /* udpmc: our own frames, looped back, skipped */
-    uint64_t self_addr;        /* udpmc: the sending socket's address and port */
-    bool stamps;               /* co_socket_stamps() was called */
-    int64_t stamp_ns;          /* then: the kernel's stamp of the last frame read (CLOCK_REALTIME) */
+    uint32_t refused;        /* udpmc: datagrams that were no valid frame */
+    const char *refused_why; /* the last one's reason */
+    uint32_t own;            /* udpmc: our own frames, looped back, skipped */
+    uint64_t self_addr;      /* udpmc: the sending socket's address and port */
+    bool stamps;             /* co_socket_stamps() was called */
+    int64_t stamp_ns;        /* then: the kernel's stamp of the last frame read (CLOCK_REALTIME) */
 } co_socket_t;
 
 /* 0, or -1 with ERR naming the interface or URL and the cause (no CAN in the kernel: the socket

@@ -187,8 +187,8 @@ enum {
     K_COUNT,
 };
 static const char *const key_names[K_COUNT] = {
-    "timestamp", "arbitration_id", "is_extended_id", "is_remote_frame",      "is_error_frame", "channel", "dlc",
-    "data",      "is_fd",          "bitrate_switch", "error_state_indicator",
+    "timestamp", "arbitration_id", "is_extended_id", "is_remote_frame", "is_error_frame",        "channel",
+    "dlc",       "data",           "is_fd",          "bitrate_switch",  "error_state_indicator",
 };
 
 static int key_of(const value_t *k)

@@ -22,17 +22,39 @@
 
 /* The keys of python-can's pack_message, in its order, as fixstr: 0xA0 + length, then the text.
  * (Strings are split after each \x escape: the next letter would be read as a hex digit.) */
-#define TIMESTAMP "\xa9" "timestamp"
-#define ARB_ID "\xae" "arbitration_id"
-#define EXTENDED "\xae" "is_extended_id"
-#define REMOTE "\xaf" "is_remote_frame"
-#define ERROR "\xae" "is_error_frame"
-#define CHANNEL "\xa7" "channel"
-#define DLC "\xa3" "dlc"
-#define DATA "\xa4" "data"
-#define FD "\xa5" "is_fd"
-#define BRS "\xae" "bitrate_switch"
-#define ESI "\xb5" "error_state_indicator"
+#define TIMESTAMP \
+    "\xa9" \
+    "timestamp"
+#define ARB_ID \
+    "\xae" \
+    "arbitration_id"
+#define EXTENDED \
+    "\xae" \
+    "is_extended_id"
+#define REMOTE \
+    "\xaf" \
+    "is_remote_frame"
+#define ERROR \
+    "\xae" \
+    "is_error_frame"
+#define CHANNEL \
+    "\xa7" \
+    "channel"
+#define DLC \
+    "\xa3" \
+    "dlc"
+#define DATA \
+    "\xa4" \
+    "data"
+#define FD \
+    "\xa5" \
+    "is_fd"
+#define BRS \
+    "\xae" \
+    "bitrate_switch"
+#define ESI \
+    "\xb5" \
+    "error_state_indicator"
 #define FALSE "\xc2"
 #define TRUE "\xc3"
 #define TAIL FD FALSE BRS FALSE ESI FALSE
@@ -58,23 +80,26 @@ static void encoding_byte_by_byte(void **unused)
     /* SYNC (0x080: above 127, so uint8), no data, at 1.5 s (float64 0x3FF8000000000000) */
     struct can_frame sync = { .can_id = 0x080 };
     ENCODED_IS(&sync, 1.5,
-               "\x8b" TIMESTAMP "\xcb\x3f\xf8\0\0\0\0\0\0" ARB_ID "\xcc\x80" EXTENDED FALSE REMOTE FALSE ERROR
-               FALSE CHANNEL "\xc0" DLC "\x00" DATA "\xc4\x00" TAIL);
+               "\x8b" TIMESTAMP "\xcb\x3f\xf8\0\0\0\0\0\0" ARB_ID
+               "\xcc\x80" EXTENDED FALSE REMOTE FALSE ERROR FALSE CHANNEL "\xc0" DLC "\x00" DATA "\xc4\x00" TAIL);
     /* an SDO request to node 1 (0x601: uint16), 8 bytes, at 0 s */
     struct can_frame sdo = { .can_id = 0x601, .len = 8, .data = { 0x40, 0x08, 0x10, 0x00, 0, 0, 0, 0 } };
     ENCODED_IS(&sdo, 0.0,
-               "\x8b" TIMESTAMP "\xcb\0\0\0\0\0\0\0\0" ARB_ID "\xcd\x06\x01" EXTENDED FALSE REMOTE FALSE ERROR
-               FALSE CHANNEL "\xc0" DLC "\x08" DATA "\xc4\x08\x40\x08\x10\x00\0\0\0\0" TAIL);
+               "\x8b" TIMESTAMP "\xcb\0\0\0\0\0\0\0\0" ARB_ID
+               "\xcd\x06\x01" EXTENDED FALSE REMOTE FALSE ERROR FALSE CHANNEL "\xc0" DLC "\x08" DATA
+               "\xc4\x08\x40\x08\x10\x00\0\0\0\0" TAIL);
     /* a heartbeat of node 5 (0x705), 1 byte: 0x7F, pre-operational */
     struct can_frame hb = { .can_id = 0x705, .len = 1, .data = { 0x7F } };
     ENCODED_IS(&hb, 0.0,
-               "\x8b" TIMESTAMP "\xcb\0\0\0\0\0\0\0\0" ARB_ID "\xcd\x07\x05" EXTENDED FALSE REMOTE FALSE ERROR
-               FALSE CHANNEL "\xc0" DLC "\x01" DATA "\xc4\x01\x7f" TAIL);
+               "\x8b" TIMESTAMP "\xcb\0\0\0\0\0\0\0\0" ARB_ID
+               "\xcd\x07\x05" EXTENDED FALSE REMOTE FALSE ERROR FALSE CHANNEL "\xc0" DLC "\x01" DATA
+               "\xc4\x01\x7f" TAIL);
     /* a 29-bit identifier (uint32), a remote frame with dlc 2 and no data, a small id (fixint) */
     struct can_frame ext = { .can_id = 0x12345678 | CAN_EFF_FLAG, .len = 2, .data = { 1, 2 } };
     ENCODED_IS(&ext, 0.0,
-               "\x8b" TIMESTAMP "\xcb\0\0\0\0\0\0\0\0" ARB_ID "\xce\x12\x34\x56\x78" EXTENDED TRUE REMOTE FALSE ERROR
-               FALSE CHANNEL "\xc0" DLC "\x02" DATA "\xc4\x02\x01\x02" TAIL);
+               "\x8b" TIMESTAMP "\xcb\0\0\0\0\0\0\0\0" ARB_ID
+               "\xce\x12\x34\x56\x78" EXTENDED TRUE REMOTE FALSE ERROR FALSE CHANNEL "\xc0" DLC "\x02" DATA
+               "\xc4\x02\x01\x02" TAIL);
     struct can_frame rtr = { .can_id = 0x05 | CAN_RTR_FLAG, .len = 2 };
     ENCODED_IS(&rtr, 0.0,
                "\x8b" TIMESTAMP "\xcb\0\0\0\0\0\0\0\0" ARB_ID "\x05" EXTENDED FALSE REMOTE TRUE ERROR FALSE CHANNEL
@@ -107,8 +132,12 @@ static void other_spellings(void **unused)
     assert_int_equal(f.data[0], 0x2A);
     /* keys in another order, a map16 header, an int64 id, an integer timestamp, a float32 one,
      * a str8 key, a channel string, data as bin16 */
-    assert_null(DECODED("\xde\x00\x05" DATA "\xc5\x00\x02\x0a\x0b" "\xd9\x0e" "is_extended_id" FALSE
-                        "\xae" "arbitration_id" "\xd3\0\0\0\0\0\0\x01\x81" TIMESTAMP "\x05" CHANNEL "\xa4" "vcan",
+    assert_null(DECODED("\xde\x00\x05" DATA "\xc5\x00\x02\x0a\x0b"
+                        "\xd9\x0e"
+                        "is_extended_id" FALSE "\xae"
+                        "arbitration_id"
+                        "\xd3\0\0\0\0\0\0\x01\x81" TIMESTAMP "\x05" CHANNEL "\xa4"
+                        "vcan",
                         &f));
     assert_int_equal(f.can_id, 0x181);
     assert_int_equal(f.len, 2);
@@ -130,17 +159,27 @@ static void hostile_datagrams_refused(void **unused)
     } bad[] = {
 #define BAD(lit, why) { lit, sizeof lit - 1, why }
         BAD("", "empty"),
-        BAD("\x91\x01", "not a msgpack map"),          /* an array */
-        BAD("\x81" ARB_ID, "truncated"),               /* the value is missing */
-        BAD("\x81" ARB_ID "\xcd\x06", "truncated"),    /* half a uint16 */
-        BAD("\x81\xaf" "arbitration_i", "truncated"), /* the key runs past the end */
-        BAD("\x81" "\xa3" "foo" "\x01", "unknown key (not an argument of can.Message)"),
+        BAD("\x91\x01", "not a msgpack map"),       /* an array */
+        BAD("\x81" ARB_ID, "truncated"),            /* the value is missing */
+        BAD("\x81" ARB_ID "\xcd\x06", "truncated"), /* half a uint16 */
+        BAD("\x81\xaf"
+            "arbitration_i",
+            "truncated"), /* the key runs past the end */
+        BAD("\x81"
+            "\xa3"
+            "foo"
+            "\x01",
+            "unknown key (not an argument of can.Message)"),
         BAD("\x81\x01\x01", "a key that is not a string"),
         BAD("\x82" ARB_ID "\x01" ARB_ID "\x02", "a key given twice"),
-        BAD("\x81" ARB_ID "\xa1" "x", "a value of the wrong type for its key"),
+        BAD("\x81" ARB_ID "\xa1"
+            "x",
+            "a value of the wrong type for its key"),
         BAD("\x81" EXTENDED "\x01", "a value of the wrong type for its key"),
         BAD("\x81" DATA "\x91\x01", "a msgpack type a can.Message does not hold (array, map, ext)"),
-        BAD("\x81" ARB_ID "\x01" "\x00", "bytes after the map"),
+        BAD("\x81" ARB_ID "\x01"
+            "\x00",
+            "bytes after the map"),
         BAD("\x82" ARB_ID "\x01" FD TRUE, "CAN FD (classical CAN only)"),
         BAD("\x82" ARB_ID "\x01" BRS TRUE, "CAN FD (classical CAN only)"),
         BAD("\x83" ARB_ID "\x01" REMOTE TRUE ERROR TRUE, "a remote frame and an error frame at once"),
@@ -161,7 +200,8 @@ static void hostile_datagrams_refused(void **unused)
     for (size_t i = 0; i < sizeof bad / sizeof *bad; i++) {
         struct can_frame f = { .can_id = 0x123, .len = 3 };
         const char *why = co_udpmc_decode((const uint8_t *)bad[i].bytes, bad[i].len, &f);
-        if (!why || strcmp(why, bad[i].why)) fail_msg("case %zu: '%s', want '%s'", i, why ? why : "(taken)", bad[i].why);
+        if (!why || strcmp(why, bad[i].why))
+            fail_msg("case %zu: '%s', want '%s'", i, why ? why : "(taken)", bad[i].why);
         assert_int_equal(f.can_id, 0x123); /* nothing reaches the frame */
     }
     uint8_t big[CO_UDPMC_MAX_DATAGRAM + 1] = { 0x80 };
@@ -213,7 +253,11 @@ static void two_members_hear_each_other(void **unused)
     inet_pton(AF_INET, "239.74.163.2", &g.sin_addr);
     int zero = 0;
     setsockopt(raw, IPPROTO_IP, IP_MULTICAST_TTL, &zero, sizeof zero);
-    assert_int_equal(sendto(raw, "\x81\xa3" "foo\x01", 6, 0, (struct sockaddr *)&g, sizeof g), 6);
+    assert_int_equal(sendto(raw,
+                            "\x81\xa3"
+                            "foo\x01",
+                            6, 0, (struct sockaddr *)&g, sizeof g),
+                     6);
     close(raw);
     /* read until all has come (softirq delivers it; a loaded host may take its time), 10 s at most */
     int got_a = 0, got_b = 0;
@@ -247,10 +291,8 @@ static void two_members_hear_each_other(void **unused)
 int main(void)
 {
     const struct CMUnitTest tests[] = {
-        cmocka_unit_test(encoding_byte_by_byte),
-        cmocka_unit_test(other_spellings),
-        cmocka_unit_test(hostile_datagrams_refused),
-        cmocka_unit_test(url_errors_are_named),
+        cmocka_unit_test(encoding_byte_by_byte),       cmocka_unit_test(other_spellings),
+        cmocka_unit_test(hostile_datagrams_refused),   cmocka_unit_test(url_errors_are_named),
         cmocka_unit_test(two_members_hear_each_other),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);

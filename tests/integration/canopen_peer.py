@@ -1,12 +1,14 @@
 """An independent CANopen peer for rig-candrive: the Python `canopen` package (nobody here wrote it)
 reads and writes the virtual drive's object dictionary by SDO, follows its NMT states and walks
 its CiA 402 state machine by SDO. Prints one TAP line per check; exit 0 iff all pass.
-    canopen_peer.py IFACE NODE"""
+    canopen_peer.py BUS NODE      (BUS: vcan0, or udpmc://GROUP:PORT?ttl=N: can_bus.py)"""
 import sys
 import threading
 import time
 
 import canopen
+
+from can_bus import bus_args
 
 iface, node_id = sys.argv[1], int(sys.argv[2])
 fails = 0
@@ -32,7 +34,7 @@ def aborted(fn, code):
 
 
 net = canopen.Network()
-net.connect(interface="socketcan", channel=iface)
+net.connect(**bus_args(iface))
 node = canopen.RemoteNode(node_id, canopen.ObjectDictionary())
 node.sdo.RESPONSE_TIMEOUT = 2.0          # the qemu guest is slow
 net.add_node(node)

@@ -4,18 +4,29 @@
 # the PDO mapping and its change procedure, refusals with their abort codes), follows NMT (reset
 # communication -> boot-up -> pre-operational -> operational, by heartbeat) and walks the CiA 402
 # state machine by SDO on 0x6040 / 0x6041 to Operation enabled and back (canopen_peer.py).
-# Runs where vcan0 exists, through scripts/vcan-run.sh (natively or in a qemu guest).
+# Runs twice: on vcan0 through scripts/vcan-run.sh (natively or in a qemu guest), and natively
+# on the UDP multicast bus (udpmc://, python-can's udp_multicast interface: docs/can.md).
 source "$(dirname "$0")/common.bash"
 if [ "${1:-}" = --inner ]; then
-  w=$2
+  w=$2 bus=${3:-vcan0}
   "$bin/rig-candrive" --config "$here/config/probe-r1.yaml" --set plant.drive.speed.kp=0.551 \
-    --set plant.drive.speed.ki=4.0 --set plant.drive.speed.limit=24 --iface vcan0 --stats "$w/drive.json" \
+    --set plant.drive.speed.ki=4.0 --set plant.drive.speed.limit=24 --iface "$bus" --stats "$w/drive.json" \
     2> "$w/drive.log" & drv=$!
   for _ in $(seq 100); do grep -q "ready on" "$w/drive.log" 2>/dev/null && break; sleep 0.1; done
-  "$here/build/venv/bin/python" "$here/tests/integration/canopen_peer.py" vcan0 1; rc=$?
+  "$here/build/venv/bin/python" "$here/tests/integration/canopen_peer.py" "$bus" 1; rc=$?
   kill -TERM $drv; wait $drv
   exit $rc
 fi
+# the UDP multicast bus first: no guest needed
+w=$(workdir canopen_peer_udpmc)
+bus="udpmc://239.74.163.2:$((7896 + ${HILRIG_TEST_PORT_OFFSET:-0}))?ttl=0"
+timeout 150 bash "$0" --inner "$w" "$bus" > "$w/inner.out" 2> "$w/inner.err"
+rc=$?
+sed 's/^\(not \)\{0,1\}ok - /&udpmc: /' "$w/inner.out"
+grep -q "^ok - " "$w/inner.out" || notok "udpmc: the peer ran (exit $rc; see $w/inner.err)"
+fails=$((fails + $(grep -c "^not ok" "$w/inner.out")))
+[ $rc = 0 ] || [ $fails -gt 0 ] || notok "udpmc: the peer's exit $rc"
+
 w=$(workdir canopen_peer)
 vcan_inner "CANopen peer (python canopen) against rig-candrive" 150 "$w"
 rc=$?

@@ -58,24 +58,26 @@ inner() {
   # MODE lockstep | realtime; SECONDS 0: until the operator ($during) stops the plant.
   run() {
     local name=$1 cfg=$2 mode=$3 secs=$4 d=$w/$1; shift 4
-    local drv=() sets=() ls=() rec=() lg=
+    local drv=() sets=() ls=() rec=() rt=() lg=
     while [ $# -gt 0 ] && [ "$1" != -- ]; do drv+=("$1"); shift; done
     [ $# -gt 0 ] && shift
     sets=(--set "rig.period_us=$period" --set "can.heartbeat_timeout_ms=$hb_timeout" "${walls[@]}" "$@")
     [ "$mode" = lockstep ] && ls=(--lockstep) rec=(--record "$d/states.lcm")
+    # natively on udpmc real time is the lab PC's: SYNC master, drives and controller at SCHED_FIFO
+    [ "$mode" = realtime ] && [ "$bus" != vcan0 ] && [ "$(id -u)" = 0 ] && rt=(--rt)
     mkdir -p "$d"
     local dump=$tmp/$name.dump
     "${dump_cmd[@]}" > "$dump" 2> "$d/dump.err" & local cdump=$!
-    "$bin/rig-candrive" --config "$cfg" "${sets[@]}" --iface "$bus" --stats "$d/drive.json" "${drv[@]}" 2> "$d/drive.log" & local cd=$!
+    "$bin/rig-candrive" --config "$cfg" "${sets[@]}" --iface "$bus" --stats "$d/drive.json" "${rt[@]}" "${drv[@]}" 2> "$d/drive.log" & local cd=$!
     if [ "$mode" = realtime ]; then lcm-logger --lcm-url="$url" --quiet --force "$d/log.lcm" & lg=$!; fi
-    "$bin/rig-controller" --config "$cfg" "${sets[@]}" "${ls[@]}" --lcm-url "$url" 2> "$d/controller.log" & local ctl=$!
+    "$bin/rig-controller" --config "$cfg" "${sets[@]}" "${ls[@]}" "${rt[@]}" --lcm-url "$url" 2> "$d/controller.log" & local ctl=$!
     "$bin/rig-teleop" --config "$cfg" "${sets[@]}" "${ls[@]}" --lcm-url "$url" 2> "$d/teleop.log" & local tel=$!
     for _ in $(seq 400); do
       [ "$(grep -l "ready on" "$d/controller.log" "$d/teleop.log" "$d/drive.log" 2>/dev/null | wc -l)" = 3 ] && break
       sleep 0.05
     done
     local t0; t0=$(date +%s%N)
-    "$bin/rig-plant" --config "$cfg" "${sets[@]}" "${ls[@]}" --backend can --iface "$bus" --lcm-url "$url" \
+    "$bin/rig-plant" --config "$cfg" "${sets[@]}" "${ls[@]}" "${rt[@]}" --backend can --iface "$bus" --lcm-url "$url" \
       --set "plant.duration_s=$secs" --stats "$d/plant.json" "${rec[@]}" 2> "$d/plant.log" & local plant=$!
     [ -n "${during:-}" ] && "$during" "$d" "$url" "$plant" "$dump"
     wait $plant; echo $? > "$d/plant.rc"
@@ -98,6 +100,9 @@ inner() {
       --set controller.state_timeout_us=3000000
   else
     during= run realtime "$here/config/probe-r1.yaml" realtime 10 -- "${drive[@]}" --set controller.start_enabled=true
+    # the faults again in real time where it is the host's own (udpmc): the answer within 2 SYNCs
+    [ "$bus" = vcan0 ] || during=operate run faults-rt "$here/config/probe-r1.yaml" realtime 0 \
+      --fault-input "$tmp/faults" -- "${drive[@]}" --set controller.start_enabled=true --set teleop.loop=true
   fi
   rm -rf "$tmp"
 }
@@ -155,7 +160,7 @@ fi
 check "the CAN runs completed (vcan-run exit $rc)" test $rc = 0
 read -r period guest hb_timeout < "$w/setup" 2>/dev/null || { period=1000 guest=0 hb_timeout=300; }
 [ "$guest" = 1 ] && echo "# qemu guest: CAN lockstep at a ${period} us tick, the real-time path at 20 ms for 3 s"
-for r in probe probe-fine flexarm faults realtime; do
+for r in probe probe-fine flexarm faults realtime $([ "$bus" = vcan0 ] || echo faults-rt); do
   check "$r: the plant exits cleanly ($(tail -1 "$w/$r/plant.log" 2>/dev/null); $(cat "$w/$r/wall_ms" 2>/dev/null) ms)" \
     test "$(cat "$w/$r/plant.rc" 2>/dev/null)" = 0
 done
@@ -351,60 +356,65 @@ check(len(ks) >= 3 / P and d <= 2.5e-3 * math.pi / 2,
       f"flexarm hub step, CAN lockstep vs sim lockstep: worst {d:.2e} rad <= 2.5e-3 of pi/2 ({2.5e-3 * math.pi / 2:.1e})")
 
 # ---- 3. faults -------------------------------------------------------------------------------------
+def fault_checks(run, st, label=""):
+    frames = capture(f"{w}/{run}/dump.log")
+    ops = []
+    for l in open(f"{w}/{run}/operator.log") if os.path.exists(f"{w}/{run}/operator.log") else []:
+        t, what = l.split(" ", 1)
+        ops.append((float(t), what.strip()))
+    def op_time(what, after=0):
+        return next((t for t, x in ops if x.startswith(what) and t > after), None)
+    sync_t = [t for t, cid, dd, err in frames if cid == 0x080 and not err]
+    rpdo = [(t, struct.unpack("<Hi", dd)) for t, cid, dd, err in frames if cid == 0x201 and len(dd) == 6 and not err]
+    kinds = [("heartbeat", "heartbeat-stop", 32, ["heartbeat lost"], 1), ("emcy", "emcy", 16, ["EMCY 0x4310"], 1),
+             ("fault", "fault", 16, ["Fault", "0x2310"], 1), ("bus-off", "bus-off", 32, ["bus-off"], 0)]
+    last_seq = -1
+    for kind, spec, bit, words, node in kinds:
+        inject, reset = op_time("inject " + spec), None
+        if inject is not None: reset = op_time("reset", inject)
+        nxt = op_time("inject", reset or 1e300) or op_time("malformed", reset or 1e300) or 1e300
+        onset = None
+        if inject is not None:
+            if kind == "heartbeat":
+                hb = [t for t, cid, dd, err in frames if cid == 0x701 and t >= inject - 1]
+                gap = max(((b - a, a) for a, b in zip(hb, hb[1:])), default=(0, 0))
+                onset = gap[1] + hb_timeout if gap[0] > hb_timeout else None   # the consumer's timeout expires
+            elif kind == "emcy":
+                onset = next((t for t, cid, dd, err in frames if t >= inject and cid == 0x081 and dd[:2] == bytes([0x10, 0x43])), None)
+            elif kind == "fault":
+                onset = next((t for t, cid, dd, err in frames if t >= inject and ((cid == 0x081 and dd[:2] == bytes([0x10, 0x23]))
+                              or (cid == 0x181 and len(dd) == 6 and dd[0] & 0x08))), None)
+            else:
+                onset = next((t for t, cid, dd, err in frames if t >= inject and err), None)
+        if onset is None or reset is None:
+            check(False, f"{kind}: the fault's frame in the capture and an operator reset after it"); continue
+        # the plant's reaction: the first RPDO that disables the drive (controlword no longer 0x000F)
+        # with a zero target; every one after it zero until the reset
+        before = [v for t, v in rpdo if t < onset][-1:]
+        after = [(t, v) for t, v in rpdo if onset <= t < reset]
+        first_zero = next((t for t, v in after if v[1] == 0 and v[0] != 0x000F), None)
+        n_syncs = sum(1 for t in sync_t if onset <= t < (first_zero or 1e300))
+        all_zero = first_zero is not None and all(v[1] == 0 for t, v in after if t >= first_zero)
+        named = [s for s in st if s.seq > last_seq and s.fault & bit and any(x in s.fault_reason for x in words) and s.fault_node == node]
+        first = named[0].seq if named else None
+        clean = [s for s in st if first is not None and s.seq > first and not (s.fault & (16 | 32))]
+        moving = [v for t, v in rpdo if reset < t < nxt and v[0] == 0x000F and v[1] != 0]
+        if clean: last_seq = clean[0].seq
+        print(f"# {label}{kind}: RPDO before: controlword 0x{before[0][0] if before else 0:04X}, target {before[0][1] if before else None}; first disabling zero RPDO {((first_zero or onset) - onset) * 1e3:.1f} ms "
+              f"after the fault's frame, {n_syncs} SYNC(s) between; state {first}: "
+              f"{named[0].fault_reason if named else 'not named'!r} (node {named[0].fault_node if named else '-'}); "
+              f"after the reset: clean from state {clean[0].seq if clean else None}, {len(moving)} RPDOs with targets")
+        check(before and before[0][0] == 0x000F and first_zero is not None and n_syncs <= 2 and all_zero,
+              f"{label}{kind}: the drive disabled with zero targets within 2 cycles of the fault's frame ({n_syncs} SYNCs), "
+              f"enabled before, zero until the reset")
+        check(bool(named), f"{label}{kind}: RIG_STATE reports FAULT_{'BUS' if bit == 32 else 'DRIVE'}, node {node} and why: "
+              f"{named[0].fault_reason if named else ''!r}")
+        check(bool(clean) and bool(moving), f"{label}{kind}: the operator's reset recovers (fault clear, targets follow)")
+
 st = states(f"{w}/faults/states.lcm", 1)
-frames = capture(f"{w}/faults/dump.log")
-ops = []
-for l in open(f"{w}/faults/operator.log") if os.path.exists(f"{w}/faults/operator.log") else []:
-    t, what = l.split(" ", 1)
-    ops.append((float(t), what.strip()))
-def op_time(what, after=0):
-    return next((t for t, x in ops if x.startswith(what) and t > after), None)
-sync_t = [t for t, cid, dd, err in frames if cid == 0x080 and not err]
-rpdo = [(t, struct.unpack("<Hi", dd)) for t, cid, dd, err in frames if cid == 0x201 and len(dd) == 6 and not err]
-kinds = [("heartbeat", "heartbeat-stop", 32, ["heartbeat lost"], 1), ("emcy", "emcy", 16, ["EMCY 0x4310"], 1),
-         ("fault", "fault", 16, ["Fault", "0x2310"], 1), ("bus-off", "bus-off", 32, ["bus-off"], 0)]
-last_seq = -1
-for kind, spec, bit, words, node in kinds:
-    inject, reset = op_time("inject " + spec), None
-    if inject is not None: reset = op_time("reset", inject)
-    nxt = op_time("inject", reset or 1e300) or op_time("malformed", reset or 1e300) or 1e300
-    onset = None
-    if inject is not None:
-        if kind == "heartbeat":
-            hb = [t for t, cid, dd, err in frames if cid == 0x701 and t >= inject - 1]
-            gap = max(((b - a, a) for a, b in zip(hb, hb[1:])), default=(0, 0))
-            onset = gap[1] + hb_timeout if gap[0] > hb_timeout else None   # the consumer's timeout expires
-        elif kind == "emcy":
-            onset = next((t for t, cid, dd, err in frames if t >= inject and cid == 0x081 and dd[:2] == bytes([0x10, 0x43])), None)
-        elif kind == "fault":
-            onset = next((t for t, cid, dd, err in frames if t >= inject and ((cid == 0x081 and dd[:2] == bytes([0x10, 0x23]))
-                          or (cid == 0x181 and len(dd) == 6 and dd[0] & 0x08))), None)
-        else:
-            onset = next((t for t, cid, dd, err in frames if t >= inject and err), None)
-    if onset is None or reset is None:
-        check(False, f"{kind}: the fault's frame in the capture and an operator reset after it"); continue
-    # the plant's reaction: the first RPDO that disables the drive (controlword no longer 0x000F)
-    # with a zero target; every one after it zero until the reset
-    before = [v for t, v in rpdo if t < onset][-1:]
-    after = [(t, v) for t, v in rpdo if onset <= t < reset]
-    first_zero = next((t for t, v in after if v[1] == 0 and v[0] != 0x000F), None)
-    n_syncs = sum(1 for t in sync_t if onset <= t < (first_zero or 1e300))
-    all_zero = first_zero is not None and all(v[1] == 0 for t, v in after if t >= first_zero)
-    named = [s for s in st if s.seq > last_seq and s.fault & bit and any(x in s.fault_reason for x in words) and s.fault_node == node]
-    first = named[0].seq if named else None
-    clean = [s for s in st if first is not None and s.seq > first and not (s.fault & (16 | 32))]
-    moving = [v for t, v in rpdo if reset < t < nxt and v[0] == 0x000F and v[1] != 0]
-    if clean: last_seq = clean[0].seq
-    print(f"# {kind}: RPDO before: controlword 0x{before[0][0] if before else 0:04X}, target {before[0][1] if before else None}; first disabling zero RPDO {((first_zero or onset) - onset) * 1e3:.1f} ms "
-          f"after the fault's frame, {n_syncs} SYNC(s) between; state {first}: "
-          f"{named[0].fault_reason if named else 'not named'!r} (node {named[0].fault_node if named else '-'}); "
-          f"after the reset: clean from state {clean[0].seq if clean else None}, {len(moving)} RPDOs with targets")
-    check(before and before[0][0] == 0x000F and first_zero is not None and n_syncs <= 2 and all_zero,
-          f"{kind}: the drive disabled with zero targets within 2 cycles of the fault's frame ({n_syncs} SYNCs), "
-          f"enabled before, zero until the reset")
-    check(bool(named), f"{kind}: RIG_STATE reports FAULT_{'BUS' if bit == 32 else 'DRIVE'}, node {node} and why: "
-          f"{named[0].fault_reason if named else ''!r}")
-    check(bool(clean) and bool(moving), f"{kind}: the operator's reset recovers (fault clear, targets follow)")
+fault_checks("faults", st)
+if not guest and os.path.exists(f"{w}/faults-rt"):   # the same faults in real time (udpmc, natively)
+    fault_checks("faults-rt", states(f"{w}/faults-rt/log.lcm", 1), "real time: ")
 
 pj = load_json(f"{w}/faults/plant.json")
 dj = load_json(f"{w}/faults/drive.json")
@@ -438,13 +448,20 @@ if guest:
     check(syncs_rt > 0 and len(rt_states) > 0 and held < syncs_rt,
           "real time in the guest: SYNCs go out, states flow, commands come back (fraction in time reported above)")
 else:   # natively: the rig's 1 kHz, as a lab PC runs it
-    can = [s for s in rt_states]
-    sim = {s.seq: s for s in states(f"{w}/sim-probe-1k/states.lcm")}
+    # teleop's script runs on the wall clock from teleop's start, before the plant's first SYNC,
+    # so the step comes at another tick than in the sim: the two are compared from their onsets
+    # (the first state off zero), over the 0.7 s the step holds before the scan (config/probe-demo.csv)
+    can = {s.seq: s.position[0] for s in rt_states}
+    sim = {s.seq: s.position[0] for s in states(f"{w}/sim-probe-1k/states.lcm")}
+    def onset(q): return next((k for k in sorted(q) if abs(q[k]) > 1e-3), None)
+    k_can, k_sim = onset(can), onset(sim)
     step = math.radians(10)
-    common = [s for s in can if s.seq in sim and s.seq * 1e-3 <= 1.0]
-    worst = max((abs(s.position[0] - sim[s.seq].position[0]) for s in common), default=float("inf"))
-    check(len(common) >= 900 and worst <= 0.01 * step,
-          f"1 kHz real time: step through CAN matches the lockstep sim within 0.1 deg: worst {math.degrees(worst):.4f} deg")
+    pairs = [(can[k_can + i], sim[k_sim + i]) for i in range(700)
+             if k_can is not None and k_sim is not None and k_can + i in can and k_sim + i in sim]
+    worst = max((abs(a - b) for a, b in pairs), default=float("inf"))
+    check(len(pairs) >= 690 and worst <= 0.01 * step,
+          f"1 kHz real time: step through CAN matches the lockstep sim within 0.1 deg, from the step's onset "
+          f"(state {k_can} vs {k_sim}): worst {math.degrees(worst):.4f} deg over {len(pairs)} states")
     span = sy[-1] - sy[0] if len(sy) > 1 else 0
     late = sum(1 for g in gaps if g > 1.5e-3)
     check(span >= 9.9 and missed_rt == 0 and late == 0,

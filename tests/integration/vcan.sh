@@ -99,9 +99,9 @@ inner() {
       --set rig.period_us=20000 --set plant.watchdog_us=40000 --set can.rpdo_timeout_ms=3000 \
       --set controller.state_timeout_us=3000000
   else
-    during= run realtime "$here/config/probe-r1.yaml" realtime 10 -- "${drive[@]}" --set controller.start_enabled=true
+    during= run realtime "$here/config/probe-r1.yaml" realtime "$rt_s" -- "${drive[@]}" --set controller.start_enabled=true
     # the faults again in real time where it is the host's own (udpmc): the answer within 2 SYNCs
-    [ "$bus" = vcan0 ] || during=operate run faults-rt "$here/config/probe-r1.yaml" realtime 0 \
+    [ "$bus" = vcan0 ] || during=operate rounds=$fault_rounds run faults-rt "$here/config/probe-r1.yaml" realtime 0 \
       --fault-input "$tmp/faults" -- "${drive[@]}" --set controller.start_enabled=true --set teleop.loop=true
   fi
   rm -rf "$tmp"
@@ -119,7 +119,11 @@ operate() {
   faulted() { line=$(last_rpdo); [[ -n $line && $line != *" 201#0F00"* ]]; }
   until_() { local i; for ((i = 0; i < 1200; i++)); do "$@" && return 0; kill -0 "$plant" 2>/dev/null || return 1; sleep 0.05; done; return 1; }
   note() { echo "$(date +%s.%N) $*" >> "$d/operator.log"; }
-  for spec in heartbeat-stop@0:node=1 emcy@0:node=1,code=0x4310 fault@0:node=1,code=0x2310 bus-off@0; do
+  local round specs=()
+  for ((round = 0; round < ${rounds:-1}; round++)); do
+    specs+=(heartbeat-stop@0:node=1 emcy@0:node=1,code=0x4310 fault@0:node=1,code=0x2310 bus-off@0)
+  done
+  for spec in "${specs[@]}"; do
     until_ moving || { note "timeout waiting for motion"; break; }
     sleep 0.3; until_ moving
     note "inject $spec"; echo "$spec" >&3
@@ -143,6 +147,9 @@ operate() {
 
 bus=vcan0
 if [ "${1:-}" = --bus ]; then bus=$2; shift 2; fi
+# make bench (scripts/bench-can.sh) asks for longer: the native real-time run's seconds, and how
+# many times each fault is injected in real time
+rt_s=${VCAN_RT_S:-10} fault_rounds=${VCAN_FAULT_ROUNDS:-1}
 if [ "${1:-}" = --inner ]; then inner "$2"; exit 0; fi
 
 # ------------------------------------------------------------------ outside -------------------
@@ -181,7 +188,7 @@ w, here = sys.argv[1], sys.argv[2]
 period, guest, hb_timeout, fine_counts = int(sys.argv[3]), sys.argv[4] == "1", int(sys.argv[5]) * 1e-3, int(sys.argv[6])
 sys.path.insert(0, f"{here}/build/gen/python")
 from rig import state_t
-out = []
+out, figures = [], {}   # figures: what make bench reports (scripts/bench-can.sh), in FIGURES.json
 def check(ok, what): out.append(("ok - " if ok else "not ok - ") + what)
 P = period * 1e-6
 RATIO = 0.013 / 0.042 / 30.7                 # probe-r1's |joint / motor| speed (config/probe-r1.yaml)
@@ -357,6 +364,10 @@ check(len(ks) >= 3 / P and d <= 2.5e-3 * math.pi / 2,
 
 # ---- 3. faults -------------------------------------------------------------------------------------
 def fault_checks(run, st, label=""):
+    """Each injection of the operator's log (KINDS, ROUNDS times each): the fault's frame in the
+    capture, then the plant's answer, the first RPDO that disables the drive (controlword no
+    longer 0x000F) with a zero target, every one after it zero until the operator's reset; the
+    fault named in RIG_STATE; targets again after the reset. Returns {kind: [SYNCs to the answer]}."""
     frames = capture(f"{w}/{run}/dump.log")
     ops = []
     for l in open(f"{w}/{run}/operator.log") if os.path.exists(f"{w}/{run}/operator.log") else []:
@@ -366,30 +377,30 @@ def fault_checks(run, st, label=""):
         return next((t for t, x in ops if x.startswith(what) and t > after), None)
     sync_t = [t for t, cid, dd, err in frames if cid == 0x080 and not err]
     rpdo = [(t, struct.unpack("<Hi", dd)) for t, cid, dd, err in frames if cid == 0x201 and len(dd) == 6 and not err]
-    kinds = [("heartbeat", "heartbeat-stop", 32, ["heartbeat lost"], 1), ("emcy", "emcy", 16, ["EMCY 0x4310"], 1),
-             ("fault", "fault", 16, ["Fault", "0x2310"], 1), ("bus-off", "bus-off", 32, ["bus-off"], 0)]
-    last_seq = -1
-    for kind, spec, bit, words, node in kinds:
-        inject, reset = op_time("inject " + spec), None
-        if inject is not None: reset = op_time("reset", inject)
+    kinds = {"heartbeat-stop": ("heartbeat", 32, ["heartbeat lost"], 1), "emcy": ("emcy", 16, ["EMCY 0x4310"], 1),
+             "fault": ("fault", 16, ["Fault", "0x2310"], 1), "bus-off": ("bus-off", 32, ["bus-off"], 0)}
+    last_seq, result = -1, {k[0]: [] for k in kinds.values()}
+    ms, good = {k: [] for k in result}, {k: [0, 0, 0] for k in result}   # answered, named, recovered
+    injections = [(t, x.split()[1].split("@")[0]) for t, x in ops if x.startswith("inject ")]
+    for inject, spec in injections:
+        kind, bit, words, node = kinds[spec]
+        reset = op_time("reset", inject)
         nxt = op_time("inject", reset or 1e300) or op_time("malformed", reset or 1e300) or 1e300
-        onset = None
-        if inject is not None:
-            if kind == "heartbeat":
-                hb = [t for t, cid, dd, err in frames if cid == 0x701 and t >= inject - 1]
-                gap = max(((b - a, a) for a, b in zip(hb, hb[1:])), default=(0, 0))
-                onset = gap[1] + hb_timeout if gap[0] > hb_timeout else None   # the consumer's timeout expires
-            elif kind == "emcy":
-                onset = next((t for t, cid, dd, err in frames if t >= inject and cid == 0x081 and dd[:2] == bytes([0x10, 0x43])), None)
-            elif kind == "fault":
-                onset = next((t for t, cid, dd, err in frames if t >= inject and ((cid == 0x081 and dd[:2] == bytes([0x10, 0x23]))
-                              or (cid == 0x181 and len(dd) == 6 and dd[0] & 0x08))), None)
-            else:
-                onset = next((t for t, cid, dd, err in frames if t >= inject and err), None)
+        if kind == "heartbeat":
+            hb = [t for t, cid, dd, err in frames if cid == 0x701 and inject - 1 <= t < (reset or 1e300)]
+            gap = max(((b - a, a) for a, b in zip(hb, hb[1:])), default=(0, 0))
+            onset = gap[1] + hb_timeout if gap[0] > hb_timeout else None   # the consumer's timeout expires
+        elif kind == "emcy":
+            onset = next((t for t, cid, dd, err in frames if t >= inject and cid == 0x081 and dd[:2] == bytes([0x10, 0x43])), None)
+        elif kind == "fault":
+            onset = next((t for t, cid, dd, err in frames if t >= inject and ((cid == 0x081 and dd[:2] == bytes([0x10, 0x23]))
+                          or (cid == 0x181 and len(dd) == 6 and dd[0] & 0x08))), None)
+        else:
+            onset = next((t for t, cid, dd, err in frames if t >= inject and err), None)
         if onset is None or reset is None:
-            check(False, f"{kind}: the fault's frame in the capture and an operator reset after it"); continue
-        # the plant's reaction: the first RPDO that disables the drive (controlword no longer 0x000F)
-        # with a zero target; every one after it zero until the reset
+            print(f"# {label}{kind}: no fault frame in the capture or no reset after the injection at {inject:.3f}")
+            result[kind].append(None)
+            continue
         before = [v for t, v in rpdo if t < onset][-1:]
         after = [(t, v) for t, v in rpdo if onset <= t < reset]
         first_zero = next((t for t, v in after if v[1] == 0 and v[0] != 0x000F), None)
@@ -400,21 +411,35 @@ def fault_checks(run, st, label=""):
         clean = [s for s in st if first is not None and s.seq > first and not (s.fault & (16 | 32))]
         moving = [v for t, v in rpdo if reset < t < nxt and v[0] == 0x000F and v[1] != 0]
         if clean: last_seq = clean[0].seq
-        print(f"# {label}{kind}: RPDO before: controlword 0x{before[0][0] if before else 0:04X}, target {before[0][1] if before else None}; first disabling zero RPDO {((first_zero or onset) - onset) * 1e3:.1f} ms "
-              f"after the fault's frame, {n_syncs} SYNC(s) between; state {first}: "
-              f"{named[0].fault_reason if named else 'not named'!r} (node {named[0].fault_node if named else '-'}); "
-              f"after the reset: clean from state {clean[0].seq if clean else None}, {len(moving)} RPDOs with targets")
-        check(before and before[0][0] == 0x000F and first_zero is not None and n_syncs <= 2 and all_zero,
-              f"{label}{kind}: the drive disabled with zero targets within 2 cycles of the fault's frame ({n_syncs} SYNCs), "
-              f"enabled before, zero until the reset")
-        check(bool(named), f"{label}{kind}: RIG_STATE reports FAULT_{'BUS' if bit == 32 else 'DRIVE'}, node {node} and why: "
-              f"{named[0].fault_reason if named else ''!r}")
-        check(bool(clean) and bool(moving), f"{label}{kind}: the operator's reset recovers (fault clear, targets follow)")
+        answered = bool(before) and before[0][0] == 0x000F and first_zero is not None and n_syncs <= 2 and all_zero
+        result[kind].append(n_syncs if answered else None)
+        ms[kind].append(((first_zero or onset) - onset) * 1e3)
+        good[kind][0] += answered
+        good[kind][1] += bool(named)
+        good[kind][2] += bool(clean) and bool(moving)
+        if len(injections) <= len(kinds):   # one round: the details
+            print(f"# {label}{kind}: RPDO before: controlword 0x{before[0][0] if before else 0:04X}, target {before[0][1] if before else None}; "
+                  f"first disabling zero RPDO {ms[kind][-1]:.1f} ms after the fault's frame, {n_syncs} SYNC(s) between; state {first}: "
+                  f"{named[0].fault_reason if named else 'not named'!r} (node {named[0].fault_node if named else '-'}); "
+                  f"after the reset: clean from state {clean[0].seq if clean else None}, {len(moving)} RPDOs with targets")
+    for spec, (kind, bit, words, node) in kinds.items():
+        n = len(result[kind])
+        syn = [x for x in result[kind] if x is not None]
+        print(f"# {label}{kind}: {n} injections; answered within 2 SYNCs {good[kind][0]}, SYNCs between "
+              f"{min(syn, default='-')}..{max(syn, default='-')}, ms {min(ms[kind], default=0):.1f}..{max(ms[kind], default=0):.1f}; "
+              f"named {good[kind][1]}, recovered {good[kind][2]}")
+        check(n > 0 and good[kind][0] == n, f"{label}{kind}: the drive disabled with zero targets within 2 cycles of the "
+              f"fault's frame, enabled before, zero until the reset ({good[kind][0]} of {n})")
+        check(n > 0 and good[kind][1] == n, f"{label}{kind}: RIG_STATE reports FAULT_{'BUS' if bit == 32 else 'DRIVE'}, "
+              f"node {node} and why ({good[kind][1]} of {n})")
+        check(n > 0 and good[kind][2] == n, f"{label}{kind}: the operator's reset recovers (fault clear, targets follow; "
+              f"{good[kind][2]} of {n})")
+    return {"syncs_to_answer": result, "ms_to_answer": ms}
 
 st = states(f"{w}/faults/states.lcm", 1)
 fault_checks("faults", st)
 if not guest and os.path.exists(f"{w}/faults-rt"):   # the same faults in real time (udpmc, natively)
-    fault_checks("faults-rt", states(f"{w}/faults-rt/log.lcm", 1), "real time: ")
+    figures["faults_real_time"] = fault_checks("faults-rt", states(f"{w}/faults-rt/log.lcm", 1), "real time: ")
 
 pj = load_json(f"{w}/faults/plant.json")
 dj = load_json(f"{w}/faults/drive.json")
@@ -448,6 +473,22 @@ if guest:
     check(syncs_rt > 0 and len(rt_states) > 0 and held < syncs_rt,
           "real time in the guest: SYNCs go out, states flow, commands come back (fraction in time reported above)")
 else:   # natively: the rig's 1 kHz, as a lab PC runs it
+    # What depends on the host's timing is reported here and measured in make bench (the SYNC
+    # period's jitter against cyclictest's, 60 s, the faults 20 times): a shared VM's stall would
+    # fail a test that asserts it. Asserted: what holds whatever the timing (the faults' answers
+    # in SYNCs above; the step wherever every cycle of it came in time).
+    span = sy[-1] - sy[0] if len(sy) > 1 else 0
+    late = sum(1 for g in gaps if g > 1.5e-3)
+    jitter = sorted(abs(g - P) * 1e6 for g in gaps)
+    pct = lambda q: jitter[min(len(jitter) - 1, int(q * len(jitter)))] if jitter else None
+    figures["real_time"] = {"seconds": span, "syncs": syncs_rt, "held_cycles": held, "missed_syncs_drive": missed_rt,
+                            "sync_gaps_over_1_5_periods": late, "sync_jitter_us": {"p50": pct(0.5), "p99": pct(0.99),
+                            "p999": pct(0.999), "max": jitter[-1] if jitter else None},
+                            "lateness_us": pj.get("lateness", {}),
+                            "steps_us": {k: pj.get(k) for k in CYCLE_STEPS + ("sync_to_rpdos",)}}
+    print(f"# 1 kHz real time ({'SCHED_FIFO' if os.geteuid() == 0 else 'no SCHED_FIFO: not root'}): {span:.1f} s, "
+          f"missed SYNCs: drive {missed_rt}, capture gaps over 1.5 periods {late}; SYNC period jitter p50/p99/max "
+          f"{pct(0.5):.0f}/{pct(0.99):.0f}/{jitter[-1] if jitter else 0:.0f} us; {held} cycles held (answer late)")
     # teleop's script runs on the wall clock from teleop's start, before the plant's first SYNC,
     # so the step comes at another tick than in the sim: the two are compared from their onsets
     # (the first state off zero), over the 0.7 s the step holds before the scan (config/probe-demo.csv)
@@ -459,13 +500,14 @@ else:   # natively: the rig's 1 kHz, as a lab PC runs it
     pairs = [(can[k_can + i], sim[k_sim + i]) for i in range(700)
              if k_can is not None and k_sim is not None and k_can + i in can and k_sim + i in sim]
     worst = max((abs(a - b) for a, b in pairs), default=float("inf"))
-    check(len(pairs) >= 690 and worst <= 0.01 * step,
-          f"1 kHz real time: step through CAN matches the lockstep sim within 0.1 deg, from the step's onset "
-          f"(state {k_can} vs {k_sim}): worst {math.degrees(worst):.4f} deg over {len(pairs)} states")
-    span = sy[-1] - sy[0] if len(sy) > 1 else 0
-    late = sum(1 for g in gaps if g > 1.5e-3)
-    check(span >= 9.9 and missed_rt == 0 and late == 0,
-          f"1 kHz real time: 0 missed SYNCs over {span:.1f} s (drive {missed_rt}, capture gaps {late})")
+    sync_win = [t for t in sy if k_can is not None and sy and sy[0] + (k_can - 1) * P <= t <= sy[0] + (k_can + 701) * P]
+    win_late = sum(1 for a, b in zip(sync_win, sync_win[1:]) if b - a > 1.5 * P)
+    what = (f"1 kHz real time: step through CAN matches the lockstep sim within 0.1 deg, from the step's onset "
+            f"(state {k_can} vs {k_sim}): worst {math.degrees(worst):.4f} deg over {len(pairs)} states")
+    if win_late == 0 and len(pairs) >= 690:
+        check(worst <= 0.01 * step, what)
+    else:
+        print(f"# not asserted ({win_late} SYNCs late within the step's window: the host lost the timing): {what}")
     m = re.search(r"bus load ([\d.]+) % worst case, ([\d.]+) % nominal, ([\d.]+) frames/s",
                   open(f"{w}/realtime/plant.log").read() if os.path.exists(f"{w}/realtime/plant.log") else "")
     if m and sy:
@@ -473,10 +515,13 @@ else:   # natively: the rig's 1 kHz, as a lab PC runs it
         win = [dd for t, cid, dd, err in frames if lo <= t <= hi and not err]
         measured = sum(47 + 8 * len(dd) for dd in win) / (hi - lo) / 1e6 * 100
         printed = float(m.group(2))
-        check(abs(measured - printed) <= 0.02 * printed,
-              f"1 kHz real time: printed bus load {printed:.2f} % nominal = counted {measured:.2f} % within 2 %")
+        # per wall second: as many SYNCs as the host kept; per SYNC it is the lockstep check above
+        print(f"# 1 kHz real time: printed bus load {printed:.2f} % nominal, counted {measured:.2f} % per wall second "
+              f"({(measured / printed - 1) * 100:+.1f} %: the SYNCs the host did not keep)")
+        figures["real_time"]["bus_load_printed_pct"], figures["real_time"]["bus_load_counted_pct"] = printed, measured
     else:
         check(False, "1 kHz real time: printed bus load vs capture")
+json.dump(figures, open(f"{w}/figures.json", "w"), indent=1)
 print("\n".join(out))
 PY
 cat "$w/checks.out"

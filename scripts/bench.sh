@@ -23,13 +23,16 @@
 #       the controller in the other (probe-r1, real time, BENCH_DURATION_S): the state -> command
 #       latency over the round trip of the same link, p50 and p99 (goal <= 1.2), BENCH_ROUNDS
 #       rounds, the median; skipped with one line where namespaces cannot be made (not root)
+#   (l) the CAN cycle in real time natively, on the UDP multicast bus (scripts/bench-can-rt.sh):
+#       60 s at 1 kHz with SCHED_FIFO, missed SYNCs, the SYNC period's jitter p99 over cyclictest's,
+#       the cycle's steps, and each fault kind's answer in SYNCs over 20 injections
 #
 # Usage: make bench   (or scripts/bench.sh from the repo root, after make)
 # Environment:
 #   BENCH_PORT=7790    first of two udpm ports (rig, ping-pong), ttl=0
 #   BENCH_DURATION_S=10 the length of (a) and (b); BENCH_LOCKSTEP_S=8 each lockstep run of (h)
 #   BENCH_ROUNDS=3     rounds of (a) to (c) and of (k), each ratio taken within a round
-#   BENCH_ONLY=k       run section (k) alone, into the bench.json already there (else a new one)
+#   BENCH_ONLY=k|l     run section (k) or (l) alone, into the bench.json already there (else a new one)
 #   BENCH_PM_QOS=1     hold /dev/cpu_dma_latency at 0 us during all three runs (what cyclictest
 #                      does on its own by default); unset, all three run on the untuned system,
 #                      which is what the rig processes get in normal use.
@@ -234,9 +237,11 @@ with open(path, "w") as f:
 PY
 }
 if [ -n "${BENCH_ONLY:-}" ]; then
-    [ "$BENCH_ONLY" = k ] || { say "BENCH_ONLY=$BENCH_ONLY: only section k (across hosts) runs alone"; exit 2; }
-    notes=()
-    cross_host
+    case $BENCH_ONLY in
+    k) notes=(); cross_host ;;
+    l) BENCH_PORT="$PORT" bash scripts/bench-can-rt.sh ;;
+    *) say "BENCH_ONLY=$BENCH_ONLY: only section k (across hosts) or l (CAN in real time) runs alone"; exit 2 ;;
+    esac
     exit 0
 fi
 
@@ -922,3 +927,6 @@ BENCH_PORT="$PORT" HILRIG_BIN="$BIN" bash scripts/bench-can.sh
 
 # --- (k) across hosts: two network namespaces (above; its figures under "cross_host") ------------
 cross_host
+
+# --- (l) the CAN cycle in real time on udpmc (scripts/bench-can-rt.sh; under "can_realtime") ----
+BENCH_PORT="$PORT" bash scripts/bench-can-rt.sh

@@ -77,10 +77,17 @@ inner() {
       sleep 0.05
     done
     local t0; t0=$(date +%s%N)
+    # make bench's baseline (VCAN_RT_BASELINE=1): cyclictest beside the real-time run, in its window
+    local ct=
+    if [ -n "${VCAN_RT_BASELINE:-}" ] && [ ${#rt[@]} -gt 0 ] && [ "$secs" -gt 0 ]; then
+      cyclictest -m -p 80 -i 1000 -D "$secs" -q -h 20000 --histfile="$d/cyclictest.hist" > "$d/cyclictest.log" 2>&1 &
+      ct=$!
+    fi
     "$bin/rig-plant" --config "$cfg" "${sets[@]}" "${ls[@]}" "${rt[@]}" --backend can --iface "$bus" --lcm-url "$url" \
       --set "plant.duration_s=$secs" --stats "$d/plant.json" "${rec[@]}" 2> "$d/plant.log" & local plant=$!
     [ -n "${during:-}" ] && "$during" "$d" "$url" "$plant" "$dump"
     wait $plant; echo $? > "$d/plant.rc"
+    [ -n "$ct" ] && wait $ct
     echo "$(( ($(date +%s%N) - t0) / 1000000 ))" > "$d/wall_ms"
     kill -TERM $tel $ctl $cd 2>/dev/null; wait $tel $ctl $cd 2>/dev/null
     sleep 0.2; kill -TERM $cdump $lg 2>/dev/null; wait $cdump $lg 2>/dev/null

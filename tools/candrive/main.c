@@ -434,12 +434,18 @@ static int take_options(int argc, char **argv, char err[ERR_LEN])
     return 0;
 }
 
+#define CANDRIVE_RT_PRIORITY (CLI_RT_PRIORITY - 10)
+
 /* The socket on IFACE, the model at its initial state, the nodes initialised and their first
  * TPDO values sampled; says it is ready. -1 with ERR. */
 static int open_drives(const char *iface, char err[ERR_LEN])
 {
     cli_catch_signals();
-    if (cd.cli.realtime && tick_request_realtime(80, err)) fprintf(stderr, "rig-candrive: --rt: %s\n", err);
+    /* below the master and the controller (CLI_RT_PRIORITY): the drives stand for hardware of
+     * their own, and one of their model's integration steps (up to a few ms on a stiff model)
+     * must not hold the SYNC master or the controller off a CPU */
+    if (cd.cli.realtime && tick_request_realtime(CANDRIVE_RT_PRIORITY, err))
+        fprintf(stderr, "rig-candrive: --rt: %s\n", err);
     if (co_socket_open(&cd.sock, iface, err)) return -1;
     cd.sim = sim_create(cd.model, cd.model->x0, cd.cfg.plant.rtol, cd.cfg.plant.atol, err);
     if (!cd.sim) return -1;

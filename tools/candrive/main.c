@@ -163,6 +163,17 @@ static void send_bus_off(void)
     if (co_socket_write(&cd.sock, &f) == 1) cd.error_frames_sent++;
 }
 
+/* A slot for one more fault: a new one while the table has room, then the first that is over
+ * (started, and its for= ended or none given): an operator script may inject for hours. NULL
+ * when all MAX_FAULTS are pending. The --stats list shows the table: the last faults. */
+static fault_t *fault_slot(void)
+{
+    if (cd.num_faults < MAX_FAULTS) return &cd.fault[cd.num_faults++];
+    for (int i = 0; i < MAX_FAULTS; i++)
+        if (cd.fault[i].started && (cd.fault[i].for_us <= 0 || cd.fault[i].ended)) return &cd.fault[i];
+    return NULL;
+}
+
 /* The drives' clock: SYNC periods since the first SYNC (wall time while no SYNC is missed). */
 static int64_t drive_clock_us(void) { return cd.syncs > 0 ? (cd.syncs - 1) * cd.cfg.period_us : 0; }
 
@@ -317,12 +328,13 @@ static void read_fault_input(void)
     char *line = cd.input, *nl;
     while ((nl = strchr(line, '\n'))) {
         *nl = 0;
-        if (*line && cd.num_faults < MAX_FAULTS && !parse_fault(line, &cd.fault[cd.num_faults])) {
-            cd.fault[cd.num_faults].at_us += drive_clock_us();
-            cd.num_faults++;
+        fault_t spec, *slot = NULL;
+        if (*line && !parse_fault(line, &spec) && (slot = fault_slot())) {
+            spec.at_us += drive_clock_us();
+            *slot = spec;
         } else if (*line) {
-            fprintf(stderr, "rig-candrive: --fault-input: %s: not a fault spec (or more than %d faults), ignored\n",
-                    line, MAX_FAULTS);
+            fprintf(stderr, "rig-candrive: --fault-input: %s: not a fault spec (or %d faults pending), ignored\n", line,
+                    MAX_FAULTS);
         }
         line = nl + 1;
     }

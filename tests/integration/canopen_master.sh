@@ -24,6 +24,24 @@ sets=(--set controller.speed_loop=drive --set controller.start_enabled=true --se
 pids=()
 trap 'kill -TERM "${pids[@]}" 2> /dev/null; wait 2> /dev/null' EXIT
 
+# A bus that cannot be opened: each program ends at start, non-zero, with one line naming it
+drv_sets=(--set plant.drive.speed.kp=0.551 --set plant.drive.speed.ki=4.0 --set plant.drive.speed.limit=24)
+for bad in "udpmc://10.0.0.1:43113|10.0.0.1 is not a multicast group (224.0.0.0/4)" \
+  "udpmc://239.74.163.2:0|port '0' is not 1..65535" "udpmc://[ff15::1]:43113|IPv6 groups are not supported" \
+  "udpmc://239.74.163.2?ttl=300|'?ttl=300' is not an option" "nocan7|CAN interface nocan7: "; do
+  b=${bad%%|*} why=${bad#*|}
+  timeout 20 "$bin/rig-plant" --config "$cfg" "${sets[@]}" --backend can --iface "$b" --lcm-url "$url" \
+    > /dev/null 2> "$w/bad.plant"
+  p_rc=$?
+  timeout 20 "$bin/rig-candrive" --config "$cfg" "${drv_sets[@]}" --iface "$b" 2> "$w/bad.drive"
+  d_rc=$?
+  "$bin/rig-can" dump "$b" 2> "$w/bad.can"
+  c_rc=$?
+  check "bus '$b': rig-plant (exit $p_rc), rig-candrive (exit $d_rc), rig-can (exit $c_rc) refuse it at start: '$why'" \
+    eval '[ $p_rc != 0 ] && [ $p_rc != 124 ] && [ $d_rc != 0 ] && [ $d_rc != 124 ] && [ $c_rc = 2 ] &&
+      grep -qF -- "$why" "$w/bad.plant" && grep -qF -- "$why" "$w/bad.drive" && grep -qF -- "$why" "$w/bad.can"'
+done
+
 "$here/build/venv/bin/python" "$here/tests/integration/canopen_drive.py" "$bus" "$eds" 1 --stats "$w/drive.json" \
   2> "$w/drive.log" & drv=$!
 "$bin/rig-controller" --config "$cfg" "${sets[@]}" --lockstep --lcm-url "$url" 2> "$w/controller.log" & ctl=$!

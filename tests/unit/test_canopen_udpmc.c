@@ -19,6 +19,7 @@
 #include <linux/can/error.h>
 #include "canopen/co_socket.h"
 #include "canopen/co_udpmc.h"
+#include "testing.h"
 
 /* The keys of python-can's pack_message, in its order, as fixstr: 0xA0 + length, then the text.
  * (Strings are split after each \x escape: the next letter would be read as a hex digit.) */
@@ -209,6 +210,47 @@ static void hostile_datagrams_refused(void **unused)
     assert_string_equal(co_udpmc_decode(big, sizeof big, &f), "longer than any frame's datagram");
 }
 
+/* Random frames survive the round trip; mutations of their datagrams (bytes flipped, cut,
+ * lengthened) either are refused or give a frame CAN can carry: never a crash, never a frame
+ * out of range. */
+static void fuzzed_datagrams(void **unused)
+{
+    uint8_t buf[CO_UDPMC_MAX_DATAGRAM + 8];
+    unsigned refused = 0, taken = 0;
+    for (int i = 0; i < 200000; i++) {
+        struct can_frame f = { .len = (uint8_t)uniform(0, 9) }, back;
+        unsigned kind = (unsigned)uniform(0, 4);
+        f.can_id = kind == 0   ? (canid_t)uniform(0, 0x800)
+                   : kind == 1 ? (canid_t)uniform(0, 0x20000000) | CAN_EFF_FLAG
+                   : kind == 2 ? (canid_t)uniform(0, 0x800) | CAN_RTR_FLAG
+                               : (canid_t)uniform(0, 0x800) | CAN_ERR_FLAG;
+        for (int b = 0; b < 8; b++) f.data[b] = b < f.len && kind != 2 ? (uint8_t)uniform(0, 256) : 0;
+        size_t n = co_udpmc_encode(&f, uniform(0, 2e9), buf, sizeof buf);
+        assert_true(n > 0);
+        assert_null(co_udpmc_decode(buf, n, &back));
+        assert_int_equal(back.can_id, f.can_id);
+        assert_int_equal(back.len, f.len);
+        assert_memory_equal(back.data, f.data, kind == 2 ? 0 : f.len);
+        for (int m = (int)uniform(1, 4); m > 0; m--) {
+            double what = uniform(0, 1);
+            if (what < 0.6) buf[(size_t)uniform(0, (double)n)] = (uint8_t)uniform(0, 256);
+            else if (what < 0.8) n = (size_t)uniform(0, (double)n);
+            else if (n < sizeof buf) buf[n++] = (uint8_t)uniform(0, 256);
+        }
+        if (co_udpmc_decode(buf, n, &back)) {
+            refused++;
+            continue;
+        }
+        taken++;
+        assert_true(back.len <= CAN_MAX_DLEN);
+        canid_t id = back.can_id & ~(CAN_EFF_FLAG | CAN_RTR_FLAG | CAN_ERR_FLAG);
+        assert_true(id <= (back.can_id & CAN_EFF_FLAG ? CAN_EFF_MASK : CAN_SFF_MASK));
+        assert_false((back.can_id & CAN_RTR_FLAG) && (back.can_id & CAN_ERR_FLAG));
+    }
+    print_message("fuzz: 200000 round trips; of their mutations %u refused, %u taken (in range)\n", refused, taken);
+    assert_true(refused > 100000); /* most mutations break the datagram: the checks are reached */
+}
+
 static void url_errors_are_named(void **unused)
 {
     co_socket_t s;
@@ -291,9 +333,9 @@ static void two_members_hear_each_other(void **unused)
 int main(void)
 {
     const struct CMUnitTest tests[] = {
-        cmocka_unit_test(encoding_byte_by_byte),       cmocka_unit_test(other_spellings),
-        cmocka_unit_test(hostile_datagrams_refused),   cmocka_unit_test(url_errors_are_named),
-        cmocka_unit_test(two_members_hear_each_other),
+        cmocka_unit_test(encoding_byte_by_byte),     cmocka_unit_test(other_spellings),
+        cmocka_unit_test(hostile_datagrams_refused), cmocka_unit_test(fuzzed_datagrams),
+        cmocka_unit_test(url_errors_are_named),      cmocka_unit_test(two_members_hear_each_other),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

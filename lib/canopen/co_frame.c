@@ -10,6 +10,9 @@ const char *co_index_name(uint16_t index)
     case CO_IDX_ERROR_REGISTER: return "error register";
     case CO_IDX_SYNC_COB_ID: return "SYNC COB-ID";
     case CO_IDX_SYNC_PERIOD: return "communication cycle period";
+    case CO_IDX_DEVICE_NAME: return "manufacturer device name";
+    case CO_IDX_HW_VERSION: return "manufacturer hardware version";
+    case CO_IDX_SW_VERSION: return "manufacturer software version";
     case CO_IDX_HB_CONSUMER: return "consumer heartbeat time";
     case CO_IDX_HB_PRODUCER: return "producer heartbeat time";
     case CO_IDX_SYNC_OVERFLOW: return "synchronous counter overflow";
@@ -67,6 +70,7 @@ const char *co_sdo_abort_name(uint32_t code)
     case CO_SDO_ABORT_TOGGLE: return "toggle bit not alternated";
     case CO_SDO_ABORT_TIMEOUT: return "SDO protocol timed out";
     case CO_SDO_ABORT_COMMAND: return "command specifier not valid or unknown";
+    case CO_SDO_ABORT_OUT_OF_MEMORY: return "out of memory";
     case CO_SDO_ABORT_UNSUPPORTED: return "unsupported access to an object";
     case CO_SDO_ABORT_WRITE_ONLY: return "attempt to read a write only object";
     case CO_SDO_ABORT_READ_ONLY: return "attempt to write a read only object";
@@ -74,8 +78,8 @@ const char *co_sdo_abort_name(uint32_t code)
     case CO_SDO_ABORT_NOT_MAPPABLE: return "object cannot be mapped to the PDO";
     case CO_SDO_ABORT_MAP_LENGTH: return "number and length of mapped objects exceed PDO length";
     case CO_SDO_ABORT_LENGTH: return "data type does not match, length of service parameter does not match";
-    case 0x06070012u: return "data type does not match, length too high";
-    case 0x06070013u: return "data type does not match, length too low";
+    case CO_SDO_ABORT_TOO_LONG: return "data type does not match, length too high";
+    case CO_SDO_ABORT_TOO_SHORT: return "data type does not match, length too low";
     case CO_SDO_ABORT_NO_SUBINDEX: return "sub-index does not exist";
     case CO_SDO_ABORT_RANGE: return "value range of parameter exceeded";
     case 0x06090031u: return "value of parameter written too high";

@@ -2,7 +2,7 @@
  * with readable names, little-endian packing, the frame checks, and the small transmit queue the
  * objects write their frames into (the caller sends them: a socket, or another object in a test).
  *
- * The subset is CiA 301 (NMT, SYNC, EMCY, heartbeat, expedited SDO, PDO) and CiA 402 (drive
+ * The subset is CiA 301 (NMT, SYNC, EMCY, heartbeat, expedited and segmented SDO, PDO) and CiA 402 (drive
  * state machine, cyclic synchronous modes) on classical CAN with 11-bit identifiers. */
 #ifndef HILRIG_CO_FRAME_H
 #define HILRIG_CO_FRAME_H
@@ -41,6 +41,9 @@ enum {
     CO_IDX_ERROR_REGISTER = 0x1001,
     CO_IDX_SYNC_COB_ID = 0x1005,
     CO_IDX_SYNC_PERIOD = 0x1006, /* communication cycle period, us */
+    CO_IDX_DEVICE_NAME = 0x1008, /* manufacturer device name, VISIBLE_STRING */
+    CO_IDX_HW_VERSION = 0x1009,  /* manufacturer hardware version, VISIBLE_STRING */
+    CO_IDX_SW_VERSION = 0x100A,  /* manufacturer software version, VISIBLE_STRING */
     CO_IDX_HB_CONSUMER = 0x1016, /* sub n: node << 16 | timeout ms */
     CO_IDX_HB_PRODUCER = 0x1017, /* ms */
     CO_IDX_SYNC_OVERFLOW = 0x1019,
@@ -86,7 +89,8 @@ enum {
 enum {
     CO_SDO_ABORT_TOGGLE = 0x05030000u,
     CO_SDO_ABORT_TIMEOUT = 0x05040000u,
-    CO_SDO_ABORT_COMMAND = 0x05040001u,     /* client/server command specifier not valid */
+    CO_SDO_ABORT_COMMAND = 0x05040001u, /* client/server command specifier not valid */
+    CO_SDO_ABORT_OUT_OF_MEMORY = 0x05040005u,
     CO_SDO_ABORT_UNSUPPORTED = 0x06010000u, /* unsupported access to an object */
     CO_SDO_ABORT_WRITE_ONLY = 0x06010001u,  /* attempt to read a write only object */
     CO_SDO_ABORT_READ_ONLY = 0x06010002u,   /* attempt to write a read only object */
@@ -94,6 +98,8 @@ enum {
     CO_SDO_ABORT_NOT_MAPPABLE = 0x06040041u,
     CO_SDO_ABORT_MAP_LENGTH = 0x06040042u, /* mapped objects exceed the PDO length */
     CO_SDO_ABORT_LENGTH = 0x06070010u,     /* data type does not match, length mismatch */
+    CO_SDO_ABORT_TOO_LONG = 0x06070012u,   /* length of service parameter too high */
+    CO_SDO_ABORT_TOO_SHORT = 0x06070013u,  /* length of service parameter too low */
     CO_SDO_ABORT_NO_SUBINDEX = 0x06090011u,
     CO_SDO_ABORT_RANGE = 0x06090030u, /* value range of parameter exceeded */
     CO_SDO_ABORT_GENERAL = 0x08000000u,
@@ -145,7 +151,8 @@ bool co_txq_push(co_txq_t *q, uint32_t cob, unsigned len, const uint8_t *data);
 /* Removes the first N frames (those sent), keeping the rest in order. */
 void co_txq_drop_front(co_txq_t *q, unsigned n);
 
-/* An SDO frame (always 8 bytes): command byte, index, subindex, 4 data bytes. */
+/* An SDO frame (always 8 bytes): command byte, index, subindex, 4 data bytes (a segment frame
+ * has no index and subindex: co_txq_push its 8 bytes). */
 bool co_sdo_push(co_txq_t *q, uint32_t cob, uint8_t command, uint16_t index, uint8_t subindex, uint32_t data);
 
 #endif

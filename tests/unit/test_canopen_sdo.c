@@ -1,6 +1,7 @@
 /* lib/canopen object dictionary, SDO client and server paired in memory: expedited download and
  * upload of 8/16/32-bit values checked byte by byte against CiA 301's frame layout, every abort
- * path, the client's timeout, and its error messages. */
+ * path, the client's timeout, and its error messages. Segmented transfers and byte objects:
+ * test_canopen_sdo_segmented.c. */
 #include <stdarg.h>
 #include <stddef.h>
 #include <setjmp.h>
@@ -156,16 +157,20 @@ static void every_abort(void **unused)
     assert_int_equal(co_sdo_client_upload(&client, 0x2000, 2, &to_server), 0);
     assert_int_equal(exchange(), CO_SDO_FAILED);
     assert_int_equal(client.abort_code, CO_SDO_ABORT_WRITE_ONLY);
-    /* unknown command specifier (7), and segmented download (expedited bit clear): 0x05040001 */
-    const uint8_t bad_cs[8] = { 0xE0, 0x60, 0x60, 0 }, segmented[8] = { 0x21, 0x60, 0x60, 0, 20, 0, 0, 0 };
-    for (int k = 0; k < 2; k++) {
+    /* unknown command specifier (7), block download (6): 0x05040001; a segmented download of 20
+     * bytes into an int8: 0x06070012 at once (test_canopen_sdo_segmented.c has the rest) */
+    const uint8_t bad_cs[8] = { 0xE0, 0x60, 0x60, 0 }, block[8] = { 0xC2, 0x60, 0x60, 0, 20, 0, 0, 0 },
+                  segmented[8] = { 0x21, 0x60, 0x60, 0, 20, 0, 0, 0 };
+    const uint8_t *requests[] = { bad_cs, block, segmented };
+    const uint32_t codes[] = { CO_SDO_ABORT_COMMAND, CO_SDO_ABORT_COMMAND, CO_SDO_ABORT_TOO_LONG };
+    for (int k = 0; k < 3; k++) {
         co_txq_clear(&to_client);
         struct can_frame f = { .can_id = 0x605, .len = 8 };
-        memcpy(f.data, k ? segmented : bad_cs, 8);
+        memcpy(f.data, requests[k], 8);
         assert_true(co_sdo_server_receive(&server, &f, &to_client));
         assert_int_equal(to_client.count, 1);
         assert_int_equal(to_client.frame[0].data[0], 0x80);
-        assert_int_equal(co_get_u32(to_client.frame[0].data + 4), CO_SDO_ABORT_COMMAND);
+        assert_int_equal(co_get_u32(to_client.frame[0].data + 4), codes[k]);
     }
     /* a short request is malformed: not answered, counted */
     co_txq_clear(&to_client);

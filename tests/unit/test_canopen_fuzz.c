@@ -2,7 +2,9 @@
  * invalid 9..15, random data biased towards the commands that matter, random RTR/ERR/EFF flags)
  * fed to every receive function of a master's and a drive's objects. Checked on every frame:
  * no crash (also under SAN=1), nothing applied from a frame that is not a valid one for the
- * object (the drive's dictionary and targets, the master's mirror), the drive's statusword a
+ * object (the drive's dictionary and targets, the master's mirror; a domain written by SDO only
+ * by an expedited download or the last segment of a segmented one, and answered; the client's
+ * byte uploads never beyond their buffer), the drive's statusword a
  * CiA 402 state; at the end every object's counters add up to frame counts kept here. */
 #include <stdarg.h>
 #include <stddef.h>
@@ -22,6 +24,9 @@
 
 #define FRAMES 1000000
 #define NODE 2
+#define DOMAIN_MAX 16
+
+static uint8_t domain[DOMAIN_MAX];
 
 static unsigned pick(unsigned n) { return (unsigned)uniform(0, n) % n; }
 
@@ -65,8 +70,11 @@ static bool data_frame(const struct can_frame *f, uint32_t cob)
 static void random_frame(struct can_frame *f)
 {
     static const uint32_t cobs[] = { 0x000, 0x080, 0x082, 0x182, 0x202, 0x302, 0x582, 0x602, 0x702, 0x703 };
-    static const uint8_t sdo_cmd[] = { 0x2F, 0x2B, 0x27, 0x23, 0x22, 0x21, 0x40, 0x80, 0x60, 0x43, 0x4F, 0xE0 };
-    static const uint16_t sdo_index[] = { 0x6040, 0x6060, 0x60FF, 0x6041, 0x1401, 0x1601, 0x1016, 0x1017, 0x1234 };
+    /* expedited, segmented (initiate 0x20/0x21/0x41, segments 0x00.. 0x1F, 0x60/0x70), abort, block */
+    static const uint8_t sdo_cmd[] = { 0x2F, 0x2B, 0x27, 0x23, 0x22, 0x21, 0x20, 0x40, 0x41, 0x80, 0x60, 0x70,
+                                       0x43, 0x4F, 0xE0, 0x00, 0x10, 0x01, 0x11, 0x0B, 0x1B, 0x0F, 0x30, 0x20 };
+    static const uint16_t sdo_index[] = { 0x6040, 0x6060, 0x60FF, 0x6041, 0x1401, 0x1601,
+                                          0x1016, 0x1017, 0x1234, 0x2110, 0x1008 };
     static const uint8_t nmt_cmd[] = { 0x01, 0x02, 0x80, 0x81, 0x82 };
     static const uint8_t hb_state[] = { 0x00, 0x04, 0x05, 0x7F };
     memset(f, 0, sizeof *f);
@@ -81,7 +89,8 @@ static void random_frame(struct can_frame *f)
     if (cob == 0x602 || cob == 0x582) {
         if (pick(4)) f->data[0] = sdo_cmd[pick(sizeof sdo_cmd)];
         if (pick(4)) co_put_u16(f->data + 1, sdo_index[pick(sizeof sdo_index / sizeof sdo_index[0])]);
-        if (pick(4)) f->data[3] = (uint8_t)pick(10);
+        if (pick(4)) f->data[3] = pick(2) ? 0 : (uint8_t)pick(10);
+        if ((f->data[0] & 0xE3) == 0x21 && pick(2)) co_put_u32(f->data + 4, pick(24)); /* a segmented size */
     } else if (cob == 0x000) {
         if (pick(4)) f->data[0] = nmt_cmd[pick(sizeof nmt_cmd)];
         if (pick(2)) f->data[1] = pick(2) ? 0 : NODE;
@@ -112,8 +121,10 @@ static void million_random_frames(void **unused)
         CO_OD_VAR(0x606C, 0, CO_OD_R | CO_OD_PDO, &v.velocity),
         CO_OD_RANGE(0x6060, 0, CO_OD_RW, &v.mode, 8, 10),
         CO_OD_VAR(0x1017, 0, CO_OD_RW, &v.hb_period_ms),
+        CO_OD_BYTES(0x2110, 0, CO_OD_RW, CO_OD_DOMAIN, domain, DOMAIN_MAX, 0),
+        CO_OD_CONST_STRING(0x1008, 0, "fuzzed drive"),
     };
-    co_od_t od = { e, 6 };
+    co_od_t od = { e, 8 };
     co_pdo_init(&rpdo1, &od, false, 0x202, 1);
     const uint32_t map1[] = { CO_PDO_MAP(0x6040, 0, 16), CO_PDO_MAP(0x60FF, 0, 32) };
     assert_int_equal(co_pdo_set_mapping(&rpdo1, map1, 2), 0);
@@ -122,9 +133,10 @@ static void million_random_frames(void **unused)
     rpdo2.trans_type = 1;
     od.count += co_pdo_od_entries(&rpdo2, 0x1401, 0x1601, e + od.count, 32 - od.count);
     od.count += co_hb_consumer_od_entries(&d_hb, e + od.count, 32 - od.count);
-    assert_int_equal(od.count, 6 + 13 + 3);
+    assert_int_equal(od.count, 8 + 13 + 3);
     co_sdo_server_t server;
     co_sdo_server_init(&server, NODE, &od);
+    server.timeout_us = 20000; /* 20 frames: some transfers time out between the random requests */
     co_nmt_slave_t nmt_s;
     co_sync_consumer_t sync_c;
     co_402_drive_t drive;
@@ -156,12 +168,18 @@ static void million_random_frames(void **unused)
 
     /* frame counts kept here, from the frames alone */
     unsigned n_rpdo = 0, n_rpdo_ok = 0, n_sdo = 0, n_client = 0, n_answers = 0, n_sync = 0, n_sync_ok = 0, n_emcy = 0,
-             n_emcy_ok = 0, n_nmt_cmd = 0, n_nmt_bad = 0, n_tpdo_in_ok = 0, n_hb_bad = 0;
+             n_emcy_ok = 0, n_nmt_cmd = 0, n_nmt_bad = 0, n_tpdo_in_ok = 0, n_hb_bad = 0, n_domain_segmented = 0,
+             n_client_steps = 0, n_segmented_done = 0;
+    /* the client's byte uploads go into 8 bytes, a guard after them */
+    static const uint8_t guard[4] = { 0x5A, 0x5A, 0x5A, 0x5A };
+    uint8_t upload[8 + sizeof guard];
+    memcpy(upload + 8, guard, sizeof guard);
     struct can_frame f;
     for (long k = 0; k < FRAMES; k++) {
         random_frame(&f);
         co_txq_clear(&out);
-        if (client.status != CO_SDO_BUSY) co_sdo_client_upload(&client, 0x6041, 0, &out);
+        if (client.status != CO_SDO_BUSY && pick(2)) co_sdo_client_upload(&client, 0x6041, 0, &out);
+        else if (client.status != CO_SDO_BUSY) co_sdo_client_upload_bytes(&client, 0x2110, 0, upload, 8, &out);
 
         /* RPDO1: valid iff 0x202, 6 bytes, target within +-100000 */
         drive_values_t before = snapshot(&v, &rpdo2, &d_hb);
@@ -177,12 +195,30 @@ static void million_random_frames(void **unused)
         drive_values_t after = snapshot(&v, &rpdo2, &d_hb);
         assert_memory_equal(&before, &after, sizeof before);
 
-        /* SDO server: only an 8-byte expedited download request may change anything */
+        /* SDO server: only an 8-byte expedited download request, or the last segment of a
+         * segmented one, may change anything; the domain all at once, and its change answered */
+        const co_od_entry_t *dom = &e[6];
+        uint8_t dom_before[DOMAIN_MAX];
+        uint32_t dom_length = dom->length;
+        memcpy(dom_before, domain, DOMAIN_MAX);
+        co_sdo_server_state_t state0 = server.state;
+        unsigned out0 = out.count;
         co_sdo_server_receive(&server, &f, &out);
         if (data_frame(&f, 0x602)) n_sdo++;
-        bool download = data_frame(&f, 0x602) && f.len == 8 && (f.data[0] >> 5) == 1 && (f.data[0] & 2);
+        bool sdo8 = data_frame(&f, 0x602) && f.len == 8;
+        bool expedited = sdo8 && (f.data[0] >> 5) == 1 && (f.data[0] & 2);
+        bool last_segment = sdo8 && state0 == CO_SDO_SERVER_DOWNLOAD && (f.data[0] >> 5) == 0 && (f.data[0] & 1);
         after = snapshot(&v, &rpdo2, &d_hb);
-        if (!download) assert_memory_equal(&before, &after, sizeof before);
+        if (!expedited && !last_segment) assert_memory_equal(&before, &after, sizeof before);
+        if (last_segment && out.count == out0 + 1 && (out.frame[out0].data[0] & 0xEF) == 0x20) n_segmented_done++;
+        if (dom->length != dom_length || memcmp(dom_before, domain, DOMAIN_MAX)) {
+            assert_true(expedited || last_segment);
+            assert_int_equal(out.count, out0 + 1);
+            uint8_t answer = out.frame[out0].data[0];
+            assert_true(expedited ? answer == 0x60 : (answer & 0xEF) == 0x20);
+            n_domain_segmented += last_segment;
+        }
+        assert_true(dom->length <= DOMAIN_MAX);
         assert_true(v.mode >= 8 && v.mode <= 10);
         assert_true(v.target_velocity >= -100000 && v.target_velocity <= 100000);
         assert_true(rpdo2.map_count <= CO_PDO_MAP_MAX);
@@ -233,9 +269,18 @@ static void million_random_frames(void **unused)
                 n_emcy_ok += f.len == 8;
             }
         co_sdo_status_t before_client = client.status;
+        bool was_segmented = client.segmented;
+        uint32_t ignored0 = client.ignored;
         co_sdo_client_receive(&client, &f);
         if (data_frame(&f, 0x582)) n_client++;
-        if (before_client == CO_SDO_BUSY && client.status != CO_SDO_BUSY) n_answers++;
+        if (before_client == CO_SDO_BUSY && client.status != CO_SDO_BUSY) {
+            n_answers++;
+        } else if (data_frame(&f, 0x582) && client.ignored == ignored0) { /* a step of a segmented upload */
+            bool ours = co_get_u16(f.data + 1) == client.index && f.data[3] == client.subindex;
+            assert_true(f.len == 8 && (was_segmented ? f.data[0] >> 5 == 0 : (f.data[0] & 0xE2) == 0x40 && ours));
+            n_client_steps++;
+        }
+        assert_memory_equal(upload + 8, guard, sizeof guard); /* never beyond the capacity */
 
         co_sync_consumer_process(&sync_c, 1000);
         co_hb_consumer_process(&hb, 1000);
@@ -243,11 +288,14 @@ static void million_random_frames(void **unused)
         co_pdo_process(&rpdo1, 1000);
         co_nmt_master_process(&nmt_m, 1000);
         co_sdo_client_process(&client, 1000, &out);
+        co_sdo_server_process(&server, 1000, &out);
     }
     print_message(
         "rpdo %u frames (%u applied), sdo %u requests (%u aborts), nmt %u commands, sync %u, emcy %u (%u ok), "
-        "client answers %u\n",
-        n_rpdo, n_rpdo_ok, n_sdo, server.aborts, n_nmt_cmd, n_sync, n_emcy, n_emcy_ok, n_answers);
+        "client answers %u (%u segmented steps); segmented downloads %u (%u into the domain), "
+        "server timeouts %u, superseded %u\n",
+        n_rpdo, n_rpdo_ok, n_sdo, server.aborts, n_nmt_cmd, n_sync, n_emcy, n_emcy_ok, n_answers, n_client_steps,
+        n_segmented_done, n_domain_segmented, server.timeouts, server.superseded);
     assert_int_equal(rpdo1.received, n_rpdo_ok);
     assert_int_equal(rpdo1.received + rpdo1.wrong_length + rpdo1.out_of_range, n_rpdo);
     assert_true(rpdo1.wrong_length > 0 && rpdo1.out_of_range > 0 && rpdo1.received > 0);
@@ -261,8 +309,9 @@ static void million_random_frames(void **unused)
     assert_int_equal(emcy.malformed, n_emcy - n_emcy_ok);
     assert_int_equal(m_tpdo_in.received, n_tpdo_in_ok);
     assert_int_equal(nmt_m.malformed, n_hb_bad);
-    assert_int_equal(client.ignored + n_answers, n_client);
-    assert_true(n_answers > 0);
+    assert_int_equal(client.ignored + n_answers + n_client_steps, n_client);
+    assert_true(n_answers > 0 && n_client_steps > 0);
+    assert_true(n_domain_segmented > 0 && server.timeouts > 0 && server.superseded > 0);
 }
 
 int main(void)

@@ -160,6 +160,18 @@ static int start_master(can_backend_t *cb, plant_t *p)
     }
 }
 
+/* What each node calls itself (0x1008, read by the master at start-up). */
+static void print_device_names(const co_master_t *m)
+{
+    fprintf(stderr, "rig-plant: CAN device names (0x1008):");
+    for (int i = 0; i < m->num_nodes; i++) {
+        const char *name = m->node[i].device_name, *sep = i ? "," : "";
+        if (name[0]) fprintf(stderr, "%s node %u \"%s\"", sep, m->node[i].id, name);
+        else fprintf(stderr, "%s node %u (none)", sep, m->node[i].id);
+    }
+    fprintf(stderr, "\n");
+}
+
 /* Everything before the first tick; 0, or the exit status (plant_backend_t's open). */
 static int can_start(can_backend_t *cb, plant_t *p)
 {
@@ -202,6 +214,7 @@ static int can_start(can_backend_t *cb, plant_t *p)
     if (start_master(cb, p)) return 1;
     fprintf(stderr, "rig-plant: CAN %s: %d node%s configured, operational, drives enabled\n", iface,
             cb->master.num_nodes, cb->master.num_nodes > 1 ? "s" : "");
+    print_device_names(&cb->master);
 
     watchdog_init(&p->wd, p->cfg.plant.watchdog_us, p->cfg.period_us, m->nu, 1u << can_rig_command_mode(&cb->can));
     p->state.backend = RIG_STATE_T_BACKEND_CAN;

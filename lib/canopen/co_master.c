@@ -344,6 +344,36 @@ static void configure(co_master_t *m)
     m->phase = CO_MASTER_CONFIGURE;
 }
 
+/* Every node's device name at once (0x1008, segmented: longer than 4 bytes). */
+static void identify(co_master_t *m)
+{
+    for (int i = 0; i < m->num_nodes; i++) {
+        co_master_node_t *nd = &m->node[i];
+        nd->device_name[0] = 0;
+        co_sdo_client_init(&nd->sdo, nd->id, m->cfg.sdo_timeout_ms * 1000);
+        co_sdo_client_upload_bytes(&nd->sdo, CO_IDX_DEVICE_NAME, 0, (uint8_t *)nd->device_name, CO_MASTER_NAME_MAX,
+                                   m->tx);
+    }
+    m->phase = CO_MASTER_IDENTIFY;
+}
+
+/* 0x1008 is optional (CiA 301): "object does not exist" leaves the name empty; any other abort,
+ * or one midway, fails the start-up. */
+static int identify_step(co_master_t *m, int64_t dt_us)
+{
+    int busy = 0;
+    for (int i = 0; i < m->num_nodes; i++) {
+        co_sdo_client_t *c = &m->node[i].sdo;
+        co_sdo_status_t s = co_sdo_client_process(c, dt_us, m->tx);
+        if (s == CO_SDO_FAILED && (c->segmented || c->abort_code != CO_SDO_ABORT_NO_OBJECT))
+            return fail(m, "identification (device name): %s", c->error);
+        if (s == CO_SDO_DONE) m->node[i].device_name[c->size] = 0;
+        busy += s == CO_SDO_BUSY;
+    }
+    if (!busy) configure(m);
+    return 1;
+}
+
 static int configure_step(co_master_t *m, int64_t dt_us)
 {
     int busy = 0;
@@ -403,10 +433,11 @@ int co_master_process(co_master_t *m, int64_t dt_us, int64_t *next_us)
     case CO_MASTER_BOOT:
         if ((rc = co_nmt_master_process(&m->nmt, dt_us)) < 0) rc = fail(m, "%s", m->nmt.error);
         else if (rc == 0) {
-            configure(m);
+            identify(m);
             rc = 1;
         }
         break;
+    case CO_MASTER_IDENTIFY: rc = identify_step(m, dt_us); break;
     case CO_MASTER_CONFIGURE: rc = configure_step(m, dt_us); break;
     case CO_MASTER_START:
         if ((rc = co_nmt_master_process(&m->nmt, dt_us)) < 0) rc = fail(m, "%s", m->nmt.error);

@@ -14,7 +14,8 @@
  *   each cycle: co_master_sync(&m); frames -> co_master_receive; co_master_tpdos_in(&m) ...
  *               the targets into m.node[i].target_*; co_master_send_rpdos(&m); co_master_check(&m);
  *
- * Start-up (co_master_process): NMT reset communication and every node's boot-up; the
+ * Start-up (co_master_process): NMT reset communication and every node's boot-up; every node's
+ * device name (0x1008, segmented SDO upload; a node without one is fine, device_name ""); the
  * configuration by SDO, every node at once (0x6060, RPDO1 0x1400/0x1600 with the RPDO timeout in
  * sub 5, TPDO1/2 0x1800/0x1A00, 0x1017, 0x1005/0x1006, in lockstep 0x1019 and the SYNC-clock
  * object); the heartbeat consumer; NMT start and every node operational; the CiA 402 walk to
@@ -40,6 +41,7 @@
 #define CO_MASTER_INPUTS_MAX 8                 /* two TPDOs of four int16 */
 #define CO_MASTER_WRITES_MAX 48
 #define CO_MASTER_REASON_LEN 160
+#define CO_MASTER_NAME_MAX 128 /* the longest device name (0x1008) taken */
 
 typedef struct {
     const char *bus; /* the interface, named in messages ("vcan0") */
@@ -78,11 +80,13 @@ typedef struct {
     co_sdo_client_t sdo;
     co_sdo_write_t write[CO_MASTER_WRITES_MAX];
     unsigned num_writes;
+    char device_name[CO_MASTER_NAME_MAX + 1]; /* 0x1008 read at start-up; "" when the node has none */
 } co_master_node_t;
 
 typedef enum {
     CO_MASTER_IDLE,
     CO_MASTER_BOOT,
+    CO_MASTER_IDENTIFY,
     CO_MASTER_CONFIGURE,
     CO_MASTER_START,
     CO_MASTER_ENABLE,
@@ -108,7 +112,7 @@ typedef struct {
     int fault_node;  /* of the first fault since the last clear (0: the bus) */
     char fault_reason[CO_MASTER_REASON_LEN];
     uint32_t not_for_master, bus_off_frames, emcys, tpdo_timeouts;
-    char error[256]; /* why the start-up failed */
+    char error[320]; /* why the start-up failed */
 } co_master_t;
 
 void co_master_init(co_master_t *m, const co_master_config_t *cfg, co_txq_t *tx);

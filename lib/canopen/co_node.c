@@ -92,6 +92,12 @@ void co_node_init(co_node_t *n, const co_node_config_t *cfg, co_txq_t *tx)
     add(n, (co_od_entry_t)CO_OD_VAR(CO_IDX_SYNC_PERIOD, 0, CO_OD_RW, &n->sync.period_us));
     add(n, (co_od_entry_t)CO_OD_VAR(CO_IDX_HB_PRODUCER, 0, CO_OD_RW, &n->hb.period_ms));
     add(n, (co_od_entry_t)CO_OD_RANGE(CO_IDX_SYNC_OVERFLOW, 0, CO_OD_RW, &n->sync_overflow, 0, 240));
+    add(n, drive ? (co_od_entry_t)CO_OD_CONST_STRING(CO_IDX_DEVICE_NAME, 0, CO_NODE_DRIVE_NAME)
+                 : (co_od_entry_t)CO_OD_CONST_STRING(CO_IDX_DEVICE_NAME, 0, CO_NODE_INPUTS_NAME));
+    add(n, (co_od_entry_t)CO_OD_CONST_STRING(CO_IDX_HW_VERSION, 0, CO_NODE_HW_VERSION));
+    add(n, (co_od_entry_t)CO_OD_CONST_STRING(CO_IDX_SW_VERSION, 0, CO_NODE_SW_VERSION));
+    add(n,
+        (co_od_entry_t)CO_OD_BYTES(CO_NODE_IDX_SCRATCH, 0, CO_OD_RW, CO_OD_DOMAIN, n->scratch, sizeof n->scratch, 0));
     if (cfg->sync_clock_index)
         add(n, (co_od_entry_t)CO_OD_RANGE(cfg->sync_clock_index, 0, CO_OD_RW, &n->sync_clock, 0, 1));
     if (drive) {
@@ -168,7 +174,10 @@ static void step_drive(co_node_t *n)
 bool co_node_process(co_node_t *n, int64_t dt_us, int64_t *next_us)
 {
     co_hb_producer_process(&n->hb, dt_us, (uint8_t)n->nmt.state, n->tx);
+    co_sdo_server_process(&n->sdo, dt_us, n->tx);
     if (next_us) *next_us = n->hb.period_ms ? (int64_t)n->hb.period_ms * 1000 - n->hb.elapsed_us : INT64_MAX;
+    if (next_us && n->sdo.state != CO_SDO_SERVER_IDLE && n->sdo.timeout_us - n->sdo.idle_us < *next_us)
+        *next_us = n->sdo.timeout_us - n->sdo.idle_us;
     if (!n->sync_clock) co_sync_consumer_process(&n->sync, dt_us);
     if (!co_node_is_drive(n)) return false;
     bool watched = !n->sync_clock && co_node_operational(n);

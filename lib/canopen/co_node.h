@@ -12,6 +12,12 @@
  *   every few ms:     co_node_process(&n, dt_us, &next_us);
  *   send what is in tx.
  *
+ * Besides its process data every node has its identity as strings (0x1008 device name, 0x1009
+ * hardware and 0x100A software version, read-only VISIBLE_STRINGs longer than 4 bytes: read by
+ * segmented SDO) and a scratch domain (CO_NODE_IDX_SCRATCH, up to CO_NODE_SCRATCH_MAX bytes,
+ * empty at start, kept across NMT resets) that nothing in the node reads: an area to write and
+ * read back by SDO (a test of a client's segmented transfers, a tag of the operator's).
+ *
  * The node boots (boot-up frame), answers SDO, follows NMT (a reset brings the communication
  * parameters back to their defaults), sends heartbeats, runs its PDOs while operational, faults
  * on an RPDO timeout (EMCY 0x8250) and steps the CiA 402 state machine with the controlword.
@@ -32,6 +38,13 @@
 #define CO_NODE_OD_MAX 96
 #define CO_NODE_INPUTS_MAX 8 /* two TPDOs of four int16 */
 #define CO_NODE_TPDO_MAX 2
+#define CO_NODE_IDX_SCRATCH 0x2110 /* DOMAIN, rw */
+#define CO_NODE_SCRATCH_MAX 64
+/* 0x1008 of a drive and of an input node, 0x1009, 0x100A */
+#define CO_NODE_DRIVE_NAME "hilrig virtual CiA 402 drive"
+#define CO_NODE_INPUTS_NAME "hilrig virtual CiA 404 analog input"
+#define CO_NODE_HW_VERSION "none (virtual device)"
+#define CO_NODE_SW_VERSION "hilrig lib/canopen co_node (unversioned)"
 
 typedef struct {
     uint8_t id;
@@ -56,8 +69,9 @@ typedef struct {
     int16_t torque, target_torque;
     uint8_t input_count;
     int16_t input[CO_NODE_INPUTS_MAX];
-    uint8_t sync_clock, sync_overflow; /* both 0 after reset communication */
-    uint32_t sync_counter_missed;      /* SYNCs skipped by the counter */
+    uint8_t sync_clock, sync_overflow;    /* both 0 after reset communication */
+    uint32_t sync_counter_missed;         /* SYNCs skipped by the counter */
+    uint8_t scratch[CO_NODE_SCRATCH_MAX]; /* CO_NODE_IDX_SCRATCH's bytes (its length: the entry's) */
 
     co_od_entry_t entry[CO_NODE_OD_MAX];
     co_od_t od;
@@ -86,9 +100,9 @@ int co_node_receive(co_node_t *n, const struct can_frame *f);
 /* After a SYNC: on the SYNC clock the RPDO timeout advances one period; the drive steps with the
  * controlword the last RPDO brought. True when the RPDO timed out (EMCY sent, drive faulted). */
 bool co_node_sync(co_node_t *n);
-/* Advances the wall-time timers by DT_US: heartbeat and, off the SYNC clock, the SYNC gap and
- * the RPDO timeout; steps the drive. *NEXT_US (may be NULL): when the node next needs a call.
- * True when the RPDO timed out, as co_node_sync. */
+/* Advances the wall-time timers by DT_US: heartbeat, the SDO server's transfer timeout and, off
+ * the SYNC clock, the SYNC gap and the RPDO timeout; steps the drive. *NEXT_US (may be NULL):
+ * when the node next needs a call. True when the RPDO timed out, as co_node_sync. */
 bool co_node_process(co_node_t *n, int64_t dt_us, int64_t *next_us);
 /* The SYNC's TPDOs from the variables into TX (the node's queue, or one the caller delays);
  * nothing unless operational. */

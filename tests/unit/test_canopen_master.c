@@ -7,7 +7,8 @@
  * handles (heartbeat loss, EMCY, drive Fault, bus-off, the drives' RPDO timeout, a lockstep TPDO
  * timeout) with node and reason, the drives disabled within 2 cycles and recovered by the
  * operator's reset, malformed frames on both sides, the start-up's failures (missing node, SDO
- * abort, a drive that does not follow), and a second start-up on running nodes. The harness
+ * abort, a drive that does not follow, a device name (0x1008) missing or broken off midway), and
+ * a second start-up on running nodes. The harness
  * plays the bus: every frame of a station goes to every other one. */
 #include <stdarg.h>
 #include <stddef.h>
@@ -33,8 +34,10 @@ typedef struct {
     co_node_t n[NODES];
     co_txq_t ntx[NODES];
     int num_nodes;
-    bool no_tpdo[NODES];  /* a node whose TPDOs never go out */
-    bool deaf[NODES];     /* a drive that ignores the controlword */
+    bool no_tpdo[NODES];   /* a node whose TPDOs never go out */
+    bool deaf[NODES];      /* a drive that ignores the controlword */
+    int name_fault[NODES]; /* what the bus does to a node's answers about 0x1008 (NAME_*) */
+    int name_segments[NODES];
     int64_t syncs[NODES]; /* SYNCs each node saw */
     int64_t now_us;
     /* the bus, counted: frames and worst-case bits of everything but heartbeats */
@@ -42,6 +45,11 @@ typedef struct {
 } rig_t;
 
 static rig_t R; /* large: static */
+
+/* A node's 0x1008 upload as the bus delivers it: as sent; "object does not exist" instead of the
+ * initiate answer (a node without a name); an abort (0x08000020) or nothing instead of the second
+ * segment. */
+enum { NAME_AS_SENT, NAME_MISSING, NAME_ABORT_MIDWAY, NAME_SILENT_MIDWAY };
 
 static const uint8_t ids[NODES] = { 1, 2, 3, 10 };
 static const int8_t modes[NODES] = { CO_402_MODE_CSV, CO_402_MODE_CST, CO_402_MODE_CSP, 0 };
@@ -113,6 +121,21 @@ static void node_rx(rig_t *r, int i, const struct can_frame *f)
     if (!r->no_tpdo[i]) co_node_send_tpdos(n, n->tx);
 }
 
+/* Node S's frame F on its way: false when the bus loses it. */
+static bool tamper(rig_t *r, int s, struct can_frame *f)
+{
+    static const uint8_t no_object[8] = { 0x80, 0x08, 0x10, 0x00, 0x00, 0x00, 0x02, 0x06 },
+                         midway[8] = { 0x80, 0x08, 0x10, 0x00, 0x20, 0x00, 0x00, 0x08 };
+    if (r->name_fault[s] == NAME_AS_SENT || f->can_id != 0x580u + ids[s]) return true;
+    if (r->name_fault[s] == NAME_MISSING && !memcmp(f->data, (const uint8_t[]){ 0x41, 0x08, 0x10, 0x00 }, 4))
+        memcpy(f->data, no_object, 8);
+    else if (r->name_fault[s] != NAME_MISSING && (f->data[0] >> 5) == 0 && ++r->name_segments[s] == 2) {
+        if (r->name_fault[s] == NAME_SILENT_MIDWAY) return false;
+        memcpy(f->data, midway, 8);
+    }
+    return true;
+}
+
 /* Every frame waiting to every other station, until the bus is quiet. */
 static void pump(rig_t *r)
 {
@@ -128,6 +151,7 @@ static void pump(rig_t *r)
             q = r->ntx[s];
             co_txq_clear(&r->ntx[s]);
             for (unsigned f = 0; f < q.count; f++, any = true) {
+                if (!tamper(r, s, &q.frame[f])) continue;
                 account(r, &q.frame[f]);
                 co_master_receive(&r->m, &q.frame[f]);
                 for (int i = 0; i < r->num_nodes; i++)
@@ -308,8 +332,11 @@ static void boot_configure_enable(void **unused)
         assert_int_equal(n->nmt.state, CO_NMT_OPERATIONAL);
         assert_int_equal(R.m.nmt.node[ids[i]].state, CO_NMT_OPERATIONAL);
         assert_true(R.m.nmt.node[ids[i]].booted);
-        /* every configuration write answered, none aborted */
-        assert_int_equal(n->sdo.requests, nd->num_writes);
+        /* the device name's upload (initiate and a segment request per 7 bytes), every configuration
+         * write answered, none aborted */
+        const char *name = co_node_is_drive(n) ? "hilrig virtual CiA 402 drive" : "hilrig virtual CiA 404 analog input";
+        assert_string_equal(nd->device_name, name);
+        assert_int_equal(n->sdo.requests, 1 + (strlen(name) + 6) / 7 + nd->num_writes);
         assert_int_equal(n->sdo.aborts, 0);
         assert_int_equal(n->hb.period_ms, 100);
         assert_int_equal(n->sync.period_us, PERIOD_US);
@@ -545,6 +572,39 @@ static void startup_sdo_abort(void **unused)
     if (strncmp(R.m.error, "configuration: node 1", 21) || !strstr(R.m.error, "0x2100")) fail_msg("%s", R.m.error);
 }
 
+/* 0x1008 is optional: a node without it starts, its name empty */
+static void startup_device_name_missing(void **unused)
+{
+    setup(false, LOCKSTEP_INDEX, false);
+    R.name_fault[2] = NAME_MISSING;
+    assert_int_equal(start(&R, NULL), 0);
+    assert_string_equal(R.m.node[2].device_name, "");
+    assert_string_equal(R.m.node[1].device_name, "hilrig virtual CiA 402 drive");
+    assert_string_equal(R.m.node[3].device_name, "hilrig virtual CiA 404 analog input");
+}
+
+/* ... but an upload that breaks off is a start-up failure naming node, object, segment and step */
+static void startup_device_name_abort_midway(void **unused)
+{
+    setup(false, LOCKSTEP_INDEX, false);
+    R.name_fault[1] = NAME_ABORT_MIDWAY;
+    assert_int_equal(start(&R, NULL), -1);
+    assert_string_equal(R.m.error, "identification (device name): node 2: SDO upload 0x1008:00 (manufacturer device "
+                                   "name): segment 2 after 7 of 28 bytes: aborted by the drive: 0x08000020 (data "
+                                   "cannot be transferred or stored)");
+    assert_int_equal(R.m.phase, CO_MASTER_FAILED);
+    assert_in_range(R.n[0].sdo.requests, 1, 1 + 4); /* node 1: its upload at most, no configuration */
+    setup(false, LOCKSTEP_INDEX, false);
+    R.name_fault[3] = NAME_SILENT_MIDWAY;
+    int64_t took;
+    assert_int_equal(start(&R, &took), -1);
+    assert_string_equal(R.m.error, "identification (device name): node 10: SDO upload 0x1008:00 (manufacturer device "
+                                   "name): segment 2 after 7 of 35 bytes: no answer within 200 ms: 0x05040000 (SDO "
+                                   "protocol timed out)");
+    assert_int_equal(R.n[3].sdo.client_aborts, 1); /* the master's abort ended the node's transfer */
+    assert_int_equal(R.n[3].sdo.state, CO_SDO_SERVER_IDLE);
+}
+
 static void startup_drive_not_following(void **unused)
 {
     setup(false, LOCKSTEP_INDEX, false);
@@ -620,6 +680,8 @@ int main(void)
         cmocka_unit_test(malformed_frames),
         cmocka_unit_test(startup_missing_node),
         cmocka_unit_test(startup_sdo_abort),
+        cmocka_unit_test(startup_device_name_missing),
+        cmocka_unit_test(startup_device_name_abort_midway),
         cmocka_unit_test(startup_drive_not_following),
         cmocka_unit_test(restart),
         cmocka_unit_test(stall_with_frames_waiting),

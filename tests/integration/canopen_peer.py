@@ -1,5 +1,6 @@
 """An independent CANopen peer for rig-candrive: the Python `canopen` package (nobody here wrote it)
-reads and writes the virtual drive's object dictionary by SDO, follows its NMT states and walks
+reads and writes the virtual drive's object dictionary by SDO (expedited, and segmented: the
+identity strings 0x1008/0x1009/0x100A, the scratch domain 0x2110), follows its NMT states and walks
 its CiA 402 state machine by SDO. Prints one TAP line per check; exit 0 iff all pass.
     canopen_peer.py IFACE NODE"""
 import sys
@@ -7,6 +8,7 @@ import threading
 import time
 
 import canopen
+from canopen.objectdictionary import ODVariable, VISIBLE_STRING
 
 iface, node_id = sys.argv[1], int(sys.argv[2])
 fails = 0
@@ -33,7 +35,12 @@ def aborted(fn, code):
 
 net = canopen.Network()
 net.connect(interface="socketcan", channel=iface)
-node = canopen.RemoteNode(node_id, canopen.ObjectDictionary())
+od = canopen.ObjectDictionary()   # only 0x1008, for python's own typed access (node.sdo[0x1008].raw)
+device_name = ODVariable("Manufacturer device name", 0x1008, 0)
+device_name.data_type = VISIBLE_STRING
+device_name.access_type = "const"
+od.add_object(device_name)
+node = canopen.RemoteNode(node_id, od)
 node.sdo.RESPONSE_TIMEOUT = 2.0          # the qemu guest is slow
 net.add_node(node)
 try:
@@ -96,6 +103,36 @@ try:
     check(codes == (0x06090030, 0x06010002, 0x06020000, 0x06070010),
           "refused: 0x6060 := 1 out of range (0x06090030), 0x6041 read-only (0x06010002), 0x2000 no object "
           f"(0x06020000), 2 bytes into a 1-byte object (0x06070010): got {[hex(c or 0) for c in codes]}")
+
+    # segmented SDO: the drive's answers' command bytes, as sent (0x41: segmented upload, size given)
+    answers = []
+    net.subscribe(0x580 + node_id, lambda cob, data, ts: answers.append(data[0]))
+    name = node.sdo.upload(0x1008, 0)
+    first = answers[0] if answers else None
+    check(name == b"hilrig virtual CiA 402 drive" and first == 0x41 and len(answers) == 1 + 4,
+          f"0x1008 by segmented upload: {name!r} (answers {[hex(a) for a in answers]}: 0x41 + size, 4 segments)")
+    raw = node.sdo[0x1008].raw
+    versions = node.sdo.upload(0x1009, 0), node.sdo.upload(0x100A, 0)
+    check(raw == "hilrig virtual CiA 402 drive" and versions == (b"none (virtual device)",
+                                                                b"hilrig lib/canopen co_node (unversioned)"),
+          f"node.sdo[0x1008].raw (VISIBLE_STRING) {raw!r}; 0x1009 {versions[0]!r}, 0x100A {versions[1]!r}")
+    ro = aborted(lambda: node.sdo.download(0x1008, 0, b"another name"), None)
+    check(ro == 0x06010002, f"0x1008 is read-only: a segmented download refused (abort 0x{ro or 0:08X} = 0x06010002)")
+
+    # the scratch domain 0x2110 (up to 64 bytes): segmented both ways, expedited for 3 bytes
+    pattern = bytes((37 * i + 11) & 0xFF for i in range(64))
+    back = {}
+    for n in (40, 64, 3, 0):
+        node.sdo.download(0x2110, 0, pattern[:n])
+        back[n] = node.sdo.upload(0x2110, 0)
+    bad = {n: b.hex() for n, b in back.items() if b != pattern[:n]}
+    check(not bad, f"0x2110 domain written and read back at 40, 64, 3 (expedited) and 0 bytes (differences: {bad or 'none'})")
+    node.sdo.download(0x2110, 0, pattern[:20])
+    long = aborted(lambda: node.sdo.download(0x2110, 0, pattern + b"!"), None)
+    kept = node.sdo.upload(0x2110, 0)
+    check(long == 0x06070012 and kept == pattern[:20],
+          f"65 bytes into the 64-byte domain refused (abort 0x{long or 0:08X} = 0x06070012, length too high); "
+          f"the 20 bytes before kept ({len(kept)} bytes read back)")
 
     # NMT start: operational by heartbeat
     node.nmt.state = "OPERATIONAL"

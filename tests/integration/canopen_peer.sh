@@ -1,7 +1,9 @@
 #!/usr/bin/env bash
 # rig-candrive against an independent CANopen implementation: the Python `canopen` package
 # (build/venv) reads and writes the virtual drive's dictionary by SDO (identity, 0x6060, 0x1017,
-# the PDO mapping and its change procedure, refusals with their abort codes), follows NMT (reset
+# the PDO mapping and its change procedure, refusals with their abort codes; by segmented SDO the
+# strings 0x1008/0x1009/0x100A and the scratch domain 0x2110, a download beyond its 64 bytes
+# refused with 0x06070012), follows NMT (reset
 # communication -> boot-up -> pre-operational -> operational, by heartbeat) and walks the CiA 402
 # state machine by SDO on 0x6040 / 0x6041 to Operation enabled and back (canopen_peer.py).
 # Runs where vcan0 exists, through scripts/vcan-run.sh (natively or in a qemu guest).

@@ -2,8 +2,9 @@
  * with readable names, little-endian packing, the frame checks, and the small transmit queue the
  * objects write their frames into (the caller sends them: a socket, or another object in a test).
  *
- * The subset is CiA 301 (NMT, SYNC, EMCY, heartbeat, expedited and segmented SDO, PDO) and CiA 402 (drive
- * state machine, cyclic synchronous modes) on classical CAN with 11-bit identifiers. */
+ * The subset is CiA 301 (NMT, SYNC, EMCY, heartbeat, expedited and segmented SDO, PDO) and
+ * CiA 402 (drive state machine, cyclic synchronous modes) on classical CAN with 11-bit
+ * identifiers. */
 #ifndef HILRIG_CO_FRAME_H
 #define HILRIG_CO_FRAME_H
 
@@ -89,11 +90,11 @@ enum {
 enum {
     CO_SDO_ABORT_TOGGLE = 0x05030000u,
     CO_SDO_ABORT_TIMEOUT = 0x05040000u,
-    CO_SDO_ABORT_COMMAND = 0x05040001u, /* client/server command specifier not valid */
-    CO_SDO_ABORT_OUT_OF_MEMORY = 0x05040005u,
-    CO_SDO_ABORT_UNSUPPORTED = 0x06010000u, /* unsupported access to an object */
-    CO_SDO_ABORT_WRITE_ONLY = 0x06010001u,  /* attempt to read a write only object */
-    CO_SDO_ABORT_READ_ONLY = 0x06010002u,   /* attempt to write a read only object */
+    CO_SDO_ABORT_COMMAND = 0x05040001u,       /* client/server command specifier not valid */
+    CO_SDO_ABORT_OUT_OF_MEMORY = 0x05040005u, /* (the server's buffer) */
+    CO_SDO_ABORT_UNSUPPORTED = 0x06010000u,   /* unsupported access to an object */
+    CO_SDO_ABORT_WRITE_ONLY = 0x06010001u,    /* attempt to read a write only object */
+    CO_SDO_ABORT_READ_ONLY = 0x06010002u,     /* attempt to write a read only object */
     CO_SDO_ABORT_NO_OBJECT = 0x06020000u,
     CO_SDO_ABORT_NOT_MAPPABLE = 0x06040041u,
     CO_SDO_ABORT_MAP_LENGTH = 0x06040042u, /* mapped objects exceed the PDO length */

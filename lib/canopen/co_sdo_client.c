@@ -6,9 +6,7 @@
 
 void co_sdo_client_init(co_sdo_client_t *c, uint8_t node, int64_t timeout_us)
 {
-    memset(c, 0, sizeof *c);
-    c->node = node;
-    c->timeout_us = timeout_us;
+    *c = (co_sdo_client_t){ .node = node, .timeout_us = timeout_us };
 }
 
 static int start(co_sdo_client_t *c, bool upload, uint16_t index, uint8_t subindex)

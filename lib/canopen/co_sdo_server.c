@@ -8,10 +8,7 @@ enum { CCS_DOWNLOAD_SEGMENT = 0, CCS_DOWNLOAD = 1, CCS_UPLOAD = 2, CCS_UPLOAD_SE
 
 void co_sdo_server_init(co_sdo_server_t *s, uint8_t node, const co_od_t *od)
 {
-    memset(s, 0, sizeof *s);
-    s->node = node;
-    s->od = od;
-    s->timeout_us = CO_SDO_SERVER_TIMEOUT_US;
+    *s = (co_sdo_server_t){ .node = node, .od = od, .timeout_us = CO_SDO_SERVER_TIMEOUT_US };
 }
 
 static void push(const co_sdo_server_t *s, co_txq_t *tx, const uint8_t d[8])

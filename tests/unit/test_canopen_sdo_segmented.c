@@ -171,6 +171,13 @@ static void server_expedited_byte_object(void **unused)
     request(F(0x22, 0x10, 0x21, 0x00, 'w', 'x', 'y', 'z'), F(0x60, 0x10, 0x21, 0x00, 0, 0, 0, 0));
     expect_domain("wxyz", 4);
     request(F(0x40, 0x10, 0x21, 0x00), F(0x43, 0x10, 0x21, 0x00, 'w', 'x', 'y', 'z'));
+    /* co_od_read of a byte object: up to 4 bytes little-endian, longer ones refused */
+    uint32_t raw = 0;
+    unsigned len = 0;
+    assert_int_equal(co_od_read(&od, 0x2110, 0, &raw, &len), 0);
+    assert_int_equal(raw, 0x7A797877u);
+    assert_int_equal(len, 4);
+    assert_int_equal(co_od_read(&od, 0x1008, 0, &raw, &len), CO_SDO_ABORT_LENGTH);
     /* numeric objects as before */
     request(F(0x40, 0x41, 0x60, 0x00), F(0x4B, 0x41, 0x60, 0x00, 0x50, 0x02, 0, 0));
 }

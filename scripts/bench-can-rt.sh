@@ -41,7 +41,7 @@ except (OSError, ValueError): fig = {}
 hist = {}
 try:
     for line in open(os.path.dirname(fig_path) + "/realtime/cyclictest.hist"):
-        if line.startswith("#"): continue
+        if line.startswith("#") or not line.strip(): continue
         us, n = (int(x) for x in line.split()[:2])
         hist[us] = hist.get(us, 0) + n
 except (OSError, ValueError): pass
@@ -52,6 +52,10 @@ def hist_pct(q):
         if total and acc >= q * total: return us
     return None
 ct99 = hist_pct(0.99)
+# cyclictest's own "missed SYNCs": wake-ups more than half a period late (a SYNC gap over 1.5
+# periods), and the samples it took of the 1000 a second it asked for
+ct_late = sum(n for us, n in hist.items() if us > 500) if hist else None
+ct_samples = sum(hist.values()) if hist else None
 rt, faults = fig.get("real_time") or {}, (fig.get("faults_real_time") or {})
 jit = rt.get("sync_jitter_us") or {}
 ratio = jit["p99"] / ct99 if jit.get("p99") is not None and ct99 else None
@@ -59,6 +63,7 @@ print()
 print(f"CAN cycle in real time (udpmc, SCHED_FIFO), probe-r1 at 1 kHz, {rt.get('seconds', 0):.1f} s:")
 print(f"  missed SYNCs: the drive counted {rt.get('missed_syncs_drive')}, capture gaps over 1.5 periods "
       f"{rt.get('sync_gaps_over_1_5_periods')}; {rt.get('held_cycles')} of {rt.get('syncs')} cycles held (answer late)")
+print(f"  cyclictest beside it: {ct_samples} wake-ups, {ct_late} of them over 500 us late (the host's own misses)")
 print(f"  SYNC period jitter p50/p99/max {jit.get('p50')}/{jit.get('p99')}/{jit.get('max')} us; cyclictest p99 "
       f"{ct99} us ({os.environ['CT_NOTE'] or 'beside the run'}); ratio p99/p99 {ratio:.2f}" if ratio is not None else
       f"  SYNC period jitter {jit}; cyclictest p99 {ct99} ({os.environ['CT_NOTE']})")
@@ -74,7 +79,8 @@ for kind, syncs in (faults.get("syncs_to_answer") or {}).items():
     got = [s for s in syncs if s is not None]
     print(f"  {kind:<12} {len(syncs):>6} {len(got):>8} {max(got, default='-'):>9} "
           f"{ms[len(ms) // 2] if ms else float('nan'):>7.1f} {ms[-1] if ms else float('nan'):>7.1f}")
-result = {"unit": "us", "rig": "probe-r1", "bus": "udpmc", "cyclictest_p99_us": ct99, "sync_jitter_p99_over_cyclictest_p99": ratio,
+result = {"unit": "us", "rig": "probe-r1", "bus": "udpmc", "cyclictest_p99_us": ct99, "cyclictest_late_over_500_us": ct_late,
+          "cyclictest_samples": ct_samples, "sync_jitter_p99_over_cyclictest_p99": ratio,
           "real_time": rt, "faults_real_time": faults, "cyclictest_note": os.environ["CT_NOTE"] or None,
           "meaning": "rig-plant --backend can --rt on udpmc with rig-candrive --rt: SYNC gaps from the capture's kernel "
                      "send stamps; faults: SYNCs and ms from the fault's frame to the first disabling zero RPDO"}

@@ -6,6 +6,7 @@
 # rig-controller and rig-teleop, in CAN lockstep (each SYNC waits for the drive's TPDOs: python's
 # pace is no part of the result). Checked against what docs/can.md says the master writes and
 # against the drive's own record:
+#   - the device name 0x1008 the master reads at start (segmented upload): the EDS's default;
 #   - the SDO writes the drive received: mode 9 (CSV), RPDO1 0x201 with 0x6040 + 0x60FF, TPDO1
 #     0x181 with 0x6041 + 0x6064, TPDO2 0x281 with 0x606C + 0x6077, heartbeat 0x1017, SYNC
 #     period 0x1006 = the rig's period;
@@ -60,6 +61,10 @@ pids=()
 check "rig-plant ran python canopen's drive for 2 s and ended well (exit $rc: $(tail -n 1 "$w/plant.log"))" test $rc = 0
 check "the master says the node is configured, operational and enabled" \
   grep -q "1 node configured, operational, drives enabled" "$w/plant.log"
+# 0x1008 from the EDS's DefaultValue, served by python's SDO server in segments (28 bytes)
+name=$(sed -n 's/^ParameterName=Manufacturer device name$//;/^\[1008\]/,/^\[/s/^DefaultValue=//p' "$eds" | head -1)
+check "the master read the drive's device name by segmented upload from python's SDO server: '$name' (the EDS's)" \
+  grep -qF "node 1 \"$name\"" "$w/plant.log"
 
 python3 - "$w" "$here" > "$w/checks.out" 2>&1 << 'PY'
 import json, math, struct, sys

@@ -113,7 +113,9 @@ static int open_udpmc(co_socket_t *s, const char *url, char err[ERR_LEN])
 int co_socket_open(co_socket_t *s, const char *name, char err[ERR_LEN])
 {
     *s = (co_socket_t){ .fd = -1, .send_fd = -1 };
-    if (name && strlen(name) < sizeof s->name && !strncmp(name, UDPMC_SCHEME, strlen(UDPMC_SCHEME))) {
+    if (name && !strncmp(name, UDPMC_SCHEME, strlen(UDPMC_SCHEME))) {
+        if (strlen(name) >= sizeof s->name)
+            return err_set(err, "CAN bus %.80s...: longer than %zu characters", name, sizeof s->name - 1);
         snprintf(s->name, sizeof s->name, "%s", name);
         return open_udpmc(s, name, err);
     }

@@ -264,6 +264,7 @@ static void url_errors_are_named(void **unused)
         { "udpmc://[ff15::1]:43113", "IPv6 groups are not supported" },
         { "udpmc://nohost:43113", "'nohost' is not an IPv4 address" },
         { "udpmc://239.74.163.2:43113?ttl=", "'?ttl=' is not an option" },
+        { "udpmc://239.74.163.2:43113?ttl=1&&&&&&&&&&&&&&&&&&&&&&&&&&&&&&&&", "longer than 63 characters" },
         { "udpmc://239.74.163.2?hops=1", "'?hops=1' is not an option (the one option is ?ttl=0..255)" },
         { "udpmc://239.74.163.2?ttl=300", "'?ttl=300' is not an option" },
     };

@@ -84,7 +84,9 @@ can:                              # lib/rig/can_rig.h: hub drive in torque, the 
       counts_per_rev: 524288      # [assumption] 19-bit absolute encoder on the hub (direct drive)
       rated_torque: 30.0          # N m [assumption]; 0x6071/0x6077 in per mille: 30 mN m a count, up to
                                   #   32000 = 960 N m: the alpha law's pi/2 step asks K pi/2 / tau_f = 785 N m
+      eds: eds/hilrig-drive.eds   # the drive's CiA 306 EDS (rig-candrive's: it boots in CSV, the master sets CST)
   gauges:
     node: 10
     counts_per_strain: 5.0e5      # [assumption] amplifier: 2 microstrain a count, +-0.065 (the linear
                                   #   model's pi/2 step bends the root gauge to 0.041)
+    eds: eds/hilrig-gauges.eds    # the four-input amplifier's CiA 306 EDS

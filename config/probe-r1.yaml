@@ -68,3 +68,4 @@ can:                              # the CAN backend (plant --backend can) and ri
                                   #   closes the speed loop (controller.speed_loop: drive, plant.drive.speed)
       counts_per_rev: 4096        # [assumption] 1024-line quadrature encoder on the motor shaft
       rated_torque: 3.0           # N m at the joint [assumption] ~2 A: 2 * k_c / 0.01008
+      eds: eds/hilrig-drive.eds   # the drive's CiA 306 EDS (rig-candrive's); a real drive's file here

@@ -3,7 +3,8 @@
  * object of lib/canopen (co_master_t, set up by lib/rig/can_bus.h). This file holds the rig's side:
  * the units (can_rig_*), the socket, the tick, RIG_STATE and the watchdog's command.
  *
- * Start: the bus budget of the cycle (printed; refused above can.bus_load_limit), the socket,
+ * Start: each node's EDS (can.joint.NAME.eds) against what the master will write and map, the
+ * bus budget of the cycle (printed; refused above can.bus_load_limit), the socket,
  * NMT reset communication and every node's boot-up, the configuration by SDO (0x6060, the PDOs
  * 0x1400/0x1600/0x1800/0x1A00, heartbeat 0x1017, SYNC 0x1005/0x1006), the master's heartbeat
  * consumer, NMT start and every node operational, CiA 402 enable. Timeouts name the node and the
@@ -176,6 +177,11 @@ static int can_start(can_backend_t *cb, plant_t *p)
     can_bus_master_init(&cb->master, &cb->can, p->cfg.period_us, iface, &cb->tx);
     for (int j = 0; j < cb->can.num_joints; j++) cb->axis[j] = &cb->master.node[j];
     if (cb->can.num_gauges) cb->gauges = &cb->master.node[cb->can.num_joints];
+    /* each node's EDS allows what the master will write and map: no frame goes out otherwise */
+    if (can_bus_check_eds(&cb->master, &cb->can, err)) {
+        err_set(p->err, "%s: %s", p->cli.config_path, err);
+        return 2;
+    }
 
     /* the budget first: nothing goes on a bus that cannot carry the cycle */
     const co_busload_t *load = &cb->master.load;

@@ -1,13 +1,18 @@
 #include "core/config.h"
 #include "core/err.h"
 #include <errno.h>
+#include <fcntl.h>
 #include <float.h>
+#include <libgen.h>
+#include <limits.h>
 #include <math.h>
 #include <stdarg.h>
 #include <stdbool.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
+#include <unistd.h>
 #include <yaml.h>
 
 #define MAX_DEPTH 8
@@ -147,8 +152,34 @@ static int unknown_key(char *err, const config_entry_t *e, const config_field_t 
     return err_set(err, "%s: %s = %s: unknown key", e->origin, e->key, e->value);
 }
 
-/* Converts VALUE into the field's slot; returns a reason on failure, NULL on success. */
-static const char *store(void *target, const config_field_t *fl, const char *value, char *why, size_t whylen)
+int config_path_join(const char *config_path, const char *value, char *out, size_t size)
+{
+    char dir[PATH_MAX];
+    int n;
+    if (!value[0] || value[0] == '/') n = snprintf(out, size, "%s", value);
+    else if ((size_t)snprintf(dir, sizeof dir, "%s", config_path) >= sizeof dir) return -1;
+    else n = snprintf(out, size, "%s/%s", dirname(dir), value);
+    return n < 0 || (size_t)n >= size ? -1 : 0;
+}
+
+/* A readable regular file at PATH; NULL, or why not (in WHY). */
+static const char *readable_file(const char *path, char *why, size_t whylen)
+{
+    int fd = open(path, O_RDONLY | O_NONBLOCK);
+    struct stat st;
+    if (fd < 0 || fstat(fd, &st) || !S_ISREG(st.st_mode)) {
+        snprintf(why, whylen, "names no readable file (%s: %s)", path, fd < 0 ? strerror(errno) : "not a regular file");
+        if (fd >= 0) close(fd);
+        return why;
+    }
+    close(fd);
+    return NULL;
+}
+
+/* Converts VALUE into the field's slot (a file name relative to CONFIG_PATH); returns a reason on
+ * failure, NULL on success. */
+static const char *store(void *target, const config_field_t *fl, const char *value, const char *config_path, char *why,
+                         size_t whylen)
 {
     char *slot = (char *)target + fl->offset, *end;
     errno = 0;
@@ -191,6 +222,12 @@ static const char *store(void *target, const config_field_t *fl, const char *val
         }
         memcpy(slot, value, strlen(value) + 1);
         return NULL;
+    case CONFIG_FILE:
+        if (config_path_join(config_path, value, slot, fl->size)) {
+            snprintf(why, whylen, "is a path longer than %zu characters", fl->size - 1);
+            return why;
+        }
+        return slot[0] ? readable_file(slot, why, whylen) : NULL;
     }
     return "has an unsupported type";
 }
@@ -261,8 +298,8 @@ static int load(const config_doc_t *doc, scope_t scope, void *target, const conf
         const config_entry_t *e = find(doc, fl->key);
         const char *value = e ? e->value : fl->fallback;
         if (!value) return err_set(err, "%s: %s = (missing): required key not given", doc->path, fl->key);
-        char why[128];
-        const char *reason = store(target, fl, value, why, sizeof why);
+        char why[PATH_MAX + 64];
+        const char *reason = store(target, fl, value, doc->path, why, sizeof why);
         if (reason) return err_set(err, "%s: %s = %s: value %s", e ? e->origin : doc->path, fl->key, value, reason);
     }
     return 0;
@@ -310,7 +347,8 @@ void config_print(FILE *out, const void *target, const config_field_t *fields, s
             fprintf(out, "%s\n", v ? "true" : "false");
             break;
         }
-        case CONFIG_STRING: fprintf(out, "%s\n", slot); break;
+        case CONFIG_STRING:
+        case CONFIG_FILE: fprintf(out, "%s\n", slot); break;
         }
     }
 }

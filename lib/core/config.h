@@ -14,13 +14,15 @@
 #include <stdio.h>
 #include "core/err.h"
 
-typedef enum { CONFIG_DOUBLE, CONFIG_INT, CONFIG_BOOL, CONFIG_STRING } config_type_t;
+/* CONFIG_FILE: a file name, stored as a path relative to the config file's folder unless absolute
+ * (so a rig folder can move whole), that must name a readable file; "" = none. */
+typedef enum { CONFIG_DOUBLE, CONFIG_INT, CONFIG_BOOL, CONFIG_STRING, CONFIG_FILE } config_type_t;
 
 typedef struct {
     const char *key; /* dotted path */
     config_type_t type;
     size_t offset;        /* of a double, int64_t, bool or char[size] in the target struct */
-    size_t size;          /* CONFIG_STRING: capacity of the char array */
+    size_t size;          /* CONFIG_STRING, CONFIG_FILE: capacity of the char array */
     double min, max;      /* inclusive range for numbers */
     const char *fallback; /* value used when the key is absent; NULL: the key is required */
 } config_field_t;
@@ -83,6 +85,10 @@ int config_load_except(const config_doc_t *doc, const char *sections, void *targ
  * SETS[*num_sets...], to pass as overrides. Returns 0, or -1 with the reason in ERR. */
 int config_read_overlay(const char *path, char *storage, size_t storage_len, const char **sets, size_t max_sets,
                         size_t *num_sets, char err[ERR_LEN]);
+
+/* VALUE, a file name given in the config file CONFIG_PATH, as a path: relative to that file's
+ * folder unless absolute (or ""). -1 when it does not fit in SIZE bytes. */
+int config_path_join(const char *config_path, const char *value, char *out, size_t size);
 
 /* Prints every field of TARGET as "key = value", one a line, in table order. */
 void config_print(FILE *out, const void *target, const config_field_t *fields, size_t num_fields);

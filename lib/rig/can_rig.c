@@ -10,7 +10,7 @@
 
 #define POS DBL_MIN /* strictly positive, as in the rig tables */
 #define BIG 1e12
-#define MAX_FIELDS (11 + 6 * CAN_RIG_MAX_JOINTS + 2)
+#define MAX_FIELDS (11 + 7 * CAN_RIG_MAX_JOINTS + 3)
 #define KEY_LEN 64
 
 /* The table depends on the model (a block of keys per joint name, the gauges' only when it has
@@ -52,11 +52,13 @@ static void build_table(const model_t *m, bool gauges)
         field(JKEY("gear_ratio"), CONFIG_DOUBLE, JOFF(j, gear_ratio), 0, -BIG, BIG, "0");
         field(JKEY("rated_torque"), CONFIG_DOUBLE, JOFF(j, rated_torque), 0, POS, BIG, NULL);
         field(JKEY("position_kp"), CONFIG_DOUBLE, JOFF(j, position_kp), 0, 0, BIG, "0");
+        field(JKEY("eds"), CONFIG_FILE, JOFF(j, eds), sizeof((can_rig_joint_t *)0)->eds, 0, 0, "");
 #undef JKEY
     }
     if (gauges) {
         field("can.gauges.node", CONFIG_INT, OFF(gauge_node), 0, 1, 127, NULL);
         field("can.gauges.counts_per_strain", CONFIG_DOUBLE, OFF(counts_per_strain), 0, POS, BIG, NULL);
+        field("can.gauges.eds", CONFIG_FILE, OFF(gauge_eds), sizeof((can_rig_t *)0)->gauge_eds, 0, 0, "");
     }
 }
 

@@ -23,9 +23,13 @@
  *         gear_ratio: 0            # joint speed / motor speed; 0 = the model's (models_motor_ratio)
  *         rated_torque: 0.1        # N m at the joint: 0x6071 and 0x6077 are per mille of it
  *         position_kp: 0           # 1/s: the drive's CSP position loop (joint rad -> rad/s)
+ *         eds: eds/hilrig-drive.eds  # the node's CiA 306 EDS or DCF, relative to the rig file ("": none):
+ *                                  #   the master checks what it writes and maps against it before the
+ *                                  #   bus opens; rig-candrive builds the node from it
  *     gauges:                      # rigs whose model has strain gauges only
  *       node: 10
  *       counts_per_strain: 1.0e7   # 0x6401 sub 1..n (int16) counts per unit strain
+ *       eds: eds/hilrig-gauges.eds # the amplifier's EDS, as a joint's
  *
  * Positions are in encoder counts of the motor shaft, velocities in counts per second, torques
  * in per mille of the rated torque, strains in amplifier counts: all rounded to the nearest
@@ -67,6 +71,7 @@ typedef struct {
     double gear_ratio; /* resolved: never 0 */
     double rated_torque;
     double position_kp;
+    char eds[256]; /* the node's EDS/DCF, resolved against the rig file's folder; "": none */
 } can_rig_joint_t;
 
 typedef struct {
@@ -81,6 +86,7 @@ typedef struct {
     int num_gauges; /* the model's strain gauges; 0: no amplifier node */
     int64_t gauge_node;
     double counts_per_strain;
+    char gauge_eds[256]; /* the amplifier's EDS/DCF; "": none */
 } can_rig_t;
 
 /* Loads the `can:` section of DOC (the rig file with its --set overrides) for the rig's model RM (its joint

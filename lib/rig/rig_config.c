@@ -1,6 +1,5 @@
 #include "rig/rig_config.h"
 #include <float.h>
-#include <libgen.h>
 #include <limits.h>
 #include <stddef.h>
 #include <stdio.h>
@@ -71,13 +70,11 @@ static const config_field_t rig_fields[] = {
 /* A relative file name in the rig file is relative to the rig file, so a rig folder can move whole. */
 static int relative_to_config(const char *path, const char *key, char *value, size_t size, char err[ERR_LEN])
 {
-    if (!value[0] || value[0] == '/') return 0;
-    char dir[PATH_MAX], joined[PATH_MAX + 256];
-    if ((size_t)snprintf(dir, sizeof dir, "%s", path) >= sizeof dir) {
+    char joined[PATH_MAX + 256];
+    if (config_path_join(path, value, joined, sizeof joined)) {
         snprintf(err, ERR_LEN, "%.100s...: config path too long", path);
         return -1;
     }
-    snprintf(joined, sizeof joined, "%s/%s", dirname(dir), value);
     if (strlen(joined) >= size) {
         snprintf(err, ERR_LEN, "%s: %s = %s: path too long", path, key, value);
         return -1;

@@ -80,6 +80,7 @@ static struct {
     co_socket_t sock;
     co_txq_t tx;
     co_node_t node[MAX_NODES]; /* lib/canopen nodes: joints first, then the gauge amplifier */
+    co_node_config_t node_cfg[MAX_NODES]; /* theirs: the rig file's, or their EDS's */
     int num_nodes;             /* joints first, then the gauge node */
     model_t *model;
     sim_t *sim;
@@ -373,11 +374,15 @@ static int write_stats(const char *path)
     return 0;
 }
 
-static const char *const extra_options[] = { "--iface=NAME", "--fault=SPEC", "--fault-input=FILE", "--stats=FILE",
-                                             NULL };
+static const char *const extra_options[] = { "--iface=NAME", "--eds=FILE",   "--fault=SPEC", "--fault-input=FILE",
+                                             "--stats=FILE", NULL };
 static const cli_spec_t spec = {
     "rig-candrive", "The rig's virtual CiA 402 drives (and strain-gauge amplifier) on a CAN interface.", extra_options,
     "  --iface NAME      CAN interface (default can.interface)\n"
+    "  --eds FILE        every drive's CiA 306 EDS or DCF (default can.joint.NAME.eds; the\n"
+    "                    amplifier's is can.gauges.eds): the drive takes its values after reset\n"
+    "                    communication from it, and refuses to start unless its dictionary is the\n"
+    "                    file's, entry by entry\n"
     "  --fault SPEC      inject a fault, KIND@SECONDS[:key=value,...], SECONDS after the first\n"
     "                    SYNC on the drives' clock (SYNCs x period: wall time while no SYNC is\n"
     "                    missed, the rig's time in lockstep); repeatable. KIND: heartbeat-stop\n"
@@ -406,6 +411,25 @@ static int take_fault_options(char err[ERR_LEN])
     return 0;
 }
 
+/* Each node's configuration: the rig file's, or built from the node's EDS (--eds, can.joint.NAME.eds,
+ * can.gauges.eds), which its dictionary must then match. -1 with ERR. */
+static int node_configs(char err[ERR_LEN])
+{
+    const char *eds = cli_extra(&cd.cli, "--eds");
+    for (int i = 0; i < cd.num_nodes; i++) {
+        bool gauges = i == cd.can.num_joints;
+        const can_rig_joint_t *jt = gauges ? NULL : &cd.can.joint[i];
+        cd.node_cfg[i] = can_bus_node_config(&cd.can, jt, cd.cfg.period_us);
+        char key[64];
+        const char *path = gauges ? cd.can.gauge_eds : eds ? eds : jt->eds;
+        if (gauges) snprintf(key, sizeof key, "can.gauges.eds");
+        else if (eds) snprintf(key, sizeof key, "--eds");
+        else snprintf(key, sizeof key, "can.joint.%s.eds", jt->name);
+        if (path[0] && can_bus_node_from_eds(&cd.node_cfg[i], path, key, err)) return -1;
+    }
+    return 0;
+}
+
 /* The command line and the rig's can: section: the drives' speed loops, the nodes, the faults to
  * inject, the --fault-input FIFO opened. -1 with ERR (bad usage or configuration: exit 2). */
 static int take_options(int argc, char **argv, char err[ERR_LEN])
@@ -426,6 +450,7 @@ static int take_options(int argc, char **argv, char err[ERR_LEN])
         cd.ratio[j] = models_motor_ratio(&cd.cfg.model, j);
     }
     cd.num_nodes = cd.can.num_joints + (cd.can.num_gauges > 0);
+    if (node_configs(err)) return -1;
     if (take_fault_options(err)) return -1;
     cd.fault_input = -1;
     const char *input = cli_extra(&cd.cli, "--fault-input");
@@ -443,11 +468,7 @@ static int open_drives(const char *iface, char err[ERR_LEN])
     if (co_socket_open(&cd.sock, iface, err)) return -1;
     cd.sim = sim_create(cd.model, cd.model->x0, cd.cfg.plant.rtol, cd.cfg.plant.atol, err);
     if (!cd.sim) return -1;
-    for (int i = 0; i < cd.num_nodes; i++) {
-        co_node_config_t nc = can_bus_node_config(&cd.can, i < cd.can.num_joints ? &cd.can.joint[i] : NULL,
-                                                  cd.cfg.period_us);
-        co_node_init(&cd.node[i], &nc, &cd.tx);
-    }
+    for (int i = 0; i < cd.num_nodes; i++) co_node_init(&cd.node[i], &cd.node_cfg[i], &cd.tx);
     sample();
     fprintf(stderr, "rig-candrive: ready on %s: %d node%s (", iface, cd.num_nodes, cd.num_nodes > 1 ? "s" : "");
     for (int i = 0; i < cd.num_nodes; i++)

@@ -122,6 +122,31 @@ static void errors_name_file_key_value(void **state)
     assert_non_null(strstr(err, "can.heartbeat_timeout_ms = 100: not longer than can.heartbeat_ms = 100"));
 }
 
+/* can.joint.NAME.eds: a file relative to the rig file's folder that must be readable (CONFIG_FILE). */
+static void eds_path(void **state)
+{
+    assert_int_equal(load("      rated_torque: 2.0\n", "      rated_torque: 2.0\n      eds: drive.eds\n", NULL, 0), -1);
+    char want[ERR_LEN];
+    snprintf(want, sizeof want, "%s/rig.yaml:18: can.joint.J1.eds = drive.eds: value names no readable file "
+             "(%s/drive.eds: No such file or directory)", dir, dir);
+    assert_string_equal(err, want);
+    char path[128];
+    snprintf(path, sizeof path, "%s/drive.eds", dir);
+    FILE *f = fopen(path, "w");
+    assert_non_null(f);
+    fclose(f);
+    assert_int_equal(load("      rated_torque: 2.0\n", "      rated_torque: 2.0\n      eds: drive.eds\n", NULL, 0), 0);
+    assert_string_equal(can.joint[0].eds, path); /* the rig file's folder, not the working directory */
+    assert_int_equal(load(NULL, NULL, NULL, 0), 0);
+    assert_string_equal(can.joint[0].eds, ""); /* none */
+    snprintf(want, sizeof want, "can.joint.J1.eds=%s", dir); /* a folder is no file */
+    const char *sets[] = { want };
+    assert_int_equal(load(NULL, NULL, sets, 1), -1);
+    assert_non_null(strstr(err, "--set: can.joint.J1.eds = /tmp/hilrig-test-can-rig-"));
+    assert_non_null(strstr(err, ": not a regular file)"));
+    unlink(path);
+}
+
 static void checks_against_the_rig(void **state)
 {
     assert_int_equal(load(NULL, NULL, NULL, 0), 0);
@@ -242,6 +267,7 @@ int main(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(values_and_defaults),
         cmocka_unit_test(errors_name_file_key_value),
+        cmocka_unit_test(eds_path),
         cmocka_unit_test(checks_against_the_rig),
         cmocka_unit_test(conversions_by_hand),
         cmocka_unit_test(round_trips),

@@ -33,8 +33,8 @@ typedef struct {
     int kind; /* SEC_* of the section being read */
     const char *section;
     unsigned section_line;
-    co_eds_object_t *obj; /* SEC_OBJECT */
-    unsigned ignored_seen;  /* bits: the keys accepted and not used (ObjFlags ...) given so far */
+    co_eds_object_t *obj;  /* SEC_OBJECT */
+    unsigned ignored_seen; /* bits: the keys accepted and not used (ObjFlags ...) given so far */
     /* SEC_LIST */
     int list;
     long supported;          /* SupportedObjects, -1 not given */
@@ -48,7 +48,7 @@ typedef struct {
     unsigned baud_seen, comm_seen;
 } parse_t;
 
-static const char *const key_names[CO_EDS_KEYS] = { "ParameterName", "ObjectType", "DataType",    "AccessType",
+static const char *const key_names[CO_EDS_KEYS] = { "ParameterName", "ObjectType",     "DataType",   "AccessType",
                                                     "DefaultValue",  "ParameterValue", "PDOMapping", "SubNumber",
                                                     "LowLimit",      "HighLimit" };
 /* CiA 306 keys accepted and not used (and python canopen's StorageLocation, Factor, Description, Unit). */
@@ -61,7 +61,10 @@ const char *co_eds_key_name(co_eds_key_t k) { return k < CO_EDS_KEYS ? key_names
 static const char *const access_names[] = { "ro", "wo", "rw", "rwr", "rww", "const" };
 const char *co_eds_access_name(co_eds_access_t a) { return a <= CO_EDS_CONST ? access_names[a] : "?"; }
 bool co_eds_readable(co_eds_access_t a) { return a != CO_EDS_WO; }
-bool co_eds_writable(co_eds_access_t a) { return a == CO_EDS_WO || a == CO_EDS_RW || a == CO_EDS_RWR || a == CO_EDS_RWW; }
+bool co_eds_writable(co_eds_access_t a)
+{
+    return a == CO_EDS_WO || a == CO_EDS_RW || a == CO_EDS_RWR || a == CO_EDS_RWW;
+}
 
 /* --- data types ----------------------------------------------------------------------------- */
 
@@ -315,17 +318,17 @@ static int finish_object(parse_t *p, co_eds_object_t *o)
         return fail(p->err, p->eds, o->line, "[%s]: no ParameterName (every object needs one)", o->section);
     o->object_type = CO_EDS_VAR; /* CiA 306 4.6.3.2: VAR when not given */
     if (o->value[CO_EDS_KEY_OBJECT_TYPE]) {
-        if (!key_number(o, CO_EDS_KEY_OBJECT_TYPE, &v))
-            return key_fail(p, o, CO_EDS_KEY_OBJECT_TYPE, "not a number");
+        if (!key_number(o, CO_EDS_KEY_OBJECT_TYPE, &v)) return key_fail(p, o, CO_EDS_KEY_OBJECT_TYPE, "not a number");
         if (v == 0x5 || v == 0x6)
-            return key_fail(p, o, CO_EDS_KEY_OBJECT_TYPE, "data type definitions (DEFTYPE, DEFSTRUCT) are not supported");
+            return key_fail(p, o, CO_EDS_KEY_OBJECT_TYPE,
+                            "data type definitions (DEFTYPE, DEFSTRUCT) are not supported");
         if (v != CO_EDS_DOMAIN && v != CO_EDS_VAR && v != CO_EDS_ARRAY && v != CO_EDS_RECORD)
-            return key_fail(p, o, CO_EDS_KEY_OBJECT_TYPE, "not an object type (0x2 DOMAIN, 0x7 VAR, 0x8 ARRAY, 0x9 RECORD)");
+            return key_fail(p, o, CO_EDS_KEY_OBJECT_TYPE,
+                            "not an object type (0x2 DOMAIN, 0x7 VAR, 0x8 ARRAY, 0x9 RECORD)");
         o->object_type = (uint8_t)v;
     }
     bool compound = o->object_type == CO_EDS_ARRAY || o->object_type == CO_EDS_RECORD;
-    if (o->sub && compound)
-        return key_fail(p, o, CO_EDS_KEY_OBJECT_TYPE, "a sub-section is a VAR (0x7)");
+    if (o->sub && compound) return key_fail(p, o, CO_EDS_KEY_OBJECT_TYPE, "a sub-section is a VAR (0x7)");
     if (compound) {
         if (!o->value[CO_EDS_KEY_SUB_NUMBER])
             return fail(p->err, p->eds, o->line, "[%s] ObjectType=%s: no SubNumber (an ARRAY or RECORD needs one)",
@@ -361,8 +364,7 @@ static int finish_object(parse_t *p, co_eds_object_t *o)
     for (co_eds_key_t k = CO_EDS_KEY_DEFAULT; k < CO_EDS_KEYS; k++) {
         if (!o->value[k] || k == CO_EDS_KEY_PDO || k == CO_EDS_KEY_SUB_NUMBER) continue;
         bool limit = k == CO_EDS_KEY_LOW || k == CO_EDS_KEY_HIGH;
-        if (limit && !co_eds_type_integer(o->data_type) && o->data_type != CO_DT_REAL32 &&
-            o->data_type != CO_DT_REAL64)
+        if (limit && !co_eds_type_integer(o->data_type) && o->data_type != CO_DT_REAL32 && o->data_type != CO_DT_REAL64)
             return key_fail(p, o, k, "a limit of a type that is not a number");
         const char *why = check_value(o->value[k], o->data_type, node);
         if (why) {
@@ -412,8 +414,9 @@ static int end_section(parse_t *p)
     if (p->supported < 0)
         return fail(p->err, p->eds, p->section_line, "[%s]: no SupportedObjects (the count of the list)", name);
     if ((long)p->given != p->supported) {
-        return fail(p->err, p->eds, p->supported_line, "[%s] SupportedObjects=%ld: %u entries given (1 .. %ld expected)",
-                    name, p->supported, p->given, p->supported);
+        return fail(p->err, p->eds, p->supported_line,
+                    "[%s] SupportedObjects=%ld: %u entries given (1 .. %ld expected)", name, p->supported, p->given,
+                    p->supported);
     }
     return 0;
 }
@@ -434,8 +437,7 @@ static int begin_section(parse_t *p, char *name)
             if (!strncasecmp(name + 4, "sub", 3) && all_hex(name + 7, n - 7)) {
                 sub = true;
                 subindex = n - 7 > 2 ? 0x100 : strtoul(name + 7, NULL, 16);
-                if (subindex > 0xFF)
-                    return fail(p->err, eds, p->line, "[%s]: a sub-index beyond 0xFF", name);
+                if (subindex > 0xFF) return fail(p->err, eds, p->line, "[%s]: a sub-index beyond 0xFF", name);
             } else if (!strcasecmp(name + 4, "Name") || !strcasecmp(name + 4, "Value")) {
                 return fail(p->err, eds, p->line, "[%s]: compact storage (CompactSubObj) is not supported", name);
             } else {
@@ -450,8 +452,9 @@ static int begin_section(parse_t *p, char *name)
         }
         if (eds->count == p->max_sections) return fail(p->err, eds, p->line, "[%s]: too many sections", name);
         co_eds_object_t *o = &eds->object[eds->count++];
-        *o = (co_eds_object_t){ .index = index, .subindex = (uint8_t)subindex, .sub = sub, .section = name,
-                                .line = p->line, .parent = -1 };
+        *o = (co_eds_object_t){
+            .index = index, .subindex = (uint8_t)subindex, .sub = sub, .section = name, .line = p->line, .parent = -1
+        };
         p->kind = SEC_OBJECT;
         p->obj = o;
         return 0;
@@ -496,8 +499,8 @@ static int object_key(parse_t *p, const char *key, const char *value)
     }
     if (!strcasecmp(key, "CompactSubObj")) {
         if (strcmp(value, "0") && strcmp(value, "0x0") && strcmp(value, "0x00"))
-            return fail(p->err, p->eds, p->line, "[%s] CompactSubObj=%s: compact storage is not supported",
-                        o->section, value);
+            return fail(p->err, p->eds, p->line, "[%s] CompactSubObj=%s: compact storage is not supported", o->section,
+                        value);
         return 0;
     }
     for (unsigned i = 0; i < NUM_IGNORED; i++) {
@@ -507,7 +510,8 @@ static int object_key(parse_t *p, const char *key, const char *value)
         p->ignored_seen |= 1u << i;
         return 0;
     }
-    return fail(p->err, p->eds, p->line, "[%s] %s=%s: unknown key (CiA 306: ParameterName, ObjectType, DataType, "
+    return fail(p->err, p->eds, p->line,
+                "[%s] %s=%s: unknown key (CiA 306: ParameterName, ObjectType, DataType, "
                 "AccessType, DefaultValue, PDOMapping, SubNumber, LowLimit, HighLimit, ParameterValue ...)",
                 o->section, key, value);
 }
@@ -573,8 +577,10 @@ static int other_key(parse_t *p, const char *key, const char *value)
             if (v) eds->baudrates |= 1u << i;
             return 0;
         }
-        return fail(p->err, eds, p->line, "[DeviceInfo] %s=%s: not a bit rate of CiA 301 (10, 20, 50, 125, 250, "
-                    "500, 800, 1000 kbit/s)", key, value);
+        return fail(p->err, eds, p->line,
+                    "[DeviceInfo] %s=%s: not a bit rate of CiA 301 (10, 20, 50, 125, 250, "
+                    "500, 800, 1000 kbit/s)",
+                    key, value);
     }
     if (p->kind != SEC_COMMISSIONING) return 0;
     bool node = !strcasecmp(key, "NodeID"), baud = !strcasecmp(key, "Baudrate");
@@ -609,8 +615,10 @@ static int parse_line(parse_t *p, char *s)
         char *c = s;
         while (*c == ' ' || *c == '\t') c++;
         if (!*c) return 0;
-        return fail(p->err, p->eds, p->line, "%.60s: a line that begins with white space (INI continuation lines are "
-                    "not CiA 306)", c);
+        return fail(p->err, p->eds, p->line,
+                    "%.60s: a line that begins with white space (INI continuation lines are "
+                    "not CiA 306)",
+                    c);
     }
     if (*s == ';' || *s == '#') return 0;
     for (char *c = s + 1; *c; c++) /* a comment after white space, as python canopen reads it */
@@ -659,7 +667,8 @@ static int cross_check(parse_t *p)
         for (unsigned j = 0; j < eds->count; j++)
             if (!eds->object[j].sub && eds->object[j].index == s->index) s->parent = (int)j;
         if (s->parent < 0)
-            return fail(p->err, eds, s->line, "[%s]: a sub-section without its object (no [%04X])", s->section, s->index);
+            return fail(p->err, eds, s->line, "[%s]: a sub-section without its object (no [%04X])", s->section,
+                        s->index);
         const co_eds_object_t *o = &eds->object[s->parent];
         if (o->object_type != CO_EDS_ARRAY && o->object_type != CO_EDS_RECORD)
             return fail(p->err, eds, s->line, "[%s]: [%s] is a VAR (line %u): it has no sub-sections", s->section,
@@ -687,8 +696,8 @@ static int cross_check(parse_t *p)
         const list_entry_t *le = &p->entry[e];
         co_eds_object_t *o = (co_eds_object_t *)co_eds_find_object(eds, le->index);
         if (!o)
-            return fail(p->err, eds, le->line, "[%s] %u=0x%04X: listed, but no [%04X] in the file", list_names[le->list],
-                        le->number, le->index, le->index);
+            return fail(p->err, eds, le->line, "[%s] %u=0x%04X: listed, but no [%04X] in the file",
+                        list_names[le->list], le->number, le->index, le->index);
         int want = which_list(le->index);
         if (want != le->list)
             return fail(p->err, eds, le->line, "[%s] %u=0x%04X: belongs in [%s]", list_names[le->list], le->number,
@@ -750,8 +759,7 @@ int co_eds_parse(co_eds_t *eds, const char *path, const char *text, size_t len, 
         char *stop = nl ? nl : end;
         if ((size_t)(stop - s) >= CO_EDS_LINE_MAX)
             rc = fail(err, eds, p.line, "a line longer than %u characters", CO_EDS_LINE_MAX - 1);
-        else if (memchr(s, 0, (size_t)(stop - s)))
-            rc = fail(err, eds, p.line, "a NUL byte (not a text file)");
+        else if (memchr(s, 0, (size_t)(stop - s))) rc = fail(err, eds, p.line, "a NUL byte (not a text file)");
         else {
             if (stop > s && stop[-1] == '\r') stop[-1] = 0;
             *stop = 0;
@@ -812,14 +820,14 @@ static void describe_use(const co_eds_use_t *u, char *out, size_t len)
 }
 
 /* "node 1: 0x1600:2 (RPDO1 mapping / Mapped object 2)" */
-static void describe_object(const co_eds_t *eds, int node, const co_eds_use_t *u, const co_eds_object_t *o,
-                            char *out, size_t len)
+static void describe_object(const co_eds_t *eds, int node, const co_eds_use_t *u, const co_eds_object_t *o, char *out,
+                            size_t len)
 {
     const co_eds_object_t *parent = o && o->sub ? &eds->object[o->parent] : NULL;
     if (!o) snprintf(out, len, "node %d: 0x%04X:%u (%s)", node, u->index, u->subindex, co_index_name(u->index));
     else if (parent)
-        snprintf(out, len, "node %d: 0x%04X:%u (%s / %s)", node, u->index, u->subindex,
-                 parent->value[CO_EDS_KEY_NAME], o->value[CO_EDS_KEY_NAME]);
+        snprintf(out, len, "node %d: 0x%04X:%u (%s / %s)", node, u->index, u->subindex, parent->value[CO_EDS_KEY_NAME],
+                 o->value[CO_EDS_KEY_NAME]);
     else snprintf(out, len, "node %d: 0x%04X:%u (%s)", node, u->index, u->subindex, o->value[CO_EDS_KEY_NAME]);
 }
 
@@ -854,8 +862,10 @@ static int check_use(const co_eds_t *eds, int node, const co_eds_use_t *u, char 
                     u->subindex, object->value[CO_EDS_KEY_NAME], use);
     }
     bool write = u->kind == CO_EDS_SDO_WRITE || u->kind == CO_EDS_RPDO;
-    if (write && !co_eds_writable(o->access)) return use_fail(err, eds, node, u, o, CO_EDS_KEY_ACCESS, "is not writable");
-    if (!write && !co_eds_readable(o->access)) return use_fail(err, eds, node, u, o, CO_EDS_KEY_ACCESS, "is not readable");
+    if (write && !co_eds_writable(o->access))
+        return use_fail(err, eds, node, u, o, CO_EDS_KEY_ACCESS, "is not writable");
+    if (!write && !co_eds_readable(o->access))
+        return use_fail(err, eds, node, u, o, CO_EDS_KEY_ACCESS, "is not readable");
     if (u->kind == CO_EDS_RPDO && o->access == CO_EDS_RWR)
         return use_fail(err, eds, node, u, o, CO_EDS_KEY_ACCESS, "maps to TPDOs only (rwr: process input)");
     if (u->kind == CO_EDS_TPDO && o->access == CO_EDS_RWW)
@@ -893,10 +903,10 @@ int co_eds_check_uses(const co_eds_t *eds, int node_id, const co_eds_use_t *use,
 
 /* --- a node's dictionary ---------------------------------------------------------------------- */
 
-static int od_fail(char *err, const co_eds_t *eds, int node, const co_eds_object_t *o, co_eds_key_t k,
-                   const char *fmt, ...) __attribute__((format(printf, 6, 7)));
-static int od_fail(char *err, const co_eds_t *eds, int node, const co_eds_object_t *o, co_eds_key_t k,
-                   const char *fmt, ...)
+static int od_fail(char *err, const co_eds_t *eds, int node, const co_eds_object_t *o, co_eds_key_t k, const char *fmt,
+                   ...) __attribute__((format(printf, 6, 7)));
+static int od_fail(char *err, const co_eds_t *eds, int node, const co_eds_object_t *o, co_eds_key_t k, const char *fmt,
+                   ...)
 {
     char what[200], why[200];
     co_eds_use_t u = { .index = o->index, .subindex = o->subindex };
@@ -944,8 +954,8 @@ static int check_od_entry(const co_eds_t *eds, const co_od_entry_t *e, int node,
         return od_fail(err, eds, node, o, CO_EDS_KEY_DATA_TYPE, "%s, and the node's dictionary has %u bytes %s",
                        co_eds_type_name(o->data_type), e->size, e->flags & CO_OD_SIGNED ? "signed" : "unsigned");
     if (o->pdo_mapping != !!(e->flags & CO_OD_PDO))
-        return od_fail(err, eds, node, o, CO_EDS_KEY_PDO, "the node's dictionary %s", e->flags & CO_OD_PDO
-                       ? "maps it" : "does not map it");
+        return od_fail(err, eds, node, o, CO_EDS_KEY_PDO, "the node's dictionary %s",
+                       e->flags & CO_OD_PDO ? "maps it" : "does not map it");
     bool range = e->flags & CO_OD_RANGE;
     for (co_eds_key_t k = CO_EDS_KEY_LOW; k <= CO_EDS_KEY_HIGH; k++) {
         int64_t limit = 0, want = k == CO_EDS_KEY_LOW ? e->min : e->max;
@@ -966,8 +976,8 @@ static int check_od_entry(const co_eds_t *eds, const co_od_entry_t *e, int node,
     if (rc < 0) return -1;
     uint32_t held = co_od_get(e);
     if (rc == 0 || raw != held)
-        return od_fail(err, eds, node, o, k, "the node's dictionary holds %lld (0x%X)", (long long)co_od_number(e, held),
-                       held);
+        return od_fail(err, eds, node, o, k, "the node's dictionary holds %lld (0x%X)",
+                       (long long)co_od_number(e, held), held);
     return 0;
 }
 

@@ -101,11 +101,11 @@ typedef struct {
     uint16_t data_type;     /* CO_DT_*; 0 for an ARRAY or RECORD's own section */
     co_eds_access_t access; /* of a VAR or sub-section */
     bool pdo_mapping;
-    uint8_t sub_number;                /* ARRAY, RECORD: how many sub-sections */
-    const char *value[CO_EDS_KEYS];    /* as written; NULL: not given */
-    unsigned key_line[CO_EDS_KEYS];    /* 0: not given */
-    unsigned list_line;                /* the line of the *Objects list that names it (objects) */
-    int parent;                        /* a sub-section's object (an index into eds->object) */
+    uint8_t sub_number;             /* ARRAY, RECORD: how many sub-sections */
+    const char *value[CO_EDS_KEYS]; /* as written; NULL: not given */
+    unsigned key_line[CO_EDS_KEYS]; /* 0: not given */
+    unsigned list_line;             /* the line of the *Objects list that names it (objects) */
+    int parent;                     /* a sub-section's object (an index into eds->object) */
 } co_eds_object_t;
 
 typedef struct {
@@ -118,7 +118,7 @@ typedef struct {
     unsigned node_id_line;
     int64_t baudrate_kbit; /* a DCF's Baudrate, else 0 */
     unsigned baudrate_line;
-    unsigned baudrates;      /* [DeviceInfo] BaudRate_N=1: bit i of 10, 20, 50, 125, 250, 500, 800, 1000 */
+    unsigned baudrates; /* [DeviceInfo] BaudRate_N=1: bit i of 10, 20, 50, 125, 250, 500, 800, 1000 */
     unsigned device_info_line;
     bool dcf; /* it has [DeviceComissioning] */
 } co_eds_t;
@@ -137,7 +137,7 @@ const co_eds_object_t *co_eds_find_object(const co_eds_t *eds, uint16_t index);
 /* Bytes of a data type's value: 1 .. 8; 0 for the strings and DOMAIN (any length). */
 unsigned co_eds_type_size(uint16_t data_type);
 bool co_eds_type_signed(uint16_t data_type);
-bool co_eds_type_integer(uint16_t data_type); /* BOOLEAN, INTEGERn, UNSIGNEDn */
+bool co_eds_type_integer(uint16_t data_type);     /* BOOLEAN, INTEGERn, UNSIGNEDn */
 const char *co_eds_type_name(uint16_t data_type); /* "UNSIGNED32"; NULL for none of CiA 301's */
 const char *co_eds_access_name(co_eds_access_t a);
 const char *co_eds_key_name(co_eds_key_t k);
@@ -166,8 +166,8 @@ typedef struct {
     uint8_t subindex;
     uint8_t size; /* bytes; 0: any (a string, a DOMAIN) */
     co_eds_use_kind_t kind;
-    uint8_t pdo;       /* RPDO, TPDO: its number, 1 .. 512 as CiA 301 counts */
-    bool has_value;    /* SDO_WRITE: the value written */
+    uint8_t pdo;    /* RPDO, TPDO: its number, 1 .. 512 as CiA 301 counts */
+    bool has_value; /* SDO_WRITE: the value written */
     uint32_t value;
 } co_eds_use_t;
 

@@ -436,8 +436,11 @@ static unsigned pdo_uses(const co_pdo_t *pdo, co_eds_use_kind_t kind, uint8_t nu
                          unsigned max)
 {
     for (unsigned i = 0; i < pdo->map_count && n < max; i++)
-        out[n++] = (co_eds_use_t){ .index = (uint16_t)(pdo->map[i] >> 16), .subindex = (uint8_t)(pdo->map[i] >> 8),
-                                   .size = (uint8_t)((pdo->map[i] & 0xFF) / 8), .kind = kind, .pdo = number };
+        out[n++] = (co_eds_use_t){ .index = (uint16_t)(pdo->map[i] >> 16),
+                                   .subindex = (uint8_t)(pdo->map[i] >> 8),
+                                   .size = (uint8_t)((pdo->map[i] & 0xFF) / 8),
+                                   .kind = kind,
+                                   .pdo = number };
     return n;
 }
 
@@ -446,8 +449,12 @@ unsigned co_master_node_uses(const co_master_node_t *nd, co_eds_use_t *out, unsi
     unsigned n = 0;
     for (unsigned i = 0; i < nd->num_writes && n < max; i++) {
         const co_sdo_write_t *w = &nd->write[i];
-        out[n++] = (co_eds_use_t){ .index = w->index, .subindex = w->subindex, .size = w->size,
-                                   .kind = CO_EDS_SDO_WRITE, .has_value = true, .value = w->value };
+        out[n++] = (co_eds_use_t){ .index = w->index,
+                                   .subindex = w->subindex,
+                                   .size = w->size,
+                                   .kind = CO_EDS_SDO_WRITE,
+                                   .has_value = true,
+                                   .value = w->value };
     }
     if (is_drive(nd)) n = pdo_uses(&nd->rpdo, CO_EDS_RPDO, 1, out, n, max);
     for (int t = 0; t < nd->num_tpdo; t++) n = pdo_uses(&nd->tpdo[t], CO_EDS_TPDO, (uint8_t)(t + 1), out, n, max);

@@ -47,15 +47,17 @@ static int check_node(const co_eds_t *eds, const co_master_node_t *nd, const can
 {
     unsigned kbit = (unsigned)(c->bitrate / 1000);
     if (eds->node_id && eds->node_id != nd->id)
-        return err_set(err, "%s:%u: [DeviceComissioning] NodeID=%d: the rig's node is %u", eds->path,
-                       eds->node_id_line, eds->node_id, nd->id);
+        return err_set(err, "%s:%u: [DeviceComissioning] NodeID=%d: the rig's node is %u", eds->path, eds->node_id_line,
+                       eds->node_id, nd->id);
     if (eds->baudrate_kbit && eds->baudrate_kbit != kbit)
         return err_set(err, "%s:%u: [DeviceComissioning] Baudrate=%lld: node %u: the rig's bus runs at %u kbit/s",
                        eds->path, eds->baudrate_line, (long long)eds->baudrate_kbit, nd->id, kbit);
     for (unsigned i = 0; i < sizeof baud_kbit / sizeof baud_kbit[0]; i++)
         if (baud_kbit[i] == kbit && eds->baudrates && !(eds->baudrates & 1u << i))
-            return err_set(err, "%s:%u: [DeviceInfo] BaudRate_%u: node %u: not supported (not 1), and the rig's bus "
-                           "runs at %u kbit/s", eds->path, eds->device_info_line, kbit, nd->id, kbit);
+            return err_set(err,
+                           "%s:%u: [DeviceInfo] BaudRate_%u: node %u: not supported (not 1), and the rig's bus "
+                           "runs at %u kbit/s",
+                           eds->path, eds->device_info_line, kbit, nd->id, kbit);
     co_eds_use_t use[CO_MASTER_USES_MAX];
     unsigned n = co_master_node_uses(nd, use, CO_MASTER_USES_MAX);
     return co_eds_check_uses(eds, nd->id, use, n, err);

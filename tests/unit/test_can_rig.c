@@ -127,8 +127,10 @@ static void eds_path(void **state)
 {
     assert_int_equal(load("      rated_torque: 2.0\n", "      rated_torque: 2.0\n      eds: drive.eds\n", NULL, 0), -1);
     char want[ERR_LEN];
-    snprintf(want, sizeof want, "%s/rig.yaml:18: can.joint.J1.eds = drive.eds: value names no readable file "
-             "(%s/drive.eds: No such file or directory)", dir, dir);
+    snprintf(want, sizeof want,
+             "%s/rig.yaml:18: can.joint.J1.eds = drive.eds: value names no readable file "
+             "(%s/drive.eds: No such file or directory)",
+             dir, dir);
     assert_string_equal(err, want);
     char path[128];
     snprintf(path, sizeof path, "%s/drive.eds", dir);
@@ -138,7 +140,7 @@ static void eds_path(void **state)
     assert_int_equal(load("      rated_torque: 2.0\n", "      rated_torque: 2.0\n      eds: drive.eds\n", NULL, 0), 0);
     assert_string_equal(can.joint[0].eds, path); /* the rig file's folder, not the working directory */
     assert_int_equal(load(NULL, NULL, NULL, 0), 0);
-    assert_string_equal(can.joint[0].eds, ""); /* none */
+    assert_string_equal(can.joint[0].eds, "");               /* none */
     snprintf(want, sizeof want, "can.joint.J1.eds=%s", dir); /* a folder is no file */
     const char *sets[] = { want };
     assert_int_equal(load(NULL, NULL, sets, 1), -1);

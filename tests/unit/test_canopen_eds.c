@@ -152,8 +152,14 @@ static void shipped_files_read(void **unused)
 /* The drive as rig-candrive builds it with the values of the EDS (written here, not read from it). */
 static co_node_config_t drive_config(int8_t mode)
 {
-    return (co_node_config_t){ .id = 1, .mode = mode, .heartbeat_ms = 100, .sync_period_us = 0, .rpdo_timeout_ms = 0,
-                               .torque_limit = 32000, .velocity_limit = 1 << 30, .sync_clock_index = 0x2100 };
+    return (co_node_config_t){ .id = 1,
+                               .mode = mode,
+                               .heartbeat_ms = 100,
+                               .sync_period_us = 0,
+                               .rpdo_timeout_ms = 0,
+                               .torque_limit = 32000,
+                               .velocity_limit = 1 << 30,
+                               .sync_clock_index = 0x2100 };
 }
 
 static co_node_t node;
@@ -207,10 +213,19 @@ static co_txq_t master_tx;
 
 static void make_master(bool lockstep, int8_t mode)
 {
-    co_master_config_t mc = { .bus = "test", .bitrate = 1000000, .period_us = 1000, .boot_timeout_ms = 100,
-                              .sdo_timeout_ms = 100, .transition_timeout_ms = 100, .tpdo_timeout_ms = 100,
-                              .heartbeat_ms = 100, .heartbeat_timeout_ms = 300, .rpdo_timeout_ms = 20,
-                              .lockstep = lockstep, .sync_overflow = lockstep ? 240 : 0, .sync_clock_index = 0x2100 };
+    co_master_config_t mc = { .bus = "test",
+                              .bitrate = 1000000,
+                              .period_us = 1000,
+                              .boot_timeout_ms = 100,
+                              .sdo_timeout_ms = 100,
+                              .transition_timeout_ms = 100,
+                              .tpdo_timeout_ms = 100,
+                              .heartbeat_ms = 100,
+                              .heartbeat_timeout_ms = 300,
+                              .rpdo_timeout_ms = 20,
+                              .lockstep = lockstep,
+                              .sync_overflow = lockstep ? 240 : 0,
+                              .sync_clock_index = 0x2100 };
     co_master_init(&master, &mc, &master_tx);
     assert_non_null(co_master_add_drive(&master, 1, mode, 32000, 1 << 30));
     assert_non_null(co_master_add_inputs(&master, 10, 4));
@@ -272,7 +287,8 @@ static void expect_use_error(int8_t mode, unsigned line, const char *words)
 static void master_use_errors(void **unused)
 {
     /* missing: the lockstep object */
-    edit_in(drive_text, NULL, "[ManufacturerObjects]\nSupportedObjects=1\n1=0x2100\n", "[ManufacturerObjects]\nSupportedObjects=0\n");
+    edit_in(drive_text, NULL, "[ManufacturerObjects]\nSupportedObjects=1\n1=0x2100\n",
+            "[ManufacturerObjects]\nSupportedObjects=0\n");
     static char without[sizeof text];
     snprintf(without, sizeof without, "%s", text);
     drop_section(without, "[2100]");
@@ -317,9 +333,11 @@ static void parse_errors(void **unused)
 {
     char want_nul[64];
     edit_in(drive_text, "[1017]", "DataType=0x0006\n", "DataType 0x0006\n");
-    expect_parse_error("x.eds", line_of(text, "[1017]", "DataType"), "DataType 0x0006: neither [SECTION] nor KEY=VALUE");
+    expect_parse_error("x.eds", line_of(text, "[1017]", "DataType"),
+                       "DataType 0x0006: neither [SECTION] nor KEY=VALUE");
     edit_in(drive_text, "[1017]", "DataType=0x0006", "DataType=0x0017");
-    expect_parse_error("x.eds", line_of(text, "[1017]", "DataType"), "[1017] DataType=0x0017: not a data type of CiA 301");
+    expect_parse_error("x.eds", line_of(text, "[1017]", "DataType"),
+                       "[1017] DataType=0x0017: not a data type of CiA 301");
     edit_in(drive_text, "[1017]", "AccessType=rw", "AccessType=rx");
     expect_parse_error("x.eds", line_of(text, "[1017]", "AccessType"), "[1017] AccessType=rx: not an access type");
     edit_in(drive_text, "[1017]", "AccessType=rw", "AccessType=RW"); /* any case */
@@ -333,7 +351,8 @@ static void parse_errors(void **unused)
     expect_parse_error("x.eds", line_of(text, "[1400]", "SubNumber"), "[1400] SubNumber=5: 4 sub-sections");
     /* listed, but no section */
     drop_section(drive_text, "[6061]");
-    expect_parse_error("x.eds", line_of(text, "[OptionalObjects]", "14="), "[OptionalObjects] 14=0x6061: listed, but no [6061]");
+    expect_parse_error("x.eds", line_of(text, "[OptionalObjects]", "14="),
+                       "[OptionalObjects] 14=0x6061: listed, but no [6061]");
     /* a section, but not listed */
     edit_in(drive_text, "[OptionalObjects]", "SupportedObjects=20", "SupportedObjects=19");
     static char unlisted[sizeof text];
@@ -345,17 +364,21 @@ static void parse_errors(void **unused)
     expect_parse_error("x.eds", line_of(text, "[OptionalObjects]", "SupportedObjects"),
                        "[OptionalObjects] SupportedObjects=21: 20 entries given");
     /* a sub-section without its object */
-    edit_in(drive_text, NULL, "[6040]\n", "[6050sub1]\nParameterName=orphan\nDataType=0x0005\nAccessType=ro\n\n[6040]\n");
-    expect_parse_error("x.eds", line_of(text, "[6050sub1]", NULL), "[6050sub1]: a sub-section without its object (no [6050])");
+    edit_in(drive_text, NULL, "[6040]\n",
+            "[6050sub1]\nParameterName=orphan\nDataType=0x0005\nAccessType=ro\n\n[6040]\n");
+    expect_parse_error("x.eds", line_of(text, "[6050sub1]", NULL),
+                       "[6050sub1]: a sub-section without its object (no [6050])");
     /* listed twice; in the wrong list */
     edit_in(drive_text, "[ManufacturerObjects]", "1=0x2100", "1=0x6060");
-    expect_parse_error("x.eds", line_of(text, "[ManufacturerObjects]", "1="), "[ManufacturerObjects] 1=0x6060: already "
+    expect_parse_error("x.eds", line_of(text, "[ManufacturerObjects]", "1="),
+                       "[ManufacturerObjects] 1=0x6060: already "
                        "listed at line");
     edit_in(drive_text, "[ManufacturerObjects]", "1=0x2100", "1=0x6100");
     static char moved[sizeof text];
     snprintf(moved, sizeof moved, "%s", text);
     edit_in(moved, NULL, "[2100]", "[6100]");
-    expect_parse_error("x.eds", line_of(text, "[ManufacturerObjects]", "1="), "[ManufacturerObjects] 1=0x6100: belongs "
+    expect_parse_error("x.eds", line_of(text, "[ManufacturerObjects]", "1="),
+                       "[ManufacturerObjects] 1=0x6100: belongs "
                        "in [OptionalObjects]");
     /* a huge line */
     static char name[3000];
@@ -432,8 +455,10 @@ static void node_id_arithmetic(void **unused)
     assert_int_equal(raw, 130);
     assert_int_equal(co_eds_value(&eds, co_eds_find(&eds, 0x1400, 2), 127, &raw, err), -1);
     char want[128];
-    snprintf(want, sizeof want, "x.eds:%u: [1400sub2] DefaultValue=$NODEID+129: is beyond the type's range (UNSIGNED8, "
-             "$NODEID 127)", line_of(text, "[1400sub2]", "DefaultValue"));
+    snprintf(want, sizeof want,
+             "x.eds:%u: [1400sub2] DefaultValue=$NODEID+129: is beyond the type's range (UNSIGNED8, "
+             "$NODEID 127)",
+             line_of(text, "[1400sub2]", "DefaultValue"));
     assert_string_equal(err, want);
     co_eds_free(&eds);
 }
@@ -489,9 +514,10 @@ static void rig_checks(void **unused)
     rig.num_gauges = 5;
     can_bus_master_init(&master, &rig, 1000, "test", &master_tx);
     assert_int_equal(can_bus_check_eds(&master, &rig, err), -1);
-    snprintf(want, sizeof want, "can.gauges.eds: %s:%u: [OptionalObjects]: node 10: 0x1801:1 (TPDO communication "
-             "parameter): not in the EDS: the master writes it by SDO (0x8000028A)", GAUGES_EDS,
-             line_of(gauges_text, "[OptionalObjects]", NULL));
+    snprintf(want, sizeof want,
+             "can.gauges.eds: %s:%u: [OptionalObjects]: node 10: 0x1801:1 (TPDO communication "
+             "parameter): not in the EDS: the master writes it by SDO (0x8000028A)",
+             GAUGES_EDS, line_of(gauges_text, "[OptionalObjects]", NULL));
     assert_string_equal(err, want);
 }
 
@@ -512,8 +538,13 @@ static void candrive_node_from_dcf(void **unused)
     snprintf(t2, sizeof t2, "%s", text);
     edit_in(t2, "[1400sub5]", "DefaultValue=0", "DefaultValue=0\nParameterValue=25");
     const char *path = write_file("drive.dcf", text);
-    co_node_config_t nc = { .id = 1, .mode = CO_402_MODE_CSV, .heartbeat_ms = 100, .sync_period_us = 1000,
-                            .rpdo_timeout_ms = 20, .torque_limit = 32000, .velocity_limit = 1 << 30,
+    co_node_config_t nc = { .id = 1,
+                            .mode = CO_402_MODE_CSV,
+                            .heartbeat_ms = 100,
+                            .sync_period_us = 1000,
+                            .rpdo_timeout_ms = 20,
+                            .torque_limit = 32000,
+                            .velocity_limit = 1 << 30,
                             .sync_clock_index = 0x2100 };
     int rc = can_bus_node_from_eds(&nc, path, "--eds", err);
     if (rc) fail_msg("%s", err);
@@ -556,7 +587,8 @@ static void candrive_node_from_dcf(void **unused)
     path = write_file("pp.eds", text);
     nc = drive_config(CO_402_MODE_CSV);
     assert_int_equal(can_bus_node_from_eds(&nc, path, "--eds", err), -1);
-    assert_non_null(strstr(err, "[6060] DefaultValue=1: node 1: rig-candrive's drive runs CSP (8), CSV (9) or CST (10)"));
+    assert_non_null(
+        strstr(err, "[6060] DefaultValue=1: node 1: rig-candrive's drive runs CSP (8), CSV (9) or CST (10)"));
     /* without 0x2100 the node has no SYNC clock object (and the lockstep master's check refuses it) */
     edit_in(drive_text, NULL, "[ManufacturerObjects]\nSupportedObjects=1\n1=0x2100\n", "");
     static char none[sizeof text];

@@ -79,9 +79,9 @@ static struct {
     can_rig_t can;
     co_socket_t sock;
     co_txq_t tx;
-    co_node_t node[MAX_NODES]; /* lib/canopen nodes: joints first, then the gauge amplifier */
+    co_node_t node[MAX_NODES];            /* lib/canopen nodes: joints first, then the gauge amplifier */
     co_node_config_t node_cfg[MAX_NODES]; /* theirs: the rig file's, or their EDS's */
-    int num_nodes;             /* joints first, then the gauge node */
+    int num_nodes;                        /* joints first, then the gauge node */
     model_t *model;
     sim_t *sim;
     drive_loop_t loop[CAN_RIG_MAX_JOINTS];
@@ -374,8 +374,8 @@ static int write_stats(const char *path)
     return 0;
 }
 
-static const char *const extra_options[] = { "--iface=NAME", "--eds=FILE",   "--fault=SPEC", "--fault-input=FILE",
-                                             "--stats=FILE", NULL };
+static const char *const extra_options[] = { "--iface=NAME",       "--eds=FILE",   "--fault=SPEC",
+                                             "--fault-input=FILE", "--stats=FILE", NULL };
 static const cli_spec_t spec = {
     "rig-candrive", "The rig's virtual CiA 402 drives (and strain-gauge amplifier) on a CAN interface.", extra_options,
     "  --iface NAME      CAN interface (default can.interface)\n"

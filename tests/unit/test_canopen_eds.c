@@ -295,29 +295,30 @@ static void master_use_errors(void **unused)
     expect_use_error(CO_402_MODE_CSV, line_of(text, "[ManufacturerObjects]", NULL),
                      "[ManufacturerObjects]: node 1: 0x2100:0 (manufacturer-specific object): not in the EDS: the "
                      "master writes it by SDO (1)");
-    /* read-only where the master writes */
-    edit_in(drive_text, "[6060]", "AccessType=rw", "AccessType=ro");
-    expect_use_error(CO_402_MODE_CSV, line_of(text, "[6060]", "AccessType"),
-                     "[6060] AccessType=ro: node 1: 0x6060:0 (Modes of operation) is not writable: the master writes "
-                     "it by SDO (9)");
-    /* UNSIGNED8 where 16 bits are mapped */
-    edit_in(drive_text, "[6040]", "DataType=0x0006", "DataType=0x0005");
-    expect_use_error(CO_402_MODE_CSV, line_of(text, "[6040]", "DataType"),
-                     "[6040] DataType=0x0005: node 1: 0x6040:0 (Controlword) is UNSIGNED8, 1 byte, and 2 bytes are "
-                     "mapped: the master maps it in RPDO1 (written by PDO)");
-    /* not PDO-mappable */
-    edit_in(drive_text, "[6077]", "PDOMapping=1", "PDOMapping=0");
-    expect_use_error(CO_402_MODE_CST, line_of(text, "[6077]", "PDOMapping"),
-                     "[6077] PDOMapping=0: node 1: 0x6077:0 (Torque actual value) may not be mapped to a PDO: the "
-                     "master maps it in TPDO2 (read by PDO)");
-    /* rwr: process input only, and the master maps it in an RPDO */
-    edit_in(drive_text, "[60FF]", "AccessType=rw", "AccessType=rwr");
-    expect_use_error(CO_402_MODE_CSV, line_of(text, "[60FF]", "AccessType"),
-                     "[60FF] AccessType=rwr: node 1: 0x60FF:0 (Target velocity) maps to TPDOs only");
-    /* the written value beyond the limit: CST is 10 */
-    edit_in(drive_text, "[6060]", "HighLimit=10", "HighLimit=9");
-    expect_use_error(CO_402_MODE_CST, line_of(text, "[6060]", "HighLimit"),
-                     "[6060] HighLimit=9: node 1: 0x6060:0 (Modes of operation) does not take 10 (above the limit)");
+    /* one edit each: the section, the line and what it becomes, the drive's mode, the key whose line the
+     * error names, and its words */
+    const struct {
+        const char *section, *old, *new;
+        int8_t mode;
+        const char *key, *words;
+    } cases[] = {
+        { "[6060]", "AccessType=rw", "AccessType=ro", CO_402_MODE_CSV, "AccessType", /* read-only, and written */
+          "[6060] AccessType=ro: node 1: 0x6060:0 (Modes of operation) is not writable: the master writes it by SDO (9)" },
+        { "[6040]", "DataType=0x0006", "DataType=0x0005", CO_402_MODE_CSV, "DataType", /* 8 bits, 16 mapped */
+          "[6040] DataType=0x0005: node 1: 0x6040:0 (Controlword) is UNSIGNED8, 1 byte, and 2 bytes are mapped: the "
+          "master maps it in RPDO1 (written by PDO)" },
+        { "[6077]", "PDOMapping=1", "PDOMapping=0", CO_402_MODE_CST, "PDOMapping", /* not mappable */
+          "[6077] PDOMapping=0: node 1: 0x6077:0 (Torque actual value) may not be mapped to a PDO: the master maps "
+          "it in TPDO2 (read by PDO)" },
+        { "[60FF]", "AccessType=rw", "AccessType=rwr", CO_402_MODE_CSV, "AccessType", /* process input only */
+          "[60FF] AccessType=rwr: node 1: 0x60FF:0 (Target velocity) maps to TPDOs only" },
+        { "[6060]", "HighLimit=10", "HighLimit=9", CO_402_MODE_CST, "HighLimit", /* CST is 10 */
+          "[6060] HighLimit=9: node 1: 0x6060:0 (Modes of operation) does not take 10 (above the limit)" },
+    };
+    for (size_t i = 0; i < sizeof cases / sizeof cases[0]; i++) {
+        edit_in(drive_text, cases[i].section, cases[i].old, cases[i].new);
+        expect_use_error(cases[i].mode, line_of(text, cases[i].section, cases[i].key), cases[i].words);
+    }
     /* a sub-index the master writes that the record lacks */
     drop_section(drive_text, "[1400sub5]");
     static char fewer[sizeof text];

@@ -847,6 +847,7 @@ static int check_use(const co_eds_t *eds, int node, const co_eds_use_t *u, char 
 {
     char what[200], use[100], why[120];
     const co_eds_object_t *object = co_eds_find_object(eds, u->index), *o = co_eds_find(eds, u->index, u->subindex);
+    if (!o && u->optional) return 0;
     if (!object) {
         describe_object(eds, node, u, NULL, what, sizeof what);
         describe_use(u, use, sizeof use);
@@ -930,6 +931,39 @@ static const char *od_access(uint8_t flags)
     return "not accessible";
 }
 
+/* The bytes of a byte object's EDS value TEXT (hexadecimal digits, blanks between, for OCTET_STRING
+ * and DOMAIN; the text itself for the strings) equal to DATA[0..LEN)? */
+static bool same_bytes(const char *text, uint16_t type, const uint8_t *data, uint32_t len)
+{
+    if (type != CO_DT_OCTET_STRING && type != CO_DT_DOMAIN) return strlen(text) == len && !memcmp(text, data, len);
+    uint32_t n = 0;
+    for (const char *c = text; *c; c++) {
+        if (*c == ' ') continue;
+        char pair[3] = { c[0], c[1], 0 };
+        if (!c[1] || n == len || strtoul(pair, NULL, 16) != data[n]) return false;
+        n++;
+        c++;
+    }
+    return n == len;
+}
+
+/* A byte object (co_od's CO_OD_BYTES): its type and bytes; the access was compared. */
+static int check_od_bytes(const co_eds_t *eds, const co_od_entry_t *e, const co_eds_object_t *o, int node, char *err)
+{
+    if (o->data_type != e->type)
+        return od_fail(err, eds, node, o, CO_EDS_KEY_DATA_TYPE, "%s, and the node's dictionary has a %s",
+                       co_eds_type_name(o->data_type),
+                       co_eds_type_name(e->type) ? co_eds_type_name(e->type) : "byte object");
+    if (o->pdo_mapping) return od_fail(err, eds, node, o, CO_EDS_KEY_PDO, "the node's dictionary does not map it");
+    co_eds_key_t k;
+    const char *text = co_eds_value_text(o, &k);
+    if (text && same_bytes(text, o->data_type, e->data, e->length)) return 0;
+    if (e->type == CO_OD_VISIBLE_STRING)
+        return od_fail(err, eds, node, o, k, "the node's dictionary holds \"%.*s\"",
+                       (int)(e->length > 80 ? 80 : e->length), (const char *)e->data);
+    return od_fail(err, eds, node, o, k, "the node's dictionary holds %u bytes", e->length);
+}
+
 static int check_od_entry(const co_eds_t *eds, const co_od_entry_t *e, int node, char *err)
 {
     const co_eds_object_t *o = co_eds_find(eds, e->index, e->subindex);
@@ -948,6 +982,7 @@ static int check_od_entry(const co_eds_t *eds, const co_od_entry_t *e, int node,
     uint8_t access = o->access == CO_EDS_WO ? CO_OD_W : co_eds_writable(o->access) ? CO_OD_RW : CO_OD_R;
     if (access != (e->flags & CO_OD_RW))
         return od_fail(err, eds, node, o, CO_EDS_KEY_ACCESS, "the node's dictionary has it %s", od_access(e->flags));
+    if (e->flags & CO_OD_BYTES) return check_od_bytes(eds, e, o, node, err);
     unsigned size = co_eds_type_size(o->data_type);
     bool is_signed = co_eds_type_signed(o->data_type);
     if (!co_eds_type_integer(o->data_type) || size != e->size || is_signed != !!(e->flags & CO_OD_SIGNED))

@@ -169,11 +169,13 @@ typedef struct {
     uint8_t pdo;    /* RPDO, TPDO: its number, 1 .. 512 as CiA 301 counts */
     bool has_value; /* SDO_WRITE: the value written */
     uint32_t value;
+    bool optional; /* an object the master does without when the node has none (0x1008) */
 } co_eds_use_t;
 
 /* Every use against EDS for NODE_ID: the entry exists, its access allows the use (writable for
  * SDO writes and RPDOs, readable for reads and TPDOs), its data type's size is the use's, a
- * mapped entry has PDOMapping=1, a written value is within the type and LowLimit..HighLimit.
+ * mapped entry has PDOMapping=1, a written value is within the type and LowLimit..HighLimit; an
+ * optional use passes when the EDS has no such entry.
  * 0, or -1 with the first failure in ERR, naming the file and line, the section and key, the node
  * and the object (index:sub and its name):
  *   config/eds/hilrig-drive.eds:88: [6060] AccessType=ro: node 1: 0x6060:0 "Modes of operation"
@@ -185,7 +187,9 @@ int co_eds_check_uses(const co_eds_t *eds, int node_id, const co_eds_use_t *use,
  * entry, both ways: each entry of OD is in the EDS with its access (ro and const: read-only, wo,
  * rw/rwr/rww: read-write), its data type's size and signedness, PDOMapping, limits (LowLimit ..
  * HighLimit: the entry's range, or none) and value (the EDS's ParameterValue or DefaultValue: what
- * OD holds now); each VAR and sub-section of the EDS is in OD. 0, or -1 with the first difference:
+ * OD holds now; a byte object's type is the EDS's VISIBLE_STRING, OCTET_STRING or DOMAIN and its
+ * bytes the value's: the text, or its hexadecimal digits); each VAR and sub-section of the EDS is
+ * in OD. 0, or -1 with the first difference:
  *   config/eds/hilrig-drive.eds:120: [1017] DataType=0x0005: node 1: 0x1017:0 (Producer heartbeat
  *   time): UNSIGNED8, 1 byte, and the node's dictionary has 2 bytes unsigned */
 int co_eds_check_od(const co_eds_t *eds, const co_od_t *od, int node_id, char err[ERR_LEN]);

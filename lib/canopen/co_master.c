@@ -478,6 +478,8 @@ static unsigned pdo_uses(const co_pdo_t *pdo, co_eds_use_kind_t kind, uint8_t nu
 unsigned co_master_node_uses(const co_master_node_t *nd, co_eds_use_t *out, unsigned max)
 {
     unsigned n = 0;
+    if (n < max) /* the identification: a node without a device name is fine */
+        out[n++] = (co_eds_use_t){ .index = CO_IDX_DEVICE_NAME, .kind = CO_EDS_SDO_READ, .optional = true };
     for (unsigned i = 0; i < nd->num_writes && n < max; i++) {
         const co_sdo_write_t *w = &nd->write[i];
         out[n++] = (co_eds_use_t){ .index = w->index,

@@ -158,9 +158,10 @@ void co_master_shutdown(co_master_t *m);
 void co_master_tpdo_counts(const co_master_t *m, uint32_t *wrong_length, uint32_t *out_of_range, uint32_t *late);
 
 /* What the master does to node ND's objects, for a check against the node's EDS before the bus
- * is opened (co_eds_check_uses): every SDO write of its configuration, every object its RPDOs
- * (written by PDO) and TPDOs (read by PDO) map. Returns how many (at most MAX into OUT). */
+ * is opened (co_eds_check_uses): the read of 0x1008 (optional), every SDO write of its
+ * configuration, every object its RPDOs (written by PDO) and TPDOs (read by PDO) map. Returns how
+ * many (at most MAX into OUT). */
 unsigned co_master_node_uses(const co_master_node_t *nd, co_eds_use_t *out, unsigned max);
-#define CO_MASTER_USES_MAX (CO_MASTER_WRITES_MAX + 3 * CO_PDO_MAP_MAX)
+#define CO_MASTER_USES_MAX (1 + CO_MASTER_WRITES_MAX + 3 * CO_PDO_MAP_MAX)
 
 #endif

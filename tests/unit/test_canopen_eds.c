@@ -191,7 +191,39 @@ static void shipped_files_are_the_nodes_dictionaries(void **unused)
     assert_int_equal(co_eds_check_od(&eds, &node.od, 1, err), -1);
     assert_non_null(strstr(err, "[6060] DefaultValue=9: node 1: 0x6060:0 (Modes of operation): the node's "
                                 "dictionary holds 10 (0xA)"));
-    co_eds_free(&eds);
+    /* byte objects: the text of a string, the bytes of a domain, their type */
+    nc = drive_config(CO_402_MODE_CSV);
+    co_node_init(&node, &nc, &node_tx);
+    const struct {
+        const char *section, *old, *new, *key, *words;
+    } bytes[] = {
+        { "[1008]", "DefaultValue=hilrig virtual CiA 402 drive", "DefaultValue=hilrig virtual drive", "DefaultValue",
+          "[1008] DefaultValue=hilrig virtual drive: node 1: 0x1008:0 (Manufacturer device name): the node's "
+          "dictionary holds \"hilrig virtual CiA 402 drive\"" },
+        { "[2110]", "DefaultValue=", "DefaultValue=00 ff", "DefaultValue",
+          "[2110] DefaultValue=00 ff: node 1: 0x2110:0 (hilrig scratch domain (64 bytes, kept across NMT resets)): the "
+          "node's dictionary holds 0 bytes" },
+        { "[1009]", "DataType=0x0009", "DataType=0x000A", "DataType",
+          "[1009] DataType=0x000A: node 1: 0x1009:0 (Manufacturer hardware version): OCTET_STRING, and the node's "
+          "dictionary has a VISIBLE_STRING" },
+    };
+    for (size_t i = 0; i < sizeof bytes / sizeof bytes[0]; i++) {
+        edit_in(drive_text, bytes[i].section, bytes[i].old, bytes[i].new);
+        assert_int_equal(co_eds_parse(&eds, "x.eds", text, strlen(text), err), i == 2 ? -1 : 0);
+        if (i == 2) { /* "none (virtual device)" is no hexadecimal: the value is refused first */
+            assert_non_null(strstr(err, "[1009] DefaultValue=none (virtual device): is not bytes in hexadecimal"));
+            edit_in(drive_text, bytes[i].section, bytes[i].old, bytes[i].new);
+            static char hex[sizeof text];
+            snprintf(hex, sizeof hex, "%s", text);
+            edit_in(hex, "[1009]", "DefaultValue=none (virtual device)", "DefaultValue=6e6f6e65");
+            assert_int_equal(co_eds_parse(&eds, "x.eds", text, strlen(text), err), 0);
+        }
+        assert_int_equal(co_eds_check_od(&eds, &node.od, 1, err), -1);
+        char want[600];
+        snprintf(want, sizeof want, "x.eds:%u: %s", line_of(text, bytes[i].section, bytes[i].key), bytes[i].words);
+        assert_string_equal(err, want);
+        co_eds_free(&eds);
+    }
 
     co_node_config_t gc = { .id = 10, .num_inputs = 4, .heartbeat_ms = 100, .sync_clock_index = 0x2100 };
     co_node_init(&node, &gc, &node_tx);
@@ -252,12 +284,15 @@ static void master_uses_pass_the_shipped_files(void **unused)
             make_master(lockstep, modes[m]);
             co_eds_use_t use[CO_MASTER_USES_MAX];
             unsigned n = co_master_node_uses(&master.node[0], use, CO_MASTER_USES_MAX);
-            /* by hand: 0x6060; per PDO (CiA 301's procedure) COB-ID invalid, count 0, 2 entries, count,
+            /* by hand: the read of 0x1008; 0x6060; per PDO (CiA 301's procedure) COB-ID invalid, count 0, 2 entries, count,
              * type, timer, COB-ID; 0x1017, 0x1005, 0x1006; in lockstep 0x1019, 0x2100; then the mapped
              * objects: 2 in the RPDO, 2 + 2 in the TPDOs */
-            assert_int_equal(n, 1 + 3 * 8 + 3 + 2 * lockstep + 6);
-            assert_int_equal(use[0].index, 0x6060);
-            assert_int_equal(use[0].value, (uint32_t)(uint8_t)modes[m]);
+            assert_int_equal(n, 1 + 1 + 3 * 8 + 3 + 2 * lockstep + 6);
+            assert_int_equal(use[0].index, 0x1008);
+            assert_int_equal(use[0].kind, CO_EDS_SDO_READ);
+            assert_true(use[0].optional);
+            assert_int_equal(use[1].index, 0x6060);
+            assert_int_equal(use[1].value, (uint32_t)(uint8_t)modes[m]);
             assert_int_equal(use[n - 6].kind, CO_EDS_RPDO);
             assert_int_equal(use[n - 6].index, 0x6040);
             assert_int_equal(use[n - 6].size, 2);
@@ -287,8 +322,8 @@ static void expect_use_error(int8_t mode, unsigned line, const char *words)
 static void master_use_errors(void **unused)
 {
     /* missing: the lockstep object */
-    edit_in(drive_text, NULL, "[ManufacturerObjects]\nSupportedObjects=1\n1=0x2100\n",
-            "[ManufacturerObjects]\nSupportedObjects=0\n");
+    edit_in(drive_text, NULL, "[ManufacturerObjects]\nSupportedObjects=2\n1=0x2100\n2=0x2110\n",
+            "[ManufacturerObjects]\nSupportedObjects=1\n1=0x2110\n");
     static char without[sizeof text];
     snprintf(without, sizeof without, "%s", text);
     drop_section(without, "[2100]");
@@ -319,6 +354,18 @@ static void master_use_errors(void **unused)
         edit_in(drive_text, cases[i].section, cases[i].old, cases[i].new);
         expect_use_error(cases[i].mode, line_of(text, cases[i].section, cases[i].key), cases[i].words);
     }
+    /* the device name: an optional read, refused only when there and not readable */
+    edit_in(drive_text, "[1008]", "AccessType=const", "AccessType=wo");
+    expect_use_error(CO_402_MODE_CSV, line_of(text, "[1008]", "AccessType"),
+                     "[1008] AccessType=wo: node 1: 0x1008:0 (Manufacturer device name) is not readable: the master "
+                     "reads it by SDO");
+    co_eds_use_t name = { .index = 0x1234, .kind = CO_EDS_SDO_READ, .optional = true };
+    assert_int_equal(co_eds_parse(&eds, "x.eds", drive_text, strlen(drive_text), err), 0);
+    assert_int_equal(co_eds_check_uses(&eds, 1, &name, 1, err), 0);
+    name.optional = false;
+    assert_int_equal(co_eds_check_uses(&eds, 1, &name, 1, err), -1);
+    assert_non_null(strstr(err, ": [OptionalObjects]: node 1: 0x1234:0 (object): not in the EDS: the master reads it"));
+    co_eds_free(&eds);
     /* a sub-index the master writes that the record lacks */
     drop_section(drive_text, "[1400sub5]");
     static char fewer[sizeof text];
@@ -352,18 +399,18 @@ static void parse_errors(void **unused)
     expect_parse_error("x.eds", line_of(text, "[1400]", "SubNumber"), "[1400] SubNumber=5: 4 sub-sections");
     /* listed, but no section */
     drop_section(drive_text, "[6061]");
-    expect_parse_error("x.eds", line_of(text, "[OptionalObjects]", "14="),
-                       "[OptionalObjects] 14=0x6061: listed, but no [6061]");
+    expect_parse_error("x.eds", line_of(text, "[OptionalObjects]", "17="),
+                       "[OptionalObjects] 17=0x6061: listed, but no [6061]");
     /* a section, but not listed */
-    edit_in(drive_text, "[OptionalObjects]", "SupportedObjects=20", "SupportedObjects=19");
+    edit_in(drive_text, "[OptionalObjects]", "SupportedObjects=23", "SupportedObjects=22");
     static char unlisted[sizeof text];
     snprintf(unlisted, sizeof unlisted, "%s", text);
-    edit_in(unlisted, "[OptionalObjects]", "20=0x60FF\n", "");
+    edit_in(unlisted, "[OptionalObjects]", "23=0x60FF\n", "");
     expect_parse_error("x.eds", line_of(text, "[60FF]", NULL), "[60FF]: not listed in [OptionalObjects]");
     /* the count of a list */
-    edit_in(drive_text, "[OptionalObjects]", "SupportedObjects=20", "SupportedObjects=21");
+    edit_in(drive_text, "[OptionalObjects]", "SupportedObjects=23", "SupportedObjects=24");
     expect_parse_error("x.eds", line_of(text, "[OptionalObjects]", "SupportedObjects"),
-                       "[OptionalObjects] SupportedObjects=21: 20 entries given");
+                       "[OptionalObjects] SupportedObjects=24: 23 entries given");
     /* a sub-section without its object */
     edit_in(drive_text, NULL, "[6040]\n",
             "[6050sub1]\nParameterName=orphan\nDataType=0x0005\nAccessType=ro\n\n[6040]\n");
@@ -575,9 +622,10 @@ static void candrive_node_from_dcf(void **unused)
              path, line_of(text, "[1800sub2]", "ParameterValue"));
     assert_string_equal(err, want);
     /* an object the EDS has and the node not; a drive mode co_node does not run */
-    edit_in(drive_text, "[ManufacturerObjects]", "SupportedObjects=1\n1=0x2100\n",
-            "SupportedObjects=2\n1=0x2100\n2=0x2101\n\n[2101]\nParameterName=extra\nDataType=0x0005\nAccessType=rw\n"
-            "DefaultValue=0\n");
+    edit_in(
+        drive_text, "[ManufacturerObjects]", "SupportedObjects=2\n1=0x2100\n2=0x2110\n",
+        "SupportedObjects=3\n1=0x2100\n2=0x2110\n3=0x2101\n\n[2101]\nParameterName=extra\nDataType=0x0005\nAccessType=rw\n"
+        "DefaultValue=0\n");
     path = write_file("extra.eds", text);
     nc = drive_config(CO_402_MODE_CSV);
     assert_int_equal(can_bus_node_from_eds(&nc, path, "--eds", err), -1);
@@ -591,7 +639,8 @@ static void candrive_node_from_dcf(void **unused)
     assert_non_null(
         strstr(err, "[6060] DefaultValue=1: node 1: rig-candrive's drive runs CSP (8), CSV (9) or CST (10)"));
     /* without 0x2100 the node has no SYNC clock object (and the lockstep master's check refuses it) */
-    edit_in(drive_text, NULL, "[ManufacturerObjects]\nSupportedObjects=1\n1=0x2100\n", "");
+    edit_in(drive_text, NULL, "[ManufacturerObjects]\nSupportedObjects=2\n1=0x2100\n2=0x2110\n",
+            "[ManufacturerObjects]\nSupportedObjects=1\n1=0x2110\n");
     static char none[sizeof text];
     snprintf(none, sizeof none, "%s", text);
     drop_section(none, "[2100]");

@@ -137,6 +137,15 @@ static void take_faults(const can_backend_t *cb, plant_t *p)
 
 /* --- start-up ------------------------------------------------------------------------------- */
 
+/* What a refusal of the lockstep object (an SDO abort, or a node's EDS without it) means. */
+static const char *lockstep_hint(const char *why)
+{
+    return strstr(why, "0x2100")
+               ? " (--lockstep needs rig-candrive's lockstep object 0x2100: a real drive runs in real "
+                 "time)"
+               : "";
+}
+
 /* The master's start-up, at the pace it asks for: boot-up, configuration, start, enable. */
 static int start_master(can_backend_t *cb, plant_t *p)
 {
@@ -153,10 +162,7 @@ static int start_master(can_backend_t *cb, plant_t *p)
         if (rc == 0) return 0;
         if (rc > 0) continue;
         const char *e = cb->master.error;
-        snprintf(p->err, sizeof p->err, "%s%s", e,
-                 !strncmp(e, "configuration: ", 15) && strstr(e, "0x2100")
-                     ? " (--lockstep needs rig-candrive's lockstep object 0x2100: a real drive runs in real time)"
-                     : "");
+        snprintf(p->err, sizeof p->err, "%s%s", e, !strncmp(e, "configuration: ", 15) ? lockstep_hint(e) : "");
         return -1;
     }
 }
@@ -191,7 +197,7 @@ static int can_start(can_backend_t *cb, plant_t *p)
     if (cb->can.num_gauges) cb->gauges = &cb->master.node[cb->can.num_joints];
     /* each node's EDS allows what the master will write and map: no frame goes out otherwise */
     if (can_bus_check_eds(&cb->master, &cb->can, err)) {
-        err_set(p->err, "%s: %s", p->cli.config_path, err);
+        err_set(p->err, "%s: %s%s", p->cli.config_path, err, p->cli.lockstep ? lockstep_hint(err) : "");
         return 2;
     }
 

@@ -29,15 +29,9 @@ static void number(const co_eds_t *eds, const co_eds_object_t *o, co_eds_key_t k
         } else snprintf(out, len, "%s", text);
         return;
     }
-    /* the limits and the value alike: an entry that has only this key */
-    co_eds_object_t one = *o;
-    for (co_eds_key_t i = 0; i < CO_EDS_KEYS; i++)
-        if (i != CO_EDS_KEY_NAME) one.value[i] = NULL;
-    one.value[CO_EDS_KEY_DEFAULT] = text;
-    one.key_line[CO_EDS_KEY_DEFAULT] = o->key_line[k];
     int64_t v;
     char err[ERR_LEN];
-    if (co_eds_number(eds, &one, node, &v, err) == 1) {
+    if (co_eds_key_number(eds, o, k, node, &v, err) == 1) {
         if (o->data_type == CO_DT_UNSIGNED64) snprintf(out, len, "%llu", (unsigned long long)v);
         else snprintf(out, len, "%lld", (long long)v);
     } else snprintf(out, len, "?");

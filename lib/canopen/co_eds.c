@@ -254,10 +254,10 @@ static int fail(char *err, const co_eds_t *eds, unsigned line, const char *fmt, 
     return err_set(err, "%s: %s", eds->path, what);
 }
 
-int co_eds_value(const co_eds_t *eds, const co_eds_object_t *o, int node_id, uint64_t *raw, char err[ERR_LEN])
+int co_eds_key_raw(const co_eds_t *eds, const co_eds_object_t *o, co_eds_key_t k, int node_id, uint64_t *raw,
+                   char err[ERR_LEN])
 {
-    co_eds_key_t k;
-    const char *text = co_eds_value_text(o, &k);
+    const char *text = k < CO_EDS_KEYS ? o->value[k] : NULL;
     if (!text || !co_eds_type_integer(o->data_type)) return 0;
     const char *why = parse_integer(text, o->data_type, node_id, raw);
     if (why)
@@ -266,13 +266,28 @@ int co_eds_value(const co_eds_t *eds, const co_eds_object_t *o, int node_id, uin
     return 1;
 }
 
-int co_eds_number(const co_eds_t *eds, const co_eds_object_t *o, int node_id, int64_t *number, char err[ERR_LEN])
+int co_eds_key_number(const co_eds_t *eds, const co_eds_object_t *o, co_eds_key_t k, int node_id, int64_t *number,
+                      char err[ERR_LEN])
 {
     uint64_t raw;
-    int rc = co_eds_value(eds, o, node_id, &raw, err);
+    int rc = co_eds_key_raw(eds, o, k, node_id, &raw, err);
     if (rc == 1)
         *number = co_eds_type_signed(o->data_type) ? sign_extend(raw, co_eds_type_size(o->data_type)) : (int64_t)raw;
     return rc;
+}
+
+int co_eds_value(const co_eds_t *eds, const co_eds_object_t *o, int node_id, uint64_t *raw, char err[ERR_LEN])
+{
+    co_eds_key_t k;
+    co_eds_value_text(o, &k);
+    return co_eds_key_raw(eds, o, k, node_id, raw, err);
+}
+
+int co_eds_number(const co_eds_t *eds, const co_eds_object_t *o, int node_id, int64_t *number, char err[ERR_LEN])
+{
+    co_eds_key_t k;
+    co_eds_value_text(o, &k);
+    return co_eds_key_number(eds, o, k, node_id, number, err);
 }
 
 /* --- lookup --------------------------------------------------------------------------------- */
@@ -882,11 +897,10 @@ static int check_use(const co_eds_t *eds, int node, const co_eds_use_t *u, char 
     if (u->kind != CO_EDS_SDO_WRITE || !u->has_value || !co_eds_type_integer(o->data_type) || size > 4) return 0;
     int64_t value = co_eds_type_signed(o->data_type) ? sign_extend(u->value, size) : (int64_t)u->value;
     for (co_eds_key_t k = CO_EDS_KEY_LOW; k <= CO_EDS_KEY_HIGH; k++) {
-        if (!o->value[k]) continue;
-        uint64_t raw;
-        parse_integer(o->value[k], o->data_type, node, &raw);
-        int64_t limit = co_eds_type_signed(o->data_type) ? sign_extend(raw, size) : (int64_t)raw;
-        if (k == CO_EDS_KEY_LOW ? value < limit : value > limit) {
+        int64_t limit;
+        int rc = co_eds_key_number(eds, o, k, node, &limit, err);
+        if (rc < 0) return -1;
+        if (rc && (k == CO_EDS_KEY_LOW ? value < limit : value > limit)) {
             snprintf(why, sizeof why, "does not take %lld (%s the limit)", (long long)value,
                      k == CO_EDS_KEY_LOW ? "below" : "above");
             return use_fail(err, eds, node, u, o, k, why);
@@ -994,11 +1008,7 @@ static int check_od_entry(const co_eds_t *eds, const co_od_entry_t *e, int node,
     bool range = e->flags & CO_OD_RANGE;
     for (co_eds_key_t k = CO_EDS_KEY_LOW; k <= CO_EDS_KEY_HIGH; k++) {
         int64_t limit = 0, want = k == CO_EDS_KEY_LOW ? e->min : e->max;
-        if (o->value[k]) {
-            uint64_t raw;
-            parse_integer(o->value[k], o->data_type, node, &raw);
-            limit = is_signed ? sign_extend(raw, size) : (int64_t)raw;
-        }
+        if (co_eds_key_number(eds, o, k, node, &limit, err) < 0) return -1;
         if (!range && o->value[k]) return od_fail(err, eds, node, o, k, "the node's dictionary takes any value");
         if (range && (!o->value[k] || limit != want))
             return od_fail(err, eds, node, o, k, "the node's dictionary takes %lld .. %lld", (long long)e->min,

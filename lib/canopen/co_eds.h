@@ -150,6 +150,11 @@ bool co_eds_writable(co_eds_access_t a);
 int co_eds_value(const co_eds_t *eds, const co_eds_object_t *o, int node_id, uint64_t *raw, char err[ERR_LEN]);
 /* The same as a number (sign-extended for a signed type). */
 int co_eds_number(const co_eds_t *eds, const co_eds_object_t *o, int node_id, int64_t *number, char err[ERR_LEN]);
+/* The same for any of its integer keys K (DefaultValue, ParameterValue, LowLimit, HighLimit). */
+int co_eds_key_raw(const co_eds_t *eds, const co_eds_object_t *o, co_eds_key_t k, int node_id, uint64_t *raw,
+                   char err[ERR_LEN]);
+int co_eds_key_number(const co_eds_t *eds, const co_eds_object_t *o, co_eds_key_t k, int node_id, int64_t *number,
+                      char err[ERR_LEN]);
 /* Its text (which key: DCF's ParameterValue, else DefaultValue); NULL when none. */
 const char *co_eds_value_text(const co_eds_object_t *o, co_eds_key_t *key);
 

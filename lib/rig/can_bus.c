@@ -96,14 +96,10 @@ static int eds_limit(const co_eds_t *eds, uint16_t index, int node, int32_t max,
     const co_eds_object_t *o = co_eds_find(eds, index, 0);
     *limit = 0;
     if (!o || (!o->value[CO_EDS_KEY_LOW] && !o->value[CO_EDS_KEY_HIGH])) return 0;
-    co_eds_object_t low = *o, high = *o;
-    low.value[CO_EDS_KEY_PARAMETER] = high.value[CO_EDS_KEY_PARAMETER] = NULL;
-    low.value[CO_EDS_KEY_DEFAULT] = o->value[CO_EDS_KEY_LOW];
-    low.key_line[CO_EDS_KEY_DEFAULT] = o->key_line[CO_EDS_KEY_LOW];
-    high.value[CO_EDS_KEY_DEFAULT] = o->value[CO_EDS_KEY_HIGH];
-    high.key_line[CO_EDS_KEY_DEFAULT] = o->key_line[CO_EDS_KEY_HIGH];
     int64_t lo = 0, hi = 0;
-    if (co_eds_number(eds, &low, node, &lo, err) < 0 || co_eds_number(eds, &high, node, &hi, err) < 0) return -1;
+    if (co_eds_key_number(eds, o, CO_EDS_KEY_LOW, node, &lo, err) < 0 ||
+        co_eds_key_number(eds, o, CO_EDS_KEY_HIGH, node, &hi, err) < 0)
+        return -1;
     if (!o->value[CO_EDS_KEY_LOW] || !o->value[CO_EDS_KEY_HIGH] || lo != -hi || hi <= 0 || hi > max)
         return err_set(err, "%s:%u: [%s] LowLimit..HighLimit: rig-candrive's node takes -L .. L (0 < L <= %d) only",
                        eds->path, o->line, o->section, max);

@@ -102,6 +102,11 @@ plant "$w/nopdo.err" --set "can.joint.R1.eds=$w/nopdo.eds"
 expect_exit2 "rig-plant, 0x6064 not mappable" "$w/nopdo.err" "$w/nopdo.eds:$(line_of "$w/nopdo.eds" 6064 PDOMapping): [6064] PDOMapping=0: node 1: 0x6064:0 (Position actual value) may not be mapped to a PDO: the master maps it in TPDO1 (read by PDO)"
 plant "$w/missing.err" --set "can.joint.R1.eds=$w/missing.eds"
 expect_exit2 "rig-plant, no 0x1006" "$w/missing.err" "$w/missing.eds:$(line_of "$w/missing.eds" OptionalObjects ''): [OptionalObjects]: node 1: 0x1006:0 (communication cycle period): not in the EDS: the master writes it by SDO (0x3E8)"
+drop_object "$w/real.eds" 2100   # a real drive's: no lockstep object
+plant "$w/real.err" --set "can.joint.R1.eds=$w/real.eds"
+check "rig-plant in real time with a drive without 0x2100: past the check (exit $rc)" test $rc = 1
+plant "$w/real.err" --lockstep --set "can.joint.R1.eds=$w/real.eds"
+expect_exit2 "rig-plant --lockstep, no 0x2100 (a real drive)" "$w/real.err" "$w/real.eds:$(line_of "$w/real.eds" ManufacturerObjects ''): [ManufacturerObjects]: node 1: 0x2100:0 (manufacturer-specific object): not in the EDS: the master writes it by SDO (1) (--lockstep needs rig-candrive's lockstep object 0x2100: a real drive runs in real time)"
 plant "$w/malformed.err" --set "can.joint.R1.eds=$w/malformed.eds"
 expect_exit2 "rig-plant, a malformed line" "$w/malformed.err" "can.joint.R1.eds: $w/malformed.eds:$(line_of "$drive" 1017 DataType): DataType 0x0006: neither [SECTION] nor KEY=VALUE"
 plant "$w/type.err" --set "can.joint.R1.eds=$w/type.eds"

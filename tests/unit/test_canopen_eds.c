@@ -284,9 +284,9 @@ static void master_uses_pass_the_shipped_files(void **unused)
             make_master(lockstep, modes[m]);
             co_eds_use_t use[CO_MASTER_USES_MAX];
             unsigned n = co_master_node_uses(&master.node[0], use, CO_MASTER_USES_MAX);
-            /* by hand: the read of 0x1008; 0x6060; per PDO (CiA 301's procedure) COB-ID invalid, count 0, 2 entries, count,
-             * type, timer, COB-ID; 0x1017, 0x1005, 0x1006; in lockstep 0x1019, 0x2100; then the mapped
-             * objects: 2 in the RPDO, 2 + 2 in the TPDOs */
+            /* by hand: the read of 0x1008; 0x6060; per PDO (CiA 301's procedure) COB-ID invalid, count 0,
+             * 2 entries, count, type, timer, COB-ID; 0x1017, 0x1005, 0x1006; in lockstep 0x1019, 0x2100;
+             * then the mapped objects: 2 in the RPDO, 2 + 2 in the TPDOs */
             assert_int_equal(n, 1 + 1 + 3 * 8 + 3 + 2 * lockstep + 6);
             assert_int_equal(use[0].index, 0x1008);
             assert_int_equal(use[0].kind, CO_EDS_SDO_READ);
@@ -338,7 +338,8 @@ static void master_use_errors(void **unused)
         const char *key, *words;
     } cases[] = {
         { "[6060]", "AccessType=rw", "AccessType=ro", CO_402_MODE_CSV, "AccessType", /* read-only, and written */
-          "[6060] AccessType=ro: node 1: 0x6060:0 (Modes of operation) is not writable: the master writes it by SDO (9)" },
+          "[6060] AccessType=ro: node 1: 0x6060:0 (Modes of operation) is not writable: the master writes it by "
+          "SDO (9)" },
         { "[6040]", "DataType=0x0006", "DataType=0x0005", CO_402_MODE_CSV, "DataType", /* 8 bits, 16 mapped */
           "[6040] DataType=0x0005: node 1: 0x6040:0 (Controlword) is UNSIGNED8, 1 byte, and 2 bytes are mapped: the "
           "master maps it in RPDO1 (written by PDO)" },
@@ -622,10 +623,10 @@ static void candrive_node_from_dcf(void **unused)
              path, line_of(text, "[1800sub2]", "ParameterValue"));
     assert_string_equal(err, want);
     /* an object the EDS has and the node not; a drive mode co_node does not run */
-    edit_in(
-        drive_text, "[ManufacturerObjects]", "SupportedObjects=2\n1=0x2100\n2=0x2110\n",
-        "SupportedObjects=3\n1=0x2100\n2=0x2110\n3=0x2101\n\n[2101]\nParameterName=extra\nDataType=0x0005\nAccessType=rw\n"
-        "DefaultValue=0\n");
+    edit_in(drive_text, "[ManufacturerObjects]", "SupportedObjects=2\n1=0x2100\n2=0x2110\n",
+            "SupportedObjects=3\n1=0x2100\n2=0x2110\n3=0x2101\n\n[2101]\nParameterName=extra\nDataType=0x0005\n"
+            "AccessType=rw\n"
+            "DefaultValue=0\n");
     path = write_file("extra.eds", text);
     nc = drive_config(CO_402_MODE_CSV);
     assert_int_equal(can_bus_node_from_eds(&nc, path, "--eds", err), -1);

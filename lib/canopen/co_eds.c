@@ -574,6 +574,13 @@ static int list_key(parse_t *p, const char *key, const char *value)
 
 static const unsigned baud_kbit[] = { 10, 20, 50, 125, 250, 500, 800, 1000 };
 
+int co_eds_baudrate_bit(unsigned kbit)
+{
+    for (unsigned i = 0; i < sizeof baud_kbit / sizeof baud_kbit[0]; i++)
+        if (baud_kbit[i] == kbit) return (int)i;
+    return -1;
+}
+
 static int other_key(parse_t *p, const char *key, const char *value)
 {
     co_eds_t *eds = p->eds;

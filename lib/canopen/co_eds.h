@@ -123,6 +123,9 @@ typedef struct {
     bool dcf; /* it has [DeviceComissioning] */
 } co_eds_t;
 
+/* The bit of EDS->baudrates for KBIT ([DeviceInfo] BaudRate_KBIT), -1 for a rate CiA 301 does not list. */
+int co_eds_baudrate_bit(unsigned kbit);
+
 /* Reads and checks PATH. 0, or -1 with the one-line error in ERR (nothing left allocated). */
 int co_eds_load(co_eds_t *eds, const char *path, char err[ERR_LEN]);
 /* The same from TEXT of LEN bytes (a test's, or a file read otherwise), PATH named in messages. */

@@ -40,8 +40,6 @@ co_node_config_t can_bus_node_config(const can_rig_t *c, const can_rig_joint_t *
     };
 }
 
-static const unsigned baud_kbit[] = { 10, 20, 50, 125, 250, 500, 800, 1000 }; /* [DeviceInfo] BaudRate_N */
-
 /* One node's EDS against the master's node ND: -1 with ERR (the file's line, not yet the key). */
 static int check_node(const co_eds_t *eds, const co_master_node_t *nd, const can_rig_t *c, char err[ERR_LEN])
 {
@@ -52,12 +50,12 @@ static int check_node(const co_eds_t *eds, const co_master_node_t *nd, const can
     if (eds->baudrate_kbit && eds->baudrate_kbit != kbit)
         return err_set(err, "%s:%u: [DeviceComissioning] Baudrate=%lld: node %u: the rig's bus runs at %u kbit/s",
                        eds->path, eds->baudrate_line, (long long)eds->baudrate_kbit, nd->id, kbit);
-    for (unsigned i = 0; i < sizeof baud_kbit / sizeof baud_kbit[0]; i++)
-        if (baud_kbit[i] == kbit && eds->baudrates && !(eds->baudrates & 1u << i))
-            return err_set(err,
-                           "%s:%u: [DeviceInfo] BaudRate_%u: node %u: not supported (not 1), and the rig's bus "
-                           "runs at %u kbit/s",
-                           eds->path, eds->device_info_line, kbit, nd->id, kbit);
+    int bit = co_eds_baudrate_bit(kbit);
+    if (bit >= 0 && eds->baudrates && !(eds->baudrates & 1u << bit))
+        return err_set(err,
+                       "%s:%u: [DeviceInfo] BaudRate_%u: node %u: not supported (not 1), and the rig's bus "
+                       "runs at %u kbit/s",
+                       eds->path, eds->device_info_line, kbit, nd->id, kbit);
     co_eds_use_t use[CO_MASTER_USES_MAX];
     unsigned n = co_master_node_uses(nd, use, CO_MASTER_USES_MAX);
     return co_eds_check_uses(eds, nd->id, use, n, err);

@@ -558,6 +558,17 @@ static void rig_checks(void **unused)
     can_bus_master_init(&master, &rig, 1000, "test", &master_tx);
     assert_int_equal(can_bus_check_eds(&master, &rig, err), -1);
     assert_non_null(strstr(err, "[DeviceComissioning] Baudrate=500: node 1: the rig's bus runs at 1000 kbit/s"));
+    /* a device that does not run at the rig's bit rate */
+    edit_in(drive_text, "[DeviceInfo]", "BaudRate_1000=1", "BaudRate_1000=0");
+    path = write_file("slow.eds", text);
+    make_rig(path);
+    can_bus_master_init(&master, &rig, 1000, "test", &master_tx);
+    assert_int_equal(can_bus_check_eds(&master, &rig, err), -1);
+    snprintf(want, sizeof want,
+             "can.joint.R1.eds: %s:%u: [DeviceInfo] BaudRate_1000: node 1: not supported (not 1), and the rig's bus "
+             "runs at 1000 kbit/s",
+             path, line_of(text, "[DeviceInfo]", NULL));
+    assert_string_equal(err, want);
     /* a gauge node with a fifth gauge: the amplifier's file has four */
     make_rig(DRIVE_EDS);
     rig.num_gauges = 5;

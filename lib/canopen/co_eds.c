@@ -374,8 +374,13 @@ static int finish_object(parse_t *p, co_eds_object_t *o)
         if (!key_number(o, CO_EDS_KEY_PDO, &v) || v > 1) return key_fail(p, o, CO_EDS_KEY_PDO, "not 0 or 1");
         o->pdo_mapping = v == 1;
     }
-    /* the values: their syntax and range for the type (with $NODEID 1), within the limits */
+    /* the values: their syntax and range for the type (with $NODEID 1), within the limits; an empty
+     * number is none (python canopen reads it so) */
     int node = p->eds->node_id ? p->eds->node_id : 1;
+    bool bytes = o->data_type == CO_DT_VISIBLE_STRING || o->data_type == CO_DT_OCTET_STRING ||
+                 o->data_type == CO_DT_UNICODE_STRING || o->data_type == CO_DT_DOMAIN;
+    for (co_eds_key_t k = CO_EDS_KEY_DEFAULT; k < CO_EDS_KEYS && !bytes; k++)
+        if (o->value[k] && !o->value[k][0] && k != CO_EDS_KEY_PDO && k != CO_EDS_KEY_SUB_NUMBER) o->value[k] = NULL;
     for (co_eds_key_t k = CO_EDS_KEY_DEFAULT; k < CO_EDS_KEYS; k++) {
         if (!o->value[k] || k == CO_EDS_KEY_PDO || k == CO_EDS_KEY_SUB_NUMBER) continue;
         bool limit = k == CO_EDS_KEY_LOW || k == CO_EDS_KEY_HIGH;
@@ -859,7 +864,7 @@ static int use_fail(char *err, const co_eds_t *eds, int node, const co_eds_use_t
     char what[200], use[100];
     describe_object(eds, node, u, o, what, sizeof what);
     describe_use(u, use, sizeof use);
-    if (o->key_line[k])
+    if (o->value[k])
         return fail(err, eds, o->key_line[k], "[%s] %s=%s: %s %s: %s", o->section, key_names[k], o->value[k], what, why,
                     use);
     return fail(err, eds, o->line, "[%s] (no %s): %s %s: %s", o->section, key_names[k], what, why, use);
@@ -937,7 +942,7 @@ static int od_fail(char *err, const co_eds_t *eds, int node, const co_eds_object
     va_start(ap, fmt);
     vsnprintf(why, sizeof why, fmt, ap);
     va_end(ap);
-    if (o->key_line[k])
+    if (o->value[k])
         return fail(err, eds, o->key_line[k], "[%s] %s=%s: %s: %s", o->section, key_names[k], o->value[k], what, why);
     return fail(err, eds, o->line, "[%s] (no %s): %s: %s", o->section, key_names[k], what, why);
 }

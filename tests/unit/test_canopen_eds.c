@@ -510,6 +510,12 @@ static void node_id_arithmetic(void **unused)
              line_of(text, "[1400sub2]", "DefaultValue"));
     assert_string_equal(err, want);
     co_eds_free(&eds);
+    /* an empty number is none (python canopen reads it so), an empty string a value */
+    edit_in(drive_text, "[1017]", "DefaultValue=100", "DefaultValue=");
+    assert_int_equal(co_eds_parse(&eds, "x.eds", text, strlen(text), err), 0);
+    assert_int_equal(co_eds_value(&eds, co_eds_find(&eds, 0x1017, 0), 1, &raw, err), 0);
+    assert_string_equal(co_eds_value_text(co_eds_find(&eds, 0x2110, 0), NULL), "");
+    co_eds_free(&eds);
 }
 
 /* --- the rig's glue: the master's check per node, rig-candrive's node from a DCF --------------- */

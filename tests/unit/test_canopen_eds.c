@@ -191,6 +191,7 @@ static void shipped_files_are_the_nodes_dictionaries(void **unused)
     assert_int_equal(co_eds_check_od(&eds, &node.od, 1, err), -1);
     assert_non_null(strstr(err, "[6060] DefaultValue=9: node 1: 0x6060:0 (Modes of operation): the node's "
                                 "dictionary holds 10 (0xA)"));
+    co_eds_free(&eds);
     /* byte objects: the text of a string, the bytes of a domain, their type */
     nc = drive_config(CO_402_MODE_CSV);
     co_node_init(&node, &nc, &node_tx);
@@ -669,6 +670,41 @@ static void candrive_node_from_dcf(void **unused)
     assert_int_equal(nc.sync_clock_index, 0);
 }
 
+/* Damaged files (bytes flipped, lines cut, a cut at a random place, a NUL) never crash the reader:
+ * each read is accepted or refused with one line that names the file. */
+static void random_damage(void **unused)
+{
+    static char damaged[sizeof drive_text];
+    size_t len = strlen(drive_text);
+    unsigned refused = 0;
+    for (int i = 0; i < 3000; i++) {
+        memcpy(damaged, drive_text, len + 1);
+        size_t n = len;
+        int edits = 1 + (int)uniform(0, 4);
+        for (int e = 0; e < edits; e++) {
+            size_t at = (size_t)uniform(0, (double)n);
+            switch ((int)uniform(0, 4)) {
+            case 0: damaged[at] = (char)(int)uniform(0, 256); break;              /* any byte */
+            case 1: damaged[at] = "[]=;\n $x0"[(int)uniform(0, 10)]; break;       /* a syntax byte */
+            case 2: n = at; break;                                                /* cut short */
+            default: memmove(damaged + at, damaged + at + 1, n - at), n--; break; /* a byte dropped */
+            }
+        }
+        int rc = co_eds_parse(&eds, "d.eds", damaged, n, err);
+        if (rc == 0) {
+            co_eds_free(&eds);
+            continue;
+        }
+        refused++;
+        assert_int_equal(rc, -1);
+        assert_null(strchr(err, '\n'));
+        assert_int_equal(strncmp(err, "d.eds", 5), 0);
+        assert_null(eds.text); /* nothing left allocated */
+    }
+    print_message("# %u of 3000 damaged copies refused\n", refused);
+    assert_true(refused > 1000);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -680,6 +716,7 @@ int main(void)
         cmocka_unit_test(node_id_arithmetic),
         cmocka_unit_test(rig_checks),
         cmocka_unit_test(candrive_node_from_dcf),
+        cmocka_unit_test(random_damage),
     };
     return cmocka_run_group_tests(tests, setup, teardown);
 }

@@ -69,8 +69,8 @@ teleop:
 can:                              # lib/rig/can_rig.h. Four CSV axes at 1 ms are 143 % of 1 Mbit/s worst
   interface: can0                 #   case (practice.md: 4 axes too much): the CAN backend refuses
   bitrate: 1000000                #   this cycle (bus_load_limit), as it should
-  joint:
-    R1: {node: 1, mode: csv, counts_per_rev: 4096, rated_torque: 3.0, eds: eds/hilrig-drive.eds}   # [assumption] as probe-r1
-    R2: {node: 2, mode: csv, counts_per_rev: 4096, rated_torque: 3.0, eds: eds/hilrig-drive.eds}   # [assumption]
-    R3: {node: 3, mode: csv, counts_per_rev: 4096, rated_torque: 3.0, eds: eds/hilrig-drive.eds}   # [assumption]
-    T:  {node: 4, mode: csv, counts_per_rev: 4096, rated_torque: 50.0, eds: eds/hilrig-drive.eds}  # [assumption] N at the carriage
+  joint:                          # [assumption] as probe-r1; T's rated torque: N at the carriage
+    R1: {node: 1, mode: csv, counts_per_rev: 4096, rated_torque: 3.0, eds: eds/hilrig-drive.eds}
+    R2: {node: 2, mode: csv, counts_per_rev: 4096, rated_torque: 3.0, eds: eds/hilrig-drive.eds}
+    R3: {node: 3, mode: csv, counts_per_rev: 4096, rated_torque: 3.0, eds: eds/hilrig-drive.eds}
+    T:  {node: 4, mode: csv, counts_per_rev: 4096, rated_torque: 50.0, eds: eds/hilrig-drive.eds}

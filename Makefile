@@ -200,6 +200,8 @@ install: all
 	install -d $(DESTDIR)$(PREFIX)/share/hilrig/python/rig
 	install -m 644 $(GEN)/python/rig/*.py $(DESTDIR)$(PREFIX)/share/hilrig/python/rig/
 	install -m 644 config/*.yaml config/*.csv $(DESTDIR)$(PREFIX)/share/hilrig/config/
+	install -d $(DESTDIR)$(PREFIX)/share/hilrig/config/eds
+	install -m 644 config/eds/*.eds $(DESTDIR)$(PREFIX)/share/hilrig/config/eds/
 	install -m 644 $(LCMTYPES) $(DESTDIR)$(PREFIX)/share/hilrig/lcmtypes/
 
 clean:

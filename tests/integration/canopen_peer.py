@@ -11,15 +11,9 @@ import canopen
 from canopen.objectdictionary import ODVariable, VISIBLE_STRING
 
 from can_bus import bus_args
+from tap import check, finish
 
 iface, node_id = sys.argv[1], int(sys.argv[2])
-fails = 0
-
-
-def check(ok, what):
-    global fails
-    print(("ok - " if ok else "not ok - ") + what, flush=True)
-    fails += not ok
 
 
 def u(data):
@@ -170,4 +164,4 @@ try:
     node.nmt.state = "PRE-OPERATIONAL"
 finally:
     net.disconnect()
-sys.exit(1 if fails else 0)
+finish()

@@ -8,15 +8,9 @@ import sys
 
 import canopen
 from canopen.objectdictionary import ODArray, ODRecord
+from tap import check, finish
 
 rig_eds, node = sys.argv[1], int(sys.argv[2])
-fails = 0
-
-
-def check(ok, what):
-    global fails
-    print(("ok - " if ok else "not ok - ") + what, flush=True)
-    fails += not ok
 
 
 def value_text(var, value):
@@ -69,4 +63,4 @@ for path in sys.argv[3:]:
     check(not diff and len(c) > 0, f"{path}: {len(c)} entries, rig-eds and python canopen agree on each "
                                    f"(type, access, PDO mapping, value with $NODEID={node}, limits, name)"
                                    + ("" if not diff else ": " + "; ".join(diff[:5])))
-sys.exit(1 if fails else 0)
+finish()

@@ -15,6 +15,8 @@
 #   - every SYNC answered (python's SYNCs = the plant's, 2 TPDOs each once operational), and the
 #     plant's last position = the drive's integrated counts;
 #   - the step: the controller's loop through python's drive settles at 10 deg (0.1 deg).
+# Before it: a bus that cannot be opened, and a drive that aborts a segmented transfer midway
+# (canopen_abort.py, on python-can's raw frames): each ends the start-up with its cause named.
 source "$(dirname "$0")/common.bash"
 w=$(workdir canopen_master)
 url=$(bus_url 7893)
@@ -42,6 +44,22 @@ for bad in "udpmc://10.0.0.1:43113|10.0.0.1 is not a multicast group (224.0.0.0/
     eval '[ $p_rc != 0 ] && [ $p_rc != 124 ] && [ $d_rc != 0 ] && [ $d_rc != 124 ] && [ $c_rc = 2 ] &&
       grep -qF -- "$why" "$w/bad.plant" && grep -qF -- "$why" "$w/bad.drive" && grep -qF -- "$why" "$w/bad.can"'
 done
+
+# A drive that breaks off the segmented upload of its device name (canopen_abort.py): the
+# master's start-up fails at once, non-zero, naming the node, the object, where and the code
+"$here/build/venv/bin/python" "$here/tests/integration/canopen_abort.py" "$bus" 1 2> "$w/abort.log" & ab=$!
+pids=($ab)
+for _ in $(seq 100); do grep -q "ready on" "$w/abort.log" 2> /dev/null && break; sleep 0.05; done
+timeout 60 "$bin/rig-plant" --config "$cfg" "${sets[@]}" --backend can --iface "$bus" --lcm-url "$url" \
+  --set plant.duration_s=1 > /dev/null 2> "$w/abort.plant"
+rc=$?
+kill -TERM $ab 2> /dev/null
+wait $ab 2> /dev/null
+pids=()
+why="identification (device name): node 1: SDO upload 0x1008:00 (manufacturer device name): segment 1 after 0 of 28 bytes"
+check "a drive that aborts the segmented upload of 0x1008 midway: rig-plant ends at start (exit $rc): $(grep -o 'identification.*' "$w/abort.plant")" \
+  eval '[ $rc != 0 ] && [ $rc != 124 ] && grep -qF "$why" "$w/abort.plant" && grep -q "aborted by the drive: 0x08000020" "$w/abort.plant" &&
+    grep -q "aborted at the first segment" "$w/abort.log"'
 
 "$here/build/venv/bin/python" "$here/tests/integration/canopen_drive.py" "$bus" "$eds" 1 --stats "$w/drive.json" \
   2> "$w/drive.log" & drv=$!

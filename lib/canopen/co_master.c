@@ -367,7 +367,14 @@ static int identify_step(co_master_t *m, int64_t dt_us)
         co_sdo_status_t s = co_sdo_client_process(c, dt_us, m->tx);
         if (s == CO_SDO_FAILED && (c->segmented || c->abort_code != CO_SDO_ABORT_NO_OBJECT))
             return fail(m, "identification (device name): %s", c->error);
-        if (s == CO_SDO_DONE) m->node[i].device_name[c->size] = 0;
+        if (s == CO_SDO_DONE) {
+            /* a VISIBLE_STRING holds 0x20..0x7E (CiA 301): anything else from the bus is shown as
+             * '?', so that a drive's name cannot write control codes into the operator's log */
+            char *name = m->node[i].device_name;
+            name[c->size] = 0;
+            for (unsigned k = 0; k < c->size; k++)
+                if (name[k] < 0x20 || name[k] > 0x7E) name[k] = '?';
+        }
         busy += s == CO_SDO_BUSY;
     }
     if (!busy) configure(m);

@@ -49,7 +49,7 @@ static rig_t R; /* large: static */
 /* A node's 0x1008 upload as the bus delivers it: as sent; "object does not exist" instead of the
  * initiate answer (a node without a name); an abort (0x08000020) or nothing instead of the second
  * segment. */
-enum { NAME_AS_SENT, NAME_MISSING, NAME_ABORT_MIDWAY, NAME_SILENT_MIDWAY };
+enum { NAME_AS_SENT, NAME_MISSING, NAME_ABORT_MIDWAY, NAME_SILENT_MIDWAY, NAME_CONTROL_CODES };
 
 static const uint8_t ids[NODES] = { 1, 2, 3, 10 };
 static const int8_t modes[NODES] = { CO_402_MODE_CSV, CO_402_MODE_CST, CO_402_MODE_CSP, 0 };
@@ -129,7 +129,10 @@ static bool tamper(rig_t *r, int s, struct can_frame *f)
     if (r->name_fault[s] == NAME_AS_SENT || f->can_id != 0x580u + ids[s]) return true;
     if (r->name_fault[s] == NAME_MISSING && !memcmp(f->data, (const uint8_t[]){ 0x41, 0x08, 0x10, 0x00 }, 4))
         memcpy(f->data, no_object, 8);
-    else if (r->name_fault[s] != NAME_MISSING && (f->data[0] >> 5) == 0 && ++r->name_segments[s] == 2) {
+    else if (r->name_fault[s] == NAME_CONTROL_CODES && (f->data[0] >> 5) == 0 && ++r->name_segments[s] == 1) {
+        f->data[1] = 0x1B, f->data[2] = 0x07, f->data[3] = 0xFF; /* ESC, BEL, a byte above ASCII */
+    } else if (r->name_fault[s] != NAME_MISSING && r->name_fault[s] != NAME_CONTROL_CODES && (f->data[0] >> 5) == 0 &&
+               ++r->name_segments[s] == 2) {
         if (r->name_fault[s] == NAME_SILENT_MIDWAY) return false;
         memcpy(f->data, midway, 8);
     }
@@ -583,6 +586,16 @@ static void startup_device_name_missing(void **unused)
     assert_string_equal(R.m.node[3].device_name, "hilrig virtual CiA 404 analog input");
 }
 
+/* A name is the drive's to say, not to print: bytes outside VISIBLE_STRING's 0x20..0x7E are '?' */
+static void startup_device_name_control_codes(void **unused)
+{
+    setup(false, LOCKSTEP_INDEX, false);
+    R.name_fault[1] = NAME_CONTROL_CODES;
+    assert_int_equal(start(&R, NULL), 0);
+    assert_string_equal(R.m.node[1].device_name, "???rig virtual CiA 402 drive");
+    assert_string_equal(R.m.node[0].device_name, "hilrig virtual CiA 402 drive");
+}
+
 /* ... but an upload that breaks off is a start-up failure naming node, object, segment and step */
 static void startup_device_name_abort_midway(void **unused)
 {
@@ -681,6 +694,7 @@ int main(void)
         cmocka_unit_test(startup_missing_node),
         cmocka_unit_test(startup_sdo_abort),
         cmocka_unit_test(startup_device_name_missing),
+        cmocka_unit_test(startup_device_name_control_codes),
         cmocka_unit_test(startup_device_name_abort_midway),
         cmocka_unit_test(startup_drive_not_following),
         cmocka_unit_test(restart),

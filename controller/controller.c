@@ -405,6 +405,7 @@ static void step(controller_t *c)
         }
         c->command.mode = c->law->mode;
         c->law->probe_target = probe_intake_at(&c->probe, s->utime);
+        c->law->probe_ahead = probe_intake_ahead(&c->probe, s->utime + cfg->teleop.lead_us, &c->law->probe_ahead_count);
         if (law_step(c->law, dt_us, s, q_ref, qd_ref, qdd_ref, c->command.value)) {
             modes_handle(&c->modes, MODES_FAULT, RIG_STATUS_T_FAULT_STATE_INVALID); /* zero below */
             c->command.mode = RIG_COMMAND_T_MODE_DISABLED;
@@ -440,12 +441,15 @@ void controller_on_hello(controller_t *c, const msg_hello_t *h)
 }
 
 /* In lockstep a state is answered only once the target stream has delivered what it promised
- * for that time (or after a wall-clock timeout: the teleop died or a datagram was lost). In
- * real time nothing waits: a late target simply takes effect late. */
+ * for that time (or after a wall-clock timeout: the teleop died or a datagram was lost), and of
+ * the probe stream what it sends ahead too (teleop.lead_us, the same rig file on every host):
+ * the probe law joins those samples into the expert's motion, so which it sees must not depend
+ * on arrival order. In real time nothing waits: a late target simply takes effect late. */
 static bool ready(controller_t *c, int64_t now_us)
 {
     if (!c->opt.lockstep ||
-        (targets_ready(&c->targets, c->state.utime) && probe_intake_ready(&c->probe, c->state.utime)) ||
+        (targets_ready(&c->targets, c->state.utime) &&
+         probe_intake_ready(&c->probe, c->state.utime + c->cfg->teleop.lead_us)) ||
         (c->have_state && c->state.seq == c->last_seq)) {
         c->waiting_since_us = 0;
         return true;

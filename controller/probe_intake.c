@@ -118,6 +118,13 @@ const probe_target_in_t *probe_intake_newest(const probe_intake_t *in)
     return in->newest.seq >= 0 ? &in->newest : NULL;
 }
 
+const probe_target_in_t *probe_intake_ahead(const probe_intake_t *in, int64_t until_us, int *n)
+{
+    *n = 0;
+    while (*n < in->num_pending && in->pending[*n].utime <= until_us) (*n)++;
+    return in->pending;
+}
+
 const char *probe_verdict_name(probe_verdict_t v)
 {
     static const char *const names[PROBE_VERDICTS] = { "accepted", "invalid",  "out of order", "unsigned",

@@ -69,6 +69,9 @@ void probe_intake_expect(probe_intake_t *in, int64_t from_us);
 
 /* The newest accepted target, or NULL. */
 const probe_target_in_t *probe_intake_newest(const probe_intake_t *in);
+/* The targets waiting (sent ahead of the one in effect), in utime order, up to UNTIL_US: *N of
+ * them. After probe_intake_at. */
+const probe_target_in_t *probe_intake_ahead(const probe_intake_t *in, int64_t until_us, int *n);
 
 /* The target in effect at NOW_US (the latest accepted with utime <= NOW_US), or NULL: targets
  * are sent ahead of the time they take effect, as joint targets are (controller/targets.h).

@@ -49,8 +49,10 @@ struct law {
     int8_t mode;                     /* rig_command_t MODE_* of its output */
     void *state;                     /* the law's own struct, ops->state_size bytes */
     int64_t probe_stream_timeout_us; /* a law that follows RIG_PROBE_TARGET: how long one holds; else 0 */
-    /* the expert's latest probe target (RIG_PROBE_TARGET), for the probe law; NULL: none yet */
-    const struct probe_target_in *probe_target;
+    /* the expert's probe target in effect (RIG_PROBE_TARGET), for the probe law; NULL: none yet;
+     * and those sent ahead of it, in utime order */
+    const struct probe_target_in *probe_target, *probe_ahead;
+    int probe_ahead_count;
     /* what RIG_STATUS reports of the law, refreshed by each law_step */
     int num_values;
     const char *const *value_name;

@@ -33,16 +33,21 @@ st = list(csv.DictReader(open(f"{w}/states.csv")))
 status = list(csv.DictReader(open(f"{w}/status.csv")))
 t0 = int(st[0]["utime"])
 rel = lambda r: (int(r["utime"]) - t0) * 1e-6
-# the relay started 0.3 s before the plant: the cut is [2.7, 3.7] s of plant time
-cut = [r for r in status if 2.85 < rel(r) < 3.65]
+# the relay started about 0.3 s before the plant (plus the processes' start-up, which varies): its
+# cut [3, 4] s is about [2.6, 3.7] s of plant time. The stream goes stale a stream timeout (0.1 s)
+# after the last target and comes back with the first after the cut: the stale span of the
+# status, taken from the status themselves, must lie in the cut and last its 1 s less the timeout
+stale_t = [rel(r) for r in status if float(r["stale"]) == 1 and 2.0 < rel(r) < 4.5]
+lo, hi = (min(stale_t), max(stale_t)) if stale_t else (0, 0)
+cut = [r for r in status if lo + 0.1 < rel(r) < hi - 0.05]
 after = [r for r in status if rel(r) > 5.0]
-held = all(float(r["stale"]) == 1 for r in cut)
+held = bool(stale_t) and 0.8 <= hi - lo <= 1.05 and 2.4 < lo < 3.0 and all(float(r["stale"]) == 1 for r in cut)
 back = bool(after) and all(float(r["stale"]) == 0 and float(r["engaged"]) == 1 for r in after) \
        and float(after[-1]["angle_deg"]) < 3
-during = [r for r in st if 2.85 < rel(r) < 3.65]
+during = [r for r in st if lo + 0.1 < rel(r) < hi - 0.05]   # the arm has braked (0.1 s) and not yet resumed
 still = max(abs(float(r[f"{j}.velocity"])) for r in during for j in ("R1", "R2", "R3")) if during else 1
 fastest = max(abs(float(r[f"{j}.velocity"])) for r in st for j in ("R1", "R2", "R3"))
-print(f"# during the cut: {len(cut)} status, all stale: {held}; |joint rate| <= {still:.2e} rad/s;"
+print(f"# stale from {lo:.3f} to {hi:.3f} s of plant time; during it: {len(cut)} status, all stale: {held}; |joint rate| <= {still:.2e} rad/s;"
       f" following again after, within {float(after[-1]['angle_deg']) if after else -1:.2f} deg at the end: {back};"
       f" fastest joint {fastest:.3f} rad/s; targets refused (duplicate/reordered) {status[-1]['rejected_target']}")
 # the law limits its set-points to 2 rad/s; the joints follow them through the cascade, a little over

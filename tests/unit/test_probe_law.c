@@ -27,7 +27,7 @@ static void tick(const probe_target_in_t *t)
     char err[ERR_LEN];
     double u[4], before[3];
     memcpy(before, law.set, sizeof before);
-    probe_law_step(&law, 1000, &s, t, u);
+    probe_law_step(&law, 1000, &s, t, NULL, 0, u);
     for (int a = 0; a < 3; a++) worst_rate = fmax(worst_rate, fabs(law.set[a] - before[a]) / 1e-3);
     rm.model.saturate(&rm.model, u, u);
     now_us += 1000;
@@ -61,7 +61,7 @@ static void ages_at_the_int64_limits(void **unused)
 {
     char err[ERR_LEN];
     assert_int_equal(test_models_load(&rm, "probe", "config/probe.yaml", NULL, 0, err), 0);
-    probe_law_params_t p = { 5 * DEG, 100000, 2.0, 20.0, 0.002, 0.02 };
+    probe_law_params_t p = { 5 * DEG, 100000, 2.0, 20.0, 0.002, 0.02, 0 };
     pid_gains_t pos = { 55, 0, 0, 100, 13 }, spd = { 0.551, 4.0, 0, 0, 24 };
     assert_int_equal(probe_law_init(&law, &p, &rm.p.probe, &pos, &spd, err), 0);
     msg_state_t st = { .num_joints = 4 };
@@ -81,22 +81,29 @@ static void ages_at_the_int64_limits(void **unused)
         st.utime = cases[i].state;
         probe_target_in_t t = { .utime = cases[i].target, .theta = 1.5 };
         double u[4];
-        probe_law_step(&law, 1000, &st, &t, u);
+        probe_law_step(&law, 1000, &st, &t, NULL, 0, u);
         if (law.stale != cases[i].stale)
             fail_msg("state %lld, target %lld: stale %d", (long long)cases[i].state, (long long)cases[i].target,
                      law.stale);
     }
 }
 
-static void engage_follow_hold_resume(void **unused)
+/* The probe model at rest in CVODE and the law on it, with the rig's gains (config/probe.yaml) */
+static void start_at_rest(void)
 {
     char err[ERR_LEN];
     assert_int_equal(test_models_load(&rm, "probe", "config/probe.yaml", NULL, 0, err), 0);
     sim = sim_create(&rm.model, rm.model.x0, 1e-8, 1e-10, err);
     assert_non_null(sim);
-    probe_law_params_t p = { 5 * DEG, 100000, 2.0, 20.0, 0.002, 0.02 };
+    probe_law_params_t p = { 5 * DEG, 100000, 2.0, 20.0, 0.002, 0.02, 0 };
     pid_gains_t pos = { 55, 0, 0, 100, 13 }, spd = { 0.551, 4.0, 0, 0, 24 };
     assert_int_equal(probe_law_init(&law, &p, &rm.p.probe, &pos, &spd, err), 0);
+    now_us = 0;
+}
+
+static void engage_follow_hold_resume(void **unused)
+{
+    start_at_rest();
     measure_state(&s, &rm.model, sim_state(sim), (double[4]){ 0 }, NULL);
     probe_law_enable(&law, &s);
     double start[3] = { s.position[0], s.position[1], s.position[2] };
@@ -157,9 +164,71 @@ static void engage_follow_hold_resume(void **unused)
     sim_destroy(sim);
 }
 
+/* The expert's joint motion of the next test: a 0.5 Hz sweep from 2 deg off the arm */
+static double sweep_start[3];
+static void sweep(double t, double q[3])
+{
+    double w = sin(2 * M_PI * 0.5 * t);
+    q[0] = sweep_start[0] + 0.035 + 0.3 * w;
+    q[1] = sweep_start[1] + 0.2 * w;
+    q[2] = sweep_start[2] - 0.25 * w;
+}
+
+static probe_target_in_t sweep_sample(int64_t utime)
+{
+    double q[3];
+    sweep((double)utime * 1e-6, q);
+    probe_euler_t e = probe_direct(rm.p.probe.alpha, q);
+    return (probe_target_in_t){
+        .utime = utime, .seq = utime / 10000, .psi = e.psi, .theta = e.theta, .phi = e.phi, .engage = true
+    };
+}
+
+/* Issue 17: a 100 Hz stream of a moving expert, each sample sent one period ahead: the arm engages
+ * while the expert moves, converges onto it at a bounded set-point acceleration (the limit, 20
+ * rad/s^2, never exceeded), then tracks the expert's motion (not its held samples) within 0.02 deg. */
+static void engages_onto_a_moving_expert(void **unused)
+{
+    char err[ERR_LEN];
+    start_at_rest();
+    measure_state(&s, &rm.model, sim_state(sim), (double[4]){ 0 }, NULL);
+    s.utime = 0;
+    probe_law_enable(&law, &s);
+    memcpy(sweep_start, s.position, sizeof sweep_start);
+    double worst_accel = 0, worst_error = 0;
+    int64_t engaged_at = -1;
+    for (int k = 0; k < 4000; k++) {
+        int64_t in_effect = now_us / 10000 * 10000;
+        probe_target_in_t t = sweep_sample(in_effect), ahead = sweep_sample(in_effect + 10000);
+        double u[4], rate_before[3] = { law.rate[0], law.rate[1], law.rate[2] };
+        probe_law_step(&law, 1000, &s, &t, &ahead, 1, u);
+        for (int a = 0; a < 3; a++) worst_accel = fmax(worst_accel, fabs(law.rate[a] - rate_before[a]) / 1e-3);
+        if (law.engaged && engaged_at < 0) engaged_at = now_us;
+        rm.model.saturate(&rm.model, u, u);
+        now_us += 1000;
+        assert_int_equal(sim_advance(sim, now_us * 1e-6, u, NULL, err), 0);
+        measure_state(&s, &rm.model, sim_state(sim), u, NULL);
+        s.utime = now_us;
+        if (engaged_at >= 0 && now_us > engaged_at + 1000000) {
+            double q[3];
+            sweep((double)now_us * 1e-6, q);
+            worst_error = fmax(worst_error, orientation_error(q));
+        }
+    }
+    print_message("engaged at %.3f s; set-point acceleration at most %.2f rad/s^2 (limit 20); from 1 s after, the "
+                  "error against the expert's motion at most %.4f deg\n",
+                  engaged_at * 1e-6, worst_accel, worst_error / DEG);
+    assert_true(engaged_at >= 0 && engaged_at < 20000);
+    assert_true(worst_accel <= 20.0 + 1e-9);
+    assert_true(worst_error < 0.02 * DEG);
+    assert_int_equal(law.followed, PROBE_STREAM_INTERPOLATED);
+    sim_destroy(sim);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = { cmocka_unit_test(engage_follow_hold_resume),
+                                        cmocka_unit_test(engages_onto_a_moving_expert),
                                         cmocka_unit_test(ages_at_the_int64_limits) };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -68,6 +68,7 @@ int main(int argc, char **argv)
     if (!ns || !integrate_ns) return 1;
     static law_trial_t trial;
     law_trial_start(&trial, &law, m, sim);
+    if (law.probe_stream_timeout_us) law_trial_probe_stream(&trial, cfg.model.p.probe.alpha);
     for (int k = 0; k < ticks; k++) {
         int64_t t0 = now_ns();
         law_trial_step(&trial, cfg.period_us);

@@ -1,6 +1,7 @@
 /* probe_stream.c - the expert's motion between the samples of the stream. */
 #include "laws/probe_stream.h"
 
+#include <stdint.h>
 #include <string.h>
 #include "laws/probe_law.h"
 #include "sim/probe_geometry.h"
@@ -79,7 +80,26 @@ static void rotate(const double base[3][3], const double w[3], double r[3][3])
     so3_mul(base, e, r);
 }
 
-probe_stream_kind_t probe_stream_at(const probe_stream_t *st, int64_t t_us, double r[3][3])
+/* Segment I's chord and tangents, from the cache when its samples are the same */
+static const probe_segment_t *segment(probe_stream_t *st, int i)
+{
+    probe_segment_t *g = &st->segment;
+    int64_t key[4];
+    for (int k = 0; k < 4; k++) key[k] = i - 2 + k >= 0 && i - 2 + k < st->n ? st->sample[i - 2 + k].utime : INT64_MIN;
+    if (!memcmp(key, g->key, sizeof key)) return g;
+    memcpy(g->key, key, sizeof key);
+    delta(&st->sample[i], &st->sample[i + 1], g->p);
+    tangent(st, i, g->ma);
+    tangent(st, i + 1, g->mb);
+    /* MB is an angular velocity at R_b; in R_a's tangent space, at p, it is J_r(p)^-1 MB, to
+     * first order MB + p x MB / 2 (R_a's own tangent, at 0, needs nothing) */
+    const double *p = g->p, *mb = g->mb;
+    double pxm[3] = { p[1] * mb[2] - p[2] * mb[1], p[2] * mb[0] - p[0] * mb[2], p[0] * mb[1] - p[1] * mb[0] };
+    for (int k = 0; k < 3; k++) g->mb[k] += pxm[k] / 2;
+    return g;
+}
+
+probe_stream_kind_t probe_stream_at(probe_stream_t *st, int64_t t_us, double r[3][3])
 {
     if (st->n == 0) return PROBE_STREAM_NONE;
     const probe_sample_t *first = &st->sample[0], *last = &st->sample[st->n - 1];
@@ -108,15 +128,9 @@ probe_stream_kind_t probe_stream_at(const probe_stream_t *st, int64_t t_us, doub
         memcpy(r, a->r, sizeof a->r);
         return PROBE_STREAM_HELD;
     }
-    double dt = (double)(b->utime - a->utime) * 1e-6, s = (double)(t_us - a->utime) * 1e-6 / dt;
-    double p[3], ma[3], mb[3], h[3];
-    delta(a, b, p);
-    tangent(st, i, ma);
-    tangent(st, i + 1, mb);
-    /* MB is an angular velocity at R_b; in R_a's tangent space, at p, it is J_r(p)^-1 MB, to
-     * first order MB + p x MB / 2 (R_a's own tangent, at 0, needs nothing) */
-    double pxm[3] = { p[1] * mb[2] - p[2] * mb[1], p[2] * mb[0] - p[0] * mb[2], p[0] * mb[1] - p[1] * mb[0] };
-    for (int k = 0; k < 3; k++) mb[k] += pxm[k] / 2;
+    double dt = (double)(b->utime - a->utime) * 1e-6, s = (double)(t_us - a->utime) * 1e-6 / dt, h[3];
+    const probe_segment_t *g = segment(st, i);
+    const double *p = g->p, *ma = g->ma, *mb = g->mb;
     /* Hermite basis: h00 = 2s^3 - 3s^2 + 1 (p0 = 0), h10 = s^3 - 2s^2 + s, h01 = -2s^3 + 3s^2, h11 = s^3 - s^2 */
     double s2 = s * s, s3 = s2 * s, h10 = s3 - 2 * s2 + s, h01 = -2 * s3 + 3 * s2, h11 = s3 - s2;
     for (int k = 0; k < 3; k++) h[k] = h10 * dt * ma[k] + h01 * p[k] + h11 * dt * mb[k];

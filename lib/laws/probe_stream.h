@@ -27,9 +27,15 @@ typedef struct {
 } probe_sample_t;
 
 typedef struct {
+    int64_t key[4];            /* the utimes of the samples a segment depends on (its two, two before) */
+    double p[3], ma[3], mb[3]; /* its chord and end tangents (in its first sample's frame) */
+} probe_segment_t;
+
+typedef struct {
     probe_sample_t sample[PROBE_STREAM_SAMPLES]; /* utime order */
     int n;
     int64_t break_us;
+    probe_segment_t segment; /* the last segment used: a tick needs its logs once, not each time */
 } probe_stream_t;
 
 typedef enum {
@@ -45,6 +51,6 @@ void probe_stream_init(probe_stream_t *st, int64_t break_us);
  * the segment starts at the one in effect, its tangent needs the two before). */
 void probe_stream_offer(probe_stream_t *st, const probe_target_in_t *t, int n, int64_t now_us);
 /* The rotation at T_US into R. */
-probe_stream_kind_t probe_stream_at(const probe_stream_t *st, int64_t t_us, double r[3][3]);
+probe_stream_kind_t probe_stream_at(probe_stream_t *st, int64_t t_us, double r[3][3]);
 
 #endif

@@ -38,17 +38,19 @@ void *__wrap_realloc(void *p, size_t n)
 
 static rig_config_t cfg;
 
-static void load(const char *path)
+/* PATH, with the override SET ("KEY=VALUE"; NULL: none) */
+static void load(const char *path, const char *set)
 {
     char err[ERR_LEN];
-    if (rig_config_load(&cfg, path, NULL, 0, err)) fail_msg("%s", err);
+    if (rig_config_load(&cfg, path, &set, set ? 1 : 0, err)) fail_msg("%s", err);
 }
 
-/* LAW over TICKS states of its own rig, the plant integrating its model in between. */
-static long ticks_of(const char *path)
+/* LAW over TICKS states of its own rig, the plant integrating its model in between (the probe
+ * law on the expert's stream of law_trial.h: its interpolation on SO(3) each tick). */
+static long ticks_of(const char *path, const char *set)
 {
     char err[ERR_LEN];
-    load(path);
+    load(path, set);
     static law_t law;
     if (law_init(&law, &cfg, cfg.controller.law, err)) fail_msg("%s", err);
     model_t *m = &cfg.model.model;
@@ -56,6 +58,7 @@ static long ticks_of(const char *path)
     assert_non_null(sim);
     static law_trial_t trial;
     law_trial_start(&trial, &law, m, sim);
+    if (law.probe_stream_timeout_us) law_trial_probe_stream(&trial, cfg.model.p.probe.alpha);
 
     allocations = 0;
     counting = 1;
@@ -73,9 +76,10 @@ static void every_law_and_model(void **unused)
 {
     static const char *const rigs[] = { "config/probe-r1.yaml", "config/probe.yaml",   "config/exo2.yaml",
                                         "config/flexarm.yaml",  "config/twolink.yaml", "config/penducobot.yaml" };
-    for (size_t i = 0; i < sizeof rigs / sizeof rigs[0]; i++) {
-        long n = ticks_of(rigs[i]);
-        print_message("%s (%s, law %s): %ld allocations in %d ticks\n", rigs[i], cfg.model.model.kind,
+    for (size_t i = 0; i <= sizeof rigs / sizeof rigs[0]; i++) {
+        bool probe_law = i == sizeof rigs / sizeof rigs[0]; /* last: config/probe.yaml with its probe law */
+        long n = probe_law ? ticks_of("config/probe.yaml", "controller.law=probe") : ticks_of(rigs[i], NULL);
+        print_message("%s (%s, law %s): %ld allocations in %d ticks\n", cfg.doc.path, cfg.model.model.kind,
                       cfg.controller.law, n, TICKS);
         assert_int_equal(n, 0);
     }

@@ -83,7 +83,7 @@ static probe_target_in_t sample_at(int64_t utime)
 }
 
 /* The angular velocity (body frame, rad/s) of the stream's motion at T, by a central difference of H us. */
-static void velocity(const probe_stream_t *st, int64_t t, int64_t h, double w[3])
+static void velocity(probe_stream_t *st, int64_t t, int64_t h, double w[3])
 {
     double a[3][3], b[3][3], rel[3][3];
     probe_stream_at(st, t - h, a);
@@ -109,9 +109,10 @@ static void reproduces_a_smooth_motion(void **unused)
     double jump, worst;
     turning = false;
     worst = follow_motion(&jump);
-    print_message("fixed axis: worst rotation error %.3g rad, worst velocity jump at a sample %.3g rad/s\n", worst, jump);
-    assert_true(worst < 1e-9);  /* exact (a quadratic in the log, fixed axis) but for rounding */
-    assert_true(jump < 1e-3);   /* over a 200 us central difference the acceleration gives ~3e-4 */
+    print_message("fixed axis: worst rotation error %.3g rad, worst velocity jump at a sample %.3g rad/s\n", worst,
+                  jump);
+    assert_true(worst < 1e-9); /* exact (a quadratic in the log, fixed axis) but for rounding */
+    assert_true(jump < 1e-3);  /* over a 200 us central difference the acceleration gives ~3e-4 */
     turning = true;
     worst = follow_motion(&jump);
     print_message("turning axis: worst rotation error %.3g rad, worst velocity jump at a sample %.3g rad/s\n", worst,

@@ -24,9 +24,10 @@
  * - The joint acceleration spectrum over that same stretch: the states' velocities on a uniform
  *   grid at the states' period (linear between states, for a real-time log missing some),
  *   differenced (a[i] = (v[i] - v[i-1]) / period), the mean removed, windowed (--window: rect,
- *   the default, or Hann), zero-padded to a power of two, a radix-2 FFT (lib/sim/spectrum.h);
+ *   the default and the issue's, or Hann), zero-padded to a power of two, a radix-2 FFT (lib/sim/spectrum.h);
  *   per joint the mean square in 90-110 Hz (the teleop's 100 Hz steps) over that in 0.1-10 Hz
- *   (the intended motion), and the peak |acceleration| and |velocity|; the worst joint named.
+ *   (the intended motion), the same from 10 Hz to Nyquist (a jittered stream's steps spread out
+ *   of the 100 Hz band), and the peak |acceleration| and |velocity|; the worst joints named.
  * - The contact-force error: |measured - set-point| over the last SETTLE seconds (default 1) of
  *   the run, where the force loop has had time to settle after T's approach to the skin.
  *
@@ -34,13 +35,14 @@
  *   probe scan: orientation error RMS 0.703 deg, max 2.350 deg (from 0.00 s, 8001 states) | contact force
  *   error RMS 0.002 N, max 0.004 N (last 1.0 s, set-point 3.00 N) | vs the expert's motion (catmull-rom)
  *   from 1.50 s: RMS 0.687 deg, peak 1.407 deg (held: RMS 0.617, peak 1.407) | acceleration 90-110 Hz /
- *   0.1-10 Hz (rect): R1 85.6x, R2 24.5x, R3 97.5x, T 2.03x, worst R3
+ *   0.1-10 Hz (rect): R1 85.3x, R2 24.5x, R3 97.5x, T 2.18x, worst R3; above 10 Hz worst R3 101x
  * --json FILE: the same figures; --series FILE: per state from the first target, t (s from the
  * first state), the error against the expert's motion and the held error (deg); --spectrum
  * FILE: per frequency bin, the PSD of each joint's acceleration ((unit/s^2)^2/Hz).
  *
  * Exit status: 0 ok, 1 no states, no targets, never engaged, no state after the settle time,
- * joints or aux angles that do not fit the probe model, or a log error, 2 usage. */
+ * joints or aux angles that do not fit the probe model, or a log error, 2 usage or a --config that does
+ * not load or is not the probe holder. */
 #include <getopt.h>
 #include <inttypes.h>
 #include <math.h>
@@ -63,6 +65,7 @@
 #define AUX_TOLERANCE 1e-6       /* rad: the plant's aux angles vs this direct model (rounding: 1e-15) */
 #define LOW_BAND_HZ 0.1, 10.0    /* the intended motion */
 #define HIGH_BAND_HZ 90.0, 110.0 /* around the teleop's 100 Hz */
+#define BROADBAND_FROM_HZ 10.0   /* to the Nyquist frequency: a jittered stream's steps are not at 100 Hz */
 #define MAX_SETS 32
 
 typedef struct {
@@ -211,6 +214,7 @@ static double rms_deg(const error_stats_t *e) { return e->n ? sqrt(e->sum2 / (do
 
 typedef struct {
     double ratio, low_rms, high_rms, peak_acceleration, peak_velocity;
+    double broadband_ratio, broadband_rms; /* BROADBAND_FROM_HZ .. Nyquist, over the low band */
 } joint_spectrum_t;
 
 typedef struct {
@@ -218,7 +222,7 @@ typedef struct {
     double period_s;
     double *psd[MSG_MAX_JOINTS]; /* nfft / 2 + 1 each */
     joint_spectrum_t joint[MSG_MAX_JOINTS];
-    int worst;
+    int worst, worst_broadband;
 } spectrum_t;
 
 static int by_value(const void *a, const void *b)
@@ -255,7 +259,7 @@ static int acceleration_spectrum(const states_t *st, size_t from, spectrum_windo
     double *v = malloc(grid * sizeof *v), *a = malloc(samples * sizeof *a), *re = malloc(nfft * sizeof *re),
            *im = malloc(nfft * sizeof *im);
     int rc = v && a && re && im ? 0 : -1;
-    *out = (spectrum_t){ .samples = samples, .nfft = nfft, .period_s = (double)period * 1e-6, .worst = 0 };
+    *out = (spectrum_t){ .samples = samples, .nfft = nfft, .period_s = (double)period * 1e-6 };
     for (int j = 0; !rc && j < st->joints; j++) {
         double peak_v = 0;
         for (size_t i = 0; i < n; i++) peak_v = fmax(peak_v, fabs(s[i].v[j]));
@@ -280,8 +284,11 @@ static int acceleration_spectrum(const states_t *st, size_t from, spectrum_windo
         }
         double lo = spectrum_band(out->psd[j], nfft, out->period_s, LOW_BAND_HZ);
         double hi = spectrum_band(out->psd[j], nfft, out->period_s, HIGH_BAND_HZ);
-        out->joint[j] = (joint_spectrum_t){ lo > 0 ? hi / lo : INFINITY, sqrt(lo), sqrt(hi), peak_a, peak_v };
+        double bb = spectrum_band(out->psd[j], nfft, out->period_s, BROADBAND_FROM_HZ, 0.5 / out->period_s);
+        out->joint[j] = (joint_spectrum_t){ lo > 0 ? hi / lo : INFINITY, sqrt(lo), sqrt(hi), peak_a, peak_v,
+                                            lo > 0 ? bb / lo : INFINITY, sqrt(bb) };
         if (out->joint[j].ratio > out->joint[out->worst].ratio) out->worst = j;
+        if (out->joint[j].broadband_ratio > out->joint[out->worst_broadband].broadband_ratio) out->worst_broadband = j;
     }
     if (rc) fprintf(stderr, PROGRAM ": the spectrum of %zu accelerations: out of memory\n", samples);
     free(v), free(a), free(re), free(im);
@@ -477,17 +484,21 @@ static void write_json(FILE *f, const options_t *o, double alpha, const tracking
     fprintf(f,
             " \"acceleration_spectrum\":{\"source\":\"velocity differenced\",\"window\":\"%s\",\"period_s\":%.9g,"
             "\"samples\":%zu,\"fft_points\":%zu,\"filled\":%zu,\"low_band_hz\":[%g,%g],\"high_band_hz\":[%g,%g],"
-            "\"worst\":\"%s\",\"worst_ratio\":",
+            "\"broadband_from_hz\":%g,\"worst\":\"%s\",\"worst_ratio\":",
             o->window == SPECTRUM_HANN ? "hann" : "rect", sp->period_s, sp->samples, sp->nfft, sp->filled, LOW_BAND_HZ,
-            HIGH_BAND_HZ, st->name[sp->worst]);
+            HIGH_BAND_HZ, BROADBAND_FROM_HZ, st->name[sp->worst]);
     json_number(f, sp->joint[sp->worst].ratio);
+    fprintf(f, ",\"worst_broadband\":\"%s\",\"worst_broadband_ratio\":", st->name[sp->worst_broadband]);
+    json_number(f, sp->joint[sp->worst_broadband].broadband_ratio);
     fprintf(f, ",\"joints\":[");
     for (int j = 0; j < st->joints; j++) {
         const joint_spectrum_t *js = &sp->joint[j];
         fprintf(f, "%s\n  {\"name\":\"%s\",\"ratio\":", j ? "," : "", st->name[j]);
         json_number(f, js->ratio);
-        fprintf(f, ",\"low_rms\":%.9g,\"high_rms\":%.9g,\"peak_acceleration\":%.9g,\"peak_velocity\":%.9g}",
-                js->low_rms, js->high_rms, js->peak_acceleration, js->peak_velocity);
+        fprintf(f, ",\"low_rms\":%.9g,\"high_rms\":%.9g,\"broadband_ratio\":", js->low_rms, js->high_rms);
+        json_number(f, js->broadband_ratio);
+        fprintf(f, ",\"broadband_rms\":%.9g,\"peak_acceleration\":%.9g,\"peak_velocity\":%.9g}", js->broadband_rms,
+                js->peak_acceleration, js->peak_velocity);
     }
     fprintf(f, "]}}\n");
 }
@@ -555,7 +566,8 @@ int main(int argc, char **argv)
            engaged_s + o.engage_settle, rms_deg(&tr.expert), tr.expert.max * DEG, rms_deg(&tr.held), tr.held.max * DEG,
            o.window == SPECTRUM_HANN ? "hann" : "rect");
     for (int j = 0; j < st.joints; j++) printf("%s %s %.3gx", j ? "," : "", st.name[j], sp.joint[j].ratio);
-    printf(", worst %s\n", st.name[sp.worst]);
+    printf(", worst %s; above %g Hz worst %s %.3gx\n", st.name[sp.worst], BROADBAND_FROM_HZ,
+           st.name[sp.worst_broadband], sp.joint[sp.worst_broadband].broadband_ratio);
     if (sp.filled)
         fprintf(stderr, PROGRAM ": %zu of the spectrum's %zu velocity samples fall in gaps between states\n", sp.filled,
                 sp.samples + 1);

@@ -29,7 +29,8 @@ case "${RIG:-probe-r1}" in
     bash "$here/scripts/launch.sh" probe --lockstep --out "$out/probe" --lcm-url "$url" --duration 8 \
          --set controller.start_enabled=true --set controller.law=probe --set teleop.script=scenarios/probe-scan.csv \
       || { echo "demo: the probe run failed; logs in $out/probe" >&2; exit 1; }
-    "$bin/rig-scansummary" --log "$out/probe/log.lcm" --states "$out/probe/states.lcm" --json "$out/probe/summary.json"
+    "$bin/rig-scansummary" --log "$out/probe/log.lcm" --states "$out/probe/states.lcm" --config "$here/config/probe.yaml" \
+      --json "$out/probe/summary.json"
     plot probe "$out/probe"
     echo "demo: logs in $out/probe, summary $out/probe/summary.json, plots $out/probe/plots/"
     exit 0 ;;

@@ -14,6 +14,10 @@ States come from states.lcm when it is there (lossless), else from log.lcm. Writ
                  (RIG_COMMAND), with the configured limits
   strain.png     the strain gauges, microstrain
   force.png      the force sensors, N
+  orientation.png  a probe run (RIG_PROBE_TARGET in the log): the expert's and the robot's ZXZ
+                 angles; the rotation error against the held target (the old figure) and, thin,
+                 against the expert's motion; the joints' acceleration PSD with the 0.1-10 Hz and
+                 90-110 Hz bands shaded (both from rig-scansummary --series --spectrum)
   timing.png     histogram of state -> command latency per tick as lcm-logger received them,
                  with the controller's own percentiles (controller.json: RIG_STATUS carries p50,
                  p99, p99.9 and max, not its histogram)
@@ -151,6 +155,28 @@ def states_of(run, events, channel):
     return out
 
 
+def scan_figures(run, config, sets, prefix):
+    """rig-scansummary's figures of a probe run: (summary JSON, per-state errors, acceleration PSD),
+    or why there are none (a string)."""
+    import tempfile
+    log, states = os.path.join(run, "log.lcm"), os.path.join(run, "states.lcm")
+    with tempfile.TemporaryDirectory() as tmp:
+        cmd = [os.path.join(BIN, "rig-scansummary"), "--log", log, "--config", config, "--prefix", prefix,
+               "--json", os.path.join(tmp, "s.json"), "--series", os.path.join(tmp, "series.csv"),
+               "--spectrum", os.path.join(tmp, "spectrum.csv")]
+        if os.path.exists(states):
+            cmd += ["--states", states]
+        for kv in sets:
+            cmd += ["--set", kv]
+        r = subprocess.run(cmd, capture_output=True, text=True)
+        if r.returncode != 0:
+            return (r.stderr.strip().splitlines() or [f"exit {r.returncode}"])[-1]
+        with open(os.path.join(tmp, "s.json")) as f:
+            summary = json.load(f)
+        read = lambda name: np.genfromtxt(os.path.join(tmp, name), delimiter=",", names=True)  # noqa: E731
+        return summary, read("series.csv"), read("spectrum.csv")
+
+
 def save(fig, path):
     fig.tight_layout()
     fig.savefig(path, dpi=110)
@@ -234,7 +260,11 @@ def main():
         tr = np.einsum("nki,nki->n", rot(want[held]), rot(got))
         err = np.degrees(np.arccos(np.clip((tr - 1) / 2, -1, 1)))
         err[t < tt[0]] = np.nan
-        fig, (ax, ex) = plt.subplots(2, 1, figsize=(8, 5.5), sharex=True, gridspec_kw={"height_ratios": [2, 1]})
+        scan = scan_figures(a.run, a.config, a.set, a.prefix)
+        fig = plt.figure(figsize=(8, 9.5))
+        grid = fig.add_gridspec(3, 1, height_ratios=[2, 1.3, 1.6])
+        ax = fig.add_subplot(grid[0])
+        ex = fig.add_subplot(grid[1], sharex=ax)
         for i, name in enumerate(("psi", "theta", "phi")):
             line, = ax.plot(t, np.degrees(got[:, i]), label=f"{name} achieved")
             ax.step(tt, np.degrees(want[:, i]), where="post", ls="--", color=line.get_color(), label=f"{name} expert")
@@ -242,11 +272,42 @@ def main():
         ax.set_title(f"{rig_name}: probe orientation, expert vs robot")
         ax.legend(fontsize=8, ncol=3)
         ax.grid(alpha=0.3)
-        ex.plot(t, err, label="rotation angle between the two frames")
+        if isinstance(scan, str):
+            ex.plot(t, err, label="vs the held target")
+            ex.set_title(f"(rig-scansummary: {scan})", fontsize=8)
+        else:
+            summary, series, spectrum = scan
+            track, held_old = summary["tracking_deg"], summary["orientation_error_deg"]
+            ex.plot(series["t_s"], series["held_error_deg"], color="0.65", lw=1.2,
+                    label=f"vs the held target (the old figure: RMS {held_old['rms']:.3f} deg from engagement)")
+            ex.plot(series["t_s"], series["expert_error_deg"], color="C3", lw=0.6,
+                    label=f"vs the expert's motion ({track['interpolation']}): RMS {track['expert']['rms']:.3f} deg, "
+                          f"peak {track['expert']['max']:.3f} deg from {track['from_s']:.2f} s")
+            ex.axvline(track["from_s"], color="k", ls=":", lw=0.8)
         ex.set_xlabel("time (s)")
-        ex.set_ylabel("error (deg)")
-        ex.legend(fontsize=8)
+        ex.set_ylabel("rotation error (deg)")
+        ex.legend(fontsize=7, loc="upper right")
         ex.grid(alpha=0.3)
+        sx = fig.add_subplot(grid[2])
+        if not isinstance(scan, str):
+            acc = summary["acceleration_spectrum"]
+            lo, hi = acc["low_band_hz"], acc["high_band_hz"]
+            sx.axvspan(*lo, color="C2", alpha=0.08, label=f"{lo[0]:g}-{lo[1]:g} Hz (the intended motion)")
+            sx.axvspan(*hi, color="C3", alpha=0.2, label=f"{hi[0]:g}-{hi[1]:g} Hz (the 100 Hz stream)")
+            ratio = {j["name"]: j["ratio"] for j in acc["joints"]}
+            keep = spectrum["hz"] >= lo[0]
+            for name in spectrum.dtype.names[1:]:
+                if not name.startswith("R"):   # T is prismatic: another unit, another scale
+                    continue
+                psd = np.where(spectrum[name][keep] > 0, spectrum[name][keep], np.nan)
+                sx.loglog(spectrum["hz"][keep], psd, lw=0.7,
+                          label=f"{name}: 90-110 Hz / 0.1-10 Hz {ratio[name]:.3g}x" if ratio[name] is not None else name)
+            sx.set_title(f"joint acceleration from {track['from_s']:.2f} s: PSD ({acc['window']} window, "
+                         f"{acc['samples']} samples, FFT {acc['fft_points']})", fontsize=9)
+            sx.legend(fontsize=7, loc="lower left")
+        sx.set_xlabel("frequency (Hz)")
+        sx.set_ylabel("(rad/s^2)^2 / Hz")
+        sx.grid(alpha=0.3, which="both")
         written.append(save(fig, os.path.join(out, "orientation.png")))
 
     # --- actuation with its limits --------------------------------------------------------------

@@ -327,9 +327,23 @@ typedef struct {
     spectrum_window_t window;
 } options_t;
 
+/* The names of the enums' values, in their order. */
+static const char *const interp_names[2] = { [ROTATION_SLERP] = "slerp", [ROTATION_CATMULL_ROM] = "catmull-rom" };
+static const char *const window_names[2] = { [SPECTRUM_RECT] = "rect", [SPECTRUM_HANN] = "hann" };
+
+/* Which of NAMES VALUE is, or -1 after a message naming OPTION. */
+static int name_index(const char *option, const char *value, const char *const names[2])
+{
+    for (int i = 0; i < 2; i++)
+        if (!strcmp(value, names[i])) return i;
+    fprintf(stderr, PROGRAM ": %s %s: %s or %s\n", option, value, names[0], names[1]);
+    return -1;
+}
+
 /* 0 to go on, else the exit status (0 after --help). */
 static int parse(int argc, char **argv, options_t *o)
 {
+    int k;
     *o = (options_t){ .prefix = "", .settle = 1.0, .engage_settle = 1.5, .interp = ROTATION_CATMULL_ROM };
     static const struct option opts[] = {
         { "log", 1, 0, 'l' },           { "states", 1, 0, 's' }, { "prefix", 1, 0, 'p' },
@@ -355,18 +369,12 @@ static int parse(int argc, char **argv, options_t *o)
             o->sets[o->num_sets++] = optarg;
             break;
         case 'i':
-            if (strcmp(optarg, "catmull-rom") != 0 && strcmp(optarg, "slerp") != 0) {
-                fprintf(stderr, PROGRAM ": --interp %s: catmull-rom or slerp\n", optarg);
-                return 2;
-            }
-            o->interp = optarg[0] == 's' ? ROTATION_SLERP : ROTATION_CATMULL_ROM;
+            if ((k = name_index("--interp", optarg, interp_names)) < 0) return 2;
+            o->interp = (rotation_interp_t)k;
             break;
         case 'w':
-            if (strcmp(optarg, "rect") != 0 && strcmp(optarg, "hann") != 0) {
-                fprintf(stderr, PROGRAM ": --window %s: rect or hann\n", optarg);
-                return 2;
-            }
-            o->window = optarg[0] == 'h' ? SPECTRUM_HANN : SPECTRUM_RECT;
+            if ((k = name_index("--window", optarg, window_names)) < 0) return 2;
+            o->window = (spectrum_window_t)k;
             break;
         case 'j': o->json = optarg; break;
         case 'r': o->series = optarg; break;
@@ -478,15 +486,14 @@ static void write_json(FILE *f, const options_t *o, double alpha, const tracking
             " \"tracking_deg\":{\"interpolation\":\"%s\",\"alpha\":%.17g,\"engaged_s\":%.6g,\"settle_s\":%.6g,"
             "\"from_s\":%.9g,\"states\":%zu,\"expert\":{\"rms\":%.9g,\"max\":%.9g},\"held\":{\"rms\":%.9g,"
             "\"max\":%.9g}},\n",
-            o->interp == ROTATION_SLERP ? "slerp" : "catmull-rom", alpha, engaged_s, o->engage_settle,
-            engaged_s + o->engage_settle, tr->expert.n, rms_deg(&tr->expert), tr->expert.max * DEG, rms_deg(&tr->held),
-            tr->held.max * DEG);
+            interp_names[o->interp], alpha, engaged_s, o->engage_settle, engaged_s + o->engage_settle, tr->expert.n,
+            rms_deg(&tr->expert), tr->expert.max * DEG, rms_deg(&tr->held), tr->held.max * DEG);
     fprintf(f,
             " \"acceleration_spectrum\":{\"source\":\"velocity differenced\",\"window\":\"%s\",\"period_s\":%.9g,"
             "\"samples\":%zu,\"fft_points\":%zu,\"filled\":%zu,\"low_band_hz\":[%g,%g],\"high_band_hz\":[%g,%g],"
             "\"broadband_from_hz\":%g,\"worst\":\"%s\",\"worst_ratio\":",
-            o->window == SPECTRUM_HANN ? "hann" : "rect", sp->period_s, sp->samples, sp->nfft, sp->filled, LOW_BAND_HZ,
-            HIGH_BAND_HZ, BROADBAND_FROM_HZ, st->name[sp->worst]);
+            window_names[o->window], sp->period_s, sp->samples, sp->nfft, sp->filled, LOW_BAND_HZ, HIGH_BAND_HZ,
+            BROADBAND_FROM_HZ, st->name[sp->worst]);
     json_number(f, sp->joint[sp->worst].ratio);
     fprintf(f, ",\"worst_broadband\":\"%s\",\"worst_broadband_ratio\":", st->name[sp->worst_broadband]);
     json_number(f, sp->joint[sp->worst_broadband].broadband_ratio);
@@ -562,9 +569,8 @@ int main(int argc, char **argv)
            "RMS %.3f N, max %.3f N (last %.1f s, set-point %.2f N) | vs the expert's motion (%s) from %.2f s: RMS "
            "%.3f deg, peak %.3f deg (held: RMS %.3f, peak %.3f) | acceleration 90-110 Hz / 0.1-10 Hz (%s):",
            rms_deg(&tr.whole), tr.whole.max * DEG, engaged_s, tr.whole.n, tr.nf ? sqrt(tr.fsum2 / (double)tr.nf) : NAN,
-           tr.fmax, o.settle, tr.setpoint, o.interp == ROTATION_SLERP ? "slerp" : "catmull-rom",
-           engaged_s + o.engage_settle, rms_deg(&tr.expert), tr.expert.max * DEG, rms_deg(&tr.held), tr.held.max * DEG,
-           o.window == SPECTRUM_HANN ? "hann" : "rect");
+           tr.fmax, o.settle, tr.setpoint, interp_names[o.interp], engaged_s + o.engage_settle, rms_deg(&tr.expert),
+           tr.expert.max * DEG, rms_deg(&tr.held), tr.held.max * DEG, window_names[o.window]);
     for (int j = 0; j < st.joints; j++) printf("%s %s %.3gx", j ? "," : "", st.name[j], sp.joint[j].ratio);
     printf(", worst %s; above %g Hz worst %s %.3gx\n", st.name[sp.worst], BROADBAND_FROM_HZ,
            st.name[sp.worst_broadband], sp.joint[sp.worst_broadband].broadband_ratio);

@@ -12,6 +12,17 @@ check() { local what=$1; shift; if "$@"; then ok "$what"; else notok "$what"; fi
 bus_url() { echo "udpm://239.255.76.67:$(($1 + ${HILRIG_TEST_PORT_OFFSET:-0}))?ttl=0"; }
 workdir() { local d=$here/build/tests/work/$1; rm -rf "$d"; mkdir -p "$d"; echo "$d"; }
 finish() { exit $((fails > 0)); }
+# wait_for_log FILE PATTERN PID [SECONDS]: until FILE holds PATTERN (0), or PID has ended without
+# it or SECONDS (10) pass (non-zero): a process started in the background says it is ready.
+wait_for_log() {
+  local i
+  for ((i = 0; i < ${4:-10} * 20; i++)); do
+    grep -q "$2" "$1" 2> /dev/null && return 0
+    kill -0 "$3" 2> /dev/null || { grep -q "$2" "$1" 2> /dev/null; return; }
+    sleep 0.05
+  done
+  return 1
+}
 # launch_complete OUT ARGS...: scripts/launch.sh ARGS --out OUT, again (up to 3 times) while
 # its log misses states. lcm-logger is one more UDP subscriber and can drop a burst on a loaded
 # machine; the tests that read trajectories need the whole of one. Says how many tries it took.

@@ -21,15 +21,7 @@ big='&recv_buf_size=4194304' # the hub's sockets: a switch does not drop a burst
 pids=()
 trap 'kill -TERM "${pids[@]}" 2>/dev/null; wait 2>/dev/null' EXIT
 
-wait_log() { # wait_log FILE PATTERN PID: until FILE holds PATTERN (0), PID ends (1), or 20 s pass (1)
-  local i
-  for ((i = 0; i < 400; i++)); do
-    grep -q "$2" "$1" 2>/dev/null && return 0
-    kill -0 "$3" 2>/dev/null || { grep -q "$2" "$1" 2>/dev/null; return; }
-    sleep 0.05
-  done
-  return 1
-}
+wait_log() { wait_for_log "$1" "$2" "$3" 20; } # until FILE holds PATTERN, PID ends, or 20 s pass
 
 # --- the hub alone ------------------------------------------------------------------------------
 h=$w/hub

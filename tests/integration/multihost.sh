@@ -45,15 +45,7 @@ digest() { sed -n 's/.*"state_digest":"\([0-9a-f]*\)".*/\1/p' "$1/plant.json" 2>
 states() { sed -n 's/.*"states":\([0-9]*\).*/\1/p' "$1/plant.json" 2> /dev/null; }
 
 # wait_ready LOG PID: until LOG says "ready on" (as launch.sh's wait_ready), PID dies, or 10 s pass
-wait_ready() {
-  local i
-  for ((i = 0; i < 200; i++)); do
-    grep -q ": ready on" "$1" 2> /dev/null && return 0
-    kill -0 "$2" 2> /dev/null || return 1
-    sleep 0.05
-  done
-  return 1
-}
+wait_ready() { wait_for_log "$1" ": ready on" "$2"; }
 
 # xrun OUT TELEOP ARGS...: one rig across the namespaces into OUT (launch.sh's files: NAME.log,
 # plant.json, controller.json, records/, states.lcm in lockstep); TELEOP 1: with rig-teleop

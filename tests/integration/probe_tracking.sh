@@ -116,15 +116,6 @@ check "a log without the expert's stream is refused (exit $rc: $(cat "$w/nostrea
 # --- real time: a clean link and a bad one --------------------------------------------------------
 pids=()
 trap 'kill -TERM "${pids[@]}" 2>/dev/null; wait 2>/dev/null' EXIT
-wait_ready() { # wait_ready LOG PID PATTERN: until LOG holds PATTERN (0), PID ends or 10 s pass (1)
-  local i
-  for ((i = 0; i < 200; i++)); do
-    grep -q "$3" "$1" 2>/dev/null && return 0
-    kill -0 "$2" 2>/dev/null || return 1
-    sleep 0.05
-  done
-  return 1
-}
 # realtime NAME SCAN [RELAY-OPTIONS...]: the scan in real time, rig-teleop on the expert's channel
 # (EXPERT_RIG_PROBE_TARGET), rig-relay carrying it to the controller's with RELAY-OPTIONS (none: a
 # clean link), every state and target recorded by its publisher (--record: nothing lost).
@@ -140,7 +131,7 @@ realtime() {
   "$bin/rig-relay" --from "$(bus_url $((port - 1)))" --from-channel EXPERT_RIG_PROBE_TARGET --to "$(bus_url $((port - 1)))" \
     --to-channel RIG_PROBE_TARGET "$@" 2> "$d/relay.log" & relay=$!
   pids+=($relay)
-  wait_ready "$d/controller.log" $ctl ": ready on" && wait_ready "$d/relay.log" $relay "ready" ||
+  wait_for_log "$d/controller.log" ": ready on" $ctl && wait_for_log "$d/relay.log" ": ready" $relay ||
     { notok "$name: the controller and the relay start"; return 1; }
   "$bin/rig-plant" "${cfg[@]}" --set plant.duration_s=8 --record "$d/states.lcm" 2> "$d/plant.log" & plant=$!
   pids+=($plant)

@@ -118,7 +118,8 @@ static int by_utime_then_order(const void *a, const void *b)
                                 : (x->order > y->order) - (x->order < y->order);
 }
 
-/* The state S adds to ST: the joints named R1-R3 found in the first one, the same joints after. */
+/* The state M adds to ST: the joints named R1-R3 found in the first one, the same joints after.
+ * -1 after a message, -2 out of memory. */
 static int add_state(states_t *st, const msg_state_t *m, const char *path)
 {
     if (st->n == 0) {
@@ -140,7 +141,7 @@ static int add_state(states_t *st, const msg_state_t *m, const char *path)
                 (int)m->num_joints, st->joints);
         return -1;
     }
-    if (grow((void **)&st->s, &st->cap, st->n, sizeof *st->s)) return -1;
+    if (grow((void **)&st->s, &st->cap, st->n, sizeof *st->s)) return -2;
     state_t *s = &st->s[st->n++];
     s->utime = m->utime, s->seq = m->seq;
     for (int a = 0; a < 3; a++) s->q[a] = m->position[st->r[a]];
@@ -169,7 +170,7 @@ static int read_log(const char *path, const char *channel, states_t *st, targets
         } else {
             rig_probe_target_t m;
             if (msg_probe_target_decode(&m, ev.data, (int)ev.datalen)) continue;
-            if (grow((void **)&tg->t, &tg->cap, tg->n, sizeof *tg->t)) rc = -1;
+            if (grow((void **)&tg->t, &tg->cap, tg->n, sizeof *tg->t)) rc = -2;
             else
                 tg->t[tg->n] = (target_t){ m.utime, (int64_t)tg->n, m.psi, m.theta, m.phi, m.contact_force, m.engage },
                 tg->n++;
@@ -178,7 +179,10 @@ static int read_log(const char *path, const char *channel, states_t *st, targets
     /* the samples before damage are good: say where it starts and go on with them */
     if (logread_damaged(log)) fprintf(stderr, PROGRAM ": %s\n", logread_damage(log, err));
     logread_close(log);
-    if (rc) return rc;
+    if (rc) {
+        if (rc == -2) fprintf(stderr, PROGRAM ": %s: out of memory for its %s\n", path, channel);
+        return -1;
+    }
     /* in time order, once each: lockstep republishes a state while it waits; of targets dated
      * alike the later one stands */
     size_t kept = 0;
@@ -542,7 +546,11 @@ int main(int argc, char **argv)
     }
     double(*robot)[3][3] = malloc(st.n * sizeof *robot);
     rotation_knot_t *knots = malloc(tg.n * sizeof *knots);
-    if (!robot || !knots || robot_frames(&st, alpha, o.states, robot)) return 1;
+    if (!robot || !knots) {
+        fprintf(stderr, PROGRAM ": out of memory for %zu states and %zu targets\n", st.n, tg.n);
+        return 1;
+    }
+    if (robot_frames(&st, alpha, o.states, robot)) return 1;
     for (size_t k = 0; k < tg.n; k++) {
         knots[k].t = (double)(tg.t[k].utime - tg.t[0].utime) * 1e-6;
         rotation_of(tg.t[k].psi, tg.t[k].theta, tg.t[k].phi, knots[k].r);

@@ -7,8 +7,8 @@ from rig-scansummary, and compared with its --json.
         [--compare SUMMARY.json] [--label TEXT]
 
 Nothing of the C code is called: the LCM log format is read here, the messages decoded with the
-types generated from lcmtypes/ (build/gen/python), and the geometry is docs' probe.md written out
-with quaternions (rig-scansummary uses rotation matrices):
+types generated from lcmtypes/ (build/gen/python), and the geometry is the seed's (probe.md, the
+digest of docs/sources.md's probe) written out with quaternions (rig-scansummary uses matrices):
   - the robot's probe frame R_S = Rz(theta1) Rx(alpha) Rz(theta2) Rx(alpha) Rz(theta3) from the
     states' R1, R2, R3 positions; the expert's frame Rz(psi) Rx(theta) Rz(phi) from each target;
   - the engagement: the first state (at or after the first target) whose held target (the latest
@@ -212,7 +212,7 @@ def main():
     ap.add_argument("--prefix", default="")
     ap.add_argument("--target-prefix")
     ap.add_argument("--engage-settle", type=float, default=1.5)
-    ap.add_argument("--alpha", type=float, default=math.radians(22.5), help="rad (probe.md: 22.5 deg)")
+    ap.add_argument("--alpha", type=float, default=math.radians(22.5), help="rad (the seed's: 22.5 deg)")
     ap.add_argument("--window", choices=("rect", "hann"), default="rect")
     ap.add_argument("--compare", help="rig-scansummary's --json of the same logs")
     ap.add_argument("--label", default="")

@@ -32,6 +32,7 @@ import os
 import struct
 import subprocess
 import sys
+import tempfile
 
 # From a source tree (tools/plot/) or installed (PREFIX/bin/rig-plot, the types in
 # PREFIX/share/hilrig/python, the programs beside it).
@@ -158,7 +159,6 @@ def states_of(run, events, channel):
 def scan_figures(run, config, sets, prefix):
     """rig-scansummary's figures of a probe run: (summary JSON, per-state errors, acceleration PSD),
     or why there are none (a string)."""
-    import tempfile
     log, states = os.path.join(run, "log.lcm"), os.path.join(run, "states.lcm")
     with tempfile.TemporaryDirectory() as tmp:
         cmd = [os.path.join(BIN, "rig-scansummary"), "--log", log, "--config", config, "--prefix", prefix,

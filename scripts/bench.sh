@@ -617,13 +617,16 @@ PY
 # --- (e) the control laws: compute per tick, off the bus, and instructions per tick -------------
 say "(e) control laws: time per tick (10 000 ticks) and callgrind instructions per tick..."
 laws=()
-for cfg in config/*.yaml; do
-    rig=$(basename "$cfg" .yaml)
-    "$BIN/rig-lawbench" --config "$cfg" > "$OUT/lawbench-$rig.json" 2> "$OUT/lawbench-$rig.log" || { say "note: rig-lawbench on $rig failed"; continue; }
+# each rig with its own law, and the probe holder with the tele-echography law on an expert's
+# stream (tools/law_trial.h: its interpolation on SO(3) and two inverse models a tick)
+for cfg in config/*.yaml config/probe.yaml:probe; do
+    rig=$(basename "${cfg%%:*}" .yaml) law_set=()
+    case $cfg in *:*) rig=$rig-${cfg##*:} law_set=(--set "controller.law=${cfg##*:}") cfg=${cfg%%:*} ;; esac
+    "$BIN/rig-lawbench" --config "$cfg" "${law_set[@]}" > "$OUT/lawbench-$rig.json" 2> "$OUT/lawbench-$rig.log" || { say "note: rig-lawbench on $rig failed"; continue; }
     ir=""
     if command -v valgrind >/dev/null && command -v callgrind_annotate >/dev/null; then
         timeout 120 valgrind --tool=callgrind --callgrind-out-file="$OUT/callgrind-$rig.out" --toggle-collect=law_step \
-            "$BIN/rig-lawbench" --config "$cfg" --ticks 1000 > /dev/null 2>&1 \
+            "$BIN/rig-lawbench" --config "$cfg" "${law_set[@]}" --ticks 1000 > /dev/null 2>&1 \
           && ir=$(callgrind_annotate "$OUT/callgrind-$rig.out" 2>/dev/null | sed -n 's/^ *\([0-9,]*\) .*PROGRAM TOTALS.*/\1/p' | tr -d ,)
     fi
     echo "{\"file\":\"$OUT/lawbench-$rig.json\",\"instructions_1000_ticks\":${ir:-null}}" > "$OUT/callgrind-$rig.json"

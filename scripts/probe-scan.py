@@ -2,7 +2,7 @@
 """probe-scan.py [--speed S] [--duration T]: an expert's probe scan for config/probe.yaml, as CSV on stdout.
 
     python3 scripts/probe-scan.py > config/scenarios/probe-scan.csv              (the shipped scan)
-    python3 scripts/probe-scan.py --speed 3 > config/scenarios/probe-scan-fast.csv
+    python3 scripts/probe-scan.py --speed 1.8 > config/scenarios/probe-scan-fast.csv
 
 The scan starts at the robot's rest orientation (theta1 = theta3 = 0, theta2 = 90 deg through the
 direct model R = Rz(theta1) Rx(alpha) Rz(theta2) Rx(alpha) Rz(theta3), alpha = 22.5 deg), holds it

@@ -80,7 +80,7 @@ void probe_law_step(probe_law_t *law, int64_t dt_us, const msg_state_t *s, const
     /* the age without overflow, whatever the times (issue 12, D9: a forged utime at the limits) */
     law->stale = !target || limit_ahead_by_more(s->utime, target->utime, law->p.stream_timeout_us);
     law->followed = target ? probe_stream_at(&law->stream, t_follow, wanted) : PROBE_STREAM_NONE;
-    if (target) law->angle = so3_angle_between(wanted, actual);
+    if (target) law->angle = so3_angle(wanted, actual);
     /* engaging needs agreement; a stale stream only holds, so that when it comes back the arm
      * resumes (through the rate limiter: no jump) instead of waiting for the expert to meet it */
     if (!target || !target->engage) law->engaged = false;

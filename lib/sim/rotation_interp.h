@@ -19,14 +19,7 @@
 #define HILRIG_ROTATION_INTERP_H
 
 #include <stddef.h>
-
-/* The rotation vector of R, angle in [0, pi] (near pi from R's symmetric part). */
-void so3_log(const double r[3][3], double v[3]);
-/* exp of the rotation vector V (Rodrigues, with the small-angle limits). */
-void so3_exp(const double v[3], double r[3][3]);
-/* The angle of the rotation from A to B (of A^T B), rad in [0, pi]; accurate near 0 (atan2 of
- * the sine and the cosine, where acos of the trace would lose half the digits). */
-double so3_angle(const double a[3][3], const double b[3][3]);
+#include "sim/so3.h" /* the log and exp it is made of */
 
 typedef enum { ROTATION_SLERP, ROTATION_CATMULL_ROM } rotation_interp_t;
 

@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Issue 17's figures of the probe law on the real processes: the shipped scan
-# (config/scenarios/probe-scan.csv) and one three times faster (probe-scan-fast.csv) in lockstep,
+# (config/scenarios/probe-scan.csv) and one 1.8 times faster (probe-scan-fast.csv) in lockstep,
 # then the shipped scan in real time through rig-relay, a clean link beside a bad one (50 ms
 # delay, 10 ms jitter, 5 % loss). For each run rig-scansummary's figures (the rotation error
 # against the expert's motion and against the held samples after engagement + 1.5 s; per joint
@@ -14,14 +14,16 @@
 # The failure paths: a wrong geometry (alpha 0.4 rad, refused against the plant's aux angles), a
 # settle time past the run, a log without the stream.
 #
-# The issue's goals (RMS <= 0.15 deg, peak <= 0.5 deg, 90-110 Hz <= 1 % of 0.1-10 Hz) are NOT
-# asserted: the law that meets them is being written. GOALS=1 (below, or in the environment)
-# asserts them on the lockstep runs, over GOAL_JOINTS (R1-R3: T's acceleration after the skin
-# contact is a broadband transient of a joint that barely moves, 2.2x on the shipped scan, not the
-# stream's 100 Hz). Until then they are printed as comments, with each run's figure. The bad-link
-# figures are printed beside the clean link's, never asserted (real time on a shared machine).
+# The issue's goals are asserted on the lockstep runs (GOALS=0 in the environment prints them
+# only): RMS <= 0.15 deg and peak <= 0.5 deg against the expert's motion, 90-110 Hz <= 1 % of
+# 0.1-10 Hz over GOAL_JOINTS (R1-R3: T's acceleration after the skin contact is a broadband
+# transient of a joint that barely moves, 2.2x on the shipped scan before and after the law's
+# interpolation, not the stream's 100 Hz). The fast scan is 1.8 times the shipped one: the fastest
+# the law's joint speed limit (law.probe.max_speed, 2 rad/s) lets through; at 2x R1 reaches it and
+# the arm lags by the limit, not by the law. The bad-link figures are printed beside the clean
+# link's, never asserted (real time on a shared machine).
 source "$(dirname "$0")/common.bash"
-GOALS=${GOALS:-0} GOAL_RMS_DEG=0.15 GOAL_PEAK_DEG=0.5 GOAL_RATIO=0.01 GOAL_JOINTS="R1 R2 R3"
+GOALS=${GOALS:-1} GOAL_RMS_DEG=0.15 GOAL_PEAK_DEG=0.5 GOAL_RATIO=0.01 GOAL_JOINTS="R1 R2 R3"
 w=$(workdir probe_tracking)
 py=$here/build/venv/bin/python
 [ -x "$py" ] || py=python3
@@ -118,7 +120,8 @@ pids=()
 trap 'kill -TERM "${pids[@]}" 2>/dev/null; wait 2>/dev/null' EXIT
 # realtime NAME SCAN [RELAY-OPTIONS...]: the scan in real time, rig-teleop on the expert's channel
 # (EXPERT_RIG_PROBE_TARGET), rig-relay carrying it to the controller's with RELAY-OPTIONS (none: a
-# clean link), every state and target recorded by its publisher (--record: nothing lost).
+# clean link), every state and target recorded by its publisher (--record: nothing lost); the
+# law's playout delay ${playout} us (default 0).
 realtime() {
   local name=$1 scan=$2 d=$w/$1 ctl relay plant teleop
   shift 2
@@ -126,7 +129,7 @@ realtime() {
   local cfg=(--config "$here/config/probe.yaml" --lcm-url "$(bus_url $port)")
   port=$((port + 1))
   "$bin/rig-controller" "${cfg[@]}" --set controller.law=probe --set controller.start_enabled=true \
-    2> "$d/controller.log" & ctl=$!
+    --set "law.probe.playout_us=${playout:-0}" 2> "$d/controller.log" & ctl=$!
   pids+=($ctl)
   "$bin/rig-relay" --from "$(bus_url $((port - 1)))" --from-channel EXPERT_RIG_PROBE_TARGET --to "$(bus_url $((port - 1)))" \
     --to-channel RIG_PROBE_TARGET "$@" 2> "$d/relay.log" & relay=$!
@@ -146,15 +149,18 @@ realtime() {
 }
 realtime clean-link probe-scan
 realtime bad-link probe-scan --delay-ms 50 --jitter-ms 10 --loss 0.05 --seed 17
+# the same link with the playout docs/teleop.md suggests for it: its delay + jitter - the lead
+playout=50000 realtime bad-link-playout probe-scan --delay-ms 50 --jitter-ms 10 --loss 0.05 --seed 17
 "$py" - "$w" <<'PY'
 import json, sys
-c = {n: json.load(open(f"{sys.argv[1]}/{n}.json")) for n in ("probe-scan", "clean-link", "bad-link")}
+c = {n: json.load(open(f"{sys.argv[1]}/{n}.json")) for n in ("probe-scan", "clean-link", "bad-link", "bad-link-playout")}
 print("# the shipped scan after engagement + 1.5 s (not asserted): vs the expert's motion | acceleration 90-110 Hz"
       " (and 10-500 Hz) over 0.1-10 Hz | velocity samples in gaps between states (real time: ticks the plant slept through)")
 for name, what in (("probe-scan", "lockstep"), ("clean-link", "real time, clean link"),
-                   ("bad-link", "real time, 50 ms +- 10 ms, 5 % loss")):
+                   ("bad-link", "real time, 50 ms +- 10 ms, 5 % loss"),
+                   ("bad-link-playout", "the same, law.probe.playout_us 50000")):
     t, s = c[name]["tracking_deg"], c[name]["acceleration_spectrum"]
-    print(f"#   {what:36s} RMS {t['expert']['rms']:.3f} deg, peak {t['expert']['max']:.3f} deg (held RMS {t['held']['rms']:.3f})"
+    print(f"#   {what:38s} RMS {t['expert']['rms']:.3f} deg, peak {t['expert']['max']:.3f} deg (held RMS {t['held']['rms']:.3f})"
           " | " + ", ".join(f"{j['name']} {j['ratio']:.3g}x ({j['broadband_ratio']:.3g}x)" for j in s["joints"])
           + f" | {s['filled']} of {s['samples'] + 1}")
 PY

@@ -48,8 +48,7 @@ static void exp_and_log(void **unused)
             for (int j = 0; j < 3; j++) assert_close(rt[i][j], i == j, 1e-13, 1, "exp is a rotation");
         so3_log(r, w);
         for (int i = 0; i < 3; i++) assert_close(w[i], v[i], 1e-7, 1, "log(exp(w)) = w");
-        assert_close(so3_angle_between(r, (double[3][3]){ { 1, 0, 0 }, { 0, 1, 0 }, { 0, 0, 1 } }), th, 1e-6, 1,
-                     "the angle");
+        assert_close(so3_angle(r, (double[3][3]){ { 1, 0, 0 }, { 0, 1, 0 }, { 0, 0, 1 } }), th, 1e-6, 1, "the angle");
     }
 }
 
@@ -93,15 +92,6 @@ static void velocity(probe_stream_t *st, int64_t t, int64_t h, double w[3])
     for (int i = 0; i < 3; i++) w[i] /= 2 * (double)h * 1e-6;
 }
 
-/* The angle of A^T B from its log: acos of the trace resolves no better than 1.5e-8 rad */
-static double angle(const double a[3][3], const double b[3][3])
-{
-    double rel[3][3], w[3];
-    so3_between(a, b, rel);
-    so3_log(rel, w);
-    return sqrt(w[0] * w[0] + w[1] * w[1] + w[2] * w[2]);
-}
-
 static double follow_motion(double *worst_jump);
 
 static void reproduces_a_smooth_motion(void **unused)
@@ -139,7 +129,7 @@ static double follow_motion(double *worst_jump)
         double r[3][3], want[3][3];
         assert_int_equal(probe_stream_at(&st, now, r), now == 0 ? PROBE_STREAM_HELD : PROBE_STREAM_INTERPOLATED);
         motion((double)now * 1e-6, want);
-        if (now >= 20000) worst = fmax(worst, angle(r, want)); /* the tangents have 2 samples */
+        if (now >= 20000) worst = fmax(worst, so3_angle(r, want)); /* the tangents have 2 samples */
         if (now >= 30000 && now % 10000 == 0) { /* C1 at a sample: the velocity just before = just after */
             double before[3], after[3];
             velocity(&st, now - 200, 100, before);
@@ -163,15 +153,15 @@ static void extrapolates_one_period_then_holds(void **unused)
     assert_int_equal(probe_stream_at(&st, 25000, r), PROBE_STREAM_EXTRAPOLATED);
     motion(0.025, want);
     /* the parabola's slope carries it on; the motion's own acceleration c is left: c (5 ms)^2 / 2 = 2.1e-5 */
-    assert_true(fabs(so3_angle_between(r, want) - fabs(c) * 0.005 * 0.005 / 2) < 2e-6);
+    assert_true(fabs(so3_angle(r, want) - fabs(c) * 0.005 * 0.005 / 2) < 2e-6);
     assert_int_equal(probe_stream_at(&st, 30000, at_end), PROBE_STREAM_EXTRAPOLATED);
     assert_int_equal(probe_stream_at(&st, 45000, r), PROBE_STREAM_HELD);
-    assert_true(so3_angle_between(r, at_end) < 1e-12); /* held where the period ended */
-    assert_true(so3_angle_between(r, last) > 1e-4);
+    assert_true(so3_angle(r, at_end) < 1e-12); /* held where the period ended */
+    assert_true(so3_angle(r, last) > 1e-4);
     /* before the first sample: the first */
     assert_int_equal(probe_stream_at(&st, -5000, r), PROBE_STREAM_HELD);
     motion(0, want);
-    assert_true(so3_angle_between(r, want) < 1e-12);
+    assert_true(so3_angle(r, want) < 1e-12);
     probe_stream_t empty;
     probe_stream_init(&empty, 100000);
     assert_int_equal(probe_stream_at(&empty, 0, r), PROBE_STREAM_NONE);
@@ -189,9 +179,9 @@ static void samples_apart_are_not_joined(void **unused)
     motion(0, ra);
     motion(0.5, rb);
     assert_int_equal(probe_stream_at(&st, 250000, r), PROBE_STREAM_HELD);
-    assert_true(so3_angle_between(r, ra) < 1e-12);
+    assert_true(so3_angle(r, ra) < 1e-12);
     assert_int_equal(probe_stream_at(&st, 500000, r), PROBE_STREAM_HELD); /* the newest, nothing to carry it on */
-    assert_true(so3_angle_between(r, rb) < 1e-12);
+    assert_true(so3_angle(r, rb) < 1e-12);
 }
 
 static void known_samples_and_order(void **unused)

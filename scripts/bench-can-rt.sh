@@ -38,24 +38,10 @@ import bench_json
 out, fig_path = sys.argv[1], sys.argv[2]
 try: fig = json.load(open(fig_path))
 except (OSError, ValueError): fig = {}
-hist = {}
-try:
-    for line in open(os.path.dirname(fig_path) + "/realtime/cyclictest.hist"):
-        if line.startswith("#") or not line.strip(): continue
-        us, n = (int(x) for x in line.split()[:2])
-        hist[us] = hist.get(us, 0) + n
-except (OSError, ValueError): pass
-def hist_pct(q):
-    total, acc = sum(hist.values()), 0
-    for us in sorted(hist):
-        acc += hist[us]
-        if total and acc >= q * total: return us
-    return None
-ct99 = hist_pct(0.99)
-# cyclictest's own "missed SYNCs": wake-ups more than half a period late (a SYNC gap over 1.5
-# periods), and the samples it took of the 1000 a second it asked for
-ct_late = sum(n for us, n in hist.items() if us > 500) if hist else None
-ct_samples = sum(hist.values()) if hist else None
+ct = bench_json.cyclictest(os.path.dirname(fig_path) + "/realtime/cyclictest.hist") or {}
+ct99 = ct.get("p99")
+# cyclictest's own "missed SYNCs": wake-ups more than half a period late (a SYNC gap over 1.5 periods)
+ct_late, ct_samples = ct.get("late_over_500_us"), ct.get("count")
 rt, faults = fig.get("real_time") or {}, (fig.get("faults_real_time") or {})
 jit = rt.get("sync_jitter_us") or {}
 ratio = jit["p99"] / ct99 if jit.get("p99") is not None and ct99 else None

@@ -386,7 +386,9 @@ done
 # --- table, ratios, bench.json ------------------------------------------------------------------
 BENCH_NOTES="$(printf '%s\n' "${notes[@]}")" OUT="$OUT" RT="$rt" CT_RT="$ct_rt" PM_QOS="$pm_qos" PRIO="$PRIO" DURATION_S="$DURATION_S" \
 PP_COUNT="$PP_COUNT" PP_SIZE="$PP_SIZE" PP_PERIOD_US="$PP_PERIOD_US" RIG_URL="$RIG_URL" PP_URL="$PP_URL" python3 - <<'EOF'
-import json, os, platform
+import json, os, platform, sys
+sys.path.insert(0, "scripts")   # bench_json.py (the cwd is the repo root)
+import bench_json
 
 out = os.environ["OUT"]
 notes = [l for l in os.environ["BENCH_NOTES"].splitlines() if l]
@@ -404,34 +406,13 @@ def load(name):
         return None
 
 def cyclictest(path):
-    """Quantiles from cyclictest's 1 us histogram, with the rule of lib/core/timing.c: the bin
-    holding the ceil(q*n)-th sample, capped by the exact max. Overflows count as >= max."""
-    try:
-        lines = open(path).read().splitlines()
-    except FileNotFoundError:
+    """cyclictest's quantiles (bench_json.cyclictest); an empty histogram said in the notes."""
+    if not os.path.exists(path):
         return None
-    bins, overflow, mx = [], 0, None
-    for l in lines:
-        if l.startswith("# Max Latencies:"):
-            mx = int(l.split(":")[1].split()[0])
-        elif l.startswith("# Histogram Overflows:"):
-            overflow = int(l.split(":")[1].split()[0])
-        elif l and not l.startswith("#"):
-            f = l.split()
-            bins.append((int(f[0]), int(f[1])))
-    n = sum(c for _, c in bins) + overflow
-    if n == 0 or mx is None:
+    q = bench_json.cyclictest(path)
+    if q is None:
         notes.append("cyclictest histogram %s is empty" % path)
-        return None
-    def q(p):
-        rank, seen = max(1, int(p * n + 0.999999)), 0
-        for b, c in bins:
-            seen += c
-            if seen >= rank:
-                return min(b, mx)
-        return mx
-    return {"count": n, "p50": q(0.5), "p99": q(0.99), "p999": q(0.999), "max": mx,
-            "overflows": overflow}
+    return q
 
 ct = cyclictest(os.path.join(out, "cyclictest.hist"))
 plant, ctl, pp = load("plant.json"), load("controller.json"), load("pingpong.json")

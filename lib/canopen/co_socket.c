@@ -173,6 +173,8 @@ static ssize_t receive(co_socket_t *s, void *buf, size_t cap, struct sockaddr_in
                           .msg_iovlen = 1,
                           .msg_control = s->stamps ? control.bytes : NULL,
                           .msg_controllen = s->stamps ? sizeof control.bytes : 0 };
+    /* udpmc: MSG_TRUNC returns a datagram's whole length, so one longer than any frame's is
+     * refused as such rather than read cut short */
     ssize_t n = recvmsg(s->fd, &msg, from ? MSG_TRUNC : 0);
     if (n < 0) return n;
     if (from_len) *from_len = msg.msg_namelen;

@@ -413,6 +413,15 @@ static void parse_errors(void **unused)
     edit_in(drive_text, "[OptionalObjects]", "SupportedObjects=23", "SupportedObjects=24");
     expect_parse_error("x.eds", line_of(text, "[OptionalObjects]", "SupportedObjects"),
                        "[OptionalObjects] SupportedObjects=24: 23 entries given");
+    /* section names: neither [XXXX] nor [XXXXsubN]; a sub-index past 0xFF; compact storage */
+    edit_in(drive_text, NULL, "[1017]\n", "[1017x]\n");
+    expect_parse_error("x.eds", line_of(text, "[1017x]", NULL),
+                       "[1017x]: not a section of CiA 306 (an object is [XXXX] or [XXXXsubN])");
+    edit_in(drive_text, NULL, "[1400sub1]\n", "[1400sub100]\n");
+    expect_parse_error("x.eds", line_of(text, "[1400sub100]", NULL), "[1400sub100]: a sub-index beyond 0xFF");
+    edit_in(drive_text, NULL, "[1400]\n", "[1400Name]\nNrOfEntries=1\n\n[1400]\n");
+    expect_parse_error("x.eds", line_of(text, "[1400Name]", NULL),
+                       "[1400Name]: compact storage (CompactSubObj) is not supported");
     /* a sub-section without its object */
     edit_in(drive_text, NULL, "[6040]\n",
             "[6050sub1]\nParameterName=orphan\nDataType=0x0005\nAccessType=ro\n\n[6040]\n");
